@@ -1,0 +1,38 @@
+AC_PREREQ([2.69])
+AC_INIT([litblit], [0.1.0], [], [litblit])
+AC_CONFIG_SRCDIR([src/core/plan.c])
+AC_CONFIG_AUX_DIR([build-aux])
+AC_CONFIG_MACRO_DIR([m4])
+AC_CONFIG_HEADERS([config.h])
+AM_INIT_AUTOMAKE([foreign subdir-objects -Wall -Wno-portability parallel-tests color-tests])
+AM_SILENT_RULES([yes])
+
+# Optimise for speed unless the user chose CFLAGS; no -ffast-math and no
+# FMA contraction, so every machine renders the same bytes.
+user_cflags_set=${CFLAGS+yes}
+AC_PROG_CC
+AS_IF([test "x$user_cflags_set" != xyes], [CFLAGS="-O3 -g"])
+AM_PROG_AR
+LT_INIT([disable-shared])
+PKG_PROG_PKG_CONFIG
+
+AC_SEARCH_LIBS([sqrt], [m])
+AC_SEARCH_LIBS([pthread_create], [pthread])
+
+PKG_CHECK_MODULES([PNG], [libpng >= 1.6])
+PKG_CHECK_MODULES([JANSSON], [jansson >= 2.10])
+PKG_CHECK_MODULES([CMOCKA], [cmocka >= 1.1], [have_cmocka=yes], [have_cmocka=no])
+AM_CONDITIONAL([HAVE_CMOCKA], [test "x$have_cmocka" = xyes])
+AS_IF([test "x$have_cmocka" != xyes],
+      [AC_MSG_WARN([cmocka not found: unit tests will not be built])])
+
+AC_ARG_ENABLE([werror],
+	[AS_HELP_STRING([--enable-werror], [treat compiler warnings as errors (CI)])],
+	[], [enable_werror=no])
+WARN_CFLAGS="-Wall -Wextra -Wshadow -Wpointer-arith -Wstrict-prototypes -Wmissing-prototypes -Wformat=2"
+AS_IF([test "x$enable_werror" = xyes], [WARN_CFLAGS="$WARN_CFLAGS -Werror"])
+AC_SUBST([WARN_CFLAGS])
+AC_SUBST([LB_CFLAGS], ["-std=c11 -D_POSIX_C_SOURCE=200809L -D_DEFAULT_SOURCE -pthread -ffp-contract=off -fno-math-errno"])
+
+AC_CONFIG_FILES([Makefile])
+AC_OUTPUT

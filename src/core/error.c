@@ -1,0 +1,78 @@
+/* lb_error: the one error convention of the project. */
+#include "error.h"
+
+#include <stdarg.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <string.h>
+
+void
+lb_error_clear(lb_error *err)
+{
+	if (err == NULL)
+		return;
+	err->code = LB_OK;
+	err->field[0] = '\0';
+	err->msg[0] = '\0';
+}
+
+int
+lb_error_set(lb_error *err, lb_errcode code, const char *field,
+	     const char *fmt, ...)
+{
+	va_list ap;
+
+	if (err == NULL)
+		return -1;
+	err->code = code;
+	snprintf(err->field, sizeof err->field, "%s", field ? field : "");
+	va_start(ap, fmt);
+	if (vsnprintf(err->msg, sizeof err->msg, fmt, ap) < 0)
+		snprintf(err->msg, sizeof err->msg, "unformattable error");
+	va_end(ap);
+	return -1;
+}
+
+int
+lb_error_nomem(lb_error *err, const char *what)
+{
+	return lb_error_set(err, LB_ENOMEM, NULL, "out of memory (%s)", what);
+}
+
+const char *
+lb_errcode_name(lb_errcode code)
+{
+	switch (code) {
+	case LB_OK:		return "ok";
+	case LB_EINVAL:		return "invalid";
+	case LB_ENOMEM:		return "out_of_memory";
+	case LB_ELIMIT:		return "limit";
+	case LB_EFORMAT:	return "format";
+	case LB_EIO:		return "io";
+	case LB_ECANCELED:	return "canceled";
+	case LB_EINTERNAL:	return "internal";
+	}
+	return "unknown";
+}
+
+int
+lb_size_mul(size_t a, size_t b, size_t c, size_t max, size_t *out,
+	    lb_error *err)
+{
+	size_t r;
+
+	if (a != 0 && b > SIZE_MAX / a)
+		goto over;
+	r = a * b;
+	if (r != 0 && c > SIZE_MAX / r)
+		goto over;
+	r *= c;
+	if (r > max)
+		goto over;
+	*out = r;
+	return 0;
+over:
+	return lb_error_set(err, LB_ELIMIT, NULL,
+			    "buffer of %zu x %zu x %zu bytes exceeds the limit of %zu bytes",
+			    a, b, c, max);
+}

@@ -1,0 +1,51 @@
+/* Error reporting for every litblit layer: a code plus a message that names
+ * the problem, filled by the function that detects it and passed up as is. */
+#ifndef LB_ERROR_H
+#define LB_ERROR_H
+
+#include <stddef.h>
+
+typedef enum lb_errcode {
+	LB_OK = 0,
+	LB_EINVAL,	/* bad argument or job field */
+	LB_ENOMEM,	/* allocation failed */
+	LB_ELIMIT,	/* input larger than a configured limit */
+	LB_EFORMAT,	/* malformed or unsupported file data */
+	LB_EIO,		/* read/write failure */
+	LB_ECANCELED,	/* the caller asked to stop */
+	LB_EINTERNAL	/* a bug: should not happen */
+} lb_errcode;
+
+#define LB_ERROR_MSG_MAX 512
+#define LB_ERROR_FIELD_MAX 96
+
+/* Caller-provided error slot; one per call chain, never global. `field` is
+ * the job field the error is about ("params.k"), empty when none. */
+typedef struct lb_error {
+	lb_errcode code;
+	char field[LB_ERROR_FIELD_MAX];
+	char msg[LB_ERROR_MSG_MAX];
+} lb_error;
+
+/* Reset to LB_OK with empty strings. `err` may be NULL. */
+void lb_error_clear(lb_error *err);
+
+/* Record an error and return -1, so detectors can `return lb_error_set(...)`.
+ * `err` may be NULL (the error is then dropped); `field` may be NULL. The
+ * message is truncated to fit. */
+int lb_error_set(lb_error *err, lb_errcode code, const char *field,
+		 const char *fmt, ...) __attribute__((format(printf, 4, 5)));
+
+/* Shorthand for an allocation failure of `what`. Returns -1. */
+int lb_error_nomem(lb_error *err, const char *what);
+
+/* Stable lowercase name of a code ("invalid", "limit", ...). */
+const char *lb_errcode_name(lb_errcode code);
+
+/* Check that a*b*c (element counts, then element size) fits in size_t and
+ * under `max` bytes; returns 0 and stores the product, or -1 with an
+ * LB_ELIMIT error. */
+int lb_size_mul(size_t a, size_t b, size_t c, size_t max, size_t *out,
+		lb_error *err);
+
+#endif

@@ -1,0 +1,60 @@
+/* k-means clustering of the guidance for the detail transfer (the paper's
+ * eq. 5) and of normals alone for posterization. */
+#ifndef LB_KMEANS_H
+#define LB_KMEANS_H
+
+#include <stdint.h>
+
+#include "error.h"
+#include "guide.h"
+
+/* The result of clustering a guide. Cluster c's transfer centre is nc (the
+ * mean of its members' unit normals, not renormalised, so that L(nc) is the
+ * mean of L over the members) and qc (the mean member position, pixel
+ * centres at x + .5). Every cluster has at least one member. */
+typedef struct lb_clustering {
+	int w, h, k;
+	int32_t *labels;	/* w*h, cluster index, -1 on the background */
+	float *nc;		/* 3k */
+	float *qc;		/* 2k */
+	uint32_t *count;	/* k */
+	double inertia;		/* sum of squared feature distances to the means */
+	int iterations;		/* Lloyd iterations run */
+} lb_clustering;
+
+/* Tuning of the clustering; zeroes mean the defaults. */
+typedef struct lb_kmeans_opts {
+	int max_iter;	/* Lloyd iterations at most (default 25) */
+	int exact;	/* 1: every iteration on all pixels until no label
+			 * changes (the reference); 0: the fast schedule */
+} lb_kmeans_opts;
+
+/* Cluster the foreground of guide `g` with per-pixel normals `n` (3 floats
+ * per pixel, the guidance) on features ((n + 1)/2, wp p / sqrt(W H)).
+ * k is clamped to the number of foreground pixels. The start is
+ * deterministic and depends only on the foreground's geometry (seeds spread
+ * along a Hilbert curve through the foreground pixels), so the clustering
+ * of R n is the rotation of the clustering of n, and consecutive frames of
+ * a sequence start alike. The result depends on nothing else: no seed, no
+ * thread count. NULL with `err` on failure (no foreground, no memory);
+ * free with lb_clustering_free. Cost: O(iterations x pixels x nearby
+ * centres). */
+lb_clustering *lb_cluster(const lb_guide *g, const float *n, int k, double wp,
+			  const lb_kmeans_opts *opts, lb_error *err);
+
+void lb_clustering_free(lb_clustering *c);
+
+/* Sum over the foreground of the squared feature distance of every pixel to
+ * the mean features of its own cluster in `c`. */
+double lb_clustering_inertia(const lb_guide *g, const float *n, double wp,
+			     const lb_clustering *c);
+
+/* k-means of the unit normals alone (3-D), for posterization: k-means++
+ * start from hashes of `seed` (rotation-equivariant: it uses distances
+ * only), then Lloyd to convergence. Fills labels (w*h, -1 background) and
+ * centres (3K, the normalised means). K is clamped to the foreground size;
+ * the number used is returned, or -1 with `err`. */
+int lb_kmeans_normals(const lb_guide *g, const float *n, int K, uint64_t seed,
+		      int32_t *labels, float *centres, lb_error *err);
+
+#endif

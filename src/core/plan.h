@@ -1,0 +1,58 @@
+/* A job's render plan: what is prepared once per job and shared read-only by
+ * all its frames, and the per-frame render. */
+#ifndef LB_PLAN_H
+#define LB_PLAN_H
+
+#include "error.h"
+#include "guide.h"
+#include "image.h"
+#include "spec.h"
+
+typedef struct lb_plan lb_plan;
+
+/* Seconds spent in each stage of one frame, for benchmarks and metrics. */
+typedef struct lb_frame_times {
+	double guidance;	/* rotate + edits */
+	double cluster;
+	double transfer;	/* base + detail / litsphere / styleblit */
+	double layers;		/* building the output rasters */
+} lb_frame_times;
+
+/* One rendered frame: a raster for every layer the job asked for, NULL for
+ * the others. Owned by the frame; release with lb_frame_release. */
+typedef struct lb_frame {
+	int index;
+	lb_raster *layer[LB_NLAYERS];
+	lb_frame_times times;
+} lb_frame;
+
+/* Prepare a job: copy the spec's numbers, prepare the exemplar (rim fill,
+ * separation, sphere guide), and for a one-map job (`map` non-NULL) the
+ * edited guidance and, when there are no local edits, the clustering that
+ * every frame reuses by rotating its centres. For a sequence pass map = NULL
+ * and give each frame its map to lb_plan_render. The plan borrows `map`: the
+ * caller keeps it alive and unchanged until lb_plan_free. NULL with `err` on
+ * failure. Thread-safe to use from many threads once made. */
+lb_plan *lb_plan_new(const lb_spec *spec, const lb_image *exemplar,
+		     const lb_guide *map, lb_error *err);
+
+void lb_plan_free(lb_plan *plan);
+
+/* Frames of the job. */
+int lb_plan_frames(const lb_plan *plan);
+
+/* 1 if every frame needs its own map passed to lb_plan_render. */
+int lb_plan_is_sequence(const lb_plan *plan);
+
+/* Render frame f (0-based) into `out`, which the caller zeroes or reuses
+ * after lb_frame_release. `map` is the frame's normal map for a sequence and
+ * must be NULL otherwise. The result depends only on the plan and f. 0, or
+ * -1 with `err` (out then holds nothing). Safe to call concurrently on one
+ * plan. */
+int lb_plan_render(const lb_plan *plan, int f, const lb_guide *map,
+		   lb_frame *out, lb_error *err);
+
+/* Free the frame's rasters; the struct itself is the caller's. */
+void lb_frame_release(lb_frame *fr);
+
+#endif

@@ -1,0 +1,231 @@
+/* The defaults table and the cross-field rules of a job. The numbers here are
+ * the method's (the seed paper's and the issue's); nothing else in the
+ * project repeats them. */
+#include "spec.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define OFF(f) offsetof(lb_spec, f)
+
+const lb_param_def lb_param_defs[] = {
+	{ "frames", "frames", LB_PT_INT, 32, 1, 100000, OFF(frames),
+	  "number of frames (default: the number of normal maps of a sequence)" },
+	{ "fps", "fps", LB_PT_DOUBLE, 24, 0.1, 240, OFF(fps),
+	  "playback rate of the animation" },
+	{ "lighting.theta[0]", NULL, LB_PT_DOUBLE, LB_DEFAULT_THETA0, -360, 360,
+	  OFF(theta0), "start rotation about x, degrees (tilts the light up/down)" },
+	{ "lighting.theta[1]", NULL, LB_PT_DOUBLE, LB_DEFAULT_THETA1, -360, 360,
+	  OFF(theta1), "end rotation about x, degrees" },
+	{ "lighting.phi[0]", NULL, LB_PT_DOUBLE, LB_DEFAULT_PHI0, -360, 360,
+	  OFF(phi0), "start rotation about y, degrees (swings the light sideways)" },
+	{ "lighting.phi[1]", NULL, LB_PT_DOUBLE, LB_DEFAULT_PHI1, -360, 360,
+	  OFF(phi1), "end rotation about y, degrees" },
+	{ "params.sigma", "sigma", LB_PT_DOUBLE, 0.03, 0, 1, OFF(sigma),
+	  "base/detail separation blur, fraction of exemplar width (0 = no detail layer)" },
+	{ "params.k", "k", LB_PT_INT, 200, 1, 4096, OFF(k),
+	  "number of k-means clusters of the detail transfer" },
+	{ "params.wp", "wp", LB_PT_DOUBLE, 4.0, 0, 1000, OFF(wp),
+	  "weight of pixel position against normal in the clustering" },
+	{ "params.alpha", "alpha", LB_PT_DOUBLE, 1.5, 0, 64, OFF(alpha),
+	  "patch scale: exemplar pixels per target pixel in the detail transfer" },
+	{ "params.seed", "seed", LB_PT_SEED, 1, 0, 9007199254740992.0, OFF(seed),
+	  "seed of every random choice (styleblit jitter, posterize start)" },
+	{ "params.threshold", "threshold", LB_PT_DOUBLE, 24, 0, 765, OFF(threshold),
+	  "styleblit: accept a chunk while the summed guide difference x 255 is below this" },
+	{ "params.blend_radius", "blend-radius", LB_PT_INT, 1, 0, 8, OFF(blend_radius),
+	  "styleblit: radius of the voting that blends chunk seams" },
+	{ "edits.posterize", "posterize", LB_PT_INT, 0, 0, 256, OFF(posterize),
+	  "flatten the guidance into K normal clusters (0 = off)" },
+	{ "edits.smooth", "smooth", LB_PT_DOUBLE, 0, 0, 1, OFF(smooth),
+	  "Gaussian smoothing of the guidance, fraction of target width (0 = off)" },
+	{ "output.bit_depth", "bit-depth", LB_PT_INT, 8, 8, 16, OFF(bit_depth),
+	  "bits per sample of final, base, detail and guidance PNGs (8 or 16)" },
+	{ "output.compression", "compression", LB_PT_INT, 1, 0, 9, OFF(compression),
+	  "zlib level of the PNG encoder (1 = fast, 9 = small)" },
+	{ NULL, NULL, LB_PT_INT, 0, 0, 0, 0, NULL }
+};
+
+const lb_param_def *
+lb_param_find(const char *name)
+{
+	for (const lb_param_def *d = lb_param_defs; d->key != NULL; d++)
+		if (strcmp(d->key, name) == 0 ||
+		    (d->flag != NULL && strcmp(d->flag, name) == 0))
+			return d;
+	return NULL;
+}
+
+int
+lb_param_set(lb_spec *spec, const lb_param_def *d, double v, lb_error *err)
+{
+	char *base = (char *)spec + d->offset;
+
+	if (!isfinite(v) || v < d->min || v > d->max ||
+	    (d->type != LB_PT_DOUBLE && v != floor(v))) {
+		if (d->type == LB_PT_DOUBLE)
+			return lb_error_set(err, LB_EINVAL, d->key,
+					    "%s: must be a number in %g..%g",
+					    d->key, d->min, d->max);
+		return lb_error_set(err, LB_EINVAL, d->key,
+				    "%s: must be an integer in %.0f..%.0f",
+				    d->key, d->min, d->max);
+	}
+	if (strcmp(d->key, "output.bit_depth") == 0 && v != 8 && v != 16)
+		return lb_error_set(err, LB_EINVAL, d->key,
+				    "%s: must be 8 or 16", d->key);
+	switch (d->type) {
+	case LB_PT_INT:
+		*(int *)base = (int)v;
+		break;
+	case LB_PT_DOUBLE:
+		*(double *)base = v;
+		break;
+	case LB_PT_SEED:
+		*(uint64_t *)base = (uint64_t)v;
+		break;
+	}
+	return 0;
+}
+
+double
+lb_param_get(const lb_spec *spec, const lb_param_def *d)
+{
+	const char *base = (const char *)spec + d->offset;
+
+	switch (d->type) {
+	case LB_PT_INT:
+		return *(const int *)base;
+	case LB_PT_DOUBLE:
+		return *(const double *)base;
+	case LB_PT_SEED:
+		return (double)*(const uint64_t *)base;
+	}
+	return 0;
+}
+
+void
+lb_spec_init(lb_spec *spec)
+{
+	memset(spec, 0, sizeof *spec);
+	for (const lb_param_def *d = lb_param_defs; d->key != NULL; d++)
+		(void)lb_param_set(spec, d, d->def, NULL);
+	spec->mode = LB_MODE_MULTILAYER;
+	spec->sampling = LB_SAMPLING_NEAREST;
+	spec->interpolation = LB_INTERP_SPLINE;
+	spec->layers = LB_DEFAULT_LAYERS;
+}
+
+void
+lb_spec_free(lb_spec *spec)
+{
+	if (spec == NULL)
+		return;
+	free(spec->exemplar);
+	for (int i = 0; i < spec->n_normals; i++)
+		free(spec->normals[i]);
+	free(spec->normals);
+	free(spec->keyframes);
+	free(spec->local);
+	lb_spec_init(spec);
+}
+
+unsigned
+lb_mode_layers(lb_mode m)
+{
+	unsigned common = LB_LAYER_BIT(LB_LAYER_FINAL) |
+			  LB_LAYER_BIT(LB_LAYER_GUIDANCE);
+
+	switch (m) {
+	case LB_MODE_MULTILAYER:
+		return common | LB_LAYER_BIT(LB_LAYER_BASE) |
+		       LB_LAYER_BIT(LB_LAYER_DETAIL) |
+		       LB_LAYER_BIT(LB_LAYER_CLUSTERS) |
+		       LB_LAYER_BIT(LB_LAYER_LABELS);
+	case LB_MODE_STYLEBLIT:
+		/* the chunks of the jittered grid play the clusters' part */
+		return common | LB_LAYER_BIT(LB_LAYER_CLUSTERS) |
+		       LB_LAYER_BIT(LB_LAYER_LABELS);
+	case LB_MODE_LITSPHERE:
+		return common;
+	}
+	return common;
+}
+
+int
+lb_spec_check(const lb_spec *spec, lb_error *err)
+{
+	unsigned extra;
+
+	if (spec->n_normals < 1)
+		return lb_error_set(err, LB_EINVAL, "normals",
+				    "normals: at least one normal map is required");
+	if (spec->n_normals > 1 && spec->frames != spec->n_normals)
+		return lb_error_set(err, LB_EINVAL, "frames",
+				    "frames: a sequence of %d normal maps renders %d frames, not %d",
+				    spec->n_normals, spec->n_normals, spec->frames);
+	for (int i = 0; i < spec->n_keyframes; i++) {
+		const lb_keyframe *kf = &spec->keyframes[i];
+
+		if (kf->frame < 0 || kf->frame >= spec->frames)
+			return lb_error_set(err, LB_EINVAL, "lighting.keyframes",
+					    "lighting.keyframes[%d].frame: must be an integer in 0..%d",
+					    i, spec->frames - 1);
+		if (i > 0 && kf->frame <= spec->keyframes[i - 1].frame)
+			return lb_error_set(err, LB_EINVAL, "lighting.keyframes",
+					    "lighting.keyframes[%d].frame: keyframes must be in increasing frame order",
+					    i);
+	}
+	if (spec->posterize == 1)
+		return lb_error_set(err, LB_EINVAL, "edits.posterize",
+				    "edits.posterize: must be 0 (off) or an integer in 2..256");
+	if (spec->layers == 0)
+		return lb_error_set(err, LB_EINVAL, "layers",
+				    "layers: at least one layer is required");
+	extra = spec->layers & ~lb_mode_layers(spec->mode);
+	if (extra != 0) {
+		for (int l = 0; l < LB_NLAYERS; l++)
+			if (extra & LB_LAYER_BIT(l))
+				return lb_error_set(err, LB_EINVAL, "layers",
+						    "layers: '%s' is not produced in %s mode",
+						    lb_layer_name((lb_layer)l),
+						    lb_mode_name(spec->mode));
+	}
+	return 0;
+}
+
+static const char *const mode_names[] = { "multilayer", "litsphere", "styleblit" };
+static const char *const sampling_names[] = { "nearest", "bilinear" };
+static const char *const interp_names[] = { "spline", "linear" };
+static const char *const layer_names[] = {
+	"final", "base", "detail", "clusters", "labels", "guidance"
+};
+
+static int
+name_index(const char *const *names, int n, const char *s)
+{
+	for (int i = 0; i < n; i++)
+		if (strcmp(names[i], s) == 0)
+			return i;
+	return -1;
+}
+
+#define ENUM_FUNCS(type, tname, names, count)				\
+	const char *lb_##tname##_name(type v)				\
+	{								\
+		return (int)v >= 0 && (int)v < (count) ? names[v] : "?"; \
+	}								\
+	int lb_##tname##_parse(const char *s, type *out)		\
+	{								\
+		int i = name_index(names, (count), s);			\
+		if (i < 0)						\
+			return -1;					\
+		*out = (type)i;						\
+		return 0;						\
+	}
+
+ENUM_FUNCS(lb_mode, mode, mode_names, 3)
+ENUM_FUNCS(lb_sampling, sampling, sampling_names, 2)
+ENUM_FUNCS(lb_interp, interp, interp_names, 2)
+ENUM_FUNCS(lb_layer, layer, layer_names, LB_NLAYERS)

@@ -1,0 +1,167 @@
+/* The job specification: what to render, after parsing and defaults, plus
+ * the one table of the method's defaults and limits that the job parser, the
+ * CLI, the daemon's /api/v1/info and the documentation all read. */
+#ifndef LB_SPEC_H
+#define LB_SPEC_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "error.h"
+
+typedef enum lb_mode {
+	LB_MODE_MULTILAYER = 0,	/* the paper: lit-sphere base + cluster detail */
+	LB_MODE_LITSPHERE,	/* T = S at L(n), Sloan et al. 2001 */
+	LB_MODE_STYLEBLIT	/* Sykora et al. 2019, jittered-grid chunks */
+} lb_mode;
+
+typedef enum lb_sampling {
+	LB_SAMPLING_NEAREST = 0,
+	LB_SAMPLING_BILINEAR
+} lb_sampling;
+
+typedef enum lb_interp {
+	LB_INTERP_SPLINE = 0,	/* C1 Catmull-Rom, clamped (zero-slope) ends */
+	LB_INTERP_LINEAR
+} lb_interp;
+
+/* Output layers; a frame renders the set in lb_spec.layers. */
+typedef enum lb_layer {
+	LB_LAYER_FINAL = 0,
+	LB_LAYER_BASE,
+	LB_LAYER_DETAIL,
+	LB_LAYER_CLUSTERS,
+	LB_LAYER_LABELS,
+	LB_LAYER_GUIDANCE,
+	LB_NLAYERS
+} lb_layer;
+
+#define LB_LAYER_BIT(l) (1u << (l))
+
+typedef struct lb_keyframe {
+	int frame;
+	double theta, phi;	/* degrees */
+} lb_keyframe;
+
+/* A local guidance edit, the paper's pseudo point light. */
+typedef struct lb_local_op {
+	double x, y;		/* centre, fractions of target width / height */
+	double radius;		/* fraction of target width */
+	double strength;
+	double dir[3];		/* added direction, default (0, 0, 1) */
+} lb_local_op;
+
+#define LB_MAX_NORMALS 100000
+#define LB_MAX_KEYFRAMES 1024
+#define LB_MAX_LOCAL_OPS 64
+#define LB_NAME_MAX 128
+
+/* A validated job. Strings and arrays are heap-owned by the spec and freed
+ * by lb_spec_free. `exemplar` and `normals` are what the job document said:
+ * file paths for the CLI (already resolved), asset ids for the daemon. */
+typedef struct lb_spec {
+	char name[LB_NAME_MAX];
+	char *exemplar;
+	char **normals;
+	int n_normals;		/* 1 = rotation job, >1 = one map per frame */
+	int flip_y;		/* DirectX-style maps: y points down */
+
+	lb_mode mode;
+	int frames;
+	double fps;
+
+	/* lighting */
+	double theta0, theta1, phi0, phi1;	/* degrees, used without keyframes */
+	lb_keyframe *keyframes;			/* sorted by frame, unique */
+	int n_keyframes;
+	lb_interp interpolation;
+
+	/* params */
+	double sigma;		/* base blur, fraction of exemplar width */
+	int k;
+	double wp;
+	double alpha;
+	uint64_t seed;
+	lb_sampling sampling;
+	double threshold;	/* styleblit acceptance, sum |dG| x 255 */
+	int blend_radius;	/* styleblit voting radius */
+
+	/* edits */
+	lb_local_op *local;
+	int n_local;
+	int posterize;		/* K, 0 = off */
+	double smooth;		/* sigma as a fraction of target width, 0 = off */
+
+	/* output */
+	unsigned layers;	/* LB_LAYER_BIT set */
+	int bit_depth;		/* 8 or 16, for final/base/detail/guidance */
+	int compression;	/* zlib level 0..9 of the PNG encoder */
+} lb_spec;
+
+/* Kinds of tunable numbers in the defaults table. */
+typedef enum lb_ptype {
+	LB_PT_INT,
+	LB_PT_DOUBLE,
+	LB_PT_SEED	/* integer 0..2^53, stored as uint64_t */
+} lb_ptype;
+
+/* One tunable number: its job-document path, its CLI flag, its type, its
+ * default and accepted range, where it lives in lb_spec, and a one-line
+ * explanation. */
+typedef struct lb_param_def {
+	const char *key;	/* "params.sigma" */
+	const char *flag;	/* "sigma" (CLI --sigma), NULL if none */
+	lb_ptype type;
+	double def, min, max;
+	size_t offset;		/* offsetof(lb_spec, field) */
+	const char *help;
+} lb_param_def;
+
+/* The defaults table, terminated by an entry with key == NULL. */
+extern const lb_param_def lb_param_defs[];
+
+/* Look up a table entry by key ("params.k") or CLI flag ("k"); NULL if none. */
+const lb_param_def *lb_param_find(const char *key_or_flag);
+
+/* Store `v` into spec at def's field, checking type and range; on failure
+ * returns -1 with an LB_EINVAL error naming the key and the accepted range
+ * ("params.k: must be an integer in 1..4096"). */
+int lb_param_set(lb_spec *spec, const lb_param_def *def, double v,
+		 lb_error *err);
+
+/* Read the field as a double. */
+double lb_param_get(const lb_spec *spec, const lb_param_def *def);
+
+/* Default lighting and layers (also in the table where numeric). */
+#define LB_DEFAULT_PHI0 (-30.0)
+#define LB_DEFAULT_PHI1 30.0
+#define LB_DEFAULT_THETA0 0.0
+#define LB_DEFAULT_THETA1 0.0
+#define LB_DEFAULT_LAYERS LB_LAYER_BIT(LB_LAYER_FINAL)
+
+/* Fill `spec` with every default; no heap memory is owned afterwards. */
+void lb_spec_init(lb_spec *spec);
+
+/* Free owned strings and arrays and reset to defaults; NULL is a no-op. */
+void lb_spec_free(lb_spec *spec);
+
+/* Cross-field checks the per-field ranges cannot express (keyframe order,
+ * frames vs the number of maps, layers the mode cannot produce). Returns
+ * 0, or -1 with an LB_EINVAL error naming the field. */
+int lb_spec_check(const lb_spec *spec, lb_error *err);
+
+/* Names of enums as used in job documents and on the command line;
+ * *_parse return -1 for an unknown name. */
+const char *lb_mode_name(lb_mode m);
+int lb_mode_parse(const char *s, lb_mode *out);
+const char *lb_sampling_name(lb_sampling s);
+int lb_sampling_parse(const char *s, lb_sampling *out);
+const char *lb_interp_name(lb_interp i);
+int lb_interp_parse(const char *s, lb_interp *out);
+const char *lb_layer_name(lb_layer l);
+int lb_layer_parse(const char *s, lb_layer *out);
+
+/* Layers each mode can produce, as an LB_LAYER_BIT set. */
+unsigned lb_mode_layers(lb_mode m);
+
+#endif

@@ -1,0 +1,56 @@
+/* PNG decode and encode with libpng: every size checked from the header
+ * before a pixel is allocated, one error context per call (thread-safe). */
+#ifndef LB_PNG_H
+#define LB_PNG_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "core/error.h"
+#include "core/image.h"
+
+#define LB_PNG_DEFAULT_MAX_PIXELS 16777216u
+#define LB_PNG_DEFAULT_LEVEL 1
+
+/* What a PNG header says. channels counts samples after palette expansion
+ * (palette -> 3, or 4 with tRNS); bit_depth is the stored depth (1..16). */
+typedef struct lb_png_info {
+	int w, h;
+	int channels;	/* 1 gray, 2 gray+alpha, 3 RGB, 4 RGBA */
+	int bit_depth;
+	int color_type;	/* PNG_COLOR_TYPE_* as stored */
+	int interlaced;
+} lb_png_info;
+
+/* Read only the header of a PNG in memory and check it: signature, IHDR,
+ * dimensions 1.. and w*h <= max_pixels (0 = the default limit). 0, or -1
+ * with an LB_EFORMAT / LB_ELIMIT error that names the problem. */
+int lb_png_probe(const void *buf, size_t len, uint64_t max_pixels,
+		 lb_png_info *info, lb_error *err);
+
+/* Decode a whole PNG in memory to a float image with samples in [0, 1]
+ * exactly as stored (no gamma, sRGB or ICC conversion: sample / (2^depth - 1),
+ * 16-bit precision kept). Palette expands to RGB(A), low depths to 8 bits.
+ * Refuses before allocating pixels: bad signature, w or h 0, w*h over
+ * max_pixels (0 = default), truncated or corrupt data, oversize chunks.
+ * `info` (may be NULL) receives the header. NULL with `err` on failure;
+ * the caller frees the image with lb_image_free. */
+lb_image *lb_png_decode(const void *buf, size_t len, uint64_t max_pixels,
+			lb_png_info *info, lb_error *err);
+
+/* Encode a raster (1..4 channels, 8 or 16 bit) as PNG at zlib `level`
+ * (0..9). On success *out is a malloc'd buffer the caller frees and *outlen
+ * its size; on failure -1 with `err` and *out untouched. */
+int lb_png_encode(const lb_raster *r, int level, unsigned char **out,
+		  size_t *outlen, lb_error *err);
+
+/* Read and decode a PNG file (at most 1 GiB of file). NULL with `err`
+ * naming the path on failure. */
+lb_image *lb_png_read_file(const char *path, uint64_t max_pixels,
+			   lb_png_info *info, lb_error *err);
+
+/* Encode and write atomically (lb_file_write_atomic). 0 or -1 with err. */
+int lb_png_write_file(const char *path, const lb_raster *r, int level,
+		      lb_error *err);
+
+#endif
