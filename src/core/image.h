@@ -45,24 +45,26 @@ lb_raster *lb_raster_new(int w, int h, int channels, int depth, lb_error *err);
 void lb_raster_free(lb_raster *r);
 
 /* Quantise v in [0,1] (clamped) to 8 or 16 bits, round to nearest. */
+/* Written so the compiler emits maxss/minss (no branch, no libm call);
+ * NaN maps to 0. */
+static inline float
+lb_clamp01(float v)
+{
+	float c = v > 0.0f ? v : 0.0f;
+
+	return c < 1.0f ? c : 1.0f;
+}
+
 static inline uint8_t
 lb_q8(float v)
 {
-	if (!(v > 0.0f))
-		return 0;
-	if (v >= 1.0f)
-		return 255;
-	return (uint8_t)(v * 255.0f + 0.5f);
+	return (uint8_t)(lb_clamp01(v) * 255.0f + 0.5f);
 }
 
 static inline uint16_t
 lb_q16(float v)
 {
-	if (!(v > 0.0f))
-		return 0;
-	if (v >= 1.0f)
-		return 65535;
-	return (uint16_t)(v * 65535.0f + 0.5f);
+	return (uint16_t)(lb_clamp01(v) * 65535.0f + 0.5f);
 }
 
 #endif

@@ -8,6 +8,29 @@
 #include "guide.h"
 #include "image.h"
 
+/* Store one pixel of an RGBA raster (8 or 16 bit): rgb + offset and alpha,
+ * each clamped to [0, 1]. */
+static inline __attribute__((always_inline)) void
+lb_layer_put(lb_raster *r, size_t i, const float rgb[3], float offset,
+	     float alpha)
+{
+	if (r->depth == 16) {
+		uint16_t *d = (uint16_t *)r->data + i * 4;
+
+		d[0] = lb_q16(rgb[0] + offset);
+		d[1] = lb_q16(rgb[1] + offset);
+		d[2] = lb_q16(rgb[2] + offset);
+		d[3] = lb_q16(alpha);
+	} else {
+		unsigned char *d = r->data + i * 4;
+
+		d[0] = lb_q8(rgb[0] + offset);
+		d[1] = lb_q8(rgb[1] + offset);
+		d[2] = lb_q8(rgb[2] + offset);
+		d[3] = lb_q8(alpha);
+	}
+}
+
 /* RGBA raster of 3-float colours plus `offset` (0.5 for the signed detail
  * layer), clamped to [0, 1]; alpha = the guide's coverage. NULL with err. */
 lb_raster *lb_layer_rgb(const lb_guide *g, const float *rgb, float offset,

@@ -9,32 +9,10 @@ clampi(int v, int hi)
 	return v < 0 ? 0 : v > hi ? hi : v;
 }
 
-static inline int
-floor_clamp(float u, int size)
-{
-	/* floor, then clamp; also guards NaN and huge values */
-	if (!(u >= 0.0f))
-		return 0;
-	if (u >= (float)size)
-		return size - 1;
-	return (int)u;
-}
-
 void
-lb_sample3(const lb_image *img, float u, float v, lb_sampling how, float rgb[3])
+lb_sample3_bilinear(const lb_image *img, float u, float v, float rgb[3])
 {
 	const int W = img->w, H = img->h;
-
-	if (how == LB_SAMPLING_NEAREST) {
-		const float *p = img->px +
-				 ((size_t)floor_clamp(v, H) * W + floor_clamp(u, W)) * 3;
-
-		rgb[0] = p[0];
-		rgb[1] = p[1];
-		rgb[2] = p[2];
-		return;
-	}
-
 	float fu = u - 0.5f, fv = v - 0.5f;
 	float x0f, y0f;
 

@@ -1,1 +1,396 @@
-/* placeholder: being written */
+/* The per-job plan and the per-frame render of all three modes. */
+#include "plan.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "edits.h"
+#include "kmeans.h"
+#include "layers.h"
+#include "lighting.h"
+#include "litsphere.h"
+#include "separate.h"
+#include "styleblit.h"
+
+struct lb_plan {
+	lb_spec spec;		/* numbers and arrays; no strings */
+	lb_exemplar *ex;
+	lb_guide *sphere;	/* the exemplar's own guide (styleblit) */
+	const lb_guide *map;	/* one-map jobs: borrowed */
+	float *g0;		/* one-map jobs without local edits: the edited,
+				 * unrotated guidance every frame rotates */
+	lb_clustering *cl0;	/* and its clustering, reused by rotation */
+};
+
+static double
+now(void)
+{
+	struct timespec ts;
+
+	clock_gettime(CLOCK_MONOTONIC, &ts);
+	return (double)ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+/* Copy of the spec that owns its own arrays and no strings. */
+static int
+spec_copy(lb_spec *dst, const lb_spec *src, lb_error *err)
+{
+	*dst = *src;
+	dst->name[0] = '\0';
+	dst->exemplar = NULL;
+	dst->normals = NULL;
+	dst->keyframes = NULL;
+	dst->local = NULL;
+	if (src->n_keyframes > 0) {
+		dst->keyframes = malloc(sizeof(lb_keyframe) * (size_t)src->n_keyframes);
+		if (dst->keyframes == NULL)
+			return lb_error_nomem(err, "plan");
+		memcpy(dst->keyframes, src->keyframes,
+		       sizeof(lb_keyframe) * (size_t)src->n_keyframes);
+	}
+	if (src->n_local > 0) {
+		dst->local = malloc(sizeof(lb_local_op) * (size_t)src->n_local);
+		if (dst->local == NULL)
+			return lb_error_nomem(err, "plan");
+		memcpy(dst->local, src->local, sizeof(lb_local_op) * (size_t)src->n_local);
+	}
+	return 0;
+}
+
+static int
+reuses_clustering(const lb_spec *s)
+{
+	return s->n_normals <= 1 && s->n_local == 0;
+}
+
+lb_plan *
+lb_plan_new(const lb_spec *spec, const lb_image *exemplar, const lb_guide *map,
+	    lb_error *err)
+{
+	lb_plan *p = calloc(1, sizeof *p);
+	int sequence = spec->n_normals > 1;
+
+	if (p == NULL) {
+		lb_error_nomem(err, "plan");
+		return NULL;
+	}
+	if (spec_copy(&p->spec, spec, err) < 0)
+		goto fail;
+	if (sequence != (map == NULL)) {
+		lb_error_set(err, LB_EINTERNAL, NULL, sequence ?
+			     "a sequence job takes its maps per frame" :
+			     "a one-map job needs its normal map");
+		goto fail;
+	}
+	p->spec.n_normals = spec->n_normals;
+	p->ex = lb_exemplar_new(exemplar, spec->sigma, err);
+	if (p->ex == NULL)
+		goto fail;
+	if (spec->mode == LB_MODE_STYLEBLIT) {
+		p->sphere = lb_guide_sphere(exemplar->w, exemplar->h, err);
+		if (p->sphere == NULL)
+			goto fail;
+	}
+	p->map = map;
+	if (map != NULL && map->nfg == 0) {
+		lb_error_set(err, LB_EINVAL, "normals",
+			     "normals: the normal map has no foreground pixel (all transparent or black)");
+		goto fail;
+	}
+	if (map != NULL && reuses_clustering(spec)) {
+		size_t n = (size_t)map->w * map->h * 3;
+
+		p->g0 = malloc(sizeof(float) * n);
+		if (p->g0 == NULL) {
+			lb_error_nomem(err, "guidance");
+			goto fail;
+		}
+		memcpy(p->g0, map->n, sizeof(float) * n);
+		if (lb_edits_apply(&p->spec, map, p->g0, 0, err) < 0)
+			goto fail;
+		if (spec->mode == LB_MODE_MULTILAYER) {
+			p->cl0 = lb_cluster(map, p->g0, spec->k, spec->wp, NULL, err);
+			if (p->cl0 == NULL)
+				goto fail;
+		}
+	}
+	return p;
+fail:
+	lb_plan_free(p);
+	return NULL;
+}
+
+void
+lb_plan_free(lb_plan *p)
+{
+	if (p == NULL)
+		return;
+	free(p->spec.keyframes);
+	free(p->spec.local);
+	lb_exemplar_free(p->ex);
+	lb_guide_free(p->sphere);
+	free(p->g0);
+	lb_clustering_free(p->cl0);
+	free(p);
+}
+
+int
+lb_plan_frames(const lb_plan *p)
+{
+	return p->spec.frames;
+}
+
+int
+lb_plan_is_sequence(const lb_plan *p)
+{
+	return p->map == NULL;
+}
+
+void
+lb_frame_release(lb_frame *fr)
+{
+	if (fr == NULL)
+		return;
+	for (int l = 0; l < LB_NLAYERS; l++) {
+		lb_raster_free(fr->layer[l]);
+		fr->layer[l] = NULL;
+	}
+}
+
+static int
+wants(const lb_plan *p, lb_layer l)
+{
+	return (p->spec.layers & LB_LAYER_BIT(l)) != 0;
+}
+
+/* Allocate the RGBA rasters the job asked for among `which`. */
+static int
+alloc_layers(const lb_plan *p, const lb_guide *g, lb_frame *out, lb_error *err)
+{
+	static const lb_layer rgba[] = {
+		LB_LAYER_FINAL, LB_LAYER_BASE, LB_LAYER_DETAIL, LB_LAYER_GUIDANCE
+	};
+
+	for (size_t i = 0; i < sizeof rgba / sizeof rgba[0]; i++) {
+		if (!wants(p, rgba[i]))
+			continue;
+		out->layer[rgba[i]] = lb_raster_new(g->w, g->h, 4, p->spec.bit_depth, err);
+		if (out->layer[rgba[i]] == NULL)
+			return -1;
+	}
+	return 0;
+}
+
+/* multilayer and litsphere: one pass over the foreground writing every
+ * requested layer directly, so no full-frame float buffers are needed.
+ * `uc` holds per cluster L(n_c) - alpha q_c, so u = uc + alpha p. */
+static void
+transfer(const lb_plan *p, const lb_guide *g, const float *n,
+	 const lb_clustering *cl, const float *uc, lb_frame *out)
+{
+	const lb_exemplar *ex = p->ex;
+	const int W = ex->s->w, H = ex->s->h;
+	const lb_sampling how = p->spec.sampling;
+	const float alpha = (float)p->spec.alpha;
+	lb_raster *fin = out->layer[LB_LAYER_FINAL];
+	lb_raster *base = out->layer[LB_LAYER_BASE];
+	lb_raster *det = out->layer[LB_LAYER_DETAIL];
+	lb_raster *gd = out->layer[LB_LAYER_GUIDANCE];
+	int litsphere = p->spec.mode == LB_MODE_LITSPHERE;
+	const uint32_t gw = (uint32_t)g->w;
+	uint32_t row = 0, rowstart = 0;
+
+	for (uint32_t j = 0; j < g->nfg; j++) {
+		uint32_t i = g->fg[j];
+
+		/* fg is in raster order: track the row instead of dividing */
+		while (i >= rowstart + gw) {
+			rowstart += gw;
+			row++;
+		}
+		const float *v = n + (size_t)i * 3;
+		float a = g->alpha[i], u, w, b[3], d[3], t[3];
+
+		if (gd != NULL) {
+			float e[3] = { v[0] * 0.5f, v[1] * 0.5f, v[2] * 0.5f };
+
+			lb_layer_put(gd, i, e, 0.5f, a);
+		}
+		lb_litsphere_uv(v, W, H, &u, &w);
+		if (litsphere) {
+			lb_sample3(ex->s, u, w, how, t);
+			if (fin != NULL)
+				lb_layer_put(fin, i, t, 0.0f, a);
+			continue;
+		}
+		lb_sample3(ex->base, u, w, how, b);
+
+		int c = cl->labels[i];
+		float px = (float)(i - rowstart) + 0.5f, py = (float)row + 0.5f;
+
+		lb_sample3(ex->detail, uc[c * 2] + alpha * px,
+			   uc[c * 2 + 1] + alpha * py, how, d);
+		t[0] = b[0] + d[0];
+		t[1] = b[1] + d[1];
+		t[2] = b[2] + d[2];
+		if (fin != NULL)
+			lb_layer_put(fin, i, t, 0.0f, a);
+		if (base != NULL)
+			lb_layer_put(base, i, b, 0.0f, a);
+		if (det != NULL)
+			lb_layer_put(det, i, d, 0.5f, a);
+	}
+}
+
+static int
+label_layers(const lb_plan *p, const lb_guide *g, const int32_t *labels,
+	     lb_frame *out, lb_error *err)
+{
+	if (wants(p, LB_LAYER_CLUSTERS)) {
+		out->layer[LB_LAYER_CLUSTERS] = lb_layer_clusters(g, labels, err);
+		if (out->layer[LB_LAYER_CLUSTERS] == NULL)
+			return -1;
+	}
+	if (wants(p, LB_LAYER_LABELS)) {
+		out->layer[LB_LAYER_LABELS] = lb_layer_labels(g, labels, err);
+		if (out->layer[LB_LAYER_LABELS] == NULL)
+			return -1;
+	}
+	return 0;
+}
+
+static int
+render_styleblit(const lb_plan *p, const lb_guide *g, const float *n,
+		 lb_frame *out, lb_error *err)
+{
+	size_t npx = (size_t)g->w * g->h;
+	float *rgb = calloc(npx * 3, sizeof(float));
+	int32_t *chunks = NULL;
+	int need_chunks = wants(p, LB_LAYER_CLUSTERS) || wants(p, LB_LAYER_LABELS);
+	int ret = -1;
+	double t0 = now();
+
+	if (need_chunks)
+		chunks = malloc(sizeof(int32_t) * npx);
+	if (rgb == NULL || (need_chunks && chunks == NULL)) {
+		lb_error_nomem(err, "styleblit");
+		goto out;
+	}
+	if (lb_styleblit(p->ex->s, p->sphere, g, n, &p->spec, rgb, chunks, err) < 0)
+		goto out;
+	out->times.transfer = now() - t0;
+	t0 = now();
+	if (wants(p, LB_LAYER_FINAL)) {
+		out->layer[LB_LAYER_FINAL] = lb_layer_rgb(g, rgb, 0.0f, p->spec.bit_depth, err);
+		if (out->layer[LB_LAYER_FINAL] == NULL)
+			goto out;
+	}
+	if (wants(p, LB_LAYER_GUIDANCE)) {
+		out->layer[LB_LAYER_GUIDANCE] = lb_layer_guidance(g, n, p->spec.bit_depth, err);
+		if (out->layer[LB_LAYER_GUIDANCE] == NULL)
+			goto out;
+	}
+	if (need_chunks && label_layers(p, g, chunks, out, err) < 0)
+		goto out;
+	out->times.layers = now() - t0;
+	ret = 0;
+out:
+	free(rgb);
+	free(chunks);
+	return ret;
+}
+
+int
+lb_plan_render(const lb_plan *p, int f, const lb_guide *map, lb_frame *out,
+	       lb_error *err)
+{
+	const lb_guide *g = p->map != NULL ? p->map : map;
+	lb_clustering *cl = NULL;
+	const lb_clustering *use = NULL;
+	float *n = NULL, *uc = NULL;
+	double theta, phi, R[9], t0;
+	int ret = -1;
+
+	memset(out, 0, sizeof *out);
+	out->index = f;
+	if (f < 0 || f >= p->spec.frames)
+		return lb_error_set(err, LB_EINVAL, "frames",
+				    "frame %d is outside 0..%d", f, p->spec.frames - 1);
+	if (g == NULL || (p->map != NULL && map != NULL))
+		return lb_error_set(err, LB_EINTERNAL, NULL,
+				    p->map ? "a one-map job takes no per-frame map" :
+				    "a sequence frame needs its normal map");
+	if (g->nfg == 0)
+		return lb_error_set(err, LB_EINVAL, "normals",
+				    "normals: the normal map of frame %d has no foreground pixel", f);
+
+	t0 = now();
+	lb_frame_angles(&p->spec, f, &theta, &phi);
+	lb_rotation(theta, phi, R);
+	n = calloc((size_t)g->w * g->h * 3, sizeof(float));
+	if (n == NULL) {
+		lb_error_nomem(err, "guidance");
+		goto out;
+	}
+	if (p->g0 != NULL) {
+		lb_rotate_normals(R, p->g0, n, g->fg, g->nfg);
+	} else {
+		lb_rotate_normals(R, g->n, n, g->fg, g->nfg);
+		if (lb_edits_apply(&p->spec, g, n, 1, err) < 0)
+			goto out;
+	}
+	out->times.guidance = now() - t0;
+
+	if (p->spec.mode == LB_MODE_STYLEBLIT) {
+		ret = render_styleblit(p, g, n, out, err);
+		goto out;
+	}
+	if (p->spec.mode == LB_MODE_MULTILAYER) {
+		t0 = now();
+		if (p->cl0 == NULL) {
+			cl = lb_cluster(g, n, p->spec.k, p->spec.wp, NULL, err);
+			if (cl == NULL)
+				goto out;
+		}
+		use = cl != NULL ? cl : p->cl0;
+		uc = malloc(sizeof(float) * 2 * (size_t)use->k);
+		if (uc == NULL) {
+			lb_error_nomem(err, "cluster centres");
+			goto out;
+		}
+		for (int c = 0; c < use->k; c++) {
+			const float *m = use->nc + c * 3;
+			float r[3], u, w;
+
+			/* a rotation job's guidance is an exact rotation of the
+			 * prepared one, so is its clustering: rotate the means */
+			for (int i = 0; i < 3; i++)
+				r[i] = cl != NULL ? m[i] :
+				       (float)(R[i * 3] * m[0] + R[i * 3 + 1] * m[1] +
+					       R[i * 3 + 2] * m[2]);
+			lb_litsphere_uv(r, p->ex->s->w, p->ex->s->h, &u, &w);
+			uc[c * 2] = u - (float)p->spec.alpha * use->qc[c * 2];
+			uc[c * 2 + 1] = w - (float)p->spec.alpha * use->qc[c * 2 + 1];
+		}
+		out->times.cluster = now() - t0;
+	}
+	t0 = now();
+	if (alloc_layers(p, g, out, err) < 0)
+		goto out;
+	transfer(p, g, n, use, uc, out);
+	out->times.transfer = now() - t0;
+	t0 = now();
+	if (use != NULL && label_layers(p, g, use->labels, out, err) < 0)
+		goto out;
+	out->times.layers = now() - t0;
+	ret = 0;
+out:
+	if (ret < 0)
+		lb_frame_release(out);
+	free(n);
+	free(uc);
+	lb_clustering_free(cl);
+	return ret;
+}

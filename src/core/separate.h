@@ -14,8 +14,8 @@ typedef struct lb_exemplar {
 
 /* Prepare an exemplar image of 1..4 channels (gray, gray+alpha, RGB, RGBA):
  * gray is replicated to RGB; pixels with alpha == 0 take the colour of the
- * nearest pixel with alpha > 0 (exact Euclidean distance, ties to the
- * lowest raster index); then base = separable Gaussian with sigma_px = sigma
+ * nearest pixel with alpha > 0 (exact Euclidean distance transform,
+ * ties broken deterministically); then base = separable Gaussian with sigma_px = sigma
  * * width, radius ceil(3 sigma_px), clamp-to-edge; sigma = 0 gives base = s.
  * An image with no opaque pixel at all is an error. NULL with `err` on
  * failure; free with lb_exemplar_free. */

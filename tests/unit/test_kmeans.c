@@ -1,2 +1,225 @@
+/* The clustering of the detail transfer: exact assignment, determinism,
+ * quality, rotation equivariance, and the posterize k-means. */
 #include "testutil.h"
-int main(void) { return 77; }
+
+#include "core/kmeans.h"
+#include "core/lighting.h"
+
+static double
+feat_d2(const lb_guide *g, const float *n, const lb_clustering *c, uint32_t p,
+	int l, double s)
+{
+	const float *v = n + (size_t)p * 3;
+	double a = 0.5 * (v[0] - c->nc[l * 3]), b = 0.5 * (v[1] - c->nc[l * 3 + 1]);
+	double e = 0.5 * (v[2] - c->nc[l * 3 + 2]);
+	double x = s * ((double)(p % (uint32_t)g->w) + 0.5 - c->qc[l * 2]);
+	double y = s * ((double)(p / (uint32_t)g->w) + 0.5 - c->qc[l * 2 + 1]);
+
+	return a * a + b * b + e * e + x * x + y * y;
+}
+
+/* centres are the means of their members; every cluster has members;
+ * background is -1 */
+static void
+test_centres_are_means(void **state)
+{
+	(void)state;
+	lb_guide *g = tu_bumpy_guide(96, 80);
+	lb_clustering *c = lb_cluster(g, g->n, 30, 4.0, NULL, NULL);
+	double *acc = calloc(30 * 6, sizeof(double));
+
+	assert_non_null(c);
+	assert_int_equal(c->k, 30);
+	for (size_t i = 0; i < 96 * 80; i++) {
+		int l = c->labels[i];
+
+		if (g->alpha[i] == 0.0f) {
+			assert_int_equal(l, -1);
+			continue;
+		}
+		assert_true(l >= 0 && l < c->k);
+		acc[l * 6 + 0] += g->n[i * 3];
+		acc[l * 6 + 1] += g->n[i * 3 + 1];
+		acc[l * 6 + 2] += g->n[i * 3 + 2];
+		acc[l * 6 + 3] += (double)(i % 96) + 0.5;
+		acc[l * 6 + 4] += (double)(i / 96) + 0.5;
+		acc[l * 6 + 5] += 1;
+	}
+	for (int l = 0; l < c->k; l++) {
+		assert_true(acc[l * 6 + 5] == c->count[l] && c->count[l] > 0);
+		tu_assert_near(c->nc[l * 3], acc[l * 6] / acc[l * 6 + 5], 1e-6);
+		tu_assert_near(c->nc[l * 3 + 2], acc[l * 6 + 2] / acc[l * 6 + 5], 1e-6);
+		tu_assert_near(c->qc[l * 2], acc[l * 6 + 3] / acc[l * 6 + 5], 1e-4);
+		tu_assert_near(c->qc[l * 2 + 1], acc[l * 6 + 4] / acc[l * 6 + 5], 1e-4);
+	}
+	free(acc);
+	lb_clustering_free(c);
+	lb_guide_free(g);
+}
+
+/* the pruned assignment is exact: in the converged reference run every
+ * pixel's label is its nearest centre by a brute-force scan */
+static void
+test_exact_is_lloyd_fixed_point(void **state)
+{
+	(void)state;
+	lb_guide *g = tu_bumpy_guide(120, 100);
+	lb_kmeans_opts o = { .exact = 1 };
+	lb_clustering *c = lb_cluster(g, g->n, 40, 4.0, &o, NULL);
+	double s = 4.0 / sqrt(120.0 * 100.0);
+	uint32_t wrong = 0;
+
+	assert_non_null(c);
+	for (uint32_t j = 0; j < g->nfg; j++) {
+		uint32_t p = g->fg[j];
+		int best = 0;
+		double bd = 1e30;
+
+		for (int l = 0; l < c->k; l++) {
+			double d = feat_d2(g, g->n, c, p, l, s);
+
+			if (d < bd) {
+				bd = d;
+				best = l;
+			}
+		}
+		/* allow float-rounding ties */
+		if (best != c->labels[p] &&
+		    feat_d2(g, g->n, c, p, c->labels[p], s) > bd + 1e-6)
+			wrong++;
+	}
+	assert_int_equal(wrong, 0);
+	lb_clustering_free(c);
+	lb_guide_free(g);
+}
+
+/* the fast schedule is within 3% of converged full-data Lloyd */
+static void
+test_fast_quality(void **state)
+{
+	(void)state;
+	lb_guide *g = tu_bumpy_guide(256, 256);
+	lb_kmeans_opts ex = { .exact = 1 };
+	int ks[] = { 20, 200 };
+
+	for (int i = 0; i < 2; i++) {
+		lb_clustering *f = lb_cluster(g, g->n, ks[i], 4.0, NULL, NULL);
+		lb_clustering *r = lb_cluster(g, g->n, ks[i], 4.0, &ex, NULL);
+
+		assert_non_null(f);
+		assert_non_null(r);
+		print_message("k=%d fast %.4f (%d it) exact %.4f (%d it)\n", ks[i],
+			      f->inertia, f->iterations, r->inertia, r->iterations);
+		assert_true(f->inertia <= r->inertia * 1.03);
+		tu_assert_near(f->inertia, lb_clustering_inertia(g, g->n, 4.0, f), 1e-6 * f->inertia);
+		lb_clustering_free(f);
+		lb_clustering_free(r);
+	}
+	lb_guide_free(g);
+}
+
+static void
+test_deterministic_and_clamped(void **state)
+{
+	(void)state;
+	lb_guide *g = tu_bumpy_guide(64, 64);
+	lb_clustering *a = lb_cluster(g, g->n, 50, 4.0, NULL, NULL);
+	lb_clustering *b = lb_cluster(g, g->n, 50, 4.0, NULL, NULL);
+	lb_clustering *all = lb_cluster(g, g->n, 4096, 4.0, NULL, NULL);
+	lb_clustering *one = lb_cluster(g, g->n, 1, 4.0, NULL, NULL);
+
+	assert_memory_equal(a->labels, b->labels, 64 * 64 * sizeof(int32_t));
+	assert_memory_equal(a->nc, b->nc, (size_t)a->k * 3 * sizeof(float));
+	/* more clusters than pixels: one pixel each */
+	assert_true(all->k <= (int)g->nfg && all->k > (int)g->nfg * 9 / 10);
+	assert_int_equal(one->k, 1);
+	lb_clustering_free(a);
+	lb_clustering_free(b);
+	lb_clustering_free(all);
+	lb_clustering_free(one);
+	lb_guide_free(g);
+}
+
+/* rotation equivariance: clustering R n gives the same labels, and its
+ * mean normals are R times the mean normals of n */
+static void
+test_rotation_equivariance(void **state)
+{
+	(void)state;
+	lb_guide *g = tu_bumpy_guide(160, 140);
+	size_t npx = 160 * 140, same = 0;
+	float *rn = calloc(npx * 3, sizeof(float));
+	double R[9];
+	lb_clustering *a, *b;
+
+	lb_rotation(25, -40, R);
+	lb_rotate_normals(R, g->n, rn, g->fg, g->nfg);
+	a = lb_cluster(g, g->n, 60, 4.0, NULL, NULL);
+	b = lb_cluster(g, rn, 60, 4.0, NULL, NULL);
+	assert_int_equal(a->k, b->k);
+	for (size_t i = 0; i < npx; i++)
+		same += a->labels[i] == b->labels[i];
+	assert_true(same >= npx - npx / 1000);
+	for (int l = 0; l < a->k; l++) {
+		const float *m = a->nc + l * 3;
+
+		if (a->count[l] != b->count[l])
+			continue;
+		for (int r = 0; r < 3; r++)
+			tu_assert_near(b->nc[l * 3 + r],
+				       R[r * 3] * m[0] + R[r * 3 + 1] * m[1] + R[r * 3 + 2] * m[2],
+				       1e-4);
+	}
+	lb_clustering_free(a);
+	lb_clustering_free(b);
+	free(rn);
+	lb_guide_free(g);
+}
+
+static void
+test_no_foreground(void **state)
+{
+	(void)state;
+	lb_guide *g = lb_guide_new(8, 8, NULL);
+	lb_error err;
+
+	lb_guide_index(g);
+	assert_null(lb_cluster(g, g->n, 5, 4.0, NULL, &err));
+	assert_non_null(strstr(err.msg, "no foreground"));
+	lb_guide_free(g);
+}
+
+/* posterize k-means: K flat normals, deterministic in the seed */
+static void
+test_kmeans_normals(void **state)
+{
+	(void)state;
+	lb_guide *g = tu_bumpy_guide(64, 64);
+	int32_t *lab = malloc(sizeof(int32_t) * 64 * 64);
+	float cen[3 * 6], cen2[3 * 6];
+	int used = lb_kmeans_normals(g, g->n, 6, 7, lab, cen, NULL);
+
+	assert_int_equal(used, 6);
+	for (int c = 0; c < 6; c++)
+		tu_assert_near(sqrt(cen[c * 3] * cen[c * 3] + cen[c * 3 + 1] * cen[c * 3 + 1] +
+				    cen[c * 3 + 2] * cen[c * 3 + 2]), 1.0, 1e-5);
+	assert_int_equal(lb_kmeans_normals(g, g->n, 6, 7, lab, cen2, NULL), 6);
+	assert_memory_equal(cen, cen2, sizeof cen);
+	free(lab);
+	lb_guide_free(g);
+}
+
+int
+main(void)
+{
+	const struct CMUnitTest tests[] = {
+		cmocka_unit_test(test_centres_are_means),
+		cmocka_unit_test(test_exact_is_lloyd_fixed_point),
+		cmocka_unit_test(test_fast_quality),
+		cmocka_unit_test(test_deterministic_and_clamped),
+		cmocka_unit_test(test_rotation_equivariance),
+		cmocka_unit_test(test_no_foreground),
+		cmocka_unit_test(test_kmeans_normals),
+	};
+	return cmocka_run_group_tests(tests, NULL, NULL);
+}

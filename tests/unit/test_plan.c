@@ -1,2 +1,400 @@
+/* The per-job plan and per-frame render: self-reconstruction, layers,
+ * reuse of the clustering under rotation, determinism across threads and
+ * frame order, the three modes. */
 #include "testutil.h"
-int main(void) { return 77; }
+
+#include <pthread.h>
+
+#include "core/kmeans.h"
+#include "core/lighting.h"
+#include "core/plan.h"
+
+/* The exemplar's own sphere guide as a 16-bit RGB normal map, exactly as
+ * the issue states it; black outside the disc. */
+static lb_guide *
+sphere_target(int W, int H)
+{
+	lb_image *img = lb_image_new(W, H, 3, NULL);
+	lb_guide *g;
+
+	for (int y = 0; y < H; y++)
+		for (int x = 0; x < W; x++) {
+			double nx = (x + 0.5) / W * 2 - 1, ny = 1 - (y + 0.5) / H * 2;
+			double d2 = nx * nx + ny * ny;
+			float *p = img->px + ((size_t)y * W + x) * 3;
+
+			if (d2 >= 1)
+				continue;
+			p[0] = (float)(round((nx + 1) / 2 * 65535) / 65535);
+			p[1] = (float)(round((ny + 1) / 2 * 65535) / 65535);
+			p[2] = (float)(round((sqrt(1 - d2) + 1) / 2 * 65535) / 65535);
+		}
+	g = lb_guide_from_image(img, 0, NULL);
+	assert_non_null(g);
+	lb_image_free(img);
+	return g;
+}
+
+static void
+still_spec(lb_spec *s)
+{
+	lb_spec_init(s);
+	s->n_normals = 1;
+	s->frames = 1;
+	s->phi0 = s->phi1 = 0;
+	s->alpha = 1.0;
+}
+
+/* with its own sphere guide as target, no rotation, no edits and alpha 1,
+ * multilayer (and litsphere) reproduce the exemplar's disc exactly */
+static void
+test_self_reconstruction(void **state)
+{
+	(void)state;
+	const int W = 72, H = 72;
+	lb_image *ex = tu_pattern_image(W, H, 3, 11);
+	lb_guide *g = sphere_target(W, H);
+	int ks[] = { 1, 7, 200, 4096 };
+	lb_sampling samplings[] = { LB_SAMPLING_NEAREST, LB_SAMPLING_BILINEAR };
+
+	for (size_t si = 0; si < 2; si++)
+		for (size_t ki = 0; ki < sizeof ks / sizeof ks[0]; ki++) {
+			lb_spec s;
+			lb_plan *p;
+			lb_frame fr;
+			lb_error err;
+			size_t bad = 0;
+
+			still_spec(&s);
+			s.k = ks[ki];
+			s.sampling = samplings[si];
+			p = lb_plan_new(&s, ex, g, &err);
+			assert_non_null(p);
+			assert_int_equal(lb_plan_render(p, 0, NULL, &fr, &err), 0);
+			for (size_t i = 0; i < (size_t)W * H; i++) {
+				const unsigned char *o = fr.layer[LB_LAYER_FINAL]->data + i * 4;
+
+				if (g->alpha[i] == 0) {
+					assert_true(o[0] == 0 && o[3] == 0);
+					continue;
+				}
+				assert_int_equal(o[3], 255);
+				for (int c = 0; c < 3; c++)
+					bad += o[c] != lb_q8(ex->px[i * 3 + c]);
+			}
+			if (bad)
+				fail_msg("k=%d sampling=%d: %zu samples differ", s.k,
+					 (int)s.sampling, bad);
+			lb_frame_release(&fr);
+			lb_plan_free(p);
+		}
+	{
+		lb_spec s;
+		lb_frame fr;
+
+		still_spec(&s);
+		s.mode = LB_MODE_LITSPHERE;
+		lb_plan *p = lb_plan_new(&s, ex, g, NULL);
+		assert_int_equal(lb_plan_render(p, 0, NULL, &fr, NULL), 0);
+		for (uint32_t j = 0; j < g->nfg; j++) {
+			size_t i = g->fg[j];
+
+			assert_int_equal(fr.layer[LB_LAYER_FINAL]->data[i * 4 + 1],
+					 lb_q8(ex->px[i * 3 + 1]));
+		}
+		lb_frame_release(&fr);
+		lb_plan_free(p);
+	}
+	lb_guide_free(g);
+	lb_image_free(ex);
+}
+
+static lb_image *
+lit_exemplar(int W)
+{
+	/* bright on the right, dark on the left, with fine stripes */
+	lb_image *ex = lb_image_new(W, W, 3, NULL);
+
+	for (int y = 0; y < W; y++)
+		for (int x = 0; x < W; x++)
+			for (int c = 0; c < 3; c++)
+				ex->px[((size_t)y * W + x) * 3 + c] =
+					(float)(0.15 + 0.6 * x / W + 0.1 * ((x / 2 + y / 3) % 2));
+	return ex;
+}
+
+/* layers: final = base + detail - 0.5 (detail stored +0.5), background
+ * transparent everywhere, the alpha of the map passed through, labels and
+ * clusters consistent */
+static void
+test_layers(void **state)
+{
+	(void)state;
+	lb_image *ex = lit_exemplar(64), *nm = tu_sphere_normals(80, 60, 0.9);
+	lb_guide *g;
+	lb_spec s;
+	lb_frame fr;
+	lb_plan *p;
+	size_t edge = 30 * 80 + 40;
+
+	/* a half-covered pixel */
+	nm->px[edge * 4 + 3] = 0.5f;
+	g = lb_guide_from_image(nm, 0, NULL);
+	lb_spec_init(&s);
+	s.n_normals = 1;
+	s.frames = 3;
+	s.k = 20;
+	s.layers = 0x3f;
+	p = lb_plan_new(&s, ex, g, NULL);
+	assert_non_null(p);
+	assert_int_equal(lb_plan_render(p, 1, NULL, &fr, NULL), 0);
+	for (int l = 0; l < LB_NLAYERS; l++)
+		assert_non_null(fr.layer[l]);
+	assert_int_equal(fr.layer[LB_LAYER_LABELS]->depth, 16);
+	assert_int_equal(fr.layer[LB_LAYER_LABELS]->channels, 1);
+	for (size_t i = 0; i < 80 * 60; i++) {
+		const unsigned char *f = fr.layer[LB_LAYER_FINAL]->data + i * 4;
+		const unsigned char *b = fr.layer[LB_LAYER_BASE]->data + i * 4;
+		const unsigned char *d = fr.layer[LB_LAYER_DETAIL]->data + i * 4;
+		uint16_t lab = ((uint16_t *)fr.layer[LB_LAYER_LABELS]->data)[i];
+
+		if (g->alpha[i] == 0) {
+			for (int l = 0; l < LB_NLAYERS; l++)
+				if (l != LB_LAYER_LABELS)
+					assert_int_equal(fr.layer[l]->data[i * 4 + 3], 0);
+			assert_int_equal(f[0], 0);
+			assert_int_equal(lab, 0);
+			continue;
+		}
+		assert_true(lab >= 1 && lab <= 20);
+		assert_int_equal(f[3], lb_q8(g->alpha[i]));
+		for (int c = 0; c < 3; c++)
+			assert_true(abs((int)f[c] - ((int)b[c] + (int)d[c] - 128)) <= 2);
+	}
+	assert_int_equal(fr.layer[LB_LAYER_FINAL]->data[edge * 4 + 3], 128);
+	lb_frame_release(&fr);
+	lb_plan_free(p);
+	lb_guide_free(g);
+	lb_image_free(nm);
+	lb_image_free(ex);
+}
+
+/* rotating the light moves it: with phi from -30 to 30 the right side of
+ * the target gets brighter from the first frame to the last */
+static void
+test_light_moves(void **state)
+{
+	(void)state;
+	lb_image *ex = lit_exemplar(64), *nm = tu_sphere_normals(64, 64, 0.9);
+	lb_guide *g = lb_guide_from_image(nm, 0, NULL);
+	lb_spec s;
+	lb_frame a, b;
+	lb_plan *p;
+	long sa = 0, sb = 0;
+
+	lb_spec_init(&s);
+	s.n_normals = 1;
+	s.frames = 2;
+	p = lb_plan_new(&s, ex, g, NULL);
+	assert_int_equal(lb_plan_render(p, 0, NULL, &a, NULL), 0);
+	assert_int_equal(lb_plan_render(p, 1, NULL, &b, NULL), 0);
+	for (uint32_t j = 0; j < g->nfg; j++) {
+		sa += a.layer[LB_LAYER_FINAL]->data[g->fg[j] * 4];
+		sb += b.layer[LB_LAYER_FINAL]->data[g->fg[j] * 4];
+	}
+	/* Ry(+30) turns normals to +x, where the exemplar is bright */
+	assert_true(sb > sa + (long)g->nfg * 20);
+	lb_frame_release(&a);
+	lb_frame_release(&b);
+	lb_plan_free(p);
+	lb_guide_free(g);
+	lb_image_free(nm);
+	lb_image_free(ex);
+}
+
+/* a rotation job reuses frame-independent clustering: its labels equal a
+ * clustering of the frame's own rotated guidance */
+static void
+test_reuse_equals_per_frame_clustering(void **state)
+{
+	(void)state;
+	lb_image *ex = lit_exemplar(48);
+	lb_guide *g = tu_bumpy_guide(128, 112);
+	lb_spec s;
+	lb_frame fr;
+	lb_plan *p;
+	double th, ph, R[9];
+	size_t npx = 128 * 112, same = 0;
+	float *n = calloc(npx * 3, sizeof(float));
+
+	lb_spec_init(&s);
+	s.n_normals = 1;
+	s.frames = 5;
+	s.k = 40;
+	s.layers = LB_LAYER_BIT(LB_LAYER_LABELS);
+	p = lb_plan_new(&s, ex, g, NULL);
+	assert_int_equal(lb_plan_render(p, 4, NULL, &fr, NULL), 0);
+	lb_frame_angles(&s, 4, &th, &ph);
+	lb_rotation(th, ph, R);
+	lb_rotate_normals(R, g->n, n, g->fg, g->nfg);
+	lb_clustering *c = lb_cluster(g, n, 40, s.wp, NULL, NULL);
+	for (size_t i = 0; i < npx; i++)
+		same += ((uint16_t *)fr.layer[LB_LAYER_LABELS]->data)[i] ==
+			(uint16_t)(c->labels[i] + 1);
+	assert_true(same >= npx - npx / 1000);
+	lb_clustering_free(c);
+	free(n);
+	lb_frame_release(&fr);
+	lb_plan_free(p);
+	lb_guide_free(g);
+	lb_image_free(ex);
+}
+
+struct job {
+	lb_plan *p;
+	int from, step, frames;
+	lb_frame *out;
+};
+
+static void *
+worker(void *arg)
+{
+	struct job *j = arg;
+
+	for (int f = j->from; f < j->frames; f += j->step)
+		if (lb_plan_render(j->p, f, NULL, &j->out[f], NULL) < 0)
+			return arg;
+	return NULL;
+}
+
+/* frames do not depend on thread count, order or range */
+static void
+test_threads_and_order(void **state)
+{
+	(void)state;
+	lb_image *ex = lit_exemplar(64);
+	lb_guide *g = tu_bumpy_guide(96, 96);
+	lb_spec s;
+	enum { F = 6 };
+	lb_frame seq[F], par[F];
+	struct job j1, j2;
+	pthread_t t1, t2;
+	lb_plan *p;
+	lb_mode modes[] = { LB_MODE_MULTILAYER, LB_MODE_STYLEBLIT };
+
+	for (int m = 0; m < 2; m++) {
+		lb_spec_init(&s);
+		s.n_normals = 1;
+		s.frames = F;
+		s.mode = modes[m];
+		s.smooth = 0.01;
+		s.n_local = 1;
+		lb_local_op op = { 0.5, 0.5, 0.2, 1.0, { 0, 0, 1 } };
+		s.local = &op;
+		s.layers = LB_LAYER_BIT(LB_LAYER_FINAL) | LB_LAYER_BIT(LB_LAYER_CLUSTERS);
+		p = lb_plan_new(&s, ex, g, NULL);
+		assert_non_null(p);
+		for (int f = F - 1; f >= 0; f--)
+			assert_int_equal(lb_plan_render(p, f, NULL, &seq[f], NULL), 0);
+		j1 = (struct job){ p, 0, 2, F, par };
+		j2 = (struct job){ p, 1, 2, F, par };
+		pthread_create(&t1, NULL, worker, &j1);
+		pthread_create(&t2, NULL, worker, &j2);
+		pthread_join(t1, NULL);
+		pthread_join(t2, NULL);
+		for (int f = 0; f < F; f++) {
+			for (int l = 0; l < LB_NLAYERS; l++) {
+				if (seq[f].layer[l] == NULL) {
+					assert_null(par[f].layer[l]);
+					continue;
+				}
+				assert_memory_equal(seq[f].layer[l]->data, par[f].layer[l]->data,
+						    seq[f].layer[l]->stride * 96);
+			}
+			lb_frame_release(&seq[f]);
+			lb_frame_release(&par[f]);
+		}
+		lb_plan_free(p);
+	}
+	lb_guide_free(g);
+	lb_image_free(ex);
+}
+
+/* a sequence gets its map per frame and clusters each frame itself */
+static void
+test_sequence(void **state)
+{
+	(void)state;
+	lb_image *ex = lit_exemplar(64);
+	lb_guide *g = tu_bumpy_guide(64, 64);
+	lb_spec s;
+	lb_frame fr;
+	lb_error err;
+	lb_plan *p;
+
+	lb_spec_init(&s);
+	s.n_normals = 2;
+	s.frames = 2;
+	assert_null(lb_plan_new(&s, ex, g, &err));
+	p = lb_plan_new(&s, ex, NULL, &err);
+	assert_non_null(p);
+	assert_true(lb_plan_is_sequence(p));
+	assert_int_equal(lb_plan_render(p, 0, NULL, &fr, &err), -1);
+	assert_int_equal(lb_plan_render(p, 1, g, &fr, &err), 0);
+	assert_non_null(fr.layer[LB_LAYER_FINAL]);
+	lb_frame_release(&fr);
+	assert_int_equal(lb_plan_render(p, 2, g, &fr, &err), -1);
+	assert_non_null(strstr(err.msg, "outside 0..1"));
+	lb_plan_free(p);
+	lb_guide_free(g);
+	lb_image_free(ex);
+}
+
+/* a local edit pointing at +x brightens the region it covers */
+static void
+test_local_edit_brightens(void **state)
+{
+	(void)state;
+	lb_image *ex = lit_exemplar(64);
+	lb_guide *g = tu_bumpy_guide(64, 64);
+	lb_spec s;
+	lb_frame a, b;
+	lb_plan *p;
+	lb_local_op op = { 0.3, 0.5, 0.15, 3.0, { 1, 0, 0 } };
+	size_t i = 32 * 64 + 19;
+
+	still_spec(&s);
+	s.layers = LB_LAYER_BIT(LB_LAYER_BASE);
+	p = lb_plan_new(&s, ex, g, NULL);
+	assert_int_equal(lb_plan_render(p, 0, NULL, &a, NULL), 0);
+	lb_plan_free(p);
+	s.local = &op;
+	s.n_local = 1;
+	p = lb_plan_new(&s, ex, g, NULL);
+	assert_int_equal(lb_plan_render(p, 0, NULL, &b, NULL), 0);
+	assert_true(b.layer[LB_LAYER_BASE]->data[i * 4] >
+		    a.layer[LB_LAYER_BASE]->data[i * 4] + 40);
+	/* far away nothing changes */
+	assert_int_equal(b.layer[LB_LAYER_BASE]->data[(32 * 64 + 50) * 4],
+			 a.layer[LB_LAYER_BASE]->data[(32 * 64 + 50) * 4]);
+	lb_frame_release(&a);
+	lb_frame_release(&b);
+	lb_plan_free(p);
+	lb_guide_free(g);
+	lb_image_free(ex);
+}
+
+int
+main(void)
+{
+	const struct CMUnitTest tests[] = {
+		cmocka_unit_test(test_self_reconstruction),
+		cmocka_unit_test(test_layers),
+		cmocka_unit_test(test_light_moves),
+		cmocka_unit_test(test_reuse_equals_per_frame_clustering),
+		cmocka_unit_test(test_threads_and_order),
+		cmocka_unit_test(test_sequence),
+		cmocka_unit_test(test_local_edit_brightens),
+	};
+	return cmocka_run_group_tests(tests, NULL, NULL);
+}

@@ -17,6 +17,16 @@
 #include "core/error.h"
 #include "core/image.h"
 
+/* |a - b| <= eps in double precision (cmocka's assert_float_equal works in
+ * float and does not parenthesise its arguments). */
+#define tu_assert_near(a, b, eps)					\
+	do {								\
+		double tu_a_ = (double)(a), tu_b_ = (double)(b);	\
+		if (!(fabs(tu_a_ - tu_b_) <= (double)(eps)))		\
+			fail_msg("%s = %.12g, expected %.12g +- %g", #a,	\
+				 tu_a_, tu_b_, (double)(eps));		\
+	} while (0)
+
 /* A w x h x c image filled with a deterministic pattern in [0, 1]. */
 static inline lb_image *
 tu_pattern_image(int w, int h, int c, unsigned seed)
@@ -60,3 +70,28 @@ tu_sphere_normals(int w, int h, double r)
 }
 
 #endif
+
+#include "core/guide.h"
+
+/* A guide of a bumpy sphere: the sphere of tu_sphere_normals with ripples
+ * added so normals vary at several scales, as on a real character. */
+static inline lb_guide *
+tu_bumpy_guide(int w, int h)
+{
+	lb_image *img = tu_sphere_normals(w, h, 0.9);
+	lb_guide *g;
+
+	for (int y = 0; y < h; y++)
+		for (int x = 0; x < w; x++) {
+			float *p = img->px + ((size_t)y * w + x) * 4;
+
+			if (p[3] == 0.0f)
+				continue;
+			p[0] += 0.08f * (float)sin(x * 0.21 + 0.3 * y);
+			p[1] += 0.08f * (float)cos(y * 0.17 - 0.1 * x);
+		}
+	g = lb_guide_from_image(img, 0, NULL);
+	assert_non_null(g);
+	lb_image_free(img);
+	return g;
+}
