@@ -1,1 +1,368 @@
-/* placeholder: being written */
+/* Paths, sequence patterns, the output folder and input decoding for the
+ * CLI. */
+#include "cli/inputs.h"
+
+#include <errno.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <sys/types.h>
+
+#include "core/spec.h"
+#include "io/file.h"
+#include "io/png.h"
+
+/* Largest input file read whole just to look at its header. */
+#define LB_CLI_MAX_FILE ((size_t)1 << 30)
+
+char *
+lb_cli_path_join(const char *dir, const char *name)
+{
+	size_t dl, nl;
+	char *s;
+	int sep;
+
+	if (name[0] == '/' || dir == NULL || dir[0] == '\0' ||
+	    strcmp(dir, ".") == 0)
+		return strdup(name);
+	dl = strlen(dir);
+	nl = strlen(name);
+	sep = dir[dl - 1] != '/';
+	s = malloc(dl + (size_t)sep + nl + 1);
+	if (s == NULL)
+		return NULL;
+	memcpy(s, dir, dl);
+	if (sep)
+		s[dl] = '/';
+	memcpy(s + dl + sep, name, nl + 1);
+	return s;
+}
+
+char *
+lb_cli_dirname(const char *path)
+{
+	const char *slash = strrchr(path, '/');
+	char *s;
+	size_t n;
+
+	if (slash == NULL)
+		return strdup(".");
+	n = slash == path ? 1 : (size_t)(slash - path);	/* "/x" -> "/" */
+	s = malloc(n + 1);
+	if (s == NULL)
+		return NULL;
+	memcpy(s, path, n);
+	s[n] = '\0';
+	return s;
+}
+
+int
+lb_cli_resolve_path(void *ctx, const char *field, const char *ref, char **out,
+		    lb_error *err)
+{
+	char *p;
+
+	if (ref[0] == '\0')
+		return lb_error_set(err, LB_EINVAL, field,
+				    "%s: must be a file path, not empty", field);
+	p = lb_cli_path_join((const char *)ctx, ref);
+	if (p == NULL)
+		return lb_error_nomem(err, "path");
+	*out = p;
+	return 0;
+}
+
+/* A parsed sequence pattern: prefix, one integer field, suffix ("%%"
+ * already turned into "%"). */
+typedef struct pattern {
+	char *prefix, *suffix;
+	int zero, width;
+} pattern;
+
+static void
+pattern_free(pattern *p)
+{
+	free(p->prefix);
+	free(p->suffix);
+}
+
+/* Copy s[0..n) turning "%%" into "%". */
+static char *
+unescape(const char *s, size_t n)
+{
+	char *o = malloc(n + 1);
+	size_t j = 0;
+
+	if (o == NULL)
+		return NULL;
+	for (size_t i = 0; i < n; i++) {
+		o[j++] = s[i];
+		if (s[i] == '%' && i + 1 < n && s[i + 1] == '%')
+			i++;
+	}
+	o[j] = '\0';
+	return o;
+}
+
+/* Find the one conversion; returns 1 and fills p (when non-NULL), 0 when s
+ * is no pattern, -1 when out of memory. */
+static int
+pattern_parse(const char *s, pattern *p)
+{
+	size_t start = 0, end = 0;
+	int found = 0, zero = 0, width = 0;
+
+	for (size_t i = 0; s[i] != '\0'; i++) {
+		size_t j;
+		int z = 0, wd = 0;
+
+		if (s[i] != '%')
+			continue;
+		if (s[i + 1] == '%') {
+			i++;
+			continue;
+		}
+		j = i + 1;
+		if (s[j] == '0') {
+			z = 1;
+			j++;
+		}
+		while (s[j] >= '0' && s[j] <= '9' && wd < 100)
+			wd = wd * 10 + (s[j++] - '0');
+		if (wd > 9 || (s[j] != 'd' && s[j] != 'i' && s[j] != 'u'))
+			return 0;	/* a stray '%': a plain file name */
+		if (found)
+			return 0;	/* two numbers: not a sequence we know */
+		found = 1;
+		start = i;
+		end = j + 1;
+		zero = z;
+		width = wd;
+		i = j;
+	}
+	if (!found)
+		return 0;
+	if (p == NULL)
+		return 1;
+	p->zero = zero;
+	p->width = width;
+	p->prefix = unescape(s, start);
+	p->suffix = unescape(s + end, strlen(s + end));
+	if (p->prefix == NULL || p->suffix == NULL) {
+		pattern_free(p);
+		return -1;
+	}
+	return 1;
+}
+
+static char *
+pattern_name(const pattern *p, int i)
+{
+	size_t n = strlen(p->prefix) + strlen(p->suffix) + 24;
+	char *s = malloc(n);
+	int r;
+
+	if (s == NULL)
+		return NULL;
+	if (p->zero)
+		r = snprintf(s, n, "%s%0*d%s", p->prefix, p->width, i, p->suffix);
+	else
+		r = snprintf(s, n, "%s%*d%s", p->prefix, p->width, i, p->suffix);
+	if (r < 0 || (size_t)r >= n) {
+		free(s);
+		return NULL;
+	}
+	return s;
+}
+
+int
+lb_cli_is_pattern(const char *s)
+{
+	return pattern_parse(s, NULL) == 1;
+}
+
+int
+lb_cli_file_exists(const char *path)
+{
+	struct stat st;
+
+	return stat(path, &st) == 0 && !S_ISDIR(st.st_mode);
+}
+
+int
+lb_cli_expand_pattern(const char *pat, char ***names, int *n, lb_error *err)
+{
+	pattern p = { NULL, NULL, 0, 0 };
+	char **list = NULL;
+	char *name = NULL;
+	int count = 0, cap = 0, first;
+
+	switch (pattern_parse(pat, &p)) {
+	case 0:
+		return lb_error_set(err, LB_EINVAL, "normals",
+				    "'%s' is not a sequence pattern (one %%d, e.g. golem.%%03d.png)",
+				    pat);
+	case -1:
+		return lb_error_nomem(err, "pattern");
+	default:
+		break;
+	}
+	for (first = 0; first <= 1; first++) {
+		name = pattern_name(&p, first);
+		if (name == NULL)
+			goto nomem;
+		if (lb_cli_file_exists(name))
+			break;
+		free(name);
+		name = NULL;
+	}
+	if (name == NULL) {
+		char *n0 = pattern_name(&p, 0), *n1 = pattern_name(&p, 1);
+
+		lb_error_set(err, LB_EINVAL, "normals",
+			     "'%s': no file '%s' or '%s'", pat,
+			     n0 ? n0 : "?", n1 ? n1 : "?");
+		free(n0);
+		free(n1);
+		pattern_free(&p);
+		return -1;
+	}
+	for (int i = first; name != NULL; i++) {
+		if (count == LB_MAX_NORMALS) {
+			free(name);
+			break;
+		}
+		if (count == cap) {
+			int nc = cap ? cap * 2 : 64;
+			char **nl = realloc(list, (size_t)nc * sizeof *nl);
+
+			if (nl == NULL)
+				goto nomem;
+			list = nl;
+			cap = nc;
+		}
+		list[count++] = name;
+		name = pattern_name(&p, i + 1);
+		if (name == NULL)
+			goto nomem;
+		if (!lb_cli_file_exists(name)) {
+			free(name);
+			name = NULL;
+		}
+	}
+	pattern_free(&p);
+	*names = list;
+	*n = count;
+	return 0;
+nomem:
+	free(name);
+	for (int i = 0; i < count; i++)
+		free(list[i]);
+	free(list);
+	pattern_free(&p);
+	return lb_error_nomem(err, "sequence file names");
+}
+
+static int
+mkdir_one(const char *path, const char *dir, lb_error *err)
+{
+	struct stat st;
+	int e;
+
+	if (mkdir(path, 0777) == 0)
+		return 0;
+	e = errno;
+	if (e == EEXIST && stat(path, &st) == 0 && S_ISDIR(st.st_mode))
+		return 0;
+	if (e == EEXIST)
+		e = ENOTDIR;	/* a file where a folder should be */
+	return lb_error_set(err, LB_EIO, NULL,
+			    "cannot create output folder '%s': %s%s%s", dir,
+			    strerror(e), strcmp(path, dir) ? " at " : "",
+			    strcmp(path, dir) ? path : "");
+}
+
+int
+lb_cli_mkdir_p(const char *dir, lb_error *err)
+{
+	char *p = strdup(dir);
+	int rc = 0;
+
+	if (p == NULL)
+		return lb_error_nomem(err, "path");
+	for (char *s = p + 1; *s != '\0' && rc == 0; s++) {
+		if (*s != '/' || s[-1] == '/')
+			continue;
+		*s = '\0';
+		rc = mkdir_one(p, dir, err);
+		*s = '/';
+	}
+	if (rc == 0)
+		rc = mkdir_one(p, dir, err);
+	free(p);
+	return rc;
+}
+
+void
+lb_cli_name_file(lb_error *err, const char *path)
+{
+	char msg[LB_ERROR_MSG_MAX];
+
+	if (strstr(err->msg, path) != NULL)
+		return;
+	if (snprintf(msg, sizeof msg, "'%s': %s", path, err->msg) < 0)
+		return;
+	lb_error_set(err, err->code, err->field[0] ? err->field : NULL, "%s",
+		     msg);
+}
+
+int
+lb_cli_png_size(const char *path, int *w, int *h, lb_error *err)
+{
+	unsigned char *buf = NULL;
+	size_t len = 0;
+	lb_png_info info;
+	int rc;
+
+	if (lb_file_read(path, LB_CLI_MAX_FILE, &buf, &len, err) < 0) {
+		lb_cli_name_file(err, path);
+		return -1;
+	}
+	rc = lb_png_probe(buf, len, 0, &info, err);
+	free(buf);
+	if (rc < 0) {
+		lb_cli_name_file(err, path);
+		return -1;
+	}
+	*w = info.w;
+	*h = info.h;
+	return 0;
+}
+
+lb_image *
+lb_cli_load_exemplar(const char *path, lb_error *err)
+{
+	lb_image *img = lb_png_read_file(path, 0, NULL, err);
+
+	if (img == NULL)
+		lb_cli_name_file(err, path);
+	return img;
+}
+
+lb_guide *
+lb_cli_load_map(const char *path, int flip_y, lb_error *err)
+{
+	lb_image *img = lb_png_read_file(path, 0, NULL, err);
+	lb_guide *g;
+
+	if (img == NULL) {
+		lb_cli_name_file(err, path);
+		return NULL;
+	}
+	g = lb_guide_from_image(img, flip_y, err);
+	lb_image_free(img);
+	if (g == NULL)
+		lb_cli_name_file(err, path);
+	return g;
+}

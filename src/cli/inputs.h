@@ -1,0 +1,57 @@
+/* The CLI's file-system side: paths relative to a job file, printf patterns
+ * naming a normal-map sequence, the output folder, and decoding inputs with
+ * messages that name the file. */
+#ifndef LB_CLI_INPUTS_H
+#define LB_CLI_INPUTS_H
+
+#include "core/error.h"
+#include "core/guide.h"
+#include "core/image.h"
+
+/* `dir`/`name` as a malloc'd string; `name` as is when it is absolute or
+ * `dir` is NULL, empty or ".". NULL only when out of memory. */
+char *lb_cli_path_join(const char *dir, const char *name);
+
+/* The folder part of `path` ("." when it has none), malloc'd; NULL when out
+ * of memory. */
+char *lb_cli_dirname(const char *path);
+
+/* An lb_job_resolve_fn: `ctx` is the job file's folder (const char *);
+ * relative references become paths relative to it. */
+int lb_cli_resolve_path(void *ctx, const char *field, const char *ref,
+			char **out, lb_error *err);
+
+/* 1 when `s` holds exactly one integer conversion (%d, %03d, %i, %u, with
+ * "%%" for a literal percent sign) and so names a sequence. */
+int lb_cli_is_pattern(const char *s);
+
+/* Expand a sequence pattern to the files present: numbering starts at 0, or
+ * at 1 when there is no file 0, and stops at the first missing number. On
+ * success *names is a malloc'd array of *n malloc'd paths (the caller frees
+ * both); -1 with an LB_EINVAL error on the "normals" field when not even
+ * the first file exists or the pattern is malformed. */
+int lb_cli_expand_pattern(const char *pattern, char ***names, int *n,
+			  lb_error *err);
+
+/* 1 when `path` exists and is not a folder. */
+int lb_cli_file_exists(const char *path);
+
+/* mkdir -p: create `dir` and its missing parents. 0, or -1 with LB_EIO
+ * naming the folder. */
+int lb_cli_mkdir_p(const char *dir, lb_error *err);
+
+/* Size from a PNG file's header (the whole file is read). 0 or -1 with err
+ * naming the file. */
+int lb_cli_png_size(const char *path, int *w, int *h, lb_error *err);
+
+/* Decode a PNG exemplar; NULL with err naming the file. */
+lb_image *lb_cli_load_exemplar(const char *path, lb_error *err);
+
+/* Decode a PNG normal map into a guide; NULL with err naming the file. The
+ * decoded image is released before returning. */
+lb_guide *lb_cli_load_map(const char *path, int flip_y, lb_error *err);
+
+/* Make sure err's message names `path`, prefixing "'path': " when not. */
+void lb_cli_name_file(lb_error *err, const char *path);
+
+#endif

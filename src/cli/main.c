@@ -1,1 +1,67 @@
-/* placeholder: being written */
+/* litblit's entry point: picks the command and reports errors uniformly. */
+#include "config.h"
+
+#include <stdarg.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "cli/cli.h"
+
+void
+lb_cli_err(const char *fmt, ...)
+{
+	va_list ap;
+
+	fflush(stdout);	/* keep stdout progress and stderr errors in order */
+	fputs("litblit: ", stderr);
+	va_start(ap, fmt);
+	vfprintf(stderr, fmt, ap);
+	va_end(ap);
+	fputc('\n', stderr);
+}
+
+static void
+usage(FILE *f)
+{
+	fputs("Usage: litblit COMMAND [options]\n"
+	      "Lighting-aware stylised animation: transfer a painted lit sphere onto\n"
+	      "normal maps, frame by frame, with moving light.\n"
+	      "\n"
+	      "Commands:\n"
+	      "  render [JOB.json] [flags]  render a job's frames into a folder\n"
+	      "  demo [-o DIR]              render the built-in sample (32 frames)\n"
+	      "  sample -o DIR              write the built-in sample's files\n"
+	      "\n"
+	      "`litblit COMMAND --help` lists a command's flags; see litblit(1).\n",
+	      f);
+}
+
+int
+main(int argc, char **argv)
+{
+	const char *cmd;
+
+	if (argc < 2) {
+		usage(stderr);
+		return LB_EXIT_USAGE;
+	}
+	cmd = argv[1];
+	if (strcmp(cmd, "-h") == 0 || strcmp(cmd, "--help") == 0 ||
+	    strcmp(cmd, "help") == 0) {
+		usage(stdout);
+		return LB_EXIT_OK;
+	}
+	if (strcmp(cmd, "--version") == 0 || strcmp(cmd, "version") == 0) {
+		printf("litblit %s\n", PACKAGE_VERSION);
+		return LB_EXIT_OK;
+	}
+	if (strcmp(cmd, "render") == 0)
+		return lb_cli_render_main(argc - 1, argv + 1);
+	if (strcmp(cmd, "demo") == 0)
+		return lb_cli_demo_main(argc - 1, argv + 1);
+	if (strcmp(cmd, "sample") == 0)
+		return lb_cli_sample_main(argc - 1, argv + 1);
+	lb_cli_err("unknown command '%s' (render, demo, sample; see litblit --help)",
+		   cmd);
+	return LB_EXIT_USAGE;
+}

@@ -1,0 +1,42 @@
+/* Command-line flags of `litblit render`: the job file, flags that override
+ * its fields (numbers through the lb_param_defs table, so messages and
+ * defaults are the table's), and how to run. Parsers print their own
+ * messages. */
+#ifndef LB_CLI_OPTIONS_H
+#define LB_CLI_OPTIONS_H
+
+#include "cli/render.h"
+#include "core/spec.h"
+
+typedef struct lb_cli_render_args {
+	lb_spec spec;		/* the effective job, checked */
+	lb_cli_run run;		/* where and how to render */
+	int dump_job;		/* print the job document and exit */
+} lb_cli_render_args;
+
+/* Parse `litblit render` arguments (argv[0] is "render"): read the job file
+ * when given, apply the flags in order, check the result. Returns
+ * LB_CLI_CONTINUE to go on rendering, or an exit status after printing help,
+ * the version or an error. `a` owns a spec afterwards in every case; free it
+ * with lb_cli_render_args_free. */
+int lb_cli_render_parse(int argc, char **argv, lb_cli_render_args *a);
+
+void lb_cli_render_args_free(lb_cli_render_args *a);
+
+/* Worker threads when --threads is not given: the online cores. */
+int lb_cli_default_threads(void);
+
+/* --threads N (1..1024) and --progress MODE, shared with `demo`. Return
+ * LB_CLI_CONTINUE, or LB_EXIT_USAGE after printing the problem. */
+int lb_cli_parse_threads(const char *s, int *out);
+int lb_cli_parse_progress(const char *s, lb_progress_mode *out);
+
+/* A whole decimal integer in lo..hi for flag `flag`; prints and returns
+ * LB_EXIT_USAGE when it is not one. */
+int lb_cli_parse_int(const char *flag, const char *s, int lo, int hi, int *out);
+
+/* Report getopt's complaint about argv (opt is getopt's return, '?' or ':')
+ * for command `cmd`; returns LB_EXIT_USAGE. */
+int lb_cli_bad_option(const char *cmd, int opt, char **argv);
+
+#endif

@@ -1,1 +1,129 @@
-/* placeholder: being written */
+/* Progress lines and the progress bar. Plain mode prints the Flamenco /
+ * Blender-style "Saved: 'PATH'" marker that render-farm managers parse on
+ * stdout; the bar and the summary go to stderr so stdout stays parseable. */
+#include "cli/progress.h"
+
+#include <stdio.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+#define BAR_WIDTH 30
+
+static void draw_bar(lb_progress *p);
+
+int
+lb_progress_parse(const char *s, lb_progress_mode *out)
+{
+	static const char *const names[] = { "auto", "bar", "plain", "none" };
+
+	for (int i = 0; i < 4; i++)
+		if (strcmp(s, names[i]) == 0) {
+			*out = (lb_progress_mode)i;
+			return 0;
+		}
+	return -1;
+}
+
+double
+lb_progress_now(void)
+{
+	struct timespec ts;
+
+	clock_gettime(CLOCK_MONOTONIC, &ts);
+	return (double)ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+void
+lb_progress_start(lb_progress *p, lb_progress_mode mode, int total)
+{
+	if (mode == LB_PROGRESS_AUTO)
+		mode = isatty(STDERR_FILENO) ? LB_PROGRESS_BAR : LB_PROGRESS_PLAIN;
+	p->mode = mode;
+	p->total = total;
+	p->rendered = 0;
+	p->skipped = 0;
+	p->bar_len = 0;
+	p->t0 = lb_progress_now();
+	pthread_mutex_init(&p->lock, NULL);
+	if (mode == LB_PROGRESS_BAR)
+		draw_bar(p);	/* the empty bar, before the first frame */
+}
+
+/* Redraw the bar; the lock is held. */
+static void
+draw_bar(lb_progress *p)
+{
+	char line[160], eta[32];
+	int done = p->rendered + p->skipped, fill, n;
+	double dt = lb_progress_now() - p->t0;
+	double fps = dt > 0 ? p->rendered / dt : 0;
+
+	fill = p->total > 0 ? (int)((long)BAR_WIDTH * done / p->total) : BAR_WIDTH;
+	if (fps > 0 && done < p->total) {
+		double s = (p->total - done) / fps;
+
+		snprintf(eta, sizeof eta, "ETA %d:%02d", (int)(s / 60),
+			 (int)s % 60);
+	} else {
+		snprintf(eta, sizeof eta, "%s", done < p->total ? "ETA --:--" : "");
+	}
+	n = snprintf(line, sizeof line, "[%.*s%*s] %d/%d frames  %.1f fps  %s",
+		     fill, "##############################", BAR_WIDTH - fill, "",
+		     done, p->total, fps, eta);
+	if (n < 0)
+		return;
+	if (n >= (int)sizeof line)
+		n = (int)sizeof line - 1;
+	/* pad over the previous, possibly longer, line */
+	fprintf(stderr, "\r%s%*s", line, p->bar_len > n ? p->bar_len - n : 0, "");
+	fflush(stderr);
+	p->bar_len = n;
+}
+
+static void
+report(lb_progress *p, const char *what, const char *path, int skipped)
+{
+	pthread_mutex_lock(&p->lock);
+	if (skipped)
+		p->skipped++;
+	else
+		p->rendered++;
+	if (p->mode == LB_PROGRESS_PLAIN) {
+		printf("%s: '%s'%s\n", what, path,
+		       skipped ? " (present and valid, not rendered)" : "");
+		fflush(stdout);
+	} else if (p->mode == LB_PROGRESS_BAR) {
+		draw_bar(p);
+	}
+	pthread_mutex_unlock(&p->lock);
+}
+
+void
+lb_progress_saved(lb_progress *p, const char *path)
+{
+	report(p, "Saved", path, 0);
+}
+
+void
+lb_progress_skipped(lb_progress *p, const char *path)
+{
+	report(p, "Skipped", path, 1);
+}
+
+void
+lb_progress_end(lb_progress *p, int ok, const char *out_dir)
+{
+	double dt = lb_progress_now() - p->t0;
+
+	if (p->mode == LB_PROGRESS_BAR && p->bar_len > 0)
+		fputc('\n', stderr);
+	if (ok && p->mode != LB_PROGRESS_NONE) {
+		fflush(stdout);
+		fprintf(stderr,
+			"litblit: %d frame%s rendered, %d skipped in %.2f s (%.1f fps) -> %s\n",
+			p->rendered, p->rendered == 1 ? "" : "s", p->skipped, dt,
+			dt > 0 ? p->rendered / dt : 0.0, out_dir);
+	}
+	pthread_mutex_destroy(&p->lock);
+}

@@ -1,0 +1,44 @@
+/* Progress reporting of a render: one "Saved: 'PATH'" line per frame on
+ * stdout for farm managers (plain), or a redrawn bar on stderr for people
+ * (bar), and the closing summary on stderr. Safe to call from workers. */
+#ifndef LB_CLI_PROGRESS_H
+#define LB_CLI_PROGRESS_H
+
+#include <pthread.h>
+
+typedef enum lb_progress_mode {
+	LB_PROGRESS_AUTO = 0,	/* bar when stderr is a terminal, else plain */
+	LB_PROGRESS_BAR,
+	LB_PROGRESS_PLAIN,
+	LB_PROGRESS_NONE	/* nothing but errors */
+} lb_progress_mode;
+
+typedef struct lb_progress {
+	lb_progress_mode mode;	/* resolved: never AUTO */
+	int total;		/* frames in the range */
+	int rendered, skipped;
+	double t0;
+	int bar_len;		/* characters of the bar line on screen */
+	pthread_mutex_t lock;
+} lb_progress;
+
+/* "auto", "bar", "plain", "none"; -1 for anything else. */
+int lb_progress_parse(const char *s, lb_progress_mode *out);
+
+/* Seconds on a monotonic clock. */
+double lb_progress_now(void);
+
+/* Start reporting on `total` frames; AUTO is resolved here. */
+void lb_progress_start(lb_progress *p, lb_progress_mode mode, int total);
+
+/* A frame was written; `path` is its final layer (or first layer) file. */
+void lb_progress_saved(lb_progress *p, const char *path);
+
+/* A frame was already present and valid. */
+void lb_progress_skipped(lb_progress *p, const char *path);
+
+/* Finish the bar line (before any error or summary is printed), print the
+ * summary on success and release the lock. */
+void lb_progress_end(lb_progress *p, int ok, const char *out_dir);
+
+#endif

@@ -1,1 +1,287 @@
-/* placeholder: being written */
+/* `litblit render`: the plan is prepared once, then pool workers render
+ * frames independently (a frame depends only on the job and its index, so
+ * the bytes do not depend on the thread count or the range), each writing
+ * its layers atomically. Frames whose files are already present and valid
+ * are skipped unless --overwrite: the render-farm contract, where a
+ * re-queued task must not redo finished frames. */
+#include "cli/render.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "cli/cli.h"
+#include "cli/inputs.h"
+#include "cli/options.h"
+#include "cli/pool.h"
+#include "core/plan.h"
+#include "io/job.h"
+#include "io/png.h"
+
+int
+lb_cli_frame_digits(int frames)
+{
+	int d = 1;
+
+	for (int v = frames > 0 ? frames - 1 : 0; v >= 10; v /= 10)
+		d++;
+	return d < 4 ? 4 : d;
+}
+
+char *
+lb_cli_layer_path(const char *dir, lb_layer l, int f, int digits)
+{
+	const char *stem = l == LB_LAYER_FINAL ? "frame" : lb_layer_name(l);
+	size_t dl = strlen(dir), n = dl + strlen(stem) + (size_t)digits + 24;
+	const char *sep = dl > 0 && dir[dl - 1] == '/' ? "" : "/";
+	char *s = malloc(n);
+	int r;
+
+	if (s == NULL)
+		return NULL;
+	r = snprintf(s, n, "%s%s%s_%0*d.png", dir, sep, stem, digits, f);
+	if (r < 0 || (size_t)r >= n) {
+		free(s);
+		return NULL;
+	}
+	return s;
+}
+
+/* Exit status for an error from the core: bad input data or job values are
+ * the user's to fix (2), the rest is a failure (1). */
+static int
+status_of(const lb_error *err)
+{
+	switch (err->code) {
+	case LB_EINVAL:
+	case LB_EFORMAT:
+	case LB_ELIMIT:
+		return LB_EXIT_USAGE;
+	default:
+		return LB_EXIT_FAIL;
+	}
+}
+
+/* Exit status for an input that cannot be read or decoded: the job names a
+ * file that is missing or is no valid PNG (2), unless memory ran out (1). */
+static int
+input_status(const lb_error *err)
+{
+	return err->code == LB_ENOMEM || err->code == LB_EINTERNAL ?
+	       LB_EXIT_FAIL : LB_EXIT_USAGE;
+}
+
+typedef struct render_ctx {
+	const lb_spec *spec;
+	const lb_cli_run *run;
+	const lb_plan *plan;
+	int sequence;
+	int map_w, map_h;	/* target size of a one-map job */
+	int digits;
+	lb_progress prog;
+} render_ctx;
+
+/* 1 when every file exists and decodes as a w x h PNG. */
+static int
+frame_present(char *const *paths, int w, int h)
+{
+	for (int l = 0; l < LB_NLAYERS; l++) {
+		lb_png_info info;
+		lb_image *img;
+
+		if (paths[l] == NULL)
+			continue;
+		if (!lb_cli_file_exists(paths[l]))
+			return 0;
+		img = lb_png_read_file(paths[l], 0, &info, NULL);
+		lb_image_free(img);
+		if (img == NULL || info.w != w || info.h != h)
+			return 0;
+	}
+	return 1;
+}
+
+/* Write every requested layer; 0 or LB_EXIT_FAIL with err. */
+static int
+write_layers(const render_ctx *c, const lb_frame *fr, char *const *paths,
+	     lb_error *err)
+{
+	for (int l = 0; l < LB_NLAYERS; l++) {
+		if (paths[l] == NULL)
+			continue;
+		if (fr->layer[l] == NULL) {
+			lb_error_set(err, LB_EINTERNAL, NULL,
+				     "the renderer produced no '%s' layer",
+				     lb_layer_name((lb_layer)l));
+			return LB_EXIT_FAIL;
+		}
+		if (lb_png_write_file(paths[l], fr->layer[l],
+				      c->spec->compression, err) < 0) {
+			lb_cli_name_file(err, paths[l]);
+			return LB_EXIT_FAIL;
+		}
+	}
+	return 0;
+}
+
+/* The pool's work: one frame, from the skip check to the Saved line. */
+static int
+render_frame(void *vctx, int f, lb_error *err)
+{
+	render_ctx *c = vctx;
+	const lb_spec *spec = c->spec;
+	char *paths[LB_NLAYERS] = { NULL };
+	const char *shown = NULL;
+	lb_guide *map = NULL;
+	lb_frame fr;
+	int st = 0, w = c->map_w, h = c->map_h;
+
+	for (int l = 0; l < LB_NLAYERS; l++) {
+		if (!(spec->layers & LB_LAYER_BIT(l)))
+			continue;
+		paths[l] = lb_cli_layer_path(c->run->out_dir, (lb_layer)l, f,
+					     c->digits);
+		if (paths[l] == NULL) {
+			lb_error_nomem(err, "path");
+			st = LB_EXIT_FAIL;
+			goto out;
+		}
+		if (shown == NULL)
+			shown = paths[l];	/* final comes first */
+	}
+	if (!c->run->overwrite) {
+		if (c->sequence &&
+		    lb_cli_png_size(spec->normals[f], &w, &h, err) < 0) {
+			st = input_status(err);
+			goto out;
+		}
+		if (frame_present(paths, w, h)) {
+			lb_progress_skipped(&c->prog, shown);
+			goto out;
+		}
+	}
+	if (c->sequence) {
+		map = lb_cli_load_map(spec->normals[f], spec->flip_y, err);
+		if (map == NULL) {
+			st = input_status(err);
+			goto out;
+		}
+	}
+	memset(&fr, 0, sizeof fr);
+	if (lb_plan_render(c->plan, f, map, &fr, err) < 0) {
+		st = status_of(err);
+		goto out;
+	}
+	st = write_layers(c, &fr, paths, err);
+	lb_frame_release(&fr);
+	if (st == 0)
+		lb_progress_saved(&c->prog, shown);
+out:
+	lb_guide_free(map);
+	for (int l = 0; l < LB_NLAYERS; l++)
+		free(paths[l]);
+	return st;
+}
+
+/* For a sequence, every map of the range must be there before we start. */
+static int
+check_sequence(const lb_spec *spec, const lb_cli_run *run)
+{
+	for (int f = run->first; f <= run->last; f++)
+		if (!lb_cli_file_exists(spec->normals[f])) {
+			lb_cli_err("normals[%d]: no file '%s'", f,
+				   spec->normals[f]);
+			return LB_EXIT_USAGE;
+		}
+	return 0;
+}
+
+int
+lb_cli_render(const lb_spec *spec, const lb_cli_run *run)
+{
+	render_ctx c;
+	lb_image *ex = NULL;
+	lb_guide *map = NULL;
+	lb_plan *plan = NULL;
+	lb_error err;
+	int st = LB_EXIT_OK, failed = -1;
+
+	memset(&c, 0, sizeof c);
+	lb_error_clear(&err);
+	c.spec = spec;
+	c.run = run;
+	c.sequence = spec->n_normals > 1;
+	c.digits = lb_cli_frame_digits(spec->frames);
+
+	ex = lb_cli_load_exemplar(spec->exemplar, &err);
+	if (ex == NULL)
+		goto bad_input;
+	if (c.sequence) {
+		if ((st = check_sequence(spec, run)) != 0)
+			goto out;
+	} else {
+		map = lb_cli_load_map(spec->normals[0], spec->flip_y, &err);
+		if (map == NULL)
+			goto bad_input;
+		c.map_w = map->w;
+		c.map_h = map->h;
+	}
+	/* the folder before the plan: an unwritable -o fails at once */
+	if (lb_cli_mkdir_p(run->out_dir, &err) < 0) {
+		lb_cli_err("%s", err.msg);
+		st = LB_EXIT_FAIL;
+		goto out;
+	}
+	plan = lb_plan_new(spec, ex, map, &err);
+	if (plan == NULL)
+		goto fail;
+	c.plan = plan;
+
+	lb_progress_start(&c.prog, run->progress, run->last - run->first + 1);
+	st = lb_pool_run(run->threads, run->first, run->last, render_frame, &c,
+			 &err, &failed);
+	lb_progress_end(&c.prog, st == 0, run->out_dir);
+	if (st != 0)
+		lb_cli_err("frame %d: %s", failed, err.msg);
+	goto out;
+bad_input:
+	lb_cli_err("%s", err.msg);
+	st = input_status(&err);
+	goto out;
+fail:
+	lb_cli_err("%s", err.msg);
+	st = status_of(&err);
+out:
+	lb_plan_free(plan);
+	lb_guide_free(map);
+	lb_image_free(ex);
+	return st;
+}
+
+static int
+dump_job(const lb_spec *spec)
+{
+	json_t *doc = lb_job_to_json(spec);
+	char *text = doc != NULL ? json_dumps(doc, JSON_INDENT(2)) : NULL;
+
+	json_decref(doc);
+	if (text == NULL) {
+		lb_cli_err("cannot write the job document: out of memory");
+		return LB_EXIT_FAIL;
+	}
+	puts(text);
+	free(text);
+	return fflush(stdout) == 0 ? LB_EXIT_OK : LB_EXIT_FAIL;
+}
+
+int
+lb_cli_render_main(int argc, char **argv)
+{
+	lb_cli_render_args a;
+	int st = lb_cli_render_parse(argc, argv, &a);
+
+	if (st == LB_CLI_CONTINUE)
+		st = a.dump_job ? dump_job(&a.spec) : lb_cli_render(&a.spec, &a.run);
+	lb_cli_render_args_free(&a);
+	return st;
+}

@@ -1,2 +1,262 @@
 #!/bin/sh
-exit 77
+# End-to-end test of the litblit command: sample, demo, render (thread
+# counts, ranges, skipping present frames, sequences), the error messages
+# and exit statuses. Run by `make check` with $LITBLIT set to the built
+# binary; skipped (77) only when there is no binary to test.
+
+if [ -z "$LITBLIT" ] || [ ! -x "$LITBLIT" ]; then
+	echo "skip: \$LITBLIT is not set to the litblit binary"
+	exit 77
+fi
+
+T=$(mktemp -d "${TMPDIR:-/tmp}/litblit-cli.XXXXXX") || exit 1
+trap 'rm -rf "$T"' EXIT
+cd "$T" || exit 1	# job paths must resolve against the job file, not here
+
+n=0
+failed=0
+
+pass() {
+	n=$((n + 1))
+	echo "ok $n - $1"
+}
+
+fail() {
+	n=$((n + 1))
+	failed=$((failed + 1))
+	echo "not ok $n - $1"
+	# show what the command said
+	for f in "$T/out" "$T/err"; do
+		[ -s "$f" ] && sed -n '1,15s/^/#   /p' "$f"
+	done
+	return 0
+}
+
+# check DESCRIPTION COMMAND...: pass when COMMAND succeeds.
+check() {
+	d=$1
+	shift
+	if "$@"; then pass "$d"; else fail "$d"; fi
+}
+
+# run ARGS...: run litblit, stdout to $T/out, stderr to $T/err, status in rc.
+run() {
+	"$LITBLIT" "$@" >"$T/out" 2>"$T/err"
+	rc=$?
+}
+
+# expect STATUS MESSAGE DESCRIPTION ARGS...: litblit exits with STATUS and
+# says MESSAGE (a fixed string) on stderr.
+expect() {
+	want=$1 msg=$2 d=$3
+	shift 3
+	run "$@"
+	if [ "$rc" = "$want" ] && grep -qF -- "$msg" "$T/err"; then
+		pass "$d (exit $want, \"$msg\")"
+	else
+		echo "#   exit $rc, wanted $want and \"$msg\" on stderr"
+		fail "$d"
+	fi
+}
+
+is_png() {
+	[ "$(od -An -tx1 -N8 "$1" 2>/dev/null | tr -d ' \n')" = 89504e470d0a1a0a ]
+}
+
+# WxH, bit depth and colour type from the IHDR chunk.
+png_header() {
+	set -- $(od -An -tu1 -j16 -N10 "$1")
+	echo "$(($1 * 16777216 + $2 * 65536 + $3 * 256 + $4))x$(($5 * 16777216 + $6 * 65536 + $7 * 256 + $8)) depth $9 type ${10}"
+}
+
+# all_png DIR PREFIX COUNT WxH: DIR/PREFIX_0000.png .. COUNT-1 are PNGs of
+# that size and there is no file COUNT.
+all_png() {
+	i=0
+	while [ $i -lt "$3" ]; do
+		f=$(printf '%s/%s_%04d.png' "$1" "$2" $i)
+		is_png "$f" || { echo "#   $f: not a PNG"; return 1; }
+		case $(png_header "$f") in
+		"$4 "*) ;;
+		*) echo "#   $f: $(png_header "$f"), wanted $4"; return 1 ;;
+		esac
+		i=$((i + 1))
+	done
+	[ ! -e "$(printf '%s/%s_%04d.png' "$1" "$2" "$3")" ]
+}
+
+# same_files DIR1 DIR2 NAMES...: byte-identical.
+same_files() {
+	a=$1 b=$2
+	shift 2
+	for f in "$@"; do
+		cmp -s "$a/$f" "$b/$f" || { echo "#   $a/$f and $b/$f differ"; return 1; }
+	done
+}
+
+count() {
+	grep -c -- "$1" "$2"
+}
+
+# ---- sample ------------------------------------------------------------
+run sample -o "$T/s" --size 96 --frames 3
+check "sample writes its files" test "$rc" = 0 -a -s s/exemplar.png \
+	-a -s s/normals.png -a -s s/job.json -a -s s/sequence.json \
+	-a -s s/normals_000.png -a -s s/normals_002.png -a ! -e s/normals_003.png
+check "sample exemplar is RGBA 8-bit 96x96" \
+	test "$(png_header s/exemplar.png)" = "96x96 depth 8 type 6"
+check "sample normal maps are RGBA 16-bit" \
+	test "$(png_header s/normals.png)" = "96x96 depth 16 type 6" -a \
+	"$(png_header s/normals_001.png)" = "96x96 depth 16 type 6"
+check "sequence maps differ (the view turns)" \
+	sh -c '! cmp -s s/normals_000.png s/normals_002.png'
+expect 2 "-o DIR is required" "sample without -o" sample
+
+# ---- demo ----------------------------------------------------------------
+run demo -o "$T/demo" --progress plain
+check "demo exits 0" test "$rc" = 0
+check "demo writes 32 final frames, 512x512 PNGs" all_png demo frame 32 512x512
+for layer in base detail clusters; do
+	check "demo $layer layer: 32 PNGs" all_png demo $layer 32 512x512
+done
+check "demo writes its sample and job" test -s demo/sample/exemplar.png \
+	-a -s demo/sample/normals.png -a -s demo/sample/job.json
+check "demo prints 32 Saved lines" test "$(count "^Saved: '" out)" = 32
+check "demo says where the frames went" \
+	grep -qF "32 frames in $T/demo (frame_0000.png ... frame_0031.png)" out
+
+# ---- render: threads, layers, Saved lines ----------------------------------
+ALL=final,base,detail,clusters,labels,guidance
+run render s/job.json --frames 8 --layers $ALL --threads 1 -o r1 --progress plain
+check "render --threads 1 exits 0" test "$rc" = 0
+check "render prints one Saved line per frame, final layer path" \
+	test "$(count "^Saved: '" out)" = 8 -a \
+	"$(sed -n 1p out)" = "Saved: 'r1/frame_0000.png'"
+check "render keeps stdout for Saved lines (summary on stderr)" \
+	sh -c "! grep -v '^Saved: ' '$T/out' && grep -q 'frames rendered' '$T/err'"
+check "render writes every layer of 8 frames" all_png r1 frame 8 96x96
+check "labels layer is 16-bit grey" \
+	test "$(png_header r1/labels_0003.png)" = "96x96 depth 16 type 0"
+run render s/job.json --frames 8 --layers $ALL --threads 2 -o r2 --progress none
+check "render --threads 2 exits 0, prints nothing" \
+	test "$rc" = 0 -a ! -s "$T/out" -a ! -s "$T/err"
+FILES=$(cd r1 && ls)
+check "--threads 1 and --threads 2 give byte-identical files" \
+	same_files r1 r2 $FILES
+
+# ---- render: ranges and skipping ---------------------------------------------
+run render s/job.json --frames 8 --layers $ALL --range 3-5 -o r3 --progress plain
+check "--range 3-5 exits 0 with 3 Saved lines" \
+	test "$rc" = 0 -a "$(count "^Saved: '" out)" = 3
+check "--range 3-5 writes exactly frames 3..5" \
+	test "$(ls r3 | wc -l)" = 18 -a -e r3/frame_0003.png -a -e r3/guidance_0005.png \
+	-a ! -e r3/frame_0002.png -a ! -e r3/frame_0006.png
+R3=$(cd r3 && ls)
+check "range frames are byte-identical to the full run's" same_files r1 r3 $R3
+run render s/job.json --frames 8 --layers $ALL --range 3-5 -o r3 --progress plain
+check "rerun without --overwrite skips present frames" \
+	test "$rc" = 0 -a "$(count "^Saved: '" out)" = 0 -a \
+	"$(count "^Skipped: 'r3/frame_0004.png'" out)" = 1 -a \
+	"$(count "^Skipped: '" out)" = 3
+check "the summary says they were skipped" grep -q "0 frames rendered, 3 skipped" err
+run render s/job.json --frames 8 --layers $ALL --range 3-5 -o r3 --progress plain --overwrite
+check "--overwrite re-renders them" \
+	test "$rc" = 0 -a "$(count "^Saved: '" out)" = 3
+head -c 100 r1/detail_0004.png >r3/detail_0004.png	# a damaged layer
+run render s/job.json --frames 8 --layers $ALL --range 4 -o r3 --progress plain
+check "--range 4 re-renders a frame with a damaged layer" \
+	test "$rc" = 0 -a "$(sed -n 1p out)" = "Saved: 'r3/frame_0004.png'"
+check "the re-rendered frame is identical again" same_files r1 r3 $R3
+run render s/job.json --layers base,detail --range 0 -o r4 --progress plain
+check "Saved names the first layer when final is not requested" \
+	test "$rc" = 0 -a "$(sed -n 1p out)" = "Saved: 'r4/base_0000.png'" -a ! -e r4/frame_0000.png
+
+# ---- sequences -----------------------------------------------------------------
+run render -e s/exemplar.png -n "s/normals_%03d.png" -o seq --progress plain
+check "a printf pattern renders the 3-map sequence" \
+	test "$rc" = 0 -a "$(count "^Saved: '" out)" = 3
+check "the sequence gives 3 frames" all_png seq frame 3 96x96
+run render s/sequence.json -o seq2 --progress none
+seq2_ok() {
+	test "$rc" = 0 && same_files seq seq2 frame_0000.png frame_0001.png frame_0002.png
+}
+check "the sample's sequence.json renders the same frames" seq2_ok
+mkdir one && cp s/normals_000.png one/m.1.png && cp s/normals_001.png one/m.2.png &&
+	cp s/normals_002.png one/m.4.png
+run render -e s/exemplar.png -n "one/m.%d.png" -o seq3 --progress plain
+check "a pattern without file 0 starts at 1 and stops at the first gap" \
+	test "$rc" = 0 -a "$(count "^Saved: '" out)" = 2 -a -e seq3/frame_0001.png -a ! -e seq3/frame_0002.png
+# with constant lighting, frame f depends only on map f (not on the length)
+run render -e s/exemplar.png -n "one/m.%d.png" -o seq4 --phi 10 --progress none
+run render -e s/exemplar.png -n "s/normals_%03d.png" -o seq5 --phi 10 --progress none
+check "frames of a sequence depend only on their own map" \
+	same_files seq4 seq5 frame_0000.png frame_0001.png
+
+# ---- the job document ----------------------------------------------------------
+run render s/job.json --k 17 --dump-job
+cp "$T/out" dump.json
+dump_ok() {
+	test "$rc" = 0 && grep -q '"k": 17' dump.json && grep -q '"sigma"' dump.json
+}
+check "--dump-job prints the job with the flag applied" dump_ok
+run render dump.json --dump-job
+check "the dumped job reads back to the same document" cmp -s "$T/out" dump.json
+run render --help
+help_ok() {	# the help wraps its lines: compare with spaces squeezed
+	test "$rc" = 0 && grep -q -- "--k N" out &&
+		tr -s ' \n' '  ' <out | grep -q "\[params.k, default: 200, 1..4096\]"
+}
+check "--help lists the table's flags and defaults" help_ok
+# The man page is written by hand; its defaults must be the table's, which
+# --help prints from lb_param_defs.
+man_defaults_ok() {
+	man=$top_srcdir/doc/litblit.1
+	[ -r "$man" ] || { echo "#   no $man"; return 1; }
+	"$LITBLIT" render --help | tr -s ' \n' '  ' |
+		grep -oE -- '--[a-z-]+ [NX] [^[]*\[[a-z_.]+, default: [^],]+' |
+		sed -E 's/^--([a-z-]+) .*default: (.*)$/\1 \2/' >"$T/defaults"
+	[ "$(wc -l <"$T/defaults")" -ge 10 ] || { echo "#   too few defaults in --help"; return 1; }
+	while read -r flag def; do
+		sed 's/\\-/-/g' "$man" | awk -v f=".BI --$flag " '
+			index($0, f) == 1 { on = 1; next }
+			/^\.(TP|SS|SH)/ { on = 0 }
+			on' | tr '\n' ' ' | grep -qF "default $def" ||
+			{ echo "#   man page: --$flag should say default $def"; return 1; }
+	done <"$T/defaults"
+}
+check "the man page states the table's defaults" man_defaults_ok
+run --version
+check "--version prints the version" grep -q "^litblit [0-9]" out
+
+# ---- usage and job errors: exit 2 --------------------------------------------
+expect 2 "unknown option '--bogus'" "unknown flag" render --bogus
+expect 2 "params.k: must be an integer in 1..4096" "--k 0" \
+	render s/job.json --k 0 -o err1
+expect 2 "$T/nope.png" "missing exemplar names the file" \
+	render -e "$T/nope.png" -n s/normals.png -o err2
+echo "this is not a PNG" >notpng.png
+expect 2 "notpng.png" "non-PNG exemplar names the file" \
+	render -e notpng.png -n s/normals.png -o err3
+printf '{ "exemplar": "exemplar.png", "normals": "normals.png", "bogus": 1 }\n' >s/bad.json
+expect 2 "bogus" "job file with an unknown field" render s/bad.json -o err4
+expect 2 "--range" "--range beyond the frames" \
+	render s/job.json --frames 8 --range 6-8 -o err5
+expect 2 "exemplar" "no exemplar at all" render -n s/normals.png -o err6
+expect 2 "no file" "a pattern matching nothing" \
+	render -e s/exemplar.png -n "s/none_%03d.png" -o err7
+check "job errors write no output folder" test ! -e err1 -a ! -e err4 -a ! -e err5
+
+# ---- render failures: exit 1 ---------------------------------------------------
+expect 1 "/proc/litblit-x" "output folder that cannot be created" \
+	render s/job.json --frames 2 -o /proc/litblit-x
+: >afile
+expect 1 "afile/sub" "output folder under a regular file" \
+	render s/job.json --frames 2 -o afile/sub
+
+echo "1..$n"
+if [ "$failed" -ne 0 ]; then
+	echo "# $failed of $n checks failed"
+	exit 1
+fi
+echo "# all $n checks passed"
+exit 0
