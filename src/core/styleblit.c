@@ -1,1 +1,420 @@
-/* placeholder: being written */
+/* The `styleblit` mode: Sykora et al. 2019's hierarchical jittered-grid
+ * chunk transfer with voting, on the CPU, following their public shader.
+ *
+ * Choices where the paper and the shader leave a gap (the header is the
+ * contract; these are the details behind it):
+ * - Seeds: at level h (64, 32, ..., 1) cell (cx, cy) holds one seed at
+ *   ((cx + jx) h, (cy + jy) h); with k = lb_hash4(seed, h, cx, cy) (cx, cy
+ *   as two's-complement 64-bit), jx = lb_unit(k), jy = lb_unit(lb_mix64(k)).
+ *   The jitter therefore depends on nothing but the job's seed and the
+ *   cell, not on the image size or the order of evaluation.
+ * - The 3x3 neighbourhood includes cells just outside the image, so the
+ *   nearest seed may lie outside it. Nearest is by squared Euclidean
+ *   distance in float, scanning rows top to bottom, left to right; ties keep
+ *   the first.
+ * - A seed's guide is the target's guidance at the pixel containing it. A
+ *   seed on a background pixel, or outside the image, has no guidance and
+ *   is rejected at that level. (Reading the edge pixel instead, as a
+ *   clamp-to-edge texture would, gives chunks whose mapping is off by the
+ *   seed's distance from the edge yet passes the threshold: with the
+ *   exemplar's own guide as target up to a fifth of the disc came out
+ *   shifted for some seeds, where rejecting keeps it exact.) At level 1
+ *   everything is accepted; when even the level-1 seed is rejected the
+ *   pixel uses u = L(n(p)) and forms a chunk of its own.
+ * - A background exemplar pixel (outside the sphere guide's disc) has the
+ *   encoded guide (0, 0, 0) in the acceptance test.
+ * - Sampling of s is nearest, as in the shader. Voting looks up s at
+ *   floor(u(o)) + (p - o): p - o is a whole number of pixels, so this is
+ *   floor(u(o) + (p - o)) in exact arithmetic, without float rounding at
+ *   pixel borders; the index is then clamped into the exemplar.
+ *
+ * Cost: the pixels are streamed row by row; a pixel tries levels from the
+ * coarsest and stops at the first accepted one (9 distance tests and two
+ * lookups per level tried), chunk ids are handed out as chunks are first met
+ * (raster order), and row y is voted on ((2r + 1)^2 lookups per pixel) as
+ * soon as row y + r has its chunks. Scratch is O(width x (levels + r)),
+ * allocated once per call: seeds live in a three-row ring per level and u in
+ * a ring of 2r + 1 rows, so nothing of image size is allocated and the
+ * working set stays in cache. */
+#include "styleblit.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "litsphere.h"
+#include "rng.h"
+
+#define SB_NLEVELS 7	/* h = 64, 32, 16, 8, 4, 2, 1 */
+#define SB_MAX_RADIUS 64
+
+/* A seed cell: its seed position, L(n(q)) of the target's guidance at the
+ * seed (ok = 0 when the seed is outside the image or on the background),
+ * its chunk id once some pixel accepted it (-1 before), and the cell row it
+ * was computed for, + 2 (0 = empty slot). The seed's guide depends on the
+ * seed only, so it is read once per cell, not once per pixel. */
+typedef struct sb_cell {
+	float x, y;
+	float lu, lv;
+	int32_t ok;
+	int32_t id;
+	int32_t stamp;
+} sb_cell;
+
+/* One level's cells, kept for three cell rows only: a pixel in cell row cy
+ * looks at rows cy - 1 .. cy + 1 and never again once the pixel rows move
+ * past them, so a ring of three rows (slot (cy + 1) mod 3) is enough and the
+ * seeds are hashed lazily, only for cells a pixel asks about. */
+typedef struct sb_level {
+	int shift;	/* h = 1 << shift */
+	int ncx;	/* cells per row, cx = -1 .. ncx - 2 */
+	sb_cell *ring;	/* 3 * ncx */
+	/* for the current pixel row: slots of cell rows cy - 1, cy, cy + 1 */
+	sb_cell *row[3];
+	int32_t stamp[3];
+	/* the 3x3 candidates of the cell column last asked about (pixels of a
+	 * row in one cell share them) */
+	int ci;
+	float qx[9], qy[9], lu[9], lv[9];
+	int32_t ok[9];
+	sb_cell *cand[9];
+} sb_level;
+
+/* Everything the per-row passes share. */
+typedef struct sb_ctx {
+	const lb_image *s;
+	const lb_guide *src, *tgt;
+	const float *n;
+	double threshold;
+	int first;	/* first level worth trying */
+	uint64_t seed;
+	int radius;
+	sb_level lv[SB_NLEVELS];
+	int32_t next_id;
+	int32_t *uv;	/* ring of 2r + 1 rows: floor(u), floor(v) per pixel */
+	int32_t *chunk_out;
+	float *rgb_out;
+} sb_ctx;
+
+/* floor(v), clamped into 0..size - 1; NaN goes to 0. */
+static inline int
+floor_clamp(float v, int size)
+{
+	if (!(v >= 0.0f))
+		return 0;
+	if (v >= (float)size)
+		return size - 1;
+	return (int)v;
+}
+
+/* floor(v) as an int, saturated far outside any image so that adding a
+ * voting offset cannot overflow; NaN goes to 0. */
+static inline int32_t
+floor_sat(float v)
+{
+	if (!(v == v))
+		return 0;
+	if (v < -16777216.0f)
+		return -16777216;
+	if (v > 16777216.0f)
+		return 16777216;
+	return (int32_t)floorf(v);
+}
+
+static inline int
+clampi(int v, int hi)
+{
+	return v < 0 ? 0 : v > hi ? hi : v;
+}
+
+/* The cell at column index ci (cx = ci - 1) of neighbour row k (cy - 1 + k)
+ * of the current pixel row, its seed hashed and its guide read on first
+ * use. */
+static inline sb_cell *
+cell_get(const sb_ctx *ctx, sb_level *lv, int k, int ci, int cy)
+{
+	sb_cell *c = lv->row[k] + ci;
+
+	if (c->stamp != lv->stamp[k]) {
+		const int W = ctx->tgt->w, H = ctx->tgt->h;
+		const int h = 1 << lv->shift;
+		const int64_t cx = (int64_t)ci - 1, ry = (int64_t)cy - 1 + k;
+		uint64_t hk = lb_hash4(ctx->seed, (uint64_t)h, (uint64_t)cx,
+				       (uint64_t)ry);
+		float qx = (float)(((double)cx + lb_unit(hk)) * h);
+		float qy = (float)(((double)ry + lb_unit(lb_mix64(hk))) * h);
+
+		c->x = qx;
+		c->y = qy;
+		c->ok = qx >= 0.0f && qx < (float)W && qy >= 0.0f && qy < (float)H;
+		if (c->ok) {
+			size_t qi = (size_t)floor_clamp(qy, H) * W +
+				    (size_t)floor_clamp(qx, W);
+
+			c->ok = ctx->tgt->alpha[qi] > 0.0f;
+			lb_litsphere_uv(ctx->n + qi * 3, ctx->s->w, ctx->s->h,
+					&c->lu, &c->lv);
+		}
+		c->id = -1;
+		c->stamp = lv->stamp[k];
+	}
+	return c;
+}
+
+static int
+check_args(const lb_image *s, const lb_guide *src, const lb_guide *tgt,
+	   const float *n, const lb_spec *spec, const float *rgb_out,
+	   lb_error *err)
+{
+	if (s == NULL || src == NULL || tgt == NULL || n == NULL ||
+	    spec == NULL || rgb_out == NULL)
+		return lb_error_set(err, LB_EINVAL, NULL,
+				    "styleblit: a required argument is NULL");
+	if (s->c != 3)
+		return lb_error_set(err, LB_EINVAL, NULL,
+				    "styleblit: the exemplar must have 3 channels, it has %d",
+				    s->c);
+	if (s->w != src->w || s->h != src->h || s->w <= 0 || s->h <= 0)
+		return lb_error_set(err, LB_EINVAL, NULL,
+				    "styleblit: exemplar %dx%d and source guide %dx%d differ in size",
+				    s->w, s->h, src->w, src->h);
+	if (tgt->w <= 0 || tgt->h <= 0)
+		return lb_error_set(err, LB_EINVAL, NULL,
+				    "styleblit: target size %dx%d is empty",
+				    tgt->w, tgt->h);
+	if (spec->blend_radius < 0 || spec->blend_radius > SB_MAX_RADIUS)
+		return lb_error_set(err, LB_EINVAL, "params.blend_radius",
+				    "params.blend_radius: must be an integer in 0..%d",
+				    SB_MAX_RADIUS);
+	if ((size_t)tgt->w * tgt->h >= (size_t)INT32_MAX)
+		return lb_error_set(err, LB_ELIMIT, NULL,
+				    "styleblit: target %dx%d has too many pixels for 32-bit chunk ids",
+				    tgt->w, tgt->h);
+	return 0;
+}
+
+/* Find the chunk of every foreground pixel of row y, in raster order (so
+ * ids are numbered by first appearance as they are met), and store floor(u)
+ * into the uv ring. */
+static void
+assign_row(sb_ctx *ctx, int y)
+{
+	const lb_guide *tgt = ctx->tgt, *src = ctx->src;
+	const int W = tgt->w, WS = ctx->s->w, HS = ctx->s->h;
+	const float *alpha = tgt->alpha, *n = ctx->n;
+	const float py = (float)y + 0.5f;
+	int32_t *uv = ctx->uv + (size_t)(y % (2 * ctx->radius + 1)) * W * 2;
+
+	for (int l = 0; l < SB_NLEVELS; l++) {
+		sb_level *lv = ctx->lv + l;
+		const int cy = y >> lv->shift;
+
+		for (int k = 0; k < 3; k++) {
+			lv->row[k] = lv->ring + (size_t)((cy + k) % 3) * lv->ncx;
+			lv->stamp[k] = cy + 1 + k;	/* row cy - 1 + k, + 2 */
+		}
+		lv->ci = -1;	/* no candidates cached */
+	}
+	for (int x = 0; x < W; x++) {
+		const size_t i = (size_t)y * W + x;
+		const float px = (float)x + 0.5f;
+		const float *np = n + i * 3;
+		float ux = 0.0f, uy = 0.0f;
+		sb_cell *chunk = NULL;
+		int32_t id;
+
+		if (!(alpha[i] > 0.0f)) {
+			if (ctx->chunk_out != NULL)
+				ctx->chunk_out[i] = -1;
+			continue;
+		}
+		for (int l = ctx->first; l < SB_NLEVELS; l++) {
+			sb_level *lv = ctx->lv + l;
+			const int ci = x >> lv->shift;
+			int best = 0;
+			float bd = INFINITY;
+
+			if (ci != lv->ci) {
+				const int cy = y >> lv->shift;
+
+				for (int k = 0; k < 3; k++)
+					for (int d = 0; d < 3; d++) {
+						sb_cell *c = cell_get(ctx, lv, k,
+								      ci + d, cy);
+						const int j = k * 3 + d;
+
+						lv->cand[j] = c;
+						lv->qx[j] = c->x;
+						lv->qy[j] = c->y;
+						lv->lu[j] = c->lu;
+						lv->lv[j] = c->lv;
+						lv->ok[j] = c->ok;
+					}
+				lv->ci = ci;
+			}
+			for (int c = 0; c < 9; c++) {
+				float ex = lv->qx[c] - px, ey = lv->qy[c] - py;
+				float dist = ex * ex + ey * ey;
+
+				if (dist < bd) {
+					bd = dist;
+					best = c;
+				}
+			}
+
+			const int last = l == SB_NLEVELS - 1;
+
+			if (!lv->ok[best]) {
+				if (last)	/* a chunk of its own */
+					lb_litsphere_uv(np, WS, HS, &ux, &uy);
+				continue;
+			}
+			ux = lv->lu[best] + (px - lv->qx[best]);
+			uy = lv->lv[best] + (py - lv->qy[best]);
+			if (last) {
+				chunk = lv->cand[best];
+				break;
+			}
+
+			/* |G_S - G_T| x 255 with G = (n + 1) / 2; a
+			 * background exemplar pixel has G = 0, i.e. counts
+			 * as n = (-1, -1, -1) */
+			const size_t si = (size_t)floor_clamp(uy, HS) * WS +
+					  (size_t)floor_clamp(ux, WS);
+			const float *ns = src->n + si * 3;
+			float e;
+
+			if (src->alpha[si] > 0.0f)
+				e = fabsf(ns[0] - np[0]) + fabsf(ns[1] - np[1]) +
+				    fabsf(ns[2] - np[2]);
+			else
+				e = fabsf(-1.0f - np[0]) + fabsf(-1.0f - np[1]) +
+				    fabsf(-1.0f - np[2]);
+			if ((double)(e * 127.5f) < ctx->threshold) {
+				chunk = lv->cand[best];
+				break;
+			}
+		}
+		if (chunk == NULL) {
+			id = ctx->next_id++;
+		} else {
+			if (chunk->id < 0)
+				chunk->id = ctx->next_id++;
+			id = chunk->id;
+		}
+		if (ctx->chunk_out != NULL)
+			ctx->chunk_out[i] = id;
+		uv[(size_t)x * 2 + 0] = floor_sat(ux);
+		uv[(size_t)x * 2 + 1] = floor_sat(uy);
+	}
+}
+
+/* Row y of rgb(p) = mean over foreground o in the window of s at
+ * floor(u(o)) + p - o; rows y - r .. y + r must be in the uv ring. */
+static void
+vote_row(sb_ctx *ctx, int y)
+{
+	const lb_guide *tgt = ctx->tgt;
+	const lb_image *s = ctx->s;
+	const int W = tgt->w, H = tgt->h, WS = s->w, HS = s->h, r = ctx->radius;
+	const int y0 = y - r < 0 ? 0 : y - r;
+	const int y1 = y + r > H - 1 ? H - 1 : y + r;
+	const float *alpha = tgt->alpha;
+
+	for (int x = 0; x < W; x++) {
+		const size_t i = (size_t)y * W + x;
+		float *out = ctx->rgb_out + i * 3;
+		const int x0 = x - r < 0 ? 0 : x - r;
+		const int x1 = x + r > W - 1 ? W - 1 : x + r;
+		float a0 = 0.0f, a1 = 0.0f, a2 = 0.0f;
+		int cnt = 0;
+
+		if (!(alpha[i] > 0.0f)) {
+			out[0] = out[1] = out[2] = 0.0f;
+			continue;
+		}
+		for (int oy = y0; oy <= y1; oy++) {
+			const float *arow = alpha + (size_t)oy * W;
+			const int32_t *uv = ctx->uv +
+					    (size_t)(oy % (2 * r + 1)) * W * 2;
+
+			for (int ox = x0; ox <= x1; ox++) {
+				const float *sp;
+				int sx, sy;
+
+				if (!(arow[ox] > 0.0f))
+					continue;
+				sx = clampi(uv[(size_t)ox * 2 + 0] + (x - ox), WS - 1);
+				sy = clampi(uv[(size_t)ox * 2 + 1] + (y - oy), HS - 1);
+				sp = s->px + ((size_t)sy * WS + sx) * 3;
+				a0 += sp[0];
+				a1 += sp[1];
+				a2 += sp[2];
+				cnt++;
+			}
+		}
+		/* cnt >= 1: p itself is foreground */
+		out[0] = a0 / (float)cnt;
+		out[1] = a1 / (float)cnt;
+		out[2] = a2 / (float)cnt;
+	}
+}
+
+int
+lb_styleblit(const lb_image *s, const lb_guide *src, const lb_guide *tgt,
+	     const float *n, const lb_spec *spec, float *rgb_out,
+	     int32_t *chunk_out, lb_error *err)
+{
+	sb_ctx ctx;
+	size_t ncells = 0, uvbytes, cellbytes;
+	sb_cell *cells;
+
+	if (check_args(s, src, tgt, n, spec, rgb_out, err) < 0)
+		return -1;
+	memset(&ctx, 0, sizeof ctx);
+	ctx.s = s;
+	ctx.src = src;
+	ctx.tgt = tgt;
+	ctx.n = n;
+	ctx.threshold = spec->threshold;
+	/* errors are >= 0: with a threshold <= 0 (or NaN) only level 1, which
+	 * always accepts, can win, so the coarser levels need not be tried */
+	ctx.first = spec->threshold > 0.0 ? 0 : SB_NLEVELS - 1;
+	ctx.seed = spec->seed;
+	ctx.radius = spec->blend_radius;
+	ctx.chunk_out = chunk_out;
+	ctx.rgb_out = rgb_out;
+	for (int l = 0; l < SB_NLEVELS; l++) {
+		ctx.lv[l].shift = SB_NLEVELS - 1 - l;
+		ctx.lv[l].ncx = ((tgt->w - 1) >> ctx.lv[l].shift) + 3;
+		ncells += (size_t)ctx.lv[l].ncx * 3;
+	}
+	if (lb_size_mul(ncells, 1, sizeof *cells, LB_IMAGE_MAX_BYTES,
+			&cellbytes, err) < 0 ||
+	    lb_size_mul((size_t)tgt->w * 2, (size_t)(2 * ctx.radius + 1),
+			sizeof *ctx.uv, LB_IMAGE_MAX_BYTES, &uvbytes, err) < 0)
+		return -1;
+	cells = calloc(ncells, sizeof *cells);	/* stamp 0: empty */
+	ctx.uv = malloc(uvbytes);
+	if (cells == NULL || ctx.uv == NULL) {
+		free(cells);
+		free(ctx.uv);
+		return lb_error_nomem(err, "styleblit scratch");
+	}
+	for (size_t l = 0, off = 0; l < SB_NLEVELS; l++) {
+		ctx.lv[l].ring = cells + off;
+		off += (size_t)ctx.lv[l].ncx * 3;
+	}
+
+	/* row y - r is voted on as soon as row y has its chunks: the uv ring
+	 * of 2r + 1 rows then holds rows y - 2r .. y, exactly its window */
+	for (int y = 0; y < tgt->h + ctx.radius; y++) {
+		if (y < tgt->h)
+			assign_row(&ctx, y);
+		if (y >= ctx.radius)
+			vote_row(&ctx, y - ctx.radius);
+	}
+	free(cells);
+	free(ctx.uv);
+	return (int)ctx.next_id;
+}
