@@ -17,10 +17,7 @@
 #define KM_DEFAULT_MAX_ITER 40
 #define KM_LANES 4
 #define KM_MIN_SAMPLE 48
-#define KM_FULL_PASSES 10
-#ifdef KM_STATS
-uint64_t km_stat_cand, km_stat_px;
-#endif
+#define KM_FULL_PASSES 4
 
 /* Working state of one clustering call. Pixels are stored tile by tile
  * (structure of arrays) so a tile's features are contiguous. */
@@ -516,10 +513,6 @@ km_assign(km *m, uint32_t step)
 			}
 			/* ascending index: ties go to the lowest, as a full scan would */
 			qsort(m->cand, (size_t)nc, sizeof(int32_t), cmp_int32);
-#ifdef KM_STATS
-			km_stat_cand += (uint64_t)nc * ntodo;
-			km_stat_px += ntodo;
-#endif
 			for (int j = 0; j < nc; j++)
 				for (int d = 0; d < 5; d++)
 					m->cf[d][j] = m->c[d][m->cand[j]];
@@ -705,7 +698,7 @@ lb_cluster(const lb_guide *g, const float *nrm, int k, double wp,
 		 * cluster still gets >= KM_MIN_SAMPLE of them) until few labels
 		 * change, then on all of them; the last assignment is exact. */
 		uint32_t step = 1;
-		int budget[3] = { 16, 12, 0 }, level = 0;
+		int budget[3] = { 24, 12, 0 }, level = 0;
 
 		while (step < 16 && m.n / (step * 4) >= KM_MIN_SAMPLE * (uint32_t)m.k)
 			step *= 4;

@@ -185,9 +185,11 @@ alloc_layers(const lb_plan *p, const lb_guide *g, lb_frame *out, lb_error *err)
 
 /* multilayer and litsphere: one pass over the foreground writing every
  * requested layer directly, so no full-frame float buffers are needed.
- * `uc` holds per cluster L(n_c) - alpha q_c, so u = uc + alpha p. */
+ * `uc` holds per cluster L(n_c) - alpha q_c, so u = uc + alpha p. With R
+ * non-NULL the guidance is normalise(R n), computed here (a rotation job:
+ * no frame-sized buffer is written and read back). */
 static void
-transfer(const lb_plan *p, const lb_guide *g, const float *n,
+transfer(const lb_plan *p, const lb_guide *g, const float *n, const float *R,
 	 const lb_clustering *cl, const float *uc, lb_frame *out)
 {
 	const lb_exemplar *ex = p->ex;
@@ -211,7 +213,21 @@ transfer(const lb_plan *p, const lb_guide *g, const float *n,
 			row++;
 		}
 		const float *v = n + (size_t)i * 3;
-		float a = g->alpha[i], u, w, b[3], d[3], t[3];
+		float a = g->alpha[i], u, w, b[3], d[3], t[3], rv[3];
+
+		if (R != NULL) {
+			rv[0] = R[0] * v[0] + R[1] * v[1] + R[2] * v[2];
+			rv[1] = R[3] * v[0] + R[4] * v[1] + R[5] * v[2];
+			rv[2] = R[6] * v[0] + R[7] * v[1] + R[8] * v[2];
+
+			float len = sqrtf(rv[0] * rv[0] + rv[1] * rv[1] + rv[2] * rv[2]);
+			float inv = len > 0.0f ? 1.0f / len : 0.0f;
+
+			rv[0] *= inv;
+			rv[1] *= inv;
+			rv[2] *= inv;
+			v = rv;
+		}
 
 		if (gd != NULL) {
 			float e[3] = { v[0] * 0.5f, v[1] * 0.5f, v[2] * 0.5f };
@@ -311,7 +327,8 @@ lb_plan_render(const lb_plan *p, int f, const lb_guide *map, lb_frame *out,
 	const lb_clustering *use = NULL;
 	float *n = NULL, *uc = NULL;
 	double theta, phi, R[9], t0;
-	int ret = -1;
+	float Rf[9];
+	int ret = -1, fused;
 
 	memset(out, 0, sizeof *out);
 	out->index = f;
@@ -329,17 +346,23 @@ lb_plan_render(const lb_plan *p, int f, const lb_guide *map, lb_frame *out,
 	t0 = now();
 	lb_frame_angles(&p->spec, f, &theta, &phi);
 	lb_rotation(theta, phi, R);
-	n = calloc((size_t)g->w * g->h * 3, sizeof(float));
-	if (n == NULL) {
-		lb_error_nomem(err, "guidance");
-		goto out;
-	}
-	if (p->g0 != NULL) {
-		lb_rotate_normals(R, p->g0, n, g->fg, g->nfg);
-	} else {
-		lb_rotate_normals(R, g->n, n, g->fg, g->nfg);
-		if (lb_edits_apply(&p->spec, g, n, 1, err) < 0)
+	for (int i = 0; i < 9; i++)
+		Rf[i] = (float)R[i];
+	/* a rotation job outside styleblit rotates on the fly in transfer */
+	fused = p->g0 != NULL && p->spec.mode != LB_MODE_STYLEBLIT;
+	if (!fused) {
+		n = calloc((size_t)g->w * g->h * 3, sizeof(float));
+		if (n == NULL) {
+			lb_error_nomem(err, "guidance");
 			goto out;
+		}
+		if (p->g0 != NULL) {
+			lb_rotate_normals(R, p->g0, n, g->fg, g->nfg);
+		} else {
+			lb_rotate_normals(R, g->n, n, g->fg, g->nfg);
+			if (lb_edits_apply(&p->spec, g, n, 1, err) < 0)
+				goto out;
+		}
 	}
 	out->times.guidance = now() - t0;
 
@@ -379,7 +402,7 @@ lb_plan_render(const lb_plan *p, int f, const lb_guide *map, lb_frame *out,
 	t0 = now();
 	if (alloc_layers(p, g, out, err) < 0)
 		goto out;
-	transfer(p, g, n, use, uc, out);
+	transfer(p, g, fused ? p->g0 : n, fused ? Rf : NULL, use, uc, out);
 	out->times.transfer = now() - t0;
 	t0 = now();
 	if (use != NULL && label_layers(p, g, use->labels, out, err) < 0)

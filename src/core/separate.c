@@ -38,12 +38,16 @@ lb_gaussian_kernel(double sigma_px, int *radius, lb_error *err)
 }
 
 /* One 1-D pass along rows (horizontal) of an interleaved image, clamp to
- * edge; `line` is scratch for one padded row. */
+ * edge; `line` is scratch for one padded row, `acc` for one row. Tap by
+ * tap over the whole row, so the inner loop is contiguous and vectorises. */
 static void
-blur_rows(float *px, int w, int h, int c, const float *k, int r, float *line)
+blur_rows(float *px, int w, int h, int c, const float *k, int r, float *line,
+	  float *acc)
 {
+	size_t rowlen = (size_t)w * c;
+
 	for (int y = 0; y < h; y++) {
-		float *row = px + (size_t)y * w * c;
+		float *row = px + (size_t)y * rowlen;
 
 		for (int x = -r; x < w + r; x++) {
 			int sx = x < 0 ? 0 : x >= w ? w - 1 : x;
@@ -51,16 +55,15 @@ blur_rows(float *px, int w, int h, int c, const float *k, int r, float *line)
 			memcpy(line + (size_t)(x + r) * c, row + (size_t)sx * c,
 			       sizeof(float) * c);
 		}
-		for (int x = 0; x < w; x++) {
-			float acc[4] = { 0, 0, 0, 0 };
-			const float *src = line + (size_t)x * c;
+		memset(acc, 0, sizeof(float) * rowlen);
+		for (int t = 0; t <= 2 * r; t++) {
+			const float *src = line + (size_t)t * c;
+			float wt = k[t];
 
-			for (int t = 0; t <= 2 * r; t++)
-				for (int ch = 0; ch < c; ch++)
-					acc[ch] += k[t] * src[(size_t)t * c + ch];
-			for (int ch = 0; ch < c; ch++)
-				row[(size_t)x * c + ch] = acc[ch];
+			for (size_t i = 0; i < rowlen; i++)
+				acc[i] += wt * src[i];
 		}
+		memcpy(row, acc, sizeof(float) * rowlen);
 	}
 }
 
@@ -108,7 +111,7 @@ lb_gaussian_blur(lb_image *img, double sigma_px, lb_error *err)
 		free(tmp);
 		return lb_error_nomem(err, "blur scratch");
 	}
-	blur_rows(img->px, img->w, img->h, img->c, k, r, line);
+	blur_rows(img->px, img->w, img->h, img->c, k, r, line, tmp);
 	blur_cols(img->px, img->w, img->h, img->c, k, r, tmp);
 	free(k);
 	free(line);

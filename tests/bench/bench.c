@@ -1,1 +1,396 @@
-/* placeholder: being written */
+/* Benchmark of the renderer (not a pass/fail test): per-frame medians of
+ * every stage and whole-job times, at one thread and at all cores, for
+ *  (a) a 32-frame rotation job from one 1024^2 normal map (multilayer),
+ *  (b) a 60-frame 1024^2 normal-map sequence (multilayer),
+ *  (c) litsphere and (d) styleblit on 1024^2 frames.
+ * Uses ../shared/data/styleblit-matlab (golem.001-060, styles/01.png) when
+ * present (or the folder in $LITBLIT_BENCH_DATA), generated data otherwise.
+ * Prints a table and one JSON line per scenario and thread count. PNGs are
+ * encoded to memory, not written, so the figures are the renderer's. */
+#include <errno.h>
+#include <pthread.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "core/guide.h"
+#include "core/plan.h"
+#include "core/sample.h"
+#include "io/file.h"
+#include "io/png.h"
+
+#define MATLAB_SECONDS_PER_FRAME 5.3	/* the author's code, golem 1024^2 */
+
+static double
+now(void)
+{
+	struct timespec ts;
+
+	clock_gettime(CLOCK_MONOTONIC, &ts);
+	return (double)ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+static int
+cmp_double(const void *a, const void *b)
+{
+	double x = *(const double *)a, y = *(const double *)b;
+
+	return (x > y) - (x < y);
+}
+
+static double
+median(double *v, int n)
+{
+	if (n == 0)
+		return 0.0;
+	qsort(v, (size_t)n, sizeof(double), cmp_double);
+	return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+/* Inputs of a scenario: encoded PNGs in memory, so decode is measured as
+ * part of the job the way the CLI and the daemon do it. */
+typedef struct input {
+	unsigned char *buf;
+	size_t len;
+} input;
+
+typedef struct scenario {
+	const char *name;
+	lb_mode mode;
+	int frames;
+	int sequence;		/* one map per frame */
+	input exemplar;
+	input *maps;		/* frames (sequence) or 1 */
+} scenario;
+
+typedef struct run {
+	const scenario *sc;
+	lb_spec spec;
+	lb_plan *plan;
+	int next;
+	pthread_mutex_t lock;
+	double *t_decode, *t_cluster, *t_transfer, *t_encode;
+	lb_raster **keep;	/* final layers, for the encode-only pass */
+	int failed;
+	char msg[LB_ERROR_MSG_MAX + 32];
+} run;
+
+static void
+die(const char *what, const lb_error *err)
+{
+	fprintf(stderr, "bench: %s: %s\n", what, err ? err->msg : strerror(errno));
+	exit(1);
+}
+
+static int
+take(run *r)
+{
+	int f;
+
+	pthread_mutex_lock(&r->lock);
+	f = r->failed ? -1 : r->next < r->sc->frames ? r->next++ : -1;
+	pthread_mutex_unlock(&r->lock);
+	return f;
+}
+
+static void *
+worker(void *arg)
+{
+	run *r = arg;
+	int f;
+
+	while ((f = take(r)) >= 0) {
+		lb_error err;
+		lb_frame fr;
+		lb_guide *map = NULL;
+		double t0 = now();
+		unsigned char *png;
+		size_t len;
+
+		if (r->sc->sequence) {
+			lb_image *img = lb_png_decode(r->sc->maps[f].buf, r->sc->maps[f].len,
+						      0, NULL, &err);
+
+			map = img ? lb_guide_from_image(img, 0, &err) : NULL;
+			lb_image_free(img);
+			if (map == NULL)
+				goto fail;
+		}
+		r->t_decode[f] = now() - t0;
+		if (lb_plan_render(r->plan, f, map, &fr, &err) < 0) {
+			lb_guide_free(map);
+			goto fail;
+		}
+		lb_guide_free(map);
+		r->t_cluster[f] = fr.times.cluster;
+		r->t_transfer[f] = fr.times.guidance + fr.times.transfer + fr.times.layers;
+		t0 = now();
+		if (lb_png_encode(fr.layer[LB_LAYER_FINAL], r->spec.compression, &png,
+				  &len, &err) < 0) {
+			lb_frame_release(&fr);
+			goto fail;
+		}
+		r->t_encode[f] = now() - t0;
+		free(png);
+		/* a copy of the final layer for the encode-only pass; the frame's
+		 * own memory goes back to malloc as in the CLI and the daemon */
+		{
+			const lb_raster *fl = fr.layer[LB_LAYER_FINAL];
+
+			r->keep[f] = lb_raster_new(fl->w, fl->h, fl->channels, fl->depth, &err);
+			if (r->keep[f] == NULL) {
+				lb_frame_release(&fr);
+				goto fail;
+			}
+			memcpy(r->keep[f]->data, fl->data, fl->stride * (size_t)fl->h);
+		}
+		lb_frame_release(&fr);
+		continue;
+fail:
+		pthread_mutex_lock(&r->lock);
+		r->failed = 1;
+		snprintf(r->msg, sizeof r->msg, "frame %d: %s", f, err.msg);
+		pthread_mutex_unlock(&r->lock);
+	}
+	return NULL;
+}
+
+typedef struct enc_job {
+	lb_raster **r;
+	int n, next, level;
+	pthread_mutex_t lock;
+} enc_job;
+
+static void *
+enc_worker(void *arg)
+{
+	enc_job *j = arg;
+
+	for (;;) {
+		int f;
+		unsigned char *png;
+		size_t len;
+
+		pthread_mutex_lock(&j->lock);
+		f = j->next < j->n ? j->next++ : -1;
+		pthread_mutex_unlock(&j->lock);
+		if (f < 0)
+			return NULL;
+		if (lb_png_encode(j->r[f], j->level, &png, &len, NULL) == 0)
+			free(png);
+	}
+}
+
+static void
+spawn(void *(*fn)(void *), void *arg, int threads)
+{
+	pthread_t t[64];
+
+	if (threads > 64)
+		threads = 64;
+	for (int i = 0; i < threads; i++)
+		if (pthread_create(&t[i], NULL, fn, arg) != 0)
+			die("pthread_create", NULL);
+	for (int i = 0; i < threads; i++)
+		pthread_join(t[i], NULL);
+}
+
+static void
+bench(const scenario *sc, int threads, int json)
+{
+	run r;
+	lb_error err;
+	lb_image *ex, *img = NULL;
+	lb_guide *map = NULL;
+	double t0, t_prepare, t_job, t_dec0 = 0, t_enc_only;
+	int F = sc->frames;
+	enc_job ej;
+
+	memset(&r, 0, sizeof r);
+	r.sc = sc;
+	pthread_mutex_init(&r.lock, NULL);
+	lb_spec_init(&r.spec);
+	r.spec.mode = sc->mode;
+	r.spec.frames = F;
+	r.spec.n_normals = sc->sequence ? F : 1;
+	r.t_decode = calloc((size_t)F, sizeof(double));
+	r.t_cluster = calloc((size_t)F, sizeof(double));
+	r.t_transfer = calloc((size_t)F, sizeof(double));
+	r.t_encode = calloc((size_t)F, sizeof(double));
+	r.keep = calloc((size_t)F, sizeof(lb_raster *));
+
+	t0 = now();
+	ex = lb_png_decode(sc->exemplar.buf, sc->exemplar.len, 0, NULL, &err);
+	if (ex == NULL)
+		die("exemplar", &err);
+	if (!sc->sequence) {
+		img = lb_png_decode(sc->maps[0].buf, sc->maps[0].len, 0, NULL, &err);
+		map = img ? lb_guide_from_image(img, 0, &err) : NULL;
+		if (map == NULL)
+			die("normal map", &err);
+		lb_image_free(img);
+	}
+	t_dec0 = now() - t0;
+	t0 = now();
+	r.plan = lb_plan_new(&r.spec, ex, map, &err);
+	if (r.plan == NULL)
+		die("plan", &err);
+	t_prepare = now() - t0;
+	spawn(worker, &r, threads);
+	t_job = now() - t0 + t_dec0;
+	if (r.failed) {
+		fprintf(stderr, "bench: %s\n", r.msg);
+		exit(1);
+	}
+	/* the same frames' PNG encoding alone, at the same thread count */
+	memset(&ej, 0, sizeof ej);
+	ej.r = r.keep;
+	ej.n = F;
+	ej.level = r.spec.compression;
+	pthread_mutex_init(&ej.lock, NULL);
+	t0 = now();
+	spawn(enc_worker, &ej, threads);
+	t_enc_only = now() - t0;
+
+	double dec = median(r.t_decode, F) + (sc->sequence ? 0 : t_dec0 / F);
+	double cl = median(r.t_cluster, F), tr = median(r.t_transfer, F);
+	double en = median(r.t_encode, F);
+	double per_frame = t_job / F;
+
+	if (json) {
+		printf("{\"scenario\":\"%s\",\"mode\":\"%s\",\"frames\":%d,\"threads\":%d,"
+		       "\"size\":[%d,%d],\"k\":%d,"
+		       "\"median_ms\":{\"decode\":%.3f,\"cluster\":%.3f,\"transfer\":%.3f,"
+		       "\"encode\":%.3f},\"prepare_ms\":%.3f,\"job_s\":%.4f,"
+		       "\"encode_only_s\":%.4f,\"job_over_encode\":%.3f,"
+		       "\"wall_ms_per_frame\":%.3f,\"speedup_vs_matlab\":%.0f}\n",
+		       sc->name, lb_mode_name(sc->mode), F, threads,
+		       r.keep[0]->w, r.keep[0]->h, r.spec.k, dec * 1e3, cl * 1e3, tr * 1e3,
+		       en * 1e3, t_prepare * 1e3, t_job, t_enc_only, t_job / t_enc_only,
+		       per_frame * 1e3, MATLAB_SECONDS_PER_FRAME / per_frame);
+	} else {
+		printf("%-10s %-10s %3d %2d | %7.2f %7.2f %8.2f %7.2f | %8.1f %8.3f %8.3f %6.2f | %7.2f %6.0fx\n",
+		       sc->name, lb_mode_name(sc->mode), F, threads, dec * 1e3, cl * 1e3,
+		       tr * 1e3, en * 1e3, t_prepare * 1e3, t_job, t_enc_only,
+		       t_job / t_enc_only, per_frame * 1e3,
+		       MATLAB_SECONDS_PER_FRAME / per_frame);
+	}
+	fflush(stdout);
+	for (int f = 0; f < F; f++)
+		lb_raster_free(r.keep[f]);
+	free(r.keep);
+	free(r.t_decode);
+	free(r.t_cluster);
+	free(r.t_transfer);
+	free(r.t_encode);
+	lb_plan_free(r.plan);
+	lb_guide_free(map);
+	lb_image_free(ex);
+}
+
+static int
+load(const char *path, input *in)
+{
+	lb_error err;
+
+	if (lb_file_read(path, (size_t)1 << 30, &in->buf, &in->len, &err) < 0)
+		return -1;
+	return 0;
+}
+
+/* Encode a float image as a PNG in memory (16-bit for normal maps). */
+static void
+encode_float(const lb_image *img, int depth, input *in)
+{
+	lb_error err;
+	lb_raster *r = lb_raster_new(img->w, img->h, img->c, depth, &err);
+	size_t n = (size_t)img->w * img->h * img->c;
+
+	if (r == NULL)
+		die("raster", &err);
+	for (size_t i = 0; i < n; i++) {
+		if (depth == 16)
+			((uint16_t *)r->data)[i] = lb_q16(img->px[i]);
+		else
+			r->data[i] = lb_q8(img->px[i]);
+	}
+	if (lb_png_encode(r, 6, &in->buf, &in->len, &err) < 0)
+		die("encode", &err);
+	lb_raster_free(r);
+}
+
+int
+main(int argc, char **argv)
+{
+	const char *dir = getenv("LITBLIT_BENCH_DATA");
+	char path[4096];
+	int json = 0, quick = 0, all = (int)sysconf(_SC_NPROCESSORS_ONLN);
+	input ex, *maps;
+	int real = 1, nseq = 60;
+
+	for (int i = 1; i < argc; i++) {
+		if (strcmp(argv[i], "--json") == 0)
+			json = 1;
+		else if (strcmp(argv[i], "--quick") == 0)
+			quick = 1;
+		else if (strncmp(argv[i], "--data=", 7) == 0)
+			dir = argv[i] + 7;
+		else {
+			fprintf(stderr, "usage: bench [--json] [--quick] [--data=DIR]\n");
+			return 2;
+		}
+	}
+	if (dir == NULL)
+		dir = "../shared/data/styleblit-matlab";
+	if (all < 1)
+		all = 1;
+	if (quick)
+		nseq = 8;
+	maps = calloc((size_t)nseq, sizeof(input));
+	snprintf(path, sizeof path, "%s/styles/01.png", dir);
+	if (load(path, &ex) < 0)
+		real = 0;
+	for (int f = 0; real && f < nseq; f++) {
+		snprintf(path, sizeof path, "%s/golem/golem.%03d.png", dir, f + 1);
+		if (load(path, &maps[f]) < 0)
+			real = 0;
+	}
+	if (!real) {
+		lb_error err;
+		lb_image *img = lb_sample_exemplar(486, 1, &err);
+
+		fprintf(stderr, "bench: %s not found, using generated data\n", dir);
+		if (img == NULL)
+			die("sample", &err);
+		encode_float(img, 8, &ex);
+		lb_image_free(img);
+		for (int f = 0; f < nseq; f++) {
+			img = lb_sample_normals(1024, 1024, -30.0 + 60.0 * f / (nseq - 1), &err);
+			if (img == NULL)
+				die("sample", &err);
+			encode_float(img, 16, &maps[f]);
+			lb_image_free(img);
+		}
+	}
+	scenario sc[] = {
+		{ "a-rotation", LB_MODE_MULTILAYER, quick ? 8 : 32, 0, ex, maps },
+		{ "b-sequence", LB_MODE_MULTILAYER, nseq, 1, ex, maps },
+		{ "c-litsphere", LB_MODE_LITSPHERE, quick ? 8 : 32, 0, ex, maps },
+		{ "d-styleblit", LB_MODE_STYLEBLIT, quick ? 4 : 16, 0, ex, maps },
+	};
+	if (!json) {
+		printf("data: %s\n", real ? dir : "generated (litblit sample)");
+		printf("%-10s %-10s %3s %2s | %7s %7s %8s %7s | %8s %8s %8s %6s | %7s %7s\n",
+		       "scenario", "mode", "F", "th", "decode", "cluster", "transfer",
+		       "encode", "prep ms", "job s", "enc s", "ratio", "ms/fr", "matlab");
+		printf("%-27s   (per-frame medians, ms)         | (whole job; ratio = job / encode alone)\n", "");
+	}
+	for (size_t s = 0; s < sizeof sc / sizeof sc[0]; s++) {
+		bench(&sc[s], 1, json);
+		if (all > 1)
+			bench(&sc[s], all, json);
+	}
+	return 0;
+}
