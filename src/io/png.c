@@ -1,1 +1,626 @@
-/* placeholder: being written */
+/* PNG decode and encode with libpng. Every call owns its png_struct, its
+ * error context and its jmp_buf, so any number of threads may decode and
+ * encode at once; libpng never prints (our callbacks replace its defaults). */
+#include "io/png.h"
+
+#include <png.h>
+#include <zlib.h>
+
+#include <inttypes.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "io/file.h"
+
+/* Signature (8) + IHDR length, type, 13 data bytes and CRC (25). */
+#define HEADER_BYTES 33
+/* Largest ancillary chunk libpng may hold in memory; we discard every
+ * ancillary chunk except tRNS, so this only bounds what a file can make
+ * libpng read through, and leaves room for large real-world profiles. */
+#define CHUNK_MALLOC_MAX ((png_alloc_size_t)8 << 20)
+#define CHUNK_CACHE_MAX 64
+/* A PNG file read by lb_png_read_file may be at most this large. */
+#define FILE_MAX ((size_t)1 << 30)
+
+/* Per-call state reachable from libpng's callbacks. `set` says a callback
+ * already wrote the precise error, so on_error must not overwrite it. */
+struct ctx {
+	lb_error *err;
+	const char *what;	/* "corrupt PNG data" or "PNG encode failed" */
+	int set;
+	/* reading from memory */
+	const unsigned char *buf;
+	size_t len, pos;
+	/* writing to memory */
+	unsigned char *out;
+	size_t outlen, outcap, outmax;
+};
+
+/* libpng calls this on a fatal error; it must not return. */
+static void
+on_error(png_structp png, png_const_charp msg)
+{
+	struct ctx *c = png_get_error_ptr(png);
+
+	if (!c->set) {
+		if (strstr(msg, "memory") != NULL)
+			lb_error_nomem(c->err, "PNG codec");
+		else if (strstr(msg, "too large") != NULL ||
+			 strstr(msg, "limit") != NULL)
+			/* png_set_user_limits / png_set_chunk_malloc_max */
+			lb_error_set(c->err, LB_ELIMIT, NULL,
+				     "PNG data over a size limit: %s", msg);
+		else
+			lb_error_set(c->err, LB_EFORMAT, NULL, "%s: %s",
+				     c->what, msg);
+		c->set = 1;
+	}
+	png_longjmp(png, 1);
+}
+
+/* Warnings (ancillary CRC errors, benign oddities) are not the caller's
+ * business and must not reach stderr. */
+static void
+on_warning(png_structp png, png_const_charp msg)
+{
+	(void)png;
+	(void)msg;
+}
+
+static void
+read_mem(png_structp png, png_bytep dst, size_t n)
+{
+	struct ctx *c = png_get_io_ptr(png);
+
+	if (n > c->len - c->pos) {
+		lb_error_set(c->err, LB_EFORMAT, NULL,
+			     "truncated PNG data: the data ends after %zu bytes, before the image does",
+			     c->len);
+		c->set = 1;
+		png_error(png, "truncated");
+	}
+	memcpy(dst, c->buf + c->pos, n);
+	c->pos += n;
+}
+
+static uint32_t
+be32(const unsigned char *p)
+{
+	return (uint32_t)p[0] << 24 | (uint32_t)p[1] << 16 |
+	       (uint32_t)p[2] << 8 | (uint32_t)p[3];
+}
+
+static const char *
+color_name(int ct)
+{
+	switch (ct) {
+	case PNG_COLOR_TYPE_GRAY:	return "gray";
+	case PNG_COLOR_TYPE_GRAY_ALPHA:	return "gray+alpha";
+	case PNG_COLOR_TYPE_RGB:	return "RGB";
+	case PNG_COLOR_TYPE_RGB_ALPHA:	return "RGBA";
+	case PNG_COLOR_TYPE_PALETTE:	return "palette";
+	}
+	return "unknown";
+}
+
+/* Channels after palette expansion (tRNS is not known from IHDR), or 0 when
+ * the depth / colour type pair is not one the PNG specification allows. */
+static int
+header_channels(int depth, int ct)
+{
+	switch (ct) {
+	case PNG_COLOR_TYPE_GRAY:
+		return depth == 1 || depth == 2 || depth == 4 || depth == 8 ||
+		       depth == 16 ? 1 : 0;
+	case PNG_COLOR_TYPE_PALETTE:
+		return depth == 1 || depth == 2 || depth == 4 || depth == 8 ?
+		       3 : 0;
+	case PNG_COLOR_TYPE_GRAY_ALPHA:
+		return depth == 8 || depth == 16 ? 2 : 0;
+	case PNG_COLOR_TYPE_RGB:
+		return depth == 8 || depth == 16 ? 3 : 0;
+	case PNG_COLOR_TYPE_RGB_ALPHA:
+		return depth == 8 || depth == 16 ? 4 : 0;
+	}
+	return 0;
+}
+
+/* The header checks we state in our own words (so a user learns what is
+ * wrong, not libpng's "Invalid IHDR data"); libpng then checks the rest. */
+static int
+check_header(const unsigned char *b, size_t len, uint64_t max_pixels,
+	     lb_png_info *info, lb_error *err)
+{
+	uint32_t w, h;
+	uint64_t pixels;
+	int depth, ct, ch;
+
+	if (len == 0)
+		return lb_error_set(err, LB_EFORMAT, NULL,
+				    "no PNG data (empty buffer)");
+	if (png_sig_cmp(b, 0, len < 8 ? len : 8) != 0)
+		return lb_error_set(err, LB_EFORMAT, NULL,
+				    "not a PNG file (bad signature)");
+	if (len < HEADER_BYTES)
+		return lb_error_set(err, LB_EFORMAT, NULL,
+				    "truncated PNG data: %zu bytes, the header alone needs %d",
+				    len, HEADER_BYTES);
+	if (be32(b + 8) != 13 || memcmp(b + 12, "IHDR", 4) != 0)
+		return lb_error_set(err, LB_EFORMAT, NULL,
+				    "corrupt PNG data: the first chunk is not a 13-byte IHDR");
+	w = be32(b + 16);
+	h = be32(b + 20);
+	depth = b[24];
+	ct = b[25];
+	if (w == 0 || h == 0)
+		return lb_error_set(err, LB_EFORMAT, NULL,
+				    "PNG %s is 0 (%" PRIu32 "x%" PRIu32 "): an image needs at least one pixel",
+				    w == 0 ? "width" : "height", w, h);
+	if (w > PNG_UINT_31_MAX || h > PNG_UINT_31_MAX)
+		return lb_error_set(err, LB_EFORMAT, NULL,
+				    "corrupt PNG data: size %" PRIu32 "x%" PRIu32 " is over the PNG maximum of 2^31-1 per side",
+				    w, h);
+	pixels = (uint64_t)w * h;
+	if (pixels > max_pixels)
+		return lb_error_set(err, LB_ELIMIT, NULL,
+				    "PNG is %" PRIu32 "x%" PRIu32 " = %" PRIu64 " pixels, over the limit of %" PRIu64,
+				    w, h, pixels, max_pixels);
+	if (w > LB_IMAGE_MAX_SIDE || h > LB_IMAGE_MAX_SIDE)
+		return lb_error_set(err, LB_ELIMIT, NULL,
+				    "PNG is %" PRIu32 "x%" PRIu32 ", over the largest side of %d",
+				    w, h, LB_IMAGE_MAX_SIDE);
+	ch = header_channels(depth, ct);
+	if (ch == 0)
+		return lb_error_set(err, LB_EFORMAT, NULL,
+				    "unsupported PNG: bit depth %d with colour type %d (%s)",
+				    depth, ct, color_name(ct));
+	if (b[26] != 0 || b[27] != 0 || b[28] > 1)
+		return lb_error_set(err, LB_EFORMAT, NULL,
+				    "unsupported PNG: compression %d, filter %d, interlace %d (expected 0, 0, 0 or 1)",
+				    b[26], b[27], b[28]);
+	info->w = (int)w;
+	info->h = (int)h;
+	info->channels = ch;
+	info->bit_depth = depth;
+	info->color_type = ct;
+	info->interlaced = b[28];
+	return 0;
+}
+
+/* The size limits every png_struct of ours reads under: sides as the
+ * header allows, ancillary chunks bounded and (except tRNS) discarded.
+ * Discarding gAMA, sRGB, iCCP and cHRM is also what keeps values as stored. */
+static void
+set_read_limits(png_structp png, uint64_t max_pixels)
+{
+	uint64_t side = max_pixels < LB_IMAGE_MAX_SIDE ? max_pixels :
+			LB_IMAGE_MAX_SIDE;
+
+	png_set_user_limits(png, (png_uint_32)side, (png_uint_32)side);
+	png_set_chunk_malloc_max(png, CHUNK_MALLOC_MAX);
+	png_set_chunk_cache_max(png, CHUNK_CACHE_MAX);
+	png_set_keep_unknown_chunks(png, PNG_HANDLE_CHUNK_NEVER, NULL, -1);
+}
+
+static png_structp
+new_read_struct(struct ctx *c, png_infop *info)
+{
+	png_structp png = png_create_read_struct(PNG_LIBPNG_VER_STRING, c,
+						 on_error, on_warning);
+
+	if (png == NULL)
+		return NULL;
+	*info = png_create_info_struct(png);
+	if (*info == NULL) {
+		png_destroy_read_struct(&png, NULL, NULL);
+		return NULL;
+	}
+	return png;
+}
+
+/* Let libpng check the IHDR (its CRC, and whatever check_header does not
+ * know) from the first HEADER_BYTES only: the progressive reader takes a
+ * partial stream and stops when it needs more. */
+static int
+libpng_header(struct ctx *c, png_structp png, png_infop info)
+{
+	if (setjmp(png_jmpbuf(png)))
+		return -1;
+	set_read_limits(png, UINT32_MAX);
+	png_set_progressive_read_fn(png, NULL, NULL, NULL, NULL);
+	png_process_data(png, info, (png_bytep)(uintptr_t)c->buf, HEADER_BYTES);
+	if (png_get_image_width(png, info) == 0)
+		return lb_error_set(c->err, LB_EINTERNAL, NULL,
+				    "libpng did not read the PNG header");
+	return 0;
+}
+
+int
+lb_png_probe(const void *buf, size_t len, uint64_t max_pixels,
+	     lb_png_info *info, lb_error *err)
+{
+	struct ctx c = { .err = err, .what = "corrupt PNG data",
+			 .buf = buf, .len = len };
+	lb_png_info hdr;
+	png_structp png;
+	png_infop pinfo;
+	int rc;
+
+	if (max_pixels == 0)
+		max_pixels = LB_PNG_DEFAULT_MAX_PIXELS;
+	if (buf == NULL)
+		len = 0;
+	if (check_header(buf, len, max_pixels, &hdr, err) < 0)
+		return -1;
+	png = new_read_struct(&c, &pinfo);
+	if (png == NULL)
+		return lb_error_nomem(err, "PNG reader");
+	rc = libpng_header(&c, png, pinfo);
+	png_destroy_read_struct(&png, &pinfo, NULL);
+	if (rc < 0)
+		return -1;
+	if (info != NULL)
+		*info = hdr;
+	return 0;
+}
+
+/* One decode. Lives in the caller's frame so that what decode_run
+ * allocates after setjmp is still known when libpng longjmps back. */
+struct dec {
+	struct ctx c;
+	png_structp png;
+	png_infop info;
+	lb_png_info hdr;
+	uint64_t max_pixels;
+	unsigned char *raw;	/* one row, or the whole image when interlaced */
+	png_bytep *rows;
+	lb_image *img;
+};
+
+/* Convert one decoded row (8-bit, or 16-bit big-endian as libpng delivers
+ * it) to floats: sample / 255 or / 65535, the value as stored. */
+static void
+row_to_float(const unsigned char *src, float *dst, size_t n, int depth,
+	     const float *lut8)
+{
+	if (depth == 8) {
+		for (size_t i = 0; i < n; i++)
+			dst[i] = lut8[src[i]];
+	} else {
+		for (size_t i = 0; i < n; i++) {
+			unsigned v = (unsigned)src[2 * i] << 8 | src[2 * i + 1];
+
+			dst[i] = (float)v / 65535.0f;
+		}
+	}
+}
+
+static int
+decode_run(struct dec *d)
+{
+	size_t rowbytes, nsamp, rawbytes;
+	int passes, ch, depth, ct;
+	float lut8[256];
+
+	if (setjmp(png_jmpbuf(d->png)))
+		return -1;
+	set_read_limits(d->png, d->max_pixels);
+	png_set_read_fn(d->png, &d->c, read_mem);
+	png_read_info(d->png, d->info);
+	if ((int)png_get_image_width(d->png, d->info) != d->hdr.w ||
+	    (int)png_get_image_height(d->png, d->info) != d->hdr.h)
+		return lb_error_set(d->c.err, LB_EINTERNAL, NULL,
+				    "libpng read a different PNG header");
+
+	/* Expansions only: nothing that touches gamma or colour. 16-bit stays
+	 * big-endian (row_to_float composes it), so no png_set_swap. */
+	ct = png_get_color_type(d->png, d->info);
+	if (ct == PNG_COLOR_TYPE_PALETTE)
+		png_set_palette_to_rgb(d->png);
+	if (ct == PNG_COLOR_TYPE_GRAY && png_get_bit_depth(d->png, d->info) < 8)
+		png_set_expand_gray_1_2_4_to_8(d->png);
+	if (png_get_valid(d->png, d->info, PNG_INFO_tRNS))
+		png_set_tRNS_to_alpha(d->png);
+	passes = png_set_interlace_handling(d->png);
+	png_read_update_info(d->png, d->info);
+
+	ch = png_get_channels(d->png, d->info);
+	depth = png_get_bit_depth(d->png, d->info);
+	rowbytes = png_get_rowbytes(d->png, d->info);
+	nsamp = (size_t)d->hdr.w * (size_t)ch;
+	if (ch < 1 || ch > 4 || (depth != 8 && depth != 16) ||
+	    rowbytes != nsamp * (size_t)(depth / 8))
+		return lb_error_set(d->c.err, LB_EINTERNAL, NULL,
+				    "PNG decodes to %d channels of %d bits, %zu bytes a row",
+				    ch, depth, rowbytes);
+
+	/* Pixel memory, only now that the header has passed every check. */
+	d->img = lb_image_new(d->hdr.w, d->hdr.h, ch, d->c.err);
+	if (d->img == NULL)
+		return -1;
+	if (lb_size_mul(rowbytes, passes > 1 ? (size_t)d->hdr.h : 1, 1,
+			LB_IMAGE_MAX_BYTES, &rawbytes, d->c.err) < 0)
+		return -1;
+	d->raw = malloc(rawbytes);
+	if (d->raw == NULL)
+		return lb_error_nomem(d->c.err, "PNG rows");
+	for (int i = 0; i < 256; i++)
+		lut8[i] = (float)i / 255.0f;
+
+	if (passes > 1) {
+		/* Adam7 fills rows over 7 passes: the whole image is needed. */
+		d->rows = malloc((size_t)d->hdr.h * sizeof *d->rows);
+		if (d->rows == NULL)
+			return lb_error_nomem(d->c.err, "PNG row pointers");
+		for (int y = 0; y < d->hdr.h; y++)
+			d->rows[y] = d->raw + (size_t)y * rowbytes;
+		png_read_image(d->png, d->rows);
+		for (int y = 0; y < d->hdr.h; y++)
+			row_to_float(d->rows[y], d->img->px + (size_t)y * nsamp,
+				     nsamp, depth, lut8);
+	} else {
+		for (int y = 0; y < d->hdr.h; y++) {
+			png_read_row(d->png, d->raw, NULL);
+			row_to_float(d->raw, d->img->px + (size_t)y * nsamp,
+				     nsamp, depth, lut8);
+		}
+	}
+	/* Through IEND: catches a bad CRC or Adler-32 in the last IDAT and
+	 * a file cut after the pixel data. */
+	png_read_end(d->png, NULL);
+	d->hdr.channels = ch;
+	return 0;
+}
+
+lb_image *
+lb_png_decode(const void *buf, size_t len, uint64_t max_pixels,
+	      lb_png_info *info, lb_error *err)
+{
+	struct dec d = { .c = { .err = err, .what = "corrupt PNG data",
+				.buf = buf, .len = len } };
+	lb_image *img = NULL;
+
+	if (max_pixels == 0)
+		max_pixels = LB_PNG_DEFAULT_MAX_PIXELS;
+	d.max_pixels = max_pixels;
+	if (lb_png_probe(buf, len, max_pixels, &d.hdr, err) < 0)
+		return NULL;
+	d.png = new_read_struct(&d.c, &d.info);
+	if (d.png == NULL) {
+		lb_error_nomem(err, "PNG reader");
+		return NULL;
+	}
+	if (decode_run(&d) == 0) {
+		img = d.img;
+		d.img = NULL;
+		if (info != NULL)
+			*info = d.hdr;
+	}
+	png_destroy_read_struct(&d.png, &d.info, NULL);
+	free(d.rows);
+	free(d.raw);
+	lb_image_free(d.img);
+	return img;
+}
+
+/* ---- encoding ---- */
+
+static void
+write_mem(png_structp png, png_bytep src, size_t n)
+{
+	struct ctx *c = png_get_io_ptr(png);
+
+	if (n > c->outcap - c->outlen) {
+		size_t need, cap;
+		unsigned char *p;
+
+		if (n > c->outmax - c->outlen) {
+			lb_error_set(c->err, LB_ELIMIT, NULL,
+				     "PNG encode failed: output over %zu bytes",
+				     c->outmax);
+			c->set = 1;
+			png_error(png, "output too large");
+		}
+		need = c->outlen + n;
+		cap = c->outcap ? c->outcap : 65536;
+		while (cap < need)
+			cap = cap > c->outmax / 2 ? c->outmax : cap * 2;
+		p = realloc(c->out, cap);
+		if (p == NULL) {
+			lb_error_nomem(c->err, "PNG output");
+			c->set = 1;
+			png_error(png, "out of memory");
+		}
+		c->out = p;
+		c->outcap = cap;
+	}
+	memcpy(c->out + c->outlen, src, n);
+	c->outlen += n;
+}
+
+static void
+flush_mem(png_structp png)
+{
+	(void)png;
+}
+
+/* Filters and zlib strategy per level and depth, chosen by measurement at
+ * 1024x1024 (medians of 21 runs; the PNG I/O report of issue 2 has the
+ * table). 8-bit RGBA, a shaded disc with +-2 levels of noise on a
+ * transparent background:
+ *   level 1  UP + Z_RLE             29 ms   782 KB
+ *   level 2  adaptive + Z_RLE       68 ms   755 KB
+ *   level 6  adaptive + Z_FILTERED 398 ms   803 KB   (= libpng's default)
+ *   libpng's default filters and strategy at level 1:  73 ms, 971 KB
+ * After the UP filter, renders are runs at distance 1 (flat and slowly
+ * varying areas) broken by noise that defeats LZ77, so zlib's RLE matcher is
+ * both the fastest and about as small as level 6; it ignores the level, so
+ * levels 2..3 spend the extra time on libpng's adaptive filter choice.
+ * 16-bit data is different: smooth 16-bit normals repeat at the pixel
+ * stride, not at distance 1 (level 1, UP: 30 ms, 709 KB with zlib's own
+ * matcher, 1320 KB with Z_RLE), and the adaptive heuristic picks worse
+ * filters than UP at every level (615 vs 462 KB at level 6), so 16-bit uses
+ * UP with zlib's matcher at the caller's level. Level 0 stores the rows. */
+static void
+set_compression(png_structp png, int level, int depth)
+{
+	png_set_compression_level(png, level);
+	if (level == 0) {
+		png_set_filter(png, PNG_FILTER_TYPE_BASE, PNG_FILTER_NONE);
+	} else if (depth == 16) {
+		png_set_filter(png, PNG_FILTER_TYPE_BASE, PNG_FILTER_UP);
+	} else if (level == 1) {
+		png_set_filter(png, PNG_FILTER_TYPE_BASE, PNG_FILTER_UP);
+		png_set_compression_strategy(png, Z_RLE);
+	} else if (level <= 3) {
+		png_set_filter(png, PNG_FILTER_TYPE_BASE, PNG_ALL_FILTERS);
+		png_set_compression_strategy(png, Z_RLE);
+	} else {
+		png_set_filter(png, PNG_FILTER_TYPE_BASE, PNG_ALL_FILTERS);
+		png_set_compression_strategy(png, Z_FILTERED);
+	}
+}
+
+static int
+host_is_little_endian(void)
+{
+	const uint16_t one = 1;
+
+	return *(const unsigned char *)&one == 1;
+}
+
+/* The libpng part of one encode; writes into c->out. */
+static int
+encode_run(struct ctx *c, png_structp png, png_infop info,
+	   const lb_raster *r, int level)
+{
+	static const int types[5] = { 0, PNG_COLOR_TYPE_GRAY,
+		PNG_COLOR_TYPE_GRAY_ALPHA, PNG_COLOR_TYPE_RGB,
+		PNG_COLOR_TYPE_RGB_ALPHA };
+
+	if (setjmp(png_jmpbuf(png)))
+		return -1;
+	png_set_write_fn(png, c, write_mem, flush_mem);
+	png_set_IHDR(png, info, (png_uint_32)r->w, (png_uint_32)r->h,
+		     r->depth, types[r->channels], PNG_INTERLACE_NONE,
+		     PNG_COMPRESSION_TYPE_BASE, PNG_FILTER_TYPE_BASE);
+	set_compression(png, level, r->depth);
+	png_write_info(png, info);
+	/* PNG stores 16-bit samples big-endian; ours are in host order. */
+	if (r->depth == 16 && host_is_little_endian())
+		png_set_swap(png);
+	for (int y = 0; y < r->h; y++)
+		png_write_row(png, r->data + (size_t)y * r->stride);
+	png_write_end(png, NULL);
+	return 0;
+}
+
+int
+lb_png_encode(const lb_raster *r, int level, unsigned char **out,
+	      size_t *outlen, lb_error *err)
+{
+	struct ctx c = { .err = err, .what = "PNG encode failed" };
+	size_t rowbytes, raw;
+	png_structp png;
+	png_infop info;
+	int rc;
+
+	if (r == NULL || r->data == NULL || r->w < 1 || r->h < 1 ||
+	    r->w > LB_IMAGE_MAX_SIDE || r->h > LB_IMAGE_MAX_SIDE ||
+	    r->channels < 1 || r->channels > 4 ||
+	    (r->depth != 8 && r->depth != 16))
+		return lb_error_set(err, LB_EINVAL, NULL,
+				    "cannot encode raster %dx%d, %d channels, %d bits: expected 1..%d per side, 1..4 channels, 8 or 16 bits",
+				    r ? r->w : 0, r ? r->h : 0,
+				    r ? r->channels : 0, r ? r->depth : 0,
+				    LB_IMAGE_MAX_SIDE);
+	rowbytes = (size_t)r->w * (size_t)r->channels * (size_t)(r->depth / 8);
+	if (r->stride < rowbytes)
+		return lb_error_set(err, LB_EINVAL, NULL,
+				    "cannot encode raster: stride %zu is under the %zu bytes of a row",
+				    r->stride, rowbytes);
+	if (level < 0 || level > 9)
+		return lb_error_set(err, LB_EINVAL, NULL,
+				    "PNG compression level %d is outside 0..9", level);
+	/* Stored deflate never grows data by more than ~0.1% plus the filter
+	 * byte per row and chunk framing; 1/64 is ample. */
+	if (lb_size_mul(rowbytes + 1, (size_t)r->h, 1, LB_IMAGE_MAX_BYTES,
+			&raw, err) < 0)
+		return -1;
+	c.outmax = raw + raw / 64 + 65536;
+
+	png = png_create_write_struct(PNG_LIBPNG_VER_STRING, &c, on_error,
+				      on_warning);
+	if (png == NULL)
+		return lb_error_nomem(err, "PNG writer");
+	info = png_create_info_struct(png);
+	if (info == NULL) {
+		png_destroy_write_struct(&png, NULL);
+		return lb_error_nomem(err, "PNG writer");
+	}
+	rc = encode_run(&c, png, info, r, level);
+	png_destroy_write_struct(&png, &info);
+	if (rc < 0) {
+		free(c.out);
+		return -1;
+	}
+	if (c.outcap > c.outlen + c.outlen / 4) {
+		unsigned char *p = realloc(c.out, c.outlen);
+
+		if (p != NULL)
+			c.out = p;
+	}
+	*out = c.out;
+	*outlen = c.outlen;
+	return 0;
+}
+
+/* ---- files ---- */
+
+/* Rewrite err's message as "PATH: message" so a user knows which file. */
+static void
+name_path(lb_error *err, const char *path)
+{
+	char msg[LB_ERROR_MSG_MAX];
+
+	if (err == NULL)
+		return;
+	memcpy(msg, err->msg, sizeof msg);
+	msg[sizeof msg - 1] = '\0';
+	if (snprintf(err->msg, sizeof err->msg, "%s: %s", path, msg) < 0)
+		memcpy(err->msg, msg, sizeof msg);	/* keep the original */
+}
+
+lb_image *
+lb_png_read_file(const char *path, uint64_t max_pixels, lb_png_info *info,
+		 lb_error *err)
+{
+	unsigned char *buf;
+	size_t len;
+	lb_image *img;
+
+	if (lb_file_read(path, FILE_MAX, &buf, &len, err) < 0)
+		return NULL;
+	img = lb_png_decode(buf, len, max_pixels, info, err);
+	free(buf);
+	if (img == NULL)
+		name_path(err, path);
+	return img;
+}
+
+int
+lb_png_write_file(const char *path, const lb_raster *r, int level,
+		  lb_error *err)
+{
+	unsigned char *buf = NULL;
+	size_t len = 0;
+	int rc;
+
+	if (lb_png_encode(r, level, &buf, &len, err) < 0) {
+		name_path(err, path);
+		return -1;
+	}
+	rc = lb_file_write_atomic(path, buf, len, err);
+	free(buf);
+	return rc;
+}

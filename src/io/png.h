@@ -13,7 +13,9 @@
 #define LB_PNG_DEFAULT_LEVEL 1
 
 /* What a PNG header says. channels counts samples after palette expansion
- * (palette -> 3, or 4 with tRNS); bit_depth is the stored depth (1..16). */
+ * (palette -> 3, or 4 with tRNS); bit_depth is the stored depth (1..16).
+ * tRNS follows IHDR, so lb_png_probe reports channels without it, while
+ * lb_png_decode reports what it decoded (tRNS adds alpha to any type). */
 typedef struct lb_png_info {
 	int w, h;
 	int channels;	/* 1 gray, 2 gray+alpha, 3 RGB, 4 RGBA */
