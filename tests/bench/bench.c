@@ -8,6 +8,9 @@
  * Prints a table and one JSON line per scenario and thread count. PNGs are
  * encoded to memory, not written, so the figures are the renderer's. */
 #include <errno.h>
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
 #include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -344,6 +347,11 @@ main(int argc, char **argv)
 	}
 	if (dir == NULL)
 		dir = "../shared/data/styleblit-matlab";
+#ifdef __GLIBC__
+	/* as the CLI does: keep multi-MiB frame buffers in the heap */
+	mallopt(M_MMAP_THRESHOLD, 256 << 20);
+	mallopt(M_TRIM_THRESHOLD, 512 << 20);
+#endif
 	if (all < 1)
 		all = 1;
 	if (quick)
