@@ -322,14 +322,6 @@ km_nearest_spatial(const km *m, float px, float py, int tx, int ty)
 	return best;
 }
 
-static int
-cmp_int32(const void *a, const void *b)
-{
-	int32_t x = *(const int32_t *)a, y = *(const int32_t *)b;
-
-	return (x > y) - (x < y);
-}
-
 /* Index of the nearest of n (a multiple of KM_LANES) candidates, the
  * lowest on ties, with the squared distances of the nearest and the
  * second nearest. The SSE2 path evaluates the same expression in the same
@@ -511,8 +503,18 @@ km_assign(km *m, uint32_t step)
 					}
 				}
 			}
-			/* ascending index: ties go to the lowest, as a full scan would */
-			qsort(m->cand, (size_t)nc, sizeof(int32_t), cmp_int32);
+			/* ascending index: ties go to the lowest, as a full scan would
+			 * (insertion sort: the lists are short and nearly sorted) */
+			for (int j = 1; j < nc; j++) {
+				int32_t v = m->cand[j];
+				int i = j - 1;
+
+				while (i >= 0 && m->cand[i] > v) {
+					m->cand[i + 1] = m->cand[i];
+					i--;
+				}
+				m->cand[i + 1] = v;
+			}
 			for (int j = 0; j < nc; j++)
 				for (int d = 0; d < 5; d++)
 					m->cf[d][j] = m->c[d][m->cand[j]];

@@ -85,7 +85,9 @@ lb_plan_new(const lb_spec *spec, const lb_image *exemplar, const lb_guide *map,
 		goto fail;
 	}
 	p->spec.n_normals = spec->n_normals;
-	p->ex = lb_exemplar_new(exemplar, spec->sigma, err);
+	/* only multilayer uses the base/detail split: skip the blur otherwise */
+	p->ex = lb_exemplar_new(exemplar,
+				spec->mode == LB_MODE_MULTILAYER ? spec->sigma : 0.0, err);
 	if (p->ex == NULL)
 		goto fail;
 	if (spec->mode == LB_MODE_STYLEBLIT) {
@@ -318,6 +320,23 @@ out:
 	return ret;
 }
 
+/* A frame-sized copy of the foreground normals of `src`, rotated by R when
+ * R is non-NULL; background (0,0,0). NULL with err. */
+static float *
+guidance_copy(const lb_guide *g, const float *src, const double *R,
+	      lb_error *err)
+{
+	static const double I[9] = { 1, 0, 0, 0, 1, 0, 0, 0, 1 };
+	float *n = calloc((size_t)g->w * g->h * 3, sizeof(float));
+
+	if (n == NULL) {
+		lb_error_nomem(err, "guidance");
+		return NULL;
+	}
+	lb_rotate_normals(R != NULL ? R : I, src, n, g->fg, g->nfg);
+	return n;
+}
+
 int
 lb_plan_render(const lb_plan *p, int f, const lb_guide *map, lb_frame *out,
 	       lb_error *err)
@@ -325,10 +344,11 @@ lb_plan_render(const lb_plan *p, int f, const lb_guide *map, lb_frame *out,
 	const lb_guide *g = p->map != NULL ? p->map : map;
 	lb_clustering *cl = NULL;
 	const lb_clustering *use = NULL;
-	float *n = NULL, *uc = NULL;
+	const float *g0 = NULL;	/* unrotated guidance, when there is one */
+	float *n = NULL, *edited = NULL, *uc = NULL;
 	double theta, phi, R[9], t0;
 	float Rf[9];
-	int ret = -1, fused;
+	int ret = -1;
 
 	memset(out, 0, sizeof *out);
 	out->index = f;
@@ -348,21 +368,31 @@ lb_plan_render(const lb_plan *p, int f, const lb_guide *map, lb_frame *out,
 	lb_rotation(theta, phi, R);
 	for (int i = 0; i < 9; i++)
 		Rf[i] = (float)R[i];
-	/* a rotation job outside styleblit rotates on the fly in transfer */
-	fused = p->g0 != NULL && p->spec.mode != LB_MODE_STYLEBLIT;
-	if (!fused) {
-		n = calloc((size_t)g->w * g->h * 3, sizeof(float));
-		if (n == NULL) {
-			lb_error_nomem(err, "guidance");
-			goto out;
-		}
-		if (p->g0 != NULL) {
-			lb_rotate_normals(R, p->g0, n, g->fg, g->nfg);
-		} else {
-			lb_rotate_normals(R, g->n, n, g->fg, g->nfg);
-			if (lb_edits_apply(&p->spec, g, n, 1, err) < 0)
+	/* Without local edits the guidance is R times the edited map, and
+	 * every later step commutes with R: cluster the unrotated guidance
+	 * (`g0`, prepared once for a one-map job), rotate the cluster means,
+	 * and rotate each normal on the fly in the transfer. Local edits are
+	 * placed in the rotated frame, so then the guidance comes first. */
+	if (p->g0 != NULL) {
+		g0 = p->g0;
+	} else if (p->spec.n_local == 0) {
+		if (p->spec.posterize > 0 || p->spec.smooth > 0.0) {
+			edited = guidance_copy(g, g->n, NULL, err);
+			if (edited == NULL ||
+			    lb_edits_apply(&p->spec, g, edited, 0, err) < 0)
 				goto out;
+			g0 = edited;
+		} else {
+			g0 = g->n;
 		}
+	}
+	if (g0 == NULL || p->spec.mode == LB_MODE_STYLEBLIT) {
+		/* the rotated guidance itself is needed */
+		n = guidance_copy(g, g0 != NULL ? g0 : g->n, R, err);
+		if (n == NULL)
+			goto out;
+		if (g0 == NULL && lb_edits_apply(&p->spec, g, n, 1, err) < 0)
+			goto out;
 	}
 	out->times.guidance = now() - t0;
 
@@ -373,7 +403,8 @@ lb_plan_render(const lb_plan *p, int f, const lb_guide *map, lb_frame *out,
 	if (p->spec.mode == LB_MODE_MULTILAYER) {
 		t0 = now();
 		if (p->cl0 == NULL) {
-			cl = lb_cluster(g, n, p->spec.k, p->spec.wp, NULL, err);
+			cl = lb_cluster(g, g0 != NULL ? g0 : n, p->spec.k, p->spec.wp,
+					NULL, err);
 			if (cl == NULL)
 				goto out;
 		}
@@ -387,10 +418,8 @@ lb_plan_render(const lb_plan *p, int f, const lb_guide *map, lb_frame *out,
 			const float *m = use->nc + c * 3;
 			float r[3], u, w;
 
-			/* a rotation job's guidance is an exact rotation of the
-			 * prepared one, so is its clustering: rotate the means */
 			for (int i = 0; i < 3; i++)
-				r[i] = cl != NULL ? m[i] :
+				r[i] = g0 == NULL ? m[i] :
 				       (float)(R[i * 3] * m[0] + R[i * 3 + 1] * m[1] +
 					       R[i * 3 + 2] * m[2]);
 			lb_litsphere_uv(r, p->ex->s->w, p->ex->s->h, &u, &w);
@@ -402,7 +431,7 @@ lb_plan_render(const lb_plan *p, int f, const lb_guide *map, lb_frame *out,
 	t0 = now();
 	if (alloc_layers(p, g, out, err) < 0)
 		goto out;
-	transfer(p, g, fused ? p->g0 : n, fused ? Rf : NULL, use, uc, out);
+	transfer(p, g, g0 != NULL ? g0 : n, g0 != NULL ? Rf : NULL, use, uc, out);
 	out->times.transfer = now() - t0;
 	t0 = now();
 	if (use != NULL && label_layers(p, g, use->labels, out, err) < 0)
@@ -413,6 +442,7 @@ out:
 	if (ret < 0)
 		lb_frame_release(out);
 	free(n);
+	free(edited);
 	free(uc);
 	lb_clustering_free(cl);
 	return ret;

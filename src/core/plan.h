@@ -44,11 +44,13 @@ int lb_plan_frames(const lb_plan *plan);
 /* 1 if every frame needs its own map passed to lb_plan_render. */
 int lb_plan_is_sequence(const lb_plan *plan);
 
-/* Render frame f (0-based) into `out`, which the caller zeroes or reuses
- * after lb_frame_release. `map` is the frame's normal map for a sequence and
- * must be NULL otherwise. The result depends only on the plan and f. 0, or
- * -1 with `err` (out then holds nothing). Safe to call concurrently on one
- * plan. */
+/* Render frame f (0-based) into `out` (overwritten; release what an earlier
+ * render left in it first). `map` is the frame's normal map for a sequence
+ * and must be NULL otherwise. Without local edits a sequence frame, too, is
+ * clustered on its unrotated (edited) map and the cluster means rotated,
+ * which equals clustering the rotated guidance. The result depends only on
+ * the plan, f and map. 0, or -1 with `err` (out then holds nothing). Safe
+ * to call concurrently on one plan. */
 int lb_plan_render(const lb_plan *plan, int f, const lb_guide *map,
 		   lb_frame *out, lb_error *err);
 

@@ -76,6 +76,7 @@ typedef struct run {
 	pthread_mutex_t lock;
 	double *t_decode, *t_cluster, *t_transfer, *t_encode;
 	lb_raster **keep;	/* final layers, for the encode-only pass */
+	int keeping;		/* the pass that fills keep */
 	int failed;
 	char msg[LB_ERROR_MSG_MAX + 32];
 } run;
@@ -137,17 +138,10 @@ worker(void *arg)
 		}
 		r->t_encode[f] = now() - t0;
 		free(png);
-		/* a copy of the final layer for the encode-only pass; the frame's
-		 * own memory goes back to malloc as in the CLI and the daemon */
-		{
-			const lb_raster *fl = fr.layer[LB_LAYER_FINAL];
-
-			r->keep[f] = lb_raster_new(fl->w, fl->h, fl->channels, fl->depth, &err);
-			if (r->keep[f] == NULL) {
-				lb_frame_release(&fr);
-				goto fail;
-			}
-			memcpy(r->keep[f]->data, fl->data, fl->stride * (size_t)fl->h);
+		if (r->keeping) {
+			/* untimed second pass: keep the final layers */
+			r->keep[f] = fr.layer[LB_LAYER_FINAL];
+			fr.layer[LB_LAYER_FINAL] = NULL;
 		}
 		lb_frame_release(&fr);
 		continue;
@@ -201,7 +195,7 @@ spawn(void *(*fn)(void *), void *arg, int threads)
 }
 
 static void
-bench(const scenario *sc, int threads, int json)
+bench(const scenario *sc, int threads, int json, char *jl, size_t jcap)
 {
 	run r;
 	lb_error err;
@@ -247,7 +241,30 @@ bench(const scenario *sc, int threads, int json)
 		fprintf(stderr, "bench: %s\n", r.msg);
 		exit(1);
 	}
-	/* the same frames' PNG encoding alone, at the same thread count */
+	/* the same frames' PNG encoding alone, at the same thread count, on
+	 * layers kept by an untimed second render (the timed one keeps
+	 * nothing, as the CLI and the daemon keep nothing) */
+	{
+		double *save[4] = { r.t_decode, r.t_cluster, r.t_transfer, r.t_encode };
+		double *scratch = calloc((size_t)F * 4, sizeof(double));
+
+		r.t_decode = scratch;
+		r.t_cluster = scratch + F;
+		r.t_transfer = scratch + 2 * F;
+		r.t_encode = scratch + 3 * F;
+		r.keeping = 1;
+		r.next = 0;
+		spawn(worker, &r, threads);
+		r.t_decode = save[0];
+		r.t_cluster = save[1];
+		r.t_transfer = save[2];
+		r.t_encode = save[3];
+		free(scratch);
+		if (r.failed) {
+			fprintf(stderr, "bench: %s\n", r.msg);
+			exit(1);
+		}
+	}
 	memset(&ej, 0, sizeof ej);
 	ej.r = r.keep;
 	ej.n = F;
@@ -262,24 +279,22 @@ bench(const scenario *sc, int threads, int json)
 	double en = median(r.t_encode, F);
 	double per_frame = t_job / F;
 
-	if (json) {
-		printf("{\"scenario\":\"%s\",\"mode\":\"%s\",\"frames\":%d,\"threads\":%d,"
+	snprintf(jl, jcap, "{\"scenario\":\"%s\",\"mode\":\"%s\",\"frames\":%d,\"threads\":%d,"
 		       "\"size\":[%d,%d],\"k\":%d,"
 		       "\"median_ms\":{\"decode\":%.3f,\"cluster\":%.3f,\"transfer\":%.3f,"
 		       "\"encode\":%.3f},\"prepare_ms\":%.3f,\"job_s\":%.4f,"
 		       "\"encode_only_s\":%.4f,\"job_over_encode\":%.3f,"
-		       "\"wall_ms_per_frame\":%.3f,\"speedup_vs_matlab\":%.0f}\n",
+		       "\"wall_ms_per_frame\":%.3f,\"speedup_vs_matlab\":%.0f}",
 		       sc->name, lb_mode_name(sc->mode), F, threads,
 		       r.keep[0]->w, r.keep[0]->h, r.spec.k, dec * 1e3, cl * 1e3, tr * 1e3,
 		       en * 1e3, t_prepare * 1e3, t_job, t_enc_only, t_job / t_enc_only,
 		       per_frame * 1e3, MATLAB_SECONDS_PER_FRAME / per_frame);
-	} else {
+	if (!json)
 		printf("%-10s %-10s %3d %2d | %7.2f %7.2f %8.2f %7.2f | %8.1f %8.3f %8.3f %6.2f | %7.2f %6.0fx\n",
 		       sc->name, lb_mode_name(sc->mode), F, threads, dec * 1e3, cl * 1e3,
 		       tr * 1e3, en * 1e3, t_prepare * 1e3, t_job, t_enc_only,
 		       t_job / t_enc_only, per_frame * 1e3,
 		       MATLAB_SECONDS_PER_FRAME / per_frame);
-	}
 	fflush(stdout);
 	for (int f = 0; f < F; f++)
 		lb_raster_free(r.keep[f]);
@@ -341,7 +356,7 @@ main(int argc, char **argv)
 		else if (strncmp(argv[i], "--data=", 7) == 0)
 			dir = argv[i] + 7;
 		else {
-			fprintf(stderr, "usage: bench [--json] [--quick] [--data=DIR]\n");
+			fprintf(stderr, "usage: bench [--json] [--quick] [--data=DIR]\n  --json   only the JSON lines\n  --quick  fewer frames\n");
 			return 2;
 		}
 	}
@@ -395,10 +410,16 @@ main(int argc, char **argv)
 		       "encode", "prep ms", "job s", "enc s", "ratio", "ms/fr", "matlab");
 		printf("%-27s   (per-frame medians, ms)         | (whole job; ratio = job / encode alone)\n", "");
 	}
+	/* the table as it goes, then one JSON line per row */
+	char jl[8][1024];
+	int nj = 0;
+
 	for (size_t s = 0; s < sizeof sc / sizeof sc[0]; s++) {
-		bench(&sc[s], 1, json);
+		bench(&sc[s], 1, json, jl[nj++], sizeof jl[0]);
 		if (all > 1)
-			bench(&sc[s], all, json);
+			bench(&sc[s], all, json, jl[nj++], sizeof jl[0]);
 	}
+	for (int i = 0; i < nj; i++)
+		printf("%s\n", jl[i]);
 	return 0;
 }
