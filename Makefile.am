@@ -15,6 +15,7 @@ libcore_la_SOURCES = \
 	src/core/separate.c src/core/separate.h \
 	src/core/litsphere.c src/core/litsphere.h \
 	src/core/kmeans.c src/core/kmeans.h \
+	src/core/kmeans_normals.c \
 	src/core/edits.c src/core/edits.h \
 	src/core/styleblit.c src/core/styleblit.h \
 	src/core/layers.c src/core/layers.h \
@@ -25,7 +26,8 @@ libcore_la_SOURCES = \
 libio_la_SOURCES = \
 	src/io/file.c src/io/file.h \
 	src/io/png.c src/io/png.h \
-	src/io/job.c src/io/job.h
+	src/io/job.c src/io/job.h \
+	src/io/job_dump.c
 libio_la_CFLAGS = $(AM_CFLAGS) $(PNG_CFLAGS) $(JANSSON_CFLAGS)
 libio_la_LIBADD = libcore.la $(PNG_LIBS) $(JANSSON_LIBS)
 

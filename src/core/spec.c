@@ -57,6 +57,21 @@ lb_param_find(const char *name)
 	return NULL;
 }
 
+const char *
+lb_param_leaf(const lb_param_def *d, const char *prefix)
+{
+	size_t n = strlen(prefix);
+	const char *leaf;
+
+	if (n == 0)
+		leaf = d->key;
+	else if (strncmp(d->key, prefix, n) == 0 && d->key[n] == '.')
+		leaf = d->key + n + 1;
+	else
+		return NULL;
+	return strpbrk(leaf, ".[") == NULL ? leaf : NULL;
+}
+
 int
 lb_param_set(lb_spec *spec, const lb_param_def *d, double v, lb_error *err)
 {

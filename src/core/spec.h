@@ -123,6 +123,12 @@ extern const lb_param_def lb_param_defs[];
 /* Look up a table entry by key ("params.k") or CLI flag ("k"); NULL if none. */
 const lb_param_def *lb_param_find(const char *key_or_flag);
 
+/* The member name of table entry `d` inside the job-document object at
+ * `prefix` ("" = top level, "params", ...), or NULL when the entry lives
+ * elsewhere or is an array element ("lighting.theta[0]", handled by its
+ * owner). */
+const char *lb_param_leaf(const lb_param_def *d, const char *prefix);
+
 /* Store `v` into spec at def's field, checking type and range; on failure
  * returns -1 with an LB_EINVAL error naming the key and the accepted range
  * ("params.k: must be an integer in 1..4096"). */

@@ -1,0 +1,161 @@
+/* The job document, the other way: an lb_spec back to a complete JSON
+ * document with every default written out (the daemon's "spec" field,
+ * `litblit render --dump-job`). */
+#include "job.h"
+
+#include <string.h>
+
+/* Set obj[key] = val (stolen); any failure, including a NULL val or obj
+ * from an earlier failed allocation, marks *bad. */
+static void
+put(json_t *obj, const char *key, json_t *val, int *bad)
+{
+	if (obj == NULL || val == NULL) {
+		json_decref(val);
+		*bad = 1;
+		return;
+	}
+	if (json_object_set_new(obj, key, val) != 0)
+		*bad = 1;
+}
+
+static void
+append(json_t *arr, json_t *val, int *bad)
+{
+	if (arr == NULL || val == NULL) {
+		json_decref(val);
+		*bad = 1;
+		return;
+	}
+	if (json_array_append_new(arr, val) != 0)
+		*bad = 1;
+}
+
+/* A new child object or array of `parent`, owned by it; NULL marks *bad. */
+static json_t *
+child(json_t *parent, const char *key, json_t *c, int *bad)
+{
+	put(parent, key, c, bad);
+	return *bad ? NULL : c;
+}
+
+static json_t *
+pair(double a, double b)
+{
+	json_t *arr = json_array();
+	int bad = 0;
+
+	append(arr, json_real(a), &bad);
+	append(arr, json_real(b), &bad);
+	if (bad) {
+		json_decref(arr);
+		return NULL;
+	}
+	return arr;
+}
+
+/* Every table entry directly under `prefix`, as the document writes it. */
+static void
+put_numbers(json_t *obj, const char *prefix, const lb_spec *spec, int *bad)
+{
+	for (const lb_param_def *d = lb_param_defs; d->key != NULL; d++) {
+		const char *leaf = lb_param_leaf(d, prefix);
+		double v;
+
+		if (leaf == NULL)
+			continue;
+		v = lb_param_get(spec, d);
+		if (d->type == LB_PT_DOUBLE)
+			put(obj, leaf, json_real(v), bad);
+		else
+			put(obj, leaf, json_integer((json_int_t)v), bad);
+	}
+}
+
+static void
+put_lighting(json_t *doc, const lb_spec *spec, int *bad)
+{
+	json_t *o = child(doc, "lighting", json_object(), bad);
+
+	if (spec->n_keyframes > 0) {
+		json_t *arr = child(o, "keyframes", json_array(), bad);
+
+		for (int i = 0; i < spec->n_keyframes && !*bad; i++) {
+			json_t *kf = json_object();
+
+			put(kf, "frame", json_integer(spec->keyframes[i].frame), bad);
+			put(kf, "theta", json_real(spec->keyframes[i].theta), bad);
+			put(kf, "phi", json_real(spec->keyframes[i].phi), bad);
+			append(arr, kf, bad);
+		}
+	} else {
+		put(o, "theta", pair(spec->theta0, spec->theta1), bad);
+		put(o, "phi", pair(spec->phi0, spec->phi1), bad);
+	}
+	put(o, "interpolation", json_string(lb_interp_name(spec->interpolation)),
+	    bad);
+}
+
+static void
+put_edits(json_t *doc, const lb_spec *spec, int *bad)
+{
+	json_t *o = child(doc, "edits", json_object(), bad);
+	json_t *arr = child(o, "local", json_array(), bad);
+
+	for (int i = 0; i < spec->n_local && !*bad; i++) {
+		const lb_local_op *op = &spec->local[i];
+		json_t *e = json_object(), *dir = json_array();
+
+		put(e, "x", json_real(op->x), bad);
+		put(e, "y", json_real(op->y), bad);
+		put(e, "radius", json_real(op->radius), bad);
+		put(e, "strength", json_real(op->strength), bad);
+		for (int c = 0; c < 3; c++)
+			append(dir, json_real(op->dir[c]), bad);
+		put(e, "dir", dir, bad);
+		append(arr, e, bad);
+	}
+	put_numbers(o, "edits", spec, bad);
+}
+
+json_t *
+lb_job_to_json(const lb_spec *spec)
+{
+	json_t *doc = json_object(), *o;
+	int bad = doc == NULL;
+
+	put(doc, "name", json_string(spec->name), &bad);
+	if (spec->exemplar != NULL)
+		put(doc, "exemplar", json_string(spec->exemplar), &bad);
+	if (spec->n_normals == 1) {
+		put(doc, "normals", json_string(spec->normals[0]), &bad);
+	} else if (spec->n_normals > 1) {
+		o = child(doc, "normals", json_array(), &bad);
+		for (int i = 0; i < spec->n_normals && !bad; i++)
+			append(o, json_string(spec->normals[i]), &bad);
+	}
+	put(doc, "flip_y", json_boolean(spec->flip_y), &bad);
+	put(doc, "mode", json_string(lb_mode_name(spec->mode)), &bad);
+	put_numbers(doc, "", spec, &bad);
+	put_lighting(doc, spec, &bad);
+
+	o = child(doc, "params", json_object(), &bad);
+	put_numbers(o, "params", spec, &bad);
+	put(o, "sampling", json_string(lb_sampling_name(spec->sampling)), &bad);
+
+	put_edits(doc, spec, &bad);
+
+	o = child(doc, "layers", json_array(), &bad);
+	for (int l = 0; l < LB_NLAYERS; l++)
+		if (spec->layers & LB_LAYER_BIT(l))
+			append(o, json_string(lb_layer_name((lb_layer)l)), &bad);
+
+	o = child(doc, "output", json_object(), &bad);
+	put_numbers(o, "output", spec, &bad);
+
+	if (bad) {
+		json_decref(doc);
+		return NULL;
+	}
+	return doc;
+}
