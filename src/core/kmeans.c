@@ -249,11 +249,14 @@ static void
 km_bucket(km *m)
 {
 	size_t ntiles = (size_t)m->tw * m->th;
-	float inv = 1.0f / (m->pscale * (float)m->tile);
+	/* wp = 0: no position term, every centre in the first tile */
+	float inv = m->pscale > 0.0f ? 1.0f / (m->pscale * (float)m->tile) : 0.0f;
 
 	memset(m->cstart, 0, sizeof(uint32_t) * (ntiles + 1));
 	for (int c = 0; c < m->k; c++) {
-		int tx = (int)(m->c[3][c] * inv), ty = (int)(m->c[4][c] * inv);
+		float fx = m->c[3][c] * inv, fy = m->c[4][c] * inv;
+		int tx = fx < (float)m->tw ? (int)fx : m->tw - 1;
+		int ty = fy < (float)m->th ? (int)fy : m->th - 1;
 
 		tx = tx < 0 ? 0 : tx >= m->tw ? m->tw - 1 : tx;
 		ty = ty < 0 ? 0 : ty >= m->th ? m->th - 1 : ty;
@@ -486,7 +489,12 @@ km_assign(km *m, uint32_t step)
 			/* a little slack so rounding cannot drop the true winner */
 			ub = ub * 1.0001f + 1e-12f;
 			rub = sqrtf(ub);
-			R = (int)ceilf(rub / cell) + 1;
+			/* rings of tiles to search; all of them when the position
+			 * term is (nearly) zero */
+			if (rub < cell * (float)(m->tw + m->th))
+				R = (int)ceilf(rub / cell) + 1;
+			else
+				R = m->tw + m->th;
 			for (int y = ty - R; y <= ty + R; y++) {
 				if (y < 0 || y >= m->th)
 					continue;

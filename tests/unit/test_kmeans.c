@@ -176,6 +176,36 @@ test_rotation_equivariance(void **state)
 	lb_guide_free(g);
 }
 
+/* wp = 0 clusters normals alone; the assignment is still exact */
+static void
+test_no_position_weight(void **state)
+{
+	(void)state;
+	lb_guide *g = tu_bumpy_guide(60, 50);
+	lb_kmeans_opts o = { .exact = 1 };
+	lb_clustering *c = lb_cluster(g, g->n, 12, 0.0, &o, NULL);
+	uint32_t wrong = 0;
+
+	assert_non_null(c);
+	assert_true(c->k > 1);
+	for (uint32_t j = 0; j < g->nfg; j++) {
+		uint32_t p = g->fg[j];
+		double bd = 1e30;
+
+		for (int l = 0; l < c->k; l++) {
+			double d = feat_d2(g, g->n, c, p, l, 0.0);
+
+			if (d < bd)
+				bd = d;
+		}
+		if (feat_d2(g, g->n, c, p, c->labels[p], 0.0) > bd + 1e-6)
+			wrong++;
+	}
+	assert_int_equal(wrong, 0);
+	lb_clustering_free(c);
+	lb_guide_free(g);
+}
+
 static void
 test_no_foreground(void **state)
 {
@@ -218,6 +248,7 @@ main(void)
 		cmocka_unit_test(test_fast_quality),
 		cmocka_unit_test(test_deterministic_and_clamped),
 		cmocka_unit_test(test_rotation_equivariance),
+		cmocka_unit_test(test_no_position_weight),
 		cmocka_unit_test(test_no_foreground),
 		cmocka_unit_test(test_kmeans_normals),
 	};
