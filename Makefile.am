@@ -32,6 +32,7 @@ libio_la_CFLAGS = $(AM_CFLAGS) $(PNG_CFLAGS) $(JANSSON_CFLAGS)
 libio_la_LIBADD = libcore.la $(PNG_LIBS) $(JANSSON_LIBS)
 
 bin_PROGRAMS = litblit
+sbin_PROGRAMS = litblitd
 litblit_SOURCES = \
 	src/cli/main.c src/cli/cli.h \
 	src/cli/options.c src/cli/options.h \
@@ -43,7 +44,49 @@ litblit_SOURCES = \
 litblit_CFLAGS = $(AM_CFLAGS) $(PNG_CFLAGS) $(JANSSON_CFLAGS)
 litblit_LDADD = libio.la libcore.la $(PNG_LIBS) $(JANSSON_LIBS)
 
-dist_man_MANS = doc/litblit.1
+# src/server: litblitd, the render service (libmicrohttpd, libinih,
+# nettle, libarchive). libserver.la holds all but main so tests link it.
+noinst_LTLIBRARIES += libserver.la
+libserver_la_SOURCES = \
+	src/server/conf.c src/server/conf.h \
+	src/server/store.c src/server/store.h \
+	src/server/sched.c src/server/sched.h \
+	src/server/http.c src/server/http.h \
+	src/server/auth.c src/server/auth.h \
+	src/server/routes.c src/server/api.h \
+	src/server/api_assets.c \
+	src/server/api_jobs.c \
+	src/server/api_frames.c \
+	src/server/api_events.c \
+	src/server/api_system.c \
+	src/server/static.c \
+	src/server/demo.c src/server/demo.h
+SERVER_CFLAGS = $(PNG_CFLAGS) $(JANSSON_CFLAGS) $(MHD_CFLAGS) $(INIH_CFLAGS) \
+	$(NETTLE_CFLAGS) $(ARCHIVE_CFLAGS) \
+	-DLBD_SYSCONFDIR='"$(sysconfdir)"' -DLBD_PKGDATADIR='"$(pkgdatadir)"' \
+	-DLBD_LOCALSTATEDIR='"$(localstatedir)"' -DLBD_SRCDIR='"$(abs_top_srcdir)"'
+SERVER_LIBS = $(MHD_LIBS) $(INIH_LIBS) $(NETTLE_LIBS) $(ARCHIVE_LIBS) \
+	$(PNG_LIBS) $(JANSSON_LIBS)
+libserver_la_CFLAGS = $(AM_CFLAGS) $(SERVER_CFLAGS)
+libserver_la_LIBADD = libio.la libcore.la $(SERVER_LIBS)
+
+litblitd_SOURCES = src/server/main.c
+litblitd_CFLAGS = $(AM_CFLAGS) $(SERVER_CFLAGS)
+litblitd_LDADD = libserver.la libio.la libcore.la $(SERVER_LIBS)
+
+dist_man_MANS = doc/litblit.1 doc/litblitd.8
+dist_sysconf_DATA = etc/litblitd.conf
+systemdunitdir = $(prefix)/lib/systemd/system
+dist_systemdunit_DATA = systemd/litblitd.service
+# The unit in the source names a --prefix=/usr --sysconfdir=/etc install;
+# the installed copy names this build's sbindir and sysconfdir.
+install-data-hook:
+	sed -e 's|/usr/sbin/litblitd|$(sbindir)/litblitd|g' \
+	    -e 's|/etc/litblitd\.conf|$(sysconfdir)/litblitd.conf|g' \
+	    $(srcdir)/systemd/litblitd.service \
+	    > $(DESTDIR)$(systemdunitdir)/litblitd.service
+wwwdir = $(pkgdatadir)/www
+dist_www_DATA = $(wildcard $(srcdir)/www/*.html $(srcdir)/www/*.css $(srcdir)/www/*.js)
 
 # Tests: cmocka unit tests per module, shell tests of the CLI.
 TEST_CFLAGS = $(AM_CFLAGS) $(CMOCKA_CFLAGS) $(PNG_CFLAGS) $(JANSSON_CFLAGS)
@@ -60,7 +103,9 @@ unit_tests = \
 	tests/unit/test_plan \
 	tests/unit/test_sample \
 	tests/unit/test_png \
-	tests/unit/test_job
+	tests/unit/test_job \
+	tests/unit/test_store \
+	tests/unit/test_sched
 
 if HAVE_CMOCKA
 check_PROGRAMS = $(unit_tests)
@@ -81,6 +126,12 @@ tests_unit_test_plan_SOURCES = tests/unit/test_plan.c tests/unit/testutil.h
 tests_unit_test_sample_SOURCES = tests/unit/test_sample.c tests/unit/testutil.h
 tests_unit_test_png_SOURCES = tests/unit/test_png.c tests/unit/testutil.h
 tests_unit_test_job_SOURCES = tests/unit/test_job.c tests/unit/testutil.h
+tests_unit_test_store_SOURCES = tests/unit/test_store.c tests/unit/testutil.h
+tests_unit_test_sched_SOURCES = tests/unit/test_sched.c tests/unit/testutil.h
+tests_unit_test_store_CFLAGS = $(TEST_CFLAGS) $(SERVER_CFLAGS)
+tests_unit_test_sched_CFLAGS = $(TEST_CFLAGS) $(SERVER_CFLAGS)
+tests_unit_test_store_LDADD = libserver.la $(TEST_LIBS) $(SERVER_LIBS)
+tests_unit_test_sched_LDADD = libserver.la $(TEST_LIBS) $(SERVER_LIBS)
 tests_unit_test_spec_CFLAGS = $(TEST_CFLAGS)
 tests_unit_test_separate_CFLAGS = $(TEST_CFLAGS)
 tests_unit_test_lighting_CFLAGS = $(TEST_CFLAGS)
@@ -105,16 +156,21 @@ tests_unit_test_png_LDADD = $(TEST_LIBS)
 tests_unit_test_job_LDADD = $(TEST_LIBS)
 
 cli_tests = tests/cli/test_cli.sh
+integration_tests = tests/integration/test_api.py tests/integration/test_systemd.sh
 
-TESTS = $(cli_tests)
+TESTS = $(cli_tests) $(integration_tests)
+TEST_EXTENSIONS = .sh .py
+PY_LOG_COMPILER = python3
 if HAVE_CMOCKA
 TESTS += $(unit_tests)
 endif
 AM_TESTS_ENVIRONMENT = \
 	LITBLIT=$(abs_top_builddir)/litblit; export LITBLIT; \
+	LITBLITD=$(abs_top_builddir)/litblitd; export LITBLITD; \
 	top_srcdir=$(abs_top_srcdir); export top_srcdir;
 
-EXTRA_DIST = $(cli_tests) README.md etc www systemd
+EXTRA_DIST = $(cli_tests) $(integration_tests) README.md
+EXTRA_DIST += tests/integration/lbtest.py
 
 bench: tests/bench/bench$(EXEEXT)
 	./tests/bench/bench$(EXEEXT) $(BENCH_ARGS)

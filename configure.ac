@@ -21,6 +21,13 @@ AC_SEARCH_LIBS([pthread_create], [pthread])
 
 PKG_CHECK_MODULES([PNG], [libpng >= 1.6])
 PKG_CHECK_MODULES([JANSSON], [jansson >= 2.10])
+# the daemon
+PKG_CHECK_MODULES([MHD], [libmicrohttpd >= 0.9.71])
+PKG_CHECK_MODULES([INIH], [inih])
+PKG_CHECK_MODULES([NETTLE], [nettle >= 3.4])
+PKG_CHECK_MODULES([ARCHIVE], [libarchive >= 3.3])
+AC_CHECK_FUNCS([getrandom])
+
 PKG_CHECK_MODULES([CMOCKA], [cmocka >= 1.1], [have_cmocka=yes], [have_cmocka=no])
 AM_CONDITIONAL([HAVE_CMOCKA], [test "x$have_cmocka" = xyes])
 AS_IF([test "x$have_cmocka" != xyes],

@@ -17,31 +17,7 @@
 #include "io/job.h"
 #include "io/png.h"
 
-#define SAMPLE_SEED 1		/* the exemplar's strokes */
 #define SAMPLE_VIEW_DEG 30.0	/* a sequence turns from -30 to +30 degrees */
-#define DEMO_SIZE 512
-#define DEMO_FRAMES 32
-
-/* A float image as an 8- or 16-bit raster with the same channels. */
-static lb_raster *
-to_raster(const lb_image *img, int depth, lb_error *err)
-{
-	lb_raster *r = lb_raster_new(img->w, img->h, img->c, depth, err);
-	size_t n = (size_t)img->w * img->h * img->c;
-
-	if (r == NULL)
-		return NULL;
-	if (depth == 16) {
-		uint16_t *d = (uint16_t *)(void *)r->data;
-
-		for (size_t i = 0; i < n; i++)
-			d[i] = lb_q16(img->px[i]);
-	} else {
-		for (size_t i = 0; i < n; i++)
-			r->data[i] = lb_q8(img->px[i]);
-	}
-	return r;
-}
 
 /* Encode and write; prints the error naming the file. 0 or LB_EXIT_FAIL. */
 static int
@@ -52,7 +28,7 @@ write_png(const char *path, const lb_image *img, int depth)
 	int rc;
 
 	lb_error_clear(&err);
-	r = to_raster(img, depth, &err);
+	r = lb_raster_from_image(img, depth, &err);
 	rc = r == NULL ? -1 :
 	     lb_png_write_file(path, r, LB_PNG_DEFAULT_LEVEL, &err);
 	lb_raster_free(r);
@@ -82,7 +58,7 @@ write_exemplar(const char *path, int size)
 	int st;
 
 	lb_error_clear(&err);
-	img = lb_sample_exemplar(size, SAMPLE_SEED, &err);
+	img = lb_sample_exemplar(size, LB_SAMPLE_SEED, &err);
 	if ((st = check_img(img, &err)) != 0)
 		return st;
 	st = write_png(path, img, 8);
@@ -277,7 +253,7 @@ sample_help(void)
 	       "                    normals_000.png ... (view from %g to %g degrees),\n"
 	       "                    and DIR/sequence.json rendering it (default: 1 = none)\n"
 	       "  -h, --help        show this help and exit\n",
-	       DEMO_SIZE, -SAMPLE_VIEW_DEG, SAMPLE_VIEW_DEG);
+	       LB_SAMPLE_SIZE, -SAMPLE_VIEW_DEG, SAMPLE_VIEW_DEG);
 }
 
 int
@@ -291,7 +267,7 @@ lb_cli_sample_main(int argc, char **argv)
 		{ NULL, 0, NULL, 0 }
 	};
 	const char *dir = NULL;
-	int size = DEMO_SIZE, frames = 1, c, st;
+	int size = LB_SAMPLE_SIZE, frames = 1, c, st;
 
 	optind = 1;
 	opterr = 0;
@@ -343,7 +319,7 @@ demo_help(void)
 	       "      --threads N      frames rendered in parallel (default: all cores)\n"
 	       "      --progress MODE  auto, bar, plain or none (default: auto)\n"
 	       "  -h, --help           show this help and exit\n",
-	       DEMO_FRAMES, LB_CLI_DEFAULT_OUT);
+	       LB_SAMPLE_FRAMES, LB_CLI_DEFAULT_OUT);
 }
 
 int
@@ -396,10 +372,8 @@ lb_cli_demo_main(int argc, char **argv)
 		st = LB_EXIT_FAIL;
 		goto out;
 	}
-	st = write_sample(sdir, DEMO_SIZE, DEMO_FRAMES,
-			  LB_LAYER_BIT(LB_LAYER_FINAL) | LB_LAYER_BIT(LB_LAYER_BASE) |
-			  LB_LAYER_BIT(LB_LAYER_DETAIL) |
-			  LB_LAYER_BIT(LB_LAYER_CLUSTERS), 0);
+	st = write_sample(sdir, LB_SAMPLE_SIZE, LB_SAMPLE_FRAMES,
+			  LB_SAMPLE_LAYERS, 0);
 	if (st != 0)
 		goto out;
 
@@ -420,9 +394,9 @@ lb_cli_demo_main(int argc, char **argv)
 	rargv[rargc] = NULL;
 	st = lb_cli_render_main(rargc, rargv);
 	if (st == 0) {
-		digits = lb_cli_frame_digits(DEMO_FRAMES);
+		digits = lb_cli_frame_digits(LB_SAMPLE_FRAMES);
 		printf("litblit: %d frames in %s (frame_%0*d.png ... frame_%0*d.png)\n",
-		       DEMO_FRAMES, dir, digits, 0, digits, DEMO_FRAMES - 1);
+		       LB_SAMPLE_FRAMES, dir, digits, 0, digits, LB_SAMPLE_FRAMES - 1);
 	}
 out:
 	free(sdir);

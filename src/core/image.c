@@ -106,3 +106,23 @@ lb_raster_free(lb_raster *r)
 	free(r->data);
 	free(r);
 }
+
+lb_raster *
+lb_raster_from_image(const lb_image *img, int depth, lb_error *err)
+{
+	lb_raster *r = lb_raster_new(img->w, img->h, img->c, depth, err);
+	size_t n = (size_t)img->w * img->h * img->c;
+
+	if (r == NULL)
+		return NULL;
+	if (depth == 16) {
+		uint16_t *d = (uint16_t *)(void *)r->data;
+
+		for (size_t i = 0; i < n; i++)
+			d[i] = lb_q16(img->px[i]);
+	} else {
+		for (size_t i = 0; i < n; i++)
+			r->data[i] = lb_q8(img->px[i]);
+	}
+	return r;
+}

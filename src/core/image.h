@@ -44,6 +44,10 @@ lb_raster *lb_raster_new(int w, int h, int channels, int depth, lb_error *err);
 /* Frees the raster and its samples; NULL is a no-op. */
 void lb_raster_free(lb_raster *r);
 
+/* A float image quantised (lb_q8 / lb_q16) into a new raster of the same
+ * size and channels, depth 8 or 16. NULL with err. */
+lb_raster *lb_raster_from_image(const lb_image *img, int depth, lb_error *err);
+
 /* Quantise v in [0,1] (clamped) to 8 or 16 bits, round to nearest. */
 /* Written so the compiler emits maxss/minss (no branch, no libm call);
  * NaN maps to 0. */

@@ -8,6 +8,16 @@
 
 #include "error.h"
 #include "image.h"
+#include "spec.h"
+
+/* The built-in sample job, as `litblit demo` and `litblitd --demo` render
+ * it: a LB_SAMPLE_SIZE^2 exemplar (seed LB_SAMPLE_SEED) and normal map,
+ * LB_SAMPLE_FRAMES frames of the default lighting, these layers. */
+#define LB_SAMPLE_SIZE 512
+#define LB_SAMPLE_SEED 1
+#define LB_SAMPLE_FRAMES 32
+#define LB_SAMPLE_LAYERS (LB_LAYER_BIT(LB_LAYER_FINAL) | LB_LAYER_BIT(LB_LAYER_BASE) | \
+			  LB_LAYER_BIT(LB_LAYER_DETAIL) | LB_LAYER_BIT(LB_LAYER_CLUSTERS))
 
 /* A size x size RGBA exemplar: a lit sphere painted with strokes that follow
  * the shading, on a paper background that is transparent (alpha 0) outside

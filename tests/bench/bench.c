@@ -323,17 +323,10 @@ static void
 encode_float(const lb_image *img, int depth, input *in)
 {
 	lb_error err;
-	lb_raster *r = lb_raster_new(img->w, img->h, img->c, depth, &err);
-	size_t n = (size_t)img->w * img->h * img->c;
+	lb_raster *r = lb_raster_from_image(img, depth, &err);
 
 	if (r == NULL)
 		die("raster", &err);
-	for (size_t i = 0; i < n; i++) {
-		if (depth == 16)
-			((uint16_t *)r->data)[i] = lb_q16(img->px[i]);
-		else
-			r->data[i] = lb_q8(img->px[i]);
-	}
 	if (lb_png_encode(r, 6, &in->buf, &in->len, &err) < 0)
 		die("encode", &err);
 	lb_raster_free(r);

@@ -1,0 +1,85 @@
+/* The resource handlers of litblitd's API, one file per resource; the route
+ * table (routes.c) maps methods and paths to them. */
+#ifndef LBD_API_H
+#define LBD_API_H
+
+#include "server/http.h"
+
+/* api_assets.c: POST /api/v1/assets, GET|HEAD /api/v1/assets/{id} */
+enum MHD_Result lbd_api_asset_post(lbd_request *r);
+enum MHD_Result lbd_api_asset_get(lbd_request *r);
+
+/* api_jobs.c: POST|GET /api/v1/jobs, GET|DELETE /api/v1/jobs/{id},
+ * POST /api/v1/jobs/{id}/cancel */
+enum MHD_Result lbd_api_jobs_post(lbd_request *r);
+enum MHD_Result lbd_api_jobs_list(lbd_request *r);
+enum MHD_Result lbd_api_job_get(lbd_request *r);
+enum MHD_Result lbd_api_job_delete(lbd_request *r);
+enum MHD_Result lbd_api_job_cancel(lbd_request *r);
+
+/* api_frames.c: GET /api/v1/jobs/{id}/frames/{n}.png?layer=...,
+ * GET /api/v1/jobs/{id}/frames.zip */
+enum MHD_Result lbd_api_frame_get(lbd_request *r);
+enum MHD_Result lbd_api_frames_zip(lbd_request *r);
+
+/* api_events.c: GET /api/v1/jobs/{id}/events (Server-Sent Events) */
+enum MHD_Result lbd_api_job_events(lbd_request *r);
+
+/* api_system.c: GET /healthz, /readyz, /metrics, /api/v1/info */
+enum MHD_Result lbd_api_healthz(lbd_request *r);
+enum MHD_Result lbd_api_readyz(lbd_request *r);
+enum MHD_Result lbd_api_metrics(lbd_request *r);
+enum MHD_Result lbd_api_info(lbd_request *r);
+
+/* static.c: GET|HEAD / and /<file> from cfg.www_dir */
+enum MHD_Result lbd_api_static(lbd_request *r);
+
+/* Helpers the api_*.c handlers share (additive; defined where noted). */
+
+/* What storing an uploaded PNG produced. */
+typedef struct lbd_asset {
+	char id[LBD_ASSET_ID_LEN + 1];	/* "sha256:<64 hex>" */
+	int created;			/* 1 new, 0 it already existed */
+	int width, height, channels, bit_depth;
+	size_t bytes;
+} lbd_asset;
+
+/* api_assets.c: check an uploaded PNG exactly as POST /api/v1/assets does
+ * (header probe against cfg.max_pixels before anything is allocated, then a
+ * full decode so truncated or corrupt data is refused) and store it
+ * content-addressed. 0 with *out filled, or -1 with err and *status / *code
+ * set to the reply to give (400 "bad_png", 413 "too_many_pixels", 503
+ * "out_of_memory", 500 "store_failed"). */
+int lbd_api_store_png(lbd_server *srv, const void *data, size_t len,
+		      lbd_asset *out, unsigned *status, const char **code,
+		      lb_error *err);
+
+/* api_assets.c: {"id","width","height","channels","bit_depth","bytes"}
+ * (new reference, NULL when out of memory). */
+json_t *lbd_api_asset_json(const lbd_asset *a);
+
+/* api_assets.c: reply with `doc` (stolen) as JSON plus extra headers,
+ * `hdrs` = NULL-terminated name, value, name, value, ... (may be NULL). */
+enum MHD_Result lbd_api_reply_json_hdrs(lbd_request *r, unsigned status,
+					json_t *doc, const char *const *hdrs);
+
+/* api_assets.c: 1 if the request's media type (Content-Type before any
+ * ';', case-insensitive) is `type`; 0 otherwise or when absent. */
+int lbd_api_content_type_is(lbd_request *r, const char *type);
+
+/* api_assets.c: serve an open regular file (fd is taken: closed on every
+ * path) with Content-Type, a strong ETag ("\"...\"" included) and
+ * Cache-Control; a matching If-None-Match gets 304 with no body. HEAD is
+ * answered with the same headers and no body. */
+enum MHD_Result lbd_api_reply_file(lbd_request *r, int fd,
+				   const char *content_type, const char *etag,
+				   const char *cache_control);
+
+/* api_events.c: end every open event stream of srv (a suspended one is
+ * resumed and ends at once) and answer new ones 503 "shutting_down" from
+ * then on (until srv is started again with a new started_at).
+ * lbd_http_stop must call it before MHD_stop_daemon, which aborts the
+ * process while a connection is still suspended. */
+void lbd_api_events_close_all(lbd_server *srv);
+
+#endif

@@ -1,0 +1,300 @@
+/* POST /api/v1/assets and GET|HEAD /api/v1/assets/{id}: content-addressed
+ * PNG uploads, checked from the header before anything is allocated and
+ * decoded once so truncated data is refused; plus the reply helpers the
+ * other api_*.c handlers share (api.h). */
+#include <config.h>
+
+#include <errno.h>
+#include <fcntl.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "io/png.h"
+#include "server/api.h"
+
+int
+lbd_api_store_png(lbd_server *srv, const void *data, size_t len,
+		  lbd_asset *out, unsigned *status, const char **code,
+		  lb_error *err)
+{
+	lb_png_info info;
+	lb_image *img;
+
+	if (lb_png_probe(data, len, srv->cfg.max_pixels, &info, err) != 0) {
+		if (err->code == LB_ELIMIT) {
+			*status = 413;
+			*code = "too_many_pixels";
+		} else {
+			*status = MHD_HTTP_BAD_REQUEST;
+			*code = "bad_png";
+		}
+		return -1;
+	}
+	/* The header is within the limits, so the decode's allocation is
+	 * bounded; it proves the data is complete and not corrupt. */
+	img = lb_png_decode(data, len, srv->cfg.max_pixels, &info, err);
+	if (img == NULL) {
+		if (err->code == LB_ENOMEM) {
+			*status = MHD_HTTP_SERVICE_UNAVAILABLE;
+			*code = "out_of_memory";
+		} else if (err->code == LB_ELIMIT) {
+			*status = 413;
+			*code = "too_many_pixels";
+		} else {
+			*status = MHD_HTTP_BAD_REQUEST;
+			*code = "bad_png";
+		}
+		return -1;
+	}
+	lb_image_free(img);
+	memset(out, 0, sizeof(*out));
+	if (lbd_store_put_asset(srv->store, data, len, out->id, &out->created,
+				err) != 0) {
+		*status = MHD_HTTP_INTERNAL_SERVER_ERROR;
+		*code = "store_failed";
+		return -1;
+	}
+	out->width = info.w;
+	out->height = info.h;
+	out->channels = info.channels;
+	out->bit_depth = info.bit_depth;
+	out->bytes = len;
+	return 0;
+}
+
+json_t *
+lbd_api_asset_json(const lbd_asset *a)
+{
+	return json_pack("{s:s, s:i, s:i, s:i, s:i, s:I}", "id", a->id,
+			 "width", a->width, "height", a->height,
+			 "channels", a->channels, "bit_depth", a->bit_depth,
+			 "bytes", (json_int_t)a->bytes);
+}
+
+enum MHD_Result
+lbd_api_reply_json_hdrs(lbd_request *r, unsigned status, json_t *doc,
+			const char *const *hdrs)
+{
+	struct MHD_Response *resp;
+	char *text;
+	size_t n;
+
+	if (doc == NULL)
+		return lbd_reply_error(r, MHD_HTTP_SERVICE_UNAVAILABLE,
+				       "out_of_memory", NULL,
+				       "out of memory building the reply");
+	text = json_dumps(doc, JSON_COMPACT);
+	json_decref(doc);
+	if (text == NULL)
+		return lbd_reply_error(r, MHD_HTTP_SERVICE_UNAVAILABLE,
+				       "out_of_memory", NULL,
+				       "out of memory building the reply");
+	n = strlen(text);
+	/* json_dumps allocates with malloc (jansson's default allocator),
+	 * which is what MHD_RESPMEM_MUST_FREE requires. */
+	resp = MHD_create_response_from_buffer(n, text, MHD_RESPMEM_MUST_FREE);
+	if (resp == NULL) {
+		free(text);
+		return MHD_NO;
+	}
+	if (MHD_add_response_header(resp, MHD_HTTP_HEADER_CONTENT_TYPE,
+				    "application/json") != MHD_YES)
+		goto fail;
+	for (; hdrs != NULL && hdrs[0] != NULL; hdrs += 2)
+		if (MHD_add_response_header(resp, hdrs[0], hdrs[1]) != MHD_YES)
+			goto fail;
+	return lbd_reply(r, status, resp);
+fail:
+	MHD_destroy_response(resp);
+	return MHD_NO;
+}
+
+int
+lbd_api_content_type_is(lbd_request *r, const char *type)
+{
+	const char *ct = lbd_header(r, MHD_HTTP_HEADER_CONTENT_TYPE);
+	size_t n = strlen(type), end;
+
+	if (ct == NULL)
+		return 0;
+	while (*ct == ' ' || *ct == '\t')
+		ct++;
+	if (strncasecmp(ct, type, n) != 0)
+		return 0;
+	end = n;
+	while (ct[end] == ' ' || ct[end] == '\t')
+		end++;
+	return ct[end] == '\0' || ct[end] == ';';
+}
+
+/* 1 if an If-None-Match value (a list of entity tags, or "*") names
+ * `etag`; weak tags compare by their opaque part, as RFC 9110 asks of
+ * If-None-Match. */
+static int
+etag_match(const char *inm, const char *etag)
+{
+	size_t n = strlen(etag);
+	const char *p = inm;
+
+	while (*p != '\0') {
+		const char *start, *end;
+
+		while (*p == ' ' || *p == '\t' || *p == ',')
+			p++;
+		if (*p == '\0')
+			break;
+		if (*p == '*')
+			return 1;
+		if (p[0] == 'W' && p[1] == '/')
+			p += 2;
+		start = p;
+		if (*p == '"') {
+			p++;
+			while (*p != '\0' && *p != '"')
+				p++;
+			if (*p == '"')
+				p++;
+		} else {
+			while (*p != '\0' && *p != ',')
+				p++;
+		}
+		end = p;
+		while (end > start && (end[-1] == ' ' || end[-1] == '\t'))
+			end--;
+		if ((size_t)(end - start) == n && memcmp(start, etag, n) == 0)
+			return 1;
+		while (*p != '\0' && *p != ',')
+			p++;
+	}
+	return 0;
+}
+
+static int
+add_cache_headers(struct MHD_Response *resp, const char *etag,
+		  const char *cache_control)
+{
+	return MHD_add_response_header(resp, MHD_HTTP_HEADER_ETAG,
+				       etag) == MHD_YES &&
+	       MHD_add_response_header(resp, MHD_HTTP_HEADER_CACHE_CONTROL,
+				       cache_control) == MHD_YES;
+}
+
+enum MHD_Result
+lbd_api_reply_file(lbd_request *r, int fd, const char *content_type,
+		   const char *etag, const char *cache_control)
+{
+	struct MHD_Response *resp;
+	const char *inm = lbd_header(r, MHD_HTTP_HEADER_IF_NONE_MATCH);
+	struct stat st;
+
+	if (inm != NULL && etag_match(inm, etag)) {
+		close(fd);
+		resp = MHD_create_response_from_buffer(0, NULL,
+						       MHD_RESPMEM_PERSISTENT);
+		if (resp == NULL)
+			return MHD_NO;
+		if (!add_cache_headers(resp, etag, cache_control)) {
+			MHD_destroy_response(resp);
+			return MHD_NO;
+		}
+		return lbd_reply(r, MHD_HTTP_NOT_MODIFIED, resp);
+	}
+	if (fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+		int e = errno;
+
+		close(fd);
+		return lbd_reply_error(r, MHD_HTTP_INTERNAL_SERVER_ERROR,
+				       "store_failed", NULL,
+				       "cannot read a stored file: %s",
+				       strerror(e));
+	}
+	/* MHD owns fd from here: it is closed when the response is
+	 * destroyed (after the last byte, or when the client goes away). */
+	resp = MHD_create_response_from_fd((uint64_t)st.st_size, fd);
+	if (resp == NULL) {
+		close(fd);
+		return MHD_NO;
+	}
+	if (MHD_add_response_header(resp, MHD_HTTP_HEADER_CONTENT_TYPE,
+				    content_type) != MHD_YES ||
+	    !add_cache_headers(resp, etag, cache_control)) {
+		MHD_destroy_response(resp);
+		return MHD_NO;
+	}
+	return lbd_reply(r, MHD_HTTP_OK, resp);
+}
+
+enum MHD_Result
+lbd_api_asset_post(lbd_request *r)
+{
+	unsigned status = 0;
+	const char *code = NULL;
+	lbd_asset a;
+	lb_error err;
+	char location[128];
+	json_t *doc;
+
+	if (!lbd_api_content_type_is(r, "image/png"))
+		return lbd_reply_error(r, MHD_HTTP_UNSUPPORTED_MEDIA_TYPE,
+				       "unsupported_media_type", NULL,
+				       "an asset is a PNG: send it with Content-Type: image/png (got %s)",
+				       lbd_header(r, MHD_HTTP_HEADER_CONTENT_TYPE) != NULL ?
+				       lbd_header(r, MHD_HTTP_HEADER_CONTENT_TYPE) : "none");
+	lb_error_clear(&err);
+	if (lbd_api_store_png(r->srv, r->body, r->body_len, &a, &status, &code,
+			      &err) != 0)
+		return lbd_reply_error(r, status, code, NULL, "%s", err.msg);
+	if (snprintf(location, sizeof(location), "/api/v1/assets/%s", a.id) >=
+	    (int)sizeof(location))
+		return lbd_reply_error(r, MHD_HTTP_INTERNAL_SERVER_ERROR,
+				       "internal", NULL, "asset id too long");
+	doc = lbd_api_asset_json(&a);
+	{
+		const char *hdrs[] = { MHD_HTTP_HEADER_LOCATION, location, NULL };
+
+		return lbd_api_reply_json_hdrs(r, a.created ? MHD_HTTP_CREATED :
+					       MHD_HTTP_OK, doc, hdrs);
+	}
+}
+
+enum MHD_Result
+lbd_api_asset_get(lbd_request *r)
+{
+	const char *id = r->params[0];
+	char path[4096], etag[LBD_ASSET_ID_LEN + 3];
+	lb_error err;
+	int fd;
+
+	lb_error_clear(&err);
+	if (r->nparams < 1 ||
+	    lbd_store_asset_path(r->srv->store, id, path, sizeof(path),
+				 &err) != 0)
+		return lbd_reply_error(r, MHD_HTTP_NOT_FOUND, "no_such_asset",
+				       NULL,
+				       "no asset \"%.80s\": an asset id is sha256:<64 lowercase hex>",
+				       id);
+	fd = open(path, O_RDONLY | O_CLOEXEC);
+	if (fd < 0) {
+		if (errno == ENOENT)
+			return lbd_reply_error(r, MHD_HTTP_NOT_FOUND,
+					       "no_such_asset", NULL,
+					       "no asset %s: upload it with POST /api/v1/assets",
+					       id);
+		return lbd_reply_error(r, MHD_HTTP_INTERNAL_SERVER_ERROR,
+				       "store_failed", NULL,
+				       "cannot open asset %s: %s", id,
+				       strerror(errno));
+	}
+	/* The id is the content's hash: the bytes behind it never change. */
+	if (snprintf(etag, sizeof(etag), "\"%s\"", id) >= (int)sizeof(etag)) {
+		close(fd);
+		return lbd_reply_error(r, MHD_HTTP_NOT_FOUND, "no_such_asset",
+				       NULL, "no asset \"%.80s\"", id);
+	}
+	return lbd_api_reply_file(r, fd, "image/png", etag,
+				  "public, max-age=31536000, immutable");
+}

@@ -1,0 +1,403 @@
+/* GET /api/v1/jobs/{id}/events: the job's events as Server-Sent Events.
+ * A waiting client costs no thread: when nothing is pending the content
+ * reader suspends its connection, and the scheduler's wake callback (or
+ * the heartbeat timer) resumes it. One timer thread per process, started
+ * with the first stream and ended with the last, sends a comment line
+ * every LBD_SSE_HEARTBEAT_S to every stream: it keeps proxies from closing
+ * an idle stream and lets MHD notice a client that went away (a suspended
+ * connection is not watched). */
+#include <config.h>
+
+#include <errno.h>
+#include <pthread.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include <sys/socket.h>
+
+#include "server/api.h"
+
+#define LBD_SSE_HEARTBEAT_S 15
+#define SSE_BUF 65536
+
+/* One open stream, owned by its response (sse_free). */
+typedef struct stream {
+	struct stream *prev, *next;	/* the heartbeat list (reg.lock) */
+	lbd_server *srv;
+	double srv_started;		/* which start of srv it belongs to */
+	struct MHD_Connection *conn;
+	lbd_sub *sub;
+	char id[LBD_JOB_ID_LEN + 1];
+	uint64_t last;			/* last event id delivered */
+
+	pthread_mutex_t lock;		/* guards the fields below */
+	int suspended;			/* MHD_suspend_connection was called
+					 * and no resume has been made yet */
+	int pending;			/* a wake since the last look */
+	int heartbeat;			/* the timer asked for a comment line */
+	int closing;			/* the daemon is stopping: end now */
+	int gone;			/* the client hung up while suspended */
+	int finished;			/* freed soon: never resume again */
+
+	int started;			/* the retry: line has been sent */
+	int ended;			/* the "done" event has been staged */
+	char buf[SSE_BUF];		/* staged text not yet given to MHD */
+	size_t len, off;
+} stream;
+
+/* The process's event streams and their heartbeat timer. */
+static struct {
+	pthread_mutex_t lock;
+	pthread_cond_t cond;
+	stream *head;
+	int thread_running;
+	lbd_server *closed_srv;		/* lbd_api_events_close_all of ... */
+	double closed_started;		/* ... this start of it */
+} reg = { PTHREAD_MUTEX_INITIALIZER, PTHREAD_COND_INITIALIZER, NULL, 0,
+	  NULL, 0.0 };
+
+/* 1 if the client of a suspended connection has hung up. MHD does not
+ * watch a suspended socket, and the first heartbeat written after a hang-up
+ * still succeeds, so without this a gone client would be noticed only at
+ * the second heartbeat. An EventSource sends nothing after its request:
+ * a readable socket with no data is the end of the connection. */
+static int
+peer_gone(struct MHD_Connection *conn)
+{
+	const union MHD_ConnectionInfo *ci =
+		MHD_get_connection_info(conn, MHD_CONNECTION_INFO_CONNECTION_FD);
+	char c;
+	ssize_t n;
+
+	if (ci == NULL)
+		return 0;
+	n = recv(ci->connect_fd, &c, 1, MSG_PEEK | MSG_DONTWAIT);
+	return n == 0 ||
+	       (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK &&
+		errno != EINTR);
+}
+
+/* Wake a stream: note why, and resume its connection if (and only if) it
+ * is suspended; resuming one that is not is undefined behaviour in MHD. */
+static void
+stream_poke(stream *s, int heartbeat, int closing)
+{
+	pthread_mutex_lock(&s->lock);
+	if (!s->finished) {
+		if (heartbeat && s->suspended && peer_gone(s->conn))
+			s->gone = 1;
+		else if (heartbeat)
+			s->heartbeat = 1;
+		else if (closing)
+			s->closing = 1;
+		else
+			s->pending = 1;
+		if (s->suspended) {
+			s->suspended = 0;
+			MHD_resume_connection(s->conn);
+		}
+	}
+	pthread_mutex_unlock(&s->lock);
+}
+
+/* The scheduler's callback (a worker thread, no scheduler lock held). */
+static void
+sse_wake(void *ctx)
+{
+	stream_poke(ctx, 0, 0);
+}
+
+static void *
+heartbeat_main(void *arg)
+{
+	(void)arg;
+	pthread_mutex_lock(&reg.lock);
+	while (reg.head != NULL) {
+		struct timespec t;
+		stream *s;
+		int rc;
+
+		clock_gettime(CLOCK_REALTIME, &t);
+		t.tv_sec += LBD_SSE_HEARTBEAT_S;
+		rc = pthread_cond_timedwait(&reg.cond, &reg.lock, &t);
+		if (rc != ETIMEDOUT)
+			continue;	/* woken early: the list changed */
+		for (s = reg.head; s != NULL; s = s->next)
+			stream_poke(s, 1, 0);
+	}
+	reg.thread_running = 0;
+	pthread_mutex_unlock(&reg.lock);
+	return NULL;
+}
+
+/* Add s to the list, starting the timer when it is the first. 0; -1 when
+ * the timer cannot start; -2 when the server is shutting down (checked
+ * under the same lock lbd_api_events_close_all takes, so no stream can
+ * slip in after it). */
+static int
+reg_add(stream *s)
+{
+	int r = 0;
+
+	pthread_mutex_lock(&reg.lock);
+	if (reg.closed_srv == s->srv && reg.closed_started == s->srv_started) {
+		r = -2;
+	} else if (!reg.thread_running) {
+		pthread_attr_t attr;
+		pthread_t t;
+
+		if (pthread_attr_init(&attr) != 0) {
+			r = -1;
+		} else {
+			pthread_attr_setdetachstate(&attr,
+						    PTHREAD_CREATE_DETACHED);
+			if (pthread_create(&t, &attr, heartbeat_main, NULL) != 0)
+				r = -1;
+			else
+				reg.thread_running = 1;
+			pthread_attr_destroy(&attr);
+		}
+	}
+	if (r == 0) {
+		s->next = reg.head;
+		if (reg.head != NULL)
+			reg.head->prev = s;
+		reg.head = s;
+	}
+	pthread_mutex_unlock(&reg.lock);
+	return r;
+}
+
+static void
+reg_remove(stream *s)
+{
+	pthread_mutex_lock(&reg.lock);
+	if (s->prev != NULL)
+		s->prev->next = s->next;
+	else if (reg.head == s)
+		reg.head = s->next;
+	if (s->next != NULL)
+		s->next->prev = s->prev;
+	s->prev = s->next = NULL;
+	if (reg.head == NULL)
+		pthread_cond_signal(&reg.cond);	/* let the timer end */
+	pthread_mutex_unlock(&reg.lock);
+}
+
+void
+lbd_api_events_close_all(lbd_server *srv)
+{
+	stream *s;
+
+	pthread_mutex_lock(&reg.lock);
+	reg.closed_srv = srv;
+	reg.closed_started = srv->started_at;
+	for (s = reg.head; s != NULL; s = s->next)
+		if (s->srv == srv)
+			stream_poke(s, 0, 1);
+	pthread_mutex_unlock(&reg.lock);
+}
+
+static void
+sse_free(void *cls)
+{
+	stream *s = cls;
+
+	if (s == NULL)
+		return;
+	/* after these two nothing else can reach s */
+	if (s->sub != NULL)
+		lbd_sched_unsubscribe(s->srv->sched, s->sub);
+	reg_remove(s);
+	pthread_mutex_lock(&s->lock);
+	s->finished = 1;
+	pthread_mutex_unlock(&s->lock);
+	pthread_mutex_destroy(&s->lock);
+	free(s);
+}
+
+/* Stage what there is to send: the retry line first, then new events, or
+ * a heartbeat comment when the timer asked and nothing else is due. */
+static void
+stage(stream *s, int heartbeat)
+{
+	int ended = 0;
+	size_t n;
+
+	s->len = s->off = 0;
+	if (!s->started) {
+		/* also makes MHD send the headers at once */
+		n = (size_t)snprintf(s->buf, sizeof(s->buf), "retry: 3000\n\n");
+		s->len = n;
+		s->started = 1;
+	}
+	n = lbd_sched_events(s->srv->sched, s->sub, &s->last, s->buf + s->len,
+			     sizeof(s->buf) - s->len, &ended);
+	s->len += n;
+	if (ended)
+		s->ended = 1;
+	if (s->len == 0 && heartbeat) {
+		memcpy(s->buf, ": keep-alive\n\n", 14);
+		s->len = 14;
+	}
+}
+
+static ssize_t
+sse_read(void *cls, uint64_t pos, char *buf, size_t max)
+{
+	stream *s = cls;
+	size_t n;
+
+	(void)pos;
+	for (;;) {
+		int heartbeat, closing, gone;
+
+		if (s->off < s->len) {
+			n = s->len - s->off;
+			if (n > max)
+				n = max;
+			memcpy(buf, s->buf + s->off, n);
+			s->off += n;
+			return (ssize_t)n;
+		}
+		if (s->ended)
+			return MHD_CONTENT_READER_END_OF_STREAM;
+		pthread_mutex_lock(&s->lock);
+		heartbeat = s->heartbeat;
+		closing = s->closing;
+		gone = s->gone;
+		s->pending = s->heartbeat = 0;
+		pthread_mutex_unlock(&s->lock);
+		if (gone)
+			return MHD_CONTENT_READER_END_WITH_ERROR;
+		if (closing)
+			return MHD_CONTENT_READER_END_OF_STREAM;
+		stage(s, heartbeat);
+		if (s->len > 0 || s->ended)
+			continue;
+		/* Nothing to send. Suspend unless a wake came in since the
+		 * look above (then look again): the flag is read and the
+		 * suspension made under the lock the waker takes, so a wake
+		 * is never lost and never resumes a running connection. */
+		pthread_mutex_lock(&s->lock);
+		if (s->pending || s->heartbeat || s->closing || s->gone) {
+			pthread_mutex_unlock(&s->lock);
+			continue;
+		}
+		s->suspended = 1;
+		MHD_suspend_connection(s->conn);
+		pthread_mutex_unlock(&s->lock);
+		/* 0 with the connection suspended: MHD asks again after
+		 * MHD_resume_connection, without polling meanwhile. */
+		return 0;
+	}
+}
+
+/* A Last-Event-ID (or ?last_event_id=): a decimal event number. */
+static int
+parse_event_id(const char *v, uint64_t *out)
+{
+	uint64_t n = 0;
+	const char *p = v;
+
+	while (*p == ' ')
+		p++;
+	if (*p == '\0')
+		return -1;
+	for (; *p >= '0' && *p <= '9'; p++) {
+		if (n > (UINT64_MAX - 9) / 10)
+			return -1;
+		n = n * 10 + (uint64_t)(*p - '0');
+	}
+	while (*p == ' ')
+		p++;
+	if (*p != '\0')
+		return -1;
+	*out = n;
+	return 0;
+}
+
+enum MHD_Result
+lbd_api_job_events(lbd_request *r)
+{
+	const char *id = r->params[0];
+	const char *hdr = lbd_header(r, MHD_HTTP_HEADER_LAST_EVENT_ID);
+	const char *q = lbd_query(r, "last_event_id");
+	struct MHD_Response *resp;
+	uint64_t last = 0;
+	stream *s;
+
+	if (r->nparams < 1 || !lbd_store_job_id_valid(id))
+		return lbd_reply_error(r, MHD_HTTP_NOT_FOUND, "no_such_job",
+				       NULL, "no job \"%.64s\"", id);
+	/* The header is what a reconnecting EventSource sends; it wins. */
+	if (hdr != NULL && hdr[0] != '\0') {
+		if (parse_event_id(hdr, &last) != 0)
+			return lbd_reply_error(r, MHD_HTTP_BAD_REQUEST,
+					       "bad_parameter", "Last-Event-ID",
+					       "Last-Event-ID: \"%.40s\" is not an event number",
+					       hdr);
+	} else if (q != NULL && parse_event_id(q, &last) != 0) {
+		return lbd_reply_error(r, MHD_HTTP_BAD_REQUEST, "bad_parameter",
+				       "last_event_id",
+				       "last_event_id: \"%.40s\" is not an event number",
+				       q);
+	}
+	s = calloc(1, sizeof(*s));
+	if (s == NULL)
+		return lbd_reply_error(r, MHD_HTTP_SERVICE_UNAVAILABLE,
+				       "out_of_memory", NULL,
+				       "out of memory opening the event stream");
+	if (pthread_mutex_init(&s->lock, NULL) != 0) {
+		free(s);
+		return lbd_reply_error(r, MHD_HTTP_SERVICE_UNAVAILABLE,
+				       "out_of_memory", NULL,
+				       "cannot open the event stream");
+	}
+	s->srv = r->srv;
+	s->srv_started = r->srv->started_at;
+	s->conn = r->conn;
+	s->last = last;
+	memcpy(s->id, id, sizeof(s->id));
+	s->sub = lbd_sched_subscribe(r->srv->sched, id, sse_wake, s);
+	if (s->sub == NULL) {
+		sse_free(s);
+		return lbd_reply_error(r, MHD_HTTP_NOT_FOUND, "no_such_job",
+				       NULL, "no job \"%.64s\"", id);
+	}
+	switch (reg_add(s)) {
+	case 0:
+		break;
+	case -2:
+		sse_free(s);
+		return lbd_reply_error(r, MHD_HTTP_SERVICE_UNAVAILABLE,
+				       "shutting_down", NULL,
+				       "the daemon is shutting down");
+	default:
+		sse_free(s);
+		return lbd_reply_error(r, MHD_HTTP_SERVICE_UNAVAILABLE,
+				       "unavailable", NULL,
+				       "cannot start the event stream's heartbeat timer");
+	}
+	resp = MHD_create_response_from_callback(MHD_SIZE_UNKNOWN, 16 * 1024,
+						 sse_read, s, sse_free);
+	if (resp == NULL) {
+		sse_free(s);
+		return MHD_NO;
+	}
+	/* from here the response owns s: sse_free runs when it is destroyed,
+	 * whether the stream ended or the client went away */
+	if (MHD_add_response_header(resp, MHD_HTTP_HEADER_CONTENT_TYPE,
+				    "text/event-stream") != MHD_YES ||
+	    MHD_add_response_header(resp, MHD_HTTP_HEADER_CACHE_CONTROL,
+				    "no-cache") != MHD_YES ||
+	    /* nginx: do not buffer the stream */
+	    MHD_add_response_header(resp, "X-Accel-Buffering", "no") != MHD_YES) {
+		MHD_destroy_response(resp);
+		return MHD_NO;
+	}
+	return lbd_reply(r, MHD_HTTP_OK, resp);
+}

@@ -1,0 +1,438 @@
+/* POST|GET /api/v1/jobs, GET|DELETE /api/v1/jobs/{id} and
+ * POST /api/v1/jobs/{id}/cancel: job submission (a JSON job document whose
+ * exemplar/normals are asset ids, or multipart/form-data with the PNGs as
+ * parts) and the job's status. The handlers never render and never wait
+ * for a render; they read the scheduler's snapshots. */
+#include <config.h>
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "io/job.h"
+#include "server/api.h"
+
+/* The resolver's context: it accepts only asset ids present in the store
+ * and remembers that a reference was unknown, so the reply can say so with
+ * its own code. */
+typedef struct resolve_ctx {
+	lbd_store *store;
+	int multipart;
+	int unknown;
+} resolve_ctx;
+
+static int
+resolve_asset(void *vctx, const char *field, const char *ref, char **out,
+	      lb_error *err)
+{
+	resolve_ctx *ctx = vctx;
+	char path[4096];
+	lb_error perr;
+
+	lb_error_clear(&perr);
+	if (lbd_store_asset_path(ctx->store, ref, path, sizeof(path),
+				 &perr) != 0) {
+		ctx->unknown = 1;
+		if (ctx->multipart)
+			return lb_error_set(err, LB_EINVAL, field,
+					    "%s: \"%.80s\" is neither the file name of an uploaded part nor an asset id (sha256:<64 hex>)",
+					    field, ref);
+		return lb_error_set(err, LB_EINVAL, field,
+				    "%s: \"%.80s\" is not an asset id (sha256:<64 hex>): upload the PNG first with POST /api/v1/assets and use the id it returns",
+				    field, ref);
+	}
+	if (!lbd_store_asset_exists(ctx->store, ref)) {
+		ctx->unknown = 1;
+		return lb_error_set(err, LB_EINVAL, field,
+				    "%s: no asset %s, upload it first with POST /api/v1/assets",
+				    field, ref);
+	}
+	*out = strdup(ref);
+	if (*out == NULL)
+		return lb_error_nomem(err, "an asset id");
+	return 0;
+}
+
+/* The 429 answer carries Retry-After, so it is built here rather than by
+ * lbd_reply_error. */
+static enum MHD_Result
+reply_queue_full(lbd_request *r, const lb_error *err)
+{
+	static const char *const hdrs[] = { MHD_HTTP_HEADER_RETRY_AFTER, "5",
+					    NULL };
+	json_t *doc = json_pack("{s:{s:s, s:s}}", "error", "code",
+				"queue_full", "message", err->msg);
+
+	return lbd_api_reply_json_hdrs(r, 429, doc, hdrs);
+}
+
+/* Validate `doc` into a spec, submit it and answer 202 with the status
+ * document; every failure is answered here. */
+static enum MHD_Result
+submit_doc(lbd_request *r, const json_t *doc, int multipart)
+{
+	resolve_ctx ctx = { r->srv->store, multipart, 0 };
+	char id[LBD_JOB_ID_LEN + 1], location[96];
+	lb_spec spec;
+	lb_error err;
+	json_t *status;
+
+	lb_error_clear(&err);
+	if (lb_job_from_json(doc, &spec, 1, resolve_asset, &ctx, &err) != 0) {
+		if (err.code == LB_ENOMEM)
+			return lbd_reply_lb_error(r, 0, &err);
+		return lbd_reply_error(r, 422,
+				       ctx.unknown ? "unknown_asset" : "invalid_job",
+				       err.field[0] != '\0' ? err.field : NULL,
+				       "%s", err.msg);
+	}
+	if (lbd_sched_submit(r->srv->sched, &spec, id, &err) != 0) {
+		lb_spec_free(&spec);
+		if (err.code == LB_ELIMIT)
+			return reply_queue_full(r, &err);
+		if (err.code == LB_EINVAL)
+			return lbd_reply_error(r, 422, "invalid_job",
+					       err.field[0] != '\0' ? err.field : NULL,
+					       "%s", err.msg);
+		return lbd_reply_lb_error(r, 0, &err);
+	}
+	lb_spec_free(&spec);
+	if (snprintf(location, sizeof(location), "/api/v1/jobs/%s", id) >=
+	    (int)sizeof(location))
+		return lbd_reply_error(r, MHD_HTTP_INTERNAL_SERVER_ERROR,
+				       "internal", NULL, "job id too long");
+	status = lbd_sched_job_json(r->srv->sched, id);
+	{
+		const char *hdrs[] = { MHD_HTTP_HEADER_LOCATION, location, NULL };
+
+		return lbd_api_reply_json_hdrs(r, MHD_HTTP_ACCEPTED, status, hdrs);
+	}
+}
+
+/* Parse a job document, answering 400 "bad_json" with jansson's position
+ * when it is not JSON. NULL when the reply has been queued (*ret). */
+static json_t *
+load_doc(lbd_request *r, const unsigned char *buf, size_t len,
+	 const char *what, enum MHD_Result *ret)
+{
+	json_error_t jerr;
+	json_t *doc;
+
+	if (len > LB_JOB_MAX_BYTES) {
+		*ret = lbd_reply_error(r, 413, "too_large", NULL,
+				       "%s is %zu bytes, over the job document limit of %u",
+				       what, len, LB_JOB_MAX_BYTES);
+		return NULL;
+	}
+	if (len == 0) {
+		*ret = lbd_reply_error(r, MHD_HTTP_BAD_REQUEST, "bad_json",
+				       NULL, "%s is empty", what);
+		return NULL;
+	}
+	doc = json_loadb((const char *)buf, len, JSON_REJECT_DUPLICATES, &jerr);
+	if (doc == NULL)
+		*ret = lbd_reply_error(r, MHD_HTTP_BAD_REQUEST, "bad_json",
+				       NULL,
+				       "%s is not valid JSON: line %d, column %d: %s",
+				       what, jerr.line, jerr.column, jerr.text);
+	return doc;
+}
+
+/* An uploaded normal map: its part's file name and the asset it became. */
+typedef struct upload {
+	const char *filename;
+	char id[LBD_ASSET_ID_LEN + 1];
+} upload;
+
+/* Replace a reference naming an uploaded file by that upload's asset id. */
+static int
+swap_ref(json_t *v, const upload *ups, size_t n)
+{
+	size_t i;
+
+	if (!json_is_string(v))
+		return 0;
+	for (i = 0; i < n; i++)
+		if (ups[i].filename != NULL &&
+		    strcmp(json_string_value(v), ups[i].filename) == 0)
+			return json_string_set(v, ups[i].id) == 0 ? 0 : -1;
+	return 0;
+}
+
+/* Point the document's exemplar/normals at the uploaded assets: an absent
+ * field takes the upload(s), in part order; a field naming an uploaded
+ * file's name takes that upload's id; anything else is left for the
+ * resolver to check as an asset id. */
+static int
+point_doc(json_t *doc, const upload *ex, const upload *nm, size_t nn)
+{
+	json_t *v, *a;
+	size_t i;
+
+	if (ex != NULL) {
+		v = json_object_get(doc, "exemplar");
+		if (v == NULL) {
+			if (json_object_set_new(doc, "exemplar",
+						json_string(ex->id)) != 0)
+				return -1;
+		} else if (swap_ref(v, ex, 1) != 0) {
+			return -1;
+		}
+	}
+	if (nn == 0)
+		return 0;
+	v = json_object_get(doc, "normals");
+	if (v == NULL) {
+		if (nn == 1)
+			return json_object_set_new(doc, "normals",
+						   json_string(nm[0].id));
+		a = json_array();
+		if (a == NULL)
+			return -1;
+		for (i = 0; i < nn; i++)
+			if (json_array_append_new(a, json_string(nm[i].id)) != 0) {
+				json_decref(a);
+				return -1;
+			}
+		return json_object_set_new(doc, "normals", a);
+	}
+	if (json_is_array(v)) {
+		for (i = 0; i < json_array_size(v); i++)
+			if (swap_ref(json_array_get(v, i), nm, nn) != 0)
+				return -1;
+		return 0;
+	}
+	return swap_ref(v, nm, nn);
+}
+
+/* Store one uploaded part as an asset; answers the error itself. */
+static int
+store_part(lbd_request *r, const lbd_part *p, const char *field,
+	   upload *up, enum MHD_Result *ret)
+{
+	unsigned status = 0;
+	const char *code = NULL;
+	lbd_asset a;
+	lb_error err;
+
+	lb_error_clear(&err);
+	if (lbd_api_store_png(r->srv, p->data, p->len, &a, &status, &code,
+			      &err) != 0) {
+		*ret = lbd_reply_error(r, status, code, field,
+				       "%s part (\"%.80s\"): %s", p->name,
+				       p->filename != NULL ? p->filename : "",
+				       err.msg);
+		return -1;
+	}
+	up->filename = p->filename;
+	memcpy(up->id, a.id, sizeof(up->id));
+	return 0;
+}
+
+static enum MHD_Result
+post_multipart(lbd_request *r)
+{
+	enum MHD_Result ret = MHD_NO;
+	const lbd_part *job = NULL;
+	upload ex, *nm = NULL;
+	size_t i, nn = 0, nex = 0, k = 0;
+	json_t *doc = NULL;
+	char field[32];
+
+	for (i = 0; i < r->nparts; i++) {
+		const char *name = r->parts[i].name != NULL ? r->parts[i].name : "";
+
+		if (strcmp(name, "job") == 0) {
+			if (job != NULL)
+				return lbd_reply_error(r, MHD_HTTP_BAD_REQUEST,
+						       "bad_multipart", "job",
+						       "more than one \"job\" part");
+			job = &r->parts[i];
+		} else if (strcmp(name, "exemplar") == 0) {
+			if (++nex > 1)
+				return lbd_reply_error(r, MHD_HTTP_BAD_REQUEST,
+						       "bad_multipart", "exemplar",
+						       "more than one \"exemplar\" part: a job has one exemplar");
+		} else if (strcmp(name, "normal") == 0) {
+			nn++;
+		} else {
+			return lbd_reply_error(r, MHD_HTTP_BAD_REQUEST,
+					       "bad_multipart", NULL,
+					       "unknown part \"%.64s\": the parts are \"job\", \"exemplar\" and \"normal\"",
+					       name);
+		}
+	}
+	if (job == NULL)
+		return lbd_reply_error(r, MHD_HTTP_BAD_REQUEST, "bad_multipart",
+				       "job",
+				       "no \"job\" part: a multipart submission needs the job document as a part named \"job\"");
+	if (nn > 0) {
+		nm = calloc(nn, sizeof(*nm));
+		if (nm == NULL)
+			return lbd_reply_error(r, MHD_HTTP_SERVICE_UNAVAILABLE,
+					       "out_of_memory", NULL,
+					       "out of memory for %zu normal parts",
+					       nn);
+	}
+	doc = load_doc(r, job->data, job->len, "the job part", &ret);
+	if (doc == NULL)
+		goto out;
+	for (i = 0; i < r->nparts; i++) {
+		const lbd_part *p = &r->parts[i];
+
+		if (p->name == NULL)
+			continue;
+		if (strcmp(p->name, "exemplar") == 0) {
+			if (store_part(r, p, "exemplar", &ex, &ret) != 0)
+				goto out;
+		} else if (strcmp(p->name, "normal") == 0) {
+			if (snprintf(field, sizeof(field), "normals[%zu]", k) >=
+			    (int)sizeof(field))
+				field[0] = '\0';
+			if (store_part(r, p, field, &nm[k], &ret) != 0)
+				goto out;
+			k++;
+		}
+	}
+	/* Not an object: leave it alone, the parser says what is wrong. */
+	if (json_is_object(doc) &&
+	    point_doc(doc, nex > 0 ? &ex : NULL, nm, nn) != 0) {
+		ret = lbd_reply_error(r, MHD_HTTP_SERVICE_UNAVAILABLE,
+				      "out_of_memory", NULL,
+				      "out of memory editing the job document");
+		goto out;
+	}
+	ret = submit_doc(r, doc, 1);
+out:
+	json_decref(doc);
+	free(nm);
+	return ret;
+}
+
+enum MHD_Result
+lbd_api_jobs_post(lbd_request *r)
+{
+	enum MHD_Result ret = MHD_NO;
+	json_t *doc;
+
+	if (lbd_api_content_type_is(r, "multipart/form-data"))
+		return post_multipart(r);
+	if (!lbd_api_content_type_is(r, "application/json"))
+		return lbd_reply_error(r, MHD_HTTP_UNSUPPORTED_MEDIA_TYPE,
+				       "unsupported_media_type", NULL,
+				       "a job is application/json (a job document with asset ids) or multipart/form-data (parts job, exemplar, normal); got %.80s",
+				       lbd_header(r, MHD_HTTP_HEADER_CONTENT_TYPE) != NULL ?
+				       lbd_header(r, MHD_HTTP_HEADER_CONTENT_TYPE) : "no Content-Type");
+	doc = load_doc(r, r->body, r->body_len, "the job document", &ret);
+	if (doc == NULL)
+		return ret;
+	ret = submit_doc(r, doc, 0);
+	json_decref(doc);
+	return ret;
+}
+
+/* A decimal integer in lo..hi with nothing around it. */
+static int
+parse_int(const char *s, long lo, long hi, long *out)
+{
+	long v = 0;
+	const char *p = s;
+
+	if (*p == '\0' || (p[0] == '0' && p[1] != '\0'))
+		return -1;
+	for (; *p != '\0'; p++) {
+		if (*p < '0' || *p > '9' || v > hi)
+			return -1;
+		v = v * 10 + (*p - '0');
+	}
+	if (v < lo || v > hi)
+		return -1;
+	*out = v;
+	return 0;
+}
+
+enum MHD_Result
+lbd_api_jobs_list(lbd_request *r)
+{
+	const char *st = lbd_query(r, "status"), *lim = lbd_query(r, "limit");
+	lbd_status filter = LBD_QUEUED;
+	long limit = 100;
+	json_t *doc;
+
+	if (st != NULL && lbd_status_parse(st, &filter) != 0)
+		return lbd_reply_error(r, MHD_HTTP_BAD_REQUEST, "bad_parameter",
+				       "status",
+				       "status: \"%.40s\" is not one of queued, running, succeeded, failed, canceled",
+				       st);
+	if (lim != NULL && parse_int(lim, 1, 1000, &limit) != 0)
+		return lbd_reply_error(r, MHD_HTTP_BAD_REQUEST, "bad_parameter",
+				       "limit",
+				       "limit: \"%.40s\" is not an integer in 1..1000",
+				       lim);
+	doc = lbd_sched_list_json(r->srv->sched, st != NULL ? (int)filter : -1,
+				  (int)limit);
+	if (doc == NULL)
+		return lbd_reply_error(r, MHD_HTTP_SERVICE_UNAVAILABLE,
+				       "out_of_memory", NULL,
+				       "out of memory listing the jobs");
+	return lbd_reply_json(r, MHD_HTTP_OK, doc);
+}
+
+static enum MHD_Result
+no_such_job(lbd_request *r, const char *id)
+{
+	return lbd_reply_error(r, MHD_HTTP_NOT_FOUND, "no_such_job", NULL,
+			       "no job \"%.64s\"", id);
+}
+
+/* The job id of a /api/v1/jobs/{id}... route, or NULL if it cannot name a
+ * job (then no lookup is made). */
+static const char *
+job_id(lbd_request *r)
+{
+	if (r->nparams < 1 || !lbd_store_job_id_valid(r->params[0]))
+		return NULL;
+	return r->params[0];
+}
+
+enum MHD_Result
+lbd_api_job_get(lbd_request *r)
+{
+	const char *id = job_id(r);
+	json_t *doc;
+
+	if (id == NULL)
+		return no_such_job(r, r->params[0]);
+	doc = lbd_sched_job_json(r->srv->sched, id);
+	if (doc == NULL)
+		return no_such_job(r, id);
+	return lbd_reply_json(r, MHD_HTTP_OK, doc);
+}
+
+enum MHD_Result
+lbd_api_job_cancel(lbd_request *r)
+{
+	const char *id = job_id(r);
+	json_t *doc;
+
+	if (id == NULL || lbd_sched_cancel(r->srv->sched, id) < 0)
+		return no_such_job(r, r->params[0]);
+	doc = lbd_sched_job_json(r->srv->sched, id);
+	if (doc == NULL)	/* deleted in between */
+		return no_such_job(r, id);
+	return lbd_reply_json(r, MHD_HTTP_OK, doc);
+}
+
+enum MHD_Result
+lbd_api_job_delete(lbd_request *r)
+{
+	const char *id = job_id(r);
+	struct MHD_Response *resp;
+
+	if (id == NULL || lbd_sched_delete(r->srv->sched, id) != 0)
+		return no_such_job(r, r->params[0]);
+	resp = MHD_create_response_from_buffer(0, NULL, MHD_RESPMEM_PERSISTENT);
+	if (resp == NULL)
+		return MHD_NO;
+	return lbd_reply(r, MHD_HTTP_NO_CONTENT, resp);
+}

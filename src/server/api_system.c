@@ -1,0 +1,237 @@
+/* The operational endpoints: liveness, readiness, Prometheus metrics and
+ * the service description (version, limits, the method's defaults). */
+#include <config.h>
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "core/spec.h"
+#include "server/api.h"
+
+enum MHD_Result
+lbd_api_healthz(lbd_request *r)
+{
+	return lbd_reply_json(r, MHD_HTTP_OK, json_pack("{s:s}", "status", "ok"));
+}
+
+enum MHD_Result
+lbd_api_readyz(lbd_request *r)
+{
+	lbd_stats st;
+	char why[PATH_MAX + 128];
+	int n = 0;
+
+	why[0] = '\0';
+	if (!lbd_store_writable(r->srv->store))
+		n += snprintf(why, sizeof why, "the state dir %s is not writable",
+			      lbd_store_dir(r->srv->store));
+	lbd_sched_stats(r->srv->sched, &st);
+	if (st.workers <= 0 && n >= 0 && (size_t)n < sizeof why)
+		snprintf(why + n, sizeof why - (size_t)n, "%sno render worker is running",
+			 n > 0 ? "; " : "");
+	if (why[0] != '\0')
+		return lbd_reply_error(r, MHD_HTTP_SERVICE_UNAVAILABLE,
+				       "not_ready", NULL, "not ready: %s", why);
+	return lbd_reply_json(r, MHD_HTTP_OK,
+			      json_pack("{s:s}", "status", "ready"));
+}
+
+/* A number in Prometheus' text format. */
+static void
+put_num(FILE *f, double v)
+{
+	if (isinf(v))
+		fputs(v > 0 ? "+Inf" : "-Inf", f);
+	else if (isnan(v))
+		fputs("NaN", f);
+	else
+		fprintf(f, "%.15g", v);
+}
+
+static void
+metric_head(FILE *f, const char *name, const char *type, const char *help)
+{
+	fprintf(f, "# HELP %s %s\n# TYPE %s %s\n", name, help, name, type);
+}
+
+enum MHD_Result
+lbd_api_metrics(lbd_request *r)
+{
+	lbd_server *srv = r->srv;
+	lbd_stats st;
+	struct MHD_Response *resp;
+	char *text = NULL;
+	size_t len = 0;
+	FILE *f;
+	int i, has_inf = 0;
+	unsigned code;
+
+	memset(&st, 0, sizeof st);
+	lbd_sched_stats(srv->sched, &st);
+	f = open_memstream(&text, &len);
+	if (f == NULL)
+		return lbd_reply_error(r, MHD_HTTP_SERVICE_UNAVAILABLE,
+				       "unavailable", NULL, "out of memory");
+
+	metric_head(f, "litblit_jobs", "gauge", "Jobs known to the daemon, by status.");
+	for (i = 0; i < LBD_NSTATUS; i++)
+		fprintf(f, "litblit_jobs{status=\"%s\"} %d\n",
+			lbd_status_name((lbd_status)i), st.jobs[i]);
+
+	metric_head(f, "litblit_frames_rendered_total", "counter",
+		    "Frames rendered since the daemon started.");
+	fprintf(f, "litblit_frames_rendered_total %llu\n",
+		(unsigned long long)st.frames_rendered);
+
+	metric_head(f, "litblit_frame_render_seconds", "histogram",
+		    "Wall time of one frame render, all layers encoded.");
+	for (i = 0; i < st.nbuckets && i < 12; i++) {
+		fputs("litblit_frame_render_seconds_bucket{le=\"", f);
+		put_num(f, st.bucket_le[i]);
+		fprintf(f, "\"} %llu\n", (unsigned long long)st.bucket_count[i]);
+		has_inf |= isinf(st.bucket_le[i]) && st.bucket_le[i] > 0;
+	}
+	if (!has_inf)
+		fprintf(f, "litblit_frame_render_seconds_bucket{le=\"+Inf\"} %llu\n",
+			(unsigned long long)st.render_count);
+	fputs("litblit_frame_render_seconds_sum ", f);
+	put_num(f, st.render_seconds_sum);
+	fprintf(f, "\nlitblit_frame_render_seconds_count %llu\n",
+		(unsigned long long)st.render_count);
+
+	metric_head(f, "litblit_queue_depth", "gauge",
+		    "Frames waiting to be rendered in queued and running jobs.");
+	fprintf(f, "litblit_queue_depth %d\n", st.queue_depth);
+	metric_head(f, "litblit_workers_busy", "gauge",
+		    "Render workers rendering a frame right now.");
+	fprintf(f, "litblit_workers_busy %d\n", st.busy);
+	metric_head(f, "litblit_workers", "gauge", "Render worker threads.");
+	fprintf(f, "litblit_workers %d\n", st.workers);
+
+	metric_head(f, "litblit_http_requests_total", "counter",
+		    "HTTP requests answered since the daemon started, by status code.");
+	for (code = 100; code < 600; code++) {
+		uint64_t n = __atomic_load_n(&srv->requests[code], __ATOMIC_RELAXED);
+
+		if (n > 0)
+			fprintf(f, "litblit_http_requests_total{code=\"%u\"} %llu\n",
+				code, (unsigned long long)n);
+	}
+
+	metric_head(f, "process_start_time_seconds", "gauge",
+		    "Start time of the process since the Unix epoch in seconds.");
+	fputs("process_start_time_seconds ", f);
+	put_num(f, floor(srv->started_at));
+	fputc('\n', f);
+
+	if (fclose(f) != 0 || text == NULL) {
+		free(text);
+		return lbd_reply_error(r, MHD_HTTP_SERVICE_UNAVAILABLE,
+				       "unavailable", NULL, "out of memory");
+	}
+	resp = MHD_create_response_from_buffer(len, text, MHD_RESPMEM_MUST_FREE);
+	if (resp == NULL) {
+		free(text);
+		return MHD_NO;
+	}
+	MHD_add_response_header(resp, MHD_HTTP_HEADER_CONTENT_TYPE,
+				"text/plain; version=0.0.4; charset=utf-8");
+	MHD_add_response_header(resp, MHD_HTTP_HEADER_CACHE_CONTROL, "no-store");
+	return lbd_reply(r, MHD_HTTP_OK, resp);
+}
+
+/* A JSON number for a table value: an integer when it is one. */
+static json_t *
+num(const lb_param_def *d, double v)
+{
+	if (d->type != LB_PT_DOUBLE && v == floor(v) && fabs(v) < 9.1e15)
+		return json_integer((json_int_t)v);
+	return json_real(v);
+}
+
+static json_t *
+names(const char *(*name)(int), int max)
+{
+	json_t *a = json_array();
+	int i;
+
+	for (i = 0; a != NULL && i < max; i++) {
+		const char *s = name(i);
+
+		if (s == NULL || strcmp(s, "?") == 0)
+			break;
+		json_array_append_new(a, json_string(s));
+	}
+	return a;
+}
+
+/* adapters from the typed name functions to one signature */
+static const char *mode_name(int i) { return lb_mode_name((lb_mode)i); }
+static const char *sampling_name(int i) { return lb_sampling_name((lb_sampling)i); }
+static const char *interp_name(int i) { return lb_interp_name((lb_interp)i); }
+static const char *layer_name(int i) { return lb_layer_name((lb_layer)i); }
+
+static const char *
+ptype_name(lb_ptype t)
+{
+	return t == LB_PT_INT ? "int" : t == LB_PT_SEED ? "seed" : "double";
+}
+
+enum MHD_Result
+lbd_api_info(lbd_request *r)
+{
+	const lbd_config *c = &r->srv->cfg;
+	const lb_param_def *d;
+	json_t *doc, *defs, *ml;
+	int m;
+
+	defs = json_object();
+	for (d = lb_param_defs; defs != NULL && d->key != NULL; d++) {
+		double max = d->max;
+		json_t *e;
+
+		/* the daemon's own limits are part of the accepted range */
+		if (strcmp(d->key, "frames") == 0 && c->max_frames < max)
+			max = c->max_frames;
+		if (strcmp(d->key, "params.k") == 0 && c->max_k < max)
+			max = c->max_k;
+		e = json_pack("{s:o,s:o,s:o,s:s,s:s}", "default", num(d, d->def),
+			      "min", num(d, d->min), "max", num(d, max), "type",
+			      ptype_name(d->type), "help", d->help);
+		if (e != NULL && d->flag != NULL)
+			json_object_set_new(e, "flag", json_string(d->flag));
+		json_object_set_new(defs, d->key, e);
+	}
+	ml = json_object();
+	for (m = 0; ml != NULL && strcmp(lb_mode_name((lb_mode)m), "?") != 0; m++) {
+		json_t *a = json_array();
+		int l;
+
+		for (l = 0; a != NULL && l < LB_NLAYERS; l++)
+			if (lb_mode_layers((lb_mode)m) & LB_LAYER_BIT(l))
+				json_array_append_new(a, json_string(lb_layer_name((lb_layer)l)));
+		json_object_set_new(ml, lb_mode_name((lb_mode)m), a);
+	}
+	doc = json_pack("{s:s,s:{s:I,s:I,s:i,s:i,s:i,s:i,s:i,s:i},s:o,s:o,s:o,s:o,s:o,s:o,s:b,s:s}",
+			"version", PACKAGE_VERSION,
+			"limits",
+			"max_upload_bytes", (json_int_t)c->max_upload_bytes,
+			"max_pixels", (json_int_t)c->max_pixels,
+			"max_frames", c->max_frames,
+			"max_k", c->max_k,
+			"max_queued_jobs", c->max_queued_jobs,
+			"max_connections", c->max_connections,
+			"request_timeout", c->request_timeout_s,
+			"job_ttl", c->job_ttl_s,
+			"defaults", defs,
+			"modes", names(mode_name, 16),
+			"samplings", names(sampling_name, 16),
+			"interpolations", names(interp_name, 16),
+			"layers", names(layer_name, LB_NLAYERS),
+			"mode_layers", ml,
+			"auth", r->srv->tokens != NULL,
+			"backend", "local");
+	return lbd_reply_json(r, MHD_HTTP_OK, doc);
+}

@@ -1,0 +1,208 @@
+/* Bearer tokens: loading the tokens file and checking requests against it
+ * in constant time (nettle's SHA-256 and memeql_sec). */
+#include <config.h>
+
+#include "server/auth.h"
+
+#include <errno.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+#include <sys/stat.h>
+
+#include <nettle/memops.h>
+#include <nettle/sha2.h>
+
+#define MAX_TOKENS 1024
+#define MAX_TOKEN_LEN 4096
+
+void
+lbd_auth_free(char **tokens)
+{
+	char **t;
+
+	if (tokens == NULL)
+		return;
+	for (t = tokens; *t != NULL; t++) {
+		/* do not leave secrets behind in freed memory */
+		explicit_bzero(*t, strlen(*t));
+		free(*t);
+	}
+	free(tokens);
+}
+
+static int
+is_blank(int ch)
+{
+	return ch == ' ' || ch == '\t' || ch == '\r' || ch == '\n';
+}
+
+int
+lbd_auth_load(const char *path, char ***out, lb_error *err)
+{
+	FILE *f;
+	struct stat st;
+	char *line = NULL, *s, *e;
+	size_t cap = 0;
+	ssize_t got;
+	char **tokens;
+	int n = 0, lineno = 0, rc = -1;
+
+	tokens = calloc(MAX_TOKENS + 1, sizeof *tokens);
+	if (tokens == NULL)
+		return lb_error_nomem(err, "tokens");
+	f = fopen(path, "re");
+	if (f == NULL) {
+		lb_error_set(err, LB_EIO, "tokens_file", "tokens_file: %s: %s",
+			     path, strerror(errno));
+		goto out;
+	}
+	if (fstat(fileno(f), &st) == 0 && (st.st_mode & S_IROTH))
+		lbd_log("warning: tokens file %s is readable by every user "
+			"(chmod 600 or 640 it)", path);
+	while ((got = getline(&line, &cap, f)) >= 0) {
+		lineno++;
+		if ((size_t)got != strlen(line)) {
+			lb_error_set(err, LB_EINVAL, "tokens_file",
+				     "tokens_file: %s:%d: contains a NUL byte",
+				     path, lineno);
+			goto out;
+		}
+		s = line;
+		while (is_blank((unsigned char)*s))
+			s++;
+		e = s + strlen(s);
+		while (e > s && is_blank((unsigned char)e[-1]))
+			e--;
+		*e = '\0';
+		if (*s == '\0' || *s == '#')
+			continue;
+		if (e - s > MAX_TOKEN_LEN || strpbrk(s, " \t") != NULL) {
+			lb_error_set(err, LB_EINVAL, "tokens_file",
+				     "tokens_file: %s:%d: a token is one word of at most %d characters",
+				     path, lineno, MAX_TOKEN_LEN);
+			goto out;
+		}
+		if (n == MAX_TOKENS) {
+			lb_error_set(err, LB_ELIMIT, "tokens_file",
+				     "tokens_file: %s: more than %d tokens", path,
+				     MAX_TOKENS);
+			goto out;
+		}
+		if (e - s < 16)
+			lbd_log("warning: %s:%d: a token of %d characters is easy to guess (use 32 or more, e.g. from `openssl rand -hex 32`)",
+				path, lineno, (int)(e - s));
+		tokens[n] = strdup(s);
+		if (tokens[n] == NULL) {
+			lb_error_nomem(err, "tokens");
+			goto out;
+		}
+		n++;
+	}
+	if (ferror(f)) {
+		lb_error_set(err, LB_EIO, "tokens_file", "tokens_file: %s: %s",
+			     path, strerror(errno));
+		goto out;
+	}
+	if (n == 0) {
+		lb_error_set(err, LB_EINVAL, "tokens_file",
+			     "tokens_file: %s has no token (one per line; '#' starts a comment)",
+			     path);
+		goto out;
+	}
+	*out = tokens;
+	tokens = NULL;
+	rc = 0;
+out:
+	if (line != NULL) {
+		explicit_bzero(line, cap);
+		free(line);
+	}
+	if (f != NULL)
+		fclose(f);
+	lbd_auth_free(tokens);
+	return rc;
+}
+
+static void
+digest(const char *s, size_t n, uint8_t out[SHA256_DIGEST_SIZE])
+{
+	struct sha256_ctx ctx;
+
+	sha256_init(&ctx);
+	sha256_update(&ctx, n, (const uint8_t *)s);
+	sha256_digest(&ctx, SHA256_DIGEST_SIZE, out);
+}
+
+int
+lbd_auth_match(char *const *tokens, const char *h)
+{
+	uint8_t want[SHA256_DIGEST_SIZE], got[SHA256_DIGEST_SIZE];
+	const char *e;
+	int ok = 0;
+
+	if (tokens == NULL || h == NULL)
+		return 0;
+	while (*h == ' ' || *h == '\t')
+		h++;
+	if (strncasecmp(h, "Bearer", 6) != 0 || (h[6] != ' ' && h[6] != '\t'))
+		return 0;
+	h += 6;
+	while (*h == ' ' || *h == '\t')
+		h++;
+	e = h + strlen(h);
+	while (e > h && (e[-1] == ' ' || e[-1] == '\t'))
+		e--;
+	if (e == h)
+		return 0;
+	digest(h, (size_t)(e - h), got);
+	for (; *tokens != NULL; tokens++) {
+		digest(*tokens, strlen(*tokens), want);
+		ok |= memeql_sec(want, got, sizeof got);
+	}
+	return ok != 0;
+}
+
+int
+lbd_auth_request(lbd_request *r, enum MHD_Result *ret)
+{
+	const char *h;
+	json_t *doc;
+	char *text;
+	struct MHD_Response *resp;
+
+	if (r->srv->tokens == NULL)
+		return 1;
+	h = lbd_header(r, MHD_HTTP_HEADER_AUTHORIZATION);
+	if (lbd_auth_match(r->srv->tokens, h))
+		return 1;
+	doc = json_pack("{s:{s:s,s:s}}", "error", "code", "unauthorized",
+			"message",
+			h == NULL ? "this endpoint needs an 'Authorization: Bearer <token>' header"
+				  : "the bearer token is not valid");
+	text = doc != NULL ? json_dumps(doc, JSON_COMPACT) : NULL;
+	json_decref(doc);
+	if (text == NULL) {
+		*ret = MHD_NO;
+		return 0;
+	}
+	resp = MHD_create_response_from_buffer(strlen(text), text,
+					       MHD_RESPMEM_MUST_FREE);
+	if (resp == NULL) {
+		free(text);
+		*ret = MHD_NO;
+		return 0;
+	}
+	if (MHD_add_response_header(resp, MHD_HTTP_HEADER_WWW_AUTHENTICATE,
+				    h == NULL ? "Bearer realm=\"litblitd\""
+					      : "Bearer realm=\"litblitd\", error=\"invalid_token\"") != MHD_YES ||
+	    MHD_add_response_header(resp, MHD_HTTP_HEADER_CONTENT_TYPE,
+				    "application/json") != MHD_YES) {
+		MHD_destroy_response(resp);
+		*ret = MHD_NO;
+		return 0;
+	}
+	*ret = lbd_reply(r, MHD_HTTP_UNAUTHORIZED, resp);
+	return 0;
+}

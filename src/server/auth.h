@@ -1,0 +1,32 @@
+/* Bearer-token access control of litblitd: the tokens file, the
+ * constant-time check of "Authorization: Bearer <token>", and the 401
+ * answer. Routes marked public skip it. */
+#ifndef LBD_AUTH_H
+#define LBD_AUTH_H
+
+#include "core/error.h"
+#include "server/http.h"
+
+/* Read the tokens file: one token per line, surrounding blanks trimmed,
+ * blank lines and lines starting with '#' ignored. A file readable by
+ * every user is accepted with a warning in the log. On success *tokens is
+ * a malloc'd NULL-terminated array of malloc'd strings (free it with
+ * lbd_auth_free); a file without any token is an error, as it would lock
+ * every client out. -1 with err (LB_EIO, LB_EINVAL), *tokens untouched. */
+int lbd_auth_load(const char *path, char ***tokens, lb_error *err);
+
+/* Free what lbd_auth_load returned; NULL is a no-op. */
+void lbd_auth_free(char **tokens);
+
+/* 1 if the Authorization header value `authorization` (may be NULL) is
+ * "Bearer <t>" with t one of `tokens`. Every token is compared, through
+ * SHA-256 digests and a constant-time comparison, so the time taken does
+ * not depend on how much of a token matched or which one. */
+int lbd_auth_match(char *const *tokens, const char *authorization);
+
+/* Check r against r->srv->tokens (NULL: no authentication, always 1).
+ * On failure queues 401 with "WWW-Authenticate: Bearer" and a JSON error
+ * and returns 0; *ret receives what queueing returned. */
+int lbd_auth_request(lbd_request *r, enum MHD_Result *ret);
+
+#endif

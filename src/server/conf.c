@@ -1,0 +1,412 @@
+/* litblitd's configuration: built-in defaults, the config file read with
+ * libinih (key = value, no sections), and the checks that need several
+ * keys at once. The same per-key parser serves the file and the flags. */
+#include <config.h>
+
+#include "server/conf.h"
+
+#include <arpa/inet.h>
+#include <errno.h>
+#include <ini.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+
+#include "core/spec.h"
+
+#ifndef LBD_LOCALSTATEDIR
+#define LBD_LOCALSTATEDIR "/var"
+#endif
+#ifndef LBD_PKGDATADIR
+#define LBD_PKGDATADIR "/usr/share/litblit"
+#endif
+#ifndef LBD_SRCDIR
+#define LBD_SRCDIR "."
+#endif
+
+/* bounded copy; -1 when src does not fit */
+static int
+copy_str(char *dst, size_t cap, const char *src)
+{
+	size_t n = strlen(src);
+
+	if (n >= cap)
+		return -1;
+	memcpy(dst, src, n + 1);
+	return 0;
+}
+
+void
+lbd_config_defaults(lbd_config *c, int installed)
+{
+	const char *sd;
+	size_t n;
+
+	memset(c, 0, sizeof *c);
+	(void)copy_str(c->listen_host, sizeof c->listen_host, "127.0.0.1");
+	c->listen_port = 8080;
+	c->workers = 0;
+	c->max_upload_bytes = (size_t)64 << 20;
+	c->max_pixels = 16777216;
+	c->max_frames = 2000;
+	c->max_k = 4096;
+	c->max_queued_jobs = 1000;
+	c->max_connections = 512;
+	c->request_timeout_s = 60;
+	c->job_ttl_s = 7 * 24 * 3600;
+	c->tokens_file[0] = '\0';
+	c->allow_unauthenticated = 0;
+	c->png_level = -1;	/* no key: every job's output.compression rules */
+	c->backend = LBD_BACKEND_LOCAL;
+
+	if (!installed) {
+		(void)copy_str(c->state_dir, sizeof c->state_dir,
+			       "./litblit-state");
+		if (snprintf(c->www_dir, sizeof c->www_dir, "%s/www",
+			     LBD_SRCDIR) >= (int)sizeof c->www_dir)
+			c->www_dir[0] = '\0';
+		return;
+	}
+	/* systemd's StateDirectory= exports the folder it made for us; with
+	 * several it is a colon-separated list and ours is the first */
+	sd = getenv("STATE_DIRECTORY");
+	n = sd != NULL ? strcspn(sd, ":") : 0;
+	if (n > 0 && n < sizeof c->state_dir) {
+		memcpy(c->state_dir, sd, n);
+		c->state_dir[n] = '\0';
+	} else if (snprintf(c->state_dir, sizeof c->state_dir, "%s/lib/litblit",
+			    LBD_LOCALSTATEDIR) >= (int)sizeof c->state_dir) {
+		c->state_dir[0] = '\0';
+	}
+	if (snprintf(c->www_dir, sizeof c->www_dir, "%s/www",
+		     LBD_PKGDATADIR) >= (int)sizeof c->www_dir)
+		c->www_dir[0] = '\0';
+}
+
+/* An integer in lo..hi, optionally with a binary size suffix (K, M, G, T)
+ * when `sizes` is set. */
+static int
+parse_u64(const char *key, const char *v, int sizes, uint64_t lo, uint64_t hi,
+	  uint64_t *out, lb_error *err)
+{
+	char *end;
+	unsigned long long x;
+	uint64_t mul = 1;
+
+	errno = 0;
+	if (*v == '-' || *v == '+' || *v == '\0')
+		goto bad;
+	x = strtoull(v, &end, 10);
+	if (errno != 0 || end == v)
+		goto bad;
+	if (sizes && *end != '\0') {
+		switch (*end) {
+		case 'k': case 'K': mul = (uint64_t)1 << 10; break;
+		case 'm': case 'M': mul = (uint64_t)1 << 20; break;
+		case 'g': case 'G': mul = (uint64_t)1 << 30; break;
+		case 't': case 'T': mul = (uint64_t)1 << 40; break;
+		default: goto bad;
+		}
+		end++;
+		if (*end == 'i')	/* "64MiB", "64MB" */
+			end++;
+		if (*end == 'B')
+			end++;
+	}
+	if (*end != '\0')
+		goto bad;
+	if (x > UINT64_MAX / mul)
+		goto range;
+	x *= mul;
+	if (x < lo || x > hi)
+		goto range;
+	*out = x;
+	return 0;
+bad:
+	return lb_error_set(err, LB_EINVAL, key,
+			    "%s: '%s' is not %s", key, v,
+			    sizes ? "a size (an integer, optionally with K, M or G)"
+				  : "an integer");
+range:
+	return lb_error_set(err, LB_EINVAL, key,
+			    "%s: must be in %llu..%llu, not '%s'", key,
+			    (unsigned long long)lo, (unsigned long long)hi, v);
+}
+
+static int
+parse_int(const char *key, const char *v, int lo, int hi, int *out,
+	  lb_error *err)
+{
+	uint64_t x;
+
+	if (parse_u64(key, v, 0, (uint64_t)lo, (uint64_t)hi, &x, err) < 0)
+		return -1;
+	*out = (int)x;
+	return 0;
+}
+
+static int
+parse_bool(const char *key, const char *v, int *out, lb_error *err)
+{
+	static const char *const yes[] = { "true", "yes", "on", "1" };
+	static const char *const no[] = { "false", "no", "off", "0" };
+	size_t i;
+
+	for (i = 0; i < sizeof yes / sizeof yes[0]; i++) {
+		if (strcasecmp(v, yes[i]) == 0) {
+			*out = 1;
+			return 0;
+		}
+		if (strcasecmp(v, no[i]) == 0) {
+			*out = 0;
+			return 0;
+		}
+	}
+	return lb_error_set(err, LB_EINVAL, key,
+			    "%s: '%s' is not a boolean (true or false)", key, v);
+}
+
+/* "ADDR:PORT" with a numeric IPv4 address, "[IPv6]:PORT", or
+ * "localhost:PORT"; port 0 picks a free port. */
+static int
+parse_listen(lbd_config *c, const char *v, lb_error *err)
+{
+	char host[sizeof c->listen_host];
+	const char *colon, *hs;
+	size_t hn;
+	unsigned char addr[16];
+	int port;
+
+	if (v[0] == '[') {
+		const char *close = strchr(v, ']');
+
+		if (close == NULL || close[1] != ':')
+			goto bad;
+		hs = v + 1;
+		hn = (size_t)(close - hs);
+		colon = close + 1;
+	} else {
+		colon = strrchr(v, ':');
+		if (colon == NULL || memchr(v, ':', (size_t)(colon - v)) != NULL)
+			goto bad;	/* bare IPv6 needs brackets */
+		hs = v;
+		hn = (size_t)(colon - v);
+	}
+	if (hn == 0 || hn >= sizeof host)
+		goto bad;
+	memcpy(host, hs, hn);
+	host[hn] = '\0';
+	if (strcmp(host, "localhost") != 0 &&
+	    inet_pton(AF_INET, host, addr) != 1 &&
+	    inet_pton(AF_INET6, host, addr) != 1)
+		return lb_error_set(err, LB_EINVAL, "listen",
+				    "listen: '%s' is not a numeric IPv4 or IPv6 address (or localhost)",
+				    host);
+	if (parse_int("listen", colon + 1, 0, 65535, &port, err) < 0)
+		return lb_error_set(err, LB_EINVAL, "listen",
+				    "listen: '%s' is not a port number in 0..65535",
+				    colon + 1);
+	memcpy(c->listen_host, host, hn + 1);
+	c->listen_port = port;
+	return 0;
+bad:
+	return lb_error_set(err, LB_EINVAL, "listen",
+			    "listen: '%s' is not ADDR:PORT (e.g. 127.0.0.1:8080 or [::1]:8080)",
+			    v);
+}
+
+static int
+parse_path(const char *key, const char *v, char *dst, size_t cap, int empty_ok,
+	   lb_error *err)
+{
+	if (*v == '\0' && !empty_ok)
+		return lb_error_set(err, LB_EINVAL, key, "%s: must not be empty",
+				    key);
+	if (copy_str(dst, cap, v) < 0)
+		return lb_error_set(err, LB_EINVAL, key,
+				    "%s: path is longer than %zu bytes", key,
+				    cap - 1);
+	return 0;
+}
+
+int
+lbd_config_set(lbd_config *c, const char *key, const char *v, lb_error *err)
+{
+	const lb_param_def *kdef = lb_param_find("params.k");
+	const lb_param_def *fdef = lb_param_find("frames");
+	int kmax = kdef != NULL ? (int)kdef->max : 4096;
+	int fmax = fdef != NULL && fdef->max < 9999 ? (int)fdef->max : 9999;
+	uint64_t u;
+
+	if (strcmp(key, "listen") == 0)
+		return parse_listen(c, v, err);
+	if (strcmp(key, "state_dir") == 0)
+		return parse_path(key, v, c->state_dir, sizeof c->state_dir, 0,
+				  err);
+	if (strcmp(key, "www_dir") == 0)
+		return parse_path(key, v, c->www_dir, sizeof c->www_dir, 0, err);
+	if (strcmp(key, "tokens_file") == 0)
+		return parse_path(key, v, c->tokens_file, sizeof c->tokens_file,
+				  1, err);
+	if (strcmp(key, "workers") == 0)
+		return parse_int(key, v, 0, 1024, &c->workers, err);
+	if (strcmp(key, "max_upload_bytes") == 0) {
+		if (parse_u64(key, v, 1, 1024, (uint64_t)1 << 40, &u, err) < 0)
+			return -1;
+		if (u > SIZE_MAX)
+			return lb_error_set(err, LB_EINVAL, key,
+					    "%s: too large for this machine", key);
+		c->max_upload_bytes = (size_t)u;
+		return 0;
+	}
+	if (strcmp(key, "max_pixels") == 0)
+		return parse_u64(key, v, 1, 1, (uint64_t)1 << 32, &c->max_pixels,
+				 err);
+	if (strcmp(key, "max_frames") == 0)
+		return parse_int(key, v, 1, fmax, &c->max_frames, err);
+	if (strcmp(key, "max_k") == 0)
+		return parse_int(key, v, 1, kmax, &c->max_k, err);
+	if (strcmp(key, "max_queued_jobs") == 0)
+		return parse_int(key, v, 1, 1000000, &c->max_queued_jobs, err);
+	if (strcmp(key, "max_connections") == 0)
+		return parse_int(key, v, 1, 100000, &c->max_connections, err);
+	if (strcmp(key, "request_timeout") == 0)
+		return parse_int(key, v, 0, 86400, &c->request_timeout_s, err);
+	if (strcmp(key, "job_ttl") == 0)
+		return parse_int(key, v, 1, 10 * 365 * 86400, &c->job_ttl_s,
+				 err);
+	if (strcmp(key, "allow_unauthenticated") == 0)
+		return parse_bool(key, v, &c->allow_unauthenticated, err);
+	if (strcmp(key, "backend") == 0) {
+		if (strcmp(v, "local") == 0) {
+			c->backend = LBD_BACKEND_LOCAL;
+			return 0;
+		}
+		return lb_error_set(err, LB_EINVAL, key,
+				    "backend: '%s' is not supported; this build renders with \"local\" (its own worker threads) only",
+				    v);
+	}
+	return lb_error_set(err, LB_EINVAL, key, "unknown key '%s'", key);
+}
+
+/* The keys the file may set, to catch a key given twice. */
+static const char *const keys[] = {
+	"listen", "state_dir", "workers", "www_dir", "max_upload_bytes",
+	"max_pixels", "max_frames", "max_k", "max_queued_jobs",
+	"max_connections", "request_timeout", "job_ttl", "tokens_file",
+	"allow_unauthenticated", "backend"
+};
+#define NKEYS (sizeof keys / sizeof keys[0])
+
+typedef struct load_ctx {
+	lbd_config *c;
+	lb_error err;	/* the first error, with its key; line added later */
+	int failed;
+	int seen[NKEYS];
+} load_ctx;
+
+static int
+on_pair(void *user, const char *section, const char *name, const char *value)
+{
+	load_ctx *x = user;
+	size_t i;
+
+	if (x->failed)
+		return 1;	/* keep the first error; its line is returned */
+	if (section[0] != '\0') {
+		lb_error_set(&x->err, LB_EINVAL, name,
+			     "key '%s' is in section [%s]; litblitd.conf has no sections",
+			     name, section);
+		goto fail;
+	}
+	for (i = 0; i < NKEYS; i++)
+		if (strcmp(name, keys[i]) == 0)
+			break;
+	if (i < NKEYS && x->seen[i]) {
+		lb_error_set(&x->err, LB_EINVAL, name, "%s: set more than once",
+			     name);
+		goto fail;
+	}
+	if (lbd_config_set(x->c, name, value, &x->err) < 0)
+		goto fail;
+	if (i < NKEYS)
+		x->seen[i] = 1;
+	return 1;
+fail:
+	x->failed = 1;
+	return 0;
+}
+
+int
+lbd_config_load(lbd_config *c, const char *path, lb_error *err)
+{
+	load_ctx x;
+	int line;
+
+	memset(&x, 0, sizeof x);
+	x.c = c;
+	line = ini_parse(path, on_pair, &x);
+	if (line == 0)
+		return 0;
+	if (line == -1)
+		return lb_error_set(err, LB_EIO, NULL, "%s: cannot open: %s",
+				    path, strerror(errno));
+	if (line < 0)
+		return lb_error_set(err, LB_ENOMEM, NULL,
+				    "%s: out of memory while reading", path);
+	if (!x.failed)
+		return lb_error_set(err, LB_EINVAL, NULL,
+				    "%s:%d: syntax error: expected 'key = value' (lines are at most %d characters)",
+				    path, line, INI_MAX_LINE - 2);
+	return lb_error_set(err, LB_EINVAL, x.err.field, "%s:%d: %s", path, line,
+			    x.err.msg);
+}
+
+int
+lbd_host_is_loopback(const char *host)
+{
+	unsigned char a[16];
+	static const unsigned char v6_loop[16] = { [15] = 1 };
+	static const unsigned char v4_mapped[12] = { [10] = 0xff, [11] = 0xff };
+
+	if (host == NULL)
+		return 0;
+	if (strcasecmp(host, "localhost") == 0)
+		return 1;
+	if (inet_pton(AF_INET, host, a) == 1)
+		return a[0] == 127;
+	if (inet_pton(AF_INET6, host, a) == 1)
+		return memcmp(a, v6_loop, 16) == 0 ||
+		       (memcmp(a, v4_mapped, 12) == 0 && a[12] == 127);
+	return 0;
+}
+
+int
+lbd_config_check(const lbd_config *c, lb_error *err)
+{
+	if (c->listen_port < 0 || c->listen_port > 65535)
+		return lb_error_set(err, LB_EINVAL, "listen",
+				    "listen: port %d is not in 0..65535",
+				    c->listen_port);
+	if (c->state_dir[0] == '\0')
+		return lb_error_set(err, LB_EINVAL, "state_dir",
+				    "state_dir: no state folder (set state_dir or --state-dir)");
+	if (c->www_dir[0] == '\0')
+		return lb_error_set(err, LB_EINVAL, "www_dir",
+				    "www_dir: no folder for the browser form (set www_dir or --www)");
+	if (c->workers < 0 || c->max_frames < 1 || c->max_k < 1 ||
+	    c->max_queued_jobs < 1 || c->max_connections < 1 ||
+	    c->max_upload_bytes < 1 || c->max_pixels < 1 ||
+	    c->request_timeout_s < 0 || c->job_ttl_s < 1)
+		return lb_error_set(err, LB_EINVAL, NULL,
+				    "a limit is out of range (see litblitd.conf)");
+	if (!lbd_host_is_loopback(c->listen_host) && c->tokens_file[0] == '\0' &&
+	    !c->allow_unauthenticated)
+		return lb_error_set(err, LB_EINVAL, "listen",
+				    "listen: %s is not a loopback address and no tokens_file is set, so anyone who can reach the port could submit jobs; "
+				    "set tokens_file = FILE (one bearer token per line), listen on 127.0.0.1, "
+				    "or set allow_unauthenticated = true to serve without authentication on purpose",
+				    c->listen_host);
+	return 0;
+}

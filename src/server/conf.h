@@ -1,0 +1,58 @@
+/* litblitd's configuration: the config file (libinih, key = value), then
+ * command-line flags over it. Every key, its default and its meaning are
+ * documented in etc/litblitd.conf. */
+#ifndef LBD_CONF_H
+#define LBD_CONF_H
+
+#include <limits.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include "core/error.h"
+
+typedef enum lbd_backend {
+	LBD_BACKEND_LOCAL = 0
+} lbd_backend;
+
+typedef struct lbd_config {
+	char listen_host[256];		/* "127.0.0.1", "::1", "0.0.0.0" */
+	int listen_port;		/* 8080 */
+	char state_dir[PATH_MAX];	/* /var/lib/litblit, ./litblit-state */
+	int workers;			/* 0 = number of cores */
+	char www_dir[PATH_MAX];		/* static files served at / */
+	size_t max_upload_bytes;	/* 64 MiB */
+	uint64_t max_pixels;		/* 16777216 */
+	int max_frames;			/* 2000 */
+	int max_k;			/* 4096 */
+	int max_queued_jobs;		/* 1000 */
+	int max_connections;		/* 512 */
+	int request_timeout_s;		/* 60 */
+	int job_ttl_s;			/* 7 days: finished jobs expire */
+	char tokens_file[PATH_MAX];	/* bearer tokens, one per line; "" = none */
+	int allow_unauthenticated;	/* serve a non-loopback address without tokens */
+	int png_level;			/* default output.compression is the job's */
+	lbd_backend backend;		/* where frames render: "local" */
+} lbd_config;
+
+/* Defaults; `installed` picks the state and www folders of an installed
+ * daemon (/var/lib/litblit, $pkgdatadir/www) rather than the build tree's
+ * (./litblit-state, $srcdir/www). */
+void lbd_config_defaults(lbd_config *c, int installed);
+
+/* Read `path` (libinih) over `c`. Unknown keys and bad values are errors
+ * naming the file, line and key. 0, or -1 with err. */
+int lbd_config_load(lbd_config *c, const char *path, lb_error *err);
+
+/* Set one key from its text form, as a config-file line would (the
+ * command-line flags use it too). 0, or -1 with err naming the key. */
+int lbd_config_set(lbd_config *c, const char *key, const char *value,
+		   lb_error *err);
+
+/* Cross-key checks after flags: ports, limits, listening beyond loopback
+ * without tokens unless allow_unauthenticated. 0, or -1 with err. */
+int lbd_config_check(const lbd_config *c, lb_error *err);
+
+/* 1 if host is a loopback address (127.0.0.0/8, ::1, localhost). */
+int lbd_host_is_loopback(const char *host);
+
+#endif

@@ -1,0 +1,145 @@
+/* The HTTP layer of litblitd (libmicrohttpd): the daemon, one static route
+ * table, per-request state, capped request bodies, bearer-token checks,
+ * one access-log line per request, and the JSON reply helpers every
+ * resource handler uses. Handlers live one per resource in api_*.c. */
+#ifndef LBD_HTTP_H
+#define LBD_HTTP_H
+
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include <jansson.h>
+#include <microhttpd.h>
+
+#include "core/error.h"
+#include "server/conf.h"
+#include "server/sched.h"
+#include "server/store.h"
+
+/* Everything a handler may reach. One per daemon; read-only after start
+ * except for the atomic counters. */
+typedef struct lbd_server {
+	lbd_config cfg;
+	lbd_store *store;
+	lbd_sched *sched;
+	char **tokens;			/* NULL-terminated; NULL = no auth */
+	struct MHD_Daemon *mhd;
+	double started_at;		/* CLOCK_REALTIME seconds */
+	/* HTTP requests by status code class for /metrics: index = code */
+	uint64_t requests[600];		/* updated with __atomic builtins */
+	int live_requests;		/* begun, not yet completed (atomic) */
+} lbd_server;
+
+/* One part of a multipart/form-data body, collected in memory. */
+typedef struct lbd_part {
+	char *name;		/* form field name ("job", "exemplar", "normal") */
+	char *filename;		/* NULL when the part is not a file */
+	char *content_type;	/* may be NULL */
+	unsigned char *data;
+	size_t len;
+} lbd_part;
+
+#define LBD_MAX_PARTS 4096
+#define LBD_MAX_PARAMS 4
+
+/* Per-request state, created on the first callback and freed in the
+ * completion callback. */
+typedef struct lbd_request {
+	lbd_server *srv;
+	struct MHD_Connection *conn;
+	const char *method;
+	const char *url;
+	const struct lbd_route *route;
+	/* captures of {name} segments of the route pattern, in order */
+	char params[LBD_MAX_PARAMS][128];
+	int nparams;
+	/* raw body (routes with LBD_BODY_RAW), at most cfg.max_upload_bytes */
+	unsigned char *body;
+	size_t body_len, body_cap;
+	/* multipart body (LBD_BODY_MULTIPART) */
+	struct MHD_PostProcessor *pp;
+	lbd_part *parts;
+	size_t nparts;
+	size_t body_total;	/* bytes received so far, either kind */
+	int body_error;		/* HTTP status to answer with instead (413, 400) */
+	char body_msg[256];
+	/* a handler's own state (SSE, zip streams), freed with the request */
+	void *priv;
+	void (*priv_free)(void *priv);
+	unsigned status;	/* the status answered, for the log and metrics */
+	double t_start;		/* CLOCK_MONOTONIC */
+} lbd_request;
+
+typedef enum lbd_body {
+	LBD_BODY_NONE = 0,	/* none expected: up to 64 KiB is read and
+				 * ignored, more is answered with 413 */
+	LBD_BODY_RAW,		/* collected whole, capped */
+	LBD_BODY_MULTIPART	/* multipart/form-data or raw, by Content-Type */
+} lbd_body;
+
+typedef enum MHD_Result (*lbd_handler)(lbd_request *r);
+
+/* A route: method, a path pattern whose "{x}" segments capture into
+ * r->params (a capture stops at '/' or at the literal that follows it, as
+ * in "/frames/{n}.png"), how its body is read, its handler, and whether it
+ * is served without a bearer token. */
+typedef struct lbd_route {
+	const char *method;
+	const char *pattern;
+	lbd_body body;
+	lbd_handler fn;
+	int public;
+} lbd_route;
+
+/* The table, in routes.c, terminated by { NULL }. A known path with
+ * another method gets 405 with an Allow header, an unknown path 404. */
+extern const lbd_route lbd_routes[];
+
+/* Start libmicrohttpd on cfg.listen_host:listen_port (internal polling
+ * thread pool, epoll when available, suspend/resume allowed, connection
+ * limit and timeout from the config). 0, or -1 with err. */
+int lbd_http_start(lbd_server *srv, lb_error *err);
+
+/* The port the daemon listens on (the one the kernel picked when the
+ * config said 0); -1 before lbd_http_start. */
+int lbd_http_port(const lbd_server *srv);
+
+/* Stop accepting, end the event streams (lbd_api_events_close_all), give
+ * requests in flight up to a second, then close every connection. */
+void lbd_http_stop(lbd_server *srv);
+
+/* Reply helpers. Each queues a response (with the given status, a JSON or
+ * other body, and the common headers) and records r->status; they return
+ * what MHD_queue_response returned. `doc` is stolen. */
+enum MHD_Result lbd_reply_json(lbd_request *r, unsigned status, json_t *doc);
+
+/* {"error":{"code":code,"message":...,"field":field or absent}} */
+enum MHD_Result lbd_reply_error(lbd_request *r, unsigned status,
+				const char *code, const char *field,
+				const char *fmt, ...)
+	__attribute__((format(printf, 5, 6)));
+
+/* Map an lb_error to a status (LB_EINVAL/EFORMAT 400 or 422, LB_ELIMIT
+ * 413, LB_ENOMEM 503, LB_EIO and others 500) and reply with it. `status`
+ * 0 = derive it; otherwise use it. */
+enum MHD_Result lbd_reply_lb_error(lbd_request *r, unsigned status,
+				   const lb_error *err);
+
+/* A response built by the caller (file, callback, buffer): adds the common
+ * headers, queues it, destroys the reference, records the status. */
+enum MHD_Result lbd_reply(lbd_request *r, unsigned status,
+			  struct MHD_Response *resp);
+
+/* Request header / query argument, NULL when absent. */
+const char *lbd_header(lbd_request *r, const char *name);
+const char *lbd_query(lbd_request *r, const char *name);
+
+/* Format a CLOCK_REALTIME time as RFC 3339 UTC ("2026-12-13T14:05:09Z")
+ * into buf (at least 32 bytes). */
+void lbd_rfc3339(double t, char *buf, size_t cap);
+
+/* One line to stderr (journald), prefixed "litblitd: ", thread-safe. */
+void lbd_log(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
+
+#endif

@@ -1,0 +1,370 @@
+/* litblitd's entry point: configuration, start-up of the store, the
+ * scheduler and HTTP, the systemd readiness message, then waiting for a
+ * signal and shutting down in order. */
+#include <config.h>
+
+#include <errno.h>
+#include <getopt.h>
+#include <limits.h>
+#include <pthread.h>
+#include <signal.h>
+#include <stddef.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/socket.h>
+#include <sys/stat.h>
+#include <sys/un.h>
+#include <time.h>
+#include <unistd.h>
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
+
+#include "server/auth.h"
+#include "server/conf.h"
+#include "server/demo.h"
+#include "server/http.h"
+#include "server/sched.h"
+#include "server/store.h"
+
+#ifndef LBD_SYSCONFDIR
+#define LBD_SYSCONFDIR "/etc"
+#endif
+
+#define EXIT_USAGE 2
+#define EXPIRE_EVERY_S 60
+#define SCHED_STOP_S 8		/* running frames get this long to finish */
+#define HARD_STOP_S 9.5		/* after this, exit whatever is left */
+
+static void
+usage(FILE *f)
+{
+	fputs("Usage: litblitd [-c FILE] [--listen ADDR:PORT] [--state-dir DIR]\n"
+	      "                [--workers N] [--www DIR] [--demo]\n"
+	      "The litblit render service: jobs, uploads and frames over HTTP.\n"
+	      "\n"
+	      "  -c, --config FILE    read FILE (default: " LBD_SYSCONFDIR
+	      "/litblitd.conf when\n"
+	      "                       installed, none in the build tree)\n"
+	      "  -l, --listen ADDR:PORT  address to serve (127.0.0.1:8080; [::1]:8080)\n"
+	      "  -s, --state-dir DIR  jobs, assets and frames live here\n"
+	      "  -w, --workers N      render threads (0 = one per core)\n"
+	      "      --www DIR        static files served at /\n"
+	      "      --demo           submit the built-in sample job at start\n"
+	      "  -h, --help           this text\n"
+	      "  -V, --version        print the version\n"
+	      "\n"
+	      "Flags override the config file. See litblitd(8).\n",
+	      f);
+}
+
+/* Every frame allocates and frees buffers of several MiB; above glibc's
+ * mmap threshold each is a fresh mapping whose pages fault in one by one,
+ * which costs more than the rendering on a virtual machine (see
+ * src/cli/main.c). Keep them in the heap. */
+static void
+tune_malloc(void)
+{
+#ifdef __GLIBC__
+	mallopt(M_MMAP_THRESHOLD, 256 << 20);
+	mallopt(M_TRIM_THRESHOLD, 512 << 20);
+#endif
+}
+
+/* 1 when this executable runs from a configured build tree: configure
+ * leaves config.status beside the programs it builds, and no installed
+ * sbindir has one. */
+static int
+in_build_tree(void)
+{
+	char exe[PATH_MAX], probe[PATH_MAX + 32];
+	ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
+	char *slash;
+
+	if (n <= 0)
+		return 0;
+	exe[n] = '\0';
+	slash = strrchr(exe, '/');
+	if (slash == NULL)
+		return 0;
+	*slash = '\0';
+	if (snprintf(probe, sizeof probe, "%s/config.status", exe) >=
+	    (int)sizeof probe)
+		return 0;
+	return access(probe, F_OK) == 0;
+}
+
+/* systemd's readiness protocol (Type=notify): one datagram to the socket
+ * in $NOTIFY_SOCKET, an abstract one when it starts with '@'. Without
+ * the variable this does nothing. */
+static void
+sd_notify_msg(const char *msg)
+{
+	const char *path = getenv("NOTIFY_SOCKET");
+	struct sockaddr_un sa;
+	size_t n;
+	socklen_t len;
+	int fd;
+
+	if (path == NULL || (path[0] != '/' && path[0] != '@'))
+		return;
+	n = strlen(path);
+	if (n >= sizeof sa.sun_path)
+		return;
+	memset(&sa, 0, sizeof sa);
+	sa.sun_family = AF_UNIX;
+	memcpy(sa.sun_path, path, n);
+	if (path[0] == '@')
+		sa.sun_path[0] = '\0';
+	len = (socklen_t)(offsetof(struct sockaddr_un, sun_path) + n +
+			  (path[0] == '@' ? 0 : 1));
+	fd = socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+	if (fd < 0)
+		return;
+	if (sendto(fd, msg, strlen(msg), MSG_NOSIGNAL, (struct sockaddr *)&sa,
+		   len) < 0)
+		lbd_log("warning: cannot notify systemd (%s): %s", path,
+			strerror(errno));
+	close(fd);
+}
+
+/* After the stop signal: a second one, or shutdown taking longer than
+ * HARD_STOP_S, ends the process at once. The state on disk is consistent
+ * at any moment (atomic writes); a restart resumes what was cut short. */
+static int shutdown_done;	/* set (atomically) once main is finished */
+
+static void *
+watchdog(void *arg)
+{
+	const sigset_t *set = arg;
+	struct timespec now, end, left;
+	int sig;
+
+	clock_gettime(CLOCK_MONOTONIC, &end);
+	end.tv_sec += (time_t)HARD_STOP_S;
+	end.tv_nsec += (long)((HARD_STOP_S - (int)HARD_STOP_S) * 1e9);
+	if (end.tv_nsec >= 1000000000L) {
+		end.tv_sec++;
+		end.tv_nsec -= 1000000000L;
+	}
+	for (;;) {
+		clock_gettime(CLOCK_MONOTONIC, &now);
+		left.tv_sec = end.tv_sec - now.tv_sec;
+		left.tv_nsec = end.tv_nsec - now.tv_nsec;
+		if (left.tv_nsec < 0) {
+			left.tv_sec--;
+			left.tv_nsec += 1000000000L;
+		}
+		if (left.tv_sec < 0) {
+			sig = 0;
+			break;
+		}
+		sig = sigtimedwait(set, NULL, &left);
+		if (sig > 0 || errno != EINTR)
+			break;
+	}
+	if (__atomic_load_n(&shutdown_done, __ATOMIC_ACQUIRE))
+		return NULL;
+	if (sig > 0)
+		lbd_log("second signal (%s): exiting now", strsignal(sig));
+	else
+		lbd_log("shutdown took longer than %.1f s: exiting now",
+			HARD_STOP_S);
+	_exit(1);
+	return NULL;
+}
+
+static double
+now_real(void)
+{
+	struct timespec ts;
+
+	clock_gettime(CLOCK_REALTIME, &ts);
+	return (double)ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+int
+main(int argc, char **argv)
+{
+	static const struct option opts[] = {
+		{ "config", required_argument, NULL, 'c' },
+		{ "listen", required_argument, NULL, 'l' },
+		{ "state-dir", required_argument, NULL, 's' },
+		{ "workers", required_argument, NULL, 'w' },
+		{ "www", required_argument, NULL, 'W' },
+		{ "help", no_argument, NULL, 'h' },
+		{ "version", no_argument, NULL, 'V' },
+		{ "demo", no_argument, NULL, 'D' },
+		{ NULL, 0, NULL, 0 }
+	};
+	static lbd_server srv;	/* large (counters, paths): not on the stack */
+	const char *config = NULL;
+	const char *flag_key[32], *flag_val[32];
+	int nflags = 0, installed, opt, i, sig, demo = 0;
+	struct stat st;
+	lb_error err;
+	lbd_stats stats;
+	sigset_t set;
+	pthread_t wd;
+	struct timespec every = { EXPIRE_EVERY_S, 0 };
+	double t0;
+
+	tune_malloc();
+	t0 = now_real();
+	while ((opt = getopt_long(argc, argv, "c:l:s:w:hV", opts, NULL)) != -1) {
+		const char *key = NULL;
+
+		switch (opt) {
+		case 'c': config = optarg; break;
+		case 'l': key = "listen"; break;
+		case 's': key = "state_dir"; break;
+		case 'w': key = "workers"; break;
+		case 'W': key = "www_dir"; break;
+		case 'h': usage(stdout); return 0;
+		case 'V': printf("litblitd %s\n", PACKAGE_VERSION); return 0;
+		case 'D': demo = 1; break;
+		default: usage(stderr); return EXIT_USAGE;
+		}
+		if (key != NULL) {
+			if (nflags == 32) {
+				fputs("litblitd: too many flags\n", stderr);
+				return EXIT_USAGE;
+			}
+			flag_key[nflags] = key;
+			flag_val[nflags++] = optarg;
+		}
+	}
+	if (optind < argc) {
+		fprintf(stderr, "litblitd: unexpected argument '%s'\n"
+			"Try 'litblitd --help'.\n", argv[optind]);
+		return EXIT_USAGE;
+	}
+
+	/* defaults, then the config file, then the flags */
+	installed = !in_build_tree();
+	lbd_config_defaults(&srv.cfg, installed);
+	lb_error_clear(&err);
+	if (config == NULL && installed &&
+	    stat(LBD_SYSCONFDIR "/litblitd.conf", &st) == 0)
+		config = LBD_SYSCONFDIR "/litblitd.conf";
+	if (config != NULL && lbd_config_load(&srv.cfg, config, &err) < 0) {
+		fprintf(stderr, "litblitd: %s\n", err.msg);
+		return EXIT_USAGE;
+	}
+	for (i = 0; i < nflags; i++)
+		if (lbd_config_set(&srv.cfg, flag_key[i], flag_val[i], &err) < 0) {
+			const char *flag = strcmp(flag_key[i], "state_dir") == 0
+					   ? "state-dir"
+					   : strcmp(flag_key[i], "www_dir") == 0
+					   ? "www" : flag_key[i];
+			const char *msg = err.msg;
+			size_t kl = strlen(flag_key[i]);
+
+			/* "--listen: ..." rather than "listen: ..." */
+			if (strncmp(msg, flag_key[i], kl) == 0 && msg[kl] == ':')
+				msg += kl + 2;
+			fprintf(stderr, "litblitd: --%s: %s\n", flag, msg);
+			return EXIT_USAGE;
+		}
+	if (lbd_config_check(&srv.cfg, &err) < 0) {
+		fprintf(stderr, "litblitd: %s\n", err.msg);
+		return EXIT_USAGE;
+	}
+
+	/* threads inherit the mask: only sigtimedwait below sees these */
+	sigemptyset(&set);
+	sigaddset(&set, SIGTERM);
+	sigaddset(&set, SIGINT);
+	sigaddset(&set, SIGHUP);
+	pthread_sigmask(SIG_BLOCK, &set, NULL);
+	signal(SIGPIPE, SIG_IGN);
+	srv.started_at = t0;
+
+	if (srv.cfg.tokens_file[0] != '\0' &&
+	    lbd_auth_load(srv.cfg.tokens_file, &srv.tokens, &err) < 0) {
+		lbd_log("%s", err.msg);
+		return EXIT_USAGE;
+	}
+	srv.store = lbd_store_open(srv.cfg.state_dir, &err);
+	if (srv.store == NULL) {
+		lbd_log("state dir: %s", err.msg);
+		lbd_auth_free(srv.tokens);
+		return 1;
+	}
+	srv.sched = lbd_sched_new(srv.store, &srv.cfg, &err);
+	if (srv.sched == NULL) {
+		lbd_log("scheduler: %s", err.msg);
+		lbd_store_free(srv.store);
+		lbd_auth_free(srv.tokens);
+		return 1;
+	}
+	if (lbd_http_start(&srv, &err) < 0) {
+		lbd_log("%s", err.msg);
+		lbd_sched_free(srv.sched, SCHED_STOP_S);
+		lbd_store_free(srv.store);
+		lbd_auth_free(srv.tokens);
+		return 1;
+	}
+	lbd_sched_stats(srv.sched, &stats);
+	{
+		int v6 = strchr(srv.cfg.listen_host, ':') != NULL;
+
+		lbd_log("listening on http://%s%s%s:%d/ (state %s, %d workers%s, %.0f ms)",
+			v6 ? "[" : "", srv.cfg.listen_host, v6 ? "]" : "",
+			lbd_http_port(&srv), lbd_store_dir(srv.store),
+			stats.workers,
+			srv.tokens != NULL ? ", bearer tokens required" : "",
+			(now_real() - t0) * 1e3);
+	}
+	if (srv.tokens == NULL && !lbd_host_is_loopback(srv.cfg.listen_host))
+		lbd_log("warning: serving %s without authentication (allow_unauthenticated = true)",
+			srv.cfg.listen_host);
+	if (demo) {
+		char id[LBD_JOB_ID_LEN + 1];
+		int v6 = strchr(srv.cfg.listen_host, ':') != NULL;
+
+		if (lbd_demo_submit(srv.store, srv.sched, id, &err) < 0)
+			lbd_log("demo job: %s", err.msg);
+		else
+			lbd_log("demo job submitted: open http://%s%s%s:%d/ or follow http://%s%s%s:%d/api/v1/jobs/%s",
+				v6 ? "[" : "", srv.cfg.listen_host, v6 ? "]" : "",
+				lbd_http_port(&srv), v6 ? "[" : "", srv.cfg.listen_host,
+				v6 ? "]" : "", lbd_http_port(&srv), id);
+	}
+	sd_notify_msg("READY=1");
+
+	for (;;) {
+		sig = sigtimedwait(&set, NULL, &every);
+		if (sig == SIGTERM || sig == SIGINT)
+			break;
+		if (sig == SIGHUP) {
+			lbd_log("SIGHUP ignored: restart litblitd to read its configuration again");
+			continue;
+		}
+		if (sig < 0 && errno != EAGAIN && errno != EINTR) {
+			lbd_log("sigtimedwait: %s", strerror(errno));
+			break;
+		}
+		if (sig < 0 && errno == EAGAIN) {
+			int n = lbd_sched_expire(srv.sched);
+
+			if (n > 0)
+				lbd_log("expired %d finished job%s older than %d s",
+					n, n == 1 ? "" : "s", srv.cfg.job_ttl_s);
+		}
+	}
+
+	t0 = now_real();
+	lbd_log("%s: stopping", sig == SIGINT ? "SIGINT" : "SIGTERM");
+	sd_notify_msg("STOPPING=1");
+	if (pthread_create(&wd, NULL, watchdog, &set) == 0)
+		pthread_detach(wd);
+	lbd_http_stop(&srv);
+	lbd_sched_free(srv.sched, SCHED_STOP_S);
+	lbd_store_free(srv.store);
+	lbd_auth_free(srv.tokens);
+	lbd_log("stopped in %.0f ms", (now_real() - t0) * 1e3);
+	__atomic_store_n(&shutdown_done, 1, __ATOMIC_RELEASE);
+	return 0;
+}

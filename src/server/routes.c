@@ -1,0 +1,51 @@
+/* litblitd's route table: every endpoint of the API, the method it takes,
+ * how its body is read, its handler and whether it needs a token. The
+ * first route whose method and pattern match serves the request; HEAD is
+ * served wherever GET is. */
+#include <config.h>
+
+#include "server/api.h"
+#include "server/http.h"
+
+const lbd_route lbd_routes[] = {
+	/* assets: content-addressed PNGs, uploaded once */
+	{ .method = "POST", .pattern = "/api/v1/assets",
+	  .body = LBD_BODY_RAW, .fn = lbd_api_asset_post },
+	{ .method = "GET", .pattern = "/api/v1/assets/{id}",
+	  .fn = lbd_api_asset_get },
+
+	/* jobs */
+	{ .method = "POST", .pattern = "/api/v1/jobs",
+	  .body = LBD_BODY_MULTIPART, .fn = lbd_api_jobs_post },
+	{ .method = "GET", .pattern = "/api/v1/jobs", .fn = lbd_api_jobs_list },
+	{ .method = "GET", .pattern = "/api/v1/jobs/{id}",
+	  .fn = lbd_api_job_get },
+	{ .method = "DELETE", .pattern = "/api/v1/jobs/{id}",
+	  .fn = lbd_api_job_delete },
+	{ .method = "POST", .pattern = "/api/v1/jobs/{id}/cancel",
+	  .fn = lbd_api_job_cancel },
+	{ .method = "GET", .pattern = "/api/v1/jobs/{id}/events",
+	  .fn = lbd_api_job_events },
+
+	/* frames */
+	{ .method = "GET", .pattern = "/api/v1/jobs/{id}/frames/{n}.png",
+	  .fn = lbd_api_frame_get },
+	{ .method = "GET", .pattern = "/api/v1/jobs/{id}/frames.zip",
+	  .fn = lbd_api_frames_zip },
+
+	/* operations: probes are public, metrics and info are not */
+	{ .method = "GET", .pattern = "/healthz", .fn = lbd_api_healthz,
+	  .public = 1 },
+	{ .method = "GET", .pattern = "/readyz", .fn = lbd_api_readyz,
+	  .public = 1 },
+	{ .method = "GET", .pattern = "/metrics", .fn = lbd_api_metrics },
+	{ .method = "GET", .pattern = "/api/v1/info", .fn = lbd_api_info },
+
+	/* the browser form: public, so it loads before the user has typed
+	 * a token (the form then sends it with every API call) */
+	{ .method = "GET", .pattern = "/", .fn = lbd_api_static, .public = 1 },
+	{ .method = "GET", .pattern = "/{file}", .fn = lbd_api_static,
+	  .public = 1 },
+
+	{ .method = NULL }
+};

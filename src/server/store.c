@@ -1,0 +1,719 @@
+/* The durable state dir: content-addressed assets (SHA-256, nettle) and one
+ * folder per job, written atomically through lb_file_write_atomic. Every
+ * id is checked character by character before it becomes part of a path,
+ * so nothing a client sends can name a file outside the state dir. */
+#include <config.h>
+
+#include "server/store.h"
+
+#include <dirent.h>
+#include <errno.h>
+#include <fcntl.h>
+#include <limits.h>
+#include <stdarg.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <sys/types.h>
+#include <time.h>
+#include <unistd.h>
+#ifdef HAVE_GETRANDOM
+#include <sys/random.h>
+#endif
+
+#include <jansson.h>
+#include <nettle/sha2.h>
+
+#include "io/file.h"
+
+#define ASSET_PREFIX "sha256:"
+#define ASSET_PREFIX_LEN 7
+#define HEX_LEN 64
+/* Largest spec.json / status.json read back: a 2000-map sequence of asset
+ * ids is ~150 KB, far below. */
+#define JOB_FILE_MAX ((size_t)16 << 20)
+/* A crashed upload leaves a hidden temporary file in assets/; one this old
+ * is certainly abandoned. */
+#define STALE_TEMP_S 3600
+/* A job folder being removed is first renamed to this prefix + id. */
+#define TRASH_PREFIX ".trash-"
+
+struct lbd_store {
+	char dir[PATH_MAX];
+	char assets[PATH_MAX];
+	char jobs[PATH_MAX];
+};
+
+/* strerror is not thread-safe; this is, with either strerror_r flavour. */
+static const char *
+errstr(int e, char *buf, size_t n)
+{
+#if defined(__GLIBC__) && defined(_GNU_SOURCE)
+	return strerror_r(e, buf, n);
+#else
+	if (strerror_r(e, buf, n) != 0)
+		snprintf(buf, n, "error %d", e);
+	return buf;
+#endif
+}
+
+static int
+sys_error(lb_error *err, const char *what, const char *path, int e)
+{
+	char buf[128];
+
+	return lb_error_set(err, LB_EIO, NULL, "cannot %s %s: %s", what, path,
+			    errstr(e, buf, sizeof buf));
+}
+
+/* snprintf into a fixed buffer; -1 when it does not fit. */
+static int
+fmt_path(char *buf, size_t cap, const char *fmt, ...)
+	__attribute__((format(printf, 3, 4)));
+
+static int
+fmt_path(char *buf, size_t cap, const char *fmt, ...)
+{
+	va_list ap;
+	int n;
+
+	va_start(ap, fmt);
+	n = vsnprintf(buf, cap, fmt, ap);
+	va_end(ap);
+	return n < 0 || (size_t)n >= cap ? -1 : 0;
+}
+
+static int
+is_lower_hex(const char *s, size_t n)
+{
+	for (size_t i = 0; i < n; i++) {
+		char c = s[i];
+
+		if (!((c >= '0' && c <= '9') || (c >= 'a' && c <= 'f')))
+			return 0;
+	}
+	return 1;
+}
+
+static int
+asset_id_valid(const char *id)
+{
+	return id != NULL && strlen(id) == LBD_ASSET_ID_LEN &&
+	       memcmp(id, ASSET_PREFIX, ASSET_PREFIX_LEN) == 0 &&
+	       is_lower_hex(id + ASSET_PREFIX_LEN, HEX_LEN);
+}
+
+int
+lbd_store_job_id_valid(const char *id)
+{
+	return id != NULL && strlen(id) == LBD_JOB_ID_LEN &&
+	       is_lower_hex(id, LBD_JOB_ID_LEN);
+}
+
+/* The job files the store reads and writes: a plain name, never a path. */
+static int
+job_file_valid(const char *file)
+{
+	return file != NULL && file[0] != '\0' && file[0] != '.' &&
+	       strchr(file, '/') == NULL && strlen(file) < 64;
+}
+
+/* mkdir that accepts an existing folder. */
+static int
+mkdir_ok(const char *path, lb_error *err)
+{
+	struct stat st;
+	int e;
+
+	if (mkdir(path, 0755) == 0)
+		return 0;
+	e = errno;
+	if (e == EEXIST && stat(path, &st) == 0 && S_ISDIR(st.st_mode))
+		return 0;
+	return sys_error(err, "create folder", path, e == EEXIST ? ENOTDIR : e);
+}
+
+/* mkdir -p of the state dir itself (its parents may be missing when run
+ * from a build tree with a nested --state-dir). */
+static int
+mkdir_parents(const char *dir, lb_error *err)
+{
+	char p[PATH_MAX];
+	size_t n = strlen(dir);
+
+	if (n >= sizeof p)
+		return lb_error_set(err, LB_EINVAL, NULL,
+				    "state dir path is too long");
+	memcpy(p, dir, n + 1);
+	for (size_t i = 1; i < n; i++) {
+		if (p[i] != '/' || p[i - 1] == '/')
+			continue;
+		p[i] = '\0';
+		if (mkdir_ok(p, err) < 0)
+			return -1;
+		p[i] = '/';
+	}
+	return mkdir_ok(p, err);
+}
+
+/* Remove every entry of a folder (one level: job folders hold files only)
+ * and the folder itself. A missing folder is not an error. */
+static int
+remove_tree(const char *dir, lb_error *err)
+{
+	DIR *d = opendir(dir);
+	struct dirent *de;
+	int rc = 0;
+
+	if (d == NULL)
+		return errno == ENOENT ? 0 : sys_error(err, "open", dir, errno);
+	while ((de = readdir(d)) != NULL) {
+		char p[PATH_MAX];
+
+		if (strcmp(de->d_name, ".") == 0 || strcmp(de->d_name, "..") == 0)
+			continue;
+		if (fmt_path(p, sizeof p, "%s/%s", dir, de->d_name) < 0) {
+			rc = lb_error_set(err, LB_EIO, NULL,
+					  "cannot remove %s/%s: path too long",
+					  dir, de->d_name);
+			continue;
+		}
+		if (unlink(p) < 0 && errno != ENOENT)
+			rc = sys_error(err, "remove", p, errno);
+	}
+	closedir(d);
+	if (rc == 0 && rmdir(dir) < 0 && errno != ENOENT)
+		rc = sys_error(err, "remove", dir, errno);
+	return rc;
+}
+
+/* Finish removals that a crash interrupted. */
+static void
+remove_trash(const lbd_store *s)
+{
+	DIR *d = opendir(s->jobs);
+	struct dirent *de;
+
+	if (d == NULL)
+		return;
+	while ((de = readdir(d)) != NULL) {
+		char p[PATH_MAX];
+
+		if (strncmp(de->d_name, TRASH_PREFIX, sizeof TRASH_PREFIX - 1) != 0 ||
+		    fmt_path(p, sizeof p, "%s/%s", s->jobs, de->d_name) < 0)
+			continue;
+		(void)remove_tree(p, NULL);
+	}
+	closedir(d);
+}
+
+lbd_store *
+lbd_store_open(const char *dir, lb_error *err)
+{
+	lbd_store *s;
+	size_t n;
+
+	if (dir == NULL || dir[0] == '\0') {
+		lb_error_set(err, LB_EINVAL, NULL, "state dir: must not be empty");
+		return NULL;
+	}
+	s = calloc(1, sizeof *s);
+	if (s == NULL) {
+		lb_error_nomem(err, "store");
+		return NULL;
+	}
+	n = strlen(dir);
+	while (n > 1 && dir[n - 1] == '/')
+		n--;
+	if (n >= sizeof s->dir ||
+	    fmt_path(s->assets, sizeof s->assets, "%.*s/assets", (int)n, dir) < 0 ||
+	    fmt_path(s->jobs, sizeof s->jobs, "%.*s/jobs", (int)n, dir) < 0) {
+		lb_error_set(err, LB_EINVAL, NULL, "state dir path is too long: %s",
+			     dir);
+		goto fail;
+	}
+	memcpy(s->dir, dir, n);
+	s->dir[n] = '\0';
+	if (mkdir_parents(s->dir, err) < 0 || mkdir_ok(s->assets, err) < 0 ||
+	    mkdir_ok(s->jobs, err) < 0)
+		goto fail;
+	if (!lbd_store_writable(s)) {
+		char buf[128];
+
+		lb_error_set(err, LB_EIO, NULL, "state dir %s is not writable: %s",
+			     s->dir, errstr(errno, buf, sizeof buf));
+		goto fail;
+	}
+	remove_trash(s);
+	return s;
+fail:
+	free(s);
+	return NULL;
+}
+
+void
+lbd_store_free(lbd_store *s)
+{
+	free(s);
+}
+
+const char *
+lbd_store_dir(const lbd_store *s)
+{
+	return s->dir;
+}
+
+/* Create and remove a file in each folder the daemon writes to: that is
+ * what "writable" has to mean (a read-only mount, a full inode table, a
+ * changed owner all show up here). errno is left set on failure. */
+static int
+probe_dir(const char *dir)
+{
+	char p[PATH_MAX];
+	int fd;
+
+	if (fmt_path(p, sizeof p, "%s/.probe.XXXXXX", dir) < 0) {
+		errno = ENAMETOOLONG;
+		return 0;
+	}
+	fd = mkstemp(p);
+	if (fd < 0)
+		return 0;
+	close(fd);
+	unlink(p);
+	return 1;
+}
+
+int
+lbd_store_writable(const lbd_store *s)
+{
+	return probe_dir(s->assets) && probe_dir(s->jobs);
+}
+
+static void
+to_hex(const unsigned char *b, size_t n, char *out)
+{
+	static const char digits[] = "0123456789abcdef";
+
+	for (size_t i = 0; i < n; i++) {
+		out[2 * i] = digits[b[i] >> 4];
+		out[2 * i + 1] = digits[b[i] & 15];
+	}
+	out[2 * n] = '\0';
+}
+
+static int
+asset_file(const lbd_store *s, const char *hex, char *path, size_t cap)
+{
+	return fmt_path(path, cap, "%s/%s.png", s->assets, hex);
+}
+
+int
+lbd_store_put_asset(lbd_store *s, const void *buf, size_t len,
+		    char id[LBD_ASSET_ID_LEN + 1], int *created, lb_error *err)
+{
+	unsigned char digest[SHA256_DIGEST_SIZE];
+	char hex[HEX_LEN + 1], path[PATH_MAX];
+	struct sha256_ctx ctx;
+	struct stat st;
+
+	sha256_init(&ctx);
+	sha256_update(&ctx, len, buf);
+	sha256_digest(&ctx, sizeof digest, digest);
+	to_hex(digest, sizeof digest, hex);
+	if (asset_file(s, hex, path, sizeof path) < 0)
+		return lb_error_set(err, LB_EIO, NULL, "asset path too long");
+	if (stat(path, &st) == 0 && S_ISREG(st.st_mode) &&
+	    (uintmax_t)st.st_size == (uintmax_t)len) {
+		/* Same content (the name is its hash). Refresh the time so
+		 * a garbage collection with a minimum age does not take an
+		 * asset that a client is about to reference. */
+		(void)utimensat(AT_FDCWD, path, NULL, 0);
+		*created = 0;
+	} else {
+		if (lb_file_write_atomic(path, buf, len, err) < 0)
+			return -1;
+		*created = 1;
+	}
+	memcpy(id, ASSET_PREFIX, ASSET_PREFIX_LEN);
+	memcpy(id + ASSET_PREFIX_LEN, hex, HEX_LEN + 1);
+	return 0;
+}
+
+int
+lbd_store_asset_path(const lbd_store *s, const char *id, char *path,
+		     size_t cap, lb_error *err)
+{
+	if (!asset_id_valid(id))
+		return lb_error_set(err, LB_EINVAL, NULL,
+				    "not an asset id (expected sha256:<64 lowercase hex digits>)");
+	if (asset_file(s, id + ASSET_PREFIX_LEN, path, cap) < 0)
+		return lb_error_set(err, LB_EINVAL, NULL,
+				    "asset path does not fit %zu bytes", cap);
+	return 0;
+}
+
+int
+lbd_store_asset_exists(const lbd_store *s, const char *id)
+{
+	char path[PATH_MAX];
+	struct stat st;
+
+	if (lbd_store_asset_path(s, id, path, sizeof path, NULL) < 0)
+		return 0;
+	return stat(path, &st) == 0 && S_ISREG(st.st_mode);
+}
+
+/* n random bytes from the kernel: getrandom(2), else /dev/urandom. */
+static int
+random_bytes(unsigned char *b, size_t n, lb_error *err)
+{
+	size_t got = 0;
+	int fd;
+
+#ifdef HAVE_GETRANDOM
+	while (got < n) {
+		ssize_t r = getrandom(b + got, n - got, 0);
+
+		if (r < 0) {
+			if (errno == EINTR)
+				continue;
+			if (errno == ENOSYS)
+				break;	/* old kernel: the device below */
+			return sys_error(err, "read", "random bytes", errno);
+		}
+		got += (size_t)r;
+	}
+	if (got == n)
+		return 0;
+	got = 0;
+#endif
+	fd = open("/dev/urandom", O_RDONLY | O_CLOEXEC);
+	if (fd < 0)
+		return sys_error(err, "open", "/dev/urandom", errno);
+	while (got < n) {
+		ssize_t r = read(fd, b + got, n - got);
+
+		if (r < 0 && errno == EINTR)
+			continue;
+		if (r <= 0) {
+			int e = r < 0 ? errno : EIO;
+
+			close(fd);
+			return sys_error(err, "read", "/dev/urandom", e);
+		}
+		got += (size_t)r;
+	}
+	close(fd);
+	return 0;
+}
+
+int
+lbd_store_new_job_id(char id[LBD_JOB_ID_LEN + 1], lb_error *err)
+{
+	unsigned char b[LBD_JOB_ID_LEN / 2];
+
+	if (random_bytes(b, sizeof b, err) < 0)
+		return -1;
+	to_hex(b, sizeof b, id);
+	return 0;
+}
+
+static int
+job_dir(const lbd_store *s, const char *id, char *path, size_t cap,
+	lb_error *err)
+{
+	if (!lbd_store_job_id_valid(id))
+		return lb_error_set(err, LB_EINVAL, NULL,
+				    "not a job id (expected 32 lowercase hex digits)");
+	if (fmt_path(path, cap, "%s/%s", s->jobs, id) < 0)
+		return lb_error_set(err, LB_EIO, NULL, "job path too long");
+	return 0;
+}
+
+static int
+job_path(const lbd_store *s, const char *id, const char *file, char *path,
+	 size_t cap, lb_error *err)
+{
+	if (!job_file_valid(file))
+		return lb_error_set(err, LB_EINVAL, NULL,
+				    "not a job file name: '%s'", file ? file : "");
+	if (!lbd_store_job_id_valid(id))
+		return lb_error_set(err, LB_EINVAL, NULL,
+				    "not a job id (expected 32 lowercase hex digits)");
+	if (fmt_path(path, cap, "%s/%s/%s", s->jobs, id, file) < 0)
+		return lb_error_set(err, LB_EIO, NULL, "job path too long");
+	return 0;
+}
+
+int
+lbd_store_job_create(lbd_store *s, const char *id, const char *spec_json,
+		     lb_error *err)
+{
+	char dir[PATH_MAX];
+
+	if (job_dir(s, id, dir, sizeof dir, err) < 0)
+		return -1;
+	if (mkdir(dir, 0755) < 0)
+		return sys_error(err, "create job folder", dir, errno);
+	if (lbd_store_job_write(s, id, "spec.json", spec_json, err) < 0) {
+		(void)remove_tree(dir, NULL);
+		return -1;
+	}
+	return 0;
+}
+
+int
+lbd_store_job_write(lbd_store *s, const char *id, const char *file,
+		    const char *text, lb_error *err)
+{
+	char path[PATH_MAX];
+
+	if (job_path(s, id, file, path, sizeof path, err) < 0)
+		return -1;
+	return lb_file_write_atomic(path, text, strlen(text), err);
+}
+
+char *
+lbd_store_job_read(const lbd_store *s, const char *id, const char *file,
+		   lb_error *err)
+{
+	char path[PATH_MAX];
+	unsigned char *buf = NULL;
+	size_t len = 0;
+
+	if (job_path(s, id, file, path, sizeof path, err) < 0)
+		return NULL;
+	if (lb_file_read(path, JOB_FILE_MAX, &buf, &len, err) < 0)
+		return NULL;
+	if (memchr(buf, '\0', len) != NULL) {
+		free(buf);
+		lb_error_set(err, LB_EFORMAT, NULL, "%s: contains a NUL byte",
+			     path);
+		return NULL;
+	}
+	return (char *)buf;
+}
+
+int
+lbd_store_frame_path(const lbd_store *s, const char *id, lb_layer l, int f,
+		     char *path, size_t cap)
+{
+	const char *stem;
+
+	if (!lbd_store_job_id_valid(id) || f < 0 || f > 9999 ||
+	    (int)l < 0 || l >= LB_NLAYERS)
+		return -1;
+	stem = l == LB_LAYER_FINAL ? "frame" : lb_layer_name(l);
+	return fmt_path(path, cap, "%s/%s/%s_%04d.png", s->jobs, id, stem, f);
+}
+
+int
+lbd_store_job_remove(lbd_store *s, const char *id, lb_error *err)
+{
+	char dir[PATH_MAX], trash[PATH_MAX];
+
+	if (job_dir(s, id, dir, sizeof dir, err) < 0)
+		return -1;
+	if (fmt_path(trash, sizeof trash, "%s/" TRASH_PREFIX "%s", s->jobs,
+		     id) < 0)
+		return lb_error_set(err, LB_EIO, NULL, "job path too long");
+	/* The rename makes the job vanish at once for recovery and listing;
+	 * a crash during the removal below is finished by the next open. */
+	if (rename(dir, trash) < 0) {
+		if (errno == ENOENT)
+			return 0;
+		return sys_error(err, "remove job folder", dir, errno);
+	}
+	return remove_tree(trash, err);
+}
+
+static int
+cmp_str(const void *a, const void *b)
+{
+	return strcmp(*(char *const *)a, *(char *const *)b);
+}
+
+int
+lbd_store_list_jobs(const lbd_store *s, char ***ids, int *n, lb_error *err)
+{
+	DIR *d = opendir(s->jobs);
+	struct dirent *de;
+	char **list = NULL;
+	int count = 0, cap = 0;
+
+	if (d == NULL)
+		return sys_error(err, "open", s->jobs, errno);
+	while ((de = readdir(d)) != NULL) {
+		char p[PATH_MAX];
+		struct stat st;
+
+		if (!lbd_store_job_id_valid(de->d_name) ||
+		    fmt_path(p, sizeof p, "%s/%s", s->jobs, de->d_name) < 0 ||
+		    stat(p, &st) < 0 || !S_ISDIR(st.st_mode))
+			continue;
+		if (count == cap) {
+			int nc = cap ? cap * 2 : 32;
+			char **nl;
+
+			if (nc > INT_MAX / 2 ||
+			    (nl = realloc(list, (size_t)nc * sizeof *nl)) == NULL)
+				goto nomem;
+			list = nl;
+			cap = nc;
+		}
+		list[count] = strdup(de->d_name);
+		if (list[count] == NULL)
+			goto nomem;
+		count++;
+	}
+	closedir(d);
+	if (count > 1)
+		qsort(list, (size_t)count, sizeof *list, cmp_str);
+	*ids = list;
+	*n = count;
+	return 0;
+nomem:
+	closedir(d);
+	for (int i = 0; i < count; i++)
+		free(list[i]);
+	free(list);
+	return lb_error_nomem(err, "job list");
+}
+
+/* ---- garbage collection ---- */
+
+typedef struct hexset {
+	char **v;
+	size_t n, cap;
+} hexset;
+
+static void
+hexset_add(hexset *h, const json_t *ref, int *bad)
+{
+	const char *id = json_string_value(ref);
+
+	if (id == NULL || !asset_id_valid(id))
+		return;
+	if (h->n == h->cap) {
+		size_t nc = h->cap ? h->cap * 2 : 64;
+		char **nv = nc < SIZE_MAX / sizeof *nv ?
+			    realloc(h->v, nc * sizeof *nv) : NULL;
+
+		if (nv == NULL) {
+			*bad = 1;
+			return;
+		}
+		h->v = nv;
+		h->cap = nc;
+	}
+	h->v[h->n] = strdup(id + ASSET_PREFIX_LEN);
+	if (h->v[h->n] == NULL) {
+		*bad = 1;
+		return;
+	}
+	h->n++;
+}
+
+static void
+hexset_free(hexset *h)
+{
+	for (size_t i = 0; i < h->n; i++)
+		free(h->v[i]);
+	free(h->v);
+}
+
+/* Every asset any job's spec.json names. -1 when the set could not be
+ * built completely (out of memory, jobs folder unreadable): then nothing
+ * may be collected. A job whose spec cannot be read names nothing. */
+static int
+referenced_assets(const lbd_store *s, hexset *h)
+{
+	char **ids = NULL;
+	int n = 0, bad = 0;
+
+	if (lbd_store_list_jobs(s, &ids, &n, NULL) < 0)
+		return -1;
+	for (int i = 0; i < n && !bad; i++) {
+		char *text = lbd_store_job_read(s, ids[i], "spec.json", NULL);
+		json_t *doc = text ? json_loads(text, 0, NULL) : NULL;
+		const json_t *normals = json_object_get(doc, "normals");
+
+		hexset_add(h, json_object_get(doc, "exemplar"), &bad);
+		if (json_is_array(normals)) {
+			size_t k;
+			const json_t *v;
+
+			json_array_foreach(normals, k, v)
+				hexset_add(h, v, &bad);
+		} else {
+			hexset_add(h, normals, &bad);
+		}
+		json_decref(doc);
+		free(text);
+	}
+	for (int i = 0; i < n; i++)
+		free(ids[i]);
+	free(ids);
+	if (bad)
+		return -1;
+	if (h->n > 1)
+		qsort(h->v, h->n, sizeof *h->v, cmp_str);
+	return 0;
+}
+
+int
+lbd_store_gc_assets(lbd_store *s, int min_age_s)
+{
+	hexset refs = { NULL, 0, 0 };
+	struct dirent *de;
+	time_t now = time(NULL);
+	int removed = 0;
+	DIR *d;
+
+	if (referenced_assets(s, &refs) < 0) {
+		hexset_free(&refs);
+		return 0;
+	}
+	d = opendir(s->assets);
+	if (d == NULL) {
+		hexset_free(&refs);
+		return 0;
+	}
+	while ((de = readdir(d)) != NULL) {
+		const char *name = de->d_name;
+		char hex[HEX_LEN + 1], p[PATH_MAX];
+		const char *key = hex;
+		struct stat st;
+		int temp = name[0] == '.' && strcmp(name, ".") != 0 &&
+			   strcmp(name, "..") != 0;
+
+		if (!temp && !(strlen(name) == HEX_LEN + 4 &&
+			       is_lower_hex(name, HEX_LEN) &&
+			       strcmp(name + HEX_LEN, ".png") == 0))
+			continue;
+		if (fmt_path(p, sizeof p, "%s/%s", s->assets, name) < 0 ||
+		    lstat(p, &st) < 0 || !S_ISREG(st.st_mode))
+			continue;
+		if (temp) {
+			if (now - st.st_mtime >= STALE_TEMP_S &&
+			    now - st.st_mtime >= min_age_s)
+				(void)unlink(p);
+			continue;
+		}
+		if (now - st.st_mtime < min_age_s)
+			continue;
+		memcpy(hex, name, HEX_LEN);
+		hex[HEX_LEN] = '\0';
+		if (refs.n > 0 &&
+		    bsearch(&key, refs.v, refs.n, sizeof *refs.v, cmp_str) != NULL)
+			continue;
+		if (unlink(p) == 0)
+			removed++;
+	}
+	closedir(d);
+	hexset_free(&refs);
+	return removed;
+}

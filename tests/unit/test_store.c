@@ -1,0 +1,383 @@
+/* The state dir: content-addressed assets, strict ids, job folders, the
+ * job list and the garbage collection of unreferenced assets. */
+#include "testutil.h"
+
+#include <dirent.h>
+#include <errno.h>
+#include <limits.h>
+#include <sys/stat.h>
+#include <sys/types.h>
+#include <unistd.h>
+
+#include "io/file.h"
+#include "server/store.h"
+
+typedef struct fixture {
+	char dir[64];
+	lbd_store *s;
+} fixture;
+
+static void
+rm_rf(const char *path)
+{
+	struct stat st;
+	DIR *d;
+	struct dirent *de;
+
+	if (lstat(path, &st) < 0)
+		return;
+	if (!S_ISDIR(st.st_mode)) {
+		unlink(path);
+		return;
+	}
+	d = opendir(path);
+	while (d != NULL && (de = readdir(d)) != NULL) {
+		char p[PATH_MAX];
+
+		if (strcmp(de->d_name, ".") == 0 || strcmp(de->d_name, "..") == 0)
+			continue;
+		snprintf(p, sizeof p, "%s/%s", path, de->d_name);
+		rm_rf(p);
+	}
+	if (d != NULL)
+		closedir(d);
+	rmdir(path);
+}
+
+static int
+setup(void **state)
+{
+	fixture *fx = calloc(1, sizeof *fx);
+	char nested[128];
+	lb_error err;
+
+	assert_non_null(fx);
+	snprintf(fx->dir, sizeof fx->dir, "/tmp/test_store.XXXXXX");
+	assert_non_null(mkdtemp(fx->dir));
+	/* a nested, missing state dir is created */
+	snprintf(nested, sizeof nested, "%s/a/b/state", fx->dir);
+	fx->s = lbd_store_open(nested, &err);
+	if (fx->s == NULL)
+		fail_msg("lbd_store_open: %s", err.msg);
+	*state = fx;
+	return 0;
+}
+
+static int
+teardown(void **state)
+{
+	fixture *fx = *state;
+
+	lbd_store_free(fx->s);
+	rm_rf(fx->dir);
+	free(fx);
+	return 0;
+}
+
+static int
+path_exists(const char *p)
+{
+	struct stat st;
+
+	return stat(p, &st) == 0;
+}
+
+static void
+test_open(void **state)
+{
+	fixture *fx = *state;
+	char p[PATH_MAX];
+	lb_error err;
+
+	assert_true(lbd_store_writable(fx->s));
+	snprintf(p, sizeof p, "%s/assets", lbd_store_dir(fx->s));
+	assert_true(path_exists(p));
+	snprintf(p, sizeof p, "%s/jobs", lbd_store_dir(fx->s));
+	assert_true(path_exists(p));
+	assert_null(lbd_store_open("", &err));
+	assert_int_equal(err.code, LB_EINVAL);
+	lbd_store_free(NULL);
+}
+
+static void
+test_asset_put(void **state)
+{
+	fixture *fx = *state;
+	char id[LBD_ASSET_ID_LEN + 1], id2[LBD_ASSET_ID_LEN + 1];
+	char path[PATH_MAX];
+	unsigned char *back = NULL;
+	size_t len = 0;
+	lb_error err;
+	int created = -1;
+
+	/* the FIPS 180-2 test vector: the id is the real SHA-256 */
+	assert_int_equal(lbd_store_put_asset(fx->s, "abc", 3, id, &created,
+					     &err), 0);
+	assert_int_equal(created, 1);
+	assert_string_equal(id, "sha256:ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+	assert_int_equal(strlen(id), LBD_ASSET_ID_LEN);
+	assert_int_equal(lbd_store_put_asset(fx->s, "abc", 3, id2, &created,
+					     &err), 0);
+	assert_int_equal(created, 0);
+	assert_string_equal(id, id2);
+	assert_true(lbd_store_asset_exists(fx->s, id));
+
+	assert_int_equal(lbd_store_asset_path(fx->s, id, path, sizeof path,
+					      &err), 0);
+	assert_non_null(strstr(path, "/assets/ba7816bf"));
+	assert_int_equal(lb_file_read(path, 1024, &back, &len, &err), 0);
+	assert_int_equal(len, 3);
+	assert_memory_equal(back, "abc", 3);
+	free(back);
+
+	/* a different content gets a different id */
+	assert_int_equal(lbd_store_put_asset(fx->s, "abd", 3, id2, &created,
+					     &err), 0);
+	assert_int_equal(created, 1);
+	assert_string_not_equal(id, id2);
+	/* path too small for the buffer */
+	assert_int_equal(lbd_store_asset_path(fx->s, id, path, 8, &err), -1);
+}
+
+static void
+test_asset_bad_ids(void **state)
+{
+	fixture *fx = *state;
+	static const char *const bad[] = {
+		"",
+		"sha256:",
+		"ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad",
+		"sha256:BA7816BF8F01CFEA414140DE5DAE2223B00361A396177A9CB410FF61F20015AD",
+		"sha256:ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015a",
+		"sha256:ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad0",
+		"sha256:../../../../../../../../../../../../../../../../../etc/passwd",
+		"sha256:ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f200/5ad",
+		"sha512:ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad",
+		"sha256:ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ag",
+	};
+	char path[PATH_MAX];
+	lb_error err;
+
+	for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+		lb_error_clear(&err);
+		assert_int_equal(lbd_store_asset_path(fx->s, bad[i], path,
+						      sizeof path, &err), -1);
+		assert_int_equal(err.code, LB_EINVAL);
+		assert_false(lbd_store_asset_exists(fx->s, bad[i]));
+	}
+	assert_int_equal(lbd_store_asset_path(fx->s, NULL, path, sizeof path,
+					      &err), -1);
+	/* a well-formed id that was never stored */
+	assert_false(lbd_store_asset_exists(fx->s, "sha256:0000000000000000000000000000000000000000000000000000000000000000"));
+}
+
+static void
+test_job_ids(void **state)
+{
+	char a[LBD_JOB_ID_LEN + 1], b[LBD_JOB_ID_LEN + 1];
+	lb_error err;
+
+	(void)state;
+	assert_int_equal(lbd_store_new_job_id(a, &err), 0);
+	assert_int_equal(lbd_store_new_job_id(b, &err), 0);
+	assert_int_equal(strlen(a), LBD_JOB_ID_LEN);
+	assert_true(lbd_store_job_id_valid(a));
+	assert_true(lbd_store_job_id_valid(b));
+	assert_string_not_equal(a, b);
+	for (int i = 0; i < LBD_JOB_ID_LEN; i++)
+		assert_non_null(strchr("0123456789abcdef", a[i]));
+
+	assert_false(lbd_store_job_id_valid(NULL));
+	assert_false(lbd_store_job_id_valid(""));
+	assert_false(lbd_store_job_id_valid("0123456789abcdef0123456789abcde"));
+	assert_false(lbd_store_job_id_valid("0123456789abcdef0123456789abcdef0"));
+	assert_false(lbd_store_job_id_valid("0123456789ABCDEF0123456789abcdef"));
+	assert_false(lbd_store_job_id_valid("../../../../../../../../../../etc"));
+	assert_false(lbd_store_job_id_valid("0123456789abcdef0123456789abcd/."));
+	assert_true(lbd_store_job_id_valid("0123456789abcdef0123456789abcdef"));
+}
+
+static void
+test_job_files(void **state)
+{
+	fixture *fx = *state;
+	char id[LBD_JOB_ID_LEN + 1], path[PATH_MAX], dir[PATH_MAX];
+	lb_error err;
+	char *text;
+
+	assert_int_equal(lbd_store_new_job_id(id, &err), 0);
+	assert_int_equal(lbd_store_job_create(fx->s, id, "{\"frames\": 4}",
+					      &err), 0);
+	text = lbd_store_job_read(fx->s, id, "spec.json", &err);
+	assert_non_null(text);
+	assert_string_equal(text, "{\"frames\": 4}");
+	free(text);
+
+	lb_error_clear(&err);
+	assert_null(lbd_store_job_read(fx->s, id, "status.json", &err));
+	assert_int_equal(err.code, LB_EIO);
+	assert_int_equal(lbd_store_job_write(fx->s, id, "status.json",
+					     "{\"status\": \"queued\"}", &err), 0);
+	assert_int_equal(lbd_store_job_write(fx->s, id, "status.json",
+					     "{\"status\": \"running\"}", &err), 0);
+	text = lbd_store_job_read(fx->s, id, "status.json", &err);
+	assert_string_equal(text, "{\"status\": \"running\"}");
+	free(text);
+
+	/* names that are paths are refused */
+	assert_int_equal(lbd_store_job_write(fx->s, id, "../x.json", "{}", &err),
+			 -1);
+	assert_int_equal(err.code, LB_EINVAL);
+	assert_int_equal(lbd_store_job_write(fx->s, "../../../tmp", "x.json",
+					     "{}", &err), -1);
+	assert_null(lbd_store_job_read(fx->s, id, "/etc/passwd", &err));
+	assert_int_equal(lbd_store_job_create(fx->s, "not-a-job", "{}", &err),
+			 -1);
+
+	/* frame paths: the CLI's names, four digits */
+	assert_int_equal(lbd_store_frame_path(fx->s, id, LB_LAYER_FINAL, 7, path,
+					      sizeof path), 0);
+	snprintf(dir, sizeof dir, "%s/jobs/%s/frame_0007.png",
+		 lbd_store_dir(fx->s), id);
+	assert_string_equal(path, dir);
+	assert_int_equal(lbd_store_frame_path(fx->s, id, LB_LAYER_CLUSTERS, 12,
+					      path, sizeof path), 0);
+	assert_non_null(strstr(path, "/clusters_0012.png"));
+	assert_int_equal(lbd_store_frame_path(fx->s, id, LB_LAYER_FINAL, 7, path,
+					      10), -1);
+	assert_int_equal(lbd_store_frame_path(fx->s, id, LB_LAYER_FINAL, -1, path,
+					      sizeof path), -1);
+	assert_int_equal(lbd_store_frame_path(fx->s, "x", LB_LAYER_FINAL, 1, path,
+					      sizeof path), -1);
+
+	/* remove takes the folder and every file in it */
+	assert_int_equal(lbd_store_frame_path(fx->s, id, LB_LAYER_FINAL, 0, path,
+					      sizeof path), 0);
+	{
+		FILE *f = fopen(path, "w");
+
+		assert_non_null(f);
+		fputs("x", f);
+		fclose(f);
+	}
+	snprintf(dir, sizeof dir, "%s/jobs/%s", lbd_store_dir(fx->s), id);
+	assert_true(path_exists(dir));
+	assert_int_equal(lbd_store_job_remove(fx->s, id, &err), 0);
+	assert_false(path_exists(dir));
+	assert_int_equal(lbd_store_job_remove(fx->s, id, &err), 0);
+	assert_int_equal(lbd_store_job_remove(fx->s, "../assets", &err), -1);
+}
+
+static void
+test_list(void **state)
+{
+	fixture *fx = *state;
+	char ids[3][LBD_JOB_ID_LEN + 1], p[PATH_MAX];
+	char **list = NULL;
+	lb_error err;
+	int n = -1;
+
+	assert_int_equal(lbd_store_list_jobs(fx->s, &list, &n, &err), 0);
+	assert_int_equal(n, 0);
+	free(list);
+	for (int i = 0; i < 3; i++) {
+		assert_int_equal(lbd_store_new_job_id(ids[i], &err), 0);
+		assert_int_equal(lbd_store_job_create(fx->s, ids[i], "{}", &err),
+				 0);
+	}
+	/* what is no job folder is not listed */
+	snprintf(p, sizeof p, "%s/jobs/not-a-job", lbd_store_dir(fx->s));
+	assert_int_equal(mkdir(p, 0755), 0);
+	snprintf(p, sizeof p, "%s/jobs/.trash-0123", lbd_store_dir(fx->s));
+	assert_int_equal(mkdir(p, 0755), 0);
+	snprintf(p, sizeof p, "%s/jobs/0123456789abcdef0123456789abcdef",
+		 lbd_store_dir(fx->s));
+	{
+		FILE *f = fopen(p, "w");	/* a file, not a folder */
+
+		assert_non_null(f);
+		fclose(f);
+	}
+	assert_int_equal(lbd_store_list_jobs(fx->s, &list, &n, &err), 0);
+	assert_int_equal(n, 3);
+	for (int i = 0; i < n; i++) {
+		int found = 0;
+
+		for (int k = 0; k < 3; k++)
+			found += strcmp(list[i], ids[k]) == 0;
+		assert_int_equal(found, 1);
+		if (i > 0)
+			assert_true(strcmp(list[i - 1], list[i]) < 0);
+	}
+	for (int i = 0; i < n; i++)
+		free(list[i]);
+	free(list);
+}
+
+static void
+test_gc(void **state)
+{
+	fixture *fx = *state;
+	char ex[LBD_ASSET_ID_LEN + 1], n0[LBD_ASSET_ID_LEN + 1],
+	     n1[LBD_ASSET_ID_LEN + 1], loose[LBD_ASSET_ID_LEN + 1],
+	     single[LBD_ASSET_ID_LEN + 1];
+	char job[LBD_JOB_ID_LEN + 1], job2[LBD_JOB_ID_LEN + 1], spec[512];
+	lb_error err;
+	int created;
+
+	assert_int_equal(lbd_store_put_asset(fx->s, "exemplar", 8, ex, &created,
+					     &err), 0);
+	assert_int_equal(lbd_store_put_asset(fx->s, "normal 0", 8, n0, &created,
+					     &err), 0);
+	assert_int_equal(lbd_store_put_asset(fx->s, "normal 1", 8, n1, &created,
+					     &err), 0);
+	assert_int_equal(lbd_store_put_asset(fx->s, "single", 6, single,
+					     &created, &err), 0);
+	assert_int_equal(lbd_store_put_asset(fx->s, "loose", 5, loose, &created,
+					     &err), 0);
+	/* a sequence job names its maps in a list, a rotation job in a string */
+	snprintf(spec, sizeof spec,
+		 "{\"exemplar\": \"%s\", \"normals\": [\"%s\", \"%s\"]}", ex, n0,
+		 n1);
+	assert_int_equal(lbd_store_new_job_id(job, &err), 0);
+	assert_int_equal(lbd_store_job_create(fx->s, job, spec, &err), 0);
+	snprintf(spec, sizeof spec, "{\"exemplar\": \"%s\", \"normals\": \"%s\"}",
+		 ex, single);
+	assert_int_equal(lbd_store_new_job_id(job2, &err), 0);
+	assert_int_equal(lbd_store_job_create(fx->s, job2, spec, &err), 0);
+
+	/* everything is younger than an hour: nothing goes */
+	assert_int_equal(lbd_store_gc_assets(fx->s, 3600), 0);
+	assert_true(lbd_store_asset_exists(fx->s, loose));
+	/* without a minimum age only the unreferenced one goes */
+	assert_int_equal(lbd_store_gc_assets(fx->s, 0), 1);
+	assert_false(lbd_store_asset_exists(fx->s, loose));
+	assert_true(lbd_store_asset_exists(fx->s, ex));
+	assert_true(lbd_store_asset_exists(fx->s, n0));
+	assert_true(lbd_store_asset_exists(fx->s, n1));
+	assert_true(lbd_store_asset_exists(fx->s, single));
+	/* once the sequence job is gone its maps follow; the exemplar stays */
+	assert_int_equal(lbd_store_job_remove(fx->s, job, &err), 0);
+	assert_int_equal(lbd_store_gc_assets(fx->s, 0), 2);
+	assert_true(lbd_store_asset_exists(fx->s, ex));
+	assert_true(lbd_store_asset_exists(fx->s, single));
+	assert_false(lbd_store_asset_exists(fx->s, n0));
+	assert_int_equal(lbd_store_gc_assets(fx->s, 0), 0);
+}
+
+int
+main(void)
+{
+	const struct CMUnitTest tests[] = {
+		cmocka_unit_test_setup_teardown(test_open, setup, teardown),
+		cmocka_unit_test_setup_teardown(test_asset_put, setup, teardown),
+		cmocka_unit_test_setup_teardown(test_asset_bad_ids, setup,
+						teardown),
+		cmocka_unit_test_setup_teardown(test_job_ids, setup, teardown),
+		cmocka_unit_test_setup_teardown(test_job_files, setup, teardown),
+		cmocka_unit_test_setup_teardown(test_list, setup, teardown),
+		cmocka_unit_test_setup_teardown(test_gc, setup, teardown),
+	};
+
+	return cmocka_run_group_tests(tests, NULL, NULL);
+}
