@@ -5,6 +5,7 @@
 #include <stdint.h>
 #include <stdio.h>
 #include <string.h>
+#include <errno.h>
 
 void
 lb_error_clear(lb_error *err)
@@ -37,6 +38,18 @@ int
 lb_error_nomem(lb_error *err, const char *what)
 {
 	return lb_error_set(err, LB_ENOMEM, NULL, "out of memory (%s)", what);
+}
+
+const char *
+lb_strerror(int e, char *buf, size_t cap)
+{
+#if defined(__GLIBC__) && defined(_GNU_SOURCE)
+	return strerror_r(e, buf, cap);
+#else
+	if (strerror_r(e, buf, cap) != 0)
+		snprintf(buf, cap, "error %d", e);
+	return buf;
+#endif
 }
 
 const char *

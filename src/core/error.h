@@ -39,6 +39,10 @@ int lb_error_set(lb_error *err, lb_errcode code, const char *field,
 /* Shorthand for an allocation failure of `what`. Returns -1. */
 int lb_error_nomem(lb_error *err, const char *what);
 
+/* The text of errno value e, thread-safe (strerror_r of either flavour);
+ * uses buf (cap bytes) when it needs room. */
+const char *lb_strerror(int e, char *buf, size_t cap);
+
 /* Stable lowercase name of a code ("invalid", "limit", ...). */
 const char *lb_errcode_name(lb_errcode code);
 

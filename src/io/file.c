@@ -16,26 +16,13 @@
 /* First buffer for files whose size fstat cannot tell (pipes, /proc). */
 #define UNSIZED_START ((size_t)64 << 10)
 
-/* strerror is not thread-safe; this is, with either strerror_r flavour. */
-static const char *
-errstr(int e, char *buf, size_t n)
-{
-#if defined(__GLIBC__) && defined(_GNU_SOURCE)
-	return strerror_r(e, buf, n);
-#else
-	if (strerror_r(e, buf, n) != 0)
-		snprintf(buf, n, "error %d", e);
-	return buf;
-#endif
-}
-
 static int
 io_error(lb_error *err, const char *what, const char *path, int e)
 {
 	char buf[128];
 
 	return lb_error_set(err, LB_EIO, NULL, "cannot %s %s: %s", what, path,
-			    errstr(e, buf, sizeof buf));
+			    lb_strerror(e, buf, sizeof buf));
 }
 
 /* Every failure of an atomic write names the file it was for. */
@@ -45,7 +32,7 @@ write_error(lb_error *err, const char *path, const char *stage, int e)
 	char buf[128];
 
 	return lb_error_set(err, LB_EIO, NULL, "cannot write %s: %s (%s)",
-			    path, errstr(e, buf, sizeof buf), stage);
+			    path, lb_strerror(e, buf, sizeof buf), stage);
 }
 
 /* Read until EOF into a buffer of *cap bytes, growing it while the total

@@ -46,26 +46,13 @@ struct lbd_store {
 	char jobs[PATH_MAX];
 };
 
-/* strerror is not thread-safe; this is, with either strerror_r flavour. */
-static const char *
-errstr(int e, char *buf, size_t n)
-{
-#if defined(__GLIBC__) && defined(_GNU_SOURCE)
-	return strerror_r(e, buf, n);
-#else
-	if (strerror_r(e, buf, n) != 0)
-		snprintf(buf, n, "error %d", e);
-	return buf;
-#endif
-}
-
 static int
 sys_error(lb_error *err, const char *what, const char *path, int e)
 {
 	char buf[128];
 
 	return lb_error_set(err, LB_EIO, NULL, "cannot %s %s: %s", what, path,
-			    errstr(e, buf, sizeof buf));
+			    lb_strerror(e, buf, sizeof buf));
 }
 
 /* snprintf into a fixed buffer; -1 when it does not fit. */
@@ -243,7 +230,7 @@ lbd_store_open(const char *dir, lb_error *err)
 		char buf[128];
 
 		lb_error_set(err, LB_EIO, NULL, "state dir %s is not writable: %s",
-			     s->dir, errstr(errno, buf, sizeof buf));
+			     s->dir, lb_strerror(errno, buf, sizeof buf));
 		goto fail;
 	}
 	remove_trash(s);
