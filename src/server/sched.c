@@ -747,7 +747,10 @@ pick(lbd_sched *s, job **out, int *frame)
 			set_status(s, j, LBD_RUNNING);
 			j->started = now_real();
 			j->last_persist = j->started;
-			add_event(j, EV_PROGRESS, j->done);
+			/* the submit's "progress 0" already says this for a new job */
+			if (j->nev == 0 || j->evs[j->nev - 1].type != EV_PROGRESS ||
+			    j->evs[j->nev - 1].val != j->done)
+				add_event(j, EV_PROGRESS, j->done);
 			j->refs++;
 			*out = j;
 			return W_PROMOTE;
