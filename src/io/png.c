@@ -275,6 +275,7 @@ struct dec {
 	unsigned char *raw;	/* one row, or the whole image when interlaced */
 	png_bytep *rows;
 	lb_image *img;
+	int keep;	/* 0: check the whole stream, keep no pixels */
 };
 
 /* Convert one decoded row (8-bit, or 16-bit big-endian as libpng delivers
@@ -335,9 +336,11 @@ decode_run(struct dec *d)
 				    ch, depth, rowbytes);
 
 	/* Pixel memory, only now that the header has passed every check. */
-	d->img = lb_image_new(d->hdr.w, d->hdr.h, ch, d->c.err);
-	if (d->img == NULL)
-		return -1;
+	if (d->keep) {
+		d->img = lb_image_new(d->hdr.w, d->hdr.h, ch, d->c.err);
+		if (d->img == NULL)
+			return -1;
+	}
 	if (lb_size_mul(rowbytes, passes > 1 ? (size_t)d->hdr.h : 1, 1,
 			LB_IMAGE_MAX_BYTES, &rawbytes, d->c.err) < 0)
 		return -1;
@@ -355,14 +358,15 @@ decode_run(struct dec *d)
 		for (int y = 0; y < d->hdr.h; y++)
 			d->rows[y] = d->raw + (size_t)y * rowbytes;
 		png_read_image(d->png, d->rows);
-		for (int y = 0; y < d->hdr.h; y++)
+		for (int y = 0; d->keep && y < d->hdr.h; y++)
 			row_to_float(d->rows[y], d->img->px + (size_t)y * nsamp,
 				     nsamp, depth, lut8);
 	} else {
 		for (int y = 0; y < d->hdr.h; y++) {
 			png_read_row(d->png, d->raw, NULL);
-			row_to_float(d->raw, d->img->px + (size_t)y * nsamp,
-				     nsamp, depth, lut8);
+			if (d->keep)
+				row_to_float(d->raw, d->img->px + (size_t)y * nsamp,
+					     nsamp, depth, lut8);
 		}
 	}
 	/* Through IEND: catches a bad CRC or Adler-32 in the last IDAT and
@@ -372,35 +376,53 @@ decode_run(struct dec *d)
 	return 0;
 }
 
-lb_image *
-lb_png_decode(const void *buf, size_t len, uint64_t max_pixels,
-	      lb_png_info *info, lb_error *err)
+/* Decode with or without keeping the pixels; see lb_png_decode. */
+static int
+decode(const void *buf, size_t len, uint64_t max_pixels, int keep,
+       lb_png_info *info, lb_image **out, lb_error *err)
 {
 	struct dec d = { .c = { .err = err, .what = "corrupt PNG data",
-				.buf = buf, .len = len } };
-	lb_image *img = NULL;
+				.buf = buf, .len = len }, .keep = keep };
+	int rc = -1;
 
 	if (max_pixels == 0)
 		max_pixels = LB_PNG_DEFAULT_MAX_PIXELS;
 	d.max_pixels = max_pixels;
 	if (lb_png_probe(buf, len, max_pixels, &d.hdr, err) < 0)
-		return NULL;
+		return -1;
 	d.png = new_read_struct(&d.c, &d.info);
-	if (d.png == NULL) {
-		lb_error_nomem(err, "PNG reader");
-		return NULL;
-	}
+	if (d.png == NULL)
+		return lb_error_nomem(err, "PNG reader");
 	if (decode_run(&d) == 0) {
-		img = d.img;
-		d.img = NULL;
+		if (out != NULL) {
+			*out = d.img;
+			d.img = NULL;
+		}
 		if (info != NULL)
 			*info = d.hdr;
+		rc = 0;
 	}
 	png_destroy_read_struct(&d.png, &d.info, NULL);
 	free(d.rows);
 	free(d.raw);
 	lb_image_free(d.img);
-	return img;
+	return rc;
+}
+
+lb_image *
+lb_png_decode(const void *buf, size_t len, uint64_t max_pixels,
+	      lb_png_info *info, lb_error *err)
+{
+	lb_image *img = NULL;
+
+	return decode(buf, len, max_pixels, 1, info, &img, err) == 0 ? img : NULL;
+}
+
+int
+lb_png_verify(const void *buf, size_t len, uint64_t max_pixels,
+	      lb_png_info *info, lb_error *err)
+{
+	return decode(buf, len, max_pixels, 0, info, NULL, err);
 }
 
 /* ---- encoding ---- */

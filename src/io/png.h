@@ -40,6 +40,13 @@ int lb_png_probe(const void *buf, size_t len, uint64_t max_pixels,
 lb_image *lb_png_decode(const void *buf, size_t len, uint64_t max_pixels,
 			lb_png_info *info, lb_error *err);
 
+/* Check a whole PNG in memory as lb_png_decode does (header, every row,
+ * CRCs, through IEND) without keeping the pixels: one row of memory (the
+ * whole stored image for an interlaced file). For uploads that are stored,
+ * not rendered, yet. 0, or -1 with the error lb_png_decode would give. */
+int lb_png_verify(const void *buf, size_t len, uint64_t max_pixels,
+		  lb_png_info *info, lb_error *err);
+
 /* Encode a raster (1..4 channels, 8 or 16 bit) as PNG at zlib `level`
  * (0..9). On success *out is a malloc'd buffer the caller frees and *outlen
  * its size; on failure -1 with `err` and *out untouched. */

@@ -22,7 +22,6 @@ lbd_api_store_png(lbd_server *srv, const void *data, size_t len,
 		  lb_error *err)
 {
 	lb_png_info info;
-	lb_image *img;
 
 	if (lb_png_probe(data, len, srv->cfg.max_pixels, &info, err) != 0) {
 		if (err->code == LB_ELIMIT) {
@@ -34,10 +33,9 @@ lbd_api_store_png(lbd_server *srv, const void *data, size_t len,
 		}
 		return -1;
 	}
-	/* The header is within the limits, so the decode's allocation is
-	 * bounded; it proves the data is complete and not corrupt. */
-	img = lb_png_decode(data, len, srv->cfg.max_pixels, &info, err);
-	if (img == NULL) {
+	/* Every row decoded, none kept: proves the data is complete and not
+	 * corrupt without holding the image (up to 256 MiB as floats). */
+	if (lb_png_verify(data, len, srv->cfg.max_pixels, &info, err) != 0) {
 		if (err->code == LB_ENOMEM) {
 			*status = MHD_HTTP_SERVICE_UNAVAILABLE;
 			*code = "out_of_memory";
@@ -50,7 +48,6 @@ lbd_api_store_png(lbd_server *srv, const void *data, size_t len,
 		}
 		return -1;
 	}
-	lb_image_free(img);
 	memset(out, 0, sizeof(*out));
 	if (lbd_store_put_asset(srv->store, data, len, out->id, &out->created,
 				err) != 0) {

@@ -194,6 +194,15 @@ expect_refusal(const void *buf, size_t len, uint64_t max, lb_errcode code,
 		fail_msg("got code %s \"%s\", wanted %s with \"%s\" / \"%s\"",
 			 lb_errcode_name(err.code), err.msg,
 			 lb_errcode_name(code), want1, want2 ? want2 : "");
+	/* the upload check refuses the same data with the same words */
+	lb_error_clear(&err);
+	if (lb_png_verify(buf, len, max, NULL, &err) == 0)
+		fail_msg("verify accepted data that should be refused (%s)", want1);
+	if (err.code != code || strstr(err.msg, want1) == NULL ||
+	    (want2 != NULL && strstr(err.msg, want2) == NULL))
+		fail_msg("verify: got code %s \"%s\", wanted %s with \"%s\"",
+			 lb_errcode_name(err.code), err.msg,
+			 lb_errcode_name(code), want1);
 }
 
 /* ---- round trips ---- */
@@ -275,6 +284,8 @@ test_round_trip_all_formats(void **state)
 				assert_int_equal(info.bit_depth, depth);
 				assert_int_equal(info.color_type, want_ct[c]);
 				assert_int_equal(info.interlaced, 0);
+				assert_int_equal(lb_png_verify(png, len, 0, &info, &err), 0);
+				assert_int_equal(info.channels, c);
 				lb_image_free(img);
 				free(png);
 				lb_raster_free(r);
