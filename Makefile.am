@@ -50,7 +50,8 @@ noinst_LTLIBRARIES += libserver.la
 libserver_la_SOURCES = \
 	src/server/conf.c src/server/conf.h \
 	src/server/store.c src/server/store.h \
-	src/server/sched.c src/server/sched.h \
+	src/server/sched.c src/server/sched.h src/server/sched_int.h \
+	src/server/sched_job.c src/server/sched_work.c src/server/sched_recover.c \
 	src/server/http.c src/server/http.h \
 	src/server/auth.c src/server/auth.h \
 	src/server/routes.c src/server/api.h \

@@ -1,0 +1,175 @@
+/* Internal to the scheduler (sched*.c): the job record, the scheduler's
+ * state and the helpers its files share. Not for the rest of the daemon,
+ * which uses sched.h.
+ *
+ * One mutex (s->mu) guards the registry and every job record's mutable
+ * fields; renders, PNG encodes and file writes run without it. A job's
+ * spec is immutable once registered, so workers read it unlocked. Jobs
+ * are reference counted: the registry, each subscriber and each worker
+ * busy with the job hold one, so a deleted job lives on until the last
+ * of them lets go.
+ *
+ * Scheduling: queued jobs start in submission order while fewer than
+ * max_running jobs run (max(2, workers): enough that a short job submitted
+ * behind a long one starts at once, few enough that prepared plans do not
+ * pile up in memory); workers take frames round-robin between running
+ * jobs. "Unfinished" jobs (queued or running) count against
+ * max_queued_jobs.
+ *
+ * Durability: status.json is written on every state change (and for
+ * progress at most once a second); a job's "done" event is only appended
+ * once its final status is on disk and no frame of it is in flight, so an
+ * SSE client that saw "done" can rely on it. The frames on disk, not
+ * status.json's count, are the truth about progress on recovery. */
+#ifndef LBD_SCHED_INT_H
+#define LBD_SCHED_INT_H
+
+#include "server/sched.h"
+
+#include <errno.h>
+#include <fcntl.h>
+#include <inttypes.h>
+#include <limits.h>
+#include <pthread.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "core/plan.h"
+#include "io/file.h"
+#include "io/job.h"
+#include "io/png.h"
+#include "server/http.h"	/* lbd_log, lbd_rfc3339 */
+
+#define MAX_WORKERS 256
+#define FRAME_LIMIT 10000	/* four-digit frame file names */
+#define PROGRESS_PERSIST_S 1.0
+
+enum { FR_TODO = 0, FR_RUNNING, FR_DONE };
+enum { EV_PROGRESS = 0, EV_FRAME, EV_DONE };
+enum { W_NONE = 0, W_PROMOTE, W_PREPARE, W_FRAME };
+
+/* Histogram bucket bounds of frame render seconds (sched_job.c). */
+#define NBUCKETS 11
+extern const double lbd_bucket_le[NBUCKETS];
+
+/* One event; its number is its index + 1, its data is formatted from the
+ * job when read (a frame's events cost 16 bytes, not two JSON strings). */
+typedef struct event {
+	int32_t type;
+	int32_t val;	/* progress: done count; frame: index */
+} event;
+
+typedef struct job job;
+
+struct lbd_sub {
+	job *j;
+	lbd_wake_fn wake;
+	void *ctx;
+	pthread_mutex_t mu;	/* held while wake runs */
+	int active;		/* under mu */
+	int refs;		/* under s->mu: the subscriber's and notifiers' */
+	lbd_sub *next;		/* in j->subs, under s->mu */
+};
+
+struct job {
+	char id[LBD_JOB_ID_LEN + 1];
+	uint64_t order;		/* submission order */
+	lb_spec spec;		/* immutable once registered */
+	int total;
+	lb_layer last_layer;	/* written last: "frame exists" */
+
+	lbd_status status;
+	double created, started, finished;	/* CLOCK_REALTIME, 0 = unset */
+	char *error;
+	unsigned char *fstate;
+	int done, running, next_todo;
+	int inflight;		/* frames rendering plus a preparation */
+	int preparing;
+	int final_persisted;	/* the terminal status is on disk */
+	int done_emitted;
+	int deleting;
+	int refs;
+	double last_persist;
+
+	/* prepared data, shared read-only by the job's frames */
+	lb_plan *plan;
+	lb_image *ex;
+	lb_guide *map;
+
+	event *evs;
+	size_t nev, evcap;
+	lbd_sub *subs;
+
+	/* status.json writes are serialised and never go backwards */
+	pthread_mutex_t pmu;
+	uint64_t ver;		/* under s->mu */
+	uint64_t written_ver;	/* under pmu */
+	int removed;		/* under pmu: the folder is gone */
+};
+
+struct lbd_sched {
+	lbd_store *store;
+	lbd_config cfg;
+	pthread_mutex_t mu;
+	pthread_cond_t work_cv;		/* new work, or stopping */
+	pthread_cond_t idle_cv;		/* a job's in-flight count hit 0, a
+					 * worker exited (CLOCK_MONOTONIC) */
+	pthread_mutex_t gc_mu;		/* submit's asset checks vs. gc */
+
+	job **jobs;			/* by submission order */
+	int njobs, capjobs;
+	int count[LBD_NSTATUS];
+	uint64_t next_order, rr;
+	int reserved;			/* submits past the queue check */
+	int max_running;
+	int stopping;
+
+	pthread_t *threads;
+	int nthreads, alive, busy;
+
+	uint64_t frames_rendered;
+	uint64_t hist[NBUCKETS];
+	double render_sum;
+	uint64_t render_count;
+};
+
+/* Prepared data a settled job gives up, freed after the lock is let go. */
+typedef struct detached {
+	lb_plan *plan;
+	lb_image *ex;
+	lb_guide *map;
+} detached;
+
+/* sched_job.c: clocks, job records, status.json, subscribers */
+int lbd_status_terminal(lbd_status st);
+double lbd_now_real(void);
+double lbd_now_mono(void);
+job *lbd_job_new(const char *id, lb_spec *spec);
+void lbd_job_destroy(job *j);
+void lbd_job_unref(job *j);
+job *lbd_job_find(lbd_sched *s, const char *id);
+int lbd_registry_add(lbd_sched *s, job *j);
+void lbd_registry_remove(lbd_sched *s, job *j);
+void lbd_job_set_status(lbd_sched *s, job *j, lbd_status st);
+void lbd_job_event(job *j, int type, int val);
+void lbd_job_finish_locked(lbd_sched *s, job *j, lbd_status st, const char *msg);
+int lbd_job_settle_locked(lbd_sched *s, job *j, detached *d);
+double lbd_time_value(const json_t *v);
+char *lbd_job_status_text_locked(const job *j);
+int lbd_job_persist(lbd_sched *s, job *j);
+void lbd_sub_unref(lbd_sub *sub);
+void lbd_job_changed(lbd_sched *s, job *j, int write_status, int drop);
+
+/* sched_work.c: the workers */
+void lbd_normals_field(char *buf, size_t cap, int n_normals, int i);
+int lbd_job_asset_path(lbd_sched *s, const char *field, const char *id,
+		       char *path, size_t cap, lb_error *err);
+void *lbd_sched_worker(void *arg);
+
+/* sched_recover.c: start-up */
+int lbd_sched_recover(lbd_sched *s, lb_error *err);
+
+#endif

@@ -1,0 +1,212 @@
+/* Recovery at start-up: every job folder of the state dir back into the
+ * registry, unfinished ones resumed from the frames already on disk. */
+#include "server/sched_int.h"
+
+/* Size of a PNG file from its header (the first bytes only). */
+static int
+png_file_size(const char *path, uint64_t max_pixels, int *w, int *h)
+{
+	unsigned char buf[64];
+	lb_png_info info;
+	size_t got = 0;
+	int fd = open(path, O_RDONLY | O_CLOEXEC);
+
+	if (fd < 0)
+		return -1;
+	while (got < sizeof buf) {
+		ssize_t r = read(fd, buf + got, sizeof buf - got);
+
+		if (r < 0 && errno == EINTR)
+			continue;
+		if (r <= 0)
+			break;
+		got += (size_t)r;
+	}
+	close(fd);
+	if (lb_png_probe(buf, got, max_pixels, &info, NULL) < 0)
+		return -1;
+	*w = info.w;
+	*h = info.h;
+	return 0;
+}
+
+static int
+file_exists(const char *path)
+{
+	return access(path, F_OK) == 0;
+}
+
+/* Which frames of j are on disk. An unfinished job's frames are checked
+ * (the last layer, written last, is there with the map's size); a
+ * finished job's are taken as its status says. */
+static void
+scan_frames(lbd_sched *s, job *j)
+{
+	int mw = 0, mh = 0, have_size = 0;
+
+	for (int f = 0; f < j->total; f++) {
+		char path[PATH_MAX], mpath[PATH_MAX];
+		int w, h, ok;
+
+		if (j->status == LBD_SUCCEEDED) {
+			j->fstate[f] = FR_DONE;
+			j->done++;
+			continue;
+		}
+		if (lbd_store_frame_path(s->store, j->id, j->last_layer, f, path,
+					 sizeof path) < 0 || !file_exists(path))
+			continue;
+		if (lbd_status_terminal(j->status)) {
+			ok = 1;
+		} else {
+			int i = j->spec.n_normals > 1 ? f : 0;
+
+			if (i > 0 || !have_size) {
+				have_size = lbd_store_asset_path(s->store,
+					j->spec.normals[i], mpath, sizeof mpath,
+					NULL) == 0 &&
+					png_file_size(mpath, s->cfg.max_pixels,
+						      &mw, &mh) == 0;
+			}
+			ok = have_size &&
+			     png_file_size(path, s->cfg.max_pixels, &w, &h) == 0 &&
+			     w == mw && h == mh;
+		}
+		if (ok) {
+			j->fstate[f] = FR_DONE;
+			j->done++;
+		}
+	}
+}
+
+static void
+read_status(lbd_sched *s, job *j)
+{
+	char *text = lbd_store_job_read(s->store, j->id, "status.json", NULL);
+	json_t *doc = text ? json_loads(text, 0, NULL) : NULL;
+	const char *err;
+	lbd_status st;
+
+	free(text);
+	if (!json_is_object(doc) ||
+	    lbd_status_parse(json_string_value(json_object_get(doc, "status")),
+			     &st) < 0) {
+		lbd_log("job %s: no readable status.json; queued again", j->id);
+		j->status = LBD_QUEUED;
+		j->created = lbd_now_real();
+		j->ver = 1;	/* written when recovery ends */
+		json_decref(doc);
+		return;
+	}
+	j->status = st;
+	j->created = lbd_time_value(json_object_get(doc, "created_at"));
+	j->started = lbd_time_value(json_object_get(doc, "started_at"));
+	j->finished = lbd_time_value(json_object_get(doc, "finished_at"));
+	if (j->created <= 0)
+		j->created = lbd_now_real();
+	err = json_string_value(json_object_get(doc, "error"));
+	if (err != NULL)
+		j->error = strdup(err);
+	json_decref(doc);
+}
+
+static job *
+recover_one(lbd_sched *s, const char *id)
+{
+	lb_error err;
+	lb_spec spec;
+	char *text;
+	job *j;
+
+	lb_error_clear(&err);
+	text = lbd_store_job_read(s->store, id, "spec.json", &err);
+	if (text == NULL) {
+		lbd_log("job %s: skipped: %s", id, err.msg);
+		return NULL;
+	}
+	if (lb_job_parse(text, strlen(text), &spec, 1, NULL, NULL, &err) < 0) {
+		lbd_log("job %s: skipped: spec.json: %s", id, err.msg);
+		free(text);
+		return NULL;
+	}
+	free(text);
+	j = lbd_job_new(id, &spec);
+	lb_spec_free(&spec);
+	if (j == NULL) {
+		lbd_log("job %s: skipped: out of memory", id);
+		return NULL;
+	}
+	read_status(s, j);
+	scan_frames(s, j);
+	j->written_ver = 0;
+	for (int f = 0; f < j->total; f++)
+		if (j->fstate[f] == FR_DONE)
+			lbd_job_event(j, EV_FRAME, f);
+	lbd_job_event(j, EV_PROGRESS, j->done);
+	if (lbd_status_terminal(j->status)) {
+		lbd_job_event(j, EV_DONE, 0);
+		j->done_emitted = j->final_persisted = 1;
+	}
+	return j;
+}
+
+static int
+cmp_created(const void *a, const void *b)
+{
+	const job *x = *(job *const *)a, *y = *(job *const *)b;
+
+	if (x->created != y->created)
+		return x->created < y->created ? -1 : 1;
+	return strcmp(x->id, y->id);
+}
+
+int
+lbd_sched_recover(lbd_sched *s, lb_error *err)
+{
+	char **ids = NULL;
+	job **list;
+	int n = 0, k = 0, left[LBD_NSTATUS] = { 0 };
+
+	if (lbd_store_list_jobs(s->store, &ids, &n, err) < 0)
+		return -1;
+	list = calloc(n > 0 ? (size_t)n : 1, sizeof *list);
+	if (list == NULL) {
+		for (int i = 0; i < n; i++)
+			free(ids[i]);
+		free(ids);
+		return lb_error_nomem(err, "job list");
+	}
+	for (int i = 0; i < n; i++) {
+		job *j = recover_one(s, ids[i]);
+
+		if (j != NULL)
+			list[k++] = j;
+		free(ids[i]);
+	}
+	free(ids);
+	if (k > 1)
+		qsort(list, (size_t)k, sizeof *list, cmp_created);
+	for (int i = 0; i < k; i++) {
+		job *j = list[i];
+		int finish = !lbd_status_terminal(j->status) && j->done == j->total;
+
+		if (lbd_registry_add(s, j) < 0) {
+			lbd_log("job %s: skipped: out of memory", j->id);
+			lbd_job_destroy(j);
+			continue;
+		}
+		if (finish)	/* every frame was on disk already */
+			lbd_job_finish_locked(s, j, LBD_SUCCEEDED, NULL);
+		if (j->ver > 0 || finish) {
+			pthread_mutex_unlock(&s->mu);
+			lbd_job_changed(s, j, 1, 0);
+			pthread_mutex_lock(&s->mu);
+		}
+		left[j->status]++;
+	}
+	free(list);
+	lbd_log("recovered %d jobs (%d queued, %d running, %d finished)", k,
+		left[LBD_QUEUED], left[LBD_RUNNING],
+		left[LBD_SUCCEEDED] + left[LBD_FAILED] + left[LBD_CANCELED]);
+	return 0;
+}

@@ -1,0 +1,327 @@
+/* The scheduler's workers: pick the next frame round-robin, prepare a
+ * job's plan once, render, encode and write frames. */
+#include "server/sched_int.h"
+
+/* Prefix err's message with "field: " and make it the error's field. */
+static int
+field_error(lb_error *err, const char *field)
+{
+	char msg[LB_ERROR_MSG_MAX];
+
+	if (err == NULL)
+		return -1;
+	snprintf(msg, sizeof msg, "%s", err->msg);
+	return lb_error_set(err, err->code, field, "%s: %s", field, msg);
+}
+
+/* "normals" for a one-map job, "normals[i]" for a sequence. */
+void
+lbd_normals_field(char *buf, size_t cap, int n_normals, int i)
+{
+	if (n_normals > 1)
+		snprintf(buf, cap, "normals[%d]", i);
+	else
+		snprintf(buf, cap, "normals");
+}
+
+int
+lbd_job_asset_path(lbd_sched *s, const char *field, const char *id, char *path,
+	   size_t cap, lb_error *err)
+{
+	if (lbd_store_asset_path(s->store, id, path, cap, err) < 0)
+		return field_error(err, field);
+	return 0;
+}
+
+/* Decode a normal-map asset into a guide; err names the field. */
+static lb_guide *
+load_map(lbd_sched *s, const job *j, int i, lb_error *err)
+{
+	char field[32], path[PATH_MAX];
+	lb_image *img;
+	lb_guide *g;
+
+	lbd_normals_field(field, sizeof field, j->spec.n_normals, i);
+	if (lbd_job_asset_path(s, field, j->spec.normals[i], path, sizeof path, err) < 0)
+		return NULL;
+	img = lb_png_read_file(path, s->cfg.max_pixels, NULL, err);
+	if (img == NULL) {
+		field_error(err, field);
+		return NULL;
+	}
+	g = lb_guide_from_image(img, j->spec.flip_y, err);
+	lb_image_free(img);
+	if (g == NULL)
+		field_error(err, field);
+	return g;
+}
+
+/* The job's plan, from its exemplar (and its map for a one-map job). */
+static int
+prepare_inputs(lbd_sched *s, const job *j, detached *out, lb_error *err)
+{
+	char path[PATH_MAX];
+
+	if (lbd_job_asset_path(s, "exemplar", j->spec.exemplar, path, sizeof path,
+		       err) < 0)
+		return -1;
+	out->ex = lb_png_read_file(path, s->cfg.max_pixels, NULL, err);
+	if (out->ex == NULL)
+		return field_error(err, "exemplar");
+	if (j->spec.n_normals == 1 &&
+	    (out->map = load_map(s, j, 0, err)) == NULL)
+		return -1;
+	out->plan = lb_plan_new(&j->spec, out->ex, out->map, err);
+	return out->plan != NULL ? 0 : -1;
+}
+
+/* Entered and left with s->mu held; j was marked preparing. */
+static void
+do_prepare(lbd_sched *s, job *j)
+{
+	detached d = { NULL, NULL, NULL };
+	lb_error err;
+	int rc, failed = 0;
+
+	pthread_mutex_unlock(&s->mu);
+	lb_error_clear(&err);
+	rc = prepare_inputs(s, j, &d, &err);
+	pthread_mutex_lock(&s->mu);
+	j->preparing = 0;
+	j->inflight--;
+	s->busy--;
+	if (rc == 0) {
+		j->plan = d.plan;
+		j->ex = d.ex;
+		j->map = d.map;
+	} else {
+		lb_plan_free(d.plan);
+		lb_guide_free(d.map);
+		lb_image_free(d.ex);
+		if (j->status == LBD_RUNNING) {
+			lbd_job_finish_locked(s, j, LBD_FAILED, err.msg);
+			failed = 1;
+		}
+	}
+	pthread_cond_broadcast(&s->work_cv);	/* its frames are ready */
+	pthread_mutex_unlock(&s->mu);
+	lbd_job_changed(s, j, failed, 1);
+	pthread_mutex_lock(&s->mu);
+}
+
+/* Render frame f and write its layers, the last one last. */
+static int
+render_frame(lbd_sched *s, const job *j, const lb_plan *plan, int f,
+	     lb_error *err)
+{
+	lb_guide *map = NULL;
+	lb_frame fr;
+	int rc = -1;
+
+	if (lb_plan_is_sequence(plan) && (map = load_map(s, j, f, err)) == NULL)
+		return -1;
+	memset(&fr, 0, sizeof fr);
+	if (lb_plan_render(plan, f, map, &fr, err) < 0) {
+		lb_guide_free(map);
+		return -1;
+	}
+	for (int k = 0; k <= LB_NLAYERS; k++) {
+		lb_layer l = k < LB_NLAYERS ? (lb_layer)k : j->last_layer;
+		unsigned char *png = NULL;
+		size_t len = 0;
+		char path[PATH_MAX];
+		int w;
+
+		if (k < LB_NLAYERS && l == j->last_layer)
+			continue;	/* written after the others */
+		if (!(j->spec.layers & LB_LAYER_BIT(l)))
+			continue;
+		if (fr.layer[l] == NULL) {
+			lb_error_set(err, LB_EINTERNAL, NULL,
+				     "the renderer produced no '%s' layer",
+				     lb_layer_name(l));
+			goto out;
+		}
+		if (lbd_store_frame_path(s->store, j->id, l, f, path,
+					 sizeof path) < 0) {
+			lb_error_set(err, LB_EINTERNAL, NULL,
+				     "frame path does not fit");
+			goto out;
+		}
+		if (lb_png_encode(fr.layer[l], j->spec.compression, &png, &len,
+				  err) < 0)
+			goto out;
+		w = lb_file_write_atomic(path, png, len, err);
+		free(png);
+		if (w < 0)
+			goto out;
+	}
+	rc = 0;
+out:
+	lb_frame_release(&fr);
+	lb_guide_free(map);
+	return rc;
+}
+
+/* Entered and left with s->mu held; frame f of j was marked running. */
+static void
+do_frame(lbd_sched *s, job *j, int f)
+{
+	const lb_plan *plan = j->plan;
+	lb_error err;
+	double t0, dt, now;
+	int rc, write = 0;
+
+	pthread_mutex_unlock(&s->mu);
+	lb_error_clear(&err);
+	t0 = lbd_now_mono();
+	rc = render_frame(s, j, plan, f, &err);
+	dt = lbd_now_mono() - t0;
+	now = lbd_now_real();
+	pthread_mutex_lock(&s->mu);
+	j->running--;
+	j->inflight--;
+	s->busy--;
+	if (rc == 0) {
+		int b = 0;
+
+		j->fstate[f] = FR_DONE;
+		j->done++;
+		s->frames_rendered++;
+		while (b < NBUCKETS && dt > lbd_bucket_le[b])
+			b++;
+		if (b < NBUCKETS)
+			s->hist[b]++;
+		s->render_sum += dt;
+		s->render_count++;
+		lbd_job_event(j, EV_PROGRESS, j->done);
+		lbd_job_event(j, EV_FRAME, f);
+		if (j->status == LBD_RUNNING && j->done == j->total) {
+			lbd_job_finish_locked(s, j, LBD_SUCCEEDED, NULL);
+			write = 1;
+		} else if (j->status == LBD_RUNNING &&
+			   now - j->last_persist >= PROGRESS_PERSIST_S) {
+			j->last_persist = now;
+			j->ver++;
+			write = 1;
+		}
+	} else {
+		char msg[LB_ERROR_MSG_MAX + 32];
+
+		j->fstate[f] = FR_TODO;
+		if (f < j->next_todo)
+			j->next_todo = f;
+		if (j->status == LBD_RUNNING) {
+			snprintf(msg, sizeof msg, "frame %d: %s", f, err.msg);
+			lbd_job_finish_locked(s, j, LBD_FAILED, msg);
+			write = 1;
+		}
+	}
+	if (j->inflight == 0)
+		pthread_cond_broadcast(&s->idle_cv);
+	pthread_mutex_unlock(&s->mu);
+	lbd_job_changed(s, j, write, 1);
+	pthread_mutex_lock(&s->mu);
+}
+
+static int
+next_todo(job *j)
+{
+	while (j->next_todo < j->total && j->fstate[j->next_todo] != FR_TODO)
+		j->next_todo++;
+	return j->next_todo < j->total ? j->next_todo : -1;
+}
+
+/* Choose the next piece of work (s->mu held): start the oldest queued job
+ * when there is room, else a frame of the running job after the last one
+ * served, else that job's preparation. The chosen job gets a reference. */
+static int
+pick(lbd_sched *s, job **out, int *frame)
+{
+	int n = s->njobs, start = 0;
+
+	if (s->stopping)
+		return W_NONE;
+	if (s->count[LBD_RUNNING] < s->max_running && s->count[LBD_QUEUED] > 0)
+		for (int i = 0; i < n; i++) {
+			job *j = s->jobs[i];
+
+			if (j->status != LBD_QUEUED || j->deleting)
+				continue;
+			lbd_job_set_status(s, j, LBD_RUNNING);
+			j->started = lbd_now_real();
+			j->last_persist = j->started;
+			/* the submit's "progress 0" already says this for a new job */
+			if (j->nev == 0 || j->evs[j->nev - 1].type != EV_PROGRESS ||
+			    j->evs[j->nev - 1].val != j->done)
+				lbd_job_event(j, EV_PROGRESS, j->done);
+			j->refs++;
+			*out = j;
+			return W_PROMOTE;
+		}
+	while (start < n && s->jobs[start]->order <= s->rr)
+		start++;
+	for (int k = 0; k < n; k++) {
+		job *j = s->jobs[(start + k) % n];
+		int f;
+
+		if (j->status != LBD_RUNNING || j->deleting)
+			continue;
+		if (j->plan == NULL) {
+			if (j->preparing || next_todo(j) < 0)
+				continue;
+			j->preparing = 1;
+			j->inflight++;
+			j->refs++;
+			s->busy++;
+			*out = j;
+			return W_PREPARE;
+		}
+		if ((f = next_todo(j)) < 0)
+			continue;
+		j->fstate[f] = FR_RUNNING;
+		j->running++;
+		j->inflight++;
+		j->refs++;
+		s->busy++;
+		s->rr = j->order;
+		*out = j;
+		*frame = f;
+		return W_FRAME;
+	}
+	return W_NONE;
+}
+
+void *
+lbd_sched_worker(void *arg)
+{
+	lbd_sched *s = arg;
+
+	pthread_mutex_lock(&s->mu);
+	while (!s->stopping) {
+		job *j = NULL;
+		int f = -1;
+
+		switch (pick(s, &j, &f)) {
+		case W_PROMOTE:
+			pthread_mutex_unlock(&s->mu);
+			lbd_log("job %s running", j->id);
+			lbd_job_changed(s, j, 1, 1);
+			pthread_mutex_lock(&s->mu);
+			break;
+		case W_PREPARE:
+			do_prepare(s, j);
+			break;
+		case W_FRAME:
+			do_frame(s, j, f);
+			break;
+		default:
+			pthread_cond_wait(&s->work_cv, &s->mu);
+			break;
+		}
+	}
+	s->alive--;
+	pthread_cond_broadcast(&s->idle_cv);
+	pthread_mutex_unlock(&s->mu);
+	return NULL;
+}
