@@ -52,7 +52,9 @@ libserver_la_SOURCES = \
 	src/server/store.c src/server/store.h \
 	src/server/sched.c src/server/sched.h src/server/sched_int.h \
 	src/server/sched_job.c src/server/sched_work.c src/server/sched_recover.c \
-	src/server/http.c src/server/http.h \
+	src/server/http.c src/server/http.h src/server/http_int.h \
+	src/server/http_log.c src/server/http_reply.c src/server/http_route.c \
+	src/server/http_body.c \
 	src/server/auth.c src/server/auth.h \
 	src/server/routes.c src/server/api.h \
 	src/server/api_assets.c \

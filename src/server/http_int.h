@@ -1,0 +1,37 @@
+/* Internal to the HTTP layer (http*.c): limits, status numbers and the
+ * helpers its files share. Handlers use http.h. */
+#ifndef LBD_HTTP_INT_H
+#define LBD_HTTP_INT_H
+
+#include "server/http.h"
+
+#define NONE_BODY_MAX (64 * 1024)	/* ignored body of a bodiless route */
+#define DISCARD_MAX ((uint64_t)16 << 20) /* read past a limit, then close */
+#define PP_BUFFER 65536
+#define STOP_DRAIN_MS 1000	/* lbd_http_stop waits this long at most */
+#define ADMIT_LATER 1		/* body_error: answer 404/405/401 after the body */
+
+/* status numbers whose MHD names changed between releases */
+#define ST_TOO_LARGE 413u
+#define ST_UNPROCESSABLE 422u
+#define ST_TOO_MANY 429u
+
+void lbd_http_mhd_logger(void *cls, const char *fm, va_list ap);
+void lbd_http_mhd_panic(void *cls, const char *file, unsigned int line, const char *reason);
+double lbd_http_now(void);
+size_t lbd_http_unescape(void *cls, struct MHD_Connection *c, char *s);
+struct MHD_Response *lbd_http_json_response(json_t *doc, unsigned *status);
+json_t *lbd_http_error_doc(const char *code, const char *field, const char *msg);
+const char *lbd_http_status_name(unsigned status);
+const lbd_route *lbd_http_find_route(lbd_request *r);
+const lbd_route *lbd_http_route(lbd_request *r, enum MHD_Result *ret);
+int lbd_http_body_begin(lbd_request *r, int early, enum MHD_Result *ret);
+int lbd_http_body_take(lbd_request *r, const char *data, size_t size);
+void lbd_http_body_end(lbd_request *r);
+
+/* The last message libmicrohttpd logged on this thread (why a start
+ * failed); http_log.c. */
+#define LBD_HTTP_MHD_MSG 256
+extern _Thread_local char lbd_http_mhd_last[LBD_HTTP_MHD_MSG];
+
+#endif

@@ -1,0 +1,277 @@
+/* Replies: JSON bodies and errors with stable codes, the common headers,
+ * request headers and query arguments, times and URL unescaping. */
+#include <config.h>
+
+#include "server/http_int.h"
+
+#include <errno.h>
+#include <math.h>
+#include <netdb.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+#include <sys/socket.h>
+#include <sys/stat.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "server/api.h"
+#include "server/auth.h"
+
+/* ---- small helpers ------------------------------------------------------ */
+
+double
+lbd_http_now(void)
+{
+	struct timespec ts;
+
+	clock_gettime(CLOCK_MONOTONIC, &ts);
+	return (double)ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+void
+lbd_rfc3339(double t, char *buf, size_t cap)
+{
+	time_t s = (time_t)floor(t);
+	struct tm tm;
+
+	if (cap == 0)
+		return;
+	if (gmtime_r(&s, &tm) == NULL ||
+	    strftime(buf, cap, "%Y-%m-%dT%H:%M:%SZ", &tm) == 0)
+		buf[0] = '\0';
+}
+
+const char *
+lbd_header(lbd_request *r, const char *name)
+{
+	return MHD_lookup_connection_value(r->conn, MHD_HEADER_KIND, name);
+}
+
+const char *
+lbd_query(lbd_request *r, const char *name)
+{
+	return MHD_lookup_connection_value(r->conn, MHD_GET_ARGUMENT_KIND, name);
+}
+
+static int
+hexval(char c)
+{
+	if (c >= '0' && c <= '9')
+		return c - '0';
+	if (c >= 'a' && c <= 'f')
+		return c - 'a' + 10;
+	if (c >= 'A' && c <= 'F')
+		return c - 'A' + 10;
+	return -1;
+}
+
+/* Decode %HH escapes of the path and query, except %00: a decoded path
+ * never holds a NUL byte, so nothing downstream can be cut short by one. */
+size_t
+lbd_http_unescape(void *cls, struct MHD_Connection *c, char *s)
+{
+	char *w = s;
+	const char *p = s;
+	int hi, lo;
+
+	(void)cls;
+	(void)c;
+	while (*p != '\0') {
+		if (p[0] == '%' && (hi = hexval(p[1])) >= 0 &&
+		    (lo = hexval(p[2])) >= 0 && (hi | lo) != 0) {
+			*w++ = (char)(hi << 4 | lo);
+			p += 3;
+		} else {
+			*w++ = *p++;
+		}
+	}
+	*w = '\0';
+	return (size_t)(w - s);
+}
+
+
+/* ---- replies ------------------------------------------------------------ */
+
+enum MHD_Result
+lbd_reply(lbd_request *r, unsigned status, struct MHD_Response *resp)
+{
+	enum MHD_Result ret;
+	const char *ct;
+
+	if (resp == NULL)
+		return MHD_NO;
+	if (MHD_get_response_header(resp, "X-Content-Type-Options") == NULL)
+		MHD_add_response_header(resp, "X-Content-Type-Options", "nosniff");
+	if (MHD_get_response_header(resp, MHD_HTTP_HEADER_SERVER) == NULL)
+		MHD_add_response_header(resp, MHD_HTTP_HEADER_SERVER,
+					"litblitd/" PACKAGE_VERSION);
+	ct = MHD_get_response_header(resp, MHD_HTTP_HEADER_CONTENT_TYPE);
+	if (MHD_get_response_header(resp, MHD_HTTP_HEADER_CACHE_CONTROL) == NULL &&
+	    (ct == NULL || strncmp(ct, "application/json", 16) == 0 ||
+	     status >= 400))
+		MHD_add_response_header(resp, MHD_HTTP_HEADER_CACHE_CONTROL,
+					"no-store");
+	ret = MHD_queue_response(r->conn, status, resp);
+	MHD_destroy_response(resp);
+	if (ret == MHD_YES)
+		r->status = status;
+	return ret;
+}
+
+static const char oom_body[] =
+	"{\"error\":{\"code\":\"out_of_memory\",\"message\":\"out of memory\"}}";
+
+/* A response carrying `doc` (stolen) as compact JSON; out of memory, a
+ * static error body and *status 503 instead. NULL only when MHD itself
+ * cannot allocate. */
+struct MHD_Response *
+lbd_http_json_response(json_t *doc, unsigned *status)
+{
+	struct MHD_Response *resp;
+	char *text = doc != NULL ? json_dumps(doc, JSON_COMPACT) : NULL;
+
+	json_decref(doc);
+	if (text == NULL) {
+		resp = MHD_create_response_from_buffer(sizeof oom_body - 1,
+						       (void *)oom_body,
+						       MHD_RESPMEM_PERSISTENT);
+		*status = MHD_HTTP_SERVICE_UNAVAILABLE;
+	} else {
+		resp = MHD_create_response_from_buffer(strlen(text), text,
+						       MHD_RESPMEM_MUST_FREE);
+		if (resp == NULL)
+			free(text);
+	}
+	if (resp != NULL &&
+	    MHD_add_response_header(resp, MHD_HTTP_HEADER_CONTENT_TYPE,
+				    "application/json") != MHD_YES) {
+		MHD_destroy_response(resp);
+		resp = NULL;
+	}
+	return resp;
+}
+
+enum MHD_Result
+lbd_reply_json(lbd_request *r, unsigned status, json_t *doc)
+{
+	struct MHD_Response *resp = lbd_http_json_response(doc, &status);
+
+	if (resp == NULL)
+		return MHD_NO;
+	if (status == ST_TOO_MANY || status == MHD_HTTP_SERVICE_UNAVAILABLE)
+		MHD_add_response_header(resp, MHD_HTTP_HEADER_RETRY_AFTER, "10");
+	return lbd_reply(r, status, resp);
+}
+
+/* {"error":{"code","message","field" when given}}, NULL out of memory */
+json_t *
+lbd_http_error_doc(const char *code, const char *field, const char *msg)
+{
+	json_t *e = json_pack("{s:s,s:s}", "code", code, "message", msg);
+
+	if (e != NULL && field != NULL && field[0] != '\0')
+		json_object_set_new(e, "field", json_string(field));
+	return e != NULL ? json_pack("{s:o}", "error", e) : NULL;
+}
+
+static enum MHD_Result
+reply_verror(lbd_request *r, unsigned status, const char *code,
+	     const char *field, const char *fmt, va_list ap)
+	__attribute__((format(printf, 5, 0)));
+
+static enum MHD_Result
+reply_verror(lbd_request *r, unsigned status, const char *code,
+	     const char *field, const char *fmt, va_list ap)
+{
+	char msg[LB_ERROR_MSG_MAX + 128];
+
+	if (vsnprintf(msg, sizeof msg, fmt, ap) < 0)
+		msg[0] = '\0';
+	return lbd_reply_json(r, status, lbd_http_error_doc(code, field, msg));
+}
+
+enum MHD_Result
+lbd_reply_error(lbd_request *r, unsigned status, const char *code,
+		const char *field, const char *fmt, ...)
+{
+	va_list ap;
+	enum MHD_Result ret;
+
+	va_start(ap, fmt);
+	ret = reply_verror(r, status, code, field, fmt, ap);
+	va_end(ap);
+	return ret;
+}
+
+/* The stable error code of a status when the lb_error code says nothing
+ * more specific. */
+const char *
+lbd_http_status_name(unsigned status)
+{
+	switch (status) {
+	case 400: return "bad_request";
+	case 401: return "unauthorized";
+	case 403: return "forbidden";
+	case 404: return "not_found";
+	case 405: return "method_not_allowed";
+	case 409: return "conflict";
+	case 413: return "too_large";
+	case 415: return "unsupported_media_type";
+	case 422: return "invalid_job";
+	case 429: return "queue_full";
+	case 503: return "unavailable";
+	default: return status >= 500 ? "internal" : "bad_request";
+	}
+}
+
+enum MHD_Result
+lbd_reply_lb_error(lbd_request *r, unsigned status, const lb_error *err)
+{
+	const char *code;
+
+	switch (err->code) {
+	case LB_EINVAL:
+		if (status == 0)
+			status = ST_UNPROCESSABLE;
+		code = status == ST_UNPROCESSABLE ? "invalid_job"
+							       : lbd_http_status_name(status);
+		break;
+	case LB_EFORMAT:
+		if (status == 0)
+			status = MHD_HTTP_BAD_REQUEST;
+		code = status == MHD_HTTP_BAD_REQUEST &&
+		       (strstr(err->msg, "PNG") != NULL ||
+			strstr(err->msg, "png") != NULL) ? "bad_png"
+							 : lbd_http_status_name(status);
+		break;
+	case LB_ELIMIT:
+		if (status == 0)
+			status = ST_TOO_LARGE;
+		code = lbd_http_status_name(status);
+		break;
+	case LB_ENOMEM:
+		if (status == 0)
+			status = MHD_HTTP_SERVICE_UNAVAILABLE;
+		code = status == MHD_HTTP_SERVICE_UNAVAILABLE ? "out_of_memory"
+							      : lbd_http_status_name(status);
+		break;
+	case LB_EIO:
+		if (status == 0)
+			status = MHD_HTTP_INTERNAL_SERVER_ERROR;
+		code = status >= 500 ? "store_failed" : lbd_http_status_name(status);
+		break;
+	default:
+		if (status == 0)
+			status = MHD_HTTP_INTERNAL_SERVER_ERROR;
+		code = lbd_http_status_name(status);
+		break;
+	}
+	if (status >= 500)
+		lbd_log("%s %s: %u %s: %s", r->method, r->url, status, code,
+			err->msg);
+	return lbd_reply_error(r, status, code, err->field, "%s",
+			       err->msg[0] != '\0' ? err->msg
+						   : lb_errcode_name(err->code));
+}
