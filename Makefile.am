@@ -89,7 +89,8 @@ install-data-hook:
 	    $(srcdir)/systemd/litblitd.service \
 	    > $(DESTDIR)$(systemdunitdir)/litblitd.service
 wwwdir = $(pkgdatadir)/www
-dist_www_DATA = $(wildcard $(srcdir)/www/*.html $(srcdir)/www/*.css $(srcdir)/www/*.js)
+dist_www_DATA = $(wildcard $(srcdir)/www/*.html $(srcdir)/www/*.css $(srcdir)/www/*.js \
+	$(srcdir)/www/*.png)
 
 # Tests: cmocka unit tests per module, shell tests of the CLI.
 TEST_CFLAGS = $(AM_CFLAGS) $(CMOCKA_CFLAGS) $(PNG_CFLAGS) $(JANSSON_CFLAGS)
@@ -160,8 +161,10 @@ tests_unit_test_job_LDADD = $(TEST_LIBS)
 
 cli_tests = tests/cli/test_cli.sh
 integration_tests = tests/integration/test_api.py tests/integration/test_systemd.sh
+# the browser form end to end: chromium + playwright-core (tests/browser)
+browser_tests = tests/browser/run.sh
 
-TESTS = $(cli_tests) $(integration_tests)
+TESTS = $(cli_tests) $(integration_tests) $(browser_tests)
 TEST_EXTENSIONS = .sh .py
 PY_LOG_COMPILER = python3
 if HAVE_CMOCKA
@@ -174,6 +177,13 @@ AM_TESTS_ENVIRONMENT = \
 
 EXTRA_DIST = $(cli_tests) $(integration_tests) README.md
 EXTRA_DIST += tests/integration/lbtest.py
+EXTRA_DIST += $(browser_tests) tests/browser/form.test.mjs \
+	tests/browser/package.json tests/browser/package-lock.json
+
+# the browser test's screenshots and downloads (and its npm copy when the
+# source is read-only)
+clean-local:
+	rm -rf tests/browser/out tests/browser/npm
 
 bench: tests/bench/bench$(EXEEXT)
 	./tests/bench/bench$(EXEEXT) $(BENCH_ARGS)

@@ -1,0 +1,115 @@
+#!/bin/sh
+# End-to-end test of the browser form: the real litblitd on a loopback port
+# serving $top_srcdir/www, and form.test.mjs driving Debian's chromium with
+# the playwright-core pinned in package.json / package-lock.json.
+# Installs what is missing when it can (nodejs and npm, chromium: apt-get as
+# root; playwright-core: npm ci into tests/browser/node_modules); skips (77)
+# with the reason only when a prerequisite cannot be had. Screenshots and
+# downloads go to ./tests/browser/out/ under the build dir.
+set -u
+here=$(cd "$(dirname "$0")" && pwd)
+: "${top_srcdir:=$(cd "$here/../.." && pwd)}"
+skip() { echo "SKIP: $*"; exit 77; }
+if [ -z "${LITBLITD:-}" ] || [ ! -x "$LITBLITD" ]; then
+	skip "LITBLITD is not set to the built daemon (run through make check)"
+fi
+: "${LITBLIT:=$(dirname "$LITBLITD")/litblit}"
+[ -x "$LITBLIT" ] || skip "no litblit CLI beside $LITBLITD (set LITBLIT)"
+
+# apt_install PKG...: as root, install Debian packages; false when it fails
+apt_install() {
+	[ "$(id -u)" -eq 0 ] && command -v apt-get >/dev/null 2>&1 || return 1
+	echo "# installing $* (apt-get)"
+	export DEBIAN_FRONTEND=noninteractive
+	apt-get install -y -qq "$@" >/dev/null 2>&1 && return 0
+	apt-get update -qq >/dev/null 2>&1 && apt-get install -y -qq "$@" >/dev/null 2>&1
+}
+
+# Node and npm: whatever is on PATH, Debian's when there is none
+if ! command -v node >/dev/null 2>&1 || ! command -v npm >/dev/null 2>&1; then
+	apt_install nodejs npm ||
+		skip "node and npm are missing and could not be installed (Debian packages nodejs npm, as root)"
+fi
+node -e 'process.exit(+process.versions.node.split(".")[0] >= 18 ? 0 : 1)' ||
+	skip "node $(node --version) is older than 18 (playwright-core needs 18 or later)"
+if [ ! -x /usr/bin/chromium ]; then
+	apt_install chromium ||
+		skip "/usr/bin/chromium is missing and could not be installed (Debian package chromium, as root)"
+fi
+
+out=$PWD/tests/browser/out
+rm -rf "$out"
+mkdir -p "$out" || { echo "cannot create $out"; exit 99; }
+T=$(mktemp -d) || exit 99
+pid=
+# shellcheck disable=SC2317  # run by the trap
+cleanup() {
+	if [ -n "$pid" ]; then
+		kill "$pid" 2>/dev/null
+		i=0
+		while kill -0 "$pid" 2>/dev/null && [ "$i" -lt 50 ]; do sleep 0.1; i=$((i + 1)); done
+		kill -9 "$pid" 2>/dev/null
+		wait "$pid" 2>/dev/null
+	fi
+	[ -f "$T/litblitd.log" ] && cp "$T/litblitd.log" "$out/litblitd-stderr.txt"
+	rm -rf "$T"
+}
+trap cleanup EXIT
+trap 'exit 130' INT TERM
+
+# playwright-core, exactly as pinned; in the source dir, or in the build dir
+# when the source is read-only (make distcheck)
+npmdir=$here
+if [ ! -w "$here" ]; then
+	npmdir=$PWD/tests/browser/npm
+	if ! mkdir -p "$npmdir" ||
+	   ! cp "$here/package.json" "$here/package-lock.json" "$here/form.test.mjs" "$npmdir/"; then
+		skip "cannot copy the test to $npmdir"
+	fi
+fi
+want=$(node -p 'require(process.argv[1]).packages["node_modules/playwright-core"].version' \
+	"$npmdir/package-lock.json")
+have=$(node -p 'require(process.argv[1]).version' \
+	"$npmdir/node_modules/playwright-core/package.json" 2>/dev/null || true)
+if [ "$have" != "$want" ]; then
+	(cd "$npmdir" && PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1 npm ci --no-audit --no-fund \
+		--loglevel=error >"$T/npm-ci.log" 2>&1) || {
+		sed 's/^/# /' "$T/npm-ci.log" | tail -15
+		skip "npm ci could not install playwright-core $want (is the npm registry reachable?)"
+	}
+fi
+echo "# node $(node --version), playwright-core $want, $(/usr/bin/chromium --version 2>/dev/null)"
+
+"$LITBLIT" sample -o "$T/in" --size 192 >/dev/null || { echo "litblit sample failed"; exit 99; }
+
+# a port that was free a moment ago; litblitd says so if it is taken since
+port=$(node -e 'const s=require("net").createServer();s.listen(0,"127.0.0.1",()=>{console.log(s.address().port);s.close()})')
+url=http://127.0.0.1:$port
+"$LITBLITD" --listen "127.0.0.1:$port" --state-dir "$T/state" --www "$top_srcdir/www" \
+	--workers 2 </dev/null >"$T/litblitd.log" 2>&1 &
+pid=$!
+i=0
+until node -e 'fetch(process.argv[1]).then(r=>process.exit(r.ok?0:1),()=>process.exit(1))' "$url/healthz"; do
+	i=$((i + 1))
+	if ! kill -0 "$pid" 2>/dev/null || [ "$i" -ge 50 ]; then
+		echo "not ok - litblitd on $url did not answer /healthz"
+		sed 's/^/#   /' "$T/litblitd.log" | tail -20
+		exit 1
+	fi
+	sleep 0.2
+done
+echo "# litblitd on $url, www $top_srcdir/www, output in $out"
+
+status=0
+if command -v timeout >/dev/null 2>&1; then
+	timeout -k 5 110 node "$npmdir/form.test.mjs" "$url" "$out" "$T/in" || status=$?
+else
+	node "$npmdir/form.test.mjs" "$url" "$out" "$T/in" || status=$?
+fi
+if [ "$status" -ne 0 ]; then
+	[ "$status" -eq 124 ] && echo "not ok - form.test.mjs did not end within 110 s"
+	echo "# the daemon's log, last lines:"
+	sed 's/^/#   /' "$T/litblitd.log" | tail -20
+	exit 1
+fi
+exit 0

@@ -1,0 +1,170 @@
+// The daemon's HTTP API as the page uses it: JSON requests with the bearer
+// token when one is set, errors turned into ApiError carrying the daemon's
+// own message, and authenticated image/download URLs as blob: URLs.
+
+const TOKEN_KEY = 'litblit.token';
+
+export class ApiError extends Error {
+  // status: HTTP status (0 = network); code/field: the daemon's error object
+  constructor(status, code, message, field) {
+    super(message);
+    this.status = status;
+    this.code = code || '';
+    this.field = field || '';
+  }
+}
+
+let token = '';
+try {
+  token = sessionStorage.getItem(TOKEN_KEY) || '';
+} catch (_) {
+  token = '';
+}
+
+export function getToken() {
+  return token;
+}
+
+export function setToken(t) {
+  token = (t || '').trim();
+  try {
+    if (token) sessionStorage.setItem(TOKEN_KEY, token);
+    else sessionStorage.removeItem(TOKEN_KEY);
+  } catch (_) { /* storage disabled: keep it in memory */ }
+}
+
+// Whether requests must carry the token (EventSource and <img> cannot).
+export function needsToken() {
+  return token !== '';
+}
+
+export function authHeaders(extra) {
+  const h = Object.assign({}, extra || {});
+  if (token) h.Authorization = 'Bearer ' + token;
+  return h;
+}
+
+// The daemon's error document, or a readable stand-in when the body is not one.
+async function errorFrom(resp) {
+  let body = null;
+  try {
+    body = await resp.json();
+  } catch (_) {
+    body = null;
+  }
+  const e = body && body.error;
+  if (e && typeof e.message === 'string')
+    return new ApiError(resp.status, e.code, e.message, e.field);
+  return new ApiError(resp.status, 'http_' + resp.status,
+    `${resp.status} ${resp.statusText || 'error'} from the daemon`, '');
+}
+
+// fetch() with the token; resolves to the Response when it is 2xx/304,
+// throws ApiError otherwise.
+export async function request(method, url, opts) {
+  const o = opts || {};
+  let resp;
+  try {
+    resp = await fetch(url, {
+      method,
+      headers: authHeaders(o.headers),
+      body: o.body,
+      cache: 'no-store',
+      signal: o.signal,
+    });
+  } catch (err) {
+    if (err && err.name === 'AbortError') throw err;
+    throw new ApiError(0, 'network', 'cannot reach the daemon: ' + (err && err.message ? err.message : err), '');
+  }
+  if (!resp.ok && resp.status !== 304) throw await errorFrom(resp);
+  return resp;
+}
+
+export async function getJSON(url, opts) {
+  const resp = await request('GET', url, opts);
+  return resp.json();
+}
+
+export async function postJSON(url, doc) {
+  const resp = await request('POST', url, {
+    headers: { 'Content-Type': 'application/json' },
+    body: doc === undefined ? undefined : JSON.stringify(doc),
+  });
+  return resp.status === 204 ? null : resp.json();
+}
+
+export async function del(url) {
+  await request('DELETE', url);
+}
+
+// POST a FormData with upload progress (fetch has none): onProgress(loaded,
+// total) while the body goes out. Resolves to the parsed JSON answer.
+export function postForm(url, form, onProgress) {
+  return new Promise((resolve, reject) => {
+    const xhr = new XMLHttpRequest();
+    xhr.open('POST', url);
+    const h = authHeaders();
+    for (const k of Object.keys(h)) xhr.setRequestHeader(k, h[k]);
+    xhr.responseType = 'text';
+    if (onProgress && xhr.upload)
+      xhr.upload.onprogress = (ev) => {
+        if (ev.lengthComputable) onProgress(ev.loaded, ev.total);
+      };
+    xhr.onerror = () => reject(new ApiError(0, 'network', 'cannot reach the daemon (upload interrupted)', ''));
+    xhr.onload = () => {
+      let body = null;
+      try {
+        body = JSON.parse(xhr.responseText);
+      } catch (_) {
+        body = null;
+      }
+      if (xhr.status >= 200 && xhr.status < 300) {
+        resolve(body);
+        return;
+      }
+      const e = body && body.error;
+      if (e && typeof e.message === 'string')
+        reject(new ApiError(xhr.status, e.code, e.message, e.field));
+      else
+        reject(new ApiError(xhr.status, 'http_' + xhr.status,
+          `${xhr.status} ${xhr.statusText || 'error'} from the daemon`, ''));
+    };
+    xhr.send(form);
+  });
+}
+
+// Authenticated resources as blob: URLs, cached by URL (frames never
+// change once they exist). Without a token the URL itself is returned.
+const blobCache = new Map();
+
+export async function resourceURL(url) {
+  if (!needsToken()) return url;
+  const hit = blobCache.get(url);
+  if (hit) return hit;
+  const resp = await request('GET', url);
+  const obj = URL.createObjectURL(await resp.blob());
+  blobCache.set(url, obj);
+  return obj;
+}
+
+export function forgetResources(prefix) {
+  for (const [url, obj] of blobCache) {
+    if (url.startsWith(prefix)) {
+      URL.revokeObjectURL(obj);
+      blobCache.delete(url);
+    }
+  }
+}
+
+// Download with the token: fetch it whole, then save it under `name`.
+export async function downloadWithToken(url, name) {
+  const resp = await request('GET', url);
+  const obj = URL.createObjectURL(await resp.blob());
+  const a = document.createElement('a');
+  a.href = obj;
+  a.download = name;
+  document.body.appendChild(a);
+  a.click();
+  a.remove();
+  setTimeout(() => URL.revokeObjectURL(obj), 60000);
+}

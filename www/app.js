@@ -1,0 +1,283 @@
+// The browser form of litblitd: loads the daemon's description
+// (/api/v1/info), then wires the sections together: Inputs, Lighting,
+// Method, Edits (the job form), Render (submit and follow), Result (the
+// player) and Recent jobs. It uses the documented API only.
+
+import { ApiError, del, getJSON, getToken, postForm, postJSON, setToken, forgetResources } from './api.js';
+import { JobForm } from './form.js';
+import { Inputs } from './inputs.js';
+import { JobList } from './jobs.js';
+import { Player } from './player.js';
+import { formatBytes } from './png.js';
+import { Spots } from './spots.js';
+import { Tracker } from './track.js';
+
+const $ = (id) => document.getElementById(id);
+
+let info = null;
+let form, inputs, spots, player, tracker, jobs;
+let autoFrames = null; // the frames value set for a sequence, to undo it
+let lastNormals = null; // the normal maps autoFrames was set for
+
+// ---- errors -------------------------------------------------------------
+
+function clearError() {
+  $('error').hidden = true;
+  $('error').textContent = '';
+  for (const el of document.querySelectorAll('[aria-invalid="true"]')) el.removeAttribute('aria-invalid');
+  for (const el of document.querySelectorAll('.has-error')) el.classList.remove('has-error');
+}
+
+// Show `message` (the daemon's own words when it said something) and mark
+// the control its field names.
+function showError(message, field, elementId) {
+  const box = $('error');
+  box.textContent = message;
+  box.hidden = false;
+  let el = elementId ? $(elementId) : null;
+  if (!el && field && form) el = spots.markError(field) || form.fieldElement(field);
+  if (el) {
+    el.setAttribute('aria-invalid', 'true');
+    const f = el.closest('.field, .slot, .spot');
+    if (f) f.classList.add('has-error');
+  }
+}
+
+// ---- the daemon ---------------------------------------------------------
+
+function describeDaemon(i) {
+  const l = i.limits || {};
+  const parts = [`litblitd ${i.version}`];
+  if (l.max_upload_bytes) parts.push(`uploads up to ${formatBytes(l.max_upload_bytes)}`);
+  if (l.max_pixels) parts.push(`${(l.max_pixels / 1e6).toFixed(1)} MP per image`);
+  if (l.max_frames) parts.push(`${l.max_frames} frames per job`);
+  return parts.join(' · ');
+}
+
+function showTokenBox(message) {
+  $('token-box').hidden = false;
+  $('token').value = getToken();
+  if (message) $('daemon-info').textContent = message;
+}
+
+async function loadInfo() {
+  for (;;) {
+    try {
+      const doc = await getJSON('/api/v1/info');
+      if (doc.auth) showTokenBox();
+      $('daemon-info').textContent = describeDaemon(doc);
+      $('daemon-info').dataset.state = 'ok';
+      return doc;
+    } catch (err) {
+      if (err instanceof ApiError && err.status === 401) {
+        $('daemon-info').dataset.state = 'auth';
+        showTokenBox(getToken() ? 'The token was refused: enter a valid bearer token.'
+          : 'This daemon requires a bearer token.');
+        $('token').focus();
+        await new Promise((resolve) => { tokenWaiter = resolve; });
+        continue;
+      }
+      $('daemon-info').dataset.state = 'down';
+      $('daemon-info').textContent = `Cannot reach litblitd (${err.message}); retrying…`;
+      await new Promise((r) => setTimeout(r, 3000));
+    }
+  }
+}
+
+let tokenWaiter = null;
+
+function applyToken() {
+  setToken($('token').value);
+  forgetResources('/');
+  if (tokenWaiter) {
+    const w = tokenWaiter;
+    tokenWaiter = null;
+    w();
+  } else if (jobs) {
+    jobs.refresh();
+  }
+}
+
+// ---- inputs and the form ------------------------------------------------
+
+function inputsChanged() {
+  clearError();
+  // a sequence renders one frame per map: follow a new set of maps only
+  if (inputs.normals !== lastNormals) {
+    lastNormals = inputs.normals;
+    const n = inputs.normals.length;
+    const frames = $('frames');
+    if (n > 1) {
+      frames.value = String(n);
+      autoFrames = n;
+    } else if (autoFrames !== null) {
+      if (Number(frames.value) === autoFrames) frames.value = frames.dataset.default;
+      autoFrames = null;
+    }
+  }
+  $('name').placeholder = inputs.defaultName() || 'job name';
+  form.refresh();
+  updateRest();
+  if (inputs.ready() && !tracker.id)
+    $('status').textContent = 'Ready: press Render (the defaults work as they are).';
+}
+
+function formChanged() {
+  updateRest();
+}
+
+// The same job as a REST client would send it.
+function updateRest() {
+  let doc;
+  try {
+    doc = form.collect(spots.toJSON(), inputs.defaultName());
+  } catch (err) {
+    $('rest-json').textContent = err.message;
+    return;
+  }
+  const parts = ['curl -fsS'];
+  if (getToken()) parts.push('-H "Authorization: Bearer $TOKEN"');
+  const q = (t) => `'${String(t).replace(/'/g, `'\\''`)}'`; // shell single quotes
+  parts.push(`-F ${q('job=' + JSON.stringify(doc))}`);
+  parts.push(`-F ${q('exemplar=@' + (inputs.exemplar ? inputs.exemplar.name : 'exemplar.png'))}`);
+  for (const f of inputs.normals.length ? inputs.normals : [{ name: 'normals.png' }]) parts.push(`-F ${q('normal=@' + f.name)}`);
+  parts.push(`${location.origin}/api/v1/jobs`);
+  $('rest-json').textContent = parts.join(' \\\n     ');
+}
+
+// ---- render -------------------------------------------------------------
+
+async function submit(ev) {
+  ev.preventDefault();
+  clearError();
+  if (!inputs.ready()) {
+    const which = !inputs.exemplar ? 'exemplar-file' : 'normal-files';
+    showError('Choose a style exemplar and a normal map first, or press “Use sample”.', '', which);
+    $(which).focus();
+    return;
+  }
+  let doc;
+  try {
+    doc = form.collect(spots.toJSON(), inputs.defaultName());
+  } catch (err) {
+    showError(err.message, err.field);
+    const el = form.fieldElement(err.field);
+    if (el) el.focus();
+    return;
+  }
+  const limit = info.limits && info.limits.max_upload_bytes;
+  if (limit && inputs.totalBytes() > limit) {
+    showError(`body is larger than the limit of ${limit} bytes (max_upload_bytes)`, '', 'normal-files');
+    return;
+  }
+  const fd = new FormData();
+  fd.append('job', new Blob([JSON.stringify(doc)], { type: 'application/json' }), 'job.json');
+  fd.append('exemplar', inputs.exemplar, inputs.exemplar.name);
+  for (const f of inputs.normals) fd.append('normal', f, f.name);
+
+  const button = $('render');
+  button.disabled = true;
+  button.classList.add('busy');
+  tracker.reset('Uploading…');
+  const bytes = inputs.totalBytes();
+  try {
+    const status = await postForm('/api/v1/jobs', fd, (loaded, total) => {
+      $('progress').max = total;
+      $('progress').value = loaded;
+      $('status').textContent = `Uploading ${formatBytes(Math.min(loaded, bytes))} of ${formatBytes(bytes)}…`;
+    });
+    tracker.open(status);
+    jobs.setCurrent(status.id);
+    jobs.refresh();
+  } catch (err) {
+    tracker.reset('Not submitted.');
+    showError(err.message, err.field);
+    const el = err.field ? (spots.markError(err.field) || form.fieldElement(err.field)) : null;
+    if (el) el.focus();
+  } finally {
+    button.disabled = false;
+    button.classList.remove('busy');
+  }
+}
+
+// ---- jobs ---------------------------------------------------------------
+
+const actions = {
+  async open(id) {
+    clearError();
+    await tracker.openId(id);
+    jobs.setCurrent(id);
+    $('sec-result').scrollIntoView({ behavior: 'smooth', block: 'start' });
+  },
+  async cancel(id) {
+    await postJSON(`/api/v1/jobs/${id}/cancel`);
+    if (tracker.id === id && !tracker.es) tracker.poll(id);
+  },
+  async remove(id) {
+    await del(`/api/v1/jobs/${id}`);
+    forgetResources(`/api/v1/jobs/${id}/`);
+    if (tracker.id === id) {
+      tracker.reset('The job was deleted.');
+      jobs.setCurrent('');
+    }
+  },
+};
+
+// ---- start --------------------------------------------------------------
+
+async function main() {
+  $('token-apply').addEventListener('click', applyToken);
+  $('token').addEventListener('keydown', (ev) => {
+    if (ev.key === 'Enter') {
+      ev.preventDefault();
+      applyToken();
+    }
+  });
+  info = await loadInfo();
+
+  player = new Player();
+  tracker = new Tracker(player, () => jobs.refresh(), (m) => showError(m));
+  inputs = new Inputs(info.limits || {}, inputsChanged, (msg, id) => {
+    clearError();
+    showError(msg, '', id);
+  });
+  spots = new Spots(inputs, formChanged);
+  form = new JobForm(info, formChanged);
+  jobs = new JobList(actions, (m) => showError(m));
+
+  $('job-form').addEventListener('submit', submit);
+  $('reset').addEventListener('click', () => {
+    form.reset();
+    spots.clear();
+    lastNormals = null;
+    autoFrames = null;
+    inputsChanged();
+    clearError();
+    updateRest();
+  });
+  $('use-sample').addEventListener('click', async () => {
+    const b = $('use-sample');
+    b.disabled = true;
+    try {
+      await inputs.useSample();
+    } catch (err) {
+      showError(err.message);
+    } finally {
+      b.disabled = false;
+    }
+  });
+  $('cancel-current').addEventListener('click', () => {
+    if (tracker.id) actions.cancel(tracker.id).catch((err) => showError(err.message)).then(() => jobs.refresh());
+  });
+  updateRest();
+  jobs.start();
+  $('main').inert = false;
+  document.body.classList.add('ready');
+}
+
+main().catch((err) => {
+  $('main').inert = false;
+  const box = $('error');
+  box.textContent = `The page could not start: ${err.message}`;
+  box.hidden = false;
+});
