@@ -52,6 +52,7 @@ libserver_la_SOURCES = \
 	src/server/store.c src/server/store.h \
 	src/server/sched.c src/server/sched.h src/server/sched_int.h \
 	src/server/sched_job.c src/server/sched_work.c src/server/sched_recover.c \
+	src/server/sched_slurm.c \
 	src/server/http.c src/server/http.h src/server/http_int.h \
 	src/server/http_log.c src/server/http_reply.c src/server/http_route.c \
 	src/server/http_body.c \
@@ -163,8 +164,17 @@ cli_tests = tests/cli/test_cli.sh
 integration_tests = tests/integration/test_api.py tests/integration/test_systemd.sh
 # the browser form end to end: chromium + playwright-core (tests/browser)
 browser_tests = tests/browser/run.sh
+# a single-node Slurm cluster on loopback (installs slurm-wlm and munge)
+slurm_tests = tests/farm/test_slurm.sh
 
-TESTS = $(cli_tests) $(integration_tests) $(browser_tests)
+# the render-farm templates of etc/farm, checked without farm software
+farm_tests = tests/farm/test_templates.sh
+farm_templates = etc/farm/README.md etc/farm/slurm.sbatch etc/farm/opencue.xml \
+	etc/farm/deadline.job etc/farm/deadline.plugin.txt \
+	etc/farm/flamenco/litblit.js etc/farm/openjd.yaml etc/farm/htcondor.sub
+
+TESTS = $(cli_tests) $(integration_tests) $(browser_tests) $(slurm_tests) \
+	$(farm_tests)
 TEST_EXTENSIONS = .sh .py
 PY_LOG_COMPILER = python3
 if HAVE_CMOCKA
@@ -175,7 +185,8 @@ AM_TESTS_ENVIRONMENT = \
 	LITBLITD=$(abs_top_builddir)/litblitd; export LITBLITD; \
 	top_srcdir=$(abs_top_srcdir); export top_srcdir;
 
-EXTRA_DIST = $(cli_tests) $(integration_tests) README.md
+EXTRA_DIST = $(cli_tests) $(integration_tests) $(slurm_tests) README.md
+EXTRA_DIST += $(farm_tests) $(farm_templates)
 EXTRA_DIST += tests/integration/lbtest.py
 EXTRA_DIST += $(browser_tests) tests/browser/form.test.mjs \
 	tests/browser/package.json tests/browser/package-lock.json

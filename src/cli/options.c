@@ -72,7 +72,7 @@ static const flag_doc method_flags[] = {
 static const flag_doc run_flags[] = {
 	{ "threads", required_argument, OPT_THREADS, "N", NULL },
 	{ "progress", required_argument, OPT_PROGRESS, "MODE",
-	  "auto, bar, plain or none (default: auto: a bar on a terminal, otherwise plain: a \"Saved: 'PATH'\" line per frame on stdout)" },
+	  "auto, bar, plain, none or openjd (default: auto: a bar on a terminal, otherwise plain: a \"Saved: 'PATH'\" line per frame on stdout; openjd adds Open Job Description \"openjd_progress: N\" and \"openjd_status: TEXT\" lines)" },
 	{ "dump-job", no_argument, OPT_DUMP, NULL,
 	  "print the effective job document (JSON, every default written out) and exit" },
 	{ "help", no_argument, 'h', NULL, "show this help and exit" },
@@ -146,7 +146,7 @@ int
 lb_cli_parse_progress(const char *s, lb_progress_mode *out)
 {
 	if (lb_progress_parse(s, out) < 0) {
-		lb_cli_err("--progress: unknown mode '%s' (auto, bar, plain, none)",
+		lb_cli_err("--progress: unknown mode '%s' (auto, bar, plain, none, openjd)",
 			   s);
 		return LB_EXIT_USAGE;
 	}

@@ -1,6 +1,8 @@
 /* Progress lines and the progress bar. Plain mode prints the Flamenco /
  * Blender-style "Saved: 'PATH'" marker that render-farm managers parse on
- * stdout; the bar and the summary go to stderr so stdout stays parseable. */
+ * stdout; openjd mode adds the Open Job Description stdout protocol lines
+ * ("openjd_progress: <0..100>", "openjd_status: <text>"), each flushed;
+ * the bar and the summary go to stderr so stdout stays parseable. */
 #include "cli/progress.h"
 
 #include <stdio.h>
@@ -15,9 +17,11 @@ static void draw_bar(lb_progress *p);
 int
 lb_progress_parse(const char *s, lb_progress_mode *out)
 {
-	static const char *const names[] = { "auto", "bar", "plain", "none" };
+	static const char *const names[] = {
+		"auto", "bar", "plain", "none", "openjd"
+	};
 
-	for (int i = 0; i < 4; i++)
+	for (int i = 0; i < (int)(sizeof names / sizeof names[0]); i++)
 		if (strcmp(s, names[i]) == 0) {
 			*out = (lb_progress_mode)i;
 			return 0;
@@ -48,6 +52,11 @@ lb_progress_start(lb_progress *p, lb_progress_mode mode, int total)
 	pthread_mutex_init(&p->lock, NULL);
 	if (mode == LB_PROGRESS_BAR)
 		draw_bar(p);	/* the empty bar, before the first frame */
+	if (mode == LB_PROGRESS_OPENJD) {
+		printf("openjd_status: rendering %d frame%s\n", total,
+		       total == 1 ? "" : "s");
+		fflush(stdout);
+	}
 }
 
 /* Redraw the bar; the lock is held. */
@@ -89,9 +98,16 @@ report(lb_progress *p, const char *what, const char *path, int skipped)
 		p->skipped++;
 	else
 		p->rendered++;
-	if (p->mode == LB_PROGRESS_PLAIN) {
+	if (p->mode == LB_PROGRESS_PLAIN || p->mode == LB_PROGRESS_OPENJD) {
 		printf("%s: '%s'%s\n", what, path,
 		       skipped ? " (present and valid, not rendered)" : "");
+		fflush(stdout);
+	}
+	if (p->mode == LB_PROGRESS_OPENJD) {
+		int done = p->rendered + p->skipped;
+
+		printf("openjd_progress: %d\n", p->total > 0 ?
+		       (int)((long)done * 100 / p->total) : 100);
 		fflush(stdout);
 	} else if (p->mode == LB_PROGRESS_BAR) {
 		draw_bar(p);
@@ -118,6 +134,14 @@ lb_progress_end(lb_progress *p, int ok, const char *out_dir)
 
 	if (p->mode == LB_PROGRESS_BAR && p->bar_len > 0)
 		fputc('\n', stderr);
+	if (p->mode == LB_PROGRESS_OPENJD) {
+		if (ok)
+			printf("openjd_status: done (%d rendered, %d skipped)\n",
+			       p->rendered, p->skipped);
+		else
+			printf("openjd_status: failed\n");
+		fflush(stdout);
+	}
 	if (ok && p->mode != LB_PROGRESS_NONE) {
 		fflush(stdout);
 		fprintf(stderr,

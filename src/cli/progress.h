@@ -1,6 +1,8 @@
 /* Progress reporting of a render: one "Saved: 'PATH'" line per frame on
- * stdout for farm managers (plain), or a redrawn bar on stderr for people
- * (bar), and the closing summary on stderr. Safe to call from workers. */
+ * stdout for farm managers (plain), the same plus the Open Job Description
+ * stdout protocol lines "openjd_progress: N" and "openjd_status: TEXT"
+ * (openjd), or a redrawn bar on stderr for people (bar), and the closing
+ * summary on stderr. Safe to call from workers. */
 #ifndef LB_CLI_PROGRESS_H
 #define LB_CLI_PROGRESS_H
 
@@ -10,7 +12,8 @@ typedef enum lb_progress_mode {
 	LB_PROGRESS_AUTO = 0,	/* bar when stderr is a terminal, else plain */
 	LB_PROGRESS_BAR,
 	LB_PROGRESS_PLAIN,
-	LB_PROGRESS_NONE	/* nothing but errors */
+	LB_PROGRESS_NONE,	/* nothing but errors */
+	LB_PROGRESS_OPENJD	/* plain, plus openjd_progress/openjd_status */
 } lb_progress_mode;
 
 typedef struct lb_progress {
@@ -22,23 +25,27 @@ typedef struct lb_progress {
 	pthread_mutex_t lock;
 } lb_progress;
 
-/* "auto", "bar", "plain", "none"; -1 for anything else. */
+/* "auto", "bar", "plain", "none", "openjd"; -1 for anything else. */
 int lb_progress_parse(const char *s, lb_progress_mode *out);
 
 /* Seconds on a monotonic clock. */
 double lb_progress_now(void);
 
-/* Start reporting on `total` frames; AUTO is resolved here. */
+/* Start reporting on `total` frames; AUTO is resolved here. OPENJD prints
+ * "openjd_status: rendering N frames". */
 void lb_progress_start(lb_progress *p, lb_progress_mode mode, int total);
 
-/* A frame was written; `path` is its final layer (or first layer) file. */
+/* A frame was written; `path` is its final layer (or first layer) file.
+ * OPENJD follows the Saved line with "openjd_progress: P", P the integer
+ * percent (0..100) of the range done, rendered and skipped frames alike. */
 void lb_progress_saved(lb_progress *p, const char *path);
 
 /* A frame was already present and valid. */
 void lb_progress_skipped(lb_progress *p, const char *path);
 
 /* Finish the bar line (before any error or summary is printed), print the
- * summary on success and release the lock. */
+ * summary on success and release the lock. OPENJD prints "openjd_status:
+ * done (...)" on success, "openjd_status: failed" otherwise. */
 void lb_progress_end(lb_progress *p, int ok, const char *out_dir);
 
 #endif

@@ -232,6 +232,6 @@ lbd_api_info(lbd_request *r)
 			"layers", names(layer_name, LB_NLAYERS),
 			"mode_layers", ml,
 			"auth", r->srv->tokens != NULL,
-			"backend", "local");
+			"backend", c->backend == LBD_BACKEND_SLURM ? "slurm" : "local");
 	return lbd_reply_json(r, MHD_HTTP_OK, doc);
 }

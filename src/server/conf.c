@@ -6,6 +6,7 @@
 #include "server/conf.h"
 
 #include <arpa/inet.h>
+#include <ctype.h>
 #include <errno.h>
 #include <ini.h>
 #include <stdio.h>
@@ -59,6 +60,12 @@ lbd_config_defaults(lbd_config *c, int installed)
 	c->allow_unauthenticated = 0;
 	c->png_level = -1;	/* no key: every job's output.compression rules */
 	c->backend = LBD_BACKEND_LOCAL;
+	c->slurm_partition[0] = '\0';
+	c->slurm_chunk = 4;
+	(void)copy_str(c->sbatch, sizeof c->sbatch, "sbatch");
+	(void)copy_str(c->squeue, sizeof c->squeue, "squeue");
+	(void)copy_str(c->scancel, sizeof c->scancel, "scancel");
+	c->slurm_litblit[0] = '\0';
 
 	if (!installed) {
 		(void)copy_str(c->state_dir, sizeof c->state_dir,
@@ -283,10 +290,37 @@ lbd_config_set(lbd_config *c, const char *key, const char *v, lb_error *err)
 			c->backend = LBD_BACKEND_LOCAL;
 			return 0;
 		}
+		if (strcmp(v, "slurm") == 0) {
+			c->backend = LBD_BACKEND_SLURM;
+			return 0;
+		}
 		return lb_error_set(err, LB_EINVAL, key,
-				    "backend: '%s' is not supported; this build renders with \"local\" (its own worker threads) only",
+				    "backend: '%s' is not one of local (its own worker threads) and slurm (sbatch --array)",
 				    v);
 	}
+	if (strcmp(key, "slurm_partition") == 0) {
+		for (const char *p = v; *p != '\0'; p++)
+			if (!(isalnum((unsigned char)*p) || *p == '_' ||
+			      *p == '-' || *p == '.' || *p == ','))
+				return lb_error_set(err, LB_EINVAL, key,
+						    "slurm_partition: '%s' is not a partition name",
+						    v);
+		if (copy_str(c->slurm_partition, sizeof c->slurm_partition, v) < 0)
+			return lb_error_set(err, LB_EINVAL, key,
+					    "slurm_partition: too long");
+		return 0;
+	}
+	if (strcmp(key, "slurm_chunk") == 0)
+		return parse_int(key, v, 1, 100000, &c->slurm_chunk, err);
+	if (strcmp(key, "sbatch") == 0)
+		return parse_path(key, v, c->sbatch, sizeof c->sbatch, 0, err);
+	if (strcmp(key, "squeue") == 0)
+		return parse_path(key, v, c->squeue, sizeof c->squeue, 0, err);
+	if (strcmp(key, "scancel") == 0)
+		return parse_path(key, v, c->scancel, sizeof c->scancel, 0, err);
+	if (strcmp(key, "slurm_litblit") == 0)
+		return parse_path(key, v, c->slurm_litblit,
+				  sizeof c->slurm_litblit, 1, err);
 	return lb_error_set(err, LB_EINVAL, key, "unknown key '%s'", key);
 }
 
@@ -295,7 +329,8 @@ static const char *const keys[] = {
 	"listen", "state_dir", "workers", "www_dir", "max_upload_bytes",
 	"max_pixels", "max_frames", "max_k", "max_queued_jobs",
 	"max_connections", "request_timeout", "job_ttl", "tokens_file",
-	"allow_unauthenticated", "backend"
+	"allow_unauthenticated", "backend", "slurm_partition", "slurm_chunk",
+	"sbatch", "squeue", "scancel", "slurm_litblit"
 };
 #define NKEYS (sizeof keys / sizeof keys[0])
 

@@ -11,7 +11,8 @@
 #include "core/error.h"
 
 typedef enum lbd_backend {
-	LBD_BACKEND_LOCAL = 0
+	LBD_BACKEND_LOCAL = 0,
+	LBD_BACKEND_SLURM	/* one sbatch --array per job (sched_slurm.c) */
 } lbd_backend;
 
 typedef struct lbd_config {
@@ -31,7 +32,16 @@ typedef struct lbd_config {
 	char tokens_file[PATH_MAX];	/* bearer tokens, one per line; "" = none */
 	int allow_unauthenticated;	/* serve a non-loopback address without tokens */
 	int png_level;			/* default output.compression is the job's */
-	lbd_backend backend;		/* where frames render: "local" */
+	lbd_backend backend;		/* where frames render: "local", "slurm" */
+	/* backend = slurm: the partition ("" = Slurm's default), frames per
+	 * array task, the Slurm commands and the litblit CLI the nodes run
+	 * ("" = the litblit next to litblitd) */
+	char slurm_partition[128];	/* "" */
+	int slurm_chunk;		/* 4 */
+	char sbatch[PATH_MAX];		/* "sbatch" (searched in PATH) */
+	char squeue[PATH_MAX];		/* "squeue" */
+	char scancel[PATH_MAX];		/* "scancel" */
+	char slurm_litblit[PATH_MAX];	/* "" */
 } lbd_config;
 
 /* Defaults; `installed` picks the state and www folders of an installed

@@ -104,6 +104,24 @@ lbd_sched_new(lbd_store *store, const lbd_config *cfg, lb_error *err)
 		}
 		s->nthreads++;
 	}
+	if (s->cfg.backend == LBD_BACKEND_SLURM) {
+		int e = pthread_create(&s->slurm_thread, NULL, lbd_slurm_monitor, s);
+
+		if (e != 0) {
+			lb_error_set(err, LB_EIO, NULL,
+				     "cannot start the Slurm monitor thread");
+			stop_workers(s, INT_MAX / 4);
+			for (int k = 0; k < s->nthreads; k++)
+				pthread_join(s->threads[k], NULL);
+			free_all(s);
+			return NULL;
+		}
+		s->slurm_started = 1;
+		lbd_log("scheduler: backend slurm (sbatch %s, %d frames per array task%s%s)",
+			s->cfg.sbatch, s->cfg.slurm_chunk,
+			s->cfg.slurm_partition[0] ? ", partition " : "",
+			s->cfg.slurm_partition);
+	}
 	lbd_log("scheduler: %d workers, at most %d jobs running at once",
 		workers, s->max_running);
 	return s;
@@ -117,6 +135,10 @@ lbd_sched_free(lbd_sched *s, int timeout_s)
 	if (s == NULL)
 		return;
 	stop_workers(s, timeout_s);
+	if (s->slurm_started) {	/* it sees stopping within a second */
+		pthread_join(s->slurm_thread, NULL);
+		s->slurm_started = 0;
+	}
 	pthread_mutex_lock(&s->mu);
 	left = s->alive;
 	pthread_mutex_unlock(&s->mu);
@@ -438,6 +460,7 @@ lbd_sched_job_layers(lbd_sched *s, const char *id, unsigned *layers,
 int
 lbd_sched_cancel(lbd_sched *s, const char *id)
 {
+	char sid[32];
 	job *j;
 
 	pthread_mutex_lock(&s->mu);
@@ -452,7 +475,10 @@ lbd_sched_cancel(lbd_sched *s, const char *id)
 	}
 	lbd_job_finish_locked(s, j, LBD_CANCELED, NULL);
 	j->refs++;
+	snprintf(sid, sizeof sid, "%s", j->slurm_id);
 	pthread_mutex_unlock(&s->mu);
+	if (sid[0] != '\0')
+		lbd_slurm_cancel(s, sid);
 	lbd_job_changed(s, j, 1, 1);
 	return 0;
 }
@@ -460,6 +486,7 @@ lbd_sched_cancel(lbd_sched *s, const char *id)
 static int
 delete_job(lbd_sched *s, const char *id, const char *how)
 {
+	char sid[32];
 	lb_error err;
 	int active;
 	job *j;
@@ -475,7 +502,10 @@ delete_job(lbd_sched *s, const char *id, const char *how)
 	active = !lbd_status_terminal(j->status);
 	if (active)
 		lbd_job_finish_locked(s, j, LBD_CANCELED, NULL);
+	snprintf(sid, sizeof sid, "%s", active ? j->slurm_id : "");
 	pthread_mutex_unlock(&s->mu);
+	if (sid[0] != '\0')
+		lbd_slurm_cancel(s, sid);
 	if (active)
 		lbd_job_changed(s, j, 1, 0);
 

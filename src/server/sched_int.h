@@ -108,6 +108,10 @@ struct job {
 	uint64_t ver;		/* under s->mu */
 	uint64_t written_ver;	/* under pmu */
 	int removed;		/* under pmu: the folder is gone */
+
+	/* backend = slurm (sched_slurm.c), under s->mu */
+	char slurm_id[32];	/* the array's job id, "" = not submitted */
+	int slurm_resumed;	/* recovered with slurm_id: may resubmit once */
 };
 
 struct lbd_sched {
@@ -134,6 +138,9 @@ struct lbd_sched {
 	uint64_t hist[NBUCKETS];
 	double render_sum;
 	uint64_t render_count;
+
+	pthread_t slurm_thread;		/* backend = slurm: the monitor */
+	int slurm_started;
 };
 
 /* Prepared data a settled job gives up, freed after the lock is let go. */
@@ -168,6 +175,14 @@ void lbd_normals_field(char *buf, size_t cap, int n_normals, int i);
 int lbd_job_asset_path(lbd_sched *s, const char *field, const char *id,
 		       char *path, size_t cap, lb_error *err);
 void *lbd_sched_worker(void *arg);
+
+/* sched_slurm.c: backend = slurm. The monitor thread submits each
+ * running job as one sbatch --array, turns the frames that appear into
+ * progress and frame events and Slurm's task states into failures; it
+ * returns when s->stopping is set. lbd_slurm_cancel runs scancel on a
+ * job id (called without s->mu). */
+void *lbd_slurm_monitor(void *arg);
+void lbd_slurm_cancel(lbd_sched *s, const char *slurm_id);
 
 /* sched_recover.c: start-up */
 int lbd_sched_recover(lbd_sched *s, lb_error *err);

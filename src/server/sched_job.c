@@ -253,7 +253,9 @@ lbd_job_status_text_locked(const job *j)
 	    json_object_set_new(doc, "finished_at", time_json(j->finished)) == 0 &&
 	    json_object_set_new(doc, "error", j->error ? json_string(j->error) :
 				json_null()) == 0 &&
-	    json_object_set_new(doc, "done", json_integer(j->done)) == 0)
+	    json_object_set_new(doc, "done", json_integer(j->done)) == 0 &&
+	    (j->slurm_id[0] == '\0' ||
+	     json_object_set_new(doc, "slurm_job", json_string(j->slurm_id)) == 0))
 		text = json_dumps(doc, JSON_INDENT(2) | JSON_REAL_PRECISION(17));
 	json_decref(doc);
 	return text;

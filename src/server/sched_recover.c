@@ -104,6 +104,12 @@ read_status(lbd_sched *s, job *j)
 	j->finished = lbd_time_value(json_object_get(doc, "finished_at"));
 	if (j->created <= 0)
 		j->created = lbd_now_real();
+	err = json_string_value(json_object_get(doc, "slurm_job"));
+	if (err != NULL && strlen(err) < sizeof j->slurm_id &&
+	    strspn(err, "0123456789") == strlen(err)) {
+		snprintf(j->slurm_id, sizeof j->slurm_id, "%s", err);
+		j->slurm_resumed = 1;
+	}
 	err = json_string_value(json_object_get(doc, "error"));
 	if (err != NULL)
 		j->error = strdup(err);

@@ -267,6 +267,8 @@ pick(lbd_sched *s, job **out, int *frame)
 
 		if (j->status != LBD_RUNNING || j->deleting)
 			continue;
+		if (s->cfg.backend == LBD_BACKEND_SLURM)
+			continue;	/* its Slurm array renders it */
 		if (j->plan == NULL) {
 			if (j->preparing || next_todo(j) < 0)
 				continue;

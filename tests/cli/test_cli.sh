@@ -171,6 +171,34 @@ run render s/job.json --layers base,detail --range 0 -o r4 --progress plain
 check "Saved names the first layer when final is not requested" \
 	test "$rc" = 0 -a "$(sed -n 1p out)" = "Saved: 'r4/base_0000.png'" -a ! -e r4/frame_0000.png
 
+# ---- render: --progress openjd (Open Job Description stdout protocol) ----------
+run render s/job.json --frames 8 --range 2-5 -o r5 --progress openjd
+check "--progress openjd exits 0 with 4 Saved lines" \
+	test "$rc" = 0 -a "$(count "^Saved: '" out)" = 4
+check "openjd: a status line first, progress 25 50 75 100, done last" \
+	test "$(sed -n 1p out)" = "openjd_status: rendering 4 frames" -a \
+	"$(grep '^openjd_progress: ' out | tr '\n' ' ')" = \
+	"openjd_progress: 25 openjd_progress: 50 openjd_progress: 75 openjd_progress: 100 " -a \
+	"$(sed -n '$p' out)" = "openjd_status: done (4 rendered, 0 skipped)"
+check "openjd: each Saved line is followed by a progress line" \
+	awk '/^Saved: /{ s = NR } /^openjd_progress: /{ if (s != NR - 1) bad = 1; p++ }
+		END { exit bad || p != 4 }' "$T/out"
+check "openjd: stdout has only Saved and openjd_ lines" \
+	sh -c "! grep -v -e '^Saved: ' -e '^openjd_progress: [0-9]*\$' -e '^openjd_status: ' '$T/out'"
+check "openjd frames are byte-identical to the full run's" \
+	same_files r1 r5 frame_0002.png frame_0005.png
+run render s/job.json --frames 8 --range 2-5 -o r5 --progress openjd
+check "openjd: skipped frames count as done" \
+	test "$rc" = 0 -a "$(count "^Skipped: '" out)" = 4 -a \
+	"$(grep -c '^openjd_progress: 100$' out)" = 1 -a \
+	"$(sed -n '$p' out)" = "openjd_status: done (0 rendered, 4 skipped)"
+: >afile2
+expect 1 "afile2/sub" "--progress openjd keeps exit 1 on a render failure" \
+	render s/job.json --frames 2 -o afile2/sub --progress openjd
+check "openjd: a failed render never says done" \
+	sh -c "! grep -q '^openjd_status: done' '$T/out'"
+expect 2 "plain, none, openjd" "--progress names openjd among the modes" \
+	render s/job.json --progress bogus -o r6
 # ---- sequences -----------------------------------------------------------------
 run render -e s/exemplar.png -n "s/normals_%03d.png" -o seq --progress plain
 check "a printf pattern renders the 3-map sequence" \

@@ -1,0 +1,493 @@
+/* backend = slurm: each running job is one Slurm job array. The monitor
+ * thread writes the worker-ready job file (the spec with absolute asset
+ * paths) and a task script into the job's folder, submits
+ * `sbatch --parsable --array=0-K`, records the Slurm id in status.json, and
+ * once a second turns the frames that appeared into progress and frame
+ * events and the tasks' states (`squeue -h -j ID -t all -o %T`) into
+ * failures.
+ * Each task runs the worker contract (`litblit render JOB --range A-B -o
+ * DIR`), whose file names are the store's frame paths. The state dir must
+ * sit on storage the Slurm nodes share. After a daemon restart a job whose
+ * array is still queued is monitored again; one whose array is gone with
+ * frames missing is submitted again once (the CLI skips the frames that
+ * are on disk, so only the missing ones render). */
+#include "server/sched_int.h"
+
+#include <spawn.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+
+extern char **environ;
+
+#define OUT_CAP 4096
+
+/* Run argv, its stdout and stderr into out (NUL-terminated, truncated).
+ * The exit status, or -1 when it could not run or was killed. */
+static int
+run(char *const argv[], char *out, size_t cap)
+{
+	posix_spawn_file_actions_t fa;
+	int fds[2], st = 0, rc;
+	size_t got = 0;
+	pid_t pid;
+
+	out[0] = '\0';
+	if (pipe(fds) < 0)
+		return -1;
+	posix_spawn_file_actions_init(&fa);
+	posix_spawn_file_actions_adddup2(&fa, fds[1], 1);
+	posix_spawn_file_actions_adddup2(&fa, fds[1], 2);
+	posix_spawn_file_actions_addclose(&fa, fds[0]);
+	posix_spawn_file_actions_addclose(&fa, fds[1]);
+	rc = posix_spawnp(&pid, argv[0], &fa, NULL, argv, environ);
+	posix_spawn_file_actions_destroy(&fa);
+	close(fds[1]);
+	if (rc != 0) {
+		close(fds[0]);
+		snprintf(out, cap, "cannot run %s: %s", argv[0], strerror(rc));
+		return -1;
+	}
+	for (;;) {
+		char buf[512];
+		ssize_t r = read(fds[0], buf, sizeof buf);
+
+		if (r < 0 && errno == EINTR)
+			continue;
+		if (r <= 0)
+			break;
+		if (got + 1 < cap) {
+			size_t n = (size_t)r < cap - 1 - got ? (size_t)r :
+				   cap - 1 - got;
+
+			memcpy(out + got, buf, n);
+			got += n;
+			out[got] = '\0';
+		}
+	}
+	close(fds[0]);
+	while (waitpid(pid, &st, 0) < 0)
+		if (errno != EINTR)
+			return -1;
+	return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
+/* The job's folder (absolute), from its first frame's path. */
+static int
+job_dir(lbd_sched *s, const job *j, char *dir, size_t cap)
+{
+	char path[PATH_MAX], *slash, *abs;
+
+	if (lbd_store_frame_path(s->store, j->id, LB_LAYER_FINAL, 0, path,
+				 sizeof path) < 0 ||
+	    (slash = strrchr(path, '/')) == NULL)
+		return -1;
+	*slash = '\0';
+	if ((abs = realpath(path, NULL)) == NULL)
+		return -1;
+	if (snprintf(dir, cap, "%s", abs) >= (int)cap) {
+		free(abs);
+		return -1;
+	}
+	free(abs);
+	return 0;
+}
+
+/* An absolute path of an asset, malloc'd, or NULL with err. */
+static char *
+asset_abs(lbd_sched *s, const char *field, const char *id, lb_error *err)
+{
+	char path[PATH_MAX], *abs;
+
+	if (lbd_job_asset_path(s, field, id, path, sizeof path, err) < 0)
+		return NULL;
+	if ((abs = realpath(path, NULL)) == NULL)
+		lb_error_set(err, LB_EIO, field, "%s: asset %s is missing", field,
+			     id);
+	return abs;
+}
+
+/* dir/worker.json: the spec with the store's absolute asset paths. */
+static int
+write_worker_job(lbd_sched *s, const job *j, const char *dir, lb_error *err)
+{
+	lb_spec w = j->spec;	/* shallow: only read by lb_job_to_json */
+	char **maps, *ex, *text = NULL, path[PATH_MAX], field[32];
+	json_t *doc;
+	int rc = -1, n = j->spec.n_normals;
+
+	if ((maps = calloc((size_t)n, sizeof *maps)) == NULL)
+		return lb_error_nomem(err, "worker job");
+	ex = asset_abs(s, "exemplar", j->spec.exemplar, err);
+	if (ex == NULL)
+		goto out;
+	for (int i = 0; i < n; i++) {
+		lbd_normals_field(field, sizeof field, n, i);
+		if ((maps[i] = asset_abs(s, field, j->spec.normals[i], err)) == NULL)
+			goto out;
+	}
+	w.exemplar = ex;
+	w.normals = maps;
+	if ((doc = lb_job_to_json(&w)) == NULL) {
+		lb_error_nomem(err, "worker job");
+		goto out;
+	}
+	text = json_dumps(doc, JSON_INDENT(2) | JSON_REAL_PRECISION(17));
+	json_decref(doc);
+	if (text == NULL) {
+		lb_error_nomem(err, "worker job");
+		goto out;
+	}
+	if (snprintf(path, sizeof path, "%s/worker.json", dir) >= (int)sizeof path) {
+		lb_error_set(err, LB_EINVAL, NULL, "job folder path too long");
+		goto out;
+	}
+	rc = lb_file_write_atomic(path, text, strlen(text), err);
+out:
+	free(text);
+	free(ex);
+	for (int i = 0; i < n; i++)
+		free(maps[i]);
+	free(maps);
+	return rc;
+}
+
+/* The litblit CLI the tasks run: slurm_litblit, else the one next to
+ * this litblitd. */
+static int
+litblit_path(lbd_sched *s, char *out, size_t cap)
+{
+	char self[PATH_MAX];
+	ssize_t n;
+	char *slash;
+
+	if (s->cfg.slurm_litblit[0] != '\0')
+		return snprintf(out, cap, "%s", s->cfg.slurm_litblit) <
+		       (int)cap ? 0 : -1;
+	n = readlink("/proc/self/exe", self, sizeof self - 1);
+	if (n <= 0)
+		return -1;
+	self[n] = '\0';
+	if ((slash = strrchr(self, '/')) == NULL)
+		return -1;
+	*slash = '\0';
+	/* a libtool build runs .libs/lt-litblitd; the CLI's wrapper is
+	 * one folder up */
+	if (strlen(self) > 6 && strcmp(self + strlen(self) - 6, "/.libs") == 0)
+		self[strlen(self) - 6] = '\0';
+	return snprintf(out, cap, "%s/litblit", self) < (int)cap ? 0 : -1;
+}
+
+/* dir/slurm.sh: frames task*chunk .. +chunk-1 of the job. */
+static int
+write_script(lbd_sched *s, const job *j, const char *dir, lb_error *err)
+{
+	char cli[PATH_MAX], path[PATH_MAX], text[3 * PATH_MAX + 512];
+	int chunk = s->cfg.slurm_chunk, n;
+
+	if (litblit_path(s, cli, sizeof cli) < 0)
+		return lb_error_set(err, LB_EINVAL, NULL,
+				    "cannot find the litblit CLI (set slurm_litblit)");
+	if (strchr(cli, '\'') != NULL || strchr(dir, '\'') != NULL)
+		return lb_error_set(err, LB_EINVAL, NULL,
+				    "paths with a single quote are not supported");
+	n = snprintf(text, sizeof text,
+		     "#!/bin/sh\n"
+		     "# litblitd job %s: frames T*%d .. T*%d+%d of %d per array task T\n"
+		     "a=$((SLURM_ARRAY_TASK_ID * %d))\n"
+		     "b=$((a + %d))\n"
+		     "[ \"$b\" -ge %d ] && b=%d\n"
+		     "exec '%s' render '%s/worker.json' --range \"$a-$b\" -o '%s' --progress plain\n",
+		     j->id, chunk, chunk, chunk - 1, j->total, chunk, chunk - 1,
+		     j->total, j->total - 1, cli, dir, dir);
+	if (n < 0 || n >= (int)sizeof text ||
+	    snprintf(path, sizeof path, "%s/slurm.sh", dir) >= (int)sizeof path)
+		return lb_error_set(err, LB_EINVAL, NULL, "job folder path too long");
+	if (lb_file_write_atomic(path, text, (size_t)n, err) < 0)
+		return -1;
+	if (chmod(path, 0755) < 0)
+		return lb_error_set(err, LB_EIO, NULL, "chmod %s: %s", path,
+				    strerror(errno));
+	return 0;
+}
+
+/* Submit j's array; its id into id. 0, or -1 with err. */
+static int
+submit(lbd_sched *s, const job *j, char *id, size_t cap, lb_error *err)
+{
+	char dir[PATH_MAX], arr[64], outp[PATH_MAX + 32], script[PATH_MAX + 16];
+	char name[64], out[OUT_CAP];
+	char *argv[12];
+	int k = 0, tasks = (j->total + s->cfg.slurm_chunk - 1) / s->cfg.slurm_chunk;
+	size_t n;
+
+	if (job_dir(s, j, dir, sizeof dir) < 0)
+		return lb_error_set(err, LB_EIO, NULL, "job folder missing");
+	if (write_worker_job(s, j, dir, err) < 0 || write_script(s, j, dir, err) < 0)
+		return -1;
+	snprintf(arr, sizeof arr, "--array=0-%d", tasks - 1);
+	snprintf(name, sizeof name, "--job-name=litblit-%.12s", j->id);
+	if (snprintf(outp, sizeof outp, "--output=%s/slurm-%%a.out", dir) >=
+	    (int)sizeof outp ||
+	    snprintf(script, sizeof script, "%s/slurm.sh", dir) >= (int)sizeof script)
+		return lb_error_set(err, LB_EINVAL, NULL, "job folder path too long");
+	argv[k++] = s->cfg.sbatch;
+	argv[k++] = "--parsable";
+	argv[k++] = arr;
+	argv[k++] = name;
+	argv[k++] = outp;
+	if (s->cfg.slurm_partition[0] != '\0') {
+		argv[k++] = "-p";
+		argv[k++] = s->cfg.slurm_partition;
+	}
+	argv[k++] = script;
+	argv[k] = NULL;
+	if (run(argv, out, sizeof out) != 0) {
+		out[strcspn(out, "\n")] = '\0';
+		return lb_error_set(err, LB_EIO, NULL, "sbatch failed: %s", out);
+	}
+	/* --parsable: "ID" or "ID;CLUSTER" */
+	n = strspn(out, "0123456789");
+	if (n == 0 || n >= cap)
+		return lb_error_set(err, LB_EIO, NULL,
+				    "sbatch printed no job id: %.200s", out);
+	memcpy(id, out, n);
+	id[n] = '\0';
+	return 0;
+}
+
+void
+lbd_slurm_cancel(lbd_sched *s, const char *slurm_id)
+{
+	char out[OUT_CAP], id[32];
+	char *argv[3];
+
+	snprintf(id, sizeof id, "%s", slurm_id);
+	argv[0] = s->cfg.scancel;
+	argv[1] = id;
+	argv[2] = NULL;
+	if (run(argv, out, sizeof out) != 0)
+		lbd_log("slurm: scancel %s failed: %.200s", id, out);
+	else
+		lbd_log("slurm: scancel %s", id);
+}
+
+/* The first bad task state of the array in *bad ("" = none), whether
+ * any task is still queued or running. -1 when squeue did not answer. */
+static int
+array_state(lbd_sched *s, const char *id, char *bad, size_t cap, int *live)
+{
+	char out[OUT_CAP], jid[32];
+	char *argv[9], *line, *next;
+	int rc;
+
+	bad[0] = '\0';
+	*live = 0;
+	snprintf(jid, sizeof jid, "%s", id);
+	argv[0] = s->cfg.squeue;
+	argv[1] = "-h";
+	argv[2] = "-j";
+	argv[3] = jid;
+	argv[4] = "-t";		/* the ended tasks too, while Slurm keeps them */
+	argv[5] = "all";
+	argv[6] = "-o";
+	argv[7] = "%T";
+	argv[8] = NULL;
+	rc = run(argv, out, sizeof out);
+	if (rc != 0)	/* a purged id is an error: "Invalid job id" */
+		return strstr(out, "nvalid job id") != NULL ? 0 : -1;
+	for (line = out; *line != '\0'; line = next) {
+		size_t len = strcspn(line, "\n");
+
+		next = line[len] != '\0' ? line + len + 1 : line + len;
+		line[len] = '\0';
+		line[strcspn(line, " \r")] = '\0';
+		if (strcmp(line, "FAILED") == 0 || strcmp(line, "CANCELLED") == 0 ||
+		    strcmp(line, "TIMEOUT") == 0 || strcmp(line, "NODE_FAIL") == 0 ||
+		    strcmp(line, "OUT_OF_MEMORY") == 0 ||
+		    strcmp(line, "BOOT_FAIL") == 0 || strcmp(line, "DEADLINE") == 0 ||
+		    strcmp(line, "PREEMPTED") == 0) {
+			if (bad[0] == '\0')
+				snprintf(bad, cap, "%.20s", line);
+		} else if (strcmp(line, "COMPLETED") != 0 && line[0] != '\0') {
+			*live = 1;
+		}
+	}
+	return 0;
+}
+
+/* 1 if every requested layer of frame f is on disk with a valid header. */
+static int
+frame_present(lbd_sched *s, const job *j, int f)
+{
+	for (int l = 0; l < LB_NLAYERS; l++) {
+		unsigned char buf[64];
+		char path[PATH_MAX];
+		lb_png_info info;
+		ssize_t r;
+		int fd;
+
+		if (!(j->spec.layers & LB_LAYER_BIT(l)))
+			continue;
+		if (lbd_store_frame_path(s->store, j->id, (lb_layer)l, f, path,
+					 sizeof path) < 0 ||
+		    (fd = open(path, O_RDONLY | O_CLOEXEC)) < 0)
+			return 0;
+		r = read(fd, buf, sizeof buf);
+		close(fd);
+		if (r <= 0 || lb_png_probe(buf, (size_t)r, s->cfg.max_pixels,
+					   &info, NULL) < 0)
+			return 0;
+	}
+	return 1;
+}
+
+/* One look at one running job (a reference held, s->mu not held). */
+static void
+step(lbd_sched *s, job *j)
+{
+	char id[32], bad[64], msg[LB_ERROR_MSG_MAX + 64];
+	int write = 0, live = 0, q, resumed, *fresh;
+	int nfresh = 0;
+	lb_error err;
+
+	pthread_mutex_lock(&s->mu);
+	if (j->status != LBD_RUNNING || j->deleting) {
+		pthread_mutex_unlock(&s->mu);
+		return;
+	}
+	snprintf(id, sizeof id, "%s", j->slurm_id);
+	resumed = j->slurm_resumed;
+	pthread_mutex_unlock(&s->mu);
+
+	if (id[0] == '\0') {
+		lb_error_clear(&err);
+		if (submit(s, j, id, sizeof id, &err) < 0) {
+			pthread_mutex_lock(&s->mu);
+			if (j->status == LBD_RUNNING)
+				lbd_job_finish_locked(s, j, LBD_FAILED, err.msg);
+			pthread_mutex_unlock(&s->mu);
+			lbd_log("job %s: %s", j->id, err.msg);
+			lbd_job_changed(s, j, 1, 0);
+			return;
+		}
+		pthread_mutex_lock(&s->mu);
+		snprintf(j->slurm_id, sizeof j->slurm_id, "%s", id);
+		j->ver++;
+		q = j->status == LBD_RUNNING;
+		pthread_mutex_unlock(&s->mu);
+		lbd_log("job %s: Slurm job %s", j->id, id);
+		if (!q)		/* canceled while it was being submitted */
+			lbd_slurm_cancel(s, id);
+		lbd_job_changed(s, j, 1, 0);
+		return;
+	}
+
+	/* the queue first, then the frames: a frame written in between
+	 * is not taken for missing */
+	q = array_state(s, id, bad, sizeof bad, &live);
+	if ((fresh = malloc((size_t)j->total * sizeof *fresh)) == NULL)
+		return;
+	for (int f = 0; f < j->total; f++)
+		if (j->fstate[f] == FR_TODO && frame_present(s, j, f))
+			fresh[nfresh++] = f;
+
+	pthread_mutex_lock(&s->mu);
+	if (j->status != LBD_RUNNING) {
+		pthread_mutex_unlock(&s->mu);
+		free(fresh);
+		return;
+	}
+	for (int i = 0; i < nfresh; i++) {
+		j->fstate[fresh[i]] = FR_DONE;
+		j->done++;
+		s->frames_rendered++;
+		lbd_job_event(j, EV_PROGRESS, j->done);
+		lbd_job_event(j, EV_FRAME, fresh[i]);
+	}
+	free(fresh);
+	if (j->done == j->total) {
+		lbd_job_finish_locked(s, j, LBD_SUCCEEDED, NULL);
+		write = 1;
+	} else if (q == 0 && bad[0] != '\0') {
+		snprintf(msg, sizeof msg, "Slurm job %s: a task ended %s (%d of %d frames rendered)",
+			 id, bad, j->done, j->total);
+		lbd_job_finish_locked(s, j, LBD_FAILED, msg);
+		write = 1;
+	} else if (q == 0 && !live && resumed) {
+		/* the array ended while the daemon was away: once more */
+		j->slurm_id[0] = '\0';
+		j->slurm_resumed = 0;
+		j->ver++;
+		write = 1;
+		lbd_log("job %s: Slurm job %s is gone with %d frames missing; submitting again",
+			j->id, id, j->total - j->done);
+	} else if (q == 0 && !live) {
+		snprintf(msg, sizeof msg, "Slurm job %s finished with %d of %d frames missing",
+			 id, j->total - j->done, j->total);
+		lbd_job_finish_locked(s, j, LBD_FAILED, msg);
+		write = 1;
+	} else if (nfresh > 0 && lbd_now_real() - j->last_persist >= PROGRESS_PERSIST_S) {
+		j->last_persist = lbd_now_real();
+		j->ver++;
+		write = 1;
+	}
+	if (q == 0 && live)
+		j->slurm_resumed = 0;	/* seen queued: the array is ours */
+	pthread_mutex_unlock(&s->mu);
+	if (write || nfresh > 0)
+		lbd_job_changed(s, j, write, 0);
+}
+
+void *
+lbd_slurm_monitor(void *arg)
+{
+	lbd_sched *s = arg;
+	job **list = NULL;
+	int cap = 0;
+
+	pthread_mutex_lock(&s->mu);
+	while (!s->stopping) {
+		struct timespec dl;
+		int n = 0;
+
+		if (cap < s->njobs) {
+			job **nl = realloc(list, (size_t)s->njobs * sizeof *nl);
+
+			if (nl != NULL) {
+				list = nl;
+				cap = s->njobs;
+			}
+		}
+		for (int i = 0; i < s->njobs && n < cap; i++)
+			if (s->jobs[i]->status == LBD_RUNNING && !s->jobs[i]->deleting) {
+				list[n++] = s->jobs[i];
+				s->jobs[i]->refs++;
+				s->jobs[i]->inflight++;	/* delete waits for us */
+			}
+		pthread_mutex_unlock(&s->mu);
+		for (int i = 0; i < n; i++) {
+			job *j = list[i];
+			int settled;
+
+			step(s, j);
+			pthread_mutex_lock(&s->mu);
+			if (--j->inflight == 0)
+				pthread_cond_broadcast(&s->idle_cv);
+			settled = lbd_status_terminal(j->status);
+			if (!settled)
+				lbd_job_unref(j);
+			pthread_mutex_unlock(&s->mu);
+			if (settled)	/* its "done" waited for us */
+				lbd_job_changed(s, j, 0, 1);
+		}
+		pthread_mutex_lock(&s->mu);
+		if (s->stopping)
+			break;
+		clock_gettime(CLOCK_MONOTONIC, &dl);
+		dl.tv_sec += 1;
+		(void)pthread_cond_timedwait(&s->idle_cv, &s->mu, &dl);
+	}
+	pthread_mutex_unlock(&s->mu);
+	free(list);
+	return NULL;
+}

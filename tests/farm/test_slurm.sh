@@ -1,0 +1,369 @@
+#!/bin/sh
+# A real single-node Slurm cluster on loopback inside a temporary folder:
+# munged with a fresh key, slurmctld and slurmd (Debian's slurm-wlm,
+# ProctrackType=proctrack/linuxproc, TaskPlugin=task/none, free non-default
+# ports, absolute paths in slurm.conf). A job array (etc/farm/slurm.sbatch
+# when present) renders a small job frame range by frame range; its frames
+# must be byte-identical to a local `litblit render` of the same job; scancel
+# must stop a long array. Then litblitd with backend = slurm (when $LITBLITD
+# is set): a job through the API, byte-identical frames, cancel -> scancel,
+# a daemon restart while the array runs (followed again, not resubmitted),
+# failing tasks -> a failed job naming Slurm's state. Every process started
+# here is stopped on exit.
+# Installs slurm-wlm and munge with apt-get when missing (needs root); skips
+# (77) only when they are missing and cannot be installed.
+set -u
+: "${LITBLIT:?}"
+top_srcdir=${top_srcdir:-$(cd "$(dirname "$0")/../.." && pwd)}
+
+need() {
+	for b in munged slurmctld slurmd sbatch squeue scancel sinfo; do
+		command -v "$b" >/dev/null 2>&1 || PATH=$PATH:/usr/sbin:/sbin
+		command -v "$b" >/dev/null 2>&1 || return 1
+	done
+	return 0
+}
+if ! need; then
+	if [ "$(id -u)" -ne 0 ]; then
+		echo "SKIP: slurm-wlm and munge are not installed and this is not root (apt-get install slurm-wlm munge)"
+		exit 77
+	fi
+	if ! command -v apt-get >/dev/null 2>&1; then
+		echo "SKIP: slurm-wlm and munge are not installed and there is no apt-get"
+		exit 77
+	fi
+	echo "# installing slurm-wlm and munge with apt-get"
+	DEBIAN_FRONTEND=noninteractive apt-get install -y slurm-wlm munge \
+		>/tmp/litblit-slurm-apt.$$ 2>&1 ||
+		{ DEBIAN_FRONTEND=noninteractive apt-get update >/dev/null 2>&1 &&
+		  DEBIAN_FRONTEND=noninteractive apt-get install -y slurm-wlm munge \
+			>/tmp/litblit-slurm-apt.$$ 2>&1; }
+	if ! need; then
+		echo "SKIP: slurm-wlm and munge could not be installed:"
+		tail -3 /tmp/litblit-slurm-apt.$$ | sed 's/^/#   /'
+		rm -f /tmp/litblit-slurm-apt.$$
+		exit 77
+	fi
+	rm -f /tmp/litblit-slurm-apt.$$
+fi
+if [ "$(id -u)" -ne 0 ]; then
+	echo "SKIP: slurmd must run as root (SlurmUser=root) and this is not root"
+	exit 77
+fi
+
+T=$(mktemp -d)
+T=$(cd "$T" && pwd -P)
+chmod 0755 "$T"
+PIDS=""
+cleanup() {
+	[ -n "${SLURM_CONF:-}" ] && [ -f "$SLURM_CONF" ] &&
+		scancel --full -p test >/dev/null 2>&1
+	for p in $PIDS; do kill "$p" 2>/dev/null; done
+	for p in $PIDS; do
+		i=0
+		while kill -0 "$p" 2>/dev/null && [ $i -lt 50 ]; do sleep 0.1; i=$((i + 1)); done
+		kill -9 "$p" 2>/dev/null
+	done
+	[ -f "$T/munged.pid" ] && kill "$(cat "$T/munged.pid")" 2>/dev/null
+	sleep 0.2
+	rm -rf "$T"
+}
+trap cleanup EXIT
+trap 'exit 1' INT TERM HUP
+
+fail=0; n=0
+ok() { n=$((n + 1)); echo "ok $n - $*"; }
+bad() { n=$((n + 1)); echo "not ok $n - $*"; fail=1; }
+logs() {
+	for f in "$T"/*.log; do echo "# --- $f"; tail -15 "$f" | sed 's/^/#   /'; done
+}
+
+# munge: a fresh key, a private socket
+dd if=/dev/urandom of="$T/munge.key" bs=1 count=1024 2>/dev/null
+chmod 0400 "$T/munge.key"
+mkdir -m 0700 "$T/munge"
+SOCK=$T/munge/munge.socket
+munged --force -S "$SOCK" --key-file="$T/munge.key" --pid-file="$T/munged.pid" \
+	--log-file="$T/munged.log" --seed-file="$T/munge/munged.seed" || {
+	bad "munged did not start"; logs; exit 1; }
+i=0; while [ ! -S "$SOCK" ] && [ $i -lt 50 ]; do sleep 0.1; i=$((i + 1)); done
+[ -S "$SOCK" ] && ok "munged runs on $SOCK" || { bad "no munge socket"; logs; exit 1; }
+
+freeport() {
+	python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1])'
+}
+CPORT=$(freeport); DPORT=$(freeport)
+while [ "$DPORT" = "$CPORT" ]; do DPORT=$(freeport); done
+NODE=$(hostname -s)
+MEM=$(free -m | awk '/^Mem:/ { print int($2 / 2) }')
+mkdir -p "$T/state" "$T/spool"
+export SLURM_CONF="$T/slurm.conf"
+cat >"$SLURM_CONF" <<CONF
+ClusterName=litblit
+SlurmctldHost=localhost(127.0.0.1)
+SlurmctldPort=$CPORT
+SlurmdPort=$DPORT
+SlurmUser=root
+SlurmdUser=root
+AuthType=auth/munge
+AuthInfo=socket=$SOCK
+CredType=cred/munge
+MpiDefault=none
+ProctrackType=proctrack/linuxproc
+TaskPlugin=task/none
+JobAcctGatherType=jobacct_gather/none
+AccountingStorageType=accounting_storage/none
+SelectType=select/cons_tres
+SelectTypeParameters=CR_CPU
+SchedulerType=sched/backfill
+ReturnToService=2
+SlurmctldPidFile=$T/slurmctld.pid
+SlurmdPidFile=$T/slurmd.pid
+StateSaveLocation=$T/state
+SlurmdSpoolDir=$T/spool
+SlurmctldLogFile=$T/slurmctld.log
+SlurmdLogFile=$T/slurmd.log
+SlurmctldDebug=info
+SlurmdDebug=info
+InactiveLimit=0
+KillWait=5
+MinJobAge=30
+NodeName=$NODE NodeAddr=127.0.0.1 CPUs=2 RealMemory=$MEM State=UNKNOWN
+PartitionName=test Nodes=ALL Default=YES MaxTime=INFINITE State=UP
+CONF
+
+slurmctld -D -i -f "$SLURM_CONF" >"$T/slurmctld.out" 2>&1 &
+PIDS="$PIDS $!"
+slurmd -D -f "$SLURM_CONF" -N "$NODE" >"$T/slurmd.out" 2>&1 &
+PIDS="$PIDS $!"
+i=0; st=""
+while [ $i -lt 60 ]; do
+	st=$(sinfo -h -n "$NODE" -o %t 2>/dev/null)
+	case "$st" in idle*|mix*|alloc*) break ;; esac
+	sleep 0.5; i=$((i + 1))
+done
+case "$st" in
+idle*) ok "slurmctld on port $CPORT, slurmd on $DPORT: node $NODE idle" ;;
+*) bad "node not idle after 30 s (state '$st')"; logs; exit 1 ;;
+esac
+
+# the reference: a local render of the whole job
+"$LITBLIT" sample -o "$T/job" --size 96 >/dev/null || { bad "litblit sample"; exit 1; }
+FRAMES=8; CHUNK=3
+"$LITBLIT" render "$T/job/job.json" --frames $FRAMES -o "$T/local" --progress none ||
+	{ bad "local render"; exit 1; }
+"$LITBLIT" render "$T/job/job.json" --frames $FRAMES --dump-job >"$T/work.json" ||
+	{ bad "dump job"; exit 1; }
+# --dump-job keeps the file's relative paths: the worker job sits next to them
+cp "$T/work.json" "$T/job/work.json"
+TASKS=$(( (FRAMES + CHUNK - 1) / CHUNK - 1 ))
+
+# the array script: the template when it exists, else a minimal one
+SCRIPT=$top_srcdir/etc/farm/slurm.sbatch
+if [ -f "$SCRIPT" ]; then
+	echo "# array script: $SCRIPT"
+	SUB="sbatch --parsable --array=0-$TASKS -p test -o $T/slurm-%A_%a.out"
+	SUB="$SUB --export=ALL,LITBLIT=$LITBLIT,JOB=$T/job/work.json,OUT=$T/farm,FRAMES=$FRAMES,CHUNK=$CHUNK"
+	jid=$($SUB "$SCRIPT" 2>"$T/sbatch.err")
+else
+	echo "# array script: a minimal one (etc/farm/slurm.sbatch is not there yet)"
+	cat >"$T/array.sh" <<SH
+#!/bin/sh
+a=\$((SLURM_ARRAY_TASK_ID * $CHUNK))
+b=\$((a + $CHUNK - 1)); [ \$b -ge $FRAMES ] && b=$((FRAMES - 1))
+exec "$LITBLIT" render "$T/job/work.json" --range \$a-\$b -o "$T/farm" --progress plain
+SH
+	chmod +x "$T/array.sh"
+	jid=$(sbatch --parsable --array=0-$TASKS -p test -o "$T/slurm-%A_%a.out" \
+		"$T/array.sh" 2>"$T/sbatch.err")
+fi
+jid=${jid%%;*}
+case "$jid" in
+[0-9]*) ok "sbatch --array=0-$TASKS submitted job $jid" ;;
+*) bad "sbatch failed"; sed 's/^/#   /' "$T/sbatch.err"; logs; exit 1 ;;
+esac
+i=0
+while [ $i -lt 120 ] && [ -n "$(squeue -h -j "$jid" -o %T 2>/dev/null)" ]; do
+	sleep 0.5; i=$((i + 1))
+done
+if [ -n "$(squeue -h -j "$jid" -o %T 2>/dev/null)" ]; then
+	bad "array $jid still queued after 60 s"; squeue; logs
+fi
+saved=$(cat "$T"/slurm-"$jid"_*.out 2>/dev/null | grep -c "^Saved: '")
+[ "$saved" -eq $FRAMES ] && ok "the $((TASKS + 1)) tasks printed $saved Saved: lines" ||
+	{ bad "$saved Saved: lines, not $FRAMES"; cat "$T"/slurm-*.out | sed 's/^/#   /' | tail -20; }
+same=0
+for f in "$T"/local/*.png; do
+	cmp -s "$f" "$T/farm/$(basename "$f")" && same=$((same + 1))
+done
+nlocal=$(ls "$T"/local/*.png | wc -l)
+nfarm=$(ls "$T"/farm/*.png 2>/dev/null | wc -l)
+[ "$same" -eq "$nlocal" ] && [ "$nfarm" -eq "$nlocal" ] && [ "$nlocal" -eq $FRAMES ] &&
+	ok "all $FRAMES farm frames are byte-identical to the local render" ||
+	bad "$same of $nlocal local frames identical, $nfarm farm frames"
+
+# scancel stops a long array
+cat >"$T/long.sh" <<'SH'
+#!/bin/sh
+sleep 300
+SH
+chmod +x "$T/long.sh"
+lid=$(sbatch --parsable --array=0-3 -p test -o "$T/long-%A_%a.out" "$T/long.sh" 2>"$T/sbatch.err")
+lid=${lid%%;*}
+i=0
+while [ $i -lt 40 ]; do
+	squeue -h -j "$lid" -o %T 2>/dev/null | grep -q RUNNING && break
+	sleep 0.25; i=$((i + 1))
+done
+squeue -h -j "$lid" -o %T 2>/dev/null | grep -q RUNNING &&
+	ok "long array $lid running" || bad "long array $lid not running"
+scancel "$lid"
+i=0
+while [ $i -lt 60 ]; do
+	left=$(squeue -h -j "$lid" -o %T 2>/dev/null | grep -vc -e CANCELLED -e COMPLETING)
+	[ "$left" -eq 0 ] && break
+	sleep 0.25; i=$((i + 1))
+done
+[ "$left" -eq 0 ] && ! pgrep -f "$T/long.sh" >/dev/null &&
+	ok "scancel $lid stopped every task" || bad "after scancel: $left tasks left"
+
+# litblitd with backend = slurm: a job renders through one sbatch --array
+if [ -z "${LITBLITD:-}" ]; then
+	echo "# LITBLITD is not set: the daemon's Slurm backend is not tested"
+else
+	LPORT=$(freeport)
+	LBD=http://127.0.0.1:$LPORT
+	cat >"$T/litblitd.conf" <<CONF
+listen = 127.0.0.1:$LPORT
+state_dir = $T/lbd
+workers = 1
+backend = slurm
+slurm_partition = test
+slurm_chunk = 3
+slurm_litblit = $LITBLIT
+CONF
+	start_daemon() {	# config, log
+		"$LITBLITD" -c "$1" >"$2" 2>&1 &
+		LPID=$!
+		PIDS="$PIDS $LPID"
+		i=0
+		while [ $i -lt 50 ] && ! curl -fsS "$LBD/healthz" >/dev/null 2>&1; do
+			sleep 0.2; i=$((i + 1))
+		done
+	}
+	start_daemon "$T/litblitd.conf" "$T/litblitd.log"
+	jget() { python3 -c 'import json,sys; d=json.load(sys.stdin); print(eval(sys.argv[1]))' "$1"; }
+	submit() {
+		curl -fsS -F "job=@$1" -F "exemplar=@$T/job/exemplar.png" \
+			-F "normal=@$T/job/normals.png" "$LBD/api/v1/jobs" | jget 'd["id"]'
+	}
+	wait_status() {	# id, wanted, tries of 0.5 s
+		k=0
+		while [ $k -lt "$3" ]; do
+			st=$(curl -fsS "$LBD/api/v1/jobs/$1" | jget 'd["status"]')
+			[ "$st" = "$2" ] && return 0
+			case "$st" in succeeded|failed|canceled) return 1 ;; esac
+			sleep 0.5; k=$((k + 1))
+		done
+		return 1
+	}
+	be=$(curl -fsS "$LBD/api/v1/info" | jget 'd["backend"]')
+	[ "$be" = slurm ] && ok "/api/v1/info says backend slurm" ||
+		bad "/api/v1/info backend '$be'"
+	# the job without its inputs: the uploaded parts fill them in
+	python3 - "$T/job/work.json" "$T/daemon.json" "$T/long.json" "$T/mid.json" <<'PY'
+import json, sys
+d = json.load(open(sys.argv[1]))
+del d["exemplar"], d["normals"]
+json.dump(d, open(sys.argv[2], "w"))
+d["frames"] = 600
+json.dump(d, open(sys.argv[3], "w"))
+d["frames"] = 60
+json.dump(d, open(sys.argv[4], "w"))
+PY
+	id=$(submit "$T/daemon.json")
+	[ -n "$id" ] || { bad "POST /api/v1/jobs failed"; logs; exit 1; }
+	if wait_status "$id" succeeded 180; then
+		ok "daemon job $id succeeded on Slurm"
+	else
+		bad "daemon job $id: status $st"
+		curl -fsS "$LBD/api/v1/jobs/$id" | sed 's/^/#   /'
+	fi
+	sj=$(jget 'd.get("slurm_job","")' <"$T/lbd/jobs/$id/status.json")
+	[ -n "$sj" ] && ok "status.json records Slurm job $sj" || bad "no slurm_job in status.json"
+	same=0
+	for f in "$T"/local/*.png; do
+		cmp -s "$f" "$T/lbd/jobs/$id/$(basename "$f")" && same=$((same + 1))
+	done
+	[ "$same" -eq $FRAMES ] &&
+		ok "all $FRAMES daemon frames are byte-identical to the local render" ||
+		bad "$same of $FRAMES daemon frames identical"
+	id=$(submit "$T/long.json")
+	[ -n "$id" ] || { bad "POST /api/v1/jobs failed"; logs; exit 1; }
+	sj=""; i=0
+	while [ $i -lt 40 ] && [ -z "$sj" ]; do
+		sj=$(jget 'd.get("slurm_job","")' <"$T/lbd/jobs/$id/status.json" 2>/dev/null)
+		sleep 0.25; i=$((i + 1))
+	done
+	i=0
+	while [ $i -lt 40 ] && ! squeue -h -j "$sj" -o %T 2>/dev/null | grep -q RUNNING; do
+		sleep 0.25; i=$((i + 1))
+	done
+	curl -fsS -X POST "$LBD/api/v1/jobs/$id/cancel" >/dev/null
+	if wait_status "$id" canceled 20; then ok "daemon job $id canceled"
+	else bad "daemon job $id not canceled: $st"; fi
+	i=0
+	while [ $i -lt 60 ]; do
+		left=$(squeue -h -j "$sj" -o %T 2>/dev/null | grep -vc -e CANCELLED -e COMPLETING)
+		[ "$left" -eq 0 ] && break
+		sleep 0.25; i=$((i + 1))
+	done
+	[ "$left" -eq 0 ] && grep -q "scancel $sj" "$T/litblitd.log" &&
+		ok "cancel ran scancel $sj: no task of it is left" ||
+		bad "after cancel: $left tasks of $sj left"
+
+	# a restart while the array runs: followed again, not submitted twice
+	"$LITBLIT" render "$T/job/work.json" --frames 60 -o "$T/local60" --progress none
+	id=$(submit "$T/mid.json")
+	[ -n "$id" ] || { bad "POST /api/v1/jobs failed"; logs; exit 1; }
+	sj=""; i=0
+	while [ $i -lt 40 ] && [ -z "$sj" ]; do
+		sj=$(jget 'd.get("slurm_job","")' <"$T/lbd/jobs/$id/status.json" 2>/dev/null)
+		sleep 0.25; i=$((i + 1))
+	done
+	kill "$LPID"; wait "$LPID" 2>/dev/null
+	live=$(squeue -h -j "$sj" -o %T 2>/dev/null | grep -c -e RUNNING -e PENDING)
+	had=$(ls "$T/lbd/jobs/$id"/frame_*.png 2>/dev/null | wc -l)
+	start_daemon "$T/litblitd.conf" "$T/litblitd2.log"
+	if wait_status "$id" succeeded 180; then
+		ok "after a restart (array $sj still queued: $live, $had of 60 frames then) job $id succeeded"
+	else
+		bad "after a restart job $id: status $st"
+	fi
+	sj2=$(jget 'd.get("slurm_job","")' <"$T/lbd/jobs/$id/status.json")
+	[ "$sj2" = "$sj" ] && ! grep -q "submitting again" "$T/litblitd2.log" &&
+		ok "the restarted daemon followed Slurm job $sj (no resubmission)" ||
+		bad "Slurm job $sj became '$sj2' after the restart"
+	same=0
+	for f in "$T"/local60/*.png; do
+		cmp -s "$f" "$T/lbd/jobs/$id/$(basename "$f")" && same=$((same + 1))
+	done
+	[ "$same" -eq 60 ] && ok "its 60 frames are byte-identical to the local render" ||
+		bad "$same of 60 frames identical after the restart"
+
+	# failing tasks fail the job with Slurm's state
+	kill "$LPID"; wait "$LPID" 2>/dev/null
+	sed "s|^slurm_litblit = .*|slurm_litblit = $(command -v false)|" \
+		"$T/litblitd.conf" >"$T/litblitd-false.conf"
+	start_daemon "$T/litblitd-false.conf" "$T/litblitd3.log"
+	id=$(submit "$T/daemon.json")
+	wait_status "$id" failed 120
+	err=$(curl -fsS "$LBD/api/v1/jobs/$id" | jget 'd["error"]')
+	case "$st:$err" in
+	failed:*FAILED*) ok "failing tasks: job failed ($err)" ;;
+	*) bad "failing tasks: status $st, error '$err'" ;;
+	esac
+fi
+
+if [ "$fail" -eq 0 ]; then echo "$n passed, 0 failed"; else echo "failed"; logs; fi
+exit "$fail"
