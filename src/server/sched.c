@@ -298,10 +298,11 @@ lbd_sched_submit(lbd_sched *s, lb_spec *spec, char id[LBD_JOB_ID_LEN + 1],
 		pthread_mutex_unlock(&s->gc_mu);
 		return lb_error_nomem(err, "job registry");
 	}
+	/* logged before a worker can see it, so "queued" precedes "running" */
+	lbd_log("job %s queued (%d frames)", id, frames);
 	pthread_cond_broadcast(&s->work_cv);
 	pthread_mutex_unlock(&s->mu);
 	pthread_mutex_unlock(&s->gc_mu);
-	lbd_log("job %s queued (%d frames)", id, frames);
 	return 0;
 fail_reserved:
 	pthread_mutex_lock(&s->mu);

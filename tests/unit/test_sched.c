@@ -36,33 +36,6 @@ typedef struct fixture {
 	char seq[3][LBD_ASSET_ID_LEN + 1];
 } fixture;
 
-static void
-rm_rf(const char *path)
-{
-	struct stat st;
-	DIR *d;
-	struct dirent *de;
-
-	if (lstat(path, &st) < 0)
-		return;
-	if (!S_ISDIR(st.st_mode)) {
-		unlink(path);
-		return;
-	}
-	d = opendir(path);
-	while (d != NULL && (de = readdir(d)) != NULL) {
-		char p[PATH_MAX];
-
-		if (strcmp(de->d_name, ".") == 0 || strcmp(de->d_name, "..") == 0)
-			continue;
-		snprintf(p, sizeof p, "%s/%s", path, de->d_name);
-		rm_rf(p);
-	}
-	if (d != NULL)
-		closedir(d);
-	rmdir(path);
-}
-
 static double
 now_s(void)
 {
@@ -169,7 +142,7 @@ teardown(void **state)
 
 	lbd_sched_free(fx->s, 30);
 	lbd_store_free(fx->store);
-	rm_rf(fx->dir);
+	tu_rm_rf(fx->dir);
 	free(fx);
 	return 0;
 }

@@ -17,33 +17,6 @@ typedef struct fixture {
 	lbd_store *s;
 } fixture;
 
-static void
-rm_rf(const char *path)
-{
-	struct stat st;
-	DIR *d;
-	struct dirent *de;
-
-	if (lstat(path, &st) < 0)
-		return;
-	if (!S_ISDIR(st.st_mode)) {
-		unlink(path);
-		return;
-	}
-	d = opendir(path);
-	while (d != NULL && (de = readdir(d)) != NULL) {
-		char p[PATH_MAX];
-
-		if (strcmp(de->d_name, ".") == 0 || strcmp(de->d_name, "..") == 0)
-			continue;
-		snprintf(p, sizeof p, "%s/%s", path, de->d_name);
-		rm_rf(p);
-	}
-	if (d != NULL)
-		closedir(d);
-	rmdir(path);
-}
-
 static int
 setup(void **state)
 {
@@ -69,7 +42,7 @@ teardown(void **state)
 	fixture *fx = *state;
 
 	lbd_store_free(fx->s);
-	rm_rf(fx->dir);
+	tu_rm_rf(fx->dir);
 	free(fx);
 	return 0;
 }

@@ -14,6 +14,11 @@
 
 #include <cmocka.h>
 
+#include <dirent.h>
+#include <limits.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include "core/error.h"
 #include "core/image.h"
 
@@ -26,6 +31,35 @@
 			fail_msg("%s = %.12g, expected %.12g +- %g", #a,	\
 				 tu_a_, tu_b_, (double)(eps));		\
 	} while (0)
+
+/* Remove a file or a folder and everything below it (test temp dirs). */
+static inline void
+tu_rm_rf(const char *path)
+{
+	struct stat st;
+	DIR *d;
+	struct dirent *de;
+
+	if (lstat(path, &st) < 0)
+		return;
+	if (!S_ISDIR(st.st_mode)) {
+		unlink(path);
+		return;
+	}
+	d = opendir(path);
+	while (d != NULL && (de = readdir(d)) != NULL) {
+		char p[PATH_MAX];
+
+		if (strcmp(de->d_name, ".") == 0 || strcmp(de->d_name, "..") == 0)
+			continue;
+		if (snprintf(p, sizeof p, "%s/%s", path, de->d_name) >= (int)sizeof p)
+			continue;
+		tu_rm_rf(p);
+	}
+	if (d != NULL)
+		closedir(d);
+	rmdir(path);
+}
 
 /* A w x h x c image filled with a deterministic pattern in [0, 1]. */
 static inline lb_image *
