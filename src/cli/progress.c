@@ -4,6 +4,7 @@
  * ("openjd_progress: <0..100>", "openjd_status: <text>"), each flushed;
  * the bar and the summary go to stderr so stdout stays parseable. */
 #include "cli/progress.h"
+#include "core/clock.h"
 
 #include <stdio.h>
 #include <string.h>
@@ -29,15 +30,6 @@ lb_progress_parse(const char *s, lb_progress_mode *out)
 	return -1;
 }
 
-double
-lb_progress_now(void)
-{
-	struct timespec ts;
-
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	return (double)ts.tv_sec + ts.tv_nsec * 1e-9;
-}
-
 void
 lb_progress_start(lb_progress *p, lb_progress_mode mode, int total)
 {
@@ -48,7 +40,7 @@ lb_progress_start(lb_progress *p, lb_progress_mode mode, int total)
 	p->rendered = 0;
 	p->skipped = 0;
 	p->bar_len = 0;
-	p->t0 = lb_progress_now();
+	p->t0 = lb_clock_mono();
 	pthread_mutex_init(&p->lock, NULL);
 	if (mode == LB_PROGRESS_BAR)
 		draw_bar(p);	/* the empty bar, before the first frame */
@@ -65,7 +57,7 @@ draw_bar(lb_progress *p)
 {
 	char line[160], eta[32];
 	int done = p->rendered + p->skipped, fill, n;
-	double dt = lb_progress_now() - p->t0;
+	double dt = lb_clock_mono() - p->t0;
 	double fps = dt > 0 ? p->rendered / dt : 0;
 
 	fill = p->total > 0 ? (int)((long)BAR_WIDTH * done / p->total) : BAR_WIDTH;
@@ -130,7 +122,7 @@ lb_progress_skipped(lb_progress *p, const char *path)
 void
 lb_progress_end(lb_progress *p, int ok, const char *out_dir)
 {
-	double dt = lb_progress_now() - p->t0;
+	double dt = lb_clock_mono() - p->t0;
 
 	if (p->mode == LB_PROGRESS_BAR && p->bar_len > 0)
 		fputc('\n', stderr);

@@ -28,9 +28,6 @@ typedef struct lb_progress {
 /* "auto", "bar", "plain", "none", "openjd"; -1 for anything else. */
 int lb_progress_parse(const char *s, lb_progress_mode *out);
 
-/* Seconds on a monotonic clock. */
-double lb_progress_now(void);
-
 /* Start reporting on `total` frames; AUTO is resolved here. OPENJD prints
  * "openjd_status: rendering N frames". */
 void lb_progress_start(lb_progress *p, lb_progress_mode mode, int total);

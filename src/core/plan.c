@@ -6,6 +6,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "clock.h"
 #include "edits.h"
 #include "kmeans.h"
 #include "layers.h"
@@ -23,15 +24,6 @@ struct lb_plan {
 				 * unrotated guidance every frame rotates */
 	lb_clustering *cl0;	/* and its clustering, reused by rotation */
 };
-
-static double
-now(void)
-{
-	struct timespec ts;
-
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	return (double)ts.tv_sec + ts.tv_nsec * 1e-9;
-}
 
 /* Copy of the spec that owns its own arrays and no strings. */
 static int
@@ -288,7 +280,7 @@ render_styleblit(const lb_plan *p, const lb_guide *g, const float *n,
 	int32_t *chunks = NULL;
 	int need_chunks = wants(p, LB_LAYER_CLUSTERS) || wants(p, LB_LAYER_LABELS);
 	int ret = -1;
-	double t0 = now();
+	double t0 = lb_clock_mono();
 
 	if (need_chunks)
 		chunks = malloc(sizeof(int32_t) * npx);
@@ -298,8 +290,8 @@ render_styleblit(const lb_plan *p, const lb_guide *g, const float *n,
 	}
 	if (lb_styleblit(p->ex->s, p->sphere, g, n, &p->spec, rgb, chunks, err) < 0)
 		goto out;
-	out->times.transfer = now() - t0;
-	t0 = now();
+	out->times.transfer = lb_clock_mono() - t0;
+	t0 = lb_clock_mono();
 	if (wants(p, LB_LAYER_FINAL)) {
 		out->layer[LB_LAYER_FINAL] = lb_layer_rgb(g, rgb, 0.0f, p->spec.bit_depth, err);
 		if (out->layer[LB_LAYER_FINAL] == NULL)
@@ -312,7 +304,7 @@ render_styleblit(const lb_plan *p, const lb_guide *g, const float *n,
 	}
 	if (need_chunks && label_layers(p, g, chunks, out, err) < 0)
 		goto out;
-	out->times.layers = now() - t0;
+	out->times.layers = lb_clock_mono() - t0;
 	ret = 0;
 out:
 	free(rgb);
@@ -363,7 +355,7 @@ lb_plan_render(const lb_plan *p, int f, const lb_guide *map, lb_frame *out,
 		return lb_error_set(err, LB_EINVAL, "normals",
 				    "normals: the normal map of frame %d has no foreground pixel", f);
 
-	t0 = now();
+	t0 = lb_clock_mono();
 	lb_frame_angles(&p->spec, f, &theta, &phi);
 	lb_rotation(theta, phi, R);
 	for (int i = 0; i < 9; i++)
@@ -394,14 +386,14 @@ lb_plan_render(const lb_plan *p, int f, const lb_guide *map, lb_frame *out,
 		if (g0 == NULL && lb_edits_apply(&p->spec, g, n, 1, err) < 0)
 			goto out;
 	}
-	out->times.guidance = now() - t0;
+	out->times.guidance = lb_clock_mono() - t0;
 
 	if (p->spec.mode == LB_MODE_STYLEBLIT) {
 		ret = render_styleblit(p, g, n, out, err);
 		goto out;
 	}
 	if (p->spec.mode == LB_MODE_MULTILAYER) {
-		t0 = now();
+		t0 = lb_clock_mono();
 		if (p->cl0 == NULL) {
 			cl = lb_cluster(g, g0 != NULL ? g0 : n, p->spec.k, p->spec.wp,
 					NULL, err);
@@ -426,17 +418,17 @@ lb_plan_render(const lb_plan *p, int f, const lb_guide *map, lb_frame *out,
 			uc[c * 2] = u - (float)p->spec.alpha * use->qc[c * 2];
 			uc[c * 2 + 1] = w - (float)p->spec.alpha * use->qc[c * 2 + 1];
 		}
-		out->times.cluster = now() - t0;
+		out->times.cluster = lb_clock_mono() - t0;
 	}
-	t0 = now();
+	t0 = lb_clock_mono();
 	if (alloc_layers(p, g, out, err) < 0)
 		goto out;
 	transfer(p, g, g0 != NULL ? g0 : n, g0 != NULL ? Rf : NULL, use, uc, out);
-	out->times.transfer = now() - t0;
-	t0 = now();
+	out->times.transfer = lb_clock_mono() - t0;
+	t0 = lb_clock_mono();
 	if (use != NULL && label_layers(p, g, use->labels, out, err) < 0)
 		goto out;
-	out->times.layers = now() - t0;
+	out->times.layers = lb_clock_mono() - t0;
 	ret = 0;
 out:
 	if (ret < 0)

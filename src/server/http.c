@@ -19,6 +19,7 @@
 
 #include "server/api.h"
 #include "server/auth.h"
+#include "core/clock.h"
 
 /* ---- the callbacks ------------------------------------------------------ */
 
@@ -43,7 +44,7 @@ request_new(lbd_server *srv, struct MHD_Connection *conn, const char *url,
 	r->method = s + ul + 1;
 	r->srv = srv;
 	r->conn = conn;
-	r->t_start = lbd_http_now();
+	r->t_start = lb_clock_mono();
 	__atomic_fetch_add(&srv->live_requests, 1, __ATOMIC_RELEASE);
 	return r;
 }
@@ -189,7 +190,7 @@ on_completed(void *cls, struct MHD_Connection *conn, void **con_cls,
 	if (r == NULL)
 		return;
 	*con_cls = NULL;
-	ms = (lbd_http_now() - r->t_start) * 1e3;
+	ms = (lb_clock_mono() - r->t_start) * 1e3;
 	if (r->status > 0 && r->status < 600)
 		__atomic_fetch_add(&srv->requests[r->status], 1, __ATOMIC_RELAXED);
 	if (r->status > 0 && toe == MHD_REQUEST_TERMINATED_COMPLETED_OK)

@@ -18,7 +18,6 @@
 
 void lbd_http_mhd_logger(void *cls, const char *fm, va_list ap);
 void lbd_http_mhd_panic(void *cls, const char *file, unsigned int line, const char *reason);
-double lbd_http_now(void);
 size_t lbd_http_unescape(void *cls, struct MHD_Connection *c, char *s);
 struct MHD_Response *lbd_http_json_response(json_t *doc, unsigned *status);
 json_t *lbd_http_error_doc(const char *code, const char *field, const char *msg);

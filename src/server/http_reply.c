@@ -21,15 +21,6 @@
 
 /* ---- small helpers ------------------------------------------------------ */
 
-double
-lbd_http_now(void)
-{
-	struct timespec ts;
-
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	return (double)ts.tv_sec + ts.tv_nsec * 1e-9;
-}
-
 void
 lbd_rfc3339(double t, char *buf, size_t cap)
 {

@@ -27,6 +27,7 @@
 #include "server/http.h"
 #include "server/sched.h"
 #include "server/store.h"
+#include "core/clock.h"
 
 #ifndef LBD_SYSCONFDIR
 #define LBD_SYSCONFDIR "/etc"
@@ -175,15 +176,6 @@ watchdog(void *arg)
 	return NULL;
 }
 
-static double
-now_real(void)
-{
-	struct timespec ts;
-
-	clock_gettime(CLOCK_REALTIME, &ts);
-	return (double)ts.tv_sec + ts.tv_nsec * 1e-9;
-}
-
 int
 main(int argc, char **argv)
 {
@@ -211,7 +203,7 @@ main(int argc, char **argv)
 	double t0;
 
 	tune_malloc();
-	t0 = now_real();
+	t0 = lb_clock_real();
 	while ((opt = getopt_long(argc, argv, "c:l:s:w:hV", opts, NULL)) != -1) {
 		const char *key = NULL;
 
@@ -315,7 +307,7 @@ main(int argc, char **argv)
 			lbd_http_port(&srv), lbd_store_dir(srv.store),
 			stats.workers,
 			srv.tokens != NULL ? ", bearer tokens required" : "",
-			(now_real() - t0) * 1e3);
+			(lb_clock_real() - t0) * 1e3);
 	}
 	if (srv.tokens == NULL && !lbd_host_is_loopback(srv.cfg.listen_host))
 		lbd_log("warning: serving %s without authentication (allow_unauthenticated = true)",
@@ -355,7 +347,7 @@ main(int argc, char **argv)
 		}
 	}
 
-	t0 = now_real();
+	t0 = lb_clock_real();
 	lbd_log("%s: stopping", sig == SIGINT ? "SIGINT" : "SIGTERM");
 	sd_notify_msg("STOPPING=1");
 	if (pthread_create(&wd, NULL, watchdog, &set) == 0)
@@ -364,7 +356,7 @@ main(int argc, char **argv)
 	lbd_sched_free(srv.sched, SCHED_STOP_S);
 	lbd_store_free(srv.store);
 	lbd_auth_free(srv.tokens);
-	lbd_log("stopped in %.0f ms", (now_real() - t0) * 1e3);
+	lbd_log("stopped in %.0f ms", (lb_clock_real() - t0) * 1e3);
 	__atomic_store_n(&shutdown_done, 1, __ATOMIC_RELEASE);
 	return 0;
 }

@@ -250,7 +250,7 @@ int
 lbd_sched_submit(lbd_sched *s, lb_spec *spec, char id[LBD_JOB_ID_LEN + 1],
 		 lb_error *err)
 {
-	double created = lbd_now_real();
+	double created = lb_clock_real();
 	int unfinished, frames = spec->frames;
 	job *j;
 
@@ -540,7 +540,7 @@ lbd_sched_expire(lbd_sched *s)
 {
 	char (*ids)[LBD_JOB_ID_LEN + 1] = NULL;
 	int n = 0, removed = 0, ttl = s->cfg.job_ttl_s, gone;
-	double cutoff = lbd_now_real() - ttl;
+	double cutoff = lb_clock_real() - ttl;
 
 	if (ttl <= 0)
 		return 0;	/* keep jobs forever */

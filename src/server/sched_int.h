@@ -41,6 +41,7 @@
 #include "io/file.h"
 #include "io/job.h"
 #include "io/png.h"
+#include "core/clock.h"
 #include "server/http.h"	/* lbd_log, lbd_rfc3339 */
 
 #define MAX_WORKERS 256
@@ -152,8 +153,6 @@ typedef struct detached {
 
 /* sched_job.c: clocks, job records, status.json, subscribers */
 int lbd_status_terminal(lbd_status st);
-double lbd_now_real(void);
-double lbd_now_mono(void);
 job *lbd_job_new(const char *id, lb_spec *spec);
 void lbd_job_destroy(job *j);
 void lbd_job_unref(job *j);

@@ -33,24 +33,6 @@ lbd_status_terminal(lbd_status st)
 	return st == LBD_SUCCEEDED || st == LBD_FAILED || st == LBD_CANCELED;
 }
 
-double
-lbd_now_real(void)
-{
-	struct timespec ts;
-
-	clock_gettime(CLOCK_REALTIME, &ts);
-	return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
-}
-
-double
-lbd_now_mono(void)
-{
-	struct timespec ts;
-
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
-}
-
 /* ---- job records (all under s->mu unless said otherwise) ---- */
 
 job *
@@ -179,7 +161,7 @@ void
 lbd_job_finish_locked(lbd_sched *s, job *j, lbd_status st, const char *msg)
 {
 	lbd_job_set_status(s, j, st);
-	j->finished = lbd_now_real();
+	j->finished = lb_clock_real();
 	j->final_persisted = 0;
 	free(j->error);
 	j->error = msg != NULL ? strdup(msg) : NULL;

@@ -93,7 +93,7 @@ read_status(lbd_sched *s, job *j)
 			     &st) < 0) {
 		lbd_log("job %s: no readable status.json; queued again", j->id);
 		j->status = LBD_QUEUED;
-		j->created = lbd_now_real();
+		j->created = lb_clock_real();
 		j->ver = 1;	/* written when recovery ends */
 		json_decref(doc);
 		return;
@@ -103,7 +103,7 @@ read_status(lbd_sched *s, job *j)
 	j->started = lbd_time_value(json_object_get(doc, "started_at"));
 	j->finished = lbd_time_value(json_object_get(doc, "finished_at"));
 	if (j->created <= 0)
-		j->created = lbd_now_real();
+		j->created = lb_clock_real();
 	err = json_string_value(json_object_get(doc, "slurm_job"));
 	if (err != NULL && strlen(err) < sizeof j->slurm_id &&
 	    strspn(err, "0123456789") == strlen(err)) {

@@ -426,8 +426,8 @@ step(lbd_sched *s, job *j)
 			 id, j->total - j->done, j->total);
 		lbd_job_finish_locked(s, j, LBD_FAILED, msg);
 		write = 1;
-	} else if (nfresh > 0 && lbd_now_real() - j->last_persist >= PROGRESS_PERSIST_S) {
-		j->last_persist = lbd_now_real();
+	} else if (nfresh > 0 && lb_clock_real() - j->last_persist >= PROGRESS_PERSIST_S) {
+		j->last_persist = lb_clock_real();
 		j->ver++;
 		write = 1;
 	}

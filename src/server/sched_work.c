@@ -174,10 +174,10 @@ do_frame(lbd_sched *s, job *j, int f)
 
 	pthread_mutex_unlock(&s->mu);
 	lb_error_clear(&err);
-	t0 = lbd_now_mono();
+	t0 = lb_clock_mono();
 	rc = render_frame(s, j, plan, f, &err);
-	dt = lbd_now_mono() - t0;
-	now = lbd_now_real();
+	dt = lb_clock_mono() - t0;
+	now = lb_clock_real();
 	pthread_mutex_lock(&s->mu);
 	j->running--;
 	j->inflight--;
@@ -249,7 +249,7 @@ pick(lbd_sched *s, job **out, int *frame)
 			if (j->status != LBD_QUEUED || j->deleting)
 				continue;
 			lbd_job_set_status(s, j, LBD_RUNNING);
-			j->started = lbd_now_real();
+			j->started = lb_clock_real();
 			j->last_persist = j->started;
 			/* the submit's "progress 0" already says this for a new job */
 			if (j->nev == 0 || j->evs[j->nev - 1].type != EV_PROGRESS ||

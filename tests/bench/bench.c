@@ -23,17 +23,9 @@
 #include "core/sample.h"
 #include "io/file.h"
 #include "io/png.h"
+#include "core/clock.h"
 
 #define MATLAB_SECONDS_PER_FRAME 5.3	/* the author's code, golem 1024^2 */
-
-static double
-now(void)
-{
-	struct timespec ts;
-
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	return (double)ts.tv_sec + ts.tv_nsec * 1e-9;
-}
 
 static int
 cmp_double(const void *a, const void *b)
@@ -109,7 +101,7 @@ worker(void *arg)
 		lb_error err;
 		lb_frame fr;
 		lb_guide *map = NULL;
-		double t0 = now();
+		double t0 = lb_clock_mono();
 		unsigned char *png;
 		size_t len;
 
@@ -122,7 +114,7 @@ worker(void *arg)
 			if (map == NULL)
 				goto fail;
 		}
-		r->t_decode[f] = now() - t0;
+		r->t_decode[f] = lb_clock_mono() - t0;
 		if (lb_plan_render(r->plan, f, map, &fr, &err) < 0) {
 			lb_guide_free(map);
 			goto fail;
@@ -130,13 +122,13 @@ worker(void *arg)
 		lb_guide_free(map);
 		r->t_cluster[f] = fr.times.cluster;
 		r->t_transfer[f] = fr.times.guidance + fr.times.transfer + fr.times.layers;
-		t0 = now();
+		t0 = lb_clock_mono();
 		if (lb_png_encode(fr.layer[LB_LAYER_FINAL], r->spec.compression, &png,
 				  &len, &err) < 0) {
 			lb_frame_release(&fr);
 			goto fail;
 		}
-		r->t_encode[f] = now() - t0;
+		r->t_encode[f] = lb_clock_mono() - t0;
 		free(png);
 		if (r->keeping) {
 			/* untimed second pass: keep the final layers */
@@ -218,7 +210,7 @@ bench(const scenario *sc, int threads, int json, char *jl, size_t jcap)
 	r.t_encode = calloc((size_t)F, sizeof(double));
 	r.keep = calloc((size_t)F, sizeof(lb_raster *));
 
-	t0 = now();
+	t0 = lb_clock_mono();
 	ex = lb_png_decode(sc->exemplar.buf, sc->exemplar.len, 0, NULL, &err);
 	if (ex == NULL)
 		die("exemplar", &err);
@@ -229,14 +221,14 @@ bench(const scenario *sc, int threads, int json, char *jl, size_t jcap)
 			die("normal map", &err);
 		lb_image_free(img);
 	}
-	t_dec0 = now() - t0;
-	t0 = now();
+	t_dec0 = lb_clock_mono() - t0;
+	t0 = lb_clock_mono();
 	r.plan = lb_plan_new(&r.spec, ex, map, &err);
 	if (r.plan == NULL)
 		die("plan", &err);
-	t_prepare = now() - t0;
+	t_prepare = lb_clock_mono() - t0;
 	spawn(worker, &r, threads);
-	t_job = now() - t0 + t_dec0;
+	t_job = lb_clock_mono() - t0 + t_dec0;
 	if (r.failed) {
 		fprintf(stderr, "bench: %s\n", r.msg);
 		exit(1);
@@ -270,9 +262,9 @@ bench(const scenario *sc, int threads, int json, char *jl, size_t jcap)
 	ej.n = F;
 	ej.level = r.spec.compression;
 	pthread_mutex_init(&ej.lock, NULL);
-	t0 = now();
+	t0 = lb_clock_mono();
 	spawn(enc_worker, &ej, threads);
-	t_enc_only = now() - t0;
+	t_enc_only = lb_clock_mono() - t0;
 
 	double dec = median(r.t_decode, F) + (sc->sequence ? 0 : t_dec0 / F);
 	double cl = median(r.t_cluster, F), tr = median(r.t_transfer, F);
