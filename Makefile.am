@@ -25,6 +25,7 @@ libcore_la_SOURCES = \
 # src/io: PNG (libpng), the job document (jansson), files.
 libio_la_SOURCES = \
 	src/io/file.c src/io/file.h \
+	src/io/heap.c src/io/heap.h \
 	src/io/png.c src/io/png.h \
 	src/io/job.c src/io/job.h \
 	src/io/job_dump.c

@@ -3,12 +3,10 @@
 
 #include <stdarg.h>
 #include <stdio.h>
-#ifdef __GLIBC__
-#include <malloc.h>
-#endif
 #include <string.h>
 
 #include "cli/cli.h"
+#include "io/heap.h"
 
 void
 lb_cli_err(const char *fmt, ...)
@@ -39,25 +37,12 @@ usage(FILE *f)
 	      f);
 }
 
-/* Every frame allocates and frees buffers of several MiB (decoded maps,
- * guidance, layers). Above glibc's mmap threshold each one is a fresh
- * mapping whose pages fault in one by one, which costs more than the
- * rendering on a virtual machine; keep them in the heap instead. */
-static void
-tune_malloc(void)
-{
-#ifdef __GLIBC__
-	mallopt(M_MMAP_THRESHOLD, 256 << 20);
-	mallopt(M_TRIM_THRESHOLD, 512 << 20);
-#endif
-}
-
 int
 main(int argc, char **argv)
 {
 	const char *cmd;
 
-	tune_malloc();
+	lb_heap_tune();
 
 	if (argc < 2) {
 		usage(stderr);

@@ -17,9 +17,6 @@
 #include <sys/un.h>
 #include <time.h>
 #include <unistd.h>
-#ifdef __GLIBC__
-#include <malloc.h>
-#endif
 
 #include "server/auth.h"
 #include "server/conf.h"
@@ -28,6 +25,7 @@
 #include "server/sched.h"
 #include "server/store.h"
 #include "core/clock.h"
+#include "io/heap.h"
 
 #ifndef LBD_SYSCONFDIR
 #define LBD_SYSCONFDIR "/etc"
@@ -58,19 +56,6 @@ usage(FILE *f)
 	      "\n"
 	      "Flags override the config file. See litblitd(8).\n",
 	      f);
-}
-
-/* Every frame allocates and frees buffers of several MiB; above glibc's
- * mmap threshold each is a fresh mapping whose pages fault in one by one,
- * which costs more than the rendering on a virtual machine (see
- * src/cli/main.c). Keep them in the heap. */
-static void
-tune_malloc(void)
-{
-#ifdef __GLIBC__
-	mallopt(M_MMAP_THRESHOLD, 256 << 20);
-	mallopt(M_TRIM_THRESHOLD, 512 << 20);
-#endif
 }
 
 /* 1 when this executable runs from a configured build tree: configure
@@ -202,7 +187,7 @@ main(int argc, char **argv)
 	struct timespec every = { EXPIRE_EVERY_S, 0 };
 	double t0;
 
-	tune_malloc();
+	lb_heap_tune();
 	t0 = lb_clock_real();
 	while ((opt = getopt_long(argc, argv, "c:l:s:w:hV", opts, NULL)) != -1) {
 		const char *key = NULL;

@@ -8,9 +8,6 @@
  * Prints a table and one JSON line per scenario and thread count. PNGs are
  * encoded to memory, not written, so the figures are the renderer's. */
 #include <errno.h>
-#ifdef __GLIBC__
-#include <malloc.h>
-#endif
 #include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -22,6 +19,7 @@
 #include "core/plan.h"
 #include "core/sample.h"
 #include "io/file.h"
+#include "io/heap.h"
 #include "io/png.h"
 #include "core/clock.h"
 
@@ -347,11 +345,7 @@ main(int argc, char **argv)
 	}
 	if (dir == NULL)
 		dir = "../shared/data/styleblit-matlab";
-#ifdef __GLIBC__
-	/* as the CLI does: keep multi-MiB frame buffers in the heap */
-	mallopt(M_MMAP_THRESHOLD, 256 << 20);
-	mallopt(M_TRIM_THRESHOLD, 512 << 20);
-#endif
+	lb_heap_tune();	/* as the CLI and the daemon do */
 	if (all < 1)
 		all = 1;
 	if (quick)

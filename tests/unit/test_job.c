@@ -199,15 +199,7 @@ test_defaults(void **state)
 	assert_int_equal(parse("{" INPUTS "}", &s, &err), 0);
 	for (const lb_param_def *d = lb_param_defs; d->key != NULL; d++)
 		assert_true(lb_param_get(&s, d) == d->def);
-	/* the headline numbers of the issue */
-	assert_true(s.sigma == 0.03);
-	assert_int_equal(s.k, 200);
-	assert_true(s.wp == 4.0);
-	assert_true(s.alpha == 1.5);
-	assert_true(s.threshold == 24);
-	assert_int_equal(s.blend_radius, 1);
-	assert_true(s.phi0 == -30 && s.phi1 == 30);
-	assert_true(s.theta0 == 0 && s.theta1 == 0);
+	tu_assert_issue_defaults(&s);
 	assert_int_equal(s.mode, LB_MODE_MULTILAYER);
 	assert_int_equal(s.sampling, LB_SAMPLING_NEAREST);
 	assert_int_equal(s.interpolation, LB_INTERP_SPLINE);

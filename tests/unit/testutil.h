@@ -21,6 +21,7 @@
 
 #include "core/error.h"
 #include "core/image.h"
+#include "core/spec.h"
 
 /* |a - b| <= eps in double precision (cmocka's assert_float_equal works in
  * float and does not parenthesise its arguments). */
@@ -31,6 +32,21 @@
 			fail_msg("%s = %.12g, expected %.12g +- %g", #a,	\
 				 tu_a_, tu_b_, (double)(eps));		\
 	} while (0)
+
+/* The method's headline numbers as the issue states them, independent of
+ * the defaults table (which the tests compare against separately). */
+static inline void
+tu_assert_issue_defaults(const lb_spec *s)
+{
+	assert_true(s->sigma == 0.03);
+	assert_int_equal(s->k, 200);
+	assert_true(s->wp == 4.0);
+	assert_true(s->alpha == 1.5);
+	assert_true(s->threshold == 24);
+	assert_int_equal(s->blend_radius, 1);
+	assert_true(s->theta0 == 0 && s->theta1 == 0);
+	assert_true(s->phi0 == -30 && s->phi1 == 30);
+}
 
 /* Remove a file or a folder and everything below it (test temp dirs). */
 static inline void
