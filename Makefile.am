@@ -113,8 +113,9 @@ unit_tests = \
 	tests/unit/test_store \
 	tests/unit/test_sched
 
+check_PROGRAMS =
 if HAVE_CMOCKA
-check_PROGRAMS = $(unit_tests)
+check_PROGRAMS += $(unit_tests)
 endif
 EXTRA_PROGRAMS = tests/bench/bench
 tests_bench_bench_SOURCES = tests/bench/bench.c
@@ -186,7 +187,8 @@ AM_TESTS_ENVIRONMENT = \
 	LITBLITD=$(abs_top_builddir)/litblitd; export LITBLITD; \
 	top_srcdir=$(abs_top_srcdir); export top_srcdir;
 
-EXTRA_DIST = $(cli_tests) $(integration_tests) $(slurm_tests) README.md
+EXTRA_DIST =
+EXTRA_DIST += $(cli_tests) $(integration_tests) $(slurm_tests) README.md
 EXTRA_DIST += $(farm_tests) $(farm_templates)
 EXTRA_DIST += tests/integration/lbtest.py
 EXTRA_DIST += $(browser_tests) tests/browser/form.test.mjs \
@@ -196,6 +198,12 @@ EXTRA_DIST += $(browser_tests) tests/browser/form.test.mjs \
 # source is read-only)
 clean-local:
 	rm -rf tests/browser/out tests/browser/npm
+
+# Hardening (issue 6): fuzz targets with their corpora, fault-injection
+# tests, the soak. Each fragment adds to check_PROGRAMS, TESTS, EXTRA_DIST.
+include tests/fuzz/fuzz.mk
+include tests/fault/fault.mk
+include tests/soak/soak.mk
 
 bench: tests/bench/bench$(EXEEXT)
 	./tests/bench/bench$(EXEEXT) $(BENCH_ARGS)

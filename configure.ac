@@ -39,6 +39,40 @@ AC_ARG_ENABLE([werror],
 WARN_CFLAGS="-Wall -Wextra -Wshadow -Wpointer-arith -Wstrict-prototypes -Wmissing-prototypes -Wformat=2"
 AS_IF([test "x$enable_werror" = xyes], [WARN_CFLAGS="$WARN_CFLAGS -Werror"])
 AC_SUBST([WARN_CFLAGS])
+# Sanitizer builds (CI runs the unit and integration tests in two of them):
+# --enable-sanitizers = address,undefined; --enable-sanitizers=thread.
+AC_ARG_ENABLE([sanitizers],
+	[AS_HELP_STRING([--enable-sanitizers@<:@=LIST@:>@],
+		[build with -fsanitize=LIST (default address,undefined; or thread)])],
+	[], [enable_sanitizers=no])
+AS_CASE([$enable_sanitizers],
+	[no], [SAN_CFLAGS=""],
+	[yes], [SAN_CFLAGS="-fsanitize=address,undefined"],
+	[SAN_CFLAGS="-fsanitize=$enable_sanitizers"])
+AS_IF([test -n "$SAN_CFLAGS"],
+	[SAN_CFLAGS="$SAN_CFLAGS -fno-omit-frame-pointer -fno-sanitize-recover=all"
+	 CFLAGS="$CFLAGS $SAN_CFLAGS"
+	 LDFLAGS="$LDFLAGS $SAN_CFLAGS"])
+AC_SUBST([SAN_CFLAGS])
+AM_CONDITIONAL([SANITIZERS], [test -n "$SAN_CFLAGS"])
+
+# libFuzzer targets (tests/fuzz): ./configure --enable-fuzzing CC=clang.
+# Everything is built with coverage and ASan/UBSan; the fuzz_* programs
+# link libFuzzer. Without it they link tests/fuzz/replay.c and replay
+# their corpus in make check.
+AC_ARG_ENABLE([fuzzing],
+	[AS_HELP_STRING([--enable-fuzzing], [build libFuzzer targets (needs clang)])],
+	[], [enable_fuzzing=no])
+FUZZ_LDFLAGS=""
+AS_IF([test "x$enable_fuzzing" = xyes], [
+	AS_CASE([$CC], [*clang*], [],
+		[AC_MSG_ERROR([--enable-fuzzing needs clang: ./configure --enable-fuzzing CC=clang])])
+	CFLAGS="$CFLAGS -fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer"
+	LDFLAGS="$LDFLAGS -fsanitize=address,undefined"
+	FUZZ_LDFLAGS="-fsanitize=fuzzer"])
+AC_SUBST([FUZZ_LDFLAGS])
+AM_CONDITIONAL([FUZZING], [test "x$enable_fuzzing" = xyes])
+
 AC_SUBST([LB_CFLAGS], ["-std=c11 -D_POSIX_C_SOURCE=200809L -D_DEFAULT_SOURCE -pthread -ffp-contract=off -fno-math-errno"])
 
 AC_CONFIG_FILES([Makefile])

@@ -1,0 +1,1 @@
+# tests/fault: filled in by issue 6

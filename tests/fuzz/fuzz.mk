@@ -1,0 +1,1 @@
+# tests/fuzz: filled in by issue 6

@@ -1,0 +1,1 @@
+# tests/soak: filled in by issue 6
