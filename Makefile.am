@@ -163,7 +163,8 @@ tests_unit_test_png_LDADD = $(TEST_LIBS)
 tests_unit_test_job_LDADD = $(TEST_LIBS)
 
 cli_tests = tests/cli/test_cli.sh
-integration_tests = tests/integration/test_api.py tests/integration/test_systemd.sh
+integration_tests = tests/integration/test_api.py tests/integration/test_systemd.sh \
+	tests/integration/test_valgrind.sh
 # the browser form end to end: chromium + playwright-core (tests/browser)
 browser_tests = tests/browser/run.sh
 # a single-node Slurm cluster on loopback (installs slurm-wlm and munge)
@@ -204,6 +205,15 @@ clean-local:
 include tests/fuzz/fuzz.mk
 include tests/fault/fault.mk
 include tests/soak/soak.mk
+
+# What scripts/run check runs again in the sanitizer builds: the unit,
+# CLI, integration, fault and fuzz-replay tests (not the browser, farm and
+# soak tests, and not valgrind, which can't run a sanitized program).
+sanitizer_tests = $(unit_tests) $(cli_tests) tests/integration/test_api.py \
+	$(fault_tests) $(fuzz_tests)
+check-sanitizer:
+	$(MAKE) $(AM_MAKEFLAGS) check TESTS="$(sanitizer_tests)"
+.PHONY: check-sanitizer
 
 bench: tests/bench/bench$(EXEEXT)
 	./tests/bench/bench$(EXEEXT) $(BENCH_ARGS)

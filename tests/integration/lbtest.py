@@ -8,7 +8,9 @@ finally block, so a failing or interrupted test leaves nothing running.
 
 import http.client
 import json
+import os
 import re
+import shlex
 import signal
 import socket
 import struct
@@ -16,6 +18,13 @@ import subprocess
 import threading
 import time
 import zlib
+
+
+# A command the daemon runs under (LITBLITD_WRAPPER="valgrind ..." for the
+# leak check of scripts/run valgrind), and a factor for every timeout here
+# (LB_TEST_SLOW, e.g. 20 under valgrind).
+WRAPPER = shlex.split(os.environ.get("LITBLITD_WRAPPER", ""))
+SLOW = float(os.environ.get("LB_TEST_SLOW", "1") or 1)
 
 
 class Report:
@@ -127,7 +136,7 @@ class Daemon:
         _daemons.append(self)
 
     def argv(self):
-        a = [self.exe]
+        a = WRAPPER + [self.exe]
         if self.config:
             a += ["-c", self.config]
         a += ["--listen", "127.0.0.1:%d" % self.port,
@@ -148,7 +157,7 @@ class Daemon:
         self.proc = subprocess.Popen(self.argv(), stdin=subprocess.DEVNULL,
                                      stdout=log, stderr=log)
         log.close()
-        deadline = t0 + ready_timeout
+        deadline = t0 + ready_timeout * SLOW
         while time.monotonic() < deadline:
             if self.proc.poll() is not None:
                 raise DaemonError("exited with %d before it was ready:\n%s"
@@ -176,7 +185,7 @@ class Daemon:
         if self.proc.poll() is None:
             self.proc.send_signal(signal.SIGTERM)
         try:
-            rc = self.proc.wait(timeout)
+            rc = self.proc.wait(timeout * SLOW)
             return (rc, time.monotonic() - t0, False)
         except subprocess.TimeoutExpired:
             self.proc.kill()
@@ -198,7 +207,7 @@ class Daemon:
 
     def connect(self, timeout=10):
         return http.client.HTTPConnection("127.0.0.1", self.port,
-                                          timeout=timeout)
+                                          timeout=timeout * SLOW)
 
     def request(self, method, path, body=None, headers=None, timeout=10,
                 token=None):
@@ -255,7 +264,7 @@ class Daemon:
         """Poll the job until its status is in `until`; returns the status
         document. Raises on timeout or on an unexpected final status."""
         final = ("succeeded", "failed", "canceled")
-        deadline = time.monotonic() + timeout
+        deadline = time.monotonic() + timeout * SLOW
         while True:
             doc = self.job(jid)
             if doc.get("status") in until:
@@ -272,7 +281,7 @@ class Daemon:
 
     def wait_done(self, jid, n, timeout=30.0, interval=0.01):
         """Poll until progress.done >= n; returns the status document."""
-        deadline = time.monotonic() + timeout
+        deadline = time.monotonic() + timeout * SLOW
         while True:
             doc = self.job(jid)
             if doc["progress"]["done"] >= n or doc["status"] in (
@@ -345,7 +354,7 @@ def raw_request(port, head, body, timeout=10):
     read the answer even when the server answers before taking the whole
     body and closes. Returns (status, headers dict lowercased, body) or
     raises OSError when nothing came back."""
-    s = socket.create_connection(("127.0.0.1", port), timeout=timeout)
+    s = socket.create_connection(("127.0.0.1", port), timeout=timeout * SLOW)
     try:
         try:
             s.sendall(head.encode() + b"\r\n\r\n")
@@ -448,7 +457,7 @@ def sse_read(daemon, path, headers=None, timeout=30.0, until_done=True):
             return Resp(r.status, r.headers, r.read(), 0), events, comments
         cur = {}
         data_lines = []
-        deadline = time.monotonic() + timeout
+        deadline = time.monotonic() + timeout * SLOW
         while time.monotonic() < deadline:
             line = r.readline()
             if not line:

@@ -152,7 +152,7 @@ class Suite:
 
     def run_cli(self, *args, timeout=60):
         p = subprocess.run([self.cli] + list(args), capture_output=True,
-                           timeout=timeout)
+                           timeout=timeout * lt.SLOW)
         if p.returncode != 0:
             raise lt.DaemonError("litblit %s: exit %d\n%s" % (
                 " ".join(args), p.returncode,
@@ -241,7 +241,7 @@ class Suite:
 
         self.main = self.daemon("main", workers=2)
         secs = self.main.start()
-        R.check(secs < 1.0, "daemon ready (GET /healthz 200) in under 1 s",
+        R.check(secs < 1.0 * lt.SLOW, "daemon ready (GET /healthz 200) in under 1 s",
                 "%.2f s" % secs)
         lt.note("main daemon on 127.0.0.1:%d, ready in %.2f s"
                 % (self.main.port, secs))
@@ -957,7 +957,7 @@ class Suite:
                              stdout=subprocess.PIPE,
                              stderr=subprocess.STDOUT)
         try:
-            out, _ = p.communicate(timeout=5)
+            out, _ = p.communicate(timeout=5 * lt.SLOW)
         except subprocess.TimeoutExpired:
             p.kill()
             out, _ = p.communicate()
@@ -1014,7 +1014,7 @@ class Suite:
                        d.workers))
             R.check(done > before, "load: the job kept rendering under the "
                     "pollers", "%d -> %d" % (before, done))
-            R.check(p99 < 1000, "load: p99 status latency under 1 s",
+            R.check(p99 < 1000 * lt.SLOW, "load: p99 status latency under 1 s",
                     "%.1f ms" % p99)
         R.check(after["status"] == "running",
                 "long job still running after the load test",
@@ -1039,7 +1039,7 @@ class Suite:
         d.wait_job(short, timeout=20)
         secs = time.monotonic() - t0
         st = d.job(jid)
-        R.check(st["status"] == "running" and secs < 5,
+        R.check(st["status"] == "running" and secs < 5 * lt.SLOW,
                 "a 2-frame job submitted behind the long one finishes first "
                 "(%.2f s)" % secs, "%.2f s; long job %s %r" % (
                     secs, st["status"], st["progress"]))
@@ -1072,7 +1072,7 @@ class Suite:
             slow = []
             for _ in range(20):
                 r = d.request("GET", "/api/v1/jobs/" + jid, timeout=5)
-                if r.status != 200 or r.elapsed > 1.0:
+                if r.status != 200 or r.elapsed > 1.0 * lt.SLOW:
                     slow.append((r.status, round(r.elapsed, 3)))
             n200 = sum(h.startswith(b"HTTP/1.1 200") for h in heads)
             R.check(n200 == len(socks) and not slow,
@@ -1103,14 +1103,16 @@ class Suite:
         r = d.request("POST", "/api/v1/jobs/%s/cancel" % jid)
         R.check(r.status in (200, 202), "POST .../cancel: 200/202", r)
         st = d.wait_job(jid, until=("canceled",), timeout=10)
+        # frames in flight at the cancel may still land: at most one per
+        # worker, however slow the build
         d1 = st["progress"]["done"]
-        time.sleep(0.5)
+        time.sleep(0.5 * lt.SLOW)
         d2 = d.job(jid)["progress"]["done"]
-        time.sleep(0.5)
+        time.sleep(0.5 * lt.SLOW)
         st3 = d.job(jid)
         d3 = st3["progress"]["done"]
-        R.check(st3["status"] == "canceled" and d2 - d1 <= d.workers and
-                d3 == d2 and d3 < total,
+        R.check(st3["status"] == "canceled" and d3 - d1 <= d.workers and
+                d3 < total,
                 "canceled: frames stop growing",
                 "done %d, %d, %d of %d; %s" % (d1, d2, d3, total,
                                                st3["status"]))
@@ -1268,10 +1270,11 @@ def main():
         return 1
 
     def on_alarm(signum, frame):
-        raise TimeoutError("the whole test took longer than 240 s")
+        raise TimeoutError("the whole test took longer than %d s"
+                           % int(240 * lt.SLOW))
 
     signal.signal(signal.SIGALRM, on_alarm)
-    signal.alarm(240)
+    signal.alarm(int(240 * lt.SLOW))
     tmp = tempfile.mkdtemp(prefix="litblitd-it.")
     t0 = time.monotonic()
     suite = Suite(os.path.abspath(exe), os.path.abspath(cli), tmp)
