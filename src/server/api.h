@@ -75,11 +75,19 @@ enum MHD_Result lbd_api_reply_file(lbd_request *r, int fd,
 				   const char *content_type, const char *etag,
 				   const char *cache_control);
 
-/* api_events.c: end every open event stream of srv (a suspended one is
- * resumed and ends at once) and answer new ones 503 "shutting_down" from
- * then on (until srv is started again with a new started_at).
+/* api_events.c: the server's event-stream registry and heartbeat timer
+ * (srv->events), made by lbd_http_start before MHD starts. 0, or -1 with
+ * err. */
+int lbd_api_events_start(lbd_server *srv, lb_error *err);
+
+/* End every open event stream of srv (a suspended one is resumed and ends
+ * at once) and answer new ones 503 "shutting_down" from then on.
  * lbd_http_stop must call it before MHD_stop_daemon, which aborts the
  * process while a connection is still suspended. */
 void lbd_api_events_close_all(lbd_server *srv);
+
+/* Join the timer and free the registry; after MHD_stop_daemon, when no
+ * stream is left. */
+void lbd_api_events_stop(lbd_server *srv);
 
 #endif

@@ -1,8 +1,8 @@
 /* GET /api/v1/jobs/{id}/events: the job's events as Server-Sent Events.
  * A waiting client costs no thread: when nothing is pending the content
  * reader suspends its connection, and the scheduler's wake callback (or
- * the heartbeat timer) resumes it. One timer thread per process, started
- * with the first stream and ended with the last, sends a comment line
+ * the heartbeat timer) resumes it. One timer thread per server, from
+ * lbd_http_start to lbd_http_stop, sends a comment line
  * every LBD_SSE_HEARTBEAT_S to every stream: it keeps proxies from closing
  * an idle stream and lets MHD notice a client that went away (a suspended
  * connection is not watched). */
@@ -25,9 +25,8 @@
 
 /* One open stream, owned by its response (sse_free). */
 typedef struct stream {
-	struct stream *prev, *next;	/* the heartbeat list (reg.lock) */
+	struct stream *prev, *next;	/* the heartbeat list (ev->lock) */
 	lbd_server *srv;
-	double srv_started;		/* which start of srv it belongs to */
 	struct MHD_Connection *conn;
 	lbd_sub *sub;
 	char id[LBD_JOB_ID_LEN + 1];
@@ -48,16 +47,16 @@ typedef struct stream {
 	size_t len, off;
 } stream;
 
-/* The process's event streams and their heartbeat timer. */
-static struct {
+/* A server's open event streams and their heartbeat timer, made by
+ * lbd_api_events_start and ended by lbd_api_events_stop. */
+struct lbd_events {
 	pthread_mutex_t lock;
-	pthread_cond_t cond;
+	pthread_cond_t cond;		/* the timer's sleep; signalled to quit */
 	stream *head;
-	int thread_running;
-	lbd_server *closed_srv;		/* lbd_api_events_close_all of ... */
-	double closed_started;		/* ... this start of it */
-} reg = { PTHREAD_MUTEX_INITIALIZER, PTHREAD_COND_INITIALIZER, NULL, 0,
-	  NULL, 0.0 };
+	pthread_t timer;
+	int closed;			/* lbd_api_events_close_all was called */
+	int quit;			/* the timer thread should end */
+};
 
 /* 1 if the client of a suspended connection has hung up. MHD does not
  * watch a suspended socket, and the first heartbeat written after a hang-up
@@ -110,95 +109,132 @@ sse_wake(void *ctx)
 	stream_poke(ctx, 0, 0);
 }
 
+/* The heartbeat timer: every LBD_SSE_HEARTBEAT_S, poke every stream. */
 static void *
 heartbeat_main(void *arg)
 {
-	(void)arg;
-	pthread_mutex_lock(&reg.lock);
-	while (reg.head != NULL) {
-		struct timespec t;
-		stream *s;
-		int rc;
+	lbd_events *ev = arg;
+	struct timespec t;
 
-		clock_gettime(CLOCK_REALTIME, &t);
+	pthread_mutex_lock(&ev->lock);
+	clock_gettime(CLOCK_MONOTONIC, &t);
+	while (!ev->quit) {
 		t.tv_sec += LBD_SSE_HEARTBEAT_S;
-		rc = pthread_cond_timedwait(&reg.cond, &reg.lock, &t);
-		if (rc != ETIMEDOUT)
-			continue;	/* woken early: the list changed */
-		for (s = reg.head; s != NULL; s = s->next)
+		while (!ev->quit &&
+		       pthread_cond_timedwait(&ev->cond, &ev->lock, &t) != ETIMEDOUT)
+			;
+		if (ev->quit)
+			break;
+		for (stream *s = ev->head; s != NULL; s = s->next)
 			stream_poke(s, 1, 0);
 	}
-	reg.thread_running = 0;
-	pthread_mutex_unlock(&reg.lock);
+	pthread_mutex_unlock(&ev->lock);
 	return NULL;
 }
 
-/* Add s to the list, starting the timer when it is the first. 0; -1 when
- * the timer cannot start; -2 when the server is shutting down (checked
- * under the same lock lbd_api_events_close_all takes, so no stream can
- * slip in after it). */
+int
+lbd_api_events_start(lbd_server *srv, lb_error *err)
+{
+	lbd_events *ev = calloc(1, sizeof(*ev));
+	pthread_condattr_t ca;
+	int ok;
+
+	if (ev == NULL)
+		return lb_error_nomem(err, "event streams");
+	ok = pthread_mutex_init(&ev->lock, NULL) == 0;
+	if (ok && pthread_condattr_init(&ca) == 0) {
+		/* the timer sleeps on CLOCK_MONOTONIC: wall-clock steps do
+		 * not stretch or skip heartbeats */
+		ok = pthread_condattr_setclock(&ca, CLOCK_MONOTONIC) == 0 &&
+		     pthread_cond_init(&ev->cond, &ca) == 0;
+		pthread_condattr_destroy(&ca);
+		if (ok && pthread_create(&ev->timer, NULL, heartbeat_main, ev) != 0) {
+			pthread_cond_destroy(&ev->cond);
+			ok = 0;
+		}
+		if (!ok)
+			pthread_mutex_destroy(&ev->lock);
+	} else if (ok) {
+		pthread_mutex_destroy(&ev->lock);
+		ok = 0;
+	}
+	if (!ok) {
+		free(ev);
+		return lb_error_set(err, LB_EIO, NULL,
+				    "cannot start the event streams' heartbeat timer");
+	}
+	srv->events = ev;
+	return 0;
+}
+
+void
+lbd_api_events_stop(lbd_server *srv)
+{
+	lbd_events *ev = srv->events;
+
+	if (ev == NULL)
+		return;
+	pthread_mutex_lock(&ev->lock);
+	ev->quit = 1;
+	pthread_cond_signal(&ev->cond);
+	pthread_mutex_unlock(&ev->lock);
+	pthread_join(ev->timer, NULL);
+	pthread_cond_destroy(&ev->cond);
+	pthread_mutex_destroy(&ev->lock);
+	free(ev);
+	srv->events = NULL;
+}
+
+/* Add s to its server's list. 0; -1 when the server is shutting down
+ * (checked under the same lock lbd_api_events_close_all takes, so no
+ * stream can slip in after it). */
 static int
 reg_add(stream *s)
 {
+	lbd_events *ev = s->srv->events;
 	int r = 0;
 
-	pthread_mutex_lock(&reg.lock);
-	if (reg.closed_srv == s->srv && reg.closed_started == s->srv_started) {
-		r = -2;
-	} else if (!reg.thread_running) {
-		pthread_attr_t attr;
-		pthread_t t;
-
-		if (pthread_attr_init(&attr) != 0) {
-			r = -1;
-		} else {
-			pthread_attr_setdetachstate(&attr,
-						    PTHREAD_CREATE_DETACHED);
-			if (pthread_create(&t, &attr, heartbeat_main, NULL) != 0)
-				r = -1;
-			else
-				reg.thread_running = 1;
-			pthread_attr_destroy(&attr);
-		}
+	pthread_mutex_lock(&ev->lock);
+	if (ev->closed) {
+		r = -1;
+	} else {
+		s->next = ev->head;
+		if (ev->head != NULL)
+			ev->head->prev = s;
+		ev->head = s;
 	}
-	if (r == 0) {
-		s->next = reg.head;
-		if (reg.head != NULL)
-			reg.head->prev = s;
-		reg.head = s;
-	}
-	pthread_mutex_unlock(&reg.lock);
+	pthread_mutex_unlock(&ev->lock);
 	return r;
 }
 
 static void
 reg_remove(stream *s)
 {
-	pthread_mutex_lock(&reg.lock);
+	lbd_events *ev = s->srv->events;
+
+	pthread_mutex_lock(&ev->lock);
 	if (s->prev != NULL)
 		s->prev->next = s->next;
-	else if (reg.head == s)
-		reg.head = s->next;
+	else if (ev->head == s)
+		ev->head = s->next;
 	if (s->next != NULL)
 		s->next->prev = s->prev;
 	s->prev = s->next = NULL;
-	if (reg.head == NULL)
-		pthread_cond_signal(&reg.cond);	/* let the timer end */
-	pthread_mutex_unlock(&reg.lock);
+	pthread_mutex_unlock(&ev->lock);
 }
 
 void
 lbd_api_events_close_all(lbd_server *srv)
 {
-	stream *s;
+	lbd_events *ev = srv->events;
 
-	pthread_mutex_lock(&reg.lock);
-	reg.closed_srv = srv;
-	reg.closed_started = srv->started_at;
-	for (s = reg.head; s != NULL; s = s->next)
-		if (s->srv == srv)
-			stream_poke(s, 0, 1);
-	pthread_mutex_unlock(&reg.lock);
+	if (ev == NULL)
+		return;
+	pthread_mutex_lock(&ev->lock);
+	ev->closed = 1;
+	for (stream *s = ev->head; s != NULL; s = s->next)
+		stream_poke(s, 0, 1);
+	pthread_mutex_unlock(&ev->lock);
 }
 
 static void
@@ -358,7 +394,6 @@ lbd_api_job_events(lbd_request *r)
 				       "cannot open the event stream");
 	}
 	s->srv = r->srv;
-	s->srv_started = r->srv->started_at;
 	s->conn = r->conn;
 	s->last = last;
 	memcpy(s->id, id, sizeof(s->id));
@@ -368,19 +403,11 @@ lbd_api_job_events(lbd_request *r)
 		return lbd_reply_error(r, MHD_HTTP_NOT_FOUND, "no_such_job",
 				       NULL, "no job \"%.64s\"", id);
 	}
-	switch (reg_add(s)) {
-	case 0:
-		break;
-	case -2:
+	if (reg_add(s) < 0) {
 		sse_free(s);
 		return lbd_reply_error(r, MHD_HTTP_SERVICE_UNAVAILABLE,
 				       "shutting_down", NULL,
 				       "the daemon is shutting down");
-	default:
-		sse_free(s);
-		return lbd_reply_error(r, MHD_HTTP_SERVICE_UNAVAILABLE,
-				       "unavailable", NULL,
-				       "cannot start the event stream's heartbeat timer");
 	}
 	resp = MHD_create_response_from_callback(MHD_SIZE_UNKNOWN, 16 * 1024,
 						 sse_read, s, sse_free);

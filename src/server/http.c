@@ -256,6 +256,8 @@ lbd_http_start(lbd_server *srv, lb_error *err)
 	}
 	ncpu = sysconf(_SC_NPROCESSORS_ONLN);
 	pool = ncpu < 2 ? 2 : ncpu > 4 ? 4 : (unsigned)ncpu;
+	if (lbd_api_events_start(srv, err) < 0)
+		return -1;
 	lbd_http_mhd_last[0] = '\0';
 	MHD_set_panic_func(lbd_http_mhd_panic, NULL);
 	srv->mhd = MHD_start_daemon(
@@ -268,7 +270,8 @@ lbd_http_start(lbd_server *srv, lb_error *err)
 		MHD_OPTION_NOTIFY_COMPLETED, on_completed, srv,
 		MHD_OPTION_UNESCAPE_CALLBACK, lbd_http_unescape, NULL,
 		MHD_OPTION_END);
-	if (srv->mhd == NULL)
+	if (srv->mhd == NULL) {
+		lbd_api_events_stop(srv);
 		return lb_error_set(err, LB_EIO, "listen",
 				    "cannot listen on %s%s%s:%d: %s",
 				    ss.ss_family == AF_INET6 ? "[" : "",
@@ -277,6 +280,7 @@ lbd_http_start(lbd_server *srv, lb_error *err)
 				    c->listen_port,
 				    lbd_http_mhd_last[0] != '\0' ? lbd_http_mhd_last
 							    : "libmicrohttpd failed to start");
+	}
 	return 0;
 }
 
@@ -310,6 +314,7 @@ lbd_http_stop(lbd_server *srv)
 		nanosleep(&tick, NULL);
 	MHD_stop_daemon(srv->mhd);
 	srv->mhd = NULL;
+	lbd_api_events_stop(srv);
 	if (lfd != MHD_INVALID_SOCKET)
 		close(lfd);
 }

@@ -17,6 +17,8 @@
 #include "server/sched.h"
 #include "server/store.h"
 
+typedef struct lbd_events lbd_events;
+
 /* Everything a handler may reach. One per daemon; read-only after start
  * except for the atomic counters. */
 typedef struct lbd_server {
@@ -25,6 +27,7 @@ typedef struct lbd_server {
 	lbd_sched *sched;
 	char **tokens;			/* NULL-terminated; NULL = no auth */
 	struct MHD_Daemon *mhd;
+	struct lbd_events *events;	/* open event streams (api_events.c) */
 	double started_at;		/* CLOCK_REALTIME seconds */
 	/* HTTP requests by status code class for /metrics: index = code */
 	uint64_t requests[600];		/* updated with __atomic builtins */
