@@ -188,6 +188,7 @@ typedef struct zipstream {
 	size_t out_len, out_off, out_cap;
 	int overflow;		/* the archive wrote more than ZIP_OUT_MAX */
 	int closed, failed;
+	int discard;		/* freeing: drop what the archive writes */
 	unsigned char chunk[ZIP_READ_CHUNK];
 } zipstream;
 
@@ -197,6 +198,8 @@ zip_write_cb(struct archive *a, void *cls, const void *buf, size_t n)
 	zipstream *z = cls;
 
 	(void)a;
+	if (z->discard)
+		return (la_ssize_t)n;
 	if (n > ZIP_OUT_MAX - z->out_len) {
 		z->overflow = 1;
 		return -1;
@@ -226,10 +229,15 @@ zip_free(void *cls)
 	if (z == NULL)
 		return;
 	if (z->a != NULL) {
-		/* An unfinished archive (client gone): do not write the
-		 * central directory of a download nobody reads. */
+		/* An unfinished archive (client gone, or a failed step):
+		 * close it with its output dropped. archive_write_fail would
+		 * skip the close, and older libarchive (3.6, Debian 12's)
+		 * frees its output state only there: archive_write_fail +
+		 * archive_write_free leak ~80 bytes per aborted download
+		 * (libarchive issue #1568). */
+		z->discard = 1;
 		if (!z->closed)
-			archive_write_fail(z->a);
+			(void)archive_write_close(z->a);
 		archive_write_free(z->a);
 	}
 	if (z->fd >= 0)
