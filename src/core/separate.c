@@ -165,7 +165,7 @@ nearest_opaque(const lb_image *img, uint32_t *nearest, lb_error *err)
 	int w = img->w, h = img->h, n = w > h ? w : h;
 	double *col = malloc(sizeof(double) * (size_t)w * h);
 	int *rowof = malloc(sizeof(int) * (size_t)w * h);
-	double *f = malloc(sizeof(double) * n), *d = malloc(sizeof(double) * n);
+	double *f = calloc((size_t)n, sizeof(double)), *d = malloc(sizeof(double) * n);
 	double *z = malloc(sizeof(double) * (n + 1));
 	int *arg = malloc(sizeof(int) * n), *v = malloc(sizeof(int) * n);
 	int ret = -1, any = 0;

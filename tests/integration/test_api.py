@@ -887,6 +887,10 @@ class Suite:
                                body=merged(base, {"params": {"k": 301}})),
                      422, "params.k 301 over max_k = 300: 422",
                      field="params.k")
+        expect_error(d.request("POST", "/api/v1/jobs",
+                               body=merged(base, {"edits": {"posterize": 301}})),
+                     422, "edits.posterize 301 over max_k = 300: 422",
+                     field="edits.posterize")
         ids, r = [], None
         for _ in range(4):
             r = d.request("POST", "/api/v1/jobs", body=merged(base, SLOW))
