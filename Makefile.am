@@ -56,7 +56,7 @@ libserver_la_SOURCES = \
 	src/server/sched_slurm.c \
 	src/server/http.c src/server/http.h src/server/http_int.h \
 	src/server/http_log.c src/server/http_reply.c src/server/http_route.c \
-	src/server/http_body.c \
+	src/server/http_body.c src/server/http_conn.c \
 	src/server/auth.c src/server/auth.h \
 	src/server/routes.c src/server/api.h \
 	src/server/api_assets.c \

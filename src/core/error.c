@@ -64,6 +64,7 @@ lb_errcode_name(lb_errcode code)
 	case LB_EIO:		return "io";
 	case LB_ECANCELED:	return "canceled";
 	case LB_EINTERNAL:	return "internal";
+	case LB_ENOSPACE:	return "no_space";
 	}
 	return "unknown";
 }

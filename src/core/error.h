@@ -13,7 +13,8 @@ typedef enum lb_errcode {
 	LB_EFORMAT,	/* malformed or unsupported file data */
 	LB_EIO,		/* read/write failure */
 	LB_ECANCELED,	/* the caller asked to stop */
-	LB_EINTERNAL	/* a bug: should not happen */
+	LB_EINTERNAL,	/* a bug: should not happen */
+	LB_ENOSPACE	/* a write found no room: disk full, quota */
 } lb_errcode;
 
 #define LB_ERROR_MSG_MAX 512

@@ -16,13 +16,21 @@
 /* First buffer for files whose size fstat cannot tell (pipes, /proc). */
 #define UNSIZED_START ((size_t)64 << 10)
 
+/* A full disk or quota is LB_ENOSPACE (the daemon answers 507 for it, a
+ * condition that clears when space is freed); every other failure LB_EIO. */
+static lb_errcode
+errno_code(int e)
+{
+	return e == ENOSPC || e == EDQUOT ? LB_ENOSPACE : LB_EIO;
+}
+
 static int
 io_error(lb_error *err, const char *what, const char *path, int e)
 {
 	char buf[128];
 
-	return lb_error_set(err, LB_EIO, NULL, "cannot %s %s: %s", what, path,
-			    lb_strerror(e, buf, sizeof buf));
+	return lb_error_set(err, errno_code(e), NULL, "cannot %s %s: %s", what,
+			    path, lb_strerror(e, buf, sizeof buf));
 }
 
 /* Every failure of an atomic write names the file it was for. */
@@ -31,8 +39,9 @@ write_error(lb_error *err, const char *path, const char *stage, int e)
 {
 	char buf[128];
 
-	return lb_error_set(err, LB_EIO, NULL, "cannot write %s: %s (%s)",
-			    path, lb_strerror(e, buf, sizeof buf), stage);
+	return lb_error_set(err, errno_code(e), NULL,
+			    "cannot write %s: %s (%s)", path,
+			    lb_strerror(e, buf, sizeof buf), stage);
 }
 
 /* Read until EOF into a buffer of *cap bytes, growing it while the total

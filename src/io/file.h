@@ -14,7 +14,8 @@ int lb_file_read(const char *path, size_t max, unsigned char **buf,
 
 /* Write `len` bytes to `path` atomically: a temporary file in the same
  * folder, fsync, rename over `path`, fsync of the folder. A reader sees
- * either the old file or the whole new one. 0, or -1 with LB_EIO. */
+ * either the old file or the whole new one; on failure the temporary file
+ * is gone. 0, or -1 with LB_ENOSPACE (disk full, quota) or LB_EIO. */
 int lb_file_write_atomic(const char *path, const void *buf, size_t len,
 			 lb_error *err);
 

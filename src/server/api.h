@@ -49,7 +49,8 @@ typedef struct lbd_asset {
  * full decode so truncated or corrupt data is refused) and store it
  * content-addressed. 0 with *out filled, or -1 with err and *status / *code
  * set to the reply to give (400 "bad_png", 413 "too_many_pixels", 503
- * "out_of_memory", 500 "store_failed"). */
+ * "out_of_memory", 507 "insufficient_storage" when the disk is full, 500
+ * "store_failed"). */
 int lbd_api_store_png(lbd_server *srv, const void *data, size_t len,
 		      lbd_asset *out, unsigned *status, const char **code,
 		      lb_error *err);

@@ -51,8 +51,16 @@ lbd_api_store_png(lbd_server *srv, const void *data, size_t len,
 	memset(out, 0, sizeof(*out));
 	if (lbd_store_put_asset(srv->store, data, len, out->id, &out->created,
 				err) != 0) {
-		*status = MHD_HTTP_INTERNAL_SERVER_ERROR;
-		*code = "store_failed";
+		/* a full disk is the operator's to fix and clears by itself
+		 * when space is freed: 507, as WebDAV servers answer */
+		if (err->code == LB_ENOSPACE) {
+			*status = 507;
+			*code = "insufficient_storage";
+		} else {
+			*status = MHD_HTTP_INTERNAL_SERVER_ERROR;
+			*code = "store_failed";
+		}
+		lbd_log("storing an asset: %s", err->msg);
 		return -1;
 	}
 	out->width = info.w;

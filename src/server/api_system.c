@@ -120,6 +120,13 @@ lbd_api_metrics(lbd_request *r)
 				code, (unsigned long long)n);
 	}
 
+	metric_head(f, "litblit_http_connections", "gauge",
+		    "HTTP connections open right now (at most max_connections).");
+	fprintf(f, "litblit_http_connections %d\n", lbd_http_connections(srv));
+	metric_head(f, "litblit_http_connections_max", "gauge",
+		    "The connection limit in effect (max_connections, lowered to fit the open-files limit).");
+	fprintf(f, "litblit_http_connections_max %d\n", srv->cfg.max_connections);
+
 	metric_head(f, "process_start_time_seconds", "gauge",
 		    "Start time of the process since the Unix epoch in seconds.");
 	fputs("process_start_time_seconds ", f);

@@ -53,7 +53,7 @@ lbd_config_defaults(lbd_config *c, int installed)
 	c->max_frames = 2000;
 	c->max_k = 4096;
 	c->max_queued_jobs = 1000;
-	c->max_connections = 512;
+	c->max_connections = 4096;
 	c->request_timeout_s = 60;
 	c->job_ttl_s = 7 * 24 * 3600;
 	c->tokens_file[0] = '\0';

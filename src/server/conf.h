@@ -26,7 +26,7 @@ typedef struct lbd_config {
 	int max_frames;			/* 2000 */
 	int max_k;			/* 4096 */
 	int max_queued_jobs;		/* 1000 */
-	int max_connections;		/* 512 */
+	int max_connections;		/* 4096 */
 	int request_timeout_s;		/* 60 */
 	int job_ttl_s;			/* 7 days: finished jobs expire */
 	char tokens_file[PATH_MAX];	/* bearer tokens, one per line; "" = none */

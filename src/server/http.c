@@ -100,6 +100,18 @@ has_body(lbd_request *r)
 	return te != NULL || (cl != NULL && strspn(cl, "0 \t") != strlen(cl));
 }
 
+/* 1 when a body comes in so slowly that the client holds its connection
+ * without being idle: more than request_timeout seconds since the head,
+ * and under BODY_MIN_RATE bytes a second over the time past that. */
+static int
+body_too_slow(lbd_request *r)
+{
+	int t = r->srv->cfg.request_timeout_s;
+	double elapsed = lb_clock_mono() - r->t_start;
+
+	return t > 0 && elapsed > t + (double)r->body_total / BODY_MIN_RATE;
+}
+
 /* Route and authenticate; 0 when an answer was queued (*ret). */
 static int
 admit(lbd_request *r, enum MHD_Result *ret)
@@ -128,6 +140,7 @@ on_access(void *cls, struct MHD_Connection *conn, const char *url,
 		if (r == NULL)
 			return MHD_NO;
 		*con_cls = r;
+		lbd_http_conn_state(srv->conns, conn, LBD_CONN_BODY);
 		/* Without a body MHD calls again at once: answer there, which
 		 * keeps the connection alive. */
 		if (!has_body(r))
@@ -151,7 +164,16 @@ on_access(void *cls, struct MHD_Connection *conn, const char *url,
 		(void)lbd_http_body_begin(r, early, &ret);
 		return ret;
 	}
+	if (*upload_data_size > 0 && body_too_slow(r)) {
+		lbd_log("%s %s: body too slow (%zu bytes in %.0f s; after %d s at least %d bytes/s): closing the connection",
+			r->method, r->url, r->body_total,
+			lb_clock_mono() - r->t_start, srv->cfg.request_timeout_s,
+			BODY_MIN_RATE);
+		return MHD_NO;
+	}
 	if (r->status != 0) {	/* answered early: drop the rest */
+		if (*upload_data_size == 0)
+			lbd_http_conn_state(srv->conns, conn, LBD_CONN_ANSWER);
 		*upload_data_size = 0;
 		return MHD_YES;
 	}
@@ -162,6 +184,7 @@ on_access(void *cls, struct MHD_Connection *conn, const char *url,
 		return rc < 0 ? MHD_NO : MHD_YES;
 	}
 	/* the whole body is in (and, after a resume, it still is) */
+	lbd_http_conn_state(srv->conns, conn, LBD_CONN_ANSWER);
 	if (r->body_error == ADMIT_LATER) {
 		r->route = NULL;
 		r->body_error = 0;
@@ -186,10 +209,11 @@ on_completed(void *cls, struct MHD_Connection *conn, void **con_cls,
 	lbd_request *r = *con_cls;
 	double ms;
 
-	(void)conn;
 	if (r == NULL)
 		return;
 	*con_cls = NULL;
+	/* a kept-alive connection now waits for its next request head */
+	lbd_http_conn_state(srv->conns, conn, LBD_CONN_HEAD);
 	ms = (lb_clock_mono() - r->t_start) * 1e3;
 	if (r->status > 0 && r->status < 600)
 		__atomic_fetch_add(&srv->requests[r->status], 1, __ATOMIC_RELAXED);
@@ -258,6 +282,11 @@ lbd_http_start(lbd_server *srv, lb_error *err)
 	pool = ncpu < 2 ? 2 : ncpu > 4 ? 4 : (unsigned)ncpu;
 	if (lbd_api_events_start(srv, err) < 0)
 		return -1;
+	srv->conns = lbd_http_conns_new(c, err);
+	if (srv->conns == NULL) {
+		lbd_api_events_stop(srv);
+		return -1;
+	}
 	lbd_http_mhd_last[0] = '\0';
 	MHD_set_panic_func(lbd_http_mhd_panic, NULL);
 	srv->mhd = MHD_start_daemon(
@@ -268,9 +297,12 @@ lbd_http_start(lbd_server *srv, lb_error *err)
 		MHD_OPTION_CONNECTION_LIMIT, (unsigned)c->max_connections,
 		MHD_OPTION_CONNECTION_TIMEOUT, (unsigned)c->request_timeout_s,
 		MHD_OPTION_NOTIFY_COMPLETED, on_completed, srv,
+		MHD_OPTION_NOTIFY_CONNECTION, lbd_http_on_connection, srv->conns,
 		MHD_OPTION_UNESCAPE_CALLBACK, lbd_http_unescape, NULL,
 		MHD_OPTION_END);
 	if (srv->mhd == NULL) {
+		lbd_http_conns_free(srv->conns);
+		srv->conns = NULL;
 		lbd_api_events_stop(srv);
 		return lb_error_set(err, LB_EIO, "listen",
 				    "cannot listen on %s%s%s:%d: %s",
@@ -314,7 +346,15 @@ lbd_http_stop(lbd_server *srv)
 		nanosleep(&tick, NULL);
 	MHD_stop_daemon(srv->mhd);
 	srv->mhd = NULL;
+	lbd_http_conns_free(srv->conns);
+	srv->conns = NULL;
 	lbd_api_events_stop(srv);
 	if (lfd != MHD_INVALID_SOCKET)
 		close(lfd);
+}
+
+int
+lbd_http_connections(lbd_server *srv)
+{
+	return lbd_http_conns_open(srv->conns);
 }

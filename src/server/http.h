@@ -17,7 +17,8 @@
 #include "server/sched.h"
 #include "server/store.h"
 
-typedef struct lbd_events lbd_events;
+typedef struct lbd_events lbd_events;	/* event streams (api_events.c) */
+typedef struct lbd_conns lbd_conns;	/* open connections (http_conn.c) */
 
 /* Everything a handler may reach. One per daemon; read-only after start
  * except for the atomic counters. */
@@ -32,6 +33,7 @@ typedef struct lbd_server {
 	/* HTTP requests by status code class for /metrics: index = code */
 	uint64_t requests[600];		/* updated with __atomic builtins */
 	int live_requests;		/* begun, not yet completed (atomic) */
+	lbd_conns *conns;		/* from lbd_http_start to lbd_http_stop */
 } lbd_server;
 
 /* One part of a multipart/form-data body, collected in memory. */
@@ -112,6 +114,9 @@ int lbd_http_port(const lbd_server *srv);
  * requests in flight up to a second, then close every connection. */
 void lbd_http_stop(lbd_server *srv);
 
+/* HTTP connections open right now (for /metrics). */
+int lbd_http_connections(lbd_server *srv);
+
 /* Reply helpers. Each queues a response (with the given status, a JSON or
  * other body, and the common headers) and records r->status; they return
  * what MHD_queue_response returned. `doc` is stolen. */
@@ -124,8 +129,8 @@ enum MHD_Result lbd_reply_error(lbd_request *r, unsigned status,
 	__attribute__((format(printf, 5, 6)));
 
 /* Map an lb_error to a status (LB_EINVAL/EFORMAT 400 or 422, LB_ELIMIT
- * 413, LB_ENOMEM 503, LB_EIO and others 500) and reply with it. `status`
- * 0 = derive it; otherwise use it. */
+ * 413, LB_ENOMEM 503, LB_ENOSPACE 507, LB_EIO and others 500) and reply
+ * with it. `status` 0 = derive it; otherwise use it. */
 enum MHD_Result lbd_reply_lb_error(lbd_request *r, unsigned status,
 				   const lb_error *err);
 

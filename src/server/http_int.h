@@ -15,6 +15,7 @@
 #define ST_TOO_LARGE 413u
 #define ST_UNPROCESSABLE 422u
 #define ST_TOO_MANY 429u
+#define ST_INSUFFICIENT_STORAGE 507u
 
 void lbd_http_mhd_logger(void *cls, const char *fm, va_list ap);
 void lbd_http_mhd_panic(void *cls, const char *file, unsigned int line, const char *reason);
@@ -27,6 +28,28 @@ const lbd_route *lbd_http_route(lbd_request *r, enum MHD_Result *ret);
 int lbd_http_body_begin(lbd_request *r, int early, enum MHD_Result *ret);
 int lbd_http_body_take(lbd_request *r, const char *data, size_t size);
 void lbd_http_body_end(lbd_request *r);
+
+/* A request body must keep coming at this average rate (bytes a second)
+ * once request_timeout seconds have passed since its head, or the
+ * connection is closed: a trickle is not idle, so MHD's timeout misses it
+ * (as Apache's mod_reqtimeout MinRate). */
+#define BODY_MIN_RATE 1024
+
+/* http_conn.c: the connection table and its watchdog (request heads late
+ * by more than request_timeout, clients gone mid-request).
+ * lbd_http_on_connection is MHD's MHD_OPTION_NOTIFY_CONNECTION callback
+ * with the table as cls; lbd_http_conn_state tells the watchdog where a
+ * connection's request is. */
+enum { LBD_CONN_HEAD = 0,	/* waiting for a request head */
+       LBD_CONN_BODY,		/* the head is in, the body is coming */
+       LBD_CONN_ANSWER };	/* the request is whole: being answered */
+lbd_conns *lbd_http_conns_new(const lbd_config *c, lb_error *err);
+void lbd_http_conns_free(lbd_conns *cs);
+int lbd_http_conns_open(lbd_conns *cs);
+void lbd_http_on_connection(void *cls, struct MHD_Connection *mc,
+			    void **socket_context,
+			    enum MHD_ConnectionNotificationCode toe);
+void lbd_http_conn_state(lbd_conns *cs, struct MHD_Connection *mc, int state);
 
 /* The last message libmicrohttpd logged on this thread (why a start
  * failed); http_log.c. */

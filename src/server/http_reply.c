@@ -151,7 +151,8 @@ lbd_reply_json(lbd_request *r, unsigned status, json_t *doc)
 
 	if (resp == NULL)
 		return MHD_NO;
-	if (status == ST_TOO_MANY || status == MHD_HTTP_SERVICE_UNAVAILABLE)
+	if (status == ST_TOO_MANY || status == MHD_HTTP_SERVICE_UNAVAILABLE ||
+	    status == ST_INSUFFICIENT_STORAGE)
 		MHD_add_response_header(resp, MHD_HTTP_HEADER_RETRY_AFTER, "10");
 	return lbd_reply(r, status, resp);
 }
@@ -213,6 +214,7 @@ lbd_http_status_name(unsigned status)
 	case 422: return "invalid_job";
 	case 429: return "queue_full";
 	case 503: return "unavailable";
+	case 507: return "insufficient_storage";
 	default: return status >= 500 ? "internal" : "bad_request";
 	}
 }
@@ -252,6 +254,11 @@ lbd_reply_lb_error(lbd_request *r, unsigned status, const lb_error *err)
 		if (status == 0)
 			status = MHD_HTTP_INTERNAL_SERVER_ERROR;
 		code = status >= 500 ? "store_failed" : lbd_http_status_name(status);
+		break;
+	case LB_ENOSPACE:
+		if (status == 0)
+			status = ST_INSUFFICIENT_STORAGE;
+		code = lbd_http_status_name(status);
 		break;
 	default:
 		if (status == 0)

@@ -12,6 +12,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
 #include <sys/un.h>
@@ -33,6 +34,8 @@
 
 #define EXIT_USAGE 2
 #define EXPIRE_EVERY_S 60
+#define FLUSH_EVERY_S 2		/* retry status writes that failed */
+#define FD_RESERVE 64		/* listen socket, epoll, worker files, log */
 #define SCHED_STOP_S 8		/* running frames get this long to finish */
 #define HARD_STOP_S 9.5		/* after this, exit whatever is left */
 
@@ -79,6 +82,39 @@ in_build_tree(void)
 	    (int)sizeof probe)
 		return 0;
 	return access(probe, F_OK) == 0;
+}
+
+/* Every connection is a socket, and while it is sent a frame or a zip
+ * entry also a file: max_connections needs twice as many descriptors plus
+ * a reserve. The soft RLIMIT_NOFILE (often 1024) is raised as far as that,
+ * within the hard limit, as redis does; when even the hard limit is lower,
+ * fewer connections are served and the log says why. */
+static void
+fit_fd_limit(lbd_config *c)
+{
+	rlim_t want = (rlim_t)c->max_connections * 2 + FD_RESERVE;
+	struct rlimit rl;
+	int fit;
+
+	if (getrlimit(RLIMIT_NOFILE, &rl) != 0 ||
+	    rl.rlim_cur == RLIM_INFINITY || rl.rlim_cur >= want)
+		return;
+	{
+		struct rlimit up = rl;
+
+		up.rlim_cur = rl.rlim_max == RLIM_INFINITY || rl.rlim_max > want
+			      ? want : rl.rlim_max;
+		if (up.rlim_cur > rl.rlim_cur && setrlimit(RLIMIT_NOFILE, &up) == 0)
+			rl = up;
+	}
+	if (rl.rlim_cur >= want)
+		return;
+	fit = rl.rlim_cur > FD_RESERVE + 2
+	      ? (int)((rl.rlim_cur - FD_RESERVE) / 2) : 1;
+	lbd_log("warning: max_connections %d lowered to %d: the open-files limit is %llu (hard %llu) and each connection may hold 2; raise it (LimitNOFILE= in the unit, ulimit -n)",
+		c->max_connections, fit, (unsigned long long)rl.rlim_cur,
+		(unsigned long long)rl.rlim_max);
+	c->max_connections = fit;
 }
 
 /* systemd's readiness protocol (Type=notify): one datagram to the socket
@@ -184,8 +220,8 @@ main(int argc, char **argv)
 	lbd_stats stats;
 	sigset_t set;
 	pthread_t wd;
-	struct timespec every = { EXPIRE_EVERY_S, 0 };
-	double t0;
+	struct timespec every = { FLUSH_EVERY_S, 0 };
+	double t0, last_expire;
 
 	lb_heap_tune();
 	t0 = lb_clock_real();
@@ -263,6 +299,7 @@ main(int argc, char **argv)
 		lbd_log("%s", err.msg);
 		return EXIT_USAGE;
 	}
+	fit_fd_limit(&srv.cfg);
 	srv.store = lbd_store_open(srv.cfg.state_dir, &err);
 	if (srv.store == NULL) {
 		lbd_log("state dir: %s", err.msg);
@@ -311,6 +348,7 @@ main(int argc, char **argv)
 	}
 	sd_notify_msg("READY=1");
 
+	last_expire = lb_clock_mono();
 	for (;;) {
 		sig = sigtimedwait(&set, NULL, &every);
 		if (sig == SIGTERM || sig == SIGINT)
@@ -324,8 +362,13 @@ main(int argc, char **argv)
 			break;
 		}
 		if (sig < 0 && errno == EAGAIN) {
-			int n = lbd_sched_expire(srv.sched);
+			int n;
 
+			(void)lbd_sched_flush(srv.sched);
+			if (lb_clock_mono() - last_expire < EXPIRE_EVERY_S)
+				continue;
+			last_expire = lb_clock_mono();
+			n = lbd_sched_expire(srv.sched);
 			if (n > 0)
 				lbd_log("expired %d finished job%s older than %d s",
 					n, n == 1 ? "" : "s", srv.cfg.job_ttl_s);

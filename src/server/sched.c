@@ -574,6 +574,41 @@ lbd_sched_expire(lbd_sched *s)
 	return removed;
 }
 
+int
+lbd_sched_flush(lbd_sched *s)
+{
+	job **list = NULL;
+	int n = 0, left = 0;
+
+	pthread_mutex_lock(&s->mu);
+	for (int i = 0; i < s->njobs; i++)
+		n += s->jobs[i]->unsaved && !s->jobs[i]->deleting;
+	if (n > 0 && (list = malloc((size_t)n * sizeof *list)) != NULL) {
+		n = 0;
+		for (int i = 0; i < s->njobs; i++) {
+			job *j = s->jobs[i];
+
+			if (j->unsaved && !j->deleting) {
+				j->refs++;
+				list[n++] = j;
+			}
+		}
+	}
+	pthread_mutex_unlock(&s->mu);
+	if (list == NULL)
+		return n;
+	for (int i = 0; i < n; i++)
+		(void)lbd_job_persist(s, list[i]);
+	pthread_mutex_lock(&s->mu);
+	for (int i = 0; i < n; i++) {
+		left += list[i]->unsaved;
+		lbd_job_unref(list[i]);
+	}
+	pthread_mutex_unlock(&s->mu);
+	free(list);
+	return left;
+}
+
 /* ---- events ---- */
 
 lbd_sub *

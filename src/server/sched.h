@@ -119,4 +119,11 @@ void lbd_sched_stats(lbd_sched *s, lbd_stats *out);
  * assets; called periodically by the daemon. Returns jobs removed. */
 int lbd_sched_expire(lbd_sched *s);
 
+/* Write again the status.json of every job whose last write failed (disk
+ * full, state dir read-only), so that once the disk takes writes the state
+ * on disk says what clients were told, and a restart does not resume a job
+ * that failed or was canceled. Called every few seconds by the daemon; cheap
+ * when nothing is unsaved. Returns the number of jobs still unsaved. */
+int lbd_sched_flush(lbd_sched *s);
+
 #endif

@@ -109,6 +109,8 @@ struct job {
 	uint64_t ver;		/* under s->mu */
 	uint64_t written_ver;	/* under pmu */
 	int removed;		/* under pmu: the folder is gone */
+	int unsaved;		/* under s->mu: the last write failed (disk
+				 * full, read-only); lbd_sched_flush retries */
 
 	/* backend = slurm (sched_slurm.c), under s->mu */
 	char slurm_id[32];	/* the array's job id, "" = not submitted */

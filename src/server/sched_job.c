@@ -243,16 +243,16 @@ lbd_job_status_text_locked(const job *j)
 	return text;
 }
 
-/* Write the job's current status.json unless a newer one was written.
- * Returns 1 when what it wrote (or tried to) was a terminal status. Called
- * without s->mu. */
+/* Write the job's current status.json unless a newer one was written; a
+ * failed write marks the job unsaved for lbd_sched_flush. Returns 1 when
+ * what it wrote (or tried to) was a terminal status. Called without s->mu. */
 int
 lbd_job_persist(lbd_sched *s, job *j)
 {
 	lb_error err;
 	char *text;
 	uint64_t ver;
-	int terminal;
+	int terminal, was;
 
 	pthread_mutex_lock(&j->pmu);
 	pthread_mutex_lock(&s->mu);
@@ -261,18 +261,30 @@ lbd_job_persist(lbd_sched *s, job *j)
 	terminal = lbd_status_terminal(j->status);
 	pthread_mutex_unlock(&s->mu);
 	if (j->removed || ver <= j->written_ver) {
+		pthread_mutex_lock(&s->mu);
+		j->unsaved = 0;		/* nothing newer to write */
+		pthread_mutex_unlock(&s->mu);
 		pthread_mutex_unlock(&j->pmu);
 		free(text);
 		return 0;
 	}
 	lb_error_clear(&err);
 	if (text == NULL)
-		lbd_log("job %s: cannot write status.json: out of memory", j->id);
+		lb_error_nomem(&err, "status.json");
 	else if (lbd_store_job_write(s->store, j->id, "status.json", text,
-				     &err) < 0)
-		lbd_log("job %s: %s", j->id, err.msg);
-	else
+				     &err) == 0)
 		j->written_ver = ver;
+	/* a failure is logged once, not at every retry of lbd_sched_flush */
+	pthread_mutex_lock(&s->mu);
+	was = j->unsaved;
+	j->unsaved = j->written_ver != ver;
+	pthread_mutex_unlock(&s->mu);
+	if (j->written_ver != ver && !was)
+		lbd_log("job %s: status not saved, retrying until it can be: %s",
+			j->id, err.msg);
+	else if (j->written_ver == ver && was)
+		lbd_log("job %s: status saved (the state dir takes writes again)",
+			j->id);
 	pthread_mutex_unlock(&j->pmu);
 	free(text);
 	return terminal;

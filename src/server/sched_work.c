@@ -109,13 +109,16 @@ do_prepare(lbd_sched *s, job *j)
 	pthread_mutex_lock(&s->mu);
 }
 
-/* Render frame f and write its layers, the last one last. */
+/* Render frame f and write its layers, the last one last. A frame is all
+ * its layers or none: when one cannot be written (disk full), the layers
+ * already written are removed again, so a failed frame takes no space. */
 static int
 render_frame(lbd_sched *s, const job *j, const lb_plan *plan, int f,
 	     lb_error *err)
 {
 	lb_guide *map = NULL;
 	lb_frame fr;
+	unsigned written = 0;
 	int rc = -1;
 
 	if (lb_plan_is_sequence(plan) && (map = load_map(s, j, f, err)) == NULL)
@@ -155,9 +158,18 @@ render_frame(lbd_sched *s, const job *j, const lb_plan *plan, int f,
 		free(png);
 		if (w < 0)
 			goto out;
+		written |= LB_LAYER_BIT(l);
 	}
 	rc = 0;
 out:
+	for (int l = 0; rc < 0 && l < LB_NLAYERS; l++) {
+		char path[PATH_MAX];
+
+		if ((written & LB_LAYER_BIT(l)) &&
+		    lbd_store_frame_path(s->store, j->id, (lb_layer)l, f, path,
+					 sizeof path) == 0)
+			(void)unlink(path);
+	}
 	lb_frame_release(&fr);
 	lb_guide_free(map);
 	return rc;

@@ -51,7 +51,8 @@ sys_error(lb_error *err, const char *what, const char *path, int e)
 {
 	char buf[128];
 
-	return lb_error_set(err, LB_EIO, NULL, "cannot %s %s: %s", what, path,
+	return lb_error_set(err, e == ENOSPC || e == EDQUOT ? LB_ENOSPACE : LB_EIO,
+			    NULL, "cannot %s %s: %s", what, path,
 			    lb_strerror(e, buf, sizeof buf));
 }
 

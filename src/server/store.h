@@ -31,7 +31,8 @@ const char *lbd_store_dir(const lbd_store *s);
 int lbd_store_writable(const lbd_store *s);
 
 /* Store a PNG by its SHA-256 (nettle). id receives "sha256:<hex>";
- * *created is 1 when it was new. 0, or -1 with err (LB_EIO). */
+ * *created is 1 when it was new. 0, or -1 with err (LB_ENOSPACE when the
+ * disk is full, LB_EIO otherwise). */
 int lbd_store_put_asset(lbd_store *s, const void *buf, size_t len,
 			char id[LBD_ASSET_ID_LEN + 1], int *created,
 			lb_error *err);
