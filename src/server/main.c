@@ -306,6 +306,16 @@ main(int argc, char **argv)
 		lbd_auth_free(srv.tokens);
 		return 1;
 	}
+	/* a kill -9 mid-write leaves temporary files; with the Slurm backend
+	 * the nodes may be writing frames right now, so only old ones go */
+	{
+		int n = lbd_store_sweep_job_temps(srv.store,
+			srv.cfg.backend == LBD_BACKEND_LOCAL ? 0 : 3600);
+
+		if (n > 0)
+			lbd_log("removed %d temporary file%s left in job folders by an earlier run",
+				n, n == 1 ? "" : "s");
+	}
 	srv.sched = lbd_sched_new(srv.store, &srv.cfg, &err);
 	if (srv.sched == NULL) {
 		lbd_log("scheduler: %s", err.msg);

@@ -652,6 +652,57 @@ referenced_assets(const lbd_store *s, hexset *h)
 	return 0;
 }
 
+/* Temporary files in one job folder: see lbd_store_sweep_job_temps. */
+static int
+sweep_temps(const char *dir, time_t now, int min_age_s)
+{
+	DIR *d = opendir(dir);
+	struct dirent *de;
+	int removed = 0;
+
+	if (d == NULL)
+		return 0;
+	while ((de = readdir(d)) != NULL) {
+		const char *name = de->d_name;
+		size_t len = strlen(name);
+		char p[PATH_MAX];
+		struct stat st;
+
+		/* lb_file_write_atomic's names: ".<file>.XXXXXX" */
+		if (name[0] != '.' || len < 9 || name[len - 7] != '.' ||
+		    fmt_path(p, sizeof p, "%s/%s", dir, name) < 0 ||
+		    lstat(p, &st) < 0 || !S_ISREG(st.st_mode) ||
+		    now - st.st_mtime < min_age_s)
+			continue;
+		if (unlink(p) == 0)
+			removed++;
+	}
+	closedir(d);
+	return removed;
+}
+
+int
+lbd_store_sweep_job_temps(lbd_store *s, int min_age_s)
+{
+	DIR *d = opendir(s->jobs);
+	struct dirent *de;
+	time_t now = time(NULL);
+	int removed = 0;
+
+	if (d == NULL)
+		return 0;
+	while ((de = readdir(d)) != NULL) {
+		char p[PATH_MAX];
+
+		if (!lbd_store_job_id_valid(de->d_name) ||
+		    fmt_path(p, sizeof p, "%s/%s", s->jobs, de->d_name) < 0)
+			continue;
+		removed += sweep_temps(p, now, min_age_s);
+	}
+	closedir(d);
+	return removed;
+}
+
 int
 lbd_store_gc_assets(lbd_store *s, int min_age_s)
 {

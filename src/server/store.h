@@ -82,4 +82,11 @@ int lbd_store_list_jobs(const lbd_store *s, char ***ids, int *n,
  * `min_age_s` seconds. Returns the number removed. */
 int lbd_store_gc_assets(lbd_store *s, int min_age_s);
 
+/* Remove the hidden temporary files ("." + name + ".XXXXXX", left by a
+ * process killed while writing a frame or a status) in every job folder
+ * that are at least `min_age_s` seconds old. 0 at start-up, when this
+ * process is the only writer; more when other hosts write frames too.
+ * Returns the number removed. */
+int lbd_store_sweep_job_temps(lbd_store *s, int min_age_s);
+
 #endif

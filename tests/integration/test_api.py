@@ -1189,7 +1189,14 @@ class Suite:
         R.check(2 <= at_kill <= 8 and st["status"] == "running",
                 "SIGKILL mid-job (2..8 of %d frames done)" % n,
                 "%d done, %s" % (at_kill, st["status"]))
+        # what a kill -9 mid-write leaves behind: gone after the restart
+        stale = os.path.join(jdir, ".frame_0015.png.Zq3xYw")
+        with open(stale, "wb") as f:
+            f.write(b"half a frame")
         secs = d.start()
+        R.check(not os.path.exists(stale),
+                "restart removes the temporary files of writes cut by the kill",
+                sorted(os.listdir(jdir)))
         st = d.job(jid)
         R.check(st["status"] in ("queued", "running", "succeeded") and
                 st["progress"]["total"] == n and

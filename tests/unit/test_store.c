@@ -287,6 +287,45 @@ test_list(void **state)
 	free(list);
 }
 
+/* A kill -9 mid-write leaves ".frame_0003.png.Ab12Cd": the sweep removes
+ * such files (when old enough) and nothing else. */
+static void
+test_sweep_temps(void **state)
+{
+	fixture *fx = *state;
+	char id[LBD_JOB_ID_LEN + 1], frame[PATH_MAX], dir[PATH_MAX],
+	     tmp[PATH_MAX + 32];
+	lb_error err;
+	char *slash;
+
+	assert_int_equal(lbd_store_new_job_id(id, &err), 0);
+	assert_int_equal(lbd_store_job_create(fx->s, id, "{}", &err), 0);
+	assert_int_equal(lbd_store_frame_path(fx->s, id, LB_LAYER_FINAL, 3, frame,
+					      sizeof frame), 0);
+	assert_int_equal(lb_file_write_atomic(frame, "png", 3, &err), 0);
+	snprintf(dir, sizeof dir, "%s", frame);
+	slash = strrchr(dir, '/');
+	assert_non_null(slash);
+	*slash = '\0';
+	snprintf(tmp, sizeof tmp, "%s/.frame_0003.png.Ab12Cd", dir);
+	assert_int_equal(lb_file_write_atomic(tmp, "half", 4, &err), 0);
+
+	/* younger than the minimum age: kept */
+	assert_int_equal(lbd_store_sweep_job_temps(fx->s, 3600), 0);
+	assert_true(path_exists(tmp));
+	assert_int_equal(lbd_store_sweep_job_temps(fx->s, 0), 1);
+	assert_false(path_exists(tmp));
+	assert_true(path_exists(frame));
+	{
+		char *spec = lbd_store_job_read(fx->s, id, "spec.json", &err);
+
+		assert_non_null(spec);
+		assert_string_equal(spec, "{}");
+		free(spec);
+	}
+	assert_int_equal(lbd_store_sweep_job_temps(fx->s, 0), 0);
+}
+
 static void
 test_gc(void **state)
 {
@@ -350,6 +389,8 @@ main(void)
 		cmocka_unit_test_setup_teardown(test_job_files, setup, teardown),
 		cmocka_unit_test_setup_teardown(test_list, setup, teardown),
 		cmocka_unit_test_setup_teardown(test_gc, setup, teardown),
+		cmocka_unit_test_setup_teardown(test_sweep_temps, setup,
+						teardown),
 	};
 
 	return cmocka_run_group_tests(tests, NULL, NULL);
