@@ -17,7 +17,10 @@
 #define ST_TOO_MANY 429u
 #define ST_INSUFFICIENT_STORAGE 507u
 
-void lbd_http_mhd_logger(void *cls, const char *fm, va_list ap);
+/* fm is MHD's printf format: the attribute lets -Wformat-nonliteral
+ * (clang's -Wformat=2) accept its use with vsnprintf */
+void lbd_http_mhd_logger(void *cls, const char *fm, va_list ap)
+	__attribute__((format(printf, 2, 0)));
 void lbd_http_mhd_panic(void *cls, const char *file, unsigned int line, const char *reason);
 size_t lbd_http_unescape(void *cls, struct MHD_Connection *c, char *s);
 struct MHD_Response *lbd_http_json_response(json_t *doc, unsigned *status);

@@ -1,0 +1,100 @@
+/* fz_fail and the temporary folders of the fuzz harnesses. */
+#include <config.h>
+
+#include "fuzz.h"
+#include "fuzz_util.h"
+
+#include <dirent.h>
+#include <limits.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#define MAX_DIRS 8
+
+static char dirs[MAX_DIRS][PATH_MAX];
+static int ndirs;
+
+/* The sanitizers' report channel: libFuzzer's -close_fd_mask=2 (which the
+ * daemon targets use, their daemon logging a line per request) closes
+ * stderr but keeps this one. Absent without a sanitizer. */
+extern void __sanitizer_report_error_summary(const char *summary)
+	__attribute__((weak));
+
+void
+fz_fail(const char *fmt, ...)
+{
+	char msg[1024];
+	va_list ap;
+
+	va_start(ap, fmt);
+	vsnprintf(msg, sizeof msg, fmt, ap);
+	va_end(ap);
+	if (__sanitizer_report_error_summary != NULL)
+		__sanitizer_report_error_summary(msg);
+	fprintf(stderr, "fuzz: %s\n", msg);
+	fflush(stderr);
+	abort();
+}
+
+void
+fz_rm_rf(const char *path)
+{
+	struct stat st;
+	struct dirent *de;
+	DIR *d;
+
+	if (lstat(path, &st) != 0)
+		return;
+	if (!S_ISDIR(st.st_mode)) {
+		unlink(path);
+		return;
+	}
+	d = opendir(path);
+	while (d != NULL && (de = readdir(d)) != NULL) {
+		char p[PATH_MAX];
+
+		if (strcmp(de->d_name, ".") == 0 || strcmp(de->d_name, "..") == 0)
+			continue;
+		if (snprintf(p, sizeof p, "%s/%s", path, de->d_name) >=
+		    (int)sizeof p)
+			continue;
+		fz_rm_rf(p);
+	}
+	if (d != NULL)
+		closedir(d);
+	rmdir(path);
+}
+
+static void
+remove_dirs(void)
+{
+	for (int i = ndirs - 1; i >= 0; i--)
+		fz_rm_rf(dirs[i]);
+	ndirs = 0;
+}
+
+void
+fz_tempdir(const char *what, char *dir, size_t cap)
+{
+	const char *base = getenv("TMPDIR");
+	struct stat st;
+
+	if (stat("/dev/shm", &st) == 0 && S_ISDIR(st.st_mode) &&
+	    access("/dev/shm", W_OK | X_OK) == 0)
+		base = "/dev/shm";
+	else if (base == NULL || base[0] == '\0')
+		base = "/tmp";
+	if (ndirs == MAX_DIRS ||
+	    snprintf(dir, cap, "%s/lb-%s.XXXXXX", base, what) >= (int)cap ||
+	    cap > sizeof dirs[0])
+		fz_fail("temporary folder name for %s does not fit", what);
+	if (mkdtemp(dir) == NULL)
+		fz_fail("mkdtemp %s failed", dir);
+	if (ndirs == 0)
+		atexit(remove_dirs);
+	memcpy(dirs[ndirs++], dir, strlen(dir) + 1);
+}

@@ -1,0 +1,18 @@
+/* Helpers of the fuzz harnesses (not of the code under test): temporary
+ * folders that are removed at exit. */
+#ifndef LB_FUZZ_UTIL_H
+#define LB_FUZZ_UTIL_H
+
+#include <stddef.h>
+
+/* Make a fresh folder "<base>/lb-<what>.XXXXXX" in /dev/shm when it is
+ * writable (the store fsyncs every file: a RAM disk keeps iterations
+ * fast), else in $TMPDIR or /tmp; it is removed with everything in it
+ * when the process exits normally. Writes the path into dir (cap bytes);
+ * aborts with fz_fail when it cannot. */
+void fz_tempdir(const char *what, char *dir, size_t cap);
+
+/* rm -rf path (no symlinks followed). */
+void fz_rm_rf(const char *path);
+
+#endif
