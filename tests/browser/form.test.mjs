@@ -236,8 +236,13 @@ try {
       await check('#status says the job succeeded', async () => {
         // "succeeded" (the API's word) or "done"; never a failure or a cancel
         const good = (t) => /\b(succeeded|done)\b/i.test(t) && !/fail|cancel|error/i.test(t);
-        await page.waitForFunction(`(${good})(document.querySelector('#status').textContent)`,
-          null, { timeout: 10_000 }).catch(() => {});
+        // a function, not a string: a string predicate is compiled in the
+        // page, which the form's CSP (no 'unsafe-eval') refuses with a
+        // console error whenever the first look is not already true
+        await page.waitForFunction(() => {
+          const t = document.querySelector('#status').textContent;
+          return /\b(succeeded|done)\b/i.test(t) && !/fail|cancel|error/i.test(t);
+        }, null, { timeout: 10_000 }).catch(() => {});
         const s = await text('#status');
         if (!good(s)) return `#status is "${s}"`;
         note(`#status: ${s}`);
