@@ -189,7 +189,7 @@ AM_TESTS_ENVIRONMENT = \
 	top_srcdir=$(abs_top_srcdir); export top_srcdir;
 
 EXTRA_DIST =
-EXTRA_DIST += $(cli_tests) $(integration_tests) $(slurm_tests) README.md
+EXTRA_DIST += $(cli_tests) tests/rm_rf.h $(integration_tests) $(slurm_tests) README.md
 EXTRA_DIST += $(farm_tests) $(farm_templates)
 EXTRA_DIST += tests/integration/lbtest.py
 EXTRA_DIST += $(browser_tests) tests/browser/form.test.mjs \

@@ -36,6 +36,17 @@ class Skip(Exception):
     """Raised to end a test with exit 77 and its reason."""
 
 
+def frames(d, jid, indices):
+    """The final-layer PNGs of frames `indices` of job jid, by index."""
+    out = {}
+    for i in indices:
+        r = d.request("GET", "/api/v1/jobs/%s/frames/%d.png" % (jid, i))
+        if r.status != 200:
+            raise lt.DaemonError("GET frame %d of %s: %r" % (i, jid, r))
+        out[i] = r.body
+    return out
+
+
 def sha256(data):
     return hashlib.sha256(data).hexdigest()
 

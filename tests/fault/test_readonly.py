@@ -30,16 +30,6 @@ SLOW = {"edits": {"posterize": 256}}
 FRAMES = 200
 
 
-def frames(d, jid, indices):
-    out = {}
-    for i in indices:
-        r = d.request("GET", "/api/v1/jobs/%s/frames/%d.png" % (jid, i))
-        if r.status != 200:
-            raise lt.DaemonError("GET frame %d of %s: %r" % (i, jid, r))
-        out[i] = r.body
-    return out
-
-
 def remount(path, how, timeout=20.0):
     """mount -o remount,bind,HOW; a mount with a file open for writing
     refuses to go read-only (EBUSY), so retry until a frame write is
@@ -78,7 +68,7 @@ def body(ctx):
     job = {"exemplar": ex, "normals": nm, "frames": 4}
     a = d.submit(dict(job, name="before"))
     d.wait_job(a, timeout=60)
-    frames_a = frames(d, a, range(4))
+    frames_a = fk.frames(d, a, range(4))
     s = {}
 
     def turns_readonly():
@@ -121,7 +111,7 @@ def body(ctx):
 
     def reads():
         R.check(d.job(a)["status"] == "succeeded" and
-                frames(d, a, range(4)) == frames_a,
+                fk.frames(d, a, range(4)) == frames_a,
                 "the earlier job's frames are served, same bytes", "")
         r = d.request("GET", "/api/v1/assets/" + nm)
         R.check(r.status == 200 and r.body == inp["nm"],
@@ -129,7 +119,7 @@ def body(ctx):
         r = d.request("GET", "/api/v1/jobs/%s/frames.zip" % s["b"])
         R.check(r.status == 200 and r.body[:2] == b"PK",
                 "frames.zip of the failed job: its frames", r)
-        s["b_frames"] = frames(d, s["b"], s["b_done"])
+        s["b_frames"] = fk.frames(d, s["b"], s["b_done"])
 
     def writable_again():
         remount(state, "rw")
@@ -152,7 +142,7 @@ def body(ctx):
         s["c"] = c
         R.check(d.wait_job(c, timeout=90)["status"] == "succeeded",
                 "a new job renders", "")
-        R.check(frames(d, c, s["b_done"]) == s["b_frames"],
+        R.check(fk.frames(d, c, s["b_done"]) == s["b_frames"],
                 "the frames the failed job wrote equal the new job's", "")
 
     def restart():
@@ -170,8 +160,8 @@ def body(ctx):
                 [f["index"] for f in st["frames"]] == s["b_done"],
                 "the failed job renders nothing more after the restart",
                 st["progress"])
-        R.check(frames(d, a, range(4)) == frames_a and
-                frames(d, s["b"], s["b_done"]) == s["b_frames"],
+        R.check(fk.frames(d, a, range(4)) == frames_a and
+                fk.frames(d, s["b"], s["b_done"]) == s["b_frames"],
                 "after a restart: the same frame bytes", "")
 
     ctx.section("the state dir turns read-only mid-job", turns_readonly)

@@ -45,16 +45,6 @@ def sanitized(exe):
                                    b"__msan_init"))
 
 
-def frames(d, jid, indices):
-    out = {}
-    for i in indices:
-        r = d.request("GET", "/api/v1/jobs/%s/frames/%d.png" % (jid, i))
-        if r.status != 200:
-            raise lt.DaemonError("GET frame %d of %s: %r" % (i, jid, r))
-        out[i] = r.body
-    return out
-
-
 def done_list(st):
     return [f["index"] for f in st.get("frames", [])]
 
@@ -93,7 +83,7 @@ def body(ctx):
     for key, doc in (("w", wdoc), ("x", xdoc)):
         jid = d.submit(dict(doc, name="reference"))
         d.wait_job(jid, timeout=120)
-        ref[key] = frames(d, jid, range(doc["frames"]))
+        ref[key] = fk.frames(d, jid, range(doc["frames"]))
     base_threads = fk.threads(pid)
     jobs = {}
 
@@ -113,7 +103,7 @@ def body(ctx):
                 "%s: the job fails with an error naming the frame" % what,
                 err)
         done = done_list(st)
-        R.check(frames(d, w, done) == {i: ref["w"][i] for i in done},
+        R.check(fk.frames(d, w, done) == {i: ref["w"][i] for i in done},
                 "%s: the %d frames written before are intact" % (
                     what, len(done)), "")
         jdir = os.path.join(d.state_dir, "jobs", w)
@@ -121,7 +111,7 @@ def body(ctx):
                 "%s: no temporary file left" % what, os.listdir(jdir))
         st = d.wait_job(x, timeout=120)
         R.check(st["status"] == "succeeded" and
-                frames(d, x, range(xdoc["frames"])) == ref["x"],
+                fk.frames(d, x, range(xdoc["frames"])) == ref["x"],
                 "%s: the job rendering beside it succeeds, same bytes as a "
                 "fault-free render" % what, st["status"])
         R.check(d.request("GET", "/healthz").status == 200,
@@ -167,7 +157,7 @@ def body(ctx):
             time.sleep(0.005)
         st = d.job(y)
         R.check(st["status"] == "succeeded" and
-                frames(d, y, range(40)) == ref["x"],
+                fk.frames(d, y, range(40)) == ref["x"],
                 "a later job succeeds with the fault-free bytes",
                 st["status"])
         R.check(busy == 2, "it renders on both workers at once "
@@ -187,7 +177,7 @@ def body(ctx):
                 got)
         w, _ = jobs["an allocation fails"]
         done = done_list(d.job(w))
-        R.check(frames(d, w, done) == {i: ref["w"][i] for i in done},
+        R.check(fk.frames(d, w, done) == {i: ref["w"][i] for i in done},
                 "after a restart the failed job's frames are intact", "")
 
     ctx.section("an allocation fails mid-frame", alloc)

@@ -3,6 +3,7 @@
 
 #include "fuzz.h"
 #include "fuzz_util.h"
+#include "../rm_rf.h"
 
 #include <dirent.h>
 #include <limits.h>
@@ -40,40 +41,11 @@ fz_fail(const char *fmt, ...)
 	abort();
 }
 
-void
-fz_rm_rf(const char *path)
-{
-	struct stat st;
-	struct dirent *de;
-	DIR *d;
-
-	if (lstat(path, &st) != 0)
-		return;
-	if (!S_ISDIR(st.st_mode)) {
-		unlink(path);
-		return;
-	}
-	d = opendir(path);
-	while (d != NULL && (de = readdir(d)) != NULL) {
-		char p[PATH_MAX];
-
-		if (strcmp(de->d_name, ".") == 0 || strcmp(de->d_name, "..") == 0)
-			continue;
-		if (snprintf(p, sizeof p, "%s/%s", path, de->d_name) >=
-		    (int)sizeof p)
-			continue;
-		fz_rm_rf(p);
-	}
-	if (d != NULL)
-		closedir(d);
-	rmdir(path);
-}
-
 static void
 remove_dirs(void)
 {
 	for (int i = ndirs - 1; i >= 0; i--)
-		fz_rm_rf(dirs[i]);
+		tu_rm_rf(dirs[i]);
 	ndirs = 0;
 }
 

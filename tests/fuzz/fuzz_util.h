@@ -12,7 +12,4 @@
  * aborts with fz_fail when it cannot. */
 void fz_tempdir(const char *what, char *dir, size_t cap);
 
-/* rm -rf path (no symlinks followed). */
-void fz_rm_rf(const char *path);
-
 #endif

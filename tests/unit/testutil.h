@@ -19,6 +19,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "../rm_rf.h"
 #include "core/error.h"
 #include "core/image.h"
 #include "core/spec.h"
@@ -48,34 +49,6 @@ tu_assert_issue_defaults(const lb_spec *s)
 	assert_true(s->phi0 == -30 && s->phi1 == 30);
 }
 
-/* Remove a file or a folder and everything below it (test temp dirs). */
-static inline void
-tu_rm_rf(const char *path)
-{
-	struct stat st;
-	DIR *d;
-	struct dirent *de;
-
-	if (lstat(path, &st) < 0)
-		return;
-	if (!S_ISDIR(st.st_mode)) {
-		unlink(path);
-		return;
-	}
-	d = opendir(path);
-	while (d != NULL && (de = readdir(d)) != NULL) {
-		char p[PATH_MAX];
-
-		if (strcmp(de->d_name, ".") == 0 || strcmp(de->d_name, "..") == 0)
-			continue;
-		if (snprintf(p, sizeof p, "%s/%s", path, de->d_name) >= (int)sizeof p)
-			continue;
-		tu_rm_rf(p);
-	}
-	if (d != NULL)
-		closedir(d);
-	rmdir(path);
-}
 
 /* A w x h x c image filled with a deterministic pattern in [0, 1]. */
 static inline lb_image *
