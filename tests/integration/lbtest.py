@@ -439,6 +439,36 @@ def multipart(parts, boundary="----litblit-it-7d3f0c9a5b1e"):
 
 # --- Server-Sent Events ---------------------------------------------------
 
+def sse_next(r):
+    """The next item of an event stream being read from r (anything with
+    readline()): an event (id, event, data as text), ":" for a comment
+    line, or None at the end of the stream. A block without data (e.g.
+    only "retry:") is no event."""
+    cur, data = {}, []
+    while True:
+        line = r.readline()
+        if not line:
+            return None
+        line = line.decode("utf-8").rstrip("\r\n")
+        if line == "":
+            if data:
+                return (cur.get("id"), cur.get("event", "message"),
+                        "\n".join(data))
+            cur, data = {}, []
+            continue
+        if line.startswith(":"):
+            if not data and not cur:
+                return ":"
+            continue
+        field, _, value = line.partition(":")
+        if value.startswith(" "):
+            value = value[1:]
+        if field == "data":
+            data.append(value)
+        else:
+            cur[field] = value
+
+
 def sse_read(daemon, path, headers=None, timeout=30.0, until_done=True):
     """Read an event stream; returns (response, events, comments) where
     events are dicts {"id", "event", "data"} in arrival order (data parsed
@@ -455,40 +485,22 @@ def sse_read(daemon, path, headers=None, timeout=30.0, until_done=True):
         r = c.getresponse()
         if r.status != 200:
             return Resp(r.status, r.headers, r.read(), 0), events, comments
-        cur = {}
-        data_lines = []
         deadline = time.monotonic() + timeout * SLOW
         while time.monotonic() < deadline:
-            line = r.readline()
-            if not line:
+            got = sse_next(r)
+            if got is None:
                 break
-            line = line.decode("utf-8").rstrip("\r\n")
-            if line == "":
-                # a block without data (e.g. only "retry:") is no event
-                if data_lines:
-                    data = "\n".join(data_lines)
-                    try:
-                        data = json.loads(data)
-                    except ValueError:
-                        pass
-                    ev = {"id": cur.get("id"),
-                          "event": cur.get("event", "message"),
-                          "data": data}
-                    events.append(ev)
-                cur, data_lines = {}, []
-                if events and until_done and events[-1]["event"] == "done":
-                    break
-                continue
-            if line.startswith(":"):
+            if got == ":":
                 comments += 1
                 continue
-            field, _, value = line.partition(":")
-            if value.startswith(" "):
-                value = value[1:]
-            if field == "data":
-                data_lines.append(value)
-            else:
-                cur[field] = value
+            ev_id, name, data = got
+            try:
+                data = json.loads(data)
+            except ValueError:
+                pass
+            events.append({"id": ev_id, "event": name, "data": data})
+            if until_done and name == "done":
+                break
         return Resp(r.status, r.headers, b"", 0), events, comments
     finally:
         c.close()

@@ -659,27 +659,10 @@ class Soak:
     def read_event(self, r):
         """The next event of a stream as (id, event, data) or None at its
         end; comments and blocks without data are skipped."""
-        cur, data = {}, []
         while True:
-            line = r.readline()
-            if not line:
-                return None
-            line = line.decode("utf-8").rstrip("\r\n")
-            if line == "":
-                if data:
-                    return (cur.get("id"), cur.get("event", "message"),
-                            "\n".join(data))
-                cur, data = {}, []
-                continue
-            if line.startswith(":"):
-                continue
-            f, _, v = line.partition(":")
-            if v.startswith(" "):
-                v = v[1:]
-            if f == "data":
-                data.append(v)
-            else:
-                cur[f] = v
+            got = lt.sse_next(r)
+            if got != ":":
+                return got
 
     def follow(self, rec, mode, rng):
         """Follow rec's events: to the end ("full"), hanging up after a
