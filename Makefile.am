@@ -19,6 +19,7 @@ libcore_la_SOURCES = \
 	src/core/edits.c src/core/edits.h \
 	src/core/styleblit.c src/core/styleblit.h \
 	src/core/layers.c src/core/layers.h \
+	src/core/transfer.c src/core/transfer.h \
 	src/core/plan.c src/core/plan.h \
 	src/core/sample.c src/core/sample.h
 

@@ -14,14 +14,18 @@
 #include "litsphere.h"
 #include "separate.h"
 #include "styleblit.h"
+#include "transfer.h"
 
 struct lb_plan {
 	lb_spec spec;		/* numbers and arrays; no strings */
 	lb_exemplar *ex;
+	lb_texels *tex;		/* packed layers for the fixed-point transfer */
 	lb_guide *sphere;	/* the exemplar's own guide (styleblit) */
 	const lb_guide *map;	/* one-map jobs: borrowed */
-	float *g0;		/* one-map jobs without local edits: the edited,
-				 * unrotated guidance every frame rotates */
+	const float *g0;	/* one-map jobs without local edits: the edited,
+				 * unrotated guidance every frame rotates (the
+				 * map's own normals when there are no edits) */
+	float *g0_own;		/* g0 when edits made a copy */
 	lb_clustering *cl0;	/* and its clustering, reused by rotation */
 };
 
@@ -93,17 +97,27 @@ lb_plan_new(const lb_spec *spec, const lb_image *exemplar, const lb_guide *map,
 			     "normals: the normal map has no foreground pixel (all transparent or black)");
 		goto fail;
 	}
+	if ((spec->mode == LB_MODE_MULTILAYER || spec->mode == LB_MODE_LITSPHERE) &&
+	    spec->sampling == LB_SAMPLING_NEAREST && spec->bit_depth == 8) {
+		p->tex = lb_texels_new(p->ex, spec->mode == LB_MODE_LITSPHERE, err);
+		if (p->tex == NULL)
+			goto fail;
+	}
 	if (map != NULL && reuses_clustering(spec)) {
 		size_t n = (size_t)map->w * map->h * 3;
 
-		p->g0 = malloc(sizeof(float) * n);
-		if (p->g0 == NULL) {
-			lb_error_nomem(err, "guidance");
-			goto fail;
+		p->g0 = map->n;
+		if (spec->posterize > 0 || spec->smooth > 0.0) {
+			p->g0_own = malloc(sizeof(float) * n);
+			if (p->g0_own == NULL) {
+				lb_error_nomem(err, "guidance");
+				goto fail;
+			}
+			memcpy(p->g0_own, map->n, sizeof(float) * n);
+			if (lb_edits_apply(&p->spec, map, p->g0_own, 0, err) < 0)
+				goto fail;
+			p->g0 = p->g0_own;
 		}
-		memcpy(p->g0, map->n, sizeof(float) * n);
-		if (lb_edits_apply(&p->spec, map, p->g0, 0, err) < 0)
-			goto fail;
 		if (spec->mode == LB_MODE_MULTILAYER) {
 			p->cl0 = lb_cluster(map, p->g0, spec->k, spec->wp, NULL, err);
 			if (p->cl0 == NULL)
@@ -125,7 +139,8 @@ lb_plan_free(lb_plan *p)
 	free(p->spec.local);
 	lb_exemplar_free(p->ex);
 	lb_guide_free(p->sphere);
-	free(p->g0);
+	lb_texels_free(p->tex);
+	free(p->g0_own);
 	lb_clustering_free(p->cl0);
 	free(p);
 }
@@ -175,83 +190,6 @@ alloc_layers(const lb_plan *p, const lb_guide *g, lb_frame *out, lb_error *err)
 			return -1;
 	}
 	return 0;
-}
-
-/* multilayer and litsphere: one pass over the foreground writing every
- * requested layer directly, so no full-frame float buffers are needed.
- * `uc` holds per cluster L(n_c) - alpha q_c, so u = uc + alpha p. With R
- * non-NULL the guidance is normalise(R n), computed here (a rotation job:
- * no frame-sized buffer is written and read back). */
-static void
-transfer(const lb_plan *p, const lb_guide *g, const float *n, const float *R,
-	 const lb_clustering *cl, const float *uc, lb_frame *out)
-{
-	const lb_exemplar *ex = p->ex;
-	const int W = ex->s->w, H = ex->s->h;
-	const lb_sampling how = p->spec.sampling;
-	const float alpha = (float)p->spec.alpha;
-	lb_raster *fin = out->layer[LB_LAYER_FINAL];
-	lb_raster *base = out->layer[LB_LAYER_BASE];
-	lb_raster *det = out->layer[LB_LAYER_DETAIL];
-	lb_raster *gd = out->layer[LB_LAYER_GUIDANCE];
-	int litsphere = p->spec.mode == LB_MODE_LITSPHERE;
-	const uint32_t gw = (uint32_t)g->w;
-	uint32_t row = 0, rowstart = 0;
-
-	for (uint32_t j = 0; j < g->nfg; j++) {
-		uint32_t i = g->fg[j];
-
-		/* fg is in raster order: track the row instead of dividing */
-		while (i >= rowstart + gw) {
-			rowstart += gw;
-			row++;
-		}
-		const float *v = n + (size_t)i * 3;
-		float a = g->alpha[i], u, w, b[3], d[3], t[3], rv[3];
-
-		if (R != NULL) {
-			rv[0] = R[0] * v[0] + R[1] * v[1] + R[2] * v[2];
-			rv[1] = R[3] * v[0] + R[4] * v[1] + R[5] * v[2];
-			rv[2] = R[6] * v[0] + R[7] * v[1] + R[8] * v[2];
-
-			float len = sqrtf(rv[0] * rv[0] + rv[1] * rv[1] + rv[2] * rv[2]);
-			float inv = len > 0.0f ? 1.0f / len : 0.0f;
-
-			rv[0] *= inv;
-			rv[1] *= inv;
-			rv[2] *= inv;
-			v = rv;
-		}
-
-		if (gd != NULL) {
-			float e[3] = { v[0] * 0.5f, v[1] * 0.5f, v[2] * 0.5f };
-
-			lb_layer_put(gd, i, e, 0.5f, a);
-		}
-		lb_litsphere_uv(v, W, H, &u, &w);
-		if (litsphere) {
-			lb_sample3(ex->s, u, w, how, t);
-			if (fin != NULL)
-				lb_layer_put(fin, i, t, 0.0f, a);
-			continue;
-		}
-		lb_sample3(ex->base, u, w, how, b);
-
-		int c = cl->labels[i];
-		float px = (float)(i - rowstart) + 0.5f, py = (float)row + 0.5f;
-
-		lb_sample3(ex->detail, uc[c * 2] + alpha * px,
-			   uc[c * 2 + 1] + alpha * py, how, d);
-		t[0] = b[0] + d[0];
-		t[1] = b[1] + d[1];
-		t[2] = b[2] + d[2];
-		if (fin != NULL)
-			lb_layer_put(fin, i, t, 0.0f, a);
-		if (base != NULL)
-			lb_layer_put(base, i, b, 0.0f, a);
-		if (det != NULL)
-			lb_layer_put(det, i, d, 0.5f, a);
-	}
 }
 
 static int
@@ -423,7 +361,17 @@ lb_plan_render(const lb_plan *p, int f, const lb_guide *map, lb_frame *out,
 	t0 = lb_clock_mono();
 	if (alloc_layers(p, g, out, err) < 0)
 		goto out;
-	transfer(p, g, g0 != NULL ? g0 : n, g0 != NULL ? Rf : NULL, use, uc, out);
+	{
+		lb_transfer t = {
+			.ex = p->ex, .tex = p->tex, .sampling = p->spec.sampling,
+			.alpha = (float)p->spec.alpha,
+			.litsphere = p->spec.mode == LB_MODE_LITSPHERE,
+			.g = g, .n = g0 != NULL ? g0 : n, .R = g0 != NULL ? Rf : NULL,
+			.labels = use != NULL ? use->labels : NULL, .uc = uc
+		};
+
+		lb_transfer_run(&t, out->layer);
+	}
 	out->times.transfer = lb_clock_mono() - t0;
 	t0 = lb_clock_mono();
 	if (use != NULL && label_layers(p, g, use->labels, out, err) < 0)

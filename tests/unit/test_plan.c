@@ -384,6 +384,89 @@ test_local_edit_brightens(void **state)
 	lb_image_free(ex);
 }
 
+/* The fixed-point transfer (nearest sampling, 8-bit output) and the float
+ * one (16-bit output) compute the same formulas: every 8-bit sample of
+ * every layer is within one level of the 16-bit one, and the self-
+ * reconstruction stays exact for an exemplar of 16-bit values */
+static void
+test_fixed_point_matches_float(void **state)
+{
+	(void)state;
+	const int W = 61;
+	lb_image *ex = lb_image_new(W, W, 3, NULL);
+	lb_guide *g = tu_bumpy_guide(90, 70), *sph = sphere_target(W, W);
+	lb_mode modes[] = { LB_MODE_MULTILAYER, LB_MODE_LITSPHERE };
+	uint32_t r = 12345;
+
+	for (size_t i = 0; i < (size_t)W * W * 3; i++) {
+		r = r * 1664525u + 1013904223u;
+		ex->px[i] = (float)(r >> 16) / 65535.0f;
+	}
+	for (size_t mi = 0; mi < 2; mi++) {
+		lb_spec s;
+		lb_frame a, b;
+		lb_plan *p8, *p16;
+		size_t off = 0, n = 0;
+
+		lb_spec_init(&s);
+		s.mode = modes[mi];
+		s.n_normals = 1;
+		s.frames = 3;
+		s.k = 30;
+		s.layers = LB_LAYER_BIT(LB_LAYER_FINAL) | LB_LAYER_BIT(LB_LAYER_GUIDANCE);
+		if (s.mode == LB_MODE_MULTILAYER)
+			s.layers |= LB_LAYER_BIT(LB_LAYER_BASE) | LB_LAYER_BIT(LB_LAYER_DETAIL);
+		p8 = lb_plan_new(&s, ex, g, NULL);
+		s.bit_depth = 16;
+		p16 = lb_plan_new(&s, ex, g, NULL);
+		assert_non_null(p8);
+		assert_non_null(p16);
+		assert_int_equal(lb_plan_render(p8, 2, NULL, &a, NULL), 0);
+		assert_int_equal(lb_plan_render(p16, 2, NULL, &b, NULL), 0);
+		for (int l = 0; l < LB_NLAYERS; l++) {
+			if (a.layer[l] == NULL)
+				continue;
+			assert_int_equal(a.layer[l]->depth, 8);
+			assert_int_equal(b.layer[l]->depth, 16);
+			for (size_t i = 0; i < (size_t)90 * 70 * 4; i++) {
+				int v8 = a.layer[l]->data[i];
+				int v16 = ((const uint16_t *)b.layer[l]->data)[i];
+				int want = (v16 * 255 + 32767) / 65535;
+
+				if (abs(v8 - want) > 1)
+					fail_msg("mode %d layer %d sample %zu: %d, float path %d",
+						 (int)s.mode, l, i, v8, want);
+				off += v8 != want;
+				n++;
+			}
+		}
+		/* rounding differences only, not a different formula */
+		assert_true(off * 50 < n);
+		lb_frame_release(&a);
+		lb_frame_release(&b);
+		lb_plan_free(p8);
+		lb_plan_free(p16);
+
+		lb_spec_init(&s);
+		still_spec(&s);
+		s.mode = modes[mi];
+		p8 = lb_plan_new(&s, ex, sph, NULL);
+		assert_int_equal(lb_plan_render(p8, 0, NULL, &a, NULL), 0);
+		for (uint32_t j = 0; j < sph->nfg; j++) {
+			size_t i = sph->fg[j];
+
+			for (int c = 0; c < 3; c++)
+				assert_int_equal(a.layer[LB_LAYER_FINAL]->data[i * 4 + c],
+						 lb_q8(ex->px[i * 3 + c]));
+		}
+		lb_frame_release(&a);
+		lb_plan_free(p8);
+	}
+	lb_guide_free(sph);
+	lb_guide_free(g);
+	lb_image_free(ex);
+}
+
 int
 main(void)
 {
@@ -395,6 +478,7 @@ main(void)
 		cmocka_unit_test(test_threads_and_order),
 		cmocka_unit_test(test_sequence),
 		cmocka_unit_test(test_local_edit_brightens),
+		cmocka_unit_test(test_fixed_point_matches_float),
 	};
 	return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -1,0 +1,368 @@
+/* The multilayer and litsphere transfer. Two paths compute the same
+ * formulas: a float one for every option, and a fixed-point one for the
+ * default case (nearest sampling, 8-bit output) that works on blocks of
+ * pixels: gather the block's normals and detail coordinates, rotate and map
+ * them four at a time (SSE2 where there is SSE2, the same operations in
+ * the same order otherwise), then add the packed base and detail texels. */
+#include "transfer.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#ifdef __SSE2__
+#include <emmintrin.h>
+#endif
+
+#include "layers.h"
+#include "litsphere.h"
+
+#define TBLOCK 64	/* pixels per block; a multiple of 4 */
+
+/* The fixed-point value of a float layer sample, in the bucket whose 8-bit
+ * output ((v + 64) >> 7) is lb_q8(v). */
+static int16_t
+fix_of(float v)
+{
+	int q = lb_q8(v) * 128;
+	int f = (int)(lb_clamp01(v) * (float)LB_FIX_ONE + 0.5f);
+
+	if (f < q - 64)
+		f = q - 64;
+	if (f > q + 63)
+		f = q + 63;
+	return (int16_t)f;
+}
+
+lb_texels *
+lb_texels_new(const lb_exemplar *ex, int litsphere, lb_error *err)
+{
+	const lb_image *s = ex->s, *b = litsphere ? ex->s : ex->base;
+	size_t n = (size_t)s->w * s->h;
+	lb_texels *t = calloc(1, sizeof *t);
+
+	if (t == NULL)
+		goto nomem;
+	t->w = s->w;
+	t->h = s->h;
+	t->base = malloc(sizeof(int16_t) * 4 * n);
+	if (t->base == NULL)
+		goto nomem;
+	if (!litsphere) {
+		t->detail = malloc(sizeof(int16_t) * 4 * n);
+		if (t->detail == NULL)
+			goto nomem;
+	}
+	for (size_t i = 0; i < n; i++) {
+		for (int c = 0; c < 3; c++) {
+			int16_t bq = fix_of(b->px[i * 3 + c]);
+
+			t->base[i * 4 + c] = bq;
+			if (t->detail != NULL)
+				t->detail[i * 4 + c] =
+					(int16_t)(fix_of(s->px[i * 3 + c]) - bq);
+		}
+		t->base[i * 4 + 3] = 0;
+		if (t->detail != NULL)
+			t->detail[i * 4 + 3] = 0;
+	}
+	return t;
+nomem:
+	lb_texels_free(t);
+	lb_error_nomem(err, "exemplar texels");
+	return NULL;
+}
+
+void
+lb_texels_free(lb_texels *t)
+{
+	if (t == NULL)
+		return;
+	free(t->base);
+	free(t->detail);
+	free(t);
+}
+
+/* ---- the float path ---- */
+
+static void
+transfer_float(const lb_transfer *t, lb_raster *const layer[LB_NLAYERS])
+{
+	const lb_exemplar *ex = t->ex;
+	const lb_guide *g = t->g;
+	const int W = ex->s->w, H = ex->s->h;
+	const lb_sampling how = t->sampling;
+	const float alpha = t->alpha, *R = t->R;
+	lb_raster *fin = layer[LB_LAYER_FINAL], *base = layer[LB_LAYER_BASE];
+	lb_raster *det = layer[LB_LAYER_DETAIL], *gd = layer[LB_LAYER_GUIDANCE];
+	const uint32_t gw = (uint32_t)g->w;
+	uint32_t row = 0, rowstart = 0;
+
+	for (uint32_t j = 0; j < g->nfg; j++) {
+		uint32_t i = g->fg[j];
+
+		/* fg is in raster order: track the row instead of dividing */
+		while (i >= rowstart + gw) {
+			rowstart += gw;
+			row++;
+		}
+		const float *v = t->n + (size_t)i * 3;
+		float a = g->alpha[i], u, w, b[3], d[3], s[3], rv[3];
+
+		if (R != NULL) {
+			rv[0] = R[0] * v[0] + R[1] * v[1] + R[2] * v[2];
+			rv[1] = R[3] * v[0] + R[4] * v[1] + R[5] * v[2];
+			rv[2] = R[6] * v[0] + R[7] * v[1] + R[8] * v[2];
+
+			float len = sqrtf(rv[0] * rv[0] + rv[1] * rv[1] + rv[2] * rv[2]);
+			float inv = len > 0.0f ? 1.0f / len : 0.0f;
+
+			rv[0] *= inv;
+			rv[1] *= inv;
+			rv[2] *= inv;
+			v = rv;
+		}
+		if (gd != NULL) {
+			float e[3] = { v[0] * 0.5f, v[1] * 0.5f, v[2] * 0.5f };
+
+			lb_layer_put(gd, i, e, 0.5f, a);
+		}
+		lb_litsphere_uv(v, W, H, &u, &w);
+		if (t->litsphere) {
+			lb_sample3(ex->s, u, w, how, s);
+			if (fin != NULL)
+				lb_layer_put(fin, i, s, 0.0f, a);
+			continue;
+		}
+		lb_sample3(ex->base, u, w, how, b);
+
+		int c = t->labels[i];
+		float px = (float)(i - rowstart) + 0.5f, py = (float)row + 0.5f;
+
+		lb_sample3(ex->detail, t->uc[c * 2] + alpha * px,
+			   t->uc[c * 2 + 1] + alpha * py, how, d);
+		s[0] = b[0] + d[0];
+		s[1] = b[1] + d[1];
+		s[2] = b[2] + d[2];
+		if (fin != NULL)
+			lb_layer_put(fin, i, s, 0.0f, a);
+		if (base != NULL)
+			lb_layer_put(base, i, b, 0.0f, a);
+		if (det != NULL)
+			lb_layer_put(det, i, d, 0.5f, a);
+	}
+}
+
+/* ---- the fixed-point path ---- */
+
+/* A block of foreground pixels in flight. */
+typedef struct tblock {
+	float x[TBLOCK], y[TBLOCK], z[TBLOCK];	/* normal in, guidance out */
+	int32_t bu[TBLOCK], bv[TBLOCK];		/* base texel column, row */
+	uint32_t di[TBLOCK];			/* detail texel index */
+	uint32_t pix[TBLOCK];			/* raster index */
+	uint8_t a8[TBLOCK];			/* output alpha */
+} tblock;
+
+/* Rotate (when R), normalise and map lanes [0, m4) of the block to base
+ * texel coordinates: lb_litsphere_uv and lb_pixel_index, lane by lane. */
+static void
+block_map(tblock *b, int m4, const float *R, int W, int H)
+{
+	const float fw = (float)W, fh = (float)H;
+	const float wmax = (float)(W - 1), hmax = (float)(H - 1);
+	int l = 0;
+
+#ifdef __SSE2__
+	const __m128 one = _mm_set1_ps(1.0f), half = _mm_set1_ps(0.5f);
+	const __m128 zero = _mm_setzero_ps();
+	const __m128 FW = _mm_set1_ps(fw), FH = _mm_set1_ps(fh);
+	const __m128 WM = _mm_set1_ps(wmax), HM = _mm_set1_ps(hmax);
+
+	for (; l < m4; l += 4) {
+		__m128 x = _mm_loadu_ps(b->x + l), y = _mm_loadu_ps(b->y + l);
+		__m128 z = _mm_loadu_ps(b->z + l);
+
+		if (R != NULL) {
+			__m128 rx = _mm_add_ps(_mm_add_ps(_mm_mul_ps(_mm_set1_ps(R[0]), x),
+							  _mm_mul_ps(_mm_set1_ps(R[1]), y)),
+					       _mm_mul_ps(_mm_set1_ps(R[2]), z));
+			__m128 ry = _mm_add_ps(_mm_add_ps(_mm_mul_ps(_mm_set1_ps(R[3]), x),
+							  _mm_mul_ps(_mm_set1_ps(R[4]), y)),
+					       _mm_mul_ps(_mm_set1_ps(R[5]), z));
+			__m128 rz = _mm_add_ps(_mm_add_ps(_mm_mul_ps(_mm_set1_ps(R[6]), x),
+							  _mm_mul_ps(_mm_set1_ps(R[7]), y)),
+					       _mm_mul_ps(_mm_set1_ps(R[8]), z));
+			__m128 len = _mm_sqrt_ps(_mm_add_ps(_mm_add_ps(_mm_mul_ps(rx, rx),
+								       _mm_mul_ps(ry, ry)),
+							    _mm_mul_ps(rz, rz)));
+			__m128 inv = _mm_and_ps(_mm_cmpgt_ps(len, zero),
+						_mm_div_ps(one, len));
+
+			x = _mm_mul_ps(rx, inv);
+			y = _mm_mul_ps(ry, inv);
+			z = _mm_mul_ps(rz, inv);
+			_mm_storeu_ps(b->x + l, x);
+			_mm_storeu_ps(b->y + l, y);
+			_mm_storeu_ps(b->z + l, z);
+		}
+		__m128 u = _mm_mul_ps(_mm_mul_ps(FW, _mm_add_ps(x, one)), half);
+		__m128 v = _mm_mul_ps(_mm_mul_ps(FH, _mm_sub_ps(one, y)), half);
+
+		/* clamp(floor(u), 0, W - 1), NaN to 0 */
+		u = _mm_min_ps(_mm_and_ps(_mm_cmpge_ps(u, zero), u), WM);
+		v = _mm_min_ps(_mm_and_ps(_mm_cmpge_ps(v, zero), v), HM);
+		_mm_storeu_si128((__m128i *)(b->bu + l), _mm_cvttps_epi32(u));
+		_mm_storeu_si128((__m128i *)(b->bv + l), _mm_cvttps_epi32(v));
+	}
+#endif
+	for (; l < m4; l++) {
+		float v3[3] = { b->x[l], b->y[l], b->z[l] }, u, v;
+
+		if (R != NULL) {
+			float rx = R[0] * v3[0] + R[1] * v3[1] + R[2] * v3[2];
+			float ry = R[3] * v3[0] + R[4] * v3[1] + R[5] * v3[2];
+			float rz = R[6] * v3[0] + R[7] * v3[1] + R[8] * v3[2];
+			float len = sqrtf(rx * rx + ry * ry + rz * rz);
+			float inv = len > 0.0f ? 1.0f / len : 0.0f;
+
+			v3[0] = b->x[l] = rx * inv;
+			v3[1] = b->y[l] = ry * inv;
+			v3[2] = b->z[l] = rz * inv;
+		}
+		lb_litsphere_uv(v3, W, H, &u, &v);
+		u = u >= 0.0f ? u : 0.0f;
+		v = v >= 0.0f ? v : 0.0f;
+		b->bu[l] = (int32_t)(u < wmax ? u : wmax);
+		b->bv[l] = (int32_t)(v < hmax ? v : hmax);
+	}
+}
+
+/* One output pixel: clamp(b + d) (d NULL: b alone; `bias` added first, for
+ * the detail layer) to 8 bits, with alpha. */
+static inline void
+put_fix(unsigned char *out, const int16_t *b, const int16_t *d, int bias,
+	uint8_t a)
+{
+#ifdef __SSE2__
+	__m128i s = _mm_loadl_epi64((const __m128i *)b);
+
+	if (d != NULL)
+		s = _mm_adds_epi16(s, _mm_loadl_epi64((const __m128i *)d));
+	s = _mm_adds_epi16(s, _mm_set1_epi16((int16_t)bias));
+	s = _mm_min_epi16(_mm_max_epi16(s, _mm_setzero_si128()),
+			  _mm_set1_epi16(LB_FIX_ONE));
+	s = _mm_srli_epi16(_mm_add_epi16(s, _mm_set1_epi16(64)), 7);
+	s = _mm_packus_epi16(s, s);
+
+	uint32_t px = (uint32_t)_mm_cvtsi128_si32(s);
+
+	out[0] = (unsigned char)px;
+	out[1] = (unsigned char)(px >> 8);
+	out[2] = (unsigned char)(px >> 16);
+	out[3] = a;
+#else
+	for (int c = 0; c < 3; c++) {
+		int v = b[c] + (d != NULL ? d[c] : 0) + bias;
+
+		v = v < 0 ? 0 : v > LB_FIX_ONE ? LB_FIX_ONE : v;
+		out[c] = (unsigned char)((v + 64) >> 7);
+	}
+	out[3] = a;
+#endif
+}
+
+static void
+transfer_fix(const lb_transfer *t, lb_raster *const layer[LB_NLAYERS])
+{
+	const lb_texels *tx = t->tex;
+	const lb_guide *g = t->g;
+	const int W = tx->w, H = tx->h;
+	const float wmax = (float)(W - 1), hmax = (float)(H - 1);
+	const float alpha = t->alpha;
+	unsigned char *fin = layer[LB_LAYER_FINAL] ? layer[LB_LAYER_FINAL]->data : NULL;
+	unsigned char *base = layer[LB_LAYER_BASE] ? layer[LB_LAYER_BASE]->data : NULL;
+	unsigned char *det = layer[LB_LAYER_DETAIL] ? layer[LB_LAYER_DETAIL]->data : NULL;
+	unsigned char *gd = layer[LB_LAYER_GUIDANCE] ? layer[LB_LAYER_GUIDANCE]->data : NULL;
+	const int detail = !t->litsphere;
+	const uint32_t gw = (uint32_t)g->w;
+	uint32_t row = 0, rowstart = 0;
+	tblock b;
+
+	if (!detail)
+		base = det = NULL;	/* litsphere has neither */
+	for (uint32_t j0 = 0; j0 < g->nfg; j0 += TBLOCK) {
+		int m = g->nfg - j0 < TBLOCK ? (int)(g->nfg - j0) : TBLOCK;
+		int m4 = (m + 3) & ~3;
+
+		for (int l = 0; l < m; l++) {
+			uint32_t i = g->fg[j0 + l];
+			const float *v = t->n + (size_t)i * 3;
+
+			while (i >= rowstart + gw) {
+				rowstart += gw;
+				row++;
+			}
+			b.pix[l] = i;
+			b.x[l] = v[0];
+			b.y[l] = v[1];
+			b.z[l] = v[2];
+			b.a8[l] = lb_q8(g->alpha[i]);
+			if (detail) {
+				const float *uc = t->uc + (size_t)t->labels[i] * 2;
+				float u = uc[0] + alpha * ((float)(i - rowstart) + 0.5f);
+				float w = uc[1] + alpha * ((float)row + 0.5f);
+
+				/* lb_pixel_index, NaN to 0 */
+				u = u >= 0.0f ? u : 0.0f;
+				w = w >= 0.0f ? w : 0.0f;
+				b.di[l] = (uint32_t)(w < hmax ? w : hmax) * (uint32_t)W +
+					  (uint32_t)(u < wmax ? u : wmax);
+			}
+		}
+		for (int l = m; l < m4; l++)
+			b.x[l] = b.y[l] = b.z[l] = 0.0f;
+		block_map(&b, m4, t->R, W, H);
+		for (int l = 0; l < m; l++) {
+			const int16_t *tb = tx->base +
+				((size_t)b.bv[l] * W + (size_t)b.bu[l]) * 4;
+
+			if (fin != NULL)
+				put_fix(fin + (size_t)b.pix[l] * 4, tb,
+					detail ? tx->detail + (size_t)b.di[l] * 4 : NULL,
+					0, b.a8[l]);
+			if (base != NULL)
+				put_fix(base + (size_t)b.pix[l] * 4, tb, NULL, 0, b.a8[l]);
+			if (det != NULL)
+				put_fix(det + (size_t)b.pix[l] * 4,
+					tx->detail + (size_t)b.di[l] * 4, NULL,
+					LB_FIX_ONE / 2, b.a8[l]);
+			if (gd != NULL) {
+				unsigned char *o = gd + (size_t)b.pix[l] * 4;
+
+				o[0] = lb_q8(b.x[l] * 0.5f + 0.5f);
+				o[1] = lb_q8(b.y[l] * 0.5f + 0.5f);
+				o[2] = lb_q8(b.z[l] * 0.5f + 0.5f);
+				o[3] = b.a8[l];
+			}
+		}
+	}
+}
+
+void
+lb_transfer_run(const lb_transfer *t, lb_raster *const layer[LB_NLAYERS])
+{
+	static const lb_layer rgba[] = {
+		LB_LAYER_FINAL, LB_LAYER_BASE, LB_LAYER_DETAIL, LB_LAYER_GUIDANCE
+	};
+	int fix = t->tex != NULL && t->sampling == LB_SAMPLING_NEAREST &&
+		  (t->litsphere || t->tex->detail != NULL);
+
+	for (size_t i = 0; i < sizeof rgba / sizeof rgba[0]; i++)
+		if (layer[rgba[i]] != NULL && layer[rgba[i]]->depth != 8)
+			fix = 0;
+	if (fix)
+		transfer_fix(t, layer);
+	else
+		transfer_float(t, layer);
+}

@@ -1,0 +1,60 @@
+/* The per-pixel transfer of the multilayer and litsphere modes: the base
+ * from the lit-sphere map (eq. 4) plus the detail at the cluster's offset
+ * (eq. 6), written straight into the frame's output rasters. */
+#ifndef LB_TRANSFER_H
+#define LB_TRANSFER_H
+
+#include <stdint.h>
+
+#include "error.h"
+#include "guide.h"
+#include "image.h"
+#include "separate.h"
+#include "spec.h"
+
+/* Fixed-point unit of the packed exemplar layers: 1.0 = 255 * 128, so an
+ * 8-bit output sample is (v + 64) >> 7 and seven bits below the output's
+ * precision are kept through the sum of base and detail. */
+#define LB_FIX_ONE 32640
+
+/* Exemplar layers packed for the fast path (nearest sampling, 8-bit
+ * output): 4 int16 per texel (R, G, B, 0), row-major. `base` is the base
+ * layer (the exemplar itself for litsphere) and `detail` = exemplar - base
+ * (NULL for litsphere). Each layer's value is rounded so that its own 8-bit
+ * output equals lb_q8 of the float layer, which keeps the self-
+ * reconstruction exact: base + detail at one texel is the exemplar's
+ * 8-bit value. */
+typedef struct lb_texels {
+	int w, h;
+	int16_t *base;
+	int16_t *detail;
+} lb_texels;
+
+/* Pack the exemplar's layers; `litsphere` packs the exemplar alone. NULL
+ * with `err` on failure; free with lb_texels_free. */
+lb_texels *lb_texels_new(const lb_exemplar *ex, int litsphere, lb_error *err);
+
+void lb_texels_free(lb_texels *t);
+
+/* One frame's transfer. */
+typedef struct lb_transfer {
+	const lb_exemplar *ex;	/* float layers: bilinear or 16-bit output */
+	const lb_texels *tex;	/* packed layers, or NULL */
+	lb_sampling sampling;
+	float alpha;		/* eq. 6's alpha */
+	int litsphere;		/* T = S at L(n) */
+	const lb_guide *g;
+	const float *n;		/* 3 floats per pixel */
+	const float *R;		/* 9: the guidance is normalise(R n); NULL: n */
+	const int32_t *labels;	/* multilayer: cluster of every pixel */
+	const float *uc;	/* per cluster L(n_c) - alpha q_c */
+} lb_transfer;
+
+/* Write every foreground pixel of the layers that are non-NULL among
+ * layer[LB_LAYER_FINAL], [BASE], [DETAIL] and [GUIDANCE] (RGBA rasters of
+ * the guide's size, zeroed by the caller: the background stays
+ * transparent). With packed texels, nearest sampling and 8-bit rasters
+ * the fixed-point path runs; otherwise the float one. */
+void lb_transfer_run(const lb_transfer *t, lb_raster *const layer[LB_NLAYERS]);
+
+#endif
