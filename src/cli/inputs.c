@@ -353,15 +353,8 @@ lb_cli_load_exemplar(const char *path, lb_error *err)
 lb_guide *
 lb_cli_load_map(const char *path, int flip_y, lb_error *err)
 {
-	lb_image *img = lb_png_read_file(path, 0, NULL, err);
-	lb_guide *g;
+	lb_guide *g = lb_png_read_guide_file(path, 0, flip_y, NULL, err);
 
-	if (img == NULL) {
-		lb_cli_name_file(err, path);
-		return NULL;
-	}
-	g = lb_guide_from_image(img, flip_y, err);
-	lb_image_free(img);
 	if (g == NULL)
 		lb_cli_name_file(err, path);
 	return g;

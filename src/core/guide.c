@@ -59,46 +59,60 @@ lb_guide_index(lb_guide *g)
 	g->nfg = m;
 }
 
-lb_guide *
-lb_guide_from_image(const lb_image *img, int flip_y, lb_error *err)
+void
+lb_guide_put_row(lb_guide *g, int y, const float *row, int c, int flip_y)
 {
-	lb_guide *g;
-	size_t npx;
-	int c = img->c;
+	size_t i0 = (size_t)y * g->w;
 
-	if (c != 3 && c != 4) {
-		lb_error_set(err, LB_EFORMAT, NULL,
-			     "a normal map needs RGB or RGBA samples, this image has %d channel%s",
-			     c, c == 1 ? "" : "s");
-		return NULL;
-	}
-	g = lb_guide_new(img->w, img->h, err);
-	if (g == NULL)
-		return NULL;
-	g->has_alpha = c == 4;
-	npx = (size_t)img->w * img->h;
-	for (size_t i = 0; i < npx; i++) {
-		const float *v = img->px + i * c;
+	for (int x = 0; x < g->w; x++) {
+		const float *v = row + (size_t)x * c;
+		size_t i = i0 + x;
 		float a = c == 4 ? v[3] : 1.0f;
-		double x, y, z, len;
+		double nx, ny, nz, len;
 
 		if (c == 3 && v[0] == 0.0f && v[1] == 0.0f && v[2] == 0.0f)
 			continue;
 		if (!(a > 0.0f))
 			continue;
-		x = 2.0 * v[0] - 1.0;
-		y = 2.0 * v[1] - 1.0;
-		z = 2.0 * v[2] - 1.0;
+		nx = 2.0 * v[0] - 1.0;
+		ny = 2.0 * v[1] - 1.0;
+		nz = 2.0 * v[2] - 1.0;
 		if (flip_y)
-			y = -y;
-		len = sqrt(x * x + y * y + z * z);
+			ny = -ny;
+		len = sqrt(nx * nx + ny * ny + nz * nz);
 		if (!(len > 1e-12))
 			continue;
-		g->n[i * 3 + 0] = (float)(x / len);
-		g->n[i * 3 + 1] = (float)(y / len);
-		g->n[i * 3 + 2] = (float)(z / len);
+		g->n[i * 3 + 0] = (float)(nx / len);
+		g->n[i * 3 + 1] = (float)(ny / len);
+		g->n[i * 3 + 2] = (float)(nz / len);
 		g->alpha[i] = a;
 	}
+}
+
+int
+lb_guide_check_channels(int c, lb_error *err)
+{
+	if (c == 3 || c == 4)
+		return 0;
+	return lb_error_set(err, LB_EFORMAT, NULL,
+			    "a normal map needs RGB or RGBA samples, this image has %d channel%s",
+			    c, c == 1 ? "" : "s");
+}
+
+lb_guide *
+lb_guide_from_image(const lb_image *img, int flip_y, lb_error *err)
+{
+	lb_guide *g;
+
+	if (lb_guide_check_channels(img->c, err) < 0)
+		return NULL;
+	g = lb_guide_new(img->w, img->h, err);
+	if (g == NULL)
+		return NULL;
+	g->has_alpha = img->c == 4;
+	for (int y = 0; y < img->h; y++)
+		lb_guide_put_row(g, y, img->px + (size_t)y * img->w * img->c, img->c,
+				 flip_y);
 	lb_guide_index(g);
 	return g;
 }

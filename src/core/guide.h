@@ -28,6 +28,14 @@ typedef struct lb_guide {
  * failure; free with lb_guide_free. */
 lb_guide *lb_guide_from_image(const lb_image *img, int flip_y, lb_error *err);
 
+/* lb_guide_from_image one row at a time, for decoders that never hold the
+ * whole image: 0 if c (samples per pixel) can be a normal map, else -1
+ * with an error naming it; then put every row y of c-sample pixels (values
+ * in [0,1]) into a guide from lb_guide_new (set has_alpha = c == 4), and
+ * finish with lb_guide_index. */
+int lb_guide_check_channels(int c, lb_error *err);
+void lb_guide_put_row(lb_guide *g, int y, const float *row, int c, int flip_y);
+
 /* The sphere guide of a w x h exemplar: pixel (x, y) inside the inscribed
  * disc has n = ((x+.5)/w*2-1, 1-(y+.5)/h*2, sqrt(1-nx^2-ny^2)); outside it is
  * background. NULL with `err` on failure. */

@@ -274,8 +274,14 @@ struct dec {
 	uint64_t max_pixels;
 	unsigned char *raw;	/* one row, or the whole image when interlaced */
 	png_bytep *rows;
+	int keep;	/* what to make of the pixels: */
+#define DEC_CHECK 0	/* nothing: check the whole stream */
+#define DEC_IMAGE 1	/* a float image */
+#define DEC_GUIDE 2	/* a normal map's guide, row by row */
 	lb_image *img;
-	int keep;	/* 0: check the whole stream, keep no pixels */
+	lb_guide *g;
+	float *rowf;	/* DEC_GUIDE: one row of floats */
+	int flip_y;
 };
 
 /* Convert one decoded row (8-bit, or 16-bit big-endian as libpng delivers
@@ -293,6 +299,19 @@ row_to_float(const unsigned char *src, float *dst, size_t n, int depth,
 
 			dst[i] = (float)v / 65535.0f;
 		}
+	}
+}
+
+/* Deliver decoded row y to what the decode makes. */
+static void
+put_row(struct dec *d, int y, const unsigned char *src, size_t nsamp, int ch,
+	int depth, const float *lut8)
+{
+	if (d->keep == DEC_IMAGE) {
+		row_to_float(src, d->img->px + (size_t)y * nsamp, nsamp, depth, lut8);
+	} else if (d->keep == DEC_GUIDE) {
+		row_to_float(src, d->rowf, nsamp, depth, lut8);
+		lb_guide_put_row(d->g, y, d->rowf, ch, d->flip_y);
 	}
 }
 
@@ -336,10 +355,20 @@ decode_run(struct dec *d)
 				    ch, depth, rowbytes);
 
 	/* Pixel memory, only now that the header has passed every check. */
-	if (d->keep) {
+	if (d->keep == DEC_IMAGE) {
 		d->img = lb_image_new(d->hdr.w, d->hdr.h, ch, d->c.err);
 		if (d->img == NULL)
 			return -1;
+	} else if (d->keep == DEC_GUIDE) {
+		if (lb_guide_check_channels(ch, d->c.err) < 0)
+			return -1;
+		d->g = lb_guide_new(d->hdr.w, d->hdr.h, d->c.err);
+		if (d->g == NULL)
+			return -1;
+		d->g->has_alpha = ch == 4;
+		d->rowf = malloc(sizeof(float) * nsamp);
+		if (d->rowf == NULL)
+			return lb_error_nomem(d->c.err, "PNG rows");
 	}
 	if (lb_size_mul(rowbytes, passes > 1 ? (size_t)d->hdr.h : 1, 1,
 			LB_IMAGE_MAX_BYTES, &rawbytes, d->c.err) < 0)
@@ -358,33 +387,34 @@ decode_run(struct dec *d)
 		for (int y = 0; y < d->hdr.h; y++)
 			d->rows[y] = d->raw + (size_t)y * rowbytes;
 		png_read_image(d->png, d->rows);
-		for (int y = 0; d->keep && y < d->hdr.h; y++)
-			row_to_float(d->rows[y], d->img->px + (size_t)y * nsamp,
-				     nsamp, depth, lut8);
+		for (int y = 0; y < d->hdr.h; y++)
+			put_row(d, y, d->rows[y], nsamp, ch, depth, lut8);
 	} else {
 		for (int y = 0; y < d->hdr.h; y++) {
 			png_read_row(d->png, d->raw, NULL);
-			if (d->keep)
-				row_to_float(d->raw, d->img->px + (size_t)y * nsamp,
-					     nsamp, depth, lut8);
+			put_row(d, y, d->raw, nsamp, ch, depth, lut8);
 		}
 	}
 	/* Through IEND: catches a bad CRC or Adler-32 in the last IDAT and
 	 * a file cut after the pixel data. */
 	png_read_end(d->png, NULL);
 	d->hdr.channels = ch;
+	if (d->keep == DEC_GUIDE)
+		lb_guide_index(d->g);
 	return 0;
 }
 
-/* Decode with or without keeping the pixels; see lb_png_decode. */
+/* Decode into what `d` asks for (keep, flip_y); on success the result is
+ * moved to *img or *g. See lb_png_decode. */
 static int
-decode(const void *buf, size_t len, uint64_t max_pixels, int keep,
-       lb_png_info *info, lb_image **out, lb_error *err)
+decode(struct dec *dp, const void *buf, size_t len, uint64_t max_pixels,
+       lb_png_info *info, lb_image **img, lb_guide **g, lb_error *err)
 {
-	struct dec d = { .c = { .err = err, .what = "corrupt PNG data",
-				.buf = buf, .len = len }, .keep = keep };
+	struct dec d = *dp;
 	int rc = -1;
 
+	d.c = (struct ctx){ .err = err, .what = "corrupt PNG data",
+			    .buf = buf, .len = len };
 	if (max_pixels == 0)
 		max_pixels = LB_PNG_DEFAULT_MAX_PIXELS;
 	d.max_pixels = max_pixels;
@@ -394,9 +424,13 @@ decode(const void *buf, size_t len, uint64_t max_pixels, int keep,
 	if (d.png == NULL)
 		return lb_error_nomem(err, "PNG reader");
 	if (decode_run(&d) == 0) {
-		if (out != NULL) {
-			*out = d.img;
+		if (img != NULL) {
+			*img = d.img;
 			d.img = NULL;
+		}
+		if (g != NULL) {
+			*g = d.g;
+			d.g = NULL;
 		}
 		if (info != NULL)
 			*info = d.hdr;
@@ -405,7 +439,9 @@ decode(const void *buf, size_t len, uint64_t max_pixels, int keep,
 	png_destroy_read_struct(&d.png, &d.info, NULL);
 	free(d.rows);
 	free(d.raw);
+	free(d.rowf);
 	lb_image_free(d.img);
+	lb_guide_free(d.g);
 	return rc;
 }
 
@@ -413,16 +449,29 @@ lb_image *
 lb_png_decode(const void *buf, size_t len, uint64_t max_pixels,
 	      lb_png_info *info, lb_error *err)
 {
+	struct dec d = { .keep = DEC_IMAGE };
 	lb_image *img = NULL;
 
-	return decode(buf, len, max_pixels, 1, info, &img, err) == 0 ? img : NULL;
+	return decode(&d, buf, len, max_pixels, info, &img, NULL, err) == 0 ? img : NULL;
+}
+
+lb_guide *
+lb_png_decode_guide(const void *buf, size_t len, uint64_t max_pixels,
+		    int flip_y, lb_png_info *info, lb_error *err)
+{
+	struct dec d = { .keep = DEC_GUIDE, .flip_y = flip_y };
+	lb_guide *g = NULL;
+
+	return decode(&d, buf, len, max_pixels, info, NULL, &g, err) == 0 ? g : NULL;
 }
 
 int
 lb_png_verify(const void *buf, size_t len, uint64_t max_pixels,
 	      lb_png_info *info, lb_error *err)
 {
-	return decode(buf, len, max_pixels, 0, info, NULL, err);
+	struct dec d = { .keep = DEC_CHECK };
+
+	return decode(&d, buf, len, max_pixels, info, NULL, NULL, err);
 }
 
 /* ---- encoding ---- */
@@ -628,6 +677,23 @@ lb_png_read_file(const char *path, uint64_t max_pixels, lb_png_info *info,
 	if (img == NULL)
 		name_path(err, path);
 	return img;
+}
+
+lb_guide *
+lb_png_read_guide_file(const char *path, uint64_t max_pixels, int flip_y,
+		       lb_png_info *info, lb_error *err)
+{
+	unsigned char *buf;
+	size_t len;
+	lb_guide *g;
+
+	if (lb_file_read(path, FILE_MAX, &buf, &len, err) < 0)
+		return NULL;
+	g = lb_png_decode_guide(buf, len, max_pixels, flip_y, info, err);
+	free(buf);
+	if (g == NULL)
+		name_path(err, path);
+	return g;
 }
 
 int

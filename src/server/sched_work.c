@@ -38,19 +38,12 @@ static lb_guide *
 load_map(lbd_sched *s, const job *j, int i, lb_error *err)
 {
 	char field[32], path[PATH_MAX];
-	lb_image *img;
 	lb_guide *g;
 
 	lbd_normals_field(field, sizeof field, j->spec.n_normals, i);
 	if (lbd_job_asset_path(s, field, j->spec.normals[i], path, sizeof path, err) < 0)
 		return NULL;
-	img = lb_png_read_file(path, s->cfg.max_pixels, NULL, err);
-	if (img == NULL) {
-		field_error(err, field);
-		return NULL;
-	}
-	g = lb_guide_from_image(img, j->spec.flip_y, err);
-	lb_image_free(img);
+	g = lb_png_read_guide_file(path, s->cfg.max_pixels, j->spec.flip_y, NULL, err);
 	if (g == NULL)
 		field_error(err, field);
 	return g;

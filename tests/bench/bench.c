@@ -104,11 +104,8 @@ worker(void *arg)
 		size_t len;
 
 		if (r->sc->sequence) {
-			lb_image *img = lb_png_decode(r->sc->maps[f].buf, r->sc->maps[f].len,
-						      0, NULL, &err);
-
-			map = img ? lb_guide_from_image(img, 0, &err) : NULL;
-			lb_image_free(img);
+			map = lb_png_decode_guide(r->sc->maps[f].buf, r->sc->maps[f].len,
+						  0, 0, NULL, &err);
 			if (map == NULL)
 				goto fail;
 		}
@@ -189,7 +186,7 @@ bench(const scenario *sc, int threads, int json, char *jl, size_t jcap)
 {
 	run r;
 	lb_error err;
-	lb_image *ex, *img = NULL;
+	lb_image *ex;
 	lb_guide *map = NULL;
 	double t0, t_prepare, t_job, t_dec0 = 0, t_enc_only;
 	int F = sc->frames;
@@ -213,11 +210,9 @@ bench(const scenario *sc, int threads, int json, char *jl, size_t jcap)
 	if (ex == NULL)
 		die("exemplar", &err);
 	if (!sc->sequence) {
-		img = lb_png_decode(sc->maps[0].buf, sc->maps[0].len, 0, NULL, &err);
-		map = img ? lb_guide_from_image(img, 0, &err) : NULL;
+		map = lb_png_decode_guide(sc->maps[0].buf, sc->maps[0].len, 0, 0, NULL, &err);
 		if (map == NULL)
 			die("normal map", &err);
-		lb_image_free(img);
 	}
 	t_dec0 = lb_clock_mono() - t0;
 	t0 = lb_clock_mono();

@@ -515,6 +515,72 @@ test_interlaced(void **state)
 	}
 }
 
+/* A normal map decoded straight into its guide is lb_guide_from_image of
+ * the decoded image, bit for bit (RGB and RGBA, 8 and 16 bit, interlaced,
+ * flipped y), and a gray map is refused naming its channel count */
+static void
+test_decode_guide(void **state)
+{
+	(void)state;
+	for (int v = 0; v < 8; v++) {
+		int depth = v & 1 ? 16 : 8, c = v & 2 ? 4 : 3, w = 37, h = 23;
+		size_t rb = (size_t)w * c * (depth / 8);
+		unsigned char *px = malloc(rb * h);
+		pngspec s = { .w = w, .h = h, .depth = depth,
+			      .ct = c == 3 ? PNG_COLOR_TYPE_RGB :
+				    PNG_COLOR_TYPE_RGB_ALPHA,
+			      .interlace = v & 4 ? PNG_INTERLACE_ADAM7 :
+				      PNG_INTERLACE_NONE,
+			      .rowbytes = rb };
+		lb_error err;
+		membuf b;
+		lb_image *img;
+		lb_guide *want, *got;
+
+		assert_non_null(px);
+		for (size_t i = 0; i < rb * h; i++)
+			px[i] = (unsigned char)(i * 37 + (i >> 4));
+		/* some background: black RGB pixels, transparent RGBA ones */
+		memset(px + rb * 3, 0, rb);
+		s.rows = px;
+		b = make_png(&s);
+		img = lb_png_decode(b.p, b.len, 0, NULL, &err);
+		assert_non_null(img);
+		want = lb_guide_from_image(img, v & 1, &err);
+		got = lb_png_decode_guide(b.p, b.len, 0, v & 1, NULL, &err);
+		if (got == NULL)
+			fail_msg("%s", err.msg);
+		assert_true(want->nfg < (uint32_t)(w * h));
+		assert_int_equal(got->nfg, want->nfg);
+		assert_int_equal(got->has_alpha, c == 4);
+		assert_memory_equal(got->fg, want->fg, sizeof(uint32_t) * want->nfg);
+		assert_memory_equal(got->n, want->n, sizeof(float) * 3 * (size_t)w * h);
+		assert_memory_equal(got->alpha, want->alpha, sizeof(float) * (size_t)w * h);
+		lb_guide_free(want);
+		lb_guide_free(got);
+		lb_image_free(img);
+		free(b.p);
+		free(px);
+	}
+	{
+		unsigned char px[4 * 4 * 2];
+		pngspec s = { .w = 4, .h = 4, .depth = 8,
+			      .ct = PNG_COLOR_TYPE_GRAY_ALPHA, .rowbytes = 8,
+			      .rows = px };
+		lb_error err;
+		membuf b;
+
+		memset(px, 200, sizeof px);
+		b = make_png(&s);
+		assert_null(lb_png_decode_guide(b.p, b.len, 0, 0, NULL, &err));
+		assert_int_equal(err.code, LB_EFORMAT);
+		assert_non_null(strstr(err.msg, "RGB or RGBA samples, this image has 2 channels"));
+		/* cut short: refused like lb_png_decode, nothing kept */
+		assert_null(lb_png_decode_guide(b.p, b.len / 2, 0, 0, NULL, &err));
+		free(b.p);
+	}
+}
+
 /* Normal maps are data: gAMA, sRGB and cHRM must not change a value. */
 static void
 test_colour_chunks_ignored(void **state)
@@ -1056,6 +1122,7 @@ main(void)
 		cmocka_unit_test(test_low_depth_gray),
 		cmocka_unit_test(test_gray_trns_becomes_alpha),
 		cmocka_unit_test(test_interlaced),
+		cmocka_unit_test(test_decode_guide),
 		cmocka_unit_test(test_colour_chunks_ignored),
 		cmocka_unit_test(test_probe_reads_only_the_header),
 		cmocka_unit_test(test_refuse_empty_and_signature),
