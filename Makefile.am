@@ -10,7 +10,7 @@ libcore_la_SOURCES = \
 	src/core/image.c src/core/image.h \
 	src/core/spec.c src/core/spec.h \
 	src/core/guide.c src/core/guide.h \
-	src/core/rng.h src/core/clock.h \
+	src/core/rng.h src/core/clock.h src/core/simd.h \
 	src/core/lighting.c src/core/lighting.h \
 	src/core/separate.c src/core/separate.h \
 	src/core/litsphere.c src/core/litsphere.h \

@@ -43,6 +43,7 @@ main(int argc, char **argv)
 	const char *cmd;
 
 	lb_heap_tune();
+	lb_heap_hugepages((size_t)192 << 20);
 
 	if (argc < 2) {
 		usage(stderr);

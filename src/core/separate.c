@@ -6,6 +6,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "simd.h"
+
 float *
 lb_gaussian_kernel(double sigma_px, int *radius, lb_error *err)
 {
@@ -39,8 +41,9 @@ lb_gaussian_kernel(double sigma_px, int *radius, lb_error *err)
 
 /* One 1-D pass along rows (horizontal) of an interleaved image, clamp to
  * edge; `line` is scratch for one padded row, `acc` for one row. Tap by
- * tap over the whole row, so the inner loop is contiguous and vectorises. */
-static void
+ * tap over the whole row, so the inner loop is contiguous and vectorises;
+ * the kernel is symmetric, so taps t and -t share one multiply. */
+LB_SIMD_CLONES static void
 blur_rows(float *px, int w, int h, int c, const float *k, int r, float *line,
 	  float *acc)
 {
@@ -55,21 +58,29 @@ blur_rows(float *px, int w, int h, int c, const float *k, int r, float *line,
 			memcpy(line + (size_t)(x + r) * c, row + (size_t)sx * c,
 			       sizeof(float) * c);
 		}
-		memset(acc, 0, sizeof(float) * rowlen);
-		for (int t = 0; t <= 2 * r; t++) {
-			const float *src = line + (size_t)t * c;
-			float wt = k[t];
+		{
+			const float *mid = line + (size_t)r * c;
+			float wt = k[r];
 
 			for (size_t i = 0; i < rowlen; i++)
-				acc[i] += wt * src[i];
+				acc[i] = wt * mid[i];
+		}
+		for (int t = 1; t <= r; t++) {
+			const float *lo = line + (size_t)(r - t) * c;
+			const float *hi = line + (size_t)(r + t) * c;
+			float wt = k[r + t];
+
+			for (size_t i = 0; i < rowlen; i++)
+				acc[i] += wt * (lo[i] + hi[i]);
 		}
 		memcpy(row, acc, sizeof(float) * rowlen);
 	}
 }
 
 /* Vertical pass: accumulate whole rows at a time so memory is read in
- * order; `out` is a scratch image of the same size. */
-static void
+ * order, taps t and -t together; `out` is a scratch image of the same
+ * size. */
+LB_SIMD_CLONES static void
 blur_cols(float *px, int w, int h, int c, const float *k, int r, float *out)
 {
 	size_t rowlen = (size_t)w * c;
@@ -77,14 +88,20 @@ blur_cols(float *px, int w, int h, int c, const float *k, int r, float *out)
 	for (int y = 0; y < h; y++) {
 		float *dst = out + (size_t)y * rowlen;
 
-		memset(dst, 0, sizeof(float) * rowlen);
-		for (int t = -r; t <= r; t++) {
-			int sy = y + t < 0 ? 0 : y + t >= h ? h - 1 : y + t;
-			const float *src = px + (size_t)sy * rowlen;
-			float wt = k[t + r];
+		const float *mid = px + (size_t)y * rowlen;
+		float wt = k[r];
 
+		for (size_t i = 0; i < rowlen; i++)
+			dst[i] = wt * mid[i];
+		for (int t = 1; t <= r; t++) {
+			int ylo = y - t < 0 ? 0 : y - t;
+			int yhi = y + t >= h ? h - 1 : y + t;
+			const float *lo = px + (size_t)ylo * rowlen;
+			const float *hi = px + (size_t)yhi * rowlen;
+
+			wt = k[r + t];
 			for (size_t i = 0; i < rowlen; i++)
-				dst[i] += wt * src[i];
+				dst[i] += wt * (lo[i] + hi[i]);
 		}
 	}
 	memcpy(px, out, sizeof(float) * rowlen * h);

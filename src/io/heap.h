@@ -2,6 +2,8 @@
 #ifndef LB_HEAP_H
 #define LB_HEAP_H
 
+#include <stddef.h>
+
 /* Every frame allocates and frees buffers of several MiB (decoded maps,
  * guidance, layers). Above glibc's mmap threshold each one is a fresh
  * mapping whose pages fault in one by one, which costs more than the
@@ -9,5 +11,17 @@
  * cold, 24 ms warm). This keeps them in the heap. Call once at the start
  * of main, before any thread; a no-op outside glibc. */
 void lb_heap_tune(void);
+
+/* For a process that renders one job from a cold start (the CLI): every
+ * first touch of a 4 KiB page is a fault, and on a virtual machine faults
+ * cost ~10 us each, as much as decoding, preparing and clustering the job
+ * together. This reserves `bytes` (at most 254 MiB) at the bottom of the
+ * heap advised for transparent huge pages (MADV_HUGEPAGE: one fault per
+ * 2 MiB), and makes every thread allocate from that heap (one malloc
+ * arena; frames allocate a few large blocks, so the lock is not
+ * contended). Address space only: memory is used when touched. Call after
+ * lb_heap_tune, before any thread. A hint: without THP (or outside glibc)
+ * nothing changes. */
+void lb_heap_hugepages(size_t bytes);
 
 #endif

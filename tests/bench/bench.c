@@ -340,7 +340,8 @@ main(int argc, char **argv)
 	}
 	if (dir == NULL)
 		dir = "../shared/data/styleblit-matlab";
-	lb_heap_tune();	/* as the CLI and the daemon do */
+	lb_heap_tune();	/* as the CLI does */
+	lb_heap_hugepages((size_t)192 << 20);
 	if (all < 1)
 		all = 1;
 	if (quick)
