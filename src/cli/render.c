@@ -6,6 +6,7 @@
  * re-queued task must not redo finished frames. */
 #include "cli/render.h"
 
+#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -196,45 +197,92 @@ check_sequence(const lb_spec *spec, const lb_cli_run *run)
 	return 0;
 }
 
+/* The map's half of the preparation (decode, then clustering), which
+ * lb_cli_render runs on a thread of its own beside the exemplar's half
+ * when it may use more than one. */
+typedef struct map_half {
+	const lb_spec *spec;
+	lb_plan *plan;
+	lb_guide *map;
+	int prep_rc;		/* lb_plan_add_map's, once the map decoded */
+	lb_error err;
+} map_half;
+
+static void *
+map_half_run(void *arg)
+{
+	map_half *h = arg;
+
+	h->map = lb_cli_load_map(h->spec->normals[0], h->spec->flip_y, &h->err);
+	if (h->map != NULL)
+		h->prep_rc = lb_plan_add_map(h->plan, h->map, &h->err);
+	return NULL;
+}
+
 int
 lb_cli_render(const lb_spec *spec, const lb_cli_run *run)
 {
 	render_ctx c;
 	lb_image *ex = NULL;
-	lb_guide *map = NULL;
 	lb_plan *plan = NULL;
-	lb_error err;
-	int st = LB_EXIT_OK, failed = -1;
+	map_half mh;
+	pthread_t tid;
+	lb_error err, ex_err;
+	int st = LB_EXIT_OK, failed = -1, ex_rc = -1, threaded = 0;
 
 	memset(&c, 0, sizeof c);
+	memset(&mh, 0, sizeof mh);
 	lb_error_clear(&err);
+	lb_error_clear(&ex_err);
 	c.spec = spec;
 	c.run = run;
 	c.sequence = spec->n_normals > 1;
 	c.digits = lb_cli_frame_digits(spec->frames);
 
+	plan = lb_plan_alloc(spec, &err);
+	if (plan == NULL)
+		goto fail;
+	/* Both inputs are decoded and prepared, the map's half on a second
+	 * thread when there is one; the errors are then reported in a fixed
+	 * order: exemplar, map, output folder, then the preparation's. */
+	mh.spec = spec;
+	mh.plan = plan;
+	if (!c.sequence && run->threads > 1)
+		threaded = pthread_create(&tid, NULL, map_half_run, &mh) == 0;
 	ex = lb_cli_load_exemplar(spec->exemplar, &err);
+	if (ex != NULL)
+		ex_rc = lb_plan_add_exemplar(plan, ex, &ex_err);
+	if (threaded)
+		pthread_join(tid, NULL);
+	else if (!c.sequence && ex != NULL)
+		map_half_run(&mh);
 	if (ex == NULL)
 		goto bad_input;
 	if (c.sequence) {
 		if ((st = check_sequence(spec, run)) != 0)
 			goto out;
 	} else {
-		map = lb_cli_load_map(spec->normals[0], spec->flip_y, &err);
-		if (map == NULL)
+		if (mh.map == NULL) {
+			err = mh.err;
 			goto bad_input;
-		c.map_w = map->w;
-		c.map_h = map->h;
+		}
+		c.map_w = mh.map->w;
+		c.map_h = mh.map->h;
 	}
-	/* the folder before the plan: an unwritable -o fails at once */
+	/* the folder before the frames: an unwritable -o fails at once */
 	if (lb_cli_mkdir_p(run->out_dir, &err) < 0) {
 		lb_cli_err("%s", err.msg);
 		st = LB_EXIT_FAIL;
 		goto out;
 	}
-	plan = lb_plan_new(spec, ex, map, &err);
-	if (plan == NULL)
+	if (ex_rc < 0) {
+		err = ex_err;
 		goto fail;
+	}
+	if (!c.sequence && mh.prep_rc < 0) {
+		err = mh.err;
+		goto fail;
+	}
 	c.plan = plan;
 
 	lb_progress_start(&c.prog, run->progress, run->last - run->first + 1);
@@ -253,7 +301,7 @@ fail:
 	st = status_of(&err);
 out:
 	lb_plan_free(plan);
-	lb_guide_free(map);
+	lb_guide_free(mh.map);
 	lb_image_free(ex);
 	return st;
 }

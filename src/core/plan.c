@@ -62,72 +62,102 @@ reuses_clustering(const lb_spec *s)
 }
 
 lb_plan *
-lb_plan_new(const lb_spec *spec, const lb_image *exemplar, const lb_guide *map,
-	    lb_error *err)
+lb_plan_alloc(const lb_spec *spec, lb_error *err)
 {
 	lb_plan *p = calloc(1, sizeof *p);
-	int sequence = spec->n_normals > 1;
 
 	if (p == NULL) {
 		lb_error_nomem(err, "plan");
 		return NULL;
 	}
-	if (spec_copy(&p->spec, spec, err) < 0)
-		goto fail;
-	if (sequence != (map == NULL)) {
-		lb_error_set(err, LB_EINTERNAL, NULL, sequence ?
-			     "a sequence job takes its maps per frame" :
-			     "a one-map job needs its normal map");
-		goto fail;
+	if (spec_copy(&p->spec, spec, err) < 0) {
+		lb_plan_free(p);
+		return NULL;
 	}
 	p->spec.n_normals = spec->n_normals;
+	return p;
+}
+
+int
+lb_plan_add_exemplar(lb_plan *p, const lb_image *exemplar, lb_error *err)
+{
+	const lb_spec *spec = &p->spec;
+
 	/* only multilayer uses the base/detail split: skip the blur otherwise */
 	p->ex = lb_exemplar_new(exemplar,
 				spec->mode == LB_MODE_MULTILAYER ? spec->sigma : 0.0, err);
 	if (p->ex == NULL)
-		goto fail;
+		return -1;
 	if (spec->mode == LB_MODE_STYLEBLIT) {
 		p->sphere = lb_guide_sphere(exemplar->w, exemplar->h, err);
 		if (p->sphere == NULL)
-			goto fail;
-	}
-	p->map = map;
-	if (map != NULL && map->nfg == 0) {
-		lb_error_set(err, LB_EINVAL, "normals",
-			     "normals: the normal map has no foreground pixel (all transparent or black)");
-		goto fail;
+			return -1;
 	}
 	if ((spec->mode == LB_MODE_MULTILAYER || spec->mode == LB_MODE_LITSPHERE) &&
 	    spec->sampling == LB_SAMPLING_NEAREST && spec->bit_depth == 8) {
 		p->tex = lb_texels_new(p->ex, spec->mode == LB_MODE_LITSPHERE, err);
 		if (p->tex == NULL)
-			goto fail;
+			return -1;
 	}
-	if (map != NULL && reuses_clustering(spec)) {
+	return 0;
+}
+
+int
+lb_plan_add_map(lb_plan *p, const lb_guide *map, lb_error *err)
+{
+	const lb_spec *spec = &p->spec;
+
+	if (spec->n_normals > 1)
+		return lb_error_set(err, LB_EINTERNAL, NULL,
+				    "a sequence job takes its maps per frame");
+	if (map->nfg == 0)
+		return lb_error_set(err, LB_EINVAL, "normals",
+				    "normals: the normal map has no foreground pixel (all transparent or black)");
+	p->map = map;
+	if (!reuses_clustering(spec))
+		return 0;
+	p->g0 = map->n;
+	if (spec->posterize > 0 || spec->smooth > 0.0) {
 		size_t n = (size_t)map->w * map->h * 3;
 
-		p->g0 = map->n;
-		if (spec->posterize > 0 || spec->smooth > 0.0) {
-			p->g0_own = malloc(sizeof(float) * n);
-			if (p->g0_own == NULL) {
-				lb_error_nomem(err, "guidance");
-				goto fail;
-			}
-			memcpy(p->g0_own, map->n, sizeof(float) * n);
-			if (lb_edits_apply(&p->spec, map, p->g0_own, 0, err) < 0)
-				goto fail;
-			p->g0 = p->g0_own;
-		}
-		if (spec->mode == LB_MODE_MULTILAYER) {
-			p->cl0 = lb_cluster(map, p->g0, spec->k, spec->wp, NULL, err);
-			if (p->cl0 == NULL)
-				goto fail;
-		}
+		p->g0_own = malloc(sizeof(float) * n);
+		if (p->g0_own == NULL)
+			return lb_error_nomem(err, "guidance");
+		memcpy(p->g0_own, map->n, sizeof(float) * n);
+		if (lb_edits_apply(spec, map, p->g0_own, 0, err) < 0)
+			return -1;
+		p->g0 = p->g0_own;
+	}
+	if (spec->mode == LB_MODE_MULTILAYER) {
+		p->cl0 = lb_cluster(map, p->g0, spec->k, spec->wp, NULL, err);
+		if (p->cl0 == NULL)
+			return -1;
+	}
+	return 0;
+}
+
+lb_plan *
+lb_plan_new(const lb_spec *spec, const lb_image *exemplar, const lb_guide *map,
+	    lb_error *err)
+{
+	int sequence = spec->n_normals > 1;
+	lb_plan *p;
+
+	if (sequence != (map == NULL)) {
+		lb_error_set(err, LB_EINTERNAL, NULL, sequence ?
+			     "a sequence job takes its maps per frame" :
+			     "a one-map job needs its normal map");
+		return NULL;
+	}
+	p = lb_plan_alloc(spec, err);
+	if (p == NULL)
+		return NULL;
+	if (lb_plan_add_exemplar(p, exemplar, err) < 0 ||
+	    (map != NULL && lb_plan_add_map(p, map, err) < 0)) {
+		lb_plan_free(p);
+		return NULL;
 	}
 	return p;
-fail:
-	lb_plan_free(p);
-	return NULL;
 }
 
 void
@@ -154,7 +184,7 @@ lb_plan_frames(const lb_plan *p)
 int
 lb_plan_is_sequence(const lb_plan *p)
 {
-	return p->map == NULL;
+	return p->spec.n_normals > 1;
 }
 
 void
@@ -282,6 +312,9 @@ lb_plan_render(const lb_plan *p, int f, const lb_guide *map, lb_frame *out,
 
 	memset(out, 0, sizeof *out);
 	out->index = f;
+	if (p->ex == NULL || (p->spec.n_normals <= 1 && p->map == NULL))
+		return lb_error_set(err, LB_EINTERNAL, NULL,
+				    "the plan lacks its exemplar or its normal map");
 	if (f < 0 || f >= p->spec.frames)
 		return lb_error_set(err, LB_EINVAL, "frames",
 				    "frame %d is outside 0..%d", f, p->spec.frames - 1);

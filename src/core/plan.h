@@ -36,6 +36,17 @@ typedef struct lb_frame {
 lb_plan *lb_plan_new(const lb_spec *spec, const lb_image *exemplar,
 		     const lb_guide *map, lb_error *err);
 
+/* lb_plan_new in parts, for a caller with threads to spare: allocate the
+ * plan (a copy of the spec), then add the exemplar and, for a one-map job,
+ * the map. The two adds write disjoint parts of the plan and read only the
+ * spec, so they may run at the same time on two threads; each is what
+ * lb_plan_new does with its input, with the same errors. The plan renders
+ * once both have succeeded (a sequence needs the exemplar only). 0, or -1
+ * with `err`; after a failure only lb_plan_free is left to call. */
+lb_plan *lb_plan_alloc(const lb_spec *spec, lb_error *err);
+int lb_plan_add_exemplar(lb_plan *plan, const lb_image *exemplar, lb_error *err);
+int lb_plan_add_map(lb_plan *plan, const lb_guide *map, lb_error *err);
+
 void lb_plan_free(lb_plan *plan);
 
 /* Frames of the job. */

@@ -6,7 +6,10 @@
  * Uses ../shared/data/styleblit-matlab (golem.001-060, styles/01.png) when
  * present (or the folder in $LITBLIT_BENCH_DATA), generated data otherwise.
  * Prints a table and one JSON line per scenario and thread count. PNGs are
- * encoded to memory, not written, so the figures are the renderer's. */
+ * encoded to memory, not written, so the figures are the renderer's. The
+ * setup (decoding the inputs and preparing the plan) is done as the CLI
+ * does it, the map's half beside the exemplar's when there are threads;
+ * "setup ms" is its wall time and part of the job's. */
 #include <errno.h>
 #include <pthread.h>
 #include <stdio.h>
@@ -181,6 +184,33 @@ spawn(void *(*fn)(void *), void *arg, int threads)
 		pthread_join(t[i], NULL);
 }
 
+/* The map's half of a one-map job's setup: decode, then lb_plan_add_map. */
+typedef struct setup_half {
+	const scenario *sc;
+	lb_plan *plan;
+	lb_guide *map;
+	double t_dec, t_prep;
+	int rc;
+	lb_error err;
+} setup_half;
+
+static void *
+map_half(void *arg)
+{
+	setup_half *h = arg;
+	double t0 = lb_clock_mono();
+
+	h->map = lb_png_decode_guide(h->sc->maps[0].buf, h->sc->maps[0].len, 0, 0,
+				     NULL, &h->err);
+	h->t_dec = lb_clock_mono() - t0;
+	if (h->map == NULL)
+		return NULL;
+	t0 = lb_clock_mono();
+	h->rc = lb_plan_add_map(h->plan, h->map, &h->err);
+	h->t_prep = lb_clock_mono() - t0;
+	return NULL;
+}
+
 static void
 bench(const scenario *sc, int threads, int json, char *jl, size_t jcap)
 {
@@ -188,9 +218,11 @@ bench(const scenario *sc, int threads, int json, char *jl, size_t jcap)
 	lb_error err;
 	lb_image *ex;
 	lb_guide *map = NULL;
-	double t0, t_prepare, t_job, t_dec0 = 0, t_enc_only;
+	double t0, t1, t_prepare, t_job, t_dec0 = 0, t_enc_only, t_setup;
 	int F = sc->frames;
 	enc_job ej;
+	setup_half mh;
+	pthread_t mt;
 
 	memset(&r, 0, sizeof r);
 	r.sc = sc;
@@ -205,23 +237,40 @@ bench(const scenario *sc, int threads, int json, char *jl, size_t jcap)
 	r.t_encode = calloc((size_t)F, sizeof(double));
 	r.keep = calloc((size_t)F, sizeof(lb_raster *));
 
+	/* setup as the CLI does it: the map's half (decode, clustering) on a
+	 * second thread beside the exemplar's when there is more than one */
 	t0 = lb_clock_mono();
+	r.plan = lb_plan_alloc(&r.spec, &err);
+	if (r.plan == NULL)
+		die("plan", &err);
+	mh.sc = sc;
+	mh.plan = r.plan;
+	if (!sc->sequence && threads > 1 &&
+	    pthread_create(&mt, NULL, map_half, &mh) != 0)
+		die("pthread_create", NULL);
+	t1 = lb_clock_mono();
 	ex = lb_png_decode(sc->exemplar.buf, sc->exemplar.len, 0, NULL, &err);
 	if (ex == NULL)
 		die("exemplar", &err);
-	if (!sc->sequence) {
-		map = lb_png_decode_guide(sc->maps[0].buf, sc->maps[0].len, 0, 0, NULL, &err);
-		if (map == NULL)
-			die("normal map", &err);
-	}
-	t_dec0 = lb_clock_mono() - t0;
-	t0 = lb_clock_mono();
-	r.plan = lb_plan_new(&r.spec, ex, map, &err);
-	if (r.plan == NULL)
+	t_dec0 = lb_clock_mono() - t1;
+	t1 = lb_clock_mono();
+	if (lb_plan_add_exemplar(r.plan, ex, &err) < 0)
 		die("plan", &err);
-	t_prepare = lb_clock_mono() - t0;
+	t_prepare = lb_clock_mono() - t1;
+	if (!sc->sequence) {
+		if (threads > 1)
+			pthread_join(mt, NULL);
+		else
+			map_half(&mh);
+		if (mh.map == NULL || mh.rc < 0)
+			die(mh.map == NULL ? "normal map" : "plan", &mh.err);
+		map = mh.map;
+		t_dec0 += mh.t_dec;
+		t_prepare += mh.t_prep;
+	}
+	t_setup = lb_clock_mono() - t0;
 	spawn(worker, &r, threads);
-	t_job = lb_clock_mono() - t0 + t_dec0;
+	t_job = lb_clock_mono() - t0;
 	if (r.failed) {
 		fprintf(stderr, "bench: %s\n", r.msg);
 		exit(1);
@@ -267,17 +316,18 @@ bench(const scenario *sc, int threads, int json, char *jl, size_t jcap)
 	snprintf(jl, jcap, "{\"scenario\":\"%s\",\"mode\":\"%s\",\"frames\":%d,\"threads\":%d,"
 		       "\"size\":[%d,%d],\"k\":%d,"
 		       "\"median_ms\":{\"decode\":%.3f,\"cluster\":%.3f,\"transfer\":%.3f,"
-		       "\"encode\":%.3f},\"prepare_ms\":%.3f,\"job_s\":%.4f,"
+		       "\"encode\":%.3f},\"prepare_ms\":%.3f,\"setup_ms\":%.3f,\"job_s\":%.4f,"
 		       "\"encode_only_s\":%.4f,\"job_over_encode\":%.3f,"
 		       "\"wall_ms_per_frame\":%.3f,\"speedup_vs_matlab\":%.0f}",
 		       sc->name, lb_mode_name(sc->mode), F, threads,
 		       r.keep[0]->w, r.keep[0]->h, r.spec.k, dec * 1e3, cl * 1e3, tr * 1e3,
-		       en * 1e3, t_prepare * 1e3, t_job, t_enc_only, t_job / t_enc_only,
+		       en * 1e3, t_prepare * 1e3, t_setup * 1e3, t_job, t_enc_only,
+		       t_job / t_enc_only,
 		       per_frame * 1e3, MATLAB_SECONDS_PER_FRAME / per_frame);
 	if (!json)
 		printf("%-10s %-10s %3d %2d | %7.2f %7.2f %8.2f %7.2f | %8.1f %8.3f %8.3f %6.2f | %7.2f %6.0fx\n",
 		       sc->name, lb_mode_name(sc->mode), F, threads, dec * 1e3, cl * 1e3,
-		       tr * 1e3, en * 1e3, t_prepare * 1e3, t_job, t_enc_only,
+		       tr * 1e3, en * 1e3, t_setup * 1e3, t_job, t_enc_only,
 		       t_job / t_enc_only, per_frame * 1e3,
 		       MATLAB_SECONDS_PER_FRAME / per_frame);
 	fflush(stdout);
@@ -382,7 +432,7 @@ main(int argc, char **argv)
 		printf("data: %s\n", real ? dir : "generated (litblit sample)");
 		printf("%-10s %-10s %3s %2s | %7s %7s %8s %7s | %8s %8s %8s %6s | %7s %7s\n",
 		       "scenario", "mode", "F", "th", "decode", "cluster", "transfer",
-		       "encode", "prep ms", "job s", "enc s", "ratio", "ms/fr", "matlab");
+		       "encode", "setup ms", "job s", "enc s", "ratio", "ms/fr", "matlab");
 		printf("%-27s   (per-frame medians, ms)         | (whole job; ratio = job / encode alone)\n", "");
 	}
 	/* the table as it goes, then one JSON line per row */
