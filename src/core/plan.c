@@ -19,6 +19,7 @@
 struct lb_plan {
 	lb_spec spec;		/* numbers and arrays; no strings */
 	lb_exemplar *ex;
+	int ex_w, ex_h;		/* the exemplar's size */
 	lb_texels *tex;		/* packed layers for the fixed-point transfer */
 	lb_guide *sphere;	/* the exemplar's own guide (styleblit) */
 	const lb_guide *map;	/* one-map jobs: borrowed */
@@ -88,6 +89,8 @@ lb_plan_add_exemplar(lb_plan *p, const lb_image *exemplar, lb_error *err)
 				spec->mode == LB_MODE_MULTILAYER ? spec->sigma : 0.0, err);
 	if (p->ex == NULL)
 		return -1;
+	p->ex_w = exemplar->w;
+	p->ex_h = exemplar->h;
 	if (spec->mode == LB_MODE_STYLEBLIT) {
 		p->sphere = lb_guide_sphere(exemplar->w, exemplar->h, err);
 		if (p->sphere == NULL)
@@ -98,6 +101,12 @@ lb_plan_add_exemplar(lb_plan *p, const lb_image *exemplar, lb_error *err)
 		p->tex = lb_texels_new(p->ex, spec->mode == LB_MODE_LITSPHERE, err);
 		if (p->tex == NULL)
 			return -1;
+		/* every frame takes the fixed-point path: the float layers
+		 * are not read again */
+		lb_image_free(p->ex->s);
+		lb_image_free(p->ex->base);
+		lb_image_free(p->ex->detail);
+		p->ex->s = p->ex->base = p->ex->detail = NULL;
 	}
 	return 0;
 }
@@ -385,7 +394,7 @@ lb_plan_render(const lb_plan *p, int f, const lb_guide *map, lb_frame *out,
 				r[i] = g0 == NULL ? m[i] :
 				       (float)(R[i * 3] * m[0] + R[i * 3 + 1] * m[1] +
 					       R[i * 3 + 2] * m[2]);
-			lb_litsphere_uv(r, p->ex->s->w, p->ex->s->h, &u, &w);
+			lb_litsphere_uv(r, p->ex_w, p->ex_h, &u, &w);
 			uc[c * 2] = u - (float)p->spec.alpha * use->qc[c * 2];
 			uc[c * 2 + 1] = w - (float)p->spec.alpha * use->qc[c * 2 + 1];
 		}

@@ -352,16 +352,7 @@ transfer_fix(const lb_transfer *t, lb_raster *const layer[LB_NLAYERS])
 void
 lb_transfer_run(const lb_transfer *t, lb_raster *const layer[LB_NLAYERS])
 {
-	static const lb_layer rgba[] = {
-		LB_LAYER_FINAL, LB_LAYER_BASE, LB_LAYER_DETAIL, LB_LAYER_GUIDANCE
-	};
-	int fix = t->tex != NULL && t->sampling == LB_SAMPLING_NEAREST &&
-		  (t->litsphere || t->tex->detail != NULL);
-
-	for (size_t i = 0; i < sizeof rgba / sizeof rgba[0]; i++)
-		if (layer[rgba[i]] != NULL && layer[rgba[i]]->depth != 8)
-			fix = 0;
-	if (fix)
+	if (t->tex != NULL)
 		transfer_fix(t, layer);
 	else
 		transfer_float(t, layer);

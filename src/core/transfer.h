@@ -53,8 +53,9 @@ typedef struct lb_transfer {
 /* Write every foreground pixel of the layers that are non-NULL among
  * layer[LB_LAYER_FINAL], [BASE], [DETAIL] and [GUIDANCE] (RGBA rasters of
  * the guide's size, zeroed by the caller: the background stays
- * transparent). With packed texels, nearest sampling and 8-bit rasters
- * the fixed-point path runs; otherwise the float one. */
+ * transparent). With packed texels the fixed-point path runs, which the
+ * caller may ask for only with nearest sampling and 8-bit rasters (it
+ * reads no float layer); otherwise the float one. */
 void lb_transfer_run(const lb_transfer *t, lb_raster *const layer[LB_NLAYERS]);
 
 #endif
