@@ -49,23 +49,67 @@ load_map(lbd_sched *s, const job *j, int i, lb_error *err)
 	return g;
 }
 
-/* The job's plan, from its exemplar (and its map for a one-map job). */
+/* The map's half of a one-map job's preparation (decode, clustering),
+ * run beside the exemplar's half. */
+typedef struct map_half {
+	lbd_sched *s;
+	const job *j;
+	lb_plan *plan;
+	lb_guide *map;
+	int rc;
+	lb_error err;
+} map_half;
+
+static void *
+map_half_run(void *arg)
+{
+	map_half *h = arg;
+
+	h->map = load_map(h->s, h->j, 0, &h->err);
+	h->rc = h->map != NULL ? lb_plan_add_map(h->plan, h->map, &h->err) : -1;
+	return NULL;
+}
+
+/* The job's plan, from its exemplar (and its map for a one-map job). With
+ * more than one worker the map's half runs on a short-lived thread of its
+ * own, so a job's first frames start after the slower half, not both; the
+ * exemplar's error, if any, is the one reported. */
 static int
 prepare_inputs(lbd_sched *s, const job *j, detached *out, lb_error *err)
 {
 	char path[PATH_MAX];
+	map_half mh = { .s = s, .j = j, .rc = -1 };
+	pthread_t tid;
+	int one_map = j->spec.n_normals == 1, threaded = 0, rc = -1;
 
+	out->plan = lb_plan_alloc(&j->spec, err);
+	if (out->plan == NULL)
+		return -1;
+	mh.plan = out->plan;
+	if (one_map && s->nthreads > 1)
+		threaded = pthread_create(&tid, NULL, map_half_run, &mh) == 0;
 	if (lbd_job_asset_path(s, "exemplar", j->spec.exemplar, path, sizeof path,
-		       err) < 0)
-		return -1;
+			       err) < 0)
+		goto join;
 	out->ex = lb_png_read_file(path, s->cfg.max_pixels, NULL, err);
-	if (out->ex == NULL)
-		return field_error(err, "exemplar");
-	if (j->spec.n_normals == 1 &&
-	    (out->map = load_map(s, j, 0, err)) == NULL)
-		return -1;
-	out->plan = lb_plan_new(&j->spec, out->ex, out->map, err);
-	return out->plan != NULL ? 0 : -1;
+	if (out->ex == NULL) {
+		field_error(err, "exemplar");
+		goto join;
+	}
+	if (lb_plan_add_exemplar(out->plan, out->ex, err) < 0)
+		goto join;
+	if (one_map && !threaded)
+		map_half_run(&mh);
+	rc = 0;
+join:
+	if (threaded)
+		pthread_join(tid, NULL);
+	out->map = mh.map;
+	if (rc == 0 && one_map && mh.rc < 0) {
+		*err = mh.err;
+		rc = -1;
+	}
+	return rc;
 }
 
 /* Entered and left with s->mu held; j was marked preparing. */
