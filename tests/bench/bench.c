@@ -374,7 +374,8 @@ main(int argc, char **argv)
 	char path[4096];
 	int json = 0, quick = 0, all = (int)sysconf(_SC_NPROCESSORS_ONLN);
 	input ex, *maps;
-	int real = 1, nseq = 60;
+	int real = 1, nseq = 60, one_thread = 0;
+	const char *only = NULL;
 
 	for (int i = 1; i < argc; i++) {
 		if (strcmp(argv[i], "--json") == 0)
@@ -383,8 +384,16 @@ main(int argc, char **argv)
 			quick = 1;
 		else if (strncmp(argv[i], "--data=", 7) == 0)
 			dir = argv[i] + 7;
+		else if (strncmp(argv[i], "--only=", 7) == 0)
+			only = argv[i] + 7;
+		else if (strcmp(argv[i], "--one-thread") == 0)
+			one_thread = 1;
 		else {
-			fprintf(stderr, "usage: bench [--json] [--quick] [--data=DIR]\n  --json   only the JSON lines\n  --quick  fewer frames\n");
+			fprintf(stderr, "usage: bench [--json] [--quick] [--only=a|b|c|d] [--one-thread] [--data=DIR]\n"
+				"  --json        only the JSON lines\n"
+				"  --quick       fewer frames\n"
+				"  --only=X      only the scenarios whose name starts with X\n"
+				"  --one-thread  skip the all-cores runs\n");
 			return 2;
 		}
 	}
@@ -440,8 +449,10 @@ main(int argc, char **argv)
 	int nj = 0;
 
 	for (size_t s = 0; s < sizeof sc / sizeof sc[0]; s++) {
+		if (only != NULL && strncmp(sc[s].name, only, strlen(only)) != 0)
+			continue;
 		bench(&sc[s], 1, json, jl[nj++], sizeof jl[0]);
-		if (all > 1)
+		if (all > 1 && !one_thread)
 			bench(&sc[s], all, json, jl[nj++], sizeof jl[0]);
 	}
 	for (int i = 0; i < nj; i++)
