@@ -2,7 +2,12 @@
  * exact assignment step, made fast by spatial pruning (the position term
  * bounds how far a better centre can be, so a tile of pixels only tests the
  * centres near it), Hamerly's bounds (pixels whose label cannot change are
- * skipped), running sums, SSE2 distances, and a coarse-to-fine schedule. */
+ * skipped; lower bounds move by the drift of the nearby centres only),
+ * running sums, SIMD distances (SSE2, or AVX2 when the CPU has it: the same
+ * bits), and a coarse-to-fine schedule whose samples are prefixes of the
+ * tiles. Which pixels the bounds settle is unpredictable, so the loops over
+ * pixels select them without branches: mispredictions, not arithmetic,
+ * were most of the cost. */
 #include "kmeans.h"
 
 #include <float.h>
@@ -13,14 +18,24 @@
 #ifdef __SSE2__
 #include <emmintrin.h>
 #endif
+/* an AVX2 search too, chosen at run time */
+#if defined(__GNUC__) && defined(__x86_64__)
+#include <immintrin.h>
+#define KM_AVX2 1
+#endif
 
 #define KM_DEFAULT_MAX_ITER 40
-#define KM_LANES 4
+#define KM_CHUNK 64	/* pixels a search copies out at a time (a
+			 * multiple of the SIMD width, 8) */
 #define KM_MIN_SAMPLE 48
 #define KM_FULL_PASSES 4
+#define KM_DRIFT_RINGS 2
 
 /* Working state of one clustering call. Pixels are stored tile by tile
- * (structure of arrays) so a tile's features are contiguous. */
+ * (structure of arrays) so a tile's features are contiguous; inside a tile
+ * every 16th pixel (raster order) comes first, then the rest of every 4th,
+ * then the others (km_slot), so a pass over a coarse sample reads a prefix
+ * of each tile rather than a stride through all of it. */
 typedef struct km {
 	int w, h, k;
 	uint32_t n;			/* foreground pixels */
@@ -33,15 +48,19 @@ typedef struct km {
 	float *c[5];			/* centres */
 	uint32_t *cstart, *cidx;	/* centres bucketed by tile */
 	uint32_t *ccur;			/* per-tile fill cursor */
+	float *tdrift, *tmax;		/* per tile: local drift (km_bucket),
+					 * scratch */
+	uint64_t *cmask;		/* scratch candidate set, k bits */
 	int32_t *cand;			/* scratch candidate list (k) */
-	float *cf[5];			/* candidates' features, padded */
+	float *cf[5];			/* candidates' features */
 	double *sum;			/* 5k accumulators */
 	uint32_t *cnt;
-	float *ub, *lb;			/* per pixel bounds (distances), lb < 0:
-					 * none yet */
+	float *ub, *lb;			/* per pixel bounds (distances) */
 	uint32_t *todo;			/* scratch: a tile's pixels to search */
 	float *drift, maxdrift;		/* centre moves of the last update */
 	uint32_t sum_step;		/* sample the sums are for, 0: none */
+	uint32_t bound_step;		/* sample the bounds are for, 0: none */
+	int avx2;			/* the CPU has AVX2: search with it */
 } km;
 
 static void
@@ -58,6 +77,9 @@ km_free(km *m)
 	free(m->cstart);
 	free(m->cidx);
 	free(m->ccur);
+	free(m->tdrift);
+	free(m->tmax);
+	free(m->cmask);
 	free(m->cand);
 	free(m->sum);
 	free(m->cnt);
@@ -93,6 +115,23 @@ hilbert_d2xy(uint32_t n, uint32_t d, uint32_t *x, uint32_t *y)
 	}
 }
 
+/* Index of the lowest set bit of x != 0. */
+static inline int
+km_ctz64(uint64_t x)
+{
+#if defined(__GNUC__)
+	return __builtin_ctzll(x);
+#else
+	int n = 0;
+
+	while ((x & 1) == 0) {
+		x >>= 1;
+		n++;
+	}
+	return n;
+#endif
+}
+
 static int
 km_alloc(km *m, const lb_guide *g, int k, lb_error *err)
 {
@@ -114,7 +153,7 @@ km_alloc(km *m, const lb_guide *g, int k, lb_error *err)
 	for (int d = 0; d < 5; d++) {
 		m->f[d] = malloc(sizeof(float) * n);
 		m->c[d] = malloc(sizeof(float) * k);
-		m->cf[d] = malloc(sizeof(float) * (k + KM_LANES));
+		m->cf[d] = malloc(sizeof(float) * k);
 		if (!m->f[d] || !m->c[d] || !m->cf[d])
 			goto nomem;
 	}
@@ -124,20 +163,31 @@ km_alloc(km *m, const lb_guide *g, int k, lb_error *err)
 	m->cstart = malloc(sizeof(uint32_t) * (ntiles + 1));
 	m->cidx = malloc(sizeof(uint32_t) * k);
 	m->ccur = malloc(sizeof(uint32_t) * (ntiles + 1));
+	m->tdrift = malloc(sizeof(float) * ntiles);
+	m->tmax = malloc(sizeof(float) * ntiles);
+	m->cmask = calloc(((size_t)k + 63) / 64, sizeof(uint64_t));
 	m->cand = malloc(sizeof(int32_t) * k);
 	m->sum = malloc(sizeof(double) * 5 * k);
 	m->cnt = malloc(sizeof(uint32_t) * k);
 	m->ub = malloc(sizeof(float) * n);
 	m->lb = malloc(sizeof(float) * n);
 	m->todo = malloc(sizeof(uint32_t) * n);
-	m->drift = malloc(sizeof(float) * k);
+	m->drift = calloc(k, sizeof(float));
 	if (!m->pix || !m->lab || !m->tstart || !m->cstart || !m->cidx || !m->ccur ||
-	    !m->cand || !m->sum || !m->cnt ||
+	    !m->tdrift || !m->tmax || !m->cmask || !m->cand || !m->sum || !m->cnt ||
 	    !m->ub || !m->lb || !m->todo || !m->drift)
 		goto nomem;
 	return 0;
 nomem:
 	return lb_error_nomem(err, "clustering");
+}
+
+/* Pixels of a tile of `cnt` in the sample of every `step`-th one (step 1,
+ * 4 or 16): the ranks 0 mod step, laid out first by km_slot. */
+static inline uint32_t
+km_prefix(uint32_t cnt, uint32_t step)
+{
+	return (cnt + step - 1) / step;
 }
 
 static inline int
@@ -148,31 +198,65 @@ tile_of(const km *m, uint32_t pix)
 	return (y / m->tile) * m->tw + x / m->tile;
 }
 
-/* Lay the foreground out tile by tile (counting sort, raster order inside
- * a tile) and compute the features. */
+/* Walking the foreground list (raster order) without a division per
+ * pixel: the row of pixel p, given the walk's row so far (start at 0). */
+static inline uint32_t
+km_row(uint32_t p, uint32_t w, uint32_t *y)
+{
+	while (p >= (*y + 1) * w)
+		(*y)++;
+	return *y;
+}
+
+/* Slot of the tile's r-th pixel (raster order) among its `cnt`: the pixels
+ * of rank 0 mod 16 first, then the other ranks 0 mod 4, then the rest, each
+ * group in raster order. So the samples of the coarse levels (every 16th,
+ * every 4th pixel of a tile) are prefixes of the tile, and a coarse pass
+ * reads only their cache lines. */
+static inline uint32_t
+km_slot(uint32_t r, uint32_t cnt)
+{
+	if (r % 16 == 0)
+		return r / 16;
+	if (r % 4 == 0)
+		return km_prefix(cnt, 16) + r / 4 - r / 16 - 1;
+	return km_prefix(cnt, 4) + r - (r + 3) / 4;
+}
+
+/* Lay the foreground out tile by tile (counting sort, samples first inside
+ * a tile as km_slot says) and compute the features. */
 static void
 km_features(km *m, const lb_guide *g, const float *nrm, double wp)
 {
 	size_t ntiles = (size_t)m->tw * m->th;
 	uint32_t *fill = m->ccur;
+	uint32_t *tof = m->todo;	/* scratch: tile of each fg pixel */
+	uint32_t w = (uint32_t)g->w, tile = (uint32_t)m->tile, y = 0;
 
 	m->pscale = (float)(wp / sqrt((double)g->w * g->h));
 	memset(m->tstart, 0, sizeof(uint32_t) * (ntiles + 1));
-	for (uint32_t j = 0; j < m->n; j++)
-		m->tstart[tile_of(m, g->fg[j]) + 1]++;
+	for (uint32_t j = 0; j < m->n; j++) {
+		uint32_t p = g->fg[j], py = km_row(p, w, &y);
+
+		tof[j] = py / tile * (uint32_t)m->tw + (p - py * w) / tile;
+		m->tstart[tof[j] + 1]++;
+	}
 	for (size_t t = 0; t < ntiles; t++)
 		m->tstart[t + 1] += m->tstart[t];
-	memcpy(fill, m->tstart, sizeof(uint32_t) * ntiles);
+	memset(fill, 0, sizeof(uint32_t) * ntiles);
+	y = 0;
 	for (uint32_t j = 0; j < m->n; j++) {
-		uint32_t p = g->fg[j], o = fill[tile_of(m, p)]++;
+		uint32_t p = g->fg[j], py = km_row(p, w, &y), t = tof[j];
+		uint32_t o = m->tstart[t] +
+		    km_slot(fill[t]++, m->tstart[t + 1] - m->tstart[t]);
 		const float *v = nrm + (size_t)p * 3;
 
 		m->pix[o] = p;
 		m->f[0][o] = (v[0] + 1.0f) * 0.5f;
 		m->f[1][o] = (v[1] + 1.0f) * 0.5f;
 		m->f[2][o] = (v[2] + 1.0f) * 0.5f;
-		m->f[3][o] = ((float)(p % (uint32_t)g->w) + 0.5f) * m->pscale;
-		m->f[4][o] = ((float)(p / (uint32_t)g->w) + 0.5f) * m->pscale;
+		m->f[3][o] = ((float)(p - py * w) + 0.5f) * m->pscale;
+		m->f[4][o] = ((float)py + 0.5f) * m->pscale;
 	}
 }
 
@@ -187,6 +271,7 @@ km_seed(km *m, const lb_guide *g, lb_error *err)
 	uint32_t *where = m->cidx;	/* seed j -> raster pixel, scratch */
 	int j = 0;
 	uint64_t seen = 0;
+	uint32_t w = (uint32_t)g->w, row = 0;
 
 	while (side < (uint32_t)bw || side < (uint32_t)bh)
 		side *= 2;
@@ -194,10 +279,9 @@ km_seed(km *m, const lb_guide *g, lb_error *err)
 	if (bcount == NULL)
 		return lb_error_nomem(err, "clustering seeds");
 	for (uint32_t i = 0; i < m->n; i++) {
-		uint32_t p = g->fg[i];
-		int x = (int)(p % (uint32_t)g->w), y = (int)(p / (uint32_t)g->w);
+		uint32_t p = g->fg[i], py = km_row(p, w, &row);
 
-		bcount[(y / B) * bw + x / B]++;
+		bcount[(py / B) * (uint32_t)bw + (p - py * w) / B]++;
 	}
 	for (uint64_t d = 0; d < (uint64_t)side * side && j < m->k; d++) {
 		uint32_t bx, by, c;
@@ -244,39 +328,95 @@ km_seed(km *m, const lb_guide *g, lb_error *err)
 	return 0;
 }
 
-/* Bucket the centres by the tile their position falls in (stable). */
+/* Bucket the centres by the tile their position falls in (stable), and
+ * set every tile's local drift: how much the last update may have lowered
+ * the distance from one of its pixels to any centre. That is the largest
+ * drift of the centres bucketed within KM_DRIFT_RINGS tiles of it (a
+ * separable max filter over the tiles); the other centres now lie more
+ * than km_cap away from the tile, whatever they were before. Local,
+ * because a few centres move far more than the rest. */
 static void
 km_bucket(km *m)
 {
+	const int D = KM_DRIFT_RINGS;
 	size_t ntiles = (size_t)m->tw * m->th;
 	/* wp = 0: no position term, every centre in the first tile */
 	float inv = m->pscale > 0.0f ? 1.0f / (m->pscale * (float)m->tile) : 0.0f;
 
 	memset(m->cstart, 0, sizeof(uint32_t) * (ntiles + 1));
+	for (size_t t = 0; t < ntiles; t++)
+		m->tmax[t] = 0.0f;
 	for (int c = 0; c < m->k; c++) {
 		float fx = m->c[3][c] * inv, fy = m->c[4][c] * inv;
 		int tx = fx < (float)m->tw ? (int)fx : m->tw - 1;
 		int ty = fy < (float)m->th ? (int)fy : m->th - 1;
+		int t;
 
 		tx = tx < 0 ? 0 : tx >= m->tw ? m->tw - 1 : tx;
 		ty = ty < 0 ? 0 : ty >= m->th ? m->th - 1 : ty;
-		m->cand[c] = ty * m->tw + tx;
-		m->cstart[ty * m->tw + tx + 1]++;
+		t = ty * m->tw + tx;
+		m->cand[c] = t;
+		m->cstart[t + 1]++;
+		if (m->drift[c] > m->tmax[t])
+			m->tmax[t] = m->drift[c];
 	}
 	for (size_t t = 0; t < ntiles; t++)
 		m->cstart[t + 1] += m->cstart[t];
 	memcpy(m->ccur, m->cstart, sizeof(uint32_t) * ntiles);
 	for (int c = 0; c < m->k; c++)
 		m->cidx[m->ccur[m->cand[c]]++] = (uint32_t)c;
+	if (m->pscale == 0.0f) {
+		for (size_t t = 0; t < ntiles; t++)
+			m->tdrift[t] = m->maxdrift;
+		return;
+	}
+	/* along rows into tdrift, then along columns back into tmax */
+	for (int ty = 0; ty < m->th; ty++)
+		for (int tx = 0; tx < m->tw; tx++) {
+			const float *row = m->tmax + (size_t)ty * m->tw;
+			float v = 0.0f;
+
+			for (int x = tx - D; x <= tx + D; x++)
+				if (x >= 0 && x < m->tw && row[x] > v)
+					v = row[x];
+			m->tdrift[(size_t)ty * m->tw + tx] = v;
+		}
+	for (int ty = 0; ty < m->th; ty++)
+		for (int tx = 0; tx < m->tw; tx++) {
+			float v = 0.0f;
+
+			for (int y = ty - D; y <= ty + D; y++)
+				if (y >= 0 && y < m->th && m->tdrift[(size_t)y * m->tw + tx] > v)
+					v = m->tdrift[(size_t)y * m->tw + tx];
+			m->tmax[(size_t)ty * m->tw + tx] = v;
+		}
+	memcpy(m->tdrift, m->tmax, sizeof(float) * ntiles);
 }
 
-/* Squared distance from a point to an axis-aligned rectangle. */
+/* Every centre bucketed farther than KM_DRIFT_RINGS tiles from tile
+ * (tx, ty) lies more than this from it (less a margin for the rounding of
+ * the bucketing); FLT_MAX when there is no such tile. */
+static float
+km_cap(const km *m, int tx, int ty)
+{
+	const int D = KM_DRIFT_RINGS;
+
+	if (m->pscale == 0.0f ||
+	    (tx - D <= 0 && tx + D >= m->tw - 1 && ty - D <= 0 && ty + D >= m->th - 1))
+		return FLT_MAX;
+	return (float)D * m->pscale * (float)m->tile * 0.999f;
+}
+
+/* Squared distance from a point to an axis-aligned rectangle; the same
+ * bits as the case analysis, without branches. */
 static inline float
 rect_d2(float x, float y, float x0, float y0, float x1, float y1)
 {
-	float dx = x < x0 ? x0 - x : x > x1 ? x - x1 : 0.0f;
-	float dy = y < y0 ? y0 - y : y > y1 ? y - y1 : 0.0f;
+	float dx = x0 - x > x - x1 ? x0 - x : x - x1;
+	float dy = y0 - y > y - y1 ? y0 - y : y - y1;
 
+	dx = dx > 0.0f ? dx : 0.0f;
+	dy = dy > 0.0f ? dy : 0.0f;
 	return dx * dx + dy * dy;
 }
 
@@ -325,87 +465,124 @@ km_nearest_spatial(const km *m, float px, float py, int tx, int ty)
 	return best;
 }
 
-/* Index of the nearest of n (a multiple of KM_LANES) candidates, the
- * lowest on ties, with the squared distances of the nearest and the
- * second nearest. The SSE2 path evaluates the same expression in the same
- * order as the scalar one, so both give the same bits. */
-static inline int
-km_argmin(float *const cf[5], int n, float f0, float f1, float f2, float f3,
-	  float f4, float *best, float *second)
+/* For each of the np pixels (a multiple of 4; features pf) the nearest of
+ * the nc candidates (features cf): its index into them, the lowest on
+ * ties, and the squared distances to it and to the second nearest. The
+ * SSE2 path takes 4 pixels at a time against one candidate (no reduction
+ * across lanes) and evaluates the same expression in the same order as the
+ * scalar one, so both give the same bits. */
+static void
+km_argmin(float *const cf[5], int nc, float pf[5][KM_CHUNK], uint32_t np,
+	  int32_t *bj, float *bd, float *sd)
 {
 	const float *restrict c0 = cf[0], *restrict c1 = cf[1];
 	const float *restrict c2 = cf[2], *restrict c3 = cf[3];
 	const float *restrict c4 = cf[4];
 #ifdef __SSE2__
-	const __m128 F0 = _mm_set1_ps(f0), F1 = _mm_set1_ps(f1);
-	const __m128 F2 = _mm_set1_ps(f2), F3 = _mm_set1_ps(f3);
-	const __m128 F4 = _mm_set1_ps(f4);
-	__m128 bd = _mm_set1_ps(FLT_MAX), sd = bd;
-	__m128i bi = _mm_setzero_si128(), idx = _mm_setr_epi32(0, 1, 2, 3);
-	const __m128i four = _mm_set1_epi32(4);
-	float vb[4], vs[4];
-	int32_t ib[4];
-	int bj;
+	const __m128i one = _mm_set1_epi32(1);
 
-	for (int j = 0; j < n; j += 4) {
-		__m128 a = _mm_sub_ps(F0, _mm_loadu_ps(c0 + j));
-		__m128 b = _mm_sub_ps(F1, _mm_loadu_ps(c1 + j));
-		__m128 e = _mm_sub_ps(F2, _mm_loadu_ps(c2 + j));
-		__m128 x = _mm_sub_ps(F3, _mm_loadu_ps(c3 + j));
-		__m128 y = _mm_sub_ps(F4, _mm_loadu_ps(c4 + j));
-		__m128 d = _mm_mul_ps(a, a);
+	for (uint32_t i = 0; i < np; i += 4) {
+		const __m128 P0 = _mm_loadu_ps(pf[0] + i), P1 = _mm_loadu_ps(pf[1] + i);
+		const __m128 P2 = _mm_loadu_ps(pf[2] + i), P3 = _mm_loadu_ps(pf[3] + i);
+		const __m128 P4 = _mm_loadu_ps(pf[4] + i);
+		__m128 b = _mm_set1_ps(FLT_MAX), s = b;
+		__m128i bi = _mm_setzero_si128(), idx = bi;
 
-		d = _mm_add_ps(d, _mm_mul_ps(b, b));
-		d = _mm_add_ps(d, _mm_mul_ps(e, e));
-		d = _mm_add_ps(d, _mm_mul_ps(x, x));
-		d = _mm_add_ps(d, _mm_mul_ps(y, y));
-		/* per lane: strictly smaller replaces the best (so the lowest
-		 * index of a lane wins ties); the loser feeds the second */
-		__m128 lt = _mm_cmplt_ps(d, bd);
-		sd = _mm_min_ps(sd, _mm_max_ps(d, bd));
-		bd = _mm_min_ps(bd, d);
-		bi = _mm_or_si128(_mm_and_si128(_mm_castps_si128(lt), idx),
-				  _mm_andnot_si128(_mm_castps_si128(lt), bi));
-		idx = _mm_add_epi32(idx, four);
-	}
-	_mm_storeu_ps(vb, bd);
-	_mm_storeu_ps(vs, sd);
-	_mm_storeu_si128((__m128i *)ib, bi);
-	bj = 0;
-	for (int l = 1; l < 4; l++)
-		if (vb[l] < vb[bj] || (vb[l] == vb[bj] && ib[l] < ib[bj]))
-			bj = l;
-	*best = vb[bj];
-	*second = FLT_MAX;
-	for (int l = 0; l < 4; l++) {
-		float c = l == bj ? vs[l] : vb[l];
+		for (int j = 0; j < nc; j++) {
+			__m128 a = _mm_sub_ps(P0, _mm_set1_ps(c0[j]));
+			__m128 v = _mm_sub_ps(P1, _mm_set1_ps(c1[j]));
+			__m128 e = _mm_sub_ps(P2, _mm_set1_ps(c2[j]));
+			__m128 x = _mm_sub_ps(P3, _mm_set1_ps(c3[j]));
+			__m128 y = _mm_sub_ps(P4, _mm_set1_ps(c4[j]));
+			__m128 d = _mm_mul_ps(a, a);
 
-		if (c < *second)
-			*second = c;
-	}
-	return ib[bj];
-#else
-	float bd = FLT_MAX, sd = FLT_MAX;
-	int bj = 0;
-
-	for (int j = 0; j < n; j++) {
-		float a = f0 - c0[j], b = f1 - c1[j], e = f2 - c2[j];
-		float x = f3 - c3[j], y = f4 - c4[j];
-		float d = a * a + b * b + e * e + x * x + y * y;
-
-		if (d < bd) {
-			sd = bd;
-			bd = d;
-			bj = j;
-		} else if (d < sd) {
-			sd = d;
+			d = _mm_add_ps(d, _mm_mul_ps(v, v));
+			d = _mm_add_ps(d, _mm_mul_ps(e, e));
+			d = _mm_add_ps(d, _mm_mul_ps(x, x));
+			d = _mm_add_ps(d, _mm_mul_ps(y, y));
+			/* strictly smaller replaces the best (so the lowest
+			 * index wins ties); the loser feeds the second */
+			__m128 lt = _mm_cmplt_ps(d, b);
+			s = _mm_min_ps(s, _mm_max_ps(d, b));
+			b = _mm_min_ps(b, d);
+			bi = _mm_or_si128(_mm_and_si128(_mm_castps_si128(lt), idx),
+					  _mm_andnot_si128(_mm_castps_si128(lt), bi));
+			idx = _mm_add_epi32(idx, one);
 		}
+		_mm_storeu_ps(bd + i, b);
+		_mm_storeu_ps(sd + i, s);
+		_mm_storeu_si128((__m128i *)(bj + i), bi);
 	}
-	*best = bd;
-	*second = sd;
-	return bj;
+#else
+	for (uint32_t i = 0; i < np; i++) {
+		float b = FLT_MAX, s = FLT_MAX;
+		int32_t bi = 0;
+
+		for (int j = 0; j < nc; j++) {
+			float a = pf[0][i] - c0[j], v = pf[1][i] - c1[j];
+			float e = pf[2][i] - c2[j], x = pf[3][i] - c3[j];
+			float y = pf[4][i] - c4[j];
+			float d = a * a + v * v + e * e + x * x + y * y;
+
+			if (d < b) {
+				s = b;
+				b = d;
+				bi = j;
+			} else if (d < s) {
+				s = d;
+			}
+		}
+		bd[i] = b;
+		sd[i] = s;
+		bj[i] = bi;
+	}
 #endif
 }
+
+#ifdef KM_AVX2
+/* km_argmin 8 pixels at a time (np a multiple of 8): the same operations
+ * lane by lane (no FMA), so the same bits. */
+__attribute__((target("avx2"))) static void
+km_argmin_avx2(float *const cf[5], int nc, float pf[5][KM_CHUNK], uint32_t np,
+	       int32_t *bj, float *bd, float *sd)
+{
+	const float *restrict c0 = cf[0], *restrict c1 = cf[1];
+	const float *restrict c2 = cf[2], *restrict c3 = cf[3];
+	const float *restrict c4 = cf[4];
+	const __m256i one = _mm256_set1_epi32(1);
+
+	for (uint32_t i = 0; i < np; i += 8) {
+		const __m256 P0 = _mm256_loadu_ps(pf[0] + i), P1 = _mm256_loadu_ps(pf[1] + i);
+		const __m256 P2 = _mm256_loadu_ps(pf[2] + i), P3 = _mm256_loadu_ps(pf[3] + i);
+		const __m256 P4 = _mm256_loadu_ps(pf[4] + i);
+		__m256 b = _mm256_set1_ps(FLT_MAX), s = b;
+		__m256i bi = _mm256_setzero_si256(), idx = bi;
+
+		for (int j = 0; j < nc; j++) {
+			__m256 a = _mm256_sub_ps(P0, _mm256_broadcast_ss(c0 + j));
+			__m256 v = _mm256_sub_ps(P1, _mm256_broadcast_ss(c1 + j));
+			__m256 e = _mm256_sub_ps(P2, _mm256_broadcast_ss(c2 + j));
+			__m256 x = _mm256_sub_ps(P3, _mm256_broadcast_ss(c3 + j));
+			__m256 y = _mm256_sub_ps(P4, _mm256_broadcast_ss(c4 + j));
+			__m256 d = _mm256_mul_ps(a, a);
+
+			d = _mm256_add_ps(d, _mm256_mul_ps(v, v));
+			d = _mm256_add_ps(d, _mm256_mul_ps(e, e));
+			d = _mm256_add_ps(d, _mm256_mul_ps(x, x));
+			d = _mm256_add_ps(d, _mm256_mul_ps(y, y));
+			__m256 lt = _mm256_cmp_ps(d, b, _CMP_LT_OQ);
+			s = _mm256_min_ps(s, _mm256_max_ps(d, b));
+			b = _mm256_min_ps(b, d);
+			bi = _mm256_castps_si256(_mm256_blendv_ps(_mm256_castsi256_ps(bi),
+								  _mm256_castsi256_ps(idx), lt));
+			idx = _mm256_add_epi32(idx, one);
+		}
+		_mm256_storeu_ps(bd + i, b);
+		_mm256_storeu_ps(sd + i, s);
+		_mm256_storeu_si256((__m256i *)(bj + i), bi);
+	}
+}
+#endif
 
 /* Move pixel o's features from cluster `from` (-1: none) to `to` in the
  * running sums. */
@@ -426,133 +603,267 @@ km_move(km *m, uint32_t o, int from, int to)
 	}
 }
 
-/* Assign every `step`-th pixel of each tile to its nearest centre, exactly:
- * a centre whose position alone is farther from the tile than the worst
- * current distance of the tile's pixels cannot win. Pixels whose bounds
- * (Hamerly's: an upper bound on the distance to their own centre, a lower
- * bound on every other, both moved by the centres' drift) prove the label
- * cannot change are skipped. Every pixel visited here must have been
- * visited by the previous pass too, or have no bounds yet. Returns the
- * number of labels that changed. */
+/* Search the m->todo[0..ntodo) pixels of tile (tx, ty) for their nearest
+ * centre, exactly: a centre whose position alone is farther from the tile
+ * than `ub` (the largest squared distance of one of them to its current
+ * centre) cannot win. Sets their bounds; returns the number of labels that
+ * changed. */
+static uint64_t
+km_search(km *m, int tx, int ty, uint32_t ntodo, float ub, uint32_t step)
+{
+	uint64_t changed = 0;
+	float cell = m->pscale * (float)m->tile;
+	float x0 = (float)(tx * m->tile) * m->pscale;
+	float y0 = (float)(ty * m->tile) * m->pscale;
+	float x1 = (float)((tx + 1) * m->tile) * m->pscale;
+	float y1 = (float)((ty + 1) * m->tile) * m->pscale;
+	float pf[5][KM_CHUNK], bd[KM_CHUNK], sd[KM_CHUNK], rub;
+	int32_t bj[KM_CHUNK];
+	int nc = 0, R, xlo, xhi, ylo, yhi;
+	uint32_t lanes = m->avx2 ? 8 : 4;
+
+	/* a little slack so rounding cannot drop the true winner */
+	ub = ub * 1.0001f + 1e-12f;
+	rub = sqrtf(ub);
+	/* rings of tiles to search; all of them when the position term is
+	 * (nearly) zero */
+	if (rub < cell * (float)(m->tw + m->th))
+		R = (int)ceilf(rub / cell) + 1;
+	else
+		R = m->tw + m->th;
+	xlo = tx - R > 0 ? tx - R : 0;
+	xhi = tx + R < m->tw - 1 ? tx + R : m->tw - 1;
+	ylo = ty - R > 0 ? ty - R : 0;
+	yhi = ty + R < m->th - 1 ? ty + R : m->th - 1;
+	/* the candidates as a set of centre indices: a row of tiles' centres
+	 * are contiguous in cidx */
+	for (int y = ylo; y <= yhi; y++) {
+		uint32_t i1 = m->cstart[y * m->tw + xhi + 1];
+
+		for (uint32_t i = m->cstart[y * m->tw + xlo]; i < i1; i++) {
+			uint32_t c = m->cidx[i];
+			int in = rect_d2(m->c[3][c], m->c[4][c], x0, y0, x1, y1) <= ub;
+
+			m->cmask[c / 64] |= (uint64_t)in << (c % 64);
+		}
+	}
+	/* read in ascending index, so ties go to the lowest as in a full scan */
+	for (int w = 0; w < (m->k + 63) / 64; w++) {
+		uint64_t bits = m->cmask[w];
+
+		m->cmask[w] = 0;
+		while (bits != 0) {
+			int c = w * 64 + km_ctz64(bits);
+
+			bits &= bits - 1;
+			m->cand[nc] = c;
+			for (int d = 0; d < 5; d++)
+				m->cf[d][nc] = m->c[d][c];
+			nc++;
+		}
+	}
+	/* KM_CHUNK pixels at a time, copied out (padded to a multiple of
+	 * the SIMD width with the last one) */
+	for (uint32_t i0 = 0; i0 < ntodo; i0 += KM_CHUNK) {
+		uint32_t nb = ntodo - i0 < KM_CHUNK ? ntodo - i0 : KM_CHUNK;
+		uint32_t np = (nb + lanes - 1) / lanes * lanes;
+
+		for (uint32_t i = 0; i < np; i++) {
+			uint32_t o = m->todo[i0 + (i < nb ? i : nb - 1)];
+
+			for (int d = 0; d < 5; d++)
+				pf[d][i] = m->f[d][o];
+		}
+#ifdef KM_AVX2
+		if (m->avx2)
+			km_argmin_avx2(m->cf, nc, pf, np, bj, bd, sd);
+		else
+#endif
+			km_argmin(m->cf, nc, pf, np, bj, bd, sd);
+		for (uint32_t i = 0; i < nb; i++) {
+			uint32_t o = m->todo[i0 + i];
+			int c = m->cand[bj[i]];
+			float s = sqrtf(sd[i]);
+
+			/* centres left out are farther than sqrt(ub) */
+			m->ub[o] = sqrtf(bd[i]);
+			m->lb[o] = s < rub ? s : rub;
+			if (m->lab[o] != c) {
+				if (m->sum_step == step)
+					km_move(m, o, m->lab[o], c);
+				m->lab[o] = c;
+				changed++;
+			}
+		}
+	}
+	return changed;
+}
+
+/* Of the m->todo[0..n) pixels, whose bounds are set, keep those that their
+ * exact distance to their own centre does not settle either (in place);
+ * *ub becomes the largest squared distance of a kept one. Returns how many
+ * are kept. Branch-free: which pixels go is unpredictable. */
+static uint32_t
+km_settle(km *m, uint32_t n, float *ub)
+{
+	uint32_t kept = 0;
+	float top = 0.0f;
+
+	for (uint32_t i = 0; i < n; i++) {
+		uint32_t o = m->todo[i];
+		float d = d2_pc(m, o, m->lab[o]);
+		int keep;
+
+		m->ub[o] = sqrtf(d);
+		keep = !(m->ub[o] < m->lb[o]);
+		m->todo[kept] = o;
+		kept += (uint32_t)keep;
+		d *= (float)keep;
+		top = d > top ? d : top;
+	}
+	*ub = top;
+	return kept;
+}
+
+/* Feature distance between pixels o and q, rounded up a little. */
+static inline float
+km_dist_pp(const km *m, uint32_t o, uint32_t q)
+{
+	float d = 0.0f;
+
+	for (int i = 0; i < 5; i++) {
+		float v = m->f[i][o] - m->f[i][q];
+
+		d += v * v;
+	}
+	return sqrtf(d) * 1.0001f + 1e-7f;
+}
+
+/* Assign the sample of every `step`-th pixel of each tile to its nearest
+ * centre, exactly. Pixels whose bounds (Hamerly's: an upper bound on the
+ * distance to their own centre, a lower bound on every other, both moved by
+ * the centres' drift) prove the label cannot change are skipped; the
+ * search covers the rest. The pixels of the last pass's sample have
+ * bounds; those new to the sample (the pass after a coarser level) take
+ * their label and bounds from the coarser sample's pixel before them in
+ * the tile (its rank rounded down), widened by the distance between the two
+ * (the triangle inequality), and are searched only when that does not
+ * settle them. Returns the number of labels that changed, counting every
+ * pixel new to the sample. */
 static uint64_t
 km_assign(km *m, uint32_t step)
 {
 	uint64_t changed = 0;
-	float cell = m->pscale * (float)m->tile;
+	uint32_t bstep = m->bound_step;
 
 	km_bucket(m);
 	for (int ty = 0; ty < m->th; ty++)
 		for (int tx = 0; tx < m->tw; tx++) {
 			int t = ty * m->tw + tx;
-			uint32_t o0 = m->tstart[t], o1 = m->tstart[t + 1], ntodo = 0;
-			float x0 = (float)(tx * m->tile) * m->pscale;
-			float y0 = (float)(ty * m->tile) * m->pscale;
-			float x1 = (float)((tx + 1) * m->tile) * m->pscale;
-			float y1 = (float)((ty + 1) * m->tile) * m->pscale;
-			float ub = 0.0f, rub;
-			int ref = -1, nc = 0, R;
+			uint32_t o0 = m->tstart[t], cnt = m->tstart[t + 1] - o0;
+			uint32_t o1 = o0 + km_prefix(cnt, step);
+			uint32_t ob = bstep > 0 ? o0 + km_prefix(cnt, bstep) : o0;
+			uint32_t ntodo = 0;
+			float ub;
 
-			for (uint32_t o = o0; o < o1; o += step) {
-				int c = m->lab[o];
-				float d;
+			/* the pixels with bounds: move them by the drift */
+			if (ob > o0) {
+				float tdrift = m->tdrift[t], cap = km_cap(m, tx, ty);
 
-				if (c >= 0 && m->lb[o] >= 0.0f) {
-					float u = m->ub[o] + m->drift[c];
-					float l = m->lb[o] - m->maxdrift;
+				for (uint32_t o = o0; o < ob; o++) {
+					float u = m->ub[o] + m->drift[m->lab[o]];
+					float l = m->lb[o] - tdrift;
 
-					if (u < l) {
-						m->ub[o] = u;
-						m->lb[o] = l;
-						continue;
-					}
-					d = d2_pc(m, o, c);
-					m->ub[o] = sqrtf(d);
-					if (m->ub[o] < l) {
-						m->lb[o] = l;
-						continue;
-					}
-				} else {
-					if (c < 0) {
-						if (ref < 0)
-							ref = km_nearest_spatial(m, (x0 + x1) * 0.5f,
-										 (y0 + y1) * 0.5f, tx, ty);
-						c = ref;
-					}
-					d = d2_pc(m, o, c);
+					l = l < cap ? l : cap;
+					m->ub[o] = u;
+					m->lb[o] = l;
+					m->todo[ntodo] = o;
+					ntodo += !(u < l);
 				}
-				m->todo[ntodo++] = o;
-				if (d > ub)
-					ub = d;
+				ntodo = km_settle(m, ntodo, &ub);
+				if (ntodo > 0)
+					changed += km_search(m, tx, ty, ntodo, ub, step);
 			}
-			if (ntodo == 0)
+			if (ob == o1)
 				continue;
-			/* a little slack so rounding cannot drop the true winner */
-			ub = ub * 1.0001f + 1e-12f;
-			rub = sqrtf(ub);
-			/* rings of tiles to search; all of them when the position
-			 * term is (nearly) zero */
-			if (rub < cell * (float)(m->tw + m->th))
-				R = (int)ceilf(rub / cell) + 1;
-			else
-				R = m->tw + m->th;
-			for (int y = ty - R; y <= ty + R; y++) {
-				if (y < 0 || y >= m->th)
-					continue;
-				for (int x = tx - R; x <= tx + R; x++) {
-					if (x < 0 || x >= m->tw)
-						continue;
-					int u = y * m->tw + x;
+			/* the pixels new to the sample */
+			ntodo = 0;
+			ub = 0.0f;
+			if (bstep == 0) {
+				/* nothing assigned yet: start from the centre
+				 * spatially nearest to the tile */
+				float x0 = (float)(tx * m->tile) * m->pscale;
+				float y0 = (float)(ty * m->tile) * m->pscale;
+				float x1 = (float)((tx + 1) * m->tile) * m->pscale;
+				float y1 = (float)((ty + 1) * m->tile) * m->pscale;
+				int ref = km_nearest_spatial(m, (x0 + x1) * 0.5f,
+							     (y0 + y1) * 0.5f, tx, ty);
 
-					for (uint32_t i = m->cstart[u]; i < m->cstart[u + 1]; i++) {
-						int c = (int)m->cidx[i];
+				for (uint32_t o = o0; o < o1; o++) {
+					float d = d2_pc(m, o, ref);
 
-						if (rect_d2(m->c[3][c], m->c[4][c], x0, y0, x1, y1) <= ub)
-							m->cand[nc++] = c;
-					}
+					m->todo[ntodo++] = o;
+					ub = d > ub ? d : ub;
 				}
+				changed += km_search(m, tx, ty, ntodo, ub, step);
+				continue;
 			}
-			/* ascending index: ties go to the lowest, as a full scan would
-			 * (insertion sort: the lists are short and nearly sorted) */
-			for (int j = 1; j < nc; j++) {
-				int32_t v = m->cand[j];
-				int i = j - 1;
+			for (uint32_t r0 = 0; r0 < cnt; r0 += bstep) {
+				uint32_t q = o0 + km_slot(r0, cnt);
 
-				while (i >= 0 && m->cand[i] > v) {
-					m->cand[i + 1] = m->cand[i];
-					i--;
-				}
-				m->cand[i + 1] = v;
-			}
-			for (int j = 0; j < nc; j++)
-				for (int d = 0; d < 5; d++)
-					m->cf[d][j] = m->c[d][m->cand[j]];
-			/* pad to a multiple of KM_LANES with far-away centres so the
-			 * distance loop has no remainder and vectorises */
-			int ncp = (nc + KM_LANES - 1) / KM_LANES * KM_LANES;
+				for (uint32_t r = r0 + step; r < r0 + bstep && r < cnt; r += step) {
+					uint32_t o = o0 + km_slot(r, cnt);
+					float dq = km_dist_pp(m, o, q);
 
-			for (int j = nc; j < ncp; j++)
-				for (int d = 0; d < 5; d++)
-					m->cf[d][j] = 1e18f;
-			for (uint32_t i = 0; i < ntodo; i++) {
-				uint32_t o = m->todo[i];
-				float bd, sd;
-				int bj = km_argmin(m->cf, ncp, m->f[0][o], m->f[1][o],
-						   m->f[2][o], m->f[3][o], m->f[4][o],
-						   &bd, &sd);
-
-				/* centres left out are farther than sqrt(ub) */
-				m->ub[o] = sqrtf(bd);
-				sd = sqrtf(sd);
-				m->lb[o] = sd < rub ? sd : rub;
-				if (m->lab[o] != m->cand[bj]) {
-					if (m->sum_step == step)
-						km_move(m, o, m->lab[o], m->cand[bj]);
-					m->lab[o] = m->cand[bj];
+					m->lab[o] = m->lab[q];
+					m->ub[o] = m->ub[q] + dq;
+					m->lb[o] = m->lb[q] - dq;
+					m->todo[ntodo] = o;
+					ntodo += !(m->ub[o] < m->lb[o]);
 					changed++;
 				}
 			}
+			ntodo = km_settle(m, ntodo, &ub);
+			/* counted above already */
+			if (ntodo > 0)
+				(void)km_search(m, tx, ty, ntodo, ub, step);
 		}
+	m->bound_step = step;
 	return changed;
+}
+
+/* Add the run of pixels from o (before o1) that share o's label to the
+ * sums, in registers (the same additions in the same order as km_move
+ * pixel by pixel, without a store to load per addition); returns the end
+ * of the run. */
+static uint32_t
+km_sum_run(km *m, uint32_t o, uint32_t o1)
+{
+	int c = m->lab[o];
+	double *a, s0, s1, s2, s3, s4;
+	uint32_t r = o;
+
+	if (c < 0) {
+		while (o < o1 && m->lab[o] == c)
+			o++;
+		return o;
+	}
+	a = m->sum + (size_t)c * 5;
+	s0 = a[0], s1 = a[1], s2 = a[2], s3 = a[3], s4 = a[4];
+	for (; o < o1 && m->lab[o] == c; o++) {
+		s0 += m->f[0][o];
+		s1 += m->f[1][o];
+		s2 += m->f[2][o];
+		s3 += m->f[3][o];
+		s4 += m->f[4][o];
+	}
+	a[0] = s0;
+	a[1] = s1;
+	a[2] = s2;
+	a[3] = s3;
+	a[4] = s4;
+	m->cnt[c] += o - r;
+	return o;
 }
 
 /* Move every centre to the mean of its assigned pixels (those visited with
@@ -565,10 +876,13 @@ km_update(km *m, uint32_t step)
 	if (m->sum_step != step) {
 		memset(m->sum, 0, sizeof(double) * 5 * (size_t)m->k);
 		memset(m->cnt, 0, sizeof(uint32_t) * (size_t)m->k);
-		for (size_t t = 0; t < (size_t)m->tw * m->th; t++)
-			for (uint32_t o = m->tstart[t]; o < m->tstart[t + 1]; o += step)
-				if (m->lab[o] >= 0)
-					km_move(m, o, -1, m->lab[o]);
+		for (size_t t = 0; t < (size_t)m->tw * m->th; t++) {
+			uint32_t o0 = m->tstart[t];
+			uint32_t o1 = o0 + km_prefix(m->tstart[t + 1] - o0, step);
+
+			for (uint32_t o = o0; o < o1;)
+				o = km_sum_run(m, o, o1);
+		}
 		m->sum_step = step;
 	}
 	m->maxdrift = 0.0f;
@@ -591,7 +905,7 @@ km_update(km *m, uint32_t step)
 }
 
 /* Final centres in the transfer's units, empty clusters dropped and the
- * rest renumbered in order; the inertia from the same sums. */
+ * rest renumbered in order. */
 static lb_clustering *
 km_result(km *m, const lb_guide *g, const float *nrm, lb_error *err)
 {
@@ -600,6 +914,7 @@ km_result(km *m, const lb_guide *g, const float *nrm, lb_error *err)
 	int32_t *remap = NULL;
 	double *acc = NULL;
 	int k = 0;
+	uint32_t w = (uint32_t)g->w, y = 0;
 
 	if (out == NULL)
 		goto nomem;
@@ -615,18 +930,30 @@ km_result(km *m, const lb_guide *g, const float *nrm, lb_error *err)
 	for (uint32_t o = 0; o < m->n; o++)
 		out->labels[m->pix[o]] = m->lab[o];
 	memset(m->cnt, 0, sizeof(uint32_t) * (size_t)m->k);
-	for (uint32_t j = 0; j < g->nfg; j++) {
-		uint32_t p = g->fg[j];
-		int c = out->labels[p];
-		const float *v = nrm + (size_t)p * 3;
+	/* the sums in raster order; a run of pixels of one cluster is summed
+	 * in registers (the same additions in the same order) */
+	for (uint32_t j = 0; j < g->nfg;) {
+		int c = out->labels[g->fg[j]];
 		double *a = acc + (size_t)c * 5;
+		double s0 = a[0], s1 = a[1], s2 = a[2], s3 = a[3], s4 = a[4];
+		uint32_t j0 = j;
 
-		m->cnt[c]++;
-		a[0] += v[0];
-		a[1] += v[1];
-		a[2] += v[2];
-		a[3] += (double)(p % (uint32_t)g->w) + 0.5;
-		a[4] += (double)(p / (uint32_t)g->w) + 0.5;
+		for (; j < g->nfg && out->labels[g->fg[j]] == c; j++) {
+			uint32_t p = g->fg[j], py = km_row(p, w, &y);
+			const float *v = nrm + (size_t)p * 3;
+
+			s0 += v[0];
+			s1 += v[1];
+			s2 += v[2];
+			s3 += (double)(p - py * w) + 0.5;
+			s4 += (double)py + 0.5;
+		}
+		a[0] = s0;
+		a[1] = s1;
+		a[2] = s2;
+		a[3] = s3;
+		a[4] = s4;
+		m->cnt[c] += j - j0;
 	}
 	for (int c = 0; c < m->k; c++)
 		remap[c] = m->cnt[c] > 0 ? k++ : -1;
@@ -649,8 +976,9 @@ km_result(km *m, const lb_guide *g, const float *nrm, lb_error *err)
 		out->qc[r * 2 + 0] = (float)(a[3] / m->cnt[c]);
 		out->qc[r * 2 + 1] = (float)(a[4] / m->cnt[c]);
 	}
-	for (uint32_t j = 0; j < g->nfg; j++)
-		out->labels[g->fg[j]] = remap[out->labels[g->fg[j]]];
+	if (k < m->k)
+		for (uint32_t j = 0; j < g->nfg; j++)
+			out->labels[g->fg[j]] = remap[out->labels[g->fg[j]]];
 	free(remap);
 	free(acc);
 	return out;
@@ -686,13 +1014,14 @@ lb_cluster(const lb_guide *g, const float *nrm, int k, double wp,
 		k = (int)g->nfg;
 	if (km_alloc(&m, g, k, err) < 0)
 		goto out;
+#ifdef KM_AVX2
+	m.avx2 = !(opts && opts->sse2_only) && __builtin_cpu_supports("avx2");
+#endif
 	km_features(&m, g, nrm, wp);
 	if (km_seed(&m, g, err) < 0)
 		goto out;
-	for (uint32_t o = 0; o < m.n; o++) {
+	for (uint32_t o = 0; o < m.n; o++)
 		m.lab[o] = -1;
-		m.lb[o] = -1.0f;
-	}
 	if (exact) {
 		max_iter = opts->max_iter > 0 ? opts->max_iter : 1000;
 		while (it < max_iter) {
@@ -733,10 +1062,8 @@ lb_cluster(const lb_guide *g, const float *nrm, int k, double wp,
 		}
 	}
 	out = km_result(&m, g, nrm, err);
-	if (out != NULL) {
+	if (out != NULL)
 		out->iterations = it;
-		out->inertia = lb_clustering_inertia(g, nrm, wp, out);
-	}
 out:
 	km_free(&m);
 	return out;

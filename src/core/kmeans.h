@@ -18,7 +18,6 @@ typedef struct lb_clustering {
 	float *nc;		/* 3k */
 	float *qc;		/* 2k */
 	uint32_t *count;	/* k */
-	double inertia;		/* sum of squared feature distances to the means */
 	int iterations;		/* Lloyd iterations run */
 } lb_clustering;
 
@@ -30,6 +29,8 @@ typedef struct lb_kmeans_opts {
 			 * Lloyd on 1/16 then 1/4 of the pixels, then at
 			 * most 4 passes on all (within 3% of the
 			 * reference's inertia on real normal maps) */
+	int sse2_only;	/* 1: search with SSE2 even on a CPU with AVX2
+			 * (which gives the same bits; for the tests) */
 } lb_kmeans_opts;
 
 /* Cluster the foreground of guide `g` with per-pixel normals `n` (3 floats
@@ -48,7 +49,8 @@ lb_clustering *lb_cluster(const lb_guide *g, const float *n, int k, double wp,
 void lb_clustering_free(lb_clustering *c);
 
 /* Sum over the foreground of the squared feature distance of every pixel to
- * the mean features of its own cluster in `c`. */
+ * the mean features of its own cluster in `c` (the k-means objective; not
+ * computed by lb_cluster, it costs a pass over the foreground). */
 double lb_clustering_inertia(const lb_guide *g, const float *n, double wp,
 			     const lb_clustering *c);
 

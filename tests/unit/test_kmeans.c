@@ -58,38 +58,43 @@ test_centres_are_means(void **state)
 }
 
 /* the pruned assignment is exact: in the converged reference run every
- * pixel's label is its nearest centre by a brute-force scan */
+ * pixel's label is its nearest centre by a brute-force scan (k = 100: the
+ * candidate sets span several words) */
 static void
 test_exact_is_lloyd_fixed_point(void **state)
 {
 	(void)state;
 	lb_guide *g = tu_bumpy_guide(120, 100);
 	lb_kmeans_opts o = { .exact = 1 };
-	lb_clustering *c = lb_cluster(g, g->n, 40, 4.0, &o, NULL);
 	double s = 4.0 / sqrt(120.0 * 100.0);
-	uint32_t wrong = 0;
+	int ks[] = { 40, 100 };
 
-	assert_non_null(c);
-	for (uint32_t j = 0; j < g->nfg; j++) {
-		uint32_t p = g->fg[j];
-		int best = 0;
-		double bd = 1e30;
+	for (int i = 0; i < 2; i++) {
+		lb_clustering *c = lb_cluster(g, g->n, ks[i], 4.0, &o, NULL);
+		uint32_t wrong = 0;
 
-		for (int l = 0; l < c->k; l++) {
-			double d = feat_d2(g, g->n, c, p, l, s);
+		assert_non_null(c);
+		for (uint32_t j = 0; j < g->nfg; j++) {
+			uint32_t p = g->fg[j];
+			int best = 0;
+			double bd = 1e30;
 
-			if (d < bd) {
-				bd = d;
-				best = l;
+			for (int l = 0; l < c->k; l++) {
+				double d = feat_d2(g, g->n, c, p, l, s);
+
+				if (d < bd) {
+					bd = d;
+					best = l;
+				}
 			}
+			/* allow float-rounding ties */
+			if (best != c->labels[p] &&
+			    feat_d2(g, g->n, c, p, c->labels[p], s) > bd + 1e-6)
+				wrong++;
 		}
-		/* allow float-rounding ties */
-		if (best != c->labels[p] &&
-		    feat_d2(g, g->n, c, p, c->labels[p], s) > bd + 1e-6)
-			wrong++;
+		assert_int_equal(wrong, 0);
+		lb_clustering_free(c);
 	}
-	assert_int_equal(wrong, 0);
-	lb_clustering_free(c);
 	lb_guide_free(g);
 }
 
@@ -105,15 +110,46 @@ test_fast_quality(void **state)
 	for (int i = 0; i < 2; i++) {
 		lb_clustering *f = lb_cluster(g, g->n, ks[i], 4.0, NULL, NULL);
 		lb_clustering *r = lb_cluster(g, g->n, ks[i], 4.0, &ex, NULL);
+		double fi, ri;
 
 		assert_non_null(f);
 		assert_non_null(r);
+		fi = lb_clustering_inertia(g, g->n, 4.0, f);
+		ri = lb_clustering_inertia(g, g->n, 4.0, r);
 		print_message("k=%d fast %.4f (%d it) exact %.4f (%d it)\n", ks[i],
-			      f->inertia, f->iterations, r->inertia, r->iterations);
-		assert_true(f->inertia <= r->inertia * 1.03);
-		tu_assert_near(f->inertia, lb_clustering_inertia(g, g->n, 4.0, f), 1e-6 * f->inertia);
+			      fi, f->iterations, ri, r->iterations);
+		assert_true(fi <= ri * 1.03);
 		lb_clustering_free(f);
 		lb_clustering_free(r);
+	}
+	lb_guide_free(g);
+}
+
+/* the AVX2 search, where the CPU has it, gives the bits of the SSE2 one:
+ * same labels, centres and counts, fast schedule and reference */
+static void
+test_simd_paths_agree(void **state)
+{
+	(void)state;
+	lb_guide *g = tu_bumpy_guide(256, 256);
+	int ks[] = { 20, 200 };
+
+	for (int i = 0; i < 4; i++) {
+		lb_kmeans_opts wide = { .exact = i / 2 };
+		lb_kmeans_opts sse2 = { .exact = i / 2, .sse2_only = 1 };
+		lb_clustering *a = lb_cluster(g, g->n, ks[i % 2], 4.0, &wide, NULL);
+		lb_clustering *b = lb_cluster(g, g->n, ks[i % 2], 4.0, &sse2, NULL);
+
+		assert_non_null(a);
+		assert_non_null(b);
+		assert_int_equal(a->k, b->k);
+		assert_int_equal(a->iterations, b->iterations);
+		assert_memory_equal(a->labels, b->labels, 256 * 256 * sizeof(int32_t));
+		assert_memory_equal(a->nc, b->nc, (size_t)a->k * 3 * sizeof(float));
+		assert_memory_equal(a->qc, b->qc, (size_t)a->k * 2 * sizeof(float));
+		assert_memory_equal(a->count, b->count, (size_t)a->k * sizeof(uint32_t));
+		lb_clustering_free(a);
+		lb_clustering_free(b);
 	}
 	lb_guide_free(g);
 }
@@ -246,6 +282,7 @@ main(void)
 		cmocka_unit_test(test_centres_are_means),
 		cmocka_unit_test(test_exact_is_lloyd_fixed_point),
 		cmocka_unit_test(test_fast_quality),
+		cmocka_unit_test(test_simd_paths_agree),
 		cmocka_unit_test(test_deterministic_and_clamped),
 		cmocka_unit_test(test_rotation_equivariance),
 		cmocka_unit_test(test_no_position_weight),
