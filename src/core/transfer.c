@@ -323,6 +323,13 @@ transfer_fix(const lb_transfer *t, lb_raster *const layer[LB_NLAYERS])
 		for (int l = m; l < m4; l++)
 			b.x[l] = b.y[l] = b.z[l] = 0.0f;
 		block_map(&b, m4, t->R, W, H);
+		/* the block's texels are far apart in a large table: ask for
+		 * all of them before the first is needed */
+		for (int l = 0; l < m; l++) {
+			__builtin_prefetch(tx->base + ((size_t)b.bv[l] * W + (size_t)b.bu[l]) * 4);
+			if (detail)
+				__builtin_prefetch(tx->detail + (size_t)b.di[l] * 4);
+		}
 		for (int l = 0; l < m; l++) {
 			const int16_t *tb = tx->base +
 				((size_t)b.bv[l] * W + (size_t)b.bu[l]) * 4;
