@@ -7,8 +7,19 @@
 #ifndef LB_SIMD_H
 #define LB_SIMD_H
 
+/* ThreadSanitizer instruments the ifunc resolver, which runs before its
+ * runtime is up: no clones under it. */
+#if defined(__has_feature)
+#if __has_feature(thread_sanitizer)
+#define LB_TSAN 1
+#endif
+#endif
+#if defined(__SANITIZE_THREAD__)
+#define LB_TSAN 1
+#endif
+
 #if defined(__x86_64__) && defined(__GNUC__) && defined(__ELF__) && \
-	!defined(LB_NO_SIMD_CLONES)
+	!defined(LB_NO_SIMD_CLONES) && !defined(LB_TSAN)
 #define LB_SIMD_CLONES __attribute__((target_clones("avx2", "default")))
 #else
 #define LB_SIMD_CLONES
