@@ -467,6 +467,77 @@ test_fixed_point_matches_float(void **state)
 	lb_image_free(ex);
 }
 
+struct add_map_arg {
+	lb_plan *p;
+	const lb_guide *g;
+	int rc;
+};
+
+static void *
+add_map_thread(void *arg)
+{
+	struct add_map_arg *a = arg;
+
+	a->rc = lb_plan_add_map(a->p, a->g, NULL);
+	return NULL;
+}
+
+/* a plan made in parts, its map half on a second thread while the
+ * exemplar half runs, renders the bytes of lb_plan_new's; a plan missing a
+ * part refuses to render; the parts' errors are lb_plan_new's */
+static void
+test_plan_in_parts(void **state)
+{
+	(void)state;
+	lb_image *ex = lit_exemplar(64);
+	lb_guide *g = tu_bumpy_guide(96, 96), *empty = lb_guide_new(8, 8, NULL);
+	lb_spec s;
+	lb_frame a, b;
+	lb_plan *p1, *p2;
+	pthread_t t;
+	struct add_map_arg arg;
+	lb_error err;
+
+	lb_spec_init(&s);
+	s.n_normals = 1;
+	s.frames = 4;
+	s.layers = 0x3f;
+	p1 = lb_plan_new(&s, ex, g, NULL);
+	assert_non_null(p1);
+	p2 = lb_plan_alloc(&s, NULL);
+	assert_non_null(p2);
+	assert_int_equal(lb_plan_render(p2, 0, NULL, &b, &err), -1);
+	assert_non_null(strstr(err.msg, "lacks its exemplar or its normal map"));
+	arg = (struct add_map_arg){ p2, g, -1 };
+	assert_int_equal(pthread_create(&t, NULL, add_map_thread, &arg), 0);
+	assert_int_equal(lb_plan_add_exemplar(p2, ex, NULL), 0);
+	pthread_join(t, NULL);
+	assert_int_equal(arg.rc, 0);
+	for (int f = 0; f < 4; f += 3) {
+		assert_int_equal(lb_plan_render(p1, f, NULL, &a, NULL), 0);
+		assert_int_equal(lb_plan_render(p2, f, NULL, &b, NULL), 0);
+		for (int l = 0; l < LB_NLAYERS; l++) {
+			assert_non_null(a.layer[l]);
+			assert_memory_equal(a.layer[l]->data, b.layer[l]->data,
+					    a.layer[l]->stride * 96);
+		}
+		lb_frame_release(&a);
+		lb_frame_release(&b);
+	}
+	lb_plan_free(p2);
+	/* an all-background map: the same error either way */
+	assert_null(lb_plan_new(&s, ex, empty, &err));
+	assert_non_null(strstr(err.msg, "no foreground pixel"));
+	p2 = lb_plan_alloc(&s, NULL);
+	assert_int_equal(lb_plan_add_map(p2, empty, &err), -1);
+	assert_non_null(strstr(err.msg, "no foreground pixel"));
+	lb_plan_free(p2);
+	lb_plan_free(p1);
+	lb_guide_free(empty);
+	lb_guide_free(g);
+	lb_image_free(ex);
+}
+
 int
 main(void)
 {
@@ -479,6 +550,7 @@ main(void)
 		cmocka_unit_test(test_sequence),
 		cmocka_unit_test(test_local_edit_brightens),
 		cmocka_unit_test(test_fixed_point_matches_float),
+		cmocka_unit_test(test_plan_in_parts),
 	};
 	return cmocka_run_group_tests(tests, NULL, NULL);
 }
