@@ -66,6 +66,7 @@ lbd_sched_new(lbd_store *store, const lbd_config *cfg, lb_error *err)
 	if (workers > MAX_WORKERS)
 		workers = MAX_WORKERS;
 	s->max_running = workers < 2 ? 2 : workers;
+	s->nworkers = workers;
 	s->threads = calloc((size_t)workers, sizeof *s->threads);
 	if (s->threads == NULL) {
 		lb_error_nomem(err, "worker threads");

@@ -136,6 +136,7 @@ struct lbd_sched {
 
 	pthread_t *threads;
 	int nthreads, alive, busy;
+	int nworkers;		/* the pool's size, set before it starts */
 
 	uint64_t frames_rendered;
 	uint64_t hist[NBUCKETS];

@@ -86,7 +86,7 @@ prepare_inputs(lbd_sched *s, const job *j, detached *out, lb_error *err)
 	if (out->plan == NULL)
 		return -1;
 	mh.plan = out->plan;
-	if (one_map && s->nthreads > 1)
+	if (one_map && s->nworkers > 1)
 		threaded = pthread_create(&tid, NULL, map_half_run, &mh) == 0;
 	if (lbd_job_asset_path(s, "exemplar", j->spec.exemplar, path, sizeof path,
 			       err) < 0)
