@@ -28,6 +28,7 @@ struct lb_plan {
 				 * map's own normals when there are no edits) */
 	float *g0_own;		/* g0 when edits made a copy */
 	lb_clustering *cl0;	/* and its clustering, reused by rotation */
+	lb_fgpel *pack;		/* g0 and cl0 packed for the fixed-point path */
 };
 
 /* Copy of the spec that owns its own arrays and no strings. */
@@ -54,6 +55,14 @@ spec_copy(lb_spec *dst, const lb_spec *src, lb_error *err)
 		memcpy(dst->local, src->local, sizeof(lb_local_op) * (size_t)src->n_local);
 	}
 	return 0;
+}
+
+/* The frames take the fixed-point transfer (and the plan packs texels). */
+static int
+fixed_point(const lb_spec *s)
+{
+	return (s->mode == LB_MODE_MULTILAYER || s->mode == LB_MODE_LITSPHERE) &&
+	       s->sampling == LB_SAMPLING_NEAREST && s->bit_depth == 8;
 }
 
 static int
@@ -96,8 +105,7 @@ lb_plan_add_exemplar(lb_plan *p, const lb_image *exemplar, lb_error *err)
 		if (p->sphere == NULL)
 			return -1;
 	}
-	if ((spec->mode == LB_MODE_MULTILAYER || spec->mode == LB_MODE_LITSPHERE) &&
-	    spec->sampling == LB_SAMPLING_NEAREST && spec->bit_depth == 8) {
+	if (fixed_point(spec)) {
 		p->tex = lb_texels_new(p->ex, spec->mode == LB_MODE_LITSPHERE, err);
 		if (p->tex == NULL)
 			return -1;
@@ -142,6 +150,11 @@ lb_plan_add_map(lb_plan *p, const lb_guide *map, lb_error *err)
 		if (p->cl0 == NULL)
 			return -1;
 	}
+	if (fixed_point(spec) && (p->cl0 == NULL || p->cl0->k <= 65536)) {
+		p->pack = lb_fgpack_new(map, p->g0, p->cl0 ? p->cl0->labels : NULL, err);
+		if (p->pack == NULL)
+			return -1;
+	}
 	return 0;
 }
 
@@ -181,6 +194,7 @@ lb_plan_free(lb_plan *p)
 	lb_texels_free(p->tex);
 	free(p->g0_own);
 	lb_clustering_free(p->cl0);
+	free(p->pack);
 	free(p);
 }
 
@@ -409,7 +423,9 @@ lb_plan_render(const lb_plan *p, int f, const lb_guide *map, lb_frame *out,
 			.alpha = (float)p->spec.alpha,
 			.litsphere = p->spec.mode == LB_MODE_LITSPHERE,
 			.g = g, .n = g0 != NULL ? g0 : n, .R = g0 != NULL ? Rf : NULL,
-			.labels = use != NULL ? use->labels : NULL, .uc = uc
+			.labels = use != NULL ? use->labels : NULL, .uc = uc,
+			/* the pack holds g0 and cl0: rotation frames only */
+			.pack = g0 == p->g0 && use == p->cl0 ? p->pack : NULL
 		};
 
 		lb_transfer_run(&t, out->layer);

@@ -83,6 +83,29 @@ lb_texels_free(lb_texels *t)
 	free(t);
 }
 
+lb_fgpel *
+lb_fgpack_new(const lb_guide *g, const float *n, const int32_t *labels,
+	      lb_error *err)
+{
+	lb_fgpel *pk = malloc(sizeof(lb_fgpel) * (g->nfg > 0 ? g->nfg : 1));
+
+	if (pk == NULL) {
+		lb_error_nomem(err, "packed foreground");
+		return NULL;
+	}
+	for (uint32_t j = 0; j < g->nfg; j++) {
+		uint32_t i = g->fg[j];
+
+		pk[j].x = n[(size_t)i * 3];
+		pk[j].y = n[(size_t)i * 3 + 1];
+		pk[j].z = n[(size_t)i * 3 + 2];
+		pk[j].label = labels != NULL ? (uint16_t)labels[i] : 0;
+		pk[j].a8 = lb_q8(g->alpha[i]);
+		pk[j].pad = 0;
+	}
+	return pk;
+}
+
 /* ---- the float path ---- */
 
 static void
@@ -297,19 +320,32 @@ transfer_fix(const lb_transfer *t, lb_raster *const layer[LB_NLAYERS])
 
 		for (int l = 0; l < m; l++) {
 			uint32_t i = g->fg[j0 + l];
-			const float *v = t->n + (size_t)i * 3;
+			int32_t c;
 
 			while (i >= rowstart + gw) {
 				rowstart += gw;
 				row++;
 			}
 			b.pix[l] = i;
-			b.x[l] = v[0];
-			b.y[l] = v[1];
-			b.z[l] = v[2];
-			b.a8[l] = lb_q8(g->alpha[i]);
+			if (t->pack != NULL) {
+				const lb_fgpel *pe = t->pack + j0 + l;
+
+				b.x[l] = pe->x;
+				b.y[l] = pe->y;
+				b.z[l] = pe->z;
+				b.a8[l] = pe->a8;
+				c = pe->label;
+			} else {
+				const float *v = t->n + (size_t)i * 3;
+
+				b.x[l] = v[0];
+				b.y[l] = v[1];
+				b.z[l] = v[2];
+				b.a8[l] = lb_q8(g->alpha[i]);
+				c = detail ? t->labels[i] : 0;
+			}
 			if (detail) {
-				const float *uc = t->uc + (size_t)t->labels[i] * 2;
+				const float *uc = t->uc + (size_t)c * 2;
 				float u = uc[0] + alpha * ((float)(i - rowstart) + 0.5f);
 				float w = uc[1] + alpha * ((float)row + 0.5f);
 

@@ -36,6 +36,23 @@ lb_texels *lb_texels_new(const lb_exemplar *ex, int litsphere, lb_error *err);
 
 void lb_texels_free(lb_texels *t);
 
+/* A one-map job's foreground packed for the fixed-point path: per
+ * foreground pixel, in the guide's fg order, its unrotated normal, its
+ * cluster and its output alpha, so a frame reads one array in order rather
+ * than three frame-sized ones. */
+typedef struct lb_fgpel {
+	float x, y, z;
+	uint16_t label;
+	uint8_t a8;	/* lb_q8 of the coverage */
+	uint8_t pad;
+} lb_fgpel;
+
+/* Pack g's foreground with normals n (3 floats per pixel) and clusters
+ * `labels` (NULL: none, 0 in the pack; every label < 65536). NULL with
+ * `err`; release with free. */
+lb_fgpel *lb_fgpack_new(const lb_guide *g, const float *n,
+			const int32_t *labels, lb_error *err);
+
 /* One frame's transfer. */
 typedef struct lb_transfer {
 	const lb_exemplar *ex;	/* float layers: bilinear or 16-bit output */
@@ -47,6 +64,8 @@ typedef struct lb_transfer {
 	const float *n;		/* 3 floats per pixel */
 	const float *R;		/* 9: the guidance is normalise(R n); NULL: n */
 	const int32_t *labels;	/* multilayer: cluster of every pixel */
+	const lb_fgpel *pack;	/* or NULL: n, labels and the coverage for
+				 * the fixed-point path, packed */
 	const float *uc;	/* per cluster L(n_c) - alpha q_c */
 } lb_transfer;
 
