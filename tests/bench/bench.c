@@ -11,6 +11,7 @@
  * does it, the map's half beside the exemplar's when there are threads;
  * "setup ms" is its wall time and part of the job's. */
 #include <errno.h>
+#include <stddef.h>
 #include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -211,8 +212,16 @@ map_half(void *arg)
 	return NULL;
 }
 
+/* What one run of a scenario measured (seconds; per frame for the stage
+ * medians). */
+typedef struct figures {
+	double dec, cl, tr, en;		/* per-frame stage medians */
+	double prep, setup, job, enc_only, ratio, per_frame;
+	int w, h, k;
+} figures;
+
 static void
-bench(const scenario *sc, int threads, int json, char *jl, size_t jcap)
+bench(const scenario *sc, int threads, figures *out)
 {
 	run r;
 	lb_error err;
@@ -308,29 +317,19 @@ bench(const scenario *sc, int threads, int json, char *jl, size_t jcap)
 	spawn(enc_worker, &ej, threads);
 	t_enc_only = lb_clock_mono() - t0;
 
-	double dec = median(r.t_decode, F) + (sc->sequence ? 0 : t_dec0 / F);
-	double cl = median(r.t_cluster, F), tr = median(r.t_transfer, F);
-	double en = median(r.t_encode, F);
-	double per_frame = t_job / F;
-
-	snprintf(jl, jcap, "{\"scenario\":\"%s\",\"mode\":\"%s\",\"frames\":%d,\"threads\":%d,"
-		       "\"size\":[%d,%d],\"k\":%d,"
-		       "\"median_ms\":{\"decode\":%.3f,\"cluster\":%.3f,\"transfer\":%.3f,"
-		       "\"encode\":%.3f},\"prepare_ms\":%.3f,\"setup_ms\":%.3f,\"job_s\":%.4f,"
-		       "\"encode_only_s\":%.4f,\"job_over_encode\":%.3f,"
-		       "\"wall_ms_per_frame\":%.3f,\"speedup_vs_matlab\":%.0f}",
-		       sc->name, lb_mode_name(sc->mode), F, threads,
-		       r.keep[0]->w, r.keep[0]->h, r.spec.k, dec * 1e3, cl * 1e3, tr * 1e3,
-		       en * 1e3, t_prepare * 1e3, t_setup * 1e3, t_job, t_enc_only,
-		       t_job / t_enc_only,
-		       per_frame * 1e3, MATLAB_SECONDS_PER_FRAME / per_frame);
-	if (!json)
-		printf("%-10s %-10s %3d %2d | %7.2f %7.2f %8.2f %7.2f | %8.1f %8.3f %8.3f %6.2f | %7.2f %6.0fx\n",
-		       sc->name, lb_mode_name(sc->mode), F, threads, dec * 1e3, cl * 1e3,
-		       tr * 1e3, en * 1e3, t_setup * 1e3, t_job, t_enc_only,
-		       t_job / t_enc_only, per_frame * 1e3,
-		       MATLAB_SECONDS_PER_FRAME / per_frame);
-	fflush(stdout);
+	out->dec = median(r.t_decode, F) + (sc->sequence ? 0 : t_dec0 / F);
+	out->cl = median(r.t_cluster, F);
+	out->tr = median(r.t_transfer, F);
+	out->en = median(r.t_encode, F);
+	out->prep = t_prepare;
+	out->setup = t_setup;
+	out->job = t_job;
+	out->enc_only = t_enc_only;
+	out->ratio = t_job / t_enc_only;
+	out->per_frame = t_job / F;
+	out->w = r.keep[0]->w;
+	out->h = r.keep[0]->h;
+	out->k = r.spec.k;
 	for (int f = 0; f < F; f++)
 		lb_raster_free(r.keep[f]);
 	free(r.keep);
@@ -367,6 +366,53 @@ encode_float(const lb_image *img, int depth, input *in)
 	lb_raster_free(r);
 }
 
+/* The median of field `off` of n runs. */
+static double
+median_of(const figures *runs, int n, size_t off)
+{
+	double v[64];
+
+	for (int i = 0; i < n; i++)
+		v[i] = *(const double *)(const void *)((const char *)&runs[i] + off);
+	return median(v, n);
+}
+
+/* One table row (unless json) and one JSON line (into jl) for n runs of
+ * a scenario: the median of every figure, and the ratio's range. */
+static void
+report(const scenario *sc, int threads, const figures *runs, int n, int json,
+       char *jl, size_t jcap)
+{
+#define MED(f) median_of(runs, n, offsetof(figures, f))
+	double dec = MED(dec), cl = MED(cl), tr = MED(tr), en = MED(en);
+	double prep = MED(prep), setup = MED(setup), job = MED(job);
+	double enc_only = MED(enc_only), ratio = MED(ratio), pf = MED(per_frame);
+#undef MED
+	double lo = runs[0].ratio, hi = runs[0].ratio;
+
+	for (int i = 1; i < n; i++) {
+		lo = runs[i].ratio < lo ? runs[i].ratio : lo;
+		hi = runs[i].ratio > hi ? runs[i].ratio : hi;
+	}
+	snprintf(jl, jcap, "{\"scenario\":\"%s\",\"mode\":\"%s\",\"frames\":%d,\"threads\":%d,"
+		       "\"size\":[%d,%d],\"k\":%d,\"runs\":%d,"
+		       "\"median_ms\":{\"decode\":%.3f,\"cluster\":%.3f,\"transfer\":%.3f,"
+		       "\"encode\":%.3f},\"prepare_ms\":%.3f,\"setup_ms\":%.3f,\"job_s\":%.4f,"
+		       "\"encode_only_s\":%.4f,\"job_over_encode\":%.3f,"
+		       "\"job_over_encode_range\":[%.3f,%.3f],"
+		       "\"wall_ms_per_frame\":%.3f,\"speedup_vs_matlab\":%.0f}",
+		       sc->name, lb_mode_name(sc->mode), sc->frames, threads,
+		       runs[0].w, runs[0].h, runs[0].k, n, dec * 1e3, cl * 1e3, tr * 1e3,
+		       en * 1e3, prep * 1e3, setup * 1e3, job, enc_only, ratio, lo, hi,
+		       pf * 1e3, MATLAB_SECONDS_PER_FRAME / pf);
+	if (!json)
+		printf("%-10s %-10s %3d %2d | %7.2f %7.2f %8.2f %7.2f | %8.1f %8.3f %8.3f %6.2f | %7.2f %6.0fx\n",
+		       sc->name, lb_mode_name(sc->mode), sc->frames, threads, dec * 1e3,
+		       cl * 1e3, tr * 1e3, en * 1e3, setup * 1e3, job, enc_only, ratio,
+		       pf * 1e3, MATLAB_SECONDS_PER_FRAME / pf);
+	fflush(stdout);
+}
+
 int
 main(int argc, char **argv)
 {
@@ -374,7 +420,7 @@ main(int argc, char **argv)
 	char path[4096];
 	int json = 0, quick = 0, all = (int)sysconf(_SC_NPROCESSORS_ONLN);
 	input ex, *maps;
-	int real = 1, nseq = 60, one_thread = 0;
+	int real = 1, nseq = 60, one_thread = 0, repeat = 1;
 	const char *only = NULL;
 
 	for (int i = 1; i < argc; i++) {
@@ -388,12 +434,16 @@ main(int argc, char **argv)
 			only = argv[i] + 7;
 		else if (strcmp(argv[i], "--one-thread") == 0)
 			one_thread = 1;
+		else if (strncmp(argv[i], "--repeat=", 9) == 0 &&
+			 (repeat = atoi(argv[i] + 9)) >= 1 && repeat <= 64)
+			;
 		else {
-			fprintf(stderr, "usage: bench [--json] [--quick] [--only=a|b|c|d] [--one-thread] [--data=DIR]\n"
+			fprintf(stderr, "usage: bench [--json] [--quick] [--only=a|b|c|d] [--one-thread] [--repeat=N] [--data=DIR]\n"
 				"  --json        only the JSON lines\n"
 				"  --quick       fewer frames\n"
 				"  --only=X      only the scenarios whose name starts with X\n"
-				"  --one-thread  skip the all-cores runs\n");
+				"  --one-thread  skip the all-cores runs\n"
+				"  --repeat=N    run each N times (1..64), report medians and the ratio's range\n");
 			return 2;
 		}
 	}
@@ -447,13 +497,18 @@ main(int argc, char **argv)
 	/* the table as it goes, then one JSON line per row */
 	char jl[8][1024];
 	int nj = 0;
+	figures runs[64];
 
 	for (size_t s = 0; s < sizeof sc / sizeof sc[0]; s++) {
 		if (only != NULL && strncmp(sc[s].name, only, strlen(only)) != 0)
 			continue;
-		bench(&sc[s], 1, json, jl[nj++], sizeof jl[0]);
-		if (all > 1 && !one_thread)
-			bench(&sc[s], all, json, jl[nj++], sizeof jl[0]);
+		for (int pass = 0; pass < (all > 1 && !one_thread ? 2 : 1); pass++) {
+			int th = pass == 0 ? 1 : all;
+
+			for (int r = 0; r < repeat; r++)
+				bench(&sc[s], th, &runs[r]);
+			report(&sc[s], th, runs, repeat, json, jl[nj++], sizeof jl[0]);
+		}
 	}
 	for (int i = 0; i < nj; i++)
 		printf("%s\n", jl[i]);
