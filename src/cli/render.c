@@ -16,6 +16,7 @@
 #include "cli/options.h"
 #include "cli/pool.h"
 #include "core/plan.h"
+#include "io/file.h"
 #include "io/job.h"
 #include "io/png.h"
 
@@ -82,21 +83,26 @@ typedef struct render_ctx {
 	lb_progress prog;
 } render_ctx;
 
-/* 1 when every file exists and decodes as a w x h PNG. */
+/* 1 when every file exists and decodes as a w x h PNG (checked through
+ * IEND as a decode would, without a frame-sized image). */
 static int
 frame_present(char *const *paths, int w, int h)
 {
 	for (int l = 0; l < LB_NLAYERS; l++) {
 		lb_png_info info;
-		lb_image *img;
+		unsigned char *buf;
+		size_t len;
+		int ok;
 
 		if (paths[l] == NULL)
 			continue;
-		if (!lb_cli_file_exists(paths[l]))
+		if (!lb_cli_file_exists(paths[l]) ||
+		    lb_file_read(paths[l], (size_t)1 << 30, &buf, &len, NULL) < 0)
 			return 0;
-		img = lb_png_read_file(paths[l], 0, &info, NULL);
-		lb_image_free(img);
-		if (img == NULL || info.w != w || info.h != h)
+		ok = lb_png_verify(buf, len, 0, &info, NULL) == 0 &&
+		     info.w == w && info.h == h;
+		free(buf);
+		if (!ok)
 			return 0;
 	}
 	return 1;
