@@ -1,5 +1,5 @@
 /* lb_heap_tune, lb_heap_hugepages: glibc malloc policy for frame-sized
- * buffers. */
+ * buffers; lb_heap_in_use: what of the heap is live. */
 #include "heap.h"
 
 #include <stdint.h>
@@ -44,5 +44,17 @@ lb_heap_hugepages(size_t bytes)
 	free(p);
 #else
 	(void)bytes;
+#endif
+}
+
+size_t
+lb_heap_in_use(void)
+{
+#if defined(__GLIBC__) && (__GLIBC__ > 2 || __GLIBC_MINOR__ >= 33)
+	struct mallinfo2 mi = mallinfo2();
+
+	return mi.uordblks + mi.hblkhd;
+#else
+	return 0;
 #endif
 }

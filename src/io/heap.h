@@ -24,4 +24,11 @@ void lb_heap_tune(void);
  * nothing changes. */
 void lb_heap_hugepages(size_t bytes);
 
+/* The bytes the allocator has handed out and not got back, over every
+ * arena, mmapped blocks included (glibc's mallinfo2: it walks the free
+ * lists, so for a metrics scrape, not a hot path). Unlike the RSS it does
+ * not count freed memory the heap keeps, so it grows with a leak and not
+ * with fragmentation. 0 outside glibc. */
+size_t lb_heap_in_use(void);
+
 #endif

@@ -8,6 +8,7 @@
 #include <string.h>
 
 #include "core/spec.h"
+#include "io/heap.h"
 #include "server/api.h"
 
 enum MHD_Result
@@ -67,6 +68,7 @@ lbd_api_metrics(lbd_request *r)
 	FILE *f;
 	int i, has_inf = 0;
 	unsigned code;
+	size_t heap;
 
 	memset(&st, 0, sizeof st);
 	lbd_sched_stats(srv->sched, &st);
@@ -126,6 +128,13 @@ lbd_api_metrics(lbd_request *r)
 	metric_head(f, "litblit_http_connections_max", "gauge",
 		    "The connection limit in effect (max_connections, lowered to fit the open-files limit).");
 	fprintf(f, "litblit_http_connections_max %d\n", srv->cfg.max_connections);
+
+	heap = lb_heap_in_use();
+	if (heap > 0) {
+		metric_head(f, "litblit_heap_bytes", "gauge",
+			    "Heap memory in use: allocated and not yet freed (below the resident size by what the allocator keeps for reuse).");
+		fprintf(f, "litblit_heap_bytes %zu\n", heap);
+	}
 
 	metric_head(f, "process_start_time_seconds", "gauge",
 		    "Start time of the process since the Unix epoch in seconds.");

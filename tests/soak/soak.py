@@ -65,6 +65,10 @@ RETAIN = 40             # finished jobs kept; older ones are deleted
 REQ_TIMEOUT = 30.0      # one request (generous: a busy 2-core machine)
 SSE_TIMEOUT = 60.0      # silence on an event stream (heartbeats are 15 s)
 SETTLE_FDS_S = 45.0     # a hung-up stream is noticed at a heartbeat
+# What the live heap may keep after the run beyond its idle level: the
+# RETAIN finished jobs' records and the caches' warm state. A leak of 40
+# bytes a request, or of a kilobyte a job, over a 60-s run crosses it.
+HEAP_GROWTH = 2 << 20
 
 # The distinct jobs. Each is rendered once by the CLI as the reference;
 # "in" names the input folder (64/96/128 px), "seq" uses its sequence of
@@ -216,7 +220,7 @@ class Soak:
         self.order = []
         self.stop = threading.Event()
         self.sampling = threading.Event()
-        self.samples = []               # (t, rss kB, threads, fds)
+        self.samples = []       # (t, rss kB, threads, fds, requests so far)
         self.nsubmitted = 0
         self.t_start = 0.0
         self.t_template_done = {}       # template -> first success time
@@ -1049,7 +1053,8 @@ class Soak:
             f = proc_figures(pid)
             if f is None:
                 return
-            self.samples.append((time.monotonic() - self.t_start,) + f)
+            self.samples.append((time.monotonic() - self.t_start,) + f +
+                                (self.total_requests(),))
             self.sampling.wait(1.0)
 
     # --- the run -------------------------------------------------------------
@@ -1083,6 +1088,7 @@ class Soak:
         idle = proc_figures(self.d.proc.pid)
         self.idle = idle
         lt.note("idle: RSS %d kB, %d threads, %d fds" % idle)
+        self.heap_idle = self.heap_bytes()
 
         self.t_start = time.monotonic()
         sampler = threading.Thread(target=self.sampler, daemon=True)
@@ -1126,9 +1132,9 @@ class Soak:
         self.sampling.set()
         sampler.join(5)
         with open(self.path("samples.tsv"), "w") as f:
-            f.write("seconds\trss_kb\tthreads\tfds\n")
+            f.write("seconds\trss_kb\tthreads\tfds\trequests\n")
             for x in self.samples:
-                f.write("%.1f\t%d\t%d\t%d\n" % x)
+                f.write("%.1f\t%d\t%d\t%d\t%d\n" % x)
         self.resource_checks()
         self.stop_daemon()
 
@@ -1256,21 +1262,16 @@ class Soak:
         self.frames_rendered = int(m.group(1)) if m else None
 
     def resource_checks(self):
-        # Memory. The baseline is the RSS at the end of the warm-up: 20 % of
-        # the run, but at least 30 s (some 400 jobs and 15,000 requests at
-        # this load) and at least until every distinct job has succeeded
-        # once, at most half the run. The daemon keeps freed memory in
-        # glibc's arenas (lb_heap_tune: no trimming), so its RSS is a
-        # high-water mark that climbs while each thread's arena meets the
-        # largest job, the largest zip step and the busiest moment of the
-        # mix; measured earlier the check would time the allocator, not
-        # the daemon. After that a daemon that frees what it allocates
-        # stays flat up to the arenas' fragmentation, while a leak grows
-        # with the work done. The maximum over the second half is taken
-        # rather than the last sample so that growth later given back still
-        # counts; 10 % leaves room for fragmentation while catching a leak
-        # of a hundred bytes per request or a few kilobytes per job over the
-        # tens of thousands of requests and thousands of jobs of a run.
+        # Memory. What is asserted is the live heap (litblit_heap_bytes:
+        # allocated and not freed), read while the daemon is idle before
+        # the load and again once every job has ended and every client has
+        # gone. A leak grows it with the work done; fragmentation, the load
+        # on the machine and the arenas' high-water marks do not, and those
+        # are what move the RSS. The RSS is reported: its baseline is taken
+        # at the end of the warm-up, counted in work done, not in seconds
+        # (the first quarter of the run's requests, and at least until
+        # every distinct job has succeeded once, at most half of them), and
+        # its peak over the second half of the requests.
         s = self.samples
         load = [x for x in s if x[0] <= self.t_load]
         if len(load) < 4:
@@ -1278,10 +1279,13 @@ class Soak:
             return
         t_all = max(self.t_template_done.values()) - self.t_start \
             if len(self.t_template_done) == len(TEMPLATES) else None
-        warm = max(0.2 * self.t_load, 30.0, t_all or 0.0)
-        warm = min(warm, 0.5 * self.t_load)
-        base = [x for x in load if x[0] <= warm][-1]
-        second = [x for x in load if x[0] >= self.t_load / 2]
+        nreq = load[-1][4]
+        warm_i = next(i for i, x in enumerate(load)
+                      if x[4] >= 0.25 * nreq and x[0] >= (t_all or 0.0)
+                      or x[4] >= 0.5 * nreq)
+        base = load[warm_i]
+        warm = base[0]
+        second = [x for x in load[warm_i:] if x[4] >= 0.5 * nreq]
         peak = max(second, key=lambda x: x[1])
         self.mem = (warm, base[1], max(x[1] for x in load), peak[1],
                     load[-1][1])
@@ -1289,12 +1293,6 @@ class Soak:
             lt.note("not every distinct job succeeded in the warm-up "
                     "(%d of %d)" % (len(self.t_template_done),
                                     len(TEMPLATES)))
-        R.check(peak[1] <= 1.10 * base[1],
-                "RSS flat: max over the second half %d kB <= 1.10 x %d kB "
-                "at the end of the warm-up (%.0f s)" % (peak[1], base[1],
-                                                        warm),
-                "%+.1f %% at %.0f s" % (100.0 * (peak[1] - base[1]) /
-                                        base[1], peak[0]))
         # File descriptors and threads back to their idle counts once the
         # clients are gone (a stream whose client hung up while it waited
         # is noticed at the next 15 s heartbeat).
@@ -1318,6 +1316,17 @@ class Soak:
         R.check(now[1] == self.idle[1], "threads back to the idle count "
                 "(%d; peak %d)" % (self.idle[1], self.thr_peak),
                 "%d now" % now[1])
+        self.heap = (self.heap_idle, self.heap_bytes())
+        if None in self.heap:
+            R.fail("litblit_heap_bytes in /metrics", self.heap)
+            return
+        grew = self.heap[1] - self.heap[0]
+        R.check(grew <= HEAP_GROWTH,
+                "live heap back near its idle level once every job ended: "
+                "%+d KiB (%d -> %d KiB) after %d requests; at most %d KiB"
+                % (grew >> 10, self.heap[0] >> 10, self.heap[1] >> 10,
+                   self.total_requests(), HEAP_GROWTH >> 10),
+                "%+d KiB" % (grew >> 10))
 
     def fd_list(self):
         out = []
@@ -1357,6 +1366,12 @@ class Soak:
                 "\n".join(bad[:10]))
 
     # --- figures -------------------------------------------------------------
+
+    def heap_bytes(self):
+        r = self.request("final", "GET", "/metrics")[0]
+        m = re.search(r"^litblit_heap_bytes\s+(\d+)",
+                      r.body.decode() if r else "", re.M)
+        return int(m.group(1)) if m else None
 
     def total_requests(self):
         with self.stats.lock:
@@ -1409,6 +1424,9 @@ class Soak:
                         "rss_end_kb": end,
                         "rss_growth_pct": round(100.0 * (peak2 - base) /
                                                 base, 1)})
+        if None not in getattr(self, "heap", (None,)):
+            fig.update({"heap_idle_kb": self.heap[0] >> 10,
+                        "heap_end_kb": self.heap[1] >> 10})
         if getattr(self, "after", None):
             fig.update({"fds_idle": self.idle[2], "fds_peak": self.fd_peak,
                         "fds_end": self.after[2],
@@ -1445,6 +1463,10 @@ class Soak:
                        f["rss_end_kb"]))
             lt.note("RSS at every tenth of the run (kB): %s" % " ".join(
                 str(x) for x in f.get("rss_curve_kb", [])))
+        if "heap_idle_kb" in f:
+            lt.note("live heap (litblit_heap_bytes): %d KiB idle, %d KiB "
+                    "once every job ended" % (f["heap_idle_kb"],
+                                              f["heap_end_kb"]))
         if "fds_idle" in f:
             lt.note("fds: %d idle, %d peak, %d at the end; threads: %d "
                     "idle, %d peak, %d at the end" % (
