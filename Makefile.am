@@ -164,8 +164,12 @@ tests_unit_test_png_LDADD = $(TEST_LIBS)
 tests_unit_test_job_LDADD = $(TEST_LIBS)
 
 cli_tests = tests/cli/test_cli.sh
-integration_tests = tests/integration/test_api.py tests/integration/test_systemd.sh \
-	tests/integration/test_valgrind.sh
+integration_tests = tests/integration/test_api.py tests/integration/test_systemd.sh
+# Tests that need the machine to themselves: valgrind runs all of a
+# program's threads on one core, and the soak loads the daemon with clients
+# on both. `make check` runs them after the parallel part, one at a time
+# (make check-alone runs just them; alone_tests= leaves them out).
+alone_tests = tests/integration/test_valgrind.sh
 # the browser form end to end: chromium + playwright-core (tests/browser)
 browser_tests = tests/browser/run.sh
 # a single-node Slurm cluster on loopback (installs slurm-wlm and munge)
@@ -190,7 +194,8 @@ AM_TESTS_ENVIRONMENT = \
 	top_srcdir=$(abs_top_srcdir); export top_srcdir;
 
 EXTRA_DIST =
-EXTRA_DIST += $(cli_tests) tests/rm_rf.h $(integration_tests) $(slurm_tests) README.md
+EXTRA_DIST += $(cli_tests) tests/rm_rf.h $(integration_tests) $(alone_tests) \
+	$(slurm_tests) README.md
 EXTRA_DIST += $(farm_tests) $(farm_templates)
 EXTRA_DIST += tests/integration/lbtest.py
 EXTRA_DIST += $(browser_tests) tests/browser/form.test.mjs \
@@ -213,8 +218,18 @@ include tests/soak/soak.mk
 sanitizer_tests = $(unit_tests) $(cli_tests) tests/integration/test_api.py \
 	$(fault_tests) $(fuzz_tests)
 check-sanitizer:
-	$(MAKE) $(AM_MAKEFLAGS) check TESTS="$(sanitizer_tests)"
+	$(MAKE) $(AM_MAKEFLAGS) check TESTS="$(sanitizer_tests)" alone_tests=
 .PHONY: check-sanitizer
+
+# The alone tests after the parallel ones (check-local waits for
+# check-TESTS), each on its own (-j1), with a suite log of their own.
+check-local: check-TESTS
+	@if test -n "$(alone_tests)"; then \
+	  $(MAKE) $(AM_MAKEFLAGS) check-alone; fi
+check-alone: $(check_PROGRAMS) all
+	$(MAKE) $(AM_MAKEFLAGS) -j1 check-TESTS TESTS="$(alone_tests)" \
+	  TEST_SUITE_LOG=tests/alone-suite.log
+.PHONY: check-alone
 
 bench: tests/bench/bench$(EXEEXT)
 	./tests/bench/bench$(EXEEXT) $(BENCH_ARGS)

@@ -32,7 +32,10 @@ const NM_SIZE = new RegExp(pngSize(path.join(inDir, 'normals.png')));
 
 const FRAMES = 4;
 const K = 8;
-const WATCHDOG_MS = 100_000;
+// Every wait below ends as soon as its condition holds; its limit is a
+// hang detector, generous for a busy machine, never a speed check.
+const WAIT = 30_000;
+const WATCHDOG_MS = 240_000;
 
 let passed = 0;
 let failed = 0;
@@ -114,7 +117,7 @@ try {
   // nothing outside may be reached anyway; do not even try
   await context.route((u) => !isLocal(u.href), (route) => route.abort());
   const page = await context.newPage();
-  page.setDefaultTimeout(15_000);
+  page.setDefaultTimeout(WAIT);
   page.on('console', (m) => {
     if (m.type() !== 'error') return;
     const t = m.text();
@@ -139,7 +142,7 @@ try {
       const r = await page.goto(base + '/');
       if (!r || r.status() !== 200) return `GET / answered ${r && r.status()}`;
       await page.waitForFunction(() => document.querySelector('#frames')?.value !== ''
-        && document.querySelector('#mode')?.options.length > 0, null, { timeout: 10_000 });
+        && document.querySelector('#mode')?.options.length > 0, null, { timeout: WAIT });
       const modes = await page.locator('#mode option').evaluateAll((os) => os.map((o) => o.value));
       for (const m of ['multilayer', 'litsphere', 'styleblit'])
         if (!modes.includes(m)) return `#mode has no "${m}" (has ${modes.join(', ')})`;
@@ -181,17 +184,17 @@ try {
       await page.waitForFunction(() => {
         const im = document.querySelector('#exemplar-preview');
         return im && !im.hidden && im.complete && im.naturalWidth > 0;
-      }, null, { timeout: 10_000 });
+      }, null, { timeout: WAIT });
       await page.waitForFunction((re) => new RegExp(re).test(document.querySelector('#exemplar-info').textContent),
-        EX_SIZE.source, { timeout: 5_000 }).catch(() => {});
+        EX_SIZE.source, { timeout: WAIT }).catch(() => {});
       const info = await text('#exemplar-info');
       if (!EX_SIZE.test(info)) return `#exemplar-info says "${info}", not the size /${EX_SIZE.source}/`;
     });
     await check('a normal map chosen: its preview and size appear', async () => {
       await page.setInputFiles('#normal-files', path.join(inDir, 'normals.png'));
-      await page.waitForFunction(() => !document.querySelector('#normal-preview').hidden, null, { timeout: 10_000 });
+      await page.waitForFunction(() => !document.querySelector('#normal-preview').hidden, null, { timeout: WAIT });
       await page.waitForFunction((re) => new RegExp(re).test(document.querySelector('#normal-info').textContent),
-        NM_SIZE.source, { timeout: 5_000 }).catch(() => {});
+        NM_SIZE.source, { timeout: WAIT }).catch(() => {});
       const info = await text('#normal-info');
       if (!NM_SIZE.test(info)) return `#normal-info says "${info}", not the size /${NM_SIZE.source}/`;
       const box = await page.locator('#normal-preview').boundingBox();
@@ -215,7 +218,7 @@ try {
         const p = document.querySelector('#progress');
         return p.max > 0 && p.value >= p.max
           && document.querySelectorAll('#thumbs img.thumb').length === n;
-      }, FRAMES, { timeout: 60_000, polling: 200 }).catch(async (e) => {
+      }, FRAMES, { timeout: 4 * WAIT, polling: 200 }).catch(async (e) => {
         const st = await page.evaluate(() => ({
           value: document.querySelector('#progress').value, max: document.querySelector('#progress').max,
           thumbs: document.querySelectorAll('#thumbs img.thumb').length,
@@ -231,7 +234,7 @@ try {
     if (rendered) {
       await check('every thumbnail loads', async () => {
         await page.waitForFunction(() => [...document.querySelectorAll('#thumbs img.thumb')]
-          .every((im) => im.complete && im.naturalWidth > 0), null, { timeout: 10_000 });
+          .every((im) => im.complete && im.naturalWidth > 0), null, { timeout: WAIT });
       });
       await check('#status says the job succeeded', async () => {
         // "succeeded" (the API's word) or "done"; never a failure or a cancel
@@ -242,7 +245,7 @@ try {
         await page.waitForFunction(() => {
           const t = document.querySelector('#status').textContent;
           return /\b(succeeded|done)\b/i.test(t) && !/fail|cancel|error/i.test(t);
-        }, null, { timeout: 10_000 }).catch(() => {});
+        }, null, { timeout: WAIT }).catch(() => {});
         const s = await text('#status');
         if (!good(s)) return `#status is "${s}"`;
         note(`#status: ${s}`);
@@ -258,7 +261,7 @@ try {
         await page.waitForFunction(() => {
           const im = document.querySelector('#player');
           return !im.hidden && im.complete && im.naturalWidth > 0;
-        }, null, { timeout: 10_000 });
+        }, null, { timeout: WAIT });
         const src = await page.getAttribute('#player', 'src');
         const m = /\/api\/v1\/jobs\/([0-9a-f]{32})\/frames\/\d+\.png/.exec(src || '');
         if (!m) return `#player src "${src}" is not a frame URL`;
@@ -272,11 +275,11 @@ try {
         if (pressed !== 'true') return `aria-pressed is "${pressed}" after a click`;
         const seen = new Set([before]);
         const t0 = Date.now();
-        while (Date.now() - t0 < 4000 && seen.size < 3) {
+        while (Date.now() - t0 < WAIT && seen.size < 3) {
           seen.add(await text('#frame-label'));
           await page.waitForTimeout(50);
         }
-        if (seen.size < 3) return `label only showed ${[...seen].map((s) => `"${s}"`).join(', ')} in 4 s`;
+        if (seen.size < 3) return `label only showed ${[...seen].map((s) => `"${s}"`).join(', ')} in ${WAIT / 1000} s`;
         note(`labels seen: ${[...seen].join(' | ')}`);
       });
       await check('pause: aria-pressed turns false and the label stays', async () => {
@@ -291,31 +294,31 @@ try {
       await check(`scrub to 2: label "frame 3 / ${FRAMES}", the image changes`, async () => {
         // from a known other frame, so that the src must change
         await page.fill('#scrub', '0');
-        await page.waitForFunction(() => /frames\/0\.png/.test(document.querySelector('#player').src), null, { timeout: 5_000 });
+        await page.waitForFunction(() => /frames\/0\.png/.test(document.querySelector('#player').src), null, { timeout: WAIT });
         const before = await page.getAttribute('#player', 'src');
         await page.fill('#scrub', '2');
         await page.waitForFunction((n) => document.querySelector('#frame-label').textContent.trim() === `frame 3 / ${n}`,
-          FRAMES, { timeout: 5_000 }).catch(() => {});
+          FRAMES, { timeout: WAIT }).catch(() => {});
         const label = (await text('#frame-label')).trim();
         if (label !== `frame 3 / ${FRAMES}`) return `label is "${label}"`;
         const after = await page.getAttribute('#player', 'src');
         if (after === before) return `src stayed "${after}"`;
         if (!/\/frames\/2\.png/.test(after)) return `src "${after}" is not frame 2`;
         await page.waitForFunction(() => document.querySelector('#player').complete
-          && document.querySelector('#player').naturalWidth > 0, null, { timeout: 5_000 });
+          && document.querySelector('#player').naturalWidth > 0, null, { timeout: WAIT });
       });
       await check('layer "clusters": the same frame as clusters, and it loads', async () => {
         await page.selectOption('#layer', 'clusters');
         await page.waitForFunction(() => /[?&]layer=clusters\b/.test(document.querySelector('#player').src),
-          null, { timeout: 5_000 }).catch(() => {});
+          null, { timeout: WAIT }).catch(() => {});
         const src = await page.getAttribute('#player', 'src');
         if (!/[?&]layer=clusters\b/.test(src)) return `src "${src}" has no layer=clusters`;
         if (!/\/frames\/2\.png/.test(src)) return `src "${src}" is not frame 2 any more`;
-        await page.waitForFunction(() => document.querySelector('#player').complete, null, { timeout: 10_000 });
+        await page.waitForFunction(() => document.querySelector('#player').complete, null, { timeout: WAIT });
         if (!(await imgLoaded('#player'))) return 'the clusters image did not load (naturalWidth 0)';
       });
       await check('download the current frame: a PNG', async () => {
-        const [dl] = await Promise.all([page.waitForEvent('download', { timeout: 10_000 }), page.click('#download-frame')]);
+        const [dl] = await Promise.all([page.waitForEvent('download', { timeout: WAIT }), page.click('#download-frame')]);
         const f = path.join(outDir, 'frame.png');
         await dl.saveAs(f);
         const b = fs.readFileSync(f);
@@ -323,7 +326,7 @@ try {
         note(`frame download: ${dl.suggestedFilename()} (${b.length} bytes) from ${dl.url().replace(base, '')}`);
       });
       await check(`download the zip: ${FRAMES} frame_*.png entries`, async () => {
-        const [dl] = await Promise.all([page.waitForEvent('download', { timeout: 10_000 }), page.click('#download-zip')]);
+        const [dl] = await Promise.all([page.waitForEvent('download', { timeout: WAIT }), page.click('#download-zip')]);
         const f = path.join(outDir, 'frames.zip');
         await dl.saveAs(f);
         const b = fs.readFileSync(f);
@@ -339,7 +342,7 @@ try {
       });
       await check('recent jobs: the job is listed as succeeded', async () => {
         await page.waitForFunction(() => /succeeded/i.test(document.querySelector('#jobs').textContent),
-          null, { timeout: 10_000 }).catch(() => {});
+          null, { timeout: WAIT }).catch(() => {});
         const items = await page.locator('#jobs > li').allInnerTexts();
         if (items.length !== 1) return `${items.length} items in #jobs (one job was submitted)`;
         if (!/succeeded/i.test(items[0])) return `the item says "${items[0].replace(/\s+/g, ' ')}"`;
@@ -351,7 +354,7 @@ try {
         await page.waitForFunction(() => {
           const im = document.querySelector('#player');
           return !/layer=(?!final)/.test(im.src) && im.complete && im.naturalWidth > 0;
-        }, null, { timeout: 5_000 });
+        }, null, { timeout: WAIT });
         await page.evaluate(() => window.scrollTo(0, 0));
         await page.screenshot({ path: path.join(outDir, 'finished.png') });
       });
@@ -366,7 +369,7 @@ try {
       await page.waitForFunction(() => {
         const e = document.querySelector('#error');
         return e && !e.hidden && e.offsetParent !== null && e.textContent.trim() !== '';
-      }, null, { timeout: 10_000 });
+      }, null, { timeout: WAIT });
       const msg = (await text('#error')).trim();
       if (!/png/i.test(msg)) return `the message "${msg}" does not say what is wrong (no "PNG")`;
       note(`#error: ${msg}`);
@@ -388,17 +391,17 @@ try {
       phase = 'reopen';
       await check('after a reload, "open" in the jobs list shows the job again', async () => {
         await page.goto(base + '/');
-        await page.locator('#jobs > li .job-open').first().click({ timeout: 10_000 });
+        await page.locator('#jobs > li .job-open').first().click({ timeout: WAIT });
         await page.waitForFunction((n) => document.querySelectorAll('#thumbs img.thumb').length === n
-          && /frame \d+ \/ /.test(document.querySelector('#frame-label').textContent), FRAMES, { timeout: 10_000 });
+          && /frame \d+ \/ /.test(document.querySelector('#frame-label').textContent), FRAMES, { timeout: WAIT });
         await page.waitForFunction((id) => (document.querySelector('#player').getAttribute('src') || '').includes(id)
-          && document.querySelector('#player').naturalWidth > 0, jobId, { timeout: 5_000 }).catch(() => {});
+          && document.querySelector('#player').naturalWidth > 0, jobId, { timeout: WAIT }).catch(() => {});
         const src = await page.getAttribute('#player', 'src');
         if (!src || !src.includes(jobId)) return `#player src "${src}" is not job ${jobId}`;
       });
       await check('"delete" removes the job from the list and the daemon', async () => {
         await page.locator('#jobs > li .job-delete').first().click();
-        await page.waitForFunction(() => document.querySelectorAll('#jobs > li').length === 0, null, { timeout: 10_000 });
+        await page.waitForFunction(() => document.querySelectorAll('#jobs > li').length === 0, null, { timeout: WAIT });
         const st = (await fetch(`${base}/api/v1/jobs/${jobId}`)).status; // from here, not the page
         if (st !== 404) return `GET /api/v1/jobs/${jobId} answers ${st}`;
       });
@@ -409,7 +412,7 @@ try {
       await page.waitForFunction(() => {
         const im = document.querySelector('#exemplar-preview');
         return !im.hidden && im.complete && im.naturalWidth > 0 && !document.querySelector('#normal-preview').hidden;
-      }, null, { timeout: 10_000 });
+      }, null, { timeout: WAIT });
     });
 
   }

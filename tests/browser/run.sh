@@ -102,12 +102,12 @@ echo "# litblitd on $url, www $top_srcdir/www, output in $out"
 
 status=0
 if command -v timeout >/dev/null 2>&1; then
-	timeout -k 5 110 node "$npmdir/form.test.mjs" "$url" "$out" "$T/in" || status=$?
+	timeout -k 5 250 node "$npmdir/form.test.mjs" "$url" "$out" "$T/in" || status=$?
 else
 	node "$npmdir/form.test.mjs" "$url" "$out" "$T/in" || status=$?
 fi
 if [ "$status" -ne 0 ]; then
-	[ "$status" -eq 124 ] && echo "not ok - form.test.mjs did not end within 110 s"
+	[ "$status" -eq 124 ] && echo "not ok - form.test.mjs did not end within 250 s (a hang)"
 	echo "# the daemon's log, last lines:"
 	sed 's/^/#   /' "$T/litblitd.log" | tail -20
 	exit 1

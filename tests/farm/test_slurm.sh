@@ -137,14 +137,14 @@ PIDS="$PIDS $!"
 slurmd -D -f "$SLURM_CONF" -N "$NODE" >"$T/slurmd.out" 2>&1 &
 PIDS="$PIDS $!"
 i=0; st=""
-while [ $i -lt 60 ]; do
+while [ $i -lt 240 ]; do
 	st=$(sinfo -h -n "$NODE" -o %t 2>/dev/null)
 	case "$st" in idle*|mix*|alloc*) break ;; esac
 	sleep 0.5; i=$((i + 1))
 done
 case "$st" in
 idle*) ok "slurmctld on port $CPORT, slurmd on $DPORT: node $NODE idle" ;;
-*) bad "node not idle after 30 s (state '$st')"; logs; exit 1 ;;
+*) bad "node not idle after 120 s (state '$st')"; logs; exit 1 ;;
 esac
 
 # the reference: a local render of the whole job
@@ -183,11 +183,11 @@ case "$jid" in
 *) bad "sbatch failed"; sed 's/^/#   /' "$T/sbatch.err"; logs; exit 1 ;;
 esac
 i=0
-while [ $i -lt 120 ] && [ -n "$(squeue -h -j "$jid" -o %T 2>/dev/null)" ]; do
+while [ $i -lt 480 ] && [ -n "$(squeue -h -j "$jid" -o %T 2>/dev/null)" ]; do
 	sleep 0.5; i=$((i + 1))
 done
 if [ -n "$(squeue -h -j "$jid" -o %T 2>/dev/null)" ]; then
-	bad "array $jid still queued after 60 s"; squeue; logs
+	bad "array $jid still queued after 240 s"; squeue; logs
 fi
 saved=$(cat "$T"/slurm-"$jid"_*.out 2>/dev/null | grep -c "^Saved: '")
 [ "$saved" -eq $FRAMES ] && ok "the $((TASKS + 1)) tasks printed $saved Saved: lines" ||
@@ -211,7 +211,7 @@ chmod +x "$T/long.sh"
 lid=$(sbatch --parsable --array=0-3 -p test -o "$T/long-%A_%a.out" "$T/long.sh" 2>"$T/sbatch.err")
 lid=${lid%%;*}
 i=0
-while [ $i -lt 40 ]; do
+while [ $i -lt 160 ]; do
 	squeue -h -j "$lid" -o %T 2>/dev/null | grep -q RUNNING && break
 	sleep 0.25; i=$((i + 1))
 done
@@ -219,7 +219,7 @@ squeue -h -j "$lid" -o %T 2>/dev/null | grep -q RUNNING &&
 	ok "long array $lid running" || bad "long array $lid not running"
 scancel "$lid"
 i=0
-while [ $i -lt 60 ]; do
+while [ $i -lt 240 ]; do
 	left=$(squeue -h -j "$lid" -o %T 2>/dev/null | grep -vc -e CANCELLED -e COMPLETING)
 	[ "$left" -eq 0 ] && break
 	sleep 0.25; i=$((i + 1))
@@ -283,7 +283,7 @@ json.dump(d, open(sys.argv[4], "w"))
 PY
 	id=$(submit "$T/daemon.json")
 	[ -n "$id" ] || { bad "POST /api/v1/jobs failed"; logs; exit 1; }
-	if wait_status "$id" succeeded 180; then
+	if wait_status "$id" succeeded 720; then
 		ok "daemon job $id succeeded on Slurm"
 	else
 		bad "daemon job $id: status $st"
@@ -301,19 +301,19 @@ PY
 	id=$(submit "$T/long.json")
 	[ -n "$id" ] || { bad "POST /api/v1/jobs failed"; logs; exit 1; }
 	sj=""; i=0
-	while [ $i -lt 40 ] && [ -z "$sj" ]; do
+	while [ $i -lt 160 ] && [ -z "$sj" ]; do
 		sj=$(jget 'd.get("slurm_job","")' <"$T/lbd/jobs/$id/status.json" 2>/dev/null)
 		sleep 0.25; i=$((i + 1))
 	done
 	i=0
-	while [ $i -lt 40 ] && ! squeue -h -j "$sj" -o %T 2>/dev/null | grep -q RUNNING; do
+	while [ $i -lt 160 ] && ! squeue -h -j "$sj" -o %T 2>/dev/null | grep -q RUNNING; do
 		sleep 0.25; i=$((i + 1))
 	done
 	curl -fsS -X POST "$LBD/api/v1/jobs/$id/cancel" >/dev/null
-	if wait_status "$id" canceled 20; then ok "daemon job $id canceled"
+	if wait_status "$id" canceled 80; then ok "daemon job $id canceled"
 	else bad "daemon job $id not canceled: $st"; fi
 	i=0
-	while [ $i -lt 60 ]; do
+	while [ $i -lt 240 ]; do
 		left=$(squeue -h -j "$sj" -o %T 2>/dev/null | grep -vc -e CANCELLED -e COMPLETING)
 		[ "$left" -eq 0 ] && break
 		sleep 0.25; i=$((i + 1))
@@ -327,7 +327,7 @@ PY
 	id=$(submit "$T/mid.json")
 	[ -n "$id" ] || { bad "POST /api/v1/jobs failed"; logs; exit 1; }
 	sj=""; i=0
-	while [ $i -lt 40 ] && [ -z "$sj" ]; do
+	while [ $i -lt 160 ] && [ -z "$sj" ]; do
 		sj=$(jget 'd.get("slurm_job","")' <"$T/lbd/jobs/$id/status.json" 2>/dev/null)
 		sleep 0.25; i=$((i + 1))
 	done
@@ -335,7 +335,7 @@ PY
 	live=$(squeue -h -j "$sj" -o %T 2>/dev/null | grep -c -e RUNNING -e PENDING)
 	had=$(ls "$T/lbd/jobs/$id"/frame_*.png 2>/dev/null | wc -l)
 	start_daemon "$T/litblitd.conf" "$T/litblitd2.log"
-	if wait_status "$id" succeeded 180; then
+	if wait_status "$id" succeeded 720; then
 		ok "after a restart (array $sj still queued: $live, $had of 60 frames then) job $id succeeded"
 	else
 		bad "after a restart job $id: status $st"
@@ -357,7 +357,7 @@ PY
 		"$T/litblitd.conf" >"$T/litblitd-false.conf"
 	start_daemon "$T/litblitd-false.conf" "$T/litblitd3.log"
 	id=$(submit "$T/daemon.json")
-	wait_status "$id" failed 120
+	wait_status "$id" failed 480
 	err=$(curl -fsS "$LBD/api/v1/jobs/$id" | jget 'd["error"]')
 	case "$st:$err" in
 	failed:*FAILED*) ok "failing tasks: job failed ($err)" ;;

@@ -56,9 +56,10 @@ def asset_id(data):
 
 
 def wait_until(fn, timeout, interval=0.1):
-    """Call fn until it returns something true or `timeout` seconds
-    passed; returns its last value."""
-    deadline = time.monotonic() + timeout
+    """Call fn until it returns something true or `timeout` seconds (times
+    LB_TEST_SLOW: a hang detector, not a speed limit) passed; returns its
+    last value."""
+    deadline = time.monotonic() + timeout * lt.SLOW
     while True:
         v = fn()
         if v or time.monotonic() > deadline:
@@ -359,8 +360,11 @@ def run(body, limit_s=120, mount_namespace=False):
         print("skip: %s" % e)
         return SKIP
 
+    limit_s = int(limit_s * lt.SLOW)
+
     def on_alarm(signum, frame):
-        raise TimeoutError("the test took longer than %d s" % limit_s)
+        raise TimeoutError("the test took longer than %d s (a hang)"
+                           % limit_s)
 
     signal.signal(signal.SIGALRM, on_alarm)
     signal.alarm(limit_s)

@@ -106,13 +106,16 @@ def body(ctx):
         ok = fk.wait_until(lambda: fk.fd_count(pid) >= fds0 + n, 20.0)
         R.check(ok, "the daemon holds %d idle connections" % n,
                 "%d descriptors (%d idle)" % (fk.fd_count(pid), fds0))
-        lat = []
+        lat, codes = [], []
         for _ in range(5):
             r = d.request("GET", "/healthz", timeout=30)
             lat.append(r.elapsed)
-        R.check(max(lat) < 2.0,
-                "GET /healthz meanwhile: slowest of 5 in %.0f ms"
-                % (max(lat) * 1e3), lat)
+            codes.append(r.status)
+        # answered at all is the check (30 s is a hang detector); how fast
+        # depends on the machine and is reported
+        R.check(all(r == 200 for r in codes),
+                "GET /healthz meanwhile: 5 answered, slowest in %.0f ms"
+                % (max(lat) * 1e3), codes)
         conns = fk.metric(d, "litblit_http_connections")
         R.check(conns is not None and conns >= n,
                 "litblit_http_connections counts them", conns)

@@ -342,7 +342,7 @@ def load_test(daemon, path, nthreads, duration):
     t0 = time.monotonic()
     barrier.wait()
     for t in threads:
-        t.join(duration + 20)
+        t.join(duration + 30 * SLOW)    # a hang detector
     return {"latencies": sorted(x for l in lat for x in l),
             "failures": [f for fl in fails for f in fl],
             "seconds": time.monotonic() - t0,
