@@ -23,15 +23,18 @@ libcore_la_SOURCES = \
 	src/core/plan.c src/core/plan.h \
 	src/core/sample.c src/core/sample.h
 
-# src/io: PNG (libpng), the job document (jansson), files.
+# src/io: PNG (libpng), OpenEXR (OpenEXRCore), maps in either, the job
+# document (jansson), files.
 libio_la_SOURCES = \
 	src/io/file.c src/io/file.h \
 	src/io/heap.c src/io/heap.h \
 	src/io/png.c src/io/png.h \
+	src/io/exr.c src/io/exr.h \
+	src/io/map.c src/io/map.h \
 	src/io/job.c src/io/job.h \
 	src/io/job_dump.c
-libio_la_CFLAGS = $(AM_CFLAGS) $(PNG_CFLAGS) $(JANSSON_CFLAGS)
-libio_la_LIBADD = libcore.la $(PNG_LIBS) $(JANSSON_LIBS)
+libio_la_CFLAGS = $(AM_CFLAGS) $(PNG_CFLAGS) $(EXR_CFLAGS) $(JANSSON_CFLAGS)
+libio_la_LIBADD = libcore.la $(PNG_LIBS) $(EXR_LIBS) $(JANSSON_LIBS)
 
 bin_PROGRAMS = litblit
 sbin_PROGRAMS = litblitd
@@ -44,7 +47,7 @@ litblit_SOURCES = \
 	src/cli/inputs.c src/cli/inputs.h \
 	src/cli/sample_cmd.c
 litblit_CFLAGS = $(AM_CFLAGS) $(PNG_CFLAGS) $(JANSSON_CFLAGS)
-litblit_LDADD = libio.la libcore.la $(PNG_LIBS) $(JANSSON_LIBS)
+litblit_LDADD = libio.la libcore.la $(PNG_LIBS) $(EXR_LIBS) $(JANSSON_LIBS)
 
 # src/server: litblitd, the render service (libmicrohttpd, libinih,
 # nettle, libarchive). libserver.la holds all but main so tests link it.
@@ -72,7 +75,7 @@ SERVER_CFLAGS = $(PNG_CFLAGS) $(JANSSON_CFLAGS) $(MHD_CFLAGS) $(INIH_CFLAGS) \
 	-DLBD_SYSCONFDIR='"$(sysconfdir)"' -DLBD_PKGDATADIR='"$(pkgdatadir)"' \
 	-DLBD_LOCALSTATEDIR='"$(localstatedir)"' -DLBD_SRCDIR='"$(abs_top_srcdir)"'
 SERVER_LIBS = $(MHD_LIBS) $(INIH_LIBS) $(NETTLE_LIBS) $(ARCHIVE_LIBS) \
-	$(PNG_LIBS) $(JANSSON_LIBS)
+	$(PNG_LIBS) $(EXR_LIBS) $(JANSSON_LIBS)
 libserver_la_CFLAGS = $(AM_CFLAGS) $(SERVER_CFLAGS)
 libserver_la_LIBADD = libio.la libcore.la $(SERVER_LIBS)
 
@@ -97,7 +100,7 @@ dist_www_DATA = $(wildcard $(srcdir)/www/*.html $(srcdir)/www/*.css $(srcdir)/ww
 
 # Tests: cmocka unit tests per module, shell tests of the CLI.
 TEST_CFLAGS = $(AM_CFLAGS) $(CMOCKA_CFLAGS) $(PNG_CFLAGS) $(JANSSON_CFLAGS)
-TEST_LIBS = libio.la libcore.la $(CMOCKA_LIBS) $(PNG_LIBS) $(JANSSON_LIBS)
+TEST_LIBS = libio.la libcore.la $(CMOCKA_LIBS) $(PNG_LIBS) $(EXR_LIBS) $(JANSSON_LIBS)
 
 unit_tests = \
 	tests/unit/test_spec \
@@ -110,18 +113,23 @@ unit_tests = \
 	tests/unit/test_plan \
 	tests/unit/test_sample \
 	tests/unit/test_png \
+	tests/unit/test_exr \
 	tests/unit/test_job \
 	tests/unit/test_store \
 	tests/unit/test_sched
 
-check_PROGRAMS =
+# exrgen: OpenEXR normal passes for the shell and integration tests
+check_PROGRAMS = tests/exrgen
+tests_exrgen_SOURCES = tests/exrgen.c tests/exr_write.h
+tests_exrgen_CFLAGS = $(AM_CFLAGS) $(EXR_CFLAGS) $(JANSSON_CFLAGS)
+tests_exrgen_LDADD = libio.la libcore.la $(PNG_LIBS) $(EXR_LIBS) $(JANSSON_LIBS)
 if HAVE_CMOCKA
 check_PROGRAMS += $(unit_tests)
 endif
 EXTRA_PROGRAMS = tests/bench/bench
 tests_bench_bench_SOURCES = tests/bench/bench.c
 tests_bench_bench_CFLAGS = $(AM_CFLAGS) $(PNG_CFLAGS) $(JANSSON_CFLAGS)
-tests_bench_bench_LDADD = libio.la libcore.la $(PNG_LIBS) $(JANSSON_LIBS)
+tests_bench_bench_LDADD = libio.la libcore.la $(PNG_LIBS) $(EXR_LIBS) $(JANSSON_LIBS)
 
 tests_unit_test_spec_SOURCES = tests/unit/test_spec.c tests/unit/testutil.h
 tests_unit_test_separate_SOURCES = tests/unit/test_separate.c tests/unit/testutil.h
@@ -133,6 +141,8 @@ tests_unit_test_styleblit_SOURCES = tests/unit/test_styleblit.c tests/unit/testu
 tests_unit_test_plan_SOURCES = tests/unit/test_plan.c tests/unit/testutil.h
 tests_unit_test_sample_SOURCES = tests/unit/test_sample.c tests/unit/testutil.h
 tests_unit_test_png_SOURCES = tests/unit/test_png.c tests/unit/testutil.h
+tests_unit_test_exr_SOURCES = tests/unit/test_exr.c tests/unit/testutil.h \
+	tests/exr_write.h
 tests_unit_test_job_SOURCES = tests/unit/test_job.c tests/unit/testutil.h
 tests_unit_test_store_SOURCES = tests/unit/test_store.c tests/unit/testutil.h
 tests_unit_test_sched_SOURCES = tests/unit/test_sched.c tests/unit/testutil.h
@@ -150,6 +160,7 @@ tests_unit_test_styleblit_CFLAGS = $(TEST_CFLAGS)
 tests_unit_test_plan_CFLAGS = $(TEST_CFLAGS)
 tests_unit_test_sample_CFLAGS = $(TEST_CFLAGS)
 tests_unit_test_png_CFLAGS = $(TEST_CFLAGS)
+tests_unit_test_exr_CFLAGS = $(TEST_CFLAGS) $(EXR_CFLAGS)
 tests_unit_test_job_CFLAGS = $(TEST_CFLAGS)
 tests_unit_test_spec_LDADD = $(TEST_LIBS)
 tests_unit_test_separate_LDADD = $(TEST_LIBS)
@@ -161,6 +172,7 @@ tests_unit_test_styleblit_LDADD = $(TEST_LIBS)
 tests_unit_test_plan_LDADD = $(TEST_LIBS)
 tests_unit_test_sample_LDADD = $(TEST_LIBS)
 tests_unit_test_png_LDADD = $(TEST_LIBS)
+tests_unit_test_exr_LDADD = $(TEST_LIBS)
 tests_unit_test_job_LDADD = $(TEST_LIBS)
 
 cli_tests = tests/cli/test_cli.sh
@@ -191,10 +203,11 @@ endif
 AM_TESTS_ENVIRONMENT = \
 	LITBLIT=$(abs_top_builddir)/litblit; export LITBLIT; \
 	LITBLITD=$(abs_top_builddir)/litblitd; export LITBLITD; \
+	EXRGEN=$(abs_top_builddir)/tests/exrgen; export EXRGEN; \
 	top_srcdir=$(abs_top_srcdir); export top_srcdir;
 
 EXTRA_DIST =
-EXTRA_DIST += $(cli_tests) tests/rm_rf.h $(integration_tests) $(alone_tests) \
+EXTRA_DIST += $(cli_tests) tests/rm_rf.h tests/pngdiff.py $(integration_tests) $(alone_tests) \
 	$(slurm_tests) README.md
 EXTRA_DIST += $(farm_tests) $(farm_templates)
 EXTRA_DIST += tests/integration/lbtest.py

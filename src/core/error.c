@@ -34,6 +34,26 @@ lb_error_set(lb_error *err, lb_errcode code, const char *field,
 	return -1;
 }
 
+void
+lb_error_prefix(lb_error *err, const char *fmt, ...)
+{
+	char head[LB_ERROR_MSG_MAX], msg[LB_ERROR_MSG_MAX];
+	va_list ap;
+	int r;
+
+	if (err == NULL)
+		return;
+	va_start(ap, fmt);
+	r = vsnprintf(head, sizeof head, fmt, ap);
+	va_end(ap);
+	if (r < 0)
+		return;
+	memcpy(msg, err->msg, sizeof msg);
+	msg[sizeof msg - 1] = '\0';
+	if (snprintf(err->msg, sizeof err->msg, "%s%s", head, msg) < 0)
+		memcpy(err->msg, msg, sizeof msg);	/* keep the original */
+}
+
 int
 lb_error_nomem(lb_error *err, const char *what)
 {

@@ -37,6 +37,11 @@ void lb_error_clear(lb_error *err);
 int lb_error_set(lb_error *err, lb_errcode code, const char *field,
 		 const char *fmt, ...) __attribute__((format(printf, 4, 5)));
 
+/* Put formatted text before err's message ("PATH: " + message), keeping
+ * its code and field; the message is truncated to fit. NULL is a no-op. */
+void lb_error_prefix(lb_error *err, const char *fmt, ...)
+	__attribute__((format(printf, 2, 3)));
+
 /* Shorthand for an allocation failure of `what`. Returns -1. */
 int lb_error_nomem(lb_error *err, const char *what);
 

@@ -3,6 +3,8 @@
 
 #include <math.h>
 #include <stdlib.h>
+#include <stdio.h>
+#include <string.h>
 
 lb_guide *
 lb_guide_new(int w, int h, lb_error *err)
@@ -59,32 +61,115 @@ lb_guide_index(lb_guide *g)
 	g->nfg = m;
 }
 
-void
-lb_guide_put_row(lb_guide *g, int y, const float *row, int c, int flip_y)
+int
+lb_guide_conv_for(const lb_spec *spec, int map, int float_samples,
+		  lb_guide_conv *cv, lb_error *err)
 {
+	memset(cv, 0, sizeof *cv);
+	cv->signed_values = spec->encoding == LB_ENCODING_SIGNED ||
+			    (spec->encoding == LB_ENCODING_AUTO && float_samples);
+	cv->fg_by_length = float_samples;
+	cv->flip_y = spec->flip_y;
+	cv->flip_z = spec->flip_z;
+	if (spec->space == LB_SPACE_WORLD && spec->n_camera > 0) {
+		const double *c = spec->camera[map < spec->n_camera ? map : 0];
+
+		for (int col = 0; col < 3; col++) {
+			double x = c[col], y = c[4 + col], z = c[8 + col];
+			double len = sqrt(x * x + y * y + z * z);
+
+			if (!(len > 1e-9) || !isfinite(len))
+				return lb_error_set(err, LB_EINVAL, "guide.camera",
+						    "guide.camera%s: the matrix has no rotation (column %d is zero)",
+						    spec->n_camera > 1 ? "[i]" : "", col);
+			/* row `col` of R^T is column `col` of R */
+			cv->m[col * 3 + 0] = x / len;
+			cv->m[col * 3 + 1] = y / len;
+			cv->m[col * 3 + 2] = z / len;
+		}
+		cv->rotate = 1;
+	}
+	if (spec->projection == LB_PROJECTION_PERSPECTIVE) {
+		cv->perspective = 1;
+		cv->tan_half_fov = tan(spec->fov * M_PI / 360.0);
+	}
+	return 0;
+}
+
+/* n in the view basis of pixel (x, y) of a w x h perspective image: the
+ * direction to the eye v, x' = norm(v.z, 0, -v.x), y' = v cross x' (the
+ * matcap basis of three.js's MeshMatcapMaterial); the identity at the
+ * centre. */
+static void
+view_basis(const lb_guide_conv *cv, int x, int y, int w, int h, double n[3])
+{
+	double sx = ((x + 0.5) / w * 2.0 - 1.0) * cv->tan_half_fov;
+	double sy = (1.0 - (y + 0.5) / h * 2.0) * cv->tan_half_fov * h / w;
+	double vl = sqrt(sx * sx + sy * sy + 1.0);
+	double v[3] = { -sx / vl, -sy / vl, 1.0 / vl };
+	double xl = sqrt(v[2] * v[2] + v[0] * v[0]);
+	double bx[3] = { v[2] / xl, 0.0, -v[0] / xl };
+	double by[3] = { v[1] * bx[2] - v[2] * bx[1], v[2] * bx[0] - v[0] * bx[2],
+			 v[0] * bx[1] - v[1] * bx[0] };
+	double r[3];
+
+	r[0] = bx[0] * n[0] + bx[1] * n[1] + bx[2] * n[2];
+	r[1] = by[0] * n[0] + by[1] * n[1] + by[2] * n[2];
+	r[2] = v[0] * n[0] + v[1] * n[1] + v[2] * n[2];
+	n[0] = r[0];
+	n[1] = r[1];
+	n[2] = r[2];
+}
+
+void
+lb_guide_put_row(lb_guide *g, int y, const float *row, int c,
+		 const lb_guide_conv *cv)
+{
+	static const lb_guide_conv zero;
 	size_t i0 = (size_t)y * g->w;
 
+	if (cv == NULL)
+		cv = &zero;
 	for (int x = 0; x < g->w; x++) {
 		const float *v = row + (size_t)x * c;
 		size_t i = i0 + x;
 		float a = c == 4 ? v[3] : 1.0f;
-		double nx, ny, nz, len;
+		double n[3], len;
 
-		if (c == 3 && v[0] == 0.0f && v[1] == 0.0f && v[2] == 0.0f)
+		if (c == 3 && !cv->fg_by_length &&
+		    v[0] == 0.0f && v[1] == 0.0f && v[2] == 0.0f)
 			continue;
 		if (!(a > 0.0f))
 			continue;
-		nx = 2.0 * v[0] - 1.0;
-		ny = 2.0 * v[1] - 1.0;
-		nz = 2.0 * v[2] - 1.0;
-		if (flip_y)
-			ny = -ny;
-		len = sqrt(nx * nx + ny * ny + nz * nz);
-		if (!(len > 1e-12))
+		if (a > 1.0f)
+			a = 1.0f;
+		for (int k = 0; k < 3; k++)
+			n[k] = cv->signed_values ? (double)v[k] : 2.0 * v[k] - 1.0;
+		if (cv->flip_y)
+			n[1] = -n[1];
+		if (cv->flip_z)
+			n[2] = -n[2];
+		len = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+		if (!(len > 1e-12) || !isfinite(len))
 			continue;
-		g->n[i * 3 + 0] = (float)(nx / len);
-		g->n[i * 3 + 1] = (float)(ny / len);
-		g->n[i * 3 + 2] = (float)(nz / len);
+		if (c == 3 && cv->fg_by_length && !(len > 0.5))
+			continue;
+		if (cv->rotate) {
+			const double *m = cv->m;
+			double r[3];
+
+			for (int k = 0; k < 3; k++)
+				r[k] = m[k * 3] * n[0] + m[k * 3 + 1] * n[1] +
+				       m[k * 3 + 2] * n[2];
+			n[0] = r[0];
+			n[1] = r[1];
+			n[2] = r[2];
+		}
+		if (cv->perspective)
+			view_basis(cv, x, y, g->w, g->h, n);
+		g->n[i * 3 + 0] = (float)(n[0] / len);
+		g->n[i * 3 + 1] = (float)(n[1] / len);
+		g->n[i * 3 + 2] = (float)(n[2] / len);
 		g->alpha[i] = a;
 	}
 }
@@ -102,6 +187,7 @@ lb_guide_check_channels(int c, lb_error *err)
 lb_guide *
 lb_guide_from_image(const lb_image *img, int flip_y, lb_error *err)
 {
+	lb_guide_conv cv = { 0 };
 	lb_guide *g;
 
 	if (lb_guide_check_channels(img->c, err) < 0)
@@ -110,11 +196,107 @@ lb_guide_from_image(const lb_image *img, int flip_y, lb_error *err)
 	if (g == NULL)
 		return NULL;
 	g->has_alpha = img->c == 4;
+	cv.flip_y = flip_y;
 	for (int y = 0; y < img->h; y++)
 		lb_guide_put_row(g, y, img->px + (size_t)y * img->w * img->c, img->c,
-				 flip_y);
+				 &cv);
 	lb_guide_index(g);
 	return g;
+}
+
+unsigned
+lb_guide_conventions(const lb_guide *g)
+{
+	static const int dx[4] = { 1, -1, 0, 0 }, dy[4] = { 0, 0, 1, -1 };
+	size_t agree_x = 0, against_x = 0, agree_y = 0, against_y = 0, away = 0;
+	unsigned flags = 0;
+
+	for (uint32_t k = 0; k < g->nfg; k++) {
+		uint32_t i = g->fg[k];
+		int x = (int)(i % (uint32_t)g->w), y = (int)(i / (uint32_t)g->w);
+		const float *n = g->n + (size_t)i * 3;
+		int ox = 0, oy = 0;
+
+		if (n[2] < 0)
+			away++;
+		for (int d = 0; d < 4; d++) {
+			int u = x + dx[d], v = y + dy[d];
+
+			if (u < 0 || v < 0 || u >= g->w || v >= g->h)
+				continue;	/* the frame's edge is no silhouette */
+			if (!(g->alpha[(size_t)v * g->w + u] > 0)) {
+				ox += dx[d];
+				oy -= dy[d];	/* image rows go down, y goes up */
+			}
+		}
+		if (ox != 0 && fabsf(n[0]) > 0.2f)
+			(n[0] > 0) == (ox > 0) ? agree_x++ : against_x++;
+		if (oy != 0 && fabsf(n[1]) > 0.2f)
+			(n[1] > 0) == (oy > 0) ? agree_y++ : against_y++;
+	}
+	/* y alone inverted, with x as it should be: a DirectX-style map */
+	if (agree_y + against_y >= 16 && against_y > 2 * agree_y &&
+	    agree_x > against_x)
+		flags |= LB_GUIDE_Y_INWARD;
+	if (g->nfg >= 16 && away * 2 > g->nfg)
+		flags |= LB_GUIDE_Z_AWAY;
+	return flags;
+}
+
+int
+lb_guide_warning(unsigned flags, const lb_spec *spec, char *buf, size_t size)
+{
+	int n = 0, r = 0;
+	size_t used = 0;
+
+	buf[0] = '\0';
+	if (flags & LB_GUIDE_Y_INWARD) {
+		r = snprintf(buf, size,
+			     "the normals' y points into the figure at its silhouette: the map looks DirectX-style; set guide.y to %s",
+			     spec->flip_y ? "up" : "down");
+		n++;
+		used = r > 0 && (size_t)r < size ? (size_t)r : size - 1;
+	}
+	if (flags & LB_GUIDE_Z_AWAY) {
+		r = snprintf(buf + used, size - used, "%s%s", n ? "\n" : "",
+			     spec->space == LB_SPACE_VIEW
+			     ? "most normals face away from the viewer (n.z < 0): the map looks like world space without a camera (set guide.space to world and give guide.camera) or like z pointing away (set guide.z to away)"
+			     : "most normals face away from the viewer (n.z < 0) even in the camera's space: check guide.camera, or set guide.z");
+		if (spec->flip_z && spec->space == LB_SPACE_VIEW)
+			r = snprintf(buf + used, size - used, "%s%s", n ? "\n" : "",
+				     "most normals face away from the viewer (n.z < 0) with guide.z away: set guide.z to toward");
+		n++;
+	}
+	(void)r;
+	return n;
+}
+
+int
+lb_guide_check_position(const lb_guide *g, const lb_image *pos, lb_error *err)
+{
+	size_t npx = (size_t)g->w * g->h, differ = 0;
+
+	if (pos->w != g->w || pos->h != g->h)
+		return lb_error_set(err, LB_EINVAL, "guide.position",
+				    "guide.position: the pass is %dx%d, the normal map %dx%d",
+				    pos->w, pos->h, g->w, g->h);
+	if (pos->c < 3)
+		return lb_error_set(err, LB_EINVAL, "guide.position",
+				    "guide.position: a position pass needs 3 channels, this one has %d",
+				    pos->c);
+	for (size_t i = 0; i < npx; i++) {
+		const float *p = pos->px + i * pos->c;
+		int covered = pos->c >= 4 ? p[3] > 0
+					  : p[0] != 0 || p[1] != 0 || p[2] != 0;
+
+		if (covered != (g->alpha[i] > 0))
+			differ++;
+	}
+	if (differ * 100 > (g->nfg > 0 ? g->nfg : 1))
+		return lb_error_set(err, LB_EINVAL, "guide.position",
+				    "guide.position: its foreground differs from the normal map's in %zu pixels (of %u covered)",
+				    differ, g->nfg);
+	return 0;
 }
 
 lb_guide *

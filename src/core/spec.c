@@ -4,6 +4,7 @@
 #include "spec.h"
 
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -44,8 +45,82 @@ const lb_param_def lb_param_defs[] = {
 	  "bits per sample of final, base, detail and guidance PNGs (8 or 16)" },
 	{ "output.compression", "compression", LB_PT_INT, 1, 0, 9, OFF(compression),
 	  "zlib level of the PNG encoder (1 = fast, 9 = small)" },
+	{ "guide.fov", "fov", LB_PT_DOUBLE, 0, 0, 179, OFF(fov),
+	  "horizontal field of view in degrees, for guide.projection perspective (0 = not given)" },
 	{ NULL, NULL, LB_PT_INT, 0, 0, 0, 0, NULL }
 };
+
+static const char *const space_names[] = { "view", "world", NULL };
+static const char *const y_names[] = { "up", "down", NULL };
+static const char *const z_names[] = { "toward", "away", NULL };
+static const char *const encoding_names[] = { "auto", "packed", "signed", NULL };
+static const char *const projection_names[] = { "orthographic", "perspective", NULL };
+
+const lb_enum_def lb_enum_defs[] = {
+	{ "guide.space", "space", space_names, OFF(space),
+	  "space of the normals: view (the camera's), or world (needs guide.camera)" },
+	{ "guide.y", "normal-y", y_names, OFF(flip_y),
+	  "direction of +y in the map: up (OpenGL) or down (DirectX)" },
+	{ "guide.z", "normal-z", z_names, OFF(flip_z),
+	  "direction of +z in the map: toward the viewer or away" },
+	{ "guide.encoding", "encoding", encoding_names, OFF(encoding),
+	  "samples as packed n*0.5+0.5 or signed n; auto: float EXR signed, PNG packed" },
+	{ "guide.projection", "projection", projection_names, OFF(projection),
+	  "orthographic (the paper's L(n) from n.xy) or perspective (each pixel's view basis, needs guide.fov)" },
+	{ NULL, NULL, NULL, 0, NULL }
+};
+
+const lb_enum_def *
+lb_enum_find(const char *name)
+{
+	for (const lb_enum_def *d = lb_enum_defs; d->key != NULL; d++)
+		if (strcmp(d->key, name) == 0 || strcmp(d->flag, name) == 0)
+			return d;
+	return NULL;
+}
+
+void
+lb_enum_list(const lb_enum_def *d, char *buf, size_t size)
+{
+	size_t used = 0;
+
+	buf[0] = '\0';
+	for (int i = 0; d->names[i] != NULL; i++) {
+		int r = snprintf(buf + used, size - used, "%s%s",
+				 i > 0 ? ", " : "", d->names[i]);
+
+		if (r < 0 || (size_t)r >= size - used)
+			return;
+		used += (size_t)r;
+	}
+}
+
+int
+lb_enum_set(lb_spec *spec, const lb_enum_def *d, const char *name,
+	    lb_error *err)
+{
+	char list[128];
+
+	for (int i = 0; name != NULL && d->names[i] != NULL; i++)
+		if (strcmp(d->names[i], name) == 0) {
+			*(int *)((char *)spec + d->offset) = i;
+			return 0;
+		}
+	lb_enum_list(d, list, sizeof list);
+	return lb_error_set(err, LB_EINVAL, d->key, "%s: must be one of %s",
+			    d->key, list);
+}
+
+const char *
+lb_enum_get(const lb_spec *spec, const lb_enum_def *d)
+{
+	int v = *(const int *)((const char *)spec + d->offset);
+	int n = 0;
+
+	while (d->names[n] != NULL)
+		n++;
+	return v >= 0 && v < n ? d->names[v] : "?";
+}
 
 const lb_param_def *
 lb_param_find(const char *name)
@@ -143,6 +218,10 @@ lb_spec_free(lb_spec *spec)
 	free(spec->normals);
 	free(spec->keyframes);
 	free(spec->local);
+	free(spec->camera);
+	for (int i = 0; i < spec->n_position; i++)
+		free(spec->position[i]);
+	free(spec->position);
 	lb_spec_init(spec);
 }
 
@@ -192,6 +271,20 @@ lb_spec_check(const lb_spec *spec, lb_error *err)
 					    "lighting.keyframes[%d].frame: keyframes must be in increasing frame order",
 					    i);
 	}
+	if (spec->space == LB_SPACE_WORLD && spec->n_camera == 0)
+		return lb_error_set(err, LB_EINVAL, "guide.camera",
+				    "guide.camera: world-space normals need the camera's 4x4 camera-to-world matrix");
+	if (spec->n_camera > 1 && spec->n_camera != spec->n_normals)
+		return lb_error_set(err, LB_EINVAL, "guide.camera",
+				    "guide.camera: %d matrices for %d normal maps (give one, or one per map)",
+				    spec->n_camera, spec->n_normals);
+	if (spec->projection == LB_PROJECTION_PERSPECTIVE && !(spec->fov > 0))
+		return lb_error_set(err, LB_EINVAL, "guide.fov",
+				    "guide.fov: perspective needs the horizontal field of view, a number in 0..179 degrees");
+	if (spec->n_position > 0 && spec->n_position != spec->n_normals)
+		return lb_error_set(err, LB_EINVAL, "guide.position",
+				    "guide.position: %d position passes for %d normal maps (one per map)",
+				    spec->n_position, spec->n_normals);
 	if (spec->posterize == 1)
 		return lb_error_set(err, LB_EINVAL, "edits.posterize",
 				    "edits.posterize: must be 0 (off) or an integer in 2..256");

@@ -38,6 +38,25 @@ typedef enum lb_layer {
 
 #define LB_LAYER_BIT(l) (1u << (l))
 
+/* The conventions of the normal maps: the job's "guide" object. The first
+ * value of each is the default and keeps maps that are view-space PNGs
+ * packed as n * 0.5 + 0.5 as they were. */
+typedef enum lb_space {
+	LB_SPACE_VIEW = 0,	/* x right, y up, z towards the viewer */
+	LB_SPACE_WORLD		/* n_view = R^T n, R of guide.camera */
+} lb_space;
+
+typedef enum lb_encoding {
+	LB_ENCODING_AUTO = 0,	/* float EXR channels signed, PNG packed */
+	LB_ENCODING_PACKED,	/* n = 2v - 1 */
+	LB_ENCODING_SIGNED	/* n = v */
+} lb_encoding;
+
+typedef enum lb_projection {
+	LB_PROJECTION_ORTHOGRAPHIC = 0,	/* the paper: L(n) from n.xy */
+	LB_PROJECTION_PERSPECTIVE	/* L(n) in each pixel's view basis */
+} lb_projection;
+
 typedef struct lb_keyframe {
 	int frame;
 	double theta, phi;	/* degrees */
@@ -55,6 +74,7 @@ typedef struct lb_local_op {
 #define LB_MAX_KEYFRAMES 1024
 #define LB_MAX_LOCAL_OPS 64
 #define LB_NAME_MAX 128
+#define LB_EXR_LAYER_MAX 128
 
 /* A validated job. Strings and arrays are heap-owned by the spec and freed
  * by lb_spec_free. `exemplar` and `normals` are what the job document said:
@@ -64,7 +84,19 @@ typedef struct lb_spec {
 	char *exemplar;
 	char **normals;
 	int n_normals;		/* 1 = rotation job, >1 = one map per frame */
-	int flip_y;		/* DirectX-style maps: y points down */
+
+	/* guide: how the maps encode their normals (lb_enum_defs) */
+	int space;		/* lb_space */
+	int flip_y;		/* guide.y "down": DirectX-style maps */
+	int flip_z;		/* guide.z "away": z points away from the viewer */
+	int encoding;		/* lb_encoding */
+	int projection;		/* lb_projection */
+	double fov;		/* horizontal field of view, degrees (perspective) */
+	double (*camera)[16];	/* camera-to-world matrices, row-major */
+	int n_camera;		/* 0, 1 (every map) or n_normals (one per map) */
+	char layer[LB_EXR_LAYER_MAX];	/* EXR layer prefix, "" = auto */
+	char **position;	/* guide.position: like normals, or NULL */
+	int n_position;
 
 	lb_mode mode;
 	int frames;
@@ -119,6 +151,35 @@ typedef struct lb_param_def {
 
 /* The defaults table, terminated by an entry with key == NULL. */
 extern const lb_param_def lb_param_defs[];
+
+/* One named choice of the job (guide.space, guide.y, ...): its document
+ * path, its CLI flag, its values (the index is what lb_spec holds, the
+ * first is the default), the int of lb_spec it lives in, and a line of
+ * explanation. */
+typedef struct lb_enum_def {
+	const char *key;		/* "guide.space" */
+	const char *flag;		/* "space" (CLI --space) */
+	const char *const *names;	/* NULL-terminated */
+	size_t offset;			/* offsetof(lb_spec, field), an int */
+	const char *help;
+} lb_enum_def;
+
+/* The table of choices, terminated by an entry with key == NULL. */
+extern const lb_enum_def lb_enum_defs[];
+
+/* By key ("guide.space") or CLI flag ("space"); NULL if none. */
+const lb_enum_def *lb_enum_find(const char *key_or_flag);
+
+/* Store the value called `name`; -1 with an LB_EINVAL error naming the key
+ * and the values ("guide.space: must be one of view, world") otherwise. */
+int lb_enum_set(lb_spec *spec, const lb_enum_def *def, const char *name,
+		lb_error *err);
+
+/* The name of the value the spec holds. */
+const char *lb_enum_get(const lb_spec *spec, const lb_enum_def *def);
+
+/* "a, b, c": the values, for messages and help. */
+void lb_enum_list(const lb_enum_def *def, char *buf, size_t size);
 
 /* Look up a table entry by key ("params.k") or CLI flag ("k"); NULL if none. */
 const lb_param_def *lb_param_find(const char *key_or_flag);

@@ -63,6 +63,16 @@ def_by_key(const char *key)
 	return NULL;
 }
 
+/* The choice whose key is exactly `key` (not a CLI flag). */
+static const lb_enum_def *
+enum_by_key(const char *key)
+{
+	for (const lb_enum_def *d = lb_enum_defs; d->key != NULL; d++)
+		if (strcmp(d->key, key) == 0)
+			return d;
+	return NULL;
+}
+
 static const lb_param_def *
 need_def(const char *key, lb_error *err)
 {
@@ -145,6 +155,8 @@ check_fields(const json_t *obj, const char *prefix, const char *const *names,
 		d = def_by_key(path);
 		if (d != NULL && lb_param_leaf(d, prefix) != NULL)
 			continue;	/* a number of the table, e.g. params.k */
+		if (enum_by_key(path) != NULL)
+			continue;	/* a choice of the table, e.g. guide.y */
 		return lb_error_set(err, LB_EINVAL, path, "%s: unknown field",
 				    path);
 	}
@@ -339,39 +351,162 @@ parse_ref(const json_t *v, const char *path, lb_job_resolve_fn resolve,
 	return 0;
 }
 
+/* One reference or a list of them (normals, guide.position) into *list
+ * and *n, which the spec owns from the first on. */
 static int
-parse_normals(const json_t *v, lb_spec *spec, lb_job_resolve_fn resolve,
-	      void *ctx, lb_error *err)
+parse_refs(const json_t *v, const char *field, lb_job_resolve_fn resolve,
+	   void *ctx, char ***list, int *n_out, lb_error *err)
 {
 	size_t n;
 
 	if (json_is_string(v)) {
-		spec->normals = calloc(1, sizeof *spec->normals);
-		if (spec->normals == NULL)
-			return lb_error_nomem(err, "normals");
-		if (parse_ref(v, "normals", resolve, ctx, &spec->normals[0],
-			      err) != 0)
+		*list = calloc(1, sizeof **list);
+		if (*list == NULL)
+			return lb_error_nomem(err, field);
+		if (parse_ref(v, field, resolve, ctx, &(*list)[0], err) != 0)
 			return -1;
-		spec->n_normals = 1;
+		*n_out = 1;
 		return 0;
 	}
 	n = json_is_array(v) ? json_array_size(v) : 0;
 	if (n < 1 || n > LB_MAX_NORMALS)
-		return lb_error_set(err, LB_EINVAL, "normals",
-				    "normals: must be a string or an array of 1..%d strings",
-				    LB_MAX_NORMALS);
-	spec->normals = calloc(n, sizeof *spec->normals);
-	if (spec->normals == NULL)
-		return lb_error_nomem(err, "normals");
+		return lb_error_set(err, LB_EINVAL, field,
+				    "%s: must be a string or an array of 1..%d strings",
+				    field, LB_MAX_NORMALS);
+	*list = calloc(n, sizeof **list);
+	if (*list == NULL)
+		return lb_error_nomem(err, field);
 	for (size_t i = 0; i < n; i++) {
 		char path[PATH_LEN];
 
-		path_index(path, sizeof path, "normals", i);
+		path_index(path, sizeof path, field, i);
 		if (parse_ref(json_array_get(v, i), path, resolve, ctx,
-			      &spec->normals[i], err) != 0)
+			      &(*list)[i], err) != 0)
 			return -1;
-		spec->n_normals = (int)i + 1;	/* owned from here on */
+		*n_out = (int)i + 1;	/* owned from here on */
 	}
+	return 0;
+}
+
+/* ---- guide: the maps' conventions ---- */
+
+/* One 4x4 matrix of finite numbers, as nested rows. */
+static int
+parse_matrix(const json_t *v, const char *path, double m[16], lb_error *err)
+{
+	if (!json_is_array(v) || json_array_size(v) != 4)
+		goto bad;
+	for (size_t r = 0; r < 4; r++) {
+		const json_t *row = json_array_get(v, r);
+
+		if (!json_is_array(row) || json_array_size(row) != 4)
+			goto bad;
+		for (size_t c = 0; c < 4; c++) {
+			double x = json_num(json_array_get(row, c));
+
+			if (!isfinite(x) || fabs(x) > 1e9)
+				goto bad;
+			m[r * 4 + c] = x;
+		}
+	}
+	return 0;
+bad:
+	return lb_error_set(err, LB_EINVAL, path,
+			    "%s: must be a 4x4 camera-to-world matrix as 4 rows of 4 numbers",
+			    path);
+}
+
+/* guide.camera: one matrix, or a list of them (one per map). */
+static int
+parse_camera(const json_t *v, lb_spec *spec, lb_error *err)
+{
+	const json_t *first = json_array_get(v, 0);
+	int list = json_is_array(first) && json_is_array(json_array_get(first, 0));
+	size_t n = list ? json_array_size(v) : 1;
+
+	if (n > LB_MAX_NORMALS)
+		return lb_error_set(err, LB_EINVAL, "guide.camera",
+				    "guide.camera: at most %d matrices",
+				    LB_MAX_NORMALS);
+	spec->camera = calloc(n, sizeof *spec->camera);
+	if (spec->camera == NULL)
+		return lb_error_nomem(err, "guide.camera");
+	for (size_t i = 0; i < n; i++) {
+		char path[PATH_LEN];
+
+		if (list)
+			path_index(path, sizeof path, "guide.camera", i);
+		else
+			snprintf(path, sizeof path, "guide.camera");
+		if (parse_matrix(list ? json_array_get(v, i) : v, path,
+				 spec->camera[i], err) != 0)
+			return -1;
+	}
+	spec->n_camera = (int)n;
+	return 0;
+}
+
+/* guide.layer: an EXR layer prefix, "" for auto. */
+static int
+parse_layer_name(const json_t *v, lb_spec *spec, lb_error *err)
+{
+	const char *s = json_string_value(v);
+	size_t n = json_string_length(v);
+
+	if (s == NULL || strlen(s) != n || n >= sizeof spec->layer)
+		goto bad;
+	for (size_t i = 0; i < n; i++)
+		if ((unsigned char)s[i] < 0x20 || s[i] == 0x7f)
+			goto bad;
+	memcpy(spec->layer, s, n + 1);
+	return 0;
+bad:
+	return lb_error_set(err, LB_EINVAL, "guide.layer",
+			    "guide.layer: must be an EXR layer name of at most %zu printable characters",
+			    sizeof spec->layer - 1);
+}
+
+static int
+parse_guide(const json_t *doc, lb_spec *spec, lb_job_resolve_fn resolve,
+	    void *ctx, lb_error *err)
+{
+	static const char *const fields[] = { "camera", "layer", "position", NULL };
+	const json_t *o, *v;
+	int flip_y = spec->flip_y;
+
+	if (get_object(doc, "guide", "guide", &o, err) != 0)
+		return -1;
+	if (o == NULL)
+		return 0;
+	if (check_fields(o, "guide", fields, err) != 0 ||
+	    parse_numbers(o, "guide", spec, err) != 0)
+		return -1;
+	for (const lb_enum_def *d = lb_enum_defs; d->key != NULL; d++) {
+		const char *leaf = d->key + strlen("guide.");
+
+		if (strncmp(d->key, "guide.", 6) != 0 ||
+		    (v = json_object_get(o, leaf)) == NULL)
+			continue;
+		if (lb_enum_set(spec, d, json_is_string(v) ? json_string_value(v)
+							   : NULL, err) != 0)
+			return -1;
+	}
+	if (json_object_get(doc, "flip_y") != NULL &&
+	    json_object_get(o, "y") != NULL && flip_y != spec->flip_y)
+		return lb_error_set(err, LB_EINVAL, "guide.y",
+				    "guide.y: \"%s\" disagrees with flip_y: %s (give one of them)",
+				    spec->flip_y ? "down" : "up",
+				    flip_y ? "true" : "false");
+	if ((v = json_object_get(o, "layer")) != NULL &&
+	    parse_layer_name(v, spec, err) != 0)
+		return -1;
+	if ((v = json_object_get(o, "camera")) != NULL &&
+	    parse_camera(v, spec, err) != 0)
+		return -1;
+	if ((v = json_object_get(o, "position")) != NULL &&
+	    parse_refs(v, "guide.position", resolve, ctx, &spec->position,
+		       &spec->n_position, err) != 0)
+		return -1;
 	return 0;
 }
 
@@ -699,8 +834,8 @@ parse_doc(const json_t *doc, lb_spec *spec, int require_inputs,
 	  lb_job_resolve_fn resolve, void *ctx, lb_error *err)
 {
 	static const char *const fields[] = {
-		"name", "exemplar", "normals", "flip_y", "mode", "lighting",
-		"params", "edits", "layers", "output", NULL
+		"name", "exemplar", "normals", "flip_y", "guide", "mode",
+		"lighting", "params", "edits", "layers", "output", NULL
 	};
 	const json_t *v;
 	int frames_given, m = 0;
@@ -716,7 +851,8 @@ parse_doc(const json_t *doc, lb_spec *spec, int require_inputs,
 	    parse_ref(v, "exemplar", resolve, ctx, &spec->exemplar, err) != 0)
 		return -1;
 	if ((v = json_object_get(doc, "normals")) != NULL &&
-	    parse_normals(v, spec, resolve, ctx, err) != 0)
+	    parse_refs(v, "normals", resolve, ctx, &spec->normals,
+		       &spec->n_normals, err) != 0)
 		return -1;
 	if (!frames_given && spec->n_normals > 1) {
 		const lb_param_def *fd = need_def("frames", err);
@@ -731,6 +867,8 @@ parse_doc(const json_t *doc, lb_spec *spec, int require_inputs,
 					    "flip_y: must be true or false");
 		spec->flip_y = json_is_true(v);
 	}
+	if (parse_guide(doc, spec, resolve, ctx, err) != 0)
+		return -1;
 	if ((v = json_object_get(doc, "mode")) != NULL) {
 		if (parse_enum(v, "mode", &mode_kind, &m, err) != 0)
 			return -1;

@@ -118,6 +118,63 @@ put_edits(json_t *doc, const lb_spec *spec, int *bad)
 	put_numbers(o, "edits", spec, bad);
 }
 
+/* One reference as a string, several as a list. */
+static void
+put_refs(json_t *obj, const char *key, char *const *list, int n, int *bad)
+{
+	json_t *arr;
+
+	if (n == 1) {
+		put(obj, key, json_string(list[0]), bad);
+		return;
+	}
+	arr = child(obj, key, json_array(), bad);
+	for (int i = 0; i < n && !*bad; i++)
+		append(arr, json_string(list[i]), bad);
+}
+
+static json_t *
+matrix(const double m[16])
+{
+	json_t *rows = json_array();
+	int bad = 0;
+
+	for (int r = 0; r < 4 && !bad; r++) {
+		json_t *row = json_array();
+
+		for (int c = 0; c < 4; c++)
+			append(row, json_real(m[r * 4 + c]), &bad);
+		append(rows, row, &bad);
+	}
+	if (bad) {
+		json_decref(rows);
+		return NULL;
+	}
+	return rows;
+}
+
+static void
+put_guide(json_t *doc, const lb_spec *spec, int *bad)
+{
+	json_t *o = child(doc, "guide", json_object(), bad);
+
+	for (const lb_enum_def *d = lb_enum_defs; d->key != NULL; d++)
+		if (strncmp(d->key, "guide.", 6) == 0)
+			put(o, d->key + 6, json_string(lb_enum_get(spec, d)), bad);
+	put_numbers(o, "guide", spec, bad);
+	put(o, "layer", json_string(spec->layer), bad);
+	if (spec->n_camera == 1) {
+		put(o, "camera", matrix(spec->camera[0]), bad);
+	} else if (spec->n_camera > 1) {
+		json_t *arr = child(o, "camera", json_array(), bad);
+
+		for (int i = 0; i < spec->n_camera && !*bad; i++)
+			append(arr, matrix(spec->camera[i]), bad);
+	}
+	if (spec->n_position > 0)
+		put_refs(o, "position", spec->position, spec->n_position, bad);
+}
+
 json_t *
 lb_job_to_json(const lb_spec *spec)
 {
@@ -127,14 +184,9 @@ lb_job_to_json(const lb_spec *spec)
 	put(doc, "name", json_string(spec->name), &bad);
 	if (spec->exemplar != NULL)
 		put(doc, "exemplar", json_string(spec->exemplar), &bad);
-	if (spec->n_normals == 1) {
-		put(doc, "normals", json_string(spec->normals[0]), &bad);
-	} else if (spec->n_normals > 1) {
-		o = child(doc, "normals", json_array(), &bad);
-		for (int i = 0; i < spec->n_normals && !bad; i++)
-			append(o, json_string(spec->normals[i]), &bad);
-	}
-	put(doc, "flip_y", json_boolean(spec->flip_y), &bad);
+	if (spec->n_normals > 0)
+		put_refs(doc, "normals", spec->normals, spec->n_normals, &bad);
+	put_guide(doc, spec, &bad);
 	put(doc, "mode", json_string(lb_mode_name(spec->mode)), &bad);
 	put_numbers(doc, "", spec, &bad);
 	put_lighting(doc, spec, &bad);

@@ -281,7 +281,7 @@ struct dec {
 	lb_image *img;
 	lb_guide *g;
 	float *rowf;	/* DEC_GUIDE: one row of floats */
-	int flip_y;
+	const lb_guide_conv *cv;
 };
 
 /* Convert one decoded row (8-bit, or 16-bit big-endian as libpng delivers
@@ -311,7 +311,7 @@ put_row(struct dec *d, int y, const unsigned char *src, size_t nsamp, int ch,
 		row_to_float(src, d->img->px + (size_t)y * nsamp, nsamp, depth, lut8);
 	} else if (d->keep == DEC_GUIDE) {
 		row_to_float(src, d->rowf, nsamp, depth, lut8);
-		lb_guide_put_row(d->g, y, d->rowf, ch, d->flip_y);
+		lb_guide_put_row(d->g, y, d->rowf, ch, d->cv);
 	}
 }
 
@@ -457,9 +457,9 @@ lb_png_decode(const void *buf, size_t len, uint64_t max_pixels,
 
 lb_guide *
 lb_png_decode_guide(const void *buf, size_t len, uint64_t max_pixels,
-		    int flip_y, lb_png_info *info, lb_error *err)
+		    const lb_guide_conv *cv, lb_png_info *info, lb_error *err)
 {
-	struct dec d = { .keep = DEC_GUIDE, .flip_y = flip_y };
+	struct dec d = { .keep = DEC_GUIDE, .cv = cv };
 	lb_guide *g = NULL;
 
 	return decode(&d, buf, len, max_pixels, info, NULL, &g, err) == 0 ? g : NULL;
@@ -652,14 +652,7 @@ lb_png_encode(const lb_raster *r, int level, unsigned char **out,
 static void
 name_path(lb_error *err, const char *path)
 {
-	char msg[LB_ERROR_MSG_MAX];
-
-	if (err == NULL)
-		return;
-	memcpy(msg, err->msg, sizeof msg);
-	msg[sizeof msg - 1] = '\0';
-	if (snprintf(err->msg, sizeof err->msg, "%s: %s", path, msg) < 0)
-		memcpy(err->msg, msg, sizeof msg);	/* keep the original */
+	lb_error_prefix(err, "%s: ", path);
 }
 
 lb_image *
@@ -677,23 +670,6 @@ lb_png_read_file(const char *path, uint64_t max_pixels, lb_png_info *info,
 	if (img == NULL)
 		name_path(err, path);
 	return img;
-}
-
-lb_guide *
-lb_png_read_guide_file(const char *path, uint64_t max_pixels, int flip_y,
-		       lb_png_info *info, lb_error *err)
-{
-	unsigned char *buf;
-	size_t len;
-	lb_guide *g;
-
-	if (lb_file_read(path, FILE_MAX, &buf, &len, err) < 0)
-		return NULL;
-	g = lb_png_decode_guide(buf, len, max_pixels, flip_y, info, err);
-	free(buf);
-	if (g == NULL)
-		name_path(err, path);
-	return g;
 }
 
 int

@@ -41,12 +41,14 @@ int lb_png_probe(const void *buf, size_t len, uint64_t max_pixels,
 lb_image *lb_png_decode(const void *buf, size_t len, uint64_t max_pixels,
 			lb_png_info *info, lb_error *err);
 
-/* Decode a normal map straight into its guide (lb_guide_from_image of
- * lb_png_decode's image, same bits) one row at a time, without the whole
- * float image: 3 or 4 channels, else an error naming the count. NULL with
- * `err` on failure; free with lb_guide_free. */
+/* Decode a normal map straight into its guide, converted by `cv` (NULL:
+ * packed, y up: lb_guide_from_image of lb_png_decode's image, same bits),
+ * one row at a time, without the whole float image: 3 or 4 channels, else
+ * an error naming the count. NULL with `err` on failure; free with
+ * lb_guide_free. */
 lb_guide *lb_png_decode_guide(const void *buf, size_t len, uint64_t max_pixels,
-			      int flip_y, lb_png_info *info, lb_error *err);
+			      const lb_guide_conv *cv, lb_png_info *info,
+			      lb_error *err);
 
 /* Check a whole PNG in memory as lb_png_decode does (header, every row,
  * CRCs, through IEND) without keeping the pixels: one row of memory (the
@@ -65,11 +67,6 @@ int lb_png_encode(const lb_raster *r, int level, unsigned char **out,
  * naming the path on failure. */
 lb_image *lb_png_read_file(const char *path, uint64_t max_pixels,
 			   lb_png_info *info, lb_error *err);
-
-/* Read a normal-map file into its guide (lb_png_decode_guide). NULL with
- * `err` naming the path on failure. */
-lb_guide *lb_png_read_guide_file(const char *path, uint64_t max_pixels,
-				 int flip_y, lb_png_info *info, lb_error *err);
 
 /* Encode and write atomically (lb_file_write_atomic). 0 or -1 with err. */
 int lb_png_write_file(const char *path, const lb_raster *r, int level,

@@ -109,7 +109,7 @@ worker(void *arg)
 
 		if (r->sc->sequence) {
 			map = lb_png_decode_guide(r->sc->maps[f].buf, r->sc->maps[f].len,
-						  0, 0, NULL, &err);
+						  0, NULL, NULL, &err);
 			if (map == NULL)
 				goto fail;
 		}
@@ -201,8 +201,8 @@ map_half(void *arg)
 	setup_half *h = arg;
 	double t0 = lb_clock_mono();
 
-	h->map = lb_png_decode_guide(h->sc->maps[0].buf, h->sc->maps[0].len, 0, 0,
-				     NULL, &h->err);
+	h->map = lb_png_decode_guide(h->sc->maps[0].buf, h->sc->maps[0].len, 0,
+				     NULL, NULL, &h->err);
 	h->t_dec = lb_clock_mono() - t0;
 	if (h->map == NULL)
 		return NULL;

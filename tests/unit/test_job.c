@@ -661,6 +661,17 @@ assert_spec_equal(const lb_spec *a, const lb_spec *b)
 	for (int i = 0; i < a->n_normals; i++)
 		assert_string_equal(a->normals[i], b->normals[i]);
 	assert_int_equal(a->flip_y, b->flip_y);
+	assert_int_equal(a->flip_z, b->flip_z);
+	assert_int_equal(a->space, b->space);
+	assert_int_equal(a->encoding, b->encoding);
+	assert_int_equal(a->projection, b->projection);
+	assert_string_equal(a->layer, b->layer);
+	assert_int_equal(a->n_camera, b->n_camera);
+	for (int i = 0; i < a->n_camera; i++)
+		assert_memory_equal(a->camera[i], b->camera[i], sizeof a->camera[i]);
+	assert_int_equal(a->n_position, b->n_position);
+	for (int i = 0; i < a->n_position; i++)
+		assert_string_equal(a->position[i], b->position[i]);
 	assert_int_equal(a->mode, b->mode);
 	for (const lb_param_def *d = lb_param_defs; d->key != NULL; d++) {
 		if (lb_param_get(a, d) != lb_param_get(b, d))
@@ -737,6 +748,79 @@ test_round_trip_full(void **state)
 	lb_spec_free(&s);
 }
 
+/* The guide object: every key, its errors, and the round trip. */
+static void
+test_guide(void **state)
+{
+	lb_spec s;
+	lb_error err;
+
+	(void)state;
+	assert_int_equal(parse("{ 'exemplar': 's.png', 'normals': ['a.exr', 'b.exr'],"
+			       "  'guide': { 'space': 'world', 'y': 'down', 'z': 'away',"
+			       "    'encoding': 'signed', 'projection': 'perspective',"
+			       "    'fov': 39.6, 'layer': 'ViewLayer.Normal',"
+			       "    'camera': [ [[1,0,0,0],[0,1,0,0],[0,0,1,5],[0,0,0,1]],"
+			       "                [[0,-1,0,0],[1,0,0,0],[0,0,1,5],[0,0,0,1]] ],"
+			       "    'position': ['pa.exr', 'pb.exr'] } }", &s, &err), 0);
+	assert_int_equal(s.space, LB_SPACE_WORLD);
+	assert_int_equal(s.flip_y, 1);
+	assert_int_equal(s.flip_z, 1);
+	assert_int_equal(s.encoding, LB_ENCODING_SIGNED);
+	assert_int_equal(s.projection, LB_PROJECTION_PERSPECTIVE);
+	assert_true(s.fov == 39.6);
+	assert_string_equal(s.layer, "ViewLayer.Normal");
+	assert_int_equal(s.n_camera, 2);
+	assert_true(s.camera[0][11] == 5 && s.camera[1][1] == -1);
+	assert_int_equal(s.n_position, 2);
+	assert_string_equal(s.position[1], "pb.exr");
+	round_trip(&s, 1);
+	lb_spec_free(&s);
+	/* one camera for every map, written as one matrix */
+	assert_int_equal(parse("{" INPUTS ", 'guide': {'space': 'world', 'camera':"
+			       " [[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]}}", &s, &err), 0);
+	assert_int_equal(s.n_camera, 1);
+	round_trip(&s, 1);
+	lb_spec_free(&s);
+	/* flip_y stays accepted and means guide.y down */
+	assert_int_equal(parse("{" INPUTS ", 'flip_y': true, 'guide': {'y': 'down'}}",
+			       &s, &err), 0);
+	assert_int_equal(s.flip_y, 1);
+	lb_spec_free(&s);
+
+	expect_error("{" INPUTS ", 'flip_y': true, 'guide': {'y': 'up'}}", "guide.y",
+		     "guide.y: \"up\" disagrees with flip_y: true (give one of them)");
+	expect_error("{" INPUTS ", 'guide': {'space': 'camera'}}", "guide.space",
+		     "guide.space: must be one of view, world");
+	expect_error("{" INPUTS ", 'guide': {'y': 1}}", "guide.y",
+		     "guide.y: must be one of up, down");
+	expect_error("{" INPUTS ", 'guide': {'axes': 'xyz'}}", "guide.axes",
+		     "guide.axes: unknown field");
+	expect_error("{" INPUTS ", 'guide': {'space': 'world'}}", "guide.camera",
+		     "guide.camera: world-space normals need the camera's 4x4 camera-to-world matrix");
+	expect_error("{" INPUTS ", 'guide': {'projection': 'perspective'}}", "guide.fov",
+		     "guide.fov: perspective needs the horizontal field of view, a number in 0..179 degrees");
+	expect_error("{" INPUTS ", 'guide': {'fov': 180}}", "guide.fov",
+		     "guide.fov: must be a number in 0..179");
+	expect_error("{" INPUTS ", 'guide': {'camera': [[1,0,0],[0,1,0],[0,0,1]]}}",
+		     "guide.camera",
+		     "guide.camera: must be a 4x4 camera-to-world matrix as 4 rows of 4 numbers");
+	expect_error("{" INPUTS ", 'guide': {'camera': [[[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]],"
+		     " [[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,'x']]]}}",
+		     "guide.camera[1]",
+		     "guide.camera[1]: must be a 4x4 camera-to-world matrix as 4 rows of 4 numbers");
+	expect_error("{ 'exemplar': 's.png', 'normals': ['a', 'b', 'c'], 'guide': {"
+		     " 'camera': [[[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]],"
+		     " [[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]]}}", "guide.camera",
+		     "guide.camera: 2 matrices for 3 normal maps (give one, or one per map)");
+	expect_error("{ 'exemplar': 's.png', 'normals': ['a', 'b'], 'guide': {"
+		     " 'position': 'p.exr'}}", "guide.position",
+		     "guide.position: 1 position passes for 2 normal maps (one per map)");
+	expect_error("{" INPUTS ", 'guide': {'layer': 5}}", "guide.layer",
+		     "guide.layer: must be an EXR layer name of at most 127 printable characters");
+	expect_error("{" INPUTS ", 'guide': []}", "guide", "guide: must be an object");
+}
+
 static void
 test_round_trip_defaults(void **state)
 {
@@ -774,7 +858,17 @@ test_round_trip_defaults(void **state)
 	}
 	assert_string_equal(json_string_value(json_object_get(doc, "mode")),
 			    "multilayer");
-	assert_true(json_is_false(json_object_get(doc, "flip_y")));
+	assert_null(json_object_get(doc, "flip_y"));	/* guide.y says it */
+	o = json_object_get(doc, "guide");
+	assert_string_equal(json_string_value(json_object_get(o, "space")), "view");
+	assert_string_equal(json_string_value(json_object_get(o, "y")), "up");
+	assert_string_equal(json_string_value(json_object_get(o, "z")), "toward");
+	assert_string_equal(json_string_value(json_object_get(o, "encoding")), "auto");
+	assert_string_equal(json_string_value(json_object_get(o, "projection")),
+			    "orthographic");
+	assert_string_equal(json_string_value(json_object_get(o, "layer")), "");
+	assert_null(json_object_get(o, "camera"));
+	assert_null(json_object_get(o, "position"));
 	assert_string_equal(json_string_value(json_object_get(doc, "name")), "");
 	o = json_object_get(doc, "lighting");
 	assert_true(json_number_value(json_array_get(json_object_get(o, "phi"), 0)) == -30);
@@ -833,6 +927,7 @@ main(void)
 {
 	const struct CMUnitTest tests[] = {
 		cmocka_unit_test(test_full_document),
+		cmocka_unit_test(test_guide),
 		cmocka_unit_test(test_rotation_document),
 		cmocka_unit_test(test_defaults),
 		cmocka_unit_test(test_inputs_optional),

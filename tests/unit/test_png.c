@@ -536,6 +536,7 @@ test_decode_guide(void **state)
 		membuf b;
 		lb_image *img;
 		lb_guide *want, *got;
+		lb_guide_conv cv = { 0 };
 
 		assert_non_null(px);
 		for (size_t i = 0; i < rb * h; i++)
@@ -547,7 +548,8 @@ test_decode_guide(void **state)
 		img = lb_png_decode(b.p, b.len, 0, NULL, &err);
 		assert_non_null(img);
 		want = lb_guide_from_image(img, v & 1, &err);
-		got = lb_png_decode_guide(b.p, b.len, 0, v & 1, NULL, &err);
+		cv.flip_y = v & 1;
+		got = lb_png_decode_guide(b.p, b.len, 0, &cv, NULL, &err);
 		if (got == NULL)
 			fail_msg("%s", err.msg);
 		assert_true(want->nfg < (uint32_t)(w * h));
@@ -572,11 +574,11 @@ test_decode_guide(void **state)
 
 		memset(px, 200, sizeof px);
 		b = make_png(&s);
-		assert_null(lb_png_decode_guide(b.p, b.len, 0, 0, NULL, &err));
+		assert_null(lb_png_decode_guide(b.p, b.len, 0, NULL, NULL, &err));
 		assert_int_equal(err.code, LB_EFORMAT);
 		assert_non_null(strstr(err.msg, "RGB or RGBA samples, this image has 2 channels"));
 		/* cut short: refused like lb_png_decode, nothing kept */
-		assert_null(lb_png_decode_guide(b.p, b.len / 2, 0, 0, NULL, &err));
+		assert_null(lb_png_decode_guide(b.p, b.len / 2, 0, NULL, NULL, &err));
 		free(b.p);
 	}
 }

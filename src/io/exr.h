@@ -1,0 +1,75 @@
+/* OpenEXR input with OpenEXRCore, the C API of OpenEXR 3: the normal and
+ * position passes 3D packages render (Blender's multilayer files first),
+ * as guides and float images. Every limit is checked from the header
+ * before a pixel is decoded; one library context per call (thread-safe). */
+#ifndef LB_EXR_H
+#define LB_EXR_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "core/error.h"
+#include "core/guide.h"
+#include "core/image.h"
+
+/* At most this many channels in a part (Blender's busiest view layer has
+ * a few dozen). */
+#define LB_EXR_MAX_CHANNELS 1024
+/* A header whose pixels decode to more than this many times the file's
+ * size is refused as a decompression bomb. ZIP's own ceiling is ~1032:1;
+ * a render with a mostly empty background compresses to 10..200:1. */
+#define LB_EXR_MAX_RATIO 1100
+#define LB_EXR_NAME_MAX 256
+
+/* What lb_exr_probe found: the image size (the display window), and the
+ * part and channels it reads. layer is "" for plain R, G, B. */
+typedef struct lb_exr_info {
+	int w, h;
+	int parts;
+	int part;
+	int tiled;
+	int channels;	/* of the first part */
+	int bit_depth;	/* 16 (half) or 32 (float): its widest channel */
+	char layer[LB_EXR_NAME_MAX];
+	char chan[3][LB_EXR_NAME_MAX];	/* x, y, z (or R, G, B) */
+	char alpha[LB_EXR_NAME_MAX];	/* "" when the file has none */
+} lb_exr_info;
+
+/* Whether buf starts with the OpenEXR magic number (76 2f 31 01). */
+int lb_exr_is(const void *buf, size_t len);
+
+/* Read the header of an EXR in memory, check its limits (display window
+ * 1..65535 a side and w*h <= max_pixels, 0 = LB_PNG_DEFAULT_MAX_PIXELS;
+ * the data window likewise; at most LB_EXR_MAX_CHANNELS channels; the
+ * decoded size against the file's) and choose the layer: `layer` a prefix
+ * ("ViewLayer.Normal", or "Normal", which also matches a view layer's
+ * "*.Normal"), NULL or "" for the first of *.Normal, Normal, N, then R,G,B;
+ * components X,Y,Z or R,G,B (either case). Alpha: <layer>.A, then <view
+ * layer>.Combined.A, then A. 0, or -1 with an LB_EFORMAT / LB_ELIMIT error;
+ * a missing layer lists those the file has ('no layer "Normal" (layers:
+ * ViewLayer.Combined, ViewLayer.Depth)'). */
+int lb_exr_probe(const void *buf, size_t len, uint64_t max_pixels,
+		 const char *layer, lb_exr_info *info, lb_error *err);
+
+/* Decode the chosen layer straight into a guide, converted by `cv`, a
+ * strip of scanlines or a row of tiles at a time. Half and float channels;
+ * every compression of the library; scanline and tiled (level 0), single
+ * and multi-part files. Pixels of the display window outside the data
+ * window are background. NULL with `err`; free with lb_guide_free. */
+lb_guide *lb_exr_decode_guide(const void *buf, size_t len, uint64_t max_pixels,
+			      const char *layer, const lb_guide_conv *cv,
+			      lb_exr_info *info, lb_error *err);
+
+/* The chosen layer as a float image of its 3 channels, plus alpha as a
+ * fourth when the file has one (a position pass). NULL with `err`; free
+ * with lb_image_free. */
+lb_image *lb_exr_decode(const void *buf, size_t len, uint64_t max_pixels,
+			const char *layer, lb_exr_info *info, lb_error *err);
+
+/* Check an upload: the header and its limits, and that every chunk of
+ * every part decodes, without choosing a layer or keeping pixels. 0, or
+ * -1 with the error a decode would give. */
+int lb_exr_verify(const void *buf, size_t len, uint64_t max_pixels,
+		  lb_exr_info *info, lb_error *err);
+
+#endif

@@ -1,0 +1,157 @@
+/* Maps in either format: the magic number picks libpng or OpenEXRCore. */
+#include "map.h"
+
+#include <stdlib.h>
+#include <string.h>
+
+#include "io/exr.h"
+#include "io/file.h"
+#include "io/png.h"
+
+#define FILE_MAX ((size_t)1 << 30)
+
+lb_map_format
+lb_map_sniff(const void *buf, size_t len)
+{
+	static const unsigned char png[8] = { 0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n' };
+
+	if (lb_exr_is(buf, len))
+		return LB_MAP_EXR;
+	if (buf != NULL && len >= sizeof png && memcmp(buf, png, sizeof png) == 0)
+		return LB_MAP_PNG;
+	return LB_MAP_UNKNOWN;
+}
+
+const char *
+lb_map_mime(lb_map_format f)
+{
+	switch (f) {
+	case LB_MAP_PNG:
+		return "image/png";
+	case LB_MAP_EXR:
+		return "image/x-exr";
+	case LB_MAP_UNKNOWN:
+		break;
+	}
+	return NULL;
+}
+
+static int
+unknown(lb_error *err)
+{
+	return lb_error_set(err, LB_EFORMAT, NULL,
+			    "not a PNG or OpenEXR file (unknown signature)");
+}
+
+int
+lb_map_probe(const void *buf, size_t len, uint64_t max_pixels,
+	     const char *layer, int *w, int *h, lb_error *err)
+{
+	lb_png_info pi;
+	lb_exr_info ei;
+
+	switch (lb_map_sniff(buf, len)) {
+	case LB_MAP_EXR:
+		if (lb_exr_probe(buf, len, max_pixels, layer, &ei, err) != 0)
+			return -1;
+		*w = ei.w;
+		*h = ei.h;
+		return 0;
+	case LB_MAP_PNG:
+		if (lb_png_probe(buf, len, max_pixels, &pi, err) != 0)
+			return -1;
+		*w = pi.w;
+		*h = pi.h;
+		return 0;
+	case LB_MAP_UNKNOWN:
+		break;
+	}
+	return unknown(err);
+}
+
+lb_guide *
+lb_map_decode_guide(const void *buf, size_t len, uint64_t max_pixels,
+		    const lb_spec *spec, int map, lb_error *err)
+{
+	lb_map_format f = lb_map_sniff(buf, len);
+	lb_guide_conv cv;
+
+	if (f == LB_MAP_UNKNOWN) {
+		unknown(err);
+		return NULL;
+	}
+	if (lb_guide_conv_for(spec, map, f == LB_MAP_EXR, &cv, err) != 0)
+		return NULL;
+	if (f == LB_MAP_EXR)
+		return lb_exr_decode_guide(buf, len, max_pixels, spec->layer, &cv,
+					   NULL, err);
+	return lb_png_decode_guide(buf, len, max_pixels, &cv, NULL, err);
+}
+
+lb_guide *
+lb_map_read_guide(const char *path, uint64_t max_pixels, const lb_spec *spec,
+		  int map, lb_error *err)
+{
+	unsigned char *buf;
+	size_t len;
+	lb_guide *g;
+
+	if (lb_file_read(path, FILE_MAX, &buf, &len, err) < 0)
+		return NULL;
+	g = lb_map_decode_guide(buf, len, max_pixels, spec, map, err);
+	free(buf);
+	if (g == NULL)
+		lb_error_prefix(err, "%s: ", path);
+	return g;
+}
+
+lb_image *
+lb_map_read_position(const char *path, uint64_t max_pixels, lb_error *err)
+{
+	unsigned char *buf;
+	size_t len;
+	lb_image *img = NULL;
+
+	if (lb_file_read(path, FILE_MAX, &buf, &len, err) < 0)
+		return NULL;
+	switch (lb_map_sniff(buf, len)) {
+	case LB_MAP_EXR:
+		img = lb_exr_decode(buf, len, max_pixels, "Position", NULL, err);
+		if (img == NULL && err != NULL && err->code == LB_EFORMAT &&
+		    strcmp(err->field, "guide.layer") == 0)
+			img = lb_exr_decode(buf, len, max_pixels, "P", NULL, err);
+		if (img == NULL && err != NULL && err->code == LB_EFORMAT &&
+		    strcmp(err->field, "guide.layer") == 0)
+			img = lb_exr_decode(buf, len, max_pixels, NULL, NULL, err);
+		break;
+	case LB_MAP_PNG:
+		img = lb_png_decode(buf, len, max_pixels, NULL, err);
+		break;
+	case LB_MAP_UNKNOWN:
+		unknown(err);
+		break;
+	}
+	free(buf);
+	if (img == NULL)
+		lb_error_prefix(err, "%s: ", path);
+	return img;
+}
+
+int
+lb_map_verify(const void *buf, size_t len, uint64_t max_pixels,
+	      lb_map_format *format, lb_error *err)
+{
+	lb_map_format f = lb_map_sniff(buf, len);
+
+	if (format != NULL)
+		*format = f;
+	switch (f) {
+	case LB_MAP_EXR:
+		return lb_exr_verify(buf, len, max_pixels, NULL, err);
+	case LB_MAP_PNG:
+		return lb_png_verify(buf, len, max_pixels, NULL, err);
+	case LB_MAP_UNKNOWN:
+		break;
+	}
+	return unknown(err);
+}

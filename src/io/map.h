@@ -1,0 +1,57 @@
+/* Normal maps and position passes in every format litblit reads, PNG and
+ * OpenEXR, told apart by their first bytes and converted by the job's
+ * guide conventions (lb_guide_conv_for). */
+#ifndef LB_MAP_H
+#define LB_MAP_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "core/error.h"
+#include "core/guide.h"
+#include "core/image.h"
+#include "core/spec.h"
+
+/* The formats, by magic number. */
+typedef enum lb_map_format {
+	LB_MAP_UNKNOWN = 0,
+	LB_MAP_PNG,
+	LB_MAP_EXR
+} lb_map_format;
+
+lb_map_format lb_map_sniff(const void *buf, size_t len);
+
+/* The MIME type of a format ("image/png", "image/x-exr"), NULL if none. */
+const char *lb_map_mime(lb_map_format f);
+
+/* The size of a map from its header, checked as a decode would (layer:
+ * the EXR layer to look for, NULL = auto). 0, or -1 with err. */
+int lb_map_probe(const void *buf, size_t len, uint64_t max_pixels,
+		 const char *layer, int *w, int *h, lb_error *err);
+
+/* Decode spec's normal map number `map` (for its camera) from memory into
+ * its guide: PNG or EXR (spec->layer picks the EXR layer), at most
+ * max_pixels (0 = the default limit). NULL with `err`; free with
+ * lb_guide_free. */
+lb_guide *lb_map_decode_guide(const void *buf, size_t len, uint64_t max_pixels,
+			      const lb_spec *spec, int map, lb_error *err);
+
+/* lb_map_decode_guide of a file; the error names the path. */
+lb_guide *lb_map_read_guide(const char *path, uint64_t max_pixels,
+			    const lb_spec *spec, int map, lb_error *err);
+
+/* A position pass from a file: its three channels as floats (EXR: the
+ * layer *.Position, Position or P, else R, G, B; PNG: the samples in
+ * [0, 1]), plus coverage as a fourth when it has alpha. NULL with `err`
+ * naming the path; free with lb_image_free. */
+lb_image *lb_map_read_position(const char *path, uint64_t max_pixels,
+			       lb_error *err);
+
+/* Check an upload in either format without keeping its pixels (the
+ * header, its limits, every row or chunk). 0, or -1 with the error a
+ * decode would give (LB_EFORMAT naming the format, LB_ELIMIT). *format
+ * (may be NULL) receives what it is. */
+int lb_map_verify(const void *buf, size_t len, uint64_t max_pixels,
+		  lb_map_format *format, lb_error *err);
+
+#endif

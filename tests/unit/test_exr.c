@@ -1,0 +1,498 @@
+/* OpenEXR input (src/io/exr.c, src/io/map.c): files written here with
+ * OpenEXRCore itself, in every storage, type and compression, read back
+ * into guides and compared with the normals they were made from. */
+#include "testutil.h"
+
+#include "../exr_write.h"
+#include "core/guide.h"
+#include "io/exr.h"
+#include "io/file.h"
+#include "io/map.h"
+
+#define W 48
+#define H 40
+
+/* The analytic sphere of a W x H frame, signed, with its coverage. */
+typedef struct sphere {
+	float nx[W * H], ny[W * H], nz[W * H], a[W * H];
+} sphere;
+
+static void
+make_sphere(sphere *s)
+{
+	for (int y = 0; y < H; y++)
+		for (int x = 0; x < W; x++) {
+			double u = (x + 0.5) / W * 2 - 1, v = 1 - (y + 0.5) / H * 2;
+			double d = u * u + v * v;
+			int i = y * W + x;
+
+			s->nx[i] = s->ny[i] = s->nz[i] = s->a[i] = 0;
+			if (d >= 0.9)
+				continue;
+			s->nx[i] = (float)u;
+			s->ny[i] = (float)v;
+			s->nz[i] = (float)sqrt(1 - d);
+			s->a[i] = 1;
+		}
+}
+
+typedef struct fixture {
+	char dir[64];
+	sphere s;
+} fixture;
+
+static int
+setup(void **state)
+{
+	fixture *fx = calloc(1, sizeof *fx);
+
+	snprintf(fx->dir, sizeof fx->dir, "/tmp/lbexr.XXXXXX");
+	assert_non_null(mkdtemp(fx->dir));
+	make_sphere(&fx->s);
+	*state = fx;
+	return 0;
+}
+
+static int
+teardown(void **state)
+{
+	fixture *fx = *state;
+
+	tu_rm_rf(fx->dir);
+	free(fx);
+	return 0;
+}
+
+/* Write parts to DIR/name and read the file back into memory. */
+static unsigned char *
+write_read(fixture *fx, const char *name, int w, int h, const tx_part *p,
+	   int np, size_t *len)
+{
+	char path[128];
+	unsigned char *buf = NULL;
+	lb_error err;
+	int rv;
+
+	snprintf(path, sizeof path, "%s/%s", fx->dir, name);
+	rv = tx_write(path, w, h, p, np);
+	if (rv == EXR_ERR_FEATURE_NOT_IMPLEMENTED)
+		return NULL;
+	assert_int_equal(rv, 0);
+	assert_int_equal(lb_file_read(path, 1 << 28, &buf, len, &err), 0);
+	return buf;
+}
+
+/* A Blender-style view layer: ViewLayer.Normal.XYZ, Combined.RGBA, Depth. */
+static unsigned char *
+blender_file(fixture *fx, exr_compression_t comp, int half, int tiled,
+	     size_t *len)
+{
+	static float zero[W * H], depth[W * H];
+	tx_chan ch[] = {
+		{ "ViewLayer.Combined.A", half, fx->s.a },
+		{ "ViewLayer.Combined.B", half, zero },
+		{ "ViewLayer.Combined.G", half, zero },
+		{ "ViewLayer.Combined.R", half, zero },
+		{ "ViewLayer.Depth.Z", 0, depth },
+		{ "ViewLayer.Normal.X", half, fx->s.nx },
+		{ "ViewLayer.Normal.Y", half, fx->s.ny },
+		{ "ViewLayer.Normal.Z", half, fx->s.nz },
+	};
+	tx_part p = { NULL, ch, 8, { 0, 0, 0, 0 }, comp, tiled, 16, 16, 0 };
+
+	return write_read(fx, "blender.exr", W, H, &p, 1, len);
+}
+
+/* Every foreground normal within eps of the sphere's, the rest background. */
+static void
+assert_sphere(const lb_guide *g, const sphere *s, double eps)
+{
+	assert_int_equal(g->w, W);
+	assert_int_equal(g->h, H);
+	for (int i = 0; i < W * H; i++) {
+		if (s->a[i] == 0) {
+			if (g->alpha[i] != 0)
+				fail_msg("pixel %d: background became foreground", i);
+			continue;
+		}
+		if (g->alpha[i] != 1)
+			fail_msg("pixel %d: alpha %g", i, g->alpha[i]);
+		tu_assert_near(g->n[i * 3 + 0], s->nx[i], eps);
+		tu_assert_near(g->n[i * 3 + 1], s->ny[i], eps);
+		tu_assert_near(g->n[i * 3 + 2], s->nz[i], eps);
+	}
+}
+
+/* A Blender file: its view layer's Normal and the Combined alpha chosen,
+ * signed values read as they are. */
+static void
+test_blender_layer(void **state)
+{
+	fixture *fx = *state;
+	size_t len;
+	unsigned char *buf = blender_file(fx, EXR_COMPRESSION_ZIP, 1, 0, &len);
+	lb_exr_info info;
+	lb_error err;
+	lb_guide *g;
+
+	assert_true(lb_exr_is(buf, len));
+	assert_int_equal(lb_map_sniff(buf, len), LB_MAP_EXR);
+	g = lb_exr_decode_guide(buf, len, 0, NULL, NULL, &info, &err);
+	if (g == NULL)
+		fail_msg("%s", err.msg);
+	assert_string_equal(info.layer, "ViewLayer.Normal");
+	assert_string_equal(info.chan[0], "ViewLayer.Normal.X");
+	assert_string_equal(info.alpha, "ViewLayer.Combined.A");
+	assert_int_equal(info.w, W);
+	assert_true(g->has_alpha);
+	assert_sphere(g, &fx->s, 2e-3);	/* half precision */
+	lb_guide_free(g);
+	/* named: the full prefix and the bare layer name */
+	g = lb_exr_decode_guide(buf, len, 0, "ViewLayer.Normal", NULL, &info, &err);
+	assert_non_null(g);
+	lb_guide_free(g);
+	g = lb_exr_decode_guide(buf, len, 0, "Normal", NULL, &info, &err);
+	assert_non_null(g);
+	lb_guide_free(g);
+	/* a layer it does not have: the message lists those it has */
+	assert_null(lb_exr_decode_guide(buf, len, 0, "Position", NULL, &info, &err));
+	assert_int_equal(err.code, LB_EFORMAT);
+	assert_string_equal(err.msg, "no layer \"Position\" (layers: "
+			    "ViewLayer.Combined, ViewLayer.Depth, ViewLayer.Normal)");
+	free(buf);
+}
+
+/* Every compression the library has, half and float, scanline and tiled:
+ * the same normals (lossy ones within their error). */
+static void
+test_compressions(void **state)
+{
+	fixture *fx = *state;
+	static const struct {
+		exr_compression_t c;
+		const char *name;
+		double eps;	/* on top of half precision */
+	} comps[] = {
+		{ EXR_COMPRESSION_NONE, "none", 0 },
+		{ EXR_COMPRESSION_RLE, "rle", 0 },
+		{ EXR_COMPRESSION_ZIPS, "zips", 0 },
+		{ EXR_COMPRESSION_ZIP, "zip", 0 },
+		{ EXR_COMPRESSION_PIZ, "piz", 0 },
+		{ EXR_COMPRESSION_PXR24, "pxr24", 1e-3 },
+		{ EXR_COMPRESSION_B44, "b44", 2e-2 },
+		{ EXR_COMPRESSION_B44A, "b44a", 2e-2 },
+		{ EXR_COMPRESSION_DWAA, "dwaa", 5e-2 },
+		{ EXR_COMPRESSION_DWAB, "dwab", 5e-2 },
+	};
+
+	for (size_t k = 0; k < sizeof comps / sizeof comps[0]; k++)
+		for (int v = 0; v < 4; v++) {
+			int half = v & 1, tiled = v & 2;
+			size_t len;
+			unsigned char *buf;
+			lb_exr_info info;
+			lb_error err;
+			lb_guide *g;
+
+			buf = blender_file(fx, comps[k].c, half, tiled, &len);
+			if (buf == NULL) {
+				/* OpenEXRCore 3.1 writes no DWA (the C++
+				 * library does); nothing to read back */
+				print_message("%s: not written by this OpenEXRCore\n",
+					      comps[k].name);
+				break;
+			}
+			g = lb_exr_decode_guide(buf, len, 0, NULL, NULL, &info, &err);
+
+			if (g == NULL)
+				fail_msg("%s %s %s: %s", comps[k].name,
+					 half ? "half" : "float",
+					 tiled ? "tiled" : "scanline", err.msg);
+			assert_int_equal(info.tiled, tiled != 0);
+			/* lossy codecs may blur the silhouette's alpha: compare
+			 * the inside only */
+			for (int i = 0; i < W * H; i++) {
+				double e = (half ? 2e-3 : 1e-6) + comps[k].eps;
+
+				if (fx->s.a[i] == 0 || g->alpha[i] == 0) {
+					if (comps[k].eps == 0 &&
+					    (fx->s.a[i] == 0) != (g->alpha[i] == 0))
+						fail_msg("%s: coverage of pixel %d",
+							 comps[k].name, i);
+					continue;
+				}
+				tu_assert_near(g->n[i * 3 + 2], fx->s.nz[i], e * 4);
+			}
+			if (comps[k].eps == 0)
+				assert_sphere(g, &fx->s, half ? 2e-3 : 1e-6);
+			assert_int_equal(lb_exr_verify(buf, len, 0, NULL, &err), 0);
+			lb_guide_free(g);
+			free(buf);
+		}
+}
+
+/* A data window inside the display window, and one hanging over it. */
+static void
+test_data_window(void **state)
+{
+	fixture *fx = *state;
+	float nx[20 * 10], ny[20 * 10], nz[20 * 10];
+	tx_chan ch[] = {
+		{ "N.X", 0, nx }, { "N.Y", 0, ny }, { "N.Z", 0, nz },
+	};
+	tx_part p = { NULL, ch, 3, { 10, 5, 29, 14 }, EXR_COMPRESSION_ZIP, 0, 0, 0, 0 };
+	size_t len;
+	unsigned char *buf;
+	lb_error err;
+	lb_guide *g;
+
+	for (int i = 0; i < 200; i++) {
+		nx[i] = 0.6f;
+		ny[i] = 0;
+		nz[i] = 0.8f;
+	}
+	buf = write_read(fx, "dw.exr", W, H, &p, 1, &len);
+	g = lb_exr_decode_guide(buf, len, 0, NULL, NULL, NULL, &err);
+	if (g == NULL)
+		fail_msg("%s", err.msg);
+	assert_int_equal(g->w, W);
+	assert_int_equal(g->h, H);
+	assert_int_equal(g->nfg, 200);	/* no alpha: |n| > 0.5 is foreground */
+	for (int y = 0; y < H; y++)
+		for (int x = 0; x < W; x++) {
+			int in = x >= 10 && x <= 29 && y >= 5 && y <= 14;
+
+			assert_int_equal(g->alpha[y * W + x] > 0, in);
+			if (in)
+				tu_assert_near(g->n[(y * W + x) * 3], 0.6, 1e-6);
+		}
+	lb_guide_free(g);
+	free(buf);
+	/* over the edge: only the part inside the display window counts */
+	p.dw[0] = -5;
+	p.dw[2] = 14;
+	p.dw[1] = 35;
+	p.dw[3] = 44;
+	buf = write_read(fx, "dw2.exr", W, H, &p, 1, &len);
+	g = lb_exr_decode_guide(buf, len, 0, NULL, NULL, NULL, &err);
+	assert_non_null(g);
+	assert_int_equal(g->nfg, 15 * 5);	/* x 0..14, y 35..39 */
+	lb_guide_free(g);
+	free(buf);
+}
+
+/* Two parts: the normals in the second, found by their layer. */
+static void
+test_multipart(void **state)
+{
+	fixture *fx = *state;
+	static float zero[W * H];
+	tx_chan beauty[] = {
+		{ "A", 1, fx->s.a }, { "B", 1, zero }, { "G", 1, zero }, { "R", 1, zero },
+	};
+	tx_chan normals[] = {
+		{ "N.X", 0, fx->s.nx }, { "N.Y", 0, fx->s.ny }, { "N.Z", 0, fx->s.nz },
+	};
+	tx_part p[2] = {
+		{ "beauty", beauty, 4, { 0, 0, 0, 0 }, EXR_COMPRESSION_PIZ, 0, 0, 0, 0 },
+		{ "normals", normals, 3, { 0, 0, 0, 0 }, EXR_COMPRESSION_ZIP, 1, 32, 8, 0 },
+	};
+	size_t len;
+	unsigned char *buf = write_read(fx, "multi.exr", W, H, p, 2, &len);
+	lb_exr_info info;
+	lb_error err;
+	lb_guide *g = lb_exr_decode_guide(buf, len, 0, NULL, NULL, &info, &err);
+
+	if (g == NULL)
+		fail_msg("%s", err.msg);
+	assert_int_equal(info.parts, 2);
+	assert_int_equal(info.part, 1);
+	assert_string_equal(info.layer, "N");
+	assert_string_equal(info.alpha, "");	/* A is in the other part */
+	for (int i = 0; i < W * H; i++)
+		assert_int_equal(g->alpha[i] > 0, fx->s.a[i] > 0);
+	lb_guide_free(g);
+	/* "R,G,B" when asked for by the part's name ... of the beauty */
+	g = lb_exr_decode_guide(buf, len, 0, "beauty", NULL, &info, &err);
+	assert_non_null(g);
+	assert_int_equal(info.part, 0);
+	lb_guide_free(g);
+	assert_int_equal(lb_exr_verify(buf, len, 0, &info, &err), 0);
+	free(buf);
+}
+
+/* The guide conventions on float data: world space through the camera, y
+ * and z flipped, packed values. */
+static void
+test_conventions(void **state)
+{
+	fixture *fx = *state;
+	float wx[W * H], wy[W * H], wz[W * H];
+	tx_chan ch[] = {
+		{ "ViewLayer.Combined.A", 0, fx->s.a },
+		{ "ViewLayer.Normal.X", 0, wx },
+		{ "ViewLayer.Normal.Y", 0, wy },
+		{ "ViewLayer.Normal.Z", 0, wz },
+	};
+	tx_part p = { NULL, ch, 4, { 0, 0, 0, 0 }, EXR_COMPRESSION_ZIP, 0, 0, 0, 0 };
+	/* a camera turned 90 degrees about world z, at (3, 4, 5), scaled 2x:
+	 * camera x = world y, camera y = -world x, camera z = world z */
+	double cam[16] = {
+		0, -2, 0, 3,
+		2, 0, 0, 4,
+		0, 0, 2, 5,
+		0, 0, 0, 1,
+	};
+	lb_spec spec;
+	lb_guide_conv cv;
+	lb_error err;
+	size_t len;
+	unsigned char *buf;
+	lb_guide *g;
+
+	for (int i = 0; i < W * H; i++) {
+		/* world = R view: (x, y, z)_view -> (-y, x, z)_world */
+		wx[i] = -fx->s.ny[i];
+		wy[i] = fx->s.nx[i];
+		wz[i] = fx->s.nz[i];
+	}
+	buf = write_read(fx, "world.exr", W, H, &p, 1, &len);
+	lb_spec_init(&spec);
+	spec.space = LB_SPACE_WORLD;
+	spec.camera = calloc(1, sizeof *spec.camera);
+	memcpy(spec.camera[0], cam, sizeof cam);
+	spec.n_camera = 1;
+	g = lb_map_decode_guide(buf, len, 0, &spec, 0, &err);
+	if (g == NULL)
+		fail_msg("%s", err.msg);
+	assert_sphere(g, &fx->s, 1e-6);
+	lb_guide_free(g);
+	/* without the camera the same file is not the sphere */
+	spec.space = LB_SPACE_VIEW;
+	g = lb_map_decode_guide(buf, len, 0, &spec, 0, &err);
+	assert_non_null(g);
+	assert_true(fabs(g->n[(H / 2 * W + W - 8) * 3 + 0] - fx->s.nx[H / 2 * W + W - 8]) > 0.3);
+	lb_guide_free(g);
+	/* y down and z away negate those components */
+	spec.flip_y = 1;
+	spec.flip_z = 1;
+	assert_int_equal(lb_guide_conv_for(&spec, 0, 1, &cv, &err), 0);
+	assert_true(cv.signed_values && cv.flip_y && cv.flip_z && !cv.rotate);
+	/* packed EXR values: 2v - 1 */
+	spec.encoding = LB_ENCODING_PACKED;
+	assert_int_equal(lb_guide_conv_for(&spec, 0, 1, &cv, &err), 0);
+	assert_false(cv.signed_values);
+	/* a camera matrix without rotation is refused naming the key */
+	spec.space = LB_SPACE_WORLD;
+	memset(spec.camera[0], 0, sizeof spec.camera[0]);
+	assert_int_equal(lb_guide_conv_for(&spec, 0, 1, &cv, &err), -1);
+	assert_string_equal(err.field, "guide.camera");
+	lb_spec_free(&spec);
+	free(buf);
+}
+
+/* Limits from the header, before any pixel: size, channels, bombs; and
+ * damaged data is an error, not a crash. */
+static void
+test_limits_and_damage(void **state)
+{
+	fixture *fx = *state;
+	size_t len;
+	unsigned char *buf = blender_file(fx, EXR_COMPRESSION_ZIP, 1, 0, &len);
+	lb_exr_info info;
+	lb_error err;
+
+	/* over max_pixels */
+	assert_int_equal(lb_exr_probe(buf, len, W * H - 1, NULL, &info, &err), -1);
+	assert_int_equal(err.code, LB_ELIMIT);
+	assert_non_null(strstr(err.msg, "over the limit"));
+	assert_int_equal(lb_exr_probe(buf, len, W * H, NULL, &info, &err), 0);
+	/* a header that claims far more pixels than its bytes can hold: a
+	 * 2048^2 image cut after 4 KB (32 MB of pixels) */
+	{
+		static float zero[2048 * 16];
+		tx_chan ch[] = {
+			{ "A", 1, zero }, { "B", 1, zero }, { "G", 1, zero }, { "R", 1, zero },
+		};
+		tx_part p = { NULL, ch, 4, { 0, 0, 0, 0 }, EXR_COMPRESSION_ZIP, 0, 0, 0, 1 };
+		size_t blen;
+		unsigned char *big = write_read(fx, "big.exr", 2048, 2048, &p, 1, &blen);
+
+		assert_int_equal(lb_exr_probe(big, blen, 0, NULL, &info, &err), 0);
+		assert_int_equal(lb_exr_probe(big, 4096, 0, NULL, &info, &err), -1);
+		assert_int_equal(err.code, LB_ELIMIT);
+		assert_non_null(strstr(err.msg, "decompression bomb"));
+		free(big);
+	}
+	/* a flipped byte in the pixel data: decode and verify refuse it */
+	{
+		unsigned char *bad = malloc(len);
+
+		memcpy(bad, buf, len);
+		for (size_t i = len - 200; i < len - 100; i++)
+			bad[i] ^= 0x5a;
+		assert_null(lb_exr_decode_guide(bad, len, 0, NULL, NULL, NULL, &err));
+		assert_int_equal(err.code, LB_EFORMAT);
+		assert_int_equal(lb_exr_verify(bad, len, 0, NULL, &err), -1);
+		assert_true(err.msg[0] != '\0');
+		free(bad);
+	}
+	/* not EXR at all */
+	assert_int_equal(lb_exr_probe("\x89PNG\r\n\x1a\n", 8, 0, NULL, &info, &err), -1);
+	assert_non_null(strstr(err.msg, "not an OpenEXR file"));
+	assert_int_equal(lb_map_verify("GIF89a..", 8, 0, NULL, &err), -1);
+	assert_non_null(strstr(err.msg, "not a PNG or OpenEXR file"));
+	free(buf);
+}
+
+/* A position pass: its three channels as floats, as stored. */
+static void
+test_position(void **state)
+{
+	fixture *fx = *state;
+	float px[W * H], py[W * H], pz[W * H];
+	tx_chan ch[] = {
+		{ "ViewLayer.Combined.A", 1, fx->s.a },
+		{ "ViewLayer.Position.X", 0, px },
+		{ "ViewLayer.Position.Y", 0, py },
+		{ "ViewLayer.Position.Z", 0, pz },
+	};
+	tx_part p = { NULL, ch, 4, { 0, 0, 0, 0 }, EXR_COMPRESSION_ZIP, 0, 0, 0, 0 };
+	char path[128];
+	lb_error err;
+	lb_image *img;
+
+	for (int i = 0; i < W * H; i++) {
+		px[i] = (float)(i % W) * 0.25f - 3;
+		py[i] = (float)(i / W) * -0.5f;
+		pz[i] = 100.0f + i;
+	}
+	snprintf(path, sizeof path, "%s/pos.exr", fx->dir);
+	assert_int_equal(tx_write(path, W, H, &p, 1), 0);
+	img = lb_map_read_position(path, 0, &err);
+	if (img == NULL)
+		fail_msg("%s", err.msg);
+	assert_int_equal(img->c, 4);
+	for (int i = 0; i < W * H; i++) {
+		assert_true(img->px[i * 4 + 0] == px[i]);
+		assert_true(img->px[i * 4 + 2] == pz[i]);
+		assert_true(img->px[i * 4 + 3] == fx->s.a[i]);
+	}
+	lb_image_free(img);
+}
+
+int
+main(void)
+{
+	const struct CMUnitTest tests[] = {
+		cmocka_unit_test_setup_teardown(test_blender_layer, setup, teardown),
+		cmocka_unit_test_setup_teardown(test_compressions, setup, teardown),
+		cmocka_unit_test_setup_teardown(test_data_window, setup, teardown),
+		cmocka_unit_test_setup_teardown(test_multipart, setup, teardown),
+		cmocka_unit_test_setup_teardown(test_conventions, setup, teardown),
+		cmocka_unit_test_setup_teardown(test_limits_and_damage, setup, teardown),
+		cmocka_unit_test_setup_teardown(test_position, setup, teardown),
+	};
+
+	return cmocka_run_group_tests(tests, NULL, NULL);
+}
