@@ -6,11 +6,13 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <dirent.h>
 #include <sys/stat.h>
 #include <sys/types.h>
 
 #include "core/spec.h"
 #include "io/file.h"
+#include "io/map.h"
 #include "io/png.h"
 
 /* Largest input file read whole just to look at its header. */
@@ -190,6 +192,42 @@ lb_cli_file_exists(const char *path)
 	return stat(path, &st) == 0 && !S_ISDIR(st.st_mode);
 }
 
+/* The lowest number i for which the folder of p holds p's name of i (the
+ * way Blender numbers a render from the scene's first frame, e.g. 0101);
+ * -1 when none does. */
+static long
+lowest_present(const pattern *p)
+{
+	const char *slash = strrchr(p->prefix, '/');
+	const char *base = slash ? slash + 1 : p->prefix;
+	size_t nb = strlen(base), ns = strlen(p->suffix);
+	char *dir = slash ? strndup(p->prefix, (size_t)(slash - p->prefix) + 1)
+			  : strdup(".");
+	DIR *d = dir ? opendir(dir) : NULL;
+	struct dirent *e;
+	long best = -1;
+
+	while (d != NULL && (e = readdir(d)) != NULL) {
+		size_t n = strlen(e->d_name), k;
+		long v = 0;
+
+		if (n <= nb + ns || strncmp(e->d_name, base, nb) != 0 ||
+		    strcmp(e->d_name + n - ns, p->suffix) != 0)
+			continue;
+		for (k = nb; k < n - ns && e->d_name[k] >= '0' &&
+		     e->d_name[k] <= '9' && v < 100000000; k++)
+			v = v * 10 + (e->d_name[k] - '0');
+		if (k != n - ns || v >= 100000000)
+			continue;
+		if (best < 0 || v < best)
+			best = v;
+	}
+	if (d != NULL)
+		closedir(d);
+	free(dir);
+	return best;
+}
+
 int
 lb_cli_expand_pattern(const char *pat, char ***names, int *n, lb_error *err)
 {
@@ -216,6 +254,15 @@ lb_cli_expand_pattern(const char *pat, char ***names, int *n, lb_error *err)
 			break;
 		free(name);
 		name = NULL;
+	}
+	if (name == NULL && (first = (int)lowest_present(&p)) >= 0) {
+		name = pattern_name(&p, first);
+		if (name == NULL)
+			goto nomem;
+		if (!lb_cli_file_exists(name)) {	/* other padding */
+			free(name);
+			name = NULL;
+		}
 	}
 	if (name == NULL) {
 		char *n0 = pattern_name(&p, 0), *n1 = pattern_name(&p, 1);
@@ -318,26 +365,22 @@ lb_cli_name_file(lb_error *err, const char *path)
 }
 
 int
-lb_cli_png_size(const char *path, int *w, int *h, lb_error *err)
+lb_cli_map_size(const char *path, const char *layer, int *w, int *h,
+		lb_error *err)
 {
 	unsigned char *buf = NULL;
 	size_t len = 0;
-	lb_png_info info;
 	int rc;
 
 	if (lb_file_read(path, LB_CLI_MAX_FILE, &buf, &len, err) < 0) {
 		lb_cli_name_file(err, path);
 		return -1;
 	}
-	rc = lb_png_probe(buf, len, 0, &info, err);
+	rc = lb_map_probe(buf, len, 0, layer, w, h, err);
 	free(buf);
-	if (rc < 0) {
+	if (rc < 0)
 		lb_cli_name_file(err, path);
-		return -1;
-	}
-	*w = info.w;
-	*h = info.h;
-	return 0;
+	return rc;
 }
 
 lb_image *
@@ -351,11 +394,26 @@ lb_cli_load_exemplar(const char *path, lb_error *err)
 }
 
 lb_guide *
-lb_cli_load_map(const char *path, int flip_y, lb_error *err)
+lb_cli_load_map(const lb_spec *spec, int map, lb_error *err)
 {
-	lb_guide *g = lb_png_read_guide_file(path, 0, flip_y, NULL, err);
+	const char *path = spec->normals[map];
+	lb_guide *g = lb_map_read_guide(path, 0, spec, map, err);
+	lb_image *pos;
 
-	if (g == NULL)
+	if (g == NULL) {
 		lb_cli_name_file(err, path);
+		return NULL;
+	}
+	if (map < spec->n_position) {
+		/* read and checked; the coherence work will use it */
+		pos = lb_map_read_position(spec->position[map], 0, err);
+		if (pos == NULL || lb_guide_check_position(g, pos, err) < 0) {
+			lb_cli_name_file(err, spec->position[map]);
+			lb_guide_free(g);
+			g = NULL;
+		}
+		lb_image_free(pos);
+	}
 	return g;
 }
+

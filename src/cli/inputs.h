@@ -7,6 +7,7 @@
 #include "core/error.h"
 #include "core/guide.h"
 #include "core/image.h"
+#include "core/spec.h"
 
 /* `dir`/`name` as a malloc'd string; `name` as is when it is absolute or
  * `dir` is NULL, empty or ".". NULL only when out of memory. */
@@ -26,7 +27,8 @@ int lb_cli_resolve_path(void *ctx, const char *field, const char *ref,
 int lb_cli_is_pattern(const char *s);
 
 /* Expand a sequence pattern to the files present: numbering starts at 0, or
- * at 1 when there is no file 0, and stops at the first missing number. On
+ * at 1 when there is no file 0, else at the lowest number present (a
+ * Blender render of frames 101..), and stops at the first missing one. On
  * success *names is a malloc'd array of *n malloc'd paths (the caller frees
  * both); -1 with an LB_EINVAL error on the "normals" field when not even
  * the first file exists or the pattern is malformed. */
@@ -40,16 +42,17 @@ int lb_cli_file_exists(const char *path);
  * naming the folder. */
 int lb_cli_mkdir_p(const char *dir, lb_error *err);
 
-/* Size from a PNG file's header (the whole file is read). 0 or -1 with err
- * naming the file. */
-int lb_cli_png_size(const char *path, int *w, int *h, lb_error *err);
+/* Size from a map's header, PNG or EXR (`layer`: the EXR layer, NULL =
+ * auto; the whole file is read). 0 or -1 with err naming the file. */
+int lb_cli_map_size(const char *path, const char *layer, int *w, int *h,
+		    lb_error *err);
 
 /* Decode a PNG exemplar; NULL with err naming the file. */
 lb_image *lb_cli_load_exemplar(const char *path, lb_error *err);
 
-/* Decode a PNG normal map into a guide; NULL with err naming the file. The
- * decoded image is released before returning. */
-lb_guide *lb_cli_load_map(const char *path, int flip_y, lb_error *err);
+/* Decode spec's normal map `map` (PNG or EXR, by its guide conventions)
+ * into a guide; NULL with err naming the file. */
+lb_guide *lb_cli_load_map(const lb_spec *spec, int map, lb_error *err);
 
 /* Make sure err's message names `path`, prefixing "'path': " when not. */
 void lb_cli_name_file(lb_error *err, const char *path);

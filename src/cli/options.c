@@ -22,8 +22,10 @@
 enum {
 	OPT_RANGE = 256, OPT_MODE, OPT_SAMPLING, OPT_INTERP, OPT_THETA, OPT_PHI,
 	OPT_LOCAL, OPT_FLIPY, OPT_LAYERS, OPT_THREADS, OPT_PROGRESS,
-	OPT_OVERWRITE, OPT_DUMP, OPT_NAME, OPT_VERSION,
-	OPT_PARAM = 1000	/* + index into lb_param_defs */
+	OPT_OVERWRITE, OPT_DUMP, OPT_NAME, OPT_VERSION, OPT_EXR_LAYER,
+	OPT_CAMERA, OPT_POSITION,
+	OPT_PARAM = 1000,	/* + index into lb_param_defs */
+	OPT_ENUM = 2000		/* + index into lb_enum_defs */
 };
 
 /* The flags that are not table numbers, with their help. A NULL `def` means
@@ -40,9 +42,15 @@ static const flag_doc inputs_flags[] = {
 	{ "exemplar", required_argument, 'e', "FILE",
 	  "the painted lit sphere (PNG)" },
 	{ "normal", required_argument, 'n', "FILE",
-	  "normal map (PNG); repeat for a sequence, or give a printf pattern such as golem.%03d.png (from 0, or 1 when there is no file 0, to the first missing number)" },
+	  "normal map (PNG, or OpenEXR such as Blender's multilayer render); repeat for a sequence, or give a printf pattern such as golem.%03d.png or render_%04d.exr (from 0, else 1, else the lowest number present, to the first missing number)" },
 	{ "flip-y", no_argument, OPT_FLIPY, NULL,
-	  "the normal maps' y points down (DirectX style)" },
+	  "the normal maps' y points down (DirectX style): --normal-y down" },
+	{ "exr-layer", required_argument, OPT_EXR_LAYER, "NAME",
+	  "the EXR layer of the normals, e.g. ViewLayer.Normal or N (default: the first of *.Normal, Normal, N, then R,G,B) [guide.layer]" },
+	{ "camera", required_argument, OPT_CAMERA, "FILE.json",
+	  "the camera-to-world 4x4 matrix (nested rows, as Blender's matrix_world), or a list of them, one per map, for --space world [guide.camera]" },
+	{ "position", required_argument, OPT_POSITION, "FILE",
+	  "position pass (EXR or 16-bit PNG), one per map: repeat, or a printf pattern [guide.position]" },
 	{ NULL, 0, 0, NULL, NULL }
 };
 
@@ -285,6 +293,17 @@ render_help(void)
 				computed_help(f, &def, text, sizeof text);
 			help_line(f->name, f->val, f->arg, text);
 		}
+		if (flag_groups[g] == inputs_flags) {
+			/* the guide's choices belong with the inputs */
+			for (const lb_enum_def *d = lb_enum_defs; d->key != NULL; d++) {
+				char list[128];
+
+				lb_enum_list(d, list, sizeof list);
+				snprintf(text, sizeof text, "%s [%s: %s; default: %s]",
+					 d->help, d->key, list, d->names[0]);
+				help_line(d->flag, 0, "NAME", text);
+			}
+		}
 		if (flag_groups[g] != method_flags)
 			continue;
 		/* the table's numbers belong with the method */
@@ -323,46 +342,51 @@ typedef struct flag_rec {
 
 typedef struct apply_state {
 	int normals_from_flags;
+	int position_from_flags;
 	int local_from_flags;
 	int frames_set;
 	const char *range;
 } apply_state;
 
+/* Append `path` (taken) to a list of references. */
 static int
-add_normal(lb_spec *spec, char *path)
+add_ref(char ***list, int *n, const char *what, char *path)
 {
 	char **nl;
 
-	if (spec->n_normals >= LB_MAX_NORMALS) {
+	if (*n >= LB_MAX_NORMALS) {
 		free(path);
-		lb_cli_err("normals: at most %d normal maps", LB_MAX_NORMALS);
+		lb_cli_err("%s: at most %d files", what, LB_MAX_NORMALS);
 		return LB_EXIT_USAGE;
 	}
-	nl = realloc(spec->normals, ((size_t)spec->n_normals + 1) * sizeof *nl);
+	nl = realloc(*list, ((size_t)*n + 1) * sizeof *nl);
 	if (nl == NULL) {
 		free(path);
 		lb_cli_err("out of memory");
 		return LB_EXIT_FAIL;
 	}
-	spec->normals = nl;
-	spec->normals[spec->n_normals++] = path;
+	*list = nl;
+	(*list)[(*n)++] = path;
 	return LB_CLI_CONTINUE;
 }
 
+/* -n / --position: the first flag replaces what the job file listed, later
+ * ones add to it; a printf pattern adds the files it names. */
 static int
-apply_normal(lb_spec *spec, apply_state *st, const char *arg)
+apply_refs(char ***list, int *n_out, int *from_flags, const char *what,
+	   const char *arg)
 {
 	lb_error err;
 	char **names;
 	int n, rc = LB_CLI_CONTINUE;
 
-	if (!st->normals_from_flags) {
-		for (int i = 0; i < spec->n_normals; i++)
-			free(spec->normals[i]);
-		free(spec->normals);
-		spec->normals = NULL;
-		spec->n_normals = 0;
-		st->normals_from_flags = 1;
+	if (!*from_flags) {
+		for (int i = 0; i < *n_out; i++)
+			free((*list)[i]);
+		free(*list);
+		*list = NULL;
+		*n_out = 0;
+		*from_flags = 1;
 	}
 	if (!lb_cli_is_pattern(arg) || lb_cli_file_exists(arg)) {
 		char *p = strdup(arg);
@@ -371,7 +395,7 @@ apply_normal(lb_spec *spec, apply_state *st, const char *arg)
 			lb_cli_err("out of memory");
 			return LB_EXIT_FAIL;
 		}
-		return add_normal(spec, p);
+		return add_ref(list, n_out, what, p);
 	}
 	lb_error_clear(&err);
 	if (lb_cli_expand_pattern(arg, &names, &n, &err) < 0) {
@@ -380,12 +404,62 @@ apply_normal(lb_spec *spec, apply_state *st, const char *arg)
 	}
 	for (int i = 0; i < n; i++) {
 		if (rc == LB_CLI_CONTINUE)
-			rc = add_normal(spec, names[i]);
+			rc = add_ref(list, n_out, what, names[i]);
 		else
 			free(names[i]);
 	}
 	free(names);
 	return rc;
+}
+
+/* --camera FILE.json: exactly what guide.camera holds, checked by the job
+ * parser. */
+static int
+apply_camera(lb_spec *spec, const char *path)
+{
+	unsigned char *text = NULL;
+	size_t len = 0;
+	json_t *cam, *doc;
+	lb_spec tmp;
+	lb_error err;
+	json_error_t jerr;
+	int rc;
+
+	lb_error_clear(&err);
+	if (lb_file_read(path, LB_JOB_MAX_BYTES, &text, &len, &err) < 0) {
+		lb_cli_name_file(&err, path);
+		lb_cli_err("--camera: %s", err.msg);
+		return LB_EXIT_USAGE;
+	}
+	cam = json_loadb((const char *)text, len, 0, &jerr);
+	free(text);
+	if (cam == NULL) {
+		lb_cli_err("--camera: %s: not valid JSON: line %d: %s", path,
+			   jerr.line, jerr.text);
+		return LB_EXIT_USAGE;
+	}
+	doc = json_pack("{s:{s:o}}", "guide", "camera", cam);
+	rc = doc != NULL ? lb_job_from_json(doc, &tmp, 0, NULL, NULL, &err) : -1;
+	json_decref(doc);
+	if (rc < 0) {
+		lb_cli_err("--camera: %s: %s", path,
+			   doc != NULL ? err.msg : "out of memory");
+		return LB_EXIT_USAGE;
+	}
+	free(spec->camera);
+	spec->camera = tmp.camera;
+	spec->n_camera = tmp.n_camera;
+	tmp.camera = NULL;
+	tmp.n_camera = 0;
+	lb_spec_free(&tmp);
+	return LB_CLI_CONTINUE;
+}
+
+static int
+apply_normal(lb_spec *spec, apply_state *st, const char *arg)
+{
+	return apply_refs(&spec->normals, &spec->n_normals,
+			  &st->normals_from_flags, "normals", arg);
 }
 
 /* "A:B" or "A" into two table entries (lighting.theta[0] / [1]). */
@@ -567,6 +641,18 @@ apply_flag(lb_cli_render_args *a, apply_state *st, const flag_rec *r)
 {
 	lb_spec *spec = &a->spec;
 
+	if (r->id >= OPT_ENUM) {
+		lb_error err;
+
+		lb_error_clear(&err);
+		if (lb_enum_set(spec, &lb_enum_defs[r->id - OPT_ENUM], r->arg,
+				&err) < 0) {
+			lb_cli_err("--%s: %s", lb_enum_defs[r->id - OPT_ENUM].flag,
+				   err.msg);
+			return LB_EXIT_USAGE;
+		}
+		return LB_CLI_CONTINUE;
+	}
 	if (r->id >= OPT_PARAM)
 		return apply_param(spec, st, &lb_param_defs[r->id - OPT_PARAM],
 				   r->arg);
@@ -617,6 +703,19 @@ apply_flag(lb_cli_render_args *a, apply_state *st, const flag_rec *r)
 	case OPT_FLIPY:
 		spec->flip_y = 1;
 		return LB_CLI_CONTINUE;
+	case OPT_EXR_LAYER:
+		if (strlen(r->arg) >= sizeof spec->layer) {
+			lb_cli_err("--exr-layer: at most %zu bytes",
+				   sizeof spec->layer - 1);
+			return LB_EXIT_USAGE;
+		}
+		snprintf(spec->layer, sizeof spec->layer, "%s", r->arg);
+		return LB_CLI_CONTINUE;
+	case OPT_CAMERA:
+		return apply_camera(spec, r->arg);
+	case OPT_POSITION:
+		return apply_refs(&spec->position, &spec->n_position,
+				  &st->position_from_flags, "position", r->arg);
 	case OPT_LAYERS:
 		return apply_layers(spec, r->arg);
 	case OPT_THREADS:
@@ -728,6 +827,8 @@ long_options(void)
 			n++;
 	for (const lb_param_def *d = lb_param_defs; d->key; d++)
 		n++;
+	for (const lb_enum_def *d = lb_enum_defs; d->key; d++)
+		n++;
 	o = calloc(n + 1, sizeof *o);
 	if (o == NULL)
 		return NULL;
@@ -738,6 +839,9 @@ long_options(void)
 		if (d->flag != NULL)
 			o[i++] = (struct option){ d->flag, required_argument, NULL,
 						  OPT_PARAM + (int)(d - lb_param_defs) };
+	for (const lb_enum_def *d = lb_enum_defs; d->key; d++)
+		o[i++] = (struct option){ d->flag, required_argument, NULL,
+					  OPT_ENUM + (int)(d - lb_enum_defs) };
 	return o;
 }
 
@@ -746,7 +850,7 @@ lb_cli_render_parse(int argc, char **argv, lb_cli_render_args *a)
 {
 	struct option *opts;
 	flag_rec *recs;
-	apply_state st = { 0, 0, 0, NULL };
+	apply_state st = { 0 };
 	const char *job = NULL;
 	lb_error err;
 	int nrec = 0, c, rc = LB_CLI_CONTINUE;

@@ -131,6 +131,23 @@ write_layers(const render_ctx *c, const lb_frame *fr, char *const *paths,
 	return 0;
 }
 
+/* Say on stderr what lb_guide_conventions finds wrong with map `map`
+ * (decoded into g), naming the key to change; the frame still renders. */
+static void
+warn_conventions(const lb_spec *spec, int map, const lb_guide *g)
+{
+	char text[2 * LB_GUIDE_WARNING_MAX], *line, *next;
+
+	if (lb_guide_warning(lb_guide_conventions(g), spec, text, sizeof text) == 0)
+		return;
+	for (line = text; line != NULL; line = next) {
+		next = strchr(line, '\n');
+		if (next != NULL)
+			*next++ = '\0';
+		lb_cli_err("warning: %s: %s", spec->normals[map], line);
+	}
+}
+
 /* The pool's work: one frame, from the skip check to the Saved line. */
 static int
 render_frame(void *vctx, int f, lb_error *err)
@@ -158,7 +175,7 @@ render_frame(void *vctx, int f, lb_error *err)
 	}
 	if (!c->run->overwrite) {
 		if (c->sequence &&
-		    lb_cli_png_size(spec->normals[f], &w, &h, err) < 0) {
+		    lb_cli_map_size(spec->normals[f], spec->layer, &w, &h, err) < 0) {
 			st = input_status(err);
 			goto out;
 		}
@@ -168,11 +185,13 @@ render_frame(void *vctx, int f, lb_error *err)
 		}
 	}
 	if (c->sequence) {
-		map = lb_cli_load_map(spec->normals[f], spec->flip_y, err);
+		map = lb_cli_load_map(spec, f, err);
 		if (map == NULL) {
 			st = input_status(err);
 			goto out;
 		}
+		if (f == 0)
+			warn_conventions(spec, 0, map);
 	}
 	memset(&fr, 0, sizeof fr);
 	if (lb_plan_render(c->plan, f, map, &fr, err) < 0) {
@@ -219,9 +238,11 @@ map_half_run(void *arg)
 {
 	map_half *h = arg;
 
-	h->map = lb_cli_load_map(h->spec->normals[0], h->spec->flip_y, &h->err);
-	if (h->map != NULL)
+	h->map = lb_cli_load_map(h->spec, 0, &h->err);
+	if (h->map != NULL) {
+		warn_conventions(h->spec, 0, h->map);
 		h->prep_rc = lb_plan_add_map(h->plan, h->map, &h->err);
+	}
 	return NULL;
 }
 

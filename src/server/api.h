@@ -41,19 +41,21 @@ typedef struct lbd_asset {
 	char id[LBD_ASSET_ID_LEN + 1];	/* "sha256:<64 hex>" */
 	int created;			/* 1 new, 0 it already existed */
 	int width, height, channels, bit_depth;
+	int format;			/* lb_map_format: PNG or EXR */
 	size_t bytes;
 } lbd_asset;
 
-/* api_assets.c: check an uploaded PNG exactly as POST /api/v1/assets does
- * (header probe against cfg.max_pixels before anything is allocated, then a
- * full decode so truncated or corrupt data is refused) and store it
- * content-addressed. 0 with *out filled, or -1 with err and *status / *code
- * set to the reply to give (400 "bad_png", 413 "too_many_pixels", 503
+/* api_assets.c: check an uploaded PNG or OpenEXR file (told apart by its
+ * magic number) exactly as POST /api/v1/assets does (header probe against
+ * cfg.max_pixels before anything is allocated, then a full decode so
+ * truncated or corrupt data is refused) and store it content-addressed. 0
+ * with *out filled, or -1 with err and *status / *code set to the reply to
+ * give (400 "bad_png" or "bad_exr", 413 "too_many_pixels", 503
  * "out_of_memory", 507 "insufficient_storage" when the disk is full, 500
  * "store_failed"). */
-int lbd_api_store_png(lbd_server *srv, const void *data, size_t len,
-		      lbd_asset *out, unsigned *status, const char **code,
-		      lb_error *err);
+int lbd_api_store_image(lbd_server *srv, const void *data, size_t len,
+			lbd_asset *out, unsigned *status, const char **code,
+			lb_error *err);
 
 /* api_assets.c: {"id","width","height","channels","bit_depth","bytes"}
  * (new reference, NULL when out of memory). */

@@ -1,7 +1,7 @@
 /* POST /api/v1/assets and GET|HEAD /api/v1/assets/{id}: content-addressed
- * PNG uploads, checked from the header before anything is allocated and
- * decoded once so truncated data is refused; plus the reply helpers the
- * other api_*.c handlers share (api.h). */
+ * PNG and OpenEXR uploads, checked from the header before anything is
+ * allocated and decoded once so truncated data is refused; plus the reply
+ * helpers the other api_*.c handlers share (api.h). */
 #include <config.h>
 
 #include <errno.h>
@@ -13,42 +13,59 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "io/exr.h"
+#include "io/map.h"
 #include "io/png.h"
 #include "server/api.h"
 
-int
-lbd_api_store_png(lbd_server *srv, const void *data, size_t len,
-		  lbd_asset *out, unsigned *status, const char **code,
-		  lb_error *err)
+/* The reply to a refused image: 413 over a limit, 503 out of memory, 400
+ * bad_png / bad_exr for what is not a valid file of its kind. */
+static int
+refused(const lb_error *err, lb_map_format f, unsigned *status,
+	const char **code)
 {
-	lb_png_info info;
-
-	if (lb_png_probe(data, len, srv->cfg.max_pixels, &info, err) != 0) {
-		if (err->code == LB_ELIMIT) {
-			*status = 413;
-			*code = "too_many_pixels";
-		} else {
-			*status = MHD_HTTP_BAD_REQUEST;
-			*code = "bad_png";
-		}
-		return -1;
+	if (err->code == LB_ENOMEM) {
+		*status = MHD_HTTP_SERVICE_UNAVAILABLE;
+		*code = "out_of_memory";
+	} else if (err->code == LB_ELIMIT) {
+		*status = 413;
+		*code = "too_many_pixels";
+	} else {
+		*status = MHD_HTTP_BAD_REQUEST;
+		*code = f == LB_MAP_EXR ? "bad_exr" : "bad_png";
 	}
-	/* Every row decoded, none kept: proves the data is complete and not
-	 * corrupt without holding the image (up to 256 MiB as floats). */
-	if (lb_png_verify(data, len, srv->cfg.max_pixels, &info, err) != 0) {
-		if (err->code == LB_ENOMEM) {
-			*status = MHD_HTTP_SERVICE_UNAVAILABLE;
-			*code = "out_of_memory";
-		} else if (err->code == LB_ELIMIT) {
-			*status = 413;
-			*code = "too_many_pixels";
-		} else {
-			*status = MHD_HTTP_BAD_REQUEST;
-			*code = "bad_png";
-		}
-		return -1;
+	return -1;
+}
+
+int
+lbd_api_store_image(lbd_server *srv, const void *data, size_t len,
+		    lbd_asset *out, unsigned *status, const char **code,
+		    lb_error *err)
+{
+	lb_map_format f = lb_map_sniff(data, len);
+	lb_png_info info;
+	lb_exr_info xi;
+
+	memset(&info, 0, sizeof info);
+	if (f == LB_MAP_EXR) {
+		/* the header's limits first, then every chunk decoded */
+		if (lb_exr_verify(data, len, srv->cfg.max_pixels, &xi, err) != 0)
+			return refused(err, f, status, code);
+		info.w = xi.w;
+		info.h = xi.h;
+		info.channels = xi.channels;
+		info.bit_depth = xi.bit_depth;
+	} else {
+		if (lb_png_probe(data, len, srv->cfg.max_pixels, &info, err) != 0)
+			return refused(err, f, status, code);
+		/* Every row decoded, none kept: proves the data is complete
+		 * and not corrupt without holding the image (up to 256 MiB as
+		 * floats). */
+		if (lb_png_verify(data, len, srv->cfg.max_pixels, &info, err) != 0)
+			return refused(err, f, status, code);
 	}
 	memset(out, 0, sizeof(*out));
+	out->format = f == LB_MAP_EXR ? LB_MAP_EXR : LB_MAP_PNG;
 	if (lbd_store_put_asset(srv->store, data, len, out->id, &out->created,
 				err) != 0) {
 		/* a full disk is the operator's to fix and clears by itself
@@ -74,7 +91,8 @@ lbd_api_store_png(lbd_server *srv, const void *data, size_t len,
 json_t *
 lbd_api_asset_json(const lbd_asset *a)
 {
-	return json_pack("{s:s, s:i, s:i, s:i, s:i, s:I}", "id", a->id,
+	return json_pack("{s:s, s:s, s:i, s:i, s:i, s:i, s:I}", "id", a->id,
+			 "type", lb_map_mime((lb_map_format)a->format),
 			 "width", a->width, "height", a->height,
 			 "channels", a->channels, "bit_depth", a->bit_depth,
 			 "bytes", (json_int_t)a->bytes);
@@ -243,15 +261,30 @@ lbd_api_asset_post(lbd_request *r)
 	char location[128];
 	json_t *doc;
 
-	if (!lbd_api_content_type_is(r, "image/png"))
+	/* the type names the format; octet-stream leaves it to the magic */
+	if (!lbd_api_content_type_is(r, "image/png") &&
+	    !lbd_api_content_type_is(r, "image/x-exr") &&
+	    !lbd_api_content_type_is(r, "application/octet-stream"))
 		return lbd_reply_error(r, MHD_HTTP_UNSUPPORTED_MEDIA_TYPE,
 				       "unsupported_media_type", NULL,
-				       "an asset is a PNG: send it with Content-Type: image/png (got %s)",
+				       "an asset is a PNG or an OpenEXR file: send it with Content-Type: image/png, image/x-exr or application/octet-stream (got %s)",
 				       lbd_header(r, MHD_HTTP_HEADER_CONTENT_TYPE) != NULL ?
 				       lbd_header(r, MHD_HTTP_HEADER_CONTENT_TYPE) : "none");
+	{
+		lb_map_format f = lb_map_sniff(r->body, r->body_len);
+
+		if ((lbd_api_content_type_is(r, "image/png") && f == LB_MAP_EXR) ||
+		    (lbd_api_content_type_is(r, "image/x-exr") && f == LB_MAP_PNG))
+			return lbd_reply_error(r, MHD_HTTP_BAD_REQUEST,
+					       f == LB_MAP_EXR ? "bad_png" : "bad_exr",
+					       NULL,
+					       "the body is %s, but Content-Type says %s",
+					       f == LB_MAP_EXR ? "an OpenEXR file" : "a PNG",
+					       lbd_header(r, MHD_HTTP_HEADER_CONTENT_TYPE));
+	}
 	lb_error_clear(&err);
-	if (lbd_api_store_png(r->srv, r->body, r->body_len, &a, &status, &code,
-			      &err) != 0)
+	if (lbd_api_store_image(r->srv, r->body, r->body_len, &a, &status, &code,
+				&err) != 0)
 		return lbd_reply_error(r, status, code, NULL, "%s", err.msg);
 	if (snprintf(location, sizeof(location), "/api/v1/assets/%s", a.id) >=
 	    (int)sizeof(location))
@@ -300,6 +333,14 @@ lbd_api_asset_get(lbd_request *r)
 		return lbd_reply_error(r, MHD_HTTP_NOT_FOUND, "no_such_asset",
 				       NULL, "no asset \"%.80s\"", id);
 	}
-	return lbd_api_reply_file(r, fd, "image/png", etag,
-				  "public, max-age=31536000, immutable");
+	{
+		unsigned char magic[8] = { 0 };
+		const char *type;
+
+		/* served as what it is: the upload was checked to be one */
+		type = pread(fd, magic, sizeof magic, 0) == (ssize_t)sizeof magic
+		       ? lb_map_mime(lb_map_sniff(magic, sizeof magic)) : NULL;
+		return lbd_api_reply_file(r, fd, type ? type : "application/octet-stream",
+					  etag, "public, max-age=31536000, immutable");
+	}
 }

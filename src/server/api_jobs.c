@@ -159,15 +159,48 @@ swap_ref(json_t *v, const upload *ups, size_t n)
 	return 0;
 }
 
-/* Point the document's exemplar/normals at the uploaded assets: an absent
- * field takes the upload(s), in part order; a field naming an uploaded
- * file's name takes that upload's id; anything else is left for the
- * resolver to check as an asset id. */
+/* Point parent[key] (normals, guide.position) at n uploads: absent, it
+ * takes them in part order; a name of an uploaded file takes that upload's
+ * id; anything else is left for the resolver to check as an asset id. */
 static int
-point_doc(json_t *doc, const upload *ex, const upload *nm, size_t nn)
+point_refs(json_t *parent, const char *key, const upload *ups, size_t n)
 {
 	json_t *v, *a;
 	size_t i;
+
+	if (n == 0)
+		return 0;
+	v = json_object_get(parent, key);
+	if (v == NULL) {
+		if (n == 1)
+			return json_object_set_new(parent, key,
+						   json_string(ups[0].id));
+		a = json_array();
+		if (a == NULL)
+			return -1;
+		for (i = 0; i < n; i++)
+			if (json_array_append_new(a, json_string(ups[i].id)) != 0) {
+				json_decref(a);
+				return -1;
+			}
+		return json_object_set_new(parent, key, a);
+	}
+	if (json_is_array(v)) {
+		for (i = 0; i < json_array_size(v); i++)
+			if (swap_ref(json_array_get(v, i), ups, n) != 0)
+				return -1;
+		return 0;
+	}
+	return swap_ref(v, ups, n);
+}
+
+/* Point the document's exemplar, normals and guide.position at the
+ * uploaded assets (point_refs). */
+static int
+point_doc(json_t *doc, const upload *ex, const upload *nm, size_t nn,
+	  const upload *pos, size_t np)
+{
+	json_t *v, *guide;
 
 	if (ex != NULL) {
 		v = json_object_get(doc, "exemplar");
@@ -179,30 +212,18 @@ point_doc(json_t *doc, const upload *ex, const upload *nm, size_t nn)
 			return -1;
 		}
 	}
-	if (nn == 0)
+	if (point_refs(doc, "normals", nm, nn) != 0)
+		return -1;
+	if (np == 0)
 		return 0;
-	v = json_object_get(doc, "normals");
-	if (v == NULL) {
-		if (nn == 1)
-			return json_object_set_new(doc, "normals",
-						   json_string(nm[0].id));
-		a = json_array();
-		if (a == NULL)
+	guide = json_object_get(doc, "guide");
+	if (guide == NULL) {
+		guide = json_object();
+		if (json_object_set_new(doc, "guide", guide) != 0)
 			return -1;
-		for (i = 0; i < nn; i++)
-			if (json_array_append_new(a, json_string(nm[i].id)) != 0) {
-				json_decref(a);
-				return -1;
-			}
-		return json_object_set_new(doc, "normals", a);
 	}
-	if (json_is_array(v)) {
-		for (i = 0; i < json_array_size(v); i++)
-			if (swap_ref(json_array_get(v, i), nm, nn) != 0)
-				return -1;
-		return 0;
-	}
-	return swap_ref(v, nm, nn);
+	/* not an object: left alone, the parser says what is wrong */
+	return json_is_object(guide) ? point_refs(guide, "position", pos, np) : 0;
 }
 
 /* Store one uploaded part as an asset; answers the error itself. */
@@ -216,8 +237,8 @@ store_part(lbd_request *r, const lbd_part *p, const char *field,
 	lb_error err;
 
 	lb_error_clear(&err);
-	if (lbd_api_store_png(r->srv, p->data, p->len, &a, &status, &code,
-			      &err) != 0) {
+	if (lbd_api_store_image(r->srv, p->data, p->len, &a, &status, &code,
+				&err) != 0) {
 		*ret = lbd_reply_error(r, status, code, field,
 				       "%s part (\"%.80s\"): %s", p->name,
 				       p->filename != NULL ? p->filename : "",
@@ -234,10 +255,10 @@ post_multipart(lbd_request *r)
 {
 	enum MHD_Result ret = MHD_NO;
 	const lbd_part *job = NULL;
-	upload ex, *nm = NULL;
-	size_t i, nn = 0, nex = 0, k = 0;
+	upload ex, *nm = NULL, *pos = NULL;
+	size_t i, nn = 0, nex = 0, np = 0, k = 0, kp = 0;
 	json_t *doc = NULL;
-	char field[32];
+	char field[48];
 
 	for (i = 0; i < r->nparts; i++) {
 		const char *name = r->parts[i].name != NULL ? r->parts[i].name : "";
@@ -255,10 +276,12 @@ post_multipart(lbd_request *r)
 						       "more than one \"exemplar\" part: a job has one exemplar");
 		} else if (strcmp(name, "normal") == 0) {
 			nn++;
+		} else if (strcmp(name, "position") == 0) {
+			np++;
 		} else {
 			return lbd_reply_error(r, MHD_HTTP_BAD_REQUEST,
 					       "bad_multipart", NULL,
-					       "unknown part \"%.64s\": the parts are \"job\", \"exemplar\" and \"normal\"",
+					       "unknown part \"%.64s\": the parts are \"job\", \"exemplar\", \"normal\" and \"position\"",
 					       name);
 		}
 	}
@@ -266,13 +289,15 @@ post_multipart(lbd_request *r)
 		return lbd_reply_error(r, MHD_HTTP_BAD_REQUEST, "bad_multipart",
 				       "job",
 				       "no \"job\" part: a multipart submission needs the job document as a part named \"job\"");
-	if (nn > 0) {
-		nm = calloc(nn, sizeof(*nm));
-		if (nm == NULL)
-			return lbd_reply_error(r, MHD_HTTP_SERVICE_UNAVAILABLE,
-					       "out_of_memory", NULL,
-					       "out of memory for %zu normal parts",
-					       nn);
+	nm = calloc(nn + 1, sizeof(*nm));
+	pos = calloc(np + 1, sizeof(*pos));
+	if (nm == NULL || pos == NULL) {
+		free(nm);
+		free(pos);
+		return lbd_reply_error(r, MHD_HTTP_SERVICE_UNAVAILABLE,
+				       "out_of_memory", NULL,
+				       "out of memory for %zu normal parts",
+				       nn + np);
 	}
 	doc = load_doc(r, job->data, job->len, "the job part", &ret);
 	if (doc == NULL)
@@ -292,11 +317,16 @@ post_multipart(lbd_request *r)
 			if (store_part(r, p, field, &nm[k], &ret) != 0)
 				goto out;
 			k++;
+		} else if (strcmp(p->name, "position") == 0) {
+			snprintf(field, sizeof(field), "guide.position[%zu]", kp);
+			if (store_part(r, p, field, &pos[kp], &ret) != 0)
+				goto out;
+			kp++;
 		}
 	}
 	/* Not an object: leave it alone, the parser says what is wrong. */
 	if (json_is_object(doc) &&
-	    point_doc(doc, nex > 0 ? &ex : NULL, nm, nn) != 0) {
+	    point_doc(doc, nex > 0 ? &ex : NULL, nm, nn, pos, np) != 0) {
 		ret = lbd_reply_error(r, MHD_HTTP_SERVICE_UNAVAILABLE,
 				      "out_of_memory", NULL,
 				      "out of memory editing the job document");
@@ -306,6 +336,7 @@ post_multipart(lbd_request *r)
 out:
 	json_decref(doc);
 	free(nm);
+	free(pos);
 	return ret;
 }
 

@@ -200,7 +200,7 @@ lbd_api_info(lbd_request *r)
 {
 	const lbd_config *c = &r->srv->cfg;
 	const lb_param_def *d;
-	json_t *doc, *defs, *ml;
+	json_t *doc, *defs, *ml, *choices;
 	int m;
 
 	defs = json_object();
@@ -220,6 +220,17 @@ lbd_api_info(lbd_request *r)
 			json_object_set_new(e, "flag", json_string(d->flag));
 		json_object_set_new(defs, d->key, e);
 	}
+	choices = json_object();
+	for (const lb_enum_def *e = lb_enum_defs; choices != NULL && e->key != NULL; e++) {
+		json_t *vals = json_array();
+
+		for (int i = 0; vals != NULL && e->names[i] != NULL; i++)
+			json_array_append_new(vals, json_string(e->names[i]));
+		json_object_set_new(choices, e->key,
+				    json_pack("{s:o,s:s,s:s,s:s}", "values", vals,
+					      "default", e->names[0], "flag", e->flag,
+					      "help", e->help));
+	}
 	ml = json_object();
 	for (m = 0; ml != NULL && strcmp(lb_mode_name((lb_mode)m), "?") != 0; m++) {
 		json_t *a = json_array();
@@ -230,7 +241,7 @@ lbd_api_info(lbd_request *r)
 				json_array_append_new(a, json_string(lb_layer_name((lb_layer)l)));
 		json_object_set_new(ml, lb_mode_name((lb_mode)m), a);
 	}
-	doc = json_pack("{s:s,s:{s:I,s:I,s:i,s:i,s:i,s:i,s:i,s:i},s:o,s:o,s:o,s:o,s:o,s:o,s:b,s:s}",
+	doc = json_pack("{s:s,s:{s:I,s:I,s:i,s:i,s:i,s:i,s:i,s:i},s:o,s:o,s:o,s:o,s:o,s:o,s:o,s:[ss],s:b,s:s}",
 			"version", PACKAGE_VERSION,
 			"limits",
 			"max_upload_bytes", (json_int_t)c->max_upload_bytes,
@@ -242,11 +253,13 @@ lbd_api_info(lbd_request *r)
 			"request_timeout", c->request_timeout_s,
 			"job_ttl", c->job_ttl_s,
 			"defaults", defs,
+			"choices", choices,
 			"modes", names(mode_name, 16),
 			"samplings", names(sampling_name, 16),
 			"interpolations", names(interp_name, 16),
 			"layers", names(layer_name, LB_NLAYERS),
 			"mode_layers", ml,
+			"input_types", "image/png", "image/x-exr",
 			"auth", r->srv->tokens != NULL,
 			"backend", c->backend == LBD_BACKEND_SLURM ? "slurm" : "local");
 	return lbd_reply_json(r, MHD_HTTP_OK, doc);

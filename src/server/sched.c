@@ -373,6 +373,8 @@ job_doc_locked(const job *j, int with_spec)
 					   time_doc(j->finished));
 		bad |= json_object_set_new(doc, "error", j->error ?
 					   json_string(j->error) : json_null());
+		bad |= json_object_set_new(doc, "warnings",
+					   lbd_job_warnings_json(j));
 		if (with_spec)
 			bad |= json_object_set_new(doc, "spec",
 						   lb_job_to_json(&j->spec));
@@ -682,9 +684,10 @@ event_data(const job *j, const event *e, char *buf, size_t cap)
 			     e->val, j->id, e->val);
 		break;
 	default:
-		doc = json_pack("{s:s,s:o}", "status",
+		doc = json_pack("{s:s,s:o,s:o}", "status",
 				lbd_status_name(j->status), "error",
-				j->error ? json_string(j->error) : json_null());
+				j->error ? json_string(j->error) : json_null(),
+				"warnings", lbd_job_warnings_json(j));
 		text = doc ? json_dumps(doc, JSON_COMPACT) : NULL;
 		json_decref(doc);
 		n = text ? snprintf(buf, cap, "%s", text) : -1;

@@ -40,6 +40,7 @@
 #include "core/plan.h"
 #include "io/file.h"
 #include "io/job.h"
+#include "io/map.h"
 #include "io/png.h"
 #include "core/clock.h"
 #include "server/http.h"	/* lbd_log, lbd_rfc3339 */
@@ -85,6 +86,7 @@ struct job {
 	lbd_status status;
 	double created, started, finished;	/* CLOCK_REALTIME, 0 = unset */
 	char *error;
+	char *warnings;		/* about the maps' conventions, one a line */
 	unsigned char *fstate;
 	int done, running, next_todo;
 	int inflight;		/* frames rendering plus a preparation */
@@ -165,6 +167,9 @@ void lbd_registry_remove(lbd_sched *s, job *j);
 void lbd_job_set_status(lbd_sched *s, job *j, lbd_status st);
 void lbd_job_event(job *j, int type, int val);
 void lbd_job_finish_locked(lbd_sched *s, job *j, lbd_status st, const char *msg);
+
+/* j->warnings as a JSON array of strings ([] for none); new reference. */
+json_t *lbd_job_warnings_json(const job *j);
 int lbd_job_settle_locked(lbd_sched *s, job *j, detached *d);
 double lbd_time_value(const json_t *v);
 char *lbd_job_status_text_locked(const job *j);

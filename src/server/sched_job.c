@@ -72,6 +72,7 @@ lbd_job_destroy(job *j)
 	free(j->fstate);
 	free(j->evs);
 	free(j->error);
+	free(j->warnings);
 	pthread_mutex_destroy(&j->pmu);
 	free(j);
 }
@@ -157,6 +158,22 @@ lbd_job_event(job *j, int type, int val)
 }
 
 /* Move a queued or running job to a terminal status. */
+json_t *
+lbd_job_warnings_json(const job *j)
+{
+	json_t *a = json_array();
+	const char *p = j->warnings;
+
+	while (a != NULL && p != NULL && *p != '\0') {
+		const char *nl = strchr(p, '\n');
+		size_t n = nl ? (size_t)(nl - p) : strlen(p);
+
+		json_array_append_new(a, json_stringn(p, n));
+		p = nl ? nl + 1 : NULL;
+	}
+	return a;
+}
+
 void
 lbd_job_finish_locked(lbd_sched *s, job *j, lbd_status st, const char *msg)
 {
@@ -236,6 +253,7 @@ lbd_job_status_text_locked(const job *j)
 	    json_object_set_new(doc, "error", j->error ? json_string(j->error) :
 				json_null()) == 0 &&
 	    json_object_set_new(doc, "done", json_integer(j->done)) == 0 &&
+	    json_object_set_new(doc, "warnings", lbd_job_warnings_json(j)) == 0 &&
 	    (j->slurm_id[0] == '\0' ||
 	     json_object_set_new(doc, "slurm_job", json_string(j->slurm_id)) == 0))
 		text = json_dumps(doc, JSON_INDENT(2) | JSON_REAL_PRECISION(17));

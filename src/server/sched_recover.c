@@ -30,6 +30,25 @@ png_file_size(const char *path, uint64_t max_pixels, int *w, int *h)
 	return 0;
 }
 
+/* Size of a normal map: a PNG's from its first bytes, an EXR's from its
+ * header (the whole file is read: its header has no fixed length). */
+static int
+map_file_size(const char *path, const lb_spec *spec, uint64_t max_pixels,
+	      int *w, int *h)
+{
+	unsigned char *buf;
+	size_t len;
+	int rc;
+
+	if (png_file_size(path, max_pixels, w, h) == 0)
+		return 0;
+	if (lb_file_read(path, (size_t)1 << 30, &buf, &len, NULL) < 0)
+		return -1;
+	rc = lb_map_probe(buf, len, max_pixels, spec->layer, w, h, NULL);
+	free(buf);
+	return rc;
+}
+
 static int
 file_exists(const char *path)
 {
@@ -65,7 +84,8 @@ scan_frames(lbd_sched *s, job *j)
 				have_size = lbd_store_asset_path(s->store,
 					j->spec.normals[i], mpath, sizeof mpath,
 					NULL) == 0 &&
-					png_file_size(mpath, s->cfg.max_pixels,
+					map_file_size(mpath, &j->spec,
+						      s->cfg.max_pixels,
 						      &mw, &mh) == 0;
 			}
 			ok = have_size &&
@@ -77,6 +97,33 @@ scan_frames(lbd_sched *s, job *j)
 			j->done++;
 		}
 	}
+}
+
+/* status.json's warnings back into j->warnings, one a line. */
+static void
+read_warnings(job *j, const json_t *a)
+{
+	size_t i, len = 0;
+	const json_t *v;
+	char *text;
+
+	json_array_foreach(a, i, v)
+		len += json_string_length(v) + 1;
+	if (len == 0 || (text = calloc(1, len)) == NULL)
+		return;
+	len = 0;
+	json_array_foreach(a, i, v) {
+		size_t n = json_string_length(v);
+
+		if (!json_is_string(v))
+			continue;
+		if (len > 0)
+			text[len++] = '\n';
+		memcpy(text + len, json_string_value(v), n);
+		len += n;
+	}
+	text[len] = '\0';
+	j->warnings = text;
 }
 
 static void
@@ -113,6 +160,7 @@ read_status(lbd_sched *s, job *j)
 	err = json_string_value(json_object_get(doc, "error"));
 	if (err != NULL)
 		j->error = strdup(err);
+	read_warnings(j, json_object_get(doc, "warnings"));
 	json_decref(doc);
 }
 

@@ -111,12 +111,17 @@ static int
 write_worker_job(lbd_sched *s, const job *j, const char *dir, lb_error *err)
 {
 	lb_spec w = j->spec;	/* shallow: only read by lb_job_to_json */
-	char **maps, *ex, *text = NULL, path[PATH_MAX], field[32];
+	char **maps, **pos, *ex, *text = NULL, path[PATH_MAX], field[48];
 	json_t *doc;
 	int rc = -1, n = j->spec.n_normals;
 
-	if ((maps = calloc((size_t)n, sizeof *maps)) == NULL)
+	maps = calloc((size_t)n, sizeof *maps);
+	pos = calloc((size_t)j->spec.n_position + 1, sizeof *pos);
+	if (maps == NULL || pos == NULL) {
+		free(maps);
+		free(pos);
 		return lb_error_nomem(err, "worker job");
+	}
 	ex = asset_abs(s, "exemplar", j->spec.exemplar, err);
 	if (ex == NULL)
 		goto out;
@@ -125,8 +130,14 @@ write_worker_job(lbd_sched *s, const job *j, const char *dir, lb_error *err)
 		if ((maps[i] = asset_abs(s, field, j->spec.normals[i], err)) == NULL)
 			goto out;
 	}
+	for (int i = 0; i < j->spec.n_position; i++) {
+		snprintf(field, sizeof field, "guide.position[%d]", i);
+		if ((pos[i] = asset_abs(s, field, j->spec.position[i], err)) == NULL)
+			goto out;
+	}
 	w.exemplar = ex;
 	w.normals = maps;
+	w.position = pos;
 	if ((doc = lb_job_to_json(&w)) == NULL) {
 		lb_error_nomem(err, "worker job");
 		goto out;
@@ -148,6 +159,9 @@ out:
 	for (int i = 0; i < n; i++)
 		free(maps[i]);
 	free(maps);
+	for (int i = 0; i < j->spec.n_position; i++)
+		free(pos[i]);
+	free(pos);
 	return rc;
 }
 

@@ -33,20 +33,57 @@ lbd_job_asset_path(lbd_sched *s, const char *field, const char *id, char *path,
 	return 0;
 }
 
-/* Decode a normal-map asset into a guide; err names the field. */
+/* Decode a normal-map asset into a guide, and check its position pass
+ * when the job has one; err names the field. */
 static lb_guide *
 load_map(lbd_sched *s, const job *j, int i, lb_error *err)
 {
 	char field[32], path[PATH_MAX];
+	lb_image *pos;
 	lb_guide *g;
 
 	lbd_normals_field(field, sizeof field, j->spec.n_normals, i);
 	if (lbd_job_asset_path(s, field, j->spec.normals[i], path, sizeof path, err) < 0)
 		return NULL;
-	g = lb_png_read_guide_file(path, s->cfg.max_pixels, j->spec.flip_y, NULL, err);
-	if (g == NULL)
+	g = lb_map_read_guide(path, s->cfg.max_pixels, &j->spec, i, err);
+	if (g == NULL) {
 		field_error(err, field);
+		return NULL;
+	}
+	if (i < j->spec.n_position) {
+		snprintf(field, sizeof field, "guide.position[%d]", i);
+		pos = lbd_job_asset_path(s, field, j->spec.position[i], path,
+					 sizeof path, err) < 0 ? NULL :
+		      lb_map_read_position(path, s->cfg.max_pixels, err);
+		if (pos == NULL || lb_guide_check_position(g, pos, err) < 0) {
+			lb_guide_free(g);
+			g = NULL;
+		}
+		lb_image_free(pos);
+	}
 	return g;
+}
+
+/* What map 0 suggests about the job's conventions, for its "warnings"
+ * (the first decode of map 0 sets them; s->mu not held). */
+static void
+note_conventions(lbd_sched *s, job *j, const lb_guide *map0)
+{
+	char text[2 * LB_GUIDE_WARNING_MAX];
+	char *w;
+
+	if (lb_guide_warning(lb_guide_conventions(map0), &j->spec, text,
+			     sizeof text) == 0)
+		return;
+	w = strdup(text);
+	pthread_mutex_lock(&s->mu);
+	if (j->warnings == NULL) {
+		j->warnings = w;
+		w = NULL;
+		lbd_log("job %s: warning: %s", j->id, text);
+	}
+	pthread_mutex_unlock(&s->mu);
+	free(w);
 }
 
 /* The map's half of a one-map job's preparation (decode, clustering),
@@ -123,6 +160,8 @@ do_prepare(lbd_sched *s, job *j)
 	pthread_mutex_unlock(&s->mu);
 	lb_error_clear(&err);
 	rc = prepare_inputs(s, j, &d, &err);
+	if (rc == 0 && d.map != NULL)
+		note_conventions(s, j, d.map);
 	pthread_mutex_lock(&s->mu);
 	j->preparing = 0;
 	j->inflight--;
@@ -150,7 +189,7 @@ do_prepare(lbd_sched *s, job *j)
  * its layers or none: when one cannot be written (disk full), the layers
  * already written are removed again, so a failed frame takes no space. */
 static int
-render_frame(lbd_sched *s, const job *j, const lb_plan *plan, int f,
+render_frame(lbd_sched *s, job *j, const lb_plan *plan, int f,
 	     lb_error *err)
 {
 	lb_guide *map = NULL;
@@ -158,8 +197,12 @@ render_frame(lbd_sched *s, const job *j, const lb_plan *plan, int f,
 	unsigned written = 0;
 	int rc = -1;
 
-	if (lb_plan_is_sequence(plan) && (map = load_map(s, j, f, err)) == NULL)
-		return -1;
+	if (lb_plan_is_sequence(plan)) {
+		if ((map = load_map(s, j, f, err)) == NULL)
+			return -1;
+		if (f == 0)
+			note_conventions(s, j, map);
+	}
 	memset(&fr, 0, sizeof fr);
 	if (lb_plan_render(plan, f, map, &fr, err) < 0) {
 		lb_guide_free(map);

@@ -627,17 +627,22 @@ referenced_assets(const lbd_store *s, hexset *h)
 	for (int i = 0; i < n && !bad; i++) {
 		char *text = lbd_store_job_read(s, ids[i], "spec.json", NULL);
 		json_t *doc = text ? json_loads(text, 0, NULL) : NULL;
-		const json_t *normals = json_object_get(doc, "normals");
+		const json_t *refs[2] = {
+			json_object_get(doc, "normals"),
+			json_object_get(json_object_get(doc, "guide"), "position")
+		};
 
 		hexset_add(h, json_object_get(doc, "exemplar"), &bad);
-		if (json_is_array(normals)) {
+		for (int r = 0; r < 2; r++) {
 			size_t k;
 			const json_t *v;
 
-			json_array_foreach(normals, k, v)
+			if (!json_is_array(refs[r])) {
+				hexset_add(h, refs[r], &bad);
+				continue;
+			}
+			json_array_foreach(refs[r], k, v)
 				hexset_add(h, v, &bad);
-		} else {
-			hexset_add(h, normals, &bad);
 		}
 		json_decref(doc);
 		free(text);

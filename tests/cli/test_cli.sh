@@ -274,6 +274,83 @@ expect 2 "no file" "a pattern matching nothing" \
 	render -e s/exemplar.png -n "s/none_%03d.png" -o err7
 check "job errors write no output folder" test ! -e err1 -a ! -e err4 -a ! -e err5
 
+# ---- OpenEXR normal passes and the guide conventions ----------------------------
+# exrgen writes the sample's maps as OpenEXR the way Blender lays out a
+# multilayer render (ViewLayer.Normal.XYZ, Combined.RGBA, Depth.Z), signed
+# floats, in view space or rotated into world space by a camera
+PNGDIFF="python3 ${top_srcdir:-.}/tests/pngdiff.py"
+if [ -n "$EXRGEN" ] && [ -x "$EXRGEN" ]; then
+	mkdir x
+	"$EXRGEN" s/normals.png x/view.exr
+	run render s/job.json --frames 4 --layers final,guidance -o xp --progress none
+	run render s/job.json --frames 4 -n x/view.exr --layers final,guidance -o xv --progress none
+	check "a float EXR normal pass renders" test "$rc" = 0 -a ! -s "$T/err"
+	check "... the frames of its PNG twin, sample for sample" \
+		$PNGDIFF xv/frame_0003.png xp/frame_0003.png
+	check "... and the same guidance layer" \
+		$PNGDIFF xv/guidance_0001.png xp/guidance_0001.png
+	# a camera turned 30 degrees about y and -20 about x, moved, scaled 1.5x
+	cat >cam.json <<-'EOF'
+	[[1.2990381, -0.2565151, 0.7047695, 4],
+	 [0, 1.4095389, 0.5130302, -2],
+	 [-0.75, -0.4442972, 1.2206965, 7],
+	 [0, 0, 0, 1]]
+	EOF
+	"$EXRGEN" s/normals.png x/world.exr --camera cam.json
+	run render s/job.json --frames 4 -n x/world.exr --space world --camera cam.json \
+		--layers final,guidance -o xw --progress none
+	check "world-space normals with --camera render as the view-space map" \
+		$PNGDIFF xw/frame_0003.png xp/frame_0003.png --max-diff 1 --max-frac 0.002
+	run render s/job.json --frames 4 -n x/world.exr --layers final -o xw2 --progress none
+	check "... while without the camera they look different" \
+		sh -c "! $PNGDIFF xw2/frame_0003.png xp/frame_0003.png >/dev/null"
+	expect 2 "guide.camera: world-space normals need" "--space world without --camera" \
+		render s/job.json -n x/world.exr --space world -o xe1
+	echo '[[1, 0, 0], [0, 1, 0], [0, 0, 1]]' >badcam.json
+	expect 2 "guide.camera: must be a 4x4" "--camera with a 3x3 matrix" \
+		render s/job.json -n x/world.exr --space world --camera badcam.json -o xe2
+	expect 2 "must be one of up, down" "--normal-y sideways" \
+		render s/job.json -n x/view.exr --normal-y sideways -o xe3
+	expect 2 "no layer \"Beauty\" (layers: ViewLayer.Combined, ViewLayer.Depth, ViewLayer.Normal)" \
+		"--exr-layer names what the file has" \
+		render s/job.json -n x/view.exr --exr-layer Beauty -o xe4
+	# half floats, tiles, PIZ; R,G,B channels without alpha
+	"$EXRGEN" s/normals.png x/half.exr --half --tiled --compression piz
+	"$EXRGEN" s/normals.png x/rgb.exr --layer "" --alpha none --compression rle
+	run render s/job.json --frames 4 -n x/half.exr -o xh --progress none
+	check "a tiled half-float PIZ EXR renders, within half precision" \
+		$PNGDIFF xh/frame_0001.png xp/frame_0001.png --max-diff 64 --max-frac 0.02
+	run render s/job.json --frames 4 -n x/rgb.exr -o xr --progress none
+	# (the PNG's antialiased edge had partial alpha; here it is all covered)
+	check "plain R,G,B channels without alpha: foreground where |n| > 0.5" \
+		$PNGDIFF xr/frame_0001.png xp/frame_0001.png --max-diff 255 --max-frac 0.012
+	# a DirectX-style map: it renders, with a warning naming guide.y
+	"$EXRGEN" s/normals.png x/dx.exr --flip-y
+	run render s/job.json --frames 2 -n x/dx.exr -o xd --progress none
+	check "a map that looks DirectX-style warns, naming guide.y" \
+		sh -c "test $rc = 0 && grep -q 'warning: x/dx.exr: .*set guide.y to down' '$T/err'"
+	run render s/job.json --frames 4 -n x/dx.exr --normal-y down -o xd2 --progress none
+	check "... and --normal-y down renders it like the original, silently" \
+		sh -c "test $rc = 0 -a ! -s '$T/err' && $PNGDIFF xd2/frame_0001.png xp/frame_0001.png >/dev/null"
+	# a Blender-numbered sequence (frames 101..103) with its position passes
+	for i in 0 1 2; do
+		"$EXRGEN" s/normals_00$i.png "x/render_010$((i + 1)).exr" --position
+	done
+	run render -e s/exemplar.png -n "x/render_%04d.exr" --position "x/render_%04d.exr" \
+		-o xs --progress plain
+	check "-n render_%04d.exr starts at the lowest number present (0101)" \
+		sh -c "test $rc = 0 && test \$(grep -c '^Saved: ' '$T/out') = 3"
+	check "... the frames of the PNG sequence" \
+		$PNGDIFF xs/frame_0002.png seq/frame_0002.png
+	expect 2 "guide.position: the pass is 512x512, the normal map 96x96" "a position pass of another size" \
+		render -e s/exemplar.png -n x/view.exr --position demo/sample/normals.png -o xe5
+	run render -e s/exemplar.png -n x/view.exr --space world --camera cam.json --dump-job
+	check "--dump-job writes the guide object" \
+		sh -c "grep -q '\"space\": \"world\"' '$T/out' && grep -q '\"camera\": \[' '$T/out'"
+else
+	fail "\$EXRGEN names tests/exrgen"
+fi
+
 # ---- render failures: exit 1 ---------------------------------------------------
 expect 1 "/proc/litblit-x" "output folder that cannot be created" \
 	render s/job.json --frames 2 -o /proc/litblit-x

@@ -239,9 +239,12 @@ class Daemon:
         return r.json()
 
     def upload(self, data):
-        """POST a PNG; returns the answer."""
+        """POST a PNG, or an OpenEXR file (told by its magic number);
+        returns the answer."""
+        ctype = "image/x-exr" if data[:4] == b"\x76\x2f\x31\x01" \
+            else "image/png"
         return self.request("POST", "/api/v1/assets", body=data,
-                            headers={"Content-Type": "image/png"})
+                            headers={"Content-Type": ctype})
 
     def upload_id(self, data):
         r = self.upload(data)

@@ -12,6 +12,7 @@ Each check prints "ok - WHAT" or "not ok - WHAT: DETAIL"; the last line is
 import hashlib
 import io
 import json
+import math
 import os
 import re
 import shutil
@@ -248,6 +249,7 @@ class Suite:
         self.section("API round trip", self.t_roundtrip)
         self.section("SSE events", self.t_sse)
         self.section("multipart submit", self.t_multipart)
+        self.section("OpenEXR inputs", self.t_exr)
         self.section("metrics and info", self.t_metrics_info)
         self.section("bad inputs", self.t_bad_inputs)
         self.section("more edge cases", self.t_edges)
@@ -555,6 +557,135 @@ class Suite:
         R.check(not problems, "multipart job frames served", problems)
         self.compare("multipart sequence frames identical to the CLI's",
                      got, ref)
+
+    # --- OpenEXR normal passes, world space, position passes ------------------
+
+    def exrgen(self, src, out, *args):
+        exe = os.environ.get("EXRGEN", "")
+        p = subprocess.run([exe, os.path.join(self.in96, src),
+                            os.path.join(self.in96, out)] + list(args),
+                           capture_output=True, timeout=60)
+        if p.returncode != 0:
+            raise lt.DaemonError("exrgen %s: %s" % (out, p.stderr.decode()))
+        with open(os.path.join(self.in96, out), "rb") as f:
+            return f.read()
+
+    def t_exr(self):
+        d = self.main
+        info = d.get_json("/api/v1/info")
+        ch = info.get("choices", {})
+        R.check(ch.get("guide.y", {}).get("values") == ["up", "down"] and
+                ch.get("guide.space", {}).get("default") == "view" and
+                ch.get("guide.projection", {}).get("flag") == "projection" and
+                "guide.fov" in info.get("defaults", {}) and
+                "image/x-exr" in info.get("input_types", []),
+                "info: the guide's choices, guide.fov and the input types",
+                {k: v for k, v in info.items() if k in ("choices",
+                                                        "input_types")})
+        # a camera turned 30 degrees about y and -20 about x, scaled 1.5x
+        a, b = math.radians(30), math.radians(-20)
+        ry = [[math.cos(a), 0, math.sin(a)], [0, 1, 0],
+              [-math.sin(a), 0, math.cos(a)]]
+        rx = [[1, 0, 0], [0, math.cos(b), -math.sin(b)],
+              [0, math.sin(b), math.cos(b)]]
+        rot = [[sum(ry[i][k] * rx[k][j] for k in range(3)) for j in range(3)]
+               for i in range(3)]
+        cam = [[1.5 * rot[i][0], 1.5 * rot[i][1], 1.5 * rot[i][2],
+                (4, -2, 7)[i]] for i in range(3)] + [[0, 0, 0, 1]]
+        with open(os.path.join(self.in96, "cam.json"), "w") as f:
+            json.dump(cam, f)
+        camf = os.path.join(self.in96, "cam.json")
+        world = self.exrgen("normals.png", "world.exr", "--camera", camf,
+                            "--half")
+        seq = [self.exrgen("normals_%03d.png" % i, "world_%d.exr" % i,
+                           "--camera", camf, "--position", "--tiled")
+               for i in range(2)]
+        dx = self.exrgen("normals.png", "dx.exr", "--flip-y")
+
+        r = d.request("POST", "/api/v1/assets", body=world,
+                      headers={"Content-Type": "image/x-exr"})
+        doc = r.try_json() or {}
+        R.check(r.status == 201 and doc.get("id") == sha(world) and
+                doc.get("type") == "image/x-exr" and doc.get("width") == 96
+                and doc.get("channels") == 8 and doc.get("bit_depth") == 32,
+                "upload of a multilayer EXR (image/x-exr): 201, its size, "
+                "type, channels and widest channel (Depth.Z: 32-bit float)",
+                r)
+        r = d.request("POST", "/api/v1/assets", body=world,
+                      headers={"Content-Type": "application/octet-stream"})
+        R.check(r.status == 200 and (r.try_json() or {}).get("id") ==
+                sha(world), "the same EXR as application/octet-stream: "
+                "sniffed, 200 (already stored)", r)
+        r = d.request("GET", "/api/v1/assets/" + sha(world))
+        R.check(r.status == 200 and r.body == world and
+                r.header("Content-Type") == "image/x-exr",
+                "GET of an EXR asset: its bytes, Content-Type image/x-exr",
+                "%d %s" % (r.status, r.header("Content-Type")))
+        expect_error(d.request("POST", "/api/v1/assets", body=world,
+                               headers={"Content-Type": "image/png"}),
+                     400, "an EXR sent as image/png: 400 naming both",
+                     msg_re="OpenEXR file.*image/png")
+        expect_error(d.request("POST", "/api/v1/assets", body=world[:-300],
+                               headers={"Content-Type": "image/x-exr"}),
+                     400, "a truncated EXR: 400", msg_re="OpenEXR")
+
+        guide = {"space": "world", "camera": cam}
+        jid = d.submit({"exemplar": d.upload_id(self.ex),
+                        "normals": sha(world), "frames": 3, "guide": guide,
+                        "layers": ["final", "guidance"]})
+        st = d.wait_job(jid, timeout=60)
+        R.check(st.get("warnings") == [] and
+                st["spec"]["guide"]["space"] == "world",
+                "a world-space EXR job with its camera succeeded, no "
+                "warnings", st)
+        got, problems = self.fetch_frames(d, jid, 3, ("final", "guidance"))
+        ref = self.cli_render({"exemplar": "exemplar.png",
+                               "normals": "world.exr", "frames": 3,
+                               "guide": guide}, "exr-world",
+                              ("final", "guidance"))
+        R.check(not problems, "EXR job frames served", problems)
+        self.compare("EXR job frames identical to the CLI's", got, ref)
+
+        # multipart: EXR normal parts and their position passes, sniffed
+        ctype, body = lt.multipart([
+            ("job", None, "application/json", json.dumps(
+                {"name": "exr parts", "guide": guide}).encode()),
+            ("exemplar", "exemplar.png", "image/png", self.ex),
+            ("normal", "world_0.exr", "application/octet-stream", seq[0]),
+            ("normal", "world_1.exr", "application/octet-stream", seq[1]),
+            ("position", "world_0.exr", "application/octet-stream", seq[0]),
+            ("position", "world_1.exr", "application/octet-stream", seq[1]),
+        ])
+        r = d.request("POST", "/api/v1/jobs", body=body,
+                      headers={"Content-Type": ctype})
+        if R.check(r.status == 202, "multipart with EXR normal and position "
+                   "parts: 202", r):
+            st = d.wait_job(r.json()["id"], timeout=60)
+            R.check(st["spec"]["guide"].get("position") ==
+                    [sha(x) for x in seq] and st["progress"]["done"] == 2,
+                    "its position passes are checked and carried "
+                    "(guide.position)", st)
+        # a position pass that does not fit its map fails the job by name
+        jid = d.submit({"exemplar": sha(self.ex), "normals": sha(world),
+                        "frames": 1, "guide": dict(guide, position=sha(
+                            self.ex))})
+        st = d.wait_job(jid, until=("failed",), timeout=60)
+        R.check("guide.position" in (st.get("error") or ""),
+                "a position pass unlike its map: the job fails naming "
+                "guide.position", st.get("error"))
+
+        # a DirectX-style map: rendered, with a warning naming guide.y
+        jid = d.submit({"exemplar": sha(self.ex), "normals": d.upload_id(dx),
+                        "frames": 2})
+        r, evs, _ = lt.sse_read(d, "/api/v1/jobs/%s/events" % jid)
+        st = d.wait_job(jid, timeout=60)
+        done = [e["data"] for e in evs if e["event"] == "done"]
+        w = st.get("warnings") or []
+        R.check(len(w) == 1 and "guide.y" in w[0] and
+                done and done[-1].get("warnings") == w,
+                "a map that looks DirectX-style renders with a warning "
+                "naming guide.y, in the status and the done event",
+                (w, done))
 
     # --- /metrics and /api/v1/info -------------------------------------------
 
