@@ -127,8 +127,8 @@ if HAVE_CMOCKA
 check_PROGRAMS += $(unit_tests)
 endif
 EXTRA_PROGRAMS = tests/bench/bench
-tests_bench_bench_SOURCES = tests/bench/bench.c
-tests_bench_bench_CFLAGS = $(AM_CFLAGS) $(PNG_CFLAGS) $(JANSSON_CFLAGS)
+tests_bench_bench_SOURCES = tests/bench/bench.c tests/exr_write.h
+tests_bench_bench_CFLAGS = $(AM_CFLAGS) $(PNG_CFLAGS) $(EXR_CFLAGS) $(JANSSON_CFLAGS)
 tests_bench_bench_LDADD = libio.la libcore.la $(PNG_LIBS) $(EXR_LIBS) $(JANSSON_LIBS)
 
 tests_unit_test_spec_SOURCES = tests/unit/test_spec.c tests/unit/testutil.h

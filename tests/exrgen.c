@@ -5,6 +5,7 @@
  *   exrgen IN.png OUT.exr [--layer P] [--alpha NAME|none] [--half]
  *          [--compression none|rle|zips|zip|piz|pxr24|b44|b44a] [--tiled]
  *          [--camera CAM.json] [--flip-y] [--packed] [--position]
+ *          [--data-window X0,Y0,X1,Y1] [--split]
  *
  * The normals n = 2v - 1 of IN (view space) go to P.X/Y/Z (default
  * ViewLayer.Normal; "" for R, G, B) as signed values, or as v with
@@ -12,7 +13,10 @@
  * written in world space, R n; --flip-y negates y (DirectX style). The
  * PNG's alpha goes to NAME (default ViewLayer.Combined.A). Blender's
  * other layers come along (Combined.RGB, Depth.Z), and with --position a
- * ViewLayer.Position pass (x, y, depth of each pixel). */
+ * ViewLayer.Position pass (x, y, depth of each pixel). --data-window
+ * keeps only that window of pixels (the rest of the display window is
+ * background); --split writes the normals and alpha in a second part
+ * named "normals", the other layers in the first. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -81,6 +85,7 @@ main(int argc, char **argv)
 	const char *alpha = "ViewLayer.Combined.A";
 	exr_compression_t comp = EXR_COMPRESSION_ZIP;
 	int half = 0, tiled = 0, flip_y = 0, packed = 0, position = 0, world = 0;
+	int dw[4] = { 0, 0, 0, 0 }, split = 0, nsplit = 0;
 	double r[9] = { 1, 0, 0, 0, 1, 0, 0, 0, 1 };
 	char names[8][160];
 	lb_image *img;
@@ -108,6 +113,13 @@ main(int argc, char **argv)
 			packed = 1;
 		else if (strcmp(argv[i], "--position") == 0)
 			position = 1;
+		else if (strcmp(argv[i], "--split") == 0)
+			split = 1;
+		else if (strcmp(argv[i], "--data-window") == 0 && i + 1 < argc) {
+			if (sscanf(argv[++i], "%d,%d,%d,%d", &dw[0], &dw[1], &dw[2],
+				   &dw[3]) != 4)
+				return usage();
+		}
 		else if (strcmp(argv[i], "--compression") == 0 && i + 1 < argc) {
 			if (compression(argv[++i], &comp) < 0)
 				return usage();
@@ -171,6 +183,7 @@ main(int argc, char **argv)
 		ch[nch++] = (tx_chan){ names[k], half, pl[k] };
 	if (strcmp(alpha, "none") != 0)
 		ch[nch++] = (tx_chan){ alpha, half, pl[3] };
+	nsplit = nch;	/* the normals' part ends here */
 	if (strncmp(layer, "ViewLayer.", 10) == 0) {
 		ch[nch++] = (tx_chan){ "ViewLayer.Depth.Z", 0, pl[4] };
 		ch[nch++] = (tx_chan){ "ViewLayer.Combined.R", half, pl[8] };
@@ -182,10 +195,35 @@ main(int argc, char **argv)
 		ch[nch++] = (tx_chan){ "ViewLayer.Position.Y", 0, pl[6] };
 		ch[nch++] = (tx_chan){ "ViewLayer.Position.Z", 0, pl[7] };
 	}
-	{
-		tx_part p = { NULL, ch, nch, { 0, 0, 0, 0 }, comp, tiled, 64, 64, 0 };
+	if (dw[0] | dw[1] | dw[2] | dw[3]) {
+		/* the window's pixels only, rows of the window's width */
+		int ww = dw[2] - dw[0] + 1, wh = dw[3] - dw[1] + 1;
 
-		rc = tx_write(out, w, h, &p, 1);
+		if (dw[0] < 0 || dw[1] < 0 || dw[2] >= w || dw[3] >= h || ww < 1 ||
+		    wh < 1)
+			return usage();
+		for (int k = 0; k < 12; k++)
+			for (int y = 0; y < wh; y++)
+				memmove(pl[k] + (size_t)y * ww,
+					pl[k] + (size_t)(y + dw[1]) * w + dw[0],
+					(size_t)ww * sizeof(float));
+	}
+	{
+		tx_part p[2] = {
+			{ NULL, ch, nch, { dw[0], dw[1], dw[2], dw[3] }, comp, tiled,
+			  64, 64, 0 },
+			{ "normals", ch, nsplit, { dw[0], dw[1], dw[2], dw[3] }, comp,
+			  tiled, 64, 64, 0 },
+		};
+
+		if (split && nch > nsplit) {
+			p[0].name = "other";
+			p[0].ch = ch + nsplit;
+			p[0].nch = nch - nsplit;
+			rc = tx_write(out, w, h, p, 2);
+		} else {
+			rc = tx_write(out, w, h, p, 1);
+		}
 	}
 	if (rc != 0)
 		fprintf(stderr, "exrgen: %s: %s\n", out, exr_get_default_error_message(rc));

@@ -542,7 +542,9 @@ emit_lines(struct rows *r, int y0, int n)
 
 		if (y < r->disp.min.y || y > r->disp.max.y)
 			continue;
-		memset(r->row, 0, (size_t)dispw * r->c * sizeof(float));
+		/* background where the data window does not reach */
+		if (x0 > r->disp.min.x || x1 < r->disp.max.x)
+			memset(r->row, 0, (size_t)dispw * r->c * sizeof(float));
 		if (x1 >= x0)
 			memcpy(r->row + (size_t)(x0 - r->disp.min.x) * r->c,
 			       r->strip + ((size_t)l * dww + (x0 - r->dw.min.x)) * r->c,

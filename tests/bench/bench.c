@@ -2,7 +2,9 @@
  * every stage and whole-job times, at one thread and at all cores, for
  *  (a) a 32-frame rotation job from one 1024^2 normal map (multilayer),
  *  (b) a 60-frame 1024^2 normal-map sequence (multilayer),
- *  (c) litsphere and (d) styleblit on 1024^2 frames.
+ *  (c) litsphere and (d) styleblit on 1024^2 frames,
+ *  (e) decoding one 1024^2 normal map into its guide: the 16-bit RGBA PNG
+ *      against the same normals as a half-float RGBA ZIP OpenEXR file.
  * Uses ../shared/data/styleblit-matlab (golem.001-060, styles/01.png) when
  * present (or the folder in $LITBLIT_BENCH_DATA), generated data otherwise.
  * Prints a table and one JSON line per scenario and thread count. PNGs are
@@ -24,8 +26,11 @@
 #include "core/sample.h"
 #include "io/file.h"
 #include "io/heap.h"
+#include "io/exr.h"
 #include "io/png.h"
 #include "core/clock.h"
+
+#include "../exr_write.h"
 
 #define MATLAB_SECONDS_PER_FRAME 5.3	/* the author's code, golem 1024^2 */
 
@@ -413,6 +418,85 @@ report(const scenario *sc, int threads, const figures *runs, int n, int json,
 	fflush(stdout);
 }
 
+/* (e): the map as a half RGBA ZIP EXR (signed normals and alpha, as a
+ * renderer writes them), then the medians of `runs` decodes of each. */
+static void
+bench_decode(const input *png, int runs, int json, char *jl, size_t cap)
+{
+	char path[] = "/tmp/lbbench.XXXXXX";
+	lb_error err;
+	lb_image *img = lb_png_decode(png->buf, png->len, 0, NULL, &err);
+	input exr = { NULL, 0 };
+	double tp[64], te[64], mp, me;
+	float *pl[4];
+	size_t npx;
+	int fd;
+
+	if (img == NULL || img->c != 4)
+		die("decode bench: the map", &err);
+	npx = (size_t)img->w * img->h;
+	for (int c = 0; c < 4; c++) {
+		pl[c] = malloc(npx * sizeof(float));
+		if (pl[c] == NULL)
+			die("decode bench", NULL);
+		for (size_t i = 0; i < npx; i++) {
+			float v = img->px[i * 4 + c];
+
+			pl[c][i] = c < 3 ? 2.0f * v - 1.0f : v;
+		}
+	}
+	fd = mkstemp(path);
+	if (fd < 0)
+		die("decode bench: temp file", NULL);
+	close(fd);
+	{
+		tx_chan ch[4] = { { "A", 1, pl[3] }, { "B", 1, pl[2] },
+				  { "G", 1, pl[1] }, { "R", 1, pl[0] } };
+		tx_part p = { NULL, ch, 4, { 0, 0, 0, 0 }, EXR_COMPRESSION_ZIP, 0, 0,
+			      0, 0 };
+
+		if (tx_write(path, img->w, img->h, &p, 1) != 0 ||
+		    lb_file_read(path, (size_t)1 << 30, &exr.buf, &exr.len, &err) < 0)
+			die("decode bench: writing the EXR", &err);
+	}
+	unlink(path);
+	if (runs > 64)
+		runs = 64;
+	for (int r = 0; r < runs; r++) {
+		double t0 = lb_clock_mono();
+		lb_guide *g = lb_png_decode_guide(png->buf, png->len, 0, NULL, NULL,
+						  &err);
+		double t1 = lb_clock_mono();
+		lb_guide *h = lb_exr_decode_guide(exr.buf, exr.len, 0, NULL, NULL,
+						  NULL, &err);
+		double t2 = lb_clock_mono();
+
+		if (g == NULL || h == NULL)
+			die("decode bench", &err);
+		if (g->nfg != h->nfg)
+			fprintf(stderr, "bench: the EXR has %u foreground pixels, the PNG %u\n",
+				h->nfg, g->nfg);
+		lb_guide_free(g);
+		lb_guide_free(h);
+		tp[r] = t1 - t0;
+		te[r] = t2 - t1;
+	}
+	mp = median(tp, runs);
+	me = median(te, runs);
+	if (!json)
+		printf("e-decode   %dx%d map into its guide (%d runs): 16-bit PNG %zu bytes %.1f ms, "
+		       "half RGBA ZIP EXR %zu bytes %.1f ms, EXR / PNG %.2f\n",
+		       img->w, img->h, runs, png->len, mp * 1e3, exr.len, me * 1e3, me / mp);
+	snprintf(jl, cap, "{\"scenario\":\"e-decode\",\"w\":%d,\"h\":%d,\"runs\":%d,"
+		 "\"png_bytes\":%zu,\"png_ms\":%.2f,\"exr_bytes\":%zu,\"exr_ms\":%.2f,"
+		 "\"exr_over_png\":%.3f}", img->w, img->h, runs, png->len, mp * 1e3,
+		 exr.len, me * 1e3, me / mp);
+	for (int c = 0; c < 4; c++)
+		free(pl[c]);
+	free(exr.buf);
+	lb_image_free(img);
+}
+
 int
 main(int argc, char **argv)
 {
@@ -438,7 +522,7 @@ main(int argc, char **argv)
 			 (repeat = atoi(argv[i] + 9)) >= 1 && repeat <= 64)
 			;
 		else {
-			fprintf(stderr, "usage: bench [--json] [--quick] [--only=a|b|c|d] [--one-thread] [--repeat=N] [--data=DIR]\n"
+			fprintf(stderr, "usage: bench [--json] [--quick] [--only=a|b|c|d|e] [--one-thread] [--repeat=N] [--data=DIR]\n"
 				"  --json        only the JSON lines\n"
 				"  --quick       fewer frames\n"
 				"  --only=X      only the scenarios whose name starts with X\n"
@@ -495,7 +579,7 @@ main(int argc, char **argv)
 		printf("%-27s   (per-frame medians, ms)         | (whole job; ratio = job / encode alone)\n", "");
 	}
 	/* the table as it goes, then one JSON line per row */
-	char jl[8][1024];
+	char jl[9][1024];
 	int nj = 0;
 	figures runs[64];
 
@@ -510,6 +594,8 @@ main(int argc, char **argv)
 			report(&sc[s], th, runs, repeat, json, jl[nj++], sizeof jl[0]);
 		}
 	}
+	if (only == NULL || strncmp("e-decode", only, strlen(only)) == 0)
+		bench_decode(&maps[0], quick ? 5 : 21, json, jl[nj++], sizeof jl[0]);
 	for (int i = 0; i < nj; i++)
 		printf("%s\n", jl[i]);
 	return 0;

@@ -5,8 +5,8 @@
 # make check); with --enable-fuzzing (CC=clang) it links libFuzzer's main
 # instead ($(FUZZ_LDFLAGS)). tests/fuzz/README.md: how to run them.
 
-fuzz_targets = tests/fuzz/fuzz_png tests/fuzz/fuzz_job tests/fuzz/fuzz_http \
-	tests/fuzz/fuzz_multipart
+fuzz_targets = tests/fuzz/fuzz_png tests/fuzz/fuzz_exr tests/fuzz/fuzz_job \
+	tests/fuzz/fuzz_http tests/fuzz/fuzz_multipart
 check_PROGRAMS += $(fuzz_targets)
 fuzz_tests = tests/fuzz/replay.sh
 TESTS += $(fuzz_tests)
@@ -30,6 +30,11 @@ tests_fuzz_fuzz_png_CFLAGS = $(FUZZ_CFLAGS)
 tests_fuzz_fuzz_png_LDFLAGS = $(FUZZ_LDFLAGS)
 tests_fuzz_fuzz_png_LDADD = $(FUZZ_LIBS)
 
+tests_fuzz_fuzz_exr_SOURCES = tests/fuzz/fuzz_exr.c $(fuzz_common)
+tests_fuzz_fuzz_exr_CFLAGS = $(FUZZ_CFLAGS)
+tests_fuzz_fuzz_exr_LDFLAGS = $(FUZZ_LDFLAGS)
+tests_fuzz_fuzz_exr_LDADD = $(FUZZ_LIBS)
+
 # the CLI's resolver (src/cli/inputs.c) and the daemon's store
 tests_fuzz_fuzz_job_SOURCES = tests/fuzz/fuzz_job.c src/cli/inputs.c \
 	$(fuzz_common)
@@ -51,5 +56,6 @@ tests_fuzz_fuzz_multipart_LDADD = $(FUZZ_SERVER_LIBS)
 
 # the corpora (folders are copied whole), dictionaries, the seed generator
 EXTRA_DIST += tests/fuzz/replay.sh tests/fuzz/README.md tests/fuzz/seed.py \
+	tests/fuzz/seed_exr.sh \
 	tests/fuzz/corpus tests/fuzz/png.dict tests/fuzz/job.dict \
 	tests/fuzz/http.dict tests/fuzz/multipart.dict

@@ -7,7 +7,7 @@
 # the files given on the command line one after the other.
 srcdir=${top_srcdir:-$(cd "$(dirname "$0")/../.." && pwd)}
 bindir=${FUZZ_BINDIR:-tests/fuzz}
-targets="png job http multipart"
+targets="png exr job http multipart"
 n=0
 fail=0
 
