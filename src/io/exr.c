@@ -435,6 +435,26 @@ probe(exr_context_t ctx, const struct src *s, uint64_t max_pixels,
 		else
 			snprintf(info->alpha, sizeof info->alpha, "%s", e->name.str);
 	}
+	/* the image is the chosen part's display window (parts may differ) */
+	{
+		exr_attr_box2i_t disp;
+		uint64_t w, h;
+
+		if (exr_get_display_window(ctx, c->part, &disp) != EXR_ERR_SUCCESS ||
+		    disp.max.x < disp.min.x || disp.max.y < disp.min.y)
+			return lb_error_set(err, LB_EFORMAT, NULL,
+					    "part %d has no display window", c->part);
+		w = (uint64_t)((int64_t)disp.max.x - disp.min.x + 1);
+		h = (uint64_t)((int64_t)disp.max.y - disp.min.y + 1);
+		if (w > LB_IMAGE_MAX_SIDE || h > LB_IMAGE_MAX_SIDE ||
+		    w * h > max_pixels)
+			return lb_error_set(err, LB_ELIMIT, NULL,
+					    "image is %llux%llu, over the limit of %llu pixels",
+					    (unsigned long long)w, (unsigned long long)h,
+					    (unsigned long long)max_pixels);
+		info->w = (int)w;
+		info->h = (int)h;
+	}
 	exr_get_storage(ctx, c->part, &st);
 	info->part = c->part;
 	info->tiled = st == EXR_STORAGE_TILED;

@@ -391,6 +391,49 @@ test_conventions(void **state)
 	free(buf);
 }
 
+/* Perspective: each pixel's normal in the view basis of its ray, so a
+ * surface facing the eye gets the lit sphere's centre anywhere in the
+ * frame, and the centre pixel's basis is the screen's. */
+static void
+test_perspective(void **state)
+{
+	lb_guide_conv cv = { .signed_values = 1, .perspective = 1 };
+	lb_guide *g = lb_guide_new(101, 51, NULL);
+	float row[101 * 3];
+	double t = tan(60 * M_PI / 360);	/* fov 60 degrees */
+
+	(void)state;
+	cv.tan_half_fov = t;
+	for (int x = 0; x < 101; x++) {
+		/* the direction from pixel (x, 25) to the eye */
+		double sx = ((x + 0.5) / 101 * 2 - 1) * t;
+		double sy = (1 - (25 + 0.5) / 51 * 2) * t * 51 / 101;
+		double l = sqrt(sx * sx + sy * sy + 1);
+
+		row[x * 3 + 0] = (float)(-sx / l);
+		row[x * 3 + 1] = (float)(-sy / l);
+		row[x * 3 + 2] = (float)(1 / l);
+	}
+	lb_guide_put_row(g, 25, row, 3, &cv);
+	for (int x = 0; x < 101; x += 10) {
+		tu_assert_near(g->n[(25 * 101 + x) * 3 + 0], 0, 1e-6);
+		tu_assert_near(g->n[(25 * 101 + x) * 3 + 1], 0, 1e-6);
+		tu_assert_near(g->n[(25 * 101 + x) * 3 + 2], 1, 1e-6);
+	}
+	/* at the edges, a normal facing the screen's z leans away from the
+	 * ray, outwards */
+	for (int x = 0; x < 101; x++) {
+		row[x * 3 + 0] = 0;
+		row[x * 3 + 1] = 0;
+		row[x * 3 + 2] = 1;
+	}
+	lb_guide_put_row(g, 25, row, 3, &cv);
+	tu_assert_near(g->n[(25 * 101 + 50) * 3 + 2], 1, 1e-6);	/* the centre */
+	assert_true(g->n[(25 * 101 + 100) * 3 + 0] > 0.4);	/* right edge */
+	assert_true(g->n[(25 * 101 + 0) * 3 + 0] < -0.4);	/* left edge */
+	lb_guide_free(g);
+}
+
 /* Limits from the header, before any pixel: size, channels, bombs; and
  * damaged data is an error, not a crash. */
 static void
@@ -490,6 +533,7 @@ main(void)
 		cmocka_unit_test_setup_teardown(test_data_window, setup, teardown),
 		cmocka_unit_test_setup_teardown(test_multipart, setup, teardown),
 		cmocka_unit_test_setup_teardown(test_conventions, setup, teardown),
+		cmocka_unit_test(test_perspective),
 		cmocka_unit_test_setup_teardown(test_limits_and_damage, setup, teardown),
 		cmocka_unit_test_setup_teardown(test_position, setup, teardown),
 	};
