@@ -204,6 +204,8 @@ lb_guide_from_image(const lb_image *img, int flip_y, lb_error *err)
 	return g;
 }
 
+#define COVERED 0.99f
+
 unsigned
 lb_guide_conventions(const lb_guide *g)
 {
@@ -219,12 +221,16 @@ lb_guide_conventions(const lb_guide *g)
 
 		if (n[2] < 0)
 			away++;
+		/* the silhouette of the covered pixels: an antialiased fringe
+		 * (premultiplied ones above all) has no trustworthy normal */
+		if (g->alpha[i] < COVERED)
+			continue;
 		for (int d = 0; d < 4; d++) {
 			int u = x + dx[d], v = y + dy[d];
 
 			if (u < 0 || v < 0 || u >= g->w || v >= g->h)
 				continue;	/* the frame's edge is no silhouette */
-			if (!(g->alpha[(size_t)v * g->w + u] > 0)) {
+			if (!(g->alpha[(size_t)v * g->w + u] >= COVERED)) {
 				ox += dx[d];
 				oy -= dy[d];	/* image rows go down, y goes up */
 			}

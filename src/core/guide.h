@@ -52,8 +52,9 @@ int lb_guide_conv_for(const lb_spec *spec, int map, int float_samples,
 #define LB_GUIDE_WARNING_MAX 256
 
 /* Look at a decoded map as a renderer's normal pass should look: at the
- * silhouette (foreground pixels next to background, not the image's
- * edges) n.xy points outward from the figure, and covered normals face
+ * silhouette (fully covered pixels next to ones that are not, ignoring an
+ * antialiased fringe and the image's edges) n.xy points outward from the
+ * figure, and covered normals face
  * the viewer (n.z >= 0). A set of LB_GUIDE_* for what does not hold, with
  * enough pixels to tell; 0 for a map that looks right or too small. */
 unsigned lb_guide_conventions(const lb_guide *g);
