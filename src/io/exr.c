@@ -601,6 +601,14 @@ decode_rows(struct rows *r, lb_error *err)
 	exr_get_storage(r->ctx, r->part, &st);
 	dww = r->dw.max.x - r->dw.min.x + 1;
 	dwh = r->dw.max.y - r->dw.min.y + 1;
+	/* every part's windows, not only the one the header check read */
+	if ((int64_t)r->disp.max.x - r->disp.min.x + 1 > LB_IMAGE_MAX_SIDE ||
+	    (int64_t)r->disp.max.y - r->disp.min.y + 1 > LB_IMAGE_MAX_SIDE ||
+	    r->disp.max.x < r->disp.min.x || r->disp.max.y < r->disp.min.y ||
+	    dww < 1 || dwh < 1 || dww > LB_IMAGE_MAX_SIDE || dwh > LB_IMAGE_MAX_SIDE)
+		return lb_error_set(err, LB_ELIMIT, NULL,
+				    "part %d: a window is empty or over %d pixels a side",
+				    r->part, LB_IMAGE_MAX_SIDE);
 	dispw = (size_t)(r->disp.max.x - r->disp.min.x + 1);
 	if (st == EXR_STORAGE_TILED) {
 		exr_tile_level_mode_t lm;
@@ -625,7 +633,8 @@ decode_rows(struct rows *r, lb_error *err)
 		lb_error_nomem(err, "EXR rows");
 		goto out;
 	}
-	emit_empty(r);
+	if (!r->check_only)
+		emit_empty(r);
 	if (st == EXR_STORAGE_TILED) {
 		int ntx = (int)((dww + tw - 1) / tw), nty = (int)((dwh + th - 1) / th);
 
@@ -652,7 +661,8 @@ decode_rows(struct rows *r, lb_error *err)
 					goto out;
 				n = ci.height;
 			}
-			emit_lines(r, r->dw.min.y + ty * (int)th, n);
+			if (!r->check_only)
+				emit_lines(r, r->dw.min.y + ty * (int)th, n);
 		}
 	} else {
 		for (int y = r->dw.min.y; y <= r->dw.max.y; y += lines) {
@@ -673,7 +683,8 @@ decode_rows(struct rows *r, lb_error *err)
 			if (decode_chunk(r, &dec, &first, &ci, 0, (size_t)dww * r->c,
 					 err) != 0)
 				goto out;
-			emit_lines(r, y, ci.height);
+			if (!r->check_only)
+				emit_lines(r, y, ci.height);
 		}
 	}
 	rc = 0;
