@@ -418,6 +418,17 @@ report(const scenario *sc, int threads, const figures *runs, int n, int json,
 	fflush(stdout);
 }
 
+/* CPU time of the process (one thread decodes): less moved than the wall
+ * clock by what else the machine runs. */
+static double
+cpu_seconds(void)
+{
+	struct timespec ts;
+
+	clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+	return ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
 /* (e): the map as a half RGBA ZIP EXR (signed normals and alpha, as a
  * renderer writes them), then the medians of `runs` decodes of each. */
 static void
@@ -427,7 +438,7 @@ bench_decode(const input *png, int runs, int json, char *jl, size_t cap)
 	lb_error err;
 	lb_image *img = lb_png_decode(png->buf, png->len, 0, NULL, &err);
 	input exr = { NULL, 0 };
-	double tp[64], te[64], mp, me;
+	double tp[64], te[64], cp[64], ce[64], mp, me, mcp, mce;
 	float *pl[4];
 	size_t npx;
 	int fd;
@@ -463,13 +474,13 @@ bench_decode(const input *png, int runs, int json, char *jl, size_t cap)
 	if (runs > 64)
 		runs = 64;
 	for (int r = 0; r < runs; r++) {
-		double t0 = lb_clock_mono();
+		double c0 = cpu_seconds(), t0 = lb_clock_mono();
 		lb_guide *g = lb_png_decode_guide(png->buf, png->len, 0, NULL, NULL,
 						  &err);
-		double t1 = lb_clock_mono();
+		double c1 = cpu_seconds(), t1 = lb_clock_mono();
 		lb_guide *h = lb_exr_decode_guide(exr.buf, exr.len, 0, NULL, NULL,
 						  NULL, &err);
-		double t2 = lb_clock_mono();
+		double c2 = cpu_seconds(), t2 = lb_clock_mono();
 
 		if (g == NULL || h == NULL)
 			die("decode bench", &err);
@@ -480,17 +491,24 @@ bench_decode(const input *png, int runs, int json, char *jl, size_t cap)
 		lb_guide_free(h);
 		tp[r] = t1 - t0;
 		te[r] = t2 - t1;
+		cp[r] = c1 - c0;
+		ce[r] = c2 - c1;
 	}
 	mp = median(tp, runs);
 	me = median(te, runs);
+	mcp = median(cp, runs);
+	mce = median(ce, runs);
 	if (!json)
-		printf("e-decode   %dx%d map into its guide (%d runs): 16-bit PNG %zu bytes %.1f ms, "
-		       "half RGBA ZIP EXR %zu bytes %.1f ms, EXR / PNG %.2f\n",
-		       img->w, img->h, runs, png->len, mp * 1e3, exr.len, me * 1e3, me / mp);
+		printf("e-decode   %dx%d map into its guide (%d runs, medians of wall / CPU time): "
+		       "16-bit PNG %zu bytes %.1f / %.1f ms, half RGBA ZIP EXR %zu bytes %.1f / %.1f ms, "
+		       "EXR / PNG %.2f / %.2f\n",
+		       img->w, img->h, runs, png->len, mp * 1e3, mcp * 1e3, exr.len, me * 1e3,
+		       mce * 1e3, me / mp, mce / mcp);
 	snprintf(jl, cap, "{\"scenario\":\"e-decode\",\"w\":%d,\"h\":%d,\"runs\":%d,"
-		 "\"png_bytes\":%zu,\"png_ms\":%.2f,\"exr_bytes\":%zu,\"exr_ms\":%.2f,"
-		 "\"exr_over_png\":%.3f}", img->w, img->h, runs, png->len, mp * 1e3,
-		 exr.len, me * 1e3, me / mp);
+		 "\"png_bytes\":%zu,\"png_ms\":%.2f,\"png_cpu_ms\":%.2f,\"exr_bytes\":%zu,"
+		 "\"exr_ms\":%.2f,\"exr_cpu_ms\":%.2f,\"exr_over_png\":%.3f,"
+		 "\"exr_over_png_cpu\":%.3f}", img->w, img->h, runs, png->len, mp * 1e3,
+		 mcp * 1e3, exr.len, me * 1e3, mce * 1e3, me / mp, mce / mcp);
 	for (int c = 0; c < 4; c++)
 		free(pl[c]);
 	free(exr.buf);
