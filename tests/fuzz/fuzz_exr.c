@@ -3,8 +3,8 @@
  * and a named one, the decode into a guide with the conventions a job
  * could give (signed or packed, y/z flipped, world space, perspective),
  * and the position pass decode. Aborts when the entry points disagree
- * (a file the probe refuses decodes, or a verified file's probe reports
- * another size), a guide breaks its contract (unit normals on the
+ * (a file the probe refuses decodes, or a verified file's probe of its
+ * first part reports another size), a guide breaks its contract (unit normals on the
  * foreground, zero elsewhere, alpha in (0, 1], fg sorted and complete),
  * or a refusal has no message or is an internal error. */
 #include <config.h>
@@ -79,7 +79,9 @@ LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 	probed = lb_exr_probe(data, size, MAX_PIXELS, layer, &info, &err) == 0;
 	if (!probed) {
 		check_error("lb_exr_probe", &err);
-	} else if (verified && (info.w != vinfo.w || info.h != vinfo.h)) {
+	} else if (verified && info.part == 0 &&
+		   (info.w != vinfo.w || info.h != vinfo.h)) {
+		/* verify reports the first part's window, a probe its layer's */
 		fz_fail("probe %dx%d, verify %dx%d", info.w, info.h, vinfo.w,
 			vinfo.h);
 	}
