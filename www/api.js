@@ -97,13 +97,15 @@ export async function del(url) {
   await request('DELETE', url);
 }
 
-// POST a FormData with upload progress (fetch has none): onProgress(loaded,
-// total) while the body goes out. Resolves to the parsed JSON answer.
-export function postForm(url, form, onProgress) {
+// POST a body with upload progress (fetch has none): onProgress(loaded,
+// total) while it goes out. headers: extra request headers (a Blob body's
+// Content-Type is given here; a FormData sets its own). Resolves to the
+// parsed JSON answer; rejects with ApiError carrying the daemon's words.
+function postWithProgress(url, body, headers, onProgress) {
   return new Promise((resolve, reject) => {
     const xhr = new XMLHttpRequest();
     xhr.open('POST', url);
-    const h = authHeaders();
+    const h = authHeaders(headers);
     for (const k of Object.keys(h)) xhr.setRequestHeader(k, h[k]);
     xhr.responseType = 'text';
     if (onProgress && xhr.upload)
@@ -112,25 +114,48 @@ export function postForm(url, form, onProgress) {
       };
     xhr.onerror = () => reject(new ApiError(0, 'network', 'cannot reach the daemon (upload interrupted)', ''));
     xhr.onload = () => {
-      let body = null;
+      let doc = null;
       try {
-        body = JSON.parse(xhr.responseText);
+        doc = JSON.parse(xhr.responseText);
       } catch (_) {
-        body = null;
+        doc = null;
       }
       if (xhr.status >= 200 && xhr.status < 300) {
-        resolve(body);
+        resolve(doc);
         return;
       }
-      const e = body && body.error;
+      const e = doc && doc.error;
       if (e && typeof e.message === 'string')
         reject(new ApiError(xhr.status, e.code, e.message, e.field));
       else
         reject(new ApiError(xhr.status, 'http_' + xhr.status,
           `${xhr.status} ${xhr.statusText || 'error'} from the daemon`, ''));
     };
-    xhr.send(form);
+    xhr.send(body);
   });
+}
+
+// A multipart job submission (POST /api/v1/jobs).
+export function postForm(url, form, onProgress) {
+  return postWithProgress(url, form, {}, onProgress);
+}
+
+// One file as an asset (POST /api/v1/assets) with its Content-Type;
+// resolves to the asset document ({id, type, width, height, ...}).
+export function postAsset(blob, type, onProgress) {
+  return postWithProgress('/api/v1/assets', blob, { 'Content-Type': type }, onProgress);
+}
+
+// Whether the daemon still holds an asset (HEAD, the cheap question).
+export async function assetExists(id) {
+  if (!/^sha256:[0-9a-f]{64}$/.test(id)) return false;
+  try {
+    await request('HEAD', `/api/v1/assets/${id}`);
+    return true;
+  } catch (err) {
+    if (err instanceof ApiError && err.status === 404) return false;
+    throw err;
+  }
 }
 
 // Authenticated resources as blob: URLs, cached by URL (frames never

@@ -4,7 +4,7 @@
 // player) and Recent jobs. It uses the documented API only.
 
 import { ApiError, del, getJSON, getToken, postForm, postJSON, setToken, forgetResources } from './api.js';
-import { JobForm } from './form.js';
+import { JobForm, dropFieldError } from './form.js';
 import { Inputs } from './inputs.js';
 import { JobList } from './jobs.js';
 import { Player } from './player.js';
@@ -26,10 +26,12 @@ function clearError() {
   $('error').textContent = '';
   for (const el of document.querySelectorAll('[aria-invalid="true"]')) el.removeAttribute('aria-invalid');
   for (const el of document.querySelectorAll('.has-error')) el.classList.remove('has-error');
+  for (const el of document.querySelectorAll('.field-error')) dropFieldError(el);
 }
 
 // Show `message` (the daemon's own words when it said something) and mark
-// the control its field names.
+// the control its field names; in a form field, the message is repeated
+// under the control (and described by it), opening the group it is in.
 function showError(message, field, elementId) {
   const box = $('error');
   box.textContent = message;
@@ -38,9 +40,76 @@ function showError(message, field, elementId) {
   if (!el && field && form) el = spots.markError(field) || form.fieldElement(field);
   if (el) {
     el.setAttribute('aria-invalid', 'true');
+    const group = el.closest('details');
+    if (group) group.open = true;
     const f = el.closest('.field, .slot, .spot');
     if (f) f.classList.add('has-error');
+    if (f && f.classList.contains('field') && el.id) {
+      const p = document.createElement('p');
+      p.className = 'field-error';
+      p.id = 'error-' + el.id;
+      p.dataset.for = el.id;
+      p.textContent = message;
+      const hint = f.querySelector(':scope > .hint');
+      f.insertBefore(p, hint);
+      el.setAttribute('aria-describedby', `${p.id} ${el.getAttribute('aria-describedby') || ''}`.trim());
+    }
   }
+}
+
+// ---- warnings -------------------------------------------------------------
+
+// The job's "warnings" (status document, "done" event): the daemon's words,
+// one item each, in a polite live region beside the status (not #error:
+// the job rendered). A warning that says "set guide.KEY to VALUE" for a
+// choice of the conventions group gets a button that does it.
+let shownWarnings = '';
+
+function showWarnings(list) {
+  const warnings = Array.isArray(list) ? list.filter((w) => typeof w === 'string' && w) : [];
+  const key = JSON.stringify(warnings);
+  if (key === shownWarnings) return;
+  shownWarnings = key;
+  const region = $('warnings');
+  region.textContent = '';
+  if (!warnings.length) return;
+  const box = document.createElement('div');
+  box.className = 'warnings';
+  const head = document.createElement('p');
+  head.className = 'warnings-head';
+  head.textContent = warnings.length === 1 ? 'Warning' : `${warnings.length} warnings`;
+  const note = document.createElement('span');
+  note.className = 'warnings-note';
+  note.textContent = 'the job rendered; check the normal map conventions';
+  head.append(' ', note);
+  const ul = document.createElement('ul');
+  for (const w of warnings) {
+    const li = document.createElement('li');
+    const t = document.createElement('span');
+    t.className = 'warning-text';
+    t.textContent = w;
+    li.appendChild(t);
+    for (const m of w.matchAll(/\bset (guide\.[a-z_]+) to ([a-z_]+)/g)) {
+      const [, k, v] = m;
+      const sel = form.guideSelect(k);
+      if (!sel || ![...sel.options].some((o) => o.value === v)) continue;
+      const b = document.createElement('button');
+      b.type = 'button';
+      b.className = 'btn btn-small warning-fix';
+      b.textContent = `Set ${k} to ${v}`;
+      b.disabled = sel.value === v;
+      b.addEventListener('click', () => {
+        form.setGuide(k, v);
+        $('conventions').open = true;
+        b.disabled = true;
+        sel.focus();
+      });
+      li.append(' ', b);
+    }
+    ul.appendChild(li);
+  }
+  box.append(head, ul);
+  region.appendChild(box);
 }
 
 // ---- the daemon ---------------------------------------------------------
@@ -135,21 +204,35 @@ function updateRest() {
     $('rest-json').textContent = err.message;
     return;
   }
+  const normals = inputs.normalParts();
+  refer(doc, normals);
   const parts = ['curl -fsS'];
   if (getToken()) parts.push('-H "Authorization: Bearer $TOKEN"');
   const q = (t) => `'${String(t).replace(/'/g, `'\\''`)}'`; // shell single quotes
   parts.push(`-F ${q('job=' + JSON.stringify(doc))}`);
   parts.push(`-F ${q('exemplar=@' + (inputs.exemplar ? inputs.exemplar.name : 'exemplar.png'))}`);
-  for (const f of inputs.normals.length ? inputs.normals : [{ name: 'normals.png' }]) parts.push(`-F ${q('normal=@' + f.name)}`);
+  if (!normals.length) parts.push(`-F ${q('normal=@normals.png')}`);
+  for (const p of normals) if (p.send) parts.push(`-F ${q('normal=@' + p.file.name)}`);
   parts.push(`${location.origin}/api/v1/jobs`);
   $('rest-json').textContent = parts.join(' \\\n     ');
 }
 
 // ---- render -------------------------------------------------------------
 
+// Name the normal maps in the document when some are asset ids (an EXR
+// already uploaded): ids and part file names in order. Otherwise "normals"
+// stays absent and the daemon takes the parts in order.
+function refer(doc, parts) {
+  if (parts.some((p) => !p.send)) doc.normals = parts.length === 1 ? parts[0].ref : parts.map((p) => p.ref);
+}
+
 async function submit(ev) {
   ev.preventDefault();
   clearError();
+  if (inputs.pending) {
+    showError('The normal maps are still being checked; press Render again when they are shown.', '', 'normal-files');
+    return;
+  }
   if (!inputs.ready()) {
     const which = !inputs.exemplar ? 'exemplar-file' : 'normal-files';
     showError('Choose a style exemplar and a normal map first, or press “Use sample”.', '', which);
@@ -165,22 +248,26 @@ async function submit(ev) {
     if (el) el.focus();
     return;
   }
-  const limit = info.limits && info.limits.max_upload_bytes;
-  if (limit && inputs.totalBytes() > limit) {
-    showError(`body is larger than the limit of ${limit} bytes (max_upload_bytes)`, '', 'normal-files');
-    return;
-  }
-  const fd = new FormData();
-  fd.append('job', new Blob([JSON.stringify(doc)], { type: 'application/json' }), 'job.json');
-  fd.append('exemplar', inputs.exemplar, inputs.exemplar.name);
-  for (const f of inputs.normals) fd.append('normal', f, f.name);
-
   const button = $('render');
   button.disabled = true;
   button.classList.add('busy');
   tracker.reset('Uploading…');
-  const bytes = inputs.totalBytes();
   try {
+    const normals = await inputs.checkedParts();
+    refer(doc, normals);
+    const bytes = inputs.totalBytes(normals);
+    const limit = info.limits && info.limits.max_upload_bytes;
+    if (limit && bytes > limit) {
+      tracker.reset('Not submitted.');
+      showError(`body is larger than the limit of ${limit} bytes (max_upload_bytes)`, '', 'normal-files');
+      return;
+    }
+    const fd = new FormData();
+    fd.append('job', new Blob([JSON.stringify(doc)], { type: 'application/json' }), 'job.json');
+    fd.append('exemplar', inputs.exemplar, inputs.exemplar.name);
+    // each part typed as what it is (a File's own type may be empty)
+    for (const p of normals) if (p.send) fd.append('normal', new File([p.file], p.file.name, { type: p.type }), p.file.name);
+
     const status = await postForm('/api/v1/jobs', fd, (loaded, total) => {
       $('progress').max = total;
       $('progress').value = loaded;
@@ -236,8 +323,8 @@ async function main() {
   info = await loadInfo();
 
   player = new Player();
-  tracker = new Tracker(player, () => jobs.refresh(), (m) => showError(m));
-  inputs = new Inputs(info.limits || {}, inputsChanged, (msg, id) => {
+  tracker = new Tracker(player, () => jobs.refresh(), (m) => showError(m), showWarnings);
+  inputs = new Inputs(info.limits || {}, info.input_types, inputsChanged, (msg, id) => {
     clearError();
     showError(msg, '', id);
   });

@@ -1,7 +1,11 @@
 // The job controls: defaults, ranges and help texts come from GET
-// /api/v1/info ("defaults", "modes", "samplings", "interpolations",
-// "mode_layers"), nothing is repeated here but the words for the choices
-// the table has no entry for. collect() turns the form into the job document.
+// /api/v1/info ("defaults", "choices", "modes", "samplings",
+// "interpolations", "mode_layers"), nothing is repeated here but the words
+// for the choices the table has no entry for. collect() turns the form into
+// the job document. The "Normal map conventions" group is the job's guide
+// object: a select per guide.* entry of "choices", guide.fov (for
+// perspective), the EXR layer and the camera (for world space); only what
+// differs from the defaults is sent.
 
 const $ = (id) => document.getElementById(id);
 
@@ -18,13 +22,40 @@ const MODE_HELP = {
 // increment); integers step by 1.
 const STEPS = {
   fps: 1, 'params.sigma': 0.005, 'params.wp': 0.5, 'params.alpha': 0.1,
-  'params.threshold': 1, 'edits.smooth': 0.005,
+  'params.threshold': 1, 'edits.smooth': 0.005, 'guide.fov': 1,
 };
+
+// Labels of the guide choices (the table's keys name them well enough
+// otherwise), and a word on some values.
+const GUIDE_LABELS = {
+  'guide.space': 'Space', 'guide.y': 'Green (+y) points', 'guide.z': 'Blue (+z) points',
+  'guide.encoding': 'Encoding', 'guide.projection': 'Projection',
+};
+const GUIDE_VALUE_NOTES = {
+  'guide.y': { up: 'up (OpenGL)', down: 'down (DirectX)' },
+  'guide.z': { toward: 'toward the viewer' },
+};
+// The values these choices are tied to (the job parser's rules): the
+// camera is for world space, the field of view for perspective.
+const WORLD = 'world';
+const PERSPECTIVE = 'perspective';
 
 function fmt(v) {
   if (typeof v !== 'number') return String(v);
   if (Math.abs(v) >= 1e15) return v === 2 ** 53 ? '2⁵³' : v.toExponential(2);
   return String(v);
+}
+
+// Remove a message shown under a control (app.js showError) and its
+// aria-describedby reference.
+export function dropFieldError(p) {
+  const owner = p.dataset.for ? $(p.dataset.for) : null;
+  if (owner) {
+    const ids = (owner.getAttribute('aria-describedby') || '').split(/\s+/).filter((t) => t && t !== p.id);
+    if (ids.length) owner.setAttribute('aria-describedby', ids.join(' '));
+    else owner.removeAttribute('aria-describedby');
+  }
+  p.remove();
 }
 
 export class JobForm {
@@ -35,6 +66,7 @@ export class JobForm {
     this.defs = info.defaults || {};
     this.numeric = Array.from(document.querySelectorAll('input[type="number"][data-key]'));
     this.setupNumbers();
+    this.guideSelects = this.setupGuide(info.choices || {});
     this.setupSelect('mode', info.modes || ['multilayer'], (m) => m);
     this.setupSelect('sampling', info.samplings || ['nearest'], (s) => s);
     this.setupSelect('interpolation', info.interpolations || ['spline'], (s) => s);
@@ -82,6 +114,80 @@ export class JobForm {
     }
   }
 
+  // One select per guide.* choice of the table, in its order, ahead of
+  // the fov, layer and camera fields; without any, the group is hidden (an
+  // older daemon).
+  setupGuide(choices) {
+    const before = $('field-guide-fov');
+    const selects = [];
+    for (const key of Object.keys(choices)) {
+      const c = choices[key];
+      if (!key.startsWith('guide.') || !c || !Array.isArray(c.values) || !c.values.length) continue;
+      const id = 'guide-' + key.slice(6).replace(/[^a-z0-9]+/gi, '-');
+      const field = document.createElement('div');
+      field.className = 'field';
+      field.dataset.field = id;
+      const label = document.createElement('label');
+      label.htmlFor = id;
+      label.textContent = GUIDE_LABELS[key] || key.slice(6);
+      const sel = document.createElement('select');
+      sel.id = id;
+      sel.dataset.key = key;
+      const notes = GUIDE_VALUE_NOTES[key] || {};
+      for (const v of c.values) {
+        const o = document.createElement('option');
+        o.value = v;
+        o.textContent = notes[v] || v;
+        sel.appendChild(o);
+      }
+      const def = c.values.includes(c.default) ? c.default : c.values[0];
+      sel.value = def;
+      sel.dataset.default = def;
+      const hint = document.createElement('p');
+      hint.className = 'hint';
+      hint.id = 'hint-' + id;
+      const help = document.createElement('span');
+      help.className = 'help';
+      help.textContent = c.help || '';
+      const d = document.createElement('span');
+      d.className = 'def';
+      d.textContent = `default ${def}`;
+      hint.append(help, ' ', d);
+      sel.setAttribute('aria-describedby', hint.id);
+      field.append(label, sel, hint);
+      before.parentNode.insertBefore(field, before);
+      selects.push(sel);
+    }
+    $('conventions').hidden = selects.length === 0;
+    $('camera-file').addEventListener('change', (ev) => this.loadCamera(ev.target));
+    return selects;
+  }
+
+  // The select of a guide choice ("guide.space"), or null.
+  guideSelect(key) {
+    return this.guideSelects.find((s) => s.dataset.key === key) || null;
+  }
+
+  guideValue(key) {
+    const sel = this.guideSelect(key);
+    return sel ? sel.value : '';
+  }
+
+  // A .json file picked for the camera: its text into the textarea, to be
+  // checked like pasted text when the job is submitted.
+  async loadCamera(input) {
+    const f = input.files && input.files[0];
+    if (!f) return;
+    const area = $('guide-camera');
+    try {
+      area.value = (await f.text()).trim();
+    } catch (err) {
+      area.value = '';
+    }
+    input.value = '';
+    this.edited(area);
+  }
+
   setupSelect(id, names, label) {
     const sel = $(id);
     sel.textContent = '';
@@ -101,7 +207,10 @@ export class JobForm {
     if (target && target.removeAttribute) {
       target.removeAttribute('aria-invalid');
       const f = target.closest && target.closest('.field');
-      if (f) f.classList.remove('has-error');
+      if (f) {
+        f.classList.remove('has-error');
+        for (const p of f.querySelectorAll('.field-error')) dropFieldError(p);
+      }
     }
     this.refresh();
     this.onChange();
@@ -112,12 +221,14 @@ export class JobForm {
     const mode = $('mode').value;
     $('mode-help').textContent = `${mode}: ${MODE_HELP[mode] || ''}`;
     const keyed = $('keyframes').value.trim() !== '';
+    const world = this.guideValue('guide.space') === WORLD;
     for (const field of document.querySelectorAll('#job-form .field')) {
       const modes = field.dataset.modes ? field.dataset.modes.split(/\s+/) : null;
       let why = '';
       if (modes && !modes.includes(mode)) why = `unused in ${mode}`;
       else if (field.classList.contains('sweep') && keyed) why = 'replaced by keyframes';
       else if (field.dataset.field === 'interpolation' && !keyed) why = 'used with keyframes';
+      else if (field.dataset.field === 'guide-camera' && !world) why = 'used with world space';
       field.classList.toggle('inactive', why !== '');
       let note = field.querySelector('.inactive-note');
       if (why) {
@@ -141,7 +252,77 @@ export class JobForm {
       sel.closest('.field').classList.toggle('changed', sel.value !== sel.dataset.default);
     }
     $('keyframes').closest('.field').classList.toggle('changed', keyed);
+    this.refreshGuide();
     $('layers-note').textContent = `Renders layers: ${this.layers().join(', ')}.`;
+  }
+
+  // The conventions group: fov shown for perspective only, the camera
+  // enabled (and required) for world space only, what is changed marked
+  // and counted in the summary (so a closed group still says so).
+  refreshGuide() {
+    const changed = [];
+    for (const sel of this.guideSelects) {
+      const c = sel.value !== sel.dataset.default;
+      sel.closest('.field').classList.toggle('changed', c);
+      if (c) changed.push(`${sel.dataset.key.slice(6)} ${sel.value}`);
+    }
+    const persp = this.guideValue('guide.projection') === PERSPECTIVE;
+    $('field-guide-fov').hidden = !persp;
+    const fov = $('guide-fov');
+    if (persp && fov.value !== '' && Number(fov.value) !== Number(fov.dataset.default)) changed.push(`fov ${fov.value}°`);
+    const layer = $('guide-layer');
+    const hasLayer = layer.value.trim() !== '';
+    layer.closest('.field').classList.toggle('changed', hasLayer);
+    if (hasLayer) changed.push(`layer ${layer.value.trim()}`);
+    const world = this.guideValue('guide.space') === WORLD;
+    const cam = $('guide-camera');
+    cam.disabled = !world;
+    cam.required = world;
+    $('camera-file').disabled = !world;
+    $('camera-file-label').setAttribute('aria-disabled', String(!world));
+    $('guide-camera-req').hidden = !world;
+    $('field-guide-camera').classList.toggle('changed', world && cam.value.trim() !== '');
+    if (world && cam.value.trim() !== '') changed.push('camera');
+    $('conventions-state').textContent = changed.length ? changed.join(' · ') : 'defaults';
+    $('conventions').classList.toggle('changed', changed.length > 0);
+  }
+
+  // Set a guide choice (a warning's "set guide.y to down"); true if done.
+  setGuide(key, value) {
+    const sel = this.guideSelect(key);
+    if (!sel || ![...sel.options].some((o) => o.value === value)) return false;
+    sel.value = value;
+    this.edited(sel);
+    return true;
+  }
+
+  // The job's guide object: the keys that differ from the defaults, or
+  // null when none does. Throws (err.field) on a camera that is not JSON.
+  guide() {
+    const g = {};
+    for (const sel of this.guideSelects)
+      if (sel.value !== sel.dataset.default) g[sel.dataset.key.slice(6)] = sel.value;
+    if (this.guideValue('guide.projection') === PERSPECTIVE && this.defs['guide.fov']) {
+      const fov = this.number('guide-fov');
+      if (fov !== this.defs['guide.fov'].default) g.fov = fov;
+    }
+    const layer = $('guide-layer').value.trim();
+    if (layer) g.layer = layer;
+    if (this.guideValue('guide.space') === WORLD) {
+      const text = $('guide-camera').value.trim();
+      const bad = (msg) => {
+        const err = new Error(`guide.camera: ${msg}`);
+        err.field = 'guide.camera';
+        throw err;
+      };
+      if (!text) bad('world-space normals need the camera: paste its 4×4 camera-to-world matrix as JSON, or load a .json file');
+      try {
+        g.camera = JSON.parse(text);
+      } catch (e) {
+        bad(`not JSON (${e.message})`);
+      }
+    }
+    return Object.keys(g).length ? g : null;
   }
 
   // The layers asked for: what the mode produces, of those the player shows.
@@ -159,7 +340,9 @@ export class JobForm {
     for (const id of ['mode', 'sampling', 'interpolation']) $(id).value = $(id).dataset.default;
     $('keyframes').value = '';
     $('name').value = '';
-    $('flip-y').checked = false;
+    for (const sel of this.guideSelects) sel.value = sel.dataset.default;
+    $('guide-layer').value = '';
+    $('guide-camera').value = '';
     for (const f of document.querySelectorAll('.has-error')) f.classList.remove('has-error');
     this.refresh();
   }
@@ -209,7 +392,8 @@ export class JobForm {
     const name = $('name').value.trim() || defaultName;
     if (name) doc.name = name;
     doc.mode = $('mode').value;
-    if ($('flip-y').checked) doc.flip_y = true;
+    const guide = this.guide();
+    if (guide) doc.guide = guide;
     doc.frames = this.number('frames');
     doc.fps = this.number('fps');
     const kf = this.keyframes();
@@ -245,14 +429,21 @@ export class JobForm {
     if (!field) return null;
     const direct = document.querySelector(`[data-key="${CSS.escape(field)}"]`);
     if (direct) return direct;
+    const guide = /^guide\.([a-z_]+)/.exec(field);
+    if (guide) {
+      const el = document.querySelector(`[data-key="guide.${guide[1]}"]`);
+      if (el) return el;
+      if (guide[1] === 'position') return $('normal-files');
+    }
     const map = [
       [/^lighting\.theta\[1\]/, 'theta-end'], [/^lighting\.theta/, 'theta-start'],
       [/^lighting\.phi\[1\]/, 'phi-end'], [/^lighting\.phi/, 'phi-start'],
       [/^lighting\.interpolation/, 'interpolation'], [/^lighting/, 'keyframes'],
       [/^params\.sampling/, 'sampling'], [/^mode|^layers/, 'mode'], [/^name/, 'name'],
-      [/^flip_y/, 'flip-y'], [/^exemplar/, 'exemplar-file'], [/^normals/, 'normal-files'],
+      [/^exemplar/, 'exemplar-file'], [/^normals/, 'normal-files'],
     ];
     for (const [re, id] of map) if (re.test(field)) return $(id);
+    if (/^flip_y/.test(field)) return this.guideSelect('guide.y'); // the legacy key is guide.y down
     return null;
   }
 }

@@ -2,8 +2,14 @@
 // file inputs, dropped on the drop zone or loaded from the built-in sample;
 // each is checked like the daemon would and previewed. The normal-map
 // preview is a canvas the local light spots are drawn on (spots.js).
+// OpenEXR normal maps (when GET /api/v1/info "input_types" has image/x-exr)
+// are uploaded as assets as soon as they are chosen: the daemon checks
+// them and its answer gives their size, which the preview (a placeholder:
+// a browser cannot show an EXR) and the spot placing need. The job then
+// names them by asset id instead of sending them again.
 
-import { checkFile, describe, formatBytes } from './png.js';
+import { assetExists, postAsset } from './api.js';
+import { checkFile, describe, formatBytes, sniff } from './png.js';
 
 const $ = (id) => document.getElementById(id);
 
@@ -11,24 +17,47 @@ const $ = (id) => document.getElementById(id);
 const EXEMPLAR_NAME = /exemplar|style|sphere|paint|litsphere/i;
 const NORMAL_NAME = /normal|nrm|norm/i;
 
+const EXR_NAME = /\.exr$/i;
+const EXR_TYPE = 'image/x-exr';
+// the file-name extension of each input type the daemon names
+const EXTENSIONS = { 'image/png': '.png', 'image/x-exr': '.exr' };
+
 const byName = (a, b) => a.name.localeCompare(b.name, undefined, { numeric: true });
 
 export class Inputs {
-  // limits: /api/v1/info "limits"; onChange(): after any change;
-  // onError(message, fieldId): a refused file
-  constructor(limits, onChange, onError) {
+  // limits: /api/v1/info "limits"; types: its "input_types" (the normal
+  // maps' formats); onChange(): after any change; onError(message,
+  // fieldId): a refused file
+  constructor(limits, types, onChange, onError) {
     this.limits = limits;
+    this.types = types && types.length ? types : ['image/png'];
+    this.exr = this.types.includes(EXR_TYPE);
     this.onChange = onChange;
     this.onError = onError;
     this.exemplar = null;     // File
     this.exemplarInfo = null; // header info
     this.normals = [];        // File[] in file-name order
-    this.normalInfos = [];
-    this.normalImage = null;  // HTMLImageElement of the first map
+    this.normalInfos = [];    // PNG header info, or the EXR's asset document
+    this.normalImage = null;  // HTMLImageElement of the first map (PNG)
+    this.placeholder = null;  // {name, width, height} of the first map (EXR)
+    this.checking = 0;        // serial of the set of maps being checked
+    this.pending = false;     // maps being checked or uploaded
     this.exemplarURL = '';
     this.normalURL = '';
     this.drawOverlay = null;  // (ctx, w, h) => void, set by the spots editor
+    this.describeTypes();
     this.bind();
+  }
+
+  // The file input, the hints and the drop hint say what the daemon takes.
+  describeTypes() {
+    const accept = [];
+    for (const t of this.types) accept.push(t, EXTENSIONS[t] || '');
+    $('normal-files').accept = accept.filter(Boolean).join(',');
+    const names = this.exr ? 'PNG or OpenEXR' : 'PNG';
+    this.normalText = `No file chosen · normal maps, ${names}`;
+    $('normal-info').textContent = this.normalText;
+    $('drop-types').textContent = names;
   }
 
   bind() {
@@ -87,10 +116,12 @@ export class Inputs {
       this.setNormals(files);
       return;
     }
-    let ex = files.find((f) => EXEMPLAR_NAME.test(f.name) && !NORMAL_NAME.test(f.name));
+    // an EXR is never an exemplar
+    const maybeEx = (f) => !NORMAL_NAME.test(f.name) && !EXR_NAME.test(f.name);
+    let ex = files.find((f) => EXEMPLAR_NAME.test(f.name) && maybeEx(f));
     let rest = files.filter((f) => f !== ex);
     if (!ex && !this.exemplar) {
-      ex = rest.find((f) => !NORMAL_NAME.test(f.name));
+      ex = rest.find(maybeEx);
       rest = rest.filter((f) => f !== ex);
     }
     const jobs = [];
@@ -125,13 +156,35 @@ export class Inputs {
   async setNormals(files) {
     const sorted = files.slice().sort(byName);
     const infos = [];
-    try {
-      for (const f of sorted) infos.push(await checkFile(f, 'normal', this.limits));
-    } catch (err) {
-      this.onError(err.message, 'normal-files');
+    const serial = ++this.checking;
+    const stale = () => serial !== this.checking;
+    const fail = (message) => {
+      if (stale()) return false;
+      this.pending = false;
+      $('normal-info').textContent = this.normalText; // what is still chosen
+      this.onError(message, 'normal-files');
       $('normal-slot').classList.add('invalid');
       return false;
+    };
+    this.pending = true;
+    $('normal-slot').setAttribute('aria-busy', 'true');
+    try {
+      for (let i = 0; i < sorted.length; i++) {
+        const f = sorted[i];
+        if ((await sniff(f)) === 'exr' && this.exr) {
+          infos.push(await this.uploadExr(f, i, sorted.length, stale));
+        } else {
+          infos.push(await checkFile(f, 'normal', this.limits, this.exr));
+        }
+        if (stale()) return false;
+      }
+    } catch (err) {
+      return fail(err.message);
+    } finally {
+      if (!stale()) $('normal-slot').removeAttribute('aria-busy');
     }
+    if (stale()) return false;
+    this.pending = false;
     $('normal-slot').classList.remove('invalid');
     this.normals = sorted;
     this.normalInfos = infos;
@@ -140,30 +193,79 @@ export class Inputs {
     if (sorted.length > 1) {
       const total = sorted.reduce((s, f) => s + f.size, 0);
       const same = infos.every((i) => i.width === fi.width && i.height === fi.height);
+      const exrs = infos.filter((i) => i.format === 'exr').length;
+      const kind = exrs === 0 ? '' : exrs === infos.length ? 'OpenEXR · ' : `${exrs} OpenEXR · `;
       text = `${sorted.length} maps (a sequence, one per frame) · ${first.name} … ${sorted[sorted.length - 1].name} · ` +
-        `${same ? `${fi.width} × ${fi.height}` : 'mixed sizes'} · ${formatBytes(total)}`;
+        `${kind}${same ? `${fi.width} × ${fi.height}` : 'mixed sizes'} · ${formatBytes(total)}`;
     }
+    if (fi.format === 'exr') text += ' · no preview: a browser cannot show OpenEXR';
+    this.normalText = text;
     $('normal-info').textContent = text;
-    await this.loadNormalImage(first);
+    await this.loadNormalImage(first, fi);
     this.onChange();
     return true;
   }
 
-  loadNormalImage(file) {
+  // An OpenEXR map, checked by the daemon: POST /api/v1/assets. Resolves
+  // to {format: "exr", width, height, channels, bitDepth, id}; rejects with
+  // the daemon's message, prefixed like a multipart part's.
+  async uploadExr(file, i, n, stale) {
+    const maxBytes = this.limits && this.limits.max_upload_bytes;
+    const prefix = `normal part ("${file.name.slice(0, 80)}"): `;
+    if (maxBytes && file.size > maxBytes)
+      throw new Error(`body is larger than the limit of ${maxBytes} bytes (max_upload_bytes)`);
+    const what = n > 1 ? `${file.name} (${i + 1} of ${n})` : file.name;
+    const say = (t) => { if (!stale()) $('normal-info').textContent = t; };
+    say(`Checking ${what} with the daemon…`);
+    let doc;
+    try {
+      doc = await postAsset(file, EXR_TYPE, (loaded, total) =>
+        say(`Uploading ${what} to check it: ${formatBytes(loaded)} of ${formatBytes(total)}…`));
+    } catch (err) {
+      throw new Error(prefix + err.message);
+    }
+    if (!doc || typeof doc.id !== 'string' || !(doc.width > 0) || !(doc.height > 0))
+      throw new Error(prefix + 'the daemon\'s answer has no asset id and size');
+    return {
+      format: 'exr', id: doc.id, type: doc.type || EXR_TYPE, width: doc.width, height: doc.height,
+      channels: doc.channels, bitDepth: doc.bit_depth,
+    };
+  }
+
+  // The preview canvas at the map's aspect, drawn at 512..768 px so the
+  // spot rings stay crisp when shown larger.
+  sizeCanvas(w, h) {
+    const canvas = $('normal-preview');
+    const side = Math.max(w, h);
+    const s = Math.min(768, Math.max(512, side)) / side;
+    canvas.width = Math.max(1, Math.round(w * s));
+    canvas.height = Math.max(1, Math.round(h * s));
+    canvas.hidden = false;
+    $('normal-empty').hidden = true;
+  }
+
+  loadNormalImage(file, info) {
     if (this.normalURL) URL.revokeObjectURL(this.normalURL);
+    this.normalURL = '';
+    const canvas = $('normal-preview');
+    if (info && info.format === 'exr') {
+      // no decoder here: a placeholder of the map's size, from the daemon
+      this.normalImage = null;
+      this.placeholder = { name: file.name, width: info.width, height: info.height };
+      this.sizeCanvas(info.width, info.height);
+      canvas.setAttribute('aria-label', `Normal map ${file.name}, OpenEXR ${info.width} × ${info.height}, not shown: ` +
+        'click to place a local light spot');
+      this.redraw();
+      return Promise.resolve();
+    }
+    this.placeholder = null;
+    canvas.setAttribute('aria-label', 'Normal-map preview: click to place a local light spot');
     this.normalURL = URL.createObjectURL(file);
     const img = new Image();
     return new Promise((resolve) => {
       img.onload = () => {
         this.normalImage = img;
-        const canvas = $('normal-preview');
-        // drawn at 512..768 px so the spot rings stay crisp when shown larger
-        const side = Math.max(img.naturalWidth, img.naturalHeight);
-        const s = Math.min(768, Math.max(512, side)) / side;
-        canvas.width = Math.max(1, Math.round(img.naturalWidth * s));
-        canvas.height = Math.max(1, Math.round(img.naturalHeight * s));
-        canvas.hidden = false;
-        $('normal-empty').hidden = true;
+        this.sizeCanvas(img.naturalWidth, img.naturalHeight);
         this.redraw();
         resolve();
       };
@@ -181,7 +283,33 @@ export class Inputs {
     const ctx = canvas.getContext('2d');
     ctx.clearRect(0, 0, canvas.width, canvas.height);
     if (this.normalImage) ctx.drawImage(this.normalImage, 0, 0, canvas.width, canvas.height);
+    else if (this.placeholder) this.drawPlaceholder(ctx, canvas.width, canvas.height);
     if (this.drawOverlay) this.drawOverlay(ctx, canvas.width, canvas.height);
+  }
+
+  // What stands for an OpenEXR map: its frame, its name and size.
+  drawPlaceholder(ctx, w, h) {
+    const p = this.placeholder;
+    const u = Math.max(1, Math.min(w, h) / 320);
+    ctx.save();
+    ctx.fillStyle = '#eef1f8';
+    ctx.fillRect(0, 0, w, h);
+    ctx.strokeStyle = '#9aa6c4';
+    ctx.lineWidth = 2 * u;
+    ctx.setLineDash([6 * u, 4 * u]);
+    ctx.strokeRect(u, u, w - 2 * u, h - 2 * u);
+    ctx.setLineDash([]);
+    ctx.fillStyle = '#3d4660';
+    ctx.textAlign = 'center';
+    ctx.textBaseline = 'middle';
+    ctx.font = `650 ${20 * u}px system-ui, sans-serif`;
+    ctx.fillText('OpenEXR', w / 2, h / 2 - 26 * u);
+    ctx.font = `500 ${13 * u}px system-ui, sans-serif`;
+    const name = p.name.length > 34 ? p.name.slice(0, 16) + '…' + p.name.slice(-16) : p.name;
+    ctx.fillText(name, w / 2, h / 2 + 2 * u);
+    ctx.fillStyle = '#5f6777';
+    ctx.fillText(`${p.width} × ${p.height} · no preview in the browser`, w / 2, h / 2 + 24 * u);
+    ctx.restore();
   }
 
   // The built-in sample, shipped beside the page (made by `litblit sample`).
@@ -202,18 +330,45 @@ export class Inputs {
   }
 
   ready() {
-    return this.exemplar !== null && this.normals.length > 0;
+    return this.exemplar !== null && this.normals.length > 0 && !this.pending;
   }
 
-  totalBytes() {
-    return (this.exemplar ? this.exemplar.size : 0) + this.normals.reduce((s, f) => s + f.size, 0);
+  // How each normal map goes with the job, in order: {file, ref} where
+  // ref is an asset id (an EXR the daemon already holds: not sent again)
+  // or the file's name (sent as a "normal" part, typed as what it is).
+  normalParts() {
+    return this.normals.map((f, i) => {
+      const info = this.normalInfos[i] || {};
+      if (info.format === 'exr' && info.id) return { file: f, ref: info.id, type: info.type };
+      return { file: f, ref: f.name, type: 'image/png', send: true };
+    });
+  }
+
+  // normalParts() after asking the daemon (HEAD) whether each asset is
+  // still there: one that has expired since is sent again as a part.
+  async checkedParts() {
+    const parts = this.normalParts();
+    await Promise.all(parts.map(async (p) => {
+      if (!p.send && !(await assetExists(p.ref))) {
+        p.ref = p.file.name;
+        p.send = true;
+      }
+    }));
+    return parts;
+  }
+
+  // The bytes a submission sends: the exemplar and the parts to send.
+  totalBytes(parts) {
+    const list = parts || this.normalParts();
+    return (this.exemplar ? this.exemplar.size : 0) +
+      list.filter((p) => p.send).reduce((s, p) => s + p.file.size, 0);
   }
 
   // The default job name: the normal map's file name without extension,
   // frame number or a "normals" suffix ("golem.000.png" -> "golem").
   defaultName() {
     if (!this.normals.length) return '';
-    let stem = this.normals[0].name.replace(/\.png$/i, '');
+    let stem = this.normals[0].name.replace(/\.(png|exr)$/i, '');
     if (this.normals.length > 1) stem = stem.replace(/[._-]?\d+$/, '') || stem;
     stem = stem.replace(/[._-](normals?|nrm)$/i, '') || stem;
     return stem.replace(/[^\x20-\x7e]/g, '_').slice(0, 100);

@@ -142,9 +142,11 @@ export class JobList {
     row.status.textContent = job.status;
     row.status.dataset.status = job.status;
     const p = job.progress || { done: 0, total: 0 };
+    const warnings = Array.isArray(job.warnings) ? job.warnings : [];
     row.meta.textContent = `${p.done} / ${p.total} frames · ${ago(job.created_at)}` +
+      (warnings.length ? ` · ${warnings.length} warning${warnings.length === 1 ? '' : 's'}` : '') +
       (job.error ? ` · ${job.error}` : '');
-    row.meta.title = job.created_at || '';
+    row.meta.title = [job.created_at || '', ...warnings].join('\n');
     row.bar.max = Math.max(1, p.total);
     row.bar.value = p.done;
     row.bar.setAttribute('aria-label', `${label}: ${p.done} of ${p.total} frames`);

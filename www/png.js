@@ -1,9 +1,12 @@
 // The PNG checks the daemon makes before it stores an upload (src/io/png.c,
 // check_header), made here first so a wrong file is refused at once with
 // the daemon's own words. The daemon checks again (and decodes the whole
-// image); this only reads the 33-byte signature + IHDR.
+// image); this only reads the 33-byte signature + IHDR. OpenEXR files are
+// only recognised here (sniff): the daemon checks them (POST
+// /api/v1/assets) and its answer gives their size.
 
 const SIG = [0x89, 0x50, 0x4e, 0x47, 0x0d, 0x0a, 0x1a, 0x0a];
+const EXR_MAGIC = [0x76, 0x2f, 0x31, 0x01]; // 20000630, little-endian
 const HEADER_BYTES = 33;
 const MAX_SIDE = 65535;        // LB_IMAGE_MAX_SIDE
 const PNG_MAX = 0x7fffffff;    // PNG_UINT_31_MAX
@@ -56,18 +59,36 @@ export function parseHeader(bytes, maxPixels) {
   return { width: w, height: h, channels: ch, bitDepth: depth, colorName: cname };
 }
 
+const starts = (bytes, sig) => bytes.length >= sig.length && sig.every((b, i) => bytes[i] === b);
+
+// What a file is by its first bytes, as the daemon sniffs it: "png",
+// "exr" or "" (neither).
+export async function sniff(file) {
+  const head = new Uint8Array(await file.slice(0, 8).arrayBuffer());
+  if (starts(head, EXR_MAGIC)) return 'exr';
+  if (starts(head, SIG)) return 'png';
+  return '';
+}
+
 // Check one File as the multipart handler would: part is "exemplar" or
-// "normal". Resolves to the header info; rejects with an Error whose
-// message is the daemon's ("normal part (\"x.png\"): not a PNG file (bad signature)").
-export async function checkFile(file, part, limits) {
+// "normal"; exr: an OpenEXR file would be accepted here (the message for a
+// file that is neither says so). Resolves to the header info; rejects with
+// an Error whose message is the daemon's ("normal part (\"x.png\"): not a
+// PNG file (bad signature)").
+export async function checkFile(file, part, limits, exr) {
   const prefix = `${part} part ("${file.name.slice(0, 80)}"): `;
   const maxBytes = limits && limits.max_upload_bytes;
   if (maxBytes && file.size > maxBytes)
     throw new Error(`body is larger than the limit of ${maxBytes} bytes (max_upload_bytes)`);
   const head = new Uint8Array(await file.slice(0, HEADER_BYTES).arrayBuffer());
+  if (starts(head, EXR_MAGIC))
+    throw new Error(prefix + 'an OpenEXR file; ' + (part === 'exemplar'
+      ? 'the exemplar is a painted lit sphere, a PNG (OpenEXR is for normal maps)'
+      : 'this daemon takes PNG only'));
   try {
     return parseHeader(head, limits ? limits.max_pixels : 0);
   } catch (err) {
+    if (exr && !starts(head, SIG)) throw new Error(prefix + 'neither a PNG nor an OpenEXR file (bad signature)');
     throw new Error(prefix + err.message);
   }
 }
@@ -78,6 +99,12 @@ export function formatBytes(n) {
   return `${(n / (1024 * 1024)).toFixed(1)} MB`;
 }
 
+// "W × H · ..." of a PNG header (parseHeader) or an OpenEXR asset
+// document ({format: "exr", width, height, channels, bitDepth}).
 export function describe(info) {
+  if (info.format === 'exr') {
+    const depth = info.bitDepth === 16 ? 'half' : 'float';
+    return `${info.width} × ${info.height} · OpenEXR, ${info.channels} channel${info.channels === 1 ? '' : 's'} (${depth})`;
+  }
   return `${info.width} × ${info.height} · ${info.colorName} ${info.bitDepth}-bit`;
 }

@@ -2,7 +2,10 @@
 // finished frame, and the player fed as frames arrive. Progress comes from
 // the job's Server-Sent Events; without EventSource, with a token (an
 // EventSource cannot send headers) or when the stream fails, the job is
-// polled every second instead.
+// polled every second instead. The job's "warnings" (about the normal
+// maps' conventions) are known once map 0 is decoded: they come with the
+// status document and the "done" event, and the status is asked for once
+// when the first frame is in so that a long job shows them early.
 
 import { getJSON, needsToken, resourceURL } from './api.js';
 
@@ -16,11 +19,14 @@ function seconds(a, b) {
 
 export class Tracker {
   // player: the Player; onEnd(doc): the job reached a final status;
-  // showError(message): puts a message in #error
-  constructor(player, onEnd, showError) {
+  // showError(message): puts a message in #error; showWarnings(list): the
+  // job's warnings ([] for none)
+  constructor(player, onEnd, showError, showWarnings) {
     this.player = player;
     this.onEnd = onEnd;
     this.showError = showError;
+    this.showWarnings = showWarnings || (() => {});
+    this.asked = false; // the status asked for once the first frame is in
     this.id = '';
     this.es = null;
     this.pollTimer = 0;
@@ -44,6 +50,8 @@ export class Tracker {
   reset(text) {
     this.stop();
     this.id = '';
+    this.asked = false;
+    this.showWarnings([]);
     this.thumbs.clear();
     $('thumbs').textContent = '';
     $('progress').max = 1;
@@ -89,9 +97,19 @@ export class Tracker {
       const d = JSON.parse(ev.data);
       if (this.status === 'queued') this.progress(this.done, this.total, 'running');
       this.frame(d.index);
+      if (!this.asked) {
+        this.asked = true;
+        getJSON(`/api/v1/jobs/${id}`).then((doc) => {
+          if (this.id === id && this.es === es) this.showWarnings(doc.warnings);
+        }, () => {});
+      }
     });
-    es.addEventListener('done', () => {
+    es.addEventListener('done', (ev) => {
       ended = true;
+      try {
+        const d = JSON.parse(ev.data);
+        if (this.id === id && d && Array.isArray(d.warnings)) this.showWarnings(d.warnings);
+      } catch (_) { /* the status document below says it too */ }
       es.close();
       if (this.es === es) this.es = null;
       this.refresh(id);
@@ -142,6 +160,7 @@ export class Tracker {
     const p = doc.progress || { done: 0, total: 0 };
     for (const f of doc.frames || []) this.frame(f.index);
     this.progress(p.done, p.total, doc.status, doc);
+    if (Array.isArray(doc.warnings)) this.showWarnings(doc.warnings);
     const name = doc.name || doc.id.slice(0, 8);
     const mode = doc.spec ? ` · ${doc.spec.mode}` : '';
     $('result-meta').textContent = `${name}${mode} · ${p.total} frame${p.total === 1 ? '' : 's'} · ${doc.status}`;

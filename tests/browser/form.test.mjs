@@ -4,14 +4,18 @@
 //   node form.test.mjs URL OUTDIR INDIR
 //
 // URL is the daemon's base (http://127.0.0.1:PORT), OUTDIR receives the
-// screenshots (form.png, finished.png, phone.png) and the downloads, INDIR
-// holds `litblit sample -o INDIR --size N` (exemplar.png, normals.png).
+// screenshots (form.png, finished.png, phone.png, conventions.png) and the
+// downloads, INDIR holds `litblit sample -o INDIR --size N` (exemplar.png,
+// normals.png) and, made by tests/exrgen from normals.png, normals-dx.exr
+// (DirectX-style: y down) and normals-world.exr (world space, seen by the
+// camera-to-world matrix in camera.json).
 // Prints one "ok - ..." / "not ok - ..." line per check and "N passed, M
 // failed"; exits 1 on any failure. Every request the page makes must stay
 // on 127.0.0.1 and the page must log no console error.
 
 import { chromium } from 'playwright-core';
 import { spawnSync } from 'node:child_process';
+import crypto from 'node:crypto';
 import fs from 'node:fs';
 import path from 'node:path';
 
@@ -29,6 +33,10 @@ const pngSize = (f) => {
 };
 const EX_SIZE = new RegExp(pngSize(path.join(inDir, 'exemplar.png')));
 const NM_SIZE = new RegExp(pngSize(path.join(inDir, 'normals.png')));
+const DX_EXR = path.join(inDir, 'normals-dx.exr');
+const WORLD_EXR = path.join(inDir, 'normals-world.exr');
+const CAMERA = path.join(inDir, 'camera.json');
+const EXR_FRAMES = 2;
 
 const FRAMES = 4;
 const K = 8;
@@ -131,12 +139,21 @@ try {
     if (r.status() >= 400) httpErrors.push(`[${phase}] ${r.status()} ${r.request().method()} ${r.url().replace(base, '')}`);
   });
   page.on('dialog', (d) => d.accept());
+  // what the page uploads: assets (with their Content-Type) and job posts
+  const assetPosts = [];
+  const jobPosts = [];
+  page.on('request', (req) => {
+    if (req.method() !== 'POST') return;
+    const u = req.url().replace(base, '');
+    if (u === '/api/v1/assets') assetPosts.push({ type: req.headers()['content-type'] || '', req });
+    if (u === '/api/v1/jobs') jobPosts.push({ body: req.postDataBuffer() || Buffer.alloc(0), req });
+  });
 
   const text = (sel) => page.locator(sel).innerText();
   const visible = (sel) => page.locator(sel).isVisible();
   const imgLoaded = (sel) => page.locator(sel).evaluate((im) => im.complete && im.naturalWidth > 0);
 
-  flow: { // a broken form stops here (break flow); section 8 still runs
+  flow: { // a broken form stops here (break flow); section 9 still runs
     // 1. the empty form
     const loaded = await check('the form loads and its app script fills in the defaults', async () => {
       const r = await page.goto(base + '/');
@@ -155,23 +172,26 @@ try {
       const ids = ['exemplar-file', 'normal-files', 'use-sample', 'exemplar-preview', 'normal-preview',
         'mode', 'frames', 'fps', 'theta-start', 'theta-end', 'phi-start', 'phi-end', 'k', 'sigma',
         'render', 'progress', 'status', 'thumbs', 'error', 'player', 'play', 'scrub', 'speed',
-        'frame-label', 'layer', 'download-frame', 'download-zip', 'jobs', 'token'];
+        'frame-label', 'layer', 'download-frame', 'download-zip', 'jobs', 'token',
+        'conventions', 'conventions-summary', 'guide-space', 'guide-y', 'guide-z', 'guide-encoding',
+        'guide-projection', 'guide-fov', 'guide-layer', 'guide-camera', 'camera-file', 'warnings', 'rest-json'];
       const missing = await page.evaluate((l) => l.filter((id) => !document.getElementById(id)), ids);
       if (missing.length) return 'missing #' + missing.join(', #');
     });
     await check('no bearer-token field: this daemon has no tokens', async () => {
       if (await visible('#token')) return '#token is shown';
     });
+    const unlabelled = () => page.evaluate(() => [...document.querySelectorAll('input, select, textarea, button')]
+      .filter((e) => e.offsetParent !== null || e.type === 'file')
+      .filter((e) => {
+        if (e.type === 'hidden') return false;
+        if (e.getAttribute('aria-label') || e.getAttribute('aria-labelledby')) return false;
+        if (e.labels && e.labels.length) return false;
+        if (e.tagName === 'BUTTON' && e.textContent.trim()) return false;
+        return true;
+      }).map((e) => e.id || e.outerHTML.slice(0, 60)));
     await check('every visible control has a label', async () => {
-      const bad = await page.evaluate(() => [...document.querySelectorAll('input, select, textarea, button')]
-        .filter((e) => e.offsetParent !== null || e.type === 'file')
-        .filter((e) => {
-          if (e.type === 'hidden') return false;
-          if (e.getAttribute('aria-label') || e.getAttribute('aria-labelledby')) return false;
-          if (e.labels && e.labels.length) return false;
-          if (e.tagName === 'BUTTON' && e.textContent.trim()) return false;
-          return true;
-        }).map((e) => e.id || e.outerHTML.slice(0, 60)));
+      const bad = await unlabelled();
       if (bad.length) return 'unlabelled: ' + bad.join(', ');
     });
     await check('screenshot of the empty form (form.png)', async () => {
@@ -415,9 +435,254 @@ try {
       }, null, { timeout: WAIT });
     });
 
+    // 8. OpenEXR normal maps, the conventions group and the job's warnings
+    phase = 'exr';
+    const info = await (await fetch(`${base}/api/v1/info`)).json();
+    const daemonJob = async (id) => (await fetch(`${base}/api/v1/jobs/${id}`)).json();
+    // press Render; resolves to the daemon's answer to the job POST
+    const submitJob = async () => {
+      const [resp] = await Promise.all([
+        page.waitForResponse((r) => r.request().method() === 'POST' && r.url() === `${base}/api/v1/jobs`, { timeout: WAIT }),
+        page.click('#render'),
+      ]);
+      return { status: resp.status(), doc: await resp.json().catch(() => null) };
+    };
+    // a submitted job until it ends: the page's #status and the daemon agree
+    const finished = async (id) => {
+      await page.waitForFunction(() => /^Done:/.test(document.querySelector('#status').textContent)
+        || document.querySelector('#status').dataset.state === 'failed', null, { timeout: 4 * WAIT, polling: 200 });
+      const st = await text('#status');
+      const job = await daemonJob(id);
+      if (job.status !== 'succeeded') fail(`job ${id} ${job.status}: ${job.error}; #status "${st}"`);
+      if (!/^Done:/.test(st)) fail(`#status is "${st}"`);
+      return job;
+    };
+    const shownWarnings = () => page.locator('#warnings .warning-text').allInnerTexts();
+    let dxAsset = null;
+    const exrReady = await check('an OpenEXR normal map chosen: uploaded as image/x-exr, its name and the daemon\'s size shown instead of a preview', async () => {
+      await page.goto(base + '/');
+      await page.waitForFunction(() => document.querySelector('#frames')?.value !== ''
+        && document.querySelector('#guide-y')?.options.length > 0, null, { timeout: WAIT });
+      const accept = await page.getAttribute('#normal-files', 'accept');
+      if (!/\.exr\b/.test(accept || '') || !/image\/x-exr/.test(accept)) return `#normal-files accept="${accept}"`;
+      await page.setInputFiles('#exemplar-file', path.join(inDir, 'exemplar.png'));
+      const before = assetPosts.length;
+      await page.setInputFiles('#normal-files', DX_EXR);
+      await page.waitForFunction(() => /normals-dx\.exr/.test(document.querySelector('#normal-info').textContent)
+        && !document.querySelector('#normal-preview').hidden, null, { timeout: WAIT });
+      const infoText = await text('#normal-info');
+      if (!NM_SIZE.test(infoText) || !/OpenEXR/.test(infoText)) return `#normal-info says "${infoText}", not OpenEXR and the size /${NM_SIZE.source}/`;
+      const posts = assetPosts.slice(before);
+      if (posts.length !== 1) return `${posts.length} POST /api/v1/assets for one EXR`;
+      if (posts[0].type !== 'image/x-exr') return `the EXR went up as Content-Type "${posts[0].type}"`;
+      const resp = await posts[0].req.response();
+      if (!resp || (resp.status() !== 201 && resp.status() !== 200)) return `POST /api/v1/assets answered ${resp && resp.status()}`;
+      // the asset id is the SHA-256 of the bytes; the size is normals.png's
+      const png = fs.readFileSync(path.join(inDir, 'normals.png'));
+      dxAsset = {
+        id: 'sha256:' + crypto.createHash('sha256').update(fs.readFileSync(DX_EXR)).digest('hex'),
+        width: png.readUInt32BE(16), height: png.readUInt32BE(20),
+      };
+      const c = await page.evaluate(() => {
+        const cv = document.querySelector('#normal-preview');
+        return { w: cv.width, h: cv.height, label: cv.getAttribute('aria-label') };
+      });
+      if (c.w * dxAsset.height !== c.h * dxAsset.width) return `the preview is ${c.w}x${c.h}, the map ${dxAsset.width}x${dxAsset.height}`;
+      if (!/OpenEXR/.test(c.label || '')) return `the preview's label "${c.label}" does not say it is an OpenEXR map`;
+      note(`#normal-info: ${infoText}`);
+    });
+    if (exrReady) {
+      await check('a click on the EXR placeholder places a light spot where clicked', async () => {
+        const box = await page.locator('#normal-preview').boundingBox();
+        await page.mouse.click(box.x + box.width * 0.25, box.y + box.height * 0.75);
+        const n = await page.locator('#local-list > li').count();
+        if (n !== 1) return `${n} spots after one click`;
+        const x = Number(await page.locator('#local-list input.spot-x').inputValue());
+        const y = Number(await page.locator('#local-list input.spot-y').inputValue());
+        if (Math.abs(x - 0.25) > 0.02 || Math.abs(y - 0.75) > 0.02) return `the spot is at ${x}, ${y}, not 0.25, 0.75`;
+        await page.locator('#local-list .spot-remove').click();
+        if (await page.locator('#local-list > li').count() !== 0) return 'Remove left the spot';
+      });
+      for (const [sel, v] of [['#frames', EXR_FRAMES], ['#k', K]]) {
+        await page.fill(sel, String(v));
+        await page.locator(sel).dispatchEvent('change');
+      }
+      let warned = false;
+      await check('Render the DirectX-style EXR: it succeeds and the daemon\'s warning is shown as a status, not an error', async () => {
+        const posted = jobPosts.length;
+        const r = await submitJob();
+        if (r.status !== 202) return `POST /api/v1/jobs answered ${r.status}: ${JSON.stringify(r.doc)}`;
+        const body = jobPosts[posted].body.toString('latin1');
+        if (!/name="job"/.test(body)) return 'the job POST\'s body could not be read';
+        if (/name="normal"/.test(body)) return 'the EXR was sent again as a "normal" part (the job should name the asset)';
+        if (r.doc.spec.normals !== dxAsset.id) return `the job's normals are ${JSON.stringify(r.doc.spec.normals)}, not the uploaded ${dxAsset.id}`;
+        const job = await finished(r.doc.id);
+        if (!job.warnings || !job.warnings.some((w) => /guide\.y/.test(w)))
+          return `the daemon gave no guide.y warning for a DirectX-style map: ${JSON.stringify(job.warnings)}`;
+        await page.waitForFunction(() => document.querySelectorAll('#warnings .warning-text').length > 0, null, { timeout: WAIT });
+        const shown = await shownWarnings();
+        if (JSON.stringify(shown) !== JSON.stringify(job.warnings))
+          return `#warnings shows ${JSON.stringify(shown)}, the daemon says ${JSON.stringify(job.warnings)}`;
+        if (!(await visible('#warnings .warnings'))) return 'the warning is not visible';
+        const role = await page.evaluate(() => document.querySelector('#warnings .warning-text').closest('[role="status"], [aria-live="polite"]')?.id || '');
+        if (role !== 'warnings') return 'the warning is not in a role="status" region';
+        if (await visible('#error')) return `#error is shown: "${await text('#error')}"`;
+        warned = true;
+        note(`warning: ${shown.join(' | ')}`);
+      });
+      await check('the conventions group opens: a select per info.choices guide entry, defaults chosen; fov for perspective only; camera for world only', async () => {
+        await page.click('#conventions-summary');
+        if (!(await page.getAttribute('#conventions', 'open') !== null)) return 'the group did not open';
+        for (const [key, c] of Object.entries(info.choices || {})) {
+          const id = '#guide-' + key.replace(/^guide\./, '');
+          const vals = await page.locator(`${id} option`).evaluateAll((os) => os.map((o) => o.value));
+          if (JSON.stringify(vals) !== JSON.stringify(c.values)) return `${id} offers ${vals.join(', ')}, info says ${c.values.join(', ')}`;
+          const v = await page.inputValue(id);
+          if (v !== c.default) return `${id} is "${v}", the default is "${c.default}"`;
+        }
+        if (!info.choices || !info.choices['guide.y']) return 'info has no choices["guide.y"]';
+        if (await visible('#guide-fov')) return 'fov is shown with an orthographic projection';
+        await page.selectOption('#guide-projection', 'perspective');
+        if (!(await visible('#guide-fov'))) return 'fov is not shown for perspective';
+        await page.selectOption('#guide-projection', 'orthographic');
+        if (await visible('#guide-fov')) return 'fov is still shown after going back to orthographic';
+        if (!(await page.locator('#guide-camera').isDisabled())) return 'the camera is enabled in view space';
+        const bad = await unlabelled();
+        if (bad.length) return 'unlabelled: ' + bad.join(', ');
+      });
+      await check('screenshot of the conventions group and a warning (conventions.png)', async () => {
+        if (!warned) return 'no warning to show';
+        await page.screenshot({ path: path.join(outDir, 'conventions.png'), fullPage: true });
+      });
+      await check('phone size with the group open and a warning: no sideways scrolling', async () => {
+        await page.setViewportSize({ width: 390, height: 844 });
+        await page.waitForTimeout(200);
+        const w = await page.evaluate(() => document.documentElement.scrollWidth);
+        await page.setViewportSize({ width: 1280, height: 900 });
+        if (w > 391) return `the page is ${w} px wide`;
+      });
+      await check('the warning\'s "Set guide.y to down" button sets the guide.y select', async () => {
+        if (!warned) return 'no warning shown';
+        const b = page.locator('#warnings .warning-fix', { hasText: 'guide.y' });
+        if (await b.count() !== 1) return `${await b.count()} "Set guide.y ..." buttons`;
+        await b.click();
+        const v = await page.inputValue('#guide-y');
+        if (v !== 'down') return `#guide-y is "${v}" after the click`;
+        if (!(await b.isDisabled())) return 'the button is still enabled';
+        await page.selectOption('#guide-y', 'up'); // back: the next check sets it itself
+      });
+      await check('guide.y down: the job sends "guide": {"y": "down"} only and renders without a warning', async () => {
+        await page.selectOption('#guide-y', 'down');
+        const rest = await page.locator('#rest-json').textContent(); // in a closed <details>
+        if (!rest.includes('"guide":{"y":"down"}')) return `the REST call has no "guide":{"y":"down"}: ${rest.slice(0, 300)}`;
+        const posted = jobPosts.length;
+        const r = await submitJob();
+        if (r.status !== 202) return `POST /api/v1/jobs answered ${r.status}: ${JSON.stringify(r.doc)}`;
+        const sent = /name="job"[^]*?\r\n\r\n([^]*?)\r\n--/.exec(jobPosts[posted].body.toString('utf8'));
+        const guide = sent ? JSON.parse(sent[1]).guide : undefined;
+        if (JSON.stringify(guide) !== '{"y":"down"}') return `the job part's guide is ${JSON.stringify(guide)}`;
+        const job = await finished(r.doc.id);
+        if (job.spec.guide.y !== 'down') return `the daemon's spec has guide.y "${job.spec.guide.y}"`;
+        if (job.warnings.length) return `the daemon still warns: ${JSON.stringify(job.warnings)}`;
+        const shown = await shownWarnings();
+        if (shown.length) return `#warnings still shows ${JSON.stringify(shown)}`;
+      });
+      const wexr = fs.readFileSync(WORLD_EXR);
+      const camText = fs.readFileSync(CAMERA, 'utf8');
+      phase = 'bad-input';
+      await check('a truncated EXR: refused with the daemon\'s message, the map before stays', async () => {
+        await page.setInputFiles('#normal-files', {
+          name: 'cut.exr', mimeType: 'image/x-exr', buffer: wexr.subarray(0, Math.floor(wexr.length / 2)),
+        });
+        await page.waitForFunction(() => !document.querySelector('#error').hidden
+          && document.querySelector('#normal-slot').classList.contains('invalid'), null, { timeout: WAIT });
+        const msg = (await text('#error')).trim();
+        if (!/^normal part \("cut\.exr"\): .*OpenEXR/.test(msg)) return `#error says "${msg}"`;
+        const infoText = await text('#normal-info');
+        if (!/normals-dx\.exr/.test(infoText)) return `#normal-info says "${infoText}"`;
+        note(`#error: ${msg}`);
+      });
+      phase = 'exr';
+      await check('a world-space EXR dropped on the normal-map slot: uploaded and shown', async () => {
+        await page.selectOption('#guide-y', 'up');
+        const dt = await page.evaluateHandle(({ b64, name }) => {
+          const bin = atob(b64);
+          const bytes = new Uint8Array(bin.length);
+          for (let i = 0; i < bin.length; i++) bytes[i] = bin.charCodeAt(i);
+          const d = new DataTransfer();
+          d.items.add(new File([bytes], name));
+          return d;
+        }, { b64: wexr.toString('base64'), name: 'normals-world.exr' });
+        const before = assetPosts.length;
+        await page.dispatchEvent('#normal-preview', 'drop', { dataTransfer: dt });
+        await page.waitForFunction(() => /normals-world\.exr/.test(document.querySelector('#normal-info').textContent),
+          null, { timeout: WAIT });
+        const posts = assetPosts.slice(before);
+        if (posts.length !== 1 || posts[0].type !== 'image/x-exr') return `uploads: ${JSON.stringify(posts.map((p) => p.type))}`;
+        const ex = await text('#exemplar-info');
+        if (!/exemplar\.png/.test(ex)) return `the dropped EXR replaced the exemplar: #exemplar-info "${ex}"`;
+      });
+      await check('space world: the camera field is enabled and required; text that is not JSON is refused next to it, nothing sent', async () => {
+        await page.selectOption('#guide-space', 'world');
+        if (await page.locator('#guide-camera').isDisabled()) return 'the camera is disabled in world space';
+        if (!(await page.locator('#guide-camera').evaluate((t) => t.required))) return 'the camera is not required';
+        await page.fill('#guide-camera', '[[1, 0, 0, 0], [0, 1');
+        const posted = jobPosts.length;
+        await page.click('#render');
+        await page.waitForFunction(() => !document.querySelector('#error').hidden, null, { timeout: WAIT });
+        const msg = (await text('#error')).trim();
+        if (!/guide\.camera/.test(msg) || !/JSON/.test(msg)) return `#error says "${msg}"`;
+        const inline = (await page.locator('#field-guide-camera .field-error').allInnerTexts()).join(' ');
+        if (inline.trim() !== msg) return `next to the field: "${inline}", #error: "${msg}"`;
+        if (await page.getAttribute('#guide-camera', 'aria-invalid') !== 'true') return 'the camera is not marked invalid';
+        if (jobPosts.length !== posted) return 'the job was sent anyway';
+      });
+      phase = 'bad-input';
+      await check('a camera that is JSON but not a matrix: the daemon\'s message, which names guide.camera, is shown next to the field', async () => {
+        await page.fill('#guide-camera', '[[1, 0, 0], [0, 1, 0]]');
+        const r = await submitJob();
+        if (r.status !== 422 || !r.doc || !r.doc.error) return `POST /api/v1/jobs answered ${r.status}: ${JSON.stringify(r.doc)}`;
+        if (r.doc.error.field !== 'guide.camera') return `the daemon's field is "${r.doc.error.field}"`;
+        await page.waitForFunction(() => !document.querySelector('#error').hidden
+          && document.querySelector('#field-guide-camera .field-error'), null, { timeout: WAIT });
+        const inline = (await page.locator('#field-guide-camera .field-error').innerText()).trim();
+        if (inline !== r.doc.error.message) return `next to the field: "${inline}"; the daemon: "${r.doc.error.message}"`;
+        if (await page.getAttribute('#guide-camera', 'aria-invalid') !== 'true') return 'the camera is not marked invalid';
+        const focused = await page.evaluate(() => document.activeElement && document.activeElement.id);
+        if (focused !== 'guide-camera') return `focus is on #${focused}`;
+        note(`#error: ${r.doc.error.message}`);
+      });
+      phase = 'exr';
+      await check('the camera from a .json file (Load .json…) fills the field', async () => {
+        await page.setInputFiles('#camera-file', CAMERA);
+        await page.waitForFunction(() => document.querySelector('#guide-camera').value.includes('0.939693'), null, { timeout: WAIT });
+        const v = JSON.parse(await page.inputValue('#guide-camera'));
+        if (JSON.stringify(v) !== JSON.stringify(JSON.parse(camText))) return `the field holds ${JSON.stringify(v)}`;
+      });
+      await check('world space with the camera pasted: the job renders (succeeded) with the camera, no warning', async () => {
+        await page.fill('#guide-camera', '');
+        await page.locator('#guide-camera').focus();
+        await page.keyboard.insertText(camText);
+        const r = await submitJob();
+        if (r.status !== 202) return `POST /api/v1/jobs answered ${r.status}: ${JSON.stringify(r.doc)}`;
+        const job = await finished(r.doc.id);
+        const want = JSON.parse(camText);
+        const got = job.spec.guide.camera;
+        const flat = (m) => (Array.isArray(m) && Array.isArray(m[0]) && Array.isArray(m[0][0]) ? m[0] : m).flat();
+        if (job.spec.guide.space !== 'world' || !got || flat(got).length !== 16
+          || flat(got).some((x, i) => Math.abs(x - flat(want)[i]) > 1e-9))
+          return `the daemon's spec.guide is ${JSON.stringify(job.spec.guide)}`;
+        if (job.warnings.length) return `the daemon warns: ${JSON.stringify(job.warnings)}`;
+        const shown = await shownWarnings();
+        if (shown.length) return `#warnings shows ${JSON.stringify(shown)}`;
+        if (await visible('#error')) return `#error is shown: "${await text('#error')}"`;
+      });
+    } else {
+      notOk('the rest of the OpenEXR checks', 'skipped: no EXR map in the form');
+    }
   }
 
-  // 8. what the page did along the way
+  // 9. what the page did along the way
   await check('no request left 127.0.0.1', async () => {
     if (offsite.length) return offsite.slice(0, 5).join(', ');
   });

@@ -2,6 +2,8 @@
 # End-to-end test of the browser form: the real litblitd on a loopback port
 # serving $top_srcdir/www, and form.test.mjs driving Debian's chromium with
 # the playwright-core pinned in package.json / package-lock.json.
+# The OpenEXR inputs are made with tests/exrgen ($EXRGEN, else beside
+# $LITBLIT in tests/).
 # Installs what is missing when it can (nodejs and npm, chromium: apt-get as
 # root; playwright-core: npm ci into tests/browser/node_modules); skips (77)
 # with the reason only when a prerequisite cannot be had. Screenshots and
@@ -81,6 +83,27 @@ fi
 echo "# node $(node --version), playwright-core $want, $(/usr/bin/chromium --version 2>/dev/null)"
 
 "$LITBLIT" sample -o "$T/in" --size 192 >/dev/null || { echo "litblit sample failed"; exit 99; }
+
+# OpenEXR normal passes of the same map (tests/exrgen, a check program of
+# this build): a DirectX-style one (y down, half floats), and one in world
+# space seen by camera.json (a camera-to-world matrix: turned 150 degrees
+# about y and tilted 20 degrees, so that without it most normals face away)
+: "${EXRGEN:=$(dirname "$LITBLIT")/tests/exrgen}"
+if [ ! -x "$EXRGEN" ]; then
+	echo "not ok - no exrgen at $EXRGEN (make tests/exrgen, or set EXRGEN)"
+	exit 99
+fi
+cat >"$T/in/camera.json" <<'EOF'
+[[-0.866025, 0.17101, 0.469846, 4.0],
+ [0.0, 0.939693, -0.34202, 1.5],
+ [-0.5, -0.296198, -0.813798, -7.0],
+ [0.0, 0.0, 0.0, 1.0]]
+EOF
+if ! "$EXRGEN" "$T/in/normals.png" "$T/in/normals-dx.exr" --flip-y --half >/dev/null ||
+   ! "$EXRGEN" "$T/in/normals.png" "$T/in/normals-world.exr" --camera "$T/in/camera.json" >/dev/null; then
+	echo "exrgen failed"
+	exit 99
+fi
 
 # a port that was free a moment ago; litblitd says so if it is taken since
 port=$(node -e 'const s=require("net").createServer();s.listen(0,"127.0.0.1",()=>{console.log(s.address().port);s.close()})')
