@@ -186,6 +186,10 @@ alone_tests = tests/integration/test_valgrind.sh
 browser_tests = tests/browser/run.sh
 # a single-node Slurm cluster on loopback (installs slurm-wlm and munge)
 slurm_tests = tests/farm/test_slurm.sh
+# the Blender add-on in Debian's blender (3.4, Cycles on the CPU; installs
+# it when missing): world -> view against Blender's own camera-space
+# normals, a sphere from six views, headless against litblitd and local
+blender_tests = tests/blender/test_blender.sh
 
 # the render-farm templates of etc/farm, checked without farm software
 farm_tests = tests/farm/test_templates.sh
@@ -194,7 +198,7 @@ farm_templates = etc/farm/README.md etc/farm/slurm.sbatch etc/farm/opencue.xml \
 	etc/farm/flamenco/litblit.js etc/farm/openjd.yaml etc/farm/htcondor.sub
 
 TESTS = $(cli_tests) $(integration_tests) $(browser_tests) $(slurm_tests) \
-	$(farm_tests)
+	$(farm_tests) $(blender_tests)
 TEST_EXTENSIONS = .sh .py
 PY_LOG_COMPILER = python3
 if HAVE_CMOCKA
@@ -210,6 +214,9 @@ EXTRA_DIST =
 EXTRA_DIST += $(cli_tests) tests/rm_rf.h tests/pngdiff.py $(integration_tests) $(alone_tests) \
 	$(slurm_tests) README.md
 EXTRA_DIST += $(farm_tests) $(farm_templates)
+EXTRA_DIST += $(blender_tests) tests/blender/scene.py tests/blender/check.py \
+	tests/blender/lbimg.py tests/blender/restore.py tests/blender/addon.py \
+	tests/blender/ui.py etc/blender/litblit_blender.py etc/blender/README.md
 EXTRA_DIST += tests/integration/lbtest.py
 EXTRA_DIST += $(browser_tests) tests/browser/form.test.mjs \
 	tests/browser/package.json tests/browser/package-lock.json

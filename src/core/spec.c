@@ -278,9 +278,15 @@ lb_spec_check(const lb_spec *spec, lb_error *err)
 		return lb_error_set(err, LB_EINVAL, "guide.camera",
 				    "guide.camera: %d matrices for %d normal maps (give one, or one per map)",
 				    spec->n_camera, spec->n_normals);
+	if (spec->space == LB_SPACE_VIEW && spec->n_camera > 0)
+		return lb_error_set(err, LB_EINVAL, "guide.camera",
+				    "guide.camera: given with guide.space view, where it is not used (set guide.space to world, or leave the camera out)");
 	if (spec->projection == LB_PROJECTION_PERSPECTIVE && !(spec->fov > 0))
 		return lb_error_set(err, LB_EINVAL, "guide.fov",
-				    "guide.fov: perspective needs the horizontal field of view, a number in 0..179 degrees");
+				    "guide.fov: perspective needs the horizontal field of view: degrees above 0, at most 179");
+	if (spec->projection == LB_PROJECTION_ORTHOGRAPHIC && spec->fov > 0)
+		return lb_error_set(err, LB_EINVAL, "guide.fov",
+				    "guide.fov: given with guide.projection orthographic, where it is not used (set guide.projection to perspective, or leave the field of view out)");
 	if (spec->n_position > 0 && spec->n_position != spec->n_normals)
 		return lb_error_set(err, LB_EINVAL, "guide.position",
 				    "guide.position: %d position passes for %d normal maps (one per map)",

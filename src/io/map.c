@@ -106,31 +106,41 @@ lb_map_read_guide(const char *path, uint64_t max_pixels, const lb_spec *spec,
 }
 
 lb_image *
+lb_map_decode_position(const void *buf, size_t len, uint64_t max_pixels,
+		       lb_error *err)
+{
+	static const char *const layers[] = { "Position", "P", NULL };
+	lb_image *img = NULL;
+
+	switch (lb_map_sniff(buf, len)) {
+	case LB_MAP_EXR:
+		for (size_t i = 0; i < sizeof layers / sizeof layers[0]; i++) {
+			img = lb_exr_decode(buf, len, max_pixels, layers[i], NULL, err);
+			/* only a missing layer sends us to the next name */
+			if (img != NULL || err == NULL || err->code != LB_EFORMAT ||
+			    strcmp(err->field, "guide.layer") != 0)
+				break;
+		}
+		return img;
+	case LB_MAP_PNG:
+		return lb_png_decode(buf, len, max_pixels, NULL, err);
+	case LB_MAP_UNKNOWN:
+		break;
+	}
+	unknown(err);
+	return NULL;
+}
+
+lb_image *
 lb_map_read_position(const char *path, uint64_t max_pixels, lb_error *err)
 {
 	unsigned char *buf;
 	size_t len;
-	lb_image *img = NULL;
+	lb_image *img;
 
 	if (lb_file_read(path, FILE_MAX, &buf, &len, err) < 0)
 		return NULL;
-	switch (lb_map_sniff(buf, len)) {
-	case LB_MAP_EXR:
-		img = lb_exr_decode(buf, len, max_pixels, "Position", NULL, err);
-		if (img == NULL && err != NULL && err->code == LB_EFORMAT &&
-		    strcmp(err->field, "guide.layer") == 0)
-			img = lb_exr_decode(buf, len, max_pixels, "P", NULL, err);
-		if (img == NULL && err != NULL && err->code == LB_EFORMAT &&
-		    strcmp(err->field, "guide.layer") == 0)
-			img = lb_exr_decode(buf, len, max_pixels, NULL, NULL, err);
-		break;
-	case LB_MAP_PNG:
-		img = lb_png_decode(buf, len, max_pixels, NULL, err);
-		break;
-	case LB_MAP_UNKNOWN:
-		unknown(err);
-		break;
-	}
+	img = lb_map_decode_position(buf, len, max_pixels, err);
 	free(buf);
 	if (img == NULL)
 		lb_error_prefix(err, "%s: ", path);

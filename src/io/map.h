@@ -40,10 +40,14 @@ lb_guide *lb_map_decode_guide(const void *buf, size_t len, uint64_t max_pixels,
 lb_guide *lb_map_read_guide(const char *path, uint64_t max_pixels,
 			    const lb_spec *spec, int map, lb_error *err);
 
-/* A position pass from a file: its three channels as floats (EXR: the
+/* A position pass from memory: its three channels as floats (EXR: the
  * layer *.Position, Position or P, else R, G, B; PNG: the samples in
- * [0, 1]), plus coverage as a fourth when it has alpha. NULL with `err`
- * naming the path; free with lb_image_free. */
+ * [0, 1]), plus coverage as a fourth when it has alpha. NULL with `err`;
+ * free with lb_image_free. */
+lb_image *lb_map_decode_position(const void *buf, size_t len,
+				 uint64_t max_pixels, lb_error *err);
+
+/* lb_map_decode_position of a file; the error names the path. */
 lb_image *lb_map_read_position(const char *path, uint64_t max_pixels,
 			       lb_error *err);
 

@@ -33,29 +33,55 @@ lbd_job_asset_path(lbd_sched *s, const char *field, const char *id, char *path,
 	return 0;
 }
 
+/* The bytes of asset `id`; err names the field, never the state dir's
+ * paths (a client sees these messages). */
+static int
+read_asset(lbd_sched *s, const char *field, const char *id, unsigned char **buf,
+	   size_t *len, lb_error *err)
+{
+	char path[PATH_MAX];
+
+	if (lbd_job_asset_path(s, field, id, path, sizeof path, err) < 0)
+		return -1;
+	if (lb_file_read(path, (size_t)s->cfg.max_upload_bytes, buf, len, err) < 0) {
+		lb_error_set(err, err->code, field, "%s: asset %s cannot be read",
+			     field, id);
+		return -1;
+	}
+	return 0;
+}
+
 /* Decode a normal-map asset into a guide, and check its position pass
  * when the job has one; err names the field. */
 static lb_guide *
 load_map(lbd_sched *s, const job *j, int i, lb_error *err)
 {
-	char field[32], path[PATH_MAX];
+	char field[32];
+	unsigned char *buf;
+	size_t len;
 	lb_image *pos;
 	lb_guide *g;
 
 	lbd_normals_field(field, sizeof field, j->spec.n_normals, i);
-	if (lbd_job_asset_path(s, field, j->spec.normals[i], path, sizeof path, err) < 0)
+	if (read_asset(s, field, j->spec.normals[i], &buf, &len, err) < 0)
 		return NULL;
-	g = lb_map_read_guide(path, s->cfg.max_pixels, &j->spec, i, err);
+	g = lb_map_decode_guide(buf, len, s->cfg.max_pixels, &j->spec, i, err);
+	free(buf);
 	if (g == NULL) {
 		field_error(err, field);
 		return NULL;
 	}
 	if (i < j->spec.n_position) {
 		snprintf(field, sizeof field, "guide.position[%d]", i);
-		pos = lbd_job_asset_path(s, field, j->spec.position[i], path,
-					 sizeof path, err) < 0 ? NULL :
-		      lb_map_read_position(path, s->cfg.max_pixels, err);
+		if (read_asset(s, field, j->spec.position[i], &buf, &len, err) < 0) {
+			lb_guide_free(g);
+			return NULL;
+		}
+		pos = lb_map_decode_position(buf, len, s->cfg.max_pixels, err);
+		free(buf);
 		if (pos == NULL || lb_guide_check_position(g, pos, err) < 0) {
+			if (pos == NULL)
+				field_error(err, field);
 			lb_guide_free(g);
 			g = NULL;
 		}
@@ -114,7 +140,8 @@ map_half_run(void *arg)
 static int
 prepare_inputs(lbd_sched *s, const job *j, detached *out, lb_error *err)
 {
-	char path[PATH_MAX];
+	unsigned char *buf;
+	size_t len;
 	map_half mh = { .s = s, .j = j, .rc = -1 };
 	pthread_t tid;
 	int one_map = j->spec.n_normals == 1, threaded = 0, rc = -1;
@@ -125,10 +152,10 @@ prepare_inputs(lbd_sched *s, const job *j, detached *out, lb_error *err)
 	mh.plan = out->plan;
 	if (one_map && s->nworkers > 1)
 		threaded = pthread_create(&tid, NULL, map_half_run, &mh) == 0;
-	if (lbd_job_asset_path(s, "exemplar", j->spec.exemplar, path, sizeof path,
-			       err) < 0)
+	if (read_asset(s, "exemplar", j->spec.exemplar, &buf, &len, err) < 0)
 		goto join;
-	out->ex = lb_png_read_file(path, s->cfg.max_pixels, NULL, err);
+	out->ex = lb_png_decode(buf, len, s->cfg.max_pixels, NULL, err);
+	free(buf);
 	if (out->ex == NULL) {
 		field_error(err, "exemplar");
 		goto join;

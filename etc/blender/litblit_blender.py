@@ -1,0 +1,1245 @@
+# litblit for Blender: render the scene's normals, stylise them with litblit.
+#
+# One file, two uses (Blender 3.4 and up, Python standard library only):
+#
+# - an add-on (Edit > Preferences > Add-ons > Install..., pick this file):
+#   a "litblit" panel in Properties > Render with the server or the local
+#   litblit program, the exemplar, the method's settings and a Render
+#   button; progress shows in the status bar, Esc cancels;
+#
+# - a script, for farms and tests:
+#
+#     blender -b SCENE.blend --python litblit_blender.py -- \
+#         --exemplar STYLE.png --out DIR [--server URL [--token T]] \
+#         [--litblit PATH] [--job PARTIAL.json] [--frames A-B] \
+#         [--samples N] [--cache DIR] [--view-layer NAME]
+#
+#   exit status 0 on success, 1 on a failure (render, server unreachable,
+#   job failed), 2 on a usage error, with the reason on stderr.
+#
+# What a run does: render every frame of the range (Cycles, the add-on's own
+# sample count, denoising off, transparent film) into one multilayer
+# OpenEXR per frame with the Normal and Position passes of one view layer;
+# record the camera's matrix_world and projection per frame; write the job
+# document (guide.space "world", guide.camera one matrix per frame) and
+# hand it to `litblit render` (local) or upload the EXRs and the exemplar to
+# litblitd and submit it there (server); copy or download the frames into
+# DIR as frame_%04d.png (and <layer>_%04d.png) numbered by *Blender* frame.
+# Every render setting it changes is put back afterwards, also on errors
+# and on cancel.
+
+bl_info = {
+    "name": "litblit",
+    "author": "litblit",
+    "version": (0, 1, 0),
+    "blender": (3, 4, 0),
+    "location": "Properties > Render > litblit",
+    "description": "Stylise renders with a painted lit sphere (litblit: "
+                   "local program or litblitd render service)",
+    "doc_url": "https://github.com/litblit/litblit/blob/main/etc/blender/README.md",
+    "category": "Render",
+}
+
+import argparse
+import copy
+import json
+import math
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+import traceback
+import urllib.error
+import urllib.parse
+import urllib.request
+
+try:
+    import bpy
+except ImportError:         # imported outside Blender (the pure parts)
+    bpy = None
+
+PROG = "litblit_blender"
+MODES = ("multilayer", "litsphere", "styleblit")
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+EXR_MAGIC = b"\x76\x2f\x31\x01"
+
+
+# What the last interactive (modal) run showed and how it ended, for
+# scripts and tests that drive the UI: status texts, (kind, message).
+UI_LOG = {"status": [], "result": None}
+
+
+class LitblitError(Exception):
+    """A failure to report to the user as it is (no traceback)."""
+
+
+class Canceled(LitblitError):
+    pass
+
+
+# ---------------------------------------------------------------------------
+# Render settings: change, and put everything back
+
+
+class SettingsGuard:
+    """Remembers the first value of every (struct, attribute) it changes and
+    puts them back in the order they were first saved, so that a setting
+    another one depends on (file_format before color_depth) comes first.
+    save() records values before anything changes them: switching
+    file_format changes color_depth by itself."""
+
+    def __init__(self):
+        self._saved = []
+        self._keys = set()
+
+    def save(self, obj, *attrs):
+        for a in attrs:
+            key = (obj.as_pointer(), a)
+            if key not in self._keys:
+                self._keys.add(key)
+                self._saved.append((obj, a, getattr(obj, a)))
+
+    def set(self, obj, attr, value):
+        self.save(obj, attr)
+        if getattr(obj, attr) != value:
+            setattr(obj, attr, value)
+
+    def restore(self):
+        """Put every saved value back; a value refused at first (an enum
+        item that depends on another setting) is tried again after the
+        others. Returns the list of settings that could not be restored."""
+        todo = list(self._saved)
+        for _ in range(3):
+            failed = []
+            for obj, a, v in todo:
+                try:
+                    if getattr(obj, a) != v:
+                        setattr(obj, a, v)
+                except Exception as e:           # noqa: BLE001
+                    failed.append((obj, a, v, e))
+            if not failed:
+                break
+            todo = [f[:3] for f in failed]
+        else:
+            return ["%s.%s (%s)" % (type(o).__name__, a, e)
+                    for o, a, _v, e in failed]
+        self._saved = []
+        self._keys = set()
+        return []
+
+
+# ---------------------------------------------------------------------------
+# Rendering the passes (main thread only: this is the only part using bpy)
+
+
+def frame_list(scene, frames=None):
+    """The Blender frames to render: 'A-B' or 'A' (inclusive), else the
+    scene's range; frame_step as Render Animation uses it."""
+    step = max(1, scene.frame_step)
+    if frames:
+        m = re.fullmatch(r"\s*(-?\d+)\s*(?:-\s*(-?\d+)\s*)?", str(frames))
+        if not m:
+            raise LitblitError("--frames %r: expected A-B or A" % frames)
+        a = int(m.group(1))
+        b = int(m.group(2)) if m.group(2) is not None else a
+    else:
+        a, b = scene.frame_start, scene.frame_end
+    if b < a:
+        raise LitblitError("frame range %d-%d is empty" % (a, b))
+    return list(range(a, b + 1, step))
+
+
+def camera_at(scene, depsgraph):
+    """(matrix_world rows, projection, horizontal fov in degrees or None,
+    notes) of the scene's camera at the current frame."""
+    cam = scene.camera
+    if cam is None:
+        raise LitblitError("scene %r has no camera" % scene.name)
+    ob = cam.evaluated_get(depsgraph)
+    if ob.type != "CAMERA":
+        raise LitblitError("the scene camera %r is a %s, not a camera"
+                           % (cam.name, ob.type.lower()))
+    m = [[float(v) for v in row] for row in ob.matrix_world]
+    notes = []
+    data = ob.data
+    if data.type == "PANO":
+        raise LitblitError("camera %r is panoramic: litblit needs an "
+                           "orthographic or perspective camera" % cam.name)
+    r = scene.render
+    pct = r.resolution_percentage / 100.0
+    w = max(1, int(r.resolution_x * pct))
+    h = max(1, int(r.resolution_y * pct))
+    if data.type == "ORTHO":
+        return m, "orthographic", None, notes
+    # the projection Blender renders with, sensor fit and pixel aspect
+    # included: horizontal fov = 2 atan(1 / P[0][0])
+    p = ob.calc_matrix_camera(depsgraph, x=w, y=h,
+                              scale_x=r.pixel_aspect_x,
+                              scale_y=r.pixel_aspect_y)
+    fov = math.degrees(2.0 * math.atan(1.0 / p[0][0]))
+    if abs(data.shift_x) > 1e-6 or abs(data.shift_y) > 1e-6:
+        notes.append("camera %r has a lens shift (%.3g, %.3g): the job's "
+                     "perspective has no principal point, litblit assumes "
+                     "the image centre" % (cam.name, data.shift_x,
+                                           data.shift_y))
+    return m, "perspective", fov, notes
+
+
+def _view_layer(scene, name=None):
+    if name:
+        vl = scene.view_layers.get(name)
+        if vl is None:
+            raise LitblitError("scene %r has no view layer %r (it has: %s)"
+                               % (scene.name, name, ", ".join(
+                                   v.name for v in scene.view_layers)))
+        return vl
+    ctx = getattr(bpy.context, "view_layer", None)
+    if ctx is not None and scene.view_layers.get(ctx.name) == ctx:
+        return ctx
+    return scene.view_layers[0]
+
+
+def prepare_render(scene, view_layer, samples, guard):
+    """Switch the scene to what the passes need; every change through
+    guard. Returns nothing; guard.restore() undoes it."""
+    r = scene.render
+    im = r.image_settings
+    # before anything changes them (file_format resets color_depth)
+    guard.save(im, "file_format", "color_mode", "color_depth", "exr_codec")
+    guard.save(r, "engine", "filepath", "use_file_extension",
+               "film_transparent", "use_compositing", "use_sequencer",
+               "use_motion_blur", "use_border", "use_multiview",
+               "use_stamp", "use_overwrite", "use_placeholder")
+    guard.save(scene, "frame_current")
+    try:
+        guard.set(r, "engine", "CYCLES")
+    except TypeError:
+        pass
+    cy = getattr(scene, "cycles", None)
+    if r.engine != "CYCLES" or cy is None:
+        raise LitblitError("the Cycles render engine is not available "
+                           "(enable the Cycles add-on)")
+    guard.set(cy, "samples", int(samples))
+    guard.set(cy, "use_denoising", False)   # Debian's build has no OIDN
+    if hasattr(cy, "use_preview_denoising"):
+        guard.set(cy, "use_preview_denoising", False)
+    guard.set(r, "film_transparent", True)     # coverage in Combined.A
+    guard.set(r, "use_compositing", False)     # passes as rendered
+    guard.set(r, "use_sequencer", False)
+    guard.set(r, "use_motion_blur", False)     # one normal per surface
+    guard.set(r, "use_border", False)          # the whole image
+    guard.set(r, "use_multiview", False)       # one view, no stereo names
+    guard.set(r, "use_stamp", False)
+    guard.set(r, "use_file_extension", False)  # the exact file names below
+    guard.set(r, "use_overwrite", True)
+    guard.set(r, "use_placeholder", False)
+    guard.set(im, "file_format", "OPEN_EXR_MULTILAYER")
+    guard.set(im, "color_mode", "RGBA")
+    guard.set(im, "color_depth", "32")         # float: half is 1e-3 coarse
+    guard.set(im, "exr_codec", "ZIP")
+    for vl in scene.view_layers:               # only this layer in the file
+        guard.set(vl, "use", vl == view_layer)
+    guard.set(view_layer, "use_pass_combined", True)
+    guard.set(view_layer, "use_pass_normal", True)
+    guard.set(view_layer, "use_pass_position", True)
+
+
+class _StdoutToStderr:
+    """Blender's own "Saved: 'x.exr'" lines to stderr while it renders the
+    passes, so that stdout's Saved: lines (the marker farm tooling reads)
+    name the stylised frames only. C stdio is flushed around the switch."""
+
+    def __init__(self, on):
+        self.on = on
+        self.fd = None
+
+    def _flush(self):
+        sys.stdout.flush()
+        try:
+            import ctypes
+            ctypes.CDLL(None).fflush(None)
+        except Exception:                        # noqa: BLE001
+            pass
+
+    def __enter__(self):
+        if self.on:
+            try:
+                self._flush()
+                self.fd = os.dup(1)
+                os.dup2(2, 1)
+            except OSError:
+                self.fd = None
+        return self
+
+    def __exit__(self, *exc):
+        if self.fd is not None:
+            self._flush()
+            os.dup2(self.fd, 1)
+            os.close(self.fd)
+            self.fd = None
+        return False
+
+
+def render_frame(scene, frame, path, quiet=False):
+    """Render Blender frame `frame` into the multilayer EXR `path`; returns
+    (matrix, projection, fov, notes) of the camera it was rendered with."""
+    scene.frame_set(frame)
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    info = camera_at(scene, depsgraph)
+    scene.render.filepath = path
+    try:
+        with _StdoutToStderr(quiet):
+            res = bpy.ops.render.render(write_still=True, scene=scene.name)
+    except RuntimeError as e:
+        raise LitblitError("rendering Blender frame %d failed: %s"
+                           % (frame, str(e).strip()))
+    if "FINISHED" not in res or not os.path.isfile(path):
+        raise LitblitError("rendering frame %d did not write %s" % (frame, path))
+    return info
+
+
+# ---------------------------------------------------------------------------
+# The job document (pure Python)
+
+
+def deep_merge(base, over):
+    """base updated by over, recursively for objects."""
+    out = copy.deepcopy(base)
+    for k, v in over.items():
+        if isinstance(v, dict) and isinstance(out.get(k), dict):
+            out[k] = deep_merge(out[k], v)
+        else:
+            out[k] = copy.deepcopy(v)
+    return out
+
+
+def build_job(partial, frames, cams, projection, fov, layer, fps,
+              exemplar, normals):
+    """The job document: the partial one (mode, params, lighting, edits,
+    layers, output, ...) plus what the add-on knows. frames: the Blender
+    frames; cams: one matrix per frame; exemplar, normals: paths or asset
+    ids. One Blender frame with a partial "frames" > 1 is a rotation job on
+    that one map (the light sweeps over a still)."""
+    job = copy.deepcopy(partial or {})
+    for k in ("exemplar", "normals"):
+        job.pop(k, None)
+    job["exemplar"] = exemplar
+    guide = job.get("guide") if isinstance(job.get("guide"), dict) else {}
+    guide = dict(guide)
+    guide["space"] = "world"
+    guide.setdefault("layer", layer)
+    guide["projection"] = projection
+    if projection == "perspective":
+        guide["fov"] = fov
+    else:
+        guide.pop("fov", None)
+    if len(frames) == 1:
+        job["normals"] = normals[0]
+        guide["camera"] = cams[0]
+        job.setdefault("frames", 1)
+    else:
+        job["normals"] = list(normals)
+        guide["camera"] = list(cams)
+        job["frames"] = len(frames)
+    job["guide"] = guide
+    job.setdefault("fps", min(240.0, max(0.1, round(fps, 6))))
+    return job
+
+
+def dump_json(doc):
+    """JSON with one line per matrix row (innermost lists of numbers)."""
+    text = json.dumps(doc, indent=1)
+    return re.sub(r"\[\s*([-+0-9.eE]+(?:,\s*[-+0-9.eE]+)*)\s*\]",
+                  lambda m: "[" + ", ".join(
+                      x.strip() for x in m.group(1).split(",")) + "]",
+                  text) + "\n"
+
+
+def job_layers(job):
+    layers = job.get("layers") or ["final"]
+    if isinstance(layers, str):
+        layers = [s for s in layers.split(",") if s]
+    return list(layers)
+
+
+def out_name(layer, frame):
+    return ("frame_%04d.png" if layer == "final" else layer + "_%04d.png") % frame
+
+
+def blender_frame(frames, i):
+    """The Blender frame number of job frame i."""
+    return frames[i] if i < len(frames) else frames[0] + i
+
+
+def _sniff(path):
+    with open(path, "rb") as f:
+        head = f.read(8)
+    if head == PNG_MAGIC:
+        return "image/png"
+    if head[:4] == EXR_MAGIC:
+        return "image/x-exr"
+    return None
+
+
+def _write_atomic(path, data):
+    tmp = "%s.part%d" % (path, os.getpid())
+    with open(tmp, "wb") as f:
+        f.write(data)
+    os.replace(tmp, path)
+
+
+# ---------------------------------------------------------------------------
+# Local: run the litblit program
+
+
+def find_litblit(path=None):
+    cand = path or os.environ.get("LITBLIT") or "litblit"
+    if os.sep in cand:
+        if os.path.isfile(cand) and os.access(cand, os.X_OK):
+            return os.path.abspath(cand)
+        raise LitblitError("litblit program %s is not there or not "
+                           "executable" % cand)
+    found = shutil.which(cand)
+    if found is None:
+        raise LitblitError("no litblit program on PATH: install it or give "
+                           "its path (--litblit PATH, or the panel's "
+                           "litblit program)")
+    return found
+
+
+def run_local(litblit, job_path, work_out, total, progress, cancel, log):
+    """litblit render JOB -o WORK_OUT; progress(done, total) per frame.
+    Returns the warnings litblit printed."""
+    cmd = [litblit, "render", job_path, "-o", work_out, "--progress", "plain",
+           "--overwrite"]
+    log("running " + " ".join(cmd))
+    try:
+        p = subprocess.Popen(cmd, stdin=subprocess.DEVNULL,
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                             universal_newlines=True)
+    except OSError as e:
+        raise LitblitError("cannot run %s: %s" % (litblit, e))
+    cancel.proc = p
+    err_lines = []
+    t = threading.Thread(target=lambda: err_lines.extend(p.stderr), daemon=True)
+    t.start()
+    done = 0
+    for line in p.stdout:
+        if line.startswith("Saved: "):
+            done += 1
+            progress(min(done, total), total)
+    rc = p.wait()
+    t.join()
+    cancel.proc = None
+    if cancel.is_set():
+        raise Canceled("canceled")
+    warnings = [re.sub(r"^litblit:\s*warning:\s*", "", ln.strip())
+                for ln in err_lines if "warning" in ln.lower()]
+    if rc != 0:
+        msg = "".join(err_lines).strip() or "(no message)"
+        raise LitblitError("litblit render exited with status %d: %s"
+                           % (rc, msg))
+    return warnings
+
+
+# ---------------------------------------------------------------------------
+# Server: litblitd's HTTP API (doc/api.md)
+
+
+class Client:
+    def __init__(self, url, token=None, timeout=60.0):
+        url = url.strip()
+        if "://" not in url:
+            url = "http://" + url
+        self.base = url.rstrip("/")
+        u = urllib.parse.urlsplit(self.base)
+        try:
+            u.port
+        except ValueError:
+            u = None
+        if u is None or u.scheme not in ("http", "https") or not u.hostname:
+            raise LitblitError("server URL %r: expected http://HOST:PORT" % url)
+        self.token = token or None
+        self.timeout = timeout
+        handlers = []
+        if u.hostname in ("127.0.0.1", "localhost", "::1"):
+            handlers.append(urllib.request.ProxyHandler({}))
+        self.opener = urllib.request.build_opener(*handlers)
+
+    def _req(self, method, path, body=None, ctype=None, headers=None):
+        h = {"Accept": "application/json"}
+        if self.token:
+            h["Authorization"] = "Bearer " + self.token
+        if ctype:
+            h["Content-Type"] = ctype
+        h.update(headers or {})
+        return urllib.request.Request(self.base + path, data=body, headers=h,
+                                      method=method)
+
+    def open(self, method, path, body=None, ctype=None, headers=None,
+             timeout=None):
+        req = self._req(method, path, body, ctype, headers)
+        try:
+            return self.opener.open(req, timeout=timeout or self.timeout)
+        except urllib.error.HTTPError as e:
+            raise LitblitError("%s %s: %s" % (method, path, _http_error(e)))
+        except urllib.error.URLError as e:
+            raise LitblitError("cannot reach litblitd at %s: %s"
+                               % (self.base, getattr(e, "reason", e)))
+        except OSError as e:
+            raise LitblitError("cannot reach litblitd at %s: %s"
+                               % (self.base, e))
+
+    def call(self, method, path, body=None, ctype=None, timeout=None):
+        with self.open(method, path, body, ctype, timeout=timeout) as r:
+            data = r.read()
+        try:
+            return json.loads(data.decode("utf-8")) if data else {}
+        except ValueError:
+            raise LitblitError("%s %s: the answer is not JSON" % (method, path))
+
+    def get_bytes(self, path):
+        try:
+            with self.open("GET", path) as r:
+                return r.read()
+        except OSError as e:
+            raise LitblitError("GET %s: %s" % (path, e))
+
+    def upload(self, path):
+        ctype = _sniff(path)
+        if ctype is None:
+            raise LitblitError("%s is neither a PNG nor an OpenEXR file" % path)
+        with open(path, "rb") as f:
+            body = f.read()
+        doc = self.call("POST", "/api/v1/assets", body, ctype)
+        if not str(doc.get("id", "")).startswith("sha256:"):
+            raise LitblitError("upload of %s: no asset id in the answer" % path)
+        return doc["id"]
+
+    def events(self, job_id, cancel):
+        """Yield (event, data) of the job's SSE stream until "done",
+        reconnecting with Last-Event-ID when the stream breaks."""
+        last = None
+        tries = 0
+        path = "/api/v1/jobs/%s/events" % job_id
+        while True:
+            hdr = {"Accept": "text/event-stream"}
+            if last is not None:
+                hdr["Last-Event-ID"] = str(last)
+            try:
+                resp = self.open("GET", path, headers=hdr, timeout=90)
+            except LitblitError:
+                tries += 1
+                if tries > 10 or cancel.is_set():
+                    raise
+                time.sleep(min(5.0, 0.5 * tries))
+                continue
+            ev, data, eid = "message", [], None
+            try:
+                with resp:
+                    for raw in resp:
+                        line = raw.decode("utf-8").rstrip("\r\n")
+                        if line == "":
+                            if data:
+                                if eid is not None:
+                                    last = eid
+                                tries = 0
+                                try:
+                                    d = json.loads("\n".join(data))
+                                except ValueError:
+                                    d = "\n".join(data)
+                                yield ev, d
+                                if ev == "done":
+                                    return
+                            ev, data, eid = "message", [], None
+                        elif line.startswith(":"):
+                            continue
+                        else:
+                            k, _, v = line.partition(":")
+                            v = v[1:] if v.startswith(" ") else v
+                            if k == "event":
+                                ev = v
+                            elif k == "data":
+                                data.append(v)
+                            elif k == "id":
+                                eid = v
+            except (OSError, ValueError):
+                pass
+            tries += 1
+            if tries > 10:
+                raise LitblitError("the event stream of job %s keeps breaking"
+                                   % job_id)
+            time.sleep(min(5.0, 0.5 * tries))
+
+
+def _http_error(e):
+    try:
+        doc = json.loads(e.read().decode("utf-8"))
+        err = doc.get("error") or {}
+        msg = "HTTP %d %s: %s" % (e.code, err.get("code", ""),
+                                  err.get("message", ""))
+        if err.get("field"):
+            msg += " (field %s)" % err["field"]
+        return msg
+    except Exception:                            # noqa: BLE001
+        return "HTTP %d %s" % (e.code, e.reason)
+
+
+def run_server(client, job, exemplar, exrs, frames, out_dir, progress, cancel,
+               log, cache=None):
+    """Upload, submit, follow, download. Returns (warnings, files)."""
+    ex_id = client.upload(exemplar)
+    log("exemplar %s -> %s" % (exemplar, ex_id))
+    ids = []
+    for i, p in enumerate(exrs):
+        if cancel.is_set():
+            raise Canceled("canceled")
+        ids.append(client.upload(p))
+        progress(0, len(frames), "uploading %d/%d" % (i + 1, len(exrs)))
+    doc = copy.deepcopy(job)
+    doc["exemplar"] = ex_id
+    doc["normals"] = ids[0] if isinstance(job["normals"], str) else ids
+    if cache:
+        with open(os.path.join(cache, "job.server.json"), "w") as f:
+            f.write(dump_json(doc))
+    st = client.call("POST", "/api/v1/jobs",
+                     json.dumps(doc).encode("utf-8"), "application/json")
+    jid = st.get("id")
+    if not jid:
+        raise LitblitError("POST /api/v1/jobs: no job id in the answer")
+    cancel.job = (client, jid)
+    total = (st.get("progress") or {}).get("total") or job.get("frames") or 0
+    layers = job_layers(st.get("spec") or job)
+    log("job %s submitted (%d frames, layers %s)" % (jid, total,
+                                                      ",".join(layers)))
+    if cancel.is_set():
+        request_cancel(cancel)
+    files = []
+    got = set()
+
+    def fetch(i):
+        if i in got:
+            return
+        bf = blender_frame(frames, i)
+        for layer in layers:
+            q = "" if layer == "final" else "?layer=" + layer
+            data = client.get_bytes("/api/v1/jobs/%s/frames/%d.png%s"
+                                    % (jid, i, q))
+            dst = os.path.join(out_dir, out_name(layer, bf))
+            _write_atomic(dst, data)
+            files.append(dst)
+        got.add(i)
+
+    result = None
+    try:
+        for ev, d in client.events(jid, cancel):
+            if ev == "progress" and isinstance(d, dict):
+                total = d.get("total", total)
+                progress(d.get("done", 0), total)
+            elif ev == "frame" and isinstance(d, dict) and "index" in d:
+                fetch(int(d["index"]))
+            elif ev == "done":
+                result = d if isinstance(d, dict) else {}
+    except KeyboardInterrupt:       # Ctrl-C headless: the server job too
+        try:
+            client.call("POST", "/api/v1/jobs/%s/cancel" % jid, timeout=10)
+        except LitblitError:
+            pass
+        raise
+    st = client.call("GET", "/api/v1/jobs/%s" % jid)
+    status = st.get("status") or (result or {}).get("status")
+    warnings = list(st.get("warnings") or (result or {}).get("warnings") or [])
+    if status == "canceled":
+        raise Canceled("job %s canceled" % jid)
+    if status != "succeeded":
+        raise LitblitError("job %s %s: %s" % (jid, status, st.get("error")
+                                              or (result or {}).get("error")))
+    for i in range(int(total)):
+        fetch(i)
+    progress(total, total)
+    return warnings, files
+
+
+def request_cancel(cancel):
+    cancel.set()
+    p = getattr(cancel, "proc", None)
+    if p is not None and p.poll() is None:
+        p.terminate()
+    job = getattr(cancel, "job", None)
+    if job is not None:
+        client, jid = job
+
+        def post():
+            try:
+                client.call("POST", "/api/v1/jobs/%s/cancel" % jid, timeout=15)
+            except LitblitError:
+                pass
+        # never block the caller (the UI): the event stream's "done" ends
+        # the run once the server has cancelled the job
+        threading.Thread(target=post, daemon=True).start()
+
+
+class CancelFlag(threading.Event):
+    proc = None
+    job = None
+
+
+# ---------------------------------------------------------------------------
+# A whole run: render the passes, then submit (both headless and the UI)
+
+
+class Run:
+    """One litblit run of a scene. step() renders one Blender frame (main
+    thread); submit() runs the job (any thread, no bpy); restore() puts the
+    scene back (main thread, idempotent)."""
+
+    def __init__(self, scene, opts, log=print):
+        self.scene = scene
+        self.opts = opts              # dict, see options_from_args()
+        self.log = log
+        self.guard = SettingsGuard()
+        self.cancel = CancelFlag()
+        self.frames = frame_list(scene, opts.get("frames"))
+        self.index = 0
+        self.cams = []
+        self.proj = None
+        self.fov = None
+        self.notes = []
+        self.exrs = []
+        self.warnings = []
+        self.files = []
+        self.tmp_cache = None
+        self.restored = False
+        self.done = 0
+        self.total = len(self.frames)
+        self.stage = "render"
+        self.message = ""
+
+        self.exemplar = os.path.abspath(opts["exemplar"])
+        if not os.path.isfile(self.exemplar):
+            raise LitblitError("exemplar %s: no such file" % self.exemplar)
+        if _sniff(self.exemplar) != "image/png":
+            raise LitblitError("exemplar %s is not a PNG" % self.exemplar)
+        self.out = os.path.abspath(opts["out"])
+        self.partial = opts.get("job") or {}
+        if not isinstance(self.partial, dict):
+            raise LitblitError("the partial job must be a JSON object")
+        if opts.get("server"):
+            self.client = Client(opts["server"], opts.get("token"))
+            self.litblit = None
+            # before any rendering: is it there, does it take our token
+            self.info = self.client.call("GET", "/api/v1/info", timeout=15)
+        else:
+            self.client = None
+            self.litblit = find_litblit(opts.get("litblit"))
+        self.view_layer = _view_layer(scene, opts.get("view_layer"))
+        self.frame_was = scene.frame_current
+        try:
+            if opts.get("cache"):
+                self.cache = os.path.abspath(opts["cache"])
+            else:
+                self.cache = self.tmp_cache = tempfile.mkdtemp(prefix="litblit-")
+            if "#" in self.cache:
+                raise LitblitError("cache folder %s: '#' in a path is a frame "
+                                   "number to Blender" % self.cache)
+            try:
+                os.makedirs(self.cache, exist_ok=True)
+                os.makedirs(self.out, exist_ok=True)
+            except OSError as e:
+                raise LitblitError("cannot create %s: %s" % (e.filename, e.strerror))
+            prepare_render(scene, self.view_layer, opts.get("samples") or 16,
+                           self.guard)
+        except BaseException:
+            self.restore()
+            self.cleanup()
+            raise
+
+    # main thread ---------------------------------------------------------
+    def step(self):
+        """Render the next frame; False when every frame is rendered."""
+        if self.index >= len(self.frames):
+            return False
+        if self.cancel.is_set():
+            raise Canceled("canceled")
+        f = self.frames[self.index]
+        path = os.path.join(self.cache, "normals_%04d.exr" % f)
+        m, proj, fov, notes = render_frame(self.scene, f, path,
+                                           self.opts.get("saved_lines"))
+        if self.proj is None:
+            self.proj, self.fov = proj, fov
+        elif proj != self.proj:
+            raise LitblitError("frame %d: the camera is %s, frame %d's was %s;"
+                               " a job has one projection" % (
+                                   f, proj, self.frames[0], self.proj))
+        elif fov is not None and abs(fov - self.fov) > 1e-4:
+            raise LitblitError("frame %d: field of view %.4f deg, frame %d's "
+                               "was %.4f; a job has one fov (no zooms)"
+                               % (f, fov, self.frames[0], self.fov))
+        for n in notes:
+            if n not in self.notes:
+                self.notes.append(n)
+                self.log("warning: " + n)
+        self.cams.append(m)
+        self.exrs.append(path)
+        self.index += 1
+        self.done = self.index
+        self.message = "rendered Blender frame %d (%d/%d)" % (
+            f, self.index, len(self.frames))
+        self.log(self.message)
+        return self.index < len(self.frames)
+
+    def restore(self):
+        if self.restored:
+            return
+        self.restored = True
+        bad = self.guard.restore()
+        try:
+            self.scene.frame_set(self.frame_was)
+        except Exception as e:                   # noqa: BLE001
+            bad.append("frame_current (%s)" % e)
+        if bad:
+            self.log("warning: could not restore " + ", ".join(bad))
+
+    def make_job(self):
+        pf = self.partial.get("frames")
+        if len(self.frames) > 1 and pf is not None and pf != len(self.frames):
+            self.log("warning: the partial job's frames (%s) is replaced by "
+                     "the %d Blender frames rendered" % (pf, len(self.frames)))
+        fps = self.scene.render.fps / (self.scene.render.fps_base or 1.0)
+        layer = self.view_layer.name + ".Normal"
+        names = [os.path.basename(p) for p in self.exrs]
+        job = build_job(self.partial, self.frames, self.cams, self.proj,
+                        self.fov, layer, fps, self.exemplar, names)
+        self.job = job
+        self.job_path = os.path.join(self.cache, "job.json")
+        with open(self.job_path, "w") as f:
+            f.write(dump_json(job))
+        self.log("job document %s" % self.job_path)
+        return job
+
+    # any thread ------------------------------------------------------------
+    def progress(self, done, total, msg=None):
+        self.done, self.total = done, total
+        self.message = msg or "%d/%d frames stylised" % (done, total)
+        if self.opts.get("print_progress", True):
+            self.log(self.message)
+
+    def submit(self):
+        self.stage = "submit"
+        total = int(self.job.get("frames") or len(self.frames))
+        self.done, self.total = 0, total
+        if self.client is not None:
+            self.warnings, self.files = run_server(
+                self.client, self.job, self.exemplar, self.exrs, self.frames,
+                self.out, self.progress, self.cancel, self.log, self.cache)
+        else:
+            work = tempfile.mkdtemp(prefix="frames-", dir=self.cache)
+            try:
+                self.warnings = run_local(self.litblit, self.job_path, work,
+                                          total, self.progress, self.cancel,
+                                          self.log)
+                self.files = copy_frames(work, self.out, self.frames)
+            finally:
+                shutil.rmtree(work, ignore_errors=True)
+        for w in self.warnings:
+            self.log("warning: %s" % w)
+        if self.opts.get("saved_lines"):
+            for f in self.files:
+                print("Saved: '%s'" % f, flush=True)
+        self.stage = "done"
+        self.log("%d files in %s" % (len(self.files), self.out))
+
+    def cleanup(self):
+        if self.tmp_cache:
+            shutil.rmtree(self.tmp_cache, ignore_errors=True)
+            self.tmp_cache = None
+
+
+def copy_frames(src, dst, frames):
+    """src/<name>_NNNN.png (job frame) -> dst/<name>_FFFF.png (Blender
+    frame); returns the destination paths."""
+    out = []
+    for fn in sorted(os.listdir(src)):
+        m = re.fullmatch(r"([a-z]+)_(\d+)\.png", fn)
+        if not m:
+            continue
+        bf = blender_frame(frames, int(m.group(2)))
+        d = os.path.join(dst, "%s_%04d.png" % (m.group(1), bf))
+        tmp = d + ".part%d" % os.getpid()
+        shutil.copyfile(os.path.join(src, fn), tmp)
+        os.replace(tmp, d)
+        out.append(d)
+    if not out:
+        raise LitblitError("litblit render wrote no frames")
+    return out
+
+
+def run_sync(scene, opts, log=print):
+    """The whole run in this thread (headless, or the operator's execute)."""
+    run = Run(scene, opts, log)
+    try:
+        try:
+            while run.step():
+                pass
+        finally:
+            run.restore()
+        run.make_job()
+        run.submit()
+        return run
+    finally:
+        run.restore()
+        run.cleanup()
+
+
+# ---------------------------------------------------------------------------
+# Headless: blender -b SCENE.blend --python litblit_blender.py -- ARGS
+
+
+def parse_args(argv):
+    p = argparse.ArgumentParser(
+        prog="blender -b SCENE.blend --python litblit_blender.py --",
+        description="Render the scene's normals and stylise them with "
+                    "litblit; frames go to OUT/frame_%%04d.png numbered by "
+                    "Blender frame.")
+    p.add_argument("--exemplar", required=True, help="the painted lit sphere (PNG)")
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--server", help="litblitd URL (default: run litblit here)")
+    p.add_argument("--token", help="bearer token of the server (default: "
+                   "$LITBLIT_TOKEN)")
+    p.add_argument("--litblit", help="the litblit program (default: $LITBLIT, "
+                   "else litblit on PATH)")
+    p.add_argument("--job", help="partial job document (JSON): mode, params, "
+                   "lighting, edits, layers, output, ...")
+    p.add_argument("--frames", help="Blender frames A-B (default: the scene's range)")
+    p.add_argument("--samples", type=int, default=16,
+                   help="Cycles samples of the passes (default 16)")
+    p.add_argument("--cache", help="keep the EXRs and job.json here (default: "
+                   "a temporary folder, removed afterwards)")
+    p.add_argument("--view-layer", help="view layer to render (default: the "
+                   "active one)")
+    return p.parse_args(argv)
+
+
+def options_from_args(a):
+    partial = {}
+    if a.job:
+        try:
+            with open(a.job) as f:
+                partial = json.load(f)
+        except (OSError, ValueError) as e:
+            raise LitblitError("--job %s: %s" % (a.job, e))
+        if not isinstance(partial, dict):
+            raise LitblitError("--job %s: not a JSON object" % a.job)
+    if a.samples < 1:
+        raise LitblitError("--samples must be at least 1")
+    return {"exemplar": a.exemplar, "out": a.out, "server": a.server,
+            "token": a.token or os.environ.get("LITBLIT_TOKEN"),
+            "litblit": a.litblit, "job": partial, "frames": a.frames,
+            "samples": a.samples, "cache": a.cache,
+            "view_layer": a.view_layer, "saved_lines": True}
+
+
+def main(argv):
+    def log(msg):
+        print("%s: %s" % (PROG, msg), flush=True)
+    try:
+        a = parse_args(argv)
+    except SystemExit as e:
+        return e.code if isinstance(e.code, int) else 2
+    try:
+        opts = options_from_args(a)
+        run_sync(bpy.context.scene, opts, log)
+        return 0
+    except LitblitError as e:
+        print("%s: error: %s" % (PROG, e), file=sys.stderr, flush=True)
+        return 1
+    except KeyboardInterrupt:
+        print("%s: interrupted" % PROG, file=sys.stderr, flush=True)
+        return 130
+    except Exception:                            # noqa: BLE001
+        traceback.print_exc()
+        print("%s: error: unexpected failure (above)" % PROG,
+              file=sys.stderr, flush=True)
+        return 1
+
+
+# ---------------------------------------------------------------------------
+# The add-on: settings, operator, panel
+
+
+if bpy is not None:
+    from bpy.props import (EnumProperty, FloatProperty, IntProperty,
+                           PointerProperty, StringProperty)
+
+    class LITBLIT_PG_settings(bpy.types.PropertyGroup):
+        backend: EnumProperty(
+            name="Run on", default="LOCAL",
+            items=[("LOCAL", "Local", "run the litblit program on this machine"),
+                   ("SERVER", "Server", "send the job to a litblitd server")])
+        server_url: StringProperty(name="Server", default="http://127.0.0.1:8080")
+        litblit_path: StringProperty(
+            name="litblit program", subtype="FILE_PATH", default="",
+            description="the litblit executable (empty: litblit on PATH)")
+        exemplar: StringProperty(name="Exemplar", subtype="FILE_PATH",
+                                 description="the painted lit sphere (PNG)")
+        mode: EnumProperty(
+            name="Mode", default="multilayer",
+            items=[("multilayer", "Multi-layer", "base + detail patches (the paper)"),
+                   ("litsphere", "Lit-Sphere", "the exemplar at L(n)"),
+                   ("styleblit", "StyleBlit", "chunks copied 1:1")])
+        k: IntProperty(name="k", default=200, min=1, max=4096,
+                       description="k-means clusters of the detail transfer")
+        alpha: FloatProperty(name="α", default=1.5, min=0.0, max=64.0,
+                             description="patch scale of the detail transfer")
+        sigma: FloatProperty(name="σ", default=0.03, min=0.0, max=1.0,
+                             precision=3,
+                             description="base/detail blur, fraction of exemplar width")
+        theta_start: FloatProperty(name="θ start", default=0.0, min=-180, max=180)
+        theta_end: FloatProperty(name="θ end", default=0.0, min=-180, max=180)
+        phi_start: FloatProperty(name="φ start", default=-30.0, min=-180, max=180)
+        phi_end: FloatProperty(name="φ end", default=30.0, min=-180, max=180)
+        samples: IntProperty(name="Samples", default=16, min=1, max=4096,
+                             description="Cycles samples of the normal pass")
+        out_dir: StringProperty(
+            name="Output", subtype="DIR_PATH", default="",
+            description="folder of the frames (empty: the scene's output folder)")
+        job_file: StringProperty(
+            name="Extra job", subtype="FILE_PATH", default="",
+            description="optional partial job document (JSON) whose keys "
+                        "override the settings above")
+
+    def _ui_options(context):
+        st = context.scene.litblit
+        partial = {"mode": st.mode,
+                   "params": {"sigma": round(st.sigma, 6)},
+                   "lighting": {"theta": [st.theta_start, st.theta_end],
+                                "phi": [st.phi_start, st.phi_end]}}
+        if st.mode == "multilayer":
+            partial["params"]["k"] = st.k
+            partial["params"]["alpha"] = round(st.alpha, 6)
+        if st.job_file:
+            path = bpy.path.abspath(st.job_file)
+            try:
+                with open(path) as f:
+                    extra = json.load(f)
+            except (OSError, ValueError) as e:
+                raise LitblitError("extra job %s: %s" % (path, e))
+            if not isinstance(extra, dict):
+                raise LitblitError("extra job %s: not a JSON object" % path)
+            partial = deep_merge(partial, extra)
+        if not st.exemplar:
+            raise LitblitError("choose an exemplar (a PNG of a painted lit sphere)")
+        out = st.out_dir or os.path.dirname(context.scene.render.filepath) or "//"
+        out = bpy.path.abspath(out)
+        if not out or out.startswith("//"):
+            raise LitblitError("save the .blend first or choose an output "
+                               "folder (a relative path needs a saved file)")
+        server = st.server_url if st.backend == "SERVER" else None
+        token = (getattr(context.window_manager, "litblit_token", "")
+                 or os.environ.get("LITBLIT_TOKEN"))
+        return {"exemplar": bpy.path.abspath(st.exemplar), "out": out,
+                "server": server, "token": token,
+                "litblit": bpy.path.abspath(st.litblit_path) if st.litblit_path else None,
+                "job": partial, "samples": st.samples,
+                "view_layer": context.view_layer.name}
+
+    class LITBLIT_OT_render(bpy.types.Operator):
+        """Render the frame range's normals and stylise them with litblit"""
+        bl_idname = "render.litblit"
+        bl_label = "Render with litblit"
+        bl_options = {"REGISTER"}
+
+        _timer = None
+        _run = None
+        _thread = None
+        _error = None
+
+        def execute(self, context):
+            # scripts and background mode: the whole run, blocking
+            msgs = []
+            try:
+                run = run_sync(context.scene, _ui_options(context),
+                               log=lambda m: (msgs.append(m), print("litblit:", m)))
+            except LitblitError as e:
+                self.report({"ERROR"}, "litblit: %s" % e)
+                return {"CANCELLED"}
+            for w in run.warnings:
+                self.report({"WARNING"}, "litblit: %s" % w)
+            self.report({"INFO"}, "litblit: %d files in %s"
+                        % (len(run.files), run.out))
+            return {"FINISHED"}
+
+        def invoke(self, context, event):
+            if bpy.app.background:
+                return self.execute(context)
+            try:
+                opts = _ui_options(context)
+                opts["print_progress"] = False
+                self._run = Run(context.scene, opts,
+                                log=lambda m: print("litblit:", m))
+            except LitblitError as e:
+                if self._run is not None:
+                    self._run.restore()
+                self.report({"ERROR"}, "litblit: %s" % e)
+                return {"CANCELLED"}
+            UI_LOG["status"], UI_LOG["result"] = [], None
+            wm = context.window_manager
+            wm.progress_begin(0, 100)
+            self._timer = wm.event_timer_add(0.1, window=context.window)
+            wm.modal_handler_add(self)
+            self._status(context, "litblit: rendering the passes (Esc cancels)")
+            return {"RUNNING_MODAL"}
+
+        def _status(self, context, text):
+            if not UI_LOG["status"] or UI_LOG["status"][-1] != text:
+                UI_LOG["status"].append(text)
+            if context.workspace is not None:
+                context.workspace.status_text_set(text)
+            if context.area is not None:
+                context.area.tag_redraw()
+
+        def _finish(self, context, kind, text):
+            run = self._run
+            run.restore()
+            wm = context.window_manager
+            if self._timer is not None:
+                wm.event_timer_remove(self._timer)
+                self._timer = None
+            wm.progress_end()
+            if context.workspace is not None:
+                context.workspace.status_text_set(None)
+            if kind != "ERROR":
+                for w in run.warnings:
+                    self.report({"WARNING"}, "litblit: %s" % w)
+            self.report({kind}, text)
+            UI_LOG["result"] = (kind, text)
+            run.cleanup()
+            return {"FINISHED"} if kind == "INFO" else {"CANCELLED"}
+
+        def _work(self):
+            try:
+                self._run.submit()
+            except Canceled as e:
+                self._error = ("WARNING", "litblit: %s" % e)
+            except LitblitError as e:
+                self._error = ("ERROR", "litblit: %s" % e)
+            except Exception as e:               # noqa: BLE001
+                traceback.print_exc()
+                self._error = ("ERROR", "litblit: unexpected failure: %s" % e)
+
+        def modal(self, context, event):
+            run = self._run
+            if event.type == "ESC":
+                request_cancel(run.cancel)
+                if self._thread is None:
+                    return self._finish(context, "WARNING", "litblit: canceled")
+                self._status(context, "litblit: canceling...")
+                return {"RUNNING_MODAL"}
+            if event.type != "TIMER":
+                return {"PASS_THROUGH"}
+            wm = context.window_manager
+            if self._thread is None:
+                try:
+                    more = run.step()
+                except LitblitError as e:
+                    return self._finish(context, "ERROR", "litblit: %s" % e)
+                except Exception as e:           # noqa: BLE001
+                    traceback.print_exc()
+                    return self._finish(context, "ERROR", "litblit: %s" % e)
+                n = len(run.frames)
+                wm.progress_update(int(50 * run.index / max(1, n)))
+                self._status(context, "litblit: %s" % run.message)
+                if not more:
+                    run.restore()
+                    try:
+                        run.make_job()
+                    except LitblitError as e:
+                        return self._finish(context, "ERROR", "litblit: %s" % e)
+                    self._thread = threading.Thread(target=self._work, daemon=True)
+                    self._thread.start()
+                    self._status(context, "litblit: submitting the job to %s"
+                                 % (run.opts.get("server") or "local litblit"))
+                return {"RUNNING_MODAL"}
+            if self._thread.is_alive():
+                frac = run.done / max(1, run.total)
+                wm.progress_update(50 + int(50 * frac))
+                where = run.opts.get("server") or "local litblit"
+                self._status(context, "litblit (%s): %d/%d frames%s" % (
+                    where, run.done, run.total,
+                    "" if not run.message.startswith("uploading")
+                    else " - " + run.message))
+                return {"RUNNING_MODAL"}
+            if self._error is not None:
+                return self._finish(context, *self._error)
+            return self._finish(context, "INFO", "litblit: %d files in %s"
+                                % (len(run.files), run.out))
+
+        def cancel(self, context):
+            if self._run is not None:
+                request_cancel(self._run.cancel)
+                self._run.restore()
+
+    class LITBLIT_PT_render(bpy.types.Panel):
+        bl_label = "litblit"
+        bl_space_type = "PROPERTIES"
+        bl_region_type = "WINDOW"
+        bl_context = "render"
+
+        def draw(self, context):
+            st = context.scene.litblit
+            lay = self.layout
+            lay.use_property_split = True
+            lay.use_property_decorate = False
+            lay.prop(st, "backend", expand=True)
+            if st.backend == "SERVER":
+                lay.prop(st, "server_url")
+                lay.prop(context.window_manager, "litblit_token")
+            else:
+                lay.prop(st, "litblit_path")
+            lay.prop(st, "exemplar")
+            col = lay.column(align=True)
+            col.prop(st, "mode")
+            if st.mode == "multilayer":
+                col.prop(st, "k")
+                col.prop(st, "alpha")
+            col.prop(st, "sigma")
+            col = lay.column(align=True)
+            col.prop(st, "theta_start")
+            col.prop(st, "theta_end")
+            col.prop(st, "phi_start")
+            col.prop(st, "phi_end")
+            lay.prop(st, "samples")
+            lay.prop(st, "out_dir")
+            lay.prop(st, "job_file")
+            lay.operator(LITBLIT_OT_render.bl_idname, icon="RENDER_ANIMATION")
+
+    CLASSES = (LITBLIT_PG_settings, LITBLIT_OT_render, LITBLIT_PT_render)
+
+
+def register():
+    for c in CLASSES:
+        bpy.utils.register_class(c)
+    bpy.types.Scene.litblit = PointerProperty(type=LITBLIT_PG_settings)
+    # the token lives on the window manager: never saved in the .blend
+    bpy.types.WindowManager.litblit_token = StringProperty(
+        name="Token", subtype="PASSWORD", default="",
+        description="bearer token of the server (not saved in the .blend; "
+                    "default: $LITBLIT_TOKEN)")
+
+
+def unregister():
+    del bpy.types.WindowManager.litblit_token
+    del bpy.types.Scene.litblit
+    for c in reversed(CLASSES):
+        bpy.utils.unregister_class(c)
+
+
+if __name__ == "__main__" and bpy is not None:
+    _argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
+    if _argv or bpy.app.background:
+        sys.exit(main(_argv))
+    register()      # blender SCENE.blend --python litblit_blender.py: the UI
