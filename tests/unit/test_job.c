@@ -799,7 +799,12 @@ test_guide(void **state)
 	expect_error("{" INPUTS ", 'guide': {'space': 'world'}}", "guide.camera",
 		     "guide.camera: world-space normals need the camera's 4x4 camera-to-world matrix");
 	expect_error("{" INPUTS ", 'guide': {'projection': 'perspective'}}", "guide.fov",
-		     "guide.fov: perspective needs the horizontal field of view, a number in 0..179 degrees");
+		     "guide.fov: perspective needs the horizontal field of view: degrees above 0, at most 179");
+	expect_error("{" INPUTS ", 'guide': {'camera': [[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]}}",
+		     "guide.camera",
+		     "guide.camera: given with guide.space view, where it is not used (set guide.space to world, or leave the camera out)");
+	expect_error("{" INPUTS ", 'guide': {'fov': 40}}", "guide.fov",
+		     "guide.fov: given with guide.projection orthographic, where it is not used (set guide.projection to perspective, or leave the field of view out)");
 	expect_error("{" INPUTS ", 'guide': {'fov': 180}}", "guide.fov",
 		     "guide.fov: must be a number in 0..179");
 	expect_error("{" INPUTS ", 'guide': {'camera': [[1,0,0],[0,1,0],[0,0,1]]}}",
@@ -810,7 +815,7 @@ test_guide(void **state)
 		     "guide.camera[1]",
 		     "guide.camera[1]: must be a 4x4 camera-to-world matrix as 4 rows of 4 numbers");
 	expect_error("{ 'exemplar': 's.png', 'normals': ['a', 'b', 'c'], 'guide': {"
-		     " 'camera': [[[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]],"
+		     " 'space': 'world', 'camera': [[[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]],"
 		     " [[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]]}}", "guide.camera",
 		     "guide.camera: 2 matrices for 3 normal maps (give one, or one per map)");
 	expect_error("{ 'exemplar': 's.png', 'normals': ['a', 'b'], 'guide': {"
