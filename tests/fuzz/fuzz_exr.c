@@ -10,6 +10,7 @@
 #include <config.h>
 
 #include "fuzz.h"
+#include "fuzz_util.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -21,15 +22,6 @@
 /* The largest image a tiny file may describe still decodes quickly. */
 #define MAX_PIXELS (1u << 20)
 #define UNIT_TOL 1e-5
-
-static void
-check_error(const char *what, const lb_error *err)
-{
-	if (err->code == LB_OK || err->msg[0] == '\0')
-		fz_fail("%s failed without an error code and message", what);
-	if (err->code == LB_EINTERNAL)
-		fz_fail("%s: internal error: %s", what, err->msg);
-}
 
 static void
 check_guide(const lb_guide *g, const lb_exr_info *info)
@@ -74,11 +66,11 @@ LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 	lb_error_clear(&err);
 	verified = lb_exr_verify(data, size, MAX_PIXELS, &vinfo, &err) == 0;
 	if (!verified)
-		check_error("lb_exr_verify", &err);
+		fz_check_error("lb_exr_verify", &err);
 	lb_error_clear(&err);
 	probed = lb_exr_probe(data, size, MAX_PIXELS, layer, &info, &err) == 0;
 	if (!probed) {
-		check_error("lb_exr_probe", &err);
+		fz_check_error("lb_exr_probe", &err);
 	} else if (verified && info.part == 0 &&
 		   (info.w != vinfo.w || info.h != vinfo.h)) {
 		/* verify reports the first part's window, a probe its layer's */
@@ -111,7 +103,7 @@ LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 						  &dinfo, &err);
 
 		if (g == NULL) {
-			check_error("lb_exr_decode_guide", &err);
+			fz_check_error("lb_exr_decode_guide", &err);
 		} else {
 			if (!probed)
 				fz_fail("the probe refused what decodes: %s", err.msg);
@@ -125,7 +117,7 @@ LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 					      &err);
 
 		if (img == NULL) {
-			check_error("lb_exr_decode", &err);
+			fz_check_error("lb_exr_decode", &err);
 		} else {
 			if (!probed || img->w != info.w || img->h != info.h ||
 			    (img->c != 3 && img->c != 4))

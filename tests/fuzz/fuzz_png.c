@@ -8,6 +8,7 @@
 #include <config.h>
 
 #include "fuzz.h"
+#include "fuzz_util.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -23,15 +24,6 @@
 /* Round trip only images up to this size (an encode per input). */
 #define ROUNDTRIP_PIXELS 65536u
 #define UNIT_TOL 1e-5
-
-static void
-check_error(const char *what, const lb_error *err)
-{
-	if (err->code == LB_OK || err->msg[0] == '\0')
-		fz_fail("%s failed without an error code and message", what);
-	if (err->code == LB_EINTERNAL)
-		fz_fail("%s: internal error: %s", what, err->msg);
-}
 
 static void
 check_image(const lb_image *img, const lb_png_info *info)
@@ -106,7 +98,7 @@ normal_map(const lb_image *img)
 	if (img->c != 3 && img->c != 4) {
 		if (g != NULL)
 			fz_fail("a %d-channel image became a normal map", img->c);
-		check_error("lb_guide_from_image", &err);
+		fz_check_error("lb_guide_from_image", &err);
 		return;
 	}
 	if (g == NULL)
@@ -178,16 +170,16 @@ LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 	lb_error_clear(&err);
 	probed = lb_png_probe(data, size, MAX_PIXELS, &probe, &err) == 0;
 	if (!probed)
-		check_error("lb_png_probe", &err);
+		fz_check_error("lb_png_probe", &err);
 
 	lb_error_clear(&err);
 	img = lb_png_decode(data, size, MAX_PIXELS, &dec, &err);
 	lb_error_clear(&verr);
 	verified = lb_png_verify(data, size, MAX_PIXELS, &ver, &verr) == 0;
 	if (img == NULL)
-		check_error("lb_png_decode", &err);
+		fz_check_error("lb_png_decode", &err);
 	if (!verified)
-		check_error("lb_png_verify", &verr);
+		fz_check_error("lb_png_verify", &verr);
 	if ((img != NULL) != verified)
 		fz_fail("lb_png_decode %s but lb_png_verify %s (%s%s)",
 			img != NULL ? "succeeded" : "failed",

@@ -3,6 +3,8 @@
 
 #include "fuzz.h"
 #include "fuzz_util.h"
+
+#include "core/error.h"
 #include "../rm_rf.h"
 
 #include <dirent.h>
@@ -69,4 +71,13 @@ fz_tempdir(const char *what, char *dir, size_t cap)
 	if (ndirs == 0)
 		atexit(remove_dirs);
 	memcpy(dirs[ndirs++], dir, strlen(dir) + 1);
+}
+
+void
+fz_check_error(const char *what, const lb_error *err)
+{
+	if (err->code == LB_OK || err->msg[0] == '\0')
+		fz_fail("%s failed without an error code and message", what);
+	if (err->code == LB_EINTERNAL)
+		fz_fail("%s: internal error: %s", what, err->msg);
 }

@@ -1,5 +1,5 @@
 /* Helpers of the fuzz harnesses (not of the code under test): temporary
- * folders that are removed at exit. */
+ * folders that are removed at exit, and the check of a refusal. */
 #ifndef LB_FUZZ_UTIL_H
 #define LB_FUZZ_UTIL_H
 
@@ -11,5 +11,11 @@
  * when the process exits normally. Writes the path into dir (cap bytes);
  * aborts with fz_fail when it cannot. */
 void fz_tempdir(const char *what, char *dir, size_t cap);
+
+struct lb_error;
+
+/* A refusal must say why, and never be an internal error: fz_fail
+ * otherwise, naming `what` (the entry point). */
+void fz_check_error(const char *what, const struct lb_error *err);
 
 #endif
