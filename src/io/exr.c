@@ -697,14 +697,19 @@ out:
 	return rc;
 }
 
-/* ctx: { the guide, its conversion } */
+/* What a decode into a guide fills: the guide (made once the header is
+ * known) and the conversion of its rows. */
+struct guide_out {
+	lb_guide *g;
+	const lb_guide_conv *cv;
+};
+
 static void
 put_guide(void *ctx, int y, const float *row)
 {
-	void **a = ctx;
+	struct guide_out *o = ctx;
 
-	lb_guide_put_row(a[0], y, row, ((lb_guide *)a[0])->has_alpha ? 4 : 3,
-			 a[1]);
+	lb_guide_put_row(o->g, y, row, o->g->has_alpha ? 4 : 3, o->cv);
 }
 
 /* Probe, then decode the chosen channels row by row into `put`. */
@@ -748,12 +753,12 @@ out:
 static int
 make_guide(void *ctx, const lb_exr_info *info, lb_error *err)
 {
-	void **a = ctx;
+	struct guide_out *o = ctx;
 
-	a[0] = lb_guide_new(info->w, info->h, err);
-	if (a[0] == NULL)
+	o->g = lb_guide_new(info->w, info->h, err);
+	if (o->g == NULL)
 		return -1;
-	((lb_guide *)a[0])->has_alpha = info->alpha[0] != '\0';
+	o->g->has_alpha = info->alpha[0] != '\0';
 	return 0;
 }
 
@@ -762,16 +767,16 @@ lb_exr_decode_guide(const void *buf, size_t len, uint64_t max_pixels,
 		    const char *layer, const lb_guide_conv *cv,
 		    lb_exr_info *info, lb_error *err)
 {
-	lb_guide_conv def = { .signed_values = 1, .fg_by_length = 1 };
-	void *a[2] = { NULL, (void *)(cv != NULL ? cv : &def) };
+	static const lb_guide_conv def = { .signed_values = 1, .fg_by_length = 1 };
+	struct guide_out o = { NULL, cv != NULL ? cv : &def };
 
-	if (decode(buf, len, max_pixels, layer, info, make_guide, put_guide, a,
+	if (decode(buf, len, max_pixels, layer, info, make_guide, put_guide, &o,
 		   err) != 0) {
-		lb_guide_free(a[0]);
+		lb_guide_free(o.g);
 		return NULL;
 	}
-	lb_guide_index(a[0]);
-	return a[0];
+	lb_guide_index(o.g);
+	return o.g;
 }
 
 static int
