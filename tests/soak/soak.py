@@ -66,8 +66,9 @@ REQ_TIMEOUT = 30.0      # one request (generous: a busy 2-core machine)
 SSE_TIMEOUT = 60.0      # silence on an event stream (heartbeats are 15 s)
 SETTLE_FDS_S = 45.0     # a hung-up stream is noticed at a heartbeat
 # What the live heap may keep after the run beyond its idle level: the
-# RETAIN finished jobs' records and the caches' warm state. A leak of 40
-# bytes a request, or of a kilobyte a job, over a 60-s run crosses it.
+# RETAIN finished jobs' records and the caches' warm state (measured: about
+# 420 KiB). A leak of 100 bytes on every status poll (about a fifth of a
+# 60-s run's 45,000 requests) grew it by 4.4 MiB.
 HEAP_GROWTH = 2 << 20
 
 # The distinct jobs. Each is rendered once by the CLI as the reference;
