@@ -72,16 +72,21 @@ lb_guide_conv_for(const lb_spec *spec, int map, int float_samples,
 	cv->flip_y = spec->flip_y;
 	cv->flip_z = spec->flip_z;
 	if (spec->space == LB_SPACE_WORLD && spec->n_camera > 0) {
-		const double *c = spec->camera[map < spec->n_camera ? map : 0];
+		int k = map < spec->n_camera ? map : 0;
+		const double *c = spec->camera[k];
+		char which[24] = "";
 
 		for (int col = 0; col < 3; col++) {
 			double x = c[col], y = c[4 + col], z = c[8 + col];
 			double len = sqrt(x * x + y * y + z * z);
 
-			if (!(len > 1e-9) || !isfinite(len))
+			if (!(len > 1e-9) || !isfinite(len)) {
+				if (spec->n_camera > 1)
+					snprintf(which, sizeof which, "[%d]", k);
 				return lb_error_set(err, LB_EINVAL, "guide.camera",
 						    "guide.camera%s: the matrix has no rotation (column %d is zero)",
-						    spec->n_camera > 1 ? "[i]" : "", col);
+						    which, col);
+			}
 			/* row `col` of R^T is column `col` of R */
 			cv->m[col * 3 + 0] = x / len;
 			cv->m[col * 3 + 1] = y / len;
