@@ -21,35 +21,14 @@
 
 /* The largest image a tiny file may describe still decodes quickly. */
 #define MAX_PIXELS (1u << 20)
-#define UNIT_TOL 1e-5
 
 static void
 check_guide(const lb_guide *g, const lb_exr_info *info)
 {
-	size_t npx = (size_t)g->w * g->h, k = 0;
-
-	if (g->w != info->w || g->h != info->h || g->nfg > npx)
-		fz_fail("guide %dx%d (%u fg) of a %dx%d header", g->w, g->h,
-			g->nfg, info->w, info->h);
-	for (size_t i = 0; i < npx; i++) {
-		const float *n = g->n + i * 3;
-		double len = sqrt((double)n[0] * n[0] + (double)n[1] * n[1] +
-				  (double)n[2] * n[2]);
-
-		if (g->alpha[i] > 0) {
-			if (!(g->alpha[i] <= 1.0f) || fabs(len - 1) > UNIT_TOL)
-				fz_fail("pixel %zu: alpha %g, |n| %g", i,
-					(double)g->alpha[i], len);
-			if (k >= g->nfg || g->fg[k] != i)
-				fz_fail("pixel %zu is foreground but not in fg", i);
-			k++;
-		} else if (g->alpha[i] != 0 || len != 0) {
-			fz_fail("pixel %zu: background with alpha %g, |n| %g", i,
-				(double)g->alpha[i], len);
-		}
-	}
-	if (k != g->nfg)
-		fz_fail("fg lists %u pixels, %zu are foreground", g->nfg, k);
+	if (g->w != info->w || g->h != info->h)
+		fz_fail("guide %dx%d of a %dx%d header", g->w, g->h, info->w,
+			info->h);
+	fz_check_guide(g);
 }
 
 int

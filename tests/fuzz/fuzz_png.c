@@ -23,7 +23,6 @@
 #define MAX_PIXELS (1u << 20)
 /* Round trip only images up to this size (an encode per input). */
 #define ROUNDTRIP_PIXELS 65536u
-#define UNIT_TOL 1e-5
 
 static void
 check_image(const lb_image *img, const lb_png_info *info)
@@ -44,31 +43,11 @@ check_image(const lb_image *img, const lb_png_info *info)
 static void
 check_guide(const lb_guide *g, const lb_image *img)
 {
-	size_t npx = (size_t)img->w * img->h, k = 0;
-
-	if (g->w != img->w || g->h != img->h || g->nfg > npx ||
+	if (g->w != img->w || g->h != img->h ||
 	    g->has_alpha != (img->c == 4))
 		fz_fail("guide %dx%d (%u fg, alpha %d) of a %dx%dx%d image",
 			g->w, g->h, g->nfg, g->has_alpha, img->w, img->h, img->c);
-	for (size_t i = 0; i < npx; i++) {
-		const float *n = g->n + 3 * i;
-		double len = sqrt((double)n[0] * n[0] + (double)n[1] * n[1] +
-				  (double)n[2] * n[2]);
-
-		if (g->alpha[i] > 0.0f) {
-			if (!(g->alpha[i] <= 1.0f) || !(fabs(len - 1.0) < UNIT_TOL))
-				fz_fail("fg pixel %zu: alpha %g, |n| = %.9g", i,
-					(double)g->alpha[i], len);
-			if (k >= g->nfg || g->fg[k] != i)
-				fz_fail("fg list misses pixel %zu", i);
-			k++;
-		} else if (g->alpha[i] != 0.0f || len != 0.0) {
-			fz_fail("bg pixel %zu: alpha %g, |n| = %g", i,
-				(double)g->alpha[i], len);
-		}
-	}
-	if (k != g->nfg)
-		fz_fail("fg list has %u entries, %zu fg pixels", g->nfg, k);
+	fz_check_guide(g);
 }
 
 /* The y flip negates exactly the y components and changes nothing else. */

@@ -5,9 +5,11 @@
 #include "fuzz_util.h"
 
 #include "core/error.h"
+#include "core/guide.h"
 #include "../rm_rf.h"
 
 #include <dirent.h>
+#include <math.h>
 #include <limits.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -80,4 +82,32 @@ fz_check_error(const char *what, const lb_error *err)
 		fz_fail("%s failed without an error code and message", what);
 	if (err->code == LB_EINTERNAL)
 		fz_fail("%s: internal error: %s", what, err->msg);
+}
+
+void
+fz_check_guide(const lb_guide *g)
+{
+	size_t npx = (size_t)g->w * g->h, k = 0;
+
+	if (g->nfg > npx)
+		fz_fail("guide %dx%d lists %u fg pixels", g->w, g->h, g->nfg);
+	for (size_t i = 0; i < npx; i++) {
+		const float *n = g->n + 3 * i;
+		double len = sqrt((double)n[0] * n[0] + (double)n[1] * n[1] +
+				  (double)n[2] * n[2]);
+
+		if (g->alpha[i] > 0.0f) {
+			if (!(g->alpha[i] <= 1.0f) || !(fabs(len - 1.0) < 1e-5))
+				fz_fail("fg pixel %zu: alpha %g, |n| = %.9g", i,
+					(double)g->alpha[i], len);
+			if (k >= g->nfg || g->fg[k] != i)
+				fz_fail("fg list misses pixel %zu", i);
+			k++;
+		} else if (g->alpha[i] != 0.0f || len != 0.0) {
+			fz_fail("bg pixel %zu: alpha %g, |n| = %g", i,
+				(double)g->alpha[i], len);
+		}
+	}
+	if (k != g->nfg)
+		fz_fail("fg list has %u entries, %zu fg pixels", g->nfg, k);
 }

@@ -13,6 +13,12 @@
 void fz_tempdir(const char *what, char *dir, size_t cap);
 
 struct lb_error;
+struct lb_guide;
+
+/* A guide keeps its contract: unit normals (to 1e-5) and alpha in (0, 1]
+ * on the foreground, zero normal and alpha elsewhere, fg listing exactly
+ * the foreground in raster order; fz_fail otherwise. */
+void fz_check_guide(const struct lb_guide *g);
 
 /* A refusal must say why, and never be an internal error: fz_fail
  * otherwise, naming `what` (the entry point). */
