@@ -30,6 +30,7 @@
 #define KM_MIN_SAMPLE 48
 #define KM_FULL_PASSES 4
 #define KM_DRIFT_RINGS 2
+#define KM_SEED_WIN 2	/* seed window half-side, pixels */
 
 /* Working state of one clustering call. Pixels are stored tile by tile
  * (structure of arrays) so a tile's features are contiguous; inside a tile
@@ -87,32 +88,6 @@ km_free(km *m)
 	free(m->lb);
 	free(m->todo);
 	free(m->drift);
-}
-
-/* Hilbert curve: distance d along a curve over an n x n grid (n a power of
- * two) to (x, y). */
-static void
-hilbert_d2xy(uint32_t n, uint32_t d, uint32_t *x, uint32_t *y)
-{
-	uint32_t rx, ry, t = d;
-
-	*x = *y = 0;
-	for (uint32_t s = 1; s < n; s *= 2) {
-		rx = 1 & (t / 2);
-		ry = 1 & (t ^ rx);
-		if (ry == 0) {
-			if (rx == 1) {
-				*x = s - 1 - *x;
-				*y = s - 1 - *y;
-			}
-			uint32_t tmp = *x;
-			*x = *y;
-			*y = tmp;
-		}
-		*x += s * rx;
-		*y += s * ry;
-		t /= 4;
-	}
 }
 
 /* Index of the lowest set bit of x != 0. */
@@ -260,70 +235,93 @@ km_features(km *m, const lb_guide *g, const float *nrm, double wp)
 	}
 }
 
-/* Seeds: k foreground pixels evenly spaced along a Hilbert curve through
- * the foreground, traversed block by block. Depends on the mask only. */
-static int
-km_seed(km *m, const lb_guide *g, lb_error *err)
+/* Point i of the van der Corput sequence in base b: i's digits mirrored
+ * about the radix point. */
+static double
+km_radical_inverse(uint32_t i, uint32_t b)
 {
-	const int B = 8;
-	int bw = (g->w + B - 1) / B, bh = (g->h + B - 1) / B;
-	uint32_t side = 1, *bcount;
+	double f = 1.0, r = 0.0;
+
+	while (i > 0) {
+		f /= b;
+		r += f * (double)(i % b);
+		i /= b;
+	}
+	return r;
+}
+
+/* Seeds fixed in image space: the first k points of the Halton (2, 3)
+ * sequence over the image that fall on distinct foreground pixels (when
+ * the sequence runs long, as on a tiny foreground, the rest are taken at
+ * even ranks of the foreground pixels left). A pixel joining or leaving
+ * the foreground moves at most one seed, so consecutive frames of a
+ * sequence start from the same points wherever the figure stays put
+ * (seeds at foreground ranks would all shift). Each centre starts at the
+ * mean features of the foreground pixels in the (2 KM_SEED_WIN + 1)^2
+ * window around its seed, not at one pixel's noisy normal; the features
+ * are linear in the normal, so the start of R n is the rotation of that
+ * of n. Depends on the guide and the normals only. */
+static int
+km_seed(km *m, const lb_guide *g, const float *nrm, lb_error *err)
+{
+	const int W = g->w, H = g->h;
+	size_t npx = (size_t)W * H;
+	uint8_t *used = calloc((npx + 7) / 8, 1);
 	uint32_t *where = m->cidx;	/* seed j -> raster pixel, scratch */
+	uint64_t tries = 16 * (uint64_t)m->k * npx / m->n + 1024;
 	int j = 0;
-	uint64_t seen = 0;
-	uint32_t w = (uint32_t)g->w, row = 0;
 
-	while (side < (uint32_t)bw || side < (uint32_t)bh)
-		side *= 2;
-	bcount = calloc((size_t)bw * bh, sizeof(uint32_t));
-	if (bcount == NULL)
+	if (used == NULL)
 		return lb_error_nomem(err, "clustering seeds");
-	for (uint32_t i = 0; i < m->n; i++) {
-		uint32_t p = g->fg[i], py = km_row(p, w, &row);
+	if (tries > (1u << 26))
+		tries = 1u << 26;
+	for (uint32_t i = 1; j < m->k && i <= tries; i++) {
+		int x = (int)(km_radical_inverse(i, 2) * W);
+		int y = (int)(km_radical_inverse(i, 3) * H);
+		size_t p = (size_t)(y < H ? y : H - 1) * W + (x < W ? x : W - 1);
 
-		bcount[(py / B) * (uint32_t)bw + (p - py * w) / B]++;
-	}
-	for (uint64_t d = 0; d < (uint64_t)side * side && j < m->k; d++) {
-		uint32_t bx, by, c;
-
-		hilbert_d2xy(side, (uint32_t)d, &bx, &by);
-		if (bx >= (uint32_t)bw || by >= (uint32_t)bh)
+		if (!(g->alpha[p] > 0.0f) || (used[p / 8] >> (p % 8)) & 1)
 			continue;
-		c = bcount[by * bw + bx];
-		/* seed j sits at foreground rank floor((j + .5) n / k) */
-		while (j < m->k) {
-			uint64_t rank = ((uint64_t)(2 * j + 1) * m->n) / (2 * (uint64_t)m->k);
-			uint64_t r;
-
-			if (rank >= seen + c)
-				break;
-			r = rank - seen;
-			/* the r-th foreground pixel of the block in raster order */
-			for (int y = (int)by * B; y < (int)(by + 1) * B && y < g->h; y++)
-				for (int x = (int)bx * B; x < (int)(bx + 1) * B && x < g->w; x++) {
-					size_t i = (size_t)y * g->w + x;
-
-					if (g->alpha[i] > 0.0f && r-- == 0)
-						where[j] = (uint32_t)i;
-				}
-			j++;
-		}
-		seen += c;
+		used[p / 8] |= (uint8_t)(1u << (p % 8));
+		where[j++] = (uint32_t)p;
 	}
-	free(bcount);
-	m->k = j;
-	/* centre features = the seed pixel's features; find them through
-	 * the raster (m->pix maps tile order -> raster) */
-	for (int c = 0; c < m->k; c++) {
-		uint32_t p = where[c];
-		int t = tile_of(m, p);
+	/* the rest, if any, evenly among the unused foreground pixels */
+	if (j < m->k) {
+		uint64_t left = m->n - (uint32_t)j, need = (uint64_t)(m->k - j), u = 0;
 
-		for (uint32_t o = m->tstart[t]; o < m->tstart[t + 1]; o++)
-			if (m->pix[o] == p) {
-				for (int d = 0; d < 5; d++)
-					m->c[d][c] = m->f[d][o];
-				break;
+		for (uint32_t r = 0; r < m->n && j < m->k; r++) {
+			uint32_t p = g->fg[r];
+
+			if ((used[p / 8] >> (p % 8)) & 1)
+				continue;
+			if ((u + 1) * need / left != u * need / left)
+				where[j++] = p;
+			u++;
+		}
+	}
+	free(used);
+	m->k = j;
+	for (int c = 0; c < m->k; c++) {
+		int px = (int)(where[c] % (uint32_t)W), py = (int)(where[c] / (uint32_t)W);
+		double acc[5] = { 0 };
+		int cnt = 0;
+
+		for (int y = py - KM_SEED_WIN; y <= py + KM_SEED_WIN; y++)
+			for (int x = px - KM_SEED_WIN; x <= px + KM_SEED_WIN; x++) {
+				size_t q = (size_t)y * W + x;
+				const float *v = nrm + q * 3;
+
+				if (x < 0 || y < 0 || x >= W || y >= H || !(g->alpha[q] > 0.0f))
+					continue;
+				acc[0] += (v[0] + 1.0f) * 0.5f;
+				acc[1] += (v[1] + 1.0f) * 0.5f;
+				acc[2] += (v[2] + 1.0f) * 0.5f;
+				acc[3] += ((float)x + 0.5f) * m->pscale;
+				acc[4] += ((float)y + 0.5f) * m->pscale;
+				cnt++;
 			}
+		for (int d = 0; d < 5; d++)
+			m->c[d][c] = (float)(acc[d] / cnt);
 	}
 	return 0;
 }
@@ -1018,7 +1016,7 @@ lb_cluster(const lb_guide *g, const float *nrm, int k, double wp,
 	m.avx2 = !(opts && opts->sse2_only) && __builtin_cpu_supports("avx2");
 #endif
 	km_features(&m, g, nrm, wp);
-	if (km_seed(&m, g, err) < 0)
+	if (km_seed(&m, g, nrm, err) < 0)
 		goto out;
 	for (uint32_t o = 0; o < m.n; o++)
 		m.lab[o] = -1;

@@ -36,10 +36,12 @@ typedef struct lb_kmeans_opts {
 /* Cluster the foreground of guide `g` with per-pixel normals `n` (3 floats
  * per pixel, the guidance) on features ((n + 1)/2, wp p / sqrt(W H)).
  * k is clamped to the number of foreground pixels. The start is
- * deterministic and depends only on the foreground's geometry (seeds spread
- * along a Hilbert curve through the foreground pixels), so the clustering
- * of R n is the rotation of the clustering of n, and consecutive frames of
- * a sequence start alike. The result depends on nothing else: no seed, no
+ * deterministic: seeds fixed in image space (the first k points of the
+ * Halton (2, 3) sequence on the foreground), each centre the mean features
+ * of the foreground around its seed. So the clustering of R n is the
+ * rotation of the clustering of n, and consecutive frames of a sequence
+ * start alike: a pixel joining or leaving the foreground moves at most one
+ * seed. The result depends on nothing else: no seed, no
  * thread count. NULL with `err` on failure (no foreground, no memory);
  * free with lb_clustering_free. Cost: O(iterations x pixels x nearby
  * centres). */

@@ -320,6 +320,44 @@ guidance_copy(const lb_guide *g, const float *src, const double *R,
 	return n;
 }
 
+/* Rounding of a patch's source offset (params.anchor_grid). Cluster c
+ * reads the detail at u_c + alpha p, u_c = L(n_c) - alpha q_c. That offset
+ * slides as the light or the view turns n_c and as the cluster's members
+ * change, a few exemplar pixels per frame, and with it every texel the
+ * patch reads: each frame a fresh draw of the detail. Rounded to the
+ * nearest multiple of `grid`, it holds still until it crosses half a step,
+ * and the patch moves as a whole when it does. (Between crossings the
+ * detail holds still on the screen: a figure that travels across it slides
+ * under its detail for a few frames.) The exemplar on its own sphere at
+ * alpha 1 has L(n_c) = q_c: its offsets stay 0, and self-reconstruction
+ * stays exact. grid 0: the paper's offsets. */
+static float
+snap(float u, float grid)
+{
+	return grid > 0.0f ? roundf(u / grid) * grid : u;
+}
+
+/* A back-facing cluster's anchor L(n_c) lies on the rim: move it inward
+ * along its ray until a patch of the cluster's size (the radius of a disc
+ * of its area, times alpha) fits inside the painted disc, so its detail
+ * comes from the painting and not from around its edge. */
+static void
+anchor_inward(const lb_plan *p, uint32_t count, float *u, float *w)
+{
+	const float *disc = p->ex->disc;
+	float cx = disc[2] > 0.0f ? disc[0] : 0.5f * (float)p->ex_w;
+	float cy = disc[2] > 0.0f ? disc[1] : 0.5f * (float)p->ex_h;
+	float R = disc[2] > 0.0f ? disc[2] : 0.5f * (float)(p->ex_w < p->ex_h ? p->ex_w : p->ex_h);
+	float ext = (float)p->spec.alpha * sqrtf((float)count / (float)M_PI);
+	float dx = *u - cx, dy = *w - cy, d = sqrtf(dx * dx + dy * dy);
+	float lim = R - ext > 0.0f ? R - ext : 0.0f;
+
+	if (d > lim) {
+		*u = cx + dx * lim / d;
+		*w = cy + dy * lim / d;
+	}
+}
+
 int
 lb_plan_render(const lb_plan *p, int f, const lb_guide *map, lb_frame *out,
 	       lb_error *err)
@@ -330,7 +368,7 @@ lb_plan_render(const lb_plan *p, int f, const lb_guide *map, lb_frame *out,
 	const float *g0 = NULL;	/* unrotated guidance, when there is one */
 	float *n = NULL, *edited = NULL, *uc = NULL;
 	double theta, phi, R[9], t0;
-	float Rf[9];
+	float Rf[9], grid = 0.0f, a = (float)p->spec.alpha;
 	int ret = -1;
 
 	memset(out, 0, sizeof *out);
@@ -395,6 +433,7 @@ lb_plan_render(const lb_plan *p, int f, const lb_guide *map, lb_frame *out,
 				goto out;
 		}
 		use = cl != NULL ? cl : p->cl0;
+		grid = (float)(p->spec.anchor_grid * p->ex_w);
 		uc = malloc(sizeof(float) * 2 * (size_t)use->k);
 		if (uc == NULL) {
 			lb_error_nomem(err, "cluster centres");
@@ -409,8 +448,10 @@ lb_plan_render(const lb_plan *p, int f, const lb_guide *map, lb_frame *out,
 				       (float)(R[i * 3] * m[0] + R[i * 3 + 1] * m[1] +
 					       R[i * 3 + 2] * m[2]);
 			lb_litsphere_uv(r, p->ex_w, p->ex_h, &u, &w);
-			uc[c * 2] = u - (float)p->spec.alpha * use->qc[c * 2];
-			uc[c * 2 + 1] = w - (float)p->spec.alpha * use->qc[c * 2 + 1];
+			if (r[2] < 0.0f)
+				anchor_inward(p, use->count[c], &u, &w);
+			uc[c * 2] = snap(u - a * use->qc[c * 2], grid);
+			uc[c * 2 + 1] = snap(w - a * use->qc[c * 2 + 1], grid);
 		}
 		out->times.cluster = lb_clock_mono() - t0;
 	}

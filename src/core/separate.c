@@ -271,6 +271,29 @@ fail:
 	return NULL;
 }
 
+/* The disc the alpha paints: see lb_exemplar.disc. */
+static void
+fit_disc(const lb_image *img, float disc[3])
+{
+	double sx = 0.0, sy = 0.0, n = 0.0;
+
+	disc[0] = disc[1] = disc[2] = 0.0f;
+	if (img->c != 2 && img->c != 4)
+		return;
+	for (int y = 0; y < img->h; y++)
+		for (int x = 0; x < img->w; x++)
+			if (img->px[((size_t)y * img->w + x) * img->c + img->c - 1] >= 0.5f) {
+				sx += x + 0.5;
+				sy += y + 0.5;
+				n += 1.0;
+			}
+	if (n < 1.0 || n >= (double)img->w * img->h)
+		return;
+	disc[0] = (float)(sx / n);
+	disc[1] = (float)(sy / n);
+	disc[2] = (float)fmax(sqrt(n / M_PI) - 0.5, 0.5);
+}
+
 lb_exemplar *
 lb_exemplar_new(const lb_image *img, double sigma, lb_error *err)
 {
@@ -294,6 +317,7 @@ lb_exemplar_new(const lb_image *img, double sigma, lb_error *err)
 	n = (size_t)img->w * img->h * 3;
 	for (size_t i = 0; i < n; i++)
 		ex->detail->px[i] = ex->s->px[i] - ex->base->px[i];
+	fit_disc(img, ex->disc);
 	return ex;
 fail:
 	lb_exemplar_free(ex);

@@ -10,15 +10,23 @@
  * filled, base = Gaussian(s), detail = s - base (signed). All 3-channel. */
 typedef struct lb_exemplar {
 	lb_image *s, *base, *detail;
+	/* The painted disc, fitted to the alpha (centre x, y and radius in
+	 * pixels: the centroid of the pixels with alpha >= .5 and the radius
+	 * of a disc of their area, less half a pixel); radius 0 when the
+	 * exemplar has no alpha, or paints nothing: every pixel is painted.
+	 * Detail lookups that leave it are reflected back in
+	 * (lb_disc_reflect), so they read painted detail, not the rim fill. */
+	float disc[3];
 } lb_exemplar;
 
 /* Prepare an exemplar image of 1..4 channels (gray, gray+alpha, RGB, RGBA):
  * gray is replicated to RGB; pixels with alpha == 0 take the colour of the
  * nearest pixel with alpha > 0 (exact Euclidean distance transform,
- * ties broken deterministically); then base = separable Gaussian with sigma_px = sigma
- * * width, radius ceil(3 sigma_px), clamp-to-edge; sigma = 0 gives base = s.
- * An image with no opaque pixel at all is an error. NULL with `err` on
- * failure; free with lb_exemplar_free. */
+ * ties broken deterministically), a fill that exists for the base's blur;
+ * then base = separable Gaussian with sigma_px = sigma * width, radius
+ * ceil(3 sigma_px), clamp-to-edge; sigma = 0 gives base = s; and the
+ * painted disc is fitted. An image with no opaque pixel at all is an
+ * error. NULL with `err` on failure; free with lb_exemplar_free. */
 lb_exemplar *lb_exemplar_new(const lb_image *img, double sigma, lb_error *err);
 
 void lb_exemplar_free(lb_exemplar *ex);

@@ -31,6 +31,8 @@ const lb_param_def lb_param_defs[] = {
 	  "weight of pixel position against normal in the clustering" },
 	{ "params.alpha", "alpha", LB_PT_DOUBLE, 1.5, 0, 64, OFF(alpha),
 	  "patch scale: exemplar pixels per target pixel in the detail transfer" },
+	{ "params.anchor_grid", "anchor-grid", LB_PT_DOUBLE, 0.125, 0, 1, OFF(anchor_grid),
+	  "spacing of the lattice each detail patch's source offset snaps to, fraction of exemplar width: the detail holds still while the light or the view turns (0 = the paper's offsets, which slide with them)" },
 	{ "params.seed", "seed", LB_PT_SEED, 1, 0, 9007199254740992.0, OFF(seed),
 	  "seed of every random choice (styleblit jitter, posterize start)" },
 	{ "params.threshold", "threshold", LB_PT_DOUBLE, 24, 0, 765, OFF(threshold),

@@ -113,6 +113,8 @@ typedef struct lb_spec {
 	int k;
 	double wp;
 	double alpha;
+	double anchor_grid;	/* params.anchor_grid: lattice of the patch
+				 * offsets, fraction of exemplar width */
 	uint64_t seed;
 	lb_sampling sampling;
 	double threshold;	/* styleblit acceptance, sum |dG| x 255 */

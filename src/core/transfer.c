@@ -45,6 +45,7 @@ lb_texels_new(const lb_exemplar *ex, int litsphere, lb_error *err)
 		goto nomem;
 	t->w = s->w;
 	t->h = s->h;
+	memcpy(t->disc, ex->disc, sizeof t->disc);
 	t->base = malloc(sizeof(int16_t) * 4 * n);
 	if (t->base == NULL)
 		goto nomem;
@@ -162,8 +163,10 @@ transfer_float(const lb_transfer *t, lb_raster *const layer[LB_NLAYERS])
 		int c = t->labels[i];
 		float px = (float)(i - rowstart) + 0.5f, py = (float)row + 0.5f;
 
-		lb_sample3(ex->detail, t->uc[c * 2] + alpha * px,
-			   t->uc[c * 2 + 1] + alpha * py, how, d);
+		u = t->uc[c * 2] + alpha * px;
+		w = t->uc[c * 2 + 1] + alpha * py;
+		lb_disc_reflect(ex->disc, &u, &w);
+		lb_sample3(ex->detail, u, w, how, d);
 		s[0] = b[0] + d[0];
 		s[1] = b[1] + d[1];
 		s[2] = b[2] + d[2];
@@ -229,8 +232,14 @@ block_map(tblock *b, int m4, const float *R, int W, int H)
 			_mm_storeu_ps(b->y + l, y);
 			_mm_storeu_ps(b->z + l, z);
 		}
-		__m128 u = _mm_mul_ps(_mm_mul_ps(FW, _mm_add_ps(x, one)), half);
-		__m128 v = _mm_mul_ps(_mm_mul_ps(FH, _mm_sub_ps(one, y)), half);
+		/* lb_front_scale: a back-facing normal to the rim */
+		__m128 r2 = _mm_add_ps(_mm_mul_ps(x, x), _mm_mul_ps(y, y));
+		__m128 back = _mm_and_ps(_mm_cmplt_ps(z, zero), _mm_cmpgt_ps(r2, zero));
+		__m128 sc = _mm_or_ps(_mm_and_ps(back, _mm_div_ps(one, _mm_sqrt_ps(r2))),
+				      _mm_andnot_ps(back, one));
+		__m128 sx = _mm_mul_ps(sc, x), sy = _mm_mul_ps(sc, y);
+		__m128 u = _mm_mul_ps(_mm_mul_ps(FW, _mm_add_ps(sx, one)), half);
+		__m128 v = _mm_mul_ps(_mm_mul_ps(FH, _mm_sub_ps(one, sy)), half);
 
 		/* clamp(floor(u), 0, W - 1), NaN to 0 */
 		u = _mm_min_ps(_mm_and_ps(_mm_cmpge_ps(u, zero), u), WM);
@@ -349,6 +358,7 @@ transfer_fix(const lb_transfer *t, lb_raster *const layer[LB_NLAYERS])
 				float u = uc[0] + alpha * ((float)(i - rowstart) + 0.5f);
 				float w = uc[1] + alpha * ((float)row + 0.5f);
 
+				lb_disc_reflect(tx->disc, &u, &w);
 				/* lb_pixel_index, NaN to 0 */
 				u = u >= 0.0f ? u : 0.0f;
 				w = w >= 0.0f ? w : 0.0f;

@@ -26,6 +26,7 @@
  * 8-bit value. */
 typedef struct lb_texels {
 	int w, h;
+	float disc[3];	/* the exemplar's painted disc (lb_exemplar) */
 	int16_t *base;
 	int16_t *detail;
 } lb_texels;

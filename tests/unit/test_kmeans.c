@@ -256,6 +256,78 @@ test_no_foreground(void **state)
 }
 
 /* posterize k-means: K flat normals, deterministic in the seed */
+/* Of the pixels covered in both, the share whose cluster in b is the one
+ * their cluster in a became: each cluster of b matched to the cluster of a
+ * that most of its pixels came from; b's pixel p is a's p - (dx, 0). */
+static double
+kept_share(const lb_clustering *a, const lb_clustering *b, int dx)
+{
+	int w = a->w, h = a->h;
+	uint32_t *votes = calloc((size_t)a->k * b->k, sizeof(uint32_t));
+	double kept = 0.0, both = 0.0;
+
+	assert_non_null(votes);
+	for (int y = 0; y < h; y++)
+		for (int x = dx; x < w; x++) {
+			int la = a->labels[(size_t)y * w + x - dx], lb = b->labels[(size_t)y * w + x];
+
+			if (la >= 0 && lb >= 0)
+				votes[(size_t)lb * a->k + la]++;
+		}
+	for (int l = 0; l < b->k; l++) {
+		uint32_t best = 0, all = 0;
+
+		for (int m = 0; m < a->k; m++) {
+			uint32_t v = votes[(size_t)l * a->k + m];
+
+			best = v > best ? v : best;
+			all += v;
+		}
+		kept += best;
+		both += all;
+	}
+	free(votes);
+	return kept / both;
+}
+
+/* Consecutive frames of a view transition: the view turns by half a
+ * degree and the figure reveals a sliver of silhouette (then also moves a
+ * pixel). The seeds stay where they were on the screen, so the clustering
+ * moves little: >= 93 % of the pixels keep their cluster (seeds at
+ * foreground ranks all shift with the sliver's extra pixels: 90.6 % here,
+ * about 75-80 % on the benchmark's golem frames). A one-pixel move keeps
+ * less (74 %; 67 % with the rank seeds): the seeds do not follow it. */
+static void
+test_coherent_under_small_change(void **state)
+{
+	(void)state;
+	const int W = 256, H = 224;
+	lb_guide *a = tu_turned_figure(W, H, 0.0, 0, 0);
+	lb_guide *b = tu_turned_figure(W, H, 0.5, 0, 1);
+	lb_guide *c = tu_turned_figure(W, H, 0.5, 1, 1);
+	lb_clustering *ca = lb_cluster(a, a->n, 24, 4.0, NULL, NULL);
+	lb_clustering *cb = lb_cluster(b, b->n, 24, 4.0, NULL, NULL);
+	lb_clustering *cc = lb_cluster(c, c->n, 24, 4.0, NULL, NULL);
+	double kb, kc;
+
+	assert_non_null(ca);
+	assert_non_null(cb);
+	assert_non_null(cc);
+	assert_true(b->nfg > a->nfg);
+	kb = kept_share(ca, cb, 0);
+	kc = kept_share(ca, cc, 1);
+	print_message("kept their cluster: %.2f %% (turn + sliver), %.2f %% (and a 1-pixel move)\n",
+		      100 * kb, 100 * kc);
+	assert_true(kb >= 0.93);
+	assert_true(kc >= 0.70);
+	lb_clustering_free(ca);
+	lb_clustering_free(cb);
+	lb_clustering_free(cc);
+	lb_guide_free(a);
+	lb_guide_free(b);
+	lb_guide_free(c);
+}
+
 static void
 test_kmeans_normals(void **state)
 {
@@ -287,6 +359,7 @@ main(void)
 		cmocka_unit_test(test_rotation_equivariance),
 		cmocka_unit_test(test_no_position_weight),
 		cmocka_unit_test(test_no_foreground),
+		cmocka_unit_test(test_coherent_under_small_change),
 		cmocka_unit_test(test_kmeans_normals),
 	};
 	return cmocka_run_group_tests(tests, NULL, NULL);

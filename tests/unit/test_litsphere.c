@@ -61,10 +61,51 @@ test_bilinear(void **state)
 	lb_image_free(img);
 }
 
+/* a normal facing away maps to the rim, the nearest normal the painting
+ * shows (n projected onto n_z = 0), not to its mirror image inside the
+ * disc; a detail lookup outside the painted disc is reflected back in */
+static void
+test_back_facing_and_disc(void **state)
+{
+	(void)state;
+	const float back[3] = { 0.3f, -0.4f, -0.866f }, rim[3] = { 0.6f, -0.8f, 0.0f };
+	const float mirror[3] = { 0.3f, -0.4f, 0.866f }, pole[3] = { 0.0f, 0.0f, -1.0f };
+	const float disc[3] = { 50.0f, 40.0f, 20.0f }, none[3] = { 0, 0, 0 };
+	float u, v, ur, vr, um, vm, x, y;
+
+	lb_litsphere_uv(back, 100, 80, &u, &v);
+	lb_litsphere_uv(rim, 100, 80, &ur, &vr);
+	lb_litsphere_uv(mirror, 100, 80, &um, &vm);
+	tu_assert_near(u, ur, 1e-4);
+	tu_assert_near(v, vr, 1e-4);
+	tu_assert_near(u, 80.0, 1e-4);	/* 100 (0.6 + 1) / 2 */
+	tu_assert_near(v, 72.0, 1e-4);	/* 80 (1 + 0.8) / 2 */
+	assert_true(fabsf(um - u) > 10.0f);
+	lb_litsphere_uv(pole, 100, 80, &u, &v);	/* no direction: the centre */
+	tu_assert_near(u, 50.0, 1e-6);
+	tu_assert_near(v, 40.0, 1e-6);
+	x = 50.0f + 30.0f, y = 40.0f;	/* 1.5 r out: to 0.5 r */
+	lb_disc_reflect(disc, &x, &y);
+	tu_assert_near(x, 60.0, 1e-4);
+	tu_assert_near(y, 40.0, 1e-4);
+	x = 50.0f, y = 40.0f - 50.0f;	/* past 2 r: the centre */
+	lb_disc_reflect(disc, &x, &y);
+	tu_assert_near(x, 50.0, 1e-4);
+	tu_assert_near(y, 40.0, 1e-4);
+	x = 61.0f, y = 52.0f;		/* inside: unchanged */
+	lb_disc_reflect(disc, &x, &y);
+	tu_assert_near(x, 61.0, 0);
+	tu_assert_near(y, 52.0, 0);
+	x = 500.0f, y = -3.0f;		/* no disc: unchanged */
+	lb_disc_reflect(none, &x, &y);
+	tu_assert_near(x, 500.0, 0);
+}
+
 int
 main(void)
 {
 	const struct CMUnitTest tests[] = {
+		cmocka_unit_test(test_back_facing_and_disc),
 		cmocka_unit_test(test_uv_values),
 		cmocka_unit_test(test_nearest),
 		cmocka_unit_test(test_bilinear),

@@ -109,6 +109,76 @@ test_self_reconstruction(void **state)
 	lb_image_free(ex);
 }
 
+/* Share of the pixels covered in both frames whose detail layer is the
+ * same bytes. */
+static double
+same_detail(const lb_frame *a, const lb_frame *b)
+{
+	const lb_raster *da = a->layer[LB_LAYER_DETAIL], *db = b->layer[LB_LAYER_DETAIL];
+	double same = 0.0, both = 0.0;
+
+	for (size_t i = 0; i < (size_t)da->w * da->h; i++) {
+		const unsigned char *p = da->data + i * 4, *q = db->data + i * 4;
+
+		if (p[3] == 0 || q[3] == 0)
+			continue;
+		both += 1.0;
+		same += p[0] == q[0] && p[1] == q[1] && p[2] == q[2];
+	}
+	return same / both;
+}
+
+/* Two consecutive frames of a view transition (the view turns by half a
+ * degree, the silhouette gains a sliver): with the patches' offsets on
+ * their lattice (params.anchor_grid) >= 75 % of the pixels read the very
+ * same detail texel in both (81 % when written: the rest changed cluster
+ * or their patch crossed a step); with the paper's offsets (grid 0),
+ * which slide with the turned normals, < 30 % do (10 %). Frames stay functions
+ * of their own map: rendering frame 1 alone gives the same bytes. */
+static void
+test_view_turn_keeps_detail(void **state)
+{
+	(void)state;
+	lb_image *ex = tu_pattern_image(96, 96, 3, 5);
+	lb_guide *m0 = tu_turned_figure(256, 224, 0.0, 0, 0);
+	lb_guide *m1 = tu_turned_figure(256, 224, 0.5, 0, 1);
+	double share[2];
+
+	for (int v = 0; v < 2; v++) {
+		lb_spec s;
+		lb_plan *p;
+		lb_frame f0, f1, again;
+
+		lb_spec_init(&s);
+		s.n_normals = 2;
+		s.frames = 2;
+		s.phi0 = s.phi1 = 0;
+		s.k = 24;
+		s.layers = LB_LAYER_BIT(LB_LAYER_FINAL) | LB_LAYER_BIT(LB_LAYER_DETAIL);
+		if (v == 1)
+			s.anchor_grid = 0.0;
+		p = lb_plan_new(&s, ex, NULL, NULL);
+		assert_non_null(p);
+		assert_int_equal(lb_plan_render(p, 1, m1, &again, NULL), 0);
+		assert_int_equal(lb_plan_render(p, 0, m0, &f0, NULL), 0);
+		assert_int_equal(lb_plan_render(p, 1, m1, &f1, NULL), 0);
+		assert_memory_equal(again.layer[LB_LAYER_FINAL]->data,
+				    f1.layer[LB_LAYER_FINAL]->data, (size_t)256 * 224 * 4);
+		share[v] = same_detail(&f0, &f1);
+		lb_frame_release(&f0);
+		lb_frame_release(&f1);
+		lb_frame_release(&again);
+		lb_plan_free(p);
+	}
+	print_message("same detail texel: %.1f %% (anchor grid), %.1f %% (the paper's offsets)\n",
+		      100 * share[0], 100 * share[1]);
+	assert_true(share[0] >= 0.75);
+	assert_true(share[1] < 0.3);
+	lb_guide_free(m0);
+	lb_guide_free(m1);
+	lb_image_free(ex);
+}
+
 static lb_image *
 lit_exemplar(int W)
 {
@@ -551,6 +621,7 @@ main(void)
 		cmocka_unit_test(test_local_edit_brightens),
 		cmocka_unit_test(test_fixed_point_matches_float),
 		cmocka_unit_test(test_plan_in_parts),
+		cmocka_unit_test(test_view_turn_keeps_detail),
 	};
 	return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -118,3 +118,45 @@ tu_bumpy_guide(int w, int h)
 	lb_image_free(img);
 	return g;
 }
+
+/* A figure (an ellipsoid with ripples) as seen after turning the view by
+ * `yaw` degrees about y and moving it `dx` pixels right; `sliver` adds a
+ * row of coverage along its top edge, as a turning figure reveals. */
+static inline lb_guide *
+tu_turned_figure(int w, int h, double yaw, int dx, int sliver)
+{
+	lb_image *img = lb_image_new(w, h, 4, NULL);
+	double cy = cos(yaw * M_PI / 180), sy = sin(yaw * M_PI / 180);
+	lb_guide *g;
+
+	assert_non_null(img);
+	for (int y = 0; y < h; y++)
+		for (int x = 0; x < w; x++) {
+			double u = (x - dx + 0.5 - w / 2.0) / (0.42 * w);
+			double v = (h / 2.0 - (y + 0.5)) / (0.4 * h);
+			double d2 = u * u + v * v, n[3], l;
+			float *p = img->px + ((size_t)y * w + x) * 4;
+			int in = d2 < 1.0 ||
+				 (sliver && v > 0 && (u * u + (v - 0.012) * (v - 0.012)) < 1.0);
+
+			if (!in)
+				continue;
+			d2 = d2 < 0.999 ? d2 : 0.999;
+			n[0] = u + 0.1 * sin(9 * u + 4 * v);
+			n[1] = v + 0.1 * cos(7 * v - 3 * u);
+			n[2] = sqrt(1 - d2);
+			l = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+			n[0] /= l, n[1] /= l, n[2] /= l;
+			/* the view turns: the normals turn the other way */
+			double rx = cy * n[0] - sy * n[2], rz = sy * n[0] + cy * n[2];
+
+			p[0] = (float)(rx * 0.5 + 0.5);
+			p[1] = (float)(n[1] * 0.5 + 0.5);
+			p[2] = (float)(rz * 0.5 + 0.5);
+			p[3] = 1.0f;
+		}
+	g = lb_guide_from_image(img, 0, NULL);
+	assert_non_null(g);
+	lb_image_free(img);
+	return g;
+}
