@@ -16,6 +16,7 @@ libcore_la_SOURCES = \
 	src/core/litsphere.c src/core/litsphere.h \
 	src/core/kmeans.c src/core/kmeans.h \
 	src/core/kmeans_normals.c \
+	src/core/kmeans_surface.c \
 	src/core/edits.c src/core/edits.h \
 	src/core/styleblit.c src/core/styleblit.h \
 	src/core/layers.c src/core/layers.h \

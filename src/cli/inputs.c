@@ -405,9 +405,8 @@ lb_cli_load_map(const lb_spec *spec, int map, lb_error *err)
 		return NULL;
 	}
 	if (map < spec->n_position) {
-		/* read and checked; the coherence work will use it */
 		pos = lb_map_read_position(spec->position[map], 0, err);
-		if (pos == NULL || lb_guide_check_position(g, pos, err) < 0) {
+		if (pos == NULL || lb_guide_set_position(g, pos, err) < 0) {
 			lb_cli_name_file(err, spec->position[map]);
 			lb_guide_free(g);
 			g = NULL;

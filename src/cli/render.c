@@ -288,6 +288,15 @@ lb_cli_render(const lb_spec *spec, const lb_cli_run *run)
 	if (c.sequence) {
 		if ((st = check_sequence(spec, run)) != 0)
 			goto out;
+		/* surface clustering measures every frame in frame 0's box */
+		if (spec->n_position > 0) {
+			lb_guide *map0 = lb_cli_load_map(spec, 0, &err);
+
+			if (map0 == NULL)
+				goto bad_input;
+			lb_plan_set_box(plan, map0);
+			lb_guide_free(map0);
+		}
 	} else {
 		if (mh.map == NULL) {
 			err = mh.err;

@@ -1,6 +1,7 @@
 /* Decoding normal-map images into unit normals and building sphere guides. */
 #include "guide.h"
 
+#include <float.h>
 #include <math.h>
 #include <stdlib.h>
 #include <stdio.h>
@@ -46,6 +47,7 @@ lb_guide_free(lb_guide *g)
 	free(g->n);
 	free(g->alpha);
 	free(g->fg);
+	free(g->pos);
 	free(g);
 }
 
@@ -308,6 +310,55 @@ lb_guide_check_position(const lb_guide *g, const lb_image *pos, lb_error *err)
 				    "guide.position: its foreground differs from the normal map's in %zu pixels (of %u covered)",
 				    differ, g->nfg);
 	return 0;
+}
+
+int
+lb_guide_set_position(lb_guide *g, const lb_image *pos, lb_error *err)
+{
+	float *out, last[3] = { 0, 0, 0 };
+
+	if (lb_guide_check_position(g, pos, err) < 0)
+		return -1;
+	out = calloc((size_t)g->w * g->h * 3, sizeof(float));
+	if (out == NULL)
+		return lb_error_nomem(err, "position pass");
+	for (uint32_t j = 0; j < g->nfg; j++) {
+		size_t i = g->fg[j];
+		const float *p = pos->px + i * pos->c;
+		float a = pos->c >= 4 ? p[3] : 1.0f;
+		int covered = pos->c >= 4 ? a > 0 : p[0] != 0 || p[1] != 0 || p[2] != 0;
+
+		if (covered && isfinite(p[0]) && isfinite(p[1]) && isfinite(p[2])) {
+			float s = a > 0.0f && a < 1.0f ? 1.0f / a : 1.0f;
+
+			last[0] = p[0] * s;
+			last[1] = p[1] * s;
+			last[2] = p[2] * s;
+		}
+		memcpy(out + i * 3, last, sizeof last);
+	}
+	free(g->pos);
+	g->pos = out;
+	return 0;
+}
+
+void
+lb_guide_position_box(const lb_guide *g, float box[6])
+{
+	for (int d = 0; d < 3; d++) {
+		box[d] = FLT_MAX;
+		box[d + 3] = -FLT_MAX;
+	}
+	for (uint32_t j = 0; j < g->nfg; j++) {
+		const float *p = g->pos + (size_t)g->fg[j] * 3;
+
+		for (int d = 0; d < 3; d++) {
+			box[d] = p[d] < box[d] ? p[d] : box[d];
+			box[d + 3] = p[d] > box[d + 3] ? p[d] : box[d + 3];
+		}
+	}
+	if (g->nfg == 0)
+		memset(box, 0, sizeof(float) * 6);
 }
 
 lb_guide *

@@ -20,6 +20,8 @@ typedef struct lb_guide {
 	uint32_t *fg;
 	uint32_t nfg;
 	int has_alpha;	/* the source map had an alpha channel */
+	float *pos;	/* the surface position of every pixel (guide.position,
+			 * 3 floats), or NULL: lb_guide_set_position */
 } lb_guide;
 
 /* How a map's decoded samples become litblit's normals, from the job's
@@ -71,6 +73,19 @@ int lb_guide_warning(unsigned flags, const lb_spec *spec, char *buf,
  * guide.position naming what differs. */
 int lb_guide_check_position(const lb_guide *g, const lb_image *pos,
 			    lb_error *err);
+
+/* Check a position pass against g (lb_guide_check_position) and give g
+ * its positions: on every foreground pixel the pass's value, divided by
+ * its coverage where the pass has a fourth channel below 1 (a renderer
+ * filters data passes against an empty background: a silhouette pixel's
+ * position is pulled toward the origin), or, where the pass does not cover
+ * the pixel, the position of the foreground pixel before it. 0, or -1
+ * with `err`. */
+int lb_guide_set_position(lb_guide *g, const lb_image *pos, lb_error *err);
+
+/* The bounding box of g's foreground positions: min x, y, z, max x, y, z.
+ * g->pos must be set. */
+void lb_guide_position_box(const lb_guide *g, float box[6]);
 
 /* Decode a normal-map image (3 or 4 channels, values in [0,1]): n = 2v - 1,
  * y negated when `flip_y`, renormalised. Foreground is alpha > 0 when the

@@ -1076,6 +1076,8 @@ lb_clustering_free(lb_clustering *c)
 	free(c->nc);
 	free(c->qc);
 	free(c->count);
+	free(c->pc);
+	free(c->tb);
 	free(c);
 }
 

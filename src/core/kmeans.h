@@ -19,6 +19,14 @@ typedef struct lb_clustering {
 	float *qc;		/* 2k */
 	uint32_t *count;	/* k */
 	int iterations;		/* Lloyd iterations run */
+	/* lb_cluster_surface only (NULL otherwise): each cluster's mean
+	 * surface position (3k) and the tangent axes of its patch's texture
+	 * coordinates (6k: t1 then t2, unit, orthogonal, in the plane its
+	 * positions spread in; t1 is the world axis least along the plane's
+	 * normal, projected into it, so that the axes keep their direction
+	 * from frame to frame) */
+	float *pc;
+	float *tb;
 } lb_clustering;
 
 /* Tuning of the clustering; zeroes mean the defaults. */
@@ -47,6 +55,39 @@ typedef struct lb_kmeans_opts {
  * centres). */
 lb_clustering *lb_cluster(const lb_guide *g, const float *n, int k, double wp,
 			  const lb_kmeans_opts *opts, lb_error *err);
+
+/* The cubes a job's surface clustering starts from, fixed by frame 0:
+ * positions are measured from `lo` in units of `unit` (the largest side
+ * of frame 0's box), and space is cut into cubes of side `side` in those
+ * units, chosen so that k of them hold frame 0's visible surface. */
+typedef struct lb_surface_grid {
+	float lo[3];
+	float unit;
+	float side;
+	float ppu;	/* frame 0's pixels per position unit (the median
+			 * distance between neighbouring pixels' positions,
+			 * inverted): scales a patch's texture coordinates */
+} lb_surface_grid;
+
+/* Fit the grid to map0 (g0->pos set) for k clusters. */
+void lb_surface_grid_fit(const lb_guide *g0, int k, lb_surface_grid *grid);
+
+/* lb_cluster for a map with a position pass (g->pos): features
+ * ((n + 1)/2, wp (P - grid.lo) / grid.unit), P the surface position, so
+ * that clusters stick to the surface rather than to the screen. The start
+ * is fixed in space: one cluster per cube of the grid that the visible
+ * surface passes through, at the mean features of its pixels (cubes
+ * holding under 1/20 of a cluster's share of the pixels start none). So k
+ * is a target: the number of clusters follows the surface in view. Every
+ * pixel then joins its nearest centre once, without Lloyd's updates,
+ * which follow the pixels' sampling of the surface (that the view
+ * changes) rather than the surface; opts->exact runs opts->max_iter
+ * (default 200) Lloyd iterations instead, for measuring. nc and qc are as
+ * lb_cluster's (mean normal, mean image position); pc and axes are set.
+ * NULL with `err`. */
+lb_clustering *lb_cluster_surface(const lb_guide *g, const float *n,
+				  const lb_surface_grid *grid, int k, double wp,
+				  const lb_kmeans_opts *opts, lb_error *err);
 
 void lb_clustering_free(lb_clustering *c);
 

@@ -29,6 +29,8 @@ struct lb_plan {
 	float *g0_own;		/* g0 when edits made a copy */
 	lb_clustering *cl0;	/* and its clustering, reused by rotation */
 	lb_fgpel *pack;		/* g0 and cl0 packed for the fixed-point path */
+	lb_surface_grid grid;	/* frame 0's cubes (lb_plan_set_box) */
+	int has_box;
 };
 
 /* Copy of the spec that owns its own arrays and no strings. */
@@ -119,6 +121,28 @@ lb_plan_add_exemplar(lb_plan *p, const lb_image *exemplar, lb_error *err)
 	return 0;
 }
 
+void
+lb_plan_set_box(lb_plan *p, const lb_guide *map0)
+{
+	lb_surface_grid_fit(map0, p->spec.k, &p->grid);
+	p->has_box = 1;
+}
+
+/* The clustering of guidance n on map g: on the surface when the map has
+ * a position pass, on the screen otherwise. */
+static lb_clustering *
+cluster(const lb_plan *p, const lb_guide *g, const float *n, lb_error *err)
+{
+	if (g->pos == NULL)
+		return lb_cluster(g, n, p->spec.k, p->spec.wp, NULL, err);
+	if (!p->has_box) {
+		lb_error_set(err, LB_EINTERNAL, NULL,
+			     "a job with position passes needs frame 0's box (lb_plan_set_box)");
+		return NULL;
+	}
+	return lb_cluster_surface(g, n, &p->grid, p->spec.k, p->spec.wp, NULL, err);
+}
+
 int
 lb_plan_add_map(lb_plan *p, const lb_guide *map, lb_error *err)
 {
@@ -145,8 +169,10 @@ lb_plan_add_map(lb_plan *p, const lb_guide *map, lb_error *err)
 			return -1;
 		p->g0 = p->g0_own;
 	}
+	if (map->pos != NULL && !p->has_box)
+		lb_plan_set_box(p, map);
 	if (spec->mode == LB_MODE_MULTILAYER) {
-		p->cl0 = lb_cluster(map, p->g0, spec->k, spec->wp, NULL, err);
+		p->cl0 = cluster(p, map, p->g0, err);
 		if (p->cl0 == NULL)
 			return -1;
 	}
@@ -337,6 +363,31 @@ snap(float u, float grid)
 	return grid > 0.0f ? roundf(u / grid) * grid : u;
 }
 
+/* Texture coordinates of a surface clustering's pixels: the surface
+ * position along the two tangent axes of the pixel's cluster, in frame 0's
+ * pixels (ppu per position unit), so that a patch reads the same texel
+ * at the same point of the surface in every frame, however the view
+ * turns: detail painted on the object. NULL with `err`. */
+static float *
+surface_coords(const lb_guide *g, const lb_clustering *cl, float ppu,
+	       lb_error *err)
+{
+	float *tc = calloc((size_t)g->w * g->h * 2, sizeof(float));
+
+	if (tc == NULL) {
+		lb_error_nomem(err, "texture coordinates");
+		return NULL;
+	}
+	for (uint32_t j = 0; j < g->nfg; j++) {
+		size_t i = g->fg[j];
+		const float *tb = cl->tb + cl->labels[i] * 6, *q = g->pos + i * 3;
+
+		tc[i * 2] = ppu * (tb[0] * q[0] + tb[1] * q[1] + tb[2] * q[2]);
+		tc[i * 2 + 1] = ppu * (tb[3] * q[0] + tb[4] * q[1] + tb[5] * q[2]);
+	}
+	return tc;
+}
+
 /* A back-facing cluster's anchor L(n_c) lies on the rim: move it inward
  * along its ray until a patch of the cluster's size (the radius of a disc
  * of its area, times alpha) fits inside the painted disc, so its detail
@@ -369,6 +420,8 @@ lb_plan_render(const lb_plan *p, int f, const lb_guide *map, lb_frame *out,
 	float *n = NULL, *edited = NULL, *uc = NULL;
 	double theta, phi, R[9], t0;
 	float Rf[9], grid = 0.0f, a = (float)p->spec.alpha;
+	float cx = 0.5f * (float)p->ex_w, cy = 0.5f * (float)p->ex_h;
+	float ppu = p->grid.ppu > 0.0f ? p->grid.ppu : 1.0f, *tc = NULL;
 	int ret = -1;
 
 	memset(out, 0, sizeof *out);
@@ -427,8 +480,7 @@ lb_plan_render(const lb_plan *p, int f, const lb_guide *map, lb_frame *out,
 	if (p->spec.mode == LB_MODE_MULTILAYER) {
 		t0 = lb_clock_mono();
 		if (p->cl0 == NULL) {
-			cl = lb_cluster(g, g0 != NULL ? g0 : n, p->spec.k, p->spec.wp,
-					NULL, err);
+			cl = cluster(p, g, g0 != NULL ? g0 : n, err);
 			if (cl == NULL)
 				goto out;
 		}
@@ -450,9 +502,25 @@ lb_plan_render(const lb_plan *p, int f, const lb_guide *map, lb_frame *out,
 			lb_litsphere_uv(r, p->ex_w, p->ex_h, &u, &w);
 			if (r[2] < 0.0f)
 				anchor_inward(p, use->count[c], &u, &w);
-			uc[c * 2] = snap(u - a * use->qc[c * 2], grid);
-			uc[c * 2 + 1] = snap(w - a * use->qc[c * 2 + 1], grid);
+			if (use->pc != NULL) {
+				/* clusters on the surface read the detail at
+				 * surface texture coordinates (tc): round the
+				 * lit-sphere anchor alone, about the
+				 * exemplar's centre */
+				const float *q = use->pc + c * 3, *tb = use->tb + c * 6;
+
+				uc[c * 2] = snap(u - cx, grid) + cx -
+					    a * ppu * (tb[0] * q[0] + tb[1] * q[1] + tb[2] * q[2]);
+				uc[c * 2 + 1] = snap(w - cy, grid) + cy -
+						a * ppu * (tb[3] * q[0] + tb[4] * q[1] + tb[5] * q[2]);
+			} else {
+				uc[c * 2] = snap(u - a * use->qc[c * 2], grid);
+				uc[c * 2 + 1] = snap(w - a * use->qc[c * 2 + 1], grid);
+			}
 		}
+		if (use->pc != NULL &&
+		    (tc = surface_coords(g, use, ppu, err)) == NULL)
+			goto out;
 		out->times.cluster = lb_clock_mono() - t0;
 	}
 	t0 = lb_clock_mono();
@@ -464,9 +532,9 @@ lb_plan_render(const lb_plan *p, int f, const lb_guide *map, lb_frame *out,
 			.alpha = (float)p->spec.alpha,
 			.litsphere = p->spec.mode == LB_MODE_LITSPHERE,
 			.g = g, .n = g0 != NULL ? g0 : n, .R = g0 != NULL ? Rf : NULL,
-			.labels = use != NULL ? use->labels : NULL, .uc = uc,
+			.labels = use != NULL ? use->labels : NULL, .uc = uc, .tc = tc,
 			/* the pack holds g0 and cl0: rotation frames only */
-			.pack = g0 == p->g0 && use == p->cl0 ? p->pack : NULL
+			.pack = g0 == p->g0 && use == p->cl0 && tc == NULL ? p->pack : NULL
 		};
 
 		lb_transfer_run(&t, out->layer);
@@ -483,6 +551,7 @@ out:
 	free(n);
 	free(edited);
 	free(uc);
+	free(tc);
 	lb_clustering_free(cl);
 	return ret;
 }

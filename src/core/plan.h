@@ -47,6 +47,14 @@ lb_plan *lb_plan_alloc(const lb_spec *spec, lb_error *err);
 int lb_plan_add_exemplar(lb_plan *plan, const lb_image *exemplar, lb_error *err);
 int lb_plan_add_map(lb_plan *plan, const lb_guide *map, lb_error *err);
 
+/* Give a job whose maps have position passes (lb_guide.pos) the cubes
+ * that every frame's surface clustering starts from: frame 0's
+ * (lb_surface_grid_fit of map0), so that a frame depends on the job and
+ * its own map only. A one-map job takes its map's box in lb_plan_add_map;
+ * a sequence with positions needs this call before its frames render.
+ * Not thread-safe: call it before the frames. */
+void lb_plan_set_box(lb_plan *plan, const lb_guide *map0);
+
 void lb_plan_free(lb_plan *plan);
 
 /* Frames of the job. */

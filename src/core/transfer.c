@@ -161,7 +161,8 @@ transfer_float(const lb_transfer *t, lb_raster *const layer[LB_NLAYERS])
 		lb_sample3(ex->base, u, w, how, b);
 
 		int c = t->labels[i];
-		float px = (float)(i - rowstart) + 0.5f, py = (float)row + 0.5f;
+		float px = t->tc ? t->tc[(size_t)i * 2] : (float)(i - rowstart) + 0.5f;
+		float py = t->tc ? t->tc[(size_t)i * 2 + 1] : (float)row + 0.5f;
 
 		u = t->uc[c * 2] + alpha * px;
 		w = t->uc[c * 2 + 1] + alpha * py;
@@ -355,8 +356,10 @@ transfer_fix(const lb_transfer *t, lb_raster *const layer[LB_NLAYERS])
 			}
 			if (detail) {
 				const float *uc = t->uc + (size_t)c * 2;
-				float u = uc[0] + alpha * ((float)(i - rowstart) + 0.5f);
-				float w = uc[1] + alpha * ((float)row + 0.5f);
+				float sx = t->tc ? t->tc[(size_t)i * 2] : (float)(i - rowstart) + 0.5f;
+				float sy = t->tc ? t->tc[(size_t)i * 2 + 1] : (float)row + 0.5f;
+				float u = uc[0] + alpha * sx;
+				float w = uc[1] + alpha * sy;
 
 				lb_disc_reflect(tx->disc, &u, &w);
 				/* lb_pixel_index, NaN to 0 */

@@ -68,6 +68,9 @@ typedef struct lb_transfer {
 	const lb_fgpel *pack;	/* or NULL: n, labels and the coverage for
 				 * the fixed-point path, packed */
 	const float *uc;	/* per cluster L(n_c) - alpha q_c */
+	const float *tc;	/* or NULL: per pixel (2 floats) the texture
+				 * coordinates that alpha scales in place of
+				 * the pixel centre (surface clusters) */
 } lb_transfer;
 
 /* Write every foreground pixel of the layers that are non-NULL among

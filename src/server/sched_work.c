@@ -54,7 +54,7 @@ read_asset(lbd_sched *s, const char *field, const char *id, unsigned char **buf,
 	return 0;
 }
 
-/* Decode a normal-map asset into a guide, and check its position pass
+/* Decode a normal-map asset into a guide, and give it its position pass
  * when the job has one; err names the field. */
 static lb_guide *
 load_map(lbd_sched *s, const job *j, int i, lb_error *err)
@@ -82,7 +82,7 @@ load_map(lbd_sched *s, const job *j, int i, lb_error *err)
 		}
 		pos = lb_map_decode_position(buf, len, s->cfg.max_pixels, err);
 		free(buf);
-		if (pos == NULL || lb_guide_check_position(g, pos, err) < 0) {
+		if (pos == NULL || lb_guide_set_position(g, pos, err) < 0) {
 			if (pos == NULL)
 				field_error(err, field);
 			lb_guide_free(g);
@@ -167,6 +167,16 @@ prepare_inputs(lbd_sched *s, const job *j, detached *out, lb_error *err)
 		goto join;
 	if (one_map && !threaded)
 		map_half_run(&mh);
+	/* a sequence with position passes: every frame's surface clustering
+	 * measures in frame 0's box */
+	if (!one_map && j->spec.n_position > 0) {
+		lb_guide *map0 = load_map(s, j, 0, err);
+
+		if (map0 == NULL)
+			goto join;
+		lb_plan_set_box(out->plan, map0);
+		lb_guide_free(map0);
+	}
 	rc = 0;
 join:
 	if (threaded)

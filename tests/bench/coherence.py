@@ -2,11 +2,17 @@
 """Coherence row of the benchmark: how much a view transition flickers, and
 what it costs in detail, for every mode, rendered by the CLI.
 
-usage: coherence.py LITBLIT DATA_DIR [--frames N] [--keep DIR] [-- FLAGS...]
+usage: coherence.py LITBLIT DATA_DIR [--frames N] [--keep DIR] [--blender]
+                      [-- FLAGS...]
   LITBLIT   the litblit binary
   DATA_DIR  ../shared/data/styleblit-matlab (golem/golem.%03d.png, styles/01.png)
   --frames  golem frames 1..N (default 16)
   --keep    render into DIR (kept) instead of a temporary folder
+  --blender also render Blender scenes (tests/blender/scene.py: a camera
+            orbit and a moving figure, 16 frames of 512 x 512, through the
+            add-on's EXRs) and measure them with and without their
+            Position pass (guide.position), by flicker.py and by the true
+            motion that the Position pass gives
   FLAGS     extra render flags for every mode (e.g. --anchor-grid 0)
 
 Prints, per mode, beside litsphere mode's figures:
@@ -20,8 +26,14 @@ Prints, per mode, beside litsphere mode's figures:
            neighbouring pixels (4-neighbours, RGB) among back-facing pixels
            (rotated n_z < 0) over the rate among front-facing ones; streaks
            and smeared bands push it up
-Needs python3 with numpy, opencv and pillow (Debian python3-numpy
-python3-opencv python3-pil).
+  true     (--blender) the same mean absolute difference, but between the
+           pixels that show the same surface point in consecutive frames,
+           found by their position (nearest within 0.01 units), rather than
+           by optical flow on the normal maps, which on an orbit sees a
+           fraction of the motion (a texture fixed on the surface scores
+           about 6 true and 24 by flow)
+Needs python3 with numpy, opencv, pillow and (--blender) scipy and blender
+(Debian python3-numpy python3-opencv python3-pil python3-scipy blender).
 """
 import os
 import subprocess
@@ -76,6 +88,94 @@ def equal_rate(img, mask):
     return float((eqh[mh].sum() + eqv[mv].sum()) / max(n, 1))
 
 
+def true_flicker(exrs, frames, n):
+    """Mean absolute difference between the pixels of consecutive frames
+    that show the same surface point (covered in both, positions within
+    0.01 units)."""
+    sys.path.insert(0, os.path.join(HERE, '..', 'blender'))
+    import lbimg
+    from scipy.spatial import cKDTree
+
+    def pos(i):
+        w, h, ch = lbimg.read_exr(exrs[i])
+        lay = [k[:-len('.Position.X')] for k in ch if k.endswith('.Position.X')][0]
+        p = np.stack([np.array(ch[lay + '.Position.' + c], np.float32).reshape(h, w)
+                      for c in 'XYZ'], -1)
+        a = np.array(ch[lay + '.Combined.A'], np.float32).reshape(h, w)
+        return p, a > 0.99
+    P = [pos(i) for i in range(n)]
+    out = {f: [] for f in frames}
+    for t in range(1, n):
+        (pc, mc), (pp, mp) = P[t], P[t - 1]
+        ys, xs = np.nonzero(mp)
+        yc, xc = np.nonzero(mc)
+        d, idx = cKDTree(pp[mp]).query(pc[mc])
+        ok = d < 0.01
+        for f in frames:
+            cur = load(frames[f] % t)[..., :3]
+            prv = load(frames[f] % (t - 1))[..., :3]
+            out[f].append(float(np.abs(cur[yc[ok], xc[ok]] -
+                                       prv[ys[idx[ok]], xs[idx[ok]]]).mean()))
+    return {f: float(np.mean(v)) for f, v in out.items()}
+
+
+def blender_rows(litblit, style, tool, work, extra):
+    """The orbit and the moving figure, each with and without positions."""
+    import json
+    top = os.path.join(HERE, '..', '..')
+    n = 16
+    for kind in ('orbit', 'moving'):
+        d = os.path.join(work, 'blender-' + kind)
+        os.makedirs(d, exist_ok=True)
+        blend = os.path.join(d, 'scene.blend')
+        subprocess.run(['blender', '-b', '--factory-startup', '--python',
+                        os.path.join(top, 'tests', 'blender', 'scene.py'), '--',
+                        '--kind', kind, '--camera', 'persp', '--out', blend,
+                        '--size', '512', '--frames', str(n), '--samples', '4'],
+                       check=True, capture_output=True)
+        part = os.path.join(d, 'partial.json')
+        with open(part, 'w') as f:
+            json.dump({'mode': 'litsphere', 'lighting': {'phi': [0, 0]}}, f)
+        cache = os.path.join(d, 'cache')
+        subprocess.run(['blender', '-b', '--factory-startup', blend, '--python',
+                        os.path.join(top, 'etc', 'blender', 'litblit_blender.py'), '--',
+                        '--exemplar', style, '--out', os.path.join(d, 'addon'),
+                        '--litblit', litblit, '--cache', cache, '--job', part,
+                        '--samples', '4'], check=True, capture_output=True)
+        with open(os.path.join(cache, 'job.json')) as f:
+            job = json.load(f)
+        job['guide']['position'] = list(job['normals'])
+        with open(os.path.join(cache, 'job_pos.json'), 'w') as f:
+            json.dump(job, f)
+        exrs = [os.path.join(cache, x) for x in job['normals']]
+        runs = {'litsphere': ('job.json', ['--mode', 'litsphere', '--layers', 'final,guidance']),
+                'multilayer, screen clusters': ('job.json', ['--mode', 'multilayer']),
+                'multilayer, --anchor-grid 0': ('job.json', ['--mode', 'multilayer',
+                                                             '--anchor-grid', '0']),
+                'multilayer, guide.position': ('job_pos.json', ['--mode', 'multilayer'])}
+        frames = {}
+        for name, (jf, flags) in runs.items():
+            out = os.path.join(d, name.replace(' ', '').replace(',', '_').replace('.', ''))
+            render(litblit, [os.path.join(cache, jf), *flags, *extra], out)
+            frames[name] = os.path.join(out, 'frame_%04d.png')
+        maps = os.path.join(d, 'litsphere', 'guidance_%04d.png')
+        flow = {}
+        for name in frames:
+            r = subprocess.run(['/usr/bin/python3', tool, maps, frames[name], '0', str(n - 1)],
+                               capture_output=True, text=True, check=True).stdout.split()
+            flow[name] = float(r[2])
+        true = true_flicker(exrs, frames, n)
+        print('blender %s (16 frames, 512 x 512, style 01)%s' %
+              ('camera orbit, 2 degrees per frame' if kind == 'orbit' else
+               'moving figure, still camera (world-space Position pass)',
+               ' with ' + ' '.join(extra) if extra else ''))
+        print('%-30s | %8s %8s | %8s %8s' % ('render', 'flow', 'vs lit', 'true', 'vs lit'))
+        for name in frames:
+            print('%-30s | %8.2f %7.2fx | %8.2f %7.2fx' %
+                  (name, flow[name], flow[name] / flow['litsphere'], true[name],
+                   true[name] / true['litsphere']))
+
+
 def main():
     argv = sys.argv[1:]
     extra = []
@@ -85,10 +185,12 @@ def main():
     if len(argv) < 2:
         sys.exit(__doc__)
     litblit, data = argv[0], argv[1]
-    frames, keep = 16, None
+    frames, keep, blender = 16, None, False
     rest = argv[2:]
     while rest:
-        if rest[0] == '--frames' and len(rest) > 1:
+        if rest[0] == '--blender':
+            blender, rest = True, rest[1:]
+        elif rest[0] == '--frames' and len(rest) > 1:
             frames, rest = int(rest[1]), rest[2:]
         elif rest[0] == '--keep' and len(rest) > 1:
             keep, rest = rest[1], rest[2:]
@@ -127,6 +229,8 @@ def main():
         print('%-11s | %8.2f %6.2f %8.2fx | %6.2f %8.2fx | %7.2fx' %
               (mode, f, p95, f / ls[0], hf, hf / ls[2], eq))
     print('(back-facing at phi 60: %.1f %% of the covered pixels)' % rows['multilayer'][4])
+    if blender:
+        blender_rows(litblit, style, tool, work, extra)
 
 
 if __name__ == '__main__':

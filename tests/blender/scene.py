@@ -3,8 +3,8 @@
 Run inside Blender (3.4 and up):
 
     blender -b --factory-startup --python tests/blender/scene.py -- \
-        --kind sphere|figure --camera ortho|persp --out SCENE.blend \
-        [--size PX] [--frames N] [--start F] [--samples N]
+        --kind sphere|figure|orbit|moving --camera ortho|persp --out SCENE.blend \
+        [--size PX] [--frames N] [--start F] [--samples N] [--step DEG]
 
 sphere: a unit sphere at the origin (an icosphere) whose shading normal
         is the exact one where each ray enters the sphere (see
@@ -16,6 +16,13 @@ sphere: a unit sphere at the origin (an icosphere) whose shading normal
 figure: a subdivided Suzanne and a torus (shading normal: the true,
         faceted normal, see material()), with an oblique, rolled camera
         moving frame to frame (keyframed location and rotation).
+orbit:  the figure's objects, smooth-shaded, with the camera orbiting
+        them: --step degrees of azimuth per frame at 20 degrees of
+        elevation, aimed at the origin (a view transition, for the
+        coherence benchmark).
+moving: the same objects under a still camera, the monkey travelling
+        across the view and turning (--step degrees and 1.5 % of the view
+        per frame), the torus turning in place.
 
 Both write an AOV "ViewN": Blender's Vector Transform node (normal, World
 to Camera) of the shading normal, the ground truth of the world->view
@@ -48,7 +55,10 @@ FIGURE_VIEWS = [  # location, rotation (XYZ Euler, degrees) per frame
 def args():
     argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
     p = argparse.ArgumentParser(prog="scene.py")
-    p.add_argument("--kind", choices=("sphere", "figure"), default="sphere")
+    p.add_argument("--kind", choices=("sphere", "figure", "orbit", "moving"),
+                   default="sphere")
+    p.add_argument("--step", type=float, default=2.0,
+                   help="orbit, moving: degrees per frame (default 2)")
     p.add_argument("--camera", choices=("ortho", "persp"), default="ortho")
     p.add_argument("--out", required=True)
     p.add_argument("--size", type=int, default=96)
@@ -117,7 +127,7 @@ def ray_sphere_normal(nt, geo, centre, radius):
     return vmath("NORMALIZE", x).outputs["Vector"]
 
 
-def material(name, analytic_centre=None):
+def material(name, analytic_centre=None, smooth=False):
     """Diffuse material; its shading normal (the analytic sphere normal
     when analytic_centre is given, else the geometry's) also goes to the
     AOV ViewN through Vector Transform World -> Camera."""
@@ -131,6 +141,10 @@ def material(name, analytic_centre=None):
     geo = nt.nodes.new("ShaderNodeNewGeometry")
     if analytic_centre is not None:
         normal = ray_sphere_normal(nt, geo, analytic_centre, 1.0)
+    elif smooth:
+        # the interpolated normal of the smooth-shaded mesh (orbit,
+        # moving: a character's normal pass, no facets)
+        normal = geo.outputs["Normal"]
     else:
         # the true (geometric) normal: Cycles bends a BSDF's shading normal
         # at grazing angles (ensure_valid_reflection) before it goes to the
@@ -209,6 +223,47 @@ def main():
                                    dist * math.cos(el) * math.sin(az),
                                    dist * math.sin(el)))
             cam.keyframe_insert("location", frame=a.start + i)
+    elif a.kind in ("orbit", "moving"):
+        bpy.ops.mesh.primitive_monkey_add(size=2.0, location=(0, 0, 0.2),
+                                          rotation=(0.3, 0.1, 0.5))
+        mk = bpy.context.active_object
+        mk.modifiers.new("Subsurf", "SUBSURF").levels = 2
+        bpy.ops.object.shade_smooth()
+        bpy.ops.mesh.primitive_torus_add(location=(0.9, -0.6, -0.9),
+                                         rotation=(1.0, 0.4, 0.0),
+                                         major_radius=0.9, minor_radius=0.3)
+        to = bpy.context.active_object
+        bpy.ops.object.shade_smooth()
+        m = material("FigureN", smooth=True)
+        mk.data.materials.append(m)
+        to.data.materials.append(m)
+        if a.camera == "ortho":
+            cam_data.type = "ORTHO"
+            cam_data.ortho_scale = 4.0
+        else:
+            cam_data.lens = 75.0
+        target = bpy.data.objects.new("Target", None)
+        sc.collection.objects.link(target)
+        tr = cam.constraints.new("TRACK_TO")
+        tr.target = target
+        tr.track_axis = "TRACK_NEGATIVE_Z"
+        tr.up_axis = "UP_Y"
+        el = math.radians(20.0)
+        for i in range(a.frames):
+            az = math.radians(-60.0 + (a.step * i if a.kind == "orbit" else 0.0))
+            cam.location = Vector((7.0 * math.cos(el) * math.cos(az),
+                                   7.0 * math.cos(el) * math.sin(az),
+                                   7.0 * math.sin(el)))
+            cam.keyframe_insert("location", frame=a.start + i)
+            if a.kind == "moving":
+                t = i - (a.frames - 1) / 2.0
+                mk.location = Vector((0.0675 * t * math.sin(az),
+                                      -0.0675 * t * math.cos(az), 0.2))
+                mk.rotation_euler = Euler((0.3, 0.1, 0.5 + math.radians(a.step) * i))
+                to.rotation_euler = Euler((1.0 + math.radians(a.step) * i, 0.4, 0.0))
+                for ob in (mk, to):
+                    ob.keyframe_insert("location", frame=a.start + i)
+                    ob.keyframe_insert("rotation_euler", frame=a.start + i)
     else:
         bpy.ops.mesh.primitive_monkey_add(size=2.0, location=(0, 0, 0.2),
                                           rotation=(0.3, 0.1, 0.5))
@@ -242,10 +297,11 @@ def main():
             cam.keyframe_insert("location", frame=a.start + i)
             cam.keyframe_insert("rotation_euler", frame=a.start + i)
     # constant interpolation: every frame is exactly one listed view
-    if cam.animation_data and cam.animation_data.action:
-        for fc in cam.animation_data.action.fcurves:
-            for kp in fc.keyframe_points:
-                kp.interpolation = "CONSTANT"
+    for ob in sc.objects:
+        if ob.animation_data and ob.animation_data.action:
+            for fc in ob.animation_data.action.fcurves:
+                for kp in fc.keyframe_points:
+                    kp.interpolation = "CONSTANT"
     sc.frame_set(a.start)
     bpy.ops.wm.save_as_mainfile(filepath=a.out)
     print("scene.py: saved %s (%s, %s camera, frames %d-%d, %dx%d)"

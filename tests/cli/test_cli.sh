@@ -340,8 +340,17 @@ if [ -n "$EXRGEN" ] && [ -x "$EXRGEN" ]; then
 		-o xs --progress plain
 	check "-n render_%04d.exr starts at the lowest number present (0101)" \
 		sh -c "test $rc = 0 && test \$(grep -c '^Saved: ' '$T/out') = 3"
-	check "... the frames of the PNG sequence" \
-		$PNGDIFF xs/frame_0002.png seq/frame_0002.png
+	check "... their base is the PNG sequence's (the lighting follows the normals)" \
+		sh -c "$LITBLIT render -e s/exemplar.png -n 'x/render_%04d.exr' --position 'x/render_%04d.exr' --sigma 0 --mode litsphere -o xsl --progress none && $LITBLIT render -e s/exemplar.png -n 's/normals_%03d.png' --mode litsphere -o xsp --progress none && $PNGDIFF xsl/frame_0002.png xsp/frame_0002.png >/dev/null"
+	run render -e s/exemplar.png -n "x/render_%04d.exr" --position "x/render_%04d.exr" \
+		--range 2 -o xs2 --progress none
+	check "... with positions, --range 2 alone gives frame 2's bytes (the clusters' cubes come from frame 0)" \
+		sh -c "test $rc = 0 && cmp -s xs/frame_0002.png xs2/frame_0002.png"
+	run render -e s/exemplar.png -n "x/render_%04d.exr" --position "x/render_%04d.exr" \
+		--layers labels -o xsl2 --progress none
+	run render -e s/exemplar.png -n "x/render_%04d.exr" --layers labels -o xsl3 --progress none
+	check "... and the position pass changes the clustering (clusters on the surface)" \
+		sh -c "test $rc = 0 && ! cmp -s xsl2/labels_0001.png xsl3/labels_0001.png"
 	expect 2 "guide.position: the pass is 512x512, the normal map 96x96" "a position pass of another size" \
 		render -e s/exemplar.png -n x/view.exr --position demo/sample/normals.png -o xe5
 	run render -e s/exemplar.png -n x/view.exr --space world --camera cam.json --dump-job

@@ -328,6 +328,125 @@ test_coherent_under_small_change(void **state)
 	lb_guide_free(c);
 }
 
+/* A sphere of radius 0.8 (of the half-width) seen along a view turned by
+ * `yaw` degrees about y, orthographic, with its surface positions (world
+ * space: the view point turned back) as the position pass. */
+static lb_guide *
+turned_sphere(int W, double yaw)
+{
+	lb_image *img = lb_image_new(W, W, 4, NULL), *pos = lb_image_new(W, W, 4, NULL);
+	double c = cos(yaw * M_PI / 180), s = sin(yaw * M_PI / 180);
+	lb_guide *g;
+
+	assert_non_null(img);
+	assert_non_null(pos);
+	for (int y = 0; y < W; y++)
+		for (int x = 0; x < W; x++) {
+			double u = ((x + 0.5) / W * 2 - 1) / 0.8, v = (1 - (y + 0.5) / W * 2) / 0.8;
+			double d2 = u * u + v * v, z;
+			float *p = img->px + ((size_t)y * W + x) * 4, *q = pos->px + ((size_t)y * W + x) * 4;
+
+			if (d2 >= 1)
+				continue;
+			z = sqrt(1 - d2);
+			p[0] = (float)(u * 0.5 + 0.5);
+			p[1] = (float)(v * 0.5 + 0.5);
+			p[2] = (float)(z * 0.5 + 0.5);
+			p[3] = 1.0f;
+			/* world = the view point turned back by -yaw about y */
+			q[0] = (float)(c * u + s * z);
+			q[1] = (float)v;
+			q[2] = (float)(-s * u + c * z);
+			q[3] = 1.0f;
+		}
+	g = lb_guide_from_image(img, 0, NULL);
+	assert_non_null(g);
+	assert_int_equal(lb_guide_set_position(g, pos, NULL), 0);
+	lb_image_free(img);
+	lb_image_free(pos);
+	return g;
+}
+
+/* With a position pass the clusters stick to the surface: as the view
+ * turns by 5 degrees, >= 90 % of the surface points seen in both frames
+ * keep their cluster (matched by overlap, points found by their
+ * position; 97 % when written), where the screen clustering keeps < 85 %
+ * (77 %: its clusters stay on the screen while the surface moves by up
+ * to 7 pixels); every cluster has orthonormal tangent axes. */
+static void
+test_surface_clusters_stick(void **state)
+{
+	(void)state;
+	const int W = 200;
+	lb_guide *a = turned_sphere(W, 0.0), *b = turned_sphere(W, 5.0);
+	lb_surface_grid grid;
+	lb_clustering *ca, *cb, *sa, *sb;
+	double kept[2];
+
+	lb_surface_grid_fit(a, 40, &grid);
+	assert_true(grid.side > 0.0f && grid.ppu > 0.0f);
+	ca = lb_cluster_surface(a, a->n, &grid, 40, 4.0, NULL, NULL);
+	cb = lb_cluster_surface(b, b->n, &grid, 40, 4.0, NULL, NULL);
+	sa = lb_cluster(a, a->n, 40, 4.0, NULL, NULL);
+	sb = lb_cluster(b, b->n, 40, 4.0, NULL, NULL);
+	assert_non_null(ca);
+	assert_non_null(cb);
+	assert_non_null(sa);
+	assert_non_null(sb);
+	assert_true(ca->k >= 20 && ca->k <= 80);
+	for (int c = 0; c < ca->k; c++) {
+		const float *t = ca->tb + c * 6;
+
+		tu_assert_near(t[0] * t[0] + t[1] * t[1] + t[2] * t[2], 1.0, 1e-4);
+		tu_assert_near(t[0] * t[3] + t[1] * t[4] + t[2] * t[5], 0.0, 1e-4);
+	}
+	for (int v = 0; v < 2; v++) {
+		const lb_clustering *x = v == 0 ? ca : sa, *y = v == 0 ? cb : sb;
+		uint32_t *votes = calloc((size_t)x->k * y->k, sizeof(uint32_t));
+		double k = 0, all = 0;
+
+		assert_non_null(votes);
+		/* b's pixel -> its world point -> a's pixel showing it */
+		for (uint32_t j = 0; j < b->nfg; j++) {
+			size_t i = b->fg[j];
+			const float *q = b->pos + i * 3;
+			int xa, ya;
+
+			if (q[2] < 0.2f)	/* near a's rim: skip */
+				continue;
+			xa = (int)floor((q[0] * 0.8 + 1) / 2 * W);
+			ya = (int)floor((1 - q[1] * 0.8) / 2 * W);
+			if (xa < 0 || ya < 0 || xa >= W || ya >= W ||
+			    x->labels[(size_t)ya * W + xa] < 0)
+				continue;
+			votes[(size_t)y->labels[i] * x->k + x->labels[(size_t)ya * W + xa]]++;
+		}
+		for (int l = 0; l < y->k; l++) {
+			uint32_t best = 0;
+
+			for (int m = 0; m < x->k; m++) {
+				uint32_t n = votes[(size_t)l * x->k + m];
+
+				best = n > best ? n : best;
+				all += n;
+			}
+			k += best;
+		}
+		kept[v] = k / all;
+		free(votes);
+	}
+	print_message("surface points that kept their cluster: %.1f %% (surface), %.1f %% (screen)\n",
+		      100 * kept[0], 100 * kept[1]);
+	assert_true(kept[0] >= 0.90);
+	assert_true(kept[1] < 0.85);
+	lb_clustering_free(ca);
+	lb_clustering_free(cb);
+	lb_clustering_free(sa);
+	lb_clustering_free(sb);
+	lb_guide_free(a);
+	lb_guide_free(b);
+}
+
 static void
 test_kmeans_normals(void **state)
 {
@@ -360,6 +479,7 @@ main(void)
 		cmocka_unit_test(test_no_position_weight),
 		cmocka_unit_test(test_no_foreground),
 		cmocka_unit_test(test_coherent_under_small_change),
+		cmocka_unit_test(test_surface_clusters_stick),
 		cmocka_unit_test(test_kmeans_normals),
 	};
 	return cmocka_run_group_tests(tests, NULL, NULL);

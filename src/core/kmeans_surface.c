@@ -1,0 +1,569 @@
+/* k-means of the guidance on (normal, surface position) features, for maps
+ * that come with a position pass: clusters that stick to the surface. The
+ * start is fixed on the surface, not on the screen: space is cut into
+ * cubes fitted to frame 0 (k of them hold its visible surface), and each
+ * cube the visible surface passes through starts one cluster at the mean
+ * features of its pixels; every pixel then joins its nearest centre once.
+ * The candidate centres of a pixel come from the cubes around it: a
+ * centre outside them is at least a cube side away in position, so when
+ * the best one found is nearer than that it is exact; otherwise every
+ * centre is tried. Each cluster also gets its mean surface position and
+ * the tangent axes of its texture coordinates. */
+#include "kmeans.h"
+
+#include <float.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define KS_MAX_CELLS (1u << 22)	/* grid cells of a frame at most */
+
+typedef struct ks {
+	uint32_t n;		/* foreground pixels */
+	float *f[6];		/* features per foreground pixel (fg order) */
+	int k;
+	float *c[6];		/* centres */
+	double *sum;		/* 6k */
+	uint32_t *cnt;
+	int32_t *lab;		/* per foreground pixel */
+	/* the grid over this frame's positions, in cubes of side `side`
+	 * (feature units) from integer cube `o` */
+	float side;
+	int64_t o[3];
+	int64_t dim[3];
+	uint32_t *cstart, *cidx;	/* centres bucketed by cube */
+} ks;
+
+static void
+ks_free(ks *m)
+{
+	for (int d = 0; d < 6; d++) {
+		free(m->f[d]);
+		free(m->c[d]);
+	}
+	free(m->sum);
+	free(m->cnt);
+	free(m->lab);
+	free(m->cstart);
+	free(m->cidx);
+}
+
+static inline int64_t
+ks_cube(float v, float side)
+{
+	return (int64_t)floorf(v / side);
+}
+
+/* Index of the cube of point (x, y, z) in the grid, or -1 outside it. */
+static inline int64_t
+ks_cell(const ks *m, float x, float y, float z)
+{
+	int64_t a = ks_cube(x, m->side) - m->o[0];
+	int64_t b = ks_cube(y, m->side) - m->o[1];
+	int64_t c = ks_cube(z, m->side) - m->o[2];
+
+	if (a < 0 || b < 0 || c < 0 || a >= m->dim[0] || b >= m->dim[1] || c >= m->dim[2])
+		return -1;
+	return (c * m->dim[1] + b) * m->dim[0] + a;
+}
+
+static inline float
+ks_d2(const ks *m, uint32_t o, int c)
+{
+	float s = 0.0f;
+
+	for (int d = 0; d < 6; d++) {
+		float v = m->f[d][o] - m->c[d][c];
+
+		s += v * v;
+	}
+	return s;
+}
+
+/* The nearest centre of pixel o, exactly (lowest index on ties). */
+static int
+ks_nearest(const ks *m, uint32_t o, uint32_t *order)
+{
+	int64_t a = ks_cube(m->f[3][o], m->side) - m->o[0];
+	int64_t b = ks_cube(m->f[4][o], m->side) - m->o[1];
+	int64_t c = ks_cube(m->f[5][o], m->side) - m->o[2];
+	float best = FLT_MAX;
+	int bi = -1;
+
+	for (int64_t z = c - 1; z <= c + 1; z++)
+		for (int64_t y = b - 1; y <= b + 1; y++)
+			for (int64_t x = a - 1; x <= a + 1; x++) {
+				if (x < 0 || y < 0 || z < 0 || x >= m->dim[0] ||
+				    y >= m->dim[1] || z >= m->dim[2])
+					continue;
+				int64_t cell = (z * m->dim[1] + y) * m->dim[0] + x;
+
+				for (uint32_t i = m->cstart[cell]; i < m->cstart[cell + 1]; i++) {
+					int j = (int)order[i];
+					float d = ks_d2(m, o, j);
+
+					if (d < best || (d == best && j < bi)) {
+						best = d;
+						bi = j;
+					}
+				}
+			}
+	/* a centre outside the 27 cubes is farther than one side */
+	if (bi >= 0 && best < m->side * m->side)
+		return bi;
+	for (int j = 0; j < m->k; j++) {
+		float d = ks_d2(m, o, j);
+
+		if (d < best || (d == best && j < bi)) {
+			best = d;
+			bi = j;
+		}
+	}
+	return bi;
+}
+
+/* Assign every `step`-th foreground pixel to its nearest centre, then move
+ * the centres to their means (one Lloyd iteration); `order` and `fill`
+ * are scratch (k and k + ncells + 1). */
+static void
+ks_iterate(ks *m, uint32_t *order, uint32_t *fill, size_t ncells, uint32_t step)
+{
+	/* the centres by cube: a counting sort into cstart and order */
+	memset(m->cstart, 0, sizeof(uint32_t) * (ncells + 1));
+	for (int c = 0; c < m->k; c++) {
+		int64_t i = ks_cell(m, m->c[3][c], m->c[4][c], m->c[5][c]);
+
+		fill[c] = (uint32_t)(i < 0 ? (int64_t)ncells - 1 : i);
+		m->cstart[fill[c] + 1]++;
+	}
+	for (size_t i = 0; i < ncells; i++)
+		m->cstart[i + 1] += m->cstart[i];
+	{
+		uint32_t *at = fill + m->k;	/* ncells cursors */
+
+		memcpy(at, m->cstart, sizeof(uint32_t) * ncells);
+		for (int c = 0; c < m->k; c++)
+			order[at[fill[c]]++] = (uint32_t)c;
+	}
+	for (uint32_t o = 0; o < m->n; o += step)
+		m->lab[o] = ks_nearest(m, o, order);
+	memset(m->sum, 0, sizeof(double) * 6 * (size_t)m->k);
+	memset(m->cnt, 0, sizeof(uint32_t) * (size_t)m->k);
+	for (uint32_t o = 0; o < m->n; o += step) {
+		double *s = m->sum + (size_t)m->lab[o] * 6;
+
+		for (int d = 0; d < 6; d++)
+			s[d] += m->f[d][o];
+		m->cnt[m->lab[o]]++;
+	}
+	for (int c = 0; c < m->k; c++)
+		if (m->cnt[c] > 0)
+			for (int d = 0; d < 6; d++)
+				m->c[d][c] = (float)(m->sum[(size_t)c * 6 + d] / m->cnt[c]);
+}
+
+/* Number of cubes of side `side` (position units) that hold at least
+ * `minpx` of the n points (x, y, z interleaved); `tab` is scratch of
+ * KS_FIT_SLOTS keys and counts. */
+#define KS_FIT_SLOTS (1u << 18)
+static uint32_t
+ks_occupied(const float *pts, uint32_t n, float side, uint32_t minpx,
+	    uint64_t *key, uint32_t *cnt)
+{
+	uint32_t full = 0, used = 0;
+
+	memset(cnt, 0, sizeof(uint32_t) * KS_FIT_SLOTS);
+	for (uint32_t i = 0; i < n; i++) {
+		uint64_t a = (uint64_t)(ks_cube(pts[i * 3], side) + (1 << 20)) & 0x1fffff;
+		uint64_t b = (uint64_t)(ks_cube(pts[i * 3 + 1], side) + (1 << 20)) & 0x1fffff;
+		uint64_t c = (uint64_t)(ks_cube(pts[i * 3 + 2], side) + (1 << 20)) & 0x1fffff;
+		uint64_t kk = (a << 42) | (b << 21) | c;
+		uint32_t h = (uint32_t)((kk * 0x9E3779B97F4A7C15ull) >> 46);
+
+		while (cnt[h] != 0 && key[h] != kk)
+			h = (h + 1) & (KS_FIT_SLOTS - 1);
+		if (cnt[h] == 0) {
+			if (++used > KS_FIT_SLOTS / 2)
+				return UINT32_MAX;	/* far more than wanted */
+			key[h] = kk;
+		}
+		if (++cnt[h] == minpx)
+			full++;
+	}
+	return full;
+}
+
+static int
+ks_cmpf(const void *a, const void *b)
+{
+	float x = *(const float *)a, y = *(const float *)b;
+
+	return (x > y) - (x < y);
+}
+
+void
+lb_surface_grid_fit(const lb_guide *g0, int k, lb_surface_grid *grid)
+{
+	float box[6], lo = 1e-3f, hi = 1.0f;
+	uint32_t step = g0->nfg > 200000 ? g0->nfg / 100000 : 1, n = 0;
+	uint32_t minpx;
+	float *pts = NULL;
+	uint64_t *key = NULL;
+	uint32_t *cnt = NULL;
+
+	lb_guide_position_box(g0, box);
+	grid->unit = 0.0f;
+	for (int d = 0; d < 3; d++) {
+		grid->lo[d] = box[d];
+		grid->unit = fmaxf(grid->unit, box[d + 3] - box[d]);
+	}
+	if (!(grid->unit > 0.0f) || !isfinite(grid->unit))
+		grid->unit = 1.0f;
+	/* the guess for a round figure filling its box, kept when the fit
+	 * below cannot run */
+	grid->side = 1.5f / sqrtf((float)(k > 0 ? k : 1));
+	grid->ppu = 0.0f;
+	pts = malloc(sizeof(float) * 3 * (g0->nfg / step + 1));
+	key = malloc(sizeof(uint64_t) * KS_FIT_SLOTS);
+	cnt = malloc(sizeof(uint32_t) * KS_FIT_SLOTS);
+	if (pts == NULL || key == NULL || cnt == NULL || g0->nfg == 0)
+		goto out;
+	for (uint32_t j = 0; j < g0->nfg; j += step, n++)
+		for (int d = 0; d < 3; d++)
+			pts[n * 3 + d] = (g0->pos[(size_t)g0->fg[j] * 3 + d] - grid->lo[d]) /
+					 grid->unit;
+	minpx = n / (20u * (uint32_t)(k > 0 ? k : 1));
+	minpx = minpx < 3 ? 3 : minpx;
+	/* the number of cubes falls as they grow: bisect (in log) for k */
+	for (int it = 0; it < 24; it++) {
+		float mid = sqrtf(lo * hi);
+
+		if (ks_occupied(pts, n, mid, minpx, key, cnt) > (uint32_t)k)
+			lo = mid;
+		else
+			hi = mid;
+	}
+	grid->side = hi;
+	/* pixels per position unit: the median distance between the
+	 * positions of horizontally neighbouring covered pixels */
+	{
+		float *dd = pts;	/* reused: n >= the pairs sampled */
+		uint32_t nd = 0;
+
+		for (uint32_t j = 0; j + 1 < g0->nfg && nd < n; j += step) {
+			uint32_t a = g0->fg[j], b = g0->fg[j + 1];
+			const float *pa = g0->pos + (size_t)a * 3, *pb = g0->pos + (size_t)b * 3;
+			float dx = pa[0] - pb[0], dy = pa[1] - pb[1], dz = pa[2] - pb[2];
+
+			if (b != a + 1 || g0->alpha[a] < 0.99f || g0->alpha[b] < 0.99f)
+				continue;
+			dd[nd++] = sqrtf(dx * dx + dy * dy + dz * dz);
+		}
+		if (nd > 0) {
+			qsort(dd, nd, sizeof(float), ks_cmpf);
+			if (dd[nd / 2] > 0.0f)
+				grid->ppu = 1.0f / dd[nd / 2];
+		}
+	}
+out:
+	free(pts);
+	free(key);
+	free(cnt);
+}
+
+/* Tangent axes t1, t2 (into tb[6]) of the plane a cluster's positions
+ * spread in (covariance C, row-major): its normal v is the eigenvector of
+ * C's least eigenvalue (Jacobi rotations); t1 is the world axis least
+ * along v, projected into the plane; t2 = v x t1. */
+static void
+ks_tangents(const double C[9], float tb[6])
+{
+	double A[9], V[9] = { 1, 0, 0, 0, 1, 0, 0, 0, 1 }, v[3], t[3], len;
+	int least = 0, ax = 0;
+
+	memcpy(A, C, sizeof A);
+	for (int sweep = 0; sweep < 8; sweep++)
+		for (int pq = 0; pq < 3; pq++) {
+			int P = pq == 2 ? 1 : 0, Q = pq == 0 ? 1 : 2;
+			double apq = A[P * 3 + Q], th, c, s;
+
+			if (fabs(apq) < 1e-300)
+				continue;
+			th = 0.5 * atan2(2.0 * apq, A[Q * 3 + Q] - A[P * 3 + P]);
+			c = cos(th);
+			s = sin(th);
+			for (int i = 0; i < 3; i++) {	/* A = A J */
+				double ip = A[i * 3 + P], iq = A[i * 3 + Q];
+
+				A[i * 3 + P] = c * ip - s * iq;
+				A[i * 3 + Q] = s * ip + c * iq;
+			}
+			for (int i = 0; i < 3; i++) {	/* A = J^T A */
+				double pi = A[P * 3 + i], qi = A[Q * 3 + i];
+
+				A[P * 3 + i] = c * pi - s * qi;
+				A[Q * 3 + i] = s * pi + c * qi;
+			}
+			for (int i = 0; i < 3; i++) {	/* V = V J */
+				double ip = V[i * 3 + P], iq = V[i * 3 + Q];
+
+				V[i * 3 + P] = c * ip - s * iq;
+				V[i * 3 + Q] = s * ip + c * iq;
+			}
+		}
+	for (int i = 1; i < 3; i++)
+		least = A[i * 4] < A[least * 4] ? i : least;
+	for (int i = 0; i < 3; i++)
+		v[i] = V[i * 3 + least];
+	for (int i = 1; i < 3; i++)
+		ax = fabs(v[i]) < fabs(v[ax]) ? i : ax;
+	for (int i = 0; i < 3; i++)
+		t[i] = (i == ax ? 1.0 : 0.0) - v[ax] * v[i];
+	len = sqrt(t[0] * t[0] + t[1] * t[1] + t[2] * t[2]);
+	if (!(len > 1e-12)) {	/* no plane: world axes */
+		t[0] = 1.0, t[1] = t[2] = 0.0, len = 1.0;
+		v[0] = v[1] = 0.0, v[2] = 1.0;
+	}
+	for (int i = 0; i < 3; i++)
+		tb[i] = (float)(t[i] / len);
+	tb[3] = (float)(v[1] * tb[2] - v[2] * tb[1]);
+	tb[4] = (float)(v[2] * tb[0] - v[0] * tb[2]);
+	tb[5] = (float)(v[0] * tb[1] - v[1] * tb[0]);
+}
+
+lb_clustering *
+lb_cluster_surface(const lb_guide *g, const float *nrm,
+		   const lb_surface_grid *grid, int k, double wp,
+		   const lb_kmeans_opts *opts, lb_error *err)
+{
+	ks m;
+	lb_clustering *out = NULL;
+	uint32_t *order = NULL, *fill = NULL, *cube = NULL, *start = NULL;
+	int32_t *remap = NULL;
+	float scale, lo[3] = { FLT_MAX, FLT_MAX, FLT_MAX };
+	float hi[3] = { -FLT_MAX, -FLT_MAX, -FLT_MAX };
+	size_t ncells = 1, npx = (size_t)g->w * g->h;
+	int full_iters = opts && opts->exact ? (opts->max_iter > 0 ? opts->max_iter : 200) : 1;
+
+	memset(&m, 0, sizeof m);
+	if (g->nfg == 0 || g->pos == NULL) {
+		lb_error_set(err, LB_EINVAL, "normals", g->nfg == 0 ?
+			     "normals: the normal map has no foreground pixel" :
+			     "guide.position: the map has no position pass");
+		return NULL;
+	}
+	if (k < 1) {
+		lb_error_set(err, LB_EINVAL, "params.k", "params.k: must be at least 1");
+		return NULL;
+	}
+	/* positions in units of frame 0's box, weighted as the image
+	 * position is: wp across the figure */
+	scale = (float)wp / grid->unit;
+	m.n = g->nfg;
+	for (int d = 0; d < 6; d++)
+		if ((m.f[d] = malloc(sizeof(float) * m.n)) == NULL)
+			goto nomem;
+	m.lab = malloc(sizeof(int32_t) * m.n);
+	if (m.lab == NULL)
+		goto nomem;
+	for (uint32_t j = 0; j < m.n; j++) {
+		uint32_t p = g->fg[j];
+		const float *v = nrm + (size_t)p * 3;
+		float q[3];
+
+		for (int d = 0; d < 3; d++)
+			q[d] = (g->pos[(size_t)p * 3 + d] - grid->lo[d]) * scale;
+		for (int d = 0; d < 3; d++) {
+			m.f[d][j] = (v[d] + 1.0f) * 0.5f;
+			m.f[d + 3][j] = isfinite(q[d]) ? q[d] : 0.0f;
+			lo[d] = fminf(lo[d], m.f[d + 3][j]);
+			hi[d] = fmaxf(hi[d], m.f[d + 3][j]);
+		}
+	}
+	/* the job's cubes (frame 0's), in feature units */
+	m.side = (float)wp * grid->side;
+	if (m.side <= 0.0f)	/* wp = 0: position plays no part */
+		m.side = FLT_MAX;
+	for (int d = 0; d < 3; d++) {
+		m.o[d] = m.side < FLT_MAX ? ks_cube(lo[d], m.side) : 0;
+		m.dim[d] = m.side < FLT_MAX ? ks_cube(hi[d], m.side) - m.o[d] + 1 : 1;
+		if (m.dim[d] < 1 || m.dim[d] > (int64_t)KS_MAX_CELLS)
+			m.dim[d] = 1;
+		ncells *= (size_t)m.dim[d];
+		if (ncells > KS_MAX_CELLS) {
+			lb_error_set(err, LB_EINVAL, "guide.position",
+				     "guide.position: the positions spread over more than %u cubes of the clustering (frame 0's box does not fit this frame)",
+				     KS_MAX_CELLS);
+			goto out;
+		}
+	}
+	ncells += 1;	/* a last bucket for centres outside the grid */
+	/* the start: one centre per cube the surface passes through, at the
+	 * mean features of its pixels; cubes with very few pixels (grazing
+	 * the surface) start none, and their pixels join a neighbour */
+	cube = malloc(sizeof(uint32_t) * m.n);
+	start = calloc(ncells + 1, sizeof(uint32_t));
+	if (cube == NULL || start == NULL)
+		goto nomem;
+	for (uint32_t j = 0; j < m.n; j++) {
+		int64_t i = m.side < FLT_MAX ? ks_cell(&m, m.f[3][j], m.f[4][j], m.f[5][j]) : 0;
+
+		cube[j] = (uint32_t)(i < 0 ? 0 : i);
+		start[cube[j] + 1]++;
+	}
+	{
+		uint32_t minpx = m.n / (20u * (uint32_t)k);
+		int nc = 0;
+
+		if (minpx < 3)
+			minpx = 3;
+		for (size_t i = 0; i < ncells; i++)
+			nc += start[i + 1] >= minpx;
+		if (nc == 0)
+			nc = 1;
+		m.k = nc;
+		for (int d = 0; d < 6; d++)
+			if ((m.c[d] = calloc((size_t)nc, sizeof(float))) == NULL)
+				goto nomem;
+		m.sum = calloc((size_t)nc * 6, sizeof(double));
+		m.cnt = calloc((size_t)nc, sizeof(uint32_t));
+		remap = malloc(sizeof(int32_t) * ncells);
+		if (m.sum == NULL || m.cnt == NULL || remap == NULL)
+			goto nomem;
+		nc = 0;
+		for (size_t i = 0; i < ncells; i++)
+			remap[i] = start[i + 1] >= minpx ? nc++ : -1;
+		if (nc == 0)
+			for (size_t i = 0; i < ncells; i++)
+				remap[i] = 0;
+		for (uint32_t j = 0; j < m.n; j++) {
+			int c = remap[cube[j]];
+
+			if (c < 0)
+				continue;
+			for (int d = 0; d < 6; d++)
+				m.sum[(size_t)c * 6 + d] += m.f[d][j];
+			m.cnt[c]++;
+		}
+		for (int c = 0; c < m.k; c++)
+			for (int d = 0; d < 6; d++)
+				m.c[d][c] = m.cnt[c] > 0 ?
+					    (float)(m.sum[(size_t)c * 6 + d] / m.cnt[c]) : 0.0f;
+	}
+	m.cstart = calloc(ncells + 1, sizeof(uint32_t));
+	order = malloc(sizeof(uint32_t) * (size_t)m.k);
+	fill = malloc(sizeof(uint32_t) * ((size_t)m.k + ncells + 1));
+	if (m.cstart == NULL || order == NULL || fill == NULL)
+		goto nomem;
+	/* One assignment to the cubes' centres; Lloyd's updates would follow
+	 * the pixels' sampling of the surface, which the view changes, not
+	 * the surface: on a Blender orbit, 95 % of the surface points kept
+	 * their cluster from frame to frame after one assignment, 90 % after
+	 * 2 + 1 iterations, 82 % after 8 + 3. opts->exact: Lloyd to the end
+	 * (for measuring). */
+	ks_iterate(&m, order, fill, ncells, 1);
+	for (int i = 1; i < full_iters; i++)
+		ks_iterate(&m, order, fill, ncells, 1);
+	/* the result, in the transfer's units, empty clusters dropped */
+	out = calloc(1, sizeof *out);
+	if (out == NULL)
+		goto nomem;
+	out->w = g->w;
+	out->h = g->h;
+	out->labels = malloc(sizeof(int32_t) * npx);
+	if (out->labels == NULL)
+		goto nomem;
+	for (size_t i = 0; i < npx; i++)
+		out->labels[i] = -1;
+	{
+		double *acc = calloc((size_t)m.k * 14, sizeof(double));
+		int32_t *re = malloc(sizeof(int32_t) * (size_t)m.k);
+		int kk = 0;
+
+		if (acc == NULL || re == NULL) {
+			free(acc);
+			free(re);
+			goto nomem;
+		}
+		memset(m.cnt, 0, sizeof(uint32_t) * (size_t)m.k);
+		for (uint32_t j = 0; j < m.n; j++) {
+			uint32_t p = g->fg[j];
+			const float *v = nrm + (size_t)p * 3;
+			const float *q = g->pos + (size_t)p * 3;
+			double *a = acc + (size_t)m.lab[j] * 14, r[3];
+
+			a[0] += v[0];
+			a[1] += v[1];
+			a[2] += v[2];
+			a[3] += (double)(p % (uint32_t)g->w) + 0.5;
+			a[4] += (double)(p / (uint32_t)g->w) + 0.5;
+			for (int d = 0; d < 3; d++) {
+				r[d] = (double)q[d] - grid->lo[d];
+				a[5 + d] += r[d];
+			}
+			a[8] += r[0] * r[0];
+			a[9] += r[1] * r[1];
+			a[10] += r[2] * r[2];
+			a[11] += r[0] * r[1];
+			a[12] += r[0] * r[2];
+			a[13] += r[1] * r[2];
+			m.cnt[m.lab[j]]++;
+		}
+		for (int c = 0; c < m.k; c++)
+			re[c] = m.cnt[c] > 0 ? kk++ : -1;
+		out->k = kk;
+		out->nc = malloc(sizeof(float) * 3 * (size_t)kk);
+		out->qc = malloc(sizeof(float) * 2 * (size_t)kk);
+		out->count = malloc(sizeof(uint32_t) * (size_t)kk);
+		out->pc = malloc(sizeof(float) * 3 * (size_t)kk);
+		out->tb = malloc(sizeof(float) * 6 * (size_t)kk);
+		if (out->nc == NULL || out->qc == NULL || out->count == NULL ||
+		    out->pc == NULL || out->tb == NULL) {
+			free(acc);
+			free(re);
+			goto nomem;
+		}
+		for (int c = 0; c < m.k; c++) {
+			int r = re[c];
+			const double *a = acc + (size_t)c * 14;
+			double mu[3], C[9];
+
+			if (r < 0)
+				continue;
+			out->count[r] = m.cnt[c];
+			for (int d = 0; d < 3; d++) {
+				mu[d] = a[5 + d] / m.cnt[c];
+				out->pc[r * 3 + d] = (float)(mu[d] + grid->lo[d]);
+			}
+			C[0] = a[8] / m.cnt[c] - mu[0] * mu[0];
+			C[4] = a[9] / m.cnt[c] - mu[1] * mu[1];
+			C[8] = a[10] / m.cnt[c] - mu[2] * mu[2];
+			C[1] = C[3] = a[11] / m.cnt[c] - mu[0] * mu[1];
+			C[2] = C[6] = a[12] / m.cnt[c] - mu[0] * mu[2];
+			C[5] = C[7] = a[13] / m.cnt[c] - mu[1] * mu[2];
+			ks_tangents(C, out->tb + (size_t)r * 6);
+			for (int d = 0; d < 3; d++)
+				out->nc[r * 3 + d] = (float)(a[d] / m.cnt[c]);
+			out->qc[r * 2] = (float)(a[3] / m.cnt[c]);
+			out->qc[r * 2 + 1] = (float)(a[4] / m.cnt[c]);
+		}
+		for (uint32_t j = 0; j < m.n; j++)
+			out->labels[g->fg[j]] = re[m.lab[j]];
+		out->iterations = full_iters;
+		free(acc);
+		free(re);
+	}
+	goto out;
+nomem:
+	lb_clustering_free(out);
+	out = NULL;
+	lb_error_nomem(err, "surface clustering");
+out:
+	free(order);
+	free(fill);
+	free(cube);
+	free(start);
+	free(remap);
+	ks_free(&m);
+	return out;
+}
