@@ -660,11 +660,21 @@ class Suite:
                       headers={"Content-Type": ctype})
         if R.check(r.status == 202, "multipart with EXR normal and position "
                    "parts: 202", r):
-            st = d.wait_job(r.json()["id"], timeout=60)
+            pid = r.json()["id"]
+            st = d.wait_job(pid, timeout=60)
             R.check(st["spec"]["guide"].get("position") ==
                     [sha(x) for x in seq] and st["progress"]["done"] == 2,
                     "its position passes are checked and carried "
                     "(guide.position)", st)
+            # the clusters on the surface, in frame 0's cubes, as the CLI
+            # makes them
+            got, problems = self.fetch_frames(d, pid, 2)
+            names = ["world_0.exr", "world_1.exr"]
+            ref = self.cli_render({"exemplar": "exemplar.png", "normals": names,
+                                   "guide": dict(guide, position=names)},
+                                  "exr-position")
+            R.check(not problems, "position job frames served", problems)
+            self.compare("position job frames identical to the CLI's", got, ref)
         # a position pass that does not fit its map fails the job by name
         jid = d.submit({"exemplar": sha(self.ex), "normals": sha(world),
                         "frames": 1, "guide": dict(guide, position=sha(
