@@ -19,8 +19,9 @@ typedef struct lb_clustering {
 	float *qc;		/* 2k */
 	uint32_t *count;	/* k */
 	int iterations;		/* Lloyd iterations run */
-	/* lb_cluster_surface only (NULL otherwise): each cluster's mean
-	 * surface position (3k) and the tangent axes of its patch's texture
+	/* lb_cluster_surface only (NULL otherwise): each cluster's texture
+	 * origin (3k: the centre of the cube it started from, a point fixed
+	 * in space) and the tangent axes of its patch's texture
 	 * coordinates (6k: t1 then t2, unit, orthogonal, in the plane its
 	 * positions spread in; t1 is the world axis least along the plane's
 	 * normal, projected into it, so that the axes keep their direction

@@ -7,8 +7,8 @@
  * The candidate centres of a pixel come from the cubes around it: a
  * centre outside them is at least a cube side away in position, so when
  * the best one found is nearer than that it is exact; otherwise every
- * centre is tried. Each cluster also gets its mean surface position and
- * the tangent axes of its texture coordinates. */
+ * centre is tried. Each cluster also gets its texture origin (its cube's
+ * centre) and the tangent axes of its texture coordinates. */
 #include "kmeans.h"
 
 #include <float.h>
@@ -32,6 +32,8 @@ typedef struct ks {
 	int64_t o[3];
 	int64_t dim[3];
 	uint32_t *cstart, *cidx;	/* centres bucketed by cube */
+	float *home;		/* each centre's cube's centre, in position
+				 * units (the texture origin of its patch) */
 } ks;
 
 static void
@@ -46,6 +48,7 @@ ks_free(ks *m)
 	free(m->lab);
 	free(m->cstart);
 	free(m->cidx);
+	free(m->home);
 }
 
 static inline int64_t
@@ -430,9 +433,25 @@ lb_cluster_surface(const lb_guide *g, const float *nrm,
 		remap = malloc(sizeof(int32_t) * ncells);
 		if (m.sum == NULL || m.cnt == NULL || remap == NULL)
 			goto nomem;
+		m.home = malloc(sizeof(float) * 3 * (size_t)m.k);
+		if (m.home == NULL)
+			goto nomem;
 		nc = 0;
-		for (size_t i = 0; i < ncells; i++)
+		for (size_t i = 0; i < ncells; i++) {
 			remap[i] = start[i + 1] >= minpx ? nc++ : -1;
+			if (remap[i] >= 0) {
+				/* the cube's centre, in position units */
+				int64_t x = (int64_t)i % m.dim[0];
+				int64_t y = (int64_t)i / m.dim[0] % m.dim[1];
+				int64_t z = (int64_t)i / m.dim[0] / m.dim[1];
+				int64_t cc[3] = { x, y, z };
+
+				for (int d = 0; d < 3; d++)
+					m.home[remap[i] * 3 + d] = m.side < FLT_MAX ?
+						((float)(cc[d] + m.o[d]) + 0.5f) * m.side / scale + grid->lo[d] :
+						grid->lo[d];
+			}
+		}
 		if (nc == 0)
 			for (size_t i = 0; i < ncells; i++)
 				remap[i] = 0;
@@ -533,7 +552,11 @@ lb_cluster_surface(const lb_guide *g, const float *nrm,
 			out->count[r] = m.cnt[c];
 			for (int d = 0; d < 3; d++) {
 				mu[d] = a[5 + d] / m.cnt[c];
-				out->pc[r * 3 + d] = (float)(mu[d] + grid->lo[d]);
+				/* the texture origin: the cube's centre, which
+				 * stays put, not the members' mean, which moves
+				 * as the view changes which of them are seen
+				 * (on the orbit: 15.9 against 17.5) */
+				out->pc[r * 3 + d] = m.home[c * 3 + d];
 			}
 			C[0] = a[8] / m.cnt[c] - mu[0] * mu[0];
 			C[4] = a[9] / m.cnt[c] - mu[1] * mu[1];
