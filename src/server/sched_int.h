@@ -86,6 +86,10 @@ struct job {
 	lbd_status status;
 	double created, started, finished;	/* CLOCK_REALTIME, 0 = unset */
 	char *error;
+	char *fail_pending;	/* a frame failed while others were still
+				 * rendering: the job fails with this message
+				 * once the last of them has ended, so that a
+				 * failed job's folder no longer changes */
 	char *warnings;		/* about the maps' conventions, one a line */
 	unsigned char *fstate;
 	int done, running, next_todo;

@@ -72,6 +72,7 @@ lbd_job_destroy(job *j)
 	free(j->fstate);
 	free(j->evs);
 	free(j->error);
+	free(j->fail_pending);
 	free(j->warnings);
 	pthread_mutex_destroy(&j->pmu);
 	free(j);

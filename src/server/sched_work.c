@@ -343,11 +343,25 @@ do_frame(lbd_sched *s, job *j, int f)
 		j->fstate[f] = FR_TODO;
 		if (f < j->next_todo)
 			j->next_todo = f;
-		if (j->status == LBD_RUNNING) {
+		if (j->status == LBD_RUNNING && j->fail_pending == NULL) {
 			snprintf(msg, sizeof msg, "frame %d: %s", f, err.msg);
-			lbd_job_finish_locked(s, j, LBD_FAILED, msg);
+			/* the frames still rendering finish (or fail and
+			 * remove what they wrote) before the job says so */
+			if (j->inflight > 0)
+				j->fail_pending = strdup(msg);
+			if (j->fail_pending == NULL) {
+				lbd_job_finish_locked(s, j, LBD_FAILED, msg);
+				write = 1;
+			}
+		}
+	}
+	if (j->fail_pending != NULL && j->inflight == 0) {
+		if (j->status == LBD_RUNNING) {
+			lbd_job_finish_locked(s, j, LBD_FAILED, j->fail_pending);
 			write = 1;
 		}
+		free(j->fail_pending);
+		j->fail_pending = NULL;
 	}
 	if (j->inflight == 0)
 		pthread_cond_broadcast(&s->idle_cv);
@@ -397,7 +411,7 @@ pick(lbd_sched *s, job **out, int *frame)
 		job *j = s->jobs[(start + k) % n];
 		int f;
 
-		if (j->status != LBD_RUNNING || j->deleting)
+		if (j->status != LBD_RUNNING || j->deleting || j->fail_pending)
 			continue;
 		if (s->cfg.backend == LBD_BACKEND_SLURM)
 			continue;	/* its Slurm array renders it */
