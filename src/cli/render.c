@@ -294,7 +294,7 @@ lb_cli_render(const lb_spec *spec, const lb_cli_run *run)
 
 			if (map0 == NULL)
 				goto bad_input;
-			lb_plan_set_box(plan, map0);
+			lb_plan_set_surface(plan, map0);
 			lb_guide_free(map0);
 		}
 	} else {

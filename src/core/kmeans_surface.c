@@ -31,7 +31,7 @@ typedef struct ks {
 	float side;
 	int64_t o[3];
 	int64_t dim[3];
-	uint32_t *cstart, *cidx;	/* centres bucketed by cube */
+	uint32_t *cstart;	/* centres bucketed by cube (into `order`) */
 	float *home;		/* each centre's cube's centre, in position
 				 * units (the texture origin of its patch) */
 } ks;
@@ -47,7 +47,6 @@ ks_free(ks *m)
 	free(m->cnt);
 	free(m->lab);
 	free(m->cstart);
-	free(m->cidx);
 	free(m->home);
 }
 
@@ -125,11 +124,11 @@ ks_nearest(const ks *m, uint32_t o, uint32_t *order)
 	return bi;
 }
 
-/* Assign every `step`-th foreground pixel to its nearest centre, then move
- * the centres to their means (one Lloyd iteration); `order` and `fill`
- * are scratch (k and k + ncells + 1). */
+/* Assign every foreground pixel to its nearest centre, then move the
+ * centres to their means (one Lloyd iteration); `order` and `fill` are
+ * scratch (k and k + ncells + 1). */
 static void
-ks_iterate(ks *m, uint32_t *order, uint32_t *fill, size_t ncells, uint32_t step)
+ks_iterate(ks *m, uint32_t *order, uint32_t *fill, size_t ncells)
 {
 	/* the centres by cube: a counting sort into cstart and order */
 	memset(m->cstart, 0, sizeof(uint32_t) * (ncells + 1));
@@ -148,11 +147,11 @@ ks_iterate(ks *m, uint32_t *order, uint32_t *fill, size_t ncells, uint32_t step)
 		for (int c = 0; c < m->k; c++)
 			order[at[fill[c]]++] = (uint32_t)c;
 	}
-	for (uint32_t o = 0; o < m->n; o += step)
+	for (uint32_t o = 0; o < m->n; o++)
 		m->lab[o] = ks_nearest(m, o, order);
 	memset(m->sum, 0, sizeof(double) * 6 * (size_t)m->k);
 	memset(m->cnt, 0, sizeof(uint32_t) * (size_t)m->k);
-	for (uint32_t o = 0; o < m->n; o += step) {
+	for (uint32_t o = 0; o < m->n; o++) {
 		double *s = m->sum + (size_t)m->lab[o] * 6;
 
 		for (int d = 0; d < 6; d++)
@@ -480,9 +479,9 @@ lb_cluster_surface(const lb_guide *g, const float *nrm,
 	 * their cluster from frame to frame after one assignment, 90 % after
 	 * 2 + 1 iterations, 82 % after 8 + 3. opts->exact: Lloyd to the end
 	 * (for measuring). */
-	ks_iterate(&m, order, fill, ncells, 1);
+	ks_iterate(&m, order, fill, ncells);
 	for (int i = 1; i < full_iters; i++)
-		ks_iterate(&m, order, fill, ncells, 1);
+		ks_iterate(&m, order, fill, ncells);
 	/* the result, in the transfer's units, empty clusters dropped */
 	out = calloc(1, sizeof *out);
 	if (out == NULL)

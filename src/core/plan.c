@@ -29,8 +29,8 @@ struct lb_plan {
 	float *g0_own;		/* g0 when edits made a copy */
 	lb_clustering *cl0;	/* and its clustering, reused by rotation */
 	lb_fgpel *pack;		/* g0 and cl0 packed for the fixed-point path */
-	lb_surface_grid grid;	/* frame 0's cubes (lb_plan_set_box) */
-	int has_box;
+	lb_surface_grid grid;	/* frame 0's cubes (lb_plan_set_surface) */
+	int has_grid;
 };
 
 /* Copy of the spec that owns its own arrays and no strings. */
@@ -122,10 +122,10 @@ lb_plan_add_exemplar(lb_plan *p, const lb_image *exemplar, lb_error *err)
 }
 
 void
-lb_plan_set_box(lb_plan *p, const lb_guide *map0)
+lb_plan_set_surface(lb_plan *p, const lb_guide *map0)
 {
 	lb_surface_grid_fit(map0, p->spec.k, &p->grid);
-	p->has_box = 1;
+	p->has_grid = 1;
 }
 
 /* The clustering of guidance n on map g: on the surface when the map has
@@ -135,9 +135,9 @@ cluster(const lb_plan *p, const lb_guide *g, const float *n, lb_error *err)
 {
 	if (g->pos == NULL)
 		return lb_cluster(g, n, p->spec.k, p->spec.wp, NULL, err);
-	if (!p->has_box) {
+	if (!p->has_grid) {
 		lb_error_set(err, LB_EINTERNAL, NULL,
-			     "a job with position passes needs frame 0's box (lb_plan_set_box)");
+			     "a job with position passes needs frame 0's box (lb_plan_set_surface)");
 		return NULL;
 	}
 	return lb_cluster_surface(g, n, &p->grid, p->spec.k, p->spec.wp, NULL, err);
@@ -169,8 +169,8 @@ lb_plan_add_map(lb_plan *p, const lb_guide *map, lb_error *err)
 			return -1;
 		p->g0 = p->g0_own;
 	}
-	if (map->pos != NULL && !p->has_box)
-		lb_plan_set_box(p, map);
+	if (map->pos != NULL && !p->has_grid)
+		lb_plan_set_surface(p, map);
 	if (spec->mode == LB_MODE_MULTILAYER) {
 		p->cl0 = cluster(p, map, p->g0, err);
 		if (p->cl0 == NULL)

@@ -53,7 +53,7 @@ int lb_plan_add_map(lb_plan *plan, const lb_guide *map, lb_error *err);
  * its own map only. A one-map job takes its map's box in lb_plan_add_map;
  * a sequence with positions needs this call before its frames render.
  * Not thread-safe: call it before the frames. */
-void lb_plan_set_box(lb_plan *plan, const lb_guide *map0);
+void lb_plan_set_surface(lb_plan *plan, const lb_guide *map0);
 
 void lb_plan_free(lb_plan *plan);
 

@@ -174,7 +174,7 @@ prepare_inputs(lbd_sched *s, const job *j, detached *out, lb_error *err)
 
 		if (map0 == NULL)
 			goto join;
-		lb_plan_set_box(out->plan, map0);
+		lb_plan_set_surface(out->plan, map0);
 		lb_guide_free(map0);
 	}
 	rc = 0;

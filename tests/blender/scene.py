@@ -166,6 +166,35 @@ def material(name, analytic_centre=None, smooth=False):
     return m
 
 
+def figure_objects(smooth):
+    """The figure: a subdivided Suzanne and a torus, shaded by material();
+    smooth: its interpolated normal, else the true (faceted) one."""
+    bpy.ops.mesh.primitive_monkey_add(size=2.0, location=(0, 0, 0.2),
+                                      rotation=(0.3, 0.1, 0.5))
+    mk = bpy.context.active_object
+    mk.modifiers.new("Subsurf", "SUBSURF").levels = 2
+    bpy.ops.object.shade_smooth()
+    bpy.ops.mesh.primitive_torus_add(location=(0.9, -0.6, -0.9),
+                                     rotation=(1.0, 0.4, 0.0),
+                                     major_radius=0.9, minor_radius=0.3)
+    to = bpy.context.active_object
+    bpy.ops.object.shade_smooth()
+    m = material("FigureN", smooth=smooth)
+    mk.data.materials.append(m)
+    to.data.materials.append(m)
+    return mk, to
+
+
+def aim_at_origin(sc, cam):
+    """A Track To constraint: the camera's -Z at the origin, Y up."""
+    target = bpy.data.objects.new("Target", None)
+    sc.collection.objects.link(target)
+    tr = cam.constraints.new("TRACK_TO")
+    tr.target = target
+    tr.track_axis = "TRACK_NEGATIVE_Z"
+    tr.up_axis = "UP_Y"
+
+
 def main():
     a = args()
     clear()
@@ -209,12 +238,7 @@ def main():
             cam_data.ortho_scale = 2.4
         else:
             cam_data.lens = 50.0
-        target = bpy.data.objects.new("Target", None)
-        sc.collection.objects.link(target)
-        tr = cam.constraints.new("TRACK_TO")
-        tr.target = target
-        tr.track_axis = "TRACK_NEGATIVE_Z"
-        tr.up_axis = "UP_Y"
+        aim_at_origin(sc, cam)
         dist = 6.0
         for i in range(a.frames):
             az, el = SPHERE_DIRS[i % len(SPHERE_DIRS)]
@@ -224,30 +248,13 @@ def main():
                                    dist * math.sin(el)))
             cam.keyframe_insert("location", frame=a.start + i)
     elif a.kind in ("orbit", "moving"):
-        bpy.ops.mesh.primitive_monkey_add(size=2.0, location=(0, 0, 0.2),
-                                          rotation=(0.3, 0.1, 0.5))
-        mk = bpy.context.active_object
-        mk.modifiers.new("Subsurf", "SUBSURF").levels = 2
-        bpy.ops.object.shade_smooth()
-        bpy.ops.mesh.primitive_torus_add(location=(0.9, -0.6, -0.9),
-                                         rotation=(1.0, 0.4, 0.0),
-                                         major_radius=0.9, minor_radius=0.3)
-        to = bpy.context.active_object
-        bpy.ops.object.shade_smooth()
-        m = material("FigureN", smooth=True)
-        mk.data.materials.append(m)
-        to.data.materials.append(m)
+        mk, to = figure_objects(smooth=True)
         if a.camera == "ortho":
             cam_data.type = "ORTHO"
             cam_data.ortho_scale = 4.0
         else:
             cam_data.lens = 75.0
-        target = bpy.data.objects.new("Target", None)
-        sc.collection.objects.link(target)
-        tr = cam.constraints.new("TRACK_TO")
-        tr.target = target
-        tr.track_axis = "TRACK_NEGATIVE_Z"
-        tr.up_axis = "UP_Y"
+        aim_at_origin(sc, cam)
         el = math.radians(20.0)
         for i in range(a.frames):
             az = math.radians(-60.0 + (a.step * i if a.kind == "orbit" else 0.0))
@@ -265,19 +272,7 @@ def main():
                     ob.keyframe_insert("location", frame=a.start + i)
                     ob.keyframe_insert("rotation_euler", frame=a.start + i)
     else:
-        bpy.ops.mesh.primitive_monkey_add(size=2.0, location=(0, 0, 0.2),
-                                          rotation=(0.3, 0.1, 0.5))
-        mk = bpy.context.active_object
-        mk.modifiers.new("Subsurf", "SUBSURF").levels = 2
-        bpy.ops.object.shade_smooth()
-        bpy.ops.mesh.primitive_torus_add(location=(0.9, -0.6, -0.9),
-                                         rotation=(1.0, 0.4, 0.0),
-                                         major_radius=0.9, minor_radius=0.3)
-        to = bpy.context.active_object
-        bpy.ops.object.shade_smooth()
-        m = material("FigureN")
-        mk.data.materials.append(m)
-        to.data.materials.append(m)
+        mk, to = figure_objects(smooth=False)
         if a.camera == "ortho":
             cam_data.type = "ORTHO"
             cam_data.ortho_scale = 4.5

@@ -258,22 +258,21 @@ test_no_foreground(void **state)
 /* posterize k-means: K flat normals, deterministic in the seed */
 /* Of the pixels covered in both, the share whose cluster in b is the one
  * their cluster in a became: each cluster of b matched to the cluster of a
- * that most of its pixels came from; b's pixel p is a's p - (dx, 0). */
+ * that most of its pixels came from. from[i] is the pixel of a that shows
+ * what b's pixel i shows, or -1. */
 static double
-kept_share(const lb_clustering *a, const lb_clustering *b, int dx)
+kept_share(const lb_clustering *a, const lb_clustering *b, const int32_t *from)
 {
-	int w = a->w, h = a->h;
 	uint32_t *votes = calloc((size_t)a->k * b->k, sizeof(uint32_t));
 	double kept = 0.0, both = 0.0;
 
 	assert_non_null(votes);
-	for (int y = 0; y < h; y++)
-		for (int x = dx; x < w; x++) {
-			int la = a->labels[(size_t)y * w + x - dx], lb = b->labels[(size_t)y * w + x];
+	for (size_t i = 0; i < (size_t)b->w * b->h; i++) {
+		int la = from[i] >= 0 ? a->labels[from[i]] : -1, lb = b->labels[i];
 
-			if (la >= 0 && lb >= 0)
-				votes[(size_t)lb * a->k + la]++;
-		}
+		if (la >= 0 && lb >= 0)
+			votes[(size_t)lb * a->k + la]++;
+	}
 	for (int l = 0; l < b->k; l++) {
 		uint32_t best = 0, all = 0;
 
@@ -288,6 +287,19 @@ kept_share(const lb_clustering *a, const lb_clustering *b, int dx)
 	}
 	free(votes);
 	return kept / both;
+}
+
+/* from[] of kept_share for a figure moved dx pixels right. */
+static int32_t *
+moved_by(int w, int h, int dx)
+{
+	int32_t *from = malloc(sizeof(int32_t) * (size_t)w * h);
+
+	assert_non_null(from);
+	for (int y = 0; y < h; y++)
+		for (int x = 0; x < w; x++)
+			from[(size_t)y * w + x] = x >= dx ? y * w + x - dx : -1;
+	return from;
 }
 
 /* Consecutive frames of a view transition: the view turns by half a
@@ -314,8 +326,12 @@ test_coherent_under_small_change(void **state)
 	assert_non_null(cb);
 	assert_non_null(cc);
 	assert_true(b->nfg > a->nfg);
-	kb = kept_share(ca, cb, 0);
-	kc = kept_share(ca, cc, 1);
+	int32_t *still = moved_by(W, H, 0), *moved = moved_by(W, H, 1);
+
+	kb = kept_share(ca, cb, still);
+	kc = kept_share(ca, cc, moved);
+	free(still);
+	free(moved);
 	print_message("kept their cluster: %.2f %% (turn + sliver), %.2f %% (and a 1-pixel move)\n",
 		      100 * kb, 100 * kc);
 	assert_true(kb >= 0.93);
@@ -382,6 +398,7 @@ test_surface_clusters_stick(void **state)
 	lb_surface_grid grid;
 	lb_clustering *ca, *cb, *sa, *sb;
 	double kept[2];
+	int32_t *from;
 
 	lb_surface_grid_fit(a, 40, &grid);
 	assert_true(grid.side > 0.0f && grid.ppu > 0.0f);
@@ -400,41 +417,21 @@ test_surface_clusters_stick(void **state)
 		tu_assert_near(t[0] * t[0] + t[1] * t[1] + t[2] * t[2], 1.0, 1e-4);
 		tu_assert_near(t[0] * t[3] + t[1] * t[4] + t[2] * t[5], 0.0, 1e-4);
 	}
-	for (int v = 0; v < 2; v++) {
-		const lb_clustering *x = v == 0 ? ca : sa, *y = v == 0 ? cb : sb;
-		uint32_t *votes = calloc((size_t)x->k * y->k, sizeof(uint32_t));
-		double k = 0, all = 0;
+	/* b's pixel -> its world point -> a's pixel showing it */
+	from = malloc(sizeof(int32_t) * (size_t)W * W);
+	assert_non_null(from);
+	for (size_t i = 0; i < (size_t)W * W; i++) {
+		const float *q = b->pos + i * 3;
+		int xa = (int)floor((q[0] * 0.8 + 1) / 2 * W);
+		int ya = (int)floor((1 - q[1] * 0.8) / 2 * W);
 
-		assert_non_null(votes);
-		/* b's pixel -> its world point -> a's pixel showing it */
-		for (uint32_t j = 0; j < b->nfg; j++) {
-			size_t i = b->fg[j];
-			const float *q = b->pos + i * 3;
-			int xa, ya;
-
-			if (q[2] < 0.2f)	/* near a's rim: skip */
-				continue;
-			xa = (int)floor((q[0] * 0.8 + 1) / 2 * W);
-			ya = (int)floor((1 - q[1] * 0.8) / 2 * W);
-			if (xa < 0 || ya < 0 || xa >= W || ya >= W ||
-			    x->labels[(size_t)ya * W + xa] < 0)
-				continue;
-			votes[(size_t)y->labels[i] * x->k + x->labels[(size_t)ya * W + xa]]++;
-		}
-		for (int l = 0; l < y->k; l++) {
-			uint32_t best = 0;
-
-			for (int m = 0; m < x->k; m++) {
-				uint32_t n = votes[(size_t)l * x->k + m];
-
-				best = n > best ? n : best;
-				all += n;
-			}
-			k += best;
-		}
-		kept[v] = k / all;
-		free(votes);
+		/* near a's rim (q.z small) the match is unsure: skip */
+		from[i] = b->alpha[i] > 0 && q[2] >= 0.2f && xa >= 0 && ya >= 0 &&
+			  xa < W && ya < W ? ya * W + xa : -1;
 	}
+	kept[0] = kept_share(ca, cb, from);
+	kept[1] = kept_share(sa, sb, from);
+	free(from);
 	print_message("surface points that kept their cluster: %.1f %% (surface), %.1f %% (screen)\n",
 		      100 * kept[0], 100 * kept[1]);
 	assert_true(kept[0] >= 0.90);
