@@ -294,7 +294,10 @@ lb_cli_render(const lb_spec *spec, const lb_cli_run *run)
 
 			if (map0 == NULL)
 				goto bad_input;
-			lb_plan_set_surface(plan, map0);
+			if (lb_plan_set_surface(plan, map0, &err) < 0) {
+				lb_guide_free(map0);
+				goto fail;
+			}
 			lb_guide_free(map0);
 		}
 	} else {

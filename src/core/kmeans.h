@@ -23,9 +23,9 @@ typedef struct lb_clustering {
 	 * origin (3k: the centre of the cube it started from, a point fixed
 	 * in space) and the tangent axes of its patch's texture
 	 * coordinates (6k: t1 then t2, unit, orthogonal, in the plane its
-	 * positions spread in; t1 is the world axis least along the plane's
-	 * normal, projected into it, so that the axes keep their direction
-	 * from frame to frame) */
+	 * positions spread in, frame 0's when frame 0 shows the cube; t1 is
+	 * the world axis least along the plane's normal, projected into it,
+	 * so that the axes keep their direction from frame to frame) */
 	float *pc;
 	float *tb;
 } lb_clustering;
@@ -68,10 +68,16 @@ typedef struct lb_surface_grid {
 	float ppu;	/* frame 0's pixels per position unit (the median
 			 * distance between neighbouring pixels' positions,
 			 * inverted): scales a patch's texture coordinates */
+	uint32_t naxes;	/* cubes frame 0 shows, with their tangent axes: */
+	uint64_t *key;	/* cube keys, ascending */
+	float *axes;	/* 6 per key (t1, t2) */
 } lb_surface_grid;
 
-/* Fit the grid to map0 (g0->pos set) for k clusters. */
-void lb_surface_grid_fit(const lb_guide *g0, int k, lb_surface_grid *grid);
+/* Fit the grid to map0 (g0->pos set) for k clusters; 0, or -1 with `err`
+ * (out of memory). Release it with lb_surface_grid_release. */
+int lb_surface_grid_fit(const lb_guide *g0, int k, lb_surface_grid *grid,
+			lb_error *err);
+void lb_surface_grid_release(lb_surface_grid *grid);
 
 /* lb_cluster for a map with a position pass (g->pos): features
  * ((n + 1)/2, wp (P - grid.lo) / grid.unit), P the surface position, so
@@ -80,12 +86,14 @@ void lb_surface_grid_fit(const lb_guide *g0, int k, lb_surface_grid *grid);
  * surface passes through, at the mean features of its pixels (cubes
  * holding under 1/20 of a cluster's share of the pixels start none). So k
  * is a target: the number of clusters follows the surface in view. Every
- * pixel then joins its nearest centre once, without Lloyd's updates,
+ * pixel then joins the nearest of the centres in the 27 cubes around its
+ * own (all of them when those hold none), once, without Lloyd's updates,
  * which follow the pixels' sampling of the surface (that the view
  * changes) rather than the surface; opts->exact runs opts->max_iter
  * (default 200) Lloyd iterations instead, for measuring. nc and qc are as
- * lb_cluster's (mean normal, mean image position); pc and axes are set.
- * NULL with `err`. */
+ * lb_cluster's (mean normal, mean image position); pc (the cube's
+ * centre) and tb (frame 0's axes of the cube when grid holds them, else
+ * this frame's) are set. NULL with `err`. */
 lb_clustering *lb_cluster_surface(const lb_guide *g, const float *n,
 				  const lb_surface_grid *grid, int k, double wp,
 				  const lb_kmeans_opts *opts, lb_error *err);

@@ -3,12 +3,12 @@
  * start is fixed on the surface, not on the screen: space is cut into
  * cubes fitted to frame 0 (k of them hold its visible surface), and each
  * cube the visible surface passes through starts one cluster at the mean
- * features of its pixels; every pixel then joins its nearest centre once.
- * The candidate centres of a pixel come from the cubes around it: a
- * centre outside them is at least a cube side away in position, so when
- * the best one found is nearer than that it is exact; otherwise every
- * centre is tried. Each cluster also gets its texture origin (its cube's
- * centre) and the tangent axes of its texture coordinates. */
+ * features of its pixels; every pixel then joins the nearest of the
+ * centres in the 27 cubes around its own, once (a window, as SLIC's:
+ * the exact nearest centres cost 2.5x as much at 1024^2, the normals
+ * outweighing a cube's side, and changed the orbit's flicker by 0.03). Each cluster also gets its texture
+ * origin (its cube's centre) and the tangent axes of its texture
+ * coordinates (frame 0's for the cubes frame 0 shows). */
 #include "kmeans.h"
 
 #include <float.h>
@@ -34,6 +34,7 @@ typedef struct ks {
 	uint32_t *cstart;	/* centres bucketed by cube (into `order`) */
 	float *home;		/* each centre's cube's centre, in position
 				 * units (the texture origin of its patch) */
+	uint64_t *hkey;		/* and that cube's key (ks_key) */
 } ks;
 
 static void
@@ -48,6 +49,7 @@ ks_free(ks *m)
 	free(m->lab);
 	free(m->cstart);
 	free(m->home);
+	free(m->hkey);
 }
 
 static inline int64_t
@@ -82,53 +84,57 @@ ks_d2(const ks *m, uint32_t o, int c)
 	return s;
 }
 
-/* The nearest centre of pixel o, exactly (lowest index on ties). */
-static int
-ks_nearest(const ks *m, uint32_t o, uint32_t *order)
+/* Join the pixels of cube `cell` (porder[pstart[cell]..]) to their
+ * nearest centre among those of the 27 cubes around it (`cand`: scratch
+ * for k), or among all when those hold none (lowest index on ties). */
+static void
+ks_assign_cube(ks *m, size_t cell, const uint32_t *order,
+	       const uint32_t *pstart, const uint32_t *porder, int *cand)
 {
-	int64_t a = ks_cube(m->f[3][o], m->side) - m->o[0];
-	int64_t b = ks_cube(m->f[4][o], m->side) - m->o[1];
-	int64_t c = ks_cube(m->f[5][o], m->side) - m->o[2];
-	float best = FLT_MAX;
-	int bi = -1;
+	int64_t a = (int64_t)cell % m->dim[0];
+	int64_t b = (int64_t)cell / m->dim[0] % m->dim[1];
+	int64_t c = (int64_t)cell / m->dim[0] / m->dim[1];
+	int nc = 0;
 
 	for (int64_t z = c - 1; z <= c + 1; z++)
 		for (int64_t y = b - 1; y <= b + 1; y++)
 			for (int64_t x = a - 1; x <= a + 1; x++) {
+				int64_t i;
+
 				if (x < 0 || y < 0 || z < 0 || x >= m->dim[0] ||
 				    y >= m->dim[1] || z >= m->dim[2])
 					continue;
-				int64_t cell = (z * m->dim[1] + y) * m->dim[0] + x;
-
-				for (uint32_t i = m->cstart[cell]; i < m->cstart[cell + 1]; i++) {
-					int j = (int)order[i];
-					float d = ks_d2(m, o, j);
-
-					if (d < best || (d == best && j < bi)) {
-						best = d;
-						bi = j;
-					}
-				}
+				i = (z * m->dim[1] + y) * m->dim[0] + x;
+				for (uint32_t t = m->cstart[i]; t < m->cstart[i + 1]; t++)
+					cand[nc++] = (int)order[t];
 			}
-	/* a centre outside the 27 cubes is farther than one side */
-	if (bi >= 0 && best < m->side * m->side)
-		return bi;
-	for (int j = 0; j < m->k; j++) {
-		float d = ks_d2(m, o, j);
+	if (nc == 0)
+		for (int j = 0; j < m->k; j++)
+			cand[nc++] = j;
+	for (uint32_t t = pstart[cell]; t < pstart[cell + 1]; t++) {
+		uint32_t o = porder[t];
+		float best = FLT_MAX;
+		int bi = -1;
 
-		if (d < best || (d == best && j < bi)) {
-			best = d;
-			bi = j;
+		for (int q = 0; q < nc; q++) {
+			float d = ks_d2(m, o, cand[q]);
+
+			if (d < best || (d == best && cand[q] < bi)) {
+				best = d;
+				bi = cand[q];
+			}
 		}
+		m->lab[o] = bi;
 	}
-	return bi;
 }
 
-/* Assign every foreground pixel to its nearest centre, then move the
- * centres to their means (one Lloyd iteration); `order` and `fill` are
- * scratch (k and k + ncells + 1). */
+/* Join every foreground pixel to its nearest centre among the cubes
+ * around its own (the pixels grouped by cube: pstart, porder), then move
+ * the centres to their means (one Lloyd iteration); `order`, `fill` and
+ * `cand` are scratch (k, k + ncells + 1 and k). */
 static void
-ks_iterate(ks *m, uint32_t *order, uint32_t *fill, size_t ncells)
+ks_iterate(ks *m, uint32_t *order, uint32_t *fill, size_t ncells,
+	   const uint32_t *pstart, const uint32_t *porder, int *cand)
 {
 	/* the centres by cube: a counting sort into cstart and order */
 	memset(m->cstart, 0, sizeof(uint32_t) * (ncells + 1));
@@ -147,8 +153,9 @@ ks_iterate(ks *m, uint32_t *order, uint32_t *fill, size_t ncells)
 		for (int c = 0; c < m->k; c++)
 			order[at[fill[c]]++] = (uint32_t)c;
 	}
-	for (uint32_t o = 0; o < m->n; o++)
-		m->lab[o] = ks_nearest(m, o, order);
+	for (size_t i = 0; i + 1 < ncells; i++)
+		if (pstart[i] < pstart[i + 1])
+			ks_assign_cube(m, i, order, pstart, porder, cand);
 	memset(m->sum, 0, sizeof(double) * 6 * (size_t)m->k);
 	memset(m->cnt, 0, sizeof(uint32_t) * (size_t)m->k);
 	for (uint32_t o = 0; o < m->n; o++) {
@@ -164,6 +171,15 @@ ks_iterate(ks *m, uint32_t *order, uint32_t *fill, size_t ncells)
 				m->c[d][c] = (float)(m->sum[(size_t)c * 6 + d] / m->cnt[c]);
 }
 
+/* A cube's integer coordinates as one key (21 bits each, biased). */
+static inline uint64_t
+ks_key(int64_t a, int64_t b, int64_t c)
+{
+	return ((uint64_t)(a + (1 << 20)) & 0x1fffff) << 42 |
+	       ((uint64_t)(b + (1 << 20)) & 0x1fffff) << 21 |
+	       ((uint64_t)(c + (1 << 20)) & 0x1fffff);
+}
+
 /* Number of cubes of side `side` (position units) that hold at least
  * `minpx` of the n points (x, y, z interleaved); `tab` is scratch of
  * KS_FIT_SLOTS keys and counts. */
@@ -176,10 +192,8 @@ ks_occupied(const float *pts, uint32_t n, float side, uint32_t minpx,
 
 	memset(cnt, 0, sizeof(uint32_t) * KS_FIT_SLOTS);
 	for (uint32_t i = 0; i < n; i++) {
-		uint64_t a = (uint64_t)(ks_cube(pts[i * 3], side) + (1 << 20)) & 0x1fffff;
-		uint64_t b = (uint64_t)(ks_cube(pts[i * 3 + 1], side) + (1 << 20)) & 0x1fffff;
-		uint64_t c = (uint64_t)(ks_cube(pts[i * 3 + 2], side) + (1 << 20)) & 0x1fffff;
-		uint64_t kk = (a << 42) | (b << 21) | c;
+		uint64_t kk = ks_key(ks_cube(pts[i * 3], side), ks_cube(pts[i * 3 + 1], side),
+				     ks_cube(pts[i * 3 + 2], side));
 		uint32_t h = (uint32_t)((kk * 0x9E3779B97F4A7C15ull) >> 46);
 
 		while (cnt[h] != 0 && key[h] != kk)
@@ -201,76 +215,6 @@ ks_cmpf(const void *a, const void *b)
 	float x = *(const float *)a, y = *(const float *)b;
 
 	return (x > y) - (x < y);
-}
-
-void
-lb_surface_grid_fit(const lb_guide *g0, int k, lb_surface_grid *grid)
-{
-	float box[6], lo = 1e-3f, hi = 1.0f;
-	uint32_t step = g0->nfg > 200000 ? g0->nfg / 100000 : 1, n = 0;
-	uint32_t minpx;
-	float *pts = NULL;
-	uint64_t *key = NULL;
-	uint32_t *cnt = NULL;
-
-	lb_guide_position_box(g0, box);
-	grid->unit = 0.0f;
-	for (int d = 0; d < 3; d++) {
-		grid->lo[d] = box[d];
-		grid->unit = fmaxf(grid->unit, box[d + 3] - box[d]);
-	}
-	if (!(grid->unit > 0.0f) || !isfinite(grid->unit))
-		grid->unit = 1.0f;
-	/* the guess for a round figure filling its box, kept when the fit
-	 * below cannot run */
-	grid->side = 1.5f / sqrtf((float)(k > 0 ? k : 1));
-	grid->ppu = 0.0f;
-	pts = malloc(sizeof(float) * 3 * (g0->nfg / step + 1));
-	key = malloc(sizeof(uint64_t) * KS_FIT_SLOTS);
-	cnt = malloc(sizeof(uint32_t) * KS_FIT_SLOTS);
-	if (pts == NULL || key == NULL || cnt == NULL || g0->nfg == 0)
-		goto out;
-	for (uint32_t j = 0; j < g0->nfg; j += step, n++)
-		for (int d = 0; d < 3; d++)
-			pts[n * 3 + d] = (g0->pos[(size_t)g0->fg[j] * 3 + d] - grid->lo[d]) /
-					 grid->unit;
-	minpx = n / (20u * (uint32_t)(k > 0 ? k : 1));
-	minpx = minpx < 3 ? 3 : minpx;
-	/* the number of cubes falls as they grow: bisect (in log) for k */
-	for (int it = 0; it < 24; it++) {
-		float mid = sqrtf(lo * hi);
-
-		if (ks_occupied(pts, n, mid, minpx, key, cnt) > (uint32_t)k)
-			lo = mid;
-		else
-			hi = mid;
-	}
-	grid->side = hi;
-	/* pixels per position unit: the median distance between the
-	 * positions of horizontally neighbouring covered pixels */
-	{
-		float *dd = pts;	/* reused: n >= the pairs sampled */
-		uint32_t nd = 0;
-
-		for (uint32_t j = 0; j + 1 < g0->nfg && nd < n; j += step) {
-			uint32_t a = g0->fg[j], b = g0->fg[j + 1];
-			const float *pa = g0->pos + (size_t)a * 3, *pb = g0->pos + (size_t)b * 3;
-			float dx = pa[0] - pb[0], dy = pa[1] - pb[1], dz = pa[2] - pb[2];
-
-			if (b != a + 1 || g0->alpha[a] < 0.99f || g0->alpha[b] < 0.99f)
-				continue;
-			dd[nd++] = sqrtf(dx * dx + dy * dy + dz * dz);
-		}
-		if (nd > 0) {
-			qsort(dd, nd, sizeof(float), ks_cmpf);
-			if (dd[nd / 2] > 0.0f)
-				grid->ppu = 1.0f / dd[nd / 2];
-		}
-	}
-out:
-	free(pts);
-	free(key);
-	free(cnt);
 }
 
 /* Tangent axes t1, t2 (into tb[6]) of the plane a cluster's positions
@@ -333,6 +277,200 @@ ks_tangents(const double C[9], float tb[6])
 	tb[5] = (float)(v[0] * tb[1] - v[1] * tb[0]);
 }
 
+/* Frame 0's tangent axes of every cube it shows well (enough pixels to
+ * start a cluster): the plane of the cube's piece of surface, measured
+ * once, so that a patch's texture coordinates do not turn as the view
+ * changes which of its points are seen (on the orbit: 13.5 against 15.9
+ * with axes measured per frame). */
+typedef struct ks_member {
+	uint64_t key;
+	uint32_t j;
+} ks_member;
+
+static int
+ks_cmpm(const void *a, const void *b)
+{
+	const ks_member *x = a, *y = b;
+
+	if (x->key != y->key)
+		return (x->key > y->key) - (x->key < y->key);
+	return (x->j > y->j) - (x->j < y->j);
+}
+
+static int
+ks_fit_axes(const lb_guide *g0, int k, lb_surface_grid *grid)
+{
+	ks_member *mb = malloc(sizeof(ks_member) * g0->nfg);
+	uint32_t minpx = g0->nfg / (20u * (uint32_t)(k > 0 ? k : 1)), nk = 0;
+
+	if (mb == NULL)
+		return -1;
+	minpx = minpx < 3 ? 3 : minpx;
+	for (uint32_t j = 0; j < g0->nfg; j++) {
+		const float *q = g0->pos + (size_t)g0->fg[j] * 3;
+		int64_t c[3];
+
+		for (int d = 0; d < 3; d++) {
+			float v = (q[d] - grid->lo[d]) / grid->unit;
+
+			c[d] = isfinite(v) ? ks_cube(v, grid->side) : 0;
+		}
+		mb[j].key = ks_key(c[0], c[1], c[2]);
+		mb[j].j = j;
+	}
+	qsort(mb, g0->nfg, sizeof *mb, ks_cmpm);
+	for (uint32_t a = 0, b; a < g0->nfg; a = b) {
+		for (b = a; b < g0->nfg && mb[b].key == mb[a].key; b++)
+			;
+		nk += b - a >= minpx;
+	}
+	grid->key = malloc(sizeof(uint64_t) * (nk ? nk : 1));
+	grid->axes = malloc(sizeof(float) * 6 * (nk ? nk : 1));
+	if (grid->key == NULL || grid->axes == NULL) {
+		free(mb);
+		return -1;
+	}
+	for (uint32_t a = 0, b; a < g0->nfg; a = b) {
+		double mu[3] = { 0, 0, 0 }, C[9] = { 0 };
+		const float *o = g0->pos + (size_t)g0->fg[mb[a].j] * 3;
+
+		for (b = a; b < g0->nfg && mb[b].key == mb[a].key; b++)
+			;
+		if (b - a < minpx)
+			continue;
+		/* the covariance, about the cube's first point */
+		for (uint32_t i = a; i < b; i++) {
+			const float *q = g0->pos + (size_t)g0->fg[mb[i].j] * 3;
+			double r[3] = { q[0] - o[0], q[1] - o[1], q[2] - o[2] };
+
+			for (int d = 0; d < 3; d++) {
+				mu[d] += r[d];
+				for (int e = 0; e < 3; e++)
+					C[d * 3 + e] += r[d] * r[e];
+			}
+		}
+		for (int d = 0; d < 3; d++)
+			mu[d] /= (double)(b - a);
+		for (int d = 0; d < 3; d++)
+			for (int e = 0; e < 3; e++)
+				C[d * 3 + e] = C[d * 3 + e] / (double)(b - a) - mu[d] * mu[e];
+		grid->key[grid->naxes] = mb[a].key;
+		ks_tangents(C, grid->axes + (size_t)grid->naxes * 6);
+		grid->naxes++;
+	}
+	free(mb);
+	return 0;
+}
+
+/* Frame 0's axes of the cube `key`, or NULL when frame 0 does not show it. */
+static const float *
+ks_axes_of(const lb_surface_grid *grid, uint64_t key)
+{
+	uint32_t lo = 0, hi = grid->naxes;
+
+	while (lo < hi) {
+		uint32_t mid = lo + (hi - lo) / 2;
+
+		if (grid->key[mid] < key)
+			lo = mid + 1;
+		else
+			hi = mid;
+	}
+	return lo < grid->naxes && grid->key[lo] == key ? grid->axes + (size_t)lo * 6 : NULL;
+}
+
+int
+lb_surface_grid_fit(const lb_guide *g0, int k, lb_surface_grid *grid,
+		    lb_error *err)
+{
+	float box[6], lo = 1e-3f, hi = 1.0f;
+	uint32_t step = g0->nfg > 200000 ? g0->nfg / 100000 : 1, n = 0;
+	uint32_t minpx;
+	float *pts = NULL;
+	uint64_t *key = NULL;
+	uint32_t *cnt = NULL;
+
+	memset(grid, 0, sizeof *grid);
+	lb_guide_position_box(g0, box);
+	grid->unit = 0.0f;
+	for (int d = 0; d < 3; d++) {
+		grid->lo[d] = box[d];
+		grid->unit = fmaxf(grid->unit, box[d + 3] - box[d]);
+	}
+	if (!(grid->unit > 0.0f) || !isfinite(grid->unit))
+		grid->unit = 1.0f;
+	/* the guess for a round figure filling its box, kept when the fit
+	 * below cannot run */
+	grid->side = 1.5f / sqrtf((float)(k > 0 ? k : 1));
+	grid->ppu = 0.0f;
+	if (g0->nfg == 0)
+		return 0;
+	pts = malloc(sizeof(float) * 3 * (g0->nfg / step + 1));
+	key = malloc(sizeof(uint64_t) * KS_FIT_SLOTS);
+	cnt = malloc(sizeof(uint32_t) * KS_FIT_SLOTS);
+	if (pts == NULL || key == NULL || cnt == NULL)
+		goto nomem;
+	for (uint32_t j = 0; j < g0->nfg; j += step, n++)
+		for (int d = 0; d < 3; d++)
+			pts[n * 3 + d] = (g0->pos[(size_t)g0->fg[j] * 3 + d] - grid->lo[d]) /
+					 grid->unit;
+	minpx = n / (20u * (uint32_t)(k > 0 ? k : 1));
+	minpx = minpx < 3 ? 3 : minpx;
+	/* the number of cubes falls as they grow: bisect (in log) for k */
+	for (int it = 0; it < 24; it++) {
+		float mid = sqrtf(lo * hi);
+
+		if (ks_occupied(pts, n, mid, minpx, key, cnt) > (uint32_t)k)
+			lo = mid;
+		else
+			hi = mid;
+	}
+	grid->side = hi;
+	/* pixels per position unit: the median distance between the
+	 * positions of horizontally neighbouring covered pixels */
+	{
+		float *dd = pts;	/* reused: n >= the pairs sampled */
+		uint32_t nd = 0;
+
+		for (uint32_t j = 0; j + 1 < g0->nfg && nd < n; j += step) {
+			uint32_t a = g0->fg[j], b = g0->fg[j + 1];
+			const float *pa = g0->pos + (size_t)a * 3, *pb = g0->pos + (size_t)b * 3;
+			float dx = pa[0] - pb[0], dy = pa[1] - pb[1], dz = pa[2] - pb[2];
+
+			if (b != a + 1 || g0->alpha[a] < 0.99f || g0->alpha[b] < 0.99f)
+				continue;
+			dd[nd++] = sqrtf(dx * dx + dy * dy + dz * dz);
+		}
+		if (nd > 0) {
+			qsort(dd, nd, sizeof(float), ks_cmpf);
+			if (dd[nd / 2] > 0.0f)
+				grid->ppu = 1.0f / dd[nd / 2];
+		}
+	}
+	if (ks_fit_axes(g0, k, grid) < 0)
+		goto nomem;
+	free(pts);
+	free(key);
+	free(cnt);
+	return 0;
+nomem:
+	free(pts);
+	free(key);
+	free(cnt);
+	lb_surface_grid_release(grid);
+	return lb_error_nomem(err, "surface grid");
+}
+
+void
+lb_surface_grid_release(lb_surface_grid *grid)
+{
+	free(grid->key);
+	free(grid->axes);
+	grid->key = NULL;
+	grid->axes = NULL;
+	grid->naxes = 0;
+}
+
 lb_clustering *
 lb_cluster_surface(const lb_guide *g, const float *nrm,
 		   const lb_surface_grid *grid, int k, double wp,
@@ -341,6 +479,8 @@ lb_cluster_surface(const lb_guide *g, const float *nrm,
 	ks m;
 	lb_clustering *out = NULL;
 	uint32_t *order = NULL, *fill = NULL, *cube = NULL, *start = NULL;
+	uint32_t *porder = NULL;
+	int *cand = NULL;
 	int32_t *remap = NULL;
 	float scale, lo[3] = { FLT_MAX, FLT_MAX, FLT_MAX };
 	float hi[3] = { -FLT_MAX, -FLT_MAX, -FLT_MAX };
@@ -433,7 +573,8 @@ lb_cluster_surface(const lb_guide *g, const float *nrm,
 		if (m.sum == NULL || m.cnt == NULL || remap == NULL)
 			goto nomem;
 		m.home = malloc(sizeof(float) * 3 * (size_t)m.k);
-		if (m.home == NULL)
+		m.hkey = malloc(sizeof(uint64_t) * (size_t)m.k);
+		if (m.home == NULL || m.hkey == NULL)
 			goto nomem;
 		nc = 0;
 		for (size_t i = 0; i < ncells; i++) {
@@ -445,6 +586,7 @@ lb_cluster_surface(const lb_guide *g, const float *nrm,
 				int64_t z = (int64_t)i / m.dim[0] / m.dim[1];
 				int64_t cc[3] = { x, y, z };
 
+				m.hkey[remap[i]] = ks_key(x + m.o[0], y + m.o[1], z + m.o[2]);
 				for (int d = 0; d < 3; d++)
 					m.home[remap[i] * 3 + d] = m.side < FLT_MAX ?
 						((float)(cc[d] + m.o[d]) + 0.5f) * m.side / scale + grid->lo[d] :
@@ -471,17 +613,26 @@ lb_cluster_surface(const lb_guide *g, const float *nrm,
 	m.cstart = calloc(ncells + 1, sizeof(uint32_t));
 	order = malloc(sizeof(uint32_t) * (size_t)m.k);
 	fill = malloc(sizeof(uint32_t) * ((size_t)m.k + ncells + 1));
-	if (m.cstart == NULL || order == NULL || fill == NULL)
+	cand = malloc(sizeof(int) * (size_t)m.k);
+	porder = malloc(sizeof(uint32_t) * m.n);
+	if (m.cstart == NULL || order == NULL || fill == NULL || cand == NULL ||
+	    porder == NULL)
 		goto nomem;
+	/* the pixels by cube: start[] becomes the offsets into porder */
+	for (size_t i = 0; i < ncells; i++)
+		start[i + 1] += start[i];
+	memcpy(fill, start, sizeof(uint32_t) * ncells);
+	for (uint32_t j = 0; j < m.n; j++)
+		porder[fill[cube[j]]++] = j;
 	/* One assignment to the cubes' centres; Lloyd's updates would follow
 	 * the pixels' sampling of the surface, which the view changes, not
 	 * the surface: on a Blender orbit, 95 % of the surface points kept
 	 * their cluster from frame to frame after one assignment, 90 % after
 	 * 2 + 1 iterations, 82 % after 8 + 3. opts->exact: Lloyd to the end
 	 * (for measuring). */
-	ks_iterate(&m, order, fill, ncells);
+	ks_iterate(&m, order, fill, ncells, start, porder, cand);
 	for (int i = 1; i < full_iters; i++)
-		ks_iterate(&m, order, fill, ncells);
+		ks_iterate(&m, order, fill, ncells, start, porder, cand);
 	/* the result, in the transfer's units, empty clusters dropped */
 	out = calloc(1, sizeof *out);
 	if (out == NULL)
@@ -563,7 +714,16 @@ lb_cluster_surface(const lb_guide *g, const float *nrm,
 			C[1] = C[3] = a[11] / m.cnt[c] - mu[0] * mu[1];
 			C[2] = C[6] = a[12] / m.cnt[c] - mu[0] * mu[2];
 			C[5] = C[7] = a[13] / m.cnt[c] - mu[1] * mu[2];
-			ks_tangents(C, out->tb + (size_t)r * 6);
+			/* frame 0's axes of the cluster's cube, when it
+			 * shows the cube; else this frame's */
+			{
+				const float *ax = ks_axes_of(grid, m.hkey[c]);
+
+				if (ax != NULL)
+					memcpy(out->tb + (size_t)r * 6, ax, sizeof(float) * 6);
+				else
+					ks_tangents(C, out->tb + (size_t)r * 6);
+			}
 			for (int d = 0; d < 3; d++)
 				out->nc[r * 3 + d] = (float)(a[d] / m.cnt[c]);
 			out->qc[r * 2] = (float)(a[3] / m.cnt[c]);
@@ -583,6 +743,8 @@ nomem:
 out:
 	free(order);
 	free(fill);
+	free(cand);
+	free(porder);
 	free(cube);
 	free(start);
 	free(remap);

@@ -121,11 +121,15 @@ lb_plan_add_exemplar(lb_plan *p, const lb_image *exemplar, lb_error *err)
 	return 0;
 }
 
-void
-lb_plan_set_surface(lb_plan *p, const lb_guide *map0)
+int
+lb_plan_set_surface(lb_plan *p, const lb_guide *map0, lb_error *err)
 {
-	lb_surface_grid_fit(map0, p->spec.k, &p->grid);
+	lb_surface_grid_release(&p->grid);
+	p->has_grid = 0;
+	if (lb_surface_grid_fit(map0, p->spec.k, &p->grid, err) < 0)
+		return -1;
 	p->has_grid = 1;
+	return 0;
 }
 
 /* The clustering of guidance n on map g: on the surface when the map has
@@ -169,8 +173,9 @@ lb_plan_add_map(lb_plan *p, const lb_guide *map, lb_error *err)
 			return -1;
 		p->g0 = p->g0_own;
 	}
-	if (map->pos != NULL && !p->has_grid)
-		lb_plan_set_surface(p, map);
+	if (map->pos != NULL && !p->has_grid &&
+	    lb_plan_set_surface(p, map, err) < 0)
+		return -1;
 	if (spec->mode == LB_MODE_MULTILAYER) {
 		p->cl0 = cluster(p, map, p->g0, err);
 		if (p->cl0 == NULL)
@@ -213,6 +218,7 @@ lb_plan_free(lb_plan *p)
 {
 	if (p == NULL)
 		return;
+	lb_surface_grid_release(&p->grid);
 	free(p->spec.keyframes);
 	free(p->spec.local);
 	lb_exemplar_free(p->ex);
@@ -388,24 +394,67 @@ surface_coords(const lb_guide *g, const lb_clustering *cl, float ppu,
 	return tc;
 }
 
-/* A back-facing cluster's anchor L(n_c) lies on the rim: move it inward
- * along its ray until a patch of the cluster's size (the radius of a disc
- * of its area, times alpha) fits inside the painted disc, so its detail
- * comes from the painting and not from around its edge. */
+/* v rounded away from 0 to a multiple of grid (grid 0: v). */
+static float
+away(float v, float grid)
+{
+	return grid > 0.0f ? (v < 0.0f ? floorf(v / grid) : ceilf(v / grid)) * grid : v;
+}
+
+/* Move each back-facing cluster's patch onto the painted disc: its
+ * anchor lies on the rim, so half the patch would hang outside. After the
+ * offsets are snapped, one pass finds each such patch's farthest lookup
+ * uc + alpha (x, y) (x, y the pixel's centre, or its texture coordinates
+ * `tc`); a patch that reaches more than a pixel past the disc moves
+ * toward the centre, along that lookup's ray, until it lies on the edge,
+ * the move rounded outward to the lattice (`grid`) so that the patch
+ * holds still from frame to frame as the offsets do. A front-facing
+ * patch that overhangs the rim, and whatever still leaves the disc, is
+ * reflected by the transfer: moving front-facing patches too would clear
+ * the mirror seams of a strongly turned light, but it moved the patches
+ * of every silhouette each frame (golem flicker 12.6 against 11.7, the
+ * orbit's 14.5 against 13.5). `far` is scratch for 4k, [4c + 3] set by
+ * the caller: nonzero for the patches to move. */
 static void
-anchor_inward(const lb_plan *p, uint32_t count, float *u, float *w)
+keep_on_disc(const lb_plan *p, const lb_guide *g, const lb_clustering *cl,
+	     const float *tc, float grid, float *uc, float *far)
 {
 	const float *disc = p->ex->disc;
-	float cx = disc[2] > 0.0f ? disc[0] : 0.5f * (float)p->ex_w;
-	float cy = disc[2] > 0.0f ? disc[1] : 0.5f * (float)p->ex_h;
-	float R = disc[2] > 0.0f ? disc[2] : 0.5f * (float)(p->ex_w < p->ex_h ? p->ex_w : p->ex_h);
-	float ext = (float)p->spec.alpha * sqrtf((float)count / (float)M_PI);
-	float dx = *u - cx, dy = *w - cy, d = sqrtf(dx * dx + dy * dy);
-	float lim = R - ext > 0.0f ? R - ext : 0.0f;
+	float a = (float)p->spec.alpha;
+	int any = 0;
 
-	if (d > lim) {
-		*u = cx + dx * lim / d;
-		*w = cy + dy * lim / d;
+	for (int c = 0; c < cl->k; c++) {
+		far[c * 4] = -1.0f;
+		any |= far[c * 4 + 3] != 0.0f;
+	}
+	if (!any || !(disc[2] > 0.0f))
+		return;
+	for (uint32_t j = 0; j < g->nfg; j++) {
+		size_t i = g->fg[j];
+		int c = cl->labels[i];
+		float x, y, du, dw, d2;
+
+		if (far[c * 4 + 3] == 0.0f)
+			continue;
+		x = tc ? tc[i * 2] : (float)(i % (size_t)g->w) + 0.5f;
+		y = tc ? tc[i * 2 + 1] : (float)(i / (size_t)g->w) + 0.5f;
+		du = uc[c * 2] + a * x - disc[0];
+		dw = uc[c * 2 + 1] + a * y - disc[1];
+		d2 = du * du + dw * dw;
+		if (d2 > far[c * 4]) {
+			far[c * 4] = d2;
+			far[c * 4 + 1] = du;
+			far[c * 4 + 2] = dw;
+		}
+	}
+	for (int c = 0; c < cl->k; c++) {
+		float d = far[c * 4] > 0.0f ? sqrtf(far[c * 4]) : 0.0f;
+		float over = d - disc[2];
+
+		if (far[c * 4 + 3] != 0.0f && over > 1.0f) {
+			uc[c * 2] += away(-far[c * 4 + 1] * over / d, grid);
+			uc[c * 2 + 1] += away(-far[c * 4 + 2] * over / d, grid);
+		}
 	}
 }
 
@@ -421,7 +470,7 @@ lb_plan_render(const lb_plan *p, int f, const lb_guide *map, lb_frame *out,
 	double theta, phi, R[9], t0;
 	float Rf[9], grid = 0.0f, a = (float)p->spec.alpha;
 	float cx = 0.5f * (float)p->ex_w, cy = 0.5f * (float)p->ex_h;
-	float ppu = p->grid.ppu > 0.0f ? p->grid.ppu : 1.0f, *tc = NULL;
+	float ppu = p->grid.ppu > 0.0f ? p->grid.ppu : 1.0f, *tc = NULL, *far = NULL;
 	int ret = -1;
 
 	memset(out, 0, sizeof *out);
@@ -487,7 +536,8 @@ lb_plan_render(const lb_plan *p, int f, const lb_guide *map, lb_frame *out,
 		use = cl != NULL ? cl : p->cl0;
 		grid = (float)(p->spec.anchor_grid * p->ex_w);
 		uc = malloc(sizeof(float) * 2 * (size_t)use->k);
-		if (uc == NULL) {
+		far = malloc(sizeof(float) * 4 * (size_t)use->k);
+		if (uc == NULL || far == NULL) {
 			lb_error_nomem(err, "cluster centres");
 			goto out;
 		}
@@ -500,8 +550,7 @@ lb_plan_render(const lb_plan *p, int f, const lb_guide *map, lb_frame *out,
 				       (float)(R[i * 3] * m[0] + R[i * 3 + 1] * m[1] +
 					       R[i * 3 + 2] * m[2]);
 			lb_litsphere_uv(r, p->ex_w, p->ex_h, &u, &w);
-			if (r[2] < 0.0f)
-				anchor_inward(p, use->count[c], &u, &w);
+			far[c * 4 + 3] = r[2] < 0.0f;
 			if (use->pc != NULL) {
 				/* clusters on the surface read the detail at
 				 * surface texture coordinates (tc): round the
@@ -521,6 +570,7 @@ lb_plan_render(const lb_plan *p, int f, const lb_guide *map, lb_frame *out,
 		if (use->pc != NULL &&
 		    (tc = surface_coords(g, use, ppu, err)) == NULL)
 			goto out;
+		keep_on_disc(p, g, use, tc, grid, uc, far);
 		out->times.cluster = lb_clock_mono() - t0;
 	}
 	t0 = lb_clock_mono();
@@ -552,6 +602,7 @@ out:
 	free(edited);
 	free(uc);
 	free(tc);
+	free(far);
 	lb_clustering_free(cl);
 	return ret;
 }

@@ -52,8 +52,9 @@ int lb_plan_add_map(lb_plan *plan, const lb_guide *map, lb_error *err);
  * (lb_surface_grid_fit of map0), so that a frame depends on the job and
  * its own map only. A one-map job takes its map's box in lb_plan_add_map;
  * a sequence with positions needs this call before its frames render.
- * Not thread-safe: call it before the frames. */
-void lb_plan_set_surface(lb_plan *plan, const lb_guide *map0);
+ * Not thread-safe: call it before the frames. 0, or -1 with `err` (out of
+ * memory). */
+int lb_plan_set_surface(lb_plan *plan, const lb_guide *map0, lb_error *err);
 
 void lb_plan_free(lb_plan *plan);
 

@@ -174,8 +174,10 @@ prepare_inputs(lbd_sched *s, const job *j, detached *out, lb_error *err)
 
 		if (map0 == NULL)
 			goto join;
-		lb_plan_set_surface(out->plan, map0);
+		rc = lb_plan_set_surface(out->plan, map0, err);
 		lb_guide_free(map0);
+		if (rc < 0)
+			goto join;
 	}
 	rc = 0;
 join:

@@ -348,7 +348,7 @@ test_coherent_under_small_change(void **state)
  * `yaw` degrees about y, orthographic, with its surface positions (world
  * space: the view point turned back) as the position pass. */
 static lb_guide *
-turned_sphere(int W, double yaw)
+turned_sphere(int W, double yaw, int dx)
 {
 	lb_image *img = lb_image_new(W, W, 4, NULL), *pos = lb_image_new(W, W, 4, NULL);
 	double c = cos(yaw * M_PI / 180), s = sin(yaw * M_PI / 180);
@@ -358,7 +358,7 @@ turned_sphere(int W, double yaw)
 	assert_non_null(pos);
 	for (int y = 0; y < W; y++)
 		for (int x = 0; x < W; x++) {
-			double u = ((x + 0.5) / W * 2 - 1) / 0.8, v = (1 - (y + 0.5) / W * 2) / 0.8;
+			double u = ((x - dx + 0.5) / W * 2 - 1) / 0.8, v = (1 - (y + 0.5) / W * 2) / 0.8;
 			double d2 = u * u + v * v, z;
 			float *p = img->px + ((size_t)y * W + x) * 4, *q = pos->px + ((size_t)y * W + x) * 4;
 
@@ -383,39 +383,80 @@ turned_sphere(int W, double yaw)
 	return g;
 }
 
+/* Frames a and b clustered both ways, k = 40: on the surface (in a's
+ * grid) and on the screen. */
+typedef struct both_ways {
+	lb_surface_grid grid;
+	lb_clustering *ca, *cb;	/* surface */
+	lb_clustering *sa, *sb;	/* screen */
+} both_ways;
+
+static void
+cluster_both_ways(const lb_guide *a, const lb_guide *b, both_ways *t)
+{
+	assert_int_equal(lb_surface_grid_fit(a, 40, &t->grid, NULL), 0);
+	t->ca = lb_cluster_surface(a, a->n, &t->grid, 40, 4.0, NULL, NULL);
+	t->cb = lb_cluster_surface(b, b->n, &t->grid, 40, 4.0, NULL, NULL);
+	t->sa = lb_cluster(a, a->n, 40, 4.0, NULL, NULL);
+	t->sb = lb_cluster(b, b->n, 40, 4.0, NULL, NULL);
+	assert_non_null(t->ca);
+	assert_non_null(t->cb);
+	assert_non_null(t->sa);
+	assert_non_null(t->sb);
+}
+
+static void
+both_ways_free(both_ways *t)
+{
+	lb_clustering_free(t->ca);
+	lb_clustering_free(t->cb);
+	lb_clustering_free(t->sa);
+	lb_clustering_free(t->sb);
+	lb_surface_grid_release(&t->grid);
+}
+
 /* With a position pass the clusters stick to the surface: as the view
  * turns by 5 degrees, >= 90 % of the surface points seen in both frames
  * keep their cluster (matched by overlap, points found by their
  * position; 97 % when written), where the screen clustering keeps < 85 %
  * (77 %: its clusters stay on the screen while the surface moves by up
- * to 7 pixels); every cluster has orthonormal tangent axes. */
+ * to 7 pixels); every cluster has orthonormal tangent axes, and those
+ * of a cube that frame 0 shows are frame 0's. */
 static void
 test_surface_clusters_stick(void **state)
 {
 	(void)state;
 	const int W = 200;
-	lb_guide *a = turned_sphere(W, 0.0), *b = turned_sphere(W, 5.0);
-	lb_surface_grid grid;
-	lb_clustering *ca, *cb, *sa, *sb;
+	lb_guide *a = turned_sphere(W, 0.0, 0), *b = turned_sphere(W, 5.0, 0);
+	both_ways t;
+	const lb_clustering *ca, *cb;
 	double kept[2];
 	int32_t *from;
 
-	lb_surface_grid_fit(a, 40, &grid);
-	assert_true(grid.side > 0.0f && grid.ppu > 0.0f);
-	ca = lb_cluster_surface(a, a->n, &grid, 40, 4.0, NULL, NULL);
-	cb = lb_cluster_surface(b, b->n, &grid, 40, 4.0, NULL, NULL);
-	sa = lb_cluster(a, a->n, 40, 4.0, NULL, NULL);
-	sb = lb_cluster(b, b->n, 40, 4.0, NULL, NULL);
-	assert_non_null(ca);
-	assert_non_null(cb);
-	assert_non_null(sa);
-	assert_non_null(sb);
+	cluster_both_ways(a, b, &t);
+	assert_true(t.grid.side > 0.0f && t.grid.ppu > 0.0f);
+	ca = t.ca;
+	cb = t.cb;
 	assert_true(ca->k >= 20 && ca->k <= 80);
 	for (int c = 0; c < ca->k; c++) {
-		const float *t = ca->tb + c * 6;
+		const float *ax = ca->tb + c * 6;
 
-		tu_assert_near(t[0] * t[0] + t[1] * t[1] + t[2] * t[2], 1.0, 1e-4);
-		tu_assert_near(t[0] * t[3] + t[1] * t[4] + t[2] * t[5], 0.0, 1e-4);
+		tu_assert_near(ax[0] * ax[0] + ax[1] * ax[1] + ax[2] * ax[2], 1.0, 1e-4);
+		tu_assert_near(ax[0] * ax[3] + ax[1] * ax[4] + ax[2] * ax[5], 0.0, 1e-4);
+	}
+	/* a cube both frames show keeps frame 0's axes: its texture does
+	 * not turn with the view */
+	{
+		int same = 0;
+
+		for (int c = 0; c < cb->k; c++)
+			for (int d = 0; d < ca->k; d++)
+				if (memcmp(cb->pc + c * 3, ca->pc + d * 3, sizeof(float) * 3) == 0) {
+					assert_memory_equal(cb->tb + c * 6, ca->tb + d * 6,
+							    sizeof(float) * 6);
+					same++;
+				}
+		assert_true(same >= ca->k / 2);
 	}
 	/* b's pixel -> its world point -> a's pixel showing it */
 	from = malloc(sizeof(int32_t) * (size_t)W * W);
@@ -430,16 +471,43 @@ test_surface_clusters_stick(void **state)
 			  xa < W && ya < W ? ya * W + xa : -1;
 	}
 	kept[0] = kept_share(ca, cb, from);
-	kept[1] = kept_share(sa, sb, from);
+	kept[1] = kept_share(t.sa, t.sb, from);
 	free(from);
 	print_message("surface points that kept their cluster: %.1f %% (surface), %.1f %% (screen)\n",
 		      100 * kept[0], 100 * kept[1]);
 	assert_true(kept[0] >= 0.90);
 	assert_true(kept[1] < 0.85);
-	lb_clustering_free(ca);
-	lb_clustering_free(cb);
-	lb_clustering_free(sa);
-	lb_clustering_free(sb);
+	both_ways_free(&t);
+	lb_guide_free(a);
+	lb_guide_free(b);
+}
+
+/* The issue's example, a one-pixel move of the figure, with a position
+ * pass that moves with it (object space): the surface clusters move with
+ * the figure, >= 99 % of the pixels keep their cluster (100 % when
+ * written: the features of a pixel and of its moved twin are equal).
+ * The screen clusters' seeds stay on the screen and keep fewer: 97 % on
+ * this smooth sphere, 74 % on test_coherent_under_small_change's
+ * figure. */
+static void
+test_surface_clusters_follow_a_move(void **state)
+{
+	(void)state;
+	const int W = 200;
+	lb_guide *a = turned_sphere(W, 0.0, 0), *b = turned_sphere(W, 0.0, 1);
+	both_ways t;
+	int32_t *moved = moved_by(W, W, 1);
+	double kept[2];
+
+	cluster_both_ways(a, b, &t);
+	kept[0] = kept_share(t.ca, t.cb, moved);
+	kept[1] = kept_share(t.sa, t.sb, moved);
+	print_message("after a 1-pixel move, kept their cluster: %.1f %% (surface), %.1f %% (screen)\n",
+		      100 * kept[0], 100 * kept[1]);
+	assert_true(kept[0] >= 0.99);
+	assert_true(kept[0] > kept[1]);
+	free(moved);
+	both_ways_free(&t);
 	lb_guide_free(a);
 	lb_guide_free(b);
 }
@@ -477,6 +545,7 @@ main(void)
 		cmocka_unit_test(test_no_foreground),
 		cmocka_unit_test(test_coherent_under_small_change),
 		cmocka_unit_test(test_surface_clusters_stick),
+		cmocka_unit_test(test_surface_clusters_follow_a_move),
 		cmocka_unit_test(test_kmeans_normals),
 	};
 	return cmocka_run_group_tests(tests, NULL, NULL);

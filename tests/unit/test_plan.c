@@ -8,6 +8,7 @@
 #include "core/kmeans.h"
 #include "core/lighting.h"
 #include "core/plan.h"
+#include "core/sample.h"
 
 /* The exemplar's own sphere guide as a 16-bit RGB normal map, exactly as
  * the issue states it; black outside the disc. */
@@ -176,6 +177,77 @@ test_view_turn_keeps_detail(void **state)
 	assert_true(share[1] < 0.3);
 	lb_guide_free(m0);
 	lb_guide_free(m1);
+	lb_image_free(ex);
+}
+
+/* Rate of exactly equal RGB 4-neighbour pairs of `img` (RGBA8) among the
+ * pairs whose pixels both face away (back = 1) or toward the viewer
+ * (back = 0) by the rotated guidance `gd` (RGBA8, n * .5 + .5). */
+static double
+equal_rate(const lb_raster *img, const lb_raster *gd, int back)
+{
+	size_t eq = 0, n = 0;
+
+	for (int y = 0; y < img->h; y++)
+		for (int x = 0; x < img->w; x++)
+			for (int d = 0; d < 2; d++) {
+				int x2 = x + (d == 0), y2 = y + (d == 1);
+				const unsigned char *a, *b, *ga, *gb;
+
+				if (x2 >= img->w || y2 >= img->h)
+					continue;
+				a = img->data + (size_t)y * img->stride + (size_t)x * 4;
+				b = img->data + (size_t)y2 * img->stride + (size_t)x2 * 4;
+				ga = gd->data + (size_t)y * gd->stride + (size_t)x * 4;
+				gb = gd->data + (size_t)y2 * gd->stride + (size_t)x2 * 4;
+				if (ga[3] < 253 || gb[3] < 253 ||
+				    (ga[2] < 127) != back || (gb[2] < 127) != back ||
+				    (!back && (ga[2] <= 128 || gb[2] <= 128)))
+					continue;
+				n++;
+				eq += memcmp(a, b, 3) == 0;
+			}
+	return n ? (double)eq / (double)n : 0.0;
+}
+
+/* With the light turned far (phi = 60), a third of a bumpy sphere faces
+ * away from the viewer. Its detail must come from the painting, not from
+ * the rim fill around it, whose nearest-pixel colours streak: among the
+ * back-facing pixels, exactly equal neighbours are at most twice as
+ * frequent as among the front-facing ones, and under 1 % of the pairs
+ * (1.1x and 0.26 % when written; 2.5x and 2.6 % with the back-facing
+ * normals mirrored and the lookups left in the rim fill, as before). */
+static void
+test_turned_light_has_no_streaks(void **state)
+{
+	(void)state;
+	lb_image *ex = lb_sample_exemplar(160, 1, NULL);
+	lb_guide *g = tu_bumpy_guide(200, 200);
+	lb_spec s;
+	lb_plan *p;
+	lb_frame fr;
+	double rb, rf;
+
+	assert_non_null(ex);
+	lb_spec_init(&s);
+	s.n_normals = 1;
+	s.frames = 1;
+	s.phi0 = s.phi1 = 60;
+	s.k = 60;
+	s.layers = LB_LAYER_BIT(LB_LAYER_FINAL) | LB_LAYER_BIT(LB_LAYER_GUIDANCE);
+	p = lb_plan_new(&s, ex, g, NULL);
+	assert_non_null(p);
+	assert_int_equal(lb_plan_render(p, 0, NULL, &fr, NULL), 0);
+	rb = equal_rate(fr.layer[LB_LAYER_FINAL], fr.layer[LB_LAYER_GUIDANCE], 1);
+	rf = equal_rate(fr.layer[LB_LAYER_FINAL], fr.layer[LB_LAYER_GUIDANCE], 0);
+	print_message("equal neighbours: %.3f %% back-facing, %.3f %% front-facing (%.2fx)\n",
+		      100 * rb, 100 * rf, rf > 0 ? rb / rf : 0.0);
+	assert_true(rf > 0.0);
+	assert_true(rb <= 2.0 * rf);
+	assert_true(rb < 0.01);
+	lb_frame_release(&fr);
+	lb_plan_free(p);
+	lb_guide_free(g);
 	lb_image_free(ex);
 }
 
@@ -622,6 +694,7 @@ main(void)
 		cmocka_unit_test(test_fixed_point_matches_float),
 		cmocka_unit_test(test_plan_in_parts),
 		cmocka_unit_test(test_view_turn_keeps_detail),
+		cmocka_unit_test(test_turned_light_has_no_streaks),
 	};
 	return cmocka_run_group_tests(tests, NULL, NULL);
 }
