@@ -51,34 +51,55 @@ litblit_CFLAGS = $(AM_CFLAGS) $(PNG_CFLAGS) $(JANSSON_CFLAGS)
 litblit_LDADD = libio.la libcore.la $(PNG_LIBS) $(EXR_LIBS) $(JANSSON_LIBS)
 
 # src/server: litblitd, the render service (libmicrohttpd, libinih,
-# nettle, libarchive). libserver.la holds all but main so tests link it.
-noinst_LTLIBRARIES += libserver.la
-libserver_la_SOURCES = \
-	src/server/conf.c src/server/conf.h \
-	src/server/store.c src/server/store.h \
-	src/server/sched.c src/server/sched.h src/server/sched_int.h \
-	src/server/sched_job.c src/server/sched_work.c src/server/sched_recover.c \
-	src/server/sched_slurm.c \
-	src/server/http.c src/server/http.h src/server/http_int.h \
-	src/server/http_log.c src/server/http_reply.c src/server/http_route.c \
-	src/server/http_body.c src/server/http_conn.c \
-	src/server/auth.c src/server/auth.h \
-	src/server/routes.c src/server/api.h \
-	src/server/api_assets.c \
-	src/server/api_jobs.c \
-	src/server/api_frames.c \
-	src/server/api_events.c \
-	src/server/api_system.c \
-	src/server/static.c \
-	src/server/demo.c src/server/demo.h
+# nettle, libarchive). One convenience library per folder, the
+# dependencies pointing one way (doc/hacking.md; checked by
+# tests/check_layers.sh): api -> sched, store, http; sched -> store; all
+# of them -> the base (conf, log). libserver.la holds them all but main, so
+# tests link it.
 SERVER_CFLAGS = $(PNG_CFLAGS) $(JANSSON_CFLAGS) $(MHD_CFLAGS) $(INIH_CFLAGS) \
 	$(NETTLE_CFLAGS) $(ARCHIVE_CFLAGS) \
 	-DLBD_SYSCONFDIR='"$(sysconfdir)"' -DLBD_PKGDATADIR='"$(pkgdatadir)"' \
 	-DLBD_LOCALSTATEDIR='"$(localstatedir)"' -DLBD_SRCDIR='"$(abs_top_srcdir)"'
 SERVER_LIBS = $(MHD_LIBS) $(INIH_LIBS) $(NETTLE_LIBS) $(ARCHIVE_LIBS) \
 	$(PNG_LIBS) $(EXR_LIBS) $(JANSSON_LIBS)
+noinst_LTLIBRARIES += libsrvbase.la libstore.la libsched.la libhttp.la \
+	libapi.la libserver.la
+# the base: the daemon's config and log
+libsrvbase_la_SOURCES = \
+	src/server/conf.c src/server/conf.h \
+	src/server/log.c src/server/log.h
+libsrvbase_la_CFLAGS = $(AM_CFLAGS) $(SERVER_CFLAGS)
+# the state dir: assets, job folders, garbage collection
+libstore_la_SOURCES = \
+	src/server/store/store.c src/server/store/store.h
+libstore_la_CFLAGS = $(AM_CFLAGS) $(SERVER_CFLAGS)
+# the scheduler: jobs, workers, recovery, the Slurm backend
+libsched_la_SOURCES = \
+	src/server/sched/sched.c src/server/sched/sched.h \
+	src/server/sched/sched_int.h \
+	src/server/sched/sched_job.c src/server/sched/sched_work.c \
+	src/server/sched/sched_recover.c src/server/sched/sched_slurm.c
+libsched_la_CFLAGS = $(AM_CFLAGS) $(SERVER_CFLAGS)
+# the libmicrohttpd layer: knows no litblit resource
+libhttp_la_SOURCES = \
+	src/server/http/http.c src/server/http/http.h src/server/http/http_int.h \
+	src/server/http/http_reply.c src/server/http/http_route.c \
+	src/server/http/http_body.c src/server/http/http_conn.c
+libhttp_la_CFLAGS = $(AM_CFLAGS) $(SERVER_CFLAGS)
+# the API: the route table, auth, one file per resource
+libapi_la_SOURCES = \
+	src/server/api/api.h src/server/api/routes.c \
+	src/server/api/auth.c src/server/api/auth.h \
+	src/server/api/api_assets.c src/server/api/api_jobs.c \
+	src/server/api/api_frames.c src/server/api/api_events.c \
+	src/server/api/api_system.c src/server/api/static.c \
+	src/server/api/server.c
+libapi_la_CFLAGS = $(AM_CFLAGS) $(SERVER_CFLAGS)
+libserver_la_SOURCES = \
+	src/server/demo.c src/server/demo.h
 libserver_la_CFLAGS = $(AM_CFLAGS) $(SERVER_CFLAGS)
-libserver_la_LIBADD = libio.la libcore.la $(SERVER_LIBS)
+libserver_la_LIBADD = libapi.la libhttp.la libsched.la libstore.la \
+	libsrvbase.la libio.la libcore.la $(SERVER_LIBS)
 
 litblitd_SOURCES = src/server/main.c
 litblitd_CFLAGS = $(AM_CFLAGS) $(SERVER_CFLAGS)
@@ -177,6 +198,8 @@ tests_unit_test_exr_LDADD = $(TEST_LIBS)
 tests_unit_test_job_LDADD = $(TEST_LIBS)
 
 cli_tests = tests/cli/test_cli.sh
+# the layering: every #include in src/ along an edge doc/hacking.md allows
+layer_tests = tests/check_layers.sh
 integration_tests = tests/integration/test_api.py tests/integration/test_systemd.sh
 # Tests that need the machine to themselves: valgrind runs all of a
 # program's threads on one core, and the soak loads the daemon with clients
@@ -198,7 +221,7 @@ farm_templates = etc/farm/README.md etc/farm/slurm.sbatch etc/farm/opencue.xml \
 	etc/farm/deadline.job etc/farm/deadline.plugin.txt \
 	etc/farm/flamenco/litblit.js etc/farm/openjd.yaml etc/farm/htcondor.sub
 
-TESTS = $(cli_tests) $(integration_tests) $(browser_tests) $(slurm_tests) \
+TESTS = $(layer_tests) $(cli_tests) $(integration_tests) $(browser_tests) $(slurm_tests) \
 	$(farm_tests) $(blender_tests)
 TEST_EXTENSIONS = .sh .py
 PY_LOG_COMPILER = python3
@@ -212,7 +235,7 @@ AM_TESTS_ENVIRONMENT = \
 	top_srcdir=$(abs_top_srcdir); export top_srcdir;
 
 EXTRA_DIST =
-EXTRA_DIST += $(cli_tests) tests/rm_rf.h tests/pngdiff.py $(integration_tests) $(alone_tests) \
+EXTRA_DIST += $(layer_tests) doc/hacking.md $(cli_tests) tests/rm_rf.h tests/pngdiff.py $(integration_tests) $(alone_tests) \
 	$(slurm_tests) README.md
 EXTRA_DIST += $(farm_tests) $(farm_templates)
 EXTRA_DIST += $(blender_tests) tests/blender/scene.py tests/blender/check.py \

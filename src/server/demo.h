@@ -4,8 +4,8 @@
 #define LBD_DEMO_H
 
 #include "core/error.h"
-#include "server/sched.h"
-#include "server/store.h"
+#include "server/sched/sched.h"
+#include "server/store/store.h"
 
 /* Generate the built-in sample (core/sample.h), store its exemplar and
  * normal map as assets and submit the sample job. id receives the job's

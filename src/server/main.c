@@ -19,12 +19,12 @@
 #include <time.h>
 #include <unistd.h>
 
-#include "server/auth.h"
+#include "server/api/auth.h"
 #include "server/conf.h"
 #include "server/demo.h"
-#include "server/http.h"
-#include "server/sched.h"
-#include "server/store.h"
+#include "server/api/api.h"
+#include "server/sched/sched.h"
+#include "server/store/store.h"
 #include "core/clock.h"
 #include "io/heap.h"
 
@@ -303,7 +303,7 @@ main(int argc, char **argv)
 	srv.store = lbd_store_open(srv.cfg.state_dir, &err);
 	if (srv.store == NULL) {
 		lbd_log("state dir: %s", err.msg);
-		lbd_auth_free(srv.tokens);
+		lbd_server_close(&srv, SCHED_STOP_S);
 		return 1;
 	}
 	/* a kill -9 mid-write leaves temporary files; with the Slurm backend
@@ -319,15 +319,12 @@ main(int argc, char **argv)
 	srv.sched = lbd_sched_new(srv.store, &srv.cfg, &err);
 	if (srv.sched == NULL) {
 		lbd_log("scheduler: %s", err.msg);
-		lbd_store_free(srv.store);
-		lbd_auth_free(srv.tokens);
+		lbd_server_close(&srv, SCHED_STOP_S);
 		return 1;
 	}
-	if (lbd_http_start(&srv, &err) < 0) {
+	if (lbd_server_listen(&srv, &err) < 0) {
 		lbd_log("%s", err.msg);
-		lbd_sched_free(srv.sched, SCHED_STOP_S);
-		lbd_store_free(srv.store);
-		lbd_auth_free(srv.tokens);
+		lbd_server_close(&srv, SCHED_STOP_S);
 		return 1;
 	}
 	lbd_sched_stats(srv.sched, &stats);
@@ -336,7 +333,7 @@ main(int argc, char **argv)
 
 		lbd_log("listening on http://%s%s%s:%d/ (state %s, %d workers%s, %.0f ms)",
 			v6 ? "[" : "", srv.cfg.listen_host, v6 ? "]" : "",
-			lbd_http_port(&srv), lbd_store_dir(srv.store),
+			lbd_server_port(&srv), lbd_store_dir(srv.store),
 			stats.workers,
 			srv.tokens != NULL ? ", bearer tokens required" : "",
 			(lb_clock_real() - t0) * 1e3);
@@ -353,8 +350,8 @@ main(int argc, char **argv)
 		else
 			lbd_log("demo job submitted: open http://%s%s%s:%d/ or follow http://%s%s%s:%d/api/v1/jobs/%s",
 				v6 ? "[" : "", srv.cfg.listen_host, v6 ? "]" : "",
-				lbd_http_port(&srv), v6 ? "[" : "", srv.cfg.listen_host,
-				v6 ? "]" : "", lbd_http_port(&srv), id);
+				lbd_server_port(&srv), v6 ? "[" : "", srv.cfg.listen_host,
+				v6 ? "]" : "", lbd_server_port(&srv), id);
 	}
 	sd_notify_msg("READY=1");
 
@@ -390,10 +387,7 @@ main(int argc, char **argv)
 	sd_notify_msg("STOPPING=1");
 	if (pthread_create(&wd, NULL, watchdog, &set) == 0)
 		pthread_detach(wd);
-	lbd_http_stop(&srv);
-	lbd_sched_free(srv.sched, SCHED_STOP_S);
-	lbd_store_free(srv.store);
-	lbd_auth_free(srv.tokens);
+	lbd_server_close(&srv, SCHED_STOP_S);
 	lbd_log("stopped in %.0f ms", (lb_clock_real() - t0) * 1e3);
 	__atomic_store_n(&shutdown_done, 1, __ATOMIC_RELEASE);
 	return 0;

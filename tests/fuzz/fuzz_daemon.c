@@ -30,8 +30,8 @@
 #include "fuzz_util.h"
 #include "io/job.h"
 #include "io/png.h"
-#include "server/auth.h"
-#include "server/http.h"
+#include "server/api/auth.h"
+#include "server/api/api.h"
 
 /* Limits: 64x64 images, 4 frames, k <= 16, 4 queued jobs, 256 KiB bodies. */
 #define FZ_MAX_PIXELS 4096
@@ -209,10 +209,7 @@ stop(void)
 {
 	if (!d.started)
 		return;
-	lbd_http_stop(&d.srv);
-	lbd_sched_free(d.srv.sched, 8);
-	lbd_store_free(d.srv.store);
-	lbd_auth_free(d.srv.tokens);
+	lbd_server_close(&d.srv, 8);
 	d.started = 0;
 }
 
@@ -262,7 +259,7 @@ fz_daemon_start(void)
 	d.srv.sched = lbd_sched_new(d.srv.store, c, &err);
 	if (d.srv.sched == NULL)
 		fz_fail("scheduler: %s", err.msg);
-	if (lbd_http_start(&d.srv, &err) != 0)
+	if (lbd_server_listen(&d.srv, &err) != 0)
 		fz_fail("http: %s", err.msg);
 	d.started = 1;
 	atexit(stop);	/* runs before fz_tempdir's removal (LIFO) */
@@ -325,7 +322,7 @@ conn_open(void)
 	sa.sin_port = htons(40000);
 	sa.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
 	/* MHD owns (and closes) sv[1] from here, also on failure */
-	if (MHD_add_connection(d.srv.mhd, sv[1], (struct sockaddr *)&sa,
+	if (MHD_add_connection(d.srv.http.mhd, sv[1], (struct sockaddr *)&sa,
 			       sizeof sa) != MHD_YES) {
 		close(sv[0]);
 		return -1;

@@ -18,7 +18,7 @@
 
 #include "cli/inputs.h"
 #include "io/job.h"
-#include "server/store.h"
+#include "server/store/store.h"
 
 /* The two assets the daemon mode knows. Their content is not a PNG (the
  * store only hashes), so their ids are fixed: the seeds use them. */

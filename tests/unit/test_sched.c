@@ -20,8 +20,8 @@
 #include "io/job.h"
 #include "io/png.h"
 #include "server/conf.h"
-#include "server/sched.h"
-#include "server/store.h"
+#include "server/sched/sched.h"
+#include "server/store/store.h"
 
 #define SIZE 64
 #define WAIT_S 60.0

@@ -10,7 +10,7 @@
 #include <unistd.h>
 
 #include "io/file.h"
-#include "server/store.h"
+#include "server/store/store.h"
 
 typedef struct fixture {
 	char dir[64];

@@ -2,7 +2,7 @@
  * 404 for unknown paths, 405 with Allow for wrong methods, auth. */
 #include <config.h>
 
-#include "server/http_int.h"
+#include "server/http/http_int.h"
 
 #include <errno.h>
 #include <math.h>
@@ -16,8 +16,6 @@
 #include <time.h>
 #include <unistd.h>
 
-#include "server/api.h"
-#include "server/auth.h"
 
 /* ---- routing ------------------------------------------------------------ */
 
@@ -89,7 +87,7 @@ lbd_http_find_route(lbd_request *r)
 {
 	const lbd_route *rt;
 
-	for (rt = lbd_routes; rt->method != NULL; rt++)
+	for (rt = r->http->app.routes; rt->method != NULL; rt++)
 		if (method_matches(rt->method, r->method) &&
 		    match_path(rt->pattern, r->url, r))
 			return rt;
@@ -112,7 +110,7 @@ lbd_http_route(lbd_request *r, enum MHD_Result *ret)
 
 	if (rt != NULL)
 		return rt;
-	for (rt = lbd_routes; rt->method != NULL; rt++) {
+	for (rt = r->http->app.routes; rt->method != NULL; rt++) {
 		const char *add[2] = { rt->method, NULL };
 		size_t k;
 

@@ -1,9 +1,50 @@
-/* The resource handlers of litblitd's API, one file per resource; the route
- * table (routes.c) maps methods and paths to them. */
+/* litblitd's API: the daemon's state that every handler reaches, the
+ * resource handlers (one file per resource) and the route table
+ * (routes.c) that maps methods and paths to them. */
 #ifndef LBD_API_H
 #define LBD_API_H
 
-#include "server/http.h"
+#include "server/http/http.h"
+#include "server/sched/sched.h"
+#include "server/store/store.h"
+
+typedef struct lbd_events lbd_events;	/* event streams (api_events.c) */
+
+/* Everything a handler may reach. One per daemon, filled by main (the
+ * config, the tokens, the store, the scheduler); read-only once it
+ * listens except for the HTTP layer's counters. */
+typedef struct lbd_server {
+	lbd_config cfg;
+	lbd_store *store;
+	lbd_sched *sched;
+	char **tokens;			/* NULL-terminated; NULL = no auth */
+	lbd_events *events;		/* open event streams (api_events.c) */
+	double started_at;		/* CLOCK_REALTIME seconds */
+	lbd_http http;			/* the HTTP layer serving the routes */
+} lbd_server;
+
+/* The server a request is for. */
+static inline lbd_server *
+lbd_srv(const lbd_request *r)
+{
+	return (lbd_server *)r->app;
+}
+
+/* server.c: serve the API over HTTP (lbd_http_start with the route table
+ * and the event streams' hooks). 0, or -1 with err. */
+int lbd_server_listen(lbd_server *srv, lb_error *err);
+
+/* server.c: the port served (see lbd_http_port). */
+int lbd_server_port(const lbd_server *srv);
+
+/* server.c: stop serving, then stop the scheduler (waiting up to
+ * stop_s seconds for the frames in progress), close the store, free
+ * the tokens. Each part that is open is closed; a no-op on a zeroed
+ * srv. */
+void lbd_server_close(lbd_server *srv, int stop_s);
+
+/* routes.c: the route table, terminated by { NULL }. */
+extern const lbd_route lbd_routes[];
 
 /* api_assets.c: POST /api/v1/assets, GET|HEAD /api/v1/assets/{id} */
 enum MHD_Result lbd_api_asset_post(lbd_request *r);

@@ -3,7 +3,7 @@
  * the log are in the other http_*.c files. */
 #include <config.h>
 
-#include "server/http_int.h"
+#include "server/http/http_int.h"
 
 #include <errno.h>
 #include <math.h>
@@ -17,14 +17,12 @@
 #include <time.h>
 #include <unistd.h>
 
-#include "server/api.h"
-#include "server/auth.h"
 #include "core/clock.h"
 
 /* ---- the callbacks ------------------------------------------------------ */
 
 static lbd_request *
-request_new(lbd_server *srv, struct MHD_Connection *conn, const char *url,
+request_new(lbd_http *h, struct MHD_Connection *conn, const char *url,
 	    const char *method)
 {
 	size_t ul = strlen(url), ml = strlen(method);
@@ -42,10 +40,11 @@ request_new(lbd_server *srv, struct MHD_Connection *conn, const char *url,
 	r->url = s;
 	memcpy(s + ul + 1, method, ml + 1);
 	r->method = s + ul + 1;
-	r->srv = srv;
+	r->http = h;
+	r->app = h->app.cls;
 	r->conn = conn;
 	r->t_start = lb_clock_mono();
-	__atomic_fetch_add(&srv->live_requests, 1, __ATOMIC_RELEASE);
+	__atomic_fetch_add(&h->live_requests, 1, __ATOMIC_RELEASE);
 	return r;
 }
 
@@ -106,7 +105,7 @@ has_body(lbd_request *r)
 static int
 body_too_slow(lbd_request *r)
 {
-	int t = r->srv->cfg.request_timeout_s;
+	int t = r->http->cfg->request_timeout_s;
 	double elapsed = lb_clock_mono() - r->t_start;
 
 	return t > 0 && elapsed > t + (double)r->body_total / BODY_MIN_RATE;
@@ -119,7 +118,8 @@ admit(lbd_request *r, enum MHD_Result *ret)
 	r->route = lbd_http_route(r, ret);
 	if (r->route == NULL)
 		return 0;
-	if (!r->route->public && !lbd_auth_request(r, ret))
+	if (!r->route->public && r->http->app.authorize != NULL &&
+	    !r->http->app.authorize(r, ret))
 		return 0;
 	return 1;
 }
@@ -129,18 +129,18 @@ on_access(void *cls, struct MHD_Connection *conn, const char *url,
 	  const char *method, const char *version, const char *upload_data,
 	  size_t *upload_data_size, void **con_cls)
 {
-	lbd_server *srv = cls;
+	lbd_http *h = cls;
 	lbd_request *r = *con_cls;
 	enum MHD_Result ret = MHD_YES;
 	int early;
 
 	(void)version;
 	if (r == NULL) {
-		r = request_new(srv, conn, url, method);
+		r = request_new(h, conn, url, method);
 		if (r == NULL)
 			return MHD_NO;
 		*con_cls = r;
-		lbd_http_conn_state(srv->conns, conn, LBD_CONN_BODY);
+		lbd_http_conn_state(h->conns, conn, LBD_CONN_BODY);
 		/* Without a body MHD calls again at once: answer there, which
 		 * keeps the connection alive. */
 		if (!has_body(r))
@@ -148,9 +148,8 @@ on_access(void *cls, struct MHD_Connection *conn, const char *url,
 		early = expects_continue(r);
 		r->route = lbd_http_find_route(r);
 		if (r->route == NULL ||
-		    (!r->route->public && r->srv->tokens != NULL &&
-		     !lbd_auth_match(r->srv->tokens,
-				     lbd_header(r, MHD_HTTP_HEADER_AUTHORIZATION)))) {
+		    (!r->route->public && h->app.credentials_ok != NULL &&
+		     !h->app.credentials_ok(r))) {
 			/* refuse the body before it comes when the client waits
 			 * for "100 Continue"; otherwise read and drop it first */
 			if (early || declared_length(r) > DISCARD_MAX) {
@@ -167,13 +166,13 @@ on_access(void *cls, struct MHD_Connection *conn, const char *url,
 	if (*upload_data_size > 0 && body_too_slow(r)) {
 		lbd_log("%s %s: body too slow (%zu bytes in %.0f s; after %d s at least %d bytes/s): closing the connection",
 			r->method, r->url, r->body_total,
-			lb_clock_mono() - r->t_start, srv->cfg.request_timeout_s,
+			lb_clock_mono() - r->t_start, h->cfg->request_timeout_s,
 			BODY_MIN_RATE);
 		return MHD_NO;
 	}
 	if (r->status != 0) {	/* answered early: drop the rest */
 		if (*upload_data_size == 0)
-			lbd_http_conn_state(srv->conns, conn, LBD_CONN_ANSWER);
+			lbd_http_conn_state(h->conns, conn, LBD_CONN_ANSWER);
 		*upload_data_size = 0;
 		return MHD_YES;
 	}
@@ -184,7 +183,7 @@ on_access(void *cls, struct MHD_Connection *conn, const char *url,
 		return rc < 0 ? MHD_NO : MHD_YES;
 	}
 	/* the whole body is in (and, after a resume, it still is) */
-	lbd_http_conn_state(srv->conns, conn, LBD_CONN_ANSWER);
+	lbd_http_conn_state(h->conns, conn, LBD_CONN_ANSWER);
 	if (r->body_error == ADMIT_LATER) {
 		r->route = NULL;
 		r->body_error = 0;
@@ -205,7 +204,7 @@ static void
 on_completed(void *cls, struct MHD_Connection *conn, void **con_cls,
 	     enum MHD_RequestTerminationCode toe)
 {
-	lbd_server *srv = cls;
+	lbd_http *h = cls;
 	lbd_request *r = *con_cls;
 	double ms;
 
@@ -213,10 +212,10 @@ on_completed(void *cls, struct MHD_Connection *conn, void **con_cls,
 		return;
 	*con_cls = NULL;
 	/* a kept-alive connection now waits for its next request head */
-	lbd_http_conn_state(srv->conns, conn, LBD_CONN_HEAD);
+	lbd_http_conn_state(h->conns, conn, LBD_CONN_HEAD);
 	ms = (lb_clock_mono() - r->t_start) * 1e3;
 	if (r->status > 0 && r->status < 600)
-		__atomic_fetch_add(&srv->requests[r->status], 1, __ATOMIC_RELAXED);
+		__atomic_fetch_add(&h->requests[r->status], 1, __ATOMIC_RELAXED);
 	if (r->status > 0 && toe == MHD_REQUEST_TERMINATED_COMPLETED_OK)
 		lbd_log("%s %s %u %.1fms", r->method, r->url, r->status, ms);
 	else
@@ -228,16 +227,16 @@ on_completed(void *cls, struct MHD_Connection *conn, void **con_cls,
 			toe == MHD_REQUEST_TERMINATED_COMPLETED_OK ? "no answer" :
 			"closed with an error");
 	request_free(r);
-	__atomic_fetch_sub(&srv->live_requests, 1, __ATOMIC_RELEASE);
+	__atomic_fetch_sub(&h->live_requests, 1, __ATOMIC_RELEASE);
 }
 
 
 /* ---- start and stop ----------------------------------------------------- */
 
 int
-lbd_http_start(lbd_server *srv, lb_error *err)
+lbd_http_start(lbd_http *h, lb_error *err)
 {
-	const lbd_config *c = &srv->cfg;
+	const lbd_config *c = h->cfg;
 	struct addrinfo hints, *ai = NULL;
 	struct sockaddr_storage ss;
 	char port[16];
@@ -280,30 +279,32 @@ lbd_http_start(lbd_server *srv, lb_error *err)
 	}
 	ncpu = sysconf(_SC_NPROCESSORS_ONLN);
 	pool = ncpu < 2 ? 2 : ncpu > 4 ? 4 : (unsigned)ncpu;
-	if (lbd_api_events_start(srv, err) < 0)
+	if (h->app.start != NULL && h->app.start(h->app.cls, err) < 0)
 		return -1;
-	srv->conns = lbd_http_conns_new(c, err);
-	if (srv->conns == NULL) {
-		lbd_api_events_stop(srv);
+	h->conns = lbd_http_conns_new(c, err);
+	if (h->conns == NULL) {
+		if (h->app.stop != NULL)
+			h->app.stop(h->app.cls);
 		return -1;
 	}
 	lbd_http_mhd_last[0] = '\0';
 	MHD_set_panic_func(lbd_http_mhd_panic, NULL);
-	srv->mhd = MHD_start_daemon(
-		flags, (uint16_t)c->listen_port, NULL, NULL, on_access, srv,
+	h->mhd = MHD_start_daemon(
+		flags, (uint16_t)c->listen_port, NULL, NULL, on_access, h,
 		MHD_OPTION_EXTERNAL_LOGGER, lbd_http_mhd_logger, NULL,
 		MHD_OPTION_SOCK_ADDR, (struct sockaddr *)&ss,
 		MHD_OPTION_THREAD_POOL_SIZE, pool,
 		MHD_OPTION_CONNECTION_LIMIT, (unsigned)c->max_connections,
 		MHD_OPTION_CONNECTION_TIMEOUT, (unsigned)c->request_timeout_s,
-		MHD_OPTION_NOTIFY_COMPLETED, on_completed, srv,
-		MHD_OPTION_NOTIFY_CONNECTION, lbd_http_on_connection, srv->conns,
+		MHD_OPTION_NOTIFY_COMPLETED, on_completed, h,
+		MHD_OPTION_NOTIFY_CONNECTION, lbd_http_on_connection, h->conns,
 		MHD_OPTION_UNESCAPE_CALLBACK, lbd_http_unescape, NULL,
 		MHD_OPTION_END);
-	if (srv->mhd == NULL) {
-		lbd_http_conns_free(srv->conns);
-		srv->conns = NULL;
-		lbd_api_events_stop(srv);
+	if (h->mhd == NULL) {
+		lbd_http_conns_free(h->conns);
+		h->conns = NULL;
+		if (h->app.stop != NULL)
+			h->app.stop(h->app.cls);
 		return lb_error_set(err, LB_EIO, "listen",
 				    "cannot listen on %s%s%s:%d: %s",
 				    ss.ss_family == AF_INET6 ? "[" : "",
@@ -317,44 +318,81 @@ lbd_http_start(lbd_server *srv, lb_error *err)
 }
 
 int
-lbd_http_port(const lbd_server *srv)
+lbd_http_port(const lbd_http *h)
 {
 	const union MHD_DaemonInfo *di;
 
-	if (srv->mhd == NULL)
+	if (h->mhd == NULL)
 		return -1;
-	di = MHD_get_daemon_info(srv->mhd, MHD_DAEMON_INFO_BIND_PORT);
-	return di != NULL && di->port != 0 ? di->port : srv->cfg.listen_port;
+	di = MHD_get_daemon_info(h->mhd, MHD_DAEMON_INFO_BIND_PORT);
+	return di != NULL && di->port != 0 ? di->port : h->cfg->listen_port;
 }
 
 void
-lbd_http_stop(lbd_server *srv)
+lbd_http_stop(lbd_http *h)
 {
 	MHD_socket lfd;
 	struct timespec tick = { 0, 10 * 1000000 };
 	int i;
 
-	if (srv == NULL || srv->mhd == NULL)
+	if (h == NULL || h->mhd == NULL)
 		return;
-	lfd = MHD_quiesce_daemon(srv->mhd);
-	/* MHD_stop_daemon aborts while a connection is suspended: resume
-	 * the event streams and let them, and whatever else is in flight,
-	 * end on their own first */
-	lbd_api_events_close_all(srv);
+	lfd = MHD_quiesce_daemon(h->mhd);
+	/* MHD_stop_daemon aborts while a connection is suspended: let the
+	 * application resume its long-lived replies, and them and whatever
+	 * else is in flight end on their own first */
+	if (h->app.drain != NULL)
+		h->app.drain(h->app.cls);
 	for (i = 0; i < STOP_DRAIN_MS / 10 &&
-		    __atomic_load_n(&srv->live_requests, __ATOMIC_ACQUIRE) > 0; i++)
+		    __atomic_load_n(&h->live_requests, __ATOMIC_ACQUIRE) > 0; i++)
 		nanosleep(&tick, NULL);
-	MHD_stop_daemon(srv->mhd);
-	srv->mhd = NULL;
-	lbd_http_conns_free(srv->conns);
-	srv->conns = NULL;
-	lbd_api_events_stop(srv);
+	MHD_stop_daemon(h->mhd);
+	h->mhd = NULL;
+	lbd_http_conns_free(h->conns);
+	h->conns = NULL;
+	if (h->app.stop != NULL)
+		h->app.stop(h->app.cls);
 	if (lfd != MHD_INVALID_SOCKET)
 		close(lfd);
 }
 
 int
-lbd_http_connections(lbd_server *srv)
+lbd_http_connections(lbd_http *h)
 {
-	return lbd_http_conns_open(srv->conns);
+	return lbd_http_conns_open(h->conns);
+}
+
+/* ---- libmicrohttpd's messages ------------------------------------------ */
+
+/* MHD's own messages (bind failures, protocol errors) go to the same log;
+ * the last one of the starting thread is kept for lbd_http_start's error. */
+_Thread_local char lbd_http_mhd_last[LBD_HTTP_MHD_MSG];
+
+
+void
+lbd_http_mhd_logger(void *cls, const char *fm, va_list ap)
+{
+	va_list aq;
+	size_t n;
+
+	(void)cls;
+	va_copy(aq, ap);
+	if (vsnprintf(lbd_http_mhd_last, sizeof lbd_http_mhd_last, fm, aq) < 0)
+		lbd_http_mhd_last[0] = '\0';
+	va_end(aq);
+	n = strlen(lbd_http_mhd_last);
+	while (n > 0 && (lbd_http_mhd_last[n - 1] == '\n' || lbd_http_mhd_last[n - 1] == '.'))
+		lbd_http_mhd_last[--n] = '\0';
+	lbd_log("libmicrohttpd: %s", lbd_http_mhd_last);
+}
+
+/* MHD's fatal errors: logged, then the process ends without a core dump
+ * (the state on disk is consistent at every moment). */
+void
+lbd_http_mhd_panic(void *cls, const char *file, unsigned int line, const char *reason)
+{
+	(void)cls;
+	lbd_log("libmicrohttpd fatal error at %s:%u: %s", file != NULL ? file : "?",
+		line, reason != NULL ? reason : "");
+	_exit(1);
 }

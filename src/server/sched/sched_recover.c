@@ -1,6 +1,6 @@
 /* Recovery at start-up: every job folder of the state dir back into the
  * registry, unfinished ones resumed from the frames already on disk. */
-#include "server/sched_int.h"
+#include "server/sched/sched_int.h"
 
 /* Size of a PNG file from its header (the first bytes only). */
 static int

@@ -4,8 +4,8 @@
  * served wherever GET is. */
 #include <config.h>
 
-#include "server/api.h"
-#include "server/http.h"
+#include "server/api/api.h"
+#include "server/http/http.h"
 
 const lbd_route lbd_routes[] = {
 	/* assets: content-addressed PNGs, uploaded once */

@@ -10,7 +10,7 @@
 #include <string.h>
 
 #include "io/job.h"
-#include "server/api.h"
+#include "server/api/api.h"
 
 /* The resolver's context: it accepts only asset ids present in the store
  * and remembers that a reference was unknown, so the reply can say so with
@@ -71,7 +71,7 @@ reply_queue_full(lbd_request *r, const lb_error *err)
 static enum MHD_Result
 submit_doc(lbd_request *r, const json_t *doc, int multipart)
 {
-	resolve_ctx ctx = { r->srv->store, multipart, 0 };
+	resolve_ctx ctx = { lbd_srv(r)->store, multipart, 0 };
 	char id[LBD_JOB_ID_LEN + 1], location[96];
 	lb_spec spec;
 	lb_error err;
@@ -86,7 +86,7 @@ submit_doc(lbd_request *r, const json_t *doc, int multipart)
 				       err.field[0] != '\0' ? err.field : NULL,
 				       "%s", err.msg);
 	}
-	if (lbd_sched_submit(r->srv->sched, &spec, id, &err) != 0) {
+	if (lbd_sched_submit(lbd_srv(r)->sched, &spec, id, &err) != 0) {
 		lb_spec_free(&spec);
 		if (err.code == LB_ELIMIT)
 			return reply_queue_full(r, &err);
@@ -101,7 +101,7 @@ submit_doc(lbd_request *r, const json_t *doc, int multipart)
 	    (int)sizeof(location))
 		return lbd_reply_error(r, MHD_HTTP_INTERNAL_SERVER_ERROR,
 				       "internal", NULL, "job id too long");
-	status = lbd_sched_job_json(r->srv->sched, id);
+	status = lbd_sched_job_json(lbd_srv(r)->sched, id);
 	{
 		const char *hdrs[] = { MHD_HTTP_HEADER_LOCATION, location, NULL };
 
@@ -237,7 +237,7 @@ store_part(lbd_request *r, const lbd_part *p, const char *field,
 	lb_error err;
 
 	lb_error_clear(&err);
-	if (lbd_api_store_image(r->srv, p->data, p->len, &a, &status, &code,
+	if (lbd_api_store_image(lbd_srv(r), p->data, p->len, &a, &status, &code,
 				&err) != 0) {
 		*ret = lbd_reply_error(r, status, code, field,
 				       "%s part (\"%.80s\"): %s", p->name,
@@ -400,7 +400,7 @@ lbd_api_jobs_list(lbd_request *r)
 				       "limit",
 				       "limit: \"%.40s\" is not an integer in 1..1000",
 				       lim);
-	doc = lbd_sched_list_json(r->srv->sched, st != NULL ? (int)filter : -1,
+	doc = lbd_sched_list_json(lbd_srv(r)->sched, st != NULL ? (int)filter : -1,
 				  (int)limit);
 	if (doc == NULL)
 		return lbd_reply_error(r, MHD_HTTP_SERVICE_UNAVAILABLE,
@@ -434,7 +434,7 @@ lbd_api_job_get(lbd_request *r)
 
 	if (id == NULL)
 		return no_such_job(r, r->params[0]);
-	doc = lbd_sched_job_json(r->srv->sched, id);
+	doc = lbd_sched_job_json(lbd_srv(r)->sched, id);
 	if (doc == NULL)
 		return no_such_job(r, id);
 	return lbd_reply_json(r, MHD_HTTP_OK, doc);
@@ -446,9 +446,9 @@ lbd_api_job_cancel(lbd_request *r)
 	const char *id = job_id(r);
 	json_t *doc;
 
-	if (id == NULL || lbd_sched_cancel(r->srv->sched, id) < 0)
+	if (id == NULL || lbd_sched_cancel(lbd_srv(r)->sched, id) < 0)
 		return no_such_job(r, r->params[0]);
-	doc = lbd_sched_job_json(r->srv->sched, id);
+	doc = lbd_sched_job_json(lbd_srv(r)->sched, id);
 	if (doc == NULL)	/* deleted in between */
 		return no_such_job(r, id);
 	return lbd_reply_json(r, MHD_HTTP_OK, doc);
@@ -460,7 +460,7 @@ lbd_api_job_delete(lbd_request *r)
 	const char *id = job_id(r);
 	struct MHD_Response *resp;
 
-	if (id == NULL || lbd_sched_delete(r->srv->sched, id) != 0)
+	if (id == NULL || lbd_sched_delete(lbd_srv(r)->sched, id) != 0)
 		return no_such_job(r, r->params[0]);
 	resp = MHD_create_response_from_buffer(0, NULL, MHD_RESPMEM_PERSISTENT);
 	if (resp == NULL)

@@ -2,7 +2,7 @@
  * memory under the configured cap, 413 as early as it can be told. */
 #include <config.h>
 
-#include "server/http_int.h"
+#include "server/http/http_int.h"
 
 #include <errno.h>
 #include <math.h>
@@ -16,8 +16,6 @@
 #include <time.h>
 #include <unistd.h>
 
-#include "server/api.h"
-#include "server/auth.h"
 
 /* ---- request bodies ----------------------------------------------------- */
 
@@ -25,7 +23,7 @@ static size_t
 body_limit(const lbd_request *r)
 {
 	return r->route->body == LBD_BODY_NONE ? NONE_BODY_MAX
-					       : r->srv->cfg.max_upload_bytes;
+					       : r->http->cfg->max_upload_bytes;
 }
 
 static void

@@ -1,25 +1,19 @@
-/* The daemon's log: one line per event to stderr (journald), and
- * libmicrohttpd's own messages routed into it. */
+/* The daemon's log: one line per event to stderr (journald), and the
+ * timestamps its documents carry. */
 #include <config.h>
 
-#include "server/http_int.h"
+#include "server/log.h"
 
 #include <errno.h>
+#include <stdarg.h>
 #include <math.h>
-#include <netdb.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <strings.h>
-#include <sys/socket.h>
 #include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
 
-#include "server/api.h"
-#include "server/auth.h"
-
-/* ---- log ---------------------------------------------------------------- */
 
 /* 1 when stderr is systemd's journal, which stamps every line itself */
 static int
@@ -97,35 +91,15 @@ lbd_log(const char *fmt, ...)
 	errno = saved;
 }
 
-/* MHD's own messages (bind failures, protocol errors) go to the same log;
- * the last one of the starting thread is kept for lbd_http_start's error. */
-_Thread_local char lbd_http_mhd_last[LBD_HTTP_MHD_MSG];
-
-
 void
-lbd_http_mhd_logger(void *cls, const char *fm, va_list ap)
+lbd_rfc3339(double t, char *buf, size_t cap)
 {
-	va_list aq;
-	size_t n;
+	time_t s = (time_t)floor(t);
+	struct tm tm;
 
-	(void)cls;
-	va_copy(aq, ap);
-	if (vsnprintf(lbd_http_mhd_last, sizeof lbd_http_mhd_last, fm, aq) < 0)
-		lbd_http_mhd_last[0] = '\0';
-	va_end(aq);
-	n = strlen(lbd_http_mhd_last);
-	while (n > 0 && (lbd_http_mhd_last[n - 1] == '\n' || lbd_http_mhd_last[n - 1] == '.'))
-		lbd_http_mhd_last[--n] = '\0';
-	lbd_log("libmicrohttpd: %s", lbd_http_mhd_last);
-}
-
-/* MHD's fatal errors: logged, then the process ends without a core dump
- * (the state on disk is consistent at every moment). */
-void
-lbd_http_mhd_panic(void *cls, const char *file, unsigned int line, const char *reason)
-{
-	(void)cls;
-	lbd_log("libmicrohttpd fatal error at %s:%u: %s", file != NULL ? file : "?",
-		line, reason != NULL ? reason : "");
-	_exit(1);
+	if (cap == 0)
+		return;
+	if (gmtime_r(&s, &tm) == NULL ||
+	    strftime(buf, cap, "%Y-%m-%dT%H:%M:%SZ", &tm) == 0)
+		buf[0] = '\0';
 }

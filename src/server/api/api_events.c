@@ -18,7 +18,7 @@
 
 #include <sys/socket.h>
 
-#include "server/api.h"
+#include "server/api/api.h"
 
 #define LBD_SSE_HEARTBEAT_S 15
 #define SSE_BUF 65536
@@ -393,11 +393,11 @@ lbd_api_job_events(lbd_request *r)
 				       "out_of_memory", NULL,
 				       "cannot open the event stream");
 	}
-	s->srv = r->srv;
+	s->srv = lbd_srv(r);
 	s->conn = r->conn;
 	s->last = last;
 	memcpy(s->id, id, sizeof(s->id));
-	s->sub = lbd_sched_subscribe(r->srv->sched, id, sse_wake, s);
+	s->sub = lbd_sched_subscribe(lbd_srv(r)->sched, id, sse_wake, s);
 	if (s->sub == NULL) {
 		sse_free(s);
 		return lbd_reply_error(r, MHD_HTTP_NOT_FOUND, "no_such_job",

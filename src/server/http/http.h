@@ -1,7 +1,10 @@
-/* The HTTP layer of litblitd (libmicrohttpd): the daemon, one static route
- * table, per-request state, capped request bodies, bearer-token checks,
- * one access-log line per request, and the JSON reply helpers every
- * resource handler uses. Handlers live one per resource in api_*.c. */
+/* The HTTP layer of litblitd (libmicrohttpd): the daemon, a route table
+ * the application gives it, per-request state, capped request bodies,
+ * one access-log line per request, and the reply helpers (JSON, errors,
+ * files with ETags and conditional requests) every handler uses. It knows
+ * no litblit resource: the application (src/server/api) hands it its
+ * routes and hooks (lbd_http_app) and reaches its own state through
+ * r->app. */
 #ifndef LBD_HTTP_H
 #define LBD_HTTP_H
 
@@ -14,27 +17,43 @@
 
 #include "core/error.h"
 #include "server/conf.h"
-#include "server/sched.h"
-#include "server/store.h"
+#include "server/log.h"
 
-typedef struct lbd_events lbd_events;	/* event streams (api_events.c) */
 typedef struct lbd_conns lbd_conns;	/* open connections (http_conn.c) */
+typedef struct lbd_request lbd_request;
+typedef struct lbd_route lbd_route;
 
-/* Everything a handler may reach. One per daemon; read-only after start
- * except for the atomic counters. */
-typedef struct lbd_server {
-	lbd_config cfg;
-	lbd_store *store;
-	lbd_sched *sched;
-	char **tokens;			/* NULL-terminated; NULL = no auth */
+/* What the application gives the HTTP layer: its routes, its state
+ * (handed to every request as r->app) and its hooks. */
+typedef struct lbd_http_app {
+	const lbd_route *routes;	/* terminated by { NULL } */
+	void *cls;
+	/* 1 if the request may use a route that is not public; otherwise
+	 * queue the refusal (*ret: what queueing returned) and return 0 */
+	int (*authorize)(lbd_request *r, enum MHD_Result *ret);
+	/* 1 if the request's credentials would pass authorize (checked
+	 * before a body comes, nothing queued) */
+	int (*credentials_ok)(lbd_request *r);
+	/* before the daemon starts (0, or -1 with err) ... */
+	int (*start)(void *cls, lb_error *err);
+	/* ... before it stops: end the long-lived replies (suspended
+	 * connections must be resumed before MHD_stop_daemon) ... */
+	void (*drain)(void *cls);
+	/* ... and after it stopped (may be NULL, as may start and drain) */
+	void (*stop)(void *cls);
+} lbd_http_app;
+
+/* The HTTP layer's state. One per daemon; read-only after start except
+ * for the atomic counters. */
+typedef struct lbd_http {
+	const lbd_config *cfg;		/* listen address, limits, timeouts */
+	lbd_http_app app;
 	struct MHD_Daemon *mhd;
-	struct lbd_events *events;	/* open event streams (api_events.c) */
-	double started_at;		/* CLOCK_REALTIME seconds */
-	/* HTTP requests by status code class for /metrics: index = code */
+	/* HTTP requests by status code for /metrics: index = code */
 	uint64_t requests[600];		/* updated with __atomic builtins */
 	int live_requests;		/* begun, not yet completed (atomic) */
 	lbd_conns *conns;		/* from lbd_http_start to lbd_http_stop */
-} lbd_server;
+} lbd_http;
 
 /* One part of a multipart/form-data body, collected in memory. */
 typedef struct lbd_part {
@@ -50,8 +69,9 @@ typedef struct lbd_part {
 
 /* Per-request state, created on the first callback and freed in the
  * completion callback. */
-typedef struct lbd_request {
-	lbd_server *srv;
+struct lbd_request {
+	lbd_http *http;
+	void *app;		/* the application's state (app.cls) */
 	struct MHD_Connection *conn;
 	const char *method;
 	const char *url;
@@ -74,7 +94,7 @@ typedef struct lbd_request {
 	void (*priv_free)(void *priv);
 	unsigned status;	/* the status answered, for the log and metrics */
 	double t_start;		/* CLOCK_MONOTONIC */
-} lbd_request;
+};
 
 typedef enum lbd_body {
 	LBD_BODY_NONE = 0,	/* none expected: up to 64 KiB is read and
@@ -89,33 +109,33 @@ typedef enum MHD_Result (*lbd_handler)(lbd_request *r);
  * r->params (a capture stops at '/' or at the literal that follows it, as
  * in "/frames/{n}.png"), how its body is read, its handler, and whether it
  * is served without a bearer token. */
-typedef struct lbd_route {
+struct lbd_route {
 	const char *method;
 	const char *pattern;
 	lbd_body body;
 	lbd_handler fn;
 	int public;
-} lbd_route;
+};
 
-/* The table, in routes.c, terminated by { NULL }. A known path with
- * another method gets 405 with an Allow header, an unknown path 404. */
-extern const lbd_route lbd_routes[];
-
-/* Start libmicrohttpd on cfg.listen_host:listen_port (internal polling
+/* Start libmicrohttpd on cfg->listen_host:listen_port (internal polling
  * thread pool, epoll when available, suspend/resume allowed, connection
- * limit and timeout from the config). 0, or -1 with err. */
-int lbd_http_start(lbd_server *srv, lb_error *err);
+ * limit and timeout from the config) serving app's routes: a known path
+ * with another method gets 405 with an Allow header, an unknown path 404.
+ * h is zeroed but for cfg and app, which the caller sets first. 0, or -1
+ * with err (app.start's, or the listening's). */
+int lbd_http_start(lbd_http *h, lb_error *err);
 
 /* The port the daemon listens on (the one the kernel picked when the
  * config said 0); -1 before lbd_http_start. */
-int lbd_http_port(const lbd_server *srv);
+int lbd_http_port(const lbd_http *h);
 
-/* Stop accepting, end the event streams (lbd_api_events_close_all), give
- * requests in flight up to a second, then close every connection. */
-void lbd_http_stop(lbd_server *srv);
+/* Stop accepting, call app.drain, give requests in flight up to a second,
+ * close every connection, then call app.stop. NULL or not started: a
+ * no-op. */
+void lbd_http_stop(lbd_http *h);
 
 /* HTTP connections open right now (for /metrics). */
-int lbd_http_connections(lbd_server *srv);
+int lbd_http_connections(lbd_http *h);
 
 /* Reply helpers. Each queues a response (with the given status, a JSON or
  * other body, and the common headers) and records r->status; they return
@@ -142,12 +162,5 @@ enum MHD_Result lbd_reply(lbd_request *r, unsigned status,
 /* Request header / query argument, NULL when absent. */
 const char *lbd_header(lbd_request *r, const char *name);
 const char *lbd_query(lbd_request *r, const char *name);
-
-/* Format a CLOCK_REALTIME time as RFC 3339 UTC ("2026-12-13T14:05:09Z")
- * into buf (at least 32 bytes). */
-void lbd_rfc3339(double t, char *buf, size_t cap);
-
-/* One line to stderr (journald), prefixed "litblitd: ", thread-safe. */
-void lbd_log(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
 
 #endif

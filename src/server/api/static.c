@@ -10,7 +10,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include "server/api.h"
+#include "server/api/api.h"
 
 static const struct {
 	const char *ext;
@@ -128,7 +128,7 @@ lbd_api_static(lbd_request *r)
 
 	if (!name_ok(name))
 		return not_found(r);
-	if (snprintf(path, sizeof path, "%s/%s", r->srv->cfg.www_dir, name) >=
+	if (snprintf(path, sizeof path, "%s/%s", lbd_srv(r)->cfg.www_dir, name) >=
 	    (int)sizeof path)
 		return not_found(r);
 	fd = open(path, O_RDONLY | O_CLOEXEC | O_NOCTTY | O_NONBLOCK);

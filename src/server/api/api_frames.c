@@ -16,7 +16,7 @@
 #include <archive.h>
 #include <archive_entry.h>
 
-#include "server/api.h"
+#include "server/api/api.h"
 
 #define ZIP_READ_CHUNK (64 * 1024)
 /* What one step of the archive may produce at most: a chunk of file data
@@ -72,7 +72,7 @@ parse_frame(const char *s, int frames, int *out)
 static void
 safe_name(lbd_request *r, const char *id, char *buf, size_t cap)
 {
-	json_t *doc = lbd_sched_job_json(r->srv->sched, id);
+	json_t *doc = lbd_sched_job_json(lbd_srv(r)->sched, id);
 	const char *name = doc != NULL ?
 		json_string_value(json_object_get(doc, "name")) : NULL;
 	size_t i, n = 0;
@@ -97,7 +97,7 @@ safe_name(lbd_request *r, const char *id, char *buf, size_t cap)
 static void
 progress_text(lbd_request *r, const char *id, char *buf, size_t cap)
 {
-	json_t *doc = lbd_sched_job_json(r->srv->sched, id);
+	json_t *doc = lbd_sched_job_json(lbd_srv(r)->sched, id);
 	json_t *p = json_object_get(doc, "progress");
 
 	snprintf(buf, cap, "%" JSON_INTEGER_FORMAT " of %" JSON_INTEGER_FORMAT " done",
@@ -116,7 +116,7 @@ lbd_api_frame_get(lbd_request *r)
 	int frames = 0, f = 0, ready, fd;
 
 	if (r->nparams < 2 || !lbd_store_job_id_valid(id) ||
-	    lbd_sched_job_layers(r->srv->sched, id, &layers, &frames) != 0)
+	    lbd_sched_job_layers(lbd_srv(r)->sched, id, &layers, &frames) != 0)
 		return lbd_reply_error(r, MHD_HTTP_NOT_FOUND, "no_such_job",
 				       NULL, "no job \"%.64s\"", id);
 	if (lname != NULL && lb_layer_parse(lname, &layer) != 0)
@@ -136,7 +136,7 @@ lbd_api_frame_get(lbd_request *r)
 				       "job %s does not render the %s layer; its layers are %s",
 				       id, lb_layer_name(layer), names);
 	}
-	ready = lbd_sched_frame_ready(r->srv->sched, id, f);
+	ready = lbd_sched_frame_ready(lbd_srv(r)->sched, id, f);
 	if (ready < 0)
 		return lbd_reply_error(r, MHD_HTTP_NOT_FOUND, "no_such_job",
 				       NULL, "no job \"%.64s\"", id);
@@ -147,7 +147,7 @@ lbd_api_frame_get(lbd_request *r)
 				       "frame %d of job %s is not rendered yet (%s)",
 				       f, id, prog);
 	}
-	if (lbd_store_frame_path(r->srv->store, id, layer, f, path,
+	if (lbd_store_frame_path(lbd_srv(r)->store, id, layer, f, path,
 				 sizeof(path)) != 0 ||
 	    snprintf(etag, sizeof(etag), "\"%s-%s-%d\"", id,
 		     lb_layer_name(layer), f) >= (int)sizeof(etag))
@@ -363,7 +363,7 @@ lbd_api_frames_zip(lbd_request *r)
 	zipstream *z;
 
 	if (r->nparams < 1 || !lbd_store_job_id_valid(id) ||
-	    lbd_sched_job_layers(r->srv->sched, id, &layers, &frames) != 0)
+	    lbd_sched_job_layers(lbd_srv(r)->sched, id, &layers, &frames) != 0)
 		return lbd_reply_error(r, MHD_HTTP_NOT_FOUND, "no_such_job",
 				       NULL, "no job \"%.64s\"", id);
 	z = calloc(1, sizeof(*z));
@@ -375,13 +375,13 @@ lbd_api_frames_zip(lbd_request *r)
 				       "out of memory starting the download");
 	}
 	z->fd = -1;
-	z->store = r->srv->store;
+	z->store = lbd_srv(r)->store;
 	memcpy(z->id, id, sizeof(z->id));
 	for (l = 0; l < LB_NLAYERS; l++)
 		if (layers & LB_LAYER_BIT(l))
 			z->layer[z->nlayers++] = (lb_layer)l;
 	for (f = 0; f < frames; f++)
-		if (lbd_sched_frame_ready(r->srv->sched, id, f) == 1)
+		if (lbd_sched_frame_ready(lbd_srv(r)->sched, id, f) == 1)
 			z->frames[z->nframes++] = f;
 	if (z->nframes == 0 || z->nlayers == 0) {
 		char prog[64];

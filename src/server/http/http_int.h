@@ -3,7 +3,7 @@
 #ifndef LBD_HTTP_INT_H
 #define LBD_HTTP_INT_H
 
-#include "server/http.h"
+#include "server/http/http.h"
 
 #define NONE_BODY_MAX (64 * 1024)	/* ignored body of a bodiless route */
 #define DISCARD_MAX ((uint64_t)16 << 20) /* read past a limit, then close */

@@ -17,7 +17,7 @@
 #include "core/error.h"
 #include "core/spec.h"
 #include "server/conf.h"
-#include "server/store.h"
+#include "server/store/store.h"
 
 typedef enum lbd_status {
 	LBD_QUEUED = 0,

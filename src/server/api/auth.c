@@ -2,7 +2,8 @@
  * in constant time (nettle's SHA-256 and memeql_sec). */
 #include <config.h>
 
-#include "server/auth.h"
+#include "server/api/auth.h"
+#include "server/api/api.h"
 
 #include <errno.h>
 #include <stdio.h>
@@ -172,10 +173,10 @@ lbd_auth_request(lbd_request *r, enum MHD_Result *ret)
 	char *text;
 	struct MHD_Response *resp;
 
-	if (r->srv->tokens == NULL)
+	if (lbd_srv(r)->tokens == NULL)
 		return 1;
 	h = lbd_header(r, MHD_HTTP_HEADER_AUTHORIZATION);
-	if (lbd_auth_match(r->srv->tokens, h))
+	if (lbd_auth_match(lbd_srv(r)->tokens, h))
 		return 1;
 	doc = json_pack("{s:{s:s,s:s}}", "error", "code", "unauthorized",
 			"message",
@@ -205,4 +206,12 @@ lbd_auth_request(lbd_request *r, enum MHD_Result *ret)
 	}
 	*ret = lbd_reply(r, MHD_HTTP_UNAUTHORIZED, resp);
 	return 0;
+}
+
+int
+lbd_auth_credentials_ok(lbd_request *r)
+{
+	return lbd_srv(r)->tokens == NULL ||
+	       lbd_auth_match(lbd_srv(r)->tokens,
+			      lbd_header(r, MHD_HTTP_HEADER_AUTHORIZATION));
 }

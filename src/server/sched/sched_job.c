@@ -1,6 +1,6 @@
 /* The scheduler's job records: the registry, state changes and events,
  * status.json, and the subscribers woken by new events. */
-#include "server/sched_int.h"
+#include "server/sched/sched_int.h"
 
 const double lbd_bucket_le[NBUCKETS] = {
 	0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1.0, 2.5, 5.0, 10.0

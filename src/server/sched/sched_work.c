@@ -1,6 +1,6 @@
 /* The scheduler's workers: pick the next frame round-robin, prepare a
  * job's plan once, render, encode and write frames. */
-#include "server/sched_int.h"
+#include "server/sched/sched_int.h"
 
 /* Prefix err's message with "field: " and make it the error's field. */
 static int

@@ -24,7 +24,7 @@
 #ifndef LBD_SCHED_INT_H
 #define LBD_SCHED_INT_H
 
-#include "server/sched.h"
+#include "server/sched/sched.h"
 
 #include <errno.h>
 #include <fcntl.h>
@@ -43,7 +43,7 @@
 #include "io/map.h"
 #include "io/png.h"
 #include "core/clock.h"
-#include "server/http.h"	/* lbd_log, lbd_rfc3339 */
+#include "server/log.h"
 
 #define MAX_WORKERS 256
 #define FRAME_LIMIT 10000	/* four-digit frame file names */

@@ -11,7 +11,7 @@
  * array is still queued is monitored again; one whose array is gone with
  * frames missing is submitted again once (the CLI skips the frames that
  * are on disk, so only the missing ones render). */
-#include "server/sched_int.h"
+#include "server/sched/sched_int.h"
 
 #include <spawn.h>
 #include <sys/stat.h>

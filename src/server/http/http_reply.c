@@ -2,7 +2,7 @@
  * request headers and query arguments, times and URL unescaping. */
 #include <config.h>
 
-#include "server/http_int.h"
+#include "server/http/http_int.h"
 
 #include <errno.h>
 #include <math.h>
@@ -16,23 +16,8 @@
 #include <time.h>
 #include <unistd.h>
 
-#include "server/api.h"
-#include "server/auth.h"
 
 /* ---- small helpers ------------------------------------------------------ */
-
-void
-lbd_rfc3339(double t, char *buf, size_t cap)
-{
-	time_t s = (time_t)floor(t);
-	struct tm tm;
-
-	if (cap == 0)
-		return;
-	if (gmtime_r(&s, &tm) == NULL ||
-	    strftime(buf, cap, "%Y-%m-%dT%H:%M:%SZ", &tm) == 0)
-		buf[0] = '\0';
-}
 
 const char *
 lbd_header(lbd_request *r, const char *name)

@@ -18,7 +18,7 @@
  * the socket stays MHD's) and MHD, woken, closes the connection. */
 #include <config.h>
 
-#include "server/http_int.h"
+#include "server/http/http_int.h"
 
 #include <errno.h>
 #include <pthread.h>

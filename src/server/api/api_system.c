@@ -9,7 +9,7 @@
 
 #include "core/spec.h"
 #include "io/heap.h"
-#include "server/api.h"
+#include "server/api/api.h"
 
 enum MHD_Result
 lbd_api_healthz(lbd_request *r)
@@ -25,10 +25,10 @@ lbd_api_readyz(lbd_request *r)
 	int n = 0;
 
 	why[0] = '\0';
-	if (!lbd_store_writable(r->srv->store))
+	if (!lbd_store_writable(lbd_srv(r)->store))
 		n += snprintf(why, sizeof why, "the state dir %s is not writable",
-			      lbd_store_dir(r->srv->store));
-	lbd_sched_stats(r->srv->sched, &st);
+			      lbd_store_dir(lbd_srv(r)->store));
+	lbd_sched_stats(lbd_srv(r)->sched, &st);
 	if (st.workers <= 0 && n >= 0 && (size_t)n < sizeof why)
 		snprintf(why + n, sizeof why - (size_t)n, "%sno render worker is running",
 			 n > 0 ? "; " : "");
@@ -60,7 +60,7 @@ metric_head(FILE *f, const char *name, const char *type, const char *help)
 enum MHD_Result
 lbd_api_metrics(lbd_request *r)
 {
-	lbd_server *srv = r->srv;
+	lbd_server *srv = lbd_srv(r);
 	lbd_stats st;
 	struct MHD_Response *resp;
 	char *text = NULL;
@@ -115,7 +115,7 @@ lbd_api_metrics(lbd_request *r)
 	metric_head(f, "litblit_http_requests_total", "counter",
 		    "HTTP requests answered since the daemon started, by status code.");
 	for (code = 100; code < 600; code++) {
-		uint64_t n = __atomic_load_n(&srv->requests[code], __ATOMIC_RELAXED);
+		uint64_t n = __atomic_load_n(&srv->http.requests[code], __ATOMIC_RELAXED);
 
 		if (n > 0)
 			fprintf(f, "litblit_http_requests_total{code=\"%u\"} %llu\n",
@@ -124,7 +124,7 @@ lbd_api_metrics(lbd_request *r)
 
 	metric_head(f, "litblit_http_connections", "gauge",
 		    "HTTP connections open right now (at most max_connections).");
-	fprintf(f, "litblit_http_connections %d\n", lbd_http_connections(srv));
+	fprintf(f, "litblit_http_connections %d\n", lbd_http_connections(&srv->http));
 	metric_head(f, "litblit_http_connections_max", "gauge",
 		    "The connection limit in effect (max_connections, lowered to fit the open-files limit).");
 	fprintf(f, "litblit_http_connections_max %d\n", srv->cfg.max_connections);
@@ -198,7 +198,7 @@ ptype_name(lb_ptype t)
 enum MHD_Result
 lbd_api_info(lbd_request *r)
 {
-	const lbd_config *c = &r->srv->cfg;
+	const lbd_config *c = &lbd_srv(r)->cfg;
 	const lb_param_def *d;
 	json_t *doc, *defs, *ml, *choices;
 	int m;
@@ -260,7 +260,7 @@ lbd_api_info(lbd_request *r)
 			"layers", names(layer_name, LB_NLAYERS),
 			"mode_layers", ml,
 			"input_types", "image/png", "image/x-exr",
-			"auth", r->srv->tokens != NULL,
+			"auth", lbd_srv(r)->tokens != NULL,
 			"backend", c->backend == LBD_BACKEND_SLURM ? "slurm" : "local");
 	return lbd_reply_json(r, MHD_HTTP_OK, doc);
 }

@@ -16,7 +16,7 @@
 #include "io/exr.h"
 #include "io/map.h"
 #include "io/png.h"
-#include "server/api.h"
+#include "server/api/api.h"
 
 /* The reply to a refused image: 413 over a limit, 503 out of memory, 400
  * bad_png / bad_exr for what is not a valid file of its kind. */
@@ -283,7 +283,7 @@ lbd_api_asset_post(lbd_request *r)
 					       lbd_header(r, MHD_HTTP_HEADER_CONTENT_TYPE));
 	}
 	lb_error_clear(&err);
-	if (lbd_api_store_image(r->srv, r->body, r->body_len, &a, &status, &code,
+	if (lbd_api_store_image(lbd_srv(r), r->body, r->body_len, &a, &status, &code,
 				&err) != 0)
 		return lbd_reply_error(r, status, code, NULL, "%s", err.msg);
 	if (snprintf(location, sizeof(location), "/api/v1/assets/%s", a.id) >=
@@ -309,7 +309,7 @@ lbd_api_asset_get(lbd_request *r)
 
 	lb_error_clear(&err);
 	if (r->nparams < 1 ||
-	    lbd_store_asset_path(r->srv->store, id, path, sizeof(path),
+	    lbd_store_asset_path(lbd_srv(r)->store, id, path, sizeof(path),
 				 &err) != 0)
 		return lbd_reply_error(r, MHD_HTTP_NOT_FOUND, "no_such_asset",
 				       NULL,

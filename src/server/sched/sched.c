@@ -1,7 +1,7 @@
 /* The scheduler's public side (sched.h): start and stop, submit, status
  * documents, cancel, delete, expiry, event streams and metrics. The
  * design notes are in sched_int.h. */
-#include "server/sched_int.h"
+#include "server/sched/sched_int.h"
 
 /* ---- life cycle ---- */
 

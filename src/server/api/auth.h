@@ -5,7 +5,7 @@
 #define LBD_AUTH_H
 
 #include "core/error.h"
-#include "server/http.h"
+#include "server/http/http.h"
 
 /* Read the tokens file: one token per line, surrounding blanks trimmed,
  * blank lines and lines starting with '#' ignored. A file readable by
@@ -24,7 +24,11 @@ void lbd_auth_free(char **tokens);
  * not depend on how much of a token matched or which one. */
 int lbd_auth_match(char *const *tokens, const char *authorization);
 
-/* Check r against r->srv->tokens (NULL: no authentication, always 1).
+/* 1 if r's Authorization header passes lbd_auth_request (nothing
+ * queued): the check made before a request body is read. */
+int lbd_auth_credentials_ok(lbd_request *r);
+
+/* Check r against its server's tokens (NULL: no authentication, always 1).
  * On failure queues 401 with "WWW-Authenticate: Bearer" and a JSON error
  * and returns 0; *ret receives what queueing returned. */
 int lbd_auth_request(lbd_request *r, enum MHD_Result *ret);

@@ -4,7 +4,7 @@
  * so nothing a client sends can name a file outside the state dir. */
 #include <config.h>
 
-#include "server/store.h"
+#include "server/store/store.h"
 
 #include <dirent.h>
 #include <errno.h>

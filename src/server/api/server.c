@@ -1,0 +1,61 @@
+/* The daemon's state as the API serves it: the HTTP layer started with the
+ * route table and the hooks of the auth check and the event streams, and
+ * one way to close it all. */
+#include <config.h>
+
+#include "server/api/api.h"
+
+#include "server/api/auth.h"
+
+static int
+events_start(void *cls, lb_error *err)
+{
+	return lbd_api_events_start(cls, err);
+}
+
+static void
+events_drain(void *cls)
+{
+	lbd_api_events_close_all(cls);
+}
+
+static void
+events_stop(void *cls)
+{
+	lbd_api_events_stop(cls);
+}
+
+int
+lbd_server_listen(lbd_server *srv, lb_error *err)
+{
+	srv->http.cfg = &srv->cfg;
+	srv->http.app = (lbd_http_app){
+		.routes = lbd_routes,
+		.cls = srv,
+		.authorize = lbd_auth_request,
+		.credentials_ok = lbd_auth_credentials_ok,
+		.start = events_start,
+		.drain = events_drain,
+		.stop = events_stop,
+	};
+	return lbd_http_start(&srv->http, err);
+}
+
+int
+lbd_server_port(const lbd_server *srv)
+{
+	return lbd_http_port(&srv->http);
+}
+
+void
+lbd_server_close(lbd_server *srv, int stop_s)
+{
+	lbd_http_stop(&srv->http);
+	if (srv->sched != NULL)
+		lbd_sched_free(srv->sched, stop_s);
+	lbd_store_free(srv->store);
+	lbd_auth_free(srv->tokens);
+	srv->sched = NULL;
+	srv->store = NULL;
+	srv->tokens = NULL;
+}

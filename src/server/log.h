@@ -1,0 +1,16 @@
+/* The daemon's log and time stamps, used by every part of litblitd. */
+#ifndef LBD_LOG_H
+#define LBD_LOG_H
+
+#include <stddef.h>
+
+/* One line to stderr (journald), prefixed "litblitd: " (and a UTC time
+ * stamp when stderr is not the journal, which stamps lines itself),
+ * control characters replaced; thread-safe, errno kept. */
+void lbd_log(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
+
+/* Format a CLOCK_REALTIME time as RFC 3339 UTC ("2026-12-13T14:05:09Z")
+ * into buf (at least 32 bytes). */
+void lbd_rfc3339(double t, char *buf, size_t cap);
+
+#endif
