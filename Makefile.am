@@ -83,7 +83,8 @@ libsched_la_CFLAGS = $(AM_CFLAGS) $(SERVER_CFLAGS)
 # the libmicrohttpd layer: knows no litblit resource
 libhttp_la_SOURCES = \
 	src/server/http/http.c src/server/http/http.h src/server/http/http_int.h \
-	src/server/http/http_reply.c src/server/http/http_route.c \
+	src/server/http/http_reply.c src/server/http/http_file.c \
+	src/server/http/http_route.c \
 	src/server/http/http_body.c src/server/http/http_conn.c
 libhttp_la_CFLAGS = $(AM_CFLAGS) $(SERVER_CFLAGS)
 # the API: the route table, auth, one file per resource
@@ -93,7 +94,7 @@ libapi_la_SOURCES = \
 	src/server/api/api_assets.c src/server/api/api_jobs.c \
 	src/server/api/api_frames.c src/server/api/api_events.c \
 	src/server/api/api_system.c src/server/api/static.c \
-	src/server/api/server.c
+	src/server/api/api_errors.c src/server/api/server.c
 libapi_la_CFLAGS = $(AM_CFLAGS) $(SERVER_CFLAGS)
 libserver_la_SOURCES = \
 	src/server/demo.c src/server/demo.h

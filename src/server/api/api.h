@@ -43,6 +43,15 @@ int lbd_server_port(const lbd_server *srv);
  * srv. */
 void lbd_server_close(lbd_server *srv, int stop_s);
 
+/* api_errors.c: answer an lb_error: its code gives the status (when
+ * `status` is 0) and the API's error code (LB_EINVAL 422 "invalid_job",
+ * LB_EFORMAT 400 "bad_request", LB_ELIMIT 413 "too_large", LB_ENOMEM 503
+ * "out_of_memory", LB_EIO 500 "store_failed", LB_ENOSPACE 507
+ * "insufficient_storage", others 500 "internal"; another status gets
+ * its own name); 5xx answers are logged. */
+enum MHD_Result lbd_api_reply_lb_error(lbd_request *r, unsigned status,
+				       const lb_error *err);
+
 /* routes.c: the route table, terminated by { NULL }. */
 extern const lbd_route lbd_routes[];
 
@@ -102,19 +111,9 @@ int lbd_api_store_image(lbd_server *srv, const void *data, size_t len,
  * (new reference, NULL when out of memory). */
 json_t *lbd_api_asset_json(const lbd_asset *a);
 
-/* api_assets.c: reply with `doc` (stolen) as JSON plus extra headers,
- * `hdrs` = NULL-terminated name, value, name, value, ... (may be NULL). */
-enum MHD_Result lbd_api_reply_json_hdrs(lbd_request *r, unsigned status,
-					json_t *doc, const char *const *hdrs);
-
-/* api_assets.c: 1 if the request's media type (Content-Type before any
- * ';', case-insensitive) is `type`; 0 otherwise or when absent. */
-int lbd_api_content_type_is(lbd_request *r, const char *type);
-
-/* api_assets.c: serve an open regular file (fd is taken: closed on every
- * path) with Content-Type, a strong ETag ("\"...\"" included) and
- * Cache-Control; a matching If-None-Match gets 304 with no body. HEAD is
- * answered with the same headers and no body. */
+/* api_assets.c: lbd_reply_file of a stored file (fd is taken: closed on
+ * every path), or 500 "store_failed" when it is not a readable regular
+ * file. */
 enum MHD_Result lbd_api_reply_file(lbd_request *r, int fd,
 				   const char *content_type, const char *etag,
 				   const char *cache_control);

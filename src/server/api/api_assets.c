@@ -99,133 +99,11 @@ lbd_api_asset_json(const lbd_asset *a)
 }
 
 enum MHD_Result
-lbd_api_reply_json_hdrs(lbd_request *r, unsigned status, json_t *doc,
-			const char *const *hdrs)
-{
-	struct MHD_Response *resp;
-	char *text;
-	size_t n;
-
-	if (doc == NULL)
-		return lbd_reply_error(r, MHD_HTTP_SERVICE_UNAVAILABLE,
-				       "out_of_memory", NULL,
-				       "out of memory building the reply");
-	text = json_dumps(doc, JSON_COMPACT);
-	json_decref(doc);
-	if (text == NULL)
-		return lbd_reply_error(r, MHD_HTTP_SERVICE_UNAVAILABLE,
-				       "out_of_memory", NULL,
-				       "out of memory building the reply");
-	n = strlen(text);
-	/* json_dumps allocates with malloc (jansson's default allocator),
-	 * which is what MHD_RESPMEM_MUST_FREE requires. */
-	resp = MHD_create_response_from_buffer(n, text, MHD_RESPMEM_MUST_FREE);
-	if (resp == NULL) {
-		free(text);
-		return MHD_NO;
-	}
-	if (MHD_add_response_header(resp, MHD_HTTP_HEADER_CONTENT_TYPE,
-				    "application/json") != MHD_YES)
-		goto fail;
-	for (; hdrs != NULL && hdrs[0] != NULL; hdrs += 2)
-		if (MHD_add_response_header(resp, hdrs[0], hdrs[1]) != MHD_YES)
-			goto fail;
-	return lbd_reply(r, status, resp);
-fail:
-	MHD_destroy_response(resp);
-	return MHD_NO;
-}
-
-int
-lbd_api_content_type_is(lbd_request *r, const char *type)
-{
-	const char *ct = lbd_header(r, MHD_HTTP_HEADER_CONTENT_TYPE);
-	size_t n = strlen(type), end;
-
-	if (ct == NULL)
-		return 0;
-	while (*ct == ' ' || *ct == '\t')
-		ct++;
-	if (strncasecmp(ct, type, n) != 0)
-		return 0;
-	end = n;
-	while (ct[end] == ' ' || ct[end] == '\t')
-		end++;
-	return ct[end] == '\0' || ct[end] == ';';
-}
-
-/* 1 if an If-None-Match value (a list of entity tags, or "*") names
- * `etag`; weak tags compare by their opaque part, as RFC 9110 asks of
- * If-None-Match. */
-static int
-etag_match(const char *inm, const char *etag)
-{
-	size_t n = strlen(etag);
-	const char *p = inm;
-
-	while (*p != '\0') {
-		const char *start, *end;
-
-		while (*p == ' ' || *p == '\t' || *p == ',')
-			p++;
-		if (*p == '\0')
-			break;
-		if (*p == '*')
-			return 1;
-		if (p[0] == 'W' && p[1] == '/')
-			p += 2;
-		start = p;
-		if (*p == '"') {
-			p++;
-			while (*p != '\0' && *p != '"')
-				p++;
-			if (*p == '"')
-				p++;
-		} else {
-			while (*p != '\0' && *p != ',')
-				p++;
-		}
-		end = p;
-		while (end > start && (end[-1] == ' ' || end[-1] == '\t'))
-			end--;
-		if ((size_t)(end - start) == n && memcmp(start, etag, n) == 0)
-			return 1;
-		while (*p != '\0' && *p != ',')
-			p++;
-	}
-	return 0;
-}
-
-static int
-add_cache_headers(struct MHD_Response *resp, const char *etag,
-		  const char *cache_control)
-{
-	return MHD_add_response_header(resp, MHD_HTTP_HEADER_ETAG,
-				       etag) == MHD_YES &&
-	       MHD_add_response_header(resp, MHD_HTTP_HEADER_CACHE_CONTROL,
-				       cache_control) == MHD_YES;
-}
-
-enum MHD_Result
 lbd_api_reply_file(lbd_request *r, int fd, const char *content_type,
 		   const char *etag, const char *cache_control)
 {
-	struct MHD_Response *resp;
-	const char *inm = lbd_header(r, MHD_HTTP_HEADER_IF_NONE_MATCH);
 	struct stat st;
 
-	if (inm != NULL && etag_match(inm, etag)) {
-		close(fd);
-		resp = MHD_create_response_from_buffer(0, NULL,
-						       MHD_RESPMEM_PERSISTENT);
-		if (resp == NULL)
-			return MHD_NO;
-		if (!add_cache_headers(resp, etag, cache_control)) {
-			MHD_destroy_response(resp);
-			return MHD_NO;
-		}
-		return lbd_reply(r, MHD_HTTP_NOT_MODIFIED, resp);
-	}
 	if (fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
 		int e = errno;
 
@@ -235,20 +113,8 @@ lbd_api_reply_file(lbd_request *r, int fd, const char *content_type,
 				       "cannot read a stored file: %s",
 				       strerror(e));
 	}
-	/* MHD owns fd from here: it is closed when the response is
-	 * destroyed (after the last byte, or when the client goes away). */
-	resp = MHD_create_response_from_fd((uint64_t)st.st_size, fd);
-	if (resp == NULL) {
-		close(fd);
-		return MHD_NO;
-	}
-	if (MHD_add_response_header(resp, MHD_HTTP_HEADER_CONTENT_TYPE,
-				    content_type) != MHD_YES ||
-	    !add_cache_headers(resp, etag, cache_control)) {
-		MHD_destroy_response(resp);
-		return MHD_NO;
-	}
-	return lbd_reply(r, MHD_HTTP_OK, resp);
+	return lbd_reply_file(r, fd, (uint64_t)st.st_size, content_type,
+			      etag, cache_control, NULL);
 }
 
 enum MHD_Result
@@ -262,9 +128,9 @@ lbd_api_asset_post(lbd_request *r)
 	json_t *doc;
 
 	/* the type names the format; octet-stream leaves it to the magic */
-	if (!lbd_api_content_type_is(r, "image/png") &&
-	    !lbd_api_content_type_is(r, "image/x-exr") &&
-	    !lbd_api_content_type_is(r, "application/octet-stream"))
+	if (!lbd_content_type_is(r, "image/png") &&
+	    !lbd_content_type_is(r, "image/x-exr") &&
+	    !lbd_content_type_is(r, "application/octet-stream"))
 		return lbd_reply_error(r, MHD_HTTP_UNSUPPORTED_MEDIA_TYPE,
 				       "unsupported_media_type", NULL,
 				       "an asset is a PNG or an OpenEXR file: send it with Content-Type: image/png, image/x-exr or application/octet-stream (got %s)",
@@ -273,8 +139,8 @@ lbd_api_asset_post(lbd_request *r)
 	{
 		lb_map_format f = lb_map_sniff(r->body, r->body_len);
 
-		if ((lbd_api_content_type_is(r, "image/png") && f == LB_MAP_EXR) ||
-		    (lbd_api_content_type_is(r, "image/x-exr") && f == LB_MAP_PNG))
+		if ((lbd_content_type_is(r, "image/png") && f == LB_MAP_EXR) ||
+		    (lbd_content_type_is(r, "image/x-exr") && f == LB_MAP_PNG))
 			return lbd_reply_error(r, MHD_HTTP_BAD_REQUEST,
 					       f == LB_MAP_EXR ? "bad_png" : "bad_exr",
 					       NULL,
@@ -294,7 +160,7 @@ lbd_api_asset_post(lbd_request *r)
 	{
 		const char *hdrs[] = { MHD_HTTP_HEADER_LOCATION, location, NULL };
 
-		return lbd_api_reply_json_hdrs(r, a.created ? MHD_HTTP_CREATED :
+		return lbd_reply_json_hdrs(r, a.created ? MHD_HTTP_CREATED :
 					       MHD_HTTP_OK, doc, hdrs);
 	}
 }

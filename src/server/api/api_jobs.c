@@ -63,7 +63,7 @@ reply_queue_full(lbd_request *r, const lb_error *err)
 	json_t *doc = json_pack("{s:{s:s, s:s}}", "error", "code",
 				"queue_full", "message", err->msg);
 
-	return lbd_api_reply_json_hdrs(r, 429, doc, hdrs);
+	return lbd_reply_json_hdrs(r, 429, doc, hdrs);
 }
 
 /* Validate `doc` into a spec, submit it and answer 202 with the status
@@ -80,7 +80,7 @@ submit_doc(lbd_request *r, const json_t *doc, int multipart)
 	lb_error_clear(&err);
 	if (lb_job_from_json(doc, &spec, 1, resolve_asset, &ctx, &err) != 0) {
 		if (err.code == LB_ENOMEM)
-			return lbd_reply_lb_error(r, 0, &err);
+			return lbd_api_reply_lb_error(r, 0, &err);
 		return lbd_reply_error(r, 422,
 				       ctx.unknown ? "unknown_asset" : "invalid_job",
 				       err.field[0] != '\0' ? err.field : NULL,
@@ -94,7 +94,7 @@ submit_doc(lbd_request *r, const json_t *doc, int multipart)
 			return lbd_reply_error(r, 422, "invalid_job",
 					       err.field[0] != '\0' ? err.field : NULL,
 					       "%s", err.msg);
-		return lbd_reply_lb_error(r, 0, &err);
+		return lbd_api_reply_lb_error(r, 0, &err);
 	}
 	lb_spec_free(&spec);
 	if (snprintf(location, sizeof(location), "/api/v1/jobs/%s", id) >=
@@ -105,7 +105,7 @@ submit_doc(lbd_request *r, const json_t *doc, int multipart)
 	{
 		const char *hdrs[] = { MHD_HTTP_HEADER_LOCATION, location, NULL };
 
-		return lbd_api_reply_json_hdrs(r, MHD_HTTP_ACCEPTED, status, hdrs);
+		return lbd_reply_json_hdrs(r, MHD_HTTP_ACCEPTED, status, hdrs);
 	}
 }
 
@@ -346,9 +346,9 @@ lbd_api_jobs_post(lbd_request *r)
 	enum MHD_Result ret = MHD_NO;
 	json_t *doc;
 
-	if (lbd_api_content_type_is(r, "multipart/form-data"))
+	if (lbd_content_type_is(r, "multipart/form-data"))
 		return post_multipart(r);
-	if (!lbd_api_content_type_is(r, "application/json"))
+	if (!lbd_content_type_is(r, "application/json"))
 		return lbd_reply_error(r, MHD_HTTP_UNSUPPORTED_MEDIA_TYPE,
 				       "unsupported_media_type", NULL,
 				       "a job is application/json (a job document with asset ids) or multipart/form-data (parts job, exemplar, normal); got %.80s",

@@ -66,33 +66,6 @@ name_ok(const char *name)
 	return 1;
 }
 
-/* 1 if an If-None-Match list names etag (weak or strong) or is "*". */
-static int
-etag_matches(const char *inm, const char *etag)
-{
-	size_t el = strlen(etag);
-
-	while (inm != NULL && *inm != '\0') {
-		const char *e;
-		size_t n;
-
-		while (*inm == ' ' || *inm == '\t' || *inm == ',')
-			inm++;
-		if (*inm == '*')
-			return 1;
-		if (strncmp(inm, "W/", 2) == 0)
-			inm += 2;
-		e = inm + strcspn(inm, ",");
-		n = (size_t)(e - inm);
-		while (n > 0 && (inm[n - 1] == ' ' || inm[n - 1] == '\t'))
-			n--;
-		if (n == el && memcmp(inm, etag, el) == 0)
-			return 1;
-		inm = e;
-	}
-	return 0;
-}
-
 static enum MHD_Result
 not_found(lbd_request *r)
 {
@@ -100,21 +73,16 @@ not_found(lbd_request *r)
 			       "no such file: %s", r->url);
 }
 
-static void
-add_headers(struct MHD_Response *resp, const char *type, const char *etag)
-{
-	MHD_add_response_header(resp, MHD_HTTP_HEADER_ETAG, etag);
-	/* always revalidate: an upgrade replaces the files in place */
-	MHD_add_response_header(resp, MHD_HTTP_HEADER_CACHE_CONTROL, "no-cache");
-	if (strncmp(type, "text/html", 9) == 0) {
-		MHD_add_response_header(resp, "Content-Security-Policy",
-					"default-src 'self'; img-src 'self' blob: data:; "
-					"object-src 'none'; base-uri 'none'; "
-					"frame-ancestors 'none'; form-action 'self'");
-		MHD_add_response_header(resp, "X-Frame-Options", "DENY");
-		MHD_add_response_header(resp, "Referrer-Policy", "no-referrer");
-	}
-}
+/* HTML pages get a strict Content-Security-Policy and may not be framed */
+static const char *const html_headers[] = {
+	"Content-Security-Policy",
+	"default-src 'self'; img-src 'self' blob: data:; "
+	"object-src 'none'; base-uri 'none'; "
+	"frame-ancestors 'none'; form-action 'self'",
+	"X-Frame-Options", "DENY",
+	"Referrer-Policy", "no-referrer",
+	NULL
+};
 
 enum MHD_Result
 lbd_api_static(lbd_request *r)
@@ -123,7 +91,6 @@ lbd_api_static(lbd_request *r)
 	const char *type;
 	char path[PATH_MAX], etag[64];
 	struct stat st;
-	struct MHD_Response *resp;
 	int fd;
 
 	if (!name_ok(name))
@@ -146,22 +113,7 @@ lbd_api_static(lbd_request *r)
 		 (unsigned long long)st.st_size,
 		 (unsigned long long)st.st_mtim.tv_sec * 1000000000ull +
 		 (unsigned long long)st.st_mtim.tv_nsec);
-	if (etag_matches(lbd_header(r, MHD_HTTP_HEADER_IF_NONE_MATCH), etag)) {
-		close(fd);
-		resp = MHD_create_response_from_buffer(0, NULL,
-						       MHD_RESPMEM_PERSISTENT);
-		if (resp == NULL)
-			return MHD_NO;
-		add_headers(resp, type, etag);
-		return lbd_reply(r, MHD_HTTP_NOT_MODIFIED, resp);
-	}
-	/* MHD owns fd from here and closes it with the response */
-	resp = MHD_create_response_from_fd((uint64_t)st.st_size, fd);
-	if (resp == NULL) {
-		close(fd);
-		return MHD_NO;
-	}
-	MHD_add_response_header(resp, MHD_HTTP_HEADER_CONTENT_TYPE, type);
-	add_headers(resp, type, etag);
-	return lbd_reply(r, MHD_HTTP_OK, resp);
+	/* always revalidate: an upgrade replaces the files in place */
+	return lbd_reply_file(r, fd, (uint64_t)st.st_size, type, etag, "no-cache",
+			      strncmp(type, "text/html", 9) == 0 ? html_headers : NULL);
 }

@@ -148,16 +148,40 @@ enum MHD_Result lbd_reply_error(lbd_request *r, unsigned status,
 				const char *fmt, ...)
 	__attribute__((format(printf, 5, 6)));
 
-/* Map an lb_error to a status (LB_EINVAL/EFORMAT 400 or 422, LB_ELIMIT
- * 413, LB_ENOMEM 503, LB_ENOSPACE 507, LB_EIO and others 500) and reply
- * with it. `status` 0 = derive it; otherwise use it. */
-enum MHD_Result lbd_reply_lb_error(lbd_request *r, unsigned status,
-				   const lb_error *err);
+/* The error code an error reply of `status` carries when nothing more
+ * specific is known ("not_found", "too_large", ...). */
+const char *lbd_http_status_name(unsigned status);
 
 /* A response built by the caller (file, callback, buffer): adds the common
  * headers, queues it, destroys the reference, records the status. */
 enum MHD_Result lbd_reply(lbd_request *r, unsigned status,
 			  struct MHD_Response *resp);
+
+/* lbd_reply_json plus extra headers: `hdrs` = NULL-terminated name,
+ * value, name, value, ... (may be NULL). `doc` is stolen; NULL answers
+ * 503 "out_of_memory". */
+enum MHD_Result lbd_reply_json_hdrs(lbd_request *r, unsigned status,
+				    json_t *doc, const char *const *hdrs);
+
+/* 1 if the request's media type (Content-Type before any ';',
+ * case-insensitive) is `type`; 0 otherwise or when absent. */
+int lbd_content_type_is(lbd_request *r, const char *type);
+
+/* 1 if an If-None-Match value `inm` (a list of entity tags, or "*")
+ * names `etag` (quotes included), weak tags compared by their opaque
+ * part as RFC 9110 asks (http_file.c). */
+int lbd_etag_match(const char *inm, const char *etag);
+
+/* Serve `size` bytes of the open regular file fd (taken: closed on every
+ * path) with Content-Type, the entity tag `etag` ("\"...\"" included),
+ * Cache-Control and the extra headers `hdrs` (as lbd_reply_json_hdrs'); a
+ * request whose If-None-Match names etag gets 304 with the same headers
+ * but Content-Type, and no body. HEAD is answered with the headers and no
+ * body (http_file.c). */
+enum MHD_Result lbd_reply_file(lbd_request *r, int fd, uint64_t size,
+			       const char *content_type, const char *etag,
+			       const char *cache_control,
+			       const char *const *hdrs);
 
 /* Request header / query argument, NULL when absent. */
 const char *lbd_header(lbd_request *r, const char *name);

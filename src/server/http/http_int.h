@@ -25,7 +25,6 @@ void lbd_http_mhd_panic(void *cls, const char *file, unsigned int line, const ch
 size_t lbd_http_unescape(void *cls, struct MHD_Connection *c, char *s);
 struct MHD_Response *lbd_http_json_response(json_t *doc, unsigned *status);
 json_t *lbd_http_error_doc(const char *code, const char *field, const char *msg);
-const char *lbd_http_status_name(unsigned status);
 const lbd_route *lbd_http_find_route(lbd_request *r);
 const lbd_route *lbd_http_route(lbd_request *r, enum MHD_Result *ret);
 int lbd_http_body_begin(lbd_request *r, int early, enum MHD_Result *ret);

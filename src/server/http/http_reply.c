@@ -205,56 +205,57 @@ lbd_http_status_name(unsigned status)
 }
 
 enum MHD_Result
-lbd_reply_lb_error(lbd_request *r, unsigned status, const lb_error *err)
+lbd_reply_json_hdrs(lbd_request *r, unsigned status, json_t *doc,
+			const char *const *hdrs)
 {
-	const char *code;
+	struct MHD_Response *resp;
+	char *text;
+	size_t n;
 
-	switch (err->code) {
-	case LB_EINVAL:
-		if (status == 0)
-			status = ST_UNPROCESSABLE;
-		code = status == ST_UNPROCESSABLE ? "invalid_job"
-							       : lbd_http_status_name(status);
-		break;
-	case LB_EFORMAT:
-		if (status == 0)
-			status = MHD_HTTP_BAD_REQUEST;
-		code = status == MHD_HTTP_BAD_REQUEST &&
-		       (strstr(err->msg, "PNG") != NULL ||
-			strstr(err->msg, "png") != NULL) ? "bad_png"
-							 : lbd_http_status_name(status);
-		break;
-	case LB_ELIMIT:
-		if (status == 0)
-			status = ST_TOO_LARGE;
-		code = lbd_http_status_name(status);
-		break;
-	case LB_ENOMEM:
-		if (status == 0)
-			status = MHD_HTTP_SERVICE_UNAVAILABLE;
-		code = status == MHD_HTTP_SERVICE_UNAVAILABLE ? "out_of_memory"
-							      : lbd_http_status_name(status);
-		break;
-	case LB_EIO:
-		if (status == 0)
-			status = MHD_HTTP_INTERNAL_SERVER_ERROR;
-		code = status >= 500 ? "store_failed" : lbd_http_status_name(status);
-		break;
-	case LB_ENOSPACE:
-		if (status == 0)
-			status = ST_INSUFFICIENT_STORAGE;
-		code = lbd_http_status_name(status);
-		break;
-	default:
-		if (status == 0)
-			status = MHD_HTTP_INTERNAL_SERVER_ERROR;
-		code = lbd_http_status_name(status);
-		break;
+	if (doc == NULL)
+		return lbd_reply_error(r, MHD_HTTP_SERVICE_UNAVAILABLE,
+				       "out_of_memory", NULL,
+				       "out of memory building the reply");
+	text = json_dumps(doc, JSON_COMPACT);
+	json_decref(doc);
+	if (text == NULL)
+		return lbd_reply_error(r, MHD_HTTP_SERVICE_UNAVAILABLE,
+				       "out_of_memory", NULL,
+				       "out of memory building the reply");
+	n = strlen(text);
+	/* json_dumps allocates with malloc (jansson's default allocator),
+	 * which is what MHD_RESPMEM_MUST_FREE requires. */
+	resp = MHD_create_response_from_buffer(n, text, MHD_RESPMEM_MUST_FREE);
+	if (resp == NULL) {
+		free(text);
+		return MHD_NO;
 	}
-	if (status >= 500)
-		lbd_log("%s %s: %u %s: %s", r->method, r->url, status, code,
-			err->msg);
-	return lbd_reply_error(r, status, code, err->field, "%s",
-			       err->msg[0] != '\0' ? err->msg
-						   : lb_errcode_name(err->code));
+	if (MHD_add_response_header(resp, MHD_HTTP_HEADER_CONTENT_TYPE,
+				    "application/json") != MHD_YES)
+		goto fail;
+	for (; hdrs != NULL && hdrs[0] != NULL; hdrs += 2)
+		if (MHD_add_response_header(resp, hdrs[0], hdrs[1]) != MHD_YES)
+			goto fail;
+	return lbd_reply(r, status, resp);
+fail:
+	MHD_destroy_response(resp);
+	return MHD_NO;
+}
+
+int
+lbd_content_type_is(lbd_request *r, const char *type)
+{
+	const char *ct = lbd_header(r, MHD_HTTP_HEADER_CONTENT_TYPE);
+	size_t n = strlen(type), end;
+
+	if (ct == NULL)
+		return 0;
+	while (*ct == ' ' || *ct == '\t')
+		ct++;
+	if (strncasecmp(ct, type, n) != 0)
+		return 0;
+	end = n;
+	while (ct[end] == ' ' || ct[end] == '\t')
+		end++;
+	return ct[end] == '\0' || ct[end] == ';';
 }
