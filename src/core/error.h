@@ -49,6 +49,10 @@ int lb_error_nomem(lb_error *err, const char *what);
  * uses buf (cap bytes) when it needs room. */
 const char *lb_strerror(int e, char *buf, size_t cap);
 
+/* lb_strerror with a buffer of its own, which lasts to the end of the
+ * enclosing block: for a message argument, lbd_log("%s", LB_STRERROR(e)). */
+#define LB_STRERROR(e) lb_strerror((e), (char[128]){ 0 }, 128)
+
 /* Stable lowercase name of a code ("invalid", "limit", ...). */
 const char *lb_errcode_name(lb_errcode code);
 

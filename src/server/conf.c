@@ -7,6 +7,7 @@
 
 #include <arpa/inet.h>
 #include <ctype.h>
+#include <stddef.h>
 #include <errno.h>
 #include <ini.h>
 #include <stdio.h>
@@ -26,7 +27,7 @@
 #define LBD_SRCDIR "."
 #endif
 
-/* bounded copy; -1 when src does not fit */
+/* bounded copy; -1 when src does not fit (the defaults') */
 static int
 copy_str(char *dst, size_t cap, const char *src)
 {
@@ -58,7 +59,6 @@ lbd_config_defaults(lbd_config *c, int installed)
 	c->job_ttl_s = 7 * 24 * 3600;
 	c->tokens_file[0] = '\0';
 	c->allow_unauthenticated = 0;
-	c->png_level = -1;	/* no key: every job's output.compression rules */
 	c->backend = LBD_BACKEND_LOCAL;
 	c->slurm_partition[0] = '\0';
 	c->slurm_chunk = 4;
@@ -92,10 +92,10 @@ lbd_config_defaults(lbd_config *c, int installed)
 }
 
 /* An integer in lo..hi, optionally with a binary size suffix (K, M, G, T)
- * when `sizes` is set. */
+ * when `sizes` is set; messages name the key as `shown`. */
 static int
-parse_u64(const char *key, const char *v, int sizes, uint64_t lo, uint64_t hi,
-	  uint64_t *out, lb_error *err)
+parse_u64(const char *key, const char *shown, const char *v, int sizes,
+	  uint64_t lo, uint64_t hi, uint64_t *out, lb_error *err)
 {
 	char *end;
 	unsigned long long x;
@@ -132,29 +132,18 @@ parse_u64(const char *key, const char *v, int sizes, uint64_t lo, uint64_t hi,
 	return 0;
 bad:
 	return lb_error_set(err, LB_EINVAL, key,
-			    "%s: '%s' is not %s", key, v,
+			    "%s: '%s' is not %s", shown, v,
 			    sizes ? "a size (an integer, optionally with K, M or G)"
 				  : "an integer");
 range:
 	return lb_error_set(err, LB_EINVAL, key,
-			    "%s: must be in %llu..%llu, not '%s'", key,
+			    "%s: must be in %llu..%llu, not '%s'", shown,
 			    (unsigned long long)lo, (unsigned long long)hi, v);
 }
 
 static int
-parse_int(const char *key, const char *v, int lo, int hi, int *out,
-	  lb_error *err)
-{
-	uint64_t x;
-
-	if (parse_u64(key, v, 0, (uint64_t)lo, (uint64_t)hi, &x, err) < 0)
-		return -1;
-	*out = (int)x;
-	return 0;
-}
-
-static int
-parse_bool(const char *key, const char *v, int *out, lb_error *err)
+parse_bool(const char *key, const char *shown, const char *v, int *out,
+	   lb_error *err)
 {
 	static const char *const yes[] = { "true", "yes", "on", "1" };
 	static const char *const no[] = { "false", "no", "off", "0" };
@@ -171,19 +160,19 @@ parse_bool(const char *key, const char *v, int *out, lb_error *err)
 		}
 	}
 	return lb_error_set(err, LB_EINVAL, key,
-			    "%s: '%s' is not a boolean (true or false)", key, v);
+			    "%s: '%s' is not a boolean (true or false)", shown, v);
 }
 
 /* "ADDR:PORT" with a numeric IPv4 address, "[IPv6]:PORT", or
  * "localhost:PORT"; port 0 picks a free port. */
 static int
-parse_listen(lbd_config *c, const char *v, lb_error *err)
+parse_listen(lbd_config *c, const char *shown, const char *v, lb_error *err)
 {
 	char host[sizeof c->listen_host];
 	const char *colon, *hs;
 	size_t hn;
 	unsigned char addr[16];
-	int port;
+	uint64_t port;
 
 	if (v[0] == '[') {
 		const char *close = strchr(v, ']');
@@ -208,131 +197,167 @@ parse_listen(lbd_config *c, const char *v, lb_error *err)
 	    inet_pton(AF_INET, host, addr) != 1 &&
 	    inet_pton(AF_INET6, host, addr) != 1)
 		return lb_error_set(err, LB_EINVAL, "listen",
-				    "listen: '%s' is not a numeric IPv4 or IPv6 address (or localhost)",
-				    host);
-	if (parse_int("listen", colon + 1, 0, 65535, &port, err) < 0)
+				    "%s: '%s' is not a numeric IPv4 or IPv6 address (or localhost)",
+				    shown, host);
+	if (parse_u64("listen", shown, colon + 1, 0, 0, 65535, &port, err) < 0)
 		return lb_error_set(err, LB_EINVAL, "listen",
-				    "listen: '%s' is not a port number in 0..65535",
-				    colon + 1);
+				    "%s: '%s' is not a port number in 0..65535",
+				    shown, colon + 1);
 	memcpy(c->listen_host, host, hn + 1);
-	c->listen_port = port;
+	c->listen_port = (int)port;
 	return 0;
 bad:
 	return lb_error_set(err, LB_EINVAL, "listen",
-			    "listen: '%s' is not ADDR:PORT (e.g. 127.0.0.1:8080 or [::1]:8080)",
-			    v);
+			    "%s: '%s' is not ADDR:PORT (e.g. 127.0.0.1:8080 or [::1]:8080)",
+			    shown, v);
 }
 
+/* A Slurm partition name (or a comma-separated list of them). */
 static int
-parse_path(const char *key, const char *v, char *dst, size_t cap, int empty_ok,
-	   lb_error *err)
+partition_ok(const char *v)
 {
-	if (*v == '\0' && !empty_ok)
-		return lb_error_set(err, LB_EINVAL, key, "%s: must not be empty",
-				    key);
-	if (copy_str(dst, cap, v) < 0)
-		return lb_error_set(err, LB_EINVAL, key,
-				    "%s: path is longer than %zu bytes", key,
-				    cap - 1);
-	return 0;
+	for (const char *p = v; *p != '\0'; p++)
+		if (!(isalnum((unsigned char)*p) || *p == '_' || *p == '-' ||
+		      *p == '.' || *p == ','))
+			return 0;
+	return 1;
+}
+
+/* The keys: how each is parsed, where it goes, its range. */
+typedef enum key_kind {
+	K_LISTEN,	/* listen_host and listen_port */
+	K_PATH,		/* a string of at most `cap` - 1 bytes, not empty */
+	K_PATH_OPT,	/* the same, may be empty */
+	K_INT,		/* an int in lo..hi */
+	K_SIZE,		/* a size_t in lo..hi, with K/M/G/T suffixes */
+	K_U64,		/* a uint64_t in lo..hi, with suffixes */
+	K_BOOL,
+	K_BACKEND,
+	K_PARTITION
+} key_kind;
+
+#define F(field) offsetof(lbd_config, field), sizeof(((lbd_config *)0)->field)
+
+static const struct key {
+	const char *name;
+	key_kind kind;
+	size_t off, cap;
+	uint64_t lo, hi;
+	const char *param;	/* hi is this job parameter's maximum */
+} keys[] = {
+	{ "listen", K_LISTEN, 0, 0, 0, 0, NULL },
+	{ "state_dir", K_PATH, F(state_dir), 0, 0, NULL },
+	{ "workers", K_INT, F(workers), 0, 1024, NULL },
+	{ "www_dir", K_PATH, F(www_dir), 0, 0, NULL },
+	{ "max_upload_bytes", K_SIZE, F(max_upload_bytes), 1024, (uint64_t)1 << 40, NULL },
+	{ "max_pixels", K_U64, F(max_pixels), 1, (uint64_t)1 << 32, NULL },
+	{ "max_frames", K_INT, F(max_frames), 1, 9999, "frames" },
+	{ "max_k", K_INT, F(max_k), 1, 4096, "params.k" },
+	{ "max_queued_jobs", K_INT, F(max_queued_jobs), 1, 1000000, NULL },
+	{ "max_connections", K_INT, F(max_connections), 1, 100000, NULL },
+	{ "request_timeout", K_INT, F(request_timeout_s), 0, 86400, NULL },
+	{ "job_ttl", K_INT, F(job_ttl_s), 1, 10 * 365 * 86400, NULL },
+	{ "tokens_file", K_PATH_OPT, F(tokens_file), 0, 0, NULL },
+	{ "allow_unauthenticated", K_BOOL, F(allow_unauthenticated), 0, 0, NULL },
+	{ "backend", K_BACKEND, F(backend), 0, 0, NULL },
+	{ "slurm_partition", K_PARTITION, F(slurm_partition), 0, 0, NULL },
+	{ "slurm_chunk", K_INT, F(slurm_chunk), 1, 100000, NULL },
+	{ "sbatch", K_PATH, F(sbatch), 0, 0, NULL },
+	{ "squeue", K_PATH, F(squeue), 0, 0, NULL },
+	{ "scancel", K_PATH, F(scancel), 0, 0, NULL },
+	{ "slurm_litblit", K_PATH_OPT, F(slurm_litblit), 0, 0, NULL },
+};
+#define NKEYS (sizeof keys / sizeof keys[0])
+
+#undef F
+
+static const struct key *
+find_key(const char *name)
+{
+	for (size_t i = 0; i < NKEYS; i++)
+		if (strcmp(keys[i].name, name) == 0)
+			return &keys[i];
+	return NULL;
+}
+
+int
+lbd_config_set_as(lbd_config *c, const char *key, const char *shown,
+		  const char *v, lb_error *err)
+{
+	const struct key *k = find_key(key);
+	char *at = (char *)c + (k != NULL ? k->off : 0);
+	uint64_t hi, u;
+
+	if (k == NULL)
+		return lb_error_set(err, LB_EINVAL, key, "unknown key '%s'", key);
+	hi = k->hi;
+	if (k->param != NULL) {	/* the job table's maximum, within hi */
+		const lb_param_def *d = lb_param_find(k->param);
+
+		if (d != NULL && d->max < (double)hi)
+			hi = (uint64_t)d->max;
+	}
+	switch (k->kind) {
+	case K_LISTEN:
+		return parse_listen(c, shown, v, err);
+	case K_PATH:
+	case K_PATH_OPT:
+		if (*v == '\0' && k->kind == K_PATH)
+			return lb_error_set(err, LB_EINVAL, key,
+					    "%s: must not be empty", shown);
+		if (strlen(v) >= k->cap)
+			return lb_error_set(err, LB_EINVAL, key,
+					    "%s: path is longer than %zu bytes",
+					    shown, k->cap - 1);
+		memcpy(at, v, strlen(v) + 1);
+		return 0;
+	case K_INT:
+		if (parse_u64(key, shown, v, 0, k->lo, hi, &u, err) < 0)
+			return -1;
+		*(int *)(void *)at = (int)u;
+		return 0;
+	case K_SIZE:
+		if (parse_u64(key, shown, v, 1, k->lo, hi, &u, err) < 0)
+			return -1;
+		if (u > SIZE_MAX)
+			return lb_error_set(err, LB_EINVAL, key,
+					    "%s: too large for this machine", shown);
+		*(size_t *)(void *)at = (size_t)u;
+		return 0;
+	case K_U64:
+		return parse_u64(key, shown, v, 1, k->lo, hi,
+				 (uint64_t *)(void *)at, err);
+	case K_BOOL:
+		return parse_bool(key, shown, v, (int *)(void *)at, err);
+	case K_BACKEND:
+		if (strcmp(v, "local") == 0)
+			c->backend = LBD_BACKEND_LOCAL;
+		else if (strcmp(v, "slurm") == 0)
+			c->backend = LBD_BACKEND_SLURM;
+		else
+			return lb_error_set(err, LB_EINVAL, key,
+					    "%s: '%s' is not one of local (its own worker threads) and slurm (sbatch --array)",
+					    shown, v);
+		return 0;
+	case K_PARTITION:
+		if (!partition_ok(v))
+			return lb_error_set(err, LB_EINVAL, key,
+					    "%s: '%s' is not a partition name",
+					    shown, v);
+		if (strlen(v) >= k->cap)
+			return lb_error_set(err, LB_EINVAL, key, "%s: too long",
+					    shown);
+		memcpy(at, v, strlen(v) + 1);
+		return 0;
+	}
+	return lb_error_set(err, LB_EINTERNAL, key, "%s: no parser", shown);
 }
 
 int
 lbd_config_set(lbd_config *c, const char *key, const char *v, lb_error *err)
 {
-	const lb_param_def *kdef = lb_param_find("params.k");
-	const lb_param_def *fdef = lb_param_find("frames");
-	int kmax = kdef != NULL ? (int)kdef->max : 4096;
-	int fmax = fdef != NULL && fdef->max < 9999 ? (int)fdef->max : 9999;
-	uint64_t u;
-
-	if (strcmp(key, "listen") == 0)
-		return parse_listen(c, v, err);
-	if (strcmp(key, "state_dir") == 0)
-		return parse_path(key, v, c->state_dir, sizeof c->state_dir, 0,
-				  err);
-	if (strcmp(key, "www_dir") == 0)
-		return parse_path(key, v, c->www_dir, sizeof c->www_dir, 0, err);
-	if (strcmp(key, "tokens_file") == 0)
-		return parse_path(key, v, c->tokens_file, sizeof c->tokens_file,
-				  1, err);
-	if (strcmp(key, "workers") == 0)
-		return parse_int(key, v, 0, 1024, &c->workers, err);
-	if (strcmp(key, "max_upload_bytes") == 0) {
-		if (parse_u64(key, v, 1, 1024, (uint64_t)1 << 40, &u, err) < 0)
-			return -1;
-		if (u > SIZE_MAX)
-			return lb_error_set(err, LB_EINVAL, key,
-					    "%s: too large for this machine", key);
-		c->max_upload_bytes = (size_t)u;
-		return 0;
-	}
-	if (strcmp(key, "max_pixels") == 0)
-		return parse_u64(key, v, 1, 1, (uint64_t)1 << 32, &c->max_pixels,
-				 err);
-	if (strcmp(key, "max_frames") == 0)
-		return parse_int(key, v, 1, fmax, &c->max_frames, err);
-	if (strcmp(key, "max_k") == 0)
-		return parse_int(key, v, 1, kmax, &c->max_k, err);
-	if (strcmp(key, "max_queued_jobs") == 0)
-		return parse_int(key, v, 1, 1000000, &c->max_queued_jobs, err);
-	if (strcmp(key, "max_connections") == 0)
-		return parse_int(key, v, 1, 100000, &c->max_connections, err);
-	if (strcmp(key, "request_timeout") == 0)
-		return parse_int(key, v, 0, 86400, &c->request_timeout_s, err);
-	if (strcmp(key, "job_ttl") == 0)
-		return parse_int(key, v, 1, 10 * 365 * 86400, &c->job_ttl_s,
-				 err);
-	if (strcmp(key, "allow_unauthenticated") == 0)
-		return parse_bool(key, v, &c->allow_unauthenticated, err);
-	if (strcmp(key, "backend") == 0) {
-		if (strcmp(v, "local") == 0) {
-			c->backend = LBD_BACKEND_LOCAL;
-			return 0;
-		}
-		if (strcmp(v, "slurm") == 0) {
-			c->backend = LBD_BACKEND_SLURM;
-			return 0;
-		}
-		return lb_error_set(err, LB_EINVAL, key,
-				    "backend: '%s' is not one of local (its own worker threads) and slurm (sbatch --array)",
-				    v);
-	}
-	if (strcmp(key, "slurm_partition") == 0) {
-		for (const char *p = v; *p != '\0'; p++)
-			if (!(isalnum((unsigned char)*p) || *p == '_' ||
-			      *p == '-' || *p == '.' || *p == ','))
-				return lb_error_set(err, LB_EINVAL, key,
-						    "slurm_partition: '%s' is not a partition name",
-						    v);
-		if (copy_str(c->slurm_partition, sizeof c->slurm_partition, v) < 0)
-			return lb_error_set(err, LB_EINVAL, key,
-					    "slurm_partition: too long");
-		return 0;
-	}
-	if (strcmp(key, "slurm_chunk") == 0)
-		return parse_int(key, v, 1, 100000, &c->slurm_chunk, err);
-	if (strcmp(key, "sbatch") == 0)
-		return parse_path(key, v, c->sbatch, sizeof c->sbatch, 0, err);
-	if (strcmp(key, "squeue") == 0)
-		return parse_path(key, v, c->squeue, sizeof c->squeue, 0, err);
-	if (strcmp(key, "scancel") == 0)
-		return parse_path(key, v, c->scancel, sizeof c->scancel, 0, err);
-	if (strcmp(key, "slurm_litblit") == 0)
-		return parse_path(key, v, c->slurm_litblit,
-				  sizeof c->slurm_litblit, 1, err);
-	return lb_error_set(err, LB_EINVAL, key, "unknown key '%s'", key);
+	return lbd_config_set_as(c, key, key, v, err);
 }
-
-/* The keys the file may set, to catch a key given twice. */
-static const char *const keys[] = {
-	"listen", "state_dir", "workers", "www_dir", "max_upload_bytes",
-	"max_pixels", "max_frames", "max_k", "max_queued_jobs",
-	"max_connections", "request_timeout", "job_ttl", "tokens_file",
-	"allow_unauthenticated", "backend", "slurm_partition", "slurm_chunk",
-	"sbatch", "squeue", "scancel", "slurm_litblit"
-};
-#define NKEYS (sizeof keys / sizeof keys[0])
 
 typedef struct load_ctx {
 	lbd_config *c;
@@ -345,7 +370,7 @@ static int
 on_pair(void *user, const char *section, const char *name, const char *value)
 {
 	load_ctx *x = user;
-	size_t i;
+	const struct key *k;
 
 	if (x->failed)
 		return 1;	/* keep the first error; its line is returned */
@@ -355,18 +380,15 @@ on_pair(void *user, const char *section, const char *name, const char *value)
 			     name, section);
 		goto fail;
 	}
-	for (i = 0; i < NKEYS; i++)
-		if (strcmp(name, keys[i]) == 0)
-			break;
-	if (i < NKEYS && x->seen[i]) {
+	k = find_key(name);
+	if (k != NULL && x->seen[k - keys]) {
 		lb_error_set(&x->err, LB_EINVAL, name, "%s: set more than once",
 			     name);
 		goto fail;
 	}
 	if (lbd_config_set(x->c, name, value, &x->err) < 0)
 		goto fail;
-	if (i < NKEYS)
-		x->seen[i] = 1;
+	x->seen[k - keys] = 1;
 	return 1;
 fail:
 	x->failed = 1;
@@ -386,7 +408,7 @@ lbd_config_load(lbd_config *c, const char *path, lb_error *err)
 		return 0;
 	if (line == -1)
 		return lb_error_set(err, LB_EIO, NULL, "%s: cannot open: %s",
-				    path, strerror(errno));
+				    path, LB_STRERROR(errno));
 	if (line < 0)
 		return lb_error_set(err, LB_ENOMEM, NULL,
 				    "%s: out of memory while reading", path);

@@ -31,7 +31,6 @@ typedef struct lbd_config {
 	int job_ttl_s;			/* 7 days: finished jobs expire */
 	char tokens_file[PATH_MAX];	/* bearer tokens, one per line; "" = none */
 	int allow_unauthenticated;	/* serve a non-loopback address without tokens */
-	int png_level;			/* default output.compression is the job's */
 	lbd_backend backend;		/* where frames render: "local", "slurm" */
 	/* backend = slurm: the partition ("" = Slurm's default), frames per
 	 * array task, the Slurm commands and the litblit CLI the nodes run
@@ -53,10 +52,15 @@ void lbd_config_defaults(lbd_config *c, int installed);
  * naming the file, line and key. 0, or -1 with err. */
 int lbd_config_load(lbd_config *c, const char *path, lb_error *err);
 
-/* Set one key from its text form, as a config-file line would (the
- * command-line flags use it too). 0, or -1 with err naming the key. */
+/* Set one key from its text form, as a config-file line would. 0, or -1
+ * with err naming the key (its field) and starting "KEY: ". */
 int lbd_config_set(lbd_config *c, const char *key, const char *value,
 		   lb_error *err);
+
+/* lbd_config_set for a key the user wrote as `shown` (a flag, "--listen"):
+ * the message starts "SHOWN: ". */
+int lbd_config_set_as(lbd_config *c, const char *key, const char *shown,
+		      const char *value, lb_error *err);
 
 /* Cross-key checks after flags: ports, limits, listening beyond loopback
  * without tokens unless allow_unauthenticated. 0, or -1 with err. */

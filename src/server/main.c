@@ -147,7 +147,7 @@ sd_notify_msg(const char *msg)
 	if (sendto(fd, msg, strlen(msg), MSG_NOSIGNAL, (struct sockaddr *)&sa,
 		   len) < 0)
 		lbd_log("warning: cannot notify systemd (%s): %s", path,
-			strerror(errno));
+			LB_STRERROR(errno));
 	close(fd);
 }
 
@@ -213,7 +213,7 @@ main(int argc, char **argv)
 	};
 	static lbd_server srv;	/* large (counters, paths): not on the stack */
 	const char *config = NULL;
-	const char *flag_key[32], *flag_val[32];
+	const char *flag_key[32], *flag_name[32], *flag_val[32];
 	int nflags = 0, installed, opt, i, sig, demo = 0;
 	struct stat st;
 	lb_error err;
@@ -226,14 +226,14 @@ main(int argc, char **argv)
 	lb_heap_tune();
 	t0 = lb_clock_real();
 	while ((opt = getopt_long(argc, argv, "c:l:s:w:hV", opts, NULL)) != -1) {
-		const char *key = NULL;
+		const char *key = NULL, *name = NULL;
 
 		switch (opt) {
 		case 'c': config = optarg; break;
-		case 'l': key = "listen"; break;
-		case 's': key = "state_dir"; break;
-		case 'w': key = "workers"; break;
-		case 'W': key = "www_dir"; break;
+		case 'l': key = "listen", name = "--listen"; break;
+		case 's': key = "state_dir", name = "--state-dir"; break;
+		case 'w': key = "workers", name = "--workers"; break;
+		case 'W': key = "www_dir", name = "--www"; break;
 		case 'h': usage(stdout); return 0;
 		case 'V': printf("litblitd %s\n", PACKAGE_VERSION); return 0;
 		case 'D': demo = 1; break;
@@ -245,6 +245,7 @@ main(int argc, char **argv)
 				return EXIT_USAGE;
 			}
 			flag_key[nflags] = key;
+			flag_name[nflags] = name;
 			flag_val[nflags++] = optarg;
 		}
 	}
@@ -266,18 +267,9 @@ main(int argc, char **argv)
 		return EXIT_USAGE;
 	}
 	for (i = 0; i < nflags; i++)
-		if (lbd_config_set(&srv.cfg, flag_key[i], flag_val[i], &err) < 0) {
-			const char *flag = strcmp(flag_key[i], "state_dir") == 0
-					   ? "state-dir"
-					   : strcmp(flag_key[i], "www_dir") == 0
-					   ? "www" : flag_key[i];
-			const char *msg = err.msg;
-			size_t kl = strlen(flag_key[i]);
-
-			/* "--listen: ..." rather than "listen: ..." */
-			if (strncmp(msg, flag_key[i], kl) == 0 && msg[kl] == ':')
-				msg += kl + 2;
-			fprintf(stderr, "litblitd: --%s: %s\n", flag, msg);
+		if (lbd_config_set_as(&srv.cfg, flag_key[i], flag_name[i],
+				      flag_val[i], &err) < 0) {
+			fprintf(stderr, "litblitd: %s\n", err.msg);
 			return EXIT_USAGE;
 		}
 	if (lbd_config_check(&srv.cfg, &err) < 0) {
@@ -365,7 +357,7 @@ main(int argc, char **argv)
 			continue;
 		}
 		if (sig < 0 && errno != EAGAIN && errno != EINTR) {
-			lbd_log("sigtimedwait: %s", strerror(errno));
+			lbd_log("sigtimedwait: %s", LB_STRERROR(errno));
 			break;
 		}
 		if (sig < 0 && errno == EAGAIN) {

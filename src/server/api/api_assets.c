@@ -111,7 +111,7 @@ lbd_api_reply_file(lbd_request *r, int fd, const char *content_type,
 		return lbd_reply_error(r, MHD_HTTP_INTERNAL_SERVER_ERROR,
 				       "store_failed", NULL,
 				       "cannot read a stored file: %s",
-				       strerror(e));
+				       LB_STRERROR(e));
 	}
 	return lbd_reply_file(r, fd, (uint64_t)st.st_size, content_type,
 			      etag, cache_control, NULL);
@@ -191,7 +191,7 @@ lbd_api_asset_get(lbd_request *r)
 		return lbd_reply_error(r, MHD_HTTP_INTERNAL_SERVER_ERROR,
 				       "store_failed", NULL,
 				       "cannot open asset %s: %s", id,
-				       strerror(errno));
+				       LB_STRERROR(errno));
 	}
 	/* The id is the content's hash: the bytes behind it never change. */
 	if (snprintf(etag, sizeof(etag), "\"%s\"", id) >= (int)sizeof(etag)) {

@@ -162,7 +162,7 @@ lbd_api_frame_get(lbd_request *r)
 		return lbd_reply_error(r, MHD_HTTP_INTERNAL_SERVER_ERROR,
 				       "store_failed", NULL,
 				       "cannot open frame %d of job %s: %s", f,
-				       id, strerror(errno));
+				       id, LB_STRERROR(errno));
 	}
 	return lbd_api_reply_file(r, fd, "image/png", etag, cache_frame);
 }
@@ -268,7 +268,7 @@ zip_next_entry(zipstream *z)
 	z->fd = open(path, O_RDONLY | O_CLOEXEC);
 	if (z->fd < 0) {
 		lbd_log("frames.zip of job %s: cannot open %s: %s", z->id, path,
-			strerror(errno));
+			LB_STRERROR(errno));
 		return -1;
 	}
 	if (fstat(z->fd, &st) != 0)

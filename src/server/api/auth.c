@@ -56,7 +56,7 @@ lbd_auth_load(const char *path, char ***out, lb_error *err)
 	f = fopen(path, "re");
 	if (f == NULL) {
 		lb_error_set(err, LB_EIO, "tokens_file", "tokens_file: %s: %s",
-			     path, strerror(errno));
+			     path, LB_STRERROR(errno));
 		goto out;
 	}
 	if (fstat(fileno(f), &st) == 0 && (st.st_mode & S_IROTH))
@@ -103,7 +103,7 @@ lbd_auth_load(const char *path, char ***out, lb_error *err)
 	}
 	if (ferror(f)) {
 		lb_error_set(err, LB_EIO, "tokens_file", "tokens_file: %s: %s",
-			     path, strerror(errno));
+			     path, LB_STRERROR(errno));
 		goto out;
 	}
 	if (n == 0) {

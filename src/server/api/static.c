@@ -101,7 +101,7 @@ lbd_api_static(lbd_request *r)
 	fd = open(path, O_RDONLY | O_CLOEXEC | O_NOCTTY | O_NONBLOCK);
 	if (fd < 0) {
 		if (errno != ENOENT && errno != ENOTDIR)
-			lbd_log("static: %s: %s", path, strerror(errno));
+			lbd_log("static: %s: %s", path, LB_STRERROR(errno));
 		return not_found(r);
 	}
 	if (fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {

@@ -88,15 +88,12 @@ lbd_sched_new(lbd_store *store, const lbd_config *cfg, lb_error *err)
 		pthread_mutex_unlock(&s->mu);
 		e = pthread_create(&s->threads[i], NULL, lbd_sched_worker, s);
 		if (e != 0) {
-			char buf[128];
-
 			pthread_mutex_lock(&s->mu);
 			s->alive--;
 			pthread_mutex_unlock(&s->mu);
 			lb_error_set(err, LB_EIO, NULL,
 				     "cannot start worker thread %d: %s", i + 1,
-				     strerror_r(e, buf, sizeof buf) == 0 ? buf :
-				     "error");
+				     LB_STRERROR(e));
 			stop_workers(s, INT_MAX / 4);
 			for (int k = 0; k < s->nthreads; k++)
 				pthread_join(s->threads[k], NULL);

@@ -44,7 +44,7 @@ run(char *const argv[], char *out, size_t cap)
 	close(fds[1]);
 	if (rc != 0) {
 		close(fds[0]);
-		snprintf(out, cap, "cannot run %s: %s", argv[0], strerror(rc));
+		snprintf(out, cap, "cannot run %s: %s", argv[0], LB_STRERROR(rc));
 		return -1;
 	}
 	for (;;) {
@@ -220,7 +220,7 @@ write_script(lbd_sched *s, const job *j, const char *dir, lb_error *err)
 		return -1;
 	if (chmod(path, 0755) < 0)
 		return lb_error_set(err, LB_EIO, NULL, "chmod %s: %s", path,
-				    strerror(errno));
+				    LB_STRERROR(errno));
 	return 0;
 }
 
