@@ -94,7 +94,8 @@ libapi_la_SOURCES = \
 	src/server/api/api_assets.c src/server/api/api_jobs.c \
 	src/server/api/api_frames.c src/server/api/api_events.c \
 	src/server/api/api_system.c src/server/api/static.c \
-	src/server/api/api_errors.c src/server/api/server.c
+	src/server/api/api_docs.c src/server/api/api_errors.c \
+	src/server/api/server.c
 libapi_la_CFLAGS = $(AM_CFLAGS) $(SERVER_CFLAGS)
 libserver_la_SOURCES = \
 	src/server/demo.c src/server/demo.h

@@ -112,7 +112,7 @@ static const char *
 job_status(const char *id)
 {
 	static char buf[32];
-	json_t *doc = lbd_sched_job_json(d.srv.sched, id);
+	json_t *doc = lbd_api_job_json(d.srv.sched, id);
 	const char *s;
 
 	if (doc == NULL)
@@ -127,7 +127,7 @@ job_status(const char *id)
 static void
 delete_other_jobs(void)
 {
-	json_t *list = lbd_sched_list_json(d.srv.sched, -1, 0);
+	json_t *list = lbd_api_jobs_json(d.srv.sched, -1, 0);
 	json_t *jobs = json_object_get(list, "jobs"), *j;
 	size_t i;
 

@@ -20,6 +20,7 @@
 #include "io/job.h"
 #include "io/png.h"
 #include "server/conf.h"
+#include "server/api/api.h"
 #include "server/sched/sched.h"
 #include "server/store/store.h"
 
@@ -184,7 +185,7 @@ submit_doc(fixture *fx, const char *doc, char *id)
 static const char *
 job_status(fixture *fx, const char *id, json_t **doc_out)
 {
-	json_t *doc = lbd_sched_job_json(fx->s, id);
+	json_t *doc = lbd_api_job_json(fx->s, id);
 	static _Thread_local char st[32];
 
 	if (doc == NULL)
@@ -473,7 +474,7 @@ test_render_matches_direct(void **state)
 	/* the events, read in small pieces: numbered from 1, in order */
 	while (!ended) {
 		char piece[200];
-		size_t n = lbd_sched_events(fx->s, sub, &last, piece, sizeof piece,
+		size_t n = lbd_api_events_text(fx->s, sub, &last, piece, sizeof piece,
 					    &ended);
 
 		assert_true(n < sizeof piece);
@@ -489,7 +490,7 @@ test_render_matches_direct(void **state)
 	assert_non_null(strstr(names, "progress"));
 	assert_int_equal(strcmp(names + strlen(names) - 4, "done"), 0);
 	/* nothing after "done" */
-	assert_int_equal(lbd_sched_events(fx->s, sub, &last, all, sizeof all,
+	assert_int_equal(lbd_api_events_text(fx->s, sub, &last, all, sizeof all,
 					  &ended), 0);
 	assert_true(ended);
 	pthread_mutex_lock(&wake_mu);
@@ -502,14 +503,14 @@ test_render_matches_direct(void **state)
 	sub = lbd_sched_subscribe(fx->s, id, on_wake, NULL);
 	assert_non_null(sub);
 	last = 0;
-	used = lbd_sched_events(fx->s, sub, &last, all, sizeof all, &ended);
+	used = lbd_api_events_text(fx->s, sub, &last, all, sizeof all, &ended);
 	assert_true(used > 0);
 	assert_true(ended);
 	parse_events(all, 1, names, sizeof names, &nframes, &(int){ -1 });
 	assert_int_equal(nframes, 4);
 	/* Last-Event-ID: only what follows */
 	last = 3;
-	used = lbd_sched_events(fx->s, sub, &last, all, sizeof all, &ended);
+	used = lbd_api_events_text(fx->s, sub, &last, all, sizeof all, &ended);
 	parse_events(all, 4, names, sizeof names, &nframes, &(int){ -1 });
 	lbd_sched_unsubscribe(fx->s, sub);
 	assert_null(lbd_sched_subscribe(fx->s, "0123456789abcdef0123456789abcdef",
@@ -565,7 +566,7 @@ test_list_and_delete(void **state)
 	json_decref(wait_finished(fx, a));
 	json_decref(wait_finished(fx, b));
 
-	list = lbd_sched_list_json(fx->s, -1, 0);
+	list = lbd_api_jobs_json(fx->s, -1, 0);
 	jobs = json_object_get(list, "jobs");
 	assert_int_equal(json_array_size(jobs), 2);
 	/* newest first, without the spec */
@@ -573,13 +574,13 @@ test_list_and_delete(void **state)
 		json_array_get(jobs, 0), "id")), b);
 	assert_null(json_object_get(json_array_get(jobs, 0), "spec"));
 	json_decref(list);
-	list = lbd_sched_list_json(fx->s, -1, 1);
+	list = lbd_api_jobs_json(fx->s, -1, 1);
 	assert_int_equal(json_array_size(json_object_get(list, "jobs")), 1);
 	json_decref(list);
-	list = lbd_sched_list_json(fx->s, LBD_QUEUED, 0);
+	list = lbd_api_jobs_json(fx->s, LBD_QUEUED, 0);
 	assert_int_equal(json_array_size(json_object_get(list, "jobs")), 0);
 	json_decref(list);
-	list = lbd_sched_list_json(fx->s, LBD_SUCCEEDED, 0);
+	list = lbd_api_jobs_json(fx->s, LBD_SUCCEEDED, 0);
 	assert_int_equal(json_array_size(json_object_get(list, "jobs")), 2);
 	json_decref(list);
 
@@ -588,7 +589,7 @@ test_list_and_delete(void **state)
 	assert_int_equal(lbd_sched_cancel(fx->s, a), 1);	/* already ended */
 	assert_int_equal(lbd_sched_delete(fx->s, a), 0);
 	assert_int_equal(stat(path, &sb), -1);
-	assert_null(lbd_sched_job_json(fx->s, a));
+	assert_null(lbd_api_job_json(fx->s, a));
 	assert_int_equal(lbd_sched_delete(fx->s, a), -1);
 	assert_int_equal(lbd_sched_cancel(fx->s, a), -1);
 	assert_non_null(job_status(fx, b, NULL));
@@ -626,13 +627,13 @@ test_cancel(void **state)
 	 * nothing moves any more */
 	t0 = now_s();
 	while (!ended) {
-		(void)lbd_sched_events(fx->s, sub, &last, text, sizeof text,
+		(void)lbd_api_events_text(fx->s, sub, &last, text, sizeof text,
 				       &ended);
 		assert_true(now_s() - t0 < WAIT_S);
 		sleep_ms(1);
 	}
 	lbd_sched_unsubscribe(fx->s, sub);
-	st = lbd_sched_job_json(fx->s, id);
+	st = lbd_api_job_json(fx->s, id);
 	done = (int)json_integer_value(json_object_get(
 		json_object_get(st, "progress"), "done"));
 	json_decref(st);
@@ -644,7 +645,7 @@ test_cancel(void **state)
 	/* a queued job can be canceled too; deleting a running one cancels it */
 	submit_doc(fx, doc, id2);
 	assert_int_equal(lbd_sched_delete(fx->s, id2), 0);
-	assert_null(lbd_sched_job_json(fx->s, id2));
+	assert_null(lbd_api_job_json(fx->s, id2));
 }
 
 static void
@@ -773,7 +774,7 @@ test_recovery(void **state)
 		assert_true(now_s() - t0 < WAIT_S);
 		sleep_ms(1);
 	}
-	st = lbd_sched_job_json(fx->s, id);
+	st = lbd_api_job_json(fx->s, id);
 	lbd_sched_free(fx->s, 30);
 	fx->s = NULL;
 	before = frames_on_disk(fx, id, total);
@@ -807,7 +808,7 @@ test_recovery(void **state)
 	lbd_sched_free(fx->s, 30);
 	fx->s = NULL;
 	open_sched(fx);
-	st = lbd_sched_job_json(fx->s, id);
+	st = lbd_api_job_json(fx->s, id);
 	assert_non_null(st);
 	if (!json_equal(st, st2)) {
 		char *a = json_dumps(st, 0), *b = json_dumps(st2, 0);
@@ -835,9 +836,9 @@ test_recovery_skips_broken(void **state)
 	assert_int_equal(lbd_store_new_job_id(good, &err), 0);
 	assert_int_equal(lbd_store_job_create(fx->store, good, doc, &err), 0);
 	open_sched(fx);
-	assert_null(lbd_sched_job_json(fx->s, id));
+	assert_null(lbd_api_job_json(fx->s, id));
 	json_decref(wait_finished(fx, good));
-	list = lbd_sched_list_json(fx->s, -1, 0);
+	list = lbd_api_jobs_json(fx->s, -1, 0);
 	assert_int_equal(json_array_size(json_object_get(list, "jobs")), 1);
 	json_decref(list);
 }
@@ -885,7 +886,7 @@ test_expire(void **state)
 					     &created, &err), 0);
 	sleep_ms(2100);
 	assert_int_equal(lbd_sched_expire(fx->s), 1);
-	assert_null(lbd_sched_job_json(fx->s, id));
+	assert_null(lbd_api_job_json(fx->s, id));
 	assert_false(lbd_store_asset_exists(fx->store, loose));
 	assert_false(lbd_store_asset_exists(fx->store, fx->ex));
 }

@@ -52,6 +52,34 @@ void lbd_server_close(lbd_server *srv, int stop_s);
 enum MHD_Result lbd_api_reply_lb_error(lbd_request *r, unsigned status,
 				       const lb_error *err);
 
+/* api_docs.c: the URL of frame f of job id into buf; its length, or -1
+ * when it does not fit. */
+int lbd_api_frame_url(const char *id, int f, char *buf, size_t cap);
+
+/* api_docs.c: a job's status document (new reference, NULL out of
+ * memory): {"id","name","status","progress":{"done","total"},
+ * "created_at","started_at","finished_at","error","warnings","spec" (when
+ * the view has it),"frames":[{"index","url"}]}, times RFC 3339 UTC or
+ * null. */
+json_t *lbd_api_job_doc(const lbd_job_view *v);
+
+/* api_docs.c: the status document of job id, NULL when there is no such
+ * job (or out of memory). */
+json_t *lbd_api_job_json(lbd_sched *s, const char *id);
+
+/* api_docs.c: all jobs newest first, filtered by status when `filter` >=
+ * 0, at most `limit` (<= 0: all): {"jobs":[status documents without
+ * "spec"]}; NULL out of memory. */
+json_t *lbd_api_jobs_json(lbd_sched *s, int filter, int limit);
+
+/* api_docs.c: append to buf (at most cap bytes, NUL-terminated) the
+ * Server-Sent Events text of the job's events with number > *last
+ * ("progress" {"done","total"}, "frame" {"index","url"}, "done"
+ * {"status","error","warnings"}), and advance *last. Returns the bytes
+ * written; *ended is set once the "done" event has been delivered. */
+size_t lbd_api_events_text(lbd_sched *s, lbd_sub *sub, uint64_t *last,
+			   char *buf, size_t cap, int *ended);
+
 /* routes.c: the route table, terminated by { NULL }. */
 extern const lbd_route lbd_routes[];
 

@@ -270,7 +270,7 @@ stage(stream *s, int heartbeat)
 		s->len = n;
 		s->started = 1;
 	}
-	n = lbd_sched_events(s->srv->sched, s->sub, &s->last, s->buf + s->len,
+	n = lbd_api_events_text(s->srv->sched, s->sub, &s->last, s->buf + s->len,
 			     sizeof(s->buf) - s->len, &ended);
 	s->len += n;
 	if (ended)

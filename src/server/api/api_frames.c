@@ -72,7 +72,7 @@ parse_frame(const char *s, int frames, int *out)
 static void
 safe_name(lbd_request *r, const char *id, char *buf, size_t cap)
 {
-	json_t *doc = lbd_sched_job_json(lbd_srv(r)->sched, id);
+	json_t *doc = lbd_api_job_json(lbd_srv(r)->sched, id);
 	const char *name = doc != NULL ?
 		json_string_value(json_object_get(doc, "name")) : NULL;
 	size_t i, n = 0;
@@ -97,7 +97,7 @@ safe_name(lbd_request *r, const char *id, char *buf, size_t cap)
 static void
 progress_text(lbd_request *r, const char *id, char *buf, size_t cap)
 {
-	json_t *doc = lbd_sched_job_json(lbd_srv(r)->sched, id);
+	json_t *doc = lbd_api_job_json(lbd_srv(r)->sched, id);
 	json_t *p = json_object_get(doc, "progress");
 
 	snprintf(buf, cap, "%" JSON_INTEGER_FORMAT " of %" JSON_INTEGER_FORMAT " done",

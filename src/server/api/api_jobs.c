@@ -101,7 +101,7 @@ submit_doc(lbd_request *r, const json_t *doc, int multipart)
 	    (int)sizeof(location))
 		return lbd_reply_error(r, MHD_HTTP_INTERNAL_SERVER_ERROR,
 				       "internal", NULL, "job id too long");
-	status = lbd_sched_job_json(lbd_srv(r)->sched, id);
+	status = lbd_api_job_json(lbd_srv(r)->sched, id);
 	{
 		const char *hdrs[] = { MHD_HTTP_HEADER_LOCATION, location, NULL };
 
@@ -400,7 +400,7 @@ lbd_api_jobs_list(lbd_request *r)
 				       "limit",
 				       "limit: \"%.40s\" is not an integer in 1..1000",
 				       lim);
-	doc = lbd_sched_list_json(lbd_srv(r)->sched, st != NULL ? (int)filter : -1,
+	doc = lbd_api_jobs_json(lbd_srv(r)->sched, st != NULL ? (int)filter : -1,
 				  (int)limit);
 	if (doc == NULL)
 		return lbd_reply_error(r, MHD_HTTP_SERVICE_UNAVAILABLE,
@@ -434,7 +434,7 @@ lbd_api_job_get(lbd_request *r)
 
 	if (id == NULL)
 		return no_such_job(r, r->params[0]);
-	doc = lbd_sched_job_json(lbd_srv(r)->sched, id);
+	doc = lbd_api_job_json(lbd_srv(r)->sched, id);
 	if (doc == NULL)
 		return no_such_job(r, id);
 	return lbd_reply_json(r, MHD_HTTP_OK, doc);
@@ -448,7 +448,7 @@ lbd_api_job_cancel(lbd_request *r)
 
 	if (id == NULL || lbd_sched_cancel(lbd_srv(r)->sched, id) < 0)
 		return no_such_job(r, r->params[0]);
-	doc = lbd_sched_job_json(lbd_srv(r)->sched, id);
+	doc = lbd_api_job_json(lbd_srv(r)->sched, id);
 	if (doc == NULL)	/* deleted in between */
 		return no_such_job(r, id);
 	return lbd_reply_json(r, MHD_HTTP_OK, doc);

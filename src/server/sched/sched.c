@@ -94,25 +94,15 @@ lbd_sched_new(lbd_store *store, const lbd_config *cfg, lb_error *err)
 			lb_error_set(err, LB_EIO, NULL,
 				     "cannot start worker thread %d: %s", i + 1,
 				     LB_STRERROR(e));
-			stop_workers(s, INT_MAX / 4);
-			for (int k = 0; k < s->nthreads; k++)
-				pthread_join(s->threads[k], NULL);
-			free_all(s);
-			return NULL;
+			goto unwind;
 		}
 		s->nthreads++;
 	}
 	if (s->cfg.backend == LBD_BACKEND_SLURM) {
-		int e = pthread_create(&s->slurm_thread, NULL, lbd_slurm_monitor, s);
-
-		if (e != 0) {
+		if (pthread_create(&s->slurm_thread, NULL, lbd_slurm_monitor, s) != 0) {
 			lb_error_set(err, LB_EIO, NULL,
 				     "cannot start the Slurm monitor thread");
-			stop_workers(s, INT_MAX / 4);
-			for (int k = 0; k < s->nthreads; k++)
-				pthread_join(s->threads[k], NULL);
-			free_all(s);
-			return NULL;
+			goto unwind;
 		}
 		s->slurm_started = 1;
 		lbd_log("scheduler: backend slurm (sbatch %s, %d frames per array task%s%s)",
@@ -123,6 +113,12 @@ lbd_sched_new(lbd_store *store, const lbd_config *cfg, lb_error *err)
 	lbd_log("scheduler: %d workers, at most %d jobs running at once",
 		workers, s->max_running);
 	return s;
+unwind:	/* a thread failed to start: stop the ones that did */
+	stop_workers(s, INT_MAX / 4);
+	for (int k = 0; k < s->nthreads; k++)
+		pthread_join(s->threads[k], NULL);
+	free_all(s);
+	return NULL;
 }
 
 void
@@ -320,115 +316,110 @@ fail_gc:
 
 /* ---- status documents ---- */
 
-static json_t *
-time_doc(double t)
+/* Copy of a string, or NULL for NULL; *bad set when it fails. */
+static char *
+dup_or_null(const char *v, int *bad)
 {
-	char buf[40];
+	char *d = v != NULL ? strdup(v) : NULL;
 
-	if (t <= 0)
-		return json_null();
-	lbd_rfc3339(t, buf, sizeof buf);
-	return json_string(buf);
+	*bad |= v != NULL && d == NULL;
+	return d;
 }
 
-static json_t *
-frame_url(const job *j, int f)
+static int
+view_locked(const job *j, int with_spec, lbd_job_view *v)
 {
-	char url[96];
+	int bad = 0;
 
-	snprintf(url, sizeof url, "/api/v1/jobs/%s/frames/%d.png", j->id, f);
-	return json_string(url);
-}
-
-static json_t *
-job_doc_locked(const job *j, int with_spec)
-{
-	json_t *doc = json_object(), *prog = json_object(), *frames = json_array();
-	int bad = doc == NULL || prog == NULL || frames == NULL;
-
-	if (!bad) {
-		bad |= json_object_set_new(prog, "done", json_integer(j->done));
-		bad |= json_object_set_new(prog, "total", json_integer(j->total));
-		for (int f = 0; f < j->total && !bad; f++) {
-			json_t *o;
-
-			if (j->fstate[f] != FR_DONE)
-				continue;
-			o = json_pack("{s:i,s:o}", "index", f, "url",
-				      frame_url(j, f));
-			bad |= json_array_append_new(frames, o);
-		}
-		bad |= json_object_set_new(doc, "id", json_string(j->id));
-		bad |= json_object_set_new(doc, "name", json_string(j->spec.name));
-		bad |= json_object_set_new(doc, "status",
-					   json_string(lbd_status_name(j->status)));
-		bad |= json_object_set_new(doc, "progress", prog);
-		prog = NULL;
-		bad |= json_object_set_new(doc, "created_at", time_doc(j->created));
-		bad |= json_object_set_new(doc, "started_at", time_doc(j->started));
-		bad |= json_object_set_new(doc, "finished_at",
-					   time_doc(j->finished));
-		bad |= json_object_set_new(doc, "error", j->error ?
-					   json_string(j->error) : json_null());
-		bad |= json_object_set_new(doc, "warnings",
-					   lbd_job_warnings_json(j));
-		if (with_spec)
-			bad |= json_object_set_new(doc, "spec",
-						   lb_job_to_json(&j->spec));
-		bad |= json_object_set_new(doc, "frames", frames);
-		frames = NULL;
+	memset(v, 0, sizeof *v);
+	memcpy(v->id, j->id, sizeof v->id);
+	v->name = dup_or_null(j->spec.name, &bad);
+	v->status = j->status;
+	v->done = j->done;
+	v->total = j->total;
+	v->created = j->created;
+	v->started = j->started;
+	v->finished = j->finished;
+	v->error = dup_or_null(j->error, &bad);
+	v->warnings = dup_or_null(j->warnings, &bad);
+	v->rendered = malloc(j->total > 0 ? (size_t)j->total : 1);
+	bad |= v->rendered == NULL;
+	for (int f = 0; f < j->total && v->rendered != NULL; f++)
+		v->rendered[f] = j->fstate[f] == FR_DONE;
+	if (with_spec) {
+		v->spec = lb_job_to_json(&j->spec);
+		bad |= v->spec == NULL;
 	}
-	json_decref(prog);
-	json_decref(frames);
 	if (bad) {
-		json_decref(doc);
-		return NULL;
+		lbd_job_view_release(v);
+		return -1;
 	}
-	return doc;
+	return 0;
 }
 
-json_t *
-lbd_sched_job_json(lbd_sched *s, const char *id)
+void
+lbd_job_view_release(lbd_job_view *v)
 {
-	json_t *doc = NULL;
+	if (v == NULL)
+		return;
+	free(v->name);
+	free(v->error);
+	free(v->warnings);
+	free(v->rendered);
+	json_decref(v->spec);
+	memset(v, 0, sizeof *v);
+}
+
+int
+lbd_sched_job_view(lbd_sched *s, const char *id, int with_spec,
+		   lbd_job_view *out)
+{
+	int rc = 0;
 	job *j;
 
 	pthread_mutex_lock(&s->mu);
 	j = lbd_job_find(s, id);
 	if (j != NULL && !j->deleting)
-		doc = job_doc_locked(j, 1);
+		rc = view_locked(j, with_spec, out) < 0 ? -1 : 1;
 	pthread_mutex_unlock(&s->mu);
-	return doc;
+	return rc;
 }
 
-json_t *
-lbd_sched_list_json(lbd_sched *s, int filter, int limit)
+int
+lbd_sched_job_views(lbd_sched *s, int filter, int limit, lbd_job_view **out,
+		    int *n)
 {
-	json_t *doc = json_object(), *list = json_array();
-	int n = 0, bad = doc == NULL || list == NULL;
+	lbd_job_view *v;
+	int rc = 0;
 
+	*out = NULL;
+	*n = 0;
 	pthread_mutex_lock(&s->mu);
-	for (int i = s->njobs - 1; i >= 0 && !bad; i--) {
+	v = malloc(sizeof *v * (size_t)(s->njobs > 0 ? s->njobs : 1));
+	if (v == NULL)
+		rc = -1;
+	for (int i = s->njobs - 1; i >= 0 && rc == 0; i--) {
 		const job *j = s->jobs[i];
 
 		if (j->deleting || (filter >= 0 && (int)j->status != filter))
 			continue;
-		if (limit > 0 && n >= limit)
+		if (limit > 0 && *n >= limit)
 			break;
-		bad |= json_array_append_new(list, job_doc_locked(j, 0));
-		n++;
+		if (view_locked(j, 0, &v[*n]) < 0)
+			rc = -1;
+		else
+			(*n)++;
 	}
 	pthread_mutex_unlock(&s->mu);
-	if (!bad) {
-		bad = json_object_set_new(doc, "jobs", list);
-		list = NULL;
+	if (rc < 0 && v != NULL) {
+		for (int i = 0; i < *n; i++)
+			lbd_job_view_release(&v[i]);
+		free(v);
+		v = NULL;
+		*n = 0;
 	}
-	json_decref(list);
-	if (bad) {
-		json_decref(doc);
-		return NULL;
-	}
-	return doc;
+	*out = v;
+	return rc;
 }
 
 int
@@ -661,73 +652,45 @@ lbd_sched_unsubscribe(lbd_sched *s, lbd_sub *sub)
 	pthread_mutex_unlock(&s->mu);
 }
 
-/* The data line of event i, into buf; its length or -1 when it does not
- * fit. */
-static int
-event_data(const job *j, const event *e, char *buf, size_t cap)
+int
+lbd_sched_event(lbd_sched *s, lbd_sub *sub, uint64_t last, lbd_event *ev,
+		int *ended)
 {
-	json_t *doc;
-	char *text;
-	int n;
+	job *j = sub->j;
+	int rc = 0, bad = 0;
 
-	switch (e->type) {
-	case EV_PROGRESS:
-		n = snprintf(buf, cap, "{\"done\":%d,\"total\":%d}", e->val,
-			     j->total);
-		break;
-	case EV_FRAME:
-		n = snprintf(buf, cap,
-			     "{\"index\":%d,\"url\":\"/api/v1/jobs/%s/frames/%d.png\"}",
-			     e->val, j->id, e->val);
-		break;
-	default:
-		doc = json_pack("{s:s,s:o,s:o}", "status",
-				lbd_status_name(j->status), "error",
-				j->error ? json_string(j->error) : json_null(),
-				"warnings", lbd_job_warnings_json(j));
-		text = doc ? json_dumps(doc, JSON_COMPACT) : NULL;
-		json_decref(doc);
-		n = text ? snprintf(buf, cap, "%s", text) : -1;
-		free(text);
-		break;
+	memset(ev, 0, sizeof *ev);
+	pthread_mutex_lock(&s->mu);
+	*ended = j->done_emitted && last >= j->nev;
+	if (last < j->nev) {
+		const event *e = &j->evs[last];
+
+		ev->id = last + 1;
+		ev->type = e->type;
+		ev->val = e->val;
+		ev->total = j->total;
+		memcpy(ev->job_id, j->id, sizeof ev->job_id);
+		if (e->type == EV_DONE) {
+			ev->status = j->status;
+			ev->error = dup_or_null(j->error, &bad);
+			ev->warnings = dup_or_null(j->warnings, &bad);
+		}
+		rc = bad ? -1 : 1;
 	}
-	return n < 0 || (size_t)n >= cap ? -1 : n;
+	pthread_mutex_unlock(&s->mu);
+	if (bad)
+		lbd_event_release(ev);
+	return rc;
 }
 
-size_t
-lbd_sched_events(lbd_sched *s, lbd_sub *sub, uint64_t *last, char *buf,
-		 size_t cap, int *ended)
+void
+lbd_event_release(lbd_event *ev)
 {
-	static const char *const names[] = { "progress", "frame", "done" };
-	size_t used = 0;
-	job *j = sub->j;
-
-	*ended = 0;
-	if (cap == 0)
-		return 0;
-	buf[0] = '\0';
-	pthread_mutex_lock(&s->mu);
-	for (uint64_t i = *last; i < j->nev; i++) {
-		const event *e = &j->evs[i];
-		char data[LB_ERROR_MSG_MAX * 8 + 256];	/* an escaped error */
-		int n = event_data(j, e, data, sizeof data);
-		int m;
-
-		if (n < 0)
-			break;
-		m = snprintf(buf + used, cap - used,
-			     "id: %" PRIu64 "\nevent: %s\ndata: %s\n\n", i + 1,
-			     names[e->type], data);
-		if (m < 0 || (size_t)m >= cap - used) {
-			buf[used] = '\0';
-			break;
-		}
-		used += (size_t)m;
-		*last = i + 1;
-	}
-	*ended = j->done_emitted && *last >= j->nev;
-	pthread_mutex_unlock(&s->mu);
-	return used;
+	if (ev == NULL)
+		return;
+	free(ev->error);
+	free(ev->warnings);
+	ev->error = ev->warnings = NULL;
 }
 
 /* ---- metrics ---- */

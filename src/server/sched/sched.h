@@ -51,15 +51,37 @@ void lbd_sched_free(lbd_sched *s, int timeout_s);
 int lbd_sched_submit(lbd_sched *s, lb_spec *spec, char id[LBD_JOB_ID_LEN + 1],
 		     lb_error *err);
 
-/* The job's status document (new reference), NULL when there is no such
- * job: {"id","name","status","progress":{"done","total"},"created_at",
- * "started_at","finished_at","error","spec","frames":[{"index","url"}]}
- * (times RFC 3339 UTC or null; urls /api/v1/jobs/<id>/frames/<n>.png). */
-json_t *lbd_sched_job_json(lbd_sched *s, const char *id);
+/* A job as its clients see it, copied out under the scheduler's lock:
+ * plain values, no document. Release with lbd_job_view_release. */
+typedef struct lbd_job_view {
+	char id[LBD_JOB_ID_LEN + 1];
+	char *name;		/* the job's name, or NULL */
+	lbd_status status;
+	int done, total;	/* frames rendered, frames in all */
+	double created, started, finished;	/* CLOCK_REALTIME; 0 = not yet */
+	char *error;		/* NULL: none */
+	char *warnings;		/* one per line, or NULL */
+	unsigned char *rendered;	/* total flags: 1 = frame on disk */
+	json_t *spec;		/* with_spec: the complete job document
+				 * (lb_job_to_json), else NULL */
+} lbd_job_view;
 
-/* All jobs newest first, filtered by status when `filter` >= 0, at most
- * `limit` (<= 0: all): {"jobs":[status documents without "spec"]}. */
-json_t *lbd_sched_list_json(lbd_sched *s, int filter, int limit);
+/* The view of job id: 1, 0 when there is no such job (or it is being
+ * deleted), -1 out of memory. */
+int lbd_sched_job_view(lbd_sched *s, const char *id, int with_spec,
+		       lbd_job_view *out);
+
+/* Views of all jobs newest first, filtered by status when `filter` >= 0,
+ * at most `limit` (<= 0: all), without their specs: *out is a malloc'd
+ * array of *n (release each, then free it). 0, or -1 out of memory. */
+int lbd_sched_job_views(lbd_sched *s, int filter, int limit,
+			lbd_job_view **out, int *n);
+
+void lbd_job_view_release(lbd_job_view *v);
+
+/* Warnings, one per line (NULL: none), as a JSON array of strings (the
+ * form status.json keeps them in); new reference, NULL out of memory. */
+json_t *lbd_sched_warnings_json(const char *warnings);
 
 /* 1 if frame f of job id is rendered (all its layers on disk), 0 if not
  * yet, -1 if there is no such job or f is out of range. */
@@ -77,13 +99,28 @@ int lbd_sched_cancel(lbd_sched *s, const char *id);
  * 0, or -1 when there is no such job. */
 int lbd_sched_delete(lbd_sched *s, const char *id);
 
-/* Events of a job, numbered from 1 in the order they happened:
- * "progress" ({"done","total"}), "frame" ({"index","url"}), "done"
- * ({"status","error"}). A subscriber's callback is called (from a worker
- * thread, with no scheduler lock held) whenever the job has a new event;
- * it must only wake the HTTP connection (MHD_resume_connection). */
+/* Events of a job, numbered from 1 in the order they happened: progress
+ * (frames done), a frame rendered (its index), done (the job ended). A
+ * subscriber's callback is called (from a worker thread, with no
+ * scheduler lock held) whenever the job has a new event; it must only
+ * wake the HTTP connection (MHD_resume_connection). */
 typedef void (*lbd_wake_fn)(void *ctx);
 typedef struct lbd_sub lbd_sub;
+
+enum { LBD_EV_PROGRESS = 0, LBD_EV_FRAME, LBD_EV_DONE };
+
+/* One event as plain values: for done, the job's status, error and
+ * warnings when it is read (copies: lbd_event_release). */
+typedef struct lbd_event {
+	uint64_t id;		/* 1, 2, ... */
+	int type;		/* LBD_EV_* */
+	int val;		/* progress: frames done; frame: its index */
+	int total;		/* the job's frames */
+	char job_id[LBD_JOB_ID_LEN + 1];
+	lbd_status status;	/* done: the job's status, error, warnings */
+	char *error;
+	char *warnings;		/* one per line, or NULL */
+} lbd_event;
 
 /* Subscribe to job id's events. NULL if there is no such job. */
 lbd_sub *lbd_sched_subscribe(lbd_sched *s, const char *id, lbd_wake_fn wake,
@@ -92,12 +129,13 @@ lbd_sub *lbd_sched_subscribe(lbd_sched *s, const char *id, lbd_wake_fn wake,
 /* Stop the callbacks; after it returns `wake` is never called again. */
 void lbd_sched_unsubscribe(lbd_sched *s, lbd_sub *sub);
 
-/* Append to buf (at most cap bytes, NUL-terminated) the Server-Sent Events
- * text of the job's events with number > *last, and advance *last. Returns
- * the bytes written; *ended is set once the "done" event has been
- * delivered. */
-size_t lbd_sched_events(lbd_sched *s, lbd_sub *sub, uint64_t *last, char *buf,
-			size_t cap, int *ended);
+/* Event number `last` + 1 of sub's job into *ev: 1, 0 when it has not
+ * happened yet, -1 out of memory. *ended is set when every event has
+ * happened and `last` + 1 is past the done event. */
+int lbd_sched_event(lbd_sched *s, lbd_sub *sub, uint64_t last, lbd_event *ev,
+		    int *ended);
+
+void lbd_event_release(lbd_event *ev);
 
 /* For /metrics and /readyz. */
 typedef struct lbd_stats {

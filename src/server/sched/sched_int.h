@@ -50,7 +50,7 @@
 #define PROGRESS_PERSIST_S 1.0
 
 enum { FR_TODO = 0, FR_RUNNING, FR_DONE };
-enum { EV_PROGRESS = 0, EV_FRAME, EV_DONE };
+enum { EV_PROGRESS = LBD_EV_PROGRESS, EV_FRAME = LBD_EV_FRAME, EV_DONE = LBD_EV_DONE };
 enum { W_NONE = 0, W_PROMOTE, W_PREPARE, W_FRAME };
 
 /* Histogram bucket bounds of frame render seconds (sched_job.c). */
@@ -172,8 +172,6 @@ void lbd_job_set_status(lbd_sched *s, job *j, lbd_status st);
 void lbd_job_event(job *j, int type, int val);
 void lbd_job_finish_locked(lbd_sched *s, job *j, lbd_status st, const char *msg);
 
-/* j->warnings as a JSON array of strings ([] for none); new reference. */
-json_t *lbd_job_warnings_json(const job *j);
 int lbd_job_settle_locked(lbd_sched *s, job *j, detached *d);
 double lbd_time_value(const json_t *v);
 char *lbd_job_status_text_locked(const job *j);

@@ -158,12 +158,11 @@ lbd_job_event(job *j, int type, int val)
 	j->nev++;
 }
 
-/* Move a queued or running job to a terminal status. */
 json_t *
-lbd_job_warnings_json(const job *j)
+lbd_sched_warnings_json(const char *warnings)
 {
 	json_t *a = json_array();
-	const char *p = j->warnings;
+	const char *p = warnings;
 
 	while (a != NULL && p != NULL && *p != '\0') {
 		const char *nl = strchr(p, '\n');
@@ -175,6 +174,7 @@ lbd_job_warnings_json(const job *j)
 	return a;
 }
 
+/* Move a queued or running job to a terminal status. */
 void
 lbd_job_finish_locked(lbd_sched *s, job *j, lbd_status st, const char *msg)
 {
@@ -254,7 +254,7 @@ lbd_job_status_text_locked(const job *j)
 	    json_object_set_new(doc, "error", j->error ? json_string(j->error) :
 				json_null()) == 0 &&
 	    json_object_set_new(doc, "done", json_integer(j->done)) == 0 &&
-	    json_object_set_new(doc, "warnings", lbd_job_warnings_json(j)) == 0 &&
+	    json_object_set_new(doc, "warnings", lbd_sched_warnings_json(j->warnings)) == 0 &&
 	    (j->slurm_id[0] == '\0' ||
 	     json_object_set_new(doc, "slurm_job", json_string(j->slurm_id)) == 0))
 		text = json_dumps(doc, JSON_INDENT(2) | JSON_REAL_PRECISION(17));

@@ -1,0 +1,193 @@
+/* The job and event documents of the API, made from the scheduler's plain
+ * views and events: a job's status document, the job list, and the
+ * Server-Sent Events text of a job's events. The frame URL is written
+ * here only. */
+#include <config.h>
+
+#include "server/api/api.h"
+
+#include <inttypes.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "server/log.h"
+
+int
+lbd_api_frame_url(const char *id, int f, char *buf, size_t cap)
+{
+	int n = snprintf(buf, cap, "/api/v1/jobs/%s/frames/%d.png", id, f);
+
+	return n < 0 || (size_t)n >= cap ? -1 : n;
+}
+
+static json_t *
+time_doc(double t)
+{
+	char buf[40];
+
+	if (t <= 0)
+		return json_null();
+	lbd_rfc3339(t, buf, sizeof buf);
+	return json_string(buf);
+}
+
+static json_t *
+frame_url(const char *id, int f)
+{
+	char url[96];
+
+	return lbd_api_frame_url(id, f, url, sizeof url) < 0 ? NULL
+							     : json_string(url);
+}
+
+json_t *
+lbd_api_job_doc(const lbd_job_view *v)
+{
+	json_t *doc = json_object(), *prog = json_object(), *frames = json_array();
+	int bad = doc == NULL || prog == NULL || frames == NULL;
+
+	if (!bad) {
+		bad |= json_object_set_new(prog, "done", json_integer(v->done));
+		bad |= json_object_set_new(prog, "total", json_integer(v->total));
+		for (int f = 0; f < v->total && !bad; f++) {
+			json_t *o;
+
+			if (!v->rendered[f])
+				continue;
+			o = json_pack("{s:i,s:o}", "index", f, "url",
+				      frame_url(v->id, f));
+			bad |= json_array_append_new(frames, o);
+		}
+		bad |= json_object_set_new(doc, "id", json_string(v->id));
+		bad |= json_object_set_new(doc, "name", json_string(v->name));
+		bad |= json_object_set_new(doc, "status",
+					   json_string(lbd_status_name(v->status)));
+		bad |= json_object_set_new(doc, "progress", prog);
+		prog = NULL;
+		bad |= json_object_set_new(doc, "created_at", time_doc(v->created));
+		bad |= json_object_set_new(doc, "started_at", time_doc(v->started));
+		bad |= json_object_set_new(doc, "finished_at",
+					   time_doc(v->finished));
+		bad |= json_object_set_new(doc, "error", v->error ?
+					   json_string(v->error) : json_null());
+		bad |= json_object_set_new(doc, "warnings",
+					   lbd_sched_warnings_json(v->warnings));
+		if (v->spec != NULL)
+			bad |= json_object_set(doc, "spec", v->spec);
+		bad |= json_object_set_new(doc, "frames", frames);
+		frames = NULL;
+	}
+	json_decref(prog);
+	json_decref(frames);
+	if (bad) {
+		json_decref(doc);
+		return NULL;
+	}
+	return doc;
+}
+
+json_t *
+lbd_api_job_json(lbd_sched *s, const char *id)
+{
+	lbd_job_view v;
+	json_t *doc;
+
+	if (lbd_sched_job_view(s, id, 1, &v) != 1)
+		return NULL;
+	doc = lbd_api_job_doc(&v);
+	lbd_job_view_release(&v);
+	return doc;
+}
+
+json_t *
+lbd_api_jobs_json(lbd_sched *s, int filter, int limit)
+{
+	json_t *doc = json_object(), *list = json_array();
+	lbd_job_view *v = NULL;
+	int n = 0, bad = doc == NULL || list == NULL ||
+			 lbd_sched_job_views(s, filter, limit, &v, &n) < 0;
+
+	for (int i = 0; i < n; i++) {
+		if (!bad)
+			bad |= json_array_append_new(list, lbd_api_job_doc(&v[i]));
+		lbd_job_view_release(&v[i]);
+	}
+	free(v);
+	if (!bad) {
+		bad = json_object_set_new(doc, "jobs", list);
+		list = NULL;
+	}
+	json_decref(list);
+	if (bad) {
+		json_decref(doc);
+		return NULL;
+	}
+	return doc;
+}
+
+/* The data line of an event, into buf; its length or -1 when it does not
+ * fit. */
+static int
+event_data(const lbd_event *e, char *buf, size_t cap)
+{
+	char url[96];
+	json_t *doc;
+	char *text;
+	int n;
+
+	switch (e->type) {
+	case LBD_EV_PROGRESS:
+		n = snprintf(buf, cap, "{\"done\":%d,\"total\":%d}", e->val,
+			     e->total);
+		break;
+	case LBD_EV_FRAME:
+		n = lbd_api_frame_url(e->job_id, e->val, url, sizeof url) < 0 ? -1 :
+		    snprintf(buf, cap, "{\"index\":%d,\"url\":\"%s\"}", e->val, url);
+		break;
+	default:
+		doc = json_pack("{s:s,s:o,s:o}", "status",
+				lbd_status_name(e->status), "error",
+				e->error ? json_string(e->error) : json_null(),
+				"warnings", lbd_sched_warnings_json(e->warnings));
+		text = doc ? json_dumps(doc, JSON_COMPACT) : NULL;
+		json_decref(doc);
+		n = text ? snprintf(buf, cap, "%s", text) : -1;
+		free(text);
+		break;
+	}
+	return n < 0 || (size_t)n >= cap ? -1 : n;
+}
+
+size_t
+lbd_api_events_text(lbd_sched *s, lbd_sub *sub, uint64_t *last, char *buf,
+		    size_t cap, int *ended)
+{
+	static const char *const names[] = { "progress", "frame", "done" };
+	size_t used = 0;
+	lbd_event e;
+
+	*ended = 0;
+	if (cap == 0)
+		return 0;
+	buf[0] = '\0';
+	while (lbd_sched_event(s, sub, *last, &e, ended) == 1) {
+		char data[LB_ERROR_MSG_MAX * 8 + 256];	/* an escaped error */
+		int n = event_data(&e, data, sizeof data);
+		int m = n < 0 ? -1 :
+			snprintf(buf + used, cap - used,
+				 "id: %" PRIu64 "\nevent: %s\ndata: %s\n\n", e.id,
+				 names[e.type], data);
+
+		lbd_event_release(&e);
+		if (m < 0 || (size_t)m >= cap - used) {
+			buf[used] = '\0';
+			break;
+		}
+		used += (size_t)m;
+		*last = e.id;
+	}
+	/* *ended: the last lbd_sched_event found nothing past the done
+	 * event (a full buffer leaves it 0) */
+	return used;
+}
