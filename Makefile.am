@@ -71,12 +71,13 @@ libsrvbase_la_SOURCES = \
 libsrvbase_la_CFLAGS = $(AM_CFLAGS) $(SERVER_CFLAGS)
 # the state dir: assets, job folders, garbage collection
 libstore_la_SOURCES = \
-	src/server/store/store.c src/server/store/store.h
+	src/server/store/store.c src/server/store/store.h \
+	src/server/store/store_int.h src/server/store/store_gc.c
 libstore_la_CFLAGS = $(AM_CFLAGS) $(SERVER_CFLAGS)
 # the scheduler: jobs, workers, recovery, the Slurm backend
 libsched_la_SOURCES = \
 	src/server/sched/sched.c src/server/sched/sched.h \
-	src/server/sched/sched_int.h \
+	src/server/sched/sched_int.h src/server/sched/sched_views.c \
 	src/server/sched/sched_job.c src/server/sched/sched_work.c \
 	src/server/sched/sched_recover.c src/server/sched/sched_slurm.c
 libsched_la_CFLAGS = $(AM_CFLAGS) $(SERVER_CFLAGS)

@@ -133,7 +133,10 @@ def body(ctx):
         w = d.submit(dict(wdoc, name="prepare fails"))
         jobs["prepare"] = (w, None)
         st = d.wait_job(w, until=("failed",), timeout=60)
-        R.check(re.match(r"exemplar: .*out of memory", st.get("error") or "")
+        # the exemplar and the map are decoded on two threads at once:
+        # either may meet the failing allocation first
+        R.check(re.match(r"(exemplar|normals): .*out of memory",
+                         st.get("error") or "")
                 and st["progress"]["done"] == 0,
                 "an allocation failing while a job is prepared: the job "
                 "fails naming its input", st.get("error"))

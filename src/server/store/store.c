@@ -4,7 +4,7 @@
  * so nothing a client sends can name a file outside the state dir. */
 #include <config.h>
 
-#include "server/store/store.h"
+#include "server/store/store_int.h"
 
 #include <dirent.h>
 #include <errno.h>
@@ -28,23 +28,6 @@
 
 #include "io/file.h"
 
-#define ASSET_PREFIX "sha256:"
-#define ASSET_PREFIX_LEN 7
-#define HEX_LEN 64
-/* Largest spec.json / status.json read back: a 2000-map sequence of asset
- * ids is ~150 KB, far below. */
-#define JOB_FILE_MAX ((size_t)16 << 20)
-/* A crashed upload leaves a hidden temporary file in assets/; one this old
- * is certainly abandoned. */
-#define STALE_TEMP_S 3600
-/* A job folder being removed is first renamed to this prefix + id. */
-#define TRASH_PREFIX ".trash-"
-
-struct lbd_store {
-	char dir[PATH_MAX];
-	char assets[PATH_MAX];
-	char jobs[PATH_MAX];
-};
 
 static int
 sys_error(lb_error *err, const char *what, const char *path, int e)
@@ -56,13 +39,8 @@ sys_error(lb_error *err, const char *what, const char *path, int e)
 			    lb_strerror(e, buf, sizeof buf));
 }
 
-/* snprintf into a fixed buffer; -1 when it does not fit. */
-static int
-fmt_path(char *buf, size_t cap, const char *fmt, ...)
-	__attribute__((format(printf, 3, 4)));
-
-static int
-fmt_path(char *buf, size_t cap, const char *fmt, ...)
+int
+lbd_store_fmt_path(char *buf, size_t cap, const char *fmt, ...)
 {
 	va_list ap;
 	int n;
@@ -73,8 +51,8 @@ fmt_path(char *buf, size_t cap, const char *fmt, ...)
 	return n < 0 || (size_t)n >= cap ? -1 : 0;
 }
 
-static int
-is_lower_hex(const char *s, size_t n)
+int
+lbd_store_hex_ok(const char *s, size_t n)
 {
 	for (size_t i = 0; i < n; i++) {
 		char c = s[i];
@@ -85,19 +63,19 @@ is_lower_hex(const char *s, size_t n)
 	return 1;
 }
 
-static int
-asset_id_valid(const char *id)
+int
+lbd_store_asset_id_ok(const char *id)
 {
 	return id != NULL && strlen(id) == LBD_ASSET_ID_LEN &&
 	       memcmp(id, ASSET_PREFIX, ASSET_PREFIX_LEN) == 0 &&
-	       is_lower_hex(id + ASSET_PREFIX_LEN, HEX_LEN);
+	       lbd_store_hex_ok(id + ASSET_PREFIX_LEN, HEX_LEN);
 }
 
 int
 lbd_store_job_id_valid(const char *id)
 {
 	return id != NULL && strlen(id) == LBD_JOB_ID_LEN &&
-	       is_lower_hex(id, LBD_JOB_ID_LEN);
+	       lbd_store_hex_ok(id, LBD_JOB_ID_LEN);
 }
 
 /* The job files the store reads and writes: a plain name, never a path. */
@@ -162,7 +140,7 @@ remove_tree(const char *dir, lb_error *err)
 
 		if (strcmp(de->d_name, ".") == 0 || strcmp(de->d_name, "..") == 0)
 			continue;
-		if (fmt_path(p, sizeof p, "%s/%s", dir, de->d_name) < 0) {
+		if (lbd_store_fmt_path(p, sizeof p, "%s/%s", dir, de->d_name) < 0) {
 			rc = lb_error_set(err, LB_EIO, NULL,
 					  "cannot remove %s/%s: path too long",
 					  dir, de->d_name);
@@ -190,7 +168,7 @@ remove_trash(const lbd_store *s)
 		char p[PATH_MAX];
 
 		if (strncmp(de->d_name, TRASH_PREFIX, sizeof TRASH_PREFIX - 1) != 0 ||
-		    fmt_path(p, sizeof p, "%s/%s", s->jobs, de->d_name) < 0)
+		    lbd_store_fmt_path(p, sizeof p, "%s/%s", s->jobs, de->d_name) < 0)
 			continue;
 		(void)remove_tree(p, NULL);
 	}
@@ -216,8 +194,8 @@ lbd_store_open(const char *dir, lb_error *err)
 	while (n > 1 && dir[n - 1] == '/')
 		n--;
 	if (n >= sizeof s->dir ||
-	    fmt_path(s->assets, sizeof s->assets, "%.*s/assets", (int)n, dir) < 0 ||
-	    fmt_path(s->jobs, sizeof s->jobs, "%.*s/jobs", (int)n, dir) < 0) {
+	    lbd_store_fmt_path(s->assets, sizeof s->assets, "%.*s/assets", (int)n, dir) < 0 ||
+	    lbd_store_fmt_path(s->jobs, sizeof s->jobs, "%.*s/jobs", (int)n, dir) < 0) {
 		lb_error_set(err, LB_EINVAL, NULL, "state dir path is too long: %s",
 			     dir);
 		goto fail;
@@ -262,7 +240,7 @@ probe_dir(const char *dir)
 	char p[PATH_MAX];
 	int fd;
 
-	if (fmt_path(p, sizeof p, "%s/.probe.XXXXXX", dir) < 0) {
+	if (lbd_store_fmt_path(p, sizeof p, "%s/.probe.XXXXXX", dir) < 0) {
 		errno = ENAMETOOLONG;
 		return 0;
 	}
@@ -295,7 +273,7 @@ to_hex(const unsigned char *b, size_t n, char *out)
 static int
 asset_file(const lbd_store *s, const char *hex, char *path, size_t cap)
 {
-	return fmt_path(path, cap, "%s/%s.png", s->assets, hex);
+	return lbd_store_fmt_path(path, cap, "%s/%s.png", s->assets, hex);
 }
 
 int
@@ -334,7 +312,7 @@ int
 lbd_store_asset_path(const lbd_store *s, const char *id, char *path,
 		     size_t cap, lb_error *err)
 {
-	if (!asset_id_valid(id))
+	if (!lbd_store_asset_id_ok(id))
 		return lb_error_set(err, LB_EINVAL, NULL,
 				    "not an asset id (expected sha256:<64 lowercase hex digits>)");
 	if (asset_file(s, id + ASSET_PREFIX_LEN, path, cap) < 0)
@@ -416,7 +394,7 @@ job_dir(const lbd_store *s, const char *id, char *path, size_t cap,
 	if (!lbd_store_job_id_valid(id))
 		return lb_error_set(err, LB_EINVAL, NULL,
 				    "not a job id (expected 32 lowercase hex digits)");
-	if (fmt_path(path, cap, "%s/%s", s->jobs, id) < 0)
+	if (lbd_store_fmt_path(path, cap, "%s/%s", s->jobs, id) < 0)
 		return lb_error_set(err, LB_EIO, NULL, "job path too long");
 	return 0;
 }
@@ -431,7 +409,7 @@ job_path(const lbd_store *s, const char *id, const char *file, char *path,
 	if (!lbd_store_job_id_valid(id))
 		return lb_error_set(err, LB_EINVAL, NULL,
 				    "not a job id (expected 32 lowercase hex digits)");
-	if (fmt_path(path, cap, "%s/%s/%s", s->jobs, id, file) < 0)
+	if (lbd_store_fmt_path(path, cap, "%s/%s/%s", s->jobs, id, file) < 0)
 		return lb_error_set(err, LB_EIO, NULL, "job path too long");
 	return 0;
 }
@@ -495,7 +473,7 @@ lbd_store_frame_path(const lbd_store *s, const char *id, lb_layer l, int f,
 	    (int)l < 0 || l >= LB_NLAYERS)
 		return -1;
 	stem = l == LB_LAYER_FINAL ? "frame" : lb_layer_name(l);
-	return fmt_path(path, cap, "%s/%s/%s_%04d.png", s->jobs, id, stem, f);
+	return lbd_store_fmt_path(path, cap, "%s/%s/%s_%04d.png", s->jobs, id, stem, f);
 }
 
 int
@@ -505,7 +483,7 @@ lbd_store_job_remove(lbd_store *s, const char *id, lb_error *err)
 
 	if (job_dir(s, id, dir, sizeof dir, err) < 0)
 		return -1;
-	if (fmt_path(trash, sizeof trash, "%s/" TRASH_PREFIX "%s", s->jobs,
+	if (lbd_store_fmt_path(trash, sizeof trash, "%s/" TRASH_PREFIX "%s", s->jobs,
 		     id) < 0)
 		return lb_error_set(err, LB_EIO, NULL, "job path too long");
 	/* The rename makes the job vanish at once for recovery and listing;
@@ -518,8 +496,8 @@ lbd_store_job_remove(lbd_store *s, const char *id, lb_error *err)
 	return remove_tree(trash, err);
 }
 
-static int
-cmp_str(const void *a, const void *b)
+int
+lbd_store_cmp_str(const void *a, const void *b)
 {
 	return strcmp(*(char *const *)a, *(char *const *)b);
 }
@@ -539,7 +517,7 @@ lbd_store_list_jobs(const lbd_store *s, char ***ids, int *n, lb_error *err)
 		struct stat st;
 
 		if (!lbd_store_job_id_valid(de->d_name) ||
-		    fmt_path(p, sizeof p, "%s/%s", s->jobs, de->d_name) < 0 ||
+		    lbd_store_fmt_path(p, sizeof p, "%s/%s", s->jobs, de->d_name) < 0 ||
 		    stat(p, &st) < 0 || !S_ISDIR(st.st_mode))
 			continue;
 		if (count == cap) {
@@ -559,7 +537,7 @@ lbd_store_list_jobs(const lbd_store *s, char ***ids, int *n, lb_error *err)
 	}
 	closedir(d);
 	if (count > 1)
-		qsort(list, (size_t)count, sizeof *list, cmp_str);
+		qsort(list, (size_t)count, sizeof *list, lbd_store_cmp_str);
 	*ids = list;
 	*n = count;
 	return 0;
@@ -569,195 +547,4 @@ nomem:
 		free(list[i]);
 	free(list);
 	return lb_error_nomem(err, "job list");
-}
-
-/* ---- garbage collection ---- */
-
-typedef struct hexset {
-	char **v;
-	size_t n, cap;
-} hexset;
-
-static void
-hexset_add(hexset *h, const json_t *ref, int *bad)
-{
-	const char *id = json_string_value(ref);
-
-	if (id == NULL || !asset_id_valid(id))
-		return;
-	if (h->n == h->cap) {
-		size_t nc = h->cap ? h->cap * 2 : 64;
-		char **nv = nc < SIZE_MAX / sizeof *nv ?
-			    realloc(h->v, nc * sizeof *nv) : NULL;
-
-		if (nv == NULL) {
-			*bad = 1;
-			return;
-		}
-		h->v = nv;
-		h->cap = nc;
-	}
-	h->v[h->n] = strdup(id + ASSET_PREFIX_LEN);
-	if (h->v[h->n] == NULL) {
-		*bad = 1;
-		return;
-	}
-	h->n++;
-}
-
-static void
-hexset_free(hexset *h)
-{
-	for (size_t i = 0; i < h->n; i++)
-		free(h->v[i]);
-	free(h->v);
-}
-
-/* Every asset any job's spec.json names. -1 when the set could not be
- * built completely (out of memory, jobs folder unreadable): then nothing
- * may be collected. A job whose spec cannot be read names nothing. */
-static int
-referenced_assets(const lbd_store *s, hexset *h)
-{
-	char **ids = NULL;
-	int n = 0, bad = 0;
-
-	if (lbd_store_list_jobs(s, &ids, &n, NULL) < 0)
-		return -1;
-	for (int i = 0; i < n && !bad; i++) {
-		char *text = lbd_store_job_read(s, ids[i], "spec.json", NULL);
-		json_t *doc = text ? json_loads(text, 0, NULL) : NULL;
-		const json_t *refs[2] = {
-			json_object_get(doc, "normals"),
-			json_object_get(json_object_get(doc, "guide"), "position")
-		};
-
-		hexset_add(h, json_object_get(doc, "exemplar"), &bad);
-		for (int r = 0; r < 2; r++) {
-			size_t k;
-			const json_t *v;
-
-			if (!json_is_array(refs[r])) {
-				hexset_add(h, refs[r], &bad);
-				continue;
-			}
-			json_array_foreach(refs[r], k, v)
-				hexset_add(h, v, &bad);
-		}
-		json_decref(doc);
-		free(text);
-	}
-	for (int i = 0; i < n; i++)
-		free(ids[i]);
-	free(ids);
-	if (bad)
-		return -1;
-	if (h->n > 1)
-		qsort(h->v, h->n, sizeof *h->v, cmp_str);
-	return 0;
-}
-
-/* Temporary files in one job folder: see lbd_store_sweep_job_temps. */
-static int
-sweep_temps(const char *dir, time_t now, int min_age_s)
-{
-	DIR *d = opendir(dir);
-	struct dirent *de;
-	int removed = 0;
-
-	if (d == NULL)
-		return 0;
-	while ((de = readdir(d)) != NULL) {
-		const char *name = de->d_name;
-		size_t len = strlen(name);
-		char p[PATH_MAX];
-		struct stat st;
-
-		/* lb_file_write_atomic's names: ".<file>.XXXXXX" */
-		if (name[0] != '.' || len < 9 || name[len - 7] != '.' ||
-		    fmt_path(p, sizeof p, "%s/%s", dir, name) < 0 ||
-		    lstat(p, &st) < 0 || !S_ISREG(st.st_mode) ||
-		    now - st.st_mtime < min_age_s)
-			continue;
-		if (unlink(p) == 0)
-			removed++;
-	}
-	closedir(d);
-	return removed;
-}
-
-int
-lbd_store_sweep_job_temps(lbd_store *s, int min_age_s)
-{
-	DIR *d = opendir(s->jobs);
-	struct dirent *de;
-	time_t now = time(NULL);
-	int removed = 0;
-
-	if (d == NULL)
-		return 0;
-	while ((de = readdir(d)) != NULL) {
-		char p[PATH_MAX];
-
-		if (!lbd_store_job_id_valid(de->d_name) ||
-		    fmt_path(p, sizeof p, "%s/%s", s->jobs, de->d_name) < 0)
-			continue;
-		removed += sweep_temps(p, now, min_age_s);
-	}
-	closedir(d);
-	return removed;
-}
-
-int
-lbd_store_gc_assets(lbd_store *s, int min_age_s)
-{
-	hexset refs = { NULL, 0, 0 };
-	struct dirent *de;
-	time_t now = time(NULL);
-	int removed = 0;
-	DIR *d;
-
-	if (referenced_assets(s, &refs) < 0) {
-		hexset_free(&refs);
-		return 0;
-	}
-	d = opendir(s->assets);
-	if (d == NULL) {
-		hexset_free(&refs);
-		return 0;
-	}
-	while ((de = readdir(d)) != NULL) {
-		const char *name = de->d_name;
-		char hex[HEX_LEN + 1], p[PATH_MAX];
-		const char *key = hex;
-		struct stat st;
-		int temp = name[0] == '.' && strcmp(name, ".") != 0 &&
-			   strcmp(name, "..") != 0;
-
-		if (!temp && !(strlen(name) == HEX_LEN + 4 &&
-			       is_lower_hex(name, HEX_LEN) &&
-			       strcmp(name + HEX_LEN, ".png") == 0))
-			continue;
-		if (fmt_path(p, sizeof p, "%s/%s", s->assets, name) < 0 ||
-		    lstat(p, &st) < 0 || !S_ISREG(st.st_mode))
-			continue;
-		if (temp) {
-			if (now - st.st_mtime >= STALE_TEMP_S &&
-			    now - st.st_mtime >= min_age_s)
-				(void)unlink(p);
-			continue;
-		}
-		if (now - st.st_mtime < min_age_s)
-			continue;
-		memcpy(hex, name, HEX_LEN);
-		hex[HEX_LEN] = '\0';
-		if (refs.n > 0 &&
-		    bsearch(&key, refs.v, refs.n, sizeof *refs.v, cmp_str) != NULL)
-			continue;
-		if (unlink(p) == 0)
-			removed++;
-	}
-	closedir(d);
-	hexset_free(&refs);
-	return removed;
 }
