@@ -197,8 +197,11 @@ watchdog(void *arg)
 	return NULL;
 }
 
-int
-main(int argc, char **argv)
+/* The configuration: the defaults, the config file (given, or the
+ * installed one), then the flags over it; *demo set by --demo. -1 to go
+ * on, else the exit status (help, version, a usage or config error). */
+static int
+configure(int argc, char **argv, lbd_config *cfg, int *demo)
 {
 	static const struct option opts[] = {
 		{ "config", required_argument, NULL, 'c' },
@@ -211,20 +214,12 @@ main(int argc, char **argv)
 		{ "demo", no_argument, NULL, 'D' },
 		{ NULL, 0, NULL, 0 }
 	};
-	static lbd_server srv;	/* large (counters, paths): not on the stack */
 	const char *config = NULL;
 	const char *flag_key[32], *flag_name[32], *flag_val[32];
-	int nflags = 0, installed, opt, i, sig, demo = 0;
+	int nflags = 0, installed, opt, i;
 	struct stat st;
 	lb_error err;
-	lbd_stats stats;
-	sigset_t set;
-	pthread_t wd;
-	struct timespec every = { FLUSH_EVERY_S, 0 };
-	double t0, last_expire;
 
-	lb_heap_tune();
-	t0 = lb_clock_real();
 	while ((opt = getopt_long(argc, argv, "c:l:s:w:hV", opts, NULL)) != -1) {
 		const char *key = NULL, *name = NULL;
 
@@ -236,7 +231,7 @@ main(int argc, char **argv)
 		case 'W': key = "www_dir", name = "--www"; break;
 		case 'h': usage(stdout); return 0;
 		case 'V': printf("litblitd %s\n", PACKAGE_VERSION); return 0;
-		case 'D': demo = 1; break;
+		case 'D': *demo = 1; break;
 		default: usage(stderr); return EXIT_USAGE;
 		}
 		if (key != NULL) {
@@ -254,125 +249,168 @@ main(int argc, char **argv)
 			"Try 'litblitd --help'.\n", argv[optind]);
 		return EXIT_USAGE;
 	}
-
-	/* defaults, then the config file, then the flags */
 	installed = !in_build_tree();
-	lbd_config_defaults(&srv.cfg, installed);
+	lbd_config_defaults(cfg, installed);
 	lb_error_clear(&err);
 	if (config == NULL && installed &&
 	    stat(LBD_SYSCONFDIR "/litblitd.conf", &st) == 0)
 		config = LBD_SYSCONFDIR "/litblitd.conf";
-	if (config != NULL && lbd_config_load(&srv.cfg, config, &err) < 0) {
+	if (config != NULL && lbd_config_load(cfg, config, &err) < 0) {
 		fprintf(stderr, "litblitd: %s\n", err.msg);
 		return EXIT_USAGE;
 	}
 	for (i = 0; i < nflags; i++)
-		if (lbd_config_set_as(&srv.cfg, flag_key[i], flag_name[i],
+		if (lbd_config_set_as(cfg, flag_key[i], flag_name[i],
 				      flag_val[i], &err) < 0) {
 			fprintf(stderr, "litblitd: %s\n", err.msg);
 			return EXIT_USAGE;
 		}
-	if (lbd_config_check(&srv.cfg, &err) < 0) {
+	if (lbd_config_check(cfg, &err) < 0) {
 		fprintf(stderr, "litblitd: %s\n", err.msg);
 		return EXIT_USAGE;
 	}
+	return -1;
+}
 
-	/* threads inherit the mask: only sigtimedwait below sees these */
-	sigemptyset(&set);
-	sigaddset(&set, SIGTERM);
-	sigaddset(&set, SIGINT);
-	sigaddset(&set, SIGHUP);
-	pthread_sigmask(SIG_BLOCK, &set, NULL);
-	signal(SIGPIPE, SIG_IGN);
-	srv.started_at = t0;
+/* Open the tokens, the state dir and the scheduler, and listen. -1 when
+ * all is up, else the exit status (logged; srv closed). */
+static int
+open_server(lbd_server *srv, double t0)
+{
+	lb_error err;
+	lbd_stats stats;
 
-	if (srv.cfg.tokens_file[0] != '\0' &&
-	    lbd_auth_load(srv.cfg.tokens_file, &srv.tokens, &err) < 0) {
+	lb_error_clear(&err);
+	srv->started_at = t0;
+	if (srv->cfg.tokens_file[0] != '\0' &&
+	    lbd_auth_load(srv->cfg.tokens_file, &srv->tokens, &err) < 0) {
 		lbd_log("%s", err.msg);
 		return EXIT_USAGE;
 	}
-	fit_fd_limit(&srv.cfg);
-	srv.store = lbd_store_open(srv.cfg.state_dir, &err);
-	if (srv.store == NULL) {
+	fit_fd_limit(&srv->cfg);
+	srv->store = lbd_store_open(srv->cfg.state_dir, &err);
+	if (srv->store == NULL) {
 		lbd_log("state dir: %s", err.msg);
-		lbd_server_close(&srv, SCHED_STOP_S);
+		lbd_server_close(srv, SCHED_STOP_S);
 		return 1;
 	}
 	/* a kill -9 mid-write leaves temporary files; with the Slurm backend
 	 * the nodes may be writing frames right now, so only old ones go */
 	{
-		int n = lbd_store_sweep_job_temps(srv.store,
-			srv.cfg.backend == LBD_BACKEND_LOCAL ? 0 : 3600);
+		int n = lbd_store_sweep_job_temps(srv->store,
+			srv->cfg.backend == LBD_BACKEND_LOCAL ? 0 : 3600);
 
 		if (n > 0)
 			lbd_log("removed %d temporary file%s left in job folders by an earlier run",
 				n, n == 1 ? "" : "s");
 	}
-	srv.sched = lbd_sched_new(srv.store, &srv.cfg, &err);
-	if (srv.sched == NULL) {
+	srv->sched = lbd_sched_new(srv->store, &srv->cfg, &err);
+	if (srv->sched == NULL) {
 		lbd_log("scheduler: %s", err.msg);
-		lbd_server_close(&srv, SCHED_STOP_S);
+		lbd_server_close(srv, SCHED_STOP_S);
 		return 1;
 	}
-	if (lbd_server_listen(&srv, &err) < 0) {
+	if (lbd_server_listen(srv, &err) < 0) {
 		lbd_log("%s", err.msg);
-		lbd_server_close(&srv, SCHED_STOP_S);
+		lbd_server_close(srv, SCHED_STOP_S);
 		return 1;
 	}
-	lbd_sched_stats(srv.sched, &stats);
+	lbd_sched_stats(srv->sched, &stats);
 	{
-		int v6 = strchr(srv.cfg.listen_host, ':') != NULL;
+		int v6 = strchr(srv->cfg.listen_host, ':') != NULL;
 
 		lbd_log("listening on http://%s%s%s:%d/ (state %s, %d workers%s, %.0f ms)",
-			v6 ? "[" : "", srv.cfg.listen_host, v6 ? "]" : "",
-			lbd_server_port(&srv), lbd_store_dir(srv.store),
+			v6 ? "[" : "", srv->cfg.listen_host, v6 ? "]" : "",
+			lbd_server_port(srv), lbd_store_dir(srv->store),
 			stats.workers,
-			srv.tokens != NULL ? ", bearer tokens required" : "",
+			srv->tokens != NULL ? ", bearer tokens required" : "",
 			(lb_clock_real() - t0) * 1e3);
 	}
-	if (srv.tokens == NULL && !lbd_host_is_loopback(srv.cfg.listen_host))
+	if (srv->tokens == NULL && !lbd_host_is_loopback(srv->cfg.listen_host))
 		lbd_log("warning: serving %s without authentication (allow_unauthenticated = true)",
-			srv.cfg.listen_host);
-	if (demo) {
-		char id[LBD_JOB_ID_LEN + 1];
-		int v6 = strchr(srv.cfg.listen_host, ':') != NULL;
+			srv->cfg.listen_host);
+	return -1;
+}
 
-		if (lbd_demo_submit(srv.store, srv.sched, id, &err) < 0)
-			lbd_log("demo job: %s", err.msg);
-		else
-			lbd_log("demo job submitted: open http://%s%s%s:%d/ or follow http://%s%s%s:%d/api/v1/jobs/%s",
-				v6 ? "[" : "", srv.cfg.listen_host, v6 ? "]" : "",
-				lbd_server_port(&srv), v6 ? "[" : "", srv.cfg.listen_host,
-				v6 ? "]" : "", lbd_server_port(&srv), id);
-	}
-	sd_notify_msg("READY=1");
+static void
+submit_demo(lbd_server *srv)
+{
+	char id[LBD_JOB_ID_LEN + 1];
+	int v6 = strchr(srv->cfg.listen_host, ':') != NULL;
+	lb_error err;
 
-	last_expire = lb_clock_mono();
+	lb_error_clear(&err);
+	if (lbd_demo_submit(srv->store, srv->sched, id, &err) < 0)
+		lbd_log("demo job: %s", err.msg);
+	else
+		lbd_log("demo job submitted: open http://%s%s%s:%d/ or follow http://%s%s%s:%d/api/v1/jobs/%s",
+			v6 ? "[" : "", srv->cfg.listen_host, v6 ? "]" : "",
+			lbd_server_port(srv), v6 ? "[" : "", srv->cfg.listen_host,
+			v6 ? "]" : "", lbd_server_port(srv), id);
+}
+
+/* Serve until SIGTERM or SIGINT (returned), flushing unsaved status files
+ * every FLUSH_EVERY_S and expiring old jobs every EXPIRE_EVERY_S. */
+static int
+serve(lbd_server *srv, const sigset_t *set)
+{
+	struct timespec every = { FLUSH_EVERY_S, 0 };
+	double last_expire = lb_clock_mono();
+	int sig;
+
 	for (;;) {
-		sig = sigtimedwait(&set, NULL, &every);
+		sig = sigtimedwait(set, NULL, &every);
 		if (sig == SIGTERM || sig == SIGINT)
-			break;
+			return sig;
 		if (sig == SIGHUP) {
 			lbd_log("SIGHUP ignored: restart litblitd to read its configuration again");
 			continue;
 		}
 		if (sig < 0 && errno != EAGAIN && errno != EINTR) {
 			lbd_log("sigtimedwait: %s", LB_STRERROR(errno));
-			break;
+			return SIGTERM;
 		}
 		if (sig < 0 && errno == EAGAIN) {
 			int n;
 
-			(void)lbd_sched_flush(srv.sched);
+			(void)lbd_sched_flush(srv->sched);
 			if (lb_clock_mono() - last_expire < EXPIRE_EVERY_S)
 				continue;
 			last_expire = lb_clock_mono();
-			n = lbd_sched_expire(srv.sched);
+			n = lbd_sched_expire(srv->sched);
 			if (n > 0)
 				lbd_log("expired %d finished job%s older than %d s",
-					n, n == 1 ? "" : "s", srv.cfg.job_ttl_s);
+					n, n == 1 ? "" : "s", srv->cfg.job_ttl_s);
 		}
 	}
+}
+
+int
+main(int argc, char **argv)
+{
+	static lbd_server srv;	/* large (counters, paths): not on the stack */
+	int demo = 0, rc, sig;
+	sigset_t set;
+	pthread_t wd;
+	double t0;
+
+	lb_heap_tune();
+	t0 = lb_clock_real();
+	if ((rc = configure(argc, argv, &srv.cfg, &demo)) >= 0)
+		return rc;
+	/* threads inherit the mask: only sigtimedwait sees these */
+	sigemptyset(&set);
+	sigaddset(&set, SIGTERM);
+	sigaddset(&set, SIGINT);
+	sigaddset(&set, SIGHUP);
+	pthread_sigmask(SIG_BLOCK, &set, NULL);
+	signal(SIGPIPE, SIG_IGN);
+	if ((rc = open_server(&srv, t0)) >= 0)
+		return rc;
+	if (demo)
+		submit_demo(&srv);
+	sd_notify_msg("READY=1");
+	sig = serve(&srv, &set);
 
 	t0 = lb_clock_real();
 	lbd_log("%s: stopping", sig == SIGINT ? "SIGINT" : "SIGTERM");
