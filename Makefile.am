@@ -22,7 +22,7 @@ libcore_la_SOURCES = \
 	src/core/layers.c src/core/layers.h \
 	src/core/transfer.c src/core/transfer.h \
 	src/core/plan.c src/core/plan.h \
-	src/core/sample.c src/core/sample.h
+	src/core/sample_exemplar.c src/core/sample_golem.c src/core/sample.h
 
 # src/io: PNG (libpng), OpenEXR (OpenEXRCore), maps in either, the job
 # document (jansson), files.
