@@ -14,7 +14,8 @@ libcore_la_SOURCES = \
 	src/core/lighting.c src/core/lighting.h \
 	src/core/separate.c src/core/separate.h \
 	src/core/litsphere.c src/core/litsphere.h \
-	src/core/kmeans.c src/core/kmeans.h \
+	src/core/kmeans.c src/core/kmeans.h src/core/kmeans_int.h \
+	src/core/kmeans_search.c src/core/kmeans_test.h \
 	src/core/kmeans_normals.c \
 	src/core/kmeans_surface.c \
 	src/core/edits.c src/core/edits.h \

@@ -30,17 +30,9 @@ typedef struct lb_clustering {
 	float *tb;
 } lb_clustering;
 
-/* Tuning of the clustering; zeroes mean the defaults. */
-typedef struct lb_kmeans_opts {
-	int max_iter;	/* Lloyd iterations at most (default 40) */
-	int exact;	/* 1: every iteration on all pixels until no label
-			 * changes (the reference); 0: the fast schedule:
-			 * Lloyd on 1/16 then 1/4 of the pixels, then at
-			 * most 4 passes on all (within 3% of the
-			 * reference's inertia on real normal maps) */
-	int sse2_only;	/* 1: search with SSE2 even on a CPU with AVX2
-			 * (which gives the same bits; for the tests) */
-} lb_kmeans_opts;
+/* Tuning of the clustering, for the tests only: its fields are in
+ * kmeans_test.h. Programs pass NULL, the defaults. */
+typedef struct lb_kmeans_opts lb_kmeans_opts;
 
 /* Cluster the foreground of guide `g` with per-pixel normals `n` (3 floats
  * per pixel, the guidance) on features ((n + 1)/2, wp p / sqrt(W H)).
@@ -53,7 +45,7 @@ typedef struct lb_kmeans_opts {
  * seed. The result depends on nothing else: no seed, no
  * thread count. NULL with `err` on failure (no foreground, no memory);
  * free with lb_clustering_free. Cost: O(iterations x pixels x nearby
- * centres). */
+ * centres). `opts`: NULL, or the tests' knobs (kmeans_test.h). */
 lb_clustering *lb_cluster(const lb_guide *g, const float *n, int k, double wp,
 			  const lb_kmeans_opts *opts, lb_error *err);
 
@@ -89,8 +81,9 @@ void lb_surface_grid_release(lb_surface_grid *grid);
  * pixel then joins the nearest of the centres in the 27 cubes around its
  * own (all of them when those hold none), once, without Lloyd's updates,
  * which follow the pixels' sampling of the surface (that the view
- * changes) rather than the surface; opts->exact runs opts->max_iter
- * (default 200) Lloyd iterations instead, for measuring. nc and qc are as
+ * changes) rather than the surface; the tests' opts->exact
+ * (kmeans_test.h; programs pass NULL) runs opts->max_iter (default 200)
+ * Lloyd iterations instead, for measuring. nc and qc are as
  * lb_cluster's (mean normal, mean image position); pc (the cube's
  * centre) and tb (frame 0's axes of the cube when grid holds them, else
  * this frame's) are set. NULL with `err`. */

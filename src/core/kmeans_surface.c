@@ -10,6 +10,7 @@
  * origin (its cube's centre) and the tangent axes of its texture
  * coordinates (frame 0's for the cubes frame 0 shows). */
 #include "kmeans.h"
+#include "kmeans_test.h"
 
 #include <float.h>
 #include <math.h>

@@ -3,6 +3,7 @@
 #include "testutil.h"
 
 #include "core/kmeans.h"
+#include "core/kmeans_test.h"
 #include "core/lighting.h"
 
 static double

@@ -1,0 +1,289 @@
+/* The exact search of the k-means driver (kmeans.c): a tile's pixels
+ * against the centres near it, SIMD distances (SSE2, or AVX2 when the CPU
+ * has it: the same bits, lane by lane, no FMA) with the lowest index
+ * winning ties, as in a full scan. */
+#include "kmeans_int.h"
+
+#include <float.h>
+#include <math.h>
+
+#ifdef __SSE2__
+#include <emmintrin.h>
+#endif
+/* an AVX2 search too, chosen at run time */
+#if defined(__GNUC__) && defined(__x86_64__)
+#include <immintrin.h>
+#define KM_AVX2 1
+#endif
+
+#define KM_CHUNK 64	/* pixels a search copies out at a time (a
+			 * multiple of the SIMD width, 8) */
+
+/* Index of the lowest set bit of x != 0. */
+static inline int
+km_ctz64(uint64_t x)
+{
+#if defined(__GNUC__)
+	return __builtin_ctzll(x);
+#else
+	int n = 0;
+
+	while ((x & 1) == 0) {
+		x >>= 1;
+		n++;
+	}
+	return n;
+#endif
+}
+
+/* Squared distance from a point to an axis-aligned rectangle; the same
+ * bits as the case analysis, without branches. */
+static inline float
+rect_d2(float x, float y, float x0, float y0, float x1, float y1)
+{
+	float dx = x0 - x > x - x1 ? x0 - x : x - x1;
+	float dy = y0 - y > y - y1 ? y0 - y : y - y1;
+
+	dx = dx > 0.0f ? dx : 0.0f;
+	dy = dy > 0.0f ? dy : 0.0f;
+	return dx * dx + dy * dy;
+}
+
+/* For each of the np pixels (a multiple of 4; features pf) the nearest of
+ * the nc candidates (features cf): its index into them, the lowest on
+ * ties, and the squared distances to it and to the second nearest. The
+ * SSE2 path takes 4 pixels at a time against one candidate (no reduction
+ * across lanes) and evaluates the same expression in the same order as the
+ * scalar one, so both give the same bits. */
+static void
+km_argmin(float *const cf[5], int nc, float pf[5][KM_CHUNK], uint32_t np,
+	  int32_t *bj, float *bd, float *sd)
+{
+	const float *restrict c0 = cf[0], *restrict c1 = cf[1];
+	const float *restrict c2 = cf[2], *restrict c3 = cf[3];
+	const float *restrict c4 = cf[4];
+#ifdef __SSE2__
+	const __m128i one = _mm_set1_epi32(1);
+
+	for (uint32_t i = 0; i < np; i += 4) {
+		const __m128 P0 = _mm_loadu_ps(pf[0] + i), P1 = _mm_loadu_ps(pf[1] + i);
+		const __m128 P2 = _mm_loadu_ps(pf[2] + i), P3 = _mm_loadu_ps(pf[3] + i);
+		const __m128 P4 = _mm_loadu_ps(pf[4] + i);
+		__m128 b = _mm_set1_ps(FLT_MAX), s = b;
+		__m128i bi = _mm_setzero_si128(), idx = bi;
+
+		for (int j = 0; j < nc; j++) {
+			__m128 a = _mm_sub_ps(P0, _mm_set1_ps(c0[j]));
+			__m128 v = _mm_sub_ps(P1, _mm_set1_ps(c1[j]));
+			__m128 e = _mm_sub_ps(P2, _mm_set1_ps(c2[j]));
+			__m128 x = _mm_sub_ps(P3, _mm_set1_ps(c3[j]));
+			__m128 y = _mm_sub_ps(P4, _mm_set1_ps(c4[j]));
+			__m128 d = _mm_mul_ps(a, a);
+
+			d = _mm_add_ps(d, _mm_mul_ps(v, v));
+			d = _mm_add_ps(d, _mm_mul_ps(e, e));
+			d = _mm_add_ps(d, _mm_mul_ps(x, x));
+			d = _mm_add_ps(d, _mm_mul_ps(y, y));
+			/* strictly smaller replaces the best (so the lowest
+			 * index wins ties); the loser feeds the second */
+			__m128 lt = _mm_cmplt_ps(d, b);
+			s = _mm_min_ps(s, _mm_max_ps(d, b));
+			b = _mm_min_ps(b, d);
+			bi = _mm_or_si128(_mm_and_si128(_mm_castps_si128(lt), idx),
+					  _mm_andnot_si128(_mm_castps_si128(lt), bi));
+			idx = _mm_add_epi32(idx, one);
+		}
+		_mm_storeu_ps(bd + i, b);
+		_mm_storeu_ps(sd + i, s);
+		_mm_storeu_si128((__m128i *)(bj + i), bi);
+	}
+#else
+	for (uint32_t i = 0; i < np; i++) {
+		float b = FLT_MAX, s = FLT_MAX;
+		int32_t bi = 0;
+
+		for (int j = 0; j < nc; j++) {
+			float a = pf[0][i] - c0[j], v = pf[1][i] - c1[j];
+			float e = pf[2][i] - c2[j], x = pf[3][i] - c3[j];
+			float y = pf[4][i] - c4[j];
+			float d = a * a + v * v + e * e + x * x + y * y;
+
+			if (d < b) {
+				s = b;
+				b = d;
+				bi = j;
+			} else if (d < s) {
+				s = d;
+			}
+		}
+		bd[i] = b;
+		sd[i] = s;
+		bj[i] = bi;
+	}
+#endif
+}
+
+#ifdef KM_AVX2
+/* km_argmin 8 pixels at a time (np a multiple of 8): the same operations
+ * lane by lane (no FMA), so the same bits. */
+__attribute__((target("avx2"))) static void
+km_argmin_avx2(float *const cf[5], int nc, float pf[5][KM_CHUNK], uint32_t np,
+	       int32_t *bj, float *bd, float *sd)
+{
+	const float *restrict c0 = cf[0], *restrict c1 = cf[1];
+	const float *restrict c2 = cf[2], *restrict c3 = cf[3];
+	const float *restrict c4 = cf[4];
+	const __m256i one = _mm256_set1_epi32(1);
+
+	for (uint32_t i = 0; i < np; i += 8) {
+		const __m256 P0 = _mm256_loadu_ps(pf[0] + i), P1 = _mm256_loadu_ps(pf[1] + i);
+		const __m256 P2 = _mm256_loadu_ps(pf[2] + i), P3 = _mm256_loadu_ps(pf[3] + i);
+		const __m256 P4 = _mm256_loadu_ps(pf[4] + i);
+		__m256 b = _mm256_set1_ps(FLT_MAX), s = b;
+		__m256i bi = _mm256_setzero_si256(), idx = bi;
+
+		for (int j = 0; j < nc; j++) {
+			__m256 a = _mm256_sub_ps(P0, _mm256_broadcast_ss(c0 + j));
+			__m256 v = _mm256_sub_ps(P1, _mm256_broadcast_ss(c1 + j));
+			__m256 e = _mm256_sub_ps(P2, _mm256_broadcast_ss(c2 + j));
+			__m256 x = _mm256_sub_ps(P3, _mm256_broadcast_ss(c3 + j));
+			__m256 y = _mm256_sub_ps(P4, _mm256_broadcast_ss(c4 + j));
+			__m256 d = _mm256_mul_ps(a, a);
+
+			d = _mm256_add_ps(d, _mm256_mul_ps(v, v));
+			d = _mm256_add_ps(d, _mm256_mul_ps(e, e));
+			d = _mm256_add_ps(d, _mm256_mul_ps(x, x));
+			d = _mm256_add_ps(d, _mm256_mul_ps(y, y));
+			__m256 lt = _mm256_cmp_ps(d, b, _CMP_LT_OQ);
+			s = _mm256_min_ps(s, _mm256_max_ps(d, b));
+			b = _mm256_min_ps(b, d);
+			bi = _mm256_castps_si256(_mm256_blendv_ps(_mm256_castsi256_ps(bi),
+								  _mm256_castsi256_ps(idx), lt));
+			idx = _mm256_add_epi32(idx, one);
+		}
+		_mm256_storeu_ps(bd + i, b);
+		_mm256_storeu_ps(sd + i, s);
+		_mm256_storeu_si256((__m256i *)(bj + i), bi);
+	}
+}
+#endif
+
+/* Move pixel o's features from cluster `from` (-1: none) to `to` in the
+ * running sums. */
+static inline void
+km_move(km *m, uint32_t o, int from, int to)
+{
+	double *a = m->sum + (size_t)to * 5;
+
+	for (int d = 0; d < 5; d++)
+		a[d] += m->f[d][o];
+	m->cnt[to]++;
+	if (from >= 0) {
+		double *b = m->sum + (size_t)from * 5;
+
+		for (int d = 0; d < 5; d++)
+			b[d] -= m->f[d][o];
+		m->cnt[from]--;
+	}
+}
+
+uint64_t
+lb_km_search(km *m, int tx, int ty, uint32_t ntodo, float ub, uint32_t step)
+{
+	uint64_t changed = 0;
+	float cell = m->pscale * (float)m->tile;
+	float x0 = (float)(tx * m->tile) * m->pscale;
+	float y0 = (float)(ty * m->tile) * m->pscale;
+	float x1 = (float)((tx + 1) * m->tile) * m->pscale;
+	float y1 = (float)((ty + 1) * m->tile) * m->pscale;
+	float pf[5][KM_CHUNK], bd[KM_CHUNK], sd[KM_CHUNK], rub;
+	int32_t bj[KM_CHUNK];
+	int nc = 0, R, xlo, xhi, ylo, yhi;
+	uint32_t lanes = m->avx2 ? 8 : 4;
+
+	/* a little slack so rounding cannot drop the true winner */
+	ub = ub * 1.0001f + 1e-12f;
+	rub = sqrtf(ub);
+	/* rings of tiles to search; all of them when the position term is
+	 * (nearly) zero */
+	if (rub < cell * (float)(m->tw + m->th))
+		R = (int)ceilf(rub / cell) + 1;
+	else
+		R = m->tw + m->th;
+	xlo = tx - R > 0 ? tx - R : 0;
+	xhi = tx + R < m->tw - 1 ? tx + R : m->tw - 1;
+	ylo = ty - R > 0 ? ty - R : 0;
+	yhi = ty + R < m->th - 1 ? ty + R : m->th - 1;
+	/* the candidates as a set of centre indices: a row of tiles' centres
+	 * are contiguous in cidx */
+	for (int y = ylo; y <= yhi; y++) {
+		uint32_t i1 = m->cstart[y * m->tw + xhi + 1];
+
+		for (uint32_t i = m->cstart[y * m->tw + xlo]; i < i1; i++) {
+			uint32_t c = m->cidx[i];
+			int in = rect_d2(m->c[3][c], m->c[4][c], x0, y0, x1, y1) <= ub;
+
+			m->cmask[c / 64] |= (uint64_t)in << (c % 64);
+		}
+	}
+	/* read in ascending index, so ties go to the lowest as in a full scan */
+	for (int w = 0; w < (m->k + 63) / 64; w++) {
+		uint64_t bits = m->cmask[w];
+
+		m->cmask[w] = 0;
+		while (bits != 0) {
+			int c = w * 64 + km_ctz64(bits);
+
+			bits &= bits - 1;
+			m->cand[nc] = c;
+			for (int d = 0; d < 5; d++)
+				m->cf[d][nc] = m->c[d][c];
+			nc++;
+		}
+	}
+	/* KM_CHUNK pixels at a time, copied out (padded to a multiple of
+	 * the SIMD width with the last one) */
+	for (uint32_t i0 = 0; i0 < ntodo; i0 += KM_CHUNK) {
+		uint32_t nb = ntodo - i0 < KM_CHUNK ? ntodo - i0 : KM_CHUNK;
+		uint32_t np = (nb + lanes - 1) / lanes * lanes;
+
+		for (uint32_t i = 0; i < np; i++) {
+			uint32_t o = m->todo[i0 + (i < nb ? i : nb - 1)];
+
+			for (int d = 0; d < 5; d++)
+				pf[d][i] = m->f[d][o];
+		}
+#ifdef KM_AVX2
+		if (m->avx2)
+			km_argmin_avx2(m->cf, nc, pf, np, bj, bd, sd);
+		else
+#endif
+			km_argmin(m->cf, nc, pf, np, bj, bd, sd);
+		for (uint32_t i = 0; i < nb; i++) {
+			uint32_t o = m->todo[i0 + i];
+			int c = m->cand[bj[i]];
+			float s = sqrtf(sd[i]);
+
+			/* centres left out are farther than sqrt(ub) */
+			m->ub[o] = sqrtf(bd[i]);
+			m->lb[o] = s < rub ? s : rub;
+			if (m->lab[o] != c) {
+				if (m->sum_step == step)
+					km_move(m, o, m->lab[o], c);
+				m->lab[o] = c;
+				changed++;
+			}
+		}
+	}
+	return changed;
+}
+
+int
+lb_km_search_avx2(void)
+{
+#ifdef KM_AVX2
+	return __builtin_cpu_supports("avx2");
+#else
+	return 0;
+#endif
+}
