@@ -12,44 +12,44 @@
 
 const lb_param_def lb_param_defs[] = {
 	{ "frames", "frames", LB_PT_INT, 32, 1, 100000, OFF(frames),
-	  "number of frames (default: the number of normal maps of a sequence)" },
+	  "number of frames (default: the number of normal maps of a sequence)", 0 },
 	{ "fps", "fps", LB_PT_DOUBLE, 24, 0.1, 240, OFF(fps),
-	  "playback rate of the animation" },
+	  "playback rate of the animation", 0 },
 	{ "lighting.theta[0]", NULL, LB_PT_DOUBLE, LB_DEFAULT_THETA0, -360, 360,
-	  OFF(theta0), "start rotation about x, degrees (tilts the light up/down)" },
+	  OFF(theta0), "start rotation about x, degrees (tilts the light up/down)", 0 },
 	{ "lighting.theta[1]", NULL, LB_PT_DOUBLE, LB_DEFAULT_THETA1, -360, 360,
-	  OFF(theta1), "end rotation about x, degrees" },
+	  OFF(theta1), "end rotation about x, degrees", 0 },
 	{ "lighting.phi[0]", NULL, LB_PT_DOUBLE, LB_DEFAULT_PHI0, -360, 360,
-	  OFF(phi0), "start rotation about y, degrees (swings the light sideways)" },
+	  OFF(phi0), "start rotation about y, degrees (swings the light sideways)", 0 },
 	{ "lighting.phi[1]", NULL, LB_PT_DOUBLE, LB_DEFAULT_PHI1, -360, 360,
-	  OFF(phi1), "end rotation about y, degrees" },
+	  OFF(phi1), "end rotation about y, degrees", 0 },
 	{ "params.sigma", "sigma", LB_PT_DOUBLE, 0.03, 0, 1, OFF(sigma),
-	  "base/detail separation blur, fraction of exemplar width (0 = no detail layer)" },
+	  "base/detail separation blur, fraction of exemplar width (0 = no detail layer)", 0 },
 	{ "params.k", "k", LB_PT_INT, 200, 1, 4096, OFF(k),
-	  "number of k-means clusters of the detail transfer" },
+	  "number of k-means clusters of the detail transfer", 0 },
 	{ "params.wp", "wp", LB_PT_DOUBLE, 4.0, 0, 1000, OFF(wp),
-	  "weight of pixel position against normal in the clustering" },
+	  "weight of pixel position against normal in the clustering", 0 },
 	{ "params.alpha", "alpha", LB_PT_DOUBLE, 1.5, 0, 64, OFF(alpha),
-	  "patch scale: exemplar pixels per target pixel in the detail transfer" },
+	  "patch scale: exemplar pixels per target pixel in the detail transfer", 0 },
 	{ "params.anchor_grid", "anchor-grid", LB_PT_DOUBLE, 0.125, 0, 1, OFF(anchor_grid),
-	  "spacing of the lattice each detail patch's source offset snaps to, fraction of exemplar width: the detail holds still while the light or the view turns (0 = the paper's offsets, which slide with them)" },
+	  "spacing of the lattice each detail patch's source offset snaps to, fraction of exemplar width: the detail holds still while the light or the view turns (0 = the paper's offsets, which slide with them)", 0 },
 	{ "params.seed", "seed", LB_PT_SEED, 1, 0, 9007199254740992.0, OFF(seed),
-	  "seed of every random choice (styleblit jitter, posterize start)" },
+	  "seed of every random choice (styleblit jitter, posterize start)", 0 },
 	{ "params.threshold", "threshold", LB_PT_DOUBLE, 24, 0, 765, OFF(threshold),
-	  "styleblit: accept a chunk while the summed guide difference x 255 is below this" },
+	  "styleblit: accept a chunk while the summed guide difference x 255 is below this", 0 },
 	{ "params.blend_radius", "blend-radius", LB_PT_INT, 1, 0, 8, OFF(blend_radius),
-	  "styleblit: radius of the voting that blends chunk seams" },
+	  "styleblit: radius of the voting that blends chunk seams", 0 },
 	{ "edits.posterize", "posterize", LB_PT_INT, 0, 0, 256, OFF(posterize),
-	  "flatten the guidance into K normal clusters (0 = off)" },
+	  "flatten the guidance into K normal clusters (0 = off)", 0 },
 	{ "edits.smooth", "smooth", LB_PT_DOUBLE, 0, 0, 1, OFF(smooth),
-	  "Gaussian smoothing of the guidance, fraction of target width (0 = off)" },
+	  "Gaussian smoothing of the guidance, fraction of target width (0 = off)", 0 },
 	{ "output.bit_depth", "bit-depth", LB_PT_INT, 8, 8, 16, OFF(bit_depth),
-	  "bits per sample of final, base, detail and guidance PNGs (8 or 16)" },
+	  "bits per sample of final, base, detail and guidance PNGs (8 or 16)", 1 },
 	{ "output.compression", "compression", LB_PT_INT, 1, 0, 9, OFF(compression),
-	  "zlib level of the PNG encoder (1 = fast, 9 = small)" },
+	  "zlib level of the PNG encoder (1 = fast, 9 = small)", 0 },
 	{ "guide.fov", "fov", LB_PT_DOUBLE, 0, 0, 179, OFF(fov),
-	  "horizontal field of view in degrees, for guide.projection perspective (0 = not given)" },
-	{ NULL, NULL, LB_PT_INT, 0, 0, 0, 0, NULL }
+	  "horizontal field of view in degrees, for guide.projection perspective (0 = not given)", 0 },
+	{ NULL, NULL, LB_PT_INT, 0, 0, 0, 0, NULL, 0 }
 };
 
 static const char *const space_names[] = { "view", "world", NULL };
@@ -164,9 +164,9 @@ lb_param_set(lb_spec *spec, const lb_param_def *d, double v, lb_error *err)
 				    "%s: must be an integer in %.0f..%.0f",
 				    d->key, d->min, d->max);
 	}
-	if (strcmp(d->key, "output.bit_depth") == 0 && v != 8 && v != 16)
+	if (d->ends_only && v != d->min && v != d->max)
 		return lb_error_set(err, LB_EINVAL, d->key,
-				    "%s: must be 8 or 16", d->key);
+				    "%s: must be %.0f or %.0f", d->key, d->min, d->max);
 	switch (d->type) {
 	case LB_PT_INT:
 		*(int *)base = (int)v;

@@ -140,8 +140,8 @@ typedef enum lb_ptype {
 } lb_ptype;
 
 /* One tunable number: its job-document path, its CLI flag, its type, its
- * default and accepted range, where it lives in lb_spec, and a one-line
- * explanation. */
+ * default and accepted range, where it lives in lb_spec, a one-line
+ * explanation, and whether only the ends of the range are accepted. */
 typedef struct lb_param_def {
 	const char *key;	/* "params.sigma" */
 	const char *flag;	/* "sigma" (CLI --sigma), NULL if none */
@@ -149,6 +149,8 @@ typedef struct lb_param_def {
 	double def, min, max;
 	size_t offset;		/* offsetof(lb_spec, field) */
 	const char *help;
+	int ends_only;		/* 1: min or max, nothing between
+				 * (output.bit_depth: 8 or 16) */
 } lb_param_def;
 
 /* The defaults table, terminated by an entry with key == NULL. */
@@ -194,7 +196,9 @@ const char *lb_param_leaf(const lb_param_def *d, const char *prefix);
 
 /* Store `v` into spec at def's field, checking type and range; on failure
  * returns -1 with an LB_EINVAL error naming the key and the accepted range
- * ("params.k: must be an integer in 1..4096"). */
+ * ("params.k: must be an integer in 1..4096"), or, for an ends_only entry
+ * given a value inside its range, its two values ("output.bit_depth: must
+ * be 8 or 16"). */
 int lb_param_set(lb_spec *spec, const lb_param_def *def, double v,
 		 lb_error *err);
 
