@@ -231,12 +231,6 @@ lb_plan_free(lb_plan *p)
 }
 
 int
-lb_plan_frames(const lb_plan *p)
-{
-	return p->spec.frames;
-}
-
-int
 lb_plan_is_sequence(const lb_plan *p)
 {
 	return p->spec.n_normals > 1;

@@ -58,9 +58,6 @@ int lb_plan_set_surface(lb_plan *plan, const lb_guide *map0, lb_error *err);
 
 void lb_plan_free(lb_plan *plan);
 
-/* Frames of the job. */
-int lb_plan_frames(const lb_plan *plan);
-
 /* 1 if every frame needs its own map passed to lb_plan_render. */
 int lb_plan_is_sequence(const lb_plan *plan);
 
