@@ -43,6 +43,7 @@ sbin_PROGRAMS = litblitd
 litblit_SOURCES = \
 	src/cli/main.c src/cli/cli.h \
 	src/cli/options.c src/cli/options.h \
+	src/cli/help.c src/cli/help.h \
 	src/cli/render.c src/cli/render.h \
 	src/cli/pool.c src/cli/pool.h \
 	src/cli/progress.c src/cli/progress.h \

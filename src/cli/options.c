@@ -2,7 +2,8 @@
  * first, so that the job file (a positional argument) is read before the
  * flags override its fields, whatever their order on the line. Numeric flags
  * come from the lb_param_defs table: their names, defaults, ranges, help and
- * error messages are the table's. */
+ * error messages are the table's; the other flags' names come from help.c's
+ * table, which the help prints. */
 #include "config.h"
 
 #include "cli/options.h"
@@ -15,83 +16,10 @@
 #include <unistd.h>
 
 #include "cli/cli.h"
+#include "cli/help.h"
 #include "cli/inputs.h"
 #include "io/file.h"
 #include "io/job.h"
-
-enum {
-	OPT_RANGE = 256, OPT_MODE, OPT_SAMPLING, OPT_INTERP, OPT_THETA, OPT_PHI,
-	OPT_LOCAL, OPT_FLIPY, OPT_LAYERS, OPT_THREADS, OPT_PROGRESS,
-	OPT_OVERWRITE, OPT_DUMP, OPT_NAME, OPT_VERSION, OPT_EXR_LAYER,
-	OPT_CAMERA, OPT_POSITION,
-	OPT_PARAM = 1000,	/* + index into lb_param_defs */
-	OPT_ENUM = 2000		/* + index into lb_enum_defs */
-};
-
-/* The flags that are not table numbers, with their help. A NULL `def` means
- * the help line computes its default (from a default spec) or has none. */
-typedef struct flag_doc {
-	const char *name;
-	int has_arg;
-	int val;
-	const char *arg;
-	const char *help;
-} flag_doc;
-
-static const flag_doc inputs_flags[] = {
-	{ "exemplar", required_argument, 'e', "FILE",
-	  "the painted lit sphere (PNG)" },
-	{ "normal", required_argument, 'n', "FILE",
-	  "normal map (PNG, or OpenEXR such as Blender's multilayer render); repeat for a sequence, or give a printf pattern such as golem.%03d.png or render_%04d.exr (from 0, else 1, else the lowest number present, to the first missing number)" },
-	{ "flip-y", no_argument, OPT_FLIPY, NULL,
-	  "the normal maps' y points down (DirectX style): --normal-y down" },
-	{ "exr-layer", required_argument, OPT_EXR_LAYER, "NAME",
-	  "the EXR layer of the normals, e.g. ViewLayer.Normal or N (default: the first of *.Normal, Normal, N, then R,G,B) [guide.layer]" },
-	{ "camera", required_argument, OPT_CAMERA, "FILE.json",
-	  "the camera-to-world 4x4 matrix (nested rows, as Blender's matrix_world), or a list of them, one per map, for --space world [guide.camera]" },
-	{ "position", required_argument, OPT_POSITION, "FILE",
-	  "position pass (EXR or 16-bit PNG), one per map: repeat, or a printf pattern [guide.position]" },
-	{ NULL, 0, 0, NULL, NULL }
-};
-
-static const flag_doc output_flags[] = {
-	{ "out", required_argument, 'o', "DIR",
-	  "output folder, created with its parents (default: " LB_CLI_DEFAULT_OUT ")" },
-	{ "layers", required_argument, OPT_LAYERS, "LIST", NULL },
-	{ "range", required_argument, OPT_RANGE, "A-B",
-	  "render only frames A..B (0-based, inclusive), or frame A alone" },
-	{ "overwrite", no_argument, OPT_OVERWRITE, NULL,
-	  "re-render frames already present (default: skip frames whose files exist and are valid PNGs of the right size)" },
-	{ "name", required_argument, OPT_NAME, "NAME", "the job's name" },
-	{ NULL, 0, 0, NULL, NULL }
-};
-
-static const flag_doc method_flags[] = {
-	{ "mode", required_argument, OPT_MODE, "MODE", NULL },
-	{ "sampling", required_argument, OPT_SAMPLING, "NAME", NULL },
-	{ "theta", required_argument, OPT_THETA, "A:B", NULL },
-	{ "phi", required_argument, OPT_PHI, "A:B", NULL },
-	{ "interpolation", required_argument, OPT_INTERP, "NAME", NULL },
-	{ "local", required_argument, OPT_LOCAL, "X,Y,R,S",
-	  "local edit (pseudo point light) at X,Y (fractions of width, height), radius R (fraction of width), strength S; ,DX,DY,DZ sets its direction (default 0,0,1); repeatable" },
-	{ NULL, 0, 0, NULL, NULL }
-};
-
-static const flag_doc run_flags[] = {
-	{ "threads", required_argument, OPT_THREADS, "N", NULL },
-	{ "progress", required_argument, OPT_PROGRESS, "MODE",
-	  "auto, bar, plain, none or openjd (default: auto: a bar on a terminal, otherwise plain: a \"Saved: 'PATH'\" line per frame on stdout; openjd adds Open Job Description \"openjd_progress: N\" and \"openjd_status: TEXT\" lines)" },
-	{ "dump-job", no_argument, OPT_DUMP, NULL,
-	  "print the effective job document (JSON, every default written out) and exit" },
-	{ "help", no_argument, 'h', NULL, "show this help and exit" },
-	{ "version", no_argument, OPT_VERSION, NULL, "show the version and exit" },
-	{ NULL, 0, 0, NULL, NULL }
-};
-
-static const flag_doc *const flag_groups[] = {
-	inputs_flags, output_flags, method_flags, run_flags
-};
-#define NGROUPS (sizeof flag_groups / sizeof flag_groups[0])
 
 int
 lb_cli_default_threads(void)
@@ -160,180 +88,6 @@ lb_cli_parse_progress(const char *s, lb_progress_mode *out)
 	}
 	return LB_CLI_CONTINUE;
 }
-
-/* ---- help ---------------------------------------------------------- */
-
-#define HELP_INDENT 24
-#define HELP_WIDTH 79
-
-/* "  -e, --exemplar FILE   text", the text wrapped at HELP_WIDTH under
- * itself. */
-static void
-help_line(const char *name, int shortopt, const char *arg, const char *text)
-{
-	char left[64];
-	int col, len;
-
-	if (shortopt > 0 && shortopt < 256)
-		len = snprintf(left, sizeof left, "  -%c, --%s%s%s", shortopt,
-			       name, arg ? " " : "", arg ? arg : "");
-	else
-		len = snprintf(left, sizeof left, "      --%s%s%s", name,
-			       arg ? " " : "", arg ? arg : "");
-	if (len < 0)
-		return;
-	if (len < HELP_INDENT - 1) {
-		printf("%-*s", HELP_INDENT, left);
-	} else {
-		printf("%s\n%*s", left, HELP_INDENT, "");
-	}
-	col = HELP_INDENT;
-	while (*text != '\0') {
-		const char *sp = strchr(text, ' ');
-		int w = sp ? (int)(sp - text) : (int)strlen(text);
-
-		if (col > HELP_INDENT && col + 1 + w > HELP_WIDTH) {
-			printf("\n%*s", HELP_INDENT, "");
-			col = HELP_INDENT;
-		} else if (col > HELP_INDENT) {
-			putchar(' ');
-			col++;
-		}
-		printf("%.*s", w, text);
-		col += w;
-		text += w;
-		while (*text == ' ')
-			text++;
-	}
-	putchar('\n');
-}
-
-/* The help of the flags whose default comes from a default spec or the
- * table rather than a fixed string. */
-static void
-computed_help(const flag_doc *f, const lb_spec *def, char *buf, size_t n)
-{
-	char list[128] = "";
-	size_t used = 0;
-
-	switch (f->val) {
-	case OPT_LAYERS:
-		for (int l = 0; l < LB_NLAYERS; l++) {
-			if (!(def->layers & LB_LAYER_BIT(l)))
-				continue;
-			int r = snprintf(list + used, sizeof list - used, "%s%s",
-					 used ? "," : "", lb_layer_name((lb_layer)l));
-			if (r < 0 || (size_t)r >= sizeof list - used)
-				break;
-			used += (size_t)r;
-		}
-		snprintf(buf, n, "layers to write, comma-separated from final, base, detail, clusters, labels, guidance (default: %s)",
-			 list);
-		break;
-	case OPT_MODE:
-		snprintf(buf, n, "multilayer (the paper), litsphere or styleblit (default: %s)",
-			 lb_mode_name(def->mode));
-		break;
-	case OPT_SAMPLING:
-		snprintf(buf, n, "exemplar lookups: nearest or bilinear (default: %s)",
-			 lb_sampling_name(def->sampling));
-		break;
-	case OPT_INTERP:
-		snprintf(buf, n, "keyframe interpolation: spline or linear (default: %s)",
-			 lb_interp_name(def->interpolation));
-		break;
-	case OPT_THETA:
-		snprintf(buf, n, "rotation of the normals about x in degrees, first to last frame, or one angle for all (default: %g:%g)",
-			 def->theta0, def->theta1);
-		break;
-	case OPT_PHI:
-		snprintf(buf, n, "rotation of the normals about y in degrees, first to last frame, or one angle for all (default: %g:%g)",
-			 def->phi0, def->phi1);
-		break;
-	case OPT_THREADS:
-		snprintf(buf, n, "frames rendered in parallel (default: all cores, %d here)",
-			 lb_cli_default_threads());
-		break;
-	default:
-		snprintf(buf, n, "%s", "");
-		break;
-	}
-}
-
-static void
-print_num(char *buf, size_t n, lb_ptype t, double v)
-{
-	if (t == LB_PT_DOUBLE)
-		snprintf(buf, n, "%g", v);
-	else
-		snprintf(buf, n, "%.0f", v);
-}
-
-static void
-render_help(void)
-{
-	static const char *const titles[NGROUPS] = {
-		"Inputs", "Output", "Method", "Running"
-	};
-	lb_spec def;
-	char text[512];
-
-	lb_spec_init(&def);
-	printf("Usage: litblit render [JOB.json] [options]\n"
-	       "Render a job's frames into DIR/frame_NNNN.png (final layer) and\n"
-	       "DIR/<layer>_NNNN.png. The job comes from JOB.json, from flags, or\n"
-	       "both: flags override the file's fields, and relative paths inside the\n"
-	       "file are relative to its folder.\n");
-	for (size_t g = 0; g < NGROUPS; g++) {
-		printf("\n%s:\n", titles[g]);
-		for (const flag_doc *f = flag_groups[g]; f->name != NULL; f++) {
-			if (f->help != NULL)
-				snprintf(text, sizeof text, "%s", f->help);
-			else
-				computed_help(f, &def, text, sizeof text);
-			help_line(f->name, f->val, f->arg, text);
-		}
-		if (flag_groups[g] == inputs_flags) {
-			/* the guide's choices belong with the inputs */
-			for (const lb_enum_def *d = lb_enum_defs; d->key != NULL; d++) {
-				char list[128];
-
-				lb_enum_list(d, list, sizeof list);
-				snprintf(text, sizeof text, "%s [%s: %s; default: %s]",
-					 d->help, d->key, list, d->names[0]);
-				help_line(d->flag, 0, "NAME", text);
-			}
-		}
-		if (flag_groups[g] != method_flags)
-			continue;
-		/* the table's numbers belong with the method */
-		for (const lb_param_def *d = lb_param_defs; d->key != NULL; d++) {
-			char dv[32], lo[32], hi[32];
-
-			if (d->flag == NULL)
-				continue;
-			print_num(dv, sizeof dv, d->type, d->def);
-			print_num(lo, sizeof lo, d->type, d->min);
-			print_num(hi, sizeof hi, d->type, d->max);
-			/* the table's range, except where the setter is
-			 * stricter and the help says so (bit depth: 8 or 16) */
-			if (strcmp(d->key, "output.bit_depth") == 0)
-				snprintf(text, sizeof text, "%s [%s, default: %s]",
-					 d->help, d->key, dv);
-			else
-				snprintf(text, sizeof text,
-					 "%s [%s, default: %s, %s..%s]", d->help,
-					 d->key, dv, lo, hi);
-			help_line(d->flag, 0, d->type == LB_PT_DOUBLE ? "X" : "N",
-				  text);
-		}
-	}
-	printf("\nExit status: 0 done, 1 render failure, 2 usage or job error. "
-	       "See litblit(1).\n");
-	lb_spec_free(&def);
-}
-
-/* ---- applying flags ------------------------------------------------ */
 
 typedef struct flag_rec {
 	int id;
@@ -641,20 +395,20 @@ apply_flag(lb_cli_render_args *a, apply_state *st, const flag_rec *r)
 {
 	lb_spec *spec = &a->spec;
 
-	if (r->id >= OPT_ENUM) {
+	if (r->id >= LB_OPT_ENUM) {
 		lb_error err;
 
 		lb_error_clear(&err);
-		if (lb_enum_set(spec, &lb_enum_defs[r->id - OPT_ENUM], r->arg,
+		if (lb_enum_set(spec, &lb_enum_defs[r->id - LB_OPT_ENUM], r->arg,
 				&err) < 0) {
-			lb_cli_err("--%s: %s", lb_enum_defs[r->id - OPT_ENUM].flag,
+			lb_cli_err("--%s: %s", lb_enum_defs[r->id - LB_OPT_ENUM].flag,
 				   err.msg);
 			return LB_EXIT_USAGE;
 		}
 		return LB_CLI_CONTINUE;
 	}
-	if (r->id >= OPT_PARAM)
-		return apply_param(spec, st, &lb_param_defs[r->id - OPT_PARAM],
+	if (r->id >= LB_OPT_PARAM)
+		return apply_param(spec, st, &lb_param_defs[r->id - LB_OPT_PARAM],
 				   r->arg);
 	switch (r->id) {
 	case 'e':
@@ -670,40 +424,40 @@ apply_flag(lb_cli_render_args *a, apply_state *st, const flag_rec *r)
 	case 'o':
 		a->run.out_dir = r->arg;
 		return LB_CLI_CONTINUE;
-	case OPT_RANGE:
+	case LB_OPT_RANGE:
 		st->range = r->arg;
 		return LB_CLI_CONTINUE;
-	case OPT_MODE:
+	case LB_OPT_MODE:
 		if (lb_mode_parse(r->arg, &spec->mode) < 0) {
 			lb_cli_err("--mode: unknown mode '%s' (multilayer, litsphere, styleblit)",
 				   r->arg);
 			return LB_EXIT_USAGE;
 		}
 		return LB_CLI_CONTINUE;
-	case OPT_SAMPLING:
+	case LB_OPT_SAMPLING:
 		if (lb_sampling_parse(r->arg, &spec->sampling) < 0) {
 			lb_cli_err("--sampling: unknown sampling '%s' (nearest, bilinear)",
 				   r->arg);
 			return LB_EXIT_USAGE;
 		}
 		return LB_CLI_CONTINUE;
-	case OPT_INTERP:
+	case LB_OPT_INTERP:
 		if (lb_interp_parse(r->arg, &spec->interpolation) < 0) {
 			lb_cli_err("--interpolation: unknown interpolation '%s' (spline, linear)",
 				   r->arg);
 			return LB_EXIT_USAGE;
 		}
 		return LB_CLI_CONTINUE;
-	case OPT_THETA:
+	case LB_OPT_THETA:
 		return apply_angles(spec, "theta", r->arg);
-	case OPT_PHI:
+	case LB_OPT_PHI:
 		return apply_angles(spec, "phi", r->arg);
-	case OPT_LOCAL:
+	case LB_OPT_LOCAL:
 		return apply_local(spec, st, r->arg);
-	case OPT_FLIPY:
+	case LB_OPT_FLIPY:
 		spec->flip_y = 1;
 		return LB_CLI_CONTINUE;
-	case OPT_EXR_LAYER:
+	case LB_OPT_EXR_LAYER:
 		if (strlen(r->arg) >= sizeof spec->layer) {
 			lb_cli_err("--exr-layer: at most %zu bytes",
 				   sizeof spec->layer - 1);
@@ -711,24 +465,24 @@ apply_flag(lb_cli_render_args *a, apply_state *st, const flag_rec *r)
 		}
 		snprintf(spec->layer, sizeof spec->layer, "%s", r->arg);
 		return LB_CLI_CONTINUE;
-	case OPT_CAMERA:
+	case LB_OPT_CAMERA:
 		return apply_camera(spec, r->arg);
-	case OPT_POSITION:
+	case LB_OPT_POSITION:
 		return apply_refs(&spec->position, &spec->n_position,
 				  &st->position_from_flags, "position", r->arg);
-	case OPT_LAYERS:
+	case LB_OPT_LAYERS:
 		return apply_layers(spec, r->arg);
-	case OPT_THREADS:
+	case LB_OPT_THREADS:
 		return lb_cli_parse_threads(r->arg, &a->run.threads);
-	case OPT_PROGRESS:
+	case LB_OPT_PROGRESS:
 		return lb_cli_parse_progress(r->arg, &a->run.progress);
-	case OPT_OVERWRITE:
+	case LB_OPT_OVERWRITE:
 		a->run.overwrite = 1;
 		return LB_CLI_CONTINUE;
-	case OPT_DUMP:
+	case LB_OPT_DUMP:
 		a->dump_job = 1;
 		return LB_CLI_CONTINUE;
-	case OPT_NAME:
+	case LB_OPT_NAME:
 		if (strlen(r->arg) >= LB_NAME_MAX) {
 			lb_cli_err("name: at most %d bytes", LB_NAME_MAX - 1);
 			return LB_EXIT_USAGE;
@@ -822,8 +576,8 @@ long_options(void)
 	size_t n = 0, i = 0;
 	struct option *o;
 
-	for (size_t g = 0; g < NGROUPS; g++)
-		for (const flag_doc *f = flag_groups[g]; f->name; f++)
+	for (size_t g = 0; lb_cli_render_flags[g] != NULL; g++)
+		for (const lb_cli_flag *f = lb_cli_render_flags[g]; f->name; f++)
 			n++;
 	for (const lb_param_def *d = lb_param_defs; d->key; d++)
 		n++;
@@ -832,16 +586,16 @@ long_options(void)
 	o = calloc(n + 1, sizeof *o);
 	if (o == NULL)
 		return NULL;
-	for (size_t g = 0; g < NGROUPS; g++)
-		for (const flag_doc *f = flag_groups[g]; f->name; f++)
+	for (size_t g = 0; lb_cli_render_flags[g] != NULL; g++)
+		for (const lb_cli_flag *f = lb_cli_render_flags[g]; f->name; f++)
 			o[i++] = (struct option){ f->name, f->has_arg, NULL, f->val };
 	for (const lb_param_def *d = lb_param_defs; d->key; d++)
 		if (d->flag != NULL)
 			o[i++] = (struct option){ d->flag, required_argument, NULL,
-						  OPT_PARAM + (int)(d - lb_param_defs) };
+						  LB_OPT_PARAM + (int)(d - lb_param_defs) };
 	for (const lb_enum_def *d = lb_enum_defs; d->key; d++)
 		o[i++] = (struct option){ d->flag, required_argument, NULL,
-					  OPT_ENUM + (int)(d - lb_enum_defs) };
+					  LB_OPT_ENUM + (int)(d - lb_enum_defs) };
 	return o;
 }
 
@@ -877,11 +631,11 @@ lb_cli_render_parse(int argc, char **argv, lb_cli_render_args *a)
 			goto out;
 		}
 		if (c == 'h') {
-			render_help();
+			lb_cli_render_help();
 			rc = LB_EXIT_OK;
 			goto out;
 		}
-		if (c == OPT_VERSION) {
+		if (c == LB_OPT_VERSION) {
 			printf("litblit %s\n", PACKAGE_VERSION);
 			rc = LB_EXIT_OK;
 			goto out;

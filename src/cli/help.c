@@ -1,0 +1,238 @@
+/* `litblit render --help`: the table of the fixed flags with their help
+ * text, and the rendering of it with the table numbers and choices (their
+ * defaults and ranges are the tables'), wrapped to 79 columns. */
+#include "cli/help.h"
+
+#include <getopt.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "cli/cli.h"
+#include "cli/options.h"
+#include "core/spec.h"
+
+static const lb_cli_flag inputs_flags[] = {
+	{ "exemplar", required_argument, 'e', "FILE",
+	  "the painted lit sphere (PNG)" },
+	{ "normal", required_argument, 'n', "FILE",
+	  "normal map (PNG, or OpenEXR such as Blender's multilayer render); repeat for a sequence, or give a printf pattern such as golem.%03d.png or render_%04d.exr (from 0, else 1, else the lowest number present, to the first missing number)" },
+	{ "flip-y", no_argument, LB_OPT_FLIPY, NULL,
+	  "the normal maps' y points down (DirectX style): --normal-y down" },
+	{ "exr-layer", required_argument, LB_OPT_EXR_LAYER, "NAME",
+	  "the EXR layer of the normals, e.g. ViewLayer.Normal or N (default: the first of *.Normal, Normal, N, then R,G,B) [guide.layer]" },
+	{ "camera", required_argument, LB_OPT_CAMERA, "FILE.json",
+	  "the camera-to-world 4x4 matrix (nested rows, as Blender's matrix_world), or a list of them, one per map, for --space world [guide.camera]" },
+	{ "position", required_argument, LB_OPT_POSITION, "FILE",
+	  "position pass (EXR or 16-bit PNG), one per map: repeat, or a printf pattern [guide.position]" },
+	{ NULL, 0, 0, NULL, NULL }
+};
+
+static const lb_cli_flag output_flags[] = {
+	{ "out", required_argument, 'o', "DIR",
+	  "output folder, created with its parents (default: " LB_CLI_DEFAULT_OUT ")" },
+	{ "layers", required_argument, LB_OPT_LAYERS, "LIST", NULL },
+	{ "range", required_argument, LB_OPT_RANGE, "A-B",
+	  "render only frames A..B (0-based, inclusive), or frame A alone" },
+	{ "overwrite", no_argument, LB_OPT_OVERWRITE, NULL,
+	  "re-render frames already present (default: skip frames whose files exist and are valid PNGs of the right size)" },
+	{ "name", required_argument, LB_OPT_NAME, "NAME", "the job's name" },
+	{ NULL, 0, 0, NULL, NULL }
+};
+
+static const lb_cli_flag method_flags[] = {
+	{ "mode", required_argument, LB_OPT_MODE, "MODE", NULL },
+	{ "sampling", required_argument, LB_OPT_SAMPLING, "NAME", NULL },
+	{ "theta", required_argument, LB_OPT_THETA, "A:B", NULL },
+	{ "phi", required_argument, LB_OPT_PHI, "A:B", NULL },
+	{ "interpolation", required_argument, LB_OPT_INTERP, "NAME", NULL },
+	{ "local", required_argument, LB_OPT_LOCAL, "X,Y,R,S",
+	  "local edit (pseudo point light) at X,Y (fractions of width, height), radius R (fraction of width), strength S; ,DX,DY,DZ sets its direction (default 0,0,1); repeatable" },
+	{ NULL, 0, 0, NULL, NULL }
+};
+
+static const lb_cli_flag run_flags[] = {
+	{ "threads", required_argument, LB_OPT_THREADS, "N", NULL },
+	{ "progress", required_argument, LB_OPT_PROGRESS, "MODE",
+	  "auto, bar, plain, none or openjd (default: auto: a bar on a terminal, otherwise plain: a \"Saved: 'PATH'\" line per frame on stdout; openjd adds Open Job Description \"openjd_progress: N\" and \"openjd_status: TEXT\" lines)" },
+	{ "dump-job", no_argument, LB_OPT_DUMP, NULL,
+	  "print the effective job document (JSON, every default written out) and exit" },
+	{ "help", no_argument, 'h', NULL, "show this help and exit" },
+	{ "version", no_argument, LB_OPT_VERSION, NULL, "show the version and exit" },
+	{ NULL, 0, 0, NULL, NULL }
+};
+
+const lb_cli_flag *const lb_cli_render_flags[] = {
+	inputs_flags, output_flags, method_flags, run_flags, NULL
+};
+#define NGROUPS (sizeof lb_cli_render_flags / sizeof lb_cli_render_flags[0] - 1)
+
+#define HELP_INDENT 24
+#define HELP_WIDTH 79
+
+/* "  -e, --exemplar FILE   text", the text wrapped at HELP_WIDTH under
+ * itself. */
+static void
+help_line(const char *name, int shortopt, const char *arg, const char *text)
+{
+	char left[64];
+	int col, len;
+
+	if (shortopt > 0 && shortopt < 256)
+		len = snprintf(left, sizeof left, "  -%c, --%s%s%s", shortopt,
+			       name, arg ? " " : "", arg ? arg : "");
+	else
+		len = snprintf(left, sizeof left, "      --%s%s%s", name,
+			       arg ? " " : "", arg ? arg : "");
+	if (len < 0)
+		return;
+	if (len < HELP_INDENT - 1) {
+		printf("%-*s", HELP_INDENT, left);
+	} else {
+		printf("%s\n%*s", left, HELP_INDENT, "");
+	}
+	col = HELP_INDENT;
+	while (*text != '\0') {
+		const char *sp = strchr(text, ' ');
+		int w = sp ? (int)(sp - text) : (int)strlen(text);
+
+		if (col > HELP_INDENT && col + 1 + w > HELP_WIDTH) {
+			printf("\n%*s", HELP_INDENT, "");
+			col = HELP_INDENT;
+		} else if (col > HELP_INDENT) {
+			putchar(' ');
+			col++;
+		}
+		printf("%.*s", w, text);
+		col += w;
+		text += w;
+		while (*text == ' ')
+			text++;
+	}
+	putchar('\n');
+}
+
+/* The help of the flags whose default comes from a default spec or the
+ * table rather than a fixed string. */
+static void
+computed_help(const lb_cli_flag *f, const lb_spec *def, char *buf, size_t n)
+{
+	char list[128] = "";
+	size_t used = 0;
+
+	switch (f->val) {
+	case LB_OPT_LAYERS:
+		for (int l = 0; l < LB_NLAYERS; l++) {
+			if (!(def->layers & LB_LAYER_BIT(l)))
+				continue;
+			int r = snprintf(list + used, sizeof list - used, "%s%s",
+					 used ? "," : "", lb_layer_name((lb_layer)l));
+			if (r < 0 || (size_t)r >= sizeof list - used)
+				break;
+			used += (size_t)r;
+		}
+		snprintf(buf, n, "layers to write, comma-separated from final, base, detail, clusters, labels, guidance (default: %s)",
+			 list);
+		break;
+	case LB_OPT_MODE:
+		snprintf(buf, n, "multilayer (the paper), litsphere or styleblit (default: %s)",
+			 lb_mode_name(def->mode));
+		break;
+	case LB_OPT_SAMPLING:
+		snprintf(buf, n, "exemplar lookups: nearest or bilinear (default: %s)",
+			 lb_sampling_name(def->sampling));
+		break;
+	case LB_OPT_INTERP:
+		snprintf(buf, n, "keyframe interpolation: spline or linear (default: %s)",
+			 lb_interp_name(def->interpolation));
+		break;
+	case LB_OPT_THETA:
+		snprintf(buf, n, "rotation of the normals about x in degrees, first to last frame, or one angle for all (default: %g:%g)",
+			 def->theta0, def->theta1);
+		break;
+	case LB_OPT_PHI:
+		snprintf(buf, n, "rotation of the normals about y in degrees, first to last frame, or one angle for all (default: %g:%g)",
+			 def->phi0, def->phi1);
+		break;
+	case LB_OPT_THREADS:
+		snprintf(buf, n, "frames rendered in parallel (default: all cores, %d here)",
+			 lb_cli_default_threads());
+		break;
+	default:
+		snprintf(buf, n, "%s", "");
+		break;
+	}
+}
+
+static void
+print_num(char *buf, size_t n, lb_ptype t, double v)
+{
+	if (t == LB_PT_DOUBLE)
+		snprintf(buf, n, "%g", v);
+	else
+		snprintf(buf, n, "%.0f", v);
+}
+
+void
+lb_cli_render_help(void)
+{
+	static const char *const titles[NGROUPS] = {
+		"Inputs", "Output", "Method", "Running"
+	};
+	lb_spec def;
+	char text[512];
+
+	lb_spec_init(&def);
+	printf("Usage: litblit render [JOB.json] [options]\n"
+	       "Render a job's frames into DIR/frame_NNNN.png (final layer) and\n"
+	       "DIR/<layer>_NNNN.png. The job comes from JOB.json, from flags, or\n"
+	       "both: flags override the file's fields, and relative paths inside the\n"
+	       "file are relative to its folder.\n");
+	for (size_t g = 0; g < NGROUPS; g++) {
+		printf("\n%s:\n", titles[g]);
+		for (const lb_cli_flag *f = lb_cli_render_flags[g]; f->name != NULL; f++) {
+			if (f->help != NULL)
+				snprintf(text, sizeof text, "%s", f->help);
+			else
+				computed_help(f, &def, text, sizeof text);
+			help_line(f->name, f->val, f->arg, text);
+		}
+		if (lb_cli_render_flags[g] == inputs_flags) {
+			/* the guide's choices belong with the inputs */
+			for (const lb_enum_def *d = lb_enum_defs; d->key != NULL; d++) {
+				char list[128];
+
+				lb_enum_list(d, list, sizeof list);
+				snprintf(text, sizeof text, "%s [%s: %s; default: %s]",
+					 d->help, d->key, list, d->names[0]);
+				help_line(d->flag, 0, "NAME", text);
+			}
+		}
+		if (lb_cli_render_flags[g] != method_flags)
+			continue;
+		/* the table's numbers belong with the method */
+		for (const lb_param_def *d = lb_param_defs; d->key != NULL; d++) {
+			char dv[32], lo[32], hi[32];
+
+			if (d->flag == NULL)
+				continue;
+			print_num(dv, sizeof dv, d->type, d->def);
+			print_num(lo, sizeof lo, d->type, d->min);
+			print_num(hi, sizeof hi, d->type, d->max);
+			/* the table's range, except where only its ends
+			 * are accepted and the help says so (bit depth: 8
+			 * or 16) */
+			if (d->ends_only)
+				snprintf(text, sizeof text, "%s [%s, default: %s]",
+					 d->help, d->key, dv);
+			else
+				snprintf(text, sizeof text,
+					 "%s [%s, default: %s, %s..%s]", d->help,
+					 d->key, dv, lo, hi);
+			help_line(d->flag, 0, d->type == LB_PT_DOUBLE ? "X" : "N",
+				  text);
+		}
+	}
+	printf("\nExit status: 0 done, 1 render failure, 2 usage or job error. "
+	       "See litblit(1).\n");
+	lb_spec_free(&def);
+}
