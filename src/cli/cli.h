@@ -9,8 +9,11 @@
 #define LB_EXIT_FAIL 1		/* render failure: cannot write, no memory */
 #define LB_EXIT_USAGE 2		/* usage or job error: bad flag, bad input */
 
-/* Returned by parsers when the command should go on (not an exit status). */
-#define LB_CLI_CONTINUE (-1)
+/* A parser's result: LB_CLI_CONTINUE when the command goes on, otherwise
+ * the exit status it ends with (LB_EXIT_*, its message printed). It is none
+ * of the exit statuses (0..255), and not -1, which means failure throughout
+ * the project. */
+enum { LB_CLI_CONTINUE = 1000 };
 
 #define LB_CLI_DEFAULT_OUT "./litblit-out"
 

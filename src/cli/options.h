@@ -31,8 +31,8 @@ int lb_cli_default_threads(void);
 int lb_cli_parse_threads(const char *s, int *out);
 int lb_cli_parse_progress(const char *s, lb_progress_mode *out);
 
-/* A whole decimal integer in lo..hi for flag `flag`; prints and returns
- * LB_EXIT_USAGE when it is not one. */
+/* A whole decimal integer in lo..hi for flag `flag`: LB_CLI_CONTINUE, or
+ * LB_EXIT_USAGE after printing the problem when it is not one. */
 int lb_cli_parse_int(const char *flag, const char *s, int lo, int hi, int *out);
 
 /* Report getopt's complaint about argv (opt is getopt's return, '?' or ':')
