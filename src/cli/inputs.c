@@ -351,19 +351,6 @@ lb_cli_mkdir_p(const char *dir, lb_error *err)
 	return rc;
 }
 
-void
-lb_cli_name_file(lb_error *err, const char *path)
-{
-	char msg[LB_ERROR_MSG_MAX];
-
-	if (strstr(err->msg, path) != NULL)
-		return;
-	if (snprintf(msg, sizeof msg, "'%s': %s", path, err->msg) < 0)
-		return;
-	lb_error_set(err, err->code, err->field[0] ? err->field : NULL, "%s",
-		     msg);
-}
-
 int
 lb_cli_map_size(const char *path, const char *layer, int *w, int *h,
 		lb_error *err)
@@ -372,25 +359,19 @@ lb_cli_map_size(const char *path, const char *layer, int *w, int *h,
 	size_t len = 0;
 	int rc;
 
-	if (lb_file_read(path, LB_CLI_MAX_FILE, &buf, &len, err) < 0) {
-		lb_cli_name_file(err, path);
+	if (lb_file_read(path, LB_CLI_MAX_FILE, &buf, &len, err) < 0)
 		return -1;
-	}
 	rc = lb_map_probe(buf, len, 0, layer, w, h, err);
 	free(buf);
 	if (rc < 0)
-		lb_cli_name_file(err, path);
+		lb_error_name_file(err, path, LB_PATH_QUOTED);
 	return rc;
 }
 
 lb_image *
 lb_cli_load_exemplar(const char *path, lb_error *err)
 {
-	lb_image *img = lb_png_read_file(path, 0, NULL, err);
-
-	if (img == NULL)
-		lb_cli_name_file(err, path);
-	return img;
+	return lb_png_read_file(path, 0, NULL, err);
 }
 
 lb_guide *
@@ -400,14 +381,15 @@ lb_cli_load_map(const lb_spec *spec, int map, lb_error *err)
 	lb_guide *g = lb_map_read_guide(path, 0, spec, map, err);
 	lb_image *pos;
 
-	if (g == NULL) {
-		lb_cli_name_file(err, path);
+	if (g == NULL)
 		return NULL;
-	}
 	if (map < spec->n_position) {
 		pos = lb_map_read_position(spec->position[map], 0, err);
-		if (pos == NULL || lb_guide_set_position(g, pos, err) < 0) {
-			lb_cli_name_file(err, spec->position[map]);
+		if (pos == NULL) {
+			lb_guide_free(g);
+			g = NULL;
+		} else if (lb_guide_set_position(g, pos, err) < 0) {
+			lb_error_name_file(err, spec->position[map], LB_PATH_QUOTED);
 			lb_guide_free(g);
 			g = NULL;
 		}

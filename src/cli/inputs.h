@@ -54,7 +54,4 @@ lb_image *lb_cli_load_exemplar(const char *path, lb_error *err);
  * into a guide; NULL with err naming the file. */
 lb_guide *lb_cli_load_map(const lb_spec *spec, int map, lb_error *err);
 
-/* Make sure err's message names `path`, prefixing "'path': " when not. */
-void lb_cli_name_file(lb_error *err, const char *path);
-
 #endif

@@ -181,7 +181,6 @@ apply_camera(lb_spec *spec, const char *path)
 
 	lb_error_clear(&err);
 	if (lb_file_read(path, LB_JOB_MAX_BYTES, &text, &len, &err) < 0) {
-		lb_cli_name_file(&err, path);
 		lb_cli_err("--camera: %s", err.msg);
 		return LB_EXIT_USAGE;
 	}
@@ -547,7 +546,6 @@ load_job(lb_spec *spec, const char *path)
 
 	lb_error_clear(&err);
 	if (lb_file_read(path, LB_JOB_MAX_BYTES, &text, &len, &err) < 0) {
-		lb_cli_name_file(&err, path);
 		lb_cli_err("%s", err.msg);
 		return LB_EXIT_USAGE;
 	}

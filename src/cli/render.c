@@ -123,10 +123,8 @@ write_layers(const render_ctx *c, const lb_frame *fr, char *const *paths,
 			return LB_EXIT_FAIL;
 		}
 		if (lb_png_write_file(paths[l], fr->layer[l],
-				      c->spec->compression, err) < 0) {
-			lb_cli_name_file(err, paths[l]);
+				      c->spec->compression, err) < 0)
 			return LB_EXIT_FAIL;
-		}
 	}
 	return 0;
 }

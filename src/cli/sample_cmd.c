@@ -29,11 +29,12 @@ write_png(const char *path, const lb_image *img, int depth)
 
 	lb_error_clear(&err);
 	r = lb_raster_from_image(img, depth, &err);
+	if (r == NULL)
+		lb_error_name_file(&err, path, LB_PATH_QUOTED);
 	rc = r == NULL ? -1 :
 	     lb_png_write_file(path, r, LB_PNG_DEFAULT_LEVEL, &err);
 	lb_raster_free(r);
 	if (rc < 0) {
-		lb_cli_name_file(&err, path);
 		lb_cli_err("%s", err.msg);
 		return LB_EXIT_FAIL;
 	}
@@ -130,7 +131,6 @@ write_job(const char *path, const char *exemplar, char *const *normals, int n,
 		text[len + 1] = '\0';
 	}
 	if (lb_file_write_atomic(path, text, strlen(text), &err) < 0) {
-		lb_cli_name_file(&err, path);
 		lb_cli_err("%s", err.msg);
 		goto out;
 	}

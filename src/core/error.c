@@ -54,6 +54,15 @@ lb_error_prefix(lb_error *err, const char *fmt, ...)
 		memcpy(err->msg, msg, sizeof msg);	/* keep the original */
 }
 
+void
+lb_error_name_file(lb_error *err, const char *path, lb_path_style style)
+{
+	if (style == LB_PATH_QUOTED)
+		lb_error_prefix(err, "'%s': ", path);
+	else
+		lb_error_prefix(err, "%s: ", path);
+}
+
 int
 lb_error_nomem(lb_error *err, const char *what)
 {

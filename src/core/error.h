@@ -42,6 +42,19 @@ int lb_error_set(lb_error *err, lb_errcode code, const char *field,
 void lb_error_prefix(lb_error *err, const char *fmt, ...)
 	__attribute__((format(printf, 2, 3)));
 
+/* How lb_error_name_file writes the path: as is ("PATH: message", the io
+ * layer's form) or quoted ("'PATH': message", the CLI's). */
+typedef enum lb_path_style {
+	LB_PATH_BARE,
+	LB_PATH_QUOTED
+} lb_path_style;
+
+/* Name the file err is about: put "PATH: " (or "'PATH': ") before its
+ * message, keeping its code and field; the message is truncated to fit.
+ * For an error from a function that never saw the path (a decoder of
+ * bytes); functions given a path name it themselves. NULL is a no-op. */
+void lb_error_name_file(lb_error *err, const char *path, lb_path_style style);
+
 /* Shorthand for an allocation failure of `what`. Returns -1. */
 int lb_error_nomem(lb_error *err, const char *what);
 

@@ -8,14 +8,16 @@
 
 /* Read all of `path` into a malloc'd buffer (NUL-terminated past *len, for
  * text). Fails with LB_ELIMIT before reading when the file is over `max`
- * bytes, LB_EIO naming the path otherwise. On failure *buf is untouched. */
+ * bytes, LB_EIO otherwise; every message names the path. On failure *buf
+ * is untouched. */
 int lb_file_read(const char *path, size_t max, unsigned char **buf,
 		 size_t *len, lb_error *err);
 
 /* Write `len` bytes to `path` atomically: a temporary file in the same
  * folder, fsync, rename over `path`, fsync of the folder. A reader sees
  * either the old file or the whole new one; on failure the temporary file
- * is gone. 0, or -1 with LB_ENOSPACE (disk full, quota) or LB_EIO. */
+ * is gone. 0, or -1 with LB_ENOSPACE (disk full, quota) or LB_EIO, the
+ * message naming the path. */
 int lb_file_write_atomic(const char *path, const void *buf, size_t len,
 			 lb_error *err);
 

@@ -101,7 +101,7 @@ lb_map_read_guide(const char *path, uint64_t max_pixels, const lb_spec *spec,
 	g = lb_map_decode_guide(buf, len, max_pixels, spec, map, err);
 	free(buf);
 	if (g == NULL)
-		lb_error_prefix(err, "%s: ", path);
+		lb_error_name_file(err, path, LB_PATH_BARE);
 	return g;
 }
 
@@ -143,7 +143,7 @@ lb_map_read_position(const char *path, uint64_t max_pixels, lb_error *err)
 	img = lb_map_decode_position(buf, len, max_pixels, err);
 	free(buf);
 	if (img == NULL)
-		lb_error_prefix(err, "%s: ", path);
+		lb_error_name_file(err, path, LB_PATH_BARE);
 	return img;
 }
 

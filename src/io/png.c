@@ -648,13 +648,6 @@ lb_png_encode(const lb_raster *r, int level, unsigned char **out,
 
 /* ---- files ---- */
 
-/* Rewrite err's message as "PATH: message" so a user knows which file. */
-static void
-name_path(lb_error *err, const char *path)
-{
-	lb_error_prefix(err, "%s: ", path);
-}
-
 lb_image *
 lb_png_read_file(const char *path, uint64_t max_pixels, lb_png_info *info,
 		 lb_error *err)
@@ -668,7 +661,7 @@ lb_png_read_file(const char *path, uint64_t max_pixels, lb_png_info *info,
 	img = lb_png_decode(buf, len, max_pixels, info, err);
 	free(buf);
 	if (img == NULL)
-		name_path(err, path);
+		lb_error_name_file(err, path, LB_PATH_BARE);
 	return img;
 }
 
@@ -681,7 +674,7 @@ lb_png_write_file(const char *path, const lb_raster *r, int level,
 	int rc;
 
 	if (lb_png_encode(r, level, &buf, &len, err) < 0) {
-		name_path(err, path);
+		lb_error_name_file(err, path, LB_PATH_BARE);
 		return -1;
 	}
 	rc = lb_file_write_atomic(path, buf, len, err);

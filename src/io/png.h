@@ -68,7 +68,8 @@ int lb_png_encode(const lb_raster *r, int level, unsigned char **out,
 lb_image *lb_png_read_file(const char *path, uint64_t max_pixels,
 			   lb_png_info *info, lb_error *err);
 
-/* Encode and write atomically (lb_file_write_atomic). 0 or -1 with err. */
+/* Encode and write atomically (lb_file_write_atomic). 0 or -1 with `err`
+ * naming the path. */
 int lb_png_write_file(const char *path, const lb_raster *r, int level,
 		      lb_error *err);
 
