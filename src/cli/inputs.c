@@ -1,8 +1,6 @@
-/* Paths, sequence patterns, the output folder and input decoding for the
- * CLI. */
+/* Paths, sequence patterns and input decoding for the CLI. */
 #include "cli/inputs.h"
 
-#include <errno.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -309,46 +307,6 @@ nomem:
 	free(list);
 	pattern_free(&p);
 	return lb_error_nomem(err, "sequence file names");
-}
-
-static int
-mkdir_one(const char *path, const char *dir, lb_error *err)
-{
-	struct stat st;
-	int e;
-
-	if (mkdir(path, 0777) == 0)
-		return 0;
-	e = errno;
-	if (e == EEXIST && stat(path, &st) == 0 && S_ISDIR(st.st_mode))
-		return 0;
-	if (e == EEXIST)
-		e = ENOTDIR;	/* a file where a folder should be */
-	return lb_error_set(err, LB_EIO, NULL,
-			    "cannot create output folder '%s': %s%s%s", dir,
-			    strerror(e), strcmp(path, dir) ? " at " : "",
-			    strcmp(path, dir) ? path : "");
-}
-
-int
-lb_cli_mkdir_p(const char *dir, lb_error *err)
-{
-	char *p = strdup(dir);
-	int rc = 0;
-
-	if (p == NULL)
-		return lb_error_nomem(err, "path");
-	for (char *s = p + 1; *s != '\0' && rc == 0; s++) {
-		if (*s != '/' || s[-1] == '/')
-			continue;
-		*s = '\0';
-		rc = mkdir_one(p, dir, err);
-		*s = '/';
-	}
-	if (rc == 0)
-		rc = mkdir_one(p, dir, err);
-	free(p);
-	return rc;
 }
 
 int

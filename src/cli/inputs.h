@@ -1,6 +1,6 @@
 /* The CLI's file-system side: paths relative to a job file, printf patterns
- * naming a normal-map sequence, the output folder, and decoding inputs with
- * messages that name the file. */
+ * naming a normal-map sequence, and decoding inputs with messages that name
+ * the file. */
 #ifndef LB_CLI_INPUTS_H
 #define LB_CLI_INPUTS_H
 
@@ -37,10 +37,6 @@ int lb_cli_expand_pattern(const char *pattern, char ***names, int *n,
 
 /* 1 when `path` exists and is not a folder. */
 int lb_cli_file_exists(const char *path);
-
-/* mkdir -p: create `dir` and its missing parents. 0, or -1 with LB_EIO
- * naming the folder. */
-int lb_cli_mkdir_p(const char *dir, lb_error *err);
 
 /* Size from a map's header, PNG or EXR (`layer`: the EXR layer, NULL =
  * auto; the whole file is read). 0 or -1 with err naming the file. */

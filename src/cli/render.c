@@ -307,7 +307,7 @@ lb_cli_render(const lb_spec *spec, const lb_cli_run *run)
 		c.map_h = mh.map->h;
 	}
 	/* the folder before the frames: an unwritable -o fails at once */
-	if (lb_cli_mkdir_p(run->out_dir, &err) < 0) {
+	if (lb_file_mkdir_p(run->out_dir, 0777, "output folder", &err) < 0) {
 		lb_cli_err("%s", err.msg);
 		st = LB_EXIT_FAIL;
 		goto out;

@@ -151,7 +151,7 @@ make_dir(const char *dir)
 	lb_error err;
 
 	lb_error_clear(&err);
-	if (lb_cli_mkdir_p(dir, &err) < 0) {
+	if (lb_file_mkdir_p(dir, 0777, "output folder", &err) < 0) {
 		lb_cli_err("%s", err.msg);
 		return LB_EXIT_FAIL;
 	}

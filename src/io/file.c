@@ -1,5 +1,5 @@
-/* Whole-file reads with a size cap and atomic whole-file writes, with
- * errors that name the path and the system's reason. */
+/* Whole-file reads with a size cap, atomic whole-file writes and mkdir -p,
+ * with errors that name the path and the system's reason. */
 #include "io/file.h"
 
 #include <errno.h>
@@ -283,4 +283,51 @@ fail:
 	free(dir);
 	free(tmp);
 	return -1;
+}
+
+/* mkdir of one level of `dir` (`path`, a prefix of it, or all of it) that
+ * accepts an existing folder. */
+static int
+mkdir_one(const char *path, const char *dir, mode_t mode, const char *role,
+	  lb_error *err)
+{
+	struct stat st;
+	char buf[128];
+	int e;
+
+	if (mkdir(path, mode) == 0)
+		return 0;
+	e = errno;
+	if (e == EEXIST && stat(path, &st) == 0 && S_ISDIR(st.st_mode))
+		return 0;
+	if (e == EEXIST)
+		e = ENOTDIR;	/* a file where a folder should be */
+	if (role == NULL)
+		return io_error(err, "create folder", path, e);
+	return lb_error_set(err, errno_code(e), NULL,
+			    "cannot create %s '%s': %s%s%s", role, dir,
+			    lb_strerror(e, buf, sizeof buf),
+			    strcmp(path, dir) ? " at " : "",
+			    strcmp(path, dir) ? path : "");
+}
+
+int
+lb_file_mkdir_p(const char *dir, mode_t mode, const char *role, lb_error *err)
+{
+	char *p = strdup(dir);
+	int rc = 0;
+
+	if (p == NULL)
+		return lb_error_nomem(err, "path");
+	for (char *s = p + 1; *s != '\0' && rc == 0; s++) {
+		if (*s != '/' || s[-1] == '/')
+			continue;
+		*s = '\0';
+		rc = mkdir_one(p, dir, mode, role, err);
+		*s = '/';
+	}
+	if (rc == 0)
+		rc = mkdir_one(p, dir, mode, role, err);
+	free(p);
+	return rc;
 }

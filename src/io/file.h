@@ -1,8 +1,10 @@
-/* Whole-file reads with a size cap and atomic whole-file writes. */
+/* Whole-file reads with a size cap, atomic whole-file writes, and the
+ * folders they go in. */
 #ifndef LB_FILE_H
 #define LB_FILE_H
 
 #include <stddef.h>
+#include <sys/types.h>
 
 #include "core/error.h"
 
@@ -20,5 +22,16 @@ int lb_file_read(const char *path, size_t max, unsigned char **buf,
  * message naming the path. */
 int lb_file_write_atomic(const char *path, const void *buf, size_t len,
 			 lb_error *err);
+
+/* mkdir -p: create `dir` and its missing parents with `mode` (less the
+ * umask); folders that exist already are fine. 0, or -1 with LB_ENOSPACE
+ * (disk full, quota), LB_EIO (ENOTDIR when a file is where a folder should
+ * be) or LB_ENOMEM. The message says which folder: with `role` NULL,
+ * "cannot create folder PATH: REASON", PATH the one that could not be
+ * made; with a role such as "output folder", "cannot create ROLE 'DIR':
+ * REASON", plus " at PATH" when PATH is a parent of DIR. Folders made
+ * before a failure stay. */
+int lb_file_mkdir_p(const char *dir, mode_t mode, const char *role,
+		    lb_error *err);
 
 #endif
