@@ -34,7 +34,8 @@ libio_la_SOURCES = \
 	src/io/exr.c src/io/exr.h \
 	src/io/map.c src/io/map.h \
 	src/io/job.c src/io/job.h \
-	src/io/job_dump.c
+	src/io/job_dump.c \
+	src/io/prepare.c src/io/prepare.h
 libio_la_CFLAGS = $(AM_CFLAGS) $(PNG_CFLAGS) $(EXR_CFLAGS) $(JANSSON_CFLAGS)
 libio_la_LIBADD = libcore.la $(PNG_LIBS) $(EXR_LIBS) $(JANSSON_LIBS)
 

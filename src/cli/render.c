@@ -1,12 +1,12 @@
-/* `litblit render`: the plan is prepared once, then pool workers render
- * frames independently (a frame depends only on the job and its index, so
- * the bytes do not depend on the thread count or the range), each writing
- * its layers atomically. Frames whose files are already present and valid
+/* `litblit render`: the plan is prepared once (io/prepare.c: the exemplar
+ * and the map on two threads), then pool workers render frames
+ * independently (a frame depends only on the job and its index, so the
+ * bytes do not depend on the thread count or the range), each writing its
+ * layers atomically. Frames whose files are already present and valid
  * are skipped unless --overwrite: the render-farm contract, where a
  * re-queued task must not redo finished frames. */
 #include "cli/render.h"
 
-#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -19,6 +19,7 @@
 #include "io/file.h"
 #include "io/job.h"
 #include "io/png.h"
+#include "io/prepare.h"
 
 int
 lb_cli_frame_digits(int frames)
@@ -220,45 +221,35 @@ check_sequence(const lb_spec *spec, const lb_cli_run *run)
 	return 0;
 }
 
-/* The map's half of the preparation (decode, then clustering), which
- * lb_cli_render runs on a thread of its own beside the exemplar's half
- * when it may use more than one. */
-typedef struct map_half {
-	const lb_spec *spec;
-	lb_plan *plan;
-	lb_guide *map;
-	int prep_rc;		/* lb_plan_add_map's, once the map decoded */
-	lb_error err;
-} map_half;
-
-static void *
-map_half_run(void *arg)
+/* lb_prepare_plan's inputs for the CLI: the job's files, by path (ctx is
+ * the spec). */
+static lb_image *
+read_exemplar(void *ctx, lb_error *err)
 {
-	map_half *h = arg;
+	const lb_spec *spec = ctx;
 
-	h->map = lb_cli_load_map(h->spec, 0, &h->err);
-	if (h->map != NULL) {
-		warn_conventions(h->spec, 0, h->map);
-		h->prep_rc = lb_plan_add_map(h->plan, h->map, &h->err);
-	}
-	return NULL;
+	return lb_cli_load_exemplar(spec->exemplar, err);
+}
+
+static lb_guide *
+read_map0(void *ctx, lb_error *err)
+{
+	return lb_cli_load_map(ctx, 0, err);
 }
 
 int
 lb_cli_render(const lb_spec *spec, const lb_cli_run *run)
 {
 	render_ctx c;
-	lb_image *ex = NULL;
 	lb_plan *plan = NULL;
-	map_half mh;
-	pthread_t tid;
-	lb_error err, ex_err;
-	int st = LB_EXIT_OK, failed = -1, ex_rc = -1, threaded = 0;
+	lb_prepare_inputs in = { (void *)spec, read_exemplar, read_map0 };
+	lb_prepared prep;
+	lb_error err;
+	int st = LB_EXIT_OK, failed = -1;
 
 	memset(&c, 0, sizeof c);
-	memset(&mh, 0, sizeof mh);
+	memset(&prep, 0, sizeof prep);
 	lb_error_clear(&err);
-	lb_error_clear(&ex_err);
 	c.spec = spec;
 	c.run = run;
 	c.sequence = spec->n_normals > 1;
@@ -270,19 +261,13 @@ lb_cli_render(const lb_spec *spec, const lb_cli_run *run)
 	/* Both inputs are decoded and prepared, the map's half on a second
 	 * thread when there is one; the errors are then reported in a fixed
 	 * order: exemplar, map, output folder, then the preparation's. */
-	mh.spec = spec;
-	mh.plan = plan;
-	if (!c.sequence && run->threads > 1)
-		threaded = pthread_create(&tid, NULL, map_half_run, &mh) == 0;
-	ex = lb_cli_load_exemplar(spec->exemplar, &err);
-	if (ex != NULL)
-		ex_rc = lb_plan_add_exemplar(plan, ex, &ex_err);
-	if (threaded)
-		pthread_join(tid, NULL);
-	else if (!c.sequence && ex != NULL)
-		map_half_run(&mh);
-	if (ex == NULL)
+	(void)lb_prepare_plan(plan, run->threads, &in, &prep);
+	if (prep.map != NULL)
+		warn_conventions(spec, 0, prep.map);
+	if (prep.ex == NULL) {
+		err = prep.ex_err;
 		goto bad_input;
+	}
 	if (c.sequence) {
 		if ((st = check_sequence(spec, run)) != 0)
 			goto out;
@@ -299,12 +284,12 @@ lb_cli_render(const lb_spec *spec, const lb_cli_run *run)
 			lb_guide_free(map0);
 		}
 	} else {
-		if (mh.map == NULL) {
-			err = mh.err;
+		if (prep.map == NULL) {
+			err = prep.map_err;
 			goto bad_input;
 		}
-		c.map_w = mh.map->w;
-		c.map_h = mh.map->h;
+		c.map_w = prep.map->w;
+		c.map_h = prep.map->h;
 	}
 	/* the folder before the frames: an unwritable -o fails at once */
 	if (lb_file_mkdir_p(run->out_dir, 0777, "output folder", &err) < 0) {
@@ -312,12 +297,12 @@ lb_cli_render(const lb_spec *spec, const lb_cli_run *run)
 		st = LB_EXIT_FAIL;
 		goto out;
 	}
-	if (ex_rc < 0) {
-		err = ex_err;
+	if (prep.ex_rc < 0) {
+		err = prep.ex_err;
 		goto fail;
 	}
-	if (!c.sequence && mh.prep_rc < 0) {
-		err = mh.err;
+	if (prep.map_rc < 0) {
+		err = prep.map_err;
 		goto fail;
 	}
 	c.plan = plan;
@@ -338,8 +323,8 @@ fail:
 	st = status_of(&err);
 out:
 	lb_plan_free(plan);
-	lb_guide_free(mh.map);
-	lb_image_free(ex);
+	lb_guide_free(prep.map);
+	lb_image_free(prep.ex);
 	return st;
 }
 
