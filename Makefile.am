@@ -14,7 +14,8 @@ libcore_la_SOURCES = \
 	src/core/lighting.c src/core/lighting.h \
 	src/core/separate.c src/core/separate.h \
 	src/core/litsphere.c src/core/litsphere.h \
-	src/core/kmeans.c src/core/kmeans.h \
+	src/core/kmeans.c src/core/kmeans.h src/core/kmeans_int.h \
+	src/core/kmeans_search.c src/core/kmeans_test.h \
 	src/core/kmeans_normals.c \
 	src/core/kmeans_surface.c \
 	src/core/edits.c src/core/edits.h \
@@ -22,7 +23,7 @@ libcore_la_SOURCES = \
 	src/core/layers.c src/core/layers.h \
 	src/core/transfer.c src/core/transfer.h \
 	src/core/plan.c src/core/plan.h \
-	src/core/sample.c src/core/sample.h
+	src/core/sample_exemplar.c src/core/sample_golem.c src/core/sample.h
 
 # src/io: PNG (libpng), OpenEXR (OpenEXRCore), maps in either, the job
 # document (jansson), files.
@@ -33,7 +34,8 @@ libio_la_SOURCES = \
 	src/io/exr.c src/io/exr.h \
 	src/io/map.c src/io/map.h \
 	src/io/job.c src/io/job.h \
-	src/io/job_dump.c
+	src/io/job_dump.c \
+	src/io/prepare.c src/io/prepare.h
 libio_la_CFLAGS = $(AM_CFLAGS) $(PNG_CFLAGS) $(EXR_CFLAGS) $(JANSSON_CFLAGS)
 libio_la_LIBADD = libcore.la $(PNG_LIBS) $(EXR_LIBS) $(JANSSON_LIBS)
 
@@ -42,6 +44,7 @@ sbin_PROGRAMS = litblitd
 litblit_SOURCES = \
 	src/cli/main.c src/cli/cli.h \
 	src/cli/options.c src/cli/options.h \
+	src/cli/help.c src/cli/help.h \
 	src/cli/render.c src/cli/render.h \
 	src/cli/pool.c src/cli/pool.h \
 	src/cli/progress.c src/cli/progress.h \

@@ -1,8 +1,6 @@
-/* Paths, sequence patterns, the output folder and input decoding for the
- * CLI. */
+/* Paths, sequence patterns and input decoding for the CLI. */
 #include "cli/inputs.h"
 
-#include <errno.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -311,59 +309,6 @@ nomem:
 	return lb_error_nomem(err, "sequence file names");
 }
 
-static int
-mkdir_one(const char *path, const char *dir, lb_error *err)
-{
-	struct stat st;
-	int e;
-
-	if (mkdir(path, 0777) == 0)
-		return 0;
-	e = errno;
-	if (e == EEXIST && stat(path, &st) == 0 && S_ISDIR(st.st_mode))
-		return 0;
-	if (e == EEXIST)
-		e = ENOTDIR;	/* a file where a folder should be */
-	return lb_error_set(err, LB_EIO, NULL,
-			    "cannot create output folder '%s': %s%s%s", dir,
-			    strerror(e), strcmp(path, dir) ? " at " : "",
-			    strcmp(path, dir) ? path : "");
-}
-
-int
-lb_cli_mkdir_p(const char *dir, lb_error *err)
-{
-	char *p = strdup(dir);
-	int rc = 0;
-
-	if (p == NULL)
-		return lb_error_nomem(err, "path");
-	for (char *s = p + 1; *s != '\0' && rc == 0; s++) {
-		if (*s != '/' || s[-1] == '/')
-			continue;
-		*s = '\0';
-		rc = mkdir_one(p, dir, err);
-		*s = '/';
-	}
-	if (rc == 0)
-		rc = mkdir_one(p, dir, err);
-	free(p);
-	return rc;
-}
-
-void
-lb_cli_name_file(lb_error *err, const char *path)
-{
-	char msg[LB_ERROR_MSG_MAX];
-
-	if (strstr(err->msg, path) != NULL)
-		return;
-	if (snprintf(msg, sizeof msg, "'%s': %s", path, err->msg) < 0)
-		return;
-	lb_error_set(err, err->code, err->field[0] ? err->field : NULL, "%s",
-		     msg);
-}
-
 int
 lb_cli_map_size(const char *path, const char *layer, int *w, int *h,
 		lb_error *err)
@@ -372,25 +317,19 @@ lb_cli_map_size(const char *path, const char *layer, int *w, int *h,
 	size_t len = 0;
 	int rc;
 
-	if (lb_file_read(path, LB_CLI_MAX_FILE, &buf, &len, err) < 0) {
-		lb_cli_name_file(err, path);
+	if (lb_file_read(path, LB_CLI_MAX_FILE, &buf, &len, err) < 0)
 		return -1;
-	}
 	rc = lb_map_probe(buf, len, 0, layer, w, h, err);
 	free(buf);
 	if (rc < 0)
-		lb_cli_name_file(err, path);
+		lb_error_name_file(err, path, LB_PATH_QUOTED);
 	return rc;
 }
 
 lb_image *
 lb_cli_load_exemplar(const char *path, lb_error *err)
 {
-	lb_image *img = lb_png_read_file(path, 0, NULL, err);
-
-	if (img == NULL)
-		lb_cli_name_file(err, path);
-	return img;
+	return lb_png_read_file(path, 0, NULL, err);
 }
 
 lb_guide *
@@ -400,14 +339,15 @@ lb_cli_load_map(const lb_spec *spec, int map, lb_error *err)
 	lb_guide *g = lb_map_read_guide(path, 0, spec, map, err);
 	lb_image *pos;
 
-	if (g == NULL) {
-		lb_cli_name_file(err, path);
+	if (g == NULL)
 		return NULL;
-	}
 	if (map < spec->n_position) {
 		pos = lb_map_read_position(spec->position[map], 0, err);
-		if (pos == NULL || lb_guide_set_position(g, pos, err) < 0) {
-			lb_cli_name_file(err, spec->position[map]);
+		if (pos == NULL) {
+			lb_guide_free(g);
+			g = NULL;
+		} else if (lb_guide_set_position(g, pos, err) < 0) {
+			lb_error_name_file(err, spec->position[map], LB_PATH_QUOTED);
 			lb_guide_free(g);
 			g = NULL;
 		}
