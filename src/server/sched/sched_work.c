@@ -2,6 +2,8 @@
  * job's plan once, render, encode and write frames. */
 #include "server/sched/sched_int.h"
 
+#include "io/prepare.h"
+
 /* Prefix err's message with "field: " and make it the error's field. */
 static int
 field_error(lb_error *err, const char *field)
@@ -115,78 +117,67 @@ note_conventions(lbd_sched *s, job *j, const lb_guide *map0)
 	free(w);
 }
 
-/* The map's half of a one-map job's preparation (decode, clustering),
- * run beside the exemplar's half. */
-typedef struct map_half {
+/* lb_prepare_plan's inputs for the daemon: the job's stored assets. */
+typedef struct prep_ctx {
 	lbd_sched *s;
 	const job *j;
-	lb_plan *plan;
-	lb_guide *map;
-	int rc;
-	lb_error err;
-} map_half;
+} prep_ctx;
 
-static void *
-map_half_run(void *arg)
+static lb_image *
+prep_exemplar(void *ctx, lb_error *err)
 {
-	map_half *h = arg;
+	prep_ctx *c = ctx;
+	unsigned char *buf;
+	size_t len;
+	lb_image *ex;
 
-	h->map = load_map(h->s, h->j, 0, &h->err);
-	h->rc = h->map != NULL ? lb_plan_add_map(h->plan, h->map, &h->err) : -1;
-	return NULL;
+	if (read_asset(c->s, "exemplar", c->j->spec.exemplar, &buf, &len, err) < 0)
+		return NULL;
+	ex = lb_png_decode(buf, len, c->s->cfg.max_pixels, NULL, err);
+	free(buf);
+	if (ex == NULL)
+		field_error(err, "exemplar");
+	return ex;
 }
 
-/* The job's plan, from its exemplar (and its map for a one-map job). With
- * more than one worker the map's half runs on a short-lived thread of its
- * own, so a job's first frames start after the slower half, not both; the
- * exemplar's error, if any, is the one reported. */
+static lb_guide *
+prep_map(void *ctx, lb_error *err)
+{
+	prep_ctx *c = ctx;
+
+	return load_map(c->s, c->j, 0, err);
+}
+
+/* The job's plan, from its exemplar (and its map for a one-map job, on a
+ * thread of its own with more than one worker); the exemplar's error, if
+ * any, is the one reported. */
 static int
 prepare_inputs(lbd_sched *s, const job *j, detached *out, lb_error *err)
 {
-	unsigned char *buf;
-	size_t len;
-	map_half mh = { .s = s, .j = j, .rc = -1 };
-	pthread_t tid;
-	int one_map = j->spec.n_normals == 1, threaded = 0, rc = -1;
+	prep_ctx c = { s, j };
+	lb_prepare_inputs in = { &c, prep_exemplar, prep_map };
+	lb_prepared p;
+	int rc;
 
 	out->plan = lb_plan_alloc(&j->spec, err);
 	if (out->plan == NULL)
 		return -1;
-	mh.plan = out->plan;
-	if (one_map && s->nworkers > 1)
-		threaded = pthread_create(&tid, NULL, map_half_run, &mh) == 0;
-	if (read_asset(s, "exemplar", j->spec.exemplar, &buf, &len, err) < 0)
-		goto join;
-	out->ex = lb_png_decode(buf, len, s->cfg.max_pixels, NULL, err);
-	free(buf);
-	if (out->ex == NULL) {
-		field_error(err, "exemplar");
-		goto join;
+	rc = lb_prepare_plan(out->plan, s->nworkers, &in, &p);
+	out->ex = p.ex;
+	out->map = p.map;
+	if (rc < 0) {
+		*err = *lb_prepared_error(&p);
+		return -1;
 	}
-	if (lb_plan_add_exemplar(out->plan, out->ex, err) < 0)
-		goto join;
-	if (one_map && !threaded)
-		map_half_run(&mh);
 	/* a sequence with position passes: every frame's surface clustering
 	 * measures in frame 0's box */
-	if (!one_map && j->spec.n_position > 0) {
+	if (j->spec.n_normals > 1 && j->spec.n_position > 0) {
 		lb_guide *map0 = load_map(s, j, 0, err);
 
 		if (map0 == NULL)
-			goto join;
+			return -1;
 		rc = lb_plan_set_surface(out->plan, map0, err);
 		lb_guide_free(map0);
-		if (rc < 0)
-			goto join;
-	}
-	rc = 0;
-join:
-	if (threaded)
-		pthread_join(tid, NULL);
-	out->map = mh.map;
-	if (rc == 0 && one_map && mh.rc < 0) {
-		*err = mh.err;
-		rc = -1;
 	}
 	return rc;
 }

@@ -86,44 +86,6 @@ job_file_valid(const char *file)
 	       strchr(file, '/') == NULL && strlen(file) < 64;
 }
 
-/* mkdir that accepts an existing folder. */
-static int
-mkdir_ok(const char *path, lb_error *err)
-{
-	struct stat st;
-	int e;
-
-	if (mkdir(path, 0755) == 0)
-		return 0;
-	e = errno;
-	if (e == EEXIST && stat(path, &st) == 0 && S_ISDIR(st.st_mode))
-		return 0;
-	return sys_error(err, "create folder", path, e == EEXIST ? ENOTDIR : e);
-}
-
-/* mkdir -p of the state dir itself (its parents may be missing when run
- * from a build tree with a nested --state-dir). */
-static int
-mkdir_parents(const char *dir, lb_error *err)
-{
-	char p[PATH_MAX];
-	size_t n = strlen(dir);
-
-	if (n >= sizeof p)
-		return lb_error_set(err, LB_EINVAL, NULL,
-				    "state dir path is too long");
-	memcpy(p, dir, n + 1);
-	for (size_t i = 1; i < n; i++) {
-		if (p[i] != '/' || p[i - 1] == '/')
-			continue;
-		p[i] = '\0';
-		if (mkdir_ok(p, err) < 0)
-			return -1;
-		p[i] = '/';
-	}
-	return mkdir_ok(p, err);
-}
-
 /* Remove every entry of a folder (one level: job folders hold files only)
  * and the folder itself. A missing folder is not an error. */
 static int
@@ -202,8 +164,9 @@ lbd_store_open(const char *dir, lb_error *err)
 	}
 	memcpy(s->dir, dir, n);
 	s->dir[n] = '\0';
-	if (mkdir_parents(s->dir, err) < 0 || mkdir_ok(s->assets, err) < 0 ||
-	    mkdir_ok(s->jobs, err) < 0)
+	if (lb_file_mkdir_p(s->dir, 0755, NULL, err) < 0 ||
+	    lb_file_mkdir_p(s->assets, 0755, NULL, err) < 0 ||
+	    lb_file_mkdir_p(s->jobs, 0755, NULL, err) < 0)
 		goto fail;
 	if (!lbd_store_writable(s)) {
 		char buf[128];
