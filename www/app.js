@@ -328,7 +328,7 @@ async function main() {
     clearError();
     showError(msg, '', id);
   });
-  spots = new Spots(inputs, formChanged);
+  spots = new Spots(inputs, info.local, formChanged);
   form = new JobForm(info, formChanged);
   jobs = new JobList(actions, (m) => showError(m));
 

@@ -4,21 +4,22 @@
 
 const $ = (id) => document.getElementById(id);
 
-// The job parser's ranges for edits.local[i] (src/io/job.c); the table in
-// /api/v1/info has no entry for them.
-const RANGES = {
-  x: { min: -1, max: 2, step: 0.01, label: 'x', help: 'centre, fraction of the width' },
-  y: { min: -1, max: 2, step: 0.01, label: 'y', help: 'centre, fraction of the height (0 = top)' },
-  radius: { min: 0, max: 4, step: 0.01, label: 'radius', help: 'fraction of the width, above 0' },
-  strength: { min: -16, max: 16, step: 0.1, label: 'strength', help: 'negative darkens' },
-};
-export const SPOT_DEFAULTS = { radius: 0.1, strength: 1.5 };
+// The inputs' steps; their ranges, help and defaults come from
+// /api/v1/info "local" (the daemon's table, src/core/spec.c).
+const STEPS = { x: 0.01, y: 0.01, radius: 0.01, strength: 0.1 };
 
 const round3 = (v) => Math.round(v * 1000) / 1000;
 
 export class Spots {
-  // inputs: the Inputs (its canvas and redraw); onChange(): after any edit
-  constructor(inputs, onChange) {
+  // inputs: the Inputs (its canvas and redraw); defs: /api/v1/info
+  // "local"; onChange(): after any edit
+  constructor(inputs, defs, onChange) {
+    this.ranges = {};
+    this.defaults = {};
+    for (const [key, d] of Object.entries(defs || {})) {
+      this.ranges[key] = { min: d.min, max: d.max, step: STEPS[key] || 0.01, label: key, help: d.help };
+      if (d.default !== undefined) this.defaults[key] = d.default;
+    }
     this.inputs = inputs;
     this.onChange = onChange;
     this.spots = [];
@@ -47,7 +48,7 @@ export class Spots {
 
   add(x, y) {
     if (this.spots.length >= 64) return; // LB_MAX_LOCAL_OPS
-    const spot = { id: ++this.serial, x: round3(x), y: round3(y), ...SPOT_DEFAULTS };
+    const spot = { id: ++this.serial, x: round3(x), y: round3(y), ...this.defaults };
     this.spots.push(spot);
     this.render();
     const row = $('local-list').lastElementChild;
@@ -97,8 +98,8 @@ export class Spots {
     badge.textContent = String(i + 1);
     badge.setAttribute('aria-hidden', 'true');
     li.appendChild(badge);
-    for (const key of ['x', 'y', 'radius', 'strength']) {
-      const r = RANGES[key];
+    for (const key of Object.keys(this.ranges)) {
+      const r = this.ranges[key];
       const id = `spot-${spot.id}-${key}`;
       const wrap = document.createElement('span');
       wrap.className = 'spot-field';
@@ -172,7 +173,7 @@ export class Spots {
     if (!m) return null;
     const spot = this.spots[Number(m[1])];
     if (!spot) return null;
-    const key = m[2] && RANGES[m[2]] ? m[2] : 'radius';
+    const key = m[2] && this.ranges[m[2]] ? m[2] : 'radius';
     return $(`spot-${spot.id}-${key}`);
   }
 }

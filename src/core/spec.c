@@ -58,6 +58,20 @@ static const char *const z_names[] = { "toward", "away", NULL };
 static const char *const encoding_names[] = { "auto", "packed", "signed", NULL };
 static const char *const projection_names[] = { "orthographic", "perspective", NULL };
 
+/* x, y: fractions of the target size (the centre may sit outside the
+ * frame); radius: fraction of the target width. */
+const lb_local_def lb_local_defs[] = {
+	{ "x", -1.0, 2.0, 0, NAN, offsetof(lb_local_op, x),
+	  "centre, fraction of the width" },
+	{ "y", -1.0, 2.0, 0, NAN, offsetof(lb_local_op, y),
+	  "centre, fraction of the height (0 = top)" },
+	{ "radius", 0.0, 4.0, 1, 0.1, offsetof(lb_local_op, radius),
+	  "fraction of the width, above 0" },
+	{ "strength", -16.0, 16.0, 0, 1.5, offsetof(lb_local_op, strength),
+	  "negative darkens" },
+	{ NULL, 0, 0, 0, 0, 0, NULL }
+};
+
 const lb_enum_def lb_enum_defs[] = {
 	{ "guide.space", "space", space_names, OFF(space),
 	  "space of the normals: view (the camera's), or world (needs guide.camera)" },

@@ -70,6 +70,20 @@ typedef struct lb_local_op {
 	double dir[3];		/* added direction, default (0, 0, 1) */
 } lb_local_op;
 
+/* The numbers of a local edit (edits.local[i]), one table for the job
+ * parser, /api/v1/info and the form: per op, so not in lb_param_defs. */
+typedef struct lb_local_def {
+	const char *key;	/* "radius" */
+	double min, max;
+	int open_min;		/* 1: min itself is refused ((min, max]) */
+	double def;		/* a new spot's value; NAN: none (x, y) */
+	size_t offset;		/* offsetof(lb_local_op, field), a double */
+	const char *help;
+} lb_local_def;
+
+/* Terminated by an entry with key == NULL. */
+extern const lb_local_def lb_local_defs[];
+
 #define LB_MAX_NORMALS 100000
 #define LB_MAX_KEYFRAMES 1024
 #define LB_MAX_LOCAL_OPS 64

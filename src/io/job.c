@@ -12,14 +12,6 @@
 /* A field path ("edits.local[3].radius") fits the error's field slot. */
 #define PATH_LEN LB_ERROR_FIELD_MAX
 
-/* Ranges of a local edit. They are per op, not per spec, so they have no
- * entry in lb_param_defs. x, y: fractions of the target size (the centre
- * may sit outside the frame); radius: fraction of the target width. */
-#define LOCAL_POS_MIN (-1.0)
-#define LOCAL_POS_MAX 2.0
-#define LOCAL_RADIUS_MAX 4.0
-#define LOCAL_STRENGTH_MAX 16.0
-
 /* Integers beyond 2^53 do not survive the trip through double. */
 #define EXACT_INT_MAX 9007199254740992LL
 
@@ -742,16 +734,14 @@ parse_local(const json_t *v, lb_spec *spec, lb_error *err)
 			return lb_error_set(err, LB_EINVAL, path,
 					    "%s: must be an object {x, y, radius, strength, dir}",
 					    path);
-		if (check_fields(e, path, fields, err) != 0 ||
-		    local_number(e, path, "x", LOCAL_POS_MIN, LOCAL_POS_MAX, 0,
-				 &op->x, err) != 0 ||
-		    local_number(e, path, "y", LOCAL_POS_MIN, LOCAL_POS_MAX, 0,
-				 &op->y, err) != 0 ||
-		    local_number(e, path, "radius", 0, LOCAL_RADIUS_MAX, 1,
-				 &op->radius, err) != 0 ||
-		    local_number(e, path, "strength", -LOCAL_STRENGTH_MAX,
-				 LOCAL_STRENGTH_MAX, 0, &op->strength, err) != 0)
+		if (check_fields(e, path, fields, err) != 0)
 			return -1;
+		for (const lb_local_def *d = lb_local_defs; d->key != NULL; d++)
+			if (local_number(e, path, d->key, d->min, d->max,
+					 d->open_min,
+					 (double *)(void *)((char *)op + d->offset),
+					 err) != 0)
+				return -1;
 		op->dir[0] = 0;
 		op->dir[1] = 0;
 		op->dir[2] = 1;	/* the paper's pseudo point light: towards the viewer */

@@ -500,6 +500,9 @@ try {
         const x = Number(await page.locator('#local-list input.spot-x').inputValue());
         const y = Number(await page.locator('#local-list input.spot-y').inputValue());
         if (Math.abs(x - 0.25) > 0.02 || Math.abs(y - 0.75) > 0.02) return `the spot is at ${x}, ${y}, not 0.25, 0.75`;
+        // the ranges and the new spot's values are the daemon's (/api/v1/info "local")
+        const r = await page.locator('#local-list input.spot-radius').evaluate((e) => [e.min, e.max, e.value]);
+        if (r.join() !== '0,4,0.1') return `the radius input has min, max, value ${r.join()}, not the daemon's 0, 4, 0.1`;
         await page.locator('#local-list .spot-remove').click();
         if (await page.locator('#local-list > li').count() !== 0) return 'Remove left the spot';
       });

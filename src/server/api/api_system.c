@@ -200,7 +200,7 @@ lbd_api_info(lbd_request *r)
 {
 	const lbd_config *c = &lbd_srv(r)->cfg;
 	const lb_param_def *d;
-	json_t *doc, *defs, *ml, *choices;
+	json_t *doc, *defs, *ml, *choices, *local;
 	int m;
 
 	defs = json_object();
@@ -231,6 +231,16 @@ lbd_api_info(lbd_request *r)
 					      "default", e->names[0], "flag", e->flag,
 					      "help", e->help));
 	}
+	local = json_object();
+	for (const lb_local_def *l = lb_local_defs; local != NULL && l->key != NULL; l++) {
+		json_t *e = json_pack("{s:f,s:f,s:b,s:s}", "min", l->min,
+				      "max", l->max, "open_min", l->open_min,
+				      "help", l->help);
+
+		if (e != NULL && isfinite(l->def))
+			json_object_set_new(e, "default", json_real(l->def));
+		json_object_set_new(local, l->key, e);
+	}
 	ml = json_object();
 	for (m = 0; ml != NULL && strcmp(lb_mode_name((lb_mode)m), "?") != 0; m++) {
 		json_t *a = json_array();
@@ -241,7 +251,7 @@ lbd_api_info(lbd_request *r)
 				json_array_append_new(a, json_string(lb_layer_name((lb_layer)l)));
 		json_object_set_new(ml, lb_mode_name((lb_mode)m), a);
 	}
-	doc = json_pack("{s:s,s:{s:I,s:I,s:i,s:i,s:i,s:i,s:i,s:i},s:o,s:o,s:o,s:o,s:o,s:o,s:o,s:[ss],s:b,s:s}",
+	doc = json_pack("{s:s,s:{s:I,s:I,s:i,s:i,s:i,s:i,s:i,s:i},s:o,s:o,s:o,s:o,s:o,s:o,s:o,s:o,s:[ss],s:b,s:s}",
 			"version", PACKAGE_VERSION,
 			"limits",
 			"max_upload_bytes", (json_int_t)c->max_upload_bytes,
@@ -254,6 +264,7 @@ lbd_api_info(lbd_request *r)
 			"job_ttl", c->job_ttl_s,
 			"defaults", defs,
 			"choices", choices,
+			"local", local,
 			"modes", names(mode_name, 16),
 			"samplings", names(sampling_name, 16),
 			"interpolations", names(interp_name, 16),

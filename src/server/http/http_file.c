@@ -88,13 +88,9 @@ lbd_reply_file(lbd_request *r, int fd, uint64_t size, const char *content_type,
 	}
 	if (resp == NULL)
 		return MHD_NO;
-	if (!add_cache_headers(resp, etag, cache_control))
-		goto fail;
-	for (; hdrs != NULL && hdrs[0] != NULL; hdrs += 2)
-		if (MHD_add_response_header(resp, hdrs[0], hdrs[1]) != MHD_YES)
-			goto fail;
-	return lbd_reply(r, status, resp);
-fail:
-	MHD_destroy_response(resp);
-	return MHD_NO;
+	if (!add_cache_headers(resp, etag, cache_control)) {
+		MHD_destroy_response(resp);
+		return MHD_NO;
+	}
+	return lbd_http_reply_hdrs(r, status, resp, hdrs);
 }

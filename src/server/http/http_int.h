@@ -24,6 +24,11 @@ void lbd_http_mhd_logger(void *cls, const char *fm, va_list ap)
 void lbd_http_mhd_panic(void *cls, const char *file, unsigned int line, const char *reason);
 size_t lbd_http_unescape(void *cls, struct MHD_Connection *c, char *s);
 struct MHD_Response *lbd_http_json_response(json_t *doc, unsigned *status);
+/* Add the NULL-terminated name, value pairs `hdrs` (may be NULL) to resp
+ * and queue it with lbd_reply; resp is destroyed on a failure. */
+enum MHD_Result lbd_http_reply_hdrs(lbd_request *r, unsigned status,
+				    struct MHD_Response *resp,
+				    const char *const *hdrs);
 json_t *lbd_http_error_doc(const char *code, const char *field, const char *msg);
 const lbd_route *lbd_http_find_route(lbd_request *r);
 const lbd_route *lbd_http_route(lbd_request *r, enum MHD_Result *ret);

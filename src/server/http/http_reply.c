@@ -231,15 +231,23 @@ lbd_reply_json_hdrs(lbd_request *r, unsigned status, json_t *doc,
 		return MHD_NO;
 	}
 	if (MHD_add_response_header(resp, MHD_HTTP_HEADER_CONTENT_TYPE,
-				    "application/json") != MHD_YES)
-		goto fail;
+				    "application/json") != MHD_YES) {
+		MHD_destroy_response(resp);
+		return MHD_NO;
+	}
+	return lbd_http_reply_hdrs(r, status, resp, hdrs);
+}
+
+enum MHD_Result
+lbd_http_reply_hdrs(lbd_request *r, unsigned status, struct MHD_Response *resp,
+		    const char *const *hdrs)
+{
 	for (; hdrs != NULL && hdrs[0] != NULL; hdrs += 2)
-		if (MHD_add_response_header(resp, hdrs[0], hdrs[1]) != MHD_YES)
-			goto fail;
+		if (MHD_add_response_header(resp, hdrs[0], hdrs[1]) != MHD_YES) {
+			MHD_destroy_response(resp);
+			return MHD_NO;
+		}
 	return lbd_reply(r, status, resp);
-fail:
-	MHD_destroy_response(resp);
-	return MHD_NO;
 }
 
 int

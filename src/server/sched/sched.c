@@ -316,18 +316,30 @@ fail_gc:
 
 /* ---- cancel, delete, expire ---- */
 
-int
-lbd_sched_cancel(lbd_sched *s, const char *id)
+/* Job id with s->mu held, or NULL (and the lock not held) when there is
+ * no such job or it is being deleted. */
+static job *
+lock_live(lbd_sched *s, const char *id)
 {
-	char sid[32];
 	job *j;
 
 	pthread_mutex_lock(&s->mu);
 	j = lbd_job_find(s, id);
 	if (j == NULL || j->deleting) {
 		pthread_mutex_unlock(&s->mu);
-		return -1;
+		return NULL;
 	}
+	return j;
+}
+
+int
+lbd_sched_cancel(lbd_sched *s, const char *id)
+{
+	char sid[32];
+	job *j;
+
+	if ((j = lock_live(s, id)) == NULL)
+		return -1;
 	if (lbd_status_terminal(j->status)) {
 		pthread_mutex_unlock(&s->mu);
 		return 1;
@@ -350,12 +362,8 @@ delete_job(lbd_sched *s, const char *id, const char *how)
 	int active;
 	job *j;
 
-	pthread_mutex_lock(&s->mu);
-	j = lbd_job_find(s, id);
-	if (j == NULL || j->deleting) {
-		pthread_mutex_unlock(&s->mu);
+	if ((j = lock_live(s, id)) == NULL)
 		return -1;
-	}
 	j->deleting = 1;
 	j->refs++;
 	active = !lbd_status_terminal(j->status);
