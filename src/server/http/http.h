@@ -121,7 +121,7 @@ struct lbd_route {
  * thread pool, epoll when available, suspend/resume allowed, connection
  * limit and timeout from the config) serving app's routes: a known path
  * with another method gets 405 with an Allow header, an unknown path 404.
- * h is zeroed but for cfg and app, which the caller sets first. 0, or -1
+ * The caller sets h->cfg and h->app first; the rest starts zeroed. 0, or -1
  * with err (app.start's, or the listening's). */
 int lbd_http_start(lbd_http *h, lb_error *err);
 
