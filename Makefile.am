@@ -88,6 +88,7 @@ libsched_la_CFLAGS = $(AM_CFLAGS) $(SERVER_CFLAGS)
 libhttp_la_SOURCES = \
 	src/server/http/http.c src/server/http/http.h src/server/http/http_int.h \
 	src/server/http/http_reply.c src/server/http/http_file.c \
+	src/server/http/http_origin.c \
 	src/server/http/http_route.c \
 	src/server/http/http_body.c src/server/http/http_conn.c
 libhttp_la_CFLAGS = $(AM_CFLAGS) $(SERVER_CFLAGS)
@@ -206,7 +207,8 @@ tests_unit_test_job_LDADD = $(TEST_LIBS)
 cli_tests = tests/cli/test_cli.sh
 # the layering: every #include in src/ along an edge doc/hacking.md allows
 layer_tests = tests/check_layers.sh
-integration_tests = tests/integration/test_api.py tests/integration/test_systemd.sh
+integration_tests = tests/integration/test_api.py tests/integration/test_origin.py \
+	tests/integration/test_systemd.sh
 # Tests that need the machine to themselves: valgrind runs all of a
 # program's threads on one core, and the soak loads the daemon with clients
 # on both. `make check` runs them after the parallel part, one at a time

@@ -228,6 +228,7 @@ typedef enum key_kind {
 	K_LISTEN,	/* listen_host and listen_port */
 	K_PATH,		/* a string of at most `cap` - 1 bytes, not empty */
 	K_PATH_OPT,	/* the same, may be empty */
+	K_LIST,		/* names separated by spaces or commas, may be empty */
 	K_INT,		/* an int in lo..hi */
 	K_SIZE,		/* a size_t in lo..hi, with K/M/G/T suffixes */
 	K_U64,		/* a uint64_t in lo..hi, with suffixes */
@@ -259,6 +260,8 @@ static const struct key {
 	{ "job_ttl", K_INT, F(job_ttl_s), 1, 10 * 365 * 86400, NULL },
 	{ "tokens_file", K_PATH_OPT, F(tokens_file), 0, 0, NULL },
 	{ "allow_unauthenticated", K_BOOL, F(allow_unauthenticated), 0, 0, NULL },
+	{ "allowed_hosts", K_LIST, F(allowed_hosts), 0, 0, NULL },
+	{ "cors_origins", K_LIST, F(cors_origins), 0, 0, NULL },
 	{ "backend", K_BACKEND, F(backend), 0, 0, NULL },
 	{ "slurm_partition", K_PARTITION, F(slurm_partition), 0, 0, NULL },
 	{ "slurm_chunk", K_INT, F(slurm_chunk), 1, 100000, NULL },
@@ -309,6 +312,18 @@ lbd_config_set_as(lbd_config *c, const char *key, const char *shown,
 			return lb_error_set(err, LB_EINVAL, key,
 					    "%s: path is longer than %zu bytes",
 					    shown, k->cap - 1);
+		memcpy(at, v, strlen(v) + 1);
+		return 0;
+	case K_LIST:
+		for (const char *p = v; *p != '\0'; p++)
+			if ((unsigned char)*p < 0x20 || *p == 0x7f)
+				return lb_error_set(err, LB_EINVAL, key,
+						    "%s: a control character in the list",
+						    shown);
+		if (strlen(v) >= k->cap)
+			return lb_error_set(err, LB_EINVAL, key,
+					    "%s: longer than %zu bytes", shown,
+					    k->cap - 1);
 		memcpy(at, v, strlen(v) + 1);
 		return 0;
 	case K_INT:

@@ -31,6 +31,11 @@ typedef struct lbd_config {
 	int job_ttl_s;			/* 7 days: finished jobs expire */
 	char tokens_file[PATH_MAX];	/* bearer tokens, one per line; "" = none */
 	int allow_unauthenticated;	/* serve a non-loopback address without tokens */
+	/* Host names served besides IP addresses and localhost (DNS
+	 * rebinding), and the origins whose pages may use the API (CSRF,
+	 * CORS): lists separated by spaces or commas, "" = none */
+	char allowed_hosts[1024];	/* "" */
+	char cors_origins[1024];	/* "" */
 	lbd_backend backend;		/* where frames render: "local", "slurm" */
 	/* backend = slurm: the partition ("" = Slurm's default), frames per
 	 * array task, the Slurm commands and the litblit CLI the nodes run

@@ -17,6 +17,7 @@ import { chromium } from 'playwright-core';
 import { spawnSync } from 'node:child_process';
 import crypto from 'node:crypto';
 import fs from 'node:fs';
+import http from 'node:http';
 import path from 'node:path';
 
 const [base, outDir, inDir] = process.argv.slice(2);
@@ -684,6 +685,49 @@ try {
       notOk('the rest of the OpenEXR checks', 'skipped: no EXR map in the form');
     }
   }
+
+  // 10. a page of another origin (a server the test starts on another
+  // port) posts a job to the daemon as a "simple" cross-origin request,
+  // which the browser sends without a preflight: the daemon refuses it
+  // (CSRF) and stores nothing
+  await check('a page of another origin cannot submit a job (the daemon answers 403 cross_origin and has no new job)', async () => {
+    const count = async () => {
+      const r = await fetch(`${base}/api/v1/jobs`);
+      return (await r.json()).jobs.length;
+    };
+    const before = await count();
+    const site = http.createServer((req, res) => {
+      res.writeHead(200, { 'Content-Type': 'text/html' });
+      res.end('<title>elsewhere</title>');
+    });
+    await new Promise((ok) => site.listen(0, '127.0.0.1', ok));
+    const other = await browser.newContext();
+    try {
+      const evil = await other.newPage();
+      await evil.goto(`http://127.0.0.1:${site.address().port}/`);
+      const ex = fs.readFileSync(path.join(inDir, 'exemplar.png')).toString('base64');
+      const nm = fs.readFileSync(path.join(inDir, 'normals.png')).toString('base64');
+      const sent = await evil.evaluate(async ({ url, ex, nm }) => {
+        const bytes = (b64) => Uint8Array.from(atob(b64), (c) => c.charCodeAt(0));
+        const fd = new FormData();
+        fd.append('job', new Blob(['{"frames": 1}'], { type: 'application/json' }));
+        fd.append('exemplar', new Blob([bytes(ex)], { type: 'image/png' }), 'ex.png');
+        fd.append('normal', new Blob([bytes(nm)], { type: 'image/png' }), 'nm.png');
+        try {
+          await fetch(url, { method: 'POST', body: fd, mode: 'no-cors' });
+          return 'sent';
+        } catch (e) {
+          return String(e);
+        }
+      }, { url: `${base}/api/v1/jobs`, ex, nm });
+      if (sent !== 'sent') return `the page could not send the request: ${sent}`;
+    } finally {
+      await other.close();
+      site.close();
+    }
+    const after = await count();
+    if (after !== before) return `the daemon took the job: ${before} jobs before, ${after} after`;
+  });
 
   // 9. what the page did along the way
   await check('no request left 127.0.0.1', async () => {

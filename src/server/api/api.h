@@ -135,6 +135,16 @@ int lbd_api_store_image(lbd_server *srv, const void *data, size_t len,
 			lbd_asset *out, unsigned *status, const char **code,
 			lb_error *err);
 
+/* api_assets.c: lbd_api_store_image in two steps: check the file (*out
+ * filled, its id too, nothing stored), then store what was checked (sets
+ * a->created). Same errors. */
+int lbd_api_check_image(lbd_server *srv, const void *data, size_t len,
+			lbd_asset *out, unsigned *status, const char **code,
+			lb_error *err);
+int lbd_api_put_image(lbd_server *srv, const void *data, size_t len,
+		      lbd_asset *a, unsigned *status, const char **code,
+		      lb_error *err);
+
 /* api_assets.c: {"id","width","height","channels","bit_depth","bytes"}
  * (new reference, NULL when out of memory). */
 json_t *lbd_api_asset_json(const lbd_asset *a);

@@ -38,7 +38,7 @@ refused(const lb_error *err, lb_map_format f, unsigned *status,
 }
 
 int
-lbd_api_store_image(lbd_server *srv, const void *data, size_t len,
+lbd_api_check_image(lbd_server *srv, const void *data, size_t len,
 		    lbd_asset *out, unsigned *status, const char **code,
 		    lb_error *err)
 {
@@ -66,7 +66,21 @@ lbd_api_store_image(lbd_server *srv, const void *data, size_t len,
 	}
 	memset(out, 0, sizeof(*out));
 	out->format = f == LB_MAP_EXR ? LB_MAP_EXR : LB_MAP_PNG;
-	if (lbd_store_put_asset(srv->store, data, len, out->id, &out->created,
+	lbd_store_asset_id(data, len, out->id);
+	out->width = info.w;
+	out->height = info.h;
+	out->channels = info.channels;
+	out->bit_depth = info.bit_depth;
+	out->bytes = len;
+	return 0;
+}
+
+int
+lbd_api_put_image(lbd_server *srv, const void *data, size_t len,
+		  lbd_asset *a, unsigned *status, const char **code,
+		  lb_error *err)
+{
+	if (lbd_store_put_asset(srv->store, data, len, a->id, &a->created,
 				err) != 0) {
 		/* a full disk is the operator's to fix and clears by itself
 		 * when space is freed: 507, as WebDAV servers answer */
@@ -80,12 +94,17 @@ lbd_api_store_image(lbd_server *srv, const void *data, size_t len,
 		lbd_log("storing an asset: %s", err->msg);
 		return -1;
 	}
-	out->width = info.w;
-	out->height = info.h;
-	out->channels = info.channels;
-	out->bit_depth = info.bit_depth;
-	out->bytes = len;
 	return 0;
+}
+
+int
+lbd_api_store_image(lbd_server *srv, const void *data, size_t len,
+		    lbd_asset *out, unsigned *status, const char **code,
+		    lb_error *err)
+{
+	if (lbd_api_check_image(srv, data, len, out, status, code, err) != 0)
+		return -1;
+	return lbd_api_put_image(srv, data, len, out, status, code, err);
 }
 
 json_t *

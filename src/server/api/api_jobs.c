@@ -15,11 +15,33 @@
 /* The resolver's context: it accepts only asset ids present in the store
  * and remembers that a reference was unknown, so the reply can say so with
  * its own code. */
+/* An uploaded file (multipart): its part, the part's file name, and the
+ * asset it is checked to be (stored once the job is accepted). */
+typedef struct upload {
+	const lbd_part *part;
+	const char *filename;
+	char field[48];		/* "exemplar", "normals[i]", ... */
+	char id[LBD_ASSET_ID_LEN + 1];
+	lbd_asset a;
+} upload;
+
 typedef struct resolve_ctx {
 	lbd_store *store;
 	int multipart;
 	int unknown;
+	const upload *pending;	/* multipart: checked parts, not yet stored */
+	size_t npending;
 } resolve_ctx;
+
+/* 1 if ref is the id of one of ctx's pending uploads. */
+static int
+is_pending(const resolve_ctx *ctx, const char *ref)
+{
+	for (size_t i = 0; i < ctx->npending; i++)
+		if (strcmp(ctx->pending[i].id, ref) == 0)
+			return 1;
+	return 0;
+}
 
 static int
 resolve_asset(void *vctx, const char *field, const char *ref, char **out,
@@ -41,7 +63,7 @@ resolve_asset(void *vctx, const char *field, const char *ref, char **out,
 				    "%s: \"%.80s\" is not an asset id (sha256:<64 hex>): upload the PNG first with POST /api/v1/assets and use the id it returns",
 				    field, ref);
 	}
-	if (!lbd_store_asset_exists(ctx->store, ref)) {
+	if (!is_pending(ctx, ref) && !lbd_store_asset_exists(ctx->store, ref)) {
 		ctx->unknown = 1;
 		return lb_error_set(err, LB_EINVAL, field,
 				    "%s: no asset %s, upload it first with POST /api/v1/assets",
@@ -69,9 +91,10 @@ reply_queue_full(lbd_request *r, const lb_error *err)
 /* Validate `doc` into a spec, submit it and answer 202 with the status
  * document; every failure is answered here. */
 static enum MHD_Result
-submit_doc(lbd_request *r, const json_t *doc, int multipart)
+submit_doc(lbd_request *r, const json_t *doc, int multipart, upload *ups,
+	   size_t nups)
 {
-	resolve_ctx ctx = { lbd_srv(r)->store, multipart, 0 };
+	resolve_ctx ctx = { lbd_srv(r)->store, multipart, 0, ups, nups };
 	char id[LBD_JOB_ID_LEN + 1], location[96];
 	lb_spec spec;
 	lb_error err;
@@ -85,6 +108,29 @@ submit_doc(lbd_request *r, const json_t *doc, int multipart)
 				       ctx.unknown ? "unknown_asset" : "invalid_job",
 				       err.field[0] != '\0' ? err.field : NULL,
 				       "%s", err.msg);
+	}
+	/* the uploads are stored only for a job the daemon takes: its
+	 * limits first, then the files */
+	if (nups > 0 && lbd_sched_check(lbd_srv(r)->sched, &spec, &err) != 0) {
+		lb_spec_free(&spec);
+		return lbd_reply_error(r, 422, "invalid_job",
+				       err.field[0] != '\0' ? err.field : NULL,
+				       "%s", err.msg);
+	}
+	for (size_t i = 0; i < nups; i++) {
+		unsigned st = 0;
+		const char *code = NULL;
+
+		if (lbd_api_put_image(lbd_srv(r), ups[i].part->data,
+				      ups[i].part->len, &ups[i].a, &st,
+				      &code, &err) != 0) {
+			lb_spec_free(&spec);
+			return lbd_reply_error(r, st, code, ups[i].field,
+					       "%s part (\"%.80s\"): %s",
+					       ups[i].part->name,
+					       ups[i].filename != NULL ? ups[i].filename : "",
+					       err.msg);
+		}
 	}
 	if (lbd_sched_submit(lbd_srv(r)->sched, &spec, id, &err) != 0) {
 		lb_spec_free(&spec);
@@ -138,11 +184,6 @@ load_doc(lbd_request *r, const unsigned char *buf, size_t len,
 	return doc;
 }
 
-/* An uploaded normal map: its part's file name and the asset it became. */
-typedef struct upload {
-	const char *filename;
-	char id[LBD_ASSET_ID_LEN + 1];
-} upload;
 
 /* Replace a reference naming an uploaded file by that upload's asset id. */
 static int
@@ -226,27 +267,29 @@ point_doc(json_t *doc, const upload *ex, const upload *nm, size_t nn,
 	return json_is_object(guide) ? point_refs(guide, "position", pos, np) : 0;
 }
 
-/* Store one uploaded part as an asset; answers the error itself. */
+/* Check one uploaded part (lbd_api_check_image: nothing stored); answers
+ * the error itself. */
 static int
-store_part(lbd_request *r, const lbd_part *p, const char *field,
+check_part(lbd_request *r, const lbd_part *p, const char *field,
 	   upload *up, enum MHD_Result *ret)
 {
 	unsigned status = 0;
 	const char *code = NULL;
-	lbd_asset a;
 	lb_error err;
 
 	lb_error_clear(&err);
-	if (lbd_api_store_image(lbd_srv(r), p->data, p->len, &a, &status, &code,
-				&err) != 0) {
+	if (lbd_api_check_image(lbd_srv(r), p->data, p->len, &up->a, &status,
+				&code, &err) != 0) {
 		*ret = lbd_reply_error(r, status, code, field,
 				       "%s part (\"%.80s\"): %s", p->name,
 				       p->filename != NULL ? p->filename : "",
 				       err.msg);
 		return -1;
 	}
+	up->part = p;
 	up->filename = p->filename;
-	memcpy(up->id, a.id, sizeof(up->id));
+	snprintf(up->field, sizeof up->field, "%s", field);
+	memcpy(up->id, up->a.id, sizeof(up->id));
 	return 0;
 }
 
@@ -255,7 +298,7 @@ post_multipart(lbd_request *r)
 {
 	enum MHD_Result ret = MHD_NO;
 	const lbd_part *job = NULL;
-	upload ex, *nm = NULL, *pos = NULL;
+	upload *all = NULL, *ex = NULL, *nm, *pos;
 	size_t i, nn = 0, nex = 0, np = 0, k = 0, kp = 0;
 	json_t *doc = NULL;
 	char field[48];
@@ -289,16 +332,16 @@ post_multipart(lbd_request *r)
 		return lbd_reply_error(r, MHD_HTTP_BAD_REQUEST, "bad_multipart",
 				       "job",
 				       "no \"job\" part: a multipart submission needs the job document as a part named \"job\"");
-	nm = calloc(nn + 1, sizeof(*nm));
-	pos = calloc(np + 1, sizeof(*pos));
-	if (nm == NULL || pos == NULL) {
-		free(nm);
-		free(pos);
+	all = calloc(nex + nn + np + 1, sizeof(*all));
+	if (all == NULL) {
 		return lbd_reply_error(r, MHD_HTTP_SERVICE_UNAVAILABLE,
 				       "out_of_memory", NULL,
 				       "out of memory for %zu normal parts",
 				       nn + np);
 	}
+	ex = nex > 0 ? all : NULL;
+	nm = all + nex;
+	pos = all + nex + nn;
 	doc = load_doc(r, job->data, job->len, "the job part", &ret);
 	if (doc == NULL)
 		goto out;
@@ -308,35 +351,34 @@ post_multipart(lbd_request *r)
 		if (p->name == NULL)
 			continue;
 		if (strcmp(p->name, "exemplar") == 0) {
-			if (store_part(r, p, "exemplar", &ex, &ret) != 0)
+			if (check_part(r, p, "exemplar", ex, &ret) != 0)
 				goto out;
 		} else if (strcmp(p->name, "normal") == 0) {
 			if (snprintf(field, sizeof(field), "normals[%zu]", k) >=
 			    (int)sizeof(field))
 				field[0] = '\0';
-			if (store_part(r, p, field, &nm[k], &ret) != 0)
+			if (check_part(r, p, field, &nm[k], &ret) != 0)
 				goto out;
 			k++;
 		} else if (strcmp(p->name, "position") == 0) {
 			snprintf(field, sizeof(field), "guide.position[%zu]", kp);
-			if (store_part(r, p, field, &pos[kp], &ret) != 0)
+			if (check_part(r, p, field, &pos[kp], &ret) != 0)
 				goto out;
 			kp++;
 		}
 	}
 	/* Not an object: leave it alone, the parser says what is wrong. */
 	if (json_is_object(doc) &&
-	    point_doc(doc, nex > 0 ? &ex : NULL, nm, nn, pos, np) != 0) {
+	    point_doc(doc, ex, nm, nn, pos, np) != 0) {
 		ret = lbd_reply_error(r, MHD_HTTP_SERVICE_UNAVAILABLE,
 				      "out_of_memory", NULL,
 				      "out of memory editing the job document");
 		goto out;
 	}
-	ret = submit_doc(r, doc, 1);
+	ret = submit_doc(r, doc, 1, all, nex + nn + np);
 out:
 	json_decref(doc);
-	free(nm);
-	free(pos);
+	free(all);
 	return ret;
 }
 
@@ -357,7 +399,7 @@ lbd_api_jobs_post(lbd_request *r)
 	doc = load_doc(r, r->body, r->body_len, "the job document", &ret);
 	if (doc == NULL)
 		return ret;
-	ret = submit_doc(r, doc, 0);
+	ret = submit_doc(r, doc, 0, NULL, 0);
 	json_decref(doc);
 	return ret;
 }

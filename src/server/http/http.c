@@ -111,10 +111,13 @@ body_too_slow(lbd_request *r)
 	return t > 0 && elapsed > t + (double)r->body_total / BODY_MIN_RATE;
 }
 
-/* Route and authenticate; 0 when an answer was queued (*ret). */
+/* Check where the request comes from, answer a CORS preflight, route and
+ * authenticate; 0 when an answer was queued (*ret). */
 static int
 admit(lbd_request *r, enum MHD_Result *ret)
 {
+	if (!lbd_http_check_origin(r, ret) || lbd_http_preflight(r, ret))
+		return 0;
 	r->route = lbd_http_route(r, ret);
 	if (r->route == NULL)
 		return 0;
@@ -147,7 +150,8 @@ on_access(void *cls, struct MHD_Connection *conn, const char *url,
 			return MHD_YES;
 		early = expects_continue(r);
 		r->route = lbd_http_find_route(r);
-		if (r->route == NULL ||
+		/* a body from a refused host or origin is not read in */
+		if (r->route == NULL || lbd_http_origin_status(r) != 0 ||
 		    (!r->route->public && h->app.credentials_ok != NULL &&
 		     !h->app.credentials_ok(r))) {
 			/* refuse the body before it comes when the client waits

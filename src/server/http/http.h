@@ -92,6 +92,7 @@ struct lbd_request {
 	/* a handler's own state (SSE, zip streams), freed with the request */
 	void *priv;
 	void (*priv_free)(void *priv);
+	const char *cors_origin;	/* a cors_origins Origin: CORS headers */
 	unsigned status;	/* the status answered, for the log and metrics */
 	double t_start;		/* CLOCK_MONOTONIC */
 };

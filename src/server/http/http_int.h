@@ -58,6 +58,20 @@ void lbd_http_on_connection(void *cls, struct MHD_Connection *mc,
 			    enum MHD_ConnectionNotificationCode toe);
 void lbd_http_conn_state(lbd_conns *cs, struct MHD_Connection *mc, int state);
 
+/* http_origin.c: 1 if the request's Host and, for a state-changing
+ * method, its Origin and Sec-Fetch-Site may be served (and r->cors_origin
+ * set for a cors_origins origin); else 421 or 403 is queued (*ret) and 0
+ * returned. */
+int lbd_http_check_origin(lbd_request *r, enum MHD_Result *ret);
+
+/* The same verdict without an answer: 0 (served), 421 or 403. */
+unsigned lbd_http_origin_status(lbd_request *r);
+
+/* http_origin.c: 1 if r is a CORS preflight (OPTIONS with Origin and
+ * Access-Control-Request-Method), answered (*ret): 204 with the
+ * Access-Control-Allow-* headers for a cors_origins origin, else 403. */
+int lbd_http_preflight(lbd_request *r, enum MHD_Result *ret);
+
 /* The last message libmicrohttpd logged on this thread (why a start
  * failed); http_log.c. */
 #define LBD_HTTP_MHD_MSG 256

@@ -89,6 +89,14 @@ lbd_reply(lbd_request *r, unsigned status, struct MHD_Response *resp)
 	     status >= 400))
 		MHD_add_response_header(resp, MHD_HTTP_HEADER_CACHE_CONTROL,
 					"no-store");
+	if (r->cors_origin != NULL &&
+	    MHD_get_response_header(resp, "Access-Control-Allow-Origin") == NULL) {
+		MHD_add_response_header(resp, "Access-Control-Allow-Origin",
+					r->cors_origin);
+		MHD_add_response_header(resp, "Access-Control-Expose-Headers",
+					"Location, ETag, Retry-After, Content-Disposition");
+		MHD_add_response_header(resp, "Vary", "Origin");
+	}
 	ret = MHD_queue_response(r->conn, status, resp);
 	MHD_destroy_response(resp);
 	if (ret == MHD_YES)

@@ -178,8 +178,8 @@ check_asset(lbd_sched *s, const char *field, const char *id, lb_error *err)
 	return 0;
 }
 
-static int
-check_limits(lbd_sched *s, const lb_spec *spec, lb_error *err)
+int
+lbd_sched_check(const lbd_sched *s, const lb_spec *spec, lb_error *err)
 {
 	int max_frames = s->cfg.max_frames < FRAME_LIMIT ? s->cfg.max_frames :
 			 FRAME_LIMIT;
@@ -202,6 +202,15 @@ check_limits(lbd_sched *s, const lb_spec *spec, lb_error *err)
 	if (spec->n_normals < 1 || spec->normals == NULL)
 		return lb_error_set(err, LB_EINVAL, "normals",
 				    "normals: is required");
+	return 0;
+}
+
+/* The daemon's limits, and the job's assets in the store. */
+static int
+check_limits(lbd_sched *s, const lb_spec *spec, lb_error *err)
+{
+	if (lbd_sched_check(s, spec, err) < 0)
+		return -1;
 	if (check_asset(s, "exemplar", spec->exemplar, err) < 0)
 		return -1;
 	for (int i = 0; i < spec->n_normals; i++) {

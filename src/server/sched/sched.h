@@ -51,6 +51,11 @@ void lbd_sched_free(lbd_sched *s, int timeout_s);
 int lbd_sched_submit(lbd_sched *s, lb_spec *spec, char id[LBD_JOB_ID_LEN + 1],
 		     lb_error *err);
 
+/* The daemon's limits that lbd_sched_submit checks first (frames, k,
+ * posterize, normals given), without the assets: 0, or -1 with an
+ * LB_EINVAL err naming the field. */
+int lbd_sched_check(const lbd_sched *s, const lb_spec *spec, lb_error *err);
+
 /* A job as its clients see it, copied out under the scheduler's lock:
  * plain values, no document. Release with lbd_job_view_release. */
 typedef struct lbd_job_view {

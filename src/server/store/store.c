@@ -239,19 +239,28 @@ asset_file(const lbd_store *s, const char *hex, char *path, size_t cap)
 	return lbd_store_fmt_path(path, cap, "%s/%s.png", s->assets, hex);
 }
 
-int
-lbd_store_put_asset(lbd_store *s, const void *buf, size_t len,
-		    char id[LBD_ASSET_ID_LEN + 1], int *created, lb_error *err)
+void
+lbd_store_asset_id(const void *buf, size_t len, char id[LBD_ASSET_ID_LEN + 1])
 {
 	unsigned char digest[SHA256_DIGEST_SIZE];
-	char hex[HEX_LEN + 1], path[PATH_MAX];
 	struct sha256_ctx ctx;
-	struct stat st;
 
 	sha256_init(&ctx);
 	sha256_update(&ctx, len, buf);
 	sha256_digest(&ctx, sizeof digest, digest);
-	to_hex(digest, sizeof digest, hex);
+	memcpy(id, ASSET_PREFIX, ASSET_PREFIX_LEN);
+	to_hex(digest, sizeof digest, id + ASSET_PREFIX_LEN);
+}
+
+int
+lbd_store_put_asset(lbd_store *s, const void *buf, size_t len,
+		    char id[LBD_ASSET_ID_LEN + 1], int *created, lb_error *err)
+{
+	char hex[HEX_LEN + 1], path[PATH_MAX];
+	struct stat st;
+
+	lbd_store_asset_id(buf, len, id);
+	memcpy(hex, id + ASSET_PREFIX_LEN, HEX_LEN + 1);
 	if (asset_file(s, hex, path, sizeof path) < 0)
 		return lb_error_set(err, LB_EIO, NULL, "asset path too long");
 	if (stat(path, &st) == 0 && S_ISREG(st.st_mode) &&
@@ -266,8 +275,6 @@ lbd_store_put_asset(lbd_store *s, const void *buf, size_t len,
 			return -1;
 		*created = 1;
 	}
-	memcpy(id, ASSET_PREFIX, ASSET_PREFIX_LEN);
-	memcpy(id + ASSET_PREFIX_LEN, hex, HEX_LEN + 1);
 	return 0;
 }
 

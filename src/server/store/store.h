@@ -30,6 +30,11 @@ const char *lbd_store_dir(const lbd_store *s);
 /* 1 if the state dir can be written right now (readyz). */
 int lbd_store_writable(const lbd_store *s);
 
+/* The id an asset of these bytes has (and gets when stored):
+ * "sha256:<64 hex>". */
+void lbd_store_asset_id(const void *buf, size_t len,
+			char id[LBD_ASSET_ID_LEN + 1]);
+
 /* Store a PNG by its SHA-256 (nettle). id receives "sha256:<hex>";
  * *created is 1 when it was new. 0, or -1 with err (LB_ENOSPACE when the
  * disk is full, LB_EIO otherwise). */

@@ -1,0 +1,229 @@
+#!/usr/bin/env python3
+"""Where requests come from (issue 15, part 1): a token-less loopback
+daemon must not be driven by a web page the user visits.
+
+- DNS rebinding: a request naming another host (Host: evil.example:PORT)
+  gets 421 misdirected_request, for reads and deletes alike; addresses,
+  localhost and allowed_hosts names are served.
+- CSRF: a POST or DELETE with a foreign Origin, or Sec-Fetch-Site:
+  cross-site, gets 403 cross_origin; same-origin ones are served.
+- A multipart submission stores nothing unless its job is accepted.
+- CORS, with cors_origins set: the listed origin's preflight is answered
+  (Access-Control-Allow-*, Authorization allowed) and its requests carry
+  Access-Control-Allow-Origin; another origin's preflight gets 403.
+
+Every check asserts what a client sees: status codes, error codes,
+headers, and the assets the state dir holds.
+"""
+
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+
+sys.dont_write_bytecode = True
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import lbtest as lt  # noqa: E402
+R = lt.Report()
+
+APP = "https://studio.example"
+
+
+def assets(d):
+    folder = os.path.join(d.state_dir, "assets")
+    return sorted(f for f in os.listdir(folder) if not f.startswith("."))
+
+
+def code(r):
+    doc = r.try_json()
+    return (doc or {}).get("error", {}).get("code") if isinstance(doc, dict) \
+        else None
+
+
+def sample(cli, tmp):
+    out = os.path.join(tmp, "in")
+    subprocess.run([cli, "sample", "-o", out, "--size", "48"], check=True,
+                   capture_output=True, timeout=120)
+    with open(os.path.join(out, "exemplar.png"), "rb") as f:
+        ex = f.read()
+    with open(os.path.join(out, "normals.png"), "rb") as f:
+        nm = f.read()
+    return ex, nm
+
+
+def parts(ex, nm, job=b'{"frames": 1}'):
+    return lt.multipart([("job", None, "application/json", job),
+                         ("exemplar", "ex.png", "image/png", ex),
+                         ("normal", "nm.png", "image/png", nm)])
+
+
+def hosts(d):
+    port = d.port
+    jid = d.submit({"exemplar": d.upload_id(EX), "normals": d.upload_id(NM),
+                    "frames": 1})
+    for host in ("evil.example:%d" % port, "evil.example",
+                 "127.0.0.1.evil.example:%d" % port, "127.0.0.1:1"):
+        r = d.request("GET", "/api/v1/jobs", headers={"Host": host})
+        R.check(r.status == 421 and code(r) == "misdirected_request",
+                "GET with Host %s: 421 misdirected_request" % host, r)
+    r = d.request("DELETE", "/api/v1/jobs/" + jid,
+                  headers={"Host": "evil.example:%d" % port,
+                           "Origin": "http://evil.example:%d" % port})
+    R.check(r.status == 421, "DELETE with a rebound Host: 421", r)
+    R.check(d.request("GET", "/api/v1/jobs/" + jid).status == 200,
+            "the job is still there after the rebound DELETE", "")
+    for host in ("127.0.0.1:%d" % port, "localhost:%d" % port,
+                 "LOCALHOST:%d" % port, "127.0.0.1", "[::1]:%d" % port):
+        r = d.request("GET", "/api/v1/jobs", headers={"Host": host})
+        R.check(r.status == 200, "GET with Host %s: 200" % host, r)
+    r = d.request("GET", "/healthz", headers={"Host": "evil.example"})
+    R.check(r.status == 421, "even /healthz answers only its own hosts", r)
+
+
+def csrf(d):
+    port = d.port
+    before = assets(d)
+    ctype, body = parts(EX, NM)
+    for name, hdrs in (
+            ("a foreign Origin", {"Origin": "https://evil.example"}),
+            ("Sec-Fetch-Site: cross-site", {"Sec-Fetch-Site": "cross-site"}),
+            ("Origin null (a sandboxed page)", {"Origin": "null"}),
+            ("a foreign Origin on the right port",
+             {"Origin": "http://evil.example:%d" % port})):
+        h = dict(hdrs, **{"Content-Type": ctype})
+        r = d.request("POST", "/api/v1/jobs", body=body, headers=h)
+        R.check(r.status == 403 and code(r) == "cross_origin",
+                "multipart POST with %s: 403 cross_origin" % name, r)
+    R.check(assets(d) == before, "the refused uploads stored nothing",
+            "%d assets before, %d after" % (len(before), len(assets(d))))
+    jid = d.submit({"exemplar": d.upload_id(EX), "normals": d.upload_id(NM),
+                    "frames": 1})
+    r = d.request("DELETE", "/api/v1/jobs/" + jid,
+                  headers={"Origin": "https://evil.example"})
+    R.check(r.status == 403, "DELETE with a foreign Origin: 403", r)
+    R.check(d.request("GET", "/api/v1/jobs/" + jid).status == 200,
+            "the job is still there after the cross-site DELETE", "")
+    # the form's own requests: same origin, Sec-Fetch-Site same-origin
+    h = {"Content-Type": ctype, "Origin": "http://127.0.0.1:%d" % port,
+         "Sec-Fetch-Site": "same-origin"}
+    r = d.request("POST", "/api/v1/jobs", body=body, headers=h)
+    R.check(r.status == 202, "a same-origin multipart POST: 202", r)
+    r = d.request("DELETE", "/api/v1/jobs/" + jid,
+                  headers={"Origin": "http://localhost:%d" % port,
+                           "Host": "localhost:%d" % port})
+    R.check(r.status == 204, "a same-origin DELETE: 204", r)
+    r = d.request("GET", "/api/v1/jobs",
+                  headers={"Origin": "https://evil.example",
+                           "Sec-Fetch-Site": "cross-site"})
+    R.check(r.status == 200 and r.header("Access-Control-Allow-Origin") is None,
+            "a cross-site GET is answered without CORS headers (the page "
+            "cannot read it)", r)
+
+
+def refused_job(d):
+    before = assets(d)
+    fresh_ex = EX + b"\0"  # other bytes, so other asset ids
+    ctype, body = parts(fresh_ex, NM, job=b'{"bogus": 1}')
+    r = d.request("POST", "/api/v1/jobs", body=body,
+                  headers={"Content-Type": ctype})
+    R.check(r.status == 422, "a multipart job with an unknown field: 422", r)
+    ctype, body = parts(fresh_ex, NM, job=b'{"frames": 100000}')
+    r = d.request("POST", "/api/v1/jobs", body=body,
+                  headers={"Content-Type": ctype})
+    R.check(r.status == 422, "a multipart job over the frame limit: 422", r)
+    R.check(assets(d) == before, "a refused multipart job stored nothing",
+            "%d assets before, %d after" % (len(before), len(assets(d))))
+    ctype, body = parts(fresh_ex, NM)
+    r = d.request("POST", "/api/v1/jobs", body=body,
+                  headers={"Content-Type": ctype})
+    R.check(r.status == 202 and len(assets(d)) == len(before) + 1,
+            "an accepted one stores its new exemplar", r)
+
+
+def allowed(d):
+    port = d.port
+    for host in ("litblit.example.org", "litblit.example.org:%d" % port,
+                 "render.lan"):
+        r = d.request("GET", "/api/v1/jobs", headers={"Host": host})
+        R.check(r.status == 200, "allowed_hosts: Host %s is served" % host, r)
+    r = d.request("GET", "/api/v1/jobs", headers={"Host": "other.example"})
+    R.check(r.status == 421, "allowed_hosts: another name still gets 421", r)
+
+
+def cors(d):
+    r = d.request("OPTIONS", "/api/v1/jobs",
+                  headers={"Origin": APP,
+                           "Access-Control-Request-Method": "POST",
+                           "Access-Control-Request-Headers":
+                           "authorization, content-type"})
+    allow_h = (r.header("Access-Control-Allow-Headers") or "").lower()
+    R.check(r.status == 204 and
+            r.header("Access-Control-Allow-Origin") == APP and
+            "authorization" in allow_h and
+            "POST" in (r.header("Access-Control-Allow-Methods") or ""),
+            "a listed origin's preflight: 204 with Access-Control-Allow-*",
+            r)
+    r = d.request("OPTIONS", "/api/v1/jobs",
+                  headers={"Origin": "https://evil.example",
+                           "Access-Control-Request-Method": "POST"})
+    R.check(r.status == 403 and r.header("Access-Control-Allow-Origin") is None,
+            "another origin's preflight: 403, no CORS headers", r)
+    ctype, body = parts(EX, NM)
+    r = d.request("POST", "/api/v1/jobs", body=body,
+                  headers={"Content-Type": ctype, "Origin": APP,
+                           "Sec-Fetch-Site": "cross-site"})
+    R.check(r.status == 202 and r.header("Access-Control-Allow-Origin") == APP
+            and "Location" in (r.header("Access-Control-Expose-Headers") or ""),
+            "a listed origin's cross-site POST: 202 with "
+            "Access-Control-Allow-Origin", r)
+    r = d.request("GET", "/api/v1/info", headers={"Origin": APP})
+    R.check(r.status == 200 and r.header("Access-Control-Allow-Origin") == APP
+            and "Origin" in (r.header("Vary") or ""),
+            "its GETs carry Access-Control-Allow-Origin and Vary: Origin", r)
+
+
+def main():
+    global EX, NM
+    exe = os.environ.get("LITBLITD", "")
+    cli = os.environ.get("LITBLIT", "")
+    if not exe or not os.access(exe, os.X_OK):
+        print("skip: $LITBLITD is not set to an executable litblitd")
+        return 77
+    tmp = tempfile.mkdtemp(prefix="litblit-origin.")
+    try:
+        EX, NM = sample(cli, tmp)
+        plain = lt.Daemon(exe, os.path.join(tmp, "state"),
+                          os.path.join(tmp, "plain.log"))
+        plain.start()
+        for name, fn in (("hosts", hosts), ("csrf", csrf),
+                         ("refused job", refused_job)):
+            lt.note("--- " + name)
+            try:
+                fn(plain)
+            except Exception as e:  # noqa: BLE001 - one failed check
+                R.fail(name, "%s: %s" % (type(e).__name__, e))
+        conf = os.path.join(tmp, "litblitd.conf")
+        with open(conf, "w") as f:
+            f.write("allowed_hosts = litblit.example.org, render.lan\n"
+                    "cors_origins = %s\n" % APP)
+        listed = lt.Daemon(exe, os.path.join(tmp, "state2"),
+                           os.path.join(tmp, "listed.log"), config=conf)
+        listed.start()
+        for name, fn in (("allowed_hosts", allowed), ("cors", cors)):
+            lt.note("--- " + name)
+            try:
+                fn(listed)
+            except Exception as e:  # noqa: BLE001
+                R.fail(name, "%s: %s" % (type(e).__name__, e))
+        if R.failed:
+            for d in (plain, listed):
+                lt.note("log:\n" + d.log_tail(30))
+    finally:
+        lt.stop_all()
+        shutil.rmtree(tmp, ignore_errors=True)
+    return R.summary()
+
+
+if __name__ == "__main__":
+    sys.exit(main())
