@@ -207,7 +207,7 @@ tests_unit_test_job_LDADD = $(TEST_LIBS)
 cli_tests = tests/cli/test_cli.sh
 # the layering: every #include in src/ along an edge doc/hacking.md allows
 layer_tests = tests/check_layers.sh
-integration_tests = tests/integration/test_api.py tests/integration/test_origin.py \
+integration_tests = tests/integration/test_api.py tests/integration/test_security.py \
 	tests/integration/test_systemd.sh
 # Tests that need the machine to themselves: valgrind runs all of a
 # program's threads on one core, and the soak loads the daemon with clients

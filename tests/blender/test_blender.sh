@@ -207,7 +207,7 @@ if [ ! -x "$LITBLITD" ]; then
 else
 	PORT=$(freeport)
 	URL=http://127.0.0.1:$PORT
-	TOKEN=blender-test-$$
+	TOKEN=blender-test-token-$$
 	echo "$TOKEN" >"$T/tokens"; chmod 600 "$T/tokens"
 	cat >"$T/litblitd.conf" <<CONF
 listen = 127.0.0.1:$PORT

@@ -226,6 +226,9 @@ lbd_api_asset_get(lbd_request *r)
 		type = pread(fd, magic, sizeof magic, 0) == (ssize_t)sizeof magic
 		       ? lb_map_mime(lb_map_sniff(magic, sizeof magic)) : NULL;
 		return lbd_api_reply_file(r, fd, type ? type : "application/octet-stream",
-					  etag, "public, max-age=31536000, immutable");
+					  etag, lbd_srv(r)->tokens != NULL ?
+					  /* behind a token: no shared cache may keep it */
+					  "private, max-age=31536000, immutable" :
+					  "public, max-age=31536000, immutable");
 	}
 }

@@ -17,6 +17,8 @@
 
 #define MAX_TOKENS 1024
 #define MAX_TOKEN_LEN 4096
+#define MIN_TOKEN_LEN 16
+#define MAX_FILE_BYTES (MAX_TOKENS * (MAX_TOKEN_LEN + 1) + 65536)
 
 void
 lbd_auth_free(char **tokens)
@@ -59,7 +61,20 @@ lbd_auth_load(const char *path, char ***out, lb_error *err)
 			     path, LB_STRERROR(errno));
 		goto out;
 	}
-	if (fstat(fileno(f), &st) == 0 && (st.st_mode & S_IROTH))
+	/* a regular file of a sane size: /dev/zero or a FIFO would be read
+	 * for ever */
+	if (fstat(fileno(f), &st) != 0 || !S_ISREG(st.st_mode)) {
+		lb_error_set(err, LB_EINVAL, "tokens_file",
+			     "tokens_file: %s is not a regular file", path);
+		goto out;
+	}
+	if (st.st_size > MAX_FILE_BYTES) {
+		lb_error_set(err, LB_ELIMIT, "tokens_file",
+			     "tokens_file: %s is %lld bytes, over the %d a tokens file may have",
+			     path, (long long)st.st_size, MAX_FILE_BYTES);
+		goto out;
+	}
+	if (st.st_mode & S_IROTH)
 		lbd_log("warning: tokens file %s is readable by every user "
 			"(chmod 600 or 640 it)", path);
 	while ((got = getline(&line, &cap, f)) >= 0) {
@@ -91,9 +106,12 @@ lbd_auth_load(const char *path, char ***out, lb_error *err)
 				     MAX_TOKENS);
 			goto out;
 		}
-		if (e - s < 16)
-			lbd_log("warning: %s:%d: a token of %d characters is easy to guess (use 32 or more, e.g. from `openssl rand -hex 32`)",
-				path, lineno, (int)(e - s));
+		if (e - s < MIN_TOKEN_LEN) {
+			lb_error_set(err, LB_EINVAL, "tokens_file",
+				     "tokens_file: %s:%d: a token of %d characters is too easy to guess: use %d or more (32 from `openssl rand -hex 32`)",
+				     path, lineno, (int)(e - s), MIN_TOKEN_LEN);
+			goto out;
+		}
 		tokens[n] = strdup(s);
 		if (tokens[n] == NULL) {
 			lb_error_nomem(err, "tokens");

@@ -111,12 +111,17 @@ body_too_slow(lbd_request *r)
 	return t > 0 && elapsed > t + (double)r->body_total / BODY_MIN_RATE;
 }
 
-/* Check where the request comes from, answer a CORS preflight, route and
- * authenticate; 0 when an answer was queued (*ret). */
+/* Check where the request comes from, answer a CORS preflight,
+ * authenticate and route; 0 when an answer was queued (*ret). */
 static int
 admit(lbd_request *r, enum MHD_Result *ret)
 {
 	if (!lbd_http_check_origin(r, ret) || lbd_http_preflight(r, ret))
+		return 0;
+	/* a path no public route serves is authenticated before routing:
+	 * without a token, 404 and 405 would tell which routes exist */
+	if (r->http->app.authorize != NULL && !lbd_http_path_public(r) &&
+	    !r->http->app.authorize(r, ret))
 		return 0;
 	r->route = lbd_http_route(r, ret);
 	if (r->route == NULL)

@@ -95,6 +95,19 @@ lbd_http_find_route(lbd_request *r)
 	return NULL;
 }
 
+/* 1 if a public route serves r's path, with any method. */
+int
+lbd_http_path_public(lbd_request *r)
+{
+	const lbd_route *rt;
+	lbd_request probe;
+
+	for (rt = r->http->app.routes; rt->method != NULL; rt++)
+		if (rt->public && match_path(rt->pattern, r->url, &probe))
+			return 1;
+	return 0;
+}
+
 /* Find r's route; on failure queue 404, or 405 with an Allow header
  * naming the methods the path takes, and return NULL. */
 const lbd_route *

@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
-"""Where requests come from (issue 15, part 1): a token-less loopback
-daemon must not be driven by a web page the user visits.
+"""Safe beside a browser and on a network (issue 15). Where requests come
+from: a token-less loopback daemon must not be driven by a web page the
+user visits.
 
 - DNS rebinding: a request naming another host (Host: evil.example:PORT)
   gets 421 misdirected_request, for reads and deletes alike; addresses,
@@ -11,6 +12,11 @@ daemon must not be driven by a web page the user visits.
 - CORS, with cors_origins set: the listed origin's preflight is answered
   (Access-Control-Allow-*, Authorization allowed) and its requests carry
   Access-Control-Allow-Origin; another origin's preflight gets 403.
+
+And with tokens: a tokens file of short tokens, or one that is not a
+regular file (/dev/zero), stops the daemon with an error naming it; a
+request without a token learns nothing of the routes under /api/ (401,
+not 404 or 405); assets are served Cache-Control: private.
 
 Every check asserts what a client sees: status codes, error codes,
 headers, and the assets the state dir holds.
@@ -183,6 +189,59 @@ def cors(d):
             "its GETs carry Access-Control-Allow-Origin and Vary: Origin", r)
 
 
+def start_fails(exe, tmp, name, conf_text, want):
+    conf = os.path.join(tmp, name + ".conf")
+    with open(conf, "w") as f:
+        f.write(conf_text)
+    d = lt.Daemon(exe, os.path.join(tmp, "state-" + name),
+                  os.path.join(tmp, name + ".log"), config=conf)
+    try:
+        d.start()
+    except lt.DaemonError as e:
+        return want in str(e), str(e)[-300:]
+    d.stop()
+    return False, "it started"
+
+
+def tokens(exe, tmp):
+    short = os.path.join(tmp, "short.tokens")
+    with open(short, "w") as f:
+        f.write("abcde\n")
+    os.chmod(short, 0o600)
+    ok, detail = start_fails(exe, tmp, "short", "tokens_file = %s\n" % short,
+                             "a token of 5 characters is too easy to guess")
+    R.check(ok, "a 5-character token stops the daemon, naming the line", detail)
+    ok, detail = start_fails(exe, tmp, "zero", "tokens_file = /dev/zero\n",
+                             "/dev/zero is not a regular file")
+    R.check(ok, "tokens_file = /dev/zero stops the daemon at once", detail)
+    good = os.path.join(tmp, "good.tokens")
+    token = "sec-test-token-0123456789abcdef"
+    with open(good, "w") as f:
+        f.write(token + "\n")
+    os.chmod(good, 0o600)
+    conf = os.path.join(tmp, "good.conf")
+    with open(conf, "w") as f:
+        f.write("tokens_file = %s\n" % good)
+    d = lt.Daemon(exe, os.path.join(tmp, "state-good"),
+                  os.path.join(tmp, "good.log"), config=conf)
+    d.start()
+    for method, path in (("GET", "/api/v1/nothing-here"),
+                         ("PUT", "/api/v1/jobs"),
+                         ("GET", "/api/v1/jobs/0123/frames/0.png")):
+        r = d.request(method, path)
+        R.check(r.status == 401, "without a token, %s %s: 401 (the routes "
+                "stay unknown)" % (method, path), r)
+    d.token = token
+    R.check(d.request("GET", "/api/v1/nothing-here").status == 404,
+            "with the token the same path is 404", "")
+    aid = d.upload_id(EX)
+    r = d.request("GET", "/api/v1/assets/" + aid)
+    cc = r.header("Cache-Control") or ""
+    R.check(r.status == 200 and cc.startswith("private"),
+            "behind a token an asset is Cache-Control: private", cc)
+    d.stop()
+
+
 def main():
     global EX, NM
     exe = os.environ.get("LITBLITD", "")
@@ -190,7 +249,7 @@ def main():
     if not exe or not os.access(exe, os.X_OK):
         print("skip: $LITBLITD is not set to an executable litblitd")
         return 77
-    tmp = tempfile.mkdtemp(prefix="litblit-origin.")
+    tmp = tempfile.mkdtemp(prefix="litblit-security.")
     try:
         EX, NM = sample(cli, tmp)
         plain = lt.Daemon(exe, os.path.join(tmp, "state"),
@@ -216,6 +275,11 @@ def main():
                 fn(listed)
             except Exception as e:  # noqa: BLE001
                 R.fail(name, "%s: %s" % (type(e).__name__, e))
+        lt.note("--- tokens")
+        try:
+            tokens(exe, tmp)
+        except Exception as e:  # noqa: BLE001
+            R.fail("tokens", "%s: %s" % (type(e).__name__, e))
         if R.failed:
             for d in (plain, listed):
                 lt.note("log:\n" + d.log_tail(30))
