@@ -59,6 +59,7 @@ lbd_config_defaults(lbd_config *c, int installed)
 	c->job_ttl_s = 7 * 24 * 3600;
 	c->tokens_file[0] = '\0';
 	c->allow_unauthenticated = 0;
+	c->server_tokens = 1;
 	c->backend = LBD_BACKEND_LOCAL;
 	c->slurm_partition[0] = '\0';
 	c->slurm_chunk = 4;
@@ -262,6 +263,7 @@ static const struct key {
 	{ "allow_unauthenticated", K_BOOL, F(allow_unauthenticated), 0, 0, NULL },
 	{ "allowed_hosts", K_LIST, F(allowed_hosts), 0, 0, NULL },
 	{ "cors_origins", K_LIST, F(cors_origins), 0, 0, NULL },
+	{ "server_tokens", K_BOOL, F(server_tokens), 0, 0, NULL },
 	{ "backend", K_BACKEND, F(backend), 0, 0, NULL },
 	{ "slurm_partition", K_PARTITION, F(slurm_partition), 0, 0, NULL },
 	{ "slurm_chunk", K_INT, F(slurm_chunk), 1, 100000, NULL },

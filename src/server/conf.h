@@ -36,6 +36,7 @@ typedef struct lbd_config {
 	 * CORS): lists separated by spaces or commas, "" = none */
 	char allowed_hosts[1024];	/* "" */
 	char cors_origins[1024];	/* "" */
+	int server_tokens;		/* 1: "Server: litblitd/VERSION", 0: no version */
 	lbd_backend backend;		/* where frames render: "local", "slurm" */
 	/* backend = slurm: the partition ("" = Slurm's default), frames per
 	 * array task, the Slurm commands and the litblit CLI the nodes run

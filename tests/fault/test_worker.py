@@ -137,9 +137,10 @@ def body(ctx):
         # either may meet the failing allocation first
         R.check(re.match(r"(exemplar|normals): .*out of memory",
                          st.get("error") or "")
+                and d.state_dir not in (st.get("error") or "")
                 and st["progress"]["done"] == 0,
                 "an allocation failing while a job is prepared: the job "
-                "fails naming its input", st.get("error"))
+                "fails naming its input (not its path)", st.get("error"))
         arm(actl, "0")
 
     def no_worker_lost():

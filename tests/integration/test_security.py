@@ -157,6 +157,13 @@ def allowed(d):
     R.check(r.status == 421, "allowed_hosts: another name still gets 421", r)
 
 
+def server_header(plain, quiet):
+    a = plain.request("GET", "/healthz").header("Server") or ""
+    b = quiet.request("GET", "/healthz").header("Server") or ""
+    R.check(a.startswith("litblitd/"), "Server names the version by default", a)
+    R.check(b == "litblitd", "server_tokens = off: Server is litblitd alone", b)
+
+
 def cors(d):
     r = d.request("OPTIONS", "/api/v1/jobs",
                   headers={"Origin": APP,
@@ -265,7 +272,7 @@ def main():
         conf = os.path.join(tmp, "litblitd.conf")
         with open(conf, "w") as f:
             f.write("allowed_hosts = litblit.example.org, render.lan\n"
-                    "cors_origins = %s\n" % APP)
+                    "cors_origins = %s\nserver_tokens = off\n" % APP)
         listed = lt.Daemon(exe, os.path.join(tmp, "state2"),
                            os.path.join(tmp, "listed.log"), config=conf)
         listed.start()
@@ -280,6 +287,7 @@ def main():
             tokens(exe, tmp)
         except Exception as e:  # noqa: BLE001
             R.fail("tokens", "%s: %s" % (type(e).__name__, e))
+        server_header(plain, listed)
         if R.failed:
             for d in (plain, listed):
                 lt.note("log:\n" + d.log_tail(30))

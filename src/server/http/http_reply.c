@@ -82,7 +82,8 @@ lbd_reply(lbd_request *r, unsigned status, struct MHD_Response *resp)
 		MHD_add_response_header(resp, "X-Content-Type-Options", "nosniff");
 	if (MHD_get_response_header(resp, MHD_HTTP_HEADER_SERVER) == NULL)
 		MHD_add_response_header(resp, MHD_HTTP_HEADER_SERVER,
-					"litblitd/" PACKAGE_VERSION);
+					r->http->cfg->server_tokens ?
+					"litblitd/" PACKAGE_VERSION : "litblitd");
 	ct = MHD_get_response_header(resp, MHD_HTTP_HEADER_CONTENT_TYPE);
 	if (MHD_get_response_header(resp, MHD_HTTP_HEADER_CACHE_CONTROL) == NULL &&
 	    (ct == NULL || strncmp(ct, "application/json", 16) == 0 ||

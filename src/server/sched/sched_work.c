@@ -46,11 +46,10 @@ read_asset(lbd_sched *s, const char *field, const char *id, unsigned char **buf,
 	if (lbd_job_asset_path(s, field, id, path, sizeof path, err) < 0)
 		return -1;
 	if (lb_file_read(path, (size_t)s->cfg.max_upload_bytes, buf, len, err) < 0) {
-		/* out of memory says why as it is; a read error names the path */
-		if (err->code == LB_ENOMEM)
-			return field_error(err, field);
-		lb_error_set(err, err->code, field, "%s: asset %s cannot be read",
-			     field, id);
+		/* the asset's id, never its path in the state dir */
+		lb_error_set(err, err->code, field, err->code == LB_ENOMEM ?
+			     "%s: asset %s: out of memory" :
+			     "%s: asset %s cannot be read", field, id);
 		return -1;
 	}
 	return 0;
