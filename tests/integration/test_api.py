@@ -1308,9 +1308,19 @@ class Suite:
         R.check(r.status == 204, "DELETE of a running job: 204 (%.2f s)"
                 % (time.monotonic() - t0), r)
         jdir = os.path.join(d.state_dir, "jobs", jid)
-        R.check(d.request("GET", "/api/v1/jobs/" + jid).status == 404 and
-                not os.path.exists(jdir),
-                "running job deleted: 404 and its folder gone",
+        # answered at once: until its frames in progress end the job
+        # reads "deleting", then it is gone (issue 15)
+        r = d.request("GET", "/api/v1/jobs/" + jid)
+        R.check(r.status == 404 or (r.status == 200 and
+                                    r.json()["status"] == "deleting"),
+                "right after DELETE the running job reads deleting (or is "
+                "gone)", r)
+        gone = lambda: (d.request("GET", "/api/v1/jobs/" + jid).status ==  # noqa: E731
+                        404 and not os.path.exists(jdir))
+        deadline = time.monotonic() + 20 * lt.SLOW
+        while not gone() and time.monotonic() < deadline:
+            time.sleep(0.02)
+        R.check(gone(), "running job deleted: 404 and its folder gone",
                 os.listdir(jdir) if os.path.isdir(jdir) else "")
         r = d.request("GET", "/metrics")
         m = re.search(r'^litblit_jobs\{[^}]*status="canceled"[^}]*\}\s+(\S+)',

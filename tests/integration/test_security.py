@@ -13,6 +13,9 @@ user visits.
   (Access-Control-Allow-*, Authorization allowed) and its requests carry
   Access-Control-Allow-Origin; another origin's preflight gets 403.
 
+A DELETE of a running job answers at once (the job reads "deleting"
+until the frames in progress end), so it never holds an HTTP thread.
+
 And with tokens: a tokens file of short tokens, or one that is not a
 regular file (/dev/zero), stops the daemon with an error naming it; a
 request without a token learns nothing of the routes under /api/ (401,
@@ -27,6 +30,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import time
 
 sys.dont_write_bytecode = True
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
@@ -249,6 +253,37 @@ def tokens(exe, tmp):
     d.stop()
 
 
+def delete_running(d, tmp, cli):
+    out = os.path.join(tmp, "big")
+    subprocess.run([cli, "sample", "-o", out, "--size", "768"], check=True,
+                   capture_output=True, timeout=120)
+    with open(os.path.join(out, "exemplar.png"), "rb") as f:
+        ex = d.upload_id(f.read())
+    with open(os.path.join(out, "normals.png"), "rb") as f:
+        nm = d.upload_id(f.read())
+    # k = 4096 on 768 x 768: a preparation of seconds
+    jid = d.submit({"exemplar": ex, "normals": nm, "frames": 40,
+                    "params": {"k": 4096}})
+    d.wait_job(jid, until=("running",), timeout=30)
+    r = d.request("DELETE", "/api/v1/jobs/" + jid)
+    R.check(r.status == 204, "DELETE of a job whose preparation runs: 204",
+            r)
+    r = d.request("GET", "/api/v1/jobs/" + jid)
+    R.check(r.status == 200 and r.json()["status"] == "deleting",
+            "it reads deleting while its work in progress ends", r)
+    R.check(d.request("GET", "/healthz").status == 200,
+            "the daemon answers meanwhile", "")
+    jdir = os.path.join(d.state_dir, "jobs", jid)
+    deadline = time.monotonic() + 120 * lt.SLOW
+    while time.monotonic() < deadline and (
+            d.request("GET", "/api/v1/jobs/" + jid).status != 404 or
+            os.path.exists(jdir)):
+        time.sleep(0.1)
+    R.check(not os.path.exists(jdir) and
+            d.request("GET", "/api/v1/jobs/" + jid).status == 404,
+            "then it is gone: 404, its folder removed", "")
+
+
 def main():
     global EX, NM
     exe = os.environ.get("LITBLITD", "")
@@ -263,7 +298,8 @@ def main():
                           os.path.join(tmp, "plain.log"))
         plain.start()
         for name, fn in (("hosts", hosts), ("csrf", csrf),
-                         ("refused job", refused_job)):
+                         ("refused job", refused_job),
+                         ("delete", lambda d: delete_running(d, tmp, cli))):
             lt.note("--- " + name)
             try:
                 fn(plain)

@@ -62,7 +62,8 @@ lbd_api_job_doc(const lbd_job_view *v)
 		bad |= json_object_set_new(doc, "id", json_string(v->id));
 		bad |= json_object_set_new(doc, "name", json_string(v->name));
 		bad |= json_object_set_new(doc, "status",
-					   json_string(lbd_status_name(v->status)));
+					   json_string(v->deleting ? "deleting" :
+						       lbd_status_name(v->status)));
 		bad |= json_object_set_new(doc, "progress", prog);
 		prog = NULL;
 		bad |= json_object_set_new(doc, "created_at", time_doc(v->created));

@@ -35,6 +35,77 @@ stop_workers(lbd_sched *s, int timeout_s)
 	pthread_mutex_unlock(&s->mu);
 }
 
+static void stop_reaper(lbd_sched *s);
+
+/* The removal of a deleted job once nothing of it renders (s->mu not
+ * held): out of the registry, its folder gone, its subscribers told; the
+ * deleter's reference goes with it. */
+static void
+remove_job(lbd_sched *s, job *j, const char *how)
+{
+	lb_error err;
+
+	pthread_mutex_lock(&s->mu);
+	lbd_registry_remove(s, j);
+	pthread_mutex_unlock(&s->mu);
+	lb_error_clear(&err);
+	pthread_mutex_lock(&j->pmu);
+	j->removed = 1;
+	if (lbd_store_job_remove(s->store, j->id, &err) < 0)
+		lbd_log("job %s: %s", j->id, err.msg);
+	pthread_mutex_unlock(&j->pmu);
+	lbd_log("job %s %s", j->id, how);
+	/* subscribers see the "done" event; then the registry's and the
+	 * deleter's references go */
+	lbd_job_changed(s, j, 0, 2);
+}
+
+/* The reaper: removes the jobs deleted while frames of theirs rendered,
+ * once those have ended, so that a DELETE answers at once instead of
+ * waiting in an HTTP thread. Woken by idle_cv (a job's in-flight count
+ * reached 0, a deletion queued, the end). */
+static void *
+reaper(void *arg)
+{
+	lbd_sched *s = arg;
+
+	pthread_mutex_lock(&s->mu);
+	for (;;) {
+		job *ready = NULL;
+
+		for (int i = 0; i < s->njobs && ready == NULL; i++)
+			if (s->jobs[i]->remove_pending && s->jobs[i]->inflight == 0)
+				ready = s->jobs[i];
+		if (ready != NULL) {
+			ready->remove_pending = 0;
+			pthread_mutex_unlock(&s->mu);
+			remove_job(s, ready, ready->remove_how);
+			pthread_mutex_lock(&s->mu);
+			continue;
+		}
+		if (s->reaper_stop)
+			break;
+		pthread_cond_wait(&s->idle_cv, &s->mu);
+	}
+	pthread_mutex_unlock(&s->mu);
+	return NULL;
+}
+
+/* After the workers: the removals they held up are done, then the reaper
+ * ends. */
+static void
+stop_reaper(lbd_sched *s)
+{
+	if (!s->reaper_started)
+		return;
+	pthread_mutex_lock(&s->mu);
+	s->reaper_stop = 1;
+	pthread_cond_broadcast(&s->idle_cv);
+	pthread_mutex_unlock(&s->mu);
+	pthread_join(s->reaper, NULL);
+	s->reaper_started = 0;
+}
+
 lbd_sched *
 lbd_sched_new(lbd_store *store, const lbd_config *cfg, lb_error *err)
 {
@@ -98,6 +169,11 @@ lbd_sched_new(lbd_store *store, const lbd_config *cfg, lb_error *err)
 		}
 		s->nthreads++;
 	}
+	if (pthread_create(&s->reaper, NULL, reaper, s) != 0) {
+		lb_error_set(err, LB_EIO, NULL, "cannot start the reaper thread");
+		goto unwind;
+	}
+	s->reaper_started = 1;
 	if (s->cfg.backend == LBD_BACKEND_SLURM) {
 		if (pthread_create(&s->slurm_thread, NULL, lbd_slurm_monitor, s) != 0) {
 			lb_error_set(err, LB_EIO, NULL,
@@ -117,6 +193,7 @@ unwind:	/* a thread failed to start: stop the ones that did */
 	stop_workers(s, INT_MAX / 4);
 	for (int k = 0; k < s->nthreads; k++)
 		pthread_join(s->threads[k], NULL);
+	stop_reaper(s);
 	free_all(s);
 	return NULL;
 }
@@ -136,16 +213,22 @@ lbd_sched_free(lbd_sched *s, int timeout_s)
 	pthread_mutex_lock(&s->mu);
 	left = s->alive;
 	pthread_mutex_unlock(&s->mu);
+	if (left == 0)
+		stop_reaper(s);
 	/* Every job's status as it is now. A running job stays "running"
 	 * on disk, so the next start resumes it from its frames on disk. */
 	for (int i = 0; i < s->njobs; i++) {
 		job *j = s->jobs[i];
 
+		int gone;
+
 		pthread_mutex_lock(&s->mu);
 		if (!lbd_status_terminal(j->status))
 			j->ver++;	/* the latest progress count */
+		gone = j->deleting;	/* its removal was held up */
 		pthread_mutex_unlock(&s->mu);
-		lbd_job_persist(s, j);
+		if (!gone)
+			lbd_job_persist(s, j);
 	}
 	if (left > 0) {
 		/* Freeing what a busy worker still reads would be worse than
@@ -367,7 +450,6 @@ static int
 delete_job(lbd_sched *s, const char *id, const char *how)
 {
 	char sid[32];
-	lb_error err;
 	int active;
 	job *j;
 
@@ -386,21 +468,19 @@ delete_job(lbd_sched *s, const char *id, const char *how)
 		lbd_job_changed(s, j, 1, 0);
 
 	pthread_mutex_lock(&s->mu);
+	if (j->inflight > 0 && s->reaper_started) {
+		/* frames of it still render: the reaper removes it when they
+		 * have ended; the caller does not wait */
+		j->remove_pending = 1;
+		j->remove_how = how;
+		pthread_cond_broadcast(&s->idle_cv);
+		pthread_mutex_unlock(&s->mu);
+		return 0;
+	}
 	while (j->inflight > 0)
 		pthread_cond_wait(&s->idle_cv, &s->mu);
-	lbd_registry_remove(s, j);
 	pthread_mutex_unlock(&s->mu);
-
-	lb_error_clear(&err);
-	pthread_mutex_lock(&j->pmu);
-	j->removed = 1;
-	if (lbd_store_job_remove(s->store, j->id, &err) < 0)
-		lbd_log("job %s: %s", j->id, err.msg);
-	pthread_mutex_unlock(&j->pmu);
-	lbd_log("job %s %s", j->id, how);
-	/* subscribers see the "done" event; then the registry's and our
-	 * references go */
-	lbd_job_changed(s, j, 0, 2);
+	remove_job(s, j, how);
 	return 0;
 }
 

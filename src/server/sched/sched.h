@@ -62,6 +62,8 @@ typedef struct lbd_job_view {
 	char id[LBD_JOB_ID_LEN + 1];
 	char *name;		/* the job's name, or NULL */
 	lbd_status status;
+	int deleting;		/* deleted; its files go once its frames in
+				 * progress have ended */
 	int done, total;	/* frames rendered, frames in all */
 	double created, started, finished;	/* CLOCK_REALTIME; 0 = not yet */
 	char *error;		/* NULL: none */
@@ -71,8 +73,8 @@ typedef struct lbd_job_view {
 				 * (lb_job_to_json), else NULL */
 } lbd_job_view;
 
-/* The view of job id: 1, 0 when there is no such job (or it is being
- * deleted), -1 out of memory. */
+/* The view of job id: 1, 0 when there is no such job, -1 out of memory.
+ * A deleted job is seen (deleting set) until its files are gone. */
 int lbd_sched_job_view(lbd_sched *s, const char *id, int with_spec,
 		       lbd_job_view *out);
 
@@ -100,7 +102,9 @@ int lbd_sched_job_layers(lbd_sched *s, const char *id, unsigned *layers,
  * start). 0; 1 when it had already ended; -1 when there is no such job. */
 int lbd_sched_cancel(lbd_sched *s, const char *id);
 
-/* Cancel, wait for its running frames, then remove the job and its files.
+/* Cancel the job, then remove it and its files: at once when nothing of
+ * it renders, else (deleting, in its view) by the scheduler's reaper once
+ * its frames in progress have ended; the caller never waits for them.
  * 0, or -1 when there is no such job. */
 int lbd_sched_delete(lbd_sched *s, const char *id);
 

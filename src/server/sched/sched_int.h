@@ -98,6 +98,9 @@ struct job {
 	int final_persisted;	/* the terminal status is on disk */
 	int done_emitted;
 	int deleting;
+	int remove_pending;	/* deleted while frames rendered: the reaper
+				 * removes it once inflight is 0 */
+	const char *remove_how;	/* "deleted", "expired": for the log */
 	int refs;
 	double last_persist;
 
@@ -151,6 +154,8 @@ struct lbd_sched {
 
 	pthread_t slurm_thread;		/* backend = slurm: the monitor */
 	int slurm_started;
+	pthread_t reaper;		/* removes deleted jobs off the HTTP path */
+	int reaper_started, reaper_stop;
 };
 
 /* Prepared data a settled job gives up, freed after the lock is let go. */

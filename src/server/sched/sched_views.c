@@ -29,6 +29,7 @@ view_locked(const job *j, int with_spec, lbd_job_view *v)
 	memcpy(v->id, j->id, sizeof v->id);
 	v->name = dup_or_null(j->spec.name, &bad);
 	v->status = j->status;
+	v->deleting = j->deleting;
 	v->done = j->done;
 	v->total = j->total;
 	v->created = j->created;
@@ -73,7 +74,7 @@ lbd_sched_job_view(lbd_sched *s, const char *id, int with_spec,
 
 	pthread_mutex_lock(&s->mu);
 	j = lbd_job_find(s, id);
-	if (j != NULL && !j->deleting)
+	if (j != NULL && (!j->deleting || j->remove_pending))
 		rc = view_locked(j, with_spec, out) < 0 ? -1 : 1;
 	pthread_mutex_unlock(&s->mu);
 	return rc;

@@ -212,6 +212,8 @@ do_prepare(lbd_sched *s, job *j)
 		}
 	}
 	pthread_cond_broadcast(&s->work_cv);	/* its frames are ready */
+	if (j->inflight == 0)	/* a deletion may wait for it */
+		pthread_cond_broadcast(&s->idle_cv);
 	pthread_mutex_unlock(&s->mu);
 	lbd_job_changed(s, j, failed, 1);
 	pthread_mutex_lock(&s->mu);
