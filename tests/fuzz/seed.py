@@ -762,6 +762,11 @@ def http_seeds():
     s["frames-zip-head.http"] = req("HEAD", J + "/" + JOB + "/frames.zip")
     s["frames-zip-unknown.http"] = req("GET", J + "/" + "3" * 32 + "/frames.zip")
     s["frames-zip-http10.http"] = req("GET", J + "/" + JOB + "/frames.zip", version="HTTP/1.0")
+    # bytes that are no UTF-8, and UTF-8 cut mid-character, where the
+    # error message quotes them (issue 15: they made the reply 503)
+    s["utf8-bad-path.http"] = req("GET", J + "/%ff")
+    s["utf8-cut-path.http"] = req("GET", J + "/abc%e2%82")
+    s["utf8-bad-layer.http"] = req("GET", J + "/" + JOB + "/frames/0.png?layer=%ff")
     s["healthz.http"] = req("GET", "/healthz", auth=False)
     s["readyz.http"] = req("GET", "/readyz", auth=False)
     s["metrics.http"] = req("GET", "/metrics")

@@ -13,6 +13,10 @@ user visits.
   (Access-Control-Allow-*, Authorization allowed) and its requests carry
   Access-Control-Allow-Origin; another origin's preflight gets 403.
 
+Bytes that are no UTF-8 in a path, a query or a file name, or UTF-8 cut
+mid-character, get the error they call for, in valid JSON: not a 503
+out_of_memory that clients retry for ever.
+
 A DELETE of a running job answers at once (the job reads "deleting"
 until the frames in progress end), so it never holds an HTTP thread.
 
@@ -253,6 +257,40 @@ def tokens(exe, tmp):
     d.stop()
 
 
+def utf8(d):
+    import json
+    jid = d.submit({"exemplar": d.upload_id(EX), "normals": d.upload_id(NM),
+                    "frames": 1})
+    d.wait_job(jid, timeout=30)
+    for path, want in (("/api/v1/jobs/%ff", 404),
+                       ("/api/v1/jobs/abc%e2%82", 404),
+                       ("/api/v1/jobs/%s/frames/0.png?layer=%%ff" % jid, 400)):
+        r = d.request("GET", path)
+        try:
+            doc = json.loads(r.body.decode("utf-8"))
+        except ValueError:
+            doc = None
+        R.check(r.status == want and doc is not None and
+                r.header("Retry-After") is None,
+                "GET %s: %d with a JSON error, no Retry-After" % (path, want),
+                r)
+    bad = EX[:100]  # not a whole PNG: the reply quotes the file name
+    ctype, body = lt.multipart([("job", None, "application/json", b"{}"),
+                                ("exemplar", "caf\xe9.png", "image/png", bad),
+                                ("normal", "nm.png", "image/png", NM)])
+    body = body.replace("caf\xe9.png".encode("utf-8"), b"caf\xe9.png")
+    r = d.request("POST", "/api/v1/jobs", body=body,
+                  headers={"Content-Type": ctype})
+    try:
+        doc = json.loads(r.body.decode("utf-8"))
+    except ValueError:
+        doc = None
+    R.check(r.status == 400 and doc is not None and
+            "caf\\xe9.png" in doc["error"]["message"],
+            "a part named caf\\xe9.png (Latin-1): 400 naming it as caf\\xe9",
+            r)
+
+
 def delete_running(d, tmp, cli):
     out = os.path.join(tmp, "big")
     subprocess.run([cli, "sample", "-o", out, "--size", "768"], check=True,
@@ -298,7 +336,7 @@ def main():
                           os.path.join(tmp, "plain.log"))
         plain.start()
         for name, fn in (("hosts", hosts), ("csrf", csrf),
-                         ("refused job", refused_job),
+                         ("refused job", refused_job), ("utf-8", utf8),
                          ("delete", lambda d: delete_running(d, tmp, cli))):
             lt.note("--- " + name)
             try:

@@ -149,6 +149,11 @@ enum MHD_Result lbd_reply_error(lbd_request *r, unsigned status,
 				const char *fmt, ...)
 	__attribute__((format(printf, 5, 6)));
 
+/* Copy `in` into out (cap bytes, NUL-terminated) as valid UTF-8: a byte
+ * that belongs to no whole character becomes the text "\xNN", and a cut
+ * falls on a character's boundary. */
+void lbd_http_utf8_clean(const char *in, char *out, size_t cap);
+
 /* The error code an error reply of `status` carries when nothing more
  * specific is known ("not_found", "too_large", ...). */
 const char *lbd_http_status_name(unsigned status);
