@@ -17,6 +17,9 @@ Bytes that are no UTF-8 in a path, a query or a file name, or UTF-8 cut
 mid-character, get the error they call for, in valid JSON: not a 503
 out_of_memory that clients retry for ever.
 
+A gray or gray+alpha normal map is refused when the job is submitted
+(422 naming normals), not when it renders.
+
 A DELETE of a running job answers at once (the job reads "deleting"
 until the frames in progress end), so it never holds an HTTP thread.
 
@@ -291,6 +294,34 @@ def utf8(d):
             r)
 
 
+def gray_png(w, h, alpha):
+    """A w x h 8-bit gray (or gray+alpha) PNG, by hand: zlib and crc32."""
+    import struct
+    import zlib
+
+    def chunk(t, data):
+        c = struct.pack(">I", len(data)) + t + data
+        return c + struct.pack(">I", zlib.crc32(t + data) & 0xffffffff)
+    px = 2 if alpha else 1
+    raw = b"".join(b"\0" + bytes([128, 255][:px]) * w for _ in range(h))
+    ihdr = struct.pack(">IIBBBBB", w, h, 8, 4 if alpha else 0, 0, 0, 0)
+    return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) +
+            chunk(b"IDAT", zlib.compress(raw)) + chunk(b"IEND", b""))
+
+
+def gray(d):
+    ex = d.upload_id(EX)
+    for alpha in (False, True):
+        nm = d.upload_id(gray_png(32, 32, alpha))
+        r = d.request("POST", "/api/v1/jobs",
+                      body={"exemplar": ex, "normals": nm, "frames": 1})
+        err = (r.try_json() or {}).get("error", {})
+        R.check(r.status == 422 and err.get("field") == "normals" and
+                "gray" in err.get("message", ""),
+                "a gray%s normal map: 422 at submit, naming normals"
+                % ("+alpha" if alpha else ""), r)
+
+
 def delete_running(d, tmp, cli):
     out = os.path.join(tmp, "big")
     subprocess.run([cli, "sample", "-o", out, "--size", "768"], check=True,
@@ -337,6 +368,7 @@ def main():
         plain.start()
         for name, fn in (("hosts", hosts), ("csrf", csrf),
                          ("refused job", refused_job), ("utf-8", utf8),
+                         ("gray maps", gray),
                          ("delete", lambda d: delete_running(d, tmp, cli))):
             lt.note("--- " + name)
             try:

@@ -297,11 +297,22 @@ check_limits(lbd_sched *s, const lb_spec *spec, lb_error *err)
 	if (check_asset(s, "exemplar", spec->exemplar, err) < 0)
 		return -1;
 	for (int i = 0; i < spec->n_normals; i++) {
-		char field[32];
+		char field[32], path[PATH_MAX];
+		lb_png_info info;
 
 		lbd_normals_field(field, sizeof field, spec->n_normals, i);
 		if (check_asset(s, field, spec->normals[i], err) < 0)
 			return -1;
+		/* what would fail only at render: a gray PNG holds no
+		 * normals (an EXR's channels are checked by its layer) */
+		if (lbd_job_asset_path(s, field, spec->normals[i], path,
+				       sizeof path, err) == 0 &&
+		    lbd_png_file_info(path, s->cfg.max_pixels, &info) == 0 &&
+		    info.channels < 3)
+			return lb_error_set(err, LB_EINVAL, field,
+					    "%s: asset %s is a gray%s PNG, which holds no normals: a normal map is RGB or RGBA",
+					    field, spec->normals[i],
+					    info.channels == 2 ? "+alpha" : "");
 	}
 	return 0;
 }

@@ -2,12 +2,10 @@
  * registry, unfinished ones resumed from the frames already on disk. */
 #include "server/sched/sched_int.h"
 
-/* Size of a PNG file from its header (the first bytes only). */
-static int
-png_file_size(const char *path, uint64_t max_pixels, int *w, int *h)
+int
+lbd_png_file_info(const char *path, uint64_t max_pixels, lb_png_info *info)
 {
 	unsigned char buf[64];
-	lb_png_info info;
 	size_t got = 0;
 	int fd = open(path, O_RDONLY | O_CLOEXEC);
 
@@ -23,7 +21,16 @@ png_file_size(const char *path, uint64_t max_pixels, int *w, int *h)
 		got += (size_t)r;
 	}
 	close(fd);
-	if (lb_png_probe(buf, got, max_pixels, &info, NULL) < 0)
+	return lb_png_probe(buf, got, max_pixels, info, NULL);
+}
+
+/* Size of a PNG file from its header. */
+static int
+png_file_size(const char *path, uint64_t max_pixels, int *w, int *h)
+{
+	lb_png_info info;
+
+	if (lbd_png_file_info(path, max_pixels, &info) < 0)
 		return -1;
 	*w = info.w;
 	*h = info.h;
