@@ -257,6 +257,8 @@ static const struct key {
 	{ "max_k", K_INT, F(max_k), 1, 4096, "params.k" },
 	{ "max_queued_jobs", K_INT, F(max_queued_jobs), 1, 1000000, NULL },
 	{ "max_connections", K_INT, F(max_connections), 1, 100000, NULL },
+	{ "max_connections_per_client", K_INT, F(max_connections_per_client), 0, 100000, NULL },
+	{ "max_event_streams", K_INT, F(max_event_streams), 0, 100000, NULL },
 	{ "request_timeout", K_INT, F(request_timeout_s), 0, 86400, NULL },
 	{ "job_ttl", K_INT, F(job_ttl_s), 1, 10 * 365 * 86400, NULL },
 	{ "tokens_file", K_PATH_OPT, F(tokens_file), 0, 0, NULL },

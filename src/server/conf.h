@@ -27,6 +27,8 @@ typedef struct lbd_config {
 	int max_k;			/* 4096 */
 	int max_queued_jobs;		/* 1000 */
 	int max_connections;		/* 4096 */
+	int max_connections_per_client;	/* 0 = no cap: per peer address */
+	int max_event_streams;		/* 0 = no cap: open SSE streams */
 	int request_timeout_s;		/* 60 */
 	int job_ttl_s;			/* 7 days: finished jobs expire */
 	char tokens_file[PATH_MAX];	/* bearer tokens, one per line; "" = none */

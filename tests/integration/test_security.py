@@ -175,6 +175,50 @@ def server_header(plain, quiet):
     R.check(b == "litblitd", "server_tokens = off: Server is litblitd alone", b)
 
 
+def caps(d):
+    import socket
+    jid = d.submit({"exemplar": d.upload_id(EX), "normals": d.upload_id(NM),
+                    "frames": 1})
+    held = []
+    for _ in range(2):
+        c = d.connect()
+        c.request("GET", "/api/v1/jobs/%s/events" % jid)
+        held.append(c)
+        R.check(c.getresponse().status == 200, "an event stream opens", "")
+    r = d.request("GET", "/api/v1/jobs/%s/events" % jid)
+    R.check(r.status == 429 and code(r) == "too_many_streams" and
+            r.header("Retry-After") is not None,
+            "max_event_streams = 2: a third stream gets 429 too_many_streams "
+            "with Retry-After", r)
+    for c in held:
+        c.close()
+    socks = []
+    for _ in range(6):
+        s = socket.create_connection(("127.0.0.1", d.port), timeout=5)
+        socks.append(s)
+    closed = 0
+    for s in socks:
+        s.settimeout(1.0)
+        try:
+            closed += s.recv(1) == b""
+        except socket.timeout:
+            pass
+        except OSError:
+            closed += 1
+    R.check(closed >= 2, "max_connections_per_client = 4: connections past "
+            "the cap are closed at once (%d of 6)" % closed, closed)
+    for s in socks:
+        s.close()
+    ok = False
+    deadline = time.monotonic() + 10
+    while not ok and time.monotonic() < deadline:
+        try:
+            ok = d.request("GET", "/healthz").status == 200
+        except OSError:
+            time.sleep(0.1)
+    R.check(ok, "once they are closed the peer is served again", "")
+
+
 def cors(d):
     r = d.request("OPTIONS", "/api/v1/jobs",
                   headers={"Origin": APP,
@@ -378,11 +422,14 @@ def main():
         conf = os.path.join(tmp, "litblitd.conf")
         with open(conf, "w") as f:
             f.write("allowed_hosts = litblit.example.org, render.lan\n"
-                    "cors_origins = %s\nserver_tokens = off\n" % APP)
+                    "cors_origins = %s\nserver_tokens = off\n"
+                    "max_event_streams = 2\nmax_connections_per_client = 4\n"
+                    % APP)
         listed = lt.Daemon(exe, os.path.join(tmp, "state2"),
                            os.path.join(tmp, "listed.log"), config=conf)
         listed.start()
-        for name, fn in (("allowed_hosts", allowed), ("cors", cors)):
+        for name, fn in (("allowed_hosts", allowed), ("cors", cors),
+                         ("caps", caps)):
             lt.note("--- " + name)
             try:
                 fn(listed)

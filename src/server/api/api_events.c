@@ -55,6 +55,7 @@ struct lbd_events {
 	stream *head;
 	pthread_t timer;
 	int closed;			/* lbd_api_events_close_all was called */
+	int open;			/* streams in the list */
 	int quit;			/* the timer thread should end */
 };
 
@@ -192,12 +193,15 @@ static int
 reg_add(stream *s)
 {
 	lbd_events *ev = s->srv->events;
-	int r = 0;
+	int cap = s->srv->cfg.max_event_streams, r = 0;
 
 	pthread_mutex_lock(&ev->lock);
 	if (ev->closed) {
 		r = -1;
+	} else if (cap > 0 && ev->open >= cap) {
+		r = -2;
 	} else {
+		ev->open++;
 		s->next = ev->head;
 		if (ev->head != NULL)
 			ev->head->prev = s;
@@ -213,6 +217,8 @@ reg_remove(stream *s)
 	lbd_events *ev = s->srv->events;
 
 	pthread_mutex_lock(&ev->lock);
+	if (s->prev != NULL || ev->head == s)
+		ev->open--;
 	if (s->prev != NULL)
 		s->prev->next = s->next;
 	else if (ev->head == s)
@@ -403,11 +409,27 @@ lbd_api_job_events(lbd_request *r)
 		return lbd_reply_error(r, MHD_HTTP_NOT_FOUND, "no_such_job",
 				       NULL, "no job \"%.64s\"", id);
 	}
-	if (reg_add(s) < 0) {
+	switch (reg_add(s)) {
+	case -1:
 		sse_free(s);
 		return lbd_reply_error(r, MHD_HTTP_SERVICE_UNAVAILABLE,
 				       "shutting_down", NULL,
 				       "the daemon is shutting down");
+	case -2: {
+		static const char *const hdrs[] = { MHD_HTTP_HEADER_RETRY_AFTER,
+						    "5", NULL };
+		int cap = lbd_srv(r)->cfg.max_event_streams;
+
+		sse_free(s);
+		return lbd_reply_json_hdrs(r, 429,
+			json_pack("{s:{s:s,s:s}}", "error", "code", "too_many_streams",
+				  "message", cap == 1 ?
+				  "1 event stream is open, the most this server keeps (max_event_streams); poll the job or retry" :
+				  "the most event streams this server keeps (max_event_streams) are open; poll the job or retry"),
+			hdrs);
+	}
+	default:
+		break;
 	}
 	resp = MHD_create_response_from_callback(MHD_SIZE_UNKNOWN, 16 * 1024,
 						 sse_read, s, sse_free);
