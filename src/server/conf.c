@@ -57,6 +57,7 @@ lbd_config_defaults(lbd_config *c, int installed)
 	c->max_connections = 4096;
 	c->request_timeout_s = 60;
 	c->job_ttl_s = 7 * 24 * 3600;
+	c->asset_ttl_s = 24 * 3600;
 	c->tokens_file[0] = '\0';
 	c->allow_unauthenticated = 0;
 	c->server_tokens = 1;
@@ -261,6 +262,7 @@ static const struct key {
 	{ "max_event_streams", K_INT, F(max_event_streams), 0, 100000, NULL },
 	{ "request_timeout", K_INT, F(request_timeout_s), 0, 86400, NULL },
 	{ "job_ttl", K_INT, F(job_ttl_s), 1, 10 * 365 * 86400, NULL },
+	{ "asset_ttl", K_INT, F(asset_ttl_s), 1, 10 * 365 * 86400, NULL },
 	{ "tokens_file", K_PATH_OPT, F(tokens_file), 0, 0, NULL },
 	{ "allow_unauthenticated", K_BOOL, F(allow_unauthenticated), 0, 0, NULL },
 	{ "allowed_hosts", K_LIST, F(allowed_hosts), 0, 0, NULL },

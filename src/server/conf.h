@@ -31,6 +31,7 @@ typedef struct lbd_config {
 	int max_event_streams;		/* 0 = no cap: open SSE streams */
 	int request_timeout_s;		/* 60 */
 	int job_ttl_s;			/* 7 days: finished jobs expire */
+	int asset_ttl_s;		/* 1 day: assets no job uses expire */
 	char tokens_file[PATH_MAX];	/* bearer tokens, one per line; "" = none */
 	int allow_unauthenticated;	/* serve a non-loopback address without tokens */
 	/* Host names served besides IP addresses and localhost (DNS

@@ -877,6 +877,7 @@ test_expire(void **state)
 	int created;
 
 	fx->cfg.job_ttl_s = 1;
+	fx->cfg.asset_ttl_s = 1;
 	open_sched(fx);
 	rotation_doc(fx, doc, sizeof doc, 2, "");
 	submit_doc(fx, doc, id);
@@ -889,6 +890,26 @@ test_expire(void **state)
 	assert_null(lbd_api_job_json(fx->s, id));
 	assert_false(lbd_store_asset_exists(fx->store, loose));
 	assert_false(lbd_store_asset_exists(fx->store, fx->ex));
+}
+
+/* An asset no job uses outlives its jobs' expiry until asset_ttl has
+ * passed (here an hour: it stays). */
+static void
+test_asset_ttl(void **state)
+{
+	fixture *fx = *state;
+	char loose[LBD_ASSET_ID_LEN + 1];
+	lb_error err;
+	int created;
+
+	fx->cfg.job_ttl_s = 1;
+	fx->cfg.asset_ttl_s = 3600;
+	open_sched(fx);
+	assert_int_equal(lbd_store_put_asset(fx->store, "loose", 5, loose,
+					     &created, &err), 0);
+	sleep_ms(1100);
+	(void)lbd_sched_expire(fx->s);
+	assert_true(lbd_store_asset_exists(fx->store, loose));
 }
 
 int
@@ -909,6 +930,7 @@ main(void)
 		cmocka_unit_test_setup_teardown(test_round_robin, setup1,
 						teardown),
 		cmocka_unit_test_setup_teardown(test_expire, setup2, teardown),
+		cmocka_unit_test_setup_teardown(test_asset_ttl, setup2, teardown),
 	};
 
 	return cmocka_run_group_tests(tests, NULL, NULL);

@@ -526,7 +526,9 @@ lbd_sched_expire(lbd_sched *s)
 			removed++;
 	free(ids);
 	pthread_mutex_lock(&s->gc_mu);
-	gone = lbd_store_gc_assets(s->store, ttl);
+	/* then the assets no job uses, once asset_ttl has passed since
+	 * their upload (or their last use) */
+	gone = lbd_store_gc_assets(s->store, s->cfg.asset_ttl_s);
 	pthread_mutex_unlock(&s->gc_mu);
 	if (gone > 0)
 		lbd_log("removed %d unreferenced assets", gone);

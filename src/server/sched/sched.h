@@ -162,8 +162,9 @@ typedef struct lbd_stats {
 
 void lbd_sched_stats(lbd_sched *s, lbd_stats *out);
 
-/* Expire finished jobs older than the configured TTL and then unreferenced
- * assets; called periodically by the daemon. Returns jobs removed. */
+/* Expire finished jobs older than job_ttl, then assets no job refers to
+ * that are older than asset_ttl; called periodically by the daemon.
+ * Returns jobs removed. */
 int lbd_sched_expire(lbd_sched *s);
 
 /* Write again the status.json of every job whose last write failed (disk
