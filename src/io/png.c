@@ -474,6 +474,42 @@ lb_png_verify(const void *buf, size_t len, uint64_t max_pixels,
 	return decode(&d, buf, len, max_pixels, info, NULL, NULL, err);
 }
 
+int
+lb_png_check_container(const void *buf, size_t len, size_t max_ancillary,
+		       lb_error *err)
+{
+	static const unsigned char sig[8] = { 137, 80, 78, 71, 13, 10, 26, 10 };
+	const unsigned char *b = buf;
+	size_t at = 8, anc = 0;
+
+	if (len < 8 || memcmp(b, sig, 8) != 0)
+		return lb_error_set(err, LB_EFORMAT, NULL, "not a PNG file");
+	while (len - at >= 12) {
+		uint32_t n = be32(b + at);
+		const unsigned char *t = b + at + 4;
+
+		if (n > 0x7fffffffu || n > len - at - 12)
+			return lb_error_set(err, LB_EFORMAT, NULL,
+					    "PNG chunk at byte %zu runs past the end", at);
+		at += 12 + (size_t)n;
+		if (memcmp(t, "IEND", 4) == 0) {
+			if (at != len)
+				return lb_error_set(err, LB_EFORMAT, NULL,
+						    "%zu bytes after the PNG's IEND chunk",
+						    len - at);
+			return 0;
+		}
+		if (t[0] & 0x20) {	/* ancillary: lowercase first letter */
+			anc += 12 + (size_t)n;
+			if (anc > max_ancillary)
+				return lb_error_set(err, LB_ELIMIT, NULL,
+						    "PNG ancillary chunks over %zu bytes (text, private data: strip them)",
+						    max_ancillary);
+		}
+	}
+	return lb_error_set(err, LB_EFORMAT, NULL, "PNG has no IEND chunk");
+}
+
 /* ---- encoding ---- */
 
 static void

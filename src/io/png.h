@@ -57,6 +57,13 @@ lb_guide *lb_png_decode_guide(const void *buf, size_t len, uint64_t max_pixels,
 int lb_png_verify(const void *buf, size_t len, uint64_t max_pixels,
 		  lb_png_info *info, lb_error *err);
 
+/* The chunk structure of a PNG file as an upload must have it: every
+ * chunk whole, nothing after IEND, ancillary chunks (text, private data)
+ * of at most max_ancillary bytes in all. 0, or -1 with LB_EFORMAT or
+ * LB_ELIMIT. The pixels are lb_png_verify's. */
+int lb_png_check_container(const void *buf, size_t len, size_t max_ancillary,
+			   lb_error *err);
+
 /* Encode a raster (1..4 channels, 8 or 16 bit) as PNG at zlib `level`
  * (0..9). On success *out is a malloc'd buffer the caller frees and *outlen
  * its size; on failure -1 with `err` and *out untouched. */

@@ -17,6 +17,10 @@ Bytes that are no UTF-8 in a path, a query or a file name, or UTF-8 cut
 mid-character, get the error they call for, in valid JSON: not a 503
 out_of_memory that clients retry for ever.
 
+A PNG upload with data after IEND (an HTML payload) or with ancillary
+chunks over 1 MiB (a private chunk of 2 MiB) is refused with 400 bad_png
+and stored nowhere.
+
 A gray or gray+alpha normal map is refused when the job is submitted
 (422 naming normals), not when it renders.
 
@@ -353,6 +357,26 @@ def gray_png(w, h, alpha):
             chunk(b"IDAT", zlib.compress(raw)) + chunk(b"IEND", b""))
 
 
+def png_payloads(d):
+    import struct
+    import zlib
+    before = assets(d)
+    html = EX + b"<html><script>alert(1)</script></html>"
+    big = b"\0" * (2 << 20)
+    chunk = struct.pack(">I", len(big)) + b"prIv" + big + \
+        struct.pack(">I", zlib.crc32(b"prIv" + big) & 0xffffffff)
+    private = EX[:-12] + chunk + EX[-12:]  # before IEND
+    for name, data, words in (("an HTML payload after IEND", html, "after"),
+                              ("a 2 MiB private chunk", private, "ancillary")):
+        r = d.request("POST", "/api/v1/assets", body=data,
+                      headers={"Content-Type": "image/png"})
+        err = (r.try_json() or {}).get("error", {})
+        R.check(r.status == 400 and err.get("code") == "bad_png" and
+                words in err.get("message", ""),
+                "a PNG with %s: 400 bad_png saying so" % name, r)
+    R.check(assets(d) == before, "neither was stored", "")
+
+
 def gray(d):
     ex = d.upload_id(EX)
     for alpha in (False, True):
@@ -412,7 +436,7 @@ def main():
         plain.start()
         for name, fn in (("hosts", hosts), ("csrf", csrf),
                          ("refused job", refused_job), ("utf-8", utf8),
-                         ("gray maps", gray),
+                         ("gray maps", gray), ("png payloads", png_payloads),
                          ("delete", lambda d: delete_running(d, tmp, cli))):
             lt.note("--- " + name)
             try:

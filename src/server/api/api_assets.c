@@ -18,6 +18,8 @@
 #include "io/png.h"
 #include "server/api/api.h"
 
+#define MAX_ANCILLARY ((size_t)1 << 20)	/* PNG text and private chunks */
+
 /* The reply to a refused image: 413 over a limit, 503 out of memory, 400
  * bad_png / bad_exr for what is not a valid file of its kind. */
 static int
@@ -63,6 +65,14 @@ lbd_api_check_image(lbd_server *srv, const void *data, size_t len,
 		 * floats). */
 		if (lb_png_verify(data, len, srv->cfg.max_pixels, &info, err) != 0)
 			return refused(err, f, status, code);
+		/* what is kept is the image: no payload after it, little
+		 * beside it */
+		if (lb_png_check_container(data, len, MAX_ANCILLARY, err) != 0) {
+			refused(err, f, status, code);
+			*status = MHD_HTTP_BAD_REQUEST;
+			*code = "bad_png";
+			return -1;
+		}
 	}
 	memset(out, 0, sizeof(*out));
 	out->format = f == LB_MAP_EXR ? LB_MAP_EXR : LB_MAP_PNG;
