@@ -26,6 +26,7 @@ typedef struct lbd_config {
 	int max_frames;			/* 2000 */
 	int max_k;			/* 4096 */
 	int max_queued_jobs;		/* 1000 */
+	int max_job_cost;		/* 3000 (lbd_job_cost's unit); 0 = none */
 	int max_connections;		/* 4096 */
 	int max_connections_per_client;	/* 0 = no cap: per peer address */
 	int max_event_streams;		/* 0 = no cap: open SSE streams */

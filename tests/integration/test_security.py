@@ -21,6 +21,9 @@ A PNG upload with data after IEND (an HTML payload) or with ancillary
 chunks over 1 MiB (a private chunk of 2 MiB) is refused with 400 bad_png
 and stored nowhere.
 
+A job over max_job_cost gets 422 naming its cost and the budget, and a
+multipart one stores nothing.
+
 A gray or gray+alpha normal map is refused when the job is submitted
 (422 naming normals), not when it renders.
 
@@ -71,6 +74,16 @@ def sample(cli, tmp):
     with open(os.path.join(out, "normals.png"), "rb") as f:
         nm = f.read()
     return ex, nm
+
+
+def variant(png, tag):
+    """The same image, other bytes (another asset id): a tEXt chunk."""
+    import struct
+    import zlib
+    data = b"litblit-test\0" + tag.encode()
+    chunk = struct.pack(">I", len(data)) + b"tEXt" + data + \
+        struct.pack(">I", zlib.crc32(b"tEXt" + data) & 0xffffffff)
+    return png[:-12] + chunk + png[-12:]
 
 
 def parts(ex, nm, job=b'{"frames": 1}'):
@@ -144,7 +157,7 @@ def csrf(d):
 
 def refused_job(d):
     before = assets(d)
-    fresh_ex = EX + b"\0"  # other bytes, so other asset ids
+    fresh_ex = variant(EX, "refused")  # other bytes, another asset id
     ctype, body = parts(fresh_ex, NM, job=b'{"bogus": 1}')
     r = d.request("POST", "/api/v1/jobs", body=body,
                   headers={"Content-Type": ctype})
@@ -221,6 +234,26 @@ def caps(d):
         except OSError:
             time.sleep(0.1)
     R.check(ok, "once they are closed the peer is served again", "")
+
+
+def budget(d):
+    ex, nm = d.upload_id(EX), d.upload_id(NM)
+    # 48 x 48 = 0.0023 megapixels: 2000 frames x (1 layer + 200/100) = 13.8
+    r = d.request("POST", "/api/v1/jobs",
+                  body={"exemplar": ex, "normals": nm, "frames": 2000})
+    msg = ((r.try_json() or {}).get("error") or {}).get("message", "")
+    R.check(r.status == 422 and "max_job_cost of 10" in msg and "costs 14" in msg,
+            "max_job_cost = 10: a 2000-frame job (cost 14) gets 422 naming "
+            "both", r)
+    before = assets(d)
+    ctype, body = parts(variant(EX, "budget"), NM, job=b'{"frames": 2000}')
+    r = d.request("POST", "/api/v1/jobs", body=body,
+                  headers={"Content-Type": ctype})
+    R.check(r.status == 422 and assets(d) == before,
+            "the same job as multipart: 422, its files not stored", r)
+    r = d.request("POST", "/api/v1/jobs",
+                  body={"exemplar": ex, "normals": nm, "frames": 100})
+    R.check(r.status == 202, "a 100-frame job (cost 0.7) is taken", r)
 
 
 def cors(d):
@@ -448,12 +481,13 @@ def main():
             f.write("allowed_hosts = litblit.example.org, render.lan\n"
                     "cors_origins = %s\nserver_tokens = off\n"
                     "max_event_streams = 2\nmax_connections_per_client = 4\n"
+                    "max_job_cost = 10\n"
                     % APP)
         listed = lt.Daemon(exe, os.path.join(tmp, "state2"),
                            os.path.join(tmp, "listed.log"), config=conf)
         listed.start()
         for name, fn in (("allowed_hosts", allowed), ("cors", cors),
-                         ("caps", caps)):
+                         ("caps", caps), ("budget", budget)):
             lt.note("--- " + name)
             try:
                 fn(listed)

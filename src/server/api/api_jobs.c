@@ -117,6 +117,16 @@ submit_doc(lbd_request *r, const json_t *doc, int multipart, upload *ups,
 				       err.field[0] != '\0' ? err.field : NULL,
 				       "%s", err.msg);
 	}
+	/* the cost budget, from the uploaded map's size (a stored one is
+	 * checked by the submission) */
+	for (size_t i = 0; i < nups && spec.n_normals > 0; i++)
+		if (strcmp(ups[i].id, spec.normals[0]) == 0 &&
+		    lbd_sched_check_cost(lbd_srv(r)->sched, &spec, ups[i].a.width,
+					 ups[i].a.height, &err) != 0) {
+			lb_spec_free(&spec);
+			return lbd_reply_error(r, 422, "invalid_job", err.field,
+					       "%s", err.msg);
+		}
 	for (size_t i = 0; i < nups; i++) {
 		unsigned st = 0;
 		const char *code = NULL;

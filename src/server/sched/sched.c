@@ -288,6 +288,30 @@ lbd_sched_check(const lbd_sched *s, const lb_spec *spec, lb_error *err)
 	return 0;
 }
 
+double
+lbd_job_cost(const lb_spec *spec, int w, int h)
+{
+	int layers = __builtin_popcount(spec->layers);
+	double per = layers > 0 ? layers : 1;
+
+	if (spec->mode == LB_MODE_MULTILAYER)
+		per += spec->k / 100.0;
+	return (double)w * h / 1e6 * spec->frames * per;
+}
+
+int
+lbd_sched_check_cost(const lbd_sched *s, const lb_spec *spec, int w, int h,
+		     lb_error *err)
+{
+	double cost = lbd_job_cost(spec, w, h);
+
+	if (s->cfg.max_job_cost > 0 && cost > s->cfg.max_job_cost)
+		return lb_error_set(err, LB_EINVAL, "frames",
+				    "the job costs %.0f (megapixels x frames x (layers + k/100)), over this server's max_job_cost of %d: fewer frames, smaller maps, fewer layers or a smaller k",
+				    cost, s->cfg.max_job_cost);
+	return 0;
+}
+
 /* The daemon's limits, and the job's assets in the store. */
 static int
 check_limits(lbd_sched *s, const lb_spec *spec, lb_error *err)
@@ -303,6 +327,14 @@ check_limits(lbd_sched *s, const lb_spec *spec, lb_error *err)
 		lbd_normals_field(field, sizeof field, spec->n_normals, i);
 		if (check_asset(s, field, spec->normals[i], err) < 0)
 			return -1;
+		if (i == 0 && lbd_job_asset_path(s, field, spec->normals[0], path,
+						 sizeof path, err) == 0) {
+			int w, h;
+
+			if (lbd_map_file_size(path, spec, s->cfg.max_pixels, &w, &h) == 0 &&
+			    lbd_sched_check_cost(s, spec, w, h, err) < 0)
+				return -1;
+		}
 		/* what would fail only at render: a gray PNG holds no
 		 * normals (an EXR's channels are checked by its layer) */
 		if (lbd_job_asset_path(s, field, spec->normals[i], path,

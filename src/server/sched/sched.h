@@ -56,6 +56,17 @@ int lbd_sched_submit(lbd_sched *s, lb_spec *spec, char id[LBD_JOB_ID_LEN + 1],
  * LB_EINVAL err naming the field. */
 int lbd_sched_check(const lbd_sched *s, const lb_spec *spec, lb_error *err);
 
+/* What a job of w x h maps costs, in the unit of max_job_cost: megapixels
+ * x frames x (layers written + k / 100 in multilayer mode, whose
+ * clustering grows with k). A 1024^2 sequence of 500 frames at k = 200
+ * with three layers costs 2621. */
+double lbd_job_cost(const lb_spec *spec, int w, int h);
+
+/* 0 if the job is within max_job_cost (0: no budget), else -1 with an
+ * LB_EINVAL err naming the budget and the job's cost. */
+int lbd_sched_check_cost(const lbd_sched *s, const lb_spec *spec, int w,
+			 int h, lb_error *err);
+
 /* A job as its clients see it, copied out under the scheduler's lock:
  * plain values, no document. Release with lbd_job_view_release. */
 typedef struct lbd_job_view {

@@ -190,6 +190,12 @@ void lbd_normals_field(char *buf, size_t cap, int n_normals, int i);
  * or -1 when it is no PNG or cannot be read. */
 int lbd_png_file_info(const char *path, uint64_t max_pixels, lb_png_info *info);
 
+/* Size of a normal-map file: a PNG's from its first bytes, an EXR's from
+ * its header (the whole file is read: its header has no fixed length). 0,
+ * or -1. */
+int lbd_map_file_size(const char *path, const lb_spec *spec,
+		      uint64_t max_pixels, int *w, int *h);
+
 int lbd_job_asset_path(lbd_sched *s, const char *field, const char *id,
 		       char *path, size_t cap, lb_error *err);
 void *lbd_sched_worker(void *arg);

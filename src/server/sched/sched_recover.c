@@ -37,11 +37,9 @@ png_file_size(const char *path, uint64_t max_pixels, int *w, int *h)
 	return 0;
 }
 
-/* Size of a normal map: a PNG's from its first bytes, an EXR's from its
- * header (the whole file is read: its header has no fixed length). */
-static int
-map_file_size(const char *path, const lb_spec *spec, uint64_t max_pixels,
-	      int *w, int *h)
+int
+lbd_map_file_size(const char *path, const lb_spec *spec, uint64_t max_pixels,
+		  int *w, int *h)
 {
 	unsigned char *buf;
 	size_t len;
@@ -91,7 +89,7 @@ scan_frames(lbd_sched *s, job *j)
 				have_size = lbd_store_asset_path(s->store,
 					j->spec.normals[i], mpath, sizeof mpath,
 					NULL) == 0 &&
-					map_file_size(mpath, &j->spec,
+					lbd_map_file_size(mpath, &j->spec,
 						      s->cfg.max_pixels,
 						      &mw, &mh) == 0;
 			}
