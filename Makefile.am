@@ -81,6 +81,7 @@ libstore_la_CFLAGS = $(AM_CFLAGS) $(SERVER_CFLAGS)
 libsched_la_SOURCES = \
 	src/server/sched/sched.c src/server/sched/sched.h \
 	src/server/sched/sched_int.h src/server/sched/sched_views.c \
+	src/server/sched/sched_check.c \
 	src/server/sched/sched_job.c src/server/sched/sched_work.c \
 	src/server/sched/sched_recover.c src/server/sched/sched_slurm.c
 libsched_la_CFLAGS = $(AM_CFLAGS) $(SERVER_CFLAGS)

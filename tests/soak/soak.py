@@ -600,13 +600,20 @@ class Soak:
         if r is None:
             return None, conn
         if r.status == 200:
-            if deleted:
-                self.stats.error(kind, "job %s served after its DELETE "
-                                 "answered 204" % rec.id)
             doc = r.try_json()
             if not isinstance(doc, dict):
                 self.stats.error(kind, "job %s: not JSON: %r" % (rec.id, r))
                 return None, conn
+            # a DELETE answers at once; until the frames in progress end
+            # the job reads "deleting" (issue 15)
+            if doc.get("status") == "deleting":
+                if not rec.delete_sent:
+                    self.stats.error(kind, "job %s reads deleting with no "
+                                     "DELETE sent" % rec.id)
+                return None, conn
+            if deleted:
+                self.stats.error(kind, "job %s served after its DELETE "
+                                 "answered 204" % rec.id)
             self.observe(rec, doc, seen, kind)
             return doc, conn
         if not self.gone_ok(rec, r):
@@ -1172,8 +1179,17 @@ class Soak:
 
         conn, bad = self.d.connect(REQ_TIMEOUT), []
         for rec in deleted:
-            r, conn = self.request("final", "GET", "/api/v1/jobs/" + rec.id,
-                                   conn=conn)
+            # a job deleted while its last frames rendered reads
+            # "deleting" until they end: a few seconds at most here
+            deadline = time.monotonic() + 30 * lt.SLOW
+            while True:
+                r, conn = self.request("final", "GET",
+                                       "/api/v1/jobs/" + rec.id, conn=conn)
+                if r is None or r.status != 200 or \
+                        (r.try_json() or {}).get("status") != "deleting" or \
+                        time.monotonic() > deadline:
+                    break
+                time.sleep(0.05)
             if r is None or r.status != 404:
                 bad.append((rec.id, r))
         rng = random.Random(self.args.seed)

@@ -186,6 +186,10 @@ void lbd_job_changed(lbd_sched *s, job *j, int write_status, int drop);
 
 /* sched_work.c: the workers */
 void lbd_normals_field(char *buf, size_t cap, int n_normals, int i);
+/* sched_check.c: lbd_sched_check, the cost budget, and the job's assets
+ * in the store (present; a PNG normal map in color). 0, or -1 with err. */
+int lbd_sched_check_limits(lbd_sched *s, const lb_spec *spec, lb_error *err);
+
 /* The header of a PNG file, from its first bytes (sched_recover.c): 0,
  * or -1 when it is no PNG or cannot be read. */
 int lbd_png_file_info(const char *path, uint64_t max_pixels, lb_png_info *info);
