@@ -33,7 +33,8 @@ until the frames in progress end), so it never holds an HTTP thread.
 And with tokens: a tokens file of short tokens, or one that is not a
 regular file (/dev/zero), stops the daemon with an error naming it; a
 request without a token learns nothing of the routes under /api/ (401,
-not 404 or 405); assets are served Cache-Control: private.
+not 404 or 405); ten wrong tokens from one address within a minute put
+it in a backoff (429 with Retry-After, even for the right token); assets are served Cache-Control: private.
 
 Every check asserts what a client sees: status codes, error codes,
 headers, and the assets the state dir holds.
@@ -333,6 +334,19 @@ def tokens(exe, tmp):
     d.token = token
     R.check(d.request("GET", "/api/v1/nothing-here").status == 404,
             "with the token the same path is 404", "")
+    # a backoff after wrong tokens: ten within a minute, then 429
+    got = [d.request("GET", "/api/v1/jobs", token="wrong-token-%02d-xxxxxxxx" % i).status
+           for i in range(10)]
+    R.check(got == [401] * 10, "ten wrong tokens: 401 each", got)
+    r = d.request("GET", "/api/v1/jobs", token="wrong-token-10-xxxxxxxx")
+    wait = r.header("Retry-After")
+    R.check(r.status == 429 and code(r) == "too_many_failures" and wait,
+            "the eleventh: 429 too_many_failures with Retry-After", r)
+    r = d.request("GET", "/api/v1/jobs")
+    R.check(r.status == 429, "meanwhile even the right token waits", r)
+    time.sleep(int(wait or 1) + 0.2)
+    r = d.request("GET", "/api/v1/jobs")
+    R.check(r.status == 200, "after Retry-After the right token is served", r)
     aid = d.upload_id(EX)
     r = d.request("GET", "/api/v1/assets/" + aid)
     cc = r.header("Cache-Control") or ""

@@ -4,6 +4,7 @@
 #ifndef LBD_API_H
 #define LBD_API_H
 
+#include "server/api/auth.h"
 #include "server/http/http.h"
 #include "server/sched/sched.h"
 #include "server/store/store.h"
@@ -21,6 +22,8 @@ typedef struct lbd_server {
 	lbd_events *events;		/* open event streams (api_events.c) */
 	double started_at;		/* CLOCK_REALTIME seconds */
 	lbd_http http;			/* the HTTP layer serving the routes */
+	lbd_auth_guard guard;		/* failed authentications (auth.c) */
+	int guard_ready;
 } lbd_server;
 
 /* The server a request is for. */

@@ -4,6 +4,7 @@
 
 #include "server/api/auth.h"
 #include "server/api/api.h"
+#include "core/clock.h"
 
 #include <errno.h>
 #include <stdio.h>
@@ -183,19 +184,102 @@ lbd_auth_match(char *const *tokens, const char *h)
 	return ok != 0;
 }
 
+void
+lbd_auth_guard_init(lbd_auth_guard *g)
+{
+	memset(g->peers, 0, sizeof g->peers);
+	pthread_mutex_init(&g->mu, NULL);
+}
+
+void
+lbd_auth_guard_destroy(lbd_auth_guard *g)
+{
+	pthread_mutex_destroy(&g->mu);
+}
+
+/* The slot of `peer` (g->mu held): its own, else the least recently used
+ * one, cleared. */
+static int
+guard_slot(lbd_auth_guard *g, const char *peer)
+{
+	int lru = 0;
+
+	for (int i = 0; i < LBD_AUTH_PEERS; i++) {
+		if (strcmp(g->peers[i].peer, peer) == 0)
+			return i;
+		if (g->peers[i].last < g->peers[lru].last)
+			lru = i;
+	}
+	memset(&g->peers[lru], 0, sizeof g->peers[lru]);
+	snprintf(g->peers[lru].peer, sizeof g->peers[lru].peer, "%s", peer);
+	return lru;
+}
+
+/* Seconds the peer is still refused for (0: not), after noting the
+ * outcome of this attempt: 1 failed, 0 succeeded, -1 only asking. */
+static int
+guard(lbd_auth_guard *g, const char *peer, int failed)
+{
+	double now = lb_clock_mono();
+	int i, wait = 0;
+
+	pthread_mutex_lock(&g->mu);
+	i = guard_slot(g, peer);
+	if (g->peers[i].until > now) {
+		wait = (int)(g->peers[i].until - now) + 1;
+	} else if (failed == 1) {
+		if (now - g->peers[i].first > LBD_AUTH_WINDOW_S) {
+			g->peers[i].fails = 0;
+			g->peers[i].first = now;
+		}
+		if (++g->peers[i].fails >= LBD_AUTH_FAILS) {
+			int n = g->peers[i].fails - LBD_AUTH_FAILS;
+			double block = n < 9 ? (double)(1 << n) : LBD_AUTH_BLOCK_MAX_S;
+
+			g->peers[i].until = now + (block < LBD_AUTH_BLOCK_MAX_S ?
+						   block : LBD_AUTH_BLOCK_MAX_S);
+			lbd_log("auth: %d wrong tokens from %s: refused for %.0f s",
+				g->peers[i].fails, peer, g->peers[i].until - now);
+		}
+	} else if (failed == 0) {
+		g->peers[i].fails = 0;
+	}
+	g->peers[i].last = now;
+	pthread_mutex_unlock(&g->mu);
+	return wait;
+}
+
 int
 lbd_auth_request(lbd_request *r, enum MHD_Result *ret)
 {
 	const char *h;
 	json_t *doc;
-	char *text;
+	char *text, peer[64];
 	struct MHD_Response *resp;
+	int wait;
 
 	if (lbd_srv(r)->tokens == NULL)
 		return 1;
+	lbd_peer(r, peer, sizeof peer);
+	if ((wait = guard(&lbd_srv(r)->guard, peer, -1)) > 0) {
+		char secs[16];
+		const char *hdrs[] = { MHD_HTTP_HEADER_RETRY_AFTER, secs, NULL };
+
+		snprintf(secs, sizeof secs, "%d", wait);
+		*ret = lbd_reply_json_hdrs(r, 429,
+			json_pack("{s:{s:s,s:s}}", "error", "code", "too_many_failures",
+				  "message", "too many wrong tokens from this address: retry later"),
+			hdrs);
+		return 0;
+	}
 	h = lbd_header(r, MHD_HTTP_HEADER_AUTHORIZATION);
-	if (lbd_auth_match(lbd_srv(r)->tokens, h))
+	if (lbd_auth_match(lbd_srv(r)->tokens, h)) {
+		(void)guard(&lbd_srv(r)->guard, peer, 0);
 		return 1;
+	}
+	/* a wrong token is a guess; no token is a client that was not told */
+	if (h != NULL)
+		(void)guard(&lbd_srv(r)->guard, peer, 1);
 	doc = json_pack("{s:{s:s,s:s}}", "error", "code", "unauthorized",
 			"message",
 			h == NULL ? "this endpoint needs an 'Authorization: Bearer <token>' header"

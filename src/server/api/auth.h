@@ -4,8 +4,32 @@
 #ifndef LBD_AUTH_H
 #define LBD_AUTH_H
 
+#include <pthread.h>
+
 #include "core/error.h"
 #include "server/http/http.h"
+
+/* Failed authentications per peer address, for a backoff: after
+ * LBD_AUTH_FAILS wrong tokens within LBD_AUTH_WINDOW_S seconds, the peer
+ * is refused (429 with Retry-After) for 1 s, doubling with each further
+ * failure up to LBD_AUTH_BLOCK_MAX_S. A fixed table: the least recently
+ * failed peer makes room. */
+#define LBD_AUTH_FAILS 10
+#define LBD_AUTH_WINDOW_S 60
+#define LBD_AUTH_BLOCK_MAX_S 300
+#define LBD_AUTH_PEERS 256
+
+typedef struct lbd_auth_guard {
+	pthread_mutex_t mu;
+	struct {
+		char peer[64];
+		int fails;
+		double first, last, until;	/* CLOCK_MONOTONIC */
+	} peers[LBD_AUTH_PEERS];
+} lbd_auth_guard;
+
+void lbd_auth_guard_init(lbd_auth_guard *g);
+void lbd_auth_guard_destroy(lbd_auth_guard *g);
 
 /* Read the tokens file: one token per line, surrounding blanks trimmed,
  * blank lines and lines starting with '#' ignored. A file readable by
@@ -29,6 +53,9 @@ int lbd_auth_match(char *const *tokens, const char *authorization);
 int lbd_auth_credentials_ok(lbd_request *r);
 
 /* Check r against its server's tokens (NULL: no authentication, always 1).
+ * A peer in its backoff gets 429 "too_many_failures" with Retry-After,
+ * whatever it sends; a wrong token counts a failure, a right one clears
+ * them.
  * On failure queues 401 with "WWW-Authenticate: Bearer" and a JSON error
  * and returns 0; *ret receives what queueing returned. */
 int lbd_auth_request(lbd_request *r, enum MHD_Result *ret);

@@ -28,6 +28,8 @@ events_stop(void *cls)
 int
 lbd_server_listen(lbd_server *srv, lb_error *err)
 {
+	lbd_auth_guard_init(&srv->guard);
+	srv->guard_ready = 1;
 	srv->http.cfg = &srv->cfg;
 	srv->http.app = (lbd_http_app){
 		.routes = lbd_routes,
@@ -55,6 +57,9 @@ lbd_server_close(lbd_server *srv, int stop_s)
 		lbd_sched_free(srv->sched, stop_s);
 	lbd_store_free(srv->store);
 	lbd_auth_free(srv->tokens);
+	if (srv->guard_ready)
+		lbd_auth_guard_destroy(&srv->guard);
+	srv->guard_ready = 0;
 	srv->sched = NULL;
 	srv->store = NULL;
 	srv->tokens = NULL;

@@ -189,6 +189,10 @@ enum MHD_Result lbd_reply_file(lbd_request *r, int fd, uint64_t size,
 			       const char *cache_control,
 			       const char *const *hdrs);
 
+/* The peer's address as text ("127.0.0.1", "::1") into buf; "" when
+ * unknown. */
+void lbd_peer(lbd_request *r, char *buf, size_t cap);
+
 /* Request header / query argument, NULL when absent. */
 const char *lbd_header(lbd_request *r, const char *name);
 const char *lbd_query(lbd_request *r, const char *name);

@@ -2,6 +2,9 @@
  * request headers and query arguments, times and URL unescaping. */
 #include <config.h>
 
+#include <arpa/inet.h>
+#include <netinet/in.h>
+
 #include "server/http/http_int.h"
 
 #include <errno.h>
@@ -18,6 +21,26 @@
 
 
 /* ---- small helpers ------------------------------------------------------ */
+
+void
+lbd_peer(lbd_request *r, char *buf, size_t cap)
+{
+	const union MHD_ConnectionInfo *ci =
+		MHD_get_connection_info(r->conn, MHD_CONNECTION_INFO_CLIENT_ADDRESS);
+	const struct sockaddr *sa = ci != NULL ? ci->client_addr : NULL;
+
+	if (cap == 0)
+		return;
+	buf[0] = '\0';
+	if (sa == NULL)
+		return;
+	if (sa->sa_family == AF_INET)
+		inet_ntop(AF_INET, &((const struct sockaddr_in *)(const void *)sa)->sin_addr,
+			  buf, (socklen_t)cap);
+	else if (sa->sa_family == AF_INET6)
+		inet_ntop(AF_INET6, &((const struct sockaddr_in6 *)(const void *)sa)->sin6_addr,
+			  buf, (socklen_t)cap);
+}
 
 const char *
 lbd_header(lbd_request *r, const char *name)
