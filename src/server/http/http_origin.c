@@ -88,6 +88,20 @@ is_address(const char *host)
 	return inet_pton(AF_INET, host, a) == 1 || inet_pton(AF_INET6, host, a) == 1;
 }
 
+/* The port the request came in on, from its own connection's daemon:
+ * h->mhd is being set by the starting thread while the first requests
+ * may already be answered. */
+static int
+local_port(lbd_request *r)
+{
+	const union MHD_ConnectionInfo *ci =
+		MHD_get_connection_info(r->conn, MHD_CONNECTION_INFO_DAEMON);
+	const union MHD_DaemonInfo *di = ci != NULL && ci->daemon != NULL ?
+		MHD_get_daemon_info(ci->daemon, MHD_DAEMON_INFO_BIND_PORT) : NULL;
+
+	return di != NULL && di->port != 0 ? di->port : r->http->cfg->listen_port;
+}
+
 /* 1 if the Host header may be served. */
 static int
 host_ok(lbd_request *r)
@@ -95,7 +109,7 @@ host_ok(lbd_request *r)
 	const char *h = lbd_header(r, MHD_HTTP_HEADER_HOST);
 	const char *list = r->http->cfg->allowed_hosts;
 	char host[256];
-	int port, ours = lbd_http_port(r->http);
+	int port, ours = local_port(r);
 
 	if (h == NULL)		/* HTTP/1.0: nothing named, nothing rebound */
 		return 1;
