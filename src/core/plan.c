@@ -407,47 +407,54 @@ away(float v, float grid)
  * reflected by the transfer: moving front-facing patches too would clear
  * the mirror seams of a strongly turned light, but it moved the patches
  * of every silhouette each frame (golem flicker 12.6 against 11.7, the
- * orbit's 14.5 against 13.5). `far` is scratch for 4k, [4c + 3] set by
- * the caller: nonzero for the patches to move. */
+ * orbit's 14.5 against 13.5). far[c].move is set by the caller for
+ * the patches to consider; the rest of far is scratch. */
+/* What keep_on_disc keeps of each patch: whether to move it, and its
+ * farthest lookup from the disc's centre. */
+typedef struct reach {
+	int move;
+	float d2, du, dw;
+} reach;
+
 static void
 keep_on_disc(const lb_plan *p, const lb_guide *g, const lb_clustering *cl,
-	     const float *tc, float grid, float *uc, float *far)
+	     const float *tc, float grid, float *uc, reach *far)
 {
 	const float *disc = p->ex->disc;
 	float a = (float)p->spec.alpha;
 	int any = 0;
 
 	for (int c = 0; c < cl->k; c++) {
-		far[c * 4] = -1.0f;
-		any |= far[c * 4 + 3] != 0.0f;
+		far[c].d2 = -1.0f;
+		any |= far[c].move;
 	}
 	if (!any || !(disc[2] > 0.0f))
 		return;
 	for (uint32_t j = 0; j < g->nfg; j++) {
 		size_t i = g->fg[j];
-		int c = cl->labels[i];
+		reach *f = far + cl->labels[i];
 		float x, y, du, dw, d2;
 
-		if (far[c * 4 + 3] == 0.0f)
+		if (!f->move)
 			continue;
 		x = tc ? tc[i * 2] : (float)(i % (size_t)g->w) + 0.5f;
 		y = tc ? tc[i * 2 + 1] : (float)(i / (size_t)g->w) + 0.5f;
-		du = uc[c * 2] + a * x - disc[0];
-		dw = uc[c * 2 + 1] + a * y - disc[1];
+		du = uc[cl->labels[i] * 2] + a * x - disc[0];
+		dw = uc[cl->labels[i] * 2 + 1] + a * y - disc[1];
 		d2 = du * du + dw * dw;
-		if (d2 > far[c * 4]) {
-			far[c * 4] = d2;
-			far[c * 4 + 1] = du;
-			far[c * 4 + 2] = dw;
+		if (d2 > f->d2) {
+			f->d2 = d2;
+			f->du = du;
+			f->dw = dw;
 		}
 	}
 	for (int c = 0; c < cl->k; c++) {
-		float d = far[c * 4] > 0.0f ? sqrtf(far[c * 4]) : 0.0f;
+		float d = far[c].d2 > 0.0f ? sqrtf(far[c].d2) : 0.0f;
 		float over = d - disc[2];
 
-		if (far[c * 4 + 3] != 0.0f && over > 1.0f) {
-			uc[c * 2] += away(-far[c * 4 + 1] * over / d, grid);
-			uc[c * 2 + 1] += away(-far[c * 4 + 2] * over / d, grid);
+		if (far[c].move && over > 1.0f) {
+			uc[c * 2] += away(-far[c].du * over / d, grid);
+			uc[c * 2 + 1] += away(-far[c].dw * over / d, grid);
 		}
 	}
 }
@@ -464,7 +471,8 @@ lb_plan_render(const lb_plan *p, int f, const lb_guide *map, lb_frame *out,
 	double theta, phi, R[9], t0;
 	float Rf[9], grid = 0.0f, a = (float)p->spec.alpha;
 	float cx = 0.5f * (float)p->ex_w, cy = 0.5f * (float)p->ex_h;
-	float ppu = p->grid.ppu > 0.0f ? p->grid.ppu : 1.0f, *tc = NULL, *far = NULL;
+	float ppu = p->grid.ppu > 0.0f ? p->grid.ppu : 1.0f, *tc = NULL;
+	reach *far = NULL;
 	int ret = -1;
 
 	memset(out, 0, sizeof *out);
@@ -530,7 +538,7 @@ lb_plan_render(const lb_plan *p, int f, const lb_guide *map, lb_frame *out,
 		use = cl != NULL ? cl : p->cl0;
 		grid = (float)(p->spec.anchor_grid * p->ex_w);
 		uc = malloc(sizeof(float) * 2 * (size_t)use->k);
-		far = malloc(sizeof(float) * 4 * (size_t)use->k);
+		far = malloc(sizeof(*far) * (size_t)use->k);
 		if (uc == NULL || far == NULL) {
 			lb_error_nomem(err, "cluster centres");
 			goto out;
@@ -544,7 +552,7 @@ lb_plan_render(const lb_plan *p, int f, const lb_guide *map, lb_frame *out,
 				       (float)(R[i * 3] * m[0] + R[i * 3 + 1] * m[1] +
 					       R[i * 3 + 2] * m[2]);
 			lb_litsphere_uv(r, p->ex_w, p->ex_h, &u, &w);
-			far[c * 4 + 3] = r[2] < 0.0f;
+			far[c].move = r[2] < 0.0f;
 			if (use->pc != NULL) {
 				/* clusters on the surface read the detail at
 				 * surface texture coordinates (tc): round the

@@ -197,56 +197,75 @@ lbd_auth_guard_destroy(lbd_auth_guard *g)
 	pthread_mutex_destroy(&g->mu);
 }
 
-/* The slot of `peer` (g->mu held): its own, else the least recently used
- * one, cleared. */
+/* The slot of `peer` (g->mu held), or -1; with `make`, a new one when it
+ * has none: the least recently failed slot, cleared. */
 static int
-guard_slot(lbd_auth_guard *g, const char *peer)
+guard_slot(lbd_auth_guard *g, const char *peer, int make)
 {
 	int lru = 0;
 
 	for (int i = 0; i < LBD_AUTH_PEERS; i++) {
-		if (strcmp(g->peers[i].peer, peer) == 0)
+		if (g->peers[i].peer[0] != '\0' && strcmp(g->peers[i].peer, peer) == 0)
 			return i;
 		if (g->peers[i].last < g->peers[lru].last)
 			lru = i;
 	}
+	if (!make)
+		return -1;
 	memset(&g->peers[lru], 0, sizeof g->peers[lru]);
 	snprintf(g->peers[lru].peer, sizeof g->peers[lru].peer, "%s", peer);
 	return lru;
 }
 
-/* Seconds the peer is still refused for (0: not), after noting the
- * outcome of this attempt: 1 failed, 0 succeeded, -1 only asking. */
+/* Seconds the peer is refused for (0: not). Only peers that failed have
+ * a slot, so a request that passes costs one look-up. */
 static int
-guard(lbd_auth_guard *g, const char *peer, int failed)
+guard_wait(lbd_auth_guard *g, const char *peer)
 {
 	double now = lb_clock_mono();
 	int i, wait = 0;
 
 	pthread_mutex_lock(&g->mu);
-	i = guard_slot(g, peer);
-	if (g->peers[i].until > now) {
+	i = guard_slot(g, peer, 0);
+	if (i >= 0 && g->peers[i].until > now)
 		wait = (int)(g->peers[i].until - now) + 1;
-	} else if (failed == 1) {
-		if (now - g->peers[i].first > LBD_AUTH_WINDOW_S) {
-			g->peers[i].fails = 0;
-			g->peers[i].first = now;
-		}
-		if (++g->peers[i].fails >= LBD_AUTH_FAILS) {
-			int n = g->peers[i].fails - LBD_AUTH_FAILS;
-			double block = n < 9 ? (double)(1 << n) : LBD_AUTH_BLOCK_MAX_S;
+	pthread_mutex_unlock(&g->mu);
+	return wait;
+}
 
-			g->peers[i].until = now + (block < LBD_AUTH_BLOCK_MAX_S ?
-						   block : LBD_AUTH_BLOCK_MAX_S);
-			lbd_log("auth: %d wrong tokens from %s: refused for %.0f s",
-				g->peers[i].fails, peer, g->peers[i].until - now);
-		}
-	} else if (failed == 0) {
+/* Note a wrong token (failed) or a right one from peer. */
+static void
+guard_note(lbd_auth_guard *g, const char *peer, int failed)
+{
+	double now = lb_clock_mono();
+	int i;
+
+	pthread_mutex_lock(&g->mu);
+	i = guard_slot(g, peer, failed);
+	if (i < 0) {
+		pthread_mutex_unlock(&g->mu);
+		return;
+	}
+	if (!failed) {		/* the right token: forgiven */
+		memset(&g->peers[i], 0, sizeof g->peers[i]);
+		pthread_mutex_unlock(&g->mu);
+		return;
+	}
+	if (now - g->peers[i].first > LBD_AUTH_WINDOW_S) {
 		g->peers[i].fails = 0;
+		g->peers[i].first = now;
+	}
+	if (++g->peers[i].fails >= LBD_AUTH_FAILS) {
+		int n = g->peers[i].fails - LBD_AUTH_FAILS;
+		double block = n < 9 ? (double)(1 << n) : LBD_AUTH_BLOCK_MAX_S;
+
+		g->peers[i].until = now + (block < LBD_AUTH_BLOCK_MAX_S ?
+					   block : LBD_AUTH_BLOCK_MAX_S);
+		lbd_log("auth: %d wrong tokens from %s: refused for %.0f s",
+			g->peers[i].fails, peer, g->peers[i].until - now);
 	}
 	g->peers[i].last = now;
 	pthread_mutex_unlock(&g->mu);
-	return wait;
 }
 
 int
@@ -261,7 +280,7 @@ lbd_auth_request(lbd_request *r, enum MHD_Result *ret)
 	if (lbd_srv(r)->tokens == NULL)
 		return 1;
 	lbd_peer(r, peer, sizeof peer);
-	if ((wait = guard(&lbd_srv(r)->guard, peer, -1)) > 0) {
+	if ((wait = guard_wait(&lbd_srv(r)->guard, peer)) > 0) {
 		char secs[16];
 		const char *hdrs[] = { MHD_HTTP_HEADER_RETRY_AFTER, secs, NULL };
 
@@ -274,12 +293,12 @@ lbd_auth_request(lbd_request *r, enum MHD_Result *ret)
 	}
 	h = lbd_header(r, MHD_HTTP_HEADER_AUTHORIZATION);
 	if (lbd_auth_match(lbd_srv(r)->tokens, h)) {
-		(void)guard(&lbd_srv(r)->guard, peer, 0);
+		guard_note(&lbd_srv(r)->guard, peer, 0);
 		return 1;
 	}
 	/* a wrong token is a guess; no token is a client that was not told */
 	if (h != NULL)
-		(void)guard(&lbd_srv(r)->guard, peer, 1);
+		guard_note(&lbd_srv(r)->guard, peer, 1);
 	doc = json_pack("{s:{s:s,s:s}}", "error", "code", "unauthorized",
 			"message",
 			h == NULL ? "this endpoint needs an 'Authorization: Bearer <token>' header"

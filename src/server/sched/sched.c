@@ -407,17 +407,16 @@ delete_job(lbd_sched *s, const char *id, const char *how)
 		lbd_job_changed(s, j, 1, 0);
 
 	pthread_mutex_lock(&s->mu);
-	if (j->inflight > 0 && s->reaper_started) {
-		/* frames of it still render: the reaper removes it when they
-		 * have ended; the caller does not wait */
+	if (j->inflight > 0) {
+		/* frames of it still render: the reaper (running from
+		 * lbd_sched_new to lbd_sched_free) removes it when they have
+		 * ended; the caller does not wait */
 		j->remove_pending = 1;
 		j->remove_how = how;
 		pthread_cond_broadcast(&s->idle_cv);
 		pthread_mutex_unlock(&s->mu);
 		return 0;
 	}
-	while (j->inflight > 0)
-		pthread_cond_wait(&s->idle_cv, &s->mu);
 	pthread_mutex_unlock(&s->mu);
 	remove_job(s, j, how);
 	return 0;

@@ -3,15 +3,15 @@
  * normal map that holds normals). */
 #include "server/sched/sched_int.h"
 
+/* Asset `id` of field exists; its path into path[PATH_MAX]. */
 static int
-check_asset(lbd_sched *s, const char *field, const char *id, lb_error *err)
+check_asset(lbd_sched *s, const char *field, const char *id, char *path,
+	    lb_error *err)
 {
-	char path[PATH_MAX];
-
 	if (id == NULL)
 		return lb_error_set(err, LB_EINVAL, field, "%s: is required",
 				    field);
-	if (lbd_job_asset_path(s, field, id, path, sizeof path, err) < 0)
+	if (lbd_job_asset_path(s, field, id, path, PATH_MAX, err) < 0)
 		return -1;
 	if (!lbd_store_asset_exists(s->store, id))
 		return lb_error_set(err, LB_EINVAL, field, "%s: no asset %s",
@@ -73,35 +73,38 @@ lbd_sched_check_cost(const lbd_sched *s, const lb_spec *spec, int w, int h,
 int
 lbd_sched_check_limits(lbd_sched *s, const lb_spec *spec, lb_error *err)
 {
+	char field[32], path[PATH_MAX];
+
 	if (lbd_sched_check(s, spec, err) < 0)
 		return -1;
-	if (check_asset(s, "exemplar", spec->exemplar, err) < 0)
+	if (check_asset(s, "exemplar", spec->exemplar, path, err) < 0)
 		return -1;
 	for (int i = 0; i < spec->n_normals; i++) {
-		char field[32], path[PATH_MAX];
 		lb_png_info info;
+		int png, w, h;
 
 		lbd_normals_field(field, sizeof field, spec->n_normals, i);
-		if (check_asset(s, field, spec->normals[i], err) < 0)
+		if (check_asset(s, field, spec->normals[i], path, err) < 0)
 			return -1;
-		if (i == 0 && lbd_job_asset_path(s, field, spec->normals[0], path,
-						 sizeof path, err) == 0) {
-			int w, h;
-
-			if (lbd_map_file_size(path, spec, s->cfg.max_pixels, &w, &h) == 0 &&
-			    lbd_sched_check_cost(s, spec, w, h, err) < 0)
-				return -1;
-		}
+		png = lbd_png_file_info(path, s->cfg.max_pixels, &info) == 0;
 		/* what would fail only at render: a gray PNG holds no
 		 * normals (an EXR's channels are checked by its layer) */
-		if (lbd_job_asset_path(s, field, spec->normals[i], path,
-				       sizeof path, err) == 0 &&
-		    lbd_png_file_info(path, s->cfg.max_pixels, &info) == 0 &&
-		    info.channels < 3)
+		if (png && info.channels < 3)
 			return lb_error_set(err, LB_EINVAL, field,
 					    "%s: asset %s is a gray%s PNG, which holds no normals: a normal map is RGB or RGBA",
 					    field, spec->normals[i],
 					    info.channels == 2 ? "+alpha" : "");
+		/* the cost, from the first map's size */
+		if (i > 0)
+			continue;
+		if (png) {
+			w = info.w;
+			h = info.h;
+		} else if (lbd_map_file_size(path, spec, s->cfg.max_pixels, &w, &h) < 0) {
+			continue;	/* the render says what is wrong */
+		}
+		if (lbd_sched_check_cost(s, spec, w, h, err) < 0)
+			return -1;
 	}
 	return 0;
 }

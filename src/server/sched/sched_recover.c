@@ -2,17 +2,18 @@
  * registry, unfinished ones resumed from the frames already on disk. */
 #include "server/sched/sched_int.h"
 
-int
-lbd_png_file_info(const char *path, uint64_t max_pixels, lb_png_info *info)
+/* Up to cap bytes from the start of the file at path; -1 when it cannot
+ * be opened. */
+static ssize_t
+read_prefix(const char *path, unsigned char *buf, size_t cap)
 {
-	unsigned char buf[64];
 	size_t got = 0;
 	int fd = open(path, O_RDONLY | O_CLOEXEC);
 
 	if (fd < 0)
 		return -1;
-	while (got < sizeof buf) {
-		ssize_t r = read(fd, buf + got, sizeof buf - got);
+	while (got < cap) {
+		ssize_t r = read(fd, buf + got, cap - got);
 
 		if (r < 0 && errno == EINTR)
 			continue;
@@ -21,32 +22,45 @@ lbd_png_file_info(const char *path, uint64_t max_pixels, lb_png_info *info)
 		got += (size_t)r;
 	}
 	close(fd);
-	return lb_png_probe(buf, got, max_pixels, info, NULL);
+	return (ssize_t)got;
 }
 
-/* Size of a PNG file from its header. */
-static int
-png_file_size(const char *path, uint64_t max_pixels, int *w, int *h)
+int
+lbd_png_file_info(const char *path, uint64_t max_pixels, lb_png_info *info)
 {
-	lb_png_info info;
+	unsigned char buf[64];
+	ssize_t got = read_prefix(path, buf, sizeof buf);
 
-	if (lbd_png_file_info(path, max_pixels, &info) < 0)
-		return -1;
-	*w = info.w;
-	*h = info.h;
-	return 0;
+	return got < 0 ? -1 : lb_png_probe(buf, (size_t)got, max_pixels, info, NULL);
 }
+
+/* An EXR header has no fixed length, but it is small: its first MiB is
+ * read, and the whole file only when the header is longer. */
+#define EXR_HEAD_BYTES ((size_t)1 << 20)
 
 int
 lbd_map_file_size(const char *path, const lb_spec *spec, uint64_t max_pixels,
 		  int *w, int *h)
 {
+	lb_png_info info;
 	unsigned char *buf;
 	size_t len;
+	ssize_t got;
 	int rc;
 
-	if (png_file_size(path, max_pixels, w, h) == 0)
+	if (lbd_png_file_info(path, max_pixels, &info) == 0) {
+		*w = info.w;
+		*h = info.h;
 		return 0;
+	}
+	if ((buf = malloc(EXR_HEAD_BYTES)) == NULL)
+		return -1;
+	got = read_prefix(path, buf, EXR_HEAD_BYTES);
+	rc = got < 0 ? -1 : lb_map_probe(buf, (size_t)got, max_pixels, spec->layer,
+					 w, h, NULL);
+	free(buf);
+	if (rc == 0 || got < 0 || (size_t)got < EXR_HEAD_BYTES)
+		return rc;
 	if (lb_file_read(path, (size_t)1 << 30, &buf, &len, NULL) < 0)
 		return -1;
 	rc = lb_map_probe(buf, len, max_pixels, spec->layer, w, h, NULL);
@@ -70,7 +84,8 @@ scan_frames(lbd_sched *s, job *j)
 
 	for (int f = 0; f < j->total; f++) {
 		char path[PATH_MAX], mpath[PATH_MAX];
-		int w, h, ok;
+		lb_png_info fi;
+		int ok;
 
 		if (j->status == LBD_SUCCEEDED) {
 			j->fstate[f] = FR_DONE;
@@ -94,8 +109,8 @@ scan_frames(lbd_sched *s, job *j)
 						      &mw, &mh) == 0;
 			}
 			ok = have_size &&
-			     png_file_size(path, s->cfg.max_pixels, &w, &h) == 0 &&
-			     w == mw && h == mh;
+			     lbd_png_file_info(path, s->cfg.max_pixels, &fi) == 0 &&
+			     fi.w == mw && fi.h == mh;
 		}
 		if (ok) {
 			j->fstate[f] = FR_DONE;
