@@ -11,6 +11,7 @@ libcore_la_SOURCES = \
 	src/core/spec.c src/core/spec.h \
 	src/core/guide.c src/core/guide.h \
 	src/core/rng.h src/core/clock.h src/core/simd.h \
+	src/core/cancel.c src/core/cancel.h \
 	src/core/lighting.c src/core/lighting.h \
 	src/core/separate.c src/core/separate.h \
 	src/core/litsphere.c src/core/litsphere.h \
@@ -75,13 +76,14 @@ libsrvbase_la_CFLAGS = $(AM_CFLAGS) $(SERVER_CFLAGS)
 # the state dir: assets, job folders, garbage collection
 libstore_la_SOURCES = \
 	src/server/store/store.c src/server/store/store.h \
-	src/server/store/store_int.h src/server/store/store_gc.c
+	src/server/store/store_int.h src/server/store/store_gc.c \
+	src/server/store/store_budget.c
 libstore_la_CFLAGS = $(AM_CFLAGS) $(SERVER_CFLAGS)
 # the scheduler: jobs, workers, recovery, the Slurm backend
 libsched_la_SOURCES = \
 	src/server/sched/sched.c src/server/sched/sched.h \
 	src/server/sched/sched_int.h src/server/sched/sched_views.c \
-	src/server/sched/sched_check.c \
+	src/server/sched/sched_check.c src/server/sched/sched_fair.c \
 	src/server/sched/sched_job.c src/server/sched/sched_work.c \
 	src/server/sched/sched_recover.c src/server/sched/sched_slurm.c
 libsched_la_CFLAGS = $(AM_CFLAGS) $(SERVER_CFLAGS)
@@ -209,6 +211,7 @@ cli_tests = tests/cli/test_cli.sh
 # the layering: every #include in src/ along an edge doc/hacking.md allows
 layer_tests = tests/check_layers.sh
 integration_tests = tests/integration/test_api.py tests/integration/test_security.py \
+	tests/integration/test_quota.py \
 	tests/integration/test_systemd.sh
 # Tests that need the machine to themselves: valgrind runs all of a
 # program's threads on one core, and the soak loads the daemon with clients

@@ -678,7 +678,7 @@ nomem:
 
 lb_clustering *
 lb_cluster(const lb_guide *g, const float *nrm, int k, double wp,
-	   const lb_kmeans_opts *opts, lb_error *err)
+	   const lb_cancel *stop, const lb_kmeans_opts *opts, lb_error *err)
 {
 	km m;
 	lb_clustering *out = NULL;
@@ -709,7 +709,11 @@ lb_cluster(const lb_guide *g, const float *nrm, int k, double wp,
 	if (exact) {
 		max_iter = opts->max_iter > 0 ? opts->max_iter : 1000;
 		while (it < max_iter) {
-			uint64_t ch = km_assign(&m, 1);
+			uint64_t ch;
+
+			if (lb_cancel_check(stop, err) < 0)
+				goto out;
+			ch = km_assign(&m, 1);
 
 			it++;
 			if (ch == 0)
@@ -728,7 +732,11 @@ lb_cluster(const lb_guide *g, const float *nrm, int k, double wp,
 		level = step == 16 ? 0 : step == 4 ? 1 : 2;
 		for (; step > 1; step /= 4, level++) {
 			for (int i = 0; i < budget[level] && it < max_iter - 2; i++) {
-				uint64_t ch = km_assign(&m, step);
+				uint64_t ch;
+
+				if (lb_cancel_check(stop, err) < 0)
+					goto out;
+				ch = km_assign(&m, step);
 
 				it++;
 				km_update(&m, step);
@@ -737,7 +745,11 @@ lb_cluster(const lb_guide *g, const float *nrm, int k, double wp,
 			}
 		}
 		for (int i = 0; i < KM_FULL_PASSES && it < max_iter; i++) {
-			uint64_t ch = km_assign(&m, 1);
+			uint64_t ch;
+
+			if (lb_cancel_check(stop, err) < 0)
+				goto out;
+			ch = km_assign(&m, 1);
 
 			it++;
 			if (ch * 1000 <= (uint64_t)m.n)

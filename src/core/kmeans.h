@@ -5,6 +5,7 @@
 
 #include <stdint.h>
 
+#include "cancel.h"
 #include "error.h"
 #include "guide.h"
 
@@ -45,9 +46,12 @@ typedef struct lb_kmeans_opts lb_kmeans_opts;
  * seed. The result depends on nothing else: no seed, no
  * thread count. NULL with `err` on failure (no foreground, no memory);
  * free with lb_clustering_free. Cost: O(iterations x pixels x nearby
- * centres). `opts`: NULL, or the tests' knobs (kmeans_test.h). */
+ * centres). `stop` (NULL: none) is polled between iterations: a stop
+ * fails the call with LB_ECANCELED. `opts`: NULL, or the tests' knobs
+ * (kmeans_test.h). */
 lb_clustering *lb_cluster(const lb_guide *g, const float *n, int k, double wp,
-			  const lb_kmeans_opts *opts, lb_error *err);
+			  const lb_cancel *stop, const lb_kmeans_opts *opts,
+			  lb_error *err);
 
 /* The cubes a job's surface clustering starts from, fixed by frame 0:
  * positions are measured from `lo` in units of `unit` (the largest side

@@ -135,10 +135,11 @@ lb_plan_set_surface(lb_plan *p, const lb_guide *map0, lb_error *err)
 /* The clustering of guidance n on map g: on the surface when the map has
  * a position pass, on the screen otherwise. */
 static lb_clustering *
-cluster(const lb_plan *p, const lb_guide *g, const float *n, lb_error *err)
+cluster(const lb_plan *p, const lb_guide *g, const float *n,
+	const lb_cancel *stop, lb_error *err)
 {
 	if (g->pos == NULL)
-		return lb_cluster(g, n, p->spec.k, p->spec.wp, NULL, err);
+		return lb_cluster(g, n, p->spec.k, p->spec.wp, stop, NULL, err);
 	if (!p->has_grid) {
 		lb_error_set(err, LB_EINTERNAL, NULL,
 			     "a job with position passes needs frame 0's box (lb_plan_set_surface)");
@@ -177,7 +178,7 @@ lb_plan_add_map(lb_plan *p, const lb_guide *map, lb_error *err)
 	    lb_plan_set_surface(p, map, err) < 0)
 		return -1;
 	if (spec->mode == LB_MODE_MULTILAYER) {
-		p->cl0 = cluster(p, map, p->g0, err);
+		p->cl0 = cluster(p, map, p->g0, NULL, err);
 		if (p->cl0 == NULL)
 			return -1;
 	}
@@ -463,6 +464,13 @@ int
 lb_plan_render(const lb_plan *p, int f, const lb_guide *map, lb_frame *out,
 	       lb_error *err)
 {
+	return lb_plan_render_until(p, f, map, NULL, out, err);
+}
+
+int
+lb_plan_render_until(const lb_plan *p, int f, const lb_guide *map,
+		     const lb_cancel *stop, lb_frame *out, lb_error *err)
+{
 	const lb_guide *g = p->map != NULL ? p->map : map;
 	lb_clustering *cl = NULL;
 	const lb_clustering *use = NULL;
@@ -523,6 +531,8 @@ lb_plan_render(const lb_plan *p, int f, const lb_guide *map, lb_frame *out,
 			goto out;
 	}
 	out->times.guidance = lb_clock_mono() - t0;
+	if (lb_cancel_check(stop, err) < 0)
+		goto out;
 
 	if (p->spec.mode == LB_MODE_STYLEBLIT) {
 		ret = render_styleblit(p, g, n, out, err);
@@ -531,8 +541,8 @@ lb_plan_render(const lb_plan *p, int f, const lb_guide *map, lb_frame *out,
 	if (p->spec.mode == LB_MODE_MULTILAYER) {
 		t0 = lb_clock_mono();
 		if (p->cl0 == NULL) {
-			cl = cluster(p, g, g0 != NULL ? g0 : n, err);
-			if (cl == NULL)
+			cl = cluster(p, g, g0 != NULL ? g0 : n, stop, err);
+			if (cl == NULL || lb_cancel_check(stop, err) < 0)
 				goto out;
 		}
 		use = cl != NULL ? cl : p->cl0;
@@ -592,6 +602,8 @@ lb_plan_render(const lb_plan *p, int f, const lb_guide *map, lb_frame *out,
 		lb_transfer_run(&t, out->layer);
 	}
 	out->times.transfer = lb_clock_mono() - t0;
+	if (lb_cancel_check(stop, err) < 0)
+		goto out;
 	t0 = lb_clock_mono();
 	if (use != NULL && label_layers(p, g, use->labels, out, err) < 0)
 		goto out;

@@ -3,6 +3,7 @@
 #ifndef LB_PLAN_H
 #define LB_PLAN_H
 
+#include "cancel.h"
 #include "error.h"
 #include "guide.h"
 #include "image.h"
@@ -70,6 +71,12 @@ int lb_plan_is_sequence(const lb_plan *plan);
  * to call concurrently on one plan. */
 int lb_plan_render(const lb_plan *plan, int f, const lb_guide *map,
 		   lb_frame *out, lb_error *err);
+
+/* lb_plan_render that polls `stop` (cancel.h) between its stages and
+ * between k-means iterations, and fails with LB_ECANCELED once it says
+ * stop (a canceled job, a frame over its time limit). NULL: never. */
+int lb_plan_render_until(const lb_plan *plan, int f, const lb_guide *map,
+			 const lb_cancel *stop, lb_frame *out, lb_error *err);
 
 /* Free the frame's rasters; the struct itself is the caller's. */
 void lb_frame_release(lb_frame *fr);

@@ -55,6 +55,10 @@ lbd_config_defaults(lbd_config *c, int installed)
 	c->max_k = 4096;
 	c->max_queued_jobs = 1000;
 	c->max_job_cost = 3000;
+	c->max_client_frames = 20000;
+	c->max_client_running_jobs = 0;
+	c->frame_timeout_s = 600;
+	c->max_store_bytes = 0;
 	c->max_connections = 4096;
 	c->request_timeout_s = 60;
 	c->job_ttl_s = 7 * 24 * 3600;
@@ -259,6 +263,10 @@ static const struct key {
 	{ "max_k", K_INT, F(max_k), 1, 4096, "params.k" },
 	{ "max_queued_jobs", K_INT, F(max_queued_jobs), 1, 1000000, NULL },
 	{ "max_job_cost", K_INT, F(max_job_cost), 0, 2000000000, NULL },
+	{ "max_client_frames", K_INT, F(max_client_frames), 0, 2000000000, NULL },
+	{ "max_client_running_jobs", K_INT, F(max_client_running_jobs), 0, 1000000, NULL },
+	{ "frame_timeout", K_INT, F(frame_timeout_s), 0, 7 * 86400, NULL },
+	{ "max_store_bytes", K_U64, F(max_store_bytes), 0, (uint64_t)1 << 50, NULL },
 	{ "max_connections", K_INT, F(max_connections), 1, 100000, NULL },
 	{ "max_connections_per_client", K_INT, F(max_connections_per_client), 0, 100000, NULL },
 	{ "max_event_streams", K_INT, F(max_event_streams), 0, 100000, NULL },

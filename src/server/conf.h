@@ -27,6 +27,11 @@ typedef struct lbd_config {
 	int max_k;			/* 4096 */
 	int max_queued_jobs;		/* 1000 */
 	int max_job_cost;		/* 3000 (lbd_job_cost's unit); 0 = none */
+	int max_client_frames;		/* 20000: frames one client may have
+					 * queued or rendering; 0 = no cap */
+	int max_client_running_jobs;	/* 0 = no cap besides the scheduler's */
+	int frame_timeout_s;		/* 600: a frame's wall-clock limit; 0 = none */
+	uint64_t max_store_bytes;	/* 0 = no budget: the state dir's size */
 	int max_connections;		/* 4096 */
 	int max_connections_per_client;	/* 0 = no cap: per peer address */
 	int max_event_streams;		/* 0 = no cap: open SSE streams */

@@ -53,7 +53,7 @@ lbd_demo_submit(lbd_store *store, lbd_sched *sched,
 	spec.layers = LB_SAMPLE_LAYERS;
 	if (lb_spec_check(&spec, err) < 0)
 		goto out;
-	rc = lbd_sched_submit(sched, &spec, id, err);
+	rc = lbd_sched_submit(sched, "demo", &spec, id, err);
 out:
 	lb_spec_free(&spec);
 	lb_image_free(ex);

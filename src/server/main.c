@@ -4,6 +4,7 @@
 #include <config.h>
 
 #include <errno.h>
+#include <inttypes.h>
 #include <getopt.h>
 #include <limits.h>
 #include <pthread.h>
@@ -304,6 +305,14 @@ open_server(lbd_server *srv, double t0)
 			lbd_log("removed %d temporary file%s left in job folders by an earlier run",
 				n, n == 1 ? "" : "s");
 	}
+	if (lbd_store_set_budget(srv->store, srv->cfg.max_store_bytes, &err) < 0) {
+		lbd_log("state dir: %s", err.msg);
+		lbd_server_close(srv, SCHED_STOP_S);
+		return 1;
+	}
+	if (srv->cfg.max_store_bytes > 0)
+		lbd_log("state dir: %" PRIu64 " of max_store_bytes %" PRIu64 " in use",
+			lbd_store_used(srv->store), srv->cfg.max_store_bytes);
 	srv->sched = lbd_sched_new(srv->store, &srv->cfg, &err);
 	if (srv->sched == NULL) {
 		lbd_log("scheduler: %s", err.msg);

@@ -159,12 +159,12 @@ submit_fixed_job(void)
 	lb_error_clear(&err);
 	if (lb_job_parse(text, strlen(text), &spec, 1, NULL, NULL, &err) != 0)
 		fz_fail("the fixed job: %s", err.msg);
-	if (lbd_sched_submit(d.srv.sched, &spec, d.job, &err) != 0) {
+	if (lbd_sched_submit(d.srv.sched, "test", &spec, d.job, &err) != 0) {
 		/* the queue is full of the inputs' jobs: make room */
 		if (err.code != LB_ELIMIT)
 			fz_fail("submitting the fixed job: %s", err.msg);
 		delete_other_jobs();
-		if (lbd_sched_submit(d.srv.sched, &spec, d.job, &err) != 0)
+		if (lbd_sched_submit(d.srv.sched, "test", &spec, d.job, &err) != 0)
 			fz_fail("submitting the fixed job: %s", err.msg);
 	}
 	lb_spec_free(&spec);

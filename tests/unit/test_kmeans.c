@@ -26,7 +26,7 @@ test_centres_are_means(void **state)
 {
 	(void)state;
 	lb_guide *g = tu_bumpy_guide(96, 80);
-	lb_clustering *c = lb_cluster(g, g->n, 30, 4.0, NULL, NULL);
+	lb_clustering *c = lb_cluster(g, g->n, 30, 4.0, NULL, NULL, NULL);
 	double *acc = calloc(30 * 6, sizeof(double));
 
 	assert_non_null(c);
@@ -71,7 +71,7 @@ test_exact_is_lloyd_fixed_point(void **state)
 	int ks[] = { 40, 100 };
 
 	for (int i = 0; i < 2; i++) {
-		lb_clustering *c = lb_cluster(g, g->n, ks[i], 4.0, &o, NULL);
+		lb_clustering *c = lb_cluster(g, g->n, ks[i], 4.0, NULL, &o, NULL);
 		uint32_t wrong = 0;
 
 		assert_non_null(c);
@@ -109,8 +109,8 @@ test_fast_quality(void **state)
 	int ks[] = { 20, 200 };
 
 	for (int i = 0; i < 2; i++) {
-		lb_clustering *f = lb_cluster(g, g->n, ks[i], 4.0, NULL, NULL);
-		lb_clustering *r = lb_cluster(g, g->n, ks[i], 4.0, &ex, NULL);
+		lb_clustering *f = lb_cluster(g, g->n, ks[i], 4.0, NULL, NULL, NULL);
+		lb_clustering *r = lb_cluster(g, g->n, ks[i], 4.0, NULL, &ex, NULL);
 		double fi, ri;
 
 		assert_non_null(f);
@@ -138,8 +138,8 @@ test_simd_paths_agree(void **state)
 	for (int i = 0; i < 4; i++) {
 		lb_kmeans_opts wide = { .exact = i / 2 };
 		lb_kmeans_opts sse2 = { .exact = i / 2, .sse2_only = 1 };
-		lb_clustering *a = lb_cluster(g, g->n, ks[i % 2], 4.0, &wide, NULL);
-		lb_clustering *b = lb_cluster(g, g->n, ks[i % 2], 4.0, &sse2, NULL);
+		lb_clustering *a = lb_cluster(g, g->n, ks[i % 2], 4.0, NULL, &wide, NULL);
+		lb_clustering *b = lb_cluster(g, g->n, ks[i % 2], 4.0, NULL, &sse2, NULL);
 
 		assert_non_null(a);
 		assert_non_null(b);
@@ -160,10 +160,10 @@ test_deterministic_and_clamped(void **state)
 {
 	(void)state;
 	lb_guide *g = tu_bumpy_guide(64, 64);
-	lb_clustering *a = lb_cluster(g, g->n, 50, 4.0, NULL, NULL);
-	lb_clustering *b = lb_cluster(g, g->n, 50, 4.0, NULL, NULL);
-	lb_clustering *all = lb_cluster(g, g->n, 4096, 4.0, NULL, NULL);
-	lb_clustering *one = lb_cluster(g, g->n, 1, 4.0, NULL, NULL);
+	lb_clustering *a = lb_cluster(g, g->n, 50, 4.0, NULL, NULL, NULL);
+	lb_clustering *b = lb_cluster(g, g->n, 50, 4.0, NULL, NULL, NULL);
+	lb_clustering *all = lb_cluster(g, g->n, 4096, 4.0, NULL, NULL, NULL);
+	lb_clustering *one = lb_cluster(g, g->n, 1, 4.0, NULL, NULL, NULL);
 
 	assert_memory_equal(a->labels, b->labels, 64 * 64 * sizeof(int32_t));
 	assert_memory_equal(a->nc, b->nc, (size_t)a->k * 3 * sizeof(float));
@@ -191,8 +191,8 @@ test_rotation_equivariance(void **state)
 
 	lb_rotation(25, -40, R);
 	lb_rotate_normals(R, g->n, rn, g->fg, g->nfg);
-	a = lb_cluster(g, g->n, 60, 4.0, NULL, NULL);
-	b = lb_cluster(g, rn, 60, 4.0, NULL, NULL);
+	a = lb_cluster(g, g->n, 60, 4.0, NULL, NULL, NULL);
+	b = lb_cluster(g, rn, 60, 4.0, NULL, NULL, NULL);
 	assert_int_equal(a->k, b->k);
 	for (size_t i = 0; i < npx; i++)
 		same += a->labels[i] == b->labels[i];
@@ -220,7 +220,7 @@ test_no_position_weight(void **state)
 	(void)state;
 	lb_guide *g = tu_bumpy_guide(60, 50);
 	lb_kmeans_opts o = { .exact = 1 };
-	lb_clustering *c = lb_cluster(g, g->n, 12, 0.0, &o, NULL);
+	lb_clustering *c = lb_cluster(g, g->n, 12, 0.0, NULL, &o, NULL);
 	uint32_t wrong = 0;
 
 	assert_non_null(c);
@@ -251,7 +251,7 @@ test_no_foreground(void **state)
 	lb_error err;
 
 	lb_guide_index(g);
-	assert_null(lb_cluster(g, g->n, 5, 4.0, NULL, &err));
+	assert_null(lb_cluster(g, g->n, 5, 4.0, NULL, NULL, &err));
 	assert_non_null(strstr(err.msg, "no foreground"));
 	lb_guide_free(g);
 }
@@ -318,9 +318,9 @@ test_coherent_under_small_change(void **state)
 	lb_guide *a = tu_turned_figure(W, H, 0.0, 0, 0);
 	lb_guide *b = tu_turned_figure(W, H, 0.5, 0, 1);
 	lb_guide *c = tu_turned_figure(W, H, 0.5, 1, 1);
-	lb_clustering *ca = lb_cluster(a, a->n, 24, 4.0, NULL, NULL);
-	lb_clustering *cb = lb_cluster(b, b->n, 24, 4.0, NULL, NULL);
-	lb_clustering *cc = lb_cluster(c, c->n, 24, 4.0, NULL, NULL);
+	lb_clustering *ca = lb_cluster(a, a->n, 24, 4.0, NULL, NULL, NULL);
+	lb_clustering *cb = lb_cluster(b, b->n, 24, 4.0, NULL, NULL, NULL);
+	lb_clustering *cc = lb_cluster(c, c->n, 24, 4.0, NULL, NULL, NULL);
 	double kb, kc;
 
 	assert_non_null(ca);
@@ -398,8 +398,8 @@ cluster_both_ways(const lb_guide *a, const lb_guide *b, both_ways *t)
 	assert_int_equal(lb_surface_grid_fit(a, 40, &t->grid, NULL), 0);
 	t->ca = lb_cluster_surface(a, a->n, &t->grid, 40, 4.0, NULL, NULL);
 	t->cb = lb_cluster_surface(b, b->n, &t->grid, 40, 4.0, NULL, NULL);
-	t->sa = lb_cluster(a, a->n, 40, 4.0, NULL, NULL);
-	t->sb = lb_cluster(b, b->n, 40, 4.0, NULL, NULL);
+	t->sa = lb_cluster(a, a->n, 40, 4.0, NULL, NULL, NULL);
+	t->sb = lb_cluster(b, b->n, 40, 4.0, NULL, NULL, NULL);
 	assert_non_null(t->ca);
 	assert_non_null(t->cb);
 	assert_non_null(t->sa);

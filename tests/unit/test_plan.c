@@ -5,6 +5,7 @@
 
 #include <pthread.h>
 
+#include "core/clock.h"
 #include "core/kmeans.h"
 #include "core/lighting.h"
 #include "core/plan.h"
@@ -379,7 +380,7 @@ test_reuse_equals_per_frame_clustering(void **state)
 	lb_frame_angles(&s, 4, &th, &ph);
 	lb_rotation(th, ph, R);
 	lb_rotate_normals(R, g->n, n, g->fg, g->nfg);
-	lb_clustering *c = lb_cluster(g, n, 40, s.wp, NULL, NULL);
+	lb_clustering *c = lb_cluster(g, n, 40, s.wp, NULL, NULL, NULL);
 	for (size_t i = 0; i < npx; i++)
 		same += ((uint16_t *)fr.layer[LB_LAYER_LABELS]->data)[i] ==
 			(uint16_t)(c->labels[i] + 1);
@@ -487,6 +488,55 @@ test_sequence(void **state)
 	lb_frame_release(&fr);
 	assert_int_equal(lb_plan_render(p, 2, g, &fr, &err), -1);
 	assert_non_null(strstr(err.msg, "outside 0..1"));
+	lb_plan_free(p);
+	lb_guide_free(g);
+	lb_image_free(ex);
+}
+
+/* a stop request (a set flag, a deadline passed) ends a render with
+ * LB_ECANCELED and nothing in the frame; an unset one changes nothing */
+static void
+test_render_until(void **state)
+{
+	(void)state;
+	lb_image *ex = lit_exemplar(64);
+	lb_guide *g = tu_bumpy_guide(96, 96);
+	atomic_int flag = 0;
+	lb_cancel go = { &flag, 0.0 }, later = { NULL, 0.0 };
+	lb_spec s;
+	lb_frame a, b;
+	lb_error err;
+	lb_plan *p;
+
+	lb_spec_init(&s);
+	s.n_normals = 2;
+	s.frames = 2;
+	s.layers = LB_LAYER_BIT(LB_LAYER_FINAL) | LB_LAYER_BIT(LB_LAYER_LABELS);
+	p = lb_plan_new(&s, ex, NULL, &err);
+	assert_non_null(p);
+	/* not stopped: the same frame as lb_plan_render */
+	later.deadline = lb_clock_mono() + 3600.0;
+	assert_int_equal(lb_plan_render(p, 1, g, &a, &err), 0);
+	assert_int_equal(lb_plan_render_until(p, 1, g, &later, &b, &err), 0);
+	assert_memory_equal(a.layer[LB_LAYER_FINAL]->data,
+			    b.layer[LB_LAYER_FINAL]->data,
+			    a.layer[LB_LAYER_FINAL]->stride *
+			    (size_t)a.layer[LB_LAYER_FINAL]->h);
+	lb_frame_release(&a);
+	lb_frame_release(&b);
+	/* the flag set: canceled, nothing left in the frame */
+	atomic_store(&flag, 1);
+	assert_int_equal(lb_plan_render_until(p, 1, g, &go, &b, &err), -1);
+	assert_int_equal(err.code, LB_ECANCELED);
+	assert_string_equal(err.msg, "canceled");
+	assert_null(b.layer[LB_LAYER_FINAL]);
+	assert_int_equal(lb_cancel_timed_out(&go), 0);
+	/* a deadline already passed */
+	later.deadline = lb_clock_mono() - 1.0;
+	assert_int_equal(lb_plan_render_until(p, 0, g, &later, &b, &err), -1);
+	assert_int_equal(err.code, LB_ECANCELED);
+	assert_string_equal(err.msg, "past its deadline");
+	assert_int_equal(lb_cancel_timed_out(&later), 1);
 	lb_plan_free(p);
 	lb_guide_free(g);
 	lb_image_free(ex);
@@ -690,6 +740,7 @@ main(void)
 		cmocka_unit_test(test_reuse_equals_per_frame_clustering),
 		cmocka_unit_test(test_threads_and_order),
 		cmocka_unit_test(test_sequence),
+		cmocka_unit_test(test_render_until),
 		cmocka_unit_test(test_local_edit_brightens),
 		cmocka_unit_test(test_fixed_point_matches_float),
 		cmocka_unit_test(test_plan_in_parts),

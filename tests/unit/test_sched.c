@@ -175,7 +175,7 @@ submit_doc(fixture *fx, const char *doc, char *id)
 
 	make_spec(&spec, doc);
 	lb_error_clear(&err);
-	if (lbd_sched_submit(fx->s, &spec, id, &err) < 0)
+	if (lbd_sched_submit(fx->s, "test", &spec, id, &err) < 0)
 		fail_msg("submit: %s", err.msg);
 	assert_null(spec.exemplar);	/* the scheduler took the contents */
 	lb_spec_free(&spec);
@@ -658,7 +658,7 @@ expect_submit_error(fixture *fx, const char *doc, lb_errcode code,
 
 	make_spec(&spec, doc);
 	lb_error_clear(&err);
-	assert_int_equal(lbd_sched_submit(fx->s, &spec, id, &err), -1);
+	assert_int_equal(lbd_sched_submit(fx->s, "test", &spec, id, &err), -1);
 	assert_int_equal(err.code, code);
 	if (field != NULL)
 		assert_string_equal(err.field, field);

@@ -90,7 +90,10 @@ lbd_api_put_image(lbd_server *srv, const void *data, size_t len,
 		  lbd_asset *a, unsigned *status, const char **code,
 		  lb_error *err)
 {
-	if (lbd_store_put_asset(srv->store, data, len, a->id, &a->created,
+	/* room within max_store_bytes for a file not stored yet */
+	if ((!lbd_store_asset_exists(srv->store, a->id) &&
+	     lbd_sched_make_room(srv->sched, len, err) != 0) ||
+	    lbd_store_put_asset(srv->store, data, len, a->id, &a->created,
 				err) != 0) {
 		/* a full disk is the operator's to fix and clears by itself
 		 * when space is freed: 507, as WebDAV servers answer */

@@ -11,6 +11,7 @@
 
 #include "io/job.h"
 #include "server/api/api.h"
+#include "server/api/auth.h"
 
 /* The resolver's context: it accepts only asset ids present in the store
  * and remembers that a reference was unknown, so the reply can say so with
@@ -77,15 +78,22 @@ resolve_asset(void *vctx, const char *field, const char *ref, char **out,
 
 /* The 429 answer carries Retry-After, so it is built here rather than by
  * lbd_reply_error. */
+/* 429 for a submission the scheduler cannot take now: the queue is full
+ * (no field), or the job's frames are over its client's quota. */
 static enum MHD_Result
 reply_queue_full(lbd_request *r, const lb_error *err)
 {
 	static const char *const hdrs[] = { MHD_HTTP_HEADER_RETRY_AFTER, "5",
 					    NULL };
-	json_t *doc = json_pack("{s:{s:s, s:s}}", "error", "code",
-				"queue_full", "message", err->msg);
 
-	return lbd_reply_json_hdrs(r, 429, doc, hdrs);
+	if (err->field[0] != '\0')
+		return lbd_reply_json_hdrs(r, 429,
+			json_pack("{s:{s:s, s:s, s:s}}", "error", "code",
+				  "quota_exceeded", "message", err->msg,
+				  "field", err->field), hdrs);
+	return lbd_reply_json_hdrs(r, 429,
+		json_pack("{s:{s:s, s:s}}", "error", "code", "queue_full",
+			  "message", err->msg), hdrs);
 }
 
 /* Validate `doc` into a spec, submit it and answer 202 with the status
@@ -95,12 +103,13 @@ submit_doc(lbd_request *r, const json_t *doc, int multipart, upload *ups,
 	   size_t nups)
 {
 	resolve_ctx ctx = { lbd_srv(r)->store, multipart, 0, ups, nups };
-	char id[LBD_JOB_ID_LEN + 1], location[96];
+	char id[LBD_JOB_ID_LEN + 1], location[96], client[LBD_CLIENT_MAX];
 	lb_spec spec;
 	lb_error err;
 	json_t *status;
 
 	lb_error_clear(&err);
+	lbd_auth_client(r, client, sizeof client);
 	if (lb_job_from_json(doc, &spec, 1, resolve_asset, &ctx, &err) != 0) {
 		if (err.code == LB_ENOMEM)
 			return lbd_api_reply_lb_error(r, 0, &err);
@@ -116,6 +125,11 @@ submit_doc(lbd_request *r, const json_t *doc, int multipart, upload *ups,
 		return lbd_reply_error(r, 422, "invalid_job",
 				       err.field[0] != '\0' ? err.field : NULL,
 				       "%s", err.msg);
+	}
+	if (nups > 0 && lbd_sched_check_quota(lbd_srv(r)->sched, client,
+					      spec.frames, &err) != 0) {
+		lb_spec_free(&spec);
+		return reply_queue_full(r, &err);
 	}
 	/* the cost budget, from the uploaded map's size (a stored one is
 	 * checked by the submission) */
@@ -142,7 +156,7 @@ submit_doc(lbd_request *r, const json_t *doc, int multipart, upload *ups,
 					       err.msg);
 		}
 	}
-	if (lbd_sched_submit(lbd_srv(r)->sched, &spec, id, &err) != 0) {
+	if (lbd_sched_submit(lbd_srv(r)->sched, client, &spec, id, &err) != 0) {
 		lb_spec_free(&spec);
 		if (err.code == LB_ELIMIT)
 			return reply_queue_full(r, &err);

@@ -57,6 +57,55 @@ metric_head(FILE *f, const char *name, const char *type, const char *help)
 	fprintf(f, "# HELP %s %s\n# TYPE %s %s\n", name, help, name, type);
 }
 
+/* A label value, escaped as the text format wants it. */
+static void
+put_label(FILE *f, const char *v)
+{
+	for (; *v != '\0'; v++) {
+		if (*v == '\\' || *v == '"')
+			fputc('\\', f);
+		if (*v == '\n')
+			fputs("\\n", f);
+		else
+			fputc(*v, f);
+	}
+}
+
+/* The clients with unfinished jobs, and the quotas they run against. */
+static void
+client_metrics(FILE *f, lbd_server *srv)
+{
+	lbd_client_stats *cs = NULL;
+	int n = 0;
+
+	metric_head(f, "litblit_client_quota_frames", "gauge",
+		    "Frames one client may have queued or rendering (max_client_frames; 0 = no cap).");
+	fprintf(f, "litblit_client_quota_frames %d\n", srv->cfg.max_client_frames);
+	metric_head(f, "litblit_client_quota_running_jobs", "gauge",
+		    "Jobs one client may run at once (max_client_running_jobs; 0 = no cap).");
+	fprintf(f, "litblit_client_quota_running_jobs %d\n",
+		srv->cfg.max_client_running_jobs);
+	if (lbd_sched_client_stats(srv->sched, &cs, &n) < 0)
+		return;
+	metric_head(f, "litblit_client_jobs", "gauge",
+		    "Unfinished jobs of each client (token digest or peer address), by status.");
+	for (int i = 0; i < n; i++)
+		for (int k = 0; k < 2; k++) {
+			fputs("litblit_client_jobs{client=\"", f);
+			put_label(f, cs[i].name);
+			fprintf(f, "\",status=\"%s\"} %d\n", k ? "running" : "queued",
+				k ? cs[i].running : cs[i].queued);
+		}
+	metric_head(f, "litblit_client_frames", "gauge",
+		    "Frames of each client's unfinished jobs not yet rendered (counted against max_client_frames).");
+	for (int i = 0; i < n; i++) {
+		fputs("litblit_client_frames{client=\"", f);
+		put_label(f, cs[i].name);
+		fprintf(f, "\"} %lld\n", cs[i].frames);
+	}
+	free(cs);
+}
+
 enum MHD_Result
 lbd_api_metrics(lbd_request *r)
 {
@@ -111,6 +160,18 @@ lbd_api_metrics(lbd_request *r)
 	fprintf(f, "litblit_workers_busy %d\n", st.busy);
 	metric_head(f, "litblit_workers", "gauge", "Render worker threads.");
 	fprintf(f, "litblit_workers %d\n", st.workers);
+
+	client_metrics(f, srv);
+	if (lbd_store_budget(srv->store) > 0) {
+		metric_head(f, "litblit_store_bytes", "gauge",
+			    "Bytes the files of the state dir take (counted with max_store_bytes set).");
+		fprintf(f, "litblit_store_bytes %llu\n",
+			(unsigned long long)lbd_store_used(srv->store));
+		metric_head(f, "litblit_store_budget_bytes", "gauge",
+			    "The state dir's budget, max_store_bytes.");
+		fprintf(f, "litblit_store_budget_bytes %llu\n",
+			(unsigned long long)lbd_store_budget(srv->store));
+	}
 
 	metric_head(f, "litblit_http_requests_total", "counter",
 		    "HTTP requests answered since the daemon started, by status code.");

@@ -155,33 +155,64 @@ digest(const char *s, size_t n, uint8_t out[SHA256_DIGEST_SIZE])
 	sha256_digest(&ctx, SHA256_DIGEST_SIZE, out);
 }
 
-int
-lbd_auth_match(char *const *tokens, const char *h)
+/* The token of an Authorization value "Bearer <t>" (blanks around it
+ * trimmed): its start, and its length in *n; NULL when there is none. */
+static const char *
+bearer(const char *h, size_t *n)
 {
-	uint8_t want[SHA256_DIGEST_SIZE], got[SHA256_DIGEST_SIZE];
 	const char *e;
-	int ok = 0;
 
-	if (tokens == NULL || h == NULL)
-		return 0;
+	if (h == NULL)
+		return NULL;
 	while (*h == ' ' || *h == '\t')
 		h++;
 	if (strncasecmp(h, "Bearer", 6) != 0 || (h[6] != ' ' && h[6] != '\t'))
-		return 0;
+		return NULL;
 	h += 6;
 	while (*h == ' ' || *h == '\t')
 		h++;
 	e = h + strlen(h);
 	while (e > h && (e[-1] == ' ' || e[-1] == '\t'))
 		e--;
-	if (e == h)
+	*n = (size_t)(e - h);
+	return e == h ? NULL : h;
+}
+
+int
+lbd_auth_match(char *const *tokens, const char *h)
+{
+	uint8_t want[SHA256_DIGEST_SIZE], got[SHA256_DIGEST_SIZE];
+	size_t n;
+	int ok = 0;
+
+	if (tokens == NULL || (h = bearer(h, &n)) == NULL)
 		return 0;
-	digest(h, (size_t)(e - h), got);
+	digest(h, n, got);
 	for (; *tokens != NULL; tokens++) {
 		digest(*tokens, strlen(*tokens), want);
 		ok |= memeql_sec(want, got, sizeof got);
 	}
 	return ok != 0;
+}
+
+void
+lbd_auth_client(lbd_request *r, char *buf, size_t cap)
+{
+	uint8_t d[SHA256_DIGEST_SIZE];
+	const char *t = NULL;
+	char peer[64];
+	size_t n = 0;
+
+	if (lbd_srv(r)->tokens != NULL)
+		t = bearer(lbd_header(r, MHD_HTTP_HEADER_AUTHORIZATION), &n);
+	if (t == NULL) {
+		lbd_peer(r, peer, sizeof peer);
+		snprintf(buf, cap, "peer:%s", peer);
+		return;
+	}
+	digest(t, n, d);
+	snprintf(buf, cap, "token:%02x%02x%02x%02x%02x%02x", d[0], d[1], d[2],
+		 d[3], d[4], d[5]);
 }
 
 void

@@ -48,6 +48,12 @@ void lbd_auth_free(char **tokens);
  * not depend on how much of a token matched or which one. */
 int lbd_auth_match(char *const *tokens, const char *authorization);
 
+/* The client r counts against for quotas and fair scheduling: with
+ * tokens, "token:" and the first 12 hex digits of its token's SHA-256
+ * (the token itself is never shown); without, "peer:" and its address.
+ * buf: LBD_CLIENT_MAX bytes (sched.h). */
+void lbd_auth_client(lbd_request *r, char *buf, size_t cap);
+
 /* 1 if r's Authorization header passes lbd_auth_request (nothing
  * queued): the check made before a request body is read. */
 int lbd_auth_credentials_ok(lbd_request *r);

@@ -3,6 +3,12 @@
  * its jobs is in sched_views.c, the design notes in sched_int.h. */
 #include "server/sched/sched_int.h"
 
+/* What a new job's spec.json and status.json take, about: the room a
+ * submission needs within max_store_bytes. */
+#define JOB_FILES_BYTES 16384
+
+static int make_room_locked(lbd_sched *s, uint64_t bytes, lb_error *err);
+
 /* ---- life cycle ---- */
 
 static void
@@ -247,11 +253,12 @@ lbd_sched_free(lbd_sched *s, int timeout_s)
 
 /* Write spec.json and the queued status.json. */
 static int
-store_new_job(lbd_sched *s, const char *id, const lb_spec *spec,
-	      double created, lb_error *err)
+store_new_job(lbd_sched *s, const char *id, const char *client_name,
+	      const lb_spec *spec, double created, lb_error *err)
 {
 	json_t *doc = lb_job_to_json(spec);
 	char *text = doc ? json_dumps(doc, JSON_INDENT(2)) : NULL;
+	client c;
 	job tmp;
 	int rc;
 
@@ -263,8 +270,11 @@ store_new_job(lbd_sched *s, const char *id, const lb_spec *spec,
 	if (rc < 0)
 		return -1;
 	memset(&tmp, 0, sizeof tmp);
+	memset(&c, 0, sizeof c);
+	snprintf(c.name, sizeof c.name, "%s", client_name);
 	tmp.status = LBD_QUEUED;
 	tmp.created = created;
+	tmp.cl = &c;
 	text = lbd_job_status_text_locked(&tmp);
 	if (text == NULL) {
 		lb_error_nomem(err, "job status");
@@ -279,8 +289,8 @@ store_new_job(lbd_sched *s, const char *id, const lb_spec *spec,
 }
 
 int
-lbd_sched_submit(lbd_sched *s, lb_spec *spec, char id[LBD_JOB_ID_LEN + 1],
-		 lb_error *err)
+lbd_sched_submit(lbd_sched *s, const char *client_name, lb_spec *spec,
+		 char id[LBD_JOB_ID_LEN + 1], lb_error *err)
 {
 	double created = lb_clock_real();
 	int unfinished, frames = spec->frames;
@@ -288,6 +298,10 @@ lbd_sched_submit(lbd_sched *s, lb_spec *spec, char id[LBD_JOB_ID_LEN + 1],
 
 	pthread_mutex_lock(&s->gc_mu);
 	if (lbd_sched_check_limits(s, spec, err) < 0)
+		goto fail_gc;
+	/* a job's files: its spec and status, then frames (each makes its
+	 * own room when it is written) */
+	if (make_room_locked(s, JOB_FILES_BYTES, err) < 0)
 		goto fail_gc;
 	pthread_mutex_lock(&s->mu);
 	unfinished = s->count[LBD_QUEUED] + s->count[LBD_RUNNING] + s->reserved;
@@ -303,11 +317,17 @@ lbd_sched_submit(lbd_sched *s, lb_spec *spec, char id[LBD_JOB_ID_LEN + 1],
 			     unfinished);
 		goto fail_gc;
 	}
+	/* gc_mu serialises submissions: no other is between its quota
+	 * check and its registration */
+	if (lbd_client_quota_locked(s, client_name, frames, err) < 0) {
+		pthread_mutex_unlock(&s->mu);
+		goto fail_gc;
+	}
 	s->reserved++;
 	pthread_mutex_unlock(&s->mu);
 
 	if (lbd_store_new_job_id(id, err) < 0 ||
-	    store_new_job(s, id, spec, created, err) < 0)
+	    store_new_job(s, id, client_name, spec, created, err) < 0)
 		goto fail_reserved;
 	j = lbd_job_new(id, spec);
 	if (j == NULL) {
@@ -321,7 +341,7 @@ lbd_sched_submit(lbd_sched *s, lb_spec *spec, char id[LBD_JOB_ID_LEN + 1],
 	lbd_job_event(j, EV_PROGRESS, 0);
 	pthread_mutex_lock(&s->mu);
 	s->reserved--;
-	if (lbd_registry_add(s, j) < 0) {
+	if (lbd_registry_add(s, j, client_name) < 0) {
 		pthread_mutex_unlock(&s->mu);
 		*spec = j->spec;	/* give it back untouched */
 		lb_spec_init(&j->spec);
@@ -331,7 +351,7 @@ lbd_sched_submit(lbd_sched *s, lb_spec *spec, char id[LBD_JOB_ID_LEN + 1],
 		return lb_error_nomem(err, "job registry");
 	}
 	/* logged before a worker can see it, so "queued" precedes "running" */
-	lbd_log("job %s queued (%d frames)", id, frames);
+	lbd_log("job %s queued (%d frames, client %s)", id, frames, client_name);
 	pthread_cond_broadcast(&s->work_cv);
 	pthread_mutex_unlock(&s->mu);
 	pthread_mutex_unlock(&s->gc_mu);
@@ -460,6 +480,32 @@ lbd_sched_expire(lbd_sched *s)
 	if (gone > 0)
 		lbd_log("removed %d unreferenced assets", gone);
 	return removed;
+}
+
+/* lbd_store_make_room with gc_mu held (the caller's); logs evictions. */
+static int
+make_room_locked(lbd_sched *s, uint64_t bytes, lb_error *err)
+{
+	int evicted = 0, rc;
+
+	rc = lbd_store_make_room(s->store, bytes, &evicted, err);
+	if (evicted > 0)
+		lbd_log("evicted %d unreferenced assets for max_store_bytes (%" PRIu64 " bytes in use)",
+			evicted, lbd_store_used(s->store));
+	return rc;
+}
+
+int
+lbd_sched_make_room(lbd_sched *s, uint64_t bytes, lb_error *err)
+{
+	int rc;
+
+	if (lbd_store_budget(s->store) == 0)
+		return 0;
+	pthread_mutex_lock(&s->gc_mu);
+	rc = make_room_locked(s, bytes, err);
+	pthread_mutex_unlock(&s->gc_mu);
+	return rc;
 }
 
 int

@@ -43,13 +43,32 @@ lbd_sched *lbd_sched_new(lbd_store *store, const lbd_config *cfg,
  * join the workers, free everything. NULL is a no-op. */
 void lbd_sched_free(lbd_sched *s, int timeout_s);
 
-/* Submit a validated job whose exemplar/normals are asset ids. The
- * scheduler takes the spec's contents (the caller's spec is left
- * lb_spec_init'ed). id receives the new job's id. -1 with err:
- * LB_ELIMIT when the queue is full (429), LB_EINVAL for a spec over the
- * daemon's limits (frames, k) naming the field, LB_EIO on a store failure. */
-int lbd_sched_submit(lbd_sched *s, lb_spec *spec, char id[LBD_JOB_ID_LEN + 1],
-		     lb_error *err);
+/* Clients: whoever submits jobs, named by the caller (the API names a
+ * client by its token or its address, lbd_auth_client). Each client's
+ * unfinished jobs may hold at most max_client_frames frames not yet
+ * rendered, and run at most max_client_running_jobs jobs at once (0: no
+ * cap of either). The scheduler is fair between clients: a client with
+ * nothing running starts its oldest queued job first (even when
+ * max_running jobs of others run), and the workers take frames
+ * round-robin across clients, then across a client's running jobs, so
+ * that one client's flood does not starve the others. */
+#define LBD_CLIENT_MAX 80	/* a client's name, with its NUL */
+
+/* Submit a validated job whose exemplar/normals are asset ids, for
+ * `client`. The scheduler takes the spec's contents (the caller's spec is
+ * left lb_spec_init'ed). id receives the new job's id. -1 with err:
+ * LB_ELIMIT when the queue is full (no field; 429), or, with the field
+ * "frames", when the job's frames would put its client over
+ * max_client_frames (429); LB_EINVAL for a spec over the daemon's limits
+ * (frames, k) naming the field; LB_EIO on a store failure. */
+int lbd_sched_submit(lbd_sched *s, const char *client, lb_spec *spec,
+		     char id[LBD_JOB_ID_LEN + 1], lb_error *err);
+
+/* 0 if `client` may submit `frames` more frames, else -1 with the
+ * LB_ELIMIT err lbd_sched_submit gives: the check made before a
+ * multipart submission stores its parts. */
+int lbd_sched_check_quota(lbd_sched *s, const char *client, int frames,
+			  lb_error *err);
 
 /* The daemon's limits that lbd_sched_submit checks first (frames, k,
  * posterize, normals given), without the assets: 0, or -1 with an
@@ -173,10 +192,27 @@ typedef struct lbd_stats {
 
 void lbd_sched_stats(lbd_sched *s, lbd_stats *out);
 
+/* A client with unfinished jobs, for /metrics. */
+typedef struct lbd_client_stats {
+	char name[LBD_CLIENT_MAX];
+	int queued, running;	/* jobs */
+	long long frames;	/* frames not yet rendered of those jobs */
+} lbd_client_stats;
+
+/* Every client with unfinished jobs: *out is a malloc'd array of *n
+ * (free it). 0, or -1 out of memory. */
+int lbd_sched_client_stats(lbd_sched *s, lbd_client_stats **out, int *n);
+
 /* Expire finished jobs older than job_ttl, then assets no job refers to
  * that are older than asset_ttl; called periodically by the daemon.
  * Returns jobs removed. */
 int lbd_sched_expire(lbd_sched *s);
+
+/* Room for `bytes` more in the state dir within max_store_bytes, made by
+ * evicting unreferenced assets oldest first (lbd_store_make_room, in step
+ * with the submissions' asset checks): 0, or -1 with an LB_ENOSPACE err
+ * (507). A no-op without a budget. Uploads and frame writes call it. */
+int lbd_sched_make_room(lbd_sched *s, uint64_t bytes, lb_error *err);
 
 /* Write again the status.json of every job whose last write failed (disk
  * full, state dir read-only), so that once the disk takes writes the state

@@ -9,12 +9,15 @@
  * busy with the job hold one, so a deleted job lives on until the last
  * of them lets go.
  *
- * Scheduling: queued jobs start in submission order while fewer than
+ * Scheduling (sched_fair.c): queued jobs start while fewer than
  * max_running jobs run (max(2, workers): enough that a short job submitted
  * behind a long one starts at once, few enough that prepared plans do not
- * pile up in memory); workers take frames round-robin between running
+ * pile up in memory), the client with the fewest running jobs first, and
+ * a client with none running may start one even past max_running; workers
+ * take frames round-robin across clients, then across a client's running
  * jobs. "Unfinished" jobs (queued or running) count against
- * max_queued_jobs.
+ * max_queued_jobs, their frames not yet rendered against their client's
+ * max_client_frames.
  *
  * Durability: status.json is written on every state change (and for
  * progress at most once a second); a job's "done" event is only appended
@@ -27,6 +30,7 @@
 #include "server/sched/sched.h"
 
 #include <errno.h>
+#include <stdatomic.h>
 #include <fcntl.h>
 #include <inttypes.h>
 #include <limits.h>
@@ -66,6 +70,15 @@ typedef struct event {
 
 typedef struct job job;
 
+/* A client (sched_fair.c): its jobs in the registry, and its turn. */
+typedef struct client {
+	char name[LBD_CLIENT_MAX];
+	int jobs;		/* records in the registry */
+	int running;		/* of them running */
+	uint64_t served;	/* s->serial when it last got work */
+	uint64_t rr;		/* the order of its job that last got work */
+} client;
+
 struct lbd_sub {
 	job *j;
 	lbd_wake_fn wake;
@@ -79,6 +92,10 @@ struct lbd_sub {
 struct job {
 	char id[LBD_JOB_ID_LEN + 1];
 	uint64_t order;		/* submission order */
+	client *cl;		/* who submitted it; set before it is
+				 * registered, held while it is */
+	atomic_int stop;	/* canceled or deleted: its frames in flight
+				 * stop at their next stage (lb_cancel) */
 	lb_spec spec;		/* immutable once registered */
 	int total;
 	lb_layer last_layer;	/* written last: "frame exists" */
@@ -137,6 +154,9 @@ struct lbd_sched {
 
 	job **jobs;			/* by submission order */
 	int njobs, capjobs;
+	client **clients;		/* those with jobs in the registry */
+	int nclients, capclients;
+	uint64_t serial;		/* work handed out, for the clients' turns */
 	int count[LBD_NSTATUS];
 	uint64_t next_order, rr;
 	int reserved;			/* submits past the queue check */
@@ -171,7 +191,8 @@ job *lbd_job_new(const char *id, lb_spec *spec);
 void lbd_job_destroy(job *j);
 void lbd_job_unref(job *j);
 job *lbd_job_find(lbd_sched *s, const char *id);
-int lbd_registry_add(lbd_sched *s, job *j);
+/* Register j for the client `name` (counted with it): 0, or -1 out of memory. */
+int lbd_registry_add(lbd_sched *s, job *j, const char *name);
 void lbd_registry_remove(lbd_sched *s, job *j);
 void lbd_job_set_status(lbd_sched *s, job *j, lbd_status st);
 void lbd_job_event(job *j, int type, int val);
@@ -183,6 +204,28 @@ char *lbd_job_status_text_locked(const job *j);
 int lbd_job_persist(lbd_sched *s, job *j);
 void lbd_sub_unref(lbd_sub *sub);
 void lbd_job_changed(lbd_sched *s, job *j, int write_status, int drop);
+
+/* sched_fair.c: clients and the fair choice of work (s->mu held).
+ * lbd_client_get finds or makes the named client and counts a job for
+ * it (NULL out of memory); lbd_client_put uncounts one, dropping the
+ * client with its last job. */
+client *lbd_client_get(lbd_sched *s, const char *name);
+void lbd_client_put(lbd_sched *s, client *c);
+/* Frames not yet rendered of the client's unfinished jobs. */
+long long lbd_client_frames(const lbd_sched *s, const client *c);
+/* Those of the named client plus `frames` within max_client_frames: 0,
+ * or -1 with lbd_sched_submit's LB_ELIMIT err for it. */
+int lbd_client_quota_locked(lbd_sched *s, const char *name, int frames,
+			    lb_error *err);
+/* The queued job to start next, or NULL. */
+job *lbd_fair_promote(lbd_sched *s);
+/* The running job to give a worker next (a frame, or its preparation),
+ * or NULL; the client's and the job's turns are taken. */
+job *lbd_fair_next(lbd_sched *s);
+/* A running job a worker can take something of: a frame left to render
+ * and its plan ready, or its preparation not yet begun. Advances
+ * next_todo past frames done. */
+int lbd_job_has_work(lbd_sched *s, job *j);
 
 /* sched_work.c: the workers */
 void lbd_normals_field(char *buf, size_t cap, int n_normals, int i);

@@ -97,7 +97,7 @@ lbd_job_find(lbd_sched *s, const char *id)
 }
 
 int
-lbd_registry_add(lbd_sched *s, job *j)
+lbd_registry_add(lbd_sched *s, job *j, const char *name)
 {
 	if (s->njobs == s->capjobs) {
 		int nc = s->capjobs ? s->capjobs * 2 : 64;
@@ -109,9 +109,12 @@ lbd_registry_add(lbd_sched *s, job *j)
 		s->jobs = nj;
 		s->capjobs = nc;
 	}
+	if ((j->cl = lbd_client_get(s, name)) == NULL)
+		return -1;
 	j->order = ++s->next_order;
 	s->jobs[s->njobs++] = j;
 	s->count[j->status]++;
+	j->cl->running += j->status == LBD_RUNNING;
 	return 0;
 }
 
@@ -124,6 +127,9 @@ lbd_registry_remove(lbd_sched *s, job *j)
 				(size_t)(s->njobs - i - 1) * sizeof *s->jobs);
 			s->njobs--;
 			s->count[j->status]--;
+			j->cl->running -= j->status == LBD_RUNNING;
+			lbd_client_put(s, j->cl);
+			j->cl = NULL;
 			return;
 		}
 }
@@ -132,6 +138,10 @@ void
 lbd_job_set_status(lbd_sched *s, job *j, lbd_status st)
 {
 	s->count[j->status]--;
+	if (j->cl != NULL)
+		j->cl->running += (st == LBD_RUNNING) - (j->status == LBD_RUNNING);
+	if (st == LBD_CANCELED)
+		atomic_store(&j->stop, 1);	/* its frames in flight stop */
 	j->status = st;
 	s->count[st]++;
 	j->ver++;
@@ -255,6 +265,8 @@ lbd_job_status_text_locked(const job *j)
 				json_null()) == 0 &&
 	    json_object_set_new(doc, "done", json_integer(j->done)) == 0 &&
 	    json_object_set_new(doc, "warnings", lbd_sched_warnings_json(j->warnings)) == 0 &&
+	    (j->cl == NULL ||
+	     json_object_set_new(doc, "client", json_string(j->cl->name)) == 0) &&
 	    (j->slurm_id[0] == '\0' ||
 	     json_object_set_new(doc, "slurm_job", json_string(j->slurm_id)) == 0))
 		text = json_dumps(doc, JSON_INDENT(2) | JSON_REAL_PRECISION(17));

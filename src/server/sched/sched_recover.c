@@ -146,8 +146,16 @@ read_warnings(job *j, const json_t *a)
 	j->warnings = text;
 }
 
+/* A job's recovered record and the client it was submitted by. */
+typedef struct recovered {
+	job *j;
+	char client[LBD_CLIENT_MAX];
+} recovered;
+
+/* status.json into j and rec->client ("unknown" for a job written before
+ * jobs had clients, or without a readable status). */
 static void
-read_status(lbd_sched *s, job *j)
+read_status(lbd_sched *s, job *j, recovered *rec)
 {
 	char *text = lbd_store_job_read(s->store, j->id, "status.json", NULL);
 	json_t *doc = text ? json_loads(text, 0, NULL) : NULL;
@@ -166,6 +174,9 @@ read_status(lbd_sched *s, job *j)
 		return;
 	}
 	j->status = st;
+	if (json_is_string(json_object_get(doc, "client")))
+		snprintf(rec->client, sizeof rec->client, "%s",
+			 json_string_value(json_object_get(doc, "client")));
 	j->created = lbd_time_value(json_object_get(doc, "created_at"));
 	j->started = lbd_time_value(json_object_get(doc, "started_at"));
 	j->finished = lbd_time_value(json_object_get(doc, "finished_at"));
@@ -185,7 +196,7 @@ read_status(lbd_sched *s, job *j)
 }
 
 static job *
-recover_one(lbd_sched *s, const char *id)
+recover_one(lbd_sched *s, const char *id, recovered *rec)
 {
 	lb_error err;
 	lb_spec spec;
@@ -210,7 +221,7 @@ recover_one(lbd_sched *s, const char *id)
 		lbd_log("job %s: skipped: out of memory", id);
 		return NULL;
 	}
-	read_status(s, j);
+	read_status(s, j, rec);
 	scan_frames(s, j);
 	j->written_ver = 0;
 	for (int f = 0; f < j->total; f++)
@@ -227,7 +238,7 @@ recover_one(lbd_sched *s, const char *id)
 static int
 cmp_created(const void *a, const void *b)
 {
-	const job *x = *(job *const *)a, *y = *(job *const *)b;
+	const job *x = ((const recovered *)a)->j, *y = ((const recovered *)b)->j;
 
 	if (x->created != y->created)
 		return x->created < y->created ? -1 : 1;
@@ -238,7 +249,7 @@ int
 lbd_sched_recover(lbd_sched *s, lb_error *err)
 {
 	char **ids = NULL;
-	job **list;
+	recovered *list;
 	int n = 0, k = 0, left[LBD_NSTATUS] = { 0 };
 
 	if (lbd_store_list_jobs(s->store, &ids, &n, err) < 0)
@@ -251,20 +262,21 @@ lbd_sched_recover(lbd_sched *s, lb_error *err)
 		return lb_error_nomem(err, "job list");
 	}
 	for (int i = 0; i < n; i++) {
-		job *j = recover_one(s, ids[i]);
+		job *j;
 
-		if (j != NULL)
-			list[k++] = j;
+		snprintf(list[k].client, sizeof list[k].client, "unknown");
+		if ((j = recover_one(s, ids[i], &list[k])) != NULL)
+			list[k++].j = j;
 		free(ids[i]);
 	}
 	free(ids);
 	if (k > 1)
 		qsort(list, (size_t)k, sizeof *list, cmp_created);
 	for (int i = 0; i < k; i++) {
-		job *j = list[i];
+		job *j = list[i].j;
 		int finish = !lbd_status_terminal(j->status) && j->done == j->total;
 
-		if (lbd_registry_add(s, j) < 0) {
+		if (lbd_registry_add(s, j, list[i].client) < 0) {
 			lbd_log("job %s: skipped: out of memory", j->id);
 			lbd_job_destroy(j);
 			continue;

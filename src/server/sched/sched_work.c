@@ -221,10 +221,12 @@ do_prepare(lbd_sched *s, job *j)
 
 /* Render frame f and write its layers, the last one last. A frame is all
  * its layers or none: when one cannot be written (disk full), the layers
- * already written are removed again, so a failed frame takes no space. */
+ * already written are removed again, so a failed frame takes no space.
+ * `stop` ends it early (LB_ECANCELED): the job canceled, or the frame
+ * past frame_timeout. */
 static int
 render_frame(lbd_sched *s, job *j, const lb_plan *plan, int f,
-	     lb_error *err)
+	     const lb_cancel *stop, lb_error *err)
 {
 	lb_guide *map = NULL;
 	lb_frame fr;
@@ -238,7 +240,7 @@ render_frame(lbd_sched *s, job *j, const lb_plan *plan, int f,
 			note_conventions(s, j, map);
 	}
 	memset(&fr, 0, sizeof fr);
-	if (lb_plan_render(plan, f, map, &fr, err) < 0) {
+	if (lb_plan_render_until(plan, f, map, stop, &fr, err) < 0) {
 		lb_guide_free(map);
 		return -1;
 	}
@@ -246,29 +248,27 @@ render_frame(lbd_sched *s, job *j, const lb_plan *plan, int f,
 		lb_layer l = k < LB_NLAYERS ? (lb_layer)k : j->last_layer;
 		unsigned char *png = NULL;
 		size_t len = 0;
-		char path[PATH_MAX];
 		int w;
 
 		if (k < LB_NLAYERS && l == j->last_layer)
 			continue;	/* written after the others */
 		if (!(j->spec.layers & LB_LAYER_BIT(l)))
 			continue;
+		if (lb_cancel_check(stop, err) < 0)	/* between encodes */
+			goto out;
 		if (fr.layer[l] == NULL) {
 			lb_error_set(err, LB_EINTERNAL, NULL,
 				     "the renderer produced no '%s' layer",
 				     lb_layer_name(l));
 			goto out;
 		}
-		if (lbd_store_frame_path(s->store, j->id, l, f, path,
-					 sizeof path) < 0) {
-			lb_error_set(err, LB_EINTERNAL, NULL,
-				     "frame path does not fit");
-			goto out;
-		}
 		if (lb_png_encode(fr.layer[l], j->spec.compression, &png, &len,
 				  err) < 0)
 			goto out;
-		w = lb_file_write_atomic(path, png, len, err);
+		w = lbd_sched_make_room(s, len, err);
+		if (w == 0)
+			w = lbd_store_frame_write(s->store, j->id, l, f, png, len,
+						  err);
 		free(png);
 		if (w < 0)
 			goto out;
@@ -276,14 +276,9 @@ render_frame(lbd_sched *s, job *j, const lb_plan *plan, int f,
 	}
 	rc = 0;
 out:
-	for (int l = 0; rc < 0 && l < LB_NLAYERS; l++) {
-		char path[PATH_MAX];
-
-		if ((written & LB_LAYER_BIT(l)) &&
-		    lbd_store_frame_path(s->store, j->id, (lb_layer)l, f, path,
-					 sizeof path) == 0)
-			(void)unlink(path);
-	}
+	for (int l = 0; rc < 0 && l < LB_NLAYERS; l++)
+		if (written & LB_LAYER_BIT(l))
+			lbd_store_frame_remove(s->store, j->id, (lb_layer)l, f);
 	lb_frame_release(&fr);
 	lb_guide_free(map);
 	return rc;
@@ -294,6 +289,7 @@ static void
 do_frame(lbd_sched *s, job *j, int f)
 {
 	const lb_plan *plan = j->plan;
+	lb_cancel stop = { &j->stop, 0.0 };
 	lb_error err;
 	double t0, dt, now;
 	int rc, write = 0;
@@ -301,8 +297,14 @@ do_frame(lbd_sched *s, job *j, int f)
 	pthread_mutex_unlock(&s->mu);
 	lb_error_clear(&err);
 	t0 = lb_clock_mono();
-	rc = render_frame(s, j, plan, f, &err);
+	if (s->cfg.frame_timeout_s > 0)
+		stop.deadline = t0 + s->cfg.frame_timeout_s;
+	rc = render_frame(s, j, plan, f, &stop, &err);
 	dt = lb_clock_mono() - t0;
+	if (rc < 0 && err.code == LB_ECANCELED && lb_cancel_timed_out(&stop))
+		lb_error_set(&err, LB_ECANCELED, NULL,
+			     "stopped after %.0f s: it took longer than frame_timeout (%d s)",
+			     dt, s->cfg.frame_timeout_s);
 	now = lb_clock_real();
 	pthread_mutex_lock(&s->mu);
 	j->running--;
@@ -364,74 +366,43 @@ do_frame(lbd_sched *s, job *j, int f)
 	pthread_mutex_lock(&s->mu);
 }
 
-static int
-next_todo(job *j)
-{
-	while (j->next_todo < j->total && j->fstate[j->next_todo] != FR_TODO)
-		j->next_todo++;
-	return j->next_todo < j->total ? j->next_todo : -1;
-}
-
-/* Choose the next piece of work (s->mu held): start the oldest queued job
- * when there is room, else a frame of the running job after the last one
- * served, else that job's preparation. The chosen job gets a reference. */
+/* Choose the next piece of work (s->mu held): start a queued job when
+ * there is room (sched_fair.c chooses whose), else take a frame or the
+ * preparation of the running job whose turn it is. The chosen job gets a
+ * reference. */
 static int
 pick(lbd_sched *s, job **out, int *frame)
 {
-	int n = s->njobs, start = 0;
+	job *j;
 
 	if (s->stopping)
 		return W_NONE;
-	if (s->count[LBD_RUNNING] < s->max_running && s->count[LBD_QUEUED] > 0)
-		for (int i = 0; i < n; i++) {
-			job *j = s->jobs[i];
-
-			if (j->status != LBD_QUEUED || j->deleting)
-				continue;
-			lbd_job_set_status(s, j, LBD_RUNNING);
-			j->started = lb_clock_real();
-			j->last_persist = j->started;
-			/* the submit's "progress 0" already says this for a new job */
-			if (j->nev == 0 || j->evs[j->nev - 1].type != EV_PROGRESS ||
-			    j->evs[j->nev - 1].val != j->done)
-				lbd_job_event(j, EV_PROGRESS, j->done);
-			j->refs++;
-			*out = j;
-			return W_PROMOTE;
-		}
-	while (start < n && s->jobs[start]->order <= s->rr)
-		start++;
-	for (int k = 0; k < n; k++) {
-		job *j = s->jobs[(start + k) % n];
-		int f;
-
-		if (j->status != LBD_RUNNING || j->deleting || j->fail_pending)
-			continue;
-		if (s->cfg.backend == LBD_BACKEND_SLURM)
-			continue;	/* its Slurm array renders it */
-		if (j->plan == NULL) {
-			if (j->preparing || next_todo(j) < 0)
-				continue;
-			j->preparing = 1;
-			j->inflight++;
-			j->refs++;
-			s->busy++;
-			*out = j;
-			return W_PREPARE;
-		}
-		if ((f = next_todo(j)) < 0)
-			continue;
-		j->fstate[f] = FR_RUNNING;
-		j->running++;
-		j->inflight++;
+	if ((j = lbd_fair_promote(s)) != NULL) {
+		lbd_job_set_status(s, j, LBD_RUNNING);
+		j->started = lb_clock_real();
+		j->last_persist = j->started;
+		/* the submit's "progress 0" already says this for a new job */
+		if (j->nev == 0 || j->evs[j->nev - 1].type != EV_PROGRESS ||
+		    j->evs[j->nev - 1].val != j->done)
+			lbd_job_event(j, EV_PROGRESS, j->done);
 		j->refs++;
-		s->busy++;
-		s->rr = j->order;
 		*out = j;
-		*frame = f;
-		return W_FRAME;
+		return W_PROMOTE;
 	}
-	return W_NONE;
+	if ((j = lbd_fair_next(s)) == NULL)
+		return W_NONE;
+	j->inflight++;
+	j->refs++;
+	s->busy++;
+	*out = j;
+	if (j->plan == NULL) {
+		j->preparing = 1;
+		return W_PREPARE;
+	}
+	*frame = j->next_todo;	/* lbd_job_has_work found it */
+	j->fstate[*frame] = FR_RUNNING;
+	j->running++;
+	return W_FRAME;
 }
 
 void *

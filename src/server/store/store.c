@@ -87,9 +87,10 @@ job_file_valid(const char *file)
 }
 
 /* Remove every entry of a folder (one level: job folders hold files only)
- * and the folder itself. A missing folder is not an error. */
+ * and the folder itself, uncounting their bytes. A missing folder is not
+ * an error. */
 static int
-remove_tree(const char *dir, lb_error *err)
+remove_tree(lbd_store *s, const char *dir, lb_error *err)
 {
 	DIR *d = opendir(dir);
 	struct dirent *de;
@@ -108,8 +109,15 @@ remove_tree(const char *dir, lb_error *err)
 					  dir, de->d_name);
 			continue;
 		}
-		if (unlink(p) < 0 && errno != ENOENT)
-			rc = sys_error(err, "remove", p, errno);
+		{
+			struct stat st;
+			off_t size = lstat(p, &st) == 0 ? st.st_size : 0;
+
+			if (unlink(p) == 0)
+				lbd_store_uncount(s, (uint64_t)size);
+			else if (errno != ENOENT)
+				rc = sys_error(err, "remove", p, errno);
+		}
 	}
 	closedir(d);
 	if (rc == 0 && rmdir(dir) < 0 && errno != ENOENT)
@@ -119,7 +127,7 @@ remove_tree(const char *dir, lb_error *err)
 
 /* Finish removals that a crash interrupted. */
 static void
-remove_trash(const lbd_store *s)
+remove_trash(lbd_store *s)
 {
 	DIR *d = opendir(s->jobs);
 	struct dirent *de;
@@ -132,7 +140,7 @@ remove_trash(const lbd_store *s)
 		if (strncmp(de->d_name, TRASH_PREFIX, sizeof TRASH_PREFIX - 1) != 0 ||
 		    lbd_store_fmt_path(p, sizeof p, "%s/%s", s->jobs, de->d_name) < 0)
 			continue;
-		(void)remove_tree(p, NULL);
+		(void)remove_tree(s, p, NULL);
 	}
 	closedir(d);
 }
@@ -252,6 +260,24 @@ lbd_store_asset_id(const void *buf, size_t len, char id[LBD_ASSET_ID_LEN + 1])
 	to_hex(digest, sizeof digest, id + ASSET_PREFIX_LEN);
 }
 
+/* Write a file atomically, counting its bytes in place of those of the
+ * file it replaces. */
+static int
+write_counted(lbd_store *s, const char *path, const void *buf, size_t len,
+	      lb_error *err)
+{
+	struct stat st;
+	uint64_t old = 0;
+
+	if (s->budget > 0 && lstat(path, &st) == 0 && S_ISREG(st.st_mode))
+		old = (uint64_t)st.st_size;
+	if (lb_file_write_atomic(path, buf, len, err) < 0)
+		return -1;
+	lbd_store_count(s, len);
+	lbd_store_uncount(s, old);
+	return 0;
+}
+
 int
 lbd_store_put_asset(lbd_store *s, const void *buf, size_t len,
 		    char id[LBD_ASSET_ID_LEN + 1], int *created, lb_error *err)
@@ -271,7 +297,7 @@ lbd_store_put_asset(lbd_store *s, const void *buf, size_t len,
 		(void)utimensat(AT_FDCWD, path, NULL, 0);
 		*created = 0;
 	} else {
-		if (lb_file_write_atomic(path, buf, len, err) < 0)
+		if (write_counted(s, path, buf, len, err) < 0)
 			return -1;
 		*created = 1;
 	}
@@ -395,7 +421,7 @@ lbd_store_job_create(lbd_store *s, const char *id, const char *spec_json,
 	if (mkdir(dir, 0755) < 0)
 		return sys_error(err, "create job folder", dir, errno);
 	if (lbd_store_job_write(s, id, "spec.json", spec_json, err) < 0) {
-		(void)remove_tree(dir, NULL);
+		(void)remove_tree(s, dir, NULL);
 		return -1;
 	}
 	return 0;
@@ -409,7 +435,7 @@ lbd_store_job_write(lbd_store *s, const char *id, const char *file,
 
 	if (job_path(s, id, file, path, sizeof path, err) < 0)
 		return -1;
-	return lb_file_write_atomic(path, text, strlen(text), err);
+	return write_counted(s, path, text, strlen(text), err);
 }
 
 char *
@@ -447,6 +473,31 @@ lbd_store_frame_path(const lbd_store *s, const char *id, lb_layer l, int f,
 }
 
 int
+lbd_store_frame_write(lbd_store *s, const char *id, lb_layer l, int f,
+		      const void *png, size_t len, lb_error *err)
+{
+	char path[PATH_MAX];
+
+	if (lbd_store_frame_path(s, id, l, f, path, sizeof path) < 0)
+		return lb_error_set(err, LB_EINTERNAL, NULL,
+				    "frame path does not fit");
+	return write_counted(s, path, png, len, err);
+}
+
+void
+lbd_store_frame_remove(lbd_store *s, const char *id, lb_layer l, int f)
+{
+	char path[PATH_MAX];
+	struct stat st;
+
+	if (lbd_store_frame_path(s, id, l, f, path, sizeof path) < 0 ||
+	    lstat(path, &st) < 0 || !S_ISREG(st.st_mode))
+		return;
+	if (unlink(path) == 0)
+		lbd_store_uncount(s, (uint64_t)st.st_size);
+}
+
+int
 lbd_store_job_remove(lbd_store *s, const char *id, lb_error *err)
 {
 	char dir[PATH_MAX], trash[PATH_MAX];
@@ -463,7 +514,7 @@ lbd_store_job_remove(lbd_store *s, const char *id, lb_error *err)
 			return 0;
 		return sys_error(err, "remove job folder", dir, errno);
 	}
-	return remove_tree(trash, err);
+	return remove_tree(s, trash, err);
 }
 
 int

@@ -12,6 +12,7 @@
 #define LBD_STORE_H
 
 #include <stddef.h>
+#include <stdint.h>
 
 #include "core/error.h"
 #include "core/spec.h"
@@ -75,6 +76,12 @@ char *lbd_store_job_read(const lbd_store *s, const char *id, const char *file,
 int lbd_store_frame_path(const lbd_store *s, const char *id, lb_layer l,
 			 int f, char *path, size_t cap);
 
+/* Write frame f's layer l atomically (counted against the budget), or
+ * remove it (a frame left half written). 0 or -1 with err. */
+int lbd_store_frame_write(lbd_store *s, const char *id, lb_layer l, int f,
+			  const void *png, size_t len, lb_error *err);
+void lbd_store_frame_remove(lbd_store *s, const char *id, lb_layer l, int f);
+
 /* Remove the job's folder and everything in it. 0 or -1 with err. */
 int lbd_store_job_remove(lbd_store *s, const char *id, lb_error *err);
 
@@ -86,6 +93,24 @@ int lbd_store_list_jobs(const lbd_store *s, char ***ids, int *n,
 /* Remove assets that no job's spec references and that are older than
  * `min_age_s` seconds. Returns the number removed. */
 int lbd_store_gc_assets(lbd_store *s, int min_age_s);
+
+/* The state dir's size budget, max_store_bytes (store_budget.c); 0 = no
+ * budget, and nothing is counted. Setting one measures the state dir
+ * (every file under it) once: -1 with err when it cannot be walked. From
+ * then on the store counts what it writes and removes. */
+int lbd_store_set_budget(lbd_store *s, uint64_t bytes, lb_error *err);
+uint64_t lbd_store_budget(const lbd_store *s);
+uint64_t lbd_store_used(const lbd_store *s);
+
+/* Room for `bytes` more within the budget: when the files take more,
+ * evict assets no job's spec names, oldest first (by upload or last use;
+ * never one younger than a minute, which may be a submission's part), as
+ * many as it takes. 0 (*evicted: how many went), or -1 with an
+ * LB_ENOSPACE err when even that is not enough. The caller serialises it
+ * with the submissions that check assets exist (the scheduler's gc lock),
+ * as for lbd_store_gc_assets. */
+int lbd_store_make_room(lbd_store *s, uint64_t bytes, int *evicted,
+			lb_error *err);
 
 /* Remove the hidden temporary files ("." + name + ".XXXXXX", left by a
  * process killed while writing a frame or a status) in every job folder

@@ -98,6 +98,28 @@ referenced_assets(const lbd_store *s, hexset *h)
 	return 0;
 }
 
+int
+lbd_store_refs(const lbd_store *s, char ***refs, size_t *n)
+{
+	hexset h = { NULL, 0, 0 };
+
+	if (referenced_assets(s, &h) < 0) {
+		hexset_free(&h);
+		return -1;
+	}
+	*refs = h.v;
+	*n = h.n;
+	return 0;
+}
+
+void
+lbd_store_refs_free(char **refs, size_t n)
+{
+	hexset h = { refs, n, n };
+
+	hexset_free(&h);
+}
+
 /* Temporary files in one job folder: see lbd_store_sweep_job_temps. */
 static int
 sweep_temps(const char *dir, time_t now, int min_age_s)
@@ -184,8 +206,8 @@ lbd_store_gc_assets(lbd_store *s, int min_age_s)
 			continue;
 		if (temp) {
 			if (now - st.st_mtime >= STALE_TEMP_S &&
-			    now - st.st_mtime >= min_age_s)
-				(void)unlink(p);
+			    now - st.st_mtime >= min_age_s && unlink(p) == 0)
+				lbd_store_uncount(s, (uint64_t)st.st_size);
 			continue;
 		}
 		if (now - st.st_mtime < min_age_s)
@@ -195,8 +217,10 @@ lbd_store_gc_assets(lbd_store *s, int min_age_s)
 		if (refs.n > 0 &&
 		    bsearch(&key, refs.v, refs.n, sizeof *refs.v, lbd_store_cmp_str) != NULL)
 			continue;
-		if (unlink(p) == 0)
+		if (unlink(p) == 0) {
+			lbd_store_uncount(s, (uint64_t)st.st_size);
 			removed++;
+		}
 	}
 	closedir(d);
 	hexset_free(&refs);

@@ -6,7 +6,9 @@
 #include "server/store/store.h"
 
 #include <limits.h>
+#include <stdatomic.h>
 #include <stddef.h>
+#include <stdint.h>
 
 #define ASSET_PREFIX "sha256:"
 #define ASSET_PREFIX_LEN 7
@@ -20,11 +22,23 @@
 /* A job folder being removed is first renamed to this prefix + id. */
 #define TRASH_PREFIX ".trash-"
 
+/* An asset younger than this is never evicted for the budget: it may be
+ * a multipart submission's part, stored a moment before its job. */
+#define EVICT_MIN_AGE_S 60
+
 struct lbd_store {
 	char dir[PATH_MAX];
 	char assets[PATH_MAX];
 	char jobs[PATH_MAX];
+	uint64_t budget;		/* max_store_bytes; 0 = none */
+	_Atomic uint64_t used;		/* bytes of the files in the state
+					 * dir, kept with a budget only */
 };
+
+/* store_budget.c: count bytes written into / removed from the state dir
+ * (no-ops without a budget). */
+void lbd_store_count(lbd_store *s, uint64_t bytes);
+void lbd_store_uncount(lbd_store *s, uint64_t bytes);
 
 /* snprintf into a fixed buffer; -1 when it does not fit. */
 int lbd_store_fmt_path(char *buf, size_t cap, const char *fmt, ...)
@@ -35,6 +49,13 @@ int lbd_store_hex_ok(const char *s, size_t n);
 
 /* 1 if id is "sha256:" and 64 lowercase hex digits. */
 int lbd_store_asset_id_ok(const char *id);
+
+/* store_gc.c: the hex digests of every asset a job's spec.json names,
+ * sorted, a malloc'd array of malloc'd strings (lbd_store_refs_free).
+ * -1 when the set could not be built completely: then nothing may be
+ * removed. */
+int lbd_store_refs(const lbd_store *s, char ***refs, size_t *n);
+void lbd_store_refs_free(char **refs, size_t n);
 
 /* qsort/bsearch comparison of two char * (strcmp). */
 int lbd_store_cmp_str(const void *a, const void *b);
