@@ -412,6 +412,38 @@ def png_chunk(ctype, payload):
             struct.pack(">I", zlib.crc32(ctype + payload) & 0xffffffff))
 
 
+def png_variant(png, tag):
+    """The same image, other bytes (another asset id): a tEXt chunk before
+    IEND."""
+    return png[:-12] + png_chunk(b"tEXt", b"litblit-test\0" + tag.encode()) \
+        + png[-12:]
+
+
+def sample_pngs(cli, out, size):
+    """`litblit sample` of `size` into folder out: (exemplar, normals),
+    the PNGs' bytes."""
+    subprocess.run([cli, "sample", "-o", out, "--size", str(size)],
+                   check=True, capture_output=True, timeout=120)
+    with open(os.path.join(out, "exemplar.png"), "rb") as f:
+        ex = f.read()
+    with open(os.path.join(out, "normals.png"), "rb") as f:
+        nm = f.read()
+    return ex, nm
+
+
+def stored_assets(daemon):
+    """The asset files in the daemon's state dir, sorted."""
+    folder = os.path.join(daemon.state_dir, "assets")
+    return sorted(f for f in os.listdir(folder) if not f.startswith("."))
+
+
+def error_code(r):
+    """The API error code of a reply ("error": {"code": ...}), or None."""
+    doc = r.try_json()
+    return (doc or {}).get("error", {}).get("code") \
+        if isinstance(doc, dict) else None
+
+
 def png_bomb(w=100000, h=100000):
     """A well-formed PNG (correct CRCs) whose header claims w x h RGBA
     8-bit pixels, with a tiny IDAT: what a decompression bomb looks like

@@ -34,7 +34,6 @@ import hashlib
 import os
 import re
 import shutil
-import subprocess
 import sys
 import tempfile
 import time
@@ -50,28 +49,6 @@ TOK_B = "token-of-client-b-9876543210"
 
 def digest(tok):
     return "token:" + hashlib.sha256(tok.encode()).hexdigest()[:12]
-
-
-def code(r):
-    doc = r.try_json()
-    return (doc or {}).get("error", {}).get("code") if isinstance(doc, dict) \
-        else None
-
-
-def sample(cli, tmp, size):
-    out = os.path.join(tmp, "in%d" % size)
-    subprocess.run([cli, "sample", "-o", out, "--size", str(size)],
-                   check=True, capture_output=True, timeout=120)
-    with open(os.path.join(out, "exemplar.png"), "rb") as f:
-        ex = f.read()
-    with open(os.path.join(out, "normals.png"), "rb") as f:
-        nm = f.read()
-    return ex, nm
-
-
-def assets(d):
-    folder = os.path.join(d.state_dir, "assets")
-    return sorted(f for f in os.listdir(folder) if not f.startswith("."))
 
 
 def metrics(d, tok):
@@ -147,17 +124,17 @@ def quotas(d, EX, NM):
             "client A: a job that still fits (16 + 4 = 20): 202", r)
     ids.append(r.json()["id"])
     # multipart over the quota stores nothing
-    before = assets(d)
+    before = lt.stored_assets(d)
     ctype, body = lt.multipart([
         ("job", None, "application/json", b'{"frames": 2}'),
         ("exemplar", "ex.png", "image/png", EX + b""),
-        ("normal", "nm.png", "image/png", lt_variant(NM))])
+        ("normal", "nm.png", "image/png", lt.png_variant(NM, "quota"))])
     r = d.request("POST", "/api/v1/jobs", body=body,
                   headers={"Content-Type": ctype}, token=TOK_A)
-    R.check(r.status == 429 and code(r) == "quota_exceeded",
+    R.check(r.status == 429 and lt.error_code(r) == "quota_exceeded",
             "client A: a multipart job over the quota: 429 quota_exceeded", r)
-    R.check(assets(d) == before, "and its parts were not stored",
-            "%d assets before, %d after" % (len(before), len(assets(d))))
+    R.check(lt.stored_assets(d) == before, "and its parts were not stored",
+            "%d assets before, %d after" % (len(before), len(lt.stored_assets(d))))
     r = submit(d, TOK_B, slow_job(ex, nm, 8))
     R.check(r.status == 202,
             "client B is not held to client A's quota: 202", r)
@@ -191,12 +168,6 @@ def quotas(d, EX, NM):
     if r.status == 202:
         d.request("POST", "/api/v1/jobs/%s/cancel" % r.json()["id"],
                   token=TOK_A)
-
-
-def lt_variant(png):
-    """The same image, other bytes (another asset id): a tEXt chunk."""
-    return png[:-12] + lt.png_chunk(b"tEXt", b"litblit-test\0quota") + \
-        png[-12:]
 
 
 def fairness(d, EX, NM):
@@ -401,8 +372,8 @@ def main():
         return 77
     tmp = tempfile.mkdtemp(prefix="litblit-quota.")
     try:
-        EX, NM = sample(cli, tmp, 256)
-        EXB, NMB = sample(cli, tmp, 1024)
+        EX, NM = lt.sample_pngs(cli, os.path.join(tmp, "in256"), 256)
+        EXB, NMB = lt.sample_pngs(cli, os.path.join(tmp, "in1024"), 1024)
         toks = os.path.join(tmp, "tokens")
         with open(toks, "w") as f:
             f.write("%s\n%s\n" % (TOK_A, TOK_B))

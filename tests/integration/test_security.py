@@ -41,8 +41,8 @@ headers, and the assets the state dir holds.
 """
 
 import os
+import re
 import shutil
-import subprocess
 import sys
 import tempfile
 import time
@@ -53,38 +53,6 @@ import lbtest as lt  # noqa: E402
 R = lt.Report()
 
 APP = "https://studio.example"
-
-
-def assets(d):
-    folder = os.path.join(d.state_dir, "assets")
-    return sorted(f for f in os.listdir(folder) if not f.startswith("."))
-
-
-def code(r):
-    doc = r.try_json()
-    return (doc or {}).get("error", {}).get("code") if isinstance(doc, dict) \
-        else None
-
-
-def sample(cli, tmp):
-    out = os.path.join(tmp, "in")
-    subprocess.run([cli, "sample", "-o", out, "--size", "48"], check=True,
-                   capture_output=True, timeout=120)
-    with open(os.path.join(out, "exemplar.png"), "rb") as f:
-        ex = f.read()
-    with open(os.path.join(out, "normals.png"), "rb") as f:
-        nm = f.read()
-    return ex, nm
-
-
-def variant(png, tag):
-    """The same image, other bytes (another asset id): a tEXt chunk."""
-    import struct
-    import zlib
-    data = b"litblit-test\0" + tag.encode()
-    chunk = struct.pack(">I", len(data)) + b"tEXt" + data + \
-        struct.pack(">I", zlib.crc32(b"tEXt" + data) & 0xffffffff)
-    return png[:-12] + chunk + png[-12:]
 
 
 def parts(ex, nm, job=b'{"frames": 1}'):
@@ -100,7 +68,7 @@ def hosts(d):
     for host in ("evil.example:%d" % port, "evil.example",
                  "127.0.0.1.evil.example:%d" % port, "127.0.0.1:1"):
         r = d.request("GET", "/api/v1/jobs", headers={"Host": host})
-        R.check(r.status == 421 and code(r) == "misdirected_request",
+        R.check(r.status == 421 and lt.error_code(r) == "misdirected_request",
                 "GET with Host %s: 421 misdirected_request" % host, r)
     r = d.request("DELETE", "/api/v1/jobs/" + jid,
                   headers={"Host": "evil.example:%d" % port,
@@ -118,7 +86,7 @@ def hosts(d):
 
 def csrf(d):
     port = d.port
-    before = assets(d)
+    before = lt.stored_assets(d)
     ctype, body = parts(EX, NM)
     for name, hdrs in (
             ("a foreign Origin", {"Origin": "https://evil.example"}),
@@ -128,10 +96,10 @@ def csrf(d):
              {"Origin": "http://evil.example:%d" % port})):
         h = dict(hdrs, **{"Content-Type": ctype})
         r = d.request("POST", "/api/v1/jobs", body=body, headers=h)
-        R.check(r.status == 403 and code(r) == "cross_origin",
+        R.check(r.status == 403 and lt.error_code(r) == "cross_origin",
                 "multipart POST with %s: 403 cross_origin" % name, r)
-    R.check(assets(d) == before, "the refused uploads stored nothing",
-            "%d assets before, %d after" % (len(before), len(assets(d))))
+    R.check(lt.stored_assets(d) == before, "the refused uploads stored nothing",
+            "%d assets before, %d after" % (len(before), len(lt.stored_assets(d))))
     jid = d.submit({"exemplar": d.upload_id(EX), "normals": d.upload_id(NM),
                     "frames": 1})
     r = d.request("DELETE", "/api/v1/jobs/" + jid,
@@ -157,8 +125,8 @@ def csrf(d):
 
 
 def refused_job(d):
-    before = assets(d)
-    fresh_ex = variant(EX, "refused")  # other bytes, another asset id
+    before = lt.stored_assets(d)
+    fresh_ex = lt.png_variant(EX, "refused")  # other bytes, another asset id
     ctype, body = parts(fresh_ex, NM, job=b'{"bogus": 1}')
     r = d.request("POST", "/api/v1/jobs", body=body,
                   headers={"Content-Type": ctype})
@@ -167,12 +135,12 @@ def refused_job(d):
     r = d.request("POST", "/api/v1/jobs", body=body,
                   headers={"Content-Type": ctype})
     R.check(r.status == 422, "a multipart job over the frame limit: 422", r)
-    R.check(assets(d) == before, "a refused multipart job stored nothing",
-            "%d assets before, %d after" % (len(before), len(assets(d))))
+    R.check(lt.stored_assets(d) == before, "a refused multipart job stored nothing",
+            "%d assets before, %d after" % (len(before), len(lt.stored_assets(d))))
     ctype, body = parts(fresh_ex, NM)
     r = d.request("POST", "/api/v1/jobs", body=body,
                   headers={"Content-Type": ctype})
-    R.check(r.status == 202 and len(assets(d)) == len(before) + 1,
+    R.check(r.status == 202 and len(lt.stored_assets(d)) == len(before) + 1,
             "an accepted one stores its new exemplar", r)
 
 
@@ -204,7 +172,7 @@ def caps(d):
         held.append(c)
         R.check(c.getresponse().status == 200, "an event stream opens", "")
     r = d.request("GET", "/api/v1/jobs/%s/events" % jid)
-    R.check(r.status == 429 and code(r) == "too_many_streams" and
+    R.check(r.status == 429 and lt.error_code(r) == "too_many_streams" and
             r.header("Retry-After") is not None,
             "max_event_streams = 2: a third stream gets 429 too_many_streams "
             "with Retry-After", r)
@@ -246,11 +214,11 @@ def budget(d):
     R.check(r.status == 422 and "max_job_cost of 10" in msg and "costs 14" in msg,
             "max_job_cost = 10: a 2000-frame job (cost 14) gets 422 naming "
             "both", r)
-    before = assets(d)
-    ctype, body = parts(variant(EX, "budget"), NM, job=b'{"frames": 2000}')
+    before = lt.stored_assets(d)
+    ctype, body = parts(lt.png_variant(EX, "budget"), NM, job=b'{"frames": 2000}')
     r = d.request("POST", "/api/v1/jobs", body=body,
                   headers={"Content-Type": ctype})
-    R.check(r.status == 422 and assets(d) == before,
+    R.check(r.status == 422 and lt.stored_assets(d) == before,
             "the same job as multipart: 422, its files not stored", r)
     r = d.request("POST", "/api/v1/jobs",
                   body={"exemplar": ex, "normals": nm, "frames": 100})
@@ -340,7 +308,7 @@ def tokens(exe, tmp):
     R.check(got == [401] * 10, "ten wrong tokens: 401 each", got)
     r = d.request("GET", "/api/v1/jobs", token="wrong-token-10-xxxxxxxx")
     wait = r.header("Retry-After")
-    R.check(r.status == 429 and code(r) == "too_many_failures" and wait,
+    R.check(r.status == 429 and lt.error_code(r) == "too_many_failures" and wait,
             "the eleventh: 429 too_many_failures with Retry-After", r)
     r = d.request("GET", "/api/v1/jobs")
     R.check(r.status == 429, "meanwhile even the right token waits", r)
@@ -407,7 +375,7 @@ def gray_png(w, h, alpha):
 def png_payloads(d):
     import struct
     import zlib
-    before = assets(d)
+    before = lt.stored_assets(d)
     html = EX + b"<html><script>alert(1)</script></html>"
     big = b"\0" * (2 << 20)
     chunk = struct.pack(">I", len(big)) + b"prIv" + big + \
@@ -421,7 +389,7 @@ def png_payloads(d):
         R.check(r.status == 400 and err.get("code") == "bad_png" and
                 words in err.get("message", ""),
                 "a PNG with %s: 400 bad_png saying so" % name, r)
-    R.check(assets(d) == before, "neither was stored", "")
+    R.check(lt.stored_assets(d) == before, "neither was stored", "")
 
 
 def gray(d):
@@ -438,17 +406,19 @@ def gray(d):
 
 
 def delete_running(d, tmp, cli):
-    out = os.path.join(tmp, "big")
-    subprocess.run([cli, "sample", "-o", out, "--size", "768"], check=True,
-                   capture_output=True, timeout=120)
-    with open(os.path.join(out, "exemplar.png"), "rb") as f:
-        ex = d.upload_id(f.read())
-    with open(os.path.join(out, "normals.png"), "rb") as f:
-        nm = d.upload_id(f.read())
+    ex_png, nm_png = lt.sample_pngs(cli, os.path.join(tmp, "big"), 768)
+    ex = d.upload_id(ex_png)
+    nm = d.upload_id(nm_png)
     # k = 4096 on 768 x 768: a preparation of seconds
     jid = d.submit({"exemplar": ex, "normals": nm, "frames": 40,
                     "params": {"k": 4096}})
     d.wait_job(jid, until=("running",), timeout=30)
+    # "running" comes a moment before a worker takes up the preparation
+    deadline = time.monotonic() + 30 * lt.SLOW
+    while time.monotonic() < deadline and not re.search(
+            r"^litblit_workers_busy [1-9]",
+            d.request("GET", "/metrics").body.decode(), re.M):
+        time.sleep(0.01)
     r = d.request("DELETE", "/api/v1/jobs/" + jid)
     R.check(r.status == 204, "DELETE of a job whose preparation runs: 204",
             r)
@@ -477,7 +447,7 @@ def main():
         return 77
     tmp = tempfile.mkdtemp(prefix="litblit-security.")
     try:
-        EX, NM = sample(cli, tmp)
+        EX, NM = lt.sample_pngs(cli, os.path.join(tmp, "in"), 48)
         plain = lt.Daemon(exe, os.path.join(tmp, "state"),
                           os.path.join(tmp, "plain.log"))
         plain.start()

@@ -18,6 +18,7 @@ free_all(lbd_sched *s)
 		lbd_job_unref(s->jobs[i]);
 	free(s->jobs);
 	free(s->threads);
+	free(s->scancels);
 	pthread_cond_destroy(&s->work_cv);
 	pthread_cond_destroy(&s->idle_cv);
 	pthread_mutex_destroy(&s->mu);
@@ -397,7 +398,9 @@ lbd_sched_cancel(lbd_sched *s, const char *id)
 	}
 	lbd_job_finish_locked(s, j, LBD_CANCELED, NULL);
 	j->refs++;
-	snprintf(sid, sizeof sid, "%s", j->slurm_id);
+	sid[0] = '\0';
+	if (j->slurm_id[0] != '\0' && lbd_slurm_cancel_later(s, j->slurm_id) < 0)
+		snprintf(sid, sizeof sid, "%s", j->slurm_id);
 	pthread_mutex_unlock(&s->mu);
 	if (sid[0] != '\0')
 		lbd_slurm_cancel(s, sid);
@@ -419,7 +422,10 @@ delete_job(lbd_sched *s, const char *id, const char *how)
 	active = !lbd_status_terminal(j->status);
 	if (active)
 		lbd_job_finish_locked(s, j, LBD_CANCELED, NULL);
-	snprintf(sid, sizeof sid, "%s", active ? j->slurm_id : "");
+	sid[0] = '\0';
+	if (active && j->slurm_id[0] != '\0' &&
+	    lbd_slurm_cancel_later(s, j->slurm_id) < 0)
+		snprintf(sid, sizeof sid, "%s", j->slurm_id);
 	pthread_mutex_unlock(&s->mu);
 	if (sid[0] != '\0')
 		lbd_slurm_cancel(s, sid);

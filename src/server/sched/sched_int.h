@@ -174,6 +174,9 @@ struct lbd_sched {
 
 	pthread_t slurm_thread;		/* backend = slurm: the monitor */
 	int slurm_started;
+	char (*scancels)[32];		/* Slurm job ids to scancel: the
+					 * monitor runs it, never a request */
+	int nscancels, capscancels;
 	pthread_t reaper;		/* removes deleted jobs off the HTTP path */
 	int reaper_started, reaper_stop;
 };
@@ -250,9 +253,13 @@ void *lbd_sched_worker(void *arg);
 /* sched_slurm.c: backend = slurm. The monitor thread submits each
  * running job as one sbatch --array, turns the frames that appear into
  * progress and frame events and Slurm's task states into failures; it
- * returns when s->stopping is set. lbd_slurm_cancel runs scancel on a
- * job id (called without s->mu). */
+ * returns when s->stopping is set, after the scancels asked for. 
+ * lbd_slurm_cancel_later (s->mu held) asks the monitor to scancel a job
+ * id, so that a cancel or delete request does not wait for scancel; 0, or
+ * -1 out of memory (then the caller runs it: lbd_slurm_cancel, without
+ * s->mu). */
 void *lbd_slurm_monitor(void *arg);
+int lbd_slurm_cancel_later(lbd_sched *s, const char *slurm_id);
 void lbd_slurm_cancel(lbd_sched *s, const char *slurm_id);
 
 /* sched_recover.c: start-up */

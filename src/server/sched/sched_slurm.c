@@ -285,6 +285,39 @@ lbd_slurm_cancel(lbd_sched *s, const char *slurm_id)
 		lbd_log("slurm: scancel %s", id);
 }
 
+int
+lbd_slurm_cancel_later(lbd_sched *s, const char *slurm_id)
+{
+	if (s->nscancels == s->capscancels) {
+		int nc = s->capscancels ? s->capscancels * 2 : 8;
+		char (*q)[32] = nc < INT_MAX / 2 ?
+				realloc(s->scancels, (size_t)nc * sizeof *q) : NULL;
+
+		if (q == NULL)
+			return -1;
+		s->scancels = q;
+		s->capscancels = nc;
+	}
+	snprintf(s->scancels[s->nscancels++], 32, "%s", slurm_id);
+	pthread_cond_broadcast(&s->idle_cv);	/* the monitor waits on it */
+	return 0;
+}
+
+/* Run the scancels asked for (s->mu held on entry and exit; let go
+ * while they run). */
+static void
+run_scancels(lbd_sched *s)
+{
+	while (s->nscancels > 0) {
+		char id[32];
+
+		memcpy(id, s->scancels[--s->nscancels], sizeof id);
+		pthread_mutex_unlock(&s->mu);
+		lbd_slurm_cancel(s, id);
+		pthread_mutex_lock(&s->mu);
+	}
+}
+
 /* The first bad task state of the array in *bad ("" = none), whether
  * any task is still queued or running. -1 when squeue did not answer. */
 static int
@@ -495,12 +528,15 @@ lbd_slurm_monitor(void *arg)
 				lbd_job_changed(s, j, 0, 1);
 		}
 		pthread_mutex_lock(&s->mu);
+		run_scancels(s);
 		if (s->stopping)
 			break;
 		clock_gettime(CLOCK_MONOTONIC, &dl);
 		dl.tv_sec += 1;
 		(void)pthread_cond_timedwait(&s->idle_cv, &s->mu, &dl);
+		run_scancels(s);
 	}
+	run_scancels(s);
 	pthread_mutex_unlock(&s->mu);
 	free(list);
 	return NULL;
