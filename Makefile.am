@@ -101,8 +101,18 @@ libapi_la_SOURCES = \
 	src/server/api/api_frames.c src/server/api/api_events.c \
 	src/server/api/api_system.c src/server/api/static.c \
 	src/server/api/api_docs.c src/server/api/api_errors.c \
+	src/server/api/api_openapi.c \
 	src/server/api/server.c
 libapi_la_CFLAGS = $(AM_CFLAGS) $(SERVER_CFLAGS)
+# The API's contract: doc/openapi.yaml is the source; the build turns it into
+# JSON in a C string (python3 + PyYAML, found by configure) that the daemon
+# serves at GET /api/v1/openapi.json. A build product: never committed.
+nodist_libapi_la_SOURCES = src/server/api/openapi_json.c
+src/server/api/openapi_json.c: $(srcdir)/doc/openapi.yaml $(srcdir)/scripts/openapi2c.py
+	$(AM_V_GEN)$(MKDIR_P) src/server/api && \
+	$(PYTHON3) $(srcdir)/scripts/openapi2c.py $(srcdir)/doc/openapi.yaml \
+	  $(PACKAGE_VERSION) $@
+CLEANFILES = src/server/api/openapi_json.c
 libserver_la_SOURCES = \
 	src/server/demo.c src/server/demo.h
 libserver_la_CFLAGS = $(AM_CFLAGS) $(SERVER_CFLAGS)
@@ -251,6 +261,7 @@ EXTRA_DIST += $(blender_tests) tests/blender/scene.py tests/blender/check.py \
 	tests/blender/lbimg.py tests/blender/restore.py tests/blender/addon.py \
 	tests/blender/ui.py etc/blender/litblit_blender.py etc/blender/README.md
 EXTRA_DIST += tests/integration/lbtest.py
+EXTRA_DIST += doc/openapi.yaml scripts/openapi2c.py
 EXTRA_DIST += $(browser_tests) tests/browser/form.test.mjs \
 	tests/browser/package.json tests/browser/package-lock.json
 

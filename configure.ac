@@ -36,6 +36,17 @@ PKG_CHECK_MODULES([INIH], [inih])
 PKG_CHECK_MODULES([NETTLE], [nettle >= 3.4])
 PKG_CHECK_MODULES([ARCHIVE], [libarchive >= 3.3])
 AC_CHECK_FUNCS([getrandom])
+# The API's contract, doc/openapi.yaml, is compiled into the daemon as JSON
+# (scripts/openapi2c.py): a python3 that has PyYAML (Debian: python3-yaml),
+# the first on PATH, then Debian's own
+AC_ARG_VAR([PYTHON3], [python3 with PyYAML, to convert doc/openapi.yaml])
+AC_CACHE_CHECK([for python3 with PyYAML], [ac_cv_path_PYTHON3],
+	[AC_PATH_PROGS_FEATURE_CHECK([PYTHON3], [python3],
+		[$ac_path_PYTHON3 -c 'import yaml' >/dev/null 2>&1 &&
+		 ac_cv_path_PYTHON3=$ac_path_PYTHON3 ac_path_PYTHON3_found=:],
+		[AC_MSG_ERROR([no python3 with PyYAML: install python3-yaml (it turns doc/openapi.yaml into the JSON litblitd serves)])],
+		[$PATH$PATH_SEPARATOR/usr/bin])])
+AC_SUBST([PYTHON3], [$ac_cv_path_PYTHON3])
 
 PKG_CHECK_MODULES([CMOCKA], [cmocka >= 1.1], [have_cmocka=yes], [have_cmocka=no])
 AM_CONDITIONAL([HAVE_CMOCKA], [test "x$have_cmocka" = xyes])

@@ -115,6 +115,18 @@ enum MHD_Result lbd_api_info(lbd_request *r);
 /* static.c: GET|HEAD / and /<file> from cfg.www_dir */
 enum MHD_Result lbd_api_static(lbd_request *r);
 
+/* api_openapi.c: GET|HEAD /api/v1/openapi.json (public), with ETag and
+ * If-None-Match */
+enum MHD_Result lbd_api_openapi(lbd_request *r);
+
+/* openapi_json.c, made at build time from doc/openapi.yaml by
+ * scripts/openapi2c.py: the OpenAPI description as compact UTF-8 JSON
+ * (lbd_openapi_json_len bytes, NUL-terminated) and its strong entity tag
+ * (quotes included). Static, read-only. */
+extern const char lbd_openapi_json[];
+extern const size_t lbd_openapi_json_len;
+extern const char lbd_openapi_etag[];
+
 /* Helpers the api_*.c handlers share (additive; defined where noted). */
 
 /* What storing an uploaded PNG produced. */

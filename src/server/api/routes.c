@@ -33,13 +33,18 @@ const lbd_route lbd_routes[] = {
 	{ .method = "GET", .pattern = "/api/v1/jobs/{id}/frames.zip",
 	  .fn = lbd_api_frames_zip },
 
-	/* operations: probes are public, metrics and info are not */
+	/* operations: probes and the contract are public, metrics and info
+	 * are not */
 	{ .method = "GET", .pattern = "/healthz", .fn = lbd_api_healthz,
 	  .public = 1 },
 	{ .method = "GET", .pattern = "/readyz", .fn = lbd_api_readyz,
 	  .public = 1 },
 	{ .method = "GET", .pattern = "/metrics", .fn = lbd_api_metrics },
 	{ .method = "GET", .pattern = "/api/v1/info", .fn = lbd_api_info },
+	/* the API's contract (doc/openapi.yaml): public, so a client can
+	 * learn the routes, and how to authenticate, before it has a token */
+	{ .method = "GET", .pattern = "/api/v1/openapi.json",
+	  .fn = lbd_api_openapi, .public = 1 },
 
 	/* the browser form: public, so it loads before the user has typed
 	 * a token (the form then sends it with every API call) */

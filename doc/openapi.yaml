@@ -1,0 +1,1958 @@
+# The contract of litblitd's HTTP API, version 1, in OpenAPI 3.1.
+#
+# This file is the source: the build turns it into JSON (scripts/openapi2c.py,
+# PyYAML) that litblitd compiles in and serves at GET /api/v1/openapi.json.
+# doc/api.md is the prose reference; tests/integration/test_openapi.py checks
+# the daemon's real answers against this document. Keep all three in step.
+#
+# YAML notes: quote what YAML 1.1 would read as something else (status codes,
+# times, "on"/"off"/"yes"/"no"); the build refuses keys that are not strings.
+openapi: 3.1.0
+info:
+  title: litblitd
+  # the build writes the package version here (PACKAGE_VERSION)
+  version: 0.1.0
+  summary: The litblit render service
+  description: |
+    litblitd renders litblit jobs over HTTP. Upload an exemplar and normal
+    maps once as content-addressed *assets*, submit a *job* (the job document
+    `litblit render` reads, with asset ids where the CLI takes file paths),
+    follow its progress as Server-Sent Events, and fetch the frames one by
+    one or as a zip. doc/api.md is the prose reference; litblitd(8)
+    describes the daemon, litblit(1) the job document.
+
+    **Errors.** Every 4xx and 5xx answer is JSON (`Error`):
+    `{"error": {"code", "message", "field"?}}`. `code` is stable and meant
+    for programs (one of `ErrorCode`), `message` is for people, `field` names
+    the job field or request parameter at fault when there is one.
+
+    **Authentication.** When the daemon has bearer tokens (`tokens_file`),
+    every operation here that does not say `security: []` needs
+    `Authorization: Bearer <token>`; missing or wrong is `401 unauthorized`,
+    answered before routing (so a path under /api/ without a token is 401,
+    never 404 or 405). Ten wrong tokens from one address within a minute
+    refuse it with `429 too_many_failures` for `Retry-After` seconds.
+    A daemon without tokens serves every operation without one and ignores
+    the header; `GET /api/v1/info` says which (`auth`).
+
+    **Answers every operation may give**, besides those it lists: `421
+    misdirected_request` when the `Host` header names a host the daemon does
+    not answer to (a guard against DNS rebinding); `413 too_large` for a body
+    on an operation that takes none (over 64 KiB) or a body over
+    `max_upload_bytes`; `503 out_of_memory` with `Retry-After`.
+
+    **Routing.** An unknown path is `404 not_found`; a known path with
+    another method is `405 method_not_allowed` with an `Allow` header that
+    lists the methods of that path here (`HEAD` wherever `GET` is). `HEAD`
+    is answered wherever `GET` is, with the same headers and no body.
+
+    **Cross-origin requests.** A `POST` or `DELETE` whose `Origin` is not
+    this daemon's, or with `Sec-Fetch-Site: cross-site`, is `403
+    cross_origin` unless `cors_origins` lists the origin. A listed origin's
+    requests carry `Access-Control-Allow-Origin`, `Vary: Origin` and
+    `Access-Control-Expose-Headers`; its preflights (`OPTIONS` with `Origin`
+    and `Access-Control-Request-Method`, on any path) get `204` with
+    `Access-Control-Allow-Methods`, `-Allow-Headers` and `-Max-Age`;
+    another origin's preflight gets `403 cross_origin`.
+
+    **Caching.** JSON answers are `Cache-Control: no-store`. Assets and
+    frames never change once they exist: strong `ETag`, `immutable`, and
+    `If-None-Match` gives `304`. The form's files and this document are
+    `no-cache` with an `ETag` (revalidate, `304` when unchanged).
+tags:
+  - name: assets
+    description: content-addressed images (PNG, OpenEXR), uploaded once
+  - name: jobs
+    description: submit, list, inspect, cancel and delete render jobs
+  - name: frames
+    description: the rendered frames, one by one or as a zip
+  - name: operations
+    description: probes, metrics, the service description and this document
+  - name: form
+    description: the browser form's static files
+security:
+  - bearerAuth: []
+
+paths:
+  /api/v1/assets:
+    post:
+      tags: [assets]
+      operationId: uploadAsset
+      summary: Upload a PNG or OpenEXR image
+      description: |
+        Stored under the SHA-256 of its bytes: uploading the same file again
+        costs nothing and returns the same id. The header is checked against
+        `max_pixels` before anything is stored or allocated, then the whole
+        image is decoded once so truncated or corrupt data is refused.
+        `application/octet-stream` leaves the format to the magic number; a
+        body of the other format than its `image/*` type says is refused.
+      requestBody:
+        required: true
+        content:
+          image/png:
+            schema:
+              type: string
+              contentMediaType: image/png
+          image/x-exr:
+            schema:
+              type: string
+              contentMediaType: image/x-exr
+          application/octet-stream:
+            schema:
+              type: string
+              contentMediaType: application/octet-stream
+      responses:
+        '200':
+          description: already stored (the same bytes were uploaded before)
+          headers:
+            Location:
+              $ref: '#/components/headers/AssetLocation'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Asset'
+        '201':
+          description: stored
+          headers:
+            Location:
+              $ref: '#/components/headers/AssetLocation'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Asset'
+        '400':
+          description: |
+            `bad_png`: not a PNG or OpenEXR file, a PNG that is truncated,
+            corrupt or unsupported, with data after IEND or over 1 MiB of
+            ancillary chunks, or an EXR sent as `image/png`; `bad_exr`: an
+            OpenEXR file that is truncated, corrupt, deep or DWA-compressed,
+            or a PNG sent as `image/x-exr`
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Error'
+                properties:
+                  error:
+                    properties:
+                      code:
+                        enum: [bad_png, bad_exr]
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/CrossOrigin'
+        '413':
+          description: |
+            `too_many_pixels`: width × height over `max_pixels` (the message
+            gives both); `too_large`: the body is over `max_upload_bytes`
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Error'
+                properties:
+                  error:
+                    properties:
+                      code:
+                        enum: [too_many_pixels, too_large]
+        '415':
+          $ref: '#/components/responses/UnsupportedMediaType'
+        '421':
+          $ref: '#/components/responses/Misdirected'
+        '429':
+          $ref: '#/components/responses/TooManyFailures'
+        '500':
+          $ref: '#/components/responses/Internal'
+        '503':
+          $ref: '#/components/responses/Unavailable'
+        '507':
+          $ref: '#/components/responses/InsufficientStorage'
+
+  /api/v1/assets/{id}:
+    parameters:
+      - $ref: '#/components/parameters/AssetId'
+    get:
+      tags: [assets]
+      operationId: getAsset
+      summary: Download an asset, or (HEAD) check that it exists
+      parameters:
+        - $ref: '#/components/parameters/IfNoneMatch'
+      responses:
+        '200':
+          description: the asset's bytes, as uploaded
+          headers:
+            ETag:
+              required: true
+              description: '`"<id>"`: the id is the hash of the bytes'
+              schema:
+                type: string
+                pattern: '^"sha256:[0-9a-f]{64}"$'
+            Cache-Control:
+              required: true
+              description: |
+                `public, max-age=31536000, immutable`; `private, ...` when the
+                daemon has tokens
+              schema:
+                type: string
+                enum:
+                  - public, max-age=31536000, immutable
+                  - private, max-age=31536000, immutable
+          content:
+            image/png:
+              schema:
+                type: string
+                contentMediaType: image/png
+            image/x-exr:
+              schema:
+                type: string
+                contentMediaType: image/x-exr
+        '304':
+          $ref: '#/components/responses/NotModified'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '404':
+          description: '`no_such_asset`: no such asset, or not an asset id'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Error'
+                properties:
+                  error:
+                    properties:
+                      code:
+                        const: no_such_asset
+        '421':
+          $ref: '#/components/responses/Misdirected'
+        '429':
+          $ref: '#/components/responses/TooManyFailures'
+        '500':
+          $ref: '#/components/responses/Internal'
+        '503':
+          $ref: '#/components/responses/Unavailable'
+
+  /api/v1/jobs:
+    post:
+      tags: [jobs]
+      operationId: submitJob
+      summary: Submit a job (JSON with asset ids, or multipart with the files)
+      description: |
+        `application/json`: a job document whose `exemplar` and `normals`
+        are ids of stored assets.
+
+        `multipart/form-data` (what the browser form sends): a `job` part
+        with the job document and the images as parts. Each image part is
+        checked exactly as `POST /api/v1/assets` checks an upload and stored
+        as an asset once the job is accepted (nothing is stored for a job
+        that is refused). An absent `exemplar` takes the uploaded exemplar;
+        an absent `normals` takes the uploaded normal maps in part order (one
+        map: a rotation job; several: a sequence, one per frame); a reference
+        equal to an uploaded part's file name is replaced by that part's
+        asset id; any other reference must be an asset id. `position` parts
+        become `guide.position` the same way. Other part names are refused.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/JobDocument'
+              required: [exemplar, normals]
+          multipart/form-data:
+            schema:
+              type: object
+              required: [job]
+              additionalProperties: false
+              properties:
+                job:
+                  $ref: '#/components/schemas/JobDocument'
+                exemplar:
+                  description: the exemplar, a PNG (optional when the job names an asset id)
+                  type: string
+                  contentMediaType: application/octet-stream
+                normal:
+                  description: normal maps, PNG or OpenEXR, one part each, in frame order
+                  type: array
+                  items:
+                    type: string
+                    contentMediaType: application/octet-stream
+                position:
+                  description: position passes, one per normal map (they become guide.position)
+                  type: array
+                  items:
+                    type: string
+                    contentMediaType: application/octet-stream
+            encoding:
+              job:
+                contentType: application/json
+              exemplar:
+                contentType: image/png, image/x-exr, application/octet-stream
+              normal:
+                contentType: image/png, image/x-exr, application/octet-stream
+              position:
+                contentType: image/png, image/x-exr, application/octet-stream
+      responses:
+        '202':
+          description: accepted; the job's status document
+          headers:
+            Location:
+              $ref: '#/components/headers/JobLocation'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Job'
+        '400':
+          description: |
+            `bad_json`: the job document is not JSON or empty;
+            `bad_multipart` (field `job` or `exemplar`): no `job` part, two
+            `job` or `exemplar` parts, an unknown part; `bad_png`, `bad_exr`
+            (field `exemplar`, `normals[i]`, `guide.position[i]`): an
+            uploaded part is not a valid image; `bad_request`: the body could
+            not be read (malformed multipart/form-data)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Error'
+                properties:
+                  error:
+                    properties:
+                      code:
+                        enum: [bad_json, bad_multipart, bad_png, bad_exr, bad_request]
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/CrossOrigin'
+        '413':
+          description: |
+            `too_large`: the body is over `max_upload_bytes`, or the job
+            document over 1 MiB; `too_many_pixels` (field `exemplar`,
+            `normals[i]`): an uploaded part is over `max_pixels`
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Error'
+                properties:
+                  error:
+                    properties:
+                      code:
+                        enum: [too_large, too_many_pixels]
+        '415':
+          $ref: '#/components/responses/UnsupportedMediaType'
+        '421':
+          $ref: '#/components/responses/Misdirected'
+        '422':
+          description: |
+            `invalid_job` (field: the job field): wrong type, unknown field,
+            out of range, over the daemon's `max_frames`, `max_k` or
+            `max_job_cost`, a combination the renderer cannot do (the message
+            names the accepted range); `unknown_asset` (field `exemplar`,
+            `normals[i]`, `guide.position[i]`): not an asset id, or no such
+            asset
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Error'
+                properties:
+                  error:
+                    properties:
+                      code:
+                        enum: [invalid_job, unknown_asset]
+        '429':
+          description: |
+            `queue_full`: `max_queued_jobs` jobs are waiting (`Retry-After:
+            5`); `too_many_failures`: see the security scheme
+          headers:
+            Retry-After:
+              $ref: '#/components/headers/RetryAfter'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Error'
+                properties:
+                  error:
+                    properties:
+                      code:
+                        enum: [queue_full, too_many_failures]
+        '500':
+          $ref: '#/components/responses/Internal'
+        '503':
+          $ref: '#/components/responses/Unavailable'
+        '507':
+          $ref: '#/components/responses/InsufficientStorage'
+    get:
+      tags: [jobs]
+      operationId: listJobs
+      summary: The jobs, newest first
+      parameters:
+        - name: status
+          in: query
+          description: only the jobs with this status (default all)
+          schema:
+            type: string
+            enum: [queued, running, succeeded, failed, canceled]
+        - name: limit
+          in: query
+          description: at most this many jobs (decimal, no leading zeros)
+          schema:
+            type: integer
+            minimum: 1
+            maximum: 1000
+            default: 100
+      responses:
+        '200':
+          description: status documents without `spec`
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/JobList'
+        '400':
+          description: '`bad_parameter` (field `status` or `limit`): a value outside the above'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Error'
+                required: [error]
+                properties:
+                  error:
+                    required: [field]
+                    properties:
+                      code:
+                        const: bad_parameter
+                      field:
+                        enum: [status, limit]
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '421':
+          $ref: '#/components/responses/Misdirected'
+        '429':
+          $ref: '#/components/responses/TooManyFailures'
+        '503':
+          $ref: '#/components/responses/Unavailable'
+
+  /api/v1/jobs/{id}:
+    parameters:
+      - $ref: '#/components/parameters/JobId'
+    get:
+      tags: [jobs]
+      operationId: getJob
+      summary: A job's status document
+      responses:
+        '200':
+          description: the status document, with `spec`
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Job'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '404':
+          $ref: '#/components/responses/NoSuchJob'
+        '421':
+          $ref: '#/components/responses/Misdirected'
+        '429':
+          $ref: '#/components/responses/TooManyFailures'
+        '503':
+          $ref: '#/components/responses/Unavailable'
+    delete:
+      tags: [jobs]
+      operationId: deleteJob
+      summary: Cancel a job and delete it and its files
+      description: |
+        Answered at once: while frames of the job are still rendering, `GET`
+        shows it with status `deleting`, and it goes (answering 404) as soon
+        as those frames have ended. The assets it used stay until they
+        expire unreferenced.
+      responses:
+        '204':
+          description: deleted, or being deleted
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/CrossOrigin'
+        '404':
+          $ref: '#/components/responses/NoSuchJob'
+        '421':
+          $ref: '#/components/responses/Misdirected'
+        '429':
+          $ref: '#/components/responses/TooManyFailures'
+
+  /api/v1/jobs/{id}/cancel:
+    parameters:
+      - $ref: '#/components/parameters/JobId'
+    post:
+      tags: [jobs]
+      operationId: cancelJob
+      summary: Cancel a queued or running job
+      description: |
+        Frames being rendered finish, no new ones start, the frames already
+        rendered stay. Cancelling a job that has ended is not an error: the
+        document shows how it ended.
+      responses:
+        '200':
+          description: the status document
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Job'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/CrossOrigin'
+        '404':
+          $ref: '#/components/responses/NoSuchJob'
+        '421':
+          $ref: '#/components/responses/Misdirected'
+        '429':
+          $ref: '#/components/responses/TooManyFailures'
+        '503':
+          $ref: '#/components/responses/Unavailable'
+
+  /api/v1/jobs/{id}/events:
+    parameters:
+      - $ref: '#/components/parameters/JobId'
+    get:
+      tags: [jobs]
+      operationId: jobEvents
+      summary: The job's progress as Server-Sent Events
+      description: |
+        Events are numbered from 1 in the order they happened; a connection
+        gets every event after `Last-Event-ID` (or `last_event_id`, or from
+        the start), then new ones as they happen. The stream begins with
+        `retry: 3000`; each event is `id: N`, `event: progress|frame|done`
+        and one `data:` line of JSON (`x-events` names its schema). `done`
+        is the last event: the server ends the stream after it, and a
+        connection that has seen it already ends at once. A comment line
+        `: keep-alive` comes every 15 s while nothing happens.
+      parameters:
+        - name: Last-Event-ID
+          in: header
+          description: the last event seen; wins over `last_event_id`
+          schema:
+            $ref: '#/components/schemas/EventNumber'
+        - name: last_event_id
+          in: query
+          description: the last event seen (for clients that cannot set headers)
+          schema:
+            $ref: '#/components/schemas/EventNumber'
+      responses:
+        '200':
+          description: the event stream
+          headers:
+            Cache-Control:
+              required: true
+              schema:
+                type: string
+                const: no-cache
+          content:
+            text/event-stream:
+              schema:
+                type: string
+                description: Server-Sent Events (https://html.spec.whatwg.org/multipage/server-sent-events.html)
+              x-events:
+                progress:
+                  $ref: '#/components/schemas/ProgressEvent'
+                frame:
+                  $ref: '#/components/schemas/FrameEvent'
+                done:
+                  $ref: '#/components/schemas/DoneEvent'
+        '400':
+          description: '`bad_parameter` (field `Last-Event-ID` or `last_event_id`): not a decimal event number'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Error'
+                properties:
+                  error:
+                    required: [field]
+                    properties:
+                      code:
+                        const: bad_parameter
+                      field:
+                        enum: [Last-Event-ID, last_event_id]
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '404':
+          $ref: '#/components/responses/NoSuchJob'
+        '421':
+          $ref: '#/components/responses/Misdirected'
+        '429':
+          description: |
+            `too_many_streams`: `max_event_streams` streams are open already
+            (`Retry-After: 5`; poll the job instead); `too_many_failures`:
+            see the security scheme
+          headers:
+            Retry-After:
+              $ref: '#/components/headers/RetryAfter'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Error'
+                properties:
+                  error:
+                    properties:
+                      code:
+                        enum: [too_many_streams, too_many_failures]
+        '503':
+          description: '`shutting_down`: the daemon is stopping; `out_of_memory`'
+          headers:
+            Retry-After:
+              $ref: '#/components/headers/RetryAfter'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Error'
+                properties:
+                  error:
+                    properties:
+                      code:
+                        enum: [shutting_down, out_of_memory]
+
+  /api/v1/jobs/{id}/frames/{n}.png:
+    parameters:
+      - $ref: '#/components/parameters/JobId'
+      - name: n
+        in: path
+        required: true
+        description: the frame number, 0-based, decimal, no leading zeros
+        schema:
+          type: string
+          pattern: '^(0|[1-9][0-9]*)$'
+    get:
+      tags: [frames]
+      operationId: getFrame
+      summary: One rendered frame, as soon as it is on disk
+      description: |
+        Byte-identical to what `litblit render` writes for the same job.
+      parameters:
+        - name: layer
+          in: query
+          description: one of the layers the job renders (its `layers`)
+          schema:
+            $ref: '#/components/schemas/LayerName'
+            default: final
+        - $ref: '#/components/parameters/IfNoneMatch'
+      responses:
+        '200':
+          description: the PNG
+          headers:
+            ETag:
+              required: true
+              description: '`"<job id>-<layer>-<n>"`'
+              schema:
+                type: string
+                pattern: '^"[0-9a-f]{32}-(final|base|detail|clusters|labels|guidance)-(0|[1-9][0-9]*)"$'
+            Cache-Control:
+              required: true
+              schema:
+                type: string
+                const: private, max-age=86400, immutable
+          content:
+            image/png:
+              schema:
+                type: string
+                contentMediaType: image/png
+        '304':
+          $ref: '#/components/responses/NotModified'
+        '400':
+          description: '`bad_parameter` (field `layer`): not a layer name'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Error'
+                properties:
+                  error:
+                    required: [field]
+                    properties:
+                      code:
+                        const: bad_parameter
+                      field:
+                        const: layer
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '404':
+          description: |
+            `no_such_job`; `no_such_frame`: `n` is not a frame of the job
+            (`0..frames-1`); `layer_not_rendered` (field `layer`): the job does
+            not render that layer (the message lists those it does);
+            `frame_not_ready`: not rendered yet (the message says how far the
+            job is)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Error'
+                properties:
+                  error:
+                    properties:
+                      code:
+                        enum: [no_such_job, no_such_frame, layer_not_rendered, frame_not_ready]
+        '421':
+          $ref: '#/components/responses/Misdirected'
+        '429':
+          $ref: '#/components/responses/TooManyFailures'
+        '500':
+          $ref: '#/components/responses/Internal'
+        '503':
+          $ref: '#/components/responses/Unavailable'
+
+  /api/v1/jobs/{id}/frames.zip:
+    parameters:
+      - $ref: '#/components/parameters/JobId'
+    get:
+      tags: [frames]
+      operationId: getFramesZip
+      summary: Every frame rendered so far, all its layers, as one zip
+      description: |
+        Streamed as it is written (chunked, no `Content-Length`; the PNGs are
+        stored, not compressed again). Entries are `<name>/frame_0000.png`
+        for the final layer and `<name>/<layer>_0000.png` for the others;
+        `<name>` is the job's name with characters other than letters,
+        digits, `.`, `-`, `_` replaced by `_`, or the job id when it has none.
+      responses:
+        '200':
+          description: the zip
+          headers:
+            Content-Disposition:
+              required: true
+              schema:
+                type: string
+                pattern: '^attachment; filename="[A-Za-z0-9._-]+\.zip"$'
+            Cache-Control:
+              required: true
+              schema:
+                type: string
+                const: no-store
+          content:
+            application/zip:
+              schema:
+                type: string
+                contentMediaType: application/zip
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '404':
+          description: '`no_such_job`; `no_frames`: no frame rendered yet'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Error'
+                properties:
+                  error:
+                    properties:
+                      code:
+                        enum: [no_such_job, no_frames]
+        '421':
+          $ref: '#/components/responses/Misdirected'
+        '429':
+          $ref: '#/components/responses/TooManyFailures'
+        '500':
+          $ref: '#/components/responses/Internal'
+        '503':
+          $ref: '#/components/responses/Unavailable'
+
+  /api/v1/info:
+    get:
+      tags: [operations]
+      operationId: getInfo
+      summary: Version, limits, and the job document's defaults and ranges
+      responses:
+        '200':
+          description: the service description
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Info'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '421':
+          $ref: '#/components/responses/Misdirected'
+        '429':
+          $ref: '#/components/responses/TooManyFailures'
+        '503':
+          $ref: '#/components/responses/Unavailable'
+
+  /api/v1/openapi.json:
+    get:
+      tags: [operations]
+      operationId: getOpenAPI
+      summary: This document, as JSON
+      security: []
+      parameters:
+        - $ref: '#/components/parameters/IfNoneMatch'
+      responses:
+        '200':
+          description: the OpenAPI 3.1 description of this API
+          headers:
+            ETag:
+              $ref: '#/components/headers/ContentETag'
+            Cache-Control:
+              $ref: '#/components/headers/NoCache'
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [openapi, info, paths, components]
+                properties:
+                  openapi:
+                    type: string
+                    pattern: '^3\.1\.\d+$'
+        '304':
+          $ref: '#/components/responses/NotModified'
+        '421':
+          $ref: '#/components/responses/Misdirected'
+
+  /healthz:
+    get:
+      tags: [operations]
+      operationId: healthz
+      summary: Liveness
+      security: []
+      responses:
+        '200':
+          description: the process serves HTTP
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [status]
+                additionalProperties: false
+                properties:
+                  status:
+                    const: ok
+        '421':
+          $ref: '#/components/responses/Misdirected'
+        '503':
+          $ref: '#/components/responses/Unavailable'
+
+  /readyz:
+    get:
+      tags: [operations]
+      operationId: readyz
+      summary: Readiness
+      security: []
+      responses:
+        '200':
+          description: the state dir is writable and the render workers are up
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [status]
+                additionalProperties: false
+                properties:
+                  status:
+                    const: ready
+        '421':
+          $ref: '#/components/responses/Misdirected'
+        '503':
+          description: '`not_ready`: the message says why (state dir not writable, no render worker)'
+          headers:
+            Retry-After:
+              $ref: '#/components/headers/RetryAfter'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Error'
+                properties:
+                  error:
+                    properties:
+                      code:
+                        enum: [not_ready, out_of_memory]
+
+  /metrics:
+    get:
+      tags: [operations]
+      operationId: metrics
+      summary: Prometheus metrics
+      description: |
+        Jobs by status (`litblit_jobs`), frames rendered, the frame render
+        time histogram, queue depth, busy and total workers, HTTP requests by
+        status code, open HTTP connections and the limit in effect, the heap
+        in use (`litblit_heap_bytes`, when the allocator tells) and
+        `process_start_time_seconds`.
+      responses:
+        '200':
+          description: the metrics, Prometheus text format 0.0.4
+          headers:
+            Cache-Control:
+              required: true
+              schema:
+                type: string
+                const: no-store
+          content:
+            text/plain; version=0.0.4; charset=utf-8:
+              schema:
+                type: string
+                pattern: '^# HELP litblit_jobs '
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '421':
+          $ref: '#/components/responses/Misdirected'
+        '429':
+          $ref: '#/components/responses/TooManyFailures'
+        '503':
+          description: '`unavailable`: out of memory building the answer'
+          headers:
+            Retry-After:
+              $ref: '#/components/headers/RetryAfter'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Error'
+                properties:
+                  error:
+                    properties:
+                      code:
+                        enum: [unavailable, out_of_memory]
+
+  /:
+    get:
+      tags: [form]
+      operationId: formIndex
+      summary: The browser form (index.html of www_dir)
+      security: []
+      parameters:
+        - $ref: '#/components/parameters/IfNoneMatch'
+      responses:
+        '200':
+          description: the page, with a strict Content-Security-Policy
+          headers:
+            ETag:
+              $ref: '#/components/headers/ContentETag'
+            Cache-Control:
+              $ref: '#/components/headers/NoCache'
+            Content-Security-Policy:
+              required: true
+              schema:
+                type: string
+            X-Frame-Options:
+              required: true
+              schema:
+                type: string
+                const: DENY
+          content:
+            text/html; charset=utf-8:
+              schema:
+                type: string
+        '304':
+          $ref: '#/components/responses/NotModified'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '421':
+          $ref: '#/components/responses/Misdirected'
+
+  /{file}:
+    parameters:
+      - name: file
+        in: path
+        required: true
+        description: |
+          a plain file name in www_dir (no `/`, no leading `.`, no `..`, no
+          control bytes or backslashes: anything else is 404)
+        schema:
+          type: string
+    get:
+      tags: [form]
+      operationId: formFile
+      summary: One static file of the browser form
+      description: |
+        The content type follows the extension (`.html`, `.css`, `.js`,
+        `.json`, `.png`, `.svg`, ...; `application/octet-stream` for others).
+        HTML pages carry the same Content-Security-Policy as `/`.
+      security: []
+      parameters:
+        - $ref: '#/components/parameters/IfNoneMatch'
+      responses:
+        '200':
+          description: the file
+          headers:
+            ETag:
+              $ref: '#/components/headers/ContentETag'
+            Cache-Control:
+              $ref: '#/components/headers/NoCache'
+          content:
+            '*/*':
+              schema:
+                type: string
+        '304':
+          $ref: '#/components/responses/NotModified'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '421':
+          $ref: '#/components/responses/Misdirected'
+
+components:
+  securitySchemes:
+    bearerAuth:
+      type: http
+      scheme: bearer
+      description: |
+        One of the tokens of the daemon's `tokens_file` (one per line). Needed
+        only when the daemon has one (`GET /api/v1/info` says `"auth":
+        true`); a daemon without tokens ignores the header. Missing or wrong:
+        `401 unauthorized` with `WWW-Authenticate: Bearer realm="litblitd"`
+        (`, error="invalid_token"` for a wrong one). Ten wrong tokens from
+        one address within a minute: `429 too_many_failures` with
+        `Retry-After` (1 s, doubling to 300 s), whatever it sends.
+
+  parameters:
+    AssetId:
+      name: id
+      in: path
+      required: true
+      description: '`sha256:` and 64 lowercase hex digits; anything else is "not found"'
+      schema:
+        $ref: '#/components/schemas/AssetId'
+    JobId:
+      name: id
+      in: path
+      required: true
+      description: 32 lowercase hex digits; anything else is "not found"
+      schema:
+        $ref: '#/components/schemas/JobId'
+    IfNoneMatch:
+      name: If-None-Match
+      in: header
+      description: entity tags (or `*`); a match gives 304
+      schema:
+        type: string
+
+  headers:
+    AssetLocation:
+      required: true
+      description: '`/api/v1/assets/<id>`'
+      schema:
+        type: string
+        pattern: '^/api/v1/assets/sha256:[0-9a-f]{64}$'
+    JobLocation:
+      required: true
+      description: '`/api/v1/jobs/<id>`'
+      schema:
+        type: string
+        pattern: '^/api/v1/jobs/[0-9a-f]{32}$'
+    RetryAfter:
+      required: true
+      description: seconds to wait before trying again
+      schema:
+        type: integer
+        minimum: 1
+    ContentETag:
+      required: true
+      description: a strong entity tag of the content; send it back in If-None-Match
+      schema:
+        type: string
+        pattern: '^"[^"]+"$'
+    NoCache:
+      required: true
+      description: revalidate before each use
+      schema:
+        type: string
+        const: no-cache
+
+  responses:
+    NotModified:
+      description: '`If-None-Match` named the current entity tag: no body'
+      headers:
+        ETag:
+          required: true
+          schema:
+            type: string
+            pattern: '^"[^"]+"$'
+        Cache-Control:
+          description: as the 200 answer's
+          required: true
+          schema:
+            type: string
+    Unauthorized:
+      description: '`unauthorized`: the daemon has tokens and the request has none, or a wrong one'
+      headers:
+        WWW-Authenticate:
+          required: true
+          schema:
+            type: string
+            enum:
+              - Bearer realm="litblitd"
+              - Bearer realm="litblitd", error="invalid_token"
+      content:
+        application/json:
+          schema:
+            $ref: '#/components/schemas/Error'
+            properties:
+              error:
+                properties:
+                  code:
+                    const: unauthorized
+    TooManyFailures:
+      description: '`too_many_failures`: ten wrong tokens from this address within a minute'
+      headers:
+        Retry-After:
+          $ref: '#/components/headers/RetryAfter'
+      content:
+        application/json:
+          schema:
+            $ref: '#/components/schemas/Error'
+            properties:
+              error:
+                properties:
+                  code:
+                    const: too_many_failures
+    CrossOrigin:
+      description: |
+        `cross_origin`: a POST or DELETE from a page of another origin that
+        `cors_origins` does not list
+      content:
+        application/json:
+          schema:
+            $ref: '#/components/schemas/Error'
+            properties:
+              error:
+                properties:
+                  code:
+                    const: cross_origin
+    Misdirected:
+      description: |
+        `misdirected_request`: the Host header names a host this daemon does
+        not answer to (not an address, `localhost` or an `allowed_hosts` name)
+      content:
+        application/json:
+          schema:
+            $ref: '#/components/schemas/Error'
+            properties:
+              error:
+                properties:
+                  code:
+                    const: misdirected_request
+    NotFound:
+      description: '`not_found`: no such path or file'
+      content:
+        application/json:
+          schema:
+            $ref: '#/components/schemas/Error'
+            properties:
+              error:
+                properties:
+                  code:
+                    const: not_found
+    NoSuchJob:
+      description: '`no_such_job`: no such job (also for anything that is not a job id)'
+      content:
+        application/json:
+          schema:
+            $ref: '#/components/schemas/Error'
+            properties:
+              error:
+                properties:
+                  code:
+                    const: no_such_job
+    MethodNotAllowed:
+      description: |
+        `method_not_allowed`: the path exists with other methods (not an
+        operation of its own: any path here answers it for a method it does
+        not list)
+      headers:
+        Allow:
+          required: true
+          description: the methods of the path, comma-separated (`HEAD` with `GET`)
+          schema:
+            type: string
+      content:
+        application/json:
+          schema:
+            $ref: '#/components/schemas/Error'
+            properties:
+              error:
+                properties:
+                  code:
+                    const: method_not_allowed
+    UnsupportedMediaType:
+      description: '`unsupported_media_type`: a Content-Type this operation does not take'
+      content:
+        application/json:
+          schema:
+            $ref: '#/components/schemas/Error'
+            properties:
+              error:
+                properties:
+                  code:
+                    const: unsupported_media_type
+    Internal:
+      description: '`internal` (a bug) or `store_failed` (the state dir could not be read or written)'
+      content:
+        application/json:
+          schema:
+            $ref: '#/components/schemas/Error'
+            properties:
+              error:
+                properties:
+                  code:
+                    enum: [internal, store_failed]
+    Unavailable:
+      description: '`out_of_memory`: out of memory or resources; retry later'
+      headers:
+        Retry-After:
+          $ref: '#/components/headers/RetryAfter'
+      content:
+        application/json:
+          schema:
+            $ref: '#/components/schemas/Error'
+            properties:
+              error:
+                properties:
+                  code:
+                    enum: [out_of_memory, unavailable]
+    InsufficientStorage:
+      description: |
+        `insufficient_storage`: the state dir's disk (or quota) is full;
+        nothing was kept, retry once space is freed
+      headers:
+        Retry-After:
+          $ref: '#/components/headers/RetryAfter'
+      content:
+        application/json:
+          schema:
+            $ref: '#/components/schemas/Error'
+            properties:
+              error:
+                properties:
+                  code:
+                    const: insufficient_storage
+
+  schemas:
+    # ---- errors ----
+    Error:
+      description: every 4xx and 5xx answer
+      type: object
+      required: [error]
+      additionalProperties: false
+      properties:
+        error:
+          type: object
+          required: [code, message]
+          additionalProperties: false
+          properties:
+            code:
+              $ref: '#/components/schemas/ErrorCode'
+            message:
+              description: for people; valid UTF-8 (a byte of no character in what it quotes appears as `\xNN`)
+              type: string
+            field:
+              description: the job field (`params.k`, `normals[2]`) or request parameter at fault
+              type: string
+              minLength: 1
+    ErrorCode:
+      description: |
+        Stable, for programs. `forbidden` and `conflict` are the HTTP layer's
+        names of 403 and 409 for an error without a code of its own; no
+        endpoint answers them today.
+      type: string
+      enum:
+        - bad_request
+        - bad_json
+        - bad_multipart
+        - bad_parameter
+        - bad_png
+        - bad_exr
+        - unauthorized
+        - forbidden
+        - cross_origin
+        - not_found
+        - no_such_asset
+        - no_such_job
+        - no_such_frame
+        - no_frames
+        - layer_not_rendered
+        - frame_not_ready
+        - method_not_allowed
+        - conflict
+        - too_large
+        - too_many_pixels
+        - unsupported_media_type
+        - misdirected_request
+        - invalid_job
+        - unknown_asset
+        - queue_full
+        - too_many_streams
+        - too_many_failures
+        - internal
+        - store_failed
+        - unavailable
+        - out_of_memory
+        - not_ready
+        - shutting_down
+        - insufficient_storage
+
+    # ---- ids and small types ----
+    AssetId:
+      type: string
+      pattern: '^sha256:[0-9a-f]{64}$'
+    JobId:
+      type: string
+      pattern: '^[0-9a-f]{32}$'
+    Timestamp:
+      description: RFC 3339, UTC, whole seconds
+      type: string
+      format: date-time
+      pattern: '^[0-9]{4}-[0-9]{2}-[0-9]{2}T[0-9]{2}:[0-9]{2}:[0-9]{2}Z$'
+    FrameUrl:
+      type: string
+      pattern: '^/api/v1/jobs/[0-9a-f]{32}/frames/(0|[1-9][0-9]*)\.png$'
+    EventNumber:
+      description: a decimal event number
+      type: string
+      pattern: '^[0-9]+$'
+    LayerName:
+      type: string
+      enum: [final, base, detail, clusters, labels, guidance]
+    ModeName:
+      type: string
+      enum: [multilayer, litsphere, styleblit]
+    JobStatus:
+      description: |
+        `queued` → `running` → `succeeded`, `failed` (with `error`) or
+        `canceled`; `deleting` while a deleted job's frames in progress end
+      type: string
+      enum: [queued, running, succeeded, failed, canceled, deleting]
+    Progress:
+      type: object
+      required: [done, total]
+      additionalProperties: false
+      properties:
+        done:
+          description: frames rendered
+          type: integer
+          minimum: 0
+        total:
+          description: frames of the job
+          type: integer
+          minimum: 1
+    Warnings:
+      description: |
+        what the first normal map's decoded normals suggest about its
+        conventions, each naming the key to change; `[]` when none
+      type: array
+      items:
+        type: string
+        minLength: 1
+
+    # ---- assets ----
+    Asset:
+      type: object
+      required: [id, type, width, height, channels, bit_depth, bytes]
+      additionalProperties: false
+      properties:
+        id:
+          $ref: '#/components/schemas/AssetId'
+        type:
+          type: string
+          enum: [image/png, image/x-exr]
+        width:
+          type: integer
+          minimum: 1
+        height:
+          type: integer
+          minimum: 1
+        channels:
+          description: samples as decoded (a palette PNG 3, or 4 with transparency; an EXR the channels of its first part)
+          type: integer
+          minimum: 1
+          maximum: 1024
+        bit_depth:
+          description: the stored depth (an EXR 16 when every channel is half, else 32)
+          type: integer
+          enum: [1, 2, 4, 8, 16, 32]
+        bytes:
+          type: integer
+          minimum: 1
+
+    # ---- jobs ----
+    JobFields:
+      description: what the status document and the list entry share
+      type: object
+      required: [id, name, status, progress, created_at, started_at, finished_at, error, warnings, frames]
+      properties:
+        id:
+          $ref: '#/components/schemas/JobId'
+        name:
+          description: the job's name, `""` when it has none
+          type: string
+          maxLength: 127
+        status:
+          $ref: '#/components/schemas/JobStatus'
+        progress:
+          $ref: '#/components/schemas/Progress'
+        created_at:
+          $ref: '#/components/schemas/Timestamp'
+        started_at:
+          oneOf:
+            - $ref: '#/components/schemas/Timestamp'
+            - type: 'null'
+        finished_at:
+          oneOf:
+            - $ref: '#/components/schemas/Timestamp'
+            - type: 'null'
+        error:
+          description: why the job failed (the first failure), else null
+          type: [string, 'null']
+        warnings:
+          $ref: '#/components/schemas/Warnings'
+        frames:
+          description: the frames rendered so far (all their layers on disk), ascending
+          type: array
+          items:
+            type: object
+            required: [index, url]
+            additionalProperties: false
+            properties:
+              index:
+                type: integer
+                minimum: 0
+              url:
+                $ref: '#/components/schemas/FrameUrl'
+        spec:
+          $ref: '#/components/schemas/JobSpec'
+    Job:
+      description: a job's status document
+      $ref: '#/components/schemas/JobFields'
+      required: [spec]
+      unevaluatedProperties: false
+    JobSummary:
+      description: a job in the list (the status document without `spec`)
+      $ref: '#/components/schemas/JobFields'
+      not:
+        required: [spec]
+      unevaluatedProperties: false
+    JobList:
+      type: object
+      required: [jobs]
+      additionalProperties: false
+      properties:
+        jobs:
+          description: newest first
+          type: array
+          maxItems: 1000
+          items:
+            $ref: '#/components/schemas/JobSummary'
+
+    # ---- the job document (litblit(1), JOB FILE; GET /api/v1/info) ----
+    JobDocument:
+      description: |
+        The document `litblit render` reads, with asset ids in place of file
+        paths. Unknown fields are refused (422 `invalid_job` naming the
+        field); so is any value outside the ranges here or beyond the
+        daemon's `max_frames`, `max_k` and `max_job_cost`.
+      type: object
+      additionalProperties: false
+      properties:
+        name:
+          description: a label; names the zip download
+          type: string
+          maxLength: 127
+          pattern: '^[^\u0000-\u001f\u007f]*$'
+        exemplar:
+          description: asset id of the painted lit sphere (multipart also an uploaded part's file name)
+          $ref: '#/components/schemas/AssetRef'
+        normals:
+          description: one normal map (a rotation job) or one per frame (a sequence)
+          $ref: '#/components/schemas/AssetRefs'
+        flip_y:
+          description: true for DirectX-style maps (the same as guide.y down)
+          type: boolean
+        frames:
+          description: number of frames (a sequence defaults to its number of maps; at most the daemon's max_frames)
+          type: integer
+          minimum: 1
+          maximum: 100000
+        fps:
+          description: playback rate
+          type: number
+          minimum: 0.1
+          maximum: 240
+        guide:
+          $ref: '#/components/schemas/Guide'
+        mode:
+          $ref: '#/components/schemas/ModeName'
+        lighting:
+          $ref: '#/components/schemas/Lighting'
+        params:
+          $ref: '#/components/schemas/Params'
+        edits:
+          $ref: '#/components/schemas/Edits'
+        layers:
+          description: the layers to write (default the mode's final)
+          type: array
+          minItems: 1
+          uniqueItems: true
+          items:
+            $ref: '#/components/schemas/LayerName'
+        output:
+          $ref: '#/components/schemas/Output'
+    AssetRef:
+      type: string
+      minLength: 1
+    AssetRefs:
+      oneOf:
+        - $ref: '#/components/schemas/AssetRef'
+        - type: array
+          minItems: 1
+          maxItems: 100000
+          items:
+            $ref: '#/components/schemas/AssetRef'
+    Angle:
+      type: number
+      minimum: -360
+      maximum: 360
+    AngleRange:
+      description: '[start, end] in degrees, or one number for a constant angle'
+      oneOf:
+        - $ref: '#/components/schemas/Angle'
+        - type: array
+          prefixItems:
+            - $ref: '#/components/schemas/Angle'
+            - $ref: '#/components/schemas/Angle'
+          minItems: 2
+          maxItems: 2
+    Matrix4:
+      description: a 4×4 camera-to-world matrix as 4 rows of 4 numbers
+      type: array
+      minItems: 4
+      maxItems: 4
+      items:
+        type: array
+        minItems: 4
+        maxItems: 4
+        items:
+          type: number
+          minimum: -1000000000
+          maximum: 1000000000
+    Guide:
+      description: the maps' conventions
+      type: object
+      additionalProperties: false
+      properties:
+        space:
+          description: view (the camera's), or world (needs camera)
+          type: string
+          enum: [view, world]
+        camera:
+          description: one matrix, or one per map
+          oneOf:
+            - $ref: '#/components/schemas/Matrix4'
+            - type: array
+              minItems: 1
+              maxItems: 100000
+              items:
+                $ref: '#/components/schemas/Matrix4'
+        y:
+          description: direction of +y in the map (up, OpenGL; down, DirectX)
+          type: string
+          enum: [up, down]
+        z:
+          description: direction of +z in the map
+          type: string
+          enum: [toward, away]
+        encoding:
+          description: 'auto: float EXR signed, PNG packed'
+          type: string
+          enum: [auto, packed, signed]
+        layer:
+          description: 'an EXR layer prefix such as ViewLayer.Normal; "": the first of *.Normal, Normal, N, then R,G,B'
+          type: string
+          maxLength: 127
+          pattern: '^[^\u0000-\u001f\u007f]*$'
+        projection:
+          type: string
+          enum: [orthographic, perspective]
+        fov:
+          description: horizontal field of view in degrees, for perspective (0 = not given)
+          type: number
+          minimum: 0
+          maximum: 179
+        position:
+          description: position passes, one per map
+          $ref: '#/components/schemas/AssetRefs'
+    Lighting:
+      type: object
+      additionalProperties: false
+      properties:
+        theta:
+          description: rotation about x (tilts the light up and down)
+          $ref: '#/components/schemas/AngleRange'
+        phi:
+          description: rotation about y (swings the light sideways)
+          $ref: '#/components/schemas/AngleRange'
+        keyframes:
+          type: array
+          minItems: 1
+          maxItems: 1024
+          items:
+            type: object
+            required: [frame, theta, phi]
+            additionalProperties: false
+            properties:
+              frame:
+                type: integer
+                minimum: 0
+              theta:
+                $ref: '#/components/schemas/Angle'
+              phi:
+                $ref: '#/components/schemas/Angle'
+        interpolation:
+          type: string
+          enum: [spline, linear]
+      not:
+        description: either theta/phi or keyframes
+        anyOf:
+          - required: [keyframes, theta]
+          - required: [keyframes, phi]
+    Params:
+      type: object
+      additionalProperties: false
+      properties:
+        sigma:
+          type: number
+          minimum: 0
+          maximum: 1
+        k:
+          description: at most the daemon's max_k
+          type: integer
+          minimum: 1
+          maximum: 4096
+        wp:
+          type: number
+          minimum: 0
+          maximum: 1000
+        alpha:
+          type: number
+          minimum: 0
+          maximum: 64
+        anchor_grid:
+          type: number
+          minimum: 0
+          maximum: 1
+        seed:
+          type: integer
+          minimum: 0
+          maximum: 9007199254740992
+        threshold:
+          type: number
+          minimum: 0
+          maximum: 765
+        blend_radius:
+          type: integer
+          minimum: 0
+          maximum: 8
+        sampling:
+          type: string
+          enum: [nearest, bilinear]
+    LocalEdit:
+      type: object
+      required: [x, y, radius, strength]
+      additionalProperties: false
+      properties:
+        x:
+          type: number
+          minimum: -1
+          maximum: 2
+        y:
+          type: number
+          minimum: -1
+          maximum: 2
+        radius:
+          type: number
+          exclusiveMinimum: 0
+          maximum: 4
+        strength:
+          type: number
+          minimum: -16
+          maximum: 16
+        dir:
+          description: '[dx, dy, dz], not all zero (default [0, 0, 1], towards the viewer)'
+          type: array
+          minItems: 3
+          maxItems: 3
+          items:
+            type: number
+          not:
+            const: [0, 0, 0]
+    Edits:
+      type: object
+      additionalProperties: false
+      properties:
+        local:
+          type: array
+          maxItems: 64
+          items:
+            $ref: '#/components/schemas/LocalEdit'
+        posterize:
+          type: integer
+          minimum: 0
+          maximum: 256
+        smooth:
+          type: number
+          minimum: 0
+          maximum: 1
+    Output:
+      type: object
+      additionalProperties: false
+      properties:
+        bit_depth:
+          type: integer
+          enum: [8, 16]
+        compression:
+          type: integer
+          minimum: 0
+          maximum: 9
+    JobSpec:
+      description: |
+        The job as the daemon renders it, every default filled in (the
+        document `litblit render --dump-job` prints).
+      $ref: '#/components/schemas/JobDocument'
+      required: [name, exemplar, normals, guide, mode, frames, fps, lighting, params, edits, layers, output]
+      properties:
+        flip_y: false
+        guide:
+          required: [space, y, z, encoding, projection, fov, layer]
+        lighting:
+          required: [interpolation]
+          oneOf:
+            - required: [theta, phi]
+              properties:
+                theta:
+                  type: array
+                phi:
+                  type: array
+            - required: [keyframes]
+        params:
+          required: [sigma, k, wp, alpha, anchor_grid, seed, threshold, blend_radius, sampling]
+        edits:
+          required: [local, posterize, smooth]
+          properties:
+            local:
+              items:
+                required: [dir]
+        output:
+          required: [bit_depth, compression]
+
+    # ---- events (GET /api/v1/jobs/{id}/events, x-events) ----
+    ProgressEvent:
+      type: object
+      required: [done, total]
+      additionalProperties: false
+      properties:
+        done:
+          type: integer
+          minimum: 0
+        total:
+          type: integer
+          minimum: 1
+    FrameEvent:
+      description: a frame whose layers are all on disk
+      type: object
+      required: [index, url]
+      additionalProperties: false
+      properties:
+        index:
+          type: integer
+          minimum: 0
+        url:
+          $ref: '#/components/schemas/FrameUrl'
+    DoneEvent:
+      description: the last event
+      type: object
+      required: [status, error, warnings]
+      additionalProperties: false
+      properties:
+        status:
+          type: string
+          enum: [succeeded, failed, canceled]
+        error:
+          type: [string, 'null']
+        warnings:
+          $ref: '#/components/schemas/Warnings'
+
+    # ---- the service description ----
+    Info:
+      type: object
+      required: [version, limits, defaults, choices, local, modes, samplings, interpolations, layers, mode_layers, input_types, auth, backend]
+      additionalProperties: false
+      properties:
+        version:
+          description: the package version
+          type: string
+          minLength: 1
+        limits:
+          type: object
+          required: [max_upload_bytes, max_pixels, max_frames, max_k, max_queued_jobs, max_connections, request_timeout, job_ttl]
+          additionalProperties: false
+          properties:
+            max_upload_bytes:
+              type: integer
+              minimum: 1
+            max_pixels:
+              type: integer
+              minimum: 1
+            max_frames:
+              type: integer
+              minimum: 1
+            max_k:
+              type: integer
+              minimum: 1
+            max_queued_jobs:
+              type: integer
+              minimum: 1
+            max_connections:
+              type: integer
+              minimum: 1
+            request_timeout:
+              description: seconds (0 = none)
+              type: integer
+              minimum: 0
+            job_ttl:
+              description: seconds a finished job is kept
+              type: integer
+              minimum: 1
+        defaults:
+          description: |
+            every number of the job document (the table litblit(1) and the
+            CLI use), by its path; frames and params.k show the daemon's
+            own maxima
+          type: object
+          required:
+            - frames
+            - fps
+            - lighting.theta[0]
+            - lighting.theta[1]
+            - lighting.phi[0]
+            - lighting.phi[1]
+            - params.sigma
+            - params.k
+            - params.wp
+            - params.alpha
+            - params.anchor_grid
+            - params.seed
+            - params.threshold
+            - params.blend_radius
+            - edits.posterize
+            - edits.smooth
+            - output.bit_depth
+            - output.compression
+            - guide.fov
+          propertyNames:
+            pattern: '^[a-z_]+(\.[a-z_]+)?(\[[01]\])?$'
+          additionalProperties:
+            $ref: '#/components/schemas/ParamDef'
+        choices:
+          description: every named choice of the job document, by its path
+          type: object
+          required: [guide.space, guide.y, guide.z, guide.encoding, guide.projection]
+          additionalProperties:
+            type: object
+            required: [values, default, flag, help]
+            additionalProperties: false
+            properties:
+              values:
+                type: array
+                minItems: 2
+                items:
+                  type: string
+              default:
+                type: string
+              flag:
+                description: the litblit render flag
+                type: string
+              help:
+                type: string
+        local:
+          description: the numbers of a local edit (edits.local[i])
+          type: object
+          required: [x, y, radius, strength]
+          additionalProperties: false
+          properties:
+            x:
+              $ref: '#/components/schemas/LocalDef'
+            y:
+              $ref: '#/components/schemas/LocalDef'
+            radius:
+              $ref: '#/components/schemas/LocalDef'
+              required: [default]
+            strength:
+              $ref: '#/components/schemas/LocalDef'
+              required: [default]
+        modes:
+          type: array
+          items:
+            $ref: '#/components/schemas/ModeName'
+        samplings:
+          type: array
+          items:
+            type: string
+            enum: [nearest, bilinear]
+        interpolations:
+          type: array
+          items:
+            type: string
+            enum: [spline, linear]
+        layers:
+          type: array
+          items:
+            $ref: '#/components/schemas/LayerName'
+        mode_layers:
+          description: the layers each mode can render
+          type: object
+          required: [multilayer, litsphere, styleblit]
+          additionalProperties: false
+          properties:
+            multilayer:
+              $ref: '#/components/schemas/LayerList'
+            litsphere:
+              $ref: '#/components/schemas/LayerList'
+            styleblit:
+              $ref: '#/components/schemas/LayerList'
+        input_types:
+          type: array
+          items:
+            type: string
+            enum: [image/png, image/x-exr]
+        auth:
+          description: whether the daemon needs a bearer token
+          type: boolean
+        backend:
+          description: 'local: the daemon''s worker threads; slurm: one Slurm job array per job'
+          type: string
+          enum: [local, slurm]
+    LayerList:
+      type: array
+      minItems: 1
+      uniqueItems: true
+      items:
+        $ref: '#/components/schemas/LayerName'
+    ParamDef:
+      type: object
+      required: [default, min, max, type, help]
+      additionalProperties: false
+      properties:
+        default:
+          type: number
+        min:
+          type: number
+        max:
+          type: number
+        type:
+          type: string
+          enum: [int, seed, double]
+        help:
+          type: string
+        flag:
+          description: the litblit render flag (absent for the lighting angles)
+          type: string
+    LocalDef:
+      type: object
+      required: [min, max, open_min, help]
+      additionalProperties: false
+      properties:
+        min:
+          type: number
+        max:
+          type: number
+        open_min:
+          description: the minimum itself is refused
+          type: boolean
+        help:
+          type: string
+        default:
+          description: the value the browser form starts a new spot with
+          type: number
