@@ -219,7 +219,7 @@ cli_tests = tests/cli/test_cli.sh
 # the layering: every #include in src/ along an edge doc/hacking.md allows
 layer_tests = tests/check_layers.sh
 integration_tests = tests/integration/test_api.py tests/integration/test_security.py \
-	tests/integration/test_systemd.sh
+	tests/integration/test_openapi.py tests/integration/test_systemd.sh
 # Tests that need the machine to themselves: valgrind runs all of a
 # program's threads on one core, and the soak loads the daemon with clients
 # on both. `make check` runs them after the parallel part, one at a time
@@ -260,7 +260,7 @@ EXTRA_DIST += $(farm_tests) $(farm_templates)
 EXTRA_DIST += $(blender_tests) tests/blender/scene.py tests/blender/check.py \
 	tests/blender/lbimg.py tests/blender/restore.py tests/blender/addon.py \
 	tests/blender/ui.py etc/blender/litblit_blender.py etc/blender/README.md
-EXTRA_DIST += tests/integration/lbtest.py
+EXTRA_DIST += tests/integration/lbtest.py tests/integration/oas-3.1-schema.json
 EXTRA_DIST += doc/openapi.yaml scripts/openapi2c.py
 EXTRA_DIST += $(browser_tests) tests/browser/form.test.mjs \
 	tests/browser/package.json tests/browser/package-lock.json
