@@ -103,8 +103,18 @@ libapi_la_SOURCES = \
 	src/server/api/api_frames.c src/server/api/api_events.c \
 	src/server/api/api_system.c src/server/api/static.c \
 	src/server/api/api_docs.c src/server/api/api_errors.c \
+	src/server/api/api_openapi.c \
 	src/server/api/server.c
 libapi_la_CFLAGS = $(AM_CFLAGS) $(SERVER_CFLAGS)
+# The API's contract: doc/openapi.yaml is the source; the build turns it into
+# JSON in a C string (python3 + PyYAML, found by configure) that the daemon
+# serves at GET /api/v1/openapi.json. A build product: never committed.
+nodist_libapi_la_SOURCES = src/server/api/openapi_json.c
+src/server/api/openapi_json.c: $(srcdir)/doc/openapi.yaml $(srcdir)/scripts/openapi2c.py
+	$(AM_V_GEN)$(MKDIR_P) src/server/api && \
+	$(PYTHON3) $(srcdir)/scripts/openapi2c.py $(srcdir)/doc/openapi.yaml \
+	  $(PACKAGE_VERSION) $@
+CLEANFILES = src/server/api/openapi_json.c
 libserver_la_SOURCES = \
 	src/server/demo.c src/server/demo.h
 libserver_la_CFLAGS = $(AM_CFLAGS) $(SERVER_CFLAGS)
@@ -211,7 +221,7 @@ cli_tests = tests/cli/test_cli.sh
 # the layering: every #include in src/ along an edge doc/hacking.md allows
 layer_tests = tests/check_layers.sh
 integration_tests = tests/integration/test_api.py tests/integration/test_security.py \
-	tests/integration/test_quota.py \
+	tests/integration/test_quota.py tests/integration/test_openapi.py \
 	tests/integration/test_systemd.sh
 # Tests that need the machine to themselves: valgrind runs all of a
 # program's threads on one core, and the soak loads the daemon with clients
@@ -253,7 +263,8 @@ EXTRA_DIST += $(farm_tests) $(farm_templates)
 EXTRA_DIST += $(blender_tests) tests/blender/scene.py tests/blender/check.py \
 	tests/blender/lbimg.py tests/blender/restore.py tests/blender/addon.py \
 	tests/blender/ui.py etc/blender/litblit_blender.py etc/blender/README.md
-EXTRA_DIST += tests/integration/lbtest.py
+EXTRA_DIST += tests/integration/lbtest.py tests/integration/oas-3.1-schema.json
+EXTRA_DIST += doc/openapi.yaml scripts/openapi2c.py
 EXTRA_DIST += $(browser_tests) tests/browser/form.test.mjs \
 	tests/browser/package.json tests/browser/package-lock.json
 
