@@ -12,6 +12,8 @@ libcore_la_SOURCES = \
 	src/core/guide.c src/core/guide.h \
 	src/core/rng.h src/core/clock.h src/core/simd.h \
 	src/core/cancel.c src/core/cancel.h \
+	src/core/shrink.c src/core/shrink.h \
+	src/core/preview.c src/core/preview.h \
 	src/core/lighting.c src/core/lighting.h \
 	src/core/separate.c src/core/separate.h \
 	src/core/litsphere.c src/core/litsphere.h \
@@ -50,7 +52,7 @@ litblit_SOURCES = \
 	src/cli/pool.c src/cli/pool.h \
 	src/cli/progress.c src/cli/progress.h \
 	src/cli/inputs.c src/cli/inputs.h \
-	src/cli/sample_cmd.c
+	src/cli/sample_cmd.c src/cli/preview_cmd.c
 litblit_CFLAGS = $(AM_CFLAGS) $(PNG_CFLAGS) $(JANSSON_CFLAGS)
 litblit_LDADD = libio.la libcore.la $(PNG_LIBS) $(EXR_LIBS) $(JANSSON_LIBS)
 
@@ -153,6 +155,7 @@ unit_tests = \
 	tests/unit/test_edits \
 	tests/unit/test_styleblit \
 	tests/unit/test_plan \
+	tests/unit/test_preview \
 	tests/unit/test_sample \
 	tests/unit/test_png \
 	tests/unit/test_exr \
@@ -181,6 +184,7 @@ tests_unit_test_kmeans_SOURCES = tests/unit/test_kmeans.c tests/unit/testutil.h
 tests_unit_test_edits_SOURCES = tests/unit/test_edits.c tests/unit/testutil.h
 tests_unit_test_styleblit_SOURCES = tests/unit/test_styleblit.c tests/unit/testutil.h
 tests_unit_test_plan_SOURCES = tests/unit/test_plan.c tests/unit/testutil.h
+tests_unit_test_preview_SOURCES = tests/unit/test_preview.c tests/unit/testutil.h
 tests_unit_test_sample_SOURCES = tests/unit/test_sample.c tests/unit/testutil.h
 tests_unit_test_png_SOURCES = tests/unit/test_png.c tests/unit/testutil.h
 tests_unit_test_exr_SOURCES = tests/unit/test_exr.c tests/unit/testutil.h \
@@ -200,6 +204,7 @@ tests_unit_test_kmeans_CFLAGS = $(TEST_CFLAGS)
 tests_unit_test_edits_CFLAGS = $(TEST_CFLAGS)
 tests_unit_test_styleblit_CFLAGS = $(TEST_CFLAGS)
 tests_unit_test_plan_CFLAGS = $(TEST_CFLAGS)
+tests_unit_test_preview_CFLAGS = $(TEST_CFLAGS)
 tests_unit_test_sample_CFLAGS = $(TEST_CFLAGS)
 tests_unit_test_png_CFLAGS = $(TEST_CFLAGS)
 tests_unit_test_exr_CFLAGS = $(TEST_CFLAGS) $(EXR_CFLAGS)
@@ -212,6 +217,7 @@ tests_unit_test_kmeans_LDADD = $(TEST_LIBS)
 tests_unit_test_edits_LDADD = $(TEST_LIBS)
 tests_unit_test_styleblit_LDADD = $(TEST_LIBS)
 tests_unit_test_plan_LDADD = $(TEST_LIBS)
+tests_unit_test_preview_LDADD = $(TEST_LIBS)
 tests_unit_test_sample_LDADD = $(TEST_LIBS)
 tests_unit_test_png_LDADD = $(TEST_LIBS)
 tests_unit_test_exr_LDADD = $(TEST_LIBS)

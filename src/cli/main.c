@@ -32,6 +32,7 @@ usage(FILE *f)
 	      "  render [JOB.json] [flags]  render a job's frames into a folder\n"
 	      "  demo [-o DIR]              render the built-in sample (32 frames)\n"
 	      "  sample -o DIR              write the built-in sample's files\n"
+	      "  preview JOB.json [flags]   one frame of a job, small and fast\n"
 	      "\n"
 	      "`litblit COMMAND --help` lists a command's flags; see litblit(1).\n",
 	      f);
@@ -65,7 +66,9 @@ main(int argc, char **argv)
 		return lb_cli_demo_main(argc - 1, argv + 1);
 	if (strcmp(cmd, "sample") == 0)
 		return lb_cli_sample_main(argc - 1, argv + 1);
-	lb_cli_err("unknown command '%s' (render, demo, sample; see litblit --help)",
+	if (strcmp(cmd, "preview") == 0)
+		return lb_cli_preview_main(argc - 1, argv + 1);
+	lb_cli_err("unknown command '%s' (render, demo, sample, preview; see litblit --help)",
 		   cmd);
 	return LB_EXIT_USAGE;
 }

@@ -534,9 +534,8 @@ bad:
 	return LB_EXIT_USAGE;
 }
 
-/* Read and parse the job file, paths relative to its folder. */
-static int
-load_job(lb_spec *spec, const char *path)
+int
+lb_cli_load_job(lb_spec *spec, const char *path)
 {
 	unsigned char *text = NULL;
 	size_t len = 0;
@@ -649,7 +648,7 @@ lb_cli_render_parse(int argc, char **argv, lb_cli_render_args *a)
 		rc = LB_EXIT_USAGE;
 		goto out;
 	}
-	if (job != NULL && (rc = load_job(&a->spec, job)) != LB_CLI_CONTINUE)
+	if (job != NULL && (rc = lb_cli_load_job(&a->spec, job)) != LB_CLI_CONTINUE)
 		goto out;
 	for (int i = 0; i < nrec && rc == LB_CLI_CONTINUE; i++)
 		rc = apply_flag(a, &st, &recs[i]);

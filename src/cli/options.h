@@ -23,6 +23,11 @@ int lb_cli_render_parse(int argc, char **argv, lb_cli_render_args *a);
 
 void lb_cli_render_args_free(lb_cli_render_args *a);
 
+/* Read and parse the job file `path` into spec, its references relative
+ * to the file's folder: LB_CLI_CONTINUE, or the exit status with the
+ * error printed (spec then lb_spec_init'ed). */
+int lb_cli_load_job(lb_spec *spec, const char *path);
+
 /* Worker threads when --threads is not given: the online cores. */
 int lb_cli_default_threads(void);
 

@@ -31,6 +31,8 @@ struct lb_plan {
 	lb_fgpel *pack;		/* g0 and cl0 packed for the fixed-point path */
 	lb_surface_grid grid;	/* frame 0's cubes (lb_plan_set_surface) */
 	int has_grid;
+	const lb_plan *base;	/* lb_plan_derive: the plan whose prepared
+				 * data this one borrows (and does not free) */
 };
 
 /* Copy of the spec that owns its own arrays and no strings. */
@@ -119,6 +121,74 @@ lb_plan_add_exemplar(lb_plan *p, const lb_image *exemplar, lb_error *err)
 		p->ex->s = p->ex->base = p->ex->detail = NULL;
 	}
 	return 0;
+}
+
+/* The first field that a plan prepares from (so that a derived plan
+ * cannot change it), or NULL when spec only differs in what each frame
+ * reads: lighting, alpha, anchor_grid, layers, local edits. */
+static const char *
+prepared_field(const lb_spec *a, const lb_spec *b)
+{
+	if (a->mode != b->mode)
+		return "mode";
+	if (a->sigma != b->sigma)
+		return "params.sigma";
+	if (a->k != b->k)
+		return "params.k";
+	if (a->wp != b->wp)
+		return "params.wp";
+	if (a->seed != b->seed)
+		return "params.seed";
+	if (a->threshold != b->threshold)
+		return "params.threshold";
+	if (a->blend_radius != b->blend_radius)
+		return "params.blend_radius";
+	if (a->sampling != b->sampling)
+		return "params.sampling";
+	if (a->bit_depth != b->bit_depth)
+		return "output.bit_depth";
+	if (a->posterize != b->posterize)
+		return "edits.posterize";
+	if (a->smooth != b->smooth)
+		return "edits.smooth";
+	if ((a->n_normals > 1) != (b->n_normals > 1))
+		return "normals";
+	return NULL;
+}
+
+lb_plan *
+lb_plan_derive(const lb_plan *base, const lb_spec *spec, lb_error *err)
+{
+	const char *field = prepared_field(&base->spec, spec);
+	lb_plan *p;
+
+	if (base->base != NULL)
+		base = base->base;
+	if (field != NULL) {
+		lb_error_set(err, LB_EINVAL, field,
+			     "%s: differs from the prepared plan's", field);
+		return NULL;
+	}
+	if ((p = lb_plan_alloc(spec, err)) == NULL)
+		return NULL;
+	p->base = base;
+	p->ex = base->ex;
+	p->ex_w = base->ex_w;
+	p->ex_h = base->ex_h;
+	p->tex = base->tex;
+	p->sphere = base->sphere;
+	p->map = base->map;
+	p->grid = base->grid;
+	p->has_grid = base->has_grid;
+	/* the clustering made once is the one every frame would make,
+	 * unless local edits come in: then each frame clusters its own
+	 * (edited, rotated) guidance, as a plan of this spec would */
+	if (reuses_clustering(spec) && reuses_clustering(&base->spec)) {
+		p->g0 = base->g0;
+		p->cl0 = base->cl0;
+		p->pack = base->pack;
+	}
+	return p;
 }
 
 int
@@ -219,9 +289,13 @@ lb_plan_free(lb_plan *p)
 {
 	if (p == NULL)
 		return;
-	lb_surface_grid_release(&p->grid);
 	free(p->spec.keyframes);
 	free(p->spec.local);
+	if (p->base != NULL) {	/* the rest is the base's */
+		free(p);
+		return;
+	}
+	lb_surface_grid_release(&p->grid);
 	lb_exemplar_free(p->ex);
 	lb_guide_free(p->sphere);
 	lb_texels_free(p->tex);

@@ -59,6 +59,20 @@ int lb_plan_set_surface(lb_plan *plan, const lb_guide *map0, lb_error *err);
 
 void lb_plan_free(lb_plan *plan);
 
+/* A plan that renders `spec` from base's prepared data (the separated
+ * exemplar, a one-map job's map and its clustering), shared read-only
+ * and not copied: for a spec that differs from base's only in what each
+ * frame reads (lighting, alpha, anchor_grid, layers, local edits), its
+ * frames are those of lb_plan_new(spec, ...) on the same inputs. A spec
+ * that differs in what is prepared (mode, sigma, k, wp, seed, threshold,
+ * blend_radius, sampling, bit depth, posterize, smooth, one map or
+ * several) is refused: NULL with an LB_EINVAL err naming the field. The
+ * base must outlive the derived plan; lb_plan_free frees only what the
+ * derived plan owns. This is what a live preview re-renders with while
+ * a slider moves. */
+lb_plan *lb_plan_derive(const lb_plan *base, const lb_spec *spec,
+			lb_error *err);
+
 /* 1 if every frame needs its own map passed to lb_plan_render. */
 int lb_plan_is_sequence(const lb_plan *plan);
 

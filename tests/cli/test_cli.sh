@@ -360,6 +360,19 @@ else
 	fail "\$EXRGEN names tests/exrgen"
 fi
 
+# ---- preview: one frame, small ------------------------------------------------
+run preview s/job.json --frame 3 --size 48 -o pv.png
+check "preview writes a 48x48 RGBA PNG of frame 3" \
+	test "$rc $(png_header pv.png)" = "0 48x48 depth 8 type 6"
+run preview s/job.json --frame 5 --size 48 -o pv5.png
+check "... and frame 5 is another picture (the light moved)" \
+	sh -c "test $rc = 0 && ! cmp -s pv.png pv5.png"
+expect 2 "--size: must be an integer in 16..512" "a preview size over 512" \
+	preview s/job.json --size 1000
+expect 2 "--frame: 32 is outside the job's frames 0..31" "a preview frame past the job's" \
+	preview s/job.json --frame 32
+expect 2 "give one job file" "preview without a job" preview
+
 # ---- render failures: exit 1 ---------------------------------------------------
 expect 1 "/proc/litblit-x" "output folder that cannot be created" \
 	render s/job.json --frames 2 -o /proc/litblit-x
