@@ -86,6 +86,8 @@ libsched_la_SOURCES = \
 	src/server/sched/sched.c src/server/sched/sched.h \
 	src/server/sched/sched_int.h src/server/sched/sched_views.c \
 	src/server/sched/sched_check.c src/server/sched/sched_fair.c \
+	src/server/sched/sched_assets.c src/server/sched/preview.c \
+	src/server/sched/preview.h \
 	src/server/sched/sched_job.c src/server/sched/sched_work.c \
 	src/server/sched/sched_recover.c src/server/sched/sched_slurm.c
 libsched_la_CFLAGS = $(AM_CFLAGS) $(SERVER_CFLAGS)
@@ -102,6 +104,7 @@ libapi_la_SOURCES = \
 	src/server/api/api.h src/server/api/routes.c \
 	src/server/api/auth.c src/server/api/auth.h \
 	src/server/api/api_assets.c src/server/api/api_jobs.c \
+	src/server/api/api_preview.c \
 	src/server/api/api_frames.c src/server/api/api_events.c \
 	src/server/api/api_system.c src/server/api/static.c \
 	src/server/api/api_docs.c src/server/api/api_errors.c \
@@ -228,6 +231,7 @@ cli_tests = tests/cli/test_cli.sh
 layer_tests = tests/check_layers.sh
 integration_tests = tests/integration/test_api.py tests/integration/test_security.py \
 	tests/integration/test_quota.py tests/integration/test_openapi.py \
+	tests/integration/test_preview.py \
 	tests/integration/test_systemd.sh
 # Tests that need the machine to themselves: valgrind runs all of a
 # program's threads on one core, and the soak loads the daemon with clients

@@ -475,6 +475,134 @@ paths:
         '429':
           $ref: '#/components/responses/TooManyFailures'
 
+  /api/v1/preview:
+    post:
+      tags: [jobs]
+      operationId: previewFrame
+      summary: One frame of a job, small, answered at once as a PNG
+      description: |
+        Renders frame `frame` of the job document at `size` pixels on its
+        longer side: the frame's normal map made smaller by area and the
+        exemplar by the same factor, the final layer only; what
+        `litblit preview` writes. Nothing is stored and no job is made.
+        What the preview prepares (the inputs made smaller, the separated
+        exemplar, the clustered map) is cached by the daemon, keyed by
+        everything but what each frame reads, so another light, alpha,
+        `anchor_grid` or light spots re-render without preparing again
+        (`X-Litblit-Preview-Cache: hit`). Previews render on their own
+        threads, never behind queued frames; at most `max_previews` at
+        once.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              type: object
+              required: [job]
+              additionalProperties: false
+              properties:
+                job:
+                  $ref: '#/components/schemas/JobDocument'
+                frame:
+                  description: the frame, 0-based, within the job's frames
+                  type: integer
+                  minimum: 0
+                  maximum: 9999
+                  default: 0
+                size:
+                  description: the longer side in pixels
+                  type: integer
+                  minimum: 16
+                  maximum: 512
+                  default: 256
+      responses:
+        '200':
+          description: the frame's final layer, 8-bit RGBA
+          headers:
+            Cache-Control:
+              description: '`no-store`'
+              schema:
+                type: string
+                const: no-store
+            X-Litblit-Preview-Cache:
+              description: '`hit` when the preparation came from the cache'
+              schema:
+                type: string
+                enum: [hit, miss]
+            Server-Timing:
+              description: '`prepare;dur=MS, render;dur=MS`'
+              schema:
+                type: string
+          content:
+            image/png:
+              schema:
+                type: string
+                contentMediaType: image/png
+        '400':
+          description: '`bad_json`: the body is not JSON or empty'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Error'
+                properties:
+                  error:
+                    properties:
+                      code:
+                        const: bad_json
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/CrossOrigin'
+        '413':
+          description: '`too_large`: the body is over 1 MiB'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Error'
+                properties:
+                  error:
+                    properties:
+                      code:
+                        const: too_large
+        '415':
+          $ref: '#/components/responses/UnsupportedMediaType'
+        '421':
+          $ref: '#/components/responses/Misdirected'
+        '422':
+          description: |
+            `invalid_job` (field `frame`, `size`, `job`, an unknown field, or
+            the job field): out of range or not a job document;
+            `unknown_asset`: a reference that is no stored asset
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Error'
+                properties:
+                  error:
+                    properties:
+                      code:
+                        enum: [invalid_job, unknown_asset]
+        '429':
+          description: |
+            `too_many_previews`: `max_previews` previews are rendering
+            (`Retry-After: 1`); `too_many_failures`: see the security scheme
+          headers:
+            Retry-After:
+              $ref: '#/components/headers/RetryAfter'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Error'
+                properties:
+                  error:
+                    properties:
+                      code:
+                        enum: [too_many_previews, too_many_failures]
+        '500':
+          $ref: '#/components/responses/Internal'
+        '503':
+          $ref: '#/components/responses/Unavailable'
+
   /api/v1/jobs/{id}/cancel:
     parameters:
       - $ref: '#/components/parameters/JobId'
@@ -1270,6 +1398,7 @@ components:
         - unknown_asset
         - queue_full
         - quota_exceeded
+        - too_many_previews
         - too_many_streams
         - too_many_failures
         - internal

@@ -59,6 +59,8 @@ lbd_config_defaults(lbd_config *c, int installed)
 	c->max_client_running_jobs = 0;
 	c->frame_timeout_s = 600;
 	c->max_store_bytes = 0;
+	c->max_previews = 2;
+	c->preview_cache_bytes = (size_t)256 << 20;
 	c->max_connections = 4096;
 	c->request_timeout_s = 60;
 	c->job_ttl_s = 7 * 24 * 3600;
@@ -267,6 +269,8 @@ static const struct key {
 	{ "max_client_running_jobs", K_INT, F(max_client_running_jobs), 0, 1000000, NULL },
 	{ "frame_timeout", K_INT, F(frame_timeout_s), 0, 7 * 86400, NULL },
 	{ "max_store_bytes", K_U64, F(max_store_bytes), 0, (uint64_t)1 << 50, NULL },
+	{ "max_previews", K_INT, F(max_previews), 1, 64, NULL },
+	{ "preview_cache_bytes", K_SIZE, F(preview_cache_bytes), 0, (uint64_t)1 << 40, NULL },
 	{ "max_connections", K_INT, F(max_connections), 1, 100000, NULL },
 	{ "max_connections_per_client", K_INT, F(max_connections_per_client), 0, 100000, NULL },
 	{ "max_event_streams", K_INT, F(max_event_streams), 0, 100000, NULL },

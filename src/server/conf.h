@@ -32,6 +32,8 @@ typedef struct lbd_config {
 	int max_client_running_jobs;	/* 0 = no cap besides the scheduler's */
 	int frame_timeout_s;		/* 600: a frame's wall-clock limit; 0 = none */
 	uint64_t max_store_bytes;	/* 0 = no budget: the state dir's size */
+	int max_previews;		/* 2: previews rendering at once */
+	size_t preview_cache_bytes;	/* 256 MiB: prepared previews kept */
 	int max_connections;		/* 4096 */
 	int max_connections_per_client;	/* 0 = no cap: per peer address */
 	int max_event_streams;		/* 0 = no cap: open SSE streams */

@@ -597,6 +597,19 @@ def assets_and_jobs(C, d, ex, nm, big):
          body=json.dumps(dict(job, name="x" * (1 << 20))),
          headers={"Content-Type": "application/json"})
 
+    pv = {"job": job, "frame": 1, "size": 64}
+    call(C, d, "a preview", "POST", "/api/v1/preview", (200,), body=pv)
+    call(C, d, "a preview from the cache", "POST", "/api/v1/preview", (200,),
+         body=dict(pv, job=dict(job, params={"alpha": 2.0})))
+    call(C, d, "a preview of a frame past the job's", "POST",
+         "/api/v1/preview", (422,), body=dict(pv, frame=5))
+    call(C, d, "a preview naming no asset", "POST", "/api/v1/preview", (422,),
+         body=dict(pv, job=dict(job, normals="sha256:" + "1" * 64)))
+    call(C, d, "a preview that is no JSON", "POST", "/api/v1/preview", (400,),
+         body="{", headers={"Content-Type": "application/json"})
+    call(C, d, "a preview of another type", "POST", "/api/v1/preview", (415,),
+         body="x", headers={"Content-Type": "text/plain"})
+
     call(C, d, "a job", "GET", "/api/v1/jobs/" + jid, (200,))
     call(C, d, "no such job", "GET", "/api/v1/jobs/" + "f" * 32, (404,))
     call(C, d, "not a job id", "GET", "/api/v1/jobs/nope", (404,))

@@ -6,6 +6,7 @@
 
 #include "server/api/auth.h"
 #include "server/http/http.h"
+#include "server/sched/preview.h"
 #include "server/sched/sched.h"
 #include "server/store/store.h"
 
@@ -20,6 +21,7 @@ typedef struct lbd_server {
 	lbd_sched *sched;
 	char **tokens;			/* NULL-terminated; NULL = no auth */
 	lbd_events *events;		/* open event streams (api_events.c) */
+	lbd_previewer *previewer;	/* POST /api/v1/preview (api_preview.c) */
 	double started_at;		/* CLOCK_REALTIME seconds */
 	lbd_http http;			/* the HTTP layer serving the routes */
 	lbd_auth_guard guard;		/* failed authentications (auth.c) */
@@ -54,6 +56,18 @@ void lbd_server_close(lbd_server *srv, int stop_s);
  * its own name); 5xx answers are logged. */
 enum MHD_Result lbd_api_reply_lb_error(lbd_request *r, unsigned status,
 				       const lb_error *err);
+
+/* api_jobs.c: parse a job document of r's body, answering 413
+ * "too_large" over the job size limit, 400 "bad_json" (with jansson's
+ * position) when it is not JSON; NULL when the reply has been queued
+ * (*ret). `what` names the document in those messages. */
+json_t *lbd_api_load_doc(lbd_request *r, const unsigned char *buf, size_t len,
+			 const char *what, enum MHD_Result *ret);
+
+/* api_jobs.c: a job document with asset ids into spec (0), or -1 with
+ * the 422 "invalid_job" / "unknown_asset" answer queued (*ret). */
+int lbd_api_parse_job(lbd_request *r, const json_t *doc, lb_spec *spec,
+		      enum MHD_Result *ret);
 
 /* api_docs.c: the URL of frame f of job id into buf; its length, or -1
  * when it does not fit. */
@@ -93,6 +107,7 @@ enum MHD_Result lbd_api_asset_get(lbd_request *r);
 /* api_jobs.c: POST|GET /api/v1/jobs, GET|DELETE /api/v1/jobs/{id},
  * POST /api/v1/jobs/{id}/cancel */
 enum MHD_Result lbd_api_jobs_post(lbd_request *r);
+enum MHD_Result lbd_api_preview_post(lbd_request *r);	/* api_preview.c */
 enum MHD_Result lbd_api_jobs_list(lbd_request *r);
 enum MHD_Result lbd_api_job_get(lbd_request *r);
 enum MHD_Result lbd_api_job_delete(lbd_request *r);

@@ -96,6 +96,29 @@ reply_queue_full(lbd_request *r, const lb_error *err)
 			  "message", err->msg), hdrs);
 }
 
+int
+lbd_api_parse_job(lbd_request *r, const json_t *doc, lb_spec *spec,
+		  enum MHD_Result *ret)
+{
+	resolve_ctx ctx = { lbd_srv(r)->store, 0, 0, NULL, 0 };
+	lb_error err;
+
+	lb_error_clear(&err);
+	if (!json_is_object(doc)) {
+		*ret = lbd_reply_error(r, 422, "invalid_job", "job", "job: must be a job document (an object)");
+		return -1;
+	}
+	if (lb_job_from_json(doc, spec, 1, resolve_asset, &ctx, &err) == 0)
+		return 0;
+	if (err.code == LB_ENOMEM)
+		*ret = lbd_api_reply_lb_error(r, 0, &err);
+	else
+		*ret = lbd_reply_error(r, 422, ctx.unknown ? "unknown_asset" :
+				       "invalid_job", err.field[0] != '\0' ?
+				       err.field : NULL, "%s", err.msg);
+	return -1;
+}
+
 /* Validate `doc` into a spec, submit it and answer 202 with the status
  * document; every failure is answered here. */
 static enum MHD_Result
@@ -179,10 +202,8 @@ submit_doc(lbd_request *r, const json_t *doc, int multipart, upload *ups,
 	}
 }
 
-/* Parse a job document, answering 400 "bad_json" with jansson's position
- * when it is not JSON. NULL when the reply has been queued (*ret). */
-static json_t *
-load_doc(lbd_request *r, const unsigned char *buf, size_t len,
+json_t *
+lbd_api_load_doc(lbd_request *r, const unsigned char *buf, size_t len,
 	 const char *what, enum MHD_Result *ret)
 {
 	json_error_t jerr;
@@ -366,7 +387,7 @@ post_multipart(lbd_request *r)
 	ex = nex > 0 ? all : NULL;
 	nm = all + nex;
 	pos = all + nex + nn;
-	doc = load_doc(r, job->data, job->len, "the job part", &ret);
+	doc = lbd_api_load_doc(r, job->data, job->len, "the job part", &ret);
 	if (doc == NULL)
 		goto out;
 	for (i = 0; i < r->nparts; i++) {
@@ -420,7 +441,7 @@ lbd_api_jobs_post(lbd_request *r)
 				       "a job is application/json (a job document with asset ids) or multipart/form-data (parts job, exemplar, normal); got %.80s",
 				       lbd_header(r, MHD_HTTP_HEADER_CONTENT_TYPE) != NULL ?
 				       lbd_header(r, MHD_HTTP_HEADER_CONTENT_TYPE) : "no Content-Type");
-	doc = load_doc(r, r->body, r->body_len, "the job document", &ret);
+	doc = lbd_api_load_doc(r, r->body, r->body_len, "the job document", &ret);
 	if (doc == NULL)
 		return ret;
 	ret = submit_doc(r, doc, 0, NULL, 0);

@@ -106,6 +106,44 @@ client_metrics(FILE *f, lbd_server *srv)
 	free(cs);
 }
 
+static void
+preview_metrics(FILE *f, lbd_server *srv)
+{
+	lbd_preview_stats ps;
+
+	if (srv->previewer == NULL)
+		return;
+	lbd_previewer_stats(srv->previewer, &ps);
+	metric_head(f, "litblit_previews_total", "counter",
+		    "Previews answered (POST /api/v1/preview), by result.");
+	fprintf(f, "litblit_previews_total{result=\"rendered\"} %llu\n",
+		(unsigned long long)ps.rendered);
+	fprintf(f, "litblit_previews_total{result=\"failed\"} %llu\n",
+		(unsigned long long)ps.failed);
+	fprintf(f, "litblit_previews_total{result=\"refused\"} %llu\n",
+		(unsigned long long)ps.refused);
+	metric_head(f, "litblit_preview_seconds_total", "counter",
+		    "Wall time of the previews rendered, preparation included.");
+	fputs("litblit_preview_seconds_total ", f);
+	put_num(f, ps.seconds);
+	fputc('\n', f);
+	metric_head(f, "litblit_preview_cache_lookups_total", "counter",
+		    "Preview preparations found in the cache, or not.");
+	fprintf(f, "litblit_preview_cache_lookups_total{result=\"hit\"} %llu\n",
+		(unsigned long long)ps.hits);
+	fprintf(f, "litblit_preview_cache_lookups_total{result=\"miss\"} %llu\n",
+		(unsigned long long)ps.misses);
+	metric_head(f, "litblit_preview_cache_bytes", "gauge",
+		    "Memory of the prepared previews kept (at most preview_cache_bytes).");
+	fprintf(f, "litblit_preview_cache_bytes %zu\n", ps.cache_bytes);
+	metric_head(f, "litblit_preview_cache_entries", "gauge",
+		    "Prepared previews kept.");
+	fprintf(f, "litblit_preview_cache_entries %zu\n", ps.cache_entries);
+	metric_head(f, "litblit_previews_busy", "gauge",
+		    "Previews rendering now (at most max_previews).");
+	fprintf(f, "litblit_previews_busy %d\n", ps.busy);
+}
+
 enum MHD_Result
 lbd_api_metrics(lbd_request *r)
 {
@@ -162,6 +200,7 @@ lbd_api_metrics(lbd_request *r)
 	fprintf(f, "litblit_workers %d\n", st.workers);
 
 	client_metrics(f, srv);
+	preview_metrics(f, srv);
 	if (lbd_store_budget(srv->store) > 0) {
 		metric_head(f, "litblit_store_bytes", "gauge",
 			    "Bytes the files of the state dir take (counted with max_store_bytes set).");

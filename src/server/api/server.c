@@ -16,7 +16,11 @@ events_start(void *cls, lb_error *err)
 static void
 events_drain(void *cls)
 {
+	lbd_server *srv = cls;
+
 	lbd_api_events_close_all(cls);
+	/* the previews in progress end and resume their connections */
+	lbd_previewer_drain(srv->previewer);
 }
 
 static void
@@ -28,6 +32,10 @@ events_stop(void *cls)
 int
 lbd_server_listen(lbd_server *srv, lb_error *err)
 {
+	if (srv->previewer == NULL &&
+	    (srv->previewer = lbd_previewer_new(srv->store, &srv->cfg,
+						err)) == NULL)
+		return -1;
 	lbd_auth_guard_init(&srv->guard);
 	srv->guard_ready = 1;
 	srv->http.cfg = &srv->cfg;
@@ -53,6 +61,8 @@ void
 lbd_server_close(lbd_server *srv, int stop_s)
 {
 	lbd_http_stop(&srv->http);
+	lbd_previewer_free(srv->previewer);
+	srv->previewer = NULL;
 	if (srv->sched != NULL)
 		lbd_sched_free(srv->sched, stop_s);
 	lbd_store_free(srv->store);

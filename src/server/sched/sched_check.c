@@ -11,7 +11,7 @@ check_asset(lbd_sched *s, const char *field, const char *id, char *path,
 	if (id == NULL)
 		return lb_error_set(err, LB_EINVAL, field, "%s: is required",
 				    field);
-	if (lbd_job_asset_path(s, field, id, path, PATH_MAX, err) < 0)
+	if (lbd_asset_path(s->store, field, id, path, PATH_MAX, err) < 0)
 		return -1;
 	if (!lbd_store_asset_exists(s->store, id))
 		return lb_error_set(err, LB_EINVAL, field, "%s: no asset %s",

@@ -246,8 +246,19 @@ int lbd_png_file_info(const char *path, uint64_t max_pixels, lb_png_info *info);
 int lbd_map_file_size(const char *path, const lb_spec *spec,
 		      uint64_t max_pixels, int *w, int *h);
 
-int lbd_job_asset_path(lbd_sched *s, const char *field, const char *id,
-		       char *path, size_t cap, lb_error *err);
+/* sched_assets.c: a job's assets. The path of asset id, its bytes (at
+ * most max_upload_bytes), the exemplar decoded, normal map i decoded by
+ * the spec's guide conventions with its position pass; err names the
+ * field and the asset id, never a path. */
+int lbd_asset_path(lbd_store *store, const char *field, const char *id,
+		   char *path, size_t cap, lb_error *err);
+int lbd_asset_bytes(lbd_store *store, const lbd_config *cfg, const char *field,
+		    const char *id, unsigned char **buf, size_t *len,
+		    lb_error *err);
+lb_image *lbd_asset_exemplar(lbd_store *store, const lbd_config *cfg,
+			     const char *id, lb_error *err);
+lb_guide *lbd_asset_map(lbd_store *store, const lbd_config *cfg,
+			const lb_spec *spec, int i, lb_error *err);
 void *lbd_sched_worker(void *arg);
 
 /* sched_slurm.c: backend = slurm. The monitor thread submits each

@@ -98,7 +98,7 @@ asset_abs(lbd_sched *s, const char *field, const char *id, lb_error *err)
 {
 	char path[PATH_MAX], *abs;
 
-	if (lbd_job_asset_path(s, field, id, path, sizeof path, err) < 0)
+	if (lbd_asset_path(s->store, field, id, path, sizeof path, err) < 0)
 		return NULL;
 	if ((abs = realpath(path, NULL)) == NULL)
 		lb_error_set(err, LB_EIO, field, "%s: asset %s is missing", field,

@@ -4,18 +4,6 @@
 
 #include "io/prepare.h"
 
-/* Prefix err's message with "field: " and make it the error's field. */
-static int
-field_error(lb_error *err, const char *field)
-{
-	char msg[LB_ERROR_MSG_MAX];
-
-	if (err == NULL)
-		return -1;
-	snprintf(msg, sizeof msg, "%s", err->msg);
-	return lb_error_set(err, err->code, field, "%s: %s", field, msg);
-}
-
 /* "normals" for a one-map job, "normals[i]" for a sequence. */
 void
 lbd_normals_field(char *buf, size_t cap, int n_normals, int i)
@@ -26,72 +14,10 @@ lbd_normals_field(char *buf, size_t cap, int n_normals, int i)
 		snprintf(buf, cap, "normals");
 }
 
-int
-lbd_job_asset_path(lbd_sched *s, const char *field, const char *id, char *path,
-	   size_t cap, lb_error *err)
-{
-	if (lbd_store_asset_path(s->store, id, path, cap, err) < 0)
-		return field_error(err, field);
-	return 0;
-}
-
-/* The bytes of asset `id`; err names the field, never the state dir's
- * paths (a client sees these messages). */
-static int
-read_asset(lbd_sched *s, const char *field, const char *id, unsigned char **buf,
-	   size_t *len, lb_error *err)
-{
-	char path[PATH_MAX];
-
-	if (lbd_job_asset_path(s, field, id, path, sizeof path, err) < 0)
-		return -1;
-	if (lb_file_read(path, (size_t)s->cfg.max_upload_bytes, buf, len, err) < 0) {
-		/* the asset's id, never its path in the state dir */
-		lb_error_set(err, err->code, field, err->code == LB_ENOMEM ?
-			     "%s: asset %s: out of memory" :
-			     "%s: asset %s cannot be read", field, id);
-		return -1;
-	}
-	return 0;
-}
-
-/* Decode a normal-map asset into a guide, and give it its position pass
- * when the job has one; err names the field. */
 static lb_guide *
 load_map(lbd_sched *s, const job *j, int i, lb_error *err)
 {
-	char field[32];
-	unsigned char *buf;
-	size_t len;
-	lb_image *pos;
-	lb_guide *g;
-
-	lbd_normals_field(field, sizeof field, j->spec.n_normals, i);
-	if (read_asset(s, field, j->spec.normals[i], &buf, &len, err) < 0)
-		return NULL;
-	g = lb_map_decode_guide(buf, len, s->cfg.max_pixels, &j->spec, i, err);
-	free(buf);
-	if (g == NULL) {
-		field_error(err, field);
-		return NULL;
-	}
-	if (i < j->spec.n_position) {
-		snprintf(field, sizeof field, "guide.position[%d]", i);
-		if (read_asset(s, field, j->spec.position[i], &buf, &len, err) < 0) {
-			lb_guide_free(g);
-			return NULL;
-		}
-		pos = lb_map_decode_position(buf, len, s->cfg.max_pixels, err);
-		free(buf);
-		if (pos == NULL || lb_guide_set_position(g, pos, err) < 0) {
-			if (pos == NULL)
-				field_error(err, field);
-			lb_guide_free(g);
-			g = NULL;
-		}
-		lb_image_free(pos);
-	}
-	return g;
+	return lbd_asset_map(s->store, &s->cfg, &j->spec, i, err);
 }
 
 /* What map 0 suggests about the job's conventions, for its "warnings"
@@ -126,17 +52,9 @@ static lb_image *
 prep_exemplar(void *ctx, lb_error *err)
 {
 	prep_ctx *c = ctx;
-	unsigned char *buf;
-	size_t len;
-	lb_image *ex;
 
-	if (read_asset(c->s, "exemplar", c->j->spec.exemplar, &buf, &len, err) < 0)
-		return NULL;
-	ex = lb_png_decode(buf, len, c->s->cfg.max_pixels, NULL, err);
-	free(buf);
-	if (ex == NULL)
-		field_error(err, "exemplar");
-	return ex;
+	return lbd_asset_exemplar(c->s->store, &c->s->cfg, c->j->spec.exemplar,
+				  err);
 }
 
 static lb_guide *

@@ -1,0 +1,193 @@
+/* POST /api/v1/preview: one frame of a job document at a reduced size,
+ * answered with the PNG itself. The request's connection is suspended
+ * while the previewer renders (sched/preview.h) and resumed by it, so no
+ * HTTP thread waits; the handler runs twice, to hand the request over
+ * and to answer. */
+#include <config.h>
+
+#include <stdatomic.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "core/preview.h"
+#include "server/api/api.h"
+
+enum { CALL_NEW = 0, CALL_RENDERING, CALL_DONE, CALL_REFUSED };
+
+typedef struct call {
+	lbd_preview_req req;
+	struct MHD_Connection *conn;
+	atomic_int state;
+	lb_error refusal;
+} call;
+
+static void
+call_free(void *priv)
+{
+	call *c = priv;
+
+	lb_spec_free(&c->req.spec);
+	free(c->req.png);
+	free(c);
+}
+
+/* From the previewer's thread: the result is in. */
+static void
+call_done(void *ctx)
+{
+	call *c = ctx;
+
+	atomic_store(&c->state, CALL_DONE);
+	MHD_resume_connection(c->conn);
+}
+
+/* {"job": JOB, "frame": N, "size": S} into c's request; 0, or -1 with
+ * the answer queued. */
+static int
+parse(lbd_request *r, call *c, enum MHD_Result *ret)
+{
+	json_t *doc = lbd_api_load_doc(r, r->body, r->body_len,
+				       "the preview request", ret);
+	const char *key;
+	json_t *v;
+
+	if (doc == NULL)
+		return -1;
+	if (!json_is_object(doc)) {
+		*ret = lbd_reply_error(r, 422, "invalid_job", NULL,
+				       "a preview request is an object: {\"job\": {...}, \"frame\": N, \"size\": S}");
+		goto fail;
+	}
+	json_object_foreach(doc, key, v)
+		if (strcmp(key, "job") != 0 && strcmp(key, "frame") != 0 &&
+		    strcmp(key, "size") != 0) {
+			*ret = lbd_reply_error(r, 422, "invalid_job", key,
+					       "%s: unknown field (job, frame, size)",
+					       key);
+			goto fail;
+		}
+	c->req.frame = 0;
+	c->req.size = LB_PREVIEW_DEFAULT_SIZE;
+	if ((v = json_object_get(doc, "frame")) != NULL) {
+		if (!json_is_integer(v) || json_integer_value(v) < 0 ||
+		    json_integer_value(v) > 9999) {
+			*ret = lbd_reply_error(r, 422, "invalid_job", "frame",
+					       "frame: must be an integer in 0..9999");
+			goto fail;
+		}
+		c->req.frame = (int)json_integer_value(v);
+	}
+	if ((v = json_object_get(doc, "size")) != NULL) {
+		if (!json_is_integer(v) ||
+		    json_integer_value(v) < LB_PREVIEW_MIN_SIZE ||
+		    json_integer_value(v) > LB_PREVIEW_MAX_SIZE) {
+			*ret = lbd_reply_error(r, 422, "invalid_job", "size",
+					       "size: must be an integer in %d..%d (the longer side in pixels)",
+					       LB_PREVIEW_MIN_SIZE, LB_PREVIEW_MAX_SIZE);
+			goto fail;
+		}
+		c->req.size = (int)json_integer_value(v);
+	}
+	if ((v = json_object_get(doc, "job")) == NULL) {
+		*ret = lbd_reply_error(r, 422, "invalid_job", "job",
+				       "job: missing (a job document with asset ids, as for POST /api/v1/jobs)");
+		goto fail;
+	}
+	if (lbd_api_parse_job(r, v, &c->req.spec, ret) < 0)
+		goto fail;
+	if (c->req.frame >= c->req.spec.frames) {
+		*ret = lbd_reply_error(r, 422, "invalid_job", "frame",
+				       "frame: %d is outside the job's frames 0..%d",
+				       c->req.frame, c->req.spec.frames - 1);
+		goto fail;
+	}
+	json_decref(doc);
+	return 0;
+fail:
+	json_decref(doc);
+	return -1;
+}
+
+static enum MHD_Result
+answer(lbd_request *r, call *c)
+{
+	char timing[128], cache[8];
+	const char *hdrs[] = {
+		MHD_HTTP_HEADER_CACHE_CONTROL, "no-store",
+		"Server-Timing", timing,
+		"X-Litblit-Preview-Cache", cache,
+		NULL
+	};
+	struct MHD_Response *resp;
+
+	if (atomic_load(&c->state) == CALL_REFUSED) {
+		static const char *const retry[] = {
+			MHD_HTTP_HEADER_RETRY_AFTER, "1", NULL
+		};
+
+		if (c->refusal.code == LB_ELIMIT)
+			return lbd_reply_json_hdrs(r, 429,
+				json_pack("{s:{s:s,s:s}}", "error", "code",
+					  "too_many_previews", "message",
+					  c->refusal.msg), retry);
+		return lbd_reply_error(r, MHD_HTTP_SERVICE_UNAVAILABLE,
+				       "shutting_down", NULL, "%s",
+				       c->refusal.msg);
+	}
+	if (!c->req.ok)
+		return lbd_api_reply_lb_error(r, 0, &c->req.err);
+	snprintf(timing, sizeof timing, "prepare;dur=%.1f, render;dur=%.1f",
+		 c->req.prepare_s * 1e3, c->req.render_s * 1e3);
+	snprintf(cache, sizeof cache, "%s", c->req.cached ? "hit" : "miss");
+	resp = MHD_create_response_from_buffer(c->req.len, c->req.png,
+					       MHD_RESPMEM_MUST_FREE);
+	if (resp == NULL)
+		return MHD_NO;
+	c->req.png = NULL;	/* the response's now */
+	if (MHD_add_response_header(resp, MHD_HTTP_HEADER_CONTENT_TYPE,
+				    "image/png") != MHD_YES) {
+		MHD_destroy_response(resp);
+		return MHD_NO;
+	}
+	for (int i = 0; hdrs[i] != NULL; i += 2)
+		if (MHD_add_response_header(resp, hdrs[i], hdrs[i + 1]) != MHD_YES) {
+			MHD_destroy_response(resp);
+			return MHD_NO;
+		}
+	return lbd_reply(r, MHD_HTTP_OK, resp);
+}
+
+enum MHD_Result
+lbd_api_preview_post(lbd_request *r)
+{
+	lbd_server *srv = lbd_srv(r);
+	enum MHD_Result ret = MHD_NO;
+	call *c = r->priv;
+
+	if (c != NULL)		/* resumed: the result is in */
+		return answer(r, c);
+	if (!lbd_content_type_is(r, "application/json"))
+		return lbd_reply_error(r, MHD_HTTP_UNSUPPORTED_MEDIA_TYPE,
+				       "unsupported_media_type", NULL,
+				       "a preview request is application/json: {\"job\": {...}, \"frame\": N, \"size\": S}");
+	if ((c = calloc(1, sizeof *c)) == NULL)
+		return lbd_reply_error(r, MHD_HTTP_SERVICE_UNAVAILABLE,
+				       "out_of_memory", NULL, "out of memory");
+	lb_spec_init(&c->req.spec);
+	r->priv = c;
+	r->priv_free = call_free;
+	if (parse(r, c, &ret) < 0)
+		return ret;
+	c->conn = r->conn;
+	c->req.done = call_done;
+	c->req.ctx = c;
+	atomic_store(&c->state, CALL_RENDERING);
+	/* suspended before the previewer can resume it */
+	MHD_suspend_connection(r->conn);
+	if (lbd_previewer_submit(srv->previewer, &c->req, &c->refusal) < 0) {
+		atomic_store(&c->state, CALL_REFUSED);
+		MHD_resume_connection(r->conn);
+	}
+	return MHD_YES;
+}

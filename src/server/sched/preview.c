@@ -1,0 +1,377 @@
+/* litblitd's previewer (preview.h): its threads, its queue of at most
+ * max_previews requests, and the LRU cache of prepared previews. */
+#include "server/sched/sched_int.h"
+#include "server/sched/preview.h"
+
+#include "core/preview.h"
+
+/* A prepared preview in the cache, shared by the renders using it. */
+typedef struct entry {
+	char key[LBD_ASSET_ID_LEN + 1];
+	lb_preview *pv;
+	size_t bytes;
+	int refs;		/* the cache's (while listed) and each render's */
+	int listed;
+	struct entry *prev, *next;	/* head: used last */
+} entry;
+
+struct lbd_previewer {
+	lbd_store *store;
+	lbd_config cfg;
+	pthread_mutex_t mu;
+	pthread_cond_t cv;		/* work queued, a request done, stop */
+	lbd_preview_req **queue;	/* max_previews slots */
+	int nq, busy;			/* queued; taken and not yet done */
+	int pending;			/* taken, `done` not yet returned */
+	int stopping, draining;
+	pthread_t *threads;
+	int nthreads;
+	entry *head, *tail;
+	size_t bytes, nentries;
+	lbd_preview_stats st;
+};
+
+/* ---- the cache (pv->mu held) ---- */
+
+static void
+entry_unref(entry *e)
+{
+	if (--e->refs == 0) {
+		lb_preview_free(e->pv);
+		free(e);
+	}
+}
+
+static void
+unlist(lbd_previewer *pv, entry *e)
+{
+	if (e->prev)
+		e->prev->next = e->next;
+	else
+		pv->head = e->next;
+	if (e->next)
+		e->next->prev = e->prev;
+	else
+		pv->tail = e->prev;
+	e->prev = e->next = NULL;
+	e->listed = 0;
+	pv->bytes -= e->bytes;
+	pv->nentries--;
+}
+
+static void
+push_front(lbd_previewer *pv, entry *e)
+{
+	e->prev = NULL;
+	e->next = pv->head;
+	if (pv->head)
+		pv->head->prev = e;
+	pv->head = e;
+	if (pv->tail == NULL)
+		pv->tail = e;
+	e->listed = 1;
+	pv->bytes += e->bytes;
+	pv->nentries++;
+}
+
+static entry *
+find(lbd_previewer *pv, const char *key)
+{
+	for (entry *e = pv->head; e != NULL; e = e->next)
+		if (strcmp(e->key, key) == 0)
+			return e;
+	return NULL;
+}
+
+/* Drop the least recently used entries until the cache is within its
+ * budget; an entry a render still uses is freed when it is done. */
+static void
+trim(lbd_previewer *pv)
+{
+	while (pv->tail != NULL && pv->bytes > pv->cfg.preview_cache_bytes) {
+		entry *e = pv->tail;
+
+		unlist(pv, e);
+		entry_unref(e);
+	}
+}
+
+/* ---- one preview ---- */
+
+/* The cache key: the SHA-256 of what the preparation reads, the job
+ * document without what each frame reads (lighting, alpha, anchor_grid,
+ * local edits, layers, output, frames), with the frame's map and position
+ * pass in place of the lists, and the size. Anything not named here is
+ * part of the key, so a field added to the job later cannot make two
+ * different preparations share an entry. */
+static int
+cache_key(const lbd_preview_req *req, char key[LBD_ASSET_ID_LEN + 1],
+	  lb_error *err)
+{
+	const lb_spec *s = &req->spec;
+	int i = s->n_normals > 1 ? req->frame : 0;
+	json_t *doc = lb_job_to_json(s), *o;
+	char *text;
+
+	if (doc == NULL)
+		return lb_error_nomem(err, "preview key");
+	json_object_del(doc, "name");
+	json_object_del(doc, "frames");
+	json_object_del(doc, "fps");
+	json_object_del(doc, "lighting");
+	json_object_del(doc, "layers");
+	json_object_del(doc, "output");
+	if ((o = json_object_get(doc, "params")) != NULL) {
+		json_object_del(o, "alpha");
+		json_object_del(o, "anchor_grid");
+	}
+	if ((o = json_object_get(doc, "edits")) != NULL)
+		json_object_del(o, "local");
+	json_object_set_new(doc, "normals", json_string(s->normals[i]));
+	if ((o = json_object_get(doc, "guide")) != NULL)
+		json_object_set_new(o, "position", i < s->n_position ?
+				    json_string(s->position[i]) : json_null());
+	json_object_set_new(doc, "map0", s->n_normals > 1 && s->n_position > 0 ?
+			    json_string(s->normals[0]) : json_null());
+	json_object_set_new(doc, "size", json_integer(req->size));
+	text = json_dumps(doc, JSON_COMPACT | JSON_SORT_KEYS);
+	json_decref(doc);
+	if (text == NULL)
+		return lb_error_nomem(err, "preview key");
+	lbd_store_asset_id(text, strlen(text), key);
+	free(text);
+	return 0;
+}
+
+/* A new preparation for req: its inputs read and made smaller. */
+static entry *
+prepare(lbd_previewer *pv, const lbd_preview_req *req, const char *key,
+	lb_error *err)
+{
+	const lb_spec *s = &req->spec;
+	int i = s->n_normals > 1 ? req->frame : 0;
+	lb_image *ex = NULL;
+	lb_guide *map = NULL, *map0 = NULL;
+	entry *e = calloc(1, sizeof *e);
+
+	if (e == NULL) {
+		lb_error_nomem(err, "preview");
+		return NULL;
+	}
+	memcpy(e->key, key, sizeof e->key);
+	if ((ex = lbd_asset_exemplar(pv->store, &pv->cfg, s->exemplar, err)) != NULL &&
+	    (map = lbd_asset_map(pv->store, &pv->cfg, s, i, err)) != NULL &&
+	    (!(s->n_normals > 1 && s->n_position > 0) ||
+	     (map0 = i == 0 ? map :
+		     lbd_asset_map(pv->store, &pv->cfg, s, 0, err)) != NULL))
+		e->pv = lb_preview_new(s, ex, map, map0, req->size, err);
+	if (map0 != map)
+		lb_guide_free(map0);
+	lb_guide_free(map);
+	lb_image_free(ex);
+	if (e->pv == NULL) {
+		free(e);
+		return NULL;
+	}
+	e->bytes = lb_preview_bytes(e->pv);
+	return e;
+}
+
+static void
+run(lbd_previewer *pv, lbd_preview_req *req)
+{
+	char key[LBD_ASSET_ID_LEN + 1];
+	lb_raster *r = NULL;
+	double t0 = lb_clock_mono(), t1;
+	entry *e = NULL;
+
+	lb_error_clear(&req->err);
+	if (cache_key(req, key, &req->err) < 0)
+		goto out;
+	pthread_mutex_lock(&pv->mu);
+	if ((e = find(pv, key)) != NULL) {
+		e->refs++;
+		unlist(pv, e);
+		push_front(pv, e);
+		pv->st.hits++;
+		req->cached = 1;
+	} else {
+		pv->st.misses++;
+	}
+	pthread_mutex_unlock(&pv->mu);
+	if (e == NULL) {
+		entry *had;
+
+		if ((e = prepare(pv, req, key, &req->err)) == NULL)
+			goto out;
+		req->prepare_s = lb_clock_mono() - t0;
+		pthread_mutex_lock(&pv->mu);
+		if ((had = find(pv, key)) != NULL) {
+			/* another thread prepared the same: use one */
+			had->refs++;
+			pthread_mutex_unlock(&pv->mu);
+			e->refs = 1;
+			pthread_mutex_lock(&pv->mu);
+			entry_unref(e);
+			e = had;
+		} else {
+			e->refs = 2;
+			push_front(pv, e);
+			trim(pv);
+		}
+		pthread_mutex_unlock(&pv->mu);
+	}
+	t1 = lb_clock_mono();
+	if (lb_preview_render(e->pv, &req->spec, req->frame, &r, &req->err) == 0 &&
+	    lb_png_encode(r, 1, &req->png, &req->len, &req->err) == 0)
+		req->ok = 1;
+	req->render_s = lb_clock_mono() - t1;
+	lb_raster_free(r);
+out:
+	pthread_mutex_lock(&pv->mu);
+	if (e != NULL)
+		entry_unref(e);
+	if (req->ok) {
+		pv->st.rendered++;
+		pv->st.seconds += lb_clock_mono() - t0;
+	} else {
+		pv->st.failed++;
+	}
+	pthread_mutex_unlock(&pv->mu);
+}
+
+static void *
+worker(void *arg)
+{
+	lbd_previewer *pv = arg;
+
+	pthread_mutex_lock(&pv->mu);
+	for (;;) {
+		lbd_preview_req *req;
+
+		while (pv->nq == 0 && !pv->stopping)
+			pthread_cond_wait(&pv->cv, &pv->mu);
+		if (pv->nq == 0)
+			break;
+		req = pv->queue[0];
+		memmove(pv->queue, pv->queue + 1,
+			(size_t)(--pv->nq) * sizeof *pv->queue);
+		pthread_mutex_unlock(&pv->mu);
+		run(pv, req);
+		/* the slot is free before the client hears back, so its next
+		 * request finds room */
+		pthread_mutex_lock(&pv->mu);
+		pv->busy--;
+		pthread_mutex_unlock(&pv->mu);
+		req->done(req->ctx);	/* req is the caller's again */
+		pthread_mutex_lock(&pv->mu);
+		pv->pending--;
+		pthread_cond_broadcast(&pv->cv);
+	}
+	pthread_mutex_unlock(&pv->mu);
+	return NULL;
+}
+
+/* ---- life cycle ---- */
+
+lbd_previewer *
+lbd_previewer_new(lbd_store *store, const lbd_config *cfg, lb_error *err)
+{
+	lbd_previewer *pv = calloc(1, sizeof *pv);
+	int n = cfg->max_previews;
+
+	if (pv == NULL || n < 1 ||
+	    (pv->queue = calloc((size_t)n, sizeof *pv->queue)) == NULL ||
+	    (pv->threads = calloc((size_t)n, sizeof *pv->threads)) == NULL) {
+		if (pv != NULL)
+			free(pv->queue);
+		free(pv);
+		lb_error_nomem(err, "previewer");
+		return NULL;
+	}
+	pv->store = store;
+	pv->cfg = *cfg;
+	pthread_mutex_init(&pv->mu, NULL);
+	pthread_cond_init(&pv->cv, NULL);
+	for (int i = 0; i < n; i++) {
+		if (pthread_create(&pv->threads[i], NULL, worker, pv) != 0) {
+			lb_error_set(err, LB_EIO, NULL,
+				     "cannot start preview thread %d", i + 1);
+			lbd_previewer_free(pv);
+			return NULL;
+		}
+		pv->nthreads++;
+	}
+	return pv;
+}
+
+int
+lbd_previewer_submit(lbd_previewer *pv, lbd_preview_req *req, lb_error *err)
+{
+	int rc = 0;
+
+	pthread_mutex_lock(&pv->mu);
+	if (pv->stopping || pv->draining) {
+		rc = lb_error_set(err, LB_EIO, NULL, "the server is shutting down");
+	} else if (pv->busy >= pv->cfg.max_previews) {
+		pv->st.refused++;
+		rc = lb_error_set(err, LB_ELIMIT, NULL,
+				  "%d previews are rendering (max_previews); retry in a moment",
+				  pv->busy);
+	} else {
+		pv->queue[pv->nq++] = req;
+		pv->busy++;
+		pv->pending++;
+		pthread_cond_signal(&pv->cv);
+	}
+	pthread_mutex_unlock(&pv->mu);
+	return rc;
+}
+
+void
+lbd_previewer_drain(lbd_previewer *pv)
+{
+	if (pv == NULL)
+		return;
+	pthread_mutex_lock(&pv->mu);
+	pv->draining = 1;
+	while (pv->pending > 0)
+		pthread_cond_wait(&pv->cv, &pv->mu);
+	pthread_mutex_unlock(&pv->mu);
+}
+
+void
+lbd_previewer_free(lbd_previewer *pv)
+{
+	if (pv == NULL)
+		return;
+	lbd_previewer_drain(pv);
+	pthread_mutex_lock(&pv->mu);
+	pv->stopping = 1;
+	pthread_cond_broadcast(&pv->cv);
+	pthread_mutex_unlock(&pv->mu);
+	for (int i = 0; i < pv->nthreads; i++)
+		pthread_join(pv->threads[i], NULL);
+	while (pv->head != NULL) {
+		entry *e = pv->head;
+
+		unlist(pv, e);
+		entry_unref(e);
+	}
+	pthread_cond_destroy(&pv->cv);
+	pthread_mutex_destroy(&pv->mu);
+	free(pv->threads);
+	free(pv->queue);
+	free(pv);
+}
+
+void
+lbd_previewer_stats(lbd_previewer *pv, lbd_preview_stats *out)
+{
+	pthread_mutex_lock(&pv->mu);
+	*out = pv->st;
+	out->cache_bytes = pv->bytes;
+	out->cache_entries = pv->nentries;
+	out->busy = pv->busy;
+	pthread_mutex_unlock(&pv->mu);
+}

@@ -1,0 +1,100 @@
+/* The job assets a worker or a preview reads: an asset's bytes, the
+ * exemplar and a normal map decoded, with messages that name the job
+ * field and the asset id, never the state dir's paths (clients see
+ * them). */
+#include "server/sched/sched_int.h"
+
+/* Prefix err's message with "field: " and make it the error's field. */
+static int
+field_error(lb_error *err, const char *field)
+{
+	char msg[LB_ERROR_MSG_MAX];
+
+	if (err == NULL)
+		return -1;
+	snprintf(msg, sizeof msg, "%s", err->msg);
+	return lb_error_set(err, err->code, field, "%s: %s", field, msg);
+}
+
+int
+lbd_asset_path(lbd_store *store, const char *field, const char *id,
+	       char *path, size_t cap, lb_error *err)
+{
+	if (lbd_store_asset_path(store, id, path, cap, err) < 0)
+		return field_error(err, field);
+	return 0;
+}
+
+int
+lbd_asset_bytes(lbd_store *store, const lbd_config *cfg, const char *field,
+		const char *id, unsigned char **buf, size_t *len, lb_error *err)
+{
+	char path[PATH_MAX];
+
+	if (lbd_asset_path(store, field, id, path, sizeof path, err) < 0)
+		return -1;
+	if (lb_file_read(path, cfg->max_upload_bytes, buf, len, err) < 0) {
+		lb_error_set(err, err->code, field, err->code == LB_ENOMEM ?
+			     "%s: asset %s: out of memory" :
+			     "%s: asset %s cannot be read", field, id);
+		return -1;
+	}
+	return 0;
+}
+
+lb_image *
+lbd_asset_exemplar(lbd_store *store, const lbd_config *cfg, const char *id,
+		   lb_error *err)
+{
+	unsigned char *buf;
+	size_t len;
+	lb_image *ex;
+
+	if (lbd_asset_bytes(store, cfg, "exemplar", id, &buf, &len, err) < 0)
+		return NULL;
+	ex = lb_png_decode(buf, len, cfg->max_pixels, NULL, err);
+	free(buf);
+	if (ex == NULL)
+		field_error(err, "exemplar");
+	return ex;
+}
+
+lb_guide *
+lbd_asset_map(lbd_store *store, const lbd_config *cfg, const lb_spec *spec,
+	      int i, lb_error *err)
+{
+	char field[32];
+	unsigned char *buf;
+	size_t len;
+	lb_image *pos;
+	lb_guide *g;
+
+	lbd_normals_field(field, sizeof field, spec->n_normals, i);
+	if (lbd_asset_bytes(store, cfg, field, spec->normals[i], &buf, &len,
+			    err) < 0)
+		return NULL;
+	g = lb_map_decode_guide(buf, len, cfg->max_pixels, spec, i, err);
+	free(buf);
+	if (g == NULL) {
+		field_error(err, field);
+		return NULL;
+	}
+	if (i < spec->n_position) {
+		snprintf(field, sizeof field, "guide.position[%d]", i);
+		if (lbd_asset_bytes(store, cfg, field, spec->position[i], &buf,
+				    &len, err) < 0) {
+			lb_guide_free(g);
+			return NULL;
+		}
+		pos = lb_map_decode_position(buf, len, cfg->max_pixels, err);
+		free(buf);
+		if (pos == NULL || lb_guide_set_position(g, pos, err) < 0) {
+			if (pos == NULL)
+				field_error(err, field);
+			lb_guide_free(g);
+			g = NULL;
+		}
+		lb_image_free(pos);
+	}
+	return g;
+}
