@@ -642,10 +642,19 @@ test_cancel(void **state)
 	on_disk = frames_on_disk(fx, id, 1500);
 	assert_int_equal(on_disk, done);
 
-	/* a queued job can be canceled too; deleting a running one cancels it */
+	/* a queued job can be canceled too; deleting a running one cancels
+	 * it: gone at once, or, when a worker had begun its preparation, once
+	 * that has ended (it reads "deleting" meanwhile) */
 	submit_doc(fx, doc, id2);
 	assert_int_equal(lbd_sched_delete(fx->s, id2), 0);
-	assert_null(lbd_api_job_json(fx->s, id2));
+	t0 = now_s();
+	while ((st = lbd_api_job_json(fx->s, id2)) != NULL) {
+		assert_string_equal(json_string_value(json_object_get(st, "status")),
+				    "deleting");
+		json_decref(st);
+		assert_true(now_s() - t0 < WAIT_S);
+		sleep_ms(1);
+	}
 }
 
 static void

@@ -17,6 +17,9 @@ free_all(lbd_sched *s)
 	for (int i = 0; i < s->njobs; i++)
 		lbd_job_unref(s->jobs[i]);
 	free(s->jobs);
+	for (int i = 0; i < s->nclients; i++)
+		free(s->clients[i]);
+	free(s->clients);
 	free(s->threads);
 	free(s->scancels);
 	pthread_cond_destroy(&s->work_cv);

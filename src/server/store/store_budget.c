@@ -157,7 +157,7 @@ candidates(lbd_store *s, size_t *n)
 			v = nv;
 			cap = nc;
 		}
-		snprintf(v[*n].name, sizeof v[*n].name, "%s", de->d_name);
+		memcpy(v[*n].name, de->d_name, HEX_LEN + 5);	/* checked above */
 		v[*n].mtime = st.st_mtime;
 		v[*n].size = (uint64_t)st.st_size;
 		(*n)++;
