@@ -8,6 +8,7 @@ import { JobForm, dropFieldError } from './form.js';
 import { Inputs } from './inputs.js';
 import { JobList } from './jobs.js';
 import { Player } from './player.js';
+import { LivePreview } from './preview.js';
 import { formatBytes } from './png.js';
 import { Spots } from './spots.js';
 import { Tracker } from './track.js';
@@ -15,7 +16,7 @@ import { Tracker } from './track.js';
 const $ = (id) => document.getElementById(id);
 
 let info = null;
-let form, inputs, spots, player, tracker, jobs;
+let form, inputs, spots, player, tracker, jobs, live;
 let autoFrames = null; // the frames value set for a sequence, to undo it
 let lastNormals = null; // the normal maps autoFrames was set for
 
@@ -187,12 +188,14 @@ function inputsChanged() {
   $('name').placeholder = inputs.defaultName() || 'job name';
   form.refresh();
   updateRest();
+  if (live) live.changed();
   if (inputs.ready() && !tracker.id)
     $('status').textContent = 'Ready: press Render (the defaults work as they are).';
 }
 
 function formChanged() {
   updateRest();
+  if (live) live.changed();
 }
 
 // The same job as a REST client would send it.
@@ -330,6 +333,8 @@ async function main() {
   });
   spots = new Spots(inputs, info.local, formChanged);
   form = new JobForm(info, formChanged);
+  live = new LivePreview(inputs, form, spots, updateRest);
+  window.litblitPreview = live; // for the browser test
   jobs = new JobList(actions, (m) => showError(m));
 
   $('job-form').addEventListener('submit', submit);

@@ -27,6 +27,11 @@ export class Spots {
     inputs.drawOverlay = (ctx, w, h) => this.draw(ctx, w, h);
     const canvas = $('normal-preview');
     canvas.addEventListener('click', (ev) => {
+      // the end of a drag that turned the light (preview.js) is no click
+      if (canvas.dataset.dragged) {
+        delete canvas.dataset.dragged;
+        return;
+      }
       // the map is letterboxed in the element (object-fit: contain)
       const r = canvas.getBoundingClientRect();
       const s = Math.min(r.width / canvas.width, r.height / canvas.height);

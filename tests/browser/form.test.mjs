@@ -131,6 +131,9 @@ try {
     if (m.type() !== 'error') return;
     const t = m.text();
     if (phase === 'bad-input' && /Failed to load resource: the server responded with a status of 4\d\d/.test(t)) return;
+    // a live preview of a form the daemon refuses says so under the preview
+    if (/Failed to load resource: the server responded with a status of 4\d\d/.test(t) &&
+        (m.location().url || '').includes('/api/v1/preview')) return;
     consoleErrors.push(`[${phase}] ${t}`);
   });
   page.on('pageerror', (e) => consoleErrors.push(`[${phase}] uncaught: ${e.message}`));
@@ -228,6 +231,86 @@ try {
         const got = await page.inputValue(sel);
         if (got !== String(v)) return `${sel} is "${got}"`;
       }
+    });
+
+    // 2b. the live preview: it follows the form; dragging on the normal
+    // map turns the light, with at most two preview requests in flight
+    const open = new Set();
+    let most = 0, sent = 0;
+    const isPreview = (r) => r.url().endsWith('/api/v1/preview') && r.method() === 'POST';
+    page.on('request', (r) => {
+      if (!isPreview(r)) return;
+      open.add(r);
+      sent++;
+      most = Math.max(most, open.size);
+    });
+    const closed = (r) => { open.delete(r); };
+    page.on('requestfinished', closed);
+    page.on('requestfailed', closed);
+    const shown = () => page.evaluate(() => {
+      const im = document.querySelector('#live-img');
+      return im && !im.hidden && im.complete && im.naturalWidth > 0 ? Number(im.dataset.serial) : 0;
+    });
+    let before = 0;
+    await check('the live preview shows the frame (a 256 px PNG from POST /api/v1/preview)', async () => {
+      await page.waitForFunction(() => {
+        const im = document.querySelector('#live-img');
+        return im && !im.hidden && im.complete && im.naturalWidth > 0;
+      }, null, { timeout: WAIT });
+      const w = await page.evaluate(() => Math.max(document.querySelector('#live-img').naturalWidth,
+        document.querySelector('#live-img').naturalHeight));
+      // 256 px, or the map's own size when it is smaller
+      const png = fs.readFileSync(path.join(inDir, 'normals.png'));
+      const want = Math.min(256, Math.max(png.readUInt32BE(16), png.readUInt32BE(20)));
+      if (w !== want) return `the preview is ${w} px on its longer side, not ${want}`;
+      before = await shown();
+    });
+    await check('dragging on the normal map turns the light: φ and θ change, a new preview is shown, no light spot is placed, at most two requests in flight', async () => {
+      sent = 0;
+      most = open.size;
+      const phi0 = await page.inputValue('#phi-start');
+      const theta0 = await page.inputValue('#theta-start');
+      const spots0 = await page.evaluate(() => window.litblitPreview.spots.toJSON().length);
+      await page.locator('#normal-preview').scrollIntoViewIfNeeded();
+      const box = await page.locator('#normal-preview').boundingBox();
+      const x = box.x + box.width / 2, y = box.y + box.height / 2;
+      await page.mouse.move(x, y);
+      await page.mouse.down();
+      for (let i = 1; i <= 25; i++) {
+        await page.mouse.move(x + i * box.width / 60, y - i * box.height / 120);
+        await page.waitForTimeout(15);
+      }
+      await page.mouse.up();
+      const phi1 = await page.inputValue('#phi-start');
+      const theta1 = await page.inputValue('#theta-start');
+      if (phi1 === phi0 || theta1 === theta0) return `φ ${phi0} -> ${phi1}, θ ${theta0} -> ${theta1}`;
+      const spots1 = await page.evaluate(() => window.litblitPreview.spots.toJSON().length);
+      if (spots1 !== spots0) return `the drag placed a light spot (${spots0} -> ${spots1})`;
+      // the newest state is asked for once the one in flight is answered
+      await page.waitForFunction((b) => {
+        const lp = window.litblitPreview;
+        const im = document.querySelector('#live-img');
+        return !lp.busy && !lp.stale && Number(im.dataset.serial) > b && im.complete;
+      }, before, { timeout: WAIT });
+      if (most > 2) return `${most} preview requests were in flight at once`;
+      note(`the drag sent ${sent} preview requests, at most ${most} in flight`);
+      if (sent > 30) return `${sent} requests for a 25-step drag: not debounced`;
+    });
+    await check('the scrub bar previews another frame', async () => {
+      const b = await shown();
+      const src0 = await page.getAttribute('#live-img', 'src');
+      await page.locator('#live-frame').evaluate((el) => {
+        el.value = el.max;
+        el.dispatchEvent(new Event('input', { bubbles: true }));
+      });
+      await page.waitForFunction((n) => Number(document.querySelector('#live-img').dataset.serial) > n &&
+        !window.litblitPreview.busy, b, { timeout: WAIT });
+      const label = await text('#live-frame-out');
+      if (!/frame 3 of 4/.test(label)) return `the label says "${label}"`;
+      if ((await page.getAttribute('#live-img', 'src')) === src0) return 'the same picture';
+    });
+    await check('screenshot of the live preview (preview.png)', async () => {
+      await page.locator('#sec-inputs').screenshot({ path: path.join(outDir, 'preview.png') });
     });
 
     // 3. render
@@ -473,7 +556,8 @@ try {
         && !document.querySelector('#normal-preview').hidden, null, { timeout: WAIT });
       const infoText = await text('#normal-info');
       if (!NM_SIZE.test(infoText) || !/OpenEXR/.test(infoText)) return `#normal-info says "${infoText}", not OpenEXR and the size /${NM_SIZE.source}/`;
-      const posts = assetPosts.slice(before);
+      // (the live preview uploads the exemplar, a PNG, as an asset too)
+      const posts = assetPosts.slice(before).filter((p) => p.type !== 'image/png');
       if (posts.length !== 1) return `${posts.length} POST /api/v1/assets for one EXR`;
       if (posts[0].type !== 'image/x-exr') return `the EXR went up as Content-Type "${posts[0].type}"`;
       const resp = await posts[0].req.response();
