@@ -515,6 +515,40 @@ paths:
                   minimum: 16
                   maximum: 512
                   default: 256
+          multipart/form-data:
+            schema:
+              type: object
+              required: [job]
+              additionalProperties: false
+              properties:
+                job:
+                  description: |
+                    the JSON above ({"job", "frame", "size"}); its job document
+                    takes the uploaded files as POST /api/v1/jobs's multipart
+                    form does, and they are stored as assets once it is valid
+                  type: object
+                exemplar:
+                  type: string
+                  contentMediaType: application/octet-stream
+                normal:
+                  type: array
+                  items:
+                    type: string
+                    contentMediaType: application/octet-stream
+                position:
+                  type: array
+                  items:
+                    type: string
+                    contentMediaType: application/octet-stream
+            encoding:
+              job:
+                contentType: application/json
+              exemplar:
+                contentType: image/png, application/octet-stream
+              normal:
+                contentType: image/png, image/x-exr, application/octet-stream
+              position:
+                contentType: image/png, image/x-exr, application/octet-stream
       responses:
         '200':
           description: the frame's final layer, 8-bit RGBA
@@ -539,7 +573,10 @@ paths:
                 type: string
                 contentMediaType: image/png
         '400':
-          description: '`bad_json`: the body is not JSON or empty'
+          description: |
+            `bad_json`: the body (or the job part) is not JSON or empty;
+            `bad_multipart`, `bad_png`, `bad_exr`, `bad_request`: as for
+            POST /api/v1/jobs
           content:
             application/json:
               schema:
@@ -548,13 +585,13 @@ paths:
                   error:
                     properties:
                       code:
-                        const: bad_json
+                        enum: [bad_json, bad_multipart, bad_png, bad_exr, bad_request]
         '401':
           $ref: '#/components/responses/Unauthorized'
         '403':
           $ref: '#/components/responses/CrossOrigin'
         '413':
-          description: '`too_large`: the body is over 1 MiB'
+          description: '`too_large`: the body is over 1 MiB (JSON) or max_upload_bytes (multipart); `too_many_pixels`: an uploaded part is over max_pixels'
           content:
             application/json:
               schema:
@@ -563,7 +600,7 @@ paths:
                   error:
                     properties:
                       code:
-                        const: too_large
+                        enum: [too_large, too_many_pixels]
         '415':
           $ref: '#/components/responses/UnsupportedMediaType'
         '421':
@@ -602,6 +639,8 @@ paths:
           $ref: '#/components/responses/Internal'
         '503':
           $ref: '#/components/responses/Unavailable'
+        '507':
+          $ref: '#/components/responses/InsufficientStorage'
 
   /api/v1/jobs/{id}/cancel:
     parameters:

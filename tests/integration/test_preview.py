@@ -9,6 +9,8 @@ at a reduced size, answered with the PNG itself.
   another alpha, light or frame is a cache hit (X-Litblit-Preview-Cache,
   /metrics), and with preview_cache_bytes too small for one entry
   nothing is kept.
+- The multipart form (the request as the "job" part, the images as
+  parts) gives the same picture, and stores nothing for an invalid job.
 - Bad requests get the 4xx that names the field: size, frame, an unknown
   field, an unknown asset, no JSON, another content type.
 - At most max_previews render at once: with max_previews = 1, of a burst
@@ -104,6 +106,31 @@ def basics(d, cli, tmp, ex_png, nm_png):
             "/metrics counts the previews and the cache hits",
             (metric(d, "litblit_preview_cache_lookups_total", '{result="hit"}'),
              metric(d, "litblit_previews_total", '{result="rendered"}')))
+
+    # multipart: the request as the "job" part, the images as parts
+    ctype, body = lt.multipart([
+        ("job", None, "application/json", json.dumps(
+            {"job": {"frames": 16, "lighting": {"phi": [0, 60]}},
+             "frame": 8, "size": 96}).encode()),
+        ("exemplar", "ex.png", "image/png", ex_png),
+        ("normal", "nm.png", "image/png", nm_png)])
+    r = d.request("POST", "/api/v1/preview", body=body,
+                  headers={"Content-Type": ctype}, timeout=60)
+    R.check(r.status == 200 and r.body == first and
+            r.header("X-Litblit-Preview-Cache") == "hit",
+            "multipart (the files as parts): the same picture, from the same cache entry",
+            r)
+    before = lt.stored_assets(d)
+    ctype, body = lt.multipart([
+        ("job", None, "application/json",
+         json.dumps({"job": {"frames": 0}}).encode()),
+        ("exemplar", "ex.png", "image/png", lt.png_variant(ex_png, "pv")),
+        ("normal", "nm.png", "image/png", nm_png)])
+    r = d.request("POST", "/api/v1/preview", body=body,
+                  headers={"Content-Type": ctype}, timeout=60)
+    R.check(r.status == 422 and lt.stored_assets(d) == before,
+            "a multipart preview of an invalid job: 422, and its files are not stored",
+            r)
 
     # bad requests
     for name, doc, field in (

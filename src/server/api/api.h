@@ -69,6 +69,15 @@ json_t *lbd_api_load_doc(lbd_request *r, const unsigned char *buf, size_t len,
 int lbd_api_parse_job(lbd_request *r, const json_t *doc, lb_spec *spec,
 		      enum MHD_Result *ret);
 
+/* api_jobs.c: a multipart request whose "job" part is a JSON object
+ * holding the job document under `key`, with the images as parts
+ * ("exemplar", "normal", "position", as for POST /api/v1/jobs): the job
+ * document with the parts' asset ids into spec, the parts checked and,
+ * once the job is valid, stored. Returns the job part's object (the
+ * caller's reference), or NULL with the answer queued (*ret). */
+json_t *lbd_api_multipart_job(lbd_request *r, const char *key, lb_spec *spec,
+			      enum MHD_Result *ret);
+
 /* api_docs.c: the URL of frame f of job id into buf; its length, or -1
  * when it does not fit. */
 int lbd_api_frame_url(const char *id, int f, char *buf, size_t cap);

@@ -338,93 +338,192 @@ check_part(lbd_request *r, const lbd_part *p, const char *field,
 	return 0;
 }
 
-static enum MHD_Result
-post_multipart(lbd_request *r)
-{
-	enum MHD_Result ret = MHD_NO;
-	const lbd_part *job = NULL;
-	upload *all = NULL, *ex = NULL, *nm, *pos;
-	size_t i, nn = 0, nex = 0, np = 0, k = 0, kp = 0;
-	json_t *doc = NULL;
-	char field[48];
+/* A multipart body's files, checked (nothing stored yet): `all` holds the
+ * exemplar (ex, or NULL), then nn normal maps (nm), then np position
+ * passes (pos), in part order. */
+typedef struct parts {
+	const lbd_part *job;
+	upload *all, *ex, *nm, *pos;
+	size_t nex, nn, np;
+} parts;
 
+/* Sort r's parts: one "job", at most one "exemplar", "normal" and
+ * "position" files. 0, or -1 with the 400 (503) answer queued; free
+ * p->all either way. */
+static int
+collect_parts(lbd_request *r, parts *p, enum MHD_Result *ret)
+{
+	size_t i;
+
+	memset(p, 0, sizeof *p);
 	for (i = 0; i < r->nparts; i++) {
 		const char *name = r->parts[i].name != NULL ? r->parts[i].name : "";
 
 		if (strcmp(name, "job") == 0) {
-			if (job != NULL)
-				return lbd_reply_error(r, MHD_HTTP_BAD_REQUEST,
+			if (p->job != NULL) {
+				*ret = lbd_reply_error(r, MHD_HTTP_BAD_REQUEST,
 						       "bad_multipart", "job",
 						       "more than one \"job\" part");
-			job = &r->parts[i];
+				return -1;
+			}
+			p->job = &r->parts[i];
 		} else if (strcmp(name, "exemplar") == 0) {
-			if (++nex > 1)
-				return lbd_reply_error(r, MHD_HTTP_BAD_REQUEST,
+			if (++p->nex > 1) {
+				*ret = lbd_reply_error(r, MHD_HTTP_BAD_REQUEST,
 						       "bad_multipart", "exemplar",
 						       "more than one \"exemplar\" part: a job has one exemplar");
+				return -1;
+			}
 		} else if (strcmp(name, "normal") == 0) {
-			nn++;
+			p->nn++;
 		} else if (strcmp(name, "position") == 0) {
-			np++;
+			p->np++;
 		} else {
-			return lbd_reply_error(r, MHD_HTTP_BAD_REQUEST,
+			*ret = lbd_reply_error(r, MHD_HTTP_BAD_REQUEST,
 					       "bad_multipart", NULL,
 					       "unknown part \"%.64s\": the parts are \"job\", \"exemplar\", \"normal\" and \"position\"",
 					       name);
+			return -1;
 		}
 	}
-	if (job == NULL)
-		return lbd_reply_error(r, MHD_HTTP_BAD_REQUEST, "bad_multipart",
+	if (p->job == NULL) {
+		*ret = lbd_reply_error(r, MHD_HTTP_BAD_REQUEST, "bad_multipart",
 				       "job",
-				       "no \"job\" part: a multipart submission needs the job document as a part named \"job\"");
-	all = calloc(nex + nn + np + 1, sizeof(*all));
-	if (all == NULL) {
-		return lbd_reply_error(r, MHD_HTTP_SERVICE_UNAVAILABLE,
+				       "no \"job\" part: a multipart request needs the job document as a part named \"job\"");
+		return -1;
+	}
+	p->all = calloc(p->nex + p->nn + p->np + 1, sizeof(*p->all));
+	if (p->all == NULL) {
+		*ret = lbd_reply_error(r, MHD_HTTP_SERVICE_UNAVAILABLE,
 				       "out_of_memory", NULL,
 				       "out of memory for %zu normal parts",
-				       nn + np);
+				       p->nn + p->np);
+		return -1;
 	}
-	ex = nex > 0 ? all : NULL;
-	nm = all + nex;
-	pos = all + nex + nn;
-	doc = lbd_api_load_doc(r, job->data, job->len, "the job part", &ret);
-	if (doc == NULL)
-		goto out;
-	for (i = 0; i < r->nparts; i++) {
-		const lbd_part *p = &r->parts[i];
+	p->ex = p->nex > 0 ? p->all : NULL;
+	p->nm = p->all + p->nex;
+	p->pos = p->all + p->nex + p->nn;
+	return 0;
+}
 
-		if (p->name == NULL)
+/* Check p's files as uploads are checked (nothing stored): 0, or -1 with
+ * the answer queued. */
+static int
+check_parts(lbd_request *r, parts *p, enum MHD_Result *ret)
+{
+	size_t k = 0, kp = 0;
+	char field[48];
+
+	for (size_t i = 0; i < r->nparts; i++) {
+		const lbd_part *q = &r->parts[i];
+
+		if (q->name == NULL)
 			continue;
-		if (strcmp(p->name, "exemplar") == 0) {
-			if (check_part(r, p, "exemplar", ex, &ret) != 0)
-				goto out;
-		} else if (strcmp(p->name, "normal") == 0) {
+		if (strcmp(q->name, "exemplar") == 0) {
+			if (check_part(r, q, "exemplar", p->ex, ret) != 0)
+				return -1;
+		} else if (strcmp(q->name, "normal") == 0) {
 			if (snprintf(field, sizeof(field), "normals[%zu]", k) >=
 			    (int)sizeof(field))
 				field[0] = '\0';
-			if (check_part(r, p, field, &nm[k], &ret) != 0)
-				goto out;
+			if (check_part(r, q, field, &p->nm[k], ret) != 0)
+				return -1;
 			k++;
-		} else if (strcmp(p->name, "position") == 0) {
+		} else if (strcmp(q->name, "position") == 0) {
 			snprintf(field, sizeof(field), "guide.position[%zu]", kp);
-			if (check_part(r, p, field, &pos[kp], &ret) != 0)
-				goto out;
+			if (check_part(r, q, field, &p->pos[kp], ret) != 0)
+				return -1;
 			kp++;
 		}
 	}
-	/* Not an object: leave it alone, the parser says what is wrong. */
-	if (json_is_object(doc) &&
-	    point_doc(doc, ex, nm, nn, pos, np) != 0) {
-		ret = lbd_reply_error(r, MHD_HTTP_SERVICE_UNAVAILABLE,
-				      "out_of_memory", NULL,
-				      "out of memory editing the job document");
-		goto out;
+	return 0;
+}
+
+/* Point job (an object) at p's files: 0, or -1 with the 503 queued. */
+static int
+point_parts(lbd_request *r, json_t *job, const parts *p, enum MHD_Result *ret)
+{
+	/* not an object: left alone, the parser says what is wrong */
+	if (json_is_object(job) &&
+	    point_doc(job, p->ex, p->nm, p->nn, p->pos, p->np) != 0) {
+		*ret = lbd_reply_error(r, MHD_HTTP_SERVICE_UNAVAILABLE,
+				       "out_of_memory", NULL,
+				       "out of memory editing the job document");
+		return -1;
 	}
-	ret = submit_doc(r, doc, 1, all, nex + nn + np);
-out:
+	return 0;
+}
+
+static enum MHD_Result
+post_multipart(lbd_request *r)
+{
+	enum MHD_Result ret = MHD_NO;
+	json_t *doc = NULL;
+	parts p;
+
+	if (collect_parts(r, &p, &ret) == 0 &&
+	    (doc = lbd_api_load_doc(r, p.job->data, p.job->len, "the job part",
+				    &ret)) != NULL &&
+	    check_parts(r, &p, &ret) == 0 && point_parts(r, doc, &p, &ret) == 0)
+		ret = submit_doc(r, doc, 1, p.all, p.nex + p.nn + p.np);
 	json_decref(doc);
-	free(all);
+	free(p.all);
 	return ret;
+}
+
+json_t *
+lbd_api_multipart_job(lbd_request *r, const char *key, lb_spec *spec,
+		      enum MHD_Result *ret)
+{
+	json_t *doc = NULL, *job;
+	parts p;
+	resolve_ctx ctx = { lbd_srv(r)->store, 1, 0, NULL, 0 };
+	lb_error err;
+	size_t n;
+
+	lb_error_clear(&err);
+	if (collect_parts(r, &p, ret) != 0 ||
+	    (doc = lbd_api_load_doc(r, p.job->data, p.job->len, "the job part",
+				    ret)) == NULL || check_parts(r, &p, ret) != 0)
+		goto fail;
+	job = json_is_object(doc) ? json_object_get(doc, key) : NULL;
+	if (job == NULL) {
+		*ret = lbd_reply_error(r, 422, "invalid_job", key,
+				       "%s: missing in the job part", key);
+		goto fail;
+	}
+	if (point_parts(r, job, &p, ret) != 0)
+		goto fail;
+	ctx.pending = p.all;
+	ctx.npending = n = p.nex + p.nn + p.np;
+	if (lb_job_from_json(job, spec, 1, resolve_asset, &ctx, &err) != 0) {
+		*ret = err.code == LB_ENOMEM ? lbd_api_reply_lb_error(r, 0, &err) :
+		       lbd_reply_error(r, 422, ctx.unknown ? "unknown_asset" :
+				       "invalid_job", err.field[0] != '\0' ?
+				       err.field : NULL, "%s", err.msg);
+		goto fail;
+	}
+	/* valid: the files are kept as assets */
+	for (size_t i = 0; i < n; i++) {
+		unsigned st = 0;
+		const char *code = NULL;
+
+		if (lbd_api_put_image(lbd_srv(r), p.all[i].part->data,
+				      p.all[i].part->len, &p.all[i].a, &st,
+				      &code, &err) != 0) {
+			lb_spec_free(spec);
+			*ret = lbd_reply_error(r, st, code, p.all[i].field,
+					       "%s part: %s", p.all[i].part->name,
+					       err.msg);
+			goto fail;
+		}
+	}
+	free(p.all);
+	return doc;
+fail:
+	json_decref(doc);
+	free(p.all);
+	return NULL;
 }
 
 enum MHD_Result

@@ -42,30 +42,21 @@ call_done(void *ctx)
 	MHD_resume_connection(c->conn);
 }
 
-/* {"job": JOB, "frame": N, "size": S} into c's request; 0, or -1 with
- * the answer queued. */
+/* The request's frame and size from doc {"job": ..., "frame": N,
+ * "size": S} (no other field); 0, or -1 with the answer queued. */
 static int
-parse(lbd_request *r, call *c, enum MHD_Result *ret)
+parse_fields(lbd_request *r, const json_t *doc, call *c, enum MHD_Result *ret)
 {
-	json_t *doc = lbd_api_load_doc(r, r->body, r->body_len,
-				       "the preview request", ret);
 	const char *key;
 	json_t *v;
 
-	if (doc == NULL)
-		return -1;
-	if (!json_is_object(doc)) {
-		*ret = lbd_reply_error(r, 422, "invalid_job", NULL,
-				       "a preview request is an object: {\"job\": {...}, \"frame\": N, \"size\": S}");
-		goto fail;
-	}
-	json_object_foreach(doc, key, v)
+	json_object_foreach((json_t *)doc, key, v)
 		if (strcmp(key, "job") != 0 && strcmp(key, "frame") != 0 &&
 		    strcmp(key, "size") != 0) {
 			*ret = lbd_reply_error(r, 422, "invalid_job", key,
 					       "%s: unknown field (job, frame, size)",
 					       key);
-			goto fail;
+			return -1;
 		}
 	c->req.frame = 0;
 	c->req.size = LB_PREVIEW_DEFAULT_SIZE;
@@ -74,7 +65,7 @@ parse(lbd_request *r, call *c, enum MHD_Result *ret)
 		    json_integer_value(v) > 9999) {
 			*ret = lbd_reply_error(r, 422, "invalid_job", "frame",
 					       "frame: must be an integer in 0..9999");
-			goto fail;
+			return -1;
 		}
 		c->req.frame = (int)json_integer_value(v);
 	}
@@ -85,28 +76,56 @@ parse(lbd_request *r, call *c, enum MHD_Result *ret)
 			*ret = lbd_reply_error(r, 422, "invalid_job", "size",
 					       "size: must be an integer in %d..%d (the longer side in pixels)",
 					       LB_PREVIEW_MIN_SIZE, LB_PREVIEW_MAX_SIZE);
-			goto fail;
+			return -1;
 		}
 		c->req.size = (int)json_integer_value(v);
 	}
-	if ((v = json_object_get(doc, "job")) == NULL) {
-		*ret = lbd_reply_error(r, 422, "invalid_job", "job",
-				       "job: missing (a job document with asset ids, as for POST /api/v1/jobs)");
-		goto fail;
+	return 0;
+}
+
+/* The request into c: JSON {"job": JOB, "frame": N, "size": S} with
+ * asset ids, or multipart/form-data with that JSON as the "job" part and
+ * the files as parts (stored as assets, as POST /api/v1/jobs does). 0, or
+ * -1 with the answer queued. */
+static int
+parse(lbd_request *r, call *c, enum MHD_Result *ret)
+{
+	json_t *doc, *job = NULL;
+	int rc = -1;
+
+	if (lbd_content_type_is(r, "multipart/form-data")) {
+		doc = lbd_api_multipart_job(r, "job", &c->req.spec, ret);
+		if (doc == NULL)
+			return -1;
+	} else {
+		doc = lbd_api_load_doc(r, r->body, r->body_len,
+				       "the preview request", ret);
+		if (doc == NULL)
+			return -1;
+		if (!json_is_object(doc)) {
+			*ret = lbd_reply_error(r, 422, "invalid_job", NULL,
+					       "a preview request is an object: {\"job\": {...}, \"frame\": N, \"size\": S}");
+			goto out;
+		}
+		if ((job = json_object_get(doc, "job")) == NULL) {
+			*ret = lbd_reply_error(r, 422, "invalid_job", "job",
+					       "job: missing (a job document with asset ids, as for POST /api/v1/jobs)");
+			goto out;
+		}
 	}
-	if (lbd_api_parse_job(r, v, &c->req.spec, ret) < 0)
-		goto fail;
+	if (parse_fields(r, doc, c, ret) < 0 ||
+	    (job != NULL && lbd_api_parse_job(r, job, &c->req.spec, ret) < 0))
+		goto out;
 	if (c->req.frame >= c->req.spec.frames) {
 		*ret = lbd_reply_error(r, 422, "invalid_job", "frame",
 				       "frame: %d is outside the job's frames 0..%d",
 				       c->req.frame, c->req.spec.frames - 1);
-		goto fail;
+		goto out;
 	}
+	rc = 0;
+out:
 	json_decref(doc);
-	return 0;
-fail:
-	json_decref(doc);
-	return -1;
+	return rc;
 }
 
 static enum MHD_Result
@@ -167,10 +186,11 @@ lbd_api_preview_post(lbd_request *r)
 
 	if (c != NULL)		/* resumed: the result is in */
 		return answer(r, c);
-	if (!lbd_content_type_is(r, "application/json"))
+	if (!lbd_content_type_is(r, "application/json") &&
+	    !lbd_content_type_is(r, "multipart/form-data"))
 		return lbd_reply_error(r, MHD_HTTP_UNSUPPORTED_MEDIA_TYPE,
 				       "unsupported_media_type", NULL,
-				       "a preview request is application/json: {\"job\": {...}, \"frame\": N, \"size\": S}");
+				       "a preview request is application/json ({\"job\": {...}, \"frame\": N, \"size\": S}) or multipart/form-data (that JSON as the \"job\" part, the images as parts)");
 	if ((c = calloc(1, sizeof *c)) == NULL)
 		return lbd_reply_error(r, MHD_HTTP_SERVICE_UNAVAILABLE,
 				       "out_of_memory", NULL, "out of memory");

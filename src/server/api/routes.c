@@ -19,7 +19,7 @@ const lbd_route lbd_routes[] = {
 	  .body = LBD_BODY_MULTIPART, .fn = lbd_api_jobs_post },
 	{ .method = "GET", .pattern = "/api/v1/jobs", .fn = lbd_api_jobs_list },
 	{ .method = "POST", .pattern = "/api/v1/preview",
-	  .body = LBD_BODY_RAW, .fn = lbd_api_preview_post },
+	  .body = LBD_BODY_MULTIPART, .fn = lbd_api_preview_post },
 	{ .method = "GET", .pattern = "/api/v1/jobs/{id}",
 	  .fn = lbd_api_job_get },
 	{ .method = "DELETE", .pattern = "/api/v1/jobs/{id}",
