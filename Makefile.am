@@ -36,9 +36,16 @@ libio_la_SOURCES = \
 	src/io/map.c src/io/map.h \
 	src/io/job.c src/io/job.h \
 	src/io/job_dump.c \
-	src/io/prepare.c src/io/prepare.h
-libio_la_CFLAGS = $(AM_CFLAGS) $(PNG_CFLAGS) $(EXR_CFLAGS) $(JANSSON_CFLAGS)
-libio_la_LIBADD = libcore.la $(PNG_LIBS) $(EXR_LIBS) $(JANSSON_LIBS)
+	src/io/prepare.c src/io/prepare.h \
+	src/io/anim.c src/io/anim.h src/io/anim_int.h \
+	src/io/anim_webp.c \
+	src/io/anim_av.c src/io/anim_av.h \
+	src/io/anim_video.c src/io/anim_gif.c
+# libwebp and FFmpeg: only the animation writer (src/io/anim*.c) uses them
+ANIM_LIBS = $(WEBP_LIBS) $(AV_LIBS)
+libio_la_CFLAGS = $(AM_CFLAGS) $(PNG_CFLAGS) $(EXR_CFLAGS) $(JANSSON_CFLAGS) \
+	$(WEBP_CFLAGS) $(AV_CFLAGS)
+libio_la_LIBADD = libcore.la $(PNG_LIBS) $(EXR_LIBS) $(JANSSON_LIBS) $(ANIM_LIBS)
 
 bin_PROGRAMS = litblit
 sbin_PROGRAMS = litblitd
@@ -52,7 +59,8 @@ litblit_SOURCES = \
 	src/cli/inputs.c src/cli/inputs.h \
 	src/cli/sample_cmd.c
 litblit_CFLAGS = $(AM_CFLAGS) $(PNG_CFLAGS) $(JANSSON_CFLAGS)
-litblit_LDADD = libio.la libcore.la $(PNG_LIBS) $(EXR_LIBS) $(JANSSON_LIBS)
+litblit_LDADD = libio.la libcore.la $(PNG_LIBS) $(EXR_LIBS) $(JANSSON_LIBS) \
+	$(ANIM_LIBS)
 
 # src/server: litblitd, the render service (libmicrohttpd, libinih,
 # nettle, libarchive). One convenience library per folder, the
@@ -65,7 +73,7 @@ SERVER_CFLAGS = $(PNG_CFLAGS) $(JANSSON_CFLAGS) $(MHD_CFLAGS) $(INIH_CFLAGS) \
 	-DLBD_SYSCONFDIR='"$(sysconfdir)"' -DLBD_PKGDATADIR='"$(pkgdatadir)"' \
 	-DLBD_LOCALSTATEDIR='"$(localstatedir)"' -DLBD_SRCDIR='"$(abs_top_srcdir)"'
 SERVER_LIBS = $(MHD_LIBS) $(INIH_LIBS) $(NETTLE_LIBS) $(ARCHIVE_LIBS) \
-	$(PNG_LIBS) $(EXR_LIBS) $(JANSSON_LIBS)
+	$(PNG_LIBS) $(EXR_LIBS) $(JANSSON_LIBS) $(ANIM_LIBS)
 noinst_LTLIBRARIES += libsrvbase.la libstore.la libsched.la libhttp.la \
 	libapi.la libserver.la
 # the base: the daemon's config and log
@@ -132,7 +140,8 @@ dist_www_DATA = $(wildcard $(srcdir)/www/*.html $(srcdir)/www/*.css $(srcdir)/ww
 
 # Tests: cmocka unit tests per module, shell tests of the CLI.
 TEST_CFLAGS = $(AM_CFLAGS) $(CMOCKA_CFLAGS) $(PNG_CFLAGS) $(JANSSON_CFLAGS)
-TEST_LIBS = libio.la libcore.la $(CMOCKA_LIBS) $(PNG_LIBS) $(EXR_LIBS) $(JANSSON_LIBS)
+TEST_LIBS = libio.la libcore.la $(CMOCKA_LIBS) $(PNG_LIBS) $(EXR_LIBS) $(JANSSON_LIBS) \
+	$(ANIM_LIBS)
 
 unit_tests = \
 	tests/unit/test_spec \
@@ -146,6 +155,7 @@ unit_tests = \
 	tests/unit/test_sample \
 	tests/unit/test_png \
 	tests/unit/test_exr \
+	tests/unit/test_anim \
 	tests/unit/test_job \
 	tests/unit/test_store \
 	tests/unit/test_sched
@@ -154,14 +164,16 @@ unit_tests = \
 check_PROGRAMS = tests/exrgen
 tests_exrgen_SOURCES = tests/exrgen.c tests/exr_write.h
 tests_exrgen_CFLAGS = $(AM_CFLAGS) $(EXR_CFLAGS) $(JANSSON_CFLAGS)
-tests_exrgen_LDADD = libio.la libcore.la $(PNG_LIBS) $(EXR_LIBS) $(JANSSON_LIBS)
+tests_exrgen_LDADD = libio.la libcore.la $(PNG_LIBS) $(EXR_LIBS) $(JANSSON_LIBS) \
+	$(ANIM_LIBS)
 if HAVE_CMOCKA
 check_PROGRAMS += $(unit_tests)
 endif
 EXTRA_PROGRAMS = tests/bench/bench
 tests_bench_bench_SOURCES = tests/bench/bench.c tests/exr_write.h
 tests_bench_bench_CFLAGS = $(AM_CFLAGS) $(PNG_CFLAGS) $(EXR_CFLAGS) $(JANSSON_CFLAGS)
-tests_bench_bench_LDADD = libio.la libcore.la $(PNG_LIBS) $(EXR_LIBS) $(JANSSON_LIBS)
+tests_bench_bench_LDADD = libio.la libcore.la $(PNG_LIBS) $(EXR_LIBS) $(JANSSON_LIBS) \
+	$(ANIM_LIBS)
 
 tests_unit_test_spec_SOURCES = tests/unit/test_spec.c tests/unit/testutil.h
 tests_unit_test_separate_SOURCES = tests/unit/test_separate.c tests/unit/testutil.h
@@ -176,6 +188,9 @@ tests_unit_test_png_SOURCES = tests/unit/test_png.c tests/unit/testutil.h
 tests_unit_test_exr_SOURCES = tests/unit/test_exr.c tests/unit/testutil.h \
 	tests/exr_write.h
 tests_unit_test_job_SOURCES = tests/unit/test_job.c tests/unit/testutil.h
+tests_unit_test_anim_SOURCES = tests/unit/test_anim.c tests/unit/testutil.h
+tests_unit_test_anim_CFLAGS = $(TEST_CFLAGS) $(WEBPDEMUX_CFLAGS)
+tests_unit_test_anim_LDADD = $(TEST_LIBS) $(WEBPDEMUX_LIBS)
 tests_unit_test_store_SOURCES = tests/unit/test_store.c tests/unit/testutil.h
 tests_unit_test_sched_SOURCES = tests/unit/test_sched.c tests/unit/testutil.h
 tests_unit_test_store_CFLAGS = $(TEST_CFLAGS) $(SERVER_CFLAGS)

@@ -30,6 +30,13 @@ EXR_CFLAGS=$OPENEXR_CFLAGS
 EXR_LIBS="-L$exr_libdir -lOpenEXRCore$exr_suffix"
 AC_SUBST([EXR_CFLAGS])
 AC_SUBST([EXR_LIBS])
+# animation exports (src/io/anim*.c): libwebp's WebPAnimEncoder; FFmpeg's
+# libraries for MP4 (libx264), WebM (libvpx-vp9) and GIF (palettegen and
+# paletteuse from libavfilter)
+PKG_CHECK_MODULES([WEBP], [libwebp >= 0.5 libwebpmux >= 0.5])
+# libwebp's own decoder, for the unit test that reads the WebP back
+PKG_CHECK_MODULES([WEBPDEMUX], [libwebpdemux >= 0.5])
+PKG_CHECK_MODULES([AV], [libavcodec >= 58 libavformat >= 58 libavutil >= 56 libswscale >= 5 libavfilter >= 7])
 # the daemon
 PKG_CHECK_MODULES([MHD], [libmicrohttpd >= 0.9.71])
 PKG_CHECK_MODULES([INIH], [inih])

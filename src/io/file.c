@@ -199,6 +199,106 @@ sync_dir(const char *dir, const char *path, lb_error *err)
 	return 0;
 }
 
+/* path's folder, malloc'd ("." when it has none); NULL when out of
+ * memory. */
+static char *
+dir_of(const char *path)
+{
+	const char *slash = strrchr(path, '/');
+	size_t dlen = slash == NULL ? 1 : slash == path ? 1 : (size_t)(slash - path);
+	char *dir = malloc(dlen + 1);
+
+	if (dir == NULL)
+		return NULL;
+	if (slash == NULL)
+		memcpy(dir, ".", 2);
+	else {
+		memcpy(dir, slash == path ? "/" : path, dlen);
+		dir[dlen] = '\0';
+	}
+	return dir;
+}
+
+int
+lb_file_temp_beside(const char *path, char **tmp_out, lb_error *err)
+{
+	const char *slash = strrchr(path, '/'), *base = slash ? slash + 1 : path;
+	char *dir, *tmp;
+	size_t tlen = strlen(path) + 16;
+	struct stat st;
+	mode_t mode = 0644;
+	int fd, n;
+
+	if (*base == '\0')
+		return lb_error_set(err, LB_EINVAL, NULL,
+				    "cannot write '%s': not a file name", path);
+	dir = dir_of(path);
+	tmp = malloc(tlen);
+	if (dir == NULL || tmp == NULL) {
+		free(dir);
+		free(tmp);
+		return lb_error_nomem(err, path);
+	}
+	n = snprintf(tmp, tlen, "%s%s.%s.XXXXXX", dir,
+		     dir[strlen(dir) - 1] == '/' ? "" : "/", base);
+	free(dir);
+	if (n < 0 || (size_t)n >= tlen) {
+		free(tmp);
+		return lb_error_set(err, LB_EINTERNAL, NULL,
+				    "temporary name for %s does not fit", path);
+	}
+	if (stat(path, &st) == 0 && S_ISREG(st.st_mode))
+		mode = st.st_mode & 07777;
+	fd = mkstemp(tmp);
+	if (fd < 0) {
+		write_error(err, path, "creating the temporary file", errno);
+		free(tmp);
+		return -1;
+	}
+	if (fchmod(fd, mode) < 0) {
+		write_error(err, path, "creating the temporary file", errno);
+		close(fd);
+		unlink(tmp);
+		free(tmp);
+		return -1;
+	}
+	close(fd);
+	*tmp_out = tmp;
+	return 0;
+}
+
+int
+lb_file_commit(const char *tmp, const char *path, lb_error *err)
+{
+	char *dir = dir_of(path);
+	int fd, rc = -1;
+
+	if (dir == NULL) {
+		lb_error_nomem(err, path);
+		goto out;
+	}
+	fd = open(tmp, O_RDONLY | O_CLOEXEC);
+	if (fd < 0 || fsync(fd) < 0) {
+		write_error(err, path, "syncing the temporary file", errno);
+		if (fd >= 0)
+			close(fd);
+		goto out;
+	}
+	close(fd);
+	if (rename(tmp, path) < 0) {
+		write_error(err, path, "renaming the temporary file into place",
+			    errno);
+		goto out;
+	}
+	rc = sync_dir(dir, path, err);
+	free(dir);
+	return rc;
+out:
+	unlink(tmp);
+	free(dir);
+	return rc;
+}
+
 int
 lb_file_write_atomic(const char *path, const void *buf, size_t len,
 		     lb_error *err)

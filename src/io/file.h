@@ -23,6 +23,18 @@ int lb_file_read(const char *path, size_t max, unsigned char **buf,
 int lb_file_write_atomic(const char *path, const void *buf, size_t len,
 			 lb_error *err);
 
+/* For writers that make a file themselves (lb_anim): create an empty file
+ * beside `path` with a unique name (".NAME.XXXXXX" in path's folder, mode
+ * 0644, or path's mode when it exists) and store its name in *tmp
+ * (malloc'd; the caller frees it). 0, or -1 with LB_ENOSPACE / LB_EIO
+ * naming the path, *tmp untouched. */
+int lb_file_temp_beside(const char *path, char **tmp, lb_error *err);
+
+/* Put a finished temporary file from lb_file_temp_beside in place: fsync
+ * it, rename it over `path`, fsync the folder. On failure the temporary
+ * file is removed. 0, or -1 with LB_ENOSPACE / LB_EIO naming `path`. */
+int lb_file_commit(const char *tmp, const char *path, lb_error *err);
+
 /* mkdir -p: create `dir` and its missing parents with `mode` (less the
  * umask); folders that exist already are fine. 0, or -1 with LB_ENOSPACE
  * (disk full, quota), LB_EIO (ENOTDIR when a file is where a folder should

@@ -21,7 +21,7 @@ fuzz_common = tests/fuzz/fuzz.h tests/fuzz/fuzz_util.c tests/fuzz/fuzz_util.h \
 fuzz_daemon = tests/fuzz/fuzz_daemon.c tests/fuzz/fuzz_daemon.h
 
 FUZZ_CFLAGS = $(AM_CFLAGS) $(PNG_CFLAGS) $(JANSSON_CFLAGS)
-FUZZ_LIBS = libio.la libcore.la $(PNG_LIBS) $(EXR_LIBS) $(JANSSON_LIBS)
+FUZZ_LIBS = libio.la libcore.la $(PNG_LIBS) $(EXR_LIBS) $(JANSSON_LIBS) $(ANIM_LIBS)
 FUZZ_SERVER_CFLAGS = $(FUZZ_CFLAGS) $(SERVER_CFLAGS)
 FUZZ_SERVER_LIBS = libserver.la $(FUZZ_LIBS) $(SERVER_LIBS)
 
