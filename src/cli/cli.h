@@ -24,5 +24,6 @@ void lb_cli_err(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
 int lb_cli_render_main(int argc, char **argv);
 int lb_cli_demo_main(int argc, char **argv);
 int lb_cli_sample_main(int argc, char **argv);
+int lb_cli_encode_main(int argc, char **argv);
 
 #endif

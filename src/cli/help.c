@@ -36,6 +36,12 @@ static const lb_cli_flag output_flags[] = {
 	{ "overwrite", no_argument, LB_OPT_OVERWRITE, NULL,
 	  "re-render frames already present (default: skip frames whose files exist and are valid PNGs of the right size)" },
 	{ "name", required_argument, LB_OPT_NAME, "NAME", "the job's name" },
+	{ "animation", required_argument, LB_OPT_ANIMATION, "FILE",
+	  "after the frames, write the final layer's frames as one animation at the job's fps; the extension picks the format: .webp (lossless, with alpha), .mp4 (H.264 on --background), .webm (VP9 with alpha) or .gif (one palette for all frames); not with --range (a farm encodes its output folder with litblit encode)" },
+	{ "quality", required_argument, LB_OPT_QUALITY, "Q",
+	  "--animation's quality, 0..100, higher is better: lossy WebP at Q, the MP4/WebM CRF (default: lossless WebP, MP4 CRF 18, WebM CRF 24; GIF ignores it)" },
+	{ "background", required_argument, LB_OPT_BACKGROUND, "RRGGBB",
+	  "the colour an MP4 --animation, which has no alpha, is put on (default: ffffff)" },
 	{ NULL, 0, 0, NULL, NULL }
 };
 

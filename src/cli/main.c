@@ -32,6 +32,8 @@ usage(FILE *f)
 	      "  render [JOB.json] [flags]  render a job's frames into a folder\n"
 	      "  demo [-o DIR]              render the built-in sample (32 frames)\n"
 	      "  sample -o DIR              write the built-in sample's files\n"
+	      "  encode DIR -o OUT          frames in a folder into an animation\n"
+	      "                             (.webp, .mp4, .webm, .gif)\n"
 	      "\n"
 	      "`litblit COMMAND --help` lists a command's flags; see litblit(1).\n",
 	      f);
@@ -65,7 +67,9 @@ main(int argc, char **argv)
 		return lb_cli_demo_main(argc - 1, argv + 1);
 	if (strcmp(cmd, "sample") == 0)
 		return lb_cli_sample_main(argc - 1, argv + 1);
-	lb_cli_err("unknown command '%s' (render, demo, sample; see litblit --help)",
+	if (strcmp(cmd, "encode") == 0)
+		return lb_cli_encode_main(argc - 1, argv + 1);
+	lb_cli_err("unknown command '%s' (render, demo, sample, encode; see litblit --help)",
 		   cmd);
 	return LB_EXIT_USAGE;
 }

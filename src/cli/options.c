@@ -16,6 +16,7 @@
 #include <unistd.h>
 
 #include "cli/cli.h"
+#include "cli/encode.h"
 #include "cli/help.h"
 #include "cli/inputs.h"
 #include "io/file.h"
@@ -100,6 +101,7 @@ typedef struct apply_state {
 	int local_from_flags;
 	int frames_set;
 	const char *range;
+	const char *anim_flag;	/* --quality or --background, seen */
 } apply_state;
 
 /* Append `path` (taken) to a list of references. */
@@ -481,6 +483,16 @@ apply_flag(lb_cli_render_args *a, apply_state *st, const flag_rec *r)
 	case LB_OPT_DUMP:
 		a->dump_job = 1;
 		return LB_CLI_CONTINUE;
+	case LB_OPT_ANIMATION:
+		a->animation = r->arg;
+		return lb_cli_anim_format("animation", r->arg, &a->anim);
+	case LB_OPT_QUALITY:
+		st->anim_flag = "quality";
+		return lb_cli_parse_quality("quality", r->arg, &a->anim.quality);
+	case LB_OPT_BACKGROUND:
+		st->anim_flag = "background";
+		return lb_cli_parse_background("background", r->arg,
+					       a->anim.background);
 	case LB_OPT_NAME:
 		if (strlen(r->arg) >= LB_NAME_MAX) {
 			lb_cli_err("name: at most %d bytes", LB_NAME_MAX - 1);
@@ -532,6 +544,31 @@ bad:
 	lb_cli_err("--range: expected A-B or A (0-based frame numbers), not '%s'",
 		   s);
 	return LB_EXIT_USAGE;
+}
+
+/* --animation goes with the whole job's final layer; --quality and
+ * --background only with it. */
+static int
+check_animation(lb_cli_render_args *a, const apply_state *st)
+{
+	if (a->animation == NULL) {
+		if (st->anim_flag != NULL) {
+			lb_cli_err("--%s: only with --animation FILE", st->anim_flag);
+			return LB_EXIT_USAGE;
+		}
+		return LB_CLI_CONTINUE;
+	}
+	if (st->range != NULL) {
+		lb_cli_err("--animation: not with --range: a range is one worker's part of the frames; encode the whole output folder afterwards with litblit encode DIR -o %s",
+			   a->animation);
+		return LB_EXIT_USAGE;
+	}
+	if (!(a->spec.layers & LB_LAYER_BIT(LB_LAYER_FINAL))) {
+		lb_cli_err("--animation: is made of the final layer, which --layers leaves out (add final, or encode another layer with litblit encode --layer)");
+		return LB_EXIT_USAGE;
+	}
+	a->anim.fps = a->spec.fps;
+	return LB_CLI_CONTINUE;
 }
 
 /* Read and parse the job file, paths relative to its folder. */
@@ -612,6 +649,7 @@ lb_cli_render_parse(int argc, char **argv, lb_cli_render_args *a)
 	a->run.out_dir = LB_CLI_DEFAULT_OUT;
 	a->run.threads = lb_cli_default_threads();
 	a->run.progress = LB_PROGRESS_AUTO;
+	lb_anim_opts_init(&a->anim);
 
 	opts = long_options();
 	recs = calloc((size_t)argc + 1, sizeof *recs);
@@ -675,6 +713,8 @@ lb_cli_render_parse(int argc, char **argv, lb_cli_render_args *a)
 		goto out;
 	}
 	rc = apply_range(a, st.range);
+	if (rc == LB_CLI_CONTINUE)
+		rc = check_animation(a, &st);
 out:
 	free(opts);
 	free(recs);

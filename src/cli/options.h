@@ -7,11 +7,15 @@
 
 #include "cli/render.h"
 #include "core/spec.h"
+#include "io/anim.h"
 
 typedef struct lb_cli_render_args {
 	lb_spec spec;		/* the effective job, checked */
 	lb_cli_run run;		/* where and how to render */
 	int dump_job;		/* print the job document and exit */
+	const char *animation;	/* --animation FILE, or NULL */
+	lb_anim_opts anim;	/* its format (from FILE), fps (the job's),
+				 * --quality, --background */
 } lb_cli_render_args;
 
 /* Parse `litblit render` arguments (argv[0] is "render"): read the job file

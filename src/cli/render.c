@@ -12,6 +12,7 @@
 #include <string.h>
 
 #include "cli/cli.h"
+#include "cli/encode.h"
 #include "cli/inputs.h"
 #include "cli/options.h"
 #include "cli/pool.h"
@@ -344,6 +345,33 @@ dump_job(const lb_spec *spec)
 	return fflush(stdout) == 0 ? LB_EXIT_OK : LB_EXIT_FAIL;
 }
 
+/* --animation: the final layer's frames of the whole job, read back from
+ * the output folder (rendered now or skipped as present). */
+static int
+write_animation(const lb_cli_render_args *a)
+{
+	int n = a->spec.frames, digits = lb_cli_frame_digits(n), st;
+	char **paths = calloc((size_t)n, sizeof *paths);
+
+	for (int f = 0; paths != NULL && f < n; f++)
+		if ((paths[f] = lb_cli_layer_path(a->run.out_dir, LB_LAYER_FINAL,
+						  f, digits)) == NULL) {
+			for (int i = 0; i < f; i++)
+				free(paths[i]);
+			free(paths);
+			paths = NULL;
+		}
+	if (paths == NULL) {
+		lb_cli_err("out of memory");
+		return LB_EXIT_FAIL;
+	}
+	st = lb_cli_write_animation(paths, n, a->animation, &a->anim);
+	for (int f = 0; f < n; f++)
+		free(paths[f]);
+	free(paths);
+	return st;
+}
+
 int
 lb_cli_render_main(int argc, char **argv)
 {
@@ -352,6 +380,8 @@ lb_cli_render_main(int argc, char **argv)
 
 	if (st == LB_CLI_CONTINUE)
 		st = a.dump_job ? dump_job(&a.spec) : lb_cli_render(&a.spec, &a.run);
+	if (st == LB_EXIT_OK && !a.dump_job && a.animation != NULL)
+		st = write_animation(&a);
 	lb_cli_render_args_free(&a);
 	return st;
 }
