@@ -53,8 +53,12 @@ webp_open(lb_anim *a, lb_error *err)
 	if (a->opts.quality < 0) {
 		w->config.lossless = 1;
 		w->config.exact = 1;
-		w->config.quality = 50;	/* effort: see the bench */
-		w->config.method = 2;
+		/* the least effort: on the bench's 1024^2 golem frames it
+		 * takes 44 ms a frame for 628 KB, against 152 ms for 605 KB at
+		 * effort 50 / method 2 and 345 ms for 603 KB at libwebp's
+		 * default 75 / 4 */
+		w->config.quality = 0;
+		w->config.method = 0;
 	} else {
 		w->config.lossless = 0;
 		w->config.quality = (float)a->opts.quality;

@@ -4,7 +4,10 @@
  *  (b) a 60-frame 1024^2 normal-map sequence (multilayer),
  *  (c) litsphere and (d) styleblit on 1024^2 frames,
  *  (e) decoding one 1024^2 normal map into its guide: the 16-bit RGBA PNG
- *      against the same normals as a half-float RGBA ZIP OpenEXR file.
+ *      against the same normals as a half-float RGBA ZIP OpenEXR file,
+ *  (f) encoding the final frames of (a) as an animation (src/io/anim.h) in
+ *      each format at its defaults: time per frame (wall and CPU: the video
+ *      encoders run two threads) and bytes per frame.
  * Uses ../shared/data/styleblit-matlab (golem.001-060, styles/01.png) when
  * present (or the folder in $LITBLIT_BENCH_DATA), generated data otherwise.
  * Prints a table and one JSON line per scenario and thread count. PNGs are
@@ -26,6 +29,7 @@
 #include "core/sample.h"
 #include "io/file.h"
 #include "io/heap.h"
+#include "io/anim.h"
 #include "io/exr.h"
 #include "io/png.h"
 #include "core/clock.h"
@@ -515,6 +519,96 @@ bench_decode(const input *png, int runs, int json, char *jl, size_t cap)
 	lb_image_free(img);
 }
 
+/* (f): render `frames` frames of the rotation job (untimed), then write
+ * them as each animation format to a temporary file, timing open + every
+ * add + close. */
+static void
+bench_anim(const scenario *sc, int frames, int json, char jl[][1024], int *nj)
+{
+	lb_spec spec;
+	lb_plan *plan;
+	lb_error err;
+	lb_image *ex;
+	lb_guide *map;
+	lb_raster **fr = calloc((size_t)frames, sizeof *fr);
+
+	lb_spec_init(&spec);
+	spec.mode = sc->mode;
+	spec.frames = frames;
+	spec.n_normals = 1;
+	plan = lb_plan_alloc(&spec, &err);
+	ex = lb_png_decode(sc->exemplar.buf, sc->exemplar.len, 0, NULL, &err);
+	map = lb_png_decode_guide(sc->maps[0].buf, sc->maps[0].len, 0, NULL,
+				  NULL, &err);
+	if (fr == NULL || plan == NULL || ex == NULL || map == NULL ||
+	    lb_plan_add_exemplar(plan, ex, &err) < 0 ||
+	    lb_plan_add_map(plan, map, &err) < 0)
+		die("anim bench: setup", &err);
+	for (int f = 0; f < frames; f++) {
+		lb_frame out;
+
+		memset(&out, 0, sizeof out);
+		if (lb_plan_render(plan, f, NULL, &out, &err) < 0)
+			die("anim bench: render", &err);
+		fr[f] = out.layer[LB_LAYER_FINAL];
+		out.layer[LB_LAYER_FINAL] = NULL;
+		lb_frame_release(&out);
+	}
+	if (!json)
+		printf("f-anim     %d frames of a-rotation (%dx%d) as an animation at the defaults:\n",
+		       frames, fr[0]->w, fr[0]->h);
+	for (int fmt = 0; fmt < LB_ANIM_NFORMATS; fmt++) {
+		char path[64];
+		lb_anim_opts o;
+		lb_anim *a;
+		double t0, c0, wall, cpu;
+		unsigned char *buf = NULL;
+		size_t len = 0;
+		int fd;
+
+		snprintf(path, sizeof path, "/tmp/lbbench-anim.XXXXXX");
+		fd = mkstemp(path);
+		if (fd < 0)
+			die("anim bench: temp file", NULL);
+		close(fd);
+		lb_anim_opts_init(&o);
+		o.format = (lb_anim_format)fmt;
+		o.fps = spec.fps;
+		t0 = lb_clock_mono();
+		c0 = cpu_seconds();
+		a = lb_anim_open(path, fr[0]->w, fr[0]->h, &o, &err);
+		if (a == NULL)
+			die(lb_anim_format_name(o.format), &err);
+		for (int f = 0; f < frames; f++)
+			if (lb_anim_add(a, fr[f], &err) < 0)
+				die(lb_anim_format_name(o.format), &err);
+		if (lb_anim_close(a, &err) < 0)
+			die(lb_anim_format_name(o.format), &err);
+		wall = (lb_clock_mono() - t0) / frames;
+		cpu = (cpu_seconds() - c0) / frames;
+		if (lb_file_read(path, (size_t)1 << 31, &buf, &len, &err) < 0)
+			die("anim bench: reading back", &err);
+		free(buf);
+		unlink(path);
+		if (!json)
+			printf("           %-5s %7.1f ms/frame wall %7.1f ms/frame CPU %9zu bytes (%zu per frame)\n",
+			       lb_anim_format_name(o.format), wall * 1e3, cpu * 1e3,
+			       len, len / (size_t)frames);
+		snprintf(jl[(*nj)++], 1024,
+			 "{\"scenario\":\"f-anim\",\"format\":\"%s\",\"w\":%d,\"h\":%d,"
+			 "\"frames\":%d,\"ms_per_frame\":%.2f,\"cpu_ms_per_frame\":%.2f,"
+			 "\"bytes\":%zu}", lb_anim_format_name(o.format), fr[0]->w,
+			 fr[0]->h, frames, wall * 1e3, cpu * 1e3, len);
+	}
+	for (int f = 0; f < frames; f++)
+		lb_raster_free(fr[f]);
+	free(fr);
+	lb_plan_free(plan);
+	lb_guide_free(map);
+	lb_image_free(ex);
+	/* spec owns no strings: n_normals only tells the plan it is one map */
+}
+
 int
 main(int argc, char **argv)
 {
@@ -540,7 +634,7 @@ main(int argc, char **argv)
 			 (repeat = atoi(argv[i] + 9)) >= 1 && repeat <= 64)
 			;
 		else {
-			fprintf(stderr, "usage: bench [--json] [--quick] [--only=a|b|c|d|e] [--one-thread] [--repeat=N] [--data=DIR]\n"
+			fprintf(stderr, "usage: bench [--json] [--quick] [--only=a|b|c|d|e|f] [--one-thread] [--repeat=N] [--data=DIR]\n"
 				"  --json        only the JSON lines\n"
 				"  --quick       fewer frames\n"
 				"  --only=X      only the scenarios whose name starts with X\n"
@@ -597,7 +691,7 @@ main(int argc, char **argv)
 		printf("%-27s   (per-frame medians, ms)         | (whole job; ratio = job / encode alone)\n", "");
 	}
 	/* the table as it goes, then one JSON line per row */
-	char jl[9][1024];
+	char jl[16][1024];
 	int nj = 0;
 	figures runs[64];
 
@@ -614,6 +708,8 @@ main(int argc, char **argv)
 	}
 	if (only == NULL || strncmp("e-decode", only, strlen(only)) == 0)
 		bench_decode(&maps[0], quick ? 5 : 21, json, jl[nj++], sizeof jl[0]);
+	if (only == NULL || strncmp("f-anim", only, strlen(only)) == 0)
+		bench_anim(&sc[0], quick ? 8 : 24, json, jl, &nj);
 	for (int i = 0; i < nj; i++)
 		printf("%s\n", jl[i]);
 	return 0;
