@@ -25,5 +25,6 @@ int lb_cli_render_main(int argc, char **argv);
 int lb_cli_demo_main(int argc, char **argv);
 int lb_cli_sample_main(int argc, char **argv);
 int lb_cli_preview_main(int argc, char **argv);
+int lb_cli_encode_main(int argc, char **argv);
 
 #endif

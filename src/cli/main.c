@@ -33,6 +33,8 @@ usage(FILE *f)
 	      "  demo [-o DIR]              render the built-in sample (32 frames)\n"
 	      "  sample -o DIR              write the built-in sample's files\n"
 	      "  preview JOB.json [flags]   one frame of a job, small and fast\n"
+	      "  encode DIR -o OUT          frames in a folder into an animation\n"
+	      "                             (.webp, .mp4, .webm, .gif)\n"
 	      "\n"
 	      "`litblit COMMAND --help` lists a command's flags; see litblit(1).\n",
 	      f);
@@ -68,7 +70,9 @@ main(int argc, char **argv)
 		return lb_cli_sample_main(argc - 1, argv + 1);
 	if (strcmp(cmd, "preview") == 0)
 		return lb_cli_preview_main(argc - 1, argv + 1);
-	lb_cli_err("unknown command '%s' (render, demo, sample, preview; see litblit --help)",
+	if (strcmp(cmd, "encode") == 0)
+		return lb_cli_encode_main(argc - 1, argv + 1);
+	lb_cli_err("unknown command '%s' (render, demo, sample, preview, encode; see litblit --help)",
 		   cmd);
 	return LB_EXIT_USAGE;
 }
