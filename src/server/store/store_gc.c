@@ -122,7 +122,7 @@ lbd_store_refs_free(char **refs, size_t n)
 
 /* Temporary files in one job folder: see lbd_store_sweep_job_temps. */
 static int
-sweep_temps(const char *dir, time_t now, int min_age_s)
+sweep_temps(lbd_store *s, const char *dir, time_t now, int min_age_s)
 {
 	DIR *d = opendir(dir);
 	struct dirent *de;
@@ -140,10 +140,13 @@ sweep_temps(const char *dir, time_t now, int min_age_s)
 		if (name[0] != '.' || len < 9 || name[len - 7] != '.' ||
 		    lbd_store_fmt_path(p, sizeof p, "%s/%s", dir, name) < 0 ||
 		    lstat(p, &st) < 0 || !S_ISREG(st.st_mode) ||
-		    now - st.st_mtime < min_age_s)
+		    /* 0: any age (a file's time may be a tick ahead of now) */
+		    (min_age_s > 0 && now - st.st_mtime < min_age_s))
 			continue;
-		if (unlink(p) == 0)
+		if (unlink(p) == 0) {
+			lbd_store_uncount(s, (uint64_t)st.st_size);
 			removed++;
+		}
 	}
 	closedir(d);
 	return removed;
@@ -165,7 +168,7 @@ lbd_store_sweep_job_temps(lbd_store *s, int min_age_s)
 		if (!lbd_store_job_id_valid(de->d_name) ||
 		    lbd_store_fmt_path(p, sizeof p, "%s/%s", s->jobs, de->d_name) < 0)
 			continue;
-		removed += sweep_temps(p, now, min_age_s);
+		removed += sweep_temps(s, p, now, min_age_s);
 	}
 	closedir(d);
 	return removed;
