@@ -28,52 +28,14 @@ if [ -n "$missing" ]; then
 	exit 1
 fi
 
+# the TAP harness: pass, fail, check, run, expect
+# (sourced before the cd into $T: $0 may be relative)
+. "${top_srcdir:-$(cd "$(dirname "$0")/../.." && pwd)}/tests/cli/harness.sh"
+
 T=$(mktemp -d "${TMPDIR:-/tmp}/litblit-anim.XXXXXX") || exit 1
 trap 'rm -rf "$T"' EXIT
 cd "$T" || exit 1
 
-n=0
-failed=0
-
-pass() {
-	n=$((n + 1))
-	echo "ok $n - $1"
-}
-
-fail() {
-	n=$((n + 1))
-	failed=$((failed + 1))
-	echo "not ok $n - $1"
-	for f in "$T/out" "$T/err"; do
-		[ -s "$f" ] && sed -n '1,15s/^/#   /p' "$f"
-	done
-	return 0
-}
-
-check() {
-	d=$1
-	shift
-	if "$@"; then pass "$d"; else fail "$d"; fi
-}
-
-run() {
-	"$LITBLIT" "$@" >"$T/out" 2>"$T/err"
-	rc=$?
-}
-
-# expect STATUS MESSAGE DESCRIPTION ARGS...: litblit exits with STATUS and
-# says MESSAGE (a fixed string) on stderr.
-expect() {
-	want=$1 msg=$2 d=$3
-	shift 3
-	run "$@"
-	if [ "$rc" = "$want" ] && grep -qF -- "$msg" "$T/err"; then
-		pass "$d (exit $want, \"$msg\")"
-	else
-		echo "#   exit $rc, wanted $want and \"$msg\" on stderr"
-		fail "$d"
-	fi
-}
 
 # decoded DESCRIPTION FORMAT FILE FRAMEDIR ARGS...: the independent
 # decoders agree with the PNG frames (check_anim.py prints what it saw).

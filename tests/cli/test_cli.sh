@@ -9,55 +9,14 @@ if [ -z "$LITBLIT" ] || [ ! -x "$LITBLIT" ]; then
 	exit 77
 fi
 
+# the TAP harness: pass, fail, check, run, expect
+# (sourced before the cd into $T: $0 may be relative)
+. "${top_srcdir:-$(cd "$(dirname "$0")/../.." && pwd)}/tests/cli/harness.sh"
+
 T=$(mktemp -d "${TMPDIR:-/tmp}/litblit-cli.XXXXXX") || exit 1
 trap 'rm -rf "$T"' EXIT
 cd "$T" || exit 1	# job paths must resolve against the job file, not here
 
-n=0
-failed=0
-
-pass() {
-	n=$((n + 1))
-	echo "ok $n - $1"
-}
-
-fail() {
-	n=$((n + 1))
-	failed=$((failed + 1))
-	echo "not ok $n - $1"
-	# show what the command said
-	for f in "$T/out" "$T/err"; do
-		[ -s "$f" ] && sed -n '1,15s/^/#   /p' "$f"
-	done
-	return 0
-}
-
-# check DESCRIPTION COMMAND...: pass when COMMAND succeeds.
-check() {
-	d=$1
-	shift
-	if "$@"; then pass "$d"; else fail "$d"; fi
-}
-
-# run ARGS...: run litblit, stdout to $T/out, stderr to $T/err, status in rc.
-run() {
-	"$LITBLIT" "$@" >"$T/out" 2>"$T/err"
-	rc=$?
-}
-
-# expect STATUS MESSAGE DESCRIPTION ARGS...: litblit exits with STATUS and
-# says MESSAGE (a fixed string) on stderr.
-expect() {
-	want=$1 msg=$2 d=$3
-	shift 3
-	run "$@"
-	if [ "$rc" = "$want" ] && grep -qF -- "$msg" "$T/err"; then
-		pass "$d (exit $want, \"$msg\")"
-	else
-		echo "#   exit $rc, wanted $want and \"$msg\" on stderr"
-		fail "$d"
-	fi
-}
 
 is_png() {
 	[ "$(od -An -tx1 -N8 "$1" 2>/dev/null | tr -d ' \n')" = 89504e470d0a1a0a ]
