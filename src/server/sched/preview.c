@@ -143,7 +143,26 @@ cache_key(const lbd_preview_req *req, char key[LBD_ASSET_ID_LEN + 1],
 	return 0;
 }
 
-/* A new preparation for req: its inputs read and made smaller. */
+/* The exemplar's decode, on a thread of its own beside the map's. */
+typedef struct ex_read {
+	lbd_previewer *pv;
+	const char *id;
+	lb_image *ex;
+	lb_error err;
+} ex_read;
+
+static void *
+read_exemplar(void *arg)
+{
+	ex_read *x = arg;
+
+	lb_error_clear(&x->err);
+	x->ex = lbd_asset_exemplar(x->pv->store, &x->pv->cfg, x->id, &x->err);
+	return NULL;
+}
+
+/* A new preparation for req: its inputs read (the exemplar and the map at
+ * once, on two threads) and made smaller. */
 static entry *
 prepare(lbd_previewer *pv, const lbd_preview_req *req, const char *key,
 	lb_error *err)
@@ -153,14 +172,25 @@ prepare(lbd_previewer *pv, const lbd_preview_req *req, const char *key,
 	lb_image *ex = NULL;
 	lb_guide *map = NULL, *map0 = NULL;
 	entry *e = calloc(1, sizeof *e);
+	ex_read x = { pv, s->exemplar, NULL, { 0 } };
+	pthread_t t;
+	int threaded;
 
 	if (e == NULL) {
 		lb_error_nomem(err, "preview");
 		return NULL;
 	}
 	memcpy(e->key, key, sizeof e->key);
-	if ((ex = lbd_asset_exemplar(pv->store, &pv->cfg, s->exemplar, err)) != NULL &&
-	    (map = lbd_asset_map(pv->store, &pv->cfg, s, i, err)) != NULL &&
+	threaded = pthread_create(&t, NULL, read_exemplar, &x) == 0;
+	map = lbd_asset_map(pv->store, &pv->cfg, s, i, err);
+	if (threaded)
+		pthread_join(t, NULL);
+	else
+		read_exemplar(&x);
+	/* the exemplar's error first, as a job reports it */
+	if ((ex = x.ex) == NULL)
+		*err = x.err;
+	if (ex != NULL && map != NULL &&
 	    (!(s->n_normals > 1 && s->n_position > 0) ||
 	     (map0 = i == 0 ? map :
 		     lbd_asset_map(pv->store, &pv->cfg, s, 0, err)) != NULL))
