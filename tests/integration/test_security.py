@@ -163,8 +163,13 @@ def server_header(plain, quiet):
 
 def caps(d):
     import socket
-    jid = d.submit({"exemplar": d.upload_id(EX), "normals": d.upload_id(NM),
-                    "frames": 1})
+    # a job that runs for seconds (two 1024^2 frames of three layers at
+    # zlib level 9, k = 100: a cost of 8.4, within max_job_cost = 10), so
+    # that its streams stay open: a stream of a job that is done ends at
+    # once
+    jid = d.submit({"exemplar": d.upload_id(EX), "normals": d.upload_id(BIG),
+                    "frames": 2, "layers": ["final", "base", "detail"],
+                    "params": {"k": 100}, "output": {"compression": 9}})
     held = []
     for _ in range(2):
         c = d.connect()
@@ -203,6 +208,7 @@ def caps(d):
         except OSError:
             time.sleep(0.1)
     R.check(ok, "once they are closed the peer is served again", "")
+    d.request("DELETE", "/api/v1/jobs/" + jid)
 
 
 def budget(d):
@@ -439,7 +445,7 @@ def delete_running(d, tmp, cli):
 
 
 def main():
-    global EX, NM
+    global EX, NM, BIG
     exe = os.environ.get("LITBLITD", "")
     cli = os.environ.get("LITBLIT", "")
     if not exe or not os.access(exe, os.X_OK):
@@ -448,6 +454,7 @@ def main():
     tmp = tempfile.mkdtemp(prefix="litblit-security.")
     try:
         EX, NM = lt.sample_pngs(cli, os.path.join(tmp, "in"), 48)
+        BIG = lt.sample_pngs(cli, os.path.join(tmp, "big1024"), 1024)[1]
         plain = lt.Daemon(exe, os.path.join(tmp, "state"),
                           os.path.join(tmp, "plain.log"))
         plain.start()
