@@ -238,6 +238,14 @@ class Daemon:
             raise DaemonError("GET %s: %r" % (path, r))
         return r.json()
 
+    def metric(self, name, labels="", token=None):
+        """The value of one /metrics sample (`labels` as written, e.g.
+        '{result="hit"}'), or None when it is absent."""
+        r = self.request("GET", "/metrics", token=token)
+        if r.status != 200:
+            raise DaemonError("GET /metrics: %r" % r)
+        return metric(r.body.decode(), name, labels)
+
     def upload(self, data):
         """POST a PNG, or an OpenEXR file (told by its magic number);
         returns the answer."""
@@ -294,6 +302,49 @@ class Daemon:
                 raise DaemonError("job %s: %r after %.0f s"
                                   % (jid, doc.get("progress"), timeout))
             time.sleep(interval)
+
+
+def metric(text, name, labels=""):
+    """One sample of a Prometheus text, or None."""
+    m = re.search(r"^%s%s (\S+)$" % (re.escape(name), re.escape(labels)),
+                  text, re.M)
+    return float(m.group(1)) if m else None
+
+
+def section(report, name, fn, *args):
+    """Run one group of checks; an exception in it is one failed check
+    named after the group. Returns what fn returned, None on failure."""
+    note("--- " + name)
+    try:
+        return fn(*args)
+    except Exception as e:  # noqa: BLE001 - one failed check
+        report.fail(name, "%s: %s" % (type(e).__name__, e))
+        return None
+
+
+def run_test(report, prefix, body):
+    """An integration test's main: skip (77) unless $LITBLITD and $LITBLIT
+    name executables, else body(exe, cli, tmp) with a temporary folder; on
+    failure the log tails of the daemons started, and however it ends every
+    daemon stopped and the folder removed. Returns the exit status."""
+    import shutil
+    import tempfile
+    exe = os.environ.get("LITBLITD", "")
+    cli = os.environ.get("LITBLIT", "")
+    for var, path in (("LITBLITD", exe), ("LITBLIT", cli)):
+        if not path or not os.access(path, os.X_OK):
+            print("skip: $%s is not set to an executable" % var)
+            return 77
+    tmp = tempfile.mkdtemp(prefix="litblit-%s." % prefix)
+    try:
+        body(exe, cli, tmp)
+        if report.failed:
+            for d in _daemons:
+                note("log of %s:\n%s" % (d.log_path, d.log_tail(30)))
+    finally:
+        stop_all()
+        shutil.rmtree(tmp, ignore_errors=True)
+    return report.summary()
 
 
 def stop_all():

@@ -30,10 +30,7 @@ fails: it does not skip. When the python3 running it lacks the module and
 import json
 import os
 import re
-import shutil
-import subprocess
 import sys
-import tempfile
 
 sys.dont_write_bytecode = True
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -466,17 +463,6 @@ def check_info_tables(C, info):
 
 # --- the cases ------------------------------------------------------------
 
-def sample(cli, tmp, size):
-    out = os.path.join(tmp, "in%d" % size)
-    subprocess.run([cli, "sample", "-o", out, "--size", str(size)], check=True,
-                   capture_output=True, timeout=120)
-    with open(os.path.join(out, "exemplar.png"), "rb") as f:
-        ex = f.read()
-    with open(os.path.join(out, "normals.png"), "rb") as f:
-        nm = f.read()
-    return ex, nm
-
-
 def events(C, d, what, path, headers=None):
     """Read an event stream; check its answer and each event against
     x-events."""
@@ -716,69 +702,36 @@ def with_tokens(C, d):
 GOOD = "contract-test-token-0123456789abcdef0123"
 
 
-def main():
-    exe = os.environ.get("LITBLITD", "")
-    cli = os.environ.get("LITBLIT", "")
-    if not exe or not os.access(exe, os.X_OK):
-        print("skip: $LITBLITD is not set to an executable litblitd")
-        return 77
-    if not cli or not os.access(cli, os.X_OK):
-        print("skip: $LITBLIT is not set to an executable litblit")
-        return 77
+def body(exe, cli, tmp):
     lt.note("validator: jsonschema %s (%s), Python %s"
             % (version_of("jsonschema"), jsonschema.__file__,
                sys.version.split()[0]))
-    tmp = tempfile.mkdtemp(prefix="litblit-openapi.")
-    try:
-        ex, nm = sample(cli, tmp, 32)
-        big = sample(cli, tmp, 128)
-        conf = os.path.join(tmp, "plain.conf")
-        with open(conf, "w") as f:
-            f.write("max_event_streams = 1\n")
-        d = lt.Daemon(exe, os.path.join(tmp, "state"),
-                      os.path.join(tmp, "plain.log"), workers=1, config=conf)
-        d.start()
-        C = None
-        for name, fn in (("the document", lambda: document(d)),):
-            lt.note("--- " + name)
-            try:
-                C = fn()
-            except Exception as e:  # noqa: BLE001 - one failed check
-                R.fail(name, "%s: %s" % (type(e).__name__, e))
-        if C is not None:
-            steps = (("the document's own checks", lambda: check_document(C)),
-                     ("operations", lambda: check_info_tables(C, operations(C, d))),
-                     ("assets and jobs",
-                      lambda: assets_and_jobs(C, d, ex, nm, big)))
-            for name, fn in steps:
-                lt.note("--- " + name)
-                try:
-                    fn()
-                except Exception as e:  # noqa: BLE001
-                    R.fail(name, "%s: %s" % (type(e).__name__, e))
-            tokens = os.path.join(tmp, "tokens")
-            with open(tokens, "w") as f:
-                f.write(GOOD + "\n")
-            os.chmod(tokens, 0o600)
-            tconf = os.path.join(tmp, "tokens.conf")
-            with open(tconf, "w") as f:
-                f.write("tokens_file = %s\n" % tokens)
-            t = lt.Daemon(exe, os.path.join(tmp, "state-tokens"),
-                          os.path.join(tmp, "tokens.log"), workers=1,
-                          config=tconf)
-            lt.note("--- tokens")
-            try:
-                t.start()
-                with_tokens(C, t)
-            except Exception as e:  # noqa: BLE001
-                R.fail("tokens", "%s: %s" % (type(e).__name__, e))
-        if R.failed:
-            lt.note("log:\n" + d.log_tail(30))
-    finally:
-        lt.stop_all()
-        shutil.rmtree(tmp, ignore_errors=True)
-    return R.summary()
+    ex, nm = lt.sample_pngs(cli, os.path.join(tmp, "in32"), 32)
+    big = lt.sample_pngs(cli, os.path.join(tmp, "in128"), 128)
+    conf = os.path.join(tmp, "plain.conf")
+    with open(conf, "w") as f:
+        f.write("max_event_streams = 1\n")
+    d = lt.Daemon(exe, os.path.join(tmp, "state"),
+                  os.path.join(tmp, "plain.log"), workers=1, config=conf)
+    d.start()
+    C = lt.section(R, "the document", document, d)
+    if C is None:
+        return
+    lt.section(R, "the document's own checks", check_document, C)
+    lt.section(R, "operations",
+               lambda: check_info_tables(C, operations(C, d)))
+    lt.section(R, "assets and jobs", assets_and_jobs, C, d, ex, nm, big)
+    tokens = os.path.join(tmp, "tokens")
+    with open(tokens, "w") as f:
+        f.write(GOOD + "\n")
+    os.chmod(tokens, 0o600)
+    tconf = os.path.join(tmp, "tokens.conf")
+    with open(tconf, "w") as f:
+        f.write("tokens_file = %s\n" % tokens)
+    t = lt.Daemon(exe, os.path.join(tmp, "state-tokens"),
+                  os.path.join(tmp, "tokens.log"), workers=1, config=tconf)
+    lt.section(R, "tokens", lambda: (t.start(), with_tokens(C, t)))
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(lt.run_test(R, "openapi", body))

@@ -23,10 +23,8 @@ at a reduced size, answered with the PNG itself.
 import json
 import os
 import re
-import shutil
 import subprocess
 import sys
-import tempfile
 import threading
 import time
 
@@ -40,13 +38,6 @@ def preview(d, doc, ctype="application/json"):
     body = doc if isinstance(doc, bytes) else json.dumps(doc).encode()
     return d.request("POST", "/api/v1/preview", body=body,
                      headers={"Content-Type": ctype}, timeout=60)
-
-
-def metric(d, name, labels=""):
-    text = d.request("GET", "/metrics").body.decode()
-    m = re.search(r"^%s%s (\S+)$" % (re.escape(name), re.escape(labels)),
-                  text, re.M)
-    return float(m.group(1)) if m else None
 
 
 def basics(d, cli, tmp, ex_png, nm_png):
@@ -100,12 +91,12 @@ def basics(d, cli, tmp, ex_png, nm_png):
     r = preview(d, {"job": job})
     R.check(r.status == 200 and lt.png_info(r.body)[:2] == (256, 256),
             "without frame and size: frame 0 at 256", r)
-    R.check(metric(d, "litblit_preview_cache_lookups_total",
+    R.check(d.metric("litblit_preview_cache_lookups_total",
                    '{result="hit"}') == 2 and
-            metric(d, "litblit_previews_total", '{result="rendered"}') == 5,
+            d.metric("litblit_previews_total", '{result="rendered"}') == 5,
             "/metrics counts the previews and the cache hits",
-            (metric(d, "litblit_preview_cache_lookups_total", '{result="hit"}'),
-             metric(d, "litblit_previews_total", '{result="rendered"}')))
+            (d.metric("litblit_preview_cache_lookups_total", '{result="hit"}'),
+             d.metric("litblit_previews_total", '{result="rendered"}')))
 
     # multipart: the request as the "job" part, the images as parts
     ctype, body = lt.multipart([
@@ -198,9 +189,9 @@ def burst(d, maps, ex_png):
                 g.header("Retry-After") == "1" for g in refused),
             "the 429s are too_many_previews with Retry-After: 1",
             [lt.error_code(g) for g in refused])
-    R.check(metric(d, "litblit_previews_total", '{result="refused"}') ==
+    R.check(d.metric("litblit_previews_total", '{result="refused"}') ==
             len(refused), "/metrics counts the refusals",
-            metric(d, "litblit_previews_total", '{result="refused"}'))
+            d.metric("litblit_previews_total", '{result="refused"}'))
     # with a cache too small for one entry nothing is kept
     doc = {"job": {"exemplar": ex, "normals": ids[0], "frames": 1},
            "size": 64}
@@ -208,49 +199,27 @@ def burst(d, maps, ex_png):
     b = preview(d, doc)
     R.check(a.status == 200 and b.status == 200 and
             b.header("X-Litblit-Preview-Cache") == "miss" and
-            metric(d, "litblit_preview_cache_entries") == 0,
+            d.metric("litblit_preview_cache_entries") == 0,
             "preview_cache_bytes = 1: nothing is kept (a miss again)",
             (b.header("X-Litblit-Preview-Cache"),
-             metric(d, "litblit_preview_cache_entries")))
+             d.metric("litblit_preview_cache_entries")))
 
 
-def main():
-    exe = os.environ.get("LITBLITD", "")
-    cli = os.environ.get("LITBLIT", "")
-    if not exe or not os.access(exe, os.X_OK):
-        print("skip: $LITBLITD is not set to an executable litblitd")
-        return 77
-    tmp = tempfile.mkdtemp(prefix="litblit-preview.")
-    try:
-        ex, nm = lt.sample_pngs(cli, os.path.join(tmp, "in"), 384)
-        d = lt.Daemon(exe, os.path.join(tmp, "state"),
-                      os.path.join(tmp, "d.log"))
-        d.start()
-        lt.note("--- basics")
-        try:
-            basics(d, cli, tmp, ex, nm)
-        except Exception as e:  # noqa: BLE001 - one failed check
-            R.fail("basics", "%s: %s" % (type(e).__name__, e))
-        conf = os.path.join(tmp, "one.conf")
-        with open(conf, "w") as f:
-            f.write("max_previews = 1\npreview_cache_bytes = 1\n")
-        one = lt.Daemon(exe, os.path.join(tmp, "state1"),
-                        os.path.join(tmp, "one.log"), config=conf)
-        one.start()
-        lt.note("--- burst")
-        try:
-            big = lt.sample_pngs(cli, os.path.join(tmp, "big"), 1024)[1]
-            burst(one, [lt.png_variant(big, str(i)) for i in range(8)], ex)
-        except Exception as e:  # noqa: BLE001
-            R.fail("burst", "%s: %s" % (type(e).__name__, e))
-        if R.failed:
-            for x in (d, one):
-                lt.note("log:\n" + x.log_tail(30))
-    finally:
-        lt.stop_all()
-        shutil.rmtree(tmp, ignore_errors=True)
-    return R.summary()
+def body(exe, cli, tmp):
+    ex, nm = lt.sample_pngs(cli, os.path.join(tmp, "in"), 384)
+    d = lt.Daemon(exe, os.path.join(tmp, "state"), os.path.join(tmp, "d.log"))
+    d.start()
+    lt.section(R, "basics", basics, d, cli, tmp, ex, nm)
+    conf = os.path.join(tmp, "one.conf")
+    with open(conf, "w") as f:
+        f.write("max_previews = 1\npreview_cache_bytes = 1\n")
+    one = lt.Daemon(exe, os.path.join(tmp, "state1"),
+                    os.path.join(tmp, "one.log"), config=conf)
+    one.start()
+    big = lt.sample_pngs(cli, os.path.join(tmp, "big"), 1024)[1]
+    lt.section(R, "burst", burst, one,
+               [lt.png_variant(big, str(i)) for i in range(8)], ex)
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(lt.run_test(R, "preview", body))

@@ -33,9 +33,7 @@ headers, job states and progress, /metrics and the state dir.
 import hashlib
 import os
 import re
-import shutil
 import sys
-import tempfile
 import time
 
 sys.dont_write_bytecode = True
@@ -49,19 +47,6 @@ TOK_B = "token-of-client-b-9876543210"
 
 def digest(tok):
     return "token:" + hashlib.sha256(tok.encode()).hexdigest()[:12]
-
-
-def metrics(d, tok):
-    r = d.request("GET", "/metrics", token=tok)
-    if r.status != 200:
-        raise lt.DaemonError("GET /metrics: %r" % r)
-    return r.body.decode()
-
-
-def metric(text, name, labels=""):
-    m = re.search(r"^%s%s (\S+)$" % (re.escape(name), re.escape(labels)),
-                  text, re.M)
-    return float(m.group(1)) if m else None
 
 
 def submit(d, tok, doc):
@@ -139,13 +124,13 @@ def quotas(d, EX, NM):
     R.check(r.status == 202,
             "client B is not held to client A's quota: 202", r)
     bid = r.json()["id"] if r.status == 202 else None
-    text = metrics(d, TOK_A)
-    R.check(metric(text, "litblit_client_quota_frames") == 20,
+    text = d.request("GET", "/metrics").body.decode()
+    R.check(lt.metric(text, "litblit_client_quota_frames") == 20,
             "/metrics: litblit_client_quota_frames 20",
-            metric(text, "litblit_client_quota_frames"))
-    fa = metric(text, "litblit_client_frames",
+            lt.metric(text, "litblit_client_quota_frames"))
+    fa = lt.metric(text, "litblit_client_frames",
                 '{client="%s"}' % digest(TOK_A))
-    fb = metric(text, "litblit_client_frames",
+    fb = lt.metric(text, "litblit_client_frames",
                 '{client="%s"}' % digest(TOK_B))
     R.check(fa is not None and 0 < fa <= 20 and fb is not None and
             0 < fb <= 8,
@@ -153,7 +138,7 @@ def quotas(d, EX, NM):
             "A %r, B %r" % (fa, fb))
     R.check(TOK_A not in text and TOK_B not in text,
             "/metrics never shows a token", "")
-    running = sum(metric(text, "litblit_client_jobs",
+    running = sum(lt.metric(text, "litblit_client_jobs",
                          '{client="%s",status="%s"}' % (digest(TOK_A), s)) or 0
                   for s in ("queued", "running"))
     R.check(running == 3, "/metrics: client A has 3 unfinished jobs",
@@ -242,14 +227,14 @@ def timeout(d, tok, EXB, NMB):
 def cancel_inflight(d, tok, EXB, NMB):
     ex = d.upload_id(EXB)
     nm = d.upload_id(NMB)
-    before = metric(metrics(d, tok), "litblit_frames_rendered_total")
+    before = d.metric("litblit_frames_rendered_total")
     jid = submit(d, tok, slow_job(ex, nm, 2)).json()["id"]
     deadline = time.monotonic() + 60 * lt.SLOW
     # the preparation, then frame 0 on the one worker
     while time.monotonic() < deadline:
         doc = job(d, tok, jid)
         if doc["status"] == "running" and \
-                metric(metrics(d, tok), "litblit_workers_busy") == 1:
+                d.metric("litblit_workers_busy") == 1:
             break
         time.sleep(0.02)
     # past the preparation (a fraction of a second), into frame 0 (of
@@ -258,9 +243,9 @@ def cancel_inflight(d, tok, EXB, NMB):
     r = d.request("POST", "/api/v1/jobs/%s/cancel" % jid, token=tok)
     R.check(r.status in (200, 202), "cancel while a frame renders", r)
     while time.monotonic() < deadline and \
-            metric(metrics(d, tok), "litblit_workers_busy") != 0:
+            d.metric("litblit_workers_busy") != 0:
         time.sleep(0.02)
-    after = metric(metrics(d, tok), "litblit_frames_rendered_total")
+    after = d.metric("litblit_frames_rendered_total")
     doc = job(d, tok, jid)
     R.check(after == before and doc["progress"]["done"] == 0,
             "the frame in progress stopped: not finished after the cancel",
@@ -305,9 +290,9 @@ def store_budget(d, EX, NM):
         R.check(r.status == 201, "upload %d of 640 kB within the budget: 201"
                 % (i + 1), r)
         ids.append(r.json()["id"])
-    used = metric(metrics(d, TOK_A), "litblit_store_bytes")
+    used = d.metric("litblit_store_bytes")
     R.check(used is not None and 3 * len(pngs[0]) <= used <= 2500000 and
-            metric(metrics(d, TOK_A), "litblit_store_budget_bytes") == 2.5e6,
+            d.metric("litblit_store_budget_bytes") == 2.5e6,
             "/metrics: litblit_store_bytes counts them, within litblit_store_budget_bytes",
             used)
     r = d.upload(pngs[3])
@@ -353,66 +338,48 @@ def store_budget(d, EX, NM):
                 (doc["status"], doc.get("error")))
     else:
         R.check(r.status == 507, "a job that does not fit: 507", r)
-    used = metric(metrics(d, TOK_A), "litblit_store_bytes")
+    used = d.metric("litblit_store_bytes")
     R.check(used is not None and used <= 2500000,
             "the state dir stayed within its budget", used)
     d.stop()
     d.start()
-    again = metric(metrics(d, TOK_A), "litblit_store_bytes")
+    again = d.metric("litblit_store_bytes")
     R.check(again is not None and abs(again - used) <= 16384,
             "after a restart the count is measured again: the same within 16 kB",
             "%r before, %r after" % (used, again))
 
 
-def main():
-    exe = os.environ.get("LITBLITD", "")
-    cli = os.environ.get("LITBLIT", "")
-    if not exe or not os.access(exe, os.X_OK):
-        print("skip: $LITBLITD is not set to an executable litblitd")
-        return 77
-    tmp = tempfile.mkdtemp(prefix="litblit-quota.")
-    try:
-        EX, NM = lt.sample_pngs(cli, os.path.join(tmp, "in256"), 256)
-        EXB, NMB = lt.sample_pngs(cli, os.path.join(tmp, "in1024"), 1024)
-        toks = os.path.join(tmp, "tokens")
-        with open(toks, "w") as f:
-            f.write("%s\n%s\n" % (TOK_A, TOK_B))
-        os.chmod(toks, 0o600)
-        runs = (
-            ("quotas", "max_client_frames = 20\n", 2,
-             lambda d: quotas(d, EX, NM)),
-            ("fairness", "", 1, lambda d: fairness(d, EX, NM)),
-            ("running cap", "max_client_running_jobs = 1\n", 1,
-             lambda d: running_cap(d, EX, NM)),
-            ("frame timeout", "frame_timeout = 1\n", 1,
-             lambda d: timeout(d, TOK_A, EXB, NMB)),
-            ("cancel in flight", "", 1,
-             lambda d: cancel_inflight(d, TOK_A, EXB, NMB)),
-            ("store budget", "max_store_bytes = 2500000\n", 1,
-             lambda d: store_budget(d, EX, NM)),
-        )
-        for i, (name, conf, workers, fn) in enumerate(runs):
-            lt.note("--- " + name)
-            path = os.path.join(tmp, "c%d.conf" % i)
-            with open(path, "w") as f:
-                f.write("tokens_file = %s\n%s" % (toks, conf))
-            d = lt.Daemon(exe, os.path.join(tmp, "state%d" % i),
-                          os.path.join(tmp, "d%d.log" % i), workers=workers,
-                          config=path)
-            d.token = TOK_A
-            try:
-                d.start()
-                fn(d)
-            except Exception as e:  # noqa: BLE001 - one failed check
-                R.fail(name, "%s: %s" % (type(e).__name__, e))
-            if R.failed:
-                lt.note("log:\n" + d.log_tail(30))
-            d.stop()
-    finally:
-        lt.stop_all()
-        shutil.rmtree(tmp, ignore_errors=True)
-    return R.summary()
+def body(exe, cli, tmp):
+    EX, NM = lt.sample_pngs(cli, os.path.join(tmp, "in256"), 256)
+    EXB, NMB = lt.sample_pngs(cli, os.path.join(tmp, "in1024"), 1024)
+    toks = os.path.join(tmp, "tokens")
+    with open(toks, "w") as f:
+        f.write("%s\n%s\n" % (TOK_A, TOK_B))
+    os.chmod(toks, 0o600)
+    runs = (
+        ("quotas", "max_client_frames = 20\n", 2,
+         lambda d: quotas(d, EX, NM)),
+        ("fairness", "", 1, lambda d: fairness(d, EX, NM)),
+        ("running cap", "max_client_running_jobs = 1\n", 1,
+         lambda d: running_cap(d, EX, NM)),
+        ("frame timeout", "frame_timeout = 1\n", 1,
+         lambda d: timeout(d, TOK_A, EXB, NMB)),
+        ("cancel in flight", "", 1,
+         lambda d: cancel_inflight(d, TOK_A, EXB, NMB)),
+        ("store budget", "max_store_bytes = 2500000\n", 1,
+         lambda d: store_budget(d, EX, NM)),
+    )
+    for i, (name, conf, workers, fn) in enumerate(runs):
+        path = os.path.join(tmp, "c%d.conf" % i)
+        with open(path, "w") as f:
+            f.write("tokens_file = %s\n%s" % (toks, conf))
+        d = lt.Daemon(exe, os.path.join(tmp, "state%d" % i),
+                      os.path.join(tmp, "d%d.log" % i), workers=workers,
+                      config=path)
+        d.token = TOK_A
+        lt.section(R, name, lambda: (d.start(), fn(d)))
+        d.stop()
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(lt.run_test(R, "quota", body))

@@ -42,9 +42,7 @@ headers, and the assets the state dir holds.
 
 import os
 import re
-import shutil
 import sys
-import tempfile
 import time
 
 sys.dont_write_bytecode = True
@@ -181,8 +179,19 @@ def caps(d):
             r.header("Retry-After") is not None,
             "max_event_streams = 2: a third stream gets 429 too_many_streams "
             "with Retry-After", r)
+    # the job goes, so its streams end (the daemon sees a stream's
+    # client leave only when it next writes to it)
+    d.request("DELETE", "/api/v1/jobs/" + jid)
     for c in held:
         c.close()
+    deadline = time.monotonic() + 60 * lt.SLOW
+    while time.monotonic() < deadline:
+        try:
+            if d.request("GET", "/api/v1/jobs/" + jid).status == 404:
+                break
+        except OSError:
+            pass  # over max_connections_per_client while they close
+        time.sleep(0.05)
     socks = []
     for _ in range(6):
         s = socket.create_connection(("127.0.0.1", d.port), timeout=5)
@@ -208,7 +217,6 @@ def caps(d):
         except OSError:
             time.sleep(0.1)
     R.check(ok, "once they are closed the peer is served again", "")
-    d.request("DELETE", "/api/v1/jobs/" + jid)
 
 
 def budget(d):
@@ -444,60 +452,34 @@ def delete_running(d, tmp, cli):
             "then it is gone: 404, its folder removed", "")
 
 
-def main():
+def body(exe, cli, tmp):
     global EX, NM, BIG
-    exe = os.environ.get("LITBLITD", "")
-    cli = os.environ.get("LITBLIT", "")
-    if not exe or not os.access(exe, os.X_OK):
-        print("skip: $LITBLITD is not set to an executable litblitd")
-        return 77
-    tmp = tempfile.mkdtemp(prefix="litblit-security.")
-    try:
-        EX, NM = lt.sample_pngs(cli, os.path.join(tmp, "in"), 48)
-        BIG = lt.sample_pngs(cli, os.path.join(tmp, "big1024"), 1024)[1]
-        plain = lt.Daemon(exe, os.path.join(tmp, "state"),
-                          os.path.join(tmp, "plain.log"))
-        plain.start()
-        for name, fn in (("hosts", hosts), ("csrf", csrf),
-                         ("refused job", refused_job), ("utf-8", utf8),
-                         ("gray maps", gray), ("png payloads", png_payloads),
-                         ("delete", lambda d: delete_running(d, tmp, cli))):
-            lt.note("--- " + name)
-            try:
-                fn(plain)
-            except Exception as e:  # noqa: BLE001 - one failed check
-                R.fail(name, "%s: %s" % (type(e).__name__, e))
-        conf = os.path.join(tmp, "litblitd.conf")
-        with open(conf, "w") as f:
-            f.write("allowed_hosts = litblit.example.org, render.lan\n"
-                    "cors_origins = %s\nserver_tokens = off\n"
-                    "max_event_streams = 2\nmax_connections_per_client = 4\n"
-                    "max_job_cost = 10\n"
-                    % APP)
-        listed = lt.Daemon(exe, os.path.join(tmp, "state2"),
-                           os.path.join(tmp, "listed.log"), config=conf)
-        listed.start()
-        for name, fn in (("allowed_hosts", allowed), ("cors", cors),
-                         ("caps", caps), ("budget", budget)):
-            lt.note("--- " + name)
-            try:
-                fn(listed)
-            except Exception as e:  # noqa: BLE001
-                R.fail(name, "%s: %s" % (type(e).__name__, e))
-        lt.note("--- tokens")
-        try:
-            tokens(exe, tmp)
-        except Exception as e:  # noqa: BLE001
-            R.fail("tokens", "%s: %s" % (type(e).__name__, e))
-        server_header(plain, listed)
-        if R.failed:
-            for d in (plain, listed):
-                lt.note("log:\n" + d.log_tail(30))
-    finally:
-        lt.stop_all()
-        shutil.rmtree(tmp, ignore_errors=True)
-    return R.summary()
+    EX, NM = lt.sample_pngs(cli, os.path.join(tmp, "in"), 48)
+    BIG = lt.sample_pngs(cli, os.path.join(tmp, "big1024"), 1024)[1]
+    plain = lt.Daemon(exe, os.path.join(tmp, "state"),
+                      os.path.join(tmp, "plain.log"))
+    plain.start()
+    for name, fn in (("hosts", hosts), ("csrf", csrf),
+                     ("refused job", refused_job), ("utf-8", utf8),
+                     ("gray maps", gray), ("png payloads", png_payloads),
+                     ("delete", lambda d: delete_running(d, tmp, cli))):
+        lt.section(R, name, fn, plain)
+    conf = os.path.join(tmp, "litblitd.conf")
+    with open(conf, "w") as f:
+        f.write("allowed_hosts = litblit.example.org, render.lan\n"
+                "cors_origins = %s\nserver_tokens = off\n"
+                "max_event_streams = 2\nmax_connections_per_client = 4\n"
+                "max_job_cost = 10\n"
+                % APP)
+    listed = lt.Daemon(exe, os.path.join(tmp, "state2"),
+                       os.path.join(tmp, "listed.log"), config=conf)
+    listed.start()
+    for name, fn in (("allowed_hosts", allowed), ("cors", cors),
+                     ("caps", caps), ("budget", budget)):
+        lt.section(R, name, fn, listed)
+    lt.section(R, "tokens", tokens, exe, tmp)
+    server_header(plain, listed)
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(lt.run_test(R, "security", body))

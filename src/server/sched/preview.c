@@ -237,19 +237,20 @@ run(lbd_previewer *pv, lbd_preview_req *req)
 		req->prepare_s = lb_clock_mono() - t0;
 		pthread_mutex_lock(&pv->mu);
 		if ((had = find(pv, key)) != NULL) {
-			/* another thread prepared the same: use one */
+			/* another thread prepared the same meanwhile: its
+			 * entry is used, this one goes */
 			had->refs++;
-			pthread_mutex_unlock(&pv->mu);
-			e->refs = 1;
-			pthread_mutex_lock(&pv->mu);
-			entry_unref(e);
-			e = had;
 		} else {
-			e->refs = 2;
+			e->refs = 2;	/* the cache's and this render's */
 			push_front(pv, e);
 			trim(pv);
 		}
 		pthread_mutex_unlock(&pv->mu);
+		if (had != NULL) {
+			lb_preview_free(e->pv);
+			free(e);
+			e = had;
+		}
 	}
 	t1 = lb_clock_mono();
 	if (lb_preview_render(e->pv, &req->spec, req->frame, &r, &req->err) == 0 &&
