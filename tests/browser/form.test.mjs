@@ -247,23 +247,21 @@ try {
     const closed = (r) => { open.delete(r); };
     page.on('requestfinished', closed);
     page.on('requestfailed', closed);
-    const shown = () => page.evaluate(() => {
-      const im = document.querySelector('#live-img');
-      return im && !im.hidden && im.complete && im.naturalWidth > 0 ? Number(im.dataset.serial) : 0;
-    });
     let before = 0;
     await check('the live preview shows the frame (a 256 px PNG from POST /api/v1/preview)', async () => {
-      await page.waitForFunction(() => {
+      // read the size in the same evaluation that sees the picture loaded:
+      // a newer preview may replace its src (naturalWidth 0 while it loads)
+      // between two evaluations
+      const [w, serial] = await (await page.waitForFunction(() => {
         const im = document.querySelector('#live-img');
-        return im && !im.hidden && im.complete && im.naturalWidth > 0;
-      }, null, { timeout: WAIT });
-      const w = await page.evaluate(() => Math.max(document.querySelector('#live-img').naturalWidth,
-        document.querySelector('#live-img').naturalHeight));
+        return im && !im.hidden && im.complete && im.naturalWidth > 0
+          && [Math.max(im.naturalWidth, im.naturalHeight), Number(im.dataset.serial)];
+      }, null, { timeout: WAIT })).jsonValue();
+      before = serial;
       // 256 px, or the map's own size when it is smaller
       const png = fs.readFileSync(path.join(inDir, 'normals.png'));
       const want = Math.min(256, Math.max(png.readUInt32BE(16), png.readUInt32BE(20)));
       if (w !== want) return `the preview is ${w} px on its longer side, not ${want}`;
-      before = await shown();
     });
     await check('dragging on the normal map turns the light: φ and θ change, a new preview is shown, no light spot is placed, at most two requests in flight', async () => {
       sent = 0;
@@ -297,7 +295,7 @@ try {
       if (sent > 30) return `${sent} requests for a 25-step drag: not debounced`;
     });
     await check('the scrub bar previews another frame', async () => {
-      const b = await shown();
+      const b = Number(await page.getAttribute('#live-img', 'data-serial'));
       const src0 = await page.getAttribute('#live-img', 'src');
       await page.locator('#live-frame').evaluate((el) => {
         el.value = el.max;
