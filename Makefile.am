@@ -39,7 +39,8 @@ libio_la_SOURCES = \
 	src/io/job.c src/io/job.h \
 	src/io/job_dump.c \
 	src/io/prepare.c src/io/prepare.h \
-	src/io/anim.c src/io/anim.h src/io/anim_int.h \
+	src/io/anim_format.c src/io/anim.h \
+	src/io/anim.c src/io/anim_int.h \
 	src/io/anim_webp.c \
 	src/io/anim_av.c src/io/anim_av.h \
 	src/io/anim_video.c src/io/anim_gif.c
@@ -74,7 +75,8 @@ litblit_LDADD = libio.la libcore.la $(PNG_LIBS) $(EXR_LIBS) $(JANSSON_LIBS) \
 SERVER_CFLAGS = $(PNG_CFLAGS) $(JANSSON_CFLAGS) $(MHD_CFLAGS) $(INIH_CFLAGS) \
 	$(NETTLE_CFLAGS) $(ARCHIVE_CFLAGS) \
 	-DLBD_SYSCONFDIR='"$(sysconfdir)"' -DLBD_PKGDATADIR='"$(pkgdatadir)"' \
-	-DLBD_LOCALSTATEDIR='"$(localstatedir)"' -DLBD_SRCDIR='"$(abs_top_srcdir)"'
+	-DLBD_LOCALSTATEDIR='"$(localstatedir)"' -DLBD_SRCDIR='"$(abs_top_srcdir)"' \
+	-DLBD_BINDIR='"$(bindir)"' -DLBD_BUILDDIR='"$(abs_top_builddir)"'
 SERVER_LIBS = $(MHD_LIBS) $(INIH_LIBS) $(NETTLE_LIBS) $(ARCHIVE_LIBS) \
 	$(PNG_LIBS) $(EXR_LIBS) $(JANSSON_LIBS) $(ANIM_LIBS)
 noinst_LTLIBRARIES += libsrvbase.la libstore.la libsched.la libhttp.la \
@@ -88,9 +90,9 @@ libsrvbase_la_CFLAGS = $(AM_CFLAGS) $(SERVER_CFLAGS)
 libstore_la_SOURCES = \
 	src/server/store/store.c src/server/store/store.h \
 	src/server/store/store_int.h src/server/store/store_gc.c \
-	src/server/store/store_budget.c
+	src/server/store/store_budget.c src/server/store/store_export.c
 libstore_la_CFLAGS = $(AM_CFLAGS) $(SERVER_CFLAGS)
-# the scheduler: jobs, workers, recovery, the Slurm backend
+# the scheduler: jobs, workers, recovery, the Slurm backend, exports
 libsched_la_SOURCES = \
 	src/server/sched/sched.c src/server/sched/sched.h \
 	src/server/sched/sched_int.h src/server/sched/sched_views.c \
@@ -98,7 +100,8 @@ libsched_la_SOURCES = \
 	src/server/sched/sched_assets.c src/server/sched/preview.c \
 	src/server/sched/preview.h \
 	src/server/sched/sched_job.c src/server/sched/sched_work.c \
-	src/server/sched/sched_recover.c src/server/sched/sched_slurm.c
+	src/server/sched/sched_recover.c src/server/sched/sched_slurm.c \
+	src/server/sched/sched_spawn.c src/server/sched/sched_export.c
 libsched_la_CFLAGS = $(AM_CFLAGS) $(SERVER_CFLAGS)
 # the libmicrohttpd layer: knows no litblit resource
 libhttp_la_SOURCES = \
@@ -114,7 +117,8 @@ libapi_la_SOURCES = \
 	src/server/api/auth.c src/server/api/auth.h \
 	src/server/api/api_assets.c src/server/api/api_jobs.c \
 	src/server/api/api_preview.c \
-	src/server/api/api_frames.c src/server/api/api_events.c \
+	src/server/api/api_frames.c src/server/api/api_export.c \
+	src/server/api/api_events.c \
 	src/server/api/api_system.c src/server/api/static.c \
 	src/server/api/api_docs.c src/server/api/api_errors.c \
 	src/server/api/api_openapi.c \

@@ -1,120 +1,25 @@
-/* The animation writer's front: format names, options, argument checks and
- * the conversion of any 8/16-bit raster to the 8-bit straight RGBA every
+/* The animation writer's front: argument checks (anim_format.c), and the
+ * conversion of any 8/16-bit raster to the 8-bit straight RGBA every
  * backend takes. */
 #include "io/anim.h"
 
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
-#include <strings.h>
 
 #include "io/anim_int.h"
 
-static const struct {
-	const char *name, *mime;
-	const lb_anim_backend *be;
-} formats[LB_ANIM_NFORMATS] = {
-	[LB_ANIM_WEBP] = { "webp", "image/webp", &lb_anim_webp_backend },
-	[LB_ANIM_MP4] = { "mp4", "video/mp4", &lb_anim_video_backend },
-	[LB_ANIM_WEBM] = { "webm", "video/webm", &lb_anim_video_backend },
-	[LB_ANIM_GIF] = { "gif", "image/gif", &lb_anim_gif_backend },
+static const lb_anim_backend *const backends[LB_ANIM_NFORMATS] = {
+	[LB_ANIM_WEBP] = &lb_anim_webp_backend,
+	[LB_ANIM_MP4] = &lb_anim_video_backend,
+	[LB_ANIM_WEBM] = &lb_anim_video_backend,
+	[LB_ANIM_GIF] = &lb_anim_gif_backend,
 };
-
-#define ACCEPTED "webp, mp4, webm, gif"
-
-int
-lb_anim_format_parse(const char *name, lb_anim_format *out, lb_error *err)
-{
-	for (int f = 0; f < LB_ANIM_NFORMATS; f++)
-		if (name != NULL && strcasecmp(name, formats[f].name) == 0) {
-			*out = (lb_anim_format)f;
-			return 0;
-		}
-	return lb_error_set(err, LB_EINVAL, NULL,
-			    "unknown animation format '%s' (" ACCEPTED ")",
-			    name != NULL ? name : "");
-}
-
-int
-lb_anim_format_from_path(const char *path, lb_anim_format *out, lb_error *err)
-{
-	const char *slash = strrchr(path, '/');
-	const char *dot = strrchr(slash != NULL ? slash + 1 : path, '.');
-
-	if (dot == NULL || dot[1] == '\0')
-		return lb_error_set(err, LB_EINVAL, NULL,
-				    "%s: no file extension to tell the animation format (.webp, .mp4, .webm, .gif)",
-				    path);
-	if (lb_anim_format_parse(dot + 1, out, NULL) == 0)
-		return 0;
-	return lb_error_set(err, LB_EINVAL, NULL,
-			    "%s: unknown animation format '%s' (.webp, .mp4, .webm, .gif)",
-			    path, dot + 1);
-}
-
-const char *
-lb_anim_format_name(lb_anim_format f)
-{
-	return (unsigned)f < LB_ANIM_NFORMATS ? formats[f].name : NULL;
-}
-
-const char *
-lb_anim_mime(lb_anim_format f)
-{
-	return (unsigned)f < LB_ANIM_NFORMATS ? formats[f].mime : NULL;
-}
-
-void
-lb_anim_opts_init(lb_anim_opts *o)
-{
-	memset(o, 0, sizeof *o);
-	o->format = LB_ANIM_WEBP;
-	o->fps = 24;
-	o->quality = -1;
-	o->background[0] = o->background[1] = o->background[2] = 255;
-	o->loop = 0;
-}
 
 int64_t
 lb_anim_ms(int64_t i, double fps)
 {
 	return (int64_t)llround((double)i * 1000.0 / fps);
-}
-
-static int
-check_opts(int w, int h, const lb_anim_opts *o, lb_error *err)
-{
-	const char *name = lb_anim_format_name(o->format);
-
-	if (name == NULL)
-		return lb_error_set(err, LB_EINVAL, "format",
-				    "unknown animation format %d (" ACCEPTED ")",
-				    (int)o->format);
-	if (w < 1 || h < 1 || w > LB_IMAGE_MAX_SIDE || h > LB_IMAGE_MAX_SIDE)
-		return lb_error_set(err, LB_EINVAL, NULL,
-				    "animation size %dx%d: width and height must be in 1..%d",
-				    w, h, LB_IMAGE_MAX_SIDE);
-	if (o->format == LB_ANIM_MP4 && (w > 16384 || h > 16384))
-		return lb_error_set(err, LB_EINVAL, NULL,
-				    "animation size %dx%d: H.264 (mp4) takes at most 16384 pixels a side",
-				    w, h);
-	if (!(o->fps > 0) || !isfinite(o->fps) || o->fps > LB_ANIM_MAX_FPS)
-		return lb_error_set(err, LB_EINVAL, "fps",
-				    "fps must be over 0 and at most %g, not %g",
-				    LB_ANIM_MAX_FPS, o->fps);
-	if (o->format == LB_ANIM_GIF && o->fps > LB_ANIM_GIF_MAX_FPS)
-		return lb_error_set(err, LB_EINVAL, "fps",
-				    "gif: at most %g fps (a GIF's frame delays are hundredths of a second, and players stretch any under 2/100 s), not %g",
-				    LB_ANIM_GIF_MAX_FPS, o->fps);
-	if (o->quality != -1 && (o->quality < 0 || o->quality > 100))
-		return lb_error_set(err, LB_EINVAL, "quality",
-				    "quality must be -1 (the format's default) or 0..100, not %d",
-				    o->quality);
-	if (o->loop < 0 || o->loop > 65535)
-		return lb_error_set(err, LB_EINVAL, "loop",
-				    "loop must be 0 (forever) or a count up to 65535, not %d",
-				    o->loop);
-	return 0;
 }
 
 lb_anim *
@@ -124,7 +29,7 @@ lb_anim_open(const char *path, int w, int h, const lb_anim_opts *o,
 	lb_anim *a = NULL;
 	size_t bytes;
 
-	if (check_opts(w, h, o, err) < 0)
+	if (lb_anim_check(w, h, o, err) < 0)
 		return NULL;
 	if (lb_size_mul((size_t)w * (size_t)h, 4, 1, LB_IMAGE_MAX_BYTES,
 			&bytes, err) < 0)
@@ -132,7 +37,7 @@ lb_anim_open(const char *path, int w, int h, const lb_anim_opts *o,
 	a = calloc(1, sizeof *a);
 	if (a == NULL)
 		goto nomem;
-	a->be = formats[o->format].be;
+	a->be = backends[o->format];
 	a->opts = *o;
 	a->w = w;
 	a->h = h;

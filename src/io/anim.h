@@ -2,7 +2,9 @@
  * MP4 (H.264, libx264) and WebM (VP9 with alpha, libvpx) through FFmpeg's
  * libavcodec/libavformat, and GIF (libavcodec's encoder, one palette per
  * animation from libavfilter's palettegen/paletteuse). One writer per
- * call chain; writers share no state, so threads may each write one. */
+ * call chain; writers share no state, so threads may each write one.
+ * The names, defaults and checks (anim_format.c) need none of the codec
+ * libraries, which only lb_anim_open and what follows it link. */
 #ifndef LB_ANIM_H
 #define LB_ANIM_H
 
@@ -56,6 +58,11 @@ typedef struct lb_anim_opts {
 
 /* WebP, 24 fps, quality -1, white background, loop 0 (forever). */
 void lb_anim_opts_init(lb_anim_opts *o);
+
+/* The checks lb_anim_open makes before anything is allocated or opened
+ * (below): 0, or -1 with an LB_EINVAL err naming the value and its
+ * bounds (field "fps", "quality", "loop", "format" where it is one). */
+int lb_anim_check(int w, int h, const lb_anim_opts *o, lb_error *err);
 
 typedef struct lb_anim lb_anim;
 

@@ -61,6 +61,7 @@ lbd_config_defaults(lbd_config *c, int installed)
 	c->max_store_bytes = 0;
 	c->max_previews = 2;
 	c->preview_cache_bytes = (size_t)256 << 20;
+	c->max_exports = 1;
 	c->max_connections = 4096;
 	c->request_timeout_s = 60;
 	c->job_ttl_s = 7 * 24 * 3600;
@@ -79,11 +80,15 @@ lbd_config_defaults(lbd_config *c, int installed)
 	if (!installed) {
 		(void)copy_str(c->state_dir, sizeof c->state_dir,
 			       "./litblit-state");
+		(void)copy_str(c->litblit_cli, sizeof c->litblit_cli,
+			       LBD_BUILDDIR "/litblit");
 		if (snprintf(c->www_dir, sizeof c->www_dir, "%s/www",
 			     LBD_SRCDIR) >= (int)sizeof c->www_dir)
 			c->www_dir[0] = '\0';
 		return;
 	}
+	(void)copy_str(c->litblit_cli, sizeof c->litblit_cli,
+		       LBD_BINDIR "/litblit");
 	/* systemd's StateDirectory= exports the folder it made for us; with
 	 * several it is a colon-separated list and ours is the first */
 	sd = getenv("STATE_DIRECTORY");
@@ -271,6 +276,8 @@ static const struct key {
 	{ "max_store_bytes", K_U64, F(max_store_bytes), 0, (uint64_t)1 << 50, NULL },
 	{ "max_previews", K_INT, F(max_previews), 1, 64, NULL },
 	{ "preview_cache_bytes", K_SIZE, F(preview_cache_bytes), 0, (uint64_t)1 << 40, NULL },
+	{ "max_exports", K_INT, F(max_exports), 1, 64, NULL },
+	{ "litblit_cli", K_PATH, F(litblit_cli), 0, 0, NULL },
 	{ "max_connections", K_INT, F(max_connections), 1, 100000, NULL },
 	{ "max_connections_per_client", K_INT, F(max_connections_per_client), 0, 100000, NULL },
 	{ "max_event_streams", K_INT, F(max_event_streams), 0, 100000, NULL },

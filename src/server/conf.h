@@ -34,6 +34,11 @@ typedef struct lbd_config {
 	uint64_t max_store_bytes;	/* 0 = no budget: the state dir's size */
 	int max_previews;		/* 2: previews rendering at once */
 	size_t preview_cache_bytes;	/* 256 MiB: prepared previews kept */
+	int max_exports;		/* 1: animation encodes at once */
+	/* the litblit CLI that encodes animations (and the Slurm nodes run
+	 * when slurm_litblit is ""): $bindir/litblit, the build tree's when
+	 * litblitd runs from one */
+	char litblit_cli[PATH_MAX];
 	int max_connections;		/* 4096 */
 	int max_connections_per_client;	/* 0 = no cap: per peer address */
 	int max_event_streams;		/* 0 = no cap: open SSE streams */
@@ -51,7 +56,7 @@ typedef struct lbd_config {
 	lbd_backend backend;		/* where frames render: "local", "slurm" */
 	/* backend = slurm: the partition ("" = Slurm's default), frames per
 	 * array task, the Slurm commands and the litblit CLI the nodes run
-	 * ("" = the litblit next to litblitd) */
+	 * ("" = litblit_cli) */
 	char slurm_partition[128];	/* "" */
 	int slurm_chunk;		/* 4 */
 	char sbatch[PATH_MAX];		/* "sbatch" (searched in PATH) */

@@ -126,6 +126,15 @@ enum MHD_Result lbd_api_job_cancel(lbd_request *r);
  * GET /api/v1/jobs/{id}/frames.zip */
 enum MHD_Result lbd_api_frame_get(lbd_request *r);
 enum MHD_Result lbd_api_frames_zip(lbd_request *r);
+/* api_frames.c: the job's name made safe for a file name (letters,
+ * digits, ".-_"), or its id when it has none; a set of layers as
+ * "final, base, ..." for messages. */
+void lbd_api_job_file_name(lbd_request *r, const char *id, char *buf,
+			   size_t cap);
+void lbd_api_layer_list(unsigned layers, char *buf, size_t cap);
+
+/* api_export.c: GET /api/v1/jobs/{id}/animation.{format} */
+enum MHD_Result lbd_api_export_get(lbd_request *r);
 
 /* api_events.c: GET /api/v1/jobs/{id}/events (Server-Sent Events) */
 enum MHD_Result lbd_api_job_events(lbd_request *r);

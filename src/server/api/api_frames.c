@@ -25,9 +25,8 @@
 
 static const char *const cache_frame = "private, max-age=86400, immutable";
 
-/* The layers of a set, comma-separated, for messages. */
-static void
-layer_list(unsigned layers, char *buf, size_t cap)
+void
+lbd_api_layer_list(unsigned layers, char *buf, size_t cap)
 {
 	size_t n = 0;
 	int l;
@@ -67,10 +66,8 @@ parse_frame(const char *s, int frames, int *out)
 	return 0;
 }
 
-/* The job's name made safe for a file name (letters, digits, ".-_"), or
- * its id when it has none. */
-static void
-safe_name(lbd_request *r, const char *id, char *buf, size_t cap)
+void
+lbd_api_job_file_name(lbd_request *r, const char *id, char *buf, size_t cap)
 {
 	json_t *doc = lbd_api_job_json(lbd_srv(r)->sched, id);
 	const char *name = doc != NULL ?
@@ -130,7 +127,7 @@ lbd_api_frame_get(lbd_request *r)
 				       "no frame \"%.20s\" in job %s: its frames are 0..%d",
 				       r->params[1], id, frames - 1);
 	if (!(layers & LB_LAYER_BIT(layer))) {
-		layer_list(layers, names, sizeof(names));
+		lbd_api_layer_list(layers, names, sizeof(names));
 		return lbd_reply_error(r, MHD_HTTP_NOT_FOUND,
 				       "layer_not_rendered", "layer",
 				       "job %s does not render the %s layer; its layers are %s",
@@ -392,7 +389,7 @@ lbd_api_frames_zip(lbd_request *r)
 				       "job %s has no rendered frame yet (%s)",
 				       id, prog);
 	}
-	safe_name(r, id, z->prefix, sizeof(z->prefix));
+	lbd_api_job_file_name(r, id, z->prefix, sizeof(z->prefix));
 	z->a = archive_write_new();
 	if (z->a == NULL ||
 	    archive_write_set_format_zip(z->a) != ARCHIVE_OK ||

@@ -34,6 +34,9 @@ const lbd_route lbd_routes[] = {
 	  .fn = lbd_api_frame_get },
 	{ .method = "GET", .pattern = "/api/v1/jobs/{id}/frames.zip",
 	  .fn = lbd_api_frames_zip },
+	/* animations, encoded once on the worker pool */
+	{ .method = "GET", .pattern = "/api/v1/jobs/{id}/animation.{format}",
+	  .fn = lbd_api_export_get },
 
 	/* operations: probes and the contract are public, metrics and info
 	 * are not */

@@ -182,8 +182,11 @@ int lbd_etag_match(const char *inm, const char *etag);
  * path) with Content-Type, the entity tag `etag` ("\"...\"" included),
  * Cache-Control and the extra headers `hdrs` (as lbd_reply_json_hdrs'); a
  * request whose If-None-Match names etag gets 304 with the same headers
- * but Content-Type, and no body. HEAD is answered with the headers and no
- * body (http_file.c). */
+ * but Content-Type, and no body. A Range of one byte range (RFC 9110;
+ * with If-Range, only when it names etag) gets 206 with Content-Range,
+ * one with no byte in the file 416 "range_not_satisfiable"; several
+ * ranges get the whole file. Accept-Ranges: bytes. HEAD is answered with
+ * the headers and no body (http_file.c). */
 enum MHD_Result lbd_reply_file(lbd_request *r, int fd, uint64_t size,
 			       const char *content_type, const char *etag,
 			       const char *cache_control,

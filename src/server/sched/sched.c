@@ -421,6 +421,7 @@ delete_job(lbd_sched *s, const char *id, const char *how)
 	if ((j = lock_live(s, id)) == NULL)
 		return -1;
 	j->deleting = 1;
+	atomic_store(&j->stop, 1);	/* an export of it stops too */
 	j->refs++;
 	active = !lbd_status_terminal(j->status);
 	if (active)

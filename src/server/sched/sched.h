@@ -16,6 +16,7 @@
 
 #include "core/error.h"
 #include "core/spec.h"
+#include "io/anim.h"
 #include "server/conf.h"
 #include "server/store/store.h"
 
@@ -127,6 +128,71 @@ int lbd_sched_frame_ready(lbd_sched *s, const char *id, int f);
 /* Layers (LB_LAYER_BIT set) and frame count of a job; -1 if none. */
 int lbd_sched_job_layers(lbd_sched *s, const char *id, unsigned *layers,
 			 int *frames);
+
+/* Animation exports (sched_export.c): one layer of a succeeded job's
+ * frames as an animated WebP, an MP4, a WebM or a GIF at the job's fps.
+ * Each is made once, on the worker pool, by the litblit CLI (`litblit
+ * encode`, config litblit_cli) in a child process, so that the codec
+ * libraries stay out of the daemon; it is written into the job's folder
+ * under a temporary name and renamed (a file there is complete), kept
+ * while the job is (at most LBD_EXPORTS_PER_JOB a job: the oldest goes
+ * first) and removed with it. At most max_exports encode at once; they go
+ * ahead of frames, so an export a client waits for is not stuck behind a
+ * queue of renders, and never take more than that many workers.
+ * An encode that takes longer than frame_timeout is killed and fails. */
+#define LBD_EXPORTS_PER_JOB 8
+#define LBD_EXPORTS_PENDING_MAX 32	/* queued and encoding, all jobs */
+
+typedef struct lbd_export_req {
+	lb_anim_format format;
+	lb_layer layer;
+	int quality;			/* -1 (the format's default) or 0..100;
+					 * GIF has none: ignored */
+	unsigned char background[3];	/* MP4 only: what the frames'
+					 * transparency is put on */
+} lbd_export_req;
+
+typedef enum lbd_export_state {
+	LBD_EXPORT_NO_JOB = 0,	/* no such job */
+	LBD_EXPORT_NOT_READY,	/* the job has not succeeded (status, done,
+				 * total) */
+	LBD_EXPORT_NO_LAYER,	/* the job does not render req's layer
+				 * (layers) */
+	LBD_EXPORT_PENDING,	/* queued, or encoding (running) */
+	LBD_EXPORT_READY,	/* path: the file */
+	LBD_EXPORT_FAILED	/* the encode failed: error; the next request
+				 * starts it again */
+} lbd_export_state;
+
+typedef struct lbd_export {
+	lbd_export_state state;
+	lbd_status status;
+	int done, total;
+	unsigned layers;
+	int running;
+	char name[64];		/* the file's name in the job's folder */
+	char path[4096];
+	char error[LB_ERROR_MSG_MAX];
+} lbd_export;
+
+/* Where export `req` of job id stands, queueing its encode when it is
+ * neither made nor under way: 0 with *out, or -1 with err: LB_EINVAL
+ * naming the field when the format cannot hold the job's frames (a GIF
+ * over 50 fps, an MP4 over 16384 pixels a side) or the animation is over
+ * max_job_cost (megapixels x frames, the budget's unit for one layer);
+ * LB_ELIMIT when LBD_EXPORTS_PENDING_MAX are pending; LB_EIO when the
+ * frames cannot be read. */
+int lbd_sched_export(lbd_sched *s, const char *id, const lbd_export_req *req,
+		     lbd_export *out, lb_error *err);
+
+/* Exports by format, for /metrics. */
+typedef struct lbd_export_stats {
+	uint64_t ok[LB_ANIM_NFORMATS], failed[LB_ANIM_NFORMATS];
+	double seconds[LB_ANIM_NFORMATS];	/* of the encodes that ended */
+	int queued, running;
+} lbd_export_stats;
+
+void lbd_sched_export_stats(lbd_sched *s, lbd_export_stats *out);
 
 /* Cancel a queued or running job (running frames finish, no new ones
  * start). 0; 1 when it had already ended; -1 when there is no such job. */

@@ -55,7 +55,7 @@
 
 enum { FR_TODO = 0, FR_RUNNING, FR_DONE };
 enum { EV_PROGRESS = LBD_EV_PROGRESS, EV_FRAME = LBD_EV_FRAME, EV_DONE = LBD_EV_DONE };
-enum { W_NONE = 0, W_PROMOTE, W_PREPARE, W_FRAME };
+enum { W_NONE = 0, W_PROMOTE, W_PREPARE, W_FRAME, W_EXPORT };
 
 /* Histogram bucket bounds of frame render seconds (sched_job.c). */
 #define NBUCKETS 11
@@ -69,6 +69,17 @@ typedef struct event {
 } event;
 
 typedef struct job job;
+
+/* An export asked for and not yet made (sched_export.c), in its job's
+ * list: queued, encoding, or failed (until the failure is reported). */
+typedef struct export_task {
+	struct export_task *next;
+	char name[64];		/* its file in the job's folder */
+	lbd_export_req req;
+	uint64_t order;		/* queued: first come, first encoded */
+	int running;
+	char *error;		/* failed: why */
+} export_task;
 
 /* A client (sched_fair.c): its jobs in the registry, and its turn. */
 typedef struct client {
@@ -138,6 +149,8 @@ struct job {
 	int unsaved;		/* under s->mu: the last write failed (disk
 				 * full, read-only); lbd_sched_flush retries */
 
+	export_task *exports;	/* under s->mu */
+
 	/* backend = slurm (sched_slurm.c), under s->mu */
 	char slurm_id[32];	/* the array's job id, "" = not submitted */
 	int slurm_resumed;	/* recovered with slurm_id: may resubmit once */
@@ -166,6 +179,11 @@ struct lbd_sched {
 	pthread_t *threads;
 	int nthreads, alive, busy;
 	int nworkers;		/* the pool's size, set before it starts */
+
+	/* exports (sched_export.c), under mu */
+	int exports_queued, exports_running;
+	uint64_t export_order;
+	lbd_export_stats export_stats;
 
 	uint64_t frames_rendered;
 	uint64_t hist[NBUCKETS];
@@ -230,6 +248,16 @@ job *lbd_fair_next(lbd_sched *s);
  * next_todo past frames done. */
 int lbd_job_has_work(lbd_sched *s, job *j);
 
+/* sched_export.c: the oldest queued export of a job not being deleted,
+ * when fewer than max_exports encode (NULL: none to start); then,
+ * entered and left with s->mu held, the encode of `t` (marked running,
+ * j referenced and counted in flight by the caller). lbd_export_drop
+ * frees a job's tasks, uncounting the queued ones (s->mu held: the job
+ * is being removed or destroyed). */
+export_task *lbd_export_pick(lbd_sched *s, job **j);
+void lbd_export_run(lbd_sched *s, job *j, export_task *t);
+void lbd_export_drop(lbd_sched *s, job *j);
+
 /* sched_work.c: the workers */
 void lbd_normals_field(char *buf, size_t cap, int n_normals, int i);
 /* sched_check.c: lbd_sched_check, the cost budget, and the job's assets
@@ -272,6 +300,21 @@ void *lbd_sched_worker(void *arg);
 void *lbd_slurm_monitor(void *arg);
 int lbd_slurm_cancel_later(lbd_sched *s, const char *slurm_id);
 void lbd_slurm_cancel(lbd_sched *s, const char *slurm_id);
+
+/* sched_spawn.c: run argv[0] (searched in PATH when it has no '/') with
+ * stdin on /dev/null, stderr (and stdout when with_stdout, else
+ * /dev/null) into out (its first cap - 1 bytes, NUL-terminated), a clean
+ * signal state and no other descriptor of the daemon. While it runs,
+ * `stop` (when not NULL) is asked every 100 ms; once it answers 1 the
+ * child is killed (SIGKILL). 0 with *res once it has ended, or -1 when it
+ * could not be started or waited for (out says why). */
+typedef struct lbd_spawn_result {
+	int status;	/* its exit status, when it exited */
+	int signal;	/* the signal that ended it, else 0 */
+	int stopped;	/* `stop` asked for it to be killed */
+} lbd_spawn_result;
+int lbd_spawn(char *const argv[], int with_stdout, char *out, size_t cap,
+	      int (*stop)(void *ctx), void *ctx, lbd_spawn_result *res);
 
 /* sched_recover.c: start-up */
 int lbd_sched_recover(lbd_sched *s, lb_error *err);

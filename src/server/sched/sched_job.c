@@ -74,6 +74,7 @@ lbd_job_destroy(job *j)
 	free(j->error);
 	free(j->fail_pending);
 	free(j->warnings);
+	lbd_export_drop(NULL, j);
 	pthread_mutex_destroy(&j->pmu);
 	free(j);
 }
@@ -127,6 +128,7 @@ lbd_registry_remove(lbd_sched *s, job *j)
 				(size_t)(s->njobs - i - 1) * sizeof *s->jobs);
 			s->njobs--;
 			s->count[j->status]--;
+			lbd_export_drop(s, j);
 			j->cl->running -= j->status == LBD_RUNNING;
 			lbd_client_put(s, j->cl);
 			j->cl = NULL;

@@ -13,11 +13,7 @@
  * are on disk, so only the missing ones render). */
 #include "server/sched/sched_int.h"
 
-#include <spawn.h>
 #include <sys/stat.h>
-#include <sys/wait.h>
-
-extern char **environ;
 
 #define OUT_CAP 4096
 
@@ -26,49 +22,11 @@ extern char **environ;
 static int
 run(char *const argv[], char *out, size_t cap)
 {
-	posix_spawn_file_actions_t fa;
-	int fds[2], st = 0, rc;
-	size_t got = 0;
-	pid_t pid;
+	lbd_spawn_result res;
 
-	out[0] = '\0';
-	if (pipe(fds) < 0)
+	if (lbd_spawn(argv, 1, out, cap, NULL, NULL, &res) < 0)
 		return -1;
-	posix_spawn_file_actions_init(&fa);
-	posix_spawn_file_actions_adddup2(&fa, fds[1], 1);
-	posix_spawn_file_actions_adddup2(&fa, fds[1], 2);
-	posix_spawn_file_actions_addclose(&fa, fds[0]);
-	posix_spawn_file_actions_addclose(&fa, fds[1]);
-	rc = posix_spawnp(&pid, argv[0], &fa, NULL, argv, environ);
-	posix_spawn_file_actions_destroy(&fa);
-	close(fds[1]);
-	if (rc != 0) {
-		close(fds[0]);
-		snprintf(out, cap, "cannot run %s: %s", argv[0], LB_STRERROR(rc));
-		return -1;
-	}
-	for (;;) {
-		char buf[512];
-		ssize_t r = read(fds[0], buf, sizeof buf);
-
-		if (r < 0 && errno == EINTR)
-			continue;
-		if (r <= 0)
-			break;
-		if (got + 1 < cap) {
-			size_t n = (size_t)r < cap - 1 - got ? (size_t)r :
-				   cap - 1 - got;
-
-			memcpy(out + got, buf, n);
-			got += n;
-			out[got] = '\0';
-		}
-	}
-	close(fds[0]);
-	while (waitpid(pid, &st, 0) < 0)
-		if (errno != EINTR)
-			return -1;
-	return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+	return res.signal == 0 ? res.status : -1;
 }
 
 /* The job's folder (absolute), from its first frame's path. */
@@ -165,30 +123,14 @@ out:
 	return rc;
 }
 
-/* The litblit CLI the tasks run: slurm_litblit, else the one next to
- * this litblitd. */
+/* The litblit CLI the tasks run: slurm_litblit, else litblit_cli. */
 static int
 litblit_path(lbd_sched *s, char *out, size_t cap)
 {
-	char self[PATH_MAX];
-	ssize_t n;
-	char *slash;
+	const char *cli = s->cfg.slurm_litblit[0] != '\0' ?
+			  s->cfg.slurm_litblit : s->cfg.litblit_cli;
 
-	if (s->cfg.slurm_litblit[0] != '\0')
-		return snprintf(out, cap, "%s", s->cfg.slurm_litblit) <
-		       (int)cap ? 0 : -1;
-	n = readlink("/proc/self/exe", self, sizeof self - 1);
-	if (n <= 0)
-		return -1;
-	self[n] = '\0';
-	if ((slash = strrchr(self, '/')) == NULL)
-		return -1;
-	*slash = '\0';
-	/* a libtool build runs .libs/lt-litblitd; the CLI's wrapper is
-	 * one folder up */
-	if (strlen(self) > 6 && strcmp(self + strlen(self) - 6, "/.libs") == 0)
-		self[strlen(self) - 6] = '\0';
-	return snprintf(out, cap, "%s/litblit", self) < (int)cap ? 0 : -1;
+	return snprintf(out, cap, "%s", cli) < (int)cap ? 0 : -1;
 }
 
 /* dir/slurm.sh: frames task*chunk .. +chunk-1 of the job. */

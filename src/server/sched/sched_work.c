@@ -1,5 +1,6 @@
 /* The scheduler's workers: pick the next frame round-robin, prepare a
- * job's plan once, render, encode and write frames. */
+ * job's plan once, render, encode and write frames; run the exports
+ * (sched_export.c). */
 #include "server/sched/sched_int.h"
 
 #include "io/prepare.h"
@@ -284,17 +285,20 @@ do_frame(lbd_sched *s, job *j, int f)
 	pthread_mutex_lock(&s->mu);
 }
 
-/* Choose the next piece of work (s->mu held): start a queued job when
- * there is room (sched_fair.c chooses whose), else take a frame or the
- * preparation of the running job whose turn it is. The chosen job gets a
- * reference. */
+/* Choose the next piece of work (s->mu held): an export a client waits
+ * for (sched_export.c, at most max_exports at once), else start a queued
+ * job when there is room (sched_fair.c chooses whose), else take a frame
+ * or the preparation of the running job whose turn it is. The chosen job
+ * gets a reference. */
 static int
-pick(lbd_sched *s, job **out, int *frame)
+pick(lbd_sched *s, job **out, int *frame, export_task **task)
 {
 	job *j;
 
 	if (s->stopping)
 		return W_NONE;
+	if ((*task = lbd_export_pick(s, out)) != NULL)
+		return W_EXPORT;
 	if ((j = lbd_fair_promote(s)) != NULL) {
 		lbd_job_set_status(s, j, LBD_RUNNING);
 		j->started = lb_clock_real();
@@ -330,10 +334,11 @@ lbd_sched_worker(void *arg)
 
 	pthread_mutex_lock(&s->mu);
 	while (!s->stopping) {
+		export_task *t = NULL;
 		job *j = NULL;
 		int f = -1;
 
-		switch (pick(s, &j, &f)) {
+		switch (pick(s, &j, &f, &t)) {
 		case W_PROMOTE:
 			pthread_mutex_unlock(&s->mu);
 			lbd_log("job %s running", j->id);
@@ -345,6 +350,9 @@ lbd_sched_worker(void *arg)
 			break;
 		case W_FRAME:
 			do_frame(s, j, f);
+			break;
+		case W_EXPORT:
+			lbd_export_run(s, j, t);
 			break;
 		default:
 			pthread_cond_wait(&s->work_cv, &s->mu);

@@ -395,9 +395,9 @@ job_dir(const lbd_store *s, const char *id, char *path, size_t cap,
 	return 0;
 }
 
-static int
-job_path(const lbd_store *s, const char *id, const char *file, char *path,
-	 size_t cap, lb_error *err)
+int
+lbd_store_job_file_path(const lbd_store *s, const char *id, const char *file,
+			char *path, size_t cap, lb_error *err)
 {
 	if (!job_file_valid(file))
 		return lb_error_set(err, LB_EINVAL, NULL,
@@ -433,7 +433,7 @@ lbd_store_job_write(lbd_store *s, const char *id, const char *file,
 {
 	char path[PATH_MAX];
 
-	if (job_path(s, id, file, path, sizeof path, err) < 0)
+	if (lbd_store_job_file_path(s, id, file, path, sizeof path, err) < 0)
 		return -1;
 	return write_counted(s, path, text, strlen(text), err);
 }
@@ -446,7 +446,7 @@ lbd_store_job_read(const lbd_store *s, const char *id, const char *file,
 	unsigned char *buf = NULL;
 	size_t len = 0;
 
-	if (job_path(s, id, file, path, sizeof path, err) < 0)
+	if (lbd_store_job_file_path(s, id, file, path, sizeof path, err) < 0)
 		return NULL;
 	if (lb_file_read(path, JOB_FILE_MAX, &buf, &len, err) < 0)
 		return NULL;

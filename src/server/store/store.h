@@ -69,6 +69,27 @@ int lbd_store_job_write(lbd_store *s, const char *id, const char *file,
 char *lbd_store_job_read(const lbd_store *s, const char *id, const char *file,
 			 lb_error *err);
 
+/* Path of the job's file `file` (a plain name: no '/', not starting with
+ * '.', under 64 bytes). 0, or -1 with an LB_EINVAL err for a bad name or
+ * id. */
+int lbd_store_job_file_path(const lbd_store *s, const char *id,
+			    const char *file, char *path, size_t cap,
+			    lb_error *err);
+
+/* Animation exports (store_export.c): files another process (the litblit
+ * CLI) writes into the job's folder, named "animation_..." by the caller,
+ * removed with the job. lbd_store_export_added counts one against the
+ * budget once it is in place; lbd_store_export_trim removes the oldest
+ * (by modification time) until at most `keep` are left, uncounting them,
+ * and returns how many went. */
+#define LBD_EXPORT_PREFIX "animation_"
+void lbd_store_export_added(lbd_store *s, const char *path);
+int lbd_store_export_trim(lbd_store *s, const char *id, int keep);
+/* Remove the temporary files an encode of `name` that was killed left in
+ * the job's folder (".<name>.XXXXXX"); the number removed. */
+int lbd_store_export_abandoned(lbd_store *s, const char *id,
+			       const char *name);
+
 /* Path of frame f's layer l: jobs/<id>/frame_NNNN.png for the final
  * layer, jobs/<id>/<layer>_NNNN.png for the others (the CLI's names; four
  * digits, as the daemon's frame limit is below 10000). 0 or -1 when it
