@@ -251,7 +251,7 @@ cli_tests = tests/cli/test_cli.sh tests/cli/test_anim.sh
 layer_tests = tests/check_layers.sh
 integration_tests = tests/integration/test_api.py tests/integration/test_security.py \
 	tests/integration/test_quota.py tests/integration/test_openapi.py \
-	tests/integration/test_preview.py \
+	tests/integration/test_preview.py tests/integration/test_export.py \
 	tests/integration/test_systemd.sh
 # Tests that need the machine to themselves: valgrind runs all of a
 # program's threads on one core, and the soak loads the daemon with clients

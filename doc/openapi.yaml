@@ -914,6 +914,232 @@ paths:
         '503':
           $ref: '#/components/responses/Unavailable'
 
+  /api/v1/jobs/{id}/animation.{format}:
+    parameters:
+      - $ref: '#/components/parameters/JobId'
+      - name: format
+        in: path
+        required: true
+        description: |
+          `webp`: animated WebP (libwebp), lossless by default, with alpha,
+          looping forever: what the browser form's player plays. `mp4`: H.264
+          yuv420p on `background` (no alpha). `webm`: VP9 with alpha
+          (yuva420p). `gif`: one palette made for the animation,
+          transparency, looping forever; at most 50 fps.
+        schema:
+          type: string
+          enum: [webp, mp4, webm, gif]
+    get:
+      tags: [frames]
+      operationId: getAnimation
+      summary: A succeeded job's frames of one layer as an animation
+      description: |
+        Made once, after the job has succeeded, on the worker pool (at most
+        `max_exports` at once, ahead of queued frames) by `litblit encode`;
+        never on an HTTP thread. The first request queues the encode and,
+        like every request while it runs, is answered `202` with
+        `Retry-After`: ask again. The file is then kept in the job's folder
+        (at most 8 variants a job, the oldest going first) and deleted with
+        the job. At the job's `fps`. Frames from odd sizes are padded to even
+        ones for MP4 and WebM (4:2:0 chroma).
+      parameters:
+        - name: layer
+          in: query
+          description: one of the layers the job renders (its `layers`)
+          schema:
+            $ref: '#/components/schemas/LayerName'
+            default: final
+        - name: quality
+          in: query
+          description: |
+            0..100, higher is better: WebP lossy at that quality (alpha kept
+            lossless), MP4 CRF 51..1, WebM CRF 63..0. Absent: the format's
+            default (WebP lossless, MP4 CRF 18, WebM CRF 24). GIF ignores it.
+          schema:
+            type: string
+            pattern: '^[0-9]+$'
+        - name: background
+          in: query
+          description: RRGGBB in hex (a leading `#` allowed); what MP4's frames are put on. The other formats keep alpha and ignore it.
+          schema:
+            type: string
+            pattern: '^#?[0-9A-Fa-f]{6}$'
+            default: ffffff
+        - $ref: '#/components/parameters/IfNoneMatch'
+        - name: Range
+          in: header
+          description: one byte range (`bytes=A-B`, `bytes=A-`, `bytes=-N`); several are answered with the whole file
+          schema:
+            type: string
+        - name: If-Range
+          in: header
+          description: the range only if the file still has this entity tag
+          schema:
+            type: string
+      responses:
+        '200':
+          description: the animation
+          headers:
+            ETag:
+              required: true
+              description: '`"<job id>-<variant>-<size>-<mtime>"`'
+              schema:
+                type: string
+                pattern: '^"[0-9a-f]{32}-[a-z0-9_.-]+"$'
+            Content-Disposition:
+              required: true
+              schema:
+                type: string
+                pattern: '^attachment; filename="[A-Za-z0-9._-]+-(final|base|detail|clusters|labels|guidance)\.(webp|mp4|webm|gif)"$'
+            Accept-Ranges:
+              required: true
+              schema:
+                type: string
+                const: bytes
+            Cache-Control:
+              required: true
+              schema:
+                type: string
+                const: private, max-age=86400
+          content:
+            image/webp:
+              schema:
+                type: string
+                contentMediaType: image/webp
+            video/mp4:
+              schema:
+                type: string
+                contentMediaType: video/mp4
+            video/webm:
+              schema:
+                type: string
+                contentMediaType: video/webm
+            image/gif:
+              schema:
+                type: string
+                contentMediaType: image/gif
+        '202':
+          description: queued or encoding; ask again after `Retry-After` seconds
+          headers:
+            Retry-After:
+              required: true
+              schema:
+                type: string
+                const: '1'
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [status, job, format, layer]
+                additionalProperties: false
+                properties:
+                  status:
+                    type: string
+                    enum: [queued, encoding]
+                  job:
+                    $ref: '#/components/schemas/JobId'
+                  format:
+                    type: string
+                    enum: [webp, mp4, webm, gif]
+                  layer:
+                    $ref: '#/components/schemas/LayerName'
+        '206':
+          description: the byte range asked for (`Content-Range`)
+          headers:
+            Content-Range:
+              required: true
+              schema:
+                type: string
+                pattern: '^bytes [0-9]+-[0-9]+/[0-9]+$'
+        '304':
+          $ref: '#/components/responses/NotModified'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '404':
+          description: '`no_such_job`'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Error'
+                properties:
+                  error:
+                    properties:
+                      code:
+                        const: no_such_job
+        '409':
+          description: |
+            `not_ready`: the job has not succeeded (queued or running: the
+            message says how far it is; failed or canceled: it never will);
+            `layer_not_rendered` (field `layer`): the job does not render that
+            layer (the message lists those it does)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Error'
+                properties:
+                  error:
+                    properties:
+                      code:
+                        enum: [not_ready, layer_not_rendered]
+        '416':
+          description: '`range_not_satisfiable`: no byte of the range is in the file (`Content-Range: bytes */<size>`)'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Error'
+                properties:
+                  error:
+                    properties:
+                      code:
+                        const: range_not_satisfiable
+        '421':
+          $ref: '#/components/responses/Misdirected'
+        '422':
+          description: |
+            `invalid_export`, naming the parameter (`format`, `layer`,
+            `quality`, `background`, `fps`) when there is one: a format or
+            value not accepted, a format that cannot hold the job (a GIF over
+            50 fps, an MP4 over 16384 pixels a side), or an animation over
+            `max_job_cost` (megapixels x frames)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Error'
+                properties:
+                  error:
+                    properties:
+                      code:
+                        const: invalid_export
+        '429':
+          description: '`too_many_exports`: 32 encodes are pending, retry after `Retry-After`; or `too_many_failures`'
+          headers:
+            Retry-After:
+              required: true
+              schema:
+                type: string
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Error'
+                properties:
+                  error:
+                    properties:
+                      code:
+                        enum: [too_many_exports, too_many_failures]
+        '500':
+          description: '`export_failed`: the encoder failed (the message says why; the next request tries again); `internal`, `store_failed`'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Error'
+                properties:
+                  error:
+                    properties:
+                      code:
+                        enum: [export_failed, internal, store_failed]
+        '503':
+          $ref: '#/components/responses/Unavailable'
+
   /api/v1/info:
     get:
       tags: [operations]
@@ -1427,6 +1653,10 @@ components:
         - no_frames
         - layer_not_rendered
         - frame_not_ready
+        - range_not_satisfiable
+        - invalid_export
+        - too_many_exports
+        - export_failed
         - method_not_allowed
         - conflict
         - too_large
@@ -1940,7 +2170,7 @@ components:
     # ---- the service description ----
     Info:
       type: object
-      required: [version, limits, defaults, choices, local, modes, samplings, interpolations, layers, mode_layers, input_types, auth, backend]
+      required: [version, limits, defaults, choices, local, modes, samplings, interpolations, layers, mode_layers, input_types, auth, backend, animation_formats]
       additionalProperties: false
       properties:
         version:
@@ -2087,6 +2317,12 @@ components:
           description: 'local: the daemon''s worker threads; slurm: one Slurm job array per job'
           type: string
           enum: [local, slurm]
+        animation_formats:
+          description: the formats of `GET /api/v1/jobs/{id}/animation.{format}`
+          type: array
+          items:
+            type: string
+            enum: [webp, mp4, webm, gif]
     LayerList:
       type: array
       minItems: 1

@@ -107,6 +107,38 @@ client_metrics(FILE *f, lbd_server *srv)
 }
 
 static void
+export_metrics(FILE *f, lbd_server *srv)
+{
+	lbd_export_stats es;
+
+	lbd_sched_export_stats(srv->sched, &es);
+	metric_head(f, "litblit_exports_total", "counter",
+		    "Animation encodes that ended (GET /api/v1/jobs/{id}/animation.*), by format and result.");
+	for (int k = 0; k < LB_ANIM_NFORMATS; k++) {
+		const char *name = lb_anim_format_name((lb_anim_format)k);
+
+		fprintf(f, "litblit_exports_total{format=\"%s\",result=\"made\"} %llu\n",
+			name, (unsigned long long)es.ok[k]);
+		fprintf(f, "litblit_exports_total{format=\"%s\",result=\"failed\"} %llu\n",
+			name, (unsigned long long)es.failed[k]);
+	}
+	metric_head(f, "litblit_export_seconds_total", "counter",
+		    "Wall time of the animation encodes that ended, by format.");
+	for (int k = 0; k < LB_ANIM_NFORMATS; k++) {
+		fprintf(f, "litblit_export_seconds_total{format=\"%s\"} ",
+			lb_anim_format_name((lb_anim_format)k));
+		put_num(f, es.seconds[k]);
+		fputc('\n', f);
+	}
+	metric_head(f, "litblit_exports_queued", "gauge",
+		    "Animation encodes waiting for a worker.");
+	fprintf(f, "litblit_exports_queued %d\n", es.queued);
+	metric_head(f, "litblit_exports_running", "gauge",
+		    "Animation encodes running now (at most max_exports).");
+	fprintf(f, "litblit_exports_running %d\n", es.running);
+}
+
+static void
 preview_metrics(FILE *f, lbd_server *srv)
 {
 	lbd_preview_stats ps;
@@ -201,6 +233,7 @@ lbd_api_metrics(lbd_request *r)
 
 	client_metrics(f, srv);
 	preview_metrics(f, srv);
+	export_metrics(f, srv);
 	if (lbd_store_budget(srv->store) > 0) {
 		metric_head(f, "litblit_store_bytes", "gauge",
 			    "Bytes the files of the state dir take (counted with max_store_bytes set).");
@@ -373,5 +406,13 @@ lbd_api_info(lbd_request *r)
 			"input_types", "image/png", "image/x-exr",
 			"auth", lbd_srv(r)->tokens != NULL,
 			"backend", c->backend == LBD_BACKEND_SLURM ? "slurm" : "local");
+	if (doc != NULL) {	/* GET /api/v1/jobs/{id}/animation.{format} */
+		json_t *af = json_array();
+
+		for (int k = 0; af != NULL && k < LB_ANIM_NFORMATS; k++)
+			json_array_append_new(af, json_string(
+				lb_anim_format_name((lb_anim_format)k)));
+		json_object_set_new(doc, "animation_formats", af);
+	}
 	return lbd_reply_json(r, MHD_HTTP_OK, doc);
 }
