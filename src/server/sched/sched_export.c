@@ -291,7 +291,9 @@ cli_message(const char *out, const char *dir, const char *id, char *msg,
 		snprintf(msg + used, cap - used, "%s", start);
 }
 
-/* Make t's file: 0, or -1 with err (the message names the format). */
+/* Make t's file: 0, 1 when a task before this one had made it (a request
+ * saw no file a moment before that task ended), or -1 with err (the
+ * message names the format). */
 static int
 encode(lbd_sched *s, job *j, const export_task *t, watch *w, lb_error *err)
 {
@@ -311,7 +313,7 @@ encode(lbd_sched *s, job *j, const export_task *t, watch *w, lb_error *err)
 		return lb_error_set(err, LB_EINTERNAL, NULL,
 				    "%s: the job's paths do not fit", fmt);
 	if (stat(path, &st) == 0)
-		return 0;	/* made by a task before this one */
+		return 1;
 	snprintf(dir, sizeof dir, "%s", frame);
 	if ((slash = strrchr(dir, '/')) != NULL)
 		*slash = '\0';
@@ -395,18 +397,19 @@ lbd_export_run(lbd_sched *s, job *j, export_task *t)
 	dt = lb_clock_mono() - t0;
 	if (rc == 0)
 		lbd_log("job %s: %s made in %.2f s", j->id, t->name, dt);
-	else
+	else if (rc < 0)
 		lbd_log("job %s: %s failed: %s", j->id, t->name, err.msg);
 
 	pthread_mutex_lock(&s->mu);
 	s->exports_running--;
 	if (rc == 0)
 		s->export_stats.ok[f]++;
-	else
+	else if (rc < 0)
 		s->export_stats.failed[f]++;
-	s->export_stats.seconds[f] += dt;
+	if (rc <= 0)
+		s->export_stats.seconds[f] += dt;
 	t->running = 0;
-	if (rc == 0 || (t->error = strdup(err.msg)) == NULL)
+	if (rc >= 0 || (t->error = strdup(err.msg)) == NULL)
 		unlink_task(j, t);
 	j->inflight--;
 	s->busy--;
