@@ -1,6 +1,8 @@
 // The daemon's HTTP API as the page uses it: JSON requests with the bearer
 // token when one is set, errors turned into ApiError carrying the daemon's
-// own message, and authenticated image/download URLs as blob: URLs.
+// own message, authenticated image/download URLs as blob: URLs, and files
+// the daemon makes on the first request (an animation), asked again while
+// it answers 202.
 
 const TOKEN_KEY = 'litblit.token';
 
@@ -181,10 +183,9 @@ export function forgetResources(prefix) {
   }
 }
 
-// Download with the token: fetch it whole, then save it under `name`.
-export async function downloadWithToken(url, name) {
-  const resp = await request('GET', url);
-  const obj = URL.createObjectURL(await resp.blob());
+// Save a Blob as a download named `name`.
+export function saveBlob(blob, name) {
+  const obj = URL.createObjectURL(blob);
   const a = document.createElement('a');
   a.href = obj;
   a.download = name;
@@ -192,4 +193,86 @@ export async function downloadWithToken(url, name) {
   a.click();
   a.remove();
   setTimeout(() => URL.revokeObjectURL(obj), 60000);
+}
+
+// Download with the token: fetch it whole, then save it under `name`.
+export async function downloadWithToken(url, name) {
+  const resp = await request('GET', url);
+  saveBlob(await resp.blob(), name);
+}
+
+// The file name of a Content-Disposition header, its base name only ('' when
+// it has none).
+export function dispositionName(header) {
+  const h = header || '';
+  let name = '';
+  const star = /filename\*\s*=\s*UTF-8''([^;\s]+)/i.exec(h);
+  if (star) {
+    try {
+      name = decodeURIComponent(star[1]);
+    } catch (_) { /* a malformed escape: the plain name below */ }
+  }
+  const m = name ? null : /filename\s*=\s*(?:"((?:[^"\\]|\\.)*)"|([^;\s]+))/i.exec(h);
+  if (m) name = m[1] !== undefined ? m[1].replace(/\\(.)/g, '$1') : m[2];
+  return name.replace(/^.*[/\\]/, '');
+}
+
+// Milliseconds a 202 asks to wait (Retry-After: seconds or a date),
+// 1 s when it says nothing readable; kept within 0.2..30 s.
+function retryAfterMs(resp) {
+  const v = (resp.headers.get('Retry-After') || '').trim();
+  let ms = 1000;
+  if (/^\d+$/.test(v)) ms = Number(v) * 1000;
+  else if (v && Number.isFinite(Date.parse(v))) ms = Date.parse(v) - Date.now();
+  return Math.min(30000, Math.max(200, ms));
+}
+
+function sleep(ms, signal) {
+  return new Promise((resolve, reject) => {
+    if (signal && signal.aborted) {
+      reject(new DOMException('aborted', 'AbortError'));
+      return;
+    }
+    const t = setTimeout(done, ms);
+    function done() {
+      if (signal) signal.removeEventListener('abort', stop);
+      resolve();
+    }
+    function stop() {
+      clearTimeout(t);
+      reject(new DOMException('aborted', 'AbortError'));
+    }
+    if (signal) signal.addEventListener('abort', stop, { once: true });
+  });
+}
+
+// A file the daemon makes on the first request (a job's animation): while
+// it answers 202, onPending(doc) hears its {"status": "queued"|"encoding",
+// ...} and the request is repeated after its Retry-After. Resolves to
+// {blob, name} (name from Content-Disposition, '' without one) once it
+// answers 200; rejects with ApiError on an error answer (the daemon's
+// message) and with an AbortError when `signal` aborts.
+export async function fetchMade(url, opts) {
+  const o = opts || {};
+  for (;;) {
+    const resp = await request('GET', url, { signal: o.signal });
+    if (resp.status !== 202) {
+      let blob;
+      try {
+        blob = await resp.blob();
+      } catch (err) {
+        if (err && err.name === 'AbortError') throw err;
+        throw new ApiError(0, 'network', 'the download was interrupted: ' + (err && err.message ? err.message : err), '');
+      }
+      return { blob, name: dispositionName(resp.headers.get('Content-Disposition')) };
+    }
+    let doc = null;
+    try {
+      doc = await resp.json();
+    } catch (_) {
+      doc = null;
+    }
+    if (o.onPending) o.onPending(doc || {});
+    await sleep(retryAfterMs(resp), o.signal);
+  }
 }

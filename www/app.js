@@ -325,7 +325,8 @@ async function main() {
   });
   info = await loadInfo();
 
-  player = new Player();
+  player = new Player((m) => showError(m));
+  window.litblitPlayer = player; // for the browser test
   tracker = new Tracker(player, () => jobs.refresh(), (m) => showError(m), showWarnings);
   inputs = new Inputs(info.limits || {}, info.input_types, inputsChanged, (msg, id) => {
     clearError();

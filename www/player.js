@@ -1,17 +1,32 @@
 // The Result section: an animation player over a job's frames (play/pause,
 // scrub, speed), the layer switch showing the same frame, and downloads of
-// the current frame and of the zip. Frames are decoded ahead of time so
-// playback does not flicker; frames not rendered yet are skipped.
+// the current frame, of the zip and of the animation (exports.js). Frames
+// are decoded ahead of time so playback does not flicker; frames not
+// rendered yet are skipped. Once the job has succeeded the player asks the
+// daemon for the shown layer's animated WebP (GET .../animation.webp, made
+// on that first request): when it is there, Play at 1x shows it (an <img>
+// the browser animates, the label following by the clock) instead of
+// stepping PNG frames, and pause or scrubbing go back to the PNG frame at
+// that position.
 
-import { downloadWithToken, needsToken, resourceURL } from './api.js';
+import { downloadWithToken, fetchMade, needsToken, resourceURL } from './api.js';
+import { AnimDownloads } from './exports.js';
 import { VIEW_LAYERS } from './form.js';
 
 const $ = (id) => document.getElementById(id);
 const pad4 = (n) => String(n).padStart(4, '0');
 const PRELOAD = 8;
+// browsers show a frame of 10 ms or less for 100 ms: above this rate (whole
+// milliseconds a frame in the WebP) PNG frames are stepped instead
+const ANIM_MAX_FPS = 90;
 
 export class Player {
-  constructor() {
+  // showError(message): puts a message in #error
+  constructor(showError) {
+    this.showError = showError || ((m) => {
+      $('error').textContent = m;
+      $('error').hidden = false;
+    });
     this.job = null;        // {id, name, total, fps, layers}
     this.ready = new Set(); // frame indices on the daemon
     this.cache = new Map(); // "layer/n" -> Promise<src>
@@ -22,6 +37,12 @@ export class Player {
     this.token = 0;         // invalidates pending loads of an old job
     this.follow = false;    // show frames as they arrive
     this.loop = 0;          // the current play() timer chain
+    this.succeeded = false; // the job has succeeded: its animations can be made
+    this.anims = new Map(); // layer -> {state: pending|ready|failed, blob, name}
+    this.abort = null;      // stops the job's animation requests
+    this.animating = false; // #player shows the animated WebP
+    this.animURL = '';      // its blob: URL
+    this.t0 = 0;            // when it started
     $('play').addEventListener('click', () => this.toggle());
     $('scrub').addEventListener('input', () => {
       this.pause();
@@ -31,7 +52,10 @@ export class Player {
     $('speed').addEventListener('change', () => this.reschedule());
     $('layer').addEventListener('change', () => {
       this.layer = $('layer').value;
-      this.show(this.current);
+      this.wantAnimation(this.layer);
+      this.animState();
+      if (this.playing) this.restart();
+      else this.show(this.current);
     });
     for (const id of ['download-frame', 'download-zip']) {
       $(id).addEventListener('click', (ev) => this.download(ev, $(id)));
@@ -39,14 +63,17 @@ export class Player {
     $('player').addEventListener('error', () => {
       $('frame-label').classList.add('warn');
     });
+    this.downloads = new AnimDownloads(this, this.showError);
     this.clear();
   }
 
   // A job's status document (with spec) to show; keeps nothing of the last one.
   setJob(doc) {
+    this.stopAnimation();
     this.pause();
     this.token++;
     this.cache.clear();
+    this.forgetAnimations();
     const spec = doc.spec || {};
     let layers = (spec.layers || ['final']).filter((l) => VIEW_LAYERS.includes(l));
     if (!layers.length) layers = (spec.layers || ['final']).slice(0, 1);
@@ -79,14 +106,27 @@ export class Player {
     else this.showEmpty('Waiting for the first frame…');
   }
 
+  // The job `id` (the one shown) has succeeded: ask for the animated WebP of
+  // the layer shown, and offer the animation downloads. Once per job.
+  succeededJob(id) {
+    if (!this.job || this.job.id !== id || this.succeeded) return;
+    this.succeeded = true;
+    this.abort = new AbortController();
+    this.downloads.enable();
+    this.wantAnimation(this.layer);
+  }
+
   clear() {
+    this.stopAnimation();
     this.pause();
     this.token++;
     this.job = null;
     this.ready.clear();
     this.cache.clear();
+    this.forgetAnimations();
     $('player').hidden = true;
     $('player').removeAttribute('src');
+    $('player').dataset.kind = '';
     this.showEmpty('Rendered frames play here.');
     $('scrub').disabled = true;
     $('scrub').max = '0';
@@ -101,6 +141,138 @@ export class Player {
       a.removeAttribute('download');
       a.setAttribute('aria-disabled', 'true');
     }
+  }
+
+  // The job's animations forgotten: requests stopped, blobs let go.
+  forgetAnimations() {
+    if (this.abort) this.abort.abort();
+    this.abort = null;
+    this.succeeded = false;
+    this.anims.clear();
+    if (this.animURL) URL.revokeObjectURL(this.animURL);
+    this.animURL = '';
+    this.downloads.reset();
+    this.animState();
+  }
+
+  animationURL(format, layer) {
+    return `/api/v1/jobs/${this.job.id}/animation.${format}?layer=${encodeURIComponent(layer)}`;
+  }
+
+  // The name a download of the animation gets when the daemon names none.
+  animationName(layer, format) {
+    return `${safeName(this.job.name)}-${layer}.${format}`;
+  }
+
+  // A layer's animated WebP once it is here ({blob, name}), else null.
+  animation(layer) {
+    const a = this.anims.get(layer);
+    return a && a.state === 'ready' ? a : null;
+  }
+
+  // Ask for a layer's animated WebP once (again after it failed), polling
+  // while the daemon encodes it; an error answer is shown in #error and
+  // the player keeps stepping PNG frames.
+  wantAnimation(layer) {
+    if (!this.succeeded || !this.job || !this.job.layers.includes(layer)) return;
+    const had = this.anims.get(layer);
+    if (had && had.state !== 'failed') return;
+    const a = { state: 'pending', blob: null, name: '' };
+    this.anims.set(layer, a);
+    const token = this.token;
+    fetchMade(this.animationURL('webp', layer), { signal: this.abort.signal }).then(({ blob, name }) => {
+      if (token !== this.token) return;
+      a.blob = blob;
+      a.name = name || this.animationName(layer, 'webp');
+      a.state = 'ready';
+      this.animState();
+    }, (err) => {
+      if (token !== this.token || (err && err.name === 'AbortError')) return;
+      a.state = 'failed';
+      this.animState();
+      this.showError(err.message);
+    });
+  }
+
+  // The shown layer's animated WebP on the play button (data-animation:
+  // pending, ready or failed; empty when none is asked for).
+  animState() {
+    const a = this.anims.get(this.layer);
+    $('play').dataset.animation = a ? a.state : '';
+  }
+
+  // Whether Play shows the animated WebP: it is here, every frame is in and
+  // it plays at its own speed.
+  canAnimate() {
+    return !!(this.job && this.animation(this.layer) && this.ready.size === this.job.total
+      && this.job.fps <= ANIM_MAX_FPS && (Number($('speed').value) || 1) === 1);
+  }
+
+  // Show the animated WebP from its start, for the timer chain `loop`: a
+  // blob: URL of its own each time, so that the browser starts it afresh.
+  async playAnimation(loop) {
+    const layer = this.layer;
+    const a = this.animation(layer);
+    const url = URL.createObjectURL(a.blob);
+    const pre = new Image();
+    pre.src = url;
+    try {
+      await pre.decode();
+    } catch (_) {
+      URL.revokeObjectURL(url);
+      a.state = 'failed'; // not a picture this browser can show: step frames
+      this.animState();
+      if (this.playing && loop === this.loop) this.schedule();
+      return;
+    }
+    if (!this.playing || loop !== this.loop || this.layer !== layer || !this.job) {
+      URL.revokeObjectURL(url);
+      return;
+    }
+    clearTimeout(this.timer);
+    if (this.animURL) URL.revokeObjectURL(this.animURL);
+    this.animURL = url;
+    this.animating = true;
+    const img = $('player');
+    img.src = url;
+    img.dataset.kind = 'webp';
+    img.alt = `Animation of the ${layer} layer, ${this.job.total} frames at ${this.job.fps} fps`;
+    img.hidden = false;
+    $('player-empty').hidden = true;
+    $('frame-label').classList.remove('warn');
+    this.t0 = performance.now();
+    this.current = -1;
+    this.animTick(loop);
+  }
+
+  // The frame the animated WebP is at, by the clock.
+  animFrame() {
+    return Math.floor((performance.now() - this.t0) * this.job.fps / 1000) % this.job.total;
+  }
+
+  // The label and scrub bar follow the animated WebP, a tick a frame.
+  animTick(loop) {
+    if (!this.playing || !this.animating || loop !== this.loop) return;
+    const t = (performance.now() - this.t0) * this.job.fps / 1000;
+    const n = Math.floor(t) % this.job.total;
+    if (n !== this.current) {
+      this.current = n;
+      this.update();
+    }
+    clearTimeout(this.timer);
+    this.timer = setTimeout(() => this.animTick(loop), Math.max(4, (Math.floor(t) + 1 - t) * 1000 / this.job.fps));
+  }
+
+  // Leave the animated WebP at the frame it is at (the caller shows it);
+  // false when it was not shown.
+  stopAnimation() {
+    if (!this.animating) return false;
+    this.current = this.animFrame();
+    this.animating = false;
+    clearTimeout(this.timer);
+    this.timer = 0;
+    this.update();
+    return true;
   }
 
   showEmpty(text) {
@@ -151,9 +323,10 @@ export class Player {
     const token = this.token, layer = this.layer;
     try {
       const src = await this.load(layer, n);
-      if (token !== this.token || this.current !== n || this.layer !== layer) return;
+      if (token !== this.token || this.current !== n || this.layer !== layer || this.animating) return;
       const img = $('player');
       img.src = src;
+      img.dataset.kind = 'png';
       img.alt = `Frame ${n + 1} of ${this.job.total}, ${layer} layer`;
       img.hidden = false;
       $('player-empty').hidden = true;
@@ -210,10 +383,13 @@ export class Player {
     $('play').setAttribute('aria-pressed', 'true');
     $('play').querySelector('.play-text').textContent = 'Pause';
     $('play').classList.add('playing');
-    this.schedule();
+    if (this.canAnimate()) this.playAnimation(this.loop);
+    else this.schedule();
   }
 
+  // Stop; from the animated WebP, show the PNG frame it was at.
   pause() {
+    const wasAnimating = this.stopAnimation();
     this.playing = false;
     clearTimeout(this.timer);
     this.timer = 0;
@@ -221,11 +397,30 @@ export class Player {
     b.setAttribute('aria-pressed', 'false');
     b.querySelector('.play-text').textContent = 'Play';
     b.classList.remove('playing');
+    if (wasAnimating) this.show(this.current);
   }
 
+  // The speed changed: frames at the new pace (the WebP plays at 1x only;
+  // stepping goes over to it when it loops).
   reschedule() {
-    if (this.playing) {
-      this.loop++;
+    if (!this.playing) return;
+    if (this.animating) {
+      if (!this.canAnimate()) this.restart();
+      return;
+    }
+    this.loop++;
+    this.schedule();
+  }
+
+  // Play on after a change of layer or speed: that layer's animated WebP
+  // from its start when it can, else its frames from the current one.
+  restart() {
+    this.stopAnimation();
+    this.loop++;
+    if (this.canAnimate()) {
+      this.playAnimation(this.loop);
+    } else {
+      this.show(this.current);
       this.schedule();
     }
   }
@@ -251,8 +446,14 @@ export class Player {
 
   async step(loop) {
     if (!this.playing || loop !== this.loop) return;
+    const n = this.next();
+    // looping to the start: the animated WebP from there, once it is here
+    if (n <= this.current && this.canAnimate()) {
+      this.playAnimation(loop);
+      return;
+    }
     const t0 = performance.now();
-    await this.show(this.next());
+    await this.show(n);
     if (!this.playing || loop !== this.loop) return;
     this.schedule(Math.max(0, this.frameDelay() - (performance.now() - t0)));
   }
@@ -265,11 +466,7 @@ export class Player {
     }
     if (!needsToken()) return;
     ev.preventDefault();
-    downloadWithToken(a.getAttribute('href'), a.download || 'download').catch((err) => {
-      const e = $('error');
-      e.textContent = err.message;
-      e.hidden = false;
-    });
+    downloadWithToken(a.getAttribute('href'), a.download || 'download').catch((err) => this.showError(err.message));
   }
 }
 

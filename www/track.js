@@ -167,6 +167,7 @@ export class Tracker {
     if (TERMINAL.has(doc.status)) {
       this.stop();
       if (doc.status === 'failed' && doc.error) this.showError(doc.error);
+      if (doc.status === 'succeeded') this.player.succeededJob(doc.id);
       this.onEnd(doc);
     }
   }

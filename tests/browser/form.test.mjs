@@ -4,11 +4,12 @@
 //   node form.test.mjs URL OUTDIR INDIR
 //
 // URL is the daemon's base (http://127.0.0.1:PORT), OUTDIR receives the
-// screenshots (form.png, finished.png, phone.png, conventions.png) and the
-// downloads, INDIR holds `litblit sample -o INDIR --size N` (exemplar.png,
-// normals.png) and, made by tests/exrgen from normals.png, normals-dx.exr
-// (DirectX-style: y down) and normals-world.exr (world space, seen by the
-// camera-to-world matrix in camera.json).
+// screenshots (form.png, finished.png, player.png, player-phone.png,
+// phone.png, conventions.png) and the downloads (frame.png, frames.zip,
+// anim-*.{webp,mp4,webm,gif}), INDIR holds `litblit sample -o INDIR --size
+// N` (exemplar.png, normals.png) and, made by tests/exrgen from
+// normals.png, normals-dx.exr (DirectX-style: y down) and normals-world.exr
+// (world space, seen by the camera-to-world matrix in camera.json).
 // Prints one "ok - ..." / "not ok - ..." line per check and "N passed, M
 // failed"; exits 1 on any failure. Every request the page makes must stay
 // on 127.0.0.1 and the page must log no console error.
@@ -152,6 +153,13 @@ try {
     if (u === '/api/v1/assets') assetPosts.push({ type: req.headers()['content-type'] || '', req });
     if (u === '/api/v1/jobs') jobPosts.push({ body: req.postDataBuffer() || Buffer.alloc(0), req });
   });
+  // the animations the page asks for, each once a phase
+  const animAsked = [];
+  page.on('request', (req) => {
+    const m = /\/api\/v1\/jobs\/([0-9a-f]+)\/animation\.(\w+)\?(?:.*&)?layer=(\w+)/.exec(req.url());
+    if (m && !animAsked.some((a) => a.job === m[1] && a.format === m[2] && a.layer === m[3] && a.phase === phase))
+      animAsked.push({ job: m[1], format: m[2], layer: m[3], phase });
+  });
 
   const text = (sel) => page.locator(sel).innerText();
   const visible = (sel) => page.locator(sel).isVisible();
@@ -176,7 +184,8 @@ try {
       const ids = ['exemplar-file', 'normal-files', 'use-sample', 'exemplar-preview', 'normal-preview',
         'mode', 'frames', 'fps', 'theta-start', 'theta-end', 'phi-start', 'phi-end', 'k', 'sigma',
         'render', 'progress', 'status', 'thumbs', 'error', 'player', 'play', 'scrub', 'speed',
-        'frame-label', 'layer', 'download-frame', 'download-zip', 'jobs', 'token',
+        'frame-label', 'layer', 'download-frame', 'download-zip', 'anim-format', 'download-anim',
+        'anim-status', 'jobs', 'token',
         'conventions', 'conventions-summary', 'guide-space', 'guide-y', 'guide-z', 'guide-encoding',
         'guide-projection', 'guide-fov', 'guide-layer', 'guide-camera', 'camera-file', 'warnings', 'rest-json'];
       const missing = await page.evaluate((l) => l.filter((id) => !document.getElementById(id)), ids);
@@ -460,6 +469,126 @@ try {
         await page.evaluate(() => window.scrollTo(0, 0));
         await page.screenshot({ path: path.join(outDir, 'finished.png') });
       });
+
+      // 4b. the animations: the player's animated WebP, the downloads
+      phase = 'animation';
+      const asked = (layer) => animAsked.some((a) => a.job === jobId && a.format === 'webp' && a.layer === layer);
+      await check('the succeeded job\'s animated WebP is asked for, for each layer the player showed (final, clusters)', async () => {
+        await page.waitForFunction(() => document.querySelector('#play').dataset.animation === 'ready', null, { timeout: WAIT });
+        for (const l of ['final', 'clusters']) if (!asked(l)) return `no animation.webp?layer=${l} asked for: ${JSON.stringify(animAsked)}`;
+      });
+      await check('Play shows the animated WebP: image/webp ("RIFF....WEBP"), as large as a frame, animated by the browser, the label moving', async () => {
+        const png = Buffer.from(await (await fetch(`${base}/api/v1/jobs/${jobId}/frames/0.png`)).arrayBuffer());
+        const fw = png.readUInt32BE(16), fh = png.readUInt32BE(20);
+        await page.click('#play');
+        // what is shown is read in the evaluation that sees it loaded
+        const got = await (await page.waitForFunction(() => {
+          const im = document.querySelector('#player');
+          const pl = window.litblitPlayer;
+          return im.dataset.kind === 'webp' && im.complete && im.naturalWidth > 0
+            && [im.src, pl.animURL, im.naturalWidth, im.naturalHeight, document.querySelector('#play').getAttribute('aria-pressed')];
+        }, null, { timeout: WAIT })).jsonValue();
+        const [src, own, w, h, pressed] = got;
+        if (pressed !== 'true') return `aria-pressed is "${pressed}"`;
+        if (!src.startsWith('blob:') || src !== own) return `#player src "${src}" is not the player's animation (${own})`;
+        if (w !== fw || h !== fh) return `the WebP is ${w}x${h}, a frame ${fw}x${fh}`;
+        // its bytes: the blob the src was made of (a fetch of a blob: URL
+        // is outside the page's CSP)
+        const r = await page.evaluate(async () => {
+          const a = window.litblitPlayer.animation('final');
+          const head = Array.from(new Uint8Array(await a.blob.slice(0, 12).arrayBuffer()));
+          return { type: a.blob.type, head, size: a.blob.size };
+        });
+        const head = Buffer.from(r.head);
+        if (r.type !== 'image/webp') return `the animation's type is "${r.type}"`;
+        if (head.toString('latin1', 0, 4) !== 'RIFF' || head.toString('latin1', 8, 12) !== 'WEBP')
+          return `the animation starts ${head.toString('hex')}, not RIFF....WEBP`;
+        // what the browser paints (a canvas would get the first frame only)
+        const pics = new Set(), labels = new Set();
+        for (let i = 0; i < 8 && (pics.size < 2 || labels.size < 2); i++) {
+          pics.add(crypto.createHash('sha1').update(await page.locator('#player').screenshot()).digest('hex'));
+          labels.add(await text('#frame-label'));
+          await page.waitForTimeout(30);
+        }
+        if (await page.getAttribute('#player', 'src') !== src) return 'the WebP was replaced while playing';
+        if (pics.size < 2) return 'the player showed one picture in 8 screenshots: not animated';
+        if (labels.size < 2) return `the label stayed "${[...labels][0]}"`;
+        note(`animated WebP ${w}x${h}, ${r.size} bytes; ${pics.size} pictures, labels ${[...labels].join(' | ')}`);
+      });
+      await check('pause: the PNG frame at the label\'s position is shown again', async () => {
+        await page.click('#play');
+        const pressed = await page.getAttribute('#play', 'aria-pressed');
+        if (pressed !== 'false') return `aria-pressed is "${pressed}"`;
+        const [n, label, w] = await (await page.waitForFunction(() => {
+          const im = document.querySelector('#player');
+          const m = /\/frames\/(\d+)\.png\?layer=final\b/.exec(im.src);
+          return im.dataset.kind === 'png' && m && im.complete && im.naturalWidth > 0
+            && [Number(m[1]), document.querySelector('#frame-label').textContent.trim(), im.naturalWidth];
+        }, null, { timeout: WAIT })).jsonValue();
+        if (label !== `frame ${n + 1} / ${FRAMES}`) return `frame ${n} is shown, the label says "${label}"`;
+        note(`paused at frame ${n} (${w} px)`);
+      });
+      const SIGS = {
+        webp: [(b) => b.toString('latin1', 0, 4) === 'RIFF' && b.toString('latin1', 8, 12) === 'WEBP', 'RIFF....WEBP'],
+        mp4: [(b) => b.toString('latin1', 4, 8) === 'ftyp', '"ftyp" at 4'],
+        webm: [(b) => b.subarray(0, 4).toString('hex') === '1a45dfa3', '1A 45 DF A3'],
+        gif: [(b) => b.toString('latin1', 0, 6) === 'GIF89a', 'GIF89a'],
+      };
+      const saved = new Map(); // extension -> {name, bytes}
+      await check('Download animation in WebP, MP4, WebM and GIF: "encoding…" while the daemon makes them, then four files', async () => {
+        const dls = [];
+        const onDl = (d) => dls.push(d);
+        page.on('download', onDl);
+        try {
+          for (const f of Object.keys(SIGS)) {
+            await page.selectOption('#anim-format', f);
+            await page.click('#download-anim');
+          }
+          await page.waitForFunction(() => /encoding…/.test(document.querySelector('#anim-status').textContent),
+            null, { timeout: WAIT });
+          note(`#anim-status: ${await text('#anim-status')}`);
+          const t0 = Date.now();
+          while (dls.length < 4 && Date.now() - t0 < 2 * WAIT) await page.waitForTimeout(50);
+        } finally {
+          page.off('download', onDl);
+        }
+        for (const d of dls) {
+          const name = d.suggestedFilename();
+          const f = path.join(outDir, 'anim-' + name);
+          await d.saveAs(f);
+          saved.set(path.extname(name).slice(1), { name, bytes: fs.readFileSync(f) });
+        }
+        if (dls.length !== 4) return `${dls.length} downloads: ${[...saved.values()].map((v) => v.name).join(', ')}; #anim-status "${await text('#anim-status')}"`;
+        if (await visible('#error')) return `#error: ${await text('#error')}`;
+      });
+      for (const [ext, [isIt, sig]] of Object.entries(SIGS)) {
+        await check(`the ${ext} download: ${sig}, its name *-final.${ext}`, async () => {
+          const v = saved.get(ext);
+          if (!v) return `no *.${ext} among the downloads (${[...saved.values()].map((x) => x.name).join(', ')})`;
+          if (!v.name.endsWith(`-final.${ext}`)) return `named "${v.name}"`;
+          if (!isIt(v.bytes)) return `${v.name} starts ${v.bytes.subarray(0, 12).toString('hex')}`;
+          note(`${v.name}: ${v.bytes.length} bytes`);
+        });
+      }
+      await check('screenshot of the player and its downloads (player.png)', async () => {
+        await page.locator('#sec-result').screenshot({ path: path.join(outDir, 'player.png') });
+      });
+      await check('phone size (390x844): the downloads row fits, no sideways scrolling (player-phone.png)', async () => {
+        await page.setViewportSize({ width: 390, height: 844 });
+        try {
+          await page.waitForTimeout(200);
+          await page.locator('#sec-result .downloads').scrollIntoViewIfNeeded();
+          await page.locator('#sec-result').screenshot({ path: path.join(outDir, 'player-phone.png') });
+          const [w, out] = await page.evaluate(() => [document.documentElement.scrollWidth,
+            [...document.querySelectorAll('.downloads a, .downloads select, .downloads button')]
+              .filter((e) => { const r = e.getBoundingClientRect(); return r.left < 0 || r.right > 390 || r.width < 40; })
+              .map((e) => e.id)]);
+          if (w > 391) return `the page is ${w} px wide`;
+          if (out.length) return `outside the screen or squeezed: #${out.join(', #')}`;
+        } finally {
+          await page.setViewportSize({ width: 1280, height: 900 });
+        }
+      });
     }
 
     // 5. a bad input: a text file as the exemplar
@@ -500,6 +629,11 @@ try {
           && document.querySelector('#player').naturalWidth > 0, jobId, { timeout: WAIT }).catch(() => {});
         const src = await page.getAttribute('#player', 'src');
         if (!src || !src.includes(jobId)) return `#player src "${src}" is not job ${jobId}`;
+      });
+      await check('the reopened job\'s animated WebP is asked for again and is ready for Play', async () => {
+        await page.waitForFunction(() => document.querySelector('#play').dataset.animation === 'ready', null, { timeout: WAIT });
+        if (!animAsked.some((a) => a.job === jobId && a.format === 'webp' && a.layer === 'final' && a.phase === 'reopen'))
+          return 'no animation.webp?layer=final asked for after the reload';
       });
       await check('"delete" removes the job from the list and the daemon', async () => {
         await page.locator('#jobs > li .job-delete').first().click();
