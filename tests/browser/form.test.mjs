@@ -835,7 +835,9 @@ try {
         }, { b64: wexr.toString('base64'), name: 'normals-world.exr' });
         const before = assetPosts.length;
         await page.dispatchEvent('#normal-preview', 'drop', { dataTransfer: dt });
-        await page.waitForFunction(() => /normals-world\.exr/.test(document.querySelector('#normal-info').textContent),
+        // the map's size, not "Checking normals-world.exr with the daemon…",
+        // which is shown before the upload starts
+        await page.waitForFunction(() => /normals-world\.exr · .*OpenEXR/.test(document.querySelector('#normal-info').textContent),
           null, { timeout: WAIT });
         const posts = assetPosts.slice(before);
         if (posts.length !== 1 || posts[0].type !== 'image/x-exr') return `uploads: ${JSON.stringify(posts.map((p) => p.type))}`;
