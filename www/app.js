@@ -325,7 +325,7 @@ async function main() {
   });
   info = await loadInfo();
 
-  player = new Player((m) => showError(m));
+  player = new Player((m) => showError(m), info.animation_formats);
   window.litblitPlayer = player; // for the browser test
   tracker = new Tracker(player, () => jobs.refresh(), (m) => showError(m), showWarnings);
   inputs = new Inputs(info.limits || {}, info.input_types, inputsChanged, (msg, id) => {

@@ -14,8 +14,20 @@ const LABELS = { webp: 'WebP', mp4: 'MP4', webm: 'WebM', gif: 'GIF' };
 export class AnimDownloads {
   // player: the Player (its job, layer and animated WebPs);
   // showError(message): puts a message in #error
-  constructor(player, showError) {
+  // formats: the daemon's (GET /api/v1/info's animation_formats), in its
+  // order; the page's four when it names none
+  constructor(player, showError, formats) {
     this.player = player;
+    if (Array.isArray(formats) && formats.length) {
+      const sel = $('anim-format');
+      sel.replaceChildren(...formats.map((f, i) => {
+        const o = document.createElement('option');
+        o.value = f;
+        o.textContent = LABELS[f] || f.toUpperCase();
+        o.selected = i === 0;
+        return o;
+      }));
+    }
     this.showError = showError;
     this.pending = new Map(); // "format/layer" -> what #anim-status says of it
     this.abort = null;        // stops the job's requests; null: nothing to offer

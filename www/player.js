@@ -21,8 +21,9 @@ const PRELOAD = 8;
 const ANIM_MAX_FPS = 90;
 
 export class Player {
-  // showError(message): puts a message in #error
-  constructor(showError) {
+  // showError(message): puts a message in #error; formats: the animation
+  // formats the daemon makes (GET /api/v1/info)
+  constructor(showError, formats) {
     this.showError = showError || ((m) => {
       $('error').textContent = m;
       $('error').hidden = false;
@@ -63,7 +64,7 @@ export class Player {
     $('player').addEventListener('error', () => {
       $('frame-label').classList.add('warn');
     });
-    this.downloads = new AnimDownloads(this, this.showError);
+    this.downloads = new AnimDownloads(this, this.showError, formats);
     this.clear();
   }
 
