@@ -243,7 +243,7 @@ lb_cli_render(const lb_spec *spec, const lb_cli_run *run)
 {
 	render_ctx c;
 	lb_plan *plan = NULL;
-	lb_prepare_inputs in = { (void *)spec, read_exemplar, read_map0 };
+	lb_prepare_inputs in = { (void *)spec, read_exemplar, read_map0, NULL };
 	lb_prepared prep;
 	lb_error err;
 	int st = LB_EXIT_OK, failed = -1;

@@ -221,6 +221,13 @@ cluster(const lb_plan *p, const lb_guide *g, const float *n,
 int
 lb_plan_add_map(lb_plan *p, const lb_guide *map, lb_error *err)
 {
+	return lb_plan_add_map_until(p, map, NULL, err);
+}
+
+int
+lb_plan_add_map_until(lb_plan *p, const lb_guide *map, const lb_cancel *stop,
+		      lb_error *err)
+{
 	const lb_spec *spec = &p->spec;
 
 	if (spec->n_normals > 1)
@@ -248,8 +255,10 @@ lb_plan_add_map(lb_plan *p, const lb_guide *map, lb_error *err)
 	    lb_plan_set_surface(p, map, err) < 0)
 		return -1;
 	if (spec->mode == LB_MODE_MULTILAYER) {
-		p->cl0 = cluster(p, map, p->g0, NULL, err);
-		if (p->cl0 == NULL)
+		if (lb_cancel_check(stop, err) < 0)
+			return -1;
+		p->cl0 = cluster(p, map, p->g0, stop, err);
+		if (p->cl0 == NULL || lb_cancel_check(stop, err) < 0)
 			return -1;
 	}
 	if (fixed_point(spec) && (p->cl0 == NULL || p->cl0->k <= 65536)) {

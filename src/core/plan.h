@@ -47,6 +47,11 @@ lb_plan *lb_plan_new(const lb_spec *spec, const lb_image *exemplar,
 lb_plan *lb_plan_alloc(const lb_spec *spec, lb_error *err);
 int lb_plan_add_exemplar(lb_plan *plan, const lb_image *exemplar, lb_error *err);
 int lb_plan_add_map(lb_plan *plan, const lb_guide *map, lb_error *err);
+/* lb_plan_add_map that `stop` ends early (between its stages and the
+ * clustering's iterations): -1 with LB_ECANCELED, the plan then only fit
+ * for lb_plan_free. */
+int lb_plan_add_map_until(lb_plan *plan, const lb_guide *map,
+			  const lb_cancel *stop, lb_error *err);
 
 /* Give a job whose maps have position passes (lb_guide.pos) the cubes
  * that every frame's surface clustering starts from: frame 0's

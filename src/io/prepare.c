@@ -21,7 +21,8 @@ map_half_run(void *arg)
 
 	o->map = h->in->map(h->in->ctx, &o->map_err);
 	if (o->map != NULL)
-		o->map_rc = lb_plan_add_map(h->plan, o->map, &o->map_err);
+		o->map_rc = lb_plan_add_map_until(h->plan, o->map, h->in->stop,
+						  &o->map_err);
 	return NULL;
 }
 

@@ -30,7 +30,7 @@ typedef struct lbd_config {
 	int max_client_frames;		/* 20000: frames one client may have
 					 * queued or rendering; 0 = no cap */
 	int max_client_running_jobs;	/* 0 = no cap besides the scheduler's */
-	int frame_timeout_s;		/* 600: a frame's wall-clock limit; 0 = none */
+	int frame_timeout_s;		/* 600: a frame's (a preparation's, an export's) wall-clock limit; 0 = none */
 	uint64_t max_store_bytes;	/* 0 = no budget: the state dir's size */
 	int max_previews;		/* 2: previews rendering at once */
 	size_t preview_cache_bytes;	/* 256 MiB: prepared previews kept */

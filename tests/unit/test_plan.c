@@ -542,6 +542,60 @@ test_render_until(void **state)
 	lb_image_free(ex);
 }
 
+/* a one-map job's clustering stops for its flag or its deadline; not
+ * stopped, it gives the plan lb_plan_add_map gives */
+static void
+test_add_map_until(void **state)
+{
+	(void)state;
+	lb_image *ex = lit_exemplar(64);
+	lb_guide *g = tu_bumpy_guide(96, 96);
+	atomic_int flag = 1;
+	lb_cancel canceled = { &flag, 0.0 }, late = { NULL, 0.0 };
+	lb_spec s;
+	lb_frame a, b;
+	lb_error err;
+	lb_plan *p, *q;
+
+	lb_spec_init(&s);
+	s.layers = LB_LAYER_BIT(LB_LAYER_FINAL);
+	p = lb_plan_alloc(&s, &err);
+	assert_non_null(p);
+	assert_int_equal(lb_plan_add_exemplar(p, ex, &err), 0);
+	assert_int_equal(lb_plan_add_map_until(p, g, &canceled, &err), -1);
+	assert_int_equal(err.code, LB_ECANCELED);
+	assert_string_equal(err.msg, "canceled");
+	lb_plan_free(p);
+
+	late.deadline = lb_clock_mono() - 1.0;
+	p = lb_plan_alloc(&s, &err);
+	assert_non_null(p);
+	assert_int_equal(lb_plan_add_map_until(p, g, &late, &err), -1);
+	assert_int_equal(err.code, LB_ECANCELED);
+	assert_int_equal(lb_cancel_timed_out(&late), 1);
+	lb_plan_free(p);
+
+	late.deadline = lb_clock_mono() + 3600.0;
+	p = lb_plan_alloc(&s, &err);
+	q = lb_plan_new(&s, ex, g, &err);
+	assert_non_null(p);
+	assert_non_null(q);
+	assert_int_equal(lb_plan_add_exemplar(p, ex, &err), 0);
+	assert_int_equal(lb_plan_add_map_until(p, g, &late, &err), 0);
+	assert_int_equal(lb_plan_render(p, 0, NULL, &a, &err), 0);
+	assert_int_equal(lb_plan_render(q, 0, NULL, &b, &err), 0);
+	assert_memory_equal(a.layer[LB_LAYER_FINAL]->data,
+			    b.layer[LB_LAYER_FINAL]->data,
+			    a.layer[LB_LAYER_FINAL]->stride *
+			    (size_t)a.layer[LB_LAYER_FINAL]->h);
+	lb_frame_release(&a);
+	lb_frame_release(&b);
+	lb_plan_free(p);
+	lb_plan_free(q);
+	lb_guide_free(g);
+	lb_image_free(ex);
+}
+
 /* a local edit pointing at +x brightens the region it covers */
 static void
 test_local_edit_brightens(void **state)
@@ -741,6 +795,7 @@ main(void)
 		cmocka_unit_test(test_threads_and_order),
 		cmocka_unit_test(test_sequence),
 		cmocka_unit_test(test_render_until),
+		cmocka_unit_test(test_add_map_until),
 		cmocka_unit_test(test_local_edit_brightens),
 		cmocka_unit_test(test_fixed_point_matches_float),
 		cmocka_unit_test(test_plan_in_parts),

@@ -70,12 +70,17 @@ prep_map(void *ctx, lb_error *err)
  * thread of its own with more than one worker); the exemplar's error, if
  * any, is the one reported. */
 static int
-prepare_inputs(lbd_sched *s, const job *j, detached *out, lb_error *err)
+prepare_inputs(lbd_sched *s, job *j, detached *out, lb_error *err)
 {
 	prep_ctx c = { s, j };
-	lb_prepare_inputs in = { &c, prep_exemplar, prep_map };
+	lb_cancel stop = { &j->stop, 0.0 };
+	lb_prepare_inputs in = { &c, prep_exemplar, prep_map, &stop };
+	double t0 = lb_clock_mono();
 	lb_prepared p;
 	int rc;
+
+	if (s->cfg.frame_timeout_s > 0)
+		stop.deadline = t0 + s->cfg.frame_timeout_s;
 
 	out->plan = lb_plan_alloc(&j->spec, err);
 	if (out->plan == NULL)
@@ -85,6 +90,10 @@ prepare_inputs(lbd_sched *s, const job *j, detached *out, lb_error *err)
 	out->map = p.map;
 	if (rc < 0) {
 		*err = *lb_prepared_error(&p);
+		if (err->code == LB_ECANCELED && lb_cancel_timed_out(&stop))
+			lb_error_set(err, LB_ECANCELED, NULL,
+				     "the preparation stopped after %.0f s: it took longer than frame_timeout (%d s)",
+				     lb_clock_mono() - t0, s->cfg.frame_timeout_s);
 		return -1;
 	}
 	/* a sequence with position passes: every frame's surface clustering
