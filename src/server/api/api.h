@@ -69,14 +69,6 @@ json_t *lbd_api_load_doc(lbd_request *r, const unsigned char *buf, size_t len,
 int lbd_api_parse_job(lbd_request *r, const json_t *doc, lb_spec *spec,
 		      enum MHD_Result *ret);
 
-/* api_jobs.c: a multipart request whose "job" part is a JSON object
- * holding the job document under `key`, with the images as parts
- * ("exemplar", "normal", "position", as for POST /api/v1/jobs): the job
- * document with the parts' asset ids into spec, the parts checked and,
- * once the job is valid, stored. Returns the job part's object (the
- * caller's reference), or NULL with the answer queued (*ret). */
-json_t *lbd_api_multipart_job(lbd_request *r, const char *key, lb_spec *spec,
-			      enum MHD_Result *ret);
 
 /* api_docs.c: the URL of frame f of job id into buf; its length, or -1
  * when it does not fit. */
@@ -196,6 +188,65 @@ int lbd_api_put_image(lbd_server *srv, const void *data, size_t len,
 /* api_assets.c: {"id","width","height","channels","bit_depth","bytes"}
  * (new reference, NULL when out of memory). */
 json_t *lbd_api_asset_json(const lbd_asset *a);
+
+/* api_multipart.c: a job sent as multipart/form-data. An uploaded file:
+ * its part, the part's file name, the job field it is for and the asset
+ * it was checked to be (stored once the job is accepted). */
+typedef struct lbd_upload {
+	const lbd_part *part;
+	const char *filename;
+	char field[48];		/* "exemplar", "normals[i]", ... */
+	char id[LBD_ASSET_ID_LEN + 1];
+	lbd_asset a;
+} lbd_upload;
+
+/* A multipart body's parts: the "job" part, and in `all` the exemplar (ex,
+ * or NULL), then nn normal maps (nm), then np position passes (pos), in
+ * part order. */
+typedef struct lbd_parts {
+	const lbd_part *job;
+	lbd_upload *all, *ex, *nm, *pos;
+	size_t nex, nn, np;
+} lbd_parts;
+
+/* api_multipart.c, each 0 or -1 with the answer queued (*ret):
+ * lbd_api_parts_collect sorts r's parts (one "job", at most one
+ * "exemplar", any "normal" and "position" files; 400 bad_multipart
+ * otherwise); lbd_api_parts_check checks the files as uploads are
+ * (nothing stored); lbd_api_parts_point points the job document (an
+ * object; anything else is left to the parser) at them: an absent
+ * exemplar, normals or guide.position takes them in part order, a file
+ * name the part's asset id; lbd_api_parts_store stores them. Free with
+ * lbd_api_parts_free, whatever happened. */
+int lbd_api_parts_collect(lbd_request *r, lbd_parts *p, enum MHD_Result *ret);
+int lbd_api_parts_check(lbd_request *r, lbd_parts *p, enum MHD_Result *ret);
+int lbd_api_parts_point(lbd_request *r, json_t *job, const lbd_parts *p,
+			enum MHD_Result *ret);
+int lbd_api_parts_store(lbd_request *r, lbd_parts *p, enum MHD_Result *ret);
+void lbd_api_parts_free(lbd_parts *p);
+
+/* api_multipart.c: lb_job_from_json's resolver of asset references: an
+ * asset id in the store, or one of `pending` (checked parts not stored
+ * yet). It sets `unknown` when a reference was not one, so that the
+ * answer says "unknown_asset" rather than "invalid_job". */
+typedef struct lbd_resolve {
+	lbd_store *store;
+	int multipart;			/* the messages speak of file names */
+	int unknown;
+	const lbd_upload *pending;
+	size_t npending;
+} lbd_resolve;
+int lbd_api_resolve_asset(void *ctx, const char *field, const char *ref,
+			  char **out, lb_error *err);
+
+/* api_multipart.c: a multipart request whose "job" part is a JSON object
+ * holding the job document under `key`, with the images as parts
+ * ("exemplar", "normal", "position", as for POST /api/v1/jobs): the job
+ * document with the parts' asset ids into spec, the parts checked and,
+ * once the job is valid, stored. Returns the job part's object (the
+ * caller's reference), or NULL with the answer queued (*ret). */
+json_t *lbd_api_multipart_job(lbd_request *r, const char *key, lb_spec *spec,
+			      enum MHD_Result *ret);
 
 /* api_assets.c: lbd_reply_file of a stored file (fd is taken: closed on
  * every path), or 500 "store_failed" when it is not a readable regular

@@ -1,0 +1,344 @@
+/* A job sent as multipart/form-data (POST /api/v1/jobs, and
+ * POST /api/v1/preview's): its "job" part, and its "exemplar", "normal"
+ * and "position" files checked as uploads are, the job document pointed at
+ * them, the files stored only once the job is accepted; and the resolver
+ * of a job document's asset references (ids in the store, or those
+ * checked parts). */
+#include <config.h>
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "io/job.h"
+#include "server/api/api.h"
+
+/* 1 if ref is the id of one of ctx's pending uploads. */
+static int
+is_pending(const lbd_resolve *ctx, const char *ref)
+{
+	for (size_t i = 0; i < ctx->npending; i++)
+		if (strcmp(ctx->pending[i].id, ref) == 0)
+			return 1;
+	return 0;
+}
+
+int
+lbd_api_resolve_asset(void *vctx, const char *field, const char *ref, char **out,
+	      lb_error *err)
+{
+	lbd_resolve *ctx = vctx;
+	char path[4096];
+	lb_error perr;
+
+	lb_error_clear(&perr);
+	if (lbd_store_asset_path(ctx->store, ref, path, sizeof(path),
+				 &perr) != 0) {
+		ctx->unknown = 1;
+		if (ctx->multipart)
+			return lb_error_set(err, LB_EINVAL, field,
+					    "%s: \"%.80s\" is neither the file name of an uploaded part nor an asset id (sha256:<64 hex>)",
+					    field, ref);
+		return lb_error_set(err, LB_EINVAL, field,
+				    "%s: \"%.80s\" is not an asset id (sha256:<64 hex>): upload the PNG first with POST /api/v1/assets and use the id it returns",
+				    field, ref);
+	}
+	if (!is_pending(ctx, ref) && !lbd_store_asset_exists(ctx->store, ref)) {
+		ctx->unknown = 1;
+		return lb_error_set(err, LB_EINVAL, field,
+				    "%s: no asset %s, upload it first with POST /api/v1/assets",
+				    field, ref);
+	}
+	*out = strdup(ref);
+	if (*out == NULL)
+		return lb_error_nomem(err, "an asset id");
+	return 0;
+}
+
+/* Replace a reference naming an uploaded file by that upload's asset id. */
+static int
+swap_ref(json_t *v, const lbd_upload *ups, size_t n)
+{
+	size_t i;
+
+	if (!json_is_string(v))
+		return 0;
+	for (i = 0; i < n; i++)
+		if (ups[i].filename != NULL &&
+		    strcmp(json_string_value(v), ups[i].filename) == 0)
+			return json_string_set(v, ups[i].id) == 0 ? 0 : -1;
+	return 0;
+}
+
+/* Point parent[key] (normals, guide.position) at n uploads: absent, it
+ * takes them in part order; a name of an uploaded file takes that upload's
+ * id; anything else is left for the resolver to check as an asset id. */
+static int
+point_refs(json_t *parent, const char *key, const lbd_upload *ups, size_t n)
+{
+	json_t *v, *a;
+	size_t i;
+
+	if (n == 0)
+		return 0;
+	v = json_object_get(parent, key);
+	if (v == NULL) {
+		if (n == 1)
+			return json_object_set_new(parent, key,
+						   json_string(ups[0].id));
+		a = json_array();
+		if (a == NULL)
+			return -1;
+		for (i = 0; i < n; i++)
+			if (json_array_append_new(a, json_string(ups[i].id)) != 0) {
+				json_decref(a);
+				return -1;
+			}
+		return json_object_set_new(parent, key, a);
+	}
+	if (json_is_array(v)) {
+		for (i = 0; i < json_array_size(v); i++)
+			if (swap_ref(json_array_get(v, i), ups, n) != 0)
+				return -1;
+		return 0;
+	}
+	return swap_ref(v, ups, n);
+}
+
+/* Point the document's exemplar, normals and guide.position at the
+ * uploaded assets (point_refs). */
+static int
+point_doc(json_t *doc, const lbd_upload *ex, const lbd_upload *nm, size_t nn,
+	  const lbd_upload *pos, size_t np)
+{
+	json_t *v, *guide;
+
+	if (ex != NULL) {
+		v = json_object_get(doc, "exemplar");
+		if (v == NULL) {
+			if (json_object_set_new(doc, "exemplar",
+						json_string(ex->id)) != 0)
+				return -1;
+		} else if (swap_ref(v, ex, 1) != 0) {
+			return -1;
+		}
+	}
+	if (point_refs(doc, "normals", nm, nn) != 0)
+		return -1;
+	if (np == 0)
+		return 0;
+	guide = json_object_get(doc, "guide");
+	if (guide == NULL) {
+		guide = json_object();
+		if (json_object_set_new(doc, "guide", guide) != 0)
+			return -1;
+	}
+	/* not an object: left alone, the parser says what is wrong */
+	return json_is_object(guide) ? point_refs(guide, "position", pos, np) : 0;
+}
+
+/* Check one uploaded part (lbd_api_check_image: nothing stored); answers
+ * the error itself. */
+static int
+check_part(lbd_request *r, const lbd_part *p, const char *field,
+	   lbd_upload *up, enum MHD_Result *ret)
+{
+	unsigned status = 0;
+	const char *code = NULL;
+	lb_error err;
+
+	lb_error_clear(&err);
+	if (lbd_api_check_image(lbd_srv(r), p->data, p->len, &up->a, &status,
+				&code, &err) != 0) {
+		*ret = lbd_reply_error(r, status, code, field,
+				       "%s part (\"%.80s\"): %s", p->name,
+				       p->filename != NULL ? p->filename : "",
+				       err.msg);
+		return -1;
+	}
+	up->part = p;
+	up->filename = p->filename;
+	snprintf(up->field, sizeof up->field, "%s", field);
+	memcpy(up->id, up->a.id, sizeof(up->id));
+	return 0;
+}
+
+int
+lbd_api_parts_collect(lbd_request *r, lbd_parts *p, enum MHD_Result *ret)
+{
+	size_t i;
+
+	memset(p, 0, sizeof *p);
+	for (i = 0; i < r->nparts; i++) {
+		const char *name = r->parts[i].name != NULL ? r->parts[i].name : "";
+
+		if (strcmp(name, "job") == 0) {
+			if (p->job != NULL) {
+				*ret = lbd_reply_error(r, MHD_HTTP_BAD_REQUEST,
+						       "bad_multipart", "job",
+						       "more than one \"job\" part");
+				return -1;
+			}
+			p->job = &r->parts[i];
+		} else if (strcmp(name, "exemplar") == 0) {
+			if (++p->nex > 1) {
+				*ret = lbd_reply_error(r, MHD_HTTP_BAD_REQUEST,
+						       "bad_multipart", "exemplar",
+						       "more than one \"exemplar\" part: a job has one exemplar");
+				return -1;
+			}
+		} else if (strcmp(name, "normal") == 0) {
+			p->nn++;
+		} else if (strcmp(name, "position") == 0) {
+			p->np++;
+		} else {
+			*ret = lbd_reply_error(r, MHD_HTTP_BAD_REQUEST,
+					       "bad_multipart", NULL,
+					       "unknown part \"%.64s\": the parts are \"job\", \"exemplar\", \"normal\" and \"position\"",
+					       name);
+			return -1;
+		}
+	}
+	if (p->job == NULL) {
+		*ret = lbd_reply_error(r, MHD_HTTP_BAD_REQUEST, "bad_multipart",
+				       "job",
+				       "no \"job\" part: a multipart request needs the job document as a part named \"job\"");
+		return -1;
+	}
+	p->all = calloc(p->nex + p->nn + p->np + 1, sizeof(*p->all));
+	if (p->all == NULL) {
+		*ret = lbd_reply_error(r, MHD_HTTP_SERVICE_UNAVAILABLE,
+				       "out_of_memory", NULL,
+				       "out of memory for %zu normal parts",
+				       p->nn + p->np);
+		return -1;
+	}
+	p->ex = p->nex > 0 ? p->all : NULL;
+	p->nm = p->all + p->nex;
+	p->pos = p->all + p->nex + p->nn;
+	return 0;
+}
+
+int
+lbd_api_parts_check(lbd_request *r, lbd_parts *p, enum MHD_Result *ret)
+{
+	size_t k = 0, kp = 0;
+	char field[48];
+
+	for (size_t i = 0; i < r->nparts; i++) {
+		const lbd_part *q = &r->parts[i];
+
+		if (q->name == NULL)
+			continue;
+		if (strcmp(q->name, "exemplar") == 0) {
+			if (check_part(r, q, "exemplar", p->ex, ret) != 0)
+				return -1;
+		} else if (strcmp(q->name, "normal") == 0) {
+			if (snprintf(field, sizeof(field), "normals[%zu]", k) >=
+			    (int)sizeof(field))
+				field[0] = '\0';
+			if (check_part(r, q, field, &p->nm[k], ret) != 0)
+				return -1;
+			k++;
+		} else if (strcmp(q->name, "position") == 0) {
+			snprintf(field, sizeof(field), "guide.position[%zu]", kp);
+			if (check_part(r, q, field, &p->pos[kp], ret) != 0)
+				return -1;
+			kp++;
+		}
+	}
+	return 0;
+}
+
+int
+lbd_api_parts_point(lbd_request *r, json_t *job, const lbd_parts *p,
+		    enum MHD_Result *ret)
+{
+	/* not an object: left alone, the parser says what is wrong */
+	if (json_is_object(job) &&
+	    point_doc(job, p->ex, p->nm, p->nn, p->pos, p->np) != 0) {
+		*ret = lbd_reply_error(r, MHD_HTTP_SERVICE_UNAVAILABLE,
+				       "out_of_memory", NULL,
+				       "out of memory editing the job document");
+		return -1;
+	}
+	return 0;
+}
+
+int
+lbd_api_parts_store(lbd_request *r, lbd_parts *p, enum MHD_Result *ret)
+{
+	size_t n = p->nex + p->nn + p->np;
+	lb_error err;
+
+	lb_error_clear(&err);
+	for (size_t i = 0; i < n; i++) {
+		lbd_upload *u = &p->all[i];
+		unsigned st = 0;
+		const char *code = NULL;
+
+		if (lbd_api_put_image(lbd_srv(r), u->part->data, u->part->len,
+				      &u->a, &st, &code, &err) != 0) {
+			*ret = lbd_reply_error(r, st, code, u->field,
+					       "%s part (\"%.80s\"): %s",
+					       u->part->name,
+					       u->filename != NULL ? u->filename : "",
+					       err.msg);
+			return -1;
+		}
+	}
+	return 0;
+}
+
+void
+lbd_api_parts_free(lbd_parts *p)
+{
+	free(p->all);
+	p->all = NULL;
+}
+
+json_t *
+lbd_api_multipart_job(lbd_request *r, const char *key, lb_spec *spec,
+		      enum MHD_Result *ret)
+{
+	json_t *doc = NULL, *job;
+	lbd_parts p;
+	lbd_resolve ctx = { lbd_srv(r)->store, 1, 0, NULL, 0 };
+	lb_error err;
+
+	lb_error_clear(&err);
+	if (lbd_api_parts_collect(r, &p, ret) != 0 ||
+	    (doc = lbd_api_load_doc(r, p.job->data, p.job->len, "the job part",
+				    ret)) == NULL || lbd_api_parts_check(r, &p, ret) != 0)
+		goto fail;
+	job = json_is_object(doc) ? json_object_get(doc, key) : NULL;
+	if (job == NULL) {
+		*ret = lbd_reply_error(r, 422, "invalid_job", key,
+				       "%s: missing in the job part", key);
+		goto fail;
+	}
+	if (lbd_api_parts_point(r, job, &p, ret) != 0)
+		goto fail;
+	ctx.pending = p.all;
+	ctx.npending = p.nex + p.nn + p.np;
+	if (lb_job_from_json(job, spec, 1, lbd_api_resolve_asset, &ctx,
+			     &err) != 0) {
+		*ret = err.code == LB_ENOMEM ? lbd_api_reply_lb_error(r, 0, &err) :
+		       lbd_reply_error(r, 422, ctx.unknown ? "unknown_asset" :
+				       "invalid_job", err.field[0] != '\0' ?
+				       err.field : NULL, "%s", err.msg);
+		goto fail;
+	}
+	/* valid: the files are kept as assets */
+	if (lbd_api_parts_store(r, &p, ret) != 0) {
+		lb_spec_free(spec);
+		goto fail;
+	}
+	lbd_api_parts_free(&p);
+	return doc;
+fail:
+	json_decref(doc);
+	lbd_api_parts_free(&p);
+	return NULL;
+}
+
