@@ -31,30 +31,11 @@ lb_cli_parse_quality(const char *flag, const char *s, int *out)
 	return lb_cli_parse_int(flag, s, 0, 100, out);
 }
 
-static int
-hex(int c)
-{
-	return c >= '0' && c <= '9' ? c - '0' :
-	       c >= 'a' && c <= 'f' ? c - 'a' + 10 :
-	       c >= 'A' && c <= 'F' ? c - 'A' + 10 : -1;
-}
-
 int
 lb_cli_parse_background(const char *flag, const char *s, unsigned char rgb[3])
 {
-	const char *p = s[0] == '#' ? s + 1 : s;
-
-	if (strlen(p) != 6)
-		goto bad;
-	for (int i = 0; i < 3; i++) {
-		int hi = hex(p[2 * i]), lo = hex(p[2 * i + 1]);
-
-		if (hi < 0 || lo < 0)
-			goto bad;
-		rgb[i] = (unsigned char)(hi * 16 + lo);
-	}
-	return LB_CLI_CONTINUE;
-bad:
+	if (lb_anim_parse_background(s, rgb) == 0)
+		return LB_CLI_CONTINUE;
 	lb_cli_err("--%s: expected a colour RRGGBB in hex (ffffff is white), not '%s'",
 		   flag, s);
 	return LB_EXIT_USAGE;

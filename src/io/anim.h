@@ -59,6 +59,10 @@ typedef struct lb_anim_opts {
 /* WebP, 24 fps, quality -1, white background, loop 0 (forever). */
 void lb_anim_opts_init(lb_anim_opts *o);
 
+/* A background colour as written by users: "RRGGBB" in hex, a leading '#'
+ * allowed ("ffffff" is white). 0 with rgb set, or -1 (rgb untouched). */
+int lb_anim_parse_background(const char *s, unsigned char rgb[3]);
+
 /* The checks lb_anim_open makes before anything is allocated or opened
  * (below): 0, or -1 with an LB_EINVAL err naming the value and its
  * bounds (field "fps", "quality", "loop", "format" where it is one). */

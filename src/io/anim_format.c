@@ -72,6 +72,33 @@ lb_anim_opts_init(lb_anim_opts *o)
 	o->loop = 0;
 }
 
+static int
+hexval(int c)
+{
+	return c >= '0' && c <= '9' ? c - '0' :
+	       c >= 'a' && c <= 'f' ? c - 'a' + 10 :
+	       c >= 'A' && c <= 'F' ? c - 'A' + 10 : -1;
+}
+
+int
+lb_anim_parse_background(const char *s, unsigned char rgb[3])
+{
+	const char *p = s != NULL && s[0] == '#' ? s + 1 : s;
+	unsigned char v[3];
+
+	if (p == NULL || strlen(p) != 6)
+		return -1;
+	for (int i = 0; i < 3; i++) {
+		int hi = hexval(p[2 * i]), lo = hexval(p[2 * i + 1]);
+
+		if (hi < 0 || lo < 0)
+			return -1;
+		v[i] = (unsigned char)(hi * 16 + lo);
+	}
+	memcpy(rgb, v, sizeof v);
+	return 0;
+}
+
 int
 lb_anim_check(int w, int h, const lb_anim_opts *o, lb_error *err)
 {

@@ -365,6 +365,8 @@ def check_document(C):
             with open(os.path.join(folder, name)) as f:
                 src = re.sub(r"/\*.*?\*/", " ", f.read(), flags=re.S)
             for rx in (r"lbd_reply_error\(\s*\w+\s*,[^,]+,\s*([^,]+?),",
+                       r"lbd_reply_error_hdrs\(\s*\w+\s*,[^,]+,[^,]+,"
+                       r"\s*([^,]+?),",
                        r"\*code\s*=\s*(\"[a-z_]+\")",
                        r"\"code\",\s*(\"[a-z_]+\")",
                        r"lbd_http_error_doc\(\s*(\"[a-z_]+\")",

@@ -421,12 +421,10 @@ lbd_api_job_events(lbd_request *r)
 		int cap = lbd_srv(r)->cfg.max_event_streams;
 
 		sse_free(s);
-		return lbd_reply_json_hdrs(r, 429,
-			json_pack("{s:{s:s,s:s}}", "error", "code", "too_many_streams",
-				  "message", cap == 1 ?
-				  "1 event stream is open, the most this server keeps (max_event_streams); poll the job or retry" :
-				  "the most event streams this server keeps (max_event_streams) are open; poll the job or retry"),
-			hdrs);
+		return lbd_reply_error_hdrs(r, 429, hdrs, "too_many_streams",
+					    NULL, "%s", cap == 1 ?
+					    "1 event stream is open, the most this server keeps (max_event_streams); poll the job or retry" :
+					    "the most event streams this server keeps (max_event_streams) are open; poll the job or retry");
 	}
 	default:
 		break;

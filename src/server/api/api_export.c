@@ -41,14 +41,6 @@ bad(lbd_request *r, const char *field, const char *fmt, ...)
 	return lbd_reply_error(r, 422, "invalid_export", field, "%s", msg);
 }
 
-static int
-hexval(int c)
-{
-	return c >= '0' && c <= '9' ? c - '0' :
-	       c >= 'a' && c <= 'f' ? c - 'a' + 10 :
-	       c >= 'A' && c <= 'F' ? c - 'A' + 10 : -1;
-}
-
 /* The query into req; -1 with the 422 queued (*ret). */
 static int
 parse_query(lbd_request *r, lbd_export_req *req, enum MHD_Result *ret)
@@ -89,21 +81,11 @@ parse_query(lbd_request *r, lbd_export_req *req, enum MHD_Result *ret)
 		req->quality = (int)v;
 	}
 	memset(req->background, 255, sizeof req->background);
-	if (bg != NULL) {
-		const char *p = bg[0] == '#' ? bg + 1 : bg;
-
-		for (int i = 0; i < 3; i++) {
-			int hi = strlen(p) == 6 ? hexval(p[2 * i]) : -1;
-			int lo = hi >= 0 ? hexval(p[2 * i + 1]) : -1;
-
-			if (lo < 0) {
-				*ret = bad(r, "background",
-					   "background: \"%.20s\" is not a colour RRGGBB in hex (ffffff is white)",
-					   bg);
-				return -1;
-			}
-			req->background[i] = (unsigned char)(hi * 16 + lo);
-		}
+	if (bg != NULL && lb_anim_parse_background(bg, req->background) < 0) {
+		*ret = bad(r, "background",
+			   "background: \"%.20s\" is not a colour RRGGBB in hex (ffffff is white)",
+			   bg);
+		return -1;
 	}
 	return 0;
 }
@@ -134,10 +116,8 @@ reply_error(lbd_request *r, const lb_error *err)
 				       err->field[0] != '\0' ? err->field : NULL,
 				       "%s", err->msg);
 	if (err->code == LB_ELIMIT)
-		return lbd_reply_json_hdrs(r, 429,
-			json_pack("{s:{s:s, s:s}}", "error", "code",
-				  "too_many_exports", "message", err->msg),
-			hdrs);
+		return lbd_reply_error_hdrs(r, 429, hdrs, "too_many_exports",
+					    NULL, "%s", err->msg);
 	return lbd_api_reply_lb_error(r, 0, err);
 }
 
@@ -150,15 +130,14 @@ serve(lbd_request *r, const char *id, const lbd_export_req *req,
 	struct stat st;
 	int fd = open(ex->path, O_RDONLY | O_CLOEXEC);
 
-	if (fd < 0 || fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+	if (fd < 0 && errno == ENOENT)	/* the job was deleted meanwhile */
+		return lbd_reply_error(r, MHD_HTTP_NOT_FOUND, "no_such_job",
+				       NULL, "no job \"%.64s\"", id);
+	if (fd < 0 || fstat(fd, &st) != 0) {
 		int e = errno;
 
 		if (fd >= 0)
 			close(fd);
-		if (e == ENOENT)	/* the job was deleted meanwhile */
-			return lbd_reply_error(r, MHD_HTTP_NOT_FOUND,
-					       "no_such_job", NULL,
-					       "no job \"%.64s\"", id);
 		return lbd_reply_error(r, MHD_HTTP_INTERNAL_SERVER_ERROR,
 				       "store_failed", NULL,
 				       "cannot open the %s of job %s: %s",

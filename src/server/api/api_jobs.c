@@ -15,8 +15,7 @@
 #include "server/api/auth.h"
 
 /* 429 for a submission the scheduler cannot take now: the queue is full
- * (no field), or the job's frames are over its client's quota. It carries
- * Retry-After, so it is built here rather than by lbd_reply_error. */
+ * (no field), or the job's frames are over its client's quota. */
 static enum MHD_Result
 reply_queue_full(lbd_request *r, const lb_error *err)
 {
@@ -24,13 +23,10 @@ reply_queue_full(lbd_request *r, const lb_error *err)
 					    NULL };
 
 	if (err->field[0] != '\0')
-		return lbd_reply_json_hdrs(r, 429,
-			json_pack("{s:{s:s, s:s, s:s}}", "error", "code",
-				  "quota_exceeded", "message", err->msg,
-				  "field", err->field), hdrs);
-	return lbd_reply_json_hdrs(r, 429,
-		json_pack("{s:{s:s, s:s}}", "error", "code", "queue_full",
-			  "message", err->msg), hdrs);
+		return lbd_reply_error_hdrs(r, 429, hdrs, "quota_exceeded",
+					    err->field, "%s", err->msg);
+	return lbd_reply_error_hdrs(r, 429, hdrs, "queue_full", NULL, "%s",
+				    err->msg);
 }
 
 int

@@ -146,10 +146,9 @@ answer(lbd_request *r, call *c)
 		};
 
 		if (c->refusal.code == LB_ELIMIT)
-			return lbd_reply_json_hdrs(r, 429,
-				json_pack("{s:{s:s,s:s}}", "error", "code",
-					  "too_many_previews", "message",
-					  c->refusal.msg), retry);
+			return lbd_reply_error_hdrs(r, 429, retry,
+						    "too_many_previews", NULL,
+						    "%s", c->refusal.msg);
 		return lbd_reply_error(r, MHD_HTTP_SERVICE_UNAVAILABLE,
 				       "shutting_down", NULL, "%s",
 				       c->refusal.msg);

@@ -303,9 +303,7 @@ int
 lbd_auth_request(lbd_request *r, enum MHD_Result *ret)
 {
 	const char *h;
-	json_t *doc;
-	char *text, peer[64];
-	struct MHD_Response *resp;
+	char peer[64];
 	int wait;
 
 	if (lbd_srv(r)->tokens == NULL)
@@ -316,10 +314,9 @@ lbd_auth_request(lbd_request *r, enum MHD_Result *ret)
 		const char *hdrs[] = { MHD_HTTP_HEADER_RETRY_AFTER, secs, NULL };
 
 		snprintf(secs, sizeof secs, "%d", wait);
-		*ret = lbd_reply_json_hdrs(r, 429,
-			json_pack("{s:{s:s,s:s}}", "error", "code", "too_many_failures",
-				  "message", "too many wrong tokens from this address: retry later"),
-			hdrs);
+		*ret = lbd_reply_error_hdrs(r, 429, hdrs, "too_many_failures",
+					    NULL,
+					    "too many wrong tokens from this address: retry later");
 		return 0;
 	}
 	h = lbd_header(r, MHD_HTTP_HEADER_AUTHORIZATION);
@@ -330,33 +327,19 @@ lbd_auth_request(lbd_request *r, enum MHD_Result *ret)
 	/* a wrong token is a guess; no token is a client that was not told */
 	if (h != NULL)
 		guard_note(&lbd_srv(r)->guard, peer, 1);
-	doc = json_pack("{s:{s:s,s:s}}", "error", "code", "unauthorized",
-			"message",
-			h == NULL ? "this endpoint needs an 'Authorization: Bearer <token>' header"
-				  : "the bearer token is not valid");
-	text = doc != NULL ? json_dumps(doc, JSON_COMPACT) : NULL;
-	json_decref(doc);
-	if (text == NULL) {
-		*ret = MHD_NO;
-		return 0;
+	{
+		const char *hdrs[] = {
+			MHD_HTTP_HEADER_WWW_AUTHENTICATE,
+			h == NULL ? "Bearer realm=\"litblitd\"" :
+			"Bearer realm=\"litblitd\", error=\"invalid_token\"",
+			NULL
+		};
+
+		*ret = lbd_reply_error_hdrs(r, MHD_HTTP_UNAUTHORIZED, hdrs,
+					    "unauthorized", NULL, "%s",
+					    h == NULL ? "this endpoint needs an 'Authorization: Bearer <token>' header" :
+					    "the bearer token is not valid");
 	}
-	resp = MHD_create_response_from_buffer(strlen(text), text,
-					       MHD_RESPMEM_MUST_FREE);
-	if (resp == NULL) {
-		free(text);
-		*ret = MHD_NO;
-		return 0;
-	}
-	if (MHD_add_response_header(resp, MHD_HTTP_HEADER_WWW_AUTHENTICATE,
-				    h == NULL ? "Bearer realm=\"litblitd\""
-					      : "Bearer realm=\"litblitd\", error=\"invalid_token\"") != MHD_YES ||
-	    MHD_add_response_header(resp, MHD_HTTP_HEADER_CONTENT_TYPE,
-				    "application/json") != MHD_YES) {
-		MHD_destroy_response(resp);
-		*ret = MHD_NO;
-		return 0;
-	}
-	*ret = lbd_reply(r, MHD_HTTP_UNAUTHORIZED, resp);
 	return 0;
 }
 

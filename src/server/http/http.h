@@ -149,6 +149,13 @@ enum MHD_Result lbd_reply_error(lbd_request *r, unsigned status,
 				const char *fmt, ...)
 	__attribute__((format(printf, 5, 6)));
 
+/* lbd_reply_error plus extra headers (as lbd_reply_json_hdrs': name,
+ * value, ..., NULL), such as a 429's or 503's Retry-After. */
+enum MHD_Result lbd_reply_error_hdrs(lbd_request *r, unsigned status,
+				     const char *const *hdrs, const char *code,
+				     const char *field, const char *fmt, ...)
+	__attribute__((format(printf, 6, 7)));
+
 /* Copy `in` into out (cap bytes, NUL-terminated) as valid UTF-8: a byte
  * that belongs to no whole character becomes the text "\xNN", and a cut
  * falls on a character's boundary. */

@@ -249,19 +249,23 @@ lbd_http_error_doc(const char *code, const char *field, const char *msg)
 }
 
 static enum MHD_Result
-reply_verror(lbd_request *r, unsigned status, const char *code,
-	     const char *field, const char *fmt, va_list ap)
-	__attribute__((format(printf, 5, 0)));
+reply_verror(lbd_request *r, unsigned status, const char *const *hdrs,
+	     const char *code, const char *field, const char *fmt, va_list ap)
+	__attribute__((format(printf, 6, 0)));
 
 static enum MHD_Result
-reply_verror(lbd_request *r, unsigned status, const char *code,
-	     const char *field, const char *fmt, va_list ap)
+reply_verror(lbd_request *r, unsigned status, const char *const *hdrs,
+	     const char *code, const char *field, const char *fmt, va_list ap)
 {
 	char msg[LB_ERROR_MSG_MAX + 128];
 
 	if (vsnprintf(msg, sizeof msg, fmt, ap) < 0)
 		msg[0] = '\0';
-	return lbd_reply_json(r, status, lbd_http_error_doc(code, field, msg));
+	if (hdrs == NULL)	/* the default Retry-After of a 429, 503, 507 */
+		return lbd_reply_json(r, status,
+				      lbd_http_error_doc(code, field, msg));
+	return lbd_reply_json_hdrs(r, status,
+				   lbd_http_error_doc(code, field, msg), hdrs);
 }
 
 enum MHD_Result
@@ -272,7 +276,21 @@ lbd_reply_error(lbd_request *r, unsigned status, const char *code,
 	enum MHD_Result ret;
 
 	va_start(ap, fmt);
-	ret = reply_verror(r, status, code, field, fmt, ap);
+	ret = reply_verror(r, status, NULL, code, field, fmt, ap);
+	va_end(ap);
+	return ret;
+}
+
+enum MHD_Result
+lbd_reply_error_hdrs(lbd_request *r, unsigned status,
+		     const char *const *hdrs, const char *code,
+		     const char *field, const char *fmt, ...)
+{
+	va_list ap;
+	enum MHD_Result ret;
+
+	va_start(ap, fmt);
+	ret = reply_verror(r, status, hdrs, code, field, fmt, ap);
 	va_end(ap);
 	return ret;
 }

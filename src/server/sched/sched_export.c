@@ -301,22 +301,20 @@ encode(lbd_sched *s, job *j, const export_task *t, watch *w, lb_error *err)
 	const char *fmt = lb_anim_format_name(q->format);
 	char dir[PATH_MAX], path[PATH_MAX], frame[PATH_MAX];
 	char fps[32], quality[16], bg[16], out[2048], msg[LB_ERROR_MSG_MAX];
-	char *argv[16], *slash;
+	char *argv[16];
 	lbd_spawn_result res;
 	struct stat st;
 	int n = 0;
 
-	if (lbd_store_job_file_path(s->store, j->id, t->name, path,
-				    sizeof path, err) < 0 ||
+	if (lbd_store_job_dir(s->store, j->id, dir, sizeof dir, NULL) < 0 ||
+	    lbd_store_job_file_path(s->store, j->id, t->name, path,
+				    sizeof path, NULL) < 0 ||
 	    lbd_store_frame_path(s->store, j->id, q->layer, 0, frame,
 				 sizeof frame) < 0)
 		return lb_error_set(err, LB_EINTERNAL, NULL,
 				    "%s: the job's paths do not fit", fmt);
 	if (stat(path, &st) == 0)
 		return 1;
-	snprintf(dir, sizeof dir, "%s", frame);
-	if ((slash = strrchr(dir, '/')) != NULL)
-		*slash = '\0';
 	/* room for about the frames' size (a lossless WebP's) */
 	(void)lbd_store_export_trim(s->store, j->id, LBD_EXPORTS_PER_JOB - 1);
 	if (stat(frame, &st) == 0 &&

@@ -29,18 +29,14 @@ run(char *const argv[], char *out, size_t cap)
 	return res.signal == 0 ? res.status : -1;
 }
 
-/* The job's folder (absolute), from its first frame's path. */
+/* The job's folder, absolute: the nodes run in another directory. */
 static int
 job_dir(lbd_sched *s, const job *j, char *dir, size_t cap)
 {
-	char path[PATH_MAX], *slash, *abs;
+	char path[PATH_MAX], *abs;
 
-	if (lbd_store_frame_path(s->store, j->id, LB_LAYER_FINAL, 0, path,
-				 sizeof path) < 0 ||
-	    (slash = strrchr(path, '/')) == NULL)
-		return -1;
-	*slash = '\0';
-	if ((abs = realpath(path, NULL)) == NULL)
+	if (lbd_store_job_dir(s->store, j->id, path, sizeof path, NULL) < 0 ||
+	    (abs = realpath(path, NULL)) == NULL)
 		return -1;
 	if (snprintf(dir, cap, "%s", abs) >= (int)cap) {
 		free(abs);

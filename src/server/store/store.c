@@ -383,9 +383,9 @@ lbd_store_new_job_id(char id[LBD_JOB_ID_LEN + 1], lb_error *err)
 	return 0;
 }
 
-static int
-job_dir(const lbd_store *s, const char *id, char *path, size_t cap,
-	lb_error *err)
+int
+lbd_store_job_dir(const lbd_store *s, const char *id, char *path, size_t cap,
+		  lb_error *err)
 {
 	if (!lbd_store_job_id_valid(id))
 		return lb_error_set(err, LB_EINVAL, NULL,
@@ -416,7 +416,7 @@ lbd_store_job_create(lbd_store *s, const char *id, const char *spec_json,
 {
 	char dir[PATH_MAX];
 
-	if (job_dir(s, id, dir, sizeof dir, err) < 0)
+	if (lbd_store_job_dir(s, id, dir, sizeof dir, err) < 0)
 		return -1;
 	if (mkdir(dir, 0755) < 0)
 		return sys_error(err, "create job folder", dir, errno);
@@ -502,7 +502,7 @@ lbd_store_job_remove(lbd_store *s, const char *id, lb_error *err)
 {
 	char dir[PATH_MAX], trash[PATH_MAX];
 
-	if (job_dir(s, id, dir, sizeof dir, err) < 0)
+	if (lbd_store_job_dir(s, id, dir, sizeof dir, err) < 0)
 		return -1;
 	if (lbd_store_fmt_path(trash, sizeof trash, "%s/" TRASH_PREFIX "%s", s->jobs,
 		     id) < 0)

@@ -69,6 +69,12 @@ int lbd_store_job_write(lbd_store *s, const char *id, const char *file,
 char *lbd_store_job_read(const lbd_store *s, const char *id, const char *file,
 			 lb_error *err);
 
+/* The job's folder (jobs/<id> in the state dir, as the store was opened:
+ * relative when state_dir is). 0, or -1 with an LB_EINVAL err for a bad
+ * id. */
+int lbd_store_job_dir(const lbd_store *s, const char *id, char *path,
+		      size_t cap, lb_error *err);
+
 /* Path of the job's file `file` (a plain name: no '/', not starting with
  * '.', under 64 bytes). 0, or -1 with an LB_EINVAL err for a bad name or
  * id. */
