@@ -38,6 +38,7 @@ libio_la_SOURCES = \
 	src/io/map.c src/io/map.h \
 	src/io/job.c src/io/job.h \
 	src/io/job_dump.c \
+	src/io/manifest.c src/io/manifest.h \
 	src/io/prepare.c src/io/prepare.h \
 	src/io/anim_format.c src/io/anim.h \
 	src/io/anim.c src/io/anim_int.h \
@@ -47,8 +48,9 @@ libio_la_SOURCES = \
 # libwebp and FFmpeg: only the animation writer (src/io/anim*.c) uses them
 ANIM_LIBS = $(WEBP_LIBS) $(AV_LIBS)
 libio_la_CFLAGS = $(AM_CFLAGS) $(PNG_CFLAGS) $(EXR_CFLAGS) $(JANSSON_CFLAGS) \
-	$(WEBP_CFLAGS) $(AV_CFLAGS)
-libio_la_LIBADD = libcore.la $(PNG_LIBS) $(EXR_LIBS) $(JANSSON_LIBS) $(ANIM_LIBS)
+	$(WEBP_CFLAGS) $(AV_CFLAGS) $(NETTLE_CFLAGS)
+libio_la_LIBADD = libcore.la $(PNG_LIBS) $(EXR_LIBS) $(JANSSON_LIBS) $(ANIM_LIBS) \
+	$(NETTLE_LIBS)
 
 bin_PROGRAMS = litblit
 sbin_PROGRAMS = litblitd
@@ -64,7 +66,7 @@ litblit_SOURCES = \
 	src/cli/encode.c src/cli/encode.h
 litblit_CFLAGS = $(AM_CFLAGS) $(PNG_CFLAGS) $(JANSSON_CFLAGS)
 litblit_LDADD = libio.la libcore.la $(PNG_LIBS) $(EXR_LIBS) $(JANSSON_LIBS) \
-	$(ANIM_LIBS)
+	$(ANIM_LIBS) $(NETTLE_LIBS)
 
 # src/server: litblitd, the render service (libmicrohttpd, libinih,
 # nettle, libarchive). One convenience library per folder, the

@@ -58,7 +58,8 @@ main(int argc, char **argv)
 		usage(stdout);
 		return LB_EXIT_OK;
 	}
-	if (strcmp(cmd, "--version") == 0 || strcmp(cmd, "version") == 0) {
+	if (strcmp(cmd, "-V") == 0 || strcmp(cmd, "--version") == 0 ||
+	    strcmp(cmd, "version") == 0) {
 		printf("litblit %s\n", PACKAGE_VERSION);
 		return LB_EXIT_OK;
 	}

@@ -2,14 +2,18 @@
  * and the map on two threads), then pool workers render frames
  * independently (a frame depends only on the job and its index, so the
  * bytes do not depend on the thread count or the range), each writing its
- * layers atomically. Frames whose files are already present and valid
- * are skipped unless --overwrite: the render-farm contract, where a
- * re-queued task must not redo finished frames. */
+ * layers atomically. The output folder belongs to one job: its manifest
+ * (io/manifest.h, DIR/litblit.json) records the job's fingerprint, and a
+ * folder of another job's frames is refused unless --overwrite. Frames of
+ * the same job whose files are already present and valid are skipped
+ * unless --overwrite: the render-farm contract, where a re-queued task
+ * must not redo finished frames. */
 #include "cli/render.h"
 
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 #include "cli/cli.h"
 #include "cli/encode.h"
@@ -19,6 +23,7 @@
 #include "core/plan.h"
 #include "io/file.h"
 #include "io/job.h"
+#include "io/manifest.h"
 #include "io/png.h"
 #include "io/prepare.h"
 
@@ -222,6 +227,75 @@ check_sequence(const lb_spec *spec, const lb_cli_run *run)
 	return 0;
 }
 
+/* A usage error when -o, or a folder above it, is a file: the message
+ * names it. LB_CLI_CONTINUE otherwise (mkdir -p reports the rest). */
+static int
+check_out_dir(const char *dir)
+{
+	size_t n = strlen(dir);
+	char *p = strdup(dir);
+	int st = LB_CLI_CONTINUE;
+
+	if (p == NULL) {
+		lb_cli_err("out of memory");
+		return LB_EXIT_FAIL;
+	}
+	/* dir itself, then each parent: DIR/a/b, DIR/a, DIR */
+	for (;;) {
+		struct stat sb;
+
+		while (n > 1 && p[n - 1] == '/')
+			p[--n] = '\0';
+		if (stat(p, &sb) == 0) {
+			if (!S_ISDIR(sb.st_mode)) {
+				if (strcmp(p, dir) == 0)
+					lb_cli_err("output folder '%s': is a file, not a folder (give -o a folder)",
+						   dir);
+				else
+					lb_cli_err("output folder '%s': '%s' is a file, not a folder",
+						   dir, p);
+				st = LB_EXIT_USAGE;
+			}
+			break;
+		}
+		while (n > 0 && p[n - 1] != '/')
+			n--;
+		if (n == 0)
+			break;
+		p[n] = '\0';
+	}
+	free(p);
+	return st;
+}
+
+/* The output folder is this job's, or the render must not start: its
+ * manifest is created, kept or (--overwrite) replaced. */
+static int
+claim_out_dir(const lb_spec *spec, const lb_cli_run *run)
+{
+	lb_error err;
+	json_t *m;
+	int rc;
+
+	lb_error_clear(&err);
+	m = lb_manifest_new(spec, &err);
+	if (m == NULL) {
+		lb_cli_err("%s", err.msg);
+		return input_status(&err);
+	}
+	rc = lb_manifest_claim(run->out_dir, m, run->overwrite, &err);
+	json_decref(m);
+	if (rc == 0)
+		return 0;
+	if (err.code == LB_EINVAL) {
+		lb_cli_err("%s; give --overwrite to re-render it with this job, or another -o",
+			   err.msg);
+		return LB_EXIT_USAGE;
+	}
+	lb_cli_err("%s", err.msg);
+	return LB_EXIT_FAIL;
+}
+
 /* lb_prepare_plan's inputs for the CLI: the job's files, by path (ctx is
  * the spec). */
 static lb_image *
@@ -293,6 +367,9 @@ lb_cli_render(const lb_spec *spec, const lb_cli_run *run)
 		c.map_h = prep.map->h;
 	}
 	/* the folder before the frames: an unwritable -o fails at once */
+	if ((st = check_out_dir(run->out_dir)) != LB_CLI_CONTINUE)
+		goto out;
+	st = LB_EXIT_OK;
 	if (lb_file_mkdir_p(run->out_dir, 0777, "output folder", &err) < 0) {
 		lb_cli_err("%s", err.msg);
 		st = LB_EXIT_FAIL;
@@ -306,6 +383,8 @@ lb_cli_render(const lb_spec *spec, const lb_cli_run *run)
 		err = prep.map_err;
 		goto fail;
 	}
+	if ((st = claim_out_dir(spec, run)) != 0)
+		goto out;
 	c.plan = plan;
 
 	lb_progress_start(&c.prog, run->progress, run->last - run->first + 1);

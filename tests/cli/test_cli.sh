@@ -108,9 +108,10 @@ run render s/job.json --frames 8 --layers $ALL --range 3-5 -o r3 --progress plai
 check "--range 3-5 exits 0 with 3 Saved lines" \
 	test "$rc" = 0 -a "$(count "^Saved: '" out)" = 3
 check "--range 3-5 writes exactly frames 3..5" \
-	test "$(ls r3 | wc -l)" = 18 -a -e r3/frame_0003.png -a -e r3/guidance_0005.png \
+	test "$(ls r3 | wc -l)" = 19 -a -e r3/litblit.json -a \
+	-e r3/frame_0003.png -a -e r3/guidance_0005.png \
 	-a ! -e r3/frame_0002.png -a ! -e r3/frame_0006.png
-R3=$(cd r3 && ls)
+R3=$(cd r3 && ls *.png)
 check "range frames are byte-identical to the full run's" same_files r1 r3 $R3
 run render s/job.json --frames 8 --layers $ALL --range 3-5 -o r3 --progress plain
 check "rerun without --overwrite skips present frames" \
@@ -151,9 +152,8 @@ check "openjd: skipped frames count as done" \
 	test "$rc" = 0 -a "$(count "^Skipped: '" out)" = 4 -a \
 	"$(grep -c '^openjd_progress: 100$' out)" = 1 -a \
 	"$(sed -n '$p' out)" = "openjd_status: done (0 rendered, 4 skipped)"
-: >afile2
-expect 1 "afile2/sub" "--progress openjd keeps exit 1 on a render failure" \
-	render s/job.json --frames 2 -o afile2/sub --progress openjd
+expect 1 "/proc/litblit-x" "--progress openjd keeps exit 1 on a render failure" \
+	render s/job.json --frames 2 -o /proc/litblit-x --progress openjd
 check "openjd: a failed render never says done" \
 	sh -c "! grep -q '^openjd_status: done' '$T/out'"
 expect 2 "plain, none, openjd" "--progress names openjd among the modes" \
@@ -335,9 +335,13 @@ expect 2 "give one job file" "preview without a job" preview
 # ---- render failures: exit 1 ---------------------------------------------------
 expect 1 "/proc/litblit-x" "output folder that cannot be created" \
 	render s/job.json --frames 2 -o /proc/litblit-x
+# ---- an output folder that is a file: a usage error (2) naming it ---------------
 : >afile
-expect 1 "afile/sub" "output folder under a regular file" \
-	render s/job.json --frames 2 -o afile/sub
+expect 2 "output folder 'afile': is a file, not a folder" \
+	"an output folder that is a file" render s/job.json --frames 2 -o afile
+expect 2 "output folder 'afile/sub': 'afile' is a file, not a folder" \
+	"an output folder under a regular file" render s/job.json --frames 2 -o afile/sub
+check "... and the file is left as it was" test -f afile -a ! -s afile
 
 echo "1..$n"
 if [ "$failed" -ne 0 ]; then
