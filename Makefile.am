@@ -249,7 +249,7 @@ tests_unit_test_png_LDADD = $(TEST_LIBS)
 tests_unit_test_exr_LDADD = $(TEST_LIBS)
 tests_unit_test_job_LDADD = $(TEST_LIBS)
 
-cli_tests = tests/cli/test_cli.sh tests/cli/test_anim.sh
+cli_tests = tests/cli/test_cli.sh tests/cli/test_anim.sh tests/cli/test_manifest.sh
 # the layering: every #include in src/ along an edge doc/hacking.md allows
 layer_tests = tests/check_layers.sh
 integration_tests = tests/integration/test_api.py tests/integration/test_security.py \

@@ -1,9 +1,9 @@
 /* `litblit encode DIR -o OUT`: the frames of one layer in a folder (the
  * CLI's frame_NNNN.png or <layer>_NNNN.png names, e.g. a farm's output) in
  * number order into an animation; and the writing it shares with `render
- * --animation`. The fps is --fps, else the one DIR/litblit.json records
- * (the manifest `litblit render` writes), else the job's when DIR holds
- * job.json (a --dump-job output), else 24. */
+ * --animation`. The fps is --fps, else the job's when DIR holds job.json
+ * (a --dump-job output), else the one DIR/litblit.json records (the
+ * manifest `litblit render` writes), else 24. */
 #include "cli/encode.h"
 
 #include <dirent.h>
@@ -323,35 +323,33 @@ out:
 	return st;
 }
 
-/* The fps of the render that made `dir`'s frames (its manifest), else
- * of the job when `dir` holds job.json: into *fps, or left alone when
- * there is neither. Prints the problem; LB_CLI_CONTINUE or an exit
- * status. */
+/* The fps of `dir`'s job: of DIR/job.json when there is one (a document
+ * put there on purpose: a --dump-job output), else the one the render
+ * recorded in its manifest: into *fps, or left alone when there is
+ * neither. Prints the problem; LB_CLI_CONTINUE or an exit status. */
 static int
 job_fps(const char *dir, double *fps)
 {
-	char *path;
+	char *path = lb_cli_path_join(dir, "job.json");
 	unsigned char *text = NULL;
 	size_t len;
 	lb_spec spec;
 	lb_error err;
-	int st = LB_CLI_CONTINUE, r;
+	int st = LB_CLI_CONTINUE;
 
-	lb_error_clear(&err);
-	r = lb_manifest_fps(dir, fps, &err);
-	if (r != 0) {
-		if (r > 0)
-			return LB_CLI_CONTINUE;
-		lb_cli_err("encode: %s (give --fps to not read it)", err.msg);
-		return err.code == LB_ENOMEM ? LB_EXIT_FAIL : LB_EXIT_USAGE;
-	}
-	path = lb_cli_path_join(dir, "job.json");
 	if (path == NULL) {
 		lb_cli_err("out of memory");
 		return LB_EXIT_FAIL;
 	}
-	if (!lb_cli_file_exists(path))
+	lb_error_clear(&err);
+	if (!lb_cli_file_exists(path)) {
+		if (lb_manifest_fps(dir, fps, &err) < 0) {
+			lb_cli_err("encode: %s (give --fps to not read it)",
+				   err.msg);
+			st = err.code == LB_ENOMEM ? LB_EXIT_FAIL : LB_EXIT_USAGE;
+		}
 		goto out;
+	}
 	if (lb_file_read(path, LB_JOB_MAX_BYTES, &text, &len, &err) < 0) {
 		lb_cli_err("encode: %s (give --fps to not read it)", err.msg);
 		st = LB_EXIT_USAGE;
@@ -383,9 +381,9 @@ encode_help(void)
 	       "                         .webp (animated WebP, lossless, with alpha),\n"
 	       "                         .mp4 (H.264 on --background), .webm (VP9 with\n"
 	       "                         alpha), .gif (one palette for all frames)\n"
-	       "      --fps X            frames per second (default: the render's, which\n"
-	       "                         DIR/litblit.json records, else the fps of\n"
-	       "                         DIR/job.json when there is one, else 24; 0.1..240)\n"
+	       "      --fps X            frames per second (default: the fps of DIR/job.json\n"
+	       "                         when there is one, else the render's, which\n"
+	       "                         DIR/litblit.json records, else 24; 0.1..240)\n"
 	       "      --layer NAME       the layer's frames (default: final): final, base,\n"
 	       "                         detail, clusters, labels, guidance\n"
 	       "      --quality Q        0..100, higher is better: lossy WebP at Q, the\n"

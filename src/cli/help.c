@@ -9,6 +9,7 @@
 
 #include "cli/cli.h"
 #include "cli/options.h"
+#include "core/preview.h"
 #include "core/spec.h"
 
 static const lb_cli_flag inputs_flags[] = {
@@ -67,10 +68,25 @@ static const lb_cli_flag run_flags[] = {
 	{ NULL, 0, 0, NULL, NULL }
 };
 
+/* preview's own: one frame, small, into a file */
+static const lb_cli_flag preview_own_flags[] = {
+	{ "frame", required_argument, 'f', "N",
+	  "the frame, 0-based (default: 0)" },
+	{ "size", required_argument, 's', "S", NULL },
+	{ "out", required_argument, 'o', "FILE",
+	  "the PNG to write (default: preview.png)" },
+	{ "help", no_argument, 'h', NULL, "show this help and exit" },
+	{ "version", no_argument, LB_OPT_VERSION, NULL, "show the version and exit" },
+	{ NULL, 0, 0, NULL, NULL }
+};
+
 const lb_cli_flag *const lb_cli_render_flags[] = {
 	inputs_flags, output_flags, method_flags, run_flags, NULL
 };
-#define NGROUPS (sizeof lb_cli_render_flags / sizeof lb_cli_render_flags[0] - 1)
+
+const lb_cli_flag *const lb_cli_preview_flags[] = {
+	inputs_flags, method_flags, preview_own_flags, NULL
+};
 
 #define HELP_INDENT 24
 #define HELP_WIDTH 79
@@ -163,6 +179,11 @@ computed_help(const lb_cli_flag *f, const lb_spec *def, char *buf, size_t n)
 		snprintf(buf, n, "frames rendered in parallel (default: all cores, %d here)",
 			 lb_cli_default_threads());
 		break;
+	case 's':	/* preview --size */
+		snprintf(buf, n, "pixels on the longer side, %d..%d (default: %d)",
+			 LB_PREVIEW_MIN_SIZE, LB_PREVIEW_MAX_SIZE,
+			 LB_PREVIEW_DEFAULT_SIZE);
+		break;
 	default:
 		snprintf(buf, n, "%s", "");
 		break;
@@ -178,31 +199,34 @@ print_num(char *buf, size_t n, lb_ptype t, double v)
 		snprintf(buf, n, "%.0f", v);
 }
 
-void
-lb_cli_render_help(void)
+/* The title of a group in the help. */
+static const char *
+group_title(const lb_cli_flag *g)
 {
-	static const char *const titles[NGROUPS] = {
-		"Inputs", "Output", "Method", "Running"
-	};
+	return g == inputs_flags ? "Inputs" : g == output_flags ? "Output" :
+	       g == method_flags ? "Method" : g == run_flags ? "Running" :
+	       "Preview";
+}
+
+/* The help of the flag groups `groups`, each with the table's flags that
+ * belong to it, then the exit statuses. */
+static void
+print_groups(const lb_cli_flag *const *groups)
+{
 	lb_spec def;
 	char text[512];
 
 	lb_spec_init(&def);
-	printf("Usage: litblit render [JOB.json] [options]\n"
-	       "Render a job's frames into DIR/frame_NNNN.png (final layer) and\n"
-	       "DIR/<layer>_NNNN.png. The job comes from JOB.json, from flags, or\n"
-	       "both: flags override the file's fields, and relative paths inside the\n"
-	       "file are relative to its folder.\n");
-	for (size_t g = 0; g < NGROUPS; g++) {
-		printf("\n%s:\n", titles[g]);
-		for (const lb_cli_flag *f = lb_cli_render_flags[g]; f->name != NULL; f++) {
+	for (size_t g = 0; groups[g] != NULL; g++) {
+		printf("\n%s:\n", group_title(groups[g]));
+		for (const lb_cli_flag *f = groups[g]; f->name != NULL; f++) {
 			if (f->help != NULL)
 				snprintf(text, sizeof text, "%s", f->help);
 			else
 				computed_help(f, &def, text, sizeof text);
 			help_line(f->name, f->val, f->arg, text);
 		}
-		if (lb_cli_render_flags[g] == inputs_flags) {
+		if (groups[g] == inputs_flags) {
 			/* the guide's choices belong with the inputs */
 			for (const lb_enum_def *d = lb_enum_defs; d->key != NULL; d++) {
 				char list[128];
@@ -213,7 +237,7 @@ lb_cli_render_help(void)
 				help_line(d->flag, 0, "NAME", text);
 			}
 		}
-		if (lb_cli_render_flags[g] != method_flags)
+		if (groups[g] != method_flags)
 			continue;
 		/* the table's numbers belong with the method */
 		for (const lb_param_def *d = lb_param_defs; d->key != NULL; d++) {
@@ -241,4 +265,28 @@ lb_cli_render_help(void)
 	printf("\nExit status: 0 done, 1 render failure, 2 usage or job error. "
 	       "See litblit(1).\n");
 	lb_spec_free(&def);
+}
+
+void
+lb_cli_render_help(void)
+{
+	printf("Usage: litblit render [JOB.json] [options]\n"
+	       "Render a job's frames into DIR/frame_NNNN.png (final layer) and\n"
+	       "DIR/<layer>_NNNN.png. The job comes from JOB.json, from flags, or\n"
+	       "both: flags override the file's fields, and relative paths inside the\n"
+	       "file are relative to its folder. DIR/litblit.json records the job the\n"
+	       "frames belong to; a folder of another job's frames is refused unless\n"
+	       "--overwrite.\n");
+	print_groups(lb_cli_render_flags);
+}
+
+void
+lb_cli_preview_help(void)
+{
+	printf("Usage: litblit preview [JOB.json] [options]\n"
+	       "Render one frame of a job at S pixels on its longer side: the normal\n"
+	       "map made smaller and the exemplar by the same factor, so the strokes\n"
+	       "keep their size relative to the figure; the final layer only. The job\n"
+	       "comes from JOB.json, from flags (the same as litblit render's), or both.\n");
+	print_groups(lb_cli_preview_flags);
 }

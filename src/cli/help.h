@@ -13,6 +13,7 @@ enum {
 	LB_OPT_THREADS, LB_OPT_PROGRESS, LB_OPT_OVERWRITE, LB_OPT_DUMP,
 	LB_OPT_NAME, LB_OPT_VERSION, LB_OPT_EXR_LAYER, LB_OPT_CAMERA,
 	LB_OPT_POSITION, LB_OPT_ANIMATION, LB_OPT_QUALITY, LB_OPT_BACKGROUND,
+	LB_OPT_FRAME, LB_OPT_SIZE,
 	LB_OPT_PARAM = 1000,	/* + index into lb_param_defs */
 	LB_OPT_ENUM = 2000	/* + index into lb_enum_defs */
 };
@@ -31,7 +32,14 @@ typedef struct lb_cli_flag {
  * group ends with an entry whose name is NULL, the list with NULL. */
 extern const lb_cli_flag *const lb_cli_render_flags[];
 
+/* `litblit preview`'s: the Inputs and Method groups (the job's flags, as
+ * render takes them) and its own (--frame, --size, -o FILE). */
+extern const lb_cli_flag *const lb_cli_preview_flags[];
+
 /* Print `litblit render --help` on stdout. */
 void lb_cli_render_help(void);
+
+/* Print `litblit preview --help` on stdout. */
+void lb_cli_preview_help(void);
 
 #endif

@@ -19,6 +19,7 @@
 #include "cli/encode.h"
 #include "cli/help.h"
 #include "cli/inputs.h"
+#include "core/preview.h"
 #include "io/file.h"
 #include "io/job.h"
 
@@ -493,6 +494,16 @@ apply_flag(lb_cli_render_args *a, apply_state *st, const flag_rec *r)
 		st->anim_flag = "background";
 		return lb_cli_parse_background("background", r->arg,
 					       a->anim.background);
+	case 'f': {	/* preview; checked against the job's frames after */
+		const lb_param_def *d = lb_param_find("frames");
+
+		return lb_cli_parse_int("frame", r->arg, 0,
+					d != NULL ? (int)d->max - 1 : 9999,
+					&a->frame);
+	}
+	case 's':
+		return lb_cli_parse_int("size", r->arg, LB_PREVIEW_MIN_SIZE,
+					LB_PREVIEW_MAX_SIZE, &a->size);
 	case LB_OPT_NAME:
 		if (strlen(r->arg) >= LB_NAME_MAX) {
 			lb_cli_err("name: at most %d bytes", LB_NAME_MAX - 1);
@@ -603,16 +614,25 @@ lb_cli_load_job(lb_spec *spec, const char *path)
 	return LB_CLI_CONTINUE;
 }
 
-/* getopt_long's table: the fixed flags and one per table number. */
+/* getopt_long's table: the fixed flags of `groups` and one per table
+ * number; and the short options into shorts (":e:n:o:h"). */
 static struct option *
-long_options(void)
+long_options(const lb_cli_flag *const *groups, char *shorts, size_t cap)
 {
-	size_t n = 0, i = 0;
+	size_t n = 0, i = 0, ns = 0;
 	struct option *o;
 
-	for (size_t g = 0; lb_cli_render_flags[g] != NULL; g++)
-		for (const lb_cli_flag *f = lb_cli_render_flags[g]; f->name; f++)
+	shorts[ns++] = ':';
+	for (size_t g = 0; groups[g] != NULL; g++)
+		for (const lb_cli_flag *f = groups[g]; f->name; f++) {
 			n++;
+			if (f->val > 0 && f->val < 256 && ns + 3 < cap) {
+				shorts[ns++] = (char)f->val;
+				if (f->has_arg == required_argument)
+					shorts[ns++] = ':';
+			}
+		}
+	shorts[ns] = '\0';
 	for (const lb_param_def *d = lb_param_defs; d->key; d++)
 		n++;
 	for (const lb_enum_def *d = lb_enum_defs; d->key; d++)
@@ -620,8 +640,8 @@ long_options(void)
 	o = calloc(n + 1, sizeof *o);
 	if (o == NULL)
 		return NULL;
-	for (size_t g = 0; lb_cli_render_flags[g] != NULL; g++)
-		for (const lb_cli_flag *f = lb_cli_render_flags[g]; f->name; f++)
+	for (size_t g = 0; groups[g] != NULL; g++)
+		for (const lb_cli_flag *f = groups[g]; f->name; f++)
 			o[i++] = (struct option){ f->name, f->has_arg, NULL, f->val };
 	for (const lb_param_def *d = lb_param_defs; d->key; d++)
 		if (d->flag != NULL)
@@ -633,24 +653,41 @@ long_options(void)
 	return o;
 }
 
+const lb_cli_cmd lb_cli_render_cmd = {
+	"render", lb_cli_render_flags, lb_cli_render_help, LB_CLI_DEFAULT_OUT
+};
+
+const lb_cli_cmd lb_cli_preview_cmd = {
+	"preview", lb_cli_preview_flags, lb_cli_preview_help, "preview.png"
+};
+
 int
 lb_cli_render_parse(int argc, char **argv, lb_cli_render_args *a)
+{
+	return lb_cli_job_parse(&lb_cli_render_cmd, argc, argv, a);
+}
+
+int
+lb_cli_job_parse(const lb_cli_cmd *cmd, int argc, char **argv,
+		 lb_cli_render_args *a)
 {
 	struct option *opts;
 	flag_rec *recs;
 	apply_state st = { 0 };
 	const char *job = NULL;
+	char shorts[64];
 	lb_error err;
 	int nrec = 0, c, rc = LB_CLI_CONTINUE;
 
 	memset(a, 0, sizeof *a);
 	lb_spec_init(&a->spec);
-	a->run.out_dir = LB_CLI_DEFAULT_OUT;
+	a->run.out_dir = cmd->default_out;
 	a->run.threads = lb_cli_default_threads();
 	a->run.progress = LB_PROGRESS_AUTO;
+	a->size = LB_PREVIEW_DEFAULT_SIZE;
 	lb_anim_opts_init(&a->anim);
 
-	opts = long_options();
+	opts = long_options(cmd->groups, shorts, sizeof shorts);
 	recs = calloc((size_t)argc + 1, sizeof *recs);
 	if (opts == NULL || recs == NULL) {
 		free(opts);
@@ -660,13 +697,13 @@ lb_cli_render_parse(int argc, char **argv, lb_cli_render_args *a)
 	}
 	optind = 1;
 	opterr = 0;
-	while ((c = getopt_long(argc, argv, ":e:n:o:h", opts, NULL)) != -1) {
+	while ((c = getopt_long(argc, argv, shorts, opts, NULL)) != -1) {
 		if (c == '?' || c == ':') {
-			rc = lb_cli_bad_option("render", c, argv);
+			rc = lb_cli_bad_option(cmd->name, c, argv);
 			goto out;
 		}
 		if (c == 'h') {
-			lb_cli_render_help();
+			cmd->help();
 			rc = LB_EXIT_OK;
 			goto out;
 		}
@@ -681,8 +718,8 @@ lb_cli_render_parse(int argc, char **argv, lb_cli_render_args *a)
 	if (optind < argc)
 		job = argv[optind++];
 	if (optind < argc) {
-		lb_cli_err("render: unexpected argument '%s' (one job file at most)",
-			   argv[optind]);
+		lb_cli_err("%s: unexpected argument '%s' (one job file at most)",
+			   cmd->name, argv[optind]);
 		rc = LB_EXIT_USAGE;
 		goto out;
 	}

@@ -5,6 +5,7 @@
 #ifndef LB_CLI_OPTIONS_H
 #define LB_CLI_OPTIONS_H
 
+#include "cli/help.h"
 #include "cli/render.h"
 #include "core/spec.h"
 #include "io/anim.h"
@@ -16,13 +17,28 @@ typedef struct lb_cli_render_args {
 	const char *animation;	/* --animation FILE, or NULL */
 	lb_anim_opts anim;	/* its format (from FILE), fps (the job's),
 				 * --quality, --background */
+	int frame, size;	/* preview's --frame and --size */
 } lb_cli_render_args;
 
-/* Parse `litblit render` arguments (argv[0] is "render"): read the job file
+/* A command that takes a job from a file and flags: render, preview. */
+typedef struct lb_cli_cmd {
+	const char *name;			/* "render" */
+	const lb_cli_flag *const *groups;	/* the fixed flags it takes */
+	void (*help)(void);			/* -h, --help */
+	const char *default_out;		/* run.out_dir without -o */
+} lb_cli_cmd;
+
+extern const lb_cli_cmd lb_cli_render_cmd, lb_cli_preview_cmd;
+
+/* Parse the arguments of `cmd` (argv[0] is its name): read the job file
  * when given, apply the flags in order, check the result. Returns
- * LB_CLI_CONTINUE to go on rendering, or an exit status after printing help,
- * the version or an error. `a` owns a spec afterwards in every case; free it
+ * LB_CLI_CONTINUE to go on, or an exit status after printing help, the
+ * version or an error. `a` owns a spec afterwards in every case; free it
  * with lb_cli_render_args_free. */
+int lb_cli_job_parse(const lb_cli_cmd *cmd, int argc, char **argv,
+		     lb_cli_render_args *a);
+
+/* lb_cli_job_parse for `litblit render`. */
 int lb_cli_render_parse(int argc, char **argv, lb_cli_render_args *a);
 
 void lb_cli_render_args_free(lb_cli_render_args *a);

@@ -1,7 +1,7 @@
-/* `litblit preview JOB.json`: one frame of a job at a reduced size, the
- * way litblitd's POST /api/v1/preview makes it (core/preview.h), for a
- * quick look before a full render. */
-#include <getopt.h>
+/* `litblit preview [JOB.json] [flags]`: one frame of a job at a reduced
+ * size, the way litblitd's POST /api/v1/preview makes it (core/preview.h),
+ * for a quick look before a full render. The job comes from a file and
+ * render's job flags (options.c, the Inputs and Method groups). */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -12,18 +12,6 @@
 #include "core/clock.h"
 #include "core/preview.h"
 #include "io/png.h"
-
-static void
-usage(FILE *f)
-{
-	fprintf(f,
-		"Usage: litblit preview JOB.json [--frame N] [--size S] [-o FILE.png]\n"
-		"Render frame N (0-based, default 0) of the job at S pixels on its\n"
-		"longer side (%d..%d, default %d): the normal map made smaller and the\n"
-		"exemplar by the same factor, so the strokes keep their size relative\n"
-		"to the figure; the final layer only. Default output: preview.png.\n",
-		LB_PREVIEW_MIN_SIZE, LB_PREVIEW_MAX_SIZE, LB_PREVIEW_DEFAULT_SIZE);
-}
 
 /* The exit status for err, printed. */
 static int
@@ -37,15 +25,9 @@ fail(const lb_error *err)
 int
 lb_cli_preview_main(int argc, char **argv)
 {
-	static const struct option opts[] = {
-		{ "frame", required_argument, NULL, 'f' },
-		{ "size", required_argument, NULL, 's' },
-		{ "output", required_argument, NULL, 'o' },
-		{ "help", no_argument, NULL, 'h' },
-		{ NULL, 0, NULL, 0 }
-	};
-	const char *out = "preview.png";
-	int frame = 0, size = LB_PREVIEW_DEFAULT_SIZE, opt, st, w, h;
+	lb_cli_render_args a;
+	const char *out;
+	int frame, size, st, w, h;
 	lb_image *ex = NULL;
 	lb_guide *map = NULL, *map0 = NULL;
 	lb_preview *pv = NULL;
@@ -54,39 +36,17 @@ lb_cli_preview_main(int argc, char **argv)
 	lb_error err;
 	double t0, t1, t2;
 
-	lb_spec_init(&spec);
-	lb_error_clear(&err);
-	optind = 1;
-	while ((opt = getopt_long(argc, argv, "f:s:o:h", opts, NULL)) != -1) {
-		switch (opt) {
-		case 'f':
-			if ((st = lb_cli_parse_int("frame", optarg, 0, 9999,
-						   &frame)) != LB_CLI_CONTINUE)
-				return st;
-			break;
-		case 's':
-			if ((st = lb_cli_parse_int("size", optarg,
-						   LB_PREVIEW_MIN_SIZE,
-						   LB_PREVIEW_MAX_SIZE,
-						   &size)) != LB_CLI_CONTINUE)
-				return st;
-			break;
-		case 'o':
-			out = optarg;
-			break;
-		case 'h':
-			usage(stdout);
-			return LB_EXIT_OK;
-		default:
-			return lb_cli_bad_option("preview", opt, argv);
-		}
-	}
-	if (optind != argc - 1) {
-		lb_cli_err("preview: give one job file (see litblit preview --help)");
-		return LB_EXIT_USAGE;
-	}
-	if ((st = lb_cli_load_job(&spec, argv[optind])) != LB_CLI_CONTINUE)
+	/* the job as render reads it: a file, flags, or both */
+	st = lb_cli_job_parse(&lb_cli_preview_cmd, argc, argv, &a);
+	spec = a.spec;
+	if (st != LB_CLI_CONTINUE) {
+		lb_spec_free(&spec);
 		return st;
+	}
+	out = a.run.out_dir;
+	frame = a.frame;
+	size = a.size;
+	lb_error_clear(&err);
 	if (frame >= spec.frames) {
 		lb_cli_err("--frame: %d is outside the job's frames 0..%d", frame,
 			   spec.frames - 1);

@@ -214,6 +214,10 @@ man_defaults_ok() {
 check "the man page states the table's defaults" man_defaults_ok
 run --version
 check "--version prints the version" grep -q "^litblit [0-9]" out
+cp out version.txt
+run -V
+check "-V prints the same version line, exit 0 (as litblitd -V)" \
+	sh -c "test $rc = 0 && cmp -s '$T/out' version.txt && test ! -s '$T/err'"
 
 # ---- usage and job errors: exit 2 --------------------------------------------
 expect 2 "unknown option '--bogus'" "unknown flag" render --bogus
@@ -330,7 +334,18 @@ expect 2 "--size: must be an integer in 16..512" "a preview size over 512" \
 	preview s/job.json --size 1000
 expect 2 "--frame: 32 is outside the job's frames 0..31" "a preview frame past the job's" \
 	preview s/job.json --frame 32
-expect 2 "give one job file" "preview without a job" preview
+expect 2 "exemplar: required (give -e FILE" "preview without a job or -e" preview
+# preview takes render's job flags: -e/-n instead of a job file, overrides
+run preview -e s/exemplar.png -n s/normals.png --frame 3 --size 48 -o pv-en.png
+check "preview -e -n: exit 0, the same bytes as the job file's frame 3" \
+	sh -c "test $rc = 0 && cmp -s pv.png pv-en.png"
+run preview s/job.json --phi 60 --frame 3 --size 48 -o pv-phi.png
+check "preview JOB --phi 60: exit 0, another picture than the job's" \
+	sh -c "test $rc = 0 && test -s pv-phi.png && ! cmp -s pv.png pv-phi.png"
+expect 2 "normals: required (give -n FILE" "preview -e without -n" \
+	preview -e s/exemplar.png
+expect 2 "preview: unknown option '--range'" "preview refuses render's --range" \
+	preview s/job.json --range 3
 
 # ---- render failures: exit 1 ---------------------------------------------------
 expect 1 "/proc/litblit-x" "output folder that cannot be created" \

@@ -45,7 +45,7 @@ CHUNKS="0-2 3-5 6-6"	# what every template must produce for 7 by 3
 	"$LITBLIT" render s/job.json --frames $FRAMES --dump-job >job.json &&
 	"$LITBLIT" render job.json -o full --progress none
 check "a $FRAMES-frame sample job and its full render" \
-	test "$(ls full | wc -l)" = $FRAMES
+	test "$(ls full/*.png | wc -l)" = $FRAMES -a -s full/litblit.json
 
 # frames_in DIR: the frame numbers present, "0 1 2"
 frames_in() {
@@ -105,15 +105,24 @@ slurm_task() {	# the task whose chunk starts at $1
 each_chunk "slurm" slurm slurm_task
 out=$(SLURM_ARRAY_TASK_ID=3 JOB=$T/job.json OUT=$T/slurm CHUNK=$CHUNK sh "$SB" 2>&1)
 check "slurm: a task past the last frame exits 0 and renders nothing" \
-	test $? = 0 -a "$(ls slurm | wc -l)" = $FRAMES
+	test $? = 0 -a "$(ls slurm/*.png | wc -l)" = $FRAMES
+check "slurm: the chunks' manifest is the full render's (the same job)" \
+	cmp -s slurm/litblit.json full/litblit.json
 out=$(SLURM_ARRAY_TASK_ID=0 JOB=$T/job.json OUT=$T/slurm CHUNK=$CHUNK sh "$SB" 2>/dev/null)
 check "slurm: a re-run task skips its present frames" \
 	sh -c "test \$(echo \"\$1\" | grep -c '^Skipped: ') = 3" - "$out"
 SLURM_ARRAY_TASK_ID=0 OUT=$T/x sh "$SB" >/dev/null 2>&1
 check "slurm: no JOB is an error (exit 2)" test $? = 2
-: >afile
-SLURM_ARRAY_TASK_ID=0 JOB=$T/job.json OUT=$T/afile/sub CHUNK=$CHUNK FRAMES=$FRAMES sh "$SB" >/dev/null 2>&1
+SLURM_ARRAY_TASK_ID=0 JOB=$T/job.json OUT=/proc/litblit-farm-x CHUNK=$CHUNK FRAMES=$FRAMES sh "$SB" >/dev/null 2>&1
 check "slurm: a failing render fails the task (exit 1)" test $? = 1
+# a reused output folder: another job's task is refused, the frames kept
+sed 's/"k": 200/"k": 50/' job.json >job-k50.json
+cp slurm/frame_0000.png f0.png
+SLURM_ARRAY_TASK_ID=0 JOB=$T/job-k50.json OUT=$T/slurm CHUNK=$CHUNK FRAMES=$FRAMES sh "$SB" >/dev/null 2>"$T/log"
+check "slurm: a task of another job on the folder fails (exit 2), naming params.k and --overwrite" \
+	sh -c "test $? = 2 && grep -q \"its frames belong to another job (params.k differs).*--overwrite\" '$T/log' &&
+		cmp -s f0.png slurm/frame_0000.png"
+
 
 # ---- OpenCue: the <cmd> with #FRAME_START#/#FRAME_END# ------------------------
 OC=$FARM/opencue.xml
