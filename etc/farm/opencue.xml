@@ -12,7 +12,9 @@
   (0-based frames: 0-31 for a 32-frame job); <chunk> (frames per task);
   <cores> and <memory> per frame. A frame fails when litblit exits
   non-zero; a retried one skips the frames already present and valid in
-  the output folder.
+  the output folder. The folder's litblit.json records the job its frames
+  belong to: a frame of another job on that folder exits 2 (a new folder,
+  or litblit's overwrite flag).
 
   Submit with pycue:
     python3 -c 'import opencue; opencue.api.launchSpec(open("etc/farm/opencue.xml").read())'

@@ -14,7 +14,8 @@
 # chunk); litblit's --range takes both forms. --progress openjd prints the
 # openjd_progress / openjd_status lines the worker shows as task progress;
 # a failing task exits non-zero, and a retried one skips frames already
-# present and valid in OutDir.
+# present and valid in OutDir. OutDir/litblit.json records the job its
+# frames belong to: a task of another job on OutDir exits 2.
 specificationVersion: jobtemplate-2023-09
 extensions:
   - TASK_CHUNKING

@@ -18,7 +18,9 @@
 # Task i renders frames A = i*CHUNK .. B = min(A+CHUNK-1, FRAMES-1). A task
 # that fails exits non-zero (Slurm marks it FAILED); re-running it (or the
 # whole array) skips the frames already present and valid in OUT, so only
-# missing or damaged frames are redone. Run by hand with SLURM_ARRAY_TASK_ID
+# missing or damaged frames are redone. OUT/litblit.json records the job
+# the frames belong to: a task of another job on OUT exits 2 and renders
+# nothing (give a new OUT, or --overwrite). Run by hand with SLURM_ARRAY_TASK_ID
 # set, it renders that task's chunk (tests/farm/test_templates.sh does so).
 #
 #SBATCH --job-name=litblit

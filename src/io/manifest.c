@@ -344,9 +344,10 @@ lb_manifest_claim(const char *dir, const json_t *manifest, int overwrite,
 		lb_error_nomem(err, "manifest");
 		goto out;
 	}
-	/* at most twice: a run that lost the race to create it reads the
-	 * winner's */
-	for (int round = 0; round < 2; round++) {
+	/* at most three times: a run that lost the race to create it, or
+	 * saw frames appear before the manifest it had not yet seen, reads
+	 * the winner's */
+	for (int round = 0; round < 3; round++) {
 		lb_error rerr;
 
 		lb_error_clear(&rerr);
@@ -393,6 +394,10 @@ lb_manifest_claim(const char *dir, const json_t *manifest, int overwrite,
 			r = find_frame(dir, frame, sizeof frame, err);
 			if (r < 0)
 				goto out;
+			/* a run of a job that made the manifest since it was
+			 * read may have written those frames: read it again */
+			if (r > 0 && access(path, F_OK) == 0)
+				continue;
 			if (r > 0) {
 				lb_error_set(err, LB_EINVAL, NULL,
 					     "output folder '%s': it holds frames (%s) but no %s saying which job they belong to (an older litblit's, or it was removed)",

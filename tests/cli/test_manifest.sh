@@ -148,6 +148,19 @@ check "5 races of 2+2 renders of two jobs on an empty folder: one job wins each 
 	test $both = 0 -a $none = 0
 check "... and the folder holds exactly the winner's frames ($wrong wrong)" test $wrong = 0
 
+# ---- one job's chunks starting at once on an empty folder: all go on -----------
+pids=
+for r in 0-1 2-3 4-5 0-5; do
+	"$LITBLIT" render -e a.png -n s/normals.png --frames 6 -o together --range $r \
+		--progress none --threads 1 2>>together.err &
+	pids="$pids $!"
+done
+ok4=0
+for p in $pids; do wait "$p" && ok4=$((ok4 + 1)); done
+check "4 chunks of one job started at once on an empty folder: all exit 0 ($ok4)" \
+	sh -c "test $ok4 = 4 && cmp -s together/litblit.json keep/litblit.json"
+check "... the folder holds the full render's frames" same_pngs keep together
+
 echo "1..$n"
 if [ "$failed" -ne 0 ]; then
 	echo "# $failed of $n checks failed"

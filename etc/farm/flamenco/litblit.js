@@ -14,7 +14,8 @@
 // Each task runs `litblit render JOB --range A-B -o DIR --progress plain`
 // for its chunk; the "Saved: 'PATH'" lines land in the task log. A task
 // fails when litblit exits non-zero, and a re-queued task skips the frames
-// already present and valid in out_dir.
+// already present and valid in out_dir. out_dir/litblit.json records the
+// job its frames belong to: a task of another job on out_dir exits 2.
 
 const JOB_TYPE = {
     label: "litblit render",
