@@ -35,7 +35,7 @@ static const lb_cli_flag output_flags[] = {
 	{ "range", required_argument, LB_OPT_RANGE, "A-B",
 	  "render only frames A..B (0-based, inclusive), or frame A alone" },
 	{ "overwrite", no_argument, LB_OPT_OVERWRITE, NULL,
-	  "re-render frames already present (default: skip frames whose files exist and are valid PNGs of the right size)" },
+	  "re-render frames already present, and render into a folder of another job's frames (default: skip this job's frames whose files exist and are valid PNGs of the right size, and refuse a folder whose DIR/litblit.json names another job, or that holds frames without one)" },
 	{ "name", required_argument, LB_OPT_NAME, "NAME", "the job's name" },
 	{ "animation", required_argument, LB_OPT_ANIMATION, "FILE",
 	  "after the frames, write the final layer's frames as one animation at the job's fps; the extension picks the format: .webp (lossless, with alpha), .mp4 (H.264 on --background), .webm (VP9 with alpha) or .gif (one palette for all frames); not with --range (a farm encodes its output folder with litblit encode)" },

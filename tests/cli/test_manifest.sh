@@ -69,9 +69,12 @@ expect 2 "its frames belong to another job (params.k differs)" \
 run render -e a.png -n s/normals.png --frames 6 -o fr --progress plain
 check "the same job again: exit 0, all 6 skipped" \
 	test "$rc" = 0 -a "$(grep -c '^Skipped: ' out)" = 6
+expect 2 "its frames belong to another job (output.bit_depth differs)" \
+	"16-bit frames are another job" \
+	render -e a.png -n s/normals.png --frames 6 --bit-depth 16 -o fr
 run render -e elsewhere/a-copy.png -n s/normals.png --frames 6 -o fr \
-	--range 2-3 --threads 1 --name other --fps 12 --progress plain
-check "same input bytes under another path, a range, threads, name, fps: the same job (2 skipped)" \
+	--range 2-3 --threads 1 --name other --fps 12 --compression 9 --progress plain
+check "same input bytes under another path; a range, threads, name, fps, compression: the same job (2 skipped)" \
 	test "$rc" = 0 -a "$(grep -c '^Skipped: ' out)" = 2
 check "... and the manifest now says 12 fps, same fingerprint" \
 	sh -c "grep -q '\"fps\": 12' fr/litblit.json && test '$(fingerprint fr)' = '$(fingerprint keep)'"
