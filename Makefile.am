@@ -10,6 +10,7 @@ libcore_la_SOURCES = \
 	src/core/image.c src/core/image.h \
 	src/core/spec.c src/core/spec.h \
 	src/core/guide.c src/core/guide.h \
+	src/core/inspect.c src/core/inspect.h \
 	src/core/rng.h src/core/clock.h src/core/simd.h \
 	src/core/cancel.c src/core/cancel.h \
 	src/core/shrink.c src/core/shrink.h \

@@ -8,6 +8,8 @@
 #include <sys/stat.h>
 #include <sys/types.h>
 
+#include "cli/cli.h"
+#include "core/inspect.h"
 #include "core/spec.h"
 #include "io/file.h"
 #include "io/map.h"
@@ -324,6 +326,84 @@ lb_cli_map_size(const char *path, const char *layer, int *w, int *h,
 	if (rc < 0)
 		lb_error_name_file(err, path, LB_PATH_QUOTED);
 	return rc;
+}
+
+/* The size of a map from the first MiB of its file (a header is small),
+ * the whole file when that is not enough; err names the file. */
+#define HEAD_BYTES ((size_t)1 << 20)
+
+static int
+header_size(const char *path, const char *layer, int *w, int *h,
+	    lb_error *err)
+{
+	unsigned char *buf = malloc(HEAD_BYTES);
+	FILE *f = buf != NULL ? fopen(path, "rb") : NULL;
+	size_t got = 0;
+	int rc = -1;
+
+	if (f != NULL) {
+		got = fread(buf, 1, HEAD_BYTES, f);
+		fclose(f);
+		rc = lb_map_probe(buf, got, 0, layer, w, h, NULL);
+	}
+	free(buf);
+	if (rc == 0)
+		return 0;
+	return lb_cli_map_size(path, layer, w, h, err);	/* its error */
+}
+
+int
+lb_cli_check_sizes(const lb_spec *spec, int first, int last, lb_error *err)
+{
+	int ref = lb_cli_file_exists(spec->normals[0]) ? 0 : first;
+	int rw, rh, w, h;
+
+	if (spec->n_normals < 2)
+		return 0;
+	if (header_size(spec->normals[ref], spec->layer, &rw, &rh, err) < 0)
+		return -1;
+	for (int i = first; i <= last && i < spec->n_normals; i++) {
+		char field[32];
+
+		if (i == ref)
+			continue;
+		if (header_size(spec->normals[i], spec->layer, &w, &h, err) < 0)
+			return -1;
+		if (w == rw && h == rh)
+			continue;
+		snprintf(field, sizeof field, "normals[%d]", i);
+		return lb_error_set(err, LB_EINVAL, field,
+				    "normals[%d]: '%s' is %dx%d, but normals[%d] ('%s') is %dx%d: the maps of a sequence must share one size",
+				    i, spec->normals[i], w, h, ref,
+				    spec->normals[ref], rw, rh);
+	}
+	return 0;
+}
+
+/* Each line of text as "warning: PATH: line". */
+static void
+print_warnings(const char *path, char *text)
+{
+	char *line, *next;
+
+	for (line = text; line != NULL && *line != '\0'; line = next) {
+		next = strchr(line, '\n');
+		if (next != NULL)
+			*next++ = '\0';
+		lb_cli_err("warning: %s: %s", path, line);
+	}
+}
+
+void
+lb_cli_warn_inputs(const lb_spec *spec, const lb_image *ex, int map,
+		   const lb_guide *g)
+{
+	char text[LB_INSPECT_WARNINGS_MAX];
+
+	if (ex != NULL && lb_inspect_exemplar_warnings(ex, text, sizeof text) > 0)
+		print_warnings(spec->exemplar, text);
+	if (g != NULL && lb_inspect_map_warnings(g, text, sizeof text) > 0)
+		print_warnings(spec->normals[map], text);
 }
 
 lb_image *

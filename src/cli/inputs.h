@@ -43,6 +43,20 @@ int lb_cli_file_exists(const char *path);
 int lb_cli_map_size(const char *path, const char *layer, int *w, int *h,
 		    lb_error *err);
 
+/* A sequence's maps share one size: every map of frames first..last, read
+ * from their headers (PNG IHDR, EXR header: the first MiB of the file),
+ * against map 0 (the first of the range when map 0 is not there). 0, or -1
+ * with an LB_EINVAL error on normals[i] naming the first map that differs,
+ * its path and both sizes (or the error of a header that does not read). */
+int lb_cli_check_sizes(const lb_spec *spec, int first, int last,
+		       lb_error *err);
+
+/* Print on stderr, as "warning: PATH: ...", what core/inspect.h finds
+ * wrong with the exemplar (ex, may be NULL) and with map `map` of spec
+ * (decoded into g, may be NULL); the render goes on. */
+void lb_cli_warn_inputs(const lb_spec *spec, const lb_image *ex, int map,
+			const lb_guide *g);
+
 /* Decode a PNG exemplar; NULL with err naming the file. */
 lb_image *lb_cli_load_exemplar(const char *path, lb_error *err);
 

@@ -138,6 +138,7 @@ warn_conventions(const lb_spec *spec, int map, const lb_guide *g)
 {
 	char text[2 * LB_GUIDE_WARNING_MAX], *line, *next;
 
+	lb_cli_warn_inputs(spec, NULL, map, g);	/* what it holds */
 	if (lb_guide_warning(lb_guide_conventions(g), spec, text, sizeof text) == 0)
 		return;
 	for (line = text; line != NULL; line = next) {
@@ -263,6 +264,7 @@ lb_cli_render(const lb_spec *spec, const lb_cli_run *run)
 	 * thread when there is one; the errors are then reported in a fixed
 	 * order: exemplar, map, output folder, then the preparation's. */
 	(void)lb_prepare_plan(plan, run->threads, &in, &prep);
+	lb_cli_warn_inputs(spec, prep.ex, 0, NULL);
 	if (prep.map != NULL)
 		warn_conventions(spec, 0, prep.map);
 	if (prep.ex == NULL) {
@@ -272,6 +274,8 @@ lb_cli_render(const lb_spec *spec, const lb_cli_run *run)
 	if (c.sequence) {
 		if ((st = check_sequence(spec, run)) != 0)
 			goto out;
+		if (lb_cli_check_sizes(spec, run->first, run->last, &err) < 0)
+			goto bad_input;
 		/* surface clustering measures every frame in frame 0's box */
 		if (spec->n_position > 0) {
 			lb_guide *map0 = lb_cli_load_map(spec, 0, &err);

@@ -68,6 +68,8 @@ lb_guide_conv_for(const lb_spec *spec, int map, int float_samples,
 		  lb_guide_conv *cv, lb_error *err)
 {
 	memset(cv, 0, sizeof *cv);
+	/* guide.alpha auto is decided by io/map.c from a straight decode */
+	cv->unpremultiply = spec->map_alpha == LB_ALPHA_PREMULTIPLIED;
 	cv->signed_values = spec->encoding == LB_ENCODING_SIGNED ||
 			    (spec->encoding == LB_ENCODING_AUTO && float_samples);
 	cv->fg_by_length = float_samples;
@@ -128,6 +130,42 @@ view_basis(const lb_guide_conv *cv, int x, int y, int w, int h, double n[3])
 	n[2] = r[2];
 }
 
+/* Count what lb_guide_stats holds for one foreground pixel: samples v,
+ * coverage a (in (0, 1]), `alpha` when the map has an alpha channel. */
+static void
+note_samples(lb_guide_stats *st, const float *v, float a, int alpha,
+	     int signed_values)
+{
+	double len = 0, tol = LB_GUIDE_UNIT_TOL;
+
+	if (!alpha || a >= 0.99f) {
+		for (int k = 0; k < 3; k++) {
+			double n = signed_values ? v[k] : 2.0 * v[k] - 1.0;
+
+			len += n * n;
+		}
+		st->covered++;
+		if (fabs(sqrt(len) - 1.0) > tol)
+			st->off_unit++;
+		return;
+	}
+	if (a < 0.35f || a > 0.85f)
+		return;
+	st->fringe++;
+	for (int p = 0; p < 2; p++) {
+		double d = p == 0 ? 1.0 : a;
+
+		len = 0;
+		for (int k = 0; k < 3; k++) {
+			double n = signed_values ? v[k] / d : 2.0 * v[k] / d - 1.0;
+
+			len += n * n;
+		}
+		if (fabs(sqrt(len) - 1.0) <= tol)
+			st->fit[p]++;
+	}
+}
+
 void
 lb_guide_put_row(lb_guide *g, int y, const float *row, int c,
 		 const lb_guide_conv *cv)
@@ -150,8 +188,13 @@ lb_guide_put_row(lb_guide *g, int y, const float *row, int c,
 			continue;
 		if (a > 1.0f)
 			a = 1.0f;
-		for (int k = 0; k < 3; k++)
-			n[k] = cv->signed_values ? (double)v[k] : 2.0 * v[k] - 1.0;
+		for (int k = 0; k < 3; k++) {
+			double s = v[k];
+
+			if (cv->unpremultiply && a < 1.0f)
+				s /= a;
+			n[k] = cv->signed_values ? s : 2.0 * s - 1.0;
+		}
 		if (cv->flip_y)
 			n[1] = -n[1];
 		if (cv->flip_z)
@@ -161,6 +204,7 @@ lb_guide_put_row(lb_guide *g, int y, const float *row, int c,
 			continue;
 		if (c == 3 && cv->fg_by_length && !(len > 0.5))
 			continue;
+		note_samples(&g->stats, v, a, c == 4, cv->signed_values);
 		if (cv->rotate) {
 			const double *m = cv->m;
 			double r[3];

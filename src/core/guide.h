@@ -9,6 +9,23 @@
 #include "image.h"
 #include "spec.h"
 
+/* What a decode saw of a map's samples before they were normalised, for
+ * the checks of core/inspect.h (lb_guide_put_row counts them; a guide made
+ * otherwise holds zeros). */
+typedef struct lb_guide_stats {
+	uint32_t covered;	/* foreground pixels with alpha >= 0.99 (all
+				 * foreground pixels of a map without alpha) */
+	uint32_t off_unit;	/* those whose decoded vector's length is off 1
+				 * by more than LB_GUIDE_UNIT_TOL */
+	uint32_t fringe;	/* pixels with alpha in [0.35, 0.85] */
+	uint32_t fit[2];	/* fringe pixels whose samples, as they are (0)
+				 * or divided by alpha (1), decode to a unit
+				 * vector within LB_GUIDE_UNIT_TOL */
+	int unpremultiplied;	/* 1: the decode divided by alpha */
+} lb_guide_stats;
+
+#define LB_GUIDE_UNIT_TOL 0.1
+
 /* A normal map as data. n holds 3 floats per pixel, unit length on the
  * foreground and (0,0,0) on the background; alpha is the coverage in [0,1]
  * (0 on the background); fg lists the foreground pixel indices in raster
@@ -22,6 +39,7 @@ typedef struct lb_guide {
 	int has_alpha;	/* the source map had an alpha channel */
 	float *pos;	/* the surface position of every pixel (guide.position,
 			 * 3 floats), or NULL: lb_guide_set_position */
+	lb_guide_stats stats;	/* of the decode (lb_guide_put_row) */
 } lb_guide;
 
 /* How a map's decoded samples become litblit's normals, from the job's
@@ -37,6 +55,9 @@ typedef struct lb_guide_conv {
 	double tan_half_fov;	/* tan(horizontal fov / 2) */
 	int fg_by_length;	/* without alpha: foreground is |n| > 0.5,
 				 * else any pixel that is not exactly 0 */
+	int unpremultiply;	/* the samples of a pixel with alpha in (0, 1)
+				 * are divided by alpha first (premultiplied;
+				 * guide.alpha, auto decided in io/map.c) */
 } lb_guide_conv;
 
 /* The conversion of spec's map `map` (an index into its normals, for the

@@ -56,6 +56,7 @@ static const char *const space_names[] = { "view", "world", NULL };
 static const char *const y_names[] = { "up", "down", NULL };
 static const char *const z_names[] = { "toward", "away", NULL };
 static const char *const encoding_names[] = { "auto", "packed", "signed", NULL };
+static const char *const alpha_names[] = { "auto", "straight", "premultiplied", NULL };
 static const char *const projection_names[] = { "orthographic", "perspective", NULL };
 
 /* x, y: fractions of the target size (the centre may sit outside the
@@ -81,6 +82,8 @@ const lb_enum_def lb_enum_defs[] = {
 	  "direction of +z in the map: toward the viewer or away" },
 	{ "guide.encoding", "encoding", encoding_names, OFF(encoding),
 	  "samples as packed n*0.5+0.5 or signed n; auto: float EXR signed, PNG packed" },
+	{ "guide.alpha", "map-alpha", alpha_names, OFF(map_alpha),
+	  "the maps' colour against their alpha: straight, or premultiplied (times alpha, divided again); auto: told from the antialiased fringe" },
 	{ "guide.projection", "projection", projection_names, OFF(projection),
 	  "orthographic (the paper's L(n) from n.xy) or perspective (each pixel's view basis, needs guide.fov)" },
 	{ NULL, NULL, NULL, 0, NULL }

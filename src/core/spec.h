@@ -52,6 +52,13 @@ typedef enum lb_encoding {
 	LB_ENCODING_SIGNED	/* n = v */
 } lb_encoding;
 
+/* guide.alpha: how a map's colour relates to its alpha (io/map.c). */
+typedef enum lb_alpha {
+	LB_ALPHA_AUTO = 0,	/* told from the fringe (core/inspect.h) */
+	LB_ALPHA_STRAIGHT,	/* the samples are the normal's */
+	LB_ALPHA_PREMULTIPLIED	/* the samples are alpha times the normal's */
+} lb_alpha;
+
 typedef enum lb_projection {
 	LB_PROJECTION_ORTHOGRAPHIC = 0,	/* the paper: L(n) from n.xy */
 	LB_PROJECTION_PERSPECTIVE	/* L(n) in each pixel's view basis */
@@ -104,6 +111,7 @@ typedef struct lb_spec {
 	int flip_y;		/* guide.y "down": DirectX-style maps */
 	int flip_z;		/* guide.z "away": z points away from the viewer */
 	int encoding;		/* lb_encoding */
+	int map_alpha;		/* lb_alpha: guide.alpha */
 	int projection;		/* lb_projection */
 	double fov;		/* horizontal field of view, degrees (perspective) */
 	double (*camera)[16];	/* camera-to-world matrices, row-major */

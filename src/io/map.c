@@ -4,6 +4,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "core/inspect.h"
 #include "io/exr.h"
 #include "io/file.h"
 #include "io/png.h"
@@ -69,12 +70,24 @@ lb_map_probe(const void *buf, size_t len, uint64_t max_pixels,
 	return unknown(err);
 }
 
+static lb_guide *
+decode_guide(lb_map_format f, const void *buf, size_t len,
+	     uint64_t max_pixels, const lb_spec *spec, const lb_guide_conv *cv,
+	     lb_error *err)
+{
+	if (f == LB_MAP_EXR)
+		return lb_exr_decode_guide(buf, len, max_pixels, spec->layer, cv,
+					   NULL, err);
+	return lb_png_decode_guide(buf, len, max_pixels, cv, NULL, err);
+}
+
 lb_guide *
 lb_map_decode_guide(const void *buf, size_t len, uint64_t max_pixels,
 		    const lb_spec *spec, int map, lb_error *err)
 {
 	lb_map_format f = lb_map_sniff(buf, len);
 	lb_guide_conv cv;
+	lb_guide *g;
 
 	if (f == LB_MAP_UNKNOWN) {
 		unknown(err);
@@ -82,10 +95,18 @@ lb_map_decode_guide(const void *buf, size_t len, uint64_t max_pixels,
 	}
 	if (lb_guide_conv_for(spec, map, f == LB_MAP_EXR, &cv, err) != 0)
 		return NULL;
-	if (f == LB_MAP_EXR)
-		return lb_exr_decode_guide(buf, len, max_pixels, spec->layer, &cv,
-					   NULL, err);
-	return lb_png_decode_guide(buf, len, max_pixels, &cv, NULL, err);
+	g = decode_guide(f, buf, len, max_pixels, spec, &cv, err);
+	/* guide.alpha auto: a straight decode counts how the fringe fits each
+	 * reading; a premultiplied one is decoded again, divided */
+	if (g != NULL && spec->map_alpha == LB_ALPHA_AUTO && g->has_alpha &&
+	    lb_inspect_alpha(&g->stats)) {
+		lb_guide_free(g);
+		cv.unpremultiply = 1;
+		g = decode_guide(f, buf, len, max_pixels, spec, &cv, err);
+	}
+	if (g != NULL)
+		g->stats.unpremultiplied = cv.unpremultiply;
+	return g;
 }
 
 lb_guide *

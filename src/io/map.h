@@ -31,7 +31,11 @@ int lb_map_probe(const void *buf, size_t len, uint64_t max_pixels,
 
 /* Decode spec's normal map number `map` (for its camera) from memory into
  * its guide: PNG or EXR (spec->layer picks the EXR layer), at most
- * max_pixels (0 = the default limit). NULL with `err`; free with
+ * max_pixels (0 = the default limit). The samples of a map with alpha are
+ * divided by alpha (premultiplied) as guide.alpha says; with auto, when
+ * the fringe fits that reading (lb_inspect_alpha of a straight
+ * decode, then decoded again): deterministic, the same for the CLI and the
+ * daemon. g->stats.unpremultiplied says which. NULL with `err`; free with
  * lb_guide_free. */
 lb_guide *lb_map_decode_guide(const void *buf, size_t len, uint64_t max_pixels,
 			      const lb_spec *spec, int map, lb_error *err);
