@@ -248,7 +248,7 @@ tests_unit_test_png_LDADD = $(TEST_LIBS)
 tests_unit_test_exr_LDADD = $(TEST_LIBS)
 tests_unit_test_job_LDADD = $(TEST_LIBS)
 
-cli_tests = tests/cli/test_cli.sh tests/cli/test_anim.sh
+cli_tests = tests/cli/test_cli.sh tests/cli/test_anim.sh tests/cli/test_inputs.sh
 # the layering: every #include in src/ along an edge doc/hacking.md allows
 layer_tests = tests/check_layers.sh
 integration_tests = tests/integration/test_api.py tests/integration/test_security.py \
@@ -289,7 +289,7 @@ AM_TESTS_ENVIRONMENT = \
 	top_srcdir=$(abs_top_srcdir); export top_srcdir;
 
 EXTRA_DIST =
-EXTRA_DIST += $(layer_tests) doc/hacking.md $(cli_tests) tests/cli/check_anim.py tests/cli/harness.sh tests/rm_rf.h tests/pngdiff.py $(integration_tests) $(alone_tests) \
+EXTRA_DIST += $(layer_tests) doc/hacking.md $(cli_tests) tests/cli/check_anim.py tests/cli/harness.sh tests/cli/inputs_gen.py tests/rm_rf.h tests/pngdiff.py $(integration_tests) $(alone_tests) \
 	$(slurm_tests) README.md
 EXTRA_DIST += $(farm_tests) $(farm_templates)
 EXTRA_DIST += $(blender_tests) tests/blender/scene.py tests/blender/check.py \

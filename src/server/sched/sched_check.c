@@ -1,6 +1,6 @@
 /* What a job must pass to be taken: the daemon's limits (frames, k,
- * posterize), its cost budget, and its assets in the store (there, and a
- * normal map that holds normals). */
+ * posterize), its cost budget, and its assets in the store (there, a
+ * normal map that holds normals, a sequence's maps of one size). */
 #include "server/sched/sched_int.h"
 
 /* Asset `id` of field exists; its path into path[PATH_MAX]. */
@@ -17,6 +17,40 @@ check_asset(lbd_sched *s, const char *field, const char *id, char *path,
 		return lb_error_set(err, LB_EINVAL, field, "%s: no asset %s",
 				    field, id);
 	return 0;
+}
+
+/* An EXR map's size from the first 64 KiB of its file (its header, as a
+ * rule), else lbd_map_file_size's (a MiB, then the whole file): every map
+ * of a sequence is looked at on submission, so the common case reads
+ * little. 0, or -1. */
+#define EXR_HEAD_SMALL ((size_t)64 << 10)
+
+static int
+exr_size(const char *path, const lb_spec *spec, uint64_t max_pixels, int *w,
+	 int *h)
+{
+	unsigned char *buf = malloc(EXR_HEAD_SMALL);
+	int fd = buf != NULL ? open(path, O_RDONLY | O_CLOEXEC) : -1;
+	size_t got = 0;
+	int rc = -1;
+
+	while (fd >= 0 && got < EXR_HEAD_SMALL) {
+		ssize_t r = read(fd, buf + got, EXR_HEAD_SMALL - got);
+
+		if (r < 0 && errno == EINTR)
+			continue;
+		if (r <= 0)
+			break;
+		got += (size_t)r;
+	}
+	if (fd >= 0) {
+		close(fd);
+		rc = lb_map_probe(buf, got, max_pixels, spec->layer, w, h, NULL);
+	}
+	free(buf);
+	if (rc == 0 || (fd >= 0 && got < EXR_HEAD_SMALL))
+		return rc;	/* the whole file was there */
+	return lbd_map_file_size(path, spec, max_pixels, w, h);
 }
 
 int
@@ -74,6 +108,7 @@ int
 lbd_sched_check_limits(lbd_sched *s, const lb_spec *spec, lb_error *err)
 {
 	char field[32], path[PATH_MAX];
+	int w0 = 0, h0 = 0, have0 = 0;
 
 	if (lbd_sched_check(s, spec, err) < 0)
 		return -1;
@@ -94,15 +129,26 @@ lbd_sched_check_limits(lbd_sched *s, const lb_spec *spec, lb_error *err)
 					    "%s: asset %s is a gray%s PNG, which holds no normals: a normal map is RGB or RGBA",
 					    field, spec->normals[i],
 					    info.channels == 2 ? "+alpha" : "");
-		/* the cost, from the first map's size */
-		if (i > 0)
-			continue;
 		if (png) {
 			w = info.w;
 			h = info.h;
-		} else if (lbd_map_file_size(path, spec, s->cfg.max_pixels, &w, &h) < 0) {
+		} else if (exr_size(path, spec, s->cfg.max_pixels, &w, &h) < 0) {
 			continue;	/* the render says what is wrong */
 		}
+		/* a sequence's maps share map 0's size (from their headers:
+		 * a PNG's first bytes, an EXR's first MiB), or its frames
+		 * would differ and its animation could not be made */
+		if (i > 0 && have0 && (w != w0 || h != h0))
+			return lb_error_set(err, LB_EINVAL, field,
+					    "%s: asset %s is %dx%d, but normals[0] (asset %s) is %dx%d: the maps of a sequence must share one size",
+					    field, spec->normals[i], w, h,
+					    spec->normals[0], w0, h0);
+		if (i > 0)
+			continue;
+		w0 = w;
+		h0 = h;
+		have0 = 1;
+		/* the cost, from the first map's size */
 		if (lbd_sched_check_cost(s, spec, w, h, err) < 0)
 			return -1;
 	}

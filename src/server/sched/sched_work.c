@@ -3,6 +3,7 @@
  * (sched_export.c). */
 #include "server/sched/sched_int.h"
 
+#include "core/inspect.h"
 #include "io/prepare.h"
 
 /* "normals" for a one-map job, "normals[i]" for a sequence. */
@@ -21,26 +22,87 @@ load_map(lbd_sched *s, const job *j, int i, lb_error *err)
 	return lbd_asset_map(s->store, &s->cfg, &j->spec, i, err);
 }
 
-/* What map 0 suggests about the job's conventions, for its "warnings"
- * (the first decode of map 0 sets them; s->mu not held). */
+/* Add the lines of text (one a line) to j's "warnings", each once (a
+ * recovered job's preparation finds them again); s->mu not held. */
+static void
+add_warnings(lbd_sched *s, job *j, const char *text)
+{
+	const char *line = text;
+
+	pthread_mutex_lock(&s->mu);
+	while (line != NULL && *line != '\0') {
+		const char *end = strchr(line, '\n');
+		size_t n = end != NULL ? (size_t)(end - line) : strlen(line);
+		size_t old = j->warnings != NULL ? strlen(j->warnings) : 0;
+		int seen = 0;
+
+		for (const char *p = j->warnings; p != NULL && *p != '\0';) {
+			const char *e = strchr(p, '\n');
+			size_t m = e != NULL ? (size_t)(e - p) : strlen(p);
+
+			if (m == n && memcmp(p, line, n) == 0)
+				seen = 1;
+			p = e != NULL ? e + 1 : NULL;
+		}
+		if (!seen) {
+			char *w = realloc(j->warnings, old + n + 2);
+
+			if (w == NULL)
+				break;
+			if (old > 0)
+				w[old++] = '\n';
+			memcpy(w + old, line, n);
+			w[old + n] = '\0';
+			j->warnings = w;
+			lbd_log("job %s: warning: %.*s", j->id, (int)n, line);
+		}
+		line = end != NULL ? end + 1 : NULL;
+	}
+	pthread_mutex_unlock(&s->mu);
+}
+
+/* What core/inspect.h finds in `what` ("exemplar", "normals[0]", with the
+ * asset id), each line prefixed with them. */
+static void
+add_inspected(lbd_sched *s, job *j, const char *what, const char *id,
+	      char *text)
+{
+	char line[LB_INSPECT_WARNINGS_MAX + 160], *l, *next;
+
+	for (l = text; l != NULL && *l != '\0'; l = next) {
+		next = strchr(l, '\n');
+		if (next != NULL)
+			*next++ = '\0';
+		snprintf(line, sizeof line, "%s: asset %s: %s", what, id, l);
+		add_warnings(s, j, line);
+	}
+}
+
+/* What map 0 suggests about the job's conventions and what it holds, for
+ * its "warnings" (the first decode of map 0; s->mu not held). */
 static void
 note_conventions(lbd_sched *s, job *j, const lb_guide *map0)
 {
-	char text[2 * LB_GUIDE_WARNING_MAX];
-	char *w;
+	char text[LB_INSPECT_WARNINGS_MAX > 2 * LB_GUIDE_WARNING_MAX ?
+		  LB_INSPECT_WARNINGS_MAX : 2 * LB_GUIDE_WARNING_MAX];
+	char field[32];
 
+	lbd_normals_field(field, sizeof field, j->spec.n_normals, 0);
+	if (lb_inspect_map_warnings(map0, text, sizeof text) > 0)
+		add_inspected(s, j, field, j->spec.normals[0], text);
 	if (lb_guide_warning(lb_guide_conventions(map0), &j->spec, text,
-			     sizeof text) == 0)
-		return;
-	w = strdup(text);
-	pthread_mutex_lock(&s->mu);
-	if (j->warnings == NULL) {
-		j->warnings = w;
-		w = NULL;
-		lbd_log("job %s: warning: %s", j->id, text);
-	}
-	pthread_mutex_unlock(&s->mu);
-	free(w);
+			     sizeof text) > 0)
+		add_warnings(s, j, text);
+}
+
+/* What the exemplar looks like, for the job's "warnings". */
+static void
+note_exemplar(lbd_sched *s, job *j, const lb_image *ex)
+{
+	char text[LB_INSPECT_WARNINGS_MAX];
+
+	if (lb_inspect_exemplar_warnings(ex, text, sizeof text) > 0)
+		add_inspected(s, j, "exemplar", j->spec.exemplar, text);
 }
 
 /* lb_prepare_plan's inputs for the daemon: the job's stored assets. */
@@ -120,6 +182,8 @@ do_prepare(lbd_sched *s, job *j)
 	pthread_mutex_unlock(&s->mu);
 	lb_error_clear(&err);
 	rc = prepare_inputs(s, j, &d, &err);
+	if (rc == 0 && d.ex != NULL)
+		note_exemplar(s, j, d.ex);
 	if (rc == 0 && d.map != NULL)
 		note_conventions(s, j, d.map);
 	pthread_mutex_lock(&s->mu);
