@@ -170,6 +170,7 @@ unit_tests = \
 	tests/unit/test_separate \
 	tests/unit/test_lighting \
 	tests/unit/test_litsphere \
+	tests/unit/test_inspect \
 	tests/unit/test_kmeans \
 	tests/unit/test_edits \
 	tests/unit/test_styleblit \
@@ -202,6 +203,7 @@ tests_unit_test_spec_SOURCES = tests/unit/test_spec.c tests/unit/testutil.h
 tests_unit_test_separate_SOURCES = tests/unit/test_separate.c tests/unit/testutil.h
 tests_unit_test_lighting_SOURCES = tests/unit/test_lighting.c tests/unit/testutil.h
 tests_unit_test_litsphere_SOURCES = tests/unit/test_litsphere.c tests/unit/testutil.h
+tests_unit_test_inspect_SOURCES = tests/unit/test_inspect.c tests/unit/testutil.h
 tests_unit_test_kmeans_SOURCES = tests/unit/test_kmeans.c tests/unit/testutil.h
 tests_unit_test_edits_SOURCES = tests/unit/test_edits.c tests/unit/testutil.h
 tests_unit_test_styleblit_SOURCES = tests/unit/test_styleblit.c tests/unit/testutil.h
@@ -225,6 +227,7 @@ tests_unit_test_spec_CFLAGS = $(TEST_CFLAGS)
 tests_unit_test_separate_CFLAGS = $(TEST_CFLAGS)
 tests_unit_test_lighting_CFLAGS = $(TEST_CFLAGS)
 tests_unit_test_litsphere_CFLAGS = $(TEST_CFLAGS)
+tests_unit_test_inspect_CFLAGS = $(TEST_CFLAGS)
 tests_unit_test_kmeans_CFLAGS = $(TEST_CFLAGS)
 tests_unit_test_edits_CFLAGS = $(TEST_CFLAGS)
 tests_unit_test_styleblit_CFLAGS = $(TEST_CFLAGS)
@@ -238,6 +241,7 @@ tests_unit_test_spec_LDADD = $(TEST_LIBS)
 tests_unit_test_separate_LDADD = $(TEST_LIBS)
 tests_unit_test_lighting_LDADD = $(TEST_LIBS)
 tests_unit_test_litsphere_LDADD = $(TEST_LIBS)
+tests_unit_test_inspect_LDADD = $(TEST_LIBS)
 tests_unit_test_kmeans_LDADD = $(TEST_LIBS)
 tests_unit_test_edits_LDADD = $(TEST_LIBS)
 tests_unit_test_styleblit_LDADD = $(TEST_LIBS)
@@ -254,7 +258,7 @@ layer_tests = tests/check_layers.sh
 integration_tests = tests/integration/test_api.py tests/integration/test_security.py \
 	tests/integration/test_quota.py tests/integration/test_openapi.py \
 	tests/integration/test_preview.py tests/integration/test_export.py \
-	tests/integration/test_systemd.sh
+	tests/integration/test_systemd.sh tests/integration/test_inputs.py
 # Tests that need the machine to themselves: valgrind runs all of a
 # program's threads on one core, and the soak loads the daemon with clients
 # on both. `make check` runs them after the parallel part, one at a time
