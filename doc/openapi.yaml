@@ -341,7 +341,10 @@ paths:
             `invalid_job` (field: the job field): wrong type, unknown field,
             out of range, over the daemon's `max_frames`, `max_k` or
             `max_job_cost`, a combination the renderer cannot do (the message
-            names the accepted range); `unknown_asset` (field `exemplar`,
+            names the accepted range), a sequence whose maps differ in size
+            (field `normals[i]`, the first map whose header gives another
+            size than `normals[0]`'s, the message naming both assets and
+            sizes); `unknown_asset` (field `exemplar`,
             `normals[i]`, `guide.position[i]`): not an asset id, or no such
             asset
           content:
@@ -1724,8 +1727,14 @@ components:
           minimum: 1
     Warnings:
       description: |
-        what the first normal map's decoded normals suggest about its
-        conventions, each naming the key to change; `[]` when none
+        what is wrong with the inputs, found when they are decoded, the job
+        rendering all the same: what the first normal map's normals suggest
+        about its conventions, each naming the key to change; a map whose
+        vectors are not unit length where it is covered, an exemplar that
+        is not square, whose painted area is not the inscribed disc or that
+        looks like a normal map, each starting with the field and its
+        asset (`exemplar: asset sha256:...: ...`) and saying what was
+        expected; `[]` when none
       type: array
       items:
         type: string
@@ -1951,6 +1960,15 @@ components:
           description: 'auto: float EXR signed, PNG packed'
           type: string
           enum: [auto, packed, signed]
+        alpha:
+          description: |
+            the maps' colour against their alpha: straight, or premultiplied
+            (alpha times the normal's colour, divided by alpha again when
+            decoded); auto: premultiplied when the antialiased fringe
+            (alpha 0.35 to 0.85) decodes to unit normals divided by alpha for
+            at least half of its pixels and twice as many as undivided
+          type: string
+          enum: [auto, straight, premultiplied]
         layer:
           description: 'an EXR layer prefix such as ViewLayer.Normal; "": the first of *.Normal, Normal, N, then R,G,B'
           type: string
@@ -2108,7 +2126,7 @@ components:
       properties:
         flip_y: false
         guide:
-          required: [space, y, z, encoding, projection, fov, layer]
+          required: [space, y, z, encoding, alpha, projection, fov, layer]
         lighting:
           required: [interpolation]
           oneOf:
@@ -2241,7 +2259,7 @@ components:
         choices:
           description: every named choice of the job document, by its path
           type: object
-          required: [guide.space, guide.y, guide.z, guide.encoding, guide.projection]
+          required: [guide.space, guide.y, guide.z, guide.encoding, guide.alpha, guide.projection]
           additionalProperties:
             type: object
             required: [values, default, flag, help]
