@@ -87,7 +87,7 @@ EOF
 run render swap.json -o swap --progress none
 warns "warning: big/normals.png: it looks like a normal map: 100 % of its painted pixels are unit normals" \
 	"a normal map given as the exemplar: a warning naming it (are they swapped?)"
-warns "warning: big/exemplar.png: " \
+warns "warning: big/exemplar.png: 7" \
 	"an exemplar given as the normal map: a warning naming it"
 warns "of its covered pixels decode to vectors whose length is off 1 by more than 0.1" \
 	"... saying its vectors are not unit length"
@@ -97,14 +97,15 @@ check "... and it still renders" test -e swap/frame_0000.png
 gen noise photo.png 96 96
 printf '{"exemplar": "big/exemplar.png", "normals": "photo.png", "frames": 1}\n' >photo.json
 run render photo.json -o photo --progress none
-warns "warning: photo.png: " "a photograph-like image as the map: a warning naming it"
-warns "it looks like a photograph or an exemplar, not a normal map" \
-	"... saying what it looks like"
+warns "warning: photo.png: 9" "a photograph-like image as the map: a warning naming it"
+warns "of its covered pixels decode to vectors whose length is off 1 by more than 0.1 (a normal map has unit normals, at most 20 % off): it looks like a photograph or an exemplar, not a normal map" \
+	"... saying what it looks like and what was expected"
 if command -v ffmpeg >/dev/null 2>&1 &&
 	ffmpeg -v error -y -f lavfi -i testsrc2=size=96x96 -frames:v 1 ff.png; then
 	printf '{"exemplar": "big/exemplar.png", "normals": "ff.png", "frames": 1}\n' >ff.json
 	run render ff.json -o ff --progress none
-	warns "warning: ff.png: " "ffmpeg's test picture as the map: a warning naming it"
+	warns "warning: ff.png: 99 % of its covered pixels decode to vectors whose length is off 1" \
+		"ffmpeg's test picture as the map: a warning naming it"
 else
 	pass "# SKIP no ffmpeg: ffmpeg's test picture as the map"
 fi
