@@ -8,7 +8,6 @@
 #include <sys/stat.h>
 #include <sys/types.h>
 
-#include "cli/cli.h"
 #include "core/inspect.h"
 #include "core/spec.h"
 #include "io/file.h"
@@ -380,7 +379,8 @@ lb_cli_check_sizes(const lb_spec *spec, int first, int last, lb_error *err)
 	return 0;
 }
 
-/* Each line of text as "warning: PATH: line". */
+/* Each line of text as "litblit: warning: PATH: line" (lb_cli_err's
+ * format; this file is also linked without cli/main.c, by fuzz_job). */
 static void
 print_warnings(const char *path, char *text)
 {
@@ -390,7 +390,8 @@ print_warnings(const char *path, char *text)
 		next = strchr(line, '\n');
 		if (next != NULL)
 			*next++ = '\0';
-		lb_cli_err("warning: %s: %s", path, line);
+		fflush(stdout);
+		fprintf(stderr, "litblit: warning: %s: %s\n", path, line);
 	}
 }
 
