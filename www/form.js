@@ -29,7 +29,7 @@ const STEPS = {
 // otherwise), and a word on some values.
 const GUIDE_LABELS = {
   'guide.space': 'Space', 'guide.y': 'Green (+y) points', 'guide.z': 'Blue (+z) points',
-  'guide.encoding': 'Encoding', 'guide.projection': 'Projection',
+  'guide.encoding': 'Encoding', 'guide.alpha': 'Colour and alpha', 'guide.projection': 'Projection',
 };
 const GUIDE_VALUE_NOTES = {
   'guide.y': { up: 'up (OpenGL)', down: 'down (DirectX)' },

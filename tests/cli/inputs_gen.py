@@ -11,6 +11,9 @@ tests/integration/test_inputs.py), standard library only:
         a "lit sphere" whose painted area is the whole square (RGBA, opaque)
     inputs_gen.py disc OUT.png W H
         a painted disc of the inscribed ellipse on transparency (RGBA)
+    inputs_gen.py oiio-sphere OUT.png SIZE straight|premultiplied
+        the same sphere written by OpenImageIO (python3-openimageio and
+        numpy; 16 bits, the samples as given: oiio:UnassociatedAlpha)
     inputs_gen.py meandiff A.png B.png
         the mean absolute difference of two PNGs' samples, in 1/255 units
         (16-bit samples scaled), printed; exits 0 when at most 1, else 1
@@ -72,6 +75,29 @@ def sphere(path, size, how="straight", bits=16):
     write_png(path, size, size, 4, bits, s)
 
 
+def oiio_sphere(path, size, how):
+    import numpy as np
+    import OpenImageIO as oiio
+    r, c = size * 0.42, size / 2.0
+    y, x = np.mgrid[0:size, 0:size]
+    dx, dy = (x + 0.5 - c) / r, (c - y - 0.5) / r
+    d = np.hypot(dx, dy)
+    a = np.clip((r - d * r) / 3.0 + 0.5, 0, 1)
+    k = np.where(d > 0.999, 0.999 / np.maximum(d, 1e-9), 1.0)
+    dx, dy = dx * k, dy * k
+    nz = np.sqrt(np.clip(1 - dx * dx - dy * dy, 0, 1))
+    px = np.stack([(dx + 1) / 2, (dy + 1) / 2, (nz + 1) / 2, a], -1)
+    if how == "premultiplied":
+        px[..., :3] *= a[..., None]
+    px[a <= 0] = 0
+    spec = oiio.ImageSpec(size, size, 4, oiio.UINT16)
+    spec.attribute("oiio:UnassociatedAlpha", 1)
+    out = oiio.ImageOutput.create(path)
+    if out is None or not out.open(path, spec) or \
+            not out.write_image(px.astype(np.float32)) or not out.close():
+        raise SystemExit("OpenImageIO cannot write %s" % path)
+
+
 def noise(path, w, h):
     rnd = random.Random(7)
     blobs = [(rnd.random() * w, rnd.random() * h, 0.1 * w + rnd.random() * w
@@ -124,6 +150,8 @@ def main(argv):
         painted(argv[2], int(argv[3]), int(argv[3]), False)
     elif cmd == "disc":
         painted(argv[2], int(argv[3]), int(argv[4]), True)
+    elif cmd == "oiio-sphere":
+        oiio_sphere(argv[2], int(argv[3]), argv[4])
     elif cmd == "meandiff":
         return meandiff(argv[2], argv[3])
     else:

@@ -144,6 +144,27 @@ if [ "$rc" = 0 ] && ! same st/frame_0000.png pm_straight/frame_0000.png; then
 else
 	fail "--map-alpha straight reads it as straight ($d)"
 fi
+# the same maps written by OpenImageIO (python3-openimageio)
+oiio_py=
+for py in python3 /usr/bin/python3; do
+	if "$py" -c 'import OpenImageIO, numpy' 2>/dev/null; then
+		oiio_py=$py
+		break
+	fi
+done
+if [ -n "$oiio_py" ] &&
+	"$oiio_py" "$GEN" oiio-sphere oiio_st.png 96 straight &&
+	"$oiio_py" "$GEN" oiio-sphere oiio_pm.png 96 premultiplied; then
+	for m in oiio_st oiio_pm; do
+		printf '{"exemplar": "big/exemplar.png", "normals": "%s.png", "frames": 1}\n' $m >$m.json
+		run render $m.json -o o_$m --progress none
+	done
+	d=$(python3 "$GEN" meandiff o_oiio_st/frame_0000.png o_oiio_pm/frame_0000.png)
+	check "OpenImageIO's premultiplied PNG renders as its straight one ($d)" \
+		same o_oiio_st/frame_0000.png o_oiio_pm/frame_0000.png
+else
+	pass "# SKIP no python3-openimageio with numpy: OpenImageIO's maps"
+fi
 printf '{"exemplar": "big/exemplar.png", "normals": "straight.png", "frames": 1, "guide": {"alpha": "straight"}}\n' >st2.json
 run render st2.json -o st2 --progress none
 check "a straight map with guide.alpha straight renders as with auto" \
