@@ -10,6 +10,7 @@ libcore_la_SOURCES = \
 	src/core/image.c src/core/image.h \
 	src/core/spec.c src/core/spec.h \
 	src/core/guide.c src/core/guide.h \
+	src/core/inspect.c src/core/inspect.h \
 	src/core/rng.h src/core/clock.h src/core/simd.h \
 	src/core/cancel.c src/core/cancel.h \
 	src/core/shrink.c src/core/shrink.h \
@@ -171,6 +172,7 @@ unit_tests = \
 	tests/unit/test_separate \
 	tests/unit/test_lighting \
 	tests/unit/test_litsphere \
+	tests/unit/test_inspect \
 	tests/unit/test_kmeans \
 	tests/unit/test_edits \
 	tests/unit/test_styleblit \
@@ -203,6 +205,7 @@ tests_unit_test_spec_SOURCES = tests/unit/test_spec.c tests/unit/testutil.h
 tests_unit_test_separate_SOURCES = tests/unit/test_separate.c tests/unit/testutil.h
 tests_unit_test_lighting_SOURCES = tests/unit/test_lighting.c tests/unit/testutil.h
 tests_unit_test_litsphere_SOURCES = tests/unit/test_litsphere.c tests/unit/testutil.h
+tests_unit_test_inspect_SOURCES = tests/unit/test_inspect.c tests/unit/testutil.h
 tests_unit_test_kmeans_SOURCES = tests/unit/test_kmeans.c tests/unit/testutil.h
 tests_unit_test_edits_SOURCES = tests/unit/test_edits.c tests/unit/testutil.h
 tests_unit_test_styleblit_SOURCES = tests/unit/test_styleblit.c tests/unit/testutil.h
@@ -226,6 +229,7 @@ tests_unit_test_spec_CFLAGS = $(TEST_CFLAGS)
 tests_unit_test_separate_CFLAGS = $(TEST_CFLAGS)
 tests_unit_test_lighting_CFLAGS = $(TEST_CFLAGS)
 tests_unit_test_litsphere_CFLAGS = $(TEST_CFLAGS)
+tests_unit_test_inspect_CFLAGS = $(TEST_CFLAGS)
 tests_unit_test_kmeans_CFLAGS = $(TEST_CFLAGS)
 tests_unit_test_edits_CFLAGS = $(TEST_CFLAGS)
 tests_unit_test_styleblit_CFLAGS = $(TEST_CFLAGS)
@@ -239,6 +243,7 @@ tests_unit_test_spec_LDADD = $(TEST_LIBS)
 tests_unit_test_separate_LDADD = $(TEST_LIBS)
 tests_unit_test_lighting_LDADD = $(TEST_LIBS)
 tests_unit_test_litsphere_LDADD = $(TEST_LIBS)
+tests_unit_test_inspect_LDADD = $(TEST_LIBS)
 tests_unit_test_kmeans_LDADD = $(TEST_LIBS)
 tests_unit_test_edits_LDADD = $(TEST_LIBS)
 tests_unit_test_styleblit_LDADD = $(TEST_LIBS)
@@ -249,13 +254,14 @@ tests_unit_test_png_LDADD = $(TEST_LIBS)
 tests_unit_test_exr_LDADD = $(TEST_LIBS)
 tests_unit_test_job_LDADD = $(TEST_LIBS)
 
-cli_tests = tests/cli/test_cli.sh tests/cli/test_anim.sh tests/cli/test_manifest.sh
+cli_tests = tests/cli/test_cli.sh tests/cli/test_anim.sh tests/cli/test_manifest.sh \
+	tests/cli/test_inputs.sh
 # the layering: every #include in src/ along an edge doc/hacking.md allows
 layer_tests = tests/check_layers.sh
 integration_tests = tests/integration/test_api.py tests/integration/test_security.py \
 	tests/integration/test_quota.py tests/integration/test_openapi.py \
 	tests/integration/test_preview.py tests/integration/test_export.py \
-	tests/integration/test_systemd.sh
+	tests/integration/test_systemd.sh tests/integration/test_inputs.py
 # Tests that need the machine to themselves: valgrind runs all of a
 # program's threads on one core, and the soak loads the daemon with clients
 # on both. `make check` runs them after the parallel part, one at a time
@@ -290,7 +296,7 @@ AM_TESTS_ENVIRONMENT = \
 	top_srcdir=$(abs_top_srcdir); export top_srcdir;
 
 EXTRA_DIST =
-EXTRA_DIST += $(layer_tests) doc/hacking.md $(cli_tests) tests/cli/check_anim.py tests/cli/harness.sh tests/rm_rf.h tests/pngdiff.py $(integration_tests) $(alone_tests) \
+EXTRA_DIST += $(layer_tests) doc/hacking.md $(cli_tests) tests/cli/check_anim.py tests/cli/harness.sh tests/cli/inputs_gen.py tests/rm_rf.h tests/pngdiff.py $(integration_tests) $(alone_tests) \
 	$(slurm_tests) README.md
 EXTRA_DIST += $(farm_tests) $(farm_templates)
 EXTRA_DIST += $(blender_tests) tests/blender/scene.py tests/blender/check.py \
