@@ -10,9 +10,13 @@
 
 #include <openexr.h>
 
+/* tx_chan.half of a 32-bit unsigned integer channel (an ID pass): its
+ * floats are written as integers. */
+#define TX_UINT 2
+
 typedef struct tx_chan {
 	const char *name;
-	int half;		/* EXR_PIXEL_HALF, else FLOAT */
+	int half;		/* 1 half, 0 float, TX_UINT unsigned int */
 	const float *data;	/* one value per data-window pixel, in rows */
 } tx_chan;
 
@@ -65,6 +69,7 @@ tx_write(const char *path, int w, int h, const tx_part *parts, int nparts)
 							  tp->comp);
 		for (int c = 0; c < tp->nch && rv == EXR_ERR_SUCCESS; c++)
 			rv = exr_add_channel(f, idx, tp->ch[c].name,
+					     tp->ch[c].half == TX_UINT ? EXR_PIXEL_UINT :
 					     tp->ch[c].half ? EXR_PIXEL_HALF : EXR_PIXEL_FLOAT,
 					     EXR_PERCEPTUALLY_LINEAR, 1, 1);
 		if (rv == EXR_ERR_SUCCESS && tp->tiled)

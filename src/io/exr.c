@@ -417,7 +417,7 @@ probe(exr_context_t ctx, const struct src *s, uint64_t max_pixels,
 
 		if (e->pixel_type == EXR_PIXEL_UINT)
 			return lb_error_set(err, LB_EFORMAT, NULL,
-					    "channel %s holds integers, not half or float values",
+					    "channel %s holds 32-bit integers; normals need half or float channels",
 					    e->name.str);
 		if (e->x_sampling != 1 || e->y_sampling != 1)
 			return lb_error_set(err, LB_EFORMAT, NULL,
@@ -484,7 +484,21 @@ lb_exr_probe(const void *buf, size_t len, uint64_t max_pixels,
 /* ---- pixels ---- */
 
 /* Rows of the display window as they are decoded: `c` floats a pixel, the
- * channels in want[] (-1 = none: 0), handed one row at a time to `put`. */
+ * channels in want[] (-1 = none: 0), handed one row at a time to `put`.
+ *
+ * The library decodes each wanted channel into a plane of its own (one
+ * float a pixel), found by the channel's index, never by its place in the
+ * file; this code interleaves the planes into rows. OpenEXRCore picks a
+ * specialised unpacker for parts of 3 or 4 channels from the layout of the
+ * output pointers, and 3.1.5 has two faults there: its four-channel half
+ * to float unpackers for interleaved output have swapped bodies (RGBA out
+ * of a file's A, B, G, R, most EXRs, came out in file order: alpha = R),
+ * and it takes a fast path without checking that every channel is filled
+ * (a skipped channel's NULL pointer is written to). So: planes, which
+ * match no interleaved layout; and in a part of 4 channels or fewer, the
+ * channels not wanted are decoded too, in their own type, into planes of
+ * their own, which leaves the library either a complete planar half to
+ * float layout (whose unpacker is right) or its generic unpacker. */
 struct rows {
 	exr_context_t ctx;
 	const struct src *s;
@@ -492,7 +506,9 @@ struct rows {
 	int c;
 	int want[4];		/* channel index of each float, -1 = none */
 	exr_attr_box2i_t dw, disp;
-	float *strip;		/* lines of the data window: dw width x c */
+	float *strip;		/* lines of the data window: planes */
+	size_t plane;		/* floats a plane: dw width x lines */
+	int planes;		/* c, and one a channel not wanted (<= 4) */
 	float *row;		/* one display row: disp width x c */
 	void (*put)(void *ctx, int y, const float *row);
 	void *put_ctx;
@@ -508,7 +524,7 @@ unpack_nothing(exr_decode_pipeline_t *dec)
 	return EXR_ERR_SUCCESS;
 }
 
-/* Decode chunk `ci` into the strip at (x0, 0) of rows `stride` floats. */
+/* Decode chunk `ci` into the planes at (x0, 0), rows `stride` floats. */
 static int
 decode_chunk(struct rows *r, exr_decode_pipeline_t *dec, int *first,
 	     const exr_chunk_info_t *ci, int x0, size_t stride, lb_error *err)
@@ -519,19 +535,29 @@ decode_chunk(struct rows *r, exr_decode_pipeline_t *dec, int *first,
 		    : exr_decoding_update(r->ctx, r->part, ci, dec);
 	if (rv != EXR_ERR_SUCCESS)
 		return exr_fail(err, r->s, rv, "decode");
-	for (int i = 0; i < dec->channel_count; i++) {
+	for (int i = 0, spare = r->c; i < dec->channel_count; i++) {
 		exr_coding_channel_info_t *ch = &dec->channels[i];
+		int k;
 
+		for (k = 0; k < r->c && r->want[k] != i; k++)
+			;
 		ch->decode_to_ptr = NULL;
-		for (int k = 0; k < r->c; k++) {
-			if (r->want[k] != i)
-				continue;
-			ch->decode_to_ptr = (uint8_t *)(r->strip + (size_t)x0 * r->c + k);
-			ch->user_pixel_stride = (int32_t)(r->c * sizeof(float));
-			ch->user_line_stride = (int32_t)(stride * sizeof(float));
+		if (k < r->c) {
 			ch->user_bytes_per_element = sizeof(float);
 			ch->user_data_type = EXR_PIXEL_FLOAT;
+		} else if (spare < r->planes) {
+			/* not wanted, but filled (see struct rows), as stored */
+			k = spare++;
+			ch->user_bytes_per_element = ch->bytes_per_element;
+			ch->user_data_type = ch->data_type;
+		} else {
+			continue;
 		}
+		/* bytes_per_element <= 4: a plane of floats holds it */
+		ch->decode_to_ptr = (uint8_t *)(r->strip + k * r->plane) +
+				    (size_t)x0 * ch->user_bytes_per_element;
+		ch->user_pixel_stride = ch->user_bytes_per_element;
+		ch->user_line_stride = (int32_t)(stride * ch->user_bytes_per_element);
 	}
 	if (*first) {
 		rv = exr_decoding_choose_default_routines(r->ctx, r->part, dec);
@@ -548,7 +574,8 @@ decode_chunk(struct rows *r, exr_decode_pipeline_t *dec, int *first,
 }
 
 /* Hand strip lines [0, n) of data-window line y0 on to `put` as display
- * rows (the data window may be smaller, larger or offset). */
+ * rows, the planes interleaved (the data window may be smaller, larger or
+ * offset). */
 static void
 emit_lines(struct rows *r, int y0, int n)
 {
@@ -565,10 +592,14 @@ emit_lines(struct rows *r, int y0, int n)
 		/* background where the data window does not reach */
 		if (x0 > r->disp.min.x || x1 < r->disp.max.x)
 			memset(r->row, 0, (size_t)dispw * r->c * sizeof(float));
-		if (x1 >= x0)
-			memcpy(r->row + (size_t)(x0 - r->disp.min.x) * r->c,
-			       r->strip + ((size_t)l * dww + (x0 - r->dw.min.x)) * r->c,
-			       (size_t)(x1 - x0 + 1) * r->c * sizeof(float));
+		for (int k = 0; x1 >= x0 && k < r->c; k++) {
+			const float *in = r->strip + k * r->plane + (size_t)l * dww +
+					  (size_t)(x0 - r->dw.min.x);
+			float *out = r->row + (size_t)(x0 - r->disp.min.x) * r->c + k;
+
+			for (int x = x0; x <= x1; x++, out += r->c)
+				*out = *in++;
+		}
 		r->put(r->put_ctx, y - r->disp.min.y, r->row);
 	}
 }
@@ -626,8 +657,17 @@ decode_rows(struct rows *r, lb_error *err)
 		if (rv != EXR_ERR_SUCCESS || lines < 1 || lines > 256)
 			return exr_fail(err, r->s, rv, "header");
 	}
+	{
+		const exr_attr_chlist_t *cl = NULL;
+
+		if ((rv = exr_get_channels(r->ctx, r->part, &cl)) != EXR_ERR_SUCCESS)
+			return exr_fail(err, r->s, rv, "header");
+		r->planes = cl->num_channels <= 4 && cl->num_channels > r->c ?
+			    cl->num_channels : r->c;
+	}
 	strip_px = (size_t)dww * (size_t)lines;
-	r->strip = malloc(strip_px * r->c * sizeof(float));
+	r->plane = strip_px;
+	r->strip = malloc(strip_px * r->planes * sizeof(float));
 	r->row = malloc(dispw * r->c * sizeof(float));
 	if (r->strip == NULL || r->row == NULL) {
 		lb_error_nomem(err, "EXR rows");
@@ -641,7 +681,7 @@ decode_rows(struct rows *r, lb_error *err)
 		for (int ty = 0; ty < nty; ty++) {
 			int n = 0;
 
-			memset(r->strip, 0, strip_px * r->c * sizeof(float));
+			memset(r->strip, 0, strip_px * r->planes * sizeof(float));
 			for (int tx = 0; tx < ntx; tx++) {
 				exr_chunk_info_t ci;
 
@@ -657,7 +697,7 @@ decode_rows(struct rows *r, lb_error *err)
 					goto out;
 				}
 				if (decode_chunk(r, &dec, &first, &ci, (int)(tx * tw),
-						 (size_t)dww * r->c, err) != 0)
+						 (size_t)dww, err) != 0)
 					goto out;
 				n = ci.height;
 			}
@@ -680,7 +720,7 @@ decode_rows(struct rows *r, lb_error *err)
 					     y, ci.width, ci.height, ci.start_y);
 				goto out;
 			}
-			if (decode_chunk(r, &dec, &first, &ci, 0, (size_t)dww * r->c,
+			if (decode_chunk(r, &dec, &first, &ci, 0, (size_t)dww,
 					 err) != 0)
 				goto out;
 			if (!r->check_only)

@@ -488,6 +488,200 @@ test_limits_and_damage(void **state)
 	free(buf);
 }
 
+/* Every channel found by its name, whatever its place in the file (the
+ * library sorts them: A, B, G, R), its type and the file's layout: plain
+ * RGBA in half, the layout most writers use and whose alpha once came out
+ * as R (OpenEXRCore 3.1.5's unpacker for four half channels written in
+ * the reverse of their file order), float, mixed, RGB, named layers, an
+ * extra integer channel; scanline and tiled; uncompressed (which the
+ * library may read straight into the caller's buffers) and compressed. */
+static void
+test_channel_order(void **state)
+{
+	fixture *fx = *state;
+	static float alpha[W * H], id[W * H];
+	enum { HALF = 1, FLOAT = 0, UINT = TX_UINT };
+	static const struct {
+		const char *what;
+		const char *names[5];	/* x, y, z, alpha (or NULL), extra */
+		int types[5];
+		const char *layer;	/* what lb_exr_info.layer says */
+		int use_alpha;		/* the alpha channel is read */
+	} cases[] = {
+		{ "RGBA half", { "R", "G", "B", "A", NULL },
+		  { HALF, HALF, HALF, HALF }, "", 1 },
+		{ "RGBA float", { "R", "G", "B", "A", NULL },
+		  { FLOAT, FLOAT, FLOAT, FLOAT }, "", 1 },
+		{ "RGB half, A float", { "R", "G", "B", "A", NULL },
+		  { HALF, HALF, HALF, FLOAT }, "", 1 },
+		{ "RGB float, A half", { "R", "G", "B", "A", NULL },
+		  { FLOAT, FLOAT, FLOAT, HALF }, "", 1 },
+		{ "RGB half", { "R", "G", "B", NULL, NULL },
+		  { HALF, HALF, HALF }, "", 0 },
+		{ "RGB float", { "R", "G", "B", NULL, NULL },
+		  { FLOAT, FLOAT, FLOAT }, "", 0 },
+		{ "N.XYZ + A half", { "N.X", "N.Y", "N.Z", "A", NULL },
+		  { HALF, HALF, HALF, HALF }, "N", 1 },
+		{ "N.XYZ + N.A half", { "N.X", "N.Y", "N.Z", "N.A", NULL },
+		  { HALF, HALF, HALF, HALF }, "N", 1 },
+		{ "RGBA half + uint id", { "R", "G", "B", "A", "id" },
+		  { HALF, HALF, HALF, HALF, UINT }, "", 1 },
+		{ "RGBA float + uint id", { "R", "G", "B", "A", "id" },
+		  { FLOAT, FLOAT, FLOAT, FLOAT, UINT }, "", 1 },
+		/* an integer alpha is no coverage: the normals alone */
+		{ "RGB half, A uint", { "R", "G", "B", "A", NULL },
+		  { HALF, HALF, HALF, UINT }, "", 0 },
+		/* a fourth channel not read, of each type */
+		{ "N.XYZ half + Z half", { "N.X", "N.Y", "N.Z", NULL, "Z" },
+		  { HALF, HALF, HALF, 0, HALF }, "N", 0 },
+		{ "N.XYZ half + Z float", { "N.X", "N.Y", "N.Z", NULL, "Z" },
+		  { HALF, HALF, HALF, 0, FLOAT }, "N", 0 },
+		{ "N.XYZ float + Z half", { "N.X", "N.Y", "N.Z", NULL, "Z" },
+		  { FLOAT, FLOAT, FLOAT, 0, HALF }, "N", 0 },
+		{ "N.XYZ float + Z float", { "N.X", "N.Y", "N.Z", NULL, "Z" },
+		  { FLOAT, FLOAT, FLOAT, 0, FLOAT }, "N", 0 },
+	};
+	static const struct {
+		exr_compression_t c;
+		int tiled;
+	} layouts[] = {
+		{ EXR_COMPRESSION_NONE, 0 }, { EXR_COMPRESSION_ZIP, 0 },
+		{ EXR_COMPRESSION_PIZ, 0 }, { EXR_COMPRESSION_RLE, 0 },
+		{ EXR_COMPRESSION_NONE, 1 }, { EXR_COMPRESSION_ZIPS, 1 },
+		{ EXR_COMPRESSION_PIZ, 1 },
+	};
+
+	/* an alpha unlike the normals' values, and an ID pass */
+	for (int i = 0; i < W * H; i++) {
+		alpha[i] = fx->s.a[i] * (i % 2 ? 0.75f : 0.5f);
+		id[i] = (float)(i % 7);
+	}
+	for (size_t k = 0; k < sizeof cases / sizeof cases[0]; k++)
+		for (size_t l = 0; l < sizeof layouts / sizeof layouts[0]; l++) {
+			const float *data[5] = { fx->s.nx, fx->s.ny, fx->s.nz, alpha, id };
+			tx_chan ch[5];
+			tx_part p = { NULL, ch, 0, { 0, 0, 0, 0 }, layouts[l].c,
+				      layouts[l].tiled, 16, 8, 0 };
+			size_t len;
+			unsigned char *buf;
+			lb_exr_info info;
+			lb_error err;
+			lb_image *img;
+			lb_guide *g;
+
+			for (int c = 0; c < 5; c++)
+				if (cases[k].names[c] != NULL)
+					ch[p.nch++] = (tx_chan){ cases[k].names[c],
+								 cases[k].types[c], data[c] };
+			buf = write_read(fx, "order.exr", W, H, &p, 1, &len);
+			assert_non_null(buf);
+			img = lb_exr_decode(buf, len, 0, NULL, &info, &err);
+			if (img == NULL)
+				fail_msg("%s (layout %zu): %s", cases[k].what, l, err.msg);
+			assert_string_equal(info.layer, cases[k].layer);
+			assert_string_equal(info.chan[0], cases[k].names[0]);
+			assert_string_equal(info.chan[2], cases[k].names[2]);
+			assert_string_equal(info.alpha,
+					    cases[k].use_alpha ? cases[k].names[3] : "");
+			assert_int_equal(img->c, cases[k].use_alpha ? 4 : 3);
+			for (int i = 0; i < W * H; i++)
+				for (int c = 0; c < img->c; c++) {
+					double e = cases[k].types[c] == HALF ? 1e-3 : 1e-7;
+					double got = img->px[(size_t)i * img->c + c];
+
+					if (fabs(got - data[c][i]) > e)
+						fail_msg("%s (layout %zu): pixel %d, %s is %g, not %g",
+							 cases[k].what, l, i,
+							 cases[k].names[c], got, data[c][i]);
+				}
+			lb_image_free(img);
+			/* and as a guide: the sphere, its alpha where it has one */
+			g = lb_exr_decode_guide(buf, len, 0, NULL, NULL, NULL, &err);
+			if (g == NULL)
+				fail_msg("%s: %s", cases[k].what, err.msg);
+			for (int i = 0; i < W * H; i++) {
+				double a = cases[k].use_alpha ? alpha[i] : fx->s.a[i];
+
+				tu_assert_near(g->alpha[i], a, 1e-3);
+				if (a > 0)
+					tu_assert_near(g->n[i * 3], fx->s.nx[i], 2e-3);
+			}
+			lb_guide_free(g);
+			free(buf);
+		}
+}
+
+/* The smallest images: one pixel, one column, one row, in half RGBA,
+ * where planes of one pixel lie side by side. (Not a tiled row of one
+ * line: OpenEXRCore 3.1.5 writes those wrong, OpenImageIO reads garbage
+ * back too; tests/cli/test_exr_foreign.sh reads OpenImageIO's.) */
+static void
+test_tiny(void **state)
+{
+	fixture *fx = *state;
+	static const int sizes[][3] = {
+		{ 1, 1, 0 }, { 1, 5, 0 }, { 7, 1, 0 }, { 1, 1, 1 }, { 1, 5, 1 },
+		{ 5, 2, 1 },
+	};
+	float v[4][10];
+
+	for (int c = 0; c < 4; c++)
+		for (int i = 0; i < 10; i++)
+			v[c][i] = 0.125f * (float)(c + 1) + 0.0625f * (float)i;
+	for (size_t s = 0; s < sizeof sizes / sizeof sizes[0]; s++) {
+		int w = sizes[s][0], h = sizes[s][1], tiled = sizes[s][2];
+
+		{
+			tx_chan ch[] = {
+				{ "R", 1, v[0] }, { "G", 1, v[1] }, { "B", 1, v[2] },
+				{ "A", 1, v[3] },
+			};
+			tx_part p = { NULL, ch, 4, { 0, 0, 0, 0 }, EXR_COMPRESSION_ZIP,
+				      tiled, 4, 4, 0 };
+			size_t len;
+			unsigned char *buf = write_read(fx, "tiny.exr", w, h, &p, 1, &len);
+			lb_error err;
+			lb_image *img = lb_exr_decode(buf, len, 0, NULL, NULL, &err);
+
+			if (img == NULL)
+				fail_msg("%dx%d: %s", w, h, err.msg);
+			for (int i = 0; i < w * h; i++)
+				for (int c = 0; c < 4; c++)
+					if (img->px[i * 4 + c] != v[c][i])
+						fail_msg("%dx%d %s: pixel %d channel %d is %g, not %g",
+							 w, h, tiled ? "tiled" : "scanline", i,
+							 c, img->px[i * 4 + c], v[c][i]);
+			lb_image_free(img);
+			free(buf);
+		}
+	}
+}
+
+/* Normals in integer channels make no sense: refused, naming the channel.
+ * An integer channel the normals don't need is no reason to refuse. */
+static void
+test_uint_normals(void **state)
+{
+	fixture *fx = *state;
+	tx_chan ch[] = {
+		{ "A", 1, fx->s.a }, { "B", 1, fx->s.nz }, { "G", 1, fx->s.ny },
+		{ "R", TX_UINT, fx->s.a },
+	};
+	tx_part p = { NULL, ch, 4, { 0, 0, 0, 0 }, EXR_COMPRESSION_ZIP, 0, 0, 0, 0 };
+	size_t len;
+	unsigned char *buf = write_read(fx, "uint.exr", W, H, &p, 1, &len);
+	lb_exr_info info;
+	lb_error err;
+
+	assert_null(lb_exr_decode_guide(buf, len, 0, NULL, NULL, &info, &err));
+	assert_int_equal(err.code, LB_EFORMAT);
+	assert_string_equal(err.msg, "channel R holds 32-bit integers; normals need "
+			    "half or float channels");
+	/* the upload check reads every channel, integers included */
+	assert_int_equal(lb_exr_verify(buf, len, 0, NULL, &err), 0);
+	free(buf);
+}
+
 /* A position pass: its three channels as floats, as stored. */
 static void
 test_position(void **state)
@@ -536,6 +730,9 @@ main(void)
 		cmocka_unit_test(test_perspective),
 		cmocka_unit_test_setup_teardown(test_limits_and_damage, setup, teardown),
 		cmocka_unit_test_setup_teardown(test_position, setup, teardown),
+		cmocka_unit_test_setup_teardown(test_channel_order, setup, teardown),
+		cmocka_unit_test_setup_teardown(test_tiny, setup, teardown),
+		cmocka_unit_test_setup_teardown(test_uint_normals, setup, teardown),
 	};
 
 	return cmocka_run_group_tests(tests, NULL, NULL);
