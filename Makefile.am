@@ -248,6 +248,8 @@ tests_unit_test_exr_LDADD = $(TEST_LIBS)
 tests_unit_test_job_LDADD = $(TEST_LIBS)
 
 cli_tests = tests/cli/test_cli.sh tests/cli/test_anim.sh
+# EXR files from writers not ours: OpenImageIO's, Blender's
+cli_tests += tests/cli/test_exr_foreign.sh tests/cli/test_exr_blender.sh
 # the layering: every #include in src/ along an edge doc/hacking.md allows
 layer_tests = tests/check_layers.sh
 integration_tests = tests/integration/test_api.py tests/integration/test_security.py \
@@ -291,6 +293,7 @@ EXTRA_DIST =
 EXTRA_DIST += $(layer_tests) doc/hacking.md $(cli_tests) tests/cli/check_anim.py tests/cli/harness.sh tests/rm_rf.h tests/pngdiff.py $(integration_tests) $(alone_tests) \
 	$(slurm_tests) README.md
 EXTRA_DIST += $(farm_tests) $(farm_templates)
+EXTRA_DIST += tests/cli/exr_foreign.py tests/cli/exr_blender_scene.py
 EXTRA_DIST += $(blender_tests) tests/blender/scene.py tests/blender/check.py \
 	tests/blender/lbimg.py tests/blender/restore.py tests/blender/addon.py \
 	tests/blender/ui.py etc/blender/litblit_blender.py etc/blender/README.md

@@ -509,6 +509,7 @@ struct rows {
 	float *strip;		/* lines of the data window: planes */
 	size_t plane;		/* floats a plane: dw width x lines */
 	int planes;		/* c, and one a channel not wanted (<= 4) */
+	exr_result_t (*decompress)(exr_decode_pipeline_t *);	/* the library's */
 	float *row;		/* one display row: disp width x c */
 	void (*put)(void *ctx, int y, const float *row);
 	void *put_ctx;
@@ -522,6 +523,28 @@ unpack_nothing(exr_decode_pipeline_t *dec)
 {
 	(void)dec;
 	return EXR_ERR_SUCCESS;
+}
+
+/* A compression the library has no decoder for: OpenEXRCore decodes
+ * DWAA and DWAB from 3.1.10 on (Debian 12 has 3.1.5). */
+static int
+unsupported(const struct rows *r, lb_error *err)
+{
+	static const char *const names[] = {
+		"none", "RLE", "ZIPS", "ZIP", "PIZ", "PXR24", "B44", "B44A",
+		"DWAA", "DWAB"
+	};
+	exr_compression_t comp = EXR_COMPRESSION_LAST_TYPE;
+	int maj = 0, min = 0, patch = 0;
+	const char *extra = NULL;
+
+	exr_get_compression(r->ctx, r->part, &comp);
+	exr_get_library_version(&maj, &min, &patch, &extra);
+	return lb_error_set(err, LB_EFORMAT, NULL,
+			    "the file is compressed with %s, which this OpenEXR library (%d.%d.%d) cannot decode; save it with ZIP, PIZ or no compression (lossless, as normals want)",
+			    (unsigned)comp < sizeof names / sizeof names[0] ?
+			    names[comp] : "an unknown method",
+			    maj, min, patch);
 }
 
 /* Decode chunk `ci` into the planes at (x0, 0), rows `stride` floats. */
@@ -563,11 +586,19 @@ decode_chunk(struct rows *r, exr_decode_pipeline_t *dec, int *first,
 		rv = exr_decoding_choose_default_routines(r->ctx, r->part, dec);
 		if (rv != EXR_ERR_SUCCESS)
 			return exr_fail(err, r->s, rv, "decode");
+		r->decompress = dec->decompress_fn;
 		*first = 0;
 	}
+	/* A chunk that compression did not shrink is stored as it is (the
+	 * C++ library's rule, reading and writing): B44 of float channels,
+	 * which it leaves alone, for one. OpenEXRCore 3.1.5 runs B44's
+	 * decoder over such a chunk all the same and scrambles it. */
+	dec->decompress_fn = ci->packed_size == ci->unpacked_size ? NULL : r->decompress;
 	if (r->check_only)
 		dec->unpack_and_convert_fn = unpack_nothing;
 	rv = exr_decoding_run(r->ctx, r->part, dec);
+	if (rv == EXR_ERR_FEATURE_NOT_IMPLEMENTED)
+		return unsupported(r, err);
 	if (rv != EXR_ERR_SUCCESS)
 		return exr_fail(err, r->s, rv, "decode");
 	return 0;

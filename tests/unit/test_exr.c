@@ -194,6 +194,14 @@ test_compressions(void **state)
 			lb_error err;
 			lb_guide *g;
 
+			/* all float, B44 leaves a chunk as large as it was, and
+			 * the C++ library stores such a chunk raw, as we read it;
+			 * OpenEXRCore 3.1.5 writes it B44's way (OpenImageIO
+			 * reads that back scrambled too): B44 of float data is
+			 * tested with OpenImageIO's files, test_exr_foreign.sh */
+			if (!half && (comps[k].c == EXR_COMPRESSION_B44 ||
+				      comps[k].c == EXR_COMPRESSION_B44A))
+				continue;
 			buf = blender_file(fx, comps[k].c, half, tiled, &len);
 			if (buf == NULL) {
 				/* OpenEXRCore 3.1 writes no DWA (the C++
