@@ -30,10 +30,15 @@ typedef struct tx_part {
 	int repeat;		/* data holds one chunk's rows, used for all */
 } tx_part;
 
-/* Write parts (nparts >= 1) of a w x h display window to `path`. 0, or
- * the library's error code. */
+/* Write parts (nparts >= 1) of a w x h display window to `path`, their
+ * tiled parts with `levels` (EXR_TILE_ONE_LEVEL or MIPMAP_LEVELS; RIPMAP
+ * too, but OpenEXRCore 3.1.5 numbers a RIP map's chunks wrong above the
+ * first row of levels), every level above 0 from `upper` (one array a
+ * channel, in the order of ch, laid out as level 0) or NULL for the
+ * channels' data. 0, or the library's error code. */
 static inline int
-tx_write(const char *path, int w, int h, const tx_part *parts, int nparts)
+tx_write_levels(const char *path, int w, int h, const tx_part *parts, int nparts,
+		exr_tile_level_mode_t levels, const float *const *upper)
 {
 	exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
 	exr_context_t f = NULL;
@@ -75,7 +80,7 @@ tx_write(const char *path, int w, int h, const tx_part *parts, int nparts)
 		if (rv == EXR_ERR_SUCCESS && tp->tiled)
 			rv = exr_set_tile_descriptor(f, idx, (uint32_t)tp->tw,
 						     (uint32_t)tp->th,
-						     EXR_TILE_ONE_LEVEL,
+						     levels,
 						     EXR_TILE_ROUND_DOWN);
 	}
 	if (rv == EXR_ERR_SUCCESS)
@@ -84,66 +89,78 @@ tx_write(const char *path, int w, int h, const tx_part *parts, int nparts)
 		const tx_part *tp = &parts[p];
 		exr_encode_pipeline_t enc;
 		exr_attr_box2i_t dw;
-		int first = 1, dww, dwh, ny, nx, step;
+		int first = 1, dww, dwh, ny, nx, step, nlx = 1, nly = 1;
 
 		memset(&enc, 0, sizeof enc);
 		exr_get_data_window(f, p, &dw);
 		dww = dw.max.x - dw.min.x + 1;
 		dwh = dw.max.y - dw.min.y + 1;
-		if (tp->tiled) {
-			nx = (dww + tp->tw - 1) / tp->tw;
-			ny = (dwh + tp->th - 1) / tp->th;
-			step = tp->th;
-		} else {
-			int32_t lpc = 1;
+		if (tp->tiled && levels != EXR_TILE_ONE_LEVEL)
+			exr_get_tile_levels(f, p, &nlx, &nly);
+		for (int l = 0; l < nlx * nly && rv == EXR_ERR_SUCCESS; l++) {
+			int lx = l % nlx, ly = l / nlx, lw = dww, lh = dwh;
 
-			exr_get_scanlines_per_chunk(f, p, &lpc);
-			nx = 1;
-			step = lpc;
-			ny = (dwh + lpc - 1) / lpc;
-		}
-		for (int ty = 0; ty < ny && rv == EXR_ERR_SUCCESS; ty++)
-			for (int tx = 0; tx < nx && rv == EXR_ERR_SUCCESS; tx++) {
-				exr_chunk_info_t ci;
-				size_t off;
+			if (levels == EXR_TILE_MIPMAP_LEVELS && lx != ly)
+				continue;
+			if (l > 0)
+				exr_get_level_sizes(f, p, lx, ly, &lw, &lh);
+			if (tp->tiled) {
+				nx = (lw + tp->tw - 1) / tp->tw;
+				ny = (lh + tp->th - 1) / tp->th;
+				step = tp->th;
+			} else {
+				int32_t lpc = 1;
 
-				if (tp->tiled) {
-					rv = exr_write_tile_chunk_info(f, p, tx, ty, 0, 0, &ci);
-					off = (size_t)tx * tp->tw +
-					      (tp->repeat ? 0 : (size_t)ty * tp->th * dww);
-				} else {
-					rv = exr_write_scanline_chunk_info(f, p,
-						dw.min.y + ty * step, &ci);
-					off = tp->repeat ? 0 : (size_t)ty * step * dww;
-				}
-				if (rv != EXR_ERR_SUCCESS)
-					break;
-				rv = first ? exr_encoding_initialize(f, p, &ci, &enc)
-					   : exr_encoding_update(f, p, &ci, &enc);
-				if (rv != EXR_ERR_SUCCESS)
-					break;
-				for (int i = 0; i < enc.channel_count; i++) {
-					exr_coding_channel_info_t *ch = &enc.channels[i];
+				exr_get_scanlines_per_chunk(f, p, &lpc);
+				nx = 1;
+				step = lpc;
+				ny = (dwh + lpc - 1) / lpc;
+			}
+			for (int ty = 0; ty < ny && rv == EXR_ERR_SUCCESS; ty++)
+				for (int tx = 0; tx < nx && rv == EXR_ERR_SUCCESS; tx++) {
+					exr_chunk_info_t ci;
+					size_t off;
 
-					for (int c = 0; c < tp->nch; c++) {
-						if (strcmp(tp->ch[c].name, ch->channel_name) != 0)
-							continue;
-						ch->encode_from_ptr =
-							(const uint8_t *)(tp->ch[c].data + off);
-						ch->user_pixel_stride = 4;
-						ch->user_line_stride = dww * 4;
-						ch->user_bytes_per_element = 4;
-						ch->user_data_type = EXR_PIXEL_FLOAT;
+					if (tp->tiled) {
+						rv = exr_write_tile_chunk_info(f, p, tx, ty, lx, ly,
+									       &ci);
+						off = (size_t)tx * tp->tw +
+						      (tp->repeat ? 0 : (size_t)ty * tp->th * dww);
+					} else {
+						rv = exr_write_scanline_chunk_info(f, p,
+							dw.min.y + ty * step, &ci);
+						off = tp->repeat ? 0 : (size_t)ty * step * dww;
 					}
-				}
-				if (first) {
-					rv = exr_encoding_choose_default_routines(f, p, &enc);
-					first = 0;
 					if (rv != EXR_ERR_SUCCESS)
 						break;
+					rv = first ? exr_encoding_initialize(f, p, &ci, &enc)
+						   : exr_encoding_update(f, p, &ci, &enc);
+					if (rv != EXR_ERR_SUCCESS)
+						break;
+					for (int i = 0; i < enc.channel_count; i++) {
+						exr_coding_channel_info_t *ch = &enc.channels[i];
+
+						for (int c = 0; c < tp->nch; c++) {
+							if (strcmp(tp->ch[c].name, ch->channel_name) != 0)
+								continue;
+							ch->encode_from_ptr = (const uint8_t *)
+								((l > 0 && upper ? upper[c]
+										     : tp->ch[c].data) + off);
+							ch->user_pixel_stride = 4;
+							ch->user_line_stride = dww * 4;
+							ch->user_bytes_per_element = 4;
+							ch->user_data_type = EXR_PIXEL_FLOAT;
+						}
+					}
+					if (first) {
+						rv = exr_encoding_choose_default_routines(f, p, &enc);
+						first = 0;
+						if (rv != EXR_ERR_SUCCESS)
+							break;
+					}
+					rv = exr_encoding_run(f, p, &enc);
 				}
-				rv = exr_encoding_run(f, p, &enc);
-			}
+		}
 		if (!first)
 			exr_encoding_destroy(f, &enc);
 	}
@@ -152,6 +169,13 @@ tx_write(const char *path, int w, int h, const tx_part *parts, int nparts)
 		return rv;
 	}
 	return exr_finish(&f);
+}
+
+/* Write parts of one level each: tx_write_levels. */
+static inline int
+tx_write(const char *path, int w, int h, const tx_part *parts, int nparts)
+{
+	return tx_write_levels(path, w, h, parts, nparts, EXR_TILE_ONE_LEVEL, NULL);
 }
 
 #endif

@@ -665,6 +665,52 @@ test_tiny(void **state)
 	}
 }
 
+/* A tiled MIP map: level 0 is the image, whatever the levels above it
+ * hold (here the normals turned around and no coverage). RIP maps are read
+ * the same way (level 0, 0), but nothing here writes one: OpenEXRCore
+ * 3.1.5 numbers their chunks wrong, OpenImageIO writes none. */
+static void
+test_levels(void **state)
+{
+	fixture *fx = *state;
+	static float nx[W * H], ny[W * H], nz[W * H], na[W * H];
+	const float *upper[4] = { na, nz, ny, nx };
+
+	for (int i = 0; i < W * H; i++) {
+		nx[i] = -fx->s.nx[i];
+		ny[i] = -fx->s.ny[i];
+		nz[i] = -fx->s.nz[i];
+		na[i] = 0;
+	}
+	for (int half = 0; half < 2; half++) {
+		tx_chan ch[] = {
+			{ "A", half, fx->s.a }, { "B", half, fx->s.nz },
+			{ "G", half, fx->s.ny }, { "R", half, fx->s.nx },
+		};
+		tx_part p = { NULL, ch, 4, { 0, 0, 0, 0 }, EXR_COMPRESSION_ZIP, 1, 16, 16,
+			      0 };
+		char path[128];
+		unsigned char *buf;
+		size_t len;
+		lb_exr_info info;
+		lb_error err;
+		lb_guide *g;
+
+		snprintf(path, sizeof path, "%s/levels.exr", fx->dir);
+		assert_int_equal(tx_write_levels(path, W, H, &p, 1,
+						 EXR_TILE_MIPMAP_LEVELS, upper), 0);
+		assert_int_equal(lb_file_read(path, 1 << 28, &buf, &len, &err), 0);
+		g = lb_exr_decode_guide(buf, len, 0, NULL, NULL, &info, &err);
+		if (g == NULL)
+			fail_msg("mipmap %s: %s", half ? "half" : "float", err.msg);
+		assert_int_equal(info.tiled, 1);
+		assert_sphere(g, &fx->s, half ? 2e-3 : 1e-6);
+		assert_int_equal(lb_exr_verify(buf, len, 0, NULL, &err), 0);
+		lb_guide_free(g);
+		free(buf);
+	}
+}
+
 /* Normals in integer channels make no sense: refused, naming the channel.
  * An integer channel the normals don't need is no reason to refuse. */
 static void
@@ -741,6 +787,7 @@ main(void)
 		cmocka_unit_test_setup_teardown(test_channel_order, setup, teardown),
 		cmocka_unit_test_setup_teardown(test_tiny, setup, teardown),
 		cmocka_unit_test_setup_teardown(test_uint_normals, setup, teardown),
+		cmocka_unit_test_setup_teardown(test_levels, setup, teardown),
 	};
 
 	return cmocka_run_group_tests(tests, NULL, NULL);
