@@ -30,6 +30,9 @@ for c in none rle zips zip piz pxr24 b44 b44a; do
 	seed "blender-$c-half-tiled" --compression "$c" --half --tiled
 done
 seed rgb-noalpha --layer "" --alpha none
+# plain R, G, B, A in half: the layout most writers use (issue 22)
+seed rgba-half --layer "" --alpha A --half
+seed rgba-half-tiled --layer "" --alpha A --half --tiled --compression piz
 seed n-layer --layer N --alpha N.A
 seed normal-layer --layer Normal --alpha A --half
 seed packed --packed
