@@ -525,25 +525,23 @@ unpack_nothing(exr_decode_pipeline_t *dec)
 	return EXR_ERR_SUCCESS;
 }
 
-/* A compression the library has no decoder for: OpenEXRCore decodes
- * DWAA and DWAB from 3.1.10 on (Debian 12 has 3.1.5). */
+/* The library has no decoder for the part's compression (rv is
+ * EXR_ERR_FEATURE_NOT_IMPLEMENTED): OpenEXRCore decodes DWAA and DWAB from
+ * 3.1.10 on, Debian 12 has 3.1.5. Anything else: the library's message. */
 static int
-unsupported(const struct rows *r, lb_error *err)
+unsupported(const struct rows *r, exr_result_t rv, lb_error *err)
 {
-	static const char *const names[] = {
-		"none", "RLE", "ZIPS", "ZIP", "PIZ", "PXR24", "B44", "B44A",
-		"DWAA", "DWAB"
-	};
 	exr_compression_t comp = EXR_COMPRESSION_LAST_TYPE;
 	int maj = 0, min = 0, patch = 0;
 	const char *extra = NULL;
 
-	exr_get_compression(r->ctx, r->part, &comp);
+	if (exr_get_compression(r->ctx, r->part, &comp) != EXR_ERR_SUCCESS ||
+	    (comp != EXR_COMPRESSION_DWAA && comp != EXR_COMPRESSION_DWAB))
+		return exr_fail(err, r->s, rv, "decode");
 	exr_get_library_version(&maj, &min, &patch, &extra);
 	return lb_error_set(err, LB_EFORMAT, NULL,
 			    "the file is compressed with %s, which this OpenEXR library (%d.%d.%d) cannot decode; save it with ZIP, PIZ or no compression (lossless, as normals want)",
-			    (unsigned)comp < sizeof names / sizeof names[0] ?
-			    names[comp] : "an unknown method",
+			    comp == EXR_COMPRESSION_DWAA ? "DWAA" : "DWAB",
 			    maj, min, patch);
 }
 
@@ -598,7 +596,7 @@ decode_chunk(struct rows *r, exr_decode_pipeline_t *dec, int *first,
 		dec->unpack_and_convert_fn = unpack_nothing;
 	rv = exr_decoding_run(r->ctx, r->part, dec);
 	if (rv == EXR_ERR_FEATURE_NOT_IMPLEMENTED)
-		return unsupported(r, err);
+		return unsupported(r, rv, err);
 	if (rv != EXR_ERR_SUCCESS)
 		return exr_fail(err, r->s, rv, "decode");
 	return 0;
@@ -691,7 +689,8 @@ decode_rows(struct rows *r, lb_error *err)
 	{
 		const exr_attr_chlist_t *cl = NULL;
 
-		if ((rv = exr_get_channels(r->ctx, r->part, &cl)) != EXR_ERR_SUCCESS)
+		if ((rv = exr_get_channels(r->ctx, r->part, &cl)) != EXR_ERR_SUCCESS ||
+		    cl == NULL)
 			return exr_fail(err, r->s, rv, "header");
 		r->planes = cl->num_channels <= 4 && cl->num_channels > r->c ?
 			    cl->num_channels : r->c;

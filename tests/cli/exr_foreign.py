@@ -34,6 +34,10 @@ import OpenImageIO as oiio
 
 LITBLIT = os.environ.get("LITBLIT", "litblit")
 BOUND = 1.0  # mean |diff| in 1/255
+# hang detectors, not speed limits: a render takes ~0.1 s, Blender ~2 s
+SLOW = float(os.environ.get("LB_TEST_SLOW", "1") or 1)
+RENDER_TIMEOUT = 120 * SLOW
+BLENDER_TIMEOUT = 600 * SLOW
 W, H = 64, 48
 
 results = []
@@ -140,8 +144,12 @@ def render(exemplar, nmap, outdir, extra):
     cmd = [LITBLIT, "render", "-e", exemplar, "-n", nmap, "-o", outdir,
            "--frames", "2", "--layers", "final,guidance", "--progress", "none"]
     cmd += extra
-    p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                       universal_newlines=True)
+    try:
+        p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                           universal_newlines=True, timeout=RENDER_TIMEOUT)
+    except subprocess.TimeoutExpired:
+        raise RuntimeError("litblit render %s: no end after %d s" %
+                           (os.path.basename(nmap), RENDER_TIMEOUT))
     if p.returncode != 0:
         raise RuntimeError("litblit render %s: exit %d: %s" %
                            (os.path.basename(nmap), p.returncode, p.stderr.strip()))
@@ -304,10 +312,15 @@ def run_blender(work, exemplar):
     blender = os.environ.get("BLENDER", "blender")
     here = os.path.dirname(os.path.abspath(__file__))
     out = os.path.join(work, "blender")
-    p = subprocess.run([blender, "-b", "--factory-startup", "--python",
-                        os.path.join(here, "exr_blender_scene.py"), "--", out],
-                       stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                       universal_newlines=True)
+    try:
+        p = subprocess.run([blender, "-b", "--factory-startup", "--python",
+                            os.path.join(here, "exr_blender_scene.py"), "--", out],
+                           stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                           universal_newlines=True, timeout=BLENDER_TIMEOUT)
+    except subprocess.TimeoutExpired:
+        print("not ok 1 - blender -b exr_blender_scene.py: no end after %d s" %
+              BLENDER_TIMEOUT)
+        sys.exit(1)
     if p.returncode != 0 or not os.path.isdir(out):
         print("not ok 1 - blender -b exr_blender_scene.py: exit %d" % p.returncode)
         for line in p.stdout.splitlines()[-15:]:
@@ -344,7 +357,8 @@ def main():
     work = sys.argv[2]
     os.makedirs(work, exist_ok=True)
     sample = os.path.join(work, "sample")
-    p = subprocess.run([LITBLIT, "sample", "-o", sample], stdout=subprocess.DEVNULL)
+    p = subprocess.run([LITBLIT, "sample", "-o", sample], stdout=subprocess.DEVNULL,
+                       timeout=RENDER_TIMEOUT)
     if p.returncode != 0:
         print("Bail out! litblit sample failed")
         return 1
