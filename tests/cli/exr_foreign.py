@@ -94,6 +94,40 @@ def write_oiio(path, names, formats, data, compression="zip", tile=None,
     out.close()
 
 
+def write_window(path, data, fmt, x0, y0, w, h):
+    """Only the pixels [x0, x0 + w) x [y0, y0 + h) as the data window of a
+    W x H display window."""
+    spec = oiio.ImageSpec(w, h, 4, fmt)
+    spec.x, spec.y = x0, y0
+    spec.full_x, spec.full_y, spec.full_width, spec.full_height = 0, 0, W, H
+    spec.attribute("compression", "zip")
+    out = oiio.ImageOutput.create(path)
+    if out is None or not out.open(path, spec) or \
+            not out.write_image(np.ascontiguousarray(data[y0:y0 + h, x0:x0 + w])):
+        raise RuntimeError("OpenImageIO cannot write %s: %s" % (path, oiio.geterror()))
+    out.close()
+
+
+def write_two_parts(path, beauty, normals):
+    """Part 0 "beauty" (R, G, B, A half), part 1 "normals" (N.X, N.Y, N.Z,
+    N.A float); scanline both (OpenImageIO 2.4 appends no tiled part after
+    a scanline one)."""
+    s0 = oiio.ImageSpec(W, H, 4, oiio.HALF)
+    s0.attribute("name", "beauty")
+    s0.attribute("compression", "piz")
+    s1 = oiio.ImageSpec(W, H, 4, oiio.FLOAT)
+    s1.channelnames = ("N.X", "N.Y", "N.Z", "N.A")
+    s1.attribute("name", "normals")
+    s1.attribute("compression", "zip")
+    out = oiio.ImageOutput.create(path)
+    if out is None or not out.open(path, (s0, s1)) or \
+            not out.write_image(np.ascontiguousarray(beauty)) or \
+            not out.open(path, s1, "AppendSubimage") or \
+            not out.write_image(np.ascontiguousarray(normals)):
+        raise RuntimeError("OpenImageIO cannot write %s: %s" % (path, oiio.geterror()))
+    out.close()
+
+
 def write_mipmap(path, data, fmt):
     src = oiio.ImageBuf(oiio.ImageSpec(W, H, 4, fmt))
     src.set_pixels(oiio.ROI(), np.ascontiguousarray(data, dtype=np.float32))
@@ -106,14 +140,16 @@ def write_mipmap(path, data, fmt):
         raise RuntimeError("make_texture %s: %s" % (path, oiio.geterror()))
 
 
-def read_back(path, xyz, alpha):
-    """The normals, alpha (or None) and channel formats of subimage 0, MIP
-    level 0 of path, as OpenImageIO reads them, on the display window."""
+def read_back(path, xyz, alpha, subimage=0):
+    """The normals and alpha (or None) of a subimage (part), MIP level 0 of
+    path, as OpenImageIO reads them, on the display window."""
     inp = oiio.ImageInput.open(path)
     if inp is None:
         raise RuntimeError("OpenImageIO cannot read %s: %s" % (path, oiio.geterror()))
+    if not inp.seek_subimage(subimage, 0):
+        raise RuntimeError("%s has no part %d" % (path, subimage))
     spec = inp.spec()
-    px = inp.read_image(0, 0, 0, spec.nchannels, oiio.FLOAT)
+    px = inp.read_image(subimage, 0, 0, spec.nchannels, oiio.FLOAT)
     inp.close()
     names = list(spec.channelnames)
     full = np.zeros((spec.full_height, spec.full_width, spec.nchannels), np.float32)
@@ -187,13 +223,13 @@ class Refused(RuntimeError):
 
 
 def check(work, label, exr, xyz, alpha, exemplar, args=(), truth=None, lossy=False,
-          codec=None):
+          codec=None, subimage=0):
     """Render exr and the PNG of its read-back; record pass/fail. A DWA
     file (codec "DWAA"/"DWAB") may instead be refused, by a message that
     names its compression: OpenEXRCore decodes DWA from 3.1.10 on only."""
     base = os.path.join(work, label)
     try:
-        n, a = read_back(exr, xyz, alpha)
+        n, a = read_back(exr, xyz, alpha, subimage)
         note = ""
         if truth is not None:
             tn, ta = truth
@@ -296,6 +332,21 @@ def run_oiio(work, exemplar):
          tile=(16, 16), extra={"openexr:lineOrder": "randomY"})
     case("rgba-half-tile-128", rgba_names, [HALF] * 4, rgba, rgb_names, "A",
          tile=(128, 128))
+    # a data window inside the display window, offset; two parts
+    for label, write, sub, xyz, alpha in (
+            ("rgba-half-data-window",
+             lambda p: write_window(p, rgba, HALF, 9, 5, 40, 37), 0, rgb_names, "A"),
+            ("two-parts-normals-second",
+             lambda p: write_two_parts(p, np.concatenate([np.zeros_like(n), a[..., None]], -1),
+                                       rgba), 1, named, "N.A")):
+        path = os.path.join(work, label + ".exr")
+        try:
+            write(path)
+        except RuntimeError as e:
+            results.append((label, False))
+            print("not ok %d - %s: %s" % (len(results), label, e), flush=True)
+            continue
+        check(work, label, path, xyz, alpha, exemplar, (), None, subimage=sub)
     for fmt, fname in ((HALF, "half"), (FLOAT, "float")):
         label = "rgba-%s-mipmap" % fname
         path = os.path.join(work, label + ".exr")
