@@ -52,10 +52,16 @@ int lb_exr_probe(const void *buf, size_t len, uint64_t max_pixels,
 		 const char *layer, lb_exr_info *info, lb_error *err);
 
 /* Decode the chosen layer straight into a guide, converted by `cv`, a
- * strip of scanlines or a row of tiles at a time. Half and float channels;
- * every compression of the library; scanline and tiled (level 0), single
- * and multi-part files. Pixels of the display window outside the data
- * window are background. NULL with `err`; free with lb_guide_free. */
+ * strip of scanlines or a row of tiles at a time. Every channel is found
+ * by its name, whatever its place in the file (a plain RGBA file holds
+ * A, B, G, R); half and float channels in any mix; a channel of 32-bit
+ * integers is refused when it holds the normals ('channel R holds 32-bit
+ * integers; ...'), not read when it is the alpha or another pass; every
+ * compression the library decodes (DWAA and DWAB, which OpenEXRCore 3.1.5
+ * cannot, are refused by name); scanline and tiled (level 0 of MIP and RIP
+ * maps), single and multi-part files. Pixels of the display window outside
+ * the data window are background. NULL with `err`; free with
+ * lb_guide_free. */
 lb_guide *lb_exr_decode_guide(const void *buf, size_t len, uint64_t max_pixels,
 			      const char *layer, const lb_guide_conv *cv,
 			      lb_exr_info *info, lb_error *err);
