@@ -153,6 +153,31 @@ def frame_list(scene, frames=None):
     return list(range(a, b + 1, step))
 
 
+def shot_place(scene, frames):
+    """Where the Blender frames `frames` lie in the shot, the scene's frame
+    range: (first, length), first the shot frame (0-based) of frames[0];
+    None when they are the whole shot. A chunk's job says so (the job's
+    "shot" object), so that its light sweep and keyframes are the shot's
+    and its frames are byte-identical to the same frames of the whole
+    shot. Frames outside the range, or off its frame step, are refused."""
+    shot = frame_list(scene)
+    if frames == shot:
+        return None
+    where = {f: i for i, f in enumerate(shot)}
+    for f in (frames[0], frames[-1]):
+        if f not in where:
+            if shot[0] <= f <= shot[-1]:
+                why = "not on the scene's frame step %d" % scene.frame_step
+            else:
+                why = "outside the scene's frame range %d-%d" % (
+                    shot[0], shot[-1])
+            raise LitblitError(
+                "Blender frame %d is %s: --frames renders a chunk of the "
+                "shot, whose light sweep and keyframes span the scene's "
+                "range (set the range to cover the frames)" % (f, why))
+    return where[frames[0]], len(shot)
+
+
 def camera_at(scene, depsgraph):
     """(matrix_world rows, projection, horizontal fov in degrees or None,
     notes) of the scene's camera at the current frame."""
@@ -318,14 +343,16 @@ def deep_merge(base, over):
 
 
 def build_job(partial, frames, cams, projection, fov, layer, fps,
-              exemplar, normals):
+              exemplar, normals, shot=None):
     """The job document: the partial one (mode, params, lighting, edits,
     layers, output, ...) plus what the add-on knows. frames: the Blender
     frames; cams: one matrix per frame; exemplar, normals: paths or asset
-    ids. One Blender frame with a partial "frames" > 1 is a rotation job on
-    that one map (the light sweeps over a still)."""
+    ids; shot: (first, length) of a chunk of the shot (shot_place), or
+    None for the whole shot. One Blender frame with a partial "frames" > 1
+    is a rotation job on that one map (the light sweeps over a still), not
+    a chunk."""
     job = copy.deepcopy(partial or {})
-    for k in ("exemplar", "normals"):
+    for k in ("exemplar", "normals", "shot"):
         job.pop(k, None)
     job["exemplar"] = exemplar
     guide = job.get("guide") if isinstance(job.get("guide"), dict) else {}
@@ -346,6 +373,8 @@ def build_job(partial, frames, cams, projection, fov, layer, fps,
         guide["camera"] = list(cams)
         job["frames"] = len(frames)
     job["guide"] = guide
+    if shot is not None and not (len(frames) == 1 and job["frames"] > 1):
+        job["shot"] = {"first": shot[0], "frames": shot[1]}
     job.setdefault("fps", min(240.0, max(0.1, round(fps, 6))))
     return job
 
@@ -704,6 +733,12 @@ class Run:
         self.guard = SettingsGuard()
         self.cancel = CancelFlag()
         self.frames = frame_list(scene, opts.get("frames"))
+        self.stages = opts.get("stages") or "all"   # all, passes, job
+        pf = (opts.get("job") or {}).get("frames")
+        if len(self.frames) == 1 and isinstance(pf, int) and pf > 1:
+            self.shot = None        # a rotation job on one still
+        else:
+            self.shot = shot_place(scene, self.frames)
         self.index = 0
         self.cams = []
         self.proj = None
@@ -724,11 +759,20 @@ class Run:
             raise LitblitError("exemplar %s: no such file" % self.exemplar)
         if _sniff(self.exemplar) != "image/png":
             raise LitblitError("exemplar %s is not a PNG" % self.exemplar)
-        self.out = os.path.abspath(opts["out"])
+        self.out = os.path.abspath(opts["out"]) if opts.get("out") else None
         self.partial = opts.get("job") or {}
         if not isinstance(self.partial, dict):
             raise LitblitError("the partial job must be a JSON object")
-        if opts.get("server"):
+        if self.stages != "all":
+            # a farm's stages write into the shared cache: no litblit here
+            if not opts.get("cache"):
+                raise LitblitError("--%s-only needs --cache DIR, the "
+                                   "shot's shared folder" % self.stages)
+            self.client = None
+            self.litblit = None
+        elif self.out is None:
+            raise LitblitError("no output folder (--out DIR)")
+        elif opts.get("server"):
             self.client = Client(opts["server"], opts.get("token"))
             self.litblit = None
             # before any rendering: is it there, does it take our token
@@ -748,11 +792,13 @@ class Run:
                                    "number to Blender" % self.cache)
             try:
                 os.makedirs(self.cache, exist_ok=True)
-                os.makedirs(self.out, exist_ok=True)
+                if self.out is not None:
+                    os.makedirs(self.out, exist_ok=True)
             except OSError as e:
                 raise LitblitError("cannot create %s: %s" % (e.filename, e.strerror))
-            prepare_render(scene, self.view_layer, opts.get("samples") or 16,
-                           self.guard)
+            if self.stages != "job":      # the job alone renders nothing
+                prepare_render(scene, self.view_layer,
+                               opts.get("samples") or 16, self.guard)
         except BaseException:
             self.restore()
             self.cleanup()
@@ -767,8 +813,13 @@ class Run:
             raise Canceled("canceled")
         f = self.frames[self.index]
         path = os.path.join(self.cache, "normals_%04d.exr" % f)
-        m, proj, fov, notes = render_frame(self.scene, f, path,
-                                           self.opts.get("saved_lines"))
+        if self.stages == "job":    # the camera only: the passes come later
+            self.scene.frame_set(f)
+            m, proj, fov, notes = camera_at(
+                self.scene, bpy.context.evaluated_depsgraph_get())
+        else:
+            m, proj, fov, notes = render_frame(self.scene, f, path,
+                                               self.opts.get("saved_lines"))
         if self.proj is None:
             self.proj, self.fov = proj, fov
         elif proj != self.proj:
@@ -787,8 +838,9 @@ class Run:
         self.exrs.append(path)
         self.index += 1
         self.done = self.index
-        self.message = "rendered Blender frame %d (%d/%d)" % (
-            f, self.index, len(self.frames))
+        self.message = "%s Blender frame %d (%d/%d)" % (
+            "camera of" if self.stages == "job" else "rendered", f,
+            self.index, len(self.frames))
         self.log(self.message)
         return self.index < len(self.frames)
 
@@ -813,11 +865,19 @@ class Run:
         layer = self.view_layer.name + ".Normal"
         names = [os.path.basename(p) for p in self.exrs]
         job = build_job(self.partial, self.frames, self.cams, self.proj,
-                        self.fov, layer, fps, self.exemplar, names)
+                        self.fov, layer, fps, self.exemplar, names, self.shot)
         self.job = job
         self.job_path = os.path.join(self.cache, "job.json")
-        with open(self.job_path, "w") as f:
-            f.write(dump_json(job))
+        _write_atomic(self.job_path, dump_json(job).encode("utf-8"))
+        # the Blender frame of each job frame, for farm scripts
+        _write_atomic(os.path.join(self.cache, "frames.txt"), "".join(
+            "%d\n" % blender_frame(self.frames, i)
+            for i in range(int(job["frames"]))).encode("ascii"))
+        if "shot" in job:
+            self.log("frames %d-%d are shot frames %d-%d of %d" % (
+                self.frames[0], self.frames[-1], job["shot"]["first"],
+                job["shot"]["first"] + len(self.frames) - 1,
+                job["shot"]["frames"]))
         self.log("job document %s" % self.job_path)
         return job
 
@@ -887,8 +947,12 @@ def run_sync(scene, opts, log=print):
                 pass
         finally:
             run.restore()
+        if run.stages == "passes":
+            log("%d EXRs in %s" % (len(run.exrs), run.cache))
+            return run
         run.make_job()
-        run.submit()
+        if run.stages == "all":
+            run.submit()
         return run
     finally:
         run.restore()
@@ -906,7 +970,8 @@ def parse_args(argv):
                     "litblit; frames go to OUT/frame_%%04d.png numbered by "
                     "Blender frame.")
     p.add_argument("--exemplar", required=True, help="the painted lit sphere (PNG)")
-    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--out", help="output folder (required unless "
+                   "--passes-only or --job-only)")
     p.add_argument("--server", help="litblitd URL (default: run litblit here)")
     p.add_argument("--token", help="bearer token of the server (default: "
                    "$LITBLIT_TOKEN)")
@@ -921,7 +986,17 @@ def parse_args(argv):
                    "a temporary folder, removed afterwards)")
     p.add_argument("--view-layer", help="view layer to render (default: the "
                    "active one)")
-    return p.parse_args(argv)
+    st = p.add_mutually_exclusive_group()
+    st.add_argument("--passes-only", action="store_true",
+                    help="a farm's first stage: render the frames' EXRs into "
+                    "--cache, nothing else")
+    st.add_argument("--job-only", action="store_true",
+                    help="write --cache/job.json (and frames.txt) for the "
+                    "frames without rendering: the cameras only")
+    a = p.parse_args(argv)
+    if a.out is None and not (a.passes_only or a.job_only):
+        p.error("the following arguments are required: --out")
+    return a
 
 
 def options_from_args(a):
@@ -940,7 +1015,9 @@ def options_from_args(a):
             "token": a.token or os.environ.get("LITBLIT_TOKEN"),
             "litblit": a.litblit, "job": partial, "frames": a.frames,
             "samples": a.samples, "cache": a.cache,
-            "view_layer": a.view_layer, "saved_lines": True}
+            "view_layer": a.view_layer, "saved_lines": True,
+            "stages": ("passes" if a.passes_only else
+                       "job" if a.job_only else "all")}
 
 
 def main(argv):

@@ -50,8 +50,9 @@ lb_interpolate(const double *t, const double *v, int n, double x,
 void
 lb_frame_angles(const lb_spec *spec, int f, double *theta, double *phi)
 {
-	int n = spec->n_keyframes;
+	int n = spec->n_keyframes, shot = lb_spec_shot_frames(spec);
 
+	f += spec->shot_first;	/* a chunk's frames are the shot's */
 	if (n > 0) {
 		double t[LB_MAX_KEYFRAMES], vt[LB_MAX_KEYFRAMES],
 		       vp[LB_MAX_KEYFRAMES];
@@ -67,12 +68,12 @@ lb_frame_angles(const lb_spec *spec, int f, double *theta, double *phi)
 		*phi = lb_interpolate(t, vp, n, f, spec->interpolation);
 		return;
 	}
-	if (spec->frames <= 1) {
+	if (shot <= 1) {
 		*theta = spec->theta0;
 		*phi = spec->phi0;
 		return;
 	}
-	double s = (double)f / (spec->frames - 1);
+	double s = (double)f / (shot - 1);
 
 	*theta = spec->theta0 + s * (spec->theta1 - spec->theta0);
 	*phi = spec->phi0 + s * (spec->phi1 - spec->phi0);

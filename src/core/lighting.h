@@ -8,9 +8,11 @@
 /* R = Ry(phi) Rx(theta), angles in degrees, row-major 3x3. */
 void lb_rotation(double theta_deg, double phi_deg, double R[9]);
 
-/* Angles (degrees) of frame f of the job: keyframes interpolated with the
- * job's interpolation (held constant before the first and after the last),
- * or theta/phi evenly spaced from start to end over the job's frames. */
+/* Angles (degrees) of frame f of the job, which is frame shot_first + f of
+ * its shot: keyframes (in shot frames) interpolated with the job's
+ * interpolation (held constant before the first and after the last), or
+ * theta/phi evenly spaced from start to end over the shot's frames (the
+ * job's own when it is the whole shot). */
 void lb_frame_angles(const lb_spec *spec, int f, double *theta, double *phi);
 
 /* Interpolate one channel of keyframes: t[i] strictly increasing, v[i]

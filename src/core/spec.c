@@ -15,6 +15,10 @@ const lb_param_def lb_param_defs[] = {
 	  "number of frames (default: the number of normal maps of a sequence)", 0 },
 	{ "fps", "fps", LB_PT_DOUBLE, 24, 0.1, 240, OFF(fps),
 	  "playback rate of the animation", 0 },
+	{ "shot.first", "shot-first", LB_PT_INT, 0, 0, 99999, OFF(shot_first),
+	  "a chunk of a shot: the shot frame (0-based) of the job's first frame; the light sweep and the keyframes count shot frames", 0 },
+	{ "shot.frames", "shot-frames", LB_PT_INT, 0, 0, 100000, OFF(shot_frames),
+	  "a chunk of a shot: the number of frames of the whole shot (0 = the job is the whole shot)", 0 },
 	{ "lighting.theta[0]", NULL, LB_PT_DOUBLE, LB_DEFAULT_THETA0, -360, 360,
 	  OFF(theta0), "start rotation about x, degrees (tilts the light up/down)", 0 },
 	{ "lighting.theta[1]", NULL, LB_PT_DOUBLE, LB_DEFAULT_THETA1, -360, 360,
@@ -275,13 +279,29 @@ lb_spec_check(const lb_spec *spec, lb_error *err)
 		return lb_error_set(err, LB_EINVAL, "frames",
 				    "frames: a sequence of %d normal maps renders %d frames, not %d",
 				    spec->n_normals, spec->n_normals, spec->frames);
+	if (spec->shot_frames == 0 && spec->shot_first > 0)
+		return lb_error_set(err, LB_EINVAL, "shot.frames",
+				    "shot.frames: a chunk (shot.first %d) needs the number of frames of the whole shot",
+				    spec->shot_first);
+	if (spec->shot_frames > 0 &&
+	    spec->shot_first + spec->frames > spec->shot_frames)
+		return lb_error_set(err, LB_EINVAL, "shot.first",
+				    "shot.first: the job's %d frames from shot frame %d end after the shot's %d frames (0..%d)",
+				    spec->frames, spec->shot_first,
+				    spec->shot_frames, spec->shot_frames - 1);
+	if (spec->shot_first > 0 && spec->n_normals > 1 &&
+	    spec->n_position > 0)
+		return lb_error_set(err, LB_EINVAL, "shot.first",
+				    "shot.first: a sequence with guide.position measures its surface in the box of the shot's frame 0, which a chunk does not have: render the whole shot's job with litblit render --range instead");
 	for (int i = 0; i < spec->n_keyframes; i++) {
 		const lb_keyframe *kf = &spec->keyframes[i];
+		int n = lb_spec_shot_frames(spec);
 
-		if (kf->frame < 0 || kf->frame >= spec->frames)
+		if (kf->frame < 0 || kf->frame >= n)
 			return lb_error_set(err, LB_EINVAL, "lighting.keyframes",
-					    "lighting.keyframes[%d].frame: must be an integer in 0..%d",
-					    i, spec->frames - 1);
+					    "lighting.keyframes[%d].frame: must be an integer in 0..%d%s",
+					    i, n - 1, spec->shot_frames > 0 ?
+					    " (a frame of the shot)" : "");
 		if (i > 0 && kf->frame <= spec->keyframes[i - 1].frame)
 			return lb_error_set(err, LB_EINVAL, "lighting.keyframes",
 					    "lighting.keyframes[%d].frame: keyframes must be in increasing frame order",
@@ -323,6 +343,12 @@ lb_spec_check(const lb_spec *spec, lb_error *err)
 						    lb_mode_name(spec->mode));
 	}
 	return 0;
+}
+
+int
+lb_spec_shot_frames(const lb_spec *spec)
+{
+	return spec->shot_frames > 0 ? spec->shot_frames : spec->frames;
 }
 
 static const char *const mode_names[] = { "multilayer", "litsphere", "styleblit" };

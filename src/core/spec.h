@@ -115,6 +115,11 @@ typedef struct lb_spec {
 	lb_mode mode;
 	int frames;
 	double fps;
+	/* shot: the job's frames are frames shot_first .. shot_first +
+	 * frames - 1 of a shot of shot_frames (0: the job is the whole shot);
+	 * the light sweep and the keyframes count shot frames */
+	int shot_first;
+	int shot_frames;
 
 	/* lighting */
 	double theta0, theta1, phi0, phi1;	/* degrees, used without keyframes */
@@ -233,9 +238,14 @@ void lb_spec_init(lb_spec *spec);
 void lb_spec_free(lb_spec *spec);
 
 /* Cross-field checks the per-field ranges cannot express (keyframe order,
- * frames vs the number of maps, layers the mode cannot produce). Returns
- * 0, or -1 with an LB_EINVAL error naming the field. */
+ * frames vs the number of maps, a chunk inside its shot, layers the mode
+ * cannot produce). Returns 0, or -1 with an LB_EINVAL error naming the
+ * field. */
 int lb_spec_check(const lb_spec *spec, lb_error *err);
+
+/* The number of frames of the job's shot: shot.frames, or the job's own
+ * frames when it is the whole shot (shot.frames 0). */
+int lb_spec_shot_frames(const lb_spec *spec);
 
 /* Names of enums as used in job documents and on the command line;
  * *_parse return -1 for an unknown name. */

@@ -550,9 +550,11 @@ keyframe_member(const json_t *kf, const char *prefix, const char *key,
 	return table_value(tmpl, path, v, out, err);
 }
 
-/* Frame numbers are checked against frames - 1 when the document fixes the
- * number of frames, else only against the table's limit: the CLI may still
- * set --frames, and lb_spec_check has the last word either way. */
+/* Frame numbers count the shot's frames: they are checked against its
+ * last (shot.frames - 1, or frames - 1 for a job that is the whole shot)
+ * when the document fixes it, else only against the table's limit: the
+ * CLI may still set --frames, and lb_spec_check has the last word either
+ * way. */
 static int
 parse_keyframes(const json_t *v, lb_spec *spec, int frames_known,
 		lb_error *err)
@@ -573,7 +575,8 @@ parse_keyframes(const json_t *v, lb_spec *spec, int frames_known,
 	frame_def = *fd;
 	frame_def.type = LB_PT_INT;
 	frame_def.min = 0;
-	frame_def.max = (frames_known ? spec->frames : fd->max) - 1;
+	frame_def.max = (spec->shot_frames > 0 ? spec->shot_frames :
+			 frames_known ? spec->frames : fd->max) - 1;
 
 	spec->keyframes = calloc(n, sizeof *spec->keyframes);
 	if (spec->keyframes == NULL)
@@ -817,6 +820,23 @@ parse_output(const json_t *doc, lb_spec *spec, lb_error *err)
 	return 0;
 }
 
+/* shot: which frames of a shot the job is (a farm's chunk) */
+static int
+parse_shot(const json_t *doc, lb_spec *spec, lb_error *err)
+{
+	static const char *const fields[] = { NULL };
+	const json_t *o;
+
+	if (get_object(doc, "shot", "shot", &o, err) != 0)
+		return -1;
+	if (o == NULL)
+		return 0;
+	if (check_fields(o, "shot", fields, err) != 0 ||
+	    parse_numbers(o, "shot", spec, err) != 0)
+		return -1;
+	return 0;
+}
+
 /* ---- the document ---- */
 
 static int
@@ -825,7 +845,7 @@ parse_doc(const json_t *doc, lb_spec *spec, int require_inputs,
 {
 	static const char *const fields[] = {
 		"name", "exemplar", "normals", "flip_y", "guide", "mode",
-		"lighting", "params", "edits", "layers", "output", NULL
+		"shot", "lighting", "params", "edits", "layers", "output", NULL
 	};
 	const json_t *v;
 	int frames_given, m = 0;
@@ -864,7 +884,8 @@ parse_doc(const json_t *doc, lb_spec *spec, int require_inputs,
 			return -1;
 		spec->mode = (lb_mode)m;
 	}
-	if (parse_lighting(doc, spec, frames_given || spec->n_normals > 1,
+	if (parse_shot(doc, spec, err) != 0 ||
+	    parse_lighting(doc, spec, frames_given || spec->n_normals > 1,
 			   err) != 0 ||
 	    parse_params(doc, spec, err) != 0 ||
 	    parse_edits(doc, spec, err) != 0 ||

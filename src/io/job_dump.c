@@ -189,6 +189,8 @@ lb_job_to_json(const lb_spec *spec)
 	put_guide(doc, spec, &bad);
 	put(doc, "mode", json_string(lb_mode_name(spec->mode)), &bad);
 	put_numbers(doc, "", spec, &bad);
+	o = child(doc, "shot", json_object(), &bad);
+	put_numbers(o, "shot", spec, &bad);
 	put_lighting(doc, spec, &bad);
 
 	o = child(doc, "params", json_object(), &bad);
