@@ -293,7 +293,8 @@ EXTRA_DIST += $(layer_tests) doc/hacking.md $(cli_tests) tests/cli/check_anim.py
 EXTRA_DIST += $(farm_tests) $(farm_templates)
 EXTRA_DIST += $(blender_tests) tests/blender/scene.py tests/blender/check.py \
 	tests/blender/lbimg.py tests/blender/restore.py tests/blender/addon.py \
-	tests/blender/ui.py etc/blender/litblit_blender.py etc/blender/README.md
+	tests/blender/ui.py etc/blender/litblit_blender.py etc/blender/README.md \
+	etc/blender/litblit_chunks.sh
 EXTRA_DIST += tests/integration/lbtest.py tests/integration/oas-3.1-schema.json
 EXTRA_DIST += doc/openapi.yaml scripts/openapi2c.py
 EXTRA_DIST += $(browser_tests) tests/browser/form.test.mjs \

@@ -1864,6 +1864,8 @@ components:
           type: number
           minimum: 0.1
           maximum: 240
+        shot:
+          $ref: '#/components/schemas/Shot'
         guide:
           $ref: '#/components/schemas/Guide'
         mode:
@@ -1967,6 +1969,25 @@ components:
         position:
           description: position passes, one per map
           $ref: '#/components/schemas/AssetRefs'
+    Shot:
+      description: |
+        A chunk of a shot: the job's frames are frames first ..
+        first + frames - 1 of a shot of `frames` (0-based, the numbers
+        the keyframes use); the light sweep and the keyframes are the
+        shot's, so a chunk renders the same bytes as those frames of the
+        whole shot's job. frames 0: the job is the whole shot (first must
+        then be 0); first + the job's frames must not pass the shot's end.
+      type: object
+      additionalProperties: false
+      properties:
+        first:
+          type: integer
+          minimum: 0
+          maximum: 99999
+        frames:
+          type: integer
+          minimum: 0
+          maximum: 100000
     Lighting:
       type: object
       additionalProperties: false
@@ -2104,9 +2125,11 @@ components:
         The job as the daemon renders it, every default filled in (the
         document `litblit render --dump-job` prints).
       $ref: '#/components/schemas/JobDocument'
-      required: [name, exemplar, normals, guide, mode, frames, fps, lighting, params, edits, layers, output]
+      required: [name, exemplar, normals, guide, mode, frames, fps, shot, lighting, params, edits, layers, output]
       properties:
         flip_y: false
+        shot:
+          required: [first, frames]
         guide:
           required: [space, y, z, encoding, projection, fov, layer]
         lighting:
@@ -2217,6 +2240,8 @@ components:
           required:
             - frames
             - fps
+            - shot.first
+            - shot.frames
             - lighting.theta[0]
             - lighting.theta[1]
             - lighting.phi[0]

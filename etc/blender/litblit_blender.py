@@ -754,10 +754,14 @@ class Run:
         self.stage = "render"
         self.message = ""
 
-        self.exemplar = os.path.abspath(opts["exemplar"])
-        if not os.path.isfile(self.exemplar):
+        self.exemplar = os.path.abspath(opts.get("exemplar") or "")
+        if self.stages == "passes":
+            pass                    # the passes need no exemplar
+        elif not opts.get("exemplar"):
+            raise LitblitError("no exemplar (--exemplar STYLE.png)")
+        elif not os.path.isfile(self.exemplar):
             raise LitblitError("exemplar %s: no such file" % self.exemplar)
-        if _sniff(self.exemplar) != "image/png":
+        elif _sniff(self.exemplar) != "image/png":
             raise LitblitError("exemplar %s is not a PNG" % self.exemplar)
         self.out = os.path.abspath(opts["out"]) if opts.get("out") else None
         self.partial = opts.get("job") or {}
@@ -969,7 +973,8 @@ def parse_args(argv):
         description="Render the scene's normals and stylise them with "
                     "litblit; frames go to OUT/frame_%%04d.png numbered by "
                     "Blender frame.")
-    p.add_argument("--exemplar", required=True, help="the painted lit sphere (PNG)")
+    p.add_argument("--exemplar", help="the painted lit sphere (PNG; "
+                   "required unless --passes-only)")
     p.add_argument("--out", help="output folder (required unless "
                    "--passes-only or --job-only)")
     p.add_argument("--server", help="litblitd URL (default: run litblit here)")
@@ -994,8 +999,11 @@ def parse_args(argv):
                     help="write --cache/job.json (and frames.txt) for the "
                     "frames without rendering: the cameras only")
     a = p.parse_args(argv)
-    if a.out is None and not (a.passes_only or a.job_only):
-        p.error("the following arguments are required: --out")
+    need = [] if a.passes_only else ["--exemplar"] if a.job_only else \
+        ["--exemplar", "--out"]
+    need = [n for n in need if getattr(a, n[2:]) is None]
+    if need:
+        p.error("the following arguments are required: " + ", ".join(need))
     return a
 
 

@@ -26,6 +26,11 @@ Plain Python 3 (standard library; run by python3 or Blender's Python).
       (in units of the sample's full scale) apart from the first, on pixels
       both cover fully, with at least MINSAME of the pixels identical.
 
+  check.py chunk WHOLE CHUNK WHAT
+      every frame file in CHUNK (a chunk of a shot, numbered by Blender
+      frame) is byte-identical to the file of the same name in WHOLE (the
+      whole shot); for those that are not, their mean |difference|.
+
 Prints "ok - ..." / "not ok - ..." lines and "# ..." notes; exit status 1
 when a check failed.
 """
@@ -263,6 +268,49 @@ def cmd_same(d, layer, tol, minsame):
         bad(msg)
 
 
+def cmd_chunk(whole, chunk, what):
+    """Every frame file of the folder `chunk` is byte-identical to the file
+    of the same name (the same Blender frame) in `whole`; for those that
+    are not, the mean |difference| of their samples (0..255 or 0..65535)
+    over the pixels either covers."""
+    files = sorted(f for f in os.listdir(chunk)
+                   if re.fullmatch(r"[a-z]+_\d+\.png", f))
+    if not files:
+        bad("%s: no frames in %s" % (what, chunk))
+        return
+    same, diffs = [], []
+    for f in files:
+        a_path, b_path = os.path.join(whole, f), os.path.join(chunk, f)
+        if not os.path.isfile(a_path):
+            diffs.append("%s (not in the whole shot)" % f)
+            continue
+        with open(a_path, "rb") as fa, open(b_path, "rb") as fb:
+            if fa.read() == fb.read():
+                same.append(f)
+                continue
+        w, h, ch, _d, ra = lbimg.read_png(a_path)
+        w1, h1, ch1, _d1, rb = lbimg.read_png(b_path)
+        if (w, h, ch) != (w1, h1, ch1):
+            diffs.append("%s (another size or format)" % f)
+            continue
+        pa = [v for r in ra for v in r]
+        pb = [v for r in rb for v in r]
+        tot = n = 0
+        for k in range(w * h):
+            x, y = pa[k * ch:(k + 1) * ch], pb[k * ch:(k + 1) * ch]
+            if ch == 4 and x[3] == 0 and y[3] == 0:
+                continue
+            tot += sum(abs(i - j) for i, j in zip(x, y))
+            n += ch
+        diffs.append("%s (mean |diff| %.2f)" % (f, tot / max(1, n)))
+    msg = ("%s: %d of %d frames byte-identical to the same frames of the "
+           "whole shot" % (what, len(same), len(files)))
+    if diffs:
+        bad(msg + "; differ: " + ", ".join(diffs))
+    else:
+        ok(msg + " (%s)" % " ".join(files))
+
+
 def cmd_fov(cache):
     """Perspective jobs: the Position pass, taken to camera space with the
     job's matrix and projected with its horizontal fov (square pixels, the
@@ -320,6 +368,8 @@ def main(argv):
             cmd_guidance(a[0], a[1], float(a[2]))
         elif c == "fov":
             cmd_fov(a[0])
+        elif c == "chunk":
+            cmd_chunk(a[0], a[1], a[2])
         elif c == "same":
             cmd_same(a[0], a[1], float(a[2]), float(a[3]))
         else:

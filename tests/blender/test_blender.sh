@@ -19,7 +19,14 @@
 #      token, unreachable server, refused and failing jobs exit non-zero
 #      with a message; settings restored;
 #   4. the same in local mode (runs $LITBLIT), and the add-on installed
-#      through Preferences > Add-ons > Install with its Render operator.
+#      through Preferences > Add-ons > Install with its Render operator;
+#   5. chunks of a 5-frame shot (an orbiting camera, 64 px, 1 sample):
+#      --frames 2-3, 4-5 and 1-1, local and against litblitd, with the
+#      default light sweep and with keyframes, give frames byte-identical
+#      to those of the whole shot; a chunk outside the scene's range is
+#      refused; the farm recipe (etc/blender/litblit_chunks.sh: the shot's
+#      job, the passes in chunks, litblit in chunks) run stage by stage
+#      gives the whole shot's job and frames, byte for byte.
 #
 # Needs $LITBLIT (and $LITBLITD, else the litblitd beside it), python3, and
 # a litblit that reads EXR normals with the guide object. Installs blender
@@ -410,6 +417,86 @@ if command -v xvfb-run >/dev/null 2>&1; then
 	done
 else
 	echo "# no xvfb-run (Debian package xvfb): the interactive panel is not tested"
+fi
+
+# --- 5. chunks of a shot: --frames A-B renders those frames of the shot's job
+echo "# 5. chunks of a shot (--frames A-B, local and server, and the farm recipe)"
+scene chunks --kind orbit --camera ortho --size 64 --frames 5 --step 9 --samples 1
+# chunk NAME DIR ARGS...: the add-on on the 5-frame shot, 1 sample
+chunk() {
+	n=$1; d=$2; shift 2
+	addon "$T/t5-$n.log" "$T/chunks.blend" --exemplar "$EX" --out "$d" --samples 1 "$@" ||
+		{ bad "chunks: the add-on failed ($n: $*)"; tail_log "$T/t5-$n.log"; return 1; }
+}
+# the default light sweep (phi -30..30 over the shot), and keyframes
+echo '{"lighting": {"keyframes": [{"frame": 0, "theta": -20, "phi": 40}, {"frame": 2, "theta": 10, "phi": 0}, {"frame": 4, "theta": 25, "phi": -35}]}}' \
+	>"$T/t5-kf.json"
+for lt in sweep kf; do
+	jarg=; [ $lt = kf ] && jarg="--job $T/t5-kf.json"
+	# shellcheck disable=SC2086  # jarg: two words or none
+	chunk "$lt-whole" "$T/t5/$lt/whole" --litblit "$LITBLIT" --cache "$T/t5/$lt/cache" $jarg ||
+		continue
+	for r in 2-3 4-5 1-1; do
+		# shellcheck disable=SC2086
+		chunk "$lt-$r" "$T/t5/$lt/local-$r" --litblit "$LITBLIT" --frames "$r" $jarg &&
+			{ check chunk "$T/t5/$lt/whole" "$T/t5/$lt/local-$r" \
+				"local, $lt, --frames $r" >"$T/t5.txt" 2>&1; tally "$T/t5.txt"; }
+	done
+	[ -n "$dpid" ] || continue
+	for r in 2-3 4-5; do
+		# shellcheck disable=SC2086
+		chunk "$lt-srv-$r" "$T/t5/$lt/server-$r" --server "$URL" --token "$TOKEN" \
+			--frames "$r" $jarg &&
+			{ check chunk "$T/t5/$lt/whole" "$T/t5/$lt/server-$r" \
+				"server, $lt, --frames $r" >"$T/t5.txt" 2>&1; tally "$T/t5.txt"; }
+	done
+done
+# a chunk outside the shot is refused, naming the range
+addon "$T/t5-out.log" "$T/chunks.blend" --exemplar "$EX" --out "$T/t5/out" --samples 1 \
+	--litblit "$LITBLIT" --frames 6-7
+st=$?
+msg=$(grep 'litblit_blender: error: ' "$T/t5-out.log" | head -1)
+[ $st -eq 1 ] && printf '%s' "$msg" | grep -q "frame 6 is outside the scene's frame range 1-5" &&
+	[ ! -e "$T/t5/out/frame_0006.png" ] &&
+	ok "chunks: --frames 6-7 of a 1-5 shot: exit 1, '$msg'" ||
+	{ bad "chunks: --frames 6-7 of a 1-5 shot: exit $st, '$msg'"; tail_log "$T/t5-out.log"; }
+# the farm recipe, its three stages run by hand as a farm would: the
+# shot's job once, the passes in chunks, litblit in chunks (out of order)
+RECIPE=$top_srcdir/etc/blender/litblit_chunks.sh
+rec() {	# LOG STAGE ARGS...: stdout to LOG, stderr to LOG.err
+	log=$1; shift
+	BLENDER=blender BLENDER_ARGS="-t 1 --factory-startup" LITBLIT_BLENDER=$ADDON SAMPLES=1 \
+		timeout -k 10 "$TMO" sh "$RECIPE" "$@" >"$log" 2>"$log.err" ||
+		{ bad "recipe: litblit_chunks.sh $* failed"; tail_log "$log.err"; return 1; }
+}
+if [ -f "$T/t5/sweep/cache/job.json" ]; then
+	S=$T/t5/farm/shared
+	if rec "$T/t5-rjob.log" job "$T/chunks.blend" "$S" "$EX"; then
+		cmp -s "$S/job.json" "$T/t5/sweep/cache/job.json" &&
+			ok "recipe: the shot's job (cameras only, nothing rendered) is the add-on's whole-shot job.json" ||
+			bad "recipe: the shot's job differs from the add-on's whole-shot job.json"
+		[ "$(ls "$S" | grep -c '\.exr$')" -eq 0 ] ||
+			bad "recipe: the job stage rendered EXRs"
+		for c in "1 2" "3 3" "4 5"; do
+			# shellcheck disable=SC2086  # c: two words
+			rec "$T/t5-rpass.log" passes "$T/chunks.blend" "$S" $c
+		done
+		for c in "4 5" "1 2" "3 3"; do
+			# shellcheck disable=SC2086
+			rec "$T/t5-rsty.log" stylise "$S" "$T/t5/farm/out" $c
+		done
+		saved=$(grep -c "^Saved: '$T/t5/farm/out/frame_000[1-5].png'" "$T/t5-rsty.log")
+		[ "$saved" -eq 1 ] && ! grep -q '^Saved: .*\.chunk' "$T/t5-rsty.log" &&
+			ok "recipe: stylise's stdout names its frame in OUT only" ||
+			bad "recipe: stylise's Saved: lines: $(grep '^Saved:' "$T/t5-rsty.log" | tr '\n' ' ')"
+		check chunk "$T/t5/sweep/whole" "$T/t5/farm/out" "recipe, chunks 1-2, 3-3, 4-5" \
+			>"$T/t5.txt" 2>&1
+		tally "$T/t5.txt"
+		have=$(cd "$T/t5/farm/out" && ls -A | tr '\n' ' ')
+		[ "$have" = "frame_0001.png frame_0002.png frame_0003.png frame_0004.png frame_0005.png " ] &&
+			ok "recipe: OUT holds frames 1-5, numbered by Blender frame, nothing else" ||
+			bad "recipe: OUT holds '$have'"
+	fi
 fi
 
 echo "$passed passed, $failed failed"
