@@ -426,7 +426,8 @@ scene chunks --kind orbit --camera ortho --size 64 --frames 5 --step 9 --samples
 chunk() {
 	n=$1; d=$2; shift 2
 	addon "$T/t5-$n.log" "$T/chunks.blend" --exemplar "$EX" --out "$d" --samples 1 "$@" ||
-		{ bad "chunks: the add-on failed ($n: $*)"; tail_log "$T/t5-$n.log"; return 1; }
+		{ bad "chunks: the add-on failed ($n: $*): $(grep 'litblit_blender: error: ' "$T/t5-$n.log" | head -1)"
+		  tail_log "$T/t5-$n.log"; return 1; }
 }
 # the default light sweep (phi -30..30 over the shot), and keyframes
 echo '{"lighting": {"keyframes": [{"frame": 0, "theta": -20, "phi": 40}, {"frame": 2, "theta": 10, "phi": 0}, {"frame": 4, "theta": 25, "phi": -35}]}}' \

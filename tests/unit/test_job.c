@@ -410,6 +410,58 @@ test_error_layers(void **state)
 		     "layers", "layers: 'clusters' is not produced in litsphere mode");
 }
 
+/* shot: a chunk of a shot, whose keyframes count the shot's frames */
+static void
+test_shot(void **state)
+{
+	lb_spec s;
+	lb_error err;
+	json_t *doc;
+
+	(void)state;
+	assert_int_equal(parse("{'exemplar': 's.png', 'normals': ['a.exr', 'b.exr'],"
+			       " 'shot': {'first': 1, 'frames': 5},"
+			       " 'lighting': {'keyframes': [{'frame': 0, 'theta': 0, 'phi': 0},"
+			       " {'frame': 4, 'theta': 10, 'phi': 20}]}}", &s, &err), 0);
+	assert_int_equal(s.frames, 2);
+	assert_int_equal(s.shot_first, 1);
+	assert_int_equal(s.shot_frames, 5);
+	assert_int_equal(lb_spec_shot_frames(&s), 5);
+	assert_int_equal(s.keyframes[1].frame, 4);
+	doc = lb_job_to_json(&s);
+	assert_non_null(doc);
+	assert_int_equal(json_integer_value(json_object_get(
+		json_object_get(doc, "shot"), "first")), 1);
+	assert_int_equal(json_integer_value(json_object_get(
+		json_object_get(doc, "shot"), "frames")), 5);
+	json_decref(doc);
+	lb_spec_free(&s);
+	assert_int_equal(parse("{" INPUTS "}", &s, &err), 0);
+	assert_int_equal(lb_spec_shot_frames(&s), s.frames);
+	lb_spec_free(&s);
+
+	expect_error("{'exemplar': 's.png', 'normals': ['a.exr', 'b.exr'],"
+		     " 'shot': {'first': 4, 'frames': 5}}", "shot.first",
+		     "shot.first: the job's 2 frames from shot frame 4 end after the shot's 5 frames (0..4)");
+	expect_error("{" INPUTS ", 'frames': 3, 'shot': {'first': 2}}", "shot.frames",
+		     "shot.frames: a chunk (shot.first 2) needs the number of frames of the whole shot");
+	expect_error("{" INPUTS ", 'shot': {'start': 2}}", "shot.start",
+		     "shot.start: unknown field");
+	expect_error("{" INPUTS ", 'shot': 5}", "shot", "shot: must be an object");
+	expect_error("{" INPUTS ", 'shot': {'frames': -1}}", "shot.frames",
+		     "shot.frames: must be an integer in 0..100000");
+	expect_error("{'exemplar': 's.png', 'normals': ['a.exr', 'b.exr'],"
+		     " 'shot': {'first': 1, 'frames': 5}, 'lighting': {'keyframes': ["
+		     "{'frame': 5, 'theta': 0, 'phi': 0}]}}",
+		     "lighting.keyframes[0].frame",
+		     "lighting.keyframes[0].frame: must be an integer in 0..4");
+	/* a sequence's surface box is its frame 0's: a chunk has not got it */
+	expect_error("{'exemplar': 's.png', 'normals': ['a.exr', 'b.exr'],"
+		     " 'guide': {'position': ['a.exr', 'b.exr']},"
+		     " 'shot': {'first': 1, 'frames': 5}}", "shot.first",
+		     "shot.first: a sequence with guide.position measures its surface in the box of the shot's frame 0, which a chunk does not have: render the whole shot's job with litblit render --range instead");
+}
+
 static void
 test_error_keyframes(void **state)
 {
@@ -952,6 +1004,7 @@ main(void)
 		cmocka_unit_test(test_error_missing_inputs),
 		cmocka_unit_test(test_error_sequence_frames),
 		cmocka_unit_test(test_resolver),
+		cmocka_unit_test(test_shot),
 		cmocka_unit_test(test_round_trip_full),
 		cmocka_unit_test(test_round_trip_defaults),
 		cmocka_unit_test(test_from_json),

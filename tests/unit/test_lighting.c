@@ -116,6 +116,40 @@ test_frame_angles(void **state)
 	assert_true(th < 15.0 && th > 10.0);
 }
 
+/* A chunk of a shot (shot.first, shot.frames) is lit as the same frames
+ * of the whole shot: the sweep and the keyframes count shot frames. */
+static void
+test_frame_angles_chunk(void **state)
+{
+	(void)state;
+	lb_spec whole, chunk;
+	double th, ph, th1, ph1;
+	lb_keyframe kf[3] = { { 0, -20, 40 }, { 2, 10, 0 }, { 4, 25, -35 } };
+
+	lb_spec_init(&whole);
+	lb_spec_init(&chunk);
+	whole.frames = 5;
+	whole.theta1 = 12;
+	chunk.frames = 2;
+	chunk.theta1 = 12;
+	chunk.shot_first = 1;
+	chunk.shot_frames = 5;
+	for (int pass = 0; pass < 2; pass++) {
+		for (int f = 0; f < chunk.frames; f++) {
+			lb_frame_angles(&whole, f + 1, &th, &ph);
+			lb_frame_angles(&chunk, f, &th1, &ph1);
+			assert_true(th == th1 && ph == ph1);
+		}
+		whole.keyframes = chunk.keyframes = kf;
+		whole.n_keyframes = chunk.n_keyframes = 3;
+	}
+	/* the sweep's ends are the shot's: frame 1 of 5 is at a quarter */
+	chunk.n_keyframes = 0;
+	lb_frame_angles(&chunk, 0, &th, &ph);
+	tu_assert_near(ph, -15, 1e-12);
+	tu_assert_near(th, 3, 1e-12);
+}
+
 int
 main(void)
 {
@@ -124,6 +158,7 @@ main(void)
 		cmocka_unit_test(test_rotate_normals),
 		cmocka_unit_test(test_interpolate),
 		cmocka_unit_test(test_frame_angles),
+		cmocka_unit_test(test_frame_angles_chunk),
 	};
 	return cmocka_run_group_tests(tests, NULL, NULL);
 }
