@@ -865,6 +865,9 @@ class Run:
         if len(self.frames) > 1 and pf is not None and pf != len(self.frames):
             self.log("warning: the partial job's frames (%s) is replaced by "
                      "the %d Blender frames rendered" % (pf, len(self.frames)))
+        if "shot" in self.partial:
+            self.log("warning: the partial job's shot is replaced by the "
+                     "add-on's (the scene's frame range is the shot)")
         fps = self.scene.render.fps / (self.scene.render.fps_base or 1.0)
         layer = self.view_layer.name + ".Normal"
         names = [os.path.basename(p) for p in self.exrs]

@@ -96,7 +96,8 @@ stylise)
 		name=$(basename "$f" .png)
 		layer=${name%_*} idx=${name##*_}
 		case "$idx" in '' | *[!0-9]*) continue ;; esac
-		bf=$(sed -n "$(expr "$idx" + 1)p" "$shared/frames.txt")
+		n0=${idx#"${idx%%[!0]*}"}	# no leading zeros: not octal
+		bf=$(sed -n "$((${n0:-0} + 1))p" "$shared/frames.txt")
 		[ -n "$bf" ] || die "$f: no Blender frame for job frame $idx"
 		dst=$(printf '%s/%s_%04d.png' "$out" "$layer" "$bf")
 		mv -f "$f" "$dst" || die "cannot move $f to $dst"

@@ -476,8 +476,8 @@ if [ -f "$T/t5/sweep/cache/job.json" ]; then
 		cmp -s "$S/job.json" "$T/t5/sweep/cache/job.json" &&
 			ok "recipe: the shot's job (cameras only, nothing rendered) is the add-on's whole-shot job.json" ||
 			bad "recipe: the shot's job differs from the add-on's whole-shot job.json"
-		[ "$(ls "$S" | grep -c '\.exr$')" -eq 0 ] ||
-			bad "recipe: the job stage rendered EXRs"
+		set -- "$S"/*.exr
+		[ -e "$1" ] && bad "recipe: the job stage rendered EXRs ($*)"
 		for c in "1 2" "3 3" "4 5"; do
 			# shellcheck disable=SC2086  # c: two words
 			rec "$T/t5-rpass.log" passes "$T/chunks.blend" "$S" $c
