@@ -39,12 +39,12 @@ usage() {
 }
 die() { echo "$prog: error: $*" >&2; exit 1; }
 int() { case "$1" in '' | *[!0-9-]* | ?*-*) return 1 ;; esac; }
-# blender_run SHOT.blend ARGS...: the add-on headless
+# blender_run WHAT SHOT.blend ARGS...: the add-on headless
 blender_run() {
-	shot=$1; shift
+	what=$1 shot=$2; shift 2
 	# shellcheck disable=SC2086  # BLENDER_ARGS: words
 	"$BLENDER" -b ${BLENDER_ARGS:-} "$shot" --python "$LITBLIT_BLENDER" -- "$@" ||
-		die "blender (the add-on) failed on $shot: see its messages above"
+		die "$what: blender (the add-on) failed on $shot: see its messages above"
 }
 
 [ $# -ge 1 ] || usage
@@ -56,7 +56,7 @@ job)
 	[ -f "$3" ] || die "no exemplar $3"
 	set -- "$1" "$2" "$3" "${4:-}"
 	[ -z "$4" ] || [ -f "$4" ] || die "no partial job $4"
-	blender_run "$1" --job-only --cache "$2" --exemplar "$3" \
+	blender_run "the shot's job" "$1" --job-only --cache "$2" --exemplar "$3" \
 		${4:+--job "$4"}
 	[ -f "$2/job.json" ] && [ -f "$2/frames.txt" ] ||
 		die "the add-on wrote no $2/job.json"
@@ -66,7 +66,7 @@ passes)
 	int "$3" && int "$4" || die "frames '$3' '$4': expected two Blender frame numbers"
 	[ -f "$1" ] || die "no shot $1"
 	[ -f "$2/job.json" ] || die "no $2/job.json: run '$prog job' first"
-	blender_run "$1" --passes-only --cache "$2" --samples "$SAMPLES" \
+	blender_run "the passes of frames $3-$4" "$1" --passes-only --cache "$2" --samples "$SAMPLES" \
 		--frames "$3-$4"
 	;;
 stylise)

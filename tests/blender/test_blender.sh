@@ -478,6 +478,17 @@ if [ -f "$T/t5/sweep/cache/job.json" ]; then
 			bad "recipe: the shot's job differs from the add-on's whole-shot job.json"
 		set -- "$S"/*.exr
 		[ -e "$1" ] && bad "recipe: the job stage rendered EXRs ($*)"
+		# out of order, or outside the shot: exit 1 and why
+		for c in "1 2:normals\[0\]: no file" "6 7:frames 6-7: not frames of the shot"; do
+			LITBLIT=$LITBLIT sh "$RECIPE" stylise "$S" "$T/t5/farm/bad" ${c%%:*} \
+				>"$T/t5-rbad.log" 2>&1
+			st=$?
+			if [ $st -eq 1 ] && grep -q -e "${c#*:}" "$T/t5-rbad.log"; then
+				ok "recipe: stylise ${c%%:*} (before the passes, or outside the shot): exit 1, '$(grep -e "${c#*:}" "$T/t5-rbad.log" | head -1)'"
+			else
+				bad "recipe: stylise ${c%%:*}: exit $st"; tail_log "$T/t5-rbad.log"
+			fi
+		done
 		for c in "1 2" "3 3" "4 5"; do
 			# shellcheck disable=SC2086  # c: two words
 			rec "$T/t5-rpass.log" passes "$T/chunks.blend" "$S" $c
