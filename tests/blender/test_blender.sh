@@ -24,9 +24,12 @@
 #      --frames 2-3, 4-5 and 1-1, local and against litblitd, with the
 #      default light sweep and with keyframes, give frames byte-identical
 #      to those of the whole shot; a chunk outside the scene's range is
-#      refused; the farm recipe (etc/blender/litblit_chunks.sh: the shot's
-#      job, the passes in chunks, litblit in chunks) run stage by stage
-#      gives the whole shot's job and frames, byte for byte.
+#      refused; --job-only writes the rendering run's job (perspective:
+#      cameras and fov) without rendering; the farm recipe
+#      (etc/blender/litblit_chunks.sh: the shot's job, the passes in
+#      chunks, litblit in chunks) run stage by stage gives the whole shot's
+#      job and frames, byte for byte, and its stages out of order or
+#      outside the shot fail with the reason.
 #
 # Needs $LITBLIT (and $LITBLITD, else the litblitd beside it), python3, and
 # a litblit that reads EXR normals with the guide object. Installs blender
@@ -461,6 +464,20 @@ msg=$(grep 'litblit_blender: error: ' "$T/t5-out.log" | head -1)
 	[ ! -e "$T/t5/out/frame_0006.png" ] &&
 	ok "chunks: --frames 6-7 of a 1-5 shot: exit 1, '$msg'" ||
 	{ bad "chunks: --frames 6-7 of a 1-5 shot: exit $st, '$msg'"; tail_log "$T/t5-out.log"; }
+# --job-only on the perspective shot of part 3: the same job (cameras and
+# fov) without rendering, and no EXR
+if [ -f "$T/t3/cache/job.json" ]; then
+	if addon "$T/t5-jo.log" "$T/persp.blend" --exemplar "$EX" --cache "$T/t5/jo" \
+		--job "$T/t3.json" --job-only; then
+		set -- "$T/t5/jo"/*.exr
+		cmp -s "$T/t5/jo/job.json" "$T/t3/cache/job.json" && [ ! -e "$1" ] &&
+			[ "$(tr '\n' ' ' <"$T/t5/jo/frames.txt")" = "11 12 13 " ] &&
+			ok "--job-only (perspective, frames 11-13): job.json is the rendering run's, frames.txt 11 12 13, no EXR" ||
+			bad "--job-only (perspective): job.json differs from the rendering run's, or EXRs were rendered"
+	else
+		bad "--job-only failed"; tail_log "$T/t5-jo.log"
+	fi
+fi
 # the farm recipe, its three stages run by hand as a farm would: the
 # shot's job once, the passes in chunks, litblit in chunks (out of order)
 RECIPE=$top_srcdir/etc/blender/litblit_chunks.sh
