@@ -90,7 +90,8 @@ libsrvbase_la_CFLAGS = $(AM_CFLAGS) $(SERVER_CFLAGS)
 libstore_la_SOURCES = \
 	src/server/store/store.c src/server/store/store.h \
 	src/server/store/store_int.h src/server/store/store_gc.c \
-	src/server/store/store_budget.c src/server/store/store_export.c
+	src/server/store/store_budget.c src/server/store/store_export.c \
+	src/server/store/store_lock.c
 libstore_la_CFLAGS = $(AM_CFLAGS) $(SERVER_CFLAGS)
 # the scheduler: jobs, workers, recovery, the Slurm backend, exports
 libsched_la_SOURCES = \

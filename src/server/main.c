@@ -34,6 +34,7 @@
 #endif
 
 #define EXIT_USAGE 2
+#define EXIT_STATE_IN_USE 3	/* another litblitd holds the state dir */
 #define EXPIRE_EVERY_S 60
 #define FLUSH_EVERY_S 2		/* retry status writes that failed */
 #define FD_RESERVE 64		/* listen socket, epoll, worker files, log */
@@ -280,6 +281,7 @@ open_server(lbd_server *srv, double t0)
 {
 	lb_error err;
 	lbd_stats stats;
+	int busy = 0;
 
 	lb_error_clear(&err);
 	srv->started_at = t0;
@@ -289,11 +291,13 @@ open_server(lbd_server *srv, double t0)
 		return EXIT_USAGE;
 	}
 	fit_fd_limit(&srv->cfg);
-	srv->store = lbd_store_open(srv->cfg.state_dir, &err);
+	/* the state dir's lock before anything in it changes: a second
+	 * daemon must not sweep, recover or render the first one's jobs */
+	srv->store = lbd_store_open_locked(srv->cfg.state_dir, &busy, &err);
 	if (srv->store == NULL) {
-		lbd_log("state dir: %s", err.msg);
+		lbd_log(busy ? "%s" : "state dir: %s", err.msg);
 		lbd_server_close(srv, SCHED_STOP_S);
-		return 1;
+		return busy ? EXIT_STATE_IN_USE : 1;
 	}
 	/* a kill -9 mid-write leaves temporary files; with the Slurm backend
 	 * the nodes may be writing frames right now, so only old ones go */

@@ -4,6 +4,7 @@
 
 #include <dirent.h>
 #include <errno.h>
+#include <fcntl.h>
 #include <limits.h>
 #include <sys/stat.h>
 #include <sys/types.h>
@@ -377,6 +378,94 @@ test_gc(void **state)
 	assert_int_equal(lbd_store_gc_assets(fx->s, 0), 0);
 }
 
+/* The descriptor of the open file `path` in this process, -1 if none. */
+static int
+open_fd_of(const char *path)
+{
+	DIR *d = opendir("/proc/self/fd");
+	struct dirent *de;
+	int found = -1;
+
+	assert_non_null(d);
+	while ((de = readdir(d)) != NULL) {
+		char link[300], target[PATH_MAX];
+		ssize_t n;
+
+		if (de->d_name[0] == '.')
+			continue;
+		snprintf(link, sizeof link, "/proc/self/fd/%s", de->d_name);
+		n = readlink(link, target, sizeof target - 1);
+		if (n <= 0)
+			continue;
+		target[n] = '\0';
+		if (strcmp(target, path) == 0)
+			found = atoi(de->d_name);
+	}
+	closedir(d);
+	return found;
+}
+
+/* One daemon per state dir: the locked open holds STATE/lock with its
+ * pid; a second one is refused naming the dir, the file and the pid; a
+ * plain open (the tests', the tools') is not; the lock goes with the
+ * store, and a stale file (a daemon killed with -9 leaves one) blocks
+ * nobody. */
+static void
+test_lock(void **state)
+{
+	fixture *fx = *state;
+	char dir[PATH_MAX], lock[PATH_MAX + 8], want[64], *text;
+	lbd_store *a, *b, *c;
+	size_t len;
+	int busy = -1, fd;
+	lb_error err;
+
+	assert_non_null(realpath(lbd_store_dir(fx->s), dir));
+	snprintf(lock, sizeof lock, "%s/lock", dir);
+	a = lbd_store_open_locked(dir, &busy, &err);
+	if (a == NULL)
+		fail_msg("lbd_store_open_locked: %s", err.msg);
+	assert_int_equal(busy, 0);
+	assert_int_equal(lb_file_read(lock, 64, (unsigned char **)&text, &len,
+				      &err), 0);
+	snprintf(want, sizeof want, "%ld\n", (long)getpid());
+	assert_int_equal(len, strlen(want));
+	assert_memory_equal(text, want, len);
+	free(text);
+	/* not inherited by children */
+	fd = open_fd_of(lock);
+	assert_true(fd >= 0);
+	assert_true(fcntl(fd, F_GETFD) & FD_CLOEXEC);
+
+	b = lbd_store_open_locked(dir, &busy, &err);
+	assert_null(b);
+	assert_int_equal(busy, 1);
+	snprintf(want, sizeof want, "pid %ld, ", (long)getpid());
+	if (strstr(err.msg, dir) == NULL || strstr(err.msg, want) == NULL ||
+	    strstr(err.msg, lock) == NULL ||
+	    strstr(err.msg, "in use by another litblitd") == NULL)
+		fail_msg("the refusal does not name the dir, pid and file: %s",
+			 err.msg);
+	c = lbd_store_open(dir, &err);	/* a plain open takes no lock */
+	assert_non_null(c);
+	lbd_store_free(c);
+
+	lbd_store_free(a);
+	assert_int_equal(open_fd_of(lock), -1);
+	/* a stale file with another pid in it: taken, and rewritten */
+	assert_int_equal(lb_file_write_atomic(lock, "999999999\n", 10, &err), 0);
+	a = lbd_store_open_locked(dir, &busy, &err);
+	if (a == NULL)
+		fail_msg("a stale lock file blocks: %s", err.msg);
+	assert_int_equal(lb_file_read(lock, 64, (unsigned char **)&text, &len,
+				      &err), 0);
+	snprintf(want, sizeof want, "%ld\n", (long)getpid());
+	assert_int_equal(len, strlen(want));
+	assert_memory_equal(text, want, len);
+	free(text);
+	lbd_store_free(a);
+}
+
 int
 main(void)
 {
@@ -391,6 +480,7 @@ main(void)
 		cmocka_unit_test_setup_teardown(test_gc, setup, teardown),
 		cmocka_unit_test_setup_teardown(test_sweep_temps, setup,
 						teardown),
+		cmocka_unit_test_setup_teardown(test_lock, setup, teardown),
 	};
 
 	return cmocka_run_group_tests(tests, NULL, NULL);

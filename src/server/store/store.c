@@ -145,8 +145,10 @@ remove_trash(lbd_store *s)
 	closedir(d);
 }
 
-lbd_store *
-lbd_store_open(const char *dir, lb_error *err)
+/* Open the state dir; lock != NULL: take its lock first (*lock is the
+ * busy flag). */
+static lbd_store *
+store_open(const char *dir, int *lock, lb_error *err)
 {
 	lbd_store *s;
 	size_t n;
@@ -160,6 +162,7 @@ lbd_store_open(const char *dir, lb_error *err)
 		lb_error_nomem(err, "store");
 		return NULL;
 	}
+	s->lock_fd = -1;
 	n = strlen(dir);
 	while (n > 1 && dir[n - 1] == '/')
 		n--;
@@ -176,6 +179,8 @@ lbd_store_open(const char *dir, lb_error *err)
 	    lb_file_mkdir_p(s->assets, 0755, NULL, err) < 0 ||
 	    lb_file_mkdir_p(s->jobs, 0755, NULL, err) < 0)
 		goto fail;
+	if (lock != NULL && lbd_store_lock_take(s, lock, err) < 0)
+		goto fail;
 	if (!lbd_store_writable(s)) {
 		char buf[128];
 
@@ -186,13 +191,29 @@ lbd_store_open(const char *dir, lb_error *err)
 	remove_trash(s);
 	return s;
 fail:
+	lbd_store_lock_release(s);
 	free(s);
 	return NULL;
+}
+
+lbd_store *
+lbd_store_open(const char *dir, lb_error *err)
+{
+	return store_open(dir, NULL, err);
+}
+
+lbd_store *
+lbd_store_open_locked(const char *dir, int *busy, lb_error *err)
+{
+	*busy = 0;
+	return store_open(dir, busy, err);
 }
 
 void
 lbd_store_free(lbd_store *s)
 {
+	if (s != NULL)
+		lbd_store_lock_release(s);
 	free(s);
 }
 

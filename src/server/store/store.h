@@ -2,6 +2,7 @@
  * (its spec, its status, its frames). Every write is atomic (temporary
  * file, fsync, rename), so a crash leaves either the old or the new file.
  *
+ *   STATE/lock                        the daemon's: flock'd, its pid
  *   STATE/assets/<64 hex>.png
  *   STATE/jobs/<32 hex>/spec.json     the job with defaults applied
  *   STATE/jobs/<32 hex>/status.json   status, times, error
@@ -25,6 +26,11 @@ typedef struct lbd_store lbd_store;
 /* Open (creating when missing) the state dir and its subfolders; checks
  * that it is writable. NULL with err. */
 lbd_store *lbd_store_open(const char *dir, lb_error *err);
+/* The same for the one process that owns the state dir (litblitd): an
+ * exclusive lock on STATE/lock (store_lock.c) is taken before anything in
+ * it changes and held until lbd_store_free. NULL with err; *busy is 1
+ * when another process holds the lock (err names the dir and its pid). */
+lbd_store *lbd_store_open_locked(const char *dir, int *busy, lb_error *err);
 void lbd_store_free(lbd_store *s);
 const char *lbd_store_dir(const lbd_store *s);
 
@@ -108,6 +114,14 @@ int lbd_store_frame_path(const lbd_store *s, const char *id, lb_layer l,
 int lbd_store_frame_write(lbd_store *s, const char *id, lb_layer l, int f,
 			  const void *png, size_t len, lb_error *err);
 void lbd_store_frame_remove(lbd_store *s, const char *id, lb_layer l, int f);
+
+/* Frame f's layers `layers` (LB_LAYER_BIT) that another process wrote
+ * into the job's folder (the Slurm nodes, store_budget.c): counted
+ * against the budget, once, when the caller sees them complete (the
+ * state dir is measured at start: frames already there then are counted
+ * already). The bytes counted (0 without a budget). */
+uint64_t lbd_store_frame_adopt(lbd_store *s, const char *id, unsigned layers,
+			       int f);
 
 /* Remove the job's folder and everything in it. 0 or -1 with err. */
 int lbd_store_job_remove(lbd_store *s, const char *id, lb_error *err);

@@ -33,7 +33,15 @@ struct lbd_store {
 	uint64_t budget;		/* max_store_bytes; 0 = none */
 	_Atomic uint64_t used;		/* bytes of the files in the state
 					 * dir, kept with a budget only */
+	int lock_fd;			/* STATE/lock held (flock), or -1 */
 };
+
+/* store_lock.c: the state dir's lock, LBD_STORE_LOCK_FILE in it. Take:
+ * 0 (s->lock_fd set), or -1 with err; *busy is 1 when another process
+ * holds it (err names the dir, the file and the pid in it). */
+#define LBD_STORE_LOCK_FILE "lock"
+int lbd_store_lock_take(lbd_store *s, int *busy, lb_error *err);
+void lbd_store_lock_release(lbd_store *s);
 
 /* store_budget.c: count bytes written into / removed from the state dir
  * (no-ops without a budget). */

@@ -1,0 +1,103 @@
+/* One daemon per state dir: an exclusive flock(2) on STATE/lock, taken
+ * when the daemon opens its store, before anything in the dir changes
+ * (the trash, the temporary files, recovery), and held until the store
+ * is freed. The file holds the holder's pid, written once the lock is
+ * held; it is only information: the kernel lets the lock go with the
+ * process, so a daemon killed with -9 leaves a file that blocks nobody.
+ * The descriptor is O_CLOEXEC: no child process inherits the lock. The
+ * Slurm nodes (the litblit CLI) never take it. */
+#include <config.h>
+
+#include "server/store/store_int.h"
+
+#include <errno.h>
+#include <fcntl.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/file.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+/* The pid written in the lock file, 0 when there is none (yet) or it
+ * cannot be read. */
+static long
+holder_pid(int fd)
+{
+	char buf[32];
+	ssize_t n = pread(fd, buf, sizeof buf - 1, 0);
+	char *end;
+	long pid;
+
+	if (n <= 0)
+		return 0;
+	buf[n] = '\0';
+	errno = 0;
+	pid = strtol(buf, &end, 10);
+	return errno == 0 && end != buf && pid > 0 ? pid : 0;
+}
+
+int
+lbd_store_lock_take(lbd_store *s, int *busy, lb_error *err)
+{
+	char path[PATH_MAX], text[32];
+	int fd, n;
+
+	*busy = 0;
+	if (lbd_store_fmt_path(path, sizeof path, "%s/" LBD_STORE_LOCK_FILE,
+			       s->dir) < 0)
+		return lb_error_set(err, LB_EINVAL, NULL,
+				    "state dir path is too long: %s", s->dir);
+	fd = open(path, O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW, 0644);
+	if (fd < 0)
+		return lb_error_set(err, LB_EIO, NULL, "cannot open %s: %s", path,
+				    LB_STRERROR(errno));
+	if (flock(fd, LOCK_EX | LOCK_NB) < 0) {
+		int e = errno;
+		long pid;
+
+		if (e != EWOULDBLOCK) {
+			close(fd);
+			return lb_error_set(err, LB_EIO, NULL, "cannot lock %s: %s",
+					    path, LB_STRERROR(e));
+		}
+		/* the holder writes its pid right after it has the lock */
+		pid = holder_pid(fd);
+		for (int i = 0; pid == 0 && i < 10; i++) {
+			usleep(20000);
+			pid = holder_pid(fd);
+		}
+		close(fd);
+		*busy = 1;
+		if (pid > 0)
+			return lb_error_set(err, LB_EIO, NULL,
+					    "state dir %s is in use by another litblitd (pid %ld, %s); stop it or use another --state-dir",
+					    s->dir, pid, path);
+		return lb_error_set(err, LB_EIO, NULL,
+				    "state dir %s is in use by another litblitd (%s is locked); stop it or use another --state-dir",
+				    s->dir, path);
+	}
+	n = snprintf(text, sizeof text, "%ld\n", (long)getpid());
+	if (ftruncate(fd, 0) < 0 || n < 0 || n >= (int)sizeof text ||
+	    pwrite(fd, text, (size_t)n, 0) != (ssize_t)n) {
+		int e = errno;
+
+		close(fd);
+		return lb_error_set(err, e == ENOSPC || e == EDQUOT ? LB_ENOSPACE
+								    : LB_EIO,
+				    NULL, "cannot write %s: %s", path,
+				    LB_STRERROR(e));
+	}
+	s->lock_fd = fd;
+	return 0;
+}
+
+void
+lbd_store_lock_release(lbd_store *s)
+{
+	/* the file stays: removing it would let a third daemon lock a new
+	 * file while a second one waits on the old */
+	if (s->lock_fd >= 0)
+		close(s->lock_fd);
+	s->lock_fd = -1;
+}
