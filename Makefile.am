@@ -110,7 +110,8 @@ libhttp_la_SOURCES = \
 	src/server/http/http_reply.c src/server/http/http_file.c \
 	src/server/http/http_origin.c \
 	src/server/http/http_route.c \
-	src/server/http/http_body.c src/server/http/http_conn.c
+	src/server/http/http_body.c src/server/http/http_conn.c \
+	src/server/http/http_linger.c
 libhttp_la_CFLAGS = $(AM_CFLAGS) $(SERVER_CFLAGS)
 # the API: the route table, auth, one file per resource
 libapi_la_SOURCES = \
@@ -254,6 +255,7 @@ layer_tests = tests/check_layers.sh
 integration_tests = tests/integration/test_api.py tests/integration/test_security.py \
 	tests/integration/test_quota.py tests/integration/test_openapi.py \
 	tests/integration/test_preview.py tests/integration/test_export.py \
+	tests/integration/test_trust.py \
 	tests/integration/test_systemd.sh
 # Tests that need the machine to themselves: valgrind runs all of a
 # program's threads on one core, and the soak loads the daemon with clients

@@ -80,15 +80,6 @@ expects_continue(lbd_request *r)
 	return e != NULL && strcasecmp(e, "100-continue") == 0;
 }
 
-/* Content-Length, or 0 when absent (chunked) or unreadable. */
-static uint64_t
-declared_length(lbd_request *r)
-{
-	const char *cl = lbd_header(r, MHD_HTTP_HEADER_CONTENT_LENGTH);
-
-	return cl != NULL ? strtoull(cl, NULL, 10) : 0;
-}
-
 /* 1 if the request announces a body (Content-Length > 0 or chunked). */
 static int
 has_body(lbd_request *r)
@@ -132,6 +123,14 @@ admit(lbd_request *r, enum MHD_Result *ret)
 	return 1;
 }
 
+/* The API error code of r->body_error. */
+static const char *
+body_error_code(const lbd_request *r)
+{
+	return r->body_error == MHD_HTTP_SERVICE_UNAVAILABLE
+	       ? "out_of_memory" : lbd_http_status_name((unsigned)r->body_error);
+}
+
 static enum MHD_Result
 on_access(void *cls, struct MHD_Connection *conn, const char *url,
 	  const char *method, const char *version, const char *upload_data,
@@ -155,21 +154,21 @@ on_access(void *cls, struct MHD_Connection *conn, const char *url,
 			return MHD_YES;
 		early = expects_continue(r);
 		r->route = lbd_http_find_route(r);
-		/* a body from a refused host or origin is not read in */
+		/* a body from a refused host or origin, or without the
+		 * credentials, is not read in: answered at once, before it
+		 * comes (the client may wait for "100 Continue"), and the
+		 * connection closes lingering, so that a client busy sending
+		 * reads the answer rather than a reset */
 		if (r->route == NULL || lbd_http_origin_status(r) != 0 ||
 		    (!r->route->public && h->app.credentials_ok != NULL &&
 		     !h->app.credentials_ok(r))) {
-			/* refuse the body before it comes when the client waits
-			 * for "100 Continue"; otherwise read and drop it first */
-			if (early || declared_length(r) > DISCARD_MAX) {
-				r->route = NULL;
-				(void)admit(r, &ret);
-				return ret;
-			}
-			r->body_error = ADMIT_LATER;
-			return MHD_YES;
+			r->route = NULL;
+			(void)admit(r, &ret);
+		} else {
+			(void)lbd_http_body_begin(r, early, &ret);
 		}
-		(void)lbd_http_body_begin(r, early, &ret);
+		if (r->status != 0)
+			lbd_http_conn_linger(h->conns, conn);
 		return ret;
 	}
 	if (*upload_data_size > 0 && body_too_slow(r)) {
@@ -189,23 +188,27 @@ on_access(void *cls, struct MHD_Connection *conn, const char *url,
 		int rc = lbd_http_body_take(r, upload_data, *upload_data_size);
 
 		*upload_data_size = 0;
-		return rc < 0 ? MHD_NO : MHD_YES;
+		if (rc == 0)
+			return MHD_YES;
+		/* drained as far as it is: the answer now, on the socket
+		 * (MHD queues none while a body comes), then a lingering
+		 * close */
+		lbd_http_conn_state(h->conns, conn, LBD_CONN_ANSWER);
+		lbd_http_conn_linger(h->conns, conn);
+		(void)lbd_http_answer_now(r, (unsigned)r->body_error,
+					  body_error_code(r), r->body_msg);
+		lbd_http_quiet_abort = 1;	/* MHD's "internal error" */
+		return MHD_NO;
 	}
 	/* the whole body is in (and, after a resume, it still is) */
 	lbd_http_conn_state(h->conns, conn, LBD_CONN_ANSWER);
-	if (r->body_error == ADMIT_LATER) {
-		r->route = NULL;
-		r->body_error = 0;
-	}
 	if (r->route == NULL && !admit(r, &ret))
 		return ret;
 	lbd_http_body_end(r);
 	if (r->body_error)
 		return lbd_reply_error(r, (unsigned)r->body_error,
-				       r->body_error == MHD_HTTP_SERVICE_UNAVAILABLE
-				       ? "out_of_memory"
-				       : lbd_http_status_name((unsigned)r->body_error),
-				       NULL, "%s", r->body_msg);
+				       body_error_code(r), NULL, "%s",
+				       r->body_msg);
 	return r->route->fn(r);
 }
 
@@ -225,8 +228,10 @@ on_completed(void *cls, struct MHD_Connection *conn, void **con_cls,
 	ms = (lb_clock_mono() - r->t_start) * 1e3;
 	if (r->status > 0 && r->status < 600)
 		__atomic_fetch_add(&h->requests[r->status], 1, __ATOMIC_RELAXED);
-	if (r->status > 0 && toe == MHD_REQUEST_TERMINATED_COMPLETED_OK)
-		lbd_log("%s %s %u %.1fms", r->method, r->url, r->status, ms);
+	if (r->status > 0 && (toe == MHD_REQUEST_TERMINATED_COMPLETED_OK ||
+			      r->answered_now))
+		lbd_log("%s %s %u %.1fms%s", r->method, r->url, r->status, ms,
+			r->answered_now ? " (the rest of the body refused)" : "");
 	else
 		lbd_log("%s %s %u %.1fms (%s)", r->method, r->url, r->status, ms,
 			toe == MHD_REQUEST_TERMINATED_TIMEOUT_REACHED ? "timed out" :
@@ -380,6 +385,8 @@ lbd_http_connections(lbd_http *h)
 _Thread_local char lbd_http_mhd_last[LBD_HTTP_MHD_MSG];
 
 
+_Thread_local int lbd_http_quiet_abort;
+
 void
 lbd_http_mhd_logger(void *cls, const char *fm, va_list ap)
 {
@@ -387,6 +394,13 @@ lbd_http_mhd_logger(void *cls, const char *fm, va_list ap)
 	size_t n;
 
 	(void)cls;
+	/* the MHD_NO after an answer written by lbd_http_answer_now is no
+	 * internal error: MHD's word for it is not logged */
+	if (lbd_http_quiet_abort) {
+		lbd_http_quiet_abort = 0;
+		if (strncmp(fm, "Application reported internal error", 35) == 0)
+			return;
+	}
 	va_copy(aq, ap);
 	if (vsnprintf(lbd_http_mhd_last, sizeof lbd_http_mhd_last, fm, aq) < 0)
 		lbd_http_mhd_last[0] = '\0';

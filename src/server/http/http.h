@@ -89,6 +89,8 @@ struct lbd_request {
 	size_t body_total;	/* bytes received so far, either kind */
 	int body_error;		/* HTTP status to answer with instead (413, 400) */
 	char body_msg[256];
+	double t_refused;	/* CLOCK_MONOTONIC: body_error seen, 0 before */
+	int answered_now;	/* answered on the socket mid-body */
 	/* a handler's own state (SSE, zip streams), freed with the request */
 	void *priv;
 	void (*priv_free)(void *priv);

@@ -16,6 +16,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "core/clock.h"
 
 /* ---- request bodies ----------------------------------------------------- */
 
@@ -159,10 +160,10 @@ is_multipart(const char *ct)
 
 /* First call of a request with a body: set up its reading. A body over
  * the limit is refused at once when the client waits for "100 Continue"
- * (it has sent nothing yet) or announces far too much; otherwise it is
- * read and dropped, so that the client, busy sending, reads the 413
- * rather than a reset connection. 1 to go on, 0 when a response was
- * queued (*ret). */
+ * (it has sent nothing yet) or announces far too much (the connection
+ * then closes lingering: the caller marks it); otherwise it is read and
+ * dropped, so that the client, busy sending, reads the 413 rather than a
+ * reset connection. 1 to go on, 0 when a response was queued (*ret). */
 int
 lbd_http_body_begin(lbd_request *r, int early, enum MHD_Result *ret)
 {
@@ -204,17 +205,25 @@ lbd_http_body_begin(lbd_request *r, int early, enum MHD_Result *ret)
 }
 
 /* A piece of the body. Never queues a response (MHD allows that only
- * before or after the body); errors are kept in r->body_error. */
+ * before or after the body); errors are kept in r->body_error. -1 when a
+ * refused body has been drained as far as it is (DISCARD_MAX bytes past
+ * the limit, DRAIN_S seconds): the caller answers at once. */
 int
 lbd_http_body_take(lbd_request *r, const char *data, size_t size)
 {
-	size_t lim = r->body_error == ADMIT_LATER ? 0 : body_limit(r);
+	size_t lim = body_limit(r);
 
 	r->body_total += size;
 	if (r->body_error) {
-		/* drain a bounded amount so the client can read our answer */
-		return r->body_total <= lim || r->body_total - lim <= DISCARD_MAX
-		       ? 0 : -1;
+		/* drain a bounded amount so the client, busy sending, reads
+		 * the answer at the end of its body rather than a reset */
+		double now = lb_clock_mono();
+
+		if (r->t_refused == 0)
+			r->t_refused = now;
+		return (r->body_total <= lim ||
+			r->body_total - lim <= DISCARD_MAX) &&
+		       now - r->t_refused <= DRAIN_S ? 0 : -1;
 	}
 	if (r->body_total > lim) {
 		body_too_large(r);

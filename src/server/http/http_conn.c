@@ -15,7 +15,11 @@
  *   peek at the socket of each incomplete request sees the end of stream.
  *
  * Either way the watchdog shuts the socket down (shutdown(2), not close:
- * the socket stays MHD's) and MHD, woken, closes the connection. */
+ * the socket stays MHD's) and MHD, woken, closes the connection.
+ *
+ * A connection answered before its request body was all in is marked
+ * (lbd_http_conn_linger) and, when MHD closes it, handed to the
+ * lingering close (http_linger.c). */
 #include <config.h>
 
 #include "server/http/http_int.h"
@@ -43,6 +47,7 @@ typedef struct conn {
 	int state;		/* LBD_CONN_HEAD, _BODY, _ANSWER */
 	int eof;		/* sweeps in a row that saw the peer's end */
 	int reaped;		/* shut down by the watchdog */
+	int linger;		/* answered before its body was in */
 } conn;
 
 struct lbd_conns {
@@ -56,6 +61,7 @@ struct lbd_conns {
 	int stopping;
 	pthread_t watchdog;
 	int watchdog_started;
+	lbd_linger *linger;	/* lingering closes (http_linger.c) */
 };
 
 /* 1 when the peer has closed its side: a request that is not complete
@@ -135,6 +141,11 @@ lbd_http_conns_new(const lbd_config *c, lb_error *err)
 	}
 	cs->limit = c->max_connections;
 	cs->head_timeout_s = c->request_timeout_s;
+	cs->linger = lbd_http_linger_new(err);
+	if (cs->linger == NULL) {
+		free(cs);
+		return NULL;
+	}
 	pthread_mutex_init(&cs->mu, NULL);
 	pthread_condattr_init(&ca);
 	pthread_condattr_setclock(&ca, CLOCK_MONOTONIC);
@@ -173,6 +184,7 @@ lbd_http_conns_free(lbd_conns *cs)
 		cs->head = c->next;
 		free(c);
 	}
+	lbd_http_linger_free(cs->linger);
 	pthread_cond_destroy(&cs->cv);
 	pthread_mutex_destroy(&cs->mu);
 	free(cs);
@@ -243,6 +255,9 @@ lbd_http_on_connection(void *cls, struct MHD_Connection *mc,
 		said = 1;
 	}
 	pthread_mutex_unlock(&cs->mu);
+	/* MHD closes the socket after this: a duplicate lingers */
+	if (c != NULL && c->linger && !c->reaped)
+		lbd_http_linger_add(cs->linger, c->fd);
 	free(c);
 	*socket_context = NULL;
 	if (said)
@@ -265,5 +280,19 @@ lbd_http_conn_state(lbd_conns *cs, struct MHD_Connection *mc, int state)
 		c->since = lb_clock_mono();
 		c->eof = 0;
 	}
+	pthread_mutex_unlock(&cs->mu);
+}
+
+void
+lbd_http_conn_linger(lbd_conns *cs, struct MHD_Connection *mc)
+{
+	const union MHD_ConnectionInfo *ci =
+		MHD_get_connection_info(mc, MHD_CONNECTION_INFO_SOCKET_CONTEXT);
+	conn *c = ci != NULL ? ci->socket_context : NULL;
+
+	if (cs == NULL || c == NULL)
+		return;
+	pthread_mutex_lock(&cs->mu);
+	c->linger = 1;
 	pthread_mutex_unlock(&cs->mu);
 }

@@ -6,10 +6,19 @@
 #include "server/http/http.h"
 
 #define NONE_BODY_MAX (64 * 1024)	/* ignored body of a bodiless route */
-#define DISCARD_MAX ((uint64_t)16 << 20) /* read past a limit, then close */
+/* A body refused while it streams in (past max_upload_bytes, a malformed
+ * multipart) is read and dropped for at most DISCARD_MAX bytes past the
+ * limit and DRAIN_S seconds, then answered and the connection closed. */
+#define DISCARD_MAX ((uint64_t)16 << 20)
+#define DRAIN_S 2.0
+/* Lingering close (http_linger.c) of a connection answered before its
+ * body was all in: what the client still sends is read and dropped for
+ * at most LINGER_BYTES and LINGER_S seconds, LINGER_MAX at once. */
+#define LINGER_BYTES ((uint64_t)16 << 20)
+#define LINGER_S 2.0
+#define LINGER_MAX 64
 #define PP_BUFFER 65536
 #define STOP_DRAIN_MS 1000	/* lbd_http_stop waits this long at most */
-#define ADMIT_LATER 1		/* body_error: answer 404/405/401 after the body */
 
 /* status numbers whose MHD names changed between releases */
 #define ST_TOO_LARGE 413u
@@ -58,6 +67,25 @@ void lbd_http_on_connection(void *cls, struct MHD_Connection *mc,
 			    void **socket_context,
 			    enum MHD_ConnectionNotificationCode toe);
 void lbd_http_conn_state(lbd_conns *cs, struct MHD_Connection *mc, int state);
+/* The connection's request was answered (or is being refused) before
+ * its body was all in: close it in stages when MHD closes it. */
+void lbd_http_conn_linger(lbd_conns *cs, struct MHD_Connection *mc);
+
+/* http_linger.c: the lingering close of such connections, one thread.
+ * lbd_http_linger_add duplicates fd (MHD still closes its own) and
+ * drains and closes the duplicate; free closes what is left. */
+typedef struct lbd_linger lbd_linger;
+lbd_linger *lbd_http_linger_new(lb_error *err);
+void lbd_http_linger_free(lbd_linger *l);
+void lbd_http_linger_add(lbd_linger *l, int fd);
+
+/* http_reply.c: answer a request whose body is still coming, which MHD
+ * cannot queue a response for: status and the JSON error {code, msg}
+ * written on the socket directly (Connection: close), r->status set; the
+ * caller then returns MHD_NO, and MHD closes the connection (lingering,
+ * see above). 0, or -1 when it could not be written whole. */
+int lbd_http_answer_now(lbd_request *r, unsigned status, const char *code,
+			const char *msg);
 
 /* http_origin.c: 1 if the request's Host and, for a state-changing
  * method, its Origin and Sec-Fetch-Site may be served (and r->cors_origin
@@ -77,5 +105,8 @@ int lbd_http_preflight(lbd_request *r, enum MHD_Result *ret);
  * failed); http_log.c. */
 #define LBD_HTTP_MHD_MSG 256
 extern _Thread_local char lbd_http_mhd_last[LBD_HTTP_MHD_MSG];
+/* Set by the access handler when it returns MHD_NO after answering on
+ * the socket: the logger drops MHD's next "internal error" line. */
+extern _Thread_local int lbd_http_quiet_abort;
 
 #endif

@@ -16,6 +16,7 @@
 #include <strings.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
+#include <sys/uio.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -246,6 +247,80 @@ lbd_http_error_doc(const char *code, const char *field, const char *msg)
 		json_object_set_new(e, "field", json_string(f));
 	}
 	return e != NULL ? json_pack("{s:o}", "error", e) : NULL;
+}
+
+/* libmicrohttpd 0.9.75 queues no response while a request body is still
+ * coming (MHD_queue_response fails until the body has ended), and ending
+ * the request without one makes it close the connection silently. So an
+ * answer that cannot wait for the body's end is written here, on the
+ * socket MHD reads from, with the headers lbd_reply gives every answer:
+ * MHD writes nothing on it before the body has ended, and the caller's
+ * MHD_NO makes it close the connection without writing (lingering: the
+ * caller has marked it). The answer is short and the send buffer empty
+ * (MHD sends nothing while it reads a request), so it goes in one
+ * non-blocking send. */
+int
+lbd_http_answer_now(lbd_request *r, unsigned status, const char *code,
+		    const char *msg)
+{
+	const union MHD_ConnectionInfo *ci =
+		MHD_get_connection_info(r->conn, MHD_CONNECTION_INFO_CONNECTION_FD);
+	const char *reason = MHD_get_reason_phrase_for(status);
+	char head[1024], cors[512] = "";
+	char *text;
+	json_t *doc = lbd_http_error_doc(code, NULL, msg);
+	size_t tlen;
+	int n, rc = -1;
+
+	text = doc != NULL ? json_dumps(doc, JSON_COMPACT) : NULL;
+	json_decref(doc);
+	if (ci == NULL || text == NULL) {
+		free(text);
+		return -1;
+	}
+	tlen = strlen(text);
+	if (r->cors_origin != NULL) {
+		n = snprintf(cors, sizeof cors,
+			     "Access-Control-Allow-Origin: %s\r\n"
+			     "Access-Control-Expose-Headers: Location, ETag, Retry-After, Content-Disposition\r\n"
+			     "Vary: Origin\r\n", r->cors_origin);
+		if (n < 0 || n >= (int)sizeof cors)
+			cors[0] = '\0';
+	}
+	n = snprintf(head, sizeof head,
+		     "HTTP/1.1 %u %s\r\n"
+		     "Connection: close\r\n"
+		     "Content-Type: application/json\r\n"
+		     "Content-Length: %zu\r\n"
+		     "Cache-Control: no-store\r\n"
+		     "X-Content-Type-Options: nosniff\r\n"
+		     "Server: %s\r\n"
+		     "%s\r\n",
+		     status, reason != NULL && reason[0] != '\0' ? reason : "Error",
+		     tlen,
+		     r->http->cfg->server_tokens ? "litblitd/" PACKAGE_VERSION
+						 : "litblitd",
+		     cors);
+	if (n > 0 && n < (int)sizeof head) {
+		struct iovec iov[2] = { { head, (size_t)n }, { text, tlen } };
+		struct msghdr mh;
+		ssize_t sent;
+
+		memset(&mh, 0, sizeof mh);
+		mh.msg_iov = iov;
+		mh.msg_iovlen = 2;
+		do
+			sent = sendmsg(ci->connect_fd, &mh,
+				       MSG_NOSIGNAL | MSG_DONTWAIT);
+		while (sent < 0 && errno == EINTR);
+		if (sent == (ssize_t)((size_t)n + tlen)) {
+			rc = 0;
+			r->status = status;
+			r->answered_now = 1;
+		}
+	}
+	free(text);
+	return rc;
 }
 
 static enum MHD_Result
