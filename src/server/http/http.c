@@ -142,6 +142,7 @@ on_access(void *cls, struct MHD_Connection *conn, const char *url,
 	int early;
 
 	(void)version;
+	lbd_http_quiet_abort = 0;
 	if (r == NULL) {
 		r = request_new(h, conn, url, method);
 		if (r == NULL)
