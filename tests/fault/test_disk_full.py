@@ -77,6 +77,7 @@ def body(ctx):
     frames_a = fetch(d, a, range(4))
     zip_a = d.request("GET", "/api/v1/jobs/%s/frames.zip" % a)
     before = fk.tree(state)
+    before.pop("lock", None)    # the running daemon's pid: a restart's differs
     # tmpfs gives out whole pages
     size = {l: -(-len(frames_a[(l, 0)]) // 4096) * 4096 for l in LAYERS}
     per_frame = sum(size.values())

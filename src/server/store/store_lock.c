@@ -41,21 +41,63 @@ int
 lbd_store_lock_take(lbd_store *s, int *busy, lb_error *err)
 {
 	char path[PATH_MAX], text[32];
-	int fd, n;
+	int wfd, fd, n, rc, e;
 
 	*busy = 0;
 	if (lbd_store_fmt_path(path, sizeof path, "%s/" LBD_STORE_LOCK_FILE,
 			       s->dir) < 0)
 		return lb_error_set(err, LB_EINVAL, NULL,
 				    "state dir path is too long: %s", s->dir);
-	fd = open(path, O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW, 0644);
-	if (fd < 0)
+	wfd = open(path, O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW, 0644);
+	if (wfd < 0)
 		return lb_error_set(err, LB_EIO, NULL, "cannot open %s: %s", path,
 				    LB_STRERROR(errno));
-	if (flock(fd, LOCK_EX | LOCK_NB) < 0) {
-		int e = errno;
+	/* The lock is held on a read-only descriptor where the filesystem
+	 * allows it, so that no file stays open for writing while the
+	 * daemon runs (a remount read-only, which a full or failing disk
+	 * may get, is not refused as busy); NFS emulates flock with a
+	 * write lock, which needs the writable one. */
+	fd = open(path, O_RDONLY | O_CLOEXEC | O_NOFOLLOW);
+	rc = fd >= 0 ? flock(fd, LOCK_EX | LOCK_NB) : -1;
+	e = errno;
+	if (fd >= 0 && rc < 0 && e == EBADF) {
+		close(fd);
+		fd = -1;
+	}
+	if (fd < 0) {
+		fd = wfd;
+		wfd = -1;
+		rc = flock(fd, LOCK_EX | LOCK_NB);
+		e = errno;
+	}
+	if (rc < 0)
+		goto refused;
+	n = snprintf(text, sizeof text, "%ld\n", (long)getpid());
+	{
+		int w = wfd >= 0 ? wfd : fd;
+
+		if (ftruncate(w, 0) < 0 || n < 0 || n >= (int)sizeof text ||
+		    pwrite(w, text, (size_t)n, 0) != (ssize_t)n) {
+			e = errno;
+			if (wfd >= 0)
+				close(wfd);
+			close(fd);
+			return lb_error_set(err, e == ENOSPC || e == EDQUOT
+						 ? LB_ENOSPACE : LB_EIO,
+					    NULL, "cannot write %s: %s", path,
+					    LB_STRERROR(e));
+		}
+	}
+	if (wfd >= 0)
+		close(wfd);
+	s->lock_fd = fd;
+	return 0;
+refused:
+	{
 		long pid;
 
+		if (wfd >= 0)
+			close(wfd);
 		if (e != EWOULDBLOCK) {
 			close(fd);
 			return lb_error_set(err, LB_EIO, NULL, "cannot lock %s: %s",
@@ -77,19 +119,6 @@ lbd_store_lock_take(lbd_store *s, int *busy, lb_error *err)
 				    "state dir %s is in use by another litblitd (%s is locked); stop it or use another --state-dir",
 				    s->dir, path);
 	}
-	n = snprintf(text, sizeof text, "%ld\n", (long)getpid());
-	if (ftruncate(fd, 0) < 0 || n < 0 || n >= (int)sizeof text ||
-	    pwrite(fd, text, (size_t)n, 0) != (ssize_t)n) {
-		int e = errno;
-
-		close(fd);
-		return lb_error_set(err, e == ENOSPC || e == EDQUOT ? LB_ENOSPACE
-								    : LB_EIO,
-				    NULL, "cannot write %s: %s", path,
-				    LB_STRERROR(e));
-	}
-	s->lock_fd = fd;
-	return 0;
 }
 
 void
