@@ -8,7 +8,9 @@
 # must stop a long array. Then litblitd with backend = slurm (when $LITBLITD
 # is set): a job through the API, byte-identical frames, cancel -> scancel,
 # a daemon restart while the array runs (followed again, not resubmitted),
-# failing tasks -> a failed job naming Slurm's state. Every process started
+# the nodes' frames counted against max_store_bytes (litblit_store_bytes is
+# what the state dir holds; past the budget the job fails and its array is
+# canceled), failing tasks -> a failed job naming Slurm's state. Every process started
 # here is stopped on exit.
 # Installs slurm-wlm and munge with apt-get when missing (needs root); skips
 # (77) only when they are missing and cannot be installed.
@@ -241,6 +243,7 @@ backend = slurm
 slurm_partition = test
 slurm_chunk = 3
 slurm_litblit = $LITBLIT
+max_store_bytes = 1G
 CONF
 	start_daemon() {	# config, log
 		"$LITBLITD" -c "$1" >"$2" 2>&1 &
@@ -298,6 +301,29 @@ PY
 	[ "$same" -eq $FRAMES ] &&
 		ok "all $FRAMES daemon frames are byte-identical to the local render" ||
 		bad "$same of $FRAMES daemon frames identical"
+	# the nodes' frames count against max_store_bytes: the daemon's
+	# byte count is what the state dir holds (but Slurm's own logs)
+	counted=$(curl -fsS "$LBD/metrics" | awk '$1 == "litblit_store_bytes" { print $2 }')
+	held=$(python3 - "$T/lbd" <<'PY'
+import os, sys
+top, total = sys.argv[1], 0
+for root, dirs, files in os.walk(top):
+    if root.count(os.sep) - top.count(os.sep) >= 2:
+        dirs[:] = []
+    for f in files:
+        p = os.path.join(root, f)
+        if os.path.isfile(p) and not (f.startswith("slurm-") and f.endswith(".out")):
+            total += os.path.getsize(p)
+print(total)
+PY
+)
+	frames=$(cat "$T/lbd/jobs/$id"/frame_*.png | wc -c)
+	if [ -n "$counted" ] && [ "$counted" -eq "$held" ]; then
+		ok "litblit_store_bytes $counted: the state dir's bytes, the nodes' $FRAMES frames ($frames bytes) included"
+	else
+		bad "litblit_store_bytes '$counted', the state dir holds $held bytes (the nodes' frames: $frames)"
+	fi
+
 	id=$(submit "$T/long.json")
 	[ -n "$id" ] || { bad "POST /api/v1/jobs failed"; logs; exit 1; }
 	sj=""; i=0
@@ -350,6 +376,36 @@ PY
 	done
 	[ "$same" -eq 60 ] && ok "its 60 frames are byte-identical to the local render" ||
 		bad "$same of 60 frames identical after the restart"
+
+	# past max_store_bytes the nodes' frames fail their job, as a local
+	# frame would, and its array is canceled
+	kill "$LPID"; wait "$LPID" 2>/dev/null
+	used=$(python3 -c 'import os, sys
+t = 0
+for r, d, f in os.walk(sys.argv[1]):
+    t += sum(os.path.getsize(os.path.join(r, x)) for x in f)
+print(t)' "$T/lbd")
+	one=$(wc -c <"$T/local/frame_0000.png")
+	sed "s|^max_store_bytes = .*|max_store_bytes = $((used + 40000 + 5 * one))|" \
+		"$T/litblitd.conf" >"$T/litblitd-budget.conf"
+	start_daemon "$T/litblitd-budget.conf" "$T/litblitd-budget.log"
+	id=$(submit "$T/mid.json")
+	wait_status "$id" failed 480
+	err=$(curl -fsS "$LBD/api/v1/jobs/$id" | jget 'd["error"]')
+	case "$st:$err" in
+	failed:*max_store_bytes*) ok "frames past max_store_bytes fail the Slurm job ($err)" ;;
+	*) bad "past max_store_bytes: status $st, error '$err'" ;;
+	esac
+	sj=$(jget 'd.get("slurm_job","")' <"$T/lbd/jobs/$id/status.json")
+	i=0
+	while [ $i -lt 240 ]; do
+		left=$(squeue -h -j "$sj" -o %T 2>/dev/null | grep -vc -e CANCELLED -e COMPLETING -e COMPLETED)
+		[ "$left" -eq 0 ] && break
+		sleep 0.25; i=$((i + 1))
+	done
+	[ "$left" -eq 0 ] && ok "and its array $sj was canceled" ||
+		bad "past max_store_bytes: $left tasks of $sj left"
+	curl -fsS -X DELETE "$LBD/api/v1/jobs/$id" >/dev/null
 
 	# failing tasks fail the job with Slurm's state
 	kill "$LPID"; wait "$LPID" 2>/dev/null

@@ -13,6 +13,7 @@
  * are on disk, so only the missing ones render). */
 #include "server/sched/sched_int.h"
 
+#include <inttypes.h>
 #include <sys/stat.h>
 
 #define OUT_CAP 4096
@@ -60,12 +61,13 @@ asset_abs(lbd_sched *s, const char *field, const char *id, lb_error *err)
 	return abs;
 }
 
-/* dir/worker.json: the spec with the store's absolute asset paths. */
+/* worker.json in the job's folder: the spec with the store's absolute
+ * asset paths. */
 static int
-write_worker_job(lbd_sched *s, const job *j, const char *dir, lb_error *err)
+write_worker_job(lbd_sched *s, const job *j, lb_error *err)
 {
 	lb_spec w = j->spec;	/* shallow: only read by lb_job_to_json */
-	char **maps, **pos, *ex, *text = NULL, path[PATH_MAX], field[48];
+	char **maps, **pos, *ex, *text = NULL, field[48];
 	json_t *doc;
 	int rc = -1, n = j->spec.n_normals;
 
@@ -102,11 +104,8 @@ write_worker_job(lbd_sched *s, const job *j, const char *dir, lb_error *err)
 		lb_error_nomem(err, "worker job");
 		goto out;
 	}
-	if (snprintf(path, sizeof path, "%s/worker.json", dir) >= (int)sizeof path) {
-		lb_error_set(err, LB_EINVAL, NULL, "job folder path too long");
-		goto out;
-	}
-	rc = lb_file_write_atomic(path, text, strlen(text), err);
+	/* through the store: counted against max_store_bytes */
+	rc = lbd_store_job_write(s->store, j->id, "worker.json", text, err);
 out:
 	free(text);
 	free(ex);
@@ -154,7 +153,7 @@ write_script(lbd_sched *s, const job *j, const char *dir, lb_error *err)
 	if (n < 0 || n >= (int)sizeof text ||
 	    snprintf(path, sizeof path, "%s/slurm.sh", dir) >= (int)sizeof path)
 		return lb_error_set(err, LB_EINVAL, NULL, "job folder path too long");
-	if (lb_file_write_atomic(path, text, (size_t)n, err) < 0)
+	if (lbd_store_job_write(s->store, j->id, "slurm.sh", text, err) < 0)
 		return -1;
 	if (chmod(path, 0755) < 0)
 		return lb_error_set(err, LB_EIO, NULL, "chmod %s: %s", path,
@@ -174,7 +173,7 @@ submit(lbd_sched *s, const job *j, char *id, size_t cap, lb_error *err)
 
 	if (job_dir(s, j, dir, sizeof dir) < 0)
 		return lb_error_set(err, LB_EIO, NULL, "job folder missing");
-	if (write_worker_job(s, j, dir, err) < 0 || write_script(s, j, dir, err) < 0)
+	if (write_worker_job(s, j, err) < 0 || write_script(s, j, dir, err) < 0)
 		return -1;
 	snprintf(arr, sizeof arr, "--array=0-%d", tasks - 1);
 	snprintf(name, sizeof name, "--job-name=litblit-%.12s", j->id);
@@ -332,7 +331,7 @@ step(lbd_sched *s, job *j)
 {
 	char id[32], bad[64], msg[LB_ERROR_MSG_MAX + 64];
 	int write = 0, live = 0, q, resumed, *fresh;
-	int nfresh = 0;
+	int nfresh = 0, over, cancel_now = 0, failed_over = 0;
 	lb_error err;
 
 	pthread_mutex_lock(&s->mu);
@@ -375,6 +374,18 @@ step(lbd_sched *s, job *j)
 	for (int f = 0; f < j->total; f++)
 		if (j->fstate[f] == FR_TODO && frame_present(s, j, f))
 			fresh[nfresh++] = f;
+	/* the nodes' frames count against max_store_bytes as the workers'
+	 * do: counted once seen whole; past the budget, unreferenced assets
+	 * are evicted, and when that is not enough the job fails as a local
+	 * frame would (its array is canceled) */
+	over = 0;
+	for (int i = 0; i < nfresh; i++)
+		(void)lbd_store_frame_adopt(s->store, j->id, j->spec.layers,
+					    fresh[i]);
+	if (nfresh > 0 && lbd_store_budget(s->store) > 0) {
+		lb_error_clear(&err);
+		over = lbd_sched_make_room(s, 0, &err) < 0;
+	}
 
 	pthread_mutex_lock(&s->mu);
 	if (j->status != LBD_RUNNING) {
@@ -392,6 +403,16 @@ step(lbd_sched *s, job *j)
 	free(fresh);
 	if (j->done == j->total) {
 		lbd_job_finish_locked(s, j, LBD_SUCCEEDED, NULL);
+		write = 1;
+	} else if (over) {
+		snprintf(msg, sizeof msg,
+			 "Slurm job %s: the frames its nodes wrote take the state dir past its budget (max_store_bytes %" PRIu64 ", %" PRIu64 " in use, no unreferenced asset left to evict; %d of %d frames rendered); delete finished jobs or raise max_store_bytes",
+			 id, lbd_store_budget(s->store),
+			 lbd_store_used(s->store), j->done, j->total);
+		lbd_job_finish_locked(s, j, LBD_FAILED, msg);
+		if (lbd_slurm_cancel_later(s, id) < 0)
+			cancel_now = 1;
+		failed_over = 1;
 		write = 1;
 	} else if (q == 0 && bad[0] != '\0') {
 		snprintf(msg, sizeof msg, "Slurm job %s: a task ended %s (%d of %d frames rendered)",
@@ -419,6 +440,10 @@ step(lbd_sched *s, job *j)
 	if (q == 0 && live)
 		j->slurm_resumed = 0;	/* seen queued: the array is ours */
 	pthread_mutex_unlock(&s->mu);
+	if (cancel_now)
+		lbd_slurm_cancel(s, id);
+	if (failed_over)
+		lbd_log("job %s: %s", j->id, msg);
 	if (write || nfresh > 0)
 		lbd_job_changed(s, j, write, 0);
 }

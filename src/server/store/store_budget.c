@@ -1,5 +1,6 @@
 /* The state dir's size budget (max_store_bytes): the bytes its files
- * take, counted once at start and then at every write and removal, and
+ * take, counted once at start and then at every write and removal (and
+ * the frames the Slurm nodes write, once the scheduler sees them), and
  * the room made for a write by evicting assets no job refers to, oldest
  * first. Without a budget nothing is counted. */
 #include <config.h>
@@ -79,6 +80,27 @@ lbd_store_set_budget(lbd_store *s, uint64_t bytes, lb_error *err)
 				    LB_STRERROR(errno));
 	atomic_store(&s->used, sum);
 	return 0;
+}
+
+uint64_t
+lbd_store_frame_adopt(lbd_store *s, const char *id, unsigned layers, int f)
+{
+	uint64_t sum = 0;
+
+	if (s->budget == 0)
+		return 0;
+	for (int l = 0; l < LB_NLAYERS; l++) {
+		char path[PATH_MAX];
+		struct stat st;
+
+		if ((layers & LB_LAYER_BIT(l)) &&
+		    lbd_store_frame_path(s, id, (lb_layer)l, f, path,
+					 sizeof path) == 0 &&
+		    stat(path, &st) == 0 && S_ISREG(st.st_mode))
+			sum += (uint64_t)st.st_size;
+	}
+	lbd_store_count(s, sum);
+	return sum;
 }
 
 uint64_t
