@@ -164,7 +164,8 @@ on_access(void *cls, struct MHD_Connection *conn, const char *url,
 		    (!r->route->public && h->app.credentials_ok != NULL &&
 		     !h->app.credentials_ok(r))) {
 			r->route = NULL;
-			(void)admit(r, &ret);
+			if (admit(r, &ret))	/* served after all */
+				(void)lbd_http_body_begin(r, early, &ret);
 		} else {
 			(void)lbd_http_body_begin(r, early, &ret);
 		}
