@@ -466,6 +466,51 @@ test_lock(void **state)
 	lbd_store_free(a);
 }
 
+/* Frames another process wrote (the Slurm nodes) count against the
+ * budget once adopted, and their removal with the job uncounts them; the
+ * nodes' logs (slurm-N.out) are neither measured nor uncounted, so the
+ * count stays what the state dir holds without them. */
+static void
+test_budget_adopt(void **state)
+{
+	fixture *fx = *state;
+	char id[LBD_JOB_ID_LEN + 1], path[PATH_MAX], dir[PATH_MAX];
+	static const char frame[1000] = { 'p' };
+	uint64_t base, spec;
+	lb_error err;
+
+	assert_int_equal(lbd_store_set_budget(fx->s, 1 << 30, &err), 0);
+	base = lbd_store_used(fx->s);
+	assert_int_equal(lbd_store_new_job_id(id, &err), 0);
+	assert_int_equal(lbd_store_job_create(fx->s, id, "{\"frames\": 2}",
+					      &err), 0);
+	spec = lbd_store_used(fx->s) - base;
+	assert_int_equal(spec, strlen("{\"frames\": 2}"));
+	assert_int_equal(lbd_store_job_dir(fx->s, id, dir, sizeof dir, &err), 0);
+
+	/* a node writes frame 1 (final layer) and its log */
+	assert_int_equal(lbd_store_frame_path(fx->s, id, LB_LAYER_FINAL, 1, path,
+					      sizeof path), 0);
+	assert_int_equal(lb_file_write_atomic(path, frame, sizeof frame, &err), 0);
+	snprintf(path, sizeof path, "%s/slurm-0.out", dir);
+	assert_int_equal(lb_file_write_atomic(path, "Saved\n", 6, &err), 0);
+	assert_int_equal(lbd_store_used(fx->s), base + spec);	/* not seen */
+	assert_int_equal(lbd_store_frame_adopt(fx->s, id,
+					       LB_LAYER_BIT(LB_LAYER_FINAL), 1),
+			 sizeof frame);
+	assert_int_equal(lbd_store_used(fx->s), base + spec + sizeof frame);
+	/* a layer not written counts nothing */
+	assert_int_equal(lbd_store_frame_adopt(fx->s, id,
+					       LB_LAYER_BIT(LB_LAYER_FINAL), 0), 0);
+
+	/* measured again (a restart): the same, the log left out */
+	assert_int_equal(lbd_store_set_budget(fx->s, 1 << 30, &err), 0);
+	assert_int_equal(lbd_store_used(fx->s), base + spec + sizeof frame);
+
+	assert_int_equal(lbd_store_job_remove(fx->s, id, &err), 0);
+	assert_int_equal(lbd_store_used(fx->s), base);
+}
+
 int
 main(void)
 {
@@ -481,6 +526,8 @@ main(void)
 		cmocka_unit_test_setup_teardown(test_sweep_temps, setup,
 						teardown),
 		cmocka_unit_test_setup_teardown(test_lock, setup, teardown),
+		cmocka_unit_test_setup_teardown(test_budget_adopt, setup,
+						teardown),
 	};
 
 	return cmocka_run_group_tests(tests, NULL, NULL);

@@ -111,7 +111,8 @@ remove_tree(lbd_store *s, const char *dir, lb_error *err)
 		}
 		{
 			struct stat st;
-			off_t size = lstat(p, &st) == 0 ? st.st_size : 0;
+			off_t size = lstat(p, &st) == 0 &&
+				     !lbd_store_uncounted(de->d_name) ? st.st_size : 0;
 
 			if (unlink(p) == 0)
 				lbd_store_uncount(s, (uint64_t)size);

@@ -37,6 +37,15 @@ lbd_store_uncount(lbd_store *s, uint64_t bytes)
 		;
 }
 
+int
+lbd_store_uncounted(const char *name)
+{
+	size_t n = strlen(name);
+
+	return n > 10 && strncmp(name, "slurm-", 6) == 0 &&
+	       strcmp(name + n - 4, ".out") == 0;
+}
+
 /* The bytes of the regular files under dir, `depth` levels down at most
  * (the state dir has two: assets/, jobs/<id>/). -1 when a folder cannot
  * be read. */
@@ -57,7 +66,7 @@ dir_bytes(const char *dir, int depth, uint64_t *sum)
 		    lbd_store_fmt_path(p, sizeof p, "%s/%s", dir, de->d_name) < 0 ||
 		    lstat(p, &st) < 0)
 			continue;
-		if (S_ISREG(st.st_mode))
+		if (S_ISREG(st.st_mode) && !lbd_store_uncounted(de->d_name))
 			*sum += (uint64_t)st.st_size;
 		else if (S_ISDIR(st.st_mode) && depth > 0)
 			rc = dir_bytes(p, depth - 1, sum);

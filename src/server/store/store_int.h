@@ -47,6 +47,10 @@ void lbd_store_lock_release(lbd_store *s);
  * (no-ops without a budget). */
 void lbd_store_count(lbd_store *s, uint64_t bytes);
 void lbd_store_uncount(lbd_store *s, uint64_t bytes);
+/* 1 for a file the budget leaves out, neither measured nor uncounted:
+ * the Slurm tasks' logs (slurm-N.out), which the nodes write and which
+ * nothing here sees grow. */
+int lbd_store_uncounted(const char *name);
 
 /* snprintf into a fixed buffer; -1 when it does not fit. */
 int lbd_store_fmt_path(char *buf, size_t cap, const char *fmt, ...)
