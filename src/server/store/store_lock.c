@@ -72,21 +72,15 @@ lbd_store_lock_take(lbd_store *s, int *busy, lb_error *err)
 	}
 	if (rc < 0)
 		goto refused;
+	/* the pid is information only: a disk too full for it leaves the
+	 * file empty (a second daemon's message then names no pid), and
+	 * the daemon starts, as it would without it */
 	n = snprintf(text, sizeof text, "%ld\n", (long)getpid());
 	{
 		int w = wfd >= 0 ? wfd : fd;
 
-		if (ftruncate(w, 0) < 0 || n < 0 || n >= (int)sizeof text ||
-		    pwrite(w, text, (size_t)n, 0) != (ssize_t)n) {
-			e = errno;
-			if (wfd >= 0)
-				close(wfd);
-			close(fd);
-			return lb_error_set(err, e == ENOSPC || e == EDQUOT
-						 ? LB_ENOSPACE : LB_EIO,
-					    NULL, "cannot write %s: %s", path,
-					    LB_STRERROR(e));
-		}
+		if (ftruncate(w, 0) == 0 && n > 0 && n < (int)sizeof text)
+			(void)!pwrite(w, text, (size_t)n, 0);
 	}
 	if (wfd >= 0)
 		close(wfd);
