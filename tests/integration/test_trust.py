@@ -14,7 +14,8 @@
   MiB, larger than the socket buffers: the daemon drains a bounded amount
   and closes the connection in stages (its answer first, then the rest it
   reads and drops) instead of with a reset. Several clients at once, many
-  times over.
+  times over. Both are bounded in time too: a client that keeps sending
+  after the refusal has its connection ended within seconds.
 
 Every check asserts what a client or an operator sees: exit statuses,
 messages, HTTP status codes, error codes.
@@ -22,6 +23,7 @@ messages, HTTP status codes, error codes.
 
 import os
 import re
+import select
 import socket
 import struct
 import subprocess
@@ -268,6 +270,82 @@ def refusals(d, ex, nm):
     r = d.request("GET", "/healthz", token="")
     R.check(r.status == 200, "the daemon serves on afterwards", r)
 
+def trickle(port, head, first, chunked, seconds):
+    """Send the head and `first` at once, then 4 KiB every 50 ms for at
+    most `seconds` (a hang detector), reading what comes back meanwhile.
+    Returns (status or None, error code, seconds until the daemon closed
+    the connection, so that a send failed, or None if it never did)."""
+    s = socket.create_connection(("127.0.0.1", port), timeout=20 * SLOW)
+    data = b""
+    t0 = time.monotonic()
+    gone = None
+    fin = False
+
+    def frame(p):
+        return b"%x\r\n" % len(p) + p + b"\r\n" if chunked else p
+    try:
+        s.sendall(head.encode() + b"\r\n\r\n")
+        for i in range(0, len(first), 65536):
+            s.sendall(frame(first[i:i + 65536]))
+        piece = frame(b"t" * 4096)
+        while time.monotonic() - t0 < seconds:
+            r, _, _ = select.select([] if fin else [s], [], [], 0.05)
+            if r:
+                try:
+                    c = s.recv(65536)
+                except OSError:
+                    c = b""
+                fin = not c     # its side ended: it may still read
+                data += c
+                continue
+            try:
+                s.sendall(piece)
+            except OSError:
+                gone = time.monotonic() - t0
+                break
+        if not fin:
+            s.settimeout(2)
+            try:
+                while True:
+                    c = s.recv(65536)
+                    if not c:
+                        break
+                    data += c
+            except OSError:
+                pass
+    finally:
+        s.close()
+    m = re.match(rb"HTTP/1\.1 (\d+)", data)
+    code = re.search(rb'"code"\s*:\s*"([a-z_]+)"', data)
+    return (int(m.group(1)) if m else None,
+            code.group(1).decode() if code else None, gone)
+
+
+def bounded(d):
+    """A client that refuses to stop sending cannot keep its connection:
+    the drain and the lingering close are bounded in time."""
+    mib = 1 << 20
+    host = "Host: 127.0.0.1:%d\r\n" % d.port
+    auth = "Authorization: Bearer %s\r\n" % TOKEN
+    limit = 15 * SLOW      # a hang detector: the bounds are 2 s each
+    st, code, ended = trickle(
+        d.port, "POST /api/v1/assets HTTP/1.1\r\n%sContent-Type: image/png"
+        "\r\nTransfer-Encoding: chunked" % host, b"", True, limit)
+    R.check(st == 401 and code == "unauthorized" and ended is not None,
+            "401, then a body that trickles on: answered, and the connection "
+            "closed by the daemon (after %s s)" % (
+                "%.1f" % ended if ended is not None else "never"),
+            (st, code, ended))
+    st, code, ended = trickle(
+        d.port, "POST /api/v1/assets HTTP/1.1\r\n%s%sContent-Type: image/png"
+        "\r\nTransfer-Encoding: chunked" % (host, auth),
+        os.urandom(17 * mib), True, limit)
+    R.check(st == 413 and code == "too_large" and ended is not None,
+            "a chunked body past the limit that trickles on: 413, and the "
+            "connection closed by the daemon (after %s s)" % (
+                "%.1f" % ended if ended is not None else "never"),
+            (st, code, ended))
+
 
 def drain(exe, cli, tmp):
     ex, nm = lt.sample_pngs(cli, os.path.join(tmp, "in48"), 48)
@@ -286,6 +364,7 @@ def drain(exe, cli, tmp):
     # under load: a job renders meanwhile
     jid = d.submit({"exemplar": d.upload_id(ex), "normals": d.upload_id(nm),
                     "frames": 400})
+    lt.section(R, "bounded", bounded, d)
     lt.section(R, "refusals", refusals, d, ex, nm)
     d.request("DELETE", "/api/v1/jobs/" + jid)
 
