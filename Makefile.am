@@ -93,7 +93,8 @@ libsrvbase_la_CFLAGS = $(AM_CFLAGS) $(SERVER_CFLAGS)
 libstore_la_SOURCES = \
 	src/server/store/store.c src/server/store/store.h \
 	src/server/store/store_int.h src/server/store/store_gc.c \
-	src/server/store/store_budget.c src/server/store/store_export.c
+	src/server/store/store_budget.c src/server/store/store_export.c \
+	src/server/store/store_lock.c
 libstore_la_CFLAGS = $(AM_CFLAGS) $(SERVER_CFLAGS)
 # the scheduler: jobs, workers, recovery, the Slurm backend, exports
 libsched_la_SOURCES = \
@@ -112,7 +113,8 @@ libhttp_la_SOURCES = \
 	src/server/http/http_reply.c src/server/http/http_file.c \
 	src/server/http/http_origin.c \
 	src/server/http/http_route.c \
-	src/server/http/http_body.c src/server/http/http_conn.c
+	src/server/http/http_body.c src/server/http/http_conn.c \
+	src/server/http/http_linger.c
 libhttp_la_CFLAGS = $(AM_CFLAGS) $(SERVER_CFLAGS)
 # the API: the route table, auth, one file per resource
 libapi_la_SOURCES = \
@@ -263,7 +265,8 @@ layer_tests = tests/check_layers.sh
 integration_tests = tests/integration/test_api.py tests/integration/test_security.py \
 	tests/integration/test_quota.py tests/integration/test_openapi.py \
 	tests/integration/test_preview.py tests/integration/test_export.py \
-	tests/integration/test_systemd.sh tests/integration/test_inputs.py
+	tests/integration/test_trust.py tests/integration/test_inputs.py \
+	tests/integration/test_systemd.sh
 # Tests that need the machine to themselves: valgrind runs all of a
 # program's threads on one core, and the soak loads the daemon with clients
 # on both. `make check` runs them after the parallel part, one at a time
@@ -326,7 +329,7 @@ include tests/soak/soak.mk
 # CLI, integration, fault and fuzz-replay tests (not the browser, farm and
 # soak tests, and not valgrind, which can't run a sanitized program).
 sanitizer_tests = $(unit_tests) $(cli_tests) tests/integration/test_api.py \
-	tests/integration/test_export.py \
+	tests/integration/test_export.py tests/integration/test_trust.py \
 	$(fault_tests) $(fuzz_tests)
 check-sanitizer:
 	$(MAKE) $(AM_MAKEFLAGS) check TESTS="$(sanitizer_tests)" alone_tests=

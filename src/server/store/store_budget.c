@@ -1,5 +1,6 @@
 /* The state dir's size budget (max_store_bytes): the bytes its files
- * take, counted once at start and then at every write and removal, and
+ * take, counted once at start and then at every write and removal (and
+ * the frames the Slurm nodes write, once the scheduler sees them), and
  * the room made for a write by evicting assets no job refers to, oldest
  * first. Without a budget nothing is counted. */
 #include <config.h>
@@ -36,6 +37,15 @@ lbd_store_uncount(lbd_store *s, uint64_t bytes)
 		;
 }
 
+int
+lbd_store_uncounted(const char *name)
+{
+	size_t n = strlen(name);
+
+	return n > 10 && strncmp(name, "slurm-", 6) == 0 &&
+	       strcmp(name + n - 4, ".out") == 0;
+}
+
 /* The bytes of the regular files under dir, `depth` levels down at most
  * (the state dir has two: assets/, jobs/<id>/). -1 when a folder cannot
  * be read. */
@@ -56,7 +66,7 @@ dir_bytes(const char *dir, int depth, uint64_t *sum)
 		    lbd_store_fmt_path(p, sizeof p, "%s/%s", dir, de->d_name) < 0 ||
 		    lstat(p, &st) < 0)
 			continue;
-		if (S_ISREG(st.st_mode))
+		if (S_ISREG(st.st_mode) && !lbd_store_uncounted(de->d_name))
 			*sum += (uint64_t)st.st_size;
 		else if (S_ISDIR(st.st_mode) && depth > 0)
 			rc = dir_bytes(p, depth - 1, sum);
@@ -79,6 +89,27 @@ lbd_store_set_budget(lbd_store *s, uint64_t bytes, lb_error *err)
 				    LB_STRERROR(errno));
 	atomic_store(&s->used, sum);
 	return 0;
+}
+
+uint64_t
+lbd_store_frame_adopt(lbd_store *s, const char *id, unsigned layers, int f)
+{
+	uint64_t sum = 0;
+
+	if (s->budget == 0)
+		return 0;
+	for (int l = 0; l < LB_NLAYERS; l++) {
+		char path[PATH_MAX];
+		struct stat st;
+
+		if ((layers & LB_LAYER_BIT(l)) &&
+		    lbd_store_frame_path(s, id, (lb_layer)l, f, path,
+					 sizeof path) == 0 &&
+		    stat(path, &st) == 0 && S_ISREG(st.st_mode))
+			sum += (uint64_t)st.st_size;
+	}
+	lbd_store_count(s, sum);
+	return sum;
 }
 
 uint64_t

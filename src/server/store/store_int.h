@@ -33,12 +33,24 @@ struct lbd_store {
 	uint64_t budget;		/* max_store_bytes; 0 = none */
 	_Atomic uint64_t used;		/* bytes of the files in the state
 					 * dir, kept with a budget only */
+	int lock_fd;			/* STATE/lock held (flock), or -1 */
 };
+
+/* store_lock.c: the state dir's lock, LBD_STORE_LOCK_FILE in it. Take:
+ * 0 (s->lock_fd set), or -1 with err; *busy is 1 when another process
+ * holds it (err names the dir, the file and the pid in it). */
+#define LBD_STORE_LOCK_FILE "lock"
+int lbd_store_lock_take(lbd_store *s, int *busy, lb_error *err);
+void lbd_store_lock_release(lbd_store *s);
 
 /* store_budget.c: count bytes written into / removed from the state dir
  * (no-ops without a budget). */
 void lbd_store_count(lbd_store *s, uint64_t bytes);
 void lbd_store_uncount(lbd_store *s, uint64_t bytes);
+/* 1 for a file the budget leaves out, neither measured nor uncounted:
+ * the Slurm tasks' logs (slurm-N.out), which the nodes write and which
+ * nothing here sees grow. */
+int lbd_store_uncounted(const char *name);
 
 /* snprintf into a fixed buffer; -1 when it does not fit. */
 int lbd_store_fmt_path(char *buf, size_t cap, const char *fmt, ...)
