@@ -474,7 +474,7 @@ static void
 test_budget_adopt(void **state)
 {
 	fixture *fx = *state;
-	char id[LBD_JOB_ID_LEN + 1], path[PATH_MAX], dir[PATH_MAX];
+	char id[LBD_JOB_ID_LEN + 1], path[PATH_MAX + 32], dir[PATH_MAX];
 	static const char frame[1000] = { 'p' };
 	uint64_t base, spec;
 	lb_error err;

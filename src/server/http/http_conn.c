@@ -265,12 +265,20 @@ lbd_http_on_connection(void *cls, struct MHD_Connection *mc,
 			open, limit);
 }
 
-void
-lbd_http_conn_state(lbd_conns *cs, struct MHD_Connection *mc, int state)
+/* The record lbd_http_on_connection made for MHD connection mc, or NULL. */
+static conn *
+conn_of(struct MHD_Connection *mc)
 {
 	const union MHD_ConnectionInfo *ci =
 		MHD_get_connection_info(mc, MHD_CONNECTION_INFO_SOCKET_CONTEXT);
-	conn *c = ci != NULL ? ci->socket_context : NULL;
+
+	return ci != NULL ? ci->socket_context : NULL;
+}
+
+void
+lbd_http_conn_state(lbd_conns *cs, struct MHD_Connection *mc, int state)
+{
+	conn *c = conn_of(mc);
 
 	if (cs == NULL || c == NULL)
 		return;
@@ -286,9 +294,7 @@ lbd_http_conn_state(lbd_conns *cs, struct MHD_Connection *mc, int state)
 void
 lbd_http_conn_linger(lbd_conns *cs, struct MHD_Connection *mc)
 {
-	const union MHD_ConnectionInfo *ci =
-		MHD_get_connection_info(mc, MHD_CONNECTION_INFO_SOCKET_CONTEXT);
-	conn *c = ci != NULL ? ci->socket_context : NULL;
+	conn *c = conn_of(mc);
 
 	if (cs == NULL || c == NULL)
 		return;
