@@ -275,6 +275,31 @@ find_frame(const char *dir, char *name, size_t cap, lb_error *err)
 	return found;
 }
 
+/* Remove every frame file in dir (a folder taken over from another job:
+ * none of its frames may stay beside the new job's, to be skipped as
+ * finished or encoded with them). 0, or -1 with err naming the file. */
+static int
+remove_frames(const char *dir, lb_error *err)
+{
+	DIR *d = opendir(dir);
+	struct dirent *de;
+	int rc = 0;
+
+	if (d == NULL)
+		return lb_error_set(err, LB_EIO, NULL, "cannot open folder %s: %s",
+				    dir, LB_STRERROR(errno));
+	while (rc == 0 && (de = readdir(d)) != NULL) {
+		if (!is_frame_name(de->d_name))
+			continue;
+		if (unlinkat(dirfd(d), de->d_name, 0) < 0 && errno != ENOENT)
+			rc = lb_error_set(err, LB_EIO, NULL,
+					  "cannot remove %s/%s (a frame of another job): %s",
+					  dir, de->d_name, LB_STRERROR(errno));
+	}
+	closedir(d);
+	return rc;
+}
+
 /* Write text to path: exclusive (fails with EEXIST into *exists = 1 when
  * a file is there) or replacing it; both atomic. */
 static int
@@ -370,7 +395,11 @@ lb_manifest_claim(const char *dir, const json_t *manifest, int overwrite,
 		if (r != 0) {
 			/* another job's, or no manifest at all */
 			if (overwrite) {
-				rc = write_manifest(path, text, 0, &exists, err);
+				/* the frames first: a run stopped in between
+				 * leaves the old manifest and no frames */
+				if (remove_frames(dir, err) == 0)
+					rc = write_manifest(path, text, 0, &exists,
+							    err);
 				goto out;
 			}
 			if (r < 0) {
@@ -390,7 +419,10 @@ lb_manifest_claim(const char *dir, const json_t *manifest, int overwrite,
 		}
 		/* none: a folder of frames without one is an older litblit's,
 		 * or its manifest was removed */
-		if (!overwrite) {
+		if (overwrite) {
+			if (remove_frames(dir, err) < 0)
+				goto out;
+		} else {
 			r = find_frame(dir, frame, sizeof frame, err);
 			if (r < 0)
 				goto out;

@@ -105,6 +105,16 @@ check "job b with --overwrite: exit 0, 6 frames rendered" \
 check "... the folder is job b's: the manifest of a fresh render of b" \
 	cmp -s fr/litblit.json fresh-b/litblit.json
 check "... frames byte-identical to a fresh render of job b" same_pngs fr fresh-b
+# a job of fewer frames takes over a folder of more: none of the old stays
+run render -e a.png -n s/normals.png --frames 6 -o fewer --progress none
+run render -e b.png -n s/normals.png --phi 60:90 --frames 3 -o fewer --overwrite --progress none
+check "... a 3-frame job over a 6-frame one's: the old frames 3-5 are gone" \
+	sh -c "test $rc = 0 && test ! -e fewer/frame_0003.png && test ! -e fewer/frame_0005.png && test -e fewer/frame_0002.png"
+run render -e b.png -n s/normals.png --phi 60:90 --frames 3 -o fresh-b3 --progress none
+check "... and its 3 frames are a fresh render's" same_pngs fewer fresh-b3
+run encode fewer -o fewer.webp
+check "... encode then makes 3 frames, not 6" \
+	sh -c "test $rc = 0 && grep -qF '3 frames' '$T/out'"
 run render -e b.png -n s/normals.png --phi 60:90 --frames 6 -o fr --progress plain
 check "... and job b then skips them" test "$rc" = 0 -a "$(grep -c '^Skipped: ' out)" = 6
 
