@@ -154,6 +154,9 @@ struct job {
 	/* backend = slurm (sched_slurm.c), under s->mu */
 	char slurm_id[32];	/* the array's job id, "" = not submitted */
 	int slurm_resumed;	/* recovered with slurm_id: may resubmit once */
+	int slurm_manifest;	/* the monitor's own: the nodes' manifest
+				 * (litblit.json, io/manifest.h) is counted
+				 * against max_store_bytes */
 };
 
 struct lbd_sched {

@@ -2,6 +2,8 @@
  * registry, unfinished ones resumed from the frames already on disk. */
 #include "server/sched/sched_int.h"
 
+#include "io/manifest.h"
+
 /* Up to cap bytes from the start of the file at path; -1 when it cannot
  * be opened. */
 static ssize_t
@@ -159,6 +161,7 @@ read_status(lbd_sched *s, job *j, recovered *rec)
 {
 	char *text = lbd_store_job_read(s->store, j->id, "status.json", NULL);
 	json_t *doc = text ? json_loads(text, 0, NULL) : NULL;
+	char path[PATH_MAX];
 	const char *err;
 	lbd_status st;
 
@@ -187,6 +190,11 @@ read_status(lbd_sched *s, job *j, recovered *rec)
 	    strspn(err, "0123456789") == strlen(err)) {
 		snprintf(j->slurm_id, sizeof j->slurm_id, "%s", err);
 		j->slurm_resumed = 1;
+		/* a manifest there already was measured with the state dir */
+		j->slurm_manifest = lbd_store_job_file_path(s->store, j->id,
+							    LB_MANIFEST_NAME, path,
+							    sizeof path, NULL) == 0 &&
+				    file_exists(path);
 	}
 	err = json_string_value(json_object_get(doc, "error"));
 	if (err != NULL)

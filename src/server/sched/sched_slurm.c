@@ -16,6 +16,8 @@
 #include <inttypes.h>
 #include <sys/stat.h>
 
+#include "io/manifest.h"
+
 #define OUT_CAP 4096
 
 /* Run argv, its stdout and stderr into out (NUL-terminated, truncated).
@@ -382,6 +384,10 @@ step(lbd_sched *s, job *j)
 	for (int i = 0; i < nfresh; i++)
 		(void)lbd_store_frame_adopt(s->store, j->id, j->spec.layers,
 					    fresh[i]);
+	/* and the manifest the first node wrote before its first frame */
+	if (nfresh > 0 && !j->slurm_manifest &&
+	    lbd_store_job_file_adopt(s->store, j->id, LB_MANIFEST_NAME) > 0)
+		j->slurm_manifest = 1;
 	if (nfresh > 0 && lbd_store_budget(s->store) > 0) {
 		lb_error_clear(&err);
 		over = lbd_sched_make_room(s, 0, &err) < 0;

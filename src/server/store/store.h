@@ -123,6 +123,13 @@ void lbd_store_frame_remove(lbd_store *s, const char *id, lb_layer l, int f);
 uint64_t lbd_store_frame_adopt(lbd_store *s, const char *id, unsigned layers,
 			       int f);
 
+/* The same for the job's file `file` (a plain name, as
+ * lbd_store_job_file_path takes) that another process wrote: counted,
+ * when it is there, by the caller that sees it once. The bytes counted (0
+ * without a budget, or when it is not there). */
+uint64_t lbd_store_job_file_adopt(lbd_store *s, const char *id,
+				  const char *file);
+
 /* Remove the job's folder and everything in it. 0 or -1 with err. */
 int lbd_store_job_remove(lbd_store *s, const char *id, lb_error *err);
 

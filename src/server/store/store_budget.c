@@ -113,6 +113,21 @@ lbd_store_frame_adopt(lbd_store *s, const char *id, unsigned layers, int f)
 }
 
 uint64_t
+lbd_store_job_file_adopt(lbd_store *s, const char *id, const char *file)
+{
+	char path[PATH_MAX];
+	struct stat st;
+	lb_error err;
+
+	if (s->budget == 0 ||
+	    lbd_store_job_file_path(s, id, file, path, sizeof path, &err) < 0 ||
+	    stat(path, &st) != 0 || !S_ISREG(st.st_mode))
+		return 0;
+	lbd_store_count(s, (uint64_t)st.st_size);
+	return (uint64_t)st.st_size;
+}
+
+uint64_t
 lbd_store_used(const lbd_store *s)
 {
 	return s->budget > 0 ? atomic_load(&s->used) : 0;
