@@ -11,14 +11,17 @@ usage: coherence.py LITBLIT DATA_DIR [--frames N] [--keep DIR] [--blender]
   --blender also render Blender scenes (tests/blender/scene.py: a camera
             orbit and a moving figure, 16 frames of 512 x 512, through the
             add-on's EXRs) and measure them with and without their
-            Position pass (guide.position), by flicker.py and by the true
+            Position pass (guide.position), by optical flow and by the true
             motion that the Position pass gives
   FLAGS     extra render flags for every mode (e.g. --anchor-grid 0)
 
 Prints, per mode, beside litsphere mode's figures:
-  flicker  ../shared/tools/flicker.py on golem 1..N, lighting fixed (phi 0):
-           motion-compensated mean absolute difference of consecutive frames,
-           8-bit units, over pixels covered in both
+  flicker  on golem 1..N, lighting fixed (phi 0): the motion-compensated
+           mean absolute difference of consecutive frames, 8-bit units, over
+           pixels covered (alpha > 0.99) in both; frame t-1 is warped onto t
+           by the Farneback optical flow between the normal maps (each of
+           R, G, B times alpha, the median of the three flows), and the
+           mean and 95th percentile over the pairs are printed
   hf       high-frequency energy, mean |frame - Gaussian(frame, 3 px)| over
            covered pixels, averaged over the frames: the detail that flicker
            must not be bought with
@@ -47,13 +50,37 @@ from PIL import Image
 HERE = os.path.dirname(os.path.abspath(__file__))
 
 
-def flicker_tool(data):
-    """../shared/tools/flicker.py next to the data folder's parent."""
-    for cand in (os.path.join(data, '..', '..', 'tools', 'flicker.py'),
-                 os.path.join(HERE, '..', '..', '..', 'shared', 'tools', 'flicker.py')):
-        if os.path.exists(cand):
-            return os.path.abspath(cand)
-    sys.exit('coherence: ../shared/tools/flicker.py not found')
+def map_flow(cur, prev):
+    """Where each pixel of map cur was in map prev: the median over R, G, B
+    (each times alpha, 8-bit) of Farneback's dense flow from cur to prev."""
+    per_channel = []
+    for c in range(3):
+        a = np.uint8(cur[..., c] * cur[..., 3] / 255)
+        b = np.uint8(prev[..., c] * prev[..., 3] / 255)
+        per_channel.append(cv2.calcOpticalFlowFarneback(
+            a, b, None, pyr_scale=0.5, levels=5, winsize=21, iterations=5,
+            poly_n=7, poly_sigma=1.5, flags=cv2.OPTFLOW_FARNEBACK_GAUSSIAN))
+    return np.median(np.stack(per_channel), axis=0)
+
+
+def flow_flicker(maps, outs, first, last):
+    """Motion-compensated flicker of frames outs % (i - first) rendered from
+    maps % i, i = first..last: per consecutive pair, frame t-1 warped onto
+    t by map_flow, the mean |difference| of RGB over pixels covered in both.
+    (mean, p95) over the pairs."""
+    errs = []
+    for i in range(first + 1, last + 1):
+        fl = map_flow(load(maps % i), load(maps % (i - 1)))
+        h, w = fl.shape[:2]
+        gx, gy = np.meshgrid(np.arange(w, dtype=np.float32),
+                             np.arange(h, dtype=np.float32))
+        cur = load(outs % (i - first))
+        prev = cv2.remap(load(outs % (i - 1 - first)), gx + fl[..., 0],
+                         gy + fl[..., 1], cv2.INTER_LINEAR,
+                         borderMode=cv2.BORDER_CONSTANT, borderValue=0)
+        both = (cur[..., 3] > 0.99 * 255) & (prev[..., 3] > 0.99 * 255)
+        errs.append(float(np.abs(cur[..., :3] - prev[..., :3])[both].mean()))
+    return float(np.mean(errs)), float(np.percentile(errs, 95))
 
 
 def render(litblit, args, out):
@@ -119,7 +146,7 @@ def true_flicker(exrs, frames, n):
     return {f: float(np.mean(v)) for f, v in out.items()}
 
 
-def blender_rows(litblit, style, tool, work, extra):
+def blender_rows(litblit, style, work, extra):
     """The orbit and the moving figure, each with and without positions."""
     import json
     top = os.path.join(HERE, '..', '..')
@@ -161,9 +188,7 @@ def blender_rows(litblit, style, tool, work, extra):
         maps = os.path.join(d, 'litsphere', 'guidance_%04d.png')
         flow = {}
         for name in frames:
-            r = subprocess.run(['/usr/bin/python3', tool, maps, frames[name], '0', str(n - 1)],
-                               capture_output=True, text=True, check=True).stdout.split()
-            flow[name] = float(r[2])
+            flow[name] = flow_flicker(maps, frames[name], 0, n - 1)[0]
         true = true_flicker(exrs, frames, n)
         print('blender %s (16 frames, 512 x 512, style 01)%s' %
               ('camera orbit, 2 degrees per frame' if kind == 'orbit' else
@@ -198,16 +223,13 @@ def main():
             sys.exit(__doc__)
     maps = os.path.join(data, 'golem', 'golem.%03d.png')
     style = os.path.join(data, 'styles', '01.png')
-    tool = flicker_tool(data)
     work = keep or tempfile.mkdtemp(prefix='litblit-coherence-')
     rows = {}
     for mode in ('multilayer', 'litsphere', 'styleblit'):
         out = os.path.join(work, mode)
         render(litblit, ['-e', style, '-n', maps, '--range', '0-%d' % (frames - 1),
                          '--phi', '0', '--mode', mode, *extra], out)
-        fl = subprocess.run(['/usr/bin/python3', tool, maps,
-                             os.path.join(out, 'frame_%04d.png'), '1', str(frames)],
-                            capture_output=True, text=True, check=True).stdout.split()
+        fl = flow_flicker(maps, os.path.join(out, 'frame_%04d.png'), 1, frames)
         hf = hf_energy([os.path.join(out, 'frame_%04d.png' % f) for f in range(frames)])
         # phi = 60 on golem.030, with the guidance to tell back from front
         one = os.path.join(work, mode + '-phi60')
@@ -218,7 +240,7 @@ def main():
         back, front = cov & (g[..., 2] < 127), cov & (g[..., 2] > 128)
         img = load(os.path.join(one, 'frame_0000.png'))
         rb, rf = equal_rate(img, back), equal_rate(img, front)
-        rows[mode] = (float(fl[2]), float(fl[4]), hf, rb / rf if rf > 0 else float('inf'),
+        rows[mode] = (fl[0], fl[1], hf, rb / rf if rf > 0 else float('inf'),
                       100.0 * back.sum() / cov.sum())
     ls = rows['litsphere']
     print('coherence: golem 1-%d, style 01, phi 0 (flicker, hf); golem.030 at phi 60 (eq)%s'
@@ -230,7 +252,7 @@ def main():
               (mode, f, p95, f / ls[0], hf, hf / ls[2], eq))
     print('(back-facing at phi 60: %.1f %% of the covered pixels)' % rows['multilayer'][4])
     if blender:
-        blender_rows(litblit, style, tool, work, extra)
+        blender_rows(litblit, style, work, extra)
 
 
 if __name__ == '__main__':
