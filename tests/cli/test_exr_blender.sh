@@ -8,24 +8,11 @@
 # normals (tests/cli/exr_foreign.py). Run by `make check` with $LITBLIT
 # set; exits 77 (skip) when a prerequisite is missing.
 
-if [ -z "$LITBLIT" ] || [ ! -x "$LITBLIT" ]; then
-	echo "skip: \$LITBLIT is not set to the litblit binary"
-	exit 77
-fi
-src=${top_srcdir:-$(cd "$(dirname "$0")/../.." && pwd)}
-PY=/usr/bin/python3
-[ -x "$PY" ] || PY=python3
-if ! "$PY" -c 'import OpenImageIO, numpy' >/dev/null 2>&1; then
-	echo "skip: $PY lacks OpenImageIO or numpy: install the Debian packages python3-openimageio python3-numpy (scripts/run check installs them)"
-	exit 77
-fi
+. "$(dirname "$0")/exr_env.sh"
 BLENDER=${BLENDER:-blender}
 if ! command -v "$BLENDER" >/dev/null 2>&1; then
 	echo "skip: $BLENDER is missing: install the Debian package blender (scripts/run check installs it)"
 	exit 77
 fi
 export BLENDER
-
-T=$(mktemp -d "${TMPDIR:-/tmp}/litblit-exrb.XXXXXX") || exit 1
-trap 'rm -rf "$T"' EXIT
 "$PY" "$src/tests/cli/exr_foreign.py" blender "$T"
