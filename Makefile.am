@@ -94,7 +94,7 @@ libstore_la_SOURCES = \
 	src/server/store/store.c src/server/store/store.h \
 	src/server/store/store_int.h src/server/store/store_gc.c \
 	src/server/store/store_budget.c src/server/store/store_export.c \
-	src/server/store/store_lock.c
+	src/server/store/store_lock.c src/server/store/store_owner.c
 libstore_la_CFLAGS = $(AM_CFLAGS) $(SERVER_CFLAGS)
 # the scheduler: jobs, workers, recovery, the Slurm backend, exports
 libsched_la_SOURCES = \
@@ -266,7 +266,7 @@ integration_tests = tests/integration/test_api.py tests/integration/test_securit
 	tests/integration/test_quota.py tests/integration/test_openapi.py \
 	tests/integration/test_preview.py tests/integration/test_export.py \
 	tests/integration/test_trust.py tests/integration/test_inputs.py \
-	tests/integration/test_systemd.sh
+	tests/integration/test_owner.py tests/integration/test_systemd.sh
 # Tests that need the machine to themselves: valgrind runs all of a
 # program's threads on one core, and the soak loads the daemon with clients
 # on both. `make check` runs them after the parallel part, one at a time

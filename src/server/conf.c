@@ -9,11 +9,14 @@
 #include <ctype.h>
 #include <stddef.h>
 #include <errno.h>
+#include <fcntl.h>
 #include <ini.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include "core/spec.h"
 
@@ -441,16 +444,35 @@ int
 lbd_config_load(lbd_config *c, const char *path, lb_error *err)
 {
 	load_ctx x;
-	int line;
+	struct stat st;
+	FILE *f;
+	int line, fd;
 
 	memset(&x, 0, sizeof x);
 	x.c = c;
-	line = ini_parse(path, on_pair, &x);
-	if (line == 0)
-		return 0;
-	if (line == -1)
+	/* without blocking, and a regular file only: a FIFO would wait for
+	 * a writer, /dev/zero be read for ever */
+	fd = open(path, O_RDONLY | O_CLOEXEC | O_NONBLOCK);
+	if (fd < 0)
 		return lb_error_set(err, LB_EIO, NULL, "%s: cannot open: %s",
 				    path, LB_STRERROR(errno));
+	if (fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+		close(fd);
+		return lb_error_set(err, LB_EINVAL, NULL,
+				    "%s: not a regular file (a FIFO, a device or a folder cannot be a config file)",
+				    path);
+	}
+	if ((f = fdopen(fd, "r")) == NULL) {
+		int e = errno;
+
+		close(fd);
+		return lb_error_set(err, LB_EIO, NULL, "%s: cannot open: %s",
+				    path, LB_STRERROR(e));
+	}
+	line = ini_parse_file(f, on_pair, &x);
+	fclose(f);
+	if (line == 0)
+		return 0;
 	if (line < 0)
 		return lb_error_set(err, LB_ENOMEM, NULL,
 				    "%s: out of memory while reading", path);

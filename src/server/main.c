@@ -286,7 +286,8 @@ open_server(lbd_server *srv, double t0)
 	lb_error_clear(&err);
 	srv->started_at = t0;
 	if (srv->cfg.tokens_file[0] != '\0' &&
-	    lbd_auth_load(srv->cfg.tokens_file, &srv->tokens, &err) < 0) {
+	    lbd_auth_load(srv->cfg.tokens_file, &srv->tokens, &srv->admins,
+			  &err) < 0) {
 		lbd_log("%s", err.msg);
 		return EXIT_USAGE;
 	}

@@ -251,7 +251,7 @@ fz_daemon_start(void)
 	if (lbd_config_check(c, &err) != 0)
 		fz_fail("config: %s", err.msg);
 	d.srv.started_at = lb_clock_real();
-	if (lbd_auth_load(c->tokens_file, &d.srv.tokens, &err) != 0)
+	if (lbd_auth_load(c->tokens_file, &d.srv.tokens, NULL, &err) != 0)
 		fz_fail("tokens: %s", err.msg);
 	d.srv.store = lbd_store_open(c->state_dir, &err);
 	if (d.srv.store == NULL)

@@ -34,7 +34,8 @@ And with tokens: a tokens file of short tokens, or one that is not a
 regular file (/dev/zero), stops the daemon with an error naming it; a
 request without a token learns nothing of the routes under /api/ (401,
 not 404 or 405); ten wrong tokens from one address within a minute put
-it in a backoff (429 with Retry-After, even for the right token); assets are served Cache-Control: private.
+it in a backoff (429 with Retry-After for wrong tokens; the right token
+is still served); assets are served Cache-Control: private.
 
 Every check asserts what a client sees: status codes, error codes,
 headers, and the assets the state dir holds.
@@ -325,7 +326,7 @@ def tokens(exe, tmp):
     R.check(r.status == 429 and lt.error_code(r) == "too_many_failures" and wait,
             "the eleventh: 429 too_many_failures with Retry-After", r)
     r = d.request("GET", "/api/v1/jobs")
-    R.check(r.status == 429, "meanwhile even the right token waits", r)
+    R.check(r.status == 200, "meanwhile the right token is served", r)
     time.sleep(int(wait or 1) + 0.2)
     r = d.request("GET", "/api/v1/jobs")
     R.check(r.status == 200, "after Retry-After the right token is served", r)

@@ -20,6 +20,8 @@ typedef struct lbd_server {
 	lbd_store *store;
 	lbd_sched *sched;
 	char **tokens;			/* NULL-terminated; NULL = no auth */
+	char **admins;			/* the admin tokens' client names
+					 * (lbd_auth_load), NULL-terminated */
 	lbd_events *events;		/* open event streams (api_events.c) */
 	lbd_previewer *previewer;	/* POST /api/v1/preview (api_preview.c) */
 	double started_at;		/* CLOCK_REALTIME seconds */
@@ -89,6 +91,9 @@ json_t *lbd_api_job_json(lbd_sched *s, const char *id);
  * 0, at most `limit` (<= 0: all): {"jobs":[status documents without
  * "spec"]}; NULL out of memory. */
 json_t *lbd_api_jobs_json(lbd_sched *s, int filter, int limit);
+/* The same of `client`'s jobs only (NULL: everyone's). */
+json_t *lbd_api_jobs_json_of(lbd_sched *s, const char *client, int filter,
+			     int limit);
 
 /* api_docs.c: append to buf (at most cap bytes, NUL-terminated) the
  * Server-Sent Events text of the job's events with number > *last
@@ -151,6 +156,10 @@ enum MHD_Result lbd_api_openapi(lbd_request *r);
 extern const char lbd_openapi_json[];
 extern const size_t lbd_openapi_json_len;
 extern const char lbd_openapi_etag[];
+/* The same with info.version "0", for server_tokens = off. */
+extern const char lbd_openapi_anon_json[];
+extern const size_t lbd_openapi_anon_json_len;
+extern const char lbd_openapi_anon_etag[];
 
 /* Helpers the api_*.c handlers share (additive; defined where noted). */
 
@@ -228,13 +237,16 @@ void lbd_api_parts_free(lbd_parts *p);
 /* api_multipart.c: lb_job_from_json's resolver of asset references: an
  * asset id in the store, or one of `pending` (checked parts not stored
  * yet). It sets `unknown` when a reference was not one, so that the
- * answer says "unknown_asset" rather than "invalid_job". */
+ * answer says "unknown_asset" rather than "invalid_job"; an asset of
+ * another client is answered exactly as one that does not exist. */
 typedef struct lbd_resolve {
 	lbd_store *store;
 	int multipart;			/* the messages speak of file names */
 	int unknown;
 	const lbd_upload *pending;
 	size_t npending;
+	lbd_request *req;		/* set: a stored asset must be one req
+					 * may read (lbd_auth_may_read_asset) */
 } lbd_resolve;
 int lbd_api_resolve_asset(void *ctx, const char *field, const char *ref,
 			  char **out, lb_error *err);

@@ -184,6 +184,9 @@ lbd_api_asset_post(lbd_request *r)
 	if (lbd_api_store_image(lbd_srv(r), r->body, r->body_len, &a, &status, &code,
 				&err) != 0)
 		return lbd_reply_error(r, status, code, NULL, "%s", err.msg);
+	/* the same bytes are stored once; each uploader may read them */
+	if (lbd_auth_claim_asset(r, a.id, &err) != 0)
+		return lbd_api_reply_lb_error(r, 0, &err);
 	if (snprintf(location, sizeof(location), "/api/v1/assets/%s", a.id) >=
 	    (int)sizeof(location))
 		return lbd_reply_error(r, MHD_HTTP_INTERNAL_SERVER_ERROR,
@@ -212,6 +215,12 @@ lbd_api_asset_get(lbd_request *r)
 		return lbd_reply_error(r, MHD_HTTP_NOT_FOUND, "no_such_asset",
 				       NULL,
 				       "no asset \"%.80s\": an asset id is sha256:<64 lowercase hex>",
+				       id);
+	/* another client's asset is answered as one that is not there */
+	if (!lbd_auth_may_read_asset(r, id))
+		return lbd_reply_error(r, MHD_HTTP_NOT_FOUND, "no_such_asset",
+				       NULL,
+				       "no asset %s: upload it with POST /api/v1/assets",
 				       id);
 	fd = open(path, O_RDONLY | O_CLOEXEC);
 	if (fd < 0) {

@@ -104,10 +104,17 @@ lbd_api_job_json(lbd_sched *s, const char *id)
 json_t *
 lbd_api_jobs_json(lbd_sched *s, int filter, int limit)
 {
+	return lbd_api_jobs_json_of(s, NULL, filter, limit);
+}
+
+json_t *
+lbd_api_jobs_json_of(lbd_sched *s, const char *client, int filter, int limit)
+{
 	json_t *doc = json_object(), *list = json_array();
 	lbd_job_view *v = NULL;
 	int n = 0, bad = doc == NULL || list == NULL ||
-			 lbd_sched_job_views(s, filter, limit, &v, &n) < 0;
+			 lbd_sched_job_views_of(s, client, filter, limit, &v,
+						&n) < 0;
 
 	for (int i = 0; i < n; i++) {
 		if (!bad)

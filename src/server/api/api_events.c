@@ -372,7 +372,8 @@ lbd_api_job_events(lbd_request *r)
 	uint64_t last = 0;
 	stream *s;
 
-	if (r->nparams < 1 || !lbd_store_job_id_valid(id))
+	if (r->nparams < 1 || !lbd_store_job_id_valid(id) ||
+	    !lbd_auth_may_see_job(r, id))
 		return lbd_reply_error(r, MHD_HTTP_NOT_FOUND, "no_such_job",
 				       NULL, "no job \"%.64s\"", id);
 	/* The header is what a reconnecting EventSource sends; it wins. */

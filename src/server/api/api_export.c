@@ -167,7 +167,8 @@ lbd_api_export_get(lbd_request *r)
 	char names[96];
 	lb_error err;
 
-	if (r->nparams < 2 || !lbd_store_job_id_valid(id))
+	if (r->nparams < 2 || !lbd_store_job_id_valid(id) ||
+	    !lbd_auth_may_see_job(r, id))
 		return lbd_reply_error(r, MHD_HTTP_NOT_FOUND, "no_such_job",
 				       NULL, "no job \"%.64s\"", id);
 	if (parse_query(r, &req, &ret) < 0)

@@ -113,6 +113,7 @@ lbd_api_frame_get(lbd_request *r)
 	int frames = 0, f = 0, ready, fd;
 
 	if (r->nparams < 2 || !lbd_store_job_id_valid(id) ||
+	    !lbd_auth_may_see_job(r, id) ||
 	    lbd_sched_job_layers(lbd_srv(r)->sched, id, &layers, &frames) != 0)
 		return lbd_reply_error(r, MHD_HTTP_NOT_FOUND, "no_such_job",
 				       NULL, "no job \"%.64s\"", id);
@@ -360,6 +361,7 @@ lbd_api_frames_zip(lbd_request *r)
 	zipstream *z;
 
 	if (r->nparams < 1 || !lbd_store_job_id_valid(id) ||
+	    !lbd_auth_may_see_job(r, id) ||
 	    lbd_sched_job_layers(lbd_srv(r)->sched, id, &layers, &frames) != 0)
 		return lbd_reply_error(r, MHD_HTTP_NOT_FOUND, "no_such_job",
 				       NULL, "no job \"%.64s\"", id);

@@ -33,7 +33,7 @@ int
 lbd_api_parse_job(lbd_request *r, const json_t *doc, lb_spec *spec,
 		  enum MHD_Result *ret)
 {
-	lbd_resolve ctx = { lbd_srv(r)->store, 0, 0, NULL, 0 };
+	lbd_resolve ctx = { lbd_srv(r)->store, 0, 0, NULL, 0, r };
 	lb_error err;
 
 	lb_error_clear(&err);
@@ -60,7 +60,7 @@ submit_doc(lbd_request *r, const json_t *doc, lbd_parts *p)
 {
 	size_t nups = p != NULL ? p->nex + p->nn + p->np : 0;
 	lbd_upload *ups = p != NULL ? p->all : NULL;
-	lbd_resolve ctx = { lbd_srv(r)->store, p != NULL, 0, ups, nups };
+	lbd_resolve ctx = { lbd_srv(r)->store, p != NULL, 0, ups, nups, r };
 	char id[LBD_JOB_ID_LEN + 1], location[96], client[LBD_CLIENT_MAX];
 	enum MHD_Result ret;
 	lb_spec spec;
@@ -222,6 +222,7 @@ lbd_api_jobs_list(lbd_request *r)
 	const char *st = lbd_query(r, "status"), *lim = lbd_query(r, "limit");
 	lbd_status filter = LBD_QUEUED;
 	long limit = 100;
+	char me[LBD_CLIENT_MAX];
 	json_t *doc;
 
 	if (st != NULL && lbd_status_parse(st, &filter) != 0)
@@ -234,8 +235,10 @@ lbd_api_jobs_list(lbd_request *r)
 				       "limit",
 				       "limit: \"%.40s\" is not an integer in 1..1000",
 				       lim);
-	doc = lbd_api_jobs_json(lbd_srv(r)->sched, st != NULL ? (int)filter : -1,
-				  (int)limit);
+	/* one's own jobs; an admin token's list has everyone's */
+	doc = lbd_api_jobs_json_of(lbd_srv(r)->sched,
+				   lbd_auth_scope(r, me, sizeof me),
+				   st != NULL ? (int)filter : -1, (int)limit);
 	if (doc == NULL)
 		return lbd_reply_error(r, MHD_HTTP_SERVICE_UNAVAILABLE,
 				       "out_of_memory", NULL,
@@ -251,11 +254,13 @@ no_such_job(lbd_request *r, const char *id)
 }
 
 /* The job id of a /api/v1/jobs/{id}... route, or NULL if it cannot name a
- * job (then no lookup is made). */
+ * job (then no lookup is made) or names one of another client (answered
+ * as one that does not exist). */
 static const char *
 job_id(lbd_request *r)
 {
-	if (r->nparams < 1 || !lbd_store_job_id_valid(r->params[0]))
+	if (r->nparams < 1 || !lbd_store_job_id_valid(r->params[0]) ||
+	    !lbd_auth_may_see_job(r, r->params[0]))
 		return NULL;
 	return r->params[0];
 }

@@ -43,7 +43,10 @@ lbd_api_resolve_asset(void *vctx, const char *field, const char *ref, char **out
 				    "%s: \"%.80s\" is not an asset id (sha256:<64 hex>): upload the PNG first with POST /api/v1/assets and use the id it returns",
 				    field, ref);
 	}
-	if (!is_pending(ctx, ref) && !lbd_store_asset_exists(ctx->store, ref)) {
+	if (!is_pending(ctx, ref) &&
+	    (!lbd_store_asset_exists(ctx->store, ref) ||
+	     /* another client's: as if there were none */
+	     (ctx->req != NULL && !lbd_auth_may_read_asset(ctx->req, ref)))) {
 		ctx->unknown = 1;
 		return lb_error_set(err, LB_EINVAL, field,
 				    "%s: no asset %s, upload it first with POST /api/v1/assets",
@@ -278,7 +281,12 @@ lbd_api_parts_store(lbd_request *r, lbd_parts *p, enum MHD_Result *ret)
 		const char *code = NULL;
 
 		if (lbd_api_put_image(lbd_srv(r), u->part->data, u->part->len,
-				      &u->a, &st, &code, &err) != 0) {
+				      &u->a, &st, &code, &err) != 0 ||
+		    /* the uploader may read it back */
+		    (lbd_auth_claim_asset(r, u->a.id, &err) != 0 &&
+		     (st = err.code == LB_ENOSPACE ? 507 : 500,
+		      code = err.code == LB_ENOSPACE ? "insufficient_storage" :
+		      "store_failed", 1))) {
 			*ret = lbd_reply_error(r, st, code, u->field,
 					       "%s part (\"%.80s\"): %s",
 					       u->part->name,
@@ -303,7 +311,7 @@ lbd_api_multipart_job(lbd_request *r, const char *key, lb_spec *spec,
 {
 	json_t *doc = NULL, *job;
 	lbd_parts p;
-	lbd_resolve ctx = { lbd_srv(r)->store, 1, 0, NULL, 0 };
+	lbd_resolve ctx = { lbd_srv(r)->store, 1, 0, NULL, 0, r };
 	lb_error err;
 
 	lb_error_clear(&err);

@@ -6,12 +6,15 @@
 #include "server/api/api.h"
 #include "core/clock.h"
 
+#include <arpa/inet.h>
 #include <errno.h>
+#include <fcntl.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include <nettle/memops.h>
 #include <nettle/sha2.h>
@@ -42,31 +45,61 @@ is_blank(int ch)
 	return ch == ' ' || ch == '\t' || ch == '\r' || ch == '\n';
 }
 
-int
-lbd_auth_load(const char *path, char ***out, lb_error *err)
+static void digest(const char *s, size_t n, uint8_t out[SHA256_DIGEST_SIZE]);
+
+/* The client name of a token of n bytes: "token:" + 12 hex digits of its
+ * SHA-256. */
+static void
+client_name(const char *t, size_t n, char *buf, size_t cap)
 {
-	FILE *f;
+	uint8_t d[SHA256_DIGEST_SIZE];
+
+	digest(t, n, d);
+	snprintf(buf, cap, "token:%02x%02x%02x%02x%02x%02x", d[0], d[1], d[2],
+		 d[3], d[4], d[5]);
+}
+
+int
+lbd_auth_load(const char *path, char ***out, char ***admins_out, lb_error *err)
+{
+	FILE *f = NULL;
 	struct stat st;
 	char *line = NULL, *s, *e;
 	size_t cap = 0;
 	ssize_t got;
-	char **tokens;
-	int n = 0, lineno = 0, rc = -1;
+	char **tokens, **admins, (*names)[LBD_CLIENT_MAX] = NULL;
+	int n = 0, na = 0, lineno = 0, rc = -1, fd;
 
 	tokens = calloc(MAX_TOKENS + 1, sizeof *tokens);
-	if (tokens == NULL)
+	admins = calloc(MAX_TOKENS + 1, sizeof *admins);
+	names = calloc(MAX_TOKENS, sizeof *names);
+	if (tokens == NULL || admins == NULL || names == NULL) {
+		free(names);
+		lbd_auth_free(admins);
+		lbd_auth_free(tokens);
 		return lb_error_nomem(err, "tokens");
-	f = fopen(path, "re");
-	if (f == NULL) {
+	}
+	/* O_NONBLOCK: opening a FIFO with no writer would wait for one for
+	 * ever; what is not a regular file is refused below */
+	fd = open(path, O_RDONLY | O_CLOEXEC | O_NONBLOCK);
+	if (fd < 0) {
 		lb_error_set(err, LB_EIO, "tokens_file", "tokens_file: %s: %s",
 			     path, LB_STRERROR(errno));
 		goto out;
 	}
 	/* a regular file of a sane size: /dev/zero or a FIFO would be read
 	 * for ever */
-	if (fstat(fileno(f), &st) != 0 || !S_ISREG(st.st_mode)) {
+	if (fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+		close(fd);
 		lb_error_set(err, LB_EINVAL, "tokens_file",
-			     "tokens_file: %s is not a regular file", path);
+			     "tokens_file: %s is not a regular file (a FIFO, a device or a folder cannot be a tokens file)",
+			     path);
+		goto out;
+	}
+	if ((f = fdopen(fd, "r")) == NULL) {
+		close(fd);
+		lb_error_set(err, LB_EIO, "tokens_file", "tokens_file: %s: %s",
+			     path, LB_STRERROR(errno));
 		goto out;
 	}
 	if (st.st_size > MAX_FILE_BYTES) {
@@ -79,6 +112,8 @@ lbd_auth_load(const char *path, char ***out, lb_error *err)
 		lbd_log("warning: tokens file %s is readable by every user "
 			"(chmod 600 or 640 it)", path);
 	while ((got = getline(&line, &cap, f)) >= 0) {
+		int admin = 0;
+
 		lineno++;
 		if ((size_t)got != strlen(line)) {
 			lb_error_set(err, LB_EINVAL, "tokens_file",
@@ -95,9 +130,16 @@ lbd_auth_load(const char *path, char ***out, lb_error *err)
 		*e = '\0';
 		if (*s == '\0' || *s == '#')
 			continue;
+		/* "admin TOKEN": a token that sees every client's data */
+		if (strncmp(s, "admin", 5) == 0 && (s[5] == ' ' || s[5] == '\t')) {
+			admin = 1;
+			s += 5;
+			while (is_blank((unsigned char)*s))
+				s++;
+		}
 		if (e - s > MAX_TOKEN_LEN || strpbrk(s, " \t") != NULL) {
 			lb_error_set(err, LB_EINVAL, "tokens_file",
-				     "tokens_file: %s:%d: a token is one word of at most %d characters",
+				     "tokens_file: %s:%d: a line is a token, or \"admin\" and a token: one word of at most %d characters",
 				     path, lineno, MAX_TOKEN_LEN);
 			goto out;
 		}
@@ -113,8 +155,20 @@ lbd_auth_load(const char *path, char ***out, lb_error *err)
 				     path, lineno, (int)(e - s), MIN_TOKEN_LEN);
 			goto out;
 		}
+		/* the client name owns jobs and assets: two tokens must not
+		 * share one (the same token twice, or 48 bits of SHA-256 in
+		 * common) */
+		client_name(s, (size_t)(e - s), names[n], sizeof names[n]);
+		for (int i = 0; i < n; i++)
+			if (strcmp(names[i], names[n]) == 0) {
+				lb_error_set(err, LB_EINVAL, "tokens_file",
+					     "tokens_file: %s:%d: the same token as another line (or one with the same client name %s): every line needs a token of its own",
+					     path, lineno, names[n]);
+				goto out;
+			}
 		tokens[n] = strdup(s);
-		if (tokens[n] == NULL) {
+		if (tokens[n] == NULL ||
+		    (admin && (admins[na++] = strdup(names[n])) == NULL)) {
 			lb_error_nomem(err, "tokens");
 			goto out;
 		}
@@ -127,12 +181,16 @@ lbd_auth_load(const char *path, char ***out, lb_error *err)
 	}
 	if (n == 0) {
 		lb_error_set(err, LB_EINVAL, "tokens_file",
-			     "tokens_file: %s has no token (one per line; '#' starts a comment)",
+			     "tokens_file: %s has no token (one per line, \"admin TOKEN\" for an admin; '#' starts a comment)",
 			     path);
 		goto out;
 	}
 	*out = tokens;
 	tokens = NULL;
+	if (admins_out != NULL) {
+		*admins_out = admins;
+		admins = NULL;
+	}
 	rc = 0;
 out:
 	if (line != NULL) {
@@ -141,6 +199,8 @@ out:
 	}
 	if (f != NULL)
 		fclose(f);
+	free(names);
+	lbd_auth_free(admins);
 	lbd_auth_free(tokens);
 	return rc;
 }
@@ -178,27 +238,41 @@ bearer(const char *h, size_t *n)
 	return e == h ? NULL : h;
 }
 
+/* Compare the digest `got` with every token's, in constant time: 1 if
+ * one is the same; *plausible set when one begins with the same
+ * LBD_AUTH_PREFIX bytes (a token that may be right). */
+static int
+match_digest(char *const *tokens, const uint8_t got[SHA256_DIGEST_SIZE],
+	     int *plausible)
+{
+	uint8_t want[SHA256_DIGEST_SIZE];
+	int ok = 0, near = 0;
+
+	for (; *tokens != NULL; tokens++) {
+		digest(*tokens, strlen(*tokens), want);
+		ok |= memeql_sec(want, got, SHA256_DIGEST_SIZE);
+		near |= memeql_sec(want, got, LBD_AUTH_PREFIX);
+	}
+	if (plausible != NULL)
+		*plausible = near != 0;
+	return ok != 0;
+}
+
 int
 lbd_auth_match(char *const *tokens, const char *h)
 {
-	uint8_t want[SHA256_DIGEST_SIZE], got[SHA256_DIGEST_SIZE];
+	uint8_t got[SHA256_DIGEST_SIZE];
 	size_t n;
-	int ok = 0;
 
 	if (tokens == NULL || (h = bearer(h, &n)) == NULL)
 		return 0;
 	digest(h, n, got);
-	for (; *tokens != NULL; tokens++) {
-		digest(*tokens, strlen(*tokens), want);
-		ok |= memeql_sec(want, got, sizeof got);
-	}
-	return ok != 0;
+	return match_digest(tokens, got, NULL);
 }
 
 void
 lbd_auth_client(lbd_request *r, char *buf, size_t cap)
 {
-	uint8_t d[SHA256_DIGEST_SIZE];
 	const char *t = NULL;
 	char peer[64];
 	size_t n = 0;
@@ -210,15 +284,73 @@ lbd_auth_client(lbd_request *r, char *buf, size_t cap)
 		snprintf(buf, cap, "peer:%s", peer);
 		return;
 	}
-	digest(t, n, d);
-	snprintf(buf, cap, "token:%02x%02x%02x%02x%02x%02x", d[0], d[1], d[2],
-		 d[3], d[4], d[5]);
+	client_name(t, n, buf, cap);
 }
+
+/* ---- ownership ---- */
+
+int
+lbd_auth_is_admin(lbd_request *r)
+{
+	char me[LBD_CLIENT_MAX];
+	char *const *a = lbd_srv(r)->admins;
+
+	if (lbd_srv(r)->tokens == NULL || a == NULL)
+		return 0;
+	lbd_auth_client(r, me, sizeof me);
+	for (; *a != NULL; a++)
+		if (strcmp(*a, me) == 0)
+			return 1;
+	return 0;
+}
+
+const char *
+lbd_auth_scope(lbd_request *r, char *buf, size_t cap)
+{
+	if (lbd_srv(r)->tokens == NULL || lbd_auth_is_admin(r))
+		return NULL;
+	lbd_auth_client(r, buf, cap);
+	return buf;
+}
+
+int
+lbd_auth_may_see_job(lbd_request *r, const char *id)
+{
+	char me[LBD_CLIENT_MAX];
+	const char *scope = lbd_auth_scope(r, me, sizeof me);
+
+	return scope == NULL || lbd_sched_job_owner(lbd_srv(r)->sched, id, scope);
+}
+
+int
+lbd_auth_may_read_asset(lbd_request *r, const char *id)
+{
+	char me[LBD_CLIENT_MAX];
+	const char *scope = lbd_auth_scope(r, me, sizeof me);
+
+	return scope == NULL ||
+	       lbd_store_asset_owned(lbd_srv(r)->store, id, scope) ||
+	       lbd_sched_client_uses_asset(lbd_srv(r)->sched, scope, id);
+}
+
+int
+lbd_auth_claim_asset(lbd_request *r, const char *id, lb_error *err)
+{
+	char me[LBD_CLIENT_MAX];
+
+	if (lbd_srv(r)->tokens == NULL)
+		return 0;
+	lbd_auth_client(r, me, sizeof me);
+	return lbd_store_asset_own(lbd_srv(r)->store, id, me, err);
+}
+
+/* ---- the backoff ---- */
 
 void
 lbd_auth_guard_init(lbd_auth_guard *g)
 {
 	memset(g->peers, 0, sizeof g->peers);
+	memset(&g->overflow, 0, sizeof g->overflow);
 	pthread_mutex_init(&g->mu, NULL);
 }
 
@@ -228,105 +360,151 @@ lbd_auth_guard_destroy(lbd_auth_guard *g)
 	pthread_mutex_destroy(&g->mu);
 }
 
-/* The slot of `peer` (g->mu held), or -1; with `make`, a new one when it
- * has none: the least recently failed slot, cleared. */
-static int
-guard_slot(lbd_auth_guard *g, const char *peer, int make)
+/* The network of address `peer` as text: its /24 for IPv4 (an
+ * IPv4-mapped IPv6 address too), its /64 for IPv6; the address itself
+ * when it is neither. */
+static void
+network_of(const char *peer, char *buf, size_t cap)
 {
-	int lru = 0;
+	unsigned char a[16];
+	char txt[INET6_ADDRSTRLEN];
+
+	if (inet_pton(AF_INET, peer, a) == 1) {
+		a[3] = 0;
+		inet_ntop(AF_INET, a, txt, sizeof txt);
+		snprintf(buf, cap, "%s/24", txt);
+	} else if (inet_pton(AF_INET6, peer, a) == 1) {
+		static const unsigned char mapped[12] = {
+			0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0xff, 0xff
+		};
+
+		if (memcmp(a, mapped, sizeof mapped) == 0) {
+			inet_ntop(AF_INET, a + 12, txt, sizeof txt);
+			network_of(txt, buf, cap);
+			return;
+		}
+		memset(a + 8, 0, 8);
+		inet_ntop(AF_INET6, a, txt, sizeof txt);
+		snprintf(buf, cap, "%s/64", txt);
+	} else
+		snprintf(buf, cap, "%s", peer);
+}
+
+/* The slot of network `net` (g->mu held), or NULL; with `make`, a new
+ * one when it has none: a free slot, else the least recently failed one
+ * that is not blocked, cleared; when every slot is blocked, the shared
+ * overflow slot. A flood of new networks thus never frees a block. */
+static lbd_auth_slot *
+guard_slot(lbd_auth_guard *g, const char *net, double now, int make)
+{
+	lbd_auth_slot *lru = NULL;
 
 	for (int i = 0; i < LBD_AUTH_PEERS; i++) {
-		if (g->peers[i].peer[0] != '\0' && strcmp(g->peers[i].peer, peer) == 0)
-			return i;
-		if (g->peers[i].last < g->peers[lru].last)
-			lru = i;
+		lbd_auth_slot *e = &g->peers[i];
+
+		if (e->net[0] != '\0' && strcmp(e->net, net) == 0)
+			return e;
+		if (e->until > now)
+			continue;
+		if (lru == NULL || e->net[0] == '\0' ||
+		    (lru->net[0] != '\0' && e->last < lru->last))
+			lru = e;
 	}
 	if (!make)
-		return -1;
-	memset(&g->peers[lru], 0, sizeof g->peers[lru]);
-	snprintf(g->peers[lru].peer, sizeof g->peers[lru].peer, "%s", peer);
+		return g->overflow.until > now ? &g->overflow : NULL;
+	if (lru == NULL)
+		return &g->overflow;
+	memset(lru, 0, sizeof *lru);
+	snprintf(lru->net, sizeof lru->net, "%s", net);
 	return lru;
 }
 
-/* Seconds the peer is refused for (0: not). Only peers that failed have
- * a slot, so a request that passes costs one look-up. */
+/* Seconds net is refused for (0: not). */
 static int
-guard_wait(lbd_auth_guard *g, const char *peer)
+guard_wait(lbd_auth_guard *g, const char *net)
 {
 	double now = lb_clock_mono();
-	int i, wait = 0;
+	lbd_auth_slot *e;
+	int wait = 0;
 
 	pthread_mutex_lock(&g->mu);
-	i = guard_slot(g, peer, 0);
-	if (i >= 0 && g->peers[i].until > now)
-		wait = (int)(g->peers[i].until - now) + 1;
+	e = guard_slot(g, net, now, 0);
+	if (e != NULL && e->until > now)
+		wait = (int)(e->until - now) + 1;
 	pthread_mutex_unlock(&g->mu);
 	return wait;
 }
 
-/* Note a wrong token (failed) or a right one from peer. */
+/* Count a wrong token from net, refused or not: a network that keeps
+ * guessing in its block makes it longer. */
 static void
-guard_note(lbd_auth_guard *g, const char *peer, int failed)
+guard_fail(lbd_auth_guard *g, const char *net)
 {
 	double now = lb_clock_mono();
-	int i;
+	lbd_auth_slot *e;
 
 	pthread_mutex_lock(&g->mu);
-	i = guard_slot(g, peer, failed);
-	if (i < 0) {
-		pthread_mutex_unlock(&g->mu);
-		return;
+	e = guard_slot(g, net, now, 1);
+	if (now - e->first > LBD_AUTH_WINDOW_S && e->until <= now) {
+		e->fails = 0;
+		e->first = now;
 	}
-	if (!failed) {		/* the right token: forgiven */
-		memset(&g->peers[i], 0, sizeof g->peers[i]);
-		pthread_mutex_unlock(&g->mu);
-		return;
-	}
-	if (now - g->peers[i].first > LBD_AUTH_WINDOW_S) {
-		g->peers[i].fails = 0;
-		g->peers[i].first = now;
-	}
-	if (++g->peers[i].fails >= LBD_AUTH_FAILS) {
-		int n = g->peers[i].fails - LBD_AUTH_FAILS;
+	if (++e->fails >= LBD_AUTH_FAILS) {
+		int n = e->fails - LBD_AUTH_FAILS, fresh = e->until <= now;
 		double block = n < 9 ? (double)(1 << n) : LBD_AUTH_BLOCK_MAX_S;
 
-		g->peers[i].until = now + (block < LBD_AUTH_BLOCK_MAX_S ?
-					   block : LBD_AUTH_BLOCK_MAX_S);
-		lbd_log("auth: %d wrong tokens from %s: refused for %.0f s",
-			g->peers[i].fails, peer, g->peers[i].until - now);
+		e->until = now + (block < LBD_AUTH_BLOCK_MAX_S ?
+				  block : LBD_AUTH_BLOCK_MAX_S);
+		/* once a block, not once a guess */
+		if (fresh)
+			lbd_log("auth: %d wrong tokens from %s: tokens that cannot be right refused for %.0f s",
+				e->fails, e == &g->overflow ?
+				"untracked networks" : e->net, e->until - now);
 	}
-	g->peers[i].last = now;
+	e->last = now;
 	pthread_mutex_unlock(&g->mu);
 }
 
 int
 lbd_auth_request(lbd_request *r, enum MHD_Result *ret)
 {
-	const char *h;
-	char peer[64];
-	int wait;
+	uint8_t got[SHA256_DIGEST_SIZE];
+	const char *h, *t;
+	char peer[64], net[64];
+	size_t n = 0;
+	int wait, plausible = 0;
 
 	if (lbd_srv(r)->tokens == NULL)
 		return 1;
-	lbd_peer(r, peer, sizeof peer);
-	if ((wait = guard_wait(&lbd_srv(r)->guard, peer)) > 0) {
-		char secs[16];
-		const char *hdrs[] = { MHD_HTTP_HEADER_RETRY_AFTER, secs, NULL };
-
-		snprintf(secs, sizeof secs, "%d", wait);
-		*ret = lbd_reply_error_hdrs(r, 429, hdrs, "too_many_failures",
-					    NULL,
-					    "too many wrong tokens from this address: retry later");
-		return 0;
-	}
 	h = lbd_header(r, MHD_HTTP_HEADER_AUTHORIZATION);
-	if (lbd_auth_match(lbd_srv(r)->tokens, h)) {
-		guard_note(&lbd_srv(r)->guard, peer, 0);
-		return 1;
+	t = bearer(h, &n);
+	if (t != NULL) {
+		/* the right token first: others' failures never refuse it */
+		digest(t, n, got);
+		if (match_digest(lbd_srv(r)->tokens, got, &plausible))
+			return 1;
+		explicit_bzero(got, sizeof got);
 	}
-	/* a wrong token is a guess; no token is a client that was not told */
-	if (h != NULL)
-		guard_note(&lbd_srv(r)->guard, peer, 1);
+	/* no token is a client that was not told: 401, not counted */
+	if (h != NULL) {
+		lbd_peer(r, peer, sizeof peer);
+		network_of(peer, net, sizeof net);
+		/* in a backoff, a guess is not even compared: only a token
+		 * whose digest begins like a real one's is (see auth.h) */
+		if (!plausible &&
+		    (wait = guard_wait(&lbd_srv(r)->guard, net)) > 0) {
+			char secs[16];
+			const char *hdrs[] = { MHD_HTTP_HEADER_RETRY_AFTER, secs, NULL };
+
+			guard_fail(&lbd_srv(r)->guard, net);
+			snprintf(secs, sizeof secs, "%d", wait);
+			*ret = lbd_reply_error_hdrs(r, 429, hdrs, "too_many_failures",
+						    NULL,
+						    "too many wrong tokens from this network: retry later");
+			return 0;
+		}
+		guard_fail(&lbd_srv(r)->guard, net);
+	}
 	{
 		const char *hdrs[] = {
 			MHD_HTTP_HEADER_WWW_AUTHENTICATE,

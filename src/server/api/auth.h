@@ -9,35 +9,55 @@
 #include "core/error.h"
 #include "server/http/http.h"
 
-/* Failed authentications per peer address, for a backoff: after
- * LBD_AUTH_FAILS wrong tokens within LBD_AUTH_WINDOW_S seconds, the peer
- * is refused (429 with Retry-After) for 1 s, doubling with each further
- * failure up to LBD_AUTH_BLOCK_MAX_S. A fixed table: the least recently
- * failed peer makes room. */
+/* The backoff after wrong tokens (see litblitd(8), "Authentication").
+ * Failures are counted per network, a /24 for IPv4 and a /64 for IPv6
+ * (an address is in its network): after LBD_AUTH_FAILS wrong tokens
+ * within LBD_AUTH_WINDOW_S seconds the network is blocked for 1 s,
+ * doubling with each further failure (refused ones too) up to
+ * LBD_AUTH_BLOCK_MAX_S. A block
+ * refuses (429) only tokens that cannot be right: those whose digest does
+ * not begin with the LBD_AUTH_PREFIX bytes of any configured token's. So
+ * a right token is always checked and never refused for others' wrong
+ * ones, while guesses from a blocked network are not even compared. The
+ * table is bounded: a new network takes the least recently failed slot
+ * that is not blocked; when every slot is blocked, failures count in one
+ * shared overflow slot, which then blocks for every untracked network. */
 #define LBD_AUTH_FAILS 10
 #define LBD_AUTH_WINDOW_S 60
 #define LBD_AUTH_BLOCK_MAX_S 300
 #define LBD_AUTH_PEERS 256
+#define LBD_AUTH_PREFIX 4
+
+typedef struct lbd_auth_slot {
+	char net[64];		/* "192.0.2.0/24", "2001:db8::/64"; "" free */
+	int fails;
+	double first, last, until;	/* CLOCK_MONOTONIC */
+} lbd_auth_slot;
 
 typedef struct lbd_auth_guard {
 	pthread_mutex_t mu;
-	struct {
-		char peer[64];
-		int fails;
-		double first, last, until;	/* CLOCK_MONOTONIC */
-	} peers[LBD_AUTH_PEERS];
+	lbd_auth_slot peers[LBD_AUTH_PEERS];
+	lbd_auth_slot overflow;	/* every network without a slot */
 } lbd_auth_guard;
 
 void lbd_auth_guard_init(lbd_auth_guard *g);
 void lbd_auth_guard_destroy(lbd_auth_guard *g);
 
-/* Read the tokens file: one token per line, surrounding blanks trimmed,
- * blank lines and lines starting with '#' ignored. A file readable by
- * every user is accepted with a warning in the log. On success *tokens is
- * a malloc'd NULL-terminated array of malloc'd strings (free it with
- * lbd_auth_free); a file without any token is an error, as it would lock
- * every client out. -1 with err (LB_EIO, LB_EINVAL), *tokens untouched. */
-int lbd_auth_load(const char *path, char ***tokens, lb_error *err);
+/* Read the tokens file: one token per line, or "admin TOKEN" for a token
+ * that sees every client's jobs and assets; surrounding blanks trimmed,
+ * blank lines and lines starting with '#' ignored. The file is opened
+ * without blocking and must be a regular file (a FIFO or a device is
+ * refused at once). A file readable by every user is accepted with a
+ * warning in the log. Two tokens whose client names (lbd_auth_client)
+ * would be the same are refused. On success *tokens is a malloc'd
+ * NULL-terminated array of malloc'd strings, every token (free it with
+ * lbd_auth_free), and, when admins is not NULL, *admins the client names
+ * ("token:<12 hex>") of the admin tokens, NULL-terminated (possibly
+ * empty; lbd_auth_free too). A file without any token is an error, as it
+ * would lock every client out. -1 with err (LB_EIO, LB_EINVAL, LB_ELIMIT),
+ * *tokens and *admins untouched. */
+int lbd_auth_load(const char *path, char ***tokens, char ***admins,
+		  lb_error *err);
 
 /* Free what lbd_auth_load returned; NULL is a no-op. */
 void lbd_auth_free(char **tokens);
@@ -58,10 +78,33 @@ void lbd_auth_client(lbd_request *r, char *buf, size_t cap);
  * queued): the check made before a request body is read. */
 int lbd_auth_credentials_ok(lbd_request *r);
 
+/* 1 if r's client is an admin token (see lbd_auth_load). */
+int lbd_auth_is_admin(lbd_request *r);
+
+/* The owner r's jobs and assets get and the owner filter of what it may
+ * see: NULL when every client sees everything (no tokens, or an admin
+ * token), else its client name (lbd_auth_client) in buf
+ * (LBD_CLIENT_MAX bytes). */
+const char *lbd_auth_scope(lbd_request *r, char *buf, size_t cap);
+
+/* 1 if r may see job id: no tokens, an admin token, or the token that
+ * submitted it. A job r may not see is answered exactly as one that does
+ * not exist. */
+int lbd_auth_may_see_job(lbd_request *r, const char *id);
+
+/* 1 if r may read asset id: no tokens, an admin token, a token that
+ * uploaded those bytes (lbd_store_asset_owned), or the owner of a job
+ * that uses it (lbd_sched_client_uses_asset). */
+int lbd_auth_may_read_asset(lbd_request *r, const char *id);
+
+/* Record r's client as an owner of stored asset id (a no-op without
+ * tokens): 0, or -1 with err. */
+int lbd_auth_claim_asset(lbd_request *r, const char *id, lb_error *err);
+
 /* Check r against its server's tokens (NULL: no authentication, always 1).
- * A peer in its backoff gets 429 "too_many_failures" with Retry-After,
- * whatever it sends; a wrong token counts a failure, a right one clears
- * them.
+ * A right token always passes. A wrong one from a network in its backoff
+ * gets 429 "too_many_failures" with Retry-After when it cannot be right
+ * (see LBD_AUTH_PREFIX); any other wrong one counts a failure.
  * On failure queues 401 with "WWW-Authenticate: Bearer" and a JSON error
  * and returns 0; *ret receives what queueing returned. */
 int lbd_auth_request(lbd_request *r, enum MHD_Result *ret);

@@ -67,10 +67,12 @@ lbd_server_close(lbd_server *srv, int stop_s)
 		lbd_sched_free(srv->sched, stop_s);
 	lbd_store_free(srv->store);
 	lbd_auth_free(srv->tokens);
+	lbd_auth_free(srv->admins);
 	if (srv->guard_ready)
 		lbd_auth_guard_destroy(&srv->guard);
 	srv->guard_ready = 0;
 	srv->sched = NULL;
 	srv->store = NULL;
 	srv->tokens = NULL;
+	srv->admins = NULL;
 }

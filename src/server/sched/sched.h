@@ -117,6 +117,18 @@ int lbd_sched_job_views(lbd_sched *s, int filter, int limit,
 
 void lbd_job_view_release(lbd_job_view *v);
 
+/* Ownership (the API's, see lbd_auth_scope): lbd_sched_job_views_of is
+ * lbd_sched_job_views of `client`'s jobs only (NULL: everyone's);
+ * lbd_sched_job_owner is 1 if job id exists (as lbd_sched_job_view sees
+ * it) and was submitted by `client`, else 0; lbd_sched_client_uses_asset
+ * is 1 if one of `client`'s jobs names asset id (exemplar, normals,
+ * guide.position), else 0. */
+int lbd_sched_job_views_of(lbd_sched *s, const char *client, int filter,
+			   int limit, lbd_job_view **out, int *n);
+int lbd_sched_job_owner(lbd_sched *s, const char *id, const char *client);
+int lbd_sched_client_uses_asset(lbd_sched *s, const char *client,
+				const char *id);
+
 /* Warnings, one per line (NULL: none), as a JSON array of strings (the
  * form status.json keeps them in); new reference, NULL out of memory. */
 json_t *lbd_sched_warnings_json(const char *warnings);

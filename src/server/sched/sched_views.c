@@ -84,6 +84,57 @@ int
 lbd_sched_job_views(lbd_sched *s, int filter, int limit, lbd_job_view **out,
 		    int *n)
 {
+	return lbd_sched_job_views_of(s, NULL, filter, limit, out, n);
+}
+
+int
+lbd_sched_job_owner(lbd_sched *s, const char *id, const char *owner)
+{
+	int rc;
+	job *j;
+
+	pthread_mutex_lock(&s->mu);
+	j = lbd_job_find(s, id);
+	rc = j != NULL && (!j->deleting || j->remove_pending) &&
+	     strcmp(j->cl->name, owner) == 0;
+	pthread_mutex_unlock(&s->mu);
+	return rc;
+}
+
+static int
+names_asset(const lb_spec *sp, const char *id)
+{
+	if (sp->exemplar != NULL && strcmp(sp->exemplar, id) == 0)
+		return 1;
+	for (int i = 0; i < sp->n_normals; i++)
+		if (sp->normals[i] != NULL && strcmp(sp->normals[i], id) == 0)
+			return 1;
+	for (int i = 0; i < sp->n_position && sp->position != NULL; i++)
+		if (sp->position[i] != NULL && strcmp(sp->position[i], id) == 0)
+			return 1;
+	return 0;
+}
+
+int
+lbd_sched_client_uses_asset(lbd_sched *s, const char *owner, const char *id)
+{
+	int rc = 0;
+
+	pthread_mutex_lock(&s->mu);
+	for (int i = 0; i < s->njobs && !rc; i++) {
+		const job *j = s->jobs[i];
+
+		rc = !j->deleting && strcmp(j->cl->name, owner) == 0 &&
+		     names_asset(&j->spec, id);
+	}
+	pthread_mutex_unlock(&s->mu);
+	return rc;
+}
+
+int
+lbd_sched_job_views_of(lbd_sched *s, const char *owner, int filter,
+		       int limit, lbd_job_view **out, int *n)
+{
 	lbd_job_view *v;
 	int rc = 0;
 
@@ -96,7 +147,8 @@ lbd_sched_job_views(lbd_sched *s, int filter, int limit, lbd_job_view **out,
 	for (int i = s->njobs - 1; i >= 0 && rc == 0; i--) {
 		const job *j = s->jobs[i];
 
-		if (j->deleting || (filter >= 0 && (int)j->status != filter))
+		if (j->deleting || (filter >= 0 && (int)j->status != filter) ||
+		    (owner != NULL && strcmp(j->cl->name, owner) != 0))
 			continue;
 		if (limit > 0 && *n >= limit)
 			break;

@@ -169,7 +169,8 @@ store_open(const char *dir, int *lock, lb_error *err)
 		n--;
 	if (n >= sizeof s->dir ||
 	    lbd_store_fmt_path(s->assets, sizeof s->assets, "%.*s/assets", (int)n, dir) < 0 ||
-	    lbd_store_fmt_path(s->jobs, sizeof s->jobs, "%.*s/jobs", (int)n, dir) < 0) {
+	    lbd_store_fmt_path(s->jobs, sizeof s->jobs, "%.*s/jobs", (int)n, dir) < 0 ||
+	    lbd_store_fmt_path(s->owners, sizeof s->owners, "%.*s/owners", (int)n, dir) < 0) {
 		lb_error_set(err, LB_EINVAL, NULL, "state dir path is too long: %s",
 			     dir);
 		goto fail;
@@ -178,7 +179,8 @@ store_open(const char *dir, int *lock, lb_error *err)
 	s->dir[n] = '\0';
 	if (lb_file_mkdir_p(s->dir, 0755, NULL, err) < 0 ||
 	    lb_file_mkdir_p(s->assets, 0755, NULL, err) < 0 ||
-	    lb_file_mkdir_p(s->jobs, 0755, NULL, err) < 0)
+	    lb_file_mkdir_p(s->jobs, 0755, NULL, err) < 0 ||
+	    lb_file_mkdir_p(s->owners, 0755, NULL, err) < 0)
 		goto fail;
 	if (lock != NULL && lbd_store_lock_take(s, lock, err) < 0)
 		goto fail;

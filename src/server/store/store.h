@@ -4,6 +4,7 @@
  *
  *   STATE/lock                        the daemon's: flock'd, its pid
  *   STATE/assets/<64 hex>.png
+ *   STATE/owners/<64 hex>             who uploaded it: a client a line
  *   STATE/jobs/<32 hex>/spec.json     the job with defaults applied
  *   STATE/jobs/<32 hex>/status.json   status, times, error
  *   STATE/jobs/<32 hex>/<layer>_NNNN.png
@@ -56,6 +57,16 @@ int lbd_store_asset_path(const lbd_store *s, const char *id, char *path,
 
 /* 1 if the asset exists, 0 if not (or the id is malformed). */
 int lbd_store_asset_exists(const lbd_store *s, const char *id);
+
+/* Asset owners (store_owner.c): the clients (lbd_auth_client's names)
+ * that stored or used asset id's bytes. lbd_store_asset_own records one
+ * (once; 0, or -1 with err: LB_EINVAL for a bad id or name, LB_ENOSPACE,
+ * LB_EIO); lbd_store_asset_owned is 1 if `owner` is one, else 0. The
+ * owners go with the asset (garbage collection, eviction). */
+int lbd_store_asset_own(lbd_store *s, const char *id, const char *owner,
+			lb_error *err);
+int lbd_store_asset_owned(const lbd_store *s, const char *id,
+			  const char *owner);
 
 /* A new random job id (getrandom): 32 lowercase hex. 0 or -1 with err. */
 int lbd_store_new_job_id(char id[LBD_JOB_ID_LEN + 1], lb_error *err);

@@ -232,7 +232,12 @@ lbd_store_make_room(lbd_store *s, uint64_t bytes, int *evicted,
 
 		if (lbd_store_fmt_path(p, sizeof p, "%s/%s", s->assets,
 				       v[i].name) == 0 && unlink(p) == 0) {
+			char hex[HEX_LEN + 1];
+
+			memcpy(hex, v[i].name, HEX_LEN);
+			hex[HEX_LEN] = '\0';
 			lbd_store_uncount(s, v[i].size);
+			lbd_store_owners_drop(s, hex);
 			(*evicted)++;
 		}
 	}

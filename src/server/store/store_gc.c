@@ -222,10 +222,14 @@ lbd_store_gc_assets(lbd_store *s, int min_age_s)
 			continue;
 		if (unlink(p) == 0) {
 			lbd_store_uncount(s, (uint64_t)st.st_size);
+			lbd_store_owners_drop(s, hex);
 			removed++;
 		}
 	}
 	closedir(d);
 	hexset_free(&refs);
+	/* owners a crash left without their asset */
+	(void)lbd_store_owners_sweep(s, min_age_s > STALE_TEMP_S ? min_age_s :
+				     STALE_TEMP_S);
 	return removed;
 }

@@ -30,6 +30,7 @@ struct lbd_store {
 	char dir[PATH_MAX];
 	char assets[PATH_MAX];
 	char jobs[PATH_MAX];
+	char owners[PATH_MAX];		/* who uploaded each asset */
 	uint64_t budget;		/* max_store_bytes; 0 = none */
 	_Atomic uint64_t used;		/* bytes of the files in the state
 					 * dir, kept with a budget only */
@@ -68,6 +69,12 @@ int lbd_store_asset_id_ok(const char *id);
  * removed. */
 int lbd_store_refs(const lbd_store *s, char ***refs, size_t *n);
 void lbd_store_refs_free(char **refs, size_t n);
+
+/* store_owner.c: remove the owners file of the asset <hex> (with the
+ * asset); remove those whose asset is gone and that are at least
+ * min_age_s old, returning how many went. */
+void lbd_store_owners_drop(lbd_store *s, const char *hex);
+int lbd_store_owners_sweep(lbd_store *s, int min_age_s);
 
 /* qsort/bsearch comparison of two char * (strcmp). */
 int lbd_store_cmp_str(const void *a, const void *b);
