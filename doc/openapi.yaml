@@ -10,7 +10,8 @@
 openapi: 3.1.0
 info:
   title: litblitd
-  # the build writes the package version here (PACKAGE_VERSION)
+  # the build writes the package version here (PACKAGE_VERSION); a daemon
+  # with server_tokens = off serves "0" instead, which hides its version
   version: 0.1.0
   summary: The litblit render service
   description: |
@@ -30,8 +31,17 @@ info:
     every operation here that does not say `security: []` needs
     `Authorization: Bearer <token>`; missing or wrong is `401 unauthorized`,
     answered before routing (so a path under /api/ without a token is 401,
-    never 404 or 405). Ten wrong tokens from one address within a minute
-    refuse it with `429 too_many_failures` for `Retry-After` seconds.
+    never 404 or 405). Ten wrong tokens from one network (its /24 or /64)
+    within a minute block it for `Retry-After` seconds: tokens from it that
+    cannot be right get `429 too_many_failures` without being compared; a
+    right token is always served.
+
+    **Ownership.** With tokens, jobs and assets belong to the token that
+    made them (an asset: the tokens that uploaded its bytes, or own a job
+    that uses it). Another token's job or asset is answered exactly as one
+    that does not exist (`404 no_such_job`, `404 no_such_asset`, `422
+    unknown_asset`), and the job list shows one's own jobs. An admin token
+    (`admin TOKEN` in the tokens file) sees everything.
     A daemon without tokens serves every operation without one and ignores
     the header; `GET /api/v1/info` says which (`auth`).
 
@@ -209,7 +219,7 @@ paths:
         '401':
           $ref: '#/components/responses/Unauthorized'
         '404':
-          description: '`no_such_asset`: no such asset, or not an asset id'
+          description: '`no_such_asset`: no such asset, not an asset id, or another token''s asset'
           content:
             application/json:
               schema:
@@ -1175,6 +1185,8 @@ paths:
       responses:
         '200':
           description: the OpenAPI 3.1 description of this API
+            (`info.version` the daemon's version, or "0" under
+            `server_tokens = off`)
           headers:
             ETag:
               $ref: '#/components/headers/ContentETag'
@@ -1527,7 +1539,7 @@ components:
                   code:
                     const: not_found
     NoSuchJob:
-      description: '`no_such_job`: no such job (also for anything that is not a job id)'
+      description: '`no_such_job`: no such job (also for anything that is not a job id, and for another token''s job)'
       content:
         application/json:
           schema:

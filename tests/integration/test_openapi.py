@@ -696,7 +696,10 @@ def with_tokens(C, d):
     for i in range(10):
         call(C, d, "wrong token %d" % (i + 1), "GET", "/api/v1/jobs", (401,),
              token="wrong-token-%02d-xxxxxxxxxxxxxxxxxxxx" % i)
-    call(C, d, "the backoff", "GET", "/api/v1/jobs", (429,), token=GOOD)
+    call(C, d, "the backoff", "GET", "/api/v1/jobs", (429,),
+         token="wrong-token-10-xxxxxxxxxxxxxxxxxxxx")
+    call(C, d, "the right token during the backoff", "GET", "/api/v1/jobs",
+         (200,), token=GOOD)
     call(C, d, "the backoff spares public routes", "GET",
          "/api/v1/openapi.json", (200,))
 

@@ -112,8 +112,12 @@ def ownership(exe, cli, tmp):
                 got[2] == (want[2] or "").replace(UNKNOWN_JOB, jid),
                 "B: %s %s is 404 no_such_job, as an unknown id" % (
                     method, path.replace(jid, "{A's job}")), (got, want))
-    R.check(head_status(d, "GET", "/api/v1/jobs/" + jid, TA)[0] == 200,
-            "A's job is still there after B's DELETE and cancel", "")
+    doc = d.request("GET", "/api/v1/jobs/" + jid, token=TA).try_json() or {}
+    la = d.request("GET", "/api/v1/jobs", token=TA).json()["jobs"]
+    R.check(doc.get("status") == "succeeded" and
+            [j["id"] for j in la] == [jid],
+            "A's job is still there, succeeded, after B's DELETE and "
+            "cancel", (doc.get("status"), la))
     lb = d.request("GET", "/api/v1/jobs", token=TB).json()["jobs"]
     la = d.request("GET", "/api/v1/jobs", token=TA).json()["jobs"]
     R.check(lb == [] and [j["id"] for j in la] == [jid],

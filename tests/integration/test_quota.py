@@ -87,10 +87,21 @@ def slow_job(ex, nm, frames, **more):
     return doc
 
 
+def upload_as(d, tok, *datas):
+    """Upload the same bytes as client tok too: a token may use only
+    assets it uploaded (issue 23), and the same bytes are stored once."""
+    for data in datas:
+        r = d.request("POST", "/api/v1/assets", body=data, token=tok,
+                      headers={"Content-Type": "image/png"})
+        if r.status not in (200, 201):
+            raise lt.DaemonError("POST /api/v1/assets as %s: %r" % (tok, r))
+
+
 def quotas(d, EX, NM):
     """max_client_frames = 20."""
     ex = d.upload_id(EX)
     nm = d.upload_id(NM)
+    upload_as(d, TOK_B, EX, NM)
     ids = []
     for n in (8, 8):
         r = submit(d, TOK_A, slow_job(ex, nm, n))
@@ -161,6 +172,7 @@ def fairness(d, EX, NM):
     submits one of 3 frames."""
     ex = d.upload_id(EX)
     nm = d.upload_id(NM)
+    upload_as(d, TOK_B, EX, NM)
     flood = []
     for _ in range(4):
         r = submit(d, TOK_A, slow_job(ex, nm, 6))
@@ -196,6 +208,7 @@ def running_cap(d, EX, NM):
     """max_client_running_jobs = 1."""
     ex = d.upload_id(EX)
     nm = d.upload_id(NM)
+    upload_as(d, TOK_B, EX, NM)
     a1 = submit(d, TOK_A, slow_job(ex, nm, 4)).json()["id"]
     a2 = submit(d, TOK_A, slow_job(ex, nm, 2)).json()["id"]
     b1 = submit(d, TOK_B, slow_job(ex, nm, 2)).json()["id"]

@@ -1,5 +1,6 @@
-/* The state dir: content-addressed assets, strict ids, job folders, the
- * job list and the garbage collection of unreferenced assets. */
+/* The state dir: content-addressed assets and their owners, strict ids,
+ * job folders, the job list and the garbage collection of unreferenced
+ * assets. */
 #include "testutil.h"
 
 #include <dirent.h>
@@ -111,6 +112,55 @@ test_asset_put(void **state)
 	assert_string_not_equal(id, id2);
 	/* path too small for the buffer */
 	assert_int_equal(lbd_store_asset_path(fx->s, id, path, 8, &err), -1);
+}
+
+/* Owners of an asset: recorded once each, read back, a line a crash cut
+ * short never counts, and they go with the asset. */
+static void
+test_asset_owners(void **state)
+{
+	fixture *fx = *state;
+	char id[LBD_ASSET_ID_LEN + 1], path[PATH_MAX], *text = NULL;
+	size_t len = 0;
+	lb_error err;
+	int created, fd;
+
+	assert_int_equal(lbd_store_put_asset(fx->s, "loose", 5, id, &created,
+					     &err), 0);
+	assert_false(lbd_store_asset_owned(fx->s, id, "token:aaaaaaaaaaaa"));
+	assert_int_equal(lbd_store_asset_own(fx->s, id, "token:aaaaaaaaaaaa",
+					     &err), 0);
+	assert_int_equal(lbd_store_asset_own(fx->s, id, "token:aaaaaaaaaaaa",
+					     &err), 0);
+	assert_int_equal(lbd_store_asset_own(fx->s, id, "token:bbbbbbbbbbbb",
+					     &err), 0);
+	assert_true(lbd_store_asset_owned(fx->s, id, "token:aaaaaaaaaaaa"));
+	assert_true(lbd_store_asset_owned(fx->s, id, "token:bbbbbbbbbbbb"));
+	/* whole lines only: no prefix, no other name */
+	assert_false(lbd_store_asset_owned(fx->s, id, "token:aaaaaa"));
+	assert_false(lbd_store_asset_owned(fx->s, id, "token:cccccccccccc"));
+	assert_false(lbd_store_asset_owned(fx->s, id, ""));
+	assert_int_equal(lbd_store_asset_own(fx->s, id, "two\nlines", &err), -1);
+	assert_int_equal(lbd_store_asset_own(fx->s, "sha256:../x", "token:a",
+					     &err), -1);
+	/* each owner once, one a line */
+	snprintf(path, sizeof path, "%s/owners/%s", lbd_store_dir(fx->s),
+		 id + 7);
+	assert_int_equal(lb_file_read(path, 4096, (unsigned char **)&text, &len,
+				      &err), 0);
+	assert_int_equal(len, 38);
+	assert_memory_equal(text, "token:aaaaaaaaaaaa\ntoken:bbbbbbbbbbbb\n", 38);
+	free(text);
+	/* a last line without its newline (a cut write) does not count */
+	fd = open(path, O_WRONLY | O_APPEND);
+	assert_true(fd >= 0);
+	assert_int_equal(write(fd, "token:dddddddddddd", 18), 18);
+	close(fd);
+	assert_false(lbd_store_asset_owned(fx->s, id, "token:dddddddddddd"));
+	/* collected with its asset */
+	assert_int_equal(lbd_store_gc_assets(fx->s, 0), 1);
+	assert_false(path_exists(path));
+	assert_false(lbd_store_asset_owned(fx->s, id, "token:aaaaaaaaaaaa"));
 }
 
 static void
@@ -517,6 +567,8 @@ main(void)
 	const struct CMUnitTest tests[] = {
 		cmocka_unit_test_setup_teardown(test_open, setup, teardown),
 		cmocka_unit_test_setup_teardown(test_asset_put, setup, teardown),
+		cmocka_unit_test_setup_teardown(test_asset_owners, setup,
+						teardown),
 		cmocka_unit_test_setup_teardown(test_asset_bad_ids, setup,
 						teardown),
 		cmocka_unit_test_setup_teardown(test_job_ids, setup, teardown),
