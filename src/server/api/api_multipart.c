@@ -279,14 +279,18 @@ lbd_api_parts_store(lbd_request *r, lbd_parts *p, enum MHD_Result *ret)
 		lbd_upload *u = &p->all[i];
 		unsigned st = 0;
 		const char *code = NULL;
+		int rc = lbd_api_put_image(lbd_srv(r), u->part->data,
+					   u->part->len, &u->a, &st, &code,
+					   &err);
 
-		if (lbd_api_put_image(lbd_srv(r), u->part->data, u->part->len,
-				      &u->a, &st, &code, &err) != 0 ||
-		    /* the uploader may read it back */
-		    (lbd_auth_claim_asset(r, u->a.id, &err) != 0 &&
-		     (st = err.code == LB_ENOSPACE ? 507 : 500,
-		      code = err.code == LB_ENOSPACE ? "insufficient_storage" :
-		      "store_failed", 1))) {
+		/* the uploader may read it back */
+		if (rc == 0 && lbd_auth_claim_asset(r, u->a.id, &err) != 0) {
+			rc = -1;
+			st = err.code == LB_ENOSPACE ? 507 : 500;
+			code = err.code == LB_ENOSPACE ? "insufficient_storage" :
+			       "store_failed";
+		}
+		if (rc != 0) {
 			*ret = lbd_reply_error(r, st, code, u->field,
 					       "%s part (\"%.80s\"): %s",
 					       u->part->name,
