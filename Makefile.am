@@ -103,6 +103,7 @@ libsched_la_SOURCES = \
 	src/server/sched/sched_check.c src/server/sched/sched_fair.c \
 	src/server/sched/sched_assets.c src/server/sched/preview.c \
 	src/server/sched/preview.h \
+	src/server/sched/verify.c src/server/sched/verify.h \
 	src/server/sched/sched_job.c src/server/sched/sched_work.c \
 	src/server/sched/sched_recover.c src/server/sched/sched_slurm.c \
 	src/server/sched/sched_spawn.c src/server/sched/sched_export.c
@@ -266,7 +267,7 @@ integration_tests = tests/integration/test_api.py tests/integration/test_securit
 	tests/integration/test_quota.py tests/integration/test_openapi.py \
 	tests/integration/test_preview.py tests/integration/test_export.py \
 	tests/integration/test_trust.py tests/integration/test_inputs.py \
-	tests/integration/test_systemd.sh
+	tests/integration/test_upload_verify.py tests/integration/test_systemd.sh
 # Tests that need the machine to themselves: valgrind runs all of a
 # program's threads on one core, and the soak loads the daemon with clients
 # on both. `make check` runs them after the parallel part, one at a time

@@ -8,6 +8,7 @@
 
 #include <openexr.h>
 
+#include "core/cancel.h"
 #include "io/png.h"
 
 /* The file in memory, and the library's last message for our error. */
@@ -514,6 +515,7 @@ struct rows {
 	void (*put)(void *ctx, int y, const float *row);
 	void *put_ctx;
 	int check_only;		/* decompress every chunk, unpack nothing */
+	const lb_cancel *cancel;	/* polled before each chunk; NULL: none */
 };
 
 /* The unpack step of a pipeline that only checks: the chunk has been read
@@ -552,6 +554,8 @@ decode_chunk(struct rows *r, exr_decode_pipeline_t *dec, int *first,
 {
 	exr_result_t rv;
 
+	if (lb_cancel_check(r->cancel, err) != 0)
+		return -1;
 	rv = *first ? exr_decoding_initialize(r->ctx, r->part, ci, dec)
 		    : exr_decoding_update(r->ctx, r->part, ci, dec);
 	if (rv != EXR_ERR_SUCCESS)
@@ -895,6 +899,13 @@ int
 lb_exr_verify(const void *buf, size_t len, uint64_t max_pixels,
 	      lb_exr_info *info, lb_error *err)
 {
+	return lb_exr_verify_until(buf, len, max_pixels, NULL, info, err);
+}
+
+int
+lb_exr_verify_until(const void *buf, size_t len, uint64_t max_pixels,
+		    const lb_cancel *cancel, lb_exr_info *info, lb_error *err)
+{
 	exr_context_t ctx = NULL;
 	struct src s;
 	lb_exr_info tmp;
@@ -922,6 +933,7 @@ lb_exr_verify(const void *buf, size_t len, uint64_t max_pixels,
 		r.c = 1;
 		r.want[0] = 0;
 		r.check_only = 1;
+		r.cancel = cancel;
 		r.put = put_nothing;
 		if (cl == NULL || cl->num_channels == 0)
 			continue;
@@ -930,6 +942,24 @@ lb_exr_verify(const void *buf, size_t len, uint64_t max_pixels,
 	}
 	rc = 0;
 out:
+	exr_finish(&ctx);
+	return rc;
+}
+
+int
+lb_exr_header(const void *buf, size_t len, uint64_t max_pixels,
+	      lb_exr_info *info, lb_error *err)
+{
+	exr_context_t ctx = NULL;
+	struct src s;
+	int rc;
+
+	memset(info, 0, sizeof *info);
+	if (max_pixels == 0)
+		max_pixels = LB_PNG_DEFAULT_MAX_PIXELS;
+	if (open_mem(&s, buf, len, &ctx, err) != 0)
+		return -1;
+	rc = check_header(ctx, &s, max_pixels, -1, info, err);
 	exr_finish(&ctx);
 	return rc;
 }

@@ -8,6 +8,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "core/cancel.h"
 #include "core/error.h"
 #include "core/guide.h"
 #include "core/image.h"
@@ -76,6 +77,18 @@ lb_image *lb_exr_decode(const void *buf, size_t len, uint64_t max_pixels,
  * every part decodes, without choosing a layer or keeping pixels. 0, or
  * -1 with the error a decode would give. */
 int lb_exr_verify(const void *buf, size_t len, uint64_t max_pixels,
+		  lb_exr_info *info, lb_error *err);
+
+/* lb_exr_verify that polls `cancel` (NULL: never) before each chunk and
+ * stops with its LB_ECANCELED error: the daemon's verify_timeout. */
+int lb_exr_verify_until(const void *buf, size_t len, uint64_t max_pixels,
+			const lb_cancel *cancel, lb_exr_info *info,
+			lb_error *err);
+
+/* The header and its limits only, as lb_exr_verify checks them (no layer
+ * chosen, no chunk read): info's size, parts, channels and bit depth. 0,
+ * or -1 with err. */
+int lb_exr_header(const void *buf, size_t len, uint64_t max_pixels,
 		  lb_exr_info *info, lb_error *err);
 
 #endif

@@ -50,6 +50,9 @@ lbd_config_defaults(lbd_config *c, int installed)
 	c->listen_port = 8080;
 	c->workers = 0;
 	c->max_upload_bytes = (size_t)64 << 20;
+	c->verify_threads = 2;
+	c->verify_queue = 8;
+	c->verify_timeout_s = 20;
 	c->max_pixels = 16777216;
 	c->max_frames = 2000;
 	c->max_k = 4096;
@@ -265,6 +268,9 @@ static const struct key {
 	{ "workers", K_INT, F(workers), 0, 1024, NULL },
 	{ "www_dir", K_PATH, F(www_dir), 0, 0, NULL },
 	{ "max_upload_bytes", K_SIZE, F(max_upload_bytes), 1024, (uint64_t)1 << 40, NULL },
+	{ "verify_threads", K_INT, F(verify_threads), 1, 64, NULL },
+	{ "verify_queue", K_INT, F(verify_queue), 0, 4096, NULL },
+	{ "verify_timeout", K_INT, F(verify_timeout_s), 1, 86400, NULL },
 	{ "max_pixels", K_U64, F(max_pixels), 1, (uint64_t)1 << 32, NULL },
 	{ "max_frames", K_INT, F(max_frames), 1, 9999, "frames" },
 	{ "max_k", K_INT, F(max_k), 1, 4096, "params.k" },

@@ -22,6 +22,12 @@ typedef struct lbd_config {
 	int workers;			/* 0 = number of cores */
 	char www_dir[PATH_MAX];		/* static files served at / */
 	size_t max_upload_bytes;	/* 64 MiB */
+	/* uploads are checked (every chunk decoded) on a pool of their own:
+	 * its threads, the checks that may wait beyond them, and each
+	 * check's time limit in seconds */
+	int verify_threads;		/* 2 */
+	int verify_queue;		/* 8 */
+	int verify_timeout_s;		/* 20 */
 	uint64_t max_pixels;		/* 16777216 */
 	int max_frames;			/* 2000 */
 	int max_k;			/* 4096 */

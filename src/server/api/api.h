@@ -8,9 +8,11 @@
 #include "server/http/http.h"
 #include "server/sched/preview.h"
 #include "server/sched/sched.h"
+#include "server/sched/verify.h"
 #include "server/store/store.h"
 
 typedef struct lbd_events lbd_events;	/* event streams (api_events.c) */
+typedef struct lbd_checks lbd_checks;	/* uploads being checked (api_assets.c) */
 
 /* Everything a handler may reach. One per daemon, filled by main (the
  * config, the tokens, the store, the scheduler); read-only once it
@@ -22,6 +24,7 @@ typedef struct lbd_server {
 	char **tokens;			/* NULL-terminated; NULL = no auth */
 	lbd_events *events;		/* open event streams (api_events.c) */
 	lbd_previewer *previewer;	/* POST /api/v1/preview (api_preview.c) */
+	lbd_verifier *verifier;		/* uploads' checks (api_assets.c) */
 	double started_at;		/* CLOCK_REALTIME seconds */
 	lbd_http http;			/* the HTTP layer serving the routes */
 	lbd_auth_guard guard;		/* failed authentications (auth.c) */
@@ -163,24 +166,48 @@ typedef struct lbd_asset {
 	size_t bytes;
 } lbd_asset;
 
-/* api_assets.c: check an uploaded PNG or OpenEXR file (told apart by its
- * magic number) exactly as POST /api/v1/assets does (header probe against
- * cfg.max_pixels before anything is allocated, then a full decode so
- * truncated or corrupt data is refused) and store it content-addressed. 0
- * with *out filled, or -1 with err and *status / *code set to the reply to
- * give (400 "bad_png" or "bad_exr", 413 "too_many_pixels", 503
- * "out_of_memory", 507 "insufficient_storage" when the disk is full, 500
- * "store_failed"). */
-int lbd_api_store_image(lbd_server *srv, const void *data, size_t len,
-			lbd_asset *out, unsigned *status, const char **code,
-			lb_error *err);
+/* api_assets.c: one upload to check (PNG or OpenEXR, told apart by its
+ * magic number): the caller fills data/len (which must stay valid until
+ * the request completes: r's body or parts), and `normals` when the file
+ * is a normal map, which an EXR must then hold a layer for (`layer`, a
+ * job's guide.layer, "" = the reader's choice: *.Normal, Normal, N,
+ * R,G,B). The check fills the rest: rc 0 with `a` (its id too, nothing
+ * stored), or -1 with err and the answer to give, status / code: 400
+ * "bad_png" or "bad_exr", 413 "too_many_pixels", 413 "verify_timeout"
+ * (its chunks took longer than verify_timeout to decode), 422
+ * "no_normal_layer" (err names the layers it has), 503 "out_of_memory" or
+ * "shutting_down". */
+typedef struct lbd_check {
+	const void *data;
+	size_t len;
+	int normals;
+	char layer[LB_EXR_LAYER_MAX];
+	/* results */
+	char id[LBD_ASSET_ID_LEN + 1];
+	int checked, rc;
+	lbd_asset a;
+	unsigned status;
+	const char *code;
+	lb_error err;
+} lbd_check;
 
-/* api_assets.c: lbd_api_store_image in two steps: check the file (*out
- * filled, its id too, nothing stored), then store what was checked (sets
- * a->created). Same errors. */
-int lbd_api_check_image(lbd_server *srv, const void *data, size_t len,
-			lbd_asset *out, unsigned *status, const char **code,
-			lb_error *err);
+/* api_assets.c: check r's n uploads `items` (malloc'd; taken) off the
+ * HTTP thread. Those whose bytes are stored already (their SHA-256 id
+ * exists) are checked at once from their header; the rest, in order up
+ * to the first refused, by one check on the verification pool, under
+ * verify_timeout, while r's connection is suspended. Uses r->priv, which
+ * must be free on the first call. Returns 0 with *out = the checked
+ * items (r's, valid until it completes; each item's rc says), 1 when r
+ * was suspended (*ret = MHD_YES: the handler returns it and is called
+ * again once the check is done, and calls this again with the same
+ * items, which then returns 0), or -1 with the answer queued (*ret): 429
+ * "too_many_uploads" with Retry-After when the pool is full, 503. */
+int lbd_api_checks_run(lbd_request *r, lbd_check *items, size_t n,
+		       lbd_check **out, enum MHD_Result *ret);
+
+/* api_assets.c: store an upload lbd_api_checks_run accepted (sets
+ * a->created): 507 "insufficient_storage" when the disk is full, 500
+ * "store_failed". */
 int lbd_api_put_image(lbd_server *srv, const void *data, size_t len,
 		      lbd_asset *a, unsigned *status, const char **code,
 		      lb_error *err);
@@ -213,13 +240,18 @@ typedef struct lbd_parts {
  * lbd_api_parts_collect sorts r's parts (one "job", at most one
  * "exemplar", any "normal" and "position" files; 400 bad_multipart
  * otherwise); lbd_api_parts_check checks the files as uploads are
- * (nothing stored); lbd_api_parts_point points the job document (an
+ * (lbd_api_checks_run: nothing stored; the normal maps against job's
+ * guide.layer), and returns 1 with *ret = MHD_YES when the request was
+ * suspended for that (the handler returns, is called again once the
+ * check is done and then runs the same calls again, which find the
+ * results); lbd_api_parts_point points the job document (an
  * object; anything else is left to the parser) at them: an absent
  * exemplar, normals or guide.position takes them in part order, a file
  * name the part's asset id; lbd_api_parts_store stores them. Free with
  * lbd_api_parts_free, whatever happened. */
 int lbd_api_parts_collect(lbd_request *r, lbd_parts *p, enum MHD_Result *ret);
-int lbd_api_parts_check(lbd_request *r, lbd_parts *p, enum MHD_Result *ret);
+int lbd_api_parts_check(lbd_request *r, const json_t *job, lbd_parts *p,
+			enum MHD_Result *ret);
 int lbd_api_parts_point(lbd_request *r, json_t *job, const lbd_parts *p,
 			enum MHD_Result *ret);
 int lbd_api_parts_store(lbd_request *r, lbd_parts *p, enum MHD_Result *ret);
@@ -244,7 +276,10 @@ int lbd_api_resolve_asset(void *ctx, const char *field, const char *ref,
  * ("exemplar", "normal", "position", as for POST /api/v1/jobs): the job
  * document with the parts' asset ids into spec, the parts checked and,
  * once the job is valid, stored. Returns the job part's object (the
- * caller's reference), or NULL with the answer queued (*ret). */
+ * caller's reference), or NULL with the answer queued (*ret), or NULL
+ * with r suspended while the files are checked (lbd_api_parts_check; *ret
+ * = MHD_YES, r->priv taken: the caller keeps no state of its own in
+ * r->priv before this returned a document). */
 json_t *lbd_api_multipart_job(lbd_request *r, const char *key, lb_spec *spec,
 			      enum MHD_Result *ret);
 

@@ -1,11 +1,14 @@
 /* POST /api/v1/assets and GET|HEAD /api/v1/assets/{id}: content-addressed
  * PNG and OpenEXR uploads, checked from the header before anything is
- * allocated and decoded once so truncated data is refused; plus the reply
- * helpers the other api_*.c handlers share (api.h). */
+ * allocated and decoded once so truncated data is refused, on the
+ * verification pool (sched/verify.h) while the request is suspended, or
+ * from the header alone when the same bytes are stored already; plus the
+ * reply helpers the other api_*.c handlers share (api.h). */
 #include <config.h>
 
 #include <errno.h>
 #include <fcntl.h>
+#include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -21,7 +24,9 @@
 #define MAX_ANCILLARY ((size_t)1 << 20)	/* PNG text and private chunks */
 
 /* The reply to a refused image: 413 over a limit, 503 out of memory, 400
- * bad_png / bad_exr for what is not a valid file of its kind. */
+ * bad_png / bad_exr for what is not a valid file of its kind; 413
+ * verify_timeout past the deadline, 503 shutting_down when the daemon
+ * stopped the check. */
 static int
 refused(const lb_error *err, lb_map_format f, unsigned *status,
 	const char **code)
@@ -32,6 +37,9 @@ refused(const lb_error *err, lb_map_format f, unsigned *status,
 	} else if (err->code == LB_ELIMIT) {
 		*status = 413;
 		*code = "too_many_pixels";
+	} else if (err->code == LB_ECANCELED) {
+		*status = MHD_HTTP_SERVICE_UNAVAILABLE;
+		*code = "shutting_down";
 	} else {
 		*status = MHD_HTTP_BAD_REQUEST;
 		*code = f == LB_MAP_EXR ? "bad_exr" : "bad_png";
@@ -39,50 +47,267 @@ refused(const lb_error *err, lb_map_format f, unsigned *status,
 	return -1;
 }
 
-int
-lbd_api_check_image(lbd_server *srv, const void *data, size_t len,
-		    lbd_asset *out, unsigned *status, const char **code,
-		    lb_error *err)
+/* c's file is an EXR the normal-map reader can read (the layer it would
+ * pick: guide.layer's, or *.Normal, Normal, N, R,G,B): 0, or -1 with the
+ * 422 no_normal_layer answer naming the layers the file has. Header only. */
+static int
+check_normals(lbd_server *srv, lbd_check *c)
 {
-	lb_map_format f = lb_map_sniff(data, len);
+	lb_exr_info xi;
+
+	if (!c->normals || lb_map_sniff(c->data, c->len) != LB_MAP_EXR)
+		return 0;
+	if (lb_exr_probe(c->data, c->len, srv->cfg.max_pixels,
+			 c->layer[0] != '\0' ? c->layer : NULL, &xi,
+			 &c->err) == 0)
+		return 0;
+	if (c->err.code == LB_EFORMAT && strcmp(c->err.field, "guide.layer") == 0) {
+		c->status = 422;
+		c->code = "no_normal_layer";
+		return -1;
+	}
+	return refused(&c->err, LB_MAP_EXR, &c->status, &c->code);
+}
+
+static void
+fill_asset(lbd_check *c, lb_map_format f, int w, int h, int channels,
+	   int bit_depth)
+{
+	lbd_asset *a = &c->a;
+
+	memset(a, 0, sizeof *a);
+	a->format = f == LB_MAP_EXR ? LB_MAP_EXR : LB_MAP_PNG;
+	memcpy(a->id, c->id, sizeof a->id);
+	a->width = w;
+	a->height = h;
+	a->channels = channels;
+	a->bit_depth = bit_depth;
+	a->bytes = c->len;
+}
+
+/* The whole check of c's file, on a verification thread: the header's
+ * limits first, then every chunk (EXR, polling `cancel`) or row (PNG)
+ * decoded, then, for a normal map, its layer. */
+static int
+check_full(lbd_server *srv, lbd_check *c, const lb_cancel *cancel)
+{
+	lb_map_format f = lb_map_sniff(c->data, c->len);
 	lb_png_info info;
 	lb_exr_info xi;
+	lb_error *err = &c->err;
 
 	memset(&info, 0, sizeof info);
 	if (f == LB_MAP_EXR) {
-		/* the header's limits first, then every chunk decoded */
-		if (lb_exr_verify(data, len, srv->cfg.max_pixels, &xi, err) != 0)
-			return refused(err, f, status, code);
+		if (lb_exr_verify_until(c->data, c->len, srv->cfg.max_pixels,
+					cancel, &xi, err) != 0) {
+			refused(err, f, &c->status, &c->code);
+			if (err->code == LB_ECANCELED && lb_cancel_timed_out(cancel)) {
+				c->status = 413;
+				c->code = "verify_timeout";
+				lb_error_set(err, LB_ELIMIT, NULL,
+					     "the file's chunks did not decode within verify_timeout (%d s): an EXR whose pixels take that long to check is refused; compress less or send smaller parts",
+					     srv->cfg.verify_timeout_s);
+			}
+			return -1;
+		}
 		info.w = xi.w;
 		info.h = xi.h;
 		info.channels = xi.channels;
 		info.bit_depth = xi.bit_depth;
 	} else {
-		if (lb_png_probe(data, len, srv->cfg.max_pixels, &info, err) != 0)
-			return refused(err, f, status, code);
+		if (lb_png_probe(c->data, c->len, srv->cfg.max_pixels, &info,
+				 err) != 0)
+			return refused(err, f, &c->status, &c->code);
 		/* Every row decoded, none kept: proves the data is complete
 		 * and not corrupt without holding the image (up to 256 MiB as
-		 * floats). */
-		if (lb_png_verify(data, len, srv->cfg.max_pixels, &info, err) != 0)
-			return refused(err, f, status, code);
+		 * floats). Bounded by max_pixels, so not polled. */
+		if (lb_png_verify(c->data, c->len, srv->cfg.max_pixels, &info,
+				  err) != 0)
+			return refused(err, f, &c->status, &c->code);
 		/* what is kept is the image: no payload after it, little
 		 * beside it */
-		if (lb_png_check_container(data, len, MAX_ANCILLARY, err) != 0) {
-			refused(err, f, status, code);
-			*status = MHD_HTTP_BAD_REQUEST;
-			*code = "bad_png";
+		if (lb_png_check_container(c->data, c->len, MAX_ANCILLARY,
+					   err) != 0) {
+			c->status = MHD_HTTP_BAD_REQUEST;
+			c->code = "bad_png";
 			return -1;
 		}
 	}
-	memset(out, 0, sizeof(*out));
-	out->format = f == LB_MAP_EXR ? LB_MAP_EXR : LB_MAP_PNG;
-	lbd_store_asset_id(data, len, out->id);
-	out->width = info.w;
-	out->height = info.h;
-	out->channels = info.channels;
-	out->bit_depth = info.bit_depth;
-	out->bytes = len;
+	if (check_normals(srv, c) != 0)
+		return -1;
+	fill_asset(c, f, info.w, info.h, info.channels, info.bit_depth);
 	return 0;
+}
+
+/* c's file is stored already (its id exists): it was checked in full
+ * when it was stored, so only its header is read again (the limits of
+ * today's config, the size for the answer) and, for a normal map, its
+ * layer. On the HTTP thread: no chunk is decoded. */
+static int
+check_stored(lbd_server *srv, lbd_check *c)
+{
+	lb_map_format f = lb_map_sniff(c->data, c->len);
+	lb_png_info info;
+	lb_exr_info xi;
+
+	memset(&info, 0, sizeof info);
+	if (f == LB_MAP_EXR) {
+		if (lb_exr_header(c->data, c->len, srv->cfg.max_pixels, &xi,
+				  &c->err) != 0)
+			return refused(&c->err, f, &c->status, &c->code);
+		info.w = xi.w;
+		info.h = xi.h;
+		info.channels = xi.channels;
+		info.bit_depth = xi.bit_depth;
+	} else if (lb_png_probe(c->data, c->len, srv->cfg.max_pixels, &info,
+				&c->err) != 0) {
+		return refused(&c->err, f, &c->status, &c->code);
+	}
+	if (check_normals(srv, c) != 0)
+		return -1;
+	fill_asset(c, f, info.w, info.h, info.channels, info.bit_depth);
+	return 0;
+}
+
+/* ---- a request's uploads checked on the verification pool ---- */
+
+enum { CHECKS_NEW = 0, CHECKS_RUNNING, CHECKS_DONE, CHECKS_REFUSED };
+
+struct lbd_checks {
+	lbd_verify_req vr;
+	lbd_server *srv;
+	struct MHD_Connection *conn;
+	atomic_int state;
+	lbd_check *items;
+	size_t n;
+	lb_error refusal;	/* the pool's, CHECKS_REFUSED */
+};
+
+static void
+checks_free(void *priv)
+{
+	lbd_checks *c = priv;
+
+	free(c->items);
+	free(c);
+}
+
+/* On a verification thread: every item not answered from the store, in
+ * order, up to the first refused. */
+static int
+checks_run(void *ctx, const lb_cancel *cancel)
+{
+	lbd_checks *c = ctx;
+
+	for (size_t i = 0; i < c->n; i++) {
+		lbd_check *it = &c->items[i];
+
+		if (it->checked)
+			continue;
+		lb_error_clear(&it->err);
+		it->rc = check_full(c->srv, it, cancel);
+		it->checked = 1;
+		if (it->rc != 0)
+			return -1;
+	}
+	return 0;
+}
+
+/* From the verification thread: the results are in. */
+static void
+checks_done(void *ctx)
+{
+	lbd_checks *c = ctx;
+
+	atomic_store(&c->state, CHECKS_DONE);
+	MHD_resume_connection(c->conn);
+}
+
+/* The answer to a request the pool did not take. */
+static enum MHD_Result
+reply_refusal(lbd_request *r, const lb_error *refusal)
+{
+	static const char *const retry[] = { MHD_HTTP_HEADER_RETRY_AFTER, "2",
+					     NULL };
+
+	if (refusal->code == LB_ELIMIT)
+		return lbd_reply_error_hdrs(r, 429, retry, "too_many_uploads",
+					    NULL, "%s", refusal->msg);
+	return lbd_reply_error(r, MHD_HTTP_SERVICE_UNAVAILABLE,
+			       "shutting_down", NULL, "%s", refusal->msg);
+}
+
+int
+lbd_api_checks_run(lbd_request *r, lbd_check *items, size_t n,
+		   lbd_check **out, enum MHD_Result *ret)
+{
+	lbd_server *srv = lbd_srv(r);
+	lbd_checks *c = r->priv;
+	size_t left = 0;
+
+	if (c != NULL && r->priv_free == checks_free) {
+		/* resumed: the results are in (or the pool refused) */
+		free(items);
+		if (atomic_load(&c->state) == CHECKS_REFUSED) {
+			*ret = reply_refusal(r, &c->refusal);
+			return -1;
+		}
+		*out = c->items;
+		return 0;
+	}
+	if (r->priv != NULL || (c = calloc(1, sizeof *c)) == NULL) {
+		free(items);
+		*ret = lbd_reply_error(r, MHD_HTTP_SERVICE_UNAVAILABLE,
+				       "out_of_memory", NULL,
+				       "out of memory checking the uploads");
+		return -1;
+	}
+	c->srv = srv;
+	c->items = items;
+	c->n = n;
+	r->priv = c;
+	r->priv_free = checks_free;
+	/* what is stored already is answered at once, from its header */
+	for (size_t i = 0; i < n; i++) {
+		lbd_check *it = &items[i];
+
+		lb_error_clear(&it->err);
+		lbd_store_asset_id(it->data, it->len, it->id);
+		if (lbd_store_asset_exists(srv->store, it->id)) {
+			it->checked = 1;
+			it->rc = check_stored(srv, it);
+			if (srv->verifier != NULL)
+				lbd_verifier_count_stored(srv->verifier);
+			if (it->rc != 0)
+				break;	/* its refusal is the answer */
+		} else {
+			left++;
+		}
+	}
+	for (size_t i = 0; i < n; i++)
+		if (items[i].checked && items[i].rc != 0)
+			left = 0;
+	if (left == 0 || srv->verifier == NULL) {
+		/* no pool (the unit tests' servers): checked here */
+		if (left > 0)
+			checks_run(c, NULL);
+		atomic_store(&c->state, CHECKS_DONE);
+		*out = c->items;
+		return 0;
+	}
+	c->conn = r->conn;
+	c->vr.run = checks_run;
+	c->vr.done = checks_done;
+	c->vr.ctx = c;
+	atomic_store(&c->state, CHECKS_RUNNING);
+	/* suspended before the pool can resume it */
+	MHD_suspend_connection(r->conn);
+	if (lbd_verifier_submit(srv->verifier, &c->vr, &c->refusal) < 0) {
+		atomic_store(&c->state, CHECKS_REFUSED);
+		MHD_resume_connection(r->conn);
+	}
+	*ret = MHD_YES;
+	return 1;
 }
 
 int
@@ -108,16 +333,6 @@ lbd_api_put_image(lbd_server *srv, const void *data, size_t len,
 		return -1;
 	}
 	return 0;
-}
-
-int
-lbd_api_store_image(lbd_server *srv, const void *data, size_t len,
-		    lbd_asset *out, unsigned *status, const char **code,
-		    lb_error *err)
-{
-	if (lbd_api_check_image(srv, data, len, out, status, code, err) != 0)
-		return -1;
-	return lbd_api_put_image(srv, data, len, out, status, code, err);
 }
 
 json_t *
@@ -149,15 +364,50 @@ lbd_api_reply_file(lbd_request *r, int fd, const char *content_type,
 			      etag, cache_control, NULL);
 }
 
+/* ?purpose= of POST /api/v1/assets into c: "normals" (with ?layer=, the
+ * job's guide.layer) or "any"/absent. 0, or -1 with the 400 answer. */
+static int
+parse_purpose(lbd_request *r, lbd_check *c, enum MHD_Result *ret)
+{
+	const char *purpose = lbd_query(r, "purpose");
+	const char *layer = lbd_query(r, "layer");
+
+	if (purpose == NULL || strcmp(purpose, "any") == 0) {
+		c->normals = 0;
+	} else if (strcmp(purpose, "normals") == 0) {
+		c->normals = 1;
+	} else {
+		*ret = lbd_reply_error(r, MHD_HTTP_BAD_REQUEST, "bad_parameter",
+				       "purpose",
+				       "purpose: \"%.64s\" is not one of normals, any",
+				       purpose);
+		return -1;
+	}
+	if (layer != NULL && layer[0] != '\0') {
+		size_t n = strlen(layer);
+
+		if (!c->normals || n >= sizeof c->layer) {
+			*ret = lbd_reply_error(r, MHD_HTTP_BAD_REQUEST,
+					       "bad_parameter", "layer",
+					       "layer: %s", !c->normals ?
+					       "only with purpose=normals (the EXR layer a job's guide.layer would name)" :
+					       "longer than an EXR layer name may be");
+			return -1;
+		}
+		memcpy(c->layer, layer, n + 1);
+	}
+	return 0;
+}
+
 enum MHD_Result
 lbd_api_asset_post(lbd_request *r)
 {
-	unsigned status = 0;
-	const char *code = NULL;
+	enum MHD_Result ret = MHD_NO;
+	lbd_check *c, *done = NULL;
 	lbd_asset a;
-	lb_error err;
 	char location[128];
 	json_t *doc;
+	int rc;
 
 	/* the type names the format; octet-stream leaves it to the magic */
 	if (!lbd_content_type_is(r, "image/png") &&
@@ -180,10 +430,29 @@ lbd_api_asset_post(lbd_request *r)
 					       f == LB_MAP_EXR ? "an OpenEXR file" : "a PNG",
 					       lbd_header(r, MHD_HTTP_HEADER_CONTENT_TYPE));
 	}
-	lb_error_clear(&err);
-	if (lbd_api_store_image(lbd_srv(r), r->body, r->body_len, &a, &status, &code,
-				&err) != 0)
-		return lbd_reply_error(r, status, code, NULL, "%s", err.msg);
+	if ((c = calloc(1, sizeof *c)) == NULL)
+		return lbd_reply_error(r, MHD_HTTP_SERVICE_UNAVAILABLE,
+				       "out_of_memory", NULL, "out of memory");
+	if (parse_purpose(r, c, &ret) != 0) {
+		free(c);
+		return ret;
+	}
+	/* the body stays the request's while it is suspended */
+	c->data = r->body;
+	c->len = r->body_len;
+	rc = lbd_api_checks_run(r, c, 1, &done, &ret);
+	if (rc != 0)
+		return ret;	/* suspended, or refused */
+	if (done[0].rc != 0)
+		return lbd_reply_error(r, done[0].status, done[0].code,
+				       done[0].normals && done[0].status == 422 ?
+				       "purpose" : NULL, "%s", done[0].err.msg);
+	a = done[0].a;
+	lb_error_clear(&done[0].err);
+	if (lbd_api_put_image(lbd_srv(r), r->body, r->body_len, &a,
+			      &done[0].status, &done[0].code, &done[0].err) != 0)
+		return lbd_reply_error(r, done[0].status, done[0].code, NULL,
+				       "%s", done[0].err.msg);
 	if (snprintf(location, sizeof(location), "/api/v1/assets/%s", a.id) >=
 	    (int)sizeof(location))
 		return lbd_reply_error(r, MHD_HTTP_INTERNAL_SERVER_ERROR,

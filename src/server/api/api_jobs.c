@@ -166,7 +166,7 @@ post_multipart(lbd_request *r)
 	if (lbd_api_parts_collect(r, &p, &ret) == 0 &&
 	    (doc = lbd_api_load_doc(r, p.job->data, p.job->len, "the job part",
 				    &ret)) != NULL &&
-	    lbd_api_parts_check(r, &p, &ret) == 0 &&
+	    lbd_api_parts_check(r, doc, &p, &ret) == 0 &&	/* 1: suspended */
 	    lbd_api_parts_point(r, doc, &p, &ret) == 0)
 		ret = submit_doc(r, doc, &p);
 	json_decref(doc);

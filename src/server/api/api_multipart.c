@@ -1,7 +1,9 @@
 /* A job sent as multipart/form-data (POST /api/v1/jobs, and
  * POST /api/v1/preview's): its "job" part, and its "exemplar", "normal"
  * and "position" files checked as uploads are, the job document pointed at
- * them, the files stored only once the job is accepted; and the resolver
+ * them, the files stored only once the job is accepted (checked on the
+ * verification pool, api_assets.c: the request is suspended meanwhile and
+ * its handler called again); and the resolver
  * of a job document's asset references (ids in the store, or those
  * checked parts). */
 #include <config.h>
@@ -137,30 +139,18 @@ point_doc(json_t *doc, const lbd_upload *ex, const lbd_upload *nm, size_t nn,
 	return json_is_object(guide) ? point_refs(guide, "position", pos, np) : 0;
 }
 
-/* Check one uploaded part (lbd_api_check_image: nothing stored); answers
- * the error itself. */
-static int
-check_part(lbd_request *r, const lbd_part *p, const char *field,
-	   lbd_upload *up, enum MHD_Result *ret)
+/* The job's guide.layer, when it is a string that fits: the layer the
+ * normal maps must hold ("" = the reader's choice; anything else is left
+ * for the parser to refuse). */
+static void
+job_layer(const json_t *job, char *buf, size_t cap)
 {
-	unsigned status = 0;
-	const char *code = NULL;
-	lb_error err;
+	const json_t *g = json_is_object(job) ? json_object_get(job, "guide") : NULL;
+	const json_t *l = json_is_object(g) ? json_object_get(g, "layer") : NULL;
 
-	lb_error_clear(&err);
-	if (lbd_api_check_image(lbd_srv(r), p->data, p->len, &up->a, &status,
-				&code, &err) != 0) {
-		*ret = lbd_reply_error(r, status, code, field,
-				       "%s part (\"%.80s\"): %s", p->name,
-				       p->filename != NULL ? p->filename : "",
-				       err.msg);
-		return -1;
-	}
-	up->part = p;
-	up->filename = p->filename;
-	snprintf(up->field, sizeof up->field, "%s", field);
-	memcpy(up->id, up->a.id, sizeof(up->id));
-	return 0;
+	buf[0] = '\0';
+	if (json_is_string(l) && strlen(json_string_value(l)) < cap)
+		snprintf(buf, cap, "%s", json_string_value(l));
 }
 
 int
@@ -220,32 +210,68 @@ lbd_api_parts_collect(lbd_request *r, lbd_parts *p, enum MHD_Result *ret)
 }
 
 int
-lbd_api_parts_check(lbd_request *r, lbd_parts *p, enum MHD_Result *ret)
+lbd_api_parts_check(lbd_request *r, const json_t *job, lbd_parts *p,
+		    enum MHD_Result *ret)
 {
-	size_t k = 0, kp = 0;
-	char field[48];
+	size_t n = p->nex + p->nn + p->np, k = 0, kn = 0, kp = 0;
+	lbd_check *items = calloc(n + 1, sizeof *items), *done = NULL;
+	char layer[LB_EXR_LAYER_MAX];
+	int rc;
 
-	for (size_t i = 0; i < r->nparts; i++) {
-		const lbd_part *q = &r->parts[i];
+	if (items == NULL) {
+		*ret = lbd_reply_error(r, MHD_HTTP_SERVICE_UNAVAILABLE,
+				       "out_of_memory", NULL,
+				       "out of memory for %zu uploaded parts", n);
+		return -1;
+	}
+	job_layer(job, layer, sizeof layer);
+	/* the uploads in the order of p->all: the exemplar, the normal
+	 * maps, the position passes, each in part order */
+	for (int pass = 0; pass < 3; pass++)
+		for (size_t i = 0; i < r->nparts; i++) {
+			const lbd_part *q = &r->parts[i];
+			static const char *const names[] = { "exemplar", "normal",
+							     "position" };
+			lbd_upload *u;
 
-		if (q->name == NULL)
-			continue;
-		if (strcmp(q->name, "exemplar") == 0) {
-			if (check_part(r, q, "exemplar", p->ex, ret) != 0)
-				return -1;
-		} else if (strcmp(q->name, "normal") == 0) {
-			if (snprintf(field, sizeof(field), "normals[%zu]", k) >=
-			    (int)sizeof(field))
-				field[0] = '\0';
-			if (check_part(r, q, field, &p->nm[k], ret) != 0)
-				return -1;
+			if (q->name == NULL || strcmp(q->name, names[pass]) != 0 ||
+			    k >= n)
+				continue;
+			u = &p->all[k];
+			u->part = q;
+			u->filename = q->filename;
+			if (pass == 0)
+				snprintf(u->field, sizeof u->field, "exemplar");
+			else if (pass == 1)
+				snprintf(u->field, sizeof u->field, "normals[%zu]", kn++);
+			else
+				snprintf(u->field, sizeof u->field,
+					 "guide.position[%zu]", kp++);
+			items[k].data = q->data;
+			items[k].len = q->len;
+			if (pass == 1) {
+				items[k].normals = 1;
+				memcpy(items[k].layer, layer, sizeof layer);
+			}
 			k++;
-		} else if (strcmp(q->name, "position") == 0) {
-			snprintf(field, sizeof(field), "guide.position[%zu]", kp);
-			if (check_part(r, q, field, &p->pos[kp], ret) != 0)
-				return -1;
-			kp++;
 		}
+	rc = lbd_api_checks_run(r, items, n, &done, ret);
+	if (rc != 0)
+		return rc;	/* suspended (1), or refused */
+	for (size_t i = 0; i < n; i++) {
+		lbd_upload *u = &p->all[i];
+		const lbd_check *c = &done[i];
+
+		if (c->checked && c->rc != 0) {
+			*ret = lbd_reply_error(r, c->status, c->code, u->field,
+					       "%s part (\"%.80s\"): %s",
+					       u->part->name,
+					       u->filename != NULL ? u->filename : "",
+					       c->err.msg);
+			return -1;
+		}
+		u->a = c->a;
+		memcpy(u->id, c->a.id, sizeof u->id);
 	}
 	return 0;
 }
@@ -309,9 +335,12 @@ lbd_api_multipart_job(lbd_request *r, const char *key, lb_spec *spec,
 	lb_error_clear(&err);
 	if (lbd_api_parts_collect(r, &p, ret) != 0 ||
 	    (doc = lbd_api_load_doc(r, p.job->data, p.job->len, "the job part",
-				    ret)) == NULL || lbd_api_parts_check(r, &p, ret) != 0)
+				    ret)) == NULL)
 		goto fail;
 	job = json_is_object(doc) ? json_object_get(doc, key) : NULL;
+	/* suspended while the files are checked (1): called again after */
+	if (lbd_api_parts_check(r, job, &p, ret) != 0)
+		goto fail;
 	if (job == NULL) {
 		*ret = lbd_reply_error(r, 422, "invalid_job", key,
 				       "%s: missing in the job part", key);

@@ -183,7 +183,9 @@ lbd_api_preview_post(lbd_request *r)
 	enum MHD_Result ret = MHD_NO;
 	call *c = r->priv;
 
-	if (c != NULL)		/* resumed: the result is in */
+	/* resumed: the result is in (r->priv may also hold the uploads'
+	 * checks, lbd_api_multipart_job's, then the request starts again) */
+	if (c != NULL && r->priv_free == call_free)
 		return answer(r, c);
 	if (!lbd_content_type_is(r, "application/json") &&
 	    !lbd_content_type_is(r, "multipart/form-data"))
@@ -194,10 +196,14 @@ lbd_api_preview_post(lbd_request *r)
 		return lbd_reply_error(r, MHD_HTTP_SERVICE_UNAVAILABLE,
 				       "out_of_memory", NULL, "out of memory");
 	lb_spec_init(&c->req.spec);
+	if (parse(r, c, &ret) < 0) {	/* answered, or suspended for checks */
+		call_free(c);
+		return ret;
+	}
+	if (r->priv != NULL && r->priv_free != NULL)
+		r->priv_free(r->priv);	/* the uploads' checks, done with */
 	r->priv = c;
 	r->priv_free = call_free;
-	if (parse(r, c, &ret) < 0)
-		return ret;
 	c->conn = r->conn;
 	c->req.done = call_done;
 	c->req.ctx = c;

@@ -138,6 +138,40 @@ export_metrics(FILE *f, lbd_server *srv)
 	fprintf(f, "litblit_exports_running %d\n", es.running);
 }
 
+/* The uploads' checks (the verification pool). */
+static void
+verify_metrics(FILE *f, lbd_server *srv)
+{
+	lbd_verify_stats vs;
+
+	if (srv->verifier == NULL)
+		return;
+	lbd_verifier_stats(srv->verifier, &vs);
+	metric_head(f, "litblit_upload_checks_total", "counter",
+		    "Uploads checked on the verification pool by result, and those answered from the store without a check (stored) or not taken, the pool full (busy).");
+	fprintf(f, "litblit_upload_checks_total{result=\"accepted\"} %llu\n",
+		(unsigned long long)vs.accepted);
+	fprintf(f, "litblit_upload_checks_total{result=\"refused\"} %llu\n",
+		(unsigned long long)vs.refused);
+	fprintf(f, "litblit_upload_checks_total{result=\"timed_out\"} %llu\n",
+		(unsigned long long)vs.timed_out);
+	fprintf(f, "litblit_upload_checks_total{result=\"stored\"} %llu\n",
+		(unsigned long long)vs.stored);
+	fprintf(f, "litblit_upload_checks_total{result=\"busy\"} %llu\n",
+		(unsigned long long)vs.busy_refused);
+	metric_head(f, "litblit_upload_check_seconds_total", "counter",
+		    "Wall time of the uploads' checks, summed.");
+	fputs("litblit_upload_check_seconds_total ", f);
+	put_num(f, vs.seconds);
+	fputc('\n', f);
+	metric_head(f, "litblit_upload_checks_running", "gauge",
+		    "Uploads being checked now (at most verify_threads).");
+	fprintf(f, "litblit_upload_checks_running %d\n", vs.running);
+	metric_head(f, "litblit_upload_checks_queued", "gauge",
+		    "Uploads waiting for a verification thread (at most verify_queue).");
+	fprintf(f, "litblit_upload_checks_queued %d\n", vs.queued);
+}
+
 static void
 preview_metrics(FILE *f, lbd_server *srv)
 {
@@ -233,6 +267,7 @@ lbd_api_metrics(lbd_request *r)
 
 	client_metrics(f, srv);
 	preview_metrics(f, srv);
+	verify_metrics(f, srv);
 	export_metrics(f, srv);
 	if (lbd_store_budget(srv->store) > 0) {
 		metric_head(f, "litblit_store_bytes", "gauge",

@@ -21,6 +21,8 @@ events_drain(void *cls)
 	lbd_api_events_close_all(cls);
 	/* the previews in progress end and resume their connections */
 	lbd_previewer_drain(srv->previewer);
+	/* so do the uploads' checks, stopped where they are */
+	lbd_verifier_drain(srv->verifier);
 }
 
 static void
@@ -35,6 +37,9 @@ lbd_server_listen(lbd_server *srv, lb_error *err)
 	if (srv->previewer == NULL &&
 	    (srv->previewer = lbd_previewer_new(srv->store, &srv->cfg,
 						err)) == NULL)
+		return -1;
+	if (srv->verifier == NULL &&
+	    (srv->verifier = lbd_verifier_new(&srv->cfg, err)) == NULL)
 		return -1;
 	lbd_auth_guard_init(&srv->guard);
 	srv->guard_ready = 1;
@@ -63,6 +68,8 @@ lbd_server_close(lbd_server *srv, int stop_s)
 	lbd_http_stop(&srv->http);
 	lbd_previewer_free(srv->previewer);
 	srv->previewer = NULL;
+	lbd_verifier_free(srv->verifier);
+	srv->verifier = NULL;
 	if (srv->sched != NULL)
 		lbd_sched_free(srv->sched, stop_s);
 	lbd_store_free(srv->store);
