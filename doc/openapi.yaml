@@ -83,9 +83,32 @@ paths:
         Stored under the SHA-256 of its bytes: uploading the same file again
         costs nothing and returns the same id. The header is checked against
         `max_pixels` before anything is stored or allocated, then the whole
-        image is decoded once so truncated or corrupt data is refused.
+        image is decoded once so truncated or corrupt data is refused. The
+        decode runs on the daemon's verification pool (`verify_threads`),
+        not on an HTTP thread, under a deadline (`verify_timeout`); the
+        request waits meanwhile. Bytes stored already (the same SHA-256)
+        are answered at once from their header, without decoding again.
         `application/octet-stream` leaves the format to the magic number; a
         body of the other format than its `image/*` type says is refused.
+        `purpose=normals` says the file is a normal map: an OpenEXR file
+        must then hold a layer the normal reader picks (`layer`, as a job's
+        `guide.layer` names it, or by default `*.Normal`, `Normal`, `N`,
+        then `R,G,B`), else 422 `no_normal_layer` naming the layers it has.
+      parameters:
+        - name: purpose
+          in: query
+          description: |
+            what the file is for: `normals` (a normal map; see above) or
+            `any` (default: any use, no layer checked)
+          schema:
+            type: string
+            enum: [normals, any]
+        - name: layer
+          in: query
+          description: with `purpose=normals`, the EXR layer a job's `guide.layer` will name
+          schema:
+            type: string
+            maxLength: 127
       requestBody:
         required: true
         content:
@@ -122,7 +145,8 @@ paths:
                 $ref: '#/components/schemas/Asset'
         '400':
           description: |
-            `bad_png`: not a PNG or OpenEXR file, a PNG that is truncated,
+            `bad_parameter` (field `purpose` or `layer`): not one of the
+            values above; `bad_png`: not a PNG or OpenEXR file, a PNG that is truncated,
             corrupt or unsupported, with data after IEND or over 1 MiB of
             ancillary chunks, or an EXR sent as `image/png`; `bad_exr`: an
             OpenEXR file that is truncated, corrupt, deep or DWA-compressed,
@@ -135,7 +159,7 @@ paths:
                   error:
                     properties:
                       code:
-                        enum: [bad_png, bad_exr]
+                        enum: [bad_parameter, bad_png, bad_exr]
         '401':
           $ref: '#/components/responses/Unauthorized'
         '403':
@@ -143,7 +167,9 @@ paths:
         '413':
           description: |
             `too_many_pixels`: width × height over `max_pixels` (the message
-            gives both); `too_large`: the body is over `max_upload_bytes`
+            gives both); `too_large`: the body is over `max_upload_bytes`;
+            `verify_timeout`: its chunks did not decode within
+            `verify_timeout` seconds (the message gives it)
           content:
             application/json:
               schema:
@@ -152,17 +178,31 @@ paths:
                   error:
                     properties:
                       code:
-                        enum: [too_many_pixels, too_large]
+                        enum: [too_many_pixels, too_large, verify_timeout]
         '415':
           $ref: '#/components/responses/UnsupportedMediaType'
         '421':
           $ref: '#/components/responses/Misdirected'
+        '422':
+          description: |
+            `no_normal_layer` (field `purpose`): `purpose=normals`, and the
+            EXR has no layer the normal reader picks (or not `layer`); the
+            message lists the layers it has
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Error'
+                properties:
+                  error:
+                    properties:
+                      code:
+                        const: no_normal_layer
         '429':
-          $ref: '#/components/responses/TooManyFailures'
+          $ref: '#/components/responses/TooManyUploads'
         '500':
           $ref: '#/components/responses/Internal'
         '503':
-          $ref: '#/components/responses/Unavailable'
+          $ref: '#/components/responses/UploadUnavailable'
         '507':
           $ref: '#/components/responses/InsufficientStorage'
 
@@ -239,9 +279,10 @@ paths:
 
         `multipart/form-data` (what the browser form sends): a `job` part
         with the job document and the images as parts. Each image part is
-        checked exactly as `POST /api/v1/assets` checks an upload and stored
-        as an asset once the job is accepted (nothing is stored for a job
-        that is refused). An absent `exemplar` takes the uploaded exemplar;
+        checked exactly as `POST /api/v1/assets` checks an upload (on the
+        verification pool, the `normal` parts as with `purpose=normals` and
+        the job's `guide.layer`) and stored as an asset once the job is
+        accepted (nothing is stored for a job that is refused). An absent `exemplar` takes the uploaded exemplar;
         an absent `normals` takes the uploaded normal maps in part order (one
         map: a rotation job; several: a sequence, one per frame); a reference
         equal to an uploaded part's file name is replaced by that part's
@@ -322,7 +363,9 @@ paths:
           description: |
             `too_large`: the body is over `max_upload_bytes`, or the job
             document over 1 MiB; `too_many_pixels` (field `exemplar`,
-            `normals[i]`): an uploaded part is over `max_pixels`
+            `normals[i]`): an uploaded part is over `max_pixels`;
+            `verify_timeout` (the part's field): its chunks did not decode
+            within `verify_timeout` seconds
           content:
             application/json:
               schema:
@@ -331,7 +374,7 @@ paths:
                   error:
                     properties:
                       code:
-                        enum: [too_large, too_many_pixels]
+                        enum: [too_large, too_many_pixels, verify_timeout]
         '415':
           $ref: '#/components/responses/UnsupportedMediaType'
         '421':
@@ -346,7 +389,9 @@ paths:
             size than `normals[0]`'s, the message naming both assets and
             sizes); `unknown_asset` (field `exemplar`,
             `normals[i]`, `guide.position[i]`): not an asset id, or no such
-            asset
+            asset; `no_normal_layer` (field `normals[i]`): a `normal` part is
+            an EXR without a layer the normal reader picks (the message names
+            the part and the layers it has)
           content:
             application/json:
               schema:
@@ -355,14 +400,16 @@ paths:
                   error:
                     properties:
                       code:
-                        enum: [invalid_job, unknown_asset]
+                        enum: [invalid_job, unknown_asset, no_normal_layer]
         '429':
           description: |
             `queue_full`: `max_queued_jobs` jobs are waiting (`Retry-After:
             5`); `quota_exceeded` (field `frames`): the job's frames would
             put its client (its token, or its address) over
             `max_client_frames` frames queued or rendering (`Retry-After:
-            5`); `too_many_failures`: see the security scheme
+            5`); `too_many_uploads`: the uploaded parts could not be
+            checked now (see `POST /api/v1/assets`); `too_many_failures`:
+            see the security scheme
           headers:
             Retry-After:
               $ref: '#/components/headers/RetryAfter'
@@ -374,11 +421,11 @@ paths:
                   error:
                     properties:
                       code:
-                        enum: [queue_full, quota_exceeded, too_many_failures]
+                        enum: [queue_full, quota_exceeded, too_many_uploads, too_many_failures]
         '500':
           $ref: '#/components/responses/Internal'
         '503':
-          $ref: '#/components/responses/Unavailable'
+          $ref: '#/components/responses/UploadUnavailable'
         '507':
           $ref: '#/components/responses/InsufficientStorage'
     get:
@@ -594,7 +641,7 @@ paths:
         '403':
           $ref: '#/components/responses/CrossOrigin'
         '413':
-          description: '`too_large`: the body is over 1 MiB (JSON) or max_upload_bytes (multipart); `too_many_pixels`: an uploaded part is over max_pixels'
+          description: '`too_large`: the body is over 1 MiB (JSON) or max_upload_bytes (multipart); `too_many_pixels`: an uploaded part is over max_pixels; `verify_timeout`: an uploaded part did not decode within verify_timeout seconds'
           content:
             application/json:
               schema:
@@ -603,7 +650,7 @@ paths:
                   error:
                     properties:
                       code:
-                        enum: [too_large, too_many_pixels]
+                        enum: [too_large, too_many_pixels, verify_timeout]
         '415':
           $ref: '#/components/responses/UnsupportedMediaType'
         '421':
@@ -612,7 +659,8 @@ paths:
           description: |
             `invalid_job` (field `frame`, `size`, `job`, an unknown field, or
             the job field): out of range or not a job document;
-            `unknown_asset`: a reference that is no stored asset
+            `unknown_asset`: a reference that is no stored asset;
+            `no_normal_layer`: as for POST /api/v1/jobs
           content:
             application/json:
               schema:
@@ -621,11 +669,13 @@ paths:
                   error:
                     properties:
                       code:
-                        enum: [invalid_job, unknown_asset]
+                        enum: [invalid_job, unknown_asset, no_normal_layer]
         '429':
           description: |
             `too_many_previews`: `max_previews` previews are rendering
-            (`Retry-After: 1`); `too_many_failures`: see the security scheme
+            (`Retry-After: 1`); `too_many_uploads`: the uploaded parts could
+            not be checked now (`Retry-After: 2`); `too_many_failures`: see
+            the security scheme
           headers:
             Retry-After:
               $ref: '#/components/headers/RetryAfter'
@@ -637,11 +687,11 @@ paths:
                   error:
                     properties:
                       code:
-                        enum: [too_many_previews, too_many_failures]
+                        enum: [too_many_previews, too_many_uploads, too_many_failures]
         '500':
           $ref: '#/components/responses/Internal'
         '503':
-          $ref: '#/components/responses/Unavailable'
+          $ref: '#/components/responses/UploadUnavailable'
         '507':
           $ref: '#/components/responses/InsufficientStorage'
 
@@ -1475,6 +1525,39 @@ components:
                 properties:
                   code:
                     const: unauthorized
+    TooManyUploads:
+      description: |
+        `too_many_uploads`: `verify_threads` uploads are being checked and
+        `verify_queue` more wait (`Retry-After: 2`); `too_many_failures`:
+        see the security scheme
+      headers:
+        Retry-After:
+          $ref: '#/components/headers/RetryAfter'
+      content:
+        application/json:
+          schema:
+            $ref: '#/components/schemas/Error'
+            properties:
+              error:
+                properties:
+                  code:
+                    enum: [too_many_uploads, too_many_failures]
+    UploadUnavailable:
+      description: |
+        `shutting_down`: the daemon is stopping (an upload's check was
+        stopped); `out_of_memory`: out of memory or resources; retry later
+      headers:
+        Retry-After:
+          $ref: '#/components/headers/RetryAfter'
+      content:
+        application/json:
+          schema:
+            $ref: '#/components/schemas/Error'
+            properties:
+              error:
+                properties:
+                  code:
+                    enum: [shutting_down, out_of_memory, unavailable]
     TooManyFailures:
       description: '`too_many_failures`: ten wrong tokens from this address within a minute'
       headers:
@@ -1671,6 +1754,9 @@ components:
         - queue_full
         - quota_exceeded
         - too_many_previews
+        - too_many_uploads
+        - verify_timeout
+        - no_normal_layer
         - too_many_streams
         - too_many_failures
         - internal

@@ -159,17 +159,17 @@ def bombs(d, files):
                for i in range(len(files))]
     for t in threads:
         t.start()
-    worst, polls = 0.0, 0
+    worst, polls, failed = 0.0, 0, []
     while any(t.is_alive() for t in threads) and \
             time.monotonic() - t0 < UPLOAD_BOUND:
         t1 = time.monotonic()
         try:
             r = d.request("GET", "/healthz", timeout=60)
-            ok = r.status == 200
-        except OSError:
-            ok = False
-        dt = time.monotonic() - t1
-        worst = max(worst, dt if ok else 1e9)
+            if r.status != 200:
+                failed.append(r)
+        except OSError as e:
+            failed.append(e)
+        worst = max(worst, time.monotonic() - t1)
         polls += 1
         time.sleep(0.2)
     for t in threads:
@@ -178,10 +178,10 @@ def bombs(d, files):
             "slowest %.2f s" % (len(files),
                                 ["%.1f" % e if e else None for e in ended],
                                 polls, worst))
-    R.check(polls > 0 and worst <= HEALTHZ_BOUND,
-            "GET /healthz answers within %.0f s while %d bombs are checked"
+    R.check(polls > 0 and worst <= HEALTHZ_BOUND and not failed,
+            "GET /healthz answers 200 within %.0f s while %d bombs are checked"
             % (HEALTHZ_BOUND, len(files)),
-            "slowest %.2f s of %d polls" % (worst, polls))
+            "slowest %.2f s of %d polls; failed: %s" % (worst, polls, failed))
     codes = [(a.status, lt.error_code(a)) if isinstance(a, lt.Resp) else a
              for a in answers]
     R.check(all(isinstance(a, lt.Resp) and a.status == 413 for a in answers),

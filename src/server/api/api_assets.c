@@ -54,6 +54,7 @@ static int
 check_normals(lbd_server *srv, lbd_check *c)
 {
 	lb_exr_info xi;
+	const char **code = &c->code;
 
 	if (!c->normals || lb_map_sniff(c->data, c->len) != LB_MAP_EXR)
 		return 0;
@@ -63,7 +64,7 @@ check_normals(lbd_server *srv, lbd_check *c)
 		return 0;
 	if (c->err.code == LB_EFORMAT && strcmp(c->err.field, "guide.layer") == 0) {
 		c->status = 422;
-		c->code = "no_normal_layer";
+		*code = "no_normal_layer";
 		return -1;
 	}
 	return refused(&c->err, LB_MAP_EXR, &c->status, &c->code);
@@ -95,6 +96,7 @@ check_full(lbd_server *srv, lbd_check *c, const lb_cancel *cancel)
 	lb_png_info info;
 	lb_exr_info xi;
 	lb_error *err = &c->err;
+	const char **code = &c->code;
 
 	memset(&info, 0, sizeof info);
 	if (f == LB_MAP_EXR) {
@@ -103,7 +105,7 @@ check_full(lbd_server *srv, lbd_check *c, const lb_cancel *cancel)
 			refused(err, f, &c->status, &c->code);
 			if (err->code == LB_ECANCELED && lb_cancel_timed_out(cancel)) {
 				c->status = 413;
-				c->code = "verify_timeout";
+				*code = "verify_timeout";
 				lb_error_set(err, LB_ELIMIT, NULL,
 					     "the file's chunks did not decode within verify_timeout (%d s): an EXR whose pixels take that long to check is refused; compress less or send smaller parts",
 					     srv->cfg.verify_timeout_s);
@@ -129,7 +131,7 @@ check_full(lbd_server *srv, lbd_check *c, const lb_cancel *cancel)
 		if (lb_png_check_container(c->data, c->len, MAX_ANCILLARY,
 					   err) != 0) {
 			c->status = MHD_HTTP_BAD_REQUEST;
-			c->code = "bad_png";
+			*code = "bad_png";
 			return -1;
 		}
 	}
