@@ -257,7 +257,14 @@ lbd_api_checks_run(lbd_request *r, lbd_check *items, size_t n,
 		*out = c->items;
 		return 0;
 	}
-	if (r->priv != NULL || (c = calloc(1, sizeof *c)) == NULL) {
+	if (r->priv != NULL) {	/* a handler's mistake, not the client's */
+		free(items);
+		*ret = lbd_reply_error(r, MHD_HTTP_INTERNAL_SERVER_ERROR,
+				       "internal", NULL,
+				       "the uploads cannot be checked: the request's state is taken");
+		return -1;
+	}
+	if ((c = calloc(1, sizeof *c)) == NULL) {
 		free(items);
 		*ret = lbd_reply_error(r, MHD_HTTP_SERVICE_UNAVAILABLE,
 				       "out_of_memory", NULL,
