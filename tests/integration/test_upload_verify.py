@@ -9,9 +9,15 @@
   413 verify_timeout naming verify_timeout (1 s in this daemon's config)
   or, once the EXR reader refuses such a file from its header, in another
   413. /metrics counts the checks that timed out.
+- The same bomb as a multipart job's normal part, and as a multipart
+  preview's: 413 (field normals[0], naming the part), nothing stored.
+- A client that hangs up mid-check: the check still ends at the deadline,
+  and the daemon serves on.
 - The pool is bounded: with verify_threads = 1 and verify_queue = 0, an
   upload sent while a bomb is being checked gets 429 too_many_uploads with
   Retry-After.
+- SIGTERM while a bomb is checked under verify_timeout = 60: the check
+  stops, the upload gets 503 shutting_down, the daemon exits 0.
 - Re-uploading bytes that are stored answers from the store: 200 with the
   same id, and /metrics counts it as "stored", not as another check; the
   same for a multipart job whose normal part is stored already.
@@ -202,6 +208,100 @@ def bombs(d, files):
             lt.stored_assets(d))
 
 
+def parts(d, bomb, ex_png, nm_png):
+    """A bomb as a multipart job's normal part, and as a preview's."""
+    ctype, body = lt.multipart([
+        ("job", None, "application/json", json.dumps(
+            {"name": "bomb part", "frames": 1}).encode()),
+        ("exemplar", "exemplar.png", "image/png", ex_png),
+        ("normal", "bomb.exr", "application/octet-stream", bomb),
+    ])
+    r = d.request("POST", "/api/v1/jobs", body=body,
+                  headers={"Content-Type": ctype}, timeout=UPLOAD_BOUND)
+    R.check(r.status == 413 and lt.error_code(r) in ("verify_timeout",
+                                                     "too_many_pixels") and
+            (r.error() or {}).get("field") == "normals[0]" and
+            "bomb.exr" in msg(r),
+            "a multipart job with a bomb as its normal part: 413, field "
+            "normals[0], naming the part", r)
+    R.check(lt.stored_assets(d) == [], "nothing of the job is stored",
+            lt.stored_assets(d))
+    ctype, body = lt.multipart([
+        ("job", None, "application/json", json.dumps(
+            {"job": {"frames": 1}, "size": 64}).encode()),
+        ("exemplar", "exemplar.png", "image/png", ex_png),
+        ("normal", "bomb.exr", "application/octet-stream", bomb),
+    ])
+    r = d.request("POST", "/api/v1/preview", body=body,
+                  headers={"Content-Type": ctype}, timeout=UPLOAD_BOUND)
+    R.check(r.status == 413 and lt.error_code(r) in ("verify_timeout",
+                                                     "too_many_pixels"),
+            "a multipart preview with a bomb as its normal part: 413", r)
+    acc = metric(d, "accepted")
+    ctype, body = lt.multipart([
+        ("job", None, "application/json", json.dumps(
+            {"job": {"frames": 1}, "size": 64}).encode()),
+        ("exemplar", "exemplar.png", "image/png", ex_png),
+        ("normal", "normals.png", "image/png", nm_png),
+    ])
+    r = d.request("POST", "/api/v1/preview", body=body,
+                  headers={"Content-Type": ctype}, timeout=UPLOAD_BOUND)
+    R.check(r.status == 200 and r.header("Content-Type") == "image/png" and
+            lt.png_info(r.body)[:2] == (64, 64),
+            "a multipart preview of new files: checked on the pool, then "
+            "rendered: 200, a 64 px PNG", r)
+    R.check(metric(d, "accepted") == (acc or 0) + 1,
+            "its files were one check on the pool",
+            (acc, metric(d, "accepted")))
+
+
+def gone(d, bomb):
+    """A client that hangs up while its upload is checked."""
+    before = metric(d, "timed_out") or 0
+    head = ("POST /api/v1/assets HTTP/1.1\r\nHost: 127.0.0.1\r\n"
+            "Content-Type: image/x-exr\r\nContent-Length: %d\r\n\r\n"
+            % len(bomb)).encode()
+    import socket
+    s = socket.create_connection(("127.0.0.1", d.port), timeout=30)
+    s.sendall(head + bomb)
+    deadline = time.monotonic() + 30 * lt.SLOW
+    while (d.metric("litblit_upload_checks_running") or 0) < 1 and \
+            time.monotonic() < deadline:
+        time.sleep(0.02)
+    s.close()
+    while ((metric(d, "timed_out") or 0) <= before or
+           (d.metric("litblit_upload_checks_running") or 0) > 0) and \
+            time.monotonic() < deadline:
+        time.sleep(0.1)
+    R.check((metric(d, "timed_out") or 0) == before + 1 and
+            d.metric("litblit_upload_checks_running") == 0,
+            "a client gone mid-check: its check ends at the deadline all "
+            "the same", (before, metric(d, "timed_out")))
+    r = d.request("GET", "/healthz")
+    R.check(r.status == 200 and d.alive(), "and the daemon serves on", r)
+
+
+def shutdown(d, bomb):
+    """SIGTERM while an upload is checked (verify_timeout 60 s): the check
+    stops, the client hears 503 shutting_down, the daemon exits 0."""
+    got = []
+    t = threading.Thread(target=lambda: got.append(post_asset(d, bomb)),
+                         daemon=True)
+    t.start()
+    deadline = time.monotonic() + 30 * lt.SLOW
+    while (d.metric("litblit_upload_checks_running") or 0) < 1 and \
+            time.monotonic() < deadline:
+        time.sleep(0.02)
+    rc, secs, killed = d.stop(30)
+    t.join(30 * lt.SLOW)
+    lt.note("stopped in %.1f s while a check ran" % secs)
+    R.check(rc == 0 and not killed, "SIGTERM during a check: exit 0, no "
+            "SIGKILL needed", (rc, secs, killed))
+    R.check(got and isinstance(got[0], lt.Resp) and got[0].status == 503 and
+            lt.error_code(got[0]) == "shutting_down",
+            "the upload is answered 503 shutting_down", got)
+
+
 def pool_full(d, bomb, small):
     slow = []
     t = threading.Thread(target=lambda: slow.append(post_asset(d, bomb)),
@@ -254,9 +354,10 @@ def stored(d, normals, ex_png):
                   headers={"Content-Type": ctype}, timeout=UPLOAD_BOUND)
     R.check(r.status == 202, "a multipart job with that map as its part: 202",
             r)
-    R.check(metric(d, "stored") == st + 1,
-            "its normal part is answered from the store too",
-            (st, metric(d, "stored")))
+    R.check(metric(d, "stored") == st + 2 and metric(d, "accepted") == acc,
+            "its parts (the exemplar the preview stored, the map) are "
+            "answered from the store too, none checked again",
+            (st, metric(d, "stored"), acc, metric(d, "accepted")))
 
 
 def no_normal_layer(d, combined, ex_png):
@@ -313,7 +414,7 @@ def body(exe, cli, tmp):
             % (len(files[0]), time.monotonic() - t0))
     normals = oiio_exr(tmp, "normals")
     combined = oiio_exr(tmp, "combined")
-    ex_png, _ = lt.sample_pngs(cli, os.path.join(tmp, "in"), 64)
+    ex_png, nm_png = lt.sample_pngs(cli, os.path.join(tmp, "in"), 64)
 
     conf = os.path.join(tmp, "d.conf")
     with open(conf, "w") as f:
@@ -322,6 +423,8 @@ def body(exe, cli, tmp):
                   config=conf)
     d.start()
     lt.section(R, "bombs", bombs, d, files)
+    lt.section(R, "bomb parts", parts, d, files[0], ex_png, nm_png)
+    lt.section(R, "client gone", gone, d, files[1])
     lt.section(R, "stored", stored, d, normals, ex_png)
     lt.section(R, "no normal layer", no_normal_layer, d, combined, ex_png)
     d.stop()
@@ -333,6 +436,15 @@ def body(exe, cli, tmp):
                     os.path.join(tmp, "one.log"), config=conf1)
     one.start()
     lt.section(R, "pool full", pool_full, one, files[0], normals)
+    one.stop()
+
+    conf2 = os.path.join(tmp, "long.conf")
+    with open(conf2, "w") as f:
+        f.write("verify_timeout = 60\n")
+    long_ = lt.Daemon(exe, os.path.join(tmp, "state2"),
+                      os.path.join(tmp, "long.log"), config=conf2)
+    long_.start()
+    lt.section(R, "shutdown", shutdown, long_, files[2])
 
 
 if __name__ == "__main__":
