@@ -8,11 +8,18 @@
 
 #include <dirent.h>
 #include <errno.h>
+#include <fcntl.h>
 #include <getopt.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <signal.h>
+#include <sys/stat.h>
 #include <unistd.h>
+#ifdef __linux__
+#include <sys/prctl.h>
+#endif
 
 #include "cli/cli.h"
 #include "cli/inputs.h"
@@ -90,6 +97,82 @@ name_out(lb_error *err, const char *tmp, const char *out)
 	err->msg[sizeof err->msg - 1] = '\0';
 }
 
+/* A frame file is read whole, as a regular file of at most this many
+ * bytes (png.c's own bound). */
+#define FRAME_FILE_MAX ((size_t)1 << 30)
+
+/* Frame `path` decoded. Opened without following a symbolic link and
+ * without waiting (O_NOFOLLOW | O_NONBLOCK), and read only when it is a
+ * regular file within FRAME_FILE_MAX: a FIFO named like a frame would
+ * hang the encode, a link to /dev/zero read without end. NULL with err
+ * naming the path. */
+static lb_image *
+read_frame(const char *path, lb_png_info *info, lb_error *err)
+{
+	int fd = open(path, O_RDONLY | O_NOFOLLOW | O_NONBLOCK | O_CLOEXEC);
+	unsigned char *buf = NULL;
+	lb_image *img = NULL;
+	size_t len = 0;
+	struct stat st;
+
+	if (fd < 0) {
+		if (errno == ELOOP)
+			lb_error_set(err, LB_EINVAL, NULL,
+				     "'%s' is a symbolic link: frames are read as regular files only, never through a link",
+				     path);
+		else
+			lb_error_set(err, LB_EIO, NULL, "cannot open '%s': %s",
+				     path, LB_STRERROR(errno));
+		return NULL;
+	}
+	if (fstat(fd, &st) < 0) {
+		lb_error_set(err, LB_EIO, NULL, "cannot stat '%s': %s", path,
+			     LB_STRERROR(errno));
+		goto done;
+	}
+	if (!S_ISREG(st.st_mode)) {
+		lb_error_set(err, LB_EINVAL, NULL,
+			     "'%s' is %s, not a regular file: frames are read as regular files only",
+			     path, S_ISFIFO(st.st_mode) ? "a FIFO" :
+			     S_ISCHR(st.st_mode) ? "a character device" :
+			     S_ISDIR(st.st_mode) ? "a folder" :
+			     S_ISSOCK(st.st_mode) ? "a socket" : "a special file");
+		goto done;
+	}
+	if ((uintmax_t)st.st_size > FRAME_FILE_MAX) {
+		lb_error_set(err, LB_ELIMIT, NULL,
+			     "'%s' is %jd bytes, over the %zu bytes a frame may have",
+			     path, (intmax_t)st.st_size, FRAME_FILE_MAX);
+		goto done;
+	}
+	if ((buf = malloc((size_t)st.st_size + 1)) == NULL) {
+		lb_error_nomem(err, path);
+		goto done;
+	}
+	/* at most the size fstat saw: a file growing meanwhile is cut */
+	while (len < (size_t)st.st_size) {
+		ssize_t got = read(fd, buf + len, (size_t)st.st_size - len);
+
+		if (got < 0 && errno == EINTR)
+			continue;
+		if (got < 0) {
+			lb_error_set(err, LB_EIO, NULL, "cannot read '%s': %s",
+				     path, LB_STRERROR(errno));
+			goto done;
+		}
+		if (got == 0)
+			break;
+		len += (size_t)got;
+	}
+	img = lb_png_decode(buf, len, 0, info, err);
+	if (img == NULL)
+		lb_error_name_file(err, path, LB_PATH_BARE);
+done:
+	free(buf);
+	close(fd);
+	return img;
+}
+
 int
 lb_cli_write_animation(char *const *paths, int n, const char *out,
 		       const lb_anim_opts *o)
@@ -102,7 +185,7 @@ lb_cli_write_animation(char *const *paths, int n, const char *out,
 	lb_error_clear(&err);
 	for (int i = 0; i < n; i++) {
 		lb_png_info info;
-		lb_image *img = lb_png_read_file(paths[i], 0, &info, &err);
+		lb_image *img = read_frame(paths[i], &info, &err);
 		lb_raster *r;
 		int rc;
 
@@ -394,6 +477,32 @@ encode_help(void)
 	       "  -h, --help             show this help and exit\n");
 }
 
+/* LITBLIT_DIE_WITH=PID (litblitd sets it for the encodes it spawns): die
+ * with that parent, even when it is killed with SIGKILL outside a
+ * service manager that would take its children along. Linux's parent
+ * death signal; getppid after setting it closes the race with a parent
+ * that died before. */
+static void
+die_with_parent(void)
+{
+#ifdef __linux__
+	const char *v = getenv("LITBLIT_DIE_WITH");
+	char *end;
+	long pid;
+
+	if (v == NULL || *v == '\0')
+		return;
+	errno = 0;
+	pid = strtol(v, &end, 10);
+	if (errno != 0 || *end != '\0' || pid <= 1)
+		return;
+	if (prctl(PR_SET_PDEATHSIG, SIGKILL) < 0)
+		return;
+	if (getppid() != (pid_t)pid)
+		_exit(LB_EXIT_FAIL);	/* it is gone already */
+#endif
+}
+
 int
 lb_cli_encode_main(int argc, char **argv)
 {
@@ -412,6 +521,7 @@ lb_cli_encode_main(int argc, char **argv)
 	char **paths = NULL;
 	int n = 0, c, st;
 
+	die_with_parent();
 	lb_anim_opts_init(&o);
 	optind = 1;
 	opterr = 0;

@@ -63,6 +63,9 @@ lbd_config_defaults(lbd_config *c, int installed)
 	c->preview_cache_bytes = (size_t)256 << 20;
 	c->max_exports = 1;
 	c->max_connections = 4096;
+	c->max_connections_per_client = 256;
+	c->max_event_streams = 1024;
+	c->client_share = 50;
 	c->request_timeout_s = 60;
 	c->job_ttl_s = 7 * 24 * 3600;
 	c->asset_ttl_s = 24 * 3600;
@@ -281,6 +284,7 @@ static const struct key {
 	{ "max_connections", K_INT, F(max_connections), 1, 100000, NULL },
 	{ "max_connections_per_client", K_INT, F(max_connections_per_client), 0, 100000, NULL },
 	{ "max_event_streams", K_INT, F(max_event_streams), 0, 100000, NULL },
+	{ "client_share", K_INT, F(client_share), 1, 100, NULL },
 	{ "request_timeout", K_INT, F(request_timeout_s), 0, 86400, NULL },
 	{ "job_ttl", K_INT, F(job_ttl_s), 1, 10 * 365 * 86400, NULL },
 	{ "asset_ttl", K_INT, F(asset_ttl_s), 1, 10 * 365 * 86400, NULL },
@@ -460,6 +464,19 @@ lbd_config_load(lbd_config *c, const char *path, lb_error *err)
 				    path, line, INI_MAX_LINE - 2);
 	return lb_error_set(err, LB_EINVAL, x.err.field, "%s:%d: %s", path, line,
 			    x.err.msg);
+}
+
+int
+lbd_config_share(const lbd_config *c, int cap)
+{
+	long long n;
+
+	if (cap <= 0)
+		return 0;
+	if (c->client_share >= 100)
+		return cap;
+	n = (long long)cap * (c->client_share > 0 ? c->client_share : 1) / 100;
+	return n < 1 ? 1 : (int)n;
 }
 
 int

@@ -40,8 +40,13 @@ typedef struct lbd_config {
 	 * litblitd runs from one */
 	char litblit_cli[PATH_MAX];
 	int max_connections;		/* 4096 */
-	int max_connections_per_client;	/* 0 = no cap: per peer address */
-	int max_event_streams;		/* 0 = no cap: open SSE streams */
+	int max_connections_per_client;	/* 256, per peer address; 0 = only
+					 * the client_share of max_connections */
+	int max_event_streams;		/* 1024: open SSE streams; 0 = no cap */
+	/* the percentage of each global queue (max_queued_jobs, pending
+	 * exports, max_event_streams, max_connections) one client may hold,
+	 * so that others always find room: lbd_config_share */
+	int client_share;		/* 50; 100 = no share */
 	int request_timeout_s;		/* 60 */
 	int job_ttl_s;			/* 7 days: finished jobs expire */
 	int asset_ttl_s;		/* 1 day: assets no job uses expire */
@@ -87,6 +92,12 @@ int lbd_config_set_as(lbd_config *c, const char *key, const char *shown,
 /* Cross-key checks after flags: ports, limits, listening beyond loopback
  * without tokens unless allow_unauthenticated. 0, or -1 with err. */
 int lbd_config_check(const lbd_config *c, lb_error *err);
+
+/* What one client may hold of a global queue of `cap` places under
+ * client_share: max(1, cap * client_share / 100), so below cap whenever
+ * cap >= 2 and client_share < 100; cap itself at client_share = 100;
+ * 0 (no cap) when cap <= 0. */
+int lbd_config_share(const lbd_config *c, int cap);
 
 /* 1 if host is a loopback address (127.0.0.0/8, ::1, localhost). */
 int lbd_host_is_loopback(const char *host);

@@ -188,6 +188,28 @@ check "encode --help" sh -c 'test "$1" = 0 && grep -q "Usage: litblit encode DIR
 run --help
 check "litblit --help lists encode" grep -q "encode DIR -o OUT" "$T/out"
 
+# ---- frames that are not regular files (issue 23): refused, never waited on --
+# a FIFO named like a frame would block the open; a symbolic link to
+# /dev/zero would be read without end (old code: a hang, 1 GiB read)
+mkdir fifo lnk
+cp fr/frame_0000.png fifo/frame_0000.png
+mkfifo fifo/frame_0001.png
+cp fr/frame_0000.png lnk/frame_0000.png
+ln -s /dev/zero lnk/frame_0001.png
+for case in "fifo:is a FIFO, not a regular file" \
+	    "lnk:is a symbolic link: frames are read as regular files only"; do
+	dir=${case%%:*} msg=${case#*:}
+	timeout 60 "$LITBLIT" encode "$dir" -o "$dir.webp" >"$T/out" 2>"$T/err"
+	rc=$?
+	if [ "$rc" = 2 ] && grep -qF -- "$dir/frame_0001.png' $msg" "$T/err" &&
+	   [ ! -e "$dir.webp" ]; then
+		pass "encode $dir/: refused at once (exit 2, \"$msg\")"
+	else
+		echo "#   exit $rc (124: it hung), wanted 2 and \"$msg\" on stderr"
+		fail "encode $dir/: a frame that is not a regular file"
+	fi
+done
+
 # ---- write failures: exit 1 --------------------------------------------------
 expect 1 "cannot write /proc/litblit-x.webp" "an unwritable output" \
 	encode fr -o /proc/litblit-x.webp

@@ -22,7 +22,10 @@ a succeeded job's frames as one animation, made once on the worker pool.
 - An encoder that fails is 500 export_failed quoting it, without the
   daemon's paths, and the next request tries again; one that hangs is
   killed when its job is deleted, while the daemon goes on answering.
-- At most 8 variants are kept a job; they go with the job.
+- At most 8 variants are kept a job; they go with the job. While the 8
+  are young (LBD_EXPORT_KEEP_S), another is 429, not made by evicting one;
+  quality goes in steps of 10.
+- kill -9 of the daemon during a long encode: the encoder dies with it.
 """
 
 import hashlib
@@ -274,12 +277,28 @@ def layers_and_trim(d, jid):
     R.check(r.status == 200 and
             r.header("Content-Disposition", "").endswith('-clusters.webp"'),
             "another layer: the clusters as a WebP", r)
-    for q in range(10, 100, 10):
-        fetch(d, jid, "webm", "?quality=%d" % q)
+    codes = [fetch(d, jid, "webm", "?quality=%d" % q)[1].status
+             for q in range(10, 100, 10)]
     files = exports_in(d, jid)
     R.check(len(files) <= 8,
             "after 9 more variants at most 8 are kept in the job's folder",
             files)
+    # the eight kept are young: a ninth is refused, not made by evicting
+    # one (which the next request would make again, and so on)
+    before = set(files)
+    _, r = fetch(d, jid, "webm", "?quality=0")
+    R.check(len(files) == 8 and codes[-1] == 429 and
+            r.status == 429 and lt.error_code(r) == "too_many_exports" and
+            "keeps 8 animations" in msg_of(r) and
+            set(exports_in(d, jid)) == before,
+            "with 8 young variants kept, another is 429 too_many_exports "
+            "and none is evicted", (codes, r))
+    first, r = fetch(d, jid, "webm", "?quality=10")
+    R.check(first.status == 200, "a kept variant is still served at once",
+            first)
+    _, r = fetch(d, jid, "webm", "?quality=14")
+    R.check(r.status == 200 and "q10" in (r.header("ETag") or ""),
+            "quality 14 is quality 10's variant (steps of 10)", r)
 
 
 def deleted(d, jid):
@@ -385,6 +404,59 @@ def failing(exe, tmp, ex, nm):
     d.stop()
 
 
+def orphan(exe, cli, tmp):
+    """kill -9 of the daemon during a long encode: the encoder (the real
+    litblit CLI, told LITBLIT_DIE_WITH) dies with it. The encoder is
+    pointed at a folder of 400 links to one 1024^2 frame, a lossless WebP
+    that takes far longer than this test waits."""
+    frames = os.path.join(tmp, "long")
+    big = lt.sample_pngs(cli, os.path.join(tmp, "long-in"), 1024)[1]
+    os.makedirs(frames)
+    with open(os.path.join(frames, "frame_0000.png"), "wb") as f:
+        f.write(big)
+    for i in range(1, 400):
+        os.link(os.path.join(frames, "frame_0000.png"),
+                os.path.join(frames, "frame_%04d.png" % i))
+    pidfile = os.path.join(tmp, "long.pid")
+    script = os.path.join(tmp, "long-encoder.sh")
+    with open(script, "w") as f:
+        f.write("#!/bin/sh\n# encode DIR -o OUT ...: a long one instead\n"
+                "echo $$ > %s\nexec %s encode %s -o \"$4\"\n"
+                % (pidfile, os.path.abspath(cli), frames))
+    os.chmod(script, 0o755)
+    conf = write_conf(tmp, "orphan.conf", "litblit_cli = %s\n" % script)
+    d = lt.Daemon(exe, os.path.join(tmp, "orphan-state"),
+                  os.path.join(tmp, "orphan.log"), config=conf)
+    d.start()
+    ex, nm = lt.sample_pngs(cli, os.path.join(tmp, "orphan-in"), 32)
+    jid = d.submit({"exemplar": d.upload_id(ex), "normals": d.upload_id(nm),
+                    "frames": 2})
+    d.wait_job(jid)
+    r = d.request("GET", url(jid, "webp"))
+    deadline = time.monotonic() + 10 * lt.SLOW
+    while not os.path.exists(pidfile) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    time.sleep(0.5)     # past the exec, into the encode
+    pid = int(open(pidfile).read()) if os.path.exists(pidfile) else 0
+
+    def alive():
+        try:
+            with open("/proc/%d/stat" % pid) as f:
+                return f.read().split(") ")[-1][:1] != "Z"
+        except OSError:
+            return False
+    R.check(r.status == 202 and pid > 0 and alive(),
+            "a long encode runs in a child (%d)" % pid, r)
+    d.kill9()
+    deadline = time.monotonic() + 5 * lt.SLOW
+    while pid > 0 and alive() and time.monotonic() < deadline:
+        time.sleep(0.05)
+    gone = pid > 0 and not alive()
+    if not gone and pid > 0:
+        os.kill(pid, 9)
+    R.check(gone, "kill -9 of the daemon: the encoder dies with it", pid)
+
+
 def body(exe, cli, tmp):
     ex, nm = lt.sample_pngs(cli, os.path.join(tmp, "in"), 64)
     cli_path = os.path.abspath(cli)
@@ -413,6 +485,7 @@ def body(exe, cli, tmp):
     big_ex, big_nm = lt.sample_pngs(cli, os.path.join(tmp, "big"), 256)
     lt.section(R, "budget", budget, exe, tmp, cli_path, big_ex, big_nm)
     lt.section(R, "failing encoder", failing, exe, tmp, ex, nm)
+    lt.section(R, "encoder orphaned", orphan, exe, cli, tmp)
 
 
 if __name__ == "__main__":

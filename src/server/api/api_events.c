@@ -19,6 +19,7 @@
 #include <sys/socket.h>
 
 #include "server/api/api.h"
+#include "server/api/auth.h"
 
 #define LBD_SSE_HEARTBEAT_S 15
 #define SSE_BUF 65536
@@ -30,6 +31,7 @@ typedef struct stream {
 	struct MHD_Connection *conn;
 	lbd_sub *sub;
 	char id[LBD_JOB_ID_LEN + 1];
+	char client[LBD_CLIENT_MAX];	/* lbd_auth_client: its share */
 	uint64_t last;			/* last event id delivered */
 
 	pthread_mutex_t lock;		/* guards the fields below */
@@ -186,20 +188,36 @@ lbd_api_events_stop(lbd_server *srv)
 	srv->events = NULL;
 }
 
+/* Streams of s's client in the list (ev->lock held). */
+static int
+client_streams(const lbd_events *ev, const stream *s)
+{
+	int n = 0;
+
+	for (const stream *o = ev->head; o != NULL; o = o->next)
+		n += strcmp(o->client, s->client) == 0;
+	return n;
+}
+
 /* Add s to its server's list. 0; -1 when the server is shutting down
  * (checked under the same lock lbd_api_events_close_all takes, so no
- * stream can slip in after it). */
+ * stream can slip in after it); -2 at max_event_streams; -3 when s's
+ * client has its share of them (*have). */
 static int
-reg_add(stream *s)
+reg_add(stream *s, int *have)
 {
 	lbd_events *ev = s->srv->events;
 	int cap = s->srv->cfg.max_event_streams, r = 0;
+	int share = lbd_config_share(&s->srv->cfg, cap);
 
 	pthread_mutex_lock(&ev->lock);
 	if (ev->closed) {
 		r = -1;
 	} else if (cap > 0 && ev->open >= cap) {
 		r = -2;
+	} else if (share > 0 && share < cap &&
+		   (*have = client_streams(ev, s)) >= share) {
+		r = -3;
 	} else {
 		ev->open++;
 		s->next = ev->head;
@@ -370,6 +388,7 @@ lbd_api_job_events(lbd_request *r)
 	const char *q = lbd_query(r, "last_event_id");
 	struct MHD_Response *resp;
 	uint64_t last = 0;
+	int have = 0;
 	stream *s;
 
 	if (r->nparams < 1 || !lbd_store_job_id_valid(id))
@@ -403,13 +422,14 @@ lbd_api_job_events(lbd_request *r)
 	s->conn = r->conn;
 	s->last = last;
 	memcpy(s->id, id, sizeof(s->id));
+	lbd_auth_client(r, s->client, sizeof s->client);
 	s->sub = lbd_sched_subscribe(lbd_srv(r)->sched, id, sse_wake, s);
 	if (s->sub == NULL) {
 		sse_free(s);
 		return lbd_reply_error(r, MHD_HTTP_NOT_FOUND, "no_such_job",
 				       NULL, "no job \"%.64s\"", id);
 	}
-	switch (reg_add(s)) {
+	switch (reg_add(s, &have)) {
 	case -1:
 		sse_free(s);
 		return lbd_reply_error(r, MHD_HTTP_SERVICE_UNAVAILABLE,
@@ -425,6 +445,18 @@ lbd_api_job_events(lbd_request *r)
 					    NULL, "%s", cap == 1 ?
 					    "1 event stream is open, the most this server keeps (max_event_streams); poll the job or retry" :
 					    "the most event streams this server keeps (max_event_streams) are open; poll the job or retry");
+	}
+	case -3: {
+		static const char *const hdrs[] = { MHD_HTTP_HEADER_RETRY_AFTER,
+						    "5", NULL };
+		const lbd_config *c = &lbd_srv(r)->cfg;
+
+		sse_free(s);
+		return lbd_reply_error_hdrs(r, 429, hdrs, "too_many_streams",
+					    NULL,
+					    "this client already has %d event streams open, its share of max_event_streams %d (client_share %d%%), so that others keep room; poll the job or close one",
+					    have, c->max_event_streams,
+					    c->client_share);
 	}
 	default:
 		break;

@@ -18,6 +18,7 @@
 #include <unistd.h>
 
 #include "server/api/api.h"
+#include "server/api/auth.h"
 
 /* Cached by the browser for a day; a changed file (made again after it
  * was trimmed) has another entity tag. */
@@ -78,7 +79,8 @@ parse_query(lbd_request *r, lbd_export_req *req, enum MHD_Result *ret)
 				   quality);
 			return -1;
 		}
-		req->quality = (int)v;
+		/* to the nearest multiple of 10: a few variants, not 101 */
+		req->quality = (int)(v + 5) / 10 * 10;
 	}
 	memset(req->background, 255, sizeof req->background);
 	if (bg != NULL && lb_anim_parse_background(bg, req->background) < 0) {
@@ -172,6 +174,8 @@ lbd_api_export_get(lbd_request *r)
 				       NULL, "no job \"%.64s\"", id);
 	if (parse_query(r, &req, &ret) < 0)
 		return ret;
+	lbd_auth_client(r, req.client, sizeof req.client);
+	req.probe = strcmp(r->method, MHD_HTTP_METHOD_HEAD) == 0;
 	lb_error_clear(&err);
 	if (lbd_sched_export(lbd_srv(r)->sched, id, &req, &ex, &err) < 0)
 		return reply_error(r, &err);
@@ -201,6 +205,11 @@ lbd_api_export_get(lbd_request *r)
 				       "export_failed", NULL, "%s", ex.error);
 	case LBD_EXPORT_READY:
 		return serve(r, id, &req, &ex);
+	case LBD_EXPORT_NOT_MADE:
+		return lbd_reply_error(r, MHD_HTTP_NOT_FOUND, "not_made", NULL,
+				       "the %s of job %s (%s layer) has not been made; a GET makes it (HEAD never does)",
+				       lb_anim_format_name(req.format), id,
+				       lb_layer_name(req.layer));
 	}
 	return lbd_reply_error(r, MHD_HTTP_NOT_FOUND, "no_such_job", NULL,
 			       "no job \"%.64s\"", id);

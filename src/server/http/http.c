@@ -311,8 +311,8 @@ lbd_http_start(lbd_http *h, lb_error *err)
 		MHD_OPTION_SOCK_ADDR, (struct sockaddr *)&ss,
 		MHD_OPTION_THREAD_POOL_SIZE, pool,
 		MHD_OPTION_CONNECTION_LIMIT, (unsigned)c->max_connections,
-		/* one peer address cannot take all of them (0: no cap) */
-		MHD_OPTION_PER_IP_CONNECTION_LIMIT, (unsigned)c->max_connections_per_client,
+		/* one peer address cannot take all of them */
+		MHD_OPTION_PER_IP_CONNECTION_LIMIT, lbd_http_conns_per_client(c),
 		MHD_OPTION_CONNECTION_TIMEOUT, (unsigned)c->request_timeout_s,
 		MHD_OPTION_NOTIFY_COMPLETED, on_completed, h,
 		MHD_OPTION_NOTIFY_CONNECTION, lbd_http_on_connection, h->conns,

@@ -128,6 +128,17 @@ watchdog_main(void *arg)
 	return NULL;
 }
 
+unsigned
+lbd_http_conns_per_client(const lbd_config *c)
+{
+	int share = lbd_config_share(c, c->max_connections);
+
+	if (c->max_connections_per_client > 0 &&
+	    (share <= 0 || c->max_connections_per_client < share))
+		share = c->max_connections_per_client;
+	return share > 0 ? (unsigned)share : 0;
+}
+
 lbd_conns *
 lbd_http_conns_new(const lbd_config *c, lb_error *err)
 {

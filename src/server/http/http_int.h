@@ -61,6 +61,10 @@ enum { LBD_CONN_HEAD = 0,	/* waiting for a request head */
        LBD_CONN_BODY,		/* the head is in, the body is coming */
        LBD_CONN_ANSWER };	/* the request is whole: being answered */
 lbd_conns *lbd_http_conns_new(const lbd_config *c, lb_error *err);
+/* The connections one peer address may hold (MHD's per-IP limit): its
+ * client_share of max_connections, and at most max_connections_per_client
+ * when that is set, so that one address never takes the last one. */
+unsigned lbd_http_conns_per_client(const lbd_config *c);
 void lbd_http_conns_free(lbd_conns *cs);
 int lbd_http_conns_open(lbd_conns *cs);
 void lbd_http_on_connection(void *cls, struct MHD_Connection *mc,

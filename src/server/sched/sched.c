@@ -323,7 +323,8 @@ lbd_sched_submit(lbd_sched *s, const char *client_name, lb_spec *spec,
 	}
 	/* gc_mu serialises submissions: no other is between its quota
 	 * check and its registration */
-	if (lbd_client_quota_locked(s, client_name, frames, err) < 0) {
+	if (lbd_client_share_locked(s, client_name, err) < 0 ||
+	    lbd_client_quota_locked(s, client_name, frames, err) < 0) {
 		pthread_mutex_unlock(&s->mu);
 		goto fail_gc;
 	}

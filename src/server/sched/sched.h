@@ -141,7 +141,13 @@ int lbd_sched_job_layers(lbd_sched *s, const char *id, unsigned *layers,
  * queue of renders, and never take more than that many workers.
  * An encode that takes longer than frame_timeout is killed and fails. */
 #define LBD_EXPORTS_PER_JOB 8
-#define LBD_EXPORTS_PENDING_MAX 32	/* queued and encoding, all jobs */
+#define LBD_EXPORTS_PENDING_MAX 32	/* queued and encoding, all jobs; one
+					 * client's share of them is
+					 * lbd_config_share's */
+/* A variant is replaced by another only once it is this old, so that a
+ * client asking for a ninth variant, then the first again, ... gets 429,
+ * not an encode each time. */
+#define LBD_EXPORT_KEEP_S 600
 
 typedef struct lbd_export_req {
 	lb_anim_format format;
@@ -150,6 +156,10 @@ typedef struct lbd_export_req {
 					 * GIF has none: ignored */
 	unsigned char background[3];	/* MP4 only: what the frames'
 					 * transparency is put on */
+	char client[LBD_CLIENT_MAX];	/* who asks: its pending exports
+					 * count against its share */
+	int probe;			/* HEAD: say where it stands, never
+					 * queue it (LBD_EXPORT_NOT_MADE) */
 } lbd_export_req;
 
 typedef enum lbd_export_state {
@@ -160,8 +170,9 @@ typedef enum lbd_export_state {
 				 * (layers) */
 	LBD_EXPORT_PENDING,	/* queued, or encoding (running) */
 	LBD_EXPORT_READY,	/* path: the file */
-	LBD_EXPORT_FAILED	/* the encode failed: error; the next request
+	LBD_EXPORT_FAILED,	/* the encode failed: error; the next request
 				 * starts it again */
+	LBD_EXPORT_NOT_MADE	/* a probe: neither made nor pending */
 } lbd_export_state;
 
 typedef struct lbd_export {
@@ -180,8 +191,11 @@ typedef struct lbd_export {
  * naming the field when the format cannot hold the job's frames (a GIF
  * over 50 fps, an MP4 over 16384 pixels a side) or the animation is over
  * max_job_cost (megapixels x frames, the budget's unit for one layer);
- * LB_ELIMIT when LBD_EXPORTS_PENDING_MAX are pending; LB_EIO when the
- * frames cannot be read. */
+ * LB_ELIMIT when LBD_EXPORTS_PENDING_MAX are pending, when req->client
+ * has its share of them pending, or when the job keeps
+ * LBD_EXPORTS_PER_JOB variants all younger than LBD_EXPORT_KEEP_S; LB_EIO
+ * when the frames cannot be read. A probe (req->probe) queues nothing
+ * and leaves a failure to be reported to the next GET. */
 int lbd_sched_export(lbd_sched *s, const char *id, const lbd_export_req *req,
 		     lbd_export *out, lb_error *err);
 

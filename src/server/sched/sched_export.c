@@ -63,7 +63,8 @@ unlink_task(job *j, export_task *t)
 /* What the request sees of the job and its task (s->mu held): 1 when
  * *out is the answer, 0 when the file on disk decides. */
 static int
-look_locked(lbd_sched *s, const char *id, const char *name, lbd_export *out)
+look_locked(lbd_sched *s, const char *id, const char *name, int probe,
+	    lbd_export *out)
 {
 	job *j = lbd_job_find(s, id);
 	export_task *t;
@@ -85,12 +86,44 @@ look_locked(lbd_sched *s, const char *id, const char *name, lbd_export *out)
 	if (t->error != NULL) {
 		out->state = LBD_EXPORT_FAILED;
 		snprintf(out->error, sizeof out->error, "%s", t->error);
-		unlink_task(j, t);	/* reported: the next request retries */
+		if (!probe)	/* reported: the next request retries */
+			unlink_task(j, t);
 		return 1;
 	}
 	out->state = LBD_EXPORT_PENDING;
 	out->running = t->running;
 	return 1;
+}
+
+/* The client's share of the pending exports, and the job's variants:
+ * `files` made, `old` of them replaceable (s->mu held): 0, or -1 with
+ * LB_ELIMIT. */
+static int
+admit_locked(lbd_sched *s, const char *id, const lbd_export_req *req,
+	     int files, int old, lb_error *err)
+{
+	int share = lbd_config_share(&s->cfg, LBD_EXPORTS_PENDING_MAX);
+	int mine = 0, pending = 0;
+	job *j = lbd_job_find(s, id);
+
+	for (int i = 0; i < s->njobs; i++)
+		for (export_task *t = s->jobs[i]->exports; t != NULL;
+		     t = t->next) {
+			if (t->error != NULL)
+				continue;
+			mine += strcmp(t->req.client, req->client) == 0;
+			pending += s->jobs[i] == j;
+		}
+	if (share > 0 && share < LBD_EXPORTS_PENDING_MAX && mine >= share)
+		return lb_error_set(err, LB_ELIMIT, NULL,
+				    "this client already has %d animations being made, its share of the %d the server makes at a time (client_share %d%%), so that others keep room; retry when they are done",
+				    mine, LBD_EXPORTS_PENDING_MAX,
+				    s->cfg.client_share);
+	if (files + pending >= LBD_EXPORTS_PER_JOB && old == 0)
+		return lb_error_set(err, LB_ELIMIT, NULL,
+				    "job %s keeps %d animations, the most a job keeps, all made or asked for in the last %d s; ask for one of those, or for this one later",
+				    id, LBD_EXPORTS_PER_JOB, LBD_EXPORT_KEEP_S);
+	return 0;
 }
 
 int
@@ -103,7 +136,7 @@ lbd_sched_export(lbd_sched *s, const char *id, const lbd_export_req *req,
 	struct stat st;
 	export_task *t;
 	double fps, mpix_frames;
-	int decided;
+	int decided, files, old;
 	job *j;
 
 	memset(out, 0, sizeof *out);
@@ -111,7 +144,7 @@ lbd_sched_export(lbd_sched *s, const char *id, const lbd_export_req *req,
 		return lb_error_set(err, LB_EINVAL, "format",
 				    "not an animation format or layer");
 	pthread_mutex_lock(&s->mu);
-	decided = look_locked(s, id, out->name, out);
+	decided = look_locked(s, id, out->name, req->probe, out);
 	j = decided ? NULL : lbd_job_find(s, id);
 	fps = j != NULL ? j->spec.fps : 0;
 	pthread_mutex_unlock(&s->mu);
@@ -126,6 +159,10 @@ lbd_sched_export(lbd_sched *s, const char *id, const lbd_export_req *req,
 		return -1;
 	if (stat(out->path, &st) == 0 && S_ISREG(st.st_mode)) {
 		out->state = LBD_EXPORT_READY;
+		return 0;
+	}
+	if (req->probe) {
+		out->state = LBD_EXPORT_NOT_MADE;
 		return 0;
 	}
 
@@ -155,8 +192,10 @@ lbd_sched_export(lbd_sched *s, const char *id, const lbd_export_req *req,
 				    mpix_frames, out->total, info.w, info.h,
 				    s->cfg.max_job_cost);
 
+	/* the job's folder is read before s->mu is taken */
+	lbd_store_export_census(s->store, id, LBD_EXPORT_KEEP_S, &files, &old);
 	pthread_mutex_lock(&s->mu);
-	if (look_locked(s, id, out->name, out)) {	/* it changed meanwhile */
+	if (look_locked(s, id, out->name, 0, out)) {	/* it changed meanwhile */
 		pthread_mutex_unlock(&s->mu);
 		return 0;
 	}
@@ -165,6 +204,10 @@ lbd_sched_export(lbd_sched *s, const char *id, const lbd_export_req *req,
 		return lb_error_set(err, LB_ELIMIT, NULL,
 				    "%d animations are being made; try again shortly",
 				    LBD_EXPORTS_PENDING_MAX);
+	}
+	if (admit_locked(s, id, req, files, old, err) < 0) {
+		pthread_mutex_unlock(&s->mu);
+		return -1;
 	}
 	if ((t = calloc(1, sizeof *t)) == NULL) {
 		pthread_mutex_unlock(&s->mu);

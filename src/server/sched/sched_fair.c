@@ -79,13 +79,37 @@ lbd_client_quota_locked(lbd_sched *s, const char *name, int frames,
 }
 
 int
+lbd_client_share_locked(lbd_sched *s, const char *name, lb_error *err)
+{
+	int cap = s->cfg.max_queued_jobs;
+	int share = lbd_config_share(&s->cfg, cap), have = 0;
+
+	if (share <= 0 || share >= cap)
+		return 0;
+	for (int i = 0; i < s->njobs; i++) {
+		const job *j = s->jobs[i];
+
+		if (strcmp(j->cl->name, name) == 0 && !j->deleting &&
+		    (j->status == LBD_QUEUED || j->status == LBD_RUNNING))
+			have++;
+	}
+	if (have < share)
+		return 0;
+	return lb_error_set(err, LB_ELIMIT, NULL,
+			    "this client already has %d unfinished jobs, its share of the queue (client_share %d%% of max_queued_jobs %d), so that others keep room; retry when some have finished",
+			    have, s->cfg.client_share, cap);
+}
+
+int
 lbd_sched_check_quota(lbd_sched *s, const char *name, int frames,
 		      lb_error *err)
 {
 	int rc;
 
 	pthread_mutex_lock(&s->mu);
-	rc = lbd_client_quota_locked(s, name, frames, err);
+	rc = lbd_client_share_locked(s, name, err);
+	if (rc == 0)
+		rc = lbd_client_quota_locked(s, name, frames, err);
 	pthread_mutex_unlock(&s->mu);
 	return rc;
 }

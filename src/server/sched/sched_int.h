@@ -241,6 +241,10 @@ long long lbd_client_frames(const lbd_sched *s, const client *c);
  * or -1 with lbd_sched_submit's LB_ELIMIT err for it. */
 int lbd_client_quota_locked(lbd_sched *s, const char *name, int frames,
 			    lb_error *err);
+/* The named client's unfinished jobs below its client_share of
+ * max_queued_jobs (lbd_config_share): 0, or -1 with an LB_ELIMIT err
+ * (no field) naming the share. */
+int lbd_client_share_locked(lbd_sched *s, const char *name, lb_error *err);
 /* The queued job to start next, or NULL. */
 job *lbd_fair_promote(lbd_sched *s);
 /* The running job to give a worker next (a frame, or its preparation),

@@ -11,6 +11,8 @@
 #include <poll.h>
 #include <signal.h>
 #include <spawn.h>
+#include <stdint.h>
+#include <stdlib.h>
 #include <sys/wait.h>
 
 extern char **environ;
@@ -31,10 +33,35 @@ keep(char *out, size_t cap, size_t *got, const char *buf, size_t r)
 	out[*got] = '\0';
 }
 
+/* The daemon's environment for a child, without any LITBLIT_DIE_WITH of
+ * its own and with `die_with` ("LITBLIT_DIE_WITH=<our pid>") when it is
+ * not empty: the litblit CLI then dies with the daemon, even of a
+ * SIGKILL (encode.c). The array is malloc'd, its strings are not. */
+static char **
+child_env(const char *die_with)
+{
+	size_t n = 0, k = 0;
+	char **e;
+
+	while (environ[n] != NULL)
+		n++;
+	if (n > SIZE_MAX / sizeof *e - 2 ||
+	    (e = malloc((n + 2) * sizeof *e)) == NULL)
+		return NULL;
+	for (size_t i = 0; i < n; i++)
+		if (strncmp(environ[i], "LITBLIT_DIE_WITH=", 17) != 0)
+			e[k++] = environ[i];
+	if (die_with[0] != '\0')
+		e[k++] = (char *)die_with;
+	e[k] = NULL;
+	return e;
+}
+
 int
 lbd_spawn(char *const argv[], int with_stdout, char *out, size_t cap,
 	  int (*stop)(void *ctx), void *ctx, lbd_spawn_result *res)
 {
+	char die_with[48], **envp;
 	posix_spawn_file_actions_t fa;
 	posix_spawnattr_t attr;
 	sigset_t none, dflt;
@@ -45,6 +72,9 @@ lbd_spawn(char *const argv[], int with_stdout, char *out, size_t cap,
 	memset(res, 0, sizeof *res);
 	if (cap > 0)
 		out[0] = '\0';
+	if (snprintf(die_with, sizeof die_with, "LITBLIT_DIE_WITH=%ld",
+		     (long)getpid()) >= (int)sizeof die_with)
+		die_with[0] = '\0';
 	if (pipe2(fds, O_CLOEXEC) < 0) {
 		snprintf(out, cap, "cannot run %s: %s", argv[0],
 			 LB_STRERROR(errno));
@@ -69,11 +99,13 @@ lbd_spawn(char *const argv[], int with_stdout, char *out, size_t cap,
 	posix_spawnattr_setsigdefault(&attr, &dflt);
 	posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETSIGMASK |
 					POSIX_SPAWN_SETSIGDEF);
-	rc = strchr(argv[0], '/') != NULL ?
-	     posix_spawn(&pid, argv[0], &fa, &attr, argv, environ) :
-	     posix_spawnp(&pid, argv[0], &fa, &attr, argv, environ);
+	envp = child_env(die_with);
+	rc = envp == NULL ? ENOMEM : strchr(argv[0], '/') != NULL ?
+	     posix_spawn(&pid, argv[0], &fa, &attr, argv, envp) :
+	     posix_spawnp(&pid, argv[0], &fa, &attr, argv, envp);
 	posix_spawn_file_actions_destroy(&fa);
 	posix_spawnattr_destroy(&attr);
+	free(envp);
 	close(fds[1]);
 	if (rc != 0) {
 		close(fds[0]);

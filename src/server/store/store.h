@@ -97,6 +97,11 @@ int lbd_store_job_file_path(const lbd_store *s, const char *id,
 #define LBD_EXPORT_PREFIX "animation_"
 void lbd_store_export_added(lbd_store *s, const char *path);
 int lbd_store_export_trim(lbd_store *s, const char *id, int keep);
+/* The job's export files: how many there are, into *n, and how many of
+ * them were made more than `min_age_s` seconds ago (those a new variant
+ * may replace), into *old. */
+void lbd_store_export_census(lbd_store *s, const char *id, int min_age_s,
+			     int *n, int *old);
 /* Remove the temporary files an encode of `name` that was killed left in
  * the job's folder (".<name>.XXXXXX"); the number removed. */
 int lbd_store_export_abandoned(lbd_store *s, const char *id,

@@ -11,6 +11,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <time.h>
 #include <unistd.h>
 
 void
@@ -73,7 +74,7 @@ lbd_store_export_trim(lbd_store *s, const char *id, int keep)
 			f = nf;
 			cap = nc;
 		}
-		strcpy(f[n].name, de->d_name);
+		memcpy(f[n].name, de->d_name, strlen(de->d_name) + 1);
 		f[n].mtime = st.st_mtim;
 		f[n].size = st.st_size;
 		n++;
@@ -89,6 +90,36 @@ lbd_store_export_trim(lbd_store *s, const char *id, int keep)
 		}
 	free(f);
 	return removed;
+}
+
+void
+lbd_store_export_census(lbd_store *s, const char *id, int min_age_s,
+			int *n, int *old)
+{
+	char dir[PATH_MAX];
+	struct dirent *de;
+	struct timespec now;
+	DIR *d;
+
+	*n = *old = 0;
+	if (!lbd_store_job_id_valid(id) ||
+	    lbd_store_fmt_path(dir, sizeof dir, "%s/%s", s->jobs, id) < 0 ||
+	    (d = opendir(dir)) == NULL)
+		return;
+	clock_gettime(CLOCK_REALTIME, &now);
+	while ((de = readdir(d)) != NULL) {
+		struct stat st;
+
+		if (strncmp(de->d_name, LBD_EXPORT_PREFIX,
+			    strlen(LBD_EXPORT_PREFIX)) != 0 ||
+		    fstatat(dirfd(d), de->d_name, &st, AT_SYMLINK_NOFOLLOW) < 0 ||
+		    !S_ISREG(st.st_mode))
+			continue;
+		(*n)++;
+		if (now.tv_sec - st.st_mtim.tv_sec > min_age_s)
+			(*old)++;
+	}
+	closedir(d);
 }
 
 int
