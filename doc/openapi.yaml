@@ -942,8 +942,10 @@ paths:
         never on an HTTP thread. The first request queues the encode and,
         like every request while it runs, is answered `202` with
         `Retry-After`: ask again. The file is then kept in the job's folder
-        (at most 8 variants a job, the oldest going first) and deleted with
-        the job. At the job's `fps`. Frames from odd sizes are padded to even
+        (at most 8 variants a job, the oldest going first once it is 10
+        minutes old; until then another variant is 429) and deleted with
+        the job. `quality` goes in steps of 10. `HEAD` never starts an
+        encode: 200 or 202 as GET would, else 404 `not_made`. At the job's `fps`. Frames from odd sizes are padded to even
         ones for MP4 and WebM (4:2:0 chroma).
       parameters:
         - name: layer
@@ -1059,7 +1061,7 @@ paths:
         '401':
           $ref: '#/components/responses/Unauthorized'
         '404':
-          description: '`no_such_job`'
+          description: '`no_such_job`; `not_made` (HEAD only: the animation is neither made nor pending; HEAD never starts an encode, a GET does)'
           content:
             application/json:
               schema:
@@ -1068,7 +1070,7 @@ paths:
                   error:
                     properties:
                       code:
-                        const: no_such_job
+                        enum: [no_such_job, not_made]
         '409':
           description: |
             `not_ready`: the job has not succeeded (queued or running: the
@@ -1114,7 +1116,7 @@ paths:
                       code:
                         const: invalid_export
         '429':
-          description: '`too_many_exports`: 32 encodes are pending, retry after `Retry-After`; or `too_many_failures`'
+          description: '`too_many_exports`: 32 encodes are pending, or this client has its share of them (`client_share`), or the job keeps 8 variants all made in the last 10 minutes; retry after `Retry-After`; or `too_many_failures`'
           headers:
             Retry-After:
               required: true
@@ -1659,6 +1661,7 @@ components:
         - range_not_satisfiable
         - invalid_export
         - too_many_exports
+        - not_made
         - export_failed
         - method_not_allowed
         - conflict

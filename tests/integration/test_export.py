@@ -292,13 +292,18 @@ def layers_and_trim(d, jid):
             "keeps 8 animations" in msg_of(r) and
             set(exports_in(d, jid)) == before,
             "with 8 young variants kept, another is 429 too_many_exports "
-            "and none is evicted", (codes, r))
+            "and none is evicted", (codes, r.status, lt.error_code(r)))
     first, r = fetch(d, jid, "webm", "?quality=10")
     R.check(first.status == 200, "a kept variant is still served at once",
             first)
+    h = d.request("HEAD", url(jid, "webm", "?quality=10"))
+    R.check(h.status == 200 and h.header("ETag") == first.header("ETag") and
+            h.body == b"", "HEAD of a made animation: 200 with its ETag, no "
+            "body", (h.status, h.header("ETag")))
     _, r = fetch(d, jid, "webm", "?quality=14")
     R.check(r.status == 200 and "q10" in (r.header("ETag") or ""),
-            "quality 14 is quality 10's variant (steps of 10)", r)
+            "quality 14 is quality 10's variant (steps of 10)",
+            (r.status, r.header("ETag")))
 
 
 def deleted(d, jid):

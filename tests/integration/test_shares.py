@@ -10,10 +10,11 @@ each global queue, so the other always finds room:
 - jobs: max_queued_jobs = 20; A's 11th unfinished job is 429 queue_full
   naming its share (client_share, max_queued_jobs), and B's job is still
   taken (202);
-- event streams: max_event_streams = 20; A's 11th stream is 429
+- event streams: max_event_streams = 100; A holds 50 streams (its
+  share), /healthz answers meanwhile, A's 51st stream is 429
   too_many_streams naming its share, and B's opens (200);
-- connections: max_connections = 40; A's 40 connections from 127.0.0.2
-  are cut to its share (20), and B's /healthz from 127.0.0.3 answers;
+- connections: max_connections = 300; A's 300 connections from 127.0.0.2
+  are cut to its share (150), and B's /healthz from 127.0.0.3 answers;
 - exports (with an encoder that hangs, so that they stay pending): a
   ninth variant of one job is 429 while its eight are young, A's 17th
   pending export is 429 too_many_exports naming its share, and B's export
@@ -21,11 +22,14 @@ each global queue, so the other always finds room:
 - HEAD of an animation not made is 404 not_made and queues nothing;
   quality 41 is the variant of quality 40 (no second encode queued).
 
-On the code before the shares, A took all 20 jobs, streams and
-connections and all 32 exports, and B got 429 or no answer at all.
+On the code before the shares, A took all 20 jobs, all 100 streams and
+300 connections and 29 of the 32 exports (B's took the others), and B got
+429 or no answer at all; HEAD queued an encode, quality 41 was another
+variant than 40, and a ninth variant of a job was queued.
 """
 
 import os
+import select
 import socket
 import sys
 import time
@@ -37,6 +41,8 @@ R = lt.Report()
 
 TOK_A = "shares-client-a-0123456789abcdef"
 TOK_B = "shares-client-b-fedcba9876543210"
+STREAMS = 100       # max_event_streams
+CONNS = 300         # max_connections
 
 
 def msg(r):
@@ -73,9 +79,9 @@ def jobs(d, ex, big, nm):
 
 
 def streams(d, a_job, b_job):
-    """A fills its share of max_event_streams = 20; B's still opens."""
+    """A fills its share of max_event_streams = 100; B's still opens."""
     held, last = [], None
-    for _ in range(20):
+    for _ in range(STREAMS):
         c = d.connect()
         c.request("GET", "/api/v1/jobs/%s/events" % a_job,
                   headers={"Authorization": "Bearer " + TOK_A})
@@ -85,8 +91,9 @@ def streams(d, a_job, b_job):
             c.close()
             break
         held.append(c)
-    R.check(len(held) == 10, "client A holds 10 of max_event_streams = 20 "
-            "(its share): %d" % len(held), len(held))
+    R.check(len(held) == STREAMS // 2, "client A holds %d of "
+            "max_event_streams = %d (its share): %d"
+            % (STREAMS // 2, STREAMS, len(held)), len(held))
     R.check(last is not None and last.status == 429 and
             lt.error_code(last) == "too_many_streams" and
             "client_share" in msg(last), "A's next stream: 429 "
@@ -107,27 +114,30 @@ def streams(d, a_job, b_job):
 
 
 def connections(d):
-    """A (127.0.0.2) opens max_connections = 40; B (127.0.0.3) answers."""
+    """A (127.0.0.2) opens max_connections; B (127.0.0.3) answers."""
     socks = []
-    for _ in range(40):
+    for _ in range(CONNS):
         s = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
         s.settimeout(5)
         s.bind(("127.0.0.2", 0))
         s.connect(("127.0.0.1", d.port))
         socks.append(s)
-    time.sleep(0.5 * lt.SLOW)
-    closed = 0
-    for s in socks:
-        s.settimeout(0.2)
-        try:
-            closed += s.recv(1) == b""
-        except socket.timeout:
-            pass
-        except OSError:
-            closed += 1
-    R.check(closed == 20, "of A's 40 connections from 127.0.0.2, those past "
-            "its share (20 of max_connections = 40) are closed: %d" % closed,
-            closed)
+    # those closed at once are readable (end of stream, or a reset)
+    gone = set()
+    deadline = time.monotonic() + 2 * lt.SLOW
+    while time.monotonic() < deadline:
+        ready, _, _ = select.select([s for s in socks if s not in gone],
+                                    [], [], 0.2)
+        for s in ready:
+            try:
+                if s.recv(1) == b"":
+                    gone.add(s)
+            except OSError:
+                gone.add(s)
+    closed = len(gone)
+    R.check(closed == CONNS // 2, "of A's %d connections from 127.0.0.2, "
+            "those past its share (%d of max_connections = %d) are closed: %d"
+            % (CONNS, CONNS // 2, CONNS, closed), closed)
     got = None
     try:
         s = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
@@ -231,8 +241,8 @@ def body(exe, cli, tmp):
     base = "tokens_file = %s\n" % toks
     conf = os.path.join(tmp, "shares.conf")
     with open(conf, "w") as f:
-        f.write(base + "max_queued_jobs = 20\nmax_event_streams = 20\n"
-                "max_connections = 40\n")
+        f.write(base + "max_queued_jobs = 20\nmax_event_streams = %d\n"
+                "max_connections = %d\n" % (STREAMS, CONNS))
     d = lt.Daemon(exe, os.path.join(tmp, "state"),
                   os.path.join(tmp, "shares.log"), workers=1, config=conf)
     d.start()
