@@ -70,7 +70,9 @@ def body(ctx):
     if hard != resource.RLIM_INFINITY and hard < MIN_WANT + 200:
         raise fk.Skip("the hard open-files limit is %d, too low for %d "
                       "client sockets" % (hard, MIN_WANT))
-    cfg = "request_timeout = %d\n" % TIMEOUT
+    # thousands of connections from one address: no per-client share
+    cfg = ("request_timeout = %d\nclient_share = 100\n"
+           "max_connections_per_client = 0\n" % TIMEOUT)
     d = ctx.daemon("idle", workers=2, config=cfg)
     # the daemon inherits the common soft limit and must raise it itself
     resource.setrlimit(resource.RLIMIT_NOFILE, (min(1024, hard), hard))
@@ -156,7 +158,8 @@ def body(ctx):
         with open(exe, "w") as f:
             f.write("#!/bin/sh\nexec %s %s \"$@\"\n" % (sys.executable, wrap))
         os.chmod(exe, stat.S_IRWXU)
-        e = ctx.daemon("lowfd", workers=1, config="request_timeout = 5\n")
+        e = ctx.daemon("lowfd", workers=1, config="request_timeout = 5\n"
+                       "client_share = 100\nmax_connections_per_client = 0\n")
         e.exe = exe
         e.start()
         fit = (SMALL_NOFILE - 64) // 2

@@ -958,6 +958,8 @@ class Suite:
     def t_upload_limit(self):
         conf = self.write("limit.conf", "max_upload_bytes = 100000\n"
                           "max_queued_jobs = 2\nmax_frames = 10\n"
+                          # one client fills the whole queue here
+                          "client_share = 100\n"
                           "max_k = 300\nmax_pixels = 10000\n")
         d = self.daemon("limit", workers=1, config=conf)
         d.start()

@@ -469,6 +469,7 @@ def body(exe, cli, tmp):
         f.write("allowed_hosts = litblit.example.org, render.lan\n"
                 "cors_origins = %s\nserver_tokens = off\n"
                 "max_event_streams = 2\nmax_connections_per_client = 4\n"
+                "client_share = 100\n"
                 "max_job_cost = 10\n"
                 % APP)
     listed = lt.Daemon(exe, os.path.join(tmp, "state2"),

@@ -311,7 +311,8 @@ void lbd_slurm_cancel(lbd_sched *s, const char *slurm_id);
 /* sched_spawn.c: run argv[0] (searched in PATH when it has no '/') with
  * stdin on /dev/null, stderr (and stdout when with_stdout, else
  * /dev/null) into out (its first cap - 1 bytes, NUL-terminated), a clean
- * signal state and no other descriptor of the daemon. While it runs,
+ * signal state, no other descriptor of the daemon, and
+ * LITBLIT_DIE_WITH=<our pid> in its environment. While it runs,
  * `stop` (when not NULL) is asked every 100 ms; once it answers 1 the
  * child is killed (SIGKILL). 0 with *res once it has ended, or -1 when it
  * could not be started or waited for (out says why). */

@@ -3,7 +3,9 @@
  * daemon; the child gets a clean signal state (the daemon blocks SIGTERM,
  * SIGINT and SIGHUP in every thread for sigtimedwait, and ignores
  * SIGPIPE) and none of the daemon's descriptors but the three it is
- * given. */
+ * given, and LITBLIT_DIE_WITH=<the daemon's pid> in its environment, by
+ * which the litblit CLI dies with the daemon even when the daemon is
+ * killed with SIGKILL (outside systemd, nothing else would end it). */
 #define _GNU_SOURCE 1	/* posix_spawn_file_actions_addclosefrom_np */
 
 #include "server/sched/sched_int.h"
