@@ -58,7 +58,8 @@ void lbd_sched_free(lbd_sched *s, int timeout_s);
 /* Submit a validated job whose exemplar/normals are asset ids, for
  * `client`. The scheduler takes the spec's contents (the caller's spec is
  * left lb_spec_init'ed). id receives the new job's id. -1 with err:
- * LB_ELIMIT when the queue is full (no field; 429), or, with the field
+ * LB_ELIMIT when the queue is full or the client has its client_share
+ * of it (no field; 429), or, with the field
  * "frames", when the job's frames would put its client over
  * max_client_frames (429); LB_EINVAL for a spec over the daemon's limits
  * (frames, k) naming the field; LB_EIO on a store failure. */

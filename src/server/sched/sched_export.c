@@ -119,7 +119,8 @@ admit_locked(lbd_sched *s, const char *id, const lbd_export_req *req,
 				    "this client already has %d animations being made, its share of the %d the server makes at a time (client_share %d%%), so that others keep room; retry when they are done",
 				    mine, LBD_EXPORTS_PENDING_MAX,
 				    s->cfg.client_share);
-	if (files + pending >= LBD_EXPORTS_PER_JOB && old == 0)
+	/* each new one beyond LBD_EXPORTS_PER_JOB replaces an old one */
+	if (files + pending >= LBD_EXPORTS_PER_JOB + old)
 		return lb_error_set(err, LB_ELIMIT, NULL,
 				    "job %s keeps %d animations, the most a job keeps, all made or asked for in the last %d s; ask for one of those, or for this one later",
 				    id, LBD_EXPORTS_PER_JOB, LBD_EXPORT_KEEP_S);
