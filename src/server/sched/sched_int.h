@@ -241,6 +241,10 @@ long long lbd_client_frames(const lbd_sched *s, const client *c);
  * or -1 with lbd_sched_submit's LB_ELIMIT err for it. */
 int lbd_client_quota_locked(lbd_sched *s, const char *name, int frames,
 			    lb_error *err);
+/* The named client's unfinished jobs below its client_share of
+ * max_queued_jobs (lbd_config_share): 0, or -1 with an LB_ELIMIT err
+ * (no field) naming the share. */
+int lbd_client_share_locked(lbd_sched *s, const char *name, lb_error *err);
 /* The queued job to start next, or NULL. */
 job *lbd_fair_promote(lbd_sched *s);
 /* The running job to give a worker next (a frame, or its preparation),
@@ -307,7 +311,8 @@ void lbd_slurm_cancel(lbd_sched *s, const char *slurm_id);
 /* sched_spawn.c: run argv[0] (searched in PATH when it has no '/') with
  * stdin on /dev/null, stderr (and stdout when with_stdout, else
  * /dev/null) into out (its first cap - 1 bytes, NUL-terminated), a clean
- * signal state and no other descriptor of the daemon. While it runs,
+ * signal state, no other descriptor of the daemon, and
+ * LITBLIT_DIE_WITH=<our pid> in its environment. While it runs,
  * `stop` (when not NULL) is asked every 100 ms; once it answers 1 the
  * child is killed (SIGKILL). 0 with *res once it has ended, or -1 when it
  * could not be started or waited for (out says why). */
