@@ -318,7 +318,11 @@ def section(report, name, fn, *args):
     try:
         return fn(*args)
     except Exception as e:  # noqa: BLE001 - one failed check
-        report.fail(name, "%s: %s" % (type(e).__name__, e))
+        import traceback
+        tb = traceback.extract_tb(e.__traceback__)
+        where = ", ".join("%s:%d" % (os.path.basename(f.filename), f.lineno)
+                          for f in tb[1:])
+        report.fail(name, "%s: %s (at %s)" % (type(e).__name__, e, where))
         return None
 
 

@@ -160,6 +160,22 @@ def server_header(plain, quiet):
     R.check(b == "litblitd", "server_tokens = off: Server is litblitd alone", b)
 
 
+def settled(d, method, path, times=1):
+    """The answer to the request once `times` in a row were answered (a
+    connection over max_connections_per_client is reset until the daemon
+    has seen the earlier ones close), or None after 10 s."""
+    deadline = time.monotonic() + 10 * lt.SLOW
+    got, r = 0, None
+    while got < times and time.monotonic() < deadline:
+        try:
+            r = d.request(method, path)
+            got += 1
+        except OSError:
+            got = 0
+            time.sleep(0.1)
+    return r if got >= times else None
+
+
 def caps(d):
     import socket
     # a job that runs for seconds (two 1024^2 frames of three layers at
@@ -182,7 +198,9 @@ def caps(d):
             "with Retry-After", r)
     # the job goes, so its streams end (the daemon sees a stream's
     # client leave only when it next writes to it)
-    d.request("DELETE", "/api/v1/jobs/" + jid)
+    # the 429's connection may still count against the cap until the
+    # daemon sees it close: over the cap, a connection is reset at once
+    settled(d, "DELETE", "/api/v1/jobs/" + jid)
     for c in held:
         c.close()
     deadline = time.monotonic() + 60 * lt.SLOW
@@ -210,13 +228,7 @@ def caps(d):
             "the cap are closed at once (%d of 6)" % closed, closed)
     for s in socks:
         s.close()
-    ok = False
-    deadline = time.monotonic() + 10
-    while not ok and time.monotonic() < deadline:
-        try:
-            ok = d.request("GET", "/healthz").status == 200
-        except OSError:
-            time.sleep(0.1)
+    ok = settled(d, "GET", "/healthz", times=4) is not None
     R.check(ok, "once they are closed the peer is served again", "")
 
 

@@ -53,6 +53,15 @@ def submit(d, doc, token):
     return d.request("POST", "/api/v1/jobs", body=doc, token=token)
 
 
+def share_assets(d, *data):
+    """B uploads the same bytes as A, so that it may use them too (an
+    asset belongs to the tokens that uploaded it)."""
+    d.token = TOK_B
+    for x in data:
+        d.upload_id(x)
+    d.token = TOK_A
+
+
 def jobs(d, ex, big, nm):
     """A fills its share of max_queued_jobs = 20; B still gets in."""
     # A's jobs render 20 frames of 1024^2 each, so that none ends while
@@ -172,10 +181,14 @@ def exports(exe, tmp, ex, nm, conf_base):
     d.token = TOK_A
     small = {"exemplar": d.upload_id(ex), "normals": d.upload_id(nm),
              "frames": 2}
+    share_assets(d, ex, nm)
     a_jobs = [d.submit(small) for _ in range(4)]
     b_job = submit(d, small, TOK_B).json()["id"]
-    for j in a_jobs + [b_job]:
+    for j in a_jobs:
         d.wait_job(j)
+    d.token = TOK_B
+    d.wait_job(b_job)
+    d.token = TOK_A
 
     def get(jid, q, token=TOK_A, method="GET", fmt="webp"):
         return d.request(method, "/api/v1/jobs/%s/animation.%s?quality=%d"
@@ -248,6 +261,7 @@ def body(exe, cli, tmp):
     d.start()
     d.token = TOK_A
     ex_id, big_id, nm_id = (d.upload_id(x) for x in (ex, big, nm))
+    share_assets(d, ex, nm)
     got = lt.section(R, "jobs", jobs, d, ex_id, big_id, nm_id)
     a_ids, b_id = got if got else ([], None)
     if a_ids:
