@@ -281,10 +281,61 @@ list_layers(exr_context_t ctx, int parts, char *buf, size_t size)
 	}
 }
 
-/* The size and limits of part p: the data window's pixels and bytes. */
+/* The bytes a chunk of part p (w x h data window, bpp bytes a pixel over
+ * all its channels) decodes to, from the header: a tile, clipped to the
+ * data window, or a block of scanlines. Over the caps: -1. */
+static int
+check_chunk_size(exr_context_t ctx, const struct src *s, int p, int tiled,
+		 uint64_t w, uint64_t h, uint64_t bpp, int nch, lb_error *err)
+{
+	uint64_t cw = w, ch, bytes;
+	exr_result_t rv;
+	const char *what = "scanline chunk";
+
+	if (tiled) {
+		exr_tile_level_mode_t lm;
+		exr_tile_round_mode_t rm;
+		uint32_t tw = 0, th = 0;
+
+		if ((rv = exr_get_tile_descriptor(ctx, p, &tw, &th, &lm, &rm)) !=
+		    EXR_ERR_SUCCESS)
+			return exr_fail(err, s, rv, "header");
+		if (tw < 1 || th < 1 || tw > LB_EXR_MAX_TILE_SIDE ||
+		    th > LB_EXR_MAX_TILE_SIDE)
+			return lb_error_set(err, LB_ELIMIT, "exr.chunk",
+					    "part %d has tiles of %ux%u pixels; at most %d a side are read",
+					    p, tw, th, LB_EXR_MAX_TILE_SIDE);
+		cw = tw < w ? tw : w;
+		ch = th < h ? th : h;
+		what = "tile";
+	} else {
+		int32_t lines = 0;
+
+		if ((rv = exr_get_scanlines_per_chunk(ctx, p, &lines)) !=
+		    EXR_ERR_SUCCESS)
+			return exr_fail(err, s, rv, "header");
+		if (lines < 1)
+			return lb_error_set(err, LB_EFORMAT, NULL,
+					    "part %d has %d scanlines a chunk", p,
+					    (int)lines);
+		ch = (uint64_t)lines < h ? (uint64_t)lines : h;
+	}
+	bytes = cw * ch * bpp;	/* <= 4096^2 or 65535 x 256, x 4 x 1024 */
+	if (bytes > LB_EXR_MAX_CHUNK_BYTES)
+		return lb_error_set(err, LB_ELIMIT, "exr.chunk",
+				    "part %d: a %s of %llux%llu pixels and %d channels decodes to %llu bytes, more than the %llu MiB a chunk may; write smaller tiles or chunks, or fewer channels",
+				    p, what, (unsigned long long)cw,
+				    (unsigned long long)ch, nch,
+				    (unsigned long long)bytes,
+				    (unsigned long long)(LB_EXR_MAX_CHUNK_BYTES >> 20));
+	return 0;
+}
+
+/* The size and limits of part p: the data window's pixels and bytes, its
+ * samples (pixels x channels), its chunks. */
 static int
 check_part(exr_context_t ctx, const struct src *s, int p, uint64_t max_pixels,
-	   uint64_t *decoded, lb_error *err)
+	   uint64_t *decoded, uint64_t *samples, lb_error *err)
 {
 	const exr_attr_chlist_t *cl = NULL;
 	exr_attr_box2i_t dw;
@@ -300,8 +351,8 @@ check_part(exr_context_t ctx, const struct src *s, int p, uint64_t max_pixels,
 		return lb_error_set(err, LB_EFORMAT, NULL,
 				    "part %d holds deep data, not an image", p);
 	if (cl->num_channels > LB_EXR_MAX_CHANNELS)
-		return lb_error_set(err, LB_ELIMIT, NULL,
-				    "part %d has %d channels, more than %d",
+		return lb_error_set(err, LB_ELIMIT, "exr.channels",
+				    "part %d has %d channels, more than the %d a part may have",
 				    p, cl->num_channels, LB_EXR_MAX_CHANNELS);
 	w = (uint64_t)((int64_t)dw.max.x - dw.min.x + 1);
 	h = (uint64_t)((int64_t)dw.max.y - dw.min.y + 1);
@@ -320,7 +371,85 @@ check_part(exr_context_t ctx, const struct src *s, int p, uint64_t max_pixels,
 					    e->name.str, e->x_sampling, e->y_sampling);
 		bpp += e->pixel_type == EXR_PIXEL_HALF ? 2 : 4;
 	}
+	if (cl->num_channels > 0 &&
+	    check_chunk_size(ctx, s, p, st == EXR_STORAGE_TILED, w, h, bpp,
+			     cl->num_channels, err) != 0)
+		return -1;
 	*decoded += w * h * bpp;
+	*samples += w * h * (uint64_t)cl->num_channels;
+	return 0;
+}
+
+/* The bytes attribute a takes in the header, about: its name, type and
+ * value (the variable-sized ones exactly). */
+static uint64_t
+attr_bytes(const exr_attribute_t *a)
+{
+	uint64_t n = (uint64_t)a->name_length + a->type_name_length + 6;
+
+	switch (a->type) {
+	case EXR_ATTR_STRING:
+		return n + (a->string ? (uint64_t)a->string->length : 0);
+	case EXR_ATTR_STRING_VECTOR:
+		if (a->stringvector != NULL)
+			for (int i = 0; i < a->stringvector->n_strings; i++)
+				n += 4 + (uint64_t)a->stringvector->strings[i].length;
+		return n;
+	case EXR_ATTR_OPAQUE:
+		return n + (a->opaque ? (uint64_t)a->opaque->size : 0);
+	case EXR_ATTR_PREVIEW:
+		return n + (a->preview ? 8 + (uint64_t)a->preview->width *
+					     a->preview->height * 4 : 0);
+	case EXR_ATTR_FLOAT_VECTOR:
+		return n + (a->floatvector ? 4 * (uint64_t)a->floatvector->length : 0);
+	case EXR_ATTR_CHLIST:
+		if (a->chlist != NULL)
+			for (int i = 0; i < a->chlist->num_channels; i++)
+				n += 17 + (uint64_t)a->chlist->entries[i].name.length;
+		return n;
+	default:
+		return n + 72;	/* the largest fixed one, m44d: 128; most 4..32 */
+	}
+}
+
+/* The attributes of every part against LB_EXR_MAX_HEADER_BYTES, naming
+ * the largest when over. */
+static int
+check_attrs(exr_context_t ctx, int parts, lb_error *err)
+{
+	uint64_t total = 0, big = 0;
+	const exr_attribute_t *largest = NULL;
+	int lpart = 0;
+
+	for (int p = 0; p < parts; p++) {
+		int32_t n = 0;
+
+		if (exr_get_attribute_count(ctx, p, &n) != EXR_ERR_SUCCESS)
+			continue;
+		for (int32_t i = 0; i < n; i++) {
+			const exr_attribute_t *a = NULL;
+			uint64_t b;
+
+			if (exr_get_attribute_by_index(ctx, p, EXR_ATTR_LIST_FILE_ORDER,
+						       i, &a) != EXR_ERR_SUCCESS ||
+			    a == NULL)
+				continue;
+			b = attr_bytes(a);
+			total += b;
+			if (b > big) {
+				big = b;
+				largest = a;
+				lpart = p;
+			}
+		}
+	}
+	if (total > LB_EXR_MAX_HEADER_BYTES)
+		return lb_error_set(err, LB_EFORMAT, "exr.header",
+				    "the header's attributes take %llu bytes, more than the %zu allowed; the largest is \"%.64s\" (%.32s) of part %d, %llu bytes",
+				    (unsigned long long)total, LB_EXR_MAX_HEADER_BYTES,
+				    largest ? largest->name : "?",
+				    largest ? largest->type_name : "?", lpart,
+				    (unsigned long long)big);
 	return 0;
 }
 
@@ -331,7 +460,7 @@ check_header(exr_context_t ctx, const struct src *s, uint64_t max_pixels,
 {
 	exr_attr_box2i_t disp;
 	exr_result_t rv;
-	uint64_t w, h, decoded = 0;
+	uint64_t w, h, decoded = 0, samples = 0;
 	int parts = 0;
 
 	if ((rv = exr_get_count(ctx, &parts)) != EXR_ERR_SUCCESS ||
@@ -347,10 +476,20 @@ check_header(exr_context_t ctx, const struct src *s, uint64_t max_pixels,
 				    "image is %llux%llu, over the limit of %llu pixels",
 				    (unsigned long long)w, (unsigned long long)h,
 				    (unsigned long long)max_pixels);
+	if (check_attrs(ctx, parts, err) != 0)
+		return -1;
 	for (int p = 0; p < parts; p++)
 		if ((part < 0 || p == part) &&
-		    check_part(ctx, s, p, max_pixels, &decoded, err) != 0)
+		    check_part(ctx, s, p, max_pixels, &decoded, &samples, err) != 0)
 			return -1;
+	if (max_pixels <= UINT64_MAX / LB_EXR_MAX_SAMPLES_PER_PIXEL &&
+	    samples > max_pixels * LB_EXR_MAX_SAMPLES_PER_PIXEL)
+		return lb_error_set(err, LB_ELIMIT, "exr.samples",
+				    "the file's %d part%s hold %llu samples (pixels x channels), more than max_pixels (%llu) x %d; write fewer channels or parts",
+				    parts, parts == 1 ? "" : "s",
+				    (unsigned long long)samples,
+				    (unsigned long long)max_pixels,
+				    LB_EXR_MAX_SAMPLES_PER_PIXEL);
 	if (decoded > (uint64_t)LB_EXR_MAX_RATIO * s->len)
 		return lb_error_set(err, LB_ELIMIT, NULL,
 				    "decompression bomb: %llu bytes of pixels from a %zu-byte file (more than %d:1)",
@@ -514,6 +653,7 @@ struct rows {
 	void (*put)(void *ctx, int y, const float *row);
 	void *put_ctx;
 	int check_only;		/* decompress every chunk, unpack nothing */
+	float dummy;		/* where a check's channel "goes" */
 };
 
 /* The unpack step of a pipeline that only checks: the chunk has been read
@@ -545,13 +685,46 @@ unsupported(const struct rows *r, exr_result_t rv, lb_error *err)
 			    maj, min, patch);
 }
 
-/* Decode chunk `ci` into the planes at (x0, 0), rows `stride` floats. */
+/* Chunk ci of part p from the offset table, before the library allocates
+ * for it: within the file, its decoded size (the header's, all channels)
+ * under LB_EXR_MAX_CHUNK_BYTES, and under LB_EXR_MAX_CHUNK_RATIO times
+ * its packed size (the file's). */
+static int
+check_chunk(const struct src *s, int p, const exr_chunk_info_t *ci,
+	    lb_error *err)
+{
+	if (ci->data_offset > s->len || ci->packed_size > s->len - ci->data_offset)
+		return lb_error_set(err, LB_EFORMAT, NULL,
+				    "part %d: chunk %d (%llu bytes at %llu) goes past the end of the file (%zu bytes)",
+				    p, (int)ci->idx, (unsigned long long)ci->packed_size,
+				    (unsigned long long)ci->data_offset, s->len);
+	if (ci->unpacked_size > LB_EXR_MAX_CHUNK_BYTES)
+		return lb_error_set(err, LB_ELIMIT, "exr.chunk",
+				    "part %d: chunk %d (%dx%d pixels) decodes to %llu bytes, more than the %llu MiB a chunk may",
+				    p, (int)ci->idx, (int)ci->width, (int)ci->height,
+				    (unsigned long long)ci->unpacked_size,
+				    (unsigned long long)(LB_EXR_MAX_CHUNK_BYTES >> 20));
+	if (ci->packed_size == 0 ||
+	    ci->unpacked_size / ci->packed_size >= LB_EXR_MAX_CHUNK_RATIO)
+		return lb_error_set(err, LB_ELIMIT, "exr.chunk",
+				    "decompression bomb: part %d, chunk %d decodes to %llu bytes from %llu (more than %d:1)",
+				    p, (int)ci->idx,
+				    (unsigned long long)ci->unpacked_size,
+				    (unsigned long long)ci->packed_size,
+				    LB_EXR_MAX_CHUNK_RATIO);
+	return 0;
+}
+
+/* Decode chunk `ci` into the planes at (x0, 0), rows `stride` floats (in
+ * a check, nowhere: nothing is unpacked). */
 static int
 decode_chunk(struct rows *r, exr_decode_pipeline_t *dec, int *first,
 	     const exr_chunk_info_t *ci, int x0, size_t stride, lb_error *err)
 {
 	exr_result_t rv;
 
+	if (check_chunk(r->s, r->part, ci, err) != 0)
+		return -1;
 	rv = *first ? exr_decoding_initialize(r->ctx, r->part, ci, dec)
 		    : exr_decoding_update(r->ctx, r->part, ci, dec);
 	if (rv != EXR_ERR_SUCCESS)
@@ -574,8 +747,11 @@ decode_chunk(struct rows *r, exr_decode_pipeline_t *dec, int *first,
 		} else {
 			continue;
 		}
-		/* bytes_per_element <= 4: a plane of floats holds it */
-		ch->decode_to_ptr = (uint8_t *)(r->strip + k * r->plane) +
+		/* bytes_per_element <= 4: a plane of floats holds it; a
+		 * check unpacks nothing (unpack_nothing), its pointer is
+		 * only there to be chosen a routine for */
+		ch->decode_to_ptr = r->check_only ? (uint8_t *)&r->dummy :
+				    (uint8_t *)(r->strip + k * r->plane) +
 				    (size_t)x0 * ch->user_bytes_per_element;
 		ch->user_pixel_stride = ch->user_bytes_per_element;
 		ch->user_line_stride = (int32_t)(stride * ch->user_bytes_per_element);
@@ -697,11 +873,14 @@ decode_rows(struct rows *r, lb_error *err)
 	}
 	strip_px = (size_t)dww * (size_t)lines;
 	r->plane = strip_px;
-	r->strip = malloc(strip_px * r->planes * sizeof(float));
-	r->row = malloc(dispw * r->c * sizeof(float));
-	if (r->strip == NULL || r->row == NULL) {
-		lb_error_nomem(err, "EXR rows");
-		goto out;
+	/* a check keeps no pixels: no strip, whatever the tiles' size */
+	if (!r->check_only) {
+		r->strip = malloc(strip_px * r->planes * sizeof(float));
+		r->row = malloc(dispw * r->c * sizeof(float));
+		if (r->strip == NULL || r->row == NULL) {
+			lb_error_nomem(err, "EXR rows");
+			goto out;
+		}
 	}
 	if (!r->check_only)
 		emit_empty(r);
@@ -711,7 +890,8 @@ decode_rows(struct rows *r, lb_error *err)
 		for (int ty = 0; ty < nty; ty++) {
 			int n = 0;
 
-			memset(r->strip, 0, strip_px * r->planes * sizeof(float));
+			if (r->strip != NULL)
+				memset(r->strip, 0, strip_px * r->planes * sizeof(float));
 			for (int tx = 0; tx < ntx; tx++) {
 				exr_chunk_info_t ci;
 
@@ -883,6 +1063,182 @@ lb_exr_decode(const void *buf, size_t len, uint64_t max_pixels,
 
 /* ---- verification of an upload ---- */
 
+/* Where the chunks of a file lie: the lowest start, the highest end and
+ * the bytes they cover, summed; where the offset tables start and end. */
+struct span {
+	uint64_t start, end;
+};
+
+struct layout {
+	uint64_t header;	/* where the offset tables start */
+	struct span *chunk;	/* room for every chunk of every part */
+	size_t nchunks, room;
+};
+
+static int
+span_cmp(const void *a, const void *b)
+{
+	const struct span *x = a, *y = b;
+
+	return x->start < y->start ? -1 : x->start > y->start;
+}
+
+static uint32_t
+le32(const unsigned char *p)
+{
+	return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 |
+	       (uint32_t)p[3] << 24;
+}
+
+/* The end of the headers, read from the bytes (the library keeps no
+ * offsets): after the magic and version, each header is attributes (name
+ * NUL, type NUL, int32 size, value) up to a NUL; a multi-part file ends
+ * its list of headers with an empty one. 0 when it does not parse, which
+ * the library would have refused already. */
+static uint64_t
+headers_end(const struct src *s, int parts)
+{
+	uint64_t o = 8;
+	int multipart = s->len > 5 && (s->p[5] & 0x10);
+
+	for (int h = 0; h < parts; h++) {
+		for (;;) {
+			int strings = 0;
+
+			if (o >= s->len)
+				return 0;
+			if (s->p[o] == 0) {	/* end of this header */
+				o++;
+				break;
+			}
+			while (strings < 2 && o < s->len)
+				if (s->p[o++] == 0)
+					strings++;
+			if (strings < 2 || s->len - o < 4)
+				return 0;
+			if (le32(s->p + o) > s->len - o - 4)
+				return 0;
+			o += 4 + (uint64_t)le32(s->p + o);
+		}
+	}
+	if (multipart) {	/* the empty header closing the list */
+		if (o >= s->len || s->p[o] != 0)
+			return 0;
+		o++;
+	}
+	return o;
+}
+
+/* Every chunk of part p, found through its offset table at *table. A
+ * chunk starts with [its part,] y or tile x, y, level x, y, then its
+ * packed size. */
+static int
+layout_part(exr_context_t ctx, const struct src *s, int p, int multipart,
+	    uint64_t *table, struct layout *l, lb_error *err)
+{
+	exr_storage_t st;
+	exr_result_t rv;
+	int32_t count = 0;
+	uint64_t head;
+
+	if ((rv = exr_get_storage(ctx, p, &st)) != EXR_ERR_SUCCESS ||
+	    (rv = exr_get_chunk_count(ctx, p, &count)) != EXR_ERR_SUCCESS)
+		return exr_fail(err, s, rv, "header");
+	head = (multipart ? 4 : 0) + (st == EXR_STORAGE_TILED ? 20 : 8);
+	if (count < 0 || (uint64_t)count > (s->len - *table) / 8)
+		return lb_error_set(err, LB_EFORMAT, NULL,
+				    "part %d: the offset table of %d chunks goes past the end of the file",
+				    p, (int)count);
+	for (int32_t i = 0; i < count; i++) {
+		const unsigned char *e = s->p + *table + 8 * (uint64_t)i;
+		uint64_t off = (uint64_t)le32(e) | (uint64_t)le32(e + 4) << 32, size;
+
+		if (off > s->len || s->len - off < head ||
+		    (size = le32(s->p + off + head - 4)) > s->len - off - head)
+			return lb_error_set(err, LB_EFORMAT, NULL,
+					    "part %d: chunk %d (at byte %llu) lies outside the file (%zu bytes)",
+					    p, (int)i, (unsigned long long)off, s->len);
+		if (l->nchunks == l->room)	/* counted in check_layout */
+			return lb_error_set(err, LB_EINTERNAL, NULL,
+					    "EXR layout: more chunks than counted");
+		l->chunk[l->nchunks].start = off;
+		l->chunk[l->nchunks++].end = off + head + size;
+	}
+	*table += 8 * (uint64_t)count;
+	return 0;
+}
+
+/* The file is its header, offset tables and chunks, one after the other:
+ * no more than LB_EXR_MAX_SLACK bytes after the last chunk or between
+ * any two, none that two chunks share, and a header no larger than
+ * LB_EXR_MAX_HEADER_BYTES. */
+static int
+check_layout(exr_context_t ctx, const struct src *s, int parts, lb_error *err)
+{
+	struct layout l;
+	uint64_t table, gap = 0, end;
+	int rc = -1;
+
+	memset(&l, 0, sizeof l);
+	l.header = table = headers_end(s, parts);
+	if (table == 0)
+		return lb_error_set(err, LB_EFORMAT, NULL, "the header does not parse");
+	if (l.header > LB_EXR_MAX_HEADER_BYTES)
+		return lb_error_set(err, LB_EFORMAT, "exr.header",
+				    "the header takes %llu bytes, more than the %zu allowed",
+				    (unsigned long long)l.header, LB_EXR_MAX_HEADER_BYTES);
+	for (int p = 0; p < parts; p++) {
+		int32_t n = 0;
+
+		if (exr_get_chunk_count(ctx, p, &n) == EXR_ERR_SUCCESS && n > 0)
+			l.room += (size_t)n;
+	}
+	/* each has an 8-byte entry in the file's tables */
+	if (l.room > s->len / 8)
+		return lb_error_set(err, LB_EFORMAT, NULL,
+				    "the parts have %zu chunks, more than a %zu-byte file can index",
+				    l.room, s->len);
+	if (l.room == 0)
+		return 0;
+	l.chunk = malloc(l.room * sizeof *l.chunk);
+	if (l.chunk == NULL)
+		return lb_error_nomem(err, "EXR chunk list");
+	for (int p = 0; p < parts; p++)
+		if (layout_part(ctx, s, p, parts > 1, &table, &l, err) != 0)
+			goto out;
+	qsort(l.chunk, l.nchunks, sizeof *l.chunk, span_cmp);
+	end = table;
+	for (size_t i = 0; i < l.nchunks; i++) {
+		if (l.chunk[i].start < end) {
+			lb_error_set(err, LB_EFORMAT, NULL,
+				     "a chunk at byte %llu overlaps %s (which ends at byte %llu)",
+				     (unsigned long long)l.chunk[i].start,
+				     i == 0 ? "the offset tables" : "another chunk",
+				     (unsigned long long)end);
+			goto out;
+		}
+		gap += l.chunk[i].start - end;
+		end = l.chunk[i].end;
+	}
+	if (s->len - end > LB_EXR_MAX_SLACK) {
+		lb_error_set(err, LB_EFORMAT, "exr.trailing",
+			     "%llu bytes follow the last chunk, which ends at byte %llu of %zu; an OpenEXR file ends with its pixels",
+			     (unsigned long long)(s->len - end),
+			     (unsigned long long)end, s->len);
+		goto out;
+	}
+	if (gap > LB_EXR_MAX_SLACK) {
+		lb_error_set(err, LB_EFORMAT, "exr.trailing",
+			     "%llu bytes between the chunks belong to none of them",
+			     (unsigned long long)gap);
+		goto out;
+	}
+	rc = 0;
+out:
+	free(l.chunk);
+	return rc;
+}
+
 static void
 put_nothing(void *ctx, int y, const float *row)
 {
@@ -907,7 +1263,8 @@ lb_exr_verify(const void *buf, size_t len, uint64_t max_pixels,
 		max_pixels = LB_PNG_DEFAULT_MAX_PIXELS;
 	if (open_mem(&s, buf, len, &ctx, err) != 0)
 		return -1;
-	if (check_header(ctx, &s, max_pixels, -1, info, err) != 0)
+	if (check_header(ctx, &s, max_pixels, -1, info, err) != 0 ||
+	    check_layout(ctx, &s, info->parts, err) != 0)
 		goto out;
 	for (int p = 0; p < info->parts; p++) {
 		const exr_attr_chlist_t *cl = NULL;

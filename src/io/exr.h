@@ -13,8 +13,35 @@
 #include "core/image.h"
 
 /* At most this many channels in a part (Blender's busiest view layer has
- * a few dozen). */
+ * a few dozen). Over it: LB_ELIMIT, field "exr.channels". */
 #define LB_EXR_MAX_CHANNELS 1024
+/* A chunk (a tile, or a block of scanlines) decodes as one buffer of all
+ * its channels, whichever are read: every compression codes them as one
+ * stream. So its decoded size is what one decode holds (twice, with the
+ * library's scratch buffer), and is capped from the header, before any
+ * pixel: LB_ELIMIT, field "exr.chunk". Writers make small chunks:
+ * OpenImageIO and most renderers 64x64 tiles (1024 float channels: 16
+ * MiB), Blender 16 or 32 scanlines (8K wide, 32 lines, 64 float
+ * channels: 60 MiB). */
+#define LB_EXR_MAX_CHUNK_BYTES ((uint64_t)64 << 20)
+/* Tiles at most this many pixels a side (writers use 16..512). */
+#define LB_EXR_MAX_TILE_SIDE 4096
+/* One chunk decodes to at most this many times its packed bytes: deflate
+ * tops out at ~1032:1, PXR24 packs floats into 24 bits before it
+ * (x 4/3: ~1376:1), RLE 64:1, B44 11:1. Over it: LB_ELIMIT, "exr.chunk". */
+#define LB_EXR_MAX_CHUNK_RATIO 1400
+/* The samples of a file, data-window pixels x channels summed over every
+ * part, at most max_pixels x this: what a check of every chunk decodes
+ * (a 1080p frame with 512 channels, a max_pixels one with 64).
+ * LB_ELIMIT, field "exr.samples". */
+#define LB_EXR_MAX_SAMPLES_PER_PIXEL 64
+/* The header's attributes (names, values) of all parts together, at most
+ * this many bytes; renderers write a few KB (Blender's: under 1 KB).
+ * LB_EFORMAT, field "exr.header", naming the largest attribute. */
+#define LB_EXR_MAX_HEADER_BYTES ((size_t)1 << 20)
+/* Bytes of a file that belong to no chunk (after the last one, or between
+ * two) that lb_exr_verify lets pass; more: LB_EFORMAT, "exr.trailing". */
+#define LB_EXR_MAX_SLACK 64
 /* A header whose pixels decode to more than this many times the file's
  * size is refused as a decompression bomb. ZIP's own ceiling is ~1032:1;
  * a render with a mostly empty background compresses to 10..200:1. */
@@ -40,8 +67,11 @@ int lb_exr_is(const void *buf, size_t len);
 
 /* Read the header of an EXR in memory, check its limits (display window
  * 1..65535 a side and w*h <= max_pixels, 0 = LB_PNG_DEFAULT_MAX_PIXELS;
- * the data window likewise; at most LB_EXR_MAX_CHANNELS channels; the
- * decoded size against the file's) and choose the layer: `layer` a prefix
+ * the data window likewise; at most LB_EXR_MAX_CHANNELS channels; tiles
+ * and chunks against LB_EXR_MAX_TILE_SIDE and LB_EXR_MAX_CHUNK_BYTES; the
+ * samples of all parts against max_pixels x LB_EXR_MAX_SAMPLES_PER_PIXEL;
+ * the attributes against LB_EXR_MAX_HEADER_BYTES; the decoded size
+ * against the file's) and choose the layer: `layer` a prefix
  * ("ViewLayer.Normal", or "Normal", which also matches a view layer's
  * "*.Normal"), NULL or "" for the first of *.Normal, Normal, N, then R,G,B;
  * components X,Y,Z or R,G,B (either case). Alpha: <layer>.A, then <view
@@ -72,9 +102,14 @@ lb_guide *lb_exr_decode_guide(const void *buf, size_t len, uint64_t max_pixels,
 lb_image *lb_exr_decode(const void *buf, size_t len, uint64_t max_pixels,
 			const char *layer, lb_exr_info *info, lb_error *err);
 
-/* Check an upload: the header and its limits, and that every chunk of
- * every part decodes, without choosing a layer or keeping pixels. 0, or
- * -1 with the error a decode would give. */
+/* Check an upload: the header and its limits, that the file is its header
+ * and chunks and nothing else (no more than LB_EXR_MAX_SLACK bytes outside
+ * them: a store keeps uploads verbatim), and that every chunk of every
+ * part decodes (each checked against LB_EXR_MAX_CHUNK_BYTES and
+ * LB_EXR_MAX_CHUNK_RATIO before it is decoded), without choosing a layer
+ * or keeping pixels: memory stays about 2 x LB_EXR_MAX_CHUNK_BYTES,
+ * whatever the file. 0, or -1 with the error a decode would give, or the
+ * layout's (LB_EFORMAT, field "exr.trailing"). */
 int lb_exr_verify(const void *buf, size_t len, uint64_t max_pixels,
 		  lb_exr_info *info, lb_error *err);
 

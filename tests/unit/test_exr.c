@@ -705,7 +705,9 @@ test_levels(void **state)
 			fail_msg("mipmap %s: %s", half ? "half" : "float", err.msg);
 		assert_int_equal(info.tiled, 1);
 		assert_sphere(g, &fx->s, half ? 2e-3 : 1e-6);
-		assert_int_equal(lb_exr_verify(buf, len, 0, NULL, &err), 0);
+		if (lb_exr_verify(buf, len, 0, NULL, &err) != 0)
+			fail_msg("verify mipmap %s: %s", half ? "half" : "float",
+				 err.msg);
 		lb_guide_free(g);
 		free(buf);
 	}
