@@ -30,15 +30,23 @@ typedef struct tx_part {
 	int repeat;		/* data holds one chunk's rows, used for all */
 } tx_part;
 
+/* A chunk as it goes in the file, packed (compressed) already. */
+typedef struct tx_packed {
+	const void *data;
+	uint64_t size;
+} tx_packed;
+
 /* Write parts (nparts >= 1) of a w x h display window to `path`, their
  * tiled parts with `levels` (EXR_TILE_ONE_LEVEL or MIPMAP_LEVELS; RIPMAP
  * too, but OpenEXRCore 3.1.5 numbers a RIP map's chunks wrong above the
  * first row of levels), every level above 0 from `upper` (one array a
  * channel, in the order of ch, laid out as level 0) or NULL for the
- * channels' data. 0, or the library's error code. */
+ * channels' data; with `packed`, tx_write_packed's; `comments` a string
+ * attribute of the first part, or NULL. 0, or the library's error code. */
 static inline int
-tx_write_levels(const char *path, int w, int h, const tx_part *parts, int nparts,
-		exr_tile_level_mode_t levels, const float *const *upper)
+tx_write_any(const char *path, int w, int h, const tx_part *parts, int nparts,
+	     exr_tile_level_mode_t levels, const float *const *upper,
+	     const tx_packed *packed, int npacked, const char *comments)
 {
 	exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
 	exr_context_t f = NULL;
@@ -82,10 +90,39 @@ tx_write_levels(const char *path, int w, int h, const tx_part *parts, int nparts
 						     (uint32_t)tp->th,
 						     levels,
 						     EXR_TILE_ROUND_DOWN);
+		if (rv == EXR_ERR_SUCCESS && comments != NULL && p == 0)
+			rv = exr_attr_set_string(f, idx, "comments", comments);
 	}
 	if (rv == EXR_ERR_SUCCESS)
 		rv = exr_write_header(f);
-	for (int p = 0; p < nparts && rv == EXR_ERR_SUCCESS; p++) {
+	for (int p = 0; p < nparts && rv == EXR_ERR_SUCCESS && packed != NULL; p++) {
+		/* every chunk of level 0 as given, packed: bombs and damage */
+		const tx_part *tp = &parts[p];
+		exr_attr_box2i_t dw;
+		int32_t lpc = 1;
+		int dww, dwh, nx = 1, ny, n = 0;
+
+		exr_get_data_window(f, p, &dw);
+		dww = dw.max.x - dw.min.x + 1;
+		dwh = dw.max.y - dw.min.y + 1;
+		if (tp->tiled) {
+			nx = (dww + tp->tw - 1) / tp->tw;
+			ny = (dwh + tp->th - 1) / tp->th;
+		} else {
+			exr_get_scanlines_per_chunk(f, p, &lpc);
+			ny = (dwh + lpc - 1) / lpc;
+		}
+		for (int ty = 0; ty < ny && rv == EXR_ERR_SUCCESS; ty++)
+			for (int tx = 0; tx < nx && rv == EXR_ERR_SUCCESS; tx++, n++) {
+				const tx_packed *c = &packed[n < npacked ? n : npacked - 1];
+
+				rv = tp->tiled ?
+				     exr_write_tile_chunk(f, p, tx, ty, 0, 0, c->data, c->size) :
+				     exr_write_scanline_chunk(f, p, dw.min.y + ty * lpc,
+							      c->data, c->size);
+			}
+	}
+	for (int p = 0; p < nparts && rv == EXR_ERR_SUCCESS && packed == NULL; p++) {
 		const tx_part *tp = &parts[p];
 		exr_encode_pipeline_t enc;
 		exr_attr_box2i_t dw;
@@ -169,6 +206,35 @@ tx_write_levels(const char *path, int w, int h, const tx_part *parts, int nparts
 		return rv;
 	}
 	return exr_finish(&f);
+}
+
+static inline int
+tx_write_levels(const char *path, int w, int h, const tx_part *parts, int nparts,
+		exr_tile_level_mode_t levels, const float *const *upper)
+{
+	return tx_write_any(path, w, h, parts, nparts, levels, upper, NULL, 0, NULL);
+}
+
+/* Write parts of one level each whose chunks are given packed, chunk i of
+ * each part from packed[i] (the last one for the chunks after npacked),
+ * the channels' data unused: files that claim what their chunks don't
+ * hold. 0, or the library's error code. */
+static inline int
+tx_write_packed(const char *path, int w, int h, const tx_part *parts, int nparts,
+		const tx_packed *packed, int npacked)
+{
+	return tx_write_any(path, w, h, parts, nparts, EXR_TILE_ONE_LEVEL, NULL,
+			    packed, npacked, NULL);
+}
+
+/* Write parts of one level each, the first with a "comments" string
+ * attribute. */
+static inline int
+tx_write_comments(const char *path, int w, int h, const tx_part *parts,
+		  int nparts, const char *comments)
+{
+	return tx_write_any(path, w, h, parts, nparts, EXR_TILE_ONE_LEVEL, NULL,
+			    NULL, 0, comments);
 }
 
 /* Write parts of one level each: tx_write_levels. */

@@ -713,6 +713,317 @@ test_levels(void **state)
 	}
 }
 
+/* n channels named c0000.. (R, G, B first when rgb), half or float, no
+ * data: for files whose chunks are given packed. */
+static tx_chan *
+many_channels(int n, int half, int rgb)
+{
+	static char names[1100][8];
+	static tx_chan ch[1100];
+
+	assert_true(n <= 1100);
+	for (int i = 0; i < n; i++) {
+		if (rgb && i < 3)
+			snprintf(names[i], sizeof names[i], "%c", "RGB"[i]);
+		else
+			snprintf(names[i], sizeof names[i], "c%04d", i);
+		ch[i] = (tx_chan){ names[i], half, NULL };
+	}
+	return ch;
+}
+
+/* Write parts whose chunks are `packed` to DIR/name, read it back. */
+static unsigned char *
+write_packed(fixture *fx, const char *name, int w, int h, const tx_part *p,
+	     int np, const tx_packed *packed, int npacked, size_t *len)
+{
+	char path[128];
+	unsigned char *buf = NULL;
+	lb_error err;
+
+	snprintf(path, sizeof path, "%s/%s", fx->dir, name);
+	assert_int_equal(tx_write_packed(path, w, h, p, np, packed, npacked), 0);
+	assert_int_equal(lb_file_read(path, 1 << 28, &buf, len, &err), 0);
+	return buf;
+}
+
+/* What a probe (and a verify) of buf says: 0, or -1 with err. */
+static void
+assert_refused(const unsigned char *buf, size_t len, uint64_t max_pixels,
+	       lb_errcode code, const char *field, const char *msg)
+{
+	lb_exr_info info;
+	lb_error err;
+
+	lb_error_clear(&err);
+	if (lb_exr_probe(buf, len, max_pixels, NULL, &info, &err) == 0)
+		fail_msg("probe accepted what should be refused: %s", msg);
+	if (err.code != code || strcmp(err.field, field) != 0 ||
+	    strstr(err.msg, msg) == NULL)
+		fail_msg("probe: [%s] %s (%s), not [%s] %s", err.field, err.msg,
+			 lb_errcode_name(err.code), field, msg);
+	lb_error_clear(&err);
+	if (lb_exr_verify(buf, len, max_pixels, NULL, &err) == 0)
+		fail_msg("verify accepted what should be refused: %s", msg);
+	if (err.code != code || strcmp(err.field, field) != 0 ||
+	    strstr(err.msg, msg) == NULL)
+		fail_msg("verify: [%s] %s (%s), not [%s] %s", err.field, err.msg,
+			 lb_errcode_name(err.code), field, msg);
+}
+
+/* Issue 23, finding 1: a chunk's decoded size is capped from the header,
+ * whatever the file's size: the 1 MB file whose one 2048^2 tile of 64
+ * float channels decodes to 1 GiB (which the whole-file ratio let
+ * through), a PIZ block of 32 scanlines 16384 wide, tiles over 4096 a
+ * side; 64 MiB itself is fine. */
+static void
+test_chunk_caps(void **state)
+{
+	fixture *fx = *state;
+	size_t junk_len = (size_t)1 << 20, len;
+	unsigned char *junk = calloc(junk_len, 1), *buf;
+	tx_packed pk = { junk, junk_len };
+	lb_exr_info info;
+	lb_error err;
+
+	assert_non_null(junk);
+	{
+		tx_part p = { NULL, many_channels(64, 0, 1), 64, { 0, 0, 0, 0 },
+			      EXR_COMPRESSION_ZIP, 1, 2048, 2048, 0 };
+
+		buf = write_packed(fx, "tile-bomb.exr", 2048, 2048, &p, 1, &pk, 1, &len);
+		assert_true(len > junk_len && len < junk_len + 4096);
+		assert_refused(buf, len, 0, LB_ELIMIT, "exr.chunk",
+			       "part 0: a tile of 2048x2048 pixels and 64 channels decodes to 1073741824 bytes, more than the 64 MiB a chunk may");
+		assert_null(lb_exr_decode_guide(buf, len, 0, NULL, NULL, NULL, &err));
+		assert_string_equal(err.field, "exr.chunk");
+		free(buf);
+	}
+	{
+		/* 8 half channels: 64 MiB, the cap; 9: over it */
+		tx_part p = { NULL, many_channels(8, 1, 1), 8, { 0, 0, 0, 0 },
+			      EXR_COMPRESSION_ZIP, 1, 2048, 2048, 0 };
+
+		buf = write_packed(fx, "tile-cap.exr", 2048, 2048, &p, 1, &pk, 1, &len);
+		if (lb_exr_probe(buf, len, 0, NULL, &info, &err) != 0)
+			fail_msg("a 64 MiB tile: %s", err.msg);
+		free(buf);
+		p.ch = many_channels(9, 1, 1);
+		p.nch = 9;
+		buf = write_packed(fx, "tile-cap.exr", 2048, 2048, &p, 1, &pk, 1, &len);
+		assert_refused(buf, len, 0, LB_ELIMIT, "exr.chunk",
+			       "decodes to 75497472 bytes, more than the 64 MiB");
+		free(buf);
+	}
+	{
+		tx_part p = { NULL, many_channels(64, 0, 1), 64, { 0, 0, 0, 0 },
+			      EXR_COMPRESSION_PIZ, 0, 0, 0, 0 };
+
+		buf = write_packed(fx, "lines-bomb.exr", 16384, 32, &p, 1, &pk, 1, &len);
+		assert_refused(buf, len, 0, LB_ELIMIT, "exr.chunk",
+			       "part 0: a scanline chunk of 16384x32 pixels and 64 channels decodes to 134217728 bytes");
+		free(buf);
+	}
+	{
+		/* a tile of 8192^2 over a 64x64 image: small, but no writer's */
+		tx_part p = { NULL, many_channels(3, 1, 1), 3, { 0, 0, 0, 0 },
+			      EXR_COMPRESSION_NONE, 1, 8192, 8192, 0 };
+		tx_packed raw = { junk, 64 * 64 * 3 * 2 };
+
+		buf = write_packed(fx, "big-tile.exr", 64, 64, &p, 1, &raw, 1, &len);
+		assert_refused(buf, len, 0, LB_ELIMIT, "exr.chunk",
+			       "part 0 has tiles of 8192x8192 pixels; at most 4096 a side are read");
+		free(buf);
+	}
+	free(junk);
+}
+
+/* Per chunk, before it is decoded: a chunk whose packed bytes are too few
+ * for what it decodes to (more than 1400:1, which no codec reaches) is a
+ * bomb, though the file as a whole is not. */
+static void
+test_chunk_ratio(void **state)
+{
+	fixture *fx = *state;
+	static unsigned char stored[64 * 16 * 12];
+	tx_packed pk[4] = {
+		{ stored, sizeof stored }, { stored, sizeof stored },
+		{ stored, sizeof stored }, { "\x78\x9c\x03\x00", 4 },
+	};
+	tx_part p = { NULL, many_channels(3, 0, 1), 3, { 0, 0, 0, 0 },
+		      EXR_COMPRESSION_ZIP, 0, 0, 0, 0 };
+	size_t len;
+	unsigned char *buf;
+	lb_error err;
+
+	/* ZIP: 16 lines a chunk; 3 chunks stored as they are, the 4th 4 bytes */
+	buf = write_packed(fx, "chunk-ratio.exr", 64, 64, &p, 1, pk, 4, &len);
+	lb_error_clear(&err);
+	assert_int_equal(lb_exr_verify(buf, len, 0, NULL, &err), -1);
+	assert_int_equal(err.code, LB_ELIMIT);
+	assert_string_equal(err.field, "exr.chunk");
+	assert_string_equal(err.msg, "decompression bomb: part 0, chunk 3 decodes to 12288 bytes from 4 (more than 1400:1)");
+	assert_null(lb_exr_decode_guide(buf, len, 0, NULL, NULL, NULL, &err));
+	assert_string_equal(err.field, "exr.chunk");
+	free(buf);
+	/* the same 4 chunks stored: fine */
+	pk[3] = pk[0];
+	buf = write_packed(fx, "chunk-ratio.exr", 64, 64, &p, 1, pk, 4, &len);
+	if (lb_exr_verify(buf, len, 0, NULL, &err) != 0)
+		fail_msg("stored chunks: %s", err.msg);
+	free(buf);
+}
+
+/* The parts together: data-window pixels x channels of every part at most
+ * max_pixels x 64, however each part alone fares; and 1025 channels are a
+ * limit of their own (exr.channels), not a size. */
+static void
+test_part_limits(void **state)
+{
+	fixture *fx = *state;
+	static float zero[64 * 64];
+	static tx_chan a[80];
+	static char names[80][8];
+	tx_part parts[2] = {
+		{ "a", a, 40, { 0, 0, 0, 0 }, EXR_COMPRESSION_ZIP, 0, 0, 0, 0 },
+		{ "b", a, 40, { 0, 0, 0, 0 }, EXR_COMPRESSION_ZIP, 0, 0, 0, 0 },
+	};
+	size_t len;
+	unsigned char *buf;
+	lb_exr_info info;
+	lb_error err;
+
+	for (int i = 0; i < 80; i++) {
+		if (i < 3)
+			snprintf(names[i], sizeof names[i], "%c", "RGB"[i]);
+		else
+			snprintf(names[i], sizeof names[i], "c%02d", i);
+		a[i] = (tx_chan){ names[i], 1, zero };
+	}
+	buf = write_read(fx, "parts.exr", 64, 64, parts, 2, &len);
+	assert_refused(buf, len, 64 * 64, LB_ELIMIT, "exr.samples",
+		       "the file's 2 parts hold 327680 samples (pixels x channels), more than max_pixels (4096) x 64");
+	/* each part alone is within the limit; with a larger max_pixels, so
+	 * are both */
+	if (lb_exr_verify(buf, len, 2 * 64 * 64, &info, &err) != 0)
+		fail_msg("2 parts of 40 channels, max_pixels 8192: %s", err.msg);
+	free(buf);
+	/* one part: 64 channels a pixel pass, 65 don't */
+	parts[0].nch = 64;
+	buf = write_read(fx, "parts.exr", 64, 64, parts, 1, &len);
+	if (lb_exr_verify(buf, len, 64 * 64, &info, &err) != 0)
+		fail_msg("64 channels: %s", err.msg);
+	free(buf);
+	parts[0].nch = 65;
+	buf = write_read(fx, "parts.exr", 64, 64, parts, 1, &len);
+	assert_refused(buf, len, 64 * 64, LB_ELIMIT, "exr.samples",
+		       "hold 266240 samples");
+	free(buf);
+	/* 1025 channels */
+	{
+		tx_chan *ch = many_channels(1025, 1, 1);
+		static float z16[16];
+		tx_part p = { NULL, ch, 1025, { 0, 0, 0, 0 }, EXR_COMPRESSION_ZIP, 0,
+			      0, 0, 0 };
+
+		for (int i = 0; i < 1025; i++)
+			ch[i].data = z16;
+		buf = write_read(fx, "channels.exr", 4, 4, &p, 1, &len);
+		assert_refused(buf, len, 0, LB_ELIMIT, "exr.channels",
+			       "part 0 has 1025 channels, more than the 1024 a part may have");
+		free(buf);
+	}
+}
+
+/* Issue 23, finding 10: what a store would keep beside the image. Bytes
+ * after the last chunk or between two, past 64, are refused at the
+ * upload check; a 2 MiB string attribute is refused by name. */
+static void
+test_layout(void **state)
+{
+	fixture *fx = *state;
+	size_t len, n;
+	unsigned char *buf = blender_file(fx, EXR_COMPRESSION_ZIP, 1, 0, &len);
+	unsigned char *big = calloc(len + 5000, 1);
+	uint64_t first = 0;
+	size_t table = 0;
+	lb_error err;
+
+	assert_non_null(big);
+	/* 64 bytes after: slack; 5000: refused */
+	memcpy(big, buf, len);
+	memset(big + len, 'x', 5000);
+	if (lb_exr_verify(big, len + 64, 0, NULL, &err) != 0)
+		fail_msg("64 bytes after the last chunk: %s", err.msg);
+	assert_int_equal(lb_exr_verify(big, len + 5000, 0, NULL, &err), -1);
+	assert_int_equal(err.code, LB_EFORMAT);
+	assert_string_equal(err.field, "exr.trailing");
+	assert_non_null(strstr(err.msg, "5000 bytes follow the last chunk"));
+	/* 5000 bytes before the last of the 3 chunks (40 lines, 16 a chunk),
+	 * its offset moved past them: the table is where its first entry
+	 * points just past it */
+	for (n = 8; n + 24 <= len; n++) {
+		memcpy(&first, buf + n, 8);	/* little-endian, as the host */
+		if (first == n + 24)
+			break;
+	}
+	assert_true(n + 24 <= len);
+	table = n;
+	{
+		uint64_t last;
+		size_t at;
+
+		memcpy(&last, buf + table + 16, 8);
+		at = (size_t)last;
+		memcpy(big, buf, at);
+		memset(big + at, 'y', 5000);
+		memcpy(big + at + 5000, buf + at, len - at);
+		last += 5000;
+		memcpy(big + table + 16, &last, 8);
+		assert_int_equal(lb_exr_verify(big, len + 5000, 0, NULL, &err), -1);
+		assert_string_equal(err.field, "exr.trailing");
+		assert_string_equal(err.msg, "5000 bytes between the chunks belong to none of them");
+		/* what a decode needs is all there */
+		{
+			lb_guide *g = lb_exr_decode_guide(big, len + 5000, 0, NULL, NULL,
+							  NULL, &err);
+
+			if (g == NULL)
+				fail_msg("decode with a gap: %s", err.msg);
+			lb_guide_free(g);
+		}
+	}
+	free(big);
+	free(buf);
+	/* a 2 MiB "comments" attribute; 1 KB is fine */
+	{
+		static float zero[W * H];
+		size_t clen = (size_t)2 << 20;
+		char *c = malloc(clen + 1);
+		tx_chan ch[] = { { "B", 1, zero }, { "G", 1, zero }, { "R", 1, zero } };
+		tx_part p = { NULL, ch, 3, { 0, 0, 0, 0 }, EXR_COMPRESSION_ZIP, 0, 0, 0, 0 };
+		char path[128];
+
+		assert_non_null(c);
+		memset(c, 'c', clen);
+		c[1024] = '\0';
+		snprintf(path, sizeof path, "%s/comments.exr", fx->dir);
+		assert_int_equal(tx_write_comments(path, W, H, &p, 1, c), 0);
+		assert_int_equal(lb_file_read(path, 1 << 28, &buf, &len, &err), 0);
+		if (lb_exr_verify(buf, len, 0, NULL, &err) != 0)
+			fail_msg("1 KB of comments: %s", err.msg);
+		free(buf);
+		c[1024] = 'c';
+		c[clen] = '\0';
+		assert_int_equal(tx_write_comments(path, W, H, &p, 1, c), 0);
+		assert_int_equal(lb_file_read(path, 1 << 28, &buf, &len, &err), 0);
+		assert_refused(buf, len, 0, LB_EFORMAT, "exr.header",
+			       "more than the 1048576 allowed; the largest is \"comments\" (string) of part 0, 2097172 bytes");
+		free(buf);
+		free(c);
+	}
+}
+
 /* Normals in integer channels make no sense: refused, naming the channel.
  * An integer channel the normals don't need is no reason to refuse. */
 static void
@@ -790,6 +1101,10 @@ main(void)
 		cmocka_unit_test_setup_teardown(test_tiny, setup, teardown),
 		cmocka_unit_test_setup_teardown(test_uint_normals, setup, teardown),
 		cmocka_unit_test_setup_teardown(test_levels, setup, teardown),
+		cmocka_unit_test_setup_teardown(test_chunk_caps, setup, teardown),
+		cmocka_unit_test_setup_teardown(test_chunk_ratio, setup, teardown),
+		cmocka_unit_test_setup_teardown(test_part_limits, setup, teardown),
+		cmocka_unit_test_setup_teardown(test_layout, setup, teardown),
 	};
 
 	return cmocka_run_group_tests(tests, NULL, NULL);
