@@ -6,6 +6,7 @@
  *          [--compression none|rle|zips|zip|piz|pxr24|b44|b44a] [--tiled]
  *          [--camera CAM.json] [--flip-y] [--packed] [--position]
  *          [--data-window X0,Y0,X1,Y1] [--split]
+ *   exrgen --bomb tile-side|tile|lines|ratio|samples|channels OUT.exr
  *
  * The normals n = 2v - 1 of IN (view space) go to P.X/Y/Z (default
  * ViewLayer.Normal; "" for R, G, B) as signed values, or as v with
@@ -27,12 +28,79 @@
 #include "exr_write.h"
 #include "io/png.h"
 
+/* exrgen --bomb KIND OUT.exr: a small file over one of lb_exr's limits
+ * (src/io/exr.h), its chunks junk (the header refuses it first) unless
+ * said: tile-side (tiles of 8192^2 over 16x16), tile (one 1024^2 tile of
+ * 17 float channels: 68 MiB), lines (PIZ blocks of 32 lines 8192 wide, 65
+ * float channels: 65 MiB), ratio (ZIP, 32x32 RGB float: a chunk stored
+ * as it is, then one of 4 bytes that decodes to 6144), samples (2 parts
+ * of 1024^2 with 40 half channels: 80 a pixel), channels (1025). */
+static int
+bomb(const char *kind, const char *out)
+{
+	static char names[1100][8];
+	static tx_chan ch[1100];
+	static unsigned char junk[72 << 10];
+	static const struct {
+		const char *kind;
+		int w, h, nch, half, tiled, tw, th;
+		exr_compression_t comp;
+		size_t packed;
+		int parts;
+	} k[] = {
+		{ "tile-side", 16, 16, 3, 1, 1, 8192, 8192, EXR_COMPRESSION_NONE,
+		  16 * 16 * 6, 1 },
+		{ "tile", 1024, 1024, 17, 0, 1, 1024, 1024, EXR_COMPRESSION_ZIP,
+		  sizeof junk, 1 },
+		{ "lines", 8192, 32, 65, 0, 0, 0, 0, EXR_COMPRESSION_PIZ,
+		  sizeof junk, 1 },
+		{ "ratio", 32, 32, 3, 0, 0, 0, 0, EXR_COMPRESSION_ZIP, 0, 1 },
+		{ "samples", 1024, 1024, 40, 1, 0, 0, 0, EXR_COMPRESSION_ZIP, 4, 2 },
+		{ "channels", 4, 4, 1025, 1, 0, 0, 0, EXR_COMPRESSION_NONE,
+		  4 * 1025 * 2, 1 },
+	};
+
+	for (size_t i = 0; i < sizeof k / sizeof k[0]; i++) {
+		tx_part p[2];
+		tx_packed pk[2] = { { junk, k[i].packed }, { junk, k[i].packed } };
+		int rc;
+
+		if (strcmp(kind, k[i].kind) != 0)
+			continue;
+		for (int c = 0; c < k[i].nch; c++) {
+			if (c < 3)
+				snprintf(names[c], sizeof names[c], "%c", "BGR"[c]);
+			else
+				snprintf(names[c], sizeof names[c], "c%04d", c);
+			ch[c] = (tx_chan){ names[c], k[i].half, NULL };
+		}
+		for (int j = 0; j < 2; j++)
+			p[j] = (tx_part){ j ? "b" : "a", ch, k[i].nch, { 0, 0, 0, 0 },
+					  k[i].comp, k[i].tiled, k[i].tw, k[i].th, 0 };
+		if (k[i].parts == 1)
+			p[0].name = NULL;
+		if (strcmp(kind, "ratio") == 0) {
+			/* 16 lines a chunk, 12 bytes a pixel */
+			pk[0].size = 32 * 16 * 12;
+			pk[1] = (tx_packed){ "\x78\x9c\x03\x00", 4 };
+		}
+		rc = tx_write_packed(out, k[i].w, k[i].h, p, k[i].parts, pk, 2);
+		if (rc != 0)
+			fprintf(stderr, "exrgen: %s: %s\n", out,
+				exr_get_default_error_message(rc));
+		return rc != 0;
+	}
+	fprintf(stderr, "exrgen: no bomb \"%s\"\n", kind);
+	return 2;
+}
+
 static int
 usage(void)
 {
 	fprintf(stderr, "usage: exrgen IN.png OUT.exr [--layer P] [--alpha NAME|none] "
 		"[--half] [--compression NAME] [--tiled] [--camera CAM.json] "
-		"[--flip-y] [--packed] [--position]\n");
+		"[--flip-y] [--packed] [--position]\n"
+		"       exrgen --bomb tile-side|tile|lines|ratio|samples|channels OUT.exr\n");
 	return 2;
 }
 
@@ -94,6 +162,8 @@ main(int argc, char **argv)
 	tx_chan ch[12];
 	int nch = 0, w, h, rc;
 
+	if (argc == 4 && strcmp(argv[1], "--bomb") == 0)
+		return bomb(argv[2], argv[3]);
 	if (argc < 3)
 		return usage();
 	in = argv[1];

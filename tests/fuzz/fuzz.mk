@@ -31,7 +31,7 @@ tests_fuzz_fuzz_png_LDFLAGS = $(FUZZ_LDFLAGS)
 tests_fuzz_fuzz_png_LDADD = $(FUZZ_LIBS)
 
 tests_fuzz_fuzz_exr_SOURCES = tests/fuzz/fuzz_exr.c $(fuzz_common)
-tests_fuzz_fuzz_exr_CFLAGS = $(FUZZ_CFLAGS)
+tests_fuzz_fuzz_exr_CFLAGS = $(FUZZ_CFLAGS) $(EXR_CFLAGS)
 tests_fuzz_fuzz_exr_LDFLAGS = $(FUZZ_LDFLAGS)
 tests_fuzz_fuzz_exr_LDADD = $(FUZZ_LIBS)
 

@@ -2,7 +2,8 @@
 # Write the seed inputs of fuzz_exr: OpenEXR files made by OpenEXRCore
 # (tests/exrgen, from `litblit sample` maps) in every storage, type and
 # compression it writes, laid out as Blender and other packages lay them
-# out, and damaged copies of them (truncated, bytes flipped, header only).
+# out, and damaged copies of them (truncated, bytes flipped, header only,
+# data after the last chunk); and files over lb_exr's limits (exrgen --bomb).
 #
 #   tests/fuzz/seed_exr.sh BUILDDIR [OUTDIR]
 #
@@ -43,6 +44,13 @@ seed split --split --compression piz
 seed split-window-tiled --split --tiled --data-window 0,4,15,11
 echo '[[0,-2,0,3],[2,0,0,4],[0,0,2,5],[0,0,0,1]]' >"$T/cam.json"
 seed world --camera "$T/cam.json"
+# over the limits per chunk and per part (issue 23): small files that
+# claim big chunks, a chunk too short for its size, too many samples or
+# channels
+for b in tile-side tile lines ratio samples channels; do
+	"$gen" --bomb "$b" "$out/seed-bomb-$b.exr"
+	n=$((n + 1))
+done
 # damaged copies of two of them
 python3 - "$out" <<'PY'
 import os, sys
@@ -63,5 +71,7 @@ for src in ("seed-blender-zip", "seed-split-window-tiled"):
     for i in range(len(b) // 3, len(b) // 3 + 8):
         big[i] = 0xff
     put("offsets", bytes(big))
+    # what a store would keep beside the pixels
+    put("trailing", b + b"x" * 4096)
 PY
 echo "wrote $n seeds and their damaged copies to $out"
