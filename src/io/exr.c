@@ -736,6 +736,23 @@ decode_chunk(struct rows *r, exr_decode_pipeline_t *dec, int *first,
 		for (k = 0; k < r->c && r->want[k] != i; k++)
 			;
 		ch->decode_to_ptr = NULL;
+		if (r->check_only) {
+			/* One channel "filled", into a type it is not stored
+			 * in: the library then never reads an uncompressed
+			 * chunk straight into the pointer (it does when every
+			 * channel is filled as stored), and unpack_nothing
+			 * writes nothing. */
+			if (i == 0) {
+				ch->user_data_type = ch->data_type == EXR_PIXEL_HALF ?
+						     EXR_PIXEL_FLOAT : EXR_PIXEL_HALF;
+				ch->user_bytes_per_element =
+					ch->user_data_type == EXR_PIXEL_HALF ? 2 : 4;
+				ch->user_pixel_stride = ch->user_bytes_per_element;
+				ch->user_line_stride = 0;
+				ch->decode_to_ptr = (uint8_t *)&r->dummy;
+			}
+			continue;
+		}
 		if (k < r->c) {
 			ch->user_bytes_per_element = sizeof(float);
 			ch->user_data_type = EXR_PIXEL_FLOAT;
@@ -747,11 +764,8 @@ decode_chunk(struct rows *r, exr_decode_pipeline_t *dec, int *first,
 		} else {
 			continue;
 		}
-		/* bytes_per_element <= 4: a plane of floats holds it; a
-		 * check unpacks nothing (unpack_nothing), its pointer is
-		 * only there to be chosen a routine for */
-		ch->decode_to_ptr = r->check_only ? (uint8_t *)&r->dummy :
-				    (uint8_t *)(r->strip + k * r->plane) +
+		/* bytes_per_element <= 4: a plane of floats holds it */
+		ch->decode_to_ptr = (uint8_t *)(r->strip + k * r->plane) +
 				    (size_t)x0 * ch->user_bytes_per_element;
 		ch->user_pixel_stride = ch->user_bytes_per_element;
 		ch->user_line_stride = (int32_t)(stride * ch->user_bytes_per_element);

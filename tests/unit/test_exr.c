@@ -615,6 +615,12 @@ test_channel_order(void **state)
 					tu_assert_near(g->n[i * 3], fx->s.nx[i], 2e-3);
 			}
 			lb_guide_free(g);
+			/* the upload check of every layout (an uncompressed one
+			 * the library may read straight into the caller's
+			 * pointers, which a check must not let it do) */
+			if (lb_exr_verify(buf, len, 0, NULL, &err) != 0)
+				fail_msg("verify %s (layout %zu): %s", cases[k].what, l,
+					 err.msg);
 			free(buf);
 		}
 }
