@@ -1113,7 +1113,7 @@ static uint64_t
 headers_end(const struct src *s, int parts)
 {
 	uint64_t o = 8;
-	int multipart = s->len > 5 && (s->p[5] & 0x10);
+	int multipart = (s->p[5] & 0x10) != 0;	/* the version's flags */
 
 	for (int h = 0; h < parts; h++) {
 		for (;;) {
@@ -1218,7 +1218,8 @@ check_layout(exr_context_t ctx, const struct src *s, int parts, lb_error *err)
 	if (l.chunk == NULL)
 		return lb_error_nomem(err, "EXR chunk list");
 	for (int p = 0; p < parts; p++)
-		if (layout_part(ctx, s, p, parts > 1, &table, &l, err) != 0)
+		if (layout_part(ctx, s, p, (s->p[5] & 0x10) != 0, &table, &l,
+				err) != 0)
 			goto out;
 	qsort(l.chunk, l.nchunks, sizeof *l.chunk, span_cmp);
 	end = table;
