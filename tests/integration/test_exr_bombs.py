@@ -5,7 +5,8 @@ and 10), against a real litblitd:
 - A 1 MB file whose one 2048x2048 tile of 64 float channels inflates to
   1 GiB of zeros, and an 8 MB one whose 4096x4096 tile of 128 channels
   inflates to 8 GiB: both refused (4xx) with a message naming the tile,
-  its channels and the 64 MiB cap, before anything is allocated.
+  its channels and the 64 MiB cap, before anything is allocated; a tile
+  of 64 MiB itself (4 float channels) is stored.
 - A file OpenImageIO wrote with 5 MB after its last chunk, and one with a
   20 MB "comments" attribute: refused, naming the trailing bytes and the
   attribute; the same file without them is stored.
@@ -163,6 +164,12 @@ def bombs(d):
             ["tile of 2048x2048 pixels and 64 channels",
              "1073741824 bytes", "64 MiB"])
     del b1
+    # at the cap: a 2048^2 tile of 4 float channels, 64 MiB, is stored
+    # (its check holds ~130 MB at its peak: the chunk and the library's
+    # scratch buffer, which the RSS bound below includes)
+    r = d.upload(tile_bomb(2048, 4))
+    R.check(r.status in (200, 201), "a 2048^2 tile of 4 float channels "
+            "(64 MiB, the cap) is stored", r)
     b2 = tile_bomb(4096, 128)
     R.check(len(b2) < 9000000, "the 8 GiB bomb is about 8 MB", len(b2))
     refused(d, "a 4096^2 tile of 128 float channels (8 GiB)", b2,
