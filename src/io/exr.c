@@ -1077,8 +1077,8 @@ lb_exr_decode(const void *buf, size_t len, uint64_t max_pixels,
 
 /* ---- verification of an upload ---- */
 
-/* Where the chunks of a file lie: the lowest start, the highest end and
- * the bytes they cover, summed; where the offset tables start and end. */
+/* Where the chunks of a file lie: each one's bytes, its own header
+ * included, [start, end); and where the offset tables start. */
 struct span {
 	uint64_t start, end;
 };
