@@ -654,6 +654,7 @@ struct rows {
 	void *put_ctx;
 	int check_only;		/* decompress every chunk, unpack nothing */
 	float dummy;		/* where a check's channel "goes" */
+	const lb_cancel *stop;	/* polled before each chunk; NULL: never */
 };
 
 /* The unpack step of a pipeline that only checks: the chunk has been read
@@ -723,7 +724,8 @@ decode_chunk(struct rows *r, exr_decode_pipeline_t *dec, int *first,
 {
 	exr_result_t rv;
 
-	if (check_chunk(r->s, r->part, ci, err) != 0)
+	if (lb_cancel_check(r->stop, err) != 0 ||
+	    check_chunk(r->s, r->part, ci, err) != 0)
 		return -1;
 	rv = *first ? exr_decoding_initialize(r->ctx, r->part, ci, dec)
 		    : exr_decoding_update(r->ctx, r->part, ci, dec);
@@ -1266,6 +1268,13 @@ int
 lb_exr_verify(const void *buf, size_t len, uint64_t max_pixels,
 	      lb_exr_info *info, lb_error *err)
 {
+	return lb_exr_verify_until(buf, len, max_pixels, NULL, info, err);
+}
+
+int
+lb_exr_verify_until(const void *buf, size_t len, uint64_t max_pixels,
+		    const lb_cancel *stop, lb_exr_info *info, lb_error *err)
+{
 	exr_context_t ctx = NULL;
 	struct src s;
 	lb_exr_info tmp;
@@ -1294,6 +1303,7 @@ lb_exr_verify(const void *buf, size_t len, uint64_t max_pixels,
 		r.c = 1;
 		r.want[0] = 0;
 		r.check_only = 1;
+		r.stop = stop;
 		r.put = put_nothing;
 		if (cl == NULL || cl->num_channels == 0)
 			continue;

@@ -8,6 +8,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "core/cancel.h"
 #include "core/error.h"
 #include "core/guide.h"
 #include "core/image.h"
@@ -112,5 +113,15 @@ lb_image *lb_exr_decode(const void *buf, size_t len, uint64_t max_pixels,
  * layout's (LB_EFORMAT, field "exr.trailing"). */
 int lb_exr_verify(const void *buf, size_t len, uint64_t max_pixels,
 		  lb_exr_info *info, lb_error *err);
+
+/* lb_exr_verify that polls `stop` (NULL: never) before each chunk it
+ * decodes: for a verification with a deadline, or one a shutdown stops.
+ * -1 with LB_ECANCELED when it stopped (lb_cancel_check's message). A
+ * check of a file within the limits above decodes at most
+ * max_pixels x LB_EXR_MAX_SAMPLES_PER_PIXEL samples (4 GiB of float
+ * pixels at the default max_pixels): the deadline is what bounds its
+ * time. */
+int lb_exr_verify_until(const void *buf, size_t len, uint64_t max_pixels,
+			const lb_cancel *stop, lb_exr_info *info, lb_error *err);
 
 #endif

@@ -4,6 +4,7 @@
 #include "testutil.h"
 
 #include "../exr_write.h"
+#include "core/clock.h"
 #include "core/guide.h"
 #include "io/exr.h"
 #include "io/file.h"
@@ -1030,6 +1031,34 @@ test_layout(void **state)
 	}
 }
 
+/* The upload check under a deadline or a stop flag: refused with
+ * LB_ECANCELED before its first chunk once either is past; never without
+ * one. */
+static void
+test_verify_until(void **state)
+{
+	fixture *fx = *state;
+	size_t len;
+	unsigned char *buf = blender_file(fx, EXR_COMPRESSION_ZIP, 1, 0, &len);
+	atomic_int flag = 0;
+	lb_cancel stop = { &flag, 0 };
+	lb_error err;
+
+	assert_int_equal(lb_exr_verify_until(buf, len, 0, NULL, NULL, &err), 0);
+	assert_int_equal(lb_exr_verify_until(buf, len, 0, &stop, NULL, &err), 0);
+	atomic_store(&flag, 1);
+	assert_int_equal(lb_exr_verify_until(buf, len, 0, &stop, NULL, &err), -1);
+	assert_int_equal(err.code, LB_ECANCELED);
+	atomic_store(&flag, 0);
+	stop.deadline = lb_clock_mono() - 1;
+	assert_int_equal(lb_exr_verify_until(buf, len, 0, &stop, NULL, &err), -1);
+	assert_int_equal(err.code, LB_ECANCELED);
+	assert_true(lb_cancel_timed_out(&stop));
+	stop.deadline = lb_clock_mono() + 3600;
+	assert_int_equal(lb_exr_verify_until(buf, len, 0, &stop, NULL, &err), 0);
+	free(buf);
+}
+
 /* Normals in integer channels make no sense: refused, naming the channel.
  * An integer channel the normals don't need is no reason to refuse. */
 static void
@@ -1111,6 +1140,7 @@ main(void)
 		cmocka_unit_test_setup_teardown(test_chunk_ratio, setup, teardown),
 		cmocka_unit_test_setup_teardown(test_part_limits, setup, teardown),
 		cmocka_unit_test_setup_teardown(test_layout, setup, teardown),
+		cmocka_unit_test_setup_teardown(test_verify_until, setup, teardown),
 	};
 
 	return cmocka_run_group_tests(tests, NULL, NULL);
