@@ -696,7 +696,7 @@ check_chunk(const struct src *s, int p, const exr_chunk_info_t *ci,
 {
 	if (ci->data_offset > s->len || ci->packed_size > s->len - ci->data_offset)
 		return lb_error_set(err, LB_EFORMAT, NULL,
-				    "part %d: chunk %d (%llu bytes at %llu) goes past the end of the file (%zu bytes)",
+				    "part %d: chunk %d (%llu bytes at %llu) goes past the end of the file (%zu bytes): a truncated or damaged OpenEXR file",
 				    p, (int)ci->idx, (unsigned long long)ci->packed_size,
 				    (unsigned long long)ci->data_offset, s->len);
 	if (ci->unpacked_size > LB_EXR_MAX_CHUNK_BYTES)
@@ -1163,7 +1163,7 @@ layout_part(exr_context_t ctx, const struct src *s, int p, int multipart,
 	head = (multipart ? 4 : 0) + (st == EXR_STORAGE_TILED ? 20 : 8);
 	if (count < 0 || (uint64_t)count > (s->len - *table) / 8)
 		return lb_error_set(err, LB_EFORMAT, NULL,
-				    "part %d: the offset table of %d chunks goes past the end of the file",
+				    "part %d: the offset table of %d chunks goes past the end of the file: a truncated or damaged OpenEXR file",
 				    p, (int)count);
 	for (int32_t i = 0; i < count; i++) {
 		const unsigned char *e = s->p + *table + 8 * (uint64_t)i;
@@ -1172,7 +1172,7 @@ layout_part(exr_context_t ctx, const struct src *s, int p, int multipart,
 		if (off > s->len || s->len - off < head ||
 		    (size = le32(s->p + off + head - 4)) > s->len - off - head)
 			return lb_error_set(err, LB_EFORMAT, NULL,
-					    "part %d: chunk %d (at byte %llu) lies outside the file (%zu bytes)",
+					    "part %d: chunk %d (at byte %llu) lies outside the file (%zu bytes): a truncated or damaged OpenEXR file",
 					    p, (int)i, (unsigned long long)off, s->len);
 		if (l->nchunks == l->room)	/* counted in check_layout */
 			return lb_error_set(err, LB_EINTERNAL, NULL,
