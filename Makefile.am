@@ -280,6 +280,8 @@ slurm_tests = tests/farm/test_slurm.sh
 # it when missing): world -> view against Blender's own camera-space
 # normals, a sphere from six views, headless against litblitd and local
 blender_tests = tests/blender/test_blender.sh
+# the add-on against a hostile server (issue 23, finding 8)
+blender_tests += tests/blender/test_hostile.sh
 
 # the render-farm templates of etc/farm, checked without farm software
 farm_tests = tests/farm/test_templates.sh
@@ -307,7 +309,7 @@ EXTRA_DIST += $(farm_tests) $(farm_templates)
 EXTRA_DIST += tests/cli/exr_foreign.py tests/cli/exr_blender_scene.py tests/cli/exr_env.sh
 EXTRA_DIST += $(blender_tests) tests/blender/scene.py tests/blender/check.py \
 	tests/blender/lbimg.py tests/blender/restore.py tests/blender/addon.py \
-	tests/blender/ui.py etc/blender/litblit_blender.py etc/blender/README.md \
+	tests/blender/ui.py tests/blender/hostile.py etc/blender/litblit_blender.py etc/blender/README.md \
 	etc/blender/litblit_chunks.sh
 EXTRA_DIST += tests/integration/lbtest.py tests/integration/oas-3.1-schema.json
 EXTRA_DIST += doc/openapi.yaml scripts/openapi2c.py

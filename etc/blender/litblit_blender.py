@@ -388,15 +388,42 @@ def dump_json(doc):
                   text) + "\n"
 
 
+# The layers litblit writes (src/core/spec.c), the only names that become
+# file names; "final" is frame_FFFF.png, the others LAYER_FFFF.png.
+LAYERS = ("final", "base", "detail", "clusters", "labels", "guidance")
+
+
 def job_layers(job):
+    """The job's layers, each one of LAYERS (else a LitblitError)."""
     layers = job.get("layers") or ["final"]
     if isinstance(layers, str):
         layers = [s for s in layers.split(",") if s]
-    return list(layers)
+    if not isinstance(layers, list):
+        raise LitblitError("layers: expected a list of layer names (%s)"
+                           % ", ".join(LAYERS))
+    out = []
+    for name in layers:
+        if name not in LAYERS:
+            raise LitblitError("layers: %s is not a layer litblit writes "
+                               "(expected %s)" % (_show(name), ", ".join(LAYERS)))
+        if name not in out:
+            out.append(name)
+    return out
 
 
 def out_name(layer, frame):
+    """The output file of a layer (one of LAYERS) at a Blender frame: a
+    name the add-on makes, never one from a server."""
+    if layer not in LAYERS:
+        raise LitblitError("no such layer %s" % _show(layer))
     return ("frame_%04d.png" if layer == "final" else layer + "_%04d.png") % frame
+
+
+def _show(value, cap=200):
+    """A value from elsewhere (a server's answer, a file), fit to print in
+    a message: repr() escapes control characters, and it is cut short."""
+    text = repr(value)
+    return text if len(text) <= cap else text[:cap] + "..."
 
 
 def blender_frame(frames, i):
@@ -415,10 +442,28 @@ def _sniff(path):
 
 
 def _write_atomic(path, data):
-    tmp = "%s.part%d" % (path, os.getpid())
-    with open(tmp, "wb") as f:
-        f.write(data)
-    os.replace(tmp, path)
+    """data into path through a new temporary file beside it (created
+    O_EXCL, so never an existing file or symlink); os.replace() then
+    replaces what was at path, a symlink included, and never follows it."""
+    fd, tmp = tempfile.mkstemp(prefix=".%s." % os.path.basename(path),
+                               suffix=".part", dir=os.path.dirname(path))
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+        os.chmod(tmp, 0o666 & ~_umask())
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
+
+
+def _umask():
+    mask = os.umask(0o22)
+    os.umask(mask)
+    return mask
 
 
 # ---------------------------------------------------------------------------
@@ -479,6 +524,86 @@ def run_local(litblit, job_path, work_out, total, progress, cancel, log):
 # Server: litblitd's HTTP API (doc/api.md)
 
 
+# What the add-on reads from a server at most: a server is not trusted to
+# be litblitd (a wrong URL, a proxy, a hostile host), so every answer is
+# read with a cap and a deadline, redirects are refused, and nothing in an
+# answer becomes a file name.
+MAX_JSON = 16 << 20             # a JSON answer
+MAX_ERROR = 64 << 10            # the body of an error answer
+MAX_EVENT_LINE = 64 << 10       # a line of the event stream
+MAX_EVENT_DATA = 1 << 20        # the data of one event
+JSON_DEADLINE = 300.0           # seconds for a whole JSON answer
+FRAME_DEADLINE = 600.0          # seconds for a whole frame
+JOB_ID_RE = re.compile(r"[A-Za-z0-9_-]{1,128}")
+ASSET_ID_RE = re.compile(r"sha256:[0-9a-f]{64}")
+
+
+def max_png_bytes(width, height):
+    """The most bytes a litblit PNG of width x height can take: 16-bit
+    RGBA (8 bytes a pixel and a filter byte a row), twice over for
+    zlib's stored blocks and the chunks, plus 1 MiB."""
+    return 2 * height * (1 + 8 * width) + (1 << 20)
+
+
+def check_png(data, width, height, what):
+    """data is a whole PNG of width x height (signature, IHDR, IEND)."""
+    if data[:8] != PNG_MAGIC or data[12:16] != b"IHDR" or len(data) < 45:
+        raise LitblitError("%s: the answer is not a PNG (%d bytes, starting "
+                           "%s)" % (what, len(data), _show(data[:16])))
+    w = int.from_bytes(data[16:20], "big")
+    h = int.from_bytes(data[20:24], "big")
+    if (w, h) != (width, height):
+        raise LitblitError("%s: the PNG is %dx%d, the job's frames are %dx%d"
+                           % (what, w, h, width, height))
+    if data[-8:-4] != b"IEND":
+        raise LitblitError("%s: the PNG is cut short (no IEND chunk at its "
+                           "end, %d bytes)" % (what, len(data)))
+
+
+def _read_capped(resp, cap, what, deadline):
+    """The whole body of resp, at most cap bytes and until deadline
+    (time.monotonic()), else a LitblitError naming what."""
+    n = resp.headers.get("Content-Length")
+    if n is not None and n.strip().isdigit() and int(n) > cap:
+        raise LitblitError("%s: the answer is %s bytes, over the %d the add-on "
+                           "reads" % (what, n.strip(), cap))
+    chunks, size = [], 0
+    while True:
+        if time.monotonic() > deadline:
+            raise LitblitError("%s: the answer took too long (%d bytes so far)"
+                               % (what, size))
+        b = resp.read(min(65536, cap + 1 - size))
+        if not b:
+            return b"".join(chunks)
+        size += len(b)
+        chunks.append(b)
+        if size > cap:
+            raise LitblitError("%s: the answer is over %d bytes, the most the "
+                               "add-on reads" % (what, cap))
+
+
+class _NoRedirect(urllib.request.HTTPRedirectHandler):
+    """Redirects are refused: litblitd sends none, and following one would
+    take the request (and once its Authorization) elsewhere."""
+
+    def http_error_302(self, req, fp, code, msg, headers):
+        where = headers.get("Location") or headers.get("URI") or "nowhere"
+        fp.close()
+        raise LitblitError(
+            "%s %s: the server answered %d, a redirect to %s; the add-on "
+            "follows no redirects (litblitd sends none): give the server's "
+            "own URL" % (req.get_method(), urllib.parse.urlsplit(
+                req.full_url).path, code, _show(where)))
+
+    http_error_301 = http_error_303 = http_error_307 = http_error_302
+    http_error_308 = http_error_302
+
+
+def _origin(u):
+    return (u.scheme, (u.hostname or "").lower(),
+            u.port or (443 if u.scheme == "https" else 80))
+
+
 class Client:
     def __init__(self, url, token=None, timeout=60.0):
         url = url.strip()
@@ -492,22 +617,28 @@ class Client:
             u = None
         if u is None or u.scheme not in ("http", "https") or not u.hostname:
             raise LitblitError("server URL %r: expected http://HOST:PORT" % url)
+        self.origin = _origin(u)
         self.token = token or None
         self.timeout = timeout
-        handlers = []
+        handlers = [_NoRedirect()]
         if u.hostname in ("127.0.0.1", "localhost", "::1"):
             handlers.append(urllib.request.ProxyHandler({}))
         self.opener = urllib.request.build_opener(*handlers)
 
     def _req(self, method, path, body=None, ctype=None, headers=None):
+        url = self.base + path
+        if _origin(urllib.parse.urlsplit(url)) != self.origin:
+            raise LitblitError("%s: not on the server %s" % (_show(path),
+                                                             self.base))
         h = {"Accept": "application/json"}
-        if self.token:
-            h["Authorization"] = "Bearer " + self.token
         if ctype:
             h["Content-Type"] = ctype
         h.update(headers or {})
-        return urllib.request.Request(self.base + path, data=body, headers=h,
-                                      method=method)
+        req = urllib.request.Request(url, data=body, headers=h, method=method)
+        if self.token:
+            # never copied onto a redirected request (none is followed)
+            req.add_unredirected_header("Authorization", "Bearer " + self.token)
+        return req
 
     def open(self, method, path, body=None, ctype=None, headers=None,
              timeout=None):
@@ -524,19 +655,31 @@ class Client:
                                % (self.base, e))
 
     def call(self, method, path, body=None, ctype=None, timeout=None):
-        with self.open(method, path, body, ctype, timeout=timeout) as r:
-            data = r.read()
+        what = "%s %s" % (method, path)
         try:
-            return json.loads(data.decode("utf-8")) if data else {}
+            with self.open(method, path, body, ctype, timeout=timeout) as r:
+                data = _read_capped(r, MAX_JSON, what,
+                                    time.monotonic() + JSON_DEADLINE)
+        except OSError as e:
+            raise LitblitError("%s: %s" % (what, e))
+        try:
+            doc = json.loads(data.decode("utf-8")) if data else {}
         except ValueError:
-            raise LitblitError("%s %s: the answer is not JSON" % (method, path))
+            raise LitblitError("%s: the answer is not JSON" % what)
+        if not isinstance(doc, dict):
+            raise LitblitError("%s: the answer is not a JSON object" % what)
+        return doc
 
-    def get_bytes(self, path):
+    def get_png(self, path, what, width, height):
+        """A frame: a PNG of width x height, at most max_png_bytes()."""
         try:
             with self.open("GET", path) as r:
-                return r.read()
+                data = _read_capped(r, max_png_bytes(width, height), what,
+                                    time.monotonic() + FRAME_DEADLINE)
         except OSError as e:
             raise LitblitError("GET %s: %s" % (path, e))
+        check_png(data, width, height, what)
+        return data
 
     def upload(self, path):
         ctype = _sniff(path)
@@ -545,15 +688,19 @@ class Client:
         with open(path, "rb") as f:
             body = f.read()
         doc = self.call("POST", "/api/v1/assets", body, ctype)
-        if not str(doc.get("id", "")).startswith("sha256:"):
-            raise LitblitError("upload of %s: no asset id in the answer" % path)
-        return doc["id"]
+        aid = doc.get("id")
+        if not isinstance(aid, str) or not ASSET_ID_RE.fullmatch(aid):
+            raise LitblitError("upload of %s: the answer's id is %s, not "
+                               "sha256:<64 hex>" % (path, _show(aid)))
+        return aid
 
-    def events(self, job_id, cancel):
+    def events(self, job_id, cancel, max_events):
         """Yield (event, data) of the job's SSE stream until "done",
-        reconnecting with Last-Event-ID when the stream breaks."""
+        reconnecting with Last-Event-ID when the stream breaks; at most
+        max_events events, lines of MAX_EVENT_LINE bytes."""
         last = None
         tries = 0
+        count = 0
         path = "/api/v1/jobs/%s/events" % job_id
         while True:
             hdr = {"Accept": "text/event-stream"}
@@ -567,13 +714,26 @@ class Client:
                     raise
                 time.sleep(min(5.0, 0.5 * tries))
                 continue
-            ev, data, eid = "message", [], None
+            ev, data, size, eid = "message", [], 0, None
             try:
                 with resp:
-                    for raw in resp:
+                    while True:
+                        raw = resp.readline(MAX_EVENT_LINE + 1)
+                        if not raw:
+                            break
+                        if len(raw) > MAX_EVENT_LINE:
+                            raise LitblitError(
+                                "GET %s: a line of the event stream is over "
+                                "%d bytes" % (path, MAX_EVENT_LINE))
                         line = raw.decode("utf-8").rstrip("\r\n")
                         if line == "":
                             if data:
+                                count += 1
+                                if count > max_events:
+                                    raise LitblitError(
+                                        "GET %s: over %d events, more than a "
+                                        "job of its frames sends"
+                                        % (path, max_events))
                                 if eid is not None:
                                     last = eid
                                 tries = 0
@@ -584,7 +744,7 @@ class Client:
                                 yield ev, d
                                 if ev == "done":
                                     return
-                            ev, data, eid = "message", [], None
+                            ev, data, size, eid = "message", [], 0, None
                         elif line.startswith(":"):
                             continue
                         else:
@@ -593,9 +753,14 @@ class Client:
                             if k == "event":
                                 ev = v
                             elif k == "data":
+                                size += len(v) + 1
+                                if size > MAX_EVENT_DATA:
+                                    raise LitblitError(
+                                        "GET %s: an event's data is over %d "
+                                        "bytes" % (path, MAX_EVENT_DATA))
                                 data.append(v)
                             elif k == "id":
-                                eid = v
+                                eid = v[:64]
             except (OSError, ValueError):
                 pass
             tries += 1
@@ -607,20 +772,38 @@ class Client:
 
 def _http_error(e):
     try:
-        doc = json.loads(e.read().decode("utf-8"))
+        doc = json.loads(e.read(MAX_ERROR).decode("utf-8"))
         err = doc.get("error") or {}
-        msg = "HTTP %d %s: %s" % (e.code, err.get("code", ""),
-                                  err.get("message", ""))
+        msg = "HTTP %d %s: %s" % (e.code, _text(err.get("code", "")),
+                                  _text(err.get("message", "")))
         if err.get("field"):
-            msg += " (field %s)" % err["field"]
+            msg += " (field %s)" % _text(err["field"])
         return msg
     except Exception:                            # noqa: BLE001
-        return "HTTP %d %s" % (e.code, e.reason)
+        return "HTTP %d %s" % (e.code, _text(e.reason))
+
+
+def _text(value, cap=500):
+    """A server's string for a message: printable characters only, cut to
+    cap characters."""
+    s = value if isinstance(value, str) else json.dumps(value)
+    s = "".join(c if c.isprintable() else "?" for c in s)
+    return s if len(s) <= cap else s[:cap] + "..."
+
+
+def _whole(value):
+    return isinstance(value, int) and not isinstance(value, bool)
 
 
 def run_server(client, job, exemplar, exrs, frames, out_dir, progress, cancel,
-               log, cache=None):
-    """Upload, submit, follow, download. Returns (warnings, files)."""
+               log, cache=None, size=None):
+    """Upload, submit, follow, download. Returns (warnings, files). size:
+    (width, height) of the frames (the EXRs'). The answers are checked
+    against the job submitted: its layers (the only file names), its
+    frame count (the only frame numbers, the only loop bound)."""
+    layers = job_layers(job)
+    n = int(job.get("frames") or len(frames))
+    width, height = size
     ex_id = client.upload(exemplar)
     log("exemplar %s -> %s" % (exemplar, ex_id))
     ids = []
@@ -628,7 +811,7 @@ def run_server(client, job, exemplar, exrs, frames, out_dir, progress, cancel,
         if cancel.is_set():
             raise Canceled("canceled")
         ids.append(client.upload(p))
-        progress(0, len(frames), "uploading %d/%d" % (i + 1, len(exrs)))
+        progress(0, n, "uploading %d/%d" % (i + 1, len(exrs)))
     doc = copy.deepcopy(job)
     doc["exemplar"] = ex_id
     doc["normals"] = ids[0] if isinstance(job["normals"], str) else ids
@@ -638,13 +821,27 @@ def run_server(client, job, exemplar, exrs, frames, out_dir, progress, cancel,
     st = client.call("POST", "/api/v1/jobs",
                      json.dumps(doc).encode("utf-8"), "application/json")
     jid = st.get("id")
-    if not jid:
-        raise LitblitError("POST /api/v1/jobs: no job id in the answer")
+    if not isinstance(jid, str) or not JOB_ID_RE.fullmatch(jid):
+        raise LitblitError("POST /api/v1/jobs: the answer's job id is %s"
+                           % _show(jid))
     cancel.job = (client, jid)
-    total = (st.get("progress") or {}).get("total") or job.get("frames") or 0
-    layers = job_layers(st.get("spec") or job)
-    log("job %s submitted (%d frames, layers %s)" % (jid, total,
-                                                      ",".join(layers)))
+
+    def check_total(total, where):
+        if total is not None and total != n:
+            raise LitblitError("job %s: %s says %s frames, the job submitted "
+                               "has %d" % (jid, where, _show(total), n))
+
+    check_total((st.get("progress") or {}).get("total")
+                if isinstance(st.get("progress"), dict) else None,
+                "the answer to POST /api/v1/jobs")
+    spec = st.get("spec")
+    if isinstance(spec, dict) and isinstance(spec.get("layers"), list):
+        for name in spec["layers"]:
+            if name not in LAYERS:
+                raise LitblitError(
+                    "job %s: the server's answer names the layer %s, not one "
+                    "litblit writes (%s)" % (jid, _show(name), ", ".join(LAYERS)))
+    log("job %s submitted (%d frames, layers %s)" % (jid, n, ",".join(layers)))
     if cancel.is_set():
         request_cancel(cancel)
     files = []
@@ -656,8 +853,9 @@ def run_server(client, job, exemplar, exrs, frames, out_dir, progress, cancel,
         bf = blender_frame(frames, i)
         for layer in layers:
             q = "" if layer == "final" else "?layer=" + layer
-            data = client.get_bytes("/api/v1/jobs/%s/frames/%d.png%s"
-                                    % (jid, i, q))
+            data = client.get_png("/api/v1/jobs/%s/frames/%d.png%s"
+                                  % (jid, i, q), "frame %d (%s)" % (i, layer),
+                                  width, height)
             dst = os.path.join(out_dir, out_name(layer, bf))
             _write_atomic(dst, data)
             files.append(dst)
@@ -665,12 +863,19 @@ def run_server(client, job, exemplar, exrs, frames, out_dir, progress, cancel,
 
     result = None
     try:
-        for ev, d in client.events(jid, cancel):
+        # a job of n frames sends about 2n + 2 events: 16 n + 256 is plenty
+        for ev, d in client.events(jid, cancel, 16 * n + 256):
             if ev == "progress" and isinstance(d, dict):
-                total = d.get("total", total)
-                progress(d.get("done", 0), total)
+                check_total(d.get("total"), "its event stream")
+                done = d.get("done")
+                progress(min(max(done, 0), n) if _whole(done) else 0, n)
             elif ev == "frame" and isinstance(d, dict) and "index" in d:
-                fetch(int(d["index"]))
+                i = d["index"]
+                if not _whole(i) or not 0 <= i < n:
+                    raise LitblitError(
+                        "job %s: the event stream announces frame %s, the job "
+                        "submitted has frames 0-%d" % (jid, _show(i), n - 1))
+                fetch(i)
             elif ev == "done":
                 result = d if isinstance(d, dict) else {}
     except KeyboardInterrupt:       # Ctrl-C headless: the server job too
@@ -681,15 +886,18 @@ def run_server(client, job, exemplar, exrs, frames, out_dir, progress, cancel,
         raise
     st = client.call("GET", "/api/v1/jobs/%s" % jid)
     status = st.get("status") or (result or {}).get("status")
-    warnings = list(st.get("warnings") or (result or {}).get("warnings") or [])
+    warnings = st.get("warnings") or (result or {}).get("warnings") or []
+    warnings = [_text(w) for w in warnings[:50]] \
+        if isinstance(warnings, list) else [_text(warnings)]
     if status == "canceled":
         raise Canceled("job %s canceled" % jid)
     if status != "succeeded":
-        raise LitblitError("job %s %s: %s" % (jid, status, st.get("error")
-                                              or (result or {}).get("error")))
-    for i in range(int(total)):
+        raise LitblitError("job %s %s: %s" % (
+            jid, _text(status), _text(st.get("error")
+                                      or (result or {}).get("error"))))
+    for i in range(n):
         fetch(i)
-    progress(total, total)
+    progress(n, n)
     return warnings, files
 
 
@@ -767,6 +975,10 @@ class Run:
         self.partial = opts.get("job") or {}
         if not isinstance(self.partial, dict):
             raise LitblitError("the partial job must be a JSON object")
+        job_layers(self.partial)      # known layers only, before rendering
+        r = scene.render              # the frames' size, as camera_at() has it
+        self.size = (max(1, int(r.resolution_x * r.resolution_percentage / 100.0)),
+                     max(1, int(r.resolution_y * r.resolution_percentage / 100.0)))
         if self.stages != "all":
             # a farm's stages write into the shared cache: no litblit here
             if not opts.get("cache"):
@@ -902,7 +1114,8 @@ class Run:
         if self.client is not None:
             self.warnings, self.files = run_server(
                 self.client, self.job, self.exemplar, self.exrs, self.frames,
-                self.out, self.progress, self.cancel, self.log, self.cache)
+                self.out, self.progress, self.cancel, self.log, self.cache,
+                self.size)
         else:
             work = tempfile.mkdtemp(prefix="frames-", dir=self.cache)
             try:
