@@ -27,6 +27,12 @@
 # DIR as frame_%04d.png (and <layer>_%04d.png) numbered by *Blender* frame.
 # Every render setting it changes is put back afterwards, also on errors
 # and on cancel.
+#
+# A server's answers are not trusted (etc/blender/README.md, "A server it
+# does not trust"): file names come from the known layers and the Blender
+# frame only, redirects are refused, the token goes to the configured
+# origin only, every answer is read with a cap and a deadline, and frame
+# counts and numbers are checked against the job submitted.
 
 bl_info = {
     "name": "litblit",
@@ -1145,13 +1151,13 @@ def copy_frames(src, dst, frames):
     out = []
     for fn in sorted(os.listdir(src)):
         m = re.fullmatch(r"([a-z]+)_(\d+)\.png", fn)
-        if not m:
+        layer = m and ("final" if m.group(1) == "frame" else m.group(1))
+        if not m or layer not in LAYERS:
             continue
-        bf = blender_frame(frames, int(m.group(2)))
-        d = os.path.join(dst, "%s_%04d.png" % (m.group(1), bf))
-        tmp = d + ".part%d" % os.getpid()
-        shutil.copyfile(os.path.join(src, fn), tmp)
-        os.replace(tmp, d)
+        d = os.path.join(dst, out_name(layer, blender_frame(
+            frames, int(m.group(2)))))
+        with open(os.path.join(src, fn), "rb") as f:
+            _write_atomic(d, f.read())
         out.append(d)
     if not out:
         raise LitblitError("litblit render wrote no frames")

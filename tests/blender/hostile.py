@@ -26,7 +26,9 @@ and checks what a user sees:
   total         the server says the job has 1000000 frames and serves any;
   frames        the event stream announces frame 7 of a 2-frame job;
   notpng        a frame is an HTML page;
-  badsize       a frame is a PNG of 17x16, not 16x16.
+  badsize       a frame is a PNG of 17x16, not 16x16;
+  joblayer      (a well-behaved server) the partial job's layers name
+                ../../mine: refused before anything is rendered.
 
 Every hostile scenario must end with exit 1 (not the hang detector) and
 an error that names what was wrong, nothing may be written outside the
@@ -98,7 +100,7 @@ class Elsewhere(http.server.BaseHTTPRequestHandler):
     def do_GET(self):
         self.rec.elsewhere.append((self.command, self.path,
                                    self.headers.get("Authorization")))
-        if self.path.endswith(".png"):
+        if self.path.partition("?")[0].endswith(".png"):
             body, ctype = FRAME, "image/png"
         else:
             body, ctype = b'{"name": "litblitd", "version": "elsewhere"}', \
@@ -315,6 +317,7 @@ SCENARIOS = [
     ("frames", "announces frame 7, the job submitted has frames 0-1", None),
     ("notpng", "frame 0 (final): the answer is not a PNG", None),
     ("badsize", "frame 0 (final): the PNG is 17x16, the job's frames are 16x16", None),
+    ("joblayer", "layers: '../../mine' is not a layer litblit writes", None),
 ]
 WANT = ["clusters_0001.png", "clusters_0002.png", "frame_0001.png",
         "frame_0002.png"]
@@ -359,6 +362,9 @@ def main(argv):
     jobf = os.path.join(work, "job.json")
     with open(jobf, "w") as f:
         json.dump({"mode": "multilayer", "layers": ["final", "clusters"]}, f)
+    badjobf = os.path.join(work, "badjob.json")
+    with open(badjobf, "w") as f:
+        json.dump({"layers": ["final", "../../mine"]}, f)
     base_rss = None
     try:
         for name, want, cap in SCENARIOS:
@@ -379,7 +385,8 @@ def main(argv):
                  "--factory-startup", scene, "--python", addon, "--",
                  "--exemplar", ex, "--out", out, "--samples", "1",
                  "--server", "http://127.0.0.1:%d/s/%s" % (port, name),
-                 "--token", TOKEN, "--job", jobf], log)
+                 "--token", TOKEN, "--job",
+                 jobf if name != "joblayer" else badjobf], log)
             with open(log, errors="replace") as f:
                 text = f.read()
             errs = [ln for ln in text.splitlines()
@@ -410,6 +417,12 @@ def main(argv):
             want = want.replace("OTHER", str(Hostile.other))
             if st == 1 and want in msg:
                 ok("%s: %s" % (tag, msg))
+                if name == "joblayer":
+                    if "rendered Blender frame" in text:
+                        bad("joblayer: frames were rendered before the "
+                            "layers were checked")
+                    else:
+                        ok("joblayer: refused before rendering anything")
             elif st == 124 or st == -9 or st == 137:
                 bad("%s: killed by the hang detector (%d s); %s"
                     % (tag, TMO, msg or "no error message"))

@@ -7,11 +7,11 @@
 # against it once per scenario (layer names ../../escaped and absolute,
 # 302 redirects to the other port, endless bodies, an endless event
 # stream, a total of 1000000 frames, a frame number outside the job, a
-# frame that is not a PNG or not the job's size) and checks: exit 1 with
-# an error naming the problem, no file outside the output folder, no
-# Authorization at the other port, the bytes read and Blender's peak RSS
-# bounded; and that a well-behaved server still gets the frames. See the
-# comment at the top of hostile.py.
+# frame that is not a PNG or not the job's size; and a --job with an
+# unknown layer) and checks: exit 1 with an error naming the problem, no
+# file outside the output folder, no Authorization at the other port, the
+# bytes read and Blender's peak RSS bounded; and that a well-behaved
+# server still gets the frames. See the comment at the top of hostile.py.
 #
 # Needs python3 and blender (installed with apt-get when missing, as
 # root); skips (77) only when a prerequisite cannot be had. Blender's user
