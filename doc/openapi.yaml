@@ -177,7 +177,10 @@ paths:
         '413':
           description: |
             `too_many_pixels`: width × height over `max_pixels` (the message
-            gives both); `too_large`: the body is over `max_upload_bytes`;
+            gives both); `exr_too_large`: an EXR over a limit of its own (a
+            chunk over 64 MiB decoded, a tile over 4096 a side, over 1024
+            channels a part, over `max_pixels` × 64 samples; the message
+            names it); `too_large`: the body is over `max_upload_bytes`;
             `verify_timeout`: its chunks did not decode within
             `verify_timeout` seconds (the message gives it)
           content:
@@ -188,7 +191,7 @@ paths:
                   error:
                     properties:
                       code:
-                        enum: [too_many_pixels, too_large, verify_timeout]
+                        enum: [too_many_pixels, exr_too_large, too_large, verify_timeout]
         '415':
           $ref: '#/components/responses/UnsupportedMediaType'
         '421':
@@ -384,7 +387,7 @@ paths:
                   error:
                     properties:
                       code:
-                        enum: [too_large, too_many_pixels, verify_timeout]
+                        enum: [too_large, too_many_pixels, exr_too_large, verify_timeout]
         '415':
           $ref: '#/components/responses/UnsupportedMediaType'
         '421':
@@ -651,7 +654,7 @@ paths:
         '403':
           $ref: '#/components/responses/CrossOrigin'
         '413':
-          description: '`too_large`: the body is over 1 MiB (JSON) or max_upload_bytes (multipart); `too_many_pixels`: an uploaded part is over max_pixels; `verify_timeout`: an uploaded part did not decode within verify_timeout seconds'
+          description: '`too_large`: the body is over 1 MiB (JSON) or max_upload_bytes (multipart); `too_many_pixels`: an uploaded part is over max_pixels; `exr_too_large`: an uploaded EXR is over a limit of its own (chunk, tile, channels, samples); `verify_timeout`: an uploaded part did not decode within verify_timeout seconds'
           content:
             application/json:
               schema:
@@ -660,7 +663,7 @@ paths:
                   error:
                     properties:
                       code:
-                        enum: [too_large, too_many_pixels, verify_timeout]
+                        enum: [too_large, too_many_pixels, exr_too_large, verify_timeout]
         '415':
           $ref: '#/components/responses/UnsupportedMediaType'
         '421':
@@ -1762,6 +1765,7 @@ components:
         - conflict
         - too_large
         - too_many_pixels
+        - exr_too_large
         - unsupported_media_type
         - misdirected_request
         - invalid_job

@@ -142,16 +142,19 @@ def vm_hwm(pid):
     return None
 
 
-def refused(d, what, data, want):
-    """Upload data; a 4xx whose message holds every string of want."""
+def refused(d, what, data, want, code=None):
+    """Upload data; a 4xx whose message holds every string of want (and
+    whose error code is `code`, when given)."""
     t0 = time.monotonic()
     r = d.upload(data)
     e = r.error() or {}
     msg = e.get("message", "")
     lt.note("%s (%d bytes): HTTP %d %s %s in %.1f s" % (
         what, len(data), r.status, e.get("code"), msg, time.monotonic() - t0))
-    R.check(400 <= r.status < 500 and all(w in msg for w in want),
-            "%s: refused (4xx) naming %s" % (what, ", ".join(want)), r)
+    R.check(400 <= r.status < 500 and all(w in msg for w in want) and
+            (code is None or e.get("code") == code),
+            "%s: refused (4xx%s) naming %s" % (
+                what, " " + code if code else "", ", ".join(want)), r)
 
 
 def bombs(d):
@@ -181,7 +184,7 @@ def channels(d):
     # uncompressed scanlines: per line, each channel's w halves
     lines = [bytes(n * w * 2) for _ in range(h)]
     refused(d, "1025 channels", exr(w, h, channel_names(n), 1, lines),
-            ["1025 channels", "1024"])
+            ["1025 channels", "1024"], code="exr_too_large")
 
 
 # Debian's python3 has python3-openimageio, another one on PATH may not

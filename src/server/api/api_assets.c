@@ -34,6 +34,10 @@ refused(const lb_error *err, lb_map_format f, unsigned *status,
 	if (err->code == LB_ENOMEM) {
 		*status = MHD_HTTP_SERVICE_UNAVAILABLE;
 		*code = "out_of_memory";
+	} else if (err->code == LB_ELIMIT &&
+		   strncmp(err->field, "exr.", 4) == 0) {
+		*status = 413;		/* chunks, channels or samples */
+		*code = "exr_too_large";
 	} else if (err->code == LB_ELIMIT) {
 		*status = 413;
 		*code = "too_many_pixels";
