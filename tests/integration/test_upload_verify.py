@@ -15,7 +15,8 @@
   and the daemon serves on.
 - The pool is bounded: with verify_threads = 1 and verify_queue = 0, an
   upload sent while a bomb is being checked gets 429 too_many_uploads with
-  Retry-After.
+  Retry-After; with 2 + 2 and two tokens, client A's third upload is
+  refused naming its share while client B's is taken.
 - SIGTERM while a bomb is checked under verify_timeout = 60: the check
   stops, the upload gets 503 shutting_down, the daemon exits 0.
 - Re-uploading bytes that are stored answers from the store: 200 with the
@@ -132,6 +133,10 @@ def oiio_exr(tmp, kind):
 
 
 # --- the checks -------------------------------------------------------------
+
+TOK_A = "client-a-" + "a" * 24
+TOK_B = "client-b-" + "b" * 24
+
 
 def post_asset(d, data, query="", timeout=None):
     return d.request("POST", "/api/v1/assets" + query, body=data,
@@ -329,6 +334,34 @@ def pool_full(d, bomb, small):
     R.check(r.status == 201, "once the pool is free, the same upload: 201", r)
 
 
+def pool_share(d, bombs, small):
+    """verify_threads 2 + verify_queue 2 = 4 checks at once, client A's
+    share 2 (client_share 50 %): A's third is refused, B still gets in."""
+    got = []
+    ts = [threading.Thread(target=lambda b=b: got.append(post_asset(d, b)),
+                           daemon=True) for b in bombs[:2]]
+    for t in ts:
+        t.start()
+    deadline = time.monotonic() + 30 * lt.SLOW
+    while (d.metric("litblit_upload_checks_running") or 0) < 2 and \
+            time.monotonic() < deadline:
+        time.sleep(0.02)
+    r = post_asset(d, bombs[2])
+    R.check(r.status == 429 and lt.error_code(r) == "too_many_uploads" and
+            "share" in msg(r) and "client_share" in msg(r),
+            "client A's third upload while two are checked: 429 naming its "
+            "share", r)
+    d.token = TOK_B
+    try:
+        r = post_asset(d, small)
+    finally:
+        d.token = TOK_A
+    R.check(r.status == 201, "client B's upload is taken beside A's two "
+            "(201)", r)
+    for t in ts:
+        t.join(UPLOAD_BOUND)
+
+
 def stored(d, normals, ex_png):
     r = post_asset(d, normals)
     R.check(r.status == 201, "an EXR normal map (OpenImageIO's): 201", r)
@@ -437,6 +470,21 @@ def body(exe, cli, tmp):
     one.start()
     lt.section(R, "pool full", pool_full, one, files[0], normals)
     one.stop()
+
+    toks = os.path.join(tmp, "tokens")
+    with open(toks, "w") as f:
+        f.write(TOK_A + "\n" + TOK_B + "\n")
+    os.chmod(toks, 0o600)
+    conf3 = os.path.join(tmp, "share.conf")
+    with open(conf3, "w") as f:
+        f.write("tokens_file = %s\nverify_threads = 2\nverify_queue = 2\n"
+                "verify_timeout = 5\n" % toks)
+    sh = lt.Daemon(exe, os.path.join(tmp, "state3"),
+                   os.path.join(tmp, "share.log"), config=conf3)
+    sh.token = TOK_A
+    sh.start()
+    lt.section(R, "pool share", pool_share, sh, files, normals)
+    sh.stop()
 
     conf2 = os.path.join(tmp, "long.conf")
     with open(conf2, "w") as f:

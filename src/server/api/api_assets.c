@@ -312,6 +312,7 @@ lbd_api_checks_run(lbd_request *r, lbd_check *items, size_t n,
 	c->vr.run = checks_run;
 	c->vr.done = checks_done;
 	c->vr.ctx = c;
+	lbd_auth_client(r, c->vr.client, sizeof c->vr.client);
 	atomic_store(&c->state, CHECKS_RUNNING);
 	/* suspended before the pool can resume it */
 	MHD_suspend_connection(r->conn);

@@ -6,9 +6,11 @@
 struct lbd_verifier {
 	int timeout_s;
 	int cap;			/* verify_threads + verify_queue */
+	int share;			/* of cap, one client's */
 	pthread_mutex_t mu;
 	pthread_cond_t cv;		/* work queued, a check done, stop */
 	lbd_verify_req **queue;		/* cap slots */
+	lbd_verify_req **active;	/* running: nthreads slots */
 	int nq;				/* queued, not started */
 	int taken;			/* queued or running, `done` not yet
 					 * returned: drain waits for them */
@@ -49,11 +51,15 @@ worker(void *arg)
 		req = v->queue[0];
 		memmove(v->queue, v->queue + 1,
 			(size_t)(--v->nq) * sizeof *v->queue);
-		v->running++;
+		v->active[v->running++] = req;
 		pthread_mutex_unlock(&v->mu);
 		run_one(v, req);
 		pthread_mutex_lock(&v->mu);
-		v->running--;
+		for (int i = 0; i < v->running; i++)
+			if (v->active[i] == req) {
+				v->active[i] = v->active[--v->running];
+				break;
+			}
 		v->st.seconds += req->seconds;
 		if (req->rc == 0)
 			v->st.accepted++;
@@ -80,9 +86,12 @@ lbd_verifier_new(const lbd_config *cfg, lb_error *err)
 	if (v == NULL || n < 1 || cfg->verify_queue < 0 ||
 	    (v->queue = calloc((size_t)n + (size_t)cfg->verify_queue,
 			       sizeof *v->queue)) == NULL ||
+	    (v->active = calloc((size_t)n, sizeof *v->active)) == NULL ||
 	    (v->threads = calloc((size_t)n, sizeof *v->threads)) == NULL) {
-		if (v != NULL)
+		if (v != NULL) {
 			free(v->queue);
+			free(v->active);
+		}
 		free(v);
 		if (n < 1 || cfg->verify_queue < 0)
 			lb_error_set(err, LB_EINVAL, "verify_threads",
@@ -94,6 +103,7 @@ lbd_verifier_new(const lbd_config *cfg, lb_error *err)
 	}
 	v->timeout_s = cfg->verify_timeout_s;
 	v->cap = n + cfg->verify_queue;
+	v->share = lbd_config_share(cfg, v->cap);
 	atomic_init(&v->stop, 0);
 	pthread_mutex_init(&v->mu, NULL);
 	pthread_cond_init(&v->cv, NULL);
@@ -109,6 +119,19 @@ lbd_verifier_new(const lbd_config *cfg, lb_error *err)
 	return v;
 }
 
+/* The checks of client `who` queued or running (v->mu held). */
+static int
+client_taken(const lbd_verifier *v, const char *who)
+{
+	int n = 0;
+
+	for (int i = 0; i < v->nq; i++)
+		n += strcmp(v->queue[i]->client, who) == 0;
+	for (int i = 0; i < v->running; i++)
+		n += strcmp(v->active[i]->client, who) == 0;
+	return n;
+}
+
 int
 lbd_verifier_submit(lbd_verifier *v, lbd_verify_req *req, lb_error *err)
 {
@@ -122,6 +145,11 @@ lbd_verifier_submit(lbd_verifier *v, lbd_verify_req *req, lb_error *err)
 		rc = lb_error_set(err, LB_ELIMIT, NULL,
 				  "%d uploads are being checked or waiting for a check (verify_threads + verify_queue); retry in a moment",
 				  v->nq + v->running);
+	} else if (v->share < v->cap && client_taken(v, req->client) >= v->share) {
+		v->st.busy_refused++;
+		rc = lb_error_set(err, LB_ELIMIT, NULL,
+				  "this client already has %d uploads being checked or waiting, its share of the %d the server takes at once (client_share of verify_threads + verify_queue), so that others keep room; retry when they are answered",
+				  v->share, v->cap);
 	} else {
 		v->queue[v->nq++] = req;
 		v->taken++;
@@ -168,6 +196,7 @@ lbd_verifier_free(lbd_verifier *v)
 	pthread_mutex_destroy(&v->mu);
 	free(v->threads);
 	free(v->queue);
+	free(v->active);
 	free(v);
 }
 

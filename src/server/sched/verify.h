@@ -27,6 +27,7 @@ typedef struct lbd_verify_req {
 	int (*run)(void *ctx, const lb_cancel *cancel);
 	void (*done)(void *ctx);
 	void *ctx;
+	char client[80];	/* who asked (lbd_auth_client): its share */
 	/* results */
 	int rc;
 	int timed_out;
@@ -37,7 +38,8 @@ typedef struct lbd_verify_req {
 lbd_verifier *lbd_verifier_new(const lbd_config *cfg, lb_error *err);
 
 /* Take req (0), or -1 with err: LB_ELIMIT when verify_threads +
- * verify_queue checks are taken, LB_EIO when stopping. */
+ * verify_queue checks are taken, or req->client's share of them
+ * (client_share), LB_EIO when stopping. */
 int lbd_verifier_submit(lbd_verifier *v, lbd_verify_req *req, lb_error *err);
 
 /* Count an upload answered without a check: its bytes were stored (and
@@ -55,7 +57,8 @@ void lbd_verifier_free(lbd_verifier *v);
 /* For /metrics. */
 typedef struct lbd_verify_stats {
 	uint64_t accepted, refused, timed_out;	/* checks run, by result */
-	uint64_t busy_refused;	/* not taken: the pool was full */
+	uint64_t busy_refused;	/* not taken: the pool was full, or the
+				 * client's share of it */
 	uint64_t stored;	/* answered from the store, not checked */
 	double seconds;		/* the checks' wall time, summed */
 	int running, queued;
