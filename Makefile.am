@@ -266,6 +266,7 @@ integration_tests = tests/integration/test_api.py tests/integration/test_securit
 	tests/integration/test_quota.py tests/integration/test_openapi.py \
 	tests/integration/test_preview.py tests/integration/test_export.py \
 	tests/integration/test_trust.py tests/integration/test_inputs.py \
+	tests/integration/test_deadlines.py \
 	tests/integration/test_systemd.sh
 # Tests that need the machine to themselves: valgrind runs all of a
 # program's threads on one core, and the soak loads the daemon with clients

@@ -594,7 +594,12 @@ paths:
         '403':
           $ref: '#/components/responses/CrossOrigin'
         '413':
-          description: '`too_large`: the body is over 1 MiB (JSON) or max_upload_bytes (multipart); `too_many_pixels`: an uploaded part is over max_pixels'
+          description: |
+            `too_large`: the body is over 1 MiB (JSON) or max_upload_bytes
+            (multipart), or (field `exemplar`) what the preview would
+            prepare is larger than the whole preview cache
+            (`preview_cache_bytes`), the sizes named; `too_many_pixels`: an
+            uploaded part is over max_pixels
           content:
             application/json:
               schema:
@@ -642,6 +647,21 @@ paths:
           $ref: '#/components/responses/Internal'
         '503':
           $ref: '#/components/responses/Unavailable'
+        '504':
+          description: |
+            `timeout`: preparing and rendering the preview took longer than
+            `preview_timeout` (litblitd.conf, default 10 s); it stopped and
+            its thread is free again. The same request again takes as
+            long; a smaller exemplar, size or `sigma` is faster.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Error'
+                properties:
+                  error:
+                    properties:
+                      code:
+                        const: timeout
         '507':
           $ref: '#/components/responses/InsufficientStorage'
 
@@ -1680,6 +1700,7 @@ components:
         - not_ready
         - shutting_down
         - insufficient_storage
+        - timeout
 
     # ---- ids and small types ----
     AssetId:

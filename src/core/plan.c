@@ -95,11 +95,19 @@ lb_plan_alloc(const lb_spec *spec, lb_error *err)
 int
 lb_plan_add_exemplar(lb_plan *p, const lb_image *exemplar, lb_error *err)
 {
+	return lb_plan_add_exemplar_until(p, exemplar, NULL, err);
+}
+
+int
+lb_plan_add_exemplar_until(lb_plan *p, const lb_image *exemplar,
+			   const lb_cancel *stop, lb_error *err)
+{
 	const lb_spec *spec = &p->spec;
 
 	/* only multilayer uses the base/detail split: skip the blur otherwise */
-	p->ex = lb_exemplar_new(exemplar,
-				spec->mode == LB_MODE_MULTILAYER ? spec->sigma : 0.0, err);
+	p->ex = lb_exemplar_new_until(exemplar,
+				      spec->mode == LB_MODE_MULTILAYER ? spec->sigma : 0.0,
+				      stop, err);
 	if (p->ex == NULL)
 		return -1;
 	p->ex_w = exemplar->w;

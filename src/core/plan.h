@@ -47,6 +47,10 @@ lb_plan *lb_plan_new(const lb_spec *spec, const lb_image *exemplar,
 lb_plan *lb_plan_alloc(const lb_spec *spec, lb_error *err);
 int lb_plan_add_exemplar(lb_plan *plan, const lb_image *exemplar, lb_error *err);
 int lb_plan_add_map(lb_plan *plan, const lb_guide *map, lb_error *err);
+/* lb_plan_add_exemplar that `stop` ends early (the blur polls it once a
+ * row): -1 with LB_ECANCELED, the plan then only fit for lb_plan_free. */
+int lb_plan_add_exemplar_until(lb_plan *plan, const lb_image *exemplar,
+			       const lb_cancel *stop, lb_error *err);
 /* lb_plan_add_map that `stop` ends early (between its stages and the
  * clustering's iterations): -1 with LB_ECANCELED, the plan then only fit
  * for lb_plan_free. */

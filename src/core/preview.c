@@ -32,17 +32,57 @@ preview_spec(const lb_spec *spec, lb_spec *out, lb_error *err)
 	return 0;
 }
 
+/* The exemplar's size in a preview of a map_w-wide map at pw: by the
+ * map's factor, not below MIN_EXEMPLAR_SIDE. */
+static void
+preview_exemplar_size(int ex_w, int ex_h, int map_w, int pw, int *ew, int *eh)
+{
+	double f = (double)pw / map_w;
+	int side = (int)((ex_w > ex_h ? ex_w : ex_h) * f + 0.5);
+
+	if (side < MIN_EXEMPLAR_SIDE)
+		side = MIN_EXEMPLAR_SIDE;
+	lb_shrink_fit(ex_w, ex_h, side, ew, eh);
+}
+
+/* The map and its derived guidance, clustering and pack; the exemplar's
+ * layers and texels. */
+static size_t
+preview_bytes(int pw, int ph, int ew, int eh)
+{
+	return sizeof(lb_preview) + (size_t)pw * ph *
+	       (3 * sizeof(float) * 2 + 2 * sizeof(float) + 4 + 16) +
+	       (size_t)ew * eh * 4 * sizeof(float) * 4;
+}
+
+size_t
+lb_preview_bytes_for(int ex_w, int ex_h, int map_w, int map_h, int size)
+{
+	int pw, ph, ew, eh;
+
+	lb_shrink_fit(map_w, map_h, size, &pw, &ph);
+	preview_exemplar_size(ex_w, ex_h, map_w, pw, &ew, &eh);
+	return preview_bytes(pw, ph, ew, eh);
+}
+
 lb_preview *
 lb_preview_new(const lb_spec *spec, const lb_image *exemplar,
 	       const lb_guide *map, const lb_guide *map0, int size,
 	       lb_error *err)
 {
+	return lb_preview_new_until(spec, exemplar, map, map0, size, NULL, err);
+}
+
+lb_preview *
+lb_preview_new_until(const lb_spec *spec, const lb_image *exemplar,
+		     const lb_guide *map, const lb_guide *map0, int size,
+		     const lb_cancel *stop, lb_error *err)
+{
 	lb_preview *pv;
 	lb_image *ex = NULL;
 	lb_guide *m0 = NULL;
 	lb_spec ps;
-	int ew, eh, side;
-	double f;
+	int ew, eh;
 
 	if (size < LB_PREVIEW_MIN_SIZE || size > LB_PREVIEW_MAX_SIZE) {
 		lb_error_set(err, LB_EINVAL, "size", "size: must be %d..%d",
@@ -64,16 +104,11 @@ lb_preview_new(const lb_spec *spec, const lb_image *exemplar,
 			     pv->w, pv->h);
 		goto fail;
 	}
-	/* the exemplar by the map's factor, not below MIN_EXEMPLAR_SIDE */
-	f = (double)pv->w / map->w;
-	side = (int)((exemplar->w > exemplar->h ? exemplar->w : exemplar->h) * f + 0.5);
-	if (side < MIN_EXEMPLAR_SIDE)
-		side = MIN_EXEMPLAR_SIDE;
-	lb_shrink_fit(exemplar->w, exemplar->h, side, &ew, &eh);
+	preview_exemplar_size(exemplar->w, exemplar->h, map->w, pv->w, &ew, &eh);
 	if ((ex = lb_image_shrink(exemplar, ew, eh, err)) == NULL)
 		goto fail;
 	if ((pv->plan = lb_plan_alloc(&ps, err)) == NULL ||
-	    lb_plan_add_exemplar(pv->plan, ex, err) < 0)
+	    lb_plan_add_exemplar_until(pv->plan, ex, stop, err) < 0)
 		goto fail;
 	if (map0 != NULL && map->pos != NULL) {
 		int w0, h0;
@@ -85,13 +120,9 @@ lb_preview_new(const lb_spec *spec, const lb_image *exemplar,
 		lb_guide_free(m0);
 		m0 = NULL;
 	}
-	if (lb_plan_add_map(pv->plan, pv->map, err) < 0)
+	if (lb_plan_add_map_until(pv->plan, pv->map, stop, err) < 0)
 		goto fail;
-	/* the map and its derived guidance, clustering and pack; the
-	 * exemplar's layers and texels */
-	pv->bytes = sizeof *pv + (size_t)pv->w * pv->h *
-		    (3 * sizeof(float) * 2 + 2 * sizeof(float) + 4 + 16) +
-		    (size_t)ew * eh * 4 * sizeof(float) * 4;
+	pv->bytes = preview_bytes(pv->w, pv->h, ew, eh);
 	lb_image_free(ex);
 	return pv;
 fail:
@@ -105,6 +136,13 @@ int
 lb_preview_render(const lb_preview *pv, const lb_spec *spec, int f,
 		  lb_raster **out, lb_error *err)
 {
+	return lb_preview_render_until(pv, spec, f, NULL, out, err);
+}
+
+int
+lb_preview_render_until(const lb_preview *pv, const lb_spec *spec, int f,
+			const lb_cancel *stop, lb_raster **out, lb_error *err)
+{
 	lb_plan *p;
 	lb_frame fr;
 	lb_spec ps;
@@ -114,7 +152,7 @@ lb_preview_render(const lb_preview *pv, const lb_spec *spec, int f,
 	if (preview_spec(spec, &ps, err) < 0 ||
 	    (p = lb_plan_derive(pv->plan, &ps, err)) == NULL)
 		return -1;
-	rc = lb_plan_render(p, f, NULL, &fr, err);
+	rc = lb_plan_render_until(p, f, NULL, stop, &fr, err);
 	lb_plan_free(p);
 	if (rc < 0)
 		return -1;

@@ -34,6 +34,18 @@ lb_preview *lb_preview_new(const lb_spec *spec, const lb_image *exemplar,
 			   const lb_guide *map, const lb_guide *map0, int size,
 			   lb_error *err);
 
+/* lb_preview_new that `stop` (cancel.h; NULL: never) ends early, in the
+ * exemplar's blur and the map's clustering: NULL with LB_ECANCELED. */
+lb_preview *lb_preview_new_until(const lb_spec *spec, const lb_image *exemplar,
+				 const lb_guide *map, const lb_guide *map0,
+				 int size, const lb_cancel *stop, lb_error *err);
+
+/* What lb_preview_bytes will say for a preview of a map_w x map_h map
+ * and an ex_w x ex_h exemplar at `size`, known before preparing it (so
+ * a cache can refuse what it cannot keep). */
+size_t lb_preview_bytes_for(int ex_w, int ex_h, int map_w, int map_h,
+			    int size);
+
 /* Render frame f of spec (which must prepare as the preview's spec did:
  * else LB_EINVAL naming the field) into *out, the final layer at the
  * preview's size (free with lb_raster_free). 0, or -1 with err. */
@@ -42,6 +54,11 @@ int lb_preview_render(const lb_preview *pv, const lb_spec *spec, int f,
 
 /* The preview's size, and about how much memory it holds (for a cache
  * bounded in bytes). */
+/* lb_preview_render polling `stop` between its stages. */
+int lb_preview_render_until(const lb_preview *pv, const lb_spec *spec, int f,
+			    const lb_cancel *stop, lb_raster **out,
+			    lb_error *err);
+
 void lb_preview_size(const lb_preview *pv, int *w, int *h);
 size_t lb_preview_bytes(const lb_preview *pv);
 

@@ -43,14 +43,17 @@ lb_gaussian_kernel(double sigma_px, int *radius, lb_error *err)
  * edge; `line` is scratch for one padded row, `acc` for one row. Tap by
  * tap over the whole row, so the inner loop is contiguous and vectorises;
  * the kernel is symmetric, so taps t and -t share one multiply. */
-LB_SIMD_CLONES static void
+LB_SIMD_CLONES static int
 blur_rows(float *px, int w, int h, int c, const float *k, int r, float *line,
-	  float *acc)
+	  float *acc, const lb_cancel *stop, lb_error *err)
 {
 	size_t rowlen = (size_t)w * c;
 
 	for (int y = 0; y < h; y++) {
 		float *row = px + (size_t)y * rowlen;
+
+		if (lb_cancel_check(stop, err) < 0)
+			return -1;
 
 		for (int x = -r; x < w + r; x++) {
 			int sx = x < 0 ? 0 : x >= w ? w - 1 : x;
@@ -75,19 +78,25 @@ blur_rows(float *px, int w, int h, int c, const float *k, int r, float *line,
 		}
 		memcpy(row, acc, sizeof(float) * rowlen);
 	}
+	return 0;
 }
 
 /* Vertical pass: accumulate whole rows at a time so memory is read in
  * order, taps t and -t together; `out` is a scratch image of the same
- * size. */
-LB_SIMD_CLONES static void
-blur_cols(float *px, int w, int h, int c, const float *k, int r, float *out)
+ * size. Both passes poll `stop` once a row (a row of a wide exemplar at
+ * sigma 1 is a few tens of milliseconds) and leave px half blurred when
+ * it says stop. */
+LB_SIMD_CLONES static int
+blur_cols(float *px, int w, int h, int c, const float *k, int r, float *out,
+	  const lb_cancel *stop, lb_error *err)
 {
 	size_t rowlen = (size_t)w * c;
 
 	for (int y = 0; y < h; y++) {
 		float *dst = out + (size_t)y * rowlen;
 
+		if (lb_cancel_check(stop, err) < 0)
+			return -1;
 		const float *mid = px + (size_t)y * rowlen;
 		float wt = k[r];
 
@@ -105,12 +114,20 @@ blur_cols(float *px, int w, int h, int c, const float *k, int r, float *out)
 		}
 	}
 	memcpy(px, out, sizeof(float) * rowlen * h);
+	return 0;
 }
 
 int
 lb_gaussian_blur(lb_image *img, double sigma_px, lb_error *err)
 {
-	int r;
+	return lb_gaussian_blur_until(img, sigma_px, NULL, err);
+}
+
+int
+lb_gaussian_blur_until(lb_image *img, double sigma_px, const lb_cancel *stop,
+		       lb_error *err)
+{
+	int r, rc;
 	float *k, *line, *tmp;
 	size_t linelen;
 
@@ -128,12 +145,15 @@ lb_gaussian_blur(lb_image *img, double sigma_px, lb_error *err)
 		free(tmp);
 		return lb_error_nomem(err, "blur scratch");
 	}
-	blur_rows(img->px, img->w, img->h, img->c, k, r, line, tmp);
-	blur_cols(img->px, img->w, img->h, img->c, k, r, tmp);
+	rc = blur_rows(img->px, img->w, img->h, img->c, k, r, line, tmp, stop,
+		       err);
+	if (rc == 0)
+		rc = blur_cols(img->px, img->w, img->h, img->c, k, r, tmp, stop,
+			       err);
 	free(k);
 	free(line);
 	free(tmp);
-	return 0;
+	return rc;
 }
 
 #define EDT_INF 1e20
@@ -297,6 +317,13 @@ fit_disc(const lb_image *img, float disc[3])
 lb_exemplar *
 lb_exemplar_new(const lb_image *img, double sigma, lb_error *err)
 {
+	return lb_exemplar_new_until(img, sigma, NULL, err);
+}
+
+lb_exemplar *
+lb_exemplar_new_until(const lb_image *img, double sigma, const lb_cancel *stop,
+		      lb_error *err)
+{
 	lb_exemplar *ex = calloc(1, sizeof *ex);
 	size_t n;
 
@@ -309,7 +336,7 @@ lb_exemplar_new(const lb_image *img, double sigma, lb_error *err)
 		goto fail;
 	ex->base = lb_image_dup(ex->s, err);
 	if (ex->base == NULL ||
-	    lb_gaussian_blur(ex->base, sigma * img->w, err) < 0)
+	    lb_gaussian_blur_until(ex->base, sigma * img->w, stop, err) < 0)
 		goto fail;
 	ex->detail = lb_image_new(img->w, img->h, 3, err);
 	if (ex->detail == NULL)

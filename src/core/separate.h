@@ -3,6 +3,7 @@
 #ifndef LB_SEPARATE_H
 #define LB_SEPARATE_H
 
+#include "cancel.h"
 #include "error.h"
 #include "image.h"
 
@@ -29,12 +30,25 @@ typedef struct lb_exemplar {
  * error. NULL with `err` on failure; free with lb_exemplar_free. */
 lb_exemplar *lb_exemplar_new(const lb_image *img, double sigma, lb_error *err);
 
+/* lb_exemplar_new that `stop` (cancel.h; NULL: never) ends early: the
+ * blur polls it once a row of each pass, so a canceled job or one past
+ * frame_timeout stops within a row's time, whatever sigma is: NULL with
+ * an LB_ECANCELED err, nothing kept. */
+lb_exemplar *lb_exemplar_new_until(const lb_image *img, double sigma,
+				   const lb_cancel *stop, lb_error *err);
+
 void lb_exemplar_free(lb_exemplar *ex);
 
 /* Separable Gaussian blur of an interleaved float image in place,
  * clamp-to-edge, radius ceil(3 sigma_px). sigma_px <= 0 leaves it as is.
  * Returns 0, or -1 with `err` when scratch memory cannot be had. */
 int lb_gaussian_blur(lb_image *img, double sigma_px, lb_error *err);
+
+/* lb_gaussian_blur polling `stop` once a row of each pass: -1 with an
+ * LB_ECANCELED err when it says stop (img then half blurred: the caller
+ * discards it). */
+int lb_gaussian_blur_until(lb_image *img, double sigma_px,
+			   const lb_cancel *stop, lb_error *err);
 
 /* The normalised Gaussian kernel of sigma_px: *radius = ceil(3 sigma_px),
  * 2*radius+1 weights summing to 1. Caller frees. NULL with `err`. */

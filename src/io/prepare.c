@@ -43,7 +43,8 @@ lb_prepare_plan(lb_plan *plan, int threads, const lb_prepare_inputs *in,
 		threaded = pthread_create(&tid, NULL, map_half_run, &mh) == 0;
 	out->ex = in->exemplar(in->ctx, &out->ex_err);
 	if (out->ex != NULL)
-		out->ex_rc = lb_plan_add_exemplar(plan, out->ex, &out->ex_err);
+		out->ex_rc = lb_plan_add_exemplar_until(plan, out->ex, in->stop,
+							&out->ex_err);
 	if (threaded)
 		pthread_join(tid, NULL);
 	else if (one_map && out->ex != NULL)

@@ -21,8 +21,8 @@ typedef struct lb_prepare_inputs {
 	/* A one-map job's map as a guide (with its position pass when the job
 	 * has one), or NULL with err. */
 	lb_guide *(*map)(void *ctx, lb_error *err);
-	/* Ends the map half's clustering early (LB_ECANCELED in map_err);
-	 * NULL: never. */
+	/* Ends either half early: the exemplar's blur (LB_ECANCELED in
+	 * ex_err) and the map's clustering (in map_err); NULL: never. */
 	const lb_cancel *stop;
 } lb_prepare_inputs;
 

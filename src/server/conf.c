@@ -61,6 +61,7 @@ lbd_config_defaults(lbd_config *c, int installed)
 	c->max_store_bytes = 0;
 	c->max_previews = 2;
 	c->preview_cache_bytes = (size_t)256 << 20;
+	c->preview_timeout_s = 10;
 	c->max_exports = 1;
 	c->max_connections = 4096;
 	c->request_timeout_s = 60;
@@ -276,6 +277,7 @@ static const struct key {
 	{ "max_store_bytes", K_U64, F(max_store_bytes), 0, (uint64_t)1 << 50, NULL },
 	{ "max_previews", K_INT, F(max_previews), 1, 64, NULL },
 	{ "preview_cache_bytes", K_SIZE, F(preview_cache_bytes), 0, (uint64_t)1 << 40, NULL },
+	{ "preview_timeout", K_INT, F(preview_timeout_s), 0, 86400, NULL },
 	{ "max_exports", K_INT, F(max_exports), 1, 64, NULL },
 	{ "litblit_cli", K_PATH, F(litblit_cli), 0, 0, NULL },
 	{ "max_connections", K_INT, F(max_connections), 1, 100000, NULL },

@@ -34,6 +34,8 @@ typedef struct lbd_config {
 	uint64_t max_store_bytes;	/* 0 = no budget: the state dir's size */
 	int max_previews;		/* 2: previews rendering at once */
 	size_t preview_cache_bytes;	/* 256 MiB: prepared previews kept */
+	int preview_timeout_s;		/* 10: a preview's wall-clock limit
+					 * (preparing and rendering); 0 = none */
 	int max_exports;		/* 1: animation encodes at once */
 	/* the litblit CLI that encodes animations (and the Slurm nodes run
 	 * when slurm_litblit is ""): $bindir/litblit, the build tree's when

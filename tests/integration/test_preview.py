@@ -7,7 +7,7 @@ at a reduced size, answered with the PNG itself.
   light is another picture.
 - The preparation is cached: the second preview of the same inputs with
   another alpha, light or frame is a cache hit (X-Litblit-Preview-Cache,
-  /metrics), and with preview_cache_bytes too small for one entry
+  /metrics), and with preview_cache_bytes = 0
   nothing is kept.
 - The multipart form (the request as the "job" part, the images as
   parts) gives the same picture, and stores nothing for an invalid job.
@@ -192,7 +192,7 @@ def burst(d, maps, ex_png):
     R.check(d.metric("litblit_previews_total", '{result="refused"}') ==
             len(refused), "/metrics counts the refusals",
             d.metric("litblit_previews_total", '{result="refused"}'))
-    # with a cache too small for one entry nothing is kept
+    # with no cache nothing is kept
     doc = {"job": {"exemplar": ex, "normals": ids[0], "frames": 1},
            "size": 64}
     a = preview(d, doc)
@@ -200,7 +200,7 @@ def burst(d, maps, ex_png):
     R.check(a.status == 200 and b.status == 200 and
             b.header("X-Litblit-Preview-Cache") == "miss" and
             d.metric("litblit_preview_cache_entries") == 0,
-            "preview_cache_bytes = 1: nothing is kept (a miss again)",
+            "preview_cache_bytes = 0: nothing is kept (a miss again)",
             (b.header("X-Litblit-Preview-Cache"),
              d.metric("litblit_preview_cache_entries")))
 
@@ -212,7 +212,7 @@ def body(exe, cli, tmp):
     lt.section(R, "basics", basics, d, cli, tmp, ex, nm)
     conf = os.path.join(tmp, "one.conf")
     with open(conf, "w") as f:
-        f.write("max_previews = 1\npreview_cache_bytes = 1\n")
+        f.write("max_previews = 1\npreview_cache_bytes = 0\n")
     one = lt.Daemon(exe, os.path.join(tmp, "state1"),
                     os.path.join(tmp, "one.log"), config=conf)
     one.start()

@@ -15,6 +15,7 @@ static const struct {
 	{ LB_ENOMEM, 503, "out_of_memory" },
 	{ LB_EIO, 500, "store_failed" },
 	{ LB_ENOSPACE, 507, "insufficient_storage" },
+	{ LB_ECANCELED, 504, "timeout" },
 };
 
 enum MHD_Result

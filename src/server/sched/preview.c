@@ -161,11 +161,31 @@ read_exemplar(void *arg)
 	return NULL;
 }
 
+/* 0 when what a preview of ex and map at `size` holds fits the cache;
+ * else -1 with err: an entry larger than the whole budget would be
+ * dropped as soon as it is made, so every repeat would prepare it again.
+ * A budget of 0 keeps nothing, by choice: everything "fits". */
+static int
+fits(const lbd_previewer *pv, const lb_image *ex, const lb_guide *map,
+     int size, lb_error *err)
+{
+	size_t need = lb_preview_bytes_for(ex->w, ex->h, map->w, map->h, size);
+	size_t budget = pv->cfg.preview_cache_bytes;
+
+	if (budget == 0 || need <= budget)
+		return 0;
+	return lb_error_set(err, LB_ELIMIT, "exemplar",
+			    "exemplar: a %dx%d exemplar with a %dx%d map at size %d prepares %.1f MiB, more than the whole preview cache (preview_cache_bytes = %.1f MiB); use a smaller exemplar or size",
+			    ex->w, ex->h, map->w, map->h, size,
+			    (double)need / (1 << 20), (double)budget / (1 << 20));
+}
+
 /* A new preparation for req: its inputs read (the exemplar and the map at
- * once, on two threads) and made smaller. */
+ * once, on two threads) and made smaller; `stop` is the request's
+ * deadline. */
 static entry *
 prepare(lbd_previewer *pv, const lbd_preview_req *req, const char *key,
-	lb_error *err)
+	const lb_cancel *stop, lb_error *err)
 {
 	const lb_spec *s = &req->spec;
 	int i = s->n_normals > 1 ? req->frame : 0;
@@ -190,11 +210,12 @@ prepare(lbd_previewer *pv, const lbd_preview_req *req, const char *key,
 	/* the exemplar's error first, as a job reports it */
 	if ((ex = x.ex) == NULL)
 		*err = x.err;
-	if (ex != NULL && map != NULL &&
+	if (ex != NULL && map != NULL && fits(pv, ex, map, req->size, err) == 0 &&
 	    (!(s->n_normals > 1 && s->n_position > 0) ||
 	     (map0 = i == 0 ? map :
 		     lbd_asset_map(pv->store, &pv->cfg, s, 0, err)) != NULL))
-		e->pv = lb_preview_new(s, ex, map, map0, req->size, err);
+		e->pv = lb_preview_new_until(s, ex, map, map0, req->size, stop,
+					     err);
 	if (map0 != map)
 		lb_guide_free(map0);
 	lb_guide_free(map);
@@ -214,7 +235,10 @@ run(lbd_previewer *pv, lbd_preview_req *req)
 	lb_raster *r = NULL;
 	double t0 = lb_clock_mono(), t1;
 	entry *e = NULL;
+	lb_cancel stop = { NULL, 0.0 };
 
+	if (pv->cfg.preview_timeout_s > 0)
+		stop.deadline = t0 + pv->cfg.preview_timeout_s;
 	lb_error_clear(&req->err);
 	if (cache_key(req, key, &req->err) < 0)
 		goto out;
@@ -232,7 +256,7 @@ run(lbd_previewer *pv, lbd_preview_req *req)
 	if (e == NULL) {
 		entry *had;
 
-		if ((e = prepare(pv, req, key, &req->err)) == NULL)
+		if ((e = prepare(pv, req, key, &stop, &req->err)) == NULL)
 			goto out;
 		req->prepare_s = lb_clock_mono() - t0;
 		pthread_mutex_lock(&pv->mu);
@@ -253,12 +277,17 @@ run(lbd_previewer *pv, lbd_preview_req *req)
 		}
 	}
 	t1 = lb_clock_mono();
-	if (lb_preview_render(e->pv, &req->spec, req->frame, &r, &req->err) == 0 &&
+	if (lb_preview_render_until(e->pv, &req->spec, req->frame, &stop, &r,
+				    &req->err) == 0 &&
 	    lb_png_encode(r, 1, &req->png, &req->len, &req->err) == 0)
 		req->ok = 1;
 	req->render_s = lb_clock_mono() - t1;
 	lb_raster_free(r);
 out:
+	if (!req->ok && req->err.code == LB_ECANCELED)
+		lb_error_set(&req->err, LB_ECANCELED, NULL,
+			     "the preview stopped after %.0f s: it took longer than preview_timeout (%d s)",
+			     lb_clock_mono() - t0, pv->cfg.preview_timeout_s);
 	pthread_mutex_lock(&pv->mu);
 	if (e != NULL)
 		entry_unref(e);
