@@ -49,8 +49,9 @@ except ImportError as e:
     sys.exit(77)
 
 # The exemplar's side: at sigma 1 its blur (a kernel of radius 3 x BIG)
-# takes tens of seconds on one core, minutes under load.
-BIG = 1536
+# takes about 30 s on one core of the test machine (1536: 13 s), minutes
+# under load; one row of it a few tens of milliseconds.
+BIG = 2048
 
 
 def big_exemplar(side, tag):
@@ -95,7 +96,7 @@ def deleted(d, ex, nm, small_ex):
     R.check(r.status in (200, 202, 204), "DELETE answers", r)
     t0 = time.monotonic()
     b = d.submit({"exemplar": small_ex, "normals": nm, "frames": 1})
-    bound = 10.0 * lt.SLOW
+    bound = 8.0 * lt.SLOW
     try:
         d.wait_job(b, timeout=bound)
         dt = time.monotonic() - t0
@@ -112,7 +113,7 @@ def timed_out(d, ex, nm):
     """frame_timeout = 2 stops the blur of a job's preparation."""
     t0 = time.monotonic()
     a = d.submit(slow_job(ex, nm))
-    bound = 2 + 15.0 * lt.SLOW
+    bound = 2 + 6.0 * lt.SLOW
     doc = None
     while time.monotonic() - t0 < bound:
         doc = d.job(a)
@@ -158,7 +159,7 @@ def previews(d, ex, nm, small_ex):
     got = [None, None]
     took = [None, None]
     start = threading.Barrier(2)
-    bound = 2 + 10.0 * lt.SLOW
+    bound = 2 + 6.0 * lt.SLOW
 
     def one(i):
         start.wait()
@@ -221,7 +222,8 @@ def body(exe, cli, tmp):
                 "preview_timeout = 2\npreview_cache_bytes = 1G\n")
     t = lt.Daemon(exe, os.path.join(tmp, "state2"),
                   os.path.join(tmp, "t.log"), workers=1, config=conf)
-    t.start()
+    if lt.section(R, "start with preview_timeout", t.start) is None:
+        return
     ex = t.upload_id(ex_png)
     nmid = t.upload_id(nm)
     sm = t.upload_id(small_ex)
