@@ -8,6 +8,13 @@
 
 #include "simd.h"
 
+/* The separation's blur at a large sigma (coarse_blur): above both of
+ * these it blurs a smaller copy; at or below either, every pixel. */
+#define COARSE_MIN_SIGMA 0.1		/* of the exemplar's width */
+#define COARSE_MIN_SIGMA_PX 32.0
+/* the smaller copy's sigma, in its pixels: a well-sampled Gaussian */
+#define COARSE_SIGMA_PX 8.0
+
 float *
 lb_gaussian_kernel(double sigma_px, int *radius, lb_error *err)
 {
@@ -154,6 +161,135 @@ lb_gaussian_blur_until(lb_image *img, double sigma_px, const lb_cancel *stop,
 	free(line);
 	free(tmp);
 	return rc;
+}
+
+/* One pass of coarse_blur along n items of `len` floats each (a row's
+ * pixels, or the image's rows), item i at line + i * len, clamp to edge:
+ * the items averaged in cells of s (the last cell padded with the last
+ * item, which is what clamp-to-edge reads there), rk cells of the edge
+ * items added on either side (so the kernel reads the clamped image, as
+ * the exact blur does), the cells blurred with kernel k (radius rk), and
+ * every item put back by linear interpolation between the two cells
+ * about it. `cells` holds (ceil(n/s) + 2 rk) * len floats, `out`
+ * (ceil(n/s) + 2) * len. */
+static void
+coarse_line(float *line, int n, size_t len, int s, const float *k, int rk,
+	    float *cells, float *out)
+{
+	int m = (n + s - 1) / s, M = m + 2 * rk;
+
+	for (int j = 0; j < M; j++) {
+		float *cj = cells + (size_t)j * len;
+		int cell = j - rk;
+
+		if (cell < 0 || cell >= m) {
+			memcpy(cj, line + (size_t)(cell < 0 ? 0 : n - 1) * len,
+			       sizeof(float) * len);
+			continue;
+		}
+		memset(cj, 0, sizeof(float) * len);
+		for (int t = 0; t < s; t++) {
+			int i = cell * s + t;
+			const float *src = line + (size_t)(i < n ? i : n - 1) * len;
+
+			for (size_t q = 0; q < len; q++)
+				cj[q] += src[q];
+		}
+		for (size_t q = 0; q < len; q++)
+			cj[q] /= (float)s;
+	}
+	/* the blurred cells rk - 1 .. rk + m, which the items fall between */
+	for (int j = 0; j < m + 2; j++) {
+		float *oj = out + (size_t)j * len;
+		int c0 = rk - 1 + j;
+
+		for (size_t q = 0; q < len; q++)
+			oj[q] = k[rk] * cells[(size_t)c0 * len + q];
+		for (int t = 1; t <= rk; t++) {
+			int lo = c0 - t < 0 ? 0 : c0 - t;
+			int hi = c0 + t >= M ? M - 1 : c0 + t;
+			const float *pl = cells + (size_t)lo * len;
+			const float *ph = cells + (size_t)hi * len;
+
+			for (size_t q = 0; q < len; q++)
+				oj[q] += k[rk + t] * (pl[q] + ph[q]);
+		}
+	}
+	for (int i = 0; i < n; i++) {
+		/* item i's centre in cells, 1 for the first real cell's */
+		double u = (i - (s - 1) / 2.0) / s + 1.0;
+		int j0 = (int)floor(u);
+		float a = (float)(u - j0);
+		const float *p0 = out + (size_t)j0 * len, *p1 = p0 + len;
+		float *dst = line + (size_t)i * len;
+
+		for (size_t q = 0; q < len; q++)
+			dst[q] = p0[q] + a * (p1[q] - p0[q]);
+	}
+}
+
+/* A Gaussian of a large sigma_px, cheaply: each pass averages the pixels
+ * in cells of s ~ sigma_px / COARSE_SIGMA_PX, blurs the cells, and
+ * interpolates back (coarse_line). The cells add a box of s (variance
+ * about s^2/12) and the interpolation a tent (s^2/6), so the cells'
+ * sigma is sqrt(sigma_px^2 - s^2/4) / s. What is blurred at sigma_px >=
+ * 8 s varies slowly over s pixels, so the difference from the exact
+ * blur is a small fraction of an 8-bit step (test_separate.c bounds
+ * it); the cost is O(w h), whatever sigma is, instead of O(w h
+ * sigma_px). Polls `stop` once a row. */
+static int
+coarse_blur(lb_image *img, double sigma_px, const lb_cancel *stop,
+	    lb_error *err)
+{
+	int w = img->w, h = img->h, c = img->c, rk, rc = -1;
+	int s = (int)floor(sigma_px / COARSE_SIGMA_PX);
+	size_t rowlen = (size_t)w * c, most;
+	double ss;
+	float *k, *cells = NULL, *out = NULL;
+
+	if (s < 2)
+		s = 2;
+	ss = sqrt(fmax(sigma_px * sigma_px - s * (double)s / 4.0, 1.0)) / s;
+	k = lb_gaussian_kernel(ss, &rk, err);
+	if (k == NULL)
+		return -1;
+	/* scratch for the longer of the two passes' lines */
+	most = (size_t)((w > h ? w : h) + s - 1) / s + 2 * (size_t)rk + 2;
+	cells = malloc(sizeof(float) * most * rowlen);
+	out = malloc(sizeof(float) * most * rowlen);
+	if (cells == NULL || out == NULL) {
+		lb_error_nomem(err, "blur scratch");
+		goto done;
+	}
+	for (int y = 0; y < h; y++) {
+		if (lb_cancel_check(stop, err) < 0)
+			goto done;
+		coarse_line(img->px + (size_t)y * rowlen, w, (size_t)c, s, k, rk,
+			    cells, out);
+	}
+	if (lb_cancel_check(stop, err) < 0)
+		goto done;
+	coarse_line(img->px, h, rowlen, s, k, rk, cells, out);
+	rc = 0;
+done:
+	free(k);
+	free(cells);
+	free(out);
+	return rc;
+}
+
+/* The base's blur: coarse_blur at a sigma above both COARSE_MIN_*, else
+ * the exact one, so that the default sigma (0.03) blurs as it always
+ * has, bit for bit. */
+static int
+separation_blur(lb_image *base, double sigma, const lb_cancel *stop,
+		lb_error *err)
+{
+	double sigma_px = sigma * base->w;
+
+	if (sigma > COARSE_MIN_SIGMA && sigma_px > COARSE_MIN_SIGMA_PX)
+		return coarse_blur(base, sigma_px, stop, err);
+	return lb_gaussian_blur_until(base, sigma_px, stop, err);
 }
 
 #define EDT_INF 1e20
@@ -336,7 +472,7 @@ lb_exemplar_new_until(const lb_image *img, double sigma, const lb_cancel *stop,
 		goto fail;
 	ex->base = lb_image_dup(ex->s, err);
 	if (ex->base == NULL ||
-	    lb_gaussian_blur_until(ex->base, sigma * img->w, stop, err) < 0)
+	    separation_blur(ex->base, sigma, stop, err) < 0)
 		goto fail;
 	ex->detail = lb_image_new(img->w, img->h, 3, err);
 	if (ex->detail == NULL)

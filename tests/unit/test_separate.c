@@ -1,4 +1,6 @@
 /* Exemplar preparation: rim fill, Gaussian base, signed detail. */
+#include <math.h>
+
 #include "testutil.h"
 
 #include "core/separate.h"
@@ -127,6 +129,114 @@ test_gray_and_transparent(void **state)
 	lb_image_free(clear);
 }
 
+/* The blur polls its stop: a set flag or a passed deadline stops it
+ * (LB_ECANCELED, nothing returned); an unset one changes no bit of the
+ * result against the blur without a stop. */
+static void
+test_blur_until(void **state)
+{
+	(void)state;
+	lb_image *img = tu_pattern_image(64, 48, 3, 3);
+	lb_image *a = lb_image_dup(img, NULL), *b = lb_image_dup(img, NULL);
+	atomic_int flag = 0;
+	lb_cancel never = { &flag, 0.0 }, past = { NULL, 1e-9 };
+	lb_error err;
+	lb_exemplar *ex, *ref;
+
+	assert_int_equal(lb_gaussian_blur(a, 5.0, NULL), 0);
+	assert_int_equal(lb_gaussian_blur_until(b, 5.0, &never, &err), 0);
+	assert_memory_equal(a->px, b->px, sizeof(float) * 64 * 48 * 3);
+	ref = lb_exemplar_new(img, 0.5, NULL);
+	ex = lb_exemplar_new_until(img, 0.5, &never, &err);
+	assert_non_null(ref);
+	assert_non_null(ex);
+	assert_memory_equal(ref->base->px, ex->base->px, sizeof(float) * 64 * 48 * 3);
+	assert_memory_equal(ref->detail->px, ex->detail->px,
+			    sizeof(float) * 64 * 48 * 3);
+	lb_exemplar_free(ex);
+	lb_exemplar_free(ref);
+
+	assert_int_equal(lb_gaussian_blur_until(b, 5.0, &past, &err), -1);
+	assert_int_equal(err.code, LB_ECANCELED);
+	assert_string_equal(err.msg, "past its deadline");
+	assert_null(lb_exemplar_new_until(img, 1.0, &past, &err));
+	assert_int_equal(err.code, LB_ECANCELED);
+	atomic_store(&flag, 1);
+	assert_null(lb_exemplar_new_until(img, 1.0, &never, &err));
+	assert_int_equal(err.code, LB_ECANCELED);
+	assert_string_equal(err.msg, "canceled");
+	/* sigma 0 blurs nothing, so there is nothing to stop */
+	ex = lb_exemplar_new_until(img, 0.0, &never, &err);
+	assert_non_null(ex);
+	lb_exemplar_free(ex);
+	lb_image_free(a);
+	lb_image_free(b);
+	lb_image_free(img);
+}
+
+/* A 3-channel image with structure at every scale: a step, a bright
+ * square, and the pattern's noise. */
+static lb_image *
+structured_image(int w, int h)
+{
+	lb_image *img = tu_pattern_image(w, h, 3, 11);
+
+	for (int y = 0; y < h; y++)
+		for (int x = 0; x < w; x++) {
+			float *p = img->px + ((size_t)y * w + x) * 3;
+
+			p[0] = 0.2f * p[0] + (x >= w / 2 ? 0.8f : 0.0f);
+			p[1] = 0.2f * p[1] + (x > w / 8 && x < w / 3 && y > h / 5 &&
+					      y < h / 2 ? 0.8f : 0.1f);
+			p[2] = 0.2f * p[2] + 0.8f * (float)y / h;
+		}
+	return img;
+}
+
+/* Above sigma 0.1 (and 32 pixels) the base is blurred on a smaller copy:
+ * within a small fraction of an 8-bit step of the exact Gaussian, at
+ * sigma 1 and at 0.3, over the whole image, edges included; at 0.1 and
+ * below it is the exact blur, bit for bit. */
+static void
+test_coarse_blur(void **state)
+{
+	(void)state;
+	const int w = 320, h = 240;
+	lb_image *img = structured_image(w, h);
+	double sigmas[] = { 1.0, 0.3, 0.12 };
+
+	for (size_t i = 0; i < sizeof sigmas / sizeof sigmas[0]; i++) {
+		lb_image *exact = lb_image_dup(img, NULL);
+		lb_exemplar *ex = lb_exemplar_new(img, sigmas[i], NULL);
+		double worst = 0.0;
+
+		assert_non_null(ex);
+		assert_int_equal(lb_gaussian_blur(exact, sigmas[i] * w, NULL), 0);
+		for (size_t k = 0; k < (size_t)w * h * 3; k++) {
+			double d = fabs((double)ex->base->px[k] - exact->px[k]);
+
+			worst = d > worst ? d : worst;
+		}
+		print_message("sigma %g: coarse base within %.6f of the exact one\n",
+			      sigmas[i], worst);
+		assert_true(worst < 0.25 / 255.0);
+		lb_exemplar_free(ex);
+		lb_image_free(exact);
+	}
+	{
+		lb_image *exact = lb_image_dup(img, NULL);
+		lb_exemplar *ex = lb_exemplar_new(img, 0.1, NULL);
+
+		assert_non_null(ex);
+		assert_int_equal(lb_gaussian_blur(exact, 0.1 * w, NULL), 0);
+		assert_memory_equal(ex->base->px, exact->px,
+				    sizeof(float) * (size_t)w * h * 3);
+		lb_exemplar_free(ex);
+		lb_image_free(exact);
+	}
+	lb_image_free(img);
+}
+
 int
 main(void)
 {
@@ -136,6 +246,8 @@ main(void)
 		cmocka_unit_test(test_gaussian_impulse),
 		cmocka_unit_test(test_rim_fill),
 		cmocka_unit_test(test_gray_and_transparent),
+		cmocka_unit_test(test_blur_until),
+		cmocka_unit_test(test_coarse_blur),
 	};
 	return cmocka_run_group_tests(tests, NULL, NULL);
 }
