@@ -331,9 +331,11 @@ edt_1d(const double *f, int n, double *d, int *arg, int *v, double *z)
 }
 
 /* For every pixel, the raster index of the nearest pixel with alpha > 0
- * (itself when opaque). Returns 0, or -1 (no opaque pixel, or no memory). */
+ * (itself when opaque). Returns 0, or -1 (no opaque pixel, no memory, or
+ * `stop`, polled once a column and once a row). */
 static int
-nearest_opaque(const lb_image *img, uint32_t *nearest, lb_error *err)
+nearest_opaque(const lb_image *img, uint32_t *nearest, const lb_cancel *stop,
+	       lb_error *err)
 {
 	int w = img->w, h = img->h, n = w > h ? w : h;
 	double *col = malloc(sizeof(double) * (size_t)w * h);
@@ -349,6 +351,8 @@ nearest_opaque(const lb_image *img, uint32_t *nearest, lb_error *err)
 	}
 	/* columns: distance to the nearest opaque pixel in the same column */
 	for (int x = 0; x < w; x++) {
+		if (lb_cancel_check(stop, err) < 0)
+			goto out;
 		for (int y = 0; y < h; y++) {
 			float a = img->px[((size_t)y * w + x) * img->c + img->c - 1];
 
@@ -368,6 +372,8 @@ nearest_opaque(const lb_image *img, uint32_t *nearest, lb_error *err)
 	}
 	/* rows: combine the column distances */
 	for (int y = 0; y < h; y++) {
+		if (lb_cancel_check(stop, err) < 0)
+			goto out;
 		edt_1d(col + (size_t)y * w, w, d, arg, v, z);
 		for (int x = 0; x < w; x++) {
 			int sx = arg[x];
@@ -390,7 +396,7 @@ out:
 
 /* 3-channel copy of the exemplar's colour, gray replicated, rim filled. */
 static lb_image *
-exemplar_rgb(const lb_image *img, lb_error *err)
+exemplar_rgb(const lb_image *img, const lb_cancel *stop, lb_error *err)
 {
 	lb_image *s = lb_image_new(img->w, img->h, 3, err);
 	size_t npx = (size_t)img->w * img->h;
@@ -405,7 +411,7 @@ exemplar_rgb(const lb_image *img, lb_error *err)
 			lb_error_nomem(err, "rim fill");
 			goto fail;
 		}
-		if (nearest_opaque(img, nearest, err) < 0)
+		if (nearest_opaque(img, nearest, stop, err) < 0)
 			goto fail;
 	}
 	for (size_t i = 0; i < npx; i++) {
@@ -467,7 +473,7 @@ lb_exemplar_new_until(const lb_image *img, double sigma, const lb_cancel *stop,
 		lb_error_nomem(err, "exemplar");
 		return NULL;
 	}
-	ex->s = exemplar_rgb(img, err);
+	ex->s = exemplar_rgb(img, stop, err);
 	if (ex->s == NULL)
 		goto fail;
 	ex->base = lb_image_dup(ex->s, err);

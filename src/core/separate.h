@@ -25,15 +25,22 @@ typedef struct lb_exemplar {
  * nearest pixel with alpha > 0 (exact Euclidean distance transform,
  * ties broken deterministically), a fill that exists for the base's blur;
  * then base = separable Gaussian with sigma_px = sigma * width, radius
- * ceil(3 sigma_px), clamp-to-edge; sigma = 0 gives base = s; and the
+ * ceil(3 sigma_px), clamp-to-edge (above sigma 0.1 a close and cheap
+ * stand-in for it, see below); sigma = 0 gives base = s; and the
  * painted disc is fitted. An image with no opaque pixel at all is an
  * error. NULL with `err` on failure; free with lb_exemplar_free. */
 lb_exemplar *lb_exemplar_new(const lb_image *img, double sigma, lb_error *err);
 
 /* lb_exemplar_new that `stop` (cancel.h; NULL: never) ends early: the
- * blur polls it once a row of each pass, so a canceled job or one past
- * frame_timeout stops within a row's time, whatever sigma is: NULL with
- * an LB_ECANCELED err, nothing kept. */
+ * rim fill polls it once a column and a row, the blur once a row of each
+ * pass, so a canceled job or one past frame_timeout stops within a row's
+ * time, whatever sigma is: NULL with an LB_ECANCELED err, nothing kept.
+ *
+ * Above sigma 0.1 (and 32 pixels) the base is blurred on cells of about
+ * sigma_px / 8 pixels, blurred there and interpolated back, one pass a
+ * direction, clamp-to-edge kept: O(w h) whatever sigma is, within a few
+ * ten-thousandths of the exact Gaussian (test_separate.c); at or below,
+ * it is the exact Gaussian above, bit for bit. */
 lb_exemplar *lb_exemplar_new_until(const lb_image *img, double sigma,
 				   const lb_cancel *stop, lb_error *err);
 

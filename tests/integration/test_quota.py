@@ -219,8 +219,12 @@ def timeout(d, tok, EXB, NMB):
     R.check(doc["status"] == "failed",
             "a job whose frame runs past frame_timeout fails", doc["status"])
     msg = doc.get("error") or ""
-    R.check(re.match(r"frame [01]: ", msg) and "frame_timeout (1 s)" in msg,
-            "its error names the frame and the limit", msg)
+    # the exemplar's preparation is under the same limit (issue 23): on a
+    # loaded machine it may be what runs past it
+    R.check(re.match(r"frame [01]: |the preparation stopped after ", msg) and
+            "frame_timeout (1 s)" in msg,
+            "its error names the frame (or the preparation) and the limit",
+            msg)
     R.check(doc["progress"]["done"] == 0,
             "and no frame of it was written", doc["progress"])
     # the preparation counts too: clustering this map at k = 4096 on the

@@ -169,6 +169,17 @@ test_blur_until(void **state)
 	ex = lb_exemplar_new_until(img, 0.0, &never, &err);
 	assert_non_null(ex);
 	lb_exemplar_free(ex);
+	/* but an exemplar with alpha has its rim filled, which stops too */
+	{
+		lb_image *rgba = tu_pattern_image(40, 30, 4, 8);
+
+		assert_null(lb_exemplar_new_until(rgba, 0.0, &past, &err));
+		assert_int_equal(err.code, LB_ECANCELED);
+		ex = lb_exemplar_new_until(rgba, 0.0, NULL, &err);
+		assert_non_null(ex);
+		lb_exemplar_free(ex);
+		lb_image_free(rgba);
+	}
 	lb_image_free(a);
 	lb_image_free(b);
 	lb_image_free(img);
