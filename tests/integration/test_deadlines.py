@@ -1,11 +1,11 @@
 #!/usr/bin/env python3
 """Exemplar preparation under the same clock as frames (issue 23,
-finding 4): a large exemplar at sigma 1 blurs for a long time (minutes
-on a big one), and before the fix nothing stopped it.
+finding 4): a large exemplar at a large sigma blurs for a long time
+(minutes on a big one), and before the fix nothing stopped it.
 
-- A deleted job's preparation stops: with one worker, a second job
-  submitted after the delete succeeds within a bound, instead of waiting
-  for the first one's blur to end.
+- A deleted (or canceled) job's preparation stops: with one worker, a
+  second job submitted after the delete (the cancel) succeeds within a
+  bound, instead of waiting for the first one's blur to end.
 - frame_timeout stops a slow preparation: the job fails within a bound
   with "the preparation stopped after S s: it took longer than
   frame_timeout".
@@ -48,10 +48,13 @@ except ImportError as e:
           % (sys.executable, e))
     sys.exit(77)
 
-# The exemplar's side: at sigma 1 its blur (a kernel of radius 3 x BIG)
-# takes about 30 s on one core of the test machine (1536: 13 s), minutes
-# under load; one row of it a few tens of milliseconds.
-BIG = 2048
+# The exemplar's side, and the sigma of the slow jobs and previews: the
+# largest sigma that is still blurred exactly (above 0.1 the blur is
+# cheap whatever sigma is, src/core/separate.c). 3072² at 0.1 takes about
+# 40 s on one core of the loaded test machine (before the fix, sigma 1
+# on 2048² took 80 s); one row of it a few tens of milliseconds.
+BIG = 3072
+SIGMA = 0.1
 
 
 def big_exemplar(side, tag):
@@ -80,7 +83,7 @@ def preview(d, doc, timeout=60):
 
 def slow_job(ex, nm):
     return {"exemplar": ex, "normals": nm, "frames": 1,
-            "params": {"sigma": 1.0}}
+            "params": {"sigma": SIGMA}}
 
 
 def deleted(d, ex, nm, small_ex):
@@ -107,6 +110,31 @@ def deleted(d, ex, nm, small_ex):
                % bound, e)
     r = d.request("GET", "/api/v1/jobs/" + a)
     R.check(r.status == 404, "the deleted job is gone (404)", r)
+
+
+def canceled(d, ex, nm, small_ex):
+    """One worker: cancel the job whose exemplar is blurring; the next
+    job must not wait for that blur either."""
+    a = d.submit(slow_job(ex, nm))
+    d.wait_job(a, until=("running",), timeout=30)
+    time.sleep(1.0)
+    r = d.request("POST", "/api/v1/jobs/%s/cancel" % a)
+    R.check(r.status in (200, 202), "cancel answers", r)
+    t0 = time.monotonic()
+    b = d.submit({"exemplar": small_ex, "normals": nm, "frames": 1,
+                  "lighting": {"phi": [5, 5]}})
+    bound = 8.0 * lt.SLOW
+    try:
+        d.wait_job(b, timeout=bound)
+        R.ok("a job submitted after the cancel succeeds within %.0f s "
+             "(%.1f s): the canceled job's blur stopped"
+             % (bound, time.monotonic() - t0))
+    except lt.DaemonError as e:
+        R.fail("a job submitted after the cancel succeeds within %.0f s"
+               % bound, e)
+    doc = d.job(a)
+    R.check(doc["status"] == "canceled" and doc["progress"]["done"] == 0,
+            "the canceled job says canceled, no frame done", doc)
 
 
 def timed_out(d, ex, nm):
@@ -213,6 +241,7 @@ def body(exe, cli, tmp):
     nmid = d.upload_id(nm)
     sm = d.upload_id(small_ex)
     lt.section(R, "delete", deleted, d, ex, nmid, sm)
+    lt.section(R, "cancel", canceled, d, ex, nmid, sm)
     lt.section(R, "refused", refused, d, ex, nmid)
     d.stop()
 
