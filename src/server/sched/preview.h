@@ -6,7 +6,11 @@
  * separated exemplar, the clustered map) is kept in an LRU cache bounded
  * by preview_cache_bytes and shared by every client, so that a change of
  * the lighting, alpha, anchor_grid or the light spots re-renders without
- * reading or preparing anything again. */
+ * reading or preparing anything again. A preparation larger than the
+ * whole cache is refused before it starts (LB_ELIMIT naming
+ * preview_cache_bytes), and a preview that runs past preview_timeout,
+ * preparing included, stops (LB_ECANCELED naming it) and frees its
+ * thread. */
 #ifndef LBD_PREVIEW_H
 #define LBD_PREVIEW_H
 
