@@ -268,6 +268,7 @@ integration_tests = tests/integration/test_api.py tests/integration/test_securit
 	tests/integration/test_preview.py tests/integration/test_export.py \
 	tests/integration/test_trust.py tests/integration/test_inputs.py \
 	tests/integration/test_owner.py tests/integration/test_upload_verify.py \
+	tests/integration/test_deadlines.py \
 	tests/integration/test_systemd.sh
 # per-client shares of the global queues (issue 23)
 integration_tests += tests/integration/test_shares.py

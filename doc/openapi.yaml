@@ -654,7 +654,15 @@ paths:
         '403':
           $ref: '#/components/responses/CrossOrigin'
         '413':
-          description: '`too_large`: the body is over 1 MiB (JSON) or max_upload_bytes (multipart); `too_many_pixels`: an uploaded part is over max_pixels; `exr_too_large`: an uploaded EXR is over a limit of its own (chunk, tile, channels, samples); `verify_timeout`: an uploaded part did not decode within verify_timeout seconds'
+          description: |
+            `too_large`: the body is over 1 MiB (JSON) or max_upload_bytes
+            (multipart), or (field `exemplar`) what the preview would
+            prepare is larger than the whole preview cache
+            (`preview_cache_bytes`), the sizes named; `too_many_pixels`: an
+            uploaded part is over max_pixels; `exr_too_large`: an uploaded
+            EXR is over a limit of its own (chunk, tile, channels, samples);
+            `verify_timeout`: an uploaded part did not decode within
+            verify_timeout seconds
           content:
             application/json:
               schema:
@@ -705,6 +713,21 @@ paths:
           $ref: '#/components/responses/Internal'
         '503':
           $ref: '#/components/responses/UploadUnavailable'
+        '504':
+          description: |
+            `timeout`: preparing and rendering the preview took longer than
+            `preview_timeout` (litblitd.conf, default 10 s); it stopped and
+            its thread is free again. The same request again takes as
+            long; a smaller exemplar, size or `sigma` is faster.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Error'
+                properties:
+                  error:
+                    properties:
+                      code:
+                        const: timeout
         '507':
           $ref: '#/components/responses/InsufficientStorage'
 
@@ -1785,6 +1808,7 @@ components:
         - not_ready
         - shutting_down
         - insufficient_storage
+        - timeout
 
     # ---- ids and small types ----
     AssetId:

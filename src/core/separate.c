@@ -8,6 +8,13 @@
 
 #include "simd.h"
 
+/* The separation's blur at a large sigma (coarse_blur): above both of
+ * these it blurs a smaller copy; at or below either, every pixel. */
+#define COARSE_MIN_SIGMA 0.1		/* of the exemplar's width */
+#define COARSE_MIN_SIGMA_PX 32.0
+/* the smaller copy's sigma, in its pixels: a well-sampled Gaussian */
+#define COARSE_SIGMA_PX 8.0
+
 float *
 lb_gaussian_kernel(double sigma_px, int *radius, lb_error *err)
 {
@@ -43,14 +50,17 @@ lb_gaussian_kernel(double sigma_px, int *radius, lb_error *err)
  * edge; `line` is scratch for one padded row, `acc` for one row. Tap by
  * tap over the whole row, so the inner loop is contiguous and vectorises;
  * the kernel is symmetric, so taps t and -t share one multiply. */
-LB_SIMD_CLONES static void
+LB_SIMD_CLONES static int
 blur_rows(float *px, int w, int h, int c, const float *k, int r, float *line,
-	  float *acc)
+	  float *acc, const lb_cancel *stop, lb_error *err)
 {
 	size_t rowlen = (size_t)w * c;
 
 	for (int y = 0; y < h; y++) {
 		float *row = px + (size_t)y * rowlen;
+
+		if (lb_cancel_check(stop, err) < 0)
+			return -1;
 
 		for (int x = -r; x < w + r; x++) {
 			int sx = x < 0 ? 0 : x >= w ? w - 1 : x;
@@ -75,19 +85,25 @@ blur_rows(float *px, int w, int h, int c, const float *k, int r, float *line,
 		}
 		memcpy(row, acc, sizeof(float) * rowlen);
 	}
+	return 0;
 }
 
 /* Vertical pass: accumulate whole rows at a time so memory is read in
  * order, taps t and -t together; `out` is a scratch image of the same
- * size. */
-LB_SIMD_CLONES static void
-blur_cols(float *px, int w, int h, int c, const float *k, int r, float *out)
+ * size. Both passes poll `stop` once a row (a row of a wide exemplar at
+ * sigma 1 is a few tens of milliseconds) and leave px half blurred when
+ * it says stop. */
+LB_SIMD_CLONES static int
+blur_cols(float *px, int w, int h, int c, const float *k, int r, float *out,
+	  const lb_cancel *stop, lb_error *err)
 {
 	size_t rowlen = (size_t)w * c;
 
 	for (int y = 0; y < h; y++) {
 		float *dst = out + (size_t)y * rowlen;
 
+		if (lb_cancel_check(stop, err) < 0)
+			return -1;
 		const float *mid = px + (size_t)y * rowlen;
 		float wt = k[r];
 
@@ -105,12 +121,20 @@ blur_cols(float *px, int w, int h, int c, const float *k, int r, float *out)
 		}
 	}
 	memcpy(px, out, sizeof(float) * rowlen * h);
+	return 0;
 }
 
 int
 lb_gaussian_blur(lb_image *img, double sigma_px, lb_error *err)
 {
-	int r;
+	return lb_gaussian_blur_until(img, sigma_px, NULL, err);
+}
+
+int
+lb_gaussian_blur_until(lb_image *img, double sigma_px, const lb_cancel *stop,
+		       lb_error *err)
+{
+	int r, rc;
 	float *k, *line, *tmp;
 	size_t linelen;
 
@@ -128,12 +152,144 @@ lb_gaussian_blur(lb_image *img, double sigma_px, lb_error *err)
 		free(tmp);
 		return lb_error_nomem(err, "blur scratch");
 	}
-	blur_rows(img->px, img->w, img->h, img->c, k, r, line, tmp);
-	blur_cols(img->px, img->w, img->h, img->c, k, r, tmp);
+	rc = blur_rows(img->px, img->w, img->h, img->c, k, r, line, tmp, stop,
+		       err);
+	if (rc == 0)
+		rc = blur_cols(img->px, img->w, img->h, img->c, k, r, tmp, stop,
+			       err);
 	free(k);
 	free(line);
 	free(tmp);
-	return 0;
+	return rc;
+}
+
+/* One pass of coarse_blur along n items of `len` floats each (a row's
+ * pixels, or the image's rows), item i at line + i * len, clamp to edge:
+ * the items averaged in cells of s (the last cell padded with the last
+ * item, which is what clamp-to-edge reads there), rk cells of the edge
+ * items added on either side (so the kernel reads the clamped image, as
+ * the exact blur does), the cells blurred with kernel k (radius rk), and
+ * every item put back by linear interpolation between the two cells
+ * about it. `cells` holds (ceil(n/s) + 2 rk) * len floats, `out`
+ * (ceil(n/s) + 2) * len. */
+static void
+coarse_line(float *line, int n, size_t len, int s, const float *k, int rk,
+	    float *cells, float *out)
+{
+	int m = (n + s - 1) / s, M = m + 2 * rk;
+
+	for (int j = 0; j < M; j++) {
+		float *cj = cells + (size_t)j * len;
+		int cell = j - rk;
+
+		if (cell < 0 || cell >= m) {
+			memcpy(cj, line + (size_t)(cell < 0 ? 0 : n - 1) * len,
+			       sizeof(float) * len);
+			continue;
+		}
+		memset(cj, 0, sizeof(float) * len);
+		for (int t = 0; t < s; t++) {
+			int i = cell * s + t;
+			const float *src = line + (size_t)(i < n ? i : n - 1) * len;
+
+			for (size_t q = 0; q < len; q++)
+				cj[q] += src[q];
+		}
+		for (size_t q = 0; q < len; q++)
+			cj[q] /= (float)s;
+	}
+	/* the blurred cells rk - 1 .. rk + m, which the items fall between */
+	for (int j = 0; j < m + 2; j++) {
+		float *oj = out + (size_t)j * len;
+		int c0 = rk - 1 + j;
+
+		for (size_t q = 0; q < len; q++)
+			oj[q] = k[rk] * cells[(size_t)c0 * len + q];
+		for (int t = 1; t <= rk; t++) {
+			int lo = c0 - t < 0 ? 0 : c0 - t;
+			int hi = c0 + t >= M ? M - 1 : c0 + t;
+			const float *pl = cells + (size_t)lo * len;
+			const float *ph = cells + (size_t)hi * len;
+
+			for (size_t q = 0; q < len; q++)
+				oj[q] += k[rk + t] * (pl[q] + ph[q]);
+		}
+	}
+	for (int i = 0; i < n; i++) {
+		/* item i's centre in cells, 1 for the first real cell's */
+		double u = (i - (s - 1) / 2.0) / s + 1.0;
+		int j0 = (int)floor(u);
+		float a = (float)(u - j0);
+		const float *p0 = out + (size_t)j0 * len, *p1 = p0 + len;
+		float *dst = line + (size_t)i * len;
+
+		for (size_t q = 0; q < len; q++)
+			dst[q] = p0[q] + a * (p1[q] - p0[q]);
+	}
+}
+
+/* A Gaussian of a large sigma_px, cheaply: each pass averages the pixels
+ * in cells of s ~ sigma_px / COARSE_SIGMA_PX, blurs the cells, and
+ * interpolates back (coarse_line). The cells add a box of s (variance
+ * about s^2/12) and the interpolation a tent (s^2/6), so the cells'
+ * sigma is sqrt(sigma_px^2 - s^2/4) / s. What is blurred at sigma_px >=
+ * 8 s varies slowly over s pixels, so the difference from the exact
+ * blur is a small fraction of an 8-bit step (test_separate.c bounds
+ * it); the cost is O(w h), whatever sigma is, instead of O(w h
+ * sigma_px). Polls `stop` once a row. */
+static int
+coarse_blur(lb_image *img, double sigma_px, const lb_cancel *stop,
+	    lb_error *err)
+{
+	int w = img->w, h = img->h, c = img->c, rk, rc = -1;
+	int s = (int)floor(sigma_px / COARSE_SIGMA_PX);
+	size_t rowlen = (size_t)w * c, most;
+	double ss;
+	float *k, *cells = NULL, *out = NULL;
+
+	if (s < 2)
+		s = 2;
+	ss = sqrt(fmax(sigma_px * sigma_px - s * (double)s / 4.0, 1.0)) / s;
+	k = lb_gaussian_kernel(ss, &rk, err);
+	if (k == NULL)
+		return -1;
+	/* scratch for the longer of the two passes' lines */
+	most = (size_t)((w > h ? w : h) + s - 1) / s + 2 * (size_t)rk + 2;
+	cells = malloc(sizeof(float) * most * rowlen);
+	out = malloc(sizeof(float) * most * rowlen);
+	if (cells == NULL || out == NULL) {
+		lb_error_nomem(err, "blur scratch");
+		goto done;
+	}
+	for (int y = 0; y < h; y++) {
+		if (lb_cancel_check(stop, err) < 0)
+			goto done;
+		coarse_line(img->px + (size_t)y * rowlen, w, (size_t)c, s, k, rk,
+			    cells, out);
+	}
+	if (lb_cancel_check(stop, err) < 0)
+		goto done;
+	coarse_line(img->px, h, rowlen, s, k, rk, cells, out);
+	rc = 0;
+done:
+	free(k);
+	free(cells);
+	free(out);
+	return rc;
+}
+
+/* The base's blur: coarse_blur at a sigma above both COARSE_MIN_*, else
+ * the exact one, so that the default sigma (0.03) blurs as it always
+ * has, bit for bit. */
+static int
+separation_blur(lb_image *base, double sigma, const lb_cancel *stop,
+		lb_error *err)
+{
+	double sigma_px = sigma * base->w;
+
+	if (sigma > COARSE_MIN_SIGMA && sigma_px > COARSE_MIN_SIGMA_PX)
+		return coarse_blur(base, sigma_px, stop, err);
+	return lb_gaussian_blur_until(base, sigma_px, stop, err);
 }
 
 #define EDT_INF 1e20
@@ -175,9 +331,11 @@ edt_1d(const double *f, int n, double *d, int *arg, int *v, double *z)
 }
 
 /* For every pixel, the raster index of the nearest pixel with alpha > 0
- * (itself when opaque). Returns 0, or -1 (no opaque pixel, or no memory). */
+ * (itself when opaque). Returns 0, or -1 (no opaque pixel, no memory, or
+ * `stop`, polled once a column and once a row). */
 static int
-nearest_opaque(const lb_image *img, uint32_t *nearest, lb_error *err)
+nearest_opaque(const lb_image *img, uint32_t *nearest, const lb_cancel *stop,
+	       lb_error *err)
 {
 	int w = img->w, h = img->h, n = w > h ? w : h;
 	double *col = malloc(sizeof(double) * (size_t)w * h);
@@ -193,6 +351,8 @@ nearest_opaque(const lb_image *img, uint32_t *nearest, lb_error *err)
 	}
 	/* columns: distance to the nearest opaque pixel in the same column */
 	for (int x = 0; x < w; x++) {
+		if (lb_cancel_check(stop, err) < 0)
+			goto out;
 		for (int y = 0; y < h; y++) {
 			float a = img->px[((size_t)y * w + x) * img->c + img->c - 1];
 
@@ -212,6 +372,8 @@ nearest_opaque(const lb_image *img, uint32_t *nearest, lb_error *err)
 	}
 	/* rows: combine the column distances */
 	for (int y = 0; y < h; y++) {
+		if (lb_cancel_check(stop, err) < 0)
+			goto out;
 		edt_1d(col + (size_t)y * w, w, d, arg, v, z);
 		for (int x = 0; x < w; x++) {
 			int sx = arg[x];
@@ -234,7 +396,7 @@ out:
 
 /* 3-channel copy of the exemplar's colour, gray replicated, rim filled. */
 static lb_image *
-exemplar_rgb(const lb_image *img, lb_error *err)
+exemplar_rgb(const lb_image *img, const lb_cancel *stop, lb_error *err)
 {
 	lb_image *s = lb_image_new(img->w, img->h, 3, err);
 	size_t npx = (size_t)img->w * img->h;
@@ -249,7 +411,7 @@ exemplar_rgb(const lb_image *img, lb_error *err)
 			lb_error_nomem(err, "rim fill");
 			goto fail;
 		}
-		if (nearest_opaque(img, nearest, err) < 0)
+		if (nearest_opaque(img, nearest, stop, err) < 0)
 			goto fail;
 	}
 	for (size_t i = 0; i < npx; i++) {
@@ -297,6 +459,13 @@ fit_disc(const lb_image *img, float disc[3])
 lb_exemplar *
 lb_exemplar_new(const lb_image *img, double sigma, lb_error *err)
 {
+	return lb_exemplar_new_until(img, sigma, NULL, err);
+}
+
+lb_exemplar *
+lb_exemplar_new_until(const lb_image *img, double sigma, const lb_cancel *stop,
+		      lb_error *err)
+{
 	lb_exemplar *ex = calloc(1, sizeof *ex);
 	size_t n;
 
@@ -304,12 +473,12 @@ lb_exemplar_new(const lb_image *img, double sigma, lb_error *err)
 		lb_error_nomem(err, "exemplar");
 		return NULL;
 	}
-	ex->s = exemplar_rgb(img, err);
+	ex->s = exemplar_rgb(img, stop, err);
 	if (ex->s == NULL)
 		goto fail;
 	ex->base = lb_image_dup(ex->s, err);
 	if (ex->base == NULL ||
-	    lb_gaussian_blur(ex->base, sigma * img->w, err) < 0)
+	    separation_blur(ex->base, sigma, stop, err) < 0)
 		goto fail;
 	ex->detail = lb_image_new(img->w, img->h, 3, err);
 	if (ex->detail == NULL)
