@@ -267,6 +267,7 @@ integration_tests = tests/integration/test_api.py tests/integration/test_securit
 	tests/integration/test_preview.py tests/integration/test_export.py \
 	tests/integration/test_trust.py tests/integration/test_inputs.py \
 	tests/integration/test_systemd.sh
+integration_tests += tests/integration/test_cost.py
 # Tests that need the machine to themselves: valgrind runs all of a
 # program's threads on one core, and the soak loads the daemon with clients
 # on both. `make check` runs them after the parallel part, one at a time

@@ -91,16 +91,26 @@ submit_doc(lbd_request *r, const json_t *doc, lbd_parts *p)
 		lb_spec_free(&spec);
 		return reply_queue_full(r, &err);
 	}
-	/* the cost budget, from the uploaded map's size (a stored one is
-	 * checked by the submission) */
-	for (size_t i = 0; i < nups && spec.n_normals > 0; i++)
-		if (strcmp(ups[i].id, spec.normals[0]) == 0 &&
-		    lbd_sched_check_cost(lbd_srv(r)->sched, &spec, ups[i].a.width,
-					 ups[i].a.height, &err) != 0) {
-			lb_spec_free(&spec);
-			return lbd_reply_error(r, 422, "invalid_job", err.field,
-					       "%s", err.msg);
-		}
+	/* the cost budget, from the uploaded map 0's size and the uploaded
+	 * exemplar's (the submission checks the stored maps, every one) */
+	{
+		int ew = 0, eh = 0;
+
+		for (size_t i = 0; i < nups && spec.exemplar != NULL; i++)
+			if (strcmp(ups[i].id, spec.exemplar) == 0) {
+				ew = ups[i].a.width;
+				eh = ups[i].a.height;
+			}
+		for (size_t i = 0; i < nups && spec.n_normals > 0; i++)
+			if (strcmp(ups[i].id, spec.normals[0]) == 0 &&
+			    lbd_sched_check_cost(lbd_srv(r)->sched, &spec,
+						 ups[i].a.width, ups[i].a.height,
+						 ew, eh, &err) != 0) {
+				lb_spec_free(&spec);
+				return lbd_reply_error(r, 422, "invalid_job",
+						       err.field, "%s", err.msg);
+			}
+	}
 	if (nups > 0 && lbd_api_parts_store(r, p, &ret) != 0) {
 		lb_spec_free(&spec);
 		return ret;

@@ -76,16 +76,43 @@ int lbd_sched_check_quota(lbd_sched *s, const char *client, int frames,
  * LB_EINVAL err naming the field. */
 int lbd_sched_check(const lbd_sched *s, const lb_spec *spec, lb_error *err);
 
-/* What a job of w x h maps costs, in the unit of max_job_cost: megapixels
- * x frames x (layers written + k / 100 in multilayer mode, whose
- * clustering grows with k). A 1024^2 sequence of 500 frames at k = 200
- * with three layers costs 2621. */
-double lbd_job_cost(const lb_spec *spec, int w, int h);
+/* What a job costs, in the unit of max_job_cost (about 30 ms of one
+ * core: a megapixel-frame of one layer, the unit the budget always had),
+ * term by term; the factors are measured by tests/bench/cost.py and
+ * tabled in litblitd(8). */
+typedef struct lbd_cost {
+	double total;		/* the sum of the terms below */
+	double maps;		/* the frames' megapixels x (layers written +
+				 * the mode's own work: multilayer's k / 100,
+				 * styleblit's search) */
+	double clustering;	/* multilayer at wp near 0: x k (the tile
+				 * search cannot prune) */
+	double edits;		/* posterize (x levels), smooth (x its blur
+				 * radius in pixels) */
+	double output;		/* the layers' PNG encode past 8 bits at
+				 * level 1: bit_depth 16, compression */
+	double exemplar;	/* its preparation: exemplar megapixels x the
+				 * blur radius sigma gives, once a job */
+	const char *biggest;	/* the name of the largest term ("maps",
+				 * "clustering", "edits", "output",
+				 * "exemplar"), static */
+} lbd_cost;
+
+/* The cost of a job whose frames' maps hold mpix_frames megapixels in all
+ * (every frame's own map: a rotation job's frames x its map's, a
+ * sequence's sum over its maps), map_w pixels wide (the smooth edit's
+ * radius is a fraction of it), with an exemplar of ex_w x ex_h (0 x 0:
+ * not known, not counted) into *out. */
+void lbd_job_cost(const lb_spec *spec, double mpix_frames, int map_w,
+		  int ex_w, int ex_h, lbd_cost *out);
 
 /* 0 if the job is within max_job_cost (0: no budget), else -1 with an
- * LB_EINVAL err naming the budget and the job's cost. */
+ * LB_EINVAL err naming the job's cost, its biggest term and the budget.
+ * As if every frame's map were w x h, the exemplar ex_w x ex_h (0 x 0:
+ * not counted): the check of a multipart job before its parts are
+ * stored; the submission checks the stored maps, every one. */
 int lbd_sched_check_cost(const lbd_sched *s, const lb_spec *spec, int w,
-			 int h, lb_error *err);
+			 int h, int ex_w, int ex_h, lb_error *err);
 
 /* A job as its clients see it, copied out under the scheduler's lock:
  * plain values, no document. Release with lbd_job_view_release. */

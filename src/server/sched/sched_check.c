@@ -3,6 +3,10 @@
  * normal map that holds normals, a sequence's maps of one size). */
 #include "server/sched/sched_int.h"
 
+#include <math.h>
+
+#include "core/image.h"
+
 /* Asset `id` of field exists; its path into path[PATH_MAX]. */
 static int
 check_asset(lbd_sched *s, const char *field, const char *id, char *path,
@@ -80,40 +84,178 @@ lbd_sched_check(const lbd_sched *s, const lb_spec *spec, lb_error *err)
 	return 0;
 }
 
-double
-lbd_job_cost(const lb_spec *spec, int w, int h)
+/* The cost's factors, in units (about 30 ms of one core) per megapixel-
+ * frame unless said, from tests/bench/cost.py on the reference machine
+ * (litblitd(8) tables the measurements, in seconds). A layer and
+ * multilayer's k / 100 are the budget's first terms, kept: they are
+ * within the measurements (a 1024^2 multilayer frame, k = 200, one layer:
+ * 3 units, measured 2.8). Where a measurement varies with the data, the
+ * factor is its worst case. */
+#define COST_LAYER		1.0	/* each layer written */
+#define COST_STYLEBLIT		6.0	/* styleblit's chunk search */
+#define COST_K			0.01	/* multilayer, per cluster */
+#define COST_K_WP0		0.05	/* and per cluster at wp near 0, where
+					 * the tile search cannot prune: x
+					 * 1 / (1 + (wp / COST_WP_HALF)^2) */
+#define COST_WP_HALF		0.25
+#define COST_WP_PRUNES		2.0	/* wp from which it prunes all */
+#define COST_POSTERIZE		2.0	/* per posterize level */
+#define COST_BLUR		0.03	/* per (megapixel x radius pixel) of a
+					 * 3-channel Gaussian blur */
+#define COST_SMOOTH_CHANNELS	4.0	/* smooth blurs (a n, a) */
+#define COST_DEPTH16		3.0	/* per layer, 16-bit samples */
+
+/* Per layer, the zlib level's work past level 1's (8-bit samples; x 2
+ * at 16 bits). */
+static const double cost_level[10] = { 0, 0, 0, 0, 2, 3, 5, 10, 20, 30 };
+
+/* A Gaussian blur's radius in pixels, as lb_gaussian_kernel makes it. */
+static double
+blur_radius(double sigma_px)
+{
+	double r = ceil(3.0 * sigma_px);
+
+	return r < LB_IMAGE_MAX_SIDE ? r : LB_IMAGE_MAX_SIDE;
+}
+
+void
+lbd_job_cost(const lb_spec *spec, double mpix_frames, int map_w, int ex_w,
+	     int ex_h, lbd_cost *out)
 {
 	int layers = __builtin_popcount(spec->layers);
-	double per = layers > 0 ? layers : 1;
+	double nl = layers > 0 ? layers : 1, per, level, prep;
+	struct {
+		const char *name;
+		double v;
+	} t[5];
 
+	memset(out, 0, sizeof *out);
+	/* a one-map job without local edits edits and clusters its map
+	 * once, every frame reusing it (lb_plan_new); else every frame */
+	prep = spec->n_normals == 1 && spec->n_local == 0 && spec->frames > 0 ?
+	       mpix_frames / spec->frames : mpix_frames;
+	per = nl * COST_LAYER;
+	if (spec->mode == LB_MODE_STYLEBLIT)
+		per += COST_STYLEBLIT;
 	if (spec->mode == LB_MODE_MULTILAYER)
-		per += spec->k / 100.0;
-	return (double)w * h / 1e6 * spec->frames * per;
+		per += spec->k * COST_K;
+	out->maps = mpix_frames * per;
+	if (spec->mode == LB_MODE_MULTILAYER) {
+		double q = spec->wp / COST_WP_HALF;
+		double fade = spec->wp < COST_WP_PRUNES ? 1.0 / (1.0 + q * q) :
+			      0.0;
+
+		out->clustering = prep * spec->k * COST_K_WP0 * fade;
+	}
+	if (spec->posterize > 0)
+		out->edits += prep * spec->posterize * COST_POSTERIZE;
+	if (spec->smooth > 0.0)
+		out->edits += prep * COST_BLUR *
+			      COST_SMOOTH_CHANNELS / 3.0 *
+			      (1.0 + blur_radius(spec->smooth * map_w));
+	level = cost_level[spec->compression < 0 ? 0 : spec->compression > 9 ?
+			   9 : spec->compression];
+	if (spec->bit_depth > 8)
+		out->output = mpix_frames * nl * (COST_DEPTH16 + 2.0 * level);
+	else
+		out->output = mpix_frames * nl * level;
+	if (ex_w > 0 && ex_h > 0 && spec->sigma > 0.0)
+		out->exemplar = (double)ex_w * ex_h / 1e6 * COST_BLUR *
+				(1.0 + blur_radius(spec->sigma * ex_w));
+	t[0].name = "maps";
+	t[0].v = out->maps;
+	t[1].name = "clustering";
+	t[1].v = out->clustering;
+	t[2].name = "edits";
+	t[2].v = out->edits;
+	t[3].name = "output";
+	t[3].v = out->output;
+	t[4].name = "exemplar";
+	t[4].v = out->exemplar;
+	out->biggest = t[0].name;
+	for (int i = 0, best = 0; i < 5; i++) {
+		out->total += t[i].v;
+		if (t[i].v > t[best].v) {
+			best = i;
+			out->biggest = t[i].name;
+		}
+	}
+}
+
+/* What to change when the term `biggest` is over the budget. */
+static const char *
+cost_hint(const char *biggest)
+{
+	static const struct {
+		const char *term, *hint;
+	} hints[] = {
+		{ "maps", "fewer frames, smaller maps, fewer layers or a smaller params.k" },
+		{ "clustering", "a smaller params.k, or params.wp of 2 or more" },
+		{ "edits", "fewer edits.posterize levels or a smaller edits.smooth" },
+		{ "output", "output.bit_depth 8 or a lower output.compression" },
+		{ "exemplar", "a smaller exemplar or a smaller params.sigma" },
+	};
+
+	for (size_t i = 0; i < sizeof hints / sizeof hints[0]; i++)
+		if (strcmp(hints[i].term, biggest) == 0)
+			return hints[i].hint;
+	return "a smaller job";
+}
+
+/* 0 if cost c is within the budget, else -1 with err. */
+static int
+check_cost(const lbd_sched *s, const lbd_cost *c, double mpix_frames,
+	   lb_error *err)
+{
+	if (s->cfg.max_job_cost <= 0 || !(c->total > s->cfg.max_job_cost))
+		return 0;
+	return lb_error_set(err, LB_EINVAL, "frames",
+			    "the job costs %.0f (%.0f megapixel-frames; maps %.0f, clustering %.0f, edits %.0f, output %.0f, exemplar %.0f), over this server's max_job_cost of %d: most of it is the %s term: %s",
+			    c->total, mpix_frames, c->maps, c->clustering,
+			    c->edits, c->output, c->exemplar,
+			    s->cfg.max_job_cost, c->biggest,
+			    cost_hint(c->biggest));
 }
 
 int
 lbd_sched_check_cost(const lbd_sched *s, const lb_spec *spec, int w, int h,
-		     lb_error *err)
+		     int ex_w, int ex_h, lb_error *err)
 {
-	double cost = lbd_job_cost(spec, w, h);
+	double mpix = (double)w * h / 1e6 * spec->frames;
+	lbd_cost c;
 
-	if (s->cfg.max_job_cost > 0 && cost > s->cfg.max_job_cost)
-		return lb_error_set(err, LB_EINVAL, "frames",
-				    "the job costs %.0f (megapixels x frames x (layers + k/100)), over this server's max_job_cost of %d: fewer frames, smaller maps, fewer layers or a smaller k",
-				    cost, s->cfg.max_job_cost);
-	return 0;
+	lbd_job_cost(spec, mpix, w, ex_w, ex_h, &c);
+	return check_cost(s, &c, mpix, err);
+}
+
+/* The exemplar's size from its PNG header: 0 x 0 when it cannot be read
+ * (its decode says why). */
+static void
+exemplar_size(lbd_sched *s, const char *path, int *w, int *h)
+{
+	lb_png_info info;
+
+	*w = *h = 0;
+	if (lbd_png_file_info(path, s->cfg.max_pixels, &info) == 0) {
+		*w = info.w;
+		*h = info.h;
+	}
 }
 
 int
 lbd_sched_check_limits(lbd_sched *s, const lb_spec *spec, lb_error *err)
 {
 	char field[32], path[PATH_MAX];
-	int w0 = 0, h0 = 0, have0 = 0;
+	int w0 = 0, h0 = 0, have0 = 0, ew, eh, unknown = 0, mismatch = 0;
+	double mpix = 0.0;
+	lbd_cost cost;
+	lb_error size_err;
 
 	if (lbd_sched_check(s, spec, err) < 0)
 		return -1;
 	if (check_asset(s, "exemplar", spec->exemplar, path, err) < 0)
 		return -1;
+	exemplar_size(s, path, &ew, &eh);
 	for (int i = 0; i < spec->n_normals; i++) {
 		lb_png_info info;
 		int png, w, h;
@@ -133,24 +275,39 @@ lbd_sched_check_limits(lbd_sched *s, const lb_spec *spec, lb_error *err)
 			w = info.w;
 			h = info.h;
 		} else if (exr_size(path, spec, s->cfg.max_pixels, &w, &h) < 0) {
-			continue;	/* the render says what is wrong */
+			unknown++;	/* the render says what is wrong */
+			continue;
 		}
 		/* a sequence's maps share map 0's size (from their headers:
 		 * a PNG's first bytes, an EXR's first MiB), or its frames
-		 * would differ and its animation could not be made */
-		if (i > 0 && have0 && (w != w0 || h != h0))
-			return lb_error_set(err, LB_EINVAL, field,
-					    "%s: asset %s is %dx%d, but normals[0] (asset %s) is %dx%d: the maps of a sequence must share one size",
-					    field, spec->normals[i], w, h,
-					    spec->normals[0], w0, h0);
-		if (i > 0)
-			continue;
-		w0 = w;
-		h0 = h;
-		have0 = 1;
-		/* the cost, from the first map's size */
-		if (lbd_sched_check_cost(s, spec, w, h, err) < 0)
-			return -1;
+		 * would differ and its animation could not be made; said
+		 * after the cost, which counts each map as it is */
+		if (have0 && (w != w0 || h != h0) && !mismatch) {
+			lb_error_set(&size_err, LB_EINVAL, field,
+				     "%s: asset %s is %dx%d, but normals[0] (asset %s) is %dx%d: the maps of a sequence must share one size",
+				     field, spec->normals[i], w, h,
+				     spec->normals[0], w0, h0);
+			mismatch = 1;
+		}
+		if (!have0) {
+			w0 = w;
+			h0 = h;
+			have0 = 1;
+		}
+		/* the cost counts every frame's own map: a rotation job's
+		 * one map renders every frame */
+		mpix += (double)w * h / 1e6 *
+			(spec->n_normals > 1 ? 1 : spec->frames);
+	}
+	/* a map whose size cannot be read counts as the others */
+	mpix += (double)w0 * h0 / 1e6 * unknown *
+		(spec->n_normals > 1 ? 1 : spec->frames);
+	lbd_job_cost(spec, mpix, w0, ew, eh, &cost);
+	if (check_cost(s, &cost, mpix, err) < 0)
+		return -1;
+	if (mismatch) {
+		*err = size_err;
+		return -1;
 	}
 	return 0;
 }
