@@ -148,7 +148,6 @@ def basics(d, cli, tmp, ex_png, nm_png):
 
     # a job renders beside: previews answer while it runs
     jid = d.submit({"exemplar": ex, "normals": nm, "frames": 2000,
-                    "output": {"compression": 9},
                     "layers": ["final", "base", "detail"]})
     d.wait_job(jid, until=("running",), timeout=30)
     ok = 0

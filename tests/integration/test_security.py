@@ -162,7 +162,7 @@ def server_header(plain, quiet):
 def caps(d):
     import socket
     # a job that runs for seconds (two 1024^2 frames of three layers at
-    # zlib level 9, k = 100: a cost of 8.4, within max_job_cost = 10), so
+    # zlib level 9, k = 100: a cost of 197, within max_job_cost = 300), so
     # that its streams stay open: a stream of a job that is done ends at
     # once
     jid = d.submit({"exemplar": d.upload_id(EX), "normals": d.upload_id(BIG),
@@ -220,23 +220,25 @@ def caps(d):
 
 
 def budget(d):
-    ex, nm = d.upload_id(EX), d.upload_id(NM)
-    # 48 x 48 = 0.0023 megapixels: 2000 frames x (1 layer + 200/100) = 13.8
+    ex, nm = d.upload_id(EX), d.upload_id(BIG)
+    # 1024 x 1024 = 1.05 megapixels: 2000 frames x (1 layer + 200/100) = 6291
     r = d.request("POST", "/api/v1/jobs",
                   body={"exemplar": ex, "normals": nm, "frames": 2000})
     msg = ((r.try_json() or {}).get("error") or {}).get("message", "")
-    R.check(r.status == 422 and "max_job_cost of 10" in msg and "costs 14" in msg,
-            "max_job_cost = 10: a 2000-frame job (cost 14) gets 422 naming "
+    R.check(r.status == 422 and "max_job_cost of 300" in msg and
+            "costs 6291" in msg,
+            "max_job_cost = 300: a 2000-frame job (cost 6291) gets 422 naming "
             "both", r)
     before = lt.stored_assets(d)
-    ctype, body = parts(lt.png_variant(EX, "budget"), NM, job=b'{"frames": 2000}')
+    ctype, body = parts(lt.png_variant(EX, "budget"), BIG, job=b'{"frames": 2000}')
     r = d.request("POST", "/api/v1/jobs", body=body,
                   headers={"Content-Type": ctype})
     R.check(r.status == 422 and lt.stored_assets(d) == before,
             "the same job as multipart: 422, its files not stored", r)
     r = d.request("POST", "/api/v1/jobs",
-                  body={"exemplar": ex, "normals": nm, "frames": 100})
-    R.check(r.status == 202, "a 100-frame job (cost 0.7) is taken", r)
+                  body={"exemplar": ex, "normals": d.upload_id(NM),
+                        "frames": 100})
+    R.check(r.status == 202, "a 100-frame job of 48^2 (cost 0.7) is taken", r)
 
 
 def cors(d):
@@ -469,7 +471,7 @@ def body(exe, cli, tmp):
         f.write("allowed_hosts = litblit.example.org, render.lan\n"
                 "cors_origins = %s\nserver_tokens = off\n"
                 "max_event_streams = 2\nmax_connections_per_client = 4\n"
-                "max_job_cost = 10\n"
+                "max_job_cost = 300\n"
                 % APP)
     listed = lt.Daemon(exe, os.path.join(tmp, "state2"),
                        os.path.join(tmp, "listed.log"), config=conf)

@@ -921,6 +921,163 @@ test_asset_ttl(void **state)
 	assert_true(lbd_store_asset_exists(fx->store, loose));
 }
 
+/* lbd_job_cost's terms (issue 23.5): every frame's megapixels, the
+ * edits, the encode, wp near 0 and the exemplar, each where it belongs;
+ * a default job keeps the cost it always had. */
+static void
+test_cost_terms(void **state)
+{
+	lb_spec sp;
+	lbd_cost c, d;
+	const double mp = 1024.0 * 1024.0 / 1e6;	/* 1.048576 */
+
+	(void)state;
+	lb_spec_init(&sp);
+	sp.n_normals = 1;
+	sp.frames = 500;
+	sp.layers = LB_LAYER_BIT(LB_LAYER_FINAL) | LB_LAYER_BIT(LB_LAYER_BASE) |
+		    LB_LAYER_BIT(LB_LAYER_DETAIL);
+	/* the budget's documented example: 1024^2, 500 frames, k = 200,
+	 * three layers: 2621, all of it the maps term */
+	lbd_job_cost(&sp, 500 * mp, 1024, 0, 0, &c);
+	assert_true(fabs(c.total - 2621.44) < 0.01);
+	assert_true(fabs(c.maps - 2621.44) < 0.01);
+	assert_true(c.clustering == 0.0 && c.edits == 0.0 && c.output == 0.0 &&
+		    c.exemplar == 0.0);
+	assert_string_equal(c.biggest, "maps");
+	/* the exemplar at sigma 0.03 adds little: 1024^2 x radius 93 */
+	lbd_job_cost(&sp, 500 * mp, 1024, 1024, 1024, &c);
+	assert_true(fabs(c.exemplar - mp * 0.03 * 94) < 1e-9);
+	/* sigma 1 on 4096^2: radius 12288, about 6200 */
+	sp.sigma = 1.0;
+	lbd_job_cost(&sp, mp, 1024, 4096, 4096, &c);
+	assert_true(c.exemplar > 6000 && c.exemplar < 6400);
+	assert_string_equal(c.biggest, "exemplar");
+	sp.sigma = 0.03;
+
+	/* posterize: x levels; once for a one-map job without local
+	 * edits, every frame of a sequence */
+	sp.layers = LB_LAYER_BIT(LB_LAYER_FINAL);
+	sp.frames = 20;
+	sp.posterize = 256;
+	lbd_job_cost(&sp, 20 * mp, 1024, 0, 0, &c);
+	assert_true(fabs(c.edits - mp * 256 * 2.0) < 1e-6);
+	sp.n_normals = 20;
+	lbd_job_cost(&sp, 20 * mp, 1024, 0, 0, &d);
+	assert_true(fabs(d.edits - 20 * c.edits) < 1e-6);
+	assert_string_equal(d.biggest, "edits");
+	sp.posterize = 0;
+
+	/* smooth: the blur's radius, 3 x smooth x the map's width */
+	sp.smooth = 0.1;
+	lbd_job_cost(&sp, 20 * mp, 1024, 0, 0, &c);
+	assert_true(fabs(c.edits - 20 * mp * 0.03 * 4.0 / 3.0 * 309) < 1e-6);
+	lbd_job_cost(&sp, 20 * mp, 2048, 0, 0, &d);
+	assert_true(d.edits > 1.9 * c.edits);
+	sp.smooth = 0.0;
+
+	/* the encode: nothing at 8 bits, level 1; level 9 and 16 bits
+	 * per layer written */
+	lbd_job_cost(&sp, 20 * mp, 1024, 0, 0, &c);
+	assert_true(c.output == 0.0);
+	sp.compression = 9;
+	lbd_job_cost(&sp, 20 * mp, 1024, 0, 0, &c);
+	assert_true(fabs(c.output - 20 * mp * 30) < 1e-6);
+	sp.bit_depth = 16;
+	lbd_job_cost(&sp, 20 * mp, 1024, 0, 0, &d);
+	assert_true(fabs(d.output - 20 * mp * 63) < 1e-6);
+	assert_string_equal(d.biggest, "output");
+	sp.layers |= LB_LAYER_BIT(LB_LAYER_GUIDANCE);
+	lbd_job_cost(&sp, 20 * mp, 1024, 0, 0, &c);
+	assert_true(fabs(c.output - 2 * d.output) < 1e-6);
+	sp.layers = LB_LAYER_BIT(LB_LAYER_FINAL);
+	sp.compression = 1;
+	sp.bit_depth = 8;
+
+	/* wp: nothing from 2 up (the default 4); at 0 x k, once for a
+	 * one-map job; multilayer only */
+	sp.n_normals = 1;
+	sp.frames = 1;
+	sp.k = 4096;
+	lbd_job_cost(&sp, mp, 1024, 0, 0, &c);
+	assert_true(c.clustering == 0.0);
+	assert_true(fabs(c.total - mp * (1 + 40.96)) < 1e-6);
+	sp.wp = 0.0;
+	lbd_job_cost(&sp, mp, 1024, 0, 0, &c);
+	assert_true(fabs(c.clustering - mp * 4096 * 0.05) < 1e-6);
+	assert_string_equal(c.biggest, "clustering");
+	sp.wp = 0.25;
+	lbd_job_cost(&sp, mp, 1024, 0, 0, &d);
+	assert_true(fabs(d.clustering - c.clustering / 2) < 1e-6);
+	sp.mode = LB_MODE_LITSPHERE;
+	sp.wp = 0.0;
+	lbd_job_cost(&sp, mp, 1024, 0, 0, &c);
+	assert_true(c.clustering == 0.0 && fabs(c.total - mp) < 1e-9);
+	/* styleblit's search */
+	sp.mode = LB_MODE_STYLEBLIT;
+	lbd_job_cost(&sp, mp, 1024, 0, 0, &c);
+	assert_true(fabs(c.maps - 7 * mp) < 1e-9);
+	/* the total is the sum of the terms */
+	sp.mode = LB_MODE_MULTILAYER;
+	sp.posterize = 8;
+	sp.smooth = 0.01;
+	sp.compression = 6;
+	lbd_job_cost(&sp, mp, 1024, 512, 512, &c);
+	assert_true(fabs(c.total - (c.maps + c.clustering + c.edits +
+				    c.output + c.exemplar)) < 1e-9);
+	sp.n_normals = 0;	/* no maps were given */
+	lb_spec_free(&sp);
+}
+
+/* The submission counts every map: a 16x16 map 0 does not make a
+ * sequence of larger maps cheap; posterize over a sequence counts every
+ * frame; the message names the cost, the biggest term and the budget. */
+static void
+test_cost_every_map(void **state)
+{
+	fixture *fx = *state;
+	char doc[1024], id[LBD_JOB_ID_LEN + 1], small[LBD_ASSET_ID_LEN + 1];
+	char large[LBD_ASSET_ID_LEN + 1];
+	lb_spec spec;
+	lb_error err;
+
+	fx->cfg.max_job_cost = 1;
+	open_sched(fx);
+	put_image(fx, lb_sample_normals(16, 16, 0.0, &err), 16, small);
+	put_image(fx, lb_sample_normals(256, 256, 0.0, &err), 16, large);
+	/* 16^2 then two 256^2 at k = 4096: 0.13 megapixel-frames x 41.96,
+	 * 5.5; from map 0 alone it was 0.03 */
+	snprintf(doc, sizeof doc,
+		 "{\"exemplar\": \"%s\", \"normals\": [\"%s\", \"%s\", \"%s\"],"
+		 " \"frames\": 3, \"params\": {\"k\": 4096}}", fx->ex, small,
+		 large, large);
+	make_spec(&spec, doc);
+	lb_error_clear(&err);
+	assert_int_equal(lbd_sched_submit(fx->s, "c", &spec, id, &err), -1);
+	lb_spec_free(&spec);
+	assert_int_equal(err.code, LB_EINVAL);
+	assert_non_null(strstr(err.msg, "the job costs 6 (0 megapixel-frames; maps 6,"));
+	assert_non_null(strstr(err.msg, "max_job_cost of 1"));
+	assert_non_null(strstr(err.msg, "most of it is the maps term"));
+	/* three 64^2 maps at k = 4096: 0.52, taken */
+	snprintf(doc, sizeof doc,
+		 "{\"exemplar\": \"%s\", \"normals\": [\"%s\", \"%s\", \"%s\"],"
+		 " \"frames\": 3, \"params\": {\"k\": 4096}%s}", fx->ex,
+		 fx->seq[0], fx->seq[1], fx->seq[2], "");
+	submit_doc(fx, doc, id);
+	/* with posterize 64: 3 x 0.004 x 128 more, 2.1 */
+	snprintf(doc, sizeof doc,
+		 "{\"exemplar\": \"%s\", \"normals\": [\"%s\", \"%s\", \"%s\"],"
+		 " \"frames\": 3, \"params\": {\"k\": 4096},"
+		 " \"edits\": {\"posterize\": 64}}", fx->ex, fx->seq[0],
+		 fx->seq[1], fx->seq[2]);
+	make_spec(&spec, doc);
+	assert_int_equal(lbd_sched_submit(fx->s, "c", &spec, id, &err), -1);
+	lb_spec_free(&spec);
+	assert_non_null(strstr(err.msg, "the job costs 2 ("));
+	assert_non_null(strstr(err.msg, "most of it is the edits term"));
+}
+
 int
 main(void)
 {
@@ -940,6 +1097,9 @@ main(void)
 						teardown),
 		cmocka_unit_test_setup_teardown(test_expire, setup2, teardown),
 		cmocka_unit_test_setup_teardown(test_asset_ttl, setup2, teardown),
+		cmocka_unit_test(test_cost_terms),
+		cmocka_unit_test_setup_teardown(test_cost_every_map, setup2,
+						teardown),
 	};
 
 	return cmocka_run_group_tests(tests, NULL, NULL);

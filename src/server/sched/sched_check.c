@@ -107,7 +107,7 @@ lbd_sched_check(const lbd_sched *s, const lb_spec *spec, lb_error *err)
 
 /* Per layer, the zlib level's work past level 1's (8-bit samples; x 2
  * at 16 bits). */
-static const double cost_level[10] = { 0, 0, 0, 0, 2, 3, 5, 10, 20, 30 };
+static const double cost_level[10] = { 0, 0, 2, 2, 5, 7, 7, 7, 11, 30 };
 
 /* A Gaussian blur's radius in pixels, as lb_gaussian_kernel makes it. */
 static double
