@@ -246,7 +246,8 @@ int
 lbd_sched_check_limits(lbd_sched *s, const lb_spec *spec, lb_error *err)
 {
 	char field[32], path[PATH_MAX];
-	int w0 = 0, h0 = 0, have0 = 0, ew, eh, unknown = 0, mismatch = 0;
+	int w0 = 0, h0 = 0, i0 = 0, have0 = 0, ew, eh, unknown = 0;
+	int mismatch = 0;
 	double mpix = 0.0;
 	lbd_cost cost;
 	lb_error size_err;
@@ -284,14 +285,15 @@ lbd_sched_check_limits(lbd_sched *s, const lb_spec *spec, lb_error *err)
 		 * after the cost, which counts each map as it is */
 		if (have0 && (w != w0 || h != h0) && !mismatch) {
 			lb_error_set(&size_err, LB_EINVAL, field,
-				     "%s: asset %s is %dx%d, but normals[0] (asset %s) is %dx%d: the maps of a sequence must share one size",
-				     field, spec->normals[i], w, h,
-				     spec->normals[0], w0, h0);
+				     "%s: asset %s is %dx%d, but normals[%d] (asset %s) is %dx%d: the maps of a sequence must share one size",
+				     field, spec->normals[i], w, h, i0,
+				     spec->normals[i0], w0, h0);
 			mismatch = 1;
 		}
-		if (!have0) {
+		if (!have0) {	/* normals[0], unless its size is unknown */
 			w0 = w;
 			h0 = h;
+			i0 = i;
 			have0 = 1;
 		}
 		/* the cost counts every frame's own map: a rotation job's
