@@ -240,7 +240,10 @@ class Suite:
         self.ex128 = rd(self.in128, "exemplar.png")
         self.nm128 = rd(self.in128, "normals.png")
 
-        self.main = self.daemon("main", workers=2)
+        # the long job (2000 frames of posterize 256 with a local edit,
+        # minutes of CPU) is over the default max_job_cost (issue 23.5)
+        self.main = self.daemon("main", workers=2, config=self.write(
+            "main.conf", "max_job_cost = 20000\n"))
         secs = self.main.start()
         lt.note("main daemon on 127.0.0.1:%d, ready in %.2f s"
                 % (self.main.port, secs))
