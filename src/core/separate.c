@@ -14,6 +14,10 @@
 #define COARSE_MIN_SIGMA_PX 32.0
 /* the smaller copy's sigma, in its pixels: a well-sampled Gaussian */
 #define COARSE_SIGMA_PX 8.0
+/* coarse_blur's time is about an exact blur's of this radius, whatever
+ * sigma is (measured: a 2048^2 exemplar, sigma 0.11 to 1, 0.03-0.05 s
+ * over sigma 0's; sigma 0.1, radius 615, exact: 1.8 s) */
+#define COARSE_EQUIV_RADIUS 10.0
 
 float *
 lb_gaussian_kernel(double sigma_px, int *radius, lb_error *err)
@@ -290,6 +294,18 @@ separation_blur(lb_image *base, double sigma, const lb_cancel *stop,
 	if (sigma > COARSE_MIN_SIGMA && sigma_px > COARSE_MIN_SIGMA_PX)
 		return coarse_blur(base, sigma_px, stop, err);
 	return lb_gaussian_blur_until(base, sigma_px, stop, err);
+}
+
+double
+lb_exemplar_blur_radius(int width, double sigma)
+{
+	double sigma_px = sigma * width;
+
+	if (sigma_px <= 0.0)
+		return 0.0;
+	if (sigma > COARSE_MIN_SIGMA && sigma_px > COARSE_MIN_SIGMA_PX)
+		return COARSE_EQUIV_RADIUS;
+	return fmin(ceil(3.0 * sigma_px), (double)LB_IMAGE_MAX_SIDE);
 }
 
 #define EDT_INF 1e20

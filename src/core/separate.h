@@ -46,6 +46,12 @@ lb_exemplar *lb_exemplar_new_until(const lb_image *img, double sigma,
 
 void lb_exemplar_free(lb_exemplar *ex);
 
+/* The radius, in pixels, of the exact Gaussian whose work per pixel and
+ * pass is what lb_exemplar_new's blur does for an exemplar `width`
+ * pixels wide at `sigma`: ceil(3 sigma_px) where it blurs exactly, a few
+ * pixels where it blurs on cells. For pricing a job's preparation. */
+double lb_exemplar_blur_radius(int width, double sigma);
+
 /* Separable Gaussian blur of an interleaved float image in place,
  * clamp-to-edge, radius ceil(3 sigma_px). sigma_px <= 0 leaves it as is.
  * Returns 0, or -1 with `err` when scratch memory cannot be had. */
