@@ -7,6 +7,7 @@ noinst_LTLIBRARIES = libcore.la libio.la
 # src/core: the method on in-memory buffers; no I/O, no globals, no threads.
 libcore_la_SOURCES = \
 	src/core/error.c src/core/error.h \
+	src/core/utf8.c src/core/utf8.h \
 	src/core/image.c src/core/image.h \
 	src/core/spec.c src/core/spec.h \
 	src/core/guide.c src/core/guide.h \
@@ -267,6 +268,8 @@ integration_tests = tests/integration/test_api.py tests/integration/test_securit
 	tests/integration/test_preview.py tests/integration/test_export.py \
 	tests/integration/test_trust.py tests/integration/test_inputs.py \
 	tests/integration/test_systemd.sh
+# a job whose error holds cut or invalid UTF-8 never vanishes (issue 23)
+integration_tests += tests/integration/test_vanish.py
 # Tests that need the machine to themselves: valgrind runs all of a
 # program's threads on one core, and the soak loads the daemon with clients
 # on both. `make check` runs them after the parallel part, one at a time

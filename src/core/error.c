@@ -7,6 +7,19 @@
 #include <string.h>
 #include <errno.h>
 
+#include "utf8.h"
+
+/* What vsnprintf left in tmp (r: its return) into dst: cut between
+ * characters when it was truncated, then made valid UTF-8 (utf8.h: a
+ * stray byte becomes \xNN), again cut between characters to fit. */
+static void
+store_text(char *dst, size_t cap, const char *tmp, size_t tmpcap, int r)
+{
+	size_t n = (size_t)r < tmpcap ? (size_t)r : lb_utf8_cut(tmp, tmpcap - 1);
+
+	lb_utf8_clean(dst, cap, tmp, n);
+}
+
 void
 lb_error_clear(lb_error *err)
 {
@@ -21,16 +34,23 @@ int
 lb_error_set(lb_error *err, lb_errcode code, const char *field,
 	     const char *fmt, ...)
 {
+	char tmp[LB_ERROR_MSG_MAX];
 	va_list ap;
+	int r;
 
 	if (err == NULL)
 		return -1;
 	err->code = code;
-	snprintf(err->field, sizeof err->field, "%s", field ? field : "");
+	field = field ? field : "";
+	lb_utf8_clean(err->field, sizeof err->field, field,
+		      lb_utf8_cut(field, strnlen(field, sizeof err->field - 1)));
 	va_start(ap, fmt);
-	if (vsnprintf(err->msg, sizeof err->msg, fmt, ap) < 0)
-		snprintf(err->msg, sizeof err->msg, "unformattable error");
+	r = vsnprintf(tmp, sizeof tmp, fmt, ap);
 	va_end(ap);
+	if (r < 0)
+		snprintf(err->msg, sizeof err->msg, "unformattable error");
+	else
+		store_text(err->msg, sizeof err->msg, tmp, sizeof tmp, r);
 	return -1;
 }
 
@@ -38,6 +58,7 @@ void
 lb_error_prefix(lb_error *err, const char *fmt, ...)
 {
 	char head[LB_ERROR_MSG_MAX], msg[LB_ERROR_MSG_MAX];
+	char tmp[LB_ERROR_MSG_MAX];
 	va_list ap;
 	int r;
 
@@ -48,10 +69,13 @@ lb_error_prefix(lb_error *err, const char *fmt, ...)
 	va_end(ap);
 	if (r < 0)
 		return;
+	if ((size_t)r >= sizeof head)
+		head[lb_utf8_cut(head, sizeof head - 1)] = '\0';
 	memcpy(msg, err->msg, sizeof msg);
 	msg[sizeof msg - 1] = '\0';
-	if (snprintf(err->msg, sizeof err->msg, "%s%s", head, msg) < 0)
-		memcpy(err->msg, msg, sizeof msg);	/* keep the original */
+	r = snprintf(tmp, sizeof tmp, "%s%s", head, msg);
+	if (r >= 0)	/* else the original stays */
+		store_text(err->msg, sizeof err->msg, tmp, sizeof tmp, r);
 }
 
 void

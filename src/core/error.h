@@ -33,12 +33,15 @@ void lb_error_clear(lb_error *err);
 
 /* Record an error and return -1, so detectors can `return lb_error_set(...)`.
  * `err` may be NULL (the error is then dropped); `field` may be NULL. The
- * message is truncated to fit. */
+ * message and the field are valid UTF-8 whatever the arguments held (a
+ * stray byte becomes \xNN, core/utf8.h), truncated between characters to
+ * fit. */
 int lb_error_set(lb_error *err, lb_errcode code, const char *field,
 		 const char *fmt, ...) __attribute__((format(printf, 4, 5)));
 
 /* Put formatted text before err's message ("PATH: " + message), keeping
- * its code and field; the message is truncated to fit. NULL is a no-op. */
+ * its code and field; the message is made valid UTF-8 and truncated
+ * between characters to fit, as lb_error_set's. NULL is a no-op. */
 void lb_error_prefix(lb_error *err, const char *fmt, ...)
 	__attribute__((format(printf, 2, 3)));
 

@@ -8,6 +8,7 @@
 
 #include <openexr.h>
 
+#include "core/utf8.h"
 #include "io/png.h"
 
 /* The file in memory, and the library's last message for our error. */
@@ -272,8 +273,8 @@ list_layers(exr_context_t ctx, int parts, char *buf, size_t size)
 			r = snprintf(buf + used, size - used, "%s%s",
 				     used > 0 ? ", " : "", item);
 			if (r < 0 || (size_t)r >= size - used) {
-				if (size >= 4)
-					memcpy(buf + size - 4, "...", 4);
+				if (size >= 4)	/* cut between characters */
+					memcpy(buf + lb_utf8_cut(buf, size - 4), "...", 4);
 				return;
 			}
 			used += (size_t)r;

@@ -4,6 +4,8 @@
 
 #include "server/log.h"
 
+#include "core/utf8.h"
+
 #include <errno.h>
 #include <stdarg.h>
 #include <math.h>
@@ -43,7 +45,7 @@ vlog(const char *fmt, va_list ap) __attribute__((format(printf, 1, 0)));
 static void
 vlog(const char *fmt, va_list ap)
 {
-	char line[2048];
+	char line[2048], msg[2048];
 	size_t n = 0, i, start;
 	int k;
 	struct timespec ts;
@@ -62,10 +64,14 @@ vlog(const char *fmt, va_list ap)
 			n += (size_t)k;
 	}
 	start = n;
-	k = vsnprintf(line + n, sizeof line - n - 1, fmt, ap);
+	/* the message as valid UTF-8, cut between characters, with room for
+	 * the newline: no raw bytes of a client's or a file's in the journal */
+	k = vsnprintf(msg, sizeof msg, fmt, ap);
 	if (k < 0)
 		k = 0;
-	n += (size_t)k < sizeof line - n - 1 ? (size_t)k : sizeof line - n - 2;
+	n += lb_utf8_clean(line + n, sizeof line - n - 1, msg,
+			   (size_t)k < sizeof msg ? (size_t)k :
+			   lb_utf8_cut(msg, sizeof msg - 1));
 	while (n > start && (line[n - 1] == '\n' || line[n - 1] == '\r'))
 		n--;
 	/* one line per call, whatever the message carries (paths, names) */

@@ -6,7 +6,9 @@
 
 /* One line to stderr (journald), prefixed "litblitd: " (and a UTC time
  * stamp when stderr is not the journal, which stamps lines itself),
- * control characters replaced; thread-safe, errno kept. */
+ * valid UTF-8 (a stray byte as \xNN, core/utf8.h: lb_utf8_clean), cut
+ * between characters when long, control characters replaced;
+ * thread-safe, errno kept. */
 void lbd_log(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
 
 /* Format a CLOCK_REALTIME time as RFC 3339 UTC ("2026-12-13T14:05:09Z")

@@ -110,8 +110,17 @@ lbd_api_jobs_json(lbd_sched *s, int filter, int limit)
 			 lbd_sched_job_views(s, filter, limit, &v, &n) < 0;
 
 	for (int i = 0; i < n; i++) {
+		json_t *one = bad ? NULL : lbd_api_job_doc(&v[i]);
+
+		/* a job whose document cannot be made is listed all the same,
+		 * with what is sure, and never takes the list down with it */
+		if (!bad && one == NULL)
+			one = json_pack("{s:s,s:s,s:s}", "id", v[i].id, "status",
+					v[i].deleting ? "deleting" :
+					lbd_status_name(v[i].status), "error",
+					"this job's document could not be made (out of memory): GET the job");
 		if (!bad)
-			bad |= json_array_append_new(list, lbd_api_job_doc(&v[i]));
+			bad |= json_array_append_new(list, one);
 		lbd_job_view_release(&v[i]);
 	}
 	free(v);
@@ -149,7 +158,8 @@ event_data(const lbd_event *e, char *buf, size_t cap)
 	default:
 		doc = json_pack("{s:s,s:o,s:o}", "status",
 				lbd_status_name(e->status), "error",
-				e->error ? json_string(e->error) : json_null(),
+				lbd_json_text(e->error, e->error != NULL ?
+					      strlen(e->error) : 0),
 				"warnings", lbd_sched_warnings_json(e->warnings));
 		text = doc ? json_dumps(doc, JSON_COMPACT) : NULL;
 		json_decref(doc);
@@ -157,6 +167,16 @@ event_data(const lbd_event *e, char *buf, size_t cap)
 		free(text);
 		break;
 	}
+	if (n >= 0 && (size_t)n < cap)
+		return n;
+	/* The done event is always sent, or its clients would wait for it
+	 * forever: when its document cannot be made (out of memory) or
+	 * does not fit, a fixed one with the status. */
+	if (e->type != LBD_EV_DONE)
+		return -1;
+	n = snprintf(buf, cap, "{\"status\":\"%s\",\"error\":%s,\"warnings\":[]}",
+		     lbd_status_name(e->status), e->error == NULL ? "null" :
+		     "\"the job's final document could not be sent (out of memory or too long): GET the job\"");
 	return n < 0 || (size_t)n >= cap ? -1 : n;
 }
 

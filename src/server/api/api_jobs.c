@@ -250,6 +250,21 @@ no_such_job(lbd_request *r, const char *id)
 			       "no job \"%.64s\"", id);
 }
 
+/* No document for job id: 404 when there is no such job, 503 when there
+ * is one but its document could not be made (a job never vanishes). */
+static enum MHD_Result
+no_job_doc(lbd_request *r, const char *id)
+{
+	unsigned layers;
+	int frames;
+
+	if (lbd_sched_job_layers(lbd_srv(r)->sched, id, &layers, &frames) != 0)
+		return no_such_job(r, id);
+	return lbd_reply_error(r, MHD_HTTP_SERVICE_UNAVAILABLE, "out_of_memory",
+			       NULL, "out of memory making job %s's document",
+			       id);
+}
+
 /* The job id of a /api/v1/jobs/{id}... route, or NULL if it cannot name a
  * job (then no lookup is made). */
 static const char *
@@ -270,7 +285,7 @@ lbd_api_job_get(lbd_request *r)
 		return no_such_job(r, r->params[0]);
 	doc = lbd_api_job_json(lbd_srv(r)->sched, id);
 	if (doc == NULL)
-		return no_such_job(r, id);
+		return no_job_doc(r, id);
 	return lbd_reply_json(r, MHD_HTTP_OK, doc);
 }
 

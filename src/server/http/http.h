@@ -160,7 +160,8 @@ enum MHD_Result lbd_reply_error_hdrs(lbd_request *r, unsigned status,
 
 /* Copy `in` into out (cap bytes, NUL-terminated) as valid UTF-8: a byte
  * that belongs to no whole character becomes the text "\xNN", and a cut
- * falls on a character's boundary. */
+ * falls on a character's boundary (core/utf8.h's lb_utf8_clean, the
+ * project's one cleaning). */
 void lbd_http_utf8_clean(const char *in, char *out, size_t cap);
 
 /* The error code an error reply of `status` carries when nothing more

@@ -7,6 +7,8 @@
 
 #include "server/http/http_int.h"
 
+#include "core/utf8.h"
+
 #include <errno.h>
 #include <math.h>
 #include <netdb.h>
@@ -175,60 +177,10 @@ lbd_reply_json(lbd_request *r, unsigned status, json_t *doc)
 	return lbd_reply(r, status, resp);
 }
 
-/* The length of the UTF-8 sequence at s (at most n bytes), or 0 when it
- * is not a whole, valid one (RFC 3629: no overlong forms, no surrogates,
- * nothing past U+10FFFF). */
-static size_t
-utf8_len(const unsigned char *s, size_t n)
-{
-	unsigned char c = s[0];
-	size_t len = c < 0x80 ? 1 : c >= 0xC2 && c <= 0xDF ? 2 :
-		     c >= 0xE0 && c <= 0xEF ? 3 : c >= 0xF0 && c <= 0xF4 ? 4 : 0;
-	unsigned char lo = 0x80, hi = 0xBF;
-
-	if (len == 0 || len > n)
-		return 0;
-	if (c == 0xE0)
-		lo = 0xA0;
-	else if (c == 0xED)
-		hi = 0x9F;
-	else if (c == 0xF0)
-		lo = 0x90;
-	else if (c == 0xF4)
-		hi = 0x8F;
-	for (size_t i = 1; i < len; i++) {
-		if (s[i] < (i == 1 ? lo : 0x80) || s[i] > (i == 1 ? hi : 0xBF))
-			return 0;
-	}
-	return len;
-}
-
 void
 lbd_http_utf8_clean(const char *in, char *out, size_t cap)
 {
-	const unsigned char *s = (const unsigned char *)in;
-	size_t n = strlen(in), o = 0;
-
-	if (cap == 0)
-		return;
-	for (size_t i = 0; i < n;) {
-		size_t len = utf8_len(s + i, n - i);
-
-		if (len == 0) {		/* a byte of no character: shown */
-			if (o + 4 >= cap)
-				break;
-			snprintf(out + o, cap - o, "\\x%02x", s[i]);
-			o += 4;
-			i++;
-			continue;
-		}
-		if (o + len >= cap)	/* cut on a character's boundary */
-			break;
-		memcpy(out + o, s + i, len);
-		o += len;
-		i += len;
-	}
-	out[o] = '\0';
+	lb_utf8_clean(out, cap, in, strlen(in));
 }
 
 /* {"error":{"code","message","field" when given}}, NULL out of memory.

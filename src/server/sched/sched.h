@@ -121,6 +121,11 @@ void lbd_job_view_release(lbd_job_view *v);
  * form status.json keeps them in); new reference, NULL out of memory. */
 json_t *lbd_sched_warnings_json(const char *warnings);
 
+/* s[0..n) as a JSON string made valid UTF-8 by core/utf8.h's lb_utf8_clean
+ * (JSON null for NULL): the way every string from outside enters a status
+ * document or an event; new reference, NULL only out of memory. */
+json_t *lbd_json_text(const char *s, size_t n);
+
 /* 1 if frame f of job id is rendered (all its layers on disk), 0 if not
  * yet, -1 if there is no such job or f is out of range. */
 int lbd_sched_frame_ready(lbd_sched *s, const char *id, int f);

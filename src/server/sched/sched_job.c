@@ -2,6 +2,8 @@
  * status.json, and the subscribers woken by new events. */
 #include "server/sched/sched_int.h"
 
+#include "core/utf8.h"
+
 const double lbd_bucket_le[NBUCKETS] = {
 	0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1.0, 2.5, 5.0, 10.0
 };
@@ -171,6 +173,23 @@ lbd_job_event(job *j, int type, int val)
 }
 
 json_t *
+lbd_json_text(const char *s, size_t n)
+{
+	char *clean;
+	json_t *v;
+
+	if (s == NULL)
+		return json_null();
+	if (lb_utf8_valid(s, n))
+		return json_stringn(s, n);
+	if (n > (SIZE_MAX - 1) / 4 || (clean = malloc(4 * n + 1)) == NULL)
+		return NULL;
+	v = json_stringn(clean, lb_utf8_clean(clean, 4 * n + 1, s, n));
+	free(clean);
+	return v;
+}
+
+json_t *
 lbd_sched_warnings_json(const char *warnings)
 {
 	json_t *a = json_array();
@@ -180,10 +199,20 @@ lbd_sched_warnings_json(const char *warnings)
 		const char *nl = strchr(p, '\n');
 		size_t n = nl ? (size_t)(nl - p) : strlen(p);
 
-		json_array_append_new(a, json_stringn(p, n));
+		if (json_array_append_new(a, lbd_json_text(p, n)) != 0) {
+			json_decref(a);
+			return NULL;
+		}
 		p = nl ? nl + 1 : NULL;
 	}
 	return a;
+}
+
+/* lbd_json_text of a whole string (NULL: JSON null). */
+static json_t *
+text_json(const char *s)
+{
+	return lbd_json_text(s, s != NULL ? strlen(s) : 0);
 }
 
 /* Move a queued or running job to a terminal status. */
@@ -194,7 +223,7 @@ lbd_job_finish_locked(lbd_sched *s, job *j, lbd_status st, const char *msg)
 	j->finished = lb_clock_real();
 	j->final_persisted = 0;
 	free(j->error);
-	j->error = msg != NULL ? strdup(msg) : NULL;
+	j->error = lb_utf8_dup(msg);	/* valid UTF-8 for every document */
 	switch (st) {
 	case LBD_SUCCEEDED:
 		lbd_log("job %s succeeded (%d frames in %.1f s)", j->id,
@@ -263,17 +292,45 @@ lbd_job_status_text_locked(const job *j)
 	    json_object_set_new(doc, "created_at", time_json(j->created)) == 0 &&
 	    json_object_set_new(doc, "started_at", time_json(j->started)) == 0 &&
 	    json_object_set_new(doc, "finished_at", time_json(j->finished)) == 0 &&
-	    json_object_set_new(doc, "error", j->error ? json_string(j->error) :
-				json_null()) == 0 &&
+	    json_object_set_new(doc, "error", text_json(j->error)) == 0 &&
 	    json_object_set_new(doc, "done", json_integer(j->done)) == 0 &&
 	    json_object_set_new(doc, "warnings", lbd_sched_warnings_json(j->warnings)) == 0 &&
 	    (j->cl == NULL ||
-	     json_object_set_new(doc, "client", json_string(j->cl->name)) == 0) &&
+	     json_object_set_new(doc, "client", text_json(j->cl->name)) == 0) &&
 	    (j->slurm_id[0] == '\0' ||
-	     json_object_set_new(doc, "slurm_job", json_string(j->slurm_id)) == 0))
+	     json_object_set_new(doc, "slurm_job", text_json(j->slurm_id)) == 0))
 		text = json_dumps(doc, JSON_INDENT(2) | JSON_REAL_PRECISION(17));
 	json_decref(doc);
 	return text;
+}
+
+/* An ended job whose status document cannot be built (out of memory):
+ * it fails with a generic error, which the client sees, and its
+ * status.json says so (a fixed text when even that cannot be built), so
+ * a restart does not run it again. Returns the text to write, the
+ * caller's to free. */
+#define UNRECORDABLE "the job's status could not be recorded (out of memory); it is marked failed"
+
+static char *
+unrecordable_locked(lbd_sched *s, job *j)
+{
+	char buf[512], *text;
+	int n;
+
+	if (j->status != LBD_FAILED)
+		lbd_job_set_status(s, j, LBD_FAILED);
+	else
+		j->ver++;
+	free(j->error);
+	j->error = strdup(UNRECORDABLE);
+	lbd_log("job %s: %s", j->id, UNRECORDABLE);
+	if ((text = lbd_job_status_text_locked(j)) != NULL)
+		return text;
+	n = snprintf(buf, sizeof buf,
+		     "{\"status\": \"failed\", \"created_at\": %.17g, \"started_at\": null, \"finished_at\": %.17g, \"error\": \"%s\", \"done\": %d, \"warnings\": []}\n",
+		     j->created, j->finished > 0 ? j->finished : j->created,
+		     UNRECORDABLE, j->done);
+	return n > 0 && (size_t)n < sizeof buf ? strdup(buf) : NULL;
 }
 
 /* Write the job's current status.json unless a newer one was written; a
@@ -290,8 +347,10 @@ lbd_job_persist(lbd_sched *s, job *j)
 	pthread_mutex_lock(&j->pmu);
 	pthread_mutex_lock(&s->mu);
 	text = lbd_job_status_text_locked(j);
-	ver = j->ver;
 	terminal = lbd_status_terminal(j->status);
+	if (text == NULL && terminal && !j->removed)
+		text = unrecordable_locked(s, j);
+	ver = j->ver;
 	pthread_mutex_unlock(&s->mu);
 	if (j->removed || ver <= j->written_ver) {
 		pthread_mutex_lock(&s->mu);

@@ -159,19 +159,54 @@ typedef struct recovered {
 static void
 read_status(lbd_sched *s, job *j, recovered *rec)
 {
-	char *text = lbd_store_job_read(s->store, j->id, "status.json", NULL);
-	json_t *doc = text ? json_loads(text, 0, NULL) : NULL;
 	char path[PATH_MAX];
+	json_error_t jerr;
+	lb_error rerr;
+	char *text;
+	json_t *doc;
 	const char *err;
 	lbd_status st;
+	int got;
 
+	lb_error_clear(&rerr);
+	text = lbd_store_job_read(s->store, j->id, "status.json", &rerr);
+	got = text != NULL;
+	doc = got ? json_loads(text, 0, &jerr) : NULL;
 	free(text);
+	if (!got &&
+	    (lbd_store_job_file_path(s->store, j->id, "status.json", path,
+				     sizeof path, NULL) != 0 ||
+	     !file_exists(path))) {
+		/* none yet: the daemon stopped as the job was submitted */
+		lbd_log("job %s: no status.json; queued again", j->id);
+		j->status = LBD_QUEUED;
+		j->created = lb_clock_real();
+		j->ver = 1;	/* written when recovery ends */
+		return;
+	}
 	if (!json_is_object(doc) ||
 	    lbd_status_parse(json_string_value(json_object_get(doc, "status")),
 			     &st) < 0) {
-		lbd_log("job %s: no readable status.json; queued again", j->id);
-		j->status = LBD_QUEUED;
-		j->created = lb_clock_real();
+		/* one there that cannot be read: what the job was is
+		 * unknown, so it is not run again (a status that breaks the
+		 * reading would break it at every start), and says why */
+		if (!got)
+			;	/* rerr says why */
+		else if (doc == NULL)
+			lb_error_set(&rerr, LB_EFORMAT, NULL,
+				     "not JSON: line %d, column %d: %s",
+				     jerr.line, jerr.column, jerr.text);
+		else
+			lb_error_set(&rerr, LB_EFORMAT, NULL,
+				     "no known \"status\"");
+		lb_error_prefix(&rerr, "status.json could not be read at restart (");
+		lb_error_set(&rerr, LB_EFORMAT, NULL,
+			     "%s); the job is marked failed and not run again",
+			     rerr.msg);
+		lbd_log("job %s: %s", j->id, rerr.msg);
+		j->status = LBD_FAILED;
+		j->created = j->finished = lb_clock_real();
+		j->error = strdup(rerr.msg);
 		j->ver = 1;	/* written when recovery ends */
 		json_decref(doc);
 		return;

@@ -5,16 +5,20 @@
 
 #include "server/sched/sched_int.h"
 
+#include "core/utf8.h"
+
 #include <stdlib.h>
 #include <string.h>
 
 /* ---- job views ---- */
 
-/* Copy of a string, or NULL for NULL; *bad set when it fails. */
+/* Copy of a string made valid UTF-8 (core/utf8.h), or NULL for NULL;
+ * *bad set when it fails. Every string of a view or an event comes
+ * through here, so the documents made of them can always be built. */
 static char *
 dup_or_null(const char *v, int *bad)
 {
-	char *d = v != NULL ? strdup(v) : NULL;
+	char *d = lb_utf8_dup(v);
 
 	*bad |= v != NULL && d == NULL;
 	return d;
