@@ -187,7 +187,8 @@ unit_tests = \
 	tests/unit/test_anim \
 	tests/unit/test_job \
 	tests/unit/test_store \
-	tests/unit/test_sched
+	tests/unit/test_sched \
+	tests/unit/test_utf8
 
 # exrgen: OpenEXR normal passes for the shell and integration tests
 check_PROGRAMS = tests/exrgen
@@ -219,6 +220,7 @@ tests_unit_test_png_SOURCES = tests/unit/test_png.c tests/unit/testutil.h
 tests_unit_test_exr_SOURCES = tests/unit/test_exr.c tests/unit/testutil.h \
 	tests/exr_write.h
 tests_unit_test_job_SOURCES = tests/unit/test_job.c tests/unit/testutil.h
+tests_unit_test_utf8_SOURCES = tests/unit/test_utf8.c tests/unit/testutil.h
 tests_unit_test_anim_SOURCES = tests/unit/test_anim.c tests/unit/testutil.h
 tests_unit_test_anim_CFLAGS = $(TEST_CFLAGS) $(WEBPDEMUX_CFLAGS)
 tests_unit_test_anim_LDADD = $(TEST_LIBS) $(WEBPDEMUX_LIBS)
@@ -242,6 +244,7 @@ tests_unit_test_sample_CFLAGS = $(TEST_CFLAGS)
 tests_unit_test_png_CFLAGS = $(TEST_CFLAGS)
 tests_unit_test_exr_CFLAGS = $(TEST_CFLAGS) $(EXR_CFLAGS)
 tests_unit_test_job_CFLAGS = $(TEST_CFLAGS)
+tests_unit_test_utf8_CFLAGS = $(TEST_CFLAGS)
 tests_unit_test_spec_LDADD = $(TEST_LIBS)
 tests_unit_test_separate_LDADD = $(TEST_LIBS)
 tests_unit_test_lighting_LDADD = $(TEST_LIBS)
@@ -256,6 +259,7 @@ tests_unit_test_sample_LDADD = $(TEST_LIBS)
 tests_unit_test_png_LDADD = $(TEST_LIBS)
 tests_unit_test_exr_LDADD = $(TEST_LIBS)
 tests_unit_test_job_LDADD = $(TEST_LIBS)
+tests_unit_test_utf8_LDADD = $(TEST_LIBS)
 
 cli_tests = tests/cli/test_cli.sh tests/cli/test_anim.sh tests/cli/test_manifest.sh \
 	tests/cli/test_inputs.sh

@@ -42,8 +42,8 @@ lb_error_set(lb_error *err, lb_errcode code, const char *field,
 		return -1;
 	err->code = code;
 	field = field ? field : "";
-	lb_utf8_clean(err->field, sizeof err->field, field,
-		      lb_utf8_cut(field, strnlen(field, sizeof err->field - 1)));
+	store_text(err->field, sizeof err->field, field, sizeof err->field,
+		   (int)strnlen(field, sizeof err->field));
 	va_start(ap, fmt);
 	r = vsnprintf(tmp, sizeof tmp, fmt, ap);
 	va_end(ap);

@@ -58,9 +58,10 @@ lb_utf8_cut(const char *str, size_t n)
 	if (i == 0)
 		return n;
 	i--;
-	need = s[i] >= 0xF0 ? 4 : s[i] >= 0xE0 ? 3 : s[i] >= 0xC0 ? 2 : 1;
-	/* a lead byte whose character runs past n: cut before it */
-	return s[i] >= 0xC0 && i + need > n ? i : n;
+	need = s[i] >= 0xF0 ? 4 : s[i] >= 0xE0 ? 3 : 2;
+	/* a lead byte whose character runs past n: cut before it (a byte
+	 * that leads nothing is left to the cleaning) */
+	return s[i] >= 0xC2 && s[i] <= 0xF4 && i + need > n ? i : n;
 }
 
 size_t
