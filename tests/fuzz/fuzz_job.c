@@ -5,7 +5,12 @@
  * and checked as an asset id of a real store). A refused document must say
  * why; an accepted one must survive lb_job_to_json and a second parse
  * unchanged (what `litblit render --dump-job` and the daemon's "spec"
- * field promise). */
+ * field promise). The same bytes are also a job's error, as a decoder
+ * writes one (lb_error_set of a message naming a file's layers) and as a
+ * raw string no one cleaned, through the daemon's status.json builder and
+ * its job document: both must be built, be JSON that jansson reads back,
+ * and hold the error as lb_utf8_clean made it (issue 23: a job whose error
+ * was cut inside a character vanished). */
 #include <config.h>
 
 #include "fuzz.h"
@@ -17,7 +22,10 @@
 #include <string.h>
 
 #include "cli/inputs.h"
+#include "core/utf8.h"
 #include "io/job.h"
+#include "server/api/api.h"
+#include "server/sched/sched_int.h"
 #include "server/store/store.h"
 
 /* The two assets the daemon mode knows. Their content is not a PNG (the
@@ -125,6 +133,96 @@ round_trip(const char *mode, lb_spec *spec, int require_inputs,
 	free(two);
 }
 
+/* The "error" of a status or job document text, which must be JSON. */
+static char *
+error_of(const char *what, const char *text)
+{
+	json_error_t jerr;
+	json_t *doc = text != NULL ? json_loads(text, 0, &jerr) : NULL;
+	const char *e;
+	char *copy;
+
+	if (text == NULL)
+		fz_fail("%s: not built", what);
+	if (doc == NULL)
+		fz_fail("%s: jansson cannot read it back: %s\n%s", what, jerr.text,
+			text);
+	e = json_string_value(json_object_get(doc, "error"));
+	if (e == NULL)
+		fz_fail("%s: no error in\n%s", what, text);
+	copy = strdup(e);
+	json_decref(doc);
+	return copy;
+}
+
+/* The bytes (up to a NUL) as a failed job's error and warnings. */
+static void
+job_error(const uint8_t *data, size_t size)
+{
+	char id[LBD_JOB_ID_LEN + 1], *raw, *want, *text, *got;
+	lbd_job_view v;
+	lb_error err;
+	lb_spec spec;
+	json_t *doc;
+	job *j;
+
+	if (size > 4 * LB_ERROR_MSG_MAX)
+		size = 4 * LB_ERROR_MSG_MAX;
+	if ((raw = malloc(size + 1)) == NULL)
+		fz_fail("out of memory");
+	memcpy(raw, data, size);
+	raw[size] = '\0';
+
+	/* as a decoder writes it: valid, cut between characters */
+	lb_error_clear(&err);
+	lb_error_set(&err, LB_EFORMAT, raw, "no layer (layers: %s)", raw);
+	if (!lb_utf8_valid(err.msg, strlen(err.msg)) ||
+	    !lb_utf8_valid(err.field, strlen(err.field)))
+		fz_fail("lb_error_set left invalid UTF-8: %s", err.msg);
+	lb_error_prefix(&err, "%s: ", raw);
+	if (!lb_utf8_valid(err.msg, strlen(err.msg)))
+		fz_fail("lb_error_prefix left invalid UTF-8: %s", err.msg);
+
+	/* as raw bytes in a failed job's record */
+	memset(id, 'a', LBD_JOB_ID_LEN);
+	id[LBD_JOB_ID_LEN] = '\0';
+	lb_spec_init(&spec);
+	if ((j = lbd_job_new(id, &spec)) == NULL)
+		fz_fail("lbd_job_new: out of memory");
+	j->status = LBD_FAILED;
+	j->created = j->finished = 1.5e9;
+	j->error = strdup(raw);
+	j->warnings = strdup(raw);
+	want = lb_utf8_dup(raw);
+	if (j->error == NULL || j->warnings == NULL || want == NULL)
+		fz_fail("out of memory");
+	text = lbd_job_status_text_locked(j);
+	got = error_of("status.json", text);
+	if (strcmp(got, want) != 0)
+		fz_fail("status.json: error %s, not %s", got, want);
+	free(text);
+	free(got);
+
+	/* the job document of GET /api/v1/jobs/{id}, from a raw view */
+	memset(&v, 0, sizeof v);
+	memcpy(v.id, id, sizeof v.id);
+	v.name = raw;
+	v.status = LBD_FAILED;
+	v.error = raw;
+	v.warnings = raw;
+	doc = lbd_api_job_doc(&v);
+	text = doc != NULL ? json_dumps(doc, JSON_COMPACT) : NULL;
+	json_decref(doc);
+	got = error_of("the job document", text);
+	if (strcmp(got, want) != 0)
+		fz_fail("the job document: error %s, not %s", got, want);
+	free(text);
+	free(got);
+	free(want);
+	lbd_job_destroy(j);
+	free(raw);
+}
+
 int
 LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
@@ -136,6 +234,7 @@ LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 
 	if (store == NULL)
 		LLVMFuzzerInitialize(NULL, NULL);
+	job_error(data, size);
 
 	/* the CLI: litblit render JOB.json, references relative to it */
 	lb_error_clear(&err);

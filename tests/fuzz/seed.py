@@ -536,6 +536,14 @@ def job_seeds():
     }
     for name, text in broken.items():
         put("bad-" + name, text)
+    # as job errors (issue 23): a layer list cut inside a character, bytes
+    # of no character, a message of 3-byte characters longer than its slot
+    names = ", ".join("日本語の非常に長いレイヤーの名前その%02d" % i
+                      for i in range(12)).encode()
+    put("error-layers-cut", b"no layer (layers: N, " + names[:250] + b"...)")
+    put("error-stray-bytes", b"\xff\xfe \xc3( \xed\xa0\x80 \xf4\x90\x80\x80 "
+        b"\xc0\x80 \xe6\x97 ok \xe6\x97\xa5")
+    put("error-long", "存在しないレイヤー".encode() * 40 + b"\xe3\x83")
     return s
 
 

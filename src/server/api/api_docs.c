@@ -60,7 +60,8 @@ lbd_api_job_doc(const lbd_job_view *v)
 			bad |= json_array_append_new(frames, o);
 		}
 		bad |= json_object_set_new(doc, "id", json_string(v->id));
-		bad |= json_object_set_new(doc, "name", json_string(v->name));
+		bad |= json_object_set_new(doc, "name", lbd_json_text(v->name ?
+					   v->name : "", v->name ? strlen(v->name) : 0));
 		bad |= json_object_set_new(doc, "status",
 					   json_string(v->deleting ? "deleting" :
 						       lbd_status_name(v->status)));
@@ -70,8 +71,8 @@ lbd_api_job_doc(const lbd_job_view *v)
 		bad |= json_object_set_new(doc, "started_at", time_doc(v->started));
 		bad |= json_object_set_new(doc, "finished_at",
 					   time_doc(v->finished));
-		bad |= json_object_set_new(doc, "error", v->error ?
-					   json_string(v->error) : json_null());
+		bad |= json_object_set_new(doc, "error", lbd_json_text(v->error,
+					   v->error ? strlen(v->error) : 0));
 		bad |= json_object_set_new(doc, "warnings",
 					   lbd_sched_warnings_json(v->warnings));
 		if (v->spec != NULL)
