@@ -34,19 +34,20 @@ int
 lb_error_set(lb_error *err, lb_errcode code, const char *field,
 	     const char *fmt, ...)
 {
-	char tmp[LB_ERROR_MSG_MAX];
+	char tmp[LB_ERROR_MSG_MAX], f[LB_ERROR_FIELD_MAX];
 	va_list ap;
 	int r;
 
 	if (err == NULL)
 		return -1;
-	err->code = code;
+	/* into locals first: an argument may be err's own field or msg */
 	field = field ? field : "";
-	store_text(err->field, sizeof err->field, field, sizeof err->field,
-		   (int)strnlen(field, sizeof err->field));
+	store_text(f, sizeof f, field, sizeof f, (int)strnlen(field, sizeof f));
 	va_start(ap, fmt);
 	r = vsnprintf(tmp, sizeof tmp, fmt, ap);
 	va_end(ap);
+	err->code = code;
+	memcpy(err->field, f, sizeof f);
 	if (r < 0)
 		snprintf(err->msg, sizeof err->msg, "unformattable error");
 	else
