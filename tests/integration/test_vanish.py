@@ -128,6 +128,7 @@ def vanish(d, cli, tmp):
     doc = r.try_json() or {}
     R.check(r.status == 200, "GET job: 200, not 404", r)
     err = doc.get("error") or ""
+    lt.note("its error: %r" % err)
     R.check(doc.get("status") == "failed", "the job ends failed",
             doc.get("status"))
     R.check(('no layer "%s"' % WANT) in err and "(layers: N, " in err and
@@ -186,29 +187,43 @@ def restart(d, jid, err):
 
 def damaged(d, cli, tmp):
     ex, nm = lt.sample_pngs(cli, os.path.join(tmp, "small"), 16)
-    jid = d.submit({"exemplar": d.upload_id(ex), "normals": d.upload_id(nm),
-                    "frames": 1})
-    d.wait_job(jid, timeout=120)
+    exid, nmid = d.upload_id(ex), d.upload_id(nm)
+    # not JSON (and not UTF-8); a NUL byte, which the store refuses to read
+    bad = {"bytes": b'{"status": "runn\xff\xfe',
+           "NUL": b'{"status": "failed"}\n\0'}
+    jids = {}
+    for what in bad:
+        jids[what] = d.submit({"exemplar": exid, "normals": nmid,
+                               "frames": 1})
+        d.wait_job(jids[what], timeout=120)
     d.stop()
-    path = os.path.join(d.state_dir, "jobs", jid, "status.json")
-    with open(path, "wb") as f:
-        f.write(b'{"status": "runn\xff\xfe')
+    for what, data in bad.items():
+        with open(os.path.join(d.state_dir, "jobs", jids[what],
+                               "status.json"), "wb") as f:
+            f.write(data)
     d.start()
-    r = d.request("GET", "/api/v1/jobs/" + jid)
-    doc = r.try_json() or {}
-    e = doc.get("error") or ""
-    R.check(r.status == 200 and doc.get("status") == "failed" and
-            "status.json" in e and "restart" in e,
-            "a status.json damaged while the daemon was down: the job comes "
-            "back failed, its error saying so", (r.status, doc))
+    errs = {}
+    for what, jid in jids.items():
+        r = d.request("GET", "/api/v1/jobs/" + jid)
+        doc = r.try_json() or {}
+        e = errs[what] = doc.get("error") or ""
+        R.check(r.status == 200 and doc.get("status") == "failed" and
+                "status.json could not be read at restart" in e and
+                "not run again" in e and d.state_dir not in e,
+                "a status.json damaged (%s) while the daemon was down: the "
+                "job comes back failed, its error saying so (no path)"
+                % what, (r.status, doc.get("status"), e))
+    lt.note("their errors: %r" % errs)
     d.stop()
     d.start()
-    doc = d.job(jid)
-    R.check(doc.get("status") == "failed" and doc.get("error") == e and
-            log_text(d).count(("job %s: " % jid).encode() +
-                              b"status.json") == 1,
-            "... and stays so at the next restart, written, not re-read as "
-            "damaged", doc)
+    for what, jid in jids.items():
+        doc = d.job(jid)
+        R.check(doc.get("status") == "failed" and
+                doc.get("error") == errs[what] and
+                log_text(d).count(("job %s: " % jid).encode() +
+                                  b"status.json could not") == 1,
+                "... (%s) and stays so at the next restart, written, not "
+                "re-read as damaged" % what, doc)
 
 
 def body(exe, cli, tmp):

@@ -190,15 +190,21 @@ read_status(lbd_sched *s, job *j, recovered *rec)
 		/* one there that cannot be read: what the job was is
 		 * unknown, so it is not run again (a status that breaks the
 		 * reading would break it at every start), and says why */
-		if (!got)
-			;	/* rerr says why */
-		else if (doc == NULL)
+		if (!got) {
+			/* the log says why; the client, who is not shown
+			 * paths in the state dir, what kind of failure */
+			lbd_log("job %s: status.json: %s", j->id, rerr.msg);
+			lb_error_set(&rerr, rerr.code, NULL,
+				     "a read error (%s)",
+				     lb_errcode_name(rerr.code));
+		} else if (doc == NULL) {
 			lb_error_set(&rerr, LB_EFORMAT, NULL,
 				     "not JSON: line %d, column %d: %s",
 				     jerr.line, jerr.column, jerr.text);
-		else
+		} else {
 			lb_error_set(&rerr, LB_EFORMAT, NULL,
 				     "no known \"status\"");
+		}
 		lb_error_prefix(&rerr, "status.json could not be read at restart (");
 		lb_error_set(&rerr, LB_EFORMAT, NULL,
 			     "%s); the job is marked failed and not run again",
