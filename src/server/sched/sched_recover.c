@@ -194,8 +194,7 @@ read_status(lbd_sched *s, job *j, recovered *rec)
 			/* the log says why; the client, who is not shown
 			 * paths in the state dir, what kind of failure */
 			lbd_log("job %s: status.json: %s", j->id, rerr.msg);
-			lb_error_set(&rerr, rerr.code, NULL,
-				     "a read error (%s)",
+			lb_error_set(&rerr, rerr.code, NULL, "%s error",
 				     lb_errcode_name(rerr.code));
 		} else if (doc == NULL) {
 			lb_error_set(&rerr, LB_EFORMAT, NULL,
