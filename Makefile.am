@@ -7,6 +7,7 @@ noinst_LTLIBRARIES = libcore.la libio.la
 # src/core: the method on in-memory buffers; no I/O, no globals, no threads.
 libcore_la_SOURCES = \
 	src/core/error.c src/core/error.h \
+	src/core/utf8.c src/core/utf8.h \
 	src/core/image.c src/core/image.h \
 	src/core/spec.c src/core/spec.h \
 	src/core/guide.c src/core/guide.h \
@@ -187,7 +188,8 @@ unit_tests = \
 	tests/unit/test_anim \
 	tests/unit/test_job \
 	tests/unit/test_store \
-	tests/unit/test_sched
+	tests/unit/test_sched \
+	tests/unit/test_utf8
 
 # exrgen: OpenEXR normal passes for the shell and integration tests
 check_PROGRAMS = tests/exrgen
@@ -219,6 +221,7 @@ tests_unit_test_png_SOURCES = tests/unit/test_png.c tests/unit/testutil.h
 tests_unit_test_exr_SOURCES = tests/unit/test_exr.c tests/unit/testutil.h \
 	tests/exr_write.h
 tests_unit_test_job_SOURCES = tests/unit/test_job.c tests/unit/testutil.h
+tests_unit_test_utf8_SOURCES = tests/unit/test_utf8.c tests/unit/testutil.h
 tests_unit_test_anim_SOURCES = tests/unit/test_anim.c tests/unit/testutil.h
 tests_unit_test_anim_CFLAGS = $(TEST_CFLAGS) $(WEBPDEMUX_CFLAGS)
 tests_unit_test_anim_LDADD = $(TEST_LIBS) $(WEBPDEMUX_LIBS)
@@ -242,6 +245,7 @@ tests_unit_test_sample_CFLAGS = $(TEST_CFLAGS)
 tests_unit_test_png_CFLAGS = $(TEST_CFLAGS)
 tests_unit_test_exr_CFLAGS = $(TEST_CFLAGS) $(EXR_CFLAGS)
 tests_unit_test_job_CFLAGS = $(TEST_CFLAGS)
+tests_unit_test_utf8_CFLAGS = $(TEST_CFLAGS)
 tests_unit_test_spec_LDADD = $(TEST_LIBS)
 tests_unit_test_separate_LDADD = $(TEST_LIBS)
 tests_unit_test_lighting_LDADD = $(TEST_LIBS)
@@ -256,6 +260,7 @@ tests_unit_test_sample_LDADD = $(TEST_LIBS)
 tests_unit_test_png_LDADD = $(TEST_LIBS)
 tests_unit_test_exr_LDADD = $(TEST_LIBS)
 tests_unit_test_job_LDADD = $(TEST_LIBS)
+tests_unit_test_utf8_LDADD = $(TEST_LIBS)
 
 cli_tests = tests/cli/test_cli.sh tests/cli/test_anim.sh tests/cli/test_manifest.sh \
 	tests/cli/test_inputs.sh
@@ -268,12 +273,9 @@ integration_tests = tests/integration/test_api.py tests/integration/test_securit
 	tests/integration/test_preview.py tests/integration/test_export.py \
 	tests/integration/test_trust.py tests/integration/test_inputs.py \
 	tests/integration/test_owner.py tests/integration/test_upload_verify.py \
-	tests/integration/test_deadlines.py \
-	tests/integration/test_systemd.sh
-# per-client shares of the global queues (issue 23)
-integration_tests += tests/integration/test_shares.py
-integration_tests += tests/integration/test_exr_bombs.py
-integration_tests += tests/integration/test_cost.py
+	tests/integration/test_deadlines.py tests/integration/test_shares.py \
+	tests/integration/test_exr_bombs.py tests/integration/test_cost.py \
+	tests/integration/test_vanish.py tests/integration/test_systemd.sh
 # Tests that need the machine to themselves: valgrind runs all of a
 # program's threads on one core, and the soak loads the daemon with clients
 # on both. `make check` runs them after the parallel part, one at a time
