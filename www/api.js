@@ -144,8 +144,11 @@ export function postForm(url, form, onProgress) {
 
 // One file as an asset (POST /api/v1/assets) with its Content-Type;
 // resolves to the asset document ({id, type, width, height, ...}).
-export function postAsset(blob, type, onProgress) {
-  return postWithProgress('/api/v1/assets', blob, { 'Content-Type': type }, onProgress);
+// `purpose` "normals" has the daemon refuse a file with no normal layer
+// at once (422 no_normal_layer) rather than at render.
+export function postAsset(blob, type, onProgress, purpose) {
+  const url = '/api/v1/assets' + (purpose ? `?purpose=${encodeURIComponent(purpose)}` : '');
+  return postWithProgress(url, blob, { 'Content-Type': type }, onProgress);
 }
 
 // Whether the daemon still holds an asset (HEAD, the cheap question).

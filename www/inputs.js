@@ -220,7 +220,7 @@ export class Inputs {
     let doc;
     try {
       doc = await postAsset(file, EXR_TYPE, (loaded, total) =>
-        say(`Uploading ${what} to check it: ${formatBytes(loaded)} of ${formatBytes(total)}…`));
+        say(`Uploading ${what} to check it: ${formatBytes(loaded)} of ${formatBytes(total)}…`), 'normals');
     } catch (err) {
       throw new Error(prefix + err.message);
     }
