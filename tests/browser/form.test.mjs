@@ -150,7 +150,7 @@ try {
   page.on('request', (req) => {
     if (req.method() !== 'POST') return;
     const u = req.url().replace(base, '');
-    if (u === '/api/v1/assets') assetPosts.push({ type: req.headers()['content-type'] || '', req });
+    if (u.split('?')[0] === '/api/v1/assets') assetPosts.push({ type: req.headers()['content-type'] || '', url: u, req });
     if (u === '/api/v1/jobs') jobPosts.push({ body: req.postDataBuffer() || Buffer.alloc(0), req });
   });
   // the animations the page asks for, each once a phase
@@ -675,7 +675,7 @@ try {
     };
     const shownWarnings = () => page.locator('#warnings .warning-text').allInnerTexts();
     let dxAsset = null;
-    const exrReady = await check('an OpenEXR normal map chosen: uploaded as image/x-exr, its name and the daemon\'s size shown instead of a preview', async () => {
+    const exrReady = await check('an OpenEXR normal map chosen: uploaded as image/x-exr with ?purpose=normals, its name and the daemon\'s size shown instead of a preview', async () => {
       await page.goto(base + '/');
       await page.waitForFunction(() => document.querySelector('#frames')?.value !== ''
         && document.querySelector('#guide-y')?.options.length > 0, null, { timeout: WAIT });
@@ -692,6 +692,8 @@ try {
       const posts = assetPosts.slice(before).filter((p) => p.type !== 'image/png');
       if (posts.length !== 1) return `${posts.length} POST /api/v1/assets for one EXR`;
       if (posts[0].type !== 'image/x-exr') return `the EXR went up as Content-Type "${posts[0].type}"`;
+      // as a normal map: one without a normal layer is refused at once
+      if (!/[?&]purpose=normals(&|$)/.test(posts[0].url)) return `the EXR went up as ${posts[0].url}, not ?purpose=normals`;
       const resp = await posts[0].req.response();
       if (!resp || (resp.status() !== 201 && resp.status() !== 200)) return `POST /api/v1/assets answered ${resp && resp.status()}`;
       // the asset id is the SHA-256 of the bytes; the size is normals.png's
