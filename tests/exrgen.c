@@ -38,7 +38,7 @@
 static int
 bomb(const char *kind, const char *out)
 {
-	static char names[1100][8];
+	static char names[1100][16];	/* "c%04d" of any int fits */
 	static tx_chan ch[1100];
 	static unsigned char junk[72 << 10];
 	static const struct {

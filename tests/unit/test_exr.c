@@ -725,7 +725,7 @@ test_levels(void **state)
 static tx_chan *
 many_channels(int n, int half, int rgb)
 {
-	static char names[1100][8];
+	static char names[1100][16];	/* "c%04d" of any int fits */
 	static tx_chan ch[1100];
 
 	assert_true(n <= 1100);
