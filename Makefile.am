@@ -318,7 +318,7 @@ EXTRA_DIST += $(farm_tests) $(farm_templates)
 EXTRA_DIST += tests/cli/exr_foreign.py tests/cli/exr_blender_scene.py tests/cli/exr_env.sh
 EXTRA_DIST += $(blender_tests) tests/blender/scene.py tests/blender/check.py \
 	tests/blender/lbimg.py tests/blender/restore.py tests/blender/addon.py \
-	tests/blender/ui.py tests/blender/hostile.py etc/blender/litblit_blender.py etc/blender/README.md \
+	tests/blender/ui.py tests/blender/hostile.py tests/blender/blender_env.sh etc/blender/litblit_blender.py etc/blender/README.md \
 	etc/blender/litblit_chunks.sh
 EXTRA_DIST += tests/integration/lbtest.py tests/integration/oas-3.1-schema.json
 EXTRA_DIST += doc/openapi.yaml scripts/openapi2c.py

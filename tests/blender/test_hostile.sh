@@ -19,25 +19,8 @@
 # Arguments: scenario names to run only those (and the good one).
 set -u
 here=$(cd "$(dirname "$0")" && pwd)
-: "${top_srcdir:=$(cd "$here/../.." && pwd)}"
-ADDON=$top_srcdir/etc/blender/litblit_blender.py
-skip() { echo "SKIP: $*"; exit 77; }
-command -v python3 >/dev/null 2>&1 || skip "python3 is missing"
+. "$here/blender_env.sh"
 command -v timeout >/dev/null 2>&1 || skip "timeout (coreutils) is missing"
-[ -f "$ADDON" ] || { echo "not ok - no add-on at $ADDON"; exit 1; }
-SLOW=${LB_TEST_SLOW:-1}
-case "$SLOW" in '' | *[!0-9]*) SLOW=1 ;; esac
-if ! command -v blender >/dev/null 2>&1; then
-	[ "$(id -u)" -eq 0 ] && command -v apt-get >/dev/null 2>&1 ||
-		skip "blender is not installed and this is not root with apt-get (apt-get install blender)"
-	echo "# installing blender (apt-get)"
-	export DEBIAN_FRONTEND=noninteractive
-	apt-get install -y -qq -o DPkg::Lock::Timeout=600 blender >/dev/null 2>&1 ||
-		{ apt-get update -qq -o DPkg::Lock::Timeout=600 >/dev/null 2>&1 &&
-		  apt-get install -y -qq -o DPkg::Lock::Timeout=600 blender >/dev/null 2>&1; }
-	command -v blender >/dev/null 2>&1 ||
-		skip "blender is missing and could not be installed (Debian package blender)"
-fi
 
 T=$(mktemp -d) || exit 99
 T=$(cd "$T" && pwd -P)

@@ -265,8 +265,9 @@ to_hex(const unsigned char *b, size_t n, char *out)
 	out[2 * n] = '\0';
 }
 
-static int
-asset_file(const lbd_store *s, const char *hex, char *path, size_t cap)
+int
+lbd_store_asset_file(const lbd_store *s, const char *hex, char *path,
+		     size_t cap)
 {
 	return lbd_store_fmt_path(path, cap, "%s/%s.png", s->assets, hex);
 }
@@ -311,7 +312,7 @@ lbd_store_put_asset(lbd_store *s, const void *buf, size_t len,
 
 	lbd_store_asset_id(buf, len, id);
 	memcpy(hex, id + ASSET_PREFIX_LEN, HEX_LEN + 1);
-	if (asset_file(s, hex, path, sizeof path) < 0)
+	if (lbd_store_asset_file(s, hex, path, sizeof path) < 0)
 		return lb_error_set(err, LB_EIO, NULL, "asset path too long");
 	if (stat(path, &st) == 0 && S_ISREG(st.st_mode) &&
 	    (uintmax_t)st.st_size == (uintmax_t)len) {
@@ -335,7 +336,7 @@ lbd_store_asset_path(const lbd_store *s, const char *id, char *path,
 	if (!lbd_store_asset_id_ok(id))
 		return lb_error_set(err, LB_EINVAL, NULL,
 				    "not an asset id (expected sha256:<64 lowercase hex digits>)");
-	if (asset_file(s, id + ASSET_PREFIX_LEN, path, cap) < 0)
+	if (lbd_store_asset_file(s, id + ASSET_PREFIX_LEN, path, cap) < 0)
 		return lb_error_set(err, LB_EINVAL, NULL,
 				    "asset path does not fit %zu bytes", cap);
 	return 0;

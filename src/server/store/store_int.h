@@ -53,6 +53,11 @@ void lbd_store_uncount(lbd_store *s, uint64_t bytes);
  * nothing here sees grow. */
 int lbd_store_uncounted(const char *name);
 
+/* The file of the asset with SHA-256 `hex` (64 digits): 0, or -1 when
+ * the path is longer than cap. */
+int lbd_store_asset_file(const lbd_store *s, const char *hex, char *path,
+			 size_t cap);
+
 /* snprintf into a fixed buffer; -1 when it does not fit. */
 int lbd_store_fmt_path(char *buf, size_t cap, const char *fmt, ...)
 	__attribute__((format(printf, 3, 4)));

@@ -166,8 +166,7 @@ lbd_store_owners_sweep(lbd_store *s, int min_age_s)
 
 		if (strlen(de->d_name) != HEX_LEN ||
 		    !lbd_store_hex_ok(de->d_name, HEX_LEN) ||
-		    lbd_store_fmt_path(asset, sizeof asset, "%s/%s.png",
-				       s->assets, de->d_name) < 0 ||
+		    lbd_store_asset_file(s, de->d_name, asset, sizeof asset) < 0 ||
 		    lstat(asset, &st) == 0 || errno != ENOENT ||
 		    lbd_store_fmt_path(p, sizeof p, "%s/%s", s->owners,
 				       de->d_name) < 0 ||
