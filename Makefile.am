@@ -104,6 +104,7 @@ libsched_la_SOURCES = \
 	src/server/sched/sched_check.c src/server/sched/sched_fair.c \
 	src/server/sched/sched_assets.c src/server/sched/preview.c \
 	src/server/sched/preview.h \
+	src/server/sched/pool.c src/server/sched/pool.h \
 	src/server/sched/verify.c src/server/sched/verify.h \
 	src/server/sched/sched_job.c src/server/sched/sched_work.c \
 	src/server/sched/sched_recover.c src/server/sched/sched_slurm.c \

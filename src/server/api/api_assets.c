@@ -310,9 +310,9 @@ lbd_api_checks_run(lbd_request *r, lbd_check *items, size_t n,
 	}
 	c->conn = r->conn;
 	c->vr.run = checks_run;
-	c->vr.done = checks_done;
-	c->vr.ctx = c;
-	lbd_auth_client(r, c->vr.client, sizeof c->vr.client);
+	c->vr.task.done = checks_done;
+	c->vr.task.ctx = c;
+	lbd_auth_client(r, c->vr.task.client, sizeof c->vr.task.client);
 	atomic_store(&c->state, CHECKS_RUNNING);
 	/* suspended before the pool can resume it */
 	MHD_suspend_connection(r->conn);

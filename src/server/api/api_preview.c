@@ -205,8 +205,8 @@ lbd_api_preview_post(lbd_request *r)
 	r->priv = c;
 	r->priv_free = call_free;
 	c->conn = r->conn;
-	c->req.done = call_done;
-	c->req.ctx = c;
+	c->req.task.done = call_done;
+	c->req.task.ctx = c;
 	atomic_store(&c->state, CALL_RENDERING);
 	/* suspended before the previewer can resume it */
 	MHD_suspend_connection(r->conn);

@@ -1,5 +1,6 @@
-/* litblitd's previewer (preview.h): its threads, its queue of at most
- * max_previews requests, and the LRU cache of prepared previews. */
+/* litblitd's previewer (preview.h): a thread pool (pool.h) of
+ * max_previews threads and places whose tasks are previews, and the LRU
+ * cache of prepared previews. */
 #include "server/sched/sched_int.h"
 #include "server/sched/preview.h"
 
@@ -18,14 +19,8 @@ typedef struct entry {
 struct lbd_previewer {
 	lbd_store *store;
 	lbd_config cfg;
-	pthread_mutex_t mu;
-	pthread_cond_t cv;		/* work queued, a request done, stop */
-	lbd_preview_req **queue;	/* max_previews slots */
-	int nq, busy;			/* queued; taken and not yet done */
-	int pending;			/* taken, `done` not yet returned */
-	int stopping, draining;
-	pthread_t *threads;
-	int nthreads;
+	lbd_pool *pool;
+	pthread_mutex_t mu;		/* the cache, st */
 	entry *head, *tail;
 	size_t bytes, nentries;
 	lbd_preview_stats st;
@@ -228,9 +223,16 @@ prepare(lbd_previewer *pv, const lbd_preview_req *req, const char *key,
 	return e;
 }
 
+/* A preview on a pool thread; its deadline (preview_timeout) starts
+ * now. The drain's flag is not polled: a preview is short, and the
+ * daemon waits for it. */
 static void
-run(lbd_previewer *pv, lbd_preview_req *req)
+run(void *owner, lbd_pool_task *t, const atomic_int *drained)
 {
+	lbd_previewer *pv = owner;
+	lbd_preview_req *req = (lbd_preview_req *)((char *)t -
+						   offsetof(lbd_preview_req, task));
+	(void)drained;
 	char key[LBD_ASSET_ID_LEN + 1];
 	lb_raster *r = NULL;
 	double t0 = lb_clock_mono(), t1;
@@ -300,38 +302,6 @@ out:
 	pthread_mutex_unlock(&pv->mu);
 }
 
-static void *
-worker(void *arg)
-{
-	lbd_previewer *pv = arg;
-
-	pthread_mutex_lock(&pv->mu);
-	for (;;) {
-		lbd_preview_req *req;
-
-		while (pv->nq == 0 && !pv->stopping)
-			pthread_cond_wait(&pv->cv, &pv->mu);
-		if (pv->nq == 0)
-			break;
-		req = pv->queue[0];
-		memmove(pv->queue, pv->queue + 1,
-			(size_t)(--pv->nq) * sizeof *pv->queue);
-		pthread_mutex_unlock(&pv->mu);
-		run(pv, req);
-		/* the slot is free before the client hears back, so its next
-		 * request finds room */
-		pthread_mutex_lock(&pv->mu);
-		pv->busy--;
-		pthread_mutex_unlock(&pv->mu);
-		req->done(req->ctx);	/* req is the caller's again */
-		pthread_mutex_lock(&pv->mu);
-		pv->pending--;
-		pthread_cond_broadcast(&pv->cv);
-	}
-	pthread_mutex_unlock(&pv->mu);
-	return NULL;
-}
-
 /* ---- life cycle ---- */
 
 lbd_previewer *
@@ -340,27 +310,21 @@ lbd_previewer_new(lbd_store *store, const lbd_config *cfg, lb_error *err)
 	lbd_previewer *pv = calloc(1, sizeof *pv);
 	int n = cfg->max_previews;
 
-	if (pv == NULL || n < 1 ||
-	    (pv->queue = calloc((size_t)n, sizeof *pv->queue)) == NULL ||
-	    (pv->threads = calloc((size_t)n, sizeof *pv->threads)) == NULL) {
-		if (pv != NULL)
-			free(pv->queue);
-		free(pv);
+	if (pv == NULL) {
 		lb_error_nomem(err, "previewer");
 		return NULL;
 	}
 	pv->store = store;
 	pv->cfg = *cfg;
 	pthread_mutex_init(&pv->mu, NULL);
-	pthread_cond_init(&pv->cv, NULL);
-	for (int i = 0; i < n; i++) {
-		if (pthread_create(&pv->threads[i], NULL, worker, pv) != 0) {
-			lb_error_set(err, LB_EIO, NULL,
-				     "cannot start preview thread %d", i + 1);
-			lbd_previewer_free(pv);
-			return NULL;
-		}
-		pv->nthreads++;
+	/* one client may have every place: the form keeps two previews in
+	 * flight while the light is dragged, and preview_timeout bounds
+	 * each */
+	if ((pv->pool = lbd_pool_new("preview", n, n, n, run, pv, err)) ==
+	    NULL) {
+		pthread_mutex_destroy(&pv->mu);
+		free(pv);
+		return NULL;
 	}
 	return pv;
 }
@@ -368,36 +332,27 @@ lbd_previewer_new(lbd_store *store, const lbd_config *cfg, lb_error *err)
 int
 lbd_previewer_submit(lbd_previewer *pv, lbd_preview_req *req, lb_error *err)
 {
-	int rc = 0;
+	int why = lbd_pool_submit(pv->pool, &req->task), running, queued;
 
+	if (why == LBD_POOL_TAKEN)
+		return 0;
+	if (why == LBD_POOL_STOPPING)
+		return lb_error_set(err, LB_EIO, NULL,
+				    "the server is shutting down");
 	pthread_mutex_lock(&pv->mu);
-	if (pv->stopping || pv->draining) {
-		rc = lb_error_set(err, LB_EIO, NULL, "the server is shutting down");
-	} else if (pv->busy >= pv->cfg.max_previews) {
-		pv->st.refused++;
-		rc = lb_error_set(err, LB_ELIMIT, NULL,
-				  "%d previews are rendering (max_previews); retry in a moment",
-				  pv->busy);
-	} else {
-		pv->queue[pv->nq++] = req;
-		pv->busy++;
-		pv->pending++;
-		pthread_cond_signal(&pv->cv);
-	}
+	pv->st.refused++;
 	pthread_mutex_unlock(&pv->mu);
-	return rc;
+	lbd_pool_counts(pv->pool, &running, &queued);
+	return lb_error_set(err, LB_ELIMIT, NULL,
+			    "%d previews are rendering (max_previews); retry in a moment",
+			    running + queued);
 }
 
 void
 lbd_previewer_drain(lbd_previewer *pv)
 {
-	if (pv == NULL)
-		return;
-	pthread_mutex_lock(&pv->mu);
-	pv->draining = 1;
-	while (pv->pending > 0)
-		pthread_cond_wait(&pv->cv, &pv->mu);
-	pthread_mutex_unlock(&pv->mu);
+	if (pv != NULL)
+		lbd_pool_drain(pv->pool);
 }
 
 void
@@ -405,33 +360,27 @@ lbd_previewer_free(lbd_previewer *pv)
 {
 	if (pv == NULL)
 		return;
-	lbd_previewer_drain(pv);
-	pthread_mutex_lock(&pv->mu);
-	pv->stopping = 1;
-	pthread_cond_broadcast(&pv->cv);
-	pthread_mutex_unlock(&pv->mu);
-	for (int i = 0; i < pv->nthreads; i++)
-		pthread_join(pv->threads[i], NULL);
+	lbd_pool_free(pv->pool);
 	while (pv->head != NULL) {
 		entry *e = pv->head;
 
 		unlist(pv, e);
 		entry_unref(e);
 	}
-	pthread_cond_destroy(&pv->cv);
 	pthread_mutex_destroy(&pv->mu);
-	free(pv->threads);
-	free(pv->queue);
 	free(pv);
 }
 
 void
 lbd_previewer_stats(lbd_previewer *pv, lbd_preview_stats *out)
 {
+	int running, queued;
+
+	lbd_pool_counts(pv->pool, &running, &queued);
 	pthread_mutex_lock(&pv->mu);
 	*out = pv->st;
 	out->cache_bytes = pv->bytes;
 	out->cache_entries = pv->nentries;
-	out->busy = pv->busy;
+	out->busy = running + queued;
 	pthread_mutex_unlock(&pv->mu);
 }

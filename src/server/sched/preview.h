@@ -20,21 +20,22 @@
 #include "core/error.h"
 #include "core/spec.h"
 #include "server/conf.h"
+#include "server/sched/pool.h"
 #include "server/store/store.h"
 
 typedef struct lbd_previewer lbd_previewer;
 
 /* One preview asked for. The caller fills spec (asset ids as references;
- * the request takes its contents), frame and size, and `done`, which the
- * previewer calls from its thread once the result is in: then png/len
+ * the request takes its contents), frame and size, and task.done and
+ * task.ctx: done is called from the previewer's thread once the result
+ * is in: then png/len
  * (malloc'd, the caller frees) or err are set, with `cached` (the
  * preparation came from the cache) and the seconds it took. The previewer
  * touches the request no more once `done` was called. */
 typedef struct lbd_preview_req {
 	lb_spec spec;
 	int frame, size;
-	void (*done)(void *ctx);
-	void *ctx;
+	lbd_pool_task task;	/* done and ctx; no client: no share */
 	/* results */
 	unsigned char *png;
 	size_t len;

@@ -5,7 +5,8 @@
  * one more is refused (the caller answers 429). Each check runs under a
  * deadline of verify_timeout seconds from its start, handed to it as an
  * lb_cancel, whose flag is also raised when the daemon stops. The pool
- * knows nothing of what it checks: the caller gives the function. */
+ * (pool.h) knows nothing of what it checks: the caller gives the
+ * function. */
 #ifndef LBD_VERIFY_H
 #define LBD_VERIFY_H
 
@@ -14,20 +15,20 @@
 #include "core/cancel.h"
 #include "core/error.h"
 #include "server/conf.h"
+#include "server/sched/pool.h"
 
 typedef struct lbd_verifier lbd_verifier;
 
 /* One check asked for. The caller fills run (called on a pool thread
- * with the deadline; its return is the result: 0 accepted, -1 refused,
- * with the caller's own error in its ctx), done (called from the pool's
- * thread once run returned) and ctx. The pool sets timed_out (run
+ * with task.ctx and the deadline; its return is the result: 0 accepted,
+ * -1 refused, with the caller's own error in its ctx), task.done (called
+ * from the pool's thread once run returned), task.ctx and task.client
+ * (lbd_auth_client: its share). The verifier sets timed_out (run
  * stopped at the deadline: lb_cancel_check said so) and seconds; it
  * touches the request no more once `done` was called. */
 typedef struct lbd_verify_req {
 	int (*run)(void *ctx, const lb_cancel *cancel);
-	void (*done)(void *ctx);
-	void *ctx;
-	char client[80];	/* who asked (lbd_auth_client): its share */
+	lbd_pool_task task;	/* done, ctx (run's too) and the client */
 	/* results */
 	int rc;
 	int timed_out;
