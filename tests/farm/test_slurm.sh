@@ -77,7 +77,10 @@ fail=0; n=0
 ok() { n=$((n + 1)); echo "ok $n - $*"; }
 bad() { n=$((n + 1)); echo "not ok $n - $*"; fail=1; }
 logs() {
-	for f in "$T"/*.log; do echo "# --- $f"; tail -15 "$f" | sed 's/^/#   /'; done
+	for f in "$T"/*.log "$T"/*.out; do
+		[ -s "$f" ] || continue
+		echo "# --- $f"; tail -15 "$f" | sed 's/^/#   /'
+	done
 }
 
 # munge: a fresh key, a private socket
@@ -94,13 +97,13 @@ i=0; while [ ! -S "$SOCK" ] && [ $i -lt 50 ]; do sleep 0.1; i=$((i + 1)); done
 freeport() {
 	python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1])'
 }
-CPORT=$(freeport); DPORT=$(freeport)
-while [ "$DPORT" = "$CPORT" ]; do DPORT=$(freeport); done
 NODE=$(hostname -s)
 MEM=$(free -m | awk '/^Mem:/ { print int($2 / 2) }')
 mkdir -p "$T/state" "$T/spool"
 export SLURM_CONF="$T/slurm.conf"
-cat >"$SLURM_CONF" <<CONF
+# slurm.conf on two free ports; CPORT and DPORT are picked by start_cluster
+write_conf() {
+	cat >"$SLURM_CONF" <<CONF
 ClusterName=litblit
 SlurmctldHost=localhost(127.0.0.1)
 SlurmctldPort=$CPORT
@@ -133,21 +136,44 @@ MinJobAge=30
 NodeName=$NODE NodeAddr=127.0.0.1 CPUs=2 RealMemory=$MEM State=UNKNOWN
 PartitionName=test Nodes=ALL Default=YES MaxTime=INFINITE State=UP
 CONF
+}
 
-slurmctld -D -i -f "$SLURM_CONF" >"$T/slurmctld.out" 2>&1 &
-PIDS="$PIDS $!"
-slurmd -D -f "$SLURM_CONF" -N "$NODE" >"$T/slurmd.out" 2>&1 &
-PIDS="$PIDS $!"
-i=0; st=""
-while [ $i -lt 240 ]; do
-	st=$(sinfo -h -n "$NODE" -o %t 2>/dev/null)
-	case "$st" in idle*|mix*|alloc*) break ;; esac
-	sleep 0.5; i=$((i + 1))
-done
-case "$st" in
-idle*) ok "slurmctld on port $CPORT, slurmd on $DPORT: node $NODE idle" ;;
-*) bad "node not idle after 120 s (state '$st')"; logs; exit 1 ;;
-esac
+# Starts slurmctld and slurmd and waits for the node to be idle (a node
+# comes up in 2-5 s here; a loaded machine gets 120 s x LB_TEST_SLOW).
+# Returns 1 with the daemons stopped when it is not, so that one retry on
+# fresh ports can tell a port taken in between from a cluster that cannot
+# start.
+CTLD_PID="" SLURMD_PID=""
+start_cluster() {
+	CPORT=$(freeport); DPORT=$(freeport)
+	while [ "$DPORT" = "$CPORT" ]; do DPORT=$(freeport); done
+	write_conf
+	slurmctld -D -i -f "$SLURM_CONF" >>"$T/slurmctld.out" 2>&1 &
+	CTLD_PID=$!
+	slurmd -D -f "$SLURM_CONF" -N "$NODE" >>"$T/slurmd.out" 2>&1 &
+	SLURMD_PID=$!
+	PIDS="$PIDS $CTLD_PID $SLURMD_PID"
+	limit=$((240 * ${LB_TEST_SLOW:-1}))
+	i=0; st=""
+	while [ $i -lt $limit ]; do
+		st=$(sinfo -h -n "$NODE" -o %t 2>/dev/null)
+		case "$st" in idle*) return 0 ;; esac
+		kill -0 "$CTLD_PID" 2>/dev/null || { why="slurmctld exited"; break; }
+		kill -0 "$SLURMD_PID" 2>/dev/null || { why="slurmd exited"; break; }
+		why="node not idle after $((limit / 2)) s"
+		sleep 0.5; i=$((i + 1))
+	done
+	echo "# $why (state '$st'; sinfo: $(sinfo -h 2>&1 | head -2 | tr '\n' ' '))"
+	logs
+	kill "$CTLD_PID" "$SLURMD_PID" 2>/dev/null
+	wait "$CTLD_PID" "$SLURMD_PID" 2>/dev/null
+	return 1
+}
+if start_cluster || { echo "# once more on fresh ports"; start_cluster; }; then
+	ok "slurmctld on port $CPORT, slurmd on $DPORT: node $NODE idle"
+else
+	bad "the cluster did not come up twice: $why (state '$st')"; exit 1
+fi
 
 # the reference: a local render of the whole job
 "$LITBLIT" sample -o "$T/job" --size 96 >/dev/null || { bad "litblit sample"; exit 1; }

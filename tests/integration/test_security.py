@@ -451,9 +451,16 @@ def delete_running(d, tmp, cli):
     r = d.request("DELETE", "/api/v1/jobs/" + jid)
     R.check(r.status == 204, "DELETE of a job whose preparation runs: 204",
             r)
+    # the preparation polls the cancel, so it may have ended before the
+    # next request: "deleting" while it ends, or already gone, never the
+    # job as it was
     r = d.request("GET", "/api/v1/jobs/" + jid)
-    R.check(r.status == 200 and r.json()["status"] == "deleting",
-            "it reads deleting while its work in progress ends", r)
+    R.check((r.status == 200 and r.json()["status"] == "deleting") or
+            (r.status == 404 and
+             (r.try_json() or {}).get("error", {}).get("code") ==
+             "no_such_job"),
+            "it reads deleting while its work in progress ends (or is "
+            "gone already)", r)
     R.check(d.request("GET", "/healthz").status == 200,
             "the daemon answers meanwhile", "")
     jdir = os.path.join(d.state_dir, "jobs", jid)
