@@ -35,7 +35,8 @@ libcore_la_SOURCES = \
 libio_la_SOURCES = \
 	src/io/file.c src/io/file.h \
 	src/io/heap.c src/io/heap.h \
-	src/io/png.c src/io/png.h \
+	src/io/png_load.c src/io/png_save.c src/io/png_err.c \
+	src/io/png.h src/io/png_int.h \
 	src/io/exr.c src/io/exr.h \
 	src/io/map.c src/io/map.h \
 	src/io/job.c src/io/job.h \

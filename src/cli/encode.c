@@ -98,7 +98,7 @@ name_out(lb_error *err, const char *tmp, const char *out)
 }
 
 /* A frame file is read whole, as a regular file of at most this many
- * bytes (png.c's own bound). */
+ * bytes (png_load.c's own bound). */
 #define FRAME_FILE_MAX ((size_t)1 << 30)
 
 /* Frame `path` decoded. Opened without following a symbolic link and
