@@ -273,6 +273,28 @@ put_row(struct dec *d, int y, const unsigned char *src, size_t nsamp, int ch,
 	}
 }
 
+/* What the decode makes, for ch channels of nsamp samples a row. */
+static int
+dec_alloc(struct dec *d, int ch, size_t nsamp)
+{
+	if (d->keep == DEC_IMAGE) {
+		d->img = lb_image_new(d->hdr.w, d->hdr.h, ch, d->c.err);
+		if (d->img == NULL)
+			return -1;
+	} else if (d->keep == DEC_GUIDE) {
+		if (lb_guide_check_channels(ch, d->c.err) < 0)
+			return -1;
+		d->g = lb_guide_new(d->hdr.w, d->hdr.h, d->c.err);
+		if (d->g == NULL)
+			return -1;
+		d->g->has_alpha = ch == 4;
+		d->rowf = malloc(sizeof(float) * nsamp);
+		if (d->rowf == NULL)
+			return lb_error_nomem(d->c.err, "PNG rows");
+	}
+	return 0;
+}
+
 static int
 decode_run(struct dec *d)
 {
@@ -313,21 +335,8 @@ decode_run(struct dec *d)
 				    ch, depth, rowbytes);
 
 	/* Pixel memory, only now that the header has passed every check. */
-	if (d->keep == DEC_IMAGE) {
-		d->img = lb_image_new(d->hdr.w, d->hdr.h, ch, d->c.err);
-		if (d->img == NULL)
-			return -1;
-	} else if (d->keep == DEC_GUIDE) {
-		if (lb_guide_check_channels(ch, d->c.err) < 0)
-			return -1;
-		d->g = lb_guide_new(d->hdr.w, d->hdr.h, d->c.err);
-		if (d->g == NULL)
-			return -1;
-		d->g->has_alpha = ch == 4;
-		d->rowf = malloc(sizeof(float) * nsamp);
-		if (d->rowf == NULL)
-			return lb_error_nomem(d->c.err, "PNG rows");
-	}
+	if (dec_alloc(d, ch, nsamp) < 0)
+		return -1;
 	if (lb_size_mul(rowbytes, passes > 1 ? (size_t)d->hdr.h : 1, 1,
 			LB_IMAGE_MAX_BYTES, &rawbytes, d->c.err) < 0)
 		return -1;
