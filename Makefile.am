@@ -17,6 +17,7 @@ libcore_la_SOURCES = \
 	src/core/shrink.c src/core/shrink.h \
 	src/core/preview.c src/core/preview.h \
 	src/core/lighting.c src/core/lighting.h \
+	src/core/blur.c src/core/blur.h \
 	src/core/separate.c src/core/separate.h \
 	src/core/litsphere.c src/core/litsphere.h \
 	src/core/kmeans.c src/core/kmeans.h src/core/kmeans_int.h \

@@ -6,7 +6,7 @@
 #include <string.h>
 
 #include "kmeans.h"
-#include "separate.h"
+#include "blur.h"
 
 static void
 renormalise(const lb_guide *g, float *n)

@@ -52,19 +52,4 @@ void lb_exemplar_free(lb_exemplar *ex);
  * pixels where it blurs on cells. For pricing a job's preparation. */
 double lb_exemplar_blur_radius(int width, double sigma);
 
-/* Separable Gaussian blur of an interleaved float image in place,
- * clamp-to-edge, radius ceil(3 sigma_px). sigma_px <= 0 leaves it as is.
- * Returns 0, or -1 with `err` when scratch memory cannot be had. */
-int lb_gaussian_blur(lb_image *img, double sigma_px, lb_error *err);
-
-/* lb_gaussian_blur polling `stop` once a row of each pass: -1 with an
- * LB_ECANCELED err when it says stop (img then half blurred: the caller
- * discards it). */
-int lb_gaussian_blur_until(lb_image *img, double sigma_px,
-			   const lb_cancel *stop, lb_error *err);
-
-/* The normalised Gaussian kernel of sigma_px: *radius = ceil(3 sigma_px),
- * 2*radius+1 weights summing to 1. Caller frees. NULL with `err`. */
-float *lb_gaussian_kernel(double sigma_px, int *radius, lb_error *err);
-
 #endif

@@ -3,6 +3,7 @@
 
 #include "testutil.h"
 
+#include "core/blur.h"
 #include "core/separate.h"
 
 /* base + detail gives back the (filled) exemplar, for any sigma */
