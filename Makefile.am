@@ -4,7 +4,8 @@ AM_CFLAGS = $(LB_CFLAGS) $(WARN_CFLAGS)
 
 noinst_LTLIBRARIES = libcore.la libio.la
 
-# src/core: the method on in-memory buffers; no I/O, no globals, no threads.
+# src/core: the method on in-memory buffers; no I/O, no globals; no thread
+# outlives a call (prepare.c's second half is joined before it returns).
 libcore_la_SOURCES = \
 	src/core/error.c src/core/error.h \
 	src/core/utf8.c src/core/utf8.h \
@@ -29,13 +30,14 @@ libcore_la_SOURCES = \
 	src/core/layers.c src/core/layers.h \
 	src/core/transfer.c src/core/transfer.h \
 	src/core/plan.c src/core/plan.h \
+	src/core/prepare.c src/core/prepare.h \
+	src/core/heap.c src/core/heap.h \
 	src/core/sample_exemplar.c src/core/sample_golem.c src/core/sample.h
 
 # src/io: PNG (libpng), OpenEXR (OpenEXRCore), maps in either, the job
 # document (jansson), files.
 libio_la_SOURCES = \
 	src/io/file.c src/io/file.h \
-	src/io/heap.c src/io/heap.h \
 	src/io/png_load.c src/io/png_save.c src/io/png_err.c \
 	src/io/png.h src/io/png_int.h \
 	src/io/exr.c src/io/exr.h src/io/exr_int.h src/io/exr_header.c \
@@ -44,7 +46,6 @@ libio_la_SOURCES = \
 	src/io/job.c src/io/job.h \
 	src/io/job_dump.c \
 	src/io/manifest.c src/io/manifest.h \
-	src/io/prepare.c src/io/prepare.h \
 	src/io/anim_format.c src/io/anim.h \
 	src/io/anim.c src/io/anim_int.h \
 	src/io/anim_webp.c \

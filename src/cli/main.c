@@ -6,7 +6,7 @@
 #include <string.h>
 
 #include "cli/cli.h"
-#include "io/heap.h"
+#include "core/heap.h"
 
 void
 lb_cli_err(const char *fmt, ...)

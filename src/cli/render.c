@@ -1,4 +1,4 @@
-/* `litblit render`: the plan is prepared once (io/prepare.c: the exemplar
+/* `litblit render`: the plan is prepared once (core/prepare.c: the exemplar
  * and the map on two threads), then pool workers render frames
  * independently (a frame depends only on the job and its index, so the
  * bytes do not depend on the thread count or the range), each writing its
@@ -25,7 +25,7 @@
 #include "io/job.h"
 #include "io/manifest.h"
 #include "io/png.h"
-#include "io/prepare.h"
+#include "core/prepare.h"
 
 int
 lb_cli_frame_digits(int frames)

@@ -27,7 +27,7 @@
 #include "server/sched/sched.h"
 #include "server/store/store.h"
 #include "core/clock.h"
-#include "io/heap.h"
+#include "core/heap.h"
 
 #ifndef LBD_SYSCONFDIR
 #define LBD_SYSCONFDIR "/etc"

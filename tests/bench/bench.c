@@ -28,7 +28,7 @@
 #include "core/plan.h"
 #include "core/sample.h"
 #include "io/file.h"
-#include "io/heap.h"
+#include "core/heap.h"
 #include "io/anim.h"
 #include "io/exr.h"
 #include "io/png.h"

@@ -8,7 +8,7 @@
 #include <string.h>
 
 #include "core/spec.h"
-#include "io/heap.h"
+#include "core/heap.h"
 #include "server/api/api.h"
 
 enum MHD_Result

@@ -4,7 +4,7 @@
 #include "server/sched/sched_int.h"
 
 #include "core/inspect.h"
-#include "io/prepare.h"
+#include "core/prepare.h"
 
 /* "normals" for a one-map job, "normals[i]" for a sequence. */
 void

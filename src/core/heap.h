@@ -1,4 +1,8 @@
-/* Process-wide allocator policy for the programs that render frames. */
+/* Process-wide allocator policy for the programs that render frames (the
+ * CLI, the daemon, the bench): how the core's frame-sized buffers are
+ * best allocated. No I/O; in the core, the one layer every program
+ * reaches, and the one core file that touches the process (malloc's
+ * settings), only when a program's main calls it. */
 #ifndef LB_HEAP_H
 #define LB_HEAP_H
 

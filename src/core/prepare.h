@@ -3,14 +3,17 @@
  * for a one-map job, the map's (decode, lb_plan_add_map) on a thread of its
  * own, so that the frames wait for the slower half rather than for both.
  * The caller says where the inputs come from: the CLI reads files by path,
- * the daemon its stored assets. */
-#ifndef LB_IO_PREPARE_H
-#define LB_IO_PREPARE_H
+ * the daemon its stored assets; this file reads nothing itself. In the
+ * core, below both programs, because it is pure orchestration of the
+ * plan (plan.h) over the caller's decoders: the one core file that starts
+ * a thread, joined before it returns. */
+#ifndef LB_PREPARE_H
+#define LB_PREPARE_H
 
-#include "core/error.h"
-#include "core/guide.h"
-#include "core/image.h"
-#include "core/plan.h"
+#include "error.h"
+#include "guide.h"
+#include "image.h"
+#include "plan.h"
 
 /* The caller's decoders. Each fills only the err it is given and may run
  * at the same time as the other, on another thread. */

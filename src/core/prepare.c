@@ -1,7 +1,7 @@
 /* The two-thread preparation of a job's plan: the exemplar's half on the
  * calling thread, a one-map job's map half on a short-lived thread of its
  * own. */
-#include "io/prepare.h"
+#include "prepare.h"
 
 #include <pthread.h>
 #include <string.h>
