@@ -190,6 +190,8 @@ unit_tests = \
 	tests/unit/test_sample \
 	tests/unit/test_png \
 	tests/unit/test_exr \
+	tests/unit/test_map \
+	tests/unit/test_file \
 	tests/unit/test_anim \
 	tests/unit/test_job \
 	tests/unit/test_store \
@@ -225,6 +227,9 @@ tests_unit_test_sample_SOURCES = tests/unit/test_sample.c tests/unit/testutil.h
 tests_unit_test_png_SOURCES = tests/unit/test_png.c tests/unit/testutil.h
 tests_unit_test_exr_SOURCES = tests/unit/test_exr.c tests/unit/testutil.h \
 	tests/exr_write.h
+tests_unit_test_map_SOURCES = tests/unit/test_map.c tests/unit/testutil.h \
+	tests/exr_write.h
+tests_unit_test_file_SOURCES = tests/unit/test_file.c tests/unit/testutil.h
 tests_unit_test_job_SOURCES = tests/unit/test_job.c tests/unit/testutil.h
 tests_unit_test_utf8_SOURCES = tests/unit/test_utf8.c tests/unit/testutil.h
 tests_unit_test_anim_SOURCES = tests/unit/test_anim.c tests/unit/testutil.h
@@ -249,6 +254,8 @@ tests_unit_test_preview_CFLAGS = $(TEST_CFLAGS)
 tests_unit_test_sample_CFLAGS = $(TEST_CFLAGS)
 tests_unit_test_png_CFLAGS = $(TEST_CFLAGS)
 tests_unit_test_exr_CFLAGS = $(TEST_CFLAGS) $(EXR_CFLAGS)
+tests_unit_test_map_CFLAGS = $(TEST_CFLAGS) $(EXR_CFLAGS)
+tests_unit_test_file_CFLAGS = $(TEST_CFLAGS)
 tests_unit_test_job_CFLAGS = $(TEST_CFLAGS)
 tests_unit_test_utf8_CFLAGS = $(TEST_CFLAGS)
 tests_unit_test_spec_LDADD = $(TEST_LIBS)
@@ -264,6 +271,8 @@ tests_unit_test_preview_LDADD = $(TEST_LIBS)
 tests_unit_test_sample_LDADD = $(TEST_LIBS)
 tests_unit_test_png_LDADD = $(TEST_LIBS)
 tests_unit_test_exr_LDADD = $(TEST_LIBS)
+tests_unit_test_map_LDADD = $(TEST_LIBS)
+tests_unit_test_file_LDADD = $(TEST_LIBS)
 tests_unit_test_job_LDADD = $(TEST_LIBS)
 tests_unit_test_utf8_LDADD = $(TEST_LIBS)
 

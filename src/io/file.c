@@ -158,6 +158,40 @@ fail:
 	return -1;
 }
 
+int
+lb_file_read_head(const char *path, void *buf, size_t cap, size_t *len,
+		  lb_error *err)
+{
+	unsigned char *p = buf;
+	size_t n = 0;
+	int fd = open(path, O_RDONLY | O_CLOEXEC);
+
+	if (fd < 0)
+		return io_error(err, "open", path, errno);
+	while (n < cap) {
+		size_t want = cap - n > IO_CHUNK ? IO_CHUNK : cap - n;
+		ssize_t got = read(fd, p + n, want);
+
+		if (got < 0 && errno == EINTR)
+			continue;
+		if (got < 0) {
+			int e = errno;
+
+			close(fd);
+			if (e == EISDIR)	/* as lb_file_read says it */
+				return lb_error_set(err, LB_EIO, NULL,
+					"cannot read %s: it is a folder", path);
+			return io_error(err, "read", path, e);
+		}
+		if (got == 0)
+			break;
+		n += (size_t)got;
+	}
+	close(fd);
+	*len = n;
+	return 0;
+}
+
 static int
 write_all(int fd, const unsigned char *p, size_t len)
 {

@@ -15,6 +15,13 @@
 int lb_file_read(const char *path, size_t max, unsigned char **buf,
 		 size_t *len, lb_error *err);
 
+/* The first bytes of `path`, up to `cap`, into the caller's buf (a file's
+ * header): *len < cap when that is the whole file. 0, or -1 with LB_EIO
+ * naming the path (it cannot be opened or read, or is a folder); *len is
+ * then untouched. */
+int lb_file_read_head(const char *path, void *buf, size_t cap, size_t *len,
+		      lb_error *err);
+
 /* Write `len` bytes to `path` atomically: a temporary file in the same
  * folder, fsync, rename over `path`, fsync of the folder. A reader sees
  * either the old file or the whole new one; on failure the temporary file

@@ -70,6 +70,54 @@ lb_map_probe(const void *buf, size_t len, uint64_t max_pixels,
 	return unknown(err);
 }
 
+/* lb_map_probe of the first `cap` bytes of path (all of it when cap is
+ * 0): 0; -1 with err, which names the path; or 1 when an EXR's probe
+ * failed on `cap` bytes that may be less than the file (its header may be
+ * longer). */
+static int
+probe_file(const char *path, size_t cap, const char *layer,
+	   uint64_t max_pixels, int *w, int *h, lb_error *err)
+{
+	unsigned char *buf = NULL;
+	size_t len;
+	int rc;
+
+	if (cap == 0) {
+		if (lb_file_read(path, FILE_MAX, &buf, &len, err) < 0)
+			return -1;
+	} else {
+		if ((buf = malloc(cap)) == NULL)
+			return lb_error_nomem(err, path);
+		if (lb_file_read_head(path, buf, cap, &len, err) < 0) {
+			free(buf);
+			return -1;
+		}
+	}
+	rc = lb_map_probe(buf, len, max_pixels, layer, w, h, err);
+	if (rc != 0 && cap > 0 && len == cap &&
+	    lb_map_sniff(buf, len) == LB_MAP_EXR)
+		rc = 1;
+	else if (rc != 0)
+		lb_error_name_file(err, path, LB_PATH_BARE);
+	free(buf);
+	return rc;
+}
+
+int
+lb_map_file_info(const char *path, const lb_spec *spec, uint64_t max_pixels,
+		 int *w, int *h, lb_error *err)
+{
+	/* a PNG's header is in its first 33 bytes; an EXR's has no fixed
+	 * length but is small: its first MiB, then the whole file */
+	static const size_t caps[] = { 64, (size_t)1 << 20, 0 };
+	const char *layer = spec != NULL ? spec->layer : NULL;
+	int rc = 1;
+
+	for (size_t i = 0; rc == 1 && i < sizeof caps / sizeof caps[0]; i++)
+		rc = probe_file(path, caps[i], layer, max_pixels, w, h, err);
+	return rc;
+}
+
 static lb_guide *
 decode_guide(lb_map_format f, const void *buf, size_t len,
 	     uint64_t max_pixels, const lb_spec *spec, const lb_guide_conv *cv,

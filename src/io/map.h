@@ -29,6 +29,15 @@ const char *lb_map_mime(lb_map_format f);
 int lb_map_probe(const void *buf, size_t len, uint64_t max_pixels,
 		 const char *layer, int *w, int *h, lb_error *err);
 
+/* lb_map_probe of a file: its first 64 bytes (a PNG's header), an EXR's
+ * first MiB, then all of it only when that holds no whole EXR header
+ * (layer: spec->layer; spec NULL = auto). 0, or
+ * -1 with an error naming the path: LB_EIO (it cannot be opened or read,
+ * or is a folder), LB_ELIMIT over 1 GiB, or lb_map_probe's ("PATH: not a
+ * PNG or OpenEXR file (unknown signature)"). */
+int lb_map_file_info(const char *path, const lb_spec *spec,
+		     uint64_t max_pixels, int *w, int *h, lb_error *err);
+
 /* Decode spec's normal map number `map` (for its camera) from memory into
  * its guide: PNG or EXR (spec->layer picks the EXR layer), at most
  * max_pixels (0 = the default limit). The samples of a map with alpha are

@@ -75,6 +75,13 @@ int lb_png_encode(const lb_raster *r, int level, unsigned char **out,
 lb_image *lb_png_read_file(const char *path, uint64_t max_pixels,
 			   lb_png_info *info, lb_error *err);
 
+/* The header of a PNG file, from its first bytes, checked as lb_png_probe
+ * checks it. 0, or -1 with an error naming the path: LB_EIO (it cannot be
+ * opened or read), or lb_png_probe's (not a PNG, truncated, over
+ * max_pixels: "PATH: not a PNG file (bad signature)"). */
+int lb_png_file_info(const char *path, uint64_t max_pixels, lb_png_info *info,
+		     lb_error *err);
+
 /* Encode and write atomically (lb_file_write_atomic). 0 or -1 with `err`
  * naming the path. */
 int lb_png_write_file(const char *path, const lb_raster *r, int level,

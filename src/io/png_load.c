@@ -23,6 +23,8 @@
 #define CHUNK_CACHE_MAX 64
 /* A PNG file read by lb_png_read_file may be at most this large. */
 #define FILE_MAX ((size_t)1 << 30)
+/* What lb_png_file_info reads of a file: the header, and some. */
+#define FILE_HEAD 64
 
 static void
 read_mem(png_structp png, png_bytep dst, size_t n)
@@ -494,5 +496,21 @@ lb_png_read_file(const char *path, uint64_t max_pixels, lb_png_info *info,
 	if (img == NULL)
 		lb_error_name_file(err, path, LB_PATH_BARE);
 	return img;
+}
+
+int
+lb_png_file_info(const char *path, uint64_t max_pixels, lb_png_info *info,
+		 lb_error *err)
+{
+	unsigned char buf[FILE_HEAD];
+	size_t len;
+
+	if (lb_file_read_head(path, buf, sizeof buf, &len, err) < 0)
+		return -1;
+	if (lb_png_probe(buf, len, max_pixels, info, err) < 0) {
+		lb_error_name_file(err, path, LB_PATH_BARE);
+		return -1;
+	}
+	return 0;
 }
 

@@ -1,7 +1,7 @@
-/* PNG decode/encode and whole-file I/O: exact round trips, every PNG form
- * the decoder expands, every refusal with its message, atomic writes. The
- * PNGs are made here with libpng (crafted chunks via png_write_chunk, which
- * computes the CRCs). */
+/* PNG decode/encode and PNG files: exact round trips, every PNG form the
+ * decoder expands, every refusal with its message (file.c's own tests are
+ * in test_file.c). The PNGs are made here with libpng (crafted chunks via
+ * png_write_chunk, which computes the CRCs). */
 #include "testutil.h"
 
 #include <dirent.h>
@@ -959,124 +959,6 @@ path_in(char *out, size_t n, const char *name)
 }
 
 static void
-test_file_round_trip(void **state)
-{
-	char path[128], names[256];
-	unsigned char *data = malloc(300000), *back = NULL;
-	size_t len = 0;
-	struct stat st;
-	lb_error err;
-
-	(void)state;
-	assert_non_null(data);
-	for (size_t i = 0; i < 300000; i++)
-		data[i] = (unsigned char)(i * 131 >> 3);
-	path_in(path, sizeof path, "a.bin");
-	assert_int_equal(lb_file_write_atomic(path, data, 300000, &err), 0);
-	assert_int_equal(lb_file_read(path, 300000, &back, &len, &err), 0);
-	assert_int_equal(len, 300000);
-	assert_memory_equal(back, data, len);
-	assert_int_equal(back[len], 0);
-	free(back);
-	assert_int_equal(stat(path, &st), 0);
-	assert_int_equal(st.st_mode & 0777, 0644);
-	list_dir(names, sizeof names);
-	assert_string_equal(names, "a.bin");
-
-	/* Overwrite with less: the old bytes are gone, the mode is kept. */
-	assert_int_equal(chmod(path, 0600), 0);
-	assert_int_equal(lb_file_write_atomic(path, "text", 4, &err), 0);
-	assert_int_equal(lb_file_read(path, 100, &back, &len, &err), 0);
-	assert_int_equal(len, 4);
-	assert_string_equal((char *)back, "text");
-	free(back);
-	assert_int_equal(stat(path, &st), 0);
-	assert_int_equal(st.st_mode & 0777, 0600);
-
-	/* Empty files are fine too. */
-	assert_int_equal(lb_file_write_atomic(path, NULL, 0, &err), 0);
-	assert_int_equal(lb_file_read(path, 0, &back, &len, &err), 0);
-	assert_int_equal(len, 0);
-	assert_int_equal(back[0], 0);
-	free(back);
-	list_dir(names, sizeof names);
-	assert_string_equal(names, "a.bin");
-	free(data);
-}
-
-static void
-test_file_read_refusals(void **state)
-{
-	char path[128], missing[128];
-	unsigned char *buf = (unsigned char *)"untouched";
-	size_t len = 0;
-	lb_error err;
-
-	(void)state;
-	path_in(path, sizeof path, "k.bin");
-	assert_int_equal(lb_file_write_atomic(path, "0123456789", 10, &err), 0);
-	assert_int_equal(lb_file_read(path, 9, &buf, &len, &err), -1);
-	assert_int_equal(err.code, LB_ELIMIT);
-	assert_non_null(strstr(err.msg, path));
-	assert_non_null(strstr(err.msg, "10 bytes, over the limit of 9"));
-	assert_string_equal((char *)buf, "untouched");
-
-	path_in(missing, sizeof missing, "nope.png");
-	assert_int_equal(lb_file_read(missing, 100, &buf, &len, &err), -1);
-	assert_int_equal(err.code, LB_EIO);
-	assert_non_null(strstr(err.msg, missing));
-	assert_non_null(strstr(err.msg, "No such file or directory"));
-
-	assert_int_equal(lb_file_read(tmpdir, 100, &buf, &len, &err), -1);
-	assert_non_null(strstr(err.msg, "folder"));
-
-	/* /proc files say size 0: read to EOF, the cap still counts. */
-	assert_int_equal(lb_file_read("/proc/self/status", 1 << 20, &buf, &len,
-				      &err), 0);
-	assert_true(len > 100);
-	assert_non_null(strstr((char *)buf, "Pid:"));
-	assert_int_equal(strlen((char *)buf), len);
-	free(buf);
-	buf = (unsigned char *)"untouched";
-	assert_int_equal(lb_file_read("/proc/self/status", 16, &buf, &len,
-				      &err), -1);
-	assert_int_equal(err.code, LB_ELIMIT);
-	assert_non_null(strstr(err.msg, "over the limit of 16"));
-	assert_string_equal((char *)buf, "untouched");
-}
-
-static void
-test_atomic_write_failures_leave_nothing(void **state)
-{
-	char path[128], sub[128], names[256];
-	lb_error err;
-
-	(void)state;
-	/* Renaming over a folder fails after the temporary file exists. */
-	path_in(sub, sizeof sub, "sub");
-	assert_int_equal(mkdir(sub, 0755), 0);
-	assert_int_equal(lb_file_write_atomic(sub, "x", 1, &err), -1);
-	assert_int_equal(err.code, LB_EIO);
-	assert_non_null(strstr(err.msg, sub));
-	list_dir(names, sizeof names);
-	assert_string_equal(names, "sub");
-	assert_int_equal(rmdir(sub), 0);
-
-	/* No folder to put it in. */
-	path_in(path, sizeof path, "none/x.png");
-	assert_int_equal(lb_file_write_atomic(path, "x", 1, &err), -1);
-	assert_int_equal(err.code, LB_EIO);
-	assert_non_null(strstr(err.msg, path));
-	assert_non_null(strstr(err.msg, "No such file or directory"));
-
-	assert_int_equal(lb_file_write_atomic("", "x", 1, &err), -1);
-	path_in(path, sizeof path, "dir/");
-	assert_int_equal(lb_file_write_atomic(path, "x", 1, &err), -1);
-	list_dir(names, sizeof names);
-	assert_string_equal(names, "");
-}
-
-static void
 test_png_files(void **state)
 {
 	char path[128], names[256];
@@ -1113,6 +995,76 @@ test_png_files(void **state)
 	lb_raster_free(r);
 }
 
+/* The header of a PNG file (lb_png_file_info, which the daemon's
+ * recovery and exports use): the size from the first bytes, and errors
+ * that name the file and say what is wrong with it. */
+static void
+test_png_file_info(void **state)
+{
+	char path[128], want[256];
+	lb_raster *r = lb_raster_new(23, 11, 3, 8, NULL);
+	unsigned char *png = NULL;
+	size_t len = 0;
+	lb_png_info info;
+	lb_error err;
+	FILE *f;
+
+	(void)state;
+	assert_non_null(r);
+	fill_raster(r, 5);
+	assert_int_equal(lb_png_encode(r, 1, &png, &len, &err), 0);
+	lb_raster_free(r);
+	path_in(path, sizeof path, "f.png");
+	assert_int_equal(lb_file_write_atomic(path, png, len, &err), 0);
+	memset(&info, 0, sizeof info);
+	assert_int_equal(lb_png_file_info(path, 0, &info, &err), 0);
+	assert_int_equal(info.w, 23);
+	assert_int_equal(info.h, 11);
+	assert_int_equal(info.channels, 3);
+	assert_int_equal(info.bit_depth, 8);
+
+	/* over max_pixels: LB_ELIMIT, the file named */
+	assert_int_equal(lb_png_file_info(path, 200, &info, &err), -1);
+	snprintf(want, sizeof want,
+		 "%s: PNG is 23x11 = 253 pixels, over the limit of 200", path);
+	assert_int_equal(err.code, LB_ELIMIT);
+	assert_string_equal(err.msg, want);
+
+	/* cut inside IHDR */
+	f = fopen(path, "wb");
+	assert_non_null(f);
+	assert_int_equal(fwrite(png, 1, 20, f), 20);
+	assert_int_equal(fclose(f), 0);
+	assert_int_equal(lb_png_file_info(path, 0, &info, &err), -1);
+	snprintf(want, sizeof want,
+		 "%s: truncated PNG data: 20 bytes, the header alone needs 33",
+		 path);
+	assert_int_equal(err.code, LB_EFORMAT);
+	assert_string_equal(err.msg, want);
+	free(png);
+
+	/* not a PNG, empty, missing, a folder */
+	assert_int_equal(lb_file_write_atomic(path, "GIF89a, not PNG", 15, &err), 0);
+	assert_int_equal(lb_png_file_info(path, 0, &info, &err), -1);
+	snprintf(want, sizeof want, "%s: not a PNG file (bad signature)", path);
+	assert_int_equal(err.code, LB_EFORMAT);
+	assert_string_equal(err.msg, want);
+	assert_int_equal(lb_file_write_atomic(path, NULL, 0, &err), 0);
+	assert_int_equal(lb_png_file_info(path, 0, &info, &err), -1);
+	snprintf(want, sizeof want, "%s: no PNG data (empty buffer)", path);
+	assert_string_equal(err.msg, want);
+	assert_int_equal(unlink(path), 0);
+	assert_int_equal(lb_png_file_info(path, 0, &info, &err), -1);
+	snprintf(want, sizeof want, "cannot open %s: No such file or directory",
+		 path);
+	assert_int_equal(err.code, LB_EIO);
+	assert_string_equal(err.msg, want);
+	assert_int_equal(lb_png_file_info(tmpdir, 0, &info, &err), -1);
+	snprintf(want, sizeof want, "cannot read %s: it is a folder", tmpdir);
+	assert_int_equal(err.code, LB_EIO);
+	assert_string_equal(err.msg, want);
+}
+
 int
 main(void)
 {
@@ -1135,13 +1087,9 @@ main(void)
 		cmocka_unit_test(test_refuse_unsupported),
 		cmocka_unit_test(test_large_ancillary_chunk_skipped),
 		cmocka_unit_test(test_threads),
-		cmocka_unit_test_setup_teardown(test_file_round_trip,
-						setup_dir, teardown_dir),
-		cmocka_unit_test_setup_teardown(test_file_read_refusals,
-						setup_dir, teardown_dir),
-		cmocka_unit_test_setup_teardown(test_atomic_write_failures_leave_nothing,
-						setup_dir, teardown_dir),
 		cmocka_unit_test_setup_teardown(test_png_files,
+						setup_dir, teardown_dir),
+		cmocka_unit_test_setup_teardown(test_png_file_info,
 						setup_dir, teardown_dir),
 	};
 

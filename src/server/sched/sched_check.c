@@ -25,7 +25,7 @@ check_asset(lbd_sched *s, const char *field, const char *id, char *path,
 }
 
 /* An EXR map's size from the first 64 KiB of its file (its header, as a
- * rule), else lbd_map_file_size's (a MiB, then the whole file): every map
+ * rule), else lb_map_file_info's (a MiB, then the whole file): every map
  * of a sequence is looked at on submission, so the common case reads
  * little. 0, or -1. */
 #define EXR_HEAD_SMALL ((size_t)64 << 10)
@@ -55,7 +55,7 @@ exr_size(const char *path, const lb_spec *spec, uint64_t max_pixels, int *w,
 	free(buf);
 	if (rc == 0 || (fd >= 0 && got < EXR_HEAD_SMALL))
 		return rc;	/* the whole file was there */
-	return lbd_map_file_size(path, spec, max_pixels, w, h);
+	return lb_map_file_info(path, spec, max_pixels, w, h, NULL);
 }
 
 int
@@ -237,7 +237,7 @@ exemplar_size(lbd_sched *s, const char *path, int *w, int *h)
 	lb_png_info info;
 
 	*w = *h = 0;
-	if (lbd_png_file_info(path, s->cfg.max_pixels, &info) == 0) {
+	if (lb_png_file_info(path, s->cfg.max_pixels, &info, NULL) == 0) {
 		*w = info.w;
 		*h = info.h;
 	}
@@ -265,7 +265,8 @@ lbd_sched_check_limits(lbd_sched *s, const lb_spec *spec, lb_error *err)
 		lbd_normals_field(field, sizeof field, spec->n_normals, i);
 		if (check_asset(s, field, spec->normals[i], path, err) < 0)
 			return -1;
-		png = lbd_png_file_info(path, s->cfg.max_pixels, &info) == 0;
+		png = lb_png_file_info(path, s->cfg.max_pixels, &info,
+				       NULL) == 0;
 		/* what would fail only at render: a gray PNG holds no
 		 * normals (an EXR's channels are checked by its layer) */
 		if (png && info.channels < 3)

@@ -133,6 +133,7 @@ lbd_sched_export(lbd_sched *s, const char *id, const lbd_export_req *req,
 {
 	char frame[PATH_MAX];
 	lb_png_info info;
+	lb_error ferr;
 	lb_anim_opts o;
 	struct stat st;
 	export_task *t;
@@ -168,12 +169,17 @@ lbd_sched_export(lbd_sched *s, const char *id, const lbd_export_req *req,
 	}
 
 	/* what the format can hold, and the budget, from frame 0's header */
+	lb_error_clear(&ferr);
 	if (lbd_store_frame_path(s->store, id, req->layer, 0, frame,
 				 sizeof frame) < 0 ||
-	    lbd_png_file_info(frame, s->cfg.max_pixels, &info) < 0)
+	    lb_png_file_info(frame, s->cfg.max_pixels, &info, &ferr) < 0) {
+		/* the file and why into the log: an answer names no path */
+		if (ferr.code != LB_OK)
+			lbd_log("job %s: export: %s", id, ferr.msg);
 		return lb_error_set(err, LB_EIO, NULL,
 				    "job %s: cannot read its frame 0 (%s layer)",
 				    id, lb_layer_name(req->layer));
+	}
 	lb_anim_opts_init(&o);
 	o.format = req->format;
 	o.fps = fps;

@@ -271,16 +271,6 @@ void lbd_normals_field(char *buf, size_t cap, int n_normals, int i);
  * in the store (present; a PNG normal map in color). 0, or -1 with err. */
 int lbd_sched_check_limits(lbd_sched *s, const lb_spec *spec, lb_error *err);
 
-/* The header of a PNG file, from its first bytes (sched_recover.c): 0,
- * or -1 when it is no PNG or cannot be read. */
-int lbd_png_file_info(const char *path, uint64_t max_pixels, lb_png_info *info);
-
-/* Size of a normal-map file: a PNG's from its first bytes, an EXR's from
- * its header (the whole file is read: its header has no fixed length). 0,
- * or -1. */
-int lbd_map_file_size(const char *path, const lb_spec *spec,
-		      uint64_t max_pixels, int *w, int *h);
-
 /* sched_assets.c: a job's assets. The path of asset id, its bytes (at
  * most max_upload_bytes), the exemplar decoded, normal map i decoded by
  * the spec's guide conventions with its position pass; err names the

@@ -4,72 +4,6 @@
 
 #include "io/manifest.h"
 
-/* Up to cap bytes from the start of the file at path; -1 when it cannot
- * be opened. */
-static ssize_t
-read_prefix(const char *path, unsigned char *buf, size_t cap)
-{
-	size_t got = 0;
-	int fd = open(path, O_RDONLY | O_CLOEXEC);
-
-	if (fd < 0)
-		return -1;
-	while (got < cap) {
-		ssize_t r = read(fd, buf + got, cap - got);
-
-		if (r < 0 && errno == EINTR)
-			continue;
-		if (r <= 0)
-			break;
-		got += (size_t)r;
-	}
-	close(fd);
-	return (ssize_t)got;
-}
-
-int
-lbd_png_file_info(const char *path, uint64_t max_pixels, lb_png_info *info)
-{
-	unsigned char buf[64];
-	ssize_t got = read_prefix(path, buf, sizeof buf);
-
-	return got < 0 ? -1 : lb_png_probe(buf, (size_t)got, max_pixels, info, NULL);
-}
-
-/* An EXR header has no fixed length, but it is small: its first MiB is
- * read, and the whole file only when the header is longer. */
-#define EXR_HEAD_BYTES ((size_t)1 << 20)
-
-int
-lbd_map_file_size(const char *path, const lb_spec *spec, uint64_t max_pixels,
-		  int *w, int *h)
-{
-	lb_png_info info;
-	unsigned char *buf;
-	size_t len;
-	ssize_t got;
-	int rc;
-
-	if (lbd_png_file_info(path, max_pixels, &info) == 0) {
-		*w = info.w;
-		*h = info.h;
-		return 0;
-	}
-	if ((buf = malloc(EXR_HEAD_BYTES)) == NULL)
-		return -1;
-	got = read_prefix(path, buf, EXR_HEAD_BYTES);
-	rc = got < 0 ? -1 : lb_map_probe(buf, (size_t)got, max_pixels, spec->layer,
-					 w, h, NULL);
-	free(buf);
-	if (rc == 0 || got < 0 || (size_t)got < EXR_HEAD_BYTES)
-		return rc;
-	if (lb_file_read(path, (size_t)1 << 30, &buf, &len, NULL) < 0)
-		return -1;
-	rc = lb_map_probe(buf, len, max_pixels, spec->layer, w, h, NULL);
-	free(buf);
-	return rc;
-}
-
 static int
 file_exists(const char *path)
 {
@@ -82,11 +16,12 @@ file_exists(const char *path)
 static void
 scan_frames(lbd_sched *s, job *j)
 {
-	int mw = 0, mh = 0, have_size = 0;
+	int mw = 0, mh = 0, have_size = 0, said = 0;
 
 	for (int f = 0; f < j->total; f++) {
 		char path[PATH_MAX], mpath[PATH_MAX];
 		lb_png_info fi;
+		lb_error ferr;
 		int ok;
 
 		if (j->status == LBD_SUCCEEDED) {
@@ -102,17 +37,24 @@ scan_frames(lbd_sched *s, job *j)
 		} else {
 			int i = j->spec.n_normals > 1 ? f : 0;
 
+			lb_error_clear(&ferr);
 			if (i > 0 || !have_size) {
 				have_size = lbd_store_asset_path(s->store,
 					j->spec.normals[i], mpath, sizeof mpath,
 					NULL) == 0 &&
-					lbd_map_file_size(mpath, &j->spec,
-						      s->cfg.max_pixels,
-						      &mw, &mh) == 0;
+					lb_map_file_info(mpath, &j->spec,
+							 s->cfg.max_pixels,
+							 &mw, &mh, &ferr) == 0;
 			}
 			ok = have_size &&
-			     lbd_png_file_info(path, s->cfg.max_pixels, &fi) == 0 &&
+			     lb_png_file_info(path, s->cfg.max_pixels, &fi,
+					      &ferr) == 0 &&
 			     fi.w == mw && fi.h == mh;
+			/* a map's error once a job (a one-map job's is every
+			 * frame's), a frame's each time */
+			if (ferr.code != LB_OK && (have_size || !said++))
+				lbd_log("job %s: frame %d rendered again: %s",
+					j->id, f, ferr.msg);
 		}
 		if (ok) {
 			j->fstate[f] = FR_DONE;
