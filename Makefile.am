@@ -40,7 +40,8 @@ libio_la_SOURCES = \
 	src/io/file.c src/io/file.h \
 	src/io/png_load.c src/io/png_save.c src/io/png_err.c \
 	src/io/png.h src/io/png_int.h \
-	src/io/exr.c src/io/exr.h src/io/exr_int.h src/io/exr_header.c \
+	src/io/exr.c src/io/exr.h src/io/exr_int.h src/io/exr_src.c \
+	src/io/exr_header.c \
 	src/io/exr_channels.c src/io/exr_decode.c src/io/exr_verify.c \
 	src/io/map.c src/io/map.h \
 	src/io/job.c src/io/job.h \

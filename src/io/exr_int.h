@@ -21,13 +21,13 @@ struct lb_exr_src {
 };
 
 /* An error of the library as ours (LB_EFORMAT, LB_ENOMEM): "OpenEXR
- * WHAT: " and its message when it gave one. Returns -1. (exr.c) */
+ * WHAT: " and its message when it gave one. Returns -1. (exr_src.c) */
 int lb_exr_fail(lb_error *err, const struct lb_exr_src *s, exr_result_t rv,
 		const char *what);
 
 /* Open the EXR in buf for reading its header into *ctx, s its source (the
  * caller's, for as long as ctx lives). 0, or -1 with err (ctx finished).
- * (exr.c) */
+ * (exr_src.c) */
 int lb_exr_open(struct lb_exr_src *s, const void *buf, size_t len,
 		exr_context_t *ctx, lb_error *err);
 
