@@ -1,4 +1,4 @@
-/* OpenEXR input (src/io/exr.c, src/io/map.c): files written here with
+/* OpenEXR input (src/io/exr*.c, src/io/map.c): files written here with
  * OpenEXRCore itself, in every storage, type and compression, read back
  * into guides and compared with the normals they were made from. */
 #include "testutil.h"
