@@ -323,6 +323,8 @@ EXTRA_DIST += $(blender_tests) tests/blender/scene.py tests/blender/check.py \
 	etc/blender/litblit_chunks.sh
 EXTRA_DIST += tests/integration/lbtest.py tests/integration/oas-3.1-schema.json
 EXTRA_DIST += doc/openapi.yaml scripts/openapi2c.py
+EXTRA_DIST += doc/architecture.md doc/inputs.md doc/performance.md doc/security.md \
+	doc/blender.md doc/farm.md
 EXTRA_DIST += $(browser_tests) tests/browser/form.test.mjs \
 	tests/browser/package.json tests/browser/package-lock.json
 
