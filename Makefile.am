@@ -301,6 +301,9 @@ farm_templates = etc/farm/README.md etc/farm/slurm.sbatch etc/farm/opencue.xml \
 
 TESTS = $(layer_tests) $(cli_tests) $(integration_tests) $(browser_tests) $(slurm_tests) \
 	$(farm_tests) $(blender_tests)
+# the benchmarks' flicker tool (tests/bench/flicker.py) on generated
+# sequences whose answer is known
+TESTS += tests/bench/test_flicker.py
 TEST_EXTENSIONS = .sh .py
 PY_LOG_COMPILER = python3
 if HAVE_CMOCKA
@@ -322,6 +325,7 @@ EXTRA_DIST += $(blender_tests) tests/blender/scene.py tests/blender/check.py \
 	tests/blender/ui.py tests/blender/hostile.py tests/blender/blender_env.sh etc/blender/litblit_blender.py etc/blender/README.md \
 	etc/blender/litblit_chunks.sh
 EXTRA_DIST += tests/integration/lbtest.py tests/integration/oas-3.1-schema.json
+EXTRA_DIST += tests/bench/test_flicker.py tests/bench/flicker.py
 EXTRA_DIST += doc/openapi.yaml scripts/openapi2c.py
 EXTRA_DIST += $(browser_tests) tests/browser/form.test.mjs \
 	tests/browser/package.json tests/browser/package-lock.json
