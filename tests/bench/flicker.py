@@ -40,6 +40,7 @@ here. Needs python3 with numpy, opencv and pillow; --position also scipy
 """
 import argparse
 import os
+import struct
 import sys
 
 import cv2
@@ -144,7 +145,11 @@ def read_position(path):
     with open(path, 'rb') as f:
         magic = f.read(4)
     if magic == b'\x76\x2f\x31\x01':
-        return _exr_position(path)
+        try:
+            return _exr_position(path)
+        except (ValueError, IndexError, KeyError) as e:
+            raise SystemExit('flicker: %s: not a readable OpenEXR file (%s)'
+                             % (path, e))
     return _png_position(path)
 
 
@@ -183,6 +188,29 @@ def true_flicker(positions, frames, n, frame_first=0, radius=0.01):
     return {f: float(np.mean(v)) for f, v in out.items()}
 
 
+def _size(path):
+    """(width, height) of an image file, from its header."""
+    with open(path, 'rb') as f:
+        head = f.read(4)
+    if head == b'\x76\x2f\x31\x01':
+        sys.path.insert(0, os.path.join(HERE, '..', 'blender'))
+        import lbimg
+        with open(path, 'rb') as f:
+            data = f.read()
+        try:
+            attrs, _ = lbimg.exr_header(data)
+            x0, y0, x1, y1 = struct.unpack('<iiii', attrs['dataWindow'][1])
+        except (ValueError, IndexError, KeyError, struct.error) as e:
+            raise SystemExit('flicker: %s: not a readable OpenEXR file (%s)'
+                             % (path, e))
+        return x1 - x0 + 1, y1 - y0 + 1
+    try:
+        with Image.open(path) as im:
+            return im.size
+    except OSError as e:
+        raise SystemExit('flicker: %s: not an image (%s)' % (path, e))
+
+
 def _first(pattern, given):
     if given is not None:
         return given
@@ -207,6 +235,8 @@ def main(argv=None):
     a = ap.parse_args(argv)
     if a.maps is None and a.position is None:
         ap.error('give --maps (flow measure), --position (true measure) or both')
+    if not a.radius > 0:
+        ap.error('--radius %g: expected a distance above 0' % a.radius)
     for name in ('frames', 'maps', 'position'):
         pat = getattr(a, name)
         if pat is None:
@@ -228,20 +258,37 @@ def main(argv=None):
     for k in range(n):
         if not os.path.exists(a.frames % (ff + k)):
             ap.error("--frames: %s: no such file" % (a.frames % (ff + k)))
-    print('frames: %s, %d..%d (%d pairs)' % (a.frames, ff, ff + n - 1, n - 1))
+    size = _size(a.frames % ff)
+
+    def same_size(path, what):
+        got = _size(path)
+        if got != size:
+            ap.error('%s %s is %d x %d, the frames (%s) %d x %d'
+                     % (what, path, got[0], got[1], a.frames % ff,
+                        size[0], size[1]))
+    for k in range(1, n):
+        same_size(a.frames % (ff + k), 'frame')
+
+    def inputs(pattern, first, what):
+        paths = [pattern % (first + k) for k in range(n)]
+        for k, p in enumerate(paths):
+            if not os.path.exists(p):
+                ap.error('%s %s: no such file (frame %d)' % (what, p, ff + k))
+            same_size(p, what)
+        return paths
     if a.maps is not None:
         fm = _first(a.maps, a.first_map)
-        for k in range(n):
-            if not os.path.exists(a.maps % (fm + k)):
-                ap.error("--maps: %s: no such file (frame %d)"
-                         % (a.maps % (fm + k), ff + k))
+        inputs(a.maps, fm, 'map')
+    if a.position is not None:
+        fp = _first(a.position, a.first_position)
+        pos = inputs(a.position, fp, 'position pass')
+    print('frames: %s, %d..%d (%d pairs)' % (a.frames, ff, ff + n - 1, n - 1))
+    if a.maps is not None:
         errs = flow_errors(a.maps, a.frames, fm, fm + n - 1, ff)
         print('flow flicker: mean %.2f p95 %.2f (maps %s from %d)'
               % (float(np.mean(errs)), float(np.percentile(errs, 95)),
                  a.maps, fm))
     if a.position is not None:
-        fp = _first(a.position, a.first_position)
-        pos = [a.position % (fp + k) for k in range(n)]
         out, matched = true_errors(pos, {'f': a.frames}, n, ff, a.radius)
         errs = out['f']
         print('true flicker: mean %.2f p95 %.2f (positions %s from %d, '

@@ -229,9 +229,17 @@ def main():
         os.unlink(gone)
         rc, out, err = cli('--frames', os.path.join(d, 'frames', 'f_%04d.png'),
                            '--maps', os.path.join(d, 'maps', 'm_%03d.png'))
-        check(rc == 2 and gone + ': no such file' in err,
+        check(rc == 2 and 'map %s: no such file (frame 3)' % gone in err,
               'a missing map: exit 2 naming it (got %d: %s)'
               % (rc, err.strip().splitlines()[-1:]))
+        small = os.path.join(d, 'pos', 'p_%04d.png' % 2)
+        save_png(small, np.zeros((H // 2, W, 4), np.float32), 16)
+        rc, out, err = cli('--frames', os.path.join(d, 'frames', 'f_%04d.png'),
+                           '--position', os.path.join(d, 'pos', 'p_%04d.png'))
+        check(rc == 2 and 'position pass %s is %d x %d, the frames' %
+              (small, W, H // 2) in err,
+              'a position pass of another size: exit 2 naming it and both '
+              'sizes (got %d: %s)' % (rc, err.strip().splitlines()[-1:]))
         rc, out, err = cli('--frames', os.path.join(d, 'nothing_%04d.png'),
                            '--maps', os.path.join(d, 'maps', 'm_%03d.png'))
         check(rc == 2 and 'found 0 frame(s)' in err,
