@@ -1,6 +1,8 @@
-/* litblitd's configuration: built-in defaults, the config file read with
+/* litblitd's configuration: one table of keys (keys[] below: parser,
+ * field, range, linked job parameter, default), the config file read with
  * libinih (key = value, no sections), and the checks that need several
- * keys at once. The same per-key parser serves the file and the flags. */
+ * keys at once. The same per-key parser serves the defaults, the file and
+ * the flags. */
 #include <config.h>
 
 #include "server/conf.h"
@@ -29,91 +31,12 @@
 #ifndef LBD_SRCDIR
 #define LBD_SRCDIR "."
 #endif
-
-/* bounded copy; -1 when src does not fit (the defaults') */
-static int
-copy_str(char *dst, size_t cap, const char *src)
-{
-	size_t n = strlen(src);
-
-	if (n >= cap)
-		return -1;
-	memcpy(dst, src, n + 1);
-	return 0;
-}
-
-void
-lbd_config_defaults(lbd_config *c, int installed)
-{
-	const char *sd;
-	size_t n;
-
-	memset(c, 0, sizeof *c);
-	(void)copy_str(c->listen_host, sizeof c->listen_host, "127.0.0.1");
-	c->listen_port = 8080;
-	c->workers = 0;
-	c->max_upload_bytes = (size_t)64 << 20;
-	c->verify_threads = 2;
-	c->verify_queue = 8;
-	c->verify_timeout_s = 20;
-	c->max_pixels = 16777216;
-	c->max_frames = 2000;
-	c->max_k = 4096;
-	c->max_queued_jobs = 1000;
-	c->max_job_cost = 3000;
-	c->max_client_frames = 20000;
-	c->max_client_running_jobs = 0;
-	c->frame_timeout_s = 600;
-	c->max_store_bytes = 0;
-	c->max_previews = 2;
-	c->preview_cache_bytes = (size_t)256 << 20;
-	c->preview_timeout_s = 10;
-	c->max_exports = 1;
-	c->max_connections = 4096;
-	c->max_connections_per_client = 256;
-	c->max_event_streams = 1024;
-	c->client_share = 50;
-	c->request_timeout_s = 60;
-	c->job_ttl_s = 7 * 24 * 3600;
-	c->asset_ttl_s = 24 * 3600;
-	c->tokens_file[0] = '\0';
-	c->allow_unauthenticated = 0;
-	c->server_tokens = 1;
-	c->backend = LBD_BACKEND_LOCAL;
-	c->slurm_partition[0] = '\0';
-	c->slurm_chunk = 4;
-	(void)copy_str(c->sbatch, sizeof c->sbatch, "sbatch");
-	(void)copy_str(c->squeue, sizeof c->squeue, "squeue");
-	(void)copy_str(c->scancel, sizeof c->scancel, "scancel");
-	c->slurm_litblit[0] = '\0';
-
-	if (!installed) {
-		(void)copy_str(c->state_dir, sizeof c->state_dir,
-			       "./litblit-state");
-		(void)copy_str(c->litblit_cli, sizeof c->litblit_cli,
-			       LBD_BUILDDIR "/litblit");
-		if (snprintf(c->www_dir, sizeof c->www_dir, "%s/www",
-			     LBD_SRCDIR) >= (int)sizeof c->www_dir)
-			c->www_dir[0] = '\0';
-		return;
-	}
-	(void)copy_str(c->litblit_cli, sizeof c->litblit_cli,
-		       LBD_BINDIR "/litblit");
-	/* systemd's StateDirectory= exports the folder it made for us; with
-	 * several it is a colon-separated list and ours is the first */
-	sd = getenv("STATE_DIRECTORY");
-	n = sd != NULL ? strcspn(sd, ":") : 0;
-	if (n > 0 && n < sizeof c->state_dir) {
-		memcpy(c->state_dir, sd, n);
-		c->state_dir[n] = '\0';
-	} else if (snprintf(c->state_dir, sizeof c->state_dir, "%s/lib/litblit",
-			    LBD_LOCALSTATEDIR) >= (int)sizeof c->state_dir) {
-		c->state_dir[0] = '\0';
-	}
-	if (snprintf(c->www_dir, sizeof c->www_dir, "%s/www",
-		     LBD_PKGDATADIR) >= (int)sizeof c->www_dir)
-		c->www_dir[0] = '\0';
-}
+#ifndef LBD_BINDIR
+#define LBD_BINDIR "/usr/local/bin"
+#endif
+#ifndef LBD_BUILDDIR
+#define LBD_BUILDDIR "."
+#endif
 
 /* An integer in lo..hi, optionally with a binary size suffix (K, M, G, T)
  * when `sizes` is set; messages name the key as `shown`. */
@@ -247,7 +170,11 @@ partition_ok(const char *v)
 	return 1;
 }
 
-/* The keys: how each is parsed, where it goes, its range. */
+/* The keys: how each is parsed, where it goes, its range, the job
+ * parameter it limits and its default. One row a key: lbd_config_defaults
+ * parses the defaults as the file's lines are, etc/litblitd.conf lists
+ * them (tests/unit/test_conf.c compares the two), /api/v1/info and the
+ * scheduler read the limits through lbd_config_param_max. */
 typedef enum key_kind {
 	K_LISTEN,	/* listen_host and listen_port */
 	K_PATH,		/* a string of at most `cap` - 1 bytes, not empty */
@@ -268,49 +195,97 @@ static const struct key {
 	key_kind kind;
 	size_t off, cap;
 	uint64_t lo, hi;
-	const char *param;	/* hi is this job parameter's maximum */
+	const char *param;	/* the key limits this job parameter (its
+				 * value is the parameter's maximum on this
+				 * server), and hi is within the parameter's
+				 * own maximum */
+	/* the default as a config file writes it: for an installed daemon,
+	 * and (when not NULL) for one run from its build tree; "@DIR@"
+	 * names a folder of lbd_config_dirs */
+	const char *def, *def_tree;
 } keys[] = {
-	{ "listen", K_LISTEN, 0, 0, 0, 0, NULL },
-	{ "state_dir", K_PATH, F(state_dir), 0, 0, NULL },
-	{ "workers", K_INT, F(workers), 0, 1024, NULL },
-	{ "www_dir", K_PATH, F(www_dir), 0, 0, NULL },
-	{ "max_upload_bytes", K_SIZE, F(max_upload_bytes), 1024, (uint64_t)1 << 40, NULL },
-	{ "verify_threads", K_INT, F(verify_threads), 1, 64, NULL },
-	{ "verify_queue", K_INT, F(verify_queue), 0, 4096, NULL },
-	{ "verify_timeout", K_INT, F(verify_timeout_s), 1, 86400, NULL },
-	{ "max_pixels", K_U64, F(max_pixels), 1, (uint64_t)1 << 32, NULL },
-	{ "max_frames", K_INT, F(max_frames), 1, 9999, "frames" },
-	{ "max_k", K_INT, F(max_k), 1, 4096, "params.k" },
-	{ "max_queued_jobs", K_INT, F(max_queued_jobs), 1, 1000000, NULL },
-	{ "max_job_cost", K_INT, F(max_job_cost), 0, 2000000000, NULL },
-	{ "max_client_frames", K_INT, F(max_client_frames), 0, 2000000000, NULL },
-	{ "max_client_running_jobs", K_INT, F(max_client_running_jobs), 0, 1000000, NULL },
-	{ "frame_timeout", K_INT, F(frame_timeout_s), 0, 7 * 86400, NULL },
-	{ "max_store_bytes", K_U64, F(max_store_bytes), 0, (uint64_t)1 << 50, NULL },
-	{ "max_previews", K_INT, F(max_previews), 1, 64, NULL },
-	{ "preview_cache_bytes", K_SIZE, F(preview_cache_bytes), 0, (uint64_t)1 << 40, NULL },
-	{ "preview_timeout", K_INT, F(preview_timeout_s), 0, 86400, NULL },
-	{ "max_exports", K_INT, F(max_exports), 1, 64, NULL },
-	{ "litblit_cli", K_PATH, F(litblit_cli), 0, 0, NULL },
-	{ "max_connections", K_INT, F(max_connections), 1, 100000, NULL },
-	{ "max_connections_per_client", K_INT, F(max_connections_per_client), 0, 100000, NULL },
-	{ "max_event_streams", K_INT, F(max_event_streams), 0, 100000, NULL },
-	{ "client_share", K_INT, F(client_share), 1, 100, NULL },
-	{ "request_timeout", K_INT, F(request_timeout_s), 0, 86400, NULL },
-	{ "job_ttl", K_INT, F(job_ttl_s), 1, 10 * 365 * 86400, NULL },
-	{ "asset_ttl", K_INT, F(asset_ttl_s), 1, 10 * 365 * 86400, NULL },
-	{ "tokens_file", K_PATH_OPT, F(tokens_file), 0, 0, NULL },
-	{ "allow_unauthenticated", K_BOOL, F(allow_unauthenticated), 0, 0, NULL },
-	{ "allowed_hosts", K_LIST, F(allowed_hosts), 0, 0, NULL },
-	{ "cors_origins", K_LIST, F(cors_origins), 0, 0, NULL },
-	{ "server_tokens", K_BOOL, F(server_tokens), 0, 0, NULL },
-	{ "backend", K_BACKEND, F(backend), 0, 0, NULL },
-	{ "slurm_partition", K_PARTITION, F(slurm_partition), 0, 0, NULL },
-	{ "slurm_chunk", K_INT, F(slurm_chunk), 1, 100000, NULL },
-	{ "sbatch", K_PATH, F(sbatch), 0, 0, NULL },
-	{ "squeue", K_PATH, F(squeue), 0, 0, NULL },
-	{ "scancel", K_PATH, F(scancel), 0, 0, NULL },
-	{ "slurm_litblit", K_PATH_OPT, F(slurm_litblit), 0, 0, NULL },
+	{ "listen", K_LISTEN, 0, 0, 0, 0, NULL,
+	  "127.0.0.1:8080", NULL },
+	{ "state_dir", K_PATH, F(state_dir), 0, 0, NULL,
+	  "@localstatedir@/lib/litblit", "./litblit-state" },
+	{ "workers", K_INT, F(workers), 0, 1024, NULL,
+	  "0", NULL },
+	{ "www_dir", K_PATH, F(www_dir), 0, 0, NULL,
+	  "@pkgdatadir@/www", "@srcdir@/www" },
+	{ "max_upload_bytes", K_SIZE, F(max_upload_bytes), 1024, (uint64_t)1 << 40, NULL,
+	  "64M", NULL },
+	{ "verify_threads", K_INT, F(verify_threads), 1, 64, NULL,
+	  "2", NULL },
+	{ "verify_queue", K_INT, F(verify_queue), 0, 4096, NULL,
+	  "8", NULL },
+	{ "verify_timeout", K_INT, F(verify_timeout_s), 1, 86400, NULL,
+	  "20", NULL },
+	{ "max_pixels", K_U64, F(max_pixels), 1, (uint64_t)1 << 32, NULL,
+	  "16777216", NULL },
+	{ "max_frames", K_INT, F(max_frames), 1, 9999, "frames",
+	  "2000", NULL },
+	{ "max_k", K_INT, F(max_k), 1, 4096, "params.k",
+	  "4096", NULL },
+	{ "max_queued_jobs", K_INT, F(max_queued_jobs), 1, 1000000, NULL,
+	  "1000", NULL },
+	{ "max_job_cost", K_INT, F(max_job_cost), 0, 2000000000, NULL,
+	  "3000", NULL },
+	{ "max_client_frames", K_INT, F(max_client_frames), 0, 2000000000, NULL,
+	  "20000", NULL },
+	{ "max_client_running_jobs", K_INT, F(max_client_running_jobs), 0, 1000000, NULL,
+	  "0", NULL },
+	{ "frame_timeout", K_INT, F(frame_timeout_s), 0, 7 * 86400, NULL,
+	  "600", NULL },
+	{ "max_store_bytes", K_U64, F(max_store_bytes), 0, (uint64_t)1 << 50, NULL,
+	  "0", NULL },
+	{ "max_previews", K_INT, F(max_previews), 1, 64, NULL,
+	  "2", NULL },
+	{ "preview_cache_bytes", K_SIZE, F(preview_cache_bytes), 0, (uint64_t)1 << 40, NULL,
+	  "256M", NULL },
+	{ "preview_timeout", K_INT, F(preview_timeout_s), 0, 86400, NULL,
+	  "10", NULL },
+	{ "max_exports", K_INT, F(max_exports), 1, 64, NULL,
+	  "1", NULL },
+	{ "litblit_cli", K_PATH, F(litblit_cli), 0, 0, NULL,
+	  "@bindir@/litblit", "@builddir@/litblit" },
+	{ "max_connections", K_INT, F(max_connections), 1, 100000, NULL,
+	  "4096", NULL },
+	{ "max_connections_per_client", K_INT, F(max_connections_per_client), 0, 100000, NULL,
+	  "256", NULL },
+	{ "max_event_streams", K_INT, F(max_event_streams), 0, 100000, NULL,
+	  "1024", NULL },
+	{ "client_share", K_INT, F(client_share), 1, 100, NULL,
+	  "50", NULL },
+	{ "request_timeout", K_INT, F(request_timeout_s), 0, 86400, NULL,
+	  "60", NULL },
+	{ "job_ttl", K_INT, F(job_ttl_s), 1, 10 * 365 * 86400, NULL,
+	  "604800", NULL },
+	{ "asset_ttl", K_INT, F(asset_ttl_s), 1, 10 * 365 * 86400, NULL,
+	  "86400", NULL },
+	{ "tokens_file", K_PATH_OPT, F(tokens_file), 0, 0, NULL,
+	  "", NULL },
+	{ "allow_unauthenticated", K_BOOL, F(allow_unauthenticated), 0, 0, NULL,
+	  "false", NULL },
+	{ "allowed_hosts", K_LIST, F(allowed_hosts), 0, 0, NULL,
+	  "", NULL },
+	{ "cors_origins", K_LIST, F(cors_origins), 0, 0, NULL,
+	  "", NULL },
+	{ "server_tokens", K_BOOL, F(server_tokens), 0, 0, NULL,
+	  "on", NULL },
+	{ "backend", K_BACKEND, F(backend), 0, 0, NULL,
+	  "local", NULL },
+	{ "slurm_partition", K_PARTITION, F(slurm_partition), 0, 0, NULL,
+	  "", NULL },
+	{ "slurm_chunk", K_INT, F(slurm_chunk), 1, 100000, NULL,
+	  "4", NULL },
+	{ "sbatch", K_PATH, F(sbatch), 0, 0, NULL,
+	  "sbatch", NULL },
+	{ "squeue", K_PATH, F(squeue), 0, 0, NULL,
+	  "squeue", NULL },
+	{ "scancel", K_PATH, F(scancel), 0, 0, NULL,
+	  "scancel", NULL },
+	{ "slurm_litblit", K_PATH_OPT, F(slurm_litblit), 0, 0, NULL,
+	  "", NULL },
 };
 #define NKEYS (sizeof keys / sizeof keys[0])
 
@@ -323,6 +298,116 @@ find_key(const char *name)
 		if (strcmp(keys[i].name, name) == 0)
 			return &keys[i];
 	return NULL;
+}
+
+const char *
+lbd_config_key_name(size_t i)
+{
+	return i < NKEYS ? keys[i].name : NULL;
+}
+
+/* Append `s` to buf (cap bytes, *len used); -1 when it does not fit. */
+static int
+append(char *buf, size_t cap, size_t *len, const char *s, size_t n)
+{
+	if (n >= cap - *len)
+		return -1;
+	memcpy(buf + *len, s, n);
+	*len += n;
+	buf[*len] = '\0';
+	return 0;
+}
+
+int
+lbd_config_default_text(const char *key, int installed,
+			const lbd_config_dirs *dirs, char *buf, size_t cap,
+			lb_error *err)
+{
+	static const lbd_config_dirs built = {
+		LBD_LOCALSTATEDIR, LBD_PKGDATADIR, LBD_BINDIR, LBD_SRCDIR,
+		LBD_BUILDDIR
+	};
+	const struct key *k = find_key(key);
+	const char *t, *p;
+	size_t len = 0, d;
+
+	if (k == NULL)
+		return lb_error_set(err, LB_EINVAL, key, "unknown key '%s'", key);
+	if (cap == 0)
+		return lb_error_set(err, LB_EINTERNAL, key, "%s: no room", key);
+	if (dirs == NULL)
+		dirs = &built;
+	const struct { const char *name, *value; } dir[] = {
+		{ "@localstatedir@", dirs->localstatedir },
+		{ "@pkgdatadir@", dirs->pkgdatadir },
+		{ "@bindir@", dirs->bindir },
+		{ "@srcdir@", dirs->srcdir },
+		{ "@builddir@", dirs->builddir },
+	};
+
+	t = !installed && k->def_tree != NULL ? k->def_tree : k->def;
+	buf[0] = '\0';
+	for (p = t; *p != '\0';) {
+		size_t n = strcspn(p + 1, "@") + 1;	/* up to the next '@' */
+
+		for (d = 0; *p == '@' && d < sizeof dir / sizeof dir[0]; d++)
+			if (strncmp(p, dir[d].name, strlen(dir[d].name)) == 0)
+				break;
+		if (*p == '@' && d < sizeof dir / sizeof dir[0]) {
+			if (append(buf, cap, &len, dir[d].value,
+				   strlen(dir[d].value)) < 0)
+				goto toolong;
+			p += strlen(dir[d].name);
+			continue;
+		}
+		if (append(buf, cap, &len, p, n) < 0)
+			goto toolong;
+		p += n;
+	}
+	return 0;
+toolong:
+	return lb_error_set(err, LB_ELIMIT, key,
+			    "%s: the default (%s) is longer than %zu bytes",
+			    key, t, cap - 1);
+}
+
+void
+lbd_config_defaults(lbd_config *c, int installed)
+{
+	char v[PATH_MAX + 64];
+	const char *sd;
+	lb_error err;
+	size_t n;
+
+	/* a default that does not fit (a build folder longer than PATH_MAX)
+	 * leaves its key empty: lbd_config_check names it */
+	memset(c, 0, sizeof *c);
+	for (size_t i = 0; i < NKEYS; i++)
+		if (lbd_config_default_text(keys[i].name, installed, NULL, v,
+					    sizeof v, &err) == 0)
+			(void)lbd_config_set(c, keys[i].name, v, &err);
+	if (!installed)
+		return;
+	/* systemd's StateDirectory= exports the folder it made for us; with
+	 * several it is a colon-separated list and ours is the first */
+	sd = getenv("STATE_DIRECTORY");
+	n = sd != NULL ? strcspn(sd, ":") : 0;
+	if (n > 0 && n < sizeof c->state_dir) {
+		memset(c->state_dir, 0, sizeof c->state_dir);
+		memcpy(c->state_dir, sd, n);
+		c->state_dir[n] = '\0';
+	}
+}
+
+int
+lbd_config_param_max(const lbd_config *c, const char *param)
+{
+	for (size_t i = 0; i < NKEYS; i++)
+		if (keys[i].param != NULL && strcmp(keys[i].param, param) == 0 &&
+		    keys[i].kind == K_INT)
+			return *(const int *)(const void *)((const char *)c +
+							    keys[i].off);
+	return INT_MAX;
 }
 
 int

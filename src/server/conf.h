@@ -1,6 +1,7 @@
-/* litblitd's configuration: the config file (libinih, key = value), then
- * command-line flags over it. Every key, its default and its meaning are
- * documented in etc/litblitd.conf. */
+/* litblitd's configuration: the built-in defaults, the config file
+ * (libinih, key = value), then command-line flags over it. Every key has
+ * one row in conf.c's table; etc/litblitd.conf documents each with its
+ * default (tests/unit/test_conf.c keeps the two equal). */
 #ifndef LBD_CONF_H
 #define LBD_CONF_H
 
@@ -78,10 +79,36 @@ typedef struct lbd_config {
 	char slurm_litblit[PATH_MAX];	/* "" */
 } lbd_config;
 
-/* Defaults; `installed` picks the state and www folders of an installed
- * daemon (/var/lib/litblit, $pkgdatadir/www) rather than the build tree's
- * (./litblit-state, $srcdir/www). */
+/* Defaults, from the keys' table (conf.c), each parsed as a config-file
+ * line would be; `installed` picks the state and www folders and the CLI
+ * of an installed daemon (/var/lib/litblit or $STATE_DIRECTORY,
+ * $pkgdatadir/www, $bindir/litblit) rather than the build tree's
+ * (./litblit-state, $srcdir/www, $builddir/litblit). */
 void lbd_config_defaults(lbd_config *c, int installed);
+
+/* The folders a default may name ("@localstatedir@", ... in the table):
+ * an installed daemon's, and the build tree's. */
+typedef struct lbd_config_dirs {
+	const char *localstatedir, *pkgdatadir, *bindir;
+	const char *srcdir, *builddir;
+} lbd_config_dirs;
+
+/* The name of the table's i-th key (0, 1, ...); NULL past the last. */
+const char *lbd_config_key_name(size_t i);
+
+/* key's default as a config file writes it ("64M", "on", "" for none),
+ * for a daemon installed (`installed`) or run from its build tree, with
+ * the folders `dirs` (NULL: this build's), into buf (cap bytes). 0, or -1
+ * with err: an unknown key, a default longer than cap - 1. The
+ * environment ($STATE_DIRECTORY) is not looked at. */
+int lbd_config_default_text(const char *key, int installed,
+			    const lbd_config_dirs *dirs, char *buf, size_t cap,
+			    lb_error *err);
+
+/* c's limit on the job parameter `param` ("params.k", "frames"): the
+ * value of the key the table links to it (max_k, max_frames); INT_MAX
+ * when no key limits it. */
+int lbd_config_param_max(const lbd_config *c, const char *param);
 
 /* Read `path` (libinih) over `c`. Unknown keys and bad values are errors
  * naming the file, line and key. 0, or -1 with err. */

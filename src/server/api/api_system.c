@@ -374,13 +374,13 @@ lbd_api_info(lbd_request *r)
 	defs = json_object();
 	for (d = lb_param_defs; defs != NULL && d->key != NULL; d++) {
 		double max = d->max;
+		int lim = lbd_config_param_max(c, d->key);
 		json_t *e;
 
-		/* the daemon's own limits are part of the accepted range */
-		if (strcmp(d->key, "frames") == 0 && c->max_frames < max)
-			max = c->max_frames;
-		if (strcmp(d->key, "params.k") == 0 && c->max_k < max)
-			max = c->max_k;
+		/* the daemon's own limits are part of the accepted range: the
+		 * config keys linked to a parameter (max_frames, max_k) */
+		if (lim < INT_MAX && lim < max)
+			max = lim;
 		e = json_pack("{s:o,s:o,s:o,s:s,s:s}", "default", num(d, d->def),
 			      "min", num(d, d->min), "max", num(d, max), "type",
 			      ptype_name(d->type), "help", d->help);

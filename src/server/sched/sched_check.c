@@ -68,17 +68,19 @@ lbd_sched_check(const lbd_sched *s, const lb_spec *spec, lb_error *err)
 		return lb_error_set(err, LB_EINVAL, "frames",
 				    "frames: must be at most %d on this server",
 				    max_frames);
-	/* max_k bounds the k-means a job runs: the clustering of the
-	 * multilayer mode (the only one that reads params.k) and the
-	 * posterize edit of any mode */
-	if (spec->mode == LB_MODE_MULTILAYER && spec->k > s->cfg.max_k)
+	/* max_k (the key conf.c links to params.k) bounds the k-means a job
+	 * runs: the clustering of the multilayer mode (the only one that
+	 * reads params.k) and the posterize edit of any mode */
+	int max_k = lbd_config_param_max(&s->cfg, "params.k");
+
+	if (spec->mode == LB_MODE_MULTILAYER && spec->k > max_k)
 		return lb_error_set(err, LB_EINVAL, "params.k",
 				    "params.k: must be at most %d on this server",
-				    s->cfg.max_k);
-	if (spec->posterize > s->cfg.max_k)
+				    max_k);
+	if (spec->posterize > max_k)
 		return lb_error_set(err, LB_EINVAL, "edits.posterize",
 				    "edits.posterize: must be at most %d on this server (max_k)",
-				    s->cfg.max_k);
+				    max_k);
 	if (spec->n_normals < 1 || spec->normals == NULL)
 		return lb_error_set(err, LB_EINVAL, "normals",
 				    "normals: is required");
