@@ -190,7 +190,10 @@ unit_tests = \
 	tests/unit/test_job \
 	tests/unit/test_store \
 	tests/unit/test_sched \
-	tests/unit/test_utf8
+	tests/unit/test_utf8 \
+	tests/unit/test_guide \
+	tests/unit/test_transfer \
+	tests/unit/test_conf
 
 # exrgen: OpenEXR normal passes for the shell and integration tests
 check_PROGRAMS = tests/exrgen
@@ -262,6 +265,15 @@ tests_unit_test_png_LDADD = $(TEST_LIBS)
 tests_unit_test_exr_LDADD = $(TEST_LIBS)
 tests_unit_test_job_LDADD = $(TEST_LIBS)
 tests_unit_test_utf8_LDADD = $(TEST_LIBS)
+tests_unit_test_guide_SOURCES = tests/unit/test_guide.c tests/unit/testutil.h
+tests_unit_test_guide_CFLAGS = $(TEST_CFLAGS)
+tests_unit_test_guide_LDADD = $(TEST_LIBS)
+tests_unit_test_transfer_SOURCES = tests/unit/test_transfer.c tests/unit/testutil.h
+tests_unit_test_transfer_CFLAGS = $(TEST_CFLAGS)
+tests_unit_test_transfer_LDADD = $(TEST_LIBS)
+tests_unit_test_conf_SOURCES = tests/unit/test_conf.c tests/unit/testutil.h
+tests_unit_test_conf_CFLAGS = $(TEST_CFLAGS) $(SERVER_CFLAGS)
+tests_unit_test_conf_LDADD = libsrvbase.la $(TEST_LIBS) $(INIH_LIBS)
 
 cli_tests = tests/cli/test_cli.sh tests/cli/test_anim.sh tests/cli/test_manifest.sh \
 	tests/cli/test_inputs.sh
