@@ -1037,6 +1037,13 @@ class Suite:
                                body=merged(base, {"edits": {"posterize": 301}})),
                      422, "edits.posterize 301 over max_k = 300: 422",
                      field="edits.posterize")
+        # /api/v1/info's ranges hold the limits of the keys conf.c links to
+        # a parameter (max_k -> params.k, max_frames -> frames)
+        defs = d.get_json("/api/v1/info").get("defaults", {})
+        for key, hi in (("params.k", 300), ("frames", 10)):
+            got = defs.get(key, {}).get("max")
+            R.check(got == hi, "info: %s max = %d on this daemon" % (key, hi),
+                    got)
         ids, r = [], None
         for _ in range(4):
             r = d.request("POST", "/api/v1/jobs", body=merged(base, SLOW))
