@@ -16,12 +16,6 @@ static const lb_anim_backend *const backends[LB_ANIM_NFORMATS] = {
 	[LB_ANIM_GIF] = &lb_anim_gif_backend,
 };
 
-int64_t
-lb_anim_ms(int64_t i, double fps)
-{
-	return (int64_t)llround((double)i * 1000.0 / fps);
-}
-
 lb_anim *
 lb_anim_open(const char *path, int w, int h, const lb_anim_opts *o,
 	     lb_error *err)

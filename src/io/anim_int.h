@@ -4,6 +4,7 @@
 #ifndef LB_ANIM_INT_H
 #define LB_ANIM_INT_H
 
+#include <math.h>
 #include <stdint.h>
 
 #include "io/anim.h"
@@ -38,6 +39,10 @@ extern const lb_anim_backend lb_anim_gif_backend;
 
 /* Frame i's start in milliseconds, round(i * 1000 / fps): the durations
  * (differences) then add up to the animation's length whatever the fps. */
-int64_t lb_anim_ms(int64_t i, double fps);
+static inline int64_t
+lb_anim_ms(int64_t i, double fps)
+{
+	return (int64_t)llround((double)i * 1000.0 / fps);
+}
 
 #endif
