@@ -93,9 +93,12 @@ libsrvbase_la_CFLAGS = $(AM_CFLAGS) $(SERVER_CFLAGS)
 # the state dir: assets, job folders, garbage collection
 libstore_la_SOURCES = \
 	src/server/store/store.c src/server/store/store.h \
-	src/server/store/store_int.h src/server/store/store_gc.c \
-	src/server/store/store_budget.c src/server/store/store_export.c \
-	src/server/store/store_lock.c src/server/store/store_owner.c
+	src/server/store/store_int.h src/server/store/store_path.c \
+	src/server/store/store_count.c src/server/store/store_lock.h \
+	src/server/store/store_lock.c src/server/store/store_refs.h \
+	src/server/store/store_refs.c src/server/store/store_owner.h \
+	src/server/store/store_owner.c src/server/store/store_gc.c \
+	src/server/store/store_budget.c src/server/store/store_export.c
 libstore_la_CFLAGS = $(AM_CFLAGS) $(SERVER_CFLAGS)
 # the scheduler: jobs, workers, recovery, the Slurm backend, exports
 libsched_la_SOURCES = \

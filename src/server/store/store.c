@@ -4,13 +4,14 @@
  * so nothing a client sends can name a file outside the state dir. */
 #include <config.h>
 
+#include "server/store/store.h"
 #include "server/store/store_int.h"
+#include "server/store/store_lock.h"
 
 #include <dirent.h>
 #include <errno.h>
 #include <fcntl.h>
 #include <limits.h>
-#include <stdarg.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -37,38 +38,6 @@ sys_error(lb_error *err, const char *what, const char *path, int e)
 	return lb_error_set(err, e == ENOSPC || e == EDQUOT ? LB_ENOSPACE : LB_EIO,
 			    NULL, "cannot %s %s: %s", what, path,
 			    lb_strerror(e, buf, sizeof buf));
-}
-
-int
-lbd_store_fmt_path(char *buf, size_t cap, const char *fmt, ...)
-{
-	va_list ap;
-	int n;
-
-	va_start(ap, fmt);
-	n = vsnprintf(buf, cap, fmt, ap);
-	va_end(ap);
-	return n < 0 || (size_t)n >= cap ? -1 : 0;
-}
-
-int
-lbd_store_hex_ok(const char *s, size_t n)
-{
-	for (size_t i = 0; i < n; i++) {
-		char c = s[i];
-
-		if (!((c >= '0' && c <= '9') || (c >= 'a' && c <= 'f')))
-			return 0;
-	}
-	return 1;
-}
-
-int
-lbd_store_asset_id_ok(const char *id)
-{
-	return id != NULL && strlen(id) == LBD_ASSET_ID_LEN &&
-	       memcmp(id, ASSET_PREFIX, ASSET_PREFIX_LEN) == 0 &&
-	       lbd_store_hex_ok(id + ASSET_PREFIX_LEN, HEX_LEN);
 }
 
 int
@@ -263,13 +232,6 @@ to_hex(const unsigned char *b, size_t n, char *out)
 		out[2 * i + 1] = digits[b[i] & 15];
 	}
 	out[2 * n] = '\0';
-}
-
-int
-lbd_store_asset_file(const lbd_store *s, const char *hex, char *path,
-		     size_t cap)
-{
-	return lbd_store_fmt_path(path, cap, "%s/%s.png", s->assets, hex);
 }
 
 void
@@ -540,12 +502,6 @@ lbd_store_job_remove(lbd_store *s, const char *id, lb_error *err)
 		return sys_error(err, "remove job folder", dir, errno);
 	}
 	return remove_tree(s, trash, err);
-}
-
-int
-lbd_store_cmp_str(const void *a, const void *b)
-{
-	return strcmp(*(char *const *)a, *(char *const *)b);
 }
 
 int

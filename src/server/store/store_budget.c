@@ -5,7 +5,10 @@
  * first. Without a budget nothing is counted. */
 #include <config.h>
 
+#include "server/store/store.h"
 #include "server/store/store_int.h"
+#include "server/store/store_owner.h"
+#include "server/store/store_refs.h"
 
 #include <dirent.h>
 #include <errno.h>
@@ -16,35 +19,6 @@
 #include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
-
-void
-lbd_store_count(lbd_store *s, uint64_t bytes)
-{
-	if (s->budget > 0)
-		atomic_fetch_add(&s->used, bytes);
-}
-
-void
-lbd_store_uncount(lbd_store *s, uint64_t bytes)
-{
-	uint64_t cur;
-
-	if (s->budget == 0)
-		return;
-	cur = atomic_load(&s->used);
-	while (!atomic_compare_exchange_weak(&s->used, &cur,
-					     cur > bytes ? cur - bytes : 0))
-		;
-}
-
-int
-lbd_store_uncounted(const char *name)
-{
-	size_t n = strlen(name);
-
-	return n > 10 && strncmp(name, "slurm-", 6) == 0 &&
-	       strcmp(name + n - 4, ".out") == 0;
-}
 
 /* The bytes of the regular files under dir, `depth` levels down at most
  * (the state dir has two: assets/, jobs/<id>/). -1 when a folder cannot

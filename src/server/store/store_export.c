@@ -4,6 +4,7 @@
  * has too many. */
 #include <config.h>
 
+#include "server/store/store.h"
 #include "server/store/store_int.h"
 
 #include <dirent.h>

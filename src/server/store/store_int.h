@@ -1,9 +1,16 @@
-/* Internal to the store (store*.c): the state dir's layout and the
- * helpers its files share. Everything else uses store.h. */
+/* Internal to the store (store*.c): the state dir's layout, the store's
+ * state, and the leaf helpers every store file uses: names and paths
+ * (store_path.c) and the byte counter of the budget (store_count.c),
+ * which call nothing else of the store. Everything else uses store.h.
+ *
+ * The store's files call one way, never back: store_gc.c and
+ * store_budget.c -> store_refs.c (the assets the jobs name) -> store.c
+ * (assets, jobs, frames) -> store_lock.c; store_gc.c and store_budget.c
+ * -> store_owner.c (its upkeep, store_owner.h); store_export.c ->
+ * store.c; and every one of them -> these helpers.
+ */
 #ifndef LBD_STORE_INT_H
 #define LBD_STORE_INT_H
-
-#include "server/store/store.h"
 
 #include <limits.h>
 #include <stdatomic.h>
@@ -26,6 +33,9 @@
  * a multipart submission's part, stored a moment before its job. */
 #define EVICT_MIN_AGE_S 60
 
+/* as in store.h, which this header does not need */
+typedef struct lbd_store lbd_store;
+
 struct lbd_store {
 	char dir[PATH_MAX];
 	char assets[PATH_MAX];
@@ -37,14 +47,7 @@ struct lbd_store {
 	int lock_fd;			/* STATE/lock held (flock), or -1 */
 };
 
-/* store_lock.c: the state dir's lock, LBD_STORE_LOCK_FILE in it. Take:
- * 0 (s->lock_fd set), or -1 with err; *busy is 1 when another process
- * holds it (err names the dir, the file and the pid in it). */
-#define LBD_STORE_LOCK_FILE "lock"
-int lbd_store_lock_take(lbd_store *s, int *busy, lb_error *err);
-void lbd_store_lock_release(lbd_store *s);
-
-/* store_budget.c: count bytes written into / removed from the state dir
+/* store_count.c: count bytes written into / removed from the state dir
  * (no-ops without a budget). */
 void lbd_store_count(lbd_store *s, uint64_t bytes);
 void lbd_store_uncount(lbd_store *s, uint64_t bytes);
@@ -53,8 +56,8 @@ void lbd_store_uncount(lbd_store *s, uint64_t bytes);
  * nothing here sees grow. */
 int lbd_store_uncounted(const char *name);
 
-/* The file of the asset with SHA-256 `hex` (64 digits): 0, or -1 when
- * the path is longer than cap. */
+/* store_path.c: the file of the asset with SHA-256 `hex` (64 digits): 0,
+ * or -1 when the path is longer than cap. */
 int lbd_store_asset_file(const lbd_store *s, const char *hex, char *path,
 			 size_t cap);
 
@@ -67,19 +70,6 @@ int lbd_store_hex_ok(const char *s, size_t n);
 
 /* 1 if id is "sha256:" and 64 lowercase hex digits. */
 int lbd_store_asset_id_ok(const char *id);
-
-/* store_gc.c: the hex digests of every asset a job's spec.json names,
- * sorted, a malloc'd array of malloc'd strings (lbd_store_refs_free).
- * -1 when the set could not be built completely: then nothing may be
- * removed. */
-int lbd_store_refs(const lbd_store *s, char ***refs, size_t *n);
-void lbd_store_refs_free(char **refs, size_t n);
-
-/* store_owner.c: remove the owners file of the asset <hex> (with the
- * asset); remove those whose asset is gone and that are at least
- * min_age_s old, returning how many went. */
-void lbd_store_owners_drop(lbd_store *s, const char *hex);
-int lbd_store_owners_sweep(lbd_store *s, int min_age_s);
 
 /* qsort/bsearch comparison of two char * (strcmp). */
 int lbd_store_cmp_str(const void *a, const void *b);

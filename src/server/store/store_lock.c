@@ -9,6 +9,7 @@
 #include <config.h>
 
 #include "server/store/store_int.h"
+#include "server/store/store_lock.h"
 
 #include <errno.h>
 #include <fcntl.h>

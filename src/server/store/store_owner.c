@@ -4,7 +4,9 @@
  * of uploaders); the owners file is what lets a token read it back. */
 #include <config.h>
 
+#include "server/store/store.h"
 #include "server/store/store_int.h"
+#include "server/store/store_owner.h"
 
 #include <dirent.h>
 #include <errno.h>
