@@ -127,7 +127,7 @@ libapi_la_SOURCES = \
 	src/server/api/api.h src/server/api/routes.c \
 	src/server/api/auth.c src/server/api/auth.h \
 	src/server/api/api_assets.c src/server/api/api_jobs.c \
-	src/server/api/api_multipart.c \
+	src/server/api/api_multipart.c src/server/api/api_parse.c \
 	src/server/api/api_preview.c \
 	src/server/api/api_frames.c src/server/api/api_export.c \
 	src/server/api/api_events.c \

@@ -62,18 +62,37 @@ void lbd_server_close(lbd_server *srv, int stop_s);
 enum MHD_Result lbd_api_reply_lb_error(lbd_request *r, unsigned status,
 				       const lb_error *err);
 
-/* api_jobs.c: parse a job document of r's body, answering 413
+/* api_errors.c: answer a job the daemon refuses (its document, its
+ * limits): 422 with the table's code for LB_EINVAL ("invalid_job"),
+ * whatever err's code, naming err's field (none when it is empty); the
+ * same with a message of its own. */
+enum MHD_Result lbd_api_reply_invalid(lbd_request *r, const lb_error *err);
+enum MHD_Result lbd_api_reply_invalid_msg(lbd_request *r, const char *field,
+					  const char *fmt, ...)
+	__attribute__((format(printf, 3, 4)));
+
+/* api_errors.c: answer lb_job_from_json's refusal: LB_ENOMEM as
+ * lbd_api_reply_lb_error does, 422 "unknown_asset" when `unknown` (the
+ * resolver found no such asset), else lbd_api_reply_invalid. */
+enum MHD_Result lbd_api_reply_job_error(lbd_request *r, const lb_error *err,
+					int unknown);
+
+/* api_parse.c: parse a job document of r's body, answering 413
  * "too_large" over the job size limit, 400 "bad_json" (with jansson's
  * position) when it is not JSON; NULL when the reply has been queued
  * (*ret). `what` names the document in those messages. */
 json_t *lbd_api_load_doc(lbd_request *r, const unsigned char *buf, size_t len,
 			 const char *what, enum MHD_Result *ret);
 
-/* api_jobs.c: a job document with asset ids into spec (0), or -1 with
- * the 422 "invalid_job" / "unknown_asset" answer queued (*ret). */
-int lbd_api_parse_job(lbd_request *r, const json_t *doc, lb_spec *spec,
-		      enum MHD_Result *ret);
+typedef struct lbd_parts lbd_parts;
 
+/* api_parse.c: a job document into spec (0), or -1 with the answer
+ * queued (*ret, lbd_api_reply_job_error: 422 "invalid_job" /
+ * "unknown_asset"). Its asset references are ids in the store r may
+ * read; with `p` (a multipart request's checked parts, NULL for JSON)
+ * also those parts' ids, and the messages speak of file names. */
+int lbd_api_parse_job(lbd_request *r, const json_t *doc, const lbd_parts *p,
+		      lb_spec *spec, enum MHD_Result *ret);
 
 /* api_docs.c: the URL of frame f of job id into buf; its length, or -1
  * when it does not fit. */
@@ -239,11 +258,11 @@ typedef struct lbd_upload {
 /* A multipart body's parts: the "job" part, and in `all` the exemplar (ex,
  * or NULL), then nn normal maps (nm), then np position passes (pos), in
  * part order. */
-typedef struct lbd_parts {
+struct lbd_parts {
 	const lbd_part *job;
 	lbd_upload *all, *ex, *nm, *pos;
 	size_t nex, nn, np;
-} lbd_parts;
+};
 
 /* api_multipart.c, each 0 or -1 with the answer queued (*ret):
  * lbd_api_parts_collect sorts r's parts (one "job", at most one
@@ -266,7 +285,7 @@ int lbd_api_parts_point(lbd_request *r, json_t *job, const lbd_parts *p,
 int lbd_api_parts_store(lbd_request *r, lbd_parts *p, enum MHD_Result *ret);
 void lbd_api_parts_free(lbd_parts *p);
 
-/* api_multipart.c: lb_job_from_json's resolver of asset references: an
+/* api_parse.c: lb_job_from_json's resolver of asset references: an
  * asset id in the store, or one of `pending` (checked parts not stored
  * yet). It sets `unknown` when a reference was not one, so that the
  * answer says "unknown_asset" rather than "invalid_job"; an asset of

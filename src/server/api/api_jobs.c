@@ -29,29 +29,6 @@ reply_queue_full(lbd_request *r, const lb_error *err)
 				    err->msg);
 }
 
-int
-lbd_api_parse_job(lbd_request *r, const json_t *doc, lb_spec *spec,
-		  enum MHD_Result *ret)
-{
-	lbd_resolve ctx = { lbd_srv(r)->store, 0, 0, NULL, 0, r };
-	lb_error err;
-
-	lb_error_clear(&err);
-	if (!json_is_object(doc)) {
-		*ret = lbd_reply_error(r, 422, "invalid_job", "job", "job: must be a job document (an object)");
-		return -1;
-	}
-	if (lb_job_from_json(doc, spec, 1, lbd_api_resolve_asset, &ctx, &err) == 0)
-		return 0;
-	if (err.code == LB_ENOMEM)
-		*ret = lbd_api_reply_lb_error(r, 0, &err);
-	else
-		*ret = lbd_reply_error(r, 422, ctx.unknown ? "unknown_asset" :
-				       "invalid_job", err.field[0] != '\0' ?
-				       err.field : NULL, "%s", err.msg);
-	return -1;
-}
-
 /* Validate `doc` into a spec, submit it and answer 202 with the status
  * document; every failure is answered here. `p`: a multipart request's
  * checked files, stored once the job is taken; NULL for JSON. */
@@ -60,7 +37,6 @@ submit_doc(lbd_request *r, const json_t *doc, lbd_parts *p)
 {
 	size_t nups = p != NULL ? p->nex + p->nn + p->np : 0;
 	lbd_upload *ups = p != NULL ? p->all : NULL;
-	lbd_resolve ctx = { lbd_srv(r)->store, p != NULL, 0, ups, nups, r };
 	char id[LBD_JOB_ID_LEN + 1], location[96], client[LBD_CLIENT_MAX];
 	enum MHD_Result ret;
 	lb_spec spec;
@@ -69,22 +45,13 @@ submit_doc(lbd_request *r, const json_t *doc, lbd_parts *p)
 
 	lb_error_clear(&err);
 	lbd_auth_client(r, client, sizeof client);
-	if (lb_job_from_json(doc, &spec, 1, lbd_api_resolve_asset, &ctx,
-			     &err) != 0) {
-		if (err.code == LB_ENOMEM)
-			return lbd_api_reply_lb_error(r, 0, &err);
-		return lbd_reply_error(r, 422,
-				       ctx.unknown ? "unknown_asset" : "invalid_job",
-				       err.field[0] != '\0' ? err.field : NULL,
-				       "%s", err.msg);
-	}
+	if (lbd_api_parse_job(r, doc, p, &spec, &ret) != 0)
+		return ret;
 	/* the uploads are stored only for a job the daemon takes: its
 	 * limits first, then the files */
 	if (nups > 0 && lbd_sched_check(lbd_srv(r)->sched, &spec, &err) != 0) {
 		lb_spec_free(&spec);
-		return lbd_reply_error(r, 422, "invalid_job",
-				       err.field[0] != '\0' ? err.field : NULL,
-				       "%s", err.msg);
+		return lbd_api_reply_invalid(r, &err);
 	}
 	if (nups > 0 && lbd_sched_check_quota(lbd_srv(r)->sched, client,
 					      spec.frames, &err) != 0) {
@@ -107,8 +74,7 @@ submit_doc(lbd_request *r, const json_t *doc, lbd_parts *p)
 						 ups[i].a.width, ups[i].a.height,
 						 ew, eh, &err) != 0) {
 				lb_spec_free(&spec);
-				return lbd_reply_error(r, 422, "invalid_job",
-						       err.field, "%s", err.msg);
+				return lbd_api_reply_invalid(r, &err);
 			}
 	}
 	if (nups > 0 && lbd_api_parts_store(r, p, &ret) != 0) {
@@ -120,9 +86,7 @@ submit_doc(lbd_request *r, const json_t *doc, lbd_parts *p)
 		if (err.code == LB_ELIMIT)
 			return reply_queue_full(r, &err);
 		if (err.code == LB_EINVAL)
-			return lbd_reply_error(r, 422, "invalid_job",
-					       err.field[0] != '\0' ? err.field : NULL,
-					       "%s", err.msg);
+			return lbd_api_reply_invalid(r, &err);
 		return lbd_api_reply_lb_error(r, 0, &err);
 	}
 	lb_spec_free(&spec);
@@ -137,34 +101,6 @@ submit_doc(lbd_request *r, const json_t *doc, lbd_parts *p)
 		return lbd_reply_json_hdrs(r, MHD_HTTP_ACCEPTED, status, hdrs);
 	}
 }
-
-json_t *
-lbd_api_load_doc(lbd_request *r, const unsigned char *buf, size_t len,
-	 const char *what, enum MHD_Result *ret)
-{
-	json_error_t jerr;
-	json_t *doc;
-
-	if (len > LB_JOB_MAX_BYTES) {
-		*ret = lbd_reply_error(r, 413, "too_large", NULL,
-				       "%s is %zu bytes, over the job document limit of %u",
-				       what, len, LB_JOB_MAX_BYTES);
-		return NULL;
-	}
-	if (len == 0) {
-		*ret = lbd_reply_error(r, MHD_HTTP_BAD_REQUEST, "bad_json",
-				       NULL, "%s is empty", what);
-		return NULL;
-	}
-	doc = json_loadb((const char *)buf, len, JSON_REJECT_DUPLICATES, &jerr);
-	if (doc == NULL)
-		*ret = lbd_reply_error(r, MHD_HTTP_BAD_REQUEST, "bad_json",
-				       NULL,
-				       "%s is not valid JSON: line %d, column %d: %s",
-				       what, jerr.line, jerr.column, jerr.text);
-	return doc;
-}
-
 
 static enum MHD_Result
 post_multipart(lbd_request *r)

@@ -3,9 +3,8 @@
  * and "position" files checked as uploads are, the job document pointed at
  * them, the files stored only once the job is accepted (checked on the
  * verification pool, api_assets.c: the request is suspended meanwhile and
- * its handler called again); and the resolver
- * of a job document's asset references (ids in the store, or those
- * checked parts). */
+ * its handler called again); the document is parsed by api_parse.c,
+ * whose resolver of asset references knows those checked parts. */
 #include <config.h>
 
 #include <stdio.h>
@@ -14,51 +13,6 @@
 
 #include "io/job.h"
 #include "server/api/api.h"
-
-/* 1 if ref is the id of one of ctx's pending uploads. */
-static int
-is_pending(const lbd_resolve *ctx, const char *ref)
-{
-	for (size_t i = 0; i < ctx->npending; i++)
-		if (strcmp(ctx->pending[i].id, ref) == 0)
-			return 1;
-	return 0;
-}
-
-int
-lbd_api_resolve_asset(void *vctx, const char *field, const char *ref, char **out,
-	      lb_error *err)
-{
-	lbd_resolve *ctx = vctx;
-	char path[4096];
-	lb_error perr;
-
-	lb_error_clear(&perr);
-	if (lbd_store_asset_path(ctx->store, ref, path, sizeof(path),
-				 &perr) != 0) {
-		ctx->unknown = 1;
-		if (ctx->multipart)
-			return lb_error_set(err, LB_EINVAL, field,
-					    "%s: \"%.80s\" is neither the file name of an uploaded part nor an asset id (sha256:<64 hex>)",
-					    field, ref);
-		return lb_error_set(err, LB_EINVAL, field,
-				    "%s: \"%.80s\" is not an asset id (sha256:<64 hex>): upload the PNG first with POST /api/v1/assets and use the id it returns",
-				    field, ref);
-	}
-	if (!is_pending(ctx, ref) &&
-	    (!lbd_store_asset_exists(ctx->store, ref) ||
-	     /* another client's: as if there were none */
-	     (ctx->req != NULL && !lbd_auth_may_read_asset(ctx->req, ref)))) {
-		ctx->unknown = 1;
-		return lb_error_set(err, LB_EINVAL, field,
-				    "%s: no asset %s, upload it first with POST /api/v1/assets",
-				    field, ref);
-	}
-	*out = strdup(ref);
-	if (*out == NULL)
-		return lb_error_nomem(err, "an asset id");
-	return 0;
-}
 
 /* Replace a reference naming an uploaded file by that upload's asset id. */
 static int
@@ -341,10 +295,7 @@ lbd_api_multipart_job(lbd_request *r, const char *key, lb_spec *spec,
 {
 	json_t *doc = NULL, *job;
 	lbd_parts p;
-	lbd_resolve ctx = { lbd_srv(r)->store, 1, 0, NULL, 0, r };
-	lb_error err;
 
-	lb_error_clear(&err);
 	if (lbd_api_parts_collect(r, &p, ret) != 0 ||
 	    (doc = lbd_api_load_doc(r, p.job->data, p.job->len, "the job part",
 				    ret)) == NULL)
@@ -354,22 +305,15 @@ lbd_api_multipart_job(lbd_request *r, const char *key, lb_spec *spec,
 	if (lbd_api_parts_check(r, job, &p, ret) != 0)
 		goto fail;
 	if (job == NULL) {
-		*ret = lbd_reply_error(r, 422, "invalid_job", key,
-				       "%s: missing in the job part", key);
+		*ret = lbd_api_reply_invalid_msg(r, key,
+						 "%s: missing in the job part",
+						 key);
 		goto fail;
 	}
 	if (lbd_api_parts_point(r, job, &p, ret) != 0)
 		goto fail;
-	ctx.pending = p.all;
-	ctx.npending = p.nex + p.nn + p.np;
-	if (lb_job_from_json(job, spec, 1, lbd_api_resolve_asset, &ctx,
-			     &err) != 0) {
-		*ret = err.code == LB_ENOMEM ? lbd_api_reply_lb_error(r, 0, &err) :
-		       lbd_reply_error(r, 422, ctx.unknown ? "unknown_asset" :
-				       "invalid_job", err.field[0] != '\0' ?
-				       err.field : NULL, "%s", err.msg);
+	if (lbd_api_parse_job(r, job, &p, spec, ret) != 0)
 		goto fail;
-	}
 	/* valid: the files are kept as assets */
 	if (lbd_api_parts_store(r, &p, ret) != 0) {
 		lb_spec_free(spec);

@@ -53,9 +53,9 @@ parse_fields(lbd_request *r, const json_t *doc, call *c, enum MHD_Result *ret)
 	json_object_foreach((json_t *)doc, key, v)
 		if (strcmp(key, "job") != 0 && strcmp(key, "frame") != 0 &&
 		    strcmp(key, "size") != 0) {
-			*ret = lbd_reply_error(r, 422, "invalid_job", key,
-					       "%s: unknown field (job, frame, size)",
-					       key);
+			*ret = lbd_api_reply_invalid_msg(r, key,
+							 "%s: unknown field (job, frame, size)",
+							 key);
 			return -1;
 		}
 	c->req.frame = 0;
@@ -63,8 +63,8 @@ parse_fields(lbd_request *r, const json_t *doc, call *c, enum MHD_Result *ret)
 	if ((v = json_object_get(doc, "frame")) != NULL) {
 		if (!json_is_integer(v) || json_integer_value(v) < 0 ||
 		    json_integer_value(v) > 9999) {
-			*ret = lbd_reply_error(r, 422, "invalid_job", "frame",
-					       "frame: must be an integer in 0..9999");
+			*ret = lbd_api_reply_invalid_msg(r, "frame",
+							 "frame: must be an integer in 0..9999");
 			return -1;
 		}
 		c->req.frame = (int)json_integer_value(v);
@@ -73,9 +73,10 @@ parse_fields(lbd_request *r, const json_t *doc, call *c, enum MHD_Result *ret)
 		if (!json_is_integer(v) ||
 		    json_integer_value(v) < LB_PREVIEW_MIN_SIZE ||
 		    json_integer_value(v) > LB_PREVIEW_MAX_SIZE) {
-			*ret = lbd_reply_error(r, 422, "invalid_job", "size",
-					       "size: must be an integer in %d..%d (the longer side in pixels)",
-					       LB_PREVIEW_MIN_SIZE, LB_PREVIEW_MAX_SIZE);
+			*ret = lbd_api_reply_invalid_msg(r, "size",
+							 "size: must be an integer in %d..%d (the longer side in pixels)",
+							 LB_PREVIEW_MIN_SIZE,
+							 LB_PREVIEW_MAX_SIZE);
 			return -1;
 		}
 		c->req.size = (int)json_integer_value(v);
@@ -103,23 +104,30 @@ parse(lbd_request *r, call *c, enum MHD_Result *ret)
 		if (doc == NULL)
 			return -1;
 		if (!json_is_object(doc)) {
-			*ret = lbd_reply_error(r, 422, "invalid_job", NULL,
-					       "a preview request is an object: {\"job\": {...}, \"frame\": N, \"size\": S}");
+			*ret = lbd_api_reply_invalid_msg(r, NULL,
+							 "a preview request is an object: {\"job\": {...}, \"frame\": N, \"size\": S}");
 			goto out;
 		}
 		if ((job = json_object_get(doc, "job")) == NULL) {
-			*ret = lbd_reply_error(r, 422, "invalid_job", "job",
-					       "job: missing (a job document with asset ids, as for POST /api/v1/jobs)");
+			*ret = lbd_api_reply_invalid_msg(r, "job",
+							 "job: missing (a job document with asset ids, as for POST /api/v1/jobs)");
 			goto out;
 		}
 	}
-	if (parse_fields(r, doc, c, ret) < 0 ||
-	    (job != NULL && lbd_api_parse_job(r, job, &c->req.spec, ret) < 0))
+	if (parse_fields(r, doc, c, ret) < 0)
+		goto out;
+	if (job != NULL && !json_is_object(job)) {
+		*ret = lbd_api_reply_invalid_msg(r, "job",
+						 "job: must be a job document (an object)");
+		goto out;
+	}
+	if (job != NULL && lbd_api_parse_job(r, job, NULL, &c->req.spec,
+					     ret) < 0)
 		goto out;
 	if (c->req.frame >= c->req.spec.frames) {
-		*ret = lbd_reply_error(r, 422, "invalid_job", "frame",
-				       "frame: %d is outside the job's frames 0..%d",
-				       c->req.frame, c->req.spec.frames - 1);
+		*ret = lbd_api_reply_invalid_msg(r, "frame",
+						 "frame: %d is outside the job's frames 0..%d",
+						 c->req.frame, c->req.spec.frames - 1);
 		goto out;
 	}
 	rc = 0;
