@@ -64,22 +64,21 @@ def merged(*docs):
     return out
 
 
-def expect_error(r, statuses, what, field=None, msg_re=None):
-    """Check that r is a JSON error with a status in `statuses`, an
-    error.code and error.message, error.field == field when given, and a
+def expect_error(r, status, code, what, field=None, msg_re=None):
+    """Check that r is a JSON error with exactly `status` and error.code
+    `code` (what the daemon answers, one of doc/openapi.yaml's
+    ErrorCode), an error.message, error.field == field when given, and a
     message matching msg_re when given."""
-    if isinstance(statuses, int):
-        statuses = (statuses,)
     problems = []
-    if r.status not in statuses:
-        problems.append("status %d, wanted %s" % (
-            r.status, "/".join(map(str, statuses))))
+    if r.status != status:
+        problems.append("status %d, wanted %d" % (r.status, status))
     e = r.error()
     if e is None:
         problems.append("no JSON {\"error\": {...}} body")
     else:
-        if not isinstance(e.get("code"), str) or not e.get("code"):
-            problems.append("error.code missing")
+        if e.get("code") != code:
+            problems.append("error.code %r, wanted %r" % (e.get("code"),
+                                                         code))
         if not isinstance(e.get("message"), str) or not e.get("message"):
             problems.append("error.message missing")
         if field is not None and e.get("field") != field:
@@ -316,7 +315,7 @@ class Suite:
                 "%d, %d bytes, %s" % (r.status, len(r.body),
                                       r.header("Content-Type")))
         expect_error(d.request("GET", "/api/v1/assets/" + missing), 404,
-                     "GET of an absent asset: 404 JSON error")
+                     "no_such_asset", "GET of an absent asset: 404 JSON error")
 
         # the job
         layers = ["final", "base", "clusters", "labels"]
@@ -404,9 +403,10 @@ class Suite:
         R.check(r.status == 200 and r.body == frames[("final", 0)],
                 "?layer=final is the frame", r)
         expect_error(d.request("GET", frame_path(jid, 0, "guidance")), 404,
+                     "layer_not_rendered",
                      "?layer= of a layer the job did not request: 404")
         expect_error(d.request("GET", frame_path(jid, 0, "bogus")),
-                     (400, 404, 422), "?layer= of an unknown layer: 4xx")
+                     400, "bad_parameter", "?layer= of an unknown layer: 400")
         self.rt_frames = frames
 
         # the same job through the CLI
@@ -438,7 +438,8 @@ class Suite:
         R.check(len(lst) == 1 and lst[0].get("id") == jid2,
                 "?limit=1: the newest job only", lst)
         expect_error(d.request("GET", "/api/v1/jobs?status=bogus"),
-                     (400, 422), "?status= of an unknown status: 400")
+                     400, "bad_parameter",
+                     "?status= of an unknown status: 400")
 
         # frames.zip
         r = d.request("GET", "/api/v1/jobs/%s/frames.zip" % jid)
@@ -626,11 +627,12 @@ class Suite:
                 "%d %s" % (r.status, r.header("Content-Type")))
         expect_error(d.request("POST", "/api/v1/assets", body=world,
                                headers={"Content-Type": "image/png"}),
-                     400, "an EXR sent as image/png: 400 naming both",
+                     400, "bad_png",
+                     "an EXR sent as image/png: 400 naming both",
                      msg_re="OpenEXR file.*image/png")
         expect_error(d.request("POST", "/api/v1/assets", body=world[:-300],
                                headers={"Content-Type": "image/x-exr"}),
-                     400, "a truncated EXR: 400", msg_re="OpenEXR")
+                     400, "bad_exr", "a truncated EXR: 400", msg_re="OpenEXR")
 
         guide = {"space": "world", "camera": cam}
         jid = d.submit({"exemplar": d.upload_id(self.ex),
@@ -764,48 +766,54 @@ class Suite:
                              headers={"Content-Type": "application/json"})
 
         expect_error(post_job('{\n  "exemplar": "%s",\n  "frames": \n}'
-                              % ex_id), 400,
+                              % ex_id), 400, "bad_json",
                      "malformed JSON: 400 naming line and column",
                      msg_re=r"line|column")
         expect_error(post_job('{"exemplar": "%s", "norm' % ex_id), 400,
-                     "truncated JSON: 400")
-        expect_error(post_job(""), 400, "empty job body: 400")
-        expect_error(post_job("[1, 2]"), (400, 422),
-                     "a JSON array as the job: 400/422")
+                     "bad_json", "truncated JSON: 400")
+        expect_error(post_job(""), 400, "bad_json", "empty job body: 400")
+        expect_error(post_job("[1, 2]"), 422, "invalid_job",
+                     "a JSON array as the job: 422")
         expect_error(post_job(merged(good, {"params": {"k": "x"}})), 422,
+                     "invalid_job",
                      "wrong type (params.k \"x\"): 422 naming params.k",
                      field="params.k")
-        expect_error(post_job(merged(good, {"bogus": 1})), 422,
+        expect_error(post_job(merged(good, {"bogus": 1})), 422, "invalid_job",
                      "unknown field: 422 naming it", msg_re="bogus")
         expect_error(post_job(merged(good, {"params": {"k": 0}})), 422,
+                     "invalid_job",
                      "out of range (params.k 0): 422 naming params.k",
                      field="params.k")
         expect_error(post_job(merged(good, {"frames": 5000})), 422,
+                     "invalid_job",
                      "frames over the daemon's limit (2000): 422",
                      msg_re="frames")
         absent = "sha256:" + "ab" * 32
         r = post_job(merged(good, {"exemplar": absent}))
-        expect_error(r, 422, "unknown asset id: 422 naming it",
+        expect_error(r, 422, "unknown_asset",
+                     "unknown asset id: 422 naming it",
                      msg_re=re.escape(absent) + "|exemplar")
         expect_error(post_job(merged(good, {"normals": ["../../etc/passwd"]})),
-                     422, "a path instead of an asset id: 422")
+                     422, "unknown_asset",
+                     "a path instead of an asset id: 422")
         expect_error(post_job(merged(good, {"exemplar": None})), 422,
-                     "exemplar null: 422", msg_re="exemplar")
+                     "invalid_job", "exemplar null: 422", msg_re="exemplar")
 
         # uploads
-        expect_error(d.upload(self.ex[:len(self.ex) // 2]), 400,
+        expect_error(d.upload(self.ex[:len(self.ex) // 2]), 400, "bad_png",
                      "truncated PNG upload: 400")
-        expect_error(d.upload(self.ex[:20]), 400,
+        expect_error(d.upload(self.ex[:20]), 400, "bad_png",
                      "PNG cut inside its header: 400")
-        expect_error(d.upload(b"GIF89a" + b"\0" * 200), 400,
+        expect_error(d.upload(b"GIF89a" + b"\0" * 200), 400, "bad_png",
                      "non-PNG bytes sent as image/png: 400")
         r = d.request("POST", "/api/v1/assets", body=b"hello, world\n",
                       headers={"Content-Type": "text/plain"})
-        expect_error(r, (400, 415), "non-PNG upload as text/plain: 400/415")
-        expect_error(d.upload(b""), 400, "empty upload: 400")
+        expect_error(r, 415, "unsupported_media_type",
+                     "non-PNG upload as text/plain: 415")
+        expect_error(d.upload(b""), 400, "bad_png", "empty upload: 400")
         corrupt = bytearray(self.ex)
         corrupt[len(corrupt) // 2] ^= 0xff
-        expect_error(d.upload(bytes(corrupt)), 400,
+        expect_error(d.upload(bytes(corrupt)), 400, "bad_png",
                      "PNG with a corrupt IDAT (bad CRC): 400")
         t0 = time.monotonic()
         bomb = lt.png_bomb()
@@ -813,7 +821,8 @@ class Suite:
         secs = time.monotonic() - t0
         # 413 comes only from the header check: a decode would have been
         # refused for its allocation or its size, never with this code
-        expect_error(r, 413, "decompression bomb (100000x100000 header, "
+        expect_error(r, 413, "too_many_pixels",
+                     "decompression bomb (100000x100000 header, "
                      "%d bytes): 413" % len(bomb))
         lt.note("bomb refused after %.2f s" % secs)
         R.check(d.request("GET", "/healthz").status == 200,
@@ -825,39 +834,43 @@ class Suite:
         r = d.request("PUT", "/api/v1/jobs", body=b"{}",
                       headers={"Content-Type": "application/json"})
         allow = {m.strip() for m in r.header("Allow", "").split(",")}
-        expect_error(r, 405, "PUT /api/v1/jobs: 405 JSON error")
+        expect_error(r, 405, "method_not_allowed",
+                     "PUT /api/v1/jobs: 405 JSON error")
         R.check({"GET", "POST"} <= allow, "405 has Allow: GET, POST",
                 r.header("Allow"))
         r = d.request("DELETE", "/api/v1/assets/" + ex_id)
-        expect_error(r, 405, "DELETE /api/v1/assets/{id}: 405")
+        expect_error(r, 405, "method_not_allowed",
+                     "DELETE /api/v1/assets/{id}: 405")
         R.check("GET" in r.header("Allow", ""), "405 Allow lists GET",
                 r.header("Allow"))
         expect_error(d.request("GET", "/api/v1/nothing-here"), 404,
-                     "unknown path: 404 JSON error")
-        expect_error(d.request("GET", "/api/v2/jobs"), 404,
+                     "not_found", "unknown path: 404 JSON error")
+        expect_error(d.request("GET", "/api/v2/jobs"), 404, "not_found",
                      "unknown API version: 404")
         expect_error(d.request("GET", "/api/v1/jobs/" + "0" * 32), 404,
-                     "unknown job id: 404")
+                     "no_such_job", "unknown job id: 404")
         expect_error(d.request("GET", "/api/v1/jobs/not-a-job-id"), 404,
-                     "malformed job id: 404")
+                     "no_such_job", "malformed job id: 404")
         expect_error(d.request("GET", "/api/v1/jobs/%s/frames/0.png"
-                               % ("0" * 32)), 404,
+                               % ("0" * 32)), 404, "no_such_job",
                      "frame of an unknown job: 404")
         expect_error(d.request("POST", "/api/v1/jobs/%s/cancel"
-                               % ("0" * 32)), 404,
+                               % ("0" * 32)), 404, "no_such_job",
                      "cancel of an unknown job: 404")
         expect_error(d.request("DELETE", "/api/v1/jobs/" + "0" * 32), 404,
-                     "DELETE of an unknown job: 404")
+                     "no_such_job", "DELETE of an unknown job: 404")
         rt = getattr(self, "rt_id", None)
         if rt:
             expect_error(d.request("GET", frame_path(rt, 4)), 404,
-                         "frame index == frames: 404")
+                         "no_such_frame", "frame index == frames: 404")
             expect_error(d.request("GET", frame_path(rt, 99999)), 404,
-                         "frame index far out of range: 404")
+                         "no_such_frame", "frame index far out of range: 404")
             r = d.request("GET", "/api/v1/jobs/%s/frames/-1.png" % rt)
-            expect_error(r, (400, 404), "negative frame index: 400/404")
+            expect_error(r, 404, "no_such_frame",
+                         "negative frame index: 404")
             r = d.request("GET", "/api/v1/jobs/%s/frames/x.png" % rt)
-            expect_error(r, (400, 404), "non-numeric frame index: 400/404")
+            expect_error(r, 404, "no_such_frame",
+                         "non-numeric frame index: 404")
         r = d.request("GET", "/healthz")
         R.check(r.status == 200, "GET /healthz 200 after every bad input", r)
         r = d.request("GET", "/api/v1/jobs")
@@ -873,27 +886,27 @@ class Suite:
             return d.request("POST", "/api/v1/jobs", body=body,
                              headers={"Content-Type": ctype})
 
-        expect_error(post_job(json.dumps(good) + " trailing"), 400,
+        expect_error(post_job(json.dumps(good) + " trailing"), 400, "bad_json",
                      "JSON with trailing garbage: 400")
-        expect_error(post_job("[" * 100000 + "]" * 100000), (400, 413),
-                     "JSON nested 100000 deep: 400/413")
+        expect_error(post_job("[" * 100000 + "]" * 100000), 400, "bad_json",
+                     "JSON nested 100000 deep: 400")
         big = json.dumps(merged(good, {"name": "x"})) + " " * (2 << 20)
-        expect_error(post_job(big), (400, 413),
-                     "a 2 MiB job document: 400/413")
-        expect_error(post_job(json.dumps(good), "text/plain"), (400, 415),
-                     "job as text/plain: 400/415")
+        expect_error(post_job(big), 413, "too_large",
+                     "a 2 MiB job document: 413")
+        expect_error(post_job(json.dumps(good), "text/plain"), 415,
+                     "unsupported_media_type", "job as text/plain: 415")
         expect_error(post_job(merged(good, {"normals": []})), 422,
-                     "normals []: 422", msg_re="normals")
+                     "invalid_job", "normals []: 422", msg_re="normals")
         expect_error(post_job(merged(good, {"normals": [nm_id, nm_id],
-                                            "frames": 3})), 422,
+                                            "frames": 3})), 422, "invalid_job",
                      "a 2-map sequence with frames 3: 422",
                      msg_re="frames|normals")
         expect_error(post_job(merged(good, {"layers": ["bogus"]})), 422,
-                     "unknown layer name: 422", msg_re="layers")
+                     "invalid_job", "unknown layer name: 422", msg_re="layers")
         expect_error(post_job(merged(good, {"mode": "cubism"})), 422,
-                     "unknown mode: 422", msg_re="mode")
+                     "invalid_job", "unknown mode: 422", msg_re="mode")
         r = d.request("GET", "/api/v1/jobs?limit=abc")
-        expect_error(r, (400, 422), "?limit=abc: 400")
+        expect_error(r, 400, "bad_parameter", "?limit=abc: 400")
 
         # a name that needs escaping survives the round trip
         name = "t\u00ebst \u2713 <b>\"q\"</b>"
@@ -906,30 +919,34 @@ class Suite:
                 "a non-ASCII name with quotes and markup round-trips",
                 "%r / %r" % (st["name"], listed))
         expect_error(d.request("GET", "/api/v1/jobs/%s/frames.zip"
-                               % ("0" * 32)), 404,
+                               % ("0" * 32)), 404, "no_such_job",
                      "frames.zip of an unknown job: 404")
 
         # bad multipart submissions
         job = ("job", None, "application/json", b'{"frames": 1}')
         exm = ("exemplar", "exemplar.png", "image/png", self.ex)
         nrm = ("normal", "normals.png", "image/png", self.nm)
-        for parts, what in (
-                ([exm, nrm], "multipart without a job part: 4xx"),
-                ([job, nrm], "multipart without an exemplar: 4xx"),
-                ([job, exm], "multipart without a normal: 4xx"),
+        for parts, status, code, what in (
+                ([exm, nrm], 400, "bad_multipart",
+                 "multipart without a job part: 400 bad_multipart"),
+                ([job, nrm], 422, "invalid_job",
+                 "multipart without an exemplar: 422 invalid_job"),
+                ([job, exm], 422, "invalid_job",
+                 "multipart without a normal: 422 invalid_job"),
                 ([job, exm, ("normal", "n.png", "image/png",
-                             self.nm[:len(self.nm) // 2])],
-                 "multipart with a truncated normal map: 400"),
+                             self.nm[:len(self.nm) // 2])], 400, "bad_png",
+                 "multipart with a truncated normal map: 400 bad_png"),
                 ([("job", None, "application/json", b'{"frames": }'), exm,
-                  nrm], "multipart with malformed job JSON: 400"),
+                  nrm], 400, "bad_json",
+                 "multipart with malformed job JSON: 400 bad_json"),
                 ([job, exm, nrm, ("extra", "x.png", "image/png", self.ex)],
-                 "multipart with an unknown part: 4xx")):
+                 400, "bad_multipart",
+                 "multipart with an unknown part: 400 bad_multipart")):
             ctype, body = lt.multipart(parts)
-            want = (400,) if "400" in what else (400, 413, 415, 422)
-            expect_error(post_job(body, ctype), want, what)
+            expect_error(post_job(body, ctype), status, code, what)
         ctype, body = lt.multipart([job, exm, nrm])
-        expect_error(post_job(body[:len(body) // 2], ctype), (400, 422),
-                     "multipart body cut in half: 400")
+        expect_error(post_job(body[:len(body) // 2], ctype), 400,
+                     "bad_request", "multipart body cut in half: 400")
 
         # a chunked upload (no Content-Length), as `curl -T -` sends it
         c = d.connect(10)
@@ -953,8 +970,9 @@ class Suite:
                   "/api/v1/assets/..%2f..%2f..%2fetc%2fpasswd",
                   "/api/v1/jobs/..%2f..%2fassets/frames/0.png"):
             r = d.request("GET", p)
-            R.check(r.status in (400, 403, 404) and b"root:" not in r.body,
-                    "GET %s: 4xx, nothing served" % p, r)
+            expect_error(r, 404, "not_found",
+                         "GET %s: 404 not_found, nothing served" % p)
+            R.check(b"root:" not in r.body, "GET %s: no file's bytes" % p, r)
         R.check(d.request("GET", "/healthz").status == 200,
                 "daemon alive after the edge cases")
 
@@ -1022,20 +1040,22 @@ class Suite:
         """The configurable limits other than the body size, on a daemon
         started with max_queued_jobs 2, max_frames 10, max_k 300,
         max_pixels 10000."""
-        expect_error(d.upload(self.ex128), 413, "128x128 PNG over max_pixels "
-                     "= 10000: 413")
+        expect_error(d.upload(self.ex128), 413, "too_many_pixels",
+                     "128x128 PNG over max_pixels = 10000: 413")
         ex, nm = d.upload_id(self.ex), d.upload_id(self.nm)
         base = {"exemplar": ex, "normals": nm, "frames": 10}
         expect_error(d.request("POST", "/api/v1/jobs",
                                body=merged(base, {"frames": 11})), 422,
-                     "frames 11 over max_frames = 10: 422", msg_re="frames")
+                     "invalid_job", "frames 11 over max_frames = 10: 422",
+                     msg_re="frames")
         expect_error(d.request("POST", "/api/v1/jobs",
                                body=merged(base, {"params": {"k": 301}})),
-                     422, "params.k 301 over max_k = 300: 422",
+                     422, "invalid_job", "params.k 301 over max_k = 300: 422",
                      field="params.k")
         expect_error(d.request("POST", "/api/v1/jobs",
                                body=merged(base, {"edits": {"posterize": 301}})),
-                     422, "edits.posterize 301 over max_k = 300: 422",
+                     422, "invalid_job",
+                     "edits.posterize 301 over max_k = 300: 422",
                      field="edits.posterize")
         ids, r = [], None
         for _ in range(4):
@@ -1073,7 +1093,7 @@ class Suite:
                 "WWW-Authenticate", "").startswith("Bearer"),
                 "no token: 401 with WWW-Authenticate: Bearer",
                 "%r %s" % (r, r.header("WWW-Authenticate")))
-            expect_error(r, 401, "401 has a JSON error")
+            expect_error(r, 401, "unauthorized", "401 has a JSON error")
             r = d.request("GET", "/api/v1/info", token="wrong-" + token)
             R.check(r.status == 401, "wrong token: 401", r)
             r = d.request("GET", "/api/v1/info",
@@ -1134,8 +1154,10 @@ class Suite:
         st = d.wait_done(jid, 1, timeout=20)
         R.check(st["status"] == "running", "long job running", st["status"])
         expect_error(d.request("GET", frame_path(jid, total - 1)), 404,
+                     "frame_not_ready",
                      "frame not rendered yet: 404 with an error")
         expect_error(d.request("GET", frame_path(jid, total)), 404,
+                     "no_such_frame",
                      "frame out of range of a running job: 404")
 
     def t_load(self):
@@ -1291,8 +1313,8 @@ class Suite:
         r = d.request("DELETE", "/api/v1/jobs/" + jid)
         R.check(r.status == 204 and not r.body, "DELETE: 204", r)
         expect_error(d.request("GET", "/api/v1/jobs/" + jid), 404,
-                     "GET after DELETE: 404")
-        expect_error(d.request("GET", frame_path(jid, 0)), 404,
+                     "no_such_job", "GET after DELETE: 404")
+        expect_error(d.request("GET", frame_path(jid, 0)), 404, "no_such_job",
                      "frame after DELETE: 404")
         R.check(not os.path.exists(jdir), "job folder gone from the state "
                 "dir", os.listdir(jdir) if os.path.isdir(jdir) else "")
