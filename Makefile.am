@@ -131,7 +131,8 @@ libapi_la_SOURCES = \
 	src/server/api/api_preview.c \
 	src/server/api/api_frames.c src/server/api/api_export.c \
 	src/server/api/api_events.c \
-	src/server/api/api_system.c src/server/api/static.c \
+	src/server/api/api_probes.c src/server/api/api_metrics.c \
+	src/server/api/api_info.c src/server/api/static.c \
 	src/server/api/api_docs.c src/server/api/api_errors.c \
 	src/server/api/api_openapi.c \
 	src/server/api/server.c

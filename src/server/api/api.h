@@ -158,7 +158,8 @@ enum MHD_Result lbd_api_export_get(lbd_request *r);
 /* api_events.c: GET /api/v1/jobs/{id}/events (Server-Sent Events) */
 enum MHD_Result lbd_api_job_events(lbd_request *r);
 
-/* api_system.c: GET /healthz, /readyz, /metrics, /api/v1/info */
+/* api_probes.c: GET /healthz, /readyz; api_metrics.c: GET /metrics;
+ * api_info.c: GET /api/v1/info */
 enum MHD_Result lbd_api_healthz(lbd_request *r);
 enum MHD_Result lbd_api_readyz(lbd_request *r);
 enum MHD_Result lbd_api_metrics(lbd_request *r);
