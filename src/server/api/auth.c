@@ -59,16 +59,101 @@ client_name(const char *t, size_t n, char *buf, size_t cap)
 		 d[3], d[4], d[5]);
 }
 
+/* The tokens file opened for reading: a regular file of a sane size (a
+ * warning when every user may read it). NULL with err. */
+static FILE *
+open_tokens(const char *path, lb_error *err)
+{
+	struct stat st;
+	FILE *f;
+	int fd;
+
+	/* O_NONBLOCK: opening a FIFO with no writer would wait for one for
+	 * ever; what is not a regular file is refused below */
+	fd = open(path, O_RDONLY | O_CLOEXEC | O_NONBLOCK);
+	if (fd < 0) {
+		lb_error_set(err, LB_EIO, "tokens_file", "tokens_file: %s: %s",
+			     path, LB_STRERROR(errno));
+		return NULL;
+	}
+	/* a regular file of a sane size: /dev/zero or a FIFO would be read
+	 * for ever */
+	if (fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+		close(fd);
+		lb_error_set(err, LB_EINVAL, "tokens_file",
+			     "tokens_file: %s is not a regular file (a FIFO, a device or a folder cannot be a tokens file)",
+			     path);
+		return NULL;
+	}
+	if ((f = fdopen(fd, "r")) == NULL) {
+		close(fd);
+		lb_error_set(err, LB_EIO, "tokens_file", "tokens_file: %s: %s",
+			     path, LB_STRERROR(errno));
+		return NULL;
+	}
+	if (st.st_size > MAX_FILE_BYTES) {
+		fclose(f);
+		lb_error_set(err, LB_ELIMIT, "tokens_file",
+			     "tokens_file: %s is %lld bytes, over the %d a tokens file may have",
+			     path, (long long)st.st_size, MAX_FILE_BYTES);
+		return NULL;
+	}
+	if (st.st_mode & S_IROTH)
+		lbd_log("warning: tokens file %s is readable by every user "
+			"(chmod 600 or 640 it)", path);
+	return f;
+}
+
+/* Line `lineno` of the tokens file (`got` bytes read), its blanks
+ * trimmed in place: 0 with *tok NULL for a blank or comment line, else
+ * *tok and *end the token, *admin 1 for an "admin TOKEN" line; -1 with
+ * err when it is neither. */
+static int
+token_line(char *line, ssize_t got, const char *path, int lineno,
+	   char **tok, char **end, int *admin, lb_error *err)
+{
+	char *s, *e;
+
+	*tok = NULL;
+	*admin = 0;
+	if ((size_t)got != strlen(line))
+		return lb_error_set(err, LB_EINVAL, "tokens_file",
+				    "tokens_file: %s:%d: contains a NUL byte",
+				    path, lineno);
+	s = line;
+	while (is_blank((unsigned char)*s))
+		s++;
+	e = s + strlen(s);
+	while (e > s && is_blank((unsigned char)e[-1]))
+		e--;
+	*e = '\0';
+	if (*s == '\0' || *s == '#')
+		return 0;
+	/* "admin TOKEN": a token that sees every client's data */
+	if (strncmp(s, "admin", 5) == 0 && (s[5] == ' ' || s[5] == '\t')) {
+		*admin = 1;
+		s += 5;
+		while (is_blank((unsigned char)*s))
+			s++;
+	}
+	if (e - s > MAX_TOKEN_LEN || strpbrk(s, " \t") != NULL)
+		return lb_error_set(err, LB_EINVAL, "tokens_file",
+				    "tokens_file: %s:%d: a line is a token, or \"admin\" and a token: one word of at most %d characters",
+				    path, lineno, MAX_TOKEN_LEN);
+	*tok = s;
+	*end = e;
+	return 0;
+}
+
 int
 lbd_auth_load(const char *path, char ***out, char ***admins_out, lb_error *err)
 {
 	FILE *f = NULL;
-	struct stat st;
 	char *line = NULL, *s, *e;
 	size_t cap = 0;
 	ssize_t got;
 	char **tokens, **admins, (*names)[LBD_CLIENT_MAX] = NULL;
-	int n = 0, na = 0, lineno = 0, rc = -1, fd;
+	int n = 0, na = 0, lineno = 0, rc = -1;
 
 	tokens = calloc(MAX_TOKENS + 1, sizeof *tokens);
 	admins = calloc(MAX_TOKENS + 1, sizeof *admins);
@@ -79,70 +164,16 @@ lbd_auth_load(const char *path, char ***out, char ***admins_out, lb_error *err)
 		lbd_auth_free(tokens);
 		return lb_error_nomem(err, "tokens");
 	}
-	/* O_NONBLOCK: opening a FIFO with no writer would wait for one for
-	 * ever; what is not a regular file is refused below */
-	fd = open(path, O_RDONLY | O_CLOEXEC | O_NONBLOCK);
-	if (fd < 0) {
-		lb_error_set(err, LB_EIO, "tokens_file", "tokens_file: %s: %s",
-			     path, LB_STRERROR(errno));
+	if ((f = open_tokens(path, err)) == NULL)
 		goto out;
-	}
-	/* a regular file of a sane size: /dev/zero or a FIFO would be read
-	 * for ever */
-	if (fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
-		close(fd);
-		lb_error_set(err, LB_EINVAL, "tokens_file",
-			     "tokens_file: %s is not a regular file (a FIFO, a device or a folder cannot be a tokens file)",
-			     path);
-		goto out;
-	}
-	if ((f = fdopen(fd, "r")) == NULL) {
-		close(fd);
-		lb_error_set(err, LB_EIO, "tokens_file", "tokens_file: %s: %s",
-			     path, LB_STRERROR(errno));
-		goto out;
-	}
-	if (st.st_size > MAX_FILE_BYTES) {
-		lb_error_set(err, LB_ELIMIT, "tokens_file",
-			     "tokens_file: %s is %lld bytes, over the %d a tokens file may have",
-			     path, (long long)st.st_size, MAX_FILE_BYTES);
-		goto out;
-	}
-	if (st.st_mode & S_IROTH)
-		lbd_log("warning: tokens file %s is readable by every user "
-			"(chmod 600 or 640 it)", path);
 	while ((got = getline(&line, &cap, f)) >= 0) {
 		int admin = 0;
 
 		lineno++;
-		if ((size_t)got != strlen(line)) {
-			lb_error_set(err, LB_EINVAL, "tokens_file",
-				     "tokens_file: %s:%d: contains a NUL byte",
-				     path, lineno);
+		if (token_line(line, got, path, lineno, &s, &e, &admin, err) < 0)
 			goto out;
-		}
-		s = line;
-		while (is_blank((unsigned char)*s))
-			s++;
-		e = s + strlen(s);
-		while (e > s && is_blank((unsigned char)e[-1]))
-			e--;
-		*e = '\0';
-		if (*s == '\0' || *s == '#')
+		if (s == NULL)
 			continue;
-		/* "admin TOKEN": a token that sees every client's data */
-		if (strncmp(s, "admin", 5) == 0 && (s[5] == ' ' || s[5] == '\t')) {
-			admin = 1;
-			s += 5;
-			while (is_blank((unsigned char)*s))
-				s++;
-		}
-		if (e - s > MAX_TOKEN_LEN || strpbrk(s, " \t") != NULL) {
-			lb_error_set(err, LB_EINVAL, "tokens_file",
-				     "tokens_file: %s:%d: a line is a token, or \"admin\" and a token: one word of at most %d characters",
-				     path, lineno, MAX_TOKEN_LEN);
-			goto out;
-		}
 		if (n == MAX_TOKENS) {
 			lb_error_set(err, LB_ELIMIT, "tokens_file",
 				     "tokens_file: %s: more than %d tokens", path,
