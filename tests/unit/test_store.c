@@ -9,6 +9,7 @@
 #include <limits.h>
 #include <sys/stat.h>
 #include <sys/types.h>
+#include <time.h>
 #include <unistd.h>
 
 #include "io/file.h"
@@ -561,6 +562,95 @@ test_budget_adopt(void **state)
 	assert_int_equal(lbd_store_used(fx->s), base);
 }
 
+/* An asset `id` as old as `age_s` seconds (its modification time). */
+static void
+age_asset(fixture *fx, const char *id, int age_s)
+{
+	char path[PATH_MAX];
+	struct timespec ts[2];
+	lb_error err;
+
+	assert_int_equal(lbd_store_asset_path(fx->s, id, path, sizeof path,
+					      &err), 0);
+	ts[0].tv_sec = ts[1].tv_sec = time(NULL) - age_s;
+	ts[0].tv_nsec = ts[1].tv_nsec = 0;
+	assert_int_equal(utimensat(AT_FDCWD, path, ts, 0), 0);
+}
+
+/* The budget's eviction: room is made by removing the assets no job
+ * names (its exemplar, its normals, its guide.position), oldest first,
+ * never one younger than a minute, each with its owners file and its
+ * bytes; when that is not enough, LB_ENOSPACE naming the budget. */
+static void
+test_budget_evict(void **state)
+{
+	fixture *fx = *state;
+	char ex[LBD_ASSET_ID_LEN + 1], nm[LBD_ASSET_ID_LEN + 1],
+	     pos[LBD_ASSET_ID_LEN + 1], old1[LBD_ASSET_ID_LEN + 1],
+	     old2[LBD_ASSET_ID_LEN + 1], young[LBD_ASSET_ID_LEN + 1];
+	char job[LBD_JOB_ID_LEN + 1], spec[512], hundred[100];
+	uint64_t used;
+	lb_error err;
+	int created, evicted = -1;
+
+	assert_int_equal(lbd_store_set_budget(fx->s, 1 << 30, &err), 0);
+	assert_int_equal(lbd_store_put_asset(fx->s, "exemplar", 8, ex, &created,
+					     &err), 0);
+	assert_int_equal(lbd_store_put_asset(fx->s, "normal", 6, nm, &created,
+					     &err), 0);
+	assert_int_equal(lbd_store_put_asset(fx->s, "position", 8, pos,
+					     &created, &err), 0);
+	memset(hundred, '1', sizeof hundred);
+	assert_int_equal(lbd_store_put_asset(fx->s, hundred, sizeof hundred,
+					     old1, &created, &err), 0);
+	memset(hundred, '2', sizeof hundred);
+	assert_int_equal(lbd_store_put_asset(fx->s, hundred, sizeof hundred,
+					     old2, &created, &err), 0);
+	assert_int_equal(lbd_store_put_asset(fx->s, "young", 5, young,
+					     &created, &err), 0);
+	assert_int_equal(lbd_store_asset_own(fx->s, old1, "token:0123456789ab",
+					     &err), 0);
+	assert_true(lbd_store_asset_owned(fx->s, old1, "token:0123456789ab"));
+	snprintf(spec, sizeof spec,
+		 "{\"exemplar\": \"%s\", \"normals\": [\"%s\"], \"guide\": {\"position\": [\"%s\"]}}",
+		 ex, nm, pos);
+	assert_int_equal(lbd_store_new_job_id(job, &err), 0);
+	assert_int_equal(lbd_store_job_create(fx->s, job, spec, &err), 0);
+	/* the job's assets are the oldest of all: only its spec keeps them */
+	age_asset(fx, ex, 1000);
+	age_asset(fx, nm, 1000);
+	age_asset(fx, pos, 1000);
+	age_asset(fx, old1, 300);
+	age_asset(fx, old2, 200);
+
+	/* within the budget: nothing goes */
+	used = lbd_store_used(fx->s);
+	assert_int_equal(lbd_store_set_budget(fx->s, used + 50, &err), 0);
+	assert_int_equal(lbd_store_used(fx->s), used);
+	assert_int_equal(lbd_store_make_room(fx->s, 50, &evicted, &err), 0);
+	assert_int_equal(evicted, 0);
+
+	/* 100 more: the oldest loose asset goes, with its owners */
+	assert_int_equal(lbd_store_make_room(fx->s, 100, &evicted, &err), 0);
+	assert_int_equal(evicted, 1);
+	assert_false(lbd_store_asset_exists(fx->s, old1));
+	assert_false(lbd_store_asset_owned(fx->s, old1, "token:0123456789ab"));
+	assert_true(lbd_store_asset_exists(fx->s, old2));
+	assert_true(lbd_store_used(fx->s) <= used - 100);
+
+	/* more than the loose assets hold: the other old one goes, the
+	 * young one and the job's stay, and the answer names the budget */
+	assert_int_equal(lbd_store_make_room(fx->s, 1000, &evicted, &err), -1);
+	assert_int_equal(err.code, LB_ENOSPACE);
+	assert_non_null(strstr(err.msg, "max_store_bytes"));
+	assert_int_equal(evicted, 1);
+	assert_false(lbd_store_asset_exists(fx->s, old2));
+	assert_true(lbd_store_asset_exists(fx->s, young));
+	assert_true(lbd_store_asset_exists(fx->s, ex));
+	assert_true(lbd_store_asset_exists(fx->s, nm));
+	assert_true(lbd_store_asset_exists(fx->s, pos));
+}
+
 int
 main(void)
 {
@@ -579,6 +669,8 @@ main(void)
 						teardown),
 		cmocka_unit_test_setup_teardown(test_lock, setup, teardown),
 		cmocka_unit_test_setup_teardown(test_budget_adopt, setup,
+						teardown),
+		cmocka_unit_test_setup_teardown(test_budget_evict, setup,
 						teardown),
 	};
 
