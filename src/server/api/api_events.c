@@ -380,34 +380,74 @@ parse_event_id(const char *v, uint64_t *out)
 	return 0;
 }
 
+/* The event number a stream resumes after: the Last-Event-ID header (what
+ * a reconnecting EventSource sends; it wins), else ?last_event_id, else
+ * 0. 0, or -1 with the 400 answer queued (*ret). */
+static int
+resume_after(lbd_request *r, uint64_t *last, enum MHD_Result *ret)
+{
+	const char *hdr = lbd_header(r, MHD_HTTP_HEADER_LAST_EVENT_ID);
+	const char *q = lbd_query(r, "last_event_id");
+
+	*last = 0;
+	if (hdr != NULL && hdr[0] != '\0') {
+		if (parse_event_id(hdr, last) != 0) {
+			*ret = lbd_reply_error(r, MHD_HTTP_BAD_REQUEST,
+					       "bad_parameter", "Last-Event-ID",
+					       "Last-Event-ID: \"%.40s\" is not an event number",
+					       hdr);
+			return -1;
+		}
+	} else if (q != NULL && parse_event_id(q, last) != 0) {
+		*ret = lbd_reply_error(r, MHD_HTTP_BAD_REQUEST, "bad_parameter",
+				       "last_event_id",
+				       "last_event_id: \"%.40s\" is not an event number",
+				       q);
+		return -1;
+	}
+	return 0;
+}
+
+/* The answer to a stream reg_add refused (rc -1, -2 or -3; `have`: the
+ * client's open streams); s is freed. */
+static enum MHD_Result
+refuse_stream(lbd_request *r, stream *s, int rc, int have)
+{
+	static const char *const hdrs[] = { MHD_HTTP_HEADER_RETRY_AFTER, "5",
+					    NULL };
+	const lbd_config *c = &lbd_srv(r)->cfg;
+
+	sse_free(s);
+	if (rc == -1)
+		return lbd_reply_error(r, MHD_HTTP_SERVICE_UNAVAILABLE,
+				       "shutting_down", NULL,
+				       "the daemon is shutting down");
+	if (rc == -2)
+		return lbd_reply_error_hdrs(r, 429, hdrs, "too_many_streams",
+					    NULL, "%s", c->max_event_streams == 1 ?
+					    "1 event stream is open, the most this server keeps (max_event_streams); poll the job or retry" :
+					    "the most event streams this server keeps (max_event_streams) are open; poll the job or retry");
+	return lbd_reply_error_hdrs(r, 429, hdrs, "too_many_streams", NULL,
+				    "this client already has %d event streams open, its share of max_event_streams %d (client_share %d%%), so that others keep room; poll the job or close one",
+				    have, c->max_event_streams, c->client_share);
+}
+
 enum MHD_Result
 lbd_api_job_events(lbd_request *r)
 {
 	const char *id = r->params[0];
-	const char *hdr = lbd_header(r, MHD_HTTP_HEADER_LAST_EVENT_ID);
-	const char *q = lbd_query(r, "last_event_id");
 	struct MHD_Response *resp;
+	enum MHD_Result ret;
 	uint64_t last = 0;
-	int have = 0;
+	int have = 0, rc;
 	stream *s;
 
 	if (r->nparams < 1 || !lbd_store_job_id_valid(id) ||
 	    !lbd_auth_may_see_job(r, id))
 		return lbd_reply_error(r, MHD_HTTP_NOT_FOUND, "no_such_job",
 				       NULL, "no job \"%.64s\"", id);
-	/* The header is what a reconnecting EventSource sends; it wins. */
-	if (hdr != NULL && hdr[0] != '\0') {
-		if (parse_event_id(hdr, &last) != 0)
-			return lbd_reply_error(r, MHD_HTTP_BAD_REQUEST,
-					       "bad_parameter", "Last-Event-ID",
-					       "Last-Event-ID: \"%.40s\" is not an event number",
-					       hdr);
-	} else if (q != NULL && parse_event_id(q, &last) != 0) {
-		return lbd_reply_error(r, MHD_HTTP_BAD_REQUEST, "bad_parameter",
-				       "last_event_id",
-				       "last_event_id: \"%.40s\" is not an event number",
-				       q);
-	}
+	if (resume_after(r, &last, &ret) != 0)
+		return ret;
 	s = calloc(1, sizeof(*s));
 	if (s == NULL)
 		return lbd_reply_error(r, MHD_HTTP_SERVICE_UNAVAILABLE,
@@ -430,38 +470,9 @@ lbd_api_job_events(lbd_request *r)
 		return lbd_reply_error(r, MHD_HTTP_NOT_FOUND, "no_such_job",
 				       NULL, "no job \"%.64s\"", id);
 	}
-	switch (reg_add(s, &have)) {
-	case -1:
-		sse_free(s);
-		return lbd_reply_error(r, MHD_HTTP_SERVICE_UNAVAILABLE,
-				       "shutting_down", NULL,
-				       "the daemon is shutting down");
-	case -2: {
-		static const char *const hdrs[] = { MHD_HTTP_HEADER_RETRY_AFTER,
-						    "5", NULL };
-		int cap = lbd_srv(r)->cfg.max_event_streams;
-
-		sse_free(s);
-		return lbd_reply_error_hdrs(r, 429, hdrs, "too_many_streams",
-					    NULL, "%s", cap == 1 ?
-					    "1 event stream is open, the most this server keeps (max_event_streams); poll the job or retry" :
-					    "the most event streams this server keeps (max_event_streams) are open; poll the job or retry");
-	}
-	case -3: {
-		static const char *const hdrs[] = { MHD_HTTP_HEADER_RETRY_AFTER,
-						    "5", NULL };
-		const lbd_config *c = &lbd_srv(r)->cfg;
-
-		sse_free(s);
-		return lbd_reply_error_hdrs(r, 429, hdrs, "too_many_streams",
-					    NULL,
-					    "this client already has %d event streams open, its share of max_event_streams %d (client_share %d%%), so that others keep room; poll the job or close one",
-					    have, c->max_event_streams,
-					    c->client_share);
-	}
-	default:
-		break;
-	}
+	rc = reg_add(s, &have);
+	if (rc < 0)
+		return refuse_stream(r, s, rc, have);
 	resp = MHD_create_response_from_callback(MHD_SIZE_UNKNOWN, 16 * 1024,
 						 sse_read, s, sse_free);
 	if (resp == NULL) {

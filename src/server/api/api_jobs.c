@@ -1,7 +1,8 @@
 /* POST|GET /api/v1/jobs, GET|DELETE /api/v1/jobs/{id} and
  * POST /api/v1/jobs/{id}/cancel: job submission (a JSON job document whose
  * exemplar/normals are asset ids, or multipart/form-data with the images
- * as parts, whose parts api_multipart.c reads) and the job's status. The
+ * as parts, whose parts api_multipart.c reads; the document is parsed by
+ * api_parse.c) and the job's status. The
  * handlers never render and never wait for a render; they read the
  * scheduler's snapshots. */
 #include <config.h>
