@@ -93,9 +93,12 @@ libsrvbase_la_CFLAGS = $(AM_CFLAGS) $(SERVER_CFLAGS)
 # the state dir: assets, job folders, garbage collection
 libstore_la_SOURCES = \
 	src/server/store/store.c src/server/store/store.h \
-	src/server/store/store_int.h src/server/store/store_gc.c \
-	src/server/store/store_budget.c src/server/store/store_export.c \
-	src/server/store/store_lock.c src/server/store/store_owner.c
+	src/server/store/store_int.h src/server/store/store_path.c \
+	src/server/store/store_count.c src/server/store/store_lock.h \
+	src/server/store/store_lock.c src/server/store/store_refs.h \
+	src/server/store/store_refs.c src/server/store/store_owner.h \
+	src/server/store/store_owner.c src/server/store/store_gc.c \
+	src/server/store/store_budget.c src/server/store/store_export.c
 libstore_la_CFLAGS = $(AM_CFLAGS) $(SERVER_CFLAGS)
 # the scheduler: jobs, workers, recovery, the Slurm backend, exports
 libsched_la_SOURCES = \
@@ -124,11 +127,12 @@ libapi_la_SOURCES = \
 	src/server/api/api.h src/server/api/routes.c \
 	src/server/api/auth.c src/server/api/auth.h \
 	src/server/api/api_assets.c src/server/api/api_jobs.c \
-	src/server/api/api_multipart.c \
+	src/server/api/api_multipart.c src/server/api/api_parse.c \
 	src/server/api/api_preview.c \
 	src/server/api/api_frames.c src/server/api/api_export.c \
 	src/server/api/api_events.c \
-	src/server/api/api_system.c src/server/api/static.c \
+	src/server/api/api_probes.c src/server/api/api_metrics.c \
+	src/server/api/api_info.c src/server/api/static.c \
 	src/server/api/api_docs.c src/server/api/api_errors.c \
 	src/server/api/api_openapi.c \
 	src/server/api/server.c
