@@ -23,6 +23,7 @@ libcore_la_SOURCES = \
 	src/core/kmeans_search.c src/core/kmeans_test.h \
 	src/core/kmeans_normals.c \
 	src/core/kmeans_surface.c \
+	src/core/kmeans_start.c src/core/kmeans_grid.c src/core/kmeans_grid.h \
 	src/core/edits.c src/core/edits.h \
 	src/core/styleblit.c src/core/styleblit.h \
 	src/core/layers.c src/core/layers.h \
@@ -45,6 +46,7 @@ libio_la_SOURCES = \
 	src/io/anim_format.c src/io/anim.h \
 	src/io/anim.c src/io/anim_int.h \
 	src/io/anim_webp.c \
+	src/io/field.c src/io/field.h \
 	src/io/anim_av.c src/io/anim_av.h \
 	src/io/anim_video.c src/io/anim_gif.c
 # libwebp and FFmpeg: only the animation writer (src/io/anim*.c) uses them
@@ -198,6 +200,11 @@ tests_exrgen_SOURCES = tests/exrgen.c tests/exr_write.h
 tests_exrgen_CFLAGS = $(AM_CFLAGS) $(EXR_CFLAGS) $(JANSSON_CFLAGS)
 tests_exrgen_LDADD = libio.la libcore.la $(PNG_LIBS) $(EXR_LIBS) $(JANSSON_LIBS) \
 	$(ANIM_LIBS)
+# the core's errors name their field by id; io names it (io/field.h)
+unit_tests += tests/unit/test_error
+tests_unit_test_error_SOURCES = tests/unit/test_error.c tests/unit/testutil.h
+tests_unit_test_error_CFLAGS = $(TEST_CFLAGS)
+tests_unit_test_error_LDADD = $(TEST_LIBS)
 if HAVE_CMOCKA
 check_PROGRAMS += $(unit_tests)
 endif

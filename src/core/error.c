@@ -26,16 +26,21 @@ lb_error_clear(lb_error *err)
 	if (err == NULL)
 		return;
 	err->code = LB_OK;
+	err->field_id = 0;
 	err->field[0] = '\0';
 	err->msg[0] = '\0';
 }
 
-int
-lb_error_set(lb_error *err, lb_errcode code, const char *field,
-	     const char *fmt, ...)
+/* lb_error_set and lb_error_set_id: the field as a path or an id. */
+static int set_verror(lb_error *err, lb_errcode code, const char *field,
+		      int field_id, const char *fmt, va_list ap)
+	__attribute__((format(printf, 5, 0)));
+
+static int
+set_verror(lb_error *err, lb_errcode code, const char *field, int field_id,
+	   const char *fmt, va_list ap)
 {
 	char tmp[LB_ERROR_MSG_MAX], f[LB_ERROR_FIELD_MAX];
-	va_list ap;
 	int r;
 
 	if (err == NULL)
@@ -43,15 +48,38 @@ lb_error_set(lb_error *err, lb_errcode code, const char *field,
 	/* into locals first: an argument may be err's own field or msg */
 	field = field ? field : "";
 	store_text(f, sizeof f, field, sizeof f, (int)strnlen(field, sizeof f));
-	va_start(ap, fmt);
 	r = vsnprintf(tmp, sizeof tmp, fmt, ap);
-	va_end(ap);
 	err->code = code;
+	err->field_id = field_id;
 	memcpy(err->field, f, sizeof f);
 	if (r < 0)
 		snprintf(err->msg, sizeof err->msg, "unformattable error");
 	else
 		store_text(err->msg, sizeof err->msg, tmp, sizeof tmp, r);
+	return -1;
+}
+
+int
+lb_error_set(lb_error *err, lb_errcode code, const char *field,
+	     const char *fmt, ...)
+{
+	va_list ap;
+
+	va_start(ap, fmt);
+	set_verror(err, code, field, 0, fmt, ap);
+	va_end(ap);
+	return -1;
+}
+
+int
+lb_error_set_id(lb_error *err, lb_errcode code, int field_id,
+		const char *fmt, ...)
+{
+	va_list ap;
+
+	va_start(ap, fmt);
+	set_verror(err, code, NULL, field_id, fmt, ap);
+	va_end(ap);
 	return -1;
 }
 

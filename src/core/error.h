@@ -21,14 +21,26 @@ typedef enum lb_errcode {
 #define LB_ERROR_FIELD_MAX 96
 
 /* Caller-provided error slot; one per call chain, never global. `field` is
- * the job field the error is about ("params.k"), empty when none. */
+ * the job field the error is about as the job document's path
+ * ("params.k"), empty when none: io and the daemon, which know the
+ * document, write it. The core, which does not, names the field by id
+ * instead (`field_id`, LB_FIELD_ID; 0: none) and leaves `field` empty
+ * and the path out of its message: io's lb_field_name (io/field.h) turns
+ * the id into the path, the CLI into the flag that sets it. */
 typedef struct lb_error {
 	lb_errcode code;
+	int field_id;
 	char field[LB_ERROR_FIELD_MAX];
 	char msg[LB_ERROR_MSG_MAX];
 } lb_error;
 
-/* Reset to LB_OK with empty strings. `err` may be NULL. */
+/* The id of the job field that lb_spec's `member` holds: its offset + 1,
+ * the offset the lb_param_defs and lb_enum_defs rows (core/spec.h) hold,
+ * so a table's field has the id of its row. Where it is used, core/spec.h
+ * must be included. */
+#define LB_FIELD_ID(member) ((int)offsetof(lb_spec, member) + 1)
+
+/* Reset to LB_OK with empty strings and no field id. `err` may be NULL. */
 void lb_error_clear(lb_error *err);
 
 /* Record an error and return -1, so detectors can `return lb_error_set(...)`.
@@ -39,8 +51,14 @@ void lb_error_clear(lb_error *err);
 int lb_error_set(lb_error *err, lb_errcode code, const char *field,
 		 const char *fmt, ...) __attribute__((format(printf, 4, 5)));
 
+/* lb_error_set for the core: the field by id (LB_FIELD_ID), `field` left
+ * empty; the message does not name the field ("must be at least 1"), its
+ * readers do (io/field.h). */
+int lb_error_set_id(lb_error *err, lb_errcode code, int field_id,
+		    const char *fmt, ...) __attribute__((format(printf, 4, 5)));
+
 /* Put formatted text before err's message ("PATH: " + message), keeping
- * its code and field; the message is made valid UTF-8 and truncated
+ * its code, field and field id; the message is made valid UTF-8 and truncated
  * between characters to fit, as lb_error_set's. NULL is a no-op. */
 void lb_error_prefix(lb_error *err, const char *fmt, ...)
 	__attribute__((format(printf, 2, 3)));

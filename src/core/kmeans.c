@@ -4,9 +4,10 @@
  * centres near it), Hamerly's bounds (pixels whose label cannot change are
  * skipped; lower bounds move by the drift of the nearby centres only),
  * running sums, and a coarse-to-fine schedule whose samples are prefixes of
- * the tiles. This file is the driver: the layout, the seeds, the bounds, the
- * schedule and the updates; the exact search of a tile's pixels (SIMD
- * distances) is kmeans_search.c. Which pixels the bounds settle is
+ * the tiles. This file is the driver: the bounds, the schedule, the
+ * updates and the result; the state, the layout and the seeds are
+ * kmeans_start.c, the exact search of a tile's pixels (SIMD distances)
+ * kmeans_search.c. Which pixels the bounds settle is
  * unpredictable, so the loops over pixels select them without branches:
  * mispredictions, not arithmetic, were most of the cost. */
 #include "kmeans.h"
@@ -18,248 +19,12 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "spec.h"
+
 #define KM_DEFAULT_MAX_ITER 40
 #define KM_MIN_SAMPLE 48
 #define KM_FULL_PASSES 4
 #define KM_DRIFT_RINGS 2
-#define KM_SEED_WIN 2	/* seed window half-side, pixels */
-
-static void
-km_free(km *m)
-{
-	for (int d = 0; d < 5; d++) {
-		free(m->f[d]);
-		free(m->c[d]);
-		free(m->cf[d]);
-	}
-	free(m->pix);
-	free(m->lab);
-	free(m->tstart);
-	free(m->cstart);
-	free(m->cidx);
-	free(m->ccur);
-	free(m->tdrift);
-	free(m->tmax);
-	free(m->cmask);
-	free(m->cand);
-	free(m->sum);
-	free(m->cnt);
-	free(m->ub);
-	free(m->lb);
-	free(m->todo);
-	free(m->drift);
-}
-
-static int
-km_alloc(km *m, const lb_guide *g, int k, lb_error *err)
-{
-	size_t n = g->nfg, ntiles;
-
-	m->w = g->w;
-	m->h = g->h;
-	m->k = k;
-	m->n = g->nfg;
-	/* tiles about one cluster spacing wide: candidate lists stay short */
-	m->tile = (int)lround(sqrt((double)n / k));
-	if (m->tile < 8)
-		m->tile = 8;
-	if (m->tile > 256)
-		m->tile = 256;
-	m->tw = (g->w + m->tile - 1) / m->tile;
-	m->th = (g->h + m->tile - 1) / m->tile;
-	ntiles = (size_t)m->tw * m->th;
-	for (int d = 0; d < 5; d++) {
-		m->f[d] = malloc(sizeof(float) * n);
-		m->c[d] = malloc(sizeof(float) * k);
-		m->cf[d] = malloc(sizeof(float) * k);
-		if (!m->f[d] || !m->c[d] || !m->cf[d])
-			goto nomem;
-	}
-	m->pix = malloc(sizeof(uint32_t) * n);
-	m->lab = malloc(sizeof(int32_t) * n);
-	m->tstart = calloc(ntiles + 1, sizeof(uint32_t));
-	m->cstart = malloc(sizeof(uint32_t) * (ntiles + 1));
-	m->cidx = malloc(sizeof(uint32_t) * k);
-	m->ccur = malloc(sizeof(uint32_t) * (ntiles + 1));
-	m->tdrift = malloc(sizeof(float) * ntiles);
-	m->tmax = malloc(sizeof(float) * ntiles);
-	m->cmask = calloc(((size_t)k + 63) / 64, sizeof(uint64_t));
-	m->cand = malloc(sizeof(int32_t) * k);
-	m->sum = malloc(sizeof(double) * 5 * k);
-	m->cnt = malloc(sizeof(uint32_t) * k);
-	m->ub = malloc(sizeof(float) * n);
-	m->lb = malloc(sizeof(float) * n);
-	m->todo = malloc(sizeof(uint32_t) * n);
-	m->drift = calloc(k, sizeof(float));
-	if (!m->pix || !m->lab || !m->tstart || !m->cstart || !m->cidx || !m->ccur ||
-	    !m->tdrift || !m->tmax || !m->cmask || !m->cand || !m->sum || !m->cnt ||
-	    !m->ub || !m->lb || !m->todo || !m->drift)
-		goto nomem;
-	return 0;
-nomem:
-	return lb_error_nomem(err, "clustering");
-}
-
-/* Pixels of a tile of `cnt` in the sample of every `step`-th one (step 1,
- * 4 or 16): the ranks 0 mod step, laid out first by km_slot. */
-static inline uint32_t
-km_prefix(uint32_t cnt, uint32_t step)
-{
-	return (cnt + step - 1) / step;
-}
-
-/* Walking the foreground list (raster order) without a division per
- * pixel: the row of pixel p, given the walk's row so far (start at 0). */
-static inline uint32_t
-km_row(uint32_t p, uint32_t w, uint32_t *y)
-{
-	while (p >= (*y + 1) * w)
-		(*y)++;
-	return *y;
-}
-
-/* Slot of the tile's r-th pixel (raster order) among its `cnt`: the pixels
- * of rank 0 mod 16 first, then the other ranks 0 mod 4, then the rest, each
- * group in raster order. So the samples of the coarse levels (every 16th,
- * every 4th pixel of a tile) are prefixes of the tile, and a coarse pass
- * reads only their cache lines. */
-static inline uint32_t
-km_slot(uint32_t r, uint32_t cnt)
-{
-	if (r % 16 == 0)
-		return r / 16;
-	if (r % 4 == 0)
-		return km_prefix(cnt, 16) + r / 4 - r / 16 - 1;
-	return km_prefix(cnt, 4) + r - (r + 3) / 4;
-}
-
-/* Lay the foreground out tile by tile (counting sort, samples first inside
- * a tile as km_slot says) and compute the features. */
-static void
-km_features(km *m, const lb_guide *g, const float *nrm, double wp)
-{
-	size_t ntiles = (size_t)m->tw * m->th;
-	uint32_t *fill = m->ccur;
-	uint32_t *tof = m->todo;	/* scratch: tile of each fg pixel */
-	uint32_t w = (uint32_t)g->w, tile = (uint32_t)m->tile, y = 0;
-
-	m->pscale = (float)(wp / sqrt((double)g->w * g->h));
-	memset(m->tstart, 0, sizeof(uint32_t) * (ntiles + 1));
-	for (uint32_t j = 0; j < m->n; j++) {
-		uint32_t p = g->fg[j], py = km_row(p, w, &y);
-
-		tof[j] = py / tile * (uint32_t)m->tw + (p - py * w) / tile;
-		m->tstart[tof[j] + 1]++;
-	}
-	for (size_t t = 0; t < ntiles; t++)
-		m->tstart[t + 1] += m->tstart[t];
-	memset(fill, 0, sizeof(uint32_t) * ntiles);
-	y = 0;
-	for (uint32_t j = 0; j < m->n; j++) {
-		uint32_t p = g->fg[j], py = km_row(p, w, &y), t = tof[j];
-		uint32_t o = m->tstart[t] +
-		    km_slot(fill[t]++, m->tstart[t + 1] - m->tstart[t]);
-		const float *v = nrm + (size_t)p * 3;
-
-		m->pix[o] = p;
-		m->f[0][o] = (v[0] + 1.0f) * 0.5f;
-		m->f[1][o] = (v[1] + 1.0f) * 0.5f;
-		m->f[2][o] = (v[2] + 1.0f) * 0.5f;
-		m->f[3][o] = ((float)(p - py * w) + 0.5f) * m->pscale;
-		m->f[4][o] = ((float)py + 0.5f) * m->pscale;
-	}
-}
-
-/* Point i of the van der Corput sequence in base b: i's digits mirrored
- * about the radix point. */
-static double
-km_radical_inverse(uint32_t i, uint32_t b)
-{
-	double f = 1.0, r = 0.0;
-
-	while (i > 0) {
-		f /= b;
-		r += f * (double)(i % b);
-		i /= b;
-	}
-	return r;
-}
-
-/* Seeds fixed in image space: the first k points of the Halton (2, 3)
- * sequence over the image that fall on distinct foreground pixels (when
- * the sequence runs long, as on a tiny foreground, the rest are taken at
- * even ranks of the foreground pixels left). A pixel joining or leaving
- * the foreground moves at most one seed, so consecutive frames of a
- * sequence start from the same points wherever the figure stays put
- * (seeds at foreground ranks would all shift). Each centre starts at the
- * mean features of the foreground pixels in the (2 KM_SEED_WIN + 1)^2
- * window around its seed, not at one pixel's noisy normal; the features
- * are linear in the normal, so the start of R n is the rotation of that
- * of n. Depends on the guide and the normals only. */
-static int
-km_seed(km *m, const lb_guide *g, const float *nrm, lb_error *err)
-{
-	const int W = g->w, H = g->h;
-	size_t npx = (size_t)W * H;
-	uint8_t *used = calloc((npx + 7) / 8, 1);
-	uint32_t *where = m->cidx;	/* seed j -> raster pixel, scratch */
-	uint64_t tries = 16 * (uint64_t)m->k * npx / m->n + 1024;
-	int j = 0;
-
-	if (used == NULL)
-		return lb_error_nomem(err, "clustering seeds");
-	if (tries > (1u << 26))
-		tries = 1u << 26;
-	for (uint32_t i = 1; j < m->k && i <= tries; i++) {
-		int x = (int)(km_radical_inverse(i, 2) * W);
-		int y = (int)(km_radical_inverse(i, 3) * H);
-		size_t p = (size_t)(y < H ? y : H - 1) * W + (x < W ? x : W - 1);
-
-		if (!(g->alpha[p] > 0.0f) || (used[p / 8] >> (p % 8)) & 1)
-			continue;
-		used[p / 8] |= (uint8_t)(1u << (p % 8));
-		where[j++] = (uint32_t)p;
-	}
-	/* the rest, if any, evenly among the unused foreground pixels */
-	if (j < m->k) {
-		uint64_t left = m->n - (uint32_t)j, need = (uint64_t)(m->k - j), u = 0;
-
-		for (uint32_t r = 0; r < m->n && j < m->k; r++) {
-			uint32_t p = g->fg[r];
-
-			if ((used[p / 8] >> (p % 8)) & 1)
-				continue;
-			if ((u + 1) * need / left != u * need / left)
-				where[j++] = p;
-			u++;
-		}
-	}
-	free(used);
-	m->k = j;
-	for (int c = 0; c < m->k; c++) {
-		int px = (int)(where[c] % (uint32_t)W), py = (int)(where[c] / (uint32_t)W);
-		double acc[5] = { 0 };
-		int cnt = 0;
-
-		for (int y = py - KM_SEED_WIN; y <= py + KM_SEED_WIN; y++)
-			for (int x = px - KM_SEED_WIN; x <= px + KM_SEED_WIN; x++) {
-				size_t q = (size_t)y * W + x;
-				const float *v = nrm + q * 3;
-
-				if (x < 0 || y < 0 || x >= W || y >= H || !(g->alpha[q] > 0.0f))
-					continue;
-				acc[0] += (v[0] + 1.0f) * 0.5f;
-				acc[1] += (v[1] + 1.0f) * 0.5f;
-				acc[2] += (v[2] + 1.0f) * 0.5f;
-				acc[3] += ((float)x + 0.5f) * m->pscale;
-				acc[4] += ((float)y + 0.5f) * m->pscale;
-				cnt++;
-			}
-		for (int d = 0; d < 5; d++)
-			m->c[d][c] = (float)(acc[d] / cnt);
-	}
-	return 0;
-}
 
 /* Bucket the centres by the tile their position falls in (stable), and
  * set every tile's local drift: how much the last update may have lowered
@@ -676,6 +441,71 @@ nomem:
 	return NULL;
 }
 
+/* The reference: Lloyd on all pixels until no label changes, at most
+ * max_iter assignments (*it counts them). 0, or -1 with `err` when `stop`
+ * asks. */
+static int
+km_run_exact(km *m, int max_iter, const lb_cancel *stop, int *it,
+	     lb_error *err)
+{
+	while (*it < max_iter) {
+		uint64_t ch;
+
+		if (lb_cancel_check(stop, err) < 0)
+			return -1;
+		ch = km_assign(m, 1);
+
+		(*it)++;
+		if (ch == 0)
+			break;
+		km_update(m, 1);
+	}
+	return 0;
+}
+
+/* Coarse to fine: Lloyd on 1/16, then 1/4 of the pixels (while a
+ * cluster still gets >= KM_MIN_SAMPLE of them) until few labels
+ * change, then on all of them; the last assignment is exact. *it counts
+ * the assignments. 0, or -1 with `err` when `stop` asks. */
+static int
+km_run_fast(km *m, int max_iter, const lb_cancel *stop, int *it,
+	    lb_error *err)
+{
+	uint32_t step = 1;
+	int budget[3] = { 24, 12, 0 }, level = 0;
+
+	while (step < 16 && m->n / (step * 4) >= KM_MIN_SAMPLE * (uint32_t)m->k)
+		step *= 4;
+	level = step == 16 ? 0 : step == 4 ? 1 : 2;
+	for (; step > 1; step /= 4, level++) {
+		for (int i = 0; i < budget[level] && *it < max_iter - 2; i++) {
+			uint64_t ch;
+
+			if (lb_cancel_check(stop, err) < 0)
+				return -1;
+			ch = km_assign(m, step);
+
+			(*it)++;
+			km_update(m, step);
+			if (ch * 200 <= (uint64_t)m->n / step)
+				break;
+		}
+	}
+	for (int i = 0; i < KM_FULL_PASSES && *it < max_iter; i++) {
+		uint64_t ch;
+
+		if (lb_cancel_check(stop, err) < 0)
+			return -1;
+		ch = km_assign(m, 1);
+
+		(*it)++;
+		if (ch * 1000 <= (uint64_t)m->n)
+			break;
+		km_update(m, 1);
+	}
+	return 0;
+}
+
 lb_clustering *
 lb_cluster(const lb_guide *g, const float *nrm, int k, double wp,
 	   const lb_cancel *stop, const lb_kmeans_opts *opts, lb_error *err)
@@ -684,84 +514,40 @@ lb_cluster(const lb_guide *g, const float *nrm, int k, double wp,
 	lb_clustering *out = NULL;
 	int max_iter = opts && opts->max_iter > 0 ? opts->max_iter : KM_DEFAULT_MAX_ITER;
 	int exact = opts && opts->exact;
-	int it = 0;
+	int it = 0, rc;
 
 	memset(&m, 0, sizeof m);
 	if (g->nfg == 0) {
-		lb_error_set(err, LB_EINVAL, "normals",
-			     "normals: the normal map has no foreground pixel");
+		lb_error_set_id(err, LB_EINVAL, LB_FIELD_ID(normals),
+				"the normal map has no foreground pixel");
 		return NULL;
 	}
 	if (k < 1) {
-		lb_error_set(err, LB_EINVAL, "params.k", "params.k: must be at least 1");
+		lb_error_set_id(err, LB_EINVAL, LB_FIELD_ID(k), "must be at least 1");
 		return NULL;
 	}
 	if ((uint32_t)k > g->nfg)
 		k = (int)g->nfg;
-	if (km_alloc(&m, g, k, err) < 0)
+	if (lb_km_alloc(&m, g, k, err) < 0)
 		goto out;
 	m.avx2 = !(opts && opts->sse2_only) && lb_km_search_avx2();
-	km_features(&m, g, nrm, wp);
-	if (km_seed(&m, g, nrm, err) < 0)
+	lb_km_features(&m, g, nrm, wp);
+	if (lb_km_seed(&m, g, nrm, err) < 0)
 		goto out;
 	for (uint32_t o = 0; o < m.n; o++)
 		m.lab[o] = -1;
-	if (exact) {
-		max_iter = opts->max_iter > 0 ? opts->max_iter : 1000;
-		while (it < max_iter) {
-			uint64_t ch;
-
-			if (lb_cancel_check(stop, err) < 0)
-				goto out;
-			ch = km_assign(&m, 1);
-
-			it++;
-			if (ch == 0)
-				break;
-			km_update(&m, 1);
-		}
-	} else {
-		/* Coarse to fine: Lloyd on 1/16, then 1/4 of the pixels (while a
-		 * cluster still gets >= KM_MIN_SAMPLE of them) until few labels
-		 * change, then on all of them; the last assignment is exact. */
-		uint32_t step = 1;
-		int budget[3] = { 24, 12, 0 }, level = 0;
-
-		while (step < 16 && m.n / (step * 4) >= KM_MIN_SAMPLE * (uint32_t)m.k)
-			step *= 4;
-		level = step == 16 ? 0 : step == 4 ? 1 : 2;
-		for (; step > 1; step /= 4, level++) {
-			for (int i = 0; i < budget[level] && it < max_iter - 2; i++) {
-				uint64_t ch;
-
-				if (lb_cancel_check(stop, err) < 0)
-					goto out;
-				ch = km_assign(&m, step);
-
-				it++;
-				km_update(&m, step);
-				if (ch * 200 <= (uint64_t)m.n / step)
-					break;
-			}
-		}
-		for (int i = 0; i < KM_FULL_PASSES && it < max_iter; i++) {
-			uint64_t ch;
-
-			if (lb_cancel_check(stop, err) < 0)
-				goto out;
-			ch = km_assign(&m, 1);
-
-			it++;
-			if (ch * 1000 <= (uint64_t)m.n)
-				break;
-			km_update(&m, 1);
-		}
-	}
+	if (exact)
+		rc = km_run_exact(&m, opts->max_iter > 0 ? opts->max_iter : 1000,
+				  stop, &it, err);
+	else
+		rc = km_run_fast(&m, max_iter, stop, &it, err);
+	if (rc < 0)
+		goto out;
 	out = km_result(&m, g, nrm, err);
 	if (out != NULL)
 		out->iterations = it;
 out:
-	km_free(&m);
+	lb_km_free(&m);
 	return out;
 }
 

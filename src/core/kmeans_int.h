@@ -1,10 +1,14 @@
-/* What the k-means driver (kmeans.c) and its search kernels
- * (kmeans_search.c) share: the working state of one clustering call and the
- * exact search of a tile's pixels. Internal to those two files. */
+/* What the k-means driver (kmeans.c), its start (kmeans_start.c) and its
+ * search kernels (kmeans_search.c) share: the working state of one
+ * clustering call, its layout, and the exact search of a tile's pixels.
+ * Internal to those files. */
 #ifndef LB_KMEANS_INT_H
 #define LB_KMEANS_INT_H
 
 #include <stdint.h>
+
+#include "error.h"
+#include "guide.h"
 
 /* Working state of one clustering call. Pixels are stored tile by tile
  * (structure of arrays) so a tile's features are contiguous; inside a tile
@@ -37,6 +41,55 @@ typedef struct km {
 	uint32_t bound_step;		/* sample the bounds are for, 0: none */
 	int avx2;			/* the CPU has AVX2: search with it */
 } km;
+
+/* Pixels of a tile of `cnt` in the sample of every `step`-th one (step 1,
+ * 4 or 16): the ranks 0 mod step, laid out first by km_slot. */
+static inline uint32_t
+km_prefix(uint32_t cnt, uint32_t step)
+{
+	return (cnt + step - 1) / step;
+}
+
+/* Walking the foreground list (raster order) without a division per
+ * pixel: the row of pixel p, given the walk's row so far (start at 0). */
+static inline uint32_t
+km_row(uint32_t p, uint32_t w, uint32_t *y)
+{
+	while (p >= (*y + 1) * w)
+		(*y)++;
+	return *y;
+}
+
+/* Slot of the tile's r-th pixel (raster order) among its `cnt`: the pixels
+ * of rank 0 mod 16 first, then the other ranks 0 mod 4, then the rest, each
+ * group in raster order. So the samples of the coarse levels (every 16th,
+ * every 4th pixel of a tile) are prefixes of the tile, and a coarse pass
+ * reads only their cache lines. */
+static inline uint32_t
+km_slot(uint32_t r, uint32_t cnt)
+{
+	if (r % 16 == 0)
+		return r / 16;
+	if (r % 4 == 0)
+		return km_prefix(cnt, 16) + r / 4 - r / 16 - 1;
+	return km_prefix(cnt, 4) + r - (r + 3) / 4;
+}
+
+/* The buffers of a call for guide g and k centres (m zeroed first): 0, or
+ * -1 with `err` (out of memory); lb_km_free releases them (m's own
+ * struct is the caller's). */
+int lb_km_alloc(km *m, const lb_guide *g, int k, lb_error *err);
+void lb_km_free(km *m);
+
+/* Lay the foreground out tile by tile (counting sort, samples first inside
+ * a tile as km_slot says) and compute the features: ((n + 1)/2, wp p /
+ * sqrt(W H)). */
+void lb_km_features(km *m, const lb_guide *g, const float *nrm, double wp);
+
+/* The start: m->k centres (fewer on a tiny foreground, m->k lowered) at
+ * the mean features around seeds fixed in image space; 0, or -1 with
+ * `err`. */
+int lb_km_seed(km *m, const lb_guide *g, const float *nrm, lb_error *err);
 
 /* Search the m->todo[0..ntodo) pixels of tile (tx, ty) for their nearest
  * centre, exactly: a centre whose position alone is farther from the tile

@@ -9,6 +9,7 @@
 #include <string.h>
 
 #include "rng.h"
+#include "spec.h"
 
 /* k-means++ start for normals: the first centre from a hash of the seed,
  * each next one drawn with probability proportional to the squared
@@ -64,8 +65,8 @@ lb_kmeans_normals(const lb_guide *g, const float *nrm, int K, uint64_t seed,
 	uint32_t *cnt = NULL;
 
 	if (N == 0)
-		return lb_error_set(err, LB_EINVAL, "normals",
-				    "normals: the normal map has no foreground pixel");
+		return lb_error_set_id(err, LB_EINVAL, LB_FIELD_ID(normals),
+				       "the normal map has no foreground pixel");
 	if (K < 1)
 		K = 1;
 	if ((uint32_t)K > N)

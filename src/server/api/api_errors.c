@@ -4,6 +4,8 @@
 
 #include "server/api/api.h"
 
+#include "io/field.h"
+
 static const struct {
 	lb_errcode code;
 	unsigned status;	/* answered when the caller gives none */
@@ -22,8 +24,11 @@ enum MHD_Result
 lbd_api_reply_lb_error(lbd_request *r, unsigned status, const lb_error *err)
 {
 	const char *code = NULL;
+	lb_error named = *err;
 	size_t i;
 
+	lb_field_name(&named);	/* a core error names its field */
+	err = &named;
 	for (i = 0; i < sizeof errors / sizeof errors[0]; i++)
 		if (errors[i].code == err->code) {
 			if (status == 0)

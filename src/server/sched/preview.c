@@ -5,6 +5,7 @@
 #include "server/sched/preview.h"
 
 #include "core/preview.h"
+#include "io/field.h"
 
 /* A prepared preview in the cache, shared by the renders using it. */
 typedef struct entry {
@@ -290,6 +291,7 @@ out:
 		lb_error_set(&req->err, LB_ECANCELED, NULL,
 			     "the preview stopped after %.0f s: it took longer than preview_timeout (%d s)",
 			     lb_clock_mono() - t0, pv->cfg.preview_timeout_s);
+	lb_field_name(&req->err);	/* a core error names its field */
 	pthread_mutex_lock(&pv->mu);
 	if (e != NULL)
 		entry_unref(e);

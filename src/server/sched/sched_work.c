@@ -4,6 +4,7 @@
 #include "server/sched/sched_int.h"
 
 #include "core/inspect.h"
+#include "io/field.h"
 #include "io/prepare.h"
 
 /* "normals" for a one-map job, "normals[i]" for a sequence. */
@@ -199,6 +200,7 @@ do_prepare(lbd_sched *s, job *j)
 		lb_guide_free(d.map);
 		lb_image_free(d.ex);
 		if (j->status == LBD_RUNNING) {
+			lb_field_name(&err);	/* a core error names its field */
 			lbd_job_finish_locked(s, j, LBD_FAILED, err.msg);
 			failed = 1;
 		}
@@ -332,6 +334,7 @@ do_frame(lbd_sched *s, job *j, int f)
 		if (f < j->next_todo)
 			j->next_todo = f;
 		if (j->status == LBD_RUNNING && j->fail_pending == NULL) {
+			lb_field_name(&err);	/* a core error names its field */
 			snprintf(msg, sizeof msg, "frame %d: %s", f, err.msg);
 			/* the frames still rendering finish (or fail and
 			 * remove what they wrote) before the job says so */
