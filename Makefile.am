@@ -62,9 +62,11 @@ litblit_SOURCES = \
 	src/cli/main.c src/cli/cli.h \
 	src/cli/options.c src/cli/options.h \
 	src/cli/help.c src/cli/help.h \
-	src/cli/render.c src/cli/render.h \
+	src/cli/job_flags.c src/cli/job_flags.h \
+	src/cli/parse.c src/cli/parse.h \
+	src/cli/render.c src/cli/render.h src/cli/render_cmd.c \
 	src/cli/pool.c src/cli/pool.h \
-	src/cli/progress.c src/cli/progress.h \
+	src/cli/report.c src/cli/report.h \
 	src/cli/inputs.c src/cli/inputs.h \
 	src/cli/sample_cmd.c src/cli/preview_cmd.c \
 	src/cli/encode.c src/cli/encode.h

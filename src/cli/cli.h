@@ -1,5 +1,5 @@
 /* litblit, the command-line tool and render-farm worker: the commands, the
- * exit codes they share and the one way the tool reports an error. Unlike
+ * exit codes they share (errors are printed through cli/report.h). Unlike
  * src/core and src/io, this layer may print and exit. */
 #ifndef LB_CLI_H
 #define LB_CLI_H
@@ -16,9 +16,6 @@
 enum { LB_CLI_CONTINUE = 1000 };
 
 #define LB_CLI_DEFAULT_OUT "./litblit-out"
-
-/* Print "litblit: <message>" and a newline on stderr. */
-void lb_cli_err(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
 
 /* The commands: argv[0] is the command name; the result is the exit status. */
 int lb_cli_render_main(int argc, char **argv);

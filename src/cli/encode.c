@@ -23,45 +23,13 @@
 
 #include "cli/cli.h"
 #include "cli/inputs.h"
-#include "cli/options.h"
+#include "cli/parse.h"
+#include "cli/report.h"
 #include "core/spec.h"
 #include "io/file.h"
 #include "io/job.h"
 #include "io/manifest.h"
 #include "io/png.h"
-
-int
-lb_cli_parse_quality(const char *flag, const char *s, int *out)
-{
-	if (strcmp(s, "-1") == 0) {
-		*out = -1;
-		return LB_CLI_CONTINUE;
-	}
-	return lb_cli_parse_int(flag, s, 0, 100, out);
-}
-
-int
-lb_cli_parse_background(const char *flag, const char *s, unsigned char rgb[3])
-{
-	if (lb_anim_parse_background(s, rgb) == 0)
-		return LB_CLI_CONTINUE;
-	lb_cli_err("--%s: expected a colour RRGGBB in hex (ffffff is white), not '%s'",
-		   flag, s);
-	return LB_EXIT_USAGE;
-}
-
-int
-lb_cli_anim_format(const char *flag, const char *out, lb_anim_opts *o)
-{
-	lb_error err;
-
-	lb_error_clear(&err);
-	if (lb_anim_format_from_path(out, &o->format, &err) < 0) {
-		lb_cli_err("--%s: %s", flag, err.msg);
-		return LB_EXIT_USAGE;
-	}
-	return LB_CLI_CONTINUE;
-}
 
 static int
 status_of(const lb_error *err)

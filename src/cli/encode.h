@@ -6,17 +6,6 @@
 
 #include "io/anim.h"
 
-/* --quality Q (-1 or 0..100) and --background RRGGBB (hex, '#' allowed)
- * for `flag`: LB_CLI_CONTINUE, or LB_EXIT_USAGE after printing the
- * problem. */
-int lb_cli_parse_quality(const char *flag, const char *s, int *out);
-int lb_cli_parse_background(const char *flag, const char *s,
-			    unsigned char rgb[3]);
-
-/* The format `out`'s extension names, into o->format: LB_CLI_CONTINUE, or
- * LB_EXIT_USAGE after printing the problem (naming the accepted ones). */
-int lb_cli_anim_format(const char *flag, const char *out, lb_anim_opts *o);
-
 /* Decode the PNG files paths[0..n-1] in this order and write them to
  * `out` as one animation (o->format, fps, quality, background), through a
  * temporary file beside it renamed into place, so `out` is either the old

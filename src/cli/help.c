@@ -1,92 +1,14 @@
-/* `litblit render --help`: the table of the fixed flags with their help
- * text, and the rendering of it with the table numbers and choices (their
- * defaults and ranges are the tables'), wrapped to 79 columns. */
+/* `litblit render --help` and `litblit preview --help`: the rendering of
+ * the fixed flags' table (options.c) with the table numbers and choices
+ * (their defaults and ranges are the tables'), wrapped to 79 columns. */
 #include "cli/help.h"
 
-#include <getopt.h>
 #include <stdio.h>
 #include <string.h>
 
-#include "cli/cli.h"
 #include "cli/options.h"
 #include "core/preview.h"
 #include "core/spec.h"
-
-static const lb_cli_flag inputs_flags[] = {
-	{ "exemplar", required_argument, 'e', "FILE",
-	  "the painted lit sphere (PNG)" },
-	{ "normal", required_argument, 'n', "FILE",
-	  "normal map (PNG, or OpenEXR such as Blender's multilayer render); repeat for a sequence, or give a printf pattern such as golem.%03d.png or render_%04d.exr (from 0, else 1, else the lowest number present, to the first missing number)" },
-	{ "flip-y", no_argument, LB_OPT_FLIPY, NULL,
-	  "the normal maps' y points down (DirectX style): --normal-y down" },
-	{ "exr-layer", required_argument, LB_OPT_EXR_LAYER, "NAME",
-	  "the EXR layer of the normals, e.g. ViewLayer.Normal or N (default: the first of *.Normal, Normal, N, then R,G,B) [guide.layer]" },
-	{ "camera", required_argument, LB_OPT_CAMERA, "FILE.json",
-	  "the camera-to-world 4x4 matrix (nested rows, as Blender's matrix_world), or a list of them, one per map, for --space world [guide.camera]" },
-	{ "position", required_argument, LB_OPT_POSITION, "FILE",
-	  "position pass (EXR or 16-bit PNG), one per map: repeat, or a printf pattern [guide.position]" },
-	{ NULL, 0, 0, NULL, NULL }
-};
-
-static const lb_cli_flag output_flags[] = {
-	{ "out", required_argument, 'o', "DIR",
-	  "output folder, created with its parents (default: " LB_CLI_DEFAULT_OUT ")" },
-	{ "layers", required_argument, LB_OPT_LAYERS, "LIST", NULL },
-	{ "range", required_argument, LB_OPT_RANGE, "A-B",
-	  "render only frames A..B (0-based, inclusive), or frame A alone" },
-	{ "overwrite", no_argument, LB_OPT_OVERWRITE, NULL,
-	  "re-render frames already present, and render into a folder of another job's frames (default: skip this job's frames whose files exist and are valid PNGs of the right size, and refuse a folder whose DIR/litblit.json names another job, or that holds frames without one)" },
-	{ "name", required_argument, LB_OPT_NAME, "NAME", "the job's name" },
-	{ "animation", required_argument, LB_OPT_ANIMATION, "FILE",
-	  "after the frames, write the final layer's frames as one animation at the job's fps; the extension picks the format: .webp (lossless, with alpha), .mp4 (H.264 on --background), .webm (VP9 with alpha) or .gif (one palette for all frames); not with --range (a farm encodes its output folder with litblit encode)" },
-	{ "quality", required_argument, LB_OPT_QUALITY, "Q",
-	  "--animation's quality, 0..100, higher is better: lossy WebP at Q, the MP4/WebM CRF (default: lossless WebP, MP4 CRF 18, WebM CRF 24; GIF ignores it)" },
-	{ "background", required_argument, LB_OPT_BACKGROUND, "RRGGBB",
-	  "the colour an MP4 --animation, which has no alpha, is put on (default: ffffff)" },
-	{ NULL, 0, 0, NULL, NULL }
-};
-
-static const lb_cli_flag method_flags[] = {
-	{ "mode", required_argument, LB_OPT_MODE, "MODE", NULL },
-	{ "sampling", required_argument, LB_OPT_SAMPLING, "NAME", NULL },
-	{ "theta", required_argument, LB_OPT_THETA, "A:B", NULL },
-	{ "phi", required_argument, LB_OPT_PHI, "A:B", NULL },
-	{ "interpolation", required_argument, LB_OPT_INTERP, "NAME", NULL },
-	{ "local", required_argument, LB_OPT_LOCAL, "X,Y,R,S",
-	  "local edit (pseudo point light) at X,Y (fractions of width, height), radius R (fraction of width), strength S; ,DX,DY,DZ sets its direction (default 0,0,1); repeatable" },
-	{ NULL, 0, 0, NULL, NULL }
-};
-
-static const lb_cli_flag run_flags[] = {
-	{ "threads", required_argument, LB_OPT_THREADS, "N", NULL },
-	{ "progress", required_argument, LB_OPT_PROGRESS, "MODE",
-	  "auto, bar, plain, none or openjd (default: auto: a bar on a terminal, otherwise plain: a \"Saved: 'PATH'\" line per frame on stdout; openjd adds Open Job Description \"openjd_progress: N\" and \"openjd_status: TEXT\" lines)" },
-	{ "dump-job", no_argument, LB_OPT_DUMP, NULL,
-	  "print the effective job document (JSON, every default written out) and exit" },
-	{ "help", no_argument, 'h', NULL, "show this help and exit" },
-	{ "version", no_argument, LB_OPT_VERSION, NULL, "show the version and exit" },
-	{ NULL, 0, 0, NULL, NULL }
-};
-
-/* preview's own: one frame, small, into a file */
-static const lb_cli_flag preview_own_flags[] = {
-	{ "frame", required_argument, 'f', "N",
-	  "the frame, 0-based (default: 0)" },
-	{ "size", required_argument, 's', "S", NULL },
-	{ "out", required_argument, 'o', "FILE",
-	  "the PNG to write (default: preview.png)" },
-	{ "help", no_argument, 'h', NULL, "show this help and exit" },
-	{ "version", no_argument, LB_OPT_VERSION, NULL, "show the version and exit" },
-	{ NULL, 0, 0, NULL, NULL }
-};
-
-const lb_cli_flag *const lb_cli_render_flags[] = {
-	inputs_flags, output_flags, method_flags, run_flags, NULL
-};
-
-const lb_cli_flag *const lb_cli_preview_flags[] = {
-	inputs_flags, method_flags, preview_own_flags, NULL
-};
 
 #define HELP_INDENT 24
 #define HELP_WIDTH 79
@@ -203,8 +125,8 @@ print_num(char *buf, size_t n, lb_ptype t, double v)
 static const char *
 group_title(const lb_cli_flag *g)
 {
-	return g == inputs_flags ? "Inputs" : g == output_flags ? "Output" :
-	       g == method_flags ? "Method" : g == run_flags ? "Running" :
+	return g == lb_cli_inputs_flags ? "Inputs" : g == lb_cli_output_flags ? "Output" :
+	       g == lb_cli_method_flags ? "Method" : g == lb_cli_run_flags ? "Running" :
 	       "Preview";
 }
 
@@ -226,7 +148,7 @@ print_groups(const lb_cli_flag *const *groups)
 				computed_help(f, &def, text, sizeof text);
 			help_line(f->name, f->val, f->arg, text);
 		}
-		if (groups[g] == inputs_flags) {
+		if (groups[g] == lb_cli_inputs_flags) {
 			/* the guide's choices belong with the inputs */
 			for (const lb_enum_def *d = lb_enum_defs; d->key != NULL; d++) {
 				char list[128];
@@ -237,7 +159,7 @@ print_groups(const lb_cli_flag *const *groups)
 				help_line(d->flag, 0, "NAME", text);
 			}
 		}
-		if (groups[g] != method_flags)
+		if (groups[g] != lb_cli_method_flags)
 			continue;
 		/* the table's numbers belong with the method */
 		for (const lb_param_def *d = lb_param_defs; d->key != NULL; d++) {

@@ -1,25 +1,12 @@
-/* litblit's entry point: picks the command and reports errors uniformly. */
+/* litblit's entry point: picks the command. */
 #include "config.h"
 
-#include <stdarg.h>
 #include <stdio.h>
 #include <string.h>
 
 #include "cli/cli.h"
+#include "cli/report.h"
 #include "io/heap.h"
-
-void
-lb_cli_err(const char *fmt, ...)
-{
-	va_list ap;
-
-	fflush(stdout);	/* keep stdout progress and stderr errors in order */
-	fputs("litblit: ", stderr);
-	va_start(ap, fmt);
-	vfprintf(stderr, fmt, ap);
-	va_end(ap);
-	fputc('\n', stderr);
-}
 
 static void
 usage(FILE *f)

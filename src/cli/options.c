@@ -1,9 +1,11 @@
-/* Flags of `litblit render`. Two passes: getopt_long collects every flag
- * first, so that the job file (a positional argument) is read before the
- * flags override its fields, whatever their order on the line. Numeric flags
- * come from the lb_param_defs table: their names, defaults, ranges, help and
- * error messages are the table's; the other flags' names come from help.c's
- * table, which the help prints. */
+/* Flags of `litblit render` and `litblit preview`: the table of the fixed
+ * flags (name, argument, help text, in help order), which getopt's options
+ * are built from and help.c prints, and their parsing. Two passes:
+ * getopt_long collects every flag first, so that the job file (a
+ * positional argument) is read before the flags override its fields,
+ * whatever their order on the line. Numeric flags come from the
+ * lb_param_defs table and the guide's choices from lb_enum_defs: their
+ * names, defaults, ranges, help and error messages are the tables'. */
 #include "config.h"
 
 #include "cli/options.h"
@@ -16,11 +18,10 @@
 #include <unistd.h>
 
 #include "cli/cli.h"
-#include "cli/encode.h"
-#include "cli/help.h"
-#include "cli/inputs.h"
+#include "cli/job_flags.h"
+#include "cli/parse.h"
+#include "cli/report.h"
 #include "core/preview.h"
-#include "io/file.h"
 #include "io/job.h"
 
 int
@@ -31,65 +32,82 @@ lb_cli_default_threads(void)
 	return n < 1 ? 1 : n > 1024 ? 1024 : (int)n;
 }
 
-int
-lb_cli_bad_option(const char *cmd, int opt, char **argv)
-{
-	const char *arg = optind > 0 ? argv[optind - 1] : "?";
+const lb_cli_flag lb_cli_inputs_flags[] = {
+	{ "exemplar", required_argument, 'e', "FILE",
+	  "the painted lit sphere (PNG)" },
+	{ "normal", required_argument, 'n', "FILE",
+	  "normal map (PNG, or OpenEXR such as Blender's multilayer render); repeat for a sequence, or give a printf pattern such as golem.%03d.png or render_%04d.exr (from 0, else 1, else the lowest number present, to the first missing number)" },
+	{ "flip-y", no_argument, LB_OPT_FLIPY, NULL,
+	  "the normal maps' y points down (DirectX style): --normal-y down" },
+	{ "exr-layer", required_argument, LB_OPT_EXR_LAYER, "NAME",
+	  "the EXR layer of the normals, e.g. ViewLayer.Normal or N (default: the first of *.Normal, Normal, N, then R,G,B) [guide.layer]" },
+	{ "camera", required_argument, LB_OPT_CAMERA, "FILE.json",
+	  "the camera-to-world 4x4 matrix (nested rows, as Blender's matrix_world), or a list of them, one per map, for --space world [guide.camera]" },
+	{ "position", required_argument, LB_OPT_POSITION, "FILE",
+	  "position pass (EXR or 16-bit PNG), one per map: repeat, or a printf pattern [guide.position]" },
+	{ NULL, 0, 0, NULL, NULL }
+};
 
-	if (opt == ':')
-		lb_cli_err("%s: option '%s' needs a value (see litblit %s --help)",
-			   cmd, arg, cmd);
-	else if (optopt != 0 && optopt < 256)
-		lb_cli_err("%s: unknown option '-%c' (see litblit %s --help)",
-			   cmd, optopt, cmd);
-	else
-		lb_cli_err("%s: unknown option '%s' (see litblit %s --help)",
-			   cmd, arg, cmd);
-	return LB_EXIT_USAGE;
-}
+const lb_cli_flag lb_cli_output_flags[] = {
+	{ "out", required_argument, 'o', "DIR",
+	  "output folder, created with its parents (default: " LB_CLI_DEFAULT_OUT ")" },
+	{ "layers", required_argument, LB_OPT_LAYERS, "LIST", NULL },
+	{ "range", required_argument, LB_OPT_RANGE, "A-B",
+	  "render only frames A..B (0-based, inclusive), or frame A alone" },
+	{ "overwrite", no_argument, LB_OPT_OVERWRITE, NULL,
+	  "re-render frames already present, and render into a folder of another job's frames (default: skip this job's frames whose files exist and are valid PNGs of the right size, and refuse a folder whose DIR/litblit.json names another job, or that holds frames without one)" },
+	{ "name", required_argument, LB_OPT_NAME, "NAME", "the job's name" },
+	{ "animation", required_argument, LB_OPT_ANIMATION, "FILE",
+	  "after the frames, write the final layer's frames as one animation at the job's fps; the extension picks the format: .webp (lossless, with alpha), .mp4 (H.264 on --background), .webm (VP9 with alpha) or .gif (one palette for all frames); not with --range (a farm encodes its output folder with litblit encode)" },
+	{ "quality", required_argument, LB_OPT_QUALITY, "Q",
+	  "--animation's quality, 0..100, higher is better: lossy WebP at Q, the MP4/WebM CRF (default: lossless WebP, MP4 CRF 18, WebM CRF 24; GIF ignores it)" },
+	{ "background", required_argument, LB_OPT_BACKGROUND, "RRGGBB",
+	  "the colour an MP4 --animation, which has no alpha, is put on (default: ffffff)" },
+	{ NULL, 0, 0, NULL, NULL }
+};
 
-/* strtod over the whole string. */
-static int
-parse_double(const char *s, double *out)
-{
-	char *end;
+const lb_cli_flag lb_cli_method_flags[] = {
+	{ "mode", required_argument, LB_OPT_MODE, "MODE", NULL },
+	{ "sampling", required_argument, LB_OPT_SAMPLING, "NAME", NULL },
+	{ "theta", required_argument, LB_OPT_THETA, "A:B", NULL },
+	{ "phi", required_argument, LB_OPT_PHI, "A:B", NULL },
+	{ "interpolation", required_argument, LB_OPT_INTERP, "NAME", NULL },
+	{ "local", required_argument, LB_OPT_LOCAL, "X,Y,R,S",
+	  "local edit (pseudo point light) at X,Y (fractions of width, height), radius R (fraction of width), strength S; ,DX,DY,DZ sets its direction (default 0,0,1); repeatable" },
+	{ NULL, 0, 0, NULL, NULL }
+};
 
-	if (s[0] == '\0')
-		return -1;
-	*out = strtod(s, &end);
-	return *end == '\0' && isfinite(*out) ? 0 : -1;
-}
+const lb_cli_flag lb_cli_run_flags[] = {
+	{ "threads", required_argument, LB_OPT_THREADS, "N", NULL },
+	{ "progress", required_argument, LB_OPT_PROGRESS, "MODE",
+	  "auto, bar, plain, none or openjd (default: auto: a bar on a terminal, otherwise plain: a \"Saved: 'PATH'\" line per frame on stdout; openjd adds Open Job Description \"openjd_progress: N\" and \"openjd_status: TEXT\" lines)" },
+	{ "dump-job", no_argument, LB_OPT_DUMP, NULL,
+	  "print the effective job document (JSON, every default written out) and exit" },
+	{ "help", no_argument, 'h', NULL, "show this help and exit" },
+	{ "version", no_argument, LB_OPT_VERSION, NULL, "show the version and exit" },
+	{ NULL, 0, 0, NULL, NULL }
+};
 
-int
-lb_cli_parse_int(const char *flag, const char *s, int lo, int hi, int *out)
-{
-	double v;
+/* preview's own: one frame, small, into a file */
+const lb_cli_flag lb_cli_preview_own_flags[] = {
+	{ "frame", required_argument, 'f', "N",
+	  "the frame, 0-based (default: 0)" },
+	{ "size", required_argument, 's', "S", NULL },
+	{ "out", required_argument, 'o', "FILE",
+	  "the PNG to write (default: preview.png)" },
+	{ "help", no_argument, 'h', NULL, "show this help and exit" },
+	{ "version", no_argument, LB_OPT_VERSION, NULL, "show the version and exit" },
+	{ NULL, 0, 0, NULL, NULL }
+};
 
-	if (parse_double(s, &v) < 0 || v != floor(v) || v < lo || v > hi) {
-		lb_cli_err("--%s: must be an integer in %d..%d, not '%s'", flag,
-			   lo, hi, s);
-		return LB_EXIT_USAGE;
-	}
-	*out = (int)v;
-	return LB_CLI_CONTINUE;
-}
+const lb_cli_flag *const lb_cli_render_flags[] = {
+	lb_cli_inputs_flags, lb_cli_output_flags, lb_cli_method_flags,
+	lb_cli_run_flags, NULL
+};
 
-int
-lb_cli_parse_threads(const char *s, int *out)
-{
-	return lb_cli_parse_int("threads", s, 1, 1024, out);
-}
-
-int
-lb_cli_parse_progress(const char *s, lb_progress_mode *out)
-{
-	if (lb_progress_parse(s, out) < 0) {
-		lb_cli_err("--progress: unknown mode '%s' (auto, bar, plain, none, openjd)",
-			   s);
-		return LB_EXIT_USAGE;
-	}
-	return LB_CLI_CONTINUE;
-}
+const lb_cli_flag *const lb_cli_preview_flags[] = {
+	lb_cli_inputs_flags, lb_cli_method_flags, lb_cli_preview_own_flags, NULL
+};
 
 typedef struct flag_rec {
 	int id;
@@ -105,239 +123,11 @@ typedef struct apply_state {
 	const char *anim_flag;	/* --quality or --background, seen */
 } apply_state;
 
-/* Append `path` (taken) to a list of references. */
-static int
-add_ref(char ***list, int *n, const char *what, char *path)
-{
-	char **nl;
-
-	if (*n >= LB_MAX_NORMALS) {
-		free(path);
-		lb_cli_err("%s: at most %d files", what, LB_MAX_NORMALS);
-		return LB_EXIT_USAGE;
-	}
-	nl = realloc(*list, ((size_t)*n + 1) * sizeof *nl);
-	if (nl == NULL) {
-		free(path);
-		lb_cli_err("out of memory");
-		return LB_EXIT_FAIL;
-	}
-	*list = nl;
-	(*list)[(*n)++] = path;
-	return LB_CLI_CONTINUE;
-}
-
-/* -n / --position: the first flag replaces what the job file listed, later
- * ones add to it; a printf pattern adds the files it names. */
-static int
-apply_refs(char ***list, int *n_out, int *from_flags, const char *what,
-	   const char *arg)
-{
-	lb_error err;
-	char **names;
-	int n, rc = LB_CLI_CONTINUE;
-
-	if (!*from_flags) {
-		for (int i = 0; i < *n_out; i++)
-			free((*list)[i]);
-		free(*list);
-		*list = NULL;
-		*n_out = 0;
-		*from_flags = 1;
-	}
-	if (!lb_cli_is_pattern(arg) || lb_cli_file_exists(arg)) {
-		char *p = strdup(arg);
-
-		if (p == NULL) {
-			lb_cli_err("out of memory");
-			return LB_EXIT_FAIL;
-		}
-		return add_ref(list, n_out, what, p);
-	}
-	lb_error_clear(&err);
-	if (lb_cli_expand_pattern(arg, &names, &n, &err) < 0) {
-		lb_cli_err("%s", err.msg);
-		return err.code == LB_ENOMEM ? LB_EXIT_FAIL : LB_EXIT_USAGE;
-	}
-	for (int i = 0; i < n; i++) {
-		if (rc == LB_CLI_CONTINUE)
-			rc = add_ref(list, n_out, what, names[i]);
-		else
-			free(names[i]);
-	}
-	free(names);
-	return rc;
-}
-
-/* --camera FILE.json: exactly what guide.camera holds, checked by the job
- * parser. */
-static int
-apply_camera(lb_spec *spec, const char *path)
-{
-	unsigned char *text = NULL;
-	size_t len = 0;
-	json_t *cam, *doc;
-	lb_spec tmp;
-	lb_error err;
-	json_error_t jerr;
-	int rc;
-
-	lb_error_clear(&err);
-	if (lb_file_read(path, LB_JOB_MAX_BYTES, &text, &len, &err) < 0) {
-		lb_cli_err("--camera: %s", err.msg);
-		return LB_EXIT_USAGE;
-	}
-	cam = json_loadb((const char *)text, len, 0, &jerr);
-	free(text);
-	if (cam == NULL) {
-		lb_cli_err("--camera: %s: not valid JSON: line %d: %s", path,
-			   jerr.line, jerr.text);
-		return LB_EXIT_USAGE;
-	}
-	doc = json_pack("{s:{s:o}}", "guide", "camera", cam);
-	rc = doc != NULL ? lb_job_from_json(doc, &tmp, 0, NULL, NULL, &err) : -1;
-	json_decref(doc);
-	if (rc < 0) {
-		lb_cli_err("--camera: %s: %s", path,
-			   doc != NULL ? err.msg : "out of memory");
-		return LB_EXIT_USAGE;
-	}
-	free(spec->camera);
-	spec->camera = tmp.camera;
-	spec->n_camera = tmp.n_camera;
-	tmp.camera = NULL;
-	tmp.n_camera = 0;
-	lb_spec_free(&tmp);
-	return LB_CLI_CONTINUE;
-}
-
 static int
 apply_normal(lb_spec *spec, apply_state *st, const char *arg)
 {
-	return apply_refs(&spec->normals, &spec->n_normals,
+	return lb_cli_apply_refs(&spec->normals, &spec->n_normals,
 			  &st->normals_from_flags, "normals", arg);
-}
-
-/* "A:B" or "A" into two table entries (lighting.theta[0] / [1]). */
-static int
-apply_angles(lb_spec *spec, const char *axis, const char *arg)
-{
-	char k0[32], k1[32], *colon, buf[128];
-	double a, b;
-	lb_error err;
-	const lb_param_def *d0, *d1;
-
-	snprintf(k0, sizeof k0, "lighting.%s[0]", axis);
-	snprintf(k1, sizeof k1, "lighting.%s[1]", axis);
-	d0 = lb_param_find(k0);
-	d1 = lb_param_find(k1);
-	if (d0 == NULL || d1 == NULL || strlen(arg) >= sizeof buf) {
-		lb_cli_err("--%s: cannot set '%s'", axis, arg);
-		return LB_EXIT_USAGE;
-	}
-	snprintf(buf, sizeof buf, "%s", arg);
-	colon = strchr(buf, ':');
-	if (colon != NULL)
-		*colon = '\0';
-	if (parse_double(buf, &a) < 0 ||
-	    (colon != NULL && parse_double(colon + 1, &b) < 0)) {
-		lb_cli_err("--%s: expected degrees A:B (first to last frame) or one angle A, not '%s'",
-			   axis, arg);
-		return LB_EXIT_USAGE;
-	}
-	if (colon == NULL)
-		b = a;
-	lb_error_clear(&err);
-	if (lb_param_set(spec, d0, a, &err) < 0 ||
-	    lb_param_set(spec, d1, b, &err) < 0) {
-		lb_cli_err("%s", err.msg);
-		return LB_EXIT_USAGE;
-	}
-	/* explicit angles replace the job's keyframes */
-	free(spec->keyframes);
-	spec->keyframes = NULL;
-	spec->n_keyframes = 0;
-	return LB_CLI_CONTINUE;
-}
-
-/* --local X,Y,R,S[,DX,DY,DZ]: the numbers go through the job parser as one
- * edits.local entry, so the ranges and messages are the job document's. */
-static int
-apply_local(lb_spec *spec, apply_state *st, const char *arg)
-{
-	static const char *const keys[] = { "x", "y", "radius", "strength" };
-	double v[7];
-	char buf[256], *s, *comma = NULL;
-	int n = 0, rc = LB_CLI_CONTINUE;
-	json_t *doc = NULL, *op = NULL, *dir = NULL;
-	lb_spec tmp;
-	lb_error err;
-	lb_local_op *ops;
-
-	if (strlen(arg) >= sizeof buf)
-		goto bad;
-	snprintf(buf, sizeof buf, "%s", arg);
-	for (s = buf; n < 7; s = comma + 1) {
-		comma = strchr(s, ',');
-		if (comma != NULL)
-			*comma = '\0';
-		if (parse_double(s, &v[n]) < 0)
-			goto bad;
-		n++;
-		if (comma == NULL)
-			break;
-	}
-	if ((n != 4 && n != 7) || (comma != NULL && n == 7))
-		goto bad;
-
-	op = json_object();
-	for (int i = 0; op != NULL && i < 4; i++)
-		if (json_object_set_new(op, keys[i], json_real(v[i])) != 0)
-			goto nomem;
-	if (op != NULL && n == 7) {
-		dir = json_pack("[fff]", v[4], v[5], v[6]);
-		if (dir == NULL || json_object_set_new(op, "dir", dir) != 0)
-			goto nomem;
-	}
-	doc = op ? json_pack("{s:{s:[O]}}", "edits", "local", op) : NULL;
-	if (doc == NULL)
-		goto nomem;
-	lb_error_clear(&err);
-	if (lb_job_from_json(doc, &tmp, 0, NULL, NULL, &err) < 0) {
-		lb_cli_err("--local '%s': %s", arg, err.msg);
-		rc = LB_EXIT_USAGE;
-		goto out;
-	}
-	if (!st->local_from_flags) {
-		free(spec->local);
-		spec->local = NULL;
-		spec->n_local = 0;
-		st->local_from_flags = 1;
-	}
-	if (spec->n_local >= LB_MAX_LOCAL_OPS) {
-		lb_cli_err("edits.local: at most %d local edits", LB_MAX_LOCAL_OPS);
-		rc = LB_EXIT_USAGE;
-	} else if ((ops = realloc(spec->local, ((size_t)spec->n_local + 1) *
-					       sizeof *ops)) == NULL) {
-		lb_cli_err("out of memory");
-		rc = LB_EXIT_FAIL;
-	} else {
-		spec->local = ops;
-		ops[spec->n_local++] = tmp.local[0];
-	}
-	lb_spec_free(&tmp);
-	goto out;
-bad:
-	lb_cli_err("--local: expected X,Y,R,S or X,Y,R,S,DX,DY,DZ (numbers), not '%s'",
-		   arg);
-	return LB_EXIT_USAGE;
-nomem:
-	lb_cli_err("out of memory");
-	rc = LB_EXIT_FAIL;
-out:
-	json_decref(op);
-	json_decref(doc);
-	return rc;
 }
 
 static int
@@ -377,7 +167,7 @@ apply_param(lb_spec *spec, apply_state *st, const lb_param_def *d,
 	lb_error err;
 	double v;
 
-	if (parse_double(arg, &v) < 0) {
+	if (lb_cli_parse_number(arg, &v) < 0) {
 		lb_cli_err("--%s: '%s' is not a number (%s)", d->flag, arg,
 			   d->key);
 		return LB_EXIT_USAGE;
@@ -451,11 +241,11 @@ apply_flag(lb_cli_render_args *a, apply_state *st, const flag_rec *r)
 		}
 		return LB_CLI_CONTINUE;
 	case LB_OPT_THETA:
-		return apply_angles(spec, "theta", r->arg);
+		return lb_cli_apply_angles(spec, "theta", r->arg);
 	case LB_OPT_PHI:
-		return apply_angles(spec, "phi", r->arg);
+		return lb_cli_apply_angles(spec, "phi", r->arg);
 	case LB_OPT_LOCAL:
-		return apply_local(spec, st, r->arg);
+		return lb_cli_apply_local(spec, &st->local_from_flags, r->arg);
 	case LB_OPT_FLIPY:
 		spec->flip_y = 1;
 		return LB_CLI_CONTINUE;
@@ -468,9 +258,9 @@ apply_flag(lb_cli_render_args *a, apply_state *st, const flag_rec *r)
 		snprintf(spec->layer, sizeof spec->layer, "%s", r->arg);
 		return LB_CLI_CONTINUE;
 	case LB_OPT_CAMERA:
-		return apply_camera(spec, r->arg);
+		return lb_cli_apply_camera(spec, r->arg);
 	case LB_OPT_POSITION:
-		return apply_refs(&spec->position, &spec->n_position,
+		return lb_cli_apply_refs(&spec->position, &spec->n_position,
 				  &st->position_from_flags, "position", r->arg);
 	case LB_OPT_LAYERS:
 		return apply_layers(spec, r->arg);
@@ -582,38 +372,6 @@ check_animation(lb_cli_render_args *a, const apply_state *st)
 	return LB_CLI_CONTINUE;
 }
 
-int
-lb_cli_load_job(lb_spec *spec, const char *path)
-{
-	unsigned char *text = NULL;
-	size_t len = 0;
-	lb_error err;
-	char *dir;
-	int rc;
-
-	lb_error_clear(&err);
-	if (lb_file_read(path, LB_JOB_MAX_BYTES, &text, &len, &err) < 0) {
-		lb_cli_err("%s", err.msg);
-		return LB_EXIT_USAGE;
-	}
-	dir = lb_cli_dirname(path);
-	if (dir == NULL) {
-		free(text);
-		lb_cli_err("out of memory");
-		return LB_EXIT_FAIL;
-	}
-	rc = lb_job_parse((const char *)text, len, spec, 0, lb_cli_resolve_path,
-			  dir, &err);
-	free(dir);
-	free(text);
-	if (rc < 0) {
-		lb_spec_init(spec);
-		lb_cli_err("%s: %s", path, err.msg);
-		return LB_EXIT_USAGE;
-	}
-	return LB_CLI_CONTINUE;
-}
-
 /* getopt_long's table: the fixed flags of `groups` and one per table
  * number; and the short options into shorts (":e:n:o:h"). */
 static struct option *
@@ -651,20 +409,6 @@ long_options(const lb_cli_flag *const *groups, char *shorts, size_t cap)
 		o[i++] = (struct option){ d->flag, required_argument, NULL,
 					  LB_OPT_ENUM + (int)(d - lb_enum_defs) };
 	return o;
-}
-
-const lb_cli_cmd lb_cli_render_cmd = {
-	"render", lb_cli_render_flags, lb_cli_render_help, LB_CLI_DEFAULT_OUT
-};
-
-const lb_cli_cmd lb_cli_preview_cmd = {
-	"preview", lb_cli_preview_flags, lb_cli_preview_help, "preview.png"
-};
-
-int
-lb_cli_render_parse(int argc, char **argv, lb_cli_render_args *a)
-{
-	return lb_cli_job_parse(&lb_cli_render_cmd, argc, argv, a);
 }
 
 int

@@ -7,17 +7,23 @@
 #include <string.h>
 
 #include "cli/cli.h"
+#include "cli/help.h"
 #include "cli/inputs.h"
 #include "cli/options.h"
+#include "cli/report.h"
 #include "core/clock.h"
 #include "core/preview.h"
 #include "io/png.h"
+
+static const lb_cli_cmd preview_cmd = {
+	"preview", lb_cli_preview_flags, lb_cli_preview_help, "preview.png"
+};
 
 /* The exit status for err, printed. */
 static int
 fail(const lb_error *err)
 {
-	lb_cli_err("%s", err->msg);
+	lb_cli_err_report(err);
 	return err->code == LB_EINVAL || err->code == LB_ELIMIT ||
 	       err->code == LB_EFORMAT ? LB_EXIT_USAGE : LB_EXIT_FAIL;
 }
@@ -37,7 +43,7 @@ lb_cli_preview_main(int argc, char **argv)
 	double t0, t1, t2;
 
 	/* the job as render reads it: a file, flags, or both */
-	st = lb_cli_job_parse(&lb_cli_preview_cmd, argc, argv, &a);
+	st = lb_cli_job_parse(&preview_cmd, argc, argv, &a);
 	spec = a.spec;
 	if (st != LB_CLI_CONTINUE) {
 		lb_spec_free(&spec);

@@ -4,7 +4,7 @@
 #ifndef LB_CLI_RENDER_H
 #define LB_CLI_RENDER_H
 
-#include "cli/progress.h"
+#include "cli/report.h"
 #include "core/spec.h"
 
 /* How to run a render. */

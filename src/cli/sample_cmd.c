@@ -9,8 +9,9 @@
 
 #include "cli/cli.h"
 #include "cli/inputs.h"
-#include "cli/options.h"
+#include "cli/parse.h"
 #include "cli/render.h"
+#include "cli/report.h"
 #include "core/sample.h"
 #include "core/spec.h"
 #include "io/file.h"

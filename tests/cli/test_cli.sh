@@ -316,6 +316,37 @@ if [ -n "$EXRGEN" ] && [ -x "$EXRGEN" ]; then
 		sh -c "test $rc = 0 && ! cmp -s xsl2/labels_0001.png xsl3/labels_0001.png"
 	expect 2 "guide.position: the pass is 512x512, the normal map 96x96" "a position pass of another size" \
 		render -e s/exemplar.png -n x/view.exr --position demo/sample/normals.png -o xe5
+	# an error of the core that names its field by id, not by path (the
+	# surface clustering's cubes: frame 1's positions spread 1000 times
+	# as far as frame 0's, whose box the cubes are fitted to): the CLI
+	# names the field; the passes are OpenImageIO's RGBA float EXRs
+	if /usr/bin/python3 -c 'import OpenImageIO, numpy' 2>/dev/null; then
+		/usr/bin/python3 - s/normals_000.png s/normals_001.png x/spread_0.exr x/spread_1.exr <<'EOF_PY'
+import sys
+import numpy as np
+import OpenImageIO as oiio
+
+for i, scale in ((0, 0.001), (1, 1.0)):
+    alpha = oiio.ImageBuf(sys.argv[1 + i]).get_pixels(oiio.FLOAT)[:, :, 3]
+    h, w = alpha.shape
+    y, x = np.mgrid[0:h, 0:w].astype(np.float32)
+    pos = np.stack([0.1 + x / w, 0.1 + y / h, 0.1 + (x + y) / (w + h), alpha], -1)
+    pos[:, :, :3] *= scale
+    out = oiio.ImageOutput.create(sys.argv[3 + i])
+    out.open(sys.argv[3 + i], oiio.ImageSpec(w, h, 4, oiio.FLOAT))
+    out.write_image(pos.astype(np.float32))
+    out.close()
+EOF_PY
+		expect 2 "litblit: frame 1: guide.position: the positions spread over more than 4194304 cubes of the clustering (frame 0's box does not fit this frame)" \
+			"a core error by field id names the field (guide.position), once" \
+			render -e s/exemplar.png -n s/normals_000.png -n s/normals_001.png \
+			--position x/spread_0.exr --position x/spread_1.exr -o xe6 --progress none
+		check "... on one line, the field named once" \
+			test "$(grep -c 'guide.position' "$T/err")" = 1 -a "$(grep -c 'guide.position: guide.position' "$T/err")" = 0
+	else
+		n=$((n + 1))
+		echo "ok $n - a core error by field id names the field # SKIP /usr/bin/python3 has no OpenImageIO or numpy (python3-openimageio, python3-numpy)"
+	fi
 	run render -e s/exemplar.png -n x/view.exr --space world --camera cam.json --dump-job
 	check "--dump-job writes the guide object" \
 		sh -c "grep -q '\"space\": \"world\"' '$T/out' && grep -q '\"camera\": \[' '$T/out'"

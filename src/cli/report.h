@@ -1,12 +1,32 @@
-/* Progress reporting of a render: one "Saved: 'PATH'" line per frame on
- * stdout for farm managers (plain), the same plus the Open Job Description
- * stdout protocol lines "openjd_progress: N" and "openjd_status: TEXT"
- * (openjd), or a redrawn bar on stderr for people (bar), and the closing
- * summary on stderr. Safe to call from workers. */
-#ifndef LB_CLI_PROGRESS_H
-#define LB_CLI_PROGRESS_H
+/* What the tool tells its user: errors ("litblit: message" on stderr, an
+ * lb_error with its field named as the flag that sets it) and the progress
+ * of a render: one "Saved: 'PATH'" line per frame on stdout for farm
+ * managers (plain), the same plus the Open Job Description stdout protocol
+ * lines "openjd_progress: N" and "openjd_status: TEXT" (openjd), or a
+ * redrawn bar on stderr for people (bar), and the closing summary on
+ * stderr. The progress calls are safe to call from workers. Every file of
+ * the CLI reports through here; this file calls none of them. */
+#ifndef LB_CLI_REPORT_H
+#define LB_CLI_REPORT_H
 
 #include <pthread.h>
+
+#include "core/error.h"
+
+/* Print "litblit: <message>" and a newline on stderr (stdout flushed
+ * first, so that progress and errors keep their order). */
+void lb_cli_err(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
+
+/* err's message as the CLI shows it: an error whose field the core names
+ * by id only (err->field_id, core/error.h) names it as the flag that sets
+ * it ("--k: must be at least 1"), or as its job path when no flag does
+ * ("guide.position: ..."); other messages name their field already and
+ * are err->msg. The text is in buf (cap bytes) or err->msg; when buf is
+ * too small, err->msg. */
+const char *lb_cli_err_text(const lb_error *err, char *buf, size_t cap);
+
+/* lb_cli_err of lb_cli_err_text(err). */
+void lb_cli_err_report(const lb_error *err);
 
 typedef enum lb_progress_mode {
 	LB_PROGRESS_AUTO = 0,	/* bar when stderr is a terminal, else plain */

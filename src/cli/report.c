@@ -1,15 +1,60 @@
-/* Progress lines and the progress bar. Plain mode prints the Flamenco /
+/* Errors, progress lines and the progress bar. Errors go to stderr as
+ * "litblit: message". Plain mode prints the Flamenco /
  * Blender-style "Saved: 'PATH'" marker that render-farm managers parse on
  * stdout; openjd mode adds the Open Job Description stdout protocol lines
  * ("openjd_progress: <0..100>", "openjd_status: <text>"), each flushed;
  * the bar and the summary go to stderr so stdout stays parseable. */
-#include "cli/progress.h"
-#include "core/clock.h"
+#include "cli/report.h"
 
+#include <stdarg.h>
 #include <stdio.h>
 #include <string.h>
 #include <time.h>
 #include <unistd.h>
+
+#include "core/clock.h"
+#include "io/field.h"
+
+void
+lb_cli_err(const char *fmt, ...)
+{
+	va_list ap;
+
+	fflush(stdout);	/* keep stdout progress and stderr errors in order */
+	fputs("litblit: ", stderr);
+	va_start(ap, fmt);
+	vfprintf(stderr, fmt, ap);
+	va_end(ap);
+	fputc('\n', stderr);
+}
+
+const char *
+lb_cli_err_text(const lb_error *err, char *buf, size_t cap)
+{
+	const lb_param_def *p = lb_field_param(err->field_id);
+	const lb_enum_def *e = p == NULL ? lb_field_enum(err->field_id) : NULL;
+	const char *flag = p != NULL ? p->flag : e != NULL ? e->flag : NULL;
+	const char *path = lb_field_path(err->field_id);
+	int r;
+
+	if (err->field_id == 0 || err->field[0] != '\0')
+		return err->msg;	/* the message names it */
+	if (flag != NULL)
+		r = snprintf(buf, cap, "--%s: %s", flag, err->msg);
+	else if (path != NULL)
+		r = snprintf(buf, cap, "%s: %s", path, err->msg);
+	else
+		return err->msg;
+	return r >= 0 && (size_t)r < cap ? buf : err->msg;
+}
+
+void
+lb_cli_err_report(const lb_error *err)
+{
+	char buf[LB_ERROR_MSG_MAX + 64];
+
+	lb_cli_err("%s", lb_cli_err_text(err, buf, sizeof buf));
+}
 
 #define BAR_WIDTH 30
 
