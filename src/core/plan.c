@@ -242,8 +242,8 @@ lb_plan_add_map_until(lb_plan *p, const lb_guide *map, const lb_cancel *stop,
 		return lb_error_set(err, LB_EINTERNAL, NULL,
 				    "a sequence job takes its maps per frame");
 	if (map->nfg == 0)
-		return lb_error_set(err, LB_EINVAL, "normals",
-				    "normals: the normal map has no foreground pixel (all transparent or black)");
+		return lb_error_set_id(err, LB_EINVAL, LB_FIELD_ID(normals),
+				       "the normal map has no foreground pixel (all transparent or black)");
 	p->map = map;
 	if (!reuses_clustering(spec))
 		return 0;
@@ -587,8 +587,8 @@ lb_plan_render_until(const lb_plan *p, int f, const lb_guide *map,
 				    p->map ? "a one-map job takes no per-frame map" :
 				    "a sequence frame needs its normal map");
 	if (g->nfg == 0)
-		return lb_error_set(err, LB_EINVAL, "normals",
-				    "normals: the normal map of frame %d has no foreground pixel", f);
+		return lb_error_set_id(err, LB_EINVAL, LB_FIELD_ID(normals),
+				       "the normal map of frame %d has no foreground pixel", f);
 
 	t0 = lb_clock_mono();
 	lb_frame_angles(&p->spec, f, &theta, &phi);

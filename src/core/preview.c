@@ -27,8 +27,8 @@ preview_spec(const lb_spec *spec, lb_spec *out, lb_error *err)
 	out->layers = LB_LAYER_BIT(LB_LAYER_FINAL);
 	out->bit_depth = 8;
 	if (spec->frames < 1)
-		return lb_error_set(err, LB_EINVAL, "frames",
-				    "frames: must be at least 1");
+		return lb_error_set_id(err, LB_EINVAL, LB_FIELD_ID(frames),
+				       "must be at least 1");
 	return 0;
 }
 
@@ -99,9 +99,9 @@ lb_preview_new_until(const lb_spec *spec, const lb_image *exemplar,
 	if ((pv->map = lb_guide_shrink(map, pv->w, pv->h, err)) == NULL)
 		goto fail;
 	if (pv->map->nfg == 0) {
-		lb_error_set(err, LB_EINVAL, "normals",
-			     "normals: the normal map has no foreground pixel at %dx%d",
-			     pv->w, pv->h);
+		lb_error_set_id(err, LB_EINVAL, LB_FIELD_ID(normals),
+				"the normal map has no foreground pixel at %dx%d",
+				pv->w, pv->h);
 		goto fail;
 	}
 	preview_exemplar_size(exemplar->w, exemplar->h, map->w, pv->w, &ew, &eh);

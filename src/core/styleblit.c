@@ -183,9 +183,8 @@ check_args(const lb_image *s, const lb_guide *src, const lb_guide *tgt,
 				    "styleblit: target size %dx%d is empty",
 				    tgt->w, tgt->h);
 	if (spec->blend_radius < 0 || spec->blend_radius > SB_MAX_RADIUS)
-		return lb_error_set(err, LB_EINVAL, "params.blend_radius",
-				    "params.blend_radius: must be an integer in 0..%d",
-				    SB_MAX_RADIUS);
+		return lb_error_set_id(err, LB_EINVAL, LB_FIELD_ID(blend_radius),
+				       "must be an integer in 0..%d", SB_MAX_RADIUS);
 	if ((size_t)tgt->w * tgt->h >= (size_t)INT32_MAX)
 		return lb_error_set(err, LB_ELIMIT, NULL,
 				    "styleblit: target %dx%d has too many pixels for 32-bit chunk ids",

@@ -4,6 +4,7 @@
 #include "testutil.h"
 
 #include "core/kmeans.h"
+#include "core/plan.h"
 #include "io/field.h"
 
 /* lb_cluster with k = 0: the id of params.k, no path anywhere in the
@@ -82,6 +83,30 @@ test_no_foreground_by_id(void **state)
 	lb_guide_free(g);
 }
 
+/* The plan's check of a map (plan.c): normals, by id. */
+static void
+test_plan_map_by_id(void **state)
+{
+	(void)state;
+	lb_guide *g = lb_guide_new(8, 8, NULL);
+	lb_spec spec;
+	lb_plan *p;
+	lb_error err;
+
+	lb_spec_init(&spec);
+	lb_error_clear(&err);
+	p = lb_plan_alloc(&spec, &err);
+	assert_non_null(p);
+	assert_int_equal(lb_plan_add_map(p, g, &err), -1);
+	assert_int_equal(err.field_id, LB_FIELD_ID(normals));
+	assert_string_equal(err.msg, "the normal map has no foreground pixel (all transparent or black)");
+	lb_field_name(&err);
+	assert_string_equal(err.msg, "normals: the normal map has no foreground pixel (all transparent or black)");
+	lb_plan_free(p);
+	lb_guide_free(g);
+	lb_spec_free(&spec);
+}
+
 /* Every row of the spec tables has an id of its own that names the row
  * back (no two rows share an lb_spec member), and lb_error's calls keep
  * or drop the id as documented. */
@@ -126,6 +151,7 @@ main(void)
 		cmocka_unit_test(test_cluster_k_by_id),
 		cmocka_unit_test(test_cluster_surface_by_id),
 		cmocka_unit_test(test_no_foreground_by_id),
+		cmocka_unit_test(test_plan_map_by_id),
 		cmocka_unit_test(test_table_ids),
 	};
 

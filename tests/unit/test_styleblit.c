@@ -698,7 +698,11 @@ test_errors(void **state)
 	assert_non_null(strstr(err.msg, "differ in size"));
 	spec.blend_radius = -1;
 	assert_int_equal(lb_styleblit(s, src, tgt, tgt->n, &spec, rgb, NULL, &err), -1);
-	assert_string_equal(err.field, "params.blend_radius");
+	/* the core names the field by id, not by its path (io/field.h) */
+	assert_int_equal(err.field_id, LB_FIELD_ID(blend_radius));
+	assert_string_equal(err.field, "");
+	assert_non_null(strstr(err.msg, "must be an integer in 0.."));
+	assert_null(strstr(err.msg, "params."));
 	lb_image_free(s);
 	lb_image_free(s4);
 	lb_image_free(s8);
