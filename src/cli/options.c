@@ -372,6 +372,36 @@ check_animation(lb_cli_render_args *a, const apply_state *st)
 	return LB_CLI_CONTINUE;
 }
 
+/* The job after its flags: the inputs it needs, the spec's own checks,
+ * the range and --animation. */
+static int
+check_job(lb_cli_render_args *a, const apply_state *st)
+{
+	lb_error err;
+	int rc;
+
+	/* a sequence from flags sets the frame count unless --frames did */
+	if (st->normals_from_flags && a->spec.n_normals > 1 && !st->frames_set)
+		a->spec.frames = a->spec.n_normals;
+	if (a->spec.exemplar == NULL) {
+		lb_cli_err("exemplar: required (give -e FILE, or a job file with \"exemplar\")");
+		return LB_EXIT_USAGE;
+	}
+	if (a->spec.n_normals == 0) {
+		lb_cli_err("normals: required (give -n FILE, or a job file with \"normals\")");
+		return LB_EXIT_USAGE;
+	}
+	lb_error_clear(&err);
+	if (lb_spec_check(&a->spec, &err) < 0) {
+		lb_cli_err("%s", err.msg);
+		return LB_EXIT_USAGE;
+	}
+	rc = apply_range(a, st->range);
+	if (rc == LB_CLI_CONTINUE)
+		rc = check_animation(a, st);
+	return rc;
+}
+
 /* getopt_long's table: the fixed flags of `groups` and one per table
  * number; and the short options into shorts (":e:n:o:h"). */
 static struct option *
@@ -420,7 +450,6 @@ lb_cli_job_parse(const lb_cli_cmd *cmd, int argc, char **argv,
 	apply_state st = { 0 };
 	const char *job = NULL;
 	char shorts[64];
-	lb_error err;
 	int nrec = 0, c, rc = LB_CLI_CONTINUE;
 
 	memset(a, 0, sizeof *a);
@@ -471,30 +500,8 @@ lb_cli_job_parse(const lb_cli_cmd *cmd, int argc, char **argv,
 		goto out;
 	for (int i = 0; i < nrec && rc == LB_CLI_CONTINUE; i++)
 		rc = apply_flag(a, &st, &recs[i]);
-	if (rc != LB_CLI_CONTINUE)
-		goto out;
-	/* a sequence from flags sets the frame count unless --frames did */
-	if (st.normals_from_flags && a->spec.n_normals > 1 && !st.frames_set)
-		a->spec.frames = a->spec.n_normals;
-	if (a->spec.exemplar == NULL) {
-		lb_cli_err("exemplar: required (give -e FILE, or a job file with \"exemplar\")");
-		rc = LB_EXIT_USAGE;
-		goto out;
-	}
-	if (a->spec.n_normals == 0) {
-		lb_cli_err("normals: required (give -n FILE, or a job file with \"normals\")");
-		rc = LB_EXIT_USAGE;
-		goto out;
-	}
-	lb_error_clear(&err);
-	if (lb_spec_check(&a->spec, &err) < 0) {
-		lb_cli_err("%s", err.msg);
-		rc = LB_EXIT_USAGE;
-		goto out;
-	}
-	rc = apply_range(a, st.range);
 	if (rc == LB_CLI_CONTINUE)
-		rc = check_animation(a, &st);
+		rc = check_job(a, &st);
 out:
 	free(opts);
 	free(recs);

@@ -5,10 +5,9 @@
 #ifndef LB_KMEANS_TEST_H
 #define LB_KMEANS_TEST_H
 
-#include "kmeans.h"
-
-/* Tuning of lb_cluster and lb_cluster_surface; zeroes mean the
- * defaults (those of opts == NULL). */
+/* Tuning of lb_cluster and lb_cluster_surface (kmeans.h, which names the
+ * type lb_kmeans_opts; include it first); zeroes mean the defaults (those
+ * of opts == NULL). */
 struct lb_kmeans_opts {
 	int max_iter;	/* Lloyd iterations at most (default 40; with
 			 * exact, 1000 for lb_cluster, 200 for
