@@ -156,7 +156,7 @@ lb_cli_apply_angles(lb_spec *spec, const char *axis, const char *arg)
 	lb_error_clear(&err);
 	if (lb_param_set(spec, d0, a, &err) < 0 ||
 	    lb_param_set(spec, d1, b, &err) < 0) {
-		lb_cli_err("%s", err.msg);
+		lb_cli_err_report(&err);
 		return LB_EXIT_USAGE;
 	}
 	/* explicit angles replace the job's keyframes */

@@ -174,7 +174,7 @@ apply_param(lb_spec *spec, apply_state *st, const lb_param_def *d,
 	}
 	lb_error_clear(&err);
 	if (lb_param_set(spec, d, v, &err) < 0) {
-		lb_cli_err("%s", err.msg);
+		lb_cli_err_report(&err);
 		return LB_EXIT_USAGE;
 	}
 	if (strcmp(d->key, "frames") == 0)
@@ -393,7 +393,7 @@ check_job(lb_cli_render_args *a, const apply_state *st)
 	}
 	lb_error_clear(&err);
 	if (lb_spec_check(&a->spec, &err) < 0) {
-		lb_cli_err("%s", err.msg);
+		lb_cli_err_report(&err);
 		return LB_EXIT_USAGE;
 	}
 	rc = apply_range(a, st->range);
