@@ -290,6 +290,22 @@ ks_alloc_centres(ks *m)
 	return 0;
 }
 
+/* Centre c's home: cube i, by its key and its centre in position units. */
+static void
+ks_home(ks *m, int c, size_t i, const lb_surface_grid *grid)
+{
+	int64_t x = (int64_t)i % m->dim[0];
+	int64_t y = (int64_t)i / m->dim[0] % m->dim[1];
+	int64_t z = (int64_t)i / m->dim[0] / m->dim[1];
+	int64_t cc[3] = { x, y, z };
+
+	m->hkey[c] = ks_key(x + m->o[0], y + m->o[1], z + m->o[2]);
+	for (int d = 0; d < 3; d++)
+		m->home[c * 3 + d] = m->side < FLT_MAX ?
+			((float)(cc[d] + m->o[d]) + 0.5f) * m->side / m->scale + grid->lo[d] :
+			grid->lo[d];
+}
+
 /* Number the cubes holding at least minpx pixels (m->remap, -1 for the
  * others, all 0 when none does) and set each one's home: its centre, in
  * position units, and its key. */
@@ -297,26 +313,28 @@ static void
 ks_homes(ks *m, uint32_t minpx, const lb_surface_grid *grid)
 {
 	int nc = 0;
+	size_t fullest = 0;
 
 	for (size_t i = 0; i < m->ncells; i++) {
 		m->remap[i] = m->start[i + 1] >= minpx ? nc++ : -1;
-		if (m->remap[i] >= 0) {
-			/* the cube's centre, in position units */
-			int64_t x = (int64_t)i % m->dim[0];
-			int64_t y = (int64_t)i / m->dim[0] % m->dim[1];
-			int64_t z = (int64_t)i / m->dim[0] / m->dim[1];
-			int64_t cc[3] = { x, y, z };
-
-			m->hkey[m->remap[i]] = ks_key(x + m->o[0], y + m->o[1], z + m->o[2]);
-			for (int d = 0; d < 3; d++)
-				m->home[m->remap[i] * 3 + d] = m->side < FLT_MAX ?
-					((float)(cc[d] + m->o[d]) + 0.5f) * m->side / m->scale + grid->lo[d] :
-					grid->lo[d];
-		}
+		if (m->start[i + 1] > m->start[fullest + 1])
+			fullest = i;
+		if (m->remap[i] >= 0)
+			ks_home(m, m->remap[i], i, grid);
 	}
-	if (nc == 0)
+	/* no cube holds enough pixels: one centre for all of them, at home
+	 * in the fullest cube (the first of those, deterministically) */
+	if (nc == 0) {
 		for (size_t i = 0; i < m->ncells; i++)
 			m->remap[i] = 0;
+		if (m->ncells > 0) {
+			ks_home(m, 0, fullest, grid);
+		} else {
+			m->hkey[0] = 0;
+			for (int d = 0; d < 3; d++)
+				m->home[d] = grid->lo[d];
+		}
+	}
 }
 
 /* Step 4, the start: one centre per cube the surface passes through, at
