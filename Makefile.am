@@ -25,6 +25,7 @@ libcore_la_SOURCES = \
 	src/core/kmeans_search.c src/core/kmeans_test.h \
 	src/core/kmeans_normals.c \
 	src/core/kmeans_surface.c \
+	src/core/kmeans_start.c src/core/kmeans_grid.c src/core/kmeans_grid.h \
 	src/core/edits.c src/core/edits.h \
 	src/core/styleblit.c src/core/styleblit.h \
 	src/core/layers.c src/core/layers.h \
@@ -50,6 +51,7 @@ libio_la_SOURCES = \
 	src/io/anim_format.c src/io/anim.h \
 	src/io/anim.c src/io/anim_int.h \
 	src/io/anim_webp.c \
+	src/io/field.c src/io/field.h \
 	src/io/anim_av.c src/io/anim_av.h \
 	src/io/anim_video.c src/io/anim_gif.c
 # libwebp and FFmpeg: only the animation writer (src/io/anim*.c) uses them
@@ -65,9 +67,11 @@ litblit_SOURCES = \
 	src/cli/main.c src/cli/cli.h \
 	src/cli/options.c src/cli/options.h \
 	src/cli/help.c src/cli/help.h \
-	src/cli/render.c src/cli/render.h \
+	src/cli/job_flags.c src/cli/job_flags.h \
+	src/cli/parse.c src/cli/parse.h \
+	src/cli/render.c src/cli/render.h src/cli/render_cmd.c \
 	src/cli/pool.c src/cli/pool.h \
-	src/cli/progress.c src/cli/progress.h \
+	src/cli/report.c src/cli/report.h \
 	src/cli/inputs.c src/cli/inputs.h \
 	src/cli/sample_cmd.c src/cli/preview_cmd.c \
 	src/cli/encode.c src/cli/encode.h
@@ -98,9 +102,12 @@ libsrvbase_la_CFLAGS = $(AM_CFLAGS) $(SERVER_CFLAGS)
 # the state dir: assets, job folders, garbage collection
 libstore_la_SOURCES = \
 	src/server/store/store.c src/server/store/store.h \
-	src/server/store/store_int.h src/server/store/store_gc.c \
-	src/server/store/store_budget.c src/server/store/store_export.c \
-	src/server/store/store_lock.c src/server/store/store_owner.c
+	src/server/store/store_int.h src/server/store/store_path.c \
+	src/server/store/store_count.c src/server/store/store_lock.h \
+	src/server/store/store_lock.c src/server/store/store_refs.h \
+	src/server/store/store_refs.c src/server/store/store_owner.h \
+	src/server/store/store_owner.c src/server/store/store_gc.c \
+	src/server/store/store_budget.c src/server/store/store_export.c
 libstore_la_CFLAGS = $(AM_CFLAGS) $(SERVER_CFLAGS)
 # the scheduler: jobs, workers, recovery, the Slurm backend, exports
 libsched_la_SOURCES = \
@@ -129,11 +136,12 @@ libapi_la_SOURCES = \
 	src/server/api/api.h src/server/api/routes.c \
 	src/server/api/auth.c src/server/api/auth.h \
 	src/server/api/api_assets.c src/server/api/api_jobs.c \
-	src/server/api/api_multipart.c \
+	src/server/api/api_multipart.c src/server/api/api_parse.c \
 	src/server/api/api_preview.c \
 	src/server/api/api_frames.c src/server/api/api_export.c \
 	src/server/api/api_events.c \
-	src/server/api/api_system.c src/server/api/static.c \
+	src/server/api/api_probes.c src/server/api/api_metrics.c \
+	src/server/api/api_info.c src/server/api/static.c \
 	src/server/api/api_docs.c src/server/api/api_errors.c \
 	src/server/api/api_openapi.c \
 	src/server/api/server.c
@@ -197,7 +205,10 @@ unit_tests = \
 	tests/unit/test_job \
 	tests/unit/test_store \
 	tests/unit/test_sched \
-	tests/unit/test_utf8
+	tests/unit/test_utf8 \
+	tests/unit/test_guide \
+	tests/unit/test_transfer \
+	tests/unit/test_conf
 
 # exrgen: OpenEXR normal passes for the shell and integration tests
 check_PROGRAMS = tests/exrgen
@@ -205,6 +216,11 @@ tests_exrgen_SOURCES = tests/exrgen.c tests/exr_write.h
 tests_exrgen_CFLAGS = $(AM_CFLAGS) $(EXR_CFLAGS) $(JANSSON_CFLAGS)
 tests_exrgen_LDADD = libio.la libcore.la $(PNG_LIBS) $(EXR_LIBS) $(JANSSON_LIBS) \
 	$(ANIM_LIBS)
+# the core's errors name their field by id; io names it (io/field.h)
+unit_tests += tests/unit/test_error
+tests_unit_test_error_SOURCES = tests/unit/test_error.c tests/unit/testutil.h
+tests_unit_test_error_CFLAGS = $(TEST_CFLAGS)
+tests_unit_test_error_LDADD = $(TEST_LIBS)
 if HAVE_CMOCKA
 check_PROGRAMS += $(unit_tests)
 endif
@@ -276,6 +292,15 @@ tests_unit_test_map_LDADD = $(TEST_LIBS)
 tests_unit_test_file_LDADD = $(TEST_LIBS)
 tests_unit_test_job_LDADD = $(TEST_LIBS)
 tests_unit_test_utf8_LDADD = $(TEST_LIBS)
+tests_unit_test_guide_SOURCES = tests/unit/test_guide.c tests/unit/testutil.h
+tests_unit_test_guide_CFLAGS = $(TEST_CFLAGS)
+tests_unit_test_guide_LDADD = $(TEST_LIBS)
+tests_unit_test_transfer_SOURCES = tests/unit/test_transfer.c tests/unit/testutil.h
+tests_unit_test_transfer_CFLAGS = $(TEST_CFLAGS)
+tests_unit_test_transfer_LDADD = $(TEST_LIBS)
+tests_unit_test_conf_SOURCES = tests/unit/test_conf.c tests/unit/testutil.h
+tests_unit_test_conf_CFLAGS = $(TEST_CFLAGS) $(SERVER_CFLAGS)
+tests_unit_test_conf_LDADD = libsrvbase.la $(TEST_LIBS) $(INIH_LIBS)
 
 cli_tests = tests/cli/test_cli.sh tests/cli/test_anim.sh tests/cli/test_manifest.sh \
 	tests/cli/test_inputs.sh
@@ -316,6 +341,9 @@ farm_templates = etc/farm/README.md etc/farm/slurm.sbatch etc/farm/opencue.xml \
 
 TESTS = $(layer_tests) $(cli_tests) $(integration_tests) $(browser_tests) $(slurm_tests) \
 	$(farm_tests) $(blender_tests)
+# the benchmarks' flicker tool (tests/bench/flicker.py) on generated
+# sequences whose answer is known
+TESTS += tests/bench/test_flicker.py
 TEST_EXTENSIONS = .sh .py
 PY_LOG_COMPILER = python3
 if HAVE_CMOCKA
@@ -337,7 +365,10 @@ EXTRA_DIST += $(blender_tests) tests/blender/scene.py tests/blender/check.py \
 	tests/blender/ui.py tests/blender/hostile.py tests/blender/blender_env.sh etc/blender/litblit_blender.py etc/blender/README.md \
 	etc/blender/litblit_chunks.sh
 EXTRA_DIST += tests/integration/lbtest.py tests/integration/oas-3.1-schema.json
+EXTRA_DIST += tests/bench/test_flicker.py tests/bench/flicker.py
 EXTRA_DIST += doc/openapi.yaml scripts/openapi2c.py
+EXTRA_DIST += doc/architecture.md doc/inputs.md doc/performance.md doc/security.md \
+	doc/blender.md doc/farm.md
 EXTRA_DIST += $(browser_tests) tests/browser/form.test.mjs \
 	tests/browser/package.json tests/browser/package-lock.json
 

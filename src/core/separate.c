@@ -13,9 +13,9 @@
  * pixel. */
 #define COARSE_MIN_SIGMA 0.1		/* of the exemplar's width */
 #define COARSE_MIN_SIGMA_PX 32.0
-/* lb_gaussian_blur_cells_until's time is about an exact blur's of this radius, whatever
- * sigma is (measured: a 2048^2 exemplar, sigma 0.11 to 1, 0.03-0.05 s
- * over sigma 0's; sigma 0.1, radius 615, exact: 1.8 s) */
+/* the blur on cells takes about an exact blur's time of this radius,
+ * whatever sigma is (measured: a 2048^2 exemplar, sigma 0.11 to 1,
+ * 0.03-0.05 s over sigma 0's; sigma 0.1, radius 615, exact: 1.8 s) */
 #define COARSE_EQUIV_RADIUS 10.0
 
 /* The base's blur: on cells at a sigma above both COARSE_MIN_*, else
