@@ -27,7 +27,8 @@ libcore_la_SOURCES = \
 	src/core/styleblit.c src/core/styleblit.h \
 	src/core/layers.c src/core/layers.h \
 	src/core/transfer.c src/core/transfer.h \
-	src/core/plan.c src/core/plan.h \
+	src/core/plan.c src/core/plan.h src/core/plan_int.h \
+	src/core/plan_render.c \
 	src/core/sample_exemplar.c src/core/sample_golem.c src/core/sample.h
 
 # src/io: PNG (libpng), OpenEXR (OpenEXRCore), maps in either, the job
@@ -38,7 +39,9 @@ libio_la_SOURCES = \
 	src/io/png.c src/io/png.h \
 	src/io/exr.c src/io/exr.h \
 	src/io/map.c src/io/map.h \
-	src/io/job.c src/io/job.h \
+	src/io/job.c src/io/job.h src/io/job_int.h \
+	src/io/job_fields.c src/io/job_refs.c src/io/job_guide.c \
+	src/io/job_lighting.c src/io/job_edits.c \
 	src/io/job_dump.c \
 	src/io/manifest.c src/io/manifest.h \
 	src/io/prepare.c src/io/prepare.h \

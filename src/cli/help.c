@@ -31,7 +31,6 @@ static const lb_cli_flag inputs_flags[] = {
 static const lb_cli_flag output_flags[] = {
 	{ "out", required_argument, 'o', "DIR",
 	  "output folder, created with its parents (default: " LB_CLI_DEFAULT_OUT ")" },
-	{ "layers", required_argument, LB_OPT_LAYERS, "LIST", NULL },
 	{ "range", required_argument, LB_OPT_RANGE, "A-B",
 	  "render only frames A..B (0-based, inclusive), or frame A alone" },
 	{ "overwrite", no_argument, LB_OPT_OVERWRITE, NULL,
@@ -47,11 +46,8 @@ static const lb_cli_flag output_flags[] = {
 };
 
 static const lb_cli_flag method_flags[] = {
-	{ "mode", required_argument, LB_OPT_MODE, "MODE", NULL },
-	{ "sampling", required_argument, LB_OPT_SAMPLING, "NAME", NULL },
 	{ "theta", required_argument, LB_OPT_THETA, "A:B", NULL },
 	{ "phi", required_argument, LB_OPT_PHI, "A:B", NULL },
-	{ "interpolation", required_argument, LB_OPT_INTERP, "NAME", NULL },
 	{ "local", required_argument, LB_OPT_LOCAL, "X,Y,R,S",
 	  "local edit (pseudo point light) at X,Y (fractions of width, height), radius R (fraction of width), strength S; ,DX,DY,DZ sets its direction (default 0,0,1); repeatable" },
 	{ NULL, 0, 0, NULL, NULL }
@@ -138,35 +134,7 @@ help_line(const char *name, int shortopt, const char *arg, const char *text)
 static void
 computed_help(const lb_cli_flag *f, const lb_spec *def, char *buf, size_t n)
 {
-	char list[128] = "";
-	size_t used = 0;
-
 	switch (f->val) {
-	case LB_OPT_LAYERS:
-		for (int l = 0; l < LB_NLAYERS; l++) {
-			if (!(def->layers & LB_LAYER_BIT(l)))
-				continue;
-			int r = snprintf(list + used, sizeof list - used, "%s%s",
-					 used ? "," : "", lb_layer_name((lb_layer)l));
-			if (r < 0 || (size_t)r >= sizeof list - used)
-				break;
-			used += (size_t)r;
-		}
-		snprintf(buf, n, "layers to write, comma-separated from final, base, detail, clusters, labels, guidance (default: %s)",
-			 list);
-		break;
-	case LB_OPT_MODE:
-		snprintf(buf, n, "multilayer (the paper), litsphere or styleblit (default: %s)",
-			 lb_mode_name(def->mode));
-		break;
-	case LB_OPT_SAMPLING:
-		snprintf(buf, n, "exemplar lookups: nearest or bilinear (default: %s)",
-			 lb_sampling_name(def->sampling));
-		break;
-	case LB_OPT_INTERP:
-		snprintf(buf, n, "keyframe interpolation: spline or linear (default: %s)",
-			 lb_interp_name(def->interpolation));
-		break;
 	case LB_OPT_THETA:
 		snprintf(buf, n, "rotation of the normals about x in degrees, first to last frame, or one angle for all (default: %g:%g)",
 			 def->theta0, def->theta1);
@@ -208,6 +176,35 @@ group_title(const lb_cli_flag *g)
 	       "Preview";
 }
 
+/* The help group of a table choice: the guide's with the inputs, the
+ * output's and the layers with the output, the rest with the method. */
+static const lb_cli_flag *
+choice_group(const lb_enum_def *d)
+{
+	if (strncmp(d->key, "guide.", 6) == 0)
+		return inputs_flags;
+	if (strncmp(d->key, "output.", 7) == 0 || strcmp(d->key, "layers") == 0)
+		return output_flags;
+	return method_flags;
+}
+
+/* The table's choices of help group `g`. */
+static void
+print_choices(const lb_cli_flag *g)
+{
+	char text[512], list[256];
+
+	for (const lb_enum_def *d = lb_enum_defs; d->key != NULL; d++) {
+		if (choice_group(d) != g)
+			continue;
+		lb_enum_list(d, list, sizeof list);
+		snprintf(text, sizeof text, "%s [%s: %s%s; default: %s]", d->help,
+			 d->key, d->set ? "comma-separated from " : "", list,
+			 d->names[0]);
+		help_line(d->flag, 0, d->set ? "LIST" : "NAME", text);
+	}
+}
+
 /* The help of the flag groups `groups`, each with the table's flags that
  * belong to it, then the exit statuses. */
 static void
@@ -226,17 +223,7 @@ print_groups(const lb_cli_flag *const *groups)
 				computed_help(f, &def, text, sizeof text);
 			help_line(f->name, f->val, f->arg, text);
 		}
-		if (groups[g] == inputs_flags) {
-			/* the guide's choices belong with the inputs */
-			for (const lb_enum_def *d = lb_enum_defs; d->key != NULL; d++) {
-				char list[128];
-
-				lb_enum_list(d, list, sizeof list);
-				snprintf(text, sizeof text, "%s [%s: %s; default: %s]",
-					 d->help, d->key, list, d->names[0]);
-				help_line(d->flag, 0, "NAME", text);
-			}
-		}
+		print_choices(groups[g]);
 		if (groups[g] != method_flags)
 			continue;
 		/* the table's numbers belong with the method */

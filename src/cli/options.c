@@ -340,33 +340,39 @@ out:
 	return rc;
 }
 
+/* A table choice (--mode NAME), or a set as a comma list (--layers
+ * final,base); the values and messages are the table's. */
 static int
-apply_layers(lb_spec *spec, const char *arg)
+apply_choice(lb_spec *spec, const lb_enum_def *d, const char *arg)
 {
 	char buf[256], *s, *comma;
-	unsigned set = 0;
+	const char *names[33];	/* a set's first bad name is among them */
+	size_t n = 0;
+	lb_error err;
+	int rc;
 
-	if (strlen(arg) >= sizeof buf) {
-		lb_cli_err("--layers: list too long");
+	lb_error_clear(&err);
+	if (!d->set) {
+		rc = lb_enum_set(spec, d, arg, &err);
+	} else if (strlen(arg) >= sizeof buf) {
+		lb_cli_err("--%s: list too long", d->flag);
+		return LB_EXIT_USAGE;
+	} else {
+		snprintf(buf, sizeof buf, "%s", arg);
+		for (s = buf; n < sizeof names / sizeof names[0]; s = comma + 1) {
+			comma = strchr(s, ',');
+			if (comma != NULL)
+				*comma = '\0';
+			names[n++] = s;
+			if (comma == NULL)
+				break;
+		}
+		rc = lb_enum_set_names(spec, d, names, n, &err);
+	}
+	if (rc < 0) {
+		lb_cli_err("--%s '%s': %s", d->flag, arg, err.msg);
 		return LB_EXIT_USAGE;
 	}
-	snprintf(buf, sizeof buf, "%s", arg);
-	for (s = buf;; s = comma + 1) {
-		lb_layer l;
-
-		comma = strchr(s, ',');
-		if (comma != NULL)
-			*comma = '\0';
-		if (lb_layer_parse(s, &l) < 0) {
-			lb_cli_err("--layers: unknown layer '%s' (final, base, detail, clusters, labels, guidance)",
-				   s);
-			return LB_EXIT_USAGE;
-		}
-		set |= LB_LAYER_BIT(l);
-		if (comma == NULL)
-			break;
-	}
-	spec->layers = set;
 	return LB_CLI_CONTINUE;
 }
 
@@ -397,18 +403,9 @@ apply_flag(lb_cli_render_args *a, apply_state *st, const flag_rec *r)
 {
 	lb_spec *spec = &a->spec;
 
-	if (r->id >= LB_OPT_ENUM) {
-		lb_error err;
-
-		lb_error_clear(&err);
-		if (lb_enum_set(spec, &lb_enum_defs[r->id - LB_OPT_ENUM], r->arg,
-				&err) < 0) {
-			lb_cli_err("--%s: %s", lb_enum_defs[r->id - LB_OPT_ENUM].flag,
-				   err.msg);
-			return LB_EXIT_USAGE;
-		}
-		return LB_CLI_CONTINUE;
-	}
+	if (r->id >= LB_OPT_ENUM)
+		return apply_choice(spec, &lb_enum_defs[r->id - LB_OPT_ENUM],
+				    r->arg);
 	if (r->id >= LB_OPT_PARAM)
 		return apply_param(spec, st, &lb_param_defs[r->id - LB_OPT_PARAM],
 				   r->arg);
@@ -428,27 +425,6 @@ apply_flag(lb_cli_render_args *a, apply_state *st, const flag_rec *r)
 		return LB_CLI_CONTINUE;
 	case LB_OPT_RANGE:
 		st->range = r->arg;
-		return LB_CLI_CONTINUE;
-	case LB_OPT_MODE:
-		if (lb_mode_parse(r->arg, &spec->mode) < 0) {
-			lb_cli_err("--mode: unknown mode '%s' (multilayer, litsphere, styleblit)",
-				   r->arg);
-			return LB_EXIT_USAGE;
-		}
-		return LB_CLI_CONTINUE;
-	case LB_OPT_SAMPLING:
-		if (lb_sampling_parse(r->arg, &spec->sampling) < 0) {
-			lb_cli_err("--sampling: unknown sampling '%s' (nearest, bilinear)",
-				   r->arg);
-			return LB_EXIT_USAGE;
-		}
-		return LB_CLI_CONTINUE;
-	case LB_OPT_INTERP:
-		if (lb_interp_parse(r->arg, &spec->interpolation) < 0) {
-			lb_cli_err("--interpolation: unknown interpolation '%s' (spline, linear)",
-				   r->arg);
-			return LB_EXIT_USAGE;
-		}
 		return LB_CLI_CONTINUE;
 	case LB_OPT_THETA:
 		return apply_angles(spec, "theta", r->arg);
@@ -472,8 +448,6 @@ apply_flag(lb_cli_render_args *a, apply_state *st, const flag_rec *r)
 	case LB_OPT_POSITION:
 		return apply_refs(&spec->position, &spec->n_position,
 				  &st->position_from_flags, "position", r->arg);
-	case LB_OPT_LAYERS:
-		return apply_layers(spec, r->arg);
 	case LB_OPT_THREADS:
 		return lb_cli_parse_threads(r->arg, &a->run.threads);
 	case LB_OPT_PROGRESS:

@@ -12,48 +12,48 @@
 
 const lb_param_def lb_param_defs[] = {
 	{ "frames", "frames", LB_PT_INT, 32, 1, 100000, OFF(frames),
-	  "number of frames (default: the number of normal maps of a sequence)", 0 },
+	  "number of frames (default: the number of normal maps of a sequence)", 0, 0 },
 	{ "fps", "fps", LB_PT_DOUBLE, 24, 0.1, 240, OFF(fps),
-	  "playback rate of the animation", 0 },
+	  "playback rate of the animation", 0, 0 },
 	{ "shot.first", "shot-first", LB_PT_INT, 0, 0, 99999, OFF(shot_first),
-	  "a chunk of a shot: the shot frame (0-based) of the job's first frame; the light sweep and the keyframes count shot frames", 0 },
+	  "a chunk of a shot: the shot frame (0-based) of the job's first frame; the light sweep and the keyframes count shot frames", 0, 0 },
 	{ "shot.frames", "shot-frames", LB_PT_INT, 0, 0, 100000, OFF(shot_frames),
-	  "a chunk of a shot: the number of frames of the whole shot (0 = the job is the whole shot)", 0 },
+	  "a chunk of a shot: the number of frames of the whole shot (0 = the job is the whole shot)", 0, 0 },
 	{ "lighting.theta[0]", NULL, LB_PT_DOUBLE, LB_DEFAULT_THETA0, -360, 360,
-	  OFF(theta0), "start rotation about x, degrees (tilts the light up/down)", 0 },
+	  OFF(theta0), "start rotation about x, degrees (tilts the light up/down)", 0, 0 },
 	{ "lighting.theta[1]", NULL, LB_PT_DOUBLE, LB_DEFAULT_THETA1, -360, 360,
-	  OFF(theta1), "end rotation about x, degrees", 0 },
+	  OFF(theta1), "end rotation about x, degrees", 0, 0 },
 	{ "lighting.phi[0]", NULL, LB_PT_DOUBLE, LB_DEFAULT_PHI0, -360, 360,
-	  OFF(phi0), "start rotation about y, degrees (swings the light sideways)", 0 },
+	  OFF(phi0), "start rotation about y, degrees (swings the light sideways)", 0, 0 },
 	{ "lighting.phi[1]", NULL, LB_PT_DOUBLE, LB_DEFAULT_PHI1, -360, 360,
-	  OFF(phi1), "end rotation about y, degrees", 0 },
+	  OFF(phi1), "end rotation about y, degrees", 0, 0 },
 	{ "params.sigma", "sigma", LB_PT_DOUBLE, 0.03, 0, 1, OFF(sigma),
-	  "base/detail separation blur, fraction of exemplar width (0 = no detail layer)", 0 },
+	  "base/detail separation blur, fraction of exemplar width (0 = no detail layer)", 0, 1 },
 	{ "params.k", "k", LB_PT_INT, 200, 1, 4096, OFF(k),
-	  "number of k-means clusters of the detail transfer", 0 },
+	  "number of k-means clusters of the detail transfer", 0, 1 },
 	{ "params.wp", "wp", LB_PT_DOUBLE, 4.0, 0, 1000, OFF(wp),
-	  "weight of pixel position against normal in the clustering", 0 },
+	  "weight of pixel position against normal in the clustering", 0, 1 },
 	{ "params.alpha", "alpha", LB_PT_DOUBLE, 1.5, 0, 64, OFF(alpha),
-	  "patch scale: exemplar pixels per target pixel in the detail transfer", 0 },
+	  "patch scale: exemplar pixels per target pixel in the detail transfer", 0, 0 },
 	{ "params.anchor_grid", "anchor-grid", LB_PT_DOUBLE, 0.125, 0, 1, OFF(anchor_grid),
-	  "spacing of the lattice each detail patch's source offset snaps to, fraction of exemplar width: the detail holds still while the light or the view turns (0 = the paper's offsets, which slide with them)", 0 },
+	  "spacing of the lattice each detail patch's source offset snaps to, fraction of exemplar width: the detail holds still while the light or the view turns (0 = the paper's offsets, which slide with them)", 0, 0 },
 	{ "params.seed", "seed", LB_PT_SEED, 1, 0, 9007199254740992.0, OFF(seed),
-	  "seed of every random choice (styleblit jitter, posterize start)", 0 },
+	  "seed of every random choice (styleblit jitter, posterize start)", 0, 1 },
 	{ "params.threshold", "threshold", LB_PT_DOUBLE, 24, 0, 765, OFF(threshold),
-	  "styleblit: accept a chunk while the summed guide difference x 255 is below this", 0 },
+	  "styleblit: accept a chunk while the summed guide difference x 255 is below this", 0, 1 },
 	{ "params.blend_radius", "blend-radius", LB_PT_INT, 1, 0, 8, OFF(blend_radius),
-	  "styleblit: radius of the voting that blends chunk seams", 0 },
+	  "styleblit: radius of the voting that blends chunk seams", 0, 1 },
 	{ "edits.posterize", "posterize", LB_PT_INT, 0, 0, 256, OFF(posterize),
-	  "flatten the guidance into K normal clusters (0 = off)", 0 },
+	  "flatten the guidance into K normal clusters (0 = off)", 0, 1 },
 	{ "edits.smooth", "smooth", LB_PT_DOUBLE, 0, 0, 1, OFF(smooth),
-	  "Gaussian smoothing of the guidance, fraction of target width (0 = off)", 0 },
+	  "Gaussian smoothing of the guidance, fraction of target width (0 = off)", 0, 1 },
 	{ "output.bit_depth", "bit-depth", LB_PT_INT, 8, 8, 16, OFF(bit_depth),
-	  "bits per sample of final, base, detail and guidance PNGs (8 or 16)", 1 },
+	  "bits per sample of final, base, detail and guidance PNGs (8 or 16)", 1, 1 },
 	{ "output.compression", "compression", LB_PT_INT, 1, 0, 9, OFF(compression),
-	  "zlib level of the PNG encoder (1 = fast, 9 = small)", 0 },
+	  "zlib level of the PNG encoder (1 = fast, 9 = small)", 0, 0 },
 	{ "guide.fov", "fov", LB_PT_DOUBLE, 0, 0, 179, OFF(fov),
-	  "horizontal field of view in degrees, for guide.projection perspective (0 = not given)", 0 },
-	{ NULL, NULL, LB_PT_INT, 0, 0, 0, 0, NULL, 0 }
+	  "horizontal field of view in degrees, for guide.projection perspective (0 = not given)", 0, 0 },
+	{ NULL, NULL, LB_PT_INT, 0, 0, 0, 0, NULL, 0, 0 }
 };
 
 static const char *const space_names[] = { "view", "world", NULL };
@@ -62,6 +62,18 @@ static const char *const z_names[] = { "toward", "away", NULL };
 static const char *const encoding_names[] = { "auto", "packed", "signed", NULL };
 static const char *const alpha_names[] = { "auto", "straight", "premultiplied", NULL };
 static const char *const projection_names[] = { "orthographic", "perspective", NULL };
+/* in the order of lb_mode, lb_sampling, lb_interp and lb_layer */
+static const char *const mode_names[] = { "multilayer", "litsphere", "styleblit", NULL };
+static const char *const sampling_names[] = { "nearest", "bilinear", NULL };
+static const char *const interp_names[] = { "spline", "linear", NULL };
+static const char *const layer_names[] = {
+	"final", "base", "detail", "clusters", "labels", "guidance", NULL
+};
+
+_Static_assert(sizeof layer_names / sizeof layer_names[0] == LB_NLAYERS + 1,
+	       "a name per lb_layer");
+_Static_assert(sizeof mode_names / sizeof mode_names[0] == LB_MODE_STYLEBLIT + 2,
+	       "a name per lb_mode");
 
 /* x, y: fractions of the target size (the centre may sit outside the
  * frame); radius: fraction of the target width. */
@@ -77,20 +89,30 @@ const lb_local_def lb_local_defs[] = {
 	{ NULL, 0, 0, 0, 0, 0, NULL }
 };
 
+/* The guide's choices come first: the help lists them with the inputs. */
 const lb_enum_def lb_enum_defs[] = {
-	{ "guide.space", "space", space_names, OFF(space),
+	{ "guide.space", "space", space_names, OFF(space), 0, 0,
 	  "space of the normals: view (the camera's), or world (needs guide.camera)" },
-	{ "guide.y", "normal-y", y_names, OFF(flip_y),
+	{ "guide.y", "normal-y", y_names, OFF(flip_y), 0, 0,
 	  "direction of +y in the map: up (OpenGL) or down (DirectX)" },
-	{ "guide.z", "normal-z", z_names, OFF(flip_z),
+	{ "guide.z", "normal-z", z_names, OFF(flip_z), 0, 0,
 	  "direction of +z in the map: toward the viewer or away" },
-	{ "guide.encoding", "encoding", encoding_names, OFF(encoding),
+	{ "guide.encoding", "encoding", encoding_names, OFF(encoding), 0, 0,
 	  "samples as packed n*0.5+0.5 or signed n; auto: float EXR signed, PNG packed" },
-	{ "guide.alpha", "map-alpha", alpha_names, OFF(map_alpha),
+	{ "guide.alpha", "map-alpha", alpha_names, OFF(map_alpha), 0, 0,
 	  "the maps' colour against their alpha: straight, or premultiplied (times alpha, divided again); auto: told from the antialiased fringe" },
-	{ "guide.projection", "projection", projection_names, OFF(projection),
+	{ "guide.projection", "projection", projection_names, OFF(projection), 0, 0,
 	  "orthographic (the paper's L(n) from n.xy) or perspective (each pixel's view basis, needs guide.fov)" },
-	{ NULL, NULL, NULL, 0, NULL }
+	{ "mode", "mode", mode_names, OFF(mode), 0, 1,
+	  "the method: multilayer (the paper: lit-sphere base plus cluster detail), litsphere (Sloan et al. 2001) or styleblit (Sykora et al. 2019)" },
+	{ "params.sampling", "sampling", sampling_names, OFF(sampling), 0, 1,
+	  "exemplar lookups: nearest keeps strokes crisp, bilinear is smoother" },
+	{ "lighting.interpolation", "interpolation", interp_names,
+	  OFF(interpolation), 0, 0,
+	  "keyframe interpolation: spline (C1 Catmull-Rom) or linear" },
+	{ "layers", "layers", layer_names, OFF(layers), 1, 0,
+	  "layers to write" },
+	{ NULL, NULL, NULL, 0, 0, 0, NULL }
 };
 
 const lb_enum_def *
@@ -100,6 +122,25 @@ lb_enum_find(const char *name)
 		if (strcmp(d->key, name) == 0 || strcmp(d->flag, name) == 0)
 			return d;
 	return NULL;
+}
+
+int
+lb_enum_index(const lb_enum_def *d, const char *name)
+{
+	for (int i = 0; name != NULL && d->names[i] != NULL; i++)
+		if (strcmp(d->names[i], name) == 0)
+			return i;
+	return -1;
+}
+
+const char *
+lb_enum_name(const lb_enum_def *d, int i)
+{
+	int n = 0;
+
+	while (d->names[n] != NULL)
+		n++;
+	return i >= 0 && i < n ? d->names[i] : "?";
 }
 
 void
@@ -118,31 +159,105 @@ lb_enum_list(const lb_enum_def *d, char *buf, size_t size)
 	}
 }
 
+/* "key: must be one of a, b, c", under `path` (the key or one entry of a
+ * set, "layers[1]"). */
+static int
+not_a_value(const lb_enum_def *d, const char *path, lb_error *err)
+{
+	char list[256];
+
+	lb_enum_list(d, list, sizeof list);
+	return lb_error_set(err, LB_EINVAL, path, "%s: must be one of %s",
+			    path, list);
+}
+
 int
 lb_enum_set(lb_spec *spec, const lb_enum_def *d, const char *name,
 	    lb_error *err)
 {
-	char list[128];
+	char *field = (char *)spec + d->offset;
+	int i = lb_enum_index(d, name);
 
-	for (int i = 0; name != NULL && d->names[i] != NULL; i++)
-		if (strcmp(d->names[i], name) == 0) {
-			*(int *)((char *)spec + d->offset) = i;
-			return 0;
-		}
-	lb_enum_list(d, list, sizeof list);
-	return lb_error_set(err, LB_EINVAL, d->key, "%s: must be one of %s",
-			    d->key, list);
+	if (i < 0)
+		return not_a_value(d, d->key, err);
+	if (d->set)
+		*(unsigned *)(void *)field = 1u << i;
+	else
+		*(int *)(void *)field = i;
+	return 0;
+}
+
+int
+lb_enum_set_names(lb_spec *spec, const lb_enum_def *d,
+		  const char *const *names, size_t n, lb_error *err)
+{
+	char list[256], path[LB_ERROR_FIELD_MAX];
+	unsigned set = 0;
+
+	if (!d->set)
+		return n == 1 ? lb_enum_set(spec, d, names[0], err) :
+		       not_a_value(d, d->key, err);
+	if (n == 0) {
+		lb_enum_list(d, list, sizeof list);
+		return lb_error_set(err, LB_EINVAL, d->key,
+				    "%s: must be a non-empty array of names, each one of %s",
+				    d->key, list);
+	}
+	for (size_t j = 0; j < n; j++) {
+		int i = lb_enum_index(d, names[j]);
+		int r = snprintf(path, sizeof path, "%s[%zu]", d->key, j);
+
+		if (r < 0 || (size_t)r >= sizeof path)
+			path[0] = '\0';
+		if (i < 0)
+			return not_a_value(d, path, err);
+		if (set & (1u << i))
+			return lb_error_set(err, LB_EINVAL, path,
+					    "%s: '%s' is listed twice", path,
+					    d->names[i]);
+		set |= 1u << i;
+	}
+	*(unsigned *)(void *)((char *)spec + d->offset) = set;
+	return 0;
+}
+
+unsigned
+lb_enum_value(const lb_spec *spec, const lb_enum_def *d)
+{
+	const char *field = (const char *)spec + d->offset;
+
+	if (d->set)
+		return *(const unsigned *)(const void *)field;
+	return (unsigned)*(const int *)(const void *)field;
 }
 
 const char *
 lb_enum_get(const lb_spec *spec, const lb_enum_def *d)
 {
-	int v = *(const int *)((const char *)spec + d->offset);
-	int n = 0;
+	return lb_enum_name(d, (int)lb_enum_value(spec, d));
+}
 
-	while (d->names[n] != NULL)
-		n++;
-	return v >= 0 && v < n ? d->names[v] : "?";
+/* The member name of `key` inside the object at `prefix`, or NULL when it
+ * lives elsewhere or deeper, or is an array element. */
+static const char *
+key_leaf(const char *key, const char *prefix)
+{
+	size_t n = strlen(prefix);
+	const char *leaf;
+
+	if (n == 0)
+		leaf = key;
+	else if (strncmp(key, prefix, n) == 0 && key[n] == '.')
+		leaf = key + n + 1;
+	else
+		return NULL;
+	return strpbrk(leaf, ".[") == NULL ? leaf : NULL;
+}
+
+const char *
+lb_enum_leaf(const lb_enum_def *d, const char *prefix)
+{
+	return key_leaf(d->key, prefix);
 }
 
 const lb_param_def *
@@ -158,16 +273,7 @@ lb_param_find(const char *name)
 const char *
 lb_param_leaf(const lb_param_def *d, const char *prefix)
 {
-	size_t n = strlen(prefix);
-	const char *leaf;
-
-	if (n == 0)
-		leaf = d->key;
-	else if (strncmp(d->key, prefix, n) == 0 && d->key[n] == '.')
-		leaf = d->key + n + 1;
-	else
-		return NULL;
-	return strpbrk(leaf, ".[") == NULL ? leaf : NULL;
+	return key_leaf(d->key, prefix);
 }
 
 int
@@ -224,10 +330,8 @@ lb_spec_init(lb_spec *spec)
 	memset(spec, 0, sizeof *spec);
 	for (const lb_param_def *d = lb_param_defs; d->key != NULL; d++)
 		(void)lb_param_set(spec, d, d->def, NULL);
-	spec->mode = LB_MODE_MULTILAYER;
-	spec->sampling = LB_SAMPLING_NEAREST;
-	spec->interpolation = LB_INTERP_SPLINE;
-	spec->layers = LB_DEFAULT_LAYERS;
+	for (const lb_enum_def *d = lb_enum_defs; d->key != NULL; d++)
+		(void)lb_enum_set(spec, d, d->names[0], NULL);
 }
 
 void
@@ -354,37 +458,40 @@ lb_spec_shot_frames(const lb_spec *spec)
 	return spec->shot_frames > 0 ? spec->shot_frames : spec->frames;
 }
 
-static const char *const mode_names[] = { "multilayer", "litsphere", "styleblit" };
-static const char *const sampling_names[] = { "nearest", "bilinear" };
-static const char *const interp_names[] = { "spline", "linear" };
-static const char *const layer_names[] = {
-	"final", "base", "detail", "clusters", "labels", "guidance"
-};
-
-static int
-name_index(const char *const *names, int n, const char *s)
+/* The entry of lb_enum_defs that lives at `offset`. */
+static const lb_enum_def *
+enum_at(size_t offset)
 {
-	for (int i = 0; i < n; i++)
-		if (strcmp(names[i], s) == 0)
-			return i;
-	return -1;
+	for (const lb_enum_def *d = lb_enum_defs; d->key != NULL; d++)
+		if (d->offset == offset)
+			return d;
+	return NULL;
 }
 
-#define ENUM_FUNCS(type, tname, names, count)				\
-	const char *lb_##tname##_name(type v)				\
-	{								\
-		return (int)v >= 0 && (int)v < (count) ? names[v] : "?"; \
-	}								\
-	int lb_##tname##_parse(const char *s, type *out)		\
-	{								\
-		int i = name_index(names, (count), s);			\
-		if (i < 0)						\
-			return -1;					\
-		*out = (type)i;						\
-		return 0;						\
-	}
+const char *
+lb_mode_name(lb_mode m)
+{
+	const lb_enum_def *d = enum_at(OFF(mode));
 
-ENUM_FUNCS(lb_mode, mode, mode_names, 3)
-ENUM_FUNCS(lb_sampling, sampling, sampling_names, 2)
-ENUM_FUNCS(lb_interp, interp, interp_names, 2)
-ENUM_FUNCS(lb_layer, layer, layer_names, LB_NLAYERS)
+	return d != NULL ? lb_enum_name(d, (int)m) : "?";
+}
+
+const char *
+lb_layer_name(lb_layer l)
+{
+	const lb_enum_def *d = enum_at(OFF(layers));
+
+	return d != NULL ? lb_enum_name(d, (int)l) : "?";
+}
+
+int
+lb_layer_parse(const char *s, lb_layer *out)
+{
+	const lb_enum_def *d = enum_at(OFF(layers));
+	int i = d != NULL ? lb_enum_index(d, s) : -1;
+
+	if (i < 0)
+		return -1;
+	*out = (lb_layer)i;
+	return 0;
+}

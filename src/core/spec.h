@@ -106,7 +106,8 @@ typedef struct lb_spec {
 	char **normals;
 	int n_normals;		/* 1 = rotation job, >1 = one map per frame */
 
-	/* guide: how the maps encode their normals (lb_enum_defs) */
+	/* guide: how the maps encode their normals (lb_enum_defs); every
+	 * choice of lb_enum_defs is an int holding its value's index */
 	int space;		/* lb_space */
 	int flip_y;		/* guide.y "down": DirectX-style maps */
 	int flip_z;		/* guide.z "away": z points away from the viewer */
@@ -120,7 +121,7 @@ typedef struct lb_spec {
 	char **position;	/* guide.position: like normals, or NULL */
 	int n_position;
 
-	lb_mode mode;
+	int mode;		/* lb_mode */
 	int frames;
 	double fps;
 	/* shot: the job's frames are frames shot_first .. shot_first +
@@ -133,7 +134,7 @@ typedef struct lb_spec {
 	double theta0, theta1, phi0, phi1;	/* degrees, used without keyframes */
 	lb_keyframe *keyframes;			/* sorted by frame, unique */
 	int n_keyframes;
-	lb_interp interpolation;
+	int interpolation;	/* lb_interp */
 
 	/* params */
 	double sigma;		/* base blur, fraction of exemplar width */
@@ -143,7 +144,7 @@ typedef struct lb_spec {
 	double anchor_grid;	/* params.anchor_grid: lattice of the patch
 				 * offsets, fraction of exemplar width */
 	uint64_t seed;
-	lb_sampling sampling;
+	int sampling;		/* lb_sampling */
 	double threshold;	/* styleblit acceptance, sum |dG| x 255 */
 	int blend_radius;	/* styleblit voting radius */
 
@@ -154,7 +155,7 @@ typedef struct lb_spec {
 	double smooth;		/* sigma as a fraction of target width, 0 = off */
 
 	/* output */
-	unsigned layers;	/* LB_LAYER_BIT set */
+	unsigned layers;	/* LB_LAYER_BIT set (lb_enum_defs' "layers") */
 	int bit_depth;		/* 8 or 16, for final/base/detail/guidance */
 	int compression;	/* zlib level 0..9 of the PNG encoder */
 } lb_spec;
@@ -168,7 +169,8 @@ typedef enum lb_ptype {
 
 /* One tunable number: its job-document path, its CLI flag, its type, its
  * default and accepted range, where it lives in lb_spec, a one-line
- * explanation, and whether only the ends of the range are accepted. */
+ * explanation, whether only the ends of the range are accepted, and
+ * whether a plan prepares from it. */
 typedef struct lb_param_def {
 	const char *key;	/* "params.sigma" */
 	const char *flag;	/* "sigma" (CLI --sigma), NULL if none */
@@ -178,20 +180,31 @@ typedef struct lb_param_def {
 	const char *help;
 	int ends_only;		/* 1: min or max, nothing between
 				 * (output.bit_depth: 8 or 16) */
+	int prepared;		/* 1: lb_plan_new prepares from it, so a
+				 * derived plan cannot change it
+				 * (lb_plan_derive); 0: each frame reads it */
 } lb_param_def;
 
 /* The defaults table, terminated by an entry with key == NULL. */
 extern const lb_param_def lb_param_defs[];
 
-/* One named choice of the job (guide.space, guide.y, ...): its document
- * path, its CLI flag, its values (the index is what lb_spec holds, the
- * first is the default), the int of lb_spec it lives in, and a line of
- * explanation. */
+/* One named choice of the job (mode, guide.space, layers, ...): its
+ * document path, its CLI flag, its values (the index is what lb_spec
+ * holds, the first is the default), where it lives in lb_spec, whether it
+ * is a set, whether a plan prepares from it, and a line of explanation.
+ *
+ * A choice holds one value: a JSON string, a CLI word, an int of lb_spec
+ * (the index). A set holds any non-empty set of them: a JSON array, a CLI
+ * comma list, an unsigned of lb_spec (bit i for value i); its default is
+ * the first value alone. */
 typedef struct lb_enum_def {
 	const char *key;		/* "guide.space" */
 	const char *flag;		/* "space" (CLI --space) */
-	const char *const *names;	/* NULL-terminated */
-	size_t offset;			/* offsetof(lb_spec, field), an int */
+	const char *const *names;	/* NULL-terminated, at most 32 */
+	size_t offset;			/* offsetof(lb_spec, field): an int,
+					 * or an unsigned for a set */
+	int set;			/* 1: a set of values (layers) */
+	int prepared;			/* as in lb_param_def */
 	const char *help;
 } lb_enum_def;
 
@@ -201,16 +214,39 @@ extern const lb_enum_def lb_enum_defs[];
 /* By key ("guide.space") or CLI flag ("space"); NULL if none. */
 const lb_enum_def *lb_enum_find(const char *key_or_flag);
 
-/* Store the value called `name`; -1 with an LB_EINVAL error naming the key
- * and the values ("guide.space: must be one of view, world") otherwise. */
+/* The index of the value called `name` (NULL: none), or -1. */
+int lb_enum_index(const lb_enum_def *def, const char *name);
+
+/* A choice: store the value called `name` (NULL: not a name); -1 with an
+ * LB_EINVAL error naming the key and the values ("guide.space: must be
+ * one of view, world") otherwise. A set: store the set of `name` alone. */
 int lb_enum_set(lb_spec *spec, const lb_enum_def *def, const char *name,
 		lb_error *err);
 
-/* The name of the value the spec holds. */
+/* A set: store the set of the `n` names (an entry NULL: not a name);
+ * -1 with an LB_EINVAL error, naming the entry by its index, for an
+ * empty list ("layers: must be a non-empty array of names, each one of
+ * final, base, ..."), a value that is none of the names ("layers[1]:
+ * must be one of final, base, ...") or one given twice ("layers[2]:
+ * 'base' is listed twice"). A choice takes exactly one name. */
+int lb_enum_set_names(lb_spec *spec, const lb_enum_def *def,
+		      const char *const *names, size_t n, lb_error *err);
+
+/* The field as the table stores it: a choice's index, a set's bits. */
+unsigned lb_enum_value(const lb_spec *spec, const lb_enum_def *def);
+
+/* The name of the value the spec holds (a choice; "?" if none). */
 const char *lb_enum_get(const lb_spec *spec, const lb_enum_def *def);
+
+/* The name of value i of the entry, "?" if there is none. */
+const char *lb_enum_name(const lb_enum_def *def, int i);
 
 /* "a, b, c": the values, for messages and help. */
 void lb_enum_list(const lb_enum_def *def, char *buf, size_t size);
+
+/* The member name of entry `d` inside the job-document object at
+ * `prefix` ("" = top level), or NULL when it lives elsewhere. */
+const char *lb_enum_leaf(const lb_enum_def *d, const char *prefix);
 
 /* Look up a table entry by key ("params.k") or CLI flag ("k"); NULL if none. */
 const lb_param_def *lb_param_find(const char *key_or_flag);
@@ -232,12 +268,12 @@ int lb_param_set(lb_spec *spec, const lb_param_def *def, double v,
 /* Read the field as a double. */
 double lb_param_get(const lb_spec *spec, const lb_param_def *def);
 
-/* Default lighting and layers (also in the table where numeric). */
+/* Default lighting (also in the table); the default layers are the
+ * table's (the first value of "layers": final). */
 #define LB_DEFAULT_PHI0 (-30.0)
 #define LB_DEFAULT_PHI1 30.0
 #define LB_DEFAULT_THETA0 0.0
 #define LB_DEFAULT_THETA1 0.0
-#define LB_DEFAULT_LAYERS LB_LAYER_BIT(LB_LAYER_FINAL)
 
 /* Fill `spec` with every default; no heap memory is owned afterwards. */
 void lb_spec_init(lb_spec *spec);
@@ -255,14 +291,10 @@ int lb_spec_check(const lb_spec *spec, lb_error *err);
  * frames when it is the whole shot (shot.frames 0). */
 int lb_spec_shot_frames(const lb_spec *spec);
 
-/* Names of enums as used in job documents and on the command line;
- * *_parse return -1 for an unknown name. */
+/* The names of the modes and layers (lb_enum_defs' "mode" and "layers"),
+ * for the code that names a frame's files and the messages;
+ * lb_layer_parse returns -1 for an unknown name. */
 const char *lb_mode_name(lb_mode m);
-int lb_mode_parse(const char *s, lb_mode *out);
-const char *lb_sampling_name(lb_sampling s);
-int lb_sampling_parse(const char *s, lb_sampling *out);
-const char *lb_interp_name(lb_interp i);
-int lb_interp_parse(const char *s, lb_interp *out);
 const char *lb_layer_name(lb_layer l);
 int lb_layer_parse(const char *s, lb_layer *out);
 

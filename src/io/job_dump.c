@@ -72,6 +72,36 @@ put_numbers(json_t *obj, const char *prefix, const lb_spec *spec, int *bad)
 	}
 }
 
+/* Which of the choices put_choices writes: the top level writes its sets
+ * (layers) after the sections, as the document always has. */
+enum { CHOICES_ALL, CHOICES_ONE, CHOICES_SETS };
+
+/* The choices directly under `prefix` (a set as an array), as the
+ * document writes them. */
+static void
+put_choices(json_t *obj, const char *prefix, int which, const lb_spec *spec,
+	    int *bad)
+{
+	for (const lb_enum_def *d = lb_enum_defs; d->key != NULL; d++) {
+		const char *leaf = lb_enum_leaf(d, prefix);
+		unsigned v;
+		json_t *arr;
+
+		if (leaf == NULL || (which == CHOICES_ONE && d->set) ||
+		    (which == CHOICES_SETS && !d->set))
+			continue;
+		if (!d->set) {
+			put(obj, leaf, json_string(lb_enum_get(spec, d)), bad);
+			continue;
+		}
+		v = lb_enum_value(spec, d);
+		arr = child(obj, leaf, json_array(), bad);
+		for (int i = 0; d->names[i] != NULL && !*bad; i++)
+			if (v & (1u << i))
+				append(arr, json_string(d->names[i]), bad);
+	}
+}
+
 static void
 put_lighting(json_t *doc, const lb_spec *spec, int *bad)
 {
@@ -92,8 +122,7 @@ put_lighting(json_t *doc, const lb_spec *spec, int *bad)
 		put(o, "theta", pair(spec->theta0, spec->theta1), bad);
 		put(o, "phi", pair(spec->phi0, spec->phi1), bad);
 	}
-	put(o, "interpolation", json_string(lb_interp_name(spec->interpolation)),
-	    bad);
+	put_choices(o, "lighting", CHOICES_ALL, spec, bad);
 }
 
 static void
@@ -116,6 +145,7 @@ put_edits(json_t *doc, const lb_spec *spec, int *bad)
 		append(arr, e, bad);
 	}
 	put_numbers(o, "edits", spec, bad);
+	put_choices(o, "edits", CHOICES_ALL, spec, bad);
 }
 
 /* One reference as a string, several as a list. */
@@ -158,9 +188,7 @@ put_guide(json_t *doc, const lb_spec *spec, int *bad)
 {
 	json_t *o = child(doc, "guide", json_object(), bad);
 
-	for (const lb_enum_def *d = lb_enum_defs; d->key != NULL; d++)
-		if (strncmp(d->key, "guide.", 6) == 0)
-			put(o, d->key + 6, json_string(lb_enum_get(spec, d)), bad);
+	put_choices(o, "guide", CHOICES_ALL, spec, bad);
 	put_numbers(o, "guide", spec, bad);
 	put(o, "layer", json_string(spec->layer), bad);
 	if (spec->n_camera == 1) {
@@ -187,25 +215,24 @@ lb_job_to_json(const lb_spec *spec)
 	if (spec->n_normals > 0)
 		put_refs(doc, "normals", spec->normals, spec->n_normals, &bad);
 	put_guide(doc, spec, &bad);
-	put(doc, "mode", json_string(lb_mode_name(spec->mode)), &bad);
+	put_choices(doc, "", CHOICES_ONE, spec, &bad);	/* mode */
 	put_numbers(doc, "", spec, &bad);
 	o = child(doc, "shot", json_object(), &bad);
 	put_numbers(o, "shot", spec, &bad);
+	put_choices(o, "shot", CHOICES_ALL, spec, &bad);
 	put_lighting(doc, spec, &bad);
 
 	o = child(doc, "params", json_object(), &bad);
 	put_numbers(o, "params", spec, &bad);
-	put(o, "sampling", json_string(lb_sampling_name(spec->sampling)), &bad);
+	put_choices(o, "params", CHOICES_ALL, spec, &bad);
 
 	put_edits(doc, spec, &bad);
 
-	o = child(doc, "layers", json_array(), &bad);
-	for (int l = 0; l < LB_NLAYERS; l++)
-		if (spec->layers & LB_LAYER_BIT(l))
-			append(o, json_string(lb_layer_name((lb_layer)l)), &bad);
+	put_choices(doc, "", CHOICES_SETS, spec, &bad);	/* layers */
 
 	o = child(doc, "output", json_object(), &bad);
 	put_numbers(o, "output", spec, &bad);
+	put_choices(o, "output", CHOICES_ALL, spec, &bad);
 
 	if (bad) {
 		json_decref(doc);

@@ -402,9 +402,25 @@ test_error_layers(void **state)
 	expect_error("{" INPUTS ", 'layers': ['base', 'final', 'base']}", "layers[2]",
 		     "layers[2]: 'base' is listed twice");
 	expect_error("{" INPUTS ", 'layers': []}", "layers",
-		     "layers: must be a non-empty array of layer names (final, base, detail, clusters, labels, guidance)");
+		     "layers: must be a non-empty array of names, each one of final, base, detail, clusters, labels, guidance");
 	expect_error("{" INPUTS ", 'layers': 'final'}", "layers",
-		     "layers: must be a non-empty array of layer names (final, base, detail, clusters, labels, guidance)");
+		     "layers: must be a non-empty array of names, each one of final, base, detail, clusters, labels, guidance");
+	expect_error("{" INPUTS ", 'layers': ['final', 7]}", "layers[1]",
+		     "layers[1]: must be one of final, base, detail, clusters, labels, guidance");
+	/* a long list: its first bad entry, however long it is */
+	expect_error("{" INPUTS ", 'layers': ['final', 'base', 'detail', 'clusters',"
+		     " 'labels', 'guidance', 'final', 'base', 'base', 'base', 'base',"
+		     " 'base', 'base', 'base', 'base', 'base', 'base', 'base', 'base',"
+		     " 'base', 'base', 'base', 'base', 'base', 'base', 'base', 'base',"
+		     " 'base', 'base', 'base', 'base', 'base', 'base', 'base', 'x']}",
+		     "layers[6]", "layers[6]: 'final' is listed twice");
+	/* the tables' choices live in their sections only */
+	expect_error("{" INPUTS ", 'sampling': 'nearest'}", "sampling",
+		     "sampling: unknown field");
+	expect_error("{" INPUTS ", 'params': {'mode': 'multilayer'}}", "params.mode",
+		     "params.mode: unknown field");
+	expect_error("{" INPUTS ", 'output': {'layers': ['final']}}", "output.layers",
+		     "output.layers: unknown field");
 	/* a layer the mode cannot produce */
 	expect_error("{" INPUTS ", 'mode': 'litsphere', 'layers': ['final', 'clusters']}",
 		     "layers", "layers: 'clusters' is not produced in litsphere mode");
@@ -976,6 +992,22 @@ test_from_json(void **state)
 	assert_int_equal(lb_job_from_json(doc, &s, 1, NULL, NULL, &err), -1);
 	assert_string_equal(err.msg,
 			    "exemplar: must be a non-empty string (a file path or asset id)");
+	json_decref(doc);
+
+	/* nor the name of a choice's value: every choice, a set's entries */
+	doc = json_pack("{s:s, s:s, s:{s:s%}}", "exemplar", "e", "normals", "n",
+			"guide", "y", "down\0x", (size_t)6);
+	assert_non_null(doc);
+	assert_int_equal(lb_job_from_json(doc, &s, 1, NULL, NULL, &err), -1);
+	assert_string_equal(err.msg, "guide.y: must be one of up, down");
+	assert_string_equal(err.field, "guide.y");
+	json_decref(doc);
+	doc = json_pack("{s:s, s:s, s:[s, s%]}", "exemplar", "e", "normals", "n",
+			"layers", "final", "base\0", (size_t)5);
+	assert_non_null(doc);
+	assert_int_equal(lb_job_from_json(doc, &s, 1, NULL, NULL, &err), -1);
+	assert_string_equal(err.msg,
+			    "layers[1]: must be one of final, base, detail, clusters, labels, guidance");
 	json_decref(doc);
 }
 

@@ -784,6 +784,94 @@ test_plan_in_parts(void **state)
 	lb_image_free(ex);
 }
 
+/* lb_plan_derive refuses a spec that differs in a field of the tables'
+ * `prepared` column (naming it) or in one map against several, and takes
+ * one that differs in what each frame reads: the derived frames then are
+ * the frames of a plan made for that spec. */
+static void
+test_derive_prepared(void **state)
+{
+	static const struct {
+		const char *key;
+		double v;
+	} numbers[] = {
+		{ "params.sigma", 0.05 }, { "params.k", 7 }, { "params.wp", 2 },
+		{ "params.seed", 5 }, { "params.threshold", 30 },
+		{ "params.blend_radius", 2 }, { "edits.posterize", 4 },
+		{ "edits.smooth", 0.01 }, { "output.bit_depth", 16 },
+	};
+	const int W = 48, H = 48;
+	lb_image *ex = tu_pattern_image(W, H, 3, 5);
+	lb_guide *g = sphere_target(W, H);
+	lb_spec a, b;
+	lb_plan *pa, *pb, *pd;
+	lb_frame fb, fd;
+	lb_error err;
+
+	(void)state;
+	still_spec(&a);
+	a.k = 12;
+	a.frames = 3;
+	pa = lb_plan_new(&a, ex, g, &err);
+	assert_non_null(pa);
+	for (size_t i = 0; i < sizeof numbers / sizeof numbers[0]; i++) {
+		const lb_param_def *d = lb_param_find(numbers[i].key);
+
+		assert_non_null(d);
+		b = a;
+		assert_int_equal(lb_param_set(&b, d, numbers[i].v, &err), 0);
+		assert_null(lb_plan_derive(pa, &b, &err));
+		assert_int_equal(err.code, LB_EINVAL);
+		assert_string_equal(err.field, numbers[i].key);
+	}
+	b = a;
+	b.mode = LB_MODE_STYLEBLIT;
+	assert_null(lb_plan_derive(pa, &b, &err));
+	assert_string_equal(err.field, "mode");
+	assert_string_equal(err.msg, "mode: differs from the prepared plan's");
+	b = a;
+	b.sampling = LB_SAMPLING_BILINEAR;
+	assert_null(lb_plan_derive(pa, &b, &err));
+	assert_string_equal(err.field, "params.sampling");
+	b = a;
+	b.n_normals = 2;
+	assert_null(lb_plan_derive(pa, &b, &err));
+	assert_string_equal(err.field, "normals");
+
+	/* what each frame reads: layers, interpolation, alpha, lighting,
+	 * compression */
+	b = a;
+	b.layers = LB_LAYER_BIT(LB_LAYER_FINAL) | LB_LAYER_BIT(LB_LAYER_LABELS);
+	b.interpolation = LB_INTERP_LINEAR;
+	b.alpha = 2.0;
+	b.phi1 = 40;
+	b.compression = 9;
+	pd = lb_plan_derive(pa, &b, &err);
+	assert_non_null(pd);
+	pb = lb_plan_new(&b, ex, g, &err);
+	assert_non_null(pb);
+	assert_int_equal(lb_plan_render(pb, 2, NULL, &fb, &err), 0);
+	assert_int_equal(lb_plan_render(pd, 2, NULL, &fd, &err), 0);
+	assert_non_null(fd.layer[LB_LAYER_LABELS]);
+	assert_null(fd.layer[LB_LAYER_BASE]);
+	for (int l = 0; l < LB_NLAYERS; l++) {
+		if (fb.layer[l] == NULL) {
+			assert_null(fd.layer[l]);
+			continue;
+		}
+		assert_non_null(fd.layer[l]);
+		assert_memory_equal(fb.layer[l]->data, fd.layer[l]->data,
+				    fb.layer[l]->stride * (size_t)H);
+	}
+	lb_frame_release(&fb);
+	lb_frame_release(&fd);
+	lb_plan_free(pd);
+	lb_plan_free(pb);
+	lb_plan_free(pa);
+	lb_guide_free(g);
+	lb_image_free(ex);
+}
+
 int
 main(void)
 {
@@ -799,6 +887,7 @@ main(void)
 		cmocka_unit_test(test_local_edit_brightens),
 		cmocka_unit_test(test_fixed_point_matches_float),
 		cmocka_unit_test(test_plan_in_parts),
+		cmocka_unit_test(test_derive_prepared),
 		cmocka_unit_test(test_view_turn_keeps_detail),
 		cmocka_unit_test(test_turned_light_has_no_streaks),
 	};

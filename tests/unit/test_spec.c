@@ -1,5 +1,6 @@
 /* The defaults table and the spec's rules: look-ups, range messages,
- * defaults, enum names, cross-field checks. */
+ * defaults, the choices (lb_enum_defs: choices and sets, the prepared
+ * column), cross-field checks. */
 #include "testutil.h"
 
 #include "core/spec.h"
@@ -211,45 +212,193 @@ test_enum_names(void **state)
 	static const char *const layers[] = {
 		"final", "base", "detail", "clusters", "labels", "guidance"
 	};
-	lb_mode m;
-	lb_sampling sa;
-	lb_interp in;
 	lb_layer l;
 
 	(void)state;
-	for (int i = 0; i < 3; i++) {
+	for (int i = 0; i < 3; i++)
 		assert_string_equal(lb_mode_name((lb_mode)i), modes[i]);
-		assert_int_equal(lb_mode_parse(modes[i], &m), 0);
-		assert_int_equal(m, i);
-	}
 	for (int i = 0; i < LB_NLAYERS; i++) {
 		assert_string_equal(lb_layer_name((lb_layer)i), layers[i]);
 		assert_int_equal(lb_layer_parse(layers[i], &l), 0);
 		assert_int_equal(l, i);
 	}
-	assert_string_equal(lb_sampling_name(LB_SAMPLING_NEAREST), "nearest");
-	assert_string_equal(lb_sampling_name(LB_SAMPLING_BILINEAR), "bilinear");
-	assert_int_equal(lb_sampling_parse("bilinear", &sa), 0);
-	assert_int_equal(sa, LB_SAMPLING_BILINEAR);
-	assert_int_equal(lb_sampling_parse("nearest", &sa), 0);
-	assert_int_equal(sa, LB_SAMPLING_NEAREST);
-	assert_string_equal(lb_interp_name(LB_INTERP_SPLINE), "spline");
-	assert_string_equal(lb_interp_name(LB_INTERP_LINEAR), "linear");
-	assert_int_equal(lb_interp_parse("linear", &in), 0);
-	assert_int_equal(in, LB_INTERP_LINEAR);
-	assert_int_equal(lb_interp_parse("spline", &in), 0);
-	assert_int_equal(in, LB_INTERP_SPLINE);
-
 	/* unknown names fail and leave the output alone */
-	m = LB_MODE_STYLEBLIT;
-	assert_int_equal(lb_mode_parse("Multilayer", &m), -1);
-	assert_int_equal(lb_mode_parse("", &m), -1);
-	assert_int_equal(m, LB_MODE_STYLEBLIT);
+	l = LB_LAYER_LABELS;
 	assert_int_equal(lb_layer_parse("frame", &l), -1);
-	assert_int_equal(lb_sampling_parse("cubic", &sa), -1);
-	assert_int_equal(lb_interp_parse("catmull-rom", &in), -1);
+	assert_int_equal(lb_layer_parse("", &l), -1);
+	assert_int_equal(l, LB_LAYER_LABELS);
 	assert_string_equal(lb_mode_name((lb_mode)7), "?");
 	assert_string_equal(lb_layer_name(LB_NLAYERS), "?");
+}
+
+/* mode, sampling, interpolation and layers are rows of lb_enum_defs:
+ * found by key and flag, their values in the order of the C enums, the
+ * first the default. */
+static void
+test_enum_rows(void **state)
+{
+	static const struct {
+		const char *key, *flag, *names[4];
+		size_t offset;
+		int values[3];
+	} rows[] = {
+		{ "mode", "mode", { "multilayer", "litsphere", "styleblit" },
+		  offsetof(lb_spec, mode),
+		  { LB_MODE_MULTILAYER, LB_MODE_LITSPHERE, LB_MODE_STYLEBLIT } },
+		{ "params.sampling", "sampling", { "nearest", "bilinear" },
+		  offsetof(lb_spec, sampling),
+		  { LB_SAMPLING_NEAREST, LB_SAMPLING_BILINEAR } },
+		{ "lighting.interpolation", "interpolation", { "spline", "linear" },
+		  offsetof(lb_spec, interpolation),
+		  { LB_INTERP_SPLINE, LB_INTERP_LINEAR } },
+	};
+	lb_spec s;
+	lb_error err;
+
+	(void)state;
+	lb_spec_init(&s);
+	for (size_t r = 0; r < sizeof rows / sizeof rows[0]; r++) {
+		const lb_enum_def *d = lb_enum_find(rows[r].key);
+
+		assert_non_null(d);
+		assert_ptr_equal(lb_enum_find(rows[r].flag), d);
+		assert_string_equal(d->flag, rows[r].flag);
+		assert_int_equal(d->offset, rows[r].offset);
+		assert_false(d->set);
+		assert_int_equal(lb_enum_value(&s, d), 0);	/* the default */
+		for (int i = 0; rows[r].names[i] != NULL; i++) {
+			assert_string_equal(lb_enum_name(d, i), rows[r].names[i]);
+			assert_int_equal(lb_enum_index(d, rows[r].names[i]), i);
+			assert_int_equal(lb_enum_set(&s, d, rows[r].names[i], &err), 0);
+			assert_int_equal(lb_enum_value(&s, d), rows[r].values[i]);
+			assert_string_equal(lb_enum_get(&s, d), rows[r].names[i]);
+		}
+	}
+	assert_int_equal(s.mode, LB_MODE_STYLEBLIT);
+	assert_int_equal(s.sampling, LB_SAMPLING_BILINEAR);
+	assert_int_equal(s.interpolation, LB_INTERP_LINEAR);
+
+	/* unknown names: the key and the values, the field left alone */
+	assert_int_equal(lb_enum_set(&s, lb_enum_find("mode"), "Multilayer", &err), -1);
+	expect_msg(&err, "mode", "mode: must be one of multilayer, litsphere, styleblit");
+	assert_int_equal(lb_enum_set(&s, lb_enum_find("sampling"), "cubic", &err), -1);
+	expect_msg(&err, "params.sampling",
+		   "params.sampling: must be one of nearest, bilinear");
+	assert_int_equal(lb_enum_set(&s, lb_enum_find("interpolation"), NULL, &err), -1);
+	expect_msg(&err, "lighting.interpolation",
+		   "lighting.interpolation: must be one of spline, linear");
+	assert_int_equal(s.mode, LB_MODE_STYLEBLIT);
+	assert_int_equal(lb_enum_index(lb_enum_find("mode"), ""), -1);
+	assert_null(lb_enum_find("modes"));
+}
+
+/* layers is a set: bit i for value i, given as a list of names */
+static void
+test_enum_set(void **state)
+{
+	const lb_enum_def *d = lb_enum_find("layers");
+	const char *two[] = { "guidance", "final" };
+	const char *bad[] = { "final", "albedo" };
+	const char *twice[] = { "final", "base", "base" };
+	const char *nul[] = { "final", NULL };
+	lb_spec s;
+	lb_error err;
+
+	(void)state;
+	assert_non_null(d);
+	assert_true(d->set);
+	assert_int_equal(d->offset, offsetof(lb_spec, layers));
+	lb_spec_init(&s);
+	assert_int_equal(lb_enum_value(&s, d), LB_LAYER_BIT(LB_LAYER_FINAL));
+
+	assert_int_equal(lb_enum_set_names(&s, d, two, 2, &err), 0);
+	assert_int_equal(s.layers, LB_LAYER_BIT(LB_LAYER_FINAL) |
+				   LB_LAYER_BIT(LB_LAYER_GUIDANCE));
+	assert_int_equal(lb_enum_set(&s, d, "labels", &err), 0);
+	assert_int_equal(s.layers, LB_LAYER_BIT(LB_LAYER_LABELS));
+
+	assert_int_equal(lb_enum_set_names(&s, d, bad, 2, &err), -1);
+	expect_msg(&err, "layers[1]",
+		   "layers[1]: must be one of final, base, detail, clusters, labels, guidance");
+	assert_int_equal(lb_enum_set_names(&s, d, nul, 2, &err), -1);
+	expect_msg(&err, "layers[1]",
+		   "layers[1]: must be one of final, base, detail, clusters, labels, guidance");
+	assert_int_equal(lb_enum_set_names(&s, d, twice, 3, &err), -1);
+	expect_msg(&err, "layers[2]", "layers[2]: 'base' is listed twice");
+	assert_int_equal(lb_enum_set_names(&s, d, NULL, 0, &err), -1);
+	expect_msg(&err, "layers",
+		   "layers: must be a non-empty array of names, each one of final, base, detail, clusters, labels, guidance");
+	assert_int_equal(s.layers, LB_LAYER_BIT(LB_LAYER_LABELS));	/* untouched */
+
+	/* a choice takes exactly one name */
+	assert_int_equal(lb_enum_set_names(&s, lb_enum_find("mode"), two, 2, &err), -1);
+	expect_msg(&err, "mode", "mode: must be one of multilayer, litsphere, styleblit");
+}
+
+/* Every choice is usable: unique key and flag (also against the numbers'
+ * flags), its own field, at most 32 distinct values, documented. */
+static void
+test_enum_table_is_consistent(void **state)
+{
+	int n = 0;
+
+	(void)state;
+	for (const lb_enum_def *d = lb_enum_defs; d->key != NULL; d++, n++) {
+		int nv = 0;
+
+		assert_non_null(d->flag);
+		assert_non_null(d->help);
+		assert_true(strlen(d->help) > 0);
+		assert_true(d->offset < sizeof(lb_spec));
+		for (; d->names[nv] != NULL; nv++)
+			for (int j = 0; j < nv; j++)
+				assert_string_not_equal(d->names[j], d->names[nv]);
+		assert_true(nv >= 2 && nv <= 32);
+		for (const lb_enum_def *e = d + 1; e->key != NULL; e++) {
+			assert_string_not_equal(d->key, e->key);
+			assert_string_not_equal(d->flag, e->flag);
+			assert_true(d->offset != e->offset);
+		}
+		for (const lb_param_def *p = lb_param_defs; p->key != NULL; p++) {
+			assert_string_not_equal(d->key, p->key);
+			if (p->flag != NULL)
+				assert_string_not_equal(d->flag, p->flag);
+			assert_true(d->offset != p->offset);
+		}
+	}
+	assert_true(n >= 10);
+}
+
+/* The `prepared` column: what lb_plan_derive refuses to change. */
+static void
+test_prepared_column(void **state)
+{
+	static const char *const prepared[] = {
+		"mode", "params.sampling", "params.sigma", "params.k",
+		"params.wp", "params.seed", "params.threshold",
+		"params.blend_radius", "edits.posterize", "edits.smooth",
+		"output.bit_depth", NULL
+	};
+	int n = 0;
+
+	(void)state;
+	for (const lb_enum_def *d = lb_enum_defs; d->key != NULL; d++) {
+		int want = 0;
+
+		for (int i = 0; prepared[i] != NULL; i++)
+			want |= strcmp(prepared[i], d->key) == 0;
+		assert_int_equal(d->prepared, want);
+		n += want;
+	}
+	for (const lb_param_def *d = lb_param_defs; d->key != NULL; d++) {
+		int want = 0;
+
+		for (int i = 0; prepared[i] != NULL; i++)
+			want |= strcmp(prepared[i], d->key) == 0;
+		assert_int_equal(d->prepared, want);
+		n += want;
+	}
+	assert_int_equal(n, 11);
 }
 
 static void
@@ -354,6 +503,10 @@ main(void)
 		cmocka_unit_test(test_init_applies_table),
 		cmocka_unit_test(test_free_resets),
 		cmocka_unit_test(test_enum_names),
+		cmocka_unit_test(test_enum_rows),
+		cmocka_unit_test(test_enum_set),
+		cmocka_unit_test(test_enum_table_is_consistent),
+		cmocka_unit_test(test_prepared_column),
 		cmocka_unit_test(test_mode_layers),
 		cmocka_unit_test(test_check_rules),
 	};

@@ -335,28 +335,6 @@ num(const lb_param_def *d, double v)
 	return json_real(v);
 }
 
-static json_t *
-names(const char *(*name)(int), int max)
-{
-	json_t *a = json_array();
-	int i;
-
-	for (i = 0; a != NULL && i < max; i++) {
-		const char *s = name(i);
-
-		if (s == NULL || strcmp(s, "?") == 0)
-			break;
-		json_array_append_new(a, json_string(s));
-	}
-	return a;
-}
-
-/* adapters from the typed name functions to one signature */
-static const char *mode_name(int i) { return lb_mode_name((lb_mode)i); }
-static const char *sampling_name(int i) { return lb_sampling_name((lb_sampling)i); }
-static const char *interp_name(int i) { return lb_interp_name((lb_interp)i); }
-static const char *layer_name(int i) { return lb_layer_name((lb_layer)i); }
-
 static const char *
 ptype_name(lb_ptype t)
 {
@@ -394,9 +372,13 @@ lbd_api_info(lbd_request *r)
 
 		for (int i = 0; vals != NULL && e->names[i] != NULL; i++)
 			json_array_append_new(vals, json_string(e->names[i]));
+		/* a set's default is its first value alone */
 		json_object_set_new(choices, e->key,
-				    json_pack("{s:o,s:s,s:s,s:s}", "values", vals,
-					      "default", e->names[0], "flag", e->flag,
+				    json_pack("{s:o,s:o,s:b,s:s,s:s}", "values", vals,
+					      "default", e->set ?
+					      json_pack("[s]", e->names[0]) :
+					      json_string(e->names[0]),
+					      "set", e->set, "flag", e->flag,
 					      "help", e->help));
 	}
 	local = json_object();
@@ -419,7 +401,7 @@ lbd_api_info(lbd_request *r)
 				json_array_append_new(a, json_string(lb_layer_name((lb_layer)l)));
 		json_object_set_new(ml, lb_mode_name((lb_mode)m), a);
 	}
-	doc = json_pack("{s:s,s:{s:I,s:I,s:i,s:i,s:i,s:i,s:i,s:i},s:o,s:o,s:o,s:o,s:o,s:o,s:o,s:o,s:[ss],s:b,s:s}",
+	doc = json_pack("{s:s,s:{s:I,s:I,s:i,s:i,s:i,s:i,s:i,s:i},s:o,s:o,s:o,s:o,s:[ss],s:b,s:s}",
 			"version", PACKAGE_VERSION,
 			"limits",
 			"max_upload_bytes", (json_int_t)c->max_upload_bytes,
@@ -433,10 +415,6 @@ lbd_api_info(lbd_request *r)
 			"defaults", defs,
 			"choices", choices,
 			"local", local,
-			"modes", names(mode_name, 16),
-			"samplings", names(sampling_name, 16),
-			"interpolations", names(interp_name, 16),
-			"layers", names(layer_name, LB_NLAYERS),
 			"mode_layers", ml,
 			"input_types", "image/png", "image/x-exr",
 			"auth", lbd_srv(r)->tokens != NULL,
