@@ -2340,7 +2340,7 @@ components:
     # ---- the service description ----
     Info:
       type: object
-      required: [version, limits, defaults, choices, local, modes, samplings, interpolations, layers, mode_layers, input_types, auth, backend, animation_formats]
+      required: [version, limits, defaults, choices, local, mode_layers, input_types, auth, backend, animation_formats]
       additionalProperties: false
       properties:
         version:
@@ -2411,21 +2411,31 @@ components:
           additionalProperties:
             $ref: '#/components/schemas/ParamDef'
         choices:
-          description: every named choice of the job document, by its path
+          description: |
+            every named choice of the job document, by its path (the table
+            the CLI and litblit(1) use): a choice is one of its values, a
+            set (layers) a non-empty list of them, none twice
           type: object
-          required: [guide.space, guide.y, guide.z, guide.encoding, guide.alpha, guide.projection]
+          required: [guide.space, guide.y, guide.z, guide.encoding, guide.alpha, guide.projection, mode, params.sampling, lighting.interpolation, layers]
           additionalProperties:
             type: object
-            required: [values, default, flag, help]
+            required: [values, default, set, flag, help]
             additionalProperties: false
             properties:
               values:
+                description: the values, the first the default
                 type: array
                 minItems: 2
                 items:
                   type: string
               default:
-                type: string
+                description: the first value; for a set, a list of it alone
+                type: [string, array]
+                items:
+                  type: string
+              set:
+                description: 'true: the field is a list of values (a JSON array; a comma list on the command line)'
+                type: boolean
               flag:
                 description: the litblit render flag
                 type: string
@@ -2447,24 +2457,6 @@ components:
             strength:
               $ref: '#/components/schemas/LocalDef'
               required: [default]
-        modes:
-          type: array
-          items:
-            $ref: '#/components/schemas/ModeName'
-        samplings:
-          type: array
-          items:
-            type: string
-            enum: [nearest, bilinear]
-        interpolations:
-          type: array
-          items:
-            type: string
-            enum: [spline, linear]
-        layers:
-          type: array
-          items:
-            $ref: '#/components/schemas/LayerName'
         mode_layers:
           description: the layers each mode can render
           type: object

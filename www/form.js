@@ -1,11 +1,15 @@
 // The job controls: defaults, ranges and help texts come from GET
-// /api/v1/info ("defaults", "choices", "modes", "samplings",
-// "interpolations", "mode_layers"), nothing is repeated here but the words
-// for the choices the table has no entry for. collect() turns the form into
-// the job document. The "Normal map conventions" group is the job's guide
-// object: a select per guide.* entry of "choices", guide.fov (for
-// perspective), the EXR layer and the camera (for world space); only what
-// differs from the defaults is sent.
+// /api/v1/info ("defaults", "choices", "mode_layers"), nothing is repeated
+// here but the words for the choices the table has no entry for. Every
+// select of a choice is the one of "choices" its data-key names: mode,
+// params.sampling and lighting.interpolation are the page's own; a choice
+// the page has no control for gets a select of its own in the method
+// card, sent only when it differs from its default; a set (layers) is
+// what the mode renders of the layers the player shows. collect() turns
+// the form into the job document. The "Normal map conventions" group is
+// the job's guide object: a select per guide.* entry of "choices",
+// guide.fov (for perspective), the EXR layer and the camera (for world
+// space); only what differs from the defaults is sent.
 
 const $ = (id) => document.getElementById(id);
 
@@ -40,6 +44,59 @@ const GUIDE_VALUE_NOTES = {
 const WORLD = 'world';
 const PERSPECTIVE = 'perspective';
 
+// A choice of /api/v1/info that a select can offer.
+function usable(c) {
+  return !!c && Array.isArray(c.values) && c.values.length > 0;
+}
+
+// A labelled select of choice `key` (c: its info.choices entry) with its
+// help and default under it; `notes` words some values.
+function choiceField(key, c, id, labelText, notes) {
+  id = id.replace(/[^a-z0-9]+/gi, '-');
+  const field = document.createElement('div');
+  field.className = 'field';
+  field.dataset.field = id;
+  const label = document.createElement('label');
+  label.htmlFor = id;
+  label.textContent = labelText;
+  const sel = document.createElement('select');
+  sel.id = id;
+  sel.dataset.key = key;
+  for (const v of c.values) {
+    const o = document.createElement('option');
+    o.value = v;
+    o.textContent = notes[v] || v;
+    sel.appendChild(o);
+  }
+  const def = c.values.includes(c.default) ? c.default : c.values[0];
+  sel.value = def;
+  sel.dataset.default = def;
+  const hint = document.createElement('p');
+  hint.className = 'hint';
+  hint.id = 'hint-' + id;
+  const help = document.createElement('span');
+  help.className = 'help';
+  help.textContent = c.help || '';
+  const d = document.createElement('span');
+  d.className = 'def';
+  d.textContent = `default ${def}`;
+  hint.append(help, ' ', d);
+  sel.setAttribute('aria-describedby', hint.id);
+  field.append(label, sel, hint);
+  return { field, sel };
+}
+
+// doc["params.x"] as doc.params.x: the job document's path of a key.
+function setPath(doc, key, value) {
+  const parts = key.split('.');
+  let o = doc;
+  for (const p of parts.slice(0, -1)) {
+    if (typeof o[p] !== 'object' || o[p] === null) o[p] = {};
+    o = o[p];
+  }
+  o[parts[parts.length - 1]] = value;
+}
+
 function fmt(v) {
   if (typeof v !== 'number') return String(v);
   if (Math.abs(v) >= 1e15) return v === 2 ** 53 ? '2⁵³' : v.toExponential(2);
@@ -66,10 +123,12 @@ export class JobForm {
     this.defs = info.defaults || {};
     this.numeric = Array.from(document.querySelectorAll('input[type="number"][data-key]'));
     this.setupNumbers();
-    this.guideSelects = this.setupGuide(info.choices || {});
-    this.setupSelect('mode', info.modes || ['multilayer'], (m) => m);
-    this.setupSelect('sampling', info.samplings || ['nearest'], (s) => s);
-    this.setupSelect('interpolation', info.interpolations || ['spline'], (s) => s);
+    const choices = info.choices || {};
+    this.guideSelects = this.setupGuide(choices);
+    this.setupSelect('mode', choices, 'multilayer');
+    this.setupSelect('sampling', choices, 'nearest');
+    this.setupSelect('interpolation', choices, 'spline');
+    this.otherSelects = this.setupOtherChoices(choices);
     const form = $('job-form');
     form.addEventListener('input', (ev) => this.edited(ev.target));
     form.addEventListener('change', (ev) => this.edited(ev.target));
@@ -122,44 +181,30 @@ export class JobForm {
     const selects = [];
     for (const key of Object.keys(choices)) {
       const c = choices[key];
-      if (!key.startsWith('guide.') || !c || !Array.isArray(c.values) || !c.values.length) continue;
-      const id = 'guide-' + key.slice(6).replace(/[^a-z0-9]+/gi, '-');
-      const field = document.createElement('div');
-      field.className = 'field';
-      field.dataset.field = id;
-      const label = document.createElement('label');
-      label.htmlFor = id;
-      label.textContent = GUIDE_LABELS[key] || key.slice(6);
-      const sel = document.createElement('select');
-      sel.id = id;
-      sel.dataset.key = key;
-      const notes = GUIDE_VALUE_NOTES[key] || {};
-      for (const v of c.values) {
-        const o = document.createElement('option');
-        o.value = v;
-        o.textContent = notes[v] || v;
-        sel.appendChild(o);
-      }
-      const def = c.values.includes(c.default) ? c.default : c.values[0];
-      sel.value = def;
-      sel.dataset.default = def;
-      const hint = document.createElement('p');
-      hint.className = 'hint';
-      hint.id = 'hint-' + id;
-      const help = document.createElement('span');
-      help.className = 'help';
-      help.textContent = c.help || '';
-      const d = document.createElement('span');
-      d.className = 'def';
-      d.textContent = `default ${def}`;
-      hint.append(help, ' ', d);
-      sel.setAttribute('aria-describedby', hint.id);
-      field.append(label, sel, hint);
+      if (!key.startsWith('guide.') || !usable(c)) continue;
+      const { field, sel } = choiceField(key, c, 'guide-' + key.slice(6),
+        GUIDE_LABELS[key] || key.slice(6), GUIDE_VALUE_NOTES[key] || {});
       before.parentNode.insertBefore(field, before);
       selects.push(sel);
     }
     $('conventions').hidden = selects.length === 0;
     $('camera-file').addEventListener('change', (ev) => this.loadCamera(ev.target));
+    return selects;
+  }
+
+  // A select per choice of the table that the page has no control for
+  // (a choice added to lb_enum_defs), at the end of the method card.
+  setupOtherChoices(choices) {
+    const grid = $('sec-method').querySelector('.grid');
+    const selects = [];
+    for (const key of Object.keys(choices)) {
+      const c = choices[key];
+      if (key.startsWith('guide.') || !usable(c) || c.set) continue;
+      if (document.querySelector(`[data-key="${CSS.escape(key)}"]`)) continue;
+      const { field, sel } = choiceField(key, c, 'choice-' + key, key, {});
+      grid.appendChild(field);
+      selects.push(sel);
+    }
     return selects;
   }
 
@@ -188,19 +233,24 @@ export class JobForm {
     this.edited(area);
   }
 
-  setupSelect(id, names, label) {
+  // One of the page's own selects, filled from the choice its data-key
+  // names; an older daemon without it: its default alone.
+  setupSelect(id, choices, fallback) {
     const sel = $(id);
+    const c = choices[sel.dataset.key];
+    const names = usable(c) ? c.values : [fallback];
+    const def = usable(c) && names.includes(c.default) ? c.default : names[0];
     sel.textContent = '';
     for (const n of names) {
       const o = document.createElement('option');
       o.value = n;
-      o.textContent = label(n);
+      o.textContent = n;
       sel.appendChild(o);
     }
-    sel.value = names[0];
-    sel.dataset.default = names[0];
-    const def = $('def-' + id);
-    if (def) def.textContent = `default ${names[0]}`;
+    sel.value = def;
+    sel.dataset.default = def;
+    const d = $('def-' + id);
+    if (d) d.textContent = `default ${def}`;
   }
 
   edited(target) {
@@ -247,10 +297,8 @@ export class JobForm {
       const changed = input.value !== '' && d !== undefined && Number(input.value) !== Number(d);
       input.closest('.field').classList.toggle('changed', changed);
     }
-    for (const id of ['mode', 'sampling', 'interpolation']) {
-      const sel = $(id);
+    for (const sel of [$('mode'), $('sampling'), $('interpolation'), ...this.otherSelects])
       sel.closest('.field').classList.toggle('changed', sel.value !== sel.dataset.default);
-    }
     $('keyframes').closest('.field').classList.toggle('changed', keyed);
     this.refreshGuide();
     $('layers-note').textContent = `Renders layers: ${this.layers().join(', ')}.`;
@@ -337,7 +385,8 @@ export class JobForm {
       if (input.dataset.default !== undefined) input.value = input.dataset.default;
       input.removeAttribute('aria-invalid');
     }
-    for (const id of ['mode', 'sampling', 'interpolation']) $(id).value = $(id).dataset.default;
+    for (const sel of [$('mode'), $('sampling'), $('interpolation'), ...this.otherSelects])
+      sel.value = sel.dataset.default;
     $('keyframes').value = '';
     $('name').value = '';
     for (const sel of this.guideSelects) sel.value = sel.dataset.default;
@@ -421,6 +470,8 @@ export class JobForm {
     };
     if (local && local.length) doc.edits.local = local;
     doc.layers = this.layers();
+    for (const sel of this.otherSelects)
+      if (sel.value !== sel.dataset.default) setPath(doc, sel.dataset.key, sel.value);
     return doc;
   }
 

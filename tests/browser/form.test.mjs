@@ -191,6 +191,50 @@ try {
       const missing = await page.evaluate((l) => l.filter((id) => !document.getElementById(id)), ids);
       if (missing.length) return 'missing #' + missing.join(', #');
     });
+    await check('every choice of info.choices has its select: its values, its default chosen (mode, sampling, interpolation, the guide\'s)', async () => {
+      const info = await (await fetch(`${base}/api/v1/info`)).json();
+      const keys = Object.keys(info.choices || {}).filter((k) => !info.choices[k].set);
+      for (const k of ['mode', 'params.sampling', 'lighting.interpolation', 'guide.y'])
+        if (!keys.includes(k)) return `info.choices has no "${k}"`;
+      for (const k of ['modes', 'samplings', 'interpolations'])
+        if (k in info) return `info still has "${k}" beside info.choices`;
+      for (const k of keys) {
+        const sel = page.locator(`select[data-key="${k}"]`);
+        if (await sel.count() !== 1) return `${await sel.count()} selects for ${k}`;
+        const vals = await sel.locator('option').evaluateAll((os) => os.map((o) => o.value));
+        if (JSON.stringify(vals) !== JSON.stringify(info.choices[k].values)) return `${k} offers ${vals.join(', ')}, info says ${info.choices[k].values.join(', ')}`;
+        if (await sel.inputValue() !== info.choices[k].default) return `${k} is "${await sel.inputValue()}", the default is "${info.choices[k].default}"`;
+      }
+    });
+    await check('the form reads info.choices alone: a value and a choice added there appear, the new choice sent only when changed', async () => {
+      const info = await (await fetch(`${base}/api/v1/info`)).json();
+      info.choices.mode.values.push('testmode');
+      info.choices['params.grain'] = { values: ['fine', 'coarse'], default: 'fine', set: false, flag: 'grain', help: 'a choice this page has no control for' };
+      const route = `${base}/api/v1/info`;
+      await page.route(route, (r) => r.fulfill({ status: 200, contentType: 'application/json', body: JSON.stringify(info) }));
+      try {
+        await page.goto(base + '/');
+        await page.waitForFunction(() => document.querySelector('#mode')?.options.length > 0
+          && document.querySelector('#frames')?.value !== '', null, { timeout: WAIT });
+        const modes = await page.locator('#mode option').evaluateAll((os) => os.map((o) => o.value));
+        if (!modes.includes('testmode')) return `#mode offers ${modes.join(', ')}: not info.choices.mode`;
+        const sel = page.locator('#sec-method select[data-key="params.grain"]');
+        if (await sel.count() !== 1) return 'no select for the added choice params.grain in the method card';
+        const vals = await sel.locator('option').evaluateAll((os) => os.map((o) => o.value));
+        if (vals.join() !== 'fine,coarse' || await sel.inputValue() !== 'fine') return `params.grain offers ${vals.join(', ')}, shows "${await sel.inputValue()}"`;
+        const label = await page.locator('label[for="choice-params-grain"]').count();
+        if (label !== 1) return 'the added select has no label';
+        if ((await page.locator('#rest-json').textContent()).includes('grain')) return 'the default of params.grain is sent';
+        await sel.selectOption('coarse');
+        const rest = await page.locator('#rest-json').textContent();
+        if (!/"params":\{[^}]*"grain":"coarse"/.test(rest)) return `the REST call has no "params": {"grain": "coarse"}: ${rest.slice(0, 300)}`;
+      } finally {
+        await page.unroute(route);
+        await page.goto(base + '/');
+        await page.waitForFunction(() => document.querySelector('#frames')?.value !== ''
+          && document.querySelector('#mode')?.options.length > 0, null, { timeout: WAIT });
+      }
+    });
     await check('no bearer-token field: this daemon has no tokens', async () => {
       if (await visible('#token')) return '#token is shown';
     });
@@ -756,6 +800,7 @@ try {
         await page.click('#conventions-summary');
         if (!(await page.getAttribute('#conventions', 'open') !== null)) return 'the group did not open';
         for (const [key, c] of Object.entries(info.choices || {})) {
+          if (!key.startsWith('guide.')) continue;
           const id = '#guide-' + key.replace(/^guide\./, '');
           const vals = await page.locator(`${id} option`).evaluateAll((os) => os.map((o) => o.value));
           if (JSON.stringify(vals) !== JSON.stringify(c.values)) return `${id} offers ${vals.join(', ')}, info says ${c.values.join(', ')}`;

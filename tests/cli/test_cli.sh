@@ -236,6 +236,41 @@ expect 2 "exemplar" "no exemplar at all" render -n s/normals.png -o err6
 expect 2 "no file" "a pattern matching nothing" \
 	render -e s/exemplar.png -n "s/none_%03d.png" -o err7
 check "job errors write no output folder" test ! -e err1 -a ! -e err4 -a ! -e err5
+# the choices of lb_enum_defs: the table's values and messages, and a set
+# (--layers) as a comma list
+expect 2 "--mode 'paper': mode: must be one of multilayer, litsphere, styleblit" \
+	"--mode names the value and the table's choices" render s/job.json --mode paper -o err8
+expect 2 "--sampling 'cubic': params.sampling: must be one of nearest, bilinear" \
+	"--sampling names the value and the table's choices" render s/job.json --sampling cubic -o err8
+expect 2 "--interpolation 'cubic': lighting.interpolation: must be one of spline, linear" \
+	"--interpolation names the value and the table's choices" \
+	render s/job.json --interpolation cubic -o err8
+expect 2 "--layers 'final,albedo': layers[1]: must be one of final, base, detail, clusters, labels, guidance" \
+	"--layers names the bad entry" render s/job.json --layers final,albedo -o err8
+expect 2 "--layers 'final,base,final': layers[2]: 'final' is listed twice" \
+	"--layers refuses a layer given twice, as the job document does" \
+	render s/job.json --layers final,base,final -o err8
+run render s/job.json --mode litsphere --sampling bilinear --interpolation linear \
+	--layers guidance,final --dump-job
+choices_ok() {
+	test "$rc" = 0 && tr -s ' \n' '  ' <out | grep -qF '"mode": "litsphere"' &&
+		tr -s ' \n' '  ' <out | grep -qF '"interpolation": "linear"' &&
+		tr -s ' \n' '  ' <out | grep -qF '"sampling": "bilinear"' &&
+		tr -s ' \n' '  ' <out | grep -qF '"layers": [ "final", "guidance" ]'
+}
+check "the choices' flags set the job's fields" choices_ok
+run render --help
+help_choices_ok() {
+	tr -s ' \n' '  ' <out >help.txt &&
+		grep -qF -- "--mode NAME" help.txt &&
+		grep -qF "[mode: multilayer, litsphere, styleblit; default: multilayer]" help.txt &&
+		grep -qF "[params.sampling: nearest, bilinear; default: nearest]" help.txt &&
+		grep -qF "[lighting.interpolation: spline, linear; default: spline]" help.txt &&
+		grep -qF -- "--layers LIST" help.txt &&
+		grep -qF "[layers: comma-separated from final, base, detail, clusters, labels, guidance; default: final]" help.txt
+}
+check "--help lists each choice with the table's values and default" help_choices_ok
+check "choice errors write no output folder" test ! -e err8
 
 # ---- OpenEXR normal passes and the guide conventions ----------------------------
 # exrgen writes the sample's maps as OpenEXR the way Blender lays out a

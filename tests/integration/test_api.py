@@ -751,6 +751,30 @@ class Suite:
         R.check(find_default(info, "params.k") == 200,
                 "info: defaults with params.k = 200",
                 json.dumps(info.get("defaults"))[:400])
+        # every choice in one place: info.choices (no second list)
+        ch = info.get("choices", {})
+        want = {
+            "mode": (["multilayer", "litsphere", "styleblit"], "multilayer",
+                     False, "mode"),
+            "params.sampling": (["nearest", "bilinear"], "nearest", False,
+                                "sampling"),
+            "lighting.interpolation": (["spline", "linear"], "spline", False,
+                                       "interpolation"),
+            "layers": (["final", "base", "detail", "clusters", "labels",
+                        "guidance"], ["final"], True, "layers"),
+        }
+        got = {k: (ch.get(k, {}).get("values"), ch.get(k, {}).get("default"),
+                   ch.get(k, {}).get("set"), ch.get(k, {}).get("flag"))
+               for k in want}
+        R.check(got == {k: tuple(v) for k, v in want.items()},
+                "info.choices: mode, params.sampling, lighting.interpolation "
+                "and layers (a set) with their values, defaults and flags",
+                got)
+        R.check(not {"modes", "samplings", "interpolations",
+                     "layers"} & set(info),
+                "info: no lists of names beside info.choices",
+                sorted({"modes", "samplings", "interpolations",
+                        "layers"} & set(info)))
 
     # --- 5. bad inputs -------------------------------------------------------
 

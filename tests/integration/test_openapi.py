@@ -440,6 +440,17 @@ def check_info_tables(C, info):
         except KeyError as e:
             bad.append("%s: not in JobDocument (%s)" % (key, e))
             continue
+        if ch["set"]:   # a set: an array of the values, none twice
+            if s.get("type") != "array" or not s.get("uniqueItems"):
+                bad.append("%s: not an array of unique values in the document"
+                           % key)
+            s = C.deref(s.get("items", {}))
+            if ch["default"] != ch["values"][:1]:
+                bad.append("%s: default %s, not its first value alone"
+                           % (key, ch["default"]))
+        elif ch["default"] != ch["values"][0]:
+            bad.append("%s: default %s, not its first value"
+                       % (key, ch["default"]))
         if s.get("enum") != ch["values"]:
             bad.append("%s: %s in the document, %s in the daemon"
                        % (key, s.get("enum"), ch["values"]))
@@ -449,16 +460,15 @@ def check_info_tables(C, info):
         if lo != d["min"] or s.get("maximum") != d["max"]:
             bad.append("edits.local[].%s: %s..%s, the daemon %s..%s"
                        % (key, lo, s.get("maximum"), d["min"], d["max"]))
+    # the names the rest of the API uses are the table's too
     sch = C.components["schemas"]
-    for name, values in (("ModeName", info["modes"]),
-                         ("LayerName", info["layers"])):
+    for name, key in (("ModeName", "mode"), ("LayerName", "layers")):
+        values = info["choices"].get(key, {}).get("values")
         if sch[name]["enum"] != values:
             bad.append("%s: %s, the daemon %s" % (name, sch[name]["enum"], values))
-    if C.deref(sch["Params"]["properties"]["sampling"])["enum"] != info["samplings"]:
-        bad.append("params.sampling: not the daemon's %s" % info["samplings"])
-    if C.deref(sch["Lighting"]["properties"]["interpolation"])["enum"] != \
-            info["interpolations"]:
-        bad.append("lighting.interpolation: not the daemon's %s" % info["interpolations"])
+    for gone in ("modes", "samplings", "interpolations", "layers"):
+        if gone in info:
+            bad.append("info.%s: a second list beside info.choices" % gone)
     R.check(not bad, "JobDocument's numbers, ranges and choices are the "
             "daemon's (GET /api/v1/info)", "; ".join(bad))
 
