@@ -53,15 +53,11 @@ const lb_param_def lb_param_defs[] = {
 	  "zlib level of the PNG encoder (1 = fast, 9 = small)", 0, 0 },
 	{ "guide.fov", "fov", LB_PT_DOUBLE, 0, 0, 179, OFF(fov),
 	  "horizontal field of view in degrees, for guide.projection perspective (0 = not given)", 0, 0 },
-	{ "params.gain", "gain", LB_PT_DOUBLE, 1, 0, 2, OFF(gain),
-	  "DEMO: a gain on the detail layer", 0, 1 },
 	{ NULL, NULL, LB_PT_INT, 0, 0, 0, 0, NULL, 0, 0 }
 };
 
 static const char *const space_names[] = { "view", "world", NULL };
 static const char *const y_names[] = { "up", "down", NULL };
-static const char *const x_names[] = { "right", "left", NULL };
-static const char *const grain_names[] = { "fine", "coarse", NULL };
 static const char *const z_names[] = { "toward", "away", NULL };
 static const char *const encoding_names[] = { "auto", "packed", "signed", NULL };
 static const char *const alpha_names[] = { "auto", "straight", "premultiplied", NULL };
@@ -99,10 +95,6 @@ const lb_enum_def lb_enum_defs[] = {
 	  "space of the normals: view (the camera's), or world (needs guide.camera)" },
 	{ "guide.y", "normal-y", y_names, OFF(flip_y), 0, 0,
 	  "direction of +y in the map: up (OpenGL) or down (DirectX)" },
-	{ "guide.x", "normal-x", x_names, OFF(flip_x), 0, 0,
-	  "DEMO: direction of +x in the map: right, or left (a mirrored map)" },
-	{ "params.grain", "grain", grain_names, OFF(grain), 0, 1,
-	  "DEMO: the grain of the strokes" },
 	{ "guide.z", "normal-z", z_names, OFF(flip_z), 0, 0,
 	  "direction of +z in the map: toward the viewer or away" },
 	{ "guide.encoding", "encoding", encoding_names, OFF(encoding), 0, 0,

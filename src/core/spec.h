@@ -110,7 +110,6 @@ typedef struct lb_spec {
 	 * choice of lb_enum_defs is an int holding its value's index */
 	int space;		/* lb_space */
 	int flip_y;		/* guide.y "down": DirectX-style maps */
-	int flip_x;		/* DEMO guide.x */
 	int flip_z;		/* guide.z "away": z points away from the viewer */
 	int encoding;		/* lb_encoding */
 	int map_alpha;		/* lb_alpha: guide.alpha */
@@ -148,8 +147,6 @@ typedef struct lb_spec {
 	int sampling;		/* lb_sampling */
 	double threshold;	/* styleblit acceptance, sum |dG| x 255 */
 	int blend_radius;	/* styleblit voting radius */
-	int grain;		/* DEMO params.grain */
-	double gain;		/* DEMO params.gain */
 
 	/* edits */
 	lb_local_op *local;
