@@ -73,9 +73,11 @@ void lb_plan_free(lb_plan *plan);
  * and not copied: for a spec that differs from base's only in what each
  * frame reads (lighting, alpha, anchor_grid, layers, local edits), its
  * frames are those of lb_plan_new(spec, ...) on the same inputs. A spec
- * that differs in what is prepared (mode, sigma, k, wp, seed, threshold,
- * blend_radius, sampling, bit depth, posterize, smooth, one map or
- * several) is refused: NULL with an LB_EINVAL err naming the field. The
+ * that differs in what is prepared (a field of the `prepared` column of
+ * lb_param_defs or lb_enum_defs: mode, sigma, k, wp, seed, threshold,
+ * blend_radius, sampling, bit depth, posterize, smooth; or one map
+ * against several) is refused: NULL with an LB_EINVAL err naming the
+ * first such field, the choices' before the numbers'. The
  * base must outlive the derived plan; lb_plan_free frees only what the
  * derived plan owns. This is what a live preview re-renders with while
  * a slider moves. */
