@@ -60,35 +60,7 @@ help_line(const char *name, int shortopt, const char *arg, const char *text)
 static void
 computed_help(const lb_cli_flag *f, const lb_spec *def, char *buf, size_t n)
 {
-	char list[128] = "";
-	size_t used = 0;
-
 	switch (f->val) {
-	case LB_OPT_LAYERS:
-		for (int l = 0; l < LB_NLAYERS; l++) {
-			if (!(def->layers & LB_LAYER_BIT(l)))
-				continue;
-			int r = snprintf(list + used, sizeof list - used, "%s%s",
-					 used ? "," : "", lb_layer_name((lb_layer)l));
-			if (r < 0 || (size_t)r >= sizeof list - used)
-				break;
-			used += (size_t)r;
-		}
-		snprintf(buf, n, "layers to write, comma-separated from final, base, detail, clusters, labels, guidance (default: %s)",
-			 list);
-		break;
-	case LB_OPT_MODE:
-		snprintf(buf, n, "multilayer (the paper), litsphere or styleblit (default: %s)",
-			 lb_mode_name(def->mode));
-		break;
-	case LB_OPT_SAMPLING:
-		snprintf(buf, n, "exemplar lookups: nearest or bilinear (default: %s)",
-			 lb_sampling_name(def->sampling));
-		break;
-	case LB_OPT_INTERP:
-		snprintf(buf, n, "keyframe interpolation: spline or linear (default: %s)",
-			 lb_interp_name(def->interpolation));
-		break;
 	case LB_OPT_THETA:
 		snprintf(buf, n, "rotation of the normals about x in degrees, first to last frame, or one angle for all (default: %g:%g)",
 			 def->theta0, def->theta1);
@@ -130,6 +102,35 @@ group_title(const lb_cli_flag *g)
 	       "Preview";
 }
 
+/* The help group of a table choice: the guide's with the inputs, the
+ * output's and the layers with the output, the rest with the method. */
+static const lb_cli_flag *
+choice_group(const lb_enum_def *d)
+{
+	if (strncmp(d->key, "guide.", 6) == 0)
+		return lb_cli_inputs_flags;
+	if (strncmp(d->key, "output.", 7) == 0 || strcmp(d->key, "layers") == 0)
+		return lb_cli_output_flags;
+	return lb_cli_method_flags;
+}
+
+/* The table's choices of help group `g`. */
+static void
+print_choices(const lb_cli_flag *g)
+{
+	char text[512], list[256];
+
+	for (const lb_enum_def *d = lb_enum_defs; d->key != NULL; d++) {
+		if (choice_group(d) != g)
+			continue;
+		lb_enum_list(d, list, sizeof list);
+		snprintf(text, sizeof text, "%s [%s: %s%s; default: %s]", d->help,
+			 d->key, d->set ? "comma-separated from " : "", list,
+			 d->names[0]);
+		help_line(d->flag, 0, d->set ? "LIST" : "NAME", text);
+	}
+}
+
 /* The help of the flag groups `groups`, each with the table's flags that
  * belong to it, then the exit statuses. */
 static void
@@ -148,17 +149,7 @@ print_groups(const lb_cli_flag *const *groups)
 				computed_help(f, &def, text, sizeof text);
 			help_line(f->name, f->val, f->arg, text);
 		}
-		if (groups[g] == lb_cli_inputs_flags) {
-			/* the guide's choices belong with the inputs */
-			for (const lb_enum_def *d = lb_enum_defs; d->key != NULL; d++) {
-				char list[128];
-
-				lb_enum_list(d, list, sizeof list);
-				snprintf(text, sizeof text, "%s [%s: %s; default: %s]",
-					 d->help, d->key, list, d->names[0]);
-				help_line(d->flag, 0, "NAME", text);
-			}
-		}
+		print_choices(groups[g]);
 		if (groups[g] != lb_cli_method_flags)
 			continue;
 		/* the table's numbers belong with the method */
