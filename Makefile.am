@@ -30,7 +30,8 @@ libcore_la_SOURCES = \
 	src/core/styleblit.c src/core/styleblit.h \
 	src/core/layers.c src/core/layers.h \
 	src/core/transfer.c src/core/transfer.h \
-	src/core/plan.c src/core/plan.h \
+	src/core/plan.c src/core/plan.h src/core/plan_int.h \
+	src/core/plan_render.c \
 	src/core/prepare.c src/core/prepare.h \
 	src/core/heap.c src/core/heap.h \
 	src/core/sample_exemplar.c src/core/sample_golem.c src/core/sample.h
@@ -45,7 +46,9 @@ libio_la_SOURCES = \
 	src/io/exr_header.c \
 	src/io/exr_channels.c src/io/exr_decode.c src/io/exr_verify.c \
 	src/io/map.c src/io/map.h \
-	src/io/job.c src/io/job.h \
+	src/io/job.c src/io/job.h src/io/job_int.h \
+	src/io/job_fields.c src/io/job_refs.c src/io/job_guide.c \
+	src/io/job_lighting.c src/io/job_edits.c \
 	src/io/job_dump.c \
 	src/io/manifest.c src/io/manifest.h \
 	src/io/anim_format.c src/io/anim.h \
