@@ -99,16 +99,29 @@ libstore_la_SOURCES = \
 libstore_la_CFLAGS = $(AM_CFLAGS) $(SERVER_CFLAGS)
 # the scheduler: jobs, workers, recovery, the Slurm backend, exports
 libsched_la_SOURCES = \
-	src/server/sched/sched.c src/server/sched/sched.h \
-	src/server/sched/sched_int.h src/server/sched/sched_views.c \
-	src/server/sched/sched_check.c src/server/sched/sched_fair.c \
-	src/server/sched/sched_assets.c src/server/sched/preview.c \
-	src/server/sched/preview.h \
+	src/server/sched/sched.h src/server/sched/sched_types.h \
+	src/server/sched/sched_life.c \
+	src/server/sched/sched_backend.h \
+	src/server/sched/sched_local.c src/server/sched/sched_local.h \
+	src/server/sched/sched_slurm.c src/server/sched/sched_slurm.h \
+	src/server/sched/sched_slurm_cmd.c src/server/sched/sched_slurm_cmd.h \
+	src/server/sched/sched_worker.c src/server/sched/sched_worker.h \
+	src/server/sched/sched_job.c src/server/sched/sched_job.h \
+	src/server/sched/sched_status.c src/server/sched/sched_status.h \
+	src/server/sched/sched_subs.c src/server/sched/sched_subs.h \
+	src/server/sched/sched_views.c src/server/sched/sched_views.h \
+	src/server/sched/sched_metrics.c src/server/sched/sched_metrics.h \
+	src/server/sched/sched_room.c src/server/sched/sched_room.h \
+	src/server/sched/sched_int.h \
+	src/server/sched/sched_check.c src/server/sched/sched_check.h \
+	src/server/sched/sched_fair.c src/server/sched/sched_fair.h \
+	src/server/sched/sched_assets.c src/server/sched/sched_assets.h \
+	src/server/sched/sched_recover.c src/server/sched/sched_recover.h \
+	src/server/sched/sched_spawn.c src/server/sched/sched_spawn.h \
+	src/server/sched/sched_export.c src/server/sched/sched_export.h \
+	src/server/sched/preview.c src/server/sched/preview.h \
 	src/server/sched/pool.c src/server/sched/pool.h \
-	src/server/sched/verify.c src/server/sched/verify.h \
-	src/server/sched/sched_job.c src/server/sched/sched_work.c \
-	src/server/sched/sched_recover.c src/server/sched/sched_slurm.c \
-	src/server/sched/sched_spawn.c src/server/sched/sched_export.c
+	src/server/sched/verify.c src/server/sched/verify.h
 libsched_la_CFLAGS = $(AM_CFLAGS) $(SERVER_CFLAGS)
 # the libmicrohttpd layer: knows no litblit resource
 libhttp_la_SOURCES = \

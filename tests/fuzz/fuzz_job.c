@@ -25,7 +25,8 @@
 #include "core/utf8.h"
 #include "io/job.h"
 #include "server/api/api.h"
-#include "server/sched/sched_int.h"
+#include "server/sched/sched_job.h"
+#include "server/sched/sched_status.h"
 #include "server/store/store.h"
 
 /* The two assets the daemon mode knows. Their content is not a PNG (the
@@ -196,7 +197,7 @@ job_error(const uint8_t *data, size_t size)
 	want = lb_utf8_dup(raw);
 	if (j->error == NULL || j->warnings == NULL || want == NULL)
 		fz_fail("out of memory");
-	text = lbd_job_status_text_locked(j);
+	text = lbd_job_status_text_locked(NULL, j);
 	got = error_of("status.json", text);
 	if (strcmp(got, want) != 0)
 		fz_fail("status.json: error %s, not %s", got, want);

@@ -1,7 +1,10 @@
 /* litblitd's thread pools (pool.h): the threads, the bounded queue, the
  * clients' shares and the drain. */
-#include "server/sched/sched_int.h"
 #include "server/sched/pool.h"
+
+#include <pthread.h>
+#include <stdlib.h>
+#include <string.h>
 
 struct lbd_pool {
 	int cap, share;

@@ -1,8 +1,18 @@
 /* litblitd's previewer (preview.h): a thread pool (pool.h) of
  * max_previews threads and places whose tasks are previews, and the LRU
  * cache of prepared previews. */
-#include "server/sched/sched_int.h"
 #include "server/sched/preview.h"
+
+#include <pthread.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <jansson.h>
+
+#include "core/clock.h"
+#include "io/job.h"
+#include "io/png.h"
+#include "server/sched/sched_assets.h"
 
 #include "core/preview.h"
 

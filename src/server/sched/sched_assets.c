@@ -2,7 +2,25 @@
  * exemplar and a normal map decoded, with messages that name the job
  * field and the asset id, never the state dir's paths (clients see
  * them). */
-#include "server/sched/sched_int.h"
+#include "server/sched/sched_assets.h"
+
+#include <limits.h>
+#include <stdio.h>
+#include <stdlib.h>
+
+#include "io/file.h"
+#include "io/map.h"
+#include "io/png.h"
+
+/* "normals" for a one-map job, "normals[i]" for a sequence. */
+void
+lbd_normals_field(char *buf, size_t cap, int n_normals, int i)
+{
+	if (n_normals > 1)
+		snprintf(buf, cap, "normals[%d]", i);
+	else
+		snprintf(buf, cap, "normals");
+}
 
 /* Prefix err's message with "field: " and make it the error's field. */
 static int

@@ -1,6 +1,19 @@
 /* What a job must pass to be taken: the daemon's limits (frames, k,
  * posterize), its cost budget, and its assets in the store (there, a
  * normal map that holds normals, a sequence's maps of one size). */
+#include "server/sched/sched_check.h"
+
+#include <errno.h>
+#include <fcntl.h>
+#include <limits.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "io/map.h"
+
+#include "server/sched/sched_assets.h"
 #include "server/sched/sched_int.h"
 
 #include <math.h>

@@ -6,11 +6,23 @@
  * (lbd_export_pick) and runs the CLI (lbd_export_run). A task lives until
  * its file is made, or, failed, until its failure has been reported once,
  * so that the next request tries again. */
-#include "server/sched/sched_int.h"
+#include "server/sched/sched_export.h"
 
+#include <limits.h>
 #include <signal.h>
+#include <stdatomic.h>
+#include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <unistd.h>
+
+#include "core/clock.h"
+#include "server/log.h"
+#include "server/sched/sched_int.h"
+#include "server/sched/sched_job.h"
+#include "server/sched/sched_room.h"
+#include "server/sched/sched_spawn.h"
 
 /* "animation_<layer>[_q<Q>][_<rrggbb>].<ext>": every parameter that
  * changes the file, nothing that does not (GIF has no quality, only MP4

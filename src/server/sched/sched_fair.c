@@ -2,7 +2,12 @@
  * submitted each job, the per-client quotas, and the choice of the next
  * job to start and the next job to take work from. Everything here runs
  * with s->mu held. */
-#include "server/sched/sched_int.h"
+#include "server/sched/sched_fair.h"
+
+#include <limits.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
 
 client *
 lbd_client_get(lbd_sched *s, const char *name)
@@ -140,22 +145,8 @@ lbd_fair_promote(lbd_sched *s)
 	return best;
 }
 
-int
-lbd_job_has_work(lbd_sched *s, job *j)
-{
-	if (j->status != LBD_RUNNING || j->deleting || j->fail_pending)
-		return 0;
-	if (s->cfg.backend == LBD_BACKEND_SLURM)
-		return 0;	/* its Slurm array renders it */
-	while (j->next_todo < j->total && j->fstate[j->next_todo] != FR_TODO)
-		j->next_todo++;
-	if (j->next_todo >= j->total)
-		return 0;
-	return j->plan != NULL || !j->preparing;
-}
-
 job *
-lbd_fair_next(lbd_sched *s)
+lbd_fair_next(lbd_sched *s, int (*has_work)(lbd_sched *s, job *j))
 {
 	client *turn = NULL;
 	job *first = NULL, *next = NULL;
@@ -164,7 +155,7 @@ lbd_fair_next(lbd_sched *s)
 	for (int i = 0; i < s->njobs; i++) {
 		job *j = s->jobs[i];
 
-		if (lbd_job_has_work(s, j) &&
+		if (has_work(s, j) &&
 		    (turn == NULL || j->cl->served < turn->served))
 			turn = j->cl;
 	}
@@ -175,7 +166,7 @@ lbd_fair_next(lbd_sched *s)
 	for (int i = 0; i < s->njobs; i++) {
 		job *j = s->jobs[i];
 
-		if (j->cl != turn || !lbd_job_has_work(s, j))
+		if (j->cl != turn || !has_work(s, j))
 			continue;
 		if (first == NULL)
 			first = j;

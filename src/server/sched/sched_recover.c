@@ -1,8 +1,25 @@
 /* Recovery at start-up: every job folder of the state dir back into the
  * registry, unfinished ones resumed from the frames already on disk. */
-#include "server/sched/sched_int.h"
+#include "server/sched/sched_recover.h"
 
-#include "io/manifest.h"
+#include <errno.h>
+#include <fcntl.h>
+#include <limits.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "core/clock.h"
+#include "io/file.h"
+#include "io/job.h"
+#include "io/map.h"
+#include "server/log.h"
+#include "server/sched/sched_backend.h"
+#include "server/sched/sched_int.h"
+#include "server/sched/sched_job.h"
+#include "server/sched/sched_status.h"
+#include "server/sched/sched_subs.h"
 
 /* Up to cap bytes from the start of the file at path; -1 when it cannot
  * be opened. */
@@ -225,17 +242,8 @@ read_status(lbd_sched *s, job *j, recovered *rec)
 	j->finished = lbd_time_value(json_object_get(doc, "finished_at"));
 	if (j->created <= 0)
 		j->created = lb_clock_real();
-	err = json_string_value(json_object_get(doc, "slurm_job"));
-	if (err != NULL && strlen(err) < sizeof j->slurm_id &&
-	    strspn(err, "0123456789") == strlen(err)) {
-		snprintf(j->slurm_id, sizeof j->slurm_id, "%s", err);
-		j->slurm_resumed = 1;
-		/* a manifest there already was measured with the state dir */
-		j->slurm_manifest = lbd_store_job_file_path(s->store, j->id,
-							    LB_MANIFEST_NAME, path,
-							    sizeof path, NULL) == 0 &&
-				    file_exists(path);
-	}
+	if (s->be->recover != NULL)
+		s->be->recover(s, j, doc);
 	err = json_string_value(json_object_get(doc, "error"));
 	if (err != NULL)
 		j->error = strdup(err);

@@ -10,234 +10,74 @@
  * sit on storage the Slurm nodes share. After a daemon restart a job whose
  * array is still queued is monitored again; one whose array is gone with
  * frames missing is submitted again once (the CLI skips the frames that
- * are on disk, so only the missing ones render). */
-#include "server/sched/sched_int.h"
+ * are on disk, so only the missing ones render). The commands (sbatch,
+ * scancel, squeue) are in sched_slurm_cmd.c. */
+#include "server/sched/sched_slurm.h"
 
+#include <fcntl.h>
 #include <inttypes.h>
-#include <sys/stat.h>
+#include <limits.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
 
+#include "core/clock.h"
 #include "io/manifest.h"
+#include "io/png.h"
+#include "server/log.h"
+#include "server/sched/sched_job.h"
+#include "server/sched/sched_room.h"
+#include "server/sched/sched_slurm_cmd.h"
+#include "server/sched/sched_subs.h"
 
-#define OUT_CAP 4096
+/* What the backend keeps of a job (j->be), under s->mu. */
+typedef struct slurm_job {
+	char id[32];		/* the array's job id, "" = not submitted */
+	int resumed;		/* recovered with an id: may resubmit once */
+	int manifest;		/* the monitor's own: the nodes' manifest
+				 * (litblit.json, io/manifest.h) is counted
+				 * against max_store_bytes */
+} slurm_job;
 
-/* Run argv, its stdout and stderr into out (NUL-terminated, truncated).
- * The exit status, or -1 when it could not run or was killed. */
+/* The backend's own state (s->be_state). */
+typedef struct slurm_state {
+	pthread_t thread;	/* the monitor */
+	int started;
+	char (*scancels)[32];	/* Slurm job ids to scancel: the monitor
+				 * runs it, never a request */
+	int nscancels, capscancels;
+} slurm_state;
+
+/* j's record, made when it has none (s->mu held); NULL out of memory. */
+static slurm_job *
+job_rec(job *j)
+{
+	if (j->be == NULL)
+		j->be = calloc(1, sizeof(slurm_job));
+	return j->be;
+}
+
+/* Ask the monitor to scancel a job id (s->mu held), so that a cancel or
+ * delete request does not wait for scancel; 0, or -1 out of memory (then
+ * the caller runs it: slurm_cancel, without s->mu). */
 static int
-run(char *const argv[], char *out, size_t cap)
+cancel_later(lbd_sched *s, const char *slurm_id)
 {
-	lbd_spawn_result res;
+	slurm_state *st = s->be_state;
 
-	if (lbd_spawn(argv, 1, out, cap, NULL, NULL, &res) < 0)
-		return -1;
-	return res.signal == 0 ? res.status : -1;
-}
-
-/* The job's folder, absolute: the nodes run in another directory. */
-static int
-job_dir(lbd_sched *s, const job *j, char *dir, size_t cap)
-{
-	char path[PATH_MAX], *abs;
-
-	if (lbd_store_job_dir(s->store, j->id, path, sizeof path, NULL) < 0 ||
-	    (abs = realpath(path, NULL)) == NULL)
-		return -1;
-	if (snprintf(dir, cap, "%s", abs) >= (int)cap) {
-		free(abs);
-		return -1;
-	}
-	free(abs);
-	return 0;
-}
-
-/* An absolute path of an asset, malloc'd, or NULL with err. */
-static char *
-asset_abs(lbd_sched *s, const char *field, const char *id, lb_error *err)
-{
-	char path[PATH_MAX], *abs;
-
-	if (lbd_asset_path(s->store, field, id, path, sizeof path, err) < 0)
-		return NULL;
-	if ((abs = realpath(path, NULL)) == NULL)
-		lb_error_set(err, LB_EIO, field, "%s: asset %s is missing", field,
-			     id);
-	return abs;
-}
-
-/* worker.json in the job's folder: the spec with the store's absolute
- * asset paths. */
-static int
-write_worker_job(lbd_sched *s, const job *j, lb_error *err)
-{
-	lb_spec w = j->spec;	/* shallow: only read by lb_job_to_json */
-	char **maps, **pos, *ex, *text = NULL, field[48];
-	json_t *doc;
-	int rc = -1, n = j->spec.n_normals;
-
-	maps = calloc((size_t)n, sizeof *maps);
-	pos = calloc((size_t)j->spec.n_position + 1, sizeof *pos);
-	if (maps == NULL || pos == NULL) {
-		free(maps);
-		free(pos);
-		return lb_error_nomem(err, "worker job");
-	}
-	ex = asset_abs(s, "exemplar", j->spec.exemplar, err);
-	if (ex == NULL)
-		goto out;
-	for (int i = 0; i < n; i++) {
-		lbd_normals_field(field, sizeof field, n, i);
-		if ((maps[i] = asset_abs(s, field, j->spec.normals[i], err)) == NULL)
-			goto out;
-	}
-	for (int i = 0; i < j->spec.n_position; i++) {
-		snprintf(field, sizeof field, "guide.position[%d]", i);
-		if ((pos[i] = asset_abs(s, field, j->spec.position[i], err)) == NULL)
-			goto out;
-	}
-	w.exemplar = ex;
-	w.normals = maps;
-	w.position = pos;
-	if ((doc = lb_job_to_json(&w)) == NULL) {
-		lb_error_nomem(err, "worker job");
-		goto out;
-	}
-	text = json_dumps(doc, JSON_INDENT(2) | JSON_REAL_PRECISION(17));
-	json_decref(doc);
-	if (text == NULL) {
-		lb_error_nomem(err, "worker job");
-		goto out;
-	}
-	/* through the store: counted against max_store_bytes */
-	rc = lbd_store_job_write(s->store, j->id, "worker.json", text, err);
-out:
-	free(text);
-	free(ex);
-	for (int i = 0; i < n; i++)
-		free(maps[i]);
-	free(maps);
-	for (int i = 0; i < j->spec.n_position; i++)
-		free(pos[i]);
-	free(pos);
-	return rc;
-}
-
-/* The litblit CLI the tasks run: slurm_litblit, else litblit_cli. */
-static int
-litblit_path(lbd_sched *s, char *out, size_t cap)
-{
-	const char *cli = s->cfg.slurm_litblit[0] != '\0' ?
-			  s->cfg.slurm_litblit : s->cfg.litblit_cli;
-
-	return snprintf(out, cap, "%s", cli) < (int)cap ? 0 : -1;
-}
-
-/* dir/slurm.sh: frames task*chunk .. +chunk-1 of the job. */
-static int
-write_script(lbd_sched *s, const job *j, const char *dir, lb_error *err)
-{
-	char cli[PATH_MAX], path[PATH_MAX], text[3 * PATH_MAX + 512];
-	int chunk = s->cfg.slurm_chunk, n;
-
-	if (litblit_path(s, cli, sizeof cli) < 0)
-		return lb_error_set(err, LB_EINVAL, NULL,
-				    "cannot find the litblit CLI (set slurm_litblit)");
-	if (strchr(cli, '\'') != NULL || strchr(dir, '\'') != NULL)
-		return lb_error_set(err, LB_EINVAL, NULL,
-				    "paths with a single quote are not supported");
-	n = snprintf(text, sizeof text,
-		     "#!/bin/sh\n"
-		     "# litblitd job %s: frames T*%d .. T*%d+%d of %d per array task T\n"
-		     "a=$((SLURM_ARRAY_TASK_ID * %d))\n"
-		     "b=$((a + %d))\n"
-		     "[ \"$b\" -ge %d ] && b=%d\n"
-		     "exec '%s' render '%s/worker.json' --range \"$a-$b\" -o '%s' --progress plain\n",
-		     j->id, chunk, chunk, chunk - 1, j->total, chunk, chunk - 1,
-		     j->total, j->total - 1, cli, dir, dir);
-	if (n < 0 || n >= (int)sizeof text ||
-	    snprintf(path, sizeof path, "%s/slurm.sh", dir) >= (int)sizeof path)
-		return lb_error_set(err, LB_EINVAL, NULL, "job folder path too long");
-	if (lbd_store_job_write(s->store, j->id, "slurm.sh", text, err) < 0)
-		return -1;
-	if (chmod(path, 0755) < 0)
-		return lb_error_set(err, LB_EIO, NULL, "chmod %s: %s", path,
-				    LB_STRERROR(errno));
-	return 0;
-}
-
-/* Submit j's array; its id into id. 0, or -1 with err. */
-static int
-submit(lbd_sched *s, const job *j, char *id, size_t cap, lb_error *err)
-{
-	char dir[PATH_MAX], arr[64], outp[PATH_MAX + 32], script[PATH_MAX + 16];
-	char name[64], out[OUT_CAP];
-	char *argv[12];
-	int k = 0, tasks = (j->total + s->cfg.slurm_chunk - 1) / s->cfg.slurm_chunk;
-	size_t n;
-
-	if (job_dir(s, j, dir, sizeof dir) < 0)
-		return lb_error_set(err, LB_EIO, NULL, "job folder missing");
-	if (write_worker_job(s, j, err) < 0 || write_script(s, j, dir, err) < 0)
-		return -1;
-	snprintf(arr, sizeof arr, "--array=0-%d", tasks - 1);
-	snprintf(name, sizeof name, "--job-name=litblit-%.12s", j->id);
-	if (snprintf(outp, sizeof outp, "--output=%s/slurm-%%a.out", dir) >=
-	    (int)sizeof outp ||
-	    snprintf(script, sizeof script, "%s/slurm.sh", dir) >= (int)sizeof script)
-		return lb_error_set(err, LB_EINVAL, NULL, "job folder path too long");
-	argv[k++] = s->cfg.sbatch;
-	argv[k++] = "--parsable";
-	argv[k++] = arr;
-	argv[k++] = name;
-	argv[k++] = outp;
-	if (s->cfg.slurm_partition[0] != '\0') {
-		argv[k++] = "-p";
-		argv[k++] = s->cfg.slurm_partition;
-	}
-	argv[k++] = script;
-	argv[k] = NULL;
-	if (run(argv, out, sizeof out) != 0) {
-		out[strcspn(out, "\n")] = '\0';
-		return lb_error_set(err, LB_EIO, NULL, "sbatch failed: %s", out);
-	}
-	/* --parsable: "ID" or "ID;CLUSTER" */
-	n = strspn(out, "0123456789");
-	if (n == 0 || n >= cap)
-		return lb_error_set(err, LB_EIO, NULL,
-				    "sbatch printed no job id: %.200s", out);
-	memcpy(id, out, n);
-	id[n] = '\0';
-	return 0;
-}
-
-void
-lbd_slurm_cancel(lbd_sched *s, const char *slurm_id)
-{
-	char out[OUT_CAP], id[32];
-	char *argv[3];
-
-	snprintf(id, sizeof id, "%s", slurm_id);
-	argv[0] = s->cfg.scancel;
-	argv[1] = id;
-	argv[2] = NULL;
-	if (run(argv, out, sizeof out) != 0)
-		lbd_log("slurm: scancel %s failed: %.200s", id, out);
-	else
-		lbd_log("slurm: scancel %s", id);
-}
-
-int
-lbd_slurm_cancel_later(lbd_sched *s, const char *slurm_id)
-{
-	if (s->nscancels == s->capscancels) {
-		int nc = s->capscancels ? s->capscancels * 2 : 8;
+	if (st->nscancels == st->capscancels) {
+		int nc = st->capscancels ? st->capscancels * 2 : 8;
 		char (*q)[32] = nc < INT_MAX / 2 ?
-				realloc(s->scancels, (size_t)nc * sizeof *q) : NULL;
+				realloc(st->scancels, (size_t)nc * sizeof *q) : NULL;
 
 		if (q == NULL)
 			return -1;
-		s->scancels = q;
-		s->capscancels = nc;
+		st->scancels = q;
+		st->capscancels = nc;
 	}
-	snprintf(s->scancels[s->nscancels++], 32, "%s", slurm_id);
+	snprintf(st->scancels[st->nscancels++], 32, "%s", slurm_id);
 	pthread_cond_broadcast(&s->idle_cv);	/* the monitor waits on it */
 	return 0;
 }
@@ -247,59 +87,18 @@ lbd_slurm_cancel_later(lbd_sched *s, const char *slurm_id)
 static void
 run_scancels(lbd_sched *s)
 {
-	while (s->nscancels > 0) {
+	slurm_state *st = s->be_state;
+
+	while (st->nscancels > 0) {
 		char id[32];
 
-		memcpy(id, s->scancels[--s->nscancels], sizeof id);
+		memcpy(id, st->scancels[--st->nscancels], sizeof id);
 		pthread_mutex_unlock(&s->mu);
-		lbd_slurm_cancel(s, id);
+		lbd_slurm_scancel(s, id);
 		pthread_mutex_lock(&s->mu);
 	}
 }
 
-/* The first bad task state of the array in *bad ("" = none), whether
- * any task is still queued or running. -1 when squeue did not answer. */
-static int
-array_state(lbd_sched *s, const char *id, char *bad, size_t cap, int *live)
-{
-	char out[OUT_CAP], jid[32];
-	char *argv[9], *line, *next;
-	int rc;
-
-	bad[0] = '\0';
-	*live = 0;
-	snprintf(jid, sizeof jid, "%s", id);
-	argv[0] = s->cfg.squeue;
-	argv[1] = "-h";
-	argv[2] = "-j";
-	argv[3] = jid;
-	argv[4] = "-t";		/* the ended tasks too, while Slurm keeps them */
-	argv[5] = "all";
-	argv[6] = "-o";
-	argv[7] = "%T";
-	argv[8] = NULL;
-	rc = run(argv, out, sizeof out);
-	if (rc != 0)	/* a purged id is an error: "Invalid job id" */
-		return strstr(out, "nvalid job id") != NULL ? 0 : -1;
-	for (line = out; *line != '\0'; line = next) {
-		size_t len = strcspn(line, "\n");
-
-		next = line[len] != '\0' ? line + len + 1 : line + len;
-		line[len] = '\0';
-		line[strcspn(line, " \r")] = '\0';
-		if (strcmp(line, "FAILED") == 0 || strcmp(line, "CANCELLED") == 0 ||
-		    strcmp(line, "TIMEOUT") == 0 || strcmp(line, "NODE_FAIL") == 0 ||
-		    strcmp(line, "OUT_OF_MEMORY") == 0 ||
-		    strcmp(line, "BOOT_FAIL") == 0 || strcmp(line, "DEADLINE") == 0 ||
-		    strcmp(line, "PREEMPTED") == 0) {
-			if (bad[0] == '\0')
-				snprintf(bad, cap, "%.20s", line);
-		} else if (strcmp(line, "COMPLETED") != 0 && line[0] != '\0') {
-			*live = 1;
-		}
-	}
-	return 0;
-}
 
 /* 1 if every requested layer of frame f is on disk with a valid header. */
 static int
@@ -327,52 +126,46 @@ frame_present(lbd_sched *s, const job *j, int f)
 	return 1;
 }
 
-/* One look at one running job (a reference held, s->mu not held). */
+/* Submit running job j's array (a reference held, s->mu not held). */
 static void
-step(lbd_sched *s, job *j)
+submit_job(lbd_sched *s, job *j, slurm_job *sj)
 {
-	char id[32], bad[64], msg[LB_ERROR_MSG_MAX + 64];
-	int write = 0, live = 0, q, resumed, *fresh;
-	int nfresh = 0, over, cancel_now = 0, failed_over = 0;
+	char id[32];
 	lb_error err;
+	int q;
 
-	pthread_mutex_lock(&s->mu);
-	if (j->status != LBD_RUNNING || j->deleting) {
-		pthread_mutex_unlock(&s->mu);
-		return;
-	}
-	snprintf(id, sizeof id, "%s", j->slurm_id);
-	resumed = j->slurm_resumed;
-	pthread_mutex_unlock(&s->mu);
-
-	if (id[0] == '\0') {
-		lb_error_clear(&err);
-		if (submit(s, j, id, sizeof id, &err) < 0) {
-			pthread_mutex_lock(&s->mu);
-			if (j->status == LBD_RUNNING)
-				lbd_job_finish_locked(s, j, LBD_FAILED, err.msg);
-			pthread_mutex_unlock(&s->mu);
-			lbd_log("job %s: %s", j->id, err.msg);
-			lbd_job_changed(s, j, 1, 0);
-			return;
-		}
+	lb_error_clear(&err);
+	if (lbd_slurm_submit(s, j, id, sizeof id, &err) < 0) {
 		pthread_mutex_lock(&s->mu);
-		snprintf(j->slurm_id, sizeof j->slurm_id, "%s", id);
-		j->ver++;
-		q = j->status == LBD_RUNNING;
+		if (j->status == LBD_RUNNING)
+			lbd_job_finish_locked(s, j, LBD_FAILED, err.msg);
 		pthread_mutex_unlock(&s->mu);
-		lbd_log("job %s: Slurm job %s", j->id, id);
-		if (!q)		/* canceled while it was being submitted */
-			lbd_slurm_cancel(s, id);
+		lbd_log("job %s: %s", j->id, err.msg);
 		lbd_job_changed(s, j, 1, 0);
 		return;
 	}
+	pthread_mutex_lock(&s->mu);
+	snprintf(sj->id, sizeof sj->id, "%s", id);
+	j->ver++;
+	q = j->status == LBD_RUNNING;
+	pthread_mutex_unlock(&s->mu);
+	lbd_log("job %s: Slurm job %s", j->id, id);
+	if (!q)		/* canceled while it was being submitted */
+		lbd_slurm_scancel(s, id);
+	lbd_job_changed(s, j, 1, 0);
+}
 
-	/* the queue first, then the frames: a frame written in between
-	 * is not taken for missing */
-	q = array_state(s, id, bad, sizeof bad, &live);
+/* The frames of j its nodes wrote since the last look, malloc'd (*n of
+ * them; NULL out of memory), counted with the state dir; *over when they
+ * take it past its budget. */
+static int *
+fresh_frames(lbd_sched *s, job *j, slurm_job *sj, int *n, int *over)
+{
+	int nfresh = 0, *fresh;
+	lb_error err;
+
 	if ((fresh = malloc((size_t)j->total * sizeof *fresh)) == NULL)
-		return;
+		return NULL;
 	for (int f = 0; f < j->total; f++)
 		if (j->fstate[f] == FR_TODO && frame_present(s, j, f))
 			fresh[nfresh++] = f;
@@ -380,19 +173,50 @@ step(lbd_sched *s, job *j)
 	 * do: counted once seen whole; past the budget, unreferenced assets
 	 * are evicted, and when that is not enough the job fails as a local
 	 * frame would (its array is canceled) */
-	over = 0;
+	*over = 0;
 	for (int i = 0; i < nfresh; i++)
 		(void)lbd_store_frame_adopt(s->store, j->id, j->spec.layers,
 					    fresh[i]);
 	/* and the manifest the first node wrote before its first frame */
-	if (nfresh > 0 && !j->slurm_manifest &&
+	if (nfresh > 0 && !sj->manifest &&
 	    lbd_store_job_file_adopt(s->store, j->id, LB_MANIFEST_NAME) > 0)
-		j->slurm_manifest = 1;
+		sj->manifest = 1;
 	if (nfresh > 0 && lbd_store_budget(s->store) > 0) {
 		lb_error_clear(&err);
-		over = lbd_sched_make_room(s, 0, &err) < 0;
+		*over = lbd_sched_make_room(s, 0, &err) < 0;
+	}
+	*n = nfresh;
+	return fresh;
+}
+
+/* One look at one running job (a reference held, s->mu not held). */
+static void
+step(lbd_sched *s, job *j)
+{
+	char id[32], bad[64], msg[LB_ERROR_MSG_MAX + 64];
+	int write = 0, live = 0, q, resumed, *fresh;
+	int nfresh = 0, over, cancel_now = 0, failed_over = 0;
+	slurm_job *sj;
+
+	pthread_mutex_lock(&s->mu);
+	/* no record for lack of memory: looked at again in a second */
+	if (j->status != LBD_RUNNING || j->deleting || (sj = job_rec(j)) == NULL) {
+		pthread_mutex_unlock(&s->mu);
+		return;
+	}
+	snprintf(id, sizeof id, "%s", sj->id);
+	resumed = sj->resumed;
+	pthread_mutex_unlock(&s->mu);
+	if (id[0] == '\0') {
+		submit_job(s, j, sj);
+		return;
 	}
 
+	/* the queue first, then the frames: a frame written in between
+	 * is not taken for missing */
+	q = lbd_slurm_array_state(s, id, bad, sizeof bad, &live);
+	if ((fresh = fresh_frames(s, j, sj, &nfresh, &over)) == NULL)
+		return;
 	pthread_mutex_lock(&s->mu);
 	if (j->status != LBD_RUNNING) {
 		pthread_mutex_unlock(&s->mu);
@@ -416,7 +240,7 @@ step(lbd_sched *s, job *j)
 			 id, lbd_store_budget(s->store),
 			 lbd_store_used(s->store), j->done, j->total);
 		lbd_job_finish_locked(s, j, LBD_FAILED, msg);
-		if (lbd_slurm_cancel_later(s, id) < 0)
+		if (cancel_later(s, id) < 0)
 			cancel_now = 1;
 		failed_over = 1;
 		write = 1;
@@ -427,8 +251,8 @@ step(lbd_sched *s, job *j)
 		write = 1;
 	} else if (q == 0 && !live && resumed) {
 		/* the array ended while the daemon was away: once more */
-		j->slurm_id[0] = '\0';
-		j->slurm_resumed = 0;
+		sj->id[0] = '\0';
+		sj->resumed = 0;
 		j->ver++;
 		write = 1;
 		lbd_log("job %s: Slurm job %s is gone with %d frames missing; submitting again",
@@ -444,18 +268,22 @@ step(lbd_sched *s, job *j)
 		write = 1;
 	}
 	if (q == 0 && live)
-		j->slurm_resumed = 0;	/* seen queued: the array is ours */
+		sj->resumed = 0;	/* seen queued: the array is ours */
 	pthread_mutex_unlock(&s->mu);
 	if (cancel_now)
-		lbd_slurm_cancel(s, id);
+		lbd_slurm_scancel(s, id);
 	if (failed_over)
 		lbd_log("job %s: %s", j->id, msg);
 	if (write || nfresh > 0)
 		lbd_job_changed(s, j, write, 0);
 }
 
-void *
-lbd_slurm_monitor(void *arg)
+/* The monitor thread: submits each running job as one sbatch --array,
+ * turns the frames that appear into progress and frame events and
+ * Slurm's task states into failures; it returns when s->stopping is set,
+ * after the scancels asked for. */
+static void *
+monitor(void *arg)
 {
 	lbd_sched *s = arg;
 	job **list = NULL;
@@ -510,3 +338,116 @@ lbd_slurm_monitor(void *arg)
 	free(list);
 	return NULL;
 }
+
+/* ---- the backend's table ---- */
+
+static int
+slurm_init(lbd_sched *s, lb_error *err)
+{
+	if ((s->be_state = calloc(1, sizeof(slurm_state))) == NULL)
+		return lb_error_nomem(err, "Slurm backend");
+	return 0;
+}
+
+static int
+slurm_start(lbd_sched *s, lb_error *err)
+{
+	slurm_state *st = s->be_state;
+
+	if (pthread_create(&st->thread, NULL, monitor, s) != 0)
+		return lb_error_set(err, LB_EIO, NULL,
+				    "cannot start the Slurm monitor thread");
+	st->started = 1;
+	lbd_log("scheduler: backend slurm (sbatch %s, %d frames per array task%s%s)",
+		s->cfg.sbatch, s->cfg.slurm_chunk,
+		s->cfg.slurm_partition[0] ? ", partition " : "",
+		s->cfg.slurm_partition);
+	return 0;
+}
+
+static void
+slurm_stop(lbd_sched *s)
+{
+	slurm_state *st = s->be_state;
+
+	if (st->started) {	/* it sees stopping within a second */
+		pthread_join(st->thread, NULL);
+		st->started = 0;
+	}
+}
+
+static void
+slurm_free(lbd_sched *s)
+{
+	slurm_state *st = s->be_state;
+
+	if (st != NULL)
+		free(st->scancels);
+	free(st);
+	s->be_state = NULL;
+}
+
+/* status.json's "slurm_job": the array to monitor again (or, gone,
+ * submit again once). */
+static void
+slurm_recover(lbd_sched *s, job *j, const json_t *status)
+{
+	const char *id = json_string_value(json_object_get(status, "slurm_job"));
+	char path[PATH_MAX];
+	slurm_job *sj;
+
+	if (id == NULL || strlen(id) >= sizeof sj->id ||
+	    strspn(id, "0123456789") != strlen(id))
+		return;
+	if ((sj = job_rec(j)) == NULL) {
+		lbd_log("job %s: Slurm job %s forgotten: out of memory", j->id, id);
+		return;
+	}
+	snprintf(sj->id, sizeof sj->id, "%s", id);
+	sj->resumed = 1;
+	/* a manifest there already was measured with the state dir */
+	sj->manifest = lbd_store_job_file_path(s->store, j->id,
+					       LB_MANIFEST_NAME, path,
+					       sizeof path, NULL) == 0 &&
+		       access(path, F_OK) == 0;
+}
+
+static int
+slurm_status(const job *j, json_t *doc)
+{
+	const slurm_job *sj = j->be;
+
+	if (sj == NULL || sj->id[0] == '\0')
+		return 0;
+	return json_object_set_new(doc, "slurm_job",
+				   lbd_json_text(sj->id, strlen(sj->id)));
+}
+
+static int
+slurm_cancel_job(lbd_sched *s, job *j, lbd_backend_cancel *now)
+{
+	const slurm_job *sj = j->be;
+
+	if (sj == NULL || sj->id[0] == '\0' || cancel_later(s, sj->id) == 0)
+		return 0;
+	snprintf(now->id, sizeof now->id, "%s", sj->id);
+	return 1;
+}
+
+static void
+slurm_cancel_now(lbd_sched *s, const lbd_backend_cancel *now)
+{
+	lbd_slurm_scancel(s, now->id);
+}
+
+const lbd_sched_backend lbd_backend_slurm = {
+	.name = "slurm",
+	.init = slurm_init,
+	.start = slurm_start,
+	.stop = slurm_stop,
+	.free = slurm_free,
+	.recover = slurm_recover,
+	.status = slurm_status,
+	.cancel = slurm_cancel_job,
+	.cancel_now = slurm_cancel_now,
+};

@@ -8,9 +8,17 @@
  * killed with SIGKILL (outside systemd, nothing else would end it). */
 #define _GNU_SOURCE 1	/* posix_spawn_file_actions_addclosefrom_np */
 
-#include "server/sched/sched_int.h"
+#include "server/sched/sched_spawn.h"
 
+#include <errno.h>
+#include <fcntl.h>
+#include <limits.h>
 #include <poll.h>
+#include <stdio.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "core/error.h"
 #include <signal.h>
 #include <spawn.h>
 #include <stdint.h>

@@ -1,22 +1,21 @@
 /* What the scheduler shows of its jobs, copied out under its lock: job
- * views, whether a frame is ready, event subscriptions and the events
- * themselves, and the metrics. */
+ * views, whose a job is, whether a frame is ready; the events are in
+ * sched_subs.c, the metrics in sched_metrics.c. */
 #include <config.h>
 
-#include "server/sched/sched_int.h"
-
-#include "core/utf8.h"
+#include "server/sched/sched_views.h"
 
 #include <stdlib.h>
 #include <string.h>
 
+#include "core/utf8.h"
+#include "io/job.h"
+#include "server/sched/sched_job.h"
+
 /* ---- job views ---- */
 
-/* Copy of a string made valid UTF-8 (core/utf8.h), or NULL for NULL;
- * *bad set when it fails. Every string of a view or an event comes
- * through here, so the documents made of them can always be built. */
-static char *
-dup_or_null(const char *v, int *bad)
+char *
+lbd_view_dup(const char *v, int *bad)
 {
 	char *d = lb_utf8_dup(v);
 
@@ -31,7 +30,7 @@ view_locked(const job *j, int with_spec, lbd_job_view *v)
 
 	memset(v, 0, sizeof *v);
 	memcpy(v->id, j->id, sizeof v->id);
-	v->name = dup_or_null(j->spec.name, &bad);
+	v->name = lbd_view_dup(j->spec.name, &bad);
 	v->status = j->status;
 	v->deleting = j->deleting;
 	v->done = j->done;
@@ -39,8 +38,8 @@ view_locked(const job *j, int with_spec, lbd_job_view *v)
 	v->created = j->created;
 	v->started = j->started;
 	v->finished = j->finished;
-	v->error = dup_or_null(j->error, &bad);
-	v->warnings = dup_or_null(j->warnings, &bad);
+	v->error = lbd_view_dup(j->error, &bad);
+	v->warnings = lbd_view_dup(j->warnings, &bad);
 	v->rendered = malloc(j->total > 0 ? (size_t)j->total : 1);
 	bad |= v->rendered == NULL;
 	for (int f = 0; f < j->total && v->rendered != NULL; f++)
@@ -203,128 +202,4 @@ lbd_sched_job_layers(lbd_sched *s, const char *id, unsigned *layers,
 	}
 	pthread_mutex_unlock(&s->mu);
 	return rc;
-}
-
-/* ---- events ---- */
-
-lbd_sub *
-lbd_sched_subscribe(lbd_sched *s, const char *id, lbd_wake_fn wake, void *ctx)
-{
-	lbd_sub *sub;
-	job *j;
-
-	pthread_mutex_lock(&s->mu);
-	j = lbd_job_find(s, id);
-	if (j == NULL || j->deleting || (sub = calloc(1, sizeof *sub)) == NULL) {
-		pthread_mutex_unlock(&s->mu);
-		return NULL;
-	}
-	if (pthread_mutex_init(&sub->mu, NULL) != 0) {
-		pthread_mutex_unlock(&s->mu);
-		free(sub);
-		return NULL;
-	}
-	sub->j = j;
-	sub->wake = wake;
-	sub->ctx = ctx;
-	sub->active = 1;
-	sub->refs = 1;
-	sub->next = j->subs;
-	j->subs = sub;
-	j->refs++;
-	pthread_mutex_unlock(&s->mu);
-	return sub;
-}
-
-void
-lbd_sched_unsubscribe(lbd_sched *s, lbd_sub *sub)
-{
-	if (sub == NULL)
-		return;
-	pthread_mutex_lock(&s->mu);
-	for (lbd_sub **p = &sub->j->subs; *p != NULL; p = &(*p)->next)
-		if (*p == sub) {
-			*p = sub->next;
-			break;
-		}
-	pthread_mutex_unlock(&s->mu);
-	/* waits for a wake in progress; none starts after this */
-	pthread_mutex_lock(&sub->mu);
-	sub->active = 0;
-	pthread_mutex_unlock(&sub->mu);
-	pthread_mutex_lock(&s->mu);
-	lbd_sub_unref(sub);
-	pthread_mutex_unlock(&s->mu);
-}
-
-int
-lbd_sched_event(lbd_sched *s, lbd_sub *sub, uint64_t last, lbd_event *ev,
-		int *ended)
-{
-	job *j = sub->j;
-	int rc = 0, bad = 0;
-
-	memset(ev, 0, sizeof *ev);
-	pthread_mutex_lock(&s->mu);
-	*ended = j->done_emitted && last >= j->nev;
-	if (last < j->nev) {
-		const event *e = &j->evs[last];
-
-		ev->id = last + 1;
-		ev->type = e->type;
-		ev->val = e->val;
-		ev->total = j->total;
-		memcpy(ev->job_id, j->id, sizeof ev->job_id);
-		if (e->type == EV_DONE) {
-			ev->status = j->status;
-			ev->error = dup_or_null(j->error, &bad);
-			ev->warnings = dup_or_null(j->warnings, &bad);
-		}
-		rc = bad ? -1 : 1;
-	}
-	pthread_mutex_unlock(&s->mu);
-	if (bad)
-		lbd_event_release(ev);
-	return rc;
-}
-
-void
-lbd_event_release(lbd_event *ev)
-{
-	if (ev == NULL)
-		return;
-	free(ev->error);
-	free(ev->warnings);
-	ev->error = ev->warnings = NULL;
-}
-
-/* ---- metrics ---- */
-
-void
-lbd_sched_stats(lbd_sched *s, lbd_stats *out)
-{
-	uint64_t cum = 0;
-
-	memset(out, 0, sizeof *out);
-	pthread_mutex_lock(&s->mu);
-	for (int i = 0; i < LBD_NSTATUS; i++)
-		out->jobs[i] = s->count[i];
-	out->frames_rendered = s->frames_rendered;
-	for (int i = 0; i < s->njobs; i++) {
-		const job *j = s->jobs[i];
-
-		if (!lbd_status_terminal(j->status))
-			out->queue_depth += j->total - j->done - j->running;
-	}
-	out->workers = s->nthreads;
-	out->busy = s->busy;
-	out->nbuckets = NBUCKETS;
-	for (int b = 0; b < NBUCKETS; b++) {
-		cum += s->hist[b];
-		out->bucket_le[b] = lbd_bucket_le[b];
-		out->bucket_count[b] = cum;
-	}
-	out->render_seconds_sum = s->render_sum;
-	out->render_count = s->render_count;
-	pthread_mutex_unlock(&s->mu);
 }

@@ -1,7 +1,11 @@
 /* litblitd's verification pool (verify.h): a thread pool (pool.h) whose
  * tasks are checks, each under its deadline, and their counts. */
-#include "server/sched/sched_int.h"
 #include "server/sched/verify.h"
+
+#include <pthread.h>
+#include <stdlib.h>
+
+#include "core/clock.h"
 
 struct lbd_verifier {
 	lbd_pool *pool;

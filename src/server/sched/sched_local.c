@@ -1,20 +1,24 @@
-/* The scheduler's workers: pick the next frame round-robin, prepare a
- * job's plan once, render, encode and write frames; run the exports
- * (sched_export.c). */
-#include "server/sched/sched_int.h"
+/* backend = local (sched_local.h): the workers render the frames. A
+ * worker takes the next frame round-robin (sched_fair.c chooses whose),
+ * prepares a job's plan once, renders, encodes and writes frames. */
+#include "server/sched/sched_local.h"
 
+#include <stdatomic.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "core/clock.h"
 #include "core/inspect.h"
+#include "io/png.h"
 #include "io/prepare.h"
-
-/* "normals" for a one-map job, "normals[i]" for a sequence. */
-void
-lbd_normals_field(char *buf, size_t cap, int n_normals, int i)
-{
-	if (n_normals > 1)
-		snprintf(buf, cap, "normals[%d]", i);
-	else
-		snprintf(buf, cap, "normals");
-}
+#include "server/log.h"
+#include "server/sched/sched_assets.h"
+#include "server/sched/sched_fair.h"
+#include "server/sched/sched_job.h"
+#include "server/sched/sched_metrics.h"
+#include "server/sched/sched_room.h"
+#include "server/sched/sched_subs.h"
 
 static lb_guide *
 load_map(lbd_sched *s, const job *j, int i, lb_error *err)
@@ -358,82 +362,48 @@ do_frame(lbd_sched *s, job *j, int f)
 	pthread_mutex_lock(&s->mu);
 }
 
-/* Choose the next piece of work (s->mu held): an export a client waits
- * for (sched_export.c, at most max_exports at once), else start a queued
- * job when there is room (sched_fair.c chooses whose), else take a frame
- * or the preparation of the running job whose turn it is. The chosen job
- * gets a reference. */
+/* A running job a worker can take something of: a frame left to render
+ * and its plan ready, or its preparation not yet begun. Advances
+ * next_todo past frames done. */
 static int
-pick(lbd_sched *s, job **out, int *frame, export_task **task)
+has_work(lbd_sched *s, job *j)
+{
+	(void)s;
+	if (j->status != LBD_RUNNING || j->deleting || j->fail_pending)
+		return 0;
+	while (j->next_todo < j->total && j->fstate[j->next_todo] != FR_TODO)
+		j->next_todo++;
+	if (j->next_todo >= j->total)
+		return 0;
+	return j->plan != NULL || !j->preparing;
+}
+
+/* A worker's turn (s->mu held): a frame or the preparation of the running
+ * job whose turn it is (sched_fair.c chooses it), with a reference. */
+static int
+local_work(lbd_sched *s)
 {
 	job *j;
+	int f;
 
-	if (s->stopping)
-		return W_NONE;
-	if ((*task = lbd_export_pick(s, out)) != NULL)
-		return W_EXPORT;
-	if ((j = lbd_fair_promote(s)) != NULL) {
-		lbd_job_set_status(s, j, LBD_RUNNING);
-		j->started = lb_clock_real();
-		j->last_persist = j->started;
-		/* the submit's "progress 0" already says this for a new job */
-		if (j->nev == 0 || j->evs[j->nev - 1].type != EV_PROGRESS ||
-		    j->evs[j->nev - 1].val != j->done)
-			lbd_job_event(j, EV_PROGRESS, j->done);
-		j->refs++;
-		*out = j;
-		return W_PROMOTE;
-	}
-	if ((j = lbd_fair_next(s)) == NULL)
-		return W_NONE;
+	if ((j = lbd_fair_next(s, has_work)) == NULL)
+		return 0;
 	j->inflight++;
 	j->refs++;
 	s->busy++;
-	*out = j;
 	if (j->plan == NULL) {
 		j->preparing = 1;
-		return W_PREPARE;
+		do_prepare(s, j);
+		return 1;
 	}
-	*frame = j->next_todo;	/* lbd_job_has_work found it */
-	j->fstate[*frame] = FR_RUNNING;
+	f = j->next_todo;	/* has_work found it */
+	j->fstate[f] = FR_RUNNING;
 	j->running++;
-	return W_FRAME;
+	do_frame(s, j, f);
+	return 1;
 }
 
-void *
-lbd_sched_worker(void *arg)
-{
-	lbd_sched *s = arg;
-
-	pthread_mutex_lock(&s->mu);
-	while (!s->stopping) {
-		export_task *t = NULL;
-		job *j = NULL;
-		int f = -1;
-
-		switch (pick(s, &j, &f, &t)) {
-		case W_PROMOTE:
-			pthread_mutex_unlock(&s->mu);
-			lbd_log("job %s running", j->id);
-			lbd_job_changed(s, j, 1, 1);
-			pthread_mutex_lock(&s->mu);
-			break;
-		case W_PREPARE:
-			do_prepare(s, j);
-			break;
-		case W_FRAME:
-			do_frame(s, j, f);
-			break;
-		case W_EXPORT:
-			lbd_export_run(s, j, t);
-			break;
-		default:
-			pthread_cond_wait(&s->work_cv, &s->mu);
-			break;
-		}
-	}
-	s->alive--;
-	pthread_cond_broadcast(&s->idle_cv);
-	pthread_mutex_unlock(&s->mu);
-	return NULL;
-}
+const lbd_sched_backend lbd_backend_local = {
+	.name = "local",
+	.work = local_work,
+};

@@ -1,27 +1,56 @@
 /* The scheduler's life cycle (sched.h): start and stop, submit, cancel,
  * delete, expiry and the flush of unsaved status files; what it shows of
- * its jobs is in sched_views.c, the design notes in sched_int.h. */
-#include "server/sched/sched_int.h"
+ * its jobs is in sched_views.c, the design notes in sched_types.h. The
+ * frames are rendered by the backend the configuration names
+ * (sched_backend.h). */
+#include <errno.h>
+#include <inttypes.h>
+#include <limits.h>
+#include <stdatomic.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "core/clock.h"
+#include "io/job.h"
+#include "server/log.h"
+#include "server/sched/sched_backend.h"
+#include "server/sched/sched_check.h"
+#include "server/sched/sched_export.h"
+#include "server/sched/sched_fair.h"
+#include "server/sched/sched_job.h"
+#include "server/sched/sched_local.h"
+#include "server/sched/sched_recover.h"
+#include "server/sched/sched_room.h"
+#include "server/sched/sched_slurm.h"
+#include "server/sched/sched_status.h"
+#include "server/sched/sched_subs.h"
+#include "server/sched/sched_worker.h"
+
+#define MAX_WORKERS 256
 
 /* What a new job's spec.json and status.json take, about: the room a
  * submission needs within max_store_bytes. */
 #define JOB_FILES_BYTES 16384
-
-static int make_room_locked(lbd_sched *s, uint64_t bytes, lb_error *err);
 
 /* ---- life cycle ---- */
 
 static void
 free_all(lbd_sched *s)
 {
-	for (int i = 0; i < s->njobs; i++)
+	for (int i = 0; i < s->njobs; i++) {
+		lbd_export_drop(NULL, s->jobs[i]);
 		lbd_job_unref(s->jobs[i]);
+	}
 	free(s->jobs);
 	for (int i = 0; i < s->nclients; i++)
 		free(s->clients[i]);
 	free(s->clients);
 	free(s->threads);
-	free(s->scancels);
+	if (s->be->free != NULL)
+		s->be->free(s);
 	pthread_cond_destroy(&s->work_cv);
 	pthread_cond_destroy(&s->idle_cv);
 	pthread_mutex_destroy(&s->mu);
@@ -56,6 +85,7 @@ remove_job(lbd_sched *s, job *j, const char *how)
 	lb_error err;
 
 	pthread_mutex_lock(&s->mu);
+	lbd_export_drop(s, j);
 	lbd_registry_remove(s, j);
 	pthread_mutex_unlock(&s->mu);
 	lb_error_clear(&err);
@@ -116,12 +146,28 @@ stop_reaper(lbd_sched *s)
 	s->reaper_started = 0;
 }
 
+/* The workers' pool size: config workers, 0 = the cores. */
+static int
+worker_count(const lbd_config *cfg)
+{
+	int workers = cfg->workers;
+	long cores;
+
+	if (workers <= 0) {
+		cores = sysconf(_SC_NPROCESSORS_ONLN);
+		workers = cores > 0 ? (int)(cores < MAX_WORKERS ? cores :
+					    MAX_WORKERS) : 1;
+	}
+	if (workers > MAX_WORKERS)
+		workers = MAX_WORKERS;
+	return workers;
+}
+
 lbd_sched *
 lbd_sched_new(lbd_store *store, const lbd_config *cfg, lb_error *err)
 {
 	pthread_condattr_t ca;
 	lbd_sched *s = calloc(1, sizeof *s);
-	long cores;
 	int workers;
 
 	if (s == NULL) {
@@ -130,6 +176,8 @@ lbd_sched_new(lbd_store *store, const lbd_config *cfg, lb_error *err)
 	}
 	s->store = store;
 	s->cfg = *cfg;
+	s->be = cfg->backend == LBD_BACKEND_SLURM ? &lbd_backend_slurm :
+		&lbd_backend_local;
 	pthread_mutex_init(&s->mu, NULL);
 	pthread_mutex_init(&s->gc_mu, NULL);
 	pthread_cond_init(&s->work_cv, NULL);
@@ -138,19 +186,16 @@ lbd_sched_new(lbd_store *store, const lbd_config *cfg, lb_error *err)
 	pthread_cond_init(&s->idle_cv, &ca);
 	pthread_condattr_destroy(&ca);
 
-	workers = cfg->workers;
-	if (workers <= 0) {
-		cores = sysconf(_SC_NPROCESSORS_ONLN);
-		workers = cores > 0 ? (int)(cores < MAX_WORKERS ? cores :
-					    MAX_WORKERS) : 1;
-	}
-	if (workers > MAX_WORKERS)
-		workers = MAX_WORKERS;
+	workers = worker_count(cfg);
 	s->max_running = workers < 2 ? 2 : workers;
 	s->nworkers = workers;
 	s->threads = calloc((size_t)workers, sizeof *s->threads);
 	if (s->threads == NULL) {
 		lb_error_nomem(err, "worker threads");
+		free_all(s);
+		return NULL;
+	}
+	if (s->be->init != NULL && s->be->init(s, err) < 0) {
 		free_all(s);
 		return NULL;
 	}
@@ -184,18 +229,8 @@ lbd_sched_new(lbd_store *store, const lbd_config *cfg, lb_error *err)
 		goto unwind;
 	}
 	s->reaper_started = 1;
-	if (s->cfg.backend == LBD_BACKEND_SLURM) {
-		if (pthread_create(&s->slurm_thread, NULL, lbd_slurm_monitor, s) != 0) {
-			lb_error_set(err, LB_EIO, NULL,
-				     "cannot start the Slurm monitor thread");
-			goto unwind;
-		}
-		s->slurm_started = 1;
-		lbd_log("scheduler: backend slurm (sbatch %s, %d frames per array task%s%s)",
-			s->cfg.sbatch, s->cfg.slurm_chunk,
-			s->cfg.slurm_partition[0] ? ", partition " : "",
-			s->cfg.slurm_partition);
-	}
+	if (s->be->start != NULL && s->be->start(s, err) < 0)
+		goto unwind;
 	lbd_log("scheduler: %d workers, at most %d jobs running at once",
 		workers, s->max_running);
 	return s;
@@ -216,10 +251,8 @@ lbd_sched_free(lbd_sched *s, int timeout_s)
 	if (s == NULL)
 		return;
 	stop_workers(s, timeout_s);
-	if (s->slurm_started) {	/* it sees stopping within a second */
-		pthread_join(s->slurm_thread, NULL);
-		s->slurm_started = 0;
-	}
+	if (s->be->stop != NULL)
+		s->be->stop(s);
 	pthread_mutex_lock(&s->mu);
 	left = s->alive;
 	pthread_mutex_unlock(&s->mu);
@@ -279,7 +312,7 @@ store_new_job(lbd_sched *s, const char *id, const char *client_name,
 	tmp.status = LBD_QUEUED;
 	tmp.created = created;
 	tmp.cl = &c;
-	text = lbd_job_status_text_locked(&tmp);
+	text = lbd_job_status_text_locked(s, &tmp);
 	if (text == NULL) {
 		lb_error_nomem(err, "job status");
 		rc = -1;
@@ -305,7 +338,7 @@ lbd_sched_submit(lbd_sched *s, const char *client_name, lb_spec *spec,
 		goto fail_gc;
 	/* a job's files: its spec and status, then frames (each makes its
 	 * own room when it is written) */
-	if (make_room_locked(s, JOB_FILES_BYTES, err) < 0)
+	if (lbd_sched_make_room_locked(s, JOB_FILES_BYTES, err) < 0)
 		goto fail_gc;
 	pthread_mutex_lock(&s->mu);
 	unfinished = s->count[LBD_QUEUED] + s->count[LBD_RUNNING] + s->reserved;
@@ -388,10 +421,21 @@ lock_live(lbd_sched *s, const char *id)
 	return j;
 }
 
+/* j's backend stops what renders it (s->mu held, let go on return). */
+static void
+cancel_unlock(lbd_sched *s, job *j)
+{
+	lbd_backend_cancel now;
+	int later = s->be->cancel != NULL && s->be->cancel(s, j, &now) == 1;
+
+	pthread_mutex_unlock(&s->mu);
+	if (later)
+		s->be->cancel_now(s, &now);
+}
+
 int
 lbd_sched_cancel(lbd_sched *s, const char *id)
 {
-	char sid[32];
 	job *j;
 
 	if ((j = lock_live(s, id)) == NULL)
@@ -402,12 +446,7 @@ lbd_sched_cancel(lbd_sched *s, const char *id)
 	}
 	lbd_job_finish_locked(s, j, LBD_CANCELED, NULL);
 	j->refs++;
-	sid[0] = '\0';
-	if (j->slurm_id[0] != '\0' && lbd_slurm_cancel_later(s, j->slurm_id) < 0)
-		snprintf(sid, sizeof sid, "%s", j->slurm_id);
-	pthread_mutex_unlock(&s->mu);
-	if (sid[0] != '\0')
-		lbd_slurm_cancel(s, sid);
+	cancel_unlock(s, j);
 	lbd_job_changed(s, j, 1, 1);
 	return 0;
 }
@@ -415,7 +454,6 @@ lbd_sched_cancel(lbd_sched *s, const char *id)
 static int
 delete_job(lbd_sched *s, const char *id, const char *how)
 {
-	char sid[32];
 	int active;
 	job *j;
 
@@ -425,15 +463,12 @@ delete_job(lbd_sched *s, const char *id, const char *how)
 	atomic_store(&j->stop, 1);	/* an export of it stops too */
 	j->refs++;
 	active = !lbd_status_terminal(j->status);
-	if (active)
+	if (active) {
 		lbd_job_finish_locked(s, j, LBD_CANCELED, NULL);
-	sid[0] = '\0';
-	if (active && j->slurm_id[0] != '\0' &&
-	    lbd_slurm_cancel_later(s, j->slurm_id) < 0)
-		snprintf(sid, sizeof sid, "%s", j->slurm_id);
-	pthread_mutex_unlock(&s->mu);
-	if (sid[0] != '\0')
-		lbd_slurm_cancel(s, sid);
+		cancel_unlock(s, j);
+	} else {
+		pthread_mutex_unlock(&s->mu);
+	}
 	if (active)
 		lbd_job_changed(s, j, 1, 0);
 
@@ -491,32 +526,6 @@ lbd_sched_expire(lbd_sched *s)
 	if (gone > 0)
 		lbd_log("removed %d unreferenced assets", gone);
 	return removed;
-}
-
-/* lbd_store_make_room with gc_mu held (the caller's); logs evictions. */
-static int
-make_room_locked(lbd_sched *s, uint64_t bytes, lb_error *err)
-{
-	int evicted = 0, rc;
-
-	rc = lbd_store_make_room(s->store, bytes, &evicted, err);
-	if (evicted > 0)
-		lbd_log("evicted %d unreferenced assets for max_store_bytes (%" PRIu64 " bytes in use)",
-			evicted, lbd_store_used(s->store));
-	return rc;
-}
-
-int
-lbd_sched_make_room(lbd_sched *s, uint64_t bytes, lb_error *err)
-{
-	int rc;
-
-	if (lbd_store_budget(s->store) == 0)
-		return 0;
-	pthread_mutex_lock(&s->gc_mu);
-	rc = make_room_locked(s, bytes, err);
-	pthread_mutex_unlock(&s->gc_mu);
-	return rc;
 }
 
 int
