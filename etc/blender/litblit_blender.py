@@ -28,7 +28,7 @@
 # Every render setting it changes is put back afterwards, also on errors
 # and on cancel.
 #
-# A server's answers are not trusted (etc/blender/README.md, "A server it
+# A server's answers are not trusted (doc/blender.md, "A server it
 # does not trust"): file names come from the known layers and the Blender
 # frame only, redirects are refused, the token goes to the configured
 # origin only, every answer is read with a cap and a deadline, and frame
@@ -42,7 +42,7 @@ bl_info = {
     "location": "Properties > Render > litblit",
     "description": "Stylise renders with a painted lit sphere (litblit: "
                    "local program or litblitd render service)",
-    "doc_url": "https://github.com/litblit/litblit/blob/main/etc/blender/README.md",
+    "doc_url": "https://github.com/litblit/litblit/blob/main/doc/blender.md",
     "category": "Render",
 }
 

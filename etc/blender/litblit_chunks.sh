@@ -1,6 +1,6 @@
 #!/bin/sh
 # litblit_chunks.sh: a Blender shot on a render farm, in chunks, in three
-# stages any farm manager can call (see etc/blender/README.md, "On a render
+# stages any farm manager can call (see doc/blender.md, "On a render
 # farm"; a Slurm array is shown there):
 #
 #   litblit_chunks.sh job     SHOT.blend SHARED EXEMPLAR [PARTIAL.json]

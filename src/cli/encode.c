@@ -503,8 +503,12 @@ lb_cli_encode_main(int argc, char **argv)
 			break;
 		case 'l':
 			if (lb_layer_parse(optarg, &layer) < 0) {
-				lb_cli_err("--layer: unknown layer '%s' (final, base, detail, clusters, labels, guidance)",
-					   optarg);
+				char list[128];
+
+				lb_enum_list(lb_enum_find("layers"), list,
+					     sizeof list);
+				lb_cli_err("--layer: unknown layer '%s' (%s)",
+					   optarg, list);
 				return LB_EXIT_USAGE;
 			}
 			break;

@@ -61,7 +61,7 @@ i.close()
 
 
 def layers_list(chans):
-    """The "a, b, c" list exr.c builds: distinct layers in channel order."""
+    """The "a, b, c" list exr_channels.c builds: distinct layers in channel order."""
     out = []
     for c in chans:
         lay = c.rsplit(".", 1)[0] if "." in c else c

@@ -2,7 +2,7 @@
 // folder next to the flamenco-manager executable and restart the Manager;
 // the job type is named after the file: "litblit".
 //
-// Settings to give when submitting (see etc/farm/README.md):
+// Settings to give when submitting (see doc/farm.md):
 //   job_file    the litblit job file (JSON), on storage the Workers share
 //   out_dir     the output folder, shared as well
 //   frames      0-based frames to render, e.g. "0-99" (Flamenco syntax:

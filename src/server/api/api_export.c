@@ -60,9 +60,11 @@ parse_query(lbd_request *r, lbd_export_req *req, enum MHD_Result *ret)
 	}
 	req->layer = LB_LAYER_FINAL;
 	if (layer != NULL && lb_layer_parse(layer, &req->layer) != 0) {
-		*ret = bad(r, "layer",
-			   "layer: \"%.40s\" is not one of final, base, detail, clusters, labels, guidance",
-			   layer);
+		char list[128];
+
+		lb_enum_list(lb_enum_find("layers"), list, sizeof list);
+		*ret = bad(r, "layer", "layer: \"%.40s\" is not one of %s",
+			   layer, list);
 		return -1;
 	}
 	req->quality = -1;

@@ -117,11 +117,14 @@ lbd_api_frame_get(lbd_request *r)
 	    lbd_sched_job_layers(lbd_srv(r)->sched, id, &layers, &frames) != 0)
 		return lbd_reply_error(r, MHD_HTTP_NOT_FOUND, "no_such_job",
 				       NULL, "no job \"%.64s\"", id);
-	if (lname != NULL && lb_layer_parse(lname, &layer) != 0)
+	if (lname != NULL && lb_layer_parse(lname, &layer) != 0) {
+		char list[128];
+
+		lb_enum_list(lb_enum_find("layers"), list, sizeof list);
 		return lbd_reply_error(r, MHD_HTTP_BAD_REQUEST, "bad_parameter",
-				       "layer",
-				       "layer: \"%.40s\" is not one of final, base, detail, clusters, labels, guidance",
-				       lname);
+				       "layer", "layer: \"%.40s\" is not one of %s",
+				       lname, list);
+	}
 	if (parse_frame(r->params[1], frames, &f) != 0)
 		return lbd_reply_error(r, MHD_HTTP_NOT_FOUND, "no_such_frame",
 				       NULL,

@@ -5,7 +5,6 @@
 #include <limits.h>
 #include <math.h>
 #include <stdlib.h>
-#include <string.h>
 
 #include "core/spec.h"
 #include "server/api/api.h"
@@ -76,7 +75,7 @@ lbd_api_info(lbd_request *r)
 		json_object_set_new(local, l->key, e);
 	}
 	ml = json_object();
-	for (m = 0; ml != NULL && strcmp(lb_mode_name((lb_mode)m), "?") != 0; m++) {
+	for (m = 0; ml != NULL && lb_enum_find("mode")->names[m] != NULL; m++) {
 		json_t *a = json_array();
 		int l;
 
