@@ -29,45 +29,6 @@ teardown_dir(void **state)
 	return 0;
 }
 
-/* The names in tmpdir, dot files too, sorted, comma-separated. */
-static void
-list_dir(char *out, size_t n)
-{
-	struct dirent **ents;
-	int k = scandir(tmpdir, &ents, NULL, alphasort);
-	size_t used = 0;
-
-	assert_true(k >= 0);
-	out[0] = '\0';
-	for (int i = 0; i < k; i++) {
-		if (strcmp(ents[i]->d_name, ".") && strcmp(ents[i]->d_name, "..")) {
-			int w = snprintf(out + used, n - used, "%s%s",
-					 used ? "," : "", ents[i]->d_name);
-
-			assert_true(w > 0 && (size_t)w < n - used);
-			used += (size_t)w;
-		}
-		free(ents[i]);
-	}
-	free(ents);
-}
-
-static void
-path_in(char *out, size_t n, const char *name)
-{
-	assert_true(snprintf(out, n, "%s/%s", tmpdir, name) < (int)n);
-}
-
-static void
-put_file(const char *path, const void *data, size_t len)
-{
-	FILE *f = fopen(path, "wb");
-
-	assert_non_null(f);
-	assert_int_equal(fwrite(data, 1, len, f), len);
-	assert_int_equal(fclose(f), 0);
-}
-
 /* err's message is exactly `want`. */
 static void
 assert_msg(const lb_error *err, lb_errcode code, const char *want)
@@ -92,7 +53,7 @@ test_file_round_trip(void **state)
 	assert_non_null(data);
 	for (size_t i = 0; i < 300000; i++)
 		data[i] = (unsigned char)(i * 131 >> 3);
-	path_in(path, sizeof path, "a.bin");
+	tu_path_in(path, sizeof path, tmpdir, "a.bin");
 	assert_int_equal(lb_file_write_atomic(path, data, 300000, &err), 0);
 	assert_int_equal(lb_file_read(path, 300000, &back, &len, &err), 0);
 	assert_int_equal(len, 300000);
@@ -101,7 +62,7 @@ test_file_round_trip(void **state)
 	free(back);
 	assert_int_equal(stat(path, &st), 0);
 	assert_int_equal(st.st_mode & 0777, 0644);
-	list_dir(names, sizeof names);
+	tu_list_dir(tmpdir, names, sizeof names);
 	assert_string_equal(names, "a.bin");
 
 	/* Overwrite with less: the old bytes are gone, the mode is kept. */
@@ -120,7 +81,7 @@ test_file_round_trip(void **state)
 	assert_int_equal(len, 0);
 	assert_int_equal(back[0], 0);
 	free(back);
-	list_dir(names, sizeof names);
+	tu_list_dir(tmpdir, names, sizeof names);
 	assert_string_equal(names, "a.bin");
 	free(data);
 }
@@ -134,7 +95,7 @@ test_file_read_refusals(void **state)
 	lb_error err;
 
 	(void)state;
-	path_in(path, sizeof path, "k.bin");
+	tu_path_in(path, sizeof path, tmpdir, "k.bin");
 	assert_int_equal(lb_file_write_atomic(path, "0123456789", 10, &err), 0);
 	assert_int_equal(lb_file_read(path, 9, &buf, &len, &err), -1);
 	snprintf(want, sizeof want,
@@ -147,7 +108,7 @@ test_file_read_refusals(void **state)
 	free(buf);
 	buf = (unsigned char *)"untouched";
 
-	path_in(missing, sizeof missing, "nope.png");
+	tu_path_in(missing, sizeof missing, tmpdir, "nope.png");
 	assert_int_equal(lb_file_read(missing, 100, &buf, &len, &err), -1);
 	snprintf(want, sizeof want, "cannot open %s: No such file or directory",
 		 missing);
@@ -180,19 +141,19 @@ test_atomic_write_failures_leave_nothing(void **state)
 
 	(void)state;
 	/* Renaming over a folder fails after the temporary file exists. */
-	path_in(sub, sizeof sub, "sub");
+	tu_path_in(sub, sizeof sub, tmpdir, "sub");
 	assert_int_equal(mkdir(sub, 0755), 0);
 	assert_int_equal(lb_file_write_atomic(sub, "x", 1, &err), -1);
 	snprintf(want, sizeof want,
 		 "cannot write %s: Is a directory (renaming the temporary file into place)",
 		 sub);
 	assert_msg(&err, LB_EIO, want);
-	list_dir(names, sizeof names);
+	tu_list_dir(tmpdir, names, sizeof names);
 	assert_string_equal(names, "sub");
 	assert_int_equal(rmdir(sub), 0);
 
 	/* No folder to put it in. */
-	path_in(path, sizeof path, "none/x.png");
+	tu_path_in(path, sizeof path, tmpdir, "none/x.png");
 	assert_int_equal(lb_file_write_atomic(path, "x", 1, &err), -1);
 	snprintf(want, sizeof want,
 		 "cannot write %s: No such file or directory (creating the temporary file)",
@@ -201,10 +162,10 @@ test_atomic_write_failures_leave_nothing(void **state)
 
 	assert_int_equal(lb_file_write_atomic("", "x", 1, &err), -1);
 	assert_msg(&err, LB_EINVAL, "cannot write '': not a file name");
-	path_in(path, sizeof path, "dir/");
+	tu_path_in(path, sizeof path, tmpdir, "dir/");
 	assert_int_equal(lb_file_write_atomic(path, "x", 1, &err), -1);
 	assert_int_equal(err.code, LB_EINVAL);
-	list_dir(names, sizeof names);
+	tu_list_dir(tmpdir, names, sizeof names);
 	assert_string_equal(names, "");
 }
 
@@ -221,8 +182,8 @@ test_read_head(void **state)
 	(void)state;
 	for (int i = 0; i < 100; i++)
 		data[i] = (unsigned char)(i * 7 + 1);
-	path_in(path, sizeof path, "h.bin");
-	put_file(path, data, sizeof data);
+	tu_path_in(path, sizeof path, tmpdir, "h.bin");
+	tu_put_file(path, data, sizeof data);
 
 	/* a prefix: exactly cap bytes, the file's first */
 	memset(buf, 0xee, sizeof buf);
@@ -238,14 +199,14 @@ test_read_head(void **state)
 	assert_int_equal(lb_file_read_head(path, buf, 100, &len, &err), 0);
 	assert_int_equal(len, 100);
 	/* an empty file */
-	path_in(path, sizeof path, "empty");
-	put_file(path, "", 0);
+	tu_path_in(path, sizeof path, tmpdir, "empty");
+	tu_put_file(path, "", 0);
 	assert_int_equal(lb_file_read_head(path, buf, 64, &len, &err), 0);
 	assert_int_equal(len, 0);
 
 	/* failures name the path; *len stays */
 	len = 12345;
-	path_in(path, sizeof path, "missing.png");
+	tu_path_in(path, sizeof path, tmpdir, "missing.png");
 	assert_int_equal(lb_file_read_head(path, buf, 64, &len, &err), -1);
 	snprintf(want, sizeof want, "cannot open %s: No such file or directory",
 		 path);
@@ -255,7 +216,7 @@ test_read_head(void **state)
 	snprintf(want, sizeof want, "cannot read %s: it is a folder", tmpdir);
 	assert_msg(&err, LB_EIO, want);
 	assert_int_equal(len, 12345);
-	path_in(path, sizeof path, "h.bin/x");
+	tu_path_in(path, sizeof path, tmpdir, "h.bin/x");
 	assert_int_equal(lb_file_read_head(path, buf, 64, &len, &err), -1);
 	snprintf(want, sizeof want, "cannot open %s: Not a directory", path);
 	assert_msg(&err, LB_EIO, want);
@@ -274,20 +235,20 @@ test_temp_beside_and_commit(void **state)
 	lb_error err;
 
 	(void)state;
-	path_in(path, sizeof path, "out.webp");
+	tu_path_in(path, sizeof path, tmpdir, "out.webp");
 	assert_int_equal(lb_file_temp_beside(path, &tmp, &err), 0);
 	/* ".NAME.XXXXXX" in the target's folder, empty, mode 0644 */
-	path_in(prefix, sizeof prefix, ".out.webp.");
+	tu_path_in(prefix, sizeof prefix, tmpdir, ".out.webp.");
 	assert_int_equal(strncmp(tmp, prefix, strlen(prefix)), 0);
 	assert_int_equal(strlen(tmp), strlen(prefix) + 6);
 	assert_int_equal(stat(tmp, &st), 0);
 	assert_true(S_ISREG(st.st_mode));
 	assert_int_equal(st.st_size, 0);
 	assert_int_equal(st.st_mode & 07777, 0644);
-	put_file(tmp, "frames", 6);
+	tu_put_file(tmp, "frames", 6);
 	assert_int_equal(lb_file_commit(tmp, path, &err), 0);
 	free(tmp);
-	list_dir(names, sizeof names);
+	tu_list_dir(tmpdir, names, sizeof names);
 	assert_string_equal(names, "out.webp");
 	assert_int_equal(lb_file_read(path, 100, &back, &len, &err), 0);
 	assert_int_equal(len, 6);
@@ -299,7 +260,7 @@ test_temp_beside_and_commit(void **state)
 	assert_int_equal(lb_file_temp_beside(path, &tmp, &err), 0);
 	assert_int_equal(stat(tmp, &st), 0);
 	assert_int_equal(st.st_mode & 07777, 0600);
-	put_file(tmp, "again", 5);
+	tu_put_file(tmp, "again", 5);
 	assert_int_equal(lb_file_commit(tmp, path, &err), 0);
 	free(tmp);
 	assert_int_equal(stat(path, &st), 0);
@@ -308,11 +269,11 @@ test_temp_beside_and_commit(void **state)
 
 	/* a name without a file, a folder that is not there: *tmp untouched */
 	tmp = (char *)"untouched";
-	path_in(path, sizeof path, "dir/");
+	tu_path_in(path, sizeof path, tmpdir, "dir/");
 	assert_int_equal(lb_file_temp_beside(path, &tmp, &err), -1);
 	snprintf(want, sizeof want, "cannot write '%s': not a file name", path);
 	assert_msg(&err, LB_EINVAL, want);
-	path_in(path, sizeof path, "none/out.gif");
+	tu_path_in(path, sizeof path, tmpdir, "none/out.gif");
 	assert_int_equal(lb_file_temp_beside(path, &tmp, &err), -1);
 	snprintf(want, sizeof want,
 		 "cannot write %s: No such file or directory (creating the temporary file)",
@@ -321,10 +282,10 @@ test_temp_beside_and_commit(void **state)
 	assert_string_equal(tmp, "untouched");
 
 	/* a commit that cannot rename removes the temporary file */
-	path_in(path, sizeof path, "full");
+	tu_path_in(path, sizeof path, tmpdir, "full");
 	assert_int_equal(mkdir(path, 0755), 0);
-	path_in(names, sizeof names, "full/keep");
-	put_file(names, "k", 1);
+	tu_path_in(names, sizeof names, tmpdir, "full/keep");
+	tu_put_file(names, "k", 1);
 	assert_int_equal(lb_file_temp_beside(path, &tmp, &err), 0);
 	assert_int_equal(lb_file_commit(tmp, path, &err), -1);
 	snprintf(want, sizeof want,
@@ -333,12 +294,12 @@ test_temp_beside_and_commit(void **state)
 	assert_msg(&err, LB_EIO, want);
 	assert_int_equal(access(tmp, F_OK), -1);
 	free(tmp);
-	list_dir(names, sizeof names);
+	tu_list_dir(tmpdir, names, sizeof names);
 	assert_string_equal(names, "full,out.webp");
 
 	/* a temporary file that is gone */
-	path_in(path, sizeof path, "x.gif");
-	path_in(prefix, sizeof prefix, ".x.gif.gone");
+	tu_path_in(path, sizeof path, tmpdir, "x.gif");
+	tu_path_in(prefix, sizeof prefix, tmpdir, ".x.gif.gone");
 	assert_int_equal(lb_file_commit(prefix, path, &err), -1);
 	snprintf(want, sizeof want,
 		 "cannot write %s: No such file or directory (syncing the temporary file)",
@@ -358,27 +319,27 @@ test_mkdir_p(void **state)
 
 	(void)state;
 	/* every missing level, with the mode less the umask */
-	path_in(dir, sizeof dir, "a/b//c/");
+	tu_path_in(dir, sizeof dir, tmpdir, "a/b//c/");
 	assert_int_equal(lb_file_mkdir_p(dir, 0777, NULL, &err), 0);
-	path_in(dir, sizeof dir, "a/b/c");
+	tu_path_in(dir, sizeof dir, tmpdir, "a/b/c");
 	assert_int_equal(stat(dir, &st), 0);
 	assert_true(S_ISDIR(st.st_mode));
 	assert_int_equal(st.st_mode & 0777, 0755);
-	path_in(dir, sizeof dir, "a");
+	tu_path_in(dir, sizeof dir, tmpdir, "a");
 	assert_int_equal(stat(dir, &st), 0);
 	assert_int_equal(st.st_mode & 0777, 0755);
 	/* folders that exist are fine, all of them or a part */
-	path_in(dir, sizeof dir, "a/b/c");
+	tu_path_in(dir, sizeof dir, tmpdir, "a/b/c");
 	assert_int_equal(lb_file_mkdir_p(dir, 0777, "output folder", &err), 0);
-	path_in(dir, sizeof dir, "a/b/d");
+	tu_path_in(dir, sizeof dir, tmpdir, "a/b/d");
 	assert_int_equal(lb_file_mkdir_p(dir, 0700, "output folder", &err), 0);
 	assert_int_equal(stat(dir, &st), 0);
 	assert_int_equal(st.st_mode & 0777, 0700);
 
 	/* a file where a folder should be: the level that failed, by role */
-	path_in(file, sizeof file, "a/f");
-	put_file(file, "x", 1);
-	path_in(dir, sizeof dir, "a/f/g/h");
+	tu_path_in(file, sizeof file, tmpdir, "a/f");
+	tu_put_file(file, "x", 1);
+	tu_path_in(dir, sizeof dir, tmpdir, "a/f/g/h");
 	assert_int_equal(lb_file_mkdir_p(dir, 0755, NULL, &err), -1);
 	snprintf(want, sizeof want, "cannot create folder %s: Not a directory",
 		 file);

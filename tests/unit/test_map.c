@@ -27,16 +27,6 @@ typedef struct fixture {
 } fixture;
 
 static void
-put_file(const char *path, const void *data, size_t len)
-{
-	FILE *f = fopen(path, "wb");
-
-	assert_non_null(f);
-	assert_int_equal(fwrite(data, 1, len, f), len);
-	assert_int_equal(fclose(f), 0);
-}
-
-static void
 path_in(const fixture *fx, char *out, size_t n, const char *name)
 {
 	assert_true(snprintf(out, n, "%s/%s", fx->dir, name) < (int)n);
@@ -92,7 +82,7 @@ setup(void **state)
 	lb_raster_free(r);
 	lb_image_free(img);
 	path_in(fx, fx->png_path, sizeof fx->png_path, "sphere.png");
-	put_file(fx->png_path, fx->png, fx->png_len);
+	tu_put_file(fx->png_path, fx->png, fx->png_len);
 	path_in(fx, fx->exr_path, sizeof fx->exr_path, "sphere.exr");
 	write_exr(fx, fx->exr_path, NULL);
 	assert_int_equal(lb_file_read(fx->exr_path, 1 << 24, &fx->exr,
@@ -398,7 +388,7 @@ test_read_files(void **state)
 	assert_null(lb_map_read_position(path, 0, &err));
 	assert_err(&err, LB_EIO, "", want);
 	path_in(fx, path, sizeof path, "notes.txt");
-	put_file(path, "normals, honest", 15);
+	tu_put_file(path, "normals, honest", 15);
 	assert_null(lb_map_read_guide(path, 0, &spec, 0, &err));
 	snprintf(want, sizeof want, "%s: " UNKNOWN_MSG, path);
 	assert_err(&err, LB_EFORMAT, "", want);
@@ -474,7 +464,7 @@ test_file_info(void **state)
 
 	/* a cut EXR header: the library's reason, the file named */
 	path_in(fx, path, sizeof path, "cut.exr");
-	put_file(path, fx->exr, 100);
+	tu_put_file(path, fx->exr, 100);
 	assert_int_equal(lb_map_file_info(path, &spec, 0, &w, &h, &err), -1);
 	assert_int_equal(err.code, LB_EFORMAT);
 	snprintf(want, sizeof want, "%s: OpenEXR header: ", path);
@@ -483,12 +473,12 @@ test_file_info(void **state)
 
 	/* neither format, empty, missing, a folder */
 	path_in(fx, path, sizeof path, "map.tif");
-	put_file(path, "II*\0 a TIFF, not a map", 22);
+	tu_put_file(path, "II*\0 a TIFF, not a map", 22);
 	assert_int_equal(lb_map_file_info(path, &spec, 0, &w, &h, &err), -1);
 	snprintf(want, sizeof want, "%s: " UNKNOWN_MSG, path);
 	assert_err(&err, LB_EFORMAT, "", want);
 	path_in(fx, path, sizeof path, "empty.png");
-	put_file(path, "", 0);
+	tu_put_file(path, "", 0);
 	assert_int_equal(lb_map_file_info(path, &spec, 0, &w, &h, &err), -1);
 	snprintf(want, sizeof want, "%s: " UNKNOWN_MSG, path);
 	assert_err(&err, LB_EFORMAT, "", want);

@@ -928,36 +928,6 @@ teardown_dir(void **state)
 	return rmdir(tmpdir);
 }
 
-/* The names in tmpdir, sorted, comma-separated. */
-static void
-list_dir(char *out, size_t n)
-{
-	struct dirent **ents;
-	int k = scandir(tmpdir, &ents, NULL, alphasort);
-	size_t used = 0;
-
-	assert_true(k >= 0);
-	out[0] = '\0';
-	for (int i = 0; i < k; i++) {
-		if (ents[i]->d_name[0] != '.' || (strcmp(ents[i]->d_name, ".") &&
-						  strcmp(ents[i]->d_name, ".."))) {
-			int w = snprintf(out + used, n - used, "%s%s",
-					 used ? "," : "", ents[i]->d_name);
-
-			assert_true(w > 0 && (size_t)w < n - used);
-			used += (size_t)w;
-		}
-		free(ents[i]);
-	}
-	free(ents);
-}
-
-static void
-path_in(char *out, size_t n, const char *name)
-{
-	assert_true(snprintf(out, n, "%s/%s", tmpdir, name) < (int)n);
-}
-
 static void
 test_png_files(void **state)
 {
@@ -970,7 +940,7 @@ test_png_files(void **state)
 	(void)state;
 	assert_non_null(r);
 	fill_raster(r, 99);
-	path_in(path, sizeof path, "frame_0000.png");
+	tu_path_in(path, sizeof path, tmpdir, "frame_0000.png");
 	assert_int_equal(lb_png_write_file(path, r, LB_PNG_DEFAULT_LEVEL, &err), 0);
 	img = lb_png_read_file(path, 0, &info, &err);
 	if (img == NULL)
@@ -978,7 +948,7 @@ test_png_files(void **state)
 	check_decoded(r, img);
 	assert_int_equal(info.bit_depth, 16);
 	lb_image_free(img);
-	list_dir(names, sizeof names);
+	tu_list_dir(tmpdir, names, sizeof names);
 	assert_string_equal(names, "frame_0000.png");
 
 	/* Errors name the file. */
@@ -1014,7 +984,7 @@ test_png_file_info(void **state)
 	fill_raster(r, 5);
 	assert_int_equal(lb_png_encode(r, 1, &png, &len, &err), 0);
 	lb_raster_free(r);
-	path_in(path, sizeof path, "f.png");
+	tu_path_in(path, sizeof path, tmpdir, "f.png");
 	assert_int_equal(lb_file_write_atomic(path, png, len, &err), 0);
 	memset(&info, 0, sizeof info);
 	assert_int_equal(lb_png_file_info(path, 0, &info, &err), 0);

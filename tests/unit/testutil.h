@@ -34,6 +34,58 @@
 				 tu_a_, tu_b_, (double)(eps));		\
 	} while (0)
 
+/* Temporary folders of the tests that write files. tu_tmpdir_new makes
+ * /tmp/lb-test-NAME.XXXXXX into buf (0, or -1); tu_rm_rf removes it. */
+static inline int
+tu_tmpdir_new(char *buf, size_t cap, const char *name)
+{
+	int n = snprintf(buf, cap, "/tmp/lb-test-%s.XXXXXX", name);
+
+	return n < 0 || (size_t)n >= cap || mkdtemp(buf) == NULL ? -1 : 0;
+}
+
+/* "DIR/NAME" into out; fails the test when it does not fit. */
+static inline void
+tu_path_in(char *out, size_t n, const char *dir, const char *name)
+{
+	assert_true(snprintf(out, n, "%s/%s", dir, name) < (int)n);
+}
+
+/* Write len bytes of data to path; fails the test when it cannot. */
+static inline void
+tu_put_file(const char *path, const void *data, size_t len)
+{
+	FILE *f = fopen(path, "wb");
+
+	assert_non_null(f);
+	assert_int_equal(fwrite(data, 1, len, f), len);
+	assert_int_equal(fclose(f), 0);
+}
+
+/* The names in dir, dot files too ("." and ".." left out), sorted,
+ * comma-separated into out. */
+static inline void
+tu_list_dir(const char *dir, char *out, size_t n)
+{
+	struct dirent **ents;
+	int k = scandir(dir, &ents, NULL, alphasort);
+	size_t used = 0;
+
+	assert_true(k >= 0);
+	out[0] = '\0';
+	for (int i = 0; i < k; i++) {
+		if (strcmp(ents[i]->d_name, ".") && strcmp(ents[i]->d_name, "..")) {
+			int w = snprintf(out + used, n - used, "%s%s",
+					 used ? "," : "", ents[i]->d_name);
+
+			assert_true(w > 0 && (size_t)w < n - used);
+			used += (size_t)w;
+		}
+		free(ents[i]);
+	}
+	free(ents);
+}
+
 /* The method's headline numbers as the issue states them, independent of
  * the defaults table (which the tests compare against separately). */
 static inline void
