@@ -24,22 +24,18 @@ ptype_name(lb_ptype t)
 	return t == LB_PT_INT ? "int" : t == LB_PT_SEED ? "seed" : "double";
 }
 
-enum MHD_Result
-lbd_api_info(lbd_request *r)
+/* info.defaults: every number of the table, its range narrowed by the
+ * config keys linked to it (max_frames, max_k). */
+static json_t *
+defaults_doc(const lbd_config *c)
 {
-	const lbd_config *c = &lbd_srv(r)->cfg;
-	const lb_param_def *d;
-	json_t *doc, *defs, *ml, *choices, *local;
-	int m;
+	json_t *defs = json_object();
 
-	defs = json_object();
-	for (d = lb_param_defs; defs != NULL && d->key != NULL; d++) {
+	for (const lb_param_def *d = lb_param_defs; defs != NULL && d->key != NULL; d++) {
 		double max = d->max;
 		int lim = lbd_config_param_max(c, d->key);
 		json_t *e;
 
-		/* the daemon's own limits are part of the accepted range: the
-		 * config keys linked to a parameter (max_frames, max_k) */
 		if (lim < INT_MAX && lim < max)
 			max = lim;
 		e = json_pack("{s:o,s:o,s:o,s:s,s:s}", "default", num(d, d->def),
@@ -49,13 +45,21 @@ lbd_api_info(lbd_request *r)
 			json_object_set_new(e, "flag", json_string(d->flag));
 		json_object_set_new(defs, d->key, e);
 	}
-	choices = json_object();
+	return defs;
+}
+
+/* info.choices: every choice of the table; a set's default is its first
+ * value alone. */
+static json_t *
+choices_doc(void)
+{
+	json_t *choices = json_object();
+
 	for (const lb_enum_def *e = lb_enum_defs; choices != NULL && e->key != NULL; e++) {
 		json_t *vals = json_array();
 
 		for (int i = 0; vals != NULL && e->names[i] != NULL; i++)
 			json_array_append_new(vals, json_string(e->names[i]));
-		/* a set's default is its first value alone */
 		json_object_set_new(choices, e->key,
 				    json_pack("{s:o,s:o,s:b,s:s,s:s}", "values", vals,
 					      "default", e->set ?
@@ -64,7 +68,15 @@ lbd_api_info(lbd_request *r)
 					      "set", e->set, "flag", e->flag,
 					      "help", e->help));
 	}
-	local = json_object();
+	return choices;
+}
+
+/* info.local: the fields of a local edit. */
+static json_t *
+local_doc(void)
+{
+	json_t *local = json_object();
+
 	for (const lb_local_def *l = lb_local_defs; local != NULL && l->key != NULL; l++) {
 		json_t *e = json_pack("{s:f,s:f,s:b,s:s}", "min", l->min,
 				      "max", l->max, "open_min", l->open_min,
@@ -74,16 +86,32 @@ lbd_api_info(lbd_request *r)
 			json_object_set_new(e, "default", json_real(l->def));
 		json_object_set_new(local, l->key, e);
 	}
-	ml = json_object();
-	for (m = 0; ml != NULL && lb_enum_find("mode")->names[m] != NULL; m++) {
-		json_t *a = json_array();
-		int l;
+	return local;
+}
 
-		for (l = 0; a != NULL && l < LB_NLAYERS; l++)
+/* info.mode_layers: the layers each mode can make. */
+static json_t *
+mode_layers_doc(void)
+{
+	json_t *ml = json_object();
+
+	for (int m = 0; ml != NULL && lb_enum_find("mode")->names[m] != NULL; m++) {
+		json_t *a = json_array();
+
+		for (int l = 0; a != NULL && l < LB_NLAYERS; l++)
 			if (lb_mode_layers((lb_mode)m) & LB_LAYER_BIT(l))
 				json_array_append_new(a, json_string(lb_layer_name((lb_layer)l)));
 		json_object_set_new(ml, lb_mode_name((lb_mode)m), a);
 	}
+	return ml;
+}
+
+enum MHD_Result
+lbd_api_info(lbd_request *r)
+{
+	const lbd_config *c = &lbd_srv(r)->cfg;
+	json_t *doc;
+
 	doc = json_pack("{s:s,s:{s:I,s:I,s:i,s:i,s:i,s:i,s:i,s:i},s:o,s:o,s:o,s:o,s:[ss],s:b,s:s}",
 			"version", PACKAGE_VERSION,
 			"limits",
@@ -95,10 +123,10 @@ lbd_api_info(lbd_request *r)
 			"max_connections", c->max_connections,
 			"request_timeout", c->request_timeout_s,
 			"job_ttl", c->job_ttl_s,
-			"defaults", defs,
-			"choices", choices,
-			"local", local,
-			"mode_layers", ml,
+			"defaults", defaults_doc(c),
+			"choices", choices_doc(),
+			"local", local_doc(),
+			"mode_layers", mode_layers_doc(),
 			"input_types", "image/png", "image/x-exr",
 			"auth", lbd_srv(r)->tokens != NULL,
 			"backend", c->backend == LBD_BACKEND_SLURM ? "slurm" : "local");
