@@ -471,8 +471,11 @@ test_render_matches_direct(void **state)
 
 	expect_reference(fx, id, doc);
 
-	/* the events, read in small pieces: numbered from 1, in order */
-	while (!ended) {
+	/* the events, read in small pieces: numbered from 1, in order. The
+	 * status reads succeeded a moment before the done event is queued
+	 * (a client is woken for it), so an empty read waits a little: 10 s
+	 * at most, a hang detector */
+	for (int idle = 0; !ended; ) {
 		char piece[200];
 		size_t n = lbd_api_events_text(fx->s, sub, &last, piece, sizeof piece,
 					    &ended);
@@ -482,7 +485,10 @@ test_render_matches_direct(void **state)
 		memcpy(all + used, piece, n);
 		used += n;
 		all[used] = '\0';
-		assert_true(n > 0 || ended);
+		if (n == 0 && !ended) {
+			assert_true(++idle < 1000);
+			usleep(10000);
+		}
 	}
 	parse_events(all, 1, names, sizeof names, &nframes, &done);
 	assert_int_equal(nframes, 4);
