@@ -107,7 +107,8 @@ group_title(const lb_cli_flag *g)
 static const lb_cli_flag *
 choice_group(const lb_enum_def *d)
 {
-	if (strncmp(d->key, "guide.", 6) == 0)
+	if (strncmp(d->key, "guide.", 6) == 0 ||
+	    strncmp(d->key, "exemplar_guide.", 15) == 0)
 		return lb_cli_inputs_flags;
 	if (strncmp(d->key, "output.", 7) == 0 || strcmp(d->key, "layers") == 0)
 		return lb_cli_output_flags;

@@ -82,44 +82,81 @@ lb_cli_apply_refs(char ***list, int *n_out, int *from_flags,
 	return rc;
 }
 
-/* --camera FILE.json: exactly what guide.camera holds, checked by the job
- * parser. */
-int
-lb_cli_apply_camera(lb_spec *spec, const char *path)
+/* The matrix or matrices of FILE.json (--`flag`) parsed by the job parser
+ * as the document {"exemplar_normals": "-", SECTION: {"camera": ...}}
+ * (exemplar_normals only for exemplar_guide, which needs it) into *tmp. */
+static int
+read_camera(const char *flag, const char *section, const char *path,
+	    lb_spec *tmp)
 {
 	unsigned char *text = NULL;
 	size_t len = 0;
 	json_t *cam, *doc;
-	lb_spec tmp;
 	lb_error err;
 	json_error_t jerr;
 	int rc;
 
 	lb_error_clear(&err);
 	if (lb_file_read(path, LB_JOB_MAX_BYTES, &text, &len, &err) < 0) {
-		lb_cli_err("--camera: %s", err.msg);
+		lb_cli_err("--%s: %s", flag, err.msg);
 		return LB_EXIT_USAGE;
 	}
 	cam = json_loadb((const char *)text, len, 0, &jerr);
 	free(text);
 	if (cam == NULL) {
-		lb_cli_err("--camera: %s: not valid JSON: line %d: %s", path,
+		lb_cli_err("--%s: %s: not valid JSON: line %d: %s", flag, path,
 			   jerr.line, jerr.text);
 		return LB_EXIT_USAGE;
 	}
-	doc = json_pack("{s:{s:o}}", "guide", "camera", cam);
-	rc = doc != NULL ? lb_job_from_json(doc, &tmp, 0, NULL, NULL, &err) : -1;
+	if (strcmp(section, "guide") == 0)
+		doc = json_pack("{s:{s:o}}", section, "camera", cam);
+	else
+		doc = json_pack("{s:s,s:{s:o}}", "exemplar_normals", "-",
+				section, "camera", cam);
+	rc = doc != NULL ? lb_job_from_json(doc, tmp, 0, NULL, NULL, &err) : -1;
 	json_decref(doc);
 	if (rc < 0) {
-		lb_cli_err("--camera: %s: %s", path,
+		lb_cli_err("--%s: %s: %s", flag, path,
 			   doc != NULL ? err.msg : "out of memory");
 		return LB_EXIT_USAGE;
 	}
+	return LB_CLI_CONTINUE;
+}
+
+/* --camera FILE.json: exactly what guide.camera holds, checked by the job
+ * parser. */
+int
+lb_cli_apply_camera(lb_spec *spec, const char *path)
+{
+	lb_spec tmp;
+	int rc = read_camera("camera", "guide", path, &tmp);
+
+	if (rc != LB_CLI_CONTINUE)
+		return rc;
 	free(spec->camera);
 	spec->camera = tmp.camera;
 	spec->n_camera = tmp.n_camera;
 	tmp.camera = NULL;
 	tmp.n_camera = 0;
+	lb_spec_free(&tmp);
+	return LB_CLI_CONTINUE;
+}
+
+/* --exemplar-camera FILE.json: exactly what exemplar_guide.camera holds
+ * (one matrix). */
+int
+lb_cli_apply_exemplar_camera(lb_spec *spec, const char *path)
+{
+	lb_spec tmp;
+	int rc = read_camera("exemplar-camera", "exemplar_guide", path, &tmp);
+
+	if (rc != LB_CLI_CONTINUE)
+		return rc;
+	free(spec->ex_camera);
+	spec->ex_camera = tmp.ex_camera;
+	spec->n_ex_camera = tmp.n_ex_camera;
+	tmp.ex_camera = NULL;
+	tmp.n_ex_camera = 0;
 	lb_spec_free(&tmp);
 	return LB_CLI_CONTINUE;
 }

@@ -22,6 +22,10 @@ int lb_cli_apply_refs(char ***list, int *n_out, int *from_flags,
  * parser. */
 int lb_cli_apply_camera(lb_spec *spec, const char *path);
 
+/* --exemplar-camera FILE.json: exactly what exemplar_guide.camera holds
+ * (one matrix), checked by the job parser. */
+int lb_cli_apply_exemplar_camera(lb_spec *spec, const char *path);
+
 /* --theta / --phi (`axis`) "A:B" or "A": lighting.AXIS[0] and [1]; they
  * replace the job's keyframes. */
 int lb_cli_apply_angles(lb_spec *spec, const char *axis, const char *arg);

@@ -45,6 +45,12 @@ const lb_cli_flag lb_cli_inputs_flags[] = {
 	  "the camera-to-world 4x4 matrix (nested rows, as Blender's matrix_world), or a list of them, one per map, for --space world [guide.camera]" },
 	{ "position", required_argument, LB_OPT_POSITION, "FILE",
 	  "position pass (EXR or 16-bit PNG), one per map: repeat, or a printf pattern [guide.position]" },
+	{ "exemplar-normals", required_argument, LB_OPT_EX_NORMALS, "FILE",
+	  "the exemplar's own normal map (PNG or OpenEXR, the exemplar's size), for an exemplar painted on another shape than the sphere, such as a render of the character; its conventions are the --exemplar-* flags' [exemplar_normals]" },
+	{ "exemplar-exr-layer", required_argument, LB_OPT_EX_EXR_LAYER, "NAME",
+	  "the EXR layer of the exemplar's normals (default: as --exr-layer's) [exemplar_guide.layer]" },
+	{ "exemplar-camera", required_argument, LB_OPT_EX_CAMERA, "FILE.json",
+	  "the camera-to-world 4x4 matrix of the exemplar's normal map, for --exemplar-space world [exemplar_guide.camera]" },
 	{ NULL, 0, 0, NULL, NULL }
 };
 
@@ -231,6 +237,24 @@ apply_flag(lb_cli_render_args *a, apply_state *st, const flag_rec *r)
 		return LB_CLI_CONTINUE;
 	case LB_OPT_CAMERA:
 		return lb_cli_apply_camera(spec, r->arg);
+	case LB_OPT_EX_NORMALS:
+		free(spec->exemplar_normals);
+		spec->exemplar_normals = strdup(r->arg);
+		if (spec->exemplar_normals == NULL) {
+			lb_cli_err("out of memory");
+			return LB_EXIT_FAIL;
+		}
+		return LB_CLI_CONTINUE;
+	case LB_OPT_EX_EXR_LAYER:
+		if (strlen(r->arg) >= sizeof spec->ex_layer) {
+			lb_cli_err("--exemplar-exr-layer: at most %zu bytes",
+				   sizeof spec->ex_layer - 1);
+			return LB_EXIT_USAGE;
+		}
+		snprintf(spec->ex_layer, sizeof spec->ex_layer, "%s", r->arg);
+		return LB_CLI_CONTINUE;
+	case LB_OPT_EX_CAMERA:
+		return lb_cli_apply_exemplar_camera(spec, r->arg);
 	case LB_OPT_POSITION:
 		return lb_cli_apply_refs(&spec->position, &spec->n_position,
 				  &st->position_from_flags, "position", r->arg);

@@ -101,6 +101,16 @@ const lb_enum_def lb_enum_defs[] = {
 	  "samples as packed n*0.5+0.5 or signed n; auto: float EXR signed, PNG packed" },
 	{ "guide.alpha", "map-alpha", alpha_names, OFF(map_alpha), 0, 0,
 	  "the maps' colour against their alpha: straight, or premultiplied (times alpha, divided again); auto: told from the antialiased fringe" },
+	{ "exemplar_guide.space", "exemplar-space", space_names, OFF(ex_space), 0, 1,
+	  "space of the exemplar's normal map (exemplar_normals): view, or world (needs exemplar_guide.camera)" },
+	{ "exemplar_guide.y", "exemplar-normal-y", y_names, OFF(ex_flip_y), 0, 1,
+	  "direction of +y in the exemplar's normal map: up (OpenGL) or down (DirectX)" },
+	{ "exemplar_guide.z", "exemplar-normal-z", z_names, OFF(ex_flip_z), 0, 1,
+	  "direction of +z in the exemplar's normal map: toward the viewer or away" },
+	{ "exemplar_guide.encoding", "exemplar-encoding", encoding_names, OFF(ex_encoding), 0, 1,
+	  "the exemplar's normal map's samples as packed n*0.5+0.5 or signed n; auto: float EXR signed, PNG packed" },
+	{ "exemplar_guide.alpha", "exemplar-map-alpha", alpha_names, OFF(ex_map_alpha), 0, 1,
+	  "the exemplar's normal map's colour against its alpha: straight, or premultiplied; auto: told from the antialiased fringe" },
 	{ "guide.projection", "projection", projection_names, OFF(projection), 0, 0,
 	  "orthographic (the paper's L(n) from n.xy) or perspective (each pixel's view basis, needs guide.fov)" },
 	{ "mode", "mode", mode_names, OFF(mode), 0, 1,
@@ -349,6 +359,8 @@ lb_spec_free(lb_spec *spec)
 	for (int i = 0; i < spec->n_position; i++)
 		free(spec->position[i]);
 	free(spec->position);
+	free(spec->exemplar_normals);
+	free(spec->ex_camera);
 	lb_spec_init(spec);
 }
 
@@ -372,6 +384,19 @@ lb_mode_layers(lb_mode m)
 		return common;
 	}
 	return common;
+}
+
+/* Whether anything of exemplar_guide differs from its defaults. */
+static int
+exemplar_guide_given(const lb_spec *spec)
+{
+	if (spec->ex_layer[0] != '\0' || spec->n_ex_camera > 0)
+		return 1;
+	for (const lb_enum_def *d = lb_enum_defs; d->key != NULL; d++)
+		if (strncmp(d->key, "exemplar_guide.", 15) == 0 &&
+		    lb_enum_value(spec, d) != 0)
+			return 1;
+	return 0;
 }
 
 int
@@ -424,6 +449,15 @@ lb_spec_check(const lb_spec *spec, lb_error *err)
 	if (spec->space == LB_SPACE_VIEW && spec->n_camera > 0)
 		return lb_error_set(err, LB_EINVAL, "guide.camera",
 				    "guide.camera: given with guide.space view, where it is not used (set guide.space to world, or leave the camera out)");
+	if (spec->exemplar_normals == NULL && exemplar_guide_given(spec))
+		return lb_error_set(err, LB_EINVAL, "exemplar_guide",
+				    "exemplar_guide: only with exemplar_normals (the exemplar's own normal map, which it describes)");
+	if (spec->ex_space == LB_SPACE_WORLD && spec->n_ex_camera == 0)
+		return lb_error_set(err, LB_EINVAL, "exemplar_guide.camera",
+				    "exemplar_guide.camera: a world-space exemplar normal map needs its camera's 4x4 camera-to-world matrix");
+	if (spec->ex_space == LB_SPACE_VIEW && spec->n_ex_camera > 0)
+		return lb_error_set(err, LB_EINVAL, "exemplar_guide.camera",
+				    "exemplar_guide.camera: given with exemplar_guide.space view, where it is not used (set exemplar_guide.space to world, or leave the camera out)");
 	if (spec->projection == LB_PROJECTION_PERSPECTIVE && !(spec->fov > 0))
 		return lb_error_set(err, LB_EINVAL, "guide.fov",
 				    "guide.fov: perspective needs the horizontal field of view: degrees above 0, at most 179");

@@ -98,7 +98,8 @@ extern const lb_local_def lb_local_defs[];
 #define LB_EXR_LAYER_MAX 128
 
 /* A validated job. Strings and arrays are heap-owned by the spec and freed
- * by lb_spec_free. `exemplar` and `normals` are what the job document said:
+ * by lb_spec_free. `exemplar`, `normals` and `exemplar_normals` are what the
+ * job document said:
  * file paths for the CLI (already resolved), asset ids for the daemon. */
 typedef struct lb_spec {
 	char name[LB_NAME_MAX];
@@ -120,6 +121,20 @@ typedef struct lb_spec {
 	char layer[LB_EXR_LAYER_MAX];	/* EXR layer prefix, "" = auto */
 	char **position;	/* guide.position: like normals, or NULL */
 	int n_position;
+
+	/* exemplar_normals: the exemplar's own normal map (a path or asset
+	 * id, like exemplar), NULL = the painted lit sphere; exemplar_guide:
+	 * how that map encodes its normals, the guide's meanings and values
+	 * (lb_enum_defs' exemplar_guide.*; no projection: orthographic) */
+	char *exemplar_normals;
+	int ex_space;		/* lb_space */
+	int ex_flip_y;		/* exemplar_guide.y "down" */
+	int ex_flip_z;		/* exemplar_guide.z "away" */
+	int ex_encoding;	/* lb_encoding */
+	int ex_map_alpha;	/* lb_alpha */
+	char ex_layer[LB_EXR_LAYER_MAX];	/* EXR layer prefix, "" = auto */
+	double (*ex_camera)[16];	/* camera-to-world, row-major */
+	int n_ex_camera;	/* 0 or 1 */
 
 	int mode;		/* lb_mode */
 	int frames;

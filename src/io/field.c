@@ -13,6 +13,9 @@ typedef struct list_field {
 
 static const list_field list_fields[] = {
 	{ LB_FIELD_ID(exemplar), "exemplar" },
+	{ LB_FIELD_ID(exemplar_normals), "exemplar_normals" },
+	{ LB_FIELD_ID(ex_camera), "exemplar_guide.camera" },
+	{ LB_FIELD_ID(ex_layer), "exemplar_guide.layer" },
 	{ LB_FIELD_ID(normals), "normals" },
 	{ LB_FIELD_ID(position), "guide.position" },
 	{ LB_FIELD_ID(camera), "guide.camera" },

@@ -65,7 +65,8 @@ parse_doc(const json_t *doc, lb_spec *spec, int require_inputs,
 {
 	/* and the tables' entries at the top level (frames, mode, layers) */
 	static const char *const fields[] = {
-		"name", "exemplar", "normals", "flip_y", "guide",
+		"name", "exemplar", "exemplar_normals", "exemplar_guide",
+		"normals", "flip_y", "guide",
 		"shot", "lighting", "params", "edits", "output", NULL
 	};
 	const json_t *v;
@@ -80,6 +81,10 @@ parse_doc(const json_t *doc, lb_spec *spec, int require_inputs,
 		return -1;
 	if ((v = json_object_get(doc, "exemplar")) != NULL &&
 	    lb_job_ref(v, "exemplar", resolve, ctx, &spec->exemplar, err) != 0)
+		return -1;
+	if ((v = json_object_get(doc, "exemplar_normals")) != NULL &&
+	    lb_job_ref(v, "exemplar_normals", resolve, ctx,
+		       &spec->exemplar_normals, err) != 0)
 		return -1;
 	if ((v = json_object_get(doc, "normals")) != NULL &&
 	    lb_job_refs(v, "normals", resolve, ctx, &spec->normals,
@@ -99,6 +104,7 @@ parse_doc(const json_t *doc, lb_spec *spec, int require_inputs,
 		spec->flip_y = json_is_true(v);
 	}
 	if (lb_job_guide(doc, spec, resolve, ctx, err) != 0 ||
+	    lb_job_exemplar_guide(doc, spec, err) != 0 ||
 	    lb_job_choices(doc, "", spec, err) != 0 ||
 	    parse_section(doc, "shot", spec, err) != 0 ||
 	    lb_job_lighting(doc, spec, frames_given || spec->n_normals > 1,

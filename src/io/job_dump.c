@@ -203,6 +203,20 @@ put_guide(json_t *doc, const lb_spec *spec, int *bad)
 		put_refs(o, "position", spec->position, spec->n_position, bad);
 }
 
+/* exemplar_guide, written only for a job with exemplar_normals, so that
+ * the documents of every other job stay as they were. */
+static void
+put_exemplar_guide(json_t *doc, const lb_spec *spec, int *bad)
+{
+	json_t *o = child(doc, "exemplar_guide", json_object(), bad);
+
+	put_choices(o, "exemplar_guide", CHOICES_ALL, spec, bad);
+	put_numbers(o, "exemplar_guide", spec, bad);
+	put(o, "layer", json_string(spec->ex_layer), bad);
+	if (spec->n_ex_camera > 0)
+		put(o, "camera", matrix(spec->ex_camera[0]), bad);
+}
+
 json_t *
 lb_job_to_json(const lb_spec *spec)
 {
@@ -212,9 +226,14 @@ lb_job_to_json(const lb_spec *spec)
 	put(doc, "name", json_string(spec->name), &bad);
 	if (spec->exemplar != NULL)
 		put(doc, "exemplar", json_string(spec->exemplar), &bad);
+	if (spec->exemplar_normals != NULL)
+		put(doc, "exemplar_normals", json_string(spec->exemplar_normals),
+		    &bad);
 	if (spec->n_normals > 0)
 		put_refs(doc, "normals", spec->normals, spec->n_normals, &bad);
 	put_guide(doc, spec, &bad);
+	if (spec->exemplar_normals != NULL)
+		put_exemplar_guide(doc, spec, &bad);
 	put_choices(doc, "", CHOICES_ONE, spec, &bad);	/* mode */
 	put_numbers(doc, "", spec, &bad);
 	o = child(doc, "shot", json_object(), &bad);

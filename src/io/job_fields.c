@@ -118,6 +118,7 @@ lb_job_check_fields(const json_t *obj, const char *prefix,
 	json_object_foreach((json_t *)obj, key, v) {
 		char path[LB_JOB_PATH_LEN];
 		const lb_param_def *d;
+		const lb_enum_def *e;
 
 		if (in_list(names, key))
 			continue;
@@ -125,8 +126,10 @@ lb_job_check_fields(const json_t *obj, const char *prefix,
 		d = def_by_key(path);
 		if (d != NULL && lb_param_leaf(d, prefix) != NULL)
 			continue;	/* a number of the table, e.g. params.k */
-		if (enum_by_key(path) != NULL)
-			continue;	/* a choice of the table, e.g. guide.y */
+		e = enum_by_key(path);
+		if (e != NULL && lb_enum_leaf(e, prefix) != NULL)
+			continue;	/* a choice of the table, e.g. guide.y
+					 * (and not a key "guide.y" at the top) */
 		return lb_error_set(err, LB_EINVAL, path, "%s: unknown field",
 				    path);
 	}

@@ -1,6 +1,7 @@
 /* The job's guide object: how the maps encode their normals (the
  * table's guide.* choices and guide.fov), the EXR layer, the camera and
- * the position passes. */
+ * the position passes; and exemplar_guide, the same for the exemplar's
+ * own normal map (exemplar_normals). */
 #include "job_int.h"
 
 #include <math.h>
@@ -64,24 +65,25 @@ parse_camera(const json_t *v, lb_spec *spec, lb_error *err)
 	return 0;
 }
 
-/* guide.layer: an EXR layer prefix, "" for auto. */
+/* guide.layer, exemplar_guide.layer (`path`): an EXR layer prefix, ""
+ * for auto, into out[LB_EXR_LAYER_MAX]. */
 static int
-parse_layer_name(const json_t *v, lb_spec *spec, lb_error *err)
+parse_layer_name(const json_t *v, const char *path, char *out, lb_error *err)
 {
 	const char *s = json_string_value(v);
 	size_t n = json_string_length(v);
 
-	if (s == NULL || strlen(s) != n || n >= sizeof spec->layer)
+	if (s == NULL || strlen(s) != n || n >= LB_EXR_LAYER_MAX)
 		goto bad;
 	for (size_t i = 0; i < n; i++)
 		if ((unsigned char)s[i] < 0x20 || s[i] == 0x7f)
 			goto bad;
-	memcpy(spec->layer, s, n + 1);
+	memcpy(out, s, n + 1);
 	return 0;
 bad:
-	return lb_error_set(err, LB_EINVAL, "guide.layer",
-			    "guide.layer: must be an EXR layer name of at most %zu printable characters",
-			    sizeof spec->layer - 1);
+	return lb_error_set(err, LB_EINVAL, path,
+			    "%s: must be an EXR layer name of at most %d printable characters",
+			    path, LB_EXR_LAYER_MAX - 1);
 }
 
 int
@@ -107,7 +109,7 @@ lb_job_guide(const json_t *doc, lb_spec *spec, lb_job_resolve_fn resolve,
 				    spec->flip_y ? "down" : "up",
 				    flip_y ? "true" : "false");
 	if ((v = json_object_get(o, "layer")) != NULL &&
-	    parse_layer_name(v, spec, err) != 0)
+	    parse_layer_name(v, "guide.layer", spec->layer, err) != 0)
 		return -1;
 	if ((v = json_object_get(o, "camera")) != NULL &&
 	    parse_camera(v, spec, err) != 0)
@@ -116,5 +118,39 @@ lb_job_guide(const json_t *doc, lb_spec *spec, lb_job_resolve_fn resolve,
 	    lb_job_refs(v, "guide.position", resolve, ctx, &spec->position,
 			&spec->n_position, err) != 0)
 		return -1;
+	return 0;
+}
+
+int
+lb_job_exemplar_guide(const json_t *doc, lb_spec *spec, lb_error *err)
+{
+	static const char *const fields[] = { "camera", "layer", NULL };
+	const json_t *o, *v;
+
+	if (lb_job_object(doc, "exemplar_guide", "exemplar_guide", &o, err) != 0)
+		return -1;
+	if (o == NULL)
+		return 0;
+	if (json_object_get(doc, "exemplar_normals") == NULL)
+		return lb_error_set(err, LB_EINVAL, "exemplar_guide",
+				    "exemplar_guide: only with exemplar_normals (the exemplar's own normal map, which it describes)");
+	if (lb_job_check_fields(o, "exemplar_guide", fields, err) != 0 ||
+	    lb_job_numbers(o, "exemplar_guide", spec, err) != 0 ||
+	    lb_job_choices(o, "exemplar_guide", spec, err) != 0)
+		return -1;
+	if ((v = json_object_get(o, "layer")) != NULL &&
+	    parse_layer_name(v, "exemplar_guide.layer", spec->ex_layer,
+			     err) != 0)
+		return -1;
+	if ((v = json_object_get(o, "camera")) != NULL) {
+		/* the exemplar is one picture: one matrix */
+		spec->ex_camera = calloc(1, sizeof *spec->ex_camera);
+		if (spec->ex_camera == NULL)
+			return lb_error_nomem(err, "exemplar_guide.camera");
+		if (parse_matrix(v, "exemplar_guide.camera", spec->ex_camera[0],
+				 err) != 0)
+			return -1;
+		spec->n_ex_camera = 1;
+	}
 	return 0;
 }

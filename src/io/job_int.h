@@ -69,6 +69,9 @@ int lb_job_refs(const json_t *v, const char *field, lb_job_resolve_fn resolve,
  * range). */
 int lb_job_guide(const json_t *doc, lb_spec *spec, lb_job_resolve_fn resolve,
 		 void *ctx, lb_error *err);
+/* exemplar_guide: its choices, layer and one camera matrix; refused
+ * when the document has no exemplar_normals. */
+int lb_job_exemplar_guide(const json_t *doc, lb_spec *spec, lb_error *err);
 int lb_job_lighting(const json_t *doc, lb_spec *spec, int frames_known,
 		    lb_error *err);
 int lb_job_edits(const json_t *doc, lb_spec *spec, lb_error *err);

@@ -174,6 +174,104 @@ lb_map_read_guide(const char *path, uint64_t max_pixels, const lb_spec *spec,
 	return g;
 }
 
+/* The spec that reads the exemplar's normal map: the job's, its guide
+ * conventions replaced by exemplar_guide's (orthographic: the exemplar
+ * is a picture, not a view with a field of view). A shallow copy: it
+ * owns nothing and is not freed. */
+static void
+exemplar_view(const lb_spec *spec, lb_spec *ex)
+{
+	*ex = *spec;
+	ex->space = spec->ex_space;
+	ex->flip_y = spec->ex_flip_y;
+	ex->flip_z = spec->ex_flip_z;
+	ex->encoding = spec->ex_encoding;
+	ex->map_alpha = spec->ex_map_alpha;
+	ex->projection = LB_PROJECTION_ORTHOGRAPHIC;
+	ex->fov = 0;
+	ex->camera = spec->ex_camera;
+	ex->n_camera = spec->n_ex_camera;
+	memcpy(ex->layer, spec->ex_layer, sizeof ex->layer);
+}
+
+/* An error of the decode, about the exemplar's normal map: field
+ * exemplar_normals, "exemplar_normals: " + the message (`path`, when not
+ * NULL, named first), the guide keys it names as exemplar_guide's. */
+static void
+exemplar_error(lb_error *err, const char *path)
+{
+	char msg[LB_ERROR_MSG_MAX];
+	size_t used = 0;
+	const char *s;
+
+	if (err == NULL)
+		return;
+	msg[0] = '\0';
+	for (s = err->msg; *s != '\0' && used + 1 < sizeof msg; ) {
+		const char *hit = strstr(s, "guide.");
+		size_t n = hit != NULL ? (size_t)(hit - s) : strlen(s);
+		int r;
+
+		/* "guide.layer" -> "exemplar_guide.layer", but not twice */
+		if (hit != NULL && (hit == err->msg || hit[-1] != '_'))
+			r = snprintf(msg + used, sizeof msg - used, "%.*sexemplar_guide.",
+				     (int)n, s);
+		else if (hit != NULL)
+			r = snprintf(msg + used, sizeof msg - used, "%.*sguide.",
+				     (int)n, s);
+		else
+			r = snprintf(msg + used, sizeof msg - used, "%s", s);
+		if (r < 0)
+			break;
+		used += (size_t)r < sizeof msg - used ? (size_t)r :
+			sizeof msg - used - 1;
+		s = hit != NULL ? hit + 6 : s + n;
+	}
+	if (path != NULL)
+		lb_error_set(err, err->code, "exemplar_normals",
+			     "exemplar_normals: %s: %s", path, msg);
+	else
+		lb_error_set(err, err->code, "exemplar_normals",
+			     "exemplar_normals: %s", msg);
+	err->field_id = LB_FIELD_ID(exemplar_normals);
+}
+
+lb_guide *
+lb_map_decode_exemplar_guide(const void *buf, size_t len, uint64_t max_pixels,
+			     const lb_spec *spec, lb_error *err)
+{
+	lb_spec ex;
+	lb_guide *g;
+
+	exemplar_view(spec, &ex);
+	g = lb_map_decode_guide(buf, len, max_pixels, &ex, 0, err);
+	if (g == NULL)
+		exemplar_error(err, NULL);
+	return g;
+}
+
+lb_guide *
+lb_map_read_exemplar_guide(const char *path, uint64_t max_pixels,
+			   const lb_spec *spec, lb_error *err)
+{
+	unsigned char *buf;
+	size_t len;
+	lb_spec ex;
+	lb_guide *g;
+
+	if (lb_file_read(path, FILE_MAX, &buf, &len, err) < 0) {
+		/* lb_file_read named the path */
+		exemplar_error(err, NULL);
+		return NULL;
+	}
+	exemplar_view(spec, &ex);
+	g = lb_map_decode_guide(buf, len, max_pixels, &ex, 0, err);
+	free(buf);
+	if (g == NULL)
+		exemplar_error(err, path);
+	return g;
+}
+
 lb_image *
 lb_map_decode_position(const void *buf, size_t len, uint64_t max_pixels,
 		       lb_error *err)

@@ -53,6 +53,22 @@ lb_guide *lb_map_decode_guide(const void *buf, size_t len, uint64_t max_pixels,
 lb_guide *lb_map_read_guide(const char *path, uint64_t max_pixels,
 			    const lb_spec *spec, int map, lb_error *err);
 
+/* The exemplar's own normal map (spec->exemplar_normals) from memory,
+ * decoded as lb_map_decode_guide decodes a map but by the conventions of
+ * exemplar_guide (ex_space, ex_flip_y, ex_flip_z, ex_encoding,
+ * ex_map_alpha, ex_layer, ex_camera; orthographic). NULL with `err`,
+ * whose field is exemplar_normals and whose message starts with
+ * "exemplar_normals: " (the guide keys it names are exemplar_guide's);
+ * free with lb_guide_free. */
+lb_guide *lb_map_decode_exemplar_guide(const void *buf, size_t len,
+				       uint64_t max_pixels,
+				       const lb_spec *spec, lb_error *err);
+
+/* lb_map_decode_exemplar_guide of a file; the error names the field,
+ * then the path ("exemplar_normals: PATH: ..."). */
+lb_guide *lb_map_read_exemplar_guide(const char *path, uint64_t max_pixels,
+				     const lb_spec *spec, lb_error *err);
+
 /* A position pass from memory: its three channels as floats (EXR: the
  * layer *.Position, Position or P, else R, G, B; PNG: the samples in
  * [0, 1]), plus coverage as a fourth when it has alpha. NULL with `err`;

@@ -43,6 +43,8 @@ static void
 assert_empty_spec(const lb_spec *s)
 {
 	assert_null(s->exemplar);
+	assert_null(s->exemplar_normals);
+	assert_null(s->ex_camera);
 	assert_null(s->normals);
 	assert_int_equal(s->n_normals, 0);
 	assert_null(s->keyframes);
@@ -725,6 +727,20 @@ assert_spec_equal(const lb_spec *a, const lb_spec *b)
 		assert_ptr_equal(a->exemplar, b->exemplar);
 	else
 		assert_string_equal(a->exemplar, b->exemplar);
+	if (a->exemplar_normals == NULL || b->exemplar_normals == NULL)
+		assert_ptr_equal(a->exemplar_normals, b->exemplar_normals);
+	else
+		assert_string_equal(a->exemplar_normals, b->exemplar_normals);
+	assert_int_equal(a->ex_space, b->ex_space);
+	assert_int_equal(a->ex_flip_y, b->ex_flip_y);
+	assert_int_equal(a->ex_flip_z, b->ex_flip_z);
+	assert_int_equal(a->ex_encoding, b->ex_encoding);
+	assert_int_equal(a->ex_map_alpha, b->ex_map_alpha);
+	assert_string_equal(a->ex_layer, b->ex_layer);
+	assert_int_equal(a->n_ex_camera, b->n_ex_camera);
+	for (int i = 0; i < a->n_ex_camera; i++)
+		assert_memory_equal(a->ex_camera[i], b->ex_camera[i],
+				    sizeof a->ex_camera[i]);
 	assert_int_equal(a->n_normals, b->n_normals);
 	for (int i = 0; i < a->n_normals; i++)
 		assert_string_equal(a->normals[i], b->normals[i]);
@@ -894,6 +910,141 @@ test_guide(void **state)
 	expect_error("{" INPUTS ", 'guide': []}", "guide", "guide: must be an object");
 }
 
+/* exemplar_normals and exemplar_guide: every key, the errors, the round
+ * trip, and the dump that leaves them out when there is no such map. */
+static void
+test_exemplar_guide(void **state)
+{
+	calls c = { 0 };
+	lb_spec s;
+	lb_error err;
+	json_t *doc, *o;
+
+	(void)state;
+	assert_int_equal(parse("{" INPUTS ", 'exemplar_normals': 'paint_n.exr',"
+			       "  'exemplar_guide': { 'space': 'world', 'y': 'down',"
+			       "    'z': 'away', 'encoding': 'signed', 'alpha': 'premultiplied',"
+			       "    'layer': 'ViewLayer.Normal',"
+			       "    'camera': [[0,-1,0,0],[1,0,0,0],[0,0,1,5],[0,0,0,1]] } }",
+			       &s, &err), 0);
+	assert_string_equal(s.exemplar_normals, "paint_n.exr");
+	assert_int_equal(s.ex_space, LB_SPACE_WORLD);
+	assert_int_equal(s.ex_flip_y, 1);
+	assert_int_equal(s.ex_flip_z, 1);
+	assert_int_equal(s.ex_encoding, LB_ENCODING_SIGNED);
+	assert_int_equal(s.ex_map_alpha, LB_ALPHA_PREMULTIPLIED);
+	assert_string_equal(s.ex_layer, "ViewLayer.Normal");
+	assert_int_equal(s.n_ex_camera, 1);
+	assert_true(s.ex_camera[0][1] == -1 && s.ex_camera[0][11] == 5);
+	/* the frames' guide is untouched */
+	assert_int_equal(s.space, LB_SPACE_VIEW);
+	assert_int_equal(s.flip_y, 0);
+	assert_int_equal(s.encoding, LB_ENCODING_AUTO);
+	assert_string_equal(s.layer, "");
+	assert_int_equal(s.n_camera, 0);
+	round_trip(&s, 1);
+	doc = lb_job_to_json(&s);
+	o = json_object_get(doc, "exemplar_guide");
+	assert_non_null(o);
+	assert_string_equal(json_string_value(json_object_get(o, "space")), "world");
+	assert_string_equal(json_string_value(json_object_get(o, "alpha")),
+			    "premultiplied");
+	assert_null(json_object_get(o, "projection"));
+	assert_int_equal(json_array_size(json_object_get(o, "camera")), 4);
+	json_decref(doc);
+	lb_spec_free(&s);
+
+	/* exemplar_normals alone: the guide's defaults, written out */
+	assert_int_equal(parse("{" INPUTS ", 'exemplar_normals': 'en.png'}", &s,
+			       &err), 0);
+	round_trip(&s, 1);
+	doc = lb_job_to_json(&s);
+	assert_string_equal(json_string_value(json_object_get(doc,
+			    "exemplar_normals")), "en.png");
+	o = json_object_get(doc, "exemplar_guide");
+	assert_string_equal(json_string_value(json_object_get(o, "y")), "up");
+	assert_string_equal(json_string_value(json_object_get(o, "layer")), "");
+	assert_null(json_object_get(o, "camera"));
+	json_decref(doc);
+	lb_spec_free(&s);
+
+	/* without it, neither key is written: every other job's dump stays */
+	assert_int_equal(parse("{" INPUTS "}", &s, &err), 0);
+	doc = lb_job_to_json(&s);
+	assert_null(json_object_get(doc, "exemplar_normals"));
+	assert_null(json_object_get(doc, "exemplar_guide"));
+	json_decref(doc);
+	lb_spec_free(&s);
+
+	/* the resolver sees it as the field exemplar_normals */
+	assert_int_equal(parse_with("{" INPUTS ", 'exemplar_normals': 'en.png'}",
+				    &s, 1, record_resolver, &c, &err), 0);
+	assert_int_equal(c.n, 3);
+	assert_string_equal(c.field[1], "exemplar_normals");
+	assert_string_equal(s.exemplar_normals, "/jobs/en.png");
+	lb_spec_free(&s);
+	memset(&c, 0, sizeof c);
+	c.fail_on = "exemplar_normals";
+	assert_int_equal(parse_with("{" INPUTS ", 'exemplar_normals': 'zz'}", &s, 1,
+				    record_resolver, &c, &err), -1);
+	assert_string_equal(err.msg, "exemplar_normals: no asset with id 'zz'");
+	assert_empty_spec(&s);
+
+	expect_error("{" INPUTS ", 'exemplar_guide': {'y': 'down'}}", "exemplar_guide",
+		     "exemplar_guide: only with exemplar_normals (the exemplar's own normal map, which it describes)");
+	expect_error("{" INPUTS ", 'exemplar_guide': {}}", "exemplar_guide",
+		     "exemplar_guide: only with exemplar_normals (the exemplar's own normal map, which it describes)");
+	expect_error_req("{ 'exemplar_guide': {'space': 'view'} }", 0, "exemplar_guide",
+			 "exemplar_guide: only with exemplar_normals (the exemplar's own normal map, which it describes)");
+	expect_error("{" INPUTS ", 'exemplar_normals': '', 'exemplar_guide': {}}",
+		     "exemplar_normals",
+		     "exemplar_normals: must be a non-empty string (a file path or asset id)");
+	expect_error("{" INPUTS ", 'exemplar_normals': ['a.png']}", "exemplar_normals",
+		     "exemplar_normals: must be a non-empty string (a file path or asset id)");
+	expect_error("{" INPUTS ", 'exemplar_normals': 'e', 'exemplar_guide': 'view'}",
+		     "exemplar_guide", "exemplar_guide: must be an object");
+	expect_error("{" INPUTS ", 'exemplar_normals': 'e', 'exemplar_guide': {'space': 'camera'}}",
+		     "exemplar_guide.space", "exemplar_guide.space: must be one of view, world");
+	expect_error("{" INPUTS ", 'exemplar_normals': 'e', 'exemplar_guide': {'y': 1}}",
+		     "exemplar_guide.y", "exemplar_guide.y: must be one of up, down");
+	expect_error("{" INPUTS ", 'exemplar_normals': 'e', 'exemplar_guide': {'z': 'up'}}",
+		     "exemplar_guide.z", "exemplar_guide.z: must be one of toward, away");
+	expect_error("{" INPUTS ", 'exemplar_normals': 'e', 'exemplar_guide': {'encoding': 'raw'}}",
+		     "exemplar_guide.encoding",
+		     "exemplar_guide.encoding: must be one of auto, packed, signed");
+	expect_error("{" INPUTS ", 'exemplar_normals': 'e', 'exemplar_guide': {'alpha': 'x'}}",
+		     "exemplar_guide.alpha",
+		     "exemplar_guide.alpha: must be one of auto, straight, premultiplied");
+	/* the guide's other keys are not the exemplar's */
+	expect_error("{" INPUTS ", 'exemplar_normals': 'e', 'exemplar_guide': {'projection': 'perspective'}}",
+		     "exemplar_guide.projection", "exemplar_guide.projection: unknown field");
+	expect_error("{" INPUTS ", 'exemplar_normals': 'e', 'exemplar_guide': {'fov': 40}}",
+		     "exemplar_guide.fov", "exemplar_guide.fov: unknown field");
+	expect_error("{" INPUTS ", 'exemplar_normals': 'e', 'exemplar_guide': {'position': 'p.exr'}}",
+		     "exemplar_guide.position", "exemplar_guide.position: unknown field");
+	expect_error("{" INPUTS ", 'exemplar_normals': 'e', 'exemplar_guide': {'space': 'world'}}",
+		     "exemplar_guide.camera",
+		     "exemplar_guide.camera: a world-space exemplar normal map needs its camera's 4x4 camera-to-world matrix");
+	expect_error("{" INPUTS ", 'exemplar_normals': 'e', 'exemplar_guide': {"
+		     " 'camera': [[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]}}",
+		     "exemplar_guide.camera",
+		     "exemplar_guide.camera: given with exemplar_guide.space view, where it is not used (set exemplar_guide.space to world, or leave the camera out)");
+	/* one picture, one matrix */
+	expect_error("{" INPUTS ", 'exemplar_normals': 'e', 'exemplar_guide': {'space': 'world',"
+		     " 'camera': [[[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]]}}",
+		     "exemplar_guide.camera",
+		     "exemplar_guide.camera: must be a 4x4 camera-to-world matrix as 4 rows of 4 numbers");
+	expect_error("{" INPUTS ", 'exemplar_normals': 'e', 'exemplar_guide': {'layer': 5}}",
+		     "exemplar_guide.layer",
+		     "exemplar_guide.layer: must be an EXR layer name of at most 127 printable characters");
+	/* and the top level has no exemplar_guide.* (or guide.*) keys of
+	 * its own: they were once taken and ignored */
+	expect_error("{" INPUTS ", 'exemplar_normals': 'e', 'exemplar_guide.y': 'down'}",
+		     "exemplar_guide.y", "exemplar_guide.y: unknown field");
+	expect_error("{" INPUTS ", 'guide.y': 'down'}", "guide.y",
+		     "guide.y: unknown field");
+}
+
 static void
 test_round_trip_defaults(void **state)
 {
@@ -1017,6 +1168,7 @@ main(void)
 	const struct CMUnitTest tests[] = {
 		cmocka_unit_test(test_full_document),
 		cmocka_unit_test(test_guide),
+		cmocka_unit_test(test_exemplar_guide),
 		cmocka_unit_test(test_rotation_document),
 		cmocka_unit_test(test_defaults),
 		cmocka_unit_test(test_inputs_optional),

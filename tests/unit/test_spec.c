@@ -377,7 +377,9 @@ test_prepared_column(void **state)
 		"mode", "params.sampling", "params.sigma", "params.k",
 		"params.wp", "params.seed", "params.threshold",
 		"params.blend_radius", "edits.posterize", "edits.smooth",
-		"output.bit_depth", NULL
+		"output.bit_depth", "exemplar_guide.space", "exemplar_guide.y",
+		"exemplar_guide.z", "exemplar_guide.encoding",
+		"exemplar_guide.alpha", NULL
 	};
 	int n = 0;
 
@@ -398,7 +400,7 @@ test_prepared_column(void **state)
 		assert_int_equal(d->prepared, want);
 		n += want;
 	}
-	assert_int_equal(n, 11);
+	assert_int_equal(n, 16);
 }
 
 static void
@@ -491,6 +493,36 @@ test_check_rules(void **state)
 	s.mode = LB_MODE_MULTILAYER;
 	s.layers = (1u << LB_NLAYERS) - 1;
 	assert_int_equal(lb_spec_check(&s, &err), 0);
+
+	/* exemplar_guide describes exemplar_normals: not without it (the
+	 * CLI's --exemplar-* flags alone), world space needs its camera */
+	valid_spec(&s, one);
+	s.ex_flip_y = 1;
+	assert_int_equal(lb_spec_check(&s, &err), -1);
+	expect_msg(&err, "exemplar_guide",
+		   "exemplar_guide: only with exemplar_normals (the exemplar's own normal map, which it describes)");
+	s.ex_flip_y = 0;
+	snprintf(s.ex_layer, sizeof s.ex_layer, "N");
+	assert_int_equal(lb_spec_check(&s, &err), -1);
+	expect_msg(&err, "exemplar_guide",
+		   "exemplar_guide: only with exemplar_normals (the exemplar's own normal map, which it describes)");
+	s.exemplar_normals = one[0];
+	assert_int_equal(lb_spec_check(&s, &err), 0);
+	s.ex_space = LB_SPACE_WORLD;
+	assert_int_equal(lb_spec_check(&s, &err), -1);
+	expect_msg(&err, "exemplar_guide.camera",
+		   "exemplar_guide.camera: a world-space exemplar normal map needs its camera's 4x4 camera-to-world matrix");
+	{
+		double cam[1][16] = { { 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1 } };
+
+		s.ex_camera = cam;
+		s.n_ex_camera = 1;
+		assert_int_equal(lb_spec_check(&s, &err), 0);
+		s.ex_space = LB_SPACE_VIEW;
+		assert_int_equal(lb_spec_check(&s, &err), -1);
+		expect_msg(&err, "exemplar_guide.camera",
+			   "exemplar_guide.camera: given with exemplar_guide.space view, where it is not used (set exemplar_guide.space to world, or leave the camera out)");
+	}
 }
 
 int
