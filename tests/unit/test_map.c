@@ -401,6 +401,111 @@ test_read_files(void **state)
 	assert_err(&err, LB_ELIMIT, "", want);
 }
 
+/* The exemplar's normal map: exemplar_guide's conventions, not the
+ * frames' guide, and errors naming exemplar_normals (and the file). */
+static void
+test_exemplar_guide(void **state)
+{
+	fixture *fx = *state;
+	char path[128], want[320];
+	lb_spec spec;
+	lb_error err;
+	lb_guide *g, *gf;
+	static double turn[1][16] = { {
+		0, -1, 0, 0,
+		1, 0, 0, 0,
+		0, 0, 1, 0,
+		0, 0, 0, 1 } };
+
+	lb_spec_init(&spec);
+	/* the frames' guide says y down and a layer the file lacks: the
+	 * exemplar's map does not read them */
+	spec.flip_y = 1;
+	snprintf(spec.layer, sizeof spec.layer, "Depth");
+	g = lb_map_decode_exemplar_guide(fx->exr, fx->exr_len, 0, &spec, &err);
+	if (g == NULL)
+		fail_msg("%s", err.msg);
+	for (int i = 0; i < W * H; i++)
+		if (fx->a[i] > 0)
+			tu_assert_near(g->n[i * 3 + 1], fx->ny[i], 1e-4);
+	lb_guide_free(g);
+
+	/* exemplar_guide.y down flips y; .z away flips z */
+	spec.ex_flip_y = 1;
+	spec.ex_flip_z = 1;
+	g = lb_map_read_exemplar_guide(fx->png_path, 0, &spec, &err);
+	if (g == NULL)
+		fail_msg("%s", err.msg);
+	for (int i = 0; i < W * H; i++) {
+		if (fx->a[i] == 0)
+			continue;
+		tu_assert_near(g->n[i * 3 + 0], fx->nx[i], 1e-4);
+		tu_assert_near(g->n[i * 3 + 1], -fx->ny[i], 1e-4);
+		tu_assert_near(g->n[i * 3 + 2], -fx->nz[i], 1e-4);
+	}
+	lb_guide_free(g);
+	spec.ex_flip_y = spec.ex_flip_z = 0;
+
+	/* world space through its own camera (a quarter turn about z),
+	 * as the frames' guide would with the same matrix */
+	spec.ex_space = LB_SPACE_WORLD;
+	spec.ex_camera = turn;
+	spec.n_ex_camera = 1;
+	g = lb_map_decode_exemplar_guide(fx->png, fx->png_len, 0, &spec, &err);
+	assert_non_null(g);
+	spec.space = LB_SPACE_WORLD;
+	spec.camera = turn;
+	spec.n_camera = 1;
+	spec.flip_y = 0;
+	spec.layer[0] = '\0';
+	gf = lb_map_decode_guide(fx->png, fx->png_len, 0, &spec, 0, &err);
+	assert_non_null(gf);
+	assert_memory_equal(g->n, gf->n, sizeof(float) * 3 * W * H);
+	for (int i = 0; i < W * H; i++)
+		if (fx->a[i] > 0)
+			tu_assert_near(g->n[i * 3 + 0], fx->ny[i], 1e-4);
+	lb_guide_free(g);
+	lb_guide_free(gf);
+	spec.camera = NULL;
+	spec.n_camera = 0;
+	spec.space = LB_SPACE_VIEW;
+	spec.ex_camera = NULL;
+	spec.n_ex_camera = 0;
+	spec.ex_space = LB_SPACE_VIEW;
+
+	/* errors: the field, and the exemplar_guide key to change */
+	snprintf(spec.ex_layer, sizeof spec.ex_layer, "Depth");
+	assert_null(lb_map_decode_exemplar_guide(fx->exr, fx->exr_len, 0, &spec,
+						 &err));
+	assert_err(&err, LB_EFORMAT, "exemplar_normals",
+		   "exemplar_normals: no layer \"Depth\" (layers: ViewLayer.Combined, ViewLayer.Depth, ViewLayer.Normal)");
+	assert_int_equal(err.field_id, LB_FIELD_ID(exemplar_normals));
+	spec.ex_layer[0] = '\0';
+	assert_null(lb_map_decode_exemplar_guide("JFIF....", 8, 0, &spec, &err));
+	assert_err(&err, LB_EFORMAT, "exemplar_normals",
+		   "exemplar_normals: " UNKNOWN_MSG);
+	path_in(fx, path, sizeof path, "notes.txt");
+	tu_put_file(path, "normals, honest", 15);
+	assert_null(lb_map_read_exemplar_guide(path, 0, &spec, &err));
+	snprintf(want, sizeof want, "exemplar_normals: %s: " UNKNOWN_MSG, path);
+	assert_err(&err, LB_EFORMAT, "exemplar_normals", want);
+	path_in(fx, path, sizeof path, "missing.png");
+	assert_null(lb_map_read_exemplar_guide(path, 0, &spec, &err));
+	snprintf(want, sizeof want,
+		 "exemplar_normals: cannot open %s: No such file or directory", path);
+	assert_err(&err, LB_EIO, "exemplar_normals", want);
+	/* a camera without rotation is named as exemplar_guide's */
+	spec.ex_space = LB_SPACE_WORLD;
+	spec.ex_camera = (double (*)[16])calloc(1, sizeof *spec.ex_camera);
+	assert_non_null(spec.ex_camera);
+	spec.n_ex_camera = 1;
+	assert_null(lb_map_decode_exemplar_guide(fx->png, fx->png_len, 0, &spec,
+						 &err));
+	assert_err(&err, LB_EINVAL, "exemplar_normals",
+		   "exemplar_normals: exemplar_guide.camera: the matrix has no rotation (column 0 is zero)");
+	lb_spec_free(&spec);
+}
+
 /* A map file's size from its header (the daemon's recovery and the checks
  * of a submission use it), and every error naming the file. */
 static void
@@ -548,6 +653,8 @@ main(void)
 						teardown),
 		cmocka_unit_test_setup_teardown(test_verify, setup, teardown),
 		cmocka_unit_test_setup_teardown(test_read_files, setup, teardown),
+		cmocka_unit_test_setup_teardown(test_exemplar_guide, setup,
+						teardown),
 		cmocka_unit_test_setup_teardown(test_file_info, setup, teardown),
 		cmocka_unit_test_setup_teardown(test_file_info_oiio, setup,
 						teardown),
