@@ -1,6 +1,7 @@
 /* Maps in either format: the magic number picks libpng or OpenEXRCore. */
 #include "map.h"
 
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -194,6 +195,33 @@ exemplar_view(const lb_spec *spec, lb_spec *ex)
 	memcpy(ex->layer, spec->ex_layer, sizeof ex->layer);
 }
 
+/* `in` into out[cap] with the guide keys it names as exemplar_guide's
+ * ("guide.layer" -> "exemplar_guide.layer"; one already so stays). */
+static void
+exemplar_keys(const char *in, char *out, size_t cap)
+{
+	size_t used = 0;
+	const char *s = in;
+
+	out[0] = '\0';
+	while (*s != '\0' && used + 1 < cap) {
+		const char *hit = strstr(s, "guide.");
+		size_t n = hit != NULL ? (size_t)(hit - s) : strlen(s);
+		int own = hit != NULL && hit > in && hit[-1] == '_';
+		int r;
+
+		if (hit == NULL)
+			r = snprintf(out + used, cap - used, "%s", s);
+		else
+			r = snprintf(out + used, cap - used, "%.*s%sguide.",
+				     (int)n, s, own ? "" : "exemplar_");
+		if (r < 0)
+			break;
+		used += (size_t)r < cap - used ? (size_t)r : cap - used - 1;
+		s = hit != NULL ? hit + 6 : s + n;
+	}
+}
+
 /* An error of the decode, about the exemplar's normal map: field
  * exemplar_normals, "exemplar_normals: " + the message (`path`, when not
  * NULL, named first), the guide keys it names as exemplar_guide's. */
@@ -201,32 +229,10 @@ static void
 exemplar_error(lb_error *err, const char *path)
 {
 	char msg[LB_ERROR_MSG_MAX];
-	size_t used = 0;
-	const char *s;
 
 	if (err == NULL)
 		return;
-	msg[0] = '\0';
-	for (s = err->msg; *s != '\0' && used + 1 < sizeof msg; ) {
-		const char *hit = strstr(s, "guide.");
-		size_t n = hit != NULL ? (size_t)(hit - s) : strlen(s);
-		int r;
-
-		/* "guide.layer" -> "exemplar_guide.layer", but not twice */
-		if (hit != NULL && (hit == err->msg || hit[-1] != '_'))
-			r = snprintf(msg + used, sizeof msg - used, "%.*sexemplar_guide.",
-				     (int)n, s);
-		else if (hit != NULL)
-			r = snprintf(msg + used, sizeof msg - used, "%.*sguide.",
-				     (int)n, s);
-		else
-			r = snprintf(msg + used, sizeof msg - used, "%s", s);
-		if (r < 0)
-			break;
-		used += (size_t)r < sizeof msg - used ? (size_t)r :
-			sizeof msg - used - 1;
-		s = hit != NULL ? hit + 6 : s + n;
-	}
+	exemplar_keys(err->msg, msg, sizeof msg);
 	if (path != NULL)
 		lb_error_set(err, err->code, "exemplar_normals",
 			     "exemplar_normals: %s: %s", path, msg);
@@ -236,15 +242,55 @@ exemplar_error(lb_error *err, const char *path)
 	err->field_id = LB_FIELD_ID(exemplar_normals);
 }
 
-lb_guide *
-lb_map_decode_exemplar_guide(const void *buf, size_t len, uint64_t max_pixels,
-			     const lb_spec *spec, lb_error *err)
+/* The exemplar's map decoded, and refused when its vectors are no
+ * normals (core/inspect.h's finding, which for a frame's map is a
+ * warning: the painting would be looked up by noise). */
+static lb_guide *
+decode_exemplar(const void *buf, size_t len, uint64_t max_pixels,
+		const lb_spec *spec, lb_error *err)
 {
+	char text[LB_INSPECT_WARNINGS_MAX];
 	lb_spec ex;
 	lb_guide *g;
 
 	exemplar_view(spec, &ex);
 	g = lb_map_decode_guide(buf, len, max_pixels, &ex, 0, err);
+	if (g != NULL && lb_inspect_map_warnings(g, text, sizeof text) > 0) {
+		char *nl = strchr(text, '\n');
+
+		if (nl != NULL)
+			*nl = '\0';
+		lb_error_set(err, LB_EFORMAT, NULL, "%s", text);
+		lb_guide_free(g);
+		g = NULL;
+	}
+	return g;
+}
+
+int
+lb_map_exemplar_warnings(const lb_guide *g, const lb_spec *spec, char *buf,
+			 size_t size)
+{
+	char text[2 * LB_GUIDE_WARNING_MAX];
+	lb_spec ex;
+	int n;
+
+	if (size == 0)
+		return 0;
+	buf[0] = '\0';
+	exemplar_view(spec, &ex);
+	n = lb_guide_warning(lb_guide_conventions(g), &ex, text, sizeof text);
+	if (n > 0)
+		exemplar_keys(text, buf, size);
+	return n;
+}
+
+lb_guide *
+lb_map_decode_exemplar_guide(const void *buf, size_t len, uint64_t max_pixels,
+			     const lb_spec *spec, lb_error *err)
+{
+	lb_guide *g = decode_exemplar(buf, len, max_pixels, spec, err);
+
 	if (g == NULL)
 		exemplar_error(err, NULL);
 	return g;
@@ -256,7 +302,6 @@ lb_map_read_exemplar_guide(const char *path, uint64_t max_pixels,
 {
 	unsigned char *buf;
 	size_t len;
-	lb_spec ex;
 	lb_guide *g;
 
 	if (lb_file_read(path, FILE_MAX, &buf, &len, err) < 0) {
@@ -264,8 +309,7 @@ lb_map_read_exemplar_guide(const char *path, uint64_t max_pixels,
 		exemplar_error(err, NULL);
 		return NULL;
 	}
-	exemplar_view(spec, &ex);
-	g = lb_map_decode_guide(buf, len, max_pixels, &ex, 0, err);
+	g = decode_exemplar(buf, len, max_pixels, spec, err);
 	free(buf);
 	if (g == NULL)
 		exemplar_error(err, path);

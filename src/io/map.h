@@ -56,10 +56,12 @@ lb_guide *lb_map_read_guide(const char *path, uint64_t max_pixels,
 /* The exemplar's own normal map (spec->exemplar_normals) from memory,
  * decoded as lb_map_decode_guide decodes a map but by the conventions of
  * exemplar_guide (ex_space, ex_flip_y, ex_flip_z, ex_encoding,
- * ex_map_alpha, ex_layer, ex_camera; orthographic). NULL with `err`,
- * whose field is exemplar_normals and whose message starts with
- * "exemplar_normals: " (the guide keys it names are exemplar_guide's);
- * free with lb_guide_free. */
+ * ex_map_alpha, ex_layer, ex_camera; orthographic), and refused (LB_EFORMAT)
+ * when core/inspect.h finds no normals in it (a photograph, the painting
+ * itself: lb_inspect_map_warnings, which for a frame's map only warns).
+ * NULL with `err`, whose field is exemplar_normals (field_id too) and
+ * whose message starts with "exemplar_normals: " (the guide keys it names
+ * are exemplar_guide's); free with lb_guide_free. */
 lb_guide *lb_map_decode_exemplar_guide(const void *buf, size_t len,
 				       uint64_t max_pixels,
 				       const lb_spec *spec, lb_error *err);
@@ -68,6 +70,13 @@ lb_guide *lb_map_decode_exemplar_guide(const void *buf, size_t len,
  * then the path ("exemplar_normals: PATH: ..."). */
 lb_guide *lb_map_read_exemplar_guide(const char *path, uint64_t max_pixels,
 				     const lb_spec *spec, lb_error *err);
+
+/* The warnings of lb_guide_warning about the exemplar's decoded map g (y
+ * pointing inward at the silhouette, normals facing away), naming the
+ * exemplar_guide keys to change, one per line into buf (size bytes,
+ * always terminated); returns how many. */
+int lb_map_exemplar_warnings(const lb_guide *g, const lb_spec *spec,
+			     char *buf, size_t size);
 
 /* A position pass from memory: its three channels as floats (EXR: the
  * layer *.Position, Position or P, else R, G, B; PNG: the samples in

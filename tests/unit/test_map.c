@@ -506,6 +506,59 @@ test_exemplar_guide(void **state)
 	lb_spec_free(&spec);
 }
 
+/* A picture that is no normal map (here a colour ramp, as a photograph
+ * or the painting itself would be) is refused as the exemplar's map,
+ * where a frame's map only gets a warning; the conventions' warnings name
+ * exemplar_guide's keys. */
+static void
+test_exemplar_not_normals(void **state)
+{
+	fixture *fx = *state;
+	lb_raster *r = lb_raster_new(W, H, 3, 8, NULL);
+	unsigned char *png;
+	size_t len;
+	char text[1024];
+	lb_spec spec;
+	lb_error err;
+	lb_guide *g;
+
+	assert_non_null(r);
+	for (int y = 0; y < H; y++)
+		for (int x = 0; x < W; x++) {
+			unsigned char *p = r->data + (size_t)y * r->stride + x * 3;
+
+			p[0] = (unsigned char)(40 + x * 4);
+			p[1] = (unsigned char)(60 + y * 5);
+			p[2] = 90;
+		}
+	assert_int_equal(lb_png_encode(r, 1, &png, &len, &err), 0);
+	lb_raster_free(r);
+	lb_spec_init(&spec);
+	g = lb_map_decode_guide(png, len, 0, &spec, 0, &err);
+	assert_non_null(g);	/* a frame's map: decoded, warned about */
+	lb_guide_free(g);
+	assert_null(lb_map_decode_exemplar_guide(png, len, 0, &spec, &err));
+	assert_int_equal(err.code, LB_EFORMAT);
+	assert_string_equal(err.field, "exemplar_normals");
+	if (strstr(err.msg, "exemplar_normals: ") != err.msg ||
+	    strstr(err.msg, "not a normal map (check the inputs, exemplar_guide.encoding)") == NULL)
+		fail_msg("%s", err.msg);
+	free(png);
+
+	/* the sphere read with y down: the key to change is exemplar_guide.y */
+	spec.ex_flip_y = 1;
+	g = lb_map_decode_exemplar_guide(fx->png, fx->png_len, 0, &spec, &err);
+	assert_non_null(g);
+	assert_int_equal(lb_map_exemplar_warnings(g, &spec, text, sizeof text), 1);
+	assert_string_equal(text, "the normals' y points into the figure at its silhouette: the map looks DirectX-style; set exemplar_guide.y to up");
+	lb_guide_free(g);
+	spec.ex_flip_y = 0;
+	g = lb_map_decode_exemplar_guide(fx->png, fx->png_len, 0, &spec, &err);
+	assert_int_equal(lb_map_exemplar_warnings(g, &spec, text, sizeof text), 0);
+	assert_string_equal(text, "");
+	lb_guide_free(g);
+}
+
 /* A map file's size from its header (the daemon's recovery and the checks
  * of a submission use it), and every error naming the file. */
 static void
@@ -654,6 +707,8 @@ main(void)
 		cmocka_unit_test_setup_teardown(test_verify, setup, teardown),
 		cmocka_unit_test_setup_teardown(test_read_files, setup, teardown),
 		cmocka_unit_test_setup_teardown(test_exemplar_guide, setup,
+						teardown),
+		cmocka_unit_test_setup_teardown(test_exemplar_not_normals, setup,
 						teardown),
 		cmocka_unit_test_setup_teardown(test_file_info, setup, teardown),
 		cmocka_unit_test_setup_teardown(test_file_info_oiio, setup,
