@@ -401,10 +401,35 @@ lb_cli_warn_inputs(const lb_spec *spec, const lb_image *ex, int map,
 {
 	char text[LB_INSPECT_WARNINGS_MAX];
 
-	if (ex != NULL && lb_inspect_exemplar_warnings(ex, text, sizeof text) > 0)
+	/* the lit sphere's checks (square, a disc) are no use for a painting
+	 * that brings its own normals */
+	if (ex != NULL && spec->exemplar_normals == NULL &&
+	    lb_inspect_exemplar_warnings(ex, text, sizeof text) > 0)
 		print_warnings(spec->exemplar, text);
 	if (g != NULL && lb_inspect_map_warnings(g, text, sizeof text) > 0)
 		print_warnings(spec->normals[map], text);
+}
+
+lb_guide *
+lb_cli_load_exemplar_normals(const lb_spec *spec, lb_error *err)
+{
+	return lb_map_read_exemplar_guide(spec->exemplar_normals, 0, spec, err);
+}
+
+void
+lb_cli_warn_exemplar_normals(const lb_spec *spec, const lb_guide *exn)
+{
+	char text[LB_INSPECT_WARNINGS_MAX], path[LB_ERROR_MSG_MAX];
+	int r;
+
+	if (exn == NULL ||
+	    lb_map_exemplar_warnings(exn, spec, text, sizeof text) == 0)
+		return;
+	r = snprintf(path, sizeof path, "exemplar_normals: %s",
+		     spec->exemplar_normals);
+	if (r < 0 || (size_t)r >= sizeof path)
+		snprintf(path, sizeof path, "exemplar_normals");
+	print_warnings(path, text);
 }
 
 lb_image *

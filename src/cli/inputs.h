@@ -52,10 +52,21 @@ int lb_cli_check_sizes(const lb_spec *spec, int first, int last,
 		       lb_error *err);
 
 /* Print on stderr, as "warning: PATH: ...", what core/inspect.h finds
- * wrong with the exemplar (ex, may be NULL) and with map `map` of spec
- * (decoded into g, may be NULL); the render goes on. */
+ * wrong with the exemplar (ex, may be NULL; not for an exemplar with its
+ * own normal map, which need not be a lit sphere) and with map `map` of
+ * spec (decoded into g, may be NULL); the render goes on. */
 void lb_cli_warn_inputs(const lb_spec *spec, const lb_image *ex, int map,
 			const lb_guide *g);
+
+/* Decode the exemplar's own normal map (spec->exemplar_normals, by
+ * exemplar_guide's conventions: io/map.h); NULL with err naming the field
+ * and the file. */
+lb_guide *lb_cli_load_exemplar_normals(const lb_spec *spec, lb_error *err);
+
+/* Print on stderr, as "warning: exemplar_normals: PATH: ...", what the
+ * conventions' checks find wrong with the exemplar's decoded normal map
+ * (naming the exemplar_guide key to change); the render goes on. */
+void lb_cli_warn_exemplar_normals(const lb_spec *spec, const lb_guide *exn);
 
 /* Decode a PNG exemplar; NULL with err naming the file. */
 lb_image *lb_cli_load_exemplar(const char *path, lb_error *err);
