@@ -20,6 +20,7 @@ libcore_la_SOURCES = \
 	src/core/lighting.c src/core/lighting.h \
 	src/core/blur.c src/core/blur.h \
 	src/core/separate.c src/core/separate.h \
+	src/core/exmap.c src/core/exmap.h \
 	src/core/litsphere.c src/core/litsphere.h \
 	src/core/kmeans.c src/core/kmeans.h src/core/kmeans_int.h \
 	src/core/kmeans_search.c src/core/kmeans_test.h \
@@ -209,6 +210,7 @@ unit_tests = \
 	tests/unit/test_kmeans \
 	tests/unit/test_edits \
 	tests/unit/test_styleblit \
+	tests/unit/test_exmap \
 	tests/unit/test_plan \
 	tests/unit/test_preview \
 	tests/unit/test_sample \
@@ -253,6 +255,7 @@ tests_unit_test_inspect_SOURCES = tests/unit/test_inspect.c tests/unit/testutil.
 tests_unit_test_kmeans_SOURCES = tests/unit/test_kmeans.c tests/unit/testutil.h
 tests_unit_test_edits_SOURCES = tests/unit/test_edits.c tests/unit/testutil.h
 tests_unit_test_styleblit_SOURCES = tests/unit/test_styleblit.c tests/unit/testutil.h
+tests_unit_test_exmap_SOURCES = tests/unit/test_exmap.c tests/unit/testutil.h
 tests_unit_test_plan_SOURCES = tests/unit/test_plan.c tests/unit/testutil.h
 tests_unit_test_preview_SOURCES = tests/unit/test_preview.c tests/unit/testutil.h
 tests_unit_test_sample_SOURCES = tests/unit/test_sample.c tests/unit/testutil.h
@@ -281,6 +284,7 @@ tests_unit_test_inspect_CFLAGS = $(TEST_CFLAGS)
 tests_unit_test_kmeans_CFLAGS = $(TEST_CFLAGS)
 tests_unit_test_edits_CFLAGS = $(TEST_CFLAGS)
 tests_unit_test_styleblit_CFLAGS = $(TEST_CFLAGS)
+tests_unit_test_exmap_CFLAGS = $(TEST_CFLAGS)
 tests_unit_test_plan_CFLAGS = $(TEST_CFLAGS)
 tests_unit_test_preview_CFLAGS = $(TEST_CFLAGS)
 tests_unit_test_sample_CFLAGS = $(TEST_CFLAGS)
@@ -298,6 +302,7 @@ tests_unit_test_inspect_LDADD = $(TEST_LIBS)
 tests_unit_test_kmeans_LDADD = $(TEST_LIBS)
 tests_unit_test_edits_LDADD = $(TEST_LIBS)
 tests_unit_test_styleblit_LDADD = $(TEST_LIBS)
+tests_unit_test_exmap_LDADD = $(TEST_LIBS)
 tests_unit_test_plan_LDADD = $(TEST_LIBS)
 tests_unit_test_preview_LDADD = $(TEST_LIBS)
 tests_unit_test_sample_LDADD = $(TEST_LIBS)

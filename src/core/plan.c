@@ -3,6 +3,8 @@
  * per-frame render is plan_render.c's. */
 #include "plan.h"
 
+#include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -18,6 +20,8 @@ spec_copy(lb_spec *dst, const lb_spec *src, lb_error *err)
 	dst->name[0] = '\0';
 	dst->exemplar = NULL;
 	dst->normals = NULL;
+	dst->exemplar_normals = NULL;
+	dst->ex_camera = NULL;
 	dst->keyframes = NULL;
 	dst->local = NULL;
 	if (src->n_keyframes > 0) {
@@ -73,11 +77,106 @@ lb_plan_add_exemplar(lb_plan *p, const lb_image *exemplar, lb_error *err)
 }
 
 int
+lb_plan_set_exemplar_normals(lb_plan *p, const lb_guide *exn, lb_error *err)
+{
+	size_t npx = (size_t)exn->w * exn->h;
+	lb_guide *g;
+
+	lb_guide_free(p->exn);
+	p->exn = NULL;
+	if ((g = lb_guide_new(exn->w, exn->h, err)) == NULL)
+		return -1;
+	memcpy(g->n, exn->n, sizeof(float) * 3 * npx);
+	memcpy(g->alpha, exn->alpha, sizeof(float) * npx);
+	g->has_alpha = exn->has_alpha;
+	g->stats = exn->stats;
+	lb_guide_index(g);
+	p->exn = g;
+	return 0;
+}
+
+/* lb_plan_add_exemplar_until with exemplar normals (exmap.h): the base
+ * separated on the painted area, the painting reflected outside it (the
+ * in-disc rule of any shape), the base lookup a virtual lit sphere of
+ * the exemplar's size (L(n) on it needs no change in the transfer), the
+ * detail anchors place(n) (plan_render.c); styleblit's source guide is
+ * the normal map itself. */
+static int
+add_exemplar_normals(lb_plan *p, const lb_image *exemplar,
+		     const lb_cancel *stop, lb_error *err)
+{
+	const lb_spec *spec = &p->spec;
+	lb_guide *exn = p->exn;
+	lb_image *vs;
+
+	if (exn->w != exemplar->w || exn->h != exemplar->h)
+		return lb_error_set_id(err, LB_EINVAL, LB_FIELD_ID(exemplar_normals),
+				       "is %dx%d, the exemplar is %dx%d",
+				       exn->w, exn->h, exemplar->w, exemplar->h);
+	if ((p->exmap = lb_exmap_new(exn, exemplar, err)) == NULL)
+		return -1;
+	p->ex = lb_exemplar_new_masked_until(exemplar, p->exmap->nearest,
+					     spec->mode == LB_MODE_MULTILAYER ? spec->sigma : 0.0,
+					     stop, err);
+	if (p->ex == NULL)
+		return -1;
+	p->ex_w = exemplar->w;
+	p->ex_h = exemplar->h;
+	if (spec->mode == LB_MODE_STYLEBLIT) {
+		p->sphere = exn;
+		p->exn = NULL;
+		return 0;
+	}
+	if (spec->mode == LB_MODE_LITSPHERE) {
+		if ((vs = lb_exmap_sphere(p->exmap, p->ex->s, err)) == NULL)
+			return -1;
+		lb_image_free(p->ex->s);
+		p->ex->s = vs;
+	} else {
+		lb_image *layers[2] = { p->ex->s, p->ex->base };
+		size_t n = (size_t)exemplar->w * exemplar->h * 3;
+
+		/* a painted disc keeps today's in-disc rule, any other
+		 * shape is reflected into its painted area here */
+		if (!lb_exmap_disc(p->exmap, p->ex->disc))
+			lb_exmap_extend(p->exmap, layers, 2);
+		if ((vs = lb_exmap_sphere(p->exmap, p->ex->base, err)) == NULL)
+			return -1;
+		for (size_t i = 0; i < n; i++)
+			p->ex->detail->px[i] = p->ex->s->px[i] - p->ex->base->px[i];
+		if (lb_plan_fixed_point(spec)) {
+			p->tex = lb_texels_new_layers(vs, p->ex->s, p->ex->base,
+						      p->ex->disc, err);
+			lb_image_free(vs);
+			if (p->tex == NULL)
+				return -1;
+		} else {
+			lb_image_free(p->ex->base);
+			p->ex->base = vs;
+		}
+	}
+	if (lb_plan_fixed_point(spec)) {
+		if (p->tex == NULL &&
+		    (p->tex = lb_texels_new(p->ex, 1, err)) == NULL)
+			return -1;
+		lb_image_free(p->ex->s);
+		lb_image_free(p->ex->base);
+		lb_image_free(p->ex->detail);
+		p->ex->s = p->ex->base = p->ex->detail = NULL;
+	}
+	lb_guide_free(p->exn);
+	p->exn = NULL;
+	return 0;
+}
+
+int
 lb_plan_add_exemplar_until(lb_plan *p, const lb_image *exemplar,
 			   const lb_cancel *stop, lb_error *err)
 {
 	const lb_spec *spec = &p->spec;
 
+	if (p->exn != NULL)
+		return add_exemplar_normals(p, exemplar, stop, err);
 	/* only multilayer uses the base/detail split: skip the blur otherwise */
 	p->ex = lb_exemplar_new_until(exemplar,
 				      spec->mode == LB_MODE_MULTILAYER ? spec->sigma : 0.0,
@@ -144,6 +243,7 @@ lb_plan_derive(const lb_plan *base, const lb_spec *spec, lb_error *err)
 	p->ex_h = base->ex_h;
 	p->tex = base->tex;
 	p->sphere = base->sphere;
+	p->exmap = base->exmap;
 	p->map = base->map;
 	p->grid = base->grid;
 	p->has_grid = base->has_grid;
@@ -272,6 +372,8 @@ lb_plan_free(lb_plan *p)
 	lb_surface_grid_release(&p->grid);
 	lb_exemplar_free(p->ex);
 	lb_guide_free(p->sphere);
+	lb_guide_free(p->exn);
+	lb_exmap_free(p->exmap);
 	lb_texels_free(p->tex);
 	free(p->g0_own);
 	lb_clustering_free(p->cl0);
@@ -285,3 +387,26 @@ lb_plan_is_sequence(const lb_plan *p)
 	return p->spec.n_normals > 1;
 }
 
+double
+lb_plan_coverage(const lb_plan *p, const lb_guide *map)
+{
+	return p->exmap != NULL ? lb_exmap_coverage(p->exmap, map) : 1.0;
+}
+
+int
+lb_plan_coverage_warning(const lb_plan *p, const lb_guide *map,
+			 const char *what, char *buf, size_t cap)
+{
+	double c = lb_plan_coverage(p, map);
+	int pc;
+
+	if (!(c < 0.95))
+		return 0;
+	pc = (int)floor(c * 100.0);
+	if (cap > 0 &&
+	    snprintf(buf, cap, "the exemplar shows %d %% of the normals %s needs; "
+		     "the rest is filled from the nearest painted normals",
+		     pc, what) < 0)
+		buf[0] = '\0';
+	return 1;
+}

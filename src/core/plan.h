@@ -57,6 +57,38 @@ int lb_plan_add_exemplar_until(lb_plan *plan, const lb_image *exemplar,
 int lb_plan_add_map_until(lb_plan *plan, const lb_guide *map,
 			  const lb_cancel *stop, lb_error *err);
 
+/* Give the plan the exemplar's own normal map (the job's
+ * exemplar_normals): call it after lb_plan_alloc and before
+ * lb_plan_add_exemplar(_until), which then finds each normal's place in
+ * the painting through that map (exmap.h) rather than the lit sphere's
+ * L(n), in every mode. The plan copies what it needs: the caller may free
+ * exn once lb_plan_add_exemplar has returned. The size check against the
+ * exemplar is lb_plan_add_exemplar's: an LB_EINVAL on exemplar_normals,
+ * "is WxH, the exemplar is WxH", or "shows no normal (all transparent or
+ * black)". 0, or -1 with `err` (no memory). */
+int lb_plan_set_exemplar_normals(lb_plan *p, const lb_guide *exn,
+				 lb_error *err);
+
+/* The fraction (0..1) of map's foreground pixels (its own, unrotated
+ * normals) whose normal the painting shows: 1.0 for the sphere. */
+double lb_plan_coverage(const lb_plan *p, const lb_guide *map);
+
+/* When the painting shows less than 95 % of the normals map needs, write
+ * "the exemplar shows P % of the normals WHAT needs; the rest is filled
+ * from the nearest painted normals" (P rounded down; `what` e.g. "frame
+ * 0") into buf (cap bytes, truncated to fit) and return 1; else 0, buf
+ * untouched. */
+int lb_plan_coverage_warning(const lb_plan *p, const lb_guide *map,
+			     const char *what, char *buf, size_t cap);
+
+/* A size x size (1..LB_IMAGE_MAX_SIDE) RGBA 8-bit lit sphere of the
+ * normals the exemplar normal map exn shows: those opaque white, the
+ * others gray at a quarter coverage, outside the disc transparent (for
+ * the form). NULL with `err`, as lb_plan_add_exemplar's for a map that
+ * shows no normal. */
+lb_raster *lb_exemplar_coverage_sphere(const lb_guide *exn, int size,
+				       lb_error *err);
+
 /* Give a job whose maps have position passes (lb_guide.pos) the cubes
  * that every frame's surface clustering starts from: frame 0's
  * (lb_surface_grid_fit of map0), so that a frame depends on the job and

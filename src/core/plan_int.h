@@ -4,6 +4,7 @@
 #ifndef LB_PLAN_INT_H
 #define LB_PLAN_INT_H
 
+#include "exmap.h"
 #include "kmeans.h"
 #include "plan.h"
 #include "separate.h"
@@ -14,7 +15,12 @@ struct lb_plan {
 	lb_exemplar *ex;
 	int ex_w, ex_h;		/* the exemplar's size */
 	lb_texels *tex;		/* packed layers for the fixed-point transfer */
-	lb_guide *sphere;	/* the exemplar's own guide (styleblit) */
+	lb_guide *sphere;	/* the exemplar's own guide (styleblit): the
+				 * sphere's, or the exemplar normals */
+	lb_guide *exn;		/* lb_plan_set_exemplar_normals' copy, until
+				 * lb_plan_add_exemplar */
+	lb_exmap *exmap;	/* where each normal is painted, or NULL:
+				 * the lit sphere's L(n) */
 	const lb_guide *map;	/* one-map jobs: borrowed */
 	const float *g0;	/* one-map jobs without local edits: the edited,
 				 * unrotated guidance every frame rotates (the

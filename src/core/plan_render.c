@@ -86,7 +86,8 @@ render_styleblit(const lb_plan *p, const lb_guide *g, const float *n,
 		lb_error_nomem(err, "styleblit");
 		goto out;
 	}
-	if (lb_styleblit(p->ex->s, p->sphere, g, n, &p->spec, rgb, chunks, err) < 0)
+	if (lb_styleblit_place(p->ex->s, p->sphere, p->exmap, g, n, &p->spec,
+			       rgb, chunks, err) < 0)
 		goto out;
 	out->times.transfer = lb_clock_mono() - t0;
 	t0 = lb_clock_mono();
@@ -348,7 +349,12 @@ frame_offsets(const lb_plan *p, frame_work *w, const lb_cancel *stop,
 			r[i] = w->g0 == NULL ? m[i] :
 			       (float)(R[i * 3] * m[0] + R[i * 3 + 1] * m[1] +
 				       R[i * 3 + 2] * m[2]);
-		lb_litsphere_uv(r, p->ex_w, p->ex_h, &u, &v);
+		/* the painting's place of n_c: L(n_c) on the sphere, the
+		 * painted pixel of the nearest normal with exemplar normals */
+		if (p->exmap != NULL)
+			lb_exmap_place(p->exmap, r, &u, &v);
+		else
+			lb_litsphere_uv(r, p->ex_w, p->ex_h, &u, &v);
 		w->far[c].move = r[2] < 0.0f;
 		if (use->pc != NULL) {
 			/* clusters on the surface read the detail at

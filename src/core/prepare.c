@@ -42,9 +42,16 @@ lb_prepare_plan(lb_plan *plan, int threads, const lb_prepare_inputs *in,
 	if (one_map && threads > 1)
 		threaded = pthread_create(&tid, NULL, map_half_run, &mh) == 0;
 	out->ex = in->exemplar(in->ctx, &out->ex_err);
+	if (out->ex != NULL && in->exemplar_normals != NULL) {
+		out->exn = in->exemplar_normals(in->ctx, &out->ex_err);
+		if (out->exn == NULL ||
+		    lb_plan_set_exemplar_normals(plan, out->exn, &out->ex_err) < 0)
+			goto ex_done;
+	}
 	if (out->ex != NULL)
 		out->ex_rc = lb_plan_add_exemplar_until(plan, out->ex, in->stop,
 							&out->ex_err);
+ex_done:
 	if (threaded)
 		pthread_join(tid, NULL);
 	else if (one_map && out->ex != NULL)

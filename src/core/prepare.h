@@ -27,6 +27,11 @@ typedef struct lb_prepare_inputs {
 	/* Ends either half early: the exemplar's blur (LB_ECANCELED in
 	 * ex_err) and the map's clustering (in map_err); NULL: never. */
 	const lb_cancel *stop;
+	/* The exemplar's own normal map (the job's exemplar_normals), or
+	 * NULL with err; decoded in the exemplar's half, before
+	 * lb_plan_add_exemplar. The member NULL: none, the sphere. Last, so
+	 * that initialisers of the members above stay as they are. */
+	lb_guide *(*exemplar_normals)(void *ctx, lb_error *err);
 } lb_prepare_inputs;
 
 /* What each half came to, apart, so that a caller reports in the order it
@@ -36,7 +41,10 @@ typedef struct lb_prepared {
 	lb_image *ex;		/* NULL: the decode failed, ex_err says why */
 	int ex_rc;		/* 0 once lb_plan_add_exemplar succeeded, else
 				 * -1 (its error in ex_err when ex != NULL) */
-	lb_error ex_err;
+	lb_error ex_err;	/* also the exemplar normals' decode or
+				 * lb_plan_set_exemplar_normals' error */
+	lb_guide *exn;		/* the exemplar normals when the job has them
+				 * and they decoded (the caller frees them) */
 	lb_guide *map;		/* NULL for a sequence, when the map's half did
 				 * not run (the exemplar did not decode and it
 				 * would have run after it), or when the decode

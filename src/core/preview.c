@@ -78,9 +78,19 @@ lb_preview_new_until(const lb_spec *spec, const lb_image *exemplar,
 		     const lb_guide *map, const lb_guide *map0, int size,
 		     const lb_cancel *stop, lb_error *err)
 {
+	return lb_preview_new_exn(spec, exemplar, NULL, map, map0, size, stop,
+				  err);
+}
+
+lb_preview *
+lb_preview_new_exn(const lb_spec *spec, const lb_image *exemplar,
+		   const lb_guide *exn, const lb_guide *map,
+		   const lb_guide *map0, int size, const lb_cancel *stop,
+		   lb_error *err)
+{
 	lb_preview *pv;
 	lb_image *ex = NULL;
-	lb_guide *m0 = NULL;
+	lb_guide *m0 = NULL, *exs = NULL;
 	lb_spec ps;
 	int ew, eh;
 
@@ -107,9 +117,24 @@ lb_preview_new_until(const lb_spec *spec, const lb_image *exemplar,
 	preview_exemplar_size(exemplar->w, exemplar->h, map->w, pv->w, &ew, &eh);
 	if ((ex = lb_image_shrink(exemplar, ew, eh, err)) == NULL)
 		goto fail;
-	if ((pv->plan = lb_plan_alloc(&ps, err)) == NULL ||
-	    lb_plan_add_exemplar_until(pv->plan, ex, stop, err) < 0)
+	if ((pv->plan = lb_plan_alloc(&ps, err)) == NULL)
 		goto fail;
+	if (exn != NULL) {
+		/* the exemplar's normals at the exemplar's preview size */
+		if (exn->w != exemplar->w || exn->h != exemplar->h) {
+			lb_error_set_id(err, LB_EINVAL, LB_FIELD_ID(exemplar_normals),
+					"is %dx%d, the exemplar is %dx%d", exn->w,
+					exn->h, exemplar->w, exemplar->h);
+			goto fail;
+		}
+		if ((exs = lb_guide_shrink(exn, ew, eh, err)) == NULL ||
+		    lb_plan_set_exemplar_normals(pv->plan, exs, err) < 0)
+			goto fail;
+	}
+	if (lb_plan_add_exemplar_until(pv->plan, ex, stop, err) < 0)
+		goto fail;
+	lb_guide_free(exs);
+	exs = NULL;
 	if (map0 != NULL && map->pos != NULL) {
 		int w0, h0;
 
@@ -127,6 +152,7 @@ lb_preview_new_until(const lb_spec *spec, const lb_image *exemplar,
 	return pv;
 fail:
 	lb_image_free(ex);
+	lb_guide_free(exs);
 	lb_guide_free(m0);
 	lb_preview_free(pv);
 	return NULL;

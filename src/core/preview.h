@@ -40,6 +40,15 @@ lb_preview *lb_preview_new_until(const lb_spec *spec, const lb_image *exemplar,
 				 const lb_guide *map, const lb_guide *map0,
 				 int size, const lb_cancel *stop, lb_error *err);
 
+/* lb_preview_new_until for a job with exemplar normals: exn (the
+ * caller's, not kept; the exemplar's size, else LB_EINVAL on
+ * exemplar_normals) is made smaller with the exemplar; NULL: the
+ * sphere, lb_preview_new_until. */
+lb_preview *lb_preview_new_exn(const lb_spec *spec, const lb_image *exemplar,
+			       const lb_guide *exn, const lb_guide *map,
+			       const lb_guide *map0, int size,
+			       const lb_cancel *stop, lb_error *err);
+
 /* What lb_preview_bytes will say for a preview of a map_w x map_h map
  * and an ex_w x ex_h exemplar at `size`, known before preparing it (so
  * a cache can refuse what it cannot keep). */

@@ -82,14 +82,11 @@ edt_1d(const double *f, int n, double *d, int *arg, int *v, double *z)
 	}
 }
 
-/* For every pixel, the raster index of the nearest pixel with alpha > 0
- * (itself when opaque). Returns 0, or -1 (no opaque pixel, no memory, or
- * `stop`, polled once a column and once a row). */
-static int
-nearest_opaque(const lb_image *img, uint32_t *nearest, const lb_cancel *stop,
-	       lb_error *err)
+int
+lb_nearest_set(const uint8_t *set, int w, int h, uint32_t *nearest,
+	       const lb_cancel *stop, lb_error *err)
 {
-	int w = img->w, h = img->h, n = w > h ? w : h;
+	int n = w > h ? w : h;
 	double *col = malloc(sizeof(double) * (size_t)w * h);
 	int *rowof = malloc(sizeof(int) * (size_t)w * h);
 	double *f = calloc((size_t)n, sizeof(double)), *d = malloc(sizeof(double) * n);
@@ -101,15 +98,15 @@ nearest_opaque(const lb_image *img, uint32_t *nearest, const lb_cancel *stop,
 		lb_error_nomem(err, "rim fill");
 		goto out;
 	}
-	/* columns: distance to the nearest opaque pixel in the same column */
+	/* columns: distance to the nearest set pixel in the same column */
 	for (int x = 0; x < w; x++) {
 		if (lb_cancel_check(stop, err) < 0)
 			goto out;
 		for (int y = 0; y < h; y++) {
-			float a = img->px[((size_t)y * w + x) * img->c + img->c - 1];
+			int in = set[(size_t)y * w + x] != 0;
 
-			f[y] = a > 0.0f ? 0.0 : EDT_INF;
-			any |= a > 0.0f;
+			f[y] = in ? 0.0 : EDT_INF;
+			any |= in;
 		}
 		edt_1d(f, h, d, arg, v, z);
 		for (int y = 0; y < h; y++) {
@@ -118,8 +115,7 @@ nearest_opaque(const lb_image *img, uint32_t *nearest, const lb_cancel *stop,
 		}
 	}
 	if (!any) {
-		lb_error_set(err, LB_EINVAL, "exemplar",
-			     "exemplar: the image is fully transparent (no pixel has alpha > 0)");
+		ret = 1;
 		goto out;
 	}
 	/* rows: combine the column distances */
@@ -144,6 +140,29 @@ out:
 	free(arg);
 	free(v);
 	return ret;
+}
+
+/* For every pixel, the raster index of the nearest pixel with alpha > 0
+ * (itself when opaque). Returns 0, or -1 (no opaque pixel, no memory, or
+ * `stop`, polled once a column and once a row). */
+static int
+nearest_opaque(const lb_image *img, uint32_t *nearest, const lb_cancel *stop,
+	       lb_error *err)
+{
+	size_t npx = (size_t)img->w * img->h;
+	uint8_t *set = malloc(npx);
+	int rc;
+
+	if (set == NULL)
+		return lb_error_nomem(err, "rim fill");
+	for (size_t i = 0; i < npx; i++)
+		set[i] = img->px[i * img->c + img->c - 1] > 0.0f;
+	rc = lb_nearest_set(set, img->w, img->h, nearest, stop, err);
+	free(set);
+	if (rc == 1)
+		return lb_error_set(err, LB_EINVAL, "exemplar",
+				    "exemplar: the image is fully transparent (no pixel has alpha > 0)");
+	return rc;
 }
 
 /* 3-channel copy of the exemplar's colour, gray replicated, rim filled. */
@@ -241,6 +260,40 @@ lb_exemplar_new_until(const lb_image *img, double sigma, const lb_cancel *stop,
 	fit_disc(img, ex->disc);
 	return ex;
 fail:
+	lb_exemplar_free(ex);
+	return NULL;
+}
+
+lb_exemplar *
+lb_exemplar_new_masked_until(const lb_image *img, const uint32_t *nearest,
+			     double sigma, const lb_cancel *stop, lb_error *err)
+{
+	lb_exemplar *ex = calloc(1, sizeof *ex);
+	lb_image *rgb = NULL;
+	size_t npx = (size_t)img->w * img->h;
+
+	if (ex == NULL) {
+		lb_error_nomem(err, "exemplar");
+		return NULL;
+	}
+	if ((rgb = exemplar_rgb(img, stop, err)) == NULL ||
+	    (ex->s = lb_image_new(img->w, img->h, 3, err)) == NULL)
+		goto fail;
+	/* the rim fill, from the painted area's nearest pixel */
+	for (size_t i = 0; i < npx; i++)
+		for (int c = 0; c < 3; c++)
+			ex->s->px[i * 3 + c] = rgb->px[(size_t)nearest[i] * 3 + c];
+	lb_image_free(rgb);
+	rgb = NULL;
+	if ((ex->base = lb_image_dup(ex->s, err)) == NULL ||
+	    separation_blur(ex->base, sigma, stop, err) < 0 ||
+	    (ex->detail = lb_image_new(img->w, img->h, 3, err)) == NULL)
+		goto fail;
+	for (size_t i = 0; i < npx * 3; i++)
+		ex->detail->px[i] = ex->s->px[i] - ex->base->px[i];
+	return ex;
+fail:
+	lb_image_free(rgb);
 	lb_exemplar_free(ex);
 	return NULL;
 }

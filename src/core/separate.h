@@ -3,6 +3,8 @@
 #ifndef LB_SEPARATE_H
 #define LB_SEPARATE_H
 
+#include <stdint.h>
+
 #include "cancel.h"
 #include "error.h"
 #include "image.h"
@@ -45,6 +47,25 @@ lb_exemplar *lb_exemplar_new_until(const lb_image *img, double sigma,
 				   const lb_cancel *stop, lb_error *err);
 
 void lb_exemplar_free(lb_exemplar *ex);
+
+/* The exemplar as lb_exemplar_new_until makes it, but for an exemplar
+ * with a normal map of its own (exmap.h), whose painted area is a mask
+ * rather than the alpha: every pixel takes the colour of its `nearest`
+ * painted pixel (a raster index per pixel, lb_nearest_set of the mask),
+ * so that the base's blur reads no background, and the disc radius is 0
+ * (exmap.h's reflection outside the painted area stands for it). The
+ * same rim fill as lb_exemplar_new's when the mask is the alpha > 0. */
+lb_exemplar *lb_exemplar_new_masked_until(const lb_image *img,
+					  const uint32_t *nearest, double sigma,
+					  const lb_cancel *stop, lb_error *err);
+
+/* For every pixel of a w x h set, the raster index of the nearest pixel
+ * with set[i] != 0 (exact Euclidean distance transform, ties broken
+ * deterministically); `stop` polled once a column and once a row.
+ * 0; 1 when the set is empty (nearest untouched); -1 with `err` (no
+ * memory, or stop). */
+int lb_nearest_set(const uint8_t *set, int w, int h, uint32_t *nearest,
+		   const lb_cancel *stop, lb_error *err);
 
 /* The radius, in pixels, of the exact Gaussian whose work per pixel and
  * pass is what lb_exemplar_new's blur does for an exemplar `width`

@@ -84,6 +84,7 @@ typedef struct sb_level {
 typedef struct sb_ctx {
 	const lb_image *s;
 	const lb_guide *src, *tgt;
+	const lb_exmap *place;	/* or NULL: L(n) */
 	const float *n;
 	double threshold;
 	int first;	/* first level worth trying */
@@ -95,6 +96,17 @@ typedef struct sb_ctx {
 	int32_t *chunk_out;
 	float *rgb_out;
 } sb_ctx;
+
+/* Where the exemplar paints normal n: L(n), or place(n) with exemplar
+ * normals. */
+static inline void
+sb_place(const sb_ctx *ctx, const float *n, float *u, float *v)
+{
+	if (ctx->place != NULL)
+		lb_exmap_place(ctx->place, n, u, v);
+	else
+		lb_litsphere_uv(n, ctx->s->w, ctx->s->h, u, v);
+}
 
 /* floor(v), clamped into 0..size - 1; NaN goes to 0. */
 static inline int
@@ -152,8 +164,7 @@ cell_get(const sb_ctx *ctx, sb_level *lv, int k, int ci, int cy)
 				    (size_t)floor_clamp(qx, W);
 
 			c->ok = ctx->tgt->alpha[qi] > 0.0f;
-			lb_litsphere_uv(ctx->n + qi * 3, ctx->s->w, ctx->s->h,
-					&c->lu, &c->lv);
+			sb_place(ctx, ctx->n + qi * 3, &c->lu, &c->lv);
 		}
 		c->id = -1;
 		c->stamp = lv->stamp[k];
@@ -265,7 +276,7 @@ assign_row(sb_ctx *ctx, int y)
 
 			if (!lv->ok[best]) {
 				if (last)	/* a chunk of its own */
-					lb_litsphere_uv(np, WS, HS, &ux, &uy);
+					sb_place(ctx, np, &ux, &uy);
 				continue;
 			}
 			ux = lv->lu[best] + (px - lv->qx[best]);
@@ -364,6 +375,16 @@ lb_styleblit(const lb_image *s, const lb_guide *src, const lb_guide *tgt,
 	     const float *n, const lb_spec *spec, float *rgb_out,
 	     int32_t *chunk_out, lb_error *err)
 {
+	return lb_styleblit_place(s, src, NULL, tgt, n, spec, rgb_out,
+				  chunk_out, err);
+}
+
+int
+lb_styleblit_place(const lb_image *s, const lb_guide *src,
+		   const lb_exmap *place, const lb_guide *tgt, const float *n,
+		   const lb_spec *spec, float *rgb_out, int32_t *chunk_out,
+		   lb_error *err)
+{
 	sb_ctx ctx;
 	size_t ncells = 0, uvbytes, cellbytes;
 	sb_cell *cells;
@@ -373,6 +394,7 @@ lb_styleblit(const lb_image *s, const lb_guide *src, const lb_guide *tgt,
 	memset(&ctx, 0, sizeof ctx);
 	ctx.s = s;
 	ctx.src = src;
+	ctx.place = place;
 	ctx.tgt = tgt;
 	ctx.n = n;
 	ctx.threshold = spec->threshold;

@@ -7,6 +7,7 @@
 #include <stdint.h>
 
 #include "error.h"
+#include "exmap.h"
 #include "guide.h"
 #include "image.h"
 #include "spec.h"
@@ -27,5 +28,13 @@
 int lb_styleblit(const lb_image *s, const lb_guide *src, const lb_guide *tgt,
 		 const float *n, const lb_spec *spec, float *rgb_out,
 		 int32_t *chunk_out, lb_error *err);
+
+/* lb_styleblit for an exemplar with a normal map of its own: `src` is
+ * that map, and the seeds' u = place(n(q)) + (p - q) (exmap.h) instead of
+ * L(n(q)); `place` NULL is lb_styleblit. */
+int lb_styleblit_place(const lb_image *s, const lb_guide *src,
+		       const lb_exmap *place, const lb_guide *tgt,
+		       const float *n, const lb_spec *spec, float *rgb_out,
+		       int32_t *chunk_out, lb_error *err);
 
 #endif

@@ -37,19 +37,27 @@ fix_of(float v)
 lb_texels *
 lb_texels_new(const lb_exemplar *ex, int litsphere, lb_error *err)
 {
-	const lb_image *s = ex->s, *b = litsphere ? ex->s : ex->base;
-	size_t n = (size_t)s->w * s->h;
+	return lb_texels_new_layers(litsphere ? ex->s : ex->base,
+				    litsphere ? NULL : ex->s,
+				    litsphere ? NULL : ex->base, ex->disc, err);
+}
+
+lb_texels *
+lb_texels_new_layers(const lb_image *b, const lb_image *s,
+		     const lb_image *sb, const float disc[3], lb_error *err)
+{
+	size_t n = (size_t)b->w * b->h;
 	lb_texels *t = calloc(1, sizeof *t);
 
 	if (t == NULL)
 		goto nomem;
-	t->w = s->w;
-	t->h = s->h;
-	memcpy(t->disc, ex->disc, sizeof t->disc);
+	t->w = b->w;
+	t->h = b->h;
+	memcpy(t->disc, disc, sizeof t->disc);
 	t->base = malloc(sizeof(int16_t) * 4 * n);
 	if (t->base == NULL)
 		goto nomem;
-	if (!litsphere) {
+	if (s != NULL) {
 		t->detail = malloc(sizeof(int16_t) * 4 * n);
 		if (t->detail == NULL)
 			goto nomem;
@@ -61,7 +69,8 @@ lb_texels_new(const lb_exemplar *ex, int litsphere, lb_error *err)
 			t->base[i * 4 + c] = bq;
 			if (t->detail != NULL)
 				t->detail[i * 4 + c] =
-					(int16_t)(fix_of(s->px[i * 3 + c]) - bq);
+					(int16_t)(fix_of(s->px[i * 3 + c]) -
+						  (sb == b ? bq : fix_of(sb->px[i * 3 + c])));
 		}
 		t->base[i * 4 + 3] = 0;
 		if (t->detail != NULL)

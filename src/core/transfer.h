@@ -35,6 +35,17 @@ typedef struct lb_texels {
  * with `err` on failure; free with lb_texels_free. */
 lb_texels *lb_texels_new(const lb_exemplar *ex, int litsphere, lb_error *err);
 
+/* Pack layers that need not come from one lb_exemplar: base texels from
+ * b and, when s is non-NULL, detail texels fix(s) - fix(sb), each as
+ * lb_texels_new rounds them (lb_texels_new is this with b = sb = the
+ * base, s the exemplar; or b = the exemplar for litsphere). The exemplar
+ * normals' plan passes its virtual lit sphere as b and the painting and
+ * its own base, reflected outside the painted area, as s and sb. All
+ * 3-channel, one size. */
+lb_texels *lb_texels_new_layers(const lb_image *b, const lb_image *s,
+				const lb_image *sb, const float disc[3],
+				lb_error *err);
+
 void lb_texels_free(lb_texels *t);
 
 /* A one-map job's foreground packed for the fixed-point path: per

@@ -1,0 +1,127 @@
+/* Where each normal is painted: the lookup that takes the place of the
+ * lit-sphere map L(n) when the exemplar comes with a normal map of its
+ * own (the job's exemplar_normals), built once per plan.
+ *
+ * The normals live on a G x G grid over the lit sphere's disc: normal n
+ * is in the cell that L(n) (litsphere.h, back-facing normals at the rim
+ * by lb_front_scale) gives on a G x G exemplar. Every cell holds the
+ * exemplar pixel painted with a normal in it, the one deepest inside the
+ * painted area (a chamfer distance to its edge), ties to the lowest
+ * pixel index; a cell no painted normal falls in takes the pixel of the
+ * nearest cell that has one (a breadth-first fill in index order). So
+ * place(n) is O(1) and the whole build is deterministic. */
+#ifndef LB_EXMAP_H
+#define LB_EXMAP_H
+
+#include <stdint.h>
+
+#include "error.h"
+#include "guide.h"
+#include "image.h"
+#include "litsphere.h"
+
+/* The grid's side for a w x h exemplar: max(w, h) within 16..512, so that
+ * a sphere exemplar of up to 512 pixels has one cell per pixel. */
+int lb_exmap_side(int w, int h);
+
+typedef struct lb_exmap {
+	int w, h;		/* the exemplar's (and its normal map's) size */
+	int G;			/* the grid's side */
+	uint8_t *mask;		/* w * h: 1 on the painted area */
+	uint32_t npainted;	/* pixels in the mask */
+	uint32_t *place;	/* G * G: the exemplar pixel (raster index) of
+				 * each cell, filled */
+	uint8_t *shown;		/* G * G: 1 when a painted pixel's normal is
+				 * in the cell or one of its 8 neighbours */
+	uint32_t *nearest;	/* w * h: the nearest painted pixel (itself on
+				 * the mask), lb_nearest_set */
+	uint32_t *cell_of;	/* w * h: the cell of each painted pixel's
+				 * normal (undefined off the mask) */
+} lb_exmap;
+
+/* Build the lookup of exemplar normal map exn. The painted area is exn's
+ * pixels with coverage >= 0.5, less those that `exemplar` (NULL: none; a
+ * 2- or 4-channel image of exn's size) leaves transparent; if that is
+ * empty, every foreground pixel of exn. NULL with `err`: an LB_EINVAL on
+ * exemplar_normals when exn shows no normal there, or no memory. */
+lb_exmap *lb_exmap_new(const lb_guide *exn, const lb_image *exemplar,
+		       lb_error *err);
+
+void lb_exmap_free(lb_exmap *m);
+
+/* The cell of normal n (unit, or (0,0,0)). */
+static inline __attribute__((always_inline)) uint32_t
+lb_exmap_cell(const lb_exmap *m, const float *n)
+{
+	float u, v;
+
+	lb_litsphere_uv(n, m->G, m->G, &u, &v);
+	return (uint32_t)lb_pixel_index(v, m->G) * (uint32_t)m->G +
+	       (uint32_t)lb_pixel_index(u, m->G);
+}
+
+/* place(n): where the exemplar paints the normal nearest n, in exemplar
+ * pixel coordinates (as lb_litsphere_uv's): the painted pixel of n's
+ * cell, plus n's offset inside its cell scaled to pixels as on the
+ * sphere (w / G, h / G: under half a pixel), so that on a sphere
+ * exemplar of up to 512 pixels place(n) is L(n) exactly. */
+static inline __attribute__((always_inline)) void
+lb_exmap_place(const lb_exmap *m, const float *n, float *u, float *v)
+{
+	float gu, gv;
+	int ix, iy;
+	uint32_t q;
+
+	lb_litsphere_uv(n, m->G, m->G, &gu, &gv);
+	ix = lb_pixel_index(gu, m->G);
+	iy = lb_pixel_index(gv, m->G);
+	q = m->place[(uint32_t)iy * (uint32_t)m->G + (uint32_t)ix];
+	gu = gu - (float)ix;
+	gv = gv - (float)iy;
+	/* NaN and the clamped edges: the pixel's centre */
+	gu = gu >= 0.0f && gu <= 1.0f ? gu : 0.5f;
+	gv = gv >= 0.0f && gv <= 1.0f ? gv : 0.5f;
+	*u = (float)(q % (uint32_t)m->w) + gu * ((float)m->w / (float)m->G);
+	*v = (float)(q / (uint32_t)m->w) + gv * ((float)m->h / (float)m->G);
+}
+
+/* 1 when the painting shows normal n (its cell or a neighbour holds a
+ * painted pixel). */
+static inline int
+lb_exmap_shows(const lb_exmap *m, const float *n)
+{
+	return m->shown[lb_exmap_cell(m, n)];
+}
+
+/* The fraction of g's foreground pixels whose normal the painting shows
+ * (1 for a guide without foreground). */
+double lb_exmap_coverage(const lb_exmap *m, const lb_guide *g);
+
+/* The virtual lit sphere of layer `img` (3 channels, the exemplar's
+ * size): its colours on the painted area splatted at their normals into
+ * the grid (one weight per pixel), the empty cells filled smoothly by
+ * push-pull, then read back, bilinear, at the normal of every pixel of a
+ * w x h lit sphere (pixels outside the disc at the rim's), so that L(n)
+ * on the result is the painting's colour of n. NULL with `err`. */
+lb_image *lb_exmap_sphere(const lb_exmap *m, const lb_image *img,
+			  lb_error *err);
+
+/* 1 when the painted area is a disc (a lit sphere, a matcap): the disc
+ * fitted to it as lb_exemplar fits the painted disc to the alpha (the
+ * centroid, and the radius of a disc of its area less half a pixel) in
+ * `disc`, when no more than 0.5 % of its pixels lie more than a pixel off
+ * that disc's edge (painted outside it, or unpainted inside); else 0.
+ * The plan then keeps today's in-disc rule (lb_disc_reflect) with that
+ * disc, so that a sphere exemplar with its own sphere normals renders as
+ * the sphere path does. */
+int lb_exmap_disc(const lb_exmap *m, float disc[3]);
+
+/* The in-disc rule for any other painted shape: fill each layer (3 channels,
+ * the exemplar's size) outside the painted area with its value at the
+ * reflection 2 f(p) - p of the pixel through its nearest painted pixel
+ * f(p) when that lands in the painted area, else at f(p); all layers
+ * from the same pixels. */
+void lb_exmap_extend(const lb_exmap *m, lb_image *const *layers,
+		     int nlayers);
+
+#endif
