@@ -242,6 +242,9 @@ if HAVE_CMOCKA
 check_PROGRAMS += $(unit_tests)
 endif
 EXTRA_PROGRAMS = tests/bench/bench
+EXTRA_PROGRAMS += tests/bench/exmap_bench
+tests_bench_exmap_bench_SOURCES = tests/bench/exmap_bench.c
+tests_bench_exmap_bench_LDADD = libcore.la -lm
 tests_bench_bench_SOURCES = tests/bench/bench.c tests/exr_write.h
 tests_bench_bench_CFLAGS = $(AM_CFLAGS) $(PNG_CFLAGS) $(EXR_CFLAGS) $(JANSSON_CFLAGS)
 tests_bench_bench_LDADD = libio.la libcore.la $(PNG_LIBS) $(EXR_LIBS) $(JANSSON_LIBS) \

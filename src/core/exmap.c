@@ -372,19 +372,21 @@ lb_exmap_sphere(const lb_exmap *m, const lb_image *img, lb_error *err)
 		goto out;
 	if ((out = lb_image_new(m->w, m->h, 3, err)) == NULL)
 		goto out;
-	for (int y = 0; y < m->h; y++)
-		for (int x = 0; x < m->w; x++) {
+	for (int y = 0; y < m->h; y++) {
+		float ny0 = 1.0f - ((float)y + 0.5f) / (float)m->h * 2.0f;
+		float *o = out->px + (size_t)y * m->w * 3;
+
+		for (int x = 0; x < m->w; x++, o += 3) {
 			float nx = ((float)x + 0.5f) / (float)m->w * 2.0f - 1.0f;
-			float ny = 1.0f - ((float)y + 0.5f) / (float)m->h * 2.0f;
-			float r2 = nx * nx + ny * ny, gx, gy, fx, fy;
+			float ny = ny0, r2 = nx * nx + ny * ny, gx, gy, fx, fy;
 			int x0, y0, x1, y1;
-			float *o = out->px + ((size_t)y * m->w + x) * 3;
+			const float *g00, *g01, *g10, *g11;
 
 			if (r2 > 1.0f) {
-				float s = 1.0f / sqrtf(r2);
+				float sc = 1.0f / sqrtf(r2);
 
-				nx *= s;
-				ny *= s;
+				nx *= sc;
+				ny *= sc;
 			}
 			gx = (nx + 1.0f) * 0.5f * (float)G - 0.5f;
 			gy = (1.0f - ny) * 0.5f * (float)G - 0.5f;
@@ -398,15 +400,18 @@ lb_exmap_sphere(const lb_exmap *m, const lb_image *img, lb_error *err)
 			y0 = y0 < 0 ? 0 : y0 >= G ? G - 1 : y0;
 			x1 = x1 < 0 ? 0 : x1 >= G ? G - 1 : x1;
 			y1 = y1 < 0 ? 0 : y1 >= G ? G - 1 : y1;
+			g00 = grid + ((size_t)y0 * G + x0) * 3;
+			g01 = grid + ((size_t)y0 * G + x1) * 3;
+			g10 = grid + ((size_t)y1 * G + x0) * 3;
+			g11 = grid + ((size_t)y1 * G + x1) * 3;
 			for (int c = 0; c < 3; c++) {
-				float t = grid[((size_t)y0 * G + x0) * 3 + c] * (1 - fx) +
-					  grid[((size_t)y0 * G + x1) * 3 + c] * fx;
-				float b = grid[((size_t)y1 * G + x0) * 3 + c] * (1 - fx) +
-					  grid[((size_t)y1 * G + x1) * 3 + c] * fx;
+				float t = g00[c] + (g01[c] - g00[c]) * fx;
+				float bo = g10[c] + (g11[c] - g10[c]) * fx;
 
-				o[c] = t * (1 - fy) + b * fy;
+				o[c] = t + (bo - t) * fy;
 			}
 		}
+	}
 out:
 	free(sum);
 	free(grid);

@@ -89,30 +89,63 @@ lb_nearest_set(const uint8_t *set, int w, int h, uint32_t *nearest,
 	int n = w > h ? w : h;
 	double *col = malloc(sizeof(double) * (size_t)w * h);
 	int *rowof = malloc(sizeof(int) * (size_t)w * h);
-	double *f = calloc((size_t)n, sizeof(double)), *d = malloc(sizeof(double) * n);
+	double *d = malloc(sizeof(double) * n);
 	double *z = malloc(sizeof(double) * (n + 1));
 	int *arg = malloc(sizeof(int) * n), *v = malloc(sizeof(int) * n);
 	int ret = -1, any = 0;
 
-	if (!col || !rowof || !f || !d || !z || !arg || !v) {
+	if (!col || !rowof || !d || !z || !arg || !v) {
 		lb_error_nomem(err, "rim fill");
 		goto out;
 	}
-	/* columns: distance to the nearest set pixel in the same column */
-	for (int x = 0; x < w; x++) {
-		if (lb_cancel_check(stop, err) < 0)
-			goto out;
-		for (int y = 0; y < h; y++) {
-			int in = set[(size_t)y * w + x] != 0;
+	/* columns: the nearest set pixel in the same column (ties to the
+	 * upper one, as the 1-D transform breaks them), in two sweeps over
+	 * the rows: above, then below */
+	{
+		int *last = malloc(sizeof(int) * (size_t)w);
 
-			f[y] = in ? 0.0 : EDT_INF;
-			any |= in;
+		if (last == NULL) {
+			lb_error_nomem(err, "rim fill");
+			goto out;
 		}
-		edt_1d(f, h, d, arg, v, z);
+		for (int x = 0; x < w; x++)
+			last[x] = -1;
 		for (int y = 0; y < h; y++) {
-			col[(size_t)y * w + x] = d[y];
-			rowof[(size_t)y * w + x] = arg[y];
+			const uint8_t *sr = set + (size_t)y * w;
+			int *above = rowof + (size_t)y * w;
+
+			for (int x = 0; x < w; x++) {
+				if (sr[x]) {
+					last[x] = y;
+					any = 1;
+				}
+				above[x] = last[x];
+			}
 		}
+		for (int x = 0; x < w; x++)
+			last[x] = -1;
+		for (int y = h - 1; y >= 0; y--) {
+			const uint8_t *sr = set + (size_t)y * w;
+			int *r = rowof + (size_t)y * w;
+			double *c = col + (size_t)y * w;
+
+			if (lb_cancel_check(stop, err) < 0) {
+				free(last);
+				goto out;
+			}
+			for (int x = 0; x < w; x++) {
+				int a = r[x], b;
+
+				if (sr[x])
+					last[x] = y;
+				b = last[x];
+				if (a < 0 || (b >= 0 && b - y < y - a))
+					a = b;
+				r[x] = a < 0 ? y : a;
+				c[x] = a < 0 ? EDT_INF : (double)(y - a) * (y - a);
+			}
+		}
+		free(last);
 	}
 	if (!any) {
 		ret = 1;
@@ -134,7 +167,6 @@ lb_nearest_set(const uint8_t *set, int w, int h, uint32_t *nearest,
 out:
 	free(col);
 	free(rowof);
-	free(f);
 	free(d);
 	free(z);
 	free(arg);

@@ -34,7 +34,7 @@ typedef struct lb_exemplar {
 lb_exemplar *lb_exemplar_new(const lb_image *img, double sigma, lb_error *err);
 
 /* lb_exemplar_new that `stop` (cancel.h; NULL: never) ends early: the
- * rim fill polls it once a column and a row, the blur once a row of each
+ * rim fill polls it twice a row, the blur once a row of each
  * pass, so a canceled job or one past frame_timeout stops within a row's
  * time, whatever sigma is: NULL with an LB_ECANCELED err, nothing kept.
  *
@@ -61,7 +61,7 @@ lb_exemplar *lb_exemplar_new_masked_until(const lb_image *img,
 
 /* For every pixel of a w x h set, the raster index of the nearest pixel
  * with set[i] != 0 (exact Euclidean distance transform, ties broken
- * deterministically); `stop` polled once a column and once a row.
+ * deterministically); `stop` polled twice a row.
  * 0; 1 when the set is empty (nearest untouched); -1 with `err` (no
  * memory, or stop). */
 int lb_nearest_set(const uint8_t *set, int w, int h, uint32_t *nearest,

@@ -1,0 +1,170 @@
+/* Benchmark of the exemplar normals (core/exmap.h; not a pass/fail
+ * test): on one core, the medians of
+ *  (a) building the lookup of a 1024^2 exemplar normal map (the grid and
+ *      place(), lb_exmap_new; the virtual lit sphere, lb_exmap_sphere; the
+ *      reflection outside the painted area, lb_exmap_extend), for the
+ *      sample's character seen from the front as the exemplar's map;
+ *  (b) lb_plan_add_exemplar with and without those normals (the
+ *      separation's blur is in both);
+ *  (c) a frame's render, multilayer (nearest, 8-bit: the fixed-point
+ *      path), litsphere and styleblit, 1024^2 map, with and without.
+ * Generated data only (core/sample.h). Prints one line per figure.
+ * Usage: exmap_bench [runs] (default 7). */
+#include <stdio.h>
+#include <stdlib.h>
+#include <time.h>
+
+#include "core/clock.h"
+#include "core/exmap.h"
+#include "core/guide.h"
+#include "core/plan.h"
+#include "core/sample.h"
+
+#define SIDE 1024
+
+static int
+cmp_double(const void *a, const void *b)
+{
+	double x = *(const double *)a, y = *(const double *)b;
+
+	return (x > y) - (x < y);
+}
+
+static double
+median(double *v, int n)
+{
+	qsort(v, (size_t)n, sizeof(double), cmp_double);
+	return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+/* This thread's CPU seconds: the machine may be shared, and the
+ * lookup's figure is one core's work. */
+static double
+cpu_now(void)
+{
+	struct timespec ts;
+
+	clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+	return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static void
+die(const char *what, const lb_error *err)
+{
+	fprintf(stderr, "exmap_bench: %s: %s\n", what, err->msg);
+	exit(1);
+}
+
+static lb_plan *
+plan_for(const lb_spec *s, const lb_image *ex, const lb_guide *exn,
+	 const lb_guide *map, double *add_s)
+{
+	lb_error err;
+	lb_plan *p = lb_plan_alloc(s, &err);
+	double t0;
+
+	if (p == NULL)
+		die("plan", &err);
+	t0 = lb_clock_mono();
+	if ((exn != NULL && lb_plan_set_exemplar_normals(p, exn, &err) < 0) ||
+	    lb_plan_add_exemplar(p, ex, &err) < 0)
+		die("exemplar", &err);
+	*add_s = lb_clock_mono() - t0;
+	if (lb_plan_add_map(p, map, &err) < 0)
+		die("map", &err);
+	return p;
+}
+
+int
+main(int argc, char **argv)
+{
+	int runs = argc > 1 ? atoi(argv[1]) : 7;
+	lb_error err;
+	lb_image *ex = lb_sample_exemplar(SIDE, 1, &err), *nimg, *timg;
+	lb_guide *exn, *map;
+	double *t = calloc((size_t)(runs > 0 ? runs : 1), sizeof(double));
+	static const lb_mode modes[] = { LB_MODE_MULTILAYER, LB_MODE_LITSPHERE,
+					 LB_MODE_STYLEBLIT };
+
+	if (runs < 1 || t == NULL || ex == NULL)
+		return 1;
+	/* the exemplar's map: the character from the front, at the
+	 * exemplar's size (a paint-over); the frames: the character turned */
+	if ((nimg = lb_sample_normals(SIDE, SIDE, 0.0, &err)) == NULL ||
+	    (timg = lb_sample_normals(SIDE, SIDE, 20.0, &err)) == NULL ||
+	    (exn = lb_guide_from_image(nimg, 0, &err)) == NULL ||
+	    (map = lb_guide_from_image(timg, 0, &err)) == NULL)
+		die("inputs", &err);
+
+	/* (a) the lookup */
+	{
+		double tn[64], ts[64], te[64], tw[64];
+		int n = runs < 64 ? runs : 64;
+		lb_image *base = lb_image_new(SIDE, SIDE, 3, &err);
+
+		for (size_t i = 0; i < (size_t)SIDE * SIDE * 3; i++)
+			base->px[i] = ex->px[(i / 3) * 4 + i % 3];
+		for (int r = 0; r < n; r++) {
+			double w0 = lb_clock_mono(), t0 = cpu_now(), t1, t2;
+			lb_exmap *m = lb_exmap_new(exn, ex, &err);
+			lb_image *vs, *layers[1] = { base };
+
+			if (m == NULL)
+				die("exmap", &err);
+			t1 = cpu_now();
+			if ((vs = lb_exmap_sphere(m, base, &err)) == NULL)
+				die("sphere", &err);
+			t2 = cpu_now();
+			lb_exmap_extend(m, layers, 1);
+			te[r] = (cpu_now() - t2) * 1e3;
+			tw[r] = (lb_clock_mono() - w0) * 1e3;
+			tn[r] = (t1 - t0) * 1e3;
+			ts[r] = (t2 - t1) * 1e3;
+			lb_image_free(vs);
+			lb_exmap_free(m);
+		}
+		for (int r = 0; r < n; r++)
+			t[r] = tn[r] + ts[r] + te[r];
+		printf("lookup %dx%d: %.1f ms CPU median (grid and place %.1f, virtual sphere %.1f, reflection %.1f), %.1f ms wall; %d runs\n",
+		       SIDE, SIDE, median(t, n), median(tn, n), median(ts, n),
+		       median(te, n), median(tw, n), n);
+		lb_image_free(base);
+	}
+	for (size_t mi = 0; mi < sizeof modes / sizeof modes[0]; mi++) {
+		double add[2], fr[2];
+
+		for (int with = 0; with < 2; with++) {
+			lb_spec s;
+			lb_plan *p;
+
+			lb_spec_init(&s);
+			s.n_normals = 1;
+			s.frames = runs;
+			s.mode = modes[mi];
+			s.layers = LB_LAYER_BIT(LB_LAYER_FINAL);
+			p = plan_for(&s, ex, with ? exn : NULL, map, &add[with]);
+			for (int f = 0; f < runs; f++) {
+				lb_frame out;
+				double t0 = lb_clock_mono();
+
+				if (lb_plan_render(p, f, NULL, &out, &err) < 0)
+					die("render", &err);
+				t[f] = lb_clock_mono() - t0;
+				lb_frame_release(&out);
+			}
+			fr[with] = median(t, runs) * 1e3;
+			lb_plan_free(p);
+		}
+		printf("%s: add_exemplar %.1f ms sphere, %.1f ms exemplar normals; "
+		       "frame %.1f ms sphere, %.1f ms exemplar normals (%+.1f %%)\n",
+		       lb_mode_name(modes[mi]), add[0] * 1e3, add[1] * 1e3, fr[0],
+		       fr[1], 100.0 * (fr[1] - fr[0]) / fr[0]);
+	}
+	lb_guide_free(exn);
+	lb_guide_free(map);
+	lb_image_free(nimg);
+	lb_image_free(timg);
+	lb_image_free(ex);
+	free(t);
+	return 0;
+}
