@@ -432,6 +432,17 @@ lb_cli_warn_exemplar_normals(const lb_spec *spec, const lb_guide *exn)
 	print_warnings(path, text);
 }
 
+void
+lb_cli_exemplar_normals_error(const lb_spec *spec, lb_error *err)
+{
+	if (err->field_id != LB_FIELD_ID(exemplar_normals) ||
+	    err->field[0] != '\0' || spec->exemplar_normals == NULL)
+		return;
+	lb_error_name_file(err, spec->exemplar_normals, LB_PATH_BARE);
+	lb_error_prefix(err, "exemplar_normals: ");
+	snprintf(err->field, sizeof err->field, "exemplar_normals");
+}
+
 lb_image *
 lb_cli_load_exemplar(const char *path, lb_error *err)
 {

@@ -68,6 +68,11 @@ lb_guide *lb_cli_load_exemplar_normals(const lb_spec *spec, lb_error *err);
  * (naming the exemplar_guide key to change); the render goes on. */
 void lb_cli_warn_exemplar_normals(const lb_spec *spec, const lb_guide *exn);
 
+/* An error of the core about exemplar_normals, named by field id only
+ * ("is 64x64, the exemplar is 96x96"): name the field and the file
+ * ("exemplar_normals: PATH: is ..."). Any other error is left as it is. */
+void lb_cli_exemplar_normals_error(const lb_spec *spec, lb_error *err);
+
 /* Decode a PNG exemplar; NULL with err naming the file. */
 lb_image *lb_cli_load_exemplar(const char *path, lb_error *err);
 

@@ -35,7 +35,7 @@ lb_cli_preview_main(int argc, char **argv)
 	const char *out;
 	int frame, size, st, w, h;
 	lb_image *ex = NULL;
-	lb_guide *map = NULL, *map0 = NULL;
+	lb_guide *map = NULL, *map0 = NULL, *exn = NULL;
 	lb_preview *pv = NULL;
 	lb_raster *r = NULL;
 	lb_spec spec;
@@ -62,6 +62,8 @@ lb_cli_preview_main(int argc, char **argv)
 	t0 = lb_clock_mono();
 	st = LB_EXIT_FAIL;
 	if ((ex = lb_cli_load_exemplar(spec.exemplar, &err)) == NULL ||
+	    (spec.exemplar_normals != NULL &&
+	     (exn = lb_cli_load_exemplar_normals(&spec, &err)) == NULL) ||
 	    (map = lb_cli_load_map(&spec, spec.n_normals > 1 ? frame : 0,
 				   &err)) == NULL ||
 	    (spec.n_normals > 1 && spec.n_position > 0 && frame > 0 &&
@@ -70,11 +72,13 @@ lb_cli_preview_main(int argc, char **argv)
 		goto out;
 	}
 	t1 = lb_clock_mono();
-	if ((pv = lb_preview_new(&spec, ex, map,
-				 map0 != NULL ? map0 : spec.n_position > 0 &&
-				 spec.n_normals > 1 ? map : NULL,
-				 size, &err)) == NULL ||
+	lb_cli_warn_exemplar_normals(&spec, exn);
+	if ((pv = lb_preview_new_exn(&spec, ex, exn, map,
+				     map0 != NULL ? map0 : spec.n_position > 0 &&
+				     spec.n_normals > 1 ? map : NULL,
+				     size, NULL, &err)) == NULL ||
 	    lb_preview_render(pv, &spec, frame, &r, &err) < 0) {
+		lb_cli_exemplar_normals_error(&spec, &err);
 		st = fail(&err);
 		goto out;
 	}
@@ -92,6 +96,7 @@ out:
 	lb_preview_free(pv);
 	lb_guide_free(map);
 	lb_guide_free(map0);
+	lb_guide_free(exn);
 	lb_image_free(ex);
 	lb_spec_free(&spec);
 	return st;

@@ -153,6 +153,22 @@ warn_conventions(const lb_spec *spec, int map, const lb_guide *g)
 	}
 }
 
+/* Say on stderr how much of the normals map (frame f's) needs the
+ * painting shows, when that is less than all (an exemplar with its own
+ * normal map; the sphere shows every normal). */
+static void
+warn_coverage(const lb_spec *spec, const lb_plan *plan, int f,
+	      const lb_guide *map)
+{
+	char what[32], text[LB_ERROR_MSG_MAX];
+
+	if (spec->exemplar_normals == NULL)
+		return;
+	snprintf(what, sizeof what, "frame %d", f);
+	if (lb_plan_coverage_warning(plan, map, what, text, sizeof text))
+		lb_cli_err("warning: exemplar_normals: %s", text);
+}
+
 /* The pool's work: one frame, from the skip check to the Saved line. */
 static int
 render_frame(void *vctx, int f, lb_error *err)
@@ -197,6 +213,9 @@ render_frame(void *vctx, int f, lb_error *err)
 		}
 		if (f == 0)
 			warn_conventions(spec, 0, map);
+		/* a sequence's first frame stands for its maps */
+		if (f == c->run->first)
+			warn_coverage(spec, c->plan, f, map);
 	}
 	memset(&fr, 0, sizeof fr);
 	if (lb_plan_render(c->plan, f, map, &fr, err) < 0) {
@@ -312,12 +331,22 @@ read_map0(void *ctx, lb_error *err)
 	return lb_cli_load_map(ctx, 0, err);
 }
 
+static lb_guide *
+read_exemplar_normals(void *ctx, lb_error *err)
+{
+	return lb_cli_load_exemplar_normals(ctx, err);
+}
+
 int
 lb_cli_render(const lb_spec *spec, const lb_cli_run *run)
 {
 	render_ctx c;
 	lb_plan *plan = NULL;
-	lb_prepare_inputs in = { (void *)spec, read_exemplar, read_map0, NULL };
+	lb_prepare_inputs in = {
+		.ctx = (void *)spec, .exemplar = read_exemplar, .map = read_map0,
+		.exemplar_normals = spec->exemplar_normals != NULL ?
+				    read_exemplar_normals : NULL
+	};
 	lb_prepared prep;
 	lb_error err;
 	int st = LB_EXIT_OK, failed = -1;
@@ -338,10 +367,20 @@ lb_cli_render(const lb_spec *spec, const lb_cli_run *run)
 	 * order: exemplar, map, output folder, then the preparation's. */
 	(void)lb_prepare_plan(plan, run->threads, &in, &prep);
 	lb_cli_warn_inputs(spec, prep.ex, 0, NULL);
+	lb_cli_warn_exemplar_normals(spec, prep.exn);
 	if (prep.map != NULL)
 		warn_conventions(spec, 0, prep.map);
 	if (prep.ex == NULL) {
 		err = prep.ex_err;
+		goto bad_input;
+	}
+	/* the exemplar's normal map that does not decode, or does not fit
+	 * the exemplar, is the job's input to fix, before any folder */
+	if (spec->exemplar_normals != NULL && prep.ex_rc < 0 &&
+	    (prep.exn == NULL ||
+	     prep.ex_err.field_id == LB_FIELD_ID(exemplar_normals))) {
+		err = prep.ex_err;
+		lb_cli_exemplar_normals_error(spec, &err);
 		goto bad_input;
 	}
 	if (c.sequence) {
@@ -389,6 +428,8 @@ lb_cli_render(const lb_spec *spec, const lb_cli_run *run)
 	if ((st = claim_out_dir(spec, run)) != 0)
 		goto out;
 	c.plan = plan;
+	if (!c.sequence)
+		warn_coverage(spec, plan, 0, prep.map);
 
 	lb_progress_start(&c.prog, run->progress, run->last - run->first + 1);
 	st = lb_pool_run(run->threads, run->first, run->last, render_frame, &c,
@@ -411,6 +452,7 @@ fail:
 out:
 	lb_plan_free(plan);
 	lb_guide_free(prep.map);
+	lb_guide_free(prep.exn);
 	lb_image_free(prep.ex);
 	return st;
 }

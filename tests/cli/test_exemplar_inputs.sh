@@ -145,7 +145,7 @@ run render $JOB --exemplar-normals sphere.exr --exemplar-exr-layer Other.Normal 
 no_warning "exemplar_normals" "--exemplar-normal-y down reads that layer the right way up: no warning"
 check "... and its frames are the right layer's" \
 	same o_exr3/frame_0001.png o_exr/frame_0001.png
-expect 2 'exemplar_normals: sphere.exr: no layer "Nope" (layers: Other.Normal, Paint.Normal)' \
+expect 2 'exemplar_normals: sphere.exr: no layer "Nope" (layers: A, Other.Normal, Paint.Normal)' \
 	"a missing EXR layer lists the layers, naming exemplar_normals" \
 	render $JOB --exemplar-normals sphere.exr --exemplar-exr-layer Nope -o o_err
 
@@ -171,7 +171,7 @@ check "... and neither for a job without exemplar_normals" \
 	sh -c "test $rc = 0 && ! grep -q exemplar_normals '$T/out' && ! grep -q exemplar_guide '$T/out'"
 
 # --- refused: exit 2 -------------------------------------------------------------
-expect 2 "exemplar_normals: is 64x64, the exemplar is 96x96" \
+expect 2 "exemplar_normals: small.png: is 64x64, the exemplar is 96x96" \
 	"a map of another size than the exemplar names the field and both sizes" \
 	render $JOB --exemplar-normals small.png -o o_small
 check "... and writes no output folder" test ! -e o_small
@@ -227,7 +227,7 @@ check "preview takes --exemplar-normals (exit 0, a PNG)" \
 run preview s/job.json --frame 1 --size 48 --exemplar-normals half.png -o pv_half.png
 check "... which changes the picture (half a sphere's normals)" \
 	sh -c "test $rc = 0 && ! cmp -s pv.png pv_half.png"
-expect 2 "exemplar_normals: is 64x64, the exemplar is 96x96" \
+expect 2 "exemplar_normals: small.png: is 64x64, the exemplar is 96x96" \
 	"... and refuses a map of another size, as render does" \
 	preview s/job.json --exemplar-normals small.png -o pv_small.png
 
