@@ -331,6 +331,7 @@ cli_tests = tests/cli/test_cli.sh tests/cli/test_anim.sh tests/cli/test_manifest
 cli_tests += tests/cli/test_exr_foreign.sh tests/cli/test_exr_blender.sh
 # the exemplar's own normal map: its formats, refusals and warnings
 cli_tests += tests/cli/test_exemplar_inputs.sh
+cli_tests += tests/cli/test_exemplar_normals.sh
 # the layering: every #include in src/ along an edge doc/hacking.md allows
 layer_tests = tests/check_layers.sh
 integration_tests = tests/integration/test_api.py tests/integration/test_security.py \

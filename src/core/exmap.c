@@ -29,6 +29,9 @@ lb_exmap_free(lb_exmap *m)
 		return;
 	free(m->mask);
 	free(m->place);
+	free(m->from);
+	free(m->cell_start);
+	free(m->cell_px);
 	free(m->shown);
 	free(m->cell_of);
 	free(m->nearest);
@@ -113,11 +116,11 @@ chamfer_depth(const uint8_t *mask, int w, int h, int32_t *d)
 		}
 }
 
-/* Fill the empty cells of `place` (filled[c] = 0) from their nearest
- * filled cell: breadth first from the filled cells in index order,
- * neighbours left, right, up, down. */
+/* Give every empty cell (filled[c] = 0) the filled cell nearest it in
+ * `from` (filled cells hold themselves): breadth first from the filled
+ * cells in index order, neighbours left, right, up, down. */
 static int
-bfs_fill(int G, uint32_t *place, uint8_t *filled, lb_error *err)
+bfs_fill(int G, uint32_t *from, uint8_t *filled, lb_error *err)
 {
 	size_t n = (size_t)G * G, head = 0, tail = 0;
 	uint32_t *q = malloc(sizeof(uint32_t) * n);
@@ -125,8 +128,10 @@ bfs_fill(int G, uint32_t *place, uint8_t *filled, lb_error *err)
 	if (q == NULL)
 		return lb_error_nomem(err, "exemplar normal grid");
 	for (size_t c = 0; c < n; c++)
-		if (filled[c])
+		if (filled[c]) {
+			from[c] = (uint32_t)c;
 			q[tail++] = (uint32_t)c;
+		}
 	while (head < tail) {
 		uint32_t c = q[head++];
 		int x = (int)(c % (uint32_t)G), y = (int)(c / (uint32_t)G);
@@ -141,7 +146,7 @@ bfs_fill(int G, uint32_t *place, uint8_t *filled, lb_error *err)
 			if (filled[b])
 				continue;
 			filled[b] = 1;
-			place[b] = place[c];
+			from[b] = from[c];
 			q[tail++] = (uint32_t)b;
 		}
 	}
@@ -173,17 +178,23 @@ lb_exmap_new(const lb_guide *exn, const lb_image *exemplar, lb_error *err)
 	ncell = (size_t)G * G;
 	m->mask = malloc(npx);
 	m->place = malloc(sizeof(uint32_t) * ncell);
+	m->from = malloc(sizeof(uint32_t) * ncell);
+	m->cell_start = calloc(ncell + 1, sizeof(uint32_t));
 	m->shown = calloc(ncell, 1);
 	m->cell_of = malloc(sizeof(uint32_t) * npx);
 	m->nearest = malloc(sizeof(uint32_t) * npx);
 	depth = malloc(sizeof(int32_t) * npx);
 	best = malloc(sizeof(int32_t) * ncell);
 	filled = calloc(ncell, 1);
-	if (!m->mask || !m->place || !m->shown || !m->cell_of || !m->nearest || !depth || !best || !filled) {
+	if (!m->mask || !m->place || !m->from || !m->cell_start || !m->shown || !m->cell_of || !m->nearest || !depth || !best || !filled) {
 		lb_error_nomem(err, "exemplar normal grid");
 		goto fail;
 	}
 	m->npainted = painted_mask(exn, exemplar, m->mask);
+	if ((m->cell_px = malloc(sizeof(uint32_t) * (m->npainted ? m->npainted : 1))) == NULL) {
+		lb_error_nomem(err, "exemplar normal grid");
+		goto fail;
+	}
 	if (lb_nearest_set(m->mask, exn->w, exn->h, m->nearest, NULL, err) < 0)
 		goto fail;
 	chamfer_depth(m->mask, exn->w, exn->h, depth);
@@ -211,8 +222,23 @@ lb_exmap_new(const lb_guide *exn, const lb_image *exemplar, lb_error *err)
 					    y + dy >= 0 && y + dy < G)
 						m->shown[(size_t)(y + dy) * G + x + dx] = 1;
 		}
-	if (bfs_fill(G, m->place, filled, err) < 0)
+	if (bfs_fill(G, m->from, filled, err) < 0)
 		goto fail;
+	for (size_t c = 0; c < ncell; c++)
+		m->place[c] = m->place[m->from[c]];
+	/* every cell's painted pixels, in raster order */
+	for (size_t i = 0; i < npx; i++)
+		if (m->mask[i])
+			m->cell_start[m->cell_of[i] + 1]++;
+	for (size_t c = 0; c < ncell; c++)
+		m->cell_start[c + 1] += m->cell_start[c];
+	memset(best, 0, sizeof(int32_t) * ncell);	/* now: pixels placed */
+	for (size_t i = 0; i < npx; i++)
+		if (m->mask[i]) {
+			uint32_t c = m->cell_of[i];
+
+			m->cell_px[m->cell_start[c] + (uint32_t)best[c]++] = (uint32_t)i;
+		}
 	free(depth);
 	free(best);
 	free(filled);
@@ -223,6 +249,36 @@ fail:
 	free(filled);
 	lb_exmap_free(m);
 	return NULL;
+}
+
+void
+lb_exmap_place_near(const lb_exmap *m, const float *n, float hx, float hy,
+		    float *u, float *v)
+{
+	float gu, gv, bd = INFINITY;
+	int ix, iy;
+	uint32_t c, a, b, step, q;
+
+	lb_litsphere_uv(n, m->G, m->G, &gu, &gv);
+	ix = lb_pixel_index(gu, m->G);
+	iy = lb_pixel_index(gv, m->G);
+	c = m->from[(uint32_t)iy * (uint32_t)m->G + (uint32_t)ix];
+	a = m->cell_start[c];
+	b = m->cell_start[c + 1];
+	q = m->place[c];
+	step = (b - a + LB_EXMAP_NEAR_MAX - 1) / LB_EXMAP_NEAR_MAX;
+	for (uint32_t j = a; j < b; j += step ? step : 1) {
+		uint32_t p = m->cell_px[j];
+		float dx = (float)(p % (uint32_t)m->w) + 0.5f - hx;
+		float dy = (float)(p / (uint32_t)m->w) + 0.5f - hy;
+		float d = dx * dx + dy * dy;
+
+		if (d < bd) {
+			bd = d;
+			q = p;
+		}
+	}
+	lb_exmap_subcell(m, q, gu, gv, ix, iy, u, v);
 }
 
 double

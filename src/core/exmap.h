@@ -9,7 +9,8 @@
  * painted area (a chamfer distance to its edge), ties to the lowest
  * pixel index; a cell no painted normal falls in takes the pixel of the
  * nearest cell that has one (a breadth-first fill in index order). So
- * place(n) is O(1) and the whole build is deterministic. */
+ * place(n) is O(1) and the whole build is deterministic. Each cell also
+ * lists all its painted pixels, for place(n) near a given point. */
 #ifndef LB_EXMAP_H
 #define LB_EXMAP_H
 
@@ -31,6 +32,12 @@ typedef struct lb_exmap {
 	uint32_t npainted;	/* pixels in the mask */
 	uint32_t *place;	/* G * G: the exemplar pixel (raster index) of
 				 * each cell, filled */
+	uint32_t *from;		/* G * G: the filled cell each cell's place
+				 * comes from (itself when filled) */
+	uint32_t *cell_start;	/* G * G + 1: cell c's painted pixels are
+				 * cell_px[cell_start[c] .. cell_start[c + 1]) */
+	uint32_t *cell_px;	/* npainted: raster indices, in raster order
+				 * within a cell */
 	uint8_t *shown;		/* G * G: 1 when a painted pixel's normal is
 				 * in the cell or one of its 8 neighbours */
 	uint32_t *nearest;	/* w * h: the nearest painted pixel (itself on
@@ -60,22 +67,13 @@ lb_exmap_cell(const lb_exmap *m, const float *n)
 	       (uint32_t)lb_pixel_index(u, m->G);
 }
 
-/* place(n): where the exemplar paints the normal nearest n, in exemplar
- * pixel coordinates (as lb_litsphere_uv's): the painted pixel of n's
- * cell, plus n's offset inside its cell scaled to pixels as on the
- * sphere (w / G, h / G: under half a pixel), so that on a sphere
- * exemplar of up to 512 pixels place(n) is L(n) exactly. */
+/* Scale n's offset inside its cell (gu, gv: its lit-sphere coordinates
+ * on the G x G grid, ix, iy its cell) to pixels as on the sphere (w / G,
+ * h / G: under half a pixel) and add it to pixel q. */
 static inline __attribute__((always_inline)) void
-lb_exmap_place(const lb_exmap *m, const float *n, float *u, float *v)
+lb_exmap_subcell(const lb_exmap *m, uint32_t q, float gu, float gv, int ix,
+		 int iy, float *u, float *v)
 {
-	float gu, gv;
-	int ix, iy;
-	uint32_t q;
-
-	lb_litsphere_uv(n, m->G, m->G, &gu, &gv);
-	ix = lb_pixel_index(gu, m->G);
-	iy = lb_pixel_index(gv, m->G);
-	q = m->place[(uint32_t)iy * (uint32_t)m->G + (uint32_t)ix];
 	gu = gu - (float)ix;
 	gv = gv - (float)iy;
 	/* NaN and the clamped edges: the pixel's centre */
@@ -84,6 +82,35 @@ lb_exmap_place(const lb_exmap *m, const float *n, float *u, float *v)
 	*u = (float)(q % (uint32_t)m->w) + gu * ((float)m->w / (float)m->G);
 	*v = (float)(q / (uint32_t)m->w) + gv * ((float)m->h / (float)m->G);
 }
+
+/* place(n): where the exemplar paints the normal nearest n, in exemplar
+ * pixel coordinates (as lb_litsphere_uv's): the painted pixel of n's
+ * cell (the deepest), plus n's offset inside its cell scaled to pixels
+ * as on the sphere (lb_exmap_subcell), so that on a sphere exemplar of up
+ * to 512 pixels place(n) is L(n) exactly. */
+static inline __attribute__((always_inline)) void
+lb_exmap_place(const lb_exmap *m, const float *n, float *u, float *v)
+{
+	float gu, gv;
+	int ix, iy;
+
+	lb_litsphere_uv(n, m->G, m->G, &gu, &gv);
+	ix = lb_pixel_index(gu, m->G);
+	iy = lb_pixel_index(gv, m->G);
+	lb_exmap_subcell(m, m->place[(uint32_t)iy * (uint32_t)m->G + (uint32_t)ix],
+			 gu, gv, ix, iy, u, v);
+}
+
+/* place(n) near (hx, hy) (exemplar pixel coordinates): of the painted
+ * pixels of n's cell (or of the filled cell its place comes from), the
+ * one nearest (hx, hy), ties to the lowest index; a cell with more than
+ * LB_EXMAP_NEAR_MAX pixels is searched at an even stride through them.
+ * A figure painted on several parts with the same normals (two arms)
+ * keeps each part's painting where the target's cluster is: a painted
+ * keyframe reads its own strokes back on the next frames. */
+#define LB_EXMAP_NEAR_MAX 64
+void lb_exmap_place_near(const lb_exmap *m, const float *n, float hx,
+			 float hy, float *u, float *v);
 
 /* 1 when the painting shows normal n (its cell or a neighbour holds a
  * painted pixel). */

@@ -9,6 +9,7 @@
 #include <string.h>
 
 #include "edits.h"
+#include "litsphere.h"
 #include "plan_int.h"
 #include "transfer.h"
 
@@ -136,12 +137,24 @@ add_exemplar_normals(lb_plan *p, const lb_image *exemplar,
 		lb_image *layers[2] = { p->ex->s, p->ex->base };
 		size_t n = (size_t)exemplar->w * exemplar->h * 3;
 
+		if ((vs = lb_exmap_sphere(p->exmap, p->ex->base, err)) == NULL)
+			return -1;
+		/* the detail is the painting less the base of its own normal,
+		 * read as the transfer reads it: where the detail is read
+		 * back at its own place, the painting comes back whatever
+		 * its base does across the figure (on a sphere exemplar the
+		 * base is the blur there, as today) */
+		for (size_t i = 0; i < n / 3; i++)
+			if (p->exmap->mask[i]) {
+				float u, v;
+
+				lb_litsphere_uv(exn->n + i * 3, exemplar->w, exemplar->h, &u, &v);
+				lb_sample3(vs, u, v, spec->sampling, p->ex->base->px + i * 3);
+			}
 		/* a painted disc keeps today's in-disc rule, any other
 		 * shape is reflected into its painted area here */
 		if (!lb_exmap_disc(p->exmap, p->ex->disc))
 			lb_exmap_extend(p->exmap, layers, 2);
-		if ((vs = lb_exmap_sphere(p->exmap, p->ex->base, err)) == NULL)
-			return -1;
 		for (size_t i = 0; i < n; i++)
 			p->ex->detail->px[i] = p->ex->s->px[i] - p->ex->base->px[i];
 		if (lb_plan_fixed_point(spec)) {

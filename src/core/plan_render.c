@@ -260,6 +260,8 @@ typedef struct frame_work {
 	lb_clustering *cl;	/* the frame's own clustering */
 	const lb_clustering *use;	/* cl or the plan's */
 	float *uc;		/* each cluster's patch offset (2 per cluster) */
+	float *pl;		/* with exemplar normals, each cluster's place
+				 * in the painting (2 per cluster), or NULL */
 	float *tc;		/* surface texture coordinates, or NULL */
 	reach *far;
 } frame_work;
@@ -270,6 +272,7 @@ frame_work_free(frame_work *w)
 	free(w->n);
 	free(w->edited);
 	free(w->uc);
+	free(w->pl);
 	free(w->tc);
 	free(w->far);
 	lb_clustering_free(w->cl);
@@ -315,6 +318,65 @@ frame_guidance(const lb_plan *p, int f, frame_work *w, lb_error *err)
 	return 0;
 }
 
+/* With exemplar normals, each cluster's place in the painting: where
+ * the sphere path takes L(n_c), the mean of L over the members, this
+ * takes the mean of place(n) near each member's own position (the
+ * painting laid over the frame) over up to PLACE_SAMPLES members, evenly
+ * spaced in raster order, so that a painted frame read back onto its
+ * own map finds every patch at its own place, and one painted on
+ * several parts with the same normals (two arms) keeps each part's
+ * strokes. w->pl: 2 floats per cluster. */
+#define PLACE_SAMPLES 32
+
+static int
+exemplar_places(const lb_plan *p, frame_work *w, const lb_clustering *use,
+		lb_error *err)
+{
+	const lb_guide *g = w->g;
+	const double *R = w->R;
+	uint32_t *seen = calloc((size_t)use->k, sizeof(uint32_t));
+	uint32_t *taken = calloc((size_t)use->k, sizeof(uint32_t));
+	float sx = (float)p->ex_w / (float)g->w, sy = (float)p->ex_h / (float)g->h;
+
+	w->pl = calloc((size_t)use->k * 2, sizeof(float));
+	if (seen == NULL || taken == NULL || w->pl == NULL) {
+		free(seen);
+		free(taken);
+		return lb_error_nomem(err, "cluster places");
+	}
+	for (uint32_t j = 0; j < g->nfg; j++) {
+		uint32_t i = g->fg[j];
+		int c = use->labels[i];
+		uint32_t stride = (use->count[c] + PLACE_SAMPLES - 1) / PLACE_SAMPLES;
+		float r[3], u, v;
+
+		if (seen[c]++ % (stride ? stride : 1) != 0)
+			continue;
+		if (w->g0 != NULL) {
+			const float *m = w->g0 + (size_t)i * 3;
+
+			for (int k = 0; k < 3; k++)
+				r[k] = (float)(R[k * 3] * m[0] + R[k * 3 + 1] * m[1] +
+					       R[k * 3 + 2] * m[2]);
+		} else {
+			memcpy(r, w->n + (size_t)i * 3, sizeof r);
+		}
+		lb_exmap_place_near(p->exmap, r,
+				    ((float)(i % (uint32_t)g->w) + 0.5f) * sx,
+				    ((float)(i / (uint32_t)g->w) + 0.5f) * sy, &u, &v);
+		w->pl[c * 2] += u;
+		w->pl[c * 2 + 1] += v;
+		taken[c]++;
+	}
+	for (int c = 0; c < use->k; c++) {
+		w->pl[c * 2] /= (float)(taken[c] ? taken[c] : 1);
+		w->pl[c * 2 + 1] /= (float)(taken[c] ? taken[c] : 1);
+	}
+	free(seen);
+	free(taken);
+	return 0;
+}
+
 /* Multilayer: the frame's clustering (the plan's, or its own) and each
  * cluster's patch offset w->uc, snapped to the lattice and kept on the
  * painted disc. */
@@ -341,6 +403,9 @@ frame_offsets(const lb_plan *p, frame_work *w, const lb_cancel *stop,
 	w->far = malloc(sizeof(*w->far) * (size_t)use->k);
 	if (uc == NULL || w->far == NULL)
 		return lb_error_nomem(err, "cluster centres");
+	if (p->exmap != NULL && use->pc == NULL &&
+	    exemplar_places(p, w, use, err) < 0)
+		return -1;
 	for (int c = 0; c < use->k; c++) {
 		const float *m = use->nc + c * 3;
 		float r[3], u, v;
@@ -351,7 +416,10 @@ frame_offsets(const lb_plan *p, frame_work *w, const lb_cancel *stop,
 				       R[i * 3 + 2] * m[2]);
 		/* the painting's place of n_c: L(n_c) on the sphere, the
 		 * painted pixel of the nearest normal with exemplar normals */
-		if (p->exmap != NULL)
+		if (w->pl != NULL) {
+			u = w->pl[c * 2];
+			v = w->pl[c * 2 + 1];
+		} else if (p->exmap != NULL)
 			lb_exmap_place(p->exmap, r, &u, &v);
 		else
 			lb_litsphere_uv(r, p->ex_w, p->ex_h, &u, &v);

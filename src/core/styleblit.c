@@ -97,13 +97,17 @@ typedef struct sb_ctx {
 	float *rgb_out;
 } sb_ctx;
 
-/* Where the exemplar paints normal n: L(n), or place(n) with exemplar
- * normals. */
+/* Where the exemplar paints normal n, seen at target pixel (qx, qy):
+ * L(n), or with exemplar normals place(n) near (qx, qy) as the exemplar
+ * lies over the target. */
 static inline void
-sb_place(const sb_ctx *ctx, const float *n, float *u, float *v)
+sb_place(const sb_ctx *ctx, const float *n, float qx, float qy, float *u,
+	 float *v)
 {
 	if (ctx->place != NULL)
-		lb_exmap_place(ctx->place, n, u, v);
+		lb_exmap_place_near(ctx->place, n,
+				    qx * (float)ctx->s->w / (float)ctx->tgt->w,
+				    qy * (float)ctx->s->h / (float)ctx->tgt->h, u, v);
 	else
 		lb_litsphere_uv(n, ctx->s->w, ctx->s->h, u, v);
 }
@@ -164,7 +168,7 @@ cell_get(const sb_ctx *ctx, sb_level *lv, int k, int ci, int cy)
 				    (size_t)floor_clamp(qx, W);
 
 			c->ok = ctx->tgt->alpha[qi] > 0.0f;
-			sb_place(ctx, ctx->n + qi * 3, &c->lu, &c->lv);
+			sb_place(ctx, ctx->n + qi * 3, qx, qy, &c->lu, &c->lv);
 		}
 		c->id = -1;
 		c->stamp = lv->stamp[k];
@@ -276,7 +280,7 @@ assign_row(sb_ctx *ctx, int y)
 
 			if (!lv->ok[best]) {
 				if (last)	/* a chunk of its own */
-					sb_place(ctx, np, &ux, &uy);
+					sb_place(ctx, np, px, py, &ux, &uy);
 				continue;
 			}
 			ux = lv->lu[best] + (px - lv->qx[best]);
