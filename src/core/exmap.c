@@ -402,15 +402,18 @@ out:
 }
 
 lb_image *
-lb_exmap_sphere(const lb_exmap *m, const lb_image *img, lb_error *err)
+lb_exmap_sphere(const lb_exmap *m, const lb_image *img, double sigma,
+		const lb_cancel *stop, lb_error *err)
 {
 	int G = m->G;
 	size_t npx = (size_t)m->w * m->h, ncell = (size_t)G * G;
-	float *sum = calloc(ncell * 4, sizeof(float));
-	float *grid = malloc(sizeof(float) * ncell * 3);
-	lb_image *out = NULL;
+	float *sum = calloc(ncell * 4, sizeof(float)), *grid;
+	lb_image *gimg = lb_image_new(G, G, 3, err), *out = NULL;
 
-	if (sum == NULL || grid == NULL) {
+	if (gimg == NULL)
+		goto out;
+	grid = gimg->px;
+	if (sum == NULL) {
 		lb_error_nomem(err, "virtual lit sphere");
 		goto out;
 	}
@@ -425,6 +428,20 @@ lb_exmap_sphere(const lb_exmap *m, const lb_image *img, lb_error *err)
 		sum[(size_t)c * 4 + 3] += 1.0f;
 	}
 	if (push_pull(sum, G, grid, err) < 0)
+		goto out;
+	/* off the disc: the nearest filled cell, as the rim fill */
+	for (int y = 0; y < G; y++)
+		for (int x = 0; x < G; x++) {
+			size_t c = (size_t)y * G + x, f = m->from[c];
+			float nx = ((float)x + 0.5f) / (float)G * 2.0f - 1.0f;
+			float ny = 1.0f - ((float)y + 0.5f) / (float)G * 2.0f;
+
+			if (sum[c * 4 + 3] > 0.0f || nx * nx + ny * ny <= 1.0f)
+				continue;
+			for (int k = 0; k < 3; k++)
+				grid[c * 3 + k] = sum[f * 4 + k] / sum[f * 4 + 3];
+		}
+	if (sigma > 0.0 && lb_separation_blur(gimg, sigma, stop, err) < 0)
 		goto out;
 	if ((out = lb_image_new(m->w, m->h, 3, err)) == NULL)
 		goto out;
@@ -470,7 +487,7 @@ lb_exmap_sphere(const lb_exmap *m, const lb_image *img, lb_error *err)
 	}
 out:
 	free(sum);
-	free(grid);
+	lb_image_free(gimg);
 	return out;
 }
 

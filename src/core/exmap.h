@@ -16,6 +16,7 @@
 
 #include <stdint.h>
 
+#include "cancel.h"
 #include "error.h"
 #include "guide.h"
 #include "image.h"
@@ -125,13 +126,20 @@ lb_exmap_shows(const lb_exmap *m, const float *n)
 double lb_exmap_coverage(const lb_exmap *m, const lb_guide *g);
 
 /* The virtual lit sphere of layer `img` (3 channels, the exemplar's
- * size): its colours on the painted area splatted at their normals into
- * the grid (one weight per pixel), the empty cells filled smoothly by
- * push-pull, then read back, bilinear, at the normal of every pixel of a
- * w x h lit sphere (pixels outside the disc at the rim's), so that L(n)
- * on the result is the painting's colour of n. NULL with `err`. */
+ * size): its colours on the painted area averaged per cell of the grid,
+ * the empty cells on the disc filled smoothly by push-pull and those off
+ * it (which only the blur and the rim read) from their nearest filled
+ * cell, as the sphere path's rim fill does; the grid then blurred by the
+ * separation's blur at `sigma` (a fraction of the grid's side, as of the
+ * exemplar's width on the sphere: 0 none), and read back, bilinear, at
+ * the normal of every pixel of a w x h lit sphere (pixels outside the disc
+ * at the rim's), so that L(n) on the result is the painting's colour of
+ * n, the base of normal n when sigma is the job's. The base is a
+ * function of the normal blurred among normals, not across the picture:
+ * a keyframe's base is not muddied by its neighbouring parts. NULL with
+ * `err`. */
 lb_image *lb_exmap_sphere(const lb_exmap *m, const lb_image *img,
-			  lb_error *err);
+			  double sigma, const lb_cancel *stop, lb_error *err);
 
 /* 1 when the painted area is a disc (a lit sphere, a matcap): the disc
  * fitted to it as lb_exemplar fits the painted disc to the alpha (the

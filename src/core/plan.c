@@ -116,8 +116,9 @@ add_exemplar_normals(lb_plan *p, const lb_image *exemplar,
 				       exn->w, exn->h, exemplar->w, exemplar->h);
 	if ((p->exmap = lb_exmap_new(exn, exemplar, err)) == NULL)
 		return -1;
-	p->ex = lb_exemplar_new_masked_until(exemplar, p->exmap->nearest,
-					     spec->mode == LB_MODE_MULTILAYER ? spec->sigma : 0.0,
+	/* the rim fill alone: the base is blurred among normals, in the
+	 * grid (lb_exmap_sphere) */
+	p->ex = lb_exemplar_new_masked_until(exemplar, p->exmap->nearest, 0.0,
 					     stop, err);
 	if (p->ex == NULL)
 		return -1;
@@ -129,7 +130,7 @@ add_exemplar_normals(lb_plan *p, const lb_image *exemplar,
 		return 0;
 	}
 	if (spec->mode == LB_MODE_LITSPHERE) {
-		if ((vs = lb_exmap_sphere(p->exmap, p->ex->s, err)) == NULL)
+		if ((vs = lb_exmap_sphere(p->exmap, p->ex->s, 0.0, stop, err)) == NULL)
 			return -1;
 		lb_image_free(p->ex->s);
 		p->ex->s = vs;
@@ -137,7 +138,8 @@ add_exemplar_normals(lb_plan *p, const lb_image *exemplar,
 		lb_image *layers[2] = { p->ex->s, p->ex->base };
 		size_t n = (size_t)exemplar->w * exemplar->h * 3;
 
-		if ((vs = lb_exmap_sphere(p->exmap, p->ex->base, err)) == NULL)
+		if ((vs = lb_exmap_sphere(p->exmap, p->ex->s, spec->sigma, stop,
+					  err)) == NULL)
 			return -1;
 		/* the detail is the painting less the base of its own normal,
 		 * read as the transfer reads it: where the detail is read

@@ -21,9 +21,9 @@
 /* The base's blur: on cells at a sigma above both COARSE_MIN_*, else
  * the exact one, so that the default sigma (0.03) blurs as it always
  * has, bit for bit. */
-static int
-separation_blur(lb_image *base, double sigma, const lb_cancel *stop,
-		lb_error *err)
+int
+lb_separation_blur(lb_image *base, double sigma, const lb_cancel *stop,
+		   lb_error *err)
 {
 	double sigma_px = sigma * base->w;
 
@@ -281,7 +281,7 @@ lb_exemplar_new_until(const lb_image *img, double sigma, const lb_cancel *stop,
 		goto fail;
 	ex->base = lb_image_dup(ex->s, err);
 	if (ex->base == NULL ||
-	    separation_blur(ex->base, sigma, stop, err) < 0)
+	    lb_separation_blur(ex->base, sigma, stop, err) < 0)
 		goto fail;
 	ex->detail = lb_image_new(img->w, img->h, 3, err);
 	if (ex->detail == NULL)
@@ -318,7 +318,7 @@ lb_exemplar_new_masked_until(const lb_image *img, const uint32_t *nearest,
 	lb_image_free(rgb);
 	rgb = NULL;
 	if ((ex->base = lb_image_dup(ex->s, err)) == NULL ||
-	    separation_blur(ex->base, sigma, stop, err) < 0 ||
+	    lb_separation_blur(ex->base, sigma, stop, err) < 0 ||
 	    (ex->detail = lb_image_new(img->w, img->h, 3, err)) == NULL)
 		goto fail;
 	for (size_t i = 0; i < npx * 3; i++)

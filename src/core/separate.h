@@ -59,6 +59,12 @@ lb_exemplar *lb_exemplar_new_masked_until(const lb_image *img,
 					  const uint32_t *nearest, double sigma,
 					  const lb_cancel *stop, lb_error *err);
 
+/* The separation's blur of img in place at sigma (a fraction of img's
+ * width), exact or on cells as lb_exemplar_new_until's; 0, or -1 with
+ * `err` (stop, no memory). */
+int lb_separation_blur(lb_image *img, double sigma, const lb_cancel *stop,
+		       lb_error *err);
+
 /* For every pixel of a w x h set, the raster index of the nearest pixel
  * with set[i] != 0 (exact Euclidean distance transform, ties broken
  * deterministically); `stop` polled twice a row.

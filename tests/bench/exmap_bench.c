@@ -112,7 +112,7 @@ main(int argc, char **argv)
 			if (m == NULL)
 				die("exmap", &err);
 			t1 = cpu_now();
-			if ((vs = lb_exmap_sphere(m, base, &err)) == NULL)
+			if ((vs = lb_exmap_sphere(m, base, 0.03, NULL, &err)) == NULL)
 				die("sphere", &err);
 			t2 = cpu_now();
 			lb_exmap_extend(m, layers, 1);

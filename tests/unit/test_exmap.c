@@ -147,7 +147,7 @@ test_push_pull(void **state)
 	assert_non_null(m);
 	for (size_t i = 0; i < (size_t)W * H * 3; i++)
 		img->px[i] = 0.25f;
-	vs = lb_exmap_sphere(m, img, NULL);
+	vs = lb_exmap_sphere(m, img, 0.0, NULL, NULL);
 	assert_non_null(vs);
 	for (size_t i = 0; i < (size_t)W * H * 3; i++)
 		assert_true(fabsf(vs->px[i] - 0.25f) < 1e-5f);
@@ -155,7 +155,7 @@ test_push_pull(void **state)
 	for (size_t i = 0; i < (size_t)W * H; i++)
 		for (int c = 0; c < 3; c++)
 			img->px[i * 3 + c] = 0.5f + 0.5f * g->n[i * 3 + 1];
-	vs = lb_exmap_sphere(m, img, NULL);
+	vs = lb_exmap_sphere(m, img, 0.0, NULL, NULL);
 	assert_non_null(vs);
 	for (int y = 0; y < H; y++)
 		for (int x = 0; x < W; x++) {
