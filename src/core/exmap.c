@@ -32,6 +32,7 @@ lb_exmap_free(lb_exmap *m)
 	free(m->from);
 	free(m->cell_start);
 	free(m->cell_px);
+	free(m->cell_xy);
 	free(m->shown);
 	free(m->cell_of);
 	free(m->nearest);
@@ -191,7 +192,9 @@ lb_exmap_new(const lb_guide *exn, const lb_image *exemplar, lb_error *err)
 		goto fail;
 	}
 	m->npainted = painted_mask(exn, exemplar, m->mask);
-	if ((m->cell_px = malloc(sizeof(uint32_t) * (m->npainted ? m->npainted : 1))) == NULL) {
+	m->cell_px = malloc(sizeof(uint32_t) * (m->npainted ? m->npainted : 1));
+	m->cell_xy = malloc(sizeof(uint16_t) * 2 * (m->npainted ? m->npainted : 1));
+	if (m->cell_px == NULL || m->cell_xy == NULL) {
 		lb_error_nomem(err, "exemplar normal grid");
 		goto fail;
 	}
@@ -237,7 +240,11 @@ lb_exmap_new(const lb_guide *exn, const lb_image *exemplar, lb_error *err)
 		if (m->mask[i]) {
 			uint32_t c = m->cell_of[i];
 
-			m->cell_px[m->cell_start[c] + (uint32_t)best[c]++] = (uint32_t)i;
+			uint32_t k = m->cell_start[c] + (uint32_t)best[c]++;
+
+			m->cell_px[k] = (uint32_t)i;
+			m->cell_xy[k * 2] = (uint16_t)(i % (size_t)m->w);
+			m->cell_xy[k * 2 + 1] = (uint16_t)(i / (size_t)m->w);
 		}
 	free(depth);
 	free(best);
@@ -256,8 +263,9 @@ lb_exmap_place_near(const lb_exmap *m, const float *n, float hx, float hy,
 		    float *u, float *v)
 {
 	float gu, gv, bd = INFINITY;
-	int ix, iy;
-	uint32_t c, a, b, step, q;
+	int ix, iy, scanned = 0;
+	uint32_t c, a, b, lo, hi, q;
+	const uint16_t *xy = m->cell_xy;
 
 	lb_litsphere_uv(n, m->G, m->G, &gu, &gv);
 	ix = lb_pixel_index(gu, m->G);
@@ -266,18 +274,36 @@ lb_exmap_place_near(const lb_exmap *m, const float *n, float hx, float hy,
 	a = m->cell_start[c];
 	b = m->cell_start[c + 1];
 	q = m->place[c];
-	step = (b - a + LB_EXMAP_NEAR_MAX - 1) / LB_EXMAP_NEAR_MAX;
-	for (uint32_t j = a; j < b; j += step ? step : 1) {
-		uint32_t p = m->cell_px[j];
-		float dx = (float)(p % (uint32_t)m->w) + 0.5f - hx;
-		float dy = (float)(p / (uint32_t)m->w) + 0.5f - hy;
-		float d = dx * dx + dy * dy;
+	hx -= 0.5f;
+	hy -= 0.5f;
+	/* the cell's pixels are in raster order: start at the first on
+	 * hy's row or below it, and walk both ways while a row can still
+	 * hold a nearer pixel */
+	lo = a;
+	hi = b;
+	while (lo < hi) {
+		uint32_t mid = lo + (hi - lo) / 2;
 
-		if (d < bd) {
-			bd = d;
-			q = p;
-		}
+		if ((float)xy[mid * 2 + 1] < hy)
+			lo = mid + 1;
+		else
+			hi = mid;
 	}
+	for (int dir = 0; dir < 2; dir++)
+		for (uint32_t j = dir ? lo : lo - 1;
+		     dir ? j < b : j + 1 > a && j >= a;
+		     j = dir ? j + 1 : j - 1) {
+			float dx = (float)xy[j * 2] - hx;
+			float dy = (float)xy[j * 2 + 1] - hy;
+			float d = dx * dx + dy * dy;
+
+			if (dy * dy > bd || scanned++ >= LB_EXMAP_NEAR_MAX)
+				break;
+			if (d < bd || (d == bd && m->cell_px[j] < q)) {
+				bd = d;
+				q = m->cell_px[j];
+			}
+		}
 	lb_exmap_subcell(m, q, gu, gv, ix, iy, u, v);
 }
 

@@ -39,6 +39,7 @@ typedef struct lb_exmap {
 				 * cell_px[cell_start[c] .. cell_start[c + 1]) */
 	uint32_t *cell_px;	/* npainted: raster indices, in raster order
 				 * within a cell */
+	uint16_t *cell_xy;	/* npainted x 2: their columns and rows */
 	uint8_t *shown;		/* G * G: 1 when a painted pixel's normal is
 				 * in the cell or one of its 8 neighbours */
 	uint32_t *nearest;	/* w * h: the nearest painted pixel (itself on
@@ -104,12 +105,13 @@ lb_exmap_place(const lb_exmap *m, const float *n, float *u, float *v)
 
 /* place(n) near (hx, hy) (exemplar pixel coordinates): of the painted
  * pixels of n's cell (or of the filled cell its place comes from), the
- * one nearest (hx, hy), ties to the lowest index; a cell with more than
- * LB_EXMAP_NEAR_MAX pixels is searched at an even stride through them.
+ * one nearest (hx, hy), ties to the lowest index, found from hy's row
+ * outward (the cell's pixels are in raster order) among at most
+ * LB_EXMAP_NEAR_MAX of them; the cell's deepest pixel when it has none.
  * A figure painted on several parts with the same normals (two arms)
  * keeps each part's painting where the target's cluster is: a painted
  * keyframe reads its own strokes back on the next frames. */
-#define LB_EXMAP_NEAR_MAX 64
+#define LB_EXMAP_NEAR_MAX 256
 void lb_exmap_place_near(const lb_exmap *m, const float *n, float hx,
 			 float hy, float *u, float *v);
 

@@ -322,11 +322,15 @@ frame_guidance(const lb_plan *p, int f, frame_work *w, lb_error *err)
  * the sphere path takes L(n_c), the mean of L over the members, this
  * takes the mean of place(n) near each member's own position (the
  * painting laid over the frame) over up to PLACE_SAMPLES members, evenly
- * spaced in raster order, so that a painted frame read back onto its
- * own map finds every patch at its own place, and one painted on
+ * spaced in raster order among every step-th foreground pixel, the step
+ * such that a cluster has about twice PLACE_SAMPLES of them (32 samples
+ * flickered more than the sphere path on the golem, 19.96 against 19.08;
+ * 64 18.77, 128 17.86; each is a place(n) near: the frame's cost), so
+ * that a painted frame read back onto its own map finds every patch at
+ * its own place, and one painted on
  * several parts with the same normals (two arms) keeps each part's
  * strokes. w->pl: 2 floats per cluster. */
-#define PLACE_SAMPLES 32
+#define PLACE_SAMPLES 64
 
 static int
 exemplar_places(const lb_plan *p, frame_work *w, const lb_clustering *use,
@@ -334,24 +338,39 @@ exemplar_places(const lb_plan *p, frame_work *w, const lb_clustering *use,
 {
 	const lb_guide *g = w->g;
 	const double *R = w->R;
-	uint32_t *seen = calloc((size_t)use->k, sizeof(uint32_t));
-	uint32_t *taken = calloc((size_t)use->k, sizeof(uint32_t));
+	/* per cluster: members to skip before the next sample, the stride
+	 * between samples, the samples taken */
+	uint32_t *left = malloc(sizeof(uint32_t) * 3 * (size_t)use->k);
+	uint32_t *stride = left + use->k, *taken = stride + use->k;
 	float sx = (float)p->ex_w / (float)g->w, sy = (float)p->ex_h / (float)g->h;
+	const uint32_t gw = (uint32_t)g->w;
+	uint32_t row = 0, rowstart = 0;
+	uint32_t step = g->nfg / ((uint32_t)use->k * 2u * PLACE_SAMPLES);
 
+	step = step > 0 ? step : 1;
 	w->pl = calloc((size_t)use->k * 2, sizeof(float));
-	if (seen == NULL || taken == NULL || w->pl == NULL) {
-		free(seen);
-		free(taken);
+	if (left == NULL || w->pl == NULL) {
+		free(left);
 		return lb_error_nomem(err, "cluster places");
 	}
-	for (uint32_t j = 0; j < g->nfg; j++) {
+	for (int c = 0; c < use->k; c++) {
+		stride[c] = (use->count[c] / step + PLACE_SAMPLES - 1) / PLACE_SAMPLES;
+		stride[c] = stride[c] ? stride[c] : 1;
+		left[c] = 1;	/* the first member is a sample */
+		taken[c] = 0;
+	}
+	for (uint32_t j = 0; j < g->nfg; j += step) {
 		uint32_t i = g->fg[j];
 		int c = use->labels[i];
-		uint32_t stride = (use->count[c] + PLACE_SAMPLES - 1) / PLACE_SAMPLES;
 		float r[3], u, v;
 
-		if (seen[c]++ % (stride ? stride : 1) != 0)
+		if (--left[c] != 0)
 			continue;
+		left[c] = stride[c];
+		while (i >= rowstart + gw) {	/* fg is in raster order */
+			rowstart += gw;
+			row++;
+		}
 		if (w->g0 != NULL) {
 			const float *m = w->g0 + (size_t)i * 3;
 
@@ -361,19 +380,32 @@ exemplar_places(const lb_plan *p, frame_work *w, const lb_clustering *use,
 		} else {
 			memcpy(r, w->n + (size_t)i * 3, sizeof r);
 		}
-		lb_exmap_place_near(p->exmap, r,
-				    ((float)(i % (uint32_t)g->w) + 0.5f) * sx,
-				    ((float)(i / (uint32_t)g->w) + 0.5f) * sy, &u, &v);
+		lb_exmap_place_near(p->exmap, r, ((float)(i - rowstart) + 0.5f) * sx,
+				    ((float)row + 0.5f) * sy, &u, &v);
 		w->pl[c * 2] += u;
 		w->pl[c * 2 + 1] += v;
 		taken[c]++;
 	}
 	for (int c = 0; c < use->k; c++) {
-		w->pl[c * 2] /= (float)(taken[c] ? taken[c] : 1);
-		w->pl[c * 2 + 1] /= (float)(taken[c] ? taken[c] : 1);
+		const float *m = use->nc + c * 3;
+		float r[3];
+
+		if (taken[c] > 0) {
+			w->pl[c * 2] /= (float)taken[c];
+			w->pl[c * 2 + 1] /= (float)taken[c];
+			continue;
+		}
+		/* a cluster too small to be sampled: its mean normal near
+		 * its centre */
+		for (int k = 0; k < 3; k++)
+			r[k] = w->g0 == NULL ? m[k] :
+			       (float)(R[k * 3] * m[0] + R[k * 3 + 1] * m[1] +
+				       R[k * 3 + 2] * m[2]);
+		lb_exmap_place_near(p->exmap, r, use->qc[c * 2] * sx,
+				    use->qc[c * 2 + 1] * sy, w->pl + c * 2,
+				    w->pl + c * 2 + 1);
 	}
-	free(seen);
-	free(taken);
+	free(left);
 	return 0;
 }
 

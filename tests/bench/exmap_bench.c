@@ -145,18 +145,18 @@ main(int argc, char **argv)
 			p = plan_for(&s, ex, with ? exn : NULL, map, &add[with]);
 			for (int f = 0; f < runs; f++) {
 				lb_frame out;
-				double t0 = lb_clock_mono();
+				double t0 = cpu_now();
 
 				if (lb_plan_render(p, f, NULL, &out, &err) < 0)
 					die("render", &err);
-				t[f] = lb_clock_mono() - t0;
+				t[f] = cpu_now() - t0;
 				lb_frame_release(&out);
 			}
 			fr[with] = median(t, runs) * 1e3;
 			lb_plan_free(p);
 		}
 		printf("%s: add_exemplar %.1f ms sphere, %.1f ms exemplar normals; "
-		       "frame %.1f ms sphere, %.1f ms exemplar normals (%+.1f %%)\n",
+		       "frame %.1f ms CPU sphere, %.1f ms exemplar normals (%+.1f %%)\n",
 		       lb_mode_name(modes[mi]), add[0] * 1e3, add[1] * 1e3, fr[0],
 		       fr[1], 100.0 * (fr[1] - fr[0]) / fr[0]);
 	}
