@@ -258,29 +258,18 @@ fail:
 	return NULL;
 }
 
-void
-lb_exmap_place_near(const lb_exmap *m, const float *n, float hx, float hy,
-		    float *u, float *v)
+/* The pixel of cell c nearest (hx, hy) (pixel centres at +.5 removed)
+ * if nearer than *bd (then *bd and *q updated), from hy's row outward
+ * (the cell's pixels are in raster order), at most LB_EXMAP_NEAR_MAX
+ * looked at; ties to the lowest index. */
+static void
+nearest_in_cell(const lb_exmap *m, uint32_t c, float hx, float hy, float *bd,
+		uint32_t *q)
 {
-	float gu, gv, bd = INFINITY;
-	int ix, iy, scanned = 0;
-	uint32_t c, a, b, lo, hi, q;
 	const uint16_t *xy = m->cell_xy;
+	uint32_t a = m->cell_start[c], b = m->cell_start[c + 1], lo = a, hi = b;
+	int scanned = 0;
 
-	lb_litsphere_uv(n, m->G, m->G, &gu, &gv);
-	ix = lb_pixel_index(gu, m->G);
-	iy = lb_pixel_index(gv, m->G);
-	c = m->from[(uint32_t)iy * (uint32_t)m->G + (uint32_t)ix];
-	a = m->cell_start[c];
-	b = m->cell_start[c + 1];
-	q = m->place[c];
-	hx -= 0.5f;
-	hy -= 0.5f;
-	/* the cell's pixels are in raster order: start at the first on
-	 * hy's row or below it, and walk both ways while a row can still
-	 * hold a nearer pixel */
-	lo = a;
-	hi = b;
 	while (lo < hi) {
 		uint32_t mid = lo + (hi - lo) / 2;
 
@@ -297,13 +286,51 @@ lb_exmap_place_near(const lb_exmap *m, const float *n, float hx, float hy,
 			float dy = (float)xy[j * 2 + 1] - hy;
 			float d = dx * dx + dy * dy;
 
-			if (dy * dy > bd || scanned++ >= LB_EXMAP_NEAR_MAX)
+			if (dy * dy > *bd || scanned++ >= LB_EXMAP_NEAR_MAX)
 				break;
-			if (d < bd || (d == bd && m->cell_px[j] < q)) {
-				bd = d;
-				q = m->cell_px[j];
+			if (d < *bd || (d == *bd && m->cell_px[j] < *q)) {
+				*bd = d;
+				*q = m->cell_px[j];
 			}
 		}
+}
+
+void
+lb_exmap_place_near(const lb_exmap *m, const float *n, float hx, float hy,
+		    float *u, float *v)
+{
+	float gu, gv, bd = INFINITY;
+	int ix, iy, G = m->G;
+	uint32_t c, q;
+
+	lb_litsphere_uv(n, G, G, &gu, &gv);
+	ix = lb_pixel_index(gu, G);
+	iy = lb_pixel_index(gv, G);
+	c = (uint32_t)iy * (uint32_t)G + (uint32_t)ix;
+	hx -= 0.5f;
+	hy -= 0.5f;
+	q = m->place[c];
+	if (m->cell_start[c + 1] > m->cell_start[c]) {
+		nearest_in_cell(m, c, hx, hy, &bd, &q);
+	} else {
+		/* a normal the painting does not show: the nearest place of
+		 * the normals of the nearest ring of cells around it (up to
+		 * LB_EXMAP_NEAR_CELLS) that has any, so that a part keeps its
+		 * own painting where the grid is sparse; none: the nearest
+		 * filled cell's */
+		for (int r = 1; r <= LB_EXMAP_NEAR_CELLS && bd == INFINITY; r++)
+			for (int dy = -r; dy <= r; dy++)
+				for (int dx = -r; dx <= r; dx++) {
+					int x = ix + dx, y = iy + dy;
+
+					if ((abs(dx) == r || abs(dy) == r) &&
+					    x >= 0 && x < G && y >= 0 && y < G)
+						nearest_in_cell(m, (uint32_t)y * (uint32_t)G +
+								(uint32_t)x, hx, hy, &bd, &q);
+				}
+		if (bd == INFINITY)
+			nearest_in_cell(m, m->from[c], hx, hy, &bd, &q);
+	}
 	lb_exmap_subcell(m, q, gu, gv, ix, iy, u, v);
 }
 

@@ -104,14 +104,17 @@ lb_exmap_place(const lb_exmap *m, const float *n, float *u, float *v)
 }
 
 /* place(n) near (hx, hy) (exemplar pixel coordinates): of the painted
- * pixels of n's cell (or of the filled cell its place comes from), the
- * one nearest (hx, hy), ties to the lowest index, found from hy's row
- * outward (the cell's pixels are in raster order) among at most
- * LB_EXMAP_NEAR_MAX of them; the cell's deepest pixel when it has none.
+ * pixels of n's cell, the one nearest (hx, hy), ties to the lowest index,
+ * found from hy's row outward (the cell's pixels are in raster order)
+ * among at most LB_EXMAP_NEAR_MAX of them; for a cell no painted normal
+ * falls in, the nearest of the pixels of the nearest ring of cells
+ * around it (rings 1 .. LB_EXMAP_NEAR_CELLS) that has any, else of the
+ * filled cell its place comes from.
  * A figure painted on several parts with the same normals (two arms)
  * keeps each part's painting where the target's cluster is: a painted
  * keyframe reads its own strokes back on the next frames. */
 #define LB_EXMAP_NEAR_MAX 256
+#define LB_EXMAP_NEAR_CELLS 2
 void lb_exmap_place_near(const lb_exmap *m, const float *n, float hx,
 			 float hy, float *u, float *v);
 
