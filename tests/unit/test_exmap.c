@@ -396,15 +396,22 @@ painted(const lb_guide *g)
 }
 
 /* a painted figure with its own map, rendered onto that map at alpha 1,
- * gives the painting back: PSNR >= 30 dB on the covered pixels */
+ * gives the painting back: PSNR >= 30 dB on the covered pixels (each
+ * part's patches read that part's painting, not another's with the same
+ * normals) */
 static void
 test_self_reconstruction(void **state)
 {
 	(void)state;
 	const int W = 96, H = 96;
-	lb_guide *g = tu_turned_figure(W, H, 0.0, 0, 0);
+	/* the sample's character: arms, legs and body show the same normals
+	 * in several places */
+	lb_image *nimg = lb_sample_normals(W, H, 0.0, NULL);
+	lb_guide *g = lb_guide_from_image(nimg, 0, NULL);
 	lb_image *img = painted(g);
 	lb_sampling samplings[] = { LB_SAMPLING_NEAREST, LB_SAMPLING_BILINEAR };
+
+	lb_image_free(nimg);
 
 	for (size_t si = 0; si < 2; si++) {
 		lb_spec s;
