@@ -3,7 +3,8 @@
 # right, from the CLI: the sample's lit sphere with its own sphere normals
 # (written here by OpenImageIO, 16-bit RGBA) as --exemplar-normals renders
 # the sphere path's frames within a mean of 1 level (8-bit), in all three
-# modes, without a coverage warning; and a painted frame (the sphere
+# modes, without a coverage warning, the same bytes on one thread, on all
+# and for a range; and a painted frame (the sphere
 # path's render of the sample's character) with that character's normal
 # map as its guide, rendered onto the same map at alpha 1, gives the
 # painting back (PSNR >= 30 dB on the covered pixels). The inputs' formats
@@ -114,6 +115,20 @@ for mode in multilayer litsphere styleblit; do
 		fi
 	done
 done
+
+# the same bytes whatever the thread count and the range
+run render s/job.json -o t1 --mode multilayer --frames 3 --threads 1 \
+	--exemplar-normals sphere.png
+run2=$rc
+run render s/job.json -o r12 --mode multilayer --frames 3 --range 1-2 \
+	--exemplar-normals sphere.png
+same=yes
+for f in 0000 0001 0002; do
+	cmp -s "t1/frame_$f.png" "b_multilayer/frame_$f.png" || same=no
+	[ "$f" = 0000 ] || cmp -s "r12/frame_$f.png" "b_multilayer/frame_$f.png" || same=no
+done
+check "frames are the same bytes on 1 thread, on all and for a range" \
+	test "$run2" = 0 -a "$rc" = 0 -a "$same" = yes
 
 # the painted frame: the sphere path's frame 1 of 3, lit from the front,
 # the map as it is (phi 0)

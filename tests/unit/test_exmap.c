@@ -8,6 +8,7 @@
 
 #include "core/exmap.h"
 #include "core/plan.h"
+#include "core/preview.h"
 #include "core/sample.h"
 
 static void
@@ -475,6 +476,60 @@ test_deterministic(void **state)
 	lb_guide_free(tgt);
 }
 
+/* the live preview takes the exemplar normals, made smaller with the
+ * exemplar: the sphere's own give the sphere's preview (within a level),
+ * a map of another size is refused naming exemplar_normals */
+static void
+test_preview(void **state)
+{
+	(void)state;
+	const int S = 128, M = 96;
+	lb_image *ex = lb_sample_exemplar(S, 1, NULL);
+	lb_image *nimg = lb_sample_normals(M, M, 0.0, NULL);
+	lb_guide *exn = lb_guide_sphere(S, S, NULL), *small = lb_guide_sphere(64, 64, NULL);
+	lb_guide *map = lb_guide_from_image(nimg, 0, NULL);
+	lb_spec s;
+	lb_error err;
+	lb_preview *a, *b;
+	lb_raster *ra, *rb;
+	double d;
+
+	still_spec(&s, LB_MODE_MULTILAYER);
+	a = lb_preview_new(&s, ex, map, NULL, 64, &err);
+	b = lb_preview_new_exn(&s, ex, exn, map, NULL, 64, NULL, &err);
+	assert_non_null(a);
+	assert_non_null(b);
+	assert_int_equal(lb_preview_render(a, &s, 0, &ra, &err), 0);
+	assert_int_equal(lb_preview_render(b, &s, 0, &rb, &err), 0);
+	d = mean_diff(ra, rb);
+	print_message("preview: mean |diff| %.3f levels\n", d);
+	assert_true(d <= 1.0);
+	lb_raster_free(rb);
+	lb_preview_free(b);
+	/* and the map it is given: a painting of a sliver of the sphere
+	 * gives another preview */
+	lb_guide_free(exn);
+	exn = right_of(S, S, S * 3 / 4);
+	b = lb_preview_new_exn(&s, ex, exn, map, NULL, 64, NULL, &err);
+	assert_non_null(b);
+	assert_int_equal(lb_preview_render(b, &s, 0, &rb, &err), 0);
+	d = mean_diff(ra, rb);
+	print_message("preview of a sliver: mean |diff| %.3f levels\n", d);
+	assert_true(d > 5.0);
+	assert_null(lb_preview_new_exn(&s, ex, small, map, NULL, 64, NULL, &err));
+	assert_int_equal(err.field_id, LB_FIELD_ID(exemplar_normals));
+	assert_string_equal(err.msg, "is 64x64, the exemplar is 128x128");
+	lb_raster_free(ra);
+	lb_raster_free(rb);
+	lb_preview_free(a);
+	lb_preview_free(b);
+	lb_guide_free(exn);
+	lb_guide_free(small);
+	lb_guide_free(map);
+	lb_image_free(nimg);
+	lb_image_free(ex);
+}
+
 int
 main(void)
 {
@@ -489,6 +544,7 @@ main(void)
 		cmocka_unit_test(test_equivalence),
 		cmocka_unit_test(test_self_reconstruction),
 		cmocka_unit_test(test_deterministic),
+		cmocka_unit_test(test_preview),
 	};
 
 	return cmocka_run_group_tests(tests, NULL, NULL);
