@@ -39,6 +39,17 @@ lb_exmap_free(lb_exmap *m)
 	free(m);
 }
 
+void
+lb_exmap_trim(lb_exmap *m)
+{
+	free(m->mask);
+	free(m->nearest);
+	free(m->cell_of);
+	m->mask = NULL;
+	m->nearest = NULL;
+	m->cell_of = NULL;
+}
+
 /* The painted area: see lb_exmap_new. */
 static uint32_t
 painted_mask(const lb_guide *exn, const lb_image *ex, uint8_t *mask)

@@ -58,6 +58,11 @@ lb_exmap *lb_exmap_new(const lb_guide *exn, const lb_image *exemplar,
 
 void lb_exmap_free(lb_exmap *m);
 
+/* Free what only the plan's preparation reads (mask, nearest, cell_of:
+ * lb_exmap_sphere, lb_exmap_disc and lb_exmap_extend need them), keeping
+ * what place(n), place(n) near and the coverage read. */
+void lb_exmap_trim(lb_exmap *m);
+
 /* The cell of normal n (unit, or (0,0,0)). */
 static inline __attribute__((always_inline)) uint32_t
 lb_exmap_cell(const lb_exmap *m, const float *n)

@@ -127,6 +127,7 @@ add_exemplar_normals(lb_plan *p, const lb_image *exemplar,
 	if (spec->mode == LB_MODE_STYLEBLIT) {
 		p->sphere = exn;
 		p->exn = NULL;
+		lb_exmap_trim(p->exmap);
 		return 0;
 	}
 	if (spec->mode == LB_MODE_LITSPHERE) {
@@ -181,6 +182,7 @@ add_exemplar_normals(lb_plan *p, const lb_image *exemplar,
 	}
 	lb_guide_free(p->exn);
 	p->exn = NULL;
+	lb_exmap_trim(p->exmap);
 	return 0;
 }
 
