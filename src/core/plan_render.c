@@ -86,7 +86,8 @@ render_styleblit(const lb_plan *p, const lb_guide *g, const float *n,
 		lb_error_nomem(err, "styleblit");
 		goto out;
 	}
-	if (lb_styleblit(p->ex->s, p->sphere, g, n, &p->spec, rgb, chunks, err) < 0)
+	if (lb_styleblit_place(p->ex->s, p->sphere, p->exmap, g, n, &p->spec,
+			       rgb, chunks, err) < 0)
 		goto out;
 	out->times.transfer = lb_clock_mono() - t0;
 	t0 = lb_clock_mono();
@@ -259,6 +260,8 @@ typedef struct frame_work {
 	lb_clustering *cl;	/* the frame's own clustering */
 	const lb_clustering *use;	/* cl or the plan's */
 	float *uc;		/* each cluster's patch offset (2 per cluster) */
+	float *pl;		/* with exemplar normals, each cluster's place
+				 * in the painting (2 per cluster), or NULL */
 	float *tc;		/* surface texture coordinates, or NULL */
 	reach *far;
 } frame_work;
@@ -269,6 +272,7 @@ frame_work_free(frame_work *w)
 	free(w->n);
 	free(w->edited);
 	free(w->uc);
+	free(w->pl);
 	free(w->tc);
 	free(w->far);
 	lb_clustering_free(w->cl);
@@ -314,6 +318,97 @@ frame_guidance(const lb_plan *p, int f, frame_work *w, lb_error *err)
 	return 0;
 }
 
+/* With exemplar normals, each cluster's place in the painting: where
+ * the sphere path takes L(n_c), the mean of L over the members, this
+ * takes the mean of place(n) near each member's own position (the
+ * painting laid over the frame) over up to PLACE_SAMPLES members, evenly
+ * spaced in raster order among every step-th foreground pixel, the step
+ * such that a cluster has about twice PLACE_SAMPLES of them (32 samples
+ * flickered more than the sphere path on the golem, 19.96 against 19.08;
+ * 64 18.77, 128 17.86; each is a place(n) near: the frame's cost), so
+ * that a painted frame read back onto its own map finds every patch at
+ * its own place, and one painted on
+ * several parts with the same normals (two arms) keeps each part's
+ * strokes. w->pl: 2 floats per cluster. */
+#define PLACE_SAMPLES 64
+
+static int
+exemplar_places(const lb_plan *p, frame_work *w, const lb_clustering *use,
+		lb_error *err)
+{
+	const lb_guide *g = w->g;
+	const double *R = w->R;
+	/* per cluster: members to skip before the next sample, the stride
+	 * between samples, the samples taken */
+	uint32_t *left = malloc(sizeof(uint32_t) * 3 * (size_t)use->k);
+	uint32_t *stride = left + use->k, *taken = stride + use->k;
+	float sx = (float)p->ex_w / (float)g->w, sy = (float)p->ex_h / (float)g->h;
+	const uint32_t gw = (uint32_t)g->w;
+	uint32_t row = 0, rowstart = 0;
+	uint32_t step = g->nfg / ((uint32_t)use->k * 2u * PLACE_SAMPLES);
+
+	step = step > 0 ? step : 1;
+	w->pl = calloc((size_t)use->k * 2, sizeof(float));
+	if (left == NULL || w->pl == NULL) {
+		free(left);
+		return lb_error_nomem(err, "cluster places");
+	}
+	for (int c = 0; c < use->k; c++) {
+		stride[c] = (use->count[c] / step + PLACE_SAMPLES - 1) / PLACE_SAMPLES;
+		stride[c] = stride[c] ? stride[c] : 1;
+		left[c] = 1;	/* the first member is a sample */
+		taken[c] = 0;
+	}
+	for (uint32_t j = 0; j < g->nfg; j += step) {
+		uint32_t i = g->fg[j];
+		int c = use->labels[i];
+		float r[3], u, v;
+
+		if (--left[c] != 0)
+			continue;
+		left[c] = stride[c];
+		while (i >= rowstart + gw) {	/* fg is in raster order */
+			rowstart += gw;
+			row++;
+		}
+		if (w->g0 != NULL) {
+			const float *m = w->g0 + (size_t)i * 3;
+
+			for (int k = 0; k < 3; k++)
+				r[k] = (float)(R[k * 3] * m[0] + R[k * 3 + 1] * m[1] +
+					       R[k * 3 + 2] * m[2]);
+		} else {
+			memcpy(r, w->n + (size_t)i * 3, sizeof r);
+		}
+		lb_exmap_place_near(p->exmap, r, ((float)(i - rowstart) + 0.5f) * sx,
+				    ((float)row + 0.5f) * sy, &u, &v);
+		w->pl[c * 2] += u;
+		w->pl[c * 2 + 1] += v;
+		taken[c]++;
+	}
+	for (int c = 0; c < use->k; c++) {
+		const float *m = use->nc + c * 3;
+		float r[3];
+
+		if (taken[c] > 0) {
+			w->pl[c * 2] /= (float)taken[c];
+			w->pl[c * 2 + 1] /= (float)taken[c];
+			continue;
+		}
+		/* a cluster too small to be sampled: its mean normal near
+		 * its centre */
+		for (int k = 0; k < 3; k++)
+			r[k] = w->g0 == NULL ? m[k] :
+			       (float)(R[k * 3] * m[0] + R[k * 3 + 1] * m[1] +
+				       R[k * 3 + 2] * m[2]);
+		lb_exmap_place_near(p->exmap, r, use->qc[c * 2] * sx,
+				    use->qc[c * 2 + 1] * sy, w->pl + c * 2,
+				    w->pl + c * 2 + 1);
+	}
+	free(left);
+	return 0;
+}
+
 /* Multilayer: the frame's clustering (the plan's, or its own) and each
  * cluster's patch offset w->uc, snapped to the lattice and kept on the
  * painted disc. */
@@ -340,6 +435,9 @@ frame_offsets(const lb_plan *p, frame_work *w, const lb_cancel *stop,
 	w->far = malloc(sizeof(*w->far) * (size_t)use->k);
 	if (uc == NULL || w->far == NULL)
 		return lb_error_nomem(err, "cluster centres");
+	if (p->exmap != NULL && use->pc == NULL &&
+	    exemplar_places(p, w, use, err) < 0)
+		return -1;
 	for (int c = 0; c < use->k; c++) {
 		const float *m = use->nc + c * 3;
 		float r[3], u, v;
@@ -348,7 +446,15 @@ frame_offsets(const lb_plan *p, frame_work *w, const lb_cancel *stop,
 			r[i] = w->g0 == NULL ? m[i] :
 			       (float)(R[i * 3] * m[0] + R[i * 3 + 1] * m[1] +
 				       R[i * 3 + 2] * m[2]);
-		lb_litsphere_uv(r, p->ex_w, p->ex_h, &u, &v);
+		/* the painting's place of n_c: L(n_c) on the sphere, the
+		 * painted pixel of the nearest normal with exemplar normals */
+		if (w->pl != NULL) {
+			u = w->pl[c * 2];
+			v = w->pl[c * 2 + 1];
+		} else if (p->exmap != NULL)
+			lb_exmap_place(p->exmap, r, &u, &v);
+		else
+			lb_litsphere_uv(r, p->ex_w, p->ex_h, &u, &v);
 		w->far[c].move = r[2] < 0.0f;
 		if (use->pc != NULL) {
 			/* clusters on the surface read the detail at
