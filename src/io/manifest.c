@@ -117,6 +117,9 @@ lb_manifest_new(const lb_spec *spec, lb_error *err)
 	guide = json_object_get(job, "guide");
 	if ((spec->exemplar != NULL &&
 	     hash_refs(job, "exemplar", &spec->exemplar, 1, err) < 0) ||
+	    (spec->exemplar_normals != NULL &&
+	     hash_refs(job, "exemplar_normals", &spec->exemplar_normals, 1,
+		       err) < 0) ||
 	    hash_refs(job, "normals", spec->normals, spec->n_normals, err) < 0 ||
 	    (guide != NULL &&
 	     hash_refs(guide, "position", spec->position, spec->n_position,

@@ -7,7 +7,8 @@
 # picture that is no normal map (exit 2), a file that is not there,
 # exemplar_guide without exemplar_normals, a map whose y is read the wrong
 # way (a warning naming exemplar_guide.y), and a painting that shows only
-# part of the normals the frame needs (the coverage warning). Whether the
+# part of the normals the frame needs (the coverage warning); the output
+# folder's manifest knows the map by its bytes. Whether the
 # frames are right (the sphere path's equivalence, self-reconstruction) is
 # tests/cli/test_exemplar_normals.sh's. Skipped (77) without the binary or
 # Debian's python3 with python3-openimageio and python3-numpy.
@@ -169,6 +170,23 @@ check "--dump-job writes exemplar_normals and exemplar_guide" dump_ok
 run render s/job.json --dump-job
 check "... and neither for a job without exemplar_normals" \
 	sh -c "test $rc = 0 && ! grep -q exemplar_normals '$T/out' && ! grep -q exemplar_guide '$T/out'"
+
+# the output folder's manifest knows the map by its bytes, not its path:
+# the same bytes elsewhere are the same job (its frames skipped), other
+# bytes under the same name another job (refused)
+mkdir m
+cp sphere16.png m/paint.png
+run render $JOB --exemplar-normals m/paint.png -o o_man
+cp sphere16.png m/elsewhere.png
+run render $JOB --exemplar-normals m/elsewhere.png -o o_man
+check "the same exemplar normal map at another path is the same job: its frames are skipped" \
+	sh -c "test $rc = 0 && ! grep -q Saved: '$T/out'"
+cp half.png m/paint.png
+expect 2 "its frames belong to another job (exemplar_normals differs)" \
+	"another exemplar normal map under the same name is another job (the folder is refused)" \
+	render $JOB --exemplar-normals m/paint.png -o o_man
+expect 2 "its frames belong to another job (exemplar_guide differs)" \
+	"... and so is the job without it" render $JOB -o o_man
 
 # --- refused: exit 2 -------------------------------------------------------------
 expect 2 "exemplar_normals: small.png: is 64x64, the exemplar is 96x96" \
