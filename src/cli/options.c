@@ -34,7 +34,7 @@ lb_cli_default_threads(void)
 
 const lb_cli_flag lb_cli_inputs_flags[] = {
 	{ "exemplar", required_argument, 'e', "FILE",
-	  "the painted lit sphere (PNG)" },
+	  "the painting (PNG): a lit sphere, or any shape with --exemplar-normals" },
 	{ "normal", required_argument, 'n', "FILE",
 	  "normal map (PNG, or OpenEXR such as Blender's multilayer render); repeat for a sequence, or give a printf pattern such as golem.%03d.png or render_%04d.exr (from 0, else 1, else the lowest number present, to the first missing number)" },
 	{ "flip-y", no_argument, LB_OPT_FLIPY, NULL,
