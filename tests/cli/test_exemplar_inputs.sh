@@ -237,6 +237,15 @@ check "half a sphere's normals: a coverage warning with the share (20..80 %), ex
 check "... and the frames are written" test -e o_half/frame_0001.png
 run render $JOB --exemplar-normals sphere16.png -o o_cov
 no_warning "the exemplar shows" "the whole sphere's normals: no coverage warning"
+# a sequence: once, for the first frame of the range
+run render -e s/exemplar.png -n s/normals.png -n s/normals.png -n s/normals.png \
+	--exemplar-normals half.png -o o_seq --progress none
+check "a sequence warns once, for frame 0" \
+	sh -c "test $rc = 0 && test \$(grep -c 'the exemplar shows' '$T/err') = 1 && grep -q 'of the normals frame 0 needs' '$T/err'"
+run render -e s/exemplar.png -n s/normals.png -n s/normals.png -n s/normals.png \
+	--exemplar-normals half.png -o o_seq2 --progress none --range 1-2
+check "... and for the range's first frame when it starts later (frame 1)" \
+	sh -c "test $rc = 0 && test \$(grep -c 'the exemplar shows' '$T/err') = 1 && grep -q 'of the normals frame 1 needs' '$T/err'"
 
 # --- preview --------------------------------------------------------------------
 run preview s/job.json --frame 1 --size 48 --exemplar-normals sphere16.png -o pv.png
