@@ -242,6 +242,9 @@ if HAVE_CMOCKA
 check_PROGRAMS += $(unit_tests)
 endif
 EXTRA_PROGRAMS = tests/bench/bench
+EXTRA_PROGRAMS += tests/bench/exmap_bench
+tests_bench_exmap_bench_SOURCES = tests/bench/exmap_bench.c
+tests_bench_exmap_bench_LDADD = libcore.la -lm
 tests_bench_bench_SOURCES = tests/bench/bench.c tests/exr_write.h
 tests_bench_bench_CFLAGS = $(AM_CFLAGS) $(PNG_CFLAGS) $(EXR_CFLAGS) $(JANSSON_CFLAGS)
 tests_bench_bench_LDADD = libio.la libcore.la $(PNG_LIBS) $(EXR_LIBS) $(JANSSON_LIBS) \
@@ -328,6 +331,7 @@ cli_tests = tests/cli/test_cli.sh tests/cli/test_anim.sh tests/cli/test_manifest
 cli_tests += tests/cli/test_exr_foreign.sh tests/cli/test_exr_blender.sh
 # the exemplar's own normal map: its formats, refusals and warnings
 cli_tests += tests/cli/test_exemplar_inputs.sh
+cli_tests += tests/cli/test_exemplar_normals.sh
 # the layering: every #include in src/ along an edge doc/hacking.md allows
 layer_tests = tests/check_layers.sh
 integration_tests = tests/integration/test_api.py tests/integration/test_security.py \
