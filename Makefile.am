@@ -154,6 +154,7 @@ libapi_la_SOURCES = \
 	src/server/api/api_assets.c src/server/api/api_jobs.c \
 	src/server/api/api_multipart.c src/server/api/api_parse.c \
 	src/server/api/api_preview.c \
+	src/server/api/api_coverage.c \
 	src/server/api/api_frames.c src/server/api/api_export.c \
 	src/server/api/api_events.c \
 	src/server/api/api_probes.c src/server/api/api_metrics.c \
@@ -336,7 +337,8 @@ integration_tests = tests/integration/test_api.py tests/integration/test_securit
 	tests/integration/test_deadlines.py tests/integration/test_shares.py \
 	tests/integration/test_exr_bombs.py tests/integration/test_cost.py \
 	tests/integration/test_vanish.py tests/integration/test_systemd.sh \
-	tests/integration/test_probe_log.py
+	tests/integration/test_probe_log.py \
+	tests/integration/test_exemplar_normals.py
 # Tests that need the machine to themselves: valgrind runs all of a
 # program's threads on one core, and the soak loads the daemon with clients
 # on both. `make check` runs them after the parallel part, one at a time

@@ -281,6 +281,150 @@ paths:
         '503':
           $ref: '#/components/responses/Unavailable'
 
+  /api/v1/assets/{id}/coverage.png:
+    parameters:
+      - $ref: '#/components/parameters/AssetId'
+    get:
+      tags: [assets]
+      operationId: getAssetCoverage
+      summary: What an exemplar's normal map shows, drawn on a lit sphere
+      description: |
+        The asset decoded as a job's `exemplar_normals` (the exemplar's own
+        normal map) is decoded, by the `exemplar_guide` conventions the
+        query names (the values of those job keys; the defaults otherwise),
+        and drawn on a sphere of 128 × 128 pixels: each normal the map
+        shows opaque white, the others faint gray and transparent. The
+        browser form shows it beside its "Exemplar normal map" input. The
+        decode runs on the verification pool (`verify_threads`), not on an
+        HTTP thread. The picture depends on the asset, the conventions and
+        the daemon's version only: the entity tag names them, and the
+        asset's caching rules apply.
+      parameters:
+        - $ref: '#/components/parameters/IfNoneMatch'
+        - name: space
+          in: query
+          description: '`exemplar_guide.space`: `view` (world needs a camera, which a query cannot give)'
+          schema:
+            type: string
+            enum: [view, world]
+        - name: y
+          in: query
+          description: '`exemplar_guide.y`'
+          schema:
+            type: string
+            enum: [up, down]
+        - name: z
+          in: query
+          description: '`exemplar_guide.z`'
+          schema:
+            type: string
+            enum: [toward, away]
+        - name: encoding
+          in: query
+          description: '`exemplar_guide.encoding`'
+          schema:
+            type: string
+            enum: [auto, packed, signed]
+        - name: alpha
+          in: query
+          description: '`exemplar_guide.alpha`'
+          schema:
+            type: string
+            enum: [auto, straight, premultiplied]
+        - name: layer
+          in: query
+          description: '`exemplar_guide.layer`: the EXR layer of the normals'
+          schema:
+            type: string
+            maxLength: 127
+      responses:
+        '200':
+          description: the sphere, 128 × 128, 8-bit RGBA
+          headers:
+            ETag:
+              required: true
+              description: the asset, the conventions and the daemon's version
+              schema:
+                type: string
+                pattern: '^"coverage-[0-9a-f]{16}"$'
+            Cache-Control:
+              required: true
+              description: as `GET /api/v1/assets/{id}` answers it
+              schema:
+                type: string
+                enum:
+                  - public, max-age=31536000, immutable
+                  - private, max-age=31536000, immutable
+          content:
+            image/png:
+              schema:
+                type: string
+                contentMediaType: image/png
+        '304':
+          $ref: '#/components/responses/NotModified'
+        '400':
+          description: |
+            `bad_parameter` (field: the query parameter): not one of its
+            values (the message names the `exemplar_guide` key and its
+            values), or `space=world`, which needs a camera
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Error'
+                properties:
+                  error:
+                    properties:
+                      code:
+                        const: bad_parameter
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '404':
+          description: '`no_such_asset`: no such asset, not an asset id, or another token''s asset'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Error'
+                properties:
+                  error:
+                    properties:
+                      code:
+                        const: no_such_asset
+        '413':
+          description: '`too_many_pixels`: the asset is over today''s `max_pixels`'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Error'
+                properties:
+                  error:
+                    properties:
+                      code:
+                        const: too_many_pixels
+        '421':
+          $ref: '#/components/responses/Misdirected'
+        '422':
+          description: |
+            `not_normal_map` (field `exemplar_normals`): the asset is no
+            normal map litblit reads that way (a gray PNG, an EXR without
+            the layer, or a picture most of whose covered pixels are no
+            unit normals, such as the painting itself); the message says
+            which
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Error'
+                properties:
+                  error:
+                    properties:
+                      code:
+                        const: not_normal_map
+        '429':
+          $ref: '#/components/responses/TooManyUploads'
+        '500':
+          $ref: '#/components/responses/Internal'
+        '503':
+          $ref: '#/components/responses/UploadUnavailable'
+
   /api/v1/jobs:
     post:
       tags: [jobs]
@@ -288,7 +432,8 @@ paths:
       summary: Submit a job (JSON with asset ids, or multipart with the files)
       description: |
         `application/json`: a job document whose `exemplar` and `normals`
-        are ids of stored assets.
+        (and `exemplar_normals`, the exemplar's own normal map, when it has
+        one) are ids of stored assets.
 
         `multipart/form-data` (what the browser form sends): a `job` part
         with the job document and the images as parts. Each image part is
@@ -296,7 +441,9 @@ paths:
         verification pool, the `normal` parts as with `purpose=normals` and
         the job's `guide.layer`) and stored as an asset once the job is
         accepted (nothing is stored for a job that is refused). An absent `exemplar` takes the uploaded exemplar;
-        an absent `normals` takes the uploaded normal maps in part order (one
+        an absent `exemplar_normals` the `exemplar_normals` part (checked
+        as a normal map, with the job's `exemplar_guide.layer`, and of the
+        exemplar's size); an absent `normals` takes the uploaded normal maps in part order (one
         map: a rotation job; several: a sequence, one per frame); a reference
         equal to an uploaded part's file name is replaced by that part's
         asset id; any other reference must be an asset id. `position` parts
@@ -320,6 +467,10 @@ paths:
                   description: the exemplar, a PNG (optional when the job names an asset id)
                   type: string
                   contentMediaType: application/octet-stream
+                exemplar_normals:
+                  description: the exemplar's own normal map, PNG or OpenEXR, of the exemplar's size (it becomes exemplar_normals)
+                  type: string
+                  contentMediaType: application/octet-stream
                 normal:
                   description: normal maps, PNG or OpenEXR, one part each, in frame order
                   type: array
@@ -336,6 +487,8 @@ paths:
               job:
                 contentType: application/json
               exemplar:
+                contentType: image/png, image/x-exr, application/octet-stream
+              exemplar_normals:
                 contentType: image/png, image/x-exr, application/octet-stream
               normal:
                 contentType: image/png, image/x-exr, application/octet-stream
@@ -354,9 +507,10 @@ paths:
         '400':
           description: |
             `bad_json`: the job document is not JSON or empty;
-            `bad_multipart` (field `job` or `exemplar`): no `job` part, two
-            `job` or `exemplar` parts, an unknown part; `bad_png`, `bad_exr`
-            (field `exemplar`, `normals[i]`, `guide.position[i]`): an
+            `bad_multipart` (field `job`, `exemplar` or `exemplar_normals`):
+            no `job` part, two `job`, `exemplar` or `exemplar_normals`
+            parts, an unknown part; `bad_png`, `bad_exr` (field `exemplar`,
+            `exemplar_normals`, `normals[i]`, `guide.position[i]`): an
             uploaded part is not a valid image; `bad_request`: the body could
             not be read (malformed multipart/form-data)
           content:
@@ -400,11 +554,17 @@ paths:
             names the accepted range), a sequence whose maps differ in size
             (field `normals[i]`, the first map whose header gives another
             size than `normals[0]`'s, the message naming both assets and
-            sizes); `unknown_asset` (field `exemplar`,
-            `normals[i]`, `guide.position[i]`): not an asset id, or no such
-            asset; `no_normal_layer` (field `normals[i]`): a `normal` part is
-            an EXR without a layer the normal reader picks (the message names
-            the part and the layers it has)
+            sizes), an `exemplar_normals` that is no normal map litblit reads
+            (a gray PNG, an EXR without the layer) or whose size is not the
+            exemplar's (field `exemplar_normals`, the message naming both
+            assets and sizes), an `exemplar_guide` without
+            `exemplar_normals` (field `exemplar_guide`); `unknown_asset`
+            (field `exemplar`, `exemplar_normals`, `normals[i]`,
+            `guide.position[i]`): not an asset id, or no such asset;
+            `no_normal_layer` (field `normals[i]` or `exemplar_normals`): a
+            `normal` or `exemplar_normals` part is an EXR without a layer the
+            normal reader picks (the message names the part and the layers
+            it has)
           content:
             application/json:
               schema:
@@ -552,7 +712,8 @@ paths:
         exemplar, the clustered map) is cached by the daemon, keyed by
         everything but what each frame reads, so another light, alpha,
         `anchor_grid` or light spots re-render without preparing again
-        (`X-Litblit-Preview-Cache: hit`). Previews render on their own
+        (`X-Litblit-Preview-Cache: hit`); `exemplar_normals` and
+        `exemplar_guide` are part of the key. Previews render on their own
         threads, never behind queued frames; at most `max_previews` at
         once.
       requestBody:
@@ -593,6 +754,9 @@ paths:
                 exemplar:
                   type: string
                   contentMediaType: application/octet-stream
+                exemplar_normals:
+                  type: string
+                  contentMediaType: application/octet-stream
                 normal:
                   type: array
                   items:
@@ -608,6 +772,8 @@ paths:
                 contentType: application/json
               exemplar:
                 contentType: image/png, application/octet-stream
+              exemplar_normals:
+                contentType: image/png, image/x-exr, application/octet-stream
               normal:
                 contentType: image/png, image/x-exr, application/octet-stream
               position:
@@ -1799,6 +1965,7 @@ components:
         - too_many_uploads
         - verify_timeout
         - no_normal_layer
+        - not_normal_map
         - too_many_streams
         - too_many_failures
         - internal
@@ -1986,6 +2153,14 @@ components:
         exemplar:
           description: asset id of the painted lit sphere (multipart also an uploaded part's file name)
           $ref: '#/components/schemas/AssetRef'
+        exemplar_normals:
+          description: |
+            asset id of the exemplar's own normal map (a paint-over of a
+            character, a matcap of another shape), PNG or OpenEXR, of the
+            exemplar's size; absent: the exemplar is a lit sphere
+          $ref: '#/components/schemas/AssetRef'
+        exemplar_guide:
+          $ref: '#/components/schemas/ExemplarGuide'
         normals:
           description: one normal map (a rotation job) or one per frame (a sequence)
           $ref: '#/components/schemas/AssetRefs'
@@ -2116,6 +2291,36 @@ components:
         position:
           description: position passes, one per map
           $ref: '#/components/schemas/AssetRefs'
+    ExemplarGuide:
+      description: |
+        how exemplar_normals encodes its normals: the meanings and values
+        of guide's keys of the same names (no projection: orthographic);
+        only with exemplar_normals
+      type: object
+      additionalProperties: false
+      properties:
+        space:
+          description: view, or world (needs camera)
+          type: string
+          enum: [view, world]
+        camera:
+          $ref: '#/components/schemas/Matrix4'
+        y:
+          type: string
+          enum: [up, down]
+        z:
+          type: string
+          enum: [toward, away]
+        encoding:
+          type: string
+          enum: [auto, packed, signed]
+        alpha:
+          type: string
+          enum: [auto, straight, premultiplied]
+        layer:
+          type: string
+          maxLength: 127
+          pattern: '^[^\u0000-\u001f\u007f]*$'
     Shot:
       description: |
         A chunk of a shot: the job's frames are frames first ..
@@ -2279,6 +2484,9 @@ components:
           required: [first, frames]
         guide:
           required: [space, y, z, encoding, alpha, projection, fov, layer]
+        exemplar_guide:
+          description: present exactly when exemplar_normals is
+          required: [space, y, z, encoding, alpha, layer]
         lighting:
           required: [interpolation]
           oneOf:
@@ -2416,7 +2624,7 @@ components:
             the CLI and litblit(1) use): a choice is one of its values, a
             set (layers) a non-empty list of them, none twice
           type: object
-          required: [guide.space, guide.y, guide.z, guide.encoding, guide.alpha, guide.projection, mode, params.sampling, lighting.interpolation, layers]
+          required: [guide.space, guide.y, guide.z, guide.encoding, guide.alpha, exemplar_guide.space, exemplar_guide.y, exemplar_guide.z, exemplar_guide.encoding, exemplar_guide.alpha, guide.projection, mode, params.sampling, lighting.interpolation, layers]
           additionalProperties:
             type: object
             required: [values, default, set, flag, help]

@@ -6,7 +6,9 @@
 # when present) renders a small job frame range by frame range; its frames
 # must be byte-identical to a local `litblit render` of the same job; scancel
 # must stop a long array. Then litblitd with backend = slurm (when $LITBLITD
-# is set): a job through the API, byte-identical frames, cancel -> scancel,
+# is set): a job through the API, byte-identical frames, one whose exemplar
+# has its own normal map (exemplar_normals: the node's job file names its
+# path; byte-identical frames too), cancel -> scancel,
 # a daemon restart while the array runs (followed again, not resubmitted),
 # the nodes' frames counted against max_store_bytes (litblit_store_bytes is
 # what the state dir holds; past the budget the job fails and its array is
@@ -327,6 +329,46 @@ PY
 	[ "$same" -eq $FRAMES ] &&
 		ok "all $FRAMES daemon frames are byte-identical to the local render" ||
 		bad "$same of $FRAMES daemon frames identical"
+
+	# the exemplar with its own normal map: the part exemplar_normals;
+	# worker.json names the stored asset's path, which the node reads
+	python3 "$top_srcdir/tests/cli/inputs_gen.py" sphere "$T/job/exn.png" 96 straight &&
+	python3 - "$T/job/work.json" "$T/job/work_exn.json" "$T/daemon_exn.json" <<'PY'
+import json, sys
+d = json.load(open(sys.argv[1]))
+d["exemplar_normals"] = "exn.png"
+json.dump(d, open(sys.argv[2], "w"))
+del d["exemplar"], d["normals"], d["exemplar_normals"]
+json.dump(d, open(sys.argv[3], "w"))
+PY
+	"$LITBLIT" render "$T/job/work_exn.json" -o "$T/local_exn" --progress none ||
+		bad "local render with exemplar_normals"
+	id=$(curl -fsS -F "job=@$T/daemon_exn.json" -F "exemplar=@$T/job/exemplar.png" \
+		-F "exemplar_normals=@$T/job/exn.png" -F "normal=@$T/job/normals.png" \
+		"$LBD/api/v1/jobs" | jget 'd["id"]')
+	if [ -n "$id" ] && wait_status "$id" succeeded 720; then
+		ok "daemon job $id with exemplar_normals succeeded on Slurm"
+	else
+		bad "daemon job with exemplar_normals '$id': status $st"
+		[ -n "$id" ] && curl -fsS "$LBD/api/v1/jobs/$id" | sed 's/^/#   /'
+	fi
+	exn=$(jget 'd.get("exemplar_normals","")' <"$T/lbd/jobs/$id/worker.json" 2>/dev/null)
+	case "$exn" in
+	/*) [ -f "$exn" ] && cmp -s "$exn" "$T/job/exn.png" &&
+		ok "its worker.json names the asset's path ($exn)" ||
+		bad "worker.json's exemplar_normals '$exn' is not the uploaded file" ;;
+	*) bad "worker.json names no exemplar_normals path ('$exn')" ;;
+	esac
+	same=0
+	for f in "$T"/local_exn/*.png; do
+		cmp -s "$f" "$T/lbd/jobs/$id/$(basename "$f")" && same=$((same + 1))
+	done
+	nexn=$(ls "$T"/local_exn/*.png 2>/dev/null | wc -l)
+	differ=0
+	cmp -s "$T/local_exn/frame_0000.png" "$T/local/frame_0000.png" || differ=1
+	[ "$same" -eq $FRAMES ] && [ "$nexn" -eq $FRAMES ] && [ $differ -eq 1 ] &&
+		ok "its $FRAMES frames are byte-identical to the local render (not the sphere's)" ||
+		bad "$same of $nexn frames with exemplar_normals identical (differ from the sphere's: $differ)"
 	# the nodes' frames count against max_store_bytes: the daemon's
 	# byte count is what the state dir holds (but Slurm's own logs)
 	counted=$(curl -fsS "$LBD/metrics" | awk '$1 == "litblit_store_bytes" { print $2 }')

@@ -1031,6 +1031,45 @@ test_cost_terms(void **state)
 	lbd_job_cost(&sp, mp, 1024, 512, 512, &c);
 	assert_true(fabs(c.total - (c.maps + c.clustering + c.edits +
 				    c.output + c.exemplar)) < 1e-9);
+	assert_true(c.exemplar_normals == 0.0);
+	sp.n_normals = 0;	/* no maps were given */
+	lb_spec_free(&sp);
+}
+
+/* The exemplar's normal map (issue 25): decoded once a job, the
+ * exemplar's size, 3 a megapixel; nothing without one or without the
+ * exemplar's size; the biggest term for a small job on a large
+ * exemplar. */
+static void
+test_cost_exemplar_normals(void **state)
+{
+	lb_spec sp;
+	lbd_cost c, d;
+	const double mp = 1024.0 * 1024.0 / 1e6;
+
+	(void)state;
+	lb_spec_init(&sp);
+	sp.n_normals = 1;
+	sp.frames = 10;
+	lbd_job_cost(&sp, 10 * mp, 1024, 1024, 1024, &d);
+	sp.exemplar_normals = strdup("sha256:x");
+	assert_non_null(sp.exemplar_normals);
+	lbd_job_cost(&sp, 10 * mp, 1024, 1024, 1024, &c);
+	assert_true(fabs(c.exemplar_normals - 3.0 * mp) < 1e-9);
+	assert_true(fabs(c.total - d.total - 3.0 * mp) < 1e-9);
+	assert_true(fabs(c.total - (c.maps + c.clustering + c.edits +
+				    c.output + c.exemplar +
+				    c.exemplar_normals)) < 1e-9);
+	/* the exemplar's size unknown: not counted */
+	lbd_job_cost(&sp, 10 * mp, 1024, 0, 0, &c);
+	assert_true(c.exemplar_normals == 0.0);
+	/* a 16x16 map, one frame, on a 4096^2 exemplar at sigma 1 (its
+	 * blur on cells, about 5.5): about 50 */
+	sp.frames = 1;
+	sp.sigma = 1.0;
+	lbd_job_cost(&sp, 256 / 1e6, 16, 4096, 4096, &c);
+	assert_true(fabs(c.exemplar_normals - 16 * mp * 3.0) < 1e-9);
+	assert_string_equal(c.biggest, "exemplar_normals");
 	sp.n_normals = 0;	/* no maps were given */
 	lb_spec_free(&sp);
 }
@@ -1104,6 +1143,7 @@ main(void)
 		cmocka_unit_test_setup_teardown(test_expire, setup2, teardown),
 		cmocka_unit_test_setup_teardown(test_asset_ttl, setup2, teardown),
 		cmocka_unit_test(test_cost_terms),
+		cmocka_unit_test(test_cost_exemplar_normals),
 		cmocka_unit_test_setup_teardown(test_cost_every_map, setup2,
 						teardown),
 	};

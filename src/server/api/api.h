@@ -132,6 +132,11 @@ extern const lbd_route lbd_routes[];
 enum MHD_Result lbd_api_asset_post(lbd_request *r);
 enum MHD_Result lbd_api_asset_get(lbd_request *r);
 
+/* api_coverage.c: GET|HEAD /api/v1/assets/{id}/coverage.png, the normals
+ * an exemplar's normal map shows on a 128 px sphere (?space, y, z,
+ * encoding, alpha, layer: its exemplar_guide) */
+enum MHD_Result lbd_api_asset_coverage(lbd_request *r);
+
 /* api_jobs.c: POST|GET /api/v1/jobs, GET|DELETE /api/v1/jobs/{id},
  * POST /api/v1/jobs/{id}/cancel */
 enum MHD_Result lbd_api_jobs_post(lbd_request *r);
@@ -251,32 +256,35 @@ json_t *lbd_api_asset_json(const lbd_asset *a);
 typedef struct lbd_upload {
 	const lbd_part *part;
 	const char *filename;
-	char field[48];		/* "exemplar", "normals[i]", ... */
+	char field[48];		/* "exemplar", "exemplar_normals",
+				 * "normals[i]", ... */
 	char id[LBD_ASSET_ID_LEN + 1];
 	lbd_asset a;
 } lbd_upload;
 
-/* A multipart body's parts: the "job" part, and in `all` the exemplar (ex,
- * or NULL), then nn normal maps (nm), then np position passes (pos), in
- * part order. */
+/* A multipart body's parts: the "job" part, and in `all` (n uploads) the
+ * exemplar (ex, or NULL), then its normal map (exn, or NULL), then nn
+ * normal maps (nm), then np position passes (pos), in part order. */
 struct lbd_parts {
 	const lbd_part *job;
-	lbd_upload *all, *ex, *nm, *pos;
-	size_t nex, nn, np;
+	lbd_upload *all, *ex, *exn, *nm, *pos;
+	size_t nex, nexn, nn, np, n;
 };
 
 /* api_multipart.c, each 0 or -1 with the answer queued (*ret):
  * lbd_api_parts_collect sorts r's parts (one "job", at most one
- * "exemplar", any "normal" and "position" files; 400 bad_multipart
+ * "exemplar" and one "exemplar_normals", any "normal" and "position"
+ * files; 400 bad_multipart
  * otherwise); lbd_api_parts_check checks the files as uploads are
  * (lbd_api_checks_run: nothing stored; the normal maps against job's
- * guide.layer), and returns 1 with *ret = MHD_YES when the request was
+ * guide.layer, the exemplar's against its exemplar_guide.layer), and
+ * returns 1 with *ret = MHD_YES when the request was
  * suspended for that (the handler returns, is called again once the
  * check is done and then runs the same calls again, which find the
  * results); lbd_api_parts_point points the job document (an
  * object; anything else is left to the parser) at them: an absent
- * exemplar, normals or guide.position takes them in part order, a file
- * name the part's asset id; lbd_api_parts_store stores them. Free with
+ * exemplar, exemplar_normals, normals or guide.position takes them in
+ * part order, a file name the part's asset id; lbd_api_parts_store stores them. Free with
  * lbd_api_parts_free, whatever happened. */
 int lbd_api_parts_collect(lbd_request *r, lbd_parts *p, enum MHD_Result *ret);
 int lbd_api_parts_check(lbd_request *r, const json_t *job, lbd_parts *p,
@@ -305,7 +313,8 @@ int lbd_api_resolve_asset(void *ctx, const char *field, const char *ref,
 
 /* api_multipart.c: a multipart request whose "job" part is a JSON object
  * holding the job document under `key`, with the images as parts
- * ("exemplar", "normal", "position", as for POST /api/v1/jobs): the job
+ * ("exemplar", "exemplar_normals", "normal", "position", as for
+ * POST /api/v1/jobs): the job
  * document with the parts' asset ids into spec, the parts checked and,
  * once the job is valid, stored. Returns the job part's object (the
  * caller's reference), or NULL with the answer queued (*ret), or NULL

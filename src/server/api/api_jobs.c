@@ -12,6 +12,7 @@
 #include <string.h>
 
 #include "io/job.h"
+#include "io/map.h"
 #include "server/api/api.h"
 #include "server/api/auth.h"
 
@@ -36,7 +37,7 @@ reply_queue_full(lbd_request *r, const lb_error *err)
 static enum MHD_Result
 submit_doc(lbd_request *r, const json_t *doc, lbd_parts *p)
 {
-	size_t nups = p != NULL ? p->nex + p->nn + p->np : 0;
+	size_t nups = p != NULL ? p->n : 0;
 	lbd_upload *ups = p != NULL ? p->all : NULL;
 	char id[LBD_JOB_ID_LEN + 1], location[96], client[LBD_CLIENT_MAX];
 	enum MHD_Result ret;
@@ -60,7 +61,8 @@ submit_doc(lbd_request *r, const json_t *doc, lbd_parts *p)
 		return reply_queue_full(r, &err);
 	}
 	/* the cost budget, from the uploaded map 0's size and the uploaded
-	 * exemplar's (the submission checks the stored maps, every one) */
+	 * exemplar's (the submission checks the stored maps, every one); an
+	 * uploaded exemplar_normals against the exemplar's size */
 	{
 		int ew = 0, eh = 0;
 
@@ -69,6 +71,17 @@ submit_doc(lbd_request *r, const json_t *doc, lbd_parts *p)
 				ew = ups[i].a.width;
 				eh = ups[i].a.height;
 			}
+		for (size_t i = 0; i < nups && spec.exemplar_normals != NULL; i++) {
+			const lbd_asset *a = &ups[i].a;
+
+			if (strcmp(ups[i].id, spec.exemplar_normals) == 0 &&
+			    lbd_sched_check_exn(&spec, a->format == LB_MAP_PNG ?
+						a->channels : 0, a->width,
+						a->height, ew, eh, &err) != 0) {
+				lb_spec_free(&spec);
+				return lbd_api_reply_invalid(r, &err);
+			}
+		}
 		for (size_t i = 0; i < nups && spec.n_normals > 0; i++)
 			if (strcmp(ups[i].id, spec.normals[0]) == 0 &&
 			    lbd_sched_check_cost(lbd_srv(r)->sched, &spec,
@@ -132,7 +145,7 @@ lbd_api_jobs_post(lbd_request *r)
 	if (!lbd_content_type_is(r, "application/json"))
 		return lbd_reply_error(r, MHD_HTTP_UNSUPPORTED_MEDIA_TYPE,
 				       "unsupported_media_type", NULL,
-				       "a job is application/json (a job document with asset ids) or multipart/form-data (parts job, exemplar, normal); got %.80s",
+				       "a job is application/json (a job document with asset ids) or multipart/form-data (parts job, exemplar, exemplar_normals, normal, position); got %.80s",
 				       lbd_header(r, MHD_HTTP_HEADER_CONTENT_TYPE) != NULL ?
 				       lbd_header(r, MHD_HTTP_HEADER_CONTENT_TYPE) : "no Content-Type");
 	doc = lbd_api_load_doc(r, r->body, r->body_len, "the job document", &ret);

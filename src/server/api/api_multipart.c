@@ -1,7 +1,8 @@
 /* A job sent as multipart/form-data (POST /api/v1/jobs, and
- * POST /api/v1/preview's): its "job" part, and its "exemplar", "normal"
- * and "position" files checked as uploads are, the job document pointed at
- * them, the files stored only once the job is accepted (checked on the
+ * POST /api/v1/preview's): its "job" part, and its "exemplar",
+ * "exemplar_normals", "normal" and "position" files checked as uploads
+ * are, the job document pointed at them, the files stored only once the
+ * job is accepted (checked on the
  * verification pool, api_assets.c: the request is suspended meanwhile and
  * its handler called again); the document is parsed by api_parse.c,
  * whose resolver of asset references knows those checked parts. */
@@ -64,27 +65,38 @@ point_refs(json_t *parent, const char *key, const lbd_upload *ups, size_t n)
 	return swap_ref(v, ups, n);
 }
 
-/* Point the document's exemplar, normals and guide.position at the
- * uploaded assets (point_refs). */
+/* Point doc[key] (exemplar, exemplar_normals: one file) at upload u:
+ * absent, it takes u's id; the name of an uploaded file (of ups, n) that
+ * upload's id; anything else is left for the resolver. */
 static int
-point_doc(json_t *doc, const lbd_upload *ex, const lbd_upload *nm, size_t nn,
-	  const lbd_upload *pos, size_t np)
+point_one(json_t *doc, const char *key, const lbd_upload *u,
+	  const lbd_upload *ups, size_t n)
 {
-	json_t *v, *guide;
+	json_t *v;
 
-	if (ex != NULL) {
-		v = json_object_get(doc, "exemplar");
-		if (v == NULL) {
-			if (json_object_set_new(doc, "exemplar",
-						json_string(ex->id)) != 0)
-				return -1;
-		} else if (swap_ref(v, ex, 1) != 0) {
-			return -1;
-		}
-	}
-	if (point_refs(doc, "normals", nm, nn) != 0)
+	if (u == NULL)
+		return 0;
+	v = json_object_get(doc, key);
+	if (v == NULL)
+		return json_object_set_new(doc, key, json_string(u->id)) != 0 ?
+		       -1 : 0;
+	return swap_ref(v, ups, n);
+}
+
+/* Point the document's exemplar, exemplar_normals, normals and
+ * guide.position at the uploaded assets of p (point_one, point_refs). */
+static int
+point_doc(json_t *doc, const lbd_parts *p)
+{
+	json_t *guide;
+
+	/* a file name names the part of its own field */
+	if (point_one(doc, "exemplar", p->ex, p->ex, p->nex) != 0 ||
+	    point_one(doc, "exemplar_normals", p->exn, p->exn, p->nexn) != 0)
 		return -1;
-	if (np == 0)
+	if (point_refs(doc, "normals", p->nm, p->nn) != 0)
+		return -1;
+	if (p->np == 0)
 		return 0;
 	guide = json_object_get(doc, "guide");
 	if (guide == NULL) {
@@ -93,16 +105,18 @@ point_doc(json_t *doc, const lbd_upload *ex, const lbd_upload *nm, size_t nn,
 			return -1;
 	}
 	/* not an object: left alone, the parser says what is wrong */
-	return json_is_object(guide) ? point_refs(guide, "position", pos, np) : 0;
+	return json_is_object(guide) ? point_refs(guide, "position", p->pos,
+						  p->np) : 0;
 }
 
-/* The job's guide.layer, when it is a string that fits: the layer the
+/* The job's guide.layer (`guide` = "guide"; "exemplar_guide": the
+ * exemplar's normal map's), when it is a string that fits: the layer the
  * normal maps must hold ("" = the reader's choice; anything else is left
  * for the parser to refuse). */
 static void
-job_layer(const json_t *job, char *buf, size_t cap)
+job_layer(const json_t *job, const char *guide, char *buf, size_t cap)
 {
-	const json_t *g = json_is_object(job) ? json_object_get(job, "guide") : NULL;
+	const json_t *g = json_is_object(job) ? json_object_get(job, guide) : NULL;
 	const json_t *l = json_is_object(g) ? json_object_get(g, "layer") : NULL;
 
 	buf[0] = '\0';
@@ -134,6 +148,13 @@ lbd_api_parts_collect(lbd_request *r, lbd_parts *p, enum MHD_Result *ret)
 						       "more than one \"exemplar\" part: a job has one exemplar");
 				return -1;
 			}
+		} else if (strcmp(name, "exemplar_normals") == 0) {
+			if (++p->nexn > 1) {
+				*ret = lbd_reply_error(r, MHD_HTTP_BAD_REQUEST,
+						       "bad_multipart", "exemplar_normals",
+						       "more than one \"exemplar_normals\" part: an exemplar has one normal map");
+				return -1;
+			}
 		} else if (strcmp(name, "normal") == 0) {
 			p->nn++;
 		} else if (strcmp(name, "position") == 0) {
@@ -141,7 +162,7 @@ lbd_api_parts_collect(lbd_request *r, lbd_parts *p, enum MHD_Result *ret)
 		} else {
 			*ret = lbd_reply_error(r, MHD_HTTP_BAD_REQUEST,
 					       "bad_multipart", NULL,
-					       "unknown part \"%.64s\": the parts are \"job\", \"exemplar\", \"normal\" and \"position\"",
+					       "unknown part \"%.64s\": the parts are \"job\", \"exemplar\", \"exemplar_normals\", \"normal\" and \"position\"",
 					       name);
 			return -1;
 		}
@@ -152,7 +173,8 @@ lbd_api_parts_collect(lbd_request *r, lbd_parts *p, enum MHD_Result *ret)
 				       "no \"job\" part: a multipart request needs the job document as a part named \"job\"");
 		return -1;
 	}
-	p->all = calloc(p->nex + p->nn + p->np + 1, sizeof(*p->all));
+	p->n = p->nex + p->nexn + p->nn + p->np;
+	p->all = calloc(p->n + 1, sizeof(*p->all));
 	if (p->all == NULL) {
 		*ret = lbd_reply_error(r, MHD_HTTP_SERVICE_UNAVAILABLE,
 				       "out_of_memory", NULL,
@@ -161,8 +183,9 @@ lbd_api_parts_collect(lbd_request *r, lbd_parts *p, enum MHD_Result *ret)
 		return -1;
 	}
 	p->ex = p->nex > 0 ? p->all : NULL;
-	p->nm = p->all + p->nex;
-	p->pos = p->all + p->nex + p->nn;
+	p->exn = p->nexn > 0 ? p->all + p->nex : NULL;
+	p->nm = p->all + p->nex + p->nexn;
+	p->pos = p->nm + p->nn;
 	return 0;
 }
 
@@ -170,9 +193,9 @@ int
 lbd_api_parts_check(lbd_request *r, const json_t *job, lbd_parts *p,
 		    enum MHD_Result *ret)
 {
-	size_t n = p->nex + p->nn + p->np, k = 0, kn = 0, kp = 0;
+	size_t n = p->n, k = 0, kn = 0, kp = 0;
 	lbd_check *items = calloc(n + 1, sizeof *items), *done = NULL;
-	char layer[LB_EXR_LAYER_MAX];
+	char layer[LB_EXR_LAYER_MAX], ex_layer[LB_EXR_LAYER_MAX];
 	int rc;
 
 	if (items == NULL) {
@@ -181,14 +204,17 @@ lbd_api_parts_check(lbd_request *r, const json_t *job, lbd_parts *p,
 				       "out of memory for %zu uploaded parts", n);
 		return -1;
 	}
-	job_layer(job, layer, sizeof layer);
-	/* the uploads in the order of p->all: the exemplar, the normal
-	 * maps, the position passes, each in part order */
-	for (int pass = 0; pass < 3; pass++)
+	job_layer(job, "guide", layer, sizeof layer);
+	job_layer(job, "exemplar_guide", ex_layer, sizeof ex_layer);
+	/* the uploads in the order of p->all: the exemplar, its normal map,
+	 * the normal maps, the position passes, each in part order */
+	for (int pass = 0; pass < 4; pass++)
 		for (size_t i = 0; i < r->nparts; i++) {
 			const lbd_part *q = &r->parts[i];
-			static const char *const names[] = { "exemplar", "normal",
-							     "position" };
+			static const char *const names[] = {
+				"exemplar", "exemplar_normals", "normal",
+				"position"
+			};
 			lbd_upload *u;
 
 			if (q->name == NULL || strcmp(q->name, names[pass]) != 0 ||
@@ -200,15 +226,19 @@ lbd_api_parts_check(lbd_request *r, const json_t *job, lbd_parts *p,
 			if (pass == 0)
 				snprintf(u->field, sizeof u->field, "exemplar");
 			else if (pass == 1)
+				snprintf(u->field, sizeof u->field,
+					 "exemplar_normals");
+			else if (pass == 2)
 				snprintf(u->field, sizeof u->field, "normals[%zu]", kn++);
 			else
 				snprintf(u->field, sizeof u->field,
 					 "guide.position[%zu]", kp++);
 			items[k].data = q->data;
 			items[k].len = q->len;
-			if (pass == 1) {
+			if (pass == 1 || pass == 2) {
 				items[k].normals = 1;
-				memcpy(items[k].layer, layer, sizeof layer);
+				memcpy(items[k].layer, pass == 1 ? ex_layer : layer,
+				       sizeof layer);
 			}
 			k++;
 		}
@@ -239,7 +269,7 @@ lbd_api_parts_point(lbd_request *r, json_t *job, const lbd_parts *p,
 {
 	/* not an object: left alone, the parser says what is wrong */
 	if (json_is_object(job) &&
-	    point_doc(job, p->ex, p->nm, p->nn, p->pos, p->np) != 0) {
+	    point_doc(job, p) != 0) {
 		*ret = lbd_reply_error(r, MHD_HTTP_SERVICE_UNAVAILABLE,
 				       "out_of_memory", NULL,
 				       "out of memory editing the job document");
@@ -251,7 +281,7 @@ lbd_api_parts_point(lbd_request *r, json_t *job, const lbd_parts *p,
 int
 lbd_api_parts_store(lbd_request *r, lbd_parts *p, enum MHD_Result *ret)
 {
-	size_t n = p->nex + p->nn + p->np;
+	size_t n = p->n;
 	lb_error err;
 
 	lb_error_clear(&err);

@@ -90,7 +90,7 @@ lbd_api_parse_job(lbd_request *r, const json_t *doc, const lbd_parts *p,
 {
 	lbd_resolve ctx = { lbd_srv(r)->store, p != NULL, 0,
 			    p != NULL ? p->all : NULL,
-			    p != NULL ? p->nex + p->nn + p->np : 0, r };
+			    p != NULL ? p->n : 0, r };
 	lb_error err;
 
 	lb_error_clear(&err);

@@ -13,6 +13,9 @@ const lbd_route lbd_routes[] = {
 	  .body = LBD_BODY_RAW, .fn = lbd_api_asset_post },
 	{ .method = "GET", .pattern = "/api/v1/assets/{id}",
 	  .fn = lbd_api_asset_get },
+	/* what an exemplar's normal map shows, on a sphere */
+	{ .method = "GET", .pattern = "/api/v1/assets/{id}/coverage.png",
+	  .fn = lbd_api_asset_coverage },
 
 	/* jobs */
 	{ .method = "POST", .pattern = "/api/v1/jobs",

@@ -107,7 +107,8 @@ trim(lbd_previewer *pv)
 /* The cache key: the SHA-256 of what the preparation reads, the job
  * document without what each frame reads (lighting, alpha, anchor_grid,
  * local edits, layers, output, frames), with the frame's map and position
- * pass in place of the lists, and the size. Anything not named here is
+ * pass in place of the lists, and the size (exemplar_normals and
+ * exemplar_guide, when the job has them, stay). Anything not named here is
  * part of the key, so a field added to the job later cannot make two
  * different preparations share an entry. */
 static int
@@ -149,11 +150,13 @@ cache_key(const lbd_preview_req *req, char key[LBD_ASSET_ID_LEN + 1],
 	return 0;
 }
 
-/* The exemplar's decode, on a thread of its own beside the map's. */
+/* The exemplar's decode, and its normal map's when the job has one, on a
+ * thread of its own beside the map's. */
 typedef struct ex_read {
 	lbd_previewer *pv;
-	const char *id;
+	const lb_spec *spec;
 	lb_image *ex;
+	lb_guide *exn;
 	lb_error err;
 } ex_read;
 
@@ -163,7 +166,14 @@ read_exemplar(void *arg)
 	ex_read *x = arg;
 
 	lb_error_clear(&x->err);
-	x->ex = lbd_asset_exemplar(x->pv->store, &x->pv->cfg, x->id, &x->err);
+	x->ex = lbd_asset_exemplar(x->pv->store, &x->pv->cfg, x->spec->exemplar,
+				   &x->err);
+	if (x->ex != NULL && x->spec->exemplar_normals != NULL &&
+	    (x->exn = lbd_asset_exemplar_normals(x->pv->store, &x->pv->cfg,
+						 x->spec, &x->err)) == NULL) {
+		lb_image_free(x->ex);
+		x->ex = NULL;
+	}
 	return NULL;
 }
 
@@ -198,7 +208,7 @@ prepare(lbd_previewer *pv, const lbd_preview_req *req, const char *key,
 	lb_image *ex = NULL;
 	lb_guide *map = NULL, *map0 = NULL;
 	entry *e = calloc(1, sizeof *e);
-	ex_read x = { pv, s->exemplar, NULL, { 0 } };
+	ex_read x = { pv, s, NULL, NULL, { 0 } };
 	pthread_t t;
 	int threaded;
 
@@ -220,12 +230,13 @@ prepare(lbd_previewer *pv, const lbd_preview_req *req, const char *key,
 	    (!(s->n_normals > 1 && s->n_position > 0) ||
 	     (map0 = i == 0 ? map :
 		     lbd_asset_map(pv->store, &pv->cfg, s, 0, err)) != NULL))
-		e->pv = lb_preview_new_until(s, ex, map, map0, req->size, stop,
-					     err);
+		e->pv = lb_preview_new_exn(s, ex, x.exn, map, map0, req->size,
+					   stop, err);
 	if (map0 != map)
 		lb_guide_free(map0);
 	lb_guide_free(map);
 	lb_image_free(ex);
+	lb_guide_free(x.exn);	/* the preview keeps its own, smaller */
 	if (e->pv == NULL) {
 		free(e);
 		return NULL;

@@ -94,9 +94,13 @@ typedef struct lbd_cost {
 				 * level 1: bit_depth 16, compression */
 	double exemplar;	/* its preparation: exemplar megapixels x the
 				 * blur radius sigma gives, once a job */
+	double exemplar_normals;	/* with exemplar_normals: its decode
+				 * and lookup, exemplar megapixels (the
+				 * map has the exemplar's size), once a
+				 * job */
 	const char *biggest;	/* the name of the largest term ("maps",
 				 * "clustering", "edits", "output",
-				 * "exemplar"), static */
+				 * "exemplar", "exemplar_normals"), static */
 } lbd_cost;
 
 /* The cost of a job whose frames' maps hold mpix_frames megapixels in all
@@ -114,6 +118,15 @@ void lbd_job_cost(const lb_spec *spec, double mpix_frames, int map_w,
  * stored; the submission checks the stored maps, every one. */
 int lbd_sched_check_cost(const lbd_sched *s, const lb_spec *spec, int w,
 			 int h, int ex_w, int ex_h, lb_error *err);
+
+/* The exemplar's normal map of spec (asset spec->exemplar_normals), w x h,
+ * with png_channels (0: an EXR, whose layer its probe checked) against
+ * the exemplar's ex_w x ex_h (0 x 0: unknown, not compared): 0, or -1
+ * with an LB_EINVAL err naming exemplar_normals, the asset and both sizes
+ * (or the gray PNG). The check of a multipart job before its parts are
+ * stored; the submission checks the stored file's header. */
+int lbd_sched_check_exn(const lb_spec *spec, int png_channels, int w, int h,
+			int ex_w, int ex_h, lb_error *err);
 
 /* A job as its clients see it, copied out under the scheduler's lock:
  * plain values, no document. Release with lbd_job_view_release. */
@@ -149,8 +162,8 @@ void lbd_job_view_release(lbd_job_view *v);
  * lbd_sched_job_views of `client`'s jobs only (NULL: everyone's);
  * lbd_sched_job_owner is 1 if job id exists (as lbd_sched_job_view sees
  * it) and was submitted by `client`, else 0; lbd_sched_client_uses_asset
- * is 1 if one of `client`'s jobs names asset id (exemplar, normals,
- * guide.position), else 0. */
+ * is 1 if one of `client`'s jobs names asset id (exemplar,
+ * exemplar_normals, normals, guide.position), else 0. */
 int lbd_sched_job_views_of(lbd_sched *s, const char *client, int filter,
 			   int limit, lbd_job_view **out, int *n);
 int lbd_sched_job_owner(lbd_sched *s, const char *id, const char *client);

@@ -1,5 +1,5 @@
 /* The job assets a worker or a preview reads: an asset's bytes, the
- * exemplar and a normal map decoded, with messages that name the job
+ * exemplar, a normal map and the exemplar's normal map decoded, with messages that name the job
  * field and the asset id, never the state dir's paths (clients see
  * them). */
 #include "server/sched/sched_assets.h"
@@ -7,10 +7,13 @@
 #include <limits.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 
 #include "io/file.h"
 #include "io/map.h"
 #include "io/png.h"
+
+#define EXN_PREFIX "exemplar_normals: "
 
 /* "normals" for a one-map job, "normals[i]" for a sequence. */
 void
@@ -113,6 +116,33 @@ lbd_asset_map(lbd_store *store, const lbd_config *cfg, const lb_spec *spec,
 			g = NULL;
 		}
 		lb_image_free(pos);
+	}
+	return g;
+}
+
+lb_guide *
+lbd_asset_exemplar_normals(lbd_store *store, const lbd_config *cfg,
+			   const lb_spec *spec, lb_error *err)
+{
+	unsigned char *buf;
+	size_t len;
+	lb_guide *g;
+
+	if (lbd_asset_bytes(store, cfg, "exemplar_normals",
+			    spec->exemplar_normals, &buf, &len, err) < 0)
+		return NULL;
+	g = lb_map_decode_exemplar_guide(buf, len, cfg->max_pixels, spec, err);
+	free(buf);
+	/* "exemplar_normals: ...": the asset named after the field, as a
+	 * file is after it in the CLI's */
+	if (g == NULL && err != NULL &&
+	    strncmp(err->msg, EXN_PREFIX, strlen(EXN_PREFIX)) == 0) {
+		char msg[LB_ERROR_MSG_MAX];
+
+		snprintf(msg, sizeof msg, "%s", err->msg + strlen(EXN_PREFIX));
+		lb_error_set(err, err->code, "exemplar_normals",
+			     "exemplar_normals: asset %s: %s",
+			     spec->exemplar_normals, msg);
 	}
 	return g;
 }

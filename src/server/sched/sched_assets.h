@@ -28,4 +28,11 @@ lb_image *lbd_asset_exemplar(lbd_store *store, const lbd_config *cfg,
 lb_guide *lbd_asset_map(lbd_store *store, const lbd_config *cfg,
 			const lb_spec *spec, int i, lb_error *err);
 
+/* The exemplar's normal map (spec->exemplar_normals, an asset id)
+ * decoded by the spec's exemplar_guide conventions
+ * (lb_map_decode_exemplar_guide); err names exemplar_normals and the
+ * asset id, never a path. */
+lb_guide *lbd_asset_exemplar_normals(lbd_store *store, const lbd_config *cfg,
+				     const lb_spec *spec, lb_error *err);
+
 #endif

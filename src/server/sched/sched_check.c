@@ -1,6 +1,7 @@
 /* What a job must pass to be taken: the daemon's limits (frames, k,
  * posterize), its cost budget, and its assets in the store (there, a
- * normal map that holds normals, a sequence's maps of one size). */
+ * normal map that holds normals, a sequence's maps of one size, the
+ * exemplar's normal map a normal map of the exemplar's size). */
 #include "server/sched/sched_check.h"
 
 #include <errno.h>
@@ -11,6 +12,7 @@
 #include <string.h>
 #include <unistd.h>
 
+#include "io/file.h"
 #include "io/map.h"
 #include "io/png.h"
 
@@ -120,6 +122,10 @@ lbd_sched_check(const lbd_sched *s, const lb_spec *spec, lb_error *err)
 					 * 3-channel Gaussian blur */
 #define COST_SMOOTH_CHANNELS	4.0	/* smooth blurs (a n, a) */
 #define COST_DEPTH16		3.0	/* per layer, 16-bit samples */
+#define COST_EXN		3.0	/* per megapixel of the exemplar's normal
+					 * map: its decode and the lookup of
+					 * where each normal is painted, once a
+					 * job */
 
 /* Per layer, the zlib level's work past level 1's (8-bit samples; x 2
  * at 16 bits). */
@@ -143,7 +149,7 @@ lbd_job_cost(const lb_spec *spec, double mpix_frames, int map_w, int ex_w,
 	struct {
 		const char *name;
 		double v;
-	} t[5];
+	} t[6];
 
 	memset(out, 0, sizeof *out);
 	/* a one-map job without local edits edits and clusters its map
@@ -186,10 +192,15 @@ lbd_job_cost(const lb_spec *spec, double mpix_frames, int map_w, int ex_w,
 	t[2].v = out->edits;
 	t[3].name = "output";
 	t[3].v = out->output;
+	/* the exemplar's normal map has the exemplar's size (checked) */
+	if (ex_w > 0 && ex_h > 0 && spec->exemplar_normals != NULL)
+		out->exemplar_normals = (double)ex_w * ex_h / 1e6 * COST_EXN;
 	t[4].name = "exemplar";
 	t[4].v = out->exemplar;
+	t[5].name = "exemplar_normals";
+	t[5].v = out->exemplar_normals;
 	out->biggest = t[0].name;
-	for (int i = 0, best = 0; i < 5; i++) {
+	for (int i = 0, best = 0; i < 6; i++) {
 		out->total += t[i].v;
 		if (t[i].v > t[best].v) {
 			best = i;
@@ -210,6 +221,7 @@ cost_hint(const char *biggest)
 		{ "edits", "fewer edits.posterize levels or a smaller edits.smooth" },
 		{ "output", "output.bit_depth 8 or a lower output.compression" },
 		{ "exemplar", "a smaller exemplar or a smaller params.sigma" },
+		{ "exemplar_normals", "a smaller exemplar (and its normal map)" },
 	};
 
 	for (size_t i = 0; i < sizeof hints / sizeof hints[0]; i++)
@@ -223,12 +235,19 @@ static int
 check_cost(const lbd_sched *s, const lbd_cost *c, double mpix_frames,
 	   lb_error *err)
 {
+	char exn[48] = "";
+
 	if (s->cfg.max_job_cost <= 0 || !(c->total > s->cfg.max_job_cost))
 		return 0;
+	/* the term of the exemplar's normal map only for a job that has
+	 * one: the others' message is what it was */
+	if (c->exemplar_normals > 0.0)
+		snprintf(exn, sizeof exn, ", exemplar_normals %.0f",
+			 c->exemplar_normals);
 	return lb_error_set(err, LB_EINVAL, "frames",
-			    "the job costs %.0f (%.0f megapixel-frames; maps %.0f, clustering %.0f, edits %.0f, output %.0f, exemplar %.0f), over this server's max_job_cost of %d: most of it is the %s term: %s",
+			    "the job costs %.0f (%.0f megapixel-frames; maps %.0f, clustering %.0f, edits %.0f, output %.0f, exemplar %.0f%s), over this server's max_job_cost of %d: most of it is the %s term: %s",
 			    c->total, mpix_frames, c->maps, c->clustering,
-			    c->edits, c->output, c->exemplar,
+			    c->edits, c->output, c->exemplar, exn,
 			    s->cfg.max_job_cost, c->biggest,
 			    cost_hint(c->biggest));
 }
@@ -242,6 +261,81 @@ lbd_sched_check_cost(const lbd_sched *s, const lb_spec *spec, int w, int h,
 
 	lbd_job_cost(spec, mpix, w, ex_w, ex_h, &c);
 	return check_cost(s, &c, mpix, err);
+}
+
+int
+lbd_sched_check_exn(const lb_spec *spec, int png_channels, int w, int h,
+		    int ex_w, int ex_h, lb_error *err)
+{
+	const char *id = spec->exemplar_normals;
+
+	if (png_channels > 0 && png_channels < 3)
+		return lb_error_set(err, LB_EINVAL, "exemplar_normals",
+				    "exemplar_normals: asset %s is a gray%s PNG, which holds no normals: a normal map is RGB or RGBA",
+				    id, png_channels == 2 ? "+alpha" : "");
+	if (ex_w > 0 && ex_h > 0 && (w != ex_w || h != ex_h))
+		return lb_error_set(err, LB_EINVAL, "exemplar_normals",
+				    "exemplar_normals: asset %s is %dx%d, the exemplar (asset %s) is %dx%d: the exemplar's normal map must have the exemplar's size, pixel for pixel",
+				    id, w, h, spec->exemplar, ex_w, ex_h);
+	return 0;
+}
+
+/* The exemplar's normal map at path probed as its decode would read it
+ * (an EXR: the layer exemplar_guide.layer names, or the reader's choice):
+ * its size, and its channels when it is a PNG (0 for an EXR). Its first
+ * 64 KiB, then the whole file (at most max_upload_bytes) only when they
+ * hold no whole EXR header. 0, or -1 with err naming exemplar_normals. */
+static int
+exn_probe(lbd_sched *s, const lb_spec *spec, const char *path, int *w,
+	  int *h, int *channels, lb_error *err)
+{
+	const char *layer = spec->ex_layer[0] != '\0' ? spec->ex_layer : NULL;
+	unsigned char *buf = malloc(EXR_HEAD_SMALL);
+	lb_png_info info = { 0 };
+	lb_error perr;
+	size_t len = 0;
+	int rc = -1;
+
+	if (buf == NULL)
+		return lb_error_nomem(err, "exemplar_normals");
+	lb_error_clear(&perr);
+	*channels = 0;
+	if (lb_file_read_head(path, buf, EXR_HEAD_SMALL, &len, &perr) < 0) {
+		free(buf);
+		return lb_error_set(err, LB_EIO, "exemplar_normals",
+				    "exemplar_normals: asset %s cannot be read",
+				    spec->exemplar_normals);
+	}
+	if (lb_map_sniff(buf, len) == LB_MAP_PNG) {
+		rc = lb_png_probe(buf, len, s->cfg.max_pixels, &info, &perr);
+		*w = info.w;
+		*h = info.h;
+		*channels = info.channels;
+	} else {
+		rc = lb_map_probe(buf, len, s->cfg.max_pixels, layer, w, h,
+				  &perr);
+		if (rc != 0 && len == EXR_HEAD_SMALL &&
+		    lb_map_sniff(buf, len) == LB_MAP_EXR) {
+			/* a header longer than the head read */
+			free(buf);
+			buf = NULL;
+			lb_error_clear(&perr);
+			if (lb_file_read(path, s->cfg.max_upload_bytes, &buf,
+					 &len, &perr) < 0)
+				return lb_error_set(err, perr.code,
+						    "exemplar_normals",
+						    "exemplar_normals: asset %s cannot be read",
+						    spec->exemplar_normals);
+			rc = lb_map_probe(buf, len, s->cfg.max_pixels, layer, w,
+					  h, &perr);
+		}
+	}
+	free(buf);
+	if (rc != 0)
+		return lb_error_set(err, LB_EINVAL, "exemplar_normals",
+				    "exemplar_normals: asset %s is no normal map litblit reads: %s",
+				    spec->exemplar_normals, perr.msg);
+	return 0;
 }
 
 /* The exemplar's size from its PNG header: 0 x 0 when it cannot be read
@@ -273,6 +367,15 @@ lbd_sched_check_limits(lbd_sched *s, const lb_spec *spec, lb_error *err)
 	if (check_asset(s, "exemplar", spec->exemplar, path, err) < 0)
 		return -1;
 	exemplar_size(s, path, &ew, &eh);
+	if (spec->exemplar_normals != NULL) {
+		int xw = 0, xh = 0, xc = 0;
+
+		if (check_asset(s, "exemplar_normals", spec->exemplar_normals,
+				path, err) < 0 ||
+		    exn_probe(s, spec, path, &xw, &xh, &xc, err) < 0 ||
+		    lbd_sched_check_exn(spec, xc, xw, xh, ew, eh, err) < 0)
+			return -1;
+	}
 	for (int i = 0; i < spec->n_normals; i++) {
 		lb_png_info info;
 		int png, w, h;

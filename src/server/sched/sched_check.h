@@ -8,7 +8,8 @@
 #define FRAME_LIMIT 10000	/* four-digit frame file names */
 
 /* lbd_sched_check, the cost budget, and the job's assets in the store
- * (present; a PNG normal map in color). 0, or -1 with err. */
+ * (present; a PNG normal map in color; the exemplar's normal map one
+ * litblit reads, of the exemplar's size). 0, or -1 with err. */
 int lbd_sched_check_limits(lbd_sched *s, const lb_spec *spec, lb_error *err);
 
 #endif

@@ -12,6 +12,7 @@
 #include "core/inspect.h"
 #include "core/prepare.h"
 #include "io/field.h"
+#include "io/map.h"
 #include "io/png.h"
 #include "server/log.h"
 #include "server/sched/sched_assets.h"
@@ -83,10 +84,25 @@ add_inspected(lbd_sched *s, job *j, const char *what, const char *id,
 	}
 }
 
-/* What map 0 suggests about the job's conventions and what it holds, for
- * its "warnings" (the first decode of map 0; s->mu not held). */
+/* How much of the normals map 0 needs the exemplar's own normal map
+ * shows, for the job's "warnings" (a job without one: nothing). */
 static void
-note_conventions(lbd_sched *s, job *j, const lb_guide *map0)
+note_coverage(lbd_sched *s, job *j, const lb_plan *plan, const lb_guide *map0)
+{
+	char text[256];
+
+	if (j->spec.exemplar_normals != NULL &&
+	    lb_plan_coverage_warning(plan, map0, "frame 0", text,
+				     sizeof text) > 0)
+		add_warnings(s, j, text);
+}
+
+/* What map 0 suggests about the job's conventions and what it holds, and
+ * what of it the exemplar's normal map covers, for its "warnings" (the
+ * first decode of map 0; s->mu not held). */
+static void
+note_conventions(lbd_sched *s, job *j, const lb_plan *plan,
+		 const lb_guide *map0)
 {
 	char text[LB_INSPECT_WARNINGS_MAX > 2 * LB_GUIDE_WARNING_MAX ?
 		  LB_INSPECT_WARNINGS_MAX : 2 * LB_GUIDE_WARNING_MAX];
@@ -98,16 +114,26 @@ note_conventions(lbd_sched *s, job *j, const lb_guide *map0)
 	if (lb_guide_warning(lb_guide_conventions(map0), &j->spec, text,
 			     sizeof text) > 0)
 		add_warnings(s, j, text);
+	note_coverage(s, j, plan, map0);
 }
 
-/* What the exemplar looks like, for the job's "warnings". */
+/* What the exemplar and its normal map (exn, NULL: none) look like, for
+ * the job's "warnings". */
 static void
-note_exemplar(lbd_sched *s, job *j, const lb_image *ex)
+note_exemplar(lbd_sched *s, job *j, const lb_image *ex, const lb_guide *exn)
 {
 	char text[LB_INSPECT_WARNINGS_MAX];
 
-	if (lb_inspect_exemplar_warnings(ex, text, sizeof text) > 0)
+	/* a painting with a map of its own need not be a lit sphere */
+	if (exn == NULL &&
+	    lb_inspect_exemplar_warnings(ex, text, sizeof text) > 0)
 		add_inspected(s, j, "exemplar", j->spec.exemplar, text);
+	/* its conventions (a map that holds no normals is refused by its
+	 * decode), naming exemplar_guide's keys */
+	if (exn != NULL &&
+	    lb_map_exemplar_warnings(exn, &j->spec, text, sizeof text) > 0)
+		add_inspected(s, j, "exemplar_normals", j->spec.exemplar_normals,
+			      text);
 }
 
 /* lb_prepare_plan's inputs for the daemon: the job's stored assets. */
@@ -126,6 +152,15 @@ prep_exemplar(void *ctx, lb_error *err)
 }
 
 static lb_guide *
+prep_exemplar_normals(void *ctx, lb_error *err)
+{
+	prep_ctx *c = ctx;
+
+	return lbd_asset_exemplar_normals(c->s->store, &c->s->cfg, &c->j->spec,
+					  err);
+}
+
+static lb_guide *
 prep_map(void *ctx, lb_error *err)
 {
 	prep_ctx *c = ctx;
@@ -133,15 +168,23 @@ prep_map(void *ctx, lb_error *err)
 	return load_map(c->s, c->j, 0, err);
 }
 
-/* The job's plan, from its exemplar (and its map for a one-map job, on a
- * thread of its own with more than one worker); the exemplar's error, if
- * any, is the one reported. */
+/* The job's plan, from its exemplar and the exemplar's normal map (into
+ * *exn, the caller's to free; NULL when the job has none), and its map for
+ * a one-map job, on a thread of its own with more than one worker; the
+ * exemplar's error, if any, is the one reported. */
 static int
-prepare_inputs(lbd_sched *s, job *j, detached *out, lb_error *err)
+prepare_inputs(lbd_sched *s, job *j, detached *out, lb_guide **exn,
+	       lb_error *err)
 {
 	prep_ctx c = { s, j };
 	lb_cancel stop = { &j->stop, 0.0 };
-	lb_prepare_inputs in = { &c, prep_exemplar, prep_map, &stop };
+	lb_prepare_inputs in = {
+		.ctx = &c, .exemplar = prep_exemplar, .map = prep_map,
+		.stop = &stop,
+		/* NULL: the sphere, as before */
+		.exemplar_normals = j->spec.exemplar_normals != NULL ?
+				    prep_exemplar_normals : NULL,
+	};
 	double t0 = lb_clock_mono();
 	lb_prepared p;
 	int rc;
@@ -155,6 +198,7 @@ prepare_inputs(lbd_sched *s, job *j, detached *out, lb_error *err)
 	rc = lb_prepare_plan(out->plan, s->nworkers, &in, &p);
 	out->ex = p.ex;
 	out->map = p.map;
+	*exn = p.exn;	/* the plan keeps a copy of what it needs */
 	if (rc < 0) {
 		*err = *lb_prepared_error(&p);
 		if (err->code == LB_ECANCELED && lb_cancel_timed_out(&stop))
@@ -181,16 +225,18 @@ static void
 do_prepare(lbd_sched *s, job *j)
 {
 	detached d = { NULL, NULL, NULL };
+	lb_guide *exn = NULL;
 	lb_error err;
 	int rc, failed = 0;
 
 	pthread_mutex_unlock(&s->mu);
 	lb_error_clear(&err);
-	rc = prepare_inputs(s, j, &d, &err);
+	rc = prepare_inputs(s, j, &d, &exn, &err);
 	if (rc == 0 && d.ex != NULL)
-		note_exemplar(s, j, d.ex);
+		note_exemplar(s, j, d.ex, exn);
+	lb_guide_free(exn);
 	if (rc == 0 && d.map != NULL)
-		note_conventions(s, j, d.map);
+		note_conventions(s, j, d.plan, d.map);
 	pthread_mutex_lock(&s->mu);
 	j->preparing = 0;
 	j->inflight--;
@@ -235,7 +281,7 @@ render_frame(lbd_sched *s, job *j, const lb_plan *plan, int f,
 		if ((map = load_map(s, j, f, err)) == NULL)
 			return -1;
 		if (f == 0)
-			note_conventions(s, j, map);
+			note_conventions(s, j, plan, map);
 	}
 	memset(&fr, 0, sizeof fr);
 	if (lb_plan_render_until(plan, f, map, stop, &fr, err) < 0) {

@@ -61,12 +61,12 @@ asset_abs(lbd_sched *s, const char *field, const char *id, lb_error *err)
 }
 
 /* worker.json in the job's folder: the spec with the store's absolute
- * asset paths. */
+ * asset paths (exemplar, exemplar_normals, normals, guide.position). */
 static int
 write_worker_job(lbd_sched *s, const job *j, lb_error *err)
 {
 	lb_spec w = j->spec;	/* shallow: only read by lb_job_to_json */
-	char **maps, **pos, *ex, *text = NULL, field[48];
+	char **maps, **pos, *ex, *exn = NULL, *text = NULL, field[48];
 	json_t *doc;
 	int rc = -1, n = j->spec.n_normals;
 
@@ -80,6 +80,10 @@ write_worker_job(lbd_sched *s, const job *j, lb_error *err)
 	ex = asset_abs(s, "exemplar", j->spec.exemplar, err);
 	if (ex == NULL)
 		goto out;
+	if (j->spec.exemplar_normals != NULL &&
+	    (exn = asset_abs(s, "exemplar_normals", j->spec.exemplar_normals,
+			     err)) == NULL)
+		goto out;
 	for (int i = 0; i < n; i++) {
 		lbd_normals_field(field, sizeof field, n, i);
 		if ((maps[i] = asset_abs(s, field, j->spec.normals[i], err)) == NULL)
@@ -91,6 +95,7 @@ write_worker_job(lbd_sched *s, const job *j, lb_error *err)
 			goto out;
 	}
 	w.exemplar = ex;
+	w.exemplar_normals = exn;
 	w.normals = maps;
 	w.position = pos;
 	if ((doc = lb_job_to_json(&w)) == NULL) {
@@ -108,6 +113,7 @@ write_worker_job(lbd_sched *s, const job *j, lb_error *err)
 out:
 	free(text);
 	free(ex);
+	free(exn);
 	for (int i = 0; i < n; i++)
 		free(maps[i]);
 	free(maps);

@@ -109,6 +109,9 @@ names_asset(const lb_spec *sp, const char *id)
 {
 	if (sp->exemplar != NULL && strcmp(sp->exemplar, id) == 0)
 		return 1;
+	if (sp->exemplar_normals != NULL &&
+	    strcmp(sp->exemplar_normals, id) == 0)
+		return 1;
 	for (int i = 0; i < sp->n_normals; i++)
 		if (sp->normals[i] != NULL && strcmp(sp->normals[i], id) == 0)
 			return 1;

@@ -1,5 +1,5 @@
 /* The assets the jobs name: every asset id any job's spec.json holds
- * (exemplar, normals, guide.position), as the set of their digests that
+ * (exemplar, exemplar_normals, normals, guide.position), as the set of their digests that
  * the garbage collection and the budget's eviction must keep. */
 #include <config.h>
 
@@ -72,6 +72,7 @@ referenced_assets(const lbd_store *s, hexset *h)
 		};
 
 		hexset_add(h, json_object_get(doc, "exemplar"), &bad);
+		hexset_add(h, json_object_get(doc, "exemplar_normals"), &bad);
 		for (int r = 0; r < 2; r++) {
 			size_t k;
 			const json_t *v;
