@@ -18,6 +18,8 @@ is an asset like the others.
   frame 0 needs; ..."); the whole sphere's renders without it.
 - The store's budget never evicts the asset while a job names it: an
   older unreferenced asset goes instead.
+- max_job_cost counts its decode: a term of its own, named when it is
+  most of the cost (JSON and multipart, nothing stored).
 - GET /api/v1/assets/{id}/coverage.png: a 128x128 PNG whose opaque white
   pixels are the normals the map shows (the upper half of the sphere for
   the upper map; exemplar_guide's y = down mirrors it), with an entity
@@ -382,6 +384,70 @@ def budget(exe, cli, tmp, inp):
     d.stop()
 
 
+def flat_png(w, h, rgb):
+    """An opaque RGB PNG of one colour (compresses to little; what the
+    cost reads is its header)."""
+    import struct
+    import zlib
+    row = b"\0" + bytes(rgb) * w
+    return (lt.PNG_SIG +
+            lt.png_chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0,
+                                              0)) +
+            lt.png_chunk(b"IDAT", zlib.compress(row * h, 9)) +
+            lt.png_chunk(b"IEND", b""))
+
+
+def cost(exe, cli, tmp, inp):
+    """max_job_cost = 20: a 2048^2 exemplar at sigma 1 costs 1.4, its
+    normal map 21 more (5 a megapixel): refused naming that term, JSON
+    and multipart (storing none of its parts); the job without it is
+    taken."""
+    conf = os.path.join(tmp, "cost.conf")
+    with open(conf, "w") as f:
+        f.write("max_job_cost = 20\n")
+    d = lt.Daemon(exe, os.path.join(tmp, "state-cost"),
+                  os.path.join(tmp, "cost.log"), config=conf)
+    d.start()
+    ex_png = flat_png(2048, 2048, (200, 120, 80))
+    exn_png = flat_png(2048, 2048, (128, 128, 255))
+    ex, exn, nm = d.upload_id(ex_png), d.upload_id(exn_png), \
+        d.upload_id(lt.sample_pngs(cli, os.path.join(tmp, "in16"), 16)[1])
+    job = {"exemplar": ex, "normals": nm, "frames": 1,
+           "params": {"sigma": 1}}
+    r = d.request("POST", "/api/v1/jobs", body=job)
+    R.check(r.status == 202, "a 2048^2 exemplar at sigma 1 on a 16 px map: "
+            "taken under max_job_cost 20", r)
+    if r.status == 202:
+        d.request("DELETE", "/api/v1/jobs/" + r.json()["id"])
+    r = d.request("POST", "/api/v1/jobs", body=dict(job, exemplar_normals=exn))
+    msg = message(r)
+    if r.status == 202:
+        d.request("DELETE", "/api/v1/jobs/" + r.json()["id"])
+    R.check(r.status == 422 and lt.error_code(r) == "invalid_job" and
+            "exemplar_normals 21)" in msg and
+            "most of it is the exemplar_normals term" in msg,
+            "with its 2048^2 normal map: 422 naming the exemplar_normals "
+            "term (21)", (r.status, msg))
+    before = lt.stored_assets(d)
+    ctype, body = lt.multipart([
+        ("job", None, "application/json", json.dumps(
+            {"frames": 1, "params": {"sigma": 1}}).encode()),
+        ("exemplar", "ex.png", "image/png", lt.png_variant(ex_png, "c")),
+        ("exemplar_normals", "exn.png", "image/png",
+         lt.png_variant(exn_png, "c")),
+        ("normal", "nm.png", "image/png",
+         lt.sample_pngs(cli, os.path.join(tmp, "in16"), 16)[1])])
+    r = d.request("POST", "/api/v1/jobs", body=body,
+                  headers={"Content-Type": ctype}, timeout=60)
+    if r.status == 202:
+        d.request("DELETE", "/api/v1/jobs/" + r.json()["id"])
+    R.check(r.status == 422 and "exemplar_normals term" in message(r) and
+            lt.stored_assets(d) == before,
+            "the same as a multipart form: 422, none of its parts stored",
+            (r.status, message(r)))
+    d.stop()
+
+
 def noise_png(w, h, seed):
     """An RGBA PNG of noise, stored uncompressed: about 4 w h bytes."""
     import random
@@ -532,6 +598,7 @@ def body(exe, cli, tmp):
     lt.section(R, "preview", preview, d, cli, tmp, inp)
     d.stop()
     lt.section(R, "budget", budget, exe, cli, tmp, inp)
+    lt.section(R, "cost", cost, exe, cli, tmp, inp)
 
 
 if __name__ == "__main__":

@@ -1037,7 +1037,7 @@ test_cost_terms(void **state)
 }
 
 /* The exemplar's normal map (issue 25): decoded once a job, the
- * exemplar's size, 3 a megapixel; nothing without one or without the
+ * exemplar's size, 5 a megapixel; nothing without one or without the
  * exemplar's size; the biggest term for a small job on a large
  * exemplar. */
 static void
@@ -1055,8 +1055,8 @@ test_cost_exemplar_normals(void **state)
 	sp.exemplar_normals = strdup("sha256:x");
 	assert_non_null(sp.exemplar_normals);
 	lbd_job_cost(&sp, 10 * mp, 1024, 1024, 1024, &c);
-	assert_true(fabs(c.exemplar_normals - 3.0 * mp) < 1e-9);
-	assert_true(fabs(c.total - d.total - 3.0 * mp) < 1e-9);
+	assert_true(fabs(c.exemplar_normals - 5.0 * mp) < 1e-9);
+	assert_true(fabs(c.total - d.total - 5.0 * mp) < 1e-9);
 	assert_true(fabs(c.total - (c.maps + c.clustering + c.edits +
 				    c.output + c.exemplar +
 				    c.exemplar_normals)) < 1e-9);
@@ -1064,11 +1064,11 @@ test_cost_exemplar_normals(void **state)
 	lbd_job_cost(&sp, 10 * mp, 1024, 0, 0, &c);
 	assert_true(c.exemplar_normals == 0.0);
 	/* a 16x16 map, one frame, on a 4096^2 exemplar at sigma 1 (its
-	 * blur on cells, about 5.5): about 50 */
+	 * blur on cells, about 5.5): about 84 */
 	sp.frames = 1;
 	sp.sigma = 1.0;
 	lbd_job_cost(&sp, 256 / 1e6, 16, 4096, 4096, &c);
-	assert_true(fabs(c.exemplar_normals - 16 * mp * 3.0) < 1e-9);
+	assert_true(fabs(c.exemplar_normals - 16 * mp * 5.0) < 1e-9);
 	assert_string_equal(c.biggest, "exemplar_normals");
 	sp.n_normals = 0;	/* no maps were given */
 	lb_spec_free(&sp);

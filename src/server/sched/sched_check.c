@@ -122,10 +122,11 @@ lbd_sched_check(const lbd_sched *s, const lb_spec *spec, lb_error *err)
 					 * 3-channel Gaussian blur */
 #define COST_SMOOTH_CHANNELS	4.0	/* smooth blurs (a n, a) */
 #define COST_DEPTH16		3.0	/* per layer, 16-bit samples */
-#define COST_EXN		3.0	/* per megapixel of the exemplar's normal
+#define COST_EXN		5.0	/* per megapixel of the exemplar's normal
 					 * map: its decode and the lookup of
 					 * where each normal is painted, once a
-					 * job */
+					 * job (0.08 to 0.15 s on 1024^2, the
+					 * mode's worst) */
 
 /* Per layer, the zlib level's work past level 1's (8-bit samples; x 2
  * at 16 bits). */
