@@ -350,7 +350,7 @@ PY
 		ok "daemon job $id with exemplar_normals succeeded on Slurm"
 	else
 		bad "daemon job with exemplar_normals '$id': status $st"
-		[ -n "$id" ] && curl -fsS "$LBD/api/v1/jobs/$id" | sed 's/^/#   /'
+		[ -n "$id" ] && { curl -fsS "$LBD/api/v1/jobs/$id"; echo; } | sed 's/^/#   /'
 	fi
 	exn=$(jget 'd.get("exemplar_normals","")' <"$T/lbd/jobs/$id/worker.json" 2>/dev/null)
 	case "$exn" in

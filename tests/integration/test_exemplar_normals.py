@@ -278,17 +278,20 @@ def refusals(d, cli, tmp, inp):
         r = d.request("POST", "/api/v1/jobs", body={
             "exemplar": ex, "normals": nm, "exemplar_normals": depth})
         R.check(r.status == 422 and field(r) == "exemplar_normals" and
-                "no normal layer" in message(r),
+                "no normal layer" in message(r) and "layers: Z" in message(r)
+                and message(r).endswith("name one in exemplar_guide.layer"),
                 "an EXR of a depth pass (OpenImageIO's): 422 naming "
-                "exemplar_normals: no normal layer", r)
+                "exemplar_normals: no normal layer, its layers, and the key "
+                "to name one (exemplar_guide.layer)", r)
         r = multipart_job(d, {}, [
             ("exemplar", "ex.png", "image/png", inp.ex),
             ("exemplar_normals", "depth.exr", "image/x-exr", inp.exr),
             ("normal", "nm.png", "image/png", inp.nm)])
         R.check(r.status == 422 and lt.error_code(r) == "no_normal_layer"
-                and field(r) == "exemplar_normals",
-                "... as a part: 422 no_normal_layer naming exemplar_normals",
-                r)
+                and field(r) == "exemplar_normals" and
+                message(r).endswith("name one in exemplar_guide.layer"),
+                "... as a part: 422 no_normal_layer naming exemplar_normals "
+                "(and exemplar_guide.layer)", r)
     else:
         lt.note("python3-openimageio missing: the EXR refusals not checked")
     # a painting: its header is a normal map's, its pixels are not (the

@@ -14,6 +14,7 @@
 
 #include "io/job.h"
 #include "server/api/api.h"
+#include "server/sched/sched_assets.h"
 
 /* Replace a reference naming an uploaded file by that upload's asset id. */
 static int
@@ -250,11 +251,16 @@ lbd_api_parts_check(lbd_request *r, const json_t *job, lbd_parts *p,
 		const lbd_check *c = &done[i];
 
 		if (c->checked && c->rc != 0) {
+			lb_error e = c->err;
+
+			/* the exemplar's: exemplar_guide.layer, not guide's */
+			if (u == p->exn)
+				lbd_exn_layer_error(&e);
 			*ret = lbd_reply_error(r, c->status, c->code, u->field,
 					       "%s part (\"%.80s\"): %s",
 					       u->part->name,
 					       u->filename != NULL ? u->filename : "",
-					       c->err.msg);
+					       e.msg);
 			return -1;
 		}
 		u->a = c->a;

@@ -146,3 +146,29 @@ lbd_asset_exemplar_normals(lbd_store *store, const lbd_config *cfg,
 	}
 	return g;
 }
+
+void
+lbd_exn_layer_error(lb_error *err)
+{
+	static const char key[] = "guide.layer";
+	char msg[LB_ERROR_MSG_MAX];
+	size_t used = 0;
+	const char *s;
+
+	if (err == NULL || strcmp(err->field, key) != 0)
+		return;
+	msg[0] = '\0';
+	for (s = err->msg; *s != '\0' && used + 1 < sizeof msg;) {
+		const char *hit = strstr(s, key);
+		size_t n = hit != NULL ? (size_t)(hit - s) : strlen(s);
+		int r = snprintf(msg + used, sizeof msg - used, "%.*s%s", (int)n,
+				 s, hit != NULL ? "exemplar_guide.layer" : "");
+
+		if (r < 0)
+			break;
+		used += (size_t)r < sizeof msg - used ? (size_t)r :
+			sizeof msg - used - 1;
+		s = hit != NULL ? hit + strlen(key) : s + n;
+	}
+	lb_error_set(err, err->code, "exemplar_guide.layer", "%s", msg);
+}

@@ -28,6 +28,12 @@ lb_image *lbd_asset_exemplar(lbd_store *store, const lbd_config *cfg,
 lb_guide *lbd_asset_map(lbd_store *store, const lbd_config *cfg,
 			const lb_spec *spec, int i, lb_error *err);
 
+/* An error of a reader that knows only the frames' guide (an EXR probe
+ * without the layer) about the exemplar's normal map: its "guide.layer"
+ * named as the key that sets it there, exemplar_guide.layer (the field,
+ * and in the message), as io/map.h's exemplar decode names it. */
+void lbd_exn_layer_error(lb_error *err);
+
 /* The exemplar's normal map (spec->exemplar_normals, an asset id)
  * decoded by the spec's exemplar_guide conventions
  * (lb_map_decode_exemplar_guide); err names exemplar_normals and the

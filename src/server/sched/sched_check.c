@@ -332,6 +332,7 @@ exn_probe(lbd_sched *s, const lb_spec *spec, const char *path, int *w,
 		}
 	}
 	free(buf);
+	lbd_exn_layer_error(&perr);	/* exemplar_guide.layer, not guide's */
 	if (rc != 0)
 		return lb_error_set(err, LB_EINVAL, "exemplar_normals",
 				    "exemplar_normals: asset %s is no normal map litblit reads: %s",
