@@ -565,6 +565,12 @@ def preview(d, cli, tmp, inp):
     R.check(r.status == 200 and r.header("X-Litblit-Preview-Cache") == "miss"
             and r.body != with_exn,
             "another exemplar_guide: prepared again, another picture", r)
+    r = pv({"job": dict(job, exemplar_normals=d.upload_id(inp.small)),
+            "size": 64})
+    R.check(r.status == 422 and field(r) == "exemplar_normals" and
+            "64x64" in message(r) and "96x96" in message(r),
+            "a 64 px map for the 96 px exemplar: 422 naming exemplar_normals "
+            "and both sizes", r)
     ctype, body = lt.multipart([
         ("job", None, "application/json", json.dumps(
             {"job": {"frames": 4}, "size": 64}).encode()),
