@@ -125,8 +125,8 @@ lbd_sched_check(const lbd_sched *s, const lb_spec *spec, lb_error *err)
 #define COST_EXN		5.0	/* per megapixel of the exemplar's normal
 					 * map: its decode and the lookup of
 					 * where each normal is painted, once a
-					 * job (0.08 to 0.15 s on 1024^2, the
-					 * mode's worst) */
+					 * job (0.07 to 0.15 s CPU on 1024^2 by
+					 * mode, decode included: the worst) */
 
 /* Per layer, the zlib level's work past level 1's (8-bit samples; x 2
  * at 16 bits). */
