@@ -24,8 +24,9 @@ is an asset like the others.
   pixels are the normals the map shows (the upper half of the sphere for
   the upper map; exemplar_guide's y = down mirrors it), with an entity
   tag (304 on If-None-Match) and the asset GET's Cache-Control; 404 for
-  an unknown asset, 422 not_normal_map for a painting, 400 for a bad
-  convention.
+  an unknown asset or another token's, 422 not_normal_map for a
+  painting, 400 for a bad convention; with tokens it is private, and
+  another token's exemplar_normals is an unknown asset to a job too.
 - The live preview takes exemplar_normals (JSON and the multipart part):
   another picture than the sphere's, its own cache entry, the bytes
   `litblit preview` makes of the same job.
@@ -451,6 +452,41 @@ def cost(exe, cli, tmp, inp):
     d.stop()
 
 
+def owners(exe, cli, tmp, inp):
+    """With tokens: another token's exemplar_normals is as no asset (the
+    job, coverage.png), the owner's coverage.png is private."""
+    ta, tb = "exn-test-token-a-0123456789abcdef", "exn-test-token-b-0123456789abcdef"
+    toks = os.path.join(tmp, "exn.tokens")
+    with open(toks, "w") as f:
+        f.write(ta + "\n" + tb + "\n")
+    os.chmod(toks, 0o600)
+    conf = os.path.join(tmp, "owners.conf")
+    with open(conf, "w") as f:
+        f.write("tokens_file = %s\n" % toks)
+    d = lt.Daemon(exe, os.path.join(tmp, "state-owners"),
+                  os.path.join(tmp, "owners.log"), config=conf)
+    d.start()
+    d.token = ta
+    exn = d.upload_id(inp.full)
+    r = d.request("GET", "/api/v1/assets/%s/coverage.png" % exn)
+    R.check(r.status == 200 and r.header("Cache-Control") ==
+            "private, max-age=31536000, immutable",
+            "the owner's coverage.png: 200, Cache-Control private", r)
+    d.token = tb
+    ex, nm = d.upload_id(inp.ex), d.upload_id(inp.nm)
+    r = d.request("GET", "/api/v1/assets/%s/coverage.png" % exn)
+    R.check(r.status == 404 and lt.error_code(r) == "no_such_asset",
+            "another token's asset: coverage.png 404 no_such_asset", r)
+    r = d.request("POST", "/api/v1/jobs", body={
+        "exemplar": ex, "normals": nm, "exemplar_normals": exn})
+    R.check(r.status == 422 and lt.error_code(r) == "unknown_asset" and
+            field(r) == "exemplar_normals",
+            "... and a job naming it: 422 unknown_asset", r)
+    r = d.request("GET", "/api/v1/assets/%s/coverage.png" % exn, token="")
+    R.check(r.status == 401, "no token: 401", r)
+    d.stop()
+
+
 def noise_png(w, h, seed):
     """An RGBA PNG of noise, stored uncompressed: about 4 w h bytes."""
     import random
@@ -608,6 +644,7 @@ def body(exe, cli, tmp):
     d.stop()
     lt.section(R, "budget", budget, exe, cli, tmp, inp)
     lt.section(R, "cost", cost, exe, cli, tmp, inp)
+    lt.section(R, "owners", owners, exe, cli, tmp, inp)
 
 
 if __name__ == "__main__":
