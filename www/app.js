@@ -81,7 +81,11 @@ function showWarnings(list) {
   head.textContent = warnings.length === 1 ? 'Warning' : `${warnings.length} warnings`;
   const note = document.createElement('span');
   note.className = 'warnings-note';
-  note.textContent = 'the job rendered; check the normal map conventions';
+  // a coverage warning ("the exemplar shows 62 % of the normals ...") is
+  // about the painting, not the conventions
+  const coverage = (w) => /^the exemplar shows\b/.test(w);
+  note.textContent = warnings.every(coverage) ? 'the job rendered; the painting does not show every normal it needs'
+    : 'the job rendered; check the normal map conventions';
   head.append(' ', note);
   const ul = document.createElement('ul');
   for (const w of warnings) {
@@ -202,7 +206,7 @@ function formChanged() {
 function updateRest() {
   let doc;
   try {
-    doc = form.collect(spots.toJSON(), inputs.defaultName());
+    doc = form.collect(spots.toJSON(), inputs.defaultName(), inputs.exemplarNormalsId());
   } catch (err) {
     $('rest-json').textContent = err.message;
     return;
@@ -236,6 +240,10 @@ async function submit(ev) {
     showError('The normal maps are still being checked; press Render again when they are shown.', '', 'normal-files');
     return;
   }
+  if (inputs.exnPending) {
+    showError('The exemplar normal map is still being uploaded; press Render again when it is shown.', '', 'exn-file');
+    return;
+  }
   if (!inputs.ready()) {
     const which = !inputs.exemplar ? 'exemplar-file' : 'normal-files';
     showError('Choose a style exemplar and a normal map first, or press “Use sample”.', '', which);
@@ -244,7 +252,7 @@ async function submit(ev) {
   }
   let doc;
   try {
-    doc = form.collect(spots.toJSON(), inputs.defaultName());
+    doc = form.collect(spots.toJSON(), inputs.defaultName(), inputs.exemplarNormalsId());
   } catch (err) {
     showError(err.message, err.field);
     const el = form.fieldElement(err.field);
@@ -258,7 +266,10 @@ async function submit(ev) {
   try {
     const normals = await inputs.checkedParts();
     refer(doc, normals);
-    const bytes = inputs.totalBytes(normals);
+    // the exemplar normal map by its asset id, or as a part when expired
+    const exn = await inputs.checkedExemplarNormals();
+    if (exn && exn.send) delete doc.exemplar_normals;
+    const bytes = inputs.totalBytes(normals, exn);
     const limit = info.limits && info.limits.max_upload_bytes;
     if (limit && bytes > limit) {
       tracker.reset('Not submitted.');
@@ -268,6 +279,7 @@ async function submit(ev) {
     const fd = new FormData();
     fd.append('job', new Blob([JSON.stringify(doc)], { type: 'application/json' }), 'job.json');
     fd.append('exemplar', inputs.exemplar, inputs.exemplar.name);
+    if (exn && exn.send) fd.append('exemplar_normals', new File([exn.file], exn.file.name, { type: exn.type }), exn.file.name);
     // each part typed as what it is (a File's own type may be empty)
     for (const p of normals) if (p.send) fd.append('normal', new File([p.file], p.file.name, { type: p.type }), p.file.name);
 

@@ -9,7 +9,11 @@
 // the form into the job document. The "Normal map conventions" group is
 // the job's guide object: a select per guide.* entry of "choices",
 // guide.fov (for perspective), the EXR layer and the camera (for world
-// space); only what differs from the defaults is sent.
+// space); only what differs from the defaults is sent. The exemplar
+// normal map's conventions (exemplar_guide) are the exemplar_guide.*
+// entries of "choices" in the same way, beside that map: y and z shown,
+// the others, its EXR layer and its camera (world space) under "More";
+// sent only with the map.
 
 const $ = (id) => document.getElementById(id);
 
@@ -43,6 +47,11 @@ const GUIDE_VALUE_NOTES = {
 // camera is for world space, the field of view for perspective.
 const WORLD = 'world';
 const PERSPECTIVE = 'perspective';
+
+// The exemplar normal map's conventions: the choices under this prefix;
+// these are shown at once, the others under "More".
+const EX_GUIDE = 'exemplar_guide.';
+const EX_SHOWN = ['exemplar_guide.y', 'exemplar_guide.z'];
 
 // A choice of /api/v1/info that a select can offer.
 function usable(c) {
@@ -125,6 +134,7 @@ export class JobForm {
     this.setupNumbers();
     const choices = info.choices || {};
     this.guideSelects = this.setupGuide(choices);
+    this.exSelects = this.setupExemplarGuide(choices);
     this.setupSelect('mode', choices, 'multilayer');
     this.setupSelect('sampling', choices, 'nearest');
     this.setupSelect('interpolation', choices, 'spline');
@@ -192,6 +202,93 @@ export class JobForm {
     return selects;
   }
 
+  // One small select per exemplar_guide.* choice of the table, beside the
+  // exemplar normal map: y and z in a row, the rest under "More" with the
+  // EXR layer and the camera (for world space).
+  setupExemplarGuide(choices) {
+    const row = $('exn-guide');
+    const more = document.createElement('details');
+    more.className = 'exn-more';
+    more.id = 'exn-more';
+    const sum = document.createElement('summary');
+    sum.textContent = 'More conventions';
+    const grid = document.createElement('div');
+    grid.className = 'grid exn-more-grid';
+    more.append(sum, grid);
+    const shown = document.createElement('div');
+    shown.className = 'exn-shown';
+    const selects = [];
+    const keys = Object.keys(choices).filter((k) => k.startsWith(EX_GUIDE) && usable(choices[k]));
+    for (const key of keys) {
+      const g = 'guide.' + key.slice(EX_GUIDE.length);
+      const { field, sel } = choiceField(key, choices[key], 'exn-' + key.slice(EX_GUIDE.length),
+        GUIDE_LABELS[g] || key.slice(EX_GUIDE.length), GUIDE_VALUE_NOTES[g] || {});
+      (EX_SHOWN.includes(key) ? shown : grid).appendChild(field);
+      selects.push(sel);
+    }
+    const text = (id, key, label, hint, area) => {
+      const field = document.createElement('div');
+      field.className = 'field wide';
+      field.dataset.field = id;
+      field.id = 'field-' + id;
+      const l = document.createElement('label');
+      l.htmlFor = id;
+      l.textContent = label;
+      const input = document.createElement(area ? 'textarea' : 'input');
+      input.id = id;
+      input.dataset.key = key;
+      input.spellcheck = false;
+      input.autocomplete = 'off';
+      if (area) input.rows = 3; else { input.type = 'text'; input.maxLength = 255; input.placeholder = 'auto'; }
+      const h = document.createElement('p');
+      h.className = 'hint';
+      h.id = 'hint-' + id;
+      h.textContent = hint;
+      input.setAttribute('aria-describedby', h.id);
+      field.append(l, input, h);
+      grid.appendChild(field);
+    };
+    text('exn-layer', 'exemplar_guide.layer', 'EXR layer',
+      'The layer prefix of the normals in an OpenEXR exemplar normal map; auto as for the normal maps.', false);
+    if (selects.some((s) => s.dataset.key === 'exemplar_guide.space')) {
+      text('exn-camera', 'exemplar_guide.camera', 'Camera matrix',
+        'The painted view\'s camera-to-world 4×4 matrix as JSON rows; required when the space is world.', true);
+    }
+    row.append(shown, more);
+    return selects;
+  }
+
+  exValue(key) {
+    const sel = this.exSelects.find((s) => s.dataset.key === key);
+    return sel ? sel.value : '';
+  }
+
+  // The job's exemplar_guide object: the keys that differ from the
+  // defaults, or null when none does. Throws (err.field) on a camera
+  // that is not JSON.
+  exemplarGuide() {
+    const g = {};
+    for (const sel of this.exSelects)
+      if (sel.value !== sel.dataset.default) g[sel.dataset.key.slice(EX_GUIDE.length)] = sel.value;
+    const layer = $('exn-layer').value.trim();
+    if (layer) g.layer = layer;
+    if (this.exValue('exemplar_guide.space') === WORLD) {
+      const text = $('exn-camera').value.trim();
+      const bad = (msg) => {
+        const err = new Error(`exemplar_guide.camera: ${msg}`);
+        err.field = 'exemplar_guide.camera';
+        throw err;
+      };
+      if (!text) bad('a world-space exemplar normal map needs the camera: paste its 4×4 camera-to-world matrix as JSON');
+      try {
+        g.camera = JSON.parse(text);
+      } catch (e) {
+        bad(`not JSON (${e.message})`);
+      }
+    }
+    return Object.keys(g).length ? g : null;
+  }
+
   // A select per choice of the table that the page has no control for
   // (a choice added to lb_enum_defs), at the end of the method card.
   setupOtherChoices(choices) {
@@ -199,7 +296,7 @@ export class JobForm {
     const selects = [];
     for (const key of Object.keys(choices)) {
       const c = choices[key];
-      if (key.startsWith('guide.') || !usable(c) || c.set) continue;
+      if (key.startsWith('guide.') || key.startsWith(EX_GUIDE) || !usable(c) || c.set) continue;
       if (document.querySelector(`[data-key="${CSS.escape(key)}"]`)) continue;
       const { field, sel } = choiceField(key, c, 'choice-' + key, key, {});
       grid.appendChild(field);
@@ -301,6 +398,7 @@ export class JobForm {
       sel.closest('.field').classList.toggle('changed', sel.value !== sel.dataset.default);
     $('keyframes').closest('.field').classList.toggle('changed', keyed);
     this.refreshGuide();
+    this.refreshExemplarGuide();
     $('layers-note').textContent = `Renders layers: ${this.layers().join(', ')}.`;
   }
 
@@ -333,6 +431,28 @@ export class JobForm {
     if (world && cam.value.trim() !== '') changed.push('camera');
     $('conventions-state').textContent = changed.length ? changed.join(' · ') : 'defaults';
     $('conventions').classList.toggle('changed', changed.length > 0);
+  }
+
+  // The exemplar normal map's conventions: what is changed marked (and
+  // "More" opened when it hides something changed), the camera for
+  // world space only.
+  refreshExemplarGuide() {
+    let hidden = false;
+    for (const sel of this.exSelects) {
+      const c = sel.value !== sel.dataset.default;
+      sel.closest('.field').classList.toggle('changed', c);
+      if (c && !EX_SHOWN.includes(sel.dataset.key)) hidden = true;
+    }
+    const layer = $('exn-layer');
+    layer.closest('.field').classList.toggle('changed', layer.value.trim() !== '');
+    const cam = $('exn-camera');
+    if (cam) {
+      const world = this.exValue('exemplar_guide.space') === WORLD;
+      cam.disabled = !world;
+      cam.required = world;
+      $('field-exn-camera').hidden = !world;
+    }
+    if (hidden || layer.value.trim() !== '') $('exn-more').open = true;
   }
 
   // Set a guide choice (a warning's "set guide.y to down"); true if done.
@@ -390,6 +510,9 @@ export class JobForm {
     $('keyframes').value = '';
     $('name').value = '';
     for (const sel of this.guideSelects) sel.value = sel.dataset.default;
+    for (const sel of this.exSelects) sel.value = sel.dataset.default;
+    $('exn-layer').value = '';
+    if ($('exn-camera')) $('exn-camera').value = '';
     $('guide-layer').value = '';
     $('guide-camera').value = '';
     for (const f of document.querySelectorAll('.has-error')) f.classList.remove('has-error');
@@ -434,13 +557,20 @@ export class JobForm {
   }
 
   // The job document without exemplar/normals. local: edits.local;
-  // defaultName: used when the name field is empty. Throws on a field the
-  // page itself cannot read (err.field names it).
-  collect(local, defaultName) {
+  // defaultName: used when the name field is empty; exemplarNormals: the
+  // exemplar normal map's asset id ('' without one), sent with its
+  // exemplar_guide. Throws on a field the page itself cannot read
+  // (err.field names it).
+  collect(local, defaultName, exemplarNormals) {
     const doc = {};
     const name = $('name').value.trim() || defaultName;
     if (name) doc.name = name;
     doc.mode = $('mode').value;
+    if (exemplarNormals) {
+      doc.exemplar_normals = exemplarNormals;
+      const g = this.exemplarGuide();
+      if (g) doc.exemplar_guide = g;
+    }
     const guide = this.guide();
     if (guide) doc.guide = guide;
     doc.frames = this.number('frames');
@@ -491,6 +621,8 @@ export class JobForm {
       [/^lighting\.phi\[1\]/, 'phi-end'], [/^lighting\.phi/, 'phi-start'],
       [/^lighting\.interpolation/, 'interpolation'], [/^lighting/, 'keyframes'],
       [/^params\.sampling/, 'sampling'], [/^mode|^layers/, 'mode'], [/^name/, 'name'],
+      [/^exemplar_guide\.camera/, 'exn-camera'], [/^exemplar_guide\.layer/, 'exn-layer'],
+      [/^exemplar_normals|^exemplar_guide/, 'exn-file'],
       [/^exemplar/, 'exemplar-file'], [/^normals/, 'normal-files'],
     ];
     for (const [re, id] of map) if (re.test(field)) return $(id);

@@ -7,8 +7,14 @@
 // them and its answer gives their size, which the preview (a placeholder:
 // a browser cannot show an EXR) and the spot placing need. The job then
 // names them by asset id instead of sending them again.
+// The optional exemplar normal map (the painting's own normals, PNG or
+// OpenEXR; the job key exemplar_normals) goes up as an asset
+// (?purpose=normals) as soon as it is chosen, for every format: the
+// daemon checks it, and its coverage picture (GET
+// /api/v1/assets/{id}/coverage.png: the normals the map shows, on a
+// sphere) is shown beside it.
 
-import { assetExists, postAsset } from './api.js';
+import { assetExists, postAsset, resourceURL } from './api.js';
 import { checkFile, describe, formatBytes, sniff } from './png.js';
 
 const $ = (id) => document.getElementById(id);
@@ -16,6 +22,9 @@ const $ = (id) => document.getElementById(id);
 // Files whose name says so go to the exemplar slot when dropped together.
 const EXEMPLAR_NAME = /exemplar|style|sphere|paint|litsphere/i;
 const NORMAL_NAME = /normal|nrm|norm/i;
+// A dropped file named like both is the exemplar's normal map (the
+// Blender add-on's paint_F_normals.png beside paint_F.png).
+const EXN_NAME = /exemplar|paint/i;
 
 const EXR_NAME = /\.exr$/i;
 const EXR_TYPE = 'image/x-exr';
@@ -45,6 +54,13 @@ export class Inputs {
     this.exemplarURL = '';
     this.normalURL = '';
     this.drawOverlay = null;  // (ctx, w, h) => void, set by the spots editor
+    // the exemplar normal map: {file, id, type, format, width, height}
+    // once the daemon holds it; exnChecking: serial of the file being
+    // uploaded; exnPending: one is on its way
+    this.exn = null;
+    this.exnChecking = 0;
+    this.exnPending = false;
+    this.exnURL = '';
     this.describeTypes();
     this.bind();
   }
@@ -58,6 +74,9 @@ export class Inputs {
     this.normalText = `No file chosen · normal maps, ${names}`;
     $('normal-info').textContent = this.normalText;
     $('drop-types').textContent = names;
+    $('exn-file').accept = $('normal-files').accept;
+    this.exnText = `No file chosen · ${names}`;
+    $('exn-info').textContent = this.exnText;
   }
 
   bind() {
@@ -68,6 +87,15 @@ export class Inputs {
     $('normal-files').addEventListener('change', (ev) => {
       const f = ev.target.files;
       if (f && f.length) this.setNormals(Array.from(f));
+    });
+    $('exn-file').addEventListener('change', (ev) => {
+      const f = ev.target.files;
+      if (f && f.length) this.setExemplarNormals(f[0]);
+      ev.target.value = ''; // the same file chosen again is a change too
+    });
+    $('exn-clear').addEventListener('click', () => {
+      this.clearExemplarNormals();
+      $('exn-file').focus();
     });
     const zone = $('drop-zone');
     let depth = 0;
@@ -107,7 +135,11 @@ export class Inputs {
   // Dropped on a slot: that slot takes them. Dropped elsewhere in the zone:
   // names decide, then an empty exemplar slot takes the first file.
   dropped(files, target) {
-    const slot = target && target.closest ? target.closest('.slot') : null;
+    const slot = target && target.closest ? target.closest('[data-slot]') : null;
+    if (slot && slot.dataset.slot === 'exemplar-normals') {
+      this.setExemplarNormals(files[0]);
+      return;
+    }
     if (slot && slot.dataset.slot === 'exemplar') {
       this.setExemplar(files[0]);
       return;
@@ -118,14 +150,16 @@ export class Inputs {
     }
     // an EXR is never an exemplar
     const maybeEx = (f) => !NORMAL_NAME.test(f.name) && !EXR_NAME.test(f.name);
+    const exn = files.find((f) => EXN_NAME.test(f.name) && NORMAL_NAME.test(f.name));
     let ex = files.find((f) => EXEMPLAR_NAME.test(f.name) && maybeEx(f));
-    let rest = files.filter((f) => f !== ex);
+    let rest = files.filter((f) => f !== ex && f !== exn);
     if (!ex && !this.exemplar) {
       ex = rest.find(maybeEx);
       rest = rest.filter((f) => f !== ex);
     }
     const jobs = [];
     if (ex) jobs.push(this.setExemplar(ex));
+    if (exn) jobs.push(this.setExemplarNormals(exn));
     if (rest.length) jobs.push(this.setNormals(rest));
     return Promise.all(jobs);
   }
@@ -149,8 +183,125 @@ export class Inputs {
     img.hidden = false;
     $('exemplar-empty').hidden = true;
     $('exemplar-info').textContent = `${file.name} · ${describe(info)} · ${formatBytes(file.size)}`;
+    this.showExemplarNormals();
     this.onChange();
     return true;
+  }
+
+  // "is WxH, the exemplar is WxH" when the exemplar normal map `m` and
+  // the exemplar differ in size (the daemon's words), else ''.
+  sizeMismatch(m) {
+    const e = this.exemplarInfo;
+    if (!m || !e || (m.width === e.width && m.height === e.height)) return '';
+    return `is ${m.width}x${m.height}, the exemplar is ${e.width}x${e.height}`;
+  }
+
+  // The exemplar normal map: checked here as far as a header goes, then
+  // uploaded as an asset (?purpose=normals: the daemon refuses a file
+  // that is no normal map at once). A refused file leaves the one before.
+  async setExemplarNormals(file) {
+    const serial = ++this.exnChecking;
+    const stale = () => serial !== this.exnChecking;
+    const prefix = `exemplar_normals part ("${file.name.slice(0, 80)}"): `;
+    const slot = $('exn-box');
+    this.exnPending = true;
+    slot.setAttribute('aria-busy', 'true');
+    let doc, info;
+    try {
+      // an OpenEXR map is the daemon's to check
+      const exr = this.exr && (await sniff(file)) === 'exr';
+      info = exr ? { format: 'exr' } : await checkFile(file, 'exemplar_normals', this.limits, this.exr);
+      if (stale()) return false;
+      const type = info.format === 'exr' ? EXR_TYPE : 'image/png';
+      const maxBytes = this.limits && this.limits.max_upload_bytes;
+      if (maxBytes && file.size > maxBytes)
+        throw new Error(`${prefix}body is larger than the limit of ${maxBytes} bytes (max_upload_bytes)`);
+      const mismatch = info.format === 'exr' ? '' : this.sizeMismatch(info);
+      if (mismatch) throw new Error(prefix + mismatch);
+      $('exn-info').textContent = `Uploading ${file.name} to the daemon…`;
+      try {
+        doc = await postAsset(file, type, (loaded, total) => {
+          if (!stale()) $('exn-info').textContent = `Uploading ${file.name}: ${formatBytes(loaded)} of ${formatBytes(total)}…`;
+        }, 'normals');
+      } catch (err) {
+        throw new Error(prefix + err.message);
+      }
+      if (!doc || typeof doc.id !== 'string' || !(doc.width > 0) || !(doc.height > 0))
+        throw new Error(prefix + 'the daemon\'s answer has no asset id and size');
+      const late = this.sizeMismatch(doc);
+      if (late) throw new Error(prefix + late);
+      if (stale()) return false;
+      this.exn = {
+        file, id: doc.id, type: doc.type || type, format: info.format === 'exr' ? 'exr' : 'png',
+        width: doc.width, height: doc.height, channels: doc.channels, bitDepth: doc.bit_depth,
+        info: info.format === 'exr' ? null : info,
+      };
+    } catch (err) {
+      if (stale()) return false;
+      this.exnPending = false;
+      slot.removeAttribute('aria-busy');
+      this.showExemplarNormals();
+      slot.classList.add('invalid');
+      this.onError(err.message, 'exn-file');
+      return false;
+    }
+    this.exnPending = false;
+    slot.removeAttribute('aria-busy');
+    slot.classList.remove('invalid');
+    this.showExemplarNormals();
+    this.loadCoverage(serial);
+    this.onChange();
+    return true;
+  }
+
+  clearExemplarNormals() {
+    this.exnChecking++;
+    this.exnPending = false;
+    this.exn = null;
+    $('exn-box').removeAttribute('aria-busy');
+    $('exn-box').classList.remove('invalid');
+    this.showExemplarNormals();
+    this.onChange();
+  }
+
+  // The slot as the exemplar normal map stands: its name and size (and a
+  // size that no longer matches a newly chosen exemplar), the coverage
+  // sphere, the Clear button and the map's conventions.
+  showExemplarNormals() {
+    const m = this.exn;
+    $('exn-clear').hidden = !m;
+    $('exn-guide').hidden = !m;
+    $('exn-box').classList.toggle('chosen', !!m);
+    if (!m) {
+      $('exn-sphere').hidden = true;
+      $('exn-coverage').removeAttribute('src');
+      $('exn-info').textContent = this.exnText;
+      return;
+    }
+    const what = describe(m.info || { format: 'exr', width: m.width, height: m.height,
+      channels: m.channels, bitDepth: m.bitDepth });
+    let text = `${m.file.name} · ${what} · ${formatBytes(m.file.size)}`;
+    const mismatch = this.sizeMismatch(m);
+    if (mismatch) text += ` · ${mismatch}: choose a map of the exemplar's size`;
+    $('exn-info').textContent = text;
+    $('exn-box').classList.toggle('invalid', mismatch !== '');
+  }
+
+  // The daemon's picture of what the map covers (128 px), once uploaded.
+  async loadCoverage(serial) {
+    const m = this.exn;
+    if (!m) return;
+    const img = $('exn-coverage');
+    try {
+      const src = await resourceURL(`/api/v1/assets/${m.id}/coverage.png`);
+      if (serial !== this.exnChecking) return;
+      img.src = src;
+      $('exn-sphere').hidden = false;
+    } catch (err) {
+      if (serial !== this.exnChecking) return;
+      $('exn-sphere').hidden = true;
+      $('exn-info').textContent += ` · no coverage picture: ${err.message}`;
+    }
   }
 
   async setNormals(files) {
@@ -330,7 +481,22 @@ export class Inputs {
   }
 
   ready() {
-    return this.exemplar !== null && this.normals.length > 0 && !this.pending;
+    return this.exemplar !== null && this.normals.length > 0 && !this.pending && !this.exnPending;
+  }
+
+  // The exemplar normal map's asset id, or '' without one.
+  exemplarNormalsId() {
+    return this.exn ? this.exn.id : '';
+  }
+
+  // How the exemplar normal map goes with the job: null without one, else
+  // {file, ref, type, send}: by its asset id while the daemon holds it
+  // (HEAD), as an "exemplar_normals" part when it has expired since.
+  async checkedExemplarNormals() {
+    const m = this.exn;
+    if (!m) return null;
+    if (await assetExists(m.id)) return { file: m.file, ref: m.id, type: m.type, send: false };
+    return { file: m.file, ref: m.file.name, type: m.type, send: true };
   }
 
   // How each normal map goes with the job, in order: {file, ref} where
@@ -358,9 +524,9 @@ export class Inputs {
   }
 
   // The bytes a submission sends: the exemplar and the parts to send.
-  totalBytes(parts) {
+  totalBytes(parts, exn) {
     const list = parts || this.normalParts();
-    return (this.exemplar ? this.exemplar.size : 0) +
+    return (this.exemplar ? this.exemplar.size : 0) + (exn && exn.send ? exn.file.size : 0) +
       list.filter((p) => p.send).reduce((s, p) => s + p.file.size, 0);
   }
 

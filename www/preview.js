@@ -4,7 +4,8 @@
 // bar, or the light itself, turned by dragging on the normal-map preview
 // (a short click there still places a light spot). The exemplar and the
 // frame's normal map go up once as assets (POST /api/v1/assets), then
-// each preview sends only the job document with their ids. At most one
+// each preview sends only the job document with their ids (the exemplar
+// normal map's too, uploaded when it was chosen). At most one
 // preview request is in flight: changes meanwhile only mark the preview
 // stale, and the newest state is asked for when the answer is in; an
 // answer older than the one shown is dropped.
@@ -117,7 +118,8 @@ export class LivePreview {
     this.stale = false;
     const serial = ++this.asked;
     try {
-      const doc = this.form.collect(this.spots.toJSON(), this.inputs.defaultName());
+      const doc = this.form.collect(this.spots.toJSON(), this.inputs.defaultName(),
+        this.inputs.exemplarNormalsId());
       const frame = this.frame(doc.frames);
       const parts = this.inputs.normalParts();
       const part = parts[parts.length > 1 ? frame : 0];
