@@ -107,7 +107,7 @@ export class Inputs {
     zone.addEventListener('dragover', (ev) => {
       ev.preventDefault();
       if (ev.dataTransfer) ev.dataTransfer.dropEffect = 'copy';
-      for (const s of zone.querySelectorAll('.slot'))
+      for (const s of zone.querySelectorAll('.slot, .exn'))
         s.classList.toggle('drop-target', s.contains(ev.target));
     });
     zone.addEventListener('dragleave', () => {
@@ -129,7 +129,7 @@ export class Inputs {
   clearDrag() {
     const zone = $('drop-zone');
     zone.classList.remove('dragging');
-    for (const s of zone.querySelectorAll('.slot')) s.classList.remove('drop-target');
+    for (const s of zone.querySelectorAll('.slot, .exn')) s.classList.remove('drop-target');
   }
 
   // Dropped on a slot: that slot takes them. Dropped elsewhere in the zone:

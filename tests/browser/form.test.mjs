@@ -10,6 +10,8 @@
 // N` (exemplar.png, normals.png) and, made by tests/exrgen from
 // normals.png, normals-dx.exr (DirectX-style: y down) and normals-world.exr
 // (world space, seen by the camera-to-world matrix in camera.json).
+// The painted half sphere and its exemplar normal map are made here
+// (halfSphere), and saved to OUTDIR beside exemplar-normals.png.
 // Prints one "ok - ..." / "not ok - ..." line per check and "N passed, M
 // failed"; exits 1 on any failure. Every request the page makes must stay
 // on 127.0.0.1 and the page must log no console error.
@@ -20,6 +22,7 @@ import crypto from 'node:crypto';
 import fs from 'node:fs';
 import http from 'node:http';
 import path from 'node:path';
+import zlib from 'node:zlib';
 
 const [base, outDir, inDir] = process.argv.slice(2);
 if (!base || !outDir || !inDir) {
@@ -39,6 +42,72 @@ const DX_EXR = path.join(inDir, 'normals-dx.exr');
 const WORLD_EXR = path.join(inDir, 'normals-world.exr');
 const CAMERA = path.join(inDir, 'camera.json');
 const EXR_FRAMES = 2;
+
+// --- PNG writing, for the exemplar normal map test -------------------------
+const CRC_TABLE = Array.from({ length: 256 }, (_, n) => {
+  let c = n;
+  for (let k = 0; k < 8; k++) c = c & 1 ? 0xedb88320 ^ (c >>> 1) : c >>> 1;
+  return c >>> 0;
+});
+const crc32 = (buf) => {
+  let c = 0xffffffff;
+  for (const b of buf) c = CRC_TABLE[(c ^ b) & 0xff] ^ (c >>> 8);
+  return (c ^ 0xffffffff) >>> 0;
+};
+// an RGBA 8-bit PNG of w x h pixels (rgba: w*h*4 bytes)
+function pngRGBA(w, h, rgba) {
+  const chunk = (type, data) => {
+    const len = Buffer.alloc(4);
+    len.writeUInt32BE(data.length);
+    const td = Buffer.concat([Buffer.from(type, 'latin1'), data]);
+    const crc = Buffer.alloc(4);
+    crc.writeUInt32BE(crc32(td));
+    return Buffer.concat([len, td, crc]);
+  };
+  const ihdr = Buffer.alloc(13);
+  ihdr.writeUInt32BE(w, 0);
+  ihdr.writeUInt32BE(h, 4);
+  ihdr[8] = 8; ihdr[9] = 6; // 8-bit RGBA
+  const raw = Buffer.alloc(h * (1 + w * 4));
+  for (let y = 0; y < h; y++) {
+    raw[y * (1 + w * 4)] = 0; // filter none
+    Buffer.from(rgba.buffer, rgba.byteOffset + y * w * 4, w * 4).copy(raw, y * (1 + w * 4) + 1);
+  }
+  return Buffer.concat([Buffer.from([0x89, 0x50, 0x4e, 0x47, 0x0d, 0x0a, 0x1a, 0x0a]),
+    chunk('IHDR', ihdr), chunk('IDAT', zlib.deflateSync(raw)), chunk('IEND', Buffer.alloc(0))]);
+}
+// A painting of the upper half of a lit sphere (warm light from the upper
+// left over blue, with diagonal strokes) and its normal map (view space,
+// +y up, +z toward the viewer, packed as (n + 1) / 2), both n x n;
+// elsewhere transparent: the painting shows only normals with y > 0.
+function halfSphere(n) {
+  const paint = new Uint8Array(n * n * 4);
+  const nrm = new Uint8Array(n * n * 4);
+  const l = [-0.45, 0.55, 0.7];
+  const ll = Math.hypot(...l);
+  for (let j = 0; j < n; j++) {
+    for (let i = 0; i < n; i++) {
+      const x = ((i + 0.5) / n) * 2 - 1, y = 1 - ((j + 0.5) / n) * 2;
+      const r2 = x * x + y * y;
+      if (r2 >= 1 || y <= 0) continue;
+      const z = Math.sqrt(1 - r2);
+      const d = Math.max(0, (x * l[0] + y * l[1] + z * l[2]) / ll);
+      const stroke = 0.12 * Math.sin((i * 0.9 + j * 0.45));
+      const t = Math.min(1, Math.max(0, d + stroke));
+      const o = (j * n + i) * 4;
+      paint[o] = Math.round(40 + 210 * t);
+      paint[o + 1] = Math.round(60 + 150 * t);
+      paint[o + 2] = Math.round(150 - 60 * t);
+      paint[o + 3] = 255;
+      nrm[o] = Math.round((x + 1) * 127.5);
+      nrm[o + 1] = Math.round((y + 1) * 127.5);
+      nrm[o + 2] = Math.round((z + 1) * 127.5);
+      nrm[o + 3] = 255;
+    }
+  }
+  return { painting: pngRGBA(n, n, paint), normals: pngRGBA(n, n, nrm) };
+}
+const EXN_SIDE = 128;
 
 const FRAMES = 4;
 const K = 8;
@@ -187,7 +256,8 @@ try {
         'frame-label', 'layer', 'download-frame', 'download-zip', 'anim-format', 'download-anim',
         'anim-status', 'jobs', 'token',
         'conventions', 'conventions-summary', 'guide-space', 'guide-y', 'guide-z', 'guide-encoding',
-        'guide-projection', 'guide-fov', 'guide-layer', 'guide-camera', 'camera-file', 'warnings', 'rest-json'];
+        'guide-projection', 'guide-fov', 'guide-layer', 'guide-camera', 'camera-file', 'warnings', 'rest-json',
+        'exn-box', 'exn-file', 'exn-hint', 'exn-info', 'exn-clear', 'exn-coverage'];
       const missing = await page.evaluate((l) => l.filter((id) => !document.getElementById(id)), ids);
       if (missing.length) return 'missing #' + missing.join(', #');
     });
@@ -948,6 +1018,175 @@ try {
       });
     } else {
       notOk('the rest of the OpenEXR checks', 'skipped: no EXR map in the form');
+    }
+
+    // 8b. the exemplar normal map: a painting of the upper half of a
+    // sphere with its own normal map (made here), its coverage picture,
+    // the live preview and the job carrying it, the coverage warning
+    phase = 'exemplar-normals';
+    const exnInfo = await (await fetch(`${base}/api/v1/info`)).json();
+    const half = halfSphere(EXN_SIDE);
+    fs.writeFileSync(path.join(outDir, 'painted-half.png'), half.painting);
+    fs.writeFileSync(path.join(outDir, 'painted-half_normals.png'), half.normals);
+    const exnId = 'sha256:' + crypto.createHash('sha256').update(half.normals).digest('hex');
+    const previews = []; // the job documents of the preview requests
+    page.on('request', (req) => {
+      if (req.method() !== 'POST' || !req.url().endsWith('/api/v1/preview')) return;
+      try {
+        previews.push(JSON.parse(req.postData() || '{}').job || {});
+      } catch { previews.push({}); }
+    });
+    // the job of the next preview request (after `n` of them) once its
+    // answer is shown
+    const nextPreview = async (n) => {
+      await page.waitForFunction((k) => {
+        const lp = window.litblitPreview;
+        const im = document.querySelector('#live-img');
+        return lp.asked > k && !lp.busy && !lp.stale && Number(im.dataset.serial) === lp.asked
+          && im.complete && im.naturalWidth > 0;
+      }, n, { timeout: 2 * WAIT });
+      return previews[previews.length - 1];
+    };
+    const exnReady = await check('an exemplar normal map chosen beside a painted half sphere: uploaded as a PNG with ?purpose=normals, its name and size shown', async () => {
+      await page.goto(base + '/');
+      await page.waitForFunction(() => document.querySelector('#frames')?.value !== ''
+        && document.querySelector('#mode')?.options.length > 0, null, { timeout: WAIT });
+      for (const k of ['exemplar_guide.y', 'exemplar_guide.z'])
+        if (!exnInfo.choices || !exnInfo.choices[k]) return `info has no choices["${k}"]`;
+      const hint = await text('#exn-hint');
+      if (!/normal map of the painted image/.test(hint)) return `the hint says "${hint}"`;
+      await page.setInputFiles('#exemplar-file', { name: 'painted-half.png', mimeType: 'image/png', buffer: half.painting });
+      await page.setInputFiles('#normal-files', path.join(inDir, 'normals.png'));
+      for (const [sel, v] of [['#frames', EXR_FRAMES], ['#k', K]]) {
+        await page.fill(sel, String(v));
+        await page.locator(sel).dispatchEvent('change');
+      }
+      if (await visible('#exn-clear')) return 'Clear is shown without a map';
+      const before = assetPosts.length;
+      await page.setInputFiles('#exn-file', { name: 'painted-half_normals.png', mimeType: 'image/png', buffer: half.normals });
+      await page.waitForFunction(() => /painted-half_normals\.png · /.test(document.querySelector('#exn-info').textContent),
+        null, { timeout: WAIT });
+      const info = await text('#exn-info');
+      if (!new RegExp(`${EXN_SIDE}\\s*×\\s*${EXN_SIDE}`).test(info)) return `#exn-info says "${info}"`;
+      const posts = assetPosts.slice(before).filter((p) => /[?&]purpose=normals(&|$)/.test(p.url));
+      if (posts.length !== 1) return `${posts.length} POST /api/v1/assets?purpose=normals for the map: ${JSON.stringify(assetPosts.slice(before).map((p) => p.url))}`;
+      if (posts[0].type !== 'image/png') return `the map went up as "${posts[0].type}"`;
+      const resp = await posts[0].req.response();
+      if (!resp || (resp.status() !== 201 && resp.status() !== 200)) return `POST ${posts[0].url} answered ${resp && resp.status()}`;
+      if ((await resp.json()).id !== exnId) return 'the asset id is not the SHA-256 of the map';
+      if (!(await visible('#exn-clear'))) return 'no Clear button';
+      note(`#exn-info: ${info}`);
+    });
+    if (exnReady) {
+      await check('the coverage sphere loads: GET /api/v1/assets/{id}/coverage.png, 128 px, with an alt text', async () => {
+        const [w, src] = await (await page.waitForFunction(() => {
+          const im = document.querySelector('#exn-coverage');
+          return im && im.offsetParent !== null && im.complete && im.naturalWidth > 0 && [im.naturalWidth, im.getAttribute('src')];
+        }, null, { timeout: WAIT })).jsonValue();
+        if (w !== 128) return `the coverage picture is ${w} px wide`;
+        if (src !== `/api/v1/assets/${exnId}/coverage.png`) return `its src is "${src}"`;
+        const alt = await page.getAttribute('#exn-coverage', 'alt');
+        if (!/normals/.test(alt || '') || !/sphere/.test(alt)) return `its alt text is "${alt}"`;
+        // the covered normals (the upper half) white, the others not
+        const px = await page.evaluate(() => {
+          const im = document.querySelector('#exn-coverage');
+          const c = document.createElement('canvas');
+          c.width = im.naturalWidth; c.height = im.naturalHeight;
+          const g = c.getContext('2d');
+          g.drawImage(im, 0, 0);
+          const at = (x, y) => Array.from(g.getImageData(x, y, 1, 1).data);
+          return { up: at(64, 30), down: at(64, 98) };
+        });
+        const white = (p) => p[0] > 230 && p[1] > 230 && p[2] > 230 && p[3] > 230;
+        if (!white(px.up) || white(px.down)) return `above the equator ${px.up}, below ${px.down}: not the upper half white`;
+        await page.locator('#drop-zone').screenshot({ path: path.join(outDir, 'exemplar-normals.png') });
+      });
+      await check('its conventions: exemplar_guide.y and .z selects beside it, as info.choices says', async () => {
+        for (const k of ['y', 'z']) {
+          const sel = page.locator(`#exn-box select[data-key="exemplar_guide.${k}"]`);
+          if (await sel.count() !== 1 || !(await sel.isVisible())) return `no visible exemplar_guide.${k} select beside the map`;
+          const vals = await sel.locator('option').evaluateAll((os) => os.map((o) => o.value));
+          const c = exnInfo.choices[`exemplar_guide.${k}`];
+          if (JSON.stringify(vals) !== JSON.stringify(c.values) || await sel.inputValue() !== c.default)
+            return `exemplar_guide.${k} offers ${vals.join(', ')} (${await sel.inputValue()}), info says ${c.values.join(', ')} (${c.default})`;
+        }
+        const bad = await unlabelled();
+        if (bad.length) return 'unlabelled: ' + bad.join(', ');
+      });
+      await check('the live preview sends exemplar_normals (the asset id), and exemplar_guide when changed', async () => {
+        let job = await nextPreview(0);
+        if (job.exemplar_normals !== exnId) return `the preview's job has exemplar_normals ${JSON.stringify(job.exemplar_normals)}`;
+        if ('exemplar_guide' in job) return `exemplar_guide sent at its defaults: ${JSON.stringify(job.exemplar_guide)}`;
+        const n = await page.evaluate(() => window.litblitPreview.asked);
+        await page.selectOption('#exn-box select[data-key="exemplar_guide.y"]', 'down');
+        job = await nextPreview(n);
+        if (JSON.stringify(job.exemplar_guide) !== '{"y":"down"}' || job.exemplar_normals !== exnId)
+          return `after y down the preview sends ${JSON.stringify({ exemplar_normals: job.exemplar_normals, exemplar_guide: job.exemplar_guide })}`;
+        const rest = await page.locator('#rest-json').textContent();
+        if (!rest.includes(`"exemplar_normals":"${exnId}","exemplar_guide":{"y":"down"}`)) return `the REST call: ${rest.slice(0, 300)}`;
+        const m = await page.evaluate(() => window.litblitPreview.asked);
+        await page.selectOption('#exn-box select[data-key="exemplar_guide.y"]', exnInfo.choices['exemplar_guide.y'].default);
+        await nextPreview(m);
+      });
+      await check('Render: the job names the map (no part sent again), renders, and its coverage warning is shown', async () => {
+        const posted = jobPosts.length;
+        const r = await submitJob();
+        if (r.status !== 202) return `POST /api/v1/jobs answered ${r.status}: ${JSON.stringify(r.doc)}`;
+        const body = jobPosts[posted].body.toString('utf8');
+        const sent = /name="job"[^]*?\r\n\r\n([^]*?)\r\n--/.exec(body);
+        const doc = sent ? JSON.parse(sent[1]) : {};
+        if (doc.exemplar_normals !== exnId) return `the job part's exemplar_normals is ${JSON.stringify(doc.exemplar_normals)}`;
+        if ('exemplar_guide' in doc) return `exemplar_guide sent at its defaults: ${JSON.stringify(doc.exemplar_guide)}`;
+        if (/name="exemplar_normals"/.test(body)) return 'the map was sent again as a part';
+        if (r.doc.spec.exemplar_normals !== exnId) return `the daemon's spec has exemplar_normals ${JSON.stringify(r.doc.spec.exemplar_normals)}`;
+        const job = await finished(r.doc.id);
+        const cov = (job.warnings || []).filter((w) => /^the exemplar shows \d+ % of the normals frame \d+ needs/.test(w));
+        if (cov.length !== 1) return `the daemon's warnings: ${JSON.stringify(job.warnings)}`;
+        await page.waitForFunction(() => document.querySelectorAll('#warnings .warning-text').length > 0, null, { timeout: WAIT });
+        const shown = await shownWarnings();
+        if (JSON.stringify(shown) !== JSON.stringify(job.warnings))
+          return `#warnings shows ${JSON.stringify(shown)}, the daemon says ${JSON.stringify(job.warnings)}`;
+        if (!(await visible('#warnings .warnings'))) return 'the warning is not visible';
+        const head = await text('#warnings .warnings-note');
+        if (/conventions/.test(head)) return `the warning's note says "${head}" (a coverage warning is not about the conventions)`;
+        if (await visible('#error')) return `#error is shown: "${await text('#error')}"`;
+        note(`warning: ${cov[0]}`);
+      });
+      await check('phone size with the exemplar normal map: no sideways scrolling (exemplar-normals-phone.png)', async () => {
+        await page.setViewportSize({ width: 390, height: 844 });
+        await page.waitForTimeout(200);
+        await page.locator('#drop-zone').screenshot({ path: path.join(outDir, 'exemplar-normals-phone.png') });
+        const w = await page.evaluate(() => document.documentElement.scrollWidth);
+        await page.setViewportSize({ width: 1280, height: 900 });
+        if (w > 391) return `the page is ${w} px wide`;
+      });
+      await check('a map of another size than the exemplar: refused, naming exemplar_normals and both sizes; the map before stays', async () => {
+        const posts = assetPosts.length;
+        const small = halfSphere(EXN_SIDE / 2).normals;
+        await page.setInputFiles('#exn-file', { name: 'small_normals.png', mimeType: 'image/png', buffer: small });
+        await page.waitForFunction(() => !document.querySelector('#error').hidden, null, { timeout: WAIT });
+        const msg = (await text('#error')).trim();
+        const want = `exemplar_normals part ("small_normals.png"): is ${EXN_SIDE / 2}x${EXN_SIDE / 2}, the exemplar is ${EXN_SIDE}x${EXN_SIDE}`;
+        if (msg !== want) return `#error says "${msg}", not "${want}"`;
+        if (assetPosts.length !== posts) return 'it was uploaded anyway';
+        const info = await text('#exn-info');
+        if (!/painted-half_normals\.png/.test(info)) return `#exn-info says "${info}"`;
+        if (await page.getAttribute('#exn-file', 'aria-invalid') !== 'true') return 'the input is not marked invalid';
+        note(`#error: ${msg}`);
+      });
+      await check('Clear: the map and its sphere go, the preview and the job no longer name it', async () => {
+        const n = await page.evaluate(() => window.litblitPreview.asked);
+        await page.click('#exn-clear');
+        if (await visible('#exn-coverage')) return 'the coverage sphere is still shown';
+        if (await visible('#exn-clear')) return 'Clear is still shown';
+        const job = await nextPreview(n);
+        if ('exemplar_normals' in job) return `the preview still sends exemplar_normals ${job.exemplar_normals}`;
+        if ((await page.locator('#rest-json').textContent()).includes('exemplar_normals')) return 'the REST call still names it';
+        const info = await text('#exn-info');
+        if (!/^No file chosen/.test(info)) return `#exn-info says "${info}"`;
+      });
+    } else {
+      notOk('the rest of the exemplar normal map checks', 'skipped: no exemplar normal map in the form');
     }
   }
 
