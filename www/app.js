@@ -63,7 +63,8 @@ function showError(message, field, elementId) {
 // The job's "warnings" (status document, "done" event): the daemon's words,
 // one item each, in a polite live region beside the status (not #error:
 // the job rendered). A warning that says "set guide.KEY to VALUE" for a
-// choice of the conventions group gets a button that does it.
+// choice of the conventions group (or "set exemplar_guide.KEY to VALUE"
+// for one of the exemplar normal map's) gets a button that does it.
 let shownWarnings = '';
 
 function showWarnings(list) {
@@ -94,7 +95,7 @@ function showWarnings(list) {
     t.className = 'warning-text';
     t.textContent = w;
     li.appendChild(t);
-    for (const m of w.matchAll(/\bset (guide\.[a-z_]+) to ([a-z_]+)/g)) {
+    for (const m of w.matchAll(/\bset ((?:exemplar_)?guide\.[a-z_]+) to ([a-z_]+)/g)) {
       const [, k, v] = m;
       const sel = form.guideSelect(k);
       if (!sel || ![...sel.options].some((o) => o.value === v)) continue;
@@ -105,7 +106,8 @@ function showWarnings(list) {
       b.disabled = sel.value === v;
       b.addEventListener('click', () => {
         form.setGuide(k, v);
-        $('conventions').open = true;
+        const group = sel.closest('details'); // the conventions, or the map's "More"
+        if (group) group.open = true;
         b.disabled = true;
         sel.focus();
       });

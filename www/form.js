@@ -305,9 +305,11 @@ export class JobForm {
     return selects;
   }
 
-  // The select of a guide choice ("guide.space"), or null.
+  // The select of a guide choice ("guide.space", or the exemplar normal
+  // map's "exemplar_guide.y"), or null.
   guideSelect(key) {
-    return this.guideSelects.find((s) => s.dataset.key === key) || null;
+    const list = key.startsWith(EX_GUIDE) ? this.exSelects : this.guideSelects;
+    return list.find((s) => s.dataset.key === key) || null;
   }
 
   guideValue(key) {
@@ -455,7 +457,8 @@ export class JobForm {
     if (hidden || layer.value.trim() !== '') $('exn-more').open = true;
   }
 
-  // Set a guide choice (a warning's "set guide.y to down"); true if done.
+  // Set a guide choice (a warning's "set guide.y to down" or "set
+  // exemplar_guide.y to up"); true if done.
   setGuide(key, value) {
     const sel = this.guideSelect(key);
     if (!sel || ![...sel.options].some((o) => o.value === value)) return false;

@@ -158,8 +158,10 @@ export class Inputs {
       rest = rest.filter((f) => f !== ex);
     }
     const jobs = [];
-    if (ex) jobs.push(this.setExemplar(ex));
-    if (exn) jobs.push(this.setExemplarNormals(exn));
+    // the exemplar before its normal map, which is checked against its size
+    const first = ex ? this.setExemplar(ex) : Promise.resolve(true);
+    jobs.push(first);
+    if (exn) jobs.push(first.then(() => this.setExemplarNormals(exn)));
     if (rest.length) jobs.push(this.setNormals(rest));
     return Promise.all(jobs);
   }

@@ -1185,6 +1185,25 @@ try {
         const info = await text('#exn-info');
         if (!/^No file chosen/.test(info)) return `#exn-info says "${info}"`;
       });
+      await check('the Blender add-on\'s paint_3.png and paint_3_normals.png dropped together: the exemplar and its normal map', async () => {
+        const dt = await page.evaluateHandle(({ a, b }) => {
+          const file = (b64, name) => new File([Uint8Array.from(atob(b64), (c) => c.charCodeAt(0))], name, { type: 'image/png' });
+          const d = new DataTransfer();
+          d.items.add(file(b, 'paint_3_normals.png'));
+          d.items.add(file(a, 'paint_3.png'));
+          return d;
+        }, { a: half.painting.toString('base64'), b: half.normals.toString('base64') });
+        await page.dispatchEvent('#drop-zone', 'drop', { dataTransfer: dt });
+        await page.waitForFunction(() => /^paint_3_normals\.png · /.test(document.querySelector('#exn-info').textContent)
+          && /^paint_3\.png · /.test(document.querySelector('#exemplar-info').textContent), null, { timeout: WAIT });
+        const nm = await text('#normal-info');
+        if (!/^normals\.png/.test(nm)) return `the normal maps changed: #normal-info "${nm}"`;
+        const shown = await page.waitForFunction(() => {
+          const im = document.querySelector('#exn-coverage');
+          return im.offsetParent !== null && im.complete && im.naturalWidth === 128;
+        }, null, { timeout: WAIT }).then(() => true, () => false);
+        if (!shown) return 'its coverage sphere is not shown';
+      });
     } else {
       notOk('the rest of the exemplar normal map checks', 'skipped: no exemplar normal map in the form');
     }
