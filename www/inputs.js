@@ -60,7 +60,6 @@ export class Inputs {
     this.exn = null;
     this.exnChecking = 0;
     this.exnPending = false;
-    this.exnURL = '';
     this.describeTypes();
     this.bind();
   }

@@ -103,7 +103,8 @@ export class LivePreview {
   // is in flight.
   changed() {
     if (!this.inputs.ready()) {
-      this.status.textContent = 'Choose an exemplar and a normal map to see a preview.';
+      this.status.textContent = this.inputs.exnPending && this.inputs.exemplar && this.inputs.normals.length ?
+        'Waiting for the exemplar normal map to be uploaded…' : 'Choose an exemplar and a normal map to see a preview.';
       return;
     }
     if (this.busy) {
