@@ -201,6 +201,7 @@ function inputsChanged() {
 
 function formChanged() {
   updateRest();
+  inputs.loadCoverage(); // the exemplar normal map's conventions may have changed
   if (live) live.changed();
 }
 
@@ -348,6 +349,7 @@ async function main() {
   });
   spots = new Spots(inputs, info.local, formChanged);
   form = new JobForm(info, formChanged);
+  inputs.coverageQuery = () => form.coverageQuery();
   live = new LivePreview(inputs, form, spots, updateRest);
   window.litblitPreview = live; // for the browser test
   jobs = new JobList(actions, (m) => showError(m));

@@ -258,6 +258,20 @@ export class JobForm {
     return selects;
   }
 
+  // The coverage picture's query of the exemplar normal map's
+  // conventions: '?y=down&...' (what differs from the defaults), '' for
+  // the defaults, null for world space (it needs the camera: no picture).
+  coverageQuery() {
+    if (this.exValue('exemplar_guide.space') === WORLD) return null;
+    const q = new URLSearchParams();
+    for (const sel of this.exSelects)
+      if (sel.value !== sel.dataset.default) q.set(sel.dataset.key.slice(EX_GUIDE.length), sel.value);
+    const layer = $('exn-layer').value.trim();
+    if (layer) q.set('layer', layer);
+    const s = q.toString();
+    return s ? '?' + s : '';
+  }
+
   exValue(key) {
     const sel = this.exSelects.find((s) => s.dataset.key === key);
     return sel ? sel.value : '';

@@ -12,9 +12,9 @@
 // (?purpose=normals) as soon as it is chosen, for every format: the
 // daemon checks it, and its coverage picture (GET
 // /api/v1/assets/{id}/coverage.png: the normals the map shows, on a
-// sphere) is shown beside it.
+// sphere, read by the conventions chosen for it) is shown beside it.
 
-import { assetExists, postAsset, resourceURL } from './api.js';
+import { assetExists, postAsset, request } from './api.js';
 import { checkFile, describe, formatBytes, sniff } from './png.js';
 
 const $ = (id) => document.getElementById(id);
@@ -60,6 +60,13 @@ export class Inputs {
     this.exn = null;
     this.exnChecking = 0;
     this.exnPending = false;
+    // the coverage picture: the query of its conventions ('?y=down', ''
+    // for the defaults, null when none can be drawn: world space), set by
+    // the page; the URL asked for, its blob: URL, what went wrong
+    this.coverageQuery = () => '';
+    this.coverageAsked = null;
+    this.coverageURL = '';
+    this.coverageNote = '';
     this.describeTypes();
     this.bind();
   }
@@ -249,8 +256,10 @@ export class Inputs {
     this.exnPending = false;
     slot.removeAttribute('aria-busy');
     slot.classList.remove('invalid');
+    this.coverageAsked = null;
+    this.coverageNote = '';
     this.showExemplarNormals();
-    this.loadCoverage(serial);
+    this.loadCoverage();
     this.onChange();
     return true;
   }
@@ -259,6 +268,7 @@ export class Inputs {
     this.exnChecking++;
     this.exnPending = false;
     this.exn = null;
+    this.coverageAsked = null;
     $('exn-box').removeAttribute('aria-busy');
     $('exn-box').classList.remove('invalid');
     this.showExemplarNormals();
@@ -274,6 +284,9 @@ export class Inputs {
     $('exn-guide').hidden = !m;
     $('exn-box').classList.toggle('chosen', !!m);
     if (!m) {
+      if (this.coverageURL) URL.revokeObjectURL(this.coverageURL);
+      this.coverageURL = '';
+      this.coverageNote = '';
       $('exn-sphere').hidden = true;
       $('exn-coverage').removeAttribute('src');
       $('exn-info').textContent = this.exnText;
@@ -284,24 +297,40 @@ export class Inputs {
     let text = `${m.file.name} · ${what} · ${formatBytes(m.file.size)}`;
     const mismatch = this.sizeMismatch(m);
     if (mismatch) text += ` · ${mismatch}: choose a map of the exemplar's size`;
+    if (this.coverageNote) text += ` · ${this.coverageNote}`;
     $('exn-info').textContent = text;
     $('exn-box').classList.toggle('invalid', mismatch !== '');
   }
 
-  // The daemon's picture of what the map covers (128 px), once uploaded.
-  async loadCoverage(serial) {
+  // The daemon's picture of what the map covers (128 px), read by the
+  // conventions chosen for it; asked again when they change. A map the
+  // daemon cannot read that way gets its words instead.
+  async loadCoverage() {
     const m = this.exn;
     if (!m) return;
-    const img = $('exn-coverage');
+    const q = this.coverageQuery();
+    const url = q === null ? '' : `/api/v1/assets/${m.id}/coverage.png${q}`;
+    if (url === this.coverageAsked) return;
+    this.coverageAsked = url;
+    const current = () => this.exn === m && this.coverageAsked === url;
+    const show = (src, note) => {
+      if (this.coverageURL) URL.revokeObjectURL(this.coverageURL);
+      this.coverageURL = src;
+      if (src) $('exn-coverage').src = src;
+      else $('exn-coverage').removeAttribute('src');
+      $('exn-sphere').hidden = !src;
+      this.coverageNote = note;
+      this.showExemplarNormals();
+    };
+    if (!url) {
+      show('', 'no coverage picture for world space');
+      return;
+    }
     try {
-      const src = await resourceURL(`/api/v1/assets/${m.id}/coverage.png`);
-      if (serial !== this.exnChecking) return;
-      img.src = src;
-      $('exn-sphere').hidden = false;
+      const blob = await (await request('GET', url)).blob();
+      if (current()) show(URL.createObjectURL(blob), '');
     } catch (err) {
-      if (serial !== this.exnChecking) return;
-      $('exn-sphere').hidden = true;
-      $('exn-info').textContent += ` · no coverage picture: ${err.message}`;
+      if (current()) show('', `no coverage picture: ${err.message}`);
     }
   }
 

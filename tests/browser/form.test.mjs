@@ -1030,6 +1030,10 @@ try {
     fs.writeFileSync(path.join(outDir, 'painted-half_normals.png'), half.normals);
     const exnId = 'sha256:' + crypto.createHash('sha256').update(half.normals).digest('hex');
     const previews = []; // the job documents of the preview requests
+    const coverages = []; // the coverage pictures the page asked for: [url, status]
+    page.on('response', (r) => {
+      if (/\/api\/v1\/assets\/[^/]+\/coverage\.png/.test(r.url())) coverages.push([r.url().replace(base, ''), r.status()]);
+    });
     page.on('request', (req) => {
       if (req.method() !== 'POST' || !req.url().endsWith('/api/v1/preview')) return;
       try {
@@ -1047,6 +1051,18 @@ try {
       }, n, { timeout: 2 * WAIT });
       return previews[previews.length - 1];
     };
+    // two pixels of the coverage sphere shown: above and below the equator
+    const coveragePixels = () => page.evaluate(() => {
+      const im = document.querySelector('#exn-coverage');
+      if (!im || im.offsetParent === null || !im.complete || !im.naturalWidth) return null;
+      const c = document.createElement('canvas');
+      c.width = im.naturalWidth; c.height = im.naturalHeight;
+      const g = c.getContext('2d');
+      g.drawImage(im, 0, 0);
+      const at = (x, y) => Array.from(g.getImageData(x, y, 1, 1).data);
+      return { up: at(64, 30), down: at(64, 98) };
+    });
+    const white = (p) => p[0] > 230 && p[1] > 230 && p[2] > 230 && p[3] > 230;
     const exnReady = await check('an exemplar normal map chosen beside a painted half sphere: uploaded as a PNG with ?purpose=normals, its name and size shown', async () => {
       await page.goto(base + '/');
       await page.waitForFunction(() => document.querySelector('#frames')?.value !== ''
@@ -1079,26 +1095,18 @@ try {
     });
     if (exnReady) {
       await check('the coverage sphere loads: GET /api/v1/assets/{id}/coverage.png, 128 px, with an alt text', async () => {
-        const [w, src] = await (await page.waitForFunction(() => {
+        const w = await (await page.waitForFunction(() => {
           const im = document.querySelector('#exn-coverage');
-          return im && im.offsetParent !== null && im.complete && im.naturalWidth > 0 && [im.naturalWidth, im.getAttribute('src')];
+          return im && im.offsetParent !== null && im.complete && im.naturalWidth > 0 && im.naturalWidth;
         }, null, { timeout: WAIT })).jsonValue();
         if (w !== 128) return `the coverage picture is ${w} px wide`;
-        if (src !== `/api/v1/assets/${exnId}/coverage.png`) return `its src is "${src}"`;
+        if (JSON.stringify(coverages) !== JSON.stringify([[`/api/v1/assets/${exnId}/coverage.png`, 200]]))
+          return `the coverage pictures asked for: ${JSON.stringify(coverages)}`;
         const alt = await page.getAttribute('#exn-coverage', 'alt');
         if (!/normals/.test(alt || '') || !/sphere/.test(alt)) return `its alt text is "${alt}"`;
         // the covered normals (the upper half) white, the others not
-        const px = await page.evaluate(() => {
-          const im = document.querySelector('#exn-coverage');
-          const c = document.createElement('canvas');
-          c.width = im.naturalWidth; c.height = im.naturalHeight;
-          const g = c.getContext('2d');
-          g.drawImage(im, 0, 0);
-          const at = (x, y) => Array.from(g.getImageData(x, y, 1, 1).data);
-          return { up: at(64, 30), down: at(64, 98) };
-        });
-        const white = (p) => p[0] > 230 && p[1] > 230 && p[2] > 230 && p[3] > 230;
-        if (!white(px.up) || white(px.down)) return `above the equator ${px.up}, below ${px.down}: not the upper half white`;
+        const px = await coveragePixels();
+        if (!px || !white(px.up) || white(px.down)) return `above the equator ${px && px.up}, below ${px && px.down}: not the upper half white`;
         await page.locator('#drop-zone').screenshot({ path: path.join(outDir, 'exemplar-normals.png') });
       });
       await check('its conventions: exemplar_guide.y and .z selects beside it, as info.choices says', async () => {
@@ -1124,6 +1132,16 @@ try {
           return `after y down the preview sends ${JSON.stringify({ exemplar_normals: job.exemplar_normals, exemplar_guide: job.exemplar_guide })}`;
         const rest = await page.locator('#rest-json').textContent();
         if (!rest.includes(`"exemplar_normals":"${exnId}","exemplar_guide":{"y":"down"}`)) return `the REST call: ${rest.slice(0, 300)}`;
+        // the coverage sphere read the same way: the lower half white now
+        let px = null;
+        for (const t0 = Date.now(); Date.now() - t0 < WAIT; await page.waitForTimeout(100)) {
+          px = await coveragePixels();
+          if (px && white(px.down) && !white(px.up)) break;
+        }
+        const last = coverages[coverages.length - 1] || [];
+        if (last[0] !== `/api/v1/assets/${exnId}/coverage.png?y=down` || last[1] !== 200)
+          return `after y down the coverage pictures asked for: ${JSON.stringify(coverages)}`;
+        if (!px || !white(px.down) || white(px.up)) return `read with y down, above the equator ${px && px.up}, below ${px && px.down}: not the lower half white`;
         const m = await page.evaluate(() => window.litblitPreview.asked);
         await page.selectOption('#exn-box select[data-key="exemplar_guide.y"]', exnInfo.choices['exemplar_guide.y'].default);
         await nextPreview(m);
