@@ -5,13 +5,15 @@
 //
 // URL is the daemon's base (http://127.0.0.1:PORT), OUTDIR receives the
 // screenshots (form.png, finished.png, player.png, player-phone.png,
-// phone.png, conventions.png) and the downloads (frame.png, frames.zip,
+// phone.png, conventions.png, exemplar-normals.png,
+// exemplar-normals-phone.png) and the downloads (frame.png, frames.zip,
 // anim-*.{webp,mp4,webm,gif}), INDIR holds `litblit sample -o INDIR --size
 // N` (exemplar.png, normals.png) and, made by tests/exrgen from
 // normals.png, normals-dx.exr (DirectX-style: y down) and normals-world.exr
 // (world space, seen by the camera-to-world matrix in camera.json).
 // The painted half sphere and its exemplar normal map are made here
-// (halfSphere), and saved to OUTDIR beside exemplar-normals.png.
+// (halfSphere) and saved to OUTDIR (painted-half.png,
+// painted-half_normals.png).
 // Prints one "ok - ..." / "not ok - ..." line per check and "N passed, M
 // failed"; exits 1 on any failure. Every request the page makes must stay
 // on 127.0.0.1 and the page must log no console error.
@@ -1146,6 +1148,30 @@ try {
         await page.selectOption('#exn-box select[data-key="exemplar_guide.y"]', exnInfo.choices['exemplar_guide.y'].default);
         await nextPreview(m);
       });
+      await check('exemplar_guide.space world (under "More"): the camera field is shown and required, no coverage picture (it needs the camera); view again: the sphere is back', async () => {
+        await page.click('#exn-more > summary');
+        const space = page.locator('#exn-box select[data-key="exemplar_guide.space"]');
+        if (!(await space.isVisible())) return 'no visible exemplar_guide.space select under More';
+        const bad = await unlabelled();
+        if (bad.length) return 'unlabelled: ' + bad.join(', ');
+        if (await visible('#exn-camera')) return 'the camera is shown in view space';
+        await space.selectOption('world');
+        await page.waitForFunction(() => /no coverage picture for world space/.test(document.querySelector('#exn-info').textContent),
+          null, { timeout: WAIT }).catch(() => {});
+        const info = await text('#exn-info');
+        if (!/no coverage picture for world space/.test(info)) return `#exn-info says "${info}"`;
+        if (await visible('#exn-coverage')) return 'the coverage sphere is still shown';
+        if (!(await visible('#exn-camera')) || !(await page.locator('#exn-camera').evaluate((t) => t.required)))
+          return 'the camera is not shown and required';
+        const rest = await page.locator('#rest-json').textContent();
+        if (!/^exemplar_guide\.camera: /.test(rest)) return `the REST call says "${rest.slice(0, 200)}"`;
+        await space.selectOption('view');
+        await page.waitForFunction(() => {
+          const im = document.querySelector('#exn-coverage');
+          return im.offsetParent !== null && im.complete && im.naturalWidth === 128;
+        }, null, { timeout: WAIT });
+        await page.click('#exn-more > summary');
+      });
       await check('Render: the job names the map (no part sent again), renders, and its coverage warning is shown', async () => {
         const posted = jobPosts.length;
         const r = await submitJob();
@@ -1170,6 +1196,27 @@ try {
         if (await visible('#error')) return `#error is shown: "${await text('#error')}"`;
         note(`warning: ${cov[0]}`);
       });
+      phase = 'bad-input'; // the HEAD below answers 404
+      await check('a map the daemon no longer holds (HEAD 404) goes again as an "exemplar_normals" part, and the job has it', async () => {
+        const url = `${base}/api/v1/assets/${exnId}`;
+        await page.route(url, (r) => (r.request().method() === 'HEAD' ? r.fulfill({ status: 404 }) : r.continue()));
+        try {
+          const posted = jobPosts.length;
+          const r = await submitJob();
+          if (r.status !== 202) return `POST /api/v1/jobs answered ${r.status}: ${JSON.stringify(r.doc)}`;
+          const body = jobPosts[posted].body.toString('latin1');
+          if (!/name="exemplar_normals"; filename="painted-half_normals\.png"\r\nContent-Type: image\/png/.test(body))
+            return 'no "exemplar_normals" part (image/png) in the job POST';
+          const sent = /name="job"[^]*?\r\n\r\n([^]*?)\r\n--/.exec(body);
+          const doc = sent ? JSON.parse(sent[1]) : {};
+          if ('exemplar_normals' in doc) return `the job part still names ${doc.exemplar_normals}`;
+          if (r.doc.spec.exemplar_normals !== exnId) return `the daemon's spec has exemplar_normals ${JSON.stringify(r.doc.spec.exemplar_normals)}`;
+          await finished(r.doc.id);
+        } finally {
+          await page.unroute(url);
+        }
+      });
+      phase = 'exemplar-normals';
       await check('phone size with the exemplar normal map: no sideways scrolling (exemplar-normals-phone.png)', async () => {
         await page.setViewportSize({ width: 390, height: 844 });
         await page.waitForTimeout(200);
