@@ -505,6 +505,8 @@ export class Inputs {
       get('sample-exemplar.png', 'sample-exemplar.png'),
       get('sample-normals.png', 'sample-normals.png'),
     ]);
+    // the sample is a lit sphere: a map of another painting goes
+    if (this.exn || this.exnPending) this.clearExemplarNormals();
     const ok1 = await this.setExemplar(ex);
     const ok2 = await this.setNormals([nm]);
     return ok1 && ok2;

@@ -1269,6 +1269,14 @@ try {
         }, null, { timeout: WAIT }).then(() => true, () => false);
         if (!shown) return 'its coverage sphere is not shown';
       });
+      await check('"Use sample" (a lit sphere) clears the exemplar normal map', async () => {
+        await page.click('#use-sample');
+        await page.waitForFunction(() => /^sample-exemplar\.png · /.test(document.querySelector('#exemplar-info').textContent),
+          null, { timeout: WAIT });
+        const info = await text('#exn-info');
+        if (!/^No file chosen/.test(info)) return `#exn-info says "${info}"`;
+        if (await visible('#exn-coverage')) return 'the coverage sphere is still shown';
+      });
     } else {
       notOk('the rest of the exemplar normal map checks', 'skipped: no exemplar normal map in the form');
     }
