@@ -1269,6 +1269,29 @@ try {
         }, null, { timeout: WAIT }).then(() => true, () => false);
         if (!shown) return 'its coverage sphere is not shown';
       });
+      await check('an OpenEXR exemplar normal map (Blender-style, by tests/exrgen from the PNG): uploaded as image/x-exr with ?purpose=normals, shown as OpenEXR, its coverage the upper half', async () => {
+        if (!process.env.EXRGEN) return 'EXRGEN is not set (run through run.sh)';
+        const png = path.join(outDir, 'painted-half_normals.png');
+        const exr = path.join(outDir, 'painted-half_normals.exr');
+        const gen = spawnSync(process.env.EXRGEN, [png, exr, '--half'], { encoding: 'utf8' });
+        if (gen.status !== 0) return `exrgen: ${(gen.stderr || gen.stdout || String(gen.error)).trim()}`;
+        const before = assetPosts.length, seen = coverages.length;
+        await page.setInputFiles('#exn-file', exr);
+        await page.waitForFunction(() => /^painted-half_normals\.exr · /.test(document.querySelector('#exn-info').textContent),
+          null, { timeout: WAIT });
+        const info = await text('#exn-info');
+        if (!/OpenEXR/.test(info) || !new RegExp(`${EXN_SIDE}\\s*×\\s*${EXN_SIDE}`).test(info)) return `#exn-info says "${info}"`;
+        const posts = assetPosts.slice(before);
+        if (posts.length !== 1 || posts[0].type !== 'image/x-exr' || !/[?&]purpose=normals(&|$)/.test(posts[0].url))
+          return `uploads: ${JSON.stringify(posts.map((p) => [p.type, p.url]))}`;
+        let px = null;
+        for (const t0 = Date.now(); Date.now() - t0 < WAIT; await page.waitForTimeout(100)) {
+          px = coverages.length > seen ? await coveragePixels() : null;
+          if (px && white(px.up) && !white(px.down)) break;
+        }
+        if (!px || !white(px.up) || white(px.down)) return `above the equator ${px && px.up}, below ${px && px.down}: not the upper half white`;
+        note(`#exn-info: ${info}`);
+      });
       await check('"Use sample" (a lit sphere) clears the exemplar normal map', async () => {
         await page.click('#use-sample');
         await page.waitForFunction(() => /^sample-exemplar\.png · /.test(document.querySelector('#exemplar-info').textContent),

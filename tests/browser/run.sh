@@ -89,6 +89,7 @@ echo "# node $(node --version), playwright-core $want, $(/usr/bin/chromium --ver
 # space seen by camera.json (a camera-to-world matrix: turned 150 degrees
 # about y and tilted 20 degrees, so that without it most normals face away)
 : "${EXRGEN:=$(dirname "$LITBLIT")/tests/exrgen}"
+export EXRGEN # form.test.mjs makes an EXR exemplar normal map with it
 if [ ! -x "$EXRGEN" ]; then
 	echo "not ok - no exrgen at $EXRGEN (make tests/exrgen, or set EXRGEN)"
 	exit 99
