@@ -350,6 +350,7 @@ async function main() {
   spots = new Spots(inputs, info.local, formChanged);
   form = new JobForm(info, formChanged);
   inputs.coverageQuery = () => form.coverageQuery();
+  inputs.offerExemplarNormals(Object.keys(info.choices || {}).some((k) => k.startsWith('exemplar_guide.')));
   live = new LivePreview(inputs, form, spots, updateRest);
   window.litblitPreview = live; // for the browser test
   jobs = new JobList(actions, (m) => showError(m));

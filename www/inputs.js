@@ -58,6 +58,7 @@ export class Inputs {
     // once the daemon holds it; exnChecking: serial of the file being
     // uploaded; exnPending: one is on its way
     this.exn = null;
+    this.exnOffered = true; // the daemon takes exemplar_normals
     this.exnChecking = 0;
     this.exnPending = false;
     // the coverage picture: the query of its conventions ('?y=down', ''
@@ -156,7 +157,7 @@ export class Inputs {
     }
     // an EXR is never an exemplar
     const maybeEx = (f) => !NORMAL_NAME.test(f.name) && !EXR_NAME.test(f.name);
-    const exn = files.find((f) => EXN_NAME.test(f.name) && NORMAL_NAME.test(f.name));
+    const exn = this.exnOffered ? files.find((f) => EXN_NAME.test(f.name) && NORMAL_NAME.test(f.name)) : undefined;
     let ex = files.find((f) => EXEMPLAR_NAME.test(f.name) && maybeEx(f));
     let rest = files.filter((f) => f !== ex && f !== exn);
     if (!ex && !this.exemplar) {
@@ -194,6 +195,14 @@ export class Inputs {
     this.showExemplarNormals();
     this.onChange();
     return true;
+  }
+
+  // Whether the daemon takes an exemplar normal map (an older one has no
+  // exemplar_guide choices and refuses the key): without, no slot for it.
+  offerExemplarNormals(yes) {
+    this.exnOffered = !!yes;
+    $('exn-box').hidden = !yes;
+    if (!yes && this.exn) this.clearExemplarNormals();
   }
 
   // "is WxH, the exemplar is WxH" when the exemplar normal map `m` and

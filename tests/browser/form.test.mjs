@@ -1065,6 +1065,20 @@ try {
       return { up: at(64, 30), down: at(64, 98) };
     });
     const white = (p) => p[0] > 230 && p[1] > 230 && p[2] > 230 && p[3] > 230;
+    await check('a daemon without exemplar_guide choices (an older one): no exemplar normal map slot', async () => {
+      const older = JSON.parse(JSON.stringify(exnInfo));
+      for (const k of Object.keys(older.choices || {})) if (k.startsWith('exemplar_guide.')) delete older.choices[k];
+      const route = `${base}/api/v1/info`;
+      await page.route(route, (r) => r.fulfill({ status: 200, contentType: 'application/json', body: JSON.stringify(older) }));
+      try {
+        await page.goto(base + '/');
+        await page.waitForFunction(() => document.querySelector('#frames')?.value !== '', null, { timeout: WAIT });
+        if (await visible('#exn-box')) return 'the slot is shown';
+        if (await page.locator('#exn-file').evaluate((e) => e.closest('[hidden]') === null)) return '#exn-file is not in a hidden box';
+      } finally {
+        await page.unroute(route);
+      }
+    });
     const exnReady = await check('an exemplar normal map chosen beside a painted half sphere: uploaded as a PNG with ?purpose=normals, its name and size shown', async () => {
       await page.goto(base + '/');
       await page.waitForFunction(() => document.querySelector('#frames')?.value !== ''
