@@ -1142,25 +1142,29 @@ try {
         if (job.exemplar_normals !== exnId) return `the preview's job has exemplar_normals ${JSON.stringify(job.exemplar_normals)}`;
         if ('exemplar_guide' in job) return `exemplar_guide sent at its defaults: ${JSON.stringify(job.exemplar_guide)}`;
         const n = await page.evaluate(() => window.litblitPreview.asked);
-        await page.selectOption('#exn-box select[data-key="exemplar_guide.y"]', 'down');
-        job = await nextPreview(n);
-        if (JSON.stringify(job.exemplar_guide) !== '{"y":"down"}' || job.exemplar_normals !== exnId)
-          return `after y down the preview sends ${JSON.stringify({ exemplar_normals: job.exemplar_normals, exemplar_guide: job.exemplar_guide })}`;
-        const rest = await page.locator('#rest-json').textContent();
-        if (!rest.includes(`"exemplar_normals":"${exnId}","exemplar_guide":{"y":"down"}`)) return `the REST call: ${rest.slice(0, 300)}`;
-        // the coverage sphere read the same way: the lower half white now
-        let px = null;
-        for (const t0 = Date.now(); Date.now() - t0 < WAIT; await page.waitForTimeout(100)) {
-          px = await coveragePixels();
-          if (px && white(px.down) && !white(px.up)) break;
+        try {
+          await page.selectOption('#exn-box select[data-key="exemplar_guide.y"]', 'down');
+          job = await nextPreview(n);
+          if (JSON.stringify(job.exemplar_guide) !== '{"y":"down"}' || job.exemplar_normals !== exnId)
+            return `after y down the preview sends ${JSON.stringify({ exemplar_normals: job.exemplar_normals, exemplar_guide: job.exemplar_guide })}`;
+          const rest = await page.locator('#rest-json').textContent();
+          if (!rest.includes(`"exemplar_normals":"${exnId}","exemplar_guide":{"y":"down"}`)) return `the REST call: ${rest.slice(0, 300)}`;
+          // the coverage sphere read the same way: the lower half white now
+          let px = null;
+          for (const t0 = Date.now(); Date.now() - t0 < WAIT; await page.waitForTimeout(100)) {
+            px = await coveragePixels();
+            if (px && white(px.down) && !white(px.up)) break;
+          }
+          const last = coverages[coverages.length - 1] || [];
+          if (last[0] !== `/api/v1/assets/${exnId}/coverage.png?y=down` || last[1] !== 200)
+            return `after y down the coverage pictures asked for: ${JSON.stringify(coverages)}`;
+          if (!px || !white(px.down) || white(px.up)) return `read with y down, above the equator ${px && px.up}, below ${px && px.down}: not the lower half white`;
+          const m = await page.evaluate(() => window.litblitPreview.asked);
+          await page.selectOption('#exn-box select[data-key="exemplar_guide.y"]', exnInfo.choices['exemplar_guide.y'].default);
+          await nextPreview(m);
+        } finally { // the next checks expect the default
+          await page.selectOption('#exn-box select[data-key="exemplar_guide.y"]', exnInfo.choices['exemplar_guide.y'].default);
         }
-        const last = coverages[coverages.length - 1] || [];
-        if (last[0] !== `/api/v1/assets/${exnId}/coverage.png?y=down` || last[1] !== 200)
-          return `after y down the coverage pictures asked for: ${JSON.stringify(coverages)}`;
-        if (!px || !white(px.down) || white(px.up)) return `read with y down, above the equator ${px && px.up}, below ${px && px.down}: not the lower half white`;
-        const m = await page.evaluate(() => window.litblitPreview.asked);
-        await page.selectOption('#exn-box select[data-key="exemplar_guide.y"]', exnInfo.choices['exemplar_guide.y'].default);
-        await nextPreview(m);
       });
       await check('exemplar_guide.space world (under "More"): the camera field is shown and required, no coverage picture (it needs the camera); view again: the sphere is back', async () => {
         await page.click('#exn-more > summary');
@@ -1169,22 +1173,26 @@ try {
         const bad = await unlabelled();
         if (bad.length) return 'unlabelled: ' + bad.join(', ');
         if (await visible('#exn-camera')) return 'the camera is shown in view space';
-        await space.selectOption('world');
-        await page.waitForFunction(() => /no coverage picture for world space/.test(document.querySelector('#exn-info').textContent),
-          null, { timeout: WAIT }).catch(() => {});
-        const info = await text('#exn-info');
-        if (!/no coverage picture for world space/.test(info)) return `#exn-info says "${info}"`;
-        if (await visible('#exn-coverage')) return 'the coverage sphere is still shown';
-        if (!(await visible('#exn-camera')) || !(await page.locator('#exn-camera').evaluate((t) => t.required)))
-          return 'the camera is not shown and required';
-        const rest = await page.locator('#rest-json').textContent();
-        if (!/^exemplar_guide\.camera: /.test(rest)) return `the REST call says "${rest.slice(0, 200)}"`;
-        await space.selectOption('view');
-        await page.waitForFunction(() => {
-          const im = document.querySelector('#exn-coverage');
-          return im.offsetParent !== null && im.complete && im.naturalWidth === 128;
-        }, null, { timeout: WAIT });
-        await page.click('#exn-more > summary');
+        try {
+          await space.selectOption('world');
+          await page.waitForFunction(() => /no coverage picture for world space/.test(document.querySelector('#exn-info').textContent),
+            null, { timeout: WAIT }).catch(() => {});
+          const info = await text('#exn-info');
+          if (!/no coverage picture for world space/.test(info)) return `#exn-info says "${info}"`;
+          if (await visible('#exn-coverage')) return 'the coverage sphere is still shown';
+          if (!(await visible('#exn-camera')) || !(await page.locator('#exn-camera').evaluate((t) => t.required)))
+            return 'the camera is not shown and required';
+          const rest = await page.locator('#rest-json').textContent();
+          if (!/^exemplar_guide\.camera: /.test(rest)) return `the REST call says "${rest.slice(0, 200)}"`;
+          await space.selectOption('view');
+          await page.waitForFunction(() => {
+            const im = document.querySelector('#exn-coverage');
+            return im.offsetParent !== null && im.complete && im.naturalWidth === 128;
+          }, null, { timeout: WAIT });
+        } finally {
+          await space.selectOption('view');
+          await page.evaluate(() => { document.querySelector('#exn-more').open = false; });
+        }
       });
       await check('Render: the job names the map (no part sent again), renders, and its coverage warning is shown', async () => {
         const posted = jobPosts.length;
