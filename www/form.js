@@ -211,7 +211,10 @@ export class JobForm {
     more.className = 'exn-more';
     more.id = 'exn-more';
     const sum = document.createElement('summary');
-    sum.textContent = 'More conventions';
+    const state = document.createElement('span');
+    state.className = 'conv-state';
+    state.id = 'exn-more-state';
+    sum.append('More conventions ', state);
     const grid = document.createElement('div');
     grid.className = 'grid exn-more-grid';
     more.append(sum, grid);
@@ -450,17 +453,18 @@ export class JobForm {
   }
 
   // The exemplar normal map's conventions: what is changed marked (and
-  // "More" opened when it hides something changed), the camera for
+  // counted on "More", so a closed one still says so), the camera for
   // world space only.
   refreshExemplarGuide() {
-    let hidden = false;
+    let hidden = 0;
     for (const sel of this.exSelects) {
       const c = sel.value !== sel.dataset.default;
       sel.closest('.field').classList.toggle('changed', c);
-      if (c && !EX_SHOWN.includes(sel.dataset.key)) hidden = true;
+      if (c && !EX_SHOWN.includes(sel.dataset.key)) hidden++;
     }
     const layer = $('exn-layer');
     layer.closest('.field').classList.toggle('changed', layer.value.trim() !== '');
+    if (layer.value.trim() !== '') hidden++;
     const cam = $('exn-camera');
     if (cam) {
       const world = this.exValue('exemplar_guide.space') === WORLD;
@@ -468,7 +472,7 @@ export class JobForm {
       cam.required = world;
       $('field-exn-camera').hidden = !world;
     }
-    if (hidden || layer.value.trim() !== '') $('exn-more').open = true;
+    $('exn-more-state').textContent = hidden ? `${hidden} changed` : '';
   }
 
   // Set a guide choice (a warning's "set guide.y to down" or "set

@@ -6,7 +6,7 @@
 // URL is the daemon's base (http://127.0.0.1:PORT), OUTDIR receives the
 // screenshots (form.png, finished.png, player.png, player-phone.png,
 // phone.png, conventions.png, exemplar-normals.png,
-// exemplar-normals-phone.png) and the downloads (frame.png, frames.zip,
+// exemplar-normals-more.png, exemplar-normals-phone.png) and the downloads (frame.png, frames.zip,
 // anim-*.{webp,mp4,webm,gif}), INDIR holds `litblit sample -o INDIR --size
 // N` (exemplar.png, normals.png) and, made by tests/exrgen from
 // normals.png, normals-dx.exr (DirectX-style: y down) and normals-world.exr
@@ -1184,6 +1184,7 @@ try {
             return 'the camera is not shown and required';
           const rest = await page.locator('#rest-json').textContent();
           if (!/^exemplar_guide\.camera: /.test(rest)) return `the REST call says "${rest.slice(0, 200)}"`;
+          await page.locator('#exn-box').screenshot({ path: path.join(outDir, 'exemplar-normals-more.png') });
           await space.selectOption('view');
           await page.waitForFunction(() => {
             const im = document.querySelector('#exn-coverage');
