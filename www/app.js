@@ -43,7 +43,7 @@ function showError(message, field, elementId) {
     el.setAttribute('aria-invalid', 'true');
     const group = el.closest('details');
     if (group) group.open = true;
-    const f = el.closest('.field, .slot, .spot');
+    const f = el.closest('.field, .slot, .exn, .spot');
     if (f) f.classList.add('has-error');
     if (f && f.classList.contains('field') && el.id) {
       const p = document.createElement('p');

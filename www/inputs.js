@@ -68,6 +68,7 @@ export class Inputs {
     this.coverageAsked = null;
     this.coverageURL = '';
     this.coverageNote = '';
+    this.coverageRefused = false; // the daemon read no normal map that way (422)
     this.describeTypes();
     this.bind();
   }
@@ -308,12 +309,13 @@ export class Inputs {
     if (mismatch) text += ` · ${mismatch}: choose a map of the exemplar's size`;
     if (this.coverageNote) text += ` · ${this.coverageNote}`;
     $('exn-info').textContent = text;
-    $('exn-box').classList.toggle('invalid', mismatch !== '');
+    $('exn-box').classList.toggle('invalid', mismatch !== '' || this.coverageRefused);
   }
 
   // The daemon's picture of what the map covers (128 px), read by the
   // conventions chosen for it; asked again when they change. A map the
-  // daemon cannot read that way gets its words instead.
+  // daemon cannot read that way (422: no normal map read so) gets its
+  // words instead, and the box is marked; the job would be refused.
   async loadCoverage() {
     const m = this.exn;
     if (!m) return;
@@ -322,7 +324,8 @@ export class Inputs {
     if (url === this.coverageAsked) return;
     this.coverageAsked = url;
     const current = () => this.exn === m && this.coverageAsked === url;
-    const show = (src, note) => {
+    const show = (src, note, refused) => {
+      this.coverageRefused = !!refused;
       if (this.coverageURL) URL.revokeObjectURL(this.coverageURL);
       this.coverageURL = src;
       if (src) $('exn-coverage').src = src;
@@ -339,7 +342,7 @@ export class Inputs {
       const blob = await (await request('GET', url)).blob();
       if (current()) show(URL.createObjectURL(blob), '');
     } catch (err) {
-      if (current()) show('', `no coverage picture: ${err.message}`);
+      if (current()) show('', `no coverage picture: ${err.message}`, err.status === 422);
     }
   }
 

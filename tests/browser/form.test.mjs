@@ -1262,6 +1262,21 @@ try {
         if (await page.getAttribute('#exn-file', 'aria-invalid') !== 'true') return 'the input is not marked invalid';
         note(`#error: ${msg}`);
       });
+      phase = 'bad-input'; // the coverage route answers 422
+      await check('the painting itself chosen as its normal map: the daemon\'s words (422) instead of the coverage sphere, the box marked', async () => {
+        const seen = coverages.length;
+        await page.setInputFiles('#exn-file', { name: 'painted-half.png', mimeType: 'image/png', buffer: half.painting });
+        await page.waitForFunction(() => /^painted-half\.png · .* · no coverage picture: /.test(document.querySelector('#exn-info').textContent),
+          null, { timeout: WAIT }).catch(() => {});
+        const info = await text('#exn-info');
+        if (!/^painted-half\.png · .* · no coverage picture: \S/.test(info)) return `#exn-info says "${info}"`;
+        const asked = coverages.slice(seen);
+        if (asked.length !== 1 || asked[0][1] !== 422) return `the coverage answers: ${JSON.stringify(asked)}`;
+        if (await visible('#exn-coverage')) return 'a coverage sphere is shown';
+        if (!(await page.locator('#exn-box').evaluate((b) => b.classList.contains('invalid')))) return 'the box is not marked';
+        note(`#exn-info: ${info}`);
+      });
+      phase = 'exemplar-normals';
       await check('Clear: the map and its sphere go, the preview and the job no longer name it', async () => {
         const n = await page.evaluate(() => window.litblitPreview.asked);
         await page.click('#exn-clear');
