@@ -43,7 +43,7 @@ function showError(message, field, elementId) {
     el.setAttribute('aria-invalid', 'true');
     const group = el.closest('details');
     if (group) group.open = true;
-    const f = el.closest('.field, .slot, .spot');
+    const f = el.closest('.field, .slot, .exn, .spot');
     if (f) f.classList.add('has-error');
     if (f && f.classList.contains('field') && el.id) {
       const p = document.createElement('p');
@@ -63,7 +63,8 @@ function showError(message, field, elementId) {
 // The job's "warnings" (status document, "done" event): the daemon's words,
 // one item each, in a polite live region beside the status (not #error:
 // the job rendered). A warning that says "set guide.KEY to VALUE" for a
-// choice of the conventions group gets a button that does it.
+// choice of the conventions group (or "set exemplar_guide.KEY to VALUE"
+// for one of the exemplar normal map's) gets a button that does it.
 let shownWarnings = '';
 
 function showWarnings(list) {
@@ -81,7 +82,11 @@ function showWarnings(list) {
   head.textContent = warnings.length === 1 ? 'Warning' : `${warnings.length} warnings`;
   const note = document.createElement('span');
   note.className = 'warnings-note';
-  note.textContent = 'the job rendered; check the normal map conventions';
+  // a coverage warning ("the exemplar shows 62 % of the normals ...") is
+  // about the painting, not the conventions
+  const coverage = (w) => /^the exemplar shows\b/.test(w);
+  note.textContent = warnings.every(coverage) ? 'the job rendered; the painting does not show every normal it needs'
+    : 'the job rendered; check the normal map conventions';
   head.append(' ', note);
   const ul = document.createElement('ul');
   for (const w of warnings) {
@@ -90,7 +95,7 @@ function showWarnings(list) {
     t.className = 'warning-text';
     t.textContent = w;
     li.appendChild(t);
-    for (const m of w.matchAll(/\bset (guide\.[a-z_]+) to ([a-z_]+)/g)) {
+    for (const m of w.matchAll(/\bset ((?:exemplar_)?guide\.[a-z_]+) to ([a-z_]+)/g)) {
       const [, k, v] = m;
       const sel = form.guideSelect(k);
       if (!sel || ![...sel.options].some((o) => o.value === v)) continue;
@@ -101,7 +106,8 @@ function showWarnings(list) {
       b.disabled = sel.value === v;
       b.addEventListener('click', () => {
         form.setGuide(k, v);
-        $('conventions').open = true;
+        const group = sel.closest('details'); // the conventions, or the map's "More"
+        if (group) group.open = true;
         b.disabled = true;
         sel.focus();
       });
@@ -195,6 +201,7 @@ function inputsChanged() {
 
 function formChanged() {
   updateRest();
+  inputs.loadCoverage(); // the exemplar normal map's conventions may have changed
   if (live) live.changed();
 }
 
@@ -202,7 +209,7 @@ function formChanged() {
 function updateRest() {
   let doc;
   try {
-    doc = form.collect(spots.toJSON(), inputs.defaultName());
+    doc = form.collect(spots.toJSON(), inputs.defaultName(), inputs.exemplarNormalsId());
   } catch (err) {
     $('rest-json').textContent = err.message;
     return;
@@ -236,6 +243,10 @@ async function submit(ev) {
     showError('The normal maps are still being checked; press Render again when they are shown.', '', 'normal-files');
     return;
   }
+  if (inputs.exnPending) {
+    showError('The exemplar normal map is still being uploaded; press Render again when it is shown.', '', 'exn-file');
+    return;
+  }
   if (!inputs.ready()) {
     const which = !inputs.exemplar ? 'exemplar-file' : 'normal-files';
     showError('Choose a style exemplar and a normal map first, or press “Use sample”.', '', which);
@@ -244,7 +255,7 @@ async function submit(ev) {
   }
   let doc;
   try {
-    doc = form.collect(spots.toJSON(), inputs.defaultName());
+    doc = form.collect(spots.toJSON(), inputs.defaultName(), inputs.exemplarNormalsId());
   } catch (err) {
     showError(err.message, err.field);
     const el = form.fieldElement(err.field);
@@ -258,7 +269,10 @@ async function submit(ev) {
   try {
     const normals = await inputs.checkedParts();
     refer(doc, normals);
-    const bytes = inputs.totalBytes(normals);
+    // the exemplar normal map by its asset id, or as a part when expired
+    const exn = await inputs.checkedExemplarNormals();
+    if (exn && exn.send) delete doc.exemplar_normals;
+    const bytes = inputs.totalBytes(normals, exn);
     const limit = info.limits && info.limits.max_upload_bytes;
     if (limit && bytes > limit) {
       tracker.reset('Not submitted.');
@@ -268,6 +282,7 @@ async function submit(ev) {
     const fd = new FormData();
     fd.append('job', new Blob([JSON.stringify(doc)], { type: 'application/json' }), 'job.json');
     fd.append('exemplar', inputs.exemplar, inputs.exemplar.name);
+    if (exn && exn.send) fd.append('exemplar_normals', new File([exn.file], exn.file.name, { type: exn.type }), exn.file.name);
     // each part typed as what it is (a File's own type may be empty)
     for (const p of normals) if (p.send) fd.append('normal', new File([p.file], p.file.name, { type: p.type }), p.file.name);
 
@@ -334,6 +349,8 @@ async function main() {
   });
   spots = new Spots(inputs, info.local, formChanged);
   form = new JobForm(info, formChanged);
+  inputs.coverageQuery = () => form.coverageQuery();
+  inputs.offerExemplarNormals(Object.keys(info.choices || {}).some((k) => k.startsWith('exemplar_guide.')));
   live = new LivePreview(inputs, form, spots, updateRest);
   window.litblitPreview = live; // for the browser test
   jobs = new JobList(actions, (m) => showError(m));
