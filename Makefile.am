@@ -347,6 +347,8 @@ slurm_tests = tests/farm/test_slurm.sh
 blender_tests = tests/blender/test_blender.sh
 # the add-on against a hostile server (issue 23, finding 8)
 blender_tests += tests/blender/test_hostile.sh
+# painting over a frame: the paint-frame export and rendering with it (issue 25)
+blender_tests += tests/blender/test_paint.sh
 
 # the render-farm templates of etc/farm, checked without farm software
 farm_tests = tests/farm/test_templates.sh
@@ -379,6 +381,7 @@ EXTRA_DIST += $(blender_tests) tests/blender/scene.py tests/blender/check.py \
 	tests/blender/lbimg.py tests/blender/restore.py tests/blender/addon.py \
 	tests/blender/ui.py tests/blender/hostile.py tests/blender/blender_env.sh etc/blender/litblit_blender.py etc/blender/README.md \
 	etc/blender/litblit_chunks.sh
+EXTRA_DIST += tests/blender/paint_check.py tests/blender/paint_ui.py
 EXTRA_DIST += tests/integration/lbtest.py tests/integration/oas-3.1-schema.json
 EXTRA_DIST += tests/bench/test_flicker.py tests/bench/flicker.py
 EXTRA_DIST += doc/openapi.yaml scripts/openapi2c.py

@@ -13,6 +13,15 @@
 #         --exemplar STYLE.png --out DIR [--server URL [--token T]] \
 #         [--litblit PATH] [--job PARTIAL.json] [--frames A-B] \
 #         [--samples N] [--cache DIR] [--view-layer NAME]
+#         [--exemplar-normals FILE | --paint-frame F]
+#
+#   blender -b SCENE.blend --python litblit_blender.py -- --paint-frame F \
+#         --out DIR [--samples N] [--view-layer NAME]
+#
+#   writes frame F's beauty and view-space normals (DIR/paint_FFFF.png,
+#   paint_FFFF_normals.png) to paint over; with --exemplar PAINTED.png the
+#   painting of frame F, with that normal map, is the exemplar of the shot
+#   (--exemplar-normals FILE: any painting's own normal map);
 #
 #   exit status 0 on success, 1 on a failure (render, server unreachable,
 #   job failed), 2 on a usage error, with the reason on stderr.
@@ -53,6 +62,7 @@ import math
 import os
 import re
 import shutil
+import struct
 import subprocess
 import sys
 import tempfile
@@ -62,6 +72,7 @@ import traceback
 import urllib.error
 import urllib.parse
 import urllib.request
+import zlib
 
 try:
     import bpy
@@ -334,6 +345,207 @@ def render_frame(scene, frame, path, quiet=False):
 
 
 # ---------------------------------------------------------------------------
+# A frame for painting over: its beauty and its view-space normals as PNGs
+
+
+def paint_paths(out_dir, frame):
+    """(beauty, normals) of Blender frame `frame` in out_dir, numbered as
+    the add-on's other files are."""
+    return (os.path.join(out_dir, "paint_%04d.png" % frame),
+            os.path.join(out_dir, "paint_%04d_normals.png" % frame))
+
+
+# How the add-on writes paint_F_normals.png, as an exemplar_guide says it
+# (the job's exemplar_guide keys, doc/inputs.md): litblit's view space
+# (+x right, +y up, +z toward the viewer), n*0.5+0.5, alpha the coverage,
+# the colour not multiplied by it.
+PAINT_GUIDE = {"space": "view", "y": "up", "z": "toward",
+               "encoding": "packed", "alpha": "straight"}
+
+
+def read_exr_none(path):
+    """(width, height, {channel: [floats, top row first]}) of a scanline,
+    single-part, uncompressed OpenEXR with HALF or FLOAT channels: what
+    Blender writes with the exr_codec NONE the export sets."""
+    with open(path, "rb") as f:
+        data = f.read()
+    if data[:4] != EXR_MAGIC:
+        raise LitblitError("%s: not an OpenEXR file" % path)
+    if struct.unpack_from("<I", data, 4)[0] & 0x1200:
+        raise LitblitError("%s: a tiled or multi-part EXR" % path)
+    i, attrs = 8, {}
+    while data[i] != 0:
+        j = data.index(b"\0", i)
+        name = data[i:j].decode("latin-1")
+        k = data.index(b"\0", j + 1)
+        size = struct.unpack_from("<i", data, k + 1)[0]
+        attrs[name] = data[k + 5:k + 5 + size]
+        i = k + 5 + size
+    i += 1
+    if attrs.get("compression", b"\xff")[:1] != b"\0":
+        raise LitblitError("%s: compressed, the export writes it "
+                           "uncompressed" % path)
+    chans, raw, c = [], attrs["channels"], 0
+    while raw[c] != 0:
+        j = raw.index(b"\0", c)
+        ptype = struct.unpack_from("<i", raw, j + 1)[0]
+        if ptype not in (1, 2):
+            raise LitblitError("%s: channel %s is not half or float"
+                               % (path, raw[c:j].decode("latin-1")))
+        chans.append((raw[c:j].decode("latin-1"), ptype))
+        c = j + 17
+    x0, y0, x1, y1 = struct.unpack("<iiii", attrs["dataWindow"])
+    w, h = x1 - x0 + 1, y1 - y0 + 1
+    offsets = struct.unpack_from("<%dQ" % h, data, i)
+    px = {name: [0.0] * (w * h) for name, _t in chans}
+    for off in offsets:
+        y = struct.unpack_from("<i", data, off)[0] - y0
+        if not 0 <= y < h:
+            raise LitblitError("%s: a scanline at y=%d" % (path, y + y0))
+        p = off + 8
+        for name, ptype in chans:
+            fmt, n = ("<%de" % w, 2 * w) if ptype == 1 else ("<%df" % w, 4 * w)
+            px[name][y * w:(y + 1) * w] = struct.unpack_from(fmt, data, p)
+            p += n
+    return w, h, px
+
+
+def write_png(path, width, height, rows, depth=16):
+    """An RGBA PNG of width x height; rows: one bytes object a row (big
+    endian samples, 4 a pixel), top row first."""
+    def chunk(kind, body):
+        return (struct.pack(">I", len(body)) + kind + body
+                + struct.pack(">I", zlib.crc32(kind + body) & 0xFFFFFFFF))
+    ihdr = struct.pack(">IIBBBBB", width, height, depth, 6, 0, 0, 0)
+    idat = zlib.compress(b"".join(b"\0" + r for r in rows), 6)
+    _write_atomic(path, PNG_MAGIC + chunk(b"IHDR", ihdr) + chunk(b"IDAT", idat)
+                  + chunk(b"IEND", b""))
+
+
+def png_size(path):
+    """(width, height) of a PNG, or None when path is not one."""
+    try:
+        with open(path, "rb") as f:
+            head = f.read(24)
+    except OSError:
+        return None
+    if head[:8] != PNG_MAGIC or head[12:16] != b"IHDR":
+        return None
+    return struct.unpack(">II", head[16:24])
+
+
+def view_normals(w, h, px, layer, m, fov):
+    """The rows of paint_F_normals.png (16-bit RGBA) from a frame's EXR:
+    the Normal pass (world space, averaged over the samples) turned into
+    litblit's view space with the camera's rotation (n_view = R^T n), in
+    each pixel's view basis for a perspective camera (fov, degrees: the
+    basis litblit gives a frame of guide.projection perspective, so that
+    the painting's normals are the ones the shot's frames have), unit
+    length, packed n*0.5+0.5; alpha is the coverage (Combined.A), 0 with
+    colour 0 where no surface is."""
+    cols = []
+    for j in range(3):
+        c = [m[0][j], m[1][j], m[2][j]]
+        ln = math.sqrt(sum(v * v for v in c)) or 1.0
+        cols.append([v / ln for v in c])
+    try:
+        a = px[layer + ".Combined.A"]
+        nx, ny, nz = (px["%s.Normal.%s" % (layer, c)] for c in "XYZ")
+    except KeyError as e:
+        raise LitblitError("the render has no channel %s" % e)
+    t = math.tan(math.radians(fov) / 2.0) if fov else None
+    rows = []
+    for y in range(h):
+        row = []
+        for x in range(w):
+            k = y * w + x
+            al = min(1.0, max(0.0, a[k]))
+            wn = (nx[k], ny[k], nz[k])
+            n = [sum(cols[j][i] * wn[i] for i in range(3)) for j in range(3)]
+            ln = math.sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2])
+            if al <= 0.0 or ln < 1e-6:
+                row += (0, 0, 0, 0)
+                continue
+            n = [v / ln for v in n]
+            if t is not None:
+                sx = ((x + 0.5) / w * 2.0 - 1.0) * t
+                sy = (1.0 - (y + 0.5) / h * 2.0) * t * h / w
+                vl = math.sqrt(sx * sx + sy * sy + 1.0)
+                v = (-sx / vl, -sy / vl, 1.0 / vl)
+                xl = math.sqrt(v[2] * v[2] + v[0] * v[0])
+                bx = (v[2] / xl, 0.0, -v[0] / xl)
+                by = (v[1] * bx[2] - v[2] * bx[1], v[2] * bx[0] - v[0] * bx[2],
+                      v[0] * bx[1] - v[1] * bx[0])
+                n = [sum(b[i] * n[i] for i in range(3)) for b in (bx, by, v)]
+            row += [int(round((c * 0.5 + 0.5) * 65535.0)) for c in n]
+            row.append(int(round(al * 65535.0)))
+        rows.append(struct.pack(">%dH" % (4 * w), *row))
+    return rows
+
+
+def export_paint_frame(scene, frame, out_dir, samples=16, view_layer=None,
+                       beauty=True, log=print):
+    """Render Blender frame `frame` once (Cycles, the add-on's settings) and
+    write paint_FFFF.png (the beauty, Combined through the scene's colour
+    management, RGBA 8-bit; unless beauty is False) and
+    paint_FFFF_normals.png (view space, 16-bit RGBA, see view_normals())
+    into out_dir. Every setting it changes is put back. Returns the paths
+    written."""
+    beauty_path, normals_path = paint_paths(out_dir, frame)
+    guard = SettingsGuard()
+    frame_was = scene.frame_current
+    tmp = tempfile.mkdtemp(prefix="litblit-paint-")
+    written = []
+    try:
+        try:
+            os.makedirs(out_dir, exist_ok=True)
+        except OSError as e:
+            raise LitblitError("cannot create %s: %s" % (out_dir, e.strerror))
+        vl = _view_layer(scene, view_layer)
+        prepare_render(scene, vl, samples, guard)
+        im = scene.render.image_settings
+        guard.set(im, "exr_codec", "NONE")      # read back below, as it is
+        exr = os.path.join(tmp, "paint_%04d.exr" % frame)
+        m, proj, fov, notes = render_frame(scene, frame, exr, quiet=True)
+        for n in notes:
+            log("warning: " + n)
+        if beauty:
+            guard.set(im, "file_format", "PNG")
+            guard.set(im, "color_mode", "RGBA")
+            guard.set(im, "color_depth", "8")
+            res = bpy.data.images.get("Render Result")
+            if res is None:
+                raise LitblitError("Blender kept no Render Result of frame %d"
+                                   % frame)
+            try:
+                with _StdoutToStderr(True):
+                    res.save_render(beauty_path, scene=scene)
+            except RuntimeError as e:
+                raise LitblitError("saving %s failed: %s"
+                                   % (beauty_path, str(e).strip()))
+            if png_size(beauty_path) is None:
+                raise LitblitError("Blender did not write %s" % beauty_path)
+            written.append(beauty_path)
+        w, h, px = read_exr_none(exr)
+        rows = view_normals(w, h, px, vl.name, m,
+                            fov if proj == "perspective" else None)
+        write_png(normals_path, w, h, rows)
+        written.append(normals_path)
+        for p in written:
+            log("wrote %s (%dx%d)" % (p, w, h))
+        return written
+    finally:
+        bad = guard.restore()
+        try:
+            scene.frame_set(frame_was)
+        except Exception as e:                   # noqa: BLE001
+            bad.append("frame_current (%s)" % e)
+        if bad:
+            log("warning: could not restore " + ", ".join(bad))
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+# ---------------------------------------------------------------------------
 # The job document (pure Python)
 
 
@@ -349,18 +561,26 @@ def deep_merge(base, over):
 
 
 def build_job(partial, frames, cams, projection, fov, layer, fps,
-              exemplar, normals, shot=None):
+              exemplar, normals, shot=None, exemplar_normals=None):
     """The job document: the partial one (mode, params, lighting, edits,
     layers, output, ...) plus what the add-on knows. frames: the Blender
     frames; cams: one matrix per frame; exemplar, normals: paths or asset
     ids; shot: (first, length) of a chunk of the shot (shot_place), or
     None for the whole shot. One Blender frame with a partial "frames" > 1
     is a rotation job on that one map (the light sweeps over a still), not
-    a chunk."""
+    a chunk. exemplar_normals: the painting's own normal map (a path or an
+    asset id), or None for a painted lit sphere; its exemplar_guide is how
+    the add-on writes paint_F_normals.png (PAINT_GUIDE), the partial
+    job's exemplar_guide keys over it (a map made elsewhere)."""
     job = copy.deepcopy(partial or {})
-    for k in ("exemplar", "normals", "shot"):
+    for k in ("exemplar", "normals", "shot", "exemplar_normals"):
         job.pop(k, None)
     job["exemplar"] = exemplar
+    if exemplar_normals is not None:
+        job["exemplar_normals"] = exemplar_normals
+        eg = job.get("exemplar_guide")
+        job["exemplar_guide"] = deep_merge(
+            PAINT_GUIDE, eg if isinstance(eg, dict) else {})
     guide = job.get("guide") if isinstance(job.get("guide"), dict) else {}
     guide = dict(guide)
     guide["space"] = "world"
@@ -687,13 +907,13 @@ class Client:
         check_png(data, width, height, what)
         return data
 
-    def upload(self, path):
+    def upload(self, path, query=""):
         ctype = _sniff(path)
         if ctype is None:
             raise LitblitError("%s is neither a PNG nor an OpenEXR file" % path)
         with open(path, "rb") as f:
             body = f.read()
-        doc = self.call("POST", "/api/v1/assets", body, ctype)
+        doc = self.call("POST", "/api/v1/assets" + query, body, ctype)
         aid = doc.get("id")
         if not isinstance(aid, str) or not ASSET_ID_RE.fullmatch(aid):
             raise LitblitError("upload of %s: the answer's id is %s, not "
@@ -802,7 +1022,7 @@ def _whole(value):
 
 
 def run_server(client, job, exemplar, exrs, frames, out_dir, progress, cancel,
-               log, cache=None, size=None):
+               log, cache=None, size=None, exemplar_normals=None):
     """Upload, submit, follow, download. Returns (warnings, files). size:
     (width, height) of the frames (the EXRs'). The answers are checked
     against the job submitted: its layers (the only file names), its
@@ -812,6 +1032,10 @@ def run_server(client, job, exemplar, exrs, frames, out_dir, progress, cancel,
     width, height = size
     ex_id = client.upload(exemplar)
     log("exemplar %s -> %s" % (exemplar, ex_id))
+    exn_id = None
+    if exemplar_normals is not None:
+        exn_id = client.upload(exemplar_normals, "?purpose=normals")
+        log("exemplar normals %s -> %s" % (exemplar_normals, exn_id))
     ids = []
     for i, p in enumerate(exrs):
         if cancel.is_set():
@@ -820,6 +1044,8 @@ def run_server(client, job, exemplar, exrs, frames, out_dir, progress, cancel,
         progress(0, n, "uploading %d/%d" % (i + 1, len(exrs)))
     doc = copy.deepcopy(job)
     doc["exemplar"] = ex_id
+    if exn_id is not None:
+        doc["exemplar_normals"] = exn_id
     doc["normals"] = ids[0] if isinstance(job["normals"], str) else ids
     if cache:
         with open(os.path.join(cache, "job.server.json"), "w") as f:
@@ -935,6 +1161,26 @@ class CancelFlag(threading.Event):
 # A whole run: render the passes, then submit (both headless and the UI)
 
 
+def check_exemplar_normals(path, exemplar):
+    """The absolute path of the painting's normal map, checked: there, a
+    PNG or an OpenEXR file, and (a PNG) the painting's size."""
+    path = os.path.abspath(path)
+    if not os.path.isfile(path):
+        raise LitblitError("exemplar normals %s: no such file" % path)
+    kind = _sniff(path)
+    if kind is None:
+        raise LitblitError("exemplar normals %s is neither a PNG nor an "
+                           "OpenEXR file" % path)
+    if kind == "image/png":
+        a, b = png_size(exemplar), png_size(path)
+        if a is not None and b is not None and a != b:
+            raise LitblitError(
+                "exemplar normals %s is %dx%d, the exemplar %s is %dx%d: the "
+                "painting and its normal map must be the same size"
+                % (path, b[0], b[1], exemplar, a[0], a[1]))
+    return path
+
+
 class Run:
     """One litblit run of a scene. step() renders one Blender frame (main
     thread); submit() runs the job (any thread, no bpy); restore() puts the
@@ -977,6 +1223,10 @@ class Run:
             raise LitblitError("exemplar %s: no such file" % self.exemplar)
         elif _sniff(self.exemplar) != "image/png":
             raise LitblitError("exemplar %s is not a PNG" % self.exemplar)
+        self.exemplar_normals = None
+        if opts.get("exemplar_normals") and self.stages != "passes":
+            self.exemplar_normals = check_exemplar_normals(
+                opts["exemplar_normals"], self.exemplar)
         self.out = os.path.abspath(opts["out"]) if opts.get("out") else None
         self.partial = opts.get("job") or {}
         if not isinstance(self.partial, dict):
@@ -1090,7 +1340,8 @@ class Run:
         layer = self.view_layer.name + ".Normal"
         names = [os.path.basename(p) for p in self.exrs]
         job = build_job(self.partial, self.frames, self.cams, self.proj,
-                        self.fov, layer, fps, self.exemplar, names, self.shot)
+                        self.fov, layer, fps, self.exemplar, names, self.shot,
+                        self.exemplar_normals)
         self.job = job
         self.job_path = os.path.join(self.cache, "job.json")
         _write_atomic(self.job_path, dump_json(job).encode("utf-8"))
@@ -1121,7 +1372,7 @@ class Run:
             self.warnings, self.files = run_server(
                 self.client, self.job, self.exemplar, self.exrs, self.frames,
                 self.out, self.progress, self.cancel, self.log, self.cache,
-                self.size)
+                self.size, self.exemplar_normals)
         else:
             work = tempfile.mkdtemp(prefix="frames-", dir=self.cache)
             try:
@@ -1195,8 +1446,10 @@ def parse_args(argv):
         description="Render the scene's normals and stylise them with "
                     "litblit; frames go to OUT/frame_%%04d.png numbered by "
                     "Blender frame.")
-    p.add_argument("--exemplar", help="the painted lit sphere (PNG; "
-                   "required unless --passes-only)")
+    p.add_argument("--exemplar", help="the painted lit sphere, or a "
+                   "painting over a frame with --exemplar-normals or "
+                   "--paint-frame (PNG; required unless --passes-only or "
+                   "--paint-frame)")
     p.add_argument("--out", help="output folder (required unless "
                    "--passes-only or --job-only)")
     p.add_argument("--server", help="litblitd URL (default: run litblit here)")
@@ -1213,6 +1466,14 @@ def parse_args(argv):
                    "a temporary folder, removed afterwards)")
     p.add_argument("--view-layer", help="view layer to render (default: the "
                    "active one)")
+    p.add_argument("--exemplar-normals", metavar="FILE",
+                   help="the exemplar's own normal map (PNG or EXR): the "
+                   "exemplar is a painting over a frame, not a lit sphere")
+    p.add_argument("--paint-frame", type=int, metavar="F",
+                   help="write Blender frame F's beauty and view-space "
+                   "normals to OUT/paint_FFFF.png and paint_FFFF_normals.png "
+                   "for painting over; with --exemplar PAINTED.png, render "
+                   "the shot with that painting of frame F instead")
     st = p.add_mutually_exclusive_group()
     st.add_argument("--passes-only", action="store_true",
                     help="a farm's first stage: render the frames' EXRs into "
@@ -1221,8 +1482,16 @@ def parse_args(argv):
                     help="write --cache/job.json (and frames.txt) for the "
                     "frames without rendering: the cameras only")
     a = p.parse_args(argv)
+    if a.paint_frame is not None and (a.passes_only or a.job_only):
+        p.error("--paint-frame renders frame F: not with --passes-only or "
+                "--job-only")
+    if a.paint_frame is not None and a.exemplar_normals:
+        p.error("--paint-frame F with --exemplar takes OUT/paint_FFFF_normals"
+                ".png as the exemplar normals: not with --exemplar-normals")
+    if a.exemplar_normals and a.passes_only:
+        p.error("--exemplar-normals: --passes-only writes no job")
     need = [] if a.passes_only else ["--exemplar"] if a.job_only else \
-        ["--exemplar", "--out"]
+        ["--out"] if a.paint_frame is not None else ["--exemplar", "--out"]
     need = [n for n in need if getattr(a, n[2:]) is None]
     if need:
         p.error("the following arguments are required: " + ", ".join(need))
@@ -1246,8 +1515,34 @@ def options_from_args(a):
             "litblit": a.litblit, "job": partial, "frames": a.frames,
             "samples": a.samples, "cache": a.cache,
             "view_layer": a.view_layer, "saved_lines": True,
+            "exemplar_normals": a.exemplar_normals,
+            "paint_frame": a.paint_frame,
             "stages": ("passes" if a.passes_only else
                        "job" if a.job_only else "all")}
+
+
+def paint_frame(scene, opts, log):
+    """--paint-frame F. Without an exemplar: write frame F's paint_FFFF.png
+    and paint_FFFF_normals.png into the output folder (a Saved: line each)
+    and return False (nothing more to do). With one (the painting over
+    frame F): its normal map is paint_FFFF_normals.png, rendered first
+    when it is not there (the beauty is not written again: the painting
+    may be it); opts gets it as exemplar_normals and True is returned."""
+    f = opts["paint_frame"]
+    out = os.path.abspath(opts["out"])
+    beauty, normals = paint_paths(out, f)
+    if opts.get("exemplar") and os.path.isfile(normals):
+        log("frame %d's normals: %s" % (f, normals))
+    else:
+        files = export_paint_frame(scene, f, out, opts.get("samples") or 16,
+                                   opts.get("view_layer"),
+                                   beauty=not opts.get("exemplar"), log=log)
+        for p in files:
+            print("Saved: '%s'" % p, flush=True)
+    if not opts.get("exemplar"):
+        return False
+    opts["exemplar_normals"] = normals
+    return True
 
 
 def main(argv):
@@ -1259,6 +1554,9 @@ def main(argv):
         return e.code if isinstance(e.code, int) else 2
     try:
         opts = options_from_args(a)
+        if opts["paint_frame"] is not None and not paint_frame(
+                bpy.context.scene, opts, log):
+            return 0
         run_sync(bpy.context.scene, opts, log)
         return 0
     except LitblitError as e:
@@ -1292,7 +1590,14 @@ if bpy is not None:
             name="litblit program", subtype="FILE_PATH", default="",
             description="the litblit executable (empty: litblit on PATH)")
         exemplar: StringProperty(name="Exemplar", subtype="FILE_PATH",
-                                 description="the painted lit sphere (PNG)")
+                                 description="the painted lit sphere (PNG), "
+                                 "or a painting over a frame (with its "
+                                 "normal map below)")
+        exemplar_normals: StringProperty(
+            name="Exemplar normals", subtype="FILE_PATH", default="",
+            description="the exemplar's own normal map (e.g. "
+                        "paint_0012_normals.png from Export frame for "
+                        "painting); empty: the exemplar is a lit sphere")
         mode: EnumProperty(
             name="Mode", default="multilayer",
             items=[("multilayer", "Multi-layer", "base + detail patches (the paper)"),
@@ -1319,6 +1624,16 @@ if bpy is not None:
             description="optional partial job document (JSON) whose keys "
                         "override the settings above")
 
+    def _ui_out(context):
+        """The panel's output folder, absolute."""
+        st = context.scene.litblit
+        out = st.out_dir or os.path.dirname(context.scene.render.filepath) or "//"
+        out = bpy.path.abspath(out)
+        if not out or out.startswith("//"):
+            raise LitblitError("save the .blend first or choose an output "
+                               "folder (a relative path needs a saved file)")
+        return out
+
     def _ui_options(context):
         st = context.scene.litblit
         partial = {"mode": st.mode,
@@ -1340,15 +1655,13 @@ if bpy is not None:
             partial = deep_merge(partial, extra)
         if not st.exemplar:
             raise LitblitError("choose an exemplar (a PNG of a painted lit sphere)")
-        out = st.out_dir or os.path.dirname(context.scene.render.filepath) or "//"
-        out = bpy.path.abspath(out)
-        if not out or out.startswith("//"):
-            raise LitblitError("save the .blend first or choose an output "
-                               "folder (a relative path needs a saved file)")
+        out = _ui_out(context)
         server = st.server_url if st.backend == "SERVER" else None
         token = (getattr(context.window_manager, "litblit_token", "")
                  or os.environ.get("LITBLIT_TOKEN"))
         return {"exemplar": bpy.path.abspath(st.exemplar), "out": out,
+                "exemplar_normals": (bpy.path.abspath(st.exemplar_normals)
+                                     if st.exemplar_normals else None),
                 "server": server, "token": token,
                 "litblit": bpy.path.abspath(st.litblit_path) if st.litblit_path else None,
                 "job": partial, "samples": st.samples,
@@ -1490,6 +1803,28 @@ if bpy is not None:
                 request_cancel(self._run.cancel)
                 self._run.restore()
 
+    class LITBLIT_OT_paint_export(bpy.types.Operator):
+        """Render the current frame's beauty and view-space normals into the
+        output folder (paint_FFFF.png, paint_FFFF_normals.png), to paint
+        over; the painting and that normal map are then the exemplar"""
+        bl_idname = "render.litblit_paint_export"
+        bl_label = "Export frame for painting"
+        bl_options = {"REGISTER"}
+
+        def execute(self, context):
+            sc = context.scene
+            try:
+                files = export_paint_frame(
+                    sc, sc.frame_current, _ui_out(context),
+                    sc.litblit.samples, context.view_layer.name,
+                    log=lambda m: print("litblit:", m))
+            except LitblitError as e:
+                self.report({"ERROR"}, "litblit: %s" % e)
+                return {"CANCELLED"}
+            UI_LOG["result"] = ("INFO", files)
+            self.report({"INFO"}, "litblit: wrote %s" % ", ".join(files))
+            return {"FINISHED"}
+
     class LITBLIT_PT_render(bpy.types.Panel):
         bl_label = "litblit"
         bl_space_type = "PROPERTIES"
@@ -1508,6 +1843,7 @@ if bpy is not None:
             else:
                 lay.prop(st, "litblit_path")
             lay.prop(st, "exemplar")
+            lay.prop(st, "exemplar_normals")
             col = lay.column(align=True)
             col.prop(st, "mode")
             if st.mode == "multilayer":
@@ -1522,9 +1858,11 @@ if bpy is not None:
             lay.prop(st, "samples")
             lay.prop(st, "out_dir")
             lay.prop(st, "job_file")
+            lay.operator(LITBLIT_OT_paint_export.bl_idname, icon="BRUSH_DATA")
             lay.operator(LITBLIT_OT_render.bl_idname, icon="RENDER_ANIMATION")
 
-    CLASSES = (LITBLIT_PG_settings, LITBLIT_OT_render, LITBLIT_PT_render)
+    CLASSES = (LITBLIT_PG_settings, LITBLIT_OT_render,
+               LITBLIT_OT_paint_export, LITBLIT_PT_render)
 
 
 def register():

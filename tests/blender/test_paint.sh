@@ -1,0 +1,239 @@
+#!/bin/sh
+# Painting over a frame with the Blender add-on (etc/blender/litblit_blender.py,
+# issue 25) in real Blender: Debian's blender (3.4), Cycles on the CPU,
+# 96 px, a unit sphere seen by an orthographic camera from a new oblique
+# direction every frame (tests/blender/scene.py --kind sphere).
+#
+#   1. --paint-frame 2 --out DIR writes DIR/paint_0002.png (the beauty,
+#      RGBA 8-bit) and DIR/paint_0002_normals.png (view space, 16-bit RGBA,
+#      packed, alpha = coverage), 96x96, and names both on stdout; the pixel
+#      facing the camera packs to about (0.5, 0.5, 1.0), y up and x right,
+#      the background's alpha is 0, every covered normal unit length
+#      (tests/blender/paint_check.py); every render setting is back
+#      afterwards (tests/blender/restore.py); the panel's "Export frame for
+#      painting" button does the same at the current frame
+#      (tests/blender/paint_ui.py); usage errors exit 2.
+#   2. The beauty itself as the painting: --paint-frame 2 --exemplar
+#      DIR/paint_0002.png renders frame 2 with its own normals (multilayer,
+#      alpha 1, the light at theta 0, phi 0) and gives the painting back,
+#      PSNR >= 25 dB on the covered pixels (self-reconstruction), in local
+#      mode; the job names the normal map with the add-on's exemplar_guide;
+#      frames 3-4 render from it (exit 0, the files there); --exemplar-normals
+#      FILE does the same; a normal map of another size is refused before
+#      rendering; against a real litblitd on loopback (the map uploaded as
+#      an asset and named as exemplar_normals) the frames are byte-identical
+#      to litblit render of the same job.
+#
+# Needs $LITBLIT (and $LITBLITD, else the litblitd beside it) and python3.
+# Installs blender with apt-get when missing (as root); skips (77) only
+# when a prerequisite cannot be had.
+set -u
+here=$(cd "$(dirname "$0")" && pwd)
+. "$here/blender_env.sh"
+[ -n "${LITBLIT:-}" ] && [ -x "$LITBLIT" ] ||
+	skip "LITBLIT is not set to the built litblit (run through make check)"
+: "${LITBLITD:=$(dirname "$LITBLIT")/litblitd}"
+TMO=$((300 * SLOW))	# a hang detector for one Blender run, not a deadline
+
+T=$(mktemp -d) || exit 99
+T=$(cd "$T" && pwd -P)
+dpid=
+# shellcheck disable=SC2317  # run by the trap
+cleanup() {
+	if [ -n "$dpid" ]; then
+		kill "$dpid" 2>/dev/null
+		i=0
+		while kill -0 "$dpid" 2>/dev/null && [ $i -lt 50 ]; do sleep 0.1; i=$((i + 1)); done
+		kill -9 "$dpid" 2>/dev/null
+		wait "$dpid" 2>/dev/null
+	fi
+	rm -rf "$T"
+}
+trap cleanup EXIT
+trap 'exit 130' INT TERM HUP
+mkdir -p "$T/user/config" "$T/user/scripts" "$T/tmp"
+BLENDER_USER_CONFIG=$T/user/config BLENDER_USER_SCRIPTS=$T/user/scripts
+TMPDIR=$T/tmp PYTHONDONTWRITEBYTECODE=1
+export BLENDER_USER_CONFIG BLENDER_USER_SCRIPTS TMPDIR PYTHONDONTWRITEBYTECODE
+echo "# $(blender --version 2>/dev/null | head -1), litblit $("$LITBLIT" --version 2>&1 | head -1)"
+
+passed=0; failed=0
+ok() { passed=$((passed + 1)); echo "ok - $*"; }
+bad() { failed=$((failed + 1)); echo "not ok - $*"; }
+tail_log() { tail -n "${2:-15}" "$1" | sed 's/^/#   /'; }
+tally() {
+	grep -E '^(ok|not ok) - |^# ' "$1"
+	p=$(grep -c '^ok - ' "$1"); f=$(grep -c '^not ok - ' "$1")
+	passed=$((passed + p)); failed=$((failed + f))
+	return 0
+}
+bl() {
+	log=$1; shift
+	timeout -k 10 "$TMO" blender -b -t 1 --factory-startup "$@" >"$log" 2>&1
+}
+addon() {	# LOG ARGS...: the headless add-on on the sphere scene
+	log=$1; shift
+	bl "$log" "$T/sphere.blend" --python "$ADDON" -- "$@"
+}
+pcheck() { python3 "$here/paint_check.py" "$@"; }
+finish() {
+	echo "# $passed passed, $failed failed"
+	[ "$failed" -eq 0 ]
+	exit $?
+}
+
+if bl "$T/scene.log" --python "$here/scene.py" -- --out "$T/sphere.blend" \
+	--kind sphere --camera ortho --size 96 --frames 4 && [ -f "$T/sphere.blend" ]; then
+	ok "$(grep '^scene.py: ' "$T/scene.log" | sed 's/^scene.py: //')"
+else
+	bad "scene.py: the sphere scene"; tail_log "$T/scene.log"; finish
+fi
+
+# --- 1. the export
+echo "# 1. --paint-frame F: the beauty and the view-space normals of frame F"
+D=$T/paint
+timeout -k 10 "$TMO" blender -b -t 1 --factory-startup "$T/sphere.blend" --python "$ADDON" -- \
+	--paint-frame 2 --out "$D" --samples 16 >"$T/t1.out" 2>"$T/t1.err"
+st=$?
+saved=$(grep "^Saved: '" "$T/t1.out" | tr '\n' ' ')
+want="Saved: '$D/paint_0002.png' Saved: '$D/paint_0002_normals.png' "
+if [ $st -eq 0 ] && [ "$saved" = "$want" ]; then
+	ok "--paint-frame 2: exit 0, stdout names the two files ($saved)"
+else
+	bad "--paint-frame 2: exit $st, stdout's Saved: lines '$saved' (want '$want')"
+	tail_log "$T/t1.err"
+fi
+have=$(cd "$D" 2>/dev/null && ls | tr '\n' ' ')
+[ "$have" = "paint_0002.png paint_0002_normals.png " ] &&
+	ok "the output folder holds paint_0002.png and paint_0002_normals.png only" ||
+	bad "the output folder holds '$have'"
+pcheck export "$D" 2 96 96 >"$T/t1.txt" 2>&1; tally "$T/t1.txt"
+# every setting back, the export's own ones (exr_codec, PNG) included
+bl "$T/t1-restore.log" "$T/sphere.blend" --python "$here/restore.py" -- "$ADDON" 0 \
+	--paint-frame 3 --out "$T/t1-restore" --samples 1
+tally "$T/t1-restore.log"
+grep -q '^ok - all' "$T/t1-restore.log" || tail_log "$T/t1-restore.log"
+# the panel's button
+bl "$T/t1-ui.log" "$T/sphere.blend" --python "$here/paint_ui.py" -- "$ADDON" "$T/t1-ui" 3
+tally "$T/t1-ui.log"
+grep -q '^ok - the engine' "$T/t1-ui.log" || tail_log "$T/t1-ui.log"
+for u in "--paint-frame 2 --out $T/u --passes-only --cache $T/u" \
+	"--paint-frame 2 --out $T/u --exemplar $D/paint_0002.png --exemplar-normals $D/paint_0002_normals.png" \
+	"--paint-frame 2"; do
+	# shellcheck disable=SC2086  # $u: the arguments
+	addon "$T/t1-usage.log" $u
+	st=$?
+	m=$(grep -m1 'error: ' "$T/t1-usage.log")
+	[ $st -eq 2 ] && [ ! -e "$T/u" ] && ok "usage error, exit 2, nothing written: $u: '$m'" ||
+		bad "exit $st for $u: '$m' (want 2)"
+done
+
+# --- 2. rendering with the painting
+echo "# 2. the painting over frame 2 as the exemplar, with its normal map"
+if ! "$LITBLIT" render --help 2>&1 | grep -q -e '--exemplar-normals'; then
+	bad "$LITBLIT render has no --exemplar-normals: it cannot render a painting over a frame"
+	finish
+fi
+cat >"$T/self.json" <<'JSON'
+{"mode": "multilayer", "params": {"alpha": 1.0},
+ "lighting": {"theta": [0, 0], "phi": [0, 0]}, "layers": ["final"]}
+JSON
+P=$D/paint_0002.png N=$D/paint_0002_normals.png
+if addon "$T/t2.log" --paint-frame 2 --exemplar "$P" --out "$D" --frames 2 \
+	--litblit "$LITBLIT" --cache "$T/t2/cache" --samples 16 --job "$T/self.json"; then
+	ok "--paint-frame 2 --exemplar paint_0002.png --frames 2: exit 0"
+	grep -q 'rendered Blender frame 2' "$T/t2.log" && ! grep -q "wrote $P" "$T/t2.log" &&
+		ok "the painting was not written over (the normal map was there)" ||
+		bad "the add-on wrote the painting again or rendered no frame"
+	pcheck job "$T/t2/cache/job.json" "$N" >"$T/t2-job.txt" 2>&1; tally "$T/t2-job.txt"
+	pcheck psnr "$P" "$D/frame_0002.png" "$N" 25 >"$T/t2-psnr.txt" 2>&1
+	tally "$T/t2-psnr.txt"
+else
+	bad "--paint-frame 2 --exemplar: the add-on failed"; tail_log "$T/t2.log" 25
+fi
+# frames after the painted one, the normal map named by --exemplar-normals
+# or found as the painted frame's (rendered first when missing)
+for how in frame normals missing; do
+	O=$T/t2-$how
+	case $how in
+	frame) set -- --paint-frame 2 --out "$D" ;;
+	normals) set -- --exemplar-normals "$N" --out "$O" ;;
+	missing) mkdir -p "$O"; cp "$P" "$O/paint_0002.png"; set -- --paint-frame 2 --out "$O" ;;
+	esac
+	if addon "$T/t2-$how.log" "$@" --exemplar "$P" --frames 3-4 --litblit "$LITBLIT" \
+		--samples 4 --cache "$O/cache"; then
+		d=$3
+		have=$(cd "$d" && ls frame_* 2>/dev/null | tr '\n' ' ')
+		[ "$have" = "frame_0003.png frame_0004.png " ] &&
+			ok "$how: frames 3-4 rendered with the painting of frame 2 ($*)" ||
+			bad "$how: $d holds '$have', not frames 3-4"
+		case $how in
+		missing) [ -f "$O/paint_0002_normals.png" ] && cmp -s "$P" "$O/paint_0002.png" &&
+			ok "missing: the normal map was rendered first, the painting left as it was" ||
+			bad "missing: no paint_0002_normals.png, or the painting was changed" ;;
+		esac
+	else
+		bad "$how: the add-on failed ($*)"; tail_log "$T/t2-$how.log" 25
+	fi
+done
+# a normal map of another size
+"$LITBLIT" sample -o "$T/in" --size 64 >/dev/null 2>&1
+addon "$T/t2-size.log" --exemplar "$P" --exemplar-normals "$T/in/exemplar.png" --out "$T/t2-size" \
+	--litblit "$LITBLIT" --samples 1 --frames 3
+st=$?
+m=$(grep -m1 'litblit_blender: error: ' "$T/t2-size.log")
+[ $st -eq 1 ] && printf '%s' "$m" | grep -q '64x64, the exemplar .* is 96x96' &&
+	! grep -q 'rendered Blender frame' "$T/t2-size.log" &&
+	ok "a normal map of another size: exit 1 before rendering, '$m'" ||
+	bad "a normal map of another size: exit $st, '$m'"
+
+# through litblitd
+if [ ! -x "$LITBLITD" ]; then
+	bad "no litblitd at $LITBLITD (set LITBLITD)"
+	finish
+fi
+PORT=$(python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1])')
+URL=http://127.0.0.1:$PORT
+cat >"$T/litblitd.conf" <<CONF
+listen = 127.0.0.1:$PORT
+state_dir = $T/state
+workers = 2
+CONF
+"$LITBLITD" -c "$T/litblitd.conf" </dev/null >"$T/litblitd.log" 2>&1 &
+dpid=$!
+i=0
+until curl -fsS "$URL/healthz" >/dev/null 2>&1; do
+	i=$((i + 1))
+	if ! kill -0 "$dpid" 2>/dev/null || [ $i -ge $((50 * SLOW)) ]; then
+		bad "litblitd on $URL did not answer /healthz"; tail_log "$T/litblitd.log"
+		finish
+	fi
+	sleep 0.2
+done
+if addon "$T/t2-server.log" --paint-frame 2 --exemplar "$P" --out "$T/t2-server" --frames 2-4 \
+	--server "$URL" --cache "$T/t2-server/cache" --samples 4 --job "$T/self.json"; then
+	ok "server: --paint-frame 2 --exemplar against litblitd, exit 0"
+	python3 - "$T/t2-server/cache/job.server.json" >"$T/t2-srv.txt" 2>&1 <<'PY'
+import json, re, sys
+j = json.load(open(sys.argv[1]))
+good = bool(re.fullmatch(r"sha256:[0-9a-f]{64}", str(j.get("exemplar_normals"))))
+print(("ok - " if good else "not ok - ") + "server: the submitted job names the "
+      "uploaded normal map as exemplar_normals %s" % j.get("exemplar_normals"))
+PY
+	tally "$T/t2-srv.txt"
+	if "$LITBLIT" render "$T/t2-server/cache/job.json" -o "$T/t2-server/ref" --progress none \
+		2>"$T/t2-srv.err"; then
+		s=0
+		for i in 0 1 2; do
+			cmp -s "$(printf '%s/frame_%04d.png' "$T/t2-server/ref" $i)" \
+				"$(printf '%s/frame_%04d.png' "$T/t2-server" $((i + 2)))" && s=$((s + 1))
+		done
+		[ $s -eq 3 ] && ok "server: frames 2-4 byte-identical to litblit render of the same job" ||
+			bad "server: $s of 3 frames identical to litblit render"
+	else
+		bad "server: litblit render of the job failed"; tail_log "$T/t2-srv.err"
+	fi
+else
+	bad "server: the add-on failed"; tail_log "$T/t2-server.log" 25; tail_log "$T/litblitd.log"
+fi
+finish
