@@ -30,8 +30,10 @@ def check(cond, what, detail=""):
 
 bpy.ops.preferences.addon_install(filepath=addon_path, overwrite=True)
 addon_utils.enable("litblit_blender", default_set=True)
-op = getattr(bpy.ops.render, "litblit_paint_export", None)
-label = op.get_rna_type().name if op is not None else None
+try:
+    label = bpy.ops.render.litblit_paint_export.get_rna_type().name
+except (AttributeError, KeyError):
+    label = None
 check(label == "Export frame for painting",
       "operator render.litblit_paint_export, labelled %r" % label)
 # the button is in the panel: draw it into a layout that records operators
@@ -59,6 +61,8 @@ bpy.types.LITBLIT_PT_render.draw(_Panel(), bpy.context)
 check("render.litblit_paint_export" in drawn,
       "the panel draws the Export frame for painting button", drawn)
 sc = bpy.context.scene
+if label is None:
+    sys.exit(1)
 sc.litblit.out_dir = out_dir
 sc.litblit.samples = 4
 sc.render.engine = "BLENDER_WORKBENCH"

@@ -117,15 +117,17 @@ grep -q '^ok - all' "$T/t1-restore.log" || tail_log "$T/t1-restore.log"
 bl "$T/t1-ui.log" "$T/sphere.blend" --python "$here/paint_ui.py" -- "$ADDON" "$T/t1-ui" 3
 tally "$T/t1-ui.log"
 grep -q '^ok - the engine' "$T/t1-ui.log" || tail_log "$T/t1-ui.log"
-for u in "--paint-frame 2 --out $T/u --passes-only --cache $T/u" \
-	"--paint-frame 2 --out $T/u --exemplar $D/paint_0002.png --exemplar-normals $D/paint_0002_normals.png" \
-	"--paint-frame 2"; do
+for u in "not with --passes-only|--paint-frame 2 --out $T/u --passes-only --cache $T/u" \
+	"not with --exemplar-normals|--paint-frame 2 --out $T/u --exemplar $D/paint_0002.png --exemplar-normals $D/paint_0002_normals.png" \
+	"required: --out|--paint-frame 2"; do
+	want=${u%%|*} u=${u#*|}
 	# shellcheck disable=SC2086  # $u: the arguments
 	addon "$T/t1-usage.log" $u
 	st=$?
 	m=$(grep -m1 'error: ' "$T/t1-usage.log")
-	[ $st -eq 2 ] && [ ! -e "$T/u" ] && ok "usage error, exit 2, nothing written: $u: '$m'" ||
-		bad "exit $st for $u: '$m' (want 2)"
+	[ $st -eq 2 ] && [ ! -e "$T/u" ] && printf '%s' "$m" | grep -q -e "$want" &&
+		ok "usage error, exit 2, nothing written: $u: '$m'" ||
+		bad "exit $st for $u: '$m' (want 2 and '$want')"
 done
 
 # --- 2. rendering with the painting
