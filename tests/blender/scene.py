@@ -4,7 +4,7 @@ Run inside Blender (3.4 and up):
 
     blender -b --factory-startup --python tests/blender/scene.py -- \
         --kind sphere|figure|orbit|moving --camera ortho|persp --out SCENE.blend \
-        [--size PX] [--frames N] [--start F] [--samples N] [--step DEG]
+        [--size PX] [--frames N] [--start F] [--samples N] [--step DEG] [--checker N]
 
 sphere: a unit sphere at the origin (an icosphere) whose shading normal
         is the exact one where each ray enters the sphere (see
@@ -28,6 +28,11 @@ Both write an AOV "ViewN": Blender's Vector Transform node (normal, World
 to Camera) of the shading normal, the ground truth of the world->view
 conversion. Blender's (Cycles') camera space looks down +z, so its z is
 the negation of litblit's (+z toward the viewer); x right and y up agree.
+
+--checker N paints the objects' diffuse colour with an N-square checker
+(Generated coordinates, two far-apart colours): a beauty with detail that
+only a lookup by the painting's own normals gives back (the paint-over
+tests), not one by a lit sphere.
 
 The scene uses Cycles on the CPU, denoising off and a few samples; the
 add-on sets those itself too, this only makes the .blend light to open.
@@ -67,6 +72,8 @@ def args():
     p.add_argument("--frames", type=int, default=4)
     p.add_argument("--start", type=int, default=1)
     p.add_argument("--samples", type=int, default=2)
+    p.add_argument("--checker", type=float, default=0.0,
+                   help="a checker of this scale as the diffuse colour")
     return p.parse_args(argv)
 
 
@@ -125,6 +132,19 @@ def ray_sphere_normal(nt, geo, centre, radius):
     nt.links.new(sv, scaled.inputs["Scale"])
     x = vmath("SUBTRACT", o, scaled.outputs["Vector"]).outputs["Vector"]
     return vmath("NORMALIZE", x).outputs["Vector"]
+
+
+def checker(m, scale):
+    """m's diffuse colour from a checker texture of this scale."""
+    nt = m.node_tree
+    bsdf = next(n for n in nt.nodes if n.type == "BSDF_DIFFUSE")
+    tex = nt.nodes.new("ShaderNodeTexChecker")
+    tex.inputs["Scale"].default_value = scale
+    tex.inputs["Color1"].default_value = (0.9, 0.55, 0.1, 1.0)
+    tex.inputs["Color2"].default_value = (0.05, 0.15, 0.6, 1.0)
+    coord = nt.nodes.new("ShaderNodeTexCoord")
+    nt.links.new(coord.outputs["Generated"], tex.inputs["Vector"])
+    nt.links.new(tex.outputs["Color"], bsdf.inputs["Color"])
 
 
 def material(name, analytic_centre=None, smooth=False):
@@ -233,6 +253,8 @@ def main():
         ob.name = "Sphere"
         bpy.ops.object.shade_smooth()
         ob.data.materials.append(material("SphereN", (0.0, 0.0, 0.0)))
+        if a.checker > 0:
+            checker(ob.data.materials[0], a.checker)
         if a.camera == "ortho":
             cam_data.type = "ORTHO"
             cam_data.ortho_scale = 2.4

@@ -83,7 +83,7 @@ finish() {
 }
 
 if bl "$T/scene.log" --python "$here/scene.py" -- --out "$T/sphere.blend" \
-	--kind sphere --camera ortho --size 96 --frames 4 && [ -f "$T/sphere.blend" ]; then
+	--kind sphere --camera ortho --size 96 --frames 4 --checker 5 && [ -f "$T/sphere.blend" ]; then
 	ok "$(grep '^scene.py: ' "$T/scene.log" | sed 's/^scene.py: //')"
 else
 	bad "scene.py: the sphere scene"; tail_log "$T/scene.log"; finish
