@@ -13,6 +13,9 @@ lines, exits 1 when one failed.
                                         PSNR (RGB, 8-bit) of FRAME against
                                         PAINTING over the pixels NORMALS
                                         covers fully, at least MIN dB
+    paint_check.py half NORMALS OUT     OUT: NORMALS with its right half
+                                        transparent (a painting that shows
+                                        only some of the normals)
     paint_check.py job JOB.json NORMALS the job names NORMALS as its
                                         exemplar_normals, with the add-on's
                                         exemplar_guide
@@ -132,6 +135,28 @@ def cmd_psnr(painting, frame, normals, want):
                          cnt // 3, db, want))
 
 
+def cmd_half(normals, out):
+    import struct
+    import zlib
+    w, h, ch, depth, rows = lbimg.read_png(normals)
+    if (ch, depth) != (4, 16):
+        raise ValueError("%s is not 16-bit RGBA" % normals)
+    raw = b""
+    for r in rows:
+        r = r[:4 * (w // 2)] + [0] * (4 * (w - w // 2))
+        raw += b"\0" + struct.pack(">%dH" % (4 * w), *r)
+
+    def chunk(kind, body):
+        return (struct.pack(">I", len(body)) + kind + body
+                + struct.pack(">I", zlib.crc32(kind + body) & 0xFFFFFFFF))
+    with open(out, "wb") as f:
+        f.write(b"\x89PNG\r\n\x1a\n"
+                + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 16, 6, 0, 0, 0))
+                + chunk(b"IDAT", zlib.compress(raw)) + chunk(b"IEND", b""))
+    ok("%s: the left half of %s" % (os.path.basename(out),
+                                    os.path.basename(normals)))
+
+
 def cmd_job(job, normals):
     j = json.load(open(job))
     g = j.get("exemplar_guide")
@@ -144,7 +169,8 @@ def cmd_job(job, normals):
 
 
 def main(argv):
-    cmds = {"export": cmd_export, "psnr": cmd_psnr, "job": cmd_job}
+    cmds = {"export": cmd_export, "psnr": cmd_psnr, "job": cmd_job,
+            "half": cmd_half}
     if not argv or argv[0] not in cmds:
         print(__doc__)
         return 2

@@ -19,8 +19,9 @@
 #      PSNR >= 25 dB on the covered pixels (self-reconstruction), in local
 #      mode; the job names the normal map with the add-on's exemplar_guide;
 #      frames 3-4 render from it (exit 0, the files there); --exemplar-normals
-#      FILE does the same; a normal map of another size is refused before
-#      rendering; against a real litblitd on loopback (the map uploaded as
+#      FILE does the same; a painting showing half the normals gets litblit's
+#      coverage warning shown, exit 0 (local and server); a normal map of
+#      another size is refused before rendering; against a real litblitd on loopback (the map uploaded as
 #      an asset and named as exemplar_normals) the frames are byte-identical
 #      to litblit render of the same job.
 #
@@ -158,17 +159,17 @@ fi
 for how in frame normals missing; do
 	O=$T/t2-$how
 	case $how in
-	frame) set -- --paint-frame 2 --out "$D" ;;
-	normals) set -- --exemplar-normals "$N" --out "$O" ;;
-	missing) mkdir -p "$O"; cp "$P" "$O/paint_0002.png"; set -- --paint-frame 2 --out "$O" ;;
+	frame) d=$D; set -- --paint-frame 2 ;;
+	normals) d=$O; set -- --exemplar-normals "$N" ;;
+	missing) d=$O; mkdir -p "$O"; cp "$P" "$O/paint_0002.png"; set -- --paint-frame 2 ;;
 	esac
-	if addon "$T/t2-$how.log" "$@" --exemplar "$P" --frames 3-4 --litblit "$LITBLIT" \
+	if addon "$T/t2-$how.log" "$@" --out "$d" --exemplar "$P" --frames 3-4 --litblit "$LITBLIT" \
 		--samples 4 --cache "$O/cache"; then
-		d=$3
-		have=$(cd "$d" && ls frame_* 2>/dev/null | tr '\n' ' ')
+		have=$(cd "$d" && ls frame_000[34].png 2>/dev/null | tr '\n' ' ')
 		[ "$have" = "frame_0003.png frame_0004.png " ] &&
-			ok "$how: frames 3-4 rendered with the painting of frame 2 ($*)" ||
-			bad "$how: $d holds '$have', not frames 3-4"
+			grep -q '"exemplar_normals"' "$O/cache/job.json" &&
+			ok "$how: exit 0, frames 3-4 rendered with the painting of frame 2 ($*)" ||
+			bad "$how: $d holds '$have', not frames 3-4 (or the job has no exemplar_normals)"
 		case $how in
 		missing) [ -f "$O/paint_0002_normals.png" ] && cmp -s "$P" "$O/paint_0002.png" &&
 			ok "missing: the normal map was rendered first, the painting left as it was" ||
@@ -178,6 +179,16 @@ for how in frame normals missing; do
 		bad "$how: the add-on failed ($*)"; tail_log "$T/t2-$how.log" 25
 	fi
 done
+# a painting that shows only some of the normals the frames need: litblit's
+# coverage warning reaches the user, the run still succeeds
+pcheck half "$N" "$T/half.png" >"$T/t2-half.txt" 2>&1; tally "$T/t2-half.txt"
+addon "$T/t2-warn.log" --exemplar "$P" --exemplar-normals "$T/half.png" --out "$T/t2-warn" \
+	--litblit "$LITBLIT" --samples 1 --frames 3
+st=$?
+w=$(grep -m1 'litblit_blender: warning: .*exemplar shows' "$T/t2-warn.log")
+[ $st -eq 0 ] && [ -n "$w" ] && [ -f "$T/t2-warn/frame_0003.png" ] &&
+	ok "half a painting: exit 0, frame 3 written, the coverage warning shown: '$w'" ||
+	{ bad "half a painting: exit $st, warning '$w'"; tail_log "$T/t2-warn.log"; }
 # a normal map of another size
 "$LITBLIT" sample -o "$T/in" --size 64 >/dev/null 2>&1
 addon "$T/t2-size.log" --exemplar "$P" --exemplar-normals "$T/in/exemplar.png" --out "$T/t2-size" \
@@ -238,4 +249,11 @@ PY
 else
 	bad "server: the add-on failed"; tail_log "$T/t2-server.log" 25; tail_log "$T/litblitd.log"
 fi
+addon "$T/t2-swarn.log" --exemplar "$P" --exemplar-normals "$T/half.png" --out "$T/t2-swarn" \
+	--server "$URL" --samples 1 --frames 3
+st=$?
+w=$(grep -m1 'litblit_blender: warning: .*exemplar shows' "$T/t2-swarn.log")
+[ $st -eq 0 ] && [ -n "$w" ] && [ -f "$T/t2-swarn/frame_0003.png" ] &&
+	ok "server: half a painting: exit 0, frame 3 downloaded, the job's coverage warning shown: '$w'" ||
+	{ bad "server: half a painting: exit $st, warning '$w'"; tail_log "$T/t2-swarn.log"; }
 finish
