@@ -17,7 +17,8 @@
 #      DIR/paint_0002.png renders frame 2 with its own normals (multilayer,
 #      alpha 1, the light at theta 0, phi 0) and gives the painting back,
 #      PSNR >= 25 dB on the covered pixels (self-reconstruction), in local
-#      mode; the job names the normal map with the add-on's exemplar_guide;
+#      mode, with no coverage warning (also for a perspective camera); the
+#      job names the normal map with the add-on's exemplar_guide;
 #      frames 3-4 render from it (exit 0, the files there); --exemplar-normals
 #      FILE does the same; a painting showing half the normals gets litblit's
 #      coverage warning shown, exit 0 (local and server); a normal map of
@@ -151,8 +152,32 @@ if addon "$T/t2.log" --paint-frame 2 --exemplar "$P" --out "$D" --frames 2 \
 	pcheck job "$T/t2/cache/job.json" "$N" >"$T/t2-job.txt" 2>&1; tally "$T/t2-job.txt"
 	pcheck psnr "$P" "$D/frame_0002.png" "$N" 25 >"$T/t2-psnr.txt" 2>&1
 	tally "$T/t2-psnr.txt"
+	w=$(grep -m1 'warning: .*exemplar shows' "$T/t2.log")
+	[ -z "$w" ] && ok "the painting shows every normal its own frame needs: no coverage warning" ||
+		bad "the painting's own frame got '$w'"
 else
 	bad "--paint-frame 2 --exemplar: the add-on failed"; tail_log "$T/t2.log" 25
+fi
+# a perspective camera: the map is in each pixel's view basis, as litblit
+# sees the frames (camera-space normals would give 31 dB and a coverage
+# warning of 86 % here)
+if bl "$T/persp.log" --python "$here/scene.py" -- --out "$T/persp.blend" \
+	--kind sphere --camera persp --size 96 --frames 2 --checker 5 &&
+   bl "$T/t2-persp.log" "$T/persp.blend" --python "$ADDON" -- --paint-frame 2 --out "$T/persp" \
+	--samples 16 &&
+   bl "$T/t2-persp2.log" "$T/persp.blend" --python "$ADDON" -- --paint-frame 2 \
+	--exemplar "$T/persp/paint_0002.png" --out "$T/persp" --frames 2 --litblit "$LITBLIT" \
+	--samples 16 --job "$T/self.json"; then
+	pcheck psnr "$T/persp/paint_0002.png" "$T/persp/frame_0002.png" "$T/persp/paint_0002_normals.png" 25 \
+		>"$T/t2-ppsnr.txt" 2>&1
+	sed -i 's/^\(ok\|not ok\) - /&perspective: /' "$T/t2-ppsnr.txt"
+	tally "$T/t2-ppsnr.txt"
+	w=$(grep -m1 'warning: .*exemplar shows' "$T/t2-persp2.log")
+	[ -z "$w" ] && ok "perspective: no coverage warning on the painting's own frame" ||
+		bad "perspective: the painting's own frame got '$w'"
+else
+	bad "perspective: the scene, the export or the render failed"
+	tail_log "$T/persp.log" 5; tail_log "$T/t2-persp.log" 5; tail_log "$T/t2-persp2.log"
 fi
 # frames after the painted one, the normal map named by --exemplar-normals
 # or found as the painted frame's (rendered first when missing)
