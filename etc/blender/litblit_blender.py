@@ -56,6 +56,7 @@ bl_info = {
 }
 
 import argparse
+import array
 import copy
 import json
 import math
@@ -363,10 +364,11 @@ PAINT_GUIDE = {"space": "view", "y": "up", "z": "toward",
                "encoding": "packed", "alpha": "straight"}
 
 
-def read_exr_none(path):
-    """(width, height, {channel: [floats, top row first]}) of a scanline,
-    single-part, uncompressed OpenEXR with HALF or FLOAT channels: what
-    Blender writes with the exr_codec NONE the export sets."""
+def read_exr_none(path, wanted):
+    """(width, height, {channel: floats, top row first}) of the channels
+    `wanted` of a scanline, single-part, uncompressed OpenEXR with HALF or
+    FLOAT channels: what Blender writes with the exr_codec NONE the export
+    sets. FLOAT channels come as array('f') (4 bytes a sample)."""
     with open(path, "rb") as f:
         data = f.read()
     if data[:4] != EXR_MAGIC:
@@ -397,15 +399,28 @@ def read_exr_none(path):
     x0, y0, x1, y1 = struct.unpack("<iiii", attrs["dataWindow"])
     w, h = x1 - x0 + 1, y1 - y0 + 1
     offsets = struct.unpack_from("<%dQ" % h, data, i)
-    px = {name: [0.0] * (w * h) for name, _t in chans}
+    missing = [c for c in wanted if c not in dict(chans)]
+    if missing:
+        raise LitblitError("%s has no channel %s (it has %s)" % (
+            path, ", ".join(missing), ", ".join(c for c, _t in chans)))
+    px = {name: (array.array("f", bytes(4 * w * h)) if ptype == 2
+                 else [0.0] * (w * h))
+          for name, ptype in chans if name in wanted}
     for off in offsets:
         y = struct.unpack_from("<i", data, off)[0] - y0
         if not 0 <= y < h:
             raise LitblitError("%s: a scanline at y=%d" % (path, y + y0))
         p = off + 8
         for name, ptype in chans:
-            fmt, n = ("<%de" % w, 2 * w) if ptype == 1 else ("<%df" % w, 4 * w)
-            px[name][y * w:(y + 1) * w] = struct.unpack_from(fmt, data, p)
+            n = 2 * w if ptype == 1 else 4 * w
+            if name in px:
+                if ptype == 1:
+                    v = struct.unpack_from("<%de" % w, data, p)
+                else:
+                    v = array.array("f", data[p:p + n])
+                    if sys.byteorder == "big":
+                        v.byteswap()
+                px[name][y * w:(y + 1) * w] = v
             p += n
     return w, h, px
 
@@ -434,6 +449,12 @@ def png_size(path):
     return struct.unpack(">II", head[16:24])
 
 
+def paint_channels(layer):
+    """The EXR channels view_normals() reads."""
+    return [layer + ".Combined.A"] + ["%s.Normal.%s" % (layer, c)
+                                      for c in "XYZ"]
+
+
 def view_normals(w, h, px, layer, m, fov):
     """The rows of paint_F_normals.png (16-bit RGBA) from a frame's EXR:
     the Normal pass (world space, averaged over the samples) turned into
@@ -448,11 +469,8 @@ def view_normals(w, h, px, layer, m, fov):
         c = [m[0][j], m[1][j], m[2][j]]
         ln = math.sqrt(sum(v * v for v in c)) or 1.0
         cols.append([v / ln for v in c])
-    try:
-        a = px[layer + ".Combined.A"]
-        nx, ny, nz = (px["%s.Normal.%s" % (layer, c)] for c in "XYZ")
-    except KeyError as e:
-        raise LitblitError("the render has no channel %s" % e)
+    a = px[layer + ".Combined.A"]
+    nx, ny, nz = (px["%s.Normal.%s" % (layer, c)] for c in "XYZ")
     t = math.tan(math.radians(fov) / 2.0) if fov else None
     rows = []
     for y in range(h):
@@ -505,6 +523,7 @@ def export_paint_frame(scene, frame, out_dir, samples=16, view_layer=None,
         prepare_render(scene, vl, samples, guard)
         im = scene.render.image_settings
         guard.set(im, "exr_codec", "NONE")      # read back below, as it is
+        guard.set(vl, "use_pass_position", False)   # not needed here
         exr = os.path.join(tmp, "paint_%04d.exr" % frame)
         m, proj, fov, notes = render_frame(scene, frame, exr, quiet=True)
         for n in notes:
@@ -526,7 +545,7 @@ def export_paint_frame(scene, frame, out_dir, samples=16, view_layer=None,
             if png_size(beauty_path) is None:
                 raise LitblitError("Blender did not write %s" % beauty_path)
             written.append(beauty_path)
-        w, h, px = read_exr_none(exr)
+        w, h, px = read_exr_none(exr, paint_channels(vl.name))
         rows = view_normals(w, h, px, vl.name, m,
                             fov if proj == "perspective" else None)
         write_png(normals_path, w, h, rows)
