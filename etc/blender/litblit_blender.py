@@ -1550,7 +1550,11 @@ def paint_frame(scene, opts, log):
     f = opts["paint_frame"]
     out = os.path.abspath(opts["out"])
     beauty, normals = paint_paths(out, f)
-    if opts.get("exemplar") and os.path.isfile(normals):
+    ex = opts.get("exemplar")
+    if ex and (not os.path.isfile(ex) or _sniff(ex) != "image/png"):
+        raise LitblitError("exemplar %s: %s" % (os.path.abspath(ex), (
+            "no such file" if not os.path.isfile(ex) else "not a PNG")))
+    if ex and os.path.isfile(normals):
         log("frame %d's normals: %s" % (f, normals))
     else:
         files = export_paint_frame(scene, f, out, opts.get("samples") or 16,

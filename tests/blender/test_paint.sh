@@ -214,6 +214,14 @@ w=$(grep -m1 'litblit_blender: warning: .*exemplar shows' "$T/t2-warn.log")
 [ $st -eq 0 ] && [ -n "$w" ] && [ -f "$T/t2-warn/frame_0003.png" ] &&
 	ok "half a painting: exit 0, frame 3 written, the coverage warning shown: '$w'" ||
 	{ bad "half a painting: exit $st, warning '$w'"; tail_log "$T/t2-warn.log"; }
+# a missing painting: refused before the frame's normals are rendered
+addon "$T/t2-noex.log" --paint-frame 2 --exemplar "$T/missing.png" --out "$T/t2-noex" \
+	--litblit "$LITBLIT" --samples 1 --frames 3
+st=$?
+m=$(grep -m1 'litblit_blender: error: ' "$T/t2-noex.log")
+[ $st -eq 1 ] && printf '%s' "$m" | grep -q 'missing.png: no such file' && [ ! -e "$T/t2-noex" ] &&
+	ok "--paint-frame with a missing painting: exit 1 before rendering, '$m'" ||
+	bad "--paint-frame with a missing painting: exit $st, '$m'"
 # a normal map of another size
 "$LITBLIT" sample -o "$T/in" --size 64 >/dev/null 2>&1
 addon "$T/t2-size.log" --exemplar "$P" --exemplar-normals "$T/in/exemplar.png" --out "$T/t2-size" \
