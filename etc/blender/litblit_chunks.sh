@@ -24,7 +24,9 @@
 # .blend, e.g. "-t 4"), LITBLIT (default litblit),
 # LITBLIT_BLENDER (the add-on, default litblit_blender.py beside this
 # script), SAMPLES (Cycles samples of the passes, default 16), THREADS
-# (litblit's --threads, default: litblit's own choice).
+# (litblit's --threads, default: litblit's own choice), EXEMPLAR_NORMALS
+# (for "job": the exemplar's own normal map, when EXEMPLAR is a painting
+# over a frame, e.g. the add-on's paint_FFFF_normals.png).
 # Exit status: 0 done, 1 a failure, 2 a usage error; the reason on stderr.
 set -u
 prog=litblit_chunks.sh
@@ -56,8 +58,10 @@ job)
 	[ -f "$3" ] || die "no exemplar $3"
 	set -- "$1" "$2" "$3" "${4:-}"
 	[ -z "$4" ] || [ -f "$4" ] || die "no partial job $4"
+	[ -z "${EXEMPLAR_NORMALS:-}" ] || [ -f "$EXEMPLAR_NORMALS" ] ||
+		die "no exemplar normals $EXEMPLAR_NORMALS (EXEMPLAR_NORMALS)"
 	blender_run "the shot's job" "$1" --job-only --cache "$2" --exemplar "$3" \
-		${4:+--job "$4"}
+		${4:+--job "$4"} ${EXEMPLAR_NORMALS:+--exemplar-normals "$EXEMPLAR_NORMALS"}
 	[ -f "$2/job.json" ] && [ -f "$2/frames.txt" ] ||
 		die "the add-on wrote no $2/job.json"
 	;;

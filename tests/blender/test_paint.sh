@@ -204,6 +204,23 @@ for how in frame normals missing; do
 		bad "$how: the add-on failed ($*)"; tail_log "$T/t2-$how.log" 25
 	fi
 done
+# the farm recipe (etc/blender/litblit_chunks.sh) with EXEMPLAR_NORMALS:
+# the shot's job names the map, its chunk 3-4 gives the add-on's frames
+R=$top_srcdir/etc/blender/litblit_chunks.sh
+S=$T/t2-farm
+if EXEMPLAR_NORMALS=$N BLENDER_ARGS="-t 1 --factory-startup" LITBLIT=$LITBLIT LITBLIT_BLENDER=$ADDON \
+	SAMPLES=4 sh "$R" job "$T/sphere.blend" "$S" "$P" >"$T/t2-farm.log" 2>&1 &&
+   BLENDER_ARGS="-t 1 --factory-startup" LITBLIT_BLENDER=$ADDON SAMPLES=4 \
+	sh "$R" passes "$T/sphere.blend" "$S" 1 4 >>"$T/t2-farm.log" 2>&1 &&
+   LITBLIT=$LITBLIT sh "$R" stylise "$S" "$S/frames" 3 4 >>"$T/t2-farm.log" 2>&1; then
+	grep -q "\"exemplar_normals\": \"$N\"" "$S/job.json" &&
+		cmp -s "$S/frames/frame_0003.png" "$T/t2-normals/frame_0003.png" &&
+		cmp -s "$S/frames/frame_0004.png" "$T/t2-normals/frame_0004.png" &&
+		ok "farm recipe, EXEMPLAR_NORMALS: the shot's job names the map, chunk 3-4 byte-identical to the add-on's frames" ||
+		bad "farm recipe: job.json without exemplar_normals, or frames 3-4 differ from the add-on's"
+else
+	bad "farm recipe with EXEMPLAR_NORMALS failed"; tail_log "$T/t2-farm.log"
+fi
 # a painting that shows only some of the normals the frames need: litblit's
 # coverage warning reaches the user, the run still succeeds
 pcheck half "$N" "$T/half.png" >"$T/t2-half.txt" 2>&1; tally "$T/t2-half.txt"
