@@ -19,3 +19,29 @@ if ! command -v blender >/dev/null 2>&1; then
 	command -v blender >/dev/null 2>&1 ||
 		skip "blender is missing and could not be installed (Debian package blender)"
 fi
+
+# The test's own folder $T (physical path) and Blender's user folders and
+# temp files inside it, removed on exit, with the daemon $dpid (when a
+# test starts one) stopped first; no __pycache__ in the source tree.
+dpid=
+# shellcheck disable=SC2317  # run by the trap
+blender_cleanup() {
+	if [ -n "$dpid" ]; then
+		kill "$dpid" 2>/dev/null
+		i=0
+		while kill -0 "$dpid" 2>/dev/null && [ $i -lt 50 ]; do sleep 0.1; i=$((i + 1)); done
+		kill -9 "$dpid" 2>/dev/null
+		wait "$dpid" 2>/dev/null
+	fi
+	rm -rf "$T"
+}
+blender_sandbox() {
+	T=$(mktemp -d) || exit 99
+	T=$(cd "$T" && pwd -P)
+	trap blender_cleanup EXIT
+	trap 'exit 130' INT TERM HUP
+	mkdir -p "$T/user/config" "$T/user/scripts" "$T/tmp"
+	BLENDER_USER_CONFIG=$T/user/config BLENDER_USER_SCRIPTS=$T/user/scripts
+	TMPDIR=$T/tmp PYTHONDONTWRITEBYTECODE=1
+	export BLENDER_USER_CONFIG BLENDER_USER_SCRIPTS TMPDIR PYTHONDONTWRITEBYTECODE
+}

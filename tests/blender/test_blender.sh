@@ -46,29 +46,7 @@ TMO=$((300 * SLOW))	# a hang detector for one Blender run, not a deadline
 "$LITBLIT" render --help 2>&1 | grep -q -e '--space' ||
 	skip "$LITBLIT has no guide object (--space): it cannot read the add-on's world-space EXRs"
 
-T=$(mktemp -d) || exit 99
-T=$(cd "$T" && pwd -P)
-dpid=
-# shellcheck disable=SC2317  # run by the trap
-cleanup() {
-	if [ -n "$dpid" ]; then
-		kill "$dpid" 2>/dev/null
-		i=0
-		while kill -0 "$dpid" 2>/dev/null && [ $i -lt 50 ]; do sleep 0.1; i=$((i + 1)); done
-		kill -9 "$dpid" 2>/dev/null
-		wait "$dpid" 2>/dev/null
-	fi
-	rm -rf "$T"
-}
-trap cleanup EXIT
-trap 'exit 130' INT TERM HUP
-mkdir -p "$T/user/config" "$T/user/scripts" "$T/tmp"
-BLENDER_USER_CONFIG=$T/user/config BLENDER_USER_SCRIPTS=$T/user/scripts
-export BLENDER_USER_CONFIG BLENDER_USER_SCRIPTS
-# Blender's temp files (quit.blend, autosaves) and the add-on's caches;
-# no __pycache__ in the source tree
-TMPDIR=$T/tmp PYTHONDONTWRITEBYTECODE=1
-export TMPDIR PYTHONDONTWRITEBYTECODE
+blender_sandbox
 echo "# $(blender --version 2>/dev/null | head -1), litblit $("$LITBLIT" --version 2>&1 | head -1)"
 
 passed=0; failed=0

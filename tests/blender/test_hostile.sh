@@ -22,14 +22,8 @@ here=$(cd "$(dirname "$0")" && pwd)
 . "$here/blender_env.sh"
 command -v timeout >/dev/null 2>&1 || skip "timeout (coreutils) is missing"
 
-T=$(mktemp -d) || exit 99
-T=$(cd "$T" && pwd -P)
-trap 'rm -rf "$T"' EXIT
-trap 'exit 130' INT TERM HUP
-mkdir -p "$T/user/config" "$T/user/scripts" "$T/tmp" "$T/work"
-BLENDER_USER_CONFIG=$T/user/config BLENDER_USER_SCRIPTS=$T/user/scripts
-TMPDIR=$T/tmp PYTHONDONTWRITEBYTECODE=1
-export BLENDER_USER_CONFIG BLENDER_USER_SCRIPTS TMPDIR PYTHONDONTWRITEBYTECODE
+blender_sandbox
+mkdir -p "$T/work"
 echo "# $(blender --version 2>/dev/null | head -1)"
 if ! timeout -k 10 $((300 * SLOW)) blender -b -t 1 --factory-startup --python "$here/scene.py" -- \
 	--kind sphere --camera ortho --size 16 --frames 2 --samples 1 --out "$T/s.blend" \

@@ -37,26 +37,7 @@ here=$(cd "$(dirname "$0")" && pwd)
 : "${LITBLITD:=$(dirname "$LITBLIT")/litblitd}"
 TMO=$((300 * SLOW))	# a hang detector for one Blender run, not a deadline
 
-T=$(mktemp -d) || exit 99
-T=$(cd "$T" && pwd -P)
-dpid=
-# shellcheck disable=SC2317  # run by the trap
-cleanup() {
-	if [ -n "$dpid" ]; then
-		kill "$dpid" 2>/dev/null
-		i=0
-		while kill -0 "$dpid" 2>/dev/null && [ $i -lt 50 ]; do sleep 0.1; i=$((i + 1)); done
-		kill -9 "$dpid" 2>/dev/null
-		wait "$dpid" 2>/dev/null
-	fi
-	rm -rf "$T"
-}
-trap cleanup EXIT
-trap 'exit 130' INT TERM HUP
-mkdir -p "$T/user/config" "$T/user/scripts" "$T/tmp"
-BLENDER_USER_CONFIG=$T/user/config BLENDER_USER_SCRIPTS=$T/user/scripts
-TMPDIR=$T/tmp PYTHONDONTWRITEBYTECODE=1
-export BLENDER_USER_CONFIG BLENDER_USER_SCRIPTS TMPDIR PYTHONDONTWRITEBYTECODE
+blender_sandbox
 echo "# $(blender --version 2>/dev/null | head -1), litblit $("$LITBLIT" --version 2>&1 | head -1)"
 
 passed=0; failed=0
