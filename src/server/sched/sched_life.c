@@ -67,6 +67,12 @@ stop_workers(lbd_sched *s, int timeout_s)
 	dl.tv_sec += timeout_s > 0 ? timeout_s : 0;
 	pthread_mutex_lock(&s->mu);
 	s->stopping = 1;
+	/* what renders stops within a stage (the frames in flight, a
+	 * preparation, an export) instead of running to its end: a running
+	 * job stays running on disk, and the restart renders those frames */
+	for (int i = 0; i < s->njobs; i++)
+		if (s->jobs[i]->status == LBD_RUNNING)
+			atomic_store(&s->jobs[i]->stop, 1);
 	pthread_cond_broadcast(&s->work_cv);
 	while (s->alive > 0)
 		if (pthread_cond_timedwait(&s->idle_cv, &s->mu, &dl) == ETIMEDOUT)

@@ -249,7 +249,10 @@ do_prepare(lbd_sched *s, job *j)
 		lb_plan_free(d.plan);
 		lb_guide_free(d.map);
 		lb_image_free(d.ex);
-		if (j->status == LBD_RUNNING) {
+		/* stopped by the daemon's shutdown: still running on disk,
+		 * prepared again after the restart */
+		if (j->status == LBD_RUNNING &&
+		    !(s->stopping && err.code == LB_ECANCELED)) {
 			lb_field_name(&err);	/* a core error names its field */
 			lbd_job_finish_locked(s, j, LBD_FAILED, err.msg);
 			failed = 1;
@@ -383,7 +386,10 @@ do_frame(lbd_sched *s, job *j, int f)
 		j->fstate[f] = FR_TODO;
 		if (f < j->next_todo)
 			j->next_todo = f;
-		if (j->status == LBD_RUNNING && j->fail_pending == NULL) {
+		/* a frame stopped by the shutdown is rendered after the
+		 * restart: no failure */
+		if (j->status == LBD_RUNNING && j->fail_pending == NULL &&
+		    !(s->stopping && err.code == LB_ECANCELED)) {
 			lb_field_name(&err);	/* a core error names its field */
 			snprintf(msg, sizeof msg, "frame %d: %s", f, err.msg);
 			/* the frames still rendering finish (or fail and
