@@ -1448,8 +1448,8 @@ class Suite:
         st = d.wait_done(jid, 2, timeout=20)
         R.check(st["status"] == "running", "job running before SIGTERM",
                 "%s %r" % (st["status"], st["progress"]))
-        # 60 s (x LB_TEST_SLOW) is a hang detector: the daemon finishes the
-        # frames in flight, a fraction of a second here
+        # 60 s (x LB_TEST_SLOW) is a hang detector: the daemon stops the
+        # frames in flight within a stage and renders them after the restart
         rc, secs, killed = d.stop(60.0)
         R.check(rc == 0 and not killed,
                 "SIGTERM during a job: exit 0 (after %.2f s)" % secs,
