@@ -63,9 +63,9 @@ lb_edit_local(const lb_guide *g, float *n, const lb_local_op *ops, int nops)
 	renormalise(g, n);
 }
 
-int
-lb_edit_posterize(const lb_guide *g, float *n, int K, uint64_t seed,
-		  lb_error *err)
+static int
+posterize(const lb_guide *g, float *n, int K, uint64_t seed,
+	  const lb_cancel *stop, lb_error *err)
 {
 	size_t npx = (size_t)g->w * g->h;
 	int32_t *labels = malloc(sizeof(int32_t) * npx);
@@ -77,7 +77,7 @@ lb_edit_posterize(const lb_guide *g, float *n, int K, uint64_t seed,
 		free(cen);
 		return lb_error_nomem(err, "posterize");
 	}
-	used = lb_kmeans_normals(g, n, K, seed, labels, cen, err);
+	used = lb_kmeans_normals_until(g, n, K, seed, labels, cen, stop, err);
 	if (used > 0)
 		for (uint32_t j = 0; j < g->nfg; j++) {
 			uint32_t p = g->fg[j];
@@ -90,6 +90,13 @@ lb_edit_posterize(const lb_guide *g, float *n, int K, uint64_t seed,
 		return -1;
 	renormalise(g, n);
 	return 0;
+}
+
+int
+lb_edit_posterize(const lb_guide *g, float *n, int K, uint64_t seed,
+		  lb_error *err)
+{
+	return posterize(g, n, K, seed, NULL, err);
 }
 
 int
@@ -133,12 +140,21 @@ int
 lb_edits_apply(const lb_spec *spec, const lb_guide *g, float *n,
 	       int with_local, lb_error *err)
 {
+	return lb_edits_apply_until(spec, g, n, with_local, NULL, err);
+}
+
+int
+lb_edits_apply_until(const lb_spec *spec, const lb_guide *g, float *n,
+		     int with_local, const lb_cancel *stop, lb_error *err)
+{
 	if (with_local && spec->n_local > 0)
 		lb_edit_local(g, n, spec->local, spec->n_local);
 	if (spec->posterize > 0 &&
-	    lb_edit_posterize(g, n, spec->posterize, spec->seed, err) < 0)
+	    posterize(g, n, spec->posterize, spec->seed, stop, err) < 0)
 		return -1;
-	if (spec->smooth > 0.0 && lb_edit_smooth(g, n, spec->smooth, err) < 0)
+	if (spec->smooth > 0.0 &&
+	    (lb_cancel_check(stop, err) < 0 ||
+	     lb_edit_smooth(g, n, spec->smooth, err) < 0))
 		return -1;
 	return 0;
 }

@@ -3,6 +3,7 @@
 #ifndef LB_EDITS_H
 #define LB_EDITS_H
 
+#include "cancel.h"
 #include "guide.h"
 #include "spec.h"
 
@@ -26,5 +27,11 @@ int lb_edit_smooth(const lb_guide *g, float *n, double smooth, lb_error *err);
  * `with_local`. 0, or -1 with `err`. */
 int lb_edits_apply(const lb_spec *spec, const lb_guide *g, float *n,
 		   int with_local, lb_error *err);
+
+/* lb_edits_apply that `stop` ends between the edits and between the
+ * posterize k-means' iterations (-1 with an LB_ECANCELED err); NULL:
+ * never. */
+int lb_edits_apply_until(const lb_spec *spec, const lb_guide *g, float *n,
+			 int with_local, const lb_cancel *stop, lb_error *err);
 
 #endif

@@ -111,4 +111,10 @@ double lb_clustering_inertia(const lb_guide *g, const float *n, double wp,
 int lb_kmeans_normals(const lb_guide *g, const float *n, int K, uint64_t seed,
 		      int32_t *labels, float *centres, lb_error *err);
 
+/* lb_kmeans_normals that `stop` ends between its iterations (-1 with an
+ * LB_ECANCELED err); NULL: never. */
+int lb_kmeans_normals_until(const lb_guide *g, const float *n, int K,
+			    uint64_t seed, int32_t *labels, float *centres,
+			    const lb_cancel *stop, lb_error *err);
+
 #endif

@@ -60,6 +60,15 @@ int
 lb_kmeans_normals(const lb_guide *g, const float *nrm, int K, uint64_t seed,
 		  int32_t *labels, float *centres, lb_error *err)
 {
+	return lb_kmeans_normals_until(g, nrm, K, seed, labels, centres, NULL,
+				       err);
+}
+
+int
+lb_kmeans_normals_until(const lb_guide *g, const float *nrm, int K,
+			uint64_t seed, int32_t *labels, float *centres,
+			const lb_cancel *stop, lb_error *err)
+{
 	uint32_t N = g->nfg;
 	double *dmin = NULL, *sum = NULL;
 	uint32_t *cnt = NULL;
@@ -85,6 +94,13 @@ lb_kmeans_normals(const lb_guide *g, const float *nrm, int K, uint64_t seed,
 		labels[i] = -1;
 	for (int it = 0; it < 100; it++) {
 		uint32_t changed = 0;
+
+		if (lb_cancel_check(stop, err) < 0) {
+			free(dmin);
+			free(sum);
+			free(cnt);
+			return -1;
+		}
 
 		for (uint32_t j = 0; j < N; j++) {
 			uint32_t p = g->fg[j];

@@ -280,7 +280,8 @@ frame_work_free(frame_work *w)
 
 /* The frame's rotation and guidance: w->g0 and/or w->n. */
 static int
-frame_guidance(const lb_plan *p, int f, frame_work *w, lb_error *err)
+frame_guidance(const lb_plan *p, int f, frame_work *w, const lb_cancel *stop,
+	       lb_error *err)
 {
 	const lb_guide *g = w->g;
 	double theta, phi;
@@ -300,7 +301,8 @@ frame_guidance(const lb_plan *p, int f, frame_work *w, lb_error *err)
 		if (p->spec.posterize > 0 || p->spec.smooth > 0.0) {
 			w->edited = guidance_copy(g, g->n, NULL, err);
 			if (w->edited == NULL ||
-			    lb_edits_apply(&p->spec, g, w->edited, 0, err) < 0)
+			    lb_edits_apply_until(&p->spec, g, w->edited, 0, stop,
+						 err) < 0)
 				return -1;
 			w->g0 = w->edited;
 		} else {
@@ -312,7 +314,8 @@ frame_guidance(const lb_plan *p, int f, frame_work *w, lb_error *err)
 		w->n = guidance_copy(g, w->g0 != NULL ? w->g0 : g->n, w->R, err);
 		if (w->n == NULL)
 			return -1;
-		if (w->g0 == NULL && lb_edits_apply(&p->spec, g, w->n, 1, err) < 0)
+		if (w->g0 == NULL &&
+		    lb_edits_apply_until(&p->spec, g, w->n, 1, stop, err) < 0)
 			return -1;
 	}
 	return 0;
@@ -532,7 +535,7 @@ lb_plan_render_until(const lb_plan *p, int f, const lb_guide *map,
 				       "the normal map of frame %d has no foreground pixel", f);
 
 	t0 = lb_clock_mono();
-	if (frame_guidance(p, f, &w, err) < 0)
+	if (frame_guidance(p, f, &w, stop, err) < 0)
 		goto out;
 	out->times.guidance = lb_clock_mono() - t0;
 	if (lb_cancel_check(stop, err) < 0)

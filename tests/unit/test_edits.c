@@ -115,6 +115,37 @@ test_smooth(void **state)
 	lb_guide_free(g);
 }
 
+/* A stop (the job canceled, the daemon stopping) ends the edits between
+ * the posterize k-means' iterations and before the smoothing: -1 with
+ * LB_ECANCELED, and without a stop the same call succeeds. */
+static void
+test_edits_stop(void **state)
+{
+	(void)state;
+	lb_guide *g = tu_bumpy_guide(60, 60);
+	float *n = copy_n(g);
+	atomic_int flag = 1;
+	lb_cancel stop = { &flag, 0.0 };
+	lb_error err;
+	lb_spec s;
+
+	lb_spec_init(&s);
+	s.posterize = 64;
+	lb_error_clear(&err);
+	assert_int_equal(lb_edits_apply_until(&s, g, n, 1, &stop, &err), -1);
+	assert_int_equal(err.code, LB_ECANCELED);
+	s.posterize = 0;
+	s.smooth = 0.02;
+	lb_error_clear(&err);
+	assert_int_equal(lb_edits_apply_until(&s, g, n, 1, &stop, &err), -1);
+	assert_int_equal(err.code, LB_ECANCELED);
+	atomic_store(&flag, 0);
+	s.posterize = 64;
+	assert_int_equal(lb_edits_apply_until(&s, g, n, 1, &stop, NULL), 0);
+	free(n);
+	lb_guide_free(g);
+}
+
 /* posterize and smooth commute with rotation (what lets a rotation job
  * cluster once): edit(R n) == R edit(n) */
 static void
@@ -152,6 +183,7 @@ main(void)
 		cmocka_unit_test(test_posterize),
 		cmocka_unit_test(test_smooth),
 		cmocka_unit_test(test_edits_commute_with_rotation),
+		cmocka_unit_test(test_edits_stop),
 	};
 	return cmocka_run_group_tests(tests, NULL, NULL);
 }
