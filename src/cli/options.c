@@ -190,6 +190,33 @@ apply_param(lb_spec *spec, apply_state *st, const lb_param_def *d,
 	return LB_CLI_CONTINUE;
 }
 
+/* A path flag (-e, --exemplar-normals): the spec owns a copy. */
+static int
+set_path(char **dst, const char *arg)
+{
+	char *copy = strdup(arg);
+
+	if (copy == NULL) {
+		lb_cli_err("out of memory");
+		return LB_EXIT_FAIL;
+	}
+	free(*dst);
+	*dst = copy;
+	return LB_CLI_CONTINUE;
+}
+
+/* An EXR layer flag into its fixed buffer of cap bytes. */
+static int
+set_layer(char *dst, size_t cap, const char *flag, const char *arg)
+{
+	if (strlen(arg) >= cap) {
+		lb_cli_err("--%s: at most %zu bytes", flag, cap - 1);
+		return LB_EXIT_USAGE;
+	}
+	snprintf(dst, cap, "%s", arg);
+	return LB_CLI_CONTINUE;
+}
+
 static int
 apply_flag(lb_cli_render_args *a, apply_state *st, const flag_rec *r)
 {
@@ -203,13 +230,7 @@ apply_flag(lb_cli_render_args *a, apply_state *st, const flag_rec *r)
 				   r->arg);
 	switch (r->id) {
 	case 'e':
-		free(spec->exemplar);
-		spec->exemplar = strdup(r->arg);
-		if (spec->exemplar == NULL) {
-			lb_cli_err("out of memory");
-			return LB_EXIT_FAIL;
-		}
-		return LB_CLI_CONTINUE;
+		return set_path(&spec->exemplar, r->arg);
 	case 'n':
 		return apply_normal(spec, st, r->arg);
 	case 'o':
@@ -228,31 +249,15 @@ apply_flag(lb_cli_render_args *a, apply_state *st, const flag_rec *r)
 		spec->flip_y = 1;
 		return LB_CLI_CONTINUE;
 	case LB_OPT_EXR_LAYER:
-		if (strlen(r->arg) >= sizeof spec->layer) {
-			lb_cli_err("--exr-layer: at most %zu bytes",
-				   sizeof spec->layer - 1);
-			return LB_EXIT_USAGE;
-		}
-		snprintf(spec->layer, sizeof spec->layer, "%s", r->arg);
-		return LB_CLI_CONTINUE;
+		return set_layer(spec->layer, sizeof spec->layer, "exr-layer",
+				 r->arg);
 	case LB_OPT_CAMERA:
 		return lb_cli_apply_camera(spec, r->arg);
 	case LB_OPT_EX_NORMALS:
-		free(spec->exemplar_normals);
-		spec->exemplar_normals = strdup(r->arg);
-		if (spec->exemplar_normals == NULL) {
-			lb_cli_err("out of memory");
-			return LB_EXIT_FAIL;
-		}
-		return LB_CLI_CONTINUE;
+		return set_path(&spec->exemplar_normals, r->arg);
 	case LB_OPT_EX_EXR_LAYER:
-		if (strlen(r->arg) >= sizeof spec->ex_layer) {
-			lb_cli_err("--exemplar-exr-layer: at most %zu bytes",
-				   sizeof spec->ex_layer - 1);
-			return LB_EXIT_USAGE;
-		}
-		snprintf(spec->ex_layer, sizeof spec->ex_layer, "%s", r->arg);
-		return LB_CLI_CONTINUE;
+		return set_layer(spec->ex_layer, sizeof spec->ex_layer,
+				 "exemplar-exr-layer", r->arg);
 	case LB_OPT_EX_CAMERA:
 		return lb_cli_apply_exemplar_camera(spec, r->arg);
 	case LB_OPT_POSITION:

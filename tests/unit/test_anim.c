@@ -19,8 +19,7 @@ static int
 setup_dir(void **state)
 {
 	(void)state;
-	snprintf(tmpdir, sizeof tmpdir, "/tmp/lb-test-anim.XXXXXX");
-	return mkdtemp(tmpdir) == NULL ? -1 : 0;
+	return tu_tmpdir_new(tmpdir, sizeof tmpdir, "anim");
 }
 
 static int

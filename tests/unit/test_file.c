@@ -17,8 +17,7 @@ static int
 setup_dir(void **state)
 {
 	(void)state;
-	snprintf(tmpdir, sizeof tmpdir, "/tmp/lb-test-file.XXXXXX");
-	return mkdtemp(tmpdir) == NULL ? -1 : 0;
+	return tu_tmpdir_new(tmpdir, sizeof tmpdir, "file");
 }
 
 static int
