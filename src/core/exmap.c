@@ -31,7 +31,6 @@ lb_exmap_free(lb_exmap *m)
 	free(m->place);
 	free(m->from);
 	free(m->cell_start);
-	free(m->cell_px);
 	free(m->cell_xy);
 	free(m->shown);
 	free(m->cell_of);
@@ -203,9 +202,8 @@ lb_exmap_new(const lb_guide *exn, const lb_image *exemplar, lb_error *err)
 		goto fail;
 	}
 	m->npainted = painted_mask(exn, exemplar, m->mask);
-	m->cell_px = malloc(sizeof(uint32_t) * (m->npainted ? m->npainted : 1));
 	m->cell_xy = malloc(sizeof(uint16_t) * 2 * (m->npainted ? m->npainted : 1));
-	if (m->cell_px == NULL || m->cell_xy == NULL) {
+	if (m->cell_xy == NULL) {
 		lb_error_nomem(err, "exemplar normal grid");
 		goto fail;
 	}
@@ -253,7 +251,6 @@ lb_exmap_new(const lb_guide *exn, const lb_image *exemplar, lb_error *err)
 
 			uint32_t k = m->cell_start[c] + (uint32_t)best[c]++;
 
-			m->cell_px[k] = (uint32_t)i;
 			m->cell_xy[k * 2] = (uint16_t)(i % (size_t)m->w);
 			m->cell_xy[k * 2 + 1] = (uint16_t)(i / (size_t)m->w);
 		}
@@ -270,9 +267,31 @@ fail:
 }
 
 /* The pixel of cell c nearest (hx, hy) (pixel centres at +.5 removed)
- * if nearer than *bd (then *bd and *q updated), from hy's row outward
- * (the cell's pixels are in raster order), at most LB_EXMAP_NEAR_MAX
- * looked at; ties to the lowest index. */
+ * if nearer than *bd (then *bd and *q updated), ties to the lowest
+ * index: a cell of up to NEAR_LINEAR pixels is scanned whole, a bigger
+ * one from hy's row outward (the cell's pixels are in raster order), at
+ * most LB_EXMAP_NEAR_MAX looked at. Most cells hold a few pixels, and
+ * the scan of those is what a frame's cluster places cost. */
+#define NEAR_LINEAR 16
+
+static inline void
+near_pixel(const lb_exmap *m, uint32_t j, float hx, float hy, float *bd,
+	   uint32_t *q)
+{
+	const uint16_t *xy = m->cell_xy + (size_t)j * 2;
+	float dx = (float)xy[0] - hx, dy = (float)xy[1] - hy;
+	float d = dx * dx + dy * dy;
+
+	if (d <= *bd) {
+		uint32_t i = (uint32_t)xy[1] * (uint32_t)m->w + xy[0];
+
+		if (d < *bd || i < *q) {
+			*bd = d;
+			*q = i;
+		}
+	}
+}
+
 static void
 nearest_in_cell(const lb_exmap *m, uint32_t c, float hx, float hy, float *bd,
 		uint32_t *q)
@@ -281,6 +300,11 @@ nearest_in_cell(const lb_exmap *m, uint32_t c, float hx, float hy, float *bd,
 	uint32_t a = m->cell_start[c], b = m->cell_start[c + 1], lo = a, hi = b;
 	int scanned = 0;
 
+	if (b - a <= NEAR_LINEAR) {
+		for (uint32_t j = a; j < b; j++)
+			near_pixel(m, j, hx, hy, bd, q);
+		return;
+	}
 	while (lo < hi) {
 		uint32_t mid = lo + (hi - lo) / 2;
 
@@ -289,46 +313,45 @@ nearest_in_cell(const lb_exmap *m, uint32_t c, float hx, float hy, float *bd,
 		else
 			hi = mid;
 	}
-	for (int dir = 0; dir < 2; dir++)
-		for (uint32_t j = dir ? lo : lo - 1;
-		     dir ? j < b : j + 1 > a && j >= a;
-		     j = dir ? j + 1 : j - 1) {
-			float dx = (float)xy[j * 2] - hx;
-			float dy = (float)xy[j * 2 + 1] - hy;
-			float d = dx * dx + dy * dy;
+	for (uint32_t j = lo; j > a; j--) {	/* rows above hy's first */
+		float dy = (float)xy[(j - 1) * 2 + 1] - hy;
 
-			if (dy * dy > *bd || scanned++ >= LB_EXMAP_NEAR_MAX)
-				break;
-			if (d < *bd || (d == *bd && m->cell_px[j] < *q)) {
-				*bd = d;
-				*q = m->cell_px[j];
-			}
-		}
+		if (dy * dy > *bd || scanned++ >= LB_EXMAP_NEAR_MAX)
+			break;
+		near_pixel(m, j - 1, hx, hy, bd, q);
+	}
+	for (uint32_t j = lo; j < b; j++) {
+		float dy = (float)xy[j * 2 + 1] - hy;
+
+		if (dy * dy > *bd || scanned++ >= LB_EXMAP_NEAR_MAX)
+			break;
+		near_pixel(m, j, hx, hy, bd, q);
+	}
 }
 
-void
-lb_exmap_place_near(const lb_exmap *m, const float *n, float hx, float hy,
-		    float *u, float *v)
+/* place(n) near (hx, hy) for normal n in cell c (ix, iy) at lit-sphere
+ * coordinates (gu, gv): see exmap.h. */
+static void
+place_near_cell(const lb_exmap *m, uint32_t c, float gu, float gv, int ix,
+		int iy, float hx, float hy, float *u, float *v)
 {
-	float gu, gv, bd = INFINITY;
-	int ix, iy, G = m->G;
-	uint32_t c, q;
+	float bd = INFINITY;
+	int G = m->G;
+	uint32_t q = 0;
 
-	lb_litsphere_uv(n, G, G, &gu, &gv);
-	ix = lb_pixel_index(gu, G);
-	iy = lb_pixel_index(gv, G);
-	c = (uint32_t)iy * (uint32_t)G + (uint32_t)ix;
 	hx -= 0.5f;
 	hy -= 0.5f;
-	q = m->place[c];
 	if (m->cell_start[c + 1] > m->cell_start[c]) {
 		nearest_in_cell(m, c, hx, hy, &bd, &q);
+		if (bd == INFINITY)	/* (hx, hy) not finite */
+			q = m->place[c];
 	} else {
 		/* a normal the painting does not show: the nearest place of
 		 * the normals of the nearest ring of cells around it (up to
 		 * LB_EXMAP_NEAR_CELLS) that has any, so that a part keeps its
 		 * own painting where the grid is sparse; none: the nearest
 		 * filled cell's */
+		q = m->place[c];
 		for (int r = 1; r <= LB_EXMAP_NEAR_CELLS && bd == INFINITY; r++)
 			for (int dy = -r; dy <= r; dy++)
 				for (int dx = -r; dx <= r; dx++) {
@@ -343,6 +366,53 @@ lb_exmap_place_near(const lb_exmap *m, const float *n, float hx, float hy,
 			nearest_in_cell(m, m->from[c], hx, hy, &bd, &q);
 	}
 	lb_exmap_subcell(m, q, gu, gv, ix, iy, u, v);
+}
+
+void
+lb_exmap_place_near(const lb_exmap *m, const float *n, float hx, float hy,
+		    float *u, float *v)
+{
+	float gu, gv;
+	int ix, iy;
+
+	lb_litsphere_uv(n, m->G, m->G, &gu, &gv);
+	ix = lb_pixel_index(gu, m->G);
+	iy = lb_pixel_index(gv, m->G);
+	place_near_cell(m, (uint32_t)iy * (uint32_t)m->G + (uint32_t)ix, gu, gv,
+			ix, iy, hx, hy, u, v);
+}
+
+/* The lookups of a batch, in blocks of NEAR_BLOCK: the block's cells
+ * first, their starts and then their first pixels fetched ahead, so
+ * that the block's memory reads overlap instead of waiting one by one
+ * (the grid and its pixel lists are far bigger than the caches). */
+#define NEAR_BLOCK 32
+
+void
+lb_exmap_place_near_n(const lb_exmap *m, size_t count, const float *n,
+		      const float *h, float *uv)
+{
+	float gu[NEAR_BLOCK], gv[NEAR_BLOCK];
+	int ix[NEAR_BLOCK], iy[NEAR_BLOCK];
+	uint32_t c[NEAR_BLOCK];
+
+	for (size_t b = 0; b < count; b += NEAR_BLOCK) {
+		size_t nb = count - b < NEAR_BLOCK ? count - b : NEAR_BLOCK;
+
+		for (size_t k = 0; k < nb; k++) {
+			lb_litsphere_uv(n + (b + k) * 3, m->G, m->G, gu + k, gv + k);
+			ix[k] = lb_pixel_index(gu[k], m->G);
+			iy[k] = lb_pixel_index(gv[k], m->G);
+			c[k] = (uint32_t)iy[k] * (uint32_t)m->G + (uint32_t)ix[k];
+			__builtin_prefetch(m->cell_start + c[k]);
+		}
+		for (size_t k = 0; k < nb; k++)
+			__builtin_prefetch(m->cell_xy + (size_t)m->cell_start[c[k]] * 2);
+		for (size_t k = 0; k < nb; k++)
+			place_near_cell(m, c[k], gu[k], gv[k], ix[k], iy[k],
+					h[(b + k) * 2], h[(b + k) * 2 + 1],
+					uv + (b + k) * 2, uv + (b + k) * 2 + 1);
+	}
 }
 
 double
@@ -365,9 +435,14 @@ static int
 push_pull(const float *sum, int G, float *out, lb_error *err)
 {
 	int nlev = 1, sides[32];
-	float *lev[32] = { 0 };
+	float *lev[32] = { 0 }, *tf = malloc(sizeof(float) * (size_t)G);
+	int *t0 = malloc(sizeof(int) * 2 * (size_t)G), *t1 = t0 + G;
 	int rc = -1;
 
+	if (tf == NULL || t0 == NULL) {
+		lb_error_nomem(err, "push-pull");
+		goto out;
+	}
 	sides[0] = G;
 	while (sides[nlev - 1] > 1 && nlev < 32) {
 		sides[nlev] = (sides[nlev - 1] + 1) / 2;
@@ -393,30 +468,54 @@ push_pull(const float *sum, int G, float *out, lb_error *err)
 			for (int X = 0; X < s; X++) {
 				float *b = lev[l] + ((size_t)Y * s + X) * 4;
 
-				for (int j = 0; j < 4; j++) {
-					int y = 2 * Y - 1 + j;
+				/* the taps inside the finer level */
+				int j0 = Y == 0 ? 1 : 0, i0 = X == 0 ? 1 : 0;
+				int j1 = 2 * Y + 2 < f ? 4 : f - 2 * Y + 1;
+				int i1 = 2 * X + 2 < f ? 4 : f - 2 * X + 1;
 
-					if (y < 0 || y >= f)
-						continue;
-					for (int i = 0; i < 4; i++) {
-						int x = 2 * X - 1 + i;
-						const float *a;
+				for (int j = j0; j < j1; j++) {
+					const float *a = lev[l - 1] +
+						((size_t)(2 * Y - 1 + j) * f + (size_t)(2 * X - 1 + i0)) * 4;
+
+					for (int i = i0; i < i1; i++, a += 4) {
 						float k = k4[i] * k4[j];
 
-						if (x < 0 || x >= f)
-							continue;
-						a = lev[l - 1] + ((size_t)y * f + x) * 4;
 						for (int c = 0; c < 4; c++)
 							b[c] += k * a[c];
 					}
 				}
 			}
 	}
-	/* push: every level's sums become colours, coarsest first */
+	/* push: every level's sums become colours, coarsest first; the
+	 * coarser level read bilinear at each cell's centre, the columns'
+	 * and rows' taps the same along a row and a column */
 	for (int l = nlev - 1; l >= 0; l--) {
 		int s = sides[l];
 
-		for (int y = 0; y < s; y++)
+		for (int x = 0; x < s && l + 1 < nlev; x++) {
+			int cs = sides[l + 1];
+			float cx = ((float)x + 0.5f) * 0.5f - 0.5f;
+			int x0 = (int)floorf(cx);
+
+			tf[x] = cx - (float)x0;
+			t1[x] = x0 + 1 >= cs ? cs - 1 : x0 + 1;
+			t0[x] = x0 < 0 ? 0 : x0;
+		}
+		for (int y = 0; y < s; y++) {
+			const float *L0 = NULL, *L1 = NULL;
+			float fy = 0.0f;
+
+			if (l + 1 < nlev) {
+				int cs = sides[l + 1];
+				float cy = ((float)y + 0.5f) * 0.5f - 0.5f;
+				int y0 = (int)floorf(cy), y1 = y0 + 1;
+
+				fy = cy - (float)y0;
+				y0 = y0 < 0 ? 0 : y0;
+				y1 = y1 >= cs ? cs - 1 : y1;
+				L0 = lev[l + 1] + (size_t)y0 * cs * 4;
+				L1 = lev[l + 1] + (size_t)y1 * cs * 4;
+			}
 			for (int x = 0; x < s; x++) {
 				float *a = lev[l] + ((size_t)y * s + x) * 4;
 				float wgt = a[3], own[3] = { 0, 0, 0 }, up[3] = { 0, 0, 0 };
@@ -425,24 +524,13 @@ push_pull(const float *sum, int G, float *out, lb_error *err)
 				if (wgt > 0.0f)
 					for (int c = 0; c < 3; c++)
 						own[c] = a[c] / wgt;
-				if (l + 1 < nlev) {
-					int cs = sides[l + 1];
-					float cx = ((float)x + 0.5f) * 0.5f - 0.5f;
-					float cy = ((float)y + 0.5f) * 0.5f - 0.5f;
-					int x0 = (int)floorf(cx), y0 = (int)floorf(cy);
-					float fx = cx - (float)x0, fy = cy - (float)y0;
-					int x1 = x0 + 1, y1 = y0 + 1;
+				if (L0 != NULL) {
+					float fx = tf[x];
+					size_t i0 = (size_t)t0[x] * 4, i1 = (size_t)t1[x] * 4;
 
-					x0 = x0 < 0 ? 0 : x0;
-					y0 = y0 < 0 ? 0 : y0;
-					x1 = x1 >= cs ? cs - 1 : x1;
-					y1 = y1 >= cs ? cs - 1 : y1;
 					for (int c = 0; c < 3; c++) {
-						const float *L = lev[l + 1];
-						float t = L[((size_t)y0 * cs + x0) * 4 + c] * (1 - fx) +
-							  L[((size_t)y0 * cs + x1) * 4 + c] * fx;
-						float b = L[((size_t)y1 * cs + x0) * 4 + c] * (1 - fx) +
-							  L[((size_t)y1 * cs + x1) * 4 + c] * fx;
+						float t = L0[i0 + c] * (1 - fx) + L0[i1 + c] * fx;
+						float b = L1[i0 + c] * (1 - fx) + L1[i1 + c] * fx;
 
 						up[c] = t * (1 - fy) + b * fy;
 					}
@@ -454,6 +542,7 @@ push_pull(const float *sum, int G, float *out, lb_error *err)
 					a[c] = k * own[c] + (1.0f - k) * up[c];
 				/* a[3] keeps the weight for nothing more */
 			}
+		}
 	}
 	for (size_t i = 0; i < (size_t)G * G; i++)
 		for (int c = 0; c < 3; c++)
@@ -462,7 +551,30 @@ push_pull(const float *sum, int G, float *out, lb_error *err)
 out:
 	for (int l = 0; l < nlev; l++)
 		free(lev[l]);
+	free(tf);
+	free(t0);
 	return rc;
+}
+
+/* A bilinear tap on the grid: the two cells and the weight of the
+ * second. */
+typedef struct exmap_tap {
+	int i0, i1;
+	float f;
+} exmap_tap;
+
+/* The tap of lit-sphere coordinate n (x: -1 left .. 1 right; y, `row`:
+ * 1 top .. -1 bottom) on a G-cell side. */
+static inline void
+grid_tap(float n, int row, int G, exmap_tap *t)
+{
+	float g = row ? (1.0f - n) * 0.5f * (float)G - 0.5f
+		      : (n + 1.0f) * 0.5f * (float)G - 0.5f;
+	int i0 = (int)floorf(g), i1 = i0 + 1;
+
+	t->f = g - (float)i0;
+	t->i0 = i0 < 0 ? 0 : i0 >= G ? G - 1 : i0;
+	t->i1 = i1 < 0 ? 0 : i1 >= G ? G - 1 : i1;
 }
 
 lb_image *
@@ -473,6 +585,7 @@ lb_exmap_sphere(const lb_exmap *m, const lb_image *img, double sigma,
 	size_t npx = (size_t)m->w * m->h, ncell = (size_t)G * G;
 	float *sum = calloc(ncell * 4, sizeof(float)), *grid;
 	lb_image *gimg = lb_image_new(G, G, 3, err), *out = NULL;
+	exmap_tap *tap = NULL;
 
 	if (gimg == NULL)
 		goto out;
@@ -509,48 +622,50 @@ lb_exmap_sphere(const lb_exmap *m, const lb_image *img, double sigma,
 		goto out;
 	if ((out = lb_image_new(m->w, m->h, 3, err)) == NULL)
 		goto out;
+	/* inside the disc a pixel's taps are its column's and its row's */
+	if ((tap = malloc(sizeof(*tap) * (size_t)(m->w + m->h))) == NULL) {
+		lb_error_nomem(err, "virtual lit sphere");
+		lb_image_free(out);
+		out = NULL;
+		goto out;
+	}
+	for (int x = 0; x < m->w; x++)
+		grid_tap(((float)x + 0.5f) / (float)m->w * 2.0f - 1.0f, 0, G, tap + x);
+	for (int y = 0; y < m->h; y++)
+		grid_tap(1.0f - ((float)y + 0.5f) / (float)m->h * 2.0f, 1, G,
+			 tap + m->w + y);
 	for (int y = 0; y < m->h; y++) {
-		float ny0 = 1.0f - ((float)y + 0.5f) / (float)m->h * 2.0f;
+		const exmap_tap *ty = tap + m->w + y;
+		float ny = 1.0f - ((float)y + 0.5f) / (float)m->h * 2.0f;
 		float *o = out->px + (size_t)y * m->w * 3;
 
 		for (int x = 0; x < m->w; x++, o += 3) {
 			float nx = ((float)x + 0.5f) / (float)m->w * 2.0f - 1.0f;
-			float ny = ny0, r2 = nx * nx + ny * ny, gx, gy, fx, fy;
-			int x0, y0, x1, y1;
+			exmap_tap cx = tap[x], cy = *ty;
 			const float *g00, *g01, *g10, *g11;
 
-			if (r2 > 1.0f) {
-				float sc = 1.0f / sqrtf(r2);
+			if (nx * nx + ny * ny > 1.0f) {
+				/* off the disc: the rim's */
+				float sc = 1.0f / sqrtf(nx * nx + ny * ny);
 
-				nx *= sc;
-				ny *= sc;
+				grid_tap(nx * sc, 0, G, &cx);
+				grid_tap(ny * sc, 1, G, &cy);
 			}
-			gx = (nx + 1.0f) * 0.5f * (float)G - 0.5f;
-			gy = (1.0f - ny) * 0.5f * (float)G - 0.5f;
-			x0 = (int)floorf(gx);
-			y0 = (int)floorf(gy);
-			fx = gx - (float)x0;
-			fy = gy - (float)y0;
-			x1 = x0 + 1;
-			y1 = y0 + 1;
-			x0 = x0 < 0 ? 0 : x0 >= G ? G - 1 : x0;
-			y0 = y0 < 0 ? 0 : y0 >= G ? G - 1 : y0;
-			x1 = x1 < 0 ? 0 : x1 >= G ? G - 1 : x1;
-			y1 = y1 < 0 ? 0 : y1 >= G ? G - 1 : y1;
-			g00 = grid + ((size_t)y0 * G + x0) * 3;
-			g01 = grid + ((size_t)y0 * G + x1) * 3;
-			g10 = grid + ((size_t)y1 * G + x0) * 3;
-			g11 = grid + ((size_t)y1 * G + x1) * 3;
+			g00 = grid + ((size_t)cy.i0 * G + cx.i0) * 3;
+			g01 = grid + ((size_t)cy.i0 * G + cx.i1) * 3;
+			g10 = grid + ((size_t)cy.i1 * G + cx.i0) * 3;
+			g11 = grid + ((size_t)cy.i1 * G + cx.i1) * 3;
 			for (int c = 0; c < 3; c++) {
-				float t = g00[c] + (g01[c] - g00[c]) * fx;
-				float bo = g10[c] + (g11[c] - g10[c]) * fx;
+				float t = g00[c] + (g01[c] - g00[c]) * cx.f;
+				float bo = g10[c] + (g11[c] - g10[c]) * cx.f;
 
-				o[c] = t + (bo - t) * fy;
+				o[c] = t + (bo - t) * cy.f;
 			}
 		}
 	}
 out:
 	free(sum);
+	free(tap);
 	lb_image_free(gimg);
 	return out;
 }

@@ -36,10 +36,9 @@ typedef struct lb_exmap {
 	uint32_t *from;		/* G * G: the filled cell each cell's place
 				 * comes from (itself when filled) */
 	uint32_t *cell_start;	/* G * G + 1: cell c's painted pixels are
-				 * cell_px[cell_start[c] .. cell_start[c + 1]) */
-	uint32_t *cell_px;	/* npainted: raster indices, in raster order
-				 * within a cell */
-	uint16_t *cell_xy;	/* npainted x 2: their columns and rows */
+				 * cell_xy[cell_start[c] .. cell_start[c + 1]) */
+	uint16_t *cell_xy;	/* npainted x 2: their columns and rows, in
+				 * raster order within a cell */
 	uint8_t *shown;		/* G * G: 1 when a painted pixel's normal is
 				 * in the cell or one of its 8 neighbours */
 	uint32_t *nearest;	/* w * h: the nearest painted pixel (itself on
@@ -122,6 +121,12 @@ lb_exmap_place(const lb_exmap *m, const float *n, float *u, float *v)
 #define LB_EXMAP_NEAR_CELLS 2
 void lb_exmap_place_near(const lb_exmap *m, const float *n, float hx,
 			 float hy, float *u, float *v);
+
+/* place(n) near h for `count` normals n (3 floats each) and points h (2
+ * each) into uv (2 each): lb_exmap_place_near's answers, faster than one
+ * call each for many normals at once. */
+void lb_exmap_place_near_n(const lb_exmap *m, size_t count, const float *n,
+			   const float *h, float *uv);
 
 /* 1 when the painting shows normal n (its cell or a neighbour holds a
  * painted pixel). */

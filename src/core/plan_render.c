@@ -326,14 +326,16 @@ frame_guidance(const lb_plan *p, int f, frame_work *w, const lb_cancel *stop,
  * takes the mean of place(n) near each member's own position (the
  * painting laid over the frame) over up to PLACE_SAMPLES members, evenly
  * spaced in raster order among every step-th foreground pixel, the step
- * such that a cluster has about twice PLACE_SAMPLES of them (32 samples
- * flickered more than the sphere path on the golem, 19.96 against 19.08;
- * 64 18.77, 128 17.86; each is a place(n) near: the frame's cost), so
+ * such that a cluster has about twice PLACE_SAMPLES of them (golem
+ * flicker, tests/bench/propagate.py: 32 samples 20.05, more than the
+ * sphere path's 19.08; 48 18.79; 64 18.65; each is a place(n) near, the
+ * frame's cost: 48 is +13 % on a 1024^2 multilayer frame, 64 +20 %), so
  * that a painted frame read back onto its own map finds every patch at
  * its own place, and one painted on
  * several parts with the same normals (two arms) keeps each part's
  * strokes. w->pl: 2 floats per cluster. */
-#define PLACE_SAMPLES 64
+#define PLACE_SAMPLES 48
+#define PLACE_AHEAD 8
 
 static int
 exemplar_places(const lb_plan *p, frame_work *w, const lb_clustering *use,
@@ -349,13 +351,24 @@ exemplar_places(const lb_plan *p, frame_work *w, const lb_clustering *use,
 	const uint32_t gw = (uint32_t)g->w;
 	uint32_t row = 0, rowstart = 0;
 	uint32_t step = g->nfg / ((uint32_t)use->k * 2u * PLACE_SAMPLES);
+	/* the samples: normal, point (then place) and cluster, looked up as
+	 * one batch */
+	size_t cap, ns = 0;
+	float *sn, *sh, *suv;
+	int *sc;
+	int rc = -1;
 
 	step = step > 0 ? step : 1;
+	cap = g->nfg / step + 1;
 	w->pl = calloc((size_t)use->k * 2, sizeof(float));
-	if (left == NULL || w->pl == NULL) {
-		free(left);
-		return lb_error_nomem(err, "cluster places");
+	sn = malloc(sizeof(float) * 7 * cap);
+	sc = malloc(sizeof(int) * cap);
+	if (left == NULL || w->pl == NULL || sn == NULL || sc == NULL) {
+		lb_error_nomem(err, "cluster places");
+		goto out;
 	}
+	sh = sn + 3 * cap;
+	suv = sh + 2 * cap;
 	for (int c = 0; c < use->k; c++) {
 		stride[c] = (use->count[c] / step + PLACE_SAMPLES - 1) / PLACE_SAMPLES;
 		stride[c] = stride[c] ? stride[c] : 1;
@@ -365,8 +378,14 @@ exemplar_places(const lb_plan *p, frame_work *w, const lb_clustering *use,
 	for (uint32_t j = 0; j < g->nfg; j += step) {
 		uint32_t i = g->fg[j];
 		int c = use->labels[i];
-		float r[3], u, v;
+		float *r = sn + ns * 3;
 
+		if (j + PLACE_AHEAD * step < g->nfg) {	/* far apart: ask early */
+			uint32_t ia = g->fg[j + PLACE_AHEAD * step];
+
+			__builtin_prefetch(use->labels + ia);
+			__builtin_prefetch((w->g0 != NULL ? w->g0 : w->n) + (size_t)ia * 3);
+		}
 		if (--left[c] != 0)
 			continue;
 		left[c] = stride[c];
@@ -381,13 +400,17 @@ exemplar_places(const lb_plan *p, frame_work *w, const lb_clustering *use,
 				r[k] = (float)(R[k * 3] * m[0] + R[k * 3 + 1] * m[1] +
 					       R[k * 3 + 2] * m[2]);
 		} else {
-			memcpy(r, w->n + (size_t)i * 3, sizeof r);
+			memcpy(r, w->n + (size_t)i * 3, sizeof(float) * 3);
 		}
-		lb_exmap_place_near(p->exmap, r, ((float)(i - rowstart) + 0.5f) * sx,
-				    ((float)row + 0.5f) * sy, &u, &v);
-		w->pl[c * 2] += u;
-		w->pl[c * 2 + 1] += v;
-		taken[c]++;
+		sh[ns * 2] = ((float)(i - rowstart) + 0.5f) * sx;
+		sh[ns * 2 + 1] = ((float)row + 0.5f) * sy;
+		sc[ns++] = c;
+	}
+	lb_exmap_place_near_n(p->exmap, ns, sn, sh, suv);
+	for (size_t k = 0; k < ns; k++) {
+		w->pl[sc[k] * 2] += suv[k * 2];
+		w->pl[sc[k] * 2 + 1] += suv[k * 2 + 1];
+		taken[sc[k]]++;
 	}
 	for (int c = 0; c < use->k; c++) {
 		const float *m = use->nc + c * 3;
@@ -408,8 +431,12 @@ exemplar_places(const lb_plan *p, frame_work *w, const lb_clustering *use,
 				    use->qc[c * 2 + 1] * sy, w->pl + c * 2,
 				    w->pl + c * 2 + 1);
 	}
+	rc = 0;
+out:
 	free(left);
-	return 0;
+	free(sn);
+	free(sc);
+	return rc;
 }
 
 /* Multilayer: the frame's clustering (the plan's, or its own) and each
