@@ -13,7 +13,8 @@
 // normal map's conventions (exemplar_guide) are the exemplar_guide.*
 // entries of "choices" in the same way, beside that map: y and z shown,
 // the others, its EXR layer and its camera (world space) under "More";
-// sent only with the map.
+// sent only with the map. Both cameras can be loaded from a .json file
+// ("Load .json…", loadCamera): the matrix, or a job file's.
 
 const $ = (id) => document.getElementById(id);
 
@@ -52,6 +53,54 @@ const PERSPECTIVE = 'perspective';
 // these are shown at once, the others under "More".
 const EX_GUIDE = 'exemplar_guide.';
 const EX_SHOWN = ['exemplar_guide.y', 'exemplar_guide.z'];
+
+// A camera-to-world matrix: 4 rows of 4 finite numbers (the daemon checks
+// the rest).
+function isMatrix(m) {
+  return Array.isArray(m) && m.length === 4 && m.every((r) => Array.isArray(r) && r.length === 4
+    && r.every((x) => typeof x === 'number' && Number.isFinite(x)));
+}
+
+// The camera a .json file `name` (its text) holds for the field `key`
+// ("guide.camera" or "exemplar_guide.camera"): the matrix itself (as
+// [list(r) for r in cam.matrix_world] prints it), a list of them for the
+// guide (one per normal map), an object with it under "camera" (a guide
+// object), or a job file (the Blender add-on's job.json): for the
+// exemplar its exemplar_guide.camera, else its guide.camera when that is
+// one matrix; for the guide its guide.camera. Throws the message, which
+// names the field and the file.
+function cameraFromFile(text, name, key) {
+  const ex = key === 'exemplar_guide.camera';
+  const bad = (what, msg) => { throw new Error(`${key}: ${what} ${msg}`); };
+  let doc;
+  try {
+    doc = JSON.parse(text);
+  } catch (e) {
+    bad(name, `is not JSON (${e.message})`);
+  }
+  const obj = (o) => (o && typeof o === 'object' && !Array.isArray(o) ? o : {});
+  const found = Array.isArray(doc) ? [[doc, name]]
+    : [ex && [obj(obj(doc).exemplar_guide).camera, `${name}'s exemplar_guide.camera`],
+      [obj(obj(doc).guide).camera, `${name}'s guide.camera`], [obj(doc).camera, `${name}'s camera`]]
+      .filter((c) => c && c[0] !== undefined);
+  if (!found.length) {
+    bad(name, 'holds no 4×4 camera-to-world matrix: expected 4 rows of 4 numbers, {"camera": …}, or a job file with '
+      + (ex ? 'exemplar_guide.camera or guide.camera' : 'guide.camera'));
+  }
+  const [m, what] = found[0];
+  if (isMatrix(m)) return m;
+  const list = Array.isArray(m) && m.length > 0 && m.every(isMatrix);
+  if (list && !ex) return m;
+  if (list && m.length === 1) return m[0];
+  if (list) bad(what, `holds ${m.length} matrices (one per normal map); the exemplar's camera is one: the painted frame's`);
+  bad(what, `holds no 4×4 camera-to-world matrix: expected 4 rows of 4 numbers${ex ? '' : ', or a list of them'}`);
+}
+
+// A camera as the textarea shows it: a row per line.
+function cameraText(m) {
+  const mat = (a, pad) => '[' + a.map((r) => '[' + r.map((x) => JSON.stringify(x)).join(', ') + ']').join(',\n' + pad + ' ') + ']';
+  return isMatrix(m) ? mat(m, '') : '[\n' + m.map((a) => ' ' + mat(a, ' ')).join(',\n') + '\n]';
+}
 
 // A choice of /api/v1/info that a select can offer.
 function usable(c) {
@@ -112,6 +161,23 @@ function fmt(v) {
   return String(v);
 }
 
+// Show `message` under the form control `el` (in a .field), as app.js
+// showError does for a field: the field marked, the control invalid and
+// described by the message; dropFieldError removes it.
+export function markFieldError(el, message) {
+  const f = el.closest('.field');
+  if (!f || !el.id) return;
+  el.setAttribute('aria-invalid', 'true');
+  f.classList.add('has-error');
+  const p = document.createElement('p');
+  p.className = 'field-error';
+  p.id = 'error-' + el.id;
+  p.dataset.for = el.id;
+  p.textContent = message;
+  f.insertBefore(p, f.querySelector(':scope > .hint'));
+  el.setAttribute('aria-describedby', `${p.id} ${el.getAttribute('aria-describedby') || ''}`.trim());
+}
+
 // Remove a message shown under a control (app.js showError) and its
 // aria-describedby reference.
 export function dropFieldError(p) {
@@ -130,6 +196,9 @@ export class JobForm {
     this.info = info;
     this.onChange = onChange;
     this.defs = info.defaults || {};
+    // a camera .json file without a camera (loadCamera): its message by
+    // the field's key, until the field is typed in or loaded again
+    this.cameraErrors = {};
     this.numeric = Array.from(document.querySelectorAll('input[type="number"][data-key]'));
     this.setupNumbers();
     const choices = info.choices || {};
@@ -140,7 +209,10 @@ export class JobForm {
     this.setupSelect('interpolation', choices, 'spline');
     this.otherSelects = this.setupOtherChoices(choices);
     const form = $('job-form');
-    form.addEventListener('input', (ev) => this.edited(ev.target));
+    form.addEventListener('input', (ev) => {
+      if (ev.target.dataset && ev.target.dataset.key) delete this.cameraErrors[ev.target.dataset.key];
+      this.edited(ev.target);
+    });
     form.addEventListener('change', (ev) => this.edited(ev.target));
     $('name').addEventListener('input', () => this.edited($('name')));
     this.refresh();
@@ -198,7 +270,7 @@ export class JobForm {
       selects.push(sel);
     }
     $('conventions').hidden = selects.length === 0;
-    $('camera-file').addEventListener('change', (ev) => this.loadCamera(ev.target));
+    $('camera-file').addEventListener('change', (ev) => this.loadCamera(ev.target, $('guide-camera')));
     return selects;
   }
 
@@ -250,12 +322,32 @@ export class JobForm {
       input.setAttribute('aria-describedby', h.id);
       field.append(l, input, h);
       grid.appendChild(field);
+      return { field, label: l, input };
     };
     text('exn-layer', 'exemplar_guide.layer', 'EXR layer',
       'The layer prefix of the normals in an OpenEXR exemplar normal map; auto as for the normal maps.', false);
     if (selects.some((s) => s.dataset.key === 'exemplar_guide.space')) {
-      text('exn-camera', 'exemplar_guide.camera', 'Camera matrix',
-        'The painted view\'s camera-to-world 4×4 matrix as JSON rows; required when the space is world.', true);
+      const cam = text('exn-camera', 'exemplar_guide.camera', 'Camera matrix',
+        'The painted view\'s camera-to-world 4×4 matrix as JSON rows, or a .json file of it (or a job file\'s); required when the space is world.', true);
+      // "Load .json…" beside its label, as the guide's camera has it
+      const labels = document.createElement('div');
+      labels.className = 'label-row';
+      cam.label.className = 'label';
+      cam.label.id = 'exn-camera-title';
+      const file = document.createElement('input');
+      file.type = 'file';
+      file.id = 'exn-camera-file';
+      file.className = 'file-input';
+      file.accept = '.json,application/json';
+      file.setAttribute('aria-labelledby', 'exn-camera-file-label exn-camera-title');
+      const button = document.createElement('label');
+      button.htmlFor = file.id;
+      button.className = 'btn btn-small';
+      button.id = 'exn-camera-file-label';
+      button.textContent = 'Load .json…';
+      labels.append(cam.label, file, button);
+      cam.field.prepend(labels);
+      file.addEventListener('change', () => this.loadCamera(file, cam.input));
     }
     row.append(shown, more);
     return selects;
@@ -296,7 +388,9 @@ export class JobForm {
         err.field = 'exemplar_guide.camera';
         throw err;
       };
-      if (!text) bad('a world-space exemplar normal map needs the camera: paste its 4×4 camera-to-world matrix as JSON');
+      const loaded = this.cameraErrors['exemplar_guide.camera'];
+      if (loaded) bad(loaded.slice('exemplar_guide.camera: '.length));
+      if (!text) bad('a world-space exemplar normal map needs the camera: paste its 4×4 camera-to-world matrix as JSON, or load a .json file');
       try {
         g.camera = JSON.parse(text);
       } catch (e) {
@@ -334,19 +428,27 @@ export class JobForm {
     return sel ? sel.value : '';
   }
 
-  // A .json file picked for the camera: its text into the textarea, to be
-  // checked like pasted text when the job is submitted.
-  async loadCamera(input) {
+  // A .json file picked (input) for a camera textarea (area: #guide-camera
+  // or #exn-camera, its data-key the job's field): the camera it holds
+  // (cameraFromFile) into the textarea, a row per line. A file without
+  // one empties the textarea and says why under it; the job is not sent
+  // (guide(), exemplarGuide()) until the field is typed in or loaded again.
+  async loadCamera(input, area) {
     const f = input.files && input.files[0];
     if (!f) return;
-    const area = $('guide-camera');
+    const key = area.dataset.key;
+    let msg = '';
     try {
-      area.value = (await f.text()).trim();
+      area.value = cameraText(cameraFromFile(await f.text(), f.name, key));
     } catch (err) {
       area.value = '';
+      msg = err.message.startsWith(key + ': ') ? err.message : `${key}: ${f.name} could not be read (${err.message})`;
     }
     input.value = '';
+    if (msg) this.cameraErrors[key] = msg;
+    else delete this.cameraErrors[key];
     this.edited(area);
+    if (msg) markFieldError(area, msg);
   }
 
   // One of the page's own selects, filled from the choice its data-key
@@ -470,6 +572,7 @@ export class JobForm {
       const world = this.exValue('exemplar_guide.space') === WORLD;
       cam.disabled = !world;
       cam.required = world;
+      $('exn-camera-file').disabled = !world;
       $('field-exn-camera').hidden = !world;
     }
     $('exn-more-state').textContent = hidden ? `${hidden} changed` : '';
@@ -504,6 +607,8 @@ export class JobForm {
         err.field = 'guide.camera';
         throw err;
       };
+      const loaded = this.cameraErrors['guide.camera'];
+      if (loaded) bad(loaded.slice('guide.camera: '.length));
       if (!text) bad('world-space normals need the camera: paste its 4×4 camera-to-world matrix as JSON, or load a .json file');
       try {
         g.camera = JSON.parse(text);
@@ -536,6 +641,7 @@ export class JobForm {
     if ($('exn-camera')) $('exn-camera').value = '';
     $('guide-layer').value = '';
     $('guide-camera').value = '';
+    this.cameraErrors = {};
     for (const f of document.querySelectorAll('.has-error')) f.classList.remove('has-error');
     this.refresh();
   }

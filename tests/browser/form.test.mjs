@@ -6,14 +6,16 @@
 // URL is the daemon's base (http://127.0.0.1:PORT), OUTDIR receives the
 // screenshots (form.png, finished.png, player.png, player-phone.png,
 // phone.png, conventions.png, exemplar-normals.png,
-// exemplar-normals-more.png, exemplar-normals-phone.png) and the downloads (frame.png, frames.zip,
+// exemplar-normals-more.png, exemplar-normals-phone.png,
+// exemplar-camera-error.png) and the downloads (frame.png, frames.zip,
 // anim-*.{webp,mp4,webm,gif}), INDIR holds `litblit sample -o INDIR --size
 // N` (exemplar.png, normals.png) and, made by tests/exrgen from
 // normals.png, normals-dx.exr (DirectX-style: y down) and normals-world.exr
 // (world space, seen by the camera-to-world matrix in camera.json).
 // The painted half sphere and its exemplar normal map are made here
 // (halfSphere) and saved to OUTDIR (painted-half.png,
-// painted-half_normals.png).
+// painted-half_normals.png; as OpenEXR, and in world space seen by
+// camera.json, by tests/exrgen).
 // Prints one "ok - ..." / "not ok - ..." line per check and "N passed, M
 // failed"; exits 1 on any failure. Every request the page makes must stay
 // on 127.0.0.1 and the page must log no console error.
@@ -1000,6 +1002,21 @@ try {
         const v = JSON.parse(await page.inputValue('#guide-camera'));
         if (JSON.stringify(v) !== JSON.stringify(JSON.parse(camText))) return `the field holds ${JSON.stringify(v)}`;
       });
+      await check('the Blender add-on\'s job.json (guide.camera, a matrix per frame) loaded for the guide: its matrices; a .json without one: refused next to the field, naming guide.camera and the file', async () => {
+        const want = JSON.parse(camText);
+        const job = { exemplar: 'exemplar.png', normals: ['n_0001.exr', 'n_0002.exr'], frames: 2,
+          guide: { space: 'world', layer: 'ViewLayer.Normal', projection: 'orthographic', camera: [want, want] } };
+        await page.setInputFiles('#camera-file', { name: 'job.json', mimeType: 'application/json', buffer: Buffer.from(JSON.stringify(job)) });
+        await page.waitForFunction(() => document.querySelector('#guide-camera').value.startsWith('[\n'), null, { timeout: WAIT });
+        const v = JSON.parse(await page.inputValue('#guide-camera'));
+        if (JSON.stringify(v) !== JSON.stringify([want, want])) return `the field holds ${JSON.stringify(v)}`;
+        await page.setInputFiles('#camera-file', { name: 'empty.json', mimeType: 'application/json', buffer: Buffer.from('{}') });
+        await page.waitForFunction(() => document.querySelector('#field-guide-camera .field-error'), null, { timeout: WAIT });
+        const msg = (await page.locator('#field-guide-camera .field-error').innerText()).trim();
+        if (!/^guide\.camera: empty\.json holds no 4×4 /.test(msg)) return `next to the field: "${msg}"`;
+        if (await page.inputValue('#guide-camera') !== '') return 'the matrices before are still in the field';
+        note(`next to the field: ${msg}`);
+      });
       await check('world space with the camera pasted: the job renders (succeeded) with the camera, no warning', async () => {
         await page.fill('#guide-camera', '');
         await page.locator('#guide-camera').focus();
@@ -1330,6 +1347,100 @@ try {
         if (!px || !white(px.up) || white(px.down)) return `above the equator ${px && px.up}, below ${px && px.down}: not the upper half white`;
         note(`#exn-info: ${info}`);
       });
+      // the exemplar normal map in world space, seen by camera.json (as
+      // run.sh makes normals-world.exr), its camera loaded from that file
+      const camMatrix = JSON.parse(fs.readFileSync(CAMERA, 'utf8'));
+      const exnSpace = page.locator('#exn-box select[data-key="exemplar_guide.space"]');
+      const exnWorld = await check('a world-space exemplar normal map (tests/exrgen --camera) with its camera from camera.json: "Load .json…" beside exemplar_guide.camera, labelled, reached and opened from the keyboard; the job\'s spec has the file\'s matrix', async () => {
+        if (!process.env.EXRGEN) return 'EXRGEN is not set (run through run.sh)';
+        const png = path.join(outDir, 'painted-half_normals.png');
+        const exr = path.join(outDir, 'painted-half_normals-world.exr');
+        const gen = spawnSync(process.env.EXRGEN, [png, exr, '--camera', CAMERA], { encoding: 'utf8' });
+        if (gen.status !== 0) return `exrgen: ${(gen.stderr || gen.stdout || String(gen.error)).trim()}`;
+        await page.setInputFiles('#exn-file', exr);
+        await page.waitForFunction(() => /^painted-half_normals-world\.exr · /.test(document.querySelector('#exn-info').textContent),
+          null, { timeout: WAIT });
+        await page.evaluate(() => { document.querySelector('#exn-more').open = true; });
+        await exnSpace.selectOption('world');
+        if (await page.locator('#exn-camera-file').count() !== 1) return 'no #exn-camera-file beside the exemplar\'s camera';
+        const bad = await unlabelled();
+        if (bad.length) return 'unlabelled: ' + bad.join(', ');
+        const name = await page.locator('#exn-camera-file').evaluate((e) => (e.getAttribute('aria-labelledby') || '')
+          .split(/\s+/).map((id) => document.getElementById(id)?.textContent.trim() || '').join(' '));
+        if (!/Load \.json/.test(name) || !/Camera matrix/.test(name)) return `#exn-camera-file is labelled "${name}"`;
+        // Shift+Tab from the textarea reaches it; Space opens the file chooser
+        await page.focus('#exn-camera');
+        await page.keyboard.press('Shift+Tab');
+        const focused = await page.evaluate(() => document.activeElement && document.activeElement.id);
+        if (focused !== 'exn-camera-file') return `Shift+Tab from #exn-camera goes to #${focused}`;
+        const [chooser] = await Promise.all([page.waitForEvent('filechooser', { timeout: WAIT }), page.keyboard.press('Space')]);
+        await chooser.setFiles(CAMERA);
+        await page.waitForFunction(() => document.querySelector('#exn-camera').value.includes('0.939693'), null, { timeout: WAIT });
+        const v = JSON.parse(await page.inputValue('#exn-camera'));
+        if (JSON.stringify(v) !== JSON.stringify(camMatrix)) return `#exn-camera holds ${JSON.stringify(v)}`;
+        if (await page.inputValue('#guide-camera') !== '') return 'the guide\'s camera was filled too';
+        const posted = jobPosts.length;
+        const r = await submitJob();
+        if (r.status !== 202) return `POST /api/v1/jobs answered ${r.status}: ${JSON.stringify(r.doc)}`;
+        const sent = /name="job"[^]*?\r\n\r\n([^]*?)\r\n--/.exec(jobPosts[posted].body.toString('utf8'));
+        const eg = sent ? JSON.parse(sent[1]).exemplar_guide : undefined;
+        if (!eg || eg.space !== 'world' || JSON.stringify(eg.camera) !== JSON.stringify(camMatrix))
+          return `the job part's exemplar_guide is ${JSON.stringify(eg)}`;
+        const job = await finished(r.doc.id);
+        const spec = job.spec.exemplar_guide || {};
+        if (spec.space !== 'world' || JSON.stringify(spec.camera) !== JSON.stringify(camMatrix))
+          return `GET /api/v1/jobs/${r.doc.id}: spec.exemplar_guide is ${JSON.stringify(spec)}, the file holds ${JSON.stringify(camMatrix)}`;
+        if ('camera' in (job.spec.guide || {})) return `the job's guide has a camera: ${JSON.stringify(job.spec.guide)}`;
+        if (await visible('#error')) return `#error is shown: "${await text('#error')}"`;
+      });
+      if (exnWorld) {
+        await check('the Blender add-on\'s job.json (guide.camera, one frame) loaded as the exemplar\'s camera: its matrix; with a matrix per frame: refused, naming exemplar_guide.camera', async () => {
+          const job = { exemplar: 'paint_3.png', normals: 'frames/normals_0003.exr', frames: 1,
+            guide: { space: 'world', layer: 'ViewLayer.Normal', projection: 'orthographic', camera: camMatrix } };
+          await page.setInputFiles('#exn-camera-file', { name: 'job.json', mimeType: 'application/json', buffer: Buffer.from(JSON.stringify(job)) });
+          await page.waitForFunction(() => document.querySelector('#exn-camera').value.includes('0.939693'), null, { timeout: WAIT });
+          const v = JSON.parse(await page.inputValue('#exn-camera'));
+          if (JSON.stringify(v) !== JSON.stringify(camMatrix)) return `#exn-camera holds ${JSON.stringify(v)}`;
+          job.guide.camera = [camMatrix, camMatrix];
+          await page.setInputFiles('#exn-camera-file', { name: 'shot.json', mimeType: 'application/json', buffer: Buffer.from(JSON.stringify(job)) });
+          await page.waitForFunction(() => document.querySelector('#field-exn-camera .field-error'), null, { timeout: WAIT });
+          const msg = (await page.locator('#field-exn-camera .field-error').innerText()).trim();
+          if (!/^exemplar_guide\.camera: shot\.json\b/.test(msg) || !/\b2 matrices\b/.test(msg)) return `next to the field: "${msg}"`;
+          if (await page.inputValue('#exn-camera') !== '') return 'the matrix before is still in the field';
+          note(`next to the field: ${msg}`);
+        });
+        await check('a .json without a 4×4 matrix for the exemplar\'s camera: the error names exemplar_guide.camera and the file, next to the field; Render sends nothing', async () => {
+          await page.fill('#exn-camera', JSON.stringify(camMatrix)); // a matrix before: the file replaces it
+          await page.setInputFiles('#exn-camera-file', { name: 'not-a-camera.json', mimeType: 'application/json', buffer: Buffer.from('{"frames": 4, "rows": [[1, 0, 0], [0, 1, 0]]}\n') });
+          await page.waitForFunction(() => document.querySelector('#field-exn-camera .field-error'), null, { timeout: WAIT });
+          const inline = (await page.locator('#field-exn-camera .field-error').innerText()).trim();
+          if (!/^exemplar_guide\.camera: not-a-camera\.json holds no 4×4 /.test(inline)) return `next to the field: "${inline}"`;
+          if (await page.getAttribute('#exn-camera', 'aria-invalid') !== 'true') return 'the camera is not marked invalid';
+          if (await page.inputValue('#exn-camera') !== '') return 'the matrix before is still in the field';
+          const rest = await page.locator('#rest-json').textContent();
+          if (rest.trim() !== inline) return `the REST call says "${rest.slice(0, 200)}"`;
+          await page.locator('#exn-box').screenshot({ path: path.join(outDir, 'exemplar-camera-error.png') });
+          const posted = jobPosts.length;
+          await page.click('#render');
+          await page.waitForFunction(() => !document.querySelector('#error').hidden, null, { timeout: WAIT });
+          const msg = (await text('#error')).trim();
+          if (msg !== inline) return `#error says "${msg}", next to the field "${inline}"`;
+          const again = (await page.locator('#field-exn-camera .field-error').allInnerTexts()).map((t) => t.trim());
+          if (JSON.stringify(again) !== JSON.stringify([msg])) return `next to the field after Render: ${JSON.stringify(again)}`;
+          const focused = await page.evaluate(() => document.activeElement && document.activeElement.id);
+          if (focused !== 'exn-camera') return `focus is on #${focused}`;
+          if (jobPosts.length !== posted) return 'the job was sent anyway';
+          // typing in the field: the file's error goes
+          await page.fill('#exn-camera', JSON.stringify(camMatrix));
+          if (await page.locator('#field-exn-camera .field-error').count()) return 'the error stays after typing a matrix';
+          if (/not-a-camera/.test(await page.locator('#rest-json').textContent())) return 'the REST call still has the file\'s error';
+          note(`#error: ${msg}`);
+        });
+      } else {
+        notOk('the rest of the exemplar camera checks', 'skipped: no world-space exemplar normal map with its camera');
+      }
+      await exnSpace.selectOption('view').catch(() => {});
+      await page.evaluate(() => { document.querySelector('#exn-more').open = false; }).catch(() => {});
       await check('"Use sample" (a lit sphere) clears the exemplar normal map', async () => {
         await page.click('#use-sample');
         await page.waitForFunction(() => /^sample-exemplar\.png · /.test(document.querySelector('#exemplar-info').textContent),
