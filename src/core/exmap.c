@@ -32,6 +32,9 @@ lb_exmap_free(lb_exmap *m)
 	free(m->from);
 	free(m->cell_start);
 	free(m->cell_xy);
+	free(m->coarse_start);
+	free(m->coarse_xy);
+	free(m->coarse_row);
 	free(m->shown);
 	free(m->cell_of);
 	free(m->nearest);
@@ -165,6 +168,69 @@ bfs_fill(int G, uint32_t *from, uint8_t *filled, lb_error *err)
 	return 0;
 }
 
+/* The coarse cell of cell c. */
+static inline uint32_t
+coarse_of(const lb_exmap *m, uint32_t c)
+{
+	uint32_t x = c % (uint32_t)m->G, y = c / (uint32_t)m->G;
+
+	return (y * (uint32_t)m->Gc / (uint32_t)m->G) * (uint32_t)m->Gc +
+	       x * (uint32_t)m->Gc / (uint32_t)m->G;
+}
+
+/* The coarse lists (lb_exmap_new): the painted pixels counted and put by
+ * tile (m->tw tiles a row of LB_EXMAP_TILE pixels), then each into its
+ * coarse cell's list in that order. fill: room for Gc * Gc counts. */
+static int
+coarse_by_tile(lb_exmap *m, int w, int h, int32_t *fill, lb_error *err)
+{
+	int T = LB_EXMAP_TILE, tw = (w + T - 1) / T, th = (h + T - 1) / T;
+	size_t nt = (size_t)tw * th;
+	uint32_t *tstart = calloc(nt + 1, sizeof(uint32_t));
+	uint32_t *by = malloc(sizeof(uint32_t) * (m->npainted ? m->npainted : 1));
+
+	m->coarse_row = malloc(sizeof(uint32_t) * (size_t)m->Gc * m->Gc * (th + 1));
+	if (tstart == NULL || by == NULL || m->coarse_row == NULL) {
+		free(tstart);
+		free(by);
+		return lb_error_nomem(err, "exemplar normal grid");
+	}
+	m->tw = tw;
+	for (int y = 0; y < h; y++)
+		for (int x = 0; x < w; x++)
+			if (m->mask[(size_t)y * w + x])
+				tstart[(size_t)(y / T) * tw + x / T + 1]++;
+	for (size_t t = 0; t < nt; t++)
+		tstart[t + 1] += tstart[t];
+	for (int y = 0; y < h; y++)
+		for (int x = 0; x < w; x++)
+			if (m->mask[(size_t)y * w + x])
+				by[tstart[(size_t)(y / T) * tw + x / T]++] =
+					(uint32_t)y * (uint32_t)w + (uint32_t)x;
+	memset(fill, 0, sizeof(int32_t) * ((size_t)m->Gc * m->Gc));
+	for (uint32_t j = 0; j < m->npainted; j++) {
+		uint32_t i = by[j], c = coarse_of(m, m->cell_of[i]);
+		uint32_t k = m->coarse_start[c] + (uint32_t)fill[c]++;
+
+		m->coarse_xy[k * 2] = (uint16_t)(i % (uint32_t)w);
+		m->coarse_xy[k * 2 + 1] = (uint16_t)(i / (uint32_t)w);
+	}
+	/* where each cell's run of each tile row starts */
+	for (uint32_t c = 0; c < (uint32_t)m->Gc * (uint32_t)m->Gc; c++) {
+		uint32_t *rs = m->coarse_row + (size_t)c * (th + 1);
+		uint32_t j = m->coarse_start[c], e = m->coarse_start[c + 1];
+
+		for (int r = 0; r <= th; r++) {
+			while (j < e && m->coarse_xy[j * 2 + 1] / T < r)
+				j++;
+			rs[r] = j;
+		}
+	}
+	free(tstart);
+	free(by);
+	return 0;
+}
+
 lb_exmap *
 lb_exmap_new(const lb_guide *exn, const lb_image *exemplar, lb_error *err)
 {
@@ -172,7 +238,7 @@ lb_exmap_new(const lb_guide *exn, const lb_image *exemplar, lb_error *err)
 	size_t npx = (size_t)exn->w * exn->h, ncell;
 	int32_t *depth = NULL, *best = NULL;
 	uint8_t *filled = NULL;
-	int G;
+	int G, side;
 
 	if (m == NULL) {
 		lb_error_nomem(err, "exemplar normal grid");
@@ -203,7 +269,16 @@ lb_exmap_new(const lb_guide *exn, const lb_image *exemplar, lb_error *err)
 	}
 	m->npainted = painted_mask(exn, exemplar, m->mask);
 	m->cell_xy = malloc(sizeof(uint16_t) * 2 * (m->npainted ? m->npainted : 1));
-	if (m->cell_xy == NULL) {
+	m->Gc = G / LB_EXMAP_COARSE >= 4 ? G / LB_EXMAP_COARSE : 4;
+	/* at least three coarse cells' sides in pixels, over twice a
+	 * lit sphere's coarse cell (a square) across: see exmap.h */
+	side = exn->w > exn->h ? exn->w : exn->h;
+	m->reach = (float)(LB_EXMAP_REACH * side);
+	if (m->reach < 3.0f * (float)side / (float)m->Gc)
+		m->reach = 3.0f * (float)side / (float)m->Gc;
+	m->coarse_start = calloc((size_t)m->Gc * m->Gc + 1, sizeof(uint32_t));
+	m->coarse_xy = malloc(sizeof(uint16_t) * 2 * (m->npainted ? m->npainted : 1));
+	if (m->cell_xy == NULL || m->coarse_start == NULL || m->coarse_xy == NULL) {
 		lb_error_nomem(err, "exemplar normal grid");
 		goto fail;
 	}
@@ -253,7 +328,15 @@ lb_exmap_new(const lb_guide *exn, const lb_image *exemplar, lb_error *err)
 
 			m->cell_xy[k * 2] = (uint16_t)(i % (size_t)m->w);
 			m->cell_xy[k * 2 + 1] = (uint16_t)(i / (size_t)m->w);
+			m->coarse_start[coarse_of(m, c) + 1]++;
 		}
+	/* the coarse cells' lists, each by tile (in the tiles' raster
+	 * order), each tile's pixels in raster order: the painted pixels
+	 * by tile first, then, stably, by coarse cell */
+	for (size_t c = 0; c < (size_t)m->Gc * m->Gc; c++)
+		m->coarse_start[c + 1] += m->coarse_start[c];
+	if (coarse_by_tile(m, exn->w, exn->h, best, err) < 0)
+		goto fail;
 	free(depth);
 	free(best);
 	free(filled);
@@ -275,10 +358,9 @@ fail:
 #define NEAR_LINEAR 16
 
 static inline void
-near_pixel(const lb_exmap *m, uint32_t j, float hx, float hy, float *bd,
-	   uint32_t *q)
+near_pixel(const lb_exmap *m, const uint16_t *xy, float hx, float hy,
+	   float *bd, uint32_t *q)
 {
-	const uint16_t *xy = m->cell_xy + (size_t)j * 2;
 	float dx = (float)xy[0] - hx, dy = (float)xy[1] - hy;
 	float d = dx * dx + dy * dy;
 
@@ -293,16 +375,15 @@ near_pixel(const lb_exmap *m, uint32_t j, float hx, float hy, float *bd,
 }
 
 static void
-nearest_in_cell(const lb_exmap *m, uint32_t c, float hx, float hy, float *bd,
-		uint32_t *q)
+nearest_in_list(const lb_exmap *m, const uint16_t *xy, uint32_t a, uint32_t b,
+		float hx, float hy, float *bd, uint32_t *q)
 {
-	const uint16_t *xy = m->cell_xy;
-	uint32_t a = m->cell_start[c], b = m->cell_start[c + 1], lo = a, hi = b;
+	uint32_t lo = a, hi = b;
 	int scanned = 0;
 
 	if (b - a <= NEAR_LINEAR) {
 		for (uint32_t j = a; j < b; j++)
-			near_pixel(m, j, hx, hy, bd, q);
+			near_pixel(m, xy + (size_t)j * 2, hx, hy, bd, q);
 		return;
 	}
 	while (lo < hi) {
@@ -318,14 +399,131 @@ nearest_in_cell(const lb_exmap *m, uint32_t c, float hx, float hy, float *bd,
 
 		if (dy * dy > *bd || scanned++ >= LB_EXMAP_NEAR_MAX)
 			break;
-		near_pixel(m, j - 1, hx, hy, bd, q);
+		near_pixel(m, xy + (size_t)(j - 1) * 2, hx, hy, bd, q);
 	}
 	for (uint32_t j = lo; j < b; j++) {
 		float dy = (float)xy[j * 2 + 1] - hy;
 
 		if (dy * dy > *bd || scanned++ >= LB_EXMAP_NEAR_MAX)
 			break;
-		near_pixel(m, j, hx, hy, bd, q);
+		near_pixel(m, xy + (size_t)j * 2, hx, hy, bd, q);
+	}
+}
+
+static inline void
+nearest_in_cell(const lb_exmap *m, uint32_t c, float hx, float hy, float *bd,
+		uint32_t *q)
+{
+	nearest_in_list(m, m->cell_xy, m->cell_start[c], m->cell_start[c + 1],
+			hx, hy, bd, q);
+}
+
+/* The tile of a coarse list's entry j. */
+static inline uint32_t
+tile_of(const lb_exmap *m, uint32_t j)
+{
+	const uint16_t *xy = m->coarse_xy + (size_t)j * 2;
+
+	return (uint32_t)(xy[1] / LB_EXMAP_TILE) * (uint32_t)m->tw +
+	       (uint32_t)(xy[0] / LB_EXMAP_TILE);
+}
+
+#define NEAR_COARSE_MAX 1024
+
+/* The pixels of coarse cell cc in tile row r, within sqrt *bd of (hx,
+ * hy) across: their run of the row's (rs: the cell's row starts) found by
+ * bisection, each looked at
+ * (*scanned counts them). 0 when the row is farther than sqrt *bd. */
+static int
+coarse_row(const lb_exmap *m, const uint32_t *rs, int r, float hx, float hy,
+	   float *bd, uint32_t *q, int *scanned)
+{
+	uint32_t a = rs[r], b = rs[r + 1];
+	const int T = LB_EXMAP_TILE;
+	float top = (float)(r * T), bot = top + (float)T, d = sqrtf(*bd);
+	float dy = hy < top ? top - hy : hy > bot ? hy - bot : 0.0f;
+	int x0, x1;
+	uint32_t lo = a, hi = b, t0, t1;
+
+	if (dy * dy > *bd)
+		return 0;
+	x0 = (int)floorf((hx - d) / (float)T);
+	x1 = (int)floorf((hx + d) / (float)T);
+	x0 = x0 < 0 ? 0 : x0;
+	x1 = x1 >= m->tw ? m->tw - 1 : x1;
+	if (x0 > x1)
+		return 1;
+	t0 = (uint32_t)r * (uint32_t)m->tw + (uint32_t)x0;
+	t1 = (uint32_t)r * (uint32_t)m->tw + (uint32_t)x1;
+	while (lo < hi) {
+		uint32_t mid = lo + (hi - lo) / 2;
+
+		if (tile_of(m, mid) < t0)
+			lo = mid + 1;
+		else
+			hi = mid;
+	}
+	for (uint32_t j = lo; j < b && tile_of(m, j) <= t1 &&
+	     (*scanned)++ < NEAR_COARSE_MAX; j++)
+		near_pixel(m, m->coarse_xy + (size_t)j * 2, hx, hy, bd, q);
+	return 1;
+}
+
+/* The nearest pixel of coarse cell cc to (hx, hy) if nearer than sqrt
+ * *bd: the tiles of the square around (hx, hy) that *bd spans, a row of
+ * tiles at a time from hy's outward; at most NEAR_COARSE_MAX pixels
+ * looked at. */
+static void
+nearest_coarse(const lb_exmap *m, uint32_t cc, float hx, float hy, float *bd,
+	       uint32_t *q)
+{
+	const int T = LB_EXMAP_TILE, th = (m->h + T - 1) / T;
+	const uint32_t *rs = m->coarse_row + (size_t)cc * (th + 1);
+	int ty = (int)floorf(hy / (float)T), up = 1, down = 1, scanned = 0;
+
+	if (rs[0] == rs[th] || !(hy == hy))
+		return;
+	ty = ty < 0 ? 0 : ty >= th ? th - 1 : ty;
+	down = coarse_row(m, rs, ty, hx, hy, bd, q, &scanned);
+	up = down;
+	for (int k = 1; (up || down) && scanned < NEAR_COARSE_MAX; k++) {
+		if (down)
+			down = ty + k < th &&
+			       coarse_row(m, rs, ty + k, hx, hy, bd, q, &scanned);
+		if (up)
+			up = ty - k >= 0 &&
+			     coarse_row(m, rs, ty - k, hx, hy, bd, q, &scanned);
+	}
+}
+
+/* With the nearest painted pixel of n's own normals *bd (squared) from
+ * (hx, hy), farther than the reach: the nearest of n's coarse cell (or,
+ * empty, of the 8 around it), when that is nearer by more than the
+ * reach. The search looks no farther than that. */
+static void
+reach_coarse(const lb_exmap *m, uint32_t c, float hx, float hy, float *bd,
+	     uint32_t *q)
+{
+	uint32_t cc = coarse_of(m, c), q2 = 0;
+	int Gc = m->Gc, cx = (int)(cc % (uint32_t)Gc), cy = (int)(cc / (uint32_t)Gc);
+	float lim = sqrtf(*bd) - m->reach, b2;
+
+	if (!(lim > 0.0f))
+		return;
+	b2 = lim * lim;
+	nearest_coarse(m, cc, hx, hy, &b2, &q2);
+	if (m->coarse_start[cc + 1] == m->coarse_start[cc])
+		for (int dy = -1; dy <= 1; dy++)
+			for (int dx = -1; dx <= 1; dx++) {
+				int x = cx + dx, y = cy + dy;
+
+				if (x >= 0 && x < Gc && y >= 0 && y < Gc)
+					nearest_coarse(m, (uint32_t)y * (uint32_t)Gc + (uint32_t)x,
+						       hx, hy, &b2, &q2);
+			}
+	if (b2 < lim * lim) {	/* found one nearer */
+		*bd = b2;
+		*q = q2;
 	}
 }
 
@@ -365,6 +563,8 @@ place_near_cell(const lb_exmap *m, uint32_t c, float gu, float gv, int ix,
 		if (bd == INFINITY)
 			nearest_in_cell(m, m->from[c], hx, hy, &bd, &q);
 	}
+	if (bd > m->reach * m->reach && m->reach > 0.0f)
+		reach_coarse(m, c, hx, hy, &bd, &q);
 	lb_exmap_subcell(m, q, gu, gv, ix, iy, u, v);
 }
 

@@ -39,6 +39,15 @@ typedef struct lb_exmap {
 				 * cell_xy[cell_start[c] .. cell_start[c + 1]) */
 	uint16_t *cell_xy;	/* npainted x 2: their columns and rows, in
 				 * raster order within a cell */
+	int Gc;			/* the coarse grid's side: G / LB_EXMAP_COARSE */
+	float reach;		/* LB_EXMAP_REACH in pixels */
+	uint32_t *coarse_start;	/* Gc * Gc + 1: as cell_start, coarse */
+	uint16_t *coarse_xy;	/* npainted x 2: as cell_xy, coarse, each
+				 * cell's by tile of LB_EXMAP_TILE pixels (the
+				 * tiles in raster order), raster order in one */
+	int tw;			/* tiles a row */
+	uint32_t *coarse_row;	/* Gc * Gc x (tile rows + 1): where each
+				 * coarse cell's list reaches each tile row */
 	uint8_t *shown;		/* G * G: 1 when a painted pixel's normal is
 				 * in the cell or one of its 8 neighbours */
 	uint32_t *nearest;	/* w * h: the nearest painted pixel (itself on
@@ -116,9 +125,21 @@ lb_exmap_place(const lb_exmap *m, const float *n, float *u, float *v)
  * filled cell its place comes from.
  * A figure painted on several parts with the same normals (two arms)
  * keeps each part's painting where the target's cluster is: a painted
- * keyframe reads its own strokes back on the next frames. */
+ * keyframe reads its own strokes back on the next frames.
+ * The reach: when that pixel is farther than LB_EXMAP_REACH x the
+ * exemplar's side from (hx, hy), the nearest painted pixel whose normal
+ * is in n's coarse cell (LB_EXMAP_COARSE x LB_EXMAP_COARSE cells: a few
+ * degrees; if none, the 8 around it) takes its place when it is nearer
+ * by more than the reach. A small part shows few of the fine cells'
+ * normals (each is a fifth of a degree), so without it a head turned by
+ * a few degrees reads the chest's strokes, which show the head's new
+ * normals exactly; a lit sphere shows each normal once, within a coarse
+ * cell of side under the reach, so there nothing changes. */
 #define LB_EXMAP_NEAR_MAX 256
 #define LB_EXMAP_NEAR_CELLS 2
+#define LB_EXMAP_COARSE 8
+#define LB_EXMAP_REACH 0.04
+#define LB_EXMAP_TILE 16
 void lb_exmap_place_near(const lb_exmap *m, const float *n, float hx,
 			 float hy, float *u, float *v);
 

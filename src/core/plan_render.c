@@ -322,19 +322,20 @@ frame_guidance(const lb_plan *p, int f, frame_work *w, const lb_cancel *stop,
 }
 
 /* With exemplar normals, each cluster's place in the painting: where
- * the sphere path takes L(n_c), the mean of L over the members, this
- * takes the mean of place(n) near each member's own position (the
- * painting laid over the frame) over up to PLACE_SAMPLES members, evenly
- * spaced in raster order among every step-th foreground pixel, the step
- * such that a cluster has about twice PLACE_SAMPLES of them (golem
- * flicker, tests/bench/propagate.py: 32 samples 20.05, more than the
- * sphere path's 19.08; 48 18.79; 64 18.65; each is a place(n) near, the
- * frame's cost: 48 is +13 % on a 1024^2 multilayer frame, 64 +20 %), so
- * that a painted frame read back onto its own map finds every patch at
- * its own place, and one painted on
- * several parts with the same normals (two arms) keeps each part's
- * strokes. w->pl: 2 floats per cluster. */
-#define PLACE_SAMPLES 48
+ * the sphere path takes L(n_c), this takes the mean of place(n) near
+ * each member's own position (the painting laid over the frame), with
+ * the reach (exmap.h), over up to PLACE_SAMPLES members, evenly spaced in
+ * raster order among every step-th foreground pixel, the step such that
+ * a cluster has about twice PLACE_SAMPLES of them; so that a painted
+ * frame read back onto its own map finds every patch at its own place,
+ * one painted on several parts with the same normals (two arms) keeps
+ * each part's strokes, and a part that turns keeps its own. Golem
+ * flicker (tests/bench/propagate.py; the sphere path's 19.08): 8 samples
+ * 15.45, 16 14.76; without the reach 32 20.05, 48 18.79, 64 18.65, and
+ * each sample is a place(n) near, the frame's cost. A painted disc (a
+ * lit sphere) takes L(n_c) instead (frame_offsets). w->pl: 2 floats per
+ * cluster. */
+#define PLACE_SAMPLES 8
 #define PLACE_AHEAD 8
 
 static int
@@ -465,7 +466,9 @@ frame_offsets(const lb_plan *p, frame_work *w, const lb_cancel *stop,
 	w->far = malloc(sizeof(*w->far) * (size_t)use->k);
 	if (uc == NULL || w->far == NULL)
 		return lb_error_nomem(err, "cluster centres");
-	if (p->exmap != NULL && use->pc == NULL &&
+	/* a painted disc (a lit sphere, lb_exmap_disc) shows each normal
+	 * once: the paper's L(n_c), through place(n), as the sphere path */
+	if (p->exmap != NULL && use->pc == NULL && p->ex->disc[2] <= 0.0f &&
 	    exemplar_places(p, w, use, err) < 0)
 		return -1;
 	for (int c = 0; c < use->k; c++) {
