@@ -557,7 +557,11 @@ paths:
             sizes), an `exemplar_normals` that is no normal map litblit reads
             (a gray PNG, an EXR without the layer) or whose size is not the
             exemplar's (field `exemplar_normals`, the message naming both
-            assets and sizes), an `exemplar_guide` without
+            assets and sizes), an `exemplar_normals` whose pixels hold no
+            normals (field `exemplar_normals`: decoded at submit as the
+            render decodes it, by `exemplar_guide`, on the verification
+            pool; the message is the CLI's finding after the asset or the
+            part; no job is made, no part stored), an `exemplar_guide` without
             `exemplar_normals` (field `exemplar_guide`); `unknown_asset`
             (field `exemplar`, `exemplar_normals`, `normals[i]`,
             `guide.position[i]`): not an asset id, or no such asset;
@@ -845,7 +849,10 @@ paths:
         '422':
           description: |
             `invalid_job` (field `frame`, `size`, `job`, an unknown field, or
-            the job field): out of range or not a job document;
+            the job field): out of range or not a job document; (field
+            `exemplar_normals` or `normals[i]`) a map whose pixels hold no
+            normals (the painting itself, a photograph), the message saying
+            what they look like, as for POST /api/v1/jobs;
             `unknown_asset`: a reference that is no stored asset;
             `no_normal_layer`: as for POST /api/v1/jobs
           content:

@@ -10,6 +10,7 @@
 #include "cli/help.h"
 #include "cli/inputs.h"
 #include "cli/options.h"
+#include "cli/render.h"
 #include "cli/report.h"
 #include "core/clock.h"
 #include "core/preview.h"
@@ -83,6 +84,10 @@ lb_cli_preview_main(int argc, char **argv)
 		goto out;
 	}
 	t2 = lb_clock_mono();
+	/* as render says it for the same job and frame: a one-map job's
+	 * map is frame 0's */
+	lb_cli_warn_coverage(&spec, lb_preview_plan(pv),
+			     spec.n_normals > 1 ? frame : 0, map);
 	if (lb_png_write_file(out, r, 1, &err) < 0) {
 		st = fail(&err);
 		goto out;

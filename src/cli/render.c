@@ -153,12 +153,9 @@ warn_conventions(const lb_spec *spec, int map, const lb_guide *g)
 	}
 }
 
-/* Say on stderr how much of the normals map (frame f's) needs the
- * painting shows, when that is less than all (an exemplar with its own
- * normal map; the sphere shows every normal). */
-static void
-warn_coverage(const lb_spec *spec, const lb_plan *plan, int f,
-	      const lb_guide *map)
+void
+lb_cli_warn_coverage(const lb_spec *spec, const lb_plan *plan, int f,
+		     const lb_guide *map)
 {
 	char what[32], text[LB_ERROR_MSG_MAX];
 
@@ -215,7 +212,7 @@ render_frame(void *vctx, int f, lb_error *err)
 			warn_conventions(spec, 0, map);
 		/* a sequence's first frame stands for its maps */
 		if (f == c->run->first)
-			warn_coverage(spec, c->plan, f, map);
+			lb_cli_warn_coverage(spec, c->plan, f, map);
 	}
 	memset(&fr, 0, sizeof fr);
 	if (lb_plan_render(c->plan, f, map, &fr, err) < 0) {
@@ -429,7 +426,7 @@ lb_cli_render(const lb_spec *spec, const lb_cli_run *run)
 		goto out;
 	c.plan = plan;
 	if (!c.sequence)
-		warn_coverage(spec, plan, 0, prep.map);
+		lb_cli_warn_coverage(spec, plan, 0, prep.map);
 
 	lb_progress_start(&c.prog, run->progress, run->last - run->first + 1);
 	st = lb_pool_run(run->threads, run->first, run->last, render_frame, &c,

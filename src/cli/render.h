@@ -5,6 +5,8 @@
 #define LB_CLI_RENDER_H
 
 #include "cli/report.h"
+#include "core/guide.h"
+#include "core/plan.h"
 #include "core/spec.h"
 
 /* How to run a render. */
@@ -21,6 +23,14 @@ typedef struct lb_cli_run {
  * for unreadable or invalid inputs, LB_EXIT_FAIL for a render or write
  * failure. */
 int lb_cli_render(const lb_spec *spec, const lb_cli_run *run);
+
+/* Say on stderr how much of the normals map (frame f's) needs the
+ * painting shows, when that is less than all (an exemplar with its own
+ * normal map; the sphere shows every normal): "litblit: warning:
+ * exemplar_normals: the exemplar shows P % of the normals frame F needs;
+ * ...". Render's, and preview's with the preview's plan. */
+void lb_cli_warn_coverage(const lb_spec *spec, const lb_plan *plan, int f,
+			  const lb_guide *map);
 
 /* Digits of the frame numbers in file names: 4, more when frames > 10000. */
 int lb_cli_frame_digits(int frames);

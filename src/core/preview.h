@@ -50,10 +50,12 @@ lb_preview *lb_preview_new_exn(const lb_spec *spec, const lb_image *exemplar,
 			       const lb_cancel *stop, lb_error *err);
 
 /* What lb_preview_bytes will say for a preview of a map_w x map_h map
- * and an ex_w x ex_h exemplar at `size`, known before preparing it (so
- * a cache can refuse what it cannot keep). */
+ * and an ex_w x ex_h exemplar at `size`, with exemplar normals when exn
+ * is not 0 (their lookup, exmap.h, counted as if every pixel were
+ * painted), known before preparing it (so a cache can refuse what it
+ * cannot keep). */
 size_t lb_preview_bytes_for(int ex_w, int ex_h, int map_w, int map_h,
-			    int size);
+			    int size, int exn);
 
 /* Render frame f of spec (which must prepare as the preview's spec did:
  * else LB_EINVAL naming the field) into *out, the final layer at the
@@ -69,6 +71,10 @@ int lb_preview_render_until(const lb_preview *pv, const lb_spec *spec, int f,
 			    lb_error *err);
 
 void lb_preview_size(const lb_preview *pv, int *w, int *h);
+
+/* The plan the preview prepared (the preview's: valid while it is; read
+ * only), e.g. for lb_plan_coverage_warning of the frame's map. */
+const lb_plan *lb_preview_plan(const lb_preview *pv);
 size_t lb_preview_bytes(const lb_preview *pv);
 
 void lb_preview_free(lb_preview *pv);

@@ -257,6 +257,26 @@ check "... which changes the picture (half a sphere's normals)" \
 expect 2 "exemplar_normals: small.png: is 64x64, the exemplar is 96x96" \
 	"... and refuses a map of another size, as render does" \
 	preview s/job.json --exemplar-normals small.png -o pv_small.png
+# the coverage warning: render's line, word for word (the inputs at most
+# the preview's size: nothing is made smaller, the same share)
+run render s/job.json --exemplar-normals half.png -o o_pvcov --progress none
+grep "warning: exemplar_normals: the exemplar shows" "$T/err" >cov_render.txt
+run preview s/job.json --exemplar-normals half.png -o pv_cov.png
+grep "warning: exemplar_normals: the exemplar shows" "$T/err" >cov_preview.txt
+echo "#   render:  $(cat cov_render.txt)"
+echo "#   preview: $(cat cov_preview.txt)"
+check "preview prints render's coverage warning on stderr, the same line (half a sphere)" \
+	sh -c "test $rc = 0 && test -s cov_render.txt && cmp -s cov_render.txt cov_preview.txt"
+run preview s/job.json --exemplar-normals sphere16.png -o pv_cov2.png
+no_warning "the exemplar shows" "... and none for the whole sphere's normals"
+run render -e s/exemplar.png -n s/normals.png -n s/normals.png -n s/normals.png \
+	--exemplar-normals half.png -o o_pvseq --progress none --range 1-2
+grep "warning: exemplar_normals: the exemplar shows" "$T/err" >cov_render1.txt
+run preview -e s/exemplar.png -n s/normals.png -n s/normals.png -n s/normals.png \
+	--exemplar-normals half.png -o pv_seq.png --frame 1
+grep "warning: exemplar_normals: the exemplar shows" "$T/err" >cov_preview1.txt
+check "... a sequence's frame 1: render's line for the range from frame 1" \
+	sh -c "test $rc = 0 && grep -q 'normals frame 1 needs' cov_render1.txt && cmp -s cov_render1.txt cov_preview1.txt"
 
 echo "1..$n"
 [ "$failed" = 0 ]

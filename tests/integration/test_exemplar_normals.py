@@ -9,10 +9,14 @@ is an asset like the others.
   size than the exemplar's (both sizes in the message; the multipart one
   stores none of its parts), a gray PNG, an EXR without a normal layer;
   an unknown id is unknown_asset; two such parts are bad_multipart;
-  exemplar_guide without exemplar_normals names exemplar_guide. A map
-  whose header passes but whose pixels are no normals (the painting
-  itself) fails its job at the preparation, naming exemplar_normals and
-  the asset.
+  exemplar_guide without exemplar_normals names exemplar_guide.
+- A map whose header passes but whose pixels are no normals (the painting
+  itself, a colour ramp) is decoded at submit as the render decodes it, on
+  the verification pool, and refused with 422 invalid_job naming
+  exemplar_normals and the CLI's finding, JSON and multipart, no job made,
+  no part stored; the verdict is remembered per asset and exemplar_guide
+  (a second submit decodes nothing: the pool's refused count stays); the
+  preview answers it 422 too.
 - A map that shows only the upper normals renders with the coverage
   warning in the job's `warnings` ("the exemplar shows N % of the normals
   frame 0 needs; ..."); the whole sphere's renders without it.
@@ -296,15 +300,14 @@ def refusals(d, cli, tmp, inp):
     else:
         lt.note("python3-openimageio missing: the EXR refusals not checked")
     # a painting: its header is a normal map's, its pixels are not (the
-    # decode, at the job's preparation, says so)
-    jid = d.submit({"exemplar": ex, "normals": nm, "exemplar_normals": ex,
-                    "frames": 1})
-    st = d.wait_job(jid, until=("failed",), timeout=120)
-    err = st.get("error") or ""
-    R.check(err.startswith("exemplar_normals: asset %s: " % ex) and
-            "not a normal map" in err,
-            "the painting as its own normal map: the job fails, naming "
-            "exemplar_normals and the asset: not a normal map", err)
+    # decode at submit says so; section "content" has the rest)
+    r = d.request("POST", "/api/v1/jobs", body={
+        "exemplar": ex, "normals": nm, "exemplar_normals": ex, "frames": 1})
+    R.check(r.status == 422 and field(r) == "exemplar_normals" and
+            message(r).startswith("exemplar_normals: asset %s: " % ex) and
+            "not a normal map" in message(r),
+            "the painting as its own normal map: 422 at submit, naming "
+            "exemplar_normals and the asset: not a normal map", r)
     r = d.request("POST", "/api/v1/jobs", body={
         "exemplar": ex, "normals": nm,
         "exemplar_normals": "sha256:" + "1" * 64})
@@ -327,6 +330,146 @@ def refusals(d, cli, tmp, inp):
             "two exemplar_normals parts: 400 bad_multipart", r)
     R.check(d.request("GET", "/healthz").status == 200,
             "the daemon keeps serving", "")
+
+
+def ramp_png(path, size):
+    """A colour ramp (the CLI test's ramp.png): RGB, the exemplar's size, a
+    picture whose vectors are no normals."""
+    s = []
+    for y in range(size):
+        for x in range(size):
+            s += [0.15 + x / 200.0, 0.25 + y / 190.0, 0.35]
+    inputs_gen.write_png(path, size, size, 3, 8, s)
+    return read(path)
+
+
+def cli_finding(cli, tmp, inp, ramp_path):
+    """What `litblit render` says of the ramp as the exemplar's normal
+    map: the text after "exemplar_normals: ramp.png: " (exit 2)."""
+    p = subprocess.run([cli, "render", "--exemplar", inp.paths["ex"],
+                        "--normal", inp.paths["nm"], "--exemplar-normals",
+                        ramp_path, "-o", os.path.join(tmp, "o_ramp"),
+                        "--progress", "none"],
+                       capture_output=True, timeout=120 * lt.SLOW)
+    err = p.stderr.decode("utf-8", "replace")
+    m = re.search(r"exemplar_normals: %s: (.+)" % re.escape(ramp_path), err)
+    R.check(p.returncode == 2 and m is not None,
+            "the CLI refuses the ramp as exemplar_normals (exit 2)", err)
+    return m.group(1).strip() if m else None
+
+
+def job_count(d):
+    return len(d.get_json("/api/v1/jobs?limit=1000").get("jobs") or [])
+
+
+def content(d, cli, tmp, inp):
+    """A picture uploaded as exemplar_normals (RGB, the right size: its
+    header passes) is decoded at submit as the render decodes it, on the
+    verification pool, and refused with 422 naming the field and the CLI's
+    finding: no job. The verdict is remembered: a second submit of the
+    asset decodes nothing (the pool's check count does not move)."""
+    ramp_path = os.path.join(inp.dir, "ramp.png")
+    ramp = ramp_png(ramp_path, SIZE)
+    finding = cli_finding(cli, tmp, inp, ramp_path)
+    if finding is None:
+        return
+    ex, nm = d.upload_id(inp.ex), d.upload_id(inp.nm)
+    rid = d.upload_id(ramp)
+    jobs0 = job_count(d)
+
+    def checks(result):
+        return d.metric("litblit_upload_checks_total",
+                        '{result="%s"}' % result) or 0
+    refused0 = checks("refused")
+    doc = {"exemplar": ex, "normals": nm, "exemplar_normals": rid}
+    r = d.request("POST", "/api/v1/jobs", body=doc, timeout=60)
+    R.check(r.status == 422 and lt.error_code(r) == "invalid_job" and
+            field(r) == "exemplar_normals" and
+            message(r) == "exemplar_normals: asset %s: %s" % (rid, finding),
+            "JSON, a ramp picture as exemplar_normals: 422 invalid_job "
+            "naming exemplar_normals, the asset and the CLI's finding (%s)"
+            % finding, r)
+    refused1 = checks("refused")
+    R.check(refused1 == refused0 + 1, "... decoded once on the verification "
+            "pool (a refused check)", "%s -> %s" % (refused0, refused1))
+    r = d.request("POST", "/api/v1/jobs", body=doc, timeout=60)
+    R.check(r.status == 422 and field(r) == "exemplar_normals" and
+            finding in message(r),
+            "a second submit of the same asset: 422 again", r)
+    R.check(checks("refused") == refused1,
+            "... without a second decode (the verdict remembered)",
+            "%s -> %s" % (refused1, checks("refused")))
+    # another exemplar_guide reads the same bytes otherwise: decoded again
+    r = d.request("POST", "/api/v1/jobs", body=dict(
+        doc, exemplar_guide={"y": "down"}), timeout=60)
+    R.check(r.status == 422 and field(r) == "exemplar_normals" and
+            checks("refused") == refused1 + 1,
+            "another exemplar_guide: decoded again, 422 again", r)
+    before = lt.stored_assets(d)
+    r = multipart_job(d, {}, [
+        ("exemplar", "ex.png", "image/png", lt.png_variant(inp.ex, "rp")),
+        ("exemplar_normals", "ramp.png", "image/png",
+         lt.png_variant(ramp, "rp")),
+        ("normal", "nm.png", "image/png", lt.png_variant(inp.nm, "rp"))])
+    R.check(r.status == 422 and lt.error_code(r) == "invalid_job" and
+            field(r) == "exemplar_normals" and
+            message(r) == 'exemplar_normals part ("ramp.png"): %s' % finding,
+            "multipart, the ramp as the exemplar_normals part: 422 naming "
+            "exemplar_normals, the part's file and the CLI's finding", r)
+    R.check(lt.stored_assets(d) == before, "... and none of its parts is "
+            "stored", "")
+    # the ramp's bytes stored already (the asset): the part is decoded on
+    # the pool, or answered from the verdict the JSON submit left
+    r = multipart_job(d, {}, [
+        ("exemplar", "ex.png", "image/png", inp.ex),
+        ("exemplar_normals", "ramp.png", "image/png", ramp),
+        ("normal", "nm.png", "image/png", inp.nm)])
+    R.check(r.status == 422 and field(r) == "exemplar_normals" and
+            finding in message(r),
+            "multipart, the stored ramp's bytes as the part: 422 too", r)
+    R.check(job_count(d) == jobs0, "GET /api/v1/jobs lists no job from "
+            "these", "%d -> %d jobs" % (jobs0, job_count(d)))
+    R.check(d.request("GET", "/healthz").status == 200,
+            "the daemon keeps serving", "")
+    # a good map still goes through, by id and as a part, and renders
+    full = d.upload_id(inp.full)
+    jid = d.submit({"exemplar": ex, "normals": nm, "exemplar_normals": full,
+                    "frames": 1})
+    st = d.wait_job(jid, timeout=120)
+    R.check(st.get("status") == "succeeded",
+            "the sphere's normal map by id: 202, and it renders", st)
+    r = multipart_job(d, {"frames": 1}, [
+        ("exemplar", "ex.png", "image/png", lt.png_variant(inp.ex, "ok")),
+        ("exemplar_normals", "exn.png", "image/png",
+         lt.png_variant(inp.full, "ok")),
+        ("normal", "nm.png", "image/png", inp.nm)])
+    R.check(r.status == 202, "... and as a part: 202", r)
+    if r.status == 202:
+        st = d.wait_job(r.json()["id"], timeout=120)
+        R.check(st.get("status") == "succeeded", "... and it renders", st)
+    # the preview: the same finding, 422 naming the field
+    r = d.request("POST", "/api/v1/preview", body={
+        "job": {"exemplar": ex, "normals": nm, "exemplar_normals": rid},
+        "size": 64}, timeout=60)
+    R.check(r.status == 422 and field(r) == "exemplar_normals" and
+            finding in message(r),
+            "a preview with the ramp as exemplar_normals: 422 naming "
+            "exemplar_normals and the finding", r)
+    ctype, body = lt.multipart([
+        ("job", None, "application/json", json.dumps(
+            {"job": {"frames": 1}, "size": 64}).encode()),
+        ("exemplar", "ex.png", "image/png", inp.ex),
+        ("exemplar_normals", "ramp2.png", "image/png",
+         lt.png_variant(ramp, "pv")),
+        ("normal", "nm.png", "image/png", inp.nm)])
+    r = d.request("POST", "/api/v1/preview", body=body,
+                  headers={"Content-Type": ctype}, timeout=60)
+    R.check(r.status == 422 and field(r) == "exemplar_normals" and
+            finding in message(r),
+            "... as the preview's multipart part: 422 naming "
+            "exemplar_normals", r)
+    R.check(d.request("GET", "/healthz").status == 200,
+            "the daemon still serves", "")
 
 
 def coverage_warning(d, cli, tmp, inp):
@@ -638,6 +781,7 @@ def body(exe, cli, tmp):
     d.start()
     lt.section(R, "jobs", jobs, d, cli, tmp, inp)
     lt.section(R, "refusals", refusals, d, cli, tmp, inp)
+    lt.section(R, "content", content, d, cli, tmp, inp)
     lt.section(R, "coverage warning", coverage_warning, d, cli, tmp, inp)
     lt.section(R, "coverage.png", coverage_png, d, cli, tmp, inp)
     lt.section(R, "preview", preview, d, cli, tmp, inp)

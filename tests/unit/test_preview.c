@@ -4,6 +4,7 @@
 
 #include <math.h>
 
+#include "core/exmap.h"
 #include "core/plan.h"
 #include "core/preview.h"
 #include "core/sample.h"
@@ -201,6 +202,49 @@ test_preview_render(void **state)
 	lb_image_free(ex);
 }
 
+/* a preview with exemplar normals counts the lookup of where each normal
+ * is painted (exmap.h) it keeps: more bytes than the same preview
+ * without, by about its grid (G x G cells of 13 bytes) and its painted
+ * pixels (8 bytes each), and lb_preview_bytes_for says so beforehand */
+static void
+test_preview_bytes_exn(void **state)
+{
+	(void)state;
+	lb_image *ex = lb_sample_exemplar(256, 1, NULL);
+	lb_guide *g = golem(400);
+	lb_guide *exn = lb_guide_sphere(256, 256, NULL);
+	lb_preview *plain, *with;
+	lb_spec a;
+	lb_error err;
+	size_t b0, b1, grid, px;
+	int G;
+
+	lb_spec_init(&a);
+	a.n_normals = 1;
+	a.frames = 1;
+	assert_non_null(exn);
+	plain = lb_preview_new_exn(&a, ex, NULL, g, NULL, 100, NULL, &err);
+	with = lb_preview_new_exn(&a, ex, exn, g, NULL, 100, NULL, &err);
+	assert_non_null(plain);
+	assert_non_null(with);
+	b0 = lb_preview_bytes(plain);
+	b1 = lb_preview_bytes(with);
+	/* the 400 px map to 100: the 256 px exemplar to 64 px */
+	G = lb_exmap_side(64, 64);
+	grid = (size_t)G * G * 13;
+	px = (size_t)64 * 64 * 8;
+	assert_true(b1 > b0);
+	assert_true(b1 - b0 >= grid + px);
+	assert_true(b1 - b0 <= grid + px + 1024);
+	assert_int_equal(lb_preview_bytes_for(256, 256, 400, 400, 100, 0), b0);
+	assert_int_equal(lb_preview_bytes_for(256, 256, 400, 400, 100, 1), b1);
+	lb_preview_free(plain);
+	lb_preview_free(with);
+	lb_guide_free(exn);
+	lb_guide_free(g);
+	lb_image_free(ex);
+}
+
 int
 main(void)
 {
@@ -209,6 +253,7 @@ main(void)
 		cmocka_unit_test(test_guide_shrink_sphere),
 		cmocka_unit_test(test_derive_equals_new),
 		cmocka_unit_test(test_preview_render),
+		cmocka_unit_test(test_preview_bytes_exn),
 	};
 
 	return cmocka_run_group_tests(tests, NULL, NULL);

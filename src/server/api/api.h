@@ -210,12 +210,19 @@ typedef struct lbd_asset {
  * "bad_png" or "bad_exr", 413 "too_many_pixels", 413 "verify_timeout"
  * (its chunks took longer than verify_timeout to decode), 422
  * "no_normal_layer" (err names the layers it has), 503 "out_of_memory" or
- * "shutting_down". */
+ * "shutting_down". With `exn` (the exemplar's normal map; exn_spec holds
+ * the job's exemplar_guide, owned by the item, lb_spec_free'd with it)
+ * the file is also decoded as the render decodes it, off the HTTP
+ * thread, and refused as it would be there (422 "invalid_job", field
+ * exemplar_normals: its vectors are no normals), the verdict remembered
+ * (verify.h) so that the same file and settings are decoded once. */
 typedef struct lbd_check {
 	const void *data;
 	size_t len;
 	int normals;
 	char layer[LB_EXR_LAYER_MAX];
+	int exn;
+	lb_spec exn_spec;
 	/* results */
 	char id[LBD_ASSET_ID_LEN + 1];
 	int checked, rc;

@@ -20,6 +20,7 @@
 #include "io/map.h"
 #include "io/png.h"
 #include "server/api/api.h"
+#include "server/sched/sched_assets.h"
 
 #define MAX_ANCILLARY ((size_t)1 << 20)	/* PNG text and private chunks */
 
@@ -90,6 +91,43 @@ fill_asset(lbd_check *c, lb_map_format f, int w, int h, int channels,
 	a->bytes = c->len;
 }
 
+/* c's file as the exemplar's normal map (c->exn): decoded by its
+ * exemplar_guide as the render decodes it (lb_map_decode_exemplar_guide),
+ * unless the verdict on the same id and settings is remembered; `decode`
+ * 0 (on the HTTP thread): the memo only. 0 accepted; -1 refused with the
+ * answer (422 invalid_job for what the file holds, 503 out of memory);
+ * 1 not remembered and not decoded. */
+static int
+check_exn(lbd_server *srv, lbd_check *c, int decode)
+{
+	unsigned char key[LBD_EXN_KEY_LEN];
+	lb_guide *g;
+	int rc;
+
+	lbd_exn_memo_key(&c->exn_spec, c->id, key);
+	if (!lbd_verifier_memo_get(srv->verifier, key, &rc, &c->err)) {
+		if (!decode)
+			return 1;
+		g = lb_map_decode_exemplar_guide(c->data, c->len,
+						 srv->cfg.max_pixels,
+						 &c->exn_spec, &c->err);
+		rc = g != NULL ? 0 : -1;
+		lb_guide_free(g);
+		if (lbd_exn_verdict(rc, &c->err))
+			lbd_verifier_memo_put(srv->verifier, key, rc, &c->err);
+	}
+	if (rc == 0)
+		return 0;
+	if (c->err.code == LB_ENOMEM) {
+		c->status = MHD_HTTP_SERVICE_UNAVAILABLE;
+		c->code = "out_of_memory";
+	} else {
+		c->status = 422;
+		c->code = "invalid_job";
+	}
+	return -1;
+}
+
 /* The whole check of c's file, on a verification thread: the header's
  * limits first, then every chunk (EXR, polling `cancel`) or row (PNG)
  * decoded, then, for a normal map, its layer. */
@@ -142,7 +180,7 @@ check_full(lbd_server *srv, lbd_check *c, const lb_cancel *cancel)
 	if (check_normals(srv, c) != 0)
 		return -1;
 	fill_asset(c, f, info.w, info.h, info.channels, info.bit_depth);
-	return 0;
+	return c->exn ? check_exn(srv, c, 1) : 0;
 }
 
 /* c's file is stored already (its id exists): it was checked in full
@@ -189,12 +227,22 @@ struct lbd_checks {
 	lb_error refusal;	/* the pool's, CHECKS_REFUSED */
 };
 
+/* Free n items and what they own. */
+static void
+items_free(lbd_check *items, size_t n)
+{
+	for (size_t i = 0; items != NULL && i < n; i++)
+		if (items[i].exn)
+			lb_spec_free(&items[i].exn_spec);
+	free(items);
+}
+
 static void
 checks_free(void *priv)
 {
 	lbd_checks *c = priv;
 
-	free(c->items);
+	items_free(c->items, c->n);
 	free(c);
 }
 
@@ -253,7 +301,7 @@ lbd_api_checks_run(lbd_request *r, lbd_check *items, size_t n,
 
 	if (c != NULL && r->priv_free == checks_free) {
 		/* resumed: the results are in (or the pool refused) */
-		free(items);
+		items_free(items, n);
 		if (atomic_load(&c->state) == CHECKS_REFUSED) {
 			*ret = reply_refusal(r, &c->refusal);
 			return -1;
@@ -262,14 +310,14 @@ lbd_api_checks_run(lbd_request *r, lbd_check *items, size_t n,
 		return 0;
 	}
 	if (r->priv != NULL) {	/* a handler's mistake, not the client's */
-		free(items);
+		items_free(items, n);
 		*ret = lbd_reply_error(r, MHD_HTTP_INTERNAL_SERVER_ERROR,
 				       "internal", NULL,
 				       "the uploads cannot be checked: the request's state is taken");
 		return -1;
 	}
 	if ((c = calloc(1, sizeof *c)) == NULL) {
-		free(items);
+		items_free(items, n);
 		*ret = lbd_reply_error(r, MHD_HTTP_SERVICE_UNAVAILABLE,
 				       "out_of_memory", NULL,
 				       "out of memory checking the uploads");
@@ -287,8 +335,17 @@ lbd_api_checks_run(lbd_request *r, lbd_check *items, size_t n,
 		lb_error_clear(&it->err);
 		lbd_store_asset_id(it->data, it->len, it->id);
 		if (lbd_store_asset_exists(srv->store, it->id)) {
-			it->checked = 1;
 			it->rc = check_stored(srv, it);
+			/* an exemplar's normal map: its verdict remembered,
+			 * else decoded on the pool (check_full) */
+			if (it->rc == 0 && it->exn &&
+			    (it->rc = check_exn(srv, it, 0)) == 1) {
+				it->rc = 0;
+				lb_error_clear(&it->err);
+				left++;
+				continue;
+			}
+			it->checked = 1;
 			if (srv->verifier != NULL)
 				lbd_verifier_count_stored(srv->verifier);
 			if (it->rc != 0)

@@ -7,6 +7,7 @@
  * scheduler's snapshots. */
 #include <config.h>
 
+#include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -15,6 +16,7 @@
 #include "io/map.h"
 #include "server/api/api.h"
 #include "server/api/auth.h"
+#include "server/sched/sched_assets.h"
 
 /* 429 for a submission the scheduler cannot take now: the queue is full
  * (no field), or the job's frames are over its client's quota. */
@@ -29,6 +31,155 @@ reply_queue_full(lbd_request *r, const lb_error *err)
 					    err->field, "%s", err->msg);
 	return lbd_reply_error_hdrs(r, 429, hdrs, "queue_full", NULL, "%s",
 				    err->msg);
+}
+
+/* ---- a JSON job's exemplar_normals decoded on the verification pool ---- */
+
+enum { EXN_RUNNING = 1, EXN_DONE, EXN_REFUSED };
+
+/* The check of a JSON job's exemplar_normals asset, in r->priv while
+ * the request is suspended: the job's spec (for its exemplar_guide and
+ * the asset id) and the verdict. */
+typedef struct exn_call {
+	lbd_verify_req vr;
+	lbd_server *srv;
+	struct MHD_Connection *conn;
+	atomic_int state;
+	lb_spec spec;
+	unsigned char key[LBD_EXN_KEY_LEN];
+	int rc;
+	lb_error err;
+	lb_error refusal;	/* the pool's, EXN_REFUSED */
+} exn_call;
+
+static void
+exn_free(void *priv)
+{
+	exn_call *c = priv;
+
+	lb_spec_free(&c->spec);
+	free(c);
+}
+
+/* The asset decoded as the worker decodes it (lbd_asset_exemplar_normals)
+ * and the verdict remembered. On a verification thread, or on the HTTP
+ * thread without a pool (the unit tests' servers). */
+static int
+exn_run(void *ctx, const lb_cancel *cancel)
+{
+	exn_call *c = ctx;
+	lb_guide *g;
+
+	(void)cancel;	/* a decode bounded by max_pixels, as check_full's PNG */
+	lb_error_clear(&c->err);
+	g = lbd_asset_exemplar_normals(c->srv->store, &c->srv->cfg, &c->spec,
+				       &c->err);
+	c->rc = g != NULL ? 0 : -1;
+	lb_guide_free(g);
+	if (lbd_exn_verdict(c->rc, &c->err))
+		lbd_verifier_memo_put(c->srv->verifier, c->key, c->rc, &c->err);
+	return c->rc;
+}
+
+static void
+exn_done(void *ctx)
+{
+	exn_call *c = ctx;
+
+	atomic_store(&c->state, EXN_DONE);
+	MHD_resume_connection(c->conn);
+}
+
+/* A JSON job's exemplar_normals (an asset in the store) checked for what
+ * it holds before the job is made, as a multipart part is (api.h,
+ * lbd_check.exn): the verdict remembered for the asset and settings, or
+ * the asset decoded on the verification pool while r is suspended.
+ * 0: accepted (or nothing to check here: the submission's checks say
+ * what is wrong with an asset that is not there); 1: suspended (*ret =
+ * MHD_YES, spec taken: the handler is called again, submits the same
+ * document again and finds the verdict); -1: answered (*ret: 422
+ * invalid_job naming exemplar_normals, 429 / 503 when the pool cannot
+ * take it). */
+static int
+check_exn_asset(lbd_request *r, lb_spec *spec, enum MHD_Result *ret)
+{
+	lbd_server *srv = lbd_srv(r);
+	exn_call *c = r->priv;
+	lb_error err;
+	int rc;
+
+	if (c != NULL && r->priv_free == exn_free) {
+		/* resumed: the verdict is in (or the pool refused) */
+		if (atomic_load(&c->state) == EXN_REFUSED) {
+			static const char *const retry[] = {
+				MHD_HTTP_HEADER_RETRY_AFTER, "2", NULL
+			};
+
+			*ret = c->refusal.code == LB_ELIMIT ?
+			       lbd_reply_error_hdrs(r, 429, retry,
+						    "too_many_uploads", NULL,
+						    "%s", c->refusal.msg) :
+			       lbd_reply_error(r, MHD_HTTP_SERVICE_UNAVAILABLE,
+					       "shutting_down", NULL, "%s",
+					       c->refusal.msg);
+			return -1;
+		}
+		rc = c->rc;
+		err = c->err;
+	} else {
+		unsigned char key[LBD_EXN_KEY_LEN];
+
+		if (spec->exemplar_normals == NULL || r->priv != NULL ||
+		    !lbd_store_asset_exists(srv->store, spec->exemplar_normals))
+			return 0;
+		lbd_exn_memo_key(spec, spec->exemplar_normals, key);
+		lb_error_clear(&err);
+		if (!lbd_verifier_memo_get(srv->verifier, key, &rc, &err)) {
+			if ((c = calloc(1, sizeof *c)) == NULL) {
+				*ret = lbd_reply_error(r, MHD_HTTP_SERVICE_UNAVAILABLE,
+						       "out_of_memory", NULL,
+						       "out of memory checking exemplar_normals");
+				return -1;
+			}
+			c->srv = srv;
+			c->spec = *spec;	/* taken */
+			lb_spec_init(spec);
+			memcpy(c->key, key, sizeof key);
+			r->priv = c;
+			r->priv_free = exn_free;
+			if (srv->verifier == NULL) {
+				rc = exn_run(c, NULL);
+				err = c->err;
+				/* the caller's spec back */
+				*spec = c->spec;
+				lb_spec_init(&c->spec);
+			} else {
+				c->conn = r->conn;
+				c->vr.run = exn_run;
+				c->vr.task.done = exn_done;
+				c->vr.task.ctx = c;
+				lbd_auth_client(r, c->vr.task.client,
+						sizeof c->vr.task.client);
+				atomic_store(&c->state, EXN_RUNNING);
+				/* suspended before the pool can resume it */
+				MHD_suspend_connection(r->conn);
+				if (lbd_verifier_submit(srv->verifier, &c->vr,
+							&c->refusal) < 0) {
+					atomic_store(&c->state, EXN_REFUSED);
+					MHD_resume_connection(r->conn);
+				}
+				*ret = MHD_YES;
+				return 1;
+			}
+		}
+	}
+	if (rc == 0)
+		return 0;
+	if (lbd_exn_verdict(rc, &err))
+		*ret = lbd_api_reply_invalid(r, &err);
+	else
+		*ret = lbd_api_reply_lb_error(r, 0, &err);
+	return -1;
 }
 
 /* Validate `doc` into a spec, submit it and answer 202 with the status
@@ -49,6 +200,28 @@ submit_doc(lbd_request *r, const json_t *doc, lbd_parts *p)
 	lbd_auth_client(r, client, sizeof client);
 	if (lbd_api_parse_job(r, doc, p, &spec, &ret) != 0)
 		return ret;
+	/* a JSON job's exemplar normal map, for what it holds (a multipart
+	 * part's was checked with the upload), after the limits and its
+	 * header's checks (lbd_sched_submit makes them again: a few reads) */
+	if (nups == 0 && spec.exemplar_normals != NULL) {
+		int rc = lbd_sched_check(lbd_srv(r)->sched, &spec, &err);
+
+		if (rc == 0)
+			rc = lbd_sched_check_exn_header(lbd_srv(r)->sched, &spec,
+							&err);
+
+		if (rc != 0) {
+			lb_spec_free(&spec);
+			if (err.code == LB_EINVAL)
+				return lbd_api_reply_invalid(r, &err);
+			return lbd_api_reply_lb_error(r, 0, &err);
+		}
+		rc = check_exn_asset(r, &spec, &ret);
+		if (rc != 0) {
+			lb_spec_free(&spec);	/* taken when suspended */
+			return ret;
+		}
+	}
 	/* the uploads are stored only for a job the daemon takes: its
 	 * limits first, then the files */
 	if (nups > 0 && lbd_sched_check(lbd_srv(r)->sched, &spec, &err) != 0) {

@@ -16,6 +16,8 @@
 #include "server/api/api.h"
 #include "server/sched/sched_assets.h"
 
+#define EXN_PREFIX "exemplar_normals: "
+
 /* Replace a reference naming an uploaded file by that upload's asset id. */
 static int
 swap_ref(json_t *v, const lbd_upload *ups, size_t n)
@@ -123,6 +125,23 @@ job_layer(const json_t *job, const char *guide, char *buf, size_t cap)
 	buf[0] = '\0';
 	if (json_is_string(l) && strlen(json_string_value(l)) < cap)
 		snprintf(buf, cap, "%s", json_string_value(l));
+}
+
+/* The exemplar's normal map's part c is checked for its content too
+ * (api.h, lbd_check.exn) by the job's exemplar_guide: the document
+ * parsed without its references resolved nor its inputs required, for
+ * those settings only. A document that does not parse is left to the
+ * parser, which answers it after the checks; its map's content is then
+ * not checked here. */
+static void
+exn_settings(const json_t *job, lbd_check *c)
+{
+	lb_error e;
+
+	lb_error_clear(&e);
+	if (job != NULL &&
+	    lb_job_from_json(job, &c->exn_spec, 0, NULL, NULL, &e) == 0)
+		c->exn = 1;
 }
 
 int
@@ -241,6 +260,8 @@ lbd_api_parts_check(lbd_request *r, const json_t *job, lbd_parts *p,
 				memcpy(items[k].layer, pass == 1 ? ex_layer : layer,
 				       sizeof layer);
 			}
+			if (pass == 1)
+				exn_settings(job, &items[k]);
 			k++;
 		}
 	rc = lbd_api_checks_run(r, items, n, &done, ret);
@@ -253,9 +274,16 @@ lbd_api_parts_check(lbd_request *r, const json_t *job, lbd_parts *p,
 		if (c->checked && c->rc != 0) {
 			lb_error e = c->err;
 
-			/* the exemplar's: exemplar_guide.layer, not guide's */
-			if (u == p->exn)
+			/* the exemplar's: exemplar_guide.layer, not guide's;
+			 * its content's finding after the part's name, as
+			 * the CLI's after the file's */
+			if (u == p->exn) {
 				lbd_exn_layer_error(&e);
+				if (strncmp(e.msg, EXN_PREFIX,
+					    strlen(EXN_PREFIX)) == 0)
+					memmove(e.msg, e.msg + strlen(EXN_PREFIX),
+						strlen(e.msg + strlen(EXN_PREFIX)) + 1);
+			}
 			*ret = lbd_reply_error(r, c->status, c->code, u->field,
 					       "%s part (\"%.80s\"): %s",
 					       u->part->name,

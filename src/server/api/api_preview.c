@@ -136,6 +136,19 @@ out:
 	return rc;
 }
 
+/* 1 when err is a stored map's decode refusing what the map holds (its
+ * vectors are no normals, a gray PNG, no such EXR layer): the file was
+ * verified when it was stored, so its format is sound and its content
+ * is not what the field needs: 422, as a submission answers it. */
+static int
+is_map_content(const lb_error *err)
+{
+	return err->code == LB_EFORMAT &&
+	       (strcmp(err->field, "exemplar_normals") == 0 ||
+		strcmp(err->field, "normals") == 0 ||
+		strncmp(err->field, "normals[", 8) == 0);
+}
+
 static enum MHD_Result
 answer(lbd_request *r, call *c)
 {
@@ -161,6 +174,8 @@ answer(lbd_request *r, call *c)
 				       "shutting_down", NULL, "%s",
 				       c->refusal.msg);
 	}
+	if (!c->req.ok && is_map_content(&c->req.err))
+		return lbd_api_reply_invalid(r, &c->req.err);
 	if (!c->req.ok)
 		return lbd_api_reply_lb_error(r, 0, &c->req.err);
 	snprintf(timing, sizeof timing, "prepare;dur=%.1f, render;dur=%.1f",

@@ -177,15 +177,17 @@ read_exemplar(void *arg)
 	return NULL;
 }
 
-/* 0 when what a preview of ex and map at `size` holds fits the cache;
+/* 0 when what a preview of ex and map at `size` (with exemplar normals
+ * when exn) holds fits the cache;
  * else -1 with err: an entry larger than the whole budget would be
  * dropped as soon as it is made, so every repeat would prepare it again.
  * A budget of 0 keeps nothing, by choice: everything "fits". */
 static int
 fits(const lbd_previewer *pv, const lb_image *ex, const lb_guide *map,
-     int size, lb_error *err)
+     int size, int exn, lb_error *err)
 {
-	size_t need = lb_preview_bytes_for(ex->w, ex->h, map->w, map->h, size);
+	size_t need = lb_preview_bytes_for(ex->w, ex->h, map->w, map->h, size,
+					   exn);
 	size_t budget = pv->cfg.preview_cache_bytes;
 
 	if (budget == 0 || need <= budget)
@@ -226,7 +228,7 @@ prepare(lbd_previewer *pv, const lbd_preview_req *req, const char *key,
 	/* the exemplar's error first, as a job reports it */
 	if ((ex = x.ex) == NULL)
 		*err = x.err;
-	if (ex != NULL && map != NULL && fits(pv, ex, map, req->size, err) == 0 &&
+	if (ex != NULL && map != NULL && fits(pv, ex, map, req->size, x.exn != NULL, err) == 0 &&
 	    (!(s->n_normals > 1 && s->n_position > 0) ||
 	     (map0 = i == 0 ? map :
 		     lbd_asset_map(pv->store, &pv->cfg, s, 0, err)) != NULL))

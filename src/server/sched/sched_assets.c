@@ -5,9 +5,12 @@
 #include "server/sched/sched_assets.h"
 
 #include <limits.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+
+#include <nettle/sha2.h>
 
 #include "io/file.h"
 #include "io/map.h"
@@ -145,6 +148,52 @@ lbd_asset_exemplar_normals(lbd_store *store, const lbd_config *cfg,
 			     spec->exemplar_normals, msg);
 	}
 	return g;
+}
+
+int
+lbd_exn_verdict(int rc, const lb_error *err)
+{
+	if (rc == 0)
+		return 1;
+	return err->code == LB_EFORMAT || err->code == LB_EINVAL ||
+	       err->code == LB_ELIMIT;
+}
+
+/* The settings' bytes, in a fixed order, into the hash. */
+static void
+key_int(struct sha256_ctx *c, int v)
+{
+	uint8_t b[4] = { (uint8_t)(v >> 24), (uint8_t)(v >> 16),
+			 (uint8_t)(v >> 8), (uint8_t)v };
+
+	sha256_update(c, sizeof b, b);
+}
+
+void
+lbd_exn_memo_key(const lb_spec *spec, const char *id,
+		 unsigned char key[LBD_EXN_KEY_LEN])
+{
+	struct sha256_ctx c;
+
+	sha256_init(&c);
+	sha256_update(&c, strlen(id) + 1, (const uint8_t *)id);
+	key_int(&c, spec->ex_space);
+	key_int(&c, spec->ex_flip_y);
+	key_int(&c, spec->ex_flip_z);
+	key_int(&c, spec->ex_encoding);
+	key_int(&c, spec->ex_map_alpha);
+	sha256_update(&c, strnlen(spec->ex_layer, sizeof spec->ex_layer) + 1,
+		      (const uint8_t *)spec->ex_layer);
+	key_int(&c, spec->n_ex_camera);
+	for (int i = 0; i < spec->n_ex_camera && spec->ex_camera != NULL; i++)
+		for (int j = 0; j < 16; j++) {
+			char t[40];
+			int n = snprintf(t, sizeof t, "%a;", spec->ex_camera[i][j]);
+
+			if (n > 0 && (size_t)n < sizeof t)
+				sha256_update(&c, (size_t)n, (const uint8_t *)t);
+		}
+	sha256_digest(&c, LBD_EXN_KEY_LEN, key);
 }
 
 void

@@ -9,6 +9,7 @@
 #include "core/image.h"
 #include "core/spec.h"
 #include "server/conf.h"
+#include "server/sched/sched.h"
 #include "server/store/store.h"
 
 /* "normals" for a one-map job, "normals[i]" for a sequence. */
@@ -40,5 +41,30 @@ void lbd_exn_layer_error(lb_error *err);
  * asset id, never a path. */
 lb_guide *lbd_asset_exemplar_normals(lbd_store *store, const lbd_config *cfg,
 				     const lb_spec *spec, lb_error *err);
+
+/* sched_check.c: the checks of spec's exemplar_normals asset that read
+ * its header (present; read as its decode would, its exemplar_guide.layer
+ * there; not a gray PNG; the exemplar's size), as lbd_sched_submit makes
+ * them: the cheap ones, before its content is decoded. 0 (also without
+ * exemplar_normals), or -1 with err naming exemplar_normals (or
+ * exemplar, when that asset is missing). */
+int lbd_sched_check_exn_header(lbd_sched *s, const lb_spec *spec,
+			       lb_error *err);
+
+/* 1 when a decode's result (rc 0, or -1 with err) is a verdict on the
+ * file itself, the same for every later decode of the same bytes by the
+ * same settings (accepted, or refused for what it holds or its size);
+ * 0 when it is not (out of memory, the store unreadable): then it is not
+ * remembered. */
+int lbd_exn_verdict(int rc, const lb_error *err);
+
+/* The key a verdict on asset id as exemplar_normals is remembered by
+ * (lbd_verifier_memo_*): a SHA-256 of the id and of the exemplar_guide
+ * settings that change the decode (space, y, z, encoding, alpha, layer,
+ * camera). The store's assets are immutable: the id stands for the
+ * bytes. */
+#define LBD_EXN_KEY_LEN 32
+void lbd_exn_memo_key(const lb_spec *spec, const char *id,
+		      unsigned char key[LBD_EXN_KEY_LEN]);
 
 #endif

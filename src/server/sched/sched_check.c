@@ -355,6 +355,24 @@ exemplar_size(lbd_sched *s, const char *path, int *w, int *h)
 }
 
 int
+lbd_sched_check_exn_header(lbd_sched *s, const lb_spec *spec, lb_error *err)
+{
+	char path[PATH_MAX];
+	int ew, eh, xw = 0, xh = 0, xc = 0;
+
+	if (spec->exemplar_normals == NULL)
+		return 0;
+	if (check_asset(s, "exemplar", spec->exemplar, path, err) < 0)
+		return -1;
+	exemplar_size(s, path, &ew, &eh);
+	if (check_asset(s, "exemplar_normals", spec->exemplar_normals, path,
+			err) < 0 ||
+	    exn_probe(s, spec, path, &xw, &xh, &xc, err) < 0)
+		return -1;
+	return lbd_sched_check_exn(spec, xc, xw, xh, ew, eh, err);
+}
+
+int
 lbd_sched_check_limits(lbd_sched *s, const lb_spec *spec, lb_error *err)
 {
 	char field[32], path[PATH_MAX];
@@ -369,15 +387,8 @@ lbd_sched_check_limits(lbd_sched *s, const lb_spec *spec, lb_error *err)
 	if (check_asset(s, "exemplar", spec->exemplar, path, err) < 0)
 		return -1;
 	exemplar_size(s, path, &ew, &eh);
-	if (spec->exemplar_normals != NULL) {
-		int xw = 0, xh = 0, xc = 0;
-
-		if (check_asset(s, "exemplar_normals", spec->exemplar_normals,
-				path, err) < 0 ||
-		    exn_probe(s, spec, path, &xw, &xh, &xc, err) < 0 ||
-		    lbd_sched_check_exn(spec, xc, xw, xh, ew, eh, err) < 0)
-			return -1;
-	}
+	if (lbd_sched_check_exn_header(s, spec, err) < 0)
+		return -1;
 	for (int i = 0; i < spec->n_normals; i++) {
 		lb_png_info info;
 		int png, w, h;

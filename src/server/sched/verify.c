@@ -4,14 +4,24 @@
 
 #include <pthread.h>
 #include <stdlib.h>
+#include <string.h>
 
 #include "core/clock.h"
+
+/* A remembered verdict. */
+typedef struct memo {
+	unsigned char key[LBD_VERIFY_KEY_LEN];
+	int used, rc;
+	lb_error err;
+} memo;
 
 struct lbd_verifier {
 	lbd_pool *pool;
 	int timeout_s;
-	pthread_mutex_t mu;		/* st */
+	pthread_mutex_t mu;		/* st, memo, next */
 	lbd_verify_stats st;
+	memo memo[LBD_VERIFY_MEMO_MAX];	/* replaced oldest first */
+	size_t next;
 };
 
 /* A check on a pool thread: its deadline starts now. */
@@ -97,6 +107,53 @@ lbd_verifier_count_stored(lbd_verifier *v)
 {
 	pthread_mutex_lock(&v->mu);
 	v->st.stored++;
+	pthread_mutex_unlock(&v->mu);
+}
+
+int
+lbd_verifier_memo_get(lbd_verifier *v, const unsigned char *key, int *rc,
+		      lb_error *err)
+{
+	int found = 0;
+
+	if (v == NULL)
+		return 0;
+	pthread_mutex_lock(&v->mu);
+	for (size_t i = 0; i < LBD_VERIFY_MEMO_MAX && !found; i++)
+		if (v->memo[i].used &&
+		    memcmp(v->memo[i].key, key, LBD_VERIFY_KEY_LEN) == 0) {
+			*rc = v->memo[i].rc;
+			if (err != NULL)
+				*err = v->memo[i].err;
+			found = 1;
+		}
+	pthread_mutex_unlock(&v->mu);
+	return found;
+}
+
+void
+lbd_verifier_memo_put(lbd_verifier *v, const unsigned char *key, int rc,
+		      const lb_error *err)
+{
+	memo *m = NULL;
+
+	if (v == NULL)
+		return;
+	pthread_mutex_lock(&v->mu);
+	for (size_t i = 0; i < LBD_VERIFY_MEMO_MAX && m == NULL; i++)
+		if (v->memo[i].used &&
+		    memcmp(v->memo[i].key, key, LBD_VERIFY_KEY_LEN) == 0)
+			m = &v->memo[i];
+	if (m == NULL) {
+		m = &v->memo[v->next];
+		v->next = (v->next + 1) % LBD_VERIFY_MEMO_MAX;
+	}
+	memcpy(m->key, key, LBD_VERIFY_KEY_LEN);
+	m->used = 1;
+	m->rc = rc;
+	lb_error_clear(&m->err);
+	if (rc != 0 && err != NULL)
+		m->err = *err;
 	pthread_mutex_unlock(&v->mu);
 }
 

@@ -47,6 +47,22 @@ int lbd_verifier_submit(lbd_verifier *v, lbd_verify_req *req, lb_error *err);
  * checked) before. For /metrics. */
 void lbd_verifier_count_stored(lbd_verifier *v);
 
+/* A memo of the verdicts of checks that depend only on immutable
+ * bytes and a few settings (the exemplar's normal map decoded by its
+ * exemplar_guide: sched_assets.h, lbd_exn_memo_key), so that the same
+ * file with the same settings is decoded once: LBD_VERIFY_MEMO_MAX of
+ * them (about 0.5 KiB each), the oldest replaced first. The caller
+ * remembers only verdicts on the file (not "out of memory").
+ * lbd_verifier_memo_get: 1 with the verdict (*rc 0 accepted, -1 refused
+ * with *err, when err is not NULL), or 0 when none is remembered.
+ * Thread-safe; v NULL: nothing is remembered. */
+#define LBD_VERIFY_KEY_LEN 32
+#define LBD_VERIFY_MEMO_MAX 256
+int lbd_verifier_memo_get(lbd_verifier *v, const unsigned char *key, int *rc,
+			  lb_error *err);
+void lbd_verifier_memo_put(lbd_verifier *v, const unsigned char *key, int rc,
+			   const lb_error *err);
+
 /* Refuse new checks, stop those running (their cancel's flag) and wait
  * until every check taken is done (its callback called). NULL is a
  * no-op. */
