@@ -427,6 +427,28 @@ def content(d, cli, tmp, inp):
     R.check(r.status == 422 and field(r) == "exemplar_normals" and
             finding in message(r),
             "multipart, the stored ramp's bytes as the part: 422 too", r)
+    # a multipart job whose document names the stored asset (the form
+    # does so for a map the daemon holds): its content checked with the
+    # parts, the verdict remembered (no decode)
+    refused2 = checks("refused")
+    r = multipart_job(d, {"exemplar_normals": rid}, [
+        ("exemplar", "ex.png", "image/png", inp.ex),
+        ("normal", "nm.png", "image/png", inp.nm)])
+    R.check(r.status == 422 and lt.error_code(r) == "invalid_job" and
+            field(r) == "exemplar_normals" and
+            message(r) == "exemplar_normals: asset %s: %s" % (rid, finding),
+            "multipart, the document naming the stored ramp by id: 422 "
+            "naming exemplar_normals, the asset and the finding", r)
+    R.check(checks("refused") == refused2, "... from the remembered "
+            "verdict (no decode)", "%s -> %s" % (refused2, checks("refused")))
+    r = multipart_job(d, {"exemplar_normals": rid,
+                          "exemplar_guide": {"z": "away"}}, [
+        ("exemplar", "ex.png", "image/png", inp.ex),
+        ("normal", "nm.png", "image/png", inp.nm)])
+    R.check(r.status == 422 and field(r) == "exemplar_normals" and
+            finding in message(r) and checks("refused") == refused2 + 1,
+            "... with another exemplar_guide: read from the store and "
+            "decoded on the pool, 422", r)
     R.check(job_count(d) == jobs0, "GET /api/v1/jobs lists no job from "
             "these", "%d -> %d jobs" % (jobs0, job_count(d)))
     R.check(d.request("GET", "/healthz").status == 200,
@@ -444,6 +466,14 @@ def content(d, cli, tmp, inp):
          lt.png_variant(inp.full, "ok")),
         ("normal", "nm.png", "image/png", inp.nm)])
     R.check(r.status == 202, "... and as a part: 202", r)
+    if r.status == 202:
+        st = d.wait_job(r.json()["id"], timeout=120)
+        R.check(st.get("status") == "succeeded", "... and it renders", st)
+    r = multipart_job(d, {"frames": 1, "exemplar_normals": full}, [
+        ("exemplar", "ex.png", "image/png", inp.ex),
+        ("normal", "nm.png", "image/png", inp.nm)])
+    R.check(r.status == 202, "... and named by id in a multipart job: 202",
+            r)
     if r.status == 202:
         st = d.wait_job(r.json()["id"], timeout=120)
         R.check(st.get("status") == "succeeded", "... and it renders", st)

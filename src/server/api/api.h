@@ -215,13 +215,18 @@ typedef struct lbd_asset {
  * the file is also decoded as the render decodes it, off the HTTP
  * thread, and refused as it would be there (422 "invalid_job", field
  * exemplar_normals: its vectors are no normals), the verdict remembered
- * (verify.h) so that the same file and settings are decoded once. */
+ * (verify.h) so that the same file and settings are decoded once. With
+ * exn_stored as well the item is no upload but the stored asset `id` a
+ * multipart job names as its exemplar_normals (the caller fills id; data
+ * and len stay unset): only its content is checked, read from the store
+ * on the pool (an asset that cannot be read is accepted: the job's
+ * parser answers it). */
 typedef struct lbd_check {
 	const void *data;
 	size_t len;
 	int normals;
 	char layer[LB_EXR_LAYER_MAX];
-	int exn;
+	int exn, exn_stored;
 	lb_spec exn_spec;
 	/* results */
 	char id[LBD_ASSET_ID_LEN + 1];

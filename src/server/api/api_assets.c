@@ -128,6 +128,29 @@ check_exn(lbd_server *srv, lbd_check *c, int decode)
 	return -1;
 }
 
+/* check_exn of the stored asset c->id (c->exn_stored), read from the
+ * store here, on a verification thread. */
+static int
+check_exn_stored(lbd_server *srv, lbd_check *c)
+{
+	unsigned char *buf;
+	size_t len;
+	int rc;
+
+	if (lbd_asset_bytes(srv->store, &srv->cfg, "exemplar_normals", c->id,
+			    &buf, &len, &c->err) < 0) {
+		lb_error_clear(&c->err);
+		return 0;
+	}
+	c->data = buf;
+	c->len = len;
+	rc = check_exn(srv, c, 1);
+	free(buf);
+	c->data = NULL;
+	c->len = 0;
+	return rc;
+}
+
 /* The whole check of c's file, on a verification thread: the header's
  * limits first, then every chunk (EXR, polling `cancel`) or row (PNG)
  * decoded, then, for a normal map, its layer. */
@@ -259,7 +282,8 @@ checks_run(void *ctx, const lb_cancel *cancel)
 		if (it->checked)
 			continue;
 		lb_error_clear(&it->err);
-		it->rc = check_full(c->srv, it, cancel);
+		it->rc = it->exn_stored ? check_exn_stored(c->srv, it) :
+			 check_full(c->srv, it, cancel);
 		it->checked = 1;
 		if (it->rc != 0)
 			return -1;
@@ -333,6 +357,20 @@ lbd_api_checks_run(lbd_request *r, lbd_check *items, size_t n,
 		lbd_check *it = &items[i];
 
 		lb_error_clear(&it->err);
+		if (it->exn_stored) {
+			/* its verdict remembered, else read on the pool */
+			it->rc = check_exn(srv, it, 0);
+			if (it->rc == 1) {
+				it->rc = 0;
+				lb_error_clear(&it->err);
+				left++;
+				continue;
+			}
+			it->checked = 1;
+			if (it->rc != 0)
+				break;
+			continue;
+		}
 		lbd_store_asset_id(it->data, it->len, it->id);
 		if (lbd_store_asset_exists(srv->store, it->id)) {
 			it->rc = check_stored(srv, it);

@@ -61,19 +61,30 @@ exn_free(void *priv)
 	free(c);
 }
 
-/* The asset decoded as the worker decodes it (lbd_asset_exemplar_normals)
- * and the verdict remembered. On a verification thread, or on the HTTP
- * thread without a pool (the unit tests' servers). */
+/* The asset decoded as the worker decodes it (lbd_asset_bytes,
+ * lb_map_decode_exemplar_guide) and the verdict remembered. On a
+ * verification thread, or on the HTTP thread without a pool (the unit
+ * tests' servers). An asset that cannot be read is not this check's to
+ * answer: accepted here, the submission says what is wrong. */
 static int
 exn_run(void *ctx, const lb_cancel *cancel)
 {
 	exn_call *c = ctx;
+	unsigned char *buf;
+	size_t len;
 	lb_guide *g;
 
 	(void)cancel;	/* a decode bounded by max_pixels, as check_full's PNG */
 	lb_error_clear(&c->err);
-	g = lbd_asset_exemplar_normals(c->srv->store, &c->srv->cfg, &c->spec,
-				       &c->err);
+	c->rc = 0;
+	if (lbd_asset_bytes(c->srv->store, &c->srv->cfg, "exemplar_normals",
+			    c->spec.exemplar_normals, &buf, &len, &c->err) < 0) {
+		lb_error_clear(&c->err);
+		return 0;
+	}
+	g = lb_map_decode_exemplar_guide(buf, len, c->srv->cfg.max_pixels,
+					 &c->spec, &c->err);
+	free(buf);
 	c->rc = g != NULL ? 0 : -1;
 	lb_guide_free(g);
 	if (lbd_exn_verdict(c->rc, &c->err))
@@ -175,6 +186,7 @@ check_exn_asset(lbd_request *r, lb_spec *spec, enum MHD_Result *ret)
 	}
 	if (rc == 0)
 		return 0;
+	lbd_exn_name_asset(&err, spec->exemplar_normals);
 	if (lbd_exn_verdict(rc, &err))
 		*ret = lbd_api_reply_invalid(r, &err);
 	else

@@ -14,6 +14,7 @@
 
 #include "io/job.h"
 #include "server/api/api.h"
+#include "server/api/auth.h"
 #include "server/sched/sched_assets.h"
 
 #define EXN_PREFIX "exemplar_normals: "
@@ -144,6 +145,34 @@ exn_settings(const json_t *job, lbd_check *c)
 		c->exn = 1;
 }
 
+/* A job without an exemplar_normals part whose document names a stored
+ * asset as exemplar_normals (one r may read: another client's is left to
+ * the parser, which answers it as unknown): that asset's content is
+ * checked with the parts (c, the item after them: exn_stored). 1 when c
+ * is that check, else 0 (c left empty). */
+static int
+exn_asset(lbd_request *r, const json_t *job, const lbd_parts *p,
+	  lbd_check *c)
+{
+	const char *id;
+
+	if (p->nexn > 0)
+		return 0;
+	exn_settings(job, c);
+	id = c->exn ? c->exn_spec.exemplar_normals : NULL;
+	if (id != NULL && strlen(id) < sizeof c->id &&
+	    lbd_store_asset_exists(lbd_srv(r)->store, id) &&
+	    lbd_auth_may_read_asset(r, id)) {
+		snprintf(c->id, sizeof c->id, "%s", id);
+		c->exn_stored = 1;
+		return 1;
+	}
+	if (c->exn)
+		lb_spec_free(&c->exn_spec);
+	c->exn = 0;
+	return 0;
+}
+
 int
 lbd_api_parts_collect(lbd_request *r, lbd_parts *p, enum MHD_Result *ret)
 {
@@ -213,7 +242,7 @@ int
 lbd_api_parts_check(lbd_request *r, const json_t *job, lbd_parts *p,
 		    enum MHD_Result *ret)
 {
-	size_t n = p->n, k = 0, kn = 0, kp = 0;
+	size_t n = p->n, k = 0, kn = 0, kp = 0, nitems;
 	lbd_check *items = calloc(n + 1, sizeof *items), *done = NULL;
 	char layer[LB_EXR_LAYER_MAX], ex_layer[LB_EXR_LAYER_MAX];
 	int rc;
@@ -264,9 +293,18 @@ lbd_api_parts_check(lbd_request *r, const json_t *job, lbd_parts *p,
 				exn_settings(job, &items[k]);
 			k++;
 		}
-	rc = lbd_api_checks_run(r, items, n, &done, ret);
+	nitems = n + exn_asset(r, job, p, &items[n]);
+	rc = lbd_api_checks_run(r, items, nitems, &done, ret);
 	if (rc != 0)
 		return rc;	/* suspended (1), or refused */
+	if (nitems > n && done[n].checked && done[n].rc != 0) {
+		lb_error e = done[n].err;
+
+		lbd_exn_name_asset(&e, done[n].id);
+		*ret = lbd_reply_error(r, done[n].status, done[n].code,
+				       "exemplar_normals", "%s", e.msg);
+		return -1;
+	}
 	for (size_t i = 0; i < n; i++) {
 		lbd_upload *u = &p->all[i];
 		const lbd_check *c = &done[i];

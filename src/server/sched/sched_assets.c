@@ -136,18 +136,23 @@ lbd_asset_exemplar_normals(lbd_store *store, const lbd_config *cfg,
 		return NULL;
 	g = lb_map_decode_exemplar_guide(buf, len, cfg->max_pixels, spec, err);
 	free(buf);
+	if (g == NULL)
+		lbd_exn_name_asset(err, spec->exemplar_normals);
+	return g;
+}
+
+void
+lbd_exn_name_asset(lb_error *err, const char *id)
+{
+	char msg[LB_ERROR_MSG_MAX];
+
 	/* "exemplar_normals: ...": the asset named after the field, as a
 	 * file is after it in the CLI's */
-	if (g == NULL && err != NULL &&
-	    strncmp(err->msg, EXN_PREFIX, strlen(EXN_PREFIX)) == 0) {
-		char msg[LB_ERROR_MSG_MAX];
-
-		snprintf(msg, sizeof msg, "%s", err->msg + strlen(EXN_PREFIX));
-		lb_error_set(err, err->code, "exemplar_normals",
-			     "exemplar_normals: asset %s: %s",
-			     spec->exemplar_normals, msg);
-	}
-	return g;
+	if (err == NULL || strncmp(err->msg, EXN_PREFIX, strlen(EXN_PREFIX)) != 0)
+		return;
+	snprintf(msg, sizeof msg, "%s", err->msg + strlen(EXN_PREFIX));
+	lb_error_set(err, err->code, "exemplar_normals",
+		     "exemplar_normals: asset %s: %s", id, msg);
 }
 
 int

@@ -42,6 +42,11 @@ void lbd_exn_layer_error(lb_error *err);
 lb_guide *lbd_asset_exemplar_normals(lbd_store *store, const lbd_config *cfg,
 				     const lb_spec *spec, lb_error *err);
 
+/* An error of the exemplar's decode (lb_map_decode_exemplar_guide's,
+ * "exemplar_normals: ...") naming asset id after the field:
+ * "exemplar_normals: asset ID: ...". Other errors are left as they are. */
+void lbd_exn_name_asset(lb_error *err, const char *id);
+
 /* sched_check.c: the checks of spec's exemplar_normals asset that read
  * its header (present; read as its decode would, its exemplar_guide.layer
  * there; not a gray PNG; the exemplar's size), as lbd_sched_submit makes
@@ -55,7 +60,9 @@ int lbd_sched_check_exn_header(lbd_sched *s, const lb_spec *spec,
  * file itself, the same for every later decode of the same bytes by the
  * same settings (accepted, or refused for what it holds or its size);
  * 0 when it is not (out of memory, the store unreadable): then it is not
- * remembered. */
+ * remembered. The verdict remembered is the decode's own error
+ * (lb_map_decode_exemplar_guide's: "exemplar_normals: ..."): each answer
+ * names the asset or the part itself. */
 int lbd_exn_verdict(int rc, const lb_error *err);
 
 /* The key a verdict on asset id as exemplar_normals is remembered by
