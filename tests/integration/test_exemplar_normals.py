@@ -655,6 +655,22 @@ def owners(exe, cli, tmp, inp):
     R.check(r.status == 422 and lt.error_code(r) == "unknown_asset" and
             field(r) == "exemplar_normals",
             "... and a job naming it: 422 unknown_asset", r)
+    # another token's picture: its content is not checked for this one
+    # (the answer would tell what it holds), it is an unknown asset
+    d.token = ta
+    ramp = d.upload_id(ramp_png(os.path.join(tmp, "ramp_a.png"), SIZE))
+    d.token = tb
+    for how, r in (
+            ("JSON", d.request("POST", "/api/v1/jobs", body={
+                "exemplar": ex, "normals": nm, "exemplar_normals": ramp})),
+            ("multipart", multipart_job(d, {"exemplar_normals": ramp}, [
+                ("exemplar", "ex.png", "image/png", inp.ex),
+                ("normal", "nm.png", "image/png", inp.nm)]))):
+        R.check(r.status == 422 and lt.error_code(r) == "unknown_asset" and
+                field(r) == "exemplar_normals" and
+                "covered pixels" not in message(r),
+                "%s naming another token's ramp: 422 unknown_asset, no "
+                "finding" % how, r)
     r = d.request("GET", "/api/v1/assets/%s/coverage.png" % exn, token="")
     R.check(r.status == 401, "no token: 401", r)
     d.stop()
