@@ -584,9 +584,10 @@ paths:
             5`); `quota_exceeded` (field `frames`): the job's frames would
             put its client (its token, or its address) over
             `max_client_frames` frames queued or rendering (`Retry-After:
-            5`); `too_many_uploads`: the uploaded parts could not be
-            checked now (see `POST /api/v1/assets`); `too_many_failures`:
-            see the security scheme
+            5`); `too_many_uploads`: the uploaded parts (or a JSON job's
+            `exemplar_normals`, decoded at submit) could not be checked now
+            (see `POST /api/v1/assets`); `too_many_failures`: see the
+            security scheme
           headers:
             Retry-After:
               $ref: '#/components/headers/RetryAfter'

@@ -2,7 +2,9 @@
  * POST /api/v1/jobs/{id}/cancel: job submission (a JSON job document whose
  * exemplar/normals are asset ids, or multipart/form-data with the images
  * as parts, whose parts api_multipart.c reads; the document is parsed by
- * api_parse.c) and the job's status. The
+ * api_parse.c; a JSON job's exemplar_normals asset decoded on the
+ * verification pool before the job is made, for what it holds) and the
+ * job's status. The
  * handlers never render and never wait for a render; they read the
  * scheduler's snapshots. */
 #include <config.h>

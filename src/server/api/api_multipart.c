@@ -4,7 +4,9 @@
  * are, the job document pointed at them, the files stored only once the
  * job is accepted (checked on the
  * verification pool, api_assets.c: the request is suspended meanwhile and
- * its handler called again); the document is parsed by api_parse.c,
+ * its handler called again; the exemplar's normal map, a part or a
+ * stored asset the document names, decoded there by the job's
+ * exemplar_guide for what it holds); the document is parsed by api_parse.c,
  * whose resolver of asset references knows those checked parts. */
 #include <config.h>
 
