@@ -60,8 +60,8 @@ preview_bytes(int pw, int ph, int ew, int eh)
  * exemplar with its own normal map, as the preview's plan keeps it once
  * prepared (lb_exmap_trim freed the mask, nearest and cell_of): on the
  * G x G grid place, from and cell_start (+1) as uint32 and shown as a
- * byte; for every painted pixel (at most all of them) cell_px (uint32)
- * and cell_xy (2 x uint16). */
+ * byte; for every painted pixel (at most all of them) cell_xy (2 x
+ * uint16). */
 static size_t
 exmap_bytes(int ew, int eh)
 {
@@ -69,7 +69,7 @@ exmap_bytes(int ew, int eh)
 	size_t px = (size_t)ew * eh;
 
 	return sizeof(lb_exmap) + cells * (3 * sizeof(uint32_t) + 1) +
-	       sizeof(uint32_t) + px * (sizeof(uint32_t) + 2 * sizeof(uint16_t));
+	       sizeof(uint32_t) + px * 2 * sizeof(uint16_t);
 }
 
 size_t

@@ -205,7 +205,7 @@ test_preview_render(void **state)
 /* a preview with exemplar normals counts the lookup of where each normal
  * is painted (exmap.h) it keeps: more bytes than the same preview
  * without, by about its grid (G x G cells of 13 bytes) and its painted
- * pixels (8 bytes each), and lb_preview_bytes_for says so beforehand */
+ * pixels (4 bytes each), and lb_preview_bytes_for says so beforehand */
 static void
 test_preview_bytes_exn(void **state)
 {
@@ -232,7 +232,7 @@ test_preview_bytes_exn(void **state)
 	/* the 400 px map to 100: the 256 px exemplar to 64 px */
 	G = lb_exmap_side(64, 64);
 	grid = (size_t)G * G * 13;
-	px = (size_t)64 * 64 * 8;
+	px = (size_t)64 * 64 * 4;
 	assert_true(b1 > b0);
 	assert_true(b1 - b0 >= grid + px);
 	assert_true(b1 - b0 <= grid + px + 1024);
