@@ -4,7 +4,9 @@
  * are, the job document pointed at them, the files stored only once the
  * job is accepted (checked on the
  * verification pool, api_assets.c: the request is suspended meanwhile and
- * its handler called again); the document is parsed by api_parse.c,
+ * its handler called again; the exemplar's normal map, a part or a
+ * stored asset the document names, decoded there by the job's
+ * exemplar_guide for what it holds); the document is parsed by api_parse.c,
  * whose resolver of asset references knows those checked parts. */
 #include <config.h>
 
@@ -14,7 +16,10 @@
 
 #include "io/job.h"
 #include "server/api/api.h"
+#include "server/api/auth.h"
 #include "server/sched/sched_assets.h"
+
+#define EXN_PREFIX "exemplar_normals: "
 
 /* Replace a reference naming an uploaded file by that upload's asset id. */
 static int
@@ -125,6 +130,51 @@ job_layer(const json_t *job, const char *guide, char *buf, size_t cap)
 		snprintf(buf, cap, "%s", json_string_value(l));
 }
 
+/* The exemplar's normal map's part c is checked for its content too
+ * (api.h, lbd_check.exn) by the job's exemplar_guide: the document
+ * parsed without its references resolved nor its inputs required, for
+ * those settings only. A document that does not parse is left to the
+ * parser, which answers it after the checks; its map's content is then
+ * not checked here. */
+static void
+exn_settings(const json_t *job, lbd_check *c)
+{
+	lb_error e;
+
+	lb_error_clear(&e);
+	if (job != NULL &&
+	    lb_job_from_json(job, &c->exn_spec, 0, NULL, NULL, &e) == 0)
+		c->exn = 1;
+}
+
+/* A job without an exemplar_normals part whose document names a stored
+ * asset as exemplar_normals (one r may read: another client's is left to
+ * the parser, which answers it as unknown): that asset's content is
+ * checked with the parts (c, the item after them: exn_stored). 1 when c
+ * is that check, else 0 (c left empty). */
+static int
+exn_asset(lbd_request *r, const json_t *job, const lbd_parts *p,
+	  lbd_check *c)
+{
+	const char *id;
+
+	if (p->nexn > 0)
+		return 0;
+	exn_settings(job, c);
+	id = c->exn ? c->exn_spec.exemplar_normals : NULL;
+	if (id != NULL && strlen(id) < sizeof c->id &&
+	    lbd_store_asset_exists(lbd_srv(r)->store, id) &&
+	    lbd_auth_may_read_asset(r, id)) {
+		snprintf(c->id, sizeof c->id, "%s", id);
+		c->exn_stored = 1;
+		return 1;
+	}
+	if (c->exn)
+		lb_spec_free(&c->exn_spec);
+	c->exn = 0;
+	return 0;
+}
+
 int
 lbd_api_parts_collect(lbd_request *r, lbd_parts *p, enum MHD_Result *ret)
 {
@@ -194,7 +244,7 @@ int
 lbd_api_parts_check(lbd_request *r, const json_t *job, lbd_parts *p,
 		    enum MHD_Result *ret)
 {
-	size_t n = p->n, k = 0, kn = 0, kp = 0;
+	size_t n = p->n, k = 0, kn = 0, kp = 0, nitems;
 	lbd_check *items = calloc(n + 1, sizeof *items), *done = NULL;
 	char layer[LB_EXR_LAYER_MAX], ex_layer[LB_EXR_LAYER_MAX];
 	int rc;
@@ -241,11 +291,22 @@ lbd_api_parts_check(lbd_request *r, const json_t *job, lbd_parts *p,
 				memcpy(items[k].layer, pass == 1 ? ex_layer : layer,
 				       sizeof layer);
 			}
+			if (pass == 1)
+				exn_settings(job, &items[k]);
 			k++;
 		}
-	rc = lbd_api_checks_run(r, items, n, &done, ret);
+	nitems = n + exn_asset(r, job, p, &items[n]);
+	rc = lbd_api_checks_run(r, items, nitems, &done, ret);
 	if (rc != 0)
 		return rc;	/* suspended (1), or refused */
+	if (nitems > n && done[n].checked && done[n].rc != 0) {
+		lb_error e = done[n].err;
+
+		lbd_exn_name_asset(&e, done[n].id);
+		*ret = lbd_reply_error(r, done[n].status, done[n].code,
+				       "exemplar_normals", "%s", e.msg);
+		return -1;
+	}
 	for (size_t i = 0; i < n; i++) {
 		lbd_upload *u = &p->all[i];
 		const lbd_check *c = &done[i];
@@ -253,9 +314,16 @@ lbd_api_parts_check(lbd_request *r, const json_t *job, lbd_parts *p,
 		if (c->checked && c->rc != 0) {
 			lb_error e = c->err;
 
-			/* the exemplar's: exemplar_guide.layer, not guide's */
-			if (u == p->exn)
+			/* the exemplar's: exemplar_guide.layer, not guide's;
+			 * its content's finding after the part's name, as
+			 * the CLI's after the file's */
+			if (u == p->exn) {
 				lbd_exn_layer_error(&e);
+				if (strncmp(e.msg, EXN_PREFIX,
+					    strlen(EXN_PREFIX)) == 0)
+					memmove(e.msg, e.msg + strlen(EXN_PREFIX),
+						strlen(e.msg + strlen(EXN_PREFIX)) + 1);
+			}
 			*ret = lbd_reply_error(r, c->status, c->code, u->field,
 					       "%s part (\"%.80s\"): %s",
 					       u->part->name,
