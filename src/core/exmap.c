@@ -22,6 +22,20 @@ lb_exmap_side(int w, int h)
 	       s > EXMAP_MAX_SIDE ? EXMAP_MAX_SIDE : s;
 }
 
+size_t
+lb_exmap_bytes(int w, int h)
+{
+	size_t g = (size_t)lb_exmap_side(w, h), cells = g * g, px = (size_t)w * h;
+	size_t gc = g / LB_EXMAP_COARSE >= 4 ? g / LB_EXMAP_COARSE : 4;
+	size_t rows = ((size_t)h + LB_EXMAP_TILE - 1) / LB_EXMAP_TILE + 1;
+
+	return sizeof(lb_exmap) +
+	       cells * (3 * sizeof(uint32_t) + 1) + sizeof(uint32_t) +	/* place, from, cell_start, shown */
+	       (gc * gc + 1) * sizeof(uint32_t) +			/* coarse_start */
+	       gc * gc * rows * sizeof(uint32_t) +			/* coarse_row */
+	       px * 4 * sizeof(uint16_t);				/* cell_xy, coarse_xy */
+}
+
 void
 lb_exmap_free(lb_exmap *m)
 {

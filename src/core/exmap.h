@@ -14,6 +14,7 @@
 #ifndef LB_EXMAP_H
 #define LB_EXMAP_H
 
+#include <stddef.h>
 #include <stdint.h>
 
 #include "cancel.h"
@@ -65,6 +66,10 @@ lb_exmap *lb_exmap_new(const lb_guide *exn, const lb_image *exemplar,
 		       lb_error *err);
 
 void lb_exmap_free(lb_exmap *m);
+
+/* The most a w x h exemplar's lookup holds once trimmed (lb_exmap_trim),
+ * every pixel painted: for a cache's count. */
+size_t lb_exmap_bytes(int w, int h);
 
 /* Free what only the plan's preparation reads (mask, nearest, cell_of:
  * lb_exmap_sphere, lb_exmap_disc and lb_exmap_extend need them), keeping

@@ -56,22 +56,6 @@ preview_bytes(int pw, int ph, int ew, int eh)
 	       (size_t)ew * eh * 4 * sizeof(float) * 4;
 }
 
-/* The lookup of where each normal is painted (exmap.h) of an ew x eh
- * exemplar with its own normal map, as the preview's plan keeps it once
- * prepared (lb_exmap_trim freed the mask, nearest and cell_of): on the
- * G x G grid place, from and cell_start (+1) as uint32 and shown as a
- * byte; for every painted pixel (at most all of them) cell_xy (2 x
- * uint16). */
-static size_t
-exmap_bytes(int ew, int eh)
-{
-	size_t g = (size_t)lb_exmap_side(ew, eh), cells = g * g;
-	size_t px = (size_t)ew * eh;
-
-	return sizeof(lb_exmap) + cells * (3 * sizeof(uint32_t) + 1) +
-	       sizeof(uint32_t) + px * 2 * sizeof(uint16_t);
-}
-
 size_t
 lb_preview_bytes_for(int ex_w, int ex_h, int map_w, int map_h, int size,
 		     int exn)
@@ -80,7 +64,7 @@ lb_preview_bytes_for(int ex_w, int ex_h, int map_w, int map_h, int size,
 
 	lb_shrink_fit(map_w, map_h, size, &pw, &ph);
 	preview_exemplar_size(ex_w, ex_h, map_w, pw, &ew, &eh);
-	return preview_bytes(pw, ph, ew, eh) + (exn ? exmap_bytes(ew, eh) : 0);
+	return preview_bytes(pw, ph, ew, eh) + (exn ? lb_exmap_bytes(ew, eh) : 0);
 }
 
 lb_preview *
@@ -166,7 +150,7 @@ lb_preview_new_exn(const lb_spec *spec, const lb_image *exemplar,
 	if (lb_plan_add_map_until(pv->plan, pv->map, stop, err) < 0)
 		goto fail;
 	pv->bytes = preview_bytes(pv->w, pv->h, ew, eh) +
-		    (exn != NULL ? exmap_bytes(ew, eh) : 0);
+		    (exn != NULL ? lb_exmap_bytes(ew, eh) : 0);
 	lb_image_free(ex);
 	return pv;
 fail:

@@ -530,12 +530,94 @@ test_preview(void **state)
 	lb_image_free(ex);
 }
 
+/* The reach (exmap.h): a sphere at the left of the exemplar shows every
+ * normal, a flat square at its right one normal, n0. For a normal n a
+ * little off n0 (its own fine cell, n0's coarse cell) near the square,
+ * place(n) near is on the square, not on the sphere 150 pixels away
+ * that shows n exactly; on a lit sphere the reach changes nothing: place
+ * near stays within a cell of place(n). */
+static void
+test_reach(void **state)
+{
+	(void)state;
+	const int W = 320, H = 128, G = lb_exmap_side(W, H);
+	lb_guide *g = lb_guide_new(W, H, NULL), *sph = lb_guide_sphere(128, 128, NULL);
+	lb_exmap *m, *ms;
+	float n0[3], n[3], u, v, gx, gy;
+	uint32_t seed = 7;
+
+	assert_non_null(g);
+	assert_non_null(sph);
+	/* n0: the normal at the centre of a coarse cell right of centre */
+	gx = (float)G * 0.5f + (float)LB_EXMAP_COARSE * 4.5f;
+	gy = (float)G * 0.5f - (float)LB_EXMAP_COARSE * 2.5f;
+	n0[0] = gx / (float)G * 2.0f - 1.0f;
+	n0[1] = 1.0f - gy / (float)G * 2.0f;
+	n0[2] = sqrtf(1.0f - n0[0] * n0[0] - n0[1] * n0[1]);
+	for (int y = 0; y < H; y++)
+		for (int x = 0; x < W; x++) {
+			size_t i = (size_t)y * W + x;
+			float *o = g->n + i * 3;
+
+			if (x < 128) {	/* the sphere */
+				memcpy(o, sph->n + ((size_t)y * 128 + x) * 3, sizeof(float) * 3);
+				g->alpha[i] = sph->alpha[(size_t)y * 128 + x];
+			} else if (x >= 240 && x < 300 && y >= 34 && y < 94) {
+				memcpy(o, n0, sizeof n0);
+				g->alpha[i] = 1.0f;
+			}
+		}
+	lb_guide_index(g);
+	assert_non_null(m = lb_exmap_new(g, NULL, NULL));
+	/* n: 2 fine cells off n0, in its coarse cell */
+	n[0] = (gx + 2.0f) / (float)G * 2.0f - 1.0f;
+	n[1] = n0[1];
+	n[2] = sqrtf(1.0f - n[0] * n[0] - n[1] * n[1]);
+	assert_true(lb_exmap_cell(m, n) != lb_exmap_cell(m, n0));
+	lb_exmap_place_near(m, n, 270.0f, 64.0f, &u, &v);
+	assert_true(u >= 240.0f && u < 301.0f && v >= 34.0f && v < 95.0f);
+	/* ... and as a batch */
+	{
+		float h[2] = { 270.0f, 64.0f }, uv[2];
+
+		lb_exmap_place_near_n(m, 1, n, h, uv);
+		assert_true(uv[0] == u && uv[1] == v);
+	}
+	/* on a lit sphere nothing changes */
+	assert_non_null(ms = lb_exmap_new(sph, NULL, NULL));
+	for (int k = 0; k < 2000; k++) {
+		float a, b, pu, pv, hx, hy;
+
+		seed = seed * 1664525u + 1013904223u;
+		a = (float)(seed >> 8) / 16777216.0f * 2.0f - 1.0f;
+		seed = seed * 1664525u + 1013904223u;
+		b = (float)(seed >> 8) / 16777216.0f * 2.0f - 1.0f;
+		if (a * a + b * b > 0.95f)
+			continue;
+		n[0] = a;
+		n[1] = b;
+		n[2] = sqrtf(1.0f - a * a - b * b);
+		seed = seed * 1664525u + 1013904223u;
+		hx = (float)(seed >> 8) / 16777216.0f * 128.0f;
+		seed = seed * 1664525u + 1013904223u;
+		hy = (float)(seed >> 8) / 16777216.0f * 128.0f;
+		lb_exmap_place(ms, n, &pu, &pv);
+		lb_exmap_place_near(ms, n, hx, hy, &u, &v);
+		assert_true(fabsf(u - pu) <= 1.5f && fabsf(v - pv) <= 1.5f);
+	}
+	lb_exmap_free(m);
+	lb_exmap_free(ms);
+	lb_guide_free(g);
+	lb_guide_free(sph);
+}
+
 int
 main(void)
 {
 	const struct CMUnitTest tests[] = {
 		cmocka_unit_test(test_grid_sphere),
 		cmocka_unit_test(test_place_fill),
+		cmocka_unit_test(test_reach),
 		cmocka_unit_test(test_place_deepest),
 		cmocka_unit_test(test_push_pull),
 		cmocka_unit_test(test_coverage_warning),
