@@ -10,10 +10,10 @@ chest and a blue patch on the left arm, placed by where the figure is in
 the picture. That painting, with frame KEY's normal map as its
 --exemplar-normals, renders frames KEY+2, KEY+4 and KEY+8 (the view
 turned by 2, 4 and 8 degrees) at alpha 1 (the keyframe's strokes at their
-own scale); the marks follow the character. (They follow it as far as
-its normals do: each patch reads the keyframe where it shows the patch's
-normal nearest the patch, so as the view turns further the marks come
-apart into the places that show the new normals.)
+own scale); the marks follow the character: each patch reads the
+keyframe where it shows the patch's normals nearest the patch, or, where
+those are painted only far away, nearby within a few degrees (the reach,
+src/core/exmap.h).
 
 usage: paint_over.py LITBLIT [OUT.png] [--keep DIR]
   OUT.png   default: doc/paint-over.png beside this script's tests/
