@@ -17,7 +17,8 @@
 #      DIR/paint_0002.png renders frame 2 with its own normals (multilayer,
 #      alpha 1, the light at theta 0, phi 0) and gives the painting back,
 #      PSNR >= 25 dB on the covered pixels (self-reconstruction), in local
-#      mode, with no coverage warning (also for a perspective camera); the
+#      mode, with no coverage warning (also for a perspective camera; and
+#      PSNR >= 30 dB for a figure scene, Suzanne and a torus); the
 #      job names the normal map with the add-on's exemplar_guide;
 #      frames 3-4 render from it (exit 0, the files there); --exemplar-normals
 #      FILE does the same; a painting showing half the normals gets litblit's
@@ -159,6 +160,23 @@ if bl "$T/persp.log" --python "$here/scene.py" -- --out "$T/persp.blend" \
 else
 	bad "perspective: the scene, the export or the render failed"
 	tail_log "$T/persp.log" 5; tail_log "$T/t2-persp.log" 5; tail_log "$T/t2-persp2.log"
+fi
+# a figure (Suzanne and a torus, faceted, a rolled camera): not a lit
+# sphere, so each patch finds its place by place(n) near, with the reach
+if bl "$T/fig.log" --python "$here/scene.py" -- --out "$T/fig.blend" \
+	--kind figure --size 96 --frames 3 &&
+   bl "$T/t2-fig.log" "$T/fig.blend" --python "$ADDON" -- --paint-frame 2 --out "$T/fig" \
+	--samples 16 &&
+   bl "$T/t2-fig2.log" "$T/fig.blend" --python "$ADDON" -- --paint-frame 2 \
+	--exemplar "$T/fig/paint_0002.png" --out "$T/fig" --frames 2 --litblit "$LITBLIT" \
+	--samples 16 --job "$T/self.json"; then
+	pcheck psnr "$T/fig/paint_0002.png" "$T/fig/frame_0002.png" "$T/fig/paint_0002_normals.png" 30 \
+		>"$T/t2-fpsnr.txt" 2>&1
+	sed -i 's/^\(ok\|not ok\) - /&figure: /' "$T/t2-fpsnr.txt"
+	tally "$T/t2-fpsnr.txt"
+else
+	bad "figure: the scene, the export or the render failed"
+	tail_log "$T/fig.log" 5; tail_log "$T/t2-fig.log" 5; tail_log "$T/t2-fig2.log"
 fi
 # frames after the painted one, the normal map named by --exemplar-normals
 # or found as the painted frame's (rendered first when missing)
