@@ -86,62 +86,48 @@ painted_mask(const lb_guide *exn, const lb_image *ex, uint8_t *mask)
 }
 
 /* 3-4 chamfer distance of every painted pixel to the nearest unpainted
- * one (beyond the image's edge counts as unpainted). */
+ * one (beyond the image's edge counts as unpainted: the edge's painted
+ * pixels are at 3), in a forward and a backward pass. */
+static inline int32_t
+min32(int32_t a, int32_t b)
+{
+	return a < b ? a : b;
+}
+
 static void
 chamfer_depth(const uint8_t *mask, int w, int h, int32_t *d)
 {
-	const int32_t big = INT32_MAX / 4;
+	for (int y = 0; y < h; y++) {
+		const uint8_t *mr = mask + (size_t)y * w;
+		int32_t *r = d + (size_t)y * w;
+		const int32_t *u = y > 0 ? r - w : r;
 
-	for (int y = 0; y < h; y++)
-		for (int x = 0; x < w; x++) {
-			size_t i = (size_t)y * w + x;
-			int32_t v;
+		r[0] = mr[0] ? 3 : 0;
+		for (int x = 1; x + 1 < w; x++)
+			r[x] = !mr[x] ? 0 : y == 0 ? 3 :
+			       min32(min32(r[x - 1] + 3, u[x] + 3),
+				     min32(u[x - 1] + 4, u[x + 1] + 4));
+		if (w > 1)
+			r[w - 1] = mr[w - 1] ? 3 : 0;
+	}
+	if (h > 0) {	/* the bottom row is at the edge */
+		const uint8_t *mr = mask + (size_t)(h - 1) * w;
+		int32_t *r = d + (size_t)(h - 1) * w;
 
-			if (!mask[i]) {
-				d[i] = 0;
-				continue;
-			}
-			v = big;
-			v = x > 0 ? (d[i - 1] + 3 < v ? d[i - 1] + 3 : v) : 3;
-			if (y == 0) {
-				v = 3;
-			} else {
-				const int32_t *u = d + i - w;
+		for (int x = 0; x < w; x++)
+			r[x] = mr[x] ? 3 : 0;
+	}
+	for (int y = h - 2; y >= 0; y--) {
+		const uint8_t *mr = mask + (size_t)y * w;
+		int32_t *r = d + (size_t)y * w;
+		const int32_t *b = r + w;
 
-				if (u[0] + 3 < v)
-					v = u[0] + 3;
-				if (x > 0 && u[-1] + 4 < v)
-					v = u[-1] + 4;
-				if (x + 1 < w && u[1] + 4 < v)
-					v = u[1] + 4;
-				if (x + 1 == w)
-					v = 3;
-			}
-			d[i] = v;
-		}
-	for (int y = h - 1; y >= 0; y--)
-		for (int x = w - 1; x >= 0; x--) {
-			size_t i = (size_t)y * w + x;
-			int32_t v = d[i];
-
-			if (!mask[i])
-				continue;
-			if (x + 1 < w && d[i + 1] + 3 < v)
-				v = d[i + 1] + 3;
-			if (x + 1 == w || y + 1 == h)
-				v = 3;
-			if (y + 1 < h) {
-				const int32_t *b = d + i + w;
-
-				if (b[0] + 3 < v)
-					v = b[0] + 3;
-				if (x > 0 && b[-1] + 4 < v)
-					v = b[-1] + 4;
-				if (x + 1 < w && b[1] + 4 < v)
-					v = b[1] + 4;
-			}
-			d[i] = v;
-		}
+		for (int x = w - 2; x >= 1; x--)
+			if (mr[x])
+				r[x] = min32(min32(r[x], r[x + 1] + 3),
+					     min32(b[x] + 3,
+						   min32(b[x - 1] + 4, b[x + 1] + 4)));
+	}
 }
 
 /* Give every empty cell (filled[c] = 0) the filled cell nearest it in
@@ -192,46 +178,42 @@ coarse_of(const lb_exmap *m, uint32_t c)
 	       x * (uint32_t)m->Gc / (uint32_t)m->G;
 }
 
-/* The coarse lists (lb_exmap_new): the painted pixels counted and put by
- * tile (m->tw tiles a row of LB_EXMAP_TILE pixels), then each into its
- * coarse cell's list in that order. fill: room for Gc * Gc counts. */
+/* The coarse lists (lb_exmap_new): coarse_start counted, the painted
+ * pixels walked tile by tile (m->tw tiles a row of LB_EXMAP_TILE pixels,
+ * each tile's in raster order) into their coarse cell's list (cco: the
+ * coarse cell of each cell), and each list's tile rows found. fill: room
+ * for Gc * Gc counts. */
 static int
-coarse_by_tile(lb_exmap *m, int w, int h, int32_t *fill, lb_error *err)
+coarse_by_tile(lb_exmap *m, int w, int h, const uint16_t *cco, int32_t *fill,
+	       lb_error *err)
 {
-	int T = LB_EXMAP_TILE, tw = (w + T - 1) / T, th = (h + T - 1) / T;
-	size_t nt = (size_t)tw * th;
-	uint32_t *tstart = calloc(nt + 1, sizeof(uint32_t));
-	uint32_t *by = malloc(sizeof(uint32_t) * (m->npainted ? m->npainted : 1));
+	const int T = LB_EXMAP_TILE, th = (h + T - 1) / T;
+	const size_t nc = (size_t)m->Gc * m->Gc;
 
-	m->coarse_row = malloc(sizeof(uint32_t) * (size_t)m->Gc * m->Gc * (th + 1));
-	if (tstart == NULL || by == NULL || m->coarse_row == NULL) {
-		free(tstart);
-		free(by);
+	m->tw = (w + T - 1) / T;
+	m->coarse_row = malloc(sizeof(uint32_t) * nc * (th + 1));
+	if (m->coarse_row == NULL)
 		return lb_error_nomem(err, "exemplar normal grid");
-	}
-	m->tw = tw;
-	for (int y = 0; y < h; y++)
-		for (int x = 0; x < w; x++)
-			if (m->mask[(size_t)y * w + x])
-				tstart[(size_t)(y / T) * tw + x / T + 1]++;
-	for (size_t t = 0; t < nt; t++)
-		tstart[t + 1] += tstart[t];
-	for (int y = 0; y < h; y++)
-		for (int x = 0; x < w; x++)
-			if (m->mask[(size_t)y * w + x])
-				by[tstart[(size_t)(y / T) * tw + x / T]++] =
-					(uint32_t)y * (uint32_t)w + (uint32_t)x;
-	memset(fill, 0, sizeof(int32_t) * ((size_t)m->Gc * m->Gc));
-	for (uint32_t j = 0; j < m->npainted; j++) {
-		uint32_t i = by[j], c = coarse_of(m, m->cell_of[i]);
-		uint32_t k = m->coarse_start[c] + (uint32_t)fill[c]++;
+	for (size_t c = 0; c < nc; c++)
+		m->coarse_start[c + 1] += m->coarse_start[c];
+	memset(fill, 0, sizeof(int32_t) * nc);
+	for (int ty = 0; ty < th; ty++)
+		for (int tx = 0; tx < m->tw; tx++)
+			for (int y = ty * T; y < h && y < ty * T + T; y++)
+				for (int x = tx * T; x < w && x < tx * T + T; x++) {
+					size_t i = (size_t)y * w + x;
+					uint32_t c, k;
 
-		m->coarse_xy[k * 2] = (uint16_t)(i % (uint32_t)w);
-		m->coarse_xy[k * 2 + 1] = (uint16_t)(i / (uint32_t)w);
-	}
+					if (!m->mask[i])
+						continue;
+					c = cco[m->cell_of[i]];
+					k = m->coarse_start[c] + (uint32_t)fill[c]++;
+					m->coarse_xy[k * 2] = (uint16_t)x;
+					m->coarse_xy[k * 2 + 1] = (uint16_t)y;
+				}
 	/* where each cell's run of each tile row starts */
-	for (uint32_t c = 0; c < (uint32_t)m->Gc * (uint32_t)m->Gc; c++) {
-		uint32_t *rs = m->coarse_row + (size_t)c * (th + 1);
+	for (size_t c = 0; c < nc; c++) {
+		uint32_t *rs = m->coarse_row + c * (th + 1);
 		uint32_t j = m->coarse_start[c], e = m->coarse_start[c + 1];
 
 		for (int r = 0; r <= th; r++) {
@@ -240,8 +222,6 @@ coarse_by_tile(lb_exmap *m, int w, int h, int32_t *fill, lb_error *err)
 			rs[r] = j;
 		}
 	}
-	free(tstart);
-	free(by);
 	return 0;
 }
 
@@ -252,6 +232,7 @@ lb_exmap_new(const lb_guide *exn, const lb_image *exemplar, lb_error *err)
 	size_t npx = (size_t)exn->w * exn->h, ncell;
 	int32_t *depth = NULL, *best = NULL;
 	uint8_t *filled = NULL;
+	uint16_t *cco = NULL;
 	int G, side;
 
 	if (m == NULL) {
@@ -277,7 +258,8 @@ lb_exmap_new(const lb_guide *exn, const lb_image *exemplar, lb_error *err)
 	depth = malloc(sizeof(int32_t) * npx);
 	best = malloc(sizeof(int32_t) * ncell);
 	filled = calloc(ncell, 1);
-	if (!m->mask || !m->place || !m->from || !m->cell_start || !m->shown || !m->cell_of || !m->nearest || !depth || !best || !filled) {
+	cco = malloc(sizeof(uint16_t) * ncell);
+	if (!m->mask || !m->place || !m->from || !m->cell_start || !m->shown || !m->cell_of || !m->nearest || !depth || !best || !filled || !cco) {
 		lb_error_nomem(err, "exemplar normal grid");
 		goto fail;
 	}
@@ -307,6 +289,7 @@ lb_exmap_new(const lb_guide *exn, const lb_image *exemplar, lb_error *err)
 		if (!m->mask[i])
 			continue;
 		c = m->cell_of[i] = lb_exmap_cell(m, exn->n + i * 3);
+		m->cell_start[c + 1]++;
 		if (depth[i] > best[c]) {	/* ties: the lowest index */
 			best[c] = depth[i];
 			m->place[c] = (uint32_t)i;
@@ -327,38 +310,42 @@ lb_exmap_new(const lb_guide *exn, const lb_image *exemplar, lb_error *err)
 		goto fail;
 	for (size_t c = 0; c < ncell; c++)
 		m->place[c] = m->place[m->from[c]];
-	/* every cell's painted pixels, in raster order */
-	for (size_t i = 0; i < npx; i++)
-		if (m->mask[i])
-			m->cell_start[m->cell_of[i] + 1]++;
+	/* every cell's painted pixels, in raster order, and the coarse
+	 * cells' counts (cco: each cell's coarse cell, as coarse_of) */
 	for (size_t c = 0; c < ncell; c++)
 		m->cell_start[c + 1] += m->cell_start[c];
+	for (int y = 0; y < G; y++)
+		for (int x = 0; x < G; x++)
+			cco[(size_t)y * G + x] = (uint16_t)((y * m->Gc / G) * m->Gc +
+							    x * m->Gc / G);
 	memset(best, 0, sizeof(int32_t) * ncell);	/* now: pixels placed */
-	for (size_t i = 0; i < npx; i++)
-		if (m->mask[i]) {
-			uint32_t c = m->cell_of[i];
+	for (int y = 0; y < m->h; y++)
+		for (int x = 0; x < m->w; x++) {
+			size_t i = (size_t)y * m->w + x;
+			uint32_t c, k;
 
-			uint32_t k = m->cell_start[c] + (uint32_t)best[c]++;
-
-			m->cell_xy[k * 2] = (uint16_t)(i % (size_t)m->w);
-			m->cell_xy[k * 2 + 1] = (uint16_t)(i / (size_t)m->w);
-			m->coarse_start[coarse_of(m, c) + 1]++;
+			if (!m->mask[i])
+				continue;
+			c = m->cell_of[i];
+			k = m->cell_start[c] + (uint32_t)best[c]++;
+			m->cell_xy[k * 2] = (uint16_t)x;
+			m->cell_xy[k * 2 + 1] = (uint16_t)y;
+			m->coarse_start[cco[c] + 1]++;
 		}
-	/* the coarse cells' lists, each by tile (in the tiles' raster
-	 * order), each tile's pixels in raster order: the painted pixels
-	 * by tile first, then, stably, by coarse cell */
-	for (size_t c = 0; c < (size_t)m->Gc * m->Gc; c++)
-		m->coarse_start[c + 1] += m->coarse_start[c];
-	if (coarse_by_tile(m, exn->w, exn->h, best, err) < 0)
+	/* the coarse cells' lists, each by tile (the tiles in raster
+	 * order), each tile's pixels in raster order */
+	if (coarse_by_tile(m, exn->w, exn->h, cco, best, err) < 0)
 		goto fail;
 	free(depth);
 	free(best);
 	free(filled);
+	free(cco);
 	return m;
 fail:
 	free(depth);
 	free(best);
 	free(filled);
+	free(cco);
 	lb_exmap_free(m);
 	return NULL;
 }

@@ -3,7 +3,9 @@
  *  (a) building the lookup of a 1024^2 exemplar normal map (the grid and
  *      place(), lb_exmap_new; the virtual lit sphere, lb_exmap_sphere; the
  *      reflection outside the painted area, lb_exmap_extend), for the
- *      sample's character seen from the front as the exemplar's map;
+ *      sample's character seen from the front as the exemplar's map; and
+ *      apart, the virtual sphere with the base's blur (the separation,
+ *      which the sphere path makes of the whole exemplar in (b));
  *  (b) lb_plan_add_exemplar with and without those normals (the
  *      separation's blur is in both);
  *  (c) a frame's render, multilayer (nearest, 8-bit: the fixed-point
@@ -98,21 +100,21 @@ main(int argc, char **argv)
 
 	/* (a) the lookup */
 	{
-		double tn[64], ts[64], te[64], tw[64];
+		double tn[64], ts[64], tb[64], te[64], tw[64];
 		int n = runs < 64 ? runs : 64;
 		lb_image *base = lb_image_new(SIDE, SIDE, 3, &err);
 
 		for (size_t i = 0; i < (size_t)SIDE * SIDE * 3; i++)
 			base->px[i] = ex->px[(i / 3) * 4 + i % 3];
 		for (int r = 0; r < n; r++) {
-			double w0 = lb_clock_mono(), t0 = cpu_now(), t1, t2;
+			double w0 = lb_clock_mono(), t0 = cpu_now(), t1, t2, t3;
 			lb_exmap *m = lb_exmap_new(exn, ex, &err);
-			lb_image *vs, *layers[1] = { base };
+			lb_image *vs, *vb, *layers[1] = { base };
 
 			if (m == NULL)
 				die("exmap", &err);
 			t1 = cpu_now();
-			if ((vs = lb_exmap_sphere(m, base, 0.03, NULL, &err)) == NULL)
+			if ((vs = lb_exmap_sphere(m, base, 0.0, NULL, &err)) == NULL)
 				die("sphere", &err);
 			t2 = cpu_now();
 			lb_exmap_extend(m, layers, 1);
@@ -120,14 +122,21 @@ main(int argc, char **argv)
 			tw[r] = (lb_clock_mono() - w0) * 1e3;
 			tn[r] = (t1 - t0) * 1e3;
 			ts[r] = (t2 - t1) * 1e3;
+			/* the same with the separation's blur (the base), which
+			 * the sphere path makes too, of the whole exemplar */
+			t3 = cpu_now();
+			if ((vb = lb_exmap_sphere(m, base, 0.03, NULL, &err)) == NULL)
+				die("sphere", &err);
+			tb[r] = (cpu_now() - t3) * 1e3;
 			lb_image_free(vs);
+			lb_image_free(vb);
 			lb_exmap_free(m);
 		}
 		for (int r = 0; r < n; r++)
 			t[r] = tn[r] + ts[r] + te[r];
-		printf("lookup %dx%d: %.1f ms CPU median (grid and place %.1f, virtual sphere %.1f, reflection %.1f), %.1f ms wall; %d runs\n",
+		printf("lookup %dx%d: %.1f ms CPU median (grid and place %.1f, virtual sphere %.1f, reflection %.1f), %.1f ms wall; the virtual sphere with the base's blur %.1f ms; %d runs\n",
 		       SIDE, SIDE, median(t, n), median(tn, n), median(ts, n),
-		       median(te, n), median(tw, n), n);
+		       median(te, n), median(tw, n), median(tb, n), n);
 		lb_image_free(base);
 	}
 	for (size_t mi = 0; mi < sizeof modes / sizeof modes[0]; mi++) {
