@@ -233,6 +233,10 @@ lb_exmap_new(const lb_guide *exn, const lb_image *exemplar, lb_error *err)
 	int32_t *depth = NULL, *best = NULL;
 	uint8_t *filled = NULL;
 	uint16_t *cco = NULL;
+	struct cell_acc {
+		int32_t depth;
+		uint32_t px, n;
+	} *acc = NULL;
 	int G, side;
 
 	if (m == NULL) {
@@ -259,7 +263,8 @@ lb_exmap_new(const lb_guide *exn, const lb_image *exemplar, lb_error *err)
 	best = malloc(sizeof(int32_t) * ncell);
 	filled = calloc(ncell, 1);
 	cco = malloc(sizeof(uint16_t) * ncell);
-	if (!m->mask || !m->place || !m->from || !m->cell_start || !m->shown || !m->cell_of || !m->nearest || !depth || !best || !filled || !cco) {
+	acc = malloc(sizeof(*acc) * ncell);
+	if (!m->mask || !m->place || !m->from || !m->cell_start || !m->shown || !m->cell_of || !m->nearest || !depth || !best || !filled || !cco || !acc) {
 		lb_error_nomem(err, "exemplar normal grid");
 		goto fail;
 	}
@@ -281,20 +286,28 @@ lb_exmap_new(const lb_guide *exn, const lb_image *exemplar, lb_error *err)
 	if (lb_nearest_set(m->mask, exn->w, exn->h, m->nearest, NULL, err) < 0)
 		goto fail;
 	chamfer_depth(m->mask, exn->w, exn->h, depth);
-	for (size_t c = 0; c < ncell; c++)
-		best[c] = -1;
+	/* each cell's deepest pixel and count, side by side (one cache
+	 * line a pixel), then spread into place, filled and cell_start */
+	for (size_t c = 0; c < ncell; c++) {
+		acc[c].depth = -1;
+		acc[c].n = 0;
+	}
 	for (size_t i = 0; i < npx; i++) {
 		uint32_t c;
 
 		if (!m->mask[i])
 			continue;
 		c = m->cell_of[i] = lb_exmap_cell(m, exn->n + i * 3);
-		m->cell_start[c + 1]++;
-		if (depth[i] > best[c]) {	/* ties: the lowest index */
-			best[c] = depth[i];
-			m->place[c] = (uint32_t)i;
-			filled[c] = 1;
+		acc[c].n++;
+		if (depth[i] > acc[c].depth) {	/* ties: the lowest index */
+			acc[c].depth = depth[i];
+			acc[c].px = (uint32_t)i;
 		}
+	}
+	for (size_t c = 0; c < ncell; c++) {
+		filled[c] = acc[c].depth >= 0;
+		m->place[c] = filled[c] ? acc[c].px : 0;
+		m->cell_start[c + 1] = acc[c].n;
 	}
 	for (int y = 0; y < G; y++)
 		for (int x = 0; x < G; x++) {
@@ -318,7 +331,8 @@ lb_exmap_new(const lb_guide *exn, const lb_image *exemplar, lb_error *err)
 		for (int x = 0; x < G; x++)
 			cco[(size_t)y * G + x] = (uint16_t)((y * m->Gc / G) * m->Gc +
 							    x * m->Gc / G);
-	memset(best, 0, sizeof(int32_t) * ncell);	/* now: pixels placed */
+	for (size_t c = 0; c < ncell; c++)	/* now: where the next goes */
+		acc[c].px = m->cell_start[c];
 	for (int y = 0; y < m->h; y++)
 		for (int x = 0; x < m->w; x++) {
 			size_t i = (size_t)y * m->w + x;
@@ -327,7 +341,7 @@ lb_exmap_new(const lb_guide *exn, const lb_image *exemplar, lb_error *err)
 			if (!m->mask[i])
 				continue;
 			c = m->cell_of[i];
-			k = m->cell_start[c] + (uint32_t)best[c]++;
+			k = acc[c].px++;
 			m->cell_xy[k * 2] = (uint16_t)x;
 			m->cell_xy[k * 2 + 1] = (uint16_t)y;
 			m->coarse_start[cco[c] + 1]++;
@@ -340,12 +354,14 @@ lb_exmap_new(const lb_guide *exn, const lb_image *exemplar, lb_error *err)
 	free(best);
 	free(filled);
 	free(cco);
+	free(acc);
 	return m;
 fail:
 	free(depth);
 	free(best);
 	free(filled);
 	free(cco);
+	free(acc);
 	lb_exmap_free(m);
 	return NULL;
 }
@@ -778,6 +794,33 @@ grid_tap(float n, int row, int G, exmap_tap *t)
 	t->i1 = i1 < 0 ? 0 : i1 >= G ? G - 1 : i1;
 }
 
+/* Grid row r read at the w columns' taps (3 floats each), in one of the
+ * two slots of hrow (of[]: the row each holds), made when not there. */
+static const float *
+grid_row(const float *grid, int G, const exmap_tap *tap, int w, int r,
+	 float *hrow, int of[2])
+{
+	const float *g = grid + (size_t)r * G * 3;
+	int slot;
+	float *o;
+
+	if (of[0] == r)
+		return hrow;
+	if (of[1] == r)
+		return hrow + (size_t)w * 3;
+	/* the slot not holding the row below r (the output goes down) */
+	slot = of[0] > of[1] ? 1 : 0;
+	of[slot] = r;
+	o = hrow + (size_t)slot * w * 3;
+	for (int x = 0; x < w; x++) {
+		const float *a = g + (size_t)tap[x].i0 * 3, *b = g + (size_t)tap[x].i1 * 3;
+
+		for (int c = 0; c < 3; c++)
+			o[x * 3 + c] = a[c] + (b[c] - a[c]) * tap[x].f;
+	}
+	return o;
+}
+
 lb_image *
 lb_exmap_sphere(const lb_exmap *m, const lb_image *img, double sigma,
 		const lb_cancel *stop, lb_error *err)
@@ -787,6 +830,8 @@ lb_exmap_sphere(const lb_exmap *m, const lb_image *img, double sigma,
 	float *sum = calloc(ncell * 4, sizeof(float)), *grid;
 	lb_image *gimg = lb_image_new(G, G, 3, err), *out = NULL;
 	exmap_tap *tap = NULL;
+	float *hrow = NULL;
+	int hrow_of[2] = { -1, -1 };
 
 	if (gimg == NULL)
 		goto out;
@@ -823,8 +868,12 @@ lb_exmap_sphere(const lb_exmap *m, const lb_image *img, double sigma,
 		goto out;
 	if ((out = lb_image_new(m->w, m->h, 3, err)) == NULL)
 		goto out;
-	/* inside the disc a pixel's taps are its column's and its row's */
-	if ((tap = malloc(sizeof(*tap) * (size_t)(m->w + m->h))) == NULL) {
+	/* inside the disc a pixel's taps are its column's and its row's: the
+	 * grid's rows read along the columns' taps once (hrow, the two the
+	 * output row needs), then blended down; off the disc the rim's */
+	tap = malloc(sizeof(*tap) * (size_t)(m->w + m->h));
+	hrow = malloc(sizeof(float) * 6 * (size_t)m->w);
+	if (tap == NULL || hrow == NULL) {
 		lb_error_nomem(err, "virtual lit sphere");
 		lb_image_free(out);
 		out = NULL;
@@ -839,19 +888,24 @@ lb_exmap_sphere(const lb_exmap *m, const lb_image *img, double sigma,
 		const exmap_tap *ty = tap + m->w + y;
 		float ny = 1.0f - ((float)y + 0.5f) / (float)m->h * 2.0f;
 		float *o = out->px + (size_t)y * m->w * 3;
+		const float *h0, *h1;
+		const size_t n3 = (size_t)m->w * 3;
 
-		for (int x = 0; x < m->w; x++, o += 3) {
+		h0 = grid_row(grid, G, tap, m->w, ty->i0, hrow, hrow_of);
+		h1 = grid_row(grid, G, tap, m->w, ty->i1, hrow, hrow_of);
+		for (size_t k = 0; k < n3; k++)
+			o[k] = h0[k] + (h1[k] - h0[k]) * ty->f;
+		for (int x = 0; x < m->w; x++) {
 			float nx = ((float)x + 0.5f) / (float)m->w * 2.0f - 1.0f;
-			exmap_tap cx = tap[x], cy = *ty;
+			exmap_tap cx, cy;
 			const float *g00, *g01, *g10, *g11;
+			float sc;
 
-			if (nx * nx + ny * ny > 1.0f) {
-				/* off the disc: the rim's */
-				float sc = 1.0f / sqrtf(nx * nx + ny * ny);
-
-				grid_tap(nx * sc, 0, G, &cx);
-				grid_tap(ny * sc, 1, G, &cy);
-			}
+			if (!(nx * nx + ny * ny > 1.0f))
+				continue;
+			sc = 1.0f / sqrtf(nx * nx + ny * ny);
+			grid_tap(nx * sc, 0, G, &cx);
+			grid_tap(ny * sc, 1, G, &cy);
 			g00 = grid + ((size_t)cy.i0 * G + cx.i0) * 3;
 			g01 = grid + ((size_t)cy.i0 * G + cx.i1) * 3;
 			g10 = grid + ((size_t)cy.i1 * G + cx.i0) * 3;
@@ -860,13 +914,14 @@ lb_exmap_sphere(const lb_exmap *m, const lb_image *img, double sigma,
 				float t = g00[c] + (g01[c] - g00[c]) * cx.f;
 				float bo = g10[c] + (g11[c] - g10[c]) * cx.f;
 
-				o[c] = t + (bo - t) * cy.f;
+				o[x * 3 + c] = t + (bo - t) * cy.f;
 			}
 		}
 	}
 out:
 	free(sum);
 	free(tap);
+	free(hrow);
 	lb_image_free(gimg);
 	return out;
 }
