@@ -362,6 +362,8 @@ blender_tests = tests/blender/test_blender.sh
 blender_tests += tests/blender/test_hostile.sh
 # painting over a frame: the paint-frame export and rendering with it (issue 25)
 blender_tests += tests/blender/test_paint.sh
+# the light from a Blender lamp: --light NAME, the panel's lamp picker (issue 26)
+blender_tests += tests/blender/test_light.sh
 
 # the render-farm templates of etc/farm, checked without farm software
 farm_tests = tests/farm/test_templates.sh

@@ -1272,6 +1272,9 @@ class Run:
             self.client = None
             self.litblit = find_litblit(opts.get("litblit"))
         self.view_layer = _view_layer(scene, opts.get("view_layer"))
+        self.light, self.light_target = light_setup(
+            scene, opts, self.view_layer, len(self.frames))
+        self.light_keys = []
         self.frame_was = scene.frame_current
         try:
             if opts.get("cache"):
@@ -1326,6 +1329,15 @@ class Run:
                 self.notes.append(n)
                 self.log("warning: " + n)
         self.cams.append(m)
+        if self.light is not None:
+            key, d = light_keyframe(self.scene, self.light, self.light_target,
+                                    m, (self.shot[0] if self.shot else 0)
+                                    + self.index)
+            self.light_keys.append(key)
+            self.log("--light %s: Blender frame %d: toward the lamp "
+                     "(%.4f, %.4f, %.4f) in camera space: theta %.3f, phi "
+                     "%.3f" % (self.light.name, f, d[0], d[1], d[2],
+                               key["theta"], key["phi"]))
         self.exrs.append(path)
         self.index += 1
         self.done = self.index
@@ -1358,7 +1370,9 @@ class Run:
         fps = self.scene.render.fps / (self.scene.render.fps_base or 1.0)
         layer = self.view_layer.name + ".Normal"
         names = [os.path.basename(p) for p in self.exrs]
-        job = build_job(self.partial, self.frames, self.cams, self.proj,
+        partial = (with_light(self.partial, self.light_keys, self.log)
+                   if self.light is not None else self.partial)
+        job = build_job(partial, self.frames, self.cams, self.proj,
                         self.fov, layer, fps, self.exemplar, names, self.shot,
                         self.exemplar_normals)
         self.job = job
@@ -1456,6 +1470,141 @@ def run_sync(scene, opts, log=print):
 
 
 # ---------------------------------------------------------------------------
+# --light NAME: a Blender lamp's direction as the job's lighting keyframes
+
+
+class UsageError(LitblitError):
+    """A wrong option found once the scene is open: exit status 2."""
+    status = 2
+
+
+# A job holds at most this many lighting keyframes (LB_MAX_KEYFRAMES,
+# src/core/spec.h); --light writes one per frame.
+MAX_LIGHT_KEYS = 1024
+
+
+def find_light(scene, name):
+    """The lamp `name` of the scene; a UsageError naming --light and the
+    scene's lamps when there is no such object or it is not a lamp."""
+    ob = scene.objects.get(name)
+    if ob is not None and ob.type == "LIGHT":
+        return ob
+    lamps = sorted(o.name for o in scene.objects if o.type == "LIGHT")
+    why = ("no object of that name" if ob is None
+           else "a %s, not a lamp" % ob.type.lower())
+    raise UsageError("--light %r: %s in scene %r (%s)" % (
+        name, why, scene.name,
+        "its lamps: " + ", ".join(repr(n) for n in lamps) if lamps
+        else "it has no lamps"))
+
+
+def light_setup(scene, opts, view_layer, nframes):
+    """(lamp, target) for opts["light"], or (None, None) without it. The
+    target, for a point, spot or area lamp, is the object whose origin the
+    light comes to: the view layer's active object, unless it is the lamp
+    or the camera or there is none (then None: the world origin)."""
+    name = opts.get("light")
+    if not name:
+        return None, None
+    if opts.get("stages") == "passes":
+        raise UsageError("--light: --passes-only writes no job")
+    lamp = find_light(scene, name)
+    if nframes > MAX_LIGHT_KEYS:
+        raise UsageError("--light: %d frames, and a job holds at most %d "
+                         "lighting keyframes (one per frame): render the "
+                         "shot in chunks (--frames A-B)"
+                         % (nframes, MAX_LIGHT_KEYS))
+    target = None
+    if lamp.data.type != "SUN":
+        act = view_layer.objects.active
+        if act is not None and act != lamp and act != scene.camera:
+            target = act
+    return lamp, target
+
+
+def _columns_normalised(m):
+    """The 3x3 rotation of a 4x4 matrix (rows), each column normalised:
+    how litblit takes guide.camera's rotation (src/core/guide.h)."""
+    r = [[float(m[i][j]) for j in range(3)] for i in range(3)]
+    for j in range(3):
+        n = math.sqrt(sum(r[i][j] ** 2 for i in range(3)))
+        if n > 0.0:
+            for i in range(3):
+                r[i][j] /= n
+    return r
+
+
+def light_direction(lamp_m, kind, target_pos, cam_m):
+    """The unit direction toward the lamp in the camera's space (x right,
+    y up, z toward the viewer: Blender's camera space, litblit's view
+    space). lamp_m, cam_m: 4x4 matrix_world rows of the lamp and camera.
+    A sun (kind "SUN") shines along its -Z axis, so the direction toward
+    it is its +Z axis; any other lamp is at its origin, seen from
+    target_pos (a world point). None when the lamp sits on the target."""
+    if kind == "SUN":
+        d = [float(lamp_m[i][2]) for i in range(3)]
+    else:
+        d = [float(lamp_m[i][3]) - target_pos[i] for i in range(3)]
+    r = _columns_normalised(cam_m)
+    # world -> camera: R^T d
+    c = [sum(r[i][j] * d[i] for i in range(3)) for j in range(3)]
+    n = math.sqrt(sum(v * v for v in c))
+    if n < 1e-9:
+        return None
+    return [v / n for v in c]
+
+
+def light_angles(d):
+    """(theta, phi) in degrees that put the painting's highlight at the
+    camera-space direction d (unit).
+
+    litblit looks each pixel's normal n up as L(R n), R = Ry(phi) Rx(theta)
+    (src/core/lighting.c), so the painting's point for normal h lands on
+    the pixels whose normal is n = R^T h. The add-on takes the painted
+    light to be at the sphere's front, h = (0, 0, 1), toward the viewer
+    (theta = phi = 0 keeps the painting as painted: a lamp behind the
+    camera). The highlight lands at d when R^T (0, 0, 1) = d:
+      Ry(phi)^T (0,0,1) = (-sin phi, 0, cos phi),
+      Rx(theta)^T of it = (-sin phi, sin theta cos phi, cos theta cos phi),
+    so phi = -asin(dx) and theta = atan2(dy, dz) (cos phi >= 0)."""
+    x = max(-1.0, min(1.0, d[0]))
+    phi = -math.degrees(math.asin(x))
+    theta = math.degrees(math.atan2(d[1], d[2])) if abs(x) < 1.0 else 0.0
+    return theta, phi
+
+
+def light_keyframe(scene, lamp, target, cam_m, shot_frame):
+    """The lighting keyframe of the current frame: the evaluated lamp's
+    direction in the camera cam_m's space as theta/phi, at shot frame
+    shot_frame (the job's keyframes count shot frames)."""
+    dg = bpy.context.evaluated_depsgraph_get()
+    lo = lamp.evaluated_get(dg)
+    pos = ([float(v) for v in target.evaluated_get(dg).matrix_world.translation]
+           if target is not None else [0.0, 0.0, 0.0])
+    d = light_direction([list(r) for r in lo.matrix_world], lo.data.type,
+                        pos, cam_m)
+    if d is None:
+        raise LitblitError("--light %r: Blender frame %d: the lamp is at "
+                           "the origin of %s, so it has no direction" % (
+                               lamp.name, scene.frame_current,
+                               repr(target.name) if target is not None
+                               else "the world"))
+    theta, phi = light_angles(d)
+    return {"frame": shot_frame, "theta": round(theta, 6),
+            "phi": round(phi, 6)}, d
+
+
+def with_light(partial, keys, log):
+    """The partial job with its lighting replaced by --light's keyframes."""
+    job = copy.deepcopy(partial)
+    if "lighting" in job:
+        log("warning: the partial job's lighting is replaced by --light's "
+            "keyframes")
+    job["lighting"] = {"keyframes": keys}
+    return job
+
+
+# ---------------------------------------------------------------------------
 # Headless: blender -b SCENE.blend --python litblit_blender.py -- ARGS
 
 
@@ -1493,6 +1642,12 @@ def parse_args(argv):
                    "normals to OUT/paint_FFFF.png and paint_FFFF_normals.png "
                    "for painting over; with --exemplar PAINTED.png, render "
                    "the shot with that painting of frame F instead")
+    p.add_argument("--light", metavar="NAME",
+                   help="the lighting follows the lamp NAME: one keyframe "
+                   "per frame, the theta/phi that put the painting's "
+                   "highlight (painted at the sphere's front) toward the "
+                   "lamp in the frame's camera space (replaces the job's "
+                   "lighting)")
     st = p.add_mutually_exclusive_group()
     st.add_argument("--passes-only", action="store_true",
                     help="a farm's first stage: render the frames' EXRs into "
@@ -1536,6 +1691,7 @@ def options_from_args(a):
             "view_layer": a.view_layer, "saved_lines": True,
             "exemplar_normals": a.exemplar_normals,
             "paint_frame": a.paint_frame,
+            "light": a.light,
             "stages": ("passes" if a.passes_only else
                        "job" if a.job_only else "all")}
 
@@ -1584,7 +1740,7 @@ def main(argv):
         return 0
     except LitblitError as e:
         print("%s: error: %s" % (PROG, e), file=sys.stderr, flush=True)
-        return 1
+        return getattr(e, "status", 1)
     except KeyboardInterrupt:
         print("%s: interrupted" % PROG, file=sys.stderr, flush=True)
         return 130
@@ -1642,6 +1798,12 @@ if bpy is not None:
         out_dir: StringProperty(
             name="Output", subtype="DIR_PATH", default="",
             description="folder of the frames (empty: the scene's output folder)")
+        light: PointerProperty(
+            name="Light from", type=bpy.types.Object,
+            poll=lambda self, ob: ob.type == "LIGHT",
+            description="a lamp whose direction, frame by frame, sets the "
+                        "lighting (one keyframe per frame, replacing the "
+                        "θ/φ sweep); empty: the sweep")
         job_file: StringProperty(
             name="Extra job", subtype="FILE_PATH", default="",
             description="optional partial job document (JSON) whose keys "
@@ -1663,6 +1825,8 @@ if bpy is not None:
                    "params": {"sigma": round(st.sigma, 6)},
                    "lighting": {"theta": [st.theta_start, st.theta_end],
                                 "phi": [st.phi_start, st.phi_end]}}
+        if st.light is not None:
+            del partial["lighting"]      # --light's keyframes instead
         if st.mode == "multilayer":
             partial["params"]["k"] = st.k
             partial["params"]["alpha"] = round(st.alpha, 6)
@@ -1688,6 +1852,7 @@ if bpy is not None:
                 "server": server, "token": token,
                 "litblit": bpy.path.abspath(st.litblit_path) if st.litblit_path else None,
                 "job": partial, "samples": st.samples,
+                "light": st.light.name if st.light is not None else None,
                 "view_layer": context.view_layer.name}
 
     class LITBLIT_OT_render(bpy.types.Operator):
@@ -1873,7 +2038,9 @@ if bpy is not None:
                 col.prop(st, "k")
                 col.prop(st, "alpha")
             col.prop(st, "sigma")
+            lay.prop(st, "light")
             col = lay.column(align=True)
+            col.active = st.light is None
             col.prop(st, "theta_start")
             col.prop(st, "theta_end")
             col.prop(st, "phi_start")

@@ -5,6 +5,7 @@ Run inside Blender (3.4 and up):
     blender -b --factory-startup --python tests/blender/scene.py -- \
         --kind sphere|figure|orbit|moving --camera ortho|persp --out SCENE.blend \
         [--size PX] [--frames N] [--start F] [--samples N] [--step DEG] [--checker N]
+        [--sun-view X,Y,Z;... | --point-view X,Y,Z;...]
 
 sphere: a unit sphere at the origin (an icosphere) whose shading normal
         is the exact one where each ray enters the sphere (see
@@ -33,6 +34,12 @@ the negation of litblit's (+z toward the viewer); x right and y up agree.
 (Generated coordinates, two far-apart colours): a beauty with detail that
 only a lookup by the painting's own normals gives back (the paint-over
 tests), not one by a lit sphere.
+
+--sun-view X,Y,Z;... turns the scene's sun, renamed "Sun", frame by frame
+(one direction per frame, the last one repeated) so that the direction
+toward it is X,Y,Z in that frame's camera space (x right, y up, z toward
+the viewer; normalised); --point-view puts a point lamp "Point" instead,
+5 units from the origin in that direction (the --light tests).
 
 The scene uses Cycles on the CPU, denoising off and a few samples; the
 add-on sets those itself too, this only makes the .blend light to open.
@@ -74,6 +81,10 @@ def args():
     p.add_argument("--samples", type=int, default=2)
     p.add_argument("--checker", type=float, default=0.0,
                    help="a checker of this scale as the diffuse colour")
+    p.add_argument("--sun-view", help="X,Y,Z;...: the sun's direction per "
+                   "frame in camera space")
+    p.add_argument("--point-view", help="X,Y,Z;...: a point lamp's "
+                   "direction from the origin per frame in camera space")
     return p.parse_args(argv)
 
 
@@ -215,6 +226,24 @@ def aim_at_origin(sc, cam):
     tr.up_axis = "UP_Y"
 
 
+def lamp_in_view(sc, cam, light, spec, start, frames, point):
+    """Keyframe `light` so that, at each frame, the direction toward it
+    (a sun's +Z axis; a point lamp's place, seen from the origin) is the
+    listed camera-space direction of that frame."""
+    dirs = [Vector([float(v) for v in d.split(",")]).normalized()
+            for d in spec.split(";")]
+    for i in range(frames):
+        sc.frame_set(start + i)
+        cm = cam.evaluated_get(bpy.context.evaluated_depsgraph_get())
+        w = cm.matrix_world.to_3x3().normalized() @ dirs[min(i, len(dirs) - 1)]
+        if point:
+            light.location = 5.0 * w
+            light.keyframe_insert("location", frame=start + i)
+        else:
+            light.rotation_euler = w.to_track_quat("Z", "Y").to_euler()
+            light.keyframe_insert("rotation_euler", frame=start + i)
+
+
 def main():
     a = args()
     clear()
@@ -313,6 +342,14 @@ def main():
                                   roll.to_matrix().to_4x4()).to_euler()
             cam.keyframe_insert("location", frame=a.start + i)
             cam.keyframe_insert("rotation_euler", frame=a.start + i)
+    if a.sun_view or a.point_view:
+        if a.point_view:
+            light.data.type = "POINT"
+            light.name = "Point"
+        else:
+            light.name = "Sun"
+        lamp_in_view(sc, cam, light, a.sun_view or a.point_view, a.start,
+                     a.frames, bool(a.point_view))
     # constant interpolation: every frame is exactly one listed view
     for ob in sc.objects:
         if ob.animation_data and ob.animation_data.action:
