@@ -15,7 +15,9 @@
 #      lighting keyframe per shot frame (0, 1, 2) and no sweep.
 #   2. A point lamp (scene.py --point-view): --job-only writes the
 #      keyframes whose rotation takes the lamp's direction, seen from the
-#      active object's origin, to the painting's front (within 0.05 deg).
+#      active object's origin, to the painting's front (within 0.05 deg);
+#      a chunk (--frames 2-3) gets the whole run's keyframes of its frames,
+#      numbered in shot frames.
 #   3. --light with an object that is no lamp, or no object, exits 2
 #      before rendering, naming --light and the scene's lamps.
 #   4. The panel's "Light from" lamp picker: only lamps pass its poll, and
@@ -168,6 +170,21 @@ print("%d keyframes, R d within %.4f deg of the front" % (len(keys), worst))
 sys.exit(0 if len(keys) == 3 and worst <= 0.05 else 1)
 EOF
 	); then ok "--job-only --light Point: $r"; else bad "--job-only --light Point: $r"; fi
+	# a chunk of the shot: its keyframes are its own frames', in shot frames
+	if bl "$T/t2c.log" "$T/point.blend" --python "$ADDON" -- --exemplar "$T/exemplar.png" \
+		--cache "$T/cache2c" --job-only --light Point --frames 2-3 &&
+		python3 - "$T/cache2/job.json" "$T/cache2c/job.json" <<'EOF'
+import json, sys
+whole, chunk = (json.load(open(p)) for p in sys.argv[1:])
+assert chunk["shot"] == {"first": 1, "frames": 3}, chunk.get("shot")
+assert chunk["lighting"]["keyframes"] == whole["lighting"]["keyframes"][1:], (
+    chunk["lighting"], whole["lighting"])
+EOF
+	then
+		ok "--frames 2-3 (a chunk): keyframes 1, 2 of the shot, the whole run's"
+	else
+		bad "--frames 2-3 (a chunk): not the whole run's keyframes 1, 2"; tail_log "$T/t2c.log"
+	fi
 else
 	bad "--light Point: the scene or the add-on failed"; tail_log "$T/t2.log" 25
 fi
