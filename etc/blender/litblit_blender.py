@@ -1406,6 +1406,9 @@ class Run:
         if self.opts.get("saved_lines"):
             for f in self.files:
                 print("Saved: '%s'" % f, flush=True)
+        if self.opts.get("animation"):
+            self.stage = "animation"
+            self.animation = make_animation(self)
         self.stage = "done"
         self.log("%d files in %s" % (len(self.files), self.out))
 
@@ -1456,6 +1459,290 @@ def run_sync(scene, opts, log=print):
 
 
 # ---------------------------------------------------------------------------
+# The result back in Blender: the frames as an image sequence datablock
+# (into the VSE or the compositor on request), an animation of them, and
+# the scene's output path as the output folder
+
+
+ANIMATION_FORMATS = ("webp", "mp4", "webm", "gif")
+LOAD_INTO = ("vse", "compositor", "none")
+ANIMATION_DEADLINE = 1800.0     # seconds for a server to make an animation
+ENCODE_TIMEOUT = 1800.0         # seconds for litblit encode (a hang detector)
+
+
+def animation_format(path, what="--animation"):
+    """The format of an animation file, its extension (webp, mp4, webm,
+    gif), else a LitblitError naming what (the flag or the setting)."""
+    ext = os.path.splitext(str(path))[1].lower().lstrip(".")
+    if ext not in ANIMATION_FORMATS:
+        raise LitblitError("%s %s: expected a file ending in .webp, .mp4, "
+                           ".webm or .gif" % (what, _show(str(path))))
+    return ext
+
+
+def _animation_arg(value):
+    """argparse's type of --animation: refused before anything renders."""
+    try:
+        animation_format(value, "")
+    except LitblitError as e:
+        raise argparse.ArgumentTypeError(str(e).strip())
+    return value
+
+
+def scene_out_dir(scene):
+    """The folder of the scene's output path (render.filepath through
+    bpy.path.abspath, '//' relative to the .blend): the path itself when
+    it ends in a separator, else its folder. None when it has none that
+    can be used: empty, or relative to a .blend never saved."""
+    raw = scene.render.filepath or ""
+    if not raw.strip():
+        return None
+    if raw.startswith("//") and not bpy.data.filepath:
+        return None
+    p = bpy.path.abspath(raw)
+    d = p if p.endswith(("/", os.sep)) else os.path.dirname(p)
+    if not d.strip():
+        return None
+    return os.path.normpath(os.path.abspath(d))
+
+
+def result_frames(run):
+    """(first Blender frame, count, [paths]) of the final layer's files a
+    run wrote, in frame order."""
+    n = int(run.job.get("frames") or len(run.frames))
+    paths = [os.path.join(run.out, out_name("final", blender_frame(run.frames, i)))
+             for i in range(n)]
+    return blender_frame(run.frames, 0), n, paths
+
+
+def result_name(run):
+    """The datablock's name: the job's name, else the output folder's."""
+    name = run.job.get("name") if isinstance(run.job.get("name"), str) else ""
+    return name.strip() or os.path.basename(os.path.normpath(run.out)) or "litblit"
+
+
+def make_animation(run):
+    """run.opts["animation"] from the frames just rendered: `litblit encode`
+    of them (local), or the server's animation of the job. Any thread, no
+    bpy. Returns the file's path."""
+    dst = os.path.abspath(run.opts["animation"])
+    fmt = animation_format(dst)
+    try:
+        os.makedirs(os.path.dirname(dst), exist_ok=True)
+    except OSError as e:
+        raise LitblitError("--animation: cannot create %s: %s"
+                           % (e.filename, e.strerror))
+    if run.client is not None:
+        jid = getattr(run.cancel, "job", (None, None))[1]
+        data = server_animation(run.client, jid, fmt, run.size,
+                                int(run.job.get("frames") or 1), run.cancel)
+        _write_atomic(dst, data)
+    else:
+        encode_local(run.litblit, run, dst)
+    run.log("animation %s" % dst)
+    return dst
+
+
+def encode_local(litblit, run, dst):
+    """litblit encode over this run's final frames only (the output folder
+    may hold others: older frames, another range), staged in the cache as
+    frame_0000.png, ... at the job's fps."""
+    _first, _n, paths = result_frames(run)
+    stage = tempfile.mkdtemp(prefix="encode-", dir=run.cache)
+    try:
+        for i, p in enumerate(paths):
+            s = os.path.join(stage, "frame_%04d.png" % i)
+            try:
+                os.link(p, s)
+            except OSError:
+                shutil.copyfile(p, s)
+        cmd = [litblit, "encode", stage, "-o", dst,
+               "--fps", repr(float(run.job.get("fps") or 24))]
+        run.log("running " + " ".join(cmd))
+        try:
+            p = subprocess.Popen(cmd, stdin=subprocess.DEVNULL,
+                                 stdout=subprocess.PIPE,
+                                 stderr=subprocess.STDOUT,
+                                 universal_newlines=True)
+        except OSError as e:
+            raise LitblitError("cannot run %s: %s" % (litblit, e))
+        run.cancel.proc = p
+        try:
+            out, _ = p.communicate(timeout=ENCODE_TIMEOUT)
+        except subprocess.TimeoutExpired:
+            p.kill()
+            p.communicate()
+            raise LitblitError("litblit encode took over %d s: killed"
+                               % ENCODE_TIMEOUT)
+        finally:
+            run.cancel.proc = None
+        if run.cancel.is_set():
+            raise Canceled("canceled")
+        if p.returncode != 0:
+            raise LitblitError("litblit encode exited with status %d: %s" % (
+                p.returncode, out.strip() or "(no message)"))
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
+
+
+def server_animation(client, jid, fmt, size, frames, cancel):
+    """GET /api/v1/jobs/JID/animation.FMT until it is made (202 while
+    queued or encoding, Retry-After honoured up to 5 s); the file's bytes,
+    read with a cap (the frames' most bytes as PNGs) and a deadline."""
+    if not isinstance(jid, str) or not JOB_ID_RE.fullmatch(jid):
+        raise LitblitError("--animation: no job id of the server's job")
+    path = "/api/v1/jobs/%s/animation.%s" % (jid, fmt)
+    cap = frames * max_png_bytes(*size) + (16 << 20)
+    deadline = time.monotonic() + ANIMATION_DEADLINE
+    while True:
+        if cancel.is_set():
+            raise Canceled("canceled")
+        try:
+            with client.open("GET", path, headers={"Accept": "*/*"}) as r:
+                status = r.status
+                wait = r.headers.get("Retry-After") or "1"
+                data = _read_capped(r, cap if status == 200 else MAX_JSON,
+                                    "GET " + path, deadline)
+        except OSError as e:
+            raise LitblitError("GET %s: %s" % (path, e))
+        if status == 200:
+            magic = {"webp": data[8:12] == b"WEBP", "gif": data[:3] == b"GIF",
+                     "mp4": data[4:8] == b"ftyp",
+                     "webm": data[:4] == b"\x1a\x45\xdf\xa3"}[fmt]
+            if not magic:
+                raise LitblitError("GET %s: the answer is not a %s file (%d "
+                                   "bytes, starting %s)" % (
+                                       path, fmt, len(data), _show(data[:16])))
+            return data
+        if status != 202:
+            raise LitblitError("GET %s: the server answered %d" % (path, status))
+        if time.monotonic() > deadline:
+            raise LitblitError("GET %s: the animation was not made in %d s"
+                               % (path, ANIMATION_DEADLINE))
+        try:
+            wait = min(5.0, max(0.2, float(wait)))
+        except ValueError:
+            wait = 1.0
+        time.sleep(wait)
+
+
+def _first_free_channel(sed, start, end):
+    """The lowest VSE channel with no strip over frames [start, end)."""
+    used = {s.channel for s in sed.sequences_all
+            if s.frame_final_start < end and s.frame_final_end > start}
+    ch = 1
+    while ch in used:
+        ch += 1
+    return ch
+
+
+def load_results(scene, run, load_into=(), log=print):
+    """Main thread. The frames a run wrote as the image sequence datablock
+    named after the job (created, or the one of that name reused), and,
+    for load_into "vse" and/or "compositor", a sequencer image strip and a
+    compositor Image node of that name (reused too). Returns the image."""
+    first, n, paths = result_frames(run)
+    missing = [p for p in paths if not os.path.isfile(p)]
+    if missing:
+        raise LitblitError("the image sequence: %s is not there" % missing[0])
+    name = result_name(run)
+    img = bpy.data.images.get(name)
+    if img is None:
+        img = bpy.data.images.load(paths[0], check_existing=False)
+        img.name = name
+    img.source = "SEQUENCE"
+    img.filepath = paths[0]
+    img.reload()
+    # an Image's own frame_duration is 1 for a sequence: the range is here
+    # and in each user (the strip, the node)
+    img["litblit_frame_start"] = first
+    img["litblit_frame_duration"] = n
+    log("image sequence %r: %s, frames %d-%d" % (img.name, paths[0], first,
+                                                  first + n - 1))
+    if "vse" in load_into:
+        sed = scene.sequence_editor or scene.sequence_editor_create()
+        strip = sed.sequences_all.get(name)
+        if strip is not None and strip.type != "IMAGE":
+            raise LitblitError("the sequencer has a %s strip named %r: rename "
+                               "it to load the frames" % (strip.type, name))
+        if strip is None:
+            strip = sed.sequences.new_image(
+                name, paths[0], _first_free_channel(sed, first, first + n),
+                first)
+        else:
+            strip.directory = os.path.dirname(paths[0]) + os.sep
+            while len(strip.elements) > 1:
+                strip.elements.pop(len(strip.elements) - 1)
+            strip.elements[0].filename = os.path.basename(paths[0])
+            strip.frame_start = first
+        for p in paths[1:]:
+            strip.elements.append(os.path.basename(p))
+        log("sequencer: strip %r, channel %d, frames %d-%d" % (
+            strip.name, strip.channel, strip.frame_final_start,
+            strip.frame_final_end - 1))
+    if "compositor" in load_into:
+        scene.use_nodes = True
+        tree = scene.node_tree
+        node = tree.nodes.get(name)
+        if node is not None and node.bl_idname != "CompositorNodeImage":
+            raise LitblitError("the compositor has a %s node named %r: rename "
+                               "it to load the frames" % (node.bl_idname, name))
+        if node is None:
+            others = list(tree.nodes)
+            node = tree.nodes.new("CompositorNodeImage")
+            node.name = node.label = name
+            if others:          # to the left of them, level with the top
+                node.location = (
+                    min(o.location.x for o in others) - node.width - 80.0,
+                    max(o.location.y for o in others))
+        node.image = img
+        node.frame_start = first
+        node.frame_duration = n
+        node.frame_offset = first - 1   # frame F shows frame_FFFF.png
+        log("compositor: Image node %r" % node.name)
+    return img
+
+
+def save_blend(log=print):
+    """--save: the .blend, with what the run loaded into it."""
+    if not bpy.data.filepath:
+        raise LitblitError("--save: the scene is not from a .blend file "
+                           "(open one: blender -b SCENE.blend ...)")
+    bpy.ops.wm.save_mainfile()
+    log("saved %s" % bpy.data.filepath)
+
+
+def resolve_out(scene, opts, log=print):
+    """Headless without --out: the scene's output folder, said on stdout.
+    Returns an error message (a usage error) when it has none."""
+    if opts.get("out") or opts.get("stages") != "all" \
+            or opts.get("paint_frame") is not None:
+        return None
+    d = scene_out_dir(scene)
+    if d is None:
+        return ("the following arguments are required: --out (the scene's "
+                "output path %s is not a folder: %s)" % (
+                    _show(scene.render.filepath),
+                    "it is empty" if not scene.render.filepath.strip()
+                    else "relative to a .blend never saved"))
+    opts["out"] = d
+    log("no --out: the frames go to the scene's output folder %s (its output "
+        "path %s)" % (d, _show(scene.render.filepath)))
+    return None
+
+
+def after_render(scene, run, opts, log=print):
+    """Headless, after run_sync: the datablock (always), --load-into,
+    --save."""
+    if run.stages != "all":
+        return
+    load_results(scene, run, [x for x in (opts.get("load_into") or [])
+                              if x != "none"], log)
+    if opts.get("save"):
+        save_blend(log)
+
+
+# ---------------------------------------------------------------------------
 # Headless: blender -b SCENE.blend --python litblit_blender.py -- ARGS
 
 
@@ -1493,6 +1780,18 @@ def parse_args(argv):
                    "normals to OUT/paint_FFFF.png and paint_FFFF_normals.png "
                    "for painting over; with --exemplar PAINTED.png, render "
                    "the shot with that painting of frame F instead")
+    # the result back in Blender (issue 26)
+    p.add_argument("--save", action="store_true",
+                   help="save the .blend after loading the frames into it "
+                   "(the image sequence, --load-into's strip or node)")
+    p.add_argument("--load-into", action="append", choices=LOAD_INTO,
+                   metavar="vse|compositor|none",
+                   help="also load the frames' image sequence into the "
+                   "sequencer (an image strip) or the compositor (an Image "
+                   "node); may be given twice (default: none)")
+    p.add_argument("--animation", type=_animation_arg, metavar="FILE",
+                   help="make FILE.webp|.mp4|.webm|.gif of the frames too "
+                   "(litblit encode, or the server's animation)")
     st = p.add_mutually_exclusive_group()
     st.add_argument("--passes-only", action="store_true",
                     help="a farm's first stage: render the frames' EXRs into "
@@ -1510,7 +1809,7 @@ def parse_args(argv):
     if a.exemplar_normals and a.passes_only:
         p.error("--exemplar-normals: --passes-only writes no job")
     need = [] if a.passes_only else ["--exemplar"] if a.job_only else \
-        ["--out"] if a.paint_frame is not None else ["--exemplar", "--out"]
+        ["--out"] if a.paint_frame is not None else ["--exemplar"]
     need = [n for n in need if getattr(a, n[2:]) is None]
     if need:
         p.error("the following arguments are required: " + ", ".join(need))
@@ -1536,6 +1835,8 @@ def options_from_args(a):
             "view_layer": a.view_layer, "saved_lines": True,
             "exemplar_normals": a.exemplar_normals,
             "paint_frame": a.paint_frame,
+            "save": a.save, "load_into": a.load_into or [],
+            "animation": a.animation,
             "stages": ("passes" if a.passes_only else
                        "job" if a.job_only else "all")}
 
@@ -1577,10 +1878,15 @@ def main(argv):
         return e.code if isinstance(e.code, int) else 2
     try:
         opts = options_from_args(a)
+        m = resolve_out(bpy.context.scene, opts, log)
+        if m is not None:
+            print("%s: error: %s" % (PROG, m), file=sys.stderr, flush=True)
+            return 2
         if opts["paint_frame"] is not None and not paint_frame(
                 bpy.context.scene, opts, log):
             return 0
-        run_sync(bpy.context.scene, opts, log)
+        run = run_sync(bpy.context.scene, opts, log)
+        after_render(bpy.context.scene, run, opts, log)
         return 0
     except LitblitError as e:
         print("%s: error: %s" % (PROG, e), file=sys.stderr, flush=True)
@@ -1646,6 +1952,19 @@ if bpy is not None:
             name="Extra job", subtype="FILE_PATH", default="",
             description="optional partial job document (JSON) whose keys "
                         "override the settings above")
+        # the result back in Blender (issue 26)
+        load_into: EnumProperty(
+            name="Load into", options={"ENUM_FLAG"}, default=set(),
+            items=[("VSE", "Sequencer", "an image strip of the frames in the "
+                    "scene's sequencer, at the rendered frames"),
+                   ("COMPOSITOR", "Compositor", "an Image node of the frames "
+                    "in the scene's compositor")],
+            description="where the frames' image sequence goes besides the "
+                        "image datablock (none selected: the datablock only)")
+        animation: StringProperty(
+            name="Animation", subtype="FILE_PATH", default="",
+            description="also make this .webp, .mp4, .webm or .gif of the "
+                        "frames (empty: none)")
 
     def _ui_out(context):
         """The panel's output folder, absolute."""
@@ -1688,7 +2007,25 @@ if bpy is not None:
                 "server": server, "token": token,
                 "litblit": bpy.path.abspath(st.litblit_path) if st.litblit_path else None,
                 "job": partial, "samples": st.samples,
-                "view_layer": context.view_layer.name}
+                "view_layer": context.view_layer.name,
+                "animation": _ui_animation(st)}
+
+    def _ui_animation(st):
+        """The panel's Animation file, absolute, its extension checked."""
+        if not st.animation:
+            return None
+        path = bpy.path.abspath(st.animation)
+        animation_format(path, "Animation")
+        if path.startswith("//") or not os.path.isabs(path):
+            raise LitblitError("Animation %s: save the .blend first or give "
+                               "an absolute path" % path)
+        return path
+
+    def _ui_load(context, run):
+        """After the panel's render: the datablock, the strip, the node."""
+        load_results(context.scene, run,
+                     [x.lower() for x in context.scene.litblit.load_into],
+                     log=lambda m: print("litblit:", m))
 
     class LITBLIT_OT_render(bpy.types.Operator):
         """Render the frame range's normals and stylise them with litblit"""
@@ -1707,6 +2044,7 @@ if bpy is not None:
             try:
                 run = run_sync(context.scene, _ui_options(context),
                                log=lambda m: (msgs.append(m), print("litblit:", m)))
+                _ui_load(context, run)
             except LitblitError as e:
                 self.report({"ERROR"}, "litblit: %s" % e)
                 return {"CANCELLED"}
@@ -1818,6 +2156,10 @@ if bpy is not None:
                 return {"RUNNING_MODAL"}
             if self._error is not None:
                 return self._finish(context, *self._error)
+            try:
+                _ui_load(context, run)
+            except LitblitError as e:
+                return self._finish(context, "ERROR", "litblit: %s" % e)
             return self._finish(context, "INFO", "litblit: %d files in %s"
                                 % (len(run.files), run.out))
 
@@ -1881,6 +2223,8 @@ if bpy is not None:
             lay.prop(st, "samples")
             lay.prop(st, "out_dir")
             lay.prop(st, "job_file")
+            lay.prop(st, "load_into")
+            lay.prop(st, "animation")
             lay.operator(LITBLIT_OT_paint_export.bl_idname, icon="BRUSH_DATA")
             lay.operator(LITBLIT_OT_render.bl_idname, icon="RENDER_ANIMATION")
 
