@@ -18,8 +18,12 @@
 #      after that folder; an empty output path is a usage error (exit 2,
 #      "required: --out"), rendering nothing.
 #   3. --animation out.avi: exit 2 naming --animation, before rendering.
+#   4. Against a litblitd on loopback, --animation srv.webp is the server's
+#      animation of the job (polled until made): an animated WebP of 3
+#      frames, 64x64, byte-identical to section 1's (litblit encode here).
 #
-# Needs $LITBLIT and python3. Installs blender with apt-get when missing
+# Needs $LITBLIT (and $LITBLITD, else the litblitd beside it), curl and
+# python3. Installs blender with apt-get when missing
 # (as root); skips (77) only when a prerequisite cannot be had.
 set -u
 here=$(cd "$(dirname "$0")" && pwd)
@@ -121,4 +125,42 @@ m=$(grep -m1 'error: ' "$T/t3.log")
 [ $st -eq 2 ] && printf '%s' "$m" | grep -q 'argument --animation: .*out.avi.*expected a file ending in .webp' && [ ! -e "$T/t3" ] &&
 	ok "--animation out.avi: exit 2 before rendering: '$m'" ||
 	{ bad "--animation out.avi: exit $st, '$m'"; tail_log "$T/t3.log"; }
+
+# --- 4. the server's animation (GET /api/v1/jobs/ID/animation.webp)
+echo "# 4. --server URL --animation srv.webp: the server's animation"
+: "${LITBLITD:=$(dirname "$LITBLIT")/litblitd}"
+if [ ! -x "$LITBLITD" ]; then
+	bad "no litblitd at $LITBLITD (set LITBLITD)"
+	finish
+fi
+PORT=$(python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1])')
+URL=http://127.0.0.1:$PORT
+cat >"$T/litblitd.conf" <<CONF
+listen = 127.0.0.1:$PORT
+state_dir = $T/state
+workers = 2
+litblit_cli = $LITBLIT
+CONF
+"$LITBLITD" -c "$T/litblitd.conf" </dev/null >"$T/litblitd.log" 2>&1 &
+dpid=$!
+i=0
+until curl -fsS "$URL/healthz" >/dev/null 2>&1; do
+	i=$((i + 1))
+	if ! kill -0 "$dpid" 2>/dev/null || [ $i -ge $((50 * SLOW)) ]; then
+		bad "litblitd on $URL did not answer /healthz"; tail_log "$T/litblitd.log"
+		finish
+	fi
+	sleep 0.2
+done
+addon "$T/t4.log" --out "$T/t4" --server "$URL" --animation "$T/srv.webp"
+st=$?
+[ $st -eq 0 ] && grep -q "^litblit_blender: animation $T/srv.webp" "$T/t4.log" &&
+	ok "server: exit 0, stdout names the animation" ||
+	{ bad "server: exit $st"; tail_log "$T/t4.log"; tail_log "$T/litblitd.log"; }
+python3 "$here/back_check.py" webp "$T/srv.webp" 3 64 64 >"$T/t4-webp.txt" 2>&1
+sed -i 's/^\(ok\|not ok\) - /&server: /' "$T/t4-webp.txt"
+tally "$T/t4-webp.txt"
+cmp -s "$T/srv.webp" "$T/out.webp" &&
+	ok "server: its animation is byte-identical to section 1's litblit encode of the same job" ||
+	bad "server: srv.webp differs from section 1's out.webp (the same job's frames)"
 finish
