@@ -14,6 +14,11 @@
 #         [--litblit PATH] [--job PARTIAL.json] [--frames A-B] \
 #         [--samples N] [--cache DIR] [--view-layer NAME]
 #         [--exemplar-normals FILE | --paint-frame F]
+#         [--save] [--load-into vse|compositor|none] [--animation FILE]
+#
+#   (without --out: the scene's output path; the frames become an image
+#   sequence datablock, --load-into also a strip or an Image node, --save
+#   saves the .blend, --animation also makes FILE.webp|.mp4|.webm|.gif)
 #
 #   blender -b SCENE.blend --python litblit_blender.py -- --paint-frame F \
 #         --out DIR [--samples N] [--view-layer NAME]
@@ -1506,19 +1511,33 @@ def scene_out_dir(scene):
     return os.path.normpath(os.path.abspath(d))
 
 
+def result_layer(job):
+    """The layer brought back: final, else the job's first layer."""
+    layers = job_layers(job)
+    return "final" if "final" in layers else layers[0]
+
+
 def result_frames(run):
-    """(first Blender frame, count, [paths]) of the final layer's files a
-    run wrote, in frame order."""
+    """(first Blender frame, count, [paths]) of the files of
+    result_layer() a run wrote, in frame order."""
     n = int(run.job.get("frames") or len(run.frames))
-    paths = [os.path.join(run.out, out_name("final", blender_frame(run.frames, i)))
+    layer = result_layer(run.job)
+    paths = [os.path.join(run.out, out_name(layer, blender_frame(run.frames, i)))
              for i in range(n)]
     return blender_frame(run.frames, 0), n, paths
 
 
+# Blender's names: an ID's 63 bytes, a strip's 61 (after its "SQ")
+NAME_BYTES = 61
+
+
 def result_name(run):
-    """The datablock's name: the job's name, else the output folder's."""
+    """The datablock's (and strip's, node's) name: the job's name, else the
+    output folder's, cut to what Blender keeps of a strip's name so that
+    the next run finds it again."""
     name = run.job.get("name") if isinstance(run.job.get("name"), str) else ""
-    return name.strip() or os.path.basename(os.path.normpath(run.out)) or "litblit"
+    name = name.strip() or os.path.basename(os.path.normpath(run.out)) or "litblit"
+    return name.encode("utf-8")[:NAME_BYTES].decode("utf-8", "ignore")
 
 
 def make_animation(run):
@@ -1535,7 +1554,8 @@ def make_animation(run):
     if run.client is not None:
         jid = getattr(run.cancel, "job", (None, None))[1]
         data = server_animation(run.client, jid, fmt, run.size,
-                                int(run.job.get("frames") or 1), run.cancel)
+                                int(run.job.get("frames") or 1), run.cancel,
+                                result_layer(run.job))
         _write_atomic(dst, data)
     else:
         encode_local(run.litblit, run, dst)
@@ -1585,13 +1605,14 @@ def encode_local(litblit, run, dst):
         shutil.rmtree(stage, ignore_errors=True)
 
 
-def server_animation(client, jid, fmt, size, frames, cancel):
+def server_animation(client, jid, fmt, size, frames, cancel, layer="final"):
     """GET /api/v1/jobs/JID/animation.FMT until it is made (202 while
     queued or encoding, Retry-After honoured up to 5 s); the file's bytes,
     read with a cap (the frames' most bytes as PNGs) and a deadline."""
     if not isinstance(jid, str) or not JOB_ID_RE.fullmatch(jid):
         raise LitblitError("--animation: no job id of the server's job")
-    path = "/api/v1/jobs/%s/animation.%s" % (jid, fmt)
+    path = "/api/v1/jobs/%s/animation.%s%s" % (
+        jid, fmt, "" if layer == "final" else "?layer=" + layer)
     cap = frames * max_png_bytes(*size) + (16 << 20)
     deadline = time.monotonic() + ANIMATION_DEADLINE
     while True:
@@ -1708,7 +1729,11 @@ def save_blend(log=print):
     if not bpy.data.filepath:
         raise LitblitError("--save: the scene is not from a .blend file "
                            "(open one: blender -b SCENE.blend ...)")
-    bpy.ops.wm.save_mainfile()
+    try:
+        bpy.ops.wm.save_mainfile()
+    except RuntimeError as e:
+        raise LitblitError("--save: %s: %s" % (bpy.data.filepath,
+                                               str(e).strip()))
     log("saved %s" % bpy.data.filepath)
 
 
@@ -1733,11 +1758,18 @@ def resolve_out(scene, opts, log=print):
 
 def after_render(scene, run, opts, log=print):
     """Headless, after run_sync: the datablock (always), --load-into,
-    --save."""
+    --save. A datablock nobody asked for that cannot be made is a
+    warning, not a failure of the render."""
     if run.stages != "all":
         return
-    load_results(scene, run, [x for x in (opts.get("load_into") or [])
-                              if x != "none"], log)
+    into = [x for x in (opts.get("load_into") or []) if x != "none"]
+    try:
+        load_results(scene, run, into, log)
+    except (LitblitError, RuntimeError) as e:
+        if into or opts.get("save"):
+            raise LitblitError("loading the frames into Blender: %s" % e)
+        log("warning: the frames' image sequence: %s" % e)
+        return
     if opts.get("save"):
         save_blend(log)
 
@@ -2023,9 +2055,12 @@ if bpy is not None:
 
     def _ui_load(context, run):
         """After the panel's render: the datablock, the strip, the node."""
-        load_results(context.scene, run,
-                     [x.lower() for x in context.scene.litblit.load_into],
-                     log=lambda m: print("litblit:", m))
+        try:
+            load_results(context.scene, run,
+                         [x.lower() for x in context.scene.litblit.load_into],
+                         log=lambda m: print("litblit:", m))
+        except RuntimeError as e:
+            raise LitblitError("loading the frames into Blender: %s" % e)
 
     class LITBLIT_OT_render(bpy.types.Operator):
         """Render the frame range's normals and stylise them with litblit"""

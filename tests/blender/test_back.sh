@@ -17,7 +17,9 @@
 #      relative to the .blend), stdout says so, the datablock is named
 #      after that folder; an empty output path is a usage error (exit 2,
 #      "required: --out"), rendering nothing.
-#   3. --animation out.avi: exit 2 naming --animation, before rendering.
+#   3. --animation out.avi: exit 2 naming --animation, before rendering;
+#      a job whose layers are [guidance] brings back guidance_FFFF.png (the
+#      sequence, a strip, a 1-frame animation).
 #   4. Against a litblitd on loopback, --animation srv.webp is the server's
 #      animation of the job (polled until made): an animated WebP of 3
 #      frames, 64x64, byte-identical to section 1's (litblit encode here).
@@ -125,6 +127,20 @@ m=$(grep -m1 'error: ' "$T/t3.log")
 [ $st -eq 2 ] && printf '%s' "$m" | grep -q 'argument --animation: .*out.avi.*expected a file ending in .webp' && [ ! -e "$T/t3" ] &&
 	ok "--animation out.avi: exit 2 before rendering: '$m'" ||
 	{ bad "--animation out.avi: exit $st, '$m'"; tail_log "$T/t3.log"; }
+
+# --- 3b. a job without the final layer: its first layer comes back
+echo '{"mode": "litsphere", "layers": ["guidance"]}' >"$T/guidance.json"
+bl "$T/t3b.log" "$T/sphere.blend" --python "$ADDON" -- --exemplar "$EX" \
+	--litblit "$LITBLIT" --samples 8 --job "$T/guidance.json" --frames 2 \
+	--out "$T/t3b" --load-into vse --animation "$T/t3b.webp"
+st=$?
+[ $st -eq 0 ] && grep -q "image sequence 't3b': $T/t3b/guidance_0002.png, frames 2-2" "$T/t3b.log" &&
+	grep -q "sequencer: strip 't3b'" "$T/t3b.log" &&
+	ok "layers [guidance]: exit 0, the sequence and the strip of guidance_0002.png" ||
+	{ bad "layers [guidance]: exit $st"; tail_log "$T/t3b.log"; }
+python3 "$here/back_check.py" webp "$T/t3b.webp" 1 64 64 >"$T/t3b-webp.txt" 2>&1
+sed -i 's/^\(ok\|not ok\) - /&layers [guidance]: /' "$T/t3b-webp.txt"
+tally "$T/t3b-webp.txt"
 
 # --- 4. the server's animation (GET /api/v1/jobs/ID/animation.webp)
 echo "# 4. --server URL --animation srv.webp: the server's animation"
