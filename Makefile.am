@@ -397,7 +397,7 @@ EXTRA_DIST += $(blender_tests) tests/blender/scene.py tests/blender/check.py \
 	tests/blender/ui.py tests/blender/hostile.py tests/blender/blender_env.sh etc/blender/litblit_blender.py etc/blender/README.md \
 	etc/blender/litblit_chunks.sh
 EXTRA_DIST += tests/blender/paint_check.py tests/blender/paint_ui.py
-EXTRA_DIST += tests/blender/back_check.py
+EXTRA_DIST += tests/blender/back_check.py tests/blender/back_ui.py
 EXTRA_DIST += tests/integration/lbtest.py tests/integration/oas-3.1-schema.json
 EXTRA_DIST += tests/bench/test_flicker.py tests/bench/flicker.py
 EXTRA_DIST += doc/openapi.yaml scripts/openapi2c.py

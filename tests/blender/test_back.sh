@@ -20,6 +20,11 @@
 #   3. --animation out.avi: exit 2 naming --animation, before rendering;
 #      a job whose layers are [guidance] brings back guidance_FFFF.png (the
 #      sequence, a strip, a 1-frame animation).
+#   3c. The panel (tests/blender/back_ui.py, the Render button's operator
+#      in background mode) with Load into Sequencer + Compositor and an
+#      Animation .webp, pressed twice: one datablock, strip and node, the
+#      strip on channel 2 (section 1's holds channel 1 over frames 1-3),
+#      the WebP made, the .blend not saved; an Animation x.avi refused.
 #   4. Against a litblitd on loopback, --animation srv.webp is the server's
 #      animation of the job (polled until made): an animated WebP of 3
 #      frames, 64x64, byte-identical to section 1's (litblit encode here).
@@ -141,6 +146,14 @@ st=$?
 python3 "$here/back_check.py" webp "$T/t3b.webp" 1 64 64 >"$T/t3b-webp.txt" 2>&1
 sed -i 's/^\(ok\|not ok\) - /&layers [guidance]: /' "$T/t3b-webp.txt"
 tally "$T/t3b-webp.txt"
+
+# --- 3c. the panel's Load into and Animation settings (the operator's
+# execute(), as in background mode)
+bl "$T/t3c.log" "$T/sphere.blend" --python-exit-code 1 --python "$here/back_ui.py" -- \
+	"$ADDON" "$LITBLIT" "$EX" "$T/panel-shot" "$T/panel.webp" 2
+st=$?
+tally "$T/t3c.log"
+[ $st -eq 0 ] || { bad "panel: back_ui.py exited $st"; tail_log "$T/t3c.log"; }
 
 # --- 4. the server's animation (GET /api/v1/jobs/ID/animation.webp)
 echo "# 4. --server URL --animation srv.webp: the server's animation"
