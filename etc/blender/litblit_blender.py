@@ -1738,8 +1738,18 @@ def save_blend(log=print):
 
 
 def resolve_out(scene, opts, log=print):
-    """Headless without --out: the scene's output folder, said on stdout.
-    Returns an error message (a usage error) when it has none."""
+    """Headless, before anything renders: --save, --load-into and
+    --animation need frames; without --out, the scene's output folder,
+    said on stdout. Returns the message of a usage error, else None."""
+    asked = [f for f, k in (("--save", "save"), ("--load-into", "load_into"),
+                            ("--animation", "animation")) if opts.get(k)]
+    if asked and opts.get("stages") != "all":
+        return "%s: --%s-only brings no frames back" % (
+            ", ".join(asked), opts["stages"])
+    if asked and opts.get("paint_frame") is not None \
+            and not opts.get("exemplar"):
+        return ("%s: --paint-frame F without --exemplar renders no frames "
+                "(only the frame to paint over)" % ", ".join(asked))
     if opts.get("out") or opts.get("stages") != "all" \
             or opts.get("paint_frame") is not None:
         return None

@@ -18,6 +18,8 @@
 #      after that folder; an empty output path is a usage error (exit 2,
 #      "required: --out"), rendering nothing.
 #   3. --animation out.avi: exit 2 naming --animation, before rendering;
+#      --save with --passes-only, --load-into with --paint-frame F alone:
+#      exit 2, nothing written;
 #      a job whose layers are [guidance] brings back guidance_FFFF.png (the
 #      sequence, a strip, a 1-frame animation).
 #   3c. The panel (tests/blender/back_ui.py, the Render button's operator
@@ -132,6 +134,19 @@ m=$(grep -m1 'error: ' "$T/t3.log")
 [ $st -eq 2 ] && printf '%s' "$m" | grep -q 'argument --animation: .*out.avi.*expected a file ending in .webp' && [ ! -e "$T/t3" ] &&
 	ok "--animation out.avi: exit 2 before rendering: '$m'" ||
 	{ bad "--animation out.avi: exit $st, '$m'"; tail_log "$T/t3.log"; }
+
+# --save, --load-into, --animation where no frames come back
+for u in "--passes-only --cache $T/u/c --save|--save: --passes-only brings no frames back" \
+	"--paint-frame 2 --out $T/u --load-into vse|--load-into: --paint-frame F without --exemplar renders no frames"; do
+	want=${u#*|} u=${u%%|*}
+	# shellcheck disable=SC2086  # $u: the arguments
+	bl "$T/t3-u.log" "$T/sphere.blend" --python "$ADDON" -- $u
+	st=$?
+	m=$(grep -m1 'error: ' "$T/t3-u.log")
+	[ $st -eq 2 ] && [ ! -e "$T/u" ] && printf '%s' "$m" | grep -q -e "$want" &&
+		ok "usage error, exit 2, nothing written: $u: '$m'" ||
+		bad "exit $st for $u: '$m' (want 2 and '$want')"
+done
 
 # --- 3b. a job without the final layer: its first layer comes back
 echo '{"mode": "litsphere", "layers": ["guidance"]}' >"$T/guidance.json"
