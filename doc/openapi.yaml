@@ -2299,6 +2299,15 @@ components:
         position:
           description: position passes, one per map
           $ref: '#/components/schemas/AssetRefs'
+        position_space:
+          description: |
+            what the position passes hold: world (world-space positions,
+            which slide over a figure that moves), rest (undeformed
+            coordinates, the same surface point in every frame) or uv
+            (u, v, 0); only with position; the job's spec holds it only
+            when it is not world
+          type: string
+          enum: [world, rest, uv]
     ExemplarGuide:
       description: |
         how exemplar_normals encodes its normals: the meanings and values
@@ -2632,7 +2641,7 @@ components:
             the CLI and litblit(1) use): a choice is one of its values, a
             set (layers) a non-empty list of them, none twice
           type: object
-          required: [guide.space, guide.y, guide.z, guide.encoding, guide.alpha, exemplar_guide.space, exemplar_guide.y, exemplar_guide.z, exemplar_guide.encoding, exemplar_guide.alpha, guide.projection, mode, params.sampling, lighting.interpolation, layers]
+          required: [guide.space, guide.y, guide.z, guide.encoding, guide.alpha, exemplar_guide.space, exemplar_guide.y, exemplar_guide.z, exemplar_guide.encoding, exemplar_guide.alpha, guide.projection, guide.position_space, mode, params.sampling, lighting.interpolation, layers]
           additionalProperties:
             type: object
             required: [values, default, set, flag, help]

@@ -254,6 +254,39 @@ lb_surface_grid_fit(const lb_guide *g0, int k, lb_surface_grid *grid,
 		else
 			hi = mid;
 	}
+	/* The count of full cubes is not monotone: it rises from 0 (cubes
+	 * too small to hold minpx points each) to its peak, then falls. The
+	 * bisection assumes the falling side; when the surface is sparse in
+	 * position units (a flat uv box: few pixels per unit of v) it ends
+	 * in the rising one with about no full cube. Then: the peak, by a
+	 * scan, and the bisection above it. (A fit that found half of k or
+	 * more is kept as it was.) */
+	if (ks_occupied(pts, n, hi, minpx, key, cnt) * 2 < (uint32_t)k) {
+		float peak = hi;
+		uint32_t best = 0;
+
+		for (float sd = 1e-3f; sd <= 1.0f; sd *= 1.25f) {
+			uint32_t c = ks_occupied(pts, n, sd, minpx, key, cnt);
+
+			if (c != UINT32_MAX && c > best) {
+				best = c;
+				peak = sd;
+			}
+		}
+		hi = peak;
+		if (best > (uint32_t)k) {
+			lo = peak;
+			hi = 1.0f;
+			for (int it = 0; it < 24; it++) {
+				float mid = sqrtf(lo * hi);
+
+				if (ks_occupied(pts, n, mid, minpx, key, cnt) > (uint32_t)k)
+					lo = mid;
+				else
+					hi = mid;
+			}
+		}
+	}
 	grid->side = hi;
 	/* pixels per position unit: the median distance between the
 	 * positions of horizontally neighbouring covered pixels */

@@ -61,6 +61,7 @@ static const char *const y_names[] = { "up", "down", NULL };
 static const char *const z_names[] = { "toward", "away", NULL };
 static const char *const encoding_names[] = { "auto", "packed", "signed", NULL };
 static const char *const alpha_names[] = { "auto", "straight", "premultiplied", NULL };
+static const char *const position_space_names[] = { "world", "rest", "uv", NULL };
 static const char *const projection_names[] = { "orthographic", "perspective", NULL };
 /* in the order of lb_mode, lb_sampling, lb_interp and lb_layer */
 static const char *const mode_names[] = { "multilayer", "litsphere", "styleblit", NULL };
@@ -72,6 +73,8 @@ static const char *const layer_names[] = {
 
 _Static_assert(sizeof layer_names / sizeof layer_names[0] == LB_NLAYERS + 1,
 	       "a name per lb_layer");
+_Static_assert(sizeof position_space_names / sizeof position_space_names[0] ==
+	       LB_POSITION_UV + 2, "a name per lb_position_space");
 _Static_assert(sizeof mode_names / sizeof mode_names[0] == LB_MODE_STYLEBLIT + 2,
 	       "a name per lb_mode");
 
@@ -92,37 +95,41 @@ const lb_local_def lb_local_defs[] = {
 /* The guide's choices come first: the help lists them with the inputs. */
 const lb_enum_def lb_enum_defs[] = {
 	{ "guide.space", "space", space_names, OFF(space), 0, 0,
-	  "space of the normals: view (the camera's), or world (needs guide.camera)" },
+	  "space of the normals: view (the camera's), or world (needs guide.camera)", 0 },
 	{ "guide.y", "normal-y", y_names, OFF(flip_y), 0, 0,
-	  "direction of +y in the map: up (OpenGL) or down (DirectX)" },
+	  "direction of +y in the map: up (OpenGL) or down (DirectX)", 0 },
 	{ "guide.z", "normal-z", z_names, OFF(flip_z), 0, 0,
-	  "direction of +z in the map: toward the viewer or away" },
+	  "direction of +z in the map: toward the viewer or away", 0 },
 	{ "guide.encoding", "encoding", encoding_names, OFF(encoding), 0, 0,
-	  "samples as packed n*0.5+0.5 or signed n; auto: float EXR signed, PNG packed" },
+	  "samples as packed n*0.5+0.5 or signed n; auto: float EXR signed, PNG packed", 0 },
 	{ "guide.alpha", "map-alpha", alpha_names, OFF(map_alpha), 0, 0,
-	  "the maps' colour against their alpha: straight, or premultiplied (times alpha, divided again); auto: told from the antialiased fringe" },
+	  "the maps' colour against their alpha: straight, or premultiplied (times alpha, divided again); auto: told from the antialiased fringe", 0 },
 	{ "exemplar_guide.space", "exemplar-space", space_names, OFF(ex_space), 0, 1,
-	  "space of the exemplar's normal map (exemplar_normals): view, or world (needs exemplar_guide.camera)" },
+	  "space of the exemplar's normal map (exemplar_normals): view, or world (needs exemplar_guide.camera)", 0 },
 	{ "exemplar_guide.y", "exemplar-normal-y", y_names, OFF(ex_flip_y), 0, 1,
-	  "direction of +y in the exemplar's normal map: up (OpenGL) or down (DirectX)" },
+	  "direction of +y in the exemplar's normal map: up (OpenGL) or down (DirectX)", 0 },
 	{ "exemplar_guide.z", "exemplar-normal-z", z_names, OFF(ex_flip_z), 0, 1,
-	  "direction of +z in the exemplar's normal map: toward the viewer or away" },
+	  "direction of +z in the exemplar's normal map: toward the viewer or away", 0 },
 	{ "exemplar_guide.encoding", "exemplar-encoding", encoding_names, OFF(ex_encoding), 0, 1,
-	  "the exemplar's normal map's samples as packed n*0.5+0.5 or signed n; auto: float EXR signed, PNG packed" },
+	  "the exemplar's normal map's samples as packed n*0.5+0.5 or signed n; auto: float EXR signed, PNG packed", 0 },
 	{ "exemplar_guide.alpha", "exemplar-map-alpha", alpha_names, OFF(ex_map_alpha), 0, 1,
-	  "the exemplar's normal map's colour against its alpha: straight, or premultiplied; auto: told from the antialiased fringe" },
+	  "the exemplar's normal map's colour against its alpha: straight, or premultiplied; auto: told from the antialiased fringe", 0 },
 	{ "guide.projection", "projection", projection_names, OFF(projection), 0, 0,
-	  "orthographic (the paper's L(n) from n.xy) or perspective (each pixel's view basis, needs guide.fov)" },
+	  "orthographic (the paper's L(n) from n.xy) or perspective (each pixel's view basis, needs guide.fov)", 0 },
+	{ "guide.position_space", "position-space", position_space_names,
+	  OFF(position_space), 0, 0,
+	  "what guide.position holds: world positions (slide over a figure that moves or deforms), rest (undeformed) coordinates or uv (u, v, 0), both the same surface point in every frame",
+	  1 },
 	{ "mode", "mode", mode_names, OFF(mode), 0, 1,
-	  "the method: multilayer (the paper: lit-sphere base plus cluster detail), litsphere (Sloan et al. 2001) or styleblit (Sykora et al. 2019)" },
+	  "the method: multilayer (the paper: lit-sphere base plus cluster detail), litsphere (Sloan et al. 2001) or styleblit (Sykora et al. 2019)", 0 },
 	{ "params.sampling", "sampling", sampling_names, OFF(sampling), 0, 1,
-	  "exemplar lookups: nearest keeps strokes crisp, bilinear is smoother" },
+	  "exemplar lookups: nearest keeps strokes crisp, bilinear is smoother", 0 },
 	{ "lighting.interpolation", "interpolation", interp_names,
 	  OFF(interpolation), 0, 0,
-	  "keyframe interpolation: spline (C1 Catmull-Rom) or linear" },
+	  "keyframe interpolation: spline (C1 Catmull-Rom) or linear", 0 },
 	{ "layers", "layers", layer_names, OFF(layers), 1, 0,
-	  "layers to write" },
-	{ NULL, NULL, NULL, 0, 0, 0, NULL }
+	  "layers to write", 0 },
+	{ NULL, NULL, NULL, 0, 0, 0, NULL, 0 }
 };
 
 const lb_enum_def *
@@ -464,6 +471,10 @@ lb_spec_check(const lb_spec *spec, lb_error *err)
 	if (spec->projection == LB_PROJECTION_ORTHOGRAPHIC && spec->fov > 0)
 		return lb_error_set(err, LB_EINVAL, "guide.fov",
 				    "guide.fov: given with guide.projection orthographic, where it is not used (set guide.projection to perspective, or leave the field of view out)");
+	if (spec->position_space != LB_POSITION_WORLD && spec->n_position == 0)
+		return lb_error_set(err, LB_EINVAL, "guide.position_space",
+				    "guide.position_space: %s given without guide.position, where it is not used (give the position passes, or leave guide.position_space out)",
+				    position_space_names[spec->position_space]);
 	if (spec->n_position > 0 && spec->n_position != spec->n_normals)
 		return lb_error_set(err, LB_EINVAL, "guide.position",
 				    "guide.position: %d position passes for %d normal maps (one per map)",

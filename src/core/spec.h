@@ -46,6 +46,15 @@ typedef enum lb_space {
 	LB_SPACE_WORLD		/* n_view = R^T n, R of guide.camera */
 } lb_space;
 
+/* guide.position_space: what the position passes hold. The clustering
+ * (kmeans_surface.c) treats them alike; the meaning says which points
+ * are the same surface point from frame to frame. */
+typedef enum lb_position_space {
+	LB_POSITION_WORLD = 0,	/* world space: slides over a figure that moves */
+	LB_POSITION_REST,	/* undeformed (rest) coordinates: fixed on the surface */
+	LB_POSITION_UV		/* (u, v, 0): fixed on the surface, a flat box */
+} lb_position_space;
+
 typedef enum lb_encoding {
 	LB_ENCODING_AUTO = 0,	/* float EXR channels signed, PNG packed */
 	LB_ENCODING_PACKED,	/* n = 2v - 1 */
@@ -121,6 +130,7 @@ typedef struct lb_spec {
 	char layer[LB_EXR_LAYER_MAX];	/* EXR layer prefix, "" = auto */
 	char **position;	/* guide.position: like normals, or NULL */
 	int n_position;
+	int position_space;	/* lb_position_space: guide.position_space */
 
 	/* exemplar_normals: the exemplar's own normal map (a path or asset
 	 * id, like exemplar), NULL = the painted lit sphere; exemplar_guide:
@@ -221,6 +231,10 @@ typedef struct lb_enum_def {
 	int set;			/* 1: a set of values (layers) */
 	int prepared;			/* as in lb_param_def */
 	const char *help;
+	int sparse;			/* 1: a document written back (--dump-job)
+					 * holds it only when it is not the
+					 * default, so that older jobs'
+					 * documents stay as they were */
 } lb_enum_def;
 
 /* The table of choices, terminated by an entry with key == NULL. */

@@ -91,6 +91,8 @@ put_choices(json_t *obj, const char *prefix, int which, const lb_spec *spec,
 		    (which == CHOICES_SETS && !d->set))
 			continue;
 		if (!d->set) {
+			if (d->sparse && lb_enum_value(spec, d) == 0)
+				continue;	/* the default: as older documents */
 			put(obj, leaf, json_string(lb_enum_get(spec, d)), bad);
 			continue;
 		}

@@ -1162,6 +1162,49 @@ test_from_json(void **state)
 	json_decref(doc);
 }
 
+/* guide.position_space: its values, the round trip, the dump that writes
+ * it only when it is not the default (world), and its errors. */
+static void
+test_position_space(void **state)
+{
+	lb_spec s;
+	lb_error err;
+	json_t *doc, *o;
+
+	(void)state;
+	assert_int_equal(parse("{" INPUTS ", 'guide': { 'position': 'p.exr',"
+			       "  'position_space': 'rest' } }", &s, &err), 0);
+	assert_int_equal(s.position_space, LB_POSITION_REST);
+	round_trip(&s, 1);
+	doc = lb_job_to_json(&s);
+	o = json_object_get(doc, "guide");
+	assert_string_equal(json_string_value(json_object_get(o, "position_space")),
+			    "rest");
+	json_decref(doc);
+	lb_spec_free(&s);
+
+	assert_int_equal(parse("{" INPUTS ", 'guide': { 'position': 'p.exr',"
+			       "  'position_space': 'uv' } }", &s, &err), 0);
+	assert_int_equal(s.position_space, LB_POSITION_UV);
+	lb_spec_free(&s);
+
+	/* the default, given or not, is not written: older dumps stay */
+	assert_int_equal(parse("{" INPUTS ", 'guide': { 'position': 'p.exr',"
+			       "  'position_space': 'world' } }", &s, &err), 0);
+	assert_int_equal(s.position_space, LB_POSITION_WORLD);
+	doc = lb_job_to_json(&s);
+	assert_null(json_object_get(json_object_get(doc, "guide"), "position_space"));
+	json_decref(doc);
+	lb_spec_free(&s);
+
+	expect_error("{" INPUTS ", 'guide': { 'position': 'p.exr',"
+		     "  'position_space': 'object' } }", "guide.position_space",
+		     "guide.position_space: must be one of world, rest, uv");
+	expect_error("{" INPUTS ", 'guide': { 'position_space': 'rest' } }",
+		     "guide.position_space",
+		     "guide.position_space: rest given without guide.position, where it is not used (give the position passes, or leave guide.position_space out)");
+}
+
 int
 main(void)
 {
@@ -1192,6 +1235,7 @@ main(void)
 		cmocka_unit_test(test_round_trip_full),
 		cmocka_unit_test(test_round_trip_defaults),
 		cmocka_unit_test(test_from_json),
+		cmocka_unit_test(test_position_space),
 	};
 
 	return cmocka_run_group_tests(tests, NULL, NULL);

@@ -513,6 +513,177 @@ test_surface_clusters_follow_a_move(void **state)
 	lb_guide_free(b);
 }
 
+/* A strip bent by `phi` radians along its length s in -1..1 (width t in
+ * -0.3..0.3), seen orthographically from +z: world point (sin(phi s) /
+ * phi, t, (cos(phi s) - 1) / phi), normal (sin(phi s), 0, cos(phi s)).
+ * Its position pass: POS_WORLD, the world point; POS_REST, the point at
+ * the rest bend STRIP_REST (the undeformed coordinates, the same in
+ * every frame); POS_UV, (s, t, 0) scaled to 0..1 (flat). */
+#define STRIP_REST 0.5
+enum { POS_WORLD, POS_REST, POS_UV };
+
+static void
+strip_point(double phi, double s, double t, double q[3])
+{
+	q[0] = sin(phi * s) / phi;
+	q[1] = t;
+	q[2] = (cos(phi * s) - 1) / phi;
+}
+
+/* the pixel (of W x H) that shows strip point (s, t) bent by phi */
+static int
+strip_pixel(int W, int H, double phi, double s, double t)
+{
+	double q[3];
+	int x, y;
+
+	strip_point(phi, s, t, q);
+	x = (int)floor((q[0] / 1.1 * 0.5 + 0.5) * W);
+	y = (int)floor((0.5 - q[1] / 0.4 * 0.5) * H);
+	return x >= 0 && y >= 0 && x < W && y < H ? y * W + x : -1;
+}
+
+static lb_guide *
+bent_strip(int W, int H, double phi, int kind)
+{
+	lb_image *img = lb_image_new(W, H, 4, NULL), *pos = lb_image_new(W, H, 4, NULL);
+	lb_guide *g;
+
+	assert_non_null(img);
+	assert_non_null(pos);
+	for (int y = 0; y < H; y++)
+		for (int x = 0; x < W; x++) {
+			double wx = ((x + 0.5) / W * 2 - 1) * 1.1;
+			double t = (0.5 - (y + 0.5) / H) * 2 * 0.4, s, q[3];
+			float *p = img->px + ((size_t)y * W + x) * 4;
+			float *o = pos->px + ((size_t)y * W + x) * 4;
+
+			if (fabs(wx * phi) >= 1 || fabs(t) > 0.3)
+				continue;
+			s = asin(wx * phi) / phi;
+			if (fabs(s) > 1)
+				continue;
+			p[0] = (float)(sin(phi * s) * 0.5 + 0.5);
+			p[1] = 0.5f;
+			p[2] = (float)(cos(phi * s) * 0.5 + 0.5);
+			p[3] = 1.0f;
+			if (kind == POS_UV) {
+				q[0] = s * 0.5 + 0.5;
+				q[1] = t / 0.6 + 0.5;
+				q[2] = 0;
+			} else {
+				strip_point(kind == POS_REST ? STRIP_REST : phi, s, t, q);
+			}
+			for (int d = 0; d < 3; d++)
+				o[d] = (float)q[d];
+			o[3] = 1.0f;
+		}
+	g = lb_guide_from_image(img, 0, NULL);
+	assert_non_null(g);
+	assert_int_equal(lb_guide_set_position(g, pos, NULL), 0);
+	lb_image_free(img);
+	lb_image_free(pos);
+	return g;
+}
+
+/* from[] of kept_share: frame b's pixel (bent by phi) -> frame 0's pixel
+ * (bent by STRIP_REST) showing the same strip point. */
+static int32_t *
+strip_from(int W, int H, double phi)
+{
+	int32_t *from = malloc(sizeof(int32_t) * (size_t)W * H);
+
+	assert_non_null(from);
+	for (int y = 0; y < H; y++)
+		for (int x = 0; x < W; x++) {
+			double wx = ((x + 0.5) / W * 2 - 1) * 1.1;
+			double t = (0.5 - (y + 0.5) / H) * 2 * 0.4, s;
+
+			from[(size_t)y * W + x] = -1;
+			if (fabs(wx * phi) >= 1 || fabs(t) > 0.3)
+				continue;
+			s = asin(wx * phi) / phi;
+			if (fabs(s) <= 1)
+				from[(size_t)y * W + x] = strip_pixel(W, H, STRIP_REST, s, t);
+		}
+	return from;
+}
+
+/* The share of frame 0's clusters kept in the frames bent by 0.9 and
+ * 1.3 radians (the lower of the two), positions of `kind`; k = 40 on
+ * the grid fitted to frame 0. */
+static double
+strip_kept(int kind, int *k0)
+{
+	const int W = 200, H = 80;
+	const double phis[] = { 0.9, 1.3 };
+	lb_guide *a = bent_strip(W, H, STRIP_REST, kind);
+	lb_surface_grid grid;
+	lb_clustering *ca;
+	double worst = 1.0;
+
+	assert_int_equal(lb_surface_grid_fit(a, 40, &grid, NULL), 0);
+	assert_true(grid.side > 0.0f && isfinite(grid.side) && grid.unit > 0.0f);
+	ca = lb_cluster_surface(a, a->n, &grid, 40, 4.0, NULL, NULL);
+	assert_non_null(ca);
+	*k0 = ca->k;
+	for (size_t f = 0; f < sizeof phis / sizeof phis[0]; f++) {
+		lb_guide *b = bent_strip(W, H, phis[f], kind);
+		lb_clustering *cb = lb_cluster_surface(b, b->n, &grid, 40, 4.0, NULL, NULL);
+		int32_t *from = strip_from(W, H, phis[f]);
+		double kept;
+
+		assert_non_null(cb);
+		for (uint32_t j = 0; j < b->nfg; j++)
+			assert_true(cb->labels[b->fg[j]] >= 0);
+		for (int c = 0; c < cb->k; c++)
+			for (int d = 0; d < 6; d++)
+				assert_true(isfinite(cb->tb[c * 6 + d]));
+		kept = kept_share(ca, cb, from);
+		worst = kept < worst ? kept : worst;
+		free(from);
+		lb_clustering_free(cb);
+		lb_guide_free(b);
+	}
+	lb_clustering_free(ca);
+	lb_surface_grid_release(&grid);
+	lb_guide_free(a);
+	return worst;
+}
+
+/* guide.position_space rest: a strip that bends between frames (its
+ * screen positions and normals change, its rest coordinates do not):
+ * the labels of the same rest point agree across frames for >= 95 % of
+ * the points. World positions of the bent strip keep fewer (printed, not
+ * asserted). */
+static void
+test_rest_coordinates_stick_to_a_bending_strip(void **state)
+{
+	(void)state;
+	int k_rest, k_world;
+	double rest = strip_kept(POS_REST, &k_rest);
+	double world = strip_kept(POS_WORLD, &k_world);
+
+	print_message("bent strip, kept their cluster: %.1f %% (rest, k %d), %.1f %% (world, k %d)\n",
+		      100 * rest, k_rest, 100 * world, k_world);
+	assert_true(k_rest >= 20 && k_rest <= 80);
+	assert_true(rest >= 0.95);
+}
+
+/* guide.position_space uv: (u, v, 0), a box with a side of 0; the cubes
+ * fit it (k near the target, finite axes) and the labels stick. */
+static void
+test_uv_flat_box(void **state)
+{
+	(void)state;
+	int k;
+	double kept = strip_kept(POS_UV, &k);
+
+	print_message("bent strip, uv positions: k %d, kept %.1f %%\n", k, 100 * kept);
+	assert_true(k >= 20 && k <= 80);
+	assert_true(kept >= 0.95);
+}
+
 static void
 test_kmeans_normals(void **state)
 {
@@ -547,6 +718,8 @@ main(void)
 		cmocka_unit_test(test_coherent_under_small_change),
 		cmocka_unit_test(test_surface_clusters_stick),
 		cmocka_unit_test(test_surface_clusters_follow_a_move),
+		cmocka_unit_test(test_rest_coordinates_stick_to_a_bending_strip),
+		cmocka_unit_test(test_uv_flat_box),
 		cmocka_unit_test(test_kmeans_normals),
 	};
 	return cmocka_run_group_tests(tests, NULL, NULL);
