@@ -362,6 +362,8 @@ blender_tests = tests/blender/test_blender.sh
 blender_tests += tests/blender/test_hostile.sh
 # painting over a frame: the paint-frame export and rendering with it (issue 25)
 blender_tests += tests/blender/test_paint.sh
+# rest coordinates as the surface clusters' positions: --surface (issue 26)
+blender_tests += tests/blender/test_rest.sh
 
 # the render-farm templates of etc/farm, checked without farm software
 farm_tests = tests/farm/test_templates.sh
@@ -395,6 +397,7 @@ EXTRA_DIST += $(blender_tests) tests/blender/scene.py tests/blender/check.py \
 	tests/blender/ui.py tests/blender/hostile.py tests/blender/blender_env.sh etc/blender/litblit_blender.py etc/blender/README.md \
 	etc/blender/litblit_chunks.sh
 EXTRA_DIST += tests/blender/paint_check.py tests/blender/paint_ui.py
+EXTRA_DIST += tests/blender/rest_check.py
 EXTRA_DIST += tests/integration/lbtest.py tests/integration/oas-3.1-schema.json
 EXTRA_DIST += tests/bench/test_flicker.py tests/bench/flicker.py
 EXTRA_DIST += doc/openapi.yaml scripts/openapi2c.py

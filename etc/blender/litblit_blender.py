@@ -291,6 +291,169 @@ def prepare_render(scene, view_layer, samples, guard):
     guard.set(view_layer, "use_pass_position", True)
 
 
+# ---------------------------------------------------------------------------
+# Surface coordinates (--surface): rest (undeformed) or UV coordinates as
+# the job's position passes, through an AOV that every material writes
+
+SURFACES = ("rest", "uv", "world", "screen")
+SURFACE_AOV = "Position"    # the EXR layer litblit reads as guide.position
+SURFACE_SPREAD = 8.0        # per-object offset: Object Info Random, scaled
+SURFACE_TAG = "litblit_surface"   # the label of every node the add-on adds
+
+
+def surface_objects(scene, view_layer):
+    """The objects the view layer renders that have geometry: (meshes
+    whose materials can carry the AOV, the others by name). A mesh with
+    no material, a material without nodes, or (for uv) a mesh without
+    a UV map is one of the others (patching it would change its look),
+    named with the reason."""
+    meshes, others = [], []
+    skip = ("EMPTY", "LIGHT", "LIGHT_PROBE", "CAMERA", "SPEAKER", "ARMATURE",
+            "LATTICE")
+    for ob in scene.objects:
+        if ob.type in skip or ob.hide_render:
+            continue
+        try:
+            if not ob.visible_get(view_layer=view_layer):
+                continue
+        except (TypeError, RuntimeError):
+            continue
+        if ob.type != "MESH":
+            others.append("%s (a %s, not a mesh)" % (ob.name, ob.type.lower()))
+            continue
+        mats = [sl.material for sl in ob.material_slots]
+        if not mats or any(m is None for m in mats):
+            others.append("%s (a material slot without a material)" % ob.name)
+        elif any(not m.use_nodes or m.node_tree is None for m in mats):
+            others.append("%s (a material without nodes)" % ob.name)
+        else:
+            meshes.append(ob)
+    return meshes, others
+
+
+def surface_mode(scene, view_layer, surface, log):
+    """The surface the job gets: `surface` (SURFACES), or "screen" with a
+    warning when rest or uv coordinates cannot cover what is rendered: an
+    object without a mesh (curves, text, volumes, ...) would have no
+    coordinates, so the passes would not match the normals' coverage."""
+    if surface not in SURFACES:
+        raise LitblitError("--surface %s: expected one of %s"
+                           % (_show(surface), ", ".join(SURFACES)))
+    if surface not in ("rest", "uv"):
+        return surface
+    meshes, others = surface_objects(scene, view_layer)
+    if surface == "uv":
+        for ob in meshes:
+            if not ob.data.uv_layers:
+                others.append("%s (no UV map)" % ob.name)
+        meshes = [ob for ob in meshes if ob.data.uv_layers]
+    msg = None
+    if others:
+        msg = ("--surface %s: %s; screen clusters instead (no surface "
+               "coordinates)" % (surface, "; ".join(others)))
+    elif not meshes:
+        msg = ("--surface %s: nothing to render has a mesh; screen clusters "
+               "instead" % surface)
+    if msg is None:
+        return surface
+    log("warning: " + msg)
+    print("%s: warning: %s" % (PROG, msg), file=sys.stderr, flush=True)
+    return "screen"
+
+
+class SurfacePatch:
+    """The AOV SURFACE_AOV in `view_layer` and, in every material of the
+    meshes, an AOV Output fed with Generated (rest) or UV coordinates plus
+    a per-object offset: (r, fract(37 r), fract(101 r)) * SURFACE_SPREAD,
+    r the object's Object Info Random, so that two objects' boxes do not
+    overlap. An AOV Output adds nothing to the shading. undo() removes
+    every node (their links go with them) and the AOV; the Position pass
+    (off while the AOV has its name) goes back through the guard."""
+
+    def __init__(self, scene, view_layer, surface, guard):
+        self.scene = scene
+        self.view_layer = view_layer
+        self.added = []             # (node tree, node)
+        self.aov = None
+        if any(a.name == SURFACE_AOV for a in view_layer.aovs):
+            raise LitblitError("view layer %r already has an AOV named %r, "
+                               "which --surface %s needs (rename it, or use "
+                               "--surface world or screen)"
+                               % (view_layer.name, SURFACE_AOV, surface))
+        guard.save(view_layer, "active_aov_index")
+        guard.set(view_layer, "use_pass_position", False)
+        try:
+            self.aov = view_layer.aovs.add()
+            self.aov.name = SURFACE_AOV
+            self.aov.type = "COLOR"
+            done = set()
+            meshes, _ = surface_objects(scene, view_layer)
+            for ob in meshes:
+                for sl in ob.material_slots:
+                    m = sl.material
+                    if m.as_pointer() not in done:
+                        done.add(m.as_pointer())
+                        self._patch(m.node_tree, surface)
+        except BaseException:
+            self.undo()
+            raise
+
+    def _new(self, nt, kind):
+        n = nt.nodes.new(kind)
+        self.added.append((nt, n))
+        n.label = SURFACE_TAG
+        return n
+
+    def _patch(self, nt, surface):
+        tc = self._new(nt, "ShaderNodeTexCoord")
+        info = self._new(nt, "ShaderNodeObjectInfo")
+        comp = self._new(nt, "ShaderNodeCombineXYZ")
+        for i, mul in enumerate((1.0, 37.0, 101.0)):
+            m = self._new(nt, "ShaderNodeMath")
+            m.operation = "MULTIPLY"
+            m.inputs[1].default_value = mul
+            nt.links.new(info.outputs["Random"], m.inputs[0])
+            f = self._new(nt, "ShaderNodeMath")
+            f.operation = "FRACT"
+            nt.links.new(m.outputs[0], f.inputs[0])
+            sc = self._new(nt, "ShaderNodeMath")
+            sc.operation = "MULTIPLY"
+            sc.inputs[1].default_value = SURFACE_SPREAD
+            nt.links.new(f.outputs[0], sc.inputs[0])
+            nt.links.new(sc.outputs[0], comp.inputs[i])
+        add = self._new(nt, "ShaderNodeVectorMath")
+        add.operation = "ADD"
+        nt.links.new(tc.outputs["Generated" if surface == "rest" else "UV"],
+                     add.inputs[0])
+        nt.links.new(comp.outputs[0], add.inputs[1])
+        out = self._new(nt, "ShaderNodeOutputAOV")
+        out.name = SURFACE_AOV      # Blender 3.4: the AOV's name
+        if hasattr(out, "aov_name"):
+            out.aov_name = SURFACE_AOV
+        nt.links.new(add.outputs[0], out.inputs["Color"])
+
+    def undo(self):
+        """Remove what __init__ added; a list of what could not be."""
+        bad = []
+        for nt, n in reversed(self.added):
+            try:
+                nt.nodes.remove(n)
+            except Exception as e:               # noqa: BLE001
+                bad.append("a node of %s (%s)" % (nt.name, e))
+        self.added = []
+        if self.aov is not None:
+            vl = self.view_layer
+            try:
+                vl.active_aov_index = list(vl.aovs).index(self.aov)
+                with bpy.context.temp_override(scene=self.scene,
+                                               view_layer=vl):
+                    bpy.ops.scene.view_layer_remove_aov()
+            except Exception as e:               # noqa: BLE001
+                bad.append("the AOV %s (%s)" % (SURFACE_AOV, e))
+            self.aov = None
+        return bad
+
+
 class _StdoutToStderr:
     """Blender's own "Saved: 'x.exr'" lines to stderr while it renders the
     passes, so that stdout's Saved: lines (the marker farm tooling reads)
@@ -621,6 +784,22 @@ def build_job(partial, frames, cams, projection, fov, layer, fps,
     if shot is not None and not (len(frames) == 1 and job["frames"] > 1):
         job["shot"] = {"first": shot[0], "frames": shot[1]}
     job.setdefault("fps", min(240.0, max(0.1, round(fps, 6))))
+    return job
+
+
+def job_surface(job, surface):
+    """The job's position passes for --surface (SURFACES): the frames' own
+    EXRs (their Position layer: the Position pass for world, the AOV of
+    SurfacePatch for rest and uv) with guide.position_space; screen leaves
+    the job as it was (no positions, screen clusters)."""
+    if surface == "screen":
+        return job
+    guide = job["guide"]
+    guide["position"] = copy.deepcopy(job["normals"])
+    if surface == "world":
+        guide.pop("position_space", None)
+    else:
+        guide["position_space"] = surface
     return job
 
 
@@ -1273,6 +1452,9 @@ class Run:
             self.litblit = find_litblit(opts.get("litblit"))
         self.view_layer = _view_layer(scene, opts.get("view_layer"))
         self.frame_was = scene.frame_current
+        self.surface = surface_mode(scene, self.view_layer,
+                                    opts.get("surface") or "rest", log)
+        self.surface_patch = None
         try:
             if opts.get("cache"):
                 self.cache = os.path.abspath(opts["cache"])
@@ -1290,6 +1472,9 @@ class Run:
             if self.stages != "job":      # the job alone renders nothing
                 prepare_render(scene, self.view_layer,
                                opts.get("samples") or 16, self.guard)
+                if self.surface in ("rest", "uv"):
+                    self.surface_patch = SurfacePatch(
+                        scene, self.view_layer, self.surface, self.guard)
         except BaseException:
             self.restore()
             self.cleanup()
@@ -1339,7 +1524,9 @@ class Run:
         if self.restored:
             return
         self.restored = True
-        bad = self.guard.restore()
+        bad = self.surface_patch.undo() if self.surface_patch else []
+        self.surface_patch = None
+        bad += self.guard.restore()
         try:
             self.scene.frame_set(self.frame_was)
         except Exception as e:                   # noqa: BLE001
@@ -1361,6 +1548,7 @@ class Run:
         job = build_job(self.partial, self.frames, self.cams, self.proj,
                         self.fov, layer, fps, self.exemplar, names, self.shot,
                         self.exemplar_normals)
+        job_surface(job, self.surface)
         self.job = job
         self.job_path = os.path.join(self.cache, "job.json")
         _write_atomic(self.job_path, dump_json(job).encode("utf-8"))
@@ -1493,6 +1681,12 @@ def parse_args(argv):
                    "normals to OUT/paint_FFFF.png and paint_FFFF_normals.png "
                    "for painting over; with --exemplar PAINTED.png, render "
                    "the shot with that painting of frame F instead")
+    p.add_argument("--surface", choices=SURFACES, default="rest",
+                   help="the clusters' surface coordinates: rest (default: "
+                   "each mesh's undeformed Generated coordinates, through an "
+                   "AOV), uv (the active UV map), world (the Position pass) "
+                   "or screen (none); objects without a mesh fall back to "
+                   "screen with a warning")
     st = p.add_mutually_exclusive_group()
     st.add_argument("--passes-only", action="store_true",
                     help="a farm's first stage: render the frames' EXRs into "
@@ -1536,6 +1730,7 @@ def options_from_args(a):
             "view_layer": a.view_layer, "saved_lines": True,
             "exemplar_normals": a.exemplar_normals,
             "paint_frame": a.paint_frame,
+            "surface": a.surface,
             "stages": ("passes" if a.passes_only else
                        "job" if a.job_only else "all")}
 

@@ -85,8 +85,28 @@ WATCH = [
 ]
 
 
+def trees():
+    """Every material's node tree (node types, names, labels and links,
+    sorted) and every view layer's AOVs: what --surface rest|uv adds
+    while it renders, and must remove afterwards, also on errors."""
+    out = {}
+    for m in bpy.data.materials:
+        if m.node_tree is None:
+            continue
+        nt = m.node_tree
+        out["material " + m.name] = (
+            sorted((n.bl_idname, n.name, n.label) for n in nt.nodes),
+            sorted((ln.from_node.name, ln.from_socket.identifier,
+                    ln.to_node.name, ln.to_socket.identifier)
+                   for ln in nt.links))
+    for v in sc.view_layers:
+        out["view layer %s AOVs" % v.name] = (
+            [(a.name, a.type) for a in v.aovs], v.active_aov_index)
+    return out
+
+
 def snapshot():
-    return [getattr(o, a) for o, a in WATCH]
+    return [getattr(o, a) for o, a in WATCH] + [trees()]
 
 
 before = snapshot()
@@ -109,6 +129,10 @@ else:
                                                           what))
 changed = ["%s.%s: %r -> %r" % (type(o).__name__, a, b, c)
            for (o, a), b, c in zip(WATCH, before, after) if b != c]
+for k in sorted(set(before[-1]) | set(after[-1])):
+    if before[-1].get(k) != after[-1].get(k):
+        changed.append("%s: %r -> %r" % (k, before[-1].get(k),
+                                         after[-1].get(k)))
 if cam_before != cam_after:
     changed.append("camera matrix_world")
 if changed:
@@ -116,7 +140,8 @@ if changed:
     print("not ok - settings not restored after status %d: %s"
           % (status, "; ".join(changed)))
 else:
-    print("ok - all %d watched settings restored after status %d"
-          % (len(WATCH) + 1, status))
+    print("ok - all %d watched settings, the node trees of %d materials "
+          "and the AOVs restored after status %d"
+          % (len(WATCH) + 1, len(bpy.data.materials), status))
 sys.stdout.flush()
 sys.exit(1 if failed else 0)

@@ -3,7 +3,7 @@
 Run inside Blender (3.4 and up):
 
     blender -b --factory-startup --python tests/blender/scene.py -- \
-        --kind sphere|figure|orbit|moving --camera ortho|persp --out SCENE.blend \
+        --kind sphere|figure|orbit|moving|bend|text --camera ortho|persp --out SCENE.blend \
         [--size PX] [--frames N] [--start F] [--samples N] [--step DEG] [--checker N]
 
 sphere: a unit sphere at the origin (an icosphere) whose shading normal
@@ -20,6 +20,13 @@ orbit:  the figure's objects, smooth-shaded, with the camera orbiting
         them: --step degrees of azimuth per frame at 20 degrees of
         elevation, aimed at the origin (a view transition, for the
         coherence benchmark).
+bend:   a subdivided cylinder (with UVs) lying along x, bent about z by
+        a Simple Deform (Bend) modifier whose angle is keyframed 0, 45,
+        90 degrees, ... (--step overrides 45) under a still camera
+        looking down -z: a figure that deforms (the rest-coordinate
+        tests: its Generated coordinates stay, its screen positions and
+        normals change).
+text:   a text object alone (no mesh: the add-on's --surface fallback).
 moving: the same objects under a still camera, the monkey travelling
         across the view and turning (--step degrees and 1.5 % of the view
         per frame), the torus turning in place.
@@ -60,7 +67,8 @@ FIGURE_VIEWS = [  # location, rotation (XYZ Euler, degrees) per frame
 def args():
     argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
     p = argparse.ArgumentParser(prog="scene.py")
-    p.add_argument("--kind", choices=("sphere", "figure", "orbit", "moving"),
+    p.add_argument("--kind", choices=("sphere", "figure", "orbit", "moving",
+                                      "bend", "text"),
                    default="sphere")
     p.add_argument("--step", type=float, default=2.0,
                    help="orbit, moving: degrees per frame (default 2)")
@@ -269,6 +277,37 @@ def main():
                                    dist * math.cos(el) * math.sin(az),
                                    dist * math.sin(el)))
             cam.keyframe_insert("location", frame=a.start + i)
+    elif a.kind in ("bend", "text"):
+        cam_data.type = "ORTHO"
+        cam_data.ortho_scale = 4.0
+        cam.location = Vector((0.0, 0.0, 6.0))
+        if a.kind == "text":
+            bpy.ops.object.text_add(location=(-1.5, -0.4, 0.0))
+            ob = bpy.context.active_object
+            ob.data.body = "Lb"
+            ob.data.size = 1.8
+            ob.data.extrude = 0.1
+            ob.data.materials.append(material("TextN", smooth=True))
+        else:
+            bpy.ops.mesh.primitive_cylinder_add(vertices=32, radius=0.35,
+                                                depth=3.0, rotation=(0, math.pi / 2, 0))
+            ob = bpy.context.active_object
+            ob.name = "Bend"
+            bpy.ops.object.transform_apply(rotation=True)
+            bpy.ops.object.mode_set(mode="EDIT")
+            bpy.ops.mesh.select_all(action="SELECT")
+            bpy.ops.mesh.subdivide(number_cuts=16)
+            bpy.ops.object.mode_set(mode="OBJECT")
+            bpy.ops.object.shade_smooth()
+            ob.rotation_euler = Euler((math.radians(35), 0, 0))
+            ob.data.materials.append(material("BendN", smooth=True))
+            mod = ob.modifiers.new("Bend", "SIMPLE_DEFORM")
+            mod.deform_method = "BEND"
+            mod.deform_axis = "Z"
+            step = a.step if a.step != 2.0 else 45.0
+            for i in range(a.frames):
+                mod.angle = math.radians(step * i)
+                ob.keyframe_insert('modifiers["Bend"].angle', frame=a.start + i)
     elif a.kind in ("orbit", "moving"):
         mk, to = figure_objects(smooth=True)
         if a.camera == "ortho":
