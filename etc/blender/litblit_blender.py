@@ -331,15 +331,32 @@ def surface_objects(scene, view_layer):
     return meshes, others
 
 
-def surface_mode(scene, view_layer, surface, log):
+def surface_mode(scene, view_layer, surface, log, chunk=False):
     """The surface the job gets: `surface` (SURFACES), or "screen" with a
-    warning when rest or uv coordinates cannot cover what is rendered: an
-    object without a mesh (curves, text, volumes, ...) would have no
-    coordinates, so the passes would not match the normals' coverage."""
+    warning when positions cannot be used: in a chunk of the shot
+    (`chunk`: litblit measures positions in the box of the shot's frame
+    0, which a chunk's job does not have, and every chunk must cluster
+    alike; a farm's --passes-only chunks are not: they render the passes
+    of the shot's job, which litblit renders with --range),
+    or when rest or uv coordinates cannot cover what is rendered (an
+    object without a mesh, curves, text, volumes, ..., would have none,
+    so the passes would not match the normals' coverage)."""
     if surface not in SURFACES:
         raise LitblitError("--surface %s: expected one of %s"
                            % (_show(surface), ", ".join(SURFACES)))
-    if surface not in ("rest", "uv"):
+    if surface == "screen":
+        return surface
+    msg = None
+    if chunk:
+        msg = ("--surface %s: the frames are a chunk of the shot, and "
+               "litblit measures surface positions in the box of the "
+               "shot's frame 0, which a chunk does not have; screen "
+               "clusters instead (render the scene's whole frame range for "
+               "surface clusters)" % surface)
+        log("warning: " + msg)
+        print("%s: warning: %s" % (PROG, msg), file=sys.stderr, flush=True)
+        return "screen"
+    if surface == "world":
         return surface
     meshes, others = surface_objects(scene, view_layer)
     if surface == "uv":
@@ -347,7 +364,6 @@ def surface_mode(scene, view_layer, surface, log):
             if not ob.data.uv_layers:
                 others.append("%s (no UV map)" % ob.name)
         meshes = [ob for ob in meshes if ob.data.uv_layers]
-    msg = None
     if others:
         msg = ("--surface %s: %s; screen clusters instead (no surface "
                "coordinates)" % (surface, "; ".join(others)))
@@ -803,6 +819,14 @@ def job_surface(job, surface):
     return job
 
 
+def server_surface(doc, job):
+    """A server's job: the position passes that job_surface made the maps
+    themselves become the maps' asset ids too."""
+    guide = doc.get("guide")
+    if isinstance(guide, dict) and guide.get("position") == job["normals"]:
+        guide["position"] = copy.deepcopy(doc["normals"])
+
+
 def dump_json(doc):
     """JSON with one line per matrix row (innermost lists of numbers)."""
     text = json.dumps(doc, indent=1)
@@ -1245,6 +1269,7 @@ def run_server(client, job, exemplar, exrs, frames, out_dir, progress, cancel,
     if exn_id is not None:
         doc["exemplar_normals"] = exn_id
     doc["normals"] = ids[0] if isinstance(job["normals"], str) else ids
+    server_surface(doc, job)
     if cache:
         with open(os.path.join(cache, "job.server.json"), "w") as f:
             f.write(dump_json(doc))
@@ -1453,7 +1478,9 @@ class Run:
         self.view_layer = _view_layer(scene, opts.get("view_layer"))
         self.frame_was = scene.frame_current
         self.surface = surface_mode(scene, self.view_layer,
-                                    opts.get("surface") or "rest", log)
+                                    opts.get("surface") or "rest", log,
+                                    chunk=self.shot is not None and
+                                    self.stages != "passes")
         self.surface_patch = None
         try:
             if opts.get("cache"):

@@ -26,7 +26,8 @@
 # script), SAMPLES (Cycles samples of the passes, default 16), THREADS
 # (litblit's --threads, default: litblit's own choice), EXEMPLAR_NORMALS
 # (for "job": the exemplar's own normal map, when EXEMPLAR is a painting
-# over a frame, e.g. the add-on's paint_FFFF_normals.png).
+# over a frame, e.g. the add-on's paint_FFFF_normals.png), SURFACE (the
+# add-on's --surface for "job" and "passes", alike: default rest).
 # Exit status: 0 done, 1 a failure, 2 a usage error; the reason on stderr.
 set -u
 prog=litblit_chunks.sh
@@ -61,7 +62,8 @@ job)
 	[ -z "${EXEMPLAR_NORMALS:-}" ] || [ -f "$EXEMPLAR_NORMALS" ] ||
 		die "no exemplar normals $EXEMPLAR_NORMALS (EXEMPLAR_NORMALS)"
 	blender_run "the shot's job" "$1" --job-only --cache "$2" --exemplar "$3" \
-		${4:+--job "$4"} ${EXEMPLAR_NORMALS:+--exemplar-normals "$EXEMPLAR_NORMALS"}
+		${4:+--job "$4"} ${EXEMPLAR_NORMALS:+--exemplar-normals "$EXEMPLAR_NORMALS"} \
+		${SURFACE:+--surface "$SURFACE"}
 	[ -f "$2/job.json" ] && [ -f "$2/frames.txt" ] ||
 		die "the add-on wrote no $2/job.json"
 	;;
@@ -71,7 +73,7 @@ passes)
 	[ -f "$1" ] || die "no shot $1"
 	[ -f "$2/job.json" ] || die "no $2/job.json: run '$prog job' first"
 	blender_run "the passes of frames $3-$4" "$1" --passes-only --cache "$2" --samples "$SAMPLES" \
-		--frames "$3-$4"
+		--frames "$3-$4" ${SURFACE:+--surface "$SURFACE"}
 	;;
 stylise)
 	[ $# -eq 4 ] || usage

@@ -110,7 +110,7 @@ scene persp --kind figure --camera persp --size 72 --height 96 --frames 3 --star
 echo "# 1. world -> view conversion against Blender's Vector Transform"
 for s in figure persp; do
 	if addon "$T/t1-$s.log" "$T/$s.blend" --exemplar "$EX" --out "$T/t1-$s/out" \
-		--litblit "$LITBLIT" --cache "$T/t1-$s/cache" --samples 2; then
+		--litblit "$LITBLIT" --cache "$T/t1-$s/cache" --samples 2 --surface world; then
 		ok "$s: the headless add-on rendered $(ls "$T/t1-$s/cache"/*.exr | wc -l) EXRs and ran litblit"
 	else
 		bad "$s: the add-on failed"; tail_log "$T/t1-$s.log"; continue
@@ -135,7 +135,7 @@ cat >"$T/t2.json" <<'JSON'
  "layers": ["final", "guidance"]}
 JSON
 if addon "$T/t2.log" "$T/sphere.blend" --exemplar "$EX" --out "$T/t2/out" \
-	--litblit "$LITBLIT" --cache "$T/t2/cache" --samples 2 --job "$T/t2.json"; then
+	--litblit "$LITBLIT" --cache "$T/t2/cache" --samples 2 --job "$T/t2.json" --surface screen; then
 	ok "sphere: the add-on rendered frames 1-6 (litsphere, light at theta 20, phi 30)"
 	{ check same "$T/t2/out" frame 1 0.999; check same "$T/t2/out" guidance 1 0.999; } \
 		>"$T/t2.txt" 2>&1
@@ -400,10 +400,17 @@ for lt in sweep kf; do
 	# shellcheck disable=SC2086  # jarg: two words or none
 	chunk "$lt-whole" "$T/t5/$lt/whole" --litblit "$LITBLIT" --cache "$T/t5/$lt/cache" $jarg ||
 		continue
+	# a chunk's job has no surface positions (--surface falls back to
+	# screen, with a warning): the whole shot with screen clusters is
+	# what its frames equal (the farm recipe below renders the shot's
+	# job, with rest coordinates, and equals whole/)
+	# shellcheck disable=SC2086
+	chunk "$lt-whole-screen" "$T/t5/$lt/whole-screen" --litblit "$LITBLIT" --surface screen $jarg ||
+		continue
 	for r in 2-3 4-5 1-1; do
 		# shellcheck disable=SC2086
 		chunk "$lt-$r" "$T/t5/$lt/local-$r" --litblit "$LITBLIT" --frames "$r" $jarg &&
-			{ check chunk "$T/t5/$lt/whole" "$T/t5/$lt/local-$r" \
+			{ check chunk "$T/t5/$lt/whole-screen" "$T/t5/$lt/local-$r" \
 				"local, $lt, --frames $r" >"$T/t5.txt" 2>&1; tally "$T/t5.txt"; }
 	done
 	[ -n "$dpid" ] || continue
@@ -411,7 +418,7 @@ for lt in sweep kf; do
 		# shellcheck disable=SC2086
 		chunk "$lt-srv-$r" "$T/t5/$lt/server-$r" --server "$URL" --token "$TOKEN" \
 			--frames "$r" $jarg &&
-			{ check chunk "$T/t5/$lt/whole" "$T/t5/$lt/server-$r" \
+			{ check chunk "$T/t5/$lt/whole-screen" "$T/t5/$lt/server-$r" \
 				"server, $lt, --frames $r" >"$T/t5.txt" 2>&1; tally "$T/t5.txt"; }
 	done
 done

@@ -207,9 +207,11 @@ done
 # the shot's job names the map, its chunk 3-4 gives the add-on's frames
 R=$top_srcdir/etc/blender/litblit_chunks.sh
 S=$T/t2-farm
+# (SURFACE=screen: the add-on's chunk 3-4 has screen clusters, a chunk's
+# job has no surface positions)
 if EXEMPLAR_NORMALS=$N BLENDER_ARGS="-t 1 --factory-startup" LITBLIT=$LITBLIT LITBLIT_BLENDER=$ADDON \
-	SAMPLES=4 sh "$R" job "$T/sphere.blend" "$S" "$P" >"$T/t2-farm.log" 2>&1 &&
-   BLENDER_ARGS="-t 1 --factory-startup" LITBLIT_BLENDER=$ADDON SAMPLES=4 \
+	SAMPLES=4 SURFACE=screen sh "$R" job "$T/sphere.blend" "$S" "$P" >"$T/t2-farm.log" 2>&1 &&
+   BLENDER_ARGS="-t 1 --factory-startup" LITBLIT_BLENDER=$ADDON SAMPLES=4 SURFACE=screen \
 	sh "$R" passes "$T/sphere.blend" "$S" 1 4 >>"$T/t2-farm.log" 2>&1 &&
    LITBLIT=$LITBLIT sh "$R" stylise "$S" "$S/frames" 3 4 >>"$T/t2-farm.log" 2>&1; then
 	grep -q "\"exemplar_normals\": \"$N\"" "$S/job.json" &&
