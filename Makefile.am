@@ -366,6 +366,8 @@ blender_tests += tests/blender/test_paint.sh
 blender_tests += tests/blender/test_light.sh
 # the result back in Blender: image sequence, VSE, compositor, animation (issue 26)
 blender_tests += tests/blender/test_back.sh
+# rest coordinates as the surface clusters' positions: --surface (issue 26)
+blender_tests += tests/blender/test_rest.sh
 
 # the render-farm templates of etc/farm, checked without farm software
 farm_tests = tests/farm/test_templates.sh
@@ -400,6 +402,7 @@ EXTRA_DIST += $(blender_tests) tests/blender/scene.py tests/blender/check.py \
 	etc/blender/litblit_chunks.sh
 EXTRA_DIST += tests/blender/paint_check.py tests/blender/paint_ui.py
 EXTRA_DIST += tests/blender/back_check.py tests/blender/back_ui.py
+EXTRA_DIST += tests/blender/rest_check.py
 EXTRA_DIST += tests/integration/lbtest.py tests/integration/oas-3.1-schema.json
 EXTRA_DIST += tests/bench/test_flicker.py tests/bench/flicker.py
 EXTRA_DIST += doc/openapi.yaml scripts/openapi2c.py
