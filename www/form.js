@@ -39,6 +39,7 @@ const STEPS = {
 const GUIDE_LABELS = {
   'guide.space': 'Space', 'guide.y': 'Green (+y) points', 'guide.z': 'Blue (+z) points',
   'guide.encoding': 'Encoding', 'guide.alpha': 'Colour and alpha', 'guide.projection': 'Projection',
+  'guide.position_space': 'Position passes hold',
 };
 const GUIDE_VALUE_NOTES = {
   'guide.y': { up: 'up (OpenGL)', down: 'down (DirectX)' },

@@ -875,7 +875,7 @@ try {
         if (!(await page.getAttribute('#conventions', 'open') !== null)) return 'the group did not open';
         for (const [key, c] of Object.entries(info.choices || {})) {
           if (!key.startsWith('guide.')) continue;
-          const id = '#guide-' + key.replace(/^guide\./, '');
+          const id = '#guide-' + key.replace(/^guide\./, '').replace(/[^a-z0-9]+/gi, '-');
           const vals = await page.locator(`${id} option`).evaluateAll((os) => os.map((o) => o.value));
           if (JSON.stringify(vals) !== JSON.stringify(c.values)) return `${id} offers ${vals.join(', ')}, info says ${c.values.join(', ')}`;
           const v = await page.inputValue(id);
@@ -1373,7 +1373,16 @@ try {
         await page.keyboard.press('Shift+Tab');
         const focused = await page.evaluate(() => document.activeElement && document.activeElement.id);
         if (focused !== 'exn-camera-file') return `Shift+Tab from #exn-camera goes to #${focused}`;
-        const [chooser] = await Promise.all([page.waitForEvent('filechooser', { timeout: WAIT }), page.keyboard.press('Space')]);
+        // (Space again if the chooser did not come: on a loaded machine
+        // the first press was seen to be lost once in a few runs)
+        let chooser = null;
+        for (let tries = 0; !chooser && tries < 3; tries++) {
+          await page.focus('#exn-camera-file');
+          [chooser] = await Promise.all([
+            page.waitForEvent('filechooser', { timeout: WAIT / 3 }).catch(() => null),
+            page.keyboard.press('Space')]);
+        }
+        if (!chooser) return 'Space on #exn-camera-file opened no file chooser (3 tries)';
         await chooser.setFiles(CAMERA);
         await page.waitForFunction(() => document.querySelector('#exn-camera').value.includes('0.939693'), null, { timeout: WAIT });
         const v = JSON.parse(await page.inputValue('#exn-camera'));
