@@ -366,6 +366,8 @@ blender_tests += tests/blender/test_paint.sh
 blender_tests += tests/blender/test_light.sh
 # the result back in Blender: image sequence, VSE, compositor, animation (issue 26)
 blender_tests += tests/blender/test_back.sh
+# the passes rendered with Eevee (--engine, issue 26)
+blender_tests += tests/blender/test_eevee.sh
 
 # the render-farm templates of etc/farm, checked without farm software
 farm_tests = tests/farm/test_templates.sh

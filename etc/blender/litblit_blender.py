@@ -15,13 +15,14 @@
 #         [--samples N] [--cache DIR] [--view-layer NAME]
 #         [--exemplar-normals FILE | --paint-frame F]
 #         [--save] [--load-into vse|compositor|none] [--animation FILE]
+#         [--engine cycles|eevee|scene]
 #
 #   (without --out: the scene's output path; the frames become an image
 #   sequence datablock, --load-into also a strip or an Image node, --save
 #   saves the .blend, --animation also makes FILE.webp|.mp4|.webm|.gif)
 #
 #   blender -b SCENE.blend --python litblit_blender.py -- --paint-frame F \
-#         --out DIR [--samples N] [--view-layer NAME]
+#         --out DIR [--samples N] [--view-layer NAME] [--engine E]
 #
 #   writes frame F's beauty and view-space normals (DIR/paint_FFFF.png,
 #   paint_FFFF_normals.png) to paint over; with --exemplar PAINTED.png the
@@ -31,9 +32,10 @@
 #   exit status 0 on success, 1 on a failure (render, server unreachable,
 #   job failed), 2 on a usage error, with the reason on stderr.
 #
-# What a run does: render every frame of the range (Cycles, the add-on's own
-# sample count, denoising off, transparent film) into one multilayer
-# OpenEXR per frame with the Normal and Position passes of one view layer;
+# What a run does: render every frame of the range (Cycles, or Eevee with
+# --engine, at --samples or the scene's own count but at least 16,
+# denoising off, transparent film) into one multilayer OpenEXR per frame
+# with the Normal and (Cycles only) Position passes of one view layer;
 # record the camera's matrix_world and projection per frame; write the job
 # document (guide.space "world", guide.camera one matrix per frame) and
 # hand it to `litblit render` (local) or upload the EXRs and the exemplar to
@@ -251,9 +253,81 @@ def _view_layer(scene, name=None):
     return scene.view_layers[0]
 
 
-def prepare_render(scene, view_layer, samples, guard):
-    """Switch the scene to what the passes need; every change through
-    guard. Returns nothing; guard.restore() undoes it."""
+# The engine of the passes (--engine, issue 26): Cycles (today's), Eevee, or
+# the scene's own engine when it is one of those two.
+ENGINES = ("cycles", "eevee", "scene")
+ENGINE_IDS = {"cycles": "CYCLES", "eevee": "BLENDER_EEVEE"}
+ENGINE_NAMES = {"CYCLES": "Cycles", "BLENDER_EEVEE": "Eevee"}
+# The fewest samples for clean normals at silhouettes (a pixel half on the
+# surface averages its normal with fewer sub-pixel positions): a scene's
+# own sample count below it gives way to it; --samples N is used as given.
+MIN_SAMPLES = 16
+
+
+def pass_engine(scene, choice=None, samples=None, log=print):
+    """The render engine of the passes ("CYCLES" or "BLENDER_EEVEE") and
+    their sample count, from --engine (cycles, eevee or scene; None is
+    cycles) and --samples (None: the scene's own count for that engine,
+    Cycles' samples or Eevee's taa_render_samples, at least MIN_SAMPLES).
+    Reads the scene as the user left it (before prepare_render()); logs
+    which engine and count are used. Changes nothing."""
+    choice = choice or "cycles"
+    if choice not in ENGINES:
+        raise UsageError("--engine %r: expected one of %s"
+                         % (choice, ", ".join(ENGINES)))
+    if choice == "scene":
+        engine = scene.render.engine
+        if engine not in ENGINE_NAMES:
+            log("note: the scene's engine %s is neither Cycles nor Eevee: "
+                "the passes are rendered with Cycles" % engine)
+            engine = "CYCLES"
+    else:
+        engine = ENGINE_IDS[choice]
+    name = ENGINE_NAMES[engine]
+    if samples is not None:
+        log("passes: %s, %d samples (--samples)" % (name, samples))
+        return engine, int(samples)
+    if engine == "CYCLES":
+        cy = getattr(scene, "cycles", None)
+        own = int(getattr(cy, "samples", 0) or 0)
+    else:
+        own = int(scene.eevee.taa_render_samples)
+    if own >= MIN_SAMPLES:
+        log("passes: %s, %d samples (the scene's)" % (name, own))
+        return engine, own
+    log("passes: %s, %d samples (the scene's %d is below %d, the minimum "
+        "for clean normals at silhouettes)" % (name, MIN_SAMPLES, own,
+                                               MIN_SAMPLES))
+    return engine, MIN_SAMPLES
+
+
+def check_engine_job(engine, partial):
+    """Eevee (Blender 3.4) has no Position pass: a partial job asking for
+    positions (guide.position) cannot be rendered with it."""
+    guide = partial.get("guide") if isinstance(partial, dict) else None
+    if engine == "BLENDER_EEVEE" and isinstance(guide, dict) and \
+            "position" in guide:
+        raise UsageError("--engine eevee: Eevee has no Position pass, which "
+                         "the job's guide.position asks for: use --engine "
+                         "cycles, or a job without guide.position")
+
+
+def _prepare_eevee(scene, samples, guard):
+    """The Eevee side of prepare_render(): its sample count and its own
+    motion blur off; every change through guard."""
+    ee = getattr(scene, "eevee", None)
+    if scene.render.engine != "BLENDER_EEVEE" or ee is None:
+        raise LitblitError("the Eevee render engine is not available in "
+                           "this Blender")
+    guard.set(ee, "taa_render_samples", int(samples))
+    if hasattr(ee, "use_motion_blur"):
+        guard.set(ee, "use_motion_blur", False)  # one normal per surface
+
+
+def prepare_render(scene, view_layer, samples, guard, engine="CYCLES"):
+    """Switch the scene to what the passes need, rendered with engine
+    ("CYCLES" or "BLENDER_EEVEE", see pass_engine()); every change
+    through guard. Returns nothing; guard.restore() undoes it."""
     r = scene.render
     im = r.image_settings
     # before anything changes them (file_format resets color_depth)
@@ -264,17 +338,20 @@ def prepare_render(scene, view_layer, samples, guard):
                "use_stamp", "use_overwrite", "use_placeholder")
     guard.save(scene, "frame_current")
     try:
-        guard.set(r, "engine", "CYCLES")
+        guard.set(r, "engine", engine)
     except TypeError:
         pass
-    cy = getattr(scene, "cycles", None)
-    if r.engine != "CYCLES" or cy is None:
-        raise LitblitError("the Cycles render engine is not available "
-                           "(enable the Cycles add-on)")
-    guard.set(cy, "samples", int(samples))
-    guard.set(cy, "use_denoising", False)   # Debian's build has no OIDN
-    if hasattr(cy, "use_preview_denoising"):
-        guard.set(cy, "use_preview_denoising", False)
+    if engine == "BLENDER_EEVEE":
+        _prepare_eevee(scene, samples, guard)
+    else:
+        cy = getattr(scene, "cycles", None)
+        if r.engine != "CYCLES" or cy is None:
+            raise LitblitError("the Cycles render engine is not available "
+                               "(enable the Cycles add-on)")
+        guard.set(cy, "samples", int(samples))
+        guard.set(cy, "use_denoising", False)   # Debian's build has no OIDN
+        if hasattr(cy, "use_preview_denoising"):
+            guard.set(cy, "use_preview_denoising", False)
     guard.set(r, "film_transparent", True)     # coverage in Combined.A
     guard.set(r, "use_compositing", False)     # passes as rendered
     guard.set(r, "use_sequencer", False)
@@ -293,7 +370,8 @@ def prepare_render(scene, view_layer, samples, guard):
         guard.set(vl, "use", vl == view_layer)
     guard.set(view_layer, "use_pass_combined", True)
     guard.set(view_layer, "use_pass_normal", True)
-    guard.set(view_layer, "use_pass_position", True)
+    if engine != "BLENDER_EEVEE":              # Eevee 3.4 has no Position
+        guard.set(view_layer, "use_pass_position", True)
 
 
 class _StdoutToStderr:
@@ -507,8 +585,9 @@ def view_normals(w, h, px, layer, m, fov):
 
 
 def export_paint_frame(scene, frame, out_dir, samples=16, view_layer=None,
-                       beauty=True, log=print):
-    """Render Blender frame `frame` once (Cycles, the add-on's settings) and
+                       beauty=True, log=print, engine="CYCLES"):
+    """Render Blender frame `frame` once (engine, see pass_engine(); the
+    add-on's settings) and
     write paint_FFFF.png (the beauty, Combined through the scene's colour
     management, RGBA 8-bit; unless beauty is False) and
     paint_FFFF_normals.png (view space, 16-bit RGBA, see view_normals())
@@ -525,7 +604,7 @@ def export_paint_frame(scene, frame, out_dir, samples=16, view_layer=None,
         except OSError as e:
             raise LitblitError("cannot create %s: %s" % (out_dir, e.strerror))
         vl = _view_layer(scene, view_layer)
-        prepare_render(scene, vl, samples, guard)
+        prepare_render(scene, vl, samples, guard, engine=engine)
         im = scene.render.image_settings
         guard.set(im, "exr_codec", "NONE")      # read back below, as it is
         guard.set(vl, "use_pass_position", False)   # not needed here
@@ -1296,8 +1375,11 @@ class Run:
             except OSError as e:
                 raise LitblitError("cannot create %s: %s" % (e.filename, e.strerror))
             if self.stages != "job":      # the job alone renders nothing
-                prepare_render(scene, self.view_layer,
-                               opts.get("samples") or 16, self.guard)
+                engine, samples = pass_engine(scene, opts.get("engine"),
+                                              opts.get("samples"), log)
+                check_engine_job(engine, self.partial)
+                prepare_render(scene, self.view_layer, samples, self.guard,
+                               engine=engine)
         except BaseException:
             self.restore()
             self.cleanup()
@@ -1957,8 +2039,9 @@ def parse_args(argv):
     p.add_argument("--job", help="partial job document (JSON): mode, params, "
                    "lighting, edits, layers, output, ...")
     p.add_argument("--frames", help="Blender frames A-B (default: the scene's range)")
-    p.add_argument("--samples", type=int, default=16,
-                   help="Cycles samples of the passes (default 16)")
+    p.add_argument("--samples", type=int,
+                   help="samples of the passes (default: the scene's own "
+                   "count for the engine, at least %d)" % MIN_SAMPLES)
     p.add_argument("--cache", help="keep the EXRs and job.json here (default: "
                    "a temporary folder, removed afterwards)")
     p.add_argument("--view-layer", help="view layer to render (default: the "
@@ -1989,6 +2072,11 @@ def parse_args(argv):
     p.add_argument("--animation", type=_animation_arg, metavar="FILE",
                    help="make FILE.webp|.mp4|.webm|.gif of the frames too "
                    "(litblit encode, or the server's animation)")
+    # the passes rendered with Eevee (issue 26)
+    p.add_argument("--engine", choices=ENGINES, default="cycles",
+                   help="render engine of the passes: cycles (default), "
+                   "eevee (faster; no Position pass), or scene (the "
+                   "scene's engine if it is Cycles or Eevee, else Cycles)")
     st = p.add_mutually_exclusive_group()
     st.add_argument("--passes-only", action="store_true",
                     help="a farm's first stage: render the frames' EXRs into "
@@ -2023,7 +2111,7 @@ def options_from_args(a):
             raise LitblitError("--job %s: %s" % (a.job, e))
         if not isinstance(partial, dict):
             raise LitblitError("--job %s: not a JSON object" % a.job)
-    if a.samples < 1:
+    if a.samples is not None and a.samples < 1:
         raise LitblitError("--samples must be at least 1")
     return {"exemplar": a.exemplar, "out": a.out, "server": a.server,
             "token": a.token or os.environ.get("LITBLIT_TOKEN"),
@@ -2035,6 +2123,7 @@ def options_from_args(a):
             "light": a.light,
             "save": a.save, "load_into": a.load_into or [],
             "animation": a.animation,
+            "engine": a.engine,
             "stages": ("passes" if a.passes_only else
                        "job" if a.job_only else "all")}
 
@@ -2056,9 +2145,12 @@ def paint_frame(scene, opts, log):
     if ex and os.path.isfile(normals):
         log("frame %d's normals: %s" % (f, normals))
     else:
-        files = export_paint_frame(scene, f, out, opts.get("samples") or 16,
+        engine, samples = pass_engine(scene, opts.get("engine"),
+                                      opts.get("samples"), log)
+        files = export_paint_frame(scene, f, out, samples,
                                    opts.get("view_layer"),
-                                   beauty=not opts.get("exemplar"), log=log)
+                                   beauty=not opts.get("exemplar"), log=log,
+                                   engine=engine)
         for p in files:
             print("Saved: '%s'" % p, flush=True)
     if not opts.get("exemplar"):
@@ -2142,7 +2234,15 @@ if bpy is not None:
         phi_start: FloatProperty(name="φ start", default=-30.0, min=-180, max=180)
         phi_end: FloatProperty(name="φ end", default=30.0, min=-180, max=180)
         samples: IntProperty(name="Samples", default=16, min=1, max=4096,
-                             description="Cycles samples of the normal pass")
+                             description="samples of the normal pass")
+        engine: EnumProperty(
+            name="Passes with", default="cycles",
+            items=[("cycles", "Cycles", "render the passes with Cycles"),
+                   ("eevee", "Eevee", "render the passes with Eevee "
+                    "(faster; no Position pass)"),
+                   ("scene", "Scene's engine", "the scene's engine if it "
+                    "is Cycles or Eevee, else Cycles")],
+            description="render engine of the passes litblit reads")
         out_dir: StringProperty(
             name="Output", subtype="DIR_PATH", default="",
             description="folder of the frames (empty: the scene's output folder)")
@@ -2212,7 +2312,7 @@ if bpy is not None:
                                      if st.exemplar_normals else None),
                 "server": server, "token": token,
                 "litblit": bpy.path.abspath(st.litblit_path) if st.litblit_path else None,
-                "job": partial, "samples": st.samples,
+                "job": partial, "samples": st.samples, "engine": st.engine,
                 "light": st.light.name if st.light is not None else None,
                 "view_layer": context.view_layer.name,
                 "animation": _ui_animation(st)}
@@ -2388,11 +2488,14 @@ if bpy is not None:
 
         def execute(self, context):
             sc = context.scene
+            log = lambda m: print("litblit:", m)     # noqa: E731
             try:
+                engine, samples = pass_engine(sc, sc.litblit.engine,
+                                              sc.litblit.samples, log)
                 files = export_paint_frame(
                     sc, sc.frame_current, _ui_out(context),
-                    sc.litblit.samples, context.view_layer.name,
-                    log=lambda m: print("litblit:", m))
+                    samples, context.view_layer.name,
+                    log=log, engine=engine)
             except LitblitError as e:
                 self.report({"ERROR"}, "litblit: %s" % e)
                 return {"CANCELLED"}
@@ -2433,6 +2536,7 @@ if bpy is not None:
             col.prop(st, "phi_start")
             col.prop(st, "phi_end")
             lay.prop(st, "samples")
+            lay.prop(st, "engine")
             lay.prop(st, "out_dir")
             lay.prop(st, "job_file")
             lay.prop(st, "load_into")

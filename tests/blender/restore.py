@@ -34,8 +34,8 @@ if break_render:
     # refuses with "Build without OpenImageDenoiser"
     prepare = mod.prepare_render
 
-    def broken(scene, view_layer, samples, guard):
-        prepare(scene, view_layer, samples, guard)
+    def broken(scene, view_layer, samples, guard, **kw):
+        prepare(scene, view_layer, samples, guard, **kw)
         guard.set(scene.cycles, "use_denoising", True)
     mod.prepare_render = broken
 
@@ -49,6 +49,8 @@ other = sc.view_layers.new("Other")
 r.engine = "BLENDER_EEVEE"
 sc.cycles.samples = 77
 sc.cycles.use_denoising = True
+sc.eevee.taa_render_samples = 20      # --engine eevee|scene: the scene's own
+sc.eevee.use_motion_blur = True
 im.file_format = "PNG"
 im.color_mode = "RGB"
 im.color_depth = "16"
@@ -72,6 +74,7 @@ sc.frame_set(sc.frame_start + 1)
 
 WATCH = [
     (r, "engine"), (sc.cycles, "samples"), (sc.cycles, "use_denoising"),
+    (sc.eevee, "taa_render_samples"), (sc.eevee, "use_motion_blur"),
     (im, "file_format"), (im, "color_mode"), (im, "color_depth"),
     (im, "compression"), (im, "exr_codec"), (r, "filepath"),
     (r, "film_transparent"), (r, "use_compositing"), (r, "use_sequencer"),
