@@ -14,12 +14,15 @@
 #      or more inside the sphere in both (mean |difference| <= 2 levels of
 #      255), the covered area (sum of alpha) within 3 %; the final frames
 #      there within 3 levels.
-#   3. Every render setting is put back after an --engine scene run (the
-#      scene's engine Eevee, its taa_render_samples 20: tests/blender/
-#      restore.py, which watches the Eevee settings the add-on touches);
+#   3. Every render setting is put back after an --engine scene --samples 4
+#      run (the scene's engine Eevee, its taa_render_samples 20, its motion
+#      blur on: tests/blender/restore.py, which watches the Eevee settings
+#      the add-on touches);
 #      --engine scene on a Workbench scene renders with Cycles, with a note.
 #   4. --engine eevee with a job asking for positions (guide.position):
 #      exit 2 naming --engine eevee and guide.position, no EXR rendered.
+#   5. --paint-frame 1 with each engine: paint_0001_normals.png (view
+#      space, 16-bit) agree 2 px inside the sphere (mean <= 2 levels of 255).
 #
 # Needs $LITBLIT and python3. Installs blender with apt-get when missing (as
 # root); skips (77) only when a prerequisite cannot be had.
@@ -175,12 +178,12 @@ grep -q '^ok - ' "$T/cmp.txt" || tail_log "$T/cmp.txt"
 echo "# 3. --engine scene: the settings restored; Workbench falls back to Cycles"
 bl "$T/restore.log" "$T/sphere.blend" --python "$here/restore.py" -- "$ADDON" 0 \
 	--exemplar "$EX" --litblit "$LITBLIT" --out "$T/restore" --frames 1-1 \
-	--engine scene
+	--engine scene --samples 4
 tally "$T/restore.log"
 grep -q '^ok - all' "$T/restore.log" || tail_log "$T/restore.log"
-grep -qF "litblit_blender: passes: Eevee, 20 samples (the scene's)" "$T/restore.log" &&
-	ok "--engine scene on an Eevee scene renders with Eevee at its 20 samples" ||
-	{ bad "--engine scene on an Eevee scene: no 'passes: Eevee, 20 samples'"; grep 'passes:' "$T/restore.log"; }
+grep -qF "litblit_blender: passes: Eevee, 4 samples (--samples)" "$T/restore.log" &&
+	ok "--engine scene on an Eevee scene renders with Eevee, at --samples 4" ||
+	{ bad "--engine scene on an Eevee scene: no 'passes: Eevee, 4 samples'"; grep 'passes:' "$T/restore.log"; }
 bl "$T/wb.log" "$T/sphere.blend" --python-expr \
 	"import bpy; bpy.context.scene.render.engine = 'BLENDER_WORKBENCH'" \
 	--python "$ADDON" -- --passes-only --cache "$T/wb" --frames 1 --samples 1 \
@@ -204,5 +207,42 @@ m="--engine eevee: Eevee has no Position pass, which the job's guide.position as
 	! ls "$T/pos-cache"/*.exr >/dev/null 2>&1 &&
 	ok "exit 2, '$m', no EXR rendered" ||
 	{ bad "--engine eevee with guide.position: exit $st"; tail_log "$T/pos.log"; }
+
+# --- 5. the paint-over export with Eevee
+echo "# 5. --paint-frame 1 --engine eevee: the same view-space normals"
+for eng in cycles eevee; do
+	bl "$T/paint-$eng.log" "$T/sphere.blend" --python "$ADDON" -- --paint-frame 1 \
+		--out "$T/paint-$eng" --engine "$eng" ||
+		{ bad "--paint-frame 1 --engine $eng: exit $?"; tail_log "$T/paint-$eng.log"; }
+done
+python3 - "$here" "$T" >"$T/paint.txt" 2>&1 <<'PY'
+import sys
+sys.path.insert(0, sys.argv[1])
+from lbimg import read_png
+t = sys.argv[2]
+try:
+    a = read_png(t + "/paint-cycles/paint_0001_normals.png")
+    b = read_png(t + "/paint-eevee/paint_0001_normals.png")
+except (OSError, ValueError) as e:
+    print("not ok - paint_0001_normals.png: %s" % e)
+    sys.exit(0)
+w, h, c, d, ra = a
+rb = b[4]
+tot = n = 0
+for y in range(2, h - 2):
+    for x in range(2, w - 2):
+        if all(r[yy][4 * xx + 3] == 65535 for r in (ra, rb)
+               for yy in range(y - 2, y + 3) for xx in range(x - 2, x + 3)):
+            for k in range(3):
+                tot += abs(ra[y][4 * x + k] - rb[y][4 * x + k])
+                n += 1
+mean = tot / float(n) / 257.0 if n else float("inf")
+what = ("paint_0001_normals.png (%dx%d, %d-bit): mean |diff| %.2f levels of "
+        "255 on %d pixels 2 px inside" % (w, h, d, mean, n // 3))
+print(("ok - " if (w, h, c, d) == b[:4] and n >= 300 and mean <= 2.0
+       else "not ok - ") + what)
+PY
+tally "$T/paint.txt"
+grep -q '^ok - ' "$T/paint.txt" || tail_log "$T/paint.txt"
 
 finish
