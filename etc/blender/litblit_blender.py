@@ -2075,7 +2075,7 @@ def parse_args(argv):
     # the passes rendered with Eevee (issue 26)
     p.add_argument("--engine", choices=ENGINES, default="cycles",
                    help="render engine of the passes: cycles (default), "
-                   "eevee (faster; no Position pass), or scene (the "
+                   "eevee (fast on a GPU; no Position pass), or scene (the "
                    "scene's engine if it is Cycles or Eevee, else Cycles)")
     st = p.add_mutually_exclusive_group()
     st.add_argument("--passes-only", action="store_true",
@@ -2239,7 +2239,7 @@ if bpy is not None:
             name="Passes with", default="cycles",
             items=[("cycles", "Cycles", "render the passes with Cycles"),
                    ("eevee", "Eevee", "render the passes with Eevee "
-                    "(faster; no Position pass)"),
+                    "(fast on a GPU; no Position pass)"),
                    ("scene", "Scene's engine", "the scene's engine if it "
                     "is Cycles or Eevee, else Cycles")],
             description="render engine of the passes litblit reads")
