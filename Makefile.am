@@ -368,6 +368,8 @@ blender_tests += tests/blender/test_light.sh
 blender_tests += tests/blender/test_back.sh
 # rest coordinates as the surface clusters' positions: --surface (issue 26)
 blender_tests += tests/blender/test_rest.sh
+# the passes rendered with Eevee (--engine, issue 26)
+blender_tests += tests/blender/test_eevee.sh
 
 # the render-farm templates of etc/farm, checked without farm software
 farm_tests = tests/farm/test_templates.sh
