@@ -319,6 +319,30 @@ def check_engine_job(engine, partial, surface=None):
                          "default) or uv, or --engine cycles")
 
 
+def eevee_surface(scene, opts, log=print):
+    """--surface as the passes' engine allows it: with Eevee, whose AOVs'
+    alpha at the silhouette differs from its Combined alpha (by 8 % of
+    the covered pixels on a sphere, which litblit's check of a position
+    pass refuses) and which has no Position pass, no surface positions:
+    the default (rest) becomes screen clusters with a note, and one asked
+    for is a usage error."""
+    asked = opts.get("surface")
+    choice = opts.get("engine") or "cycles"
+    eevee = choice == "eevee" or (choice == "scene" and
+                                  scene.render.engine == "BLENDER_EEVEE")
+    if not eevee or asked == "screen":
+        return asked or "rest"
+    if asked is not None:
+        raise UsageError("--surface %s with --engine %s: the passes of Eevee "
+                         "carry no surface positions litblit takes (no "
+                         "Position pass; its AOVs' edge is not its alpha's): "
+                         "use --engine cycles, or --surface screen"
+                         % (asked, choice))
+    log("note: Eevee's passes carry no surface positions: screen clusters "
+        "(--engine cycles for rest coordinates)")
+    return "screen"
+
+
 def _prepare_eevee(scene, samples, guard):
     """The Eevee side of prepare_render(): its sample count and its own
     motion blur off; every change through guard."""
@@ -1572,7 +1596,7 @@ class Run:
         self.light_keys = []
         self.frame_was = scene.frame_current
         self.surface = surface_mode(scene, self.view_layer,
-                                    opts.get("surface") or "rest", log,
+                                    eevee_surface(scene, opts, log), log,
                                     chunk=self.shot is not None and
                                     self.stages != "passes")
         self.surface_patch = None
@@ -2294,7 +2318,7 @@ def parse_args(argv):
     p.add_argument("--animation", type=_animation_arg, metavar="FILE",
                    help="make FILE.webp|.mp4|.webm|.gif of the frames too "
                    "(litblit encode, or the server's animation)")
-    p.add_argument("--surface", choices=SURFACES, default="rest",
+    p.add_argument("--surface", choices=SURFACES, default=None,
                    help="the clusters' surface coordinates: rest (default: "
                    "each mesh's undeformed Generated coordinates, through an "
                    "AOV), uv (the active UV map), world (the Position pass) "

@@ -187,7 +187,7 @@ grep -qF "litblit_blender: passes: Eevee, 4 samples (--samples)" "$T/restore.log
 bl "$T/wb.log" "$T/sphere.blend" --python-expr \
 	"import bpy; bpy.context.scene.render.engine = 'BLENDER_WORKBENCH'" \
 	--python "$ADDON" -- --passes-only --cache "$T/wb" --frames 1 --samples 1 \
-	--engine scene
+	--engine scene --surface world
 st=$?
 [ $st -eq 0 ] && grep -qF "note: the scene's engine BLENDER_WORKBENCH is neither Cycles nor Eevee: the passes are rendered with Cycles" "$T/wb.log" &&
 	grep -qF "passes: Cycles, 1 samples (--samples)" "$T/wb.log" &&
@@ -207,6 +207,22 @@ m="--engine eevee: Eevee has no Position pass, which the job's guide.position as
 	! ls "$T/pos-cache"/*.exr >/dev/null 2>&1 &&
 	ok "exit 2, '$m', no EXR rendered" ||
 	{ bad "--engine eevee with guide.position: exit $st"; tail_log "$T/pos.log"; }
+
+# Eevee carries no surface positions (no Position pass; its AOVs' edge
+# is not its alpha's): the default rest is screen clusters with a note
+# (section 1's run), --surface rest asked is a usage error
+grep -qF "note: Eevee's passes carry no surface positions: screen clusters" "$T/eevee.log" &&
+	ok "--engine eevee: the default --surface rest becomes screen clusters, with a note" ||
+	bad "--engine eevee: no note about the surface positions"
+bl "$T/srest.log" "$T/sphere.blend" --python "$ADDON" -- --exemplar "$EX" \
+	--litblit "$LITBLIT" --job "$T/job.json" --out "$T/srest" --cache "$T/srest-cache" \
+	--engine eevee --surface rest
+st=$?
+m="--surface rest with --engine eevee: the passes of Eevee carry no surface positions litblit takes"
+[ $st -eq 2 ] && grep -qF "litblit_blender: error: $m" "$T/srest.log" &&
+	! ls "$T/srest-cache"/*.exr >/dev/null 2>&1 &&
+	ok "--engine eevee --surface rest: exit 2, '$m', no EXR rendered" ||
+	{ bad "--engine eevee --surface rest: exit $st"; tail_log "$T/srest.log"; }
 
 # --- 5. the paint-over export with Eevee
 echo "# 5. --paint-frame 1 --engine eevee: the same view-space normals"
