@@ -1,6 +1,7 @@
 # Sourced by the Blender tests: the add-on's path, skip(), the hang
-# detectors' factor SLOW, and Debian's blender, installed when missing
-# (root with apt-get) or the test skipped (77). Expects `here`.
+# detectors' factor SLOW, Debian's blender, installed when missing
+# (root with apt-get) or the test skipped (77), the sandbox, and the TAP
+# helpers (ok, bad, tally, tail_log, bl, finish). Expects `here`.
 : "${top_srcdir:=$(cd "$here/../.." && pwd)}"
 ADDON=$top_srcdir/etc/blender/litblit_blender.py
 skip() { echo "SKIP: $*"; exit 77; }
@@ -44,4 +45,29 @@ blender_sandbox() {
 	BLENDER_USER_CONFIG=$T/user/config BLENDER_USER_SCRIPTS=$T/user/scripts
 	TMPDIR=$T/tmp PYTHONDONTWRITEBYTECODE=1
 	export BLENDER_USER_CONFIG BLENDER_USER_SCRIPTS TMPDIR PYTHONDONTWRITEBYTECODE
+}
+
+# TAP: ok/bad count and print a check, tally counts a helper's output
+# (its ok / not ok lines and # comments), tail_log shows a log's end as
+# comments, bl runs blender headless into a log (TMO: a hang detector for
+# one run, not a deadline), finish prints the counts and exits.
+TMO=$((300 * SLOW))
+passed=0; failed=0
+ok() { passed=$((passed + 1)); echo "ok - $*"; }
+bad() { failed=$((failed + 1)); echo "not ok - $*"; }
+tail_log() { tail -n "${2:-15}" "$1" | sed 's/^/#   /'; }
+tally() {
+	grep -E '^(ok|not ok) - |^# ' "$1"
+	p=$(grep -c '^ok - ' "$1"); f=$(grep -c '^not ok - ' "$1")
+	passed=$((passed + p)); failed=$((failed + f))
+	return 0
+}
+bl() {
+	log=$1; shift
+	timeout -k 10 "$TMO" blender -b -t 1 --factory-startup "$@" >"$log" 2>&1
+}
+finish() {
+	echo "# $passed passed, $failed failed"
+	[ "$failed" -eq 0 ]
+	exit $?
 }

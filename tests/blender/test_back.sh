@@ -39,30 +39,9 @@ here=$(cd "$(dirname "$0")" && pwd)
 . "$here/blender_env.sh"
 [ -n "${LITBLIT:-}" ] && [ -x "$LITBLIT" ] ||
 	skip "LITBLIT is not set to the built litblit (run through make check)"
-TMO=$((300 * SLOW))	# a hang detector for one Blender run, not a deadline
 
 blender_sandbox
 echo "# $(blender --version 2>/dev/null | head -1), litblit $("$LITBLIT" --version 2>&1 | head -1)"
-
-passed=0; failed=0
-ok() { passed=$((passed + 1)); echo "ok - $*"; }
-bad() { failed=$((failed + 1)); echo "not ok - $*"; }
-tail_log() { tail -n "${2:-15}" "$1" | sed 's/^/#   /'; }
-tally() {
-	grep -E '^(ok|not ok) - |^# ' "$1"
-	p=$(grep -c '^ok - ' "$1"); f=$(grep -c '^not ok - ' "$1")
-	passed=$((passed + p)); failed=$((failed + f))
-	return 0
-}
-bl() {
-	log=$1; shift
-	timeout -k 10 "$TMO" blender -b -t 1 --factory-startup "$@" >"$log" 2>&1
-}
-finish() {
-	echo "# $passed passed, $failed failed"
-	[ "$failed" -eq 0 ]
-	exit $?
-}
 
 if bl "$T/scene.log" --python "$here/scene.py" -- --out "$T/sphere.blend" \
 	--kind sphere --size 64 --frames 3 --samples 8 && [ -f "$T/sphere.blend" ]; then

@@ -42,30 +42,14 @@ here=$(cd "$(dirname "$0")" && pwd)
 [ -n "${LITBLIT:-}" ] && [ -x "$LITBLIT" ] ||
 	skip "LITBLIT is not set to the built litblit (run through make check)"
 : "${LITBLITD:=$(dirname "$LITBLIT")/litblitd}"
-TMO=$((300 * SLOW))	# a hang detector for one Blender run, not a deadline
 "$LITBLIT" render --help 2>&1 | grep -q -e '--space' ||
 	skip "$LITBLIT has no guide object (--space): it cannot read the add-on's world-space EXRs"
 
 blender_sandbox
 echo "# $(blender --version 2>/dev/null | head -1), litblit $("$LITBLIT" --version 2>&1 | head -1)"
 
-passed=0; failed=0
-ok() { passed=$((passed + 1)); echo "ok - $*"; }
-bad() { failed=$((failed + 1)); echo "not ok - $*"; }
-tail_log() { tail -n "${2:-15}" "$1" | sed 's/^/#   /'; }
-# tally LOG: print a check script's ok / not ok / # lines, count them
-tally() {
-	grep -E '^(ok|not ok) - |^# ' "$1"
-	p=$(grep -c '^ok - ' "$1"); f=$(grep -c '^not ok - ' "$1")
-	passed=$((passed + p)); failed=$((failed + f))
-	return 0
-}
-# bl LOG ARGS...: blender -b with a factory startup, output to LOG; one
-# render thread (make check runs other tests beside this one)
-bl() {
-	log=$1; shift
-	timeout -k 10 "$TMO" blender -b -t 1 --factory-startup "$@" >"$log" 2>&1
-}
+# (tally, bl and the others: blender_env.sh; bl renders on one thread,
+# since make check runs other tests beside this one)
 # addon LOG SCENE ARGS...: the headless add-on; its status is returned
 addon() {
 	log=$1; sc=$2; shift 2

@@ -31,30 +31,9 @@ here=$(cd "$(dirname "$0")" && pwd)
 . "$here/blender_env.sh"
 [ -n "${LITBLIT:-}" ] && [ -x "$LITBLIT" ] ||
 	skip "LITBLIT is not set to the built litblit (run through make check)"
-TMO=$((300 * SLOW))	# a hang detector for one Blender run, not a deadline
 
 blender_sandbox
 echo "# $(blender --version 2>/dev/null | head -1), litblit $("$LITBLIT" --version 2>&1 | head -1)"
-
-passed=0; failed=0
-ok() { passed=$((passed + 1)); echo "ok - $*"; }
-bad() { failed=$((failed + 1)); echo "not ok - $*"; }
-tail_log() { tail -n "${2:-15}" "$1" | sed 's/^/#   /'; }
-tally() {
-	grep -E '^(ok|not ok) - |^# ' "$1"
-	p=$(grep -c '^ok - ' "$1"); f=$(grep -c '^not ok - ' "$1")
-	passed=$((passed + p)); failed=$((failed + f))
-	return 0
-}
-bl() {
-	log=$1; shift
-	timeout -k 10 "$TMO" blender -b -t 1 --factory-startup "$@" >"$log" 2>&1
-}
-finish() {
-	echo "# $passed passed, $failed failed"
-	[ "$failed" -eq 0 ]
-	exit $?
-}
 
 if bl "$T/scene.log" --python "$here/scene.py" -- --out "$T/sphere.blend" \
 	--kind sphere --camera persp --size 64 --frames 2 --samples 2 &&
@@ -117,14 +96,12 @@ from lbimg import read_png
 t = sys.argv[2]
 GUIDE_MEAN, FINAL_MEAN, AREA = 2.0, 3.0, 0.03       # the test's tolerances
 
-
 def load(path):
     w, h, c, d, rows = read_png(path)
     if c != 4 or d != 8:
         raise ValueError("%s: %d channels, %d bits, not RGBA 8-bit"
                          % (path, c, d))
     return w, h, rows
-
 
 def inside(rows, w, h, x, y, r=2):
     """x, y and every pixel within r of it fully covered."""
@@ -133,7 +110,6 @@ def inside(rows, w, h, x, y, r=2):
             if not (0 <= xx < w and 0 <= yy < h) or rows[yy][4 * xx + 3] != 255:
                 return False
     return True
-
 
 for f in (1, 2):
     for layer, tol in (("guidance", GUIDE_MEAN), ("frame", FINAL_MEAN)):

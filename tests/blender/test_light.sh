@@ -31,23 +31,14 @@ here=$(cd "$(dirname "$0")" && pwd)
 . "$here/blender_env.sh"
 [ -n "${LITBLIT:-}" ] && [ -x "$LITBLIT" ] ||
 	skip "LITBLIT is not set to the built litblit (run through make check)"
-TMO=$((300 * SLOW))	# a hang detector for one Blender run, not a deadline
 
 blender_sandbox
 echo "# $(blender --version 2>/dev/null | head -1), litblit $("$LITBLIT" --version 2>&1 | head -1)"
 
-passed=0; failed=0
-ok() { passed=$((passed + 1)); echo "ok - $*"; }
-bad() { failed=$((failed + 1)); echo "not ok - $*"; }
-tail_log() { tail -n "${2:-15}" "$1" | sed 's/^/#   /'; }
+# blender_env.sh's bl, with a Python error in a script as exit 1
 bl() {
 	log=$1; shift
 	timeout -k 10 "$TMO" blender -b -t 1 --factory-startup --python-exit-code 1 "$@" >"$log" 2>&1
-}
-finish() {
-	echo "# $passed passed, $failed failed"
-	[ "$failed" -eq 0 ]
-	exit $?
 }
 
 # camera-space directions toward the lamp, one per frame (x right, y up,

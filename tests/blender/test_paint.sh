@@ -36,35 +36,15 @@ here=$(cd "$(dirname "$0")" && pwd)
 [ -n "${LITBLIT:-}" ] && [ -x "$LITBLIT" ] ||
 	skip "LITBLIT is not set to the built litblit (run through make check)"
 : "${LITBLITD:=$(dirname "$LITBLIT")/litblitd}"
-TMO=$((300 * SLOW))	# a hang detector for one Blender run, not a deadline
 
 blender_sandbox
 echo "# $(blender --version 2>/dev/null | head -1), litblit $("$LITBLIT" --version 2>&1 | head -1)"
 
-passed=0; failed=0
-ok() { passed=$((passed + 1)); echo "ok - $*"; }
-bad() { failed=$((failed + 1)); echo "not ok - $*"; }
-tail_log() { tail -n "${2:-15}" "$1" | sed 's/^/#   /'; }
-tally() {
-	grep -E '^(ok|not ok) - |^# ' "$1"
-	p=$(grep -c '^ok - ' "$1"); f=$(grep -c '^not ok - ' "$1")
-	passed=$((passed + p)); failed=$((failed + f))
-	return 0
-}
-bl() {
-	log=$1; shift
-	timeout -k 10 "$TMO" blender -b -t 1 --factory-startup "$@" >"$log" 2>&1
-}
 addon() {	# LOG ARGS...: the headless add-on on the sphere scene
 	log=$1; shift
 	bl "$log" "$T/sphere.blend" --python "$ADDON" -- "$@"
 }
 pcheck() { python3 "$here/paint_check.py" "$@"; }
-finish() {
-	echo "# $passed passed, $failed failed"
-	[ "$failed" -eq 0 ]
-	exit $?
-}
 
 if bl "$T/scene.log" --python "$here/scene.py" -- --out "$T/sphere.blend" \
 	--kind sphere --camera ortho --size 96 --frames 4 --checker 5 && [ -f "$T/sphere.blend" ]; then
