@@ -154,7 +154,7 @@ libapi_la_SOURCES = \
 	src/server/api/api_assets.c src/server/api/api_jobs.c \
 	src/server/api/api_multipart.c src/server/api/api_parse.c \
 	src/server/api/api_preview.c \
-	src/server/api/api_coverage.c \
+	src/server/api/api_coverage.c src/server/api/api_suspend.c \
 	src/server/api/api_frames.c src/server/api/api_export.c \
 	src/server/api/api_events.c \
 	src/server/api/api_probes.c src/server/api/api_metrics.c \

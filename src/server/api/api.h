@@ -4,6 +4,8 @@
 #ifndef LBD_API_H
 #define LBD_API_H
 
+#include <stdatomic.h>
+
 #include "server/api/auth.h"
 #include "server/http/http.h"
 #include "server/sched/preview.h"
@@ -32,6 +34,26 @@ typedef struct lbd_server {
 	lbd_auth_guard guard;		/* failed authentications (auth.c) */
 	int guard_ready;
 } lbd_server;
+
+/* A request suspended while a pool's thread works for it
+ * (api_suspend.c), in the handler's call state (r->priv): begin
+ * suspends the connection (before the submit, so that the pool cannot
+ * resume it first); the pool's `done` calls lbd_suspend_done, a refused
+ * submit lbd_suspend_refused, both resume it; the handler, called again,
+ * asks lbd_suspend_was_refused. */
+typedef struct lbd_suspended {
+	struct MHD_Connection *conn;
+	atomic_int state;
+} lbd_suspended;
+
+enum {
+	LBD_SUSPENDED_RUNNING = 1, LBD_SUSPENDED_DONE, LBD_SUSPENDED_REFUSED
+};
+
+void lbd_suspend_begin(lbd_request *r, lbd_suspended *s);
+void lbd_suspend_refused(lbd_suspended *s);
+void lbd_suspend_done(lbd_suspended *s);
+int lbd_suspend_was_refused(lbd_suspended *s);
 
 /* The server a request is for. */
 static inline lbd_server *

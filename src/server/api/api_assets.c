@@ -8,7 +8,6 @@
 
 #include <errno.h>
 #include <fcntl.h>
-#include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -238,16 +237,13 @@ check_stored(lbd_server *srv, lbd_check *c)
 
 /* ---- a request's uploads checked on the verification pool ---- */
 
-enum { CHECKS_NEW = 0, CHECKS_RUNNING, CHECKS_DONE, CHECKS_REFUSED };
-
 struct lbd_checks {
 	lbd_verify_req vr;
 	lbd_server *srv;
-	struct MHD_Connection *conn;
-	atomic_int state;
+	lbd_suspended susp;
 	lbd_check *items;
 	size_t n;
-	lb_error refusal;	/* the pool's, CHECKS_REFUSED */
+	lb_error refusal;	/* the pool's */
 };
 
 /* Free n items and what they own. */
@@ -297,8 +293,7 @@ checks_done(void *ctx)
 {
 	lbd_checks *c = ctx;
 
-	atomic_store(&c->state, CHECKS_DONE);
-	MHD_resume_connection(c->conn);
+	lbd_suspend_done(&c->susp);
 }
 
 /* The answer to a request the pool did not take. */
@@ -326,7 +321,7 @@ lbd_api_checks_run(lbd_request *r, lbd_check *items, size_t n,
 	if (c != NULL && r->priv_free == checks_free) {
 		/* resumed: the results are in (or the pool refused) */
 		items_free(items, n);
-		if (atomic_load(&c->state) == CHECKS_REFUSED) {
+		if (lbd_suspend_was_refused(&c->susp)) {
 			*ret = reply_refusal(r, &c->refusal);
 			return -1;
 		}
@@ -399,22 +394,16 @@ lbd_api_checks_run(lbd_request *r, lbd_check *items, size_t n,
 		/* no pool (the unit tests' servers): checked here */
 		if (left > 0)
 			checks_run(c, NULL);
-		atomic_store(&c->state, CHECKS_DONE);
 		*out = c->items;
 		return 0;
 	}
-	c->conn = r->conn;
 	c->vr.run = checks_run;
 	c->vr.task.done = checks_done;
 	c->vr.task.ctx = c;
 	lbd_auth_client(r, c->vr.task.client, sizeof c->vr.task.client);
-	atomic_store(&c->state, CHECKS_RUNNING);
-	/* suspended before the pool can resume it */
-	MHD_suspend_connection(r->conn);
-	if (lbd_verifier_submit(srv->verifier, &c->vr, &c->refusal) < 0) {
-		atomic_store(&c->state, CHECKS_REFUSED);
-		MHD_resume_connection(r->conn);
-	}
+	lbd_suspend_begin(r, &c->susp);
+	if (lbd_verifier_submit(srv->verifier, &c->vr, &c->refusal) < 0)
+		lbd_suspend_refused(&c->susp);
 	*ret = MHD_YES;
 	return 1;
 }

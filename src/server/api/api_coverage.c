@@ -10,7 +10,6 @@
  * conventions and the daemon's version, so a 304 costs no decode. */
 #include <config.h>
 
-#include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -29,13 +28,10 @@ static const char *const conv_keys[] = {
 	"space", "y", "z", "encoding", "alpha", "layer"
 };
 
-enum { COV_NEW = 0, COV_RUNNING, COV_DONE, COV_REFUSED };
-
 typedef struct cov_call {
 	lbd_verify_req vr;
 	lbd_server *srv;
-	struct MHD_Connection *conn;
-	atomic_int state;
+	lbd_suspended susp;
 	lb_spec spec;		/* exemplar_normals = the asset, its guide */
 	char etag[LBD_ASSET_ID_LEN + 16];
 	/* results */
@@ -44,7 +40,7 @@ typedef struct cov_call {
 	unsigned status;	/* of a refusal */
 	const char *code;
 	lb_error err;
-	lb_error refusal;	/* the pool's, COV_REFUSED */
+	lb_error refusal;	/* the pool's */
 } cov_call;
 
 static void
@@ -118,8 +114,7 @@ cov_done(void *ctx)
 {
 	cov_call *c = ctx;
 
-	atomic_store(&c->state, COV_DONE);
-	MHD_resume_connection(c->conn);
+	lbd_suspend_done(&c->susp);
 }
 
 /* Cache-Control as GET /api/v1/assets/{id} answers it. */
@@ -237,7 +232,7 @@ answer(lbd_request *r, cov_call *c)
 					     NULL };
 	unsigned char *png;
 
-	if (atomic_load(&c->state) == COV_REFUSED) {
+	if (lbd_suspend_was_refused(&c->susp)) {
 		if (c->refusal.code == LB_ELIMIT)
 			return lbd_reply_error_hdrs(r, 429, retry,
 						    "too_many_uploads", NULL,
@@ -304,20 +299,14 @@ lbd_api_asset_coverage(lbd_request *r)
 	r->priv_free = cov_free;
 	if (srv->verifier == NULL) {	/* the unit tests' servers */
 		cov_run(c, NULL);
-		atomic_store(&c->state, COV_DONE);
 		return answer(r, c);
 	}
-	c->conn = r->conn;
 	c->vr.run = cov_run;
 	c->vr.task.done = cov_done;
 	c->vr.task.ctx = c;
 	lbd_auth_client(r, c->vr.task.client, sizeof c->vr.task.client);
-	atomic_store(&c->state, COV_RUNNING);
-	/* suspended before the pool can resume it */
-	MHD_suspend_connection(r->conn);
-	if (lbd_verifier_submit(srv->verifier, &c->vr, &c->refusal) < 0) {
-		atomic_store(&c->state, COV_REFUSED);
-		MHD_resume_connection(r->conn);
-	}
+	lbd_suspend_begin(r, &c->susp);
+	if (lbd_verifier_submit(srv->verifier, &c->vr, &c->refusal) < 0)
+		lbd_suspend_refused(&c->susp);
 	return MHD_YES;
 }

@@ -9,7 +9,6 @@
  * scheduler's snapshots. */
 #include <config.h>
 
-#include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -37,21 +36,18 @@ reply_queue_full(lbd_request *r, const lb_error *err)
 
 /* ---- a JSON job's exemplar_normals decoded on the verification pool ---- */
 
-enum { EXN_RUNNING = 1, EXN_DONE, EXN_REFUSED };
-
 /* The check of a JSON job's exemplar_normals asset, in r->priv while
  * the request is suspended: the job's spec (for its exemplar_guide and
  * the asset id) and the verdict. */
 typedef struct exn_call {
 	lbd_verify_req vr;
 	lbd_server *srv;
-	struct MHD_Connection *conn;
-	atomic_int state;
+	lbd_suspended susp;
 	lb_spec spec;
 	unsigned char key[LBD_EXN_KEY_LEN];
 	int rc;
 	lb_error err;
-	lb_error refusal;	/* the pool's, EXN_REFUSED */
+	lb_error refusal;	/* the pool's */
 } exn_call;
 
 static void
@@ -99,8 +95,7 @@ exn_done(void *ctx)
 {
 	exn_call *c = ctx;
 
-	atomic_store(&c->state, EXN_DONE);
-	MHD_resume_connection(c->conn);
+	lbd_suspend_done(&c->susp);
 }
 
 /* A JSON job's exemplar_normals (an asset in the store) checked for what
@@ -123,7 +118,7 @@ check_exn_asset(lbd_request *r, lb_spec *spec, enum MHD_Result *ret)
 
 	if (c != NULL && r->priv_free == exn_free) {
 		/* resumed: the verdict is in (or the pool refused) */
-		if (atomic_load(&c->state) == EXN_REFUSED) {
+		if (lbd_suspend_was_refused(&c->susp)) {
 			static const char *const retry[] = {
 				MHD_HTTP_HEADER_RETRY_AFTER, "2", NULL
 			};
@@ -167,20 +162,15 @@ check_exn_asset(lbd_request *r, lb_spec *spec, enum MHD_Result *ret)
 				*spec = c->spec;
 				lb_spec_init(&c->spec);
 			} else {
-				c->conn = r->conn;
 				c->vr.run = exn_run;
 				c->vr.task.done = exn_done;
 				c->vr.task.ctx = c;
 				lbd_auth_client(r, c->vr.task.client,
 						sizeof c->vr.task.client);
-				atomic_store(&c->state, EXN_RUNNING);
-				/* suspended before the pool can resume it */
-				MHD_suspend_connection(r->conn);
+				lbd_suspend_begin(r, &c->susp);
 				if (lbd_verifier_submit(srv->verifier, &c->vr,
-							&c->refusal) < 0) {
-					atomic_store(&c->state, EXN_REFUSED);
-					MHD_resume_connection(r->conn);
-				}
+							&c->refusal) < 0)
+					lbd_suspend_refused(&c->susp);
 				*ret = MHD_YES;
 				return 1;
 			}

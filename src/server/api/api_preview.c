@@ -5,7 +5,6 @@
  * and to answer. */
 #include <config.h>
 
-#include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -13,12 +12,9 @@
 #include "core/preview.h"
 #include "server/api/api.h"
 
-enum { CALL_NEW = 0, CALL_RENDERING, CALL_DONE, CALL_REFUSED };
-
 typedef struct call {
 	lbd_preview_req req;
-	struct MHD_Connection *conn;
-	atomic_int state;
+	lbd_suspended susp;
 	lb_error refusal;
 } call;
 
@@ -38,8 +34,7 @@ call_done(void *ctx)
 {
 	call *c = ctx;
 
-	atomic_store(&c->state, CALL_DONE);
-	MHD_resume_connection(c->conn);
+	lbd_suspend_done(&c->susp);
 }
 
 /* The request's frame and size from doc {"job": ..., "frame": N,
@@ -161,7 +156,7 @@ answer(lbd_request *r, call *c)
 	};
 	struct MHD_Response *resp;
 
-	if (atomic_load(&c->state) == CALL_REFUSED) {
+	if (lbd_suspend_was_refused(&c->susp)) {
 		static const char *const retry[] = {
 			MHD_HTTP_HEADER_RETRY_AFTER, "1", NULL
 		};
@@ -227,15 +222,10 @@ lbd_api_preview_post(lbd_request *r)
 		r->priv_free(r->priv);	/* the uploads' checks, done with */
 	r->priv = c;
 	r->priv_free = call_free;
-	c->conn = r->conn;
 	c->req.task.done = call_done;
 	c->req.task.ctx = c;
-	atomic_store(&c->state, CALL_RENDERING);
-	/* suspended before the previewer can resume it */
-	MHD_suspend_connection(r->conn);
-	if (lbd_previewer_submit(srv->previewer, &c->req, &c->refusal) < 0) {
-		atomic_store(&c->state, CALL_REFUSED);
-		MHD_resume_connection(r->conn);
-	}
+	lbd_suspend_begin(r, &c->susp);
+	if (lbd_previewer_submit(srv->previewer, &c->req, &c->refusal) < 0)
+		lbd_suspend_refused(&c->susp);
 	return MHD_YES;
 }
