@@ -107,11 +107,19 @@ def blender_rows(litblit, style, work, extra):
                         os.path.join(top, 'etc', 'blender', 'litblit_blender.py'), '--',
                         '--exemplar', style, '--out', os.path.join(d, 'addon'),
                         '--litblit', litblit, '--cache', cache, '--job', part,
-                        '--samples', '4'], check=True, capture_output=True)
+                        '--samples', '4', '--surface', 'world'],
+                       check=True, capture_output=True)
+        # the add-on's job names Blender's world Position pass (--surface
+        # world, which the true motion below reads too): job_pos.json;
+        # without it, screen clusters: job.json
         with open(os.path.join(cache, 'job.json')) as f:
             job = json.load(f)
         job['guide']['position'] = list(job['normals'])
+        job['guide'].pop('position_space', None)
         with open(os.path.join(cache, 'job_pos.json'), 'w') as f:
+            json.dump(job, f)
+        del job['guide']['position']
+        with open(os.path.join(cache, 'job.json'), 'w') as f:
             json.dump(job, f)
         exrs = [os.path.join(cache, x) for x in job['normals']]
         runs = {'litsphere': ('job.json', ['--mode', 'litsphere', '--layers', 'final,guidance']),
