@@ -1263,12 +1263,13 @@ class Suite:
 
         # 40 waiting event streams cost no thread: status polls are still
         # answered (were a stream to hold a thread, they would queue until
-        # the streams end; 30 s is a hang detector, the time is reported)
+        # the streams end; 10 and 30 s x LB_TEST_SLOW are hang detectors,
+        # the time is reported: under valgrind a head took over 10 s)
         socks = []
         try:
             for _ in range(40):
                 sk = socket.create_connection(("127.0.0.1", d.port),
-                                                 timeout=10)
+                                                 timeout=10 * lt.SLOW)
                 sk.sendall(("GET /api/v1/jobs/%s/events HTTP/1.1\r\n"
                             "Host: 127.0.0.1\r\nAccept: text/event-stream"
                             "\r\n\r\n" % jid).encode())
@@ -1277,7 +1278,8 @@ class Suite:
             bad, worst = [], 0.0
             for _ in range(20):
                 try:
-                    r = d.request("GET", "/api/v1/jobs/" + jid, timeout=30)
+                    r = d.request("GET", "/api/v1/jobs/" + jid,
+                                  timeout=30 * lt.SLOW)
                 except OSError as e:
                     bad.append(str(e))
                     continue
