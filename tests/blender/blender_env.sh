@@ -71,3 +71,30 @@ finish() {
 	[ "$failed" -eq 0 ]
 	exit $?
 }
+
+# litblitd_start [CONF_LINE...]: a litblitd ($LITBLITD) on a free loopback
+# port with its state in $T/state, 2 workers and the given config lines,
+# its log $T/litblitd.log; sets PORT, URL and dpid (blender_cleanup stops
+# it). 0 once /healthz answers; 1 (the check failed, the log shown) when
+# it exits or does not answer in 10 s x SLOW.
+litblitd_start() {
+	PORT=$(python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1])')
+	URL=http://127.0.0.1:$PORT
+	{
+		echo "listen = 127.0.0.1:$PORT"
+		echo "state_dir = $T/state"
+		echo "workers = 2"
+		for line in "$@"; do echo "$line"; done
+	} >"$T/litblitd.conf"
+	"$LITBLITD" -c "$T/litblitd.conf" </dev/null >"$T/litblitd.log" 2>&1 &
+	dpid=$!
+	i=0
+	until curl -fsS "$URL/healthz" >/dev/null 2>&1; do
+		i=$((i + 1))
+		if ! kill -0 "$dpid" 2>/dev/null || [ $i -ge $((50 * SLOW)) ]; then
+			bad "litblitd on $URL did not answer /healthz"; tail_log "$T/litblitd.log"
+			return 1
+		fi
+		sleep 0.2
+	done
+}

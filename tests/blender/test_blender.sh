@@ -159,27 +159,9 @@ freeport() {
 if [ ! -x "$LITBLITD" ]; then
 	bad "no litblitd at $LITBLITD (set LITBLITD)"
 else
-	PORT=$(freeport)
-	URL=http://127.0.0.1:$PORT
 	TOKEN=blender-test-token-$$
 	echo "$TOKEN" >"$T/tokens"; chmod 600 "$T/tokens"
-	cat >"$T/litblitd.conf" <<CONF
-listen = 127.0.0.1:$PORT
-state_dir = $T/state
-workers = 2
-tokens_file = $T/tokens
-CONF
-	"$LITBLITD" -c "$T/litblitd.conf" </dev/null >"$T/litblitd.log" 2>&1 &
-	dpid=$!
-	i=0
-	until curl -fsS "$URL/healthz" >/dev/null 2>&1; do
-		i=$((i + 1))
-		if ! kill -0 "$dpid" 2>/dev/null || [ $i -ge $((50 * SLOW)) ]; then
-			bad "litblitd on $URL did not answer /healthz"; tail_log "$T/litblitd.log"
-			break
-		fi
-		sleep 0.2
-	done
+	litblitd_start "tokens_file = $T/tokens"
 	echo "# litblitd on $URL (pid $dpid, bearer token)"
 	cat >"$T/t3.json" <<'JSON'
 {"mode": "multilayer", "params": {"k": 16, "alpha": 1.0},

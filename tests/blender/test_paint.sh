@@ -236,24 +236,7 @@ if [ ! -x "$LITBLITD" ]; then
 	bad "no litblitd at $LITBLITD (set LITBLITD)"
 	finish
 fi
-PORT=$(python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1])')
-URL=http://127.0.0.1:$PORT
-cat >"$T/litblitd.conf" <<CONF
-listen = 127.0.0.1:$PORT
-state_dir = $T/state
-workers = 2
-CONF
-"$LITBLITD" -c "$T/litblitd.conf" </dev/null >"$T/litblitd.log" 2>&1 &
-dpid=$!
-i=0
-until curl -fsS "$URL/healthz" >/dev/null 2>&1; do
-	i=$((i + 1))
-	if ! kill -0 "$dpid" 2>/dev/null || [ $i -ge $((50 * SLOW)) ]; then
-		bad "litblitd on $URL did not answer /healthz"; tail_log "$T/litblitd.log"
-		finish
-	fi
-	sleep 0.2
-done
+litblitd_start || finish
 if addon "$T/t2-server.log" --paint-frame 2 --exemplar "$P" --out "$T/t2-server" --frames 2-4 \
 	--server "$URL" --cache "$T/t2-server/cache" --samples 4 --job "$T/self.json"; then
 	ok "server: --paint-frame 2 --exemplar against litblitd, exit 0"
