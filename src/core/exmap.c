@@ -27,12 +27,12 @@ lb_exmap_bytes(int w, int h)
 {
 	size_t g = (size_t)lb_exmap_side(w, h), cells = g * g, px = (size_t)w * h;
 	size_t gc = g / LB_EXMAP_COARSE >= 4 ? g / LB_EXMAP_COARSE : 4;
-	size_t rows = ((size_t)h + LB_EXMAP_TILE - 1) / LB_EXMAP_TILE + 1;
 
 	return sizeof(lb_exmap) +
 	       cells * (3 * sizeof(uint32_t) + 1) + sizeof(uint32_t) +	/* place, from, cell_start, shown */
 	       (gc * gc + 1) * sizeof(uint32_t) +			/* coarse_start */
-	       gc * gc * rows * sizeof(uint32_t) +			/* coarse_row */
+	       (gc * gc + 1) * sizeof(uint32_t) +			/* run_start */
+	       px * 2 * sizeof(uint32_t) +				/* run: at most one a pixel */
 	       px * 4 * sizeof(uint16_t);				/* cell_xy, coarse_xy */
 }
 
@@ -48,7 +48,8 @@ lb_exmap_free(lb_exmap *m)
 	free(m->cell_xy);
 	free(m->coarse_start);
 	free(m->coarse_xy);
-	free(m->coarse_row);
+	free(m->run_start);
+	free(m->run);
 	free(m->shown);
 	free(m->cell_of);
 	free(m->nearest);
@@ -181,19 +182,17 @@ coarse_of(const lb_exmap *m, uint32_t c)
 /* The coarse lists (lb_exmap_new): coarse_start counted, the painted
  * pixels walked tile by tile (m->tw tiles a row of LB_EXMAP_TILE pixels,
  * each tile's in raster order) into their coarse cell's list (cco: the
- * coarse cell of each cell), and each list's tile rows found. fill: room
- * for Gc * Gc counts. */
+ * coarse cell of each cell), and each list's runs of one tile found.
+ * fill: room for Gc * Gc counts. */
 static int
 coarse_by_tile(lb_exmap *m, int w, int h, const uint16_t *cco, int32_t *fill,
 	       lb_error *err)
 {
 	const int T = LB_EXMAP_TILE, th = (h + T - 1) / T;
 	const size_t nc = (size_t)m->Gc * m->Gc;
+	uint32_t k = 0;
 
 	m->tw = (w + T - 1) / T;
-	m->coarse_row = malloc(sizeof(uint32_t) * nc * (th + 1));
-	if (m->coarse_row == NULL)
-		return lb_error_nomem(err, "exemplar normal grid");
 	for (size_t c = 0; c < nc; c++)
 		m->coarse_start[c + 1] += m->coarse_start[c];
 	memset(fill, 0, sizeof(int32_t) * nc);
@@ -202,25 +201,40 @@ coarse_by_tile(lb_exmap *m, int w, int h, const uint16_t *cco, int32_t *fill,
 			for (int y = ty * T; y < h && y < ty * T + T; y++)
 				for (int x = tx * T; x < w && x < tx * T + T; x++) {
 					size_t i = (size_t)y * w + x;
-					uint32_t c, k;
+					uint32_t c, j;
 
 					if (!m->mask[i])
 						continue;
 					c = cco[m->cell_of[i]];
-					k = m->coarse_start[c] + (uint32_t)fill[c]++;
-					m->coarse_xy[k * 2] = (uint16_t)x;
-					m->coarse_xy[k * 2 + 1] = (uint16_t)y;
+					j = m->coarse_start[c] + (uint32_t)fill[c]++;
+					m->coarse_xy[j * 2] = (uint16_t)x;
+					m->coarse_xy[j * 2 + 1] = (uint16_t)y;
 				}
-	/* where each cell's run of each tile row starts */
+	/* the runs, room for one a pixel, then trimmed */
+	m->run_start = malloc(sizeof(uint32_t) * (nc + 1));
+	m->run = malloc(sizeof(uint32_t) * 2 * (m->npainted ? m->npainted : 1));
+	if (m->run_start == NULL || m->run == NULL)
+		return lb_error_nomem(err, "exemplar normal grid");
 	for (size_t c = 0; c < nc; c++) {
-		uint32_t *rs = m->coarse_row + c * (th + 1);
-		uint32_t j = m->coarse_start[c], e = m->coarse_start[c + 1];
+		uint32_t e = m->coarse_start[c + 1], last = UINT32_MAX;
 
-		for (int r = 0; r <= th; r++) {
-			while (j < e && m->coarse_xy[j * 2 + 1] / T < r)
-				j++;
-			rs[r] = j;
+		m->run_start[c] = k;
+		for (uint32_t j = m->coarse_start[c]; j < e; j++) {
+			const uint16_t *xy = m->coarse_xy + (size_t)j * 2;
+			uint32_t t = (uint32_t)(xy[1] / T) << 16 | (uint32_t)(xy[0] / T);
+
+			if (t != last) {
+				m->run[k * 2] = last = t;
+				m->run[k * 2 + 1] = j;
+				k++;
+			}
 		}
+	}
+	m->run_start[nc] = k;
+	if (k > 0) {
+		uint32_t *r = realloc(m->run, sizeof(uint32_t) * 2 * k);
+
+		m->run = r != NULL ? r : m->run;
 	}
 	return 0;
 }
@@ -435,81 +449,119 @@ nearest_in_cell(const lb_exmap *m, uint32_t c, float hx, float hy, float *bd,
 			hx, hy, bd, q);
 }
 
-/* The tile of a coarse list's entry j. */
-static inline uint32_t
-tile_of(const lb_exmap *m, uint32_t j)
-{
-	const uint16_t *xy = m->coarse_xy + (size_t)j * 2;
-
-	return (uint32_t)(xy[1] / LB_EXMAP_TILE) * (uint32_t)m->tw +
-	       (uint32_t)(xy[0] / LB_EXMAP_TILE);
-}
-
 #define NEAR_COARSE_MAX 1024
 
-/* The pixels of coarse cell cc in tile row r, within sqrt *bd of (hx,
- * hy) across: their run of the row's (rs: the cell's row starts) found by
- * bisection, each looked at
- * (*scanned counts them). 0 when the row is farther than sqrt *bd. */
-static int
-coarse_row(const lb_exmap *m, const uint32_t *rs, int r, float hx, float hy,
+/* The squared distance from (hx, hy) to tile t's square (t: row << 16 |
+ * column, as a run's). */
+static inline float
+tile_d2(uint32_t t, float hx, float hy)
+{
+	const float T = (float)LB_EXMAP_TILE;
+	float x0 = (float)(t & 0xffffu) * T, y0 = (float)(t >> 16) * T;
+	float dx = hx < x0 ? x0 - hx : hx > x0 + T ? hx - x0 - T : 0.0f;
+	float dy = hy < y0 ? y0 - hy : hy > y0 + T ? hy - y0 - T : 0.0f;
+
+	return dx * dx + dy * dy;
+}
+
+/* The pixels of run k (of coarse cell cc), each looked at; *scanned
+ * counts them, up to NEAR_COARSE_MAX. */
+static void
+run_pixels(const lb_exmap *m, uint32_t cc, uint32_t k, float hx, float hy,
 	   float *bd, uint32_t *q, int *scanned)
 {
-	uint32_t a = rs[r], b = rs[r + 1];
+	uint32_t e = k + 1 < m->run_start[cc + 1] ? m->run[(k + 1) * 2 + 1] :
+		     m->coarse_start[cc + 1];
+
+	for (uint32_t j = m->run[k * 2 + 1]; j < e && *scanned < NEAR_COARSE_MAX; j++) {
+		(*scanned)++;
+		near_pixel(m, m->coarse_xy + (size_t)j * 2, hx, hy, bd, q);
+	}
+}
+
+/* The runs of coarse cell cc in tile row r that could hold a pixel
+ * within sqrt *bd of (hx, hy): from hx's tile (found by bisection)
+ * rightwards, then leftwards, each way until a tile is too far, so that
+ * the nearest found early bounds the rest. 0 when the row is farther
+ * than sqrt *bd. */
+static int
+near_row(const lb_exmap *m, uint32_t cc, int r, float hx, float hy,
+	 float *bd, uint32_t *q, int *scanned)
+{
 	const int T = LB_EXMAP_TILE;
-	float top = (float)(r * T), bot = top + (float)T, d = sqrtf(*bd);
+	float top = (float)(r * T), bot = top + (float)T;
 	float dy = hy < top ? top - hy : hy > bot ? hy - bot : 0.0f;
-	int x0, x1;
-	uint32_t lo = a, hi = b, t0, t1;
+	uint32_t a = m->run_start[cc], b = m->run_start[cc + 1], lo = a, hi = b;
+	uint32_t r0 = (uint32_t)r << 16, t;
+	int tx = (int)floorf(hx / (float)T);
 
 	if (dy * dy > *bd)
 		return 0;
-	x0 = (int)floorf((hx - d) / (float)T);
-	x1 = (int)floorf((hx + d) / (float)T);
-	x0 = x0 < 0 ? 0 : x0;
-	x1 = x1 >= m->tw ? m->tw - 1 : x1;
-	if (x0 > x1)
-		return 1;
-	t0 = (uint32_t)r * (uint32_t)m->tw + (uint32_t)x0;
-	t1 = (uint32_t)r * (uint32_t)m->tw + (uint32_t)x1;
+	tx = tx < 0 ? 0 : tx >= m->tw ? m->tw - 1 : tx;
+	t = r0 + (uint32_t)tx;
 	while (lo < hi) {
 		uint32_t mid = lo + (hi - lo) / 2;
 
-		if (tile_of(m, mid) < t0)
+		if (m->run[mid * 2] < t)
 			lo = mid + 1;
 		else
 			hi = mid;
 	}
-	for (uint32_t j = lo; j < b && tile_of(m, j) <= t1 &&
-	     (*scanned)++ < NEAR_COARSE_MAX; j++)
-		near_pixel(m, m->coarse_xy + (size_t)j * 2, hx, hy, bd, q);
+	for (uint32_t k = lo; k < b && m->run[k * 2] < r0 + 0x10000u &&
+	     tile_d2(m->run[k * 2], hx, hy) <= *bd; k++)
+		run_pixels(m, cc, k, hx, hy, bd, q, scanned);
+	for (uint32_t k = lo; k > a && m->run[(k - 1) * 2] >= r0 &&
+	     tile_d2(m->run[(k - 1) * 2], hx, hy) <= *bd; k--)
+		run_pixels(m, cc, k - 1, hx, hy, bd, q, scanned);
 	return 1;
 }
 
+/* Up to this many runs a coarse cell's are looked at one by one. */
+#define NEAR_RUNS_LINEAR 48
+
 /* The nearest pixel of coarse cell cc to (hx, hy) if nearer than sqrt
- * *bd: the tiles of the square around (hx, hy) that *bd spans, a row of
- * tiles at a time from hy's outward; at most NEAR_COARSE_MAX pixels
- * looked at. */
+ * *bd, at most NEAR_COARSE_MAX pixels looked at: of a few runs, the run
+ * of the nearest tile first and then every other run whose tile is
+ * near enough; of more, a row of tiles at a time from hy's outward
+ * (near_row). */
 static void
 nearest_coarse(const lb_exmap *m, uint32_t cc, float hx, float hy, float *bd,
 	       uint32_t *q)
 {
 	const int T = LB_EXMAP_TILE, th = (m->h + T - 1) / T;
-	const uint32_t *rs = m->coarse_row + (size_t)cc * (th + 1);
+	uint32_t a = m->run_start[cc], b = m->run_start[cc + 1], kb = b;
 	int ty = (int)floorf(hy / (float)T), up = 1, down = 1, scanned = 0;
 
-	if (rs[0] == rs[th] || !(hy == hy))
+	if (a == b || !(hy == hy) || !(hx == hx))
 		return;
+	if (b - a <= NEAR_RUNS_LINEAR) {
+		float d[NEAR_RUNS_LINEAR], db = *bd;
+
+		for (uint32_t k = a; k < b; k++) {
+			d[k - a] = tile_d2(m->run[k * 2], hx, hy);
+			if (d[k - a] <= db) {
+				db = d[k - a];
+				kb = k;
+			}
+		}
+		if (kb == b)
+			return;
+		run_pixels(m, cc, kb, hx, hy, bd, q, &scanned);
+		for (uint32_t k = a; k < b; k++)
+			if (k != kb && d[k - a] <= *bd)
+				run_pixels(m, cc, k, hx, hy, bd, q, &scanned);
+		return;
+	}
 	ty = ty < 0 ? 0 : ty >= th ? th - 1 : ty;
-	down = coarse_row(m, rs, ty, hx, hy, bd, q, &scanned);
+	down = near_row(m, cc, ty, hx, hy, bd, q, &scanned);
 	up = down;
 	for (int k = 1; (up || down) && scanned < NEAR_COARSE_MAX; k++) {
 		if (down)
 			down = ty + k < th &&
-			       coarse_row(m, rs, ty + k, hx, hy, bd, q, &scanned);
+			       near_row(m, cc, ty + k, hx, hy, bd, q, &scanned);
 		if (up)
 			up = ty - k >= 0 &&
-			     coarse_row(m, rs, ty - k, hx, hy, bd, q, &scanned);
+			     near_row(m, cc, ty - k, hx, hy, bd, q, &scanned);
 	}
 }
 
@@ -544,43 +596,61 @@ reach_coarse(const lb_exmap *m, uint32_t c, float hx, float hy, float *bd,
 	}
 }
 
+/* The first stage of place(n) near (hx, hy), hx and hy already moved to
+ * pixel centres, for normal n in cell c (ix, iy): the nearest painted
+ * pixel of n's own normals (*q, *bd its squared distance), or, of none,
+ * of the nearest ring of cells around it (up to LB_EXMAP_NEAR_CELLS)
+ * that has any, so that a part keeps its own painting where the grid is
+ * sparse; none: the nearest filled cell's. */
+static void
+near_fine(const lb_exmap *m, uint32_t c, int ix, int iy, float hx, float hy,
+	  float *bd, uint32_t *q)
+{
+	int G = m->G;
+
+	*bd = INFINITY;
+	*q = 0;
+	if (m->cell_start[c + 1] > m->cell_start[c]) {
+		nearest_in_cell(m, c, hx, hy, bd, q);
+		if (*bd == INFINITY)	/* (hx, hy) not finite */
+			*q = m->place[c];
+		return;
+	}
+	*q = m->place[c];
+	for (int r = 1; r <= LB_EXMAP_NEAR_CELLS && *bd == INFINITY; r++)
+		for (int dy = -r; dy <= r; dy++)
+			for (int dx = -r; dx <= r; dx++) {
+				int x = ix + dx, y = iy + dy;
+
+				if ((abs(dx) == r || abs(dy) == r) &&
+				    x >= 0 && x < G && y >= 0 && y < G)
+					nearest_in_cell(m, (uint32_t)y * (uint32_t)G +
+							(uint32_t)x, hx, hy, bd, q);
+			}
+	if (*bd == INFINITY)
+		nearest_in_cell(m, m->from[c], hx, hy, bd, q);
+}
+
+/* Whether a first stage's pixel *bd (squared) away is beyond the reach. */
+static inline int
+beyond_reach(const lb_exmap *m, float bd)
+{
+	return bd > m->reach * m->reach && m->reach > 0.0f;
+}
+
 /* place(n) near (hx, hy) for normal n in cell c (ix, iy) at lit-sphere
  * coordinates (gu, gv): see exmap.h. */
 static void
 place_near_cell(const lb_exmap *m, uint32_t c, float gu, float gv, int ix,
 		int iy, float hx, float hy, float *u, float *v)
 {
-	float bd = INFINITY;
-	int G = m->G;
-	uint32_t q = 0;
+	float bd;
+	uint32_t q;
 
 	hx -= 0.5f;
 	hy -= 0.5f;
-	if (m->cell_start[c + 1] > m->cell_start[c]) {
-		nearest_in_cell(m, c, hx, hy, &bd, &q);
-		if (bd == INFINITY)	/* (hx, hy) not finite */
-			q = m->place[c];
-	} else {
-		/* a normal the painting does not show: the nearest place of
-		 * the normals of the nearest ring of cells around it (up to
-		 * LB_EXMAP_NEAR_CELLS) that has any, so that a part keeps its
-		 * own painting where the grid is sparse; none: the nearest
-		 * filled cell's */
-		q = m->place[c];
-		for (int r = 1; r <= LB_EXMAP_NEAR_CELLS && bd == INFINITY; r++)
-			for (int dy = -r; dy <= r; dy++)
-				for (int dx = -r; dx <= r; dx++) {
-					int x = ix + dx, y = iy + dy;
-
-					if ((abs(dx) == r || abs(dy) == r) &&
-					    x >= 0 && x < G && y >= 0 && y < G)
-						nearest_in_cell(m, (uint32_t)y * (uint32_t)G +
-								(uint32_t)x, hx, hy, &bd, &q);
-				}
-		if (bd == INFINITY)
-			nearest_in_cell(m, m->from[c], hx, hy, &bd, &q);
-	}
-	if (bd > m->reach * m->reach && m->reach > 0.0f)
+	near_fine(m, c, ix, iy, hx, hy, &bd, &q);
+	if (beyond_reach(m, bd))
 		reach_coarse(m, c, hx, hy, &bd, &q);
 	lb_exmap_subcell(m, q, gu, gv, ix, iy, u, v);
 }
@@ -599,19 +669,24 @@ lb_exmap_place_near(const lb_exmap *m, const float *n, float hx, float hy,
 			ix, iy, hx, hy, u, v);
 }
 
-/* The lookups of a batch, in blocks of NEAR_BLOCK: the block's cells
- * first, their starts and then their first pixels fetched ahead, so
- * that the block's memory reads overlap instead of waiting one by one
- * (the grid and its pixel lists are far bigger than the caches). */
+/* The lookups of a batch, in blocks of NEAR_BLOCK, each stage over the
+ * whole block with the next stage's first reads fetched ahead, so that
+ * the block's memory reads overlap instead of waiting one by one (the
+ * grid and its pixel lists are far bigger than the caches): the cells,
+ * their starts, their first pixels; the first stage (near_fine); for
+ * those beyond the reach, their coarse cell's row start and the middle
+ * of that row's pixels; the reach. */
 #define NEAR_BLOCK 32
 
 void
 lb_exmap_place_near_n(const lb_exmap *m, size_t count, const float *n,
 		      const float *h, float *uv)
 {
-	float gu[NEAR_BLOCK], gv[NEAR_BLOCK];
+	float gu[NEAR_BLOCK], gv[NEAR_BLOCK], hx[NEAR_BLOCK], hy[NEAR_BLOCK];
+	float bd[NEAR_BLOCK];
 	int ix[NEAR_BLOCK], iy[NEAR_BLOCK];
-	uint32_t c[NEAR_BLOCK];
+	uint32_t c[NEAR_BLOCK], q[NEAR_BLOCK];
+	const uint32_t *rs[NEAR_BLOCK];
 
 	for (size_t b = 0; b < count; b += NEAR_BLOCK) {
 		size_t nb = count - b < NEAR_BLOCK ? count - b : NEAR_BLOCK;
@@ -621,14 +696,29 @@ lb_exmap_place_near_n(const lb_exmap *m, size_t count, const float *n,
 			ix[k] = lb_pixel_index(gu[k], m->G);
 			iy[k] = lb_pixel_index(gv[k], m->G);
 			c[k] = (uint32_t)iy[k] * (uint32_t)m->G + (uint32_t)ix[k];
+			hx[k] = h[(b + k) * 2] - 0.5f;
+			hy[k] = h[(b + k) * 2 + 1] - 0.5f;
 			__builtin_prefetch(m->cell_start + c[k]);
 		}
 		for (size_t k = 0; k < nb; k++)
 			__builtin_prefetch(m->cell_xy + (size_t)m->cell_start[c[k]] * 2);
+		for (size_t k = 0; k < nb; k++) {
+			near_fine(m, c[k], ix[k], iy[k], hx[k], hy[k], bd + k, q + k);
+			rs[k] = NULL;
+			if (beyond_reach(m, bd[k])) {
+				rs[k] = m->run_start + coarse_of(m, c[k]);
+				__builtin_prefetch(rs[k]);
+			}
+		}
 		for (size_t k = 0; k < nb; k++)
-			place_near_cell(m, c[k], gu[k], gv[k], ix[k], iy[k],
-					h[(b + k) * 2], h[(b + k) * 2 + 1],
-					uv + (b + k) * 2, uv + (b + k) * 2 + 1);
+			if (rs[k] != NULL)
+				__builtin_prefetch(m->run + (size_t)rs[k][0] * 2);
+		for (size_t k = 0; k < nb; k++) {
+			if (beyond_reach(m, bd[k]))
+				reach_coarse(m, c[k], hx[k], hy[k], bd + k, q + k);
+			lb_exmap_subcell(m, q[k], gu[k], gv[k], ix[k], iy[k],
+					 uv + (b + k) * 2, uv + (b + k) * 2 + 1);
+		}
 	}
 }
 

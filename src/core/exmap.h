@@ -47,8 +47,12 @@ typedef struct lb_exmap {
 				 * cell's by tile of LB_EXMAP_TILE pixels (the
 				 * tiles in raster order), raster order in one */
 	int tw;			/* tiles a row */
-	uint32_t *coarse_row;	/* Gc * Gc x (tile rows + 1): where each
-				 * coarse cell's list reaches each tile row */
+	uint32_t *run_start;	/* Gc * Gc + 1: coarse cell c's runs (its
+				 * pixels of one tile) are run[run_start[c] ..
+				 * run_start[c + 1]) */
+	uint32_t *run;		/* x 2: each run's tile (row << 16 | column)
+				 * and first entry of coarse_xy; it ends
+				 * where the next (or the cell's list) starts */
 	uint8_t *shown;		/* G * G: 1 when a painted pixel's normal is
 				 * in the cell or one of its 8 neighbours */
 	uint32_t *nearest;	/* w * h: the nearest painted pixel (itself on

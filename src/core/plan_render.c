@@ -333,8 +333,9 @@ frame_guidance(const lb_plan *p, int f, frame_work *w, const lb_cancel *stop,
  * flicker (tests/bench/propagate.py; the sphere path's 19.08): 8 samples
  * 15.45, 16 14.76; without the reach 32 20.05, 48 18.79, 64 18.65. Each
  * sample is a place(n) near, the frame's cost: with 8 a 1024^2
- * multilayer frame costs 7-11 % more than the sphere path's
- * (tests/bench/exmap_bench), with 16 about 20 %. A painted disc (a
+ * multilayer frame costs 5-7 % more than the sphere path's
+ * (tests/bench/exmap_bench, the median of paired frames), with 16
+ * about twice that. A painted disc (a
  * lit sphere) takes L(n_c) instead (frame_offsets). w->pl: 2 floats per
  * cluster. */
 #define PLACE_SAMPLES 8

@@ -9,7 +9,8 @@
  *  (b) lb_plan_add_exemplar with and without those normals (the
  *      separation's blur is in both);
  *  (c) a frame's render, multilayer (nearest, 8-bit: the fixed-point
- *      path), litsphere and styleblit, 1024^2 map, with and without.
+ *      path), litsphere and styleblit, 1024^2 map, with and without,
+ *      the two in turns, and the median of the pairs' cost ratios.
  * Generated data only (core/sample.h). Prints one line per figure.
  * Usage: exmap_bench [runs] (default 7). */
 #include <stdio.h>
@@ -139,35 +140,44 @@ main(int argc, char **argv)
 		       median(te, n), median(tw, n), median(tb, n), n);
 		lb_image_free(base);
 	}
+	/* (c): the two plans' frames in turns, so that both see the same
+	 * machine; the figure is the median of the pairs' ratios */
 	for (size_t mi = 0; mi < sizeof modes / sizeof modes[0]; mi++) {
-		double add[2], fr[2];
+		double add[2], *fr = calloc((size_t)runs * 3, sizeof(double));
+		lb_plan *p[2];
 
+		if (fr == NULL)
+			return 1;
 		for (int with = 0; with < 2; with++) {
 			lb_spec s;
-			lb_plan *p;
 
 			lb_spec_init(&s);
 			s.n_normals = 1;
 			s.frames = runs;
 			s.mode = modes[mi];
 			s.layers = LB_LAYER_BIT(LB_LAYER_FINAL);
-			p = plan_for(&s, ex, with ? exn : NULL, map, &add[with]);
-			for (int f = 0; f < runs; f++) {
+			p[with] = plan_for(&s, ex, with ? exn : NULL, map, &add[with]);
+		}
+		for (int f = 0; f < runs; f++) {
+			for (int with = 0; with < 2; with++) {
 				lb_frame out;
 				double t0 = cpu_now();
 
-				if (lb_plan_render(p, f, NULL, &out, &err) < 0)
+				if (lb_plan_render(p[with], f, NULL, &out, &err) < 0)
 					die("render", &err);
-				t[f] = cpu_now() - t0;
+				fr[with * runs + f] = (cpu_now() - t0) * 1e3;
 				lb_frame_release(&out);
 			}
-			fr[with] = median(t, runs) * 1e3;
-			lb_plan_free(p);
+			fr[2 * runs + f] = fr[runs + f] / fr[f];
 		}
 		printf("%s: add_exemplar %.1f ms sphere, %.1f ms exemplar normals; "
-		       "frame %.1f ms CPU sphere, %.1f ms exemplar normals (%+.1f %%)\n",
-		       lb_mode_name(modes[mi]), add[0] * 1e3, add[1] * 1e3, fr[0],
-		       fr[1], 100.0 * (fr[1] - fr[0]) / fr[0]);
+		       "frame %.2f ms CPU sphere, %.2f ms exemplar normals, %+.1f %% (median of %d pairs)\n",
+		       lb_mode_name(modes[mi]), add[0] * 1e3, add[1] * 1e3,
+		       median(fr, runs), median(fr + runs, runs),
+		       100.0 * (median(fr + 2 * runs, runs) - 1.0), runs);
+		lb_plan_free(p[0]);
+		lb_plan_free(p[1]);
+		free(fr);
 	}
 	lb_guide_free(exn);
 	lb_guide_free(map);

@@ -232,9 +232,10 @@ test_preview_bytes_exn(void **state)
 	/* the 400 px map to 100: the 256 px exemplar to 64 px */
 	G = lb_exmap_side(64, 64);
 	grid = (size_t)G * G * 13;
-	/* the coarse cells (G / 8 a side) and their rows of 16 px tiles */
-	grid += (size_t)(G / 8) * (G / 8) * 4 * (1 + (64 + 15) / 16 + 1);
-	px = (size_t)64 * 64 * 8;	/* cell_xy, coarse_xy */
+	/* the coarse cells (G / 8 a side): their lists' and runs' starts */
+	grid += ((size_t)(G / 8) * (G / 8) + 1) * 4 * 2;
+	/* cell_xy, coarse_xy and at most a run (of one tile) a pixel */
+	px = (size_t)64 * 64 * (8 + 8);
 	assert_true(b1 > b0);
 	assert_true(b1 - b0 >= grid + px);
 	assert_true(b1 - b0 <= grid + px + 1024);
