@@ -258,6 +258,8 @@ static const struct key {
 	  "50", NULL },
 	{ "request_timeout", K_INT, F(request_timeout_s), 0, 86400, NULL,
 	  "60", NULL },
+	{ "stop_timeout", K_INT, F(stop_timeout_s), 2, 86400, NULL,
+	  "10", NULL },
 	{ "job_ttl", K_INT, F(job_ttl_s), 1, 10 * 365 * 86400, NULL,
 	  "604800", NULL },
 	{ "asset_ttl", K_INT, F(asset_ttl_s), 1, 10 * 365 * 86400, NULL,

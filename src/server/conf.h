@@ -57,6 +57,7 @@ typedef struct lbd_config {
 	 * so that others always find room: lbd_config_share */
 	int client_share;		/* 50; 100 = no share */
 	int request_timeout_s;		/* 60 */
+	int stop_timeout_s;		/* 10: the most a stop takes */
 	int job_ttl_s;			/* 7 days: finished jobs expire */
 	int asset_ttl_s;		/* 1 day: assets no job uses expire */
 	char tokens_file[PATH_MAX];	/* bearer tokens, one per line; "" = none */

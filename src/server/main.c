@@ -38,8 +38,11 @@
 #define EXPIRE_EVERY_S 60
 #define FLUSH_EVERY_S 2		/* retry status writes that failed */
 #define FD_RESERVE 64		/* listen socket, epoll, worker files, log */
-#define SCHED_STOP_S 8		/* running frames get this long to finish */
-#define HARD_STOP_S 9.5		/* after this, exit whatever is left */
+/* Of stop_timeout: running frames get all but SCHED_STOP_LEFT_S of it to
+ * finish (8 s of the default 10), and after all but HARD_STOP_LEFT_S
+ * the process exits whatever is left (9.5 s of 10). */
+#define SCHED_STOP_LEFT_S 2
+#define HARD_STOP_LEFT_S 0.5
 
 static void
 usage(FILE *f)
@@ -154,9 +157,11 @@ sd_notify_msg(const char *msg)
 }
 
 /* After the stop signal: a second one, or shutdown taking longer than
- * HARD_STOP_S, ends the process at once. The state on disk is consistent
- * at any moment (atomic writes); a restart resumes what was cut short. */
+ * stop_timeout less HARD_STOP_LEFT_S, ends the process at once. The
+ * state on disk is consistent at any moment (atomic writes); a restart
+ * resumes what was cut short. */
 static int shutdown_done;	/* set (atomically) once main is finished */
+static double hard_stop_s = 9.5;	/* set before the stop signal */
 
 static void *
 watchdog(void *arg)
@@ -166,8 +171,8 @@ watchdog(void *arg)
 	int sig;
 
 	clock_gettime(CLOCK_MONOTONIC, &end);
-	end.tv_sec += (time_t)HARD_STOP_S;
-	end.tv_nsec += (long)((HARD_STOP_S - (int)HARD_STOP_S) * 1e9);
+	end.tv_sec += (time_t)hard_stop_s;
+	end.tv_nsec += (long)((hard_stop_s - (double)(time_t)hard_stop_s) * 1e9);
 	if (end.tv_nsec >= 1000000000L) {
 		end.tv_sec++;
 		end.tv_nsec -= 1000000000L;
@@ -193,8 +198,8 @@ watchdog(void *arg)
 	if (sig > 0)
 		lbd_log("second signal (%s): exiting now", strsignal(sig));
 	else
-		lbd_log("shutdown took longer than %.1f s: exiting now",
-			HARD_STOP_S);
+		lbd_log("shutdown took longer than %.1f s (stop_timeout less %.1f s): exiting now",
+			hard_stop_s, HARD_STOP_LEFT_S);
 	_exit(1);
 	return NULL;
 }
@@ -297,7 +302,7 @@ open_server(lbd_server *srv, double t0)
 	srv->store = lbd_store_open_locked(srv->cfg.state_dir, &busy, &err);
 	if (srv->store == NULL) {
 		lbd_log(busy ? "%s" : "state dir: %s", err.msg);
-		lbd_server_close(srv, SCHED_STOP_S);
+		lbd_server_close(srv, srv->cfg.stop_timeout_s - SCHED_STOP_LEFT_S);
 		return busy ? EXIT_STATE_IN_USE : 1;
 	}
 	/* a kill -9 mid-write leaves temporary files; with the Slurm backend
@@ -312,7 +317,7 @@ open_server(lbd_server *srv, double t0)
 	}
 	if (lbd_store_set_budget(srv->store, srv->cfg.max_store_bytes, &err) < 0) {
 		lbd_log("state dir: %s", err.msg);
-		lbd_server_close(srv, SCHED_STOP_S);
+		lbd_server_close(srv, srv->cfg.stop_timeout_s - SCHED_STOP_LEFT_S);
 		return 1;
 	}
 	if (srv->cfg.max_store_bytes > 0)
@@ -321,12 +326,12 @@ open_server(lbd_server *srv, double t0)
 	srv->sched = lbd_sched_new(srv->store, &srv->cfg, &err);
 	if (srv->sched == NULL) {
 		lbd_log("scheduler: %s", err.msg);
-		lbd_server_close(srv, SCHED_STOP_S);
+		lbd_server_close(srv, srv->cfg.stop_timeout_s - SCHED_STOP_LEFT_S);
 		return 1;
 	}
 	if (lbd_server_listen(srv, &err) < 0) {
 		lbd_log("%s", err.msg);
-		lbd_server_close(srv, SCHED_STOP_S);
+		lbd_server_close(srv, srv->cfg.stop_timeout_s - SCHED_STOP_LEFT_S);
 		return 1;
 	}
 	lbd_sched_stats(srv->sched, &stats);
@@ -429,9 +434,10 @@ main(int argc, char **argv)
 	t0 = lb_clock_real();
 	lbd_log("%s: stopping", sig == SIGINT ? "SIGINT" : "SIGTERM");
 	sd_notify_msg("STOPPING=1");
+	hard_stop_s = srv.cfg.stop_timeout_s - HARD_STOP_LEFT_S;
 	if (pthread_create(&wd, NULL, watchdog, &set) == 0)
 		pthread_detach(wd);
-	lbd_server_close(&srv, SCHED_STOP_S);
+	lbd_server_close(&srv, srv.cfg.stop_timeout_s - SCHED_STOP_LEFT_S);
 	lbd_log("stopped in %.0f ms", (lb_clock_real() - t0) * 1e3);
 	__atomic_store_n(&shutdown_done, 1, __ATOMIC_RELEASE);
 	return 0;

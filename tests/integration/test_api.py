@@ -241,8 +241,11 @@ class Suite:
 
         # the long job (2000 frames of posterize 256 with a local edit,
         # minutes of CPU) is over the default max_job_cost (issue 23.5)
+        # stop_timeout: a stage of a frame under valgrind can take over
+        # the default's 8 s
         self.main = self.daemon("main", workers=2, config=self.write(
-            "main.conf", "max_job_cost = 20000\n"))
+            "main.conf", "max_job_cost = 20000\nstop_timeout = %d\n"
+            % max(10, int(10 * lt.SLOW))))
         secs = self.main.start()
         lt.note("main daemon on 127.0.0.1:%d, ready in %.2f s"
                 % (self.main.port, secs))

@@ -86,6 +86,7 @@ test_defaults(void **state)
 	assert_int_equal(c.max_event_streams, 1024);
 	assert_int_equal(c.client_share, 50);
 	assert_int_equal(c.request_timeout_s, 60);
+	assert_int_equal(c.stop_timeout_s, 10);
 	assert_int_equal(c.job_ttl_s, 7 * 24 * 3600);
 	assert_int_equal(c.asset_ttl_s, 24 * 3600);
 	assert_string_equal(c.tokens_file, "");
@@ -233,6 +234,8 @@ test_load_errors(void **state)
 		  "FILE:1: max_k: must be in 1..4096, not '5000'" },
 		{ "max_frames = 10000\n",
 		  "FILE:1: max_frames: must be in 1..9999, not '10000'" },
+		{ "stop_timeout = 1\n",
+		  "FILE:1: stop_timeout: must be in 2..86400, not '1'" },
 		{ "server_tokens = maybe\n",
 		  "FILE:1: server_tokens: 'maybe' is not a boolean (true or false)" },
 		{ "backend = pbs\n",
