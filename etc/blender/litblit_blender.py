@@ -934,6 +934,29 @@ def job_surface(job, surface):
     return job
 
 
+SAMPLINGS = ("linear", "closest")    # Blender's Image Texture words
+
+
+def job_sampling(job, sampling, surface):
+    """params.sampling for --sampling (SAMPLINGS: linear is litblit's
+    bilinear, closest its nearest): as asked; by default linear when the
+    patches follow the mesh (surface rest or uv: strokes that ride on a
+    moving surface shimmer by a pixel under nearest lookups, 0.54x against
+    0.44x litsphere's flicker by true motion on the coherence benchmark's
+    deforming figure), else what the partial job says (litblit's nearest
+    when nothing)."""
+    params = job.setdefault("params", {})
+    if sampling is None:
+        if surface not in ("rest", "uv") or "sampling" in params:
+            return job
+        sampling = "linear"
+    if sampling not in SAMPLINGS:
+        raise LitblitError("--sampling %s: expected one of %s"
+                           % (_show(sampling), ", ".join(SAMPLINGS)))
+    params["sampling"] = "bilinear" if sampling == "linear" else "nearest"
+    return job
+
+
 def server_surface(doc, job):
     """A server's job: the position passes that job_surface made the maps
     themselves become the maps' asset ids too."""
@@ -1600,6 +1623,7 @@ class Run:
                                     chunk=self.shot is not None and
                                     self.stages != "passes")
         self.surface_patch = None
+        self.sampling = opts.get("sampling")
         try:
             if opts.get("cache"):
                 self.cache = os.path.abspath(opts["cache"])
@@ -1708,6 +1732,7 @@ class Run:
                         self.fov, layer, fps, self.exemplar, names, self.shot,
                         self.exemplar_normals)
         job_surface(job, self.surface)
+        job_sampling(job, self.sampling, self.surface)
         self.job = job
         self.job_path = os.path.join(self.cache, "job.json")
         _write_atomic(self.job_path, dump_json(job).encode("utf-8"))
@@ -2324,6 +2349,12 @@ def parse_args(argv):
                    "AOV), uv (the active UV map), world (the Position pass) "
                    "or screen (none); objects without a mesh fall back to "
                    "screen with a warning")
+    p.add_argument("--sampling", choices=SAMPLINGS, default=None,
+                   help="the exemplar lookups: linear (bilinear; the "
+                   "default with --surface rest or uv, whose strokes ride "
+                   "on a moving surface) or closest (nearest: the crispest "
+                   "strokes; the default otherwise, and litblit's); a "
+                   "partial job's params.sampling counts when not given")
     # the passes rendered with Eevee (issue 26)
     p.add_argument("--engine", choices=ENGINES, default="cycles",
                    help="render engine of the passes: cycles (default), "
@@ -2376,6 +2407,7 @@ def options_from_args(a):
             "save": a.save, "load_into": a.load_into or [],
             "animation": a.animation,
             "surface": a.surface,
+            "sampling": a.sampling,
             "engine": a.engine,
             "stages": ("passes" if a.passes_only else
                        "job" if a.job_only else "all")}
@@ -2496,6 +2528,26 @@ if bpy is not None:
                    ("scene", "Scene's engine", "the scene's engine if it "
                     "is Cycles or Eevee, else Cycles")],
             description="render engine of the passes litblit reads")
+        surface: EnumProperty(
+            name="Surface", default="rest",
+            items=[("rest", "Rest", "each mesh's undeformed (Generated) "
+                    "coordinates: patches stay on the skin while it bends "
+                    "(with Eevee: screen clusters)"),
+                   ("uv", "UV", "the active UV map"),
+                   ("world", "World", "Blender's Position pass (Cycles)"),
+                   ("screen", "Screen", "no surface coordinates: clusters "
+                    "of the frame's normals and pixels")],
+            description="the surface coordinates the detail patches follow "
+                        "(objects without a mesh: screen, with a warning)")
+        sampling: EnumProperty(
+            name="Sampling", default="AUTO",
+            items=[("AUTO", "Auto", "Linear when the patches follow the "
+                    "mesh (Rest, UV), else Closest"),
+                   ("linear", "Linear", "bilinear exemplar lookups: "
+                    "strokes on a moving surface do not shimmer"),
+                   ("closest", "Closest", "nearest exemplar lookups: the "
+                    "crispest strokes")],
+            description="how the exemplar is looked up")
         out_dir: StringProperty(
             name="Output", subtype="DIR_PATH", default="",
             description="folder of the frames (empty: the scene's output folder)")
@@ -2566,6 +2618,9 @@ if bpy is not None:
                 "server": server, "token": token,
                 "litblit": bpy.path.abspath(st.litblit_path) if st.litblit_path else None,
                 "job": partial, "samples": st.samples, "engine": st.engine,
+                # rest is the default, which Eevee turns into screen
+                "surface": None if st.surface == "rest" else st.surface,
+                "sampling": None if st.sampling == "AUTO" else st.sampling,
                 "light": st.light.name if st.light is not None else None,
                 "view_layer": context.view_layer.name,
                 "animation": _ui_animation(st)}
@@ -2790,6 +2845,8 @@ if bpy is not None:
             col.prop(st, "phi_end")
             lay.prop(st, "samples")
             lay.prop(st, "engine")
+            lay.prop(st, "surface")
+            lay.prop(st, "sampling")
             lay.prop(st, "out_dir")
             lay.prop(st, "job_file")
             lay.prop(st, "load_into")

@@ -12,10 +12,11 @@ usage: coherence.py LITBLIT DATA_DIR [--frames N] [--keep DIR] [--blender]
   --frames  golem frames 1..N (default 16)
   --keep    render into DIR (kept) instead of a temporary folder
   --blender also render Blender scenes (tests/blender/scene.py: a camera
-            orbit and a moving figure, 16 frames of 512 x 512, through the
-            add-on's EXRs) and measure them with and without their
-            Position pass (guide.position), by optical flow and by the true
-            motion that the Position pass gives
+            orbit, a moving figure and a deforming one, 16 frames of
+            512 x 512, through the add-on's EXRs) and measure them with
+            screen clusters, world positions and rest coordinates
+            (guide.position, guide.position_space), by optical flow and by
+            the true motion that the rest coordinates give
   FLAGS     extra render flags for every mode (e.g. --anchor-grid 0)
 
 Prints, per mode, beside litsphere mode's figures:
@@ -35,7 +36,9 @@ Prints, per mode, beside litsphere mode's figures:
            and smeared bands push it up
   true     (--blender) the same mean absolute difference, but between the
            pixels that show the same surface point in consecutive frames,
-           found by their position (nearest within 0.01 units), rather than
+           found by their rest coordinates (the add-on's AOV: Generated
+           coordinates plus an offset per object; nearest within 0.01
+           units, a hundredth of an object's box), rather than
            by optical flow on the normal maps, which on an orbit sees a
            fraction of the motion (a texture fixed on the surface scores
            about 6 true and 24 by flow; flicker.py's true measure)
@@ -85,67 +88,101 @@ def equal_rate(img, mask):
     return float((eqh[mh].sum() + eqv[mv].sum()) / max(n, 1))
 
 
-def blender_rows(litblit, style, work, extra):
-    """The orbit and the moving figure, each with and without positions."""
+# (kind, --step, title): the deforming figure's step such that its
+# normals turn about as fast as the others' (a median 1.8 degrees a frame
+# over the surface points seen in both frames; 2 there gives 0.55)
+BLENDER_SCENES = (
+    ('orbit', 2, 'camera orbit, 2 degrees per frame'),
+    ('moving', 2, 'moving figure, still camera'),
+    ('deform', 6, 'deforming figure (twist 6, bend 12 degrees per frame), still camera'),
+)
+
+
+def addon_job(litblit, style, blend, d, surface):
+    """The add-on's passes and job for the scene with --surface SURFACE:
+    (the job, its folder)."""
+    import json
+    top = os.path.join(HERE, '..', '..')
+    part = os.path.join(d, 'partial.json')
+    with open(part, 'w') as f:
+        json.dump({'mode': 'litsphere', 'lighting': {'phi': [0, 0]}}, f)
+    cache = os.path.join(d, 'cache-' + surface)
+    subprocess.run(['blender', '-b', '--factory-startup', blend, '--python',
+                    os.path.join(top, 'etc', 'blender', 'litblit_blender.py'), '--',
+                    '--exemplar', style, '--out', os.path.join(d, 'addon-' + surface),
+                    '--litblit', litblit, '--cache', cache, '--job', part,
+                    '--samples', '4', '--surface', surface, '--load-into', 'none'],
+                   check=True, capture_output=True)
+    with open(os.path.join(cache, 'job.json')) as f:
+        return json.load(f), cache
+
+
+def blender_rows(litblit, style, work, extra, only=None):
+    """Each scene of BLENDER_SCENES rendered by Blender through the add-on
+    twice, with its rest coordinates (--surface rest: the undeformed
+    Generated coordinates, the add-on's default) and its world-space
+    Position pass (--surface world); rendered by litblit in litsphere mode,
+    multilayer with screen clusters (no positions), with world positions
+    and with rest coordinates, each job as the add-on makes it (linear
+    lookups with rest coordinates, litblit's nearest otherwise), and with
+    rest coordinates and nearest lookups; flicker by optical flow and by
+    true motion
+    through the rest coordinates (the same surface point in consecutive
+    frames, also where the figure deforms), and hf."""
     import json
     top = os.path.join(HERE, '..', '..')
     n = 16
-    for kind in ('orbit', 'moving'):
+    for kind, step, what in BLENDER_SCENES:
+        if only and kind not in only:
+            continue
         d = os.path.join(work, 'blender-' + kind)
         os.makedirs(d, exist_ok=True)
         blend = os.path.join(d, 'scene.blend')
         subprocess.run(['blender', '-b', '--factory-startup', '--python',
                         os.path.join(top, 'tests', 'blender', 'scene.py'), '--',
                         '--kind', kind, '--camera', 'persp', '--out', blend,
-                        '--size', '512', '--frames', str(n), '--samples', '4'],
+                        '--size', '512', '--frames', str(n), '--samples', '4',
+                        '--step', str(step)],
                        check=True, capture_output=True)
-        part = os.path.join(d, 'partial.json')
-        with open(part, 'w') as f:
-            json.dump({'mode': 'litsphere', 'lighting': {'phi': [0, 0]}}, f)
-        cache = os.path.join(d, 'cache')
-        subprocess.run(['blender', '-b', '--factory-startup', blend, '--python',
-                        os.path.join(top, 'etc', 'blender', 'litblit_blender.py'), '--',
-                        '--exemplar', style, '--out', os.path.join(d, 'addon'),
-                        '--litblit', litblit, '--cache', cache, '--job', part,
-                        '--samples', '4', '--surface', 'world'],
-                       check=True, capture_output=True)
-        # the add-on's job names Blender's world Position pass (--surface
-        # world, which the true motion below reads too): job_pos.json;
-        # without it, screen clusters: job.json
-        with open(os.path.join(cache, 'job.json')) as f:
-            job = json.load(f)
-        job['guide']['position'] = list(job['normals'])
-        job['guide'].pop('position_space', None)
-        with open(os.path.join(cache, 'job_pos.json'), 'w') as f:
-            json.dump(job, f)
-        del job['guide']['position']
-        with open(os.path.join(cache, 'job.json'), 'w') as f:
-            json.dump(job, f)
-        exrs = [os.path.join(cache, x) for x in job['normals']]
-        runs = {'litsphere': ('job.json', ['--mode', 'litsphere', '--layers', 'final,guidance']),
-                'multilayer, screen clusters': ('job.json', ['--mode', 'multilayer']),
-                'multilayer, --anchor-grid 0': ('job.json', ['--mode', 'multilayer',
-                                                             '--anchor-grid', '0']),
-                'multilayer, guide.position': ('job_pos.json', ['--mode', 'multilayer'])}
-        frames = {}
-        for name, (jf, flags) in runs.items():
-            out = os.path.join(d, name.replace(' ', '').replace(',', '_').replace('.', ''))
-            render(litblit, [os.path.join(cache, jf), *flags, *extra], out)
+        rest, rest_dir = addon_job(litblit, style, blend, d, 'rest')
+        world, world_dir = addon_job(litblit, style, blend, d, 'world')
+        # the add-on's job with --surface screen: no positions, and
+        # litblit's nearest lookups (rest's default is linear)
+        screen = json.loads(json.dumps(rest))
+        del screen['guide']['position']
+        screen['guide'].pop('position_space', None)
+        screen.get('params', {}).pop('sampling', None)
+        jobs = {'screen': (screen, rest_dir), 'rest': (rest, rest_dir),
+                'world': (world, world_dir)}
+        for name, (job, where) in jobs.items():
+            with open(os.path.join(where, 'job_%s.json' % name), 'w') as f:
+                json.dump(job, f)
+        runs = {'litsphere': ('screen', ['--mode', 'litsphere', '--layers', 'final,guidance']),
+                'multilayer, screen clusters': ('screen', ['--mode', 'multilayer']),
+                'multilayer, world positions': ('world', ['--mode', 'multilayer']),
+                'multilayer, rest coordinates': ('rest', ['--mode', 'multilayer']),
+                'multilayer, rest, closest': ('rest', ['--mode', 'multilayer',
+                                                       '--sampling', 'nearest'])}
+        frames, hf = {}, {}
+        for name, (jn, flags) in runs.items():
+            out = os.path.join(d, name.replace(' ', '').replace(',', '_'))
+            render(litblit, [os.path.join(jobs[jn][1], 'job_%s.json' % jn), *flags, *extra],
+                   out)
             frames[name] = os.path.join(out, 'frame_%04d.png')
+            hf[name] = hf_energy([frames[name] % f for f in range(n)])
         maps = os.path.join(d, 'litsphere', 'guidance_%04d.png')
-        flow = {}
-        for name in frames:
-            flow[name] = flow_flicker(maps, frames[name], 0, n - 1)[0]
+        flow = {name: flow_flicker(maps, frames[name], 0, n - 1)[0] for name in frames}
+        exrs = [os.path.join(rest_dir, x) for x in rest['normals']]
         true = true_flicker(exrs, frames, n)
         print('blender %s (16 frames, 512 x 512, style 01)%s' %
-              ('camera orbit, 2 degrees per frame' if kind == 'orbit' else
-               'moving figure, still camera (world-space Position pass)',
-               ' with ' + ' '.join(extra) if extra else ''))
-        print('%-30s | %8s %8s | %8s %8s' % ('render', 'flow', 'vs lit', 'true', 'vs lit'))
+              (what, ' with ' + ' '.join(extra) if extra else ''))
+        print('%-30s | %8s %8s | %8s %8s | %6s %8s' % ('render', 'flow', 'vs lit', 'true',
+                                                     'vs lit', 'hf', 'vs lit'))
         for name in frames:
-            print('%-30s | %8.2f %7.2fx | %8.2f %7.2fx' %
+            print('%-30s | %8.2f %7.2fx | %8.2f %7.2fx | %6.2f %7.2fx' %
                   (name, flow[name], flow[name] / flow['litsphere'], true[name],
-                   true[name] / true['litsphere']))
+                   true[name] / true['litsphere'], hf[name], hf[name] / hf['litsphere']))
+        sys.stdout.flush()
 
 
 def main():

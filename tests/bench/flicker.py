@@ -100,8 +100,8 @@ _PASSES = ('Position', 'P', 'rest', 'Rest')
 
 def _exr_position(path):
     """(h x w x 3 positions, h x w coverage) of an EXR: a layer's Position
-    (or P, rest) pass with that layer's Combined.A, else the file's R, G, B
-    and A."""
+    (or P, rest) pass or colour AOV with that layer's Combined.A, else the
+    file's R, G, B and A."""
     sys.path.insert(0, os.path.join(HERE, '..', 'blender'))
     import lbimg
     w, h, ch = lbimg.read_exr(path)
@@ -109,11 +109,17 @@ def _exr_position(path):
     def plane(name):
         return np.array(ch[name], np.float32).reshape(h, w)
     for ps in _PASSES:
-        xs = [k for k in ch if k == ps + '.X' or k.endswith('.' + ps + '.X')]
+        # a pass (X, Y, Z) or a colour AOV (R, G, B: the add-on's rest
+        # coordinates)
+        for cs in ('XYZ', 'RGB'):
+            xs = [k for k in ch if k == ps + '.' + cs[0] or
+                  k.endswith('.' + ps + '.' + cs[0])]
+            if xs:
+                break
         if xs:
-            base = xs[0][:-len('X')]
+            base = xs[0][:-1]
             lay = base[:-len(ps + '.')]
-            p = np.stack([plane(base + c) for c in 'XYZ'], -1)
+            p = np.stack([plane(base + c) for c in cs], -1)
             for a in (lay + 'Combined.A', lay + 'A', base + 'A'):
                 if a in ch:
                     return p, plane(a) > 0.99

@@ -46,6 +46,9 @@ class _Layout:
     def operator(self, idname, **kw):
         drawn.append(idname)
 
+    def prop(self, data, name, **kw):
+        drawn.append(name)
+
     def column(self, **kw):
         return self
 
@@ -60,9 +63,24 @@ class _Panel:
 bpy.types.LITBLIT_PT_render.draw(_Panel(), bpy.context)
 check("render.litblit_paint_export" in drawn,
       "the panel draws the Export frame for painting button", drawn)
+check("surface" in drawn and drawn.index("surface") > drawn.index("engine"),
+      "the panel draws the Surface choice after the engine", drawn)
 sc = bpy.context.scene
 if label is None:
     sys.exit(1)
+# the Surface choice reaches the run's options: rest (the default, which
+# Eevee turns into screen) as the add-on's default, the others as asked
+mod = sys.modules["litblit_blender"]
+sc.litblit.exemplar = addon_path      # any file: only the options are read
+sc.litblit.out_dir = out_dir
+got = {}
+for s in ("rest", "uv", "world", "screen"):
+    sc.litblit.surface = s
+    got[s] = mod._ui_options(bpy.context).get("surface", "missing")
+check(got == {"rest": None, "uv": "uv", "world": "world", "screen": "screen"},
+      "the Surface choice gives the run's surface: %r" % got)
+sc.litblit.surface = "rest"
+sc.litblit.exemplar = ""
 sc.litblit.out_dir = out_dir
 sc.litblit.samples = 4
 sc.render.engine = "BLENDER_WORKBENCH"

@@ -3,7 +3,7 @@
 Run inside Blender (3.4 and up):
 
     blender -b --factory-startup --python tests/blender/scene.py -- \
-        --kind sphere|figure|orbit|moving|bend|text --camera ortho|persp --out SCENE.blend \
+        --kind sphere|figure|orbit|moving|deform|bend|text --camera ortho|persp --out SCENE.blend \
         [--size PX] [--frames N] [--start F] [--samples N] [--step DEG] [--checker N]
         [--sun-view X,Y,Z;... | --point-view X,Y,Z;...]
 
@@ -31,6 +31,12 @@ text:   a text object alone (no mesh: the add-on's --surface fallback).
 moving: the same objects under a still camera, the monkey travelling
         across the view and turning (--step degrees and 1.5 % of the view
         per frame), the torus turning in place.
+deform: the same objects under the same still camera, deforming in
+        place: a Simple Deform (Twist) about the monkey's own z twists it
+        by --step degrees more each frame and a Simple Deform (Bend)
+        bends the torus by twice that (the coherence benchmark's figure
+        that bends and twists: its surface points move on screen while
+        their Generated coordinates stay).
 
 Both write an AOV "ViewN": Blender's Vector Transform node (normal, World
 to Camera) of the shading normal, the ground truth of the world->view
@@ -75,7 +81,7 @@ def args():
     argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
     p = argparse.ArgumentParser(prog="scene.py")
     p.add_argument("--kind", choices=("sphere", "figure", "orbit", "moving",
-                                      "bend", "text"),
+                                      "deform", "bend", "text"),
                    default="sphere")
     p.add_argument("--step", type=float, default=2.0,
                    help="orbit, moving: degrees per frame (default 2)")
@@ -337,7 +343,7 @@ def main():
             for i in range(a.frames):
                 mod.angle = math.radians(step * i)
                 ob.keyframe_insert('modifiers["Bend"].angle', frame=a.start + i)
-    elif a.kind in ("orbit", "moving"):
+    elif a.kind in ("orbit", "moving", "deform"):
         mk, to = figure_objects(smooth=True)
         if a.camera == "ortho":
             cam_data.type = "ORTHO"
@@ -361,6 +367,14 @@ def main():
                 for ob in (mk, to):
                     ob.keyframe_insert("location", frame=a.start + i)
                     ob.keyframe_insert("rotation_euler", frame=a.start + i)
+        if a.kind == "deform":
+            for ob, method, k in ((mk, "TWIST", 1.0), (to, "BEND", 2.0)):
+                mod = ob.modifiers.new("Deform", "SIMPLE_DEFORM")
+                mod.deform_method = method
+                mod.deform_axis = "Z"
+                for i in range(a.frames):
+                    mod.angle = math.radians(k * a.step * i)
+                    ob.keyframe_insert('modifiers["Deform"].angle', frame=a.start + i)
     else:
         mk, to = figure_objects(smooth=False)
         if a.camera == "ortho":

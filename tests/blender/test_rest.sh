@@ -27,6 +27,11 @@
 #   6. The text object alone: a warning on stderr naming it, screen
 #      clusters (no position keys), exit 0.
 #   7. --job-only (a farm's first stage): the job says rest too.
+#   8. --sampling: the default with --surface rest is params.sampling
+#      bilinear (Blender's Linear), with --surface screen none (litblit's
+#      nearest); --sampling closest gives nearest, --sampling linear with
+#      screen bilinear; a partial job's params.sampling is kept unless
+#      --sampling is given; --sampling cubic is a usage error (exit 2).
 #
 # Needs $LITBLIT and python3. Installs blender with apt-get when missing
 # (as root); skips (77) only when a prerequisite cannot be had.
@@ -115,4 +120,28 @@ ps=$(python3 -c 'import json, sys; g = json.load(open(sys.argv[1]))["guide"]; pr
 [ $st -eq 0 ] && [ "$ps" = "rest 3" ] &&
 	ok "--job-only: guide.position_space rest, 3 position passes" ||
 	{ bad "--job-only: exit $st, guide: $ps"; tail_log "$T/t7.log"; }
+
+echo "# 8. --sampling"
+printf '{"params": {"sampling": "nearest"}}\n' >"$T/near.json"
+for c in "bilinear|" "None|--surface screen" "nearest|--sampling closest" \
+	"bilinear|--surface screen --sampling linear" "nearest|--job $T/near.json" \
+	"bilinear|--job $T/near.json --sampling linear"; do
+	want=${c%%|*} c=${c#*|}
+	rm -rf "$T/c8"
+	# shellcheck disable=SC2086  # $c: the arguments
+	bl "$T/t8.log" "$T/bend.blend" --python "$ADDON" -- --exemplar "$T/ex/exemplar.png" \
+		--job-only --cache "$T/c8" $c
+	st=$?
+	got=$(python3 -c 'import json, sys; print(json.load(open(sys.argv[1])).get("params", {}).get("sampling"))' \
+		"$T/c8/job.json" 2>&1)
+	[ $st -eq 0 ] && [ "$got" = "$want" ] &&
+		ok "--job-only ${c:-(defaults)}: params.sampling $got" ||
+		{ bad "--job-only ${c:-(defaults)}: exit $st, params.sampling $got (want $want)"; tail_log "$T/t8.log"; }
+done
+bl "$T/t8.log" "$T/bend.blend" --python "$ADDON" -- --exemplar "$T/ex/exemplar.png" \
+	--job-only --cache "$T/c8b" --sampling cubic
+st=$?
+m=$(grep -m1 'error: ' "$T/t8.log")
+[ $st -eq 2 ] && printf '%s' "$m" | grep -q "sampling" &&
+	ok "--sampling cubic: exit 2, '$m'" || bad "--sampling cubic: exit $st, '$m'"
 finish
