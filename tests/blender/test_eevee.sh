@@ -53,9 +53,13 @@ echo "# 1. --engine cycles, --engine eevee (no --samples)"
 for e in "cycles|Cycles, 16 samples (the scene's 2 is below 16" \
 	"eevee|Eevee, 20 samples (the scene's)"; do
 	eng=${e%%|*} want=${e#*|}
+	# --sampling closest: the same lookups for both (Cycles' default
+	# rest coordinates would read the exemplar bilinear, Eevee's screen
+	# clusters nearest)
 	bl "$T/$eng.log" "$T/sphere.blend" --python-expr "$EEVEE20" \
 		--python "$ADDON" -- --exemplar "$EX" --litblit "$LITBLIT" \
-		--job "$T/job.json" --out "$T/$eng" --cache "$T/$eng-cache" --engine "$eng"
+		--job "$T/job.json" --out "$T/$eng" --cache "$T/$eng-cache" --engine "$eng" \
+		--sampling closest
 	st=$?
 	[ $st -eq 0 ] && [ -f "$T/$eng/guidance_0002.png" ] &&
 		ok "--engine $eng: exit 0, frames 1-2 and their guidance" ||
