@@ -395,7 +395,7 @@ AM_TESTS_ENVIRONMENT = \
 
 EXTRA_DIST =
 EXTRA_DIST += $(layer_tests) doc/hacking.md $(cli_tests) tests/cli/check_anim.py tests/cli/harness.sh tests/cli/inputs_gen.py tests/rm_rf.h tests/pngdiff.py $(integration_tests) $(alone_tests) \
-	$(slurm_tests) README.md
+	$(slurm_tests) README.md LICENSE
 EXTRA_DIST += $(farm_tests) $(farm_templates)
 EXTRA_DIST += tests/cli/exr_foreign.py tests/cli/exr_blender_scene.py tests/cli/exr_env.sh
 EXTRA_DIST += $(blender_tests) tests/blender/scene.py tests/blender/check.py \
