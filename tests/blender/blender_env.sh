@@ -1,7 +1,8 @@
 # Sourced by the Blender tests: the add-on's path, skip(), the hang
-# detectors' factor SLOW, Debian's blender, installed when missing
-# (root with apt-get) or the test skipped (77), the sandbox, and the TAP
-# helpers (ok, bad, tally, tail_log, bl, finish). Expects `here`.
+# detectors' factor SLOW, Debian's blender (the test skipped, 77, naming
+# it when it is missing: make check installs nothing, scripts/run check
+# does), the sandbox, and the TAP helpers (ok, bad, tally, tail_log, bl,
+# finish). Expects `here`.
 : "${top_srcdir:=$(cd "$here/../.." && pwd)}"
 ADDON=$top_srcdir/etc/blender/litblit_blender.py
 skip() { echo "SKIP: $*"; exit 77; }
@@ -9,17 +10,8 @@ command -v python3 >/dev/null 2>&1 || skip "python3 is missing"
 [ -f "$ADDON" ] || { echo "not ok - no add-on at $ADDON"; exit 1; }
 SLOW=${LB_TEST_SLOW:-1}
 case "$SLOW" in '' | *[!0-9]*) SLOW=1 ;; esac
-if ! command -v blender >/dev/null 2>&1; then
-	[ "$(id -u)" -eq 0 ] && command -v apt-get >/dev/null 2>&1 ||
-		skip "blender is not installed and this is not root with apt-get (apt-get install blender)"
-	echo "# installing blender (apt-get)"
-	export DEBIAN_FRONTEND=noninteractive
-	apt-get install -y -qq -o DPkg::Lock::Timeout=600 blender >/dev/null 2>&1 ||
-		{ apt-get update -qq -o DPkg::Lock::Timeout=600 >/dev/null 2>&1 &&
-		  apt-get install -y -qq -o DPkg::Lock::Timeout=600 blender >/dev/null 2>&1; }
-	command -v blender >/dev/null 2>&1 ||
-		skip "blender is missing and could not be installed (Debian package blender)"
-fi
+command -v blender >/dev/null 2>&1 ||
+	skip "blender is not installed (Debian package blender: apt-get install blender, or scripts/run check, which installs every test's tools)"
 
 # The test's own folder $T (physical path) and Blender's user folders and
 # temp files inside it, removed on exit, with the daemon $dpid (when a

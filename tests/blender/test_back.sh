@@ -32,8 +32,8 @@
 #      frames, 64x64, byte-identical to section 1's (litblit encode here).
 #
 # Needs $LITBLIT (and $LITBLITD, else the litblitd beside it), curl and
-# python3. Installs blender with apt-get when missing
-# (as root); skips (77) only when a prerequisite cannot be had.
+# python3. Installs nothing: skips (77),
+# naming it, when blender is missing (scripts/run check installs it).
 set -u
 here=$(cd "$(dirname "$0")" && pwd)
 . "$here/blender_env.sh"

@@ -32,9 +32,9 @@
 #      outside the shot fail with the reason.
 #
 # Needs $LITBLIT (and $LITBLITD, else the litblitd beside it), python3, and
-# a litblit that reads EXR normals with the guide object. Installs blender
-# with apt-get when missing (as root); skips (77) only when a prerequisite
-# cannot be had. Blender's user config and scripts go to a temporary
+# a litblit that reads EXR normals with the guide object. Installs nothing:
+# skips (77), naming it, when blender is missing (scripts/run check
+# installs it). Blender's user config and scripts go to a temporary
 # folder; the daemon it starts on a free loopback port is stopped on exit.
 set -u
 here=$(cd "$(dirname "$0")" && pwd)

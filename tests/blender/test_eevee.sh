@@ -24,8 +24,8 @@
 #   5. --paint-frame 1 with each engine: paint_0001_normals.png (view
 #      space, 16-bit) agree 2 px inside the sphere (mean <= 2 levels of 255).
 #
-# Needs $LITBLIT and python3. Installs blender with apt-get when missing (as
-# root); skips (77) only when a prerequisite cannot be had.
+# Needs $LITBLIT and python3. Installs nothing: skips (77),
+# naming it, when blender is missing (scripts/run check installs it).
 set -u
 here=$(cd "$(dirname "$0")" && pwd)
 . "$here/blender_env.sh"

@@ -13,8 +13,8 @@
 # bytes read and Blender's peak RSS bounded; and that a well-behaved
 # server still gets the frames. See the comment at the top of hostile.py.
 #
-# Needs python3 and blender (installed with apt-get when missing, as
-# root); skips (77) only when a prerequisite cannot be had. Blender's user
+# Needs python3 and blender (skips, 77, naming it when it is
+# missing: scripts/run check installs it). Blender's user
 # config goes to a temporary folder; the servers stop with the test.
 # Arguments: scenario names to run only those (and the good one).
 set -u

@@ -24,8 +24,8 @@
 #      the Render operator (execute, background) with it renders frame 1
 #      with the light at the sun (the same check as 1).
 #
-# Needs $LITBLIT and python3. Installs blender with apt-get when missing
-# (as root); skips (77) only when a prerequisite cannot be had.
+# Needs $LITBLIT and python3. Installs nothing: skips (77),
+# naming it, when blender is missing (scripts/run check installs it).
 set -u
 here=$(cd "$(dirname "$0")" && pwd)
 . "$here/blender_env.sh"

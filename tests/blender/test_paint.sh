@@ -28,8 +28,8 @@
 #      to litblit render of the same job.
 #
 # Needs $LITBLIT (and $LITBLITD, else the litblitd beside it) and python3.
-# Installs blender with apt-get when missing (as root); skips (77) only
-# when a prerequisite cannot be had.
+# Installs nothing: skips (77), naming it, when blender is missing
+# (scripts/run check installs it).
 set -u
 here=$(cd "$(dirname "$0")" && pwd)
 . "$here/blender_env.sh"

@@ -33,8 +33,8 @@
 #      screen bilinear; a partial job's params.sampling is kept unless
 #      --sampling is given; --sampling cubic is a usage error (exit 2).
 #
-# Needs $LITBLIT and python3. Installs blender with apt-get when missing
-# (as root); skips (77) only when a prerequisite cannot be had.
+# Needs $LITBLIT and python3. Installs nothing: skips (77),
+# naming it, when blender is missing (scripts/run check installs it).
 set -u
 here=$(cd "$(dirname "$0")" && pwd)
 . "$here/blender_env.sh"

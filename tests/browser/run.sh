@@ -4,10 +4,10 @@
 # the playwright-core pinned in package.json / package-lock.json.
 # The OpenEXR inputs are made with tests/exrgen ($EXRGEN, else beside
 # $LITBLIT in tests/).
-# Installs what is missing when it can (nodejs and npm, chromium: apt-get as
-# root; playwright-core: npm ci into tests/browser/node_modules); skips (77)
-# with the reason only when a prerequisite cannot be had. Screenshots and
-# downloads go to ./tests/browser/out/ under the build dir.
+# Installs nothing: skips (77), naming what to install, when node and npm,
+# chromium or the pinned playwright-core (npm ci in tests/browser) is
+# missing; scripts/run check installs them all. Screenshots and downloads
+# go to ./tests/browser/out/ under the build dir.
 set -u
 here=$(cd "$(dirname "$0")" && pwd)
 : "${top_srcdir:=$(cd "$here/../.." && pwd)}"
@@ -18,26 +18,13 @@ fi
 : "${LITBLIT:=$(dirname "$LITBLITD")/litblit}"
 [ -x "$LITBLIT" ] || skip "no litblit CLI beside $LITBLITD (set LITBLIT)"
 
-# apt_install PKG...: as root, install Debian packages; false when it fails
-apt_install() {
-	[ "$(id -u)" -eq 0 ] && command -v apt-get >/dev/null 2>&1 || return 1
-	echo "# installing $* (apt-get)"
-	export DEBIAN_FRONTEND=noninteractive
-	apt-get install -y -qq "$@" >/dev/null 2>&1 && return 0
-	apt-get update -qq >/dev/null 2>&1 && apt-get install -y -qq "$@" >/dev/null 2>&1
-}
-
-# Node and npm: whatever is on PATH, Debian's when there is none
-if ! command -v node >/dev/null 2>&1 || ! command -v npm >/dev/null 2>&1; then
-	apt_install nodejs npm ||
-		skip "node and npm are missing and could not be installed (Debian packages nodejs npm, as root)"
-fi
+# Node and npm: whatever is on PATH
+command -v node >/dev/null 2>&1 && command -v npm >/dev/null 2>&1 ||
+	skip "node and npm are not installed (Debian packages nodejs npm, or scripts/run check, which installs every test's tools)"
 node -e 'process.exit(+process.versions.node.split(".")[0] >= 18 ? 0 : 1)' ||
 	skip "node $(node --version) is older than 18 (playwright-core needs 18 or later)"
-if [ ! -x /usr/bin/chromium ]; then
-	apt_install chromium ||
-		skip "/usr/bin/chromium is missing and could not be installed (Debian package chromium, as root)"
-fi
+[ -x /usr/bin/chromium ] ||
+	skip "/usr/bin/chromium is not installed (Debian package chromium, or scripts/run check)"
 
 out=$PWD/tests/browser/out
 rm -rf "$out"
@@ -59,27 +46,14 @@ cleanup() {
 trap cleanup EXIT
 trap 'exit 130' INT TERM
 
-# playwright-core, exactly as pinned; in the source dir, or in the build dir
-# when the source is read-only (make distcheck)
+# playwright-core, exactly as pinned, in the source dir's node_modules
 npmdir=$here
-if [ ! -w "$here" ]; then
-	npmdir=$PWD/tests/browser/npm
-	if ! mkdir -p "$npmdir" ||
-	   ! cp "$here/package.json" "$here/package-lock.json" "$here/form.test.mjs" "$npmdir/"; then
-		skip "cannot copy the test to $npmdir"
-	fi
-fi
 want=$(node -p 'require(process.argv[1]).packages["node_modules/playwright-core"].version' \
 	"$npmdir/package-lock.json")
 have=$(node -p 'require(process.argv[1]).version' \
 	"$npmdir/node_modules/playwright-core/package.json" 2>/dev/null || true)
-if [ "$have" != "$want" ]; then
-	(cd "$npmdir" && PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1 npm ci --no-audit --no-fund \
-		--loglevel=error >"$T/npm-ci.log" 2>&1) || {
-		sed 's/^/# /' "$T/npm-ci.log" | tail -15
-		skip "npm ci could not install playwright-core $want (is the npm registry reachable?)"
-	}
-fi
+[ "$have" = "$want" ] ||
+	skip "playwright-core $want is not in $npmdir/node_modules${have:+ (it has $have)} (PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1 npm ci there, or scripts/run check)"
 echo "# node $(node --version), playwright-core $want, $(/usr/bin/chromium --version 2>/dev/null)"
 
 "$LITBLIT" sample -o "$T/in" --size 192 >/dev/null || { echo "litblit sample failed"; exit 99; }

@@ -14,8 +14,8 @@
 # what the state dir holds; past the budget the job fails and its array is
 # canceled), failing tasks -> a failed job naming Slurm's state. Every process started
 # here is stopped on exit.
-# Installs slurm-wlm and munge with apt-get when missing (needs root); skips
-# (77) only when they are missing and cannot be installed.
+# Installs nothing: skips (77), naming them, when slurm-wlm and munge are
+# missing (scripts/run check installs them).
 set -u
 : "${LITBLIT:?}"
 top_srcdir=${top_srcdir:-$(cd "$(dirname "$0")/../.." && pwd)}
@@ -28,27 +28,8 @@ need() {
 	return 0
 }
 if ! need; then
-	if [ "$(id -u)" -ne 0 ]; then
-		echo "SKIP: slurm-wlm and munge are not installed and this is not root (apt-get install slurm-wlm munge)"
-		exit 77
-	fi
-	if ! command -v apt-get >/dev/null 2>&1; then
-		echo "SKIP: slurm-wlm and munge are not installed and there is no apt-get"
-		exit 77
-	fi
-	echo "# installing slurm-wlm and munge with apt-get"
-	DEBIAN_FRONTEND=noninteractive apt-get install -y slurm-wlm munge \
-		>/tmp/litblit-slurm-apt.$$ 2>&1 ||
-		{ DEBIAN_FRONTEND=noninteractive apt-get update >/dev/null 2>&1 &&
-		  DEBIAN_FRONTEND=noninteractive apt-get install -y slurm-wlm munge \
-			>/tmp/litblit-slurm-apt.$$ 2>&1; }
-	if ! need; then
-		echo "SKIP: slurm-wlm and munge could not be installed:"
-		tail -3 /tmp/litblit-slurm-apt.$$ | sed 's/^/#   /'
-		rm -f /tmp/litblit-slurm-apt.$$
-		exit 77
-	fi
-	rm -f /tmp/litblit-slurm-apt.$$
+	echo "SKIP: slurm-wlm and munge are not installed (apt-get install slurm-wlm munge, or scripts/run check, which installs every test's tools)"
+	exit 77
 fi
 if [ "$(id -u)" -ne 0 ]; then
 	echo "SKIP: slurmd must run as root (SlurmUser=root) and this is not root"
