@@ -352,10 +352,11 @@ integration_tests = tests/integration/test_api.py tests/integration/test_securit
 alone_tests = tests/integration/test_valgrind.sh
 # the browser form end to end: chromium + playwright-core (tests/browser)
 browser_tests = tests/browser/run.sh
-# a single-node Slurm cluster on loopback (installs slurm-wlm and munge)
+# a single-node Slurm cluster on loopback (slurm-wlm and munge: skipped
+# without them; scripts/run check installs them)
 slurm_tests = tests/farm/test_slurm.sh
-# the Blender add-on in Debian's blender (3.4, Cycles on the CPU; installs
-# it when missing): world -> view against Blender's own camera-space
+# the Blender add-on in Debian's blender (3.4, Cycles on the CPU; skipped
+# without it; scripts/run check installs it): world -> view against Blender's own camera-space
 # normals, a sphere from six views, headless against litblitd and local
 blender_tests = tests/blender/test_blender.sh
 # the add-on against a hostile server (issue 23, finding 8)
@@ -395,7 +396,7 @@ AM_TESTS_ENVIRONMENT = \
 
 EXTRA_DIST =
 EXTRA_DIST += $(layer_tests) doc/hacking.md $(cli_tests) tests/cli/check_anim.py tests/cli/harness.sh tests/cli/inputs_gen.py tests/rm_rf.h tests/pngdiff.py $(integration_tests) $(alone_tests) \
-	$(slurm_tests) README.md LICENSE
+	$(slurm_tests) README.md LICENSE NEWS
 EXTRA_DIST += $(farm_tests) $(farm_templates)
 EXTRA_DIST += tests/cli/exr_foreign.py tests/cli/exr_blender_scene.py tests/cli/exr_env.sh
 EXTRA_DIST += $(blender_tests) tests/blender/scene.py tests/blender/check.py \
@@ -412,9 +413,25 @@ EXTRA_DIST += doc/architecture.md doc/inputs.md doc/performance.md doc/security.
 	doc/blender.md doc/farm.md
 EXTRA_DIST += $(browser_tests) tests/browser/form.test.mjs \
 	tests/browser/package.json tests/browser/package-lock.json
+# what the README and the docs name: the one entry point, the API's
+# reference, the figures; and the benchmarks' scripts
+EXTRA_DIST += scripts/run doc/api.md doc/blender-panel.png doc/coherence.jpg \
+	doc/deform-frames.png doc/exr-writers.png doc/paint-over.png \
+	doc/sample.webp doc/screenshot.png
+EXTRA_DIST += tests/bench/benchdata.py tests/bench/coherence.py \
+	tests/bench/cost.py tests/bench/export.py tests/bench/paint_over.py \
+	tests/bench/preview.py tests/bench/propagate.py
+# what the tests leave that automake does not know: the alone tests' suite
+# log and their logs (check-alone runs them with a TESTS of its own) and
+# the fuzz corpora's replay output
+CLEANFILES += tests/alone-suite.log \
+	$(alone_tests:.sh=.log) $(alone_tests:.sh=.trs) \
+	tests/fuzz/fuzz_png.replay.out tests/fuzz/fuzz_exr.replay.out \
+	tests/fuzz/fuzz_job.replay.out tests/fuzz/fuzz_http.replay.out \
+	tests/fuzz/fuzz_multipart.replay.out
 
-# the browser test's screenshots and downloads (and its npm copy when the
-# source is read-only)
+# the browser test's screenshots and downloads (and the npm copy older
+# versions made in the build dir)
 clean-local:
 	rm -rf tests/browser/out tests/browser/npm
 
