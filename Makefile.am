@@ -186,13 +186,41 @@ dist_man_MANS = doc/litblit.1 doc/litblitd.8
 dist_sysconf_DATA = etc/litblitd.conf
 systemdunitdir = $(prefix)/lib/systemd/system
 dist_systemdunit_DATA = systemd/litblitd.service
-# The unit in the source names a --prefix=/usr --sysconfdir=/etc install;
-# the installed copy names this build's sbindir and sysconfdir.
+# The Blender add-on and its farm recipe, and the farm templates
+blenderdir = $(pkgdatadir)/blender
+dist_blender_DATA = etc/blender/litblit_blender.py etc/blender/README.md
+dist_blender_SCRIPTS = etc/blender/litblit_chunks.sh
+farmdir = $(pkgdatadir)/farm
+dist_farm_DATA = etc/farm/README.md etc/farm/slurm.sbatch etc/farm/opencue.xml \
+	etc/farm/deadline.job etc/farm/deadline.plugin.txt etc/farm/openjd.yaml \
+	etc/farm/htcondor.sub
+farmflamencodir = $(farmdir)/flamenco
+dist_farmflamenco_DATA = etc/farm/flamenco/litblit.js
+# The documentation in $(docdir), laid out as in the source so that the
+# README's links hold
+dist_doc_DATA = README.md LICENSE NEWS
+nobase_dist_doc_DATA = doc/api.md doc/openapi.yaml doc/inputs.md doc/blender.md \
+	doc/farm.md doc/security.md doc/architecture.md doc/performance.md \
+	doc/hacking.md doc/blender-panel.png doc/coherence.jpg doc/deform-frames.png \
+	doc/exr-writers.png doc/paint-over.png doc/sample.webp doc/screenshot.png
+# The unit, litblitd(8) and litblitd.conf in the source name a
+# --prefix=/usr --sysconfdir=/etc --localstatedir=/var install; the
+# installed copies name this build's folders.
+# (The unit keeps /var/lib/litblit: systemd's StateDirectory= is there
+# whatever the prefix.)
+unit_paths = sed -e 's|/usr/sbin/litblitd|$(sbindir)/litblitd|g' \
+	-e 's|/etc/litblitd\.|$(sysconfdir)/litblitd.|g'
+install_paths = $(unit_paths) \
+	-e 's|/var/lib/litblit|$(localstatedir)/lib/litblit|g' \
+	-e 's|/usr/share/litblit|$(pkgdatadir)|g' \
+	-e 's|/usr/lib/systemd/system|$(systemdunitdir)|g'
 install-data-hook:
-	sed -e 's|/usr/sbin/litblitd|$(sbindir)/litblitd|g' \
-	    -e 's|/etc/litblitd\.conf|$(sysconfdir)/litblitd.conf|g' \
-	    $(srcdir)/systemd/litblitd.service \
+	$(unit_paths) $(srcdir)/systemd/litblitd.service \
 	    > $(DESTDIR)$(systemdunitdir)/litblitd.service
+	$(install_paths) $(srcdir)/etc/litblitd.conf \
+	    > $(DESTDIR)$(sysconfdir)/litblitd.conf
+	$(install_paths) $(srcdir)/doc/litblitd.8 \
+	    > $(DESTDIR)$(man8dir)/litblitd.8
 wwwdir = $(pkgdatadir)/www
 dist_www_DATA = $(wildcard $(srcdir)/www/*.html $(srcdir)/www/*.css $(srcdir)/www/*.js \
 	$(srcdir)/www/*.png)
@@ -344,7 +372,8 @@ integration_tests = tests/integration/test_api.py tests/integration/test_securit
 	tests/integration/test_exr_bombs.py tests/integration/test_cost.py \
 	tests/integration/test_vanish.py tests/integration/test_systemd.sh \
 	tests/integration/test_probe_log.py \
-	tests/integration/test_exemplar_normals.py
+	tests/integration/test_exemplar_normals.py \
+	tests/integration/test_install.sh
 # Tests that need the machine to themselves: valgrind runs all of a
 # program's threads on one core, and the soak loads the daemon with clients
 # on both. `make check` runs them after the parallel part, one at a time
@@ -374,10 +403,6 @@ blender_tests += tests/blender/test_eevee.sh
 
 # the render-farm templates of etc/farm, checked without farm software
 farm_tests = tests/farm/test_templates.sh
-farm_templates = etc/farm/README.md etc/farm/slurm.sbatch etc/farm/opencue.xml \
-	etc/farm/deadline.job etc/farm/deadline.plugin.txt \
-	etc/farm/flamenco/litblit.js etc/farm/openjd.yaml etc/farm/htcondor.sub
-
 TESTS = $(layer_tests) $(cli_tests) $(integration_tests) $(browser_tests) $(slurm_tests) \
 	$(farm_tests) $(blender_tests)
 # the benchmarks' flicker tool (tests/bench/flicker.py) on generated
@@ -392,32 +417,29 @@ AM_TESTS_ENVIRONMENT = \
 	LITBLIT=$(abs_top_builddir)/litblit; export LITBLIT; \
 	LITBLITD=$(abs_top_builddir)/litblitd; export LITBLITD; \
 	EXRGEN=$(abs_top_builddir)/tests/exrgen; export EXRGEN; \
-	top_srcdir=$(abs_top_srcdir); export top_srcdir;
+	top_srcdir=$(abs_top_srcdir); export top_srcdir; \
+	LB_INSTALL_DIRS='sbindir=$(sbindir) sysconfdir=$(sysconfdir) localstatedir=$(localstatedir) pkgdatadir=$(pkgdatadir) docdir=$(docdir) man8dir=$(man8dir) systemdunitdir=$(systemdunitdir)'; \
+	export LB_INSTALL_DIRS; LB_MAKE='$(MAKE)'; export LB_MAKE;
 
 EXTRA_DIST =
-EXTRA_DIST += $(layer_tests) doc/hacking.md $(cli_tests) tests/cli/check_anim.py tests/cli/harness.sh tests/cli/inputs_gen.py tests/rm_rf.h tests/pngdiff.py $(integration_tests) $(alone_tests) \
-	$(slurm_tests) README.md LICENSE NEWS
-EXTRA_DIST += $(farm_tests) $(farm_templates)
+EXTRA_DIST += $(layer_tests) $(cli_tests) tests/cli/check_anim.py tests/cli/harness.sh tests/cli/inputs_gen.py tests/rm_rf.h tests/pngdiff.py $(integration_tests) $(alone_tests) \
+	$(slurm_tests)
+EXTRA_DIST += $(farm_tests)
 EXTRA_DIST += tests/cli/exr_foreign.py tests/cli/exr_blender_scene.py tests/cli/exr_env.sh
 EXTRA_DIST += $(blender_tests) tests/blender/scene.py tests/blender/check.py \
 	tests/blender/lbimg.py tests/blender/restore.py tests/blender/addon.py \
-	tests/blender/ui.py tests/blender/hostile.py tests/blender/blender_env.sh etc/blender/litblit_blender.py etc/blender/README.md \
-	etc/blender/litblit_chunks.sh
+	tests/blender/ui.py tests/blender/hostile.py tests/blender/blender_env.sh
 EXTRA_DIST += tests/blender/paint_check.py tests/blender/paint_ui.py
 EXTRA_DIST += tests/blender/back_check.py tests/blender/back_ui.py
 EXTRA_DIST += tests/blender/rest_check.py
 EXTRA_DIST += tests/integration/lbtest.py tests/integration/oas-3.1-schema.json
 EXTRA_DIST += tests/bench/test_flicker.py tests/bench/flicker.py
-EXTRA_DIST += doc/openapi.yaml scripts/openapi2c.py
-EXTRA_DIST += doc/architecture.md doc/inputs.md doc/performance.md doc/security.md \
-	doc/blender.md doc/farm.md
+EXTRA_DIST += scripts/openapi2c.py
 EXTRA_DIST += $(browser_tests) tests/browser/form.test.mjs \
 	tests/browser/package.json tests/browser/package-lock.json
 # what the README and the docs name: the one entry point, the API's
 # reference, the figures; and the benchmarks' scripts
-EXTRA_DIST += scripts/run doc/api.md doc/blender-panel.png doc/coherence.jpg \
-	doc/deform-frames.png doc/exr-writers.png doc/paint-over.png \
-	doc/sample.webp doc/screenshot.png
+EXTRA_DIST += scripts/run
 EXTRA_DIST += tests/bench/benchdata.py tests/bench/coherence.py \
 	tests/bench/cost.py tests/bench/export.py tests/bench/paint_over.py \
 	tests/bench/preview.py tests/bench/propagate.py
