@@ -403,16 +403,30 @@ blender_tests += tests/blender/test_eevee.sh
 
 # the render-farm templates of etc/farm, checked without farm software
 farm_tests = tests/farm/test_templates.sh
-TESTS = $(layer_tests) $(cli_tests) $(integration_tests) $(browser_tests) $(slurm_tests) \
+full_tests = $(layer_tests) $(cli_tests) $(integration_tests) $(browser_tests) $(slurm_tests) \
 	$(farm_tests) $(blender_tests)
 # the benchmarks' flicker tool (tests/bench/flicker.py) on generated
 # sequences whose answer is known
-TESTS += tests/bench/test_flicker.py
+full_tests += tests/bench/test_flicker.py
+# ./configure --enable-quick-check (make distcheck's): the layering, the
+# unit tests, the CLI's own test, the install and the fuzz corpora's
+# replay, a few minutes; the full suite is scripts/run check
+quick_tests = $(layer_tests) tests/cli/test_cli.sh tests/integration/test_install.sh \
+	tests/fuzz/replay.sh
 TEST_EXTENSIONS = .sh .py
 PY_LOG_COMPILER = python3
 if HAVE_CMOCKA
-TESTS += $(unit_tests)
+full_tests += $(unit_tests)
+quick_tests += $(unit_tests)
 endif
+if QUICK_CHECK
+TESTS = $(quick_tests)
+alone_run =
+else
+TESTS = $(full_tests)
+alone_run = $(alone_tests)
+endif
+AM_DISTCHECK_CONFIGURE_FLAGS = --enable-quick-check
 AM_TESTS_ENVIRONMENT = \
 	LITBLIT=$(abs_top_builddir)/litblit; export LITBLIT; \
 	LITBLITD=$(abs_top_builddir)/litblitd; export LITBLITD; \
@@ -477,7 +491,7 @@ check-sanitizer:
 # The alone tests after the parallel ones (check-local waits for
 # check-TESTS), each on its own (-j1), with a suite log of their own.
 check-local: check-TESTS
-	@if test -n "$(alone_tests)"; then \
+	@if test -n "$(alone_run)"; then \
 	  $(MAKE) $(AM_MAKEFLAGS) check-alone; fi
 check-alone: $(check_PROGRAMS) all
 	$(MAKE) $(AM_MAKEFLAGS) -j1 check-TESTS TESTS="$(alone_tests)" \

@@ -83,6 +83,15 @@ AS_IF([test -n "$SAN_CFLAGS"],
 AC_SUBST([SAN_CFLAGS])
 AM_CONDITIONAL([SANITIZERS], [test -n "$SAN_CFLAGS"])
 
+# make check's quick subset (make distcheck configures with it): the
+# unit, layering, CLI, install and fuzz-replay tests; the full suite is
+# scripts/run check.
+AC_ARG_ENABLE([quick-check],
+	[AS_HELP_STRING([--enable-quick-check],
+		[make check runs a quick subset of the tests (make distcheck)])],
+	[], [enable_quick_check=no])
+AM_CONDITIONAL([QUICK_CHECK], [test "x$enable_quick_check" = xyes])
+
 # libFuzzer targets (tests/fuzz): ./configure --enable-fuzzing CC=clang.
 # Everything is built with coverage and ASan/UBSan; the fuzz_* programs
 # link libFuzzer. Without it they link tests/fuzz/replay.c and replay

@@ -10,7 +10,7 @@ fault_tests = \
 	tests/fault/test_disconnect.py \
 	tests/fault/test_slow.py \
 	tests/fault/test_idle.py
-TESTS += $(fault_tests)
+full_tests += $(fault_tests)
 EXTRA_DIST += $(fault_tests) tests/fault/faultkit.py
 
 # The shim test_worker.py preloads into the daemon (failing allocations and

@@ -9,7 +9,7 @@ fuzz_targets = tests/fuzz/fuzz_png tests/fuzz/fuzz_exr tests/fuzz/fuzz_job \
 	tests/fuzz/fuzz_http tests/fuzz/fuzz_multipart
 check_PROGRAMS += $(fuzz_targets)
 fuzz_tests = tests/fuzz/replay.sh
-TESTS += $(fuzz_tests)
+full_tests += $(fuzz_tests)
 
 if FUZZING
 fuzz_main =
