@@ -344,7 +344,8 @@ integration_tests = tests/integration/test_api.py tests/integration/test_securit
 	tests/integration/test_exr_bombs.py tests/integration/test_cost.py \
 	tests/integration/test_vanish.py tests/integration/test_systemd.sh \
 	tests/integration/test_probe_log.py \
-	tests/integration/test_exemplar_normals.py
+	tests/integration/test_exemplar_normals.py \
+	tests/integration/test_sighup.py
 # Tests that need the machine to themselves: valgrind runs all of a
 # program's threads on one core, and the soak loads the daemon with clients
 # on both. `make check` runs them after the parallel part, one at a time

@@ -212,6 +212,8 @@ static const struct key {
 	  "0", NULL },
 	{ "www_dir", K_PATH, F(www_dir), 0, 0, NULL,
 	  "@pkgdatadir@/www", "@srcdir@/www" },
+	{ "log_file", K_PATH_OPT, F(log_file), 0, 0, NULL,
+	  "", NULL },
 	{ "max_upload_bytes", K_SIZE, F(max_upload_bytes), 1024, (uint64_t)1 << 40, NULL,
 	  "64M", NULL },
 	{ "verify_threads", K_INT, F(verify_threads), 1, 64, NULL,

@@ -22,6 +22,7 @@ typedef struct lbd_config {
 	char state_dir[PATH_MAX];	/* /var/lib/litblit, ./litblit-state */
 	int workers;			/* 0 = number of cores */
 	char www_dir[PATH_MAX];		/* static files served at / */
+	char log_file[PATH_MAX];	/* the log, reopened on SIGHUP; "" = stderr */
 	size_t max_upload_bytes;	/* 64 MiB */
 	/* uploads are checked (every chunk decoded) on a pool of their own:
 	 * its threads, the checks that may wait beyond them, and each

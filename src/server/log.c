@@ -1,5 +1,6 @@
-/* The daemon's log: one line per event to stderr (journald), and the
- * timestamps its documents carry. */
+/* The daemon's log: one line per event to stderr (journald) or to
+ * log_file, reopened on SIGHUP, and the timestamps its documents carry. */
+#define _GNU_SOURCE 1	/* dup3 */
 #include <config.h>
 
 #include "server/log.h"
@@ -7,6 +8,7 @@
 #include "core/utf8.h"
 
 #include <errno.h>
+#include <fcntl.h>
 #include <stdarg.h>
 #include <math.h>
 #include <stdio.h>
@@ -16,6 +18,11 @@
 #include <time.h>
 #include <unistd.h>
 
+/* The log file's descriptor, -1 (stderr) until lbd_log_file first opens
+ * it. A reopen puts the new file in the same descriptor (dup3), so a
+ * thread writing a line never holds a descriptor that is closed or,
+ * worse, reused for another file. */
+static int log_fd = -1;
 
 /* 1 when stderr is systemd's journal, which stamps every line itself */
 static int
@@ -51,10 +58,12 @@ vlog(const char *fmt, va_list ap)
 	struct timespec ts;
 	struct tm tm;
 	ssize_t w;
+	int fd;
 
 	k = snprintf(line, sizeof line, "litblitd: ");
 	n = (size_t)k;
-	if (!stderr_is_journal()) {
+	fd = __atomic_load_n(&log_fd, __ATOMIC_ACQUIRE);
+	if (fd >= 0 || !stderr_is_journal()) {
 		clock_gettime(CLOCK_REALTIME, &ts);
 		gmtime_r(&ts.tv_sec, &tm);
 		n += strftime(line + n, sizeof line - n, "%Y-%m-%dT%H:%M:%S", &tm);
@@ -81,7 +90,7 @@ vlog(const char *fmt, va_list ap)
 	line[n++] = '\n';
 	/* one write: lines of concurrent threads do not interleave */
 	do
-		w = write(STDERR_FILENO, line, n);
+		w = write(fd >= 0 ? fd : STDERR_FILENO, line, n);
 	while (w < 0 && errno == EINTR);
 }
 
@@ -95,6 +104,41 @@ lbd_log(const char *fmt, ...)
 	vlog(fmt, ap);
 	va_end(ap);
 	errno = saved;
+}
+
+int
+lbd_log_file(const char *path, lb_error *err)
+{
+	int fd, cur, fl;
+
+	/* O_NONBLOCK: a FIFO nobody reads would block the open for ever
+	 * (it fails at once instead); writes block again as usual below */
+	fd = open(path, O_WRONLY | O_APPEND | O_CREAT | O_CLOEXEC | O_NOCTTY |
+		  O_NONBLOCK, 0640);
+	if (fd < 0)
+		return lb_error_set(err, LB_EIO, "log_file", "log_file: %s: %s",
+				    path, LB_STRERROR(errno));
+	if ((fl = fcntl(fd, F_GETFL)) < 0 ||
+	    fcntl(fd, F_SETFL, fl & ~O_NONBLOCK) < 0) {
+		lb_error_set(err, LB_EIO, "log_file", "log_file: %s: %s", path,
+			     LB_STRERROR(errno));
+		close(fd);
+		return -1;
+	}
+	cur = __atomic_load_n(&log_fd, __ATOMIC_ACQUIRE);
+	if (cur < 0) {
+		__atomic_store_n(&log_fd, fd, __ATOMIC_RELEASE);
+		return 0;
+	}
+	/* atomic in the kernel: a write lands in the old file or the new */
+	if (dup3(fd, cur, O_CLOEXEC) < 0) {
+		lb_error_set(err, LB_EIO, "log_file", "log_file: %s: %s", path,
+			     LB_STRERROR(errno));
+		close(fd);
+		return -1;
+	}
+	close(fd);
+	return 0;
 }
 
 void

@@ -1,6 +1,7 @@
 /* litblitd's entry point: configuration, start-up of the store, the
  * scheduler and HTTP, the systemd readiness message, then waiting for a
- * signal and shutting down in order. */
+ * signal (SIGHUP: reopen the log, reread the tokens) and shutting down in
+ * order. */
 #include <config.h>
 
 #include <errno.h>
@@ -23,6 +24,7 @@
 #include "server/api/auth.h"
 #include "server/conf.h"
 #include "server/demo.h"
+#include "server/log.h"
 #include "server/api/api.h"
 #include "server/sched/sched.h"
 #include "server/store/store.h"
@@ -342,10 +344,10 @@ open_server(lbd_server *srv, double t0)
 			v6 ? "[" : "", srv->cfg.listen_host, v6 ? "]" : "",
 			lbd_server_port(srv), lbd_store_dir(srv->store),
 			stats.workers,
-			srv->tokens != NULL ? ", bearer tokens required" : "",
+			lbd_auth_on(srv) ? ", bearer tokens required" : "",
 			(lb_clock_real() - t0) * 1e3);
 	}
-	if (srv->tokens == NULL && !lbd_host_is_loopback(srv->cfg.listen_host))
+	if (!lbd_auth_on(srv) && !lbd_host_is_loopback(srv->cfg.listen_host))
 		lbd_log("warning: serving %s without authentication (allow_unauthenticated = true)",
 			srv->cfg.listen_host);
 	return -1;
@@ -368,6 +370,40 @@ submit_demo(lbd_server *srv)
 			v6 ? "]" : "", lbd_server_port(srv), id);
 }
 
+/* SIGHUP: log_file opened again first (logrotate has renamed it: the
+ * lines below go to the new file), then tokens_file read again. What
+ * fails keeps what was in use and says why; nothing else of the
+ * configuration is read again. */
+static void
+reload(lbd_server *srv)
+{
+	lb_error err;
+	int nt, na;
+
+	lb_error_clear(&err);
+	if (srv->cfg.log_file[0] != '\0') {
+		if (lbd_log_file(srv->cfg.log_file, &err) < 0)
+			lbd_log("SIGHUP: %s: the log stays in the file open before",
+				err.msg);
+		else
+			lbd_log("SIGHUP: log_file %s reopened", srv->cfg.log_file);
+	}
+	lb_error_clear(&err);
+	if (srv->cfg.tokens_file[0] == '\0') {
+		lbd_log("SIGHUP: no tokens_file is set: authentication stays off (set tokens_file and restart litblitd to turn it on)");
+		return;
+	}
+	if (lbd_auth_reload(srv, &nt, &na, &err) < 0)
+		lbd_log("SIGHUP: %s: the tokens read before stay in use", err.msg);
+	else if (nt == 0)
+		lbd_log("SIGHUP: tokens_file %s reloaded: it has no token, so every request that needs one is refused (401) until a token is added and litblitd gets SIGHUP again",
+			srv->cfg.tokens_file);
+	else
+		lbd_log("SIGHUP: tokens_file %s reloaded: %d token%s (%d admin%s)",
+			srv->cfg.tokens_file, nt, nt == 1 ? "" : "s", na,
+			na == 1 ? "" : "s");
+}
+
 /* Serve until SIGTERM or SIGINT (returned), flushing unsaved status files
  * every FLUSH_EVERY_S and expiring old jobs every EXPIRE_EVERY_S. */
 static int
@@ -382,7 +418,7 @@ serve(lbd_server *srv, const sigset_t *set)
 		if (sig == SIGTERM || sig == SIGINT)
 			return sig;
 		if (sig == SIGHUP) {
-			lbd_log("SIGHUP ignored: restart litblitd to read its configuration again");
+			reload(srv);
 			continue;
 		}
 		if (sig < 0 && errno != EAGAIN && errno != EINTR) {
@@ -417,6 +453,16 @@ main(int argc, char **argv)
 	t0 = lb_clock_real();
 	if ((rc = configure(argc, argv, &srv.cfg, &demo)) >= 0)
 		return rc;
+	if (srv.cfg.log_file[0] != '\0') {
+		lb_error err;
+
+		lb_error_clear(&err);
+		/* before any thread logs: a configuration error, as others */
+		if (lbd_log_file(srv.cfg.log_file, &err) < 0) {
+			fprintf(stderr, "litblitd: %s\n", err.msg);
+			return EXIT_USAGE;
+		}
+	}
 	/* threads inherit the mask: only sigtimedwait sees these */
 	sigemptyset(&set);
 	sigaddset(&set, SIGTERM);

@@ -64,6 +64,7 @@ test_defaults(void **state)
 	assert_int_equal(c.listen_port, 8080);
 	assert_string_equal(c.state_dir, "./litblit-state");
 	assert_int_equal(c.workers, 0);
+	assert_string_equal(c.log_file, "");	/* stderr, as before the key */
 	assert_true(c.max_upload_bytes == (size_t)64 << 20);
 	assert_int_equal(c.verify_threads, 2);
 	assert_int_equal(c.verify_queue, 8);
@@ -193,7 +194,8 @@ test_load(void **state)
 				   "backend = slurm\n"
 				   "slurm_partition = gpu,cpu\n"
 				   "allowed_hosts = a.example b.example\n"
-				   "tokens_file =\n",
+				   "tokens_file =\n"
+				   "log_file = /var/log/litblitd.log\n",
 				   msg, sizeof msg), 0);
 	assert_string_equal(c.listen_host, "::1");
 	assert_int_equal(c.listen_port, 9090);
@@ -207,6 +209,7 @@ test_load(void **state)
 	assert_string_equal(c.slurm_partition, "gpu,cpu");
 	assert_string_equal(c.allowed_hosts, "a.example b.example");
 	assert_string_equal(c.tokens_file, "");
+	assert_string_equal(c.log_file, "/var/log/litblitd.log");
 	assert_int_equal(c.max_frames, 2000);	/* not in the file */
 	assert_string_equal(c.sbatch, "sbatch");
 }

@@ -4,6 +4,7 @@
 #ifndef LBD_API_H
 #define LBD_API_H
 
+#include <pthread.h>
 #include <stdatomic.h>
 
 #include "server/api/auth.h"
@@ -18,7 +19,8 @@ typedef struct lbd_checks lbd_checks;	/* uploads being checked (api_assets.c) */
 
 /* Everything a handler may reach. One per daemon, filled by main (the
  * config, the tokens, the store, the scheduler); read-only once it
- * listens except for the HTTP layer's counters. */
+ * listens except for the HTTP layer's counters and the tokens, which
+ * SIGHUP swaps (read them through auth.h under auth_lock). */
 typedef struct lbd_server {
 	lbd_config cfg;
 	lbd_store *store;
@@ -26,13 +28,14 @@ typedef struct lbd_server {
 	char **tokens;			/* NULL-terminated; NULL = no auth */
 	char **admins;			/* the admin tokens' client names
 					 * (lbd_auth_load), NULL-terminated */
+	pthread_rwlock_t auth_lock;	/* tokens and admins (auth.c) */
 	lbd_events *events;		/* open event streams (api_events.c) */
 	lbd_previewer *previewer;	/* POST /api/v1/preview (api_preview.c) */
 	lbd_verifier *verifier;		/* uploads' checks (api_assets.c) */
 	double started_at;		/* CLOCK_REALTIME seconds */
 	lbd_http http;			/* the HTTP layer serving the routes */
 	lbd_auth_guard guard;		/* failed authentications (auth.c) */
-	int guard_ready;
+	int guard_ready;		/* guard and auth_lock made */
 } lbd_server;
 
 /* A request suspended while a pool's thread works for it

@@ -615,7 +615,7 @@ lbd_api_asset_get(lbd_request *r)
 		type = pread(fd, magic, sizeof magic, 0) == (ssize_t)sizeof magic
 		       ? lb_map_mime(lb_map_sniff(magic, sizeof magic)) : NULL;
 		return lbd_api_reply_file(r, fd, type ? type : "application/octet-stream",
-					  etag, lbd_srv(r)->tokens != NULL ?
+					  etag, lbd_auth_on(lbd_srv(r)) ?
 					  /* behind a token: no shared cache may keep it */
 					  "private, max-age=31536000, immutable" :
 					  "public, max-age=31536000, immutable");

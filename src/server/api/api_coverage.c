@@ -122,7 +122,7 @@ static const char *
 cache_control(lbd_request *r)
 {
 	/* behind a token: no shared cache may keep it */
-	return lbd_srv(r)->tokens != NULL ?
+	return lbd_auth_on(lbd_srv(r)) ?
 	       "private, max-age=31536000, immutable" :
 	       "public, max-age=31536000, immutable";
 }

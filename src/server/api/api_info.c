@@ -128,7 +128,7 @@ lbd_api_info(lbd_request *r)
 			"local", local_doc(),
 			"mode_layers", mode_layers_doc(),
 			"input_types", "image/png", "image/x-exr",
-			"auth", lbd_srv(r)->tokens != NULL,
+			"auth", lbd_auth_on(lbd_srv(r)),
 			"backend", c->backend == LBD_BACKEND_SLURM ? "slurm" : "local");
 	if (doc != NULL) {	/* GET /api/v1/jobs/{id}/animation.{format} */
 		json_t *af = json_array();

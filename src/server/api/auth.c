@@ -1,5 +1,7 @@
-/* Bearer tokens: loading the tokens file and checking requests against it
- * in constant time (nettle's SHA-256 and memeql_sec). */
+/* Bearer tokens: loading the tokens file, swapping it in on SIGHUP, and
+ * checking requests against it in constant time (nettle's SHA-256 and
+ * memeql_sec). */
+#define _GNU_SOURCE 1	/* pthread_rwlockattr_setkind_np */
 #include <config.h>
 
 #include "server/api/auth.h"
@@ -145,8 +147,11 @@ token_line(char *line, ssize_t got, const char *path, int lineno,
 	return 0;
 }
 
-int
-lbd_auth_load(const char *path, char ***out, char ***admins_out, lb_error *err)
+/* lbd_auth_load, and with `allow_empty` a file without any token gives
+ * an empty list instead of an error (a reload: see lbd_auth_reload). */
+static int
+load_file(const char *path, int allow_empty, char ***out, char ***admins_out,
+	  lb_error *err)
 {
 	FILE *f = NULL;
 	char *line = NULL, *s, *e;
@@ -210,7 +215,7 @@ lbd_auth_load(const char *path, char ***out, char ***admins_out, lb_error *err)
 			     path, LB_STRERROR(errno));
 		goto out;
 	}
-	if (n == 0) {
+	if (n == 0 && !allow_empty) {
 		lb_error_set(err, LB_EINVAL, "tokens_file",
 			     "tokens_file: %s has no token (one per line, \"admin TOKEN\" for an admin; '#' starts a comment)",
 			     path);
@@ -234,6 +239,81 @@ out:
 	lbd_auth_free(admins);
 	lbd_auth_free(tokens);
 	return rc;
+}
+
+int
+lbd_auth_load(const char *path, char ***out, char ***admins_out, lb_error *err)
+{
+	return load_file(path, 0, out, admins_out, err);
+}
+
+static int
+count(char *const *list)
+{
+	int n = 0;
+
+	while (list != NULL && list[n] != NULL)
+		n++;
+	return n;
+}
+
+/* ---- the tokens in use: read by request threads, swapped by SIGHUP ---- */
+
+int
+lbd_auth_lock_init(lbd_server *srv)
+{
+	pthread_rwlockattr_t a;
+	int rc;
+
+	if (pthread_rwlockattr_init(&a) != 0)
+		return -1;
+	/* a reload waits for the checks in progress, not for every check
+	 * that starts while it waits: under a steady load glibc's default
+	 * (readers first) could keep SIGHUP waiting for ever. No thread
+	 * takes the read lock twice, which this kind would not allow. */
+	pthread_rwlockattr_setkind_np(&a,
+		PTHREAD_RWLOCK_PREFER_WRITER_NONRECURSIVE_NP);
+	rc = pthread_rwlock_init(&srv->auth_lock, &a);
+	pthread_rwlockattr_destroy(&a);
+	return rc == 0 ? 0 : -1;
+}
+
+void
+lbd_auth_lock_destroy(lbd_server *srv)
+{
+	pthread_rwlock_destroy(&srv->auth_lock);
+}
+
+int
+lbd_auth_on(lbd_server *srv)
+{
+	int on;
+
+	pthread_rwlock_rdlock(&srv->auth_lock);
+	on = srv->tokens != NULL;
+	pthread_rwlock_unlock(&srv->auth_lock);
+	return on;
+}
+
+int
+lbd_auth_reload(lbd_server *srv, int *ntokens, int *nadmins, lb_error *err)
+{
+	char **tokens = NULL, **admins = NULL, **old_t, **old_a;
+
+	if (load_file(srv->cfg.tokens_file, 1, &tokens, &admins, err) < 0)
+		return -1;
+	*ntokens = count(tokens);
+	*nadmins = count(admins);
+	pthread_rwlock_wrlock(&srv->auth_lock);
+	old_t = srv->tokens;
+	old_a = srv->admins;
+	srv->tokens = tokens;
+	srv->admins = admins;
+	pthread_rwlock_unlock(&srv->auth_lock);
+	/* no reader holds them now: every one took the lock to reach them */
+	lbd_auth_free(old_t);
+	lbd_auth_free(old_a);
+	return 0;
 }
 
 static void
@@ -308,7 +388,7 @@ lbd_auth_client(lbd_request *r, char *buf, size_t cap)
 	char peer[64];
 	size_t n = 0;
 
-	if (lbd_srv(r)->tokens != NULL)
+	if (lbd_auth_on(lbd_srv(r)))
 		t = bearer(lbd_header(r, MHD_HTTP_HEADER_AUTHORIZATION), &n);
 	if (t == NULL) {
 		lbd_peer(r, peer, sizeof peer);
@@ -323,22 +403,26 @@ lbd_auth_client(lbd_request *r, char *buf, size_t cap)
 int
 lbd_auth_is_admin(lbd_request *r)
 {
+	lbd_server *srv = lbd_srv(r);
 	char me[LBD_CLIENT_MAX];
-	char *const *a = lbd_srv(r)->admins;
+	char *const *a;
+	int is = 0;
 
-	if (lbd_srv(r)->tokens == NULL || a == NULL)
+	if (!lbd_auth_on(srv))
 		return 0;
+	/* the name first: lbd_auth_client takes the lock itself */
 	lbd_auth_client(r, me, sizeof me);
-	for (; *a != NULL; a++)
-		if (strcmp(*a, me) == 0)
-			return 1;
-	return 0;
+	pthread_rwlock_rdlock(&srv->auth_lock);
+	for (a = srv->admins; a != NULL && *a != NULL && !is; a++)
+		is = strcmp(*a, me) == 0;
+	pthread_rwlock_unlock(&srv->auth_lock);
+	return is;
 }
 
 const char *
 lbd_auth_scope(lbd_request *r, char *buf, size_t cap)
 {
-	if (lbd_srv(r)->tokens == NULL || lbd_auth_is_admin(r))
+	if (!lbd_auth_on(lbd_srv(r)) || lbd_auth_is_admin(r))
 		return NULL;
 	lbd_auth_client(r, buf, cap);
 	return buf;
@@ -369,7 +453,7 @@ lbd_auth_claim_asset(lbd_request *r, const char *id, lb_error *err)
 {
 	char me[LBD_CLIENT_MAX];
 
-	if (lbd_srv(r)->tokens == NULL)
+	if (!lbd_auth_on(lbd_srv(r)))
 		return 0;
 	lbd_auth_client(r, me, sizeof me);
 	return lbd_store_asset_own(lbd_srv(r)->store, id, me, err);
@@ -499,20 +583,24 @@ guard_fail(lbd_auth_guard *g, const char *net)
 int
 lbd_auth_request(lbd_request *r, enum MHD_Result *ret)
 {
+	lbd_server *srv = lbd_srv(r);
 	uint8_t got[SHA256_DIGEST_SIZE];
 	const char *h, *t;
 	char peer[64], net[64];
 	size_t n = 0;
-	int wait, plausible = 0;
+	int wait, plausible = 0, ok;
 
-	if (lbd_srv(r)->tokens == NULL)
+	if (!lbd_auth_on(srv))
 		return 1;
 	h = lbd_header(r, MHD_HTTP_HEADER_AUTHORIZATION);
 	t = bearer(h, &n);
 	if (t != NULL) {
 		/* the right token first: others' failures never refuse it */
 		digest(t, n, got);
-		if (match_digest(lbd_srv(r)->tokens, got, &plausible))
+		pthread_rwlock_rdlock(&srv->auth_lock);
+		ok = match_digest(srv->tokens, got, &plausible);
+		pthread_rwlock_unlock(&srv->auth_lock);
+		if (ok)
 			return 1;
 		explicit_bzero(got, sizeof got);
 	}
@@ -555,7 +643,12 @@ lbd_auth_request(lbd_request *r, enum MHD_Result *ret)
 int
 lbd_auth_credentials_ok(lbd_request *r)
 {
-	return lbd_srv(r)->tokens == NULL ||
-	       lbd_auth_match(lbd_srv(r)->tokens,
-			      lbd_header(r, MHD_HTTP_HEADER_AUTHORIZATION));
+	lbd_server *srv = lbd_srv(r);
+	const char *h = lbd_header(r, MHD_HTTP_HEADER_AUTHORIZATION);
+	int ok;
+
+	pthread_rwlock_rdlock(&srv->auth_lock);
+	ok = srv->tokens == NULL || lbd_auth_match(srv->tokens, h);
+	pthread_rwlock_unlock(&srv->auth_lock);
+	return ok;
 }

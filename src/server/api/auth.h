@@ -62,6 +62,34 @@ int lbd_auth_load(const char *path, char ***tokens, char ***admins,
 /* Free what lbd_auth_load returned; NULL is a no-op. */
 void lbd_auth_free(char **tokens);
 
+struct lbd_server;	/* api.h */
+
+/* The tokens in use (srv->tokens, srv->admins) are read by the request
+ * threads under srv->auth_lock, and swapped under it by lbd_auth_reload;
+ * the functions below that take a request take the lock themselves (none
+ * while holding it). init: 0, or -1 (the lock could not be made);
+ * destroy only after init. */
+int lbd_auth_lock_init(struct lbd_server *srv);
+void lbd_auth_lock_destroy(struct lbd_server *srv);
+
+/* 1 if srv checks bearer tokens. Fixed for the daemon's life: it is on
+ * with a tokens_file, and a reload swaps one list for another, never for
+ * none. */
+int lbd_auth_on(struct lbd_server *srv);
+
+/* Read srv->cfg.tokens_file again (SIGHUP) as lbd_auth_load does, and
+ * swap the tokens and admin names in use for what it holds now; the old
+ * lists are freed once no request thread can be reading them. A file
+ * with no token is not an error here: authentication stays on and every
+ * token is refused (401) until the file has one again and is reloaded,
+ * since turning authentication off, or keeping tokens the file no longer
+ * has, is not what the one who emptied it meant. On success 0 with
+ * *ntokens and *nadmins the new counts; -1 with err (as lbd_auth_load's,
+ * naming the file and the problem) and the tokens in use untouched. Call
+ * only with auth on (lbd_auth_on), from one thread at a time. */
+int lbd_auth_reload(struct lbd_server *srv, int *ntokens, int *nadmins,
+		    lb_error *err);
+
 /* 1 if the Authorization header value `authorization` (may be NULL) is
  * "Bearer <t>" with t one of `tokens`. Every token is compared, through
  * SHA-256 digests and a constant-time comparison, so the time taken does

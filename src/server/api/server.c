@@ -41,6 +41,8 @@ lbd_server_listen(lbd_server *srv, lb_error *err)
 	if (srv->verifier == NULL &&
 	    (srv->verifier = lbd_verifier_new(&srv->cfg, err)) == NULL)
 		return -1;
+	if (lbd_auth_lock_init(srv) < 0)
+		return lb_error_set(err, LB_ENOMEM, "", "cannot create the tokens' lock");
 	lbd_auth_guard_init(&srv->guard);
 	srv->guard_ready = 1;
 	srv->http.cfg = &srv->cfg;
@@ -75,8 +77,10 @@ lbd_server_close(lbd_server *srv, int stop_s)
 	lbd_store_free(srv->store);
 	lbd_auth_free(srv->tokens);
 	lbd_auth_free(srv->admins);
-	if (srv->guard_ready)
+	if (srv->guard_ready) {
 		lbd_auth_guard_destroy(&srv->guard);
+		lbd_auth_lock_destroy(srv);
+	}
 	srv->guard_ready = 0;
 	srv->sched = NULL;
 	srv->store = NULL;
