@@ -191,7 +191,9 @@ blenderdir = $(pkgdatadir)/blender
 dist_blender_DATA = etc/blender/litblit_blender.py etc/blender/README.md
 dist_blender_SCRIPTS = etc/blender/litblit_chunks.sh
 farmdir = $(pkgdatadir)/farm
-dist_farm_DATA = etc/farm/README.md etc/farm/slurm.sbatch etc/farm/opencue.xml \
+# (slurm.sbatch is a script: sbatch runs it, and it can run by hand)
+dist_farm_SCRIPTS = etc/farm/slurm.sbatch
+dist_farm_DATA = etc/farm/README.md etc/farm/opencue.xml \
 	etc/farm/deadline.job etc/farm/deadline.plugin.txt etc/farm/openjd.yaml \
 	etc/farm/htcondor.sub
 farmflamencodir = $(farmdir)/flamenco
