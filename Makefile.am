@@ -406,8 +406,11 @@ blender_tests += tests/blender/test_eevee.sh
 
 # the render-farm templates of etc/farm, checked without farm software
 farm_tests = tests/farm/test_templates.sh
+# the Debian packages built, linted, installed, run and purged: only with
+# LB_INSTALL_PACKAGES=1 (scripts/run check), else skipped
+deb_tests = tests/debian/test_packages.sh
 full_tests = $(layer_tests) $(cli_tests) $(integration_tests) $(browser_tests) $(slurm_tests) \
-	$(farm_tests) $(blender_tests)
+	$(farm_tests) $(blender_tests) $(deb_tests)
 # the benchmarks' flicker tool (tests/bench/flicker.py) on generated
 # sequences whose answer is known
 full_tests += tests/bench/test_flicker.py
@@ -441,7 +444,7 @@ AM_TESTS_ENVIRONMENT = \
 EXTRA_DIST =
 EXTRA_DIST += $(layer_tests) $(cli_tests) tests/cli/check_anim.py tests/cli/harness.sh tests/cli/inputs_gen.py tests/rm_rf.h tests/pngdiff.py $(integration_tests) $(alone_tests) \
 	$(slurm_tests)
-EXTRA_DIST += $(farm_tests)
+EXTRA_DIST += $(farm_tests) $(deb_tests)
 EXTRA_DIST += tests/cli/exr_foreign.py tests/cli/exr_blender_scene.py tests/cli/exr_env.sh
 EXTRA_DIST += $(blender_tests) tests/blender/scene.py tests/blender/check.py \
 	tests/blender/lbimg.py tests/blender/restore.py tests/blender/addon.py \

@@ -64,7 +64,7 @@ w=$(grep -c '^W: ' "$T/lintian.log")
 	bad "lintian: exit $st: $(grep '^E: ' "$T/lintian.log" | head -5 | tr '\n' ' ')"
 grep -E '^[WI]: ' "$T/lintian.log" | sed 's/^/#   /'
 
-# what each package holds
+# what each package holds (dh_compress gzips the docs)
 has() {	# PKG PATH...
 	pkg=$1; shift
 	list=$(dpkg-deb -c "$T/$pkg"_*.deb | awk '{print $6}' | sed 's|^\./|/|')
@@ -73,8 +73,8 @@ has() {	# PKG PATH...
 	done
 }
 m=$(has litblit /usr/bin/litblit /usr/share/man/man1/litblit.1.gz \
-	/usr/share/doc/litblit/README.md /usr/share/doc/litblit/doc/api.md \
-	/usr/share/doc/litblit/doc/openapi.yaml /usr/share/doc/litblit/copyright \
+	/usr/share/doc/litblit/README.md.gz /usr/share/doc/litblit/doc/api.md.gz \
+	/usr/share/doc/litblit/doc/openapi.yaml.gz /usr/share/doc/litblit/copyright \
 	/usr/share/litblit/farm/slurm.sbatch) &&
 	ok "litblit: the CLI, litblit(1), the docs, the farm templates" || bad "litblit lacks $m"
 m=$(has litblitd /usr/sbin/litblitd /etc/litblitd.conf /lib/systemd/system/litblitd.service \
