@@ -489,6 +489,7 @@ include tests/soak/soak.mk
 sanitizer_tests = $(unit_tests) $(cli_tests) tests/integration/test_api.py \
 	tests/integration/test_export.py tests/integration/test_trust.py \
 	tests/integration/test_exemplar_normals.py \
+	tests/integration/test_sighup.py \
 	$(fault_tests) $(fuzz_tests)
 check-sanitizer:
 	$(MAKE) $(AM_MAKEFLAGS) check TESTS="$(sanitizer_tests)" alone_tests=
