@@ -785,7 +785,11 @@ test_recovery(void **state)
 	rotation_doc(fx, doc, sizeof doc, total,
 		     ", \"layers\": [\"final\", \"detail\"]");
 	submit_doc(fx, doc, id);
-	while (lbd_sched_frame_ready(fx->s, id, 1) != 1) {
+	/* frames 0 and 1 both: the workers render frames side by side, and
+	 * frame 1 can be on disk while frame 0, still in flight, is stopped
+	 * below (an ASan run of CI saw one frame on disk) */
+	while (lbd_sched_frame_ready(fx->s, id, 0) != 1 ||
+	       lbd_sched_frame_ready(fx->s, id, 1) != 1) {
 		assert_true(now_s() - t0 < WAIT_S);
 		sleep_ms(1);
 	}
