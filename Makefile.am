@@ -444,7 +444,9 @@ AM_TESTS_ENVIRONMENT = \
 EXTRA_DIST =
 EXTRA_DIST += $(layer_tests) $(cli_tests) tests/cli/check_anim.py tests/cli/harness.sh tests/cli/inputs_gen.py tests/rm_rf.h tests/pngdiff.py $(integration_tests) $(alone_tests) \
 	$(slurm_tests)
-EXTRA_DIST += $(farm_tests) $(deb_tests)
+EXTRA_DIST += $(farm_tests) $(deb_tests) debian/changelog debian/control \
+	debian/copyright debian/rules debian/source/format debian/litblit.install \
+	debian/litblitd.install debian/litblit-blender.install
 EXTRA_DIST += tests/cli/exr_foreign.py tests/cli/exr_blender_scene.py tests/cli/exr_env.sh
 EXTRA_DIST += $(blender_tests) tests/blender/scene.py tests/blender/check.py \
 	tests/blender/lbimg.py tests/blender/restore.py tests/blender/addon.py \

@@ -38,6 +38,23 @@ ks_occupied(const float *pts, uint32_t n, float side, uint32_t minpx,
 	return full;
 }
 
+/* The side in [lo, hi] (geometric bisection, 24 steps) where the number
+ * of full cubes falls to k: the smallest side with at most k of them. */
+static float
+ks_bisect(const float *pts, uint32_t n, float lo, float hi, uint32_t minpx,
+	  uint64_t *key, uint32_t *cnt, int k)
+{
+	for (int it = 0; it < 24; it++) {
+		float mid = sqrtf(lo * hi);
+
+		if (ks_occupied(pts, n, mid, minpx, key, cnt) > (uint32_t)k)
+			lo = mid;
+		else
+			hi = mid;
+	}
+	return hi;
+}
+
 static int
 ks_cmpf(const void *a, const void *b)
 {
@@ -246,14 +263,7 @@ lb_surface_grid_fit(const lb_guide *g0, int k, lb_surface_grid *grid,
 	minpx = n / (20u * (uint32_t)(k > 0 ? k : 1));
 	minpx = minpx < 3 ? 3 : minpx;
 	/* the number of cubes falls as they grow: bisect (in log) for k */
-	for (int it = 0; it < 24; it++) {
-		float mid = sqrtf(lo * hi);
-
-		if (ks_occupied(pts, n, mid, minpx, key, cnt) > (uint32_t)k)
-			lo = mid;
-		else
-			hi = mid;
-	}
+	hi = ks_bisect(pts, n, lo, hi, minpx, key, cnt, k);
 	/* The count of full cubes is not monotone: it rises from 0 (cubes
 	 * too small to hold minpx points each) to its peak, then falls. The
 	 * bisection assumes the falling side; when the surface is sparse in
@@ -275,16 +285,7 @@ lb_surface_grid_fit(const lb_guide *g0, int k, lb_surface_grid *grid,
 		}
 		hi = peak;
 		if (best > (uint32_t)k) {
-			lo = peak;
-			hi = 1.0f;
-			for (int it = 0; it < 24; it++) {
-				float mid = sqrtf(lo * hi);
-
-				if (ks_occupied(pts, n, mid, minpx, key, cnt) > (uint32_t)k)
-					lo = mid;
-				else
-					hi = mid;
-			}
+			hi = ks_bisect(pts, n, peak, 1.0f, minpx, key, cnt, k);
 		}
 	}
 	grid->side = hi;

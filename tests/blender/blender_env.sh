@@ -39,6 +39,17 @@ blender_sandbox() {
 	export BLENDER_USER_CONFIG BLENDER_USER_SCRIPTS TMPDIR PYTHONDONTWRITEBYTECODE
 }
 
+# blender_start: the start of every Blender test that runs litblit:
+# $LITBLIT the built litblit (else skip), $LITBLITD beside it unless set,
+# the sandbox, and a comment line with both versions.
+blender_start() {
+	[ -n "${LITBLIT:-}" ] && [ -x "$LITBLIT" ] ||
+		skip "LITBLIT is not set to the built litblit (run through make check)"
+	: "${LITBLITD:=$(dirname "$LITBLIT")/litblitd}"
+	blender_sandbox
+	echo "# $(blender --version 2>/dev/null | head -1), litblit $("$LITBLIT" --version 2>&1 | head -1)"
+}
+
 # TAP: ok/bad count and print a check, tally counts a helper's output
 # (its ok / not ok lines and # comments), tail_log shows a log's end as
 # comments, bl runs blender headless into a log (TMO: a hang detector for

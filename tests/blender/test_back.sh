@@ -37,11 +37,7 @@
 set -u
 here=$(cd "$(dirname "$0")" && pwd)
 . "$here/blender_env.sh"
-[ -n "${LITBLIT:-}" ] && [ -x "$LITBLIT" ] ||
-	skip "LITBLIT is not set to the built litblit (run through make check)"
-
-blender_sandbox
-echo "# $(blender --version 2>/dev/null | head -1), litblit $("$LITBLIT" --version 2>&1 | head -1)"
+blender_start
 
 if bl "$T/scene.log" --python "$here/scene.py" -- --out "$T/sphere.blend" \
 	--kind sphere --size 64 --frames 3 --samples 8 && [ -f "$T/sphere.blend" ]; then
@@ -151,7 +147,6 @@ tally "$T/t3c.log"
 
 # --- 4. the server's animation (GET /api/v1/jobs/ID/animation.webp)
 echo "# 4. --server URL --animation srv.webp: the server's animation"
-: "${LITBLITD:=$(dirname "$LITBLIT")/litblitd}"
 if [ ! -x "$LITBLITD" ]; then
 	bad "no litblitd at $LITBLITD (set LITBLITD)"
 	finish

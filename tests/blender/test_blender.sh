@@ -39,14 +39,9 @@
 set -u
 here=$(cd "$(dirname "$0")" && pwd)
 . "$here/blender_env.sh"
-[ -n "${LITBLIT:-}" ] && [ -x "$LITBLIT" ] ||
-	skip "LITBLIT is not set to the built litblit (run through make check)"
-: "${LITBLITD:=$(dirname "$LITBLIT")/litblitd}"
+blender_start
 "$LITBLIT" render --help 2>&1 | grep -q -e '--space' ||
 	skip "$LITBLIT has no guide object (--space): it cannot read the add-on's world-space EXRs"
-
-blender_sandbox
-echo "# $(blender --version 2>/dev/null | head -1), litblit $("$LITBLIT" --version 2>&1 | head -1)"
 
 # (tally, bl and the others: blender_env.sh; bl renders on one thread,
 # since make check runs other tests beside this one)

@@ -29,11 +29,7 @@
 set -u
 here=$(cd "$(dirname "$0")" && pwd)
 . "$here/blender_env.sh"
-[ -n "${LITBLIT:-}" ] && [ -x "$LITBLIT" ] ||
-	skip "LITBLIT is not set to the built litblit (run through make check)"
-
-blender_sandbox
-echo "# $(blender --version 2>/dev/null | head -1), litblit $("$LITBLIT" --version 2>&1 | head -1)"
+blender_start
 
 if bl "$T/scene.log" --python "$here/scene.py" -- --out "$T/sphere.blend" \
 	--kind sphere --camera persp --size 64 --frames 2 --samples 2 &&

@@ -29,11 +29,7 @@
 set -u
 here=$(cd "$(dirname "$0")" && pwd)
 . "$here/blender_env.sh"
-[ -n "${LITBLIT:-}" ] && [ -x "$LITBLIT" ] ||
-	skip "LITBLIT is not set to the built litblit (run through make check)"
-
-blender_sandbox
-echo "# $(blender --version 2>/dev/null | head -1), litblit $("$LITBLIT" --version 2>&1 | head -1)"
+blender_start
 
 # blender_env.sh's bl, with a Python error in a script as exit 1
 bl() {

@@ -33,12 +33,7 @@
 set -u
 here=$(cd "$(dirname "$0")" && pwd)
 . "$here/blender_env.sh"
-[ -n "${LITBLIT:-}" ] && [ -x "$LITBLIT" ] ||
-	skip "LITBLIT is not set to the built litblit (run through make check)"
-: "${LITBLITD:=$(dirname "$LITBLIT")/litblitd}"
-
-blender_sandbox
-echo "# $(blender --version 2>/dev/null | head -1), litblit $("$LITBLIT" --version 2>&1 | head -1)"
+blender_start
 
 addon() {	# LOG ARGS...: the headless add-on on the sphere scene
 	log=$1; shift

@@ -345,6 +345,19 @@ test_coherent_under_small_change(void **state)
 	lb_guide_free(c);
 }
 
+/* The guide of normal map img with position pass pos; both freed. */
+static lb_guide *
+guide_with_position(lb_image *img, lb_image *pos)
+{
+	lb_guide *g = lb_guide_from_image(img, 0, NULL);
+
+	assert_non_null(g);
+	assert_int_equal(lb_guide_set_position(g, pos, NULL), 0);
+	lb_image_free(img);
+	lb_image_free(pos);
+	return g;
+}
+
 /* A sphere of radius 0.8 (of the half-width) seen along a view turned by
  * `yaw` degrees about y, orthographic, with its surface positions (world
  * space: the view point turned back) as the position pass. */
@@ -353,7 +366,6 @@ turned_sphere(int W, double yaw, int dx)
 {
 	lb_image *img = lb_image_new(W, W, 4, NULL), *pos = lb_image_new(W, W, 4, NULL);
 	double c = cos(yaw * M_PI / 180), s = sin(yaw * M_PI / 180);
-	lb_guide *g;
 
 	assert_non_null(img);
 	assert_non_null(pos);
@@ -376,12 +388,7 @@ turned_sphere(int W, double yaw, int dx)
 			q[2] = (float)(-s * u + c * z);
 			q[3] = 1.0f;
 		}
-	g = lb_guide_from_image(img, 0, NULL);
-	assert_non_null(g);
-	assert_int_equal(lb_guide_set_position(g, pos, NULL), 0);
-	lb_image_free(img);
-	lb_image_free(pos);
-	return g;
+	return guide_with_position(img, pos);
 }
 
 /* Frames a and b clustered both ways, k = 40: on the surface (in a's
@@ -547,7 +554,6 @@ static lb_guide *
 bent_strip(int W, int H, double phi, int kind)
 {
 	lb_image *img = lb_image_new(W, H, 4, NULL), *pos = lb_image_new(W, H, 4, NULL);
-	lb_guide *g;
 
 	assert_non_null(img);
 	assert_non_null(pos);
@@ -578,12 +584,7 @@ bent_strip(int W, int H, double phi, int kind)
 				o[d] = (float)q[d];
 			o[3] = 1.0f;
 		}
-	g = lb_guide_from_image(img, 0, NULL);
-	assert_non_null(g);
-	assert_int_equal(lb_guide_set_position(g, pos, NULL), 0);
-	lb_image_free(img);
-	lb_image_free(pos);
-	return g;
+	return guide_with_position(img, pos);
 }
 
 /* from[] of kept_share: frame b's pixel (bent by phi) -> frame 0's pixel
