@@ -1,5 +1,6 @@
 ACLOCAL_AMFLAGS = -I m4
-AM_CPPFLAGS = -I$(top_srcdir)/src -I$(top_builddir)
+AM_CPPFLAGS = -I$(top_srcdir)/src -I$(top_builddir) \
+	-I$(top_srcdir)/include -I$(top_builddir)/include
 AM_CFLAGS = $(LB_CFLAGS) $(WARN_CFLAGS)
 
 noinst_LTLIBRARIES = libcore.la libio.la
@@ -62,8 +63,37 @@ libio_la_SOURCES = \
 ANIM_LIBS = $(WEBP_LIBS) $(AV_LIBS)
 libio_la_CFLAGS = $(AM_CFLAGS) $(PNG_CFLAGS) $(EXR_CFLAGS) $(JANSSON_CFLAGS) \
 	$(WEBP_CFLAGS) $(AV_CFLAGS) $(NETTLE_CFLAGS)
-libio_la_LIBADD = libcore.la $(PNG_LIBS) $(EXR_LIBS) $(JANSSON_LIBS) $(ANIM_LIBS) \
+libio_la_LIBADD = $(PNG_LIBS) $(EXR_LIBS) $(JANSSON_LIBS) $(ANIM_LIBS) \
 	$(NETTLE_LIBS)
+
+# src/lib: liblitblit, the public C library (include/litblit/): the core
+# and io layers with an API of opaque handles over them. Its exports are
+# src/lib/litblit.map's: the public API in the version node LITBLIT_0,
+# and the calls litblit and litblitd make into the layers below in
+# LITBLIT_PRIVATE; everything else is local (tests/lib/test_symbols.sh).
+# The two programs link this library, so the renderer exists once.
+lib_LTLIBRARIES = liblitblit.la
+liblitblit_la_SOURCES = \
+	src/lib/lib_int.h \
+	src/lib/version.c \
+	src/lib/report.c \
+	src/lib/inputs.c \
+	src/lib/settings.c \
+	src/lib/renderer.c
+liblitblit_la_CFLAGS = $(AM_CFLAGS) $(JANSSON_CFLAGS)
+liblitblit_la_LIBADD = libio.la libcore.la $(PNG_LIBS) $(EXR_LIBS) \
+	$(JANSSON_LIBS) $(ANIM_LIBS) $(NETTLE_LIBS)
+liblitblit_la_LDFLAGS = -version-info $(LB_LT_VERSION) \
+	-Wl,--version-script=$(srcdir)/src/lib/litblit.map
+EXTRA_liblitblit_la_DEPENDENCIES = src/lib/litblit.map
+litblitincludedir = $(includedir)/litblit
+litblitinclude_HEADERS = include/litblit/litblit.h include/litblit/report.h \
+	include/litblit/inputs.h include/litblit/settings.h \
+	include/litblit/renderer.h
+nodist_litblitinclude_HEADERS = include/litblit/version.h
+pkgconfigdir = $(libdir)/pkgconfig
+nodist_pkgconfig_DATA = litblit.pc
+EXTRA_DIST = src/lib/litblit.map include/litblit/version.h.in litblit.pc.in
 
 bin_PROGRAMS = litblit
 sbin_PROGRAMS = litblitd
@@ -80,8 +110,7 @@ litblit_SOURCES = \
 	src/cli/sample_cmd.c src/cli/preview_cmd.c \
 	src/cli/encode.c src/cli/encode.h
 litblit_CFLAGS = $(AM_CFLAGS) $(PNG_CFLAGS) $(JANSSON_CFLAGS)
-litblit_LDADD = libio.la libcore.la $(PNG_LIBS) $(EXR_LIBS) $(JANSSON_LIBS) \
-	$(ANIM_LIBS) $(NETTLE_LIBS)
+litblit_LDADD = liblitblit.la $(PNG_LIBS) $(JANSSON_LIBS)
 
 # src/server: litblitd, the render service (libmicrohttpd, libinih,
 # nettle, libarchive). One convenience library per folder, the
@@ -176,11 +205,11 @@ libserver_la_SOURCES = \
 	src/server/demo.c src/server/demo.h
 libserver_la_CFLAGS = $(AM_CFLAGS) $(SERVER_CFLAGS)
 libserver_la_LIBADD = libapi.la libhttp.la libsched.la libstore.la \
-	libsrvbase.la libio.la libcore.la $(SERVER_LIBS)
+	libsrvbase.la $(SERVER_LIBS)
 
 litblitd_SOURCES = src/server/main.c
 litblitd_CFLAGS = $(AM_CFLAGS) $(SERVER_CFLAGS)
-litblitd_LDADD = libserver.la libio.la libcore.la $(SERVER_LIBS)
+litblitd_LDADD = libserver.la liblitblit.la $(SERVER_LIBS)
 
 dist_man_MANS = doc/litblit.1 doc/litblitd.8
 dist_sysconf_DATA = etc/litblitd.conf
@@ -203,7 +232,7 @@ dist_farmflamenco_DATA = etc/farm/flamenco/litblit.js
 dist_doc_DATA = README.md LICENSE NEWS
 nobase_dist_doc_DATA = doc/api.md doc/openapi.yaml doc/inputs.md doc/blender.md \
 	doc/farm.md doc/security.md doc/architecture.md doc/performance.md \
-	doc/hacking.md doc/blender-panel.png doc/coherence.jpg doc/deform-frames.png \
+	doc/hacking.md doc/library.md doc/library-api.md doc/blender-panel.png doc/coherence.jpg doc/deform-frames.png \
 	doc/exr-writers.png doc/paint-over.png doc/sample.webp doc/screenshot.png
 # The unit, litblitd(8) and litblitd.conf in the source name a
 # --prefix=/usr --sysconfdir=/etc --localstatedir=/var install; the
@@ -256,10 +285,26 @@ unit_tests = \
 	tests/unit/test_utf8 \
 	tests/unit/test_guide \
 	tests/unit/test_transfer \
-	tests/unit/test_conf
+	tests/unit/test_conf \
+	tests/unit/test_lib
+
+# the public library as a program sees it: its headers, the shared
+# library (tests/unit/test_lib.c)
+tests_unit_test_lib_SOURCES = tests/unit/test_lib.c
+tests_unit_test_lib_CPPFLAGS = -I$(top_srcdir)/include -I$(top_builddir)/include
+tests_unit_test_lib_CFLAGS = $(AM_CFLAGS) $(CMOCKA_CFLAGS)
+tests_unit_test_lib_LDADD = liblitblit.la $(CMOCKA_LIBS) -lm -lpthread
 
 # exrgen: OpenEXR normal passes for the shell and integration tests
 check_PROGRAMS = tests/exrgen
+# the library's example, against the build tree as a user's program is
+# against an install: its headers and the shared library, nothing of src/
+# (tests/lib/test_example.sh runs it; test_install.sh builds it again
+# against the installed litblit.pc)
+check_PROGRAMS += examples/render_one
+examples_render_one_SOURCES = examples/render_one.c
+examples_render_one_CPPFLAGS = -I$(top_srcdir)/include -I$(top_builddir)/include
+examples_render_one_LDADD = liblitblit.la
 tests_exrgen_SOURCES = tests/exrgen.c tests/exr_write.h
 tests_exrgen_CFLAGS = $(AM_CFLAGS) $(EXR_CFLAGS) $(JANSSON_CFLAGS)
 tests_exrgen_LDADD = libio.la libcore.la $(PNG_LIBS) $(EXR_LIBS) $(JANSSON_LIBS) \
@@ -365,6 +410,10 @@ cli_tests += tests/cli/test_exemplar_inputs.sh
 cli_tests += tests/cli/test_exemplar_normals.sh
 # the layering: every #include in src/ along an edge doc/hacking.md allows
 layer_tests = tests/check_layers.sh
+# the public library: its exports, its example against the build tree,
+# its API reference against the headers
+lib_tests = tests/lib/test_symbols.sh tests/lib/test_example.sh \
+	tests/lib/test_apidoc.sh
 integration_tests = tests/integration/test_api.py tests/integration/test_security.py \
 	tests/integration/test_quota.py tests/integration/test_openapi.py \
 	tests/integration/test_preview.py tests/integration/test_export.py \
@@ -409,7 +458,7 @@ farm_tests = tests/farm/test_templates.sh
 # the Debian packages built, linted, installed, run and purged: only with
 # LB_INSTALL_PACKAGES=1 (scripts/run check), else skipped
 deb_tests = tests/debian/test_packages.sh
-full_tests = $(layer_tests) $(cli_tests) $(integration_tests) $(browser_tests) $(slurm_tests) \
+full_tests = $(layer_tests) $(lib_tests) $(cli_tests) $(integration_tests) $(browser_tests) $(slurm_tests) \
 	$(farm_tests) $(blender_tests) $(deb_tests)
 # the benchmarks' flicker tool (tests/bench/flicker.py) on generated
 # sequences whose answer is known
@@ -417,7 +466,7 @@ full_tests += tests/bench/test_flicker.py
 # ./configure --enable-quick-check (make distcheck's): the layering, the
 # unit tests, the CLI's own test, the install and the fuzz corpora's
 # replay, a few minutes; the full suite is scripts/run check
-quick_tests = $(layer_tests) tests/cli/test_cli.sh tests/integration/test_install.sh \
+quick_tests = $(layer_tests) $(lib_tests) tests/cli/test_cli.sh tests/integration/test_install.sh \
 	tests/fuzz/replay.sh
 TEST_EXTENSIONS = .sh .py
 PY_LOG_COMPILER = python3
@@ -438,15 +487,18 @@ AM_TESTS_ENVIRONMENT = \
 	LITBLITD=$(abs_top_builddir)/litblitd; export LITBLITD; \
 	EXRGEN=$(abs_top_builddir)/tests/exrgen; export EXRGEN; \
 	top_srcdir=$(abs_top_srcdir); export top_srcdir; \
-	LB_INSTALL_DIRS='sbindir=$(sbindir) sysconfdir=$(sysconfdir) localstatedir=$(localstatedir) pkgdatadir=$(pkgdatadir) docdir=$(docdir) man8dir=$(man8dir) systemdunitdir=$(systemdunitdir)'; \
+	LB_INSTALL_DIRS='sbindir=$(sbindir) bindir=$(bindir) libdir=$(libdir) includedir=$(includedir) sysconfdir=$(sysconfdir) localstatedir=$(localstatedir) pkgdatadir=$(pkgdatadir) docdir=$(docdir) man8dir=$(man8dir) systemdunitdir=$(systemdunitdir)'; \
 	export LB_INSTALL_DIRS; LB_MAKE='$(MAKE)'; export LB_MAKE;
 
-EXTRA_DIST =
-EXTRA_DIST += $(layer_tests) $(cli_tests) tests/cli/check_anim.py tests/cli/harness.sh tests/cli/inputs_gen.py tests/rm_rf.h tests/pngdiff.py $(integration_tests) $(alone_tests) \
+EXTRA_DIST += $(layer_tests) $(lib_tests) scripts/apidoc.py \
+	scripts/litblit-map.sh
+EXTRA_DIST += $(cli_tests) tests/cli/check_anim.py tests/cli/harness.sh tests/cli/inputs_gen.py tests/rm_rf.h tests/pngdiff.py $(integration_tests) $(alone_tests) \
 	$(slurm_tests)
 EXTRA_DIST += $(farm_tests) $(deb_tests) debian/changelog debian/control \
 	debian/copyright debian/rules debian/source/format debian/litblit.install \
-	debian/litblitd.install debian/litblit-blender.install
+	debian/litblitd.install debian/litblit-blender.install \
+	debian/liblitblit0.install debian/liblitblit-dev.install \
+	debian/liblitblit0.symbols
 EXTRA_DIST += tests/cli/exr_foreign.py tests/cli/exr_blender_scene.py tests/cli/exr_env.sh
 EXTRA_DIST += $(blender_tests) tests/blender/scene.py tests/blender/check.py \
 	tests/blender/lbimg.py tests/blender/restore.py tests/blender/addon.py \
@@ -488,7 +540,8 @@ include tests/soak/soak.mk
 # What scripts/run check runs again in the sanitizer builds: the unit,
 # CLI, integration, fault and fuzz-replay tests (not the browser, farm and
 # soak tests, and not valgrind, which can't run a sanitized program).
-sanitizer_tests = $(unit_tests) $(cli_tests) tests/integration/test_api.py \
+sanitizer_tests = $(unit_tests) $(cli_tests) tests/lib/test_example.sh \
+	tests/integration/test_api.py \
 	tests/integration/test_export.py tests/integration/test_trust.py \
 	tests/integration/test_exemplar_normals.py \
 	tests/integration/test_sighup.py \

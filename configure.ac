@@ -13,7 +13,15 @@ user_cflags_set=${CFLAGS+yes}
 AC_PROG_CC
 AS_IF([test "x$user_cflags_set" != xyes], [CFLAGS="-O3 -g"])
 AM_PROG_AR
-LT_INIT([disable-shared])
+# liblitblit: shared and static (litblit and litblitd link the shared
+# one). Its libtool version (current:revision:age) follows the ABI, not
+# the release: add an interface, current+1 and age+1; change or remove
+# one, current+1 and age 0 (the soname's number is current - age).
+LT_INIT
+AC_SUBST([LB_LT_VERSION], [0:0:0])
+# LITBLIT_VERSION_NUMBER for the public header: major*10000+minor*100+patch
+LB_VERSION_NUMBER=`echo "$PACKAGE_VERSION" | awk -F. '{ printf "%d", $1 * 10000 + $2 * 100 + $3 }'`
+AC_SUBST([LB_VERSION_NUMBER])
 PKG_PROG_PKG_CONFIG
 
 AC_SEARCH_LIBS([sqrt], [m])
@@ -111,5 +119,12 @@ AM_CONDITIONAL([FUZZING], [test "x$enable_fuzzing" = xyes])
 
 AC_SUBST([LB_CFLAGS], ["-std=c11 -D_POSIX_C_SOURCE=200809L -D_DEFAULT_SOURCE -pthread -ffp-contract=off -fno-math-errno"])
 
-AC_CONFIG_FILES([Makefile])
+# litblit.pc's Libs.private: what liblitblit.a needs besides itself, as
+# plain -l flags (the public headers include none of these libraries', so
+# a program built against the shared library needs none of them; a
+# static link needs their shared or static libraries)
+LB_PRIVATE_LIBS=`echo "$PNG_LIBS $JANSSON_LIBS $EXR_LIBS $WEBP_LIBS $AV_LIBS $NETTLE_LIBS $LIBS -lpthread" |
+	tr ' ' '\n' | grep -v '^-L/usr/lib' | awk 'NF && !seen[[$0]]++' | tr '\n' ' ' | sed 's/ $//'`
+AC_SUBST([LB_PRIVATE_LIBS])
+AC_CONFIG_FILES([Makefile litblit.pc include/litblit/version.h])
 AC_OUTPUT

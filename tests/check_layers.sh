@@ -6,7 +6,7 @@
 # lines "FROM -> TO TO ..."). Fails, naming file, line and edge, on any
 # include that goes the wrong way, and when the block is missing.
 #
-# Inside a folder (src/core, src/io, src/cli, src/server, src/server/http,
+# Inside a folder (src/core, src/io, src/cli, src/lib, src/server, src/server/http,
 # .../api, .../sched, .../store; a folder's subfolders are folders of
 # their own): no cycle. The graph's nodes are the folder's .c and .h
 # files; its edges, A -> B:
@@ -80,6 +80,7 @@ module() {
 	core/*) echo core ;;
 	io/*) echo io ;;
 	cli/*) echo cli ;;
+	lib/*) echo lib ;;
 	server/http/*) echo http ;;
 	server/api/*) echo api ;;
 	server/sched/*) echo sched ;;
@@ -100,7 +101,7 @@ allowed() {	# allowed FROM TO
 bad=0 n=0
 tmp=$(mktemp) || exit 1
 cd "$top/src" || exit 1
-for f in $(find core io cli server -name '*.[ch]' | sort); do
+for f in $(find core io cli lib server -name '*.[ch]' | sort); do
 	from=$(module "$f")
 	# quoted includes only: <...> are the system's and the libraries'
 	grep -n '^[[:space:]]*#[[:space:]]*include[[:space:]]*"' "$f" |
@@ -115,7 +116,7 @@ for f in $(find core io cli server -name '*.[ch]' | sort); do
 		fi
 	done
 done > "$tmp"
-n=$(find core io cli server -name '*.[ch]' | wc -l)
+n=$(find core io cli lib server -name '*.[ch]' | wc -l)
 bad=0
 if [ -s "$tmp" ]; then
 	cat "$tmp"
@@ -125,7 +126,7 @@ fi
 
 # The cycles inside each folder (the graph of the comment above).
 ncyc=0
-for dir in core io cli server server/http server/api server/sched server/store; do
+for dir in core io cli lib server server/http server/api server/sched server/store; do
 	[ -d "$dir" ] || continue
 	files=$(find "$dir" -maxdepth 1 -name '*.[ch]' | sort)
 	[ -n "$files" ] || continue

@@ -47,7 +47,7 @@ main(int argc, char **argv)
 	}
 	if (strcmp(cmd, "-V") == 0 || strcmp(cmd, "--version") == 0 ||
 	    strcmp(cmd, "version") == 0) {
-		printf("litblit %s\n", PACKAGE_VERSION);
+		lb_cli_version();
 		return LB_EXIT_OK;
 	}
 	if (strcmp(cmd, "render") == 0)

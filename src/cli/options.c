@@ -480,7 +480,7 @@ lb_cli_job_parse(const lb_cli_cmd *cmd, int argc, char **argv,
 			goto out;
 		}
 		if (c == LB_OPT_VERSION) {
-			printf("litblit %s\n", PACKAGE_VERSION);
+			lb_cli_version();
 			rc = LB_EXIT_OK;
 			goto out;
 		}

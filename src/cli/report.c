@@ -4,6 +4,8 @@
  * stdout; openjd mode adds the Open Job Description stdout protocol lines
  * ("openjd_progress: <0..100>", "openjd_status: <text>"), each flushed;
  * the bar and the summary go to stderr so stdout stays parseable. */
+#include "config.h"
+
 #include "cli/report.h"
 
 #include <stdarg.h>
@@ -11,6 +13,8 @@
 #include <string.h>
 #include <time.h>
 #include <unistd.h>
+
+#include <litblit/version.h>
 
 #include "core/clock.h"
 #include "io/field.h"
@@ -187,4 +191,13 @@ lb_progress_end(lb_progress *p, int ok, const char *out_dir)
 			dt > 0 ? p->rendered / dt : 0.0, out_dir);
 	}
 	pthread_mutex_destroy(&p->lock);
+}
+
+void
+lb_cli_version(void)
+{
+	if (strcmp(lb_version(), PACKAGE_VERSION) == 0)
+		printf("litblit %s\n", PACKAGE_VERSION);
+	else
+		printf("litblit %s (liblitblit %s)\n", PACKAGE_VERSION, lb_version());
 }

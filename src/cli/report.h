@@ -4,7 +4,8 @@
  * managers (plain), the same plus the Open Job Description stdout protocol
  * lines "openjd_progress: N" and "openjd_status: TEXT" (openjd), or a
  * redrawn bar on stderr for people (bar), and the closing summary on
- * stderr. The progress calls are safe to call from workers. Every file of
+ * stderr; and the version line. The progress calls are safe to call from
+ * workers. Every file of
  * the CLI reports through here; this file calls none of them. */
 #ifndef LB_CLI_REPORT_H
 #define LB_CLI_REPORT_H
@@ -27,6 +28,11 @@ const char *lb_cli_err_text(const lb_error *err, char *buf, size_t cap);
 
 /* lb_cli_err of lb_cli_err_text(err). */
 void lb_cli_err_report(const lb_error *err);
+
+/* Print `litblit --version` on stdout: "litblit 0.1.0", and the
+ * library's release when the liblitblit.so loaded is another one's
+ * ("litblit 0.1.0 (liblitblit 0.2.0)"). */
+void lb_cli_version(void);
 
 typedef enum lb_progress_mode {
 	LB_PROGRESS_AUTO = 0,	/* bar when stderr is a terminal, else plain */

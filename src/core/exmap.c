@@ -1074,7 +1074,7 @@ lb_exmap_extend(const lb_exmap *m, lb_image *const *layers, int nlayers)
 }
 
 lb_raster *
-lb_exemplar_coverage_sphere(const lb_guide *exn, int size, lb_error *err)
+lb_coverage_sphere(const lb_guide *exn, int size, lb_error *err)
 {
 	lb_exmap *m;
 	lb_raster *r;

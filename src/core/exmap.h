@@ -187,7 +187,7 @@ lb_image *lb_exmap_sphere(const lb_exmap *m, const lb_image *img,
 			  double sigma, const lb_cancel *stop, lb_error *err);
 
 /* 1 when the painted area is a disc (a lit sphere, a matcap): the disc
- * fitted to it as lb_exemplar fits the painted disc to the alpha (the
+ * fitted to it as lb_separated fits the painted disc to the alpha (the
  * centroid, and the radius of a disc of its area less half a pixel) in
  * `disc`, when no more than 0.5 % of its pixels lie more than a pixel off
  * that disc's edge (painted outside it, or unpainted inside); else 0.

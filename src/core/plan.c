@@ -118,8 +118,8 @@ add_exemplar_normals(lb_plan *p, const lb_image *exemplar,
 		return -1;
 	/* the rim fill alone: the base is blurred among normals, in the
 	 * grid (lb_exmap_sphere) */
-	p->ex = lb_exemplar_new_masked_until(exemplar, p->exmap->nearest, 0.0,
-					     stop, err);
+	p->ex = lb_separated_new_masked_until(exemplar, p->exmap->nearest, 0.0,
+					      stop, err);
 	if (p->ex == NULL)
 		return -1;
 	p->ex_w = exemplar->w;
@@ -195,9 +195,9 @@ lb_plan_add_exemplar_until(lb_plan *p, const lb_image *exemplar,
 	if (p->exn != NULL)
 		return add_exemplar_normals(p, exemplar, stop, err);
 	/* only multilayer uses the base/detail split: skip the blur otherwise */
-	p->ex = lb_exemplar_new_until(exemplar,
-				      spec->mode == LB_MODE_MULTILAYER ? spec->sigma : 0.0,
-				      stop, err);
+	p->ex = lb_separated_new_until(exemplar,
+				       spec->mode == LB_MODE_MULTILAYER ? spec->sigma : 0.0,
+				       stop, err);
 	if (p->ex == NULL)
 		return -1;
 	p->ex_w = exemplar->w;
@@ -387,7 +387,7 @@ lb_plan_free(lb_plan *p)
 		return;
 	}
 	lb_surface_grid_release(&p->grid);
-	lb_exemplar_free(p->ex);
+	lb_separated_free(p->ex);
 	lb_guide_free(p->sphere);
 	lb_guide_free(p->exn);
 	lb_exmap_free(p->exmap);

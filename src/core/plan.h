@@ -86,8 +86,8 @@ int lb_plan_coverage_warning(const lb_plan *p, const lb_guide *map,
  * others gray at a quarter coverage, outside the disc transparent (for
  * the form). NULL with `err`, as lb_plan_add_exemplar's for a map that
  * shows no normal. */
-lb_raster *lb_exemplar_coverage_sphere(const lb_guide *exn, int size,
-				       lb_error *err);
+lb_raster *lb_coverage_sphere(const lb_guide *exn, int size,
+			      lb_error *err);
 
 /* Give a job whose maps have position passes (lb_guide.pos) the cubes
  * that every frame's surface clustering starts from: frame 0's

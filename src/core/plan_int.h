@@ -12,7 +12,7 @@
 
 struct lb_plan {
 	lb_spec spec;		/* numbers and arrays; no strings */
-	lb_exemplar *ex;
+	lb_separated *ex;
 	int ex_w, ex_h;		/* the exemplar's size */
 	lb_texels *tex;		/* packed layers for the fixed-point transfer */
 	lb_guide *sphere;	/* the exemplar's own guide (styleblit): the

@@ -33,7 +33,7 @@ lb_separation_blur(lb_image *base, double sigma, const lb_cancel *stop,
 }
 
 double
-lb_exemplar_blur_radius(int width, double sigma)
+lb_separated_blur_radius(int width, double sigma)
 {
 	double sigma_px = sigma * width;
 
@@ -236,7 +236,7 @@ fail:
 	return NULL;
 }
 
-/* The disc the alpha paints: see lb_exemplar.disc. */
+/* The disc the alpha paints: see lb_separated.disc. */
 static void
 fit_disc(const lb_image *img, float disc[3])
 {
@@ -259,17 +259,17 @@ fit_disc(const lb_image *img, float disc[3])
 	disc[2] = (float)fmax(sqrt(n / M_PI) - 0.5, 0.5);
 }
 
-lb_exemplar *
-lb_exemplar_new(const lb_image *img, double sigma, lb_error *err)
+lb_separated *
+lb_separated_new(const lb_image *img, double sigma, lb_error *err)
 {
-	return lb_exemplar_new_until(img, sigma, NULL, err);
+	return lb_separated_new_until(img, sigma, NULL, err);
 }
 
-lb_exemplar *
-lb_exemplar_new_until(const lb_image *img, double sigma, const lb_cancel *stop,
-		      lb_error *err)
+lb_separated *
+lb_separated_new_until(const lb_image *img, double sigma, const lb_cancel *stop,
+		       lb_error *err)
 {
-	lb_exemplar *ex = calloc(1, sizeof *ex);
+	lb_separated *ex = calloc(1, sizeof *ex);
 	size_t n;
 
 	if (ex == NULL) {
@@ -292,15 +292,15 @@ lb_exemplar_new_until(const lb_image *img, double sigma, const lb_cancel *stop,
 	fit_disc(img, ex->disc);
 	return ex;
 fail:
-	lb_exemplar_free(ex);
+	lb_separated_free(ex);
 	return NULL;
 }
 
-lb_exemplar *
-lb_exemplar_new_masked_until(const lb_image *img, const uint32_t *nearest,
-			     double sigma, const lb_cancel *stop, lb_error *err)
+lb_separated *
+lb_separated_new_masked_until(const lb_image *img, const uint32_t *nearest,
+			      double sigma, const lb_cancel *stop, lb_error *err)
 {
-	lb_exemplar *ex = calloc(1, sizeof *ex);
+	lb_separated *ex = calloc(1, sizeof *ex);
 	lb_image *rgb = NULL;
 	size_t npx = (size_t)img->w * img->h;
 
@@ -326,12 +326,12 @@ lb_exemplar_new_masked_until(const lb_image *img, const uint32_t *nearest,
 	return ex;
 fail:
 	lb_image_free(rgb);
-	lb_exemplar_free(ex);
+	lb_separated_free(ex);
 	return NULL;
 }
 
 void
-lb_exemplar_free(lb_exemplar *ex)
+lb_separated_free(lb_separated *ex)
 {
 	if (ex == NULL)
 		return;

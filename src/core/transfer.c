@@ -35,7 +35,7 @@ fix_of(float v)
 }
 
 lb_texels *
-lb_texels_new(const lb_exemplar *ex, int litsphere, lb_error *err)
+lb_texels_new(const lb_separated *ex, int litsphere, lb_error *err)
 {
 	return lb_texels_new_layers(litsphere ? ex->s : ex->base,
 				    litsphere ? NULL : ex->s,
@@ -121,7 +121,7 @@ lb_fgpack_new(const lb_guide *g, const float *n, const int32_t *labels,
 static void
 transfer_float(const lb_transfer *t, lb_raster *const layer[LB_NLAYERS])
 {
-	const lb_exemplar *ex = t->ex;
+	const lb_separated *ex = t->ex;
 	const lb_guide *g = t->g;
 	const int W = ex->s->w, H = ex->s->h;
 	const lb_sampling how = t->sampling;

@@ -26,16 +26,16 @@
  * 8-bit value. */
 typedef struct lb_texels {
 	int w, h;
-	float disc[3];	/* the exemplar's painted disc (lb_exemplar) */
+	float disc[3];	/* the exemplar's painted disc (lb_separated) */
 	int16_t *base;
 	int16_t *detail;
 } lb_texels;
 
 /* Pack the exemplar's layers; `litsphere` packs the exemplar alone. NULL
  * with `err` on failure; free with lb_texels_free. */
-lb_texels *lb_texels_new(const lb_exemplar *ex, int litsphere, lb_error *err);
+lb_texels *lb_texels_new(const lb_separated *ex, int litsphere, lb_error *err);
 
-/* Pack layers that need not come from one lb_exemplar: base texels from
+/* Pack layers that need not come from one lb_separated: base texels from
  * b and, when s is non-NULL, detail texels fix(s) - fix(sb), each as
  * lb_texels_new rounds them (lb_texels_new is this with b = sb = the
  * base, s the exemplar; or b = the exemplar for litsphere). The exemplar
@@ -67,7 +67,7 @@ lb_fgpel *lb_fgpack_new(const lb_guide *g, const float *n,
 
 /* One frame's transfer. */
 typedef struct lb_transfer {
-	const lb_exemplar *ex;	/* float layers: bilinear or 16-bit output */
+	const lb_separated *ex;	/* float layers: bilinear or 16-bit output */
 	const lb_texels *tex;	/* packed layers, or NULL */
 	lb_sampling sampling;
 	float alpha;		/* eq. 6's alpha */

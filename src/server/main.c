@@ -21,6 +21,8 @@
 #include <time.h>
 #include <unistd.h>
 
+#include <litblit/version.h>
+
 #include "server/api/auth.h"
 #include "server/conf.h"
 #include "server/demo.h"
@@ -68,9 +70,22 @@ usage(FILE *f)
 	      f);
 }
 
+/* "litblitd 0.1.0", and the library's release when the liblitblit.so
+ * loaded is another one's. */
+static void
+print_version(void)
+{
+	if (strcmp(lb_version(), PACKAGE_VERSION) == 0)
+		printf("litblitd %s\n", PACKAGE_VERSION);
+	else
+		printf("litblitd %s (liblitblit %s)\n", PACKAGE_VERSION,
+		       lb_version());
+}
+
 /* 1 when this executable runs from a configured build tree: configure
  * leaves config.status beside the programs it builds, and no installed
- * sbindir has one. */
+ * sbindir has one. (In the tree, ./litblitd is libtool's wrapper, which
+ * runs .libs/litblitd: the folder above.) */
 static int
 in_build_tree(void)
 {
@@ -85,6 +100,9 @@ in_build_tree(void)
 	if (slash == NULL)
 		return 0;
 	*slash = '\0';
+	slash = strrchr(exe, '/');
+	if (slash != NULL && strcmp(slash, "/.libs") == 0)
+		*slash = '\0';
 	if (snprintf(probe, sizeof probe, "%s/config.status", exe) >=
 	    (int)sizeof probe)
 		return 0;
@@ -239,7 +257,7 @@ configure(int argc, char **argv, lbd_config *cfg, int *demo)
 		case 'w': key = "workers", name = "--workers"; break;
 		case 'W': key = "www_dir", name = "--www"; break;
 		case 'h': usage(stdout); return 0;
-		case 'V': printf("litblitd %s\n", PACKAGE_VERSION); return 0;
+		case 'V': print_version(); return 0;
 		case 'D': *demo = 1; break;
 		default: usage(stderr); return EXIT_USAGE;
 		}

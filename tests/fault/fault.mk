@@ -14,9 +14,9 @@ full_tests += $(fault_tests)
 EXTRA_DIST += $(fault_tests) tests/fault/faultkit.py
 
 # The shim test_worker.py preloads into the daemon (failing allocations and
-# frame writes on demand). libtool builds no shared libraries here
-# (disable-shared), so it is a check program linked by $(CC) -shared, not
-# by libtool: built by make check, removed by make clean.
+# frame writes on demand): a check program linked by $(CC) -shared, not
+# by libtool (a preloaded shim needs no libtool archive, soname or
+# install): built by make check, removed by make clean.
 check_PROGRAMS += tests/fault/libfaultshim.so
 tests_fault_libfaultshim_so_SOURCES = tests/fault/shim.c
 tests_fault_libfaultshim_so_CFLAGS = $(AM_CFLAGS) -fPIC

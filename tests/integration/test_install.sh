@@ -6,13 +6,15 @@
 # doc/openapi.yaml in docdir), the installed litblitd.conf, litblitd(8)
 # and unit naming this build's folders (and none of a --prefix=/usr
 # build's, unless this is one), and the installed litblitd serving
-# /healthz with the installed config and form. $LB_INSTALL_DIRS (the
-# build's folders) and $LB_MAKE come from the Makefile.
+# /healthz with the installed config and form; the library (shared and
+# static), its headers and litblit.pc, and examples/render_one.c built
+# against that installed litblit.pc both ways and run. $LB_INSTALL_DIRS
+# (the build's folders) and $LB_MAKE come from the Makefile.
 set -u
 : "${LB_INSTALL_DIRS:?run through make check}"
 for kv in $LB_INSTALL_DIRS; do
 	case $kv in
-	sbindir=* | sysconfdir=* | localstatedir=* | pkgdatadir=* | docdir=* | man8dir=* | systemdunitdir=*)
+	sbindir=* | bindir=* | libdir=* | includedir=* | sysconfdir=* | localstatedir=* | pkgdatadir=* | docdir=* | man8dir=* | systemdunitdir=*)
 		eval "${kv%%=*}=\${kv#*=}" ;;
 	esac
 done
@@ -40,7 +42,11 @@ for f in "$sbindir/litblitd" "$sysconfdir/litblitd.conf" \
 	"$pkgdatadir/blender/litblit_chunks.sh" \
 	"$pkgdatadir/farm/slurm.sbatch" "$pkgdatadir/farm/flamenco/litblit.js" \
 	"$docdir/README.md" "$docdir/LICENSE" "$docdir/NEWS" \
-	"$docdir/doc/api.md" "$docdir/doc/openapi.yaml"; do
+	"$docdir/doc/api.md" "$docdir/doc/openapi.yaml" \
+	"$libdir/liblitblit.so.0" "$libdir/liblitblit.so" "$libdir/liblitblit.a" \
+	"$libdir/pkgconfig/litblit.pc" "$includedir/litblit/litblit.h" \
+	"$includedir/litblit/version.h" "$includedir/litblit/renderer.h" \
+	"$docdir/doc/library.md" "$docdir/doc/library-api.md"; do
 	[ -f "$D$f" ] && ok "installed: $f" || bad "missing: $f"
 done
 [ -x "$D$pkgdatadir/blender/litblit_chunks.sh" ] &&
@@ -72,6 +78,47 @@ if [ "$sysconfdir" != /etc ]; then
 	[ -z "$other" ] && ok "no /etc/litblitd.* left in the installed texts (sysconfdir $sysconfdir)" ||
 		bad "/etc/litblitd.* still named in: $other"
 fi
+
+# the installed programs find the installed library (not the build
+# tree's, nor a system one)
+LD_LIBRARY_PATH=$D$libdir${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}
+export LD_LIBRARY_PATH
+v=$("$D$bindir/litblit" --version 2>&1)
+[ "$v" = "litblit $(sed -n 's/^Version: //p' "$D$libdir/pkgconfig/litblit.pc")" ] &&
+	ok "the installed litblit runs: $v" || bad "the installed litblit --version: '$v'"
+
+# a program built against the installed litblit.pc, as a user builds one
+# (PKG_CONFIG_SYSROOT_DIR puts DESTDIR before its -I and -L), shared and
+# then static, each run on the built-in sample
+export PKG_CONFIG_PATH="$D$libdir/pkgconfig" PKG_CONFIG_SYSROOT_DIR="$D"
+ex=${top_srcdir:?}/examples/render_one.c
+"$D$bindir/litblit" sample -o "$T/in" --size 96 >/dev/null 2>&1
+cflags=$(pkg-config --cflags litblit) libs=$(pkg-config --libs litblit)
+if cc $cflags "$ex" $libs -o "$T/render_one" 2>"$T/cc.log"; then
+	ok "render_one.c builds with pkg-config --cflags --libs litblit ($cflags $libs)"
+else
+	bad "render_one.c against the installed litblit.pc:"; sed 's/^/#   /' "$T/cc.log" | tail -10
+fi
+case $(ldd "$T/render_one" 2>&1 | grep liblitblit) in
+*"$D$libdir/liblitblit.so.0"*) ok "it runs with the installed liblitblit.so.0" ;;
+*) bad "render_one's liblitblit: $(ldd "$T/render_one" 2>&1 | grep liblitblit)" ;;
+esac
+"$T/render_one" "$T/in/exemplar.png" "$T/in/normals.png" 15 -20 "$T/one.png" 2>"$T/run.log" &&
+	[ -s "$T/one.png" ] && ok "render_one renders a frame" ||
+	{ bad "render_one failed:"; sed 's/^/#   /' "$T/run.log"; }
+# liblitblit.a, and what its Libs.private name (the libraries'
+# shared objects: a static link of liblitblit alone)
+static_libs=$(pkg-config --static --libs litblit | sed 's/-llitblit//')
+if cc $cflags "$ex" "$D$libdir/liblitblit.a" $static_libs -o "$T/render_static" 2>"$T/cc.log"; then
+	ok "render_one.c links liblitblit.a with pkg-config --static --libs litblit"
+else
+	bad "render_one.c against liblitblit.a:"; sed 's/^/#   /' "$T/cc.log" | tail -10
+fi
+ldd "$T/render_static" 2>&1 | grep -q liblitblit && bad "the static build still needs liblitblit.so" ||
+	{ "$T/render_static" "$T/in/exemplar.png" "$T/in/normals.png" 15 -20 "$T/two.png" &&
+	  cmp -s "$T/one.png" "$T/two.png" && ok "the static build renders the same bytes" ||
+	  bad "the static build's frame differs from the shared one's"; }
+unset PKG_CONFIG_PATH PKG_CONFIG_SYSROOT_DIR
 
 # the installed daemon, with the installed config and form
 port=$(python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')

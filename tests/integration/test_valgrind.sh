@@ -12,7 +12,12 @@ command -v valgrind >/dev/null 2>&1 || {
 out=$(mktemp -d "${TMPDIR:-/tmp}/litblit-vg.XXXXXX")
 trap 'rm -rf "$out"' EXIT INT TERM
 
-LITBLITD_WRAPPER="valgrind -q --leak-check=full --show-leak-kinds=definite,indirect --errors-for-leak-kinds=definite,indirect --error-exitcode=99 --log-file=$out/vg.%p"
+# litblitd in the build tree is libtool's wrapper script around
+# .libs/litblitd (it links liblitblit.so): libtool --mode=execute runs
+# valgrind on the program itself, with the library's path set
+libtool=$(dirname "$LITBLITD")/libtool
+[ -x "$libtool" ] || { echo "not ok - no $libtool beside $LITBLITD"; exit 1; }
+LITBLITD_WRAPPER="$libtool --mode=execute valgrind -q --leak-check=full --show-leak-kinds=definite,indirect --errors-for-leak-kinds=definite,indirect --error-exitcode=99 --log-file=$out/vg.%p"
 LB_TEST_SLOW=${LB_TEST_SLOW:-20}
 export LITBLITD_WRAPPER LB_TEST_SLOW
 python3 "$top_srcdir/tests/integration/test_api.py"

@@ -250,7 +250,7 @@ test_errors(void **state)
 	assert_int_equal(err.field_id, LB_FIELD_ID(exemplar_normals));
 	assert_string_equal(err.msg, "shows no normal (all transparent or black)");
 	lb_plan_free(p);
-	assert_null(lb_exemplar_coverage_sphere(empty, 32, &err));
+	assert_null(lb_coverage_sphere(empty, 32, &err));
 	assert_int_equal(err.field_id, LB_FIELD_ID(exemplar_normals));
 	lb_guide_free(small);
 	lb_guide_free(empty);
@@ -263,7 +263,7 @@ test_coverage_sphere(void **state)
 	(void)state;
 	lb_guide *half = right_of(64, 64, 32);
 	lb_error err;
-	lb_raster *r = lb_exemplar_coverage_sphere(half, 32, &err);
+	lb_raster *r = lb_coverage_sphere(half, 32, &err);
 	const unsigned char *px;
 
 	assert_non_null(r);

@@ -16,7 +16,7 @@ test_base_plus_detail(void **state)
 
 	for (size_t s = 0; s < sizeof sigmas / sizeof sigmas[0]; s++) {
 		lb_error err;
-		lb_exemplar *ex = lb_exemplar_new(img, sigmas[s], &err);
+		lb_separated *ex = lb_separated_new(img, sigmas[s], &err);
 
 		assert_non_null(ex);
 		for (size_t i = 0; i < 37 * 29 * 3; i++) {
@@ -25,7 +25,7 @@ test_base_plus_detail(void **state)
 			assert_true(lb_q8(ex->base->px[i] + ex->detail->px[i]) ==
 				    lb_q8(img->px[i]));
 		}
-		lb_exemplar_free(ex);
+		lb_separated_free(ex);
 	}
 	lb_image_free(img);
 }
@@ -36,14 +36,14 @@ test_sigma_zero(void **state)
 {
 	(void)state;
 	lb_image *img = tu_pattern_image(16, 16, 3, 9);
-	lb_exemplar *ex = lb_exemplar_new(img, 0.0, NULL);
+	lb_separated *ex = lb_separated_new(img, 0.0, NULL);
 
 	assert_non_null(ex);
 	for (size_t i = 0; i < 16 * 16 * 3; i++) {
 		assert_true(ex->base->px[i] == img->px[i]);
 		assert_true(ex->detail->px[i] == 0.0f);
 	}
-	lb_exemplar_free(ex);
+	lb_separated_free(ex);
 	lb_image_free(img);
 }
 
@@ -78,7 +78,7 @@ test_rim_fill(void **state)
 {
 	(void)state;
 	lb_image *img = lb_image_new(9, 5, 4, NULL);
-	lb_exemplar *ex;
+	lb_separated *ex;
 
 	/* two opaque pixels: red at (1,2), blue at (7,2); paper elsewhere */
 	for (int i = 0; i < 45; i++) {
@@ -89,7 +89,7 @@ test_rim_fill(void **state)
 	float *red = img->px + (2 * 9 + 1) * 4, *blue = img->px + (2 * 9 + 7) * 4;
 	red[0] = 1; red[1] = 0; red[2] = 0; red[3] = 1;
 	blue[0] = 0; blue[1] = 0; blue[2] = 1; blue[3] = 0.5f;
-	ex = lb_exemplar_new(img, 0.0, NULL);
+	ex = lb_separated_new(img, 0.0, NULL);
 	assert_non_null(ex);
 	for (int y = 0; y < 5; y++)
 		for (int x = 0; x < 9; x++) {
@@ -105,7 +105,7 @@ test_rim_fill(void **state)
 			/* never the paper colour */
 			assert_true(p[1] == 0.0f);
 		}
-	lb_exemplar_free(ex);
+	lb_separated_free(ex);
 	lb_image_free(img);
 }
 
@@ -116,14 +116,14 @@ test_gray_and_transparent(void **state)
 	lb_image *gray = tu_pattern_image(8, 8, 1, 3);
 	lb_image *clear = lb_image_new(8, 8, 2, NULL);
 	lb_error err;
-	lb_exemplar *ex = lb_exemplar_new(gray, 0.0, &err);
+	lb_separated *ex = lb_separated_new(gray, 0.0, &err);
 
 	assert_non_null(ex);
 	for (int i = 0; i < 64; i++)
 		assert_true(ex->s->px[i * 3] == gray->px[i] &&
 			    ex->s->px[i * 3 + 2] == gray->px[i]);
-	lb_exemplar_free(ex);
-	assert_null(lb_exemplar_new(clear, 0.03, &err));
+	lb_separated_free(ex);
+	assert_null(lb_separated_new(clear, 0.03, &err));
 	assert_int_equal(err.code, LB_EINVAL);
 	assert_non_null(strstr(err.msg, "fully transparent"));
 	lb_image_free(gray);
@@ -142,43 +142,43 @@ test_blur_until(void **state)
 	atomic_int flag = 0;
 	lb_cancel never = { &flag, 0.0 }, past = { NULL, 1e-9 };
 	lb_error err;
-	lb_exemplar *ex, *ref;
+	lb_separated *ex, *ref;
 
 	assert_int_equal(lb_gaussian_blur(a, 5.0, NULL), 0);
 	assert_int_equal(lb_gaussian_blur_until(b, 5.0, &never, &err), 0);
 	assert_memory_equal(a->px, b->px, sizeof(float) * 64 * 48 * 3);
-	ref = lb_exemplar_new(img, 0.5, NULL);
-	ex = lb_exemplar_new_until(img, 0.5, &never, &err);
+	ref = lb_separated_new(img, 0.5, NULL);
+	ex = lb_separated_new_until(img, 0.5, &never, &err);
 	assert_non_null(ref);
 	assert_non_null(ex);
 	assert_memory_equal(ref->base->px, ex->base->px, sizeof(float) * 64 * 48 * 3);
 	assert_memory_equal(ref->detail->px, ex->detail->px,
 			    sizeof(float) * 64 * 48 * 3);
-	lb_exemplar_free(ex);
-	lb_exemplar_free(ref);
+	lb_separated_free(ex);
+	lb_separated_free(ref);
 
 	assert_int_equal(lb_gaussian_blur_until(b, 5.0, &past, &err), -1);
 	assert_int_equal(err.code, LB_ECANCELED);
 	assert_string_equal(err.msg, "past its deadline");
-	assert_null(lb_exemplar_new_until(img, 1.0, &past, &err));
+	assert_null(lb_separated_new_until(img, 1.0, &past, &err));
 	assert_int_equal(err.code, LB_ECANCELED);
 	atomic_store(&flag, 1);
-	assert_null(lb_exemplar_new_until(img, 1.0, &never, &err));
+	assert_null(lb_separated_new_until(img, 1.0, &never, &err));
 	assert_int_equal(err.code, LB_ECANCELED);
 	assert_string_equal(err.msg, "canceled");
 	/* sigma 0 blurs nothing, so there is nothing to stop */
-	ex = lb_exemplar_new_until(img, 0.0, &never, &err);
+	ex = lb_separated_new_until(img, 0.0, &never, &err);
 	assert_non_null(ex);
-	lb_exemplar_free(ex);
+	lb_separated_free(ex);
 	/* but an exemplar with alpha has its rim filled, which stops too */
 	{
 		lb_image *rgba = tu_pattern_image(40, 30, 4, 8);
 
-		assert_null(lb_exemplar_new_until(rgba, 0.0, &past, &err));
+		assert_null(lb_separated_new_until(rgba, 0.0, &past, &err));
 		assert_int_equal(err.code, LB_ECANCELED);
-		ex = lb_exemplar_new_until(rgba, 0.0, NULL, &err);
+		ex = lb_separated_new_until(rgba, 0.0, NULL, &err);
 		assert_non_null(ex);
-		lb_exemplar_free(ex);
+		lb_separated_free(ex);
 		lb_image_free(rgba);
 	}
 	lb_image_free(a);
@@ -219,7 +219,7 @@ test_coarse_blur(void **state)
 
 	for (size_t i = 0; i < sizeof sigmas / sizeof sigmas[0]; i++) {
 		lb_image *exact = lb_image_dup(img, NULL);
-		lb_exemplar *ex = lb_exemplar_new(img, sigmas[i], NULL);
+		lb_separated *ex = lb_separated_new(img, sigmas[i], NULL);
 		double worst = 0.0;
 
 		assert_non_null(ex);
@@ -232,18 +232,18 @@ test_coarse_blur(void **state)
 		print_message("sigma %g: coarse base within %.6f of the exact one\n",
 			      sigmas[i], worst);
 		assert_true(worst < 0.25 / 255.0);
-		lb_exemplar_free(ex);
+		lb_separated_free(ex);
 		lb_image_free(exact);
 	}
 	{
 		lb_image *exact = lb_image_dup(img, NULL);
-		lb_exemplar *ex = lb_exemplar_new(img, 0.1, NULL);
+		lb_separated *ex = lb_separated_new(img, 0.1, NULL);
 
 		assert_non_null(ex);
 		assert_int_equal(lb_gaussian_blur(exact, 0.1 * w, NULL), 0);
 		assert_memory_equal(ex->base->px, exact->px,
 				    sizeof(float) * (size_t)w * h * 3);
-		lb_exemplar_free(ex);
+		lb_separated_free(ex);
 		lb_image_free(exact);
 	}
 	lb_image_free(img);

@@ -25,10 +25,10 @@ blue(int i, int j)
  * ((i + .5) / W - .5, (j + .5) / H - .5, 0): a final pixel's red and
  * green tell the detail texel it read, its blue the base texel. No disc:
  * nothing is reflected. */
-static lb_exemplar *
+static lb_separated *
 coord_exemplar(void)
 {
-	lb_exemplar *ex = calloc(1, sizeof *ex);
+	lb_separated *ex = calloc(1, sizeof *ex);
 
 	assert_non_null(ex);
 	ex->s = lb_image_new(W, H, 3, NULL);
@@ -134,7 +134,7 @@ q(int i, int n)
 static void
 test_litsphere(void **state)
 {
-	lb_exemplar *ex = coord_exemplar();
+	lb_separated *ex = coord_exemplar();
 	lb_guide *g = target();
 	lb_transfer t = { 0 };
 	out o;
@@ -152,7 +152,7 @@ test_litsphere(void **state)
 	assert_px(o.layer[LB_LAYER_FINAL], 2, q(4, W), q(6, H), B(4, 6), 128);
 	out_free(&o);
 	lb_guide_free(g);
-	lb_exemplar_free(ex);
+	lb_separated_free(ex);
 }
 
 /* multilayer: final = base at L(n) + detail at uc[c] + alpha (x + .5,
@@ -162,7 +162,7 @@ test_litsphere(void **state)
 static void
 test_multilayer(void **state)
 {
-	lb_exemplar *ex = coord_exemplar();
+	lb_separated *ex = coord_exemplar();
 	lb_guide *g = target();
 	static const int32_t labels[3] = { 0, 0, 0 };
 	static const float uc[2] = { 1.0f, 2.0f };
@@ -191,7 +191,7 @@ test_multilayer(void **state)
 	assert_px(o.layer[LB_LAYER_FINAL], 2, q(6, W), q(3, H), B(4, 6), 128);
 	out_free(&o);
 	lb_guide_free(g);
-	lb_exemplar_free(ex);
+	lb_separated_free(ex);
 }
 
 /* R rotates the guidance: normalise(R n); the guidance layer is
@@ -200,7 +200,7 @@ test_multilayer(void **state)
 static void
 test_rotation(void **state)
 {
-	lb_exemplar *ex = coord_exemplar();
+	lb_separated *ex = coord_exemplar();
 	lb_guide *g = target();
 	static const float R[9] = { 0, 0, -3, 0, 3, 0, 3, 0, 0 };
 	lb_transfer t = { 0 };
@@ -224,7 +224,7 @@ test_rotation(void **state)
 	assert_px(o.layer[LB_LAYER_FINAL], 1, q(0, W), q(4, H), B(0, 4), 255);
 	out_free(&o);
 	lb_guide_free(g);
-	lb_exemplar_free(ex);
+	lb_separated_free(ex);
 }
 
 /* The fixed-point path (packed texels, nearest, 8 bits) writes what the
@@ -234,7 +234,7 @@ test_rotation(void **state)
 static void
 test_fixed_point_matches_float(void **state)
 {
-	lb_exemplar *ex = coord_exemplar();
+	lb_separated *ex = coord_exemplar();
 	lb_image *img = tu_sphere_normals(37, 23, 0.9);
 	lb_guide *g = lb_guide_from_image(img, 0, NULL);
 	static const float uc[4] = { 0.5f, 1.0f, -3.0f, 2.5f };
@@ -300,7 +300,7 @@ test_fixed_point_matches_float(void **state)
 	free(labels);
 	lb_guide_free(g);
 	lb_image_free(img);
-	lb_exemplar_free(ex);
+	lb_separated_free(ex);
 }
 
 int

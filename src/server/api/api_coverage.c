@@ -1,5 +1,5 @@
 /* GET|HEAD /api/v1/assets/{id}/coverage.png: what an exemplar's normal map
- * shows, drawn on a lit sphere of 128 px (core lb_exemplar_coverage_sphere:
+ * shows, drawn on a lit sphere of 128 px (core lb_coverage_sphere:
  * the normals the painting shows opaque white, the others faint), for the
  * form beside its "Exemplar normal map" input. The asset is decoded as a
  * job's exemplar_normals would be, by the exemplar_guide conventions the
@@ -97,7 +97,7 @@ cov_run(void *ctx, const lb_cancel *cancel)
 				       &c->err);
 	if (g == NULL)
 		return refuse(&c->err, &c->status, &c->code);
-	img = lb_exemplar_coverage_sphere(g, COVERAGE_SIZE, &c->err);
+	img = lb_coverage_sphere(g, COVERAGE_SIZE, &c->err);
 	lb_guide_free(g);
 	if (img == NULL)
 		return refuse(&c->err, &c->status, &c->code);

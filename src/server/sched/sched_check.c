@@ -184,7 +184,7 @@ lbd_job_cost(const lb_spec *spec, double mpix_frames, int map_w, int ex_w,
 		out->output = mpix_frames * nl * level;
 	if (ex_w > 0 && ex_h > 0 && spec->sigma > 0.0)
 		out->exemplar = (double)ex_w * ex_h / 1e6 * COST_BLUR *
-				(1.0 + lb_exemplar_blur_radius(ex_w, spec->sigma));
+				(1.0 + lb_separated_blur_radius(ex_w, spec->sigma));
 	t[0].name = "maps";
 	t[0].v = out->maps;
 	t[1].name = "clustering";
