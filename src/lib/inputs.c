@@ -10,6 +10,28 @@
 #include "io/map.h"
 #include "io/png.h"
 
+/* An input's bytes: the file at `path` (from_file), or a copy of len
+ * bytes at data named `name`. A failure's message starts with `field`
+ * (NULL: none) when it does not name it already. */
+static lb_status
+take_blob(lbl_blob *b, int from_file, const char *path, const void *data,
+	  size_t len, const char *name, const char *field, lb_report *rep)
+{
+	lb_error err;
+	int rc;
+
+	lb_error_clear(&err);
+	rc = from_file ? lbl_blob_read(b, path, &err) :
+	     lbl_blob_copy(b, data, len, name, &err);
+	if (rc == 0)
+		return LB_STATUS_OK;
+	if (field != NULL && strncmp(err.msg, field, strlen(field)) != 0) {
+		lb_error_prefix(&err, "%s: ", field);
+		snprintf(err.field, sizeof err.field, "%s", field);
+	}
+	return lbl_fail(rep, &err);
+}
+
 static lb_exemplar *
 exemplar_of(lb_image *img, const char *name, lb_report *rep)
 {
@@ -126,36 +148,31 @@ set_exemplar_normals(lb_exemplar *ex, lbl_blob *b, lb_report *rep)
 	return LB_STATUS_OK;
 }
 
+static lb_status
+exemplar_normals(lb_exemplar *ex, int from_file, const char *path,
+		 const void *data, size_t len, lb_report *rep)
+{
+	lbl_blob b;
+	lb_status st;
+
+	if (ex == NULL)
+		return lbl_failf(rep, LB_EINVAL, NULL, "exemplar: NULL");
+	st = take_blob(&b, from_file, path, data, len, "exemplar_normals",
+		       "exemplar_normals", rep);
+	return st != LB_STATUS_OK ? st : set_exemplar_normals(ex, &b, rep);
+}
+
 lb_status
 lb_exemplar_load_normals(lb_exemplar *ex, const char *path, lb_report *rep)
 {
-	lbl_blob b;
-	lb_error err;
-
-	lb_error_clear(&err);
-	if (ex == NULL)
-		return lbl_failf(rep, LB_EINVAL, NULL, "exemplar: NULL");
-	if (lbl_blob_read(&b, path, &err) < 0) {
-		lb_error_prefix(&err, "exemplar_normals: ");
-		snprintf(err.field, sizeof err.field, "exemplar_normals");
-		return lbl_fail(rep, &err);
-	}
-	return set_exemplar_normals(ex, &b, rep);
+	return exemplar_normals(ex, 1, path, NULL, 0, rep);
 }
 
 lb_status
 lb_exemplar_decode_normals(lb_exemplar *ex, const void *data, size_t len,
 			   lb_report *rep)
 {
-	lbl_blob b;
-	lb_error err;
-
-	lb_error_clear(&err);
-	if (ex == NULL)
-		return lbl_failf(rep, LB_EINVAL, NULL, "exemplar: NULL");
-	if (lbl_blob_copy(&b, data, len, "exemplar_normals", &err) < 0)
-		return lbl_fail(rep, &err);
-	return set_exemplar_normals(ex, &b, rep);
+	return exemplar_normals(ex, 0, NULL, data, len, rep);
 }
 
 int
@@ -215,13 +232,9 @@ lb_normals *
 lb_normals_load(const char *path, lb_report *rep)
 {
 	lbl_blob b;
-	lb_error err;
 
-	lb_error_clear(&err);
-	if (lbl_blob_read(&b, path, &err) < 0) {
-		lbl_fail(rep, &err);
+	if (take_blob(&b, 1, path, NULL, 0, NULL, NULL, rep) != LB_STATUS_OK)
 		return NULL;
-	}
 	return normals_of(&b, rep);
 }
 
@@ -229,13 +242,9 @@ lb_normals *
 lb_normals_decode(const void *data, size_t len, lb_report *rep)
 {
 	lbl_blob b;
-	lb_error err;
 
-	lb_error_clear(&err);
-	if (lbl_blob_copy(&b, data, len, "normals", &err) < 0) {
-		lbl_fail(rep, &err);
+	if (take_blob(&b, 0, NULL, data, len, "normals", NULL, rep) != LB_STATUS_OK)
 		return NULL;
-	}
 	return normals_of(&b, rep);
 }
 
@@ -258,33 +267,31 @@ set_position(lb_normals *m, lbl_blob *b, lb_report *rep)
 	return LB_STATUS_OK;
 }
 
+static lb_status
+position(lb_normals *m, int from_file, const char *path, const void *data,
+	 size_t len, lb_report *rep)
+{
+	lbl_blob b;
+	lb_status st;
+
+	if (m == NULL)
+		return lbl_failf(rep, LB_EINVAL, NULL, "normals: NULL");
+	st = take_blob(&b, from_file, path, data, len, "position",
+		       "guide.position", rep);
+	return st != LB_STATUS_OK ? st : set_position(m, &b, rep);
+}
+
 lb_status
 lb_normals_load_position(lb_normals *m, const char *path, lb_report *rep)
 {
-	lbl_blob b;
-	lb_error err;
-
-	lb_error_clear(&err);
-	if (m == NULL)
-		return lbl_failf(rep, LB_EINVAL, NULL, "normals: NULL");
-	if (lbl_blob_read(&b, path, &err) < 0)
-		return lbl_fail(rep, &err);
-	return set_position(m, &b, rep);
+	return position(m, 1, path, NULL, 0, rep);
 }
 
 lb_status
 lb_normals_decode_position(lb_normals *m, const void *data, size_t len,
 			   lb_report *rep)
 {
-	lbl_blob b;
-	lb_error err;
-
-	lb_error_clear(&err);
-	if (m == NULL)
-		return lbl_failf(rep, LB_EINVAL, NULL, "normals: NULL");
-	if (lbl_blob_copy(&b, data, len, "position", &err) < 0)
-		return lbl_fail(rep, &err);
-	return set_position(m, &b, rep);
+	return position(m, 0, NULL, data, len, rep);
 }
 
 int
