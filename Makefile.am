@@ -140,7 +140,8 @@ libstore_la_SOURCES = \
 	src/server/store/store_lock.c src/server/store/store_refs.h \
 	src/server/store/store_refs.c src/server/store/store_owner.h \
 	src/server/store/store_owner.c src/server/store/store_gc.c \
-	src/server/store/store_budget.c src/server/store/store_export.c
+	src/server/store/store_budget.c src/server/store/store_export.c \
+	src/server/store/store_idem.c src/server/store/store_idem.h
 libstore_la_CFLAGS = $(AM_CFLAGS) $(SERVER_CFLAGS)
 # the scheduler: jobs, workers, recovery, the Slurm backend, exports
 libsched_la_SOURCES = \
@@ -178,6 +179,7 @@ libhttp_la_SOURCES = \
 libhttp_la_CFLAGS = $(AM_CFLAGS) $(SERVER_CFLAGS)
 # the API: the route table, auth, one file per resource
 libapi_la_SOURCES = \
+	src/server/api/api_idem.c \
 	src/server/api/api.h src/server/api/routes.c \
 	src/server/api/auth.c src/server/api/auth.h \
 	src/server/api/api_assets.c src/server/api/api_jobs.c \
@@ -425,7 +427,8 @@ integration_tests = tests/integration/test_api.py tests/integration/test_securit
 	tests/integration/test_probe_log.py \
 	tests/integration/test_exemplar_normals.py \
 	tests/integration/test_install.sh \
-	tests/integration/test_sighup.py
+	tests/integration/test_sighup.py \
+	tests/integration/test_scripting.py
 # Tests that need the machine to themselves: valgrind runs all of a
 # program's threads on one core, and the soak loads the daemon with clients
 # on both. `make check` runs them after the parallel part, one at a time

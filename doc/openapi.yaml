@@ -1969,6 +1969,9 @@ components:
         - unknown_asset
         - queue_full
         - quota_exceeded
+        - idempotency_key_reused
+        - idempotency_key_in_use
+        - too_many_idempotency_keys
         - too_many_previews
         - too_many_uploads
         - verify_timeout

@@ -30,6 +30,7 @@
 #include "server/api/api.h"
 #include "server/sched/sched.h"
 #include "server/store/store.h"
+#include "server/store/store_idem.h"
 #include "core/clock.h"
 #include "core/heap.h"
 
@@ -334,6 +335,13 @@ open_server(lbd_server *srv, double t0)
 		if (n > 0)
 			lbd_log("removed %d temporary file%s left in job folders by an earlier run",
 				n, n == 1 ? "" : "s");
+	}
+	/* the idempotency keys of the last 24 hours' submissions */
+	srv->idem = lbd_idem_open(srv->cfg.state_dir, lb_clock_real(), &err);
+	if (srv->idem == NULL) {
+		lbd_log("state dir: idempotency keys: %s", err.msg);
+		lbd_server_close(srv, srv->cfg.stop_timeout_s - SCHED_STOP_LEFT_S);
+		return 1;
 	}
 	if (lbd_store_set_budget(srv->store, srv->cfg.max_store_bytes, &err) < 0) {
 		lbd_log("state dir: %s", err.msg);

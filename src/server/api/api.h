@@ -13,6 +13,7 @@
 #include "server/sched/sched.h"
 #include "server/sched/verify.h"
 #include "server/store/store.h"
+#include "server/store/store_idem.h"
 
 typedef struct lbd_events lbd_events;	/* event streams (api_events.c) */
 typedef struct lbd_checks lbd_checks;	/* uploads being checked (api_assets.c) */
@@ -32,6 +33,8 @@ typedef struct lbd_server {
 	lbd_events *events;		/* open event streams (api_events.c) */
 	lbd_previewer *previewer;	/* POST /api/v1/preview (api_preview.c) */
 	lbd_verifier *verifier;		/* uploads' checks (api_assets.c) */
+	lbd_idem *idem;			/* Idempotency-Keys (api_idem.c); NULL:
+					 * none kept, the header is refused */
 	double started_at;		/* CLOCK_REALTIME seconds */
 	lbd_http http;			/* the HTTP layer serving the routes */
 	lbd_auth_guard guard;		/* failed authentications (auth.c) */
@@ -134,6 +137,14 @@ json_t *lbd_api_job_doc(const lbd_job_view *v);
  * job (or out of memory). */
 json_t *lbd_api_job_json(lbd_sched *s, const char *id);
 
+/* api_idem.c: the Idempotency-Key of POST /api/v1/jobs. begin: 0 to go
+ * on (no key, or the key claimed for r until it ends); -1 answered (*ret:
+ * the first job again, 422 idempotency_key_reused, 409
+ * idempotency_key_in_use, 400 for a malformed key). done: r made job
+ * job_id, which the key now names for 24 hours. */
+int lbd_api_idem_begin(lbd_request *r, enum MHD_Result *ret);
+void lbd_api_idem_done(lbd_request *r, const char *job_id);
+
 /* api_docs.c: all jobs newest first, filtered by status when `filter` >=
  * 0, at most `limit` (<= 0: all): {"jobs":[status documents without
  * "spec"]}; NULL out of memory. */
@@ -141,6 +152,18 @@ json_t *lbd_api_jobs_json(lbd_sched *s, int filter, int limit);
 /* The same of `client`'s jobs only (NULL: everyone's). */
 json_t *lbd_api_jobs_json_of(lbd_sched *s, const char *client, int filter,
 			     int limit);
+/* A page of it (lbd_sched_job_page): the jobs after `after` (NULL: from
+ * the newest), at most `limit`; *next holds the last job's key when
+ * others follow, else next->id is "". NULL out of memory. */
+json_t *lbd_api_jobs_page_json(lbd_sched *s, const char *client, int filter,
+			       int limit, const lbd_page_key *after,
+			       lbd_page_key *next);
+
+/* api_docs.c: a page key as the list's opaque cursor (the bits of its
+ * time and its id in hex: 48 characters and a NUL in buf), and back: 0,
+ * or -1 for text that is no cursor. */
+void lbd_api_cursor_text(const lbd_page_key *k, char *buf, size_t cap);
+int lbd_api_cursor_parse(const char *text, lbd_page_key *k);
 
 /* api_docs.c: append to buf (at most cap bytes, NUL-terminated) the
  * Server-Sent Events text of the job's events with number > *last

@@ -7,6 +7,7 @@
 #include "server/api/api.h"
 
 #include <inttypes.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -111,12 +112,26 @@ lbd_api_jobs_json(lbd_sched *s, int filter, int limit)
 json_t *
 lbd_api_jobs_json_of(lbd_sched *s, const char *client, int filter, int limit)
 {
+	lbd_page_key next;
+
+	return lbd_api_jobs_page_json(s, client, filter, limit, NULL, &next);
+}
+
+json_t *
+lbd_api_jobs_page_json(lbd_sched *s, const char *client, int filter,
+		       int limit, const lbd_page_key *after, lbd_page_key *next)
+{
 	json_t *doc = json_object(), *list = json_array();
 	lbd_job_view *v = NULL;
-	int n = 0, bad = doc == NULL || list == NULL ||
-			 lbd_sched_job_views_of(s, client, filter, limit, &v,
-						&n) < 0;
+	int n = 0, more = 0, bad = doc == NULL || list == NULL ||
+			 lbd_sched_job_page(s, client, filter, limit, after, &v,
+					    &n, &more) < 0;
 
+	next->id[0] = '\0';
+	if (!bad && more && n > 0) {
+		next->created = v[n - 1].created;
+		memcpy(next->id, v[n - 1].id, sizeof next->id);
+	}
 	for (int i = 0; i < n; i++) {
 		json_t *one = bad ? NULL : lbd_api_job_doc(&v[i]);
 
@@ -142,6 +157,39 @@ lbd_api_jobs_json_of(lbd_sched *s, const char *client, int filter, int limit)
 		return NULL;
 	}
 	return doc;
+}
+
+void
+lbd_api_cursor_text(const lbd_page_key *k, char *buf, size_t cap)
+{
+	uint64_t bits;
+
+	memcpy(&bits, &k->created, sizeof bits);
+	snprintf(buf, cap, "%016" PRIx64 "%s", bits, k->id);
+}
+
+int
+lbd_api_cursor_parse(const char *text, lbd_page_key *k)
+{
+	uint64_t bits = 0;
+	size_t n = strlen(text);
+
+	if (n != 16 + LBD_JOB_ID_LEN)
+		return -1;
+	for (size_t i = 0; i < n; i++) {
+		char c = text[i];
+		unsigned d = c >= '0' && c <= '9' ? (unsigned)(c - '0') :
+			     c >= 'a' && c <= 'f' ? (unsigned)(c - 'a' + 10) : 16;
+
+		if (d == 16)
+			return -1;
+		if (i < 16)
+			bits = bits << 4 | d;
+	}
+	memcpy(&k->created, &bits, sizeof bits);
+	memcpy(k->id, text + 16, LBD_JOB_ID_LEN);
+	k->id[LBD_JOB_ID_LEN] = '\0';
+	return isfinite(k->created) ? 0 : -1;
 }
 
 /* The data line of an event, into buf; its length or -1 when it does not

@@ -281,6 +281,7 @@ submit_doc(lbd_request *r, const json_t *doc, lbd_parts *p)
 		return lbd_api_reply_lb_error(r, 0, &err);
 	}
 	lb_spec_free(&spec);
+	lbd_api_idem_done(r, id);
 	if (snprintf(location, sizeof(location), "/api/v1/jobs/%s", id) >=
 	    (int)sizeof(location))
 		return lbd_reply_error(r, MHD_HTTP_INTERNAL_SERVER_ERROR,
@@ -316,6 +317,9 @@ lbd_api_jobs_post(lbd_request *r)
 {
 	enum MHD_Result ret = MHD_NO;
 	json_t *doc;
+
+	if (lbd_api_idem_begin(r, &ret) != 0)
+		return ret;
 
 	if (lbd_content_type_is(r, "multipart/form-data"))
 		return post_multipart(r);
@@ -353,13 +357,31 @@ parse_int(const char *s, long lo, long hi, long *out)
 	return 0;
 }
 
+/* The URL of the list's next page: this one's status filter and limit,
+ * the cursor after its last job. */
+static int
+next_page_url(const char *st, long limit, const lbd_page_key *next,
+	      char *buf, size_t cap)
+{
+	char cursor[16 + LBD_JOB_ID_LEN + 1];
+	int n;
+
+	lbd_api_cursor_text(next, cursor, sizeof cursor);
+	n = snprintf(buf, cap, "/api/v1/jobs?%s%s%slimit=%ld&cursor=%s",
+		     st != NULL ? "status=" : "", st != NULL ? st : "",
+		     st != NULL ? "&" : "", limit, cursor);
+	return n < 0 || (size_t)n >= cap ? -1 : 0;
+}
+
 enum MHD_Result
 lbd_api_jobs_list(lbd_request *r)
 {
 	const char *st = lbd_query(r, "status"), *lim = lbd_query(r, "limit");
+	const char *cur = lbd_query(r, "cursor");
 	lbd_status filter = LBD_QUEUED;
+	lbd_page_key after, next;
 	long limit = 100;
-	char me[LBD_CLIENT_MAX];
+	char me[LBD_CLIENT_MAX], url[160], link[200];
 	json_t *doc;
 
 	if (st != NULL && lbd_status_parse(st, &filter) != 0)
@@ -372,14 +394,28 @@ lbd_api_jobs_list(lbd_request *r)
 				       "limit",
 				       "limit: \"%.40s\" is not an integer in 1..1000",
 				       lim);
+	if (cur != NULL && lbd_api_cursor_parse(cur, &after) != 0)
+		return lbd_reply_error(r, MHD_HTTP_BAD_REQUEST, "bad_parameter",
+				       "cursor",
+				       "cursor: \"%.64s\" is not a cursor of this list (take the one in \"next\")",
+				       cur);
 	/* one's own jobs; an admin token's list has everyone's */
-	doc = lbd_api_jobs_json_of(lbd_srv(r)->sched,
-				   lbd_auth_scope(r, me, sizeof me),
-				   st != NULL ? (int)filter : -1, (int)limit);
+	doc = lbd_api_jobs_page_json(lbd_srv(r)->sched,
+				     lbd_auth_scope(r, me, sizeof me),
+				     st != NULL ? (int)filter : -1, (int)limit,
+				     cur != NULL ? &after : NULL, &next);
 	if (doc == NULL)
 		return lbd_reply_error(r, MHD_HTTP_SERVICE_UNAVAILABLE,
 				       "out_of_memory", NULL,
 				       "out of memory listing the jobs");
+	if (next.id[0] != '\0' &&
+	    next_page_url(st, limit, &next, url, sizeof url) == 0 &&
+	    json_object_set_new(doc, "next", json_string(url)) == 0) {
+		const char *hdrs[] = { "Link", link, NULL };
+
+		snprintf(link, sizeof link, "<%s>; rel=\"next\"", url);
+		return lbd_reply_json_hdrs(r, MHD_HTTP_OK, doc, hdrs);
+	}
 	return lbd_reply_json(r, MHD_HTTP_OK, doc);
 }
 

@@ -75,6 +75,8 @@ lbd_server_close(lbd_server *srv, int stop_s)
 	if (srv->sched != NULL)
 		lbd_sched_free(srv->sched, stop_s);
 	lbd_store_free(srv->store);
+	lbd_idem_free(srv->idem);
+	srv->idem = NULL;
 	lbd_auth_free(srv->tokens);
 	lbd_auth_free(srv->admins);
 	if (srv->guard_ready) {

@@ -57,6 +57,8 @@ request_free(lbd_request *r)
 		return;
 	if (r->priv_free != NULL)
 		r->priv_free(r->priv);
+	if (r->hold_free != NULL)
+		r->hold_free(r->hold);
 	if (r->pp != NULL)
 		MHD_destroy_post_processor(r->pp);
 	for (i = 0; i < r->nparts; i++) {
@@ -120,7 +122,7 @@ admit(lbd_request *r, enum MHD_Result *ret)
 	if (!r->route->public && r->http->app.authorize != NULL &&
 	    !r->http->app.authorize(r, ret))
 		return 0;
-	return 1;
+	return lbd_http_check_query(r, ret);
 }
 
 /* The API error code of r->body_error. */

@@ -94,6 +94,10 @@ struct lbd_request {
 	/* a handler's own state (SSE, zip streams), freed with the request */
 	void *priv;
 	void (*priv_free)(void *priv);
+	/* a claim the application holds for the request's life, whatever
+	 * its handler's state (an Idempotency-Key), let go with it */
+	void *hold;
+	void (*hold_free)(void *hold);
 	const char *cors_origin;	/* a cors_origins Origin: CORS headers */
 	unsigned status;	/* the status answered, for the log and metrics */
 	double t_start;		/* CLOCK_MONOTONIC */
@@ -118,6 +122,10 @@ struct lbd_route {
 	lbd_body body;
 	lbd_handler fn;
 	int public;
+	/* the query parameters it takes, comma-separated ("status,limit");
+	 * NULL: none; "*": any (the form's pages). Any other is answered 400
+	 * bad_parameter naming it, before the handler runs. */
+	const char *query;
 };
 
 /* Start libmicrohttpd on cfg->listen_host:listen_port (internal polling

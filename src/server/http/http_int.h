@@ -41,6 +41,10 @@ enum MHD_Result lbd_http_reply_hdrs(lbd_request *r, unsigned status,
 json_t *lbd_http_error_doc(const char *code, const char *field, const char *msg);
 const lbd_route *lbd_http_find_route(lbd_request *r);
 const lbd_route *lbd_http_route(lbd_request *r, enum MHD_Result *ret);
+
+/* 1 when every query parameter of r is one r->route takes; else queue
+ * 400 bad_parameter naming the first that is not (*ret) and return 0. */
+int lbd_http_check_query(lbd_request *r, enum MHD_Result *ret);
 int lbd_http_path_public(lbd_request *r);
 int lbd_http_body_begin(lbd_request *r, int early, enum MHD_Result *ret);
 int lbd_http_body_take(lbd_request *r, const char *data, size_t size);

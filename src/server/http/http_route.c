@@ -108,6 +108,77 @@ lbd_http_path_public(lbd_request *r)
 	return 0;
 }
 
+/* 1 if `name` is one of the comma-separated names of `list`. */
+static int
+in_list(const char *list, const char *name)
+{
+	size_t n = strlen(name);
+
+	for (const char *p = list; *p != '\0';) {
+		size_t k = strcspn(p, ",");
+
+		if (k == n && strncmp(p, name, n) == 0)
+			return 1;
+		p += k;
+		if (*p == ',')
+			p++;
+	}
+	return 0;
+}
+
+typedef struct query_scan {
+	const char *allowed;
+	const char *bad;	/* the first parameter not allowed */
+} query_scan;
+
+static enum MHD_Result
+scan_arg(void *cls, enum MHD_ValueKind kind, const char *key,
+	 const char *value)
+{
+	query_scan *q = cls;
+
+	(void)kind;
+	(void)value;
+	if (q->allowed != NULL && in_list(q->allowed, key))
+		return MHD_YES;
+	q->bad = key;
+	return MHD_NO;
+}
+
+int
+lbd_http_check_query(lbd_request *r, enum MHD_Result *ret)
+{
+	query_scan q = { r->route->query, NULL };
+	char takes[160];
+	size_t n = 0;
+
+	if (q.allowed != NULL && strcmp(q.allowed, "*") == 0)
+		return 1;
+	MHD_get_connection_values(r->conn, MHD_GET_ARGUMENT_KIND, scan_arg, &q);
+	if (q.bad == NULL)
+		return 1;
+	if (q.allowed == NULL)
+		*ret = lbd_reply_error(r, MHD_HTTP_BAD_REQUEST, "bad_parameter",
+				       q.bad,
+				       "%.64s: unknown query parameter (%s %.80s takes none)",
+				       q.bad, r->route->method, r->route->pattern);
+	else {
+		/* "status,limit" as "status, limit" */
+		for (const char *p = q.allowed; *p != '\0' && n + 3 < sizeof takes; p++) {
+			takes[n++] = *p;
+			if (*p == ',')
+				takes[n++] = ' ';
+		}
+		takes[n] = '\0';
+		*ret = lbd_reply_error(r, MHD_HTTP_BAD_REQUEST, "bad_parameter",
+				       q.bad,
+				       "%.64s: unknown query parameter (%s %.80s takes %s)",
+				       q.bad, r->route->method, r->route->pattern,
+				       takes);
+	}
+	return 0;
+}
+
 /* Find r's route; on failure queue 404, or 405 with an Allow header
  * naming the methods the path takes, and return NULL. */
 const lbd_route *

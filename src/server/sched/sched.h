@@ -158,6 +158,22 @@ int lbd_sched_job_views(lbd_sched *s, int filter, int limit,
 
 void lbd_job_view_release(lbd_job_view *v);
 
+/* Where a page of the job list starts: after the job created at
+ * `created` (CLOCK_REALTIME) with id `id`, in the list's order (newest
+ * first, ties by id, descending). Both are fixed for a job's life, so a
+ * page's successor holds neither a job twice nor skips one while jobs
+ * are added (they come before it) or removed. */
+typedef struct lbd_page_key {
+	double created;
+	char id[LBD_JOB_ID_LEN + 1];
+} lbd_page_key;
+
+/* A page of lbd_sched_job_views_of: the jobs after `after` (NULL: from
+ * the newest), at most `limit` (1..), *more = 1 when others follow. */
+int lbd_sched_job_page(lbd_sched *s, const char *client, int filter,
+		       int limit, const lbd_page_key *after,
+		       lbd_job_view **out, int *n, int *more);
+
 /* Ownership (the API's, see lbd_auth_scope): lbd_sched_job_views_of is
  * lbd_sched_job_views of `client`'s jobs only (NULL: everyone's);
  * lbd_sched_job_owner is 1 if job id exists (as lbd_sched_job_view sees

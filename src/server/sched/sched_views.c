@@ -137,42 +137,88 @@ lbd_sched_client_uses_asset(lbd_sched *s, const char *owner, const char *id)
 	return rc;
 }
 
-int
-lbd_sched_job_views_of(lbd_sched *s, const char *owner, int filter,
-		       int limit, lbd_job_view **out, int *n)
+/* The list's order: newest first, ties by id, descending. */
+static int
+key_before(double ca, const char *ia, double cb, const char *ib)
 {
-	lbd_job_view *v;
-	int rc = 0;
+	if (ca != cb)
+		return ca > cb;
+	return strcmp(ia, ib) > 0;
+}
+
+static int
+cmp_jobs(const void *a, const void *b)
+{
+	const job *ja = *(const job *const *)a, *jb = *(const job *const *)b;
+
+	if (key_before(ja->created, ja->id, jb->created, jb->id))
+		return -1;
+	return key_before(jb->created, jb->id, ja->created, ja->id) ? 1 : 0;
+}
+
+int
+lbd_sched_job_page(lbd_sched *s, const char *owner, int filter, int limit,
+		   const lbd_page_key *after, lbd_job_view **out, int *n,
+		   int *more)
+{
+	lbd_job_view *v = NULL;
+	const job **pick = NULL;
+	int rc = 0, np = 0;
 
 	*out = NULL;
 	*n = 0;
+	*more = 0;
 	pthread_mutex_lock(&s->mu);
-	v = malloc(sizeof *v * (size_t)(s->njobs > 0 ? s->njobs : 1));
-	if (v == NULL)
-		rc = -1;
-	for (int i = s->njobs - 1; i >= 0 && rc == 0; i--) {
+	if (s->njobs > 0) {
+		pick = malloc(sizeof *pick * (size_t)s->njobs);
+		v = malloc(sizeof *v * (size_t)s->njobs);
+		if (pick == NULL || v == NULL)
+			rc = -1;
+	}
+	for (int i = 0; i < s->njobs && rc == 0; i++) {
 		const job *j = s->jobs[i];
 
 		if (j->deleting || (filter >= 0 && (int)j->status != filter) ||
 		    (owner != NULL && strcmp(j->cl->name, owner) != 0))
 			continue;
-		if (limit > 0 && *n >= limit)
+		if (after != NULL &&
+		    !key_before(after->created, after->id, j->created, j->id))
+			continue;
+		pick[np++] = j;
+	}
+	if (rc == 0 && np > 0)
+		qsort(pick, (size_t)np, sizeof *pick, cmp_jobs);
+	for (int i = 0; i < np && rc == 0; i++) {
+		if (limit > 0 && *n >= limit) {
+			*more = 1;
 			break;
-		if (view_locked(j, 0, &v[*n]) < 0)
+		}
+		if (view_locked(pick[i], 0, &v[*n]) < 0)
 			rc = -1;
 		else
 			(*n)++;
 	}
 	pthread_mutex_unlock(&s->mu);
-	if (rc < 0 && v != NULL) {
+	free(pick);
+	if (rc < 0) {
 		for (int i = 0; i < *n; i++)
 			lbd_job_view_release(&v[i]);
 		free(v);
 		v = NULL;
 		*n = 0;
+		*more = 0;
 	}
 	*out = v;
 	return rc;
+}
+
+int
+lbd_sched_job_views_of(lbd_sched *s, const char *owner, int filter,
+		       int limit, lbd_job_view **out, int *n)
+{
+	int more;
+
+	return lbd_sched_job_page(s, owner, filter, limit, NULL, out, n, &more);
 }
 
 int

@@ -1,0 +1,232 @@
+#!/usr/bin/env python3
+"""What a script writer expects of the API (issue 28), against the real
+daemon:
+
+- Pages. GET /api/v1/jobs?limit=N gives the newest N, a "next" URL and a
+  Link: <...>; rel="next" header while others follow, none on the last
+  page; following "next" walks every job once, newest first, even while
+  jobs are added between the pages; a cursor that is no cursor is 400
+  naming it; limit stays 1..1000.
+- Query parameters. An unknown one is 400 bad_parameter naming it, on a
+  route that takes others (saying which) and on one that takes none; the
+  form's pages take any.
+- Idempotency-Key on POST /api/v1/jobs. The same key and body give the
+  first job again (202, same id, Idempotent-Replayed: true) and no second
+  job; another body with the key is 422 idempotency_key_reused; the key is
+  the client's (another token's same key makes its own job); concurrent
+  requests with one key make one job, the others answered 409
+  idempotency_key_in_use or with that job; a multipart submission too;
+  keys survive a restart (same answer after it); a malformed key is 400.
+"""
+
+import json
+import os
+import sys
+import threading
+
+sys.dont_write_bytecode = True
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import lbtest as lt  # noqa: E402
+R = lt.Report()
+T1 = "scripting-test-token-one-0123456789"
+T2 = "scripting-test-token-two-0123456789"
+
+
+def job_doc(ex, nm, name, frames=1):
+    return {"name": name, "exemplar": ex, "normals": [nm], "frames": frames,
+            "params": {"k": 4}}
+
+
+def start(exe, tmp, name="d", tokens=True):
+    conf = os.path.join(tmp, name + ".conf")
+    with open(conf, "w") as f:
+        if tokens:
+            tf = os.path.join(tmp, name + ".tokens")
+            with open(tf, "w") as t:
+                t.write("%s\n%s\n" % (T1, T2))
+            os.chmod(tf, 0o600)
+            f.write("tokens_file = %s\n" % tf)
+    d = lt.Daemon(exe, os.path.join(tmp, name + "-state"),
+                  os.path.join(tmp, name + ".log"), workers=1, config=conf)
+    d.token = T1 if tokens else None
+    d.start()
+    return d
+
+
+def ids(doc):
+    return [j["id"] for j in doc["jobs"]]
+
+
+def pages(d, ex, nm):
+    made = [d.submit(job_doc(ex, nm, "page-%d" % i)) for i in range(7)]
+    r = d.request("GET", "/api/v1/jobs?limit=3")
+    doc = r.json()
+    R.check(r.status == 200 and ids(doc) == made[::-1][:3],
+            "limit=3: the newest three, newest first", (r.status, ids(doc)))
+    link = r.header("Link") or ""
+    R.check(doc.get("next", "").startswith("/api/v1/jobs?limit=3&cursor=") and
+            link == '<%s>; rel="next"' % doc.get("next"),
+            "a page with more after it has next and a Link rel=next header",
+            (doc.get("next"), link))
+    # walk the pages while jobs are added between them
+    seen, url, added = [], "/api/v1/jobs?limit=3", []
+    while url:
+        r = d.request("GET", url)
+        doc = r.json()
+        seen += ids(doc)
+        url = doc.get("next")
+        if url and len(added) < 2:
+            added.append(d.submit(job_doc(ex, nm, "added-%d" % len(added))))
+        if len(seen) > 50:
+            break
+    R.check(seen == made[::-1] and len(set(seen)) == len(seen),
+            "following next walks every job once, newest first, while jobs "
+            "are added between the pages", (seen, made[::-1]))
+    R.check(r.header("Link") is None and "next" not in doc,
+            "the last page has no next and no Link", (doc.keys(), r.header("Link")))
+    top = ids(d.get_json("/api/v1/jobs?limit=2"))
+    R.check(top == added[::-1], "the jobs added come first in a new walk",
+            (top, added))
+    st = d.get_json("/api/v1/jobs?status=succeeded&limit=1000")
+    R.check(all(j["status"] == "succeeded" for j in st["jobs"]),
+            "status filter with limit=1000", st["jobs"][:2])
+    for q, what in (("cursor=nope", "cursor"), ("limit=0", "limit"),
+                    ("limit=1001", "limit")):
+        r = d.request("GET", "/api/v1/jobs?" + q)
+        err = (r.try_json() or {}).get("error", {})
+        R.check(r.status == 400 and err.get("code") == "bad_parameter" and
+                err.get("field") == what,
+                "?%s: 400 bad_parameter on %s" % (q, what), (r.status, err))
+    # a cursor of another status filter's page still walks on
+    r = d.request("GET", "/api/v1/jobs?status=queued&limit=1")
+    R.check(r.status == 200, "status=queued&limit=1", r)
+
+
+def query_params(d, ex_id):
+    for path, name, takes in (
+            ("/api/v1/jobs?limt=5", "limt", "status, limit, cursor"),
+            ("/api/v1/info?verbose=1", "verbose", None),
+            ("/api/v1/assets/%s?x=1" % ex_id, "x", None)):
+        r = d.request("GET", path)
+        err = (r.try_json() or {}).get("error", {})
+        msg = err.get("message", "")
+        R.check(r.status == 400 and err.get("code") == "bad_parameter" and
+                err.get("field") == name and name in msg and
+                ("takes none" in msg if takes is None else
+                 "takes " + takes in msg),
+                "GET %s: 400 bad_parameter naming %s" % (path, name),
+                (r.status, err))
+    r = d.request("GET", "/?job=abc", token="")
+    R.check(r.status == 200, "the form's page takes any query (/?job=...)",
+            r.status)
+    r = d.request("GET", "/api/v1/jobs?limit=2")
+    R.check(r.status == 200, "a known parameter still works", r.status)
+
+
+def post(d, doc, key, token=None):
+    h = {"Idempotency-Key": key} if key is not None else {}
+    return d.request("POST", "/api/v1/jobs", body=doc, headers=h, token=token)
+
+
+def count_jobs(d, token=None):
+    r = d.request("GET", "/api/v1/jobs?limit=1000", token=token)
+    return len(r.json()["jobs"])
+
+
+def idempotency(d, ex, nm, ex_png, nm_png):
+    doc = job_doc(ex, nm, "idem")
+    n0 = count_jobs(d)
+    a = post(d, doc, '"key-1"')
+    b = post(d, doc, '"key-1"')
+    R.check(a.status == 202 and b.status == 202 and
+            a.json()["id"] == b.json()["id"] and
+            b.header("Idempotent-Replayed") == "true" and
+            a.header("Idempotent-Replayed") is None and
+            b.header("Location") == "/api/v1/jobs/" + a.json()["id"],
+            "the same key and body: 202 with the first job's id and "
+            "Location, Idempotent-Replayed: true",
+            (a.status, b.status, a.try_json(), b.try_json()))
+    R.check(count_jobs(d) == n0 + 1, "and one job, not two",
+            (n0, count_jobs(d)))
+    c = post(d, dict(doc, name="other"), '"key-1"')
+    R.check(c.status == 422 and lt.error_code(c) == "idempotency_key_reused",
+            "the key with another body: 422 idempotency_key_reused", c)
+    ex2 = d.request("POST", "/api/v1/assets", body=ex_png, token=T2,
+                    headers={"Content-Type": "image/png"}).json()["id"]
+    nm2 = d.request("POST", "/api/v1/assets", body=nm_png, token=T2,
+                    headers={"Content-Type": "image/png"}).json()["id"]
+    e = post(d, dict(doc, exemplar=ex2, normals=[nm2]), '"key-1"', token=T2)
+    R.check(e.status == 202 and e.json()["id"] != a.json()["id"],
+            "another client's same key makes its own job", e)
+    bare = post(d, doc, "bare-token-key")
+    again = post(d, doc, "bare-token-key")
+    R.check(bare.status == 202 and again.json()["id"] == bare.json()["id"],
+            "a bare (unquoted) key works alike", (bare, again))
+    for bad in ('""', "x" * 256, 'a"b'):
+        r = post(d, doc, bad)
+        R.check(r.status == 400 and "Idempotency-Key" in r.body.decode(),
+                "a malformed key (%r...) is 400 naming the header" % bad[:8], r)
+    # concurrent: one job, the rest 409 or that job
+    answers = []
+
+    def send():
+        answers.append(post(d, dict(doc, name="race"), '"key-race"'))
+    ts = [threading.Thread(target=send) for _ in range(8)]
+    for t in ts:
+        t.start()
+    for t in ts:
+        t.join()
+    made = {r.json()["id"] for r in answers if r.status == 202}
+    others = [r for r in answers if r.status != 202]
+    R.check(len(made) == 1 and all(
+            r.status == 409 and lt.error_code(r) == "idempotency_key_in_use"
+            and r.header("Retry-After") for r in others),
+            "8 concurrent requests with one key: one job (%d answered 409 "
+            "idempotency_key_in_use with Retry-After)" % len(others),
+            [(r.status, r.body[:80]) for r in answers])
+    # multipart: the same parts again are the same job
+    ctype, body = lt.multipart([
+        ("job", None, "application/json",
+         json.dumps({"name": "idem-mp", "frames": 1,
+                     "params": {"k": 4}}).encode()),
+        ("exemplar", "exemplar.png", "image/png", ex_png),
+        ("normal", "normals.png", "image/png", nm_png)])
+    m1 = d.request("POST", "/api/v1/jobs", body=body,
+                   headers={"Content-Type": ctype, "Idempotency-Key": '"mp"'})
+    m2 = d.request("POST", "/api/v1/jobs", body=body,
+                   headers={"Content-Type": ctype, "Idempotency-Key": '"mp"'})
+    R.check(m1.status == 202 and m2.status == 202 and
+            m1.json()["id"] == m2.json()["id"],
+            "a multipart submission with a key, twice: one job", (m1, m2))
+    return a.json()["id"]
+
+
+def restart(d, ex, nm, first):
+    rc, _, killed = d.stop()
+    R.check(rc == 0 and not killed, "SIGTERM: exit 0", rc)
+    d.start()
+    r = post(d, job_doc(ex, nm, "idem"), '"key-1"')
+    R.check(r.status == 202 and r.json()["id"] == first and
+            r.header("Idempotent-Replayed") == "true",
+            "after a restart the key gives the same job", r)
+    r = post(d, job_doc(ex, nm, "idem2"), '"key-1"')
+    R.check(r.status == 422, "and another body is still refused", r)
+    log = os.path.join(d.state_dir, "idempotency.log")
+    R.check(os.path.exists(log) and os.path.getsize(log) > 0,
+            "the keys are in the state dir (idempotency.log)", log)
+
+
+def body(exe, cli, tmp):
+    d = start(exe, tmp)
+    ex_png, nm_png = lt.sample_pngs(cli, os.path.join(tmp, "in"), 48)
+    ex = d.upload_id(ex_png)
+    nm = d.upload_id(nm_png)
+    lt.section(R, "pages", pages, d, ex, nm)
+    lt.section(R, "query parameters", query_params, d, ex)
+    first = lt.section(R, "idempotency", idempotency, d, ex, nm, ex_png, nm_png)
+    if first:
+        lt.section(R, "restart", restart, d, ex, nm, first)
+
+
+if __name__ == "__main__":
+    sys.exit(lt.run_test(R, "scripting", body))
