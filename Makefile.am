@@ -179,7 +179,7 @@ libhttp_la_SOURCES = \
 libhttp_la_CFLAGS = $(AM_CFLAGS) $(SERVER_CFLAGS)
 # the API: the route table, auth, one file per resource
 libapi_la_SOURCES = \
-	src/server/api/api_idem.c \
+	src/server/api/api_idem.c src/server/api/api_wait.c \
 	src/server/api/api.h src/server/api/routes.c \
 	src/server/api/auth.c src/server/api/auth.h \
 	src/server/api/api_assets.c src/server/api/api_jobs.c \

@@ -22,6 +22,9 @@ typedef struct lbd_checks lbd_checks;	/* uploads being checked (api_assets.c) */
  * config, the tokens, the store, the scheduler); read-only once it
  * listens except for the HTTP layer's counters and the tokens, which
  * SIGHUP swaps (read them through auth.h under auth_lock). */
+typedef struct lbd_waits lbd_waits;
+typedef struct lbd_wait lbd_wait;
+
 typedef struct lbd_server {
 	lbd_config cfg;
 	lbd_store *store;
@@ -33,6 +36,7 @@ typedef struct lbd_server {
 	lbd_events *events;		/* open event streams (api_events.c) */
 	lbd_previewer *previewer;	/* POST /api/v1/preview (api_preview.c) */
 	lbd_verifier *verifier;		/* uploads' checks (api_assets.c) */
+	lbd_waits *waits;		/* Prefer: wait (api_wait.c) */
 	lbd_idem *idem;			/* Idempotency-Keys (api_idem.c); NULL:
 					 * none kept, the header is refused */
 	double started_at;		/* CLOCK_REALTIME seconds */
@@ -136,6 +140,23 @@ json_t *lbd_api_job_doc(const lbd_job_view *v);
 /* api_docs.c: the status document of job id, NULL when there is no such
  * job (or out of memory). */
 json_t *lbd_api_job_json(lbd_sched *s, const char *id);
+
+/* api_wait.c: Prefer: wait=N (or ?wait=N) on a job's status and an
+ * animation. start/close_all/stop: the waits' timer, with the HTTP layer's
+ * start, drain and stop. lbd_api_wait, in a handler that has looked
+ * whether what it serves is `done` (the job ended, the file made): 0 to
+ * answer now (done, no wait asked, the wait over, no room to wait); 1
+ * suspended (*ret: return it; the handler is called again); 2 to look
+ * again and call it again; -1 answered (*ret: 400 for a malformed wait).
+ * `job_id` wakes it on the job's events; NULL: it looks four times a
+ * second. lbd_api_waited: the N a request waited for, 0 when it did not. */
+#define LBD_WAIT_MAX_S 60
+int lbd_api_waits_start(lbd_server *srv, lb_error *err);
+void lbd_api_waits_close_all(lbd_server *srv);
+void lbd_api_waits_stop(lbd_server *srv);
+int lbd_api_wait(lbd_request *r, const char *job_id, int done,
+		 enum MHD_Result *ret);
+int lbd_api_waited(const lbd_request *r);
 
 /* api_idem.c: the Idempotency-Key of POST /api/v1/jobs. begin: 0 to go
  * on (no key, or the key claimed for r until it ends); -1 answered (*ret:

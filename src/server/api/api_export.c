@@ -179,9 +179,19 @@ lbd_api_export_get(lbd_request *r)
 		return ret;
 	lbd_auth_client(r, req.client, sizeof req.client);
 	req.probe = strcmp(r->method, MHD_HTTP_METHOD_HEAD) == 0;
-	lb_error_clear(&err);
-	if (lbd_sched_export(lbd_srv(r)->sched, id, &req, &ex, &err) < 0)
-		return reply_error(r, &err);
+	/* Prefer: wait: until the file is made (api_wait.c) */
+	for (;;) {
+		int rc;
+
+		lb_error_clear(&err);
+		if (lbd_sched_export(lbd_srv(r)->sched, id, &req, &ex, &err) < 0)
+			return reply_error(r, &err);
+		rc = lbd_api_wait(r, NULL, ex.state != LBD_EXPORT_PENDING, &ret);
+		if (rc == 0)
+			break;
+		if (rc != 2)
+			return ret;
+	}
 	switch (ex.state) {
 	case LBD_EXPORT_NO_JOB:
 		break;

@@ -457,13 +457,39 @@ enum MHD_Result
 lbd_api_job_get(lbd_request *r)
 {
 	const char *id = job_id(r);
+	enum MHD_Result ret;
+	char applied[32];
+	const char *hdrs[] = { "Preference-Applied", applied, NULL };
 	json_t *doc;
+	int rc;
 
 	if (id == NULL)
 		return no_such_job(r, r->params[0]);
-	doc = lbd_api_job_json(lbd_srv(r)->sched, id);
-	if (doc == NULL)
-		return no_job_doc(r, id);
+	/* Prefer: wait: until the job ends (api_wait.c) */
+	for (;;) {
+		const char *st;
+
+		doc = lbd_api_job_json(lbd_srv(r)->sched, id);
+		if (doc == NULL)
+			return no_job_doc(r, id);
+		st = json_string_value(json_object_get(doc, "status"));
+		rc = lbd_api_wait(r, id, st == NULL ||
+				  strcmp(st, "succeeded") == 0 ||
+				  strcmp(st, "failed") == 0 ||
+				  strcmp(st, "canceled") == 0 ||
+				  strcmp(st, "deleting") == 0, &ret);
+		if (rc != 2)
+			break;
+		json_decref(doc);
+	}
+	if (rc != 0) {
+		json_decref(doc);
+		return ret;
+	}
+	if (lbd_api_waited(r) > 0) {
+		snprintf(applied, sizeof applied, "wait=%d", lbd_api_waited(r));
+		return lbd_reply_json_hdrs(r, MHD_HTTP_OK, doc, hdrs);
+	}
 	return lbd_reply_json(r, MHD_HTTP_OK, doc);
 }
 

@@ -27,7 +27,7 @@ const lbd_route lbd_routes[] = {
 	{ .method = "POST", .pattern = "/api/v1/preview",
 	  .body = LBD_BODY_MULTIPART, .fn = lbd_api_preview_post },
 	{ .method = "GET", .pattern = "/api/v1/jobs/{id}",
-	  .fn = lbd_api_job_get },
+	  .fn = lbd_api_job_get, .query = "wait" },
 	{ .method = "DELETE", .pattern = "/api/v1/jobs/{id}",
 	  .fn = lbd_api_job_delete },
 	{ .method = "POST", .pattern = "/api/v1/jobs/{id}/cancel",
@@ -42,7 +42,7 @@ const lbd_route lbd_routes[] = {
 	  .fn = lbd_api_frames_zip },
 	/* animations, encoded once on the worker pool */
 	{ .method = "GET", .pattern = "/api/v1/jobs/{id}/animation.{format}",
-	  .fn = lbd_api_export_get, .query = "layer,quality,background" },
+	  .fn = lbd_api_export_get, .query = "layer,quality,background,wait" },
 
 	/* operations: probes and the contract are public, metrics and info
 	 * are not */

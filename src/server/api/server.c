@@ -10,7 +10,13 @@
 static int
 events_start(void *cls, lb_error *err)
 {
-	return lbd_api_events_start(cls, err);
+	if (lbd_api_events_start(cls, err) < 0)
+		return -1;
+	if (lbd_api_waits_start(cls, err) < 0) {
+		lbd_api_events_stop(cls);
+		return -1;
+	}
+	return 0;
 }
 
 static void
@@ -19,6 +25,8 @@ events_drain(void *cls)
 	lbd_server *srv = cls;
 
 	lbd_api_events_close_all(cls);
+	/* the waiting requests answer now */
+	lbd_api_waits_close_all(cls);
 	/* the previews in progress end and resume their connections */
 	lbd_previewer_drain(srv->previewer);
 	/* so do the uploads' checks, stopped where they are */
@@ -28,6 +36,7 @@ events_drain(void *cls)
 static void
 events_stop(void *cls)
 {
+	lbd_api_waits_stop(cls);
 	lbd_api_events_stop(cls);
 }
 
