@@ -7,6 +7,13 @@
 #
 # YAML notes: quote what YAML 1.1 would read as something else (status codes,
 # times, "on"/"off"/"yes"/"no"); the build refuses keys that are not strings.
+#
+# Generated types (tests/types): a `$ref` never has siblings. Write one with a
+# description, `required`, `properties` or any other keyword beside it as
+# `allOf: [{$ref: ...}]` plus those keywords: JSON Schema 2020-12 reads both
+# alike, but generators such as openapi-typescript read a `$ref` alone and
+# drop its siblings (and with them `required`). A schema that makes more of
+# another's fields required (JobSpec) says so with allOf too, at each level.
 openapi: 3.1.0
 info:
   title: litblitd
@@ -164,7 +171,8 @@ paths:
           content:
             application/json:
               schema:
-                $ref: '#/components/schemas/Error'
+                allOf:
+                  - $ref: '#/components/schemas/Error'
                 properties:
                   error:
                     properties:
@@ -186,7 +194,8 @@ paths:
           content:
             application/json:
               schema:
-                $ref: '#/components/schemas/Error'
+                allOf:
+                  - $ref: '#/components/schemas/Error'
                 properties:
                   error:
                     properties:
@@ -204,7 +213,8 @@ paths:
           content:
             application/json:
               schema:
-                $ref: '#/components/schemas/Error'
+                allOf:
+                  - $ref: '#/components/schemas/Error'
                 properties:
                   error:
                     properties:
@@ -266,7 +276,8 @@ paths:
           content:
             application/json:
               schema:
-                $ref: '#/components/schemas/Error'
+                allOf:
+                  - $ref: '#/components/schemas/Error'
                 properties:
                   error:
                     properties:
@@ -370,7 +381,8 @@ paths:
           content:
             application/json:
               schema:
-                $ref: '#/components/schemas/Error'
+                allOf:
+                  - $ref: '#/components/schemas/Error'
                 properties:
                   error:
                     properties:
@@ -383,7 +395,8 @@ paths:
           content:
             application/json:
               schema:
-                $ref: '#/components/schemas/Error'
+                allOf:
+                  - $ref: '#/components/schemas/Error'
                 properties:
                   error:
                     properties:
@@ -394,7 +407,8 @@ paths:
           content:
             application/json:
               schema:
-                $ref: '#/components/schemas/Error'
+                allOf:
+                  - $ref: '#/components/schemas/Error'
                 properties:
                   error:
                     properties:
@@ -412,7 +426,8 @@ paths:
           content:
             application/json:
               schema:
-                $ref: '#/components/schemas/Error'
+                allOf:
+                  - $ref: '#/components/schemas/Error'
                 properties:
                   error:
                     properties:
@@ -453,7 +468,8 @@ paths:
         content:
           application/json:
             schema:
-              $ref: '#/components/schemas/JobDocument'
+              allOf:
+                - $ref: '#/components/schemas/JobDocument'
               required: [exemplar, normals]
           multipart/form-data:
             schema:
@@ -516,7 +532,8 @@ paths:
           content:
             application/json:
               schema:
-                $ref: '#/components/schemas/Error'
+                allOf:
+                  - $ref: '#/components/schemas/Error'
                 properties:
                   error:
                     properties:
@@ -536,7 +553,8 @@ paths:
           content:
             application/json:
               schema:
-                $ref: '#/components/schemas/Error'
+                allOf:
+                  - $ref: '#/components/schemas/Error'
                 properties:
                   error:
                     properties:
@@ -572,7 +590,8 @@ paths:
           content:
             application/json:
               schema:
-                $ref: '#/components/schemas/Error'
+                allOf:
+                  - $ref: '#/components/schemas/Error'
                 properties:
                   error:
                     properties:
@@ -594,7 +613,8 @@ paths:
           content:
             application/json:
               schema:
-                $ref: '#/components/schemas/Error'
+                allOf:
+                  - $ref: '#/components/schemas/Error'
                 properties:
                   error:
                     properties:
@@ -637,7 +657,8 @@ paths:
           content:
             application/json:
               schema:
-                $ref: '#/components/schemas/Error'
+                allOf:
+                  - $ref: '#/components/schemas/Error'
                 required: [error]
                 properties:
                   error:
@@ -814,7 +835,8 @@ paths:
           content:
             application/json:
               schema:
-                $ref: '#/components/schemas/Error'
+                allOf:
+                  - $ref: '#/components/schemas/Error'
                 properties:
                   error:
                     properties:
@@ -837,7 +859,8 @@ paths:
           content:
             application/json:
               schema:
-                $ref: '#/components/schemas/Error'
+                allOf:
+                  - $ref: '#/components/schemas/Error'
                 properties:
                   error:
                     properties:
@@ -859,7 +882,8 @@ paths:
           content:
             application/json:
               schema:
-                $ref: '#/components/schemas/Error'
+                allOf:
+                  - $ref: '#/components/schemas/Error'
                 properties:
                   error:
                     properties:
@@ -877,7 +901,8 @@ paths:
           content:
             application/json:
               schema:
-                $ref: '#/components/schemas/Error'
+                allOf:
+                  - $ref: '#/components/schemas/Error'
                 properties:
                   error:
                     properties:
@@ -896,7 +921,8 @@ paths:
           content:
             application/json:
               schema:
-                $ref: '#/components/schemas/Error'
+                allOf:
+                  - $ref: '#/components/schemas/Error'
                 properties:
                   error:
                     properties:
@@ -989,7 +1015,8 @@ paths:
           content:
             application/json:
               schema:
-                $ref: '#/components/schemas/Error'
+                allOf:
+                  - $ref: '#/components/schemas/Error'
                 properties:
                   error:
                     required: [field]
@@ -1015,7 +1042,8 @@ paths:
           content:
             application/json:
               schema:
-                $ref: '#/components/schemas/Error'
+                allOf:
+                  - $ref: '#/components/schemas/Error'
                 properties:
                   error:
                     properties:
@@ -1029,7 +1057,8 @@ paths:
           content:
             application/json:
               schema:
-                $ref: '#/components/schemas/Error'
+                allOf:
+                  - $ref: '#/components/schemas/Error'
                 properties:
                   error:
                     properties:
@@ -1044,8 +1073,8 @@ paths:
         required: true
         description: the frame number, 0-based, decimal, no leading zeros
         schema:
-          type: string
-          pattern: '^(0|[1-9][0-9]*)$'
+          type: integer
+          minimum: 0
     get:
       tags: [frames]
       operationId: getFrame
@@ -1057,7 +1086,8 @@ paths:
           in: query
           description: one of the layers the job renders (its `layers`)
           schema:
-            $ref: '#/components/schemas/LayerName'
+            allOf:
+              - $ref: '#/components/schemas/LayerName'
             default: final
         - $ref: '#/components/parameters/IfNoneMatch'
       responses:
@@ -1087,7 +1117,8 @@ paths:
           content:
             application/json:
               schema:
-                $ref: '#/components/schemas/Error'
+                allOf:
+                  - $ref: '#/components/schemas/Error'
                 properties:
                   error:
                     required: [field]
@@ -1108,7 +1139,8 @@ paths:
           content:
             application/json:
               schema:
-                $ref: '#/components/schemas/Error'
+                allOf:
+                  - $ref: '#/components/schemas/Error'
                 properties:
                   error:
                     properties:
@@ -1162,7 +1194,8 @@ paths:
           content:
             application/json:
               schema:
-                $ref: '#/components/schemas/Error'
+                allOf:
+                  - $ref: '#/components/schemas/Error'
                 properties:
                   error:
                     properties:
@@ -1212,7 +1245,8 @@ paths:
           in: query
           description: one of the layers the job renders (its `layers`)
           schema:
-            $ref: '#/components/schemas/LayerName'
+            allOf:
+              - $ref: '#/components/schemas/LayerName'
             default: final
         - name: quality
           in: query
@@ -1325,7 +1359,8 @@ paths:
           content:
             application/json:
               schema:
-                $ref: '#/components/schemas/Error'
+                allOf:
+                  - $ref: '#/components/schemas/Error'
                 properties:
                   error:
                     properties:
@@ -1340,7 +1375,8 @@ paths:
           content:
             application/json:
               schema:
-                $ref: '#/components/schemas/Error'
+                allOf:
+                  - $ref: '#/components/schemas/Error'
                 properties:
                   error:
                     properties:
@@ -1351,7 +1387,8 @@ paths:
           content:
             application/json:
               schema:
-                $ref: '#/components/schemas/Error'
+                allOf:
+                  - $ref: '#/components/schemas/Error'
                 properties:
                   error:
                     properties:
@@ -1369,7 +1406,8 @@ paths:
           content:
             application/json:
               schema:
-                $ref: '#/components/schemas/Error'
+                allOf:
+                  - $ref: '#/components/schemas/Error'
                 properties:
                   error:
                     properties:
@@ -1385,7 +1423,8 @@ paths:
           content:
             application/json:
               schema:
-                $ref: '#/components/schemas/Error'
+                allOf:
+                  - $ref: '#/components/schemas/Error'
                 properties:
                   error:
                     properties:
@@ -1396,7 +1435,8 @@ paths:
           content:
             application/json:
               schema:
-                $ref: '#/components/schemas/Error'
+                allOf:
+                  - $ref: '#/components/schemas/Error'
                 properties:
                   error:
                     properties:
@@ -1509,7 +1549,8 @@ paths:
           content:
             application/json:
               schema:
-                $ref: '#/components/schemas/Error'
+                allOf:
+                  - $ref: '#/components/schemas/Error'
                 properties:
                   error:
                     properties:
@@ -1555,7 +1596,8 @@ paths:
           content:
             application/json:
               schema:
-                $ref: '#/components/schemas/Error'
+                allOf:
+                  - $ref: '#/components/schemas/Error'
                 properties:
                   error:
                     properties:
@@ -1733,7 +1775,8 @@ components:
       content:
         application/json:
           schema:
-            $ref: '#/components/schemas/Error'
+            allOf:
+              - $ref: '#/components/schemas/Error'
             properties:
               error:
                 properties:
@@ -1750,7 +1793,8 @@ components:
       content:
         application/json:
           schema:
-            $ref: '#/components/schemas/Error'
+            allOf:
+              - $ref: '#/components/schemas/Error'
             properties:
               error:
                 properties:
@@ -1766,7 +1810,8 @@ components:
       content:
         application/json:
           schema:
-            $ref: '#/components/schemas/Error'
+            allOf:
+              - $ref: '#/components/schemas/Error'
             properties:
               error:
                 properties:
@@ -1780,7 +1825,8 @@ components:
       content:
         application/json:
           schema:
-            $ref: '#/components/schemas/Error'
+            allOf:
+              - $ref: '#/components/schemas/Error'
             properties:
               error:
                 properties:
@@ -1793,7 +1839,8 @@ components:
       content:
         application/json:
           schema:
-            $ref: '#/components/schemas/Error'
+            allOf:
+              - $ref: '#/components/schemas/Error'
             properties:
               error:
                 properties:
@@ -1806,7 +1853,8 @@ components:
       content:
         application/json:
           schema:
-            $ref: '#/components/schemas/Error'
+            allOf:
+              - $ref: '#/components/schemas/Error'
             properties:
               error:
                 properties:
@@ -1817,7 +1865,8 @@ components:
       content:
         application/json:
           schema:
-            $ref: '#/components/schemas/Error'
+            allOf:
+              - $ref: '#/components/schemas/Error'
             properties:
               error:
                 properties:
@@ -1828,7 +1877,8 @@ components:
       content:
         application/json:
           schema:
-            $ref: '#/components/schemas/Error'
+            allOf:
+              - $ref: '#/components/schemas/Error'
             properties:
               error:
                 properties:
@@ -1848,7 +1898,8 @@ components:
       content:
         application/json:
           schema:
-            $ref: '#/components/schemas/Error'
+            allOf:
+              - $ref: '#/components/schemas/Error'
             properties:
               error:
                 properties:
@@ -1859,7 +1910,8 @@ components:
       content:
         application/json:
           schema:
-            $ref: '#/components/schemas/Error'
+            allOf:
+              - $ref: '#/components/schemas/Error'
             properties:
               error:
                 properties:
@@ -1870,7 +1922,8 @@ components:
       content:
         application/json:
           schema:
-            $ref: '#/components/schemas/Error'
+            allOf:
+              - $ref: '#/components/schemas/Error'
             properties:
               error:
                 properties:
@@ -1884,7 +1937,8 @@ components:
       content:
         application/json:
           schema:
-            $ref: '#/components/schemas/Error'
+            allOf:
+              - $ref: '#/components/schemas/Error'
             properties:
               error:
                 properties:
@@ -1901,7 +1955,8 @@ components:
       content:
         application/json:
           schema:
-            $ref: '#/components/schemas/Error'
+            allOf:
+              - $ref: '#/components/schemas/Error'
             properties:
               error:
                 properties:
@@ -2122,14 +2177,20 @@ components:
           $ref: '#/components/schemas/JobSpec'
     Job:
       description: a job's status document
-      $ref: '#/components/schemas/JobFields'
+      allOf:
+        - $ref: '#/components/schemas/JobFields'
       required: [spec]
       unevaluatedProperties: false
     JobSummary:
       description: a job in the list (the status document without `spec`)
-      $ref: '#/components/schemas/JobFields'
+      allOf:
+        - $ref: '#/components/schemas/JobFields'
+      # the same twice: `not` for validators, `spec: false` for generated
+      # types (openapi-typescript makes it `spec?: never`)
       not:
         required: [spec]
+      properties:
+        spec: false
       unevaluatedProperties: false
     JobList:
       type: object
@@ -2160,18 +2221,21 @@ components:
           pattern: '^[^\u0000-\u001f\u007f]*$'
         exemplar:
           description: asset id of the painted lit sphere (multipart also an uploaded part's file name)
-          $ref: '#/components/schemas/AssetRef'
+          allOf:
+            - $ref: '#/components/schemas/AssetRef'
         exemplar_normals:
           description: |
             asset id of the exemplar's own normal map (a paint-over of a
             character, a matcap of another shape), PNG or OpenEXR, of the
             exemplar's size; absent: the exemplar is a lit sphere
-          $ref: '#/components/schemas/AssetRef'
+          allOf:
+            - $ref: '#/components/schemas/AssetRef'
         exemplar_guide:
           $ref: '#/components/schemas/ExemplarGuide'
         normals:
           description: one normal map (a rotation job) or one per frame (a sequence)
-          $ref: '#/components/schemas/AssetRefs'
+          allOf:
+            - $ref: '#/components/schemas/AssetRefs'
         flip_y:
           description: true for DirectX-style maps (the same as guide.y down)
           type: boolean
@@ -2225,12 +2289,15 @@ components:
       description: '[start, end] in degrees, or one number for a constant angle'
       oneOf:
         - $ref: '#/components/schemas/Angle'
-        - type: array
-          prefixItems:
-            - $ref: '#/components/schemas/Angle'
-            - $ref: '#/components/schemas/Angle'
-          minItems: 2
-          maxItems: 2
+        - $ref: '#/components/schemas/AnglePair'
+    AnglePair:
+      description: '[start, end] in degrees'
+      type: array
+      prefixItems:
+        - $ref: '#/components/schemas/Angle'
+        - $ref: '#/components/schemas/Angle'
+      minItems: 2
+      maxItems: 2
     Matrix4:
       description: a 4×4 camera-to-world matrix as 4 rows of 4 numbers
       type: array
@@ -2298,7 +2365,8 @@ components:
           maximum: 179
         position:
           description: position passes, one per map
-          $ref: '#/components/schemas/AssetRefs'
+          allOf:
+            - $ref: '#/components/schemas/AssetRefs'
         position_space:
           description: |
             what the position passes hold: world (world-space positions,
@@ -2363,10 +2431,12 @@ components:
       properties:
         theta:
           description: rotation about x (tilts the light up and down)
-          $ref: '#/components/schemas/AngleRange'
+          allOf:
+            - $ref: '#/components/schemas/AngleRange'
         phi:
           description: rotation about y (swings the light sideways)
-          $ref: '#/components/schemas/AngleRange'
+          allOf:
+            - $ref: '#/components/schemas/AngleRange'
         keyframes:
           type: array
           minItems: 1
@@ -2493,38 +2563,61 @@ components:
       description: |
         The job as the daemon renders it, every default filled in (the
         document `litblit render --dump-job` prints).
-      $ref: '#/components/schemas/JobDocument'
+      allOf:
+        - $ref: '#/components/schemas/JobDocument'
       required: [name, exemplar, normals, guide, mode, frames, fps, shot, lighting, params, edits, layers, output]
       properties:
         flip_y: false
         shot:
+          allOf:
+            - $ref: '#/components/schemas/Shot'
           required: [first, frames]
         guide:
+          allOf:
+            - $ref: '#/components/schemas/Guide'
           required: [space, y, z, encoding, alpha, projection, fov, layer]
         exemplar_guide:
           description: present exactly when exemplar_normals is
+          allOf:
+            - $ref: '#/components/schemas/ExemplarGuide'
           required: [space, y, z, encoding, alpha, layer]
         lighting:
+          allOf:
+            - $ref: '#/components/schemas/Lighting'
           required: [interpolation]
           oneOf:
             - required: [theta, phi]
               properties:
                 theta:
-                  type: array
+                  $ref: '#/components/schemas/AnglePair'
                 phi:
-                  type: array
+                  $ref: '#/components/schemas/AnglePair'
+                keyframes: false
             - required: [keyframes]
+              properties:
+                keyframes:
+                  type: array
+                theta: false
+                phi: false
         params:
+          allOf:
+            - $ref: '#/components/schemas/Params'
           required: [sigma, k, wp, alpha, anchor_grid, seed, threshold, blend_radius, sampling]
         edits:
+          allOf:
+            - $ref: '#/components/schemas/Edits'
           required: [local, posterize, smooth]
           properties:
             local:
+              type: array
               items:
+                allOf:
+                  - $ref: '#/components/schemas/LocalEdit'
                 required: [dir]
         output:
+          allOf:
+            - $ref: '#/components/schemas/Output'
           required: [bit_depth, compression]
-
     # ---- events (GET /api/v1/jobs/{id}/events, x-events) ----
     ProgressEvent:
       type: object
@@ -2677,10 +2770,12 @@ components:
             y:
               $ref: '#/components/schemas/LocalDef'
             radius:
-              $ref: '#/components/schemas/LocalDef'
+              allOf:
+                - $ref: '#/components/schemas/LocalDef'
               required: [default]
             strength:
-              $ref: '#/components/schemas/LocalDef'
+              allOf:
+                - $ref: '#/components/schemas/LocalDef'
               required: [default]
         mode_layers:
           description: the layers each mode can render

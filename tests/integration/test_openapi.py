@@ -315,6 +315,15 @@ def check_document(C):
                 dangling.append("%s: %s (%s)" % (ptr, node["$ref"], e))
     R.check(not dangling, "every $ref resolves", "; ".join(dangling[:5]))
 
+    # a $ref beside other keywords is allOf: [{$ref}] (generated types keep
+    # them: openapi-typescript reads a $ref alone and drops its siblings)
+    siblings = ["%s: %s" % (ptr, ", ".join(sorted(set(node) - {"$ref"})))
+                for ptr, node in walk(doc)
+                if isinstance(node, dict) and isinstance(node.get("$ref"), str)
+                and len(node) > 1]
+    R.check(not siblings, "no $ref has siblings (they are allOf: [{$ref}])",
+            "; ".join(siblings[:5]))
+
     ids, unparam = [], []
     for key, item in doc["paths"].items():
         names = set(re.findall(r"\{([^}]+)\}", key))
@@ -385,16 +394,33 @@ def check_document(C):
             % (sorted(codes - enum), sorted(enum - codes)))
 
 
+ANNOTATIONS = {"description", "default", "title", "examples"}
+
+
+def schema_deref(C, node):
+    """A Schema Object behind any chain of $ref and of allOf: [{$ref}]
+    beside nothing but annotations (how the document writes a reference
+    with a description, so that generated types keep it)."""
+    for _ in range(32):
+        node = C.deref(node)
+        one = node.get("allOf") if isinstance(node, dict) else None
+        if not (isinstance(one, list) and len(one) == 1
+                and set(node) - ANNOTATIONS == {"allOf"}):
+            return node
+        node = one[0]
+    raise KeyError("an allOf loop")
+
+
 def job_leaf(C, path):
     """The Schema Object of a job document number ("params.k",
     "lighting.theta[0]") in JobDocument: its properties followed through
-    $ref, a oneOf taken by its number branch."""
+    $ref (and allOf of one $ref), a oneOf taken by its number branch."""
     node = C.components["schemas"]["JobDocument"]
     for part in re.sub(r"\[\d+\]$", "", path).split("."):
-        node = C.deref(node)["properties"][part]
-    node = C.deref(node)
+        node = schema_deref(C, node)["properties"][part]
+    node = schema_deref(C, node)
     for alt in node.get("oneOf", []):
-        alt = C.deref(alt)
+        alt = schema_deref(C, alt)
         if alt.get("type") in ("number", "integer"):
             return alt
     return node
@@ -444,7 +470,7 @@ def check_info_tables(C, info):
             if s.get("type") != "array" or not s.get("uniqueItems"):
                 bad.append("%s: not an array of unique values in the document"
                            % key)
-            s = C.deref(s.get("items", {}))
+            s = schema_deref(C, s.get("items", {}))
             if ch["default"] != ch["values"][:1]:
                 bad.append("%s: default %s, not its first value alone"
                            % (key, ch["default"]))
@@ -539,6 +565,50 @@ def operations(C, d):
     return info
 
 
+def required_of(C, node):
+    """The keys a Schema Object requires, through $ref and allOf."""
+    node = C.deref(node)
+    req = set(node.get("required", []))
+    for sub in node.get("allOf", []):
+        req |= required_of(C, sub)
+    return req
+
+
+# What a job's status document holds only sometimes (the rest is always
+# there, so required: generated types make optional what is not):
+# exemplar_normals and exemplar_guide for a job with an exemplar normal map,
+# the guide's camera and position passes when given, position_space when not
+# world, the light's theta and phi or its keyframes (JobSpec's oneOf)
+SOMETIMES = {"spec": {"exemplar_normals", "exemplar_guide"},
+             "spec.guide": {"camera", "position", "position_space"},
+             "spec.exemplar_guide": {"camera"},
+             "spec.lighting": {"theta", "phi", "keyframes"}}
+
+
+def always_required(C, what, job):
+    """Every key of a status document the daemon sends (but those of
+    SOMETIMES) is required by Job, JobSpec and its sections, so that the
+    types generated from the document have it as sent."""
+    sch = C.components["schemas"]
+    spec = sch["JobSpec"]
+    parts = [("", job, sch["Job"]), ("spec", job.get("spec"), spec)]
+    for sec, s in C.deref(spec).get("properties", {}).items():
+        if isinstance(s, dict):
+            parts.append(("spec." + sec, (job.get("spec") or {}).get(sec), s))
+            items = s.get("properties", {}).get("local", {}).get("items")
+            for i, e in enumerate(((job.get("spec") or {}).get(sec) or {})
+                                  .get("local", []) if items else []):
+                parts.append(("spec.%s.local[%d]" % (sec, i), e, items))
+    loose = []
+    for where, value, schema in parts:
+        if not isinstance(value, dict):
+            continue
+        extra = set(value) - required_of(C, schema) - SOMETIMES.get(where, set())
+        loose += ["%s.%s" % (where, k) if where else k for k in sorted(extra)]
+    R.check(not loose, "%s: every field the daemon sent is required (or one "
+            "it sends only sometimes)" % what, ", ".join(loose))
+
+
 def assets_and_jobs(C, d, ex, nm, big):
     r, a = call(C, d, "an upload", "POST", "/api/v1/assets", (201,), body=ex,
                 headers={"Content-Type": "image/png"})
@@ -567,6 +637,7 @@ def assets_and_jobs(C, d, ex, nm, big):
            "layers": ["final", "clusters"]}
     r, doc = call(C, d, "a JSON job", "POST", "/api/v1/jobs", (202,), body=job)
     jid = doc["id"]
+    always_required(C, "a JSON job", doc)
     ctype, body = lt.multipart([
         ("job", None, "application/json", b'{"frames": 2, "layers": ["final"]}'),
         ("exemplar", "ex.png", "image/png", ex),
@@ -619,7 +690,23 @@ def assets_and_jobs(C, d, ex, nm, big):
 
     d.wait_job(jid, timeout=120)
     d.wait_job(mid, timeout=120)
-    call(C, d, "a finished job", "GET", "/api/v1/jobs/" + jid, (200,))
+    _, fin = call(C, d, "a finished job", "GET", "/api/v1/jobs/" + jid, (200,))
+    if fin:
+        always_required(C, "a finished job", fin)
+    # the other shapes of a spec: keyframes, a light spot, a sequence
+    _, kdoc = call(C, d, "a job with keyframes and a light spot", "POST",
+                   "/api/v1/jobs", (202,),
+                   body=dict(job, normals=[nm_id, nm_id], layers=["final"],
+                             lighting={"keyframes": [
+                                 {"frame": 0, "theta": 0, "phi": -10},
+                                 {"frame": 1, "theta": 5, "phi": 10}]},
+                             edits={"local": [{"x": 0.5, "y": 0.5,
+                                               "radius": 0.3,
+                                               "strength": 1}]}))
+    if kdoc:
+        always_required(C, "a job with keyframes and a light spot", kdoc)
+        call(C, d, "a job with keyframes, cancelled", "POST",
+             "/api/v1/jobs/%s/cancel" % kdoc["id"], (200,))
     events(C, d, "a job's events", "/api/v1/jobs/%s/events" % jid)
     events(C, d, "a job's events after 1", "/api/v1/jobs/%s/events?last_event_id=1" % jid)
     call(C, d, "events, a bad Last-Event-ID", "GET",
