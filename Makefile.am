@@ -433,6 +433,10 @@ integration_tests = tests/integration/test_api.py tests/integration/test_securit
 alone_tests = tests/integration/test_valgrind.sh
 # the browser form end to end: chromium + playwright-core (tests/browser)
 browser_tests = tests/browser/run.sh
+# TypeScript types generated from the served contract with openapi-typescript
+# and a strict client type-checked with tsc (tests/types; skipped without
+# node or its node_modules, which scripts/run check installs)
+types_tests = tests/types/run.sh
 # a single-node Slurm cluster on loopback (slurm-wlm and munge: skipped
 # without them; scripts/run check installs them)
 slurm_tests = tests/farm/test_slurm.sh
@@ -458,7 +462,7 @@ farm_tests = tests/farm/test_templates.sh
 # the Debian packages built, linted, installed, run and purged: only with
 # LB_INSTALL_PACKAGES=1 (scripts/run check), else skipped
 deb_tests = tests/debian/test_packages.sh
-full_tests = $(layer_tests) $(lib_tests) $(cli_tests) $(integration_tests) $(browser_tests) $(slurm_tests) \
+full_tests = $(layer_tests) $(lib_tests) $(cli_tests) $(integration_tests) $(browser_tests) $(types_tests) $(slurm_tests) \
 	$(farm_tests) $(blender_tests) $(deb_tests)
 # the benchmarks' flicker tool (tests/bench/flicker.py) on generated
 # sequences whose answer is known
@@ -511,6 +515,8 @@ EXTRA_DIST += tests/bench/test_flicker.py tests/bench/flicker.py
 EXTRA_DIST += scripts/openapi2c.py
 EXTRA_DIST += $(browser_tests) tests/browser/form.test.mjs \
 	tests/browser/package.json tests/browser/package-lock.json
+EXTRA_DIST += $(types_tests) tests/types/client.ts \
+	tests/types/package.json tests/types/package-lock.json
 # what the README and the docs name: the one entry point, the API's
 # reference, the figures; and the benchmarks' scripts
 EXTRA_DIST += scripts/run
