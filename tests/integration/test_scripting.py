@@ -17,12 +17,19 @@ daemon:
   requests with one key make one job, the others answered 409
   idempotency_key_in_use or with that job; a multipart submission too;
   keys survive a restart (same answer after it); a malformed key is 400.
+- Waiting. GET /api/v1/jobs/{id} with Prefer: wait=N answers when the
+  job ends (Preference-Applied: wait=N), or after N s with the job as it
+  is then; ?wait=N alike; a malformed wait is 400. Eight waiting requests
+  at once leave the daemon's two HTTP threads free (/healthz answers at
+  once). GET .../animation.gif?wait=30 answers 200 with the GIF itself,
+  not the 202 a plain GET gives while it is made.
 """
 
 import json
 import os
 import sys
 import threading
+import time
 
 sys.dont_write_bytecode = True
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
@@ -216,6 +223,84 @@ def restart(d, ex, nm, first):
             "the keys are in the state dir (idempotency.log)", log)
 
 
+def brief(r):
+    """A status document's status and progress, or the body's start."""
+    doc = r.try_json()
+    if isinstance(doc, dict) and "status" in doc:
+        return (doc.get("status"), doc.get("progress"))
+    return r.body[:200]
+
+
+def waiting(d, ex, nm, big):
+    SLOW = lt.SLOW
+    # a job long enough to be waited for, on the daemon's one worker
+    long_doc = dict(job_doc(ex, big, "long", frames=2000), params={"k": 64})
+    jid = d.submit(long_doc)
+    t0 = time.monotonic()
+    r = d.request("GET", "/api/v1/jobs/" + jid, headers={"Prefer": "wait=1"})
+    dt = time.monotonic() - t0
+    R.check(r.status == 200 and r.json()["status"] in ("queued", "running")
+            and 0.9 <= dt < 5 * SLOW and
+            r.header("Preference-Applied") == "wait=1",
+            "Prefer: wait=1 on a job that runs on: its status after about "
+            "1 s (%.2f s)" % dt, (r.status, brief(r), dt))
+    # eight waits at once hold no HTTP thread
+    got = []
+
+    def hold():
+        got.append(d.request("GET", "/api/v1/jobs/%s?wait=3" % jid,
+                             timeout=20))
+    ts = [threading.Thread(target=hold) for _ in range(8)]
+    for t in ts:
+        t.start()
+    time.sleep(0.5)
+    t0 = time.monotonic()
+    h = d.request("GET", "/healthz", token="")
+    dt = time.monotonic() - t0
+    for t in ts:
+        t.join()
+    R.check(h.status == 200 and dt < 1.0 * SLOW,
+            "with 8 requests waiting, /healthz answers at once (%.3f s)" % dt,
+            (h.status, dt))
+    R.check(len(got) == 8 and all(g.status == 200 for g in got),
+            "and each of the 8 waits is answered 200",
+            [g.status for g in got])
+    d.request("POST", "/api/v1/jobs/%s/cancel" % jid)
+    # a job that ends while it is waited for
+    jid = d.submit(job_doc(ex, big, "short", frames=300))
+    t0 = time.monotonic()
+    r = d.request("GET", "/api/v1/jobs/" + jid,
+                  headers={"Prefer": "respond-async, wait=30"}, timeout=40)
+    dt = time.monotonic() - t0
+    R.check(r.status == 200 and r.json()["status"] == "succeeded" and
+            r.json()["progress"]["done"] == 300 and 0.2 < dt < 20 * SLOW and
+            r.header("Preference-Applied") == "wait=30",
+            "Prefer: respond-async, wait=30: answered when the job "
+            "succeeded (%.2f s)" % dt, (r.status, brief(r), dt))
+    for hdrs, path, what in (({"Prefer": "wait=soon"}, "", "Prefer"),
+                             ({}, "?wait=-1", "wait")):
+        r = d.request("GET", "/api/v1/jobs/" + jid + path, headers=hdrs)
+        err = (r.try_json() or {}).get("error", {})
+        R.check(r.status == 400 and err.get("field") == what,
+                "a malformed wait (%s) is 400 naming %s" % (hdrs or path, what),
+                (r.status, err))
+    r = d.request("GET", "/api/v1/jobs/%s/animation.gif" % jid)
+    R.check(r.status == 202, "a plain GET of the animation: 202 while it "
+            "is made", r.status)
+    r = d.request("GET", "/api/v1/jobs/%s/animation.gif?wait=30" % jid,
+                  timeout=40)
+    R.check(r.status == 200 and r.body[:6] == b"GIF89a",
+            "GET animation.gif?wait=30: 200 and the GIF itself",
+            (r.status, r.body[:40]))
+    jid = d.submit(job_doc(ex, nm, "webm", frames=4))
+    d.wait_job(jid)
+    r = d.request("GET", "/api/v1/jobs/%s/animation.webm" % jid,
+                  headers={"Prefer": "wait=30"}, timeout=40)
+    R.check(r.status == 200 and r.body[:4] == b"\x1a\x45\xdf\xa3",
+            "GET animation.webm with Prefer: wait=30 (the first request): "
+            "200 and the WebM", (r.status, r.body[:40]))
+
+
 def body(exe, cli, tmp):
     d = start(exe, tmp)
     ex_png, nm_png = lt.sample_pngs(cli, os.path.join(tmp, "in"), 48)
@@ -223,6 +308,8 @@ def body(exe, cli, tmp):
     nm = d.upload_id(nm_png)
     lt.section(R, "pages", pages, d, ex, nm)
     lt.section(R, "query parameters", query_params, d, ex)
+    _, big_png = lt.sample_pngs(cli, os.path.join(tmp, "big"), 256)
+    lt.section(R, "waiting", waiting, d, ex, nm, d.upload_id(big_png))
     first = lt.section(R, "idempotency", idempotency, d, ex, nm, ex_png, nm_png)
     if first:
         lt.section(R, "restart", restart, d, ex, nm, first)

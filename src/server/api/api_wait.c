@@ -107,9 +107,9 @@ timer_main(void *arg)
 			t.tv_sec += (time_t)wait + ns / 1000000000L;
 			t.tv_nsec = ns % 1000000000L;
 		}
-		while (!ws->quit &&
-		       pthread_cond_timedwait(&ws->cond, &ws->lock, &t) == 0)
-			;
+		/* one sleep, then look again: a signal is a new waiter */
+		if (!ws->quit)
+			(void)pthread_cond_timedwait(&ws->cond, &ws->lock, &t);
 	}
 	pthread_mutex_unlock(&ws->lock);
 	return NULL;
@@ -250,8 +250,6 @@ lbd_api_wait(lbd_request *r, const char *job_id, int done,
 	const char *what;
 	int n;
 
-	if (done)
-		return 0;
 	if (w == NULL) {
 		if (r->priv != NULL || srv->waits == NULL)
 			return 0;	/* the handler's own state, or no timer */
@@ -263,7 +261,7 @@ lbd_api_wait(lbd_request *r, const char *job_id, int done,
 					       what, LBD_WAIT_MAX_S);
 			return -1;
 		}
-		if (n <= 0)
+		if (n <= 0 || done)
 			return 0;
 		if ((w = calloc(1, sizeof *w)) == NULL ||
 		    pthread_mutex_init(&w->lock, NULL) != 0) {
@@ -297,7 +295,7 @@ lbd_api_wait(lbd_request *r, const char *job_id, int done,
 			return 0;	/* the job went meanwhile */
 		return 2;	/* look again: an event may have come first */
 	}
-	if (w->closing || lb_clock_mono() >= w->deadline)
+	if (done || w->closing || lb_clock_mono() >= w->deadline)
 		return 0;
 	pthread_mutex_lock(&w->lock);
 	if (w->pending) {
