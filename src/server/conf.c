@@ -170,6 +170,47 @@ partition_ok(const char *v)
 	return 1;
 }
 
+/* public_url: http:// or https://, a host (no user info), an optional
+ * port and path, no query, fragment or trailing slash. */
+static int
+url_ok(const char *v)
+{
+	const char *h = strncmp(v, "https://", 8) == 0 ? v + 8 :
+			strncmp(v, "http://", 7) == 0 ? v + 7 : NULL;
+	size_t n = strlen(v);
+
+	if (h == NULL || *h == '\0' || *h == '/' || v[n - 1] == '/')
+		return 0;
+	for (const char *p = h; *p != '\0'; p++)
+		if ((unsigned char)*p <= 0x20 || *p == 0x7f || *p == '@' ||
+		    *p == '?' || *p == '#' || *p == '\\' || *p == '"')
+			return 0;
+	return 1;
+}
+
+/* webhook_secret: "whsec_" and base64 of 24..64 bytes. */
+static int
+secret_ok(const char *v)
+{
+	size_t n;
+
+	if (strncmp(v, "whsec_", 6) != 0)
+		return 0;
+	v += 6;
+	n = strlen(v);
+	if (n < 32 || n > 88 || n % 4 != 0)
+		return 0;
+	for (size_t i = 0; i < n; i++) {
+		char c = v[i];
+
+		if (!((c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') ||
+		      (c >= '0' && c <= '9') || c == '+' || c == '/' ||
+		      (c == '=' && i >= n - 2)))
+			return 0;
+	}
+	return 1;
+}
+
 /* The keys: how each is parsed, where it goes, its range, the job
  * parameter it limits and its default. One row a key: lbd_config_defaults
  * parses the defaults as the file's lines are, etc/litblitd.conf lists
@@ -180,6 +221,8 @@ typedef enum key_kind {
 	K_PATH,		/* a string of at most `cap` - 1 bytes, not empty */
 	K_PATH_OPT,	/* the same, may be empty */
 	K_LIST,		/* names separated by spaces or commas, may be empty */
+	K_URL,		/* http(s)://host[:port][/path], no trailing /; may be empty */
+	K_SECRET,	/* whsec_ + base64 of 24..64 bytes; may be empty */
 	K_INT,		/* an int in lo..hi */
 	K_SIZE,		/* a size_t in lo..hi, with K/M/G/T suffixes */
 	K_U64,		/* a uint64_t in lo..hi, with suffixes */
@@ -276,6 +319,12 @@ static const struct key {
 	  "", NULL },
 	{ "server_tokens", K_BOOL, F(server_tokens), 0, 0, NULL,
 	  "on", NULL },
+	{ "public_url", K_URL, F(public_url), 0, 0, NULL,
+	  "", NULL },
+	{ "webhook_hosts", K_LIST, F(webhook_hosts), 0, 0, NULL,
+	  "", NULL },
+	{ "webhook_secret", K_SECRET, F(webhook_secret), 0, 0, NULL,
+	  "", NULL },
 	{ "backend", K_BACKEND, F(backend), 0, 0, NULL,
 	  "local", NULL },
 	{ "slurm_partition", K_PARTITION, F(slurm_partition), 0, 0, NULL,
@@ -451,6 +500,28 @@ lbd_config_set_as(lbd_config *c, const char *key, const char *shown,
 				return lb_error_set(err, LB_EINVAL, key,
 						    "%s: a control character in the list",
 						    shown);
+		if (strlen(v) >= k->cap)
+			return lb_error_set(err, LB_EINVAL, key,
+					    "%s: longer than %zu bytes", shown,
+					    k->cap - 1);
+		memcpy(at, v, strlen(v) + 1);
+		return 0;
+	case K_URL:
+		if (*v != '\0' && !url_ok(v))
+			return lb_error_set(err, LB_EINVAL, key,
+					    "%s: '%.80s' is not http://HOST[:PORT][/PATH] or https://... without a trailing / (the URL clients reach this daemon at)",
+					    shown, v);
+		if (strlen(v) >= k->cap)
+			return lb_error_set(err, LB_EINVAL, key,
+					    "%s: longer than %zu bytes", shown,
+					    k->cap - 1);
+		memcpy(at, v, strlen(v) + 1);
+		return 0;
+	case K_SECRET:
+		if (*v != '\0' && !secret_ok(v))
+			return lb_error_set(err, LB_EINVAL, key,
+					    "%s: must be whsec_ and the base64 of 24 to 64 random bytes (e.g. whsec_$(head -c 32 /dev/urandom | base64))",
+					    shown);
 		if (strlen(v) >= k->cap)
 			return lb_error_set(err, LB_EINVAL, key,
 					    "%s: longer than %zu bytes", shown,

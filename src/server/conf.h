@@ -69,6 +69,15 @@ typedef struct lbd_config {
 	char allowed_hosts[1024];	/* "" */
 	char cors_origins[1024];	/* "" */
 	int server_tokens;		/* 1: "Server: litblitd/VERSION", 0: no version */
+	/* the URL clients reach the daemon at ("https://host[:port][/path]",
+	 * no trailing slash): the status documents' URLs are absolute; ""
+	 * = they are paths */
+	char public_url[512];
+	/* webhooks: the hosts a job's "webhook" may name (names or
+	 * addresses, spaces or commas; "" = webhooks refused) and the
+	 * signing secret ("whsec_" + base64, Standard Webhooks) */
+	char webhook_hosts[1024];
+	char webhook_secret[256];
 	lbd_backend backend;		/* where frames render: "local", "slurm" */
 	/* backend = slurm: the partition ("" = Slurm's default), frames per
 	 * array task, the Slurm commands and the litblit CLI the nodes run

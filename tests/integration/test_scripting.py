@@ -44,9 +44,10 @@ def job_doc(ex, nm, name, frames=1):
             "params": {"k": 4}}
 
 
-def start(exe, tmp, name="d", tokens=True):
+def start(exe, tmp, name="d", tokens=True, extra=""):
     conf = os.path.join(tmp, name + ".conf")
     with open(conf, "w") as f:
+        f.write(extra)
         if tokens:
             tf = os.path.join(tmp, name + ".tokens")
             with open(tf, "w") as t:
@@ -301,6 +302,57 @@ def waiting(d, ex, nm, big):
             "200 and the WebM", (r.status, r.body[:40]))
 
 
+def outputs(d, ex, nm, exe, tmp):
+    doc = dict(job_doc(ex, nm, "outputs", frames=3), layers=["final", "base"])
+    jid = d.submit(doc)
+    st = d.get_json("/api/v1/jobs/%s?wait=30" % jid)
+    out = st.get("outputs", {})
+    base = "/api/v1/jobs/" + jid
+    R.check(out.get("layers") == {
+        "final": {"url": base + "/frames/{n}.png", "frames_done": 3},
+        "base": {"url": base + "/frames/{n}.png?layer=base",
+                 "frames_done": 3}},
+        "outputs.layers: each layer's URL template and frames done",
+        out.get("layers"))
+    R.check(out.get("zip") == base + "/frames.zip", "outputs.zip", out.get("zip"))
+    anims = {a["format"]: a for a in out.get("animations", [])}
+    R.check(sorted(anims) == ["gif", "mp4", "webm", "webp"] and
+            all(not a["made"] and a["url"] == base + "/animation." + f
+                for f, a in anims.items()),
+            "outputs.animations: the four formats, none made yet", anims)
+    for f in ("final", "base"):
+        url = out["layers"][f]["url"].replace("{n}", "2")
+        r = d.request("GET", url)
+        R.check(r.status == 200 and r.body[:8] == b"\x89PNG\r\n\x1a\n",
+                "the %s template with n = 2 is a PNG" % f, r.status)
+    r = d.request("GET", base + "/animation.gif?wait=30", timeout=40)
+    anims = {a["format"]: a["made"] for a in
+             d.get_json(base)["outputs"]["animations"]}
+    R.check(r.status == 200 and anims == {"gif": True, "mp4": False,
+                                          "webm": False, "webp": False},
+            "once the GIF is made, it says made", anims)
+    # public_url: absolute URLs
+    p = start(exe, tmp, "pub", tokens=False,
+              extra="public_url = https://litblit.example.org/render\n")
+    pex = p.upload_id(open(os.path.join(tmp, "in", "exemplar.png"), "rb").read())
+    pnm = p.upload_id(open(os.path.join(tmp, "in", "normals.png"), "rb").read())
+    pid = p.submit(job_doc(pex, pnm, "pub", frames=2))
+    p.submit(job_doc(pex, pnm, "pub2", frames=1))
+    st = p.get_json("/api/v1/jobs/%s?wait=30" % pid)
+    pre = "https://litblit.example.org/render/api/v1/jobs/" + pid
+    R.check(st["frames"][0]["url"] == pre + "/frames/0.png" and
+            st["outputs"]["zip"] == pre + "/frames.zip" and
+            st["outputs"]["layers"]["final"]["url"] == pre + "/frames/{n}.png"
+            and st["outputs"]["animations"][0]["url"].startswith(pre),
+            "public_url: the frames' and outputs' URLs are absolute",
+            (st["frames"][:1], st["outputs"]))
+    lst = p.get_json("/api/v1/jobs?limit=1")
+    R.check(lst.get("next", "").startswith(
+        "https://litblit.example.org/render/api/v1/jobs?limit=1&cursor="),
+        "public_url: so is the next page's", lst.get("next"))
+    p.stop()
+
+
 def body(exe, cli, tmp):
     d = start(exe, tmp)
     ex_png, nm_png = lt.sample_pngs(cli, os.path.join(tmp, "in"), 48)
@@ -308,6 +360,7 @@ def body(exe, cli, tmp):
     nm = d.upload_id(nm_png)
     lt.section(R, "pages", pages, d, ex, nm)
     lt.section(R, "query parameters", query_params, d, ex)
+    lt.section(R, "outputs", outputs, d, ex, nm, exe, tmp)
     _, big_png = lt.sample_pngs(cli, os.path.join(tmp, "big"), 256)
     lt.section(R, "waiting", waiting, d, ex, nm, d.upload_id(big_png))
     first = lt.section(R, "idempotency", idempotency, d, ex, nm, ex_png, nm_png)

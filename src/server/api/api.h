@@ -141,6 +141,12 @@ json_t *lbd_api_job_doc(const lbd_job_view *v);
  * job (or out of memory). */
 json_t *lbd_api_job_json(lbd_sched *s, const char *id);
 
+/* api_docs.c: the status document as GET /api/v1/jobs/{id} answers it:
+ * lbd_api_job_json's with "outputs" (every layer's frame URL template and
+ * frames done, the zip, the animations and whether each is made), every
+ * URL absolute when public_url is set. NULL as lbd_api_job_json. */
+json_t *lbd_api_job_status(lbd_server *srv, const char *id);
+
 /* api_wait.c: Prefer: wait=N (or ?wait=N) on a job's status and an
  * animation. start/close_all/stop: the waits' timer, with the HTTP layer's
  * start, drain and stop. lbd_api_wait, in a handler that has looked

@@ -103,6 +103,115 @@ lbd_api_job_json(lbd_sched *s, const char *id)
 	return doc;
 }
 
+/* url (a path) with the server's public_url before it, as a string. */
+static json_t *
+public(const lbd_server *srv, const char *url)
+{
+	char buf[1024];
+
+	if (srv->cfg.public_url[0] == '\0')
+		return json_string(url);
+	snprintf(buf, sizeof buf, "%s%s", srv->cfg.public_url, url);
+	return json_string(buf);
+}
+
+/* The job's outputs (doc/api.md, "The status document"): per layer the
+ * frame URL template and the frames done, the zip, and the animations
+ * with whether each is made (for the final layer at the defaults: ?layer=
+ * and the rest make others). */
+static json_t *
+outputs(lbd_server *srv, const char *id, json_t *doc)
+{
+	static const lb_anim_format formats[] = {
+		LB_ANIM_WEBP, LB_ANIM_MP4, LB_ANIM_WEBM, LB_ANIM_GIF
+	};
+	json_t *out = json_object(), *layers = json_object(), *anims = json_array();
+	json_t *spec_layers = json_object_get(json_object_get(doc, "spec"), "layers");
+	json_int_t done = json_integer_value(json_object_get(
+		json_object_get(doc, "progress"), "done"));
+	int ended = strcmp(json_string_value(json_object_get(doc, "status")) ?
+			   json_string_value(json_object_get(doc, "status")) : "",
+			   "succeeded") == 0;
+	char url[256];
+	size_t i;
+	json_t *l;
+	int bad = out == NULL || layers == NULL || anims == NULL;
+
+	json_array_foreach(spec_layers, i, l) {
+		const char *name = json_string_value(l);
+
+		if (name == NULL || bad)
+			continue;
+		snprintf(url, sizeof url, "/api/v1/jobs/%s/frames/{n}.png%s%s", id,
+			 strcmp(name, "final") == 0 ? "" : "?layer=",
+			 strcmp(name, "final") == 0 ? "" : name);
+		bad |= json_object_set_new(layers, name,
+			json_pack("{s:o,s:I}", "url", public(srv, url),
+				  "frames_done", done));
+	}
+	for (i = 0; i < sizeof formats / sizeof formats[0] && !bad; i++) {
+		lbd_export_req req;
+		lbd_export ex;
+		lb_error err;
+		int made = 0;
+
+		memset(&req, 0, sizeof req);
+		req.format = formats[i];
+		req.layer = LB_LAYER_FINAL;
+		req.quality = -1;
+		memset(req.background, 255, sizeof req.background);
+		req.probe = 1;
+		if (ended && lbd_sched_export(srv->sched, id, &req, &ex, &err) == 0)
+			made = ex.state == LBD_EXPORT_READY;
+		snprintf(url, sizeof url, "/api/v1/jobs/%s/animation.%s", id,
+			 lb_anim_format_name(formats[i]));
+		bad |= json_array_append_new(anims,
+			json_pack("{s:s,s:o,s:b}", "format",
+				  lb_anim_format_name(formats[i]), "url",
+				  public(srv, url), "made", made));
+	}
+	snprintf(url, sizeof url, "/api/v1/jobs/%s/frames.zip", id);
+	if (!bad) {
+		bad |= json_object_set_new(out, "layers", layers);
+		layers = NULL;
+		bad |= json_object_set_new(out, "zip", public(srv, url));
+		bad |= json_object_set_new(out, "animations", anims);
+		anims = NULL;
+	}
+	json_decref(layers);
+	json_decref(anims);
+	if (bad) {
+		json_decref(out);
+		return NULL;
+	}
+	return out;
+}
+
+json_t *
+lbd_api_job_status(lbd_server *srv, const char *id)
+{
+	json_t *doc = lbd_api_job_json(srv->sched, id), *frames, *f, *o;
+	size_t i;
+
+	if (doc == NULL)
+		return NULL;
+	if (srv->cfg.public_url[0] != '\0') {
+		frames = json_object_get(doc, "frames");
+		json_array_foreach(frames, i, f) {
+			const char *u = json_string_value(json_object_get(f, "url"));
+
+			if (u != NULL)
+				json_object_set_new(f, "url", public(srv, u));
+		}
+	}
+	o = outputs(srv, id, doc);
+	if (o == NULL || json_object_set_new(doc, "outputs", o) != 0) {
+		json_decref(doc);
+		return NULL;
+	}
+	return doc;
+}
+
 json_t *
 lbd_api_jobs_json(lbd_sched *s, int filter, int limit)
 {

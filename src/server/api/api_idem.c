@@ -98,7 +98,7 @@ replay(lbd_request *r, const char *id)
 	char location[96];
 	const char *hdrs[] = { MHD_HTTP_HEADER_LOCATION, location,
 			       "Idempotent-Replayed", "true", NULL };
-	json_t *doc = lbd_api_job_json(lbd_srv(r)->sched, id);
+	json_t *doc = lbd_api_job_status(lbd_srv(r), id);
 
 	snprintf(location, sizeof location, "/api/v1/jobs/%s", id);
 	if (doc == NULL)

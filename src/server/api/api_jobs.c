@@ -286,7 +286,7 @@ submit_doc(lbd_request *r, const json_t *doc, lbd_parts *p)
 	    (int)sizeof(location))
 		return lbd_reply_error(r, MHD_HTTP_INTERNAL_SERVER_ERROR,
 				       "internal", NULL, "job id too long");
-	status = lbd_api_job_json(lbd_srv(r)->sched, id);
+	status = lbd_api_job_status(lbd_srv(r), id);
 	{
 		const char *hdrs[] = { MHD_HTTP_HEADER_LOCATION, location, NULL };
 
@@ -358,17 +358,17 @@ parse_int(const char *s, long lo, long hi, long *out)
 }
 
 /* The URL of the list's next page: this one's status filter and limit,
- * the cursor after its last job. */
+ * the cursor after its last job; `base` (public_url, "" = none) before. */
 static int
-next_page_url(const char *st, long limit, const lbd_page_key *next,
-	      char *buf, size_t cap)
+next_page_url(const char *base, const char *st, long limit,
+	      const lbd_page_key *next, char *buf, size_t cap)
 {
 	char cursor[16 + LBD_JOB_ID_LEN + 1];
 	int n;
 
 	lbd_api_cursor_text(next, cursor, sizeof cursor);
-	n = snprintf(buf, cap, "/api/v1/jobs?%s%s%slimit=%ld&cursor=%s",
-		     st != NULL ? "status=" : "", st != NULL ? st : "",
+	n = snprintf(buf, cap, "%s/api/v1/jobs?%s%s%slimit=%ld&cursor=%s",
+		     base, st != NULL ? "status=" : "", st != NULL ? st : "",
 		     st != NULL ? "&" : "", limit, cursor);
 	return n < 0 || (size_t)n >= cap ? -1 : 0;
 }
@@ -381,7 +381,7 @@ lbd_api_jobs_list(lbd_request *r)
 	lbd_status filter = LBD_QUEUED;
 	lbd_page_key after, next;
 	long limit = 100;
-	char me[LBD_CLIENT_MAX], url[160], link[200];
+	char me[LBD_CLIENT_MAX], url[700], link[720];
 	json_t *doc;
 
 	if (st != NULL && lbd_status_parse(st, &filter) != 0)
@@ -409,7 +409,8 @@ lbd_api_jobs_list(lbd_request *r)
 				       "out_of_memory", NULL,
 				       "out of memory listing the jobs");
 	if (next.id[0] != '\0' &&
-	    next_page_url(st, limit, &next, url, sizeof url) == 0 &&
+	    next_page_url(lbd_srv(r)->cfg.public_url, st, limit, &next, url,
+			  sizeof url) == 0 &&
 	    json_object_set_new(doc, "next", json_string(url)) == 0) {
 		const char *hdrs[] = { "Link", link, NULL };
 
@@ -469,7 +470,7 @@ lbd_api_job_get(lbd_request *r)
 	for (;;) {
 		const char *st;
 
-		doc = lbd_api_job_json(lbd_srv(r)->sched, id);
+		doc = lbd_api_job_status(lbd_srv(r), id);
 		if (doc == NULL)
 			return no_job_doc(r, id);
 		st = json_string_value(json_object_get(doc, "status"));
@@ -501,7 +502,7 @@ lbd_api_job_cancel(lbd_request *r)
 
 	if (id == NULL || lbd_sched_cancel(lbd_srv(r)->sched, id) < 0)
 		return no_such_job(r, r->params[0]);
-	doc = lbd_api_job_json(lbd_srv(r)->sched, id);
+	doc = lbd_api_job_status(lbd_srv(r), id);
 	if (doc == NULL)	/* deleted in between */
 		return no_such_job(r, id);
 	return lbd_reply_json(r, MHD_HTTP_OK, doc);
