@@ -119,11 +119,11 @@ litblit_LDADD = liblitblit.la $(PNG_LIBS) $(JANSSON_LIBS)
 # of them -> the base (conf, log). libserver.la holds them all but main, so
 # tests link it.
 SERVER_CFLAGS = $(PNG_CFLAGS) $(JANSSON_CFLAGS) $(MHD_CFLAGS) $(INIH_CFLAGS) \
-	$(NETTLE_CFLAGS) $(ARCHIVE_CFLAGS) \
+	$(NETTLE_CFLAGS) $(ARCHIVE_CFLAGS) $(CURL_CFLAGS) \
 	-DLBD_SYSCONFDIR='"$(sysconfdir)"' -DLBD_PKGDATADIR='"$(pkgdatadir)"' \
 	-DLBD_LOCALSTATEDIR='"$(localstatedir)"' -DLBD_SRCDIR='"$(abs_top_srcdir)"' \
 	-DLBD_BINDIR='"$(bindir)"' -DLBD_BUILDDIR='"$(abs_top_builddir)"'
-SERVER_LIBS = $(MHD_LIBS) $(INIH_LIBS) $(NETTLE_LIBS) $(ARCHIVE_LIBS) \
+SERVER_LIBS = $(MHD_LIBS) $(INIH_LIBS) $(NETTLE_LIBS) $(ARCHIVE_LIBS) $(CURL_LIBS) \
 	$(PNG_LIBS) $(EXR_LIBS) $(JANSSON_LIBS) $(ANIM_LIBS)
 noinst_LTLIBRARIES += libsrvbase.la libstore.la libsched.la libhttp.la \
 	libapi.la libserver.la
@@ -180,6 +180,7 @@ libhttp_la_CFLAGS = $(AM_CFLAGS) $(SERVER_CFLAGS)
 # the API: the route table, auth, one file per resource
 libapi_la_SOURCES = \
 	src/server/api/api_idem.c src/server/api/api_wait.c \
+	src/server/api/api_hooks.c src/server/api/api_hooks.h \
 	src/server/api/api.h src/server/api/routes.c \
 	src/server/api/auth.c src/server/api/auth.h \
 	src/server/api/api_assets.c src/server/api/api_jobs.c \
@@ -428,7 +429,8 @@ integration_tests = tests/integration/test_api.py tests/integration/test_securit
 	tests/integration/test_exemplar_normals.py \
 	tests/integration/test_install.sh \
 	tests/integration/test_sighup.py \
-	tests/integration/test_scripting.py
+	tests/integration/test_scripting.py \
+	tests/integration/test_webhooks.py
 # Tests that need the machine to themselves: valgrind runs all of a
 # program's threads on one core, and the soak loads the daemon with clients
 # on both. `make check` runs them after the parallel part, one at a time

@@ -50,6 +50,8 @@ PKG_CHECK_MODULES([MHD], [libmicrohttpd >= 0.9.71])
 PKG_CHECK_MODULES([INIH], [inih])
 PKG_CHECK_MODULES([NETTLE], [nettle >= 3.4])
 PKG_CHECK_MODULES([ARCHIVE], [libarchive >= 3.3])
+# the webhooks' deliveries (src/server/api/api_hooks.c)
+PKG_CHECK_MODULES([CURL], [libcurl >= 7.85])
 AC_CHECK_FUNCS([getrandom])
 # The API's contract, doc/openapi.yaml, is compiled into the daemon as JSON
 # (scripts/openapi2c.py): a python3 that has PyYAML (Debian: python3-yaml),

@@ -357,6 +357,12 @@ open_server(lbd_server *srv, double t0)
 		lbd_server_close(srv, srv->cfg.stop_timeout_s - SCHED_STOP_LEFT_S);
 		return 1;
 	}
+	/* the webhooks' deliveries, on a thread of their own */
+	if (lbd_hooks_start(srv, &err) < 0) {
+		lbd_log("webhooks: %s", err.msg);
+		lbd_server_close(srv, srv->cfg.stop_timeout_s - SCHED_STOP_LEFT_S);
+		return err.code == LB_EINVAL ? EXIT_USAGE : 1;
+	}
 	if (lbd_server_listen(srv, &err) < 0) {
 		lbd_log("%s", err.msg);
 		lbd_server_close(srv, srv->cfg.stop_timeout_s - SCHED_STOP_LEFT_S);

@@ -7,6 +7,7 @@
 #include <pthread.h>
 #include <stdatomic.h>
 
+#include "server/api/api_hooks.h"
 #include "server/api/auth.h"
 #include "server/http/http.h"
 #include "server/sched/preview.h"
@@ -37,6 +38,7 @@ typedef struct lbd_server {
 	lbd_previewer *previewer;	/* POST /api/v1/preview (api_preview.c) */
 	lbd_verifier *verifier;		/* uploads' checks (api_assets.c) */
 	lbd_waits *waits;		/* Prefer: wait (api_wait.c) */
+	lbd_hooks *hooks;		/* webhooks (api_hooks.c); NULL: none */
 	lbd_idem *idem;			/* Idempotency-Keys (api_idem.c); NULL:
 					 * none kept, the header is refused */
 	double started_at;		/* CLOCK_REALTIME seconds */

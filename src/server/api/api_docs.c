@@ -209,6 +209,8 @@ lbd_api_job_status(lbd_server *srv, const char *id)
 		json_decref(doc);
 		return NULL;
 	}
+	if ((o = lbd_hooks_job_json(srv->hooks, id)) != NULL)
+		json_object_set_new(doc, "webhook", o);
 	return doc;
 }
 

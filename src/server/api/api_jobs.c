@@ -190,7 +190,8 @@ check_exn_asset(lbd_request *r, lb_spec *spec, enum MHD_Result *ret)
  * document; every failure is answered here. `p`: a multipart request's
  * checked files, stored once the job is taken; NULL for JSON. */
 static enum MHD_Result
-submit_doc(lbd_request *r, const json_t *doc, lbd_parts *p)
+submit_doc(lbd_request *r, const json_t *doc, lbd_parts *p,
+	   const lbd_hook_spec *hook)
 {
 	size_t nups = p != NULL ? p->n : 0;
 	lbd_upload *ups = p != NULL ? p->all : NULL;
@@ -281,6 +282,7 @@ submit_doc(lbd_request *r, const json_t *doc, lbd_parts *p)
 		return lbd_api_reply_lb_error(r, 0, &err);
 	}
 	lb_spec_free(&spec);
+	lbd_hooks_watch(lbd_srv(r)->hooks, id, hook);
 	lbd_api_idem_done(r, id);
 	if (snprintf(location, sizeof(location), "/api/v1/jobs/%s", id) >=
 	    (int)sizeof(location))
@@ -294,19 +296,36 @@ submit_doc(lbd_request *r, const json_t *doc, lbd_parts *p)
 	}
 }
 
+/* The job's webhook out of its document (api_hooks.h); 0, or -1 with
+ * the 422 queued. */
+static int
+take_hook(lbd_request *r, json_t *doc, lbd_hook_spec *hook,
+	  enum MHD_Result *ret)
+{
+	lb_error err;
+
+	lb_error_clear(&err);
+	if (lbd_hooks_take(lbd_srv(r), doc, hook, &err) == 0)
+		return 0;
+	*ret = lbd_api_reply_invalid(r, &err);
+	return -1;
+}
+
 static enum MHD_Result
 post_multipart(lbd_request *r)
 {
 	enum MHD_Result ret = MHD_NO;
+	lbd_hook_spec hook;
 	json_t *doc = NULL;
 	lbd_parts p;
 
 	if (lbd_api_parts_collect(r, &p, &ret) == 0 &&
 	    (doc = lbd_api_load_doc(r, p.job->data, p.job->len, "the job part",
 				    &ret)) != NULL &&
+	    take_hook(r, doc, &hook, &ret) == 0 &&
 	    lbd_api_parts_check(r, doc, &p, &ret) == 0 &&	/* 1: suspended */
 	    lbd_api_parts_point(r, doc, &p, &ret) == 0)
-		ret = submit_doc(r, doc, &p);
+		ret = submit_doc(r, doc, &p, &hook);
 	json_decref(doc);
 	lbd_api_parts_free(&p);
 	return ret;
@@ -316,6 +335,7 @@ enum MHD_Result
 lbd_api_jobs_post(lbd_request *r)
 {
 	enum MHD_Result ret = MHD_NO;
+	lbd_hook_spec hook;
 	json_t *doc;
 
 	if (lbd_api_idem_begin(r, &ret) != 0)
@@ -332,7 +352,8 @@ lbd_api_jobs_post(lbd_request *r)
 	doc = lbd_api_load_doc(r, r->body, r->body_len, "the job document", &ret);
 	if (doc == NULL)
 		return ret;
-	ret = submit_doc(r, doc, NULL);
+	if (take_hook(r, doc, &hook, &ret) == 0)
+		ret = submit_doc(r, doc, NULL, &hook);
 	json_decref(doc);
 	return ret;
 }

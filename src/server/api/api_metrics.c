@@ -22,6 +22,7 @@ typedef struct snap {
 	lbd_preview_stats ps;
 	lbd_verify_stats vs;
 	lbd_export_stats es;
+	lbd_hook_stats hs;
 	uint64_t answered[500];		/* the HTTP statuses answered: how
 					 * often, and their names */
 	int ncodes;
@@ -179,6 +180,9 @@ GET(exports, mv_uint(j ? s->es.failed[i] : s->es.ok[i]))
 GET(export_seconds, mv_real(s->es.seconds[i]))
 GET(exports_queued, mv_int(s->es.queued))
 GET(exports_running, mv_int(s->es.running))
+GET(webhooks, mv_uint(i == 0 ? s->hs.delivered : s->hs.failed))
+GET(webhook_attempts, mv_uint(s->hs.attempts))
+GET(webhooks_pending, mv_int(s->hs.pending))
 GET(store_bytes, mv_uint(lbd_store_used(s->srv->store)))
 GET(store_budget, mv_uint(lbd_store_budget(s->srv->store)))
 GET(http_requests, mv_uint(s->answered[i]))
@@ -271,6 +275,17 @@ static const metric metrics[] = {
 	{ "litblit_exports_running", "gauge",
 	  "Animation encodes running now (at most max_exports).",
 	  .get = exports_running },
+	/* webhooks */
+	{ "litblit_webhooks_total", "counter",
+	  "Webhook messages that ended: delivered (a 2xx answer), or failed after every try.",
+	  .label = "result", .values = VALUES("delivered", "failed"),
+	  .get = webhooks },
+	{ "litblit_webhook_attempts_total", "counter",
+	  "Webhook delivery tries, the retries included.",
+	  .get = webhook_attempts },
+	{ "litblit_webhooks_pending", "gauge",
+	  "Webhook messages waiting for their next try.",
+	  .get = webhooks_pending },
 	/* the state dir's budget */
 	{ "litblit_store_bytes", "gauge",
 	  "Bytes the files of the state dir take (counted with max_store_bytes set).",
@@ -361,6 +376,7 @@ take_snapshot(lbd_server *srv, snap *s)
 	if (srv->verifier != NULL)
 		lbd_verifier_stats(srv->verifier, &s->vs);
 	lbd_sched_export_stats(srv->sched, &s->es);
+	lbd_hooks_stats(srv->hooks, &s->hs);
 	for (unsigned code = 100; code < 600; code++) {
 		uint64_t n = __atomic_load_n(&srv->http.requests[code],
 					     __ATOMIC_RELAXED);

@@ -81,6 +81,9 @@ lbd_server_close(lbd_server *srv, int stop_s)
 	srv->previewer = NULL;
 	lbd_verifier_free(srv->verifier);
 	srv->verifier = NULL;
+	/* before the scheduler, whose events it follows */
+	lbd_hooks_stop(srv->hooks);
+	srv->hooks = NULL;
 	if (srv->sched != NULL)
 		lbd_sched_free(srv->sched, stop_s);
 	lbd_store_free(srv->store);
