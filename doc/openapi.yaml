@@ -463,6 +463,20 @@ paths:
         equal to an uploaded part's file name is replaced by that part's
         asset id; any other reference must be an asset id. `position` parts
         become `guide.position` the same way. Other part names are refused.
+
+        With an `Idempotency-Key` (the IETF httpapi draft), a retry after a
+        timeout does not make a second job: the same key and body within
+        24 hours (per client, kept across restarts) answer `202` with the
+        first job (`Idempotent-Replayed: true`).
+      parameters:
+        - name: Idempotency-Key
+          in: header
+          description: |
+            1..255 printable ASCII characters, bare or as a quoted string
+            (`"8e03978e-40d5-43e8-bc93-6894a57f9324"`); a malformed key is
+            400 `bad_request` (field `Idempotency-Key`)
+          schema:
+            type: string
       requestBody:
         required: true
         content:
@@ -512,10 +526,15 @@ paths:
                 contentType: image/png, image/x-exr, application/octet-stream
       responses:
         '202':
-          description: accepted; the job's status document
+          description: accepted; the job's status document (a replayed key's job as it is now)
           headers:
             Location:
               $ref: '#/components/headers/JobLocation'
+            Idempotent-Replayed:
+              description: '`true` when an Idempotency-Key named a job made before'
+              schema:
+                type: string
+                const: 'true'
           content:
             application/json:
               schema:
@@ -586,7 +605,11 @@ paths:
             `no_normal_layer` (field `normals[i]` or `exemplar_normals`): a
             `normal` or `exemplar_normals` part is an EXR without a layer the
             normal reader picks (the message names the part and the layers
-            it has)
+            it has); `invalid_job` (field `webhook` or `webhook_events`): a
+            webhook on a daemon without `webhook_hosts`, to a host not among
+            them, or events that are not known;
+            `idempotency_key_reused` (field `Idempotency-Key`): the key
+            was used in the last 24 hours with another body
           content:
             application/json:
               schema:
@@ -596,7 +619,22 @@ paths:
                   error:
                     properties:
                       code:
-                        enum: [invalid_job, unknown_asset, no_normal_layer]
+                        enum: [invalid_job, unknown_asset, no_normal_layer, idempotency_key_reused]
+        '409':
+          description: '`idempotency_key_in_use`: a request with this Idempotency-Key is still being taken (`Retry-After: 1`)'
+          headers:
+            Retry-After:
+              $ref: '#/components/headers/RetryAfter'
+          content:
+            application/json:
+              schema:
+                allOf:
+                  - $ref: '#/components/schemas/Error'
+                properties:
+                  error:
+                    properties:
+                      code:
+                        const: idempotency_key_in_use
         '429':
           description: |
             `queue_full`: `max_queued_jobs` jobs are waiting (`Retry-After:
@@ -645,15 +683,29 @@ paths:
             minimum: 1
             maximum: 1000
             default: 100
+        - name: cursor
+          in: query
+          description: |
+            where the page starts: the cursor in the previous page's
+            `next` (opaque). Pages are stable while jobs are added: no job
+            twice, none skipped.
+          schema:
+            type: string
+            pattern: '^[0-9a-f]{48}$'
       responses:
         '200':
-          description: status documents without `spec`
+          description: status documents without `spec`, and `next` while more follow
+          headers:
+            Link:
+              description: '`<NEXT>; rel="next"` while more follow (RFC 8288)'
+              schema:
+                type: string
           content:
             application/json:
               schema:
                 $ref: '#/components/schemas/JobList'
         '400':
-          description: '`bad_parameter` (field `status` or `limit`): a value outside the above'
+          description: '`bad_parameter` (field `status`, `limit` or `cursor`): a value outside the above, or an unknown parameter'
           content:
             application/json:
               schema:
@@ -667,7 +719,7 @@ paths:
                       code:
                         const: bad_parameter
                       field:
-                        enum: [status, limit]
+                        type: string
         '401':
           $ref: '#/components/responses/Unauthorized'
         '421':
@@ -684,15 +736,27 @@ paths:
       tags: [jobs]
       operationId: getJob
       summary: A job's status document
+      parameters:
+        - $ref: '#/components/parameters/Prefer'
+        - $ref: '#/components/parameters/Wait'
       responses:
         '200':
-          description: the status document, with `spec`
+          description: the status document, with `spec` and `outputs`
+          headers:
+            Preference-Applied:
+              $ref: '#/components/headers/PreferenceApplied'
           content:
             application/json:
               schema:
                 $ref: '#/components/schemas/Job'
         '401':
           $ref: '#/components/responses/Unauthorized'
+        '400':
+          description: '`bad_parameter` (field `Prefer` or `wait`): a wait that is not 0..60 seconds, or an unknown query parameter'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Error'
         '404':
           $ref: '#/components/responses/NoSuchJob'
         '421':
@@ -1239,8 +1303,13 @@ paths:
         minutes old; until then another variant is 429) and deleted with
         the job. `quality` goes in steps of 10. `HEAD` never starts an
         encode: 200 or 202 as GET would, else 404 `not_made`. At the job's `fps`. Frames from odd sizes are padded to even
-        ones for MP4 and WebM (4:2:0 chroma).
+        ones for MP4 and WebM (4:2:0 chroma). With `?wait=N` (or `Prefer:
+        wait=N`) the answer waits until the file is made (at most N
+        seconds), so `curl -fsS -OJ '.../animation.mp4?wait=60'` saves the
+        file, not a 202.
       parameters:
+        - $ref: '#/components/parameters/Prefer'
+        - $ref: '#/components/parameters/Wait'
         - name: layer
           in: query
           description: one of the layers the job renders (its `layers`)
@@ -1680,6 +1749,48 @@ paths:
         '421':
           $ref: '#/components/responses/Misdirected'
 
+webhooks:
+  jobEvent:
+    post:
+      summary: A job ended (or progressed), POSTed to its `webhook`
+      description: |
+        Per the Standard Webhooks specification: `webhook-id` (the same on
+        every try of one message), `webhook-timestamp` (Unix seconds) and
+        `webhook-signature: v1,<base64 of HMAC-SHA256(key, id + "." +
+        timestamp + "." + body)>`, the key being the bytes of the daemon's
+        `webhook_secret` after `whsec_`. Delivered from a thread of its
+        own, 10 s a try, never following a redirect, only to an address of
+        `webhook_hosts`; anything but a 2xx is tried again after 5 s, 1
+        min, 10 min and 1 h. Pending deliveries survive a restart.
+      parameters:
+        - name: webhook-id
+          in: header
+          required: true
+          schema:
+            type: string
+            pattern: '^msg_[0-9a-f]{32}$'
+        - name: webhook-timestamp
+          in: header
+          required: true
+          schema:
+            type: string
+            pattern: '^[0-9]+$'
+        - name: webhook-signature
+          in: header
+          required: true
+          schema:
+            type: string
+            pattern: '^v1,'
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/Job'
+      responses:
+        '200':
+          description: any 2xx ends the delivery
+
 components:
   securitySchemes:
     bearerAuth:
@@ -1715,6 +1826,25 @@ components:
       description: entity tags (or `*`); a match gives 304
       schema:
         type: string
+    Prefer:
+      name: Prefer
+      in: header
+      description: |
+        `wait=N` (RFC 7240; among other preferences, e.g. `respond-async,
+        wait=10`): answer when the job ends or the file is made, or after
+        N seconds (at most 60) with the answer of that moment. The
+        connection is held without an HTTP thread. A malformed N is 400
+        `bad_parameter` (field `Prefer`).
+      schema:
+        type: string
+    Wait:
+      name: wait
+      in: query
+      description: 'the same as `Prefer: wait=N` (it wins over the header); 0..60 seconds'
+      schema:
+        type: integer
+        minimum: 0
+        maximum: 60
 
   headers:
     AssetLocation:
@@ -1729,6 +1859,11 @@ components:
       schema:
         type: string
         pattern: '^/api/v1/jobs/[0-9a-f]{32}$'
+    PreferenceApplied:
+      description: '`wait=N` when the answer waited (Prefer: wait or ?wait)'
+      schema:
+        type: string
+        pattern: '^wait=[0-9]+$'
     RetryAfter:
       required: true
       description: seconds to wait before trying again
@@ -2182,8 +2317,80 @@ components:
       description: a job's status document
       allOf:
         - $ref: '#/components/schemas/JobFields'
-      required: [spec]
+      required: [spec, outputs]
+      properties:
+        outputs:
+          $ref: '#/components/schemas/Outputs'
+        webhook:
+          $ref: '#/components/schemas/WebhookStatus'
       unevaluatedProperties: false
+    Outputs:
+      description: |
+        every output of the job and its URL (absolute with the daemon's
+        `public_url`): each layer's frame URL template (`{n}` the frame
+        number) and frames done, the zip, the animations (final layer, the
+        defaults: `?layer=` and the rest make others) and whether each is
+        made
+      type: object
+      required: [layers, zip, animations]
+      additionalProperties: false
+      properties:
+        layers:
+          type: object
+          propertyNames:
+            $ref: '#/components/schemas/LayerName'
+          additionalProperties:
+            type: object
+            required: [url, frames_done]
+            additionalProperties: false
+            properties:
+              url:
+                type: string
+              frames_done:
+                type: integer
+                minimum: 0
+        zip:
+          type: string
+        animations:
+          type: array
+          items:
+            type: object
+            required: [format, url, made]
+            additionalProperties: false
+            properties:
+              format:
+                type: string
+                enum: [webp, mp4, webm, gif]
+              url:
+                type: string
+              made:
+                type: boolean
+    WebhookStatus:
+      description: a job's webhook and how its delivery stands
+      type: object
+      required: [url, events, attempts, last_status, delivered]
+      additionalProperties: false
+      properties:
+        url:
+          type: string
+        events:
+          type: array
+          items:
+            $ref: '#/components/schemas/WebhookEvent'
+        attempts:
+          description: deliveries tried (retries included)
+          type: integer
+          minimum: 0
+        last_status:
+          description: the HTTP status of the last try, 0 when none answered (or none yet)
+          type: integer
+          minimum: 0
+        delivered:
+          description: the job's end was delivered (a 2xx answer)
+          type: boolean
+    WebhookEvent:
+      type: string
+      enum: [succeeded, failed, canceled, progress]
     JobSummary:
       description: a job in the list (the status document without `spec`)
       allOf:
@@ -2200,6 +2407,9 @@ components:
       required: [jobs]
       additionalProperties: false
       properties:
+        next:
+          description: the next page's URL, absent on the last page
+          type: string
         jobs:
           description: newest first
           type: array
@@ -2273,6 +2483,21 @@ components:
             $ref: '#/components/schemas/LayerName'
         output:
           $ref: '#/components/schemas/Output'
+        webhook:
+          description: |
+            the daemon's only (litblit render refuses it): a URL, http or
+            https, whose host is one of the daemon's `webhook_hosts`, that
+            is POSTed the job's status document when it ends (see
+            `webhooks`)
+          type: string
+          maxLength: 2047
+        webhook_events:
+          description: what is delivered (with `webhook`; default the three end states)
+          type: array
+          minItems: 1
+          uniqueItems: true
+          items:
+            $ref: '#/components/schemas/WebhookEvent'
     AssetRef:
       type: string
       minLength: 1
