@@ -39,10 +39,21 @@ def shim_path():
 
 
 def sanitized(exe):
-    with open(exe, "rb") as f:
-        data = f.read()
-    return any(s in data for s in (b"__asan_init", b"__tsan_init",
-                                   b"__msan_init"))
+    """1 when the daemon (the program itself: in the build tree exe is
+    libtool's wrapper script around .libs/litblitd) or its liblitblit is
+    built with a sanitizer."""
+    d, name = os.path.split(exe)
+    for path in (exe, os.path.join(d, ".libs", name),
+                 os.path.join(d, ".libs", "liblitblit.so.0")):
+        try:
+            with open(path, "rb") as f:
+                data = f.read()
+        except OSError:
+            continue
+        if any(s in data for s in (b"__asan_init", b"__tsan_init",
+                                   b"__msan_init")):
+            return True
+    return False
 
 
 def done_list(st):
