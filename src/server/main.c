@@ -358,7 +358,7 @@ open_server(lbd_server *srv, double t0)
 		return 1;
 	}
 	/* the webhooks' deliveries, on a thread of their own */
-	if (lbd_hooks_start(srv, &err) < 0) {
+	if (lbd_hooks_start(srv, lbd_api_job_status, &err) < 0) {
 		lbd_log("webhooks: %s", err.msg);
 		lbd_server_close(srv, srv->cfg.stop_timeout_s - SCHED_STOP_LEFT_S);
 		return err.code == LB_EINVAL ? EXIT_USAGE : 1;

@@ -68,6 +68,7 @@ typedef struct hook_job {
 
 struct lbd_hooks {
 	lbd_server *srv;
+	lbd_hook_doc_fn doc;		/* a message's body */
 	pthread_t thread;
 	pthread_mutex_t mu;
 	pthread_cond_t cond;
@@ -298,7 +299,7 @@ enqueue(lbd_hooks *h, hook_job *j, const char *event, int progress)
 	/* the document without the lock: it asks this file for the job's
 	 * "webhook" (j stays: only lbd_hooks_stop frees jobs) */
 	pthread_mutex_unlock(&h->mu);
-	doc = lbd_api_job_status(h->srv, j->id);
+	doc = h->doc(h->srv, j->id);
 	body = doc != NULL ? json_dumps(doc, JSON_COMPACT) : NULL;
 	json_decref(doc);
 	pthread_mutex_lock(&h->mu);
@@ -774,7 +775,7 @@ load(lbd_hooks *h)
 }
 
 int
-lbd_hooks_start(lbd_server *srv, lb_error *err)
+lbd_hooks_start(lbd_server *srv, lbd_hook_doc_fn docfn, lb_error *err)
 {
 	lbd_hooks *h;
 	const char *sec = srv->cfg.webhook_secret;
@@ -791,6 +792,7 @@ lbd_hooks_start(lbd_server *srv, lb_error *err)
 		return lb_error_set(err, LB_EINTERNAL, NULL, "libcurl does not start");
 	}
 	h->srv = srv;
+	h->doc = docfn;
 	if (sec[0] != '\0') {
 		struct base64_decode_ctx b;
 		size_t n = sizeof h->key;

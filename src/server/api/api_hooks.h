@@ -31,10 +31,15 @@ typedef struct lbd_hook_spec {
 	unsigned events;
 } lbd_hook_spec;
 
+/* What a message's body is made of: the job's status document
+ * (lbd_api_job_status), NULL when it cannot be made. */
+typedef json_t *(*lbd_hook_doc_fn)(struct lbd_server *srv, const char *id);
+
 /* Start the delivery thread of srv (its config, store and scheduler):
  * the pending deliveries and the hooks of unfinished jobs read back.
  * 0, or -1 with err. */
-int lbd_hooks_start(struct lbd_server *srv, lb_error *err);
+int lbd_hooks_start(struct lbd_server *srv, lbd_hook_doc_fn doc,
+		    lb_error *err);
 
 /* Stop it (a delivery under way ends within its 10 s); NULL is a no-op. */
 void lbd_hooks_stop(lbd_hooks *h);
