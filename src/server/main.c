@@ -337,12 +337,15 @@ open_server(lbd_server *srv, double t0)
 				n, n == 1 ? "" : "s");
 	}
 	/* the idempotency keys of the last 24 hours' submissions */
+	lb_error_clear(&err);
 	srv->idem = lbd_idem_open(srv->cfg.state_dir, lb_clock_real(), &err);
 	if (srv->idem == NULL) {
 		lbd_log("state dir: idempotency keys: %s", err.msg);
 		lbd_server_close(srv, srv->cfg.stop_timeout_s - SCHED_STOP_LEFT_S);
 		return 1;
 	}
+	if (err.code != LB_OK)
+		lbd_log("state dir: idempotency keys: %s", err.msg);
 	if (lbd_store_set_budget(srv->store, srv->cfg.max_store_bytes, &err) < 0) {
 		lbd_log("state dir: %s", err.msg);
 		lbd_server_close(srv, srv->cfg.stop_timeout_s - SCHED_STOP_LEFT_S);

@@ -38,8 +38,10 @@ struct lbd_idem {
 	slot *slots;
 	size_t cap;		/* a power of two */
 	size_t n;		/* slots in use */
-	int fd;			/* the log, O_APPEND; -1: none */
-	char path[4096];
+	char path[4096];	/* the log, opened for each commit (a
+				 * descriptor kept open for writing would
+				 * keep the state dir from being remounted
+				 * read-only) */
 };
 
 static void
@@ -257,13 +259,7 @@ compact(lbd_idem *t, lb_error *err)
 			len += (size_t)format_line(&t->slots[i], text + len, cap - len);
 	rc = lb_file_write_atomic(t->path, text, len, err);
 	free(text);
-	if (rc < 0)
-		return -1;
-	t->fd = open(t->path, O_WRONLY | O_APPEND | O_CLOEXEC);
-	if (t->fd < 0)
-		return lb_error_set(err, LB_EIO, NULL, "%s: %s", t->path,
-				    LB_STRERROR(errno));
-	return 0;
+	return rc;
 }
 
 lbd_idem *
@@ -277,7 +273,6 @@ lbd_idem_open(const char *dir, double now, lb_error *err)
 		return NULL;
 	}
 	t->cap = INITIAL_SLOTS;
-	t->fd = -1;
 	pthread_mutex_init(&t->mu, NULL);
 	if (snprintf(t->path, sizeof t->path, "%s/" LOG_NAME, dir) >=
 	    (int)sizeof t->path) {
@@ -285,10 +280,8 @@ lbd_idem_open(const char *dir, double now, lb_error *err)
 		lbd_idem_free(t);
 		return NULL;
 	}
-	if (load(t, now, err) < 0 || compact(t, err) < 0) {
-		lbd_idem_free(t);
-		return NULL;
-	}
+	if (load(t, now, err) == 0)
+		(void)compact(t, err);
 	return t;
 }
 
@@ -297,8 +290,6 @@ lbd_idem_free(lbd_idem *t)
 {
 	if (t == NULL)
 		return;
-	if (t->fd >= 0)
-		close(t->fd);
 	pthread_mutex_destroy(&t->mu);
 	free(t->slots);
 	free(t);
@@ -372,11 +363,16 @@ lbd_idem_commit(lbd_idem *t, const char *client, const char *key,
 		/* one write of a short line to an O_APPEND file: whole or not
 		 * at all as far as a later reader sees (parse_line drops a
 		 * torn one) */
-		if (t->fd < 0 || write(t->fd, line, (size_t)n) != n ||
-		    fdatasync(t->fd) != 0)
+		int fd = open(t->path, O_WRONLY | O_APPEND | O_CREAT | O_CLOEXEC,
+			      0600);
+
+		if (fd < 0 || write(fd, line, (size_t)n) != n ||
+		    fdatasync(fd) != 0)
 			rc = lb_error_set(err, LB_EIO, NULL,
 					  "%s: the key of job %s is not on disk: %s",
 					  t->path, job_id, LB_STRERROR(errno));
+		if (fd >= 0)
+			close(fd);
 	}
 	pthread_mutex_unlock(&t->mu);
 	return rc;

@@ -31,7 +31,10 @@ typedef enum lbd_idem_verdict {
 
 /* The table of state dir `dir`: its log read (keys older than
  * LBD_IDEM_TTL at `now`, CLOCK_REALTIME seconds, dropped) and rewritten
- * without them. NULL with err (no memory; a log that cannot be written). */
+ * without them. NULL with err only when out of memory; a log that cannot
+ * be read or rewritten (a read-only state dir) leaves err set (LB_EIO,
+ * to log) and the table with what could be read, so the daemon serves on
+ * (its commits then fail, each logged). */
 lbd_idem *lbd_idem_open(const char *dir, double now, lb_error *err);
 
 void lbd_idem_free(lbd_idem *t);
