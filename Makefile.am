@@ -425,7 +425,8 @@ integration_tests = tests/integration/test_api.py tests/integration/test_securit
 	tests/integration/test_probe_log.py \
 	tests/integration/test_exemplar_normals.py \
 	tests/integration/test_install.sh \
-	tests/integration/test_sighup.py
+	tests/integration/test_sighup.py \
+	tests/integration/test_client.py
 # Tests that need the machine to themselves: valgrind runs all of a
 # program's threads on one core, and the soak loads the daemon with clients
 # on both. `make check` runs them after the parallel part, one at a time
@@ -509,6 +510,11 @@ EXTRA_DIST += tests/blender/rest_check.py
 EXTRA_DIST += tests/integration/lbtest.py tests/integration/oas-3.1-schema.json
 EXTRA_DIST += tests/bench/test_flicker.py tests/bench/flicker.py
 EXTRA_DIST += scripts/openapi2c.py
+# the Python client (issue 28): pip install ./clients/python
+EXTRA_DIST += clients/python/pyproject.toml clients/python/README.md \
+	clients/python/litblit_client/__init__.py \
+	clients/python/litblit_client/__main__.py \
+	clients/python/litblit_client/client.py
 EXTRA_DIST += $(browser_tests) tests/browser/form.test.mjs \
 	tests/browser/package.json tests/browser/package-lock.json
 # what the README and the docs name: the one entry point, the API's
