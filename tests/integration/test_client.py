@@ -384,7 +384,11 @@ def unit():
             3 <= retry_after(email.utils.formatdate(time.time() + 4,
                                                     usegmt=True)) <= 4.5,
             "Retry-After: seconds, an HTTP date, absent, unreadable")
-    for bad in ("ftp://x", "http://", "http://h:99999", "http://h/sub"):
+    c = lc.Client("127.0.0.1:8080/litblit/")
+    R.check(c.base == "http://127.0.0.1:8080/litblit",
+            "a URL without a scheme is http; a path prefixes the requests",
+            c.base)
+    for bad in ("ftp://x", "http://", "http://h:99999"):
         try:
             lc.Client(bad)
             R.fail("URL %s refused" % bad, "accepted")

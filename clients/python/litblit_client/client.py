@@ -28,6 +28,7 @@ import http.client
 import json
 import os
 import re
+import tempfile
 import time
 import urllib.error
 import urllib.parse
@@ -109,6 +110,13 @@ def text(value, cap=500):
     return s if len(s) <= cap else s[:cap] + "..."
 
 
+def show(value, cap=200):
+    """A value from elsewhere (a server's answer, a file) fit to print in
+    a message: repr() escapes control characters, and it is cut short."""
+    s = repr(value)
+    return s if len(s) <= cap else s[:cap] + "..."
+
+
 def asset_id(source):
     """The asset id a file would get: "sha256:" and the hex SHA-256 of its
     bytes. `source` is a path or the bytes themselves."""
@@ -171,13 +179,36 @@ class _NoRedirect(urllib.request.HTTPRedirectHandler):
             "%s %s: the server answered %d, a redirect to %s; litblit_client "
             "follows no redirects (litblitd sends none): give the server's "
             "own URL" % (req.get_method(), urllib.parse.urlsplit(
-                req.full_url).path, code, text(where)))
+                req.full_url).path, code, show(where)))
 
     http_error_301 = http_error_303 = http_error_307 = http_error_302
     http_error_308 = http_error_302
 
 
-def _read_capped(resp, cap, what, deadline):
+def write_atomic(path, data):
+    """Write data (bytes, or a callable writing into the file object it is
+    given) into path through a new temporary file beside it (created
+    O_EXCL, so never an existing file or symlink); os.replace() then
+    replaces what was at path, a symlink included, never following it."""
+    fd, tmp = tempfile.mkstemp(prefix=".%s." % os.path.basename(path),
+                               suffix=".part",
+                               dir=os.path.dirname(os.path.abspath(path)))
+    try:
+        with os.fdopen(fd, "wb") as f:
+            if callable(data):
+                data(f)
+            else:
+                f.write(data)
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
+
+
+def read_capped(resp, cap, what, deadline):
     """The whole body of resp, at most cap bytes and until deadline
     (time.monotonic()), else a LitblitError naming what."""
     n = resp.headers.get("Content-Length")
@@ -201,7 +232,8 @@ def _read_capped(resp, cap, what, deadline):
 
 class Client:
     """A connection to one litblitd: `url` such as http://127.0.0.1:8080
-    (http:// is assumed without a scheme), `token` the bearer token when the
+    (http:// is assumed without a scheme; a path, e.g. behind a reverse
+    proxy, prefixes every request's), `token` the bearer token when the
     daemon has tokens, `timeout` the seconds a socket may wait.
 
     Every request retries 429 and 503 answers up to `retries` times, each
@@ -232,8 +264,7 @@ class Client:
             u.port
         except ValueError:
             u = None
-        if u is None or u.scheme not in ("http", "https") or not u.hostname \
-                or u.path not in ("", "/") or u.query:
+        if u is None or u.scheme not in ("http", "https") or not u.hostname:
             raise LitblitError("server URL %r: expected http://HOST:PORT"
                                % url)
         self.origin = _origin(u)
@@ -254,7 +285,7 @@ class Client:
     def _request(self, method, path, body, ctype, headers):
         url = self.base + path
         if _origin(urllib.parse.urlsplit(url)) != self.origin:
-            raise LitblitError("%s: not on the server %s" % (text(path),
+            raise LitblitError("%s: not on the server %s" % (show(path),
                                                              self.base))
         h = {"Accept": "application/json"}
         if ctype:
@@ -320,15 +351,17 @@ class Client:
                                    % (method, path, self.base, e)) from None
 
     def request(self, method, path, body=None, ctype=None, headers=None,
-                timeout=None, max_bytes=None):
-        """One request, its answer read whole (at most `max_bytes`, by
-        default max_json_bytes): returns (status, headers, body bytes)."""
-        what = "%s %s" % (method, path)
+                timeout=None, max_bytes=None, deadline=None, what=None):
+        """One request, its answer read whole: at most `max_bytes` (default
+        max_json_bytes) within `deadline` seconds (default json_deadline),
+        else a LitblitError starting with `what` (default "METHOD path").
+        Returns (status, headers, body bytes)."""
+        what = what or "%s %s" % (method, path)
         try:
             with self.open(method, path, body, ctype, headers, timeout) as r:
-                data = b"" if method == "HEAD" else _read_capped(
+                data = b"" if method == "HEAD" else read_capped(
                     r, max_bytes or self.max_json_bytes, what,
-                    time.monotonic() + self.json_deadline)
+                    time.monotonic() + (deadline or self.json_deadline))
                 return r.status, r.headers, data
         except (OSError, http.client.HTTPException) as e:
             raise LitblitError("%s: %s" % (what, e)) from None
@@ -357,29 +390,14 @@ class Client:
         seconds (default download_deadline). Returns the bytes written."""
         what = "GET %s" % path
         end = time.monotonic() + (deadline or self.download_deadline)
-        tmp = "%s.part%d" % (dest, os.getpid())
-        size = 0
+        size = [0]
         try:
-            with self.open("GET", path) as r, open(tmp, "wb") as f:
-                while True:
-                    if time.monotonic() > end:
-                        raise LitblitError("%s: the answer took too long (%d "
-                                           "bytes so far)" % (what, size))
-                    b = r.read(1 << 20)
-                    if not b:
-                        break
-                    size += len(b)
-                    if max_bytes is not None and size > max_bytes:
-                        raise LitblitError("%s: the answer is over %d bytes"
-                                           % (what, max_bytes))
-                    f.write(b)
-            os.replace(tmp, dest)
-            return size
+            with self.open("GET", path) as r:
+                write_atomic(dest, lambda f: _copy(r, f, what, end, max_bytes,
+                                                   size))
+            return size[0]
         except (OSError, http.client.HTTPException) as e:
             raise LitblitError("%s: %s" % (what, e)) from None
-        finally:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
 
     # --- the API -----------------------------------------------------------
 
@@ -497,13 +515,14 @@ class Client:
         return doc.get("jobs") or []
 
     def events(self, job_id, last_event_id=None, max_events=None,
-               reconnects=10):
+               reconnects=10, stop=None):
         """Yield the Events of a job's stream (GET /api/v1/jobs/{id}/events)
         until its "done" event, from the start or after `last_event_id`.
         When the connection drops, it reconnects with Last-Event-ID, so no
         event is seen twice; after `reconnects` failures in a row without
-        an event in between it raises LitblitError. At most `max_events`
-        events (None: no cap)."""
+        an event in between it raises LitblitError, as it does at once when
+        a connection cannot be made and `stop()` (a callable) is true. At
+        most `max_events` events (None: no cap)."""
         path = "/api/v1/jobs/%s/events" % _job_path(job_id)
         last = last_event_id
         failures = 0
@@ -520,7 +539,7 @@ class Client:
                 raise
             except LitblitError:
                 failures += 1
-                if failures > reconnects:
+                if failures > reconnects or (stop is not None and stop()):
                     raise
                 self.sleep(min(5.0, wait * failures))
                 continue
@@ -574,13 +593,30 @@ class Client:
                                 eid = v[:64]
                             elif k == "retry" and v.isdigit():
                                 wait = min(5.0, int(v) / 1000.0)
-            except (OSError, http.client.HTTPException, UnicodeDecodeError):
+            except (OSError, http.client.HTTPException, ValueError):
                 pass        # the connection dropped: reconnect after `last`
             failures += 1
             if failures > reconnects:
                 raise LitblitError("the event stream of job %s keeps "
                                    "breaking" % job_id)
             self.sleep(min(5.0, wait * failures))
+
+
+def _copy(resp, f, what, end, max_bytes, size):
+    """resp's body into f, until the deadline end, at most max_bytes (None:
+    no cap); size[0] counts the bytes."""
+    while True:
+        if time.monotonic() > end:
+            raise LitblitError("%s: the answer took too long (%d bytes so "
+                               "far)" % (what, size[0]))
+        b = resp.read(1 << 20)
+        if not b:
+            return
+        size[0] += len(b)
+        if max_bytes is not None and size[0] > max_bytes:
+            raise LitblitError("%s: the answer is over %d bytes"
+                               % (what, max_bytes))
+        f.write(b)
 
 
 def _job_path(job_id):
@@ -680,10 +716,7 @@ class Job:
                                    % (self.id, text(i)))
             data = self.frame(i, layer)
             dest = os.path.join(directory, frame_name(layer, i))
-            tmp = dest + ".part%d" % os.getpid()
-            with open(tmp, "wb") as f:
-                f.write(data)
-            os.replace(tmp, dest)
+            write_atomic(dest, data)
             out.append(dest)
         return out
 
@@ -715,9 +748,9 @@ class Job:
         url = "%s/animation.%s%s" % (self.path, fmt, "?" +
                                      urllib.parse.urlencode(q) if q else "")
         end = time.monotonic() + timeout
-        dest_dir = os.path.dirname(os.path.abspath(str(path)))
-        os.makedirs(dest_dir, exist_ok=True)
-        tmp = "%s.part%d" % (path, os.getpid())
+        os.makedirs(os.path.dirname(os.path.abspath(str(path))),
+                    exist_ok=True)
+        what = "GET " + url
         try:
             while True:
                 with self.client.open("GET", url) as r:
@@ -726,23 +759,12 @@ class Job:
                         r.read(self.client.max_error_bytes)
                         if time.monotonic() + wait > end:
                             raise LitblitError(
-                                "GET %s: the animation was not made within "
-                                "%.0f s" % (url, timeout))
+                                "%s: the animation was not made within %.0f "
+                                "s" % (what, timeout))
                         self.client.sleep(min(max(wait, 0.1), 60.0))
                         continue
-                    with open(tmp, "wb") as f:
-                        while True:
-                            if time.monotonic() > end:
-                                raise LitblitError("GET %s: the download "
-                                                   "took too long" % url)
-                            b = r.read(1 << 20)
-                            if not b:
-                                break
-                            f.write(b)
-                os.replace(tmp, path)
+                    write_atomic(str(path), lambda f: _copy(
+                        r, f, what, end, None, [0]))
                 return path
         except (OSError, http.client.HTTPException) as e:
-            raise LitblitError("GET %s: %s" % (url, e)) from None
-        finally:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
+            raise LitblitError("%s: %s" % (what, e)) from None
