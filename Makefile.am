@@ -453,6 +453,9 @@ blender_tests += tests/blender/test_back.sh
 blender_tests += tests/blender/test_rest.sh
 # the passes rendered with Eevee (--engine, issue 26)
 blender_tests += tests/blender/test_eevee.sh
+# the add-on's copy of the Python client is clients/python's (issue 28; no
+# Blender needed)
+blender_tests += tests/blender/test_vendored.py
 
 # the render-farm templates of etc/farm, checked without farm software
 farm_tests = tests/farm/test_templates.sh
@@ -514,7 +517,7 @@ EXTRA_DIST += scripts/openapi2c.py
 EXTRA_DIST += clients/python/pyproject.toml clients/python/README.md \
 	clients/python/litblit_client/__init__.py \
 	clients/python/litblit_client/__main__.py \
-	clients/python/litblit_client/client.py
+	clients/python/litblit_client/client.py scripts/vendor_client.py
 EXTRA_DIST += $(browser_tests) tests/browser/form.test.mjs \
 	tests/browser/package.json tests/browser/package-lock.json
 # what the README and the docs name: the one entry point, the API's
