@@ -343,12 +343,12 @@ class Client:
                     continue
                 raise err from None
             except urllib.error.URLError as e:
-                raise LitblitError("%s %s: cannot reach litblitd at %s: %s"
-                                   % (method, path, self.base,
-                                      getattr(e, "reason", e))) from None
+                raise LitblitError("cannot reach litblitd at %s: %s"
+                                   % (self.base, getattr(e, "reason", e))) \
+                    from None
             except (OSError, http.client.HTTPException) as e:
-                raise LitblitError("%s %s: cannot reach litblitd at %s: %s"
-                                   % (method, path, self.base, e)) from None
+                raise LitblitError("cannot reach litblitd at %s: %s"
+                                   % (self.base, e)) from None
 
     def request(self, method, path, body=None, ctype=None, headers=None,
                 timeout=None, max_bytes=None, deadline=None, what=None):
