@@ -3053,7 +3053,8 @@ def main(argv):
         return 0
     except LitblitError as e:
         print("%s: error: %s" % (PROG, e), file=sys.stderr, flush=True)
-        return getattr(e, "status", 1)
+        # 2 for a usage error, else 1 (an ApiError's status is HTTP's)
+        return e.status if isinstance(e, UsageError) else 1
     except KeyboardInterrupt:
         print("%s: interrupted" % PROG, file=sys.stderr, flush=True)
         return 130
