@@ -127,6 +127,7 @@ import time
 import urllib.error
 import urllib.parse
 import urllib.request
+import uuid
 
 __version__ = "0.1.0"
 
@@ -461,13 +462,14 @@ class Client:
             raise LitblitError("%s: %s" % (what, e)) from None
 
     def call(self, method, path, doc=None, body=None, ctype=None,
-             timeout=None):
+             timeout=None, headers=None):
         """A request whose answer is a JSON object, returned as a dict.
         `doc` is sent as a JSON body; or `body` bytes with `ctype`."""
         if doc is not None:
             body = json.dumps(doc).encode("utf-8")
             ctype = "application/json"
-        _, _, data = self.request(method, path, body, ctype, timeout=timeout)
+        _, _, data = self.request(method, path, body, ctype, headers=headers,
+                                  timeout=timeout)
         try:
             out = json.loads(data.decode("utf-8")) if data else {}
         except (ValueError, UnicodeDecodeError):
@@ -588,7 +590,12 @@ class Client:
             if not isinstance(guide, dict):
                 guide = doc["guide"] = {}
             guide["position"] = [put(p) for p in position]
-        st = self.call("POST", "/api/v1/jobs", doc)
+        # one key for this submission, the same on each retry: a POST
+        # resent after a 503 or a lost answer finds its job (the server's
+        # Idempotency-Key) instead of making a second one
+        key = '"%s"' % uuid.uuid4()
+        st = self.call("POST", "/api/v1/jobs", doc,
+                       headers={"Idempotency-Key": key})
         return Job(self, st.get("id"), st, uploaded)
 
     def job(self, job_id):
@@ -839,6 +846,9 @@ class Job:
             q["quality"] = str(int(quality))
         if background is not None:
             q["background"] = background.lstrip("#")
+        # the server holds each answer until the file is made (at most
+        # 30 s, within the socket's timeout), so this asks seldom
+        q["wait"] = str(int(max(0, min(30, self.client.timeout - 5))))
         url = "%s/animation.%s%s" % (self.path, fmt, "?" +
                                      urllib.parse.urlencode(q) if q else "")
         end = time.monotonic() + timeout

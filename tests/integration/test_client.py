@@ -146,9 +146,10 @@ def animation(c, job, out):
             data = f.read()
         R.check(data[:4] == b"RIFF" and data[8:12] == b"WEBP",
                 "download_animation .webp: a WebP", data[:16])
-        R.check(waits and all(w >= 0.5 for w in waits),
-                "it waited Retry-After between the 202s (%d waits, %.1f s)"
-                % (len(waits), time.monotonic() - t0), waits)
+        R.check(not waits,
+                "the server held the answer until the file was made "
+                "(?wait=): no 202 to poll again (%.1f s)"
+                % (time.monotonic() - t0), waits)
         p = job.download_animation(os.path.join(out, "py.gif"))
         with open(p, "rb") as f:
             R.check(f.read(6) == b"GIF89a", "and .gif: a GIF")
@@ -234,7 +235,7 @@ def start_stub(handler):
 
 
 def retries():
-    seen, auth = [], []
+    seen, auth, keys = [], [], []
     plan = {"/api/v1/info": [(429, "1"), (503, "0"), (200, None)],
             "/api/v1/jobs": [(503, email.utils.formatdate(
                 time.time() + 1, usegmt=True)), (202, None)],
@@ -251,6 +252,8 @@ def retries():
             body = self.rfile.read(n) if n else b""
             seen.append((self.command, self.path, body))
             auth.append(self.headers.get("Authorization"))
+            if self.command == "POST":
+                keys.append(self.headers.get("Idempotency-Key"))
             steps = plan.get(self.path) or [(404, None)]
             status, ra = steps.pop(0) if len(steps) > 1 else steps[0]
             if status in (429, 503, 404):
@@ -295,6 +298,10 @@ def retries():
                 "a POST answered 503 is sent again, body and all", posts)
         R.check(len(waits) == 1 and 0 <= waits[0] <= 1.5,
                 "after a Retry-After given as an HTTP date", waits)
+        R.check(len(keys) == 2 and keys[0] and keys[0] == keys[1] and
+                keys[0].startswith('"') and len(keys[0]) == 38,
+                "the resent POST carries the same Idempotency-Key (so the "
+                "daemon makes one job of the two)", keys)
         waits.clear()
         c.retries = 3
         try:
