@@ -611,10 +611,35 @@ deliver_due(lbd_hooks *h)
 	return next;
 }
 
+/* Forget the hooks of jobs that are gone (deleted, expired) and have
+ * nothing left to deliver (h->mu held): what the status documents no
+ * longer show. The scheduler never calls here with its lock held, so
+ * taking it under h->mu is safe. */
+static void
+prune(lbd_hooks *h)
+{
+	for (hook_job **p = &h->jobs; *p != NULL;) {
+		hook_job *j = *p;
+		unsigned layers;
+		int frames, pending = 0;
+
+		for (delivery *d = h->queue; d != NULL && !pending; d = d->next)
+			pending = strcmp(d->job, j->id) == 0;
+		if (j->sub != NULL || pending ||
+		    lbd_sched_job_layers(h->srv->sched, j->id, &layers, &frames) == 0) {
+			p = &j->next;
+			continue;
+		}
+		*p = j->next;
+		free(j);
+	}
+}
+
 static void *
 hooks_main(void *arg)
 {
 	lbd_hooks *h = arg;
+	double pruned = lb_clock_mono();
 
 	pthread_mutex_lock(&h->mu);
 	while (!h->quit) {
@@ -623,6 +648,10 @@ hooks_main(void *arg)
 
 		watch_events(h);
 		next = deliver_due(h);
+		if (lb_clock_mono() - pruned > 60) {
+			prune(h);
+			pruned = lb_clock_mono();
+		}
 		if (h->quit)
 			break;
 		for (hook_job *j = h->jobs; j != NULL; j = j->next)

@@ -295,9 +295,13 @@ lbd_api_wait(lbd_request *r, const char *job_id, int done,
 			return 0;	/* the job went meanwhile */
 		return 2;	/* look again: an event may have come first */
 	}
-	if (done || w->closing || lb_clock_mono() >= w->deadline)
+	if (done || lb_clock_mono() >= w->deadline)
 		return 0;
 	pthread_mutex_lock(&w->lock);
+	if (w->closing) {
+		pthread_mutex_unlock(&w->lock);
+		return 0;
+	}
 	if (w->pending) {
 		w->pending = 0;
 		pthread_mutex_unlock(&w->lock);
