@@ -463,6 +463,19 @@ lbd_config_param_max(const lbd_config *c, const char *param)
 	return INT_MAX;
 }
 
+/* Copy a checked text value v of key k to `at`: -1 when it is longer
+ * than the field holds. */
+static int
+store_text(char *at, const struct key *k, const char *shown, const char *v,
+	   lb_error *err)
+{
+	if (strlen(v) >= k->cap)
+		return lb_error_set(err, LB_EINVAL, k->name,
+				    "%s: longer than %zu bytes", shown, k->cap - 1);
+	memcpy(at, v, strlen(v) + 1);
+	return 0;
+}
+
 int
 lbd_config_set_as(lbd_config *c, const char *key, const char *shown,
 		  const char *v, lb_error *err)
@@ -500,34 +513,19 @@ lbd_config_set_as(lbd_config *c, const char *key, const char *shown,
 				return lb_error_set(err, LB_EINVAL, key,
 						    "%s: a control character in the list",
 						    shown);
-		if (strlen(v) >= k->cap)
-			return lb_error_set(err, LB_EINVAL, key,
-					    "%s: longer than %zu bytes", shown,
-					    k->cap - 1);
-		memcpy(at, v, strlen(v) + 1);
-		return 0;
+		return store_text(at, k, shown, v, err);
 	case K_URL:
 		if (*v != '\0' && !url_ok(v))
 			return lb_error_set(err, LB_EINVAL, key,
 					    "%s: '%.80s' is not http://HOST[:PORT][/PATH] or https://... without a trailing / (the URL clients reach this daemon at)",
 					    shown, v);
-		if (strlen(v) >= k->cap)
-			return lb_error_set(err, LB_EINVAL, key,
-					    "%s: longer than %zu bytes", shown,
-					    k->cap - 1);
-		memcpy(at, v, strlen(v) + 1);
-		return 0;
+		return store_text(at, k, shown, v, err);
 	case K_SECRET:
 		if (*v != '\0' && !secret_ok(v))
 			return lb_error_set(err, LB_EINVAL, key,
 					    "%s: must be whsec_ and the base64 of 24 to 64 random bytes (e.g. whsec_$(head -c 32 /dev/urandom | base64))",
 					    shown);
-		if (strlen(v) >= k->cap)
-			return lb_error_set(err, LB_EINVAL, key,
-					    "%s: longer than %zu bytes", shown,
-					    k->cap - 1);
-		memcpy(at, v, strlen(v) + 1);
-		return 0;
+		return store_text(at, k, shown, v, err);
 	case K_INT:
 		if (parse_u64(key, shown, v, 0, k->lo, hi, &u, err) < 0)
 			return -1;

@@ -11,8 +11,9 @@
   document. A 500 is tried again after about 5 s with the same id; the
   status document then says attempts 2, last_status 200, delivered; the
   metrics count it. A 302 is not followed.
-- Events: canceled is delivered; a hook asking only for failed hears
-  nothing of a job that succeeded; progress is delivered when asked for.
+- Events: canceled is delivered, and failed (a job over frame_timeout)
+  with its error; a hook asking only for failed hears nothing of a job
+  that succeeded; progress is delivered when asked for.
 - A receiver that is down does not hold the job up, and the delivery
   survives a restart of the daemon (it arrives once the receiver is up).
 """
@@ -93,9 +94,10 @@ def signature_ok(headers, body):
         and want in sigs
 
 
-def start(exe, tmp, name, hosts="127.0.0.1", secret=SECRET):
+def start(exe, tmp, name, hosts="127.0.0.1", secret=SECRET, extra=""):
     conf = os.path.join(tmp, name + ".conf")
     with open(conf, "w") as f:
+        f.write(extra)
         if hosts:
             f.write("webhook_hosts = %s\n" % hosts)
         if secret:
@@ -223,6 +225,24 @@ def events(d, ex, nm, rec):
             kinds)
 
 
+def failed(exe, cli, tmp, rec):
+    """A job that fails (its preparation over frame_timeout = 1: a 1024 px
+    exemplar blurred at sigma 0.1) is delivered as failed."""
+    d = start(exe, tmp, "failing", extra="frame_timeout = 1\n")
+    ex_png, nm_png = lt.sample_pngs(cli, os.path.join(tmp, "big"), 1024)
+    ex, nm = d.upload_id(ex_png), d.upload_id(nm_png)
+    n0 = len(rec.got)
+    jid = d.submit(job(ex, nm, "fails", frames=1, params={"sigma": 0.1},
+                       webhook=rec.url("/failed-job")))
+    got = rec.wait(n0 + 1, 60)
+    new = [json.loads(g[2]) for g in got[n0:] if g[0] == "/failed-job"]
+    R.check(len(new) == 1 and new[0].get("id") == jid and
+            new[0].get("status") == "failed" and new[0].get("error"),
+            "a job that fails is delivered as failed, with its error",
+            [(n.get("status"), (n.get("error") or "")[:80]) for n in new])
+    d.stop()
+
+
 def restart(d, ex, nm, tmp):
     # a port with nobody listening
     s = socket.socket()
@@ -272,6 +292,7 @@ def body(exe, cli, tmp):
     try:
         lt.section(R, "delivery", delivery, d, ex, nm, rec)
         lt.section(R, "events", events, d, ex, nm, rec)
+        lt.section(R, "failed", failed, exe, cli, tmp, rec)
         lt.section(R, "restart", restart, d, ex, nm, tmp)
     finally:
         rec.close()

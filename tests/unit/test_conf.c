@@ -318,6 +318,45 @@ test_check(void **state)
 			    "state_dir: no state folder (set state_dir or --state-dir)");
 }
 
+/* public_url and webhook_secret: what each takes, and the refusals
+ * naming the key. */
+static void
+test_urls_and_secrets(void **state)
+{
+	static const char *const bad_urls[] = {
+		"ftp://x", "http://", "https://host/", "http://user@host",
+		"http://host?x=1", "host:8080", NULL
+	};
+	static const char *const bad_secrets[] = {
+		"abc", "whsec_", "whsec_short==", "whsec_!!!!AAAAAAAAAAAAAAAAAAAAAAAAAAAA", NULL
+	};
+	lbd_config c;
+	lb_error err;
+
+	(void)state;
+	lbd_config_defaults(&c, 0);
+	assert_string_equal(c.public_url, "");
+	assert_int_equal(lbd_config_set(&c, "public_url",
+					"https://render.example.org:8443/litblit", &err), 0);
+	assert_string_equal(c.public_url, "https://render.example.org:8443/litblit");
+	for (int i = 0; bad_urls[i] != NULL; i++) {
+		lb_error_clear(&err);
+		assert_int_equal(lbd_config_set(&c, "public_url", bad_urls[i], &err), -1);
+		assert_string_equal(err.field, "public_url");
+		assert_non_null(strstr(err.msg, "is not http://HOST[:PORT][/PATH]"));
+	}
+	assert_int_equal(lbd_config_set(&c, "webhook_secret",
+					"whsec_AAECAwQFBgcICQoLDA0ODxAREhMUFRYXGBkaGxwdHh8=", &err), 0);
+	for (int i = 0; bad_secrets[i] != NULL; i++) {
+		lb_error_clear(&err);
+		assert_int_equal(lbd_config_set(&c, "webhook_secret", bad_secrets[i], &err), -1);
+		assert_string_equal(err.field, "webhook_secret");
+		assert_non_null(strstr(err.msg, "must be whsec_ and the base64"));
+	}
+	assert_int_equal(lbd_config_set(&c, "webhook_hosts", "hooks.example.org, 10.0.0.7", &err), 0);
+	assert_string_equal(c.webhook_hosts, "hooks.example.org, 10.0.0.7");
+}
+
 /* The job parameters the keys limit: max_k is params.k's limit,
  * max_frames frames'; a parameter no key limits has none. */
 static void
@@ -437,6 +476,7 @@ main(void)
 		cmocka_unit_test(test_set_as_and_files),
 		cmocka_unit_test(test_check),
 		cmocka_unit_test(test_param_max),
+		cmocka_unit_test(test_urls_and_secrets),
 		cmocka_unit_test(test_conf_file_matches_table),
 	};
 
