@@ -226,10 +226,10 @@ def events(d, ex, nm, rec):
 
 
 def failed(exe, cli, tmp, rec):
-    """A job that fails (its preparation over frame_timeout = 1: a 1024 px
+    """A job that fails (its preparation over frame_timeout = 1: a 2048 px
     exemplar blurred at sigma 0.1) is delivered as failed."""
     d = start(exe, tmp, "failing", extra="frame_timeout = 1\n")
-    ex_png, nm_png = lt.sample_pngs(cli, os.path.join(tmp, "big"), 1024)
+    ex_png, nm_png = lt.sample_pngs(cli, os.path.join(tmp, "big"), 2048)
     ex, nm = d.upload_id(ex_png), d.upload_id(nm_png)
     n0 = len(rec.got)
     jid = d.submit(job(ex, nm, "fails", frames=1, params={"sigma": 0.1},
@@ -237,7 +237,8 @@ def failed(exe, cli, tmp, rec):
     got = rec.wait(n0 + 1, 60)
     new = [json.loads(g[2]) for g in got[n0:] if g[0] == "/failed-job"]
     R.check(len(new) == 1 and new[0].get("id") == jid and
-            new[0].get("status") == "failed" and new[0].get("error"),
+            new[0].get("status") == "failed" and
+            "frame_timeout" in (new[0].get("error") or ""),
             "a job that fails is delivered as failed, with its error",
             [(n.get("status"), (n.get("error") or "")[:80]) for n in new])
     d.stop()
