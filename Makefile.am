@@ -565,6 +565,7 @@ sanitizer_tests = $(unit_tests) $(cli_tests) tests/lib/test_example.sh \
 	tests/integration/test_export.py tests/integration/test_trust.py \
 	tests/integration/test_exemplar_normals.py \
 	tests/integration/test_sighup.py \
+	tests/integration/test_scripting.py tests/integration/test_webhooks.py \
 	$(fault_tests) $(fuzz_tests)
 check-sanitizer:
 	$(MAKE) $(AM_MAKEFLAGS) check TESTS="$(sanitizer_tests)" alone_tests=

@@ -218,11 +218,18 @@ def events(d, ex, nm, rec):
                        webhook=rec.url("/progress"),
                        webhook_events=["progress", "succeeded"]))
     d.wait_job(jid, timeout=60)
-    got = rec.wait(n0 + 2, 30)
-    kinds = [json.loads(g[2]).get("status") for g in got[n0:]]
-    R.check("succeeded" in kinds and kinds.count("running") >= 1,
-            "progress (running) and the end are delivered when asked for",
-            kinds)
+    # the end comes after the progress messages: wait for it
+    deadline = time.monotonic() + 30 * SLOW
+    kinds = []
+    while time.monotonic() < deadline and "succeeded" not in kinds:
+        got = rec.wait(len(rec.got) + 1, 1)
+        kinds = [json.loads(g[2]).get("status") for g in got[n0:]
+                 if g[0] == "/progress"]
+    R.check("succeeded" in kinds and kinds.index("succeeded") >= 1 and
+            all(k in ("queued", "running") for k in
+                kinds[:kinds.index("succeeded")]),
+            "progress (the job queued or running) and then the end are "
+            "delivered when asked for", kinds)
 
 
 def failed(exe, cli, tmp, rec):

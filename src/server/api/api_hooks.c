@@ -61,6 +61,7 @@ typedef struct hook_job {
 	lbd_sub *sub;			/* NULL once its end is queued */
 	uint64_t last;			/* the last event read */
 	int woken;
+	int progress_due;		/* a progress message waits its turn */
 	double last_progress;
 	int attempts, last_status, delivered;
 	struct lbd_hooks *h;
@@ -512,6 +513,31 @@ next_event(lbd_hooks *h, hook_job *j, int *ended)
 	return want;
 }
 
+/* The progress messages whose turn has come (at most one a job every
+ * PROGRESS_MIN_S, the job's document as it is then); the time the next
+ * one is due, or `next` when none waits. */
+static double
+progress_due(lbd_hooks *h, double next)
+{
+	double now = lb_clock_real();
+
+	for (hook_job *j = h->jobs; j != NULL; j = j->next) {
+		double due = j->last_progress + PROGRESS_MIN_S;
+
+		if (!j->progress_due || j->sub == NULL)
+			continue;
+		if (due <= now) {
+			j->progress_due = 0;
+			j->last_progress = now;
+			enqueue(h, j, "progress", 1);
+			next = now;	/* queued: deliver it now */
+		} else if (due < next) {
+			next = due;
+		}
+	}
+	return next;
+}
+
 static void
 watch_events(lbd_hooks *h)
 {
@@ -525,14 +551,10 @@ watch_events(lbd_hooks *h)
 		pthread_mutex_unlock(&h->mu);
 		want = next_event(h, j, &ended);
 		pthread_mutex_lock(&h->mu);
-		if (want == LBD_HOOK_PROGRESS && !ended &&
-		    lb_clock_real() - j->last_progress >= PROGRESS_MIN_S) {
-			j->last_progress = lb_clock_real();
-			enqueue(h, j, "progress", 1);
-		} else if (want == LBD_HOOK_PROGRESS && !ended) {
-			j->woken = 1;	/* later, coalesced */
-		}
+		if (want == LBD_HOOK_PROGRESS && !ended)
+			j->progress_due = 1;
 		if (ended) {
+			j->progress_due = 0;	/* the end says it all */
 			if (want != 0 && want != LBD_HOOK_PROGRESS)
 				for (int i = 0; event_names[i] != NULL; i++)
 					if (want == 1u << i)
@@ -654,9 +676,7 @@ hooks_main(void *arg)
 		}
 		if (h->quit)
 			break;
-		for (hook_job *j = h->jobs; j != NULL; j = j->next)
-			if (j->woken && j->sub != NULL)
-				next = lb_clock_real() + 0.5;	/* coalescing */
+		next = progress_due(h, next);
 		wait = next - lb_clock_real();
 		if (wait < 0.01)
 			continue;
