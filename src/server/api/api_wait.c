@@ -28,7 +28,9 @@ struct lbd_wait {
 	lbd_waits *ws;
 	lbd_sched *sched;
 	struct MHD_Connection *conn;
-	lbd_sub *sub;		/* a job's events; NULL: polled */
+	lbd_sub *sub;		/* a job's events (NULL: polled), set before
+				 * it is listed */
+	int polled;		/* an animation's: looked at by the timer */
 	double deadline;	/* lb_clock_mono() */
 	double next_poll;	/* polled: when to look again */
 	int seconds;		/* N, for Preference-Applied */
@@ -87,14 +89,14 @@ timer_main(void *arg)
 		struct timespec t;
 
 		for (lbd_wait *w = ws->head; w != NULL; w = w->next) {
-			double due = w->sub == NULL && w->next_poll < w->deadline ?
+			double due = w->polled && w->next_poll < w->deadline ?
 				     w->next_poll : w->deadline;
 
 			if (due <= now) {
-				if (w->sub == NULL)
+				if (w->polled)
 					w->next_poll = now + POLL_S;
 				poke(w, 0);
-				due = w->sub == NULL ? w->next_poll : now + 1;
+				due = w->polled ? w->next_poll : now + 1;
 			}
 			if (due < next)
 				next = due;
@@ -274,9 +276,20 @@ lbd_api_wait(lbd_request *r, const char *job_id, int done,
 		w->seconds = n;
 		w->deadline = lb_clock_mono() + n;
 		w->next_poll = lb_clock_mono() + POLL_S;
+		w->polled = job_id == NULL;
+		/* subscribed before it is listed (a wake before then only
+		 * marks it pending): the timer reads what is set here */
+		if (job_id != NULL &&
+		    (w->sub = lbd_sched_subscribe(srv->sched, job_id, wake, w)) == NULL) {
+			pthread_mutex_destroy(&w->lock);
+			free(w);
+			return 0;	/* the job went meanwhile */
+		}
 		pthread_mutex_lock(&w->ws->lock);
 		if (w->ws->closed || w->ws->n >= w->ws->max) {
 			pthread_mutex_unlock(&w->ws->lock);
+			if (w->sub != NULL)
+				lbd_sched_unsubscribe(srv->sched, w->sub);
 			pthread_mutex_destroy(&w->lock);
 			free(w);
 			return 0;	/* no room to wait: today's answer */
@@ -290,9 +303,6 @@ lbd_api_wait(lbd_request *r, const char *job_id, int done,
 		pthread_mutex_unlock(&w->ws->lock);
 		r->priv = w;
 		r->priv_free = wait_free;
-		if (job_id != NULL &&
-		    (w->sub = lbd_sched_subscribe(srv->sched, job_id, wake, w)) == NULL)
-			return 0;	/* the job went meanwhile */
 		return 2;	/* look again: an event may have come first */
 	}
 	if (done || lb_clock_mono() >= w->deadline)
