@@ -387,12 +387,18 @@ allowed_address(const char *list, const char *host, long port, char *addr,
 	return rc;
 }
 
+#define ANSWER_MAX ((size_t)64 << 10)	/* of a receiver's answer, read */
+
+/* The receiver's answer body is read and dropped, at most ANSWER_MAX of
+ * it: past that the transfer ends (its status is what counts). */
 static size_t
 discard(char *p, size_t size, size_t n, void *ctx)
 {
+	size_t *got = ctx;
+
 	(void)p;
-	(void)ctx;
-	return size * n;
+	*got += size * n;
+	return *got > ANSWER_MAX ? 0 : size * n;
 }
 
 /* POST d once: the HTTP status (0: no answer), why in msg. */
@@ -405,8 +411,8 @@ try_delivery(lbd_hooks *h, const delivery *d, char *msg, size_t mcap)
 	struct hmac_sha256_ctx hm;
 	uint8_t mac[SHA256_DIGEST_SIZE];
 	long port = 0, status = 0;
+	size_t n, answered = 0;
 	int https;
-	size_t n;
 	CURL *c;
 	CURLcode cc;
 
@@ -463,7 +469,10 @@ try_delivery(lbd_hooks *h, const delivery *d, char *msg, size_t mcap)
 		curl_easy_setopt(c, CURLOPT_FOLLOWLOCATION, 0L);
 		curl_easy_setopt(c, CURLOPT_USERAGENT, "litblitd/" PACKAGE_VERSION);
 		curl_easy_setopt(c, CURLOPT_WRITEFUNCTION, discard);
+		curl_easy_setopt(c, CURLOPT_WRITEDATA, &answered);
 		cc = curl_easy_perform(c);
+		if (cc == CURLE_WRITE_ERROR && answered > ANSWER_MAX)
+			cc = CURLE_OK;	/* a long answer: its status stands */
 		if (cc == CURLE_OK)
 			curl_easy_getinfo(c, CURLINFO_RESPONSE_CODE, &status);
 		else
