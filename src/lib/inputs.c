@@ -7,8 +7,57 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "io/file.h"
 #include "io/map.h"
 #include "io/png.h"
+
+/* An input file held in memory (lbl_blob, lib_int.h). */
+static void
+lbl_blob_free(lbl_blob *b)
+{
+	free(b->data);
+	free(b->name);
+	memset(b, 0, sizeof *b);
+}
+
+static int
+lbl_blob_read(lbl_blob *b, const char *path, lb_error *err)
+{
+	memset(b, 0, sizeof *b);
+	if (path == NULL)
+		return lb_error_set(err, LB_EINVAL, NULL, "no file named (path NULL)");
+	b->name = strdup(path);
+	if (b->name == NULL)
+		return lb_error_nomem(err, "file name");
+	if (lb_file_read(path, (size_t)1 << 30, &b->data, &b->len, err) < 0) {
+		lbl_blob_free(b);
+		return -1;
+	}
+	return 0;
+}
+
+static int
+lbl_blob_copy(lbl_blob *b, const void *data, size_t len, const char *name,
+	      lb_error *err)
+{
+	memset(b, 0, sizeof *b);
+	if (data == NULL || len == 0)
+		return lb_error_set(err, LB_EINVAL, NULL,
+				    "%s: no data (NULL or 0 bytes)", name);
+	if (len > (size_t)1 << 30)
+		return lb_error_set(err, LB_ELIMIT, NULL,
+				    "%s: %zu bytes, over the 1 GiB an input may have",
+				    name, len);
+	b->name = strdup(name);
+	b->data = malloc(len);
+	if (b->name == NULL || b->data == NULL) {
+		lbl_blob_free(b);
+		return lb_error_nomem(err, name);
+	}
+	memcpy(b->data, data, len);
+	b->len = len;
+	return 0;
+}
 
 /* An input's bytes: the file at `path` (from_file), or a copy of len
  * bytes at data named `name`. A failure's message starts with `field`

@@ -64,14 +64,4 @@ lb_status lbl_failf(lb_report *rep, lb_errcode code, const char *field,
  * alone). Out of memory drops the warning. */
 void lbl_warn_lines(lb_report *rep, const char *name, const char *text);
 
-/* Read a whole file (at most 1 GiB) into blob, named by its path; -1
- * with err naming it. */
-int lbl_blob_read(lbl_blob *b, const char *path, lb_error *err);
-
-/* Copy len bytes at data into blob, named `name`; -1 with err. */
-int lbl_blob_copy(lbl_blob *b, const void *data, size_t len,
-		  const char *name, lb_error *err);
-
-void lbl_blob_free(lbl_blob *b);
-
 #endif

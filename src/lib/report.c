@@ -8,7 +8,6 @@
 #include <string.h>
 
 #include "io/field.h"
-#include "io/file.h"
 
 /* The public statuses are the layers' codes, value for value. */
 _Static_assert((int)LB_STATUS_INVALID == (int)LB_EINVAL &&
@@ -158,51 +157,4 @@ lbl_warn_lines(lb_report *rep, const char *name, const char *text)
 		if (end > line)
 			add_warning(rep, name, line, (size_t)(end - line));
 	}
-}
-
-int
-lbl_blob_read(lbl_blob *b, const char *path, lb_error *err)
-{
-	memset(b, 0, sizeof *b);
-	if (path == NULL)
-		return lb_error_set(err, LB_EINVAL, NULL, "no file named (path NULL)");
-	b->name = strdup(path);
-	if (b->name == NULL)
-		return lb_error_nomem(err, "file name");
-	if (lb_file_read(path, (size_t)1 << 30, &b->data, &b->len, err) < 0) {
-		lbl_blob_free(b);
-		return -1;
-	}
-	return 0;
-}
-
-int
-lbl_blob_copy(lbl_blob *b, const void *data, size_t len, const char *name,
-	      lb_error *err)
-{
-	memset(b, 0, sizeof *b);
-	if (data == NULL || len == 0)
-		return lb_error_set(err, LB_EINVAL, NULL,
-				    "%s: no data (NULL or 0 bytes)", name);
-	if (len > (size_t)1 << 30)
-		return lb_error_set(err, LB_ELIMIT, NULL,
-				    "%s: %zu bytes, over the 1 GiB an input may have",
-				    name, len);
-	b->name = strdup(name);
-	b->data = malloc(len);
-	if (b->name == NULL || b->data == NULL) {
-		lbl_blob_free(b);
-		return lb_error_nomem(err, name);
-	}
-	memcpy(b->data, data, len);
-	b->len = len;
-	return 0;
-}
-
-void
-lbl_blob_free(lbl_blob *b)
-{
-	free(b->data);
-	free(b->name);
-	memset(b, 0, sizeof *b);
 }

@@ -12,6 +12,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include <nettle/base16.h>
+
 #include "server/log.h"
 
 int
@@ -282,24 +284,23 @@ lbd_api_cursor_text(const lbd_page_key *k, char *buf, size_t cap)
 int
 lbd_api_cursor_parse(const char *text, lbd_page_key *k)
 {
+	struct base16_decode_ctx c;
+	unsigned char b[8];
+	size_t got = sizeof b;
 	uint64_t bits = 0;
-	size_t n = strlen(text);
 
-	if (n != 16 + LBD_JOB_ID_LEN)
+	/* 16 hex digits of the time's bits, then a job id */
+	if (strlen(text) != 16 + LBD_JOB_ID_LEN ||
+	    !lbd_store_job_id_valid(text + 16))
 		return -1;
-	for (size_t i = 0; i < n; i++) {
-		char c = text[i];
-		unsigned d = c >= '0' && c <= '9' ? (unsigned)(c - '0') :
-			     c >= 'a' && c <= 'f' ? (unsigned)(c - 'a' + 10) : 16;
-
-		if (d == 16)
-			return -1;
-		if (i < 16)
-			bits = bits << 4 | d;
-	}
+	base16_decode_init(&c);
+	if (!base16_decode_update(&c, &got, b, 16, text) ||
+	    !base16_decode_final(&c) || got != sizeof b)
+		return -1;
+	for (size_t i = 0; i < sizeof b; i++)
+		bits = bits << 8 | b[i];
 	memcpy(&k->created, &bits, sizeof bits);
-	memcpy(k->id, text + 16, LBD_JOB_ID_LEN);
-	k->id[LBD_JOB_ID_LEN] = '\0';
+	memcpy(k->id, text + 16, LBD_JOB_ID_LEN + 1);
 	return isfinite(k->created) ? 0 : -1;
 }
 

@@ -15,6 +15,7 @@
 #include <string.h>
 #include <unistd.h>
 
+#include <nettle/base16.h>
 #include <nettle/sha2.h>
 
 #include "io/file.h"
@@ -147,37 +148,24 @@ make_room(lbd_idem *t, double now)
 	return 0;
 }
 
+/* n bytes from 2n hex digits (nettle's base16); -1 for what is not. */
 static int
 hex_in(const char *s, unsigned char *out, size_t n)
 {
-	for (size_t i = 0; i < n; i++) {
-		unsigned v = 0;
+	struct base16_decode_ctx c;
+	size_t got = n;
 
-		for (int k = 0; k < 2; k++) {
-			char c = s[2 * i + (size_t)k];
-
-			v <<= 4;
-			if (c >= '0' && c <= '9')
-				v |= (unsigned)(c - '0');
-			else if (c >= 'a' && c <= 'f')
-				v |= (unsigned)(c - 'a' + 10);
-			else
-				return -1;
-		}
-		out[i] = (unsigned char)v;
-	}
+	base16_decode_init(&c);
+	if (!base16_decode_update(&c, &got, out, 2 * n, s) ||
+	    !base16_decode_final(&c) || got != n)
+		return -1;
 	return 0;
 }
 
 static void
 hex_out(const unsigned char *in, size_t n, char *s)
 {
-	static const char d[] = "0123456789abcdef";
-
-	for (size_t i = 0; i < n; i++) {
-		s[2 * i] = d[in[i] >> 4];
-		s[2 * i + 1] = d[in[i] & 15];
-	}
+	base16_encode_update(s, n, in);
 	s[2 * n] = '\0';
 }
 
