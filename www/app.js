@@ -293,6 +293,7 @@ async function submit(ev) {
     });
     tracker.open(status);
     jobs.setCurrent(status.id);
+    showInURL(status.id);
     jobs.refresh();
   } catch (err) {
     tracker.reset('Not submitted.');
@@ -307,12 +308,49 @@ async function submit(ev) {
 
 // ---- jobs ---------------------------------------------------------------
 
+// The URL names the open job (/?job=ID), so that a reload or a shared link
+// shows the same; without one, nothing is open.
+function showInURL(id) {
+  const url = new URL(location.href);
+  if (id) url.searchParams.set('job', id);
+  else url.searchParams.delete('job');
+  if (url.href !== location.href) history.replaceState(null, '', url.href);
+}
+
+// Open a job: its result in the player (playing once it has succeeded,
+// when `play`), and its inputs, lighting, parameters, edits and guide
+// settings back in the form, so that Render submits an edited copy. The
+// result stays when the inputs cannot be had again (an asset collected
+// since): the error says which.
+async function openJob(id, play) {
+  clearError();
+  player.autoplay = !!play;
+  const doc = await tracker.openId(id);
+  jobs.setCurrent(id);
+  showInURL(id);
+  if (!doc.spec) return doc;
+  delete document.body.dataset.restored;
+  try {
+    await inputs.restore(doc.spec);
+    form.load(doc.spec);
+    spots.load(doc.spec.edits && doc.spec.edits.local);
+    lastNormals = inputs.normals;
+    autoFrames = null;
+    form.refresh();
+    updateRest();
+    live.changed();
+    document.body.dataset.restored = id; // for the browser test
+  } catch (err) {
+    showError(`The job is shown, but its inputs could not be put back in the form: ${err.message}`, '', 'exemplar-file');
+  }
+  return doc;
+}
+
 const actions = {
   async open(id) {
-    clearError();
-    await tracker.openId(id);
-    jobs.setCurrent(id);
+    const p = openJob(id, false);
     $('sec-result').scrollIntoView({ behavior: 'smooth', block: 'start' });
+    await p;
   },
   async cancel(id) {
     await postJSON(`/api/v1/jobs/${id}/cancel`);
@@ -324,9 +362,52 @@ const actions = {
     if (tracker.id === id) {
       tracker.reset('The job was deleted.');
       jobs.setCurrent('');
+      showInURL('');
     }
   },
 };
+
+// On arrival: the job the URL names (the demo link litblitd --demo
+// prints), playing; else, on this browser's first visit to the daemon,
+// the newest job it can see. A later visit without ?job starts with an
+// empty form (the URL says what is open).
+const VISITED = 'litblit.visited';
+
+function firstVisit() {
+  try {
+    if (localStorage.getItem(VISITED)) return false;
+    localStorage.setItem(VISITED, '1');
+  } catch (_) { /* storage off: every visit is a first one */ }
+  return true;
+}
+
+async function openOnArrival() {
+  const first = firstVisit();
+  const want = new URL(location.href).searchParams.get('job');
+  if (want !== null) {
+    if (!/^[0-9a-f]{32}$/.test(want)) {
+      showError(`The link names no job: "${want.slice(0, 40)}" is not a job id (32 hex digits).`);
+      showInURL('');
+      return;
+    }
+    try {
+      await openJob(want, true);
+    } catch (err) {
+      showInURL('');
+      showError(err.status === 404 ? `The link's job ${want} does not exist (it was deleted, or this is another daemon).`
+        : `Cannot open the link's job ${want}: ${err.message}`);
+    }
+    return;
+  }
+  if (!first) return;
+  let newest;
+  try {
+    newest = ((await getJSON('/api/v1/jobs?limit=1')).jobs || [])[0];
+  } catch (_) {
+    return; // the job list says why
+  }
+  if (newest && !tracker.id) await openJob(newest.id, true).catch((err) => showError(err.message));
+}
 
 // ---- start --------------------------------------------------------------
 
@@ -383,6 +464,8 @@ async function main() {
   jobs.start();
   $('main').inert = false;
   document.body.classList.add('ready');
+  await openOnArrival();
+  document.body.dataset.arrived = '1'; // for the browser test
 }
 
 main().catch((err) => {

@@ -21,6 +21,15 @@ const $ = (id) => document.getElementById(id);
 // Layers the player can show; "labels" (16-bit cluster ids) is for programs.
 export const VIEW_LAYERS = ['final', 'base', 'detail', 'clusters', 'guidance'];
 
+// What each layer beside final is for: a toggle each, off by default (a
+// job renders final, as the CLI and the API do).
+const LAYER_HELP = {
+  base: 'the smooth lit-sphere lookup: is the light where you want it?',
+  detail: 'the brush detail copied in patches (gray is none): are the strokes crisp?',
+  clusters: 'the patches, a colour each: are they the size of a brush stroke?',
+  guidance: 'the edited, rotated normals: do the edits and conventions do what you meant?',
+};
+
 const MODE_HELP = {
   multilayer: 'smooth base from the lit sphere plus crisp brush detail copied in patches (the paper).',
   litsphere: 'the exemplar looked up at L(n) per pixel: smooth, but brush strokes smear (Sloan et al. 2001).',
@@ -156,6 +165,18 @@ function setPath(doc, key, value) {
   o[parts[parts.length - 1]] = value;
 }
 
+// doc.params.x for "params.x", doc.lighting.theta[0] for
+// "lighting.theta[0]"; undefined when absent.
+function getPath(doc, key) {
+  let o = doc;
+  for (const p of key.split('.')) {
+    if (o === null || typeof o !== 'object') return undefined;
+    const m = /^([a-z_]+)\[(\d+)\]$/.exec(p);
+    o = m ? (Array.isArray(o[m[1]]) ? o[m[1]][Number(m[2])] : undefined) : o[p];
+  }
+  return o;
+}
+
 function fmt(v) {
   if (typeof v !== 'number') return String(v);
   if (Math.abs(v) >= 1e15) return v === 2 ** 53 ? '2⁵³' : v.toExponential(2);
@@ -216,7 +237,81 @@ export class JobForm {
     });
     form.addEventListener('change', (ev) => this.edited(ev.target));
     $('name').addEventListener('input', () => this.edited($('name')));
+    this.layerBoxes = this.setupLayers();
+    // keys of a reopened job the page has no control for, sent as they were
+    this.carried = new Map();
     this.refresh();
+  }
+
+  // Fill the form from a job's spec (GET /api/v1/jobs/{id}: every default
+  // filled in), to edit a copy of it. What the page has no control for
+  // (output.*, shot.*, params.anchor_grid, guide.position, a choice it
+  // does not show) and that differs from its default is kept as it is
+  // and sent with the job, listed under Render (#carried); Reset drops it.
+  load(spec) {
+    this.reset();
+    const put = (el, v) => {
+      if (el && v !== undefined && v !== null) el.value = String(v);
+    };
+    put($('name'), spec.name || '');
+    for (const input of this.numeric) put(input, getPath(spec, input.dataset.key));
+    for (const sel of [$('mode'), $('sampling'), $('interpolation'), ...this.guideSelects,
+      ...this.exSelects, ...this.otherSelects]) {
+      const v = getPath(spec, sel.dataset.key);
+      if (typeof v === 'string' && [...sel.options].some((o) => o.value === v)) sel.value = v;
+    }
+    const l = spec.lighting || {};
+    if (Array.isArray(l.keyframes) && l.keyframes.length)
+      $('keyframes').value = l.keyframes.map((k) => `${k.frame} ${k.theta} ${k.phi}`).join('\n');
+    const g = spec.guide || {};
+    put($('guide-layer'), g.layer || '');
+    if (g.camera) $('guide-camera').value = cameraText(g.camera);
+    const eg = spec.exemplar_guide || {};
+    put($('exn-layer'), eg.layer || '');
+    if (eg.camera && $('exn-camera')) $('exn-camera').value = cameraText(eg.camera);
+    const layers = Array.isArray(spec.layers) ? spec.layers : ['final'];
+    for (const cb of this.layerBoxes) cb.checked = layers.includes(cb.value);
+    // numbers of the table without a control, and the guide's position
+    // passes (asset ids: the form has no slot for them)
+    for (const [key, d] of Object.entries(this.defs)) {
+      if (document.querySelector(`input[data-key="${CSS.escape(key)}"]`)) continue;
+      const v = getPath(spec, key);
+      if (typeof v === 'number' && v !== d.default) this.carried.set(key, v);
+    }
+    if (g.position !== undefined && g.position !== null && !(Array.isArray(g.position) && !g.position.length))
+      this.carried.set('guide.position', g.position);
+    // a layer the page does not show ("labels"): asked for again
+    const extra = layers.filter((x) => !VIEW_LAYERS.includes(x));
+    if (extra.length) this.carried.set('layers+', extra);
+    this.refresh();
+  }
+
+  // A checkbox per layer beside final, in #layer-toggles (the Render card,
+  // outside the form element: its own listeners).
+  setupLayers() {
+    const box = $('layer-toggles');
+    const out = [];
+    for (const layer of VIEW_LAYERS.slice(1)) {
+      const label = document.createElement('label');
+      label.className = 'layer-toggle';
+      const cb = document.createElement('input');
+      cb.type = 'checkbox';
+      cb.id = 'layer-' + layer;
+      cb.value = layer;
+      cb.addEventListener('change', () => this.edited(cb));
+      const name = document.createElement('span');
+      name.className = 'layer-name';
+      name.textContent = layer;
+      const help = document.createElement('span');
+      help.className = 'layer-help';
+      help.textContent = LAYER_HELP[layer] || '';
+      const unused = document.createElement('span');
+      unused.className = 'inactive-note';
+      label.append(cb, name, help, unused);
+      box.appendChild(label);
+      out.push(cb);
+    }
+    return out;
   }
 
   setupNumbers() {
@@ -521,7 +616,19 @@ export class JobForm {
     $('keyframes').closest('.field').classList.toggle('changed', keyed);
     this.refreshGuide();
     this.refreshExemplarGuide();
-    $('layers-note').textContent = `Renders layers: ${this.layers().join(', ')}.`;
+    const ml = this.modeLayers();
+    for (const cb of this.layerBoxes) {
+      const off = !ml.includes(cb.value);
+      cb.disabled = off;
+      cb.closest('.layer-toggle').classList.toggle('inactive', off);
+      cb.parentElement.querySelector('.inactive-note').textContent = off ? `not made in ${mode}` : '';
+    }
+    $('layers-note').textContent = `Renders ${this.layers().join(', ')}.`;
+    const kept = [...this.carried].map(([k, v]) => (k === 'layers+' ? `layers ${v.join(', ')}`
+      : k === 'guide.position' ? `guide.position (${Array.isArray(v) ? v.length : 1} position pass${Array.isArray(v) && v.length > 1 ? 'es' : ''})`
+        : `${k} ${JSON.stringify(v)}`));
+    $('carried').hidden = kept.length === 0;
+    $('carried').textContent = kept.length ? `Kept from the job opened, sent as it was: ${kept.join(' · ')}. Reset to defaults drops it.` : '';
   }
 
   // The conventions group: fov shown for perspective only, the camera
@@ -620,11 +727,16 @@ export class JobForm {
     return Object.keys(g).length ? g : null;
   }
 
-  // The layers asked for: what the mode produces, of those the player shows.
-  layers() {
+  // The layers the mode makes (mode_layers of /api/v1/info).
+  modeLayers() {
     const mode = $('mode').value;
-    const ml = (this.info.mode_layers && this.info.mode_layers[mode]) || ['final'];
-    return VIEW_LAYERS.filter((l) => ml.includes(l));
+    return (this.info.mode_layers && this.info.mode_layers[mode]) || ['final'];
+  }
+
+  // The layers asked for: final, and those toggled on that the mode makes.
+  layers() {
+    const ml = this.modeLayers();
+    return ['final', ...this.layerBoxes.filter((cb) => cb.checked && ml.includes(cb.value)).map((cb) => cb.value)];
   }
 
   reset() {
@@ -636,6 +748,8 @@ export class JobForm {
       sel.value = sel.dataset.default;
     $('keyframes').value = '';
     $('name').value = '';
+    for (const cb of this.layerBoxes) cb.checked = false;
+    if (this.carried) this.carried.clear();
     for (const sel of this.guideSelects) sel.value = sel.dataset.default;
     for (const sel of this.exSelects) sel.value = sel.dataset.default;
     $('exn-layer').value = '';
@@ -730,6 +844,10 @@ export class JobForm {
     doc.layers = this.layers();
     for (const sel of this.otherSelects)
       if (sel.value !== sel.dataset.default) setPath(doc, sel.dataset.key, sel.value);
+    for (const [key, v] of this.carried) {
+      if (key === 'layers+') doc.layers.push(...v);
+      else setPath(doc, key, v);
+    }
     return doc;
   }
 

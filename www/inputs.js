@@ -524,6 +524,41 @@ export class Inputs {
     return ok1 && ok2;
   }
 
+  // A job's inputs back into the slots, to edit a copy of it: the
+  // exemplar, the normal maps (in order) and the exemplar normal map,
+  // fetched from the daemon as the assets the spec names. They are named
+  // after the job ("golem_exemplar.png", "golem_normals_0003.exr"), so that
+  // the slots sort the maps as the job had them. Throws, naming the asset,
+  // when one is gone (expired or collected).
+  async restore(spec) {
+    const stem = (spec.name || 'job').replace(/[^A-Za-z0-9._-]+/g, '_').slice(0, 60) || 'job';
+    const fetchAsset = async (id, what) => {
+      let blob;
+      try {
+        blob = await (await request('GET', `/api/v1/assets/${encodeURIComponent(id)}`)).blob();
+      } catch (err) {
+        throw new Error(`cannot restore the job's ${what} (${id.slice(0, 19)}…): ${err.message}`);
+      }
+      const head = new Uint8Array(await blob.slice(0, 4).arrayBuffer());
+      const exr = head[0] === 0x76 && head[1] === 0x2f && head[2] === 0x31 && head[3] === 0x01;
+      return { blob, ext: exr ? 'exr' : 'png', type: exr ? 'image/x-exr' : 'image/png' };
+    };
+    const list = Array.isArray(spec.normals) ? spec.normals : [spec.normals];
+    const many = list.length > 1;
+    const [ex, exn, ...maps] = await Promise.all([
+      fetchAsset(spec.exemplar, 'exemplar'),
+      spec.exemplar_normals ? fetchAsset(spec.exemplar_normals, 'exemplar normal map') : null,
+      ...list.map((id, i) => fetchAsset(id, many ? `normal map ${i}` : 'normal map')),
+    ]);
+    const file = (a, name) => new File([a.blob], `${name}.${a.ext}`, { type: a.type });
+    if (this.exn || this.exnPending) this.clearExemplarNormals();
+    const files = maps.map((a, i) => file(a, many ? `${stem}_normals_${String(i).padStart(4, '0')}` : `${stem}_normals`));
+    const ok1 = await this.setExemplar(file(ex, `${stem}_exemplar`));
+    const ok2 = await this.setNormals(files);
+    const ok3 = exn ? await this.setExemplarNormals(file(exn, `${stem}_exemplar_normals`)) : true;
+    return ok1 && ok2 && ok3;
+  }
+
   ready() {
     return this.exemplar !== null && this.normals.length > 0 && !this.pending && !this.exnPending;
   }

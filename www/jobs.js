@@ -53,6 +53,8 @@ export class JobList {
       try {
         const doc = await getJSON('/api/v1/jobs?limit=50');
         this.render(doc.jobs || []);
+        const n = (doc.jobs || []).length;
+        $('jobs-count').textContent = n ? `${n}${doc.next ? '+' : ''}` : '';
         $('jobs').removeAttribute('aria-busy');
       } catch (err) {
         $('jobs-empty').textContent = `Cannot list jobs: ${err.message}`;

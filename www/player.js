@@ -12,9 +12,9 @@
 import { downloadWithToken, fetchMade, needsToken, resourceURL } from './api.js';
 import { AnimDownloads } from './exports.js';
 import { VIEW_LAYERS } from './form.js';
+import { frameFile, frameLabel } from './frames.js';
 
 const $ = (id) => document.getElementById(id);
-const pad4 = (n) => String(n).padStart(4, '0');
 const PRELOAD = 8;
 // browsers show a frame of 10 ms or less for 100 ms: above this rate (whole
 // milliseconds a frame in the WebP) PNG frames are stepped instead
@@ -115,6 +115,10 @@ export class Player {
     this.abort = new AbortController();
     this.downloads.enable();
     this.wantAnimation(this.layer);
+    if (this.autoplay) {
+      this.autoplay = false;
+      if (!matchMedia('(prefers-reduced-motion: reduce)').matches) this.play();
+    }
   }
 
   clear() {
@@ -135,7 +139,7 @@ export class Player {
     $('play').disabled = true;
     $('layer').disabled = true;
     $('speed').disabled = true;
-    $('frame-label').textContent = 'frame – / –';
+    $('frame-label').textContent = 'frame –';
     for (const id of ['download-frame', 'download-zip']) {
       const a = $(id);
       a.removeAttribute('href');
@@ -328,7 +332,7 @@ export class Player {
       const img = $('player');
       img.src = src;
       img.dataset.kind = 'png';
-      img.alt = `Frame ${n + 1} of ${this.job.total}, ${layer} layer`;
+      img.alt = `${frameLabel(n, this.job.total)}, ${layer} layer`;
       img.hidden = false;
       $('player-empty').hidden = true;
       $('frame-label').classList.remove('warn');
@@ -355,12 +359,12 @@ export class Player {
     const n = this.current;
     const ready = this.ready.has(n);
     $('scrub').value = String(n);
-    $('frame-label').textContent = `frame ${n + 1} / ${job.total}` + (ready ? '' : ' (not rendered yet)');
+    $('frame-label').textContent = frameLabel(n, job.total) + (ready ? '' : ' (not rendered yet)');
     $('play').disabled = this.ready.size < 2;
     const a = $('download-frame');
     if (ready) {
       a.href = this.url(this.layer, n);
-      a.download = `${this.layer === 'final' ? 'frame' : this.layer}_${pad4(n)}.png`;
+      a.download = frameFile(this.layer, n);
       a.removeAttribute('aria-disabled');
     } else {
       a.removeAttribute('href');

@@ -11,6 +11,7 @@
 // answer older than the one shown is dropped.
 
 import { ApiError, authHeaders, postAsset } from './api.js';
+import { frameLabel, frameName } from './frames.js';
 
 const $ = (id) => document.getElementById(id);
 const SIZE = 256;
@@ -42,7 +43,7 @@ export class LivePreview {
   frame(frames) {
     this.scrub.max = String(Math.max(0, frames - 1));
     const f = Math.min(Number(this.scrub.value) || 0, frames - 1);
-    $('live-frame-out').textContent = `frame ${f} of ${frames}`;
+    $('live-frame-out').textContent = frameLabel(Math.max(0, f), frames);
     return Math.max(0, f);
   }
 
@@ -167,7 +168,7 @@ export class LivePreview {
       const t = resp.headers.get('Server-Timing') || '';
       const ms = (t.match(/render;dur=([\d.]+)/) || [])[1];
       const prep = (t.match(/prepare;dur=([\d.]+)/) || [])[1];
-      this.status.textContent = `Frame ${frame}: ` +
+      this.status.textContent = `${frameName(frame)}: ` +
         (resp.headers.get('X-Litblit-Preview-Cache') === 'hit' ?
           `${ms} ms` : `prepared in ${prep} ms, rendered in ${ms} ms`);
     } catch (err) {

@@ -72,6 +72,13 @@ export class Spots {
     (next ? next.querySelector('.spot-remove') : $('add-spot')).focus();
   }
 
+  // A reopened job's edits.local.
+  load(list) {
+    this.spots = (Array.isArray(list) ? list : []).map((s) => ({ ...this.defaults, ...s, id: ++this.serial }));
+    this.render();
+    this.changed();
+  }
+
   clear() {
     this.spots = [];
     this.render();

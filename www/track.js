@@ -8,6 +8,7 @@
 // when the first frame is in so that a long job shows them early.
 
 import { getJSON, needsToken, resourceURL } from './api.js';
+import { frameName } from './frames.js';
 
 const $ = (id) => document.getElementById(id);
 const TERMINAL = new Set(['succeeded', 'failed', 'canceled']);
@@ -214,10 +215,10 @@ export class Tracker {
     btn.type = 'button';
     btn.className = 'thumb-btn';
     btn.dataset.index = String(index);
-    btn.setAttribute('aria-label', `Show frame ${index + 1}`);
+    btn.setAttribute('aria-label', `Show ${frameName(index)}`);
     const img = document.createElement('img');
     img.className = 'thumb';
-    img.alt = `frame ${index + 1}`;
+    img.alt = frameName(index);
     img.decoding = 'async';
     img.width = 64;
     img.height = 64;

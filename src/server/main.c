@@ -388,21 +388,31 @@ open_server(lbd_server *srv, double t0)
 	return -1;
 }
 
+/* The demo job's link: the form with the job open (/?job=ID). A wildcard
+ * listen address is shown as loopback, which a browser here can open. */
 static void
 submit_demo(lbd_server *srv)
 {
 	char id[LBD_JOB_ID_LEN + 1];
-	int v6 = strchr(srv->cfg.listen_host, ':') != NULL;
+	const char *host = srv->cfg.listen_host;
+	int v6;
 	lb_error err;
 
+	if (strcmp(host, "0.0.0.0") == 0 || host[0] == '\0')
+		host = "127.0.0.1";
+	else if (strcmp(host, "::") == 0)
+		host = "::1";
+	v6 = strchr(host, ':') != NULL;
 	lb_error_clear(&err);
-	if (lbd_demo_submit(srv->store, srv->sched, id, &err) < 0)
+	if (lbd_demo_submit(srv->store, srv->sched, id, &err) < 0) {
 		lbd_log("demo job: %s", err.msg);
-	else
-		lbd_log("demo job submitted: open http://%s%s%s:%d/ or follow http://%s%s%s:%d/api/v1/jobs/%s",
-			v6 ? "[" : "", srv->cfg.listen_host, v6 ? "]" : "",
-			lbd_server_port(srv), v6 ? "[" : "", srv->cfg.listen_host,
-			v6 ? "]" : "", lbd_server_port(srv), id);
+		return;
+	}
+	lbd_log("demo job %s submitted", id);
+	/* on stdout as well, alone on its line, whatever log_file says */
+	printf("litblitd: the demo job: open http://%s%s%s:%d/?job=%s\n",
+	       v6 ? "[" : "", host, v6 ? "]" : "", lbd_server_port(srv), id);
+	fflush(stdout);
 }
 
 /* SIGHUP: log_file opened again first (logrotate has renamed it: the

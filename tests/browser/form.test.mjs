@@ -431,7 +431,7 @@ try {
       await page.waitForFunction((n) => Number(document.querySelector('#live-img').dataset.serial) > n &&
         !window.litblitPreview.busy, b, { timeout: WAIT });
       const label = await text('#live-frame-out');
-      if (!/frame 3 of 4/.test(label)) return `the label says "${label}"`;
+      if (!/^frame 3 of 0–3$/.test(label)) return `the label says "${label}"`;
       if ((await page.getAttribute('#live-img', 'src')) === src0) return 'the same picture';
     });
     await check('screenshot of the live preview (preview.png)', async () => {
@@ -442,6 +442,8 @@ try {
     phase = 'render';
     let rendered = false;
     rendered = await check(`Render: the progress bar fills and ${FRAMES} thumbnails appear`, async () => {
+      // final alone by default; the player below shows clusters too
+      await page.check('#layer-clusters');
       await page.click('#render');
       await page.waitForFunction((n) => {
         const p = document.querySelector('#progress');
@@ -520,16 +522,16 @@ try {
         const b = await text('#frame-label');
         if (a !== b) return `label moved from "${a}" to "${b}" while paused`;
       });
-      await check(`scrub to 2: label "frame 3 / ${FRAMES}", the image changes`, async () => {
+      await check(`scrub to 2: label "frame 2 of 0–${FRAMES - 1}", the image changes`, async () => {
         // from a known other frame, so that the src must change
         await page.fill('#scrub', '0');
         await page.waitForFunction(() => /frames\/0\.png/.test(document.querySelector('#player').src), null, { timeout: WAIT });
         const before = await page.getAttribute('#player', 'src');
         await page.fill('#scrub', '2');
-        await page.waitForFunction((n) => document.querySelector('#frame-label').textContent.trim() === `frame 3 / ${n}`,
+        await page.waitForFunction((n) => document.querySelector('#frame-label').textContent.trim() === `frame 2 of 0–${n - 1}`,
           FRAMES, { timeout: WAIT }).catch(() => {});
         const label = (await text('#frame-label')).trim();
-        if (label !== `frame 3 / ${FRAMES}`) return `label is "${label}"`;
+        if (label !== `frame 2 of 0–${FRAMES - 1}`) return `label is "${label}"`;
         const after = await page.getAttribute('#player', 'src');
         if (after === before) return `src stayed "${after}"`;
         if (!/\/frames\/2\.png/.test(after)) return `src "${after}" is not frame 2`;
@@ -643,7 +645,7 @@ try {
           return im.dataset.kind === 'png' && m && im.complete && im.naturalWidth > 0
             && [Number(m[1]), document.querySelector('#frame-label').textContent.trim(), im.naturalWidth];
         }, null, { timeout: WAIT })).jsonValue();
-        if (label !== `frame ${n + 1} / ${FRAMES}`) return `frame ${n} is shown, the label says "${label}"`;
+        if (label !== `frame ${n} of 0–${FRAMES - 1}`) return `frame ${n} is shown, the label says "${label}"`;
         note(`paused at frame ${n} (${w} px)`);
       });
       const SIGS = {
@@ -742,7 +744,7 @@ try {
         await page.goto(base + '/');
         await page.locator('#jobs > li .job-open').first().click({ timeout: WAIT });
         await page.waitForFunction((n) => document.querySelectorAll('#thumbs img.thumb').length === n
-          && /frame \d+ \/ /.test(document.querySelector('#frame-label').textContent), FRAMES, { timeout: WAIT });
+          && /frame \d+ of /.test(document.querySelector('#frame-label').textContent), FRAMES, { timeout: WAIT });
         await page.waitForFunction((id) => (document.querySelector('#player').getAttribute('src') || '').includes(id)
           && document.querySelector('#player').naturalWidth > 0, jobId, { timeout: WAIT }).catch(() => {});
         const src = await page.getAttribute('#player', 'src');

@@ -31,16 +31,21 @@ rm -rf "$out"
 mkdir -p "$out" || { echo "cannot create $out"; exit 99; }
 T=$(mktemp -d) || exit 99
 pid=
+dpid=
+stop() {
+	[ -n "$1" ] || return 0
+	kill "$1" 2>/dev/null
+	i=0
+	while kill -0 "$1" 2>/dev/null && [ "$i" -lt 50 ]; do sleep 0.1; i=$((i + 1)); done
+	kill -9 "$1" 2>/dev/null
+	wait "$1" 2>/dev/null
+}
 # shellcheck disable=SC2317  # run by the trap
 cleanup() {
-	if [ -n "$pid" ]; then
-		kill "$pid" 2>/dev/null
-		i=0
-		while kill -0 "$pid" 2>/dev/null && [ "$i" -lt 50 ]; do sleep 0.1; i=$((i + 1)); done
-		kill -9 "$pid" 2>/dev/null
-		wait "$pid" 2>/dev/null
-	fi
+	stop "$pid"
+	stop "$dpid"
 	[ -f "$T/litblitd.log" ] && cp "$T/litblitd.log" "$out/litblitd-stderr.txt"
+	[ -f "$T/demo.log" ] && cp "$T/demo.log" "$out/litblitd-demo-stderr.txt"
 	rm -rf "$T"
 }
 trap cleanup EXIT
@@ -98,11 +103,38 @@ until node -e 'fetch(process.argv[1]).then(r=>process.exit(r.ok?0:1),()=>process
 done
 echo "# litblitd on $url, www $top_srcdir/www, output in $out"
 
+# a second daemon as the README's first command starts it: --demo, which
+# prints the demo job's link on its standard output
+dport=$(node -e 'const s=require("net").createServer();s.listen(0,"127.0.0.1",()=>{console.log(s.address().port);s.close()})')
+"$LITBLITD" --listen "127.0.0.1:$dport" --state-dir "$T/demo-state" --www "$top_srcdir/www" \
+	--workers 2 --demo </dev/null >"$T/demo.out" 2>"$T/demo.log" &
+dpid=$!
+i=0
+until grep -q '^litblitd: the demo job: open http' "$T/demo.out" 2>/dev/null; do
+	i=$((i + 1))
+	if ! kill -0 "$dpid" 2>/dev/null || [ "$i" -ge 100 ]; then
+		echo "not ok - litblitd --demo printed no demo link on its standard output"
+		sed 's/^/#   /' "$T/demo.out" "$T/demo.log" | tail -20
+		exit 1
+	fi
+	sleep 0.1
+done
+demo_link=$(sed -n 's/^litblitd: the demo job: open //p' "$T/demo.out" | head -1)
+echo "ok - litblitd --demo printed the demo job's link: $demo_link"
+
 status=0
 if command -v timeout >/dev/null 2>&1; then
 	timeout -k 5 250 node "$npmdir/form.test.mjs" "$url" "$out" "$T/in" || status=$?
 else
 	node "$npmdir/form.test.mjs" "$url" "$out" "$T/in" || status=$?
+fi
+if :; then # whatever form.test.mjs said
+	echo "# artist.test.mjs: the demo link, reopening, frame numbers, layers, layout"
+	if command -v timeout >/dev/null 2>&1; then
+		timeout -k 5 210 node "$npmdir/artist.test.mjs" "$url" "$demo_link" "$out" "$T/in" || status=$?
+	else
+		node "$npmdir/artist.test.mjs" "$url" "$demo_link" "$out" "$T/in" || status=$?
+	fi
 fi
 if [ "$status" -ne 0 ]; then
 	[ "$status" -eq 124 ] && echo "not ok - form.test.mjs did not end within 250 s (a hang)"
