@@ -391,7 +391,11 @@ async function openOnArrival() {
       return;
     }
     try {
-      await openJob(want, true);
+      const p = openJob(want, true);
+      // the link is for the result: show it, the form is above
+      $('sec-result').scrollIntoView({ block: 'start' });
+      await p;
+      $('sec-result').scrollIntoView({ block: 'start' }); // the inputs above have their size now
     } catch (err) {
       showInURL('');
       showError(err.status === 404 ? `The link's job ${want} does not exist (it was deleted, or this is another daemon).`

@@ -10,8 +10,9 @@
 // with --demo, printed on its standard output (http://.../?job=ID).
 // INDIR holds `litblit sample` (exemplar.png, normals.png) and
 // normals-dx.exr (tests/exrgen: y down, half floats). OUTDIR receives the
-// screenshots artist-1280.png and artist-390.png (the demo job opened, as
-// README shows them) and artist-reopened.png.
+// screenshots artist-1280.png and artist-390.png (the demo link landing),
+// artist-1280-top.png (the same page's top: the inputs and the light; the
+// README shows it and artist-390.png) and artist-reopened.png.
 // Prints one "ok - ..." / "not ok - ..." line per check and "N passed, M
 // failed"; exits 1 on any failure. The page must log no console error and
 // reach nothing but 127.0.0.1.
@@ -183,6 +184,10 @@ try {
     const url = await page.evaluate(() => location.href);
     if (!url.endsWith(`/?job=${demoId}`)) return `URL ${url}`;
   });
+  await check('the link shows the result: the Result card is in view on arrival', async () => {
+    const r = await page.$eval('#sec-result', (e) => { const b = e.getBoundingClientRect(); return [b.top, innerHeight]; });
+    if (!(r[0] >= -2 && r[0] < r[1] / 2)) return `Result card top at ${r[0]} of ${r[1]} px`;
+  });
   await check('the demo job plays: Play is pressed and the frame shown moves on', async () => {
     await page.waitForFunction(() => document.querySelector('#play').getAttribute('aria-pressed') === 'true');
     const a = await text(page, 'frame-label');
@@ -213,7 +218,10 @@ try {
     const s = await text(page, 'live-status');
     if (!/^frame 0: /.test(s)) return `live-status "${s}"`;
   });
-  await page.screenshot({ path: path.join(outDir, 'artist-1280.png') });
+  await page.screenshot({ path: path.join(outDir, 'artist-1280.png') }); // as the link lands
+  await page.evaluate(() => scrollTo(0, 0));
+  await page.waitForTimeout(300);
+  await page.screenshot({ path: path.join(outDir, 'artist-1280-top.png') }); // the inputs and the light
 
   await check('Render on the unchanged demo job: the same spec, and every frame byte-identical', async () => {
     const copy = await renderCopy(page, demoOrigin, demoId);
