@@ -236,7 +236,7 @@ dist_doc_DATA = README.md LICENSE NEWS
 nobase_dist_doc_DATA = doc/api.md doc/openapi.yaml doc/inputs.md doc/blender.md \
 	doc/farm.md doc/security.md doc/architecture.md doc/performance.md \
 	doc/hacking.md doc/library.md doc/library-api.md doc/blender-panel.png doc/coherence.jpg doc/deform-frames.png \
-	doc/exr-writers.png doc/paint-over.png doc/sample.webp doc/screenshot.png
+	doc/exr-writers.png doc/paint-over.png doc/sample.webp doc/form-desktop.png doc/form-phone.png
 # The unit, litblitd(8) and litblitd.conf in the source name a
 # --prefix=/usr --sysconfdir=/etc --localstatedir=/var install; the
 # installed copies name this build's folders.
