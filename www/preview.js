@@ -47,7 +47,9 @@ export class LivePreview {
   }
 
   // Drag to turn the light: horizontal motion turns φ, vertical θ, both
-  // ends of the sweep together (so an animated light keeps its motion).
+  // ends of the sweep together (so an animated light keeps its motion); a
+  // drag across the whole image turns by 90° at most. onLight(), when set,
+  // is told on every step (the light gizmo redraws).
   bindDrag(canvas) {
     let start = null;
     canvas.addEventListener('pointerdown', (ev) => {
@@ -62,12 +64,13 @@ export class LivePreview {
       if (!start.moved && Math.hypot(dx, dy) < DRAG_PX) return;
       start.moved = true;
       const r = canvas.getBoundingClientRect();
-      const dphi = (dx / Math.max(1, r.width)) * 180;
-      const dtheta = (-dy / Math.max(1, r.height)) * 180;
+      const dphi = (dx / Math.max(1, r.width)) * 90;
+      const dtheta = (-dy / Math.max(1, r.height)) * 90;
       this.setAngle('phi', start.phi, dphi);
       this.setAngle('theta', start.theta, dtheta);
       canvas.dataset.dragged = '1';
       if (this.onDrag) this.onDrag();
+      if (this.onLight) this.onLight();
       this.changed();
     });
     const end = () => {
