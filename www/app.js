@@ -5,6 +5,7 @@
 
 import { ApiError, del, getJSON, getToken, postForm, postJSON, setToken, forgetResources } from './api.js';
 import { JobForm, dropFieldError } from './form.js';
+import { LightGizmo } from './gizmo.js';
 import { Inputs } from './inputs.js';
 import { JobList } from './jobs.js';
 import { Player } from './player.js';
@@ -17,6 +18,7 @@ const $ = (id) => document.getElementById(id);
 
 let info = null;
 let form, inputs, spots, player, tracker, jobs, live;
+let gizmo = null; // the Lighting card's light gizmo
 let autoFrames = null; // the frames value set for a sequence, to undo it
 let lastNormals = null; // the normal maps autoFrames was set for
 
@@ -195,6 +197,7 @@ function inputsChanged() {
   form.refresh();
   updateRest();
   if (live) live.changed();
+  if (gizmo) gizmo.update();
   if (inputs.ready() && !tracker.id)
     $('status').textContent = 'Ready: press Render (the defaults work as they are).';
 }
@@ -203,6 +206,7 @@ function formChanged() {
   updateRest();
   inputs.loadCoverage(); // the exemplar normal map's conventions may have changed
   if (live) live.changed();
+  if (gizmo) gizmo.update();
 }
 
 // The same job as a REST client would send it.
@@ -353,6 +357,9 @@ async function main() {
   inputs.offerExemplarNormals(Object.keys(info.choices || {}).some((k) => k.startsWith('exemplar_guide.')));
   live = new LivePreview(inputs, form, spots, updateRest);
   window.litblitPreview = live; // for the browser test
+  gizmo = new LightGizmo(form, inputs);
+  live.onLight = () => gizmo.update();
+  window.litblitGizmo = gizmo; // for the browser test
   jobs = new JobList(actions, (m) => showError(m));
 
   $('job-form').addEventListener('submit', submit);
@@ -364,6 +371,7 @@ async function main() {
     inputsChanged();
     clearError();
     updateRest();
+    gizmo.update();
   });
   $('use-sample').addEventListener('click', async () => {
     const b = $('use-sample');
