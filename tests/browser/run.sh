@@ -1,6 +1,7 @@
 #!/bin/sh
 # End-to-end test of the browser form: the real litblitd on a loopback port
-# serving $top_srcdir/www, and form.test.mjs driving Debian's chromium with
+# serving $top_srcdir/www, and form.test.mjs then gizmo.test.mjs (the
+# Lighting card's light gizmo) driving Debian's chromium with
 # the playwright-core pinned in package.json / package-lock.json.
 # The OpenEXR inputs are made with tests/exrgen ($EXRGEN, else beside
 # $LITBLIT in tests/).
@@ -98,14 +99,21 @@ until node -e 'fetch(process.argv[1]).then(r=>process.exit(r.ok?0:1),()=>process
 done
 echo "# litblitd on $url, www $top_srcdir/www, output in $out"
 
-status=0
-if command -v timeout >/dev/null 2>&1; then
-	timeout -k 5 250 node "$npmdir/form.test.mjs" "$url" "$out" "$T/in" || status=$?
-else
-	node "$npmdir/form.test.mjs" "$url" "$out" "$T/in" || status=$?
-fi
-if [ "$status" -ne 0 ]; then
-	[ "$status" -eq 124 ] && echo "not ok - form.test.mjs did not end within 250 s (a hang)"
+failed=0
+for t in form.test.mjs gizmo.test.mjs; do
+	echo "# $t"
+	status=0
+	if command -v timeout >/dev/null 2>&1; then
+		timeout -k 5 250 node "$npmdir/$t" "$url" "$out" "$T/in" || status=$?
+	else
+		node "$npmdir/$t" "$url" "$out" "$T/in" || status=$?
+	fi
+	if [ "$status" -ne 0 ]; then
+		[ "$status" -eq 124 ] && echo "not ok - $t did not end within 250 s (a hang)"
+		failed=1
+	fi
+done
+if [ "$failed" -ne 0 ]; then
 	echo "# the daemon's log, last lines:"
 	sed 's/^/#   /' "$T/litblitd.log" | tail -20
 	exit 1
