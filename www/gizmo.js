@@ -67,8 +67,8 @@ export function interpolate(t, v, x, how) {
 }
 
 // lb_frame_angles: [θ, φ] of frame f. light: {keys: [{frame, theta, phi}]
-// (the daemon sorts them by frame), how, theta: [a, b], phi: [a, b]};
-// frames: the job's.
+// in increasing frame order (the daemon takes no other), how, theta: [a,
+// b], phi: [a, b]}; frames: the job's (the form sets no shot).
 export function frameAngles(light, frames, f) {
   const k = light.keys;
   if (k.length) {
@@ -157,7 +157,8 @@ export class LightGizmo {
     } catch (_) {
       keys = [];
     }
-    // the lines by frame, as the daemon takes them (a stable sort)
+    // by frame (lines out of order are the daemon's to refuse; meanwhile
+    // the dots and the arc show them in order)
     const sorted = keys.map((k, i) => ({ ...k, index: i })).sort((a, b) => a.frame - b.frame || a.index - b.index);
     return {
       keys: sorted,
@@ -476,9 +477,11 @@ export class LightGizmo {
       : 'Arrow keys move the start (Shift: the end)';
     this.canvas.setAttribute('aria-label', `Light gizmo: where the painting's highlight falls on the character. ${parts.join('; ')}. Drag a dot to move the light. ${keys}.`);
     if (this.legend) {
-      const where = this.picture ? 'the exemplar' : 'a plain sphere lit from the front';
+      const where = this.picture ? 'The sphere shows the exemplar.'
+        : this.exemplar === null && this.inputs.exemplar ? 'A plain sphere: the exemplar has its own normal map.'
+          : 'No exemplar yet: a plain sphere lit from the front.';
       this.legend.querySelector('.gizmo-now').textContent = `frame ${state.current}: ${say(cur)}`;
-      this.legend.querySelector('.gizmo-src').textContent = `sphere: ${where}`;
+      this.legend.querySelector('.gizmo-src').textContent = where;
       const keyed = state.light.keys.length > 0;
       for (const li of this.legend.querySelectorAll('[data-when]')) li.hidden = (li.dataset.when === 'keys') !== keyed;
       this.legend.querySelector('.gizmo-keyhint').textContent = keyed ? 'Arrow keys: the keyframe dragged last (1°).'
