@@ -1,6 +1,7 @@
 #!/bin/sh
 # End-to-end test of the browser form: the real litblitd on a loopback port
-# serving $top_srcdir/www, and form.test.mjs driving Debian's chromium with
+# serving $top_srcdir/www, and form.test.mjs then gizmo.test.mjs (the
+# Lighting card's light gizmo) driving Debian's chromium with
 # the playwright-core pinned in package.json / package-lock.json.
 # The OpenEXR inputs are made with tests/exrgen ($EXRGEN, else beside
 # $LITBLIT in tests/).
@@ -122,22 +123,27 @@ done
 demo_link=$(sed -n 's/^litblitd: the demo job: open //p' "$T/demo.out" | head -1)
 echo "ok - litblitd --demo printed the demo job's link: $demo_link"
 
-status=0
-if command -v timeout >/dev/null 2>&1; then
-	timeout -k 5 250 node "$npmdir/form.test.mjs" "$url" "$out" "$T/in" || status=$?
-else
-	node "$npmdir/form.test.mjs" "$url" "$out" "$T/in" || status=$?
-fi
-if :; then # whatever form.test.mjs said
-	echo "# artist.test.mjs: the demo link, reopening, frame numbers, layers, layout"
+# each test file with its own arguments; artist.test.mjs also gets the
+# demo link; a file that hangs is cut off after its limit
+failed=0
+for t in form gizmo artist; do
+	echo "# $t.test.mjs"
+	case $t in
+	artist) set -- "$url" "$demo_link" "$out" "$T/in"; limit=210 ;;
+	*) set -- "$url" "$out" "$T/in"; limit=250 ;;
+	esac
+	status=0
 	if command -v timeout >/dev/null 2>&1; then
-		timeout -k 5 210 node "$npmdir/artist.test.mjs" "$url" "$demo_link" "$out" "$T/in" || status=$?
+		timeout -k 5 "$limit" node "$npmdir/$t.test.mjs" "$@" || status=$?
 	else
-		node "$npmdir/artist.test.mjs" "$url" "$demo_link" "$out" "$T/in" || status=$?
+		node "$npmdir/$t.test.mjs" "$@" || status=$?
 	fi
-fi
-if [ "$status" -ne 0 ]; then
-	[ "$status" -eq 124 ] && echo "not ok - form.test.mjs did not end within 250 s (a hang)"
+	if [ "$status" -ne 0 ]; then
+		[ "$status" -eq 124 ] && echo "not ok - $t.test.mjs did not end within $limit s (a hang)"
+		failed=1
+	fi
+done
+if [ "$failed" -ne 0 ]; then
 	echo "# the daemon's log, last lines:"
 	sed 's/^/#   /' "$T/litblitd.log" | tail -20
 	exit 1
