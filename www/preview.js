@@ -48,8 +48,9 @@ export class LivePreview {
   }
 
   // Drag to turn the light: horizontal motion turns φ, vertical θ, both
-  // ends of the sweep together (so an animated light keeps its motion); a
-  // drag across the whole image turns by 90° at most. onLight(), when set,
+  // ends of the sweep together (so an animated light keeps its motion),
+  // the way the pointer goes (the gizmo's dots move with it); a drag
+  // across the whole image turns by 90° at most. onLight(), when set,
   // is told on every step (the light gizmo redraws).
   bindDrag(canvas) {
     let start = null;
@@ -65,7 +66,8 @@ export class LivePreview {
       if (!start.moved && Math.hypot(dx, dy) < DRAG_PX) return;
       start.moved = true;
       const r = canvas.getBoundingClientRect();
-      const dphi = (dx / Math.max(1, r.width)) * 90;
+      // the highlight follows the pointer: more φ moves it left (n = Rᵀh)
+      const dphi = (-dx / Math.max(1, r.width)) * 90;
       const dtheta = (-dy / Math.max(1, r.height)) * 90;
       this.setAngle('phi', start.phi, dphi);
       this.setAngle('theta', start.theta, dtheta);

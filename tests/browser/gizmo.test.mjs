@@ -532,6 +532,7 @@ try {
       if (Math.abs(p1 - p0) < 30) return `φ turned by only ${p1 - p0}°`;
       if (Math.abs(t1 - t0) > 1) return `θ turned by ${t1 - t0}° on a level drag`;
       if (Math.hypot(s1.x - s0.x, s1.y - s0.y) < 5) return 'the S dot did not move';
+      if (!(s1.x > s0.x + 5)) return `a drag to the right moved the S dot from x ${s0.x} to ${s1.x}: the highlight must follow the pointer`;
       if (s1.phi !== p1) return `the S dot says φ ${s1.phi}, the field ${p1}`;
     });
 
