@@ -528,7 +528,7 @@ EXTRA_DIST += clients/python/pyproject.toml clients/python/README.md \
 	clients/python/litblit_client/__main__.py \
 	clients/python/litblit_client/client.py scripts/vendor_client.py
 EXTRA_DIST += $(browser_tests) tests/browser/form.test.mjs tests/browser/gizmo.test.mjs \
-	tests/browser/artist.test.mjs \
+	tests/browser/artist.test.mjs tests/browser/harness.mjs \
 	tests/browser/package.json tests/browser/package-lock.json
 EXTRA_DIST += $(types_tests) tests/types/client.ts \
 	tests/types/package.json tests/types/package-lock.json

@@ -329,7 +329,13 @@ function showInURL(id) {
 async function openJob(id, play) {
   clearError();
   player.autoplay = !!play;
-  const doc = await tracker.openId(id);
+  let doc;
+  try {
+    doc = await tracker.openId(id);
+  } catch (err) {
+    player.autoplay = false;
+    throw err;
+  }
   jobs.setCurrent(id);
   showInURL(id);
   if (!doc.spec) return doc;

@@ -217,28 +217,21 @@ export class LightGizmo {
       lum[i] = a * (0.2126 * px[i * 4] + 0.7152 * px[i * 4 + 1] + 0.0722 * px[i * 4 + 2]);
     }
     // a box blur of radius 3, twice (about a Gaussian of 3.5 px in 96)
-    const blur = (src) => {
-      const R = 3, tmp = new Float32Array(N * N), out = new Float32Array(N * N);
+    // one pass along x (dx 1) or y (dy 1), the edges averaging what is in
+    const pass = (src, dx, dy) => {
+      const R = 3, out = new Float32Array(N * N);
       for (let y = 0; y < N; y++)
         for (let x = 0; x < N; x++) {
           let s = 0, n = 0;
           for (let k = -R; k <= R; k++) {
-            const xx = x + k;
-            if (xx >= 0 && xx < N) { s += src[y * N + xx]; n++; }
-          }
-          tmp[y * N + x] = s / n;
-        }
-      for (let y = 0; y < N; y++)
-        for (let x = 0; x < N; x++) {
-          let s = 0, n = 0;
-          for (let k = -R; k <= R; k++) {
-            const yy = y + k;
-            if (yy >= 0 && yy < N) { s += tmp[yy * N + x]; n++; }
+            const xx = x + k * dx, yy = y + k * dy;
+            if (xx >= 0 && xx < N && yy >= 0 && yy < N) { s += src[yy * N + xx]; n++; }
           }
           out[y * N + x] = s / n;
         }
       return out;
     };
+    const blur = (src) => pass(pass(src, 1, 0), 0, 1);
     const b = blur(blur(lum));
     let best = -1, bx = 0, by = 0;
     for (let j = 0; j < N; j++)

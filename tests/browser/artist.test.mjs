@@ -17,10 +17,10 @@
 // failed"; exits 1 on any failure. The page must log no console error and
 // reach nothing but 127.0.0.1.
 
-import { chromium } from 'playwright-core';
 import crypto from 'node:crypto';
 import fs from 'node:fs';
 import path from 'node:path';
+import { check, fail, launch, localContext, note, notOk, offsite, summary, watchdog as startWatchdog } from './harness.mjs';
 
 const [base, demoLink, outDir, inDir] = process.argv.slice(2);
 if (!base || !demoLink || !outDir || !inDir) {
@@ -30,42 +30,9 @@ if (!base || !demoLink || !outDir || !inDir) {
 fs.mkdirSync(outDir, { recursive: true });
 const WAIT = 30_000;
 const WATCHDOG_MS = 200_000;
+const watchdog = startWatchdog(WATCHDOG_MS);
 
-let passed = 0;
-let failed = 0;
-const ok = (what) => { passed++; console.log(`ok - ${what}`); };
-const notOk = (what, detail) => {
-  failed++;
-  const d = String(detail ?? '').split('\n').slice(0, 8).join('\n#   ');
-  console.log(`not ok - ${what}${d ? ': ' + d : ''}`);
-};
-const note = (msg) => console.log('# ' + String(msg).replace(/\n/g, '\n# '));
 
-// One check: fn throws (or returns a string, the reason) to fail.
-async function check(what, fn) {
-  try {
-    const r = await fn();
-    if (typeof r === 'string') notOk(what, r); else ok(what);
-    return typeof r !== 'string';
-  } catch (e) {
-    notOk(what, e && e.message ? e.message.split('\n')[0] : e);
-    return false;
-  }
-}
-const fail = (msg) => { throw new Error(msg); };
-function summary() {
-  console.log(`${passed} passed, ${failed} failed`);
-  return failed ? 1 : 0;
-}
-const watchdog = setTimeout(() => {
-  notOk(`the whole test within ${WATCHDOG_MS / 1000} s`, 'watchdog fired');
-  process.exit(summary() || 1);
-}, WATCHDOG_MS);
-
-const isLocal = (u) => {
-  if (/^(data|blob|about):/.test(u)) return true;
-  try { return new URL(u).hostname === '127.0.0.1'; } catch { return false; }
-};
 
 // --- the API, from here ----------------------------------------------------
 async function api(origin, method, url, body, headers) {
@@ -113,20 +80,12 @@ function firstDiff(a, b, where = 'spec') {
 
 // --- the page ----------------------------------------------------------------
 const consoleErrors = [];
-const offsite = [];
 let phase = 'setup';
 
-const browser = await chromium.launch({
-  executablePath: '/usr/bin/chromium',
-  headless: true,
-  args: ['--no-sandbox', '--disable-gpu', '--disable-background-networking',
-    '--disable-component-update', '--disable-sync', '--no-first-run', '--disable-quic'],
-});
+const browser = await launch();
 
 async function newPage(width, height) {
-  const context = await browser.newContext({ viewport: { width, height }, acceptDownloads: true });
-  context.on('request', (req) => { if (!isLocal(req.url())) offsite.push(req.url()); });
-  await context.route((u) => !isLocal(u.href), (route) => route.abort());
+  const context = await localContext(browser, { viewport: { width, height }, acceptDownloads: true });
   const page = await context.newPage();
   page.setDefaultTimeout(WAIT);
   page.on('console', (m) => {

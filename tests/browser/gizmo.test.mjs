@@ -19,9 +19,9 @@
 // failed"; exits 1 on any failure. Every request the page makes must stay
 // on 127.0.0.1 and the page must log no console error.
 
-import { chromium } from 'playwright-core';
 import fs from 'node:fs';
 import path from 'node:path';
+import { check, fail, launch, localContext, note, notOk, offsite, summary, watchdog as startWatchdog } from './harness.mjs';
 import zlib from 'node:zlib';
 
 const [base, outDir, inDir] = process.argv.slice(2);
@@ -36,51 +36,15 @@ const FRAMES = 4;
 // hang detector, generous for a busy machine, never a speed check.
 const WAIT = 30_000;
 const WATCHDOG_MS = 200_000;
+const watchdog = startWatchdog(WATCHDOG_MS);
 // how far (degrees) the render's highlight may be from where the gizmo
 // puts it: the painting's highlight is a broad spot, the detail layer
 // moves the brightest pixels a little
 const HIGHLIGHT_TOL = 15;
 
-let passed = 0;
-let failed = 0;
-const ok = (what) => { passed++; console.log(`ok - ${what}`); };
-const notOk = (what, detail) => {
-  failed++;
-  const d = String(detail ?? '').split('\n').slice(0, 8).join('\n#   ');
-  console.log(`not ok - ${what}${d ? ': ' + d : ''}`);
-};
-const note = (msg) => console.log('# ' + String(msg).replace(/\n/g, '\n# '));
-
-// One check: fn throws (or returns a string, the reason) to fail.
-async function check(what, fn) {
-  try {
-    const r = await fn();
-    if (typeof r === 'string') notOk(what, r); else ok(what);
-    return typeof r !== 'string';
-  } catch (e) {
-    notOk(what, e && e.message ? e.message.split('\n')[0] : e);
-    return false;
-  }
-}
-const fail = (msg) => { throw new Error(msg); };
-
-function summary() {
-  console.log(`${passed} passed, ${failed} failed`);
-  return failed ? 1 : 0;
-}
-
-const watchdog = setTimeout(() => {
-  notOk(`the whole test within ${WATCHDOG_MS / 1000} s`, 'watchdog fired');
-  process.exit(summary() || 1);
-}, WATCHDOG_MS);
 
 // --- requests and console -------------------------------------------------
-const offsite = [];
 const consoleErrors = [];
-const isLocal = (u) => {
-  if (/^(data|blob|about):/.test(u)) return true;
-  try { return new URL(u).hostname === '127.0.0.1'; } catch { return false; }
-};
 
 // --- PNG reading: 8- or 16-bit gray, RGB, gray+alpha or RGBA, not
 // interlaced; into {w, h, px: Float32Array of RGBA in 0..1}
@@ -217,17 +181,10 @@ function highlightOf(f, want) {
 }
 
 // --- the page -------------------------------------------------------------
-const browser = await chromium.launch({
-  executablePath: '/usr/bin/chromium',
-  headless: true,
-  args: ['--no-sandbox', '--disable-gpu', '--disable-background-networking',
-    '--disable-component-update', '--disable-sync', '--no-first-run', '--disable-quic'],
-});
+const browser = await launch();
 let code = 1;
 try {
-  const context = await browser.newContext({ viewport: { width: 1280, height: 900 } });
-  context.on('request', (req) => { if (!isLocal(req.url())) offsite.push(req.url()); });
-  await context.route((u) => !isLocal(u.href), (route) => route.abort());
+  const context = await localContext(browser, { viewport: { width: 1280, height: 900 } });
   const page = await context.newPage();
   page.setDefaultTimeout(WAIT);
   page.on('console', (m) => {
