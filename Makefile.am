@@ -24,7 +24,8 @@ libcore_la_SOURCES = \
 	src/core/exmap.c src/core/exmap.h \
 	src/core/litsphere.c src/core/litsphere.h \
 	src/core/kmeans.c src/core/kmeans.h src/core/kmeans_int.h \
-	src/core/kmeans_search.c src/core/kmeans_test.h \
+	src/core/kmeans_search.c src/core/kmeans_index.c \
+	src/core/kmeans_test.h \
 	src/core/kmeans_normals.c \
 	src/core/kmeans_surface.c \
 	src/core/kmeans_start.c src/core/kmeans_grid.c src/core/kmeans_grid.h \

@@ -24,7 +24,6 @@
 #define KM_DEFAULT_MAX_ITER 40
 #define KM_MIN_SAMPLE 48
 #define KM_FULL_PASSES 4
-#define KM_DRIFT_RINGS 2
 
 /* Bucket the centres by the tile their position falls in (stable), and
  * set every tile's local drift: how much the last update may have lowered
@@ -41,6 +40,11 @@ km_bucket(km *m)
 	/* wp = 0: no position term, every centre in the first tile */
 	float inv = m->pscale > 0.0f ? 1.0f / (m->pscale * (float)m->tile) : 0.0f;
 
+	if (m->ng > 0) {
+		/* wp = 0 with the grid over normal space */
+		lb_km_index_bucket(m);
+		return;
+	}
 	memset(m->cstart, 0, sizeof(uint32_t) * (ntiles + 1));
 	for (size_t t = 0; t < ntiles; t++)
 		m->tmax[t] = 0.0f;
@@ -99,6 +103,8 @@ km_cap(const km *m, int tx, int ty)
 {
 	const int D = KM_DRIFT_RINGS;
 
+	if (m->ng > 0)
+		return m->tcap[ty * m->tw + tx];
 	if (m->pscale == 0.0f ||
 	    (tx - D <= 0 && tx + D >= m->tw - 1 && ty - D <= 0 && ty + D >= m->th - 1))
 		return FLT_MAX;
@@ -242,7 +248,14 @@ km_assign(km *m, uint32_t step)
 			ub = 0.0f;
 			if (bstep == 0) {
 				/* nothing assigned yet: start from the centre
-				 * spatially nearest to the tile */
+				 * spatially nearest to the tile (wp = 0 with
+				 * the grid: the search finds its own start) */
+				if (m->ng > 0) {
+					for (uint32_t o = o0; o < o1; o++)
+						m->todo[ntodo++] = o;
+					changed += lb_km_search(m, tx, ty, ntodo, 0.0f, step);
+					continue;
+				}
 				float x0 = (float)(tx * m->tile) * m->pscale;
 				float y0 = (float)(ty * m->tile) * m->pscale;
 				float x1 = (float)((tx + 1) * m->tile) * m->pscale;
@@ -532,6 +545,9 @@ lb_cluster(const lb_guide *g, const float *nrm, int k, double wp,
 		goto out;
 	m.avx2 = !(opts && opts->sse2_only) && lb_km_search_avx2();
 	lb_km_features(&m, g, nrm, wp);
+	if (m.pscale == 0.0f && !(opts && opts->no_index) &&
+	    lb_km_index_init(&m, err) < 0)
+		goto out;
 	if (lb_km_seed(&m, g, nrm, err) < 0)
 		goto out;
 	for (uint32_t o = 0; o < m.n; o++)

@@ -10,6 +10,9 @@
 #include "error.h"
 #include "guide.h"
 
+#define KM_DRIFT_RINGS 2	/* cells (tiles or normal cells) a local
+				 * drift covers around its own */
+
 /* Working state of one clustering call. Pixels are stored tile by tile
  * (structure of arrays) so a tile's features are contiguous; inside a tile
  * every 16th pixel (raster order) comes first, then the rest of every 4th,
@@ -40,6 +43,23 @@ typedef struct km {
 	uint32_t sum_step;		/* sample the sums are for, 0: none */
 	uint32_t bound_step;		/* sample the bounds are for, 0: none */
 	int avx2;			/* the CPU has AVX2: search with it */
+	/* wp = 0: the centres bucketed by a grid over normal space instead
+	 * of by tile (kmeans_index.c); ng 0: no grid */
+	int ng;				/* cells per axis of [0, 1]^3 */
+	float ginv;			/* cells per feature unit (ng) */
+	uint32_t *gstart;		/* ng^3 + 1 offsets into cidx */
+	uint32_t *gcur;			/* per-cell fill cursor */
+	float *gc[3];			/* centres' normal features, in cidx
+					 * order */
+	float *gdrift, *gtmp;		/* per cell: drift, filtered; scratch */
+	float *tbox;			/* per tile: its pixels' normal
+					 * features' box, lo[3] then hi[3] */
+	float *tcap;			/* per tile: km_cap */
+	uint64_t *gkey;			/* scratch, a tile's pixels at most:
+					 * a search's (cell, rank) keys, */
+	uint32_t *pkey;			/* per pixel: its cell's Morton code */
+	int32_t *glab;			/* its labels, */
+	float *gub, *glb;		/* its bounds */
 } km;
 
 /* Pixels of a tile of `cnt` in the sample of every `step`-th one (step 1,
@@ -100,6 +120,27 @@ int lb_km_seed(km *m, const lb_guide *g, const float *nrm, lb_error *err);
  * bits. */
 uint64_t lb_km_search(km *m, int tx, int ty, uint32_t ntodo, float ub,
 		      uint32_t step);
+
+/* The grid over normal space for wp = 0 (m->pscale 0; features laid out):
+ * its buffers and every tile's box. 0, or -1 with `err` (out of
+ * memory); lb_km_free releases it. */
+int lb_km_index_init(km *m, lb_error *err);
+
+/* Bucket the centres by grid cell (stable: ascending index within a
+ * cell) and set every tile's local drift (m->tdrift: the largest drift of
+ * the centres bucketed within KM_DRIFT_RINGS cells of the tile's box) and
+ * m->tcap (every other centre lies farther than it from the box). */
+void lb_km_index_bucket(km *m);
+
+/* A centre near pixel o in normal space (the nearest bucketed centre,
+ * searching rings of cells): a start whose distance bounds a search. */
+int lb_km_index_near(const km *m, uint32_t o);
+
+/* List in m->cand, in ascending index, every centre whose squared
+ * distance to the box lo..hi (normal features) may be at most u: a
+ * superset of those whose distance to a pixel in the box, as the search
+ * computes it, is. Returns their number. */
+int lb_km_index_mark(km *m, const float lo[3], const float hi[3], float u);
 
 /* 1 when this build has the AVX2 search and the CPU runs it, else 0. */
 int lb_km_search_avx2(void);

@@ -6,6 +6,7 @@
 
 #include <float.h>
 #include <math.h>
+#include <stdlib.h>
 
 #ifdef __SSE2__
 #include <emmintrin.h>
@@ -187,6 +188,160 @@ km_move(km *m, uint32_t o, int from, int to)
 	}
 }
 
+static int
+cmp_u64(const void *a, const void *b)
+{
+	uint64_t x = *(const uint64_t *)a, y = *(const uint64_t *)b;
+
+	return (x > y) - (x < y);
+}
+
+/* The candidates marked in m->cmask into m->cand and m->cf, in ascending
+ * index (so ties go to the lowest, as in a full scan), clearing the
+ * mask; returns their number. */
+static int
+km_gather(km *m)
+{
+	int nc = 0;
+
+	for (int w = 0; w < (m->k + 63) / 64; w++) {
+		uint64_t bits = m->cmask[w];
+
+		m->cmask[w] = 0;
+		while (bits != 0) {
+			int c = w * 64 + km_ctz64(bits);
+
+			bits &= bits - 1;
+			m->cand[nc] = c;
+			for (int d = 0; d < 5; d++)
+				m->cf[d][nc] = m->c[d][c];
+			nc++;
+		}
+	}
+	return nc;
+}
+
+/* lb_km_search at wp = 0 with the grid over normal space (kmeans_index.c;
+ * `ub` unused): the pixels grouped by the cell of their normal, each group
+ * against the centres near its box of normals, within the largest squared
+ * distance of one of its pixels to its current centre (for pixels without
+ * one, the first pass, to the centre nearest to the group's first pixel,
+ * lb_km_index_near). The results are applied in the pixels' order in
+ * m->todo, as the tile search applies them, so that the running sums
+ * take the same additions in the same order. */
+static uint64_t
+km_search_index(km *m, uint32_t ntodo, uint32_t step)
+{
+	uint64_t changed = 0, *key = m->gkey;
+	float pf[5][KM_CHUNK], bd[KM_CHUNK], sd[KM_CHUNK];
+	int32_t bj[KM_CHUNK];
+	uint32_t lanes = m->avx2 ? 8 : 4;
+	/* a group's box: a cell's side at most along each axis */
+	float span = 1.0f / m->ginv;
+
+	/* sorted by the Morton code of the pixel's cell: neighbours in the
+	 * order are near in normal space */
+	for (uint32_t i = 0; i < ntodo; i++)
+		key[i] = (uint64_t)m->pkey[m->todo[i]] << 32 | i;
+	if (ntodo > 64)
+		qsort(key, ntodo, sizeof(uint64_t), cmp_u64);
+	else
+		for (uint32_t i = 1; i < ntodo; i++) {
+			uint64_t v = key[i];
+			uint32_t j = i;
+
+			for (; j > 0 && key[j - 1] > v; j--)
+				key[j] = key[j - 1];
+			key[j] = v;
+		}
+	for (uint32_t g0 = 0, g1; g0 < ntodo; g0 = g1) {
+		float lo[3] = { FLT_MAX, FLT_MAX, FLT_MAX };
+		float hi[3] = { -FLT_MAX, -FLT_MAX, -FLT_MAX };
+		float u = 0.0f, rub;
+		int ref = -1, nc;
+
+		/* a group: the next pixels in the order while their box
+		 * stays within `span` */
+		for (g1 = g0; g1 < ntodo; g1++) {
+			uint32_t o = m->todo[(uint32_t)key[g1]];
+			int c = m->lab[o], wide = 0;
+			float a, b, e, d, l[3], h[3];
+
+			for (int j = 0; j < 3; j++) {
+				float v = m->f[j][o];
+
+				l[j] = v < lo[j] ? v : lo[j];
+				h[j] = v > hi[j] ? v : hi[j];
+				wide |= h[j] - l[j] > span;
+			}
+			if (wide && g1 > g0)
+				break;
+			for (int j = 0; j < 3; j++) {
+				lo[j] = l[j];
+				hi[j] = h[j];
+			}
+			if (c < 0) {
+				if (ref < 0)
+					ref = lb_km_index_near(m, o);
+				c = ref;
+			}
+			/* the search's distance: (x, y) are 0 at wp = 0 */
+			a = m->f[0][o] - m->c[0][c];
+			b = m->f[1][o] - m->c[1][c];
+			e = m->f[2][o] - m->c[2][c];
+			d = a * a + b * b + e * e;
+			u = d > u ? d : u;
+		}
+		/* the slack of the tile search */
+		u = u * 1.0001f + 1e-12f;
+		rub = sqrtf(u);
+		nc = lb_km_index_mark(m, lo, hi, u);
+		for (int j = 0; j < nc; j++)
+			for (int d = 0; d < 5; d++)
+				m->cf[d][j] = m->c[d][m->cand[j]];
+		for (uint32_t i0 = g0; i0 < g1; i0 += KM_CHUNK) {
+			uint32_t nb = g1 - i0 < KM_CHUNK ? g1 - i0 : KM_CHUNK;
+			uint32_t np = (nb + lanes - 1) / lanes * lanes;
+
+			for (uint32_t i = 0; i < np; i++) {
+				uint32_t o = m->todo[(uint32_t)key[i0 + (i < nb ? i : nb - 1)]];
+
+				for (int d = 0; d < 5; d++)
+					pf[d][i] = m->f[d][o];
+			}
+#ifdef KM_AVX2
+			if (m->avx2)
+				km_argmin_avx2(m->cf, nc, pf, np, bj, bd, sd);
+			else
+#endif
+				km_argmin(m->cf, nc, pf, np, bj, bd, sd);
+			for (uint32_t i = 0; i < nb; i++) {
+				uint32_t r = (uint32_t)key[i0 + i];
+				float s = sqrtf(sd[i]);
+
+				m->glab[r] = m->cand[bj[i]];
+				m->gub[r] = sqrtf(bd[i]);
+				/* centres left out are farther than sqrt(u) */
+				m->glb[r] = s < rub ? s : rub;
+			}
+		}
+	}
+	for (uint32_t i = 0; i < ntodo; i++) {
+		uint32_t o = m->todo[i];
+		int c = m->glab[i];
+
+		m->ub[o] = m->gub[i];
+		m->lb[o] = m->glb[i];
+		if (m->lab[o] != c) {
+			if (m->sum_step == step)
+				km_move(m, o, m->lab[o], c);
+			m->lab[o] = c;
+			changed++;
+		}
+	}
+	return changed;
+}
+
 uint64_t
 lb_km_search(km *m, int tx, int ty, uint32_t ntodo, float ub, uint32_t step)
 {
@@ -198,9 +353,11 @@ lb_km_search(km *m, int tx, int ty, uint32_t ntodo, float ub, uint32_t step)
 	float y1 = (float)((ty + 1) * m->tile) * m->pscale;
 	float pf[5][KM_CHUNK], bd[KM_CHUNK], sd[KM_CHUNK], rub;
 	int32_t bj[KM_CHUNK];
-	int nc = 0, R, xlo, xhi, ylo, yhi;
+	int nc, R, xlo, xhi, ylo, yhi;
 	uint32_t lanes = m->avx2 ? 8 : 4;
 
+	if (m->ng > 0)
+		return km_search_index(m, ntodo, step);
 	/* a little slack so rounding cannot drop the true winner */
 	ub = ub * 1.0001f + 1e-12f;
 	rub = sqrtf(ub);
@@ -226,21 +383,7 @@ lb_km_search(km *m, int tx, int ty, uint32_t ntodo, float ub, uint32_t step)
 			m->cmask[c / 64] |= (uint64_t)in << (c % 64);
 		}
 	}
-	/* read in ascending index, so ties go to the lowest as in a full scan */
-	for (int w = 0; w < (m->k + 63) / 64; w++) {
-		uint64_t bits = m->cmask[w];
-
-		m->cmask[w] = 0;
-		while (bits != 0) {
-			int c = w * 64 + km_ctz64(bits);
-
-			bits &= bits - 1;
-			m->cand[nc] = c;
-			for (int d = 0; d < 5; d++)
-				m->cf[d][nc] = m->c[d][c];
-			nc++;
-		}
-	}
+	nc = km_gather(m);
 	/* KM_CHUNK pixels at a time, copied out (padded to a multiple of
 	 * the SIMD width with the last one) */
 	for (uint32_t i0 = 0; i0 < ntodo; i0 += KM_CHUNK) {

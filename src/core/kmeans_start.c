@@ -19,6 +19,8 @@ lb_km_free(km *m)
 		free(m->c[d]);
 		free(m->cf[d]);
 	}
+	for (int d = 0; d < 3; d++)
+		free(m->gc[d]);
 	free(m->pix);
 	free(m->lab);
 	free(m->tstart);
@@ -35,6 +37,17 @@ lb_km_free(km *m)
 	free(m->lb);
 	free(m->todo);
 	free(m->drift);
+	free(m->gstart);
+	free(m->gcur);
+	free(m->gdrift);
+	free(m->gtmp);
+	free(m->tbox);
+	free(m->tcap);
+	free(m->gkey);
+	free(m->pkey);
+	free(m->glab);
+	free(m->gub);
+	free(m->glb);
 }
 
 int
@@ -66,12 +79,13 @@ lb_km_alloc(km *m, const lb_guide *g, int k, lb_error *err)
 	m->lab = malloc(sizeof(int32_t) * n);
 	m->tstart = calloc(ntiles + 1, sizeof(uint32_t));
 	m->cstart = malloc(sizeof(uint32_t) * (ntiles + 1));
-	m->cidx = malloc(sizeof(uint32_t) * k);
+	m->cidx = calloc((size_t)k + 3, sizeof(uint32_t));	/* as cand */
 	m->ccur = malloc(sizeof(uint32_t) * (ntiles + 1));
 	m->tdrift = malloc(sizeof(float) * ntiles);
 	m->tmax = malloc(sizeof(float) * ntiles);
 	m->cmask = calloc(((size_t)k + 63) / 64, sizeof(uint64_t));
-	m->cand = malloc(sizeof(int32_t) * k);
+	/* 3 more: the index's 4-wide appends (kmeans_index.c) */
+	m->cand = malloc(sizeof(int32_t) * ((size_t)k + 3));
 	m->sum = malloc(sizeof(double) * 5 * k);
 	m->cnt = malloc(sizeof(uint32_t) * k);
 	m->ub = malloc(sizeof(float) * n);

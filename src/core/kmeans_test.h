@@ -19,6 +19,9 @@ struct lb_kmeans_opts {
 			 * reference's inertia on real normal maps) */
 	int sse2_only;	/* 1: search with SSE2 even on a CPU with AVX2
 			 * (which gives the same bits; for the tests) */
+	int no_index;	/* 1: at wp = 0, every search tests every centre
+			 * (no grid over normal space: the same labels,
+			 * slowly; for the tests) */
 };
 
 #endif
