@@ -5,6 +5,7 @@
 #include "core/kmeans.h"
 #include "core/kmeans_test.h"
 #include "core/lighting.h"
+#include "core/sample.h"
 
 static double
 feat_d2(const lb_guide *g, const float *n, const lb_clustering *c, uint32_t p,
@@ -241,6 +242,61 @@ test_no_position_weight(void **state)
 	assert_int_equal(wrong, 0);
 	lb_clustering_free(c);
 	lb_guide_free(g);
+}
+
+/* the grid over normal space that wp = 0 searches with gives the labels,
+ * centres, counts and iterations of the search over every centre
+ * (opts->no_index), bit for bit: the fast schedule and the reference,
+ * the AVX2 and the SSE2 search, a bumpy map and the sample's character,
+ * k from 1 to more than the map's clusters can hold */
+static void
+expect_same(const lb_clustering *a, const lb_clustering *b, size_t npx)
+{
+	assert_non_null(a);
+	assert_non_null(b);
+	assert_int_equal(a->k, b->k);
+	assert_int_equal(a->iterations, b->iterations);
+	assert_memory_equal(a->labels, b->labels, npx * sizeof(int32_t));
+	assert_memory_equal(a->nc, b->nc, (size_t)a->k * 3 * sizeof(float));
+	assert_memory_equal(a->qc, b->qc, (size_t)a->k * 2 * sizeof(float));
+	assert_memory_equal(a->count, b->count, (size_t)a->k * sizeof(uint32_t));
+}
+
+static void
+test_normal_index_is_exact(void **state)
+{
+	(void)state;
+	lb_image *img = lb_sample_normals(192, 192, 25.0, NULL);
+	lb_guide *maps[2] = { tu_bumpy_guide(150, 130), lb_guide_from_image(img, 0, NULL) };
+	int ks[] = { 1, 6, 40, 250, 1500, 4096 };
+
+	assert_non_null(maps[1]);
+	for (int mi = 0; mi < 2; mi++) {
+		const lb_guide *g = maps[mi];
+		size_t npx = (size_t)g->w * g->h;
+
+		for (size_t i = 0; i < sizeof ks / sizeof ks[0]; i++)
+			for (int v = 0; v < 3; v++) {
+				/* the fast schedule, its SSE2 search, the reference
+				 * (fewer iterations at the larger k) */
+				lb_kmeans_opts idx = { .exact = v == 2, .sse2_only = v == 1 };
+				lb_kmeans_opts ref = idx;
+				lb_clustering *a, *b;
+
+				if (v == 2 && ks[i] > 250)
+					idx.max_iter = 30;
+				ref = idx;
+				ref.no_index = 1;
+				a = lb_cluster(g, g->n, ks[i], 0.0, NULL, &idx, NULL);
+				b = lb_cluster(g, g->n, ks[i], 0.0, NULL, &ref, NULL);
+				expect_same(a, b, npx);
+				lb_clustering_free(a);
+				lb_clustering_free(b);
+			}
+	}
+	lb_guide_free(maps[0]);
+	lb_guide_free(maps[1]);
+	lb_image_free(img);
 }
 
 static void
@@ -715,6 +771,7 @@ main(void)
 		cmocka_unit_test(test_deterministic_and_clamped),
 		cmocka_unit_test(test_rotation_equivariance),
 		cmocka_unit_test(test_no_position_weight),
+		cmocka_unit_test(test_normal_index_is_exact),
 		cmocka_unit_test(test_no_foreground),
 		cmocka_unit_test(test_coherent_under_small_change),
 		cmocka_unit_test(test_surface_clusters_stick),
