@@ -132,8 +132,9 @@ int lb_km_index_init(km *m, lb_error *err);
  * m->tcap (every other centre lies farther than it from the box). */
 void lb_km_index_bucket(km *m);
 
-/* A centre near pixel o in normal space (the nearest bucketed centre,
- * searching rings of cells): a start whose distance bounds a search. */
+/* A centre near pixel o in normal space (the nearest of those in the
+ * first ring of cells around its own that holds one and the ring after:
+ * not always the nearest): a start whose distance bounds a search. */
 int lb_km_index_near(const km *m, uint32_t o);
 
 /* List in m->cand, in ascending index, every centre whose squared

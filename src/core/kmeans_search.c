@@ -236,8 +236,8 @@ km_search_index(km *m, uint32_t ntodo, uint32_t step)
 	float pf[5][KM_CHUNK], bd[KM_CHUNK], sd[KM_CHUNK];
 	int32_t bj[KM_CHUNK];
 	uint32_t lanes = m->avx2 ? 8 : 4;
-	/* a group's box: a cell's side at most along each axis */
-	float span = 1.0f / m->ginv;
+	/* a group's box: 1.5 cells' side at most along each axis */
+	float span = 1.5f / m->ginv;
 
 	/* sorted by the Morton code of the pixel's cell: neighbours in the
 	 * order are near in normal space */
