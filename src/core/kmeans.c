@@ -24,6 +24,11 @@
 #define KM_DEFAULT_MAX_ITER 40
 #define KM_MIN_SAMPLE 48
 #define KM_FULL_PASSES 4
+/* wp = 0: the grid over normal space from this k; below it a search of
+ * every centre is as fast or faster (golem 1024^2 and a full map of
+ * bumps: 2x faster at k = 50, about even at 200 to 300, the grid 3x
+ * faster at 500) */
+#define KM_INDEX_MIN_K 256
 
 /* Bucket the centres by the tile their position falls in (stable), and
  * set every tile's local drift: how much the last update may have lowered
@@ -545,7 +550,8 @@ lb_cluster(const lb_guide *g, const float *nrm, int k, double wp,
 		goto out;
 	m.avx2 = !(opts && opts->sse2_only) && lb_km_search_avx2();
 	lb_km_features(&m, g, nrm, wp);
-	if (m.pscale == 0.0f && !(opts && opts->no_index) &&
+	if (m.pscale == 0.0f && (opts && opts->index != 0 ? opts->index > 0 :
+				 k >= KM_INDEX_MIN_K) &&
 	    lb_km_index_init(&m, err) < 0)
 		goto out;
 	if (lb_km_seed(&m, g, nrm, err) < 0)

@@ -19,9 +19,11 @@ struct lb_kmeans_opts {
 			 * reference's inertia on real normal maps) */
 	int sse2_only;	/* 1: search with SSE2 even on a CPU with AVX2
 			 * (which gives the same bits; for the tests) */
-	int no_index;	/* 1: at wp = 0, every search tests every centre
-			 * (no grid over normal space: the same labels,
-			 * slowly; for the tests) */
+	int index;	/* at wp = 0, the grid over normal space: 0 from
+			 * 256 clusters (below, testing every centre is
+			 * faster), 1 at any k, -1 never (every search
+			 * tests every centre); the same labels either
+			 * way (for the tests) */
 };
 
 #endif

@@ -246,9 +246,10 @@ test_no_position_weight(void **state)
 
 /* the grid over normal space that wp = 0 searches with gives the labels,
  * centres, counts and iterations of the search over every centre
- * (opts->no_index), bit for bit: the fast schedule and the reference,
+ * (opts->index -1), bit for bit: the fast schedule and the reference,
  * the AVX2 and the SSE2 search, a bumpy map and the sample's character,
- * k from 1 to more than the map's clusters can hold */
+ * k from 1 (the grid forced on below the k it starts at) to more than
+ * the map's pixels */
 static void
 expect_same(const lb_clustering *a, const lb_clustering *b, size_t npx)
 {
@@ -279,14 +280,15 @@ test_normal_index_is_exact(void **state)
 			for (int v = 0; v < 3; v++) {
 				/* the fast schedule, its SSE2 search, the reference
 				 * (fewer iterations at the larger k) */
-				lb_kmeans_opts idx = { .exact = v == 2, .sse2_only = v == 1 };
+				lb_kmeans_opts idx = { .exact = v == 2, .sse2_only = v == 1,
+						       .index = 1 };
 				lb_kmeans_opts ref = idx;
 				lb_clustering *a, *b;
 
 				if (v == 2 && ks[i] > 250)
 					idx.max_iter = 30;
 				ref = idx;
-				ref.no_index = 1;
+				ref.index = -1;
 				a = lb_cluster(g, g->n, ks[i], 0.0, NULL, &idx, NULL);
 				b = lb_cluster(g, g->n, ks[i], 0.0, NULL, &ref, NULL);
 				expect_same(a, b, npx);
