@@ -12,7 +12,8 @@ from `litblit sample`:
 - posterize 256 over a sequence of 1024^2 maps (edits term);
 - smooth 1 on a 1024^2 map (edits term);
 - bit_depth 16 with compression 9 (output term);
-- wp = 0 at k = 4096 (clustering term: the tile search cannot prune);
+- wp = 0.01 at k = 4096 (clustering term: the tile search cannot prune;
+  wp = 0 itself searches a grid over normal space and is taken);
 - a 3072^2 exemplar at sigma 0.1, the widest exact blur (exemplar term;
   above 0.1 the blur is on cells and cheap whatever sigma is), JSON and
   multipart (the multipart one stores none of its parts).
@@ -105,10 +106,14 @@ def cases(d, cli, tmp):
           {"exemplar": ex_id, "normals": nm_id, "frames": 10,
            "output": {"bit_depth": 16, "compression": 1}})
 
-    # wp = 0 at k = 4096: cost 44 before, seconds of clustering
-    refused(d, "wp 0 at k 4096 on a 1024^2 map",
+    # wp = 0.01 at k = 4096: cost 44 before, seconds of clustering; wp = 0
+    # itself (the normal-space grid) costs 44 + 32
+    refused(d, "wp 0.01 at k 4096 on a 1024^2 map",
             {"exemplar": ex_id, "normals": nm_id, "frames": 1,
-             "params": {"k": 4096, "wp": 0}}, "clustering")
+             "params": {"k": 4096, "wp": 0.01}}, "clustering")
+    taken(d, "k 4096 at wp 0",
+          {"exemplar": ex_id, "normals": nm_id, "frames": 1,
+           "params": {"k": 4096, "wp": 0}})
     taken(d, "k 4096 at wp 4",
           {"exemplar": ex_id, "normals": nm_id, "frames": 1,
            "params": {"k": 4096, "wp": 4}})

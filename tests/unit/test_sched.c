@@ -1010,21 +1010,33 @@ test_cost_terms(void **state)
 	sp.compression = 1;
 	sp.bit_depth = 8;
 
-	/* wp: nothing from 2 up (the default 4); at 0 x k, once for a
-	 * one-map job; multilayer only */
+	/* wp: nothing from 2 up (the default 4); near 0, x k, once for a
+	 * one-map job; at 0 exactly the lesser of that and (the
+	 * normal-space grid) 10 + k / 200; multilayer only */
 	sp.n_normals = 1;
 	sp.frames = 1;
 	sp.k = 4096;
 	lbd_job_cost(&sp, mp, 1024, 0, 0, &c);
 	assert_true(c.clustering == 0.0);
 	assert_true(fabs(c.total - mp * (1 + 40.96)) < 1e-6);
-	sp.wp = 0.0;
+	sp.wp = 0.01;
 	lbd_job_cost(&sp, mp, 1024, 0, 0, &c);
-	assert_true(fabs(c.clustering - mp * 4096 * 0.05) < 1e-6);
+	assert_true(fabs(c.clustering - mp * 4096 * 0.05 / (1 + 0.04 * 0.04)) < 1e-6);
 	assert_string_equal(c.biggest, "clustering");
 	sp.wp = 0.25;
 	lbd_job_cost(&sp, mp, 1024, 0, 0, &d);
-	assert_true(fabs(d.clustering - c.clustering / 2) < 1e-6);
+	assert_true(fabs(d.clustering - mp * 4096 * 0.05 / 2) < 1e-6);
+	sp.wp = 0.0;
+	lbd_job_cost(&sp, mp, 1024, 0, 0, &d);
+	assert_true(fabs(d.clustering - mp * (10 + 4096 * 0.005)) < 1e-6);
+	assert_string_equal(d.biggest, "maps");
+	sp.k = 200;
+	lbd_job_cost(&sp, mp, 1024, 0, 0, &d);
+	assert_true(fabs(d.clustering - mp * 200 * 0.05) < 1e-6);
+	sp.k = 1000;
+	lbd_job_cost(&sp, mp, 1024, 0, 0, &d);
+	assert_true(fabs(d.clustering - mp * (10 + 1000 * 0.005)) < 1e-6);
+	sp.k = 4096;
 	sp.mode = LB_MODE_LITSPHERE;
 	sp.wp = 0.0;
 	lbd_job_cost(&sp, mp, 1024, 0, 0, &c);

@@ -112,11 +112,19 @@ lbd_sched_check(const lbd_sched *s, const lb_spec *spec, lb_error *err)
 #define COST_LAYER		1.0	/* each layer written */
 #define COST_STYLEBLIT		6.0	/* styleblit's chunk search */
 #define COST_K			0.01	/* multilayer, per cluster */
-#define COST_K_WP0		0.05	/* and per cluster at wp near 0, where
-					 * the tile search cannot prune: x
-					 * 1 / (1 + (wp / COST_WP_HALF)^2) */
+#define COST_K_WP0		0.05	/* and per cluster at wp near 0 (not
+					 * 0), where the tile search cannot
+					 * prune: x 1 / (1 + (wp /
+					 * COST_WP_HALF)^2) */
 #define COST_WP_HALF		0.25
 #define COST_WP_PRUNES		2.0	/* wp from which it prunes all */
+#define COST_WP0		10.0	/* wp = 0 from k = 256, which searches
+					 * a grid over normal space instead
+					 * (kmeans_index.c): per megapixel
+					 * clustered, */
+#define COST_K_WP0_GRID		0.005	/* and per cluster; the lesser of
+					 * this and k x COST_K_WP0 (small k
+					 * tests every centre) */
 #define COST_POSTERIZE		2.0	/* per posterize level */
 #define COST_BLUR		0.03	/* per (megapixel x radius pixel) of a
 					 * 3-channel Gaussian blur */
@@ -163,7 +171,12 @@ lbd_job_cost(const lb_spec *spec, double mpix_frames, int map_w, int ex_w,
 	if (spec->mode == LB_MODE_MULTILAYER)
 		per += spec->k * COST_K;
 	out->maps = mpix_frames * per;
-	if (spec->mode == LB_MODE_MULTILAYER) {
+	if (spec->mode == LB_MODE_MULTILAYER && spec->wp == 0.0) {
+		double grid = COST_WP0 + spec->k * COST_K_WP0_GRID;
+		double all = spec->k * COST_K_WP0;
+
+		out->clustering = prep * (grid < all ? grid : all);
+	} else if (spec->mode == LB_MODE_MULTILAYER) {
 		double q = spec->wp / COST_WP_HALF;
 		double fade = spec->wp < COST_WP_PRUNES ? 1.0 / (1.0 + q * q) :
 			      0.0;
@@ -218,7 +231,7 @@ cost_hint(const char *biggest)
 		const char *term, *hint;
 	} hints[] = {
 		{ "maps", "fewer frames, smaller maps, fewer layers or a smaller params.k" },
-		{ "clustering", "a smaller params.k, or params.wp of 2 or more" },
+		{ "clustering", "a smaller params.k, or params.wp of 0 or of 2 or more" },
 		{ "edits", "fewer edits.posterize levels or a smaller edits.smooth" },
 		{ "output", "output.bit_depth 8 or a lower output.compression" },
 		{ "exemplar", "a smaller exemplar or a smaller params.sigma" },
