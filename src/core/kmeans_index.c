@@ -25,6 +25,14 @@
 #define KM_INDEX_PER_CELL 4.0
 #define KM_INDEX_MAX_CELLS 64	/* per axis */
 
+static int
+cmp_u64(const void *a, const void *b)
+{
+	uint64_t x = *(const uint64_t *)a, y = *(const uint64_t *)b;
+
+	return (x > y) - (x < y);
+}
+
 static inline int
 km_cell1(const km *m, float x)
 {
@@ -60,11 +68,13 @@ lb_km_index_init(km *m, lb_error *err)
 	for (int d = 0; d < 3; d++)
 		m->gc[d] = calloc((size_t)m->k + 3, sizeof(float));
 	m->pkey = malloc(sizeof(uint32_t) * m->n);
+	m->tord = malloc(sizeof(uint32_t) * m->n);
+	m->gpos = malloc(sizeof(uint32_t) * most);
 	m->glab = malloc(sizeof(int32_t) * most);
 	m->gub = malloc(sizeof(float) * most);
 	m->glb = malloc(sizeof(float) * most);
 	if (!m->gstart || !m->gcur || !m->gdrift || !m->gtmp || !m->tbox || !m->tcap ||
-	    !m->gkey || !m->pkey || !m->gc[0] || !m->gc[1] || !m->gc[2] || !m->glab || !m->gub || !m->glb)
+	    !m->gkey || !m->pkey || !m->tord || !m->gpos || !m->gc[0] || !m->gc[1] || !m->gc[2] || !m->glab || !m->gub || !m->glb)
 		return lb_error_nomem(err, "clustering index");
 	/* every pixel's cell, as the Morton code of its three indices */
 	for (uint32_t o = 0; o < m->n; o++) {
@@ -77,6 +87,19 @@ lb_km_index_init(km *m, lb_error *err)
 				g |= ((c >> b) & 1u) << (3 * b + d);
 		}
 		m->pkey[o] = g;
+	}
+	/* every tile's ranks in the order of their cells' codes (then rank),
+	 * which a search walks rather than sorting its pixels */
+	for (size_t t = 0; t < ntiles; t++) {
+		uint32_t o0 = m->tstart[t], cnt = m->tstart[t + 1] - o0;
+
+		for (uint32_t r = 0; r < cnt; r++)
+			m->gkey[r] = (uint64_t)m->pkey[o0 + r] << 32 | r;
+		qsort(m->gkey, cnt, sizeof(uint64_t), cmp_u64);
+		for (uint32_t r = 0; r < cnt; r++) {
+			m->tord[o0 + r] = (uint32_t)m->gkey[r];
+			m->gpos[r] = 0;
+		}
 	}
 	for (size_t t = 0; t < ntiles; t++) {
 		float *b = m->tbox + t * 6;

@@ -58,6 +58,8 @@ typedef struct km {
 	uint64_t *gkey;			/* scratch, a tile's pixels at most:
 					 * a search's (cell, rank) keys, */
 	uint32_t *pkey;			/* per pixel: its cell's Morton code */
+	uint32_t *tord;			/* per tile: its ranks by pkey */
+	uint32_t *gpos;			/* scratch, a tile's pixels: 0 */
 	int32_t *glab;			/* its labels, */
 	float *gub, *glb;		/* its bounds */
 } km;

@@ -188,14 +188,6 @@ km_move(km *m, uint32_t o, int from, int to)
 	}
 }
 
-static int
-cmp_u64(const void *a, const void *b)
-{
-	uint64_t x = *(const uint64_t *)a, y = *(const uint64_t *)b;
-
-	return (x > y) - (x < y);
-}
-
 /* The candidates marked in m->cmask into m->cand and m->cf, in ascending
  * index (so ties go to the lowest, as in a full scan), clearing the
  * mask; returns their number. */
@@ -230,7 +222,7 @@ km_gather(km *m)
  * m->todo, as the tile search applies them, so that the running sums
  * take the same additions in the same order. */
 static uint64_t
-km_search_index(km *m, uint32_t ntodo, uint32_t step)
+km_search_index(km *m, int t, uint32_t ntodo, uint32_t step)
 {
 	uint64_t changed = 0, *key = m->gkey;
 	float pf[5][KM_CHUNK], bd[KM_CHUNK], sd[KM_CHUNK];
@@ -239,21 +231,20 @@ km_search_index(km *m, uint32_t ntodo, uint32_t step)
 	/* a group's box: 1.5 cells' side at most along each axis */
 	float span = 1.5f / m->ginv;
 
-	/* sorted by the Morton code of the pixel's cell: neighbours in the
-	 * order are near in normal space */
-	for (uint32_t i = 0; i < ntodo; i++)
-		key[i] = (uint64_t)m->pkey[m->todo[i]] << 32 | i;
-	if (ntodo > 64)
-		qsort(key, ntodo, sizeof(uint64_t), cmp_u64);
-	else
-		for (uint32_t i = 1; i < ntodo; i++) {
-			uint64_t v = key[i];
-			uint32_t j = i;
+	uint32_t o0 = m->tstart[t], cnt = m->tstart[t + 1] - o0, nk = 0;
 
-			for (; j > 0 && key[j - 1] > v; j--)
-				key[j] = key[j - 1];
-			key[j] = v;
-		}
+	/* sorted by the Morton code of the pixel's cell (neighbours in the
+	 * order are near in normal space), then rank in m->todo: the tile's
+	 * order (lb_km_index_init) less the pixels not to search */
+	for (uint32_t i = 0; i < ntodo; i++)
+		m->gpos[m->todo[i] - o0] = i + 1;
+	for (uint32_t j = 0; j < cnt; j++) {
+		uint32_t r = m->tord[o0 + j], i = m->gpos[r];
+
+		m->gpos[r] = 0;
+		key[nk] = (uint64_t)m->pkey[o0 + r] << 32 | (i - 1);
+		nk += i > 0;
+	}
 	for (uint32_t g0 = 0, g1; g0 < ntodo; g0 = g1) {
 		float lo[3] = { FLT_MAX, FLT_MAX, FLT_MAX };
 		float hi[3] = { -FLT_MAX, -FLT_MAX, -FLT_MAX };
@@ -357,7 +348,7 @@ lb_km_search(km *m, int tx, int ty, uint32_t ntodo, float ub, uint32_t step)
 	uint32_t lanes = m->avx2 ? 8 : 4;
 
 	if (m->ng > 0)
-		return km_search_index(m, ntodo, step);
+		return km_search_index(m, ty * m->tw + tx, ntodo, step);
 	/* a little slack so rounding cannot drop the true winner */
 	ub = ub * 1.0001f + 1e-12f;
 	rub = sqrtf(ub);

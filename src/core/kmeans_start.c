@@ -45,6 +45,8 @@ lb_km_free(km *m)
 	free(m->tcap);
 	free(m->gkey);
 	free(m->pkey);
+	free(m->tord);
+	free(m->gpos);
 	free(m->glab);
 	free(m->gub);
 	free(m->glb);
