@@ -7,7 +7,9 @@
  * the tiles. This file is the driver: the bounds, the schedule, the
  * updates and the result; the state, the layout and the seeds are
  * kmeans_start.c, the exact search of a tile's pixels (SIMD distances)
- * kmeans_search.c. Which pixels the bounds settle is
+ * kmeans_search.c; at wp = 0, which has no position term to prune by, the
+ * centres are bucketed by a grid over normal space instead
+ * (kmeans_index.c). Which pixels the bounds settle is
  * unpredictable, so the loops over pixels select them without branches:
  * mispredictions, not arithmetic, were most of the cost. */
 #include "kmeans.h"
