@@ -554,8 +554,10 @@ lb_cluster(const lb_guide *g, const float *nrm, int k, double wp,
 	lb_km_features(&m, g, nrm, wp);
 	if (m.pscale == 0.0f && (opts && opts->index != 0 ? opts->index > 0 :
 				 k >= KM_INDEX_MIN_K) &&
-	    lb_km_index_init(&m, err) < 0)
+	    lb_km_index_init(&m) < 0) {
+		lb_error_nomem(err, "clustering index");
 		goto out;
+	}
 	if (lb_km_seed(&m, g, nrm, err) < 0)
 		goto out;
 	for (uint32_t o = 0; o < m.n; o++)

@@ -42,7 +42,7 @@ km_cell1(const km *m, float x)
 }
 
 int
-lb_km_index_init(km *m, lb_error *err)
+lb_km_index_init(km *m)
 {
 	size_t ntiles = (size_t)m->tw * m->th, ncells;
 	uint32_t most = 1;
@@ -75,7 +75,7 @@ lb_km_index_init(km *m, lb_error *err)
 	m->glb = malloc(sizeof(float) * most);
 	if (!m->gstart || !m->gcur || !m->gdrift || !m->gtmp || !m->tbox || !m->tcap ||
 	    !m->gkey || !m->pkey || !m->tord || !m->gpos || !m->gc[0] || !m->gc[1] || !m->gc[2] || !m->glab || !m->gub || !m->glb)
-		return lb_error_nomem(err, "clustering index");
+		return -1;
 	/* every pixel's cell, as the Morton code of its three indices */
 	for (uint32_t o = 0; o < m->n; o++) {
 		uint32_t g = 0;

@@ -124,9 +124,9 @@ uint64_t lb_km_search(km *m, int tx, int ty, uint32_t ntodo, float ub,
 		      uint32_t step);
 
 /* The grid over normal space for wp = 0 (m->pscale 0; features laid out):
- * its buffers and every tile's box. 0, or -1 with `err` (out of
- * memory); lb_km_free releases it. */
-int lb_km_index_init(km *m, lb_error *err);
+ * its buffers and every tile's box. 0, or -1 when out of memory (the
+ * caller says so); lb_km_free releases it. */
+int lb_km_index_init(km *m);
 
 /* Bucket the centres by grid cell (stable: ascending index within a
  * cell) and set every tile's local drift (m->tdrift: the largest drift of
