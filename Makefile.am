@@ -24,7 +24,8 @@ libcore_la_SOURCES = \
 	src/core/exmap.c src/core/exmap.h \
 	src/core/litsphere.c src/core/litsphere.h \
 	src/core/kmeans.c src/core/kmeans.h src/core/kmeans_int.h \
-	src/core/kmeans_search.c src/core/kmeans_test.h \
+	src/core/kmeans_search.c src/core/kmeans_index.c \
+	src/core/kmeans_test.h \
 	src/core/kmeans_normals.c \
 	src/core/kmeans_surface.c \
 	src/core/kmeans_start.c src/core/kmeans_grid.c src/core/kmeans_grid.h \
@@ -324,6 +325,10 @@ EXTRA_PROGRAMS = tests/bench/bench
 EXTRA_PROGRAMS += tests/bench/exmap_bench
 tests_bench_exmap_bench_SOURCES = tests/bench/exmap_bench.c
 tests_bench_exmap_bench_LDADD = libcore.la -lm
+EXTRA_PROGRAMS += tests/bench/kmeans_bench
+tests_bench_kmeans_bench_SOURCES = tests/bench/kmeans_bench.c
+tests_bench_kmeans_bench_CFLAGS = $(AM_CFLAGS) $(PNG_CFLAGS)
+tests_bench_kmeans_bench_LDADD = libio.la libcore.la $(PNG_LIBS) -lm
 tests_bench_bench_SOURCES = tests/bench/bench.c tests/exr_write.h
 tests_bench_bench_CFLAGS = $(AM_CFLAGS) $(PNG_CFLAGS) $(EXR_CFLAGS) $(JANSSON_CFLAGS)
 tests_bench_bench_LDADD = libio.la libcore.la $(PNG_LIBS) $(EXR_LIBS) $(JANSSON_LIBS) \
