@@ -4,7 +4,8 @@
  *  (b) a 60-frame 1024^2 normal-map sequence (multilayer),
  *  (c) litsphere and (d) styleblit on 1024^2 frames,
  *  (e) decoding one 1024^2 normal map into its guide: the 16-bit RGBA PNG
- *      against the same normals as a half-float RGBA ZIP OpenEXR file,
+ *      against the same normals as a half-float RGBA ZIP OpenEXR file and
+ *      as a Blender multilayer one,
  *  (f) encoding the final frames of (a) as an animation (src/io/anim.h) in
  *      each format at its defaults: time per frame (wall and CPU: the video
  *      encoders run two threads) and bytes per frame.
@@ -433,89 +434,300 @@ cpu_seconds(void)
 	return ts.tv_sec + ts.tv_nsec * 1e-9;
 }
 
-/* (e): the map as a half RGBA ZIP EXR (signed normals and alpha, as a
- * renderer writes them), then the medians of `runs` decodes of each. */
+/* (e): the map's normals as OpenEXR files in two layouts, and the medians
+ * of `runs` decodes of each into its guide, interleaved with the 16-bit
+ * PNG's (the same normals):
+ *   rgba     a plain half RGBA ZIP file (signed normals in R, G, B and the
+ *            alpha; the channels sorted A, B, G, R, as every writer does);
+ *   blender  one part as Blender 3.4 writes a multilayer render at colour
+ *            depth 16 (half) and ZIP: the channels sorted by name,
+ *            ViewLayer.Combined.{A,B,G,R} in half, ViewLayer.Depth.Z and
+ *            ViewLayer.Normal.{X,Y,Z} in float (Blender keeps data passes
+ *            float whatever the depth), 16 scanlines a chunk; the reader
+ *            takes ViewLayer.Normal and the alpha ViewLayer.Combined.A.
+ * The breakdown, one thread's medians: "inflate" is the library reading
+ * and decompressing every chunk with nothing unpacked, "convert" the
+ * guide's conversion of the decoded rows (lb_guide_put_row and
+ * lb_guide_index, which the PNG's decode does too), "unpack" the rest
+ * (the header, the unpacking and copies of the decoded samples). */
+enum { E_RGBA, E_BLENDER, E_LAYOUTS };
+static const char *const e_name[E_LAYOUTS] = { "rgba", "blender" };
+static const char *const e_desc[E_LAYOUTS] = {
+	"half RGBA ZIP", "Blender multilayer (Combined half, Depth + Normal float) ZIP"
+};
+
+/* Write layout `lay` of the normals and alpha in planes pl (n.x, n.y,
+ * n.z signed, alpha) to a temporary file and read it back into *out. */
 static void
-bench_decode(const input *png, int runs, int json, char *jl, size_t cap)
+e_write(int lay, int w, int h, float *const *pl, input *out)
 {
 	char path[] = "/tmp/lbbench.XXXXXX";
+	size_t npx = (size_t)w * h;
+	float *shade = malloc(npx * sizeof(float)), *depth = malloc(npx * sizeof(float));
 	lb_error err;
-	lb_image *img = lb_png_decode(png->buf, png->len, 0, NULL, &err);
-	input exr = { NULL, 0 };
-	double tp[64], te[64], cp[64], ce[64], mp, me, mcp, mce;
-	float *pl[4];
-	size_t npx;
-	int fd;
+	int fd, nch = 0;
+	tx_chan ch[8];
 
-	if (img == NULL || img->c != 4)
-		die("decode bench: the map", &err);
-	npx = (size_t)img->w * img->h;
-	for (int c = 0; c < 4; c++) {
-		pl[c] = malloc(npx * sizeof(float));
-		if (pl[c] == NULL)
-			die("decode bench", NULL);
-		for (size_t i = 0; i < npx; i++) {
-			float v = img->px[i * 4 + c];
+	if (shade == NULL || depth == NULL)
+		die("decode bench", NULL);
+	/* the beauty pass: a grey Lambert shading (premultiplied, as Blender's
+	 * Combined is), the depth: a camera 10 units away, 1e10 on the
+	 * background (Blender's) */
+	for (size_t i = 0; i < npx; i++) {
+		double l = 0.3 * pl[0][i] + 0.5 * pl[1][i] + 0.81 * pl[2][i];
 
-			pl[c][i] = c < 3 ? 2.0f * v - 1.0f : v;
-		}
+		shade[i] = (float)(pl[3][i] * (0.1 + 0.9 * (l > 0 ? l : 0)));
+		depth[i] = pl[3][i] > 0 ? 10.0f - pl[2][i] : 1e10f;
+	}
+	if (lay == E_RGBA) {
+		ch[nch++] = (tx_chan){ "A", 1, pl[3] };
+		ch[nch++] = (tx_chan){ "B", 1, pl[2] };
+		ch[nch++] = (tx_chan){ "G", 1, pl[1] };
+		ch[nch++] = (tx_chan){ "R", 1, pl[0] };
+	} else {
+		ch[nch++] = (tx_chan){ "ViewLayer.Combined.A", 1, pl[3] };
+		ch[nch++] = (tx_chan){ "ViewLayer.Combined.B", 1, shade };
+		ch[nch++] = (tx_chan){ "ViewLayer.Combined.G", 1, shade };
+		ch[nch++] = (tx_chan){ "ViewLayer.Combined.R", 1, shade };
+		ch[nch++] = (tx_chan){ "ViewLayer.Depth.Z", 0, depth };
+		ch[nch++] = (tx_chan){ "ViewLayer.Normal.X", 0, pl[0] };
+		ch[nch++] = (tx_chan){ "ViewLayer.Normal.Y", 0, pl[1] };
+		ch[nch++] = (tx_chan){ "ViewLayer.Normal.Z", 0, pl[2] };
 	}
 	fd = mkstemp(path);
 	if (fd < 0)
 		die("decode bench: temp file", NULL);
 	close(fd);
 	{
-		tx_chan ch[4] = { { "A", 1, pl[3] }, { "B", 1, pl[2] },
-				  { "G", 1, pl[1] }, { "R", 1, pl[0] } };
-		tx_part p = { NULL, ch, 4, { 0, 0, 0, 0 }, EXR_COMPRESSION_ZIP, 0, 0,
+		tx_part p = { NULL, ch, nch, { 0, 0, 0, 0 }, EXR_COMPRESSION_ZIP, 0, 0,
 			      0, 0 };
 
-		if (tx_write(path, img->w, img->h, &p, 1) != 0 ||
-		    lb_file_read(path, (size_t)1 << 30, &exr.buf, &exr.len, &err) < 0)
+		if (tx_write(path, w, h, &p, 1) != 0 ||
+		    lb_file_read(path, (size_t)1 << 30, &out->buf, &out->len, &err) < 0)
 			die("decode bench: writing the EXR", &err);
 	}
 	unlink(path);
+	free(shade);
+	free(depth);
+}
+
+static exr_result_t
+e_unpack_nothing(exr_decode_pipeline_t *dec)
+{
+	(void)dec;
+	return EXR_ERR_SUCCESS;
+}
+
+static int64_t
+e_read(exr_const_context_t ctxt, void *ud, void *buf, uint64_t sz,
+       uint64_t off, exr_stream_error_func_ptr_t error_cb)
+{
+	const input *in = ud;
+
+	(void)ctxt;
+	(void)error_cb;
+	if (off >= in->len)
+		return 0;
+	if (sz > in->len - off)
+		sz = in->len - off;
+	memcpy(buf, in->buf + off, sz);
+	return (int64_t)sz;
+}
+
+static int64_t
+e_size(exr_const_context_t ctxt, void *ud)
+{
+	(void)ctxt;
+	return (int64_t)((const input *)ud)->len;
+}
+
+/* Read and decompress every chunk of the (scanline) file, unpacking
+ * nothing: the library's part of a decode. */
+static void
+e_inflate(const input *in)
+{
+	exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
+	exr_decode_pipeline_t dec = EXR_DECODE_PIPELINE_INITIALIZER;
+	exr_context_t ctx = NULL;
+	exr_attr_box2i_t dw;
+	int32_t lines = 1;
+	int first = 1;
+
+	init.user_data = (void *)in;
+	init.read_fn = e_read;
+	init.size_fn = e_size;
+	if (exr_start_read(&ctx, "<memory>", &init) != EXR_ERR_SUCCESS)
+		die("decode bench: the EXR's header", NULL);
+	exr_get_data_window(ctx, 0, &dw);
+	exr_get_scanlines_per_chunk(ctx, 0, &lines);
+	for (int y = dw.min.y; y <= dw.max.y; y += lines) {
+		exr_chunk_info_t ci;
+
+		if (exr_read_scanline_chunk_info(ctx, 0, y, &ci) != EXR_ERR_SUCCESS ||
+		    (first ? exr_decoding_initialize(ctx, 0, &ci, &dec)
+			   : exr_decoding_update(ctx, 0, &ci, &dec)) != EXR_ERR_SUCCESS)
+			die("decode bench: a chunk", NULL);
+		if (first) {
+			/* one channel "filled", so that the library picks its
+			 * routines; its unpacking replaced by nothing */
+			dec.channels[0].decode_to_ptr = (uint8_t *)&lines;
+			dec.channels[0].user_pixel_stride = 4;
+			dec.channels[0].user_line_stride = 0;
+			dec.channels[0].user_bytes_per_element = 4;
+			dec.channels[0].user_data_type = EXR_PIXEL_FLOAT;
+			if (exr_decoding_choose_default_routines(ctx, 0, &dec) !=
+			    EXR_ERR_SUCCESS)
+				die("decode bench: the EXR's routines", NULL);
+			first = 0;
+		}
+		dec.unpack_and_convert_fn = e_unpack_nothing;
+		if (exr_decoding_run(ctx, 0, &dec) != EXR_ERR_SUCCESS)
+			die("decode bench: a chunk", NULL);
+	}
+	if (!first)
+		exr_decoding_destroy(ctx, &dec);
+	exr_finish(&ctx);
+}
+
+/* The guide's conversion alone: the rows of img (3 or 4 floats a pixel)
+ * into a new guide by cv, then its index. */
+static void
+e_convert(const lb_image *img, const lb_guide_conv *cv)
+{
+	lb_error err;
+	lb_guide *g = lb_guide_new(img->w, img->h, &err);
+
+	if (g == NULL)
+		die("decode bench", &err);
+	g->has_alpha = img->c == 4;
+	for (int y = 0; y < img->h; y++)
+		lb_guide_put_row(g, y, img->px + (size_t)y * img->w * img->c, img->c,
+				 cv);
+	lb_guide_index(g);
+	lb_guide_free(g);
+}
+
+static void
+bench_decode(const input *png, int runs, int json, char jl[][1024], int *nj)
+{
+	static const lb_guide_conv exr_cv = { .signed_values = 1, .fg_by_length = 1 };
+	lb_error err;
+	lb_image *img = lb_png_decode(png->buf, png->len, 0, NULL, &err);
+	lb_image *rows[E_LAYOUTS];
+	input exr[E_LAYOUTS];
+	/* [0] the PNG, [1 + layout] the EXRs: wall, CPU, and the breakdown */
+	double t[1 + E_LAYOUTS][64], c[1 + E_LAYOUTS][64];
+	double inf[1 + E_LAYOUTS][64], cvt[1 + E_LAYOUTS][64];
+	double mt[1 + E_LAYOUTS], mc[1 + E_LAYOUTS], mi[1 + E_LAYOUTS],
+	       mv[1 + E_LAYOUTS];
+	float *pl[4];
+	size_t npx;
+
+	if (img == NULL || img->c != 4)
+		die("decode bench: the map", &err);
+	npx = (size_t)img->w * img->h;
+	for (int k = 0; k < 4; k++) {
+		pl[k] = malloc(npx * sizeof(float));
+		if (pl[k] == NULL)
+			die("decode bench", NULL);
+		for (size_t i = 0; i < npx; i++) {
+			float v = img->px[i * 4 + k];
+
+			pl[k][i] = k < 3 ? 2.0f * v - 1.0f : v;
+		}
+	}
+	for (int l = 0; l < E_LAYOUTS; l++) {
+		e_write(l, img->w, img->h, pl, &exr[l]);
+		rows[l] = lb_exr_decode(exr[l].buf, exr[l].len, 0, NULL, NULL, &err);
+		if (rows[l] == NULL)
+			die("decode bench: the EXR", &err);
+	}
 	if (runs > 64)
 		runs = 64;
 	for (int r = 0; r < runs; r++) {
-		double c0 = cpu_seconds(), t0 = lb_clock_mono();
-		lb_guide *g = lb_png_decode_guide(png->buf, png->len, 0, NULL, NULL,
-						  &err);
-		double c1 = cpu_seconds(), t1 = lb_clock_mono();
-		lb_guide *h = lb_exr_decode_guide(exr.buf, exr.len, 0, NULL, NULL,
-						  NULL, &err);
-		double c2 = cpu_seconds(), t2 = lb_clock_mono();
+		for (int l = 0; l < 1 + E_LAYOUTS; l++) {
+			double c0 = cpu_seconds(), t0 = lb_clock_mono(), c1, t1;
+			lb_guide *g;
 
-		if (g == NULL || h == NULL)
-			die("decode bench", &err);
-		if (g->nfg != h->nfg)
-			fprintf(stderr, "bench: the EXR has %u foreground pixels, the PNG %u\n",
-				h->nfg, g->nfg);
-		lb_guide_free(g);
-		lb_guide_free(h);
-		tp[r] = t1 - t0;
-		te[r] = t2 - t1;
-		cp[r] = c1 - c0;
-		ce[r] = c2 - c1;
+			g = l == 0 ? lb_png_decode_guide(png->buf, png->len, 0, NULL,
+							 NULL, &err)
+				   : lb_exr_decode_guide(exr[l - 1].buf, exr[l - 1].len,
+							 0, NULL, NULL, NULL, &err);
+			c1 = cpu_seconds();
+			t1 = lb_clock_mono();
+			if (g == NULL)
+				die("decode bench", &err);
+			lb_guide_free(g);
+			t[l][r] = t1 - t0;
+			c[l][r] = c1 - c0;
+		}
+		/* the breakdown, one thread's CPU time */
+		for (int l = 0; l < 1 + E_LAYOUTS; l++) {
+			double c0 = cpu_seconds(), c1;
+
+			if (l == 0) {
+				lb_image *im = lb_png_decode(png->buf, png->len, 0,
+							     NULL, &err);
+
+				if (im == NULL)
+					die("decode bench", &err);
+				lb_image_free(im);
+			} else {
+				e_inflate(&exr[l - 1]);
+			}
+			c1 = cpu_seconds();
+			e_convert(l == 0 ? img : rows[l - 1], l == 0 ? NULL : &exr_cv);
+			inf[l][r] = c1 - c0;
+			cvt[l][r] = cpu_seconds() - c1;
+		}
 	}
-	mp = median(tp, runs);
-	me = median(te, runs);
-	mcp = median(cp, runs);
-	mce = median(ce, runs);
-	if (!json)
-		printf("e-decode   %dx%d map into its guide (%d runs, medians of wall / CPU time): "
-		       "16-bit PNG %zu bytes %.1f / %.1f ms, half RGBA ZIP EXR %zu bytes %.1f / %.1f ms, "
-		       "EXR / PNG %.2f / %.2f\n",
-		       img->w, img->h, runs, png->len, mp * 1e3, mcp * 1e3, exr.len, me * 1e3,
-		       mce * 1e3, me / mp, mce / mcp);
-	snprintf(jl, cap, "{\"scenario\":\"e-decode\",\"w\":%d,\"h\":%d,\"runs\":%d,"
-		 "\"png_bytes\":%zu,\"png_ms\":%.2f,\"png_cpu_ms\":%.2f,\"exr_bytes\":%zu,"
-		 "\"exr_ms\":%.2f,\"exr_cpu_ms\":%.2f,\"exr_over_png\":%.3f,"
-		 "\"exr_over_png_cpu\":%.3f}", img->w, img->h, runs, png->len, mp * 1e3,
-		 mcp * 1e3, exr.len, me * 1e3, mce * 1e3, me / mp, mce / mcp);
-	for (int c = 0; c < 4; c++)
-		free(pl[c]);
-	free(exr.buf);
+	for (int l = 0; l < 1 + E_LAYOUTS; l++) {
+		mt[l] = median(t[l], runs);
+		mc[l] = median(c[l], runs);
+		mi[l] = median(inf[l], runs);
+		mv[l] = median(cvt[l], runs);
+	}
+	if (!json) {
+		printf("e-decode   %dx%d map into its guide (%d runs interleaved, medians of wall / CPU time):\n",
+		       img->w, img->h, runs);
+		printf("           16-bit PNG %zu bytes: %.1f / %.1f ms (libpng's decode %.1f, convert %.1f)\n",
+		       png->len, mt[0] * 1e3, mc[0] * 1e3, mi[0] * 1e3, mv[0] * 1e3);
+	}
+	for (int l = 0; l < E_LAYOUTS; l++) {
+		double *tl = t[l + 1], *cl = c[l + 1], lo = 1e9, hi = 0;
+
+		/* the ratio's range over the runs, each run's pair */
+		for (int r = 0; r < runs; r++) {
+			double q = tl[r] / t[0][r];
+
+			lo = q < lo ? q : lo;
+			hi = q > hi ? q : hi;
+		}
+		(void)cl;
+		if (!json)
+			printf("           %-7s %s %zu bytes: %.1f / %.1f ms (inflate %.1f, unpack %.1f, convert %.1f), "
+			       "EXR / PNG %.2f / %.2f (wall %.2f..%.2f)\n",
+			       e_name[l], e_desc[l], exr[l].len, mt[l + 1] * 1e3,
+			       mc[l + 1] * 1e3, mi[l + 1] * 1e3,
+			       (mc[l + 1] - mi[l + 1] - mv[l + 1]) * 1e3, mv[l + 1] * 1e3,
+			       mt[l + 1] / mt[0], mc[l + 1] / mc[0], lo, hi);
+		snprintf(jl[(*nj)++], 1024,
+			 "{\"scenario\":\"e-decode\",\"layout\":\"%s\",\"w\":%d,\"h\":%d,\"runs\":%d,"
+			 "\"png_bytes\":%zu,\"png_ms\":%.2f,\"png_cpu_ms\":%.2f,\"exr_bytes\":%zu,"
+			 "\"exr_ms\":%.2f,\"exr_cpu_ms\":%.2f,\"exr_inflate_ms\":%.2f,"
+			 "\"exr_convert_ms\":%.2f,\"exr_over_png\":%.3f,"
+			 "\"exr_over_png_cpu\":%.3f,\"exr_over_png_min\":%.3f,"
+			 "\"exr_over_png_max\":%.3f}", e_name[l], img->w, img->h, runs,
+			 png->len, mt[0] * 1e3, mc[0] * 1e3, exr[l].len, mt[l + 1] * 1e3,
+			 mc[l + 1] * 1e3, mi[l + 1] * 1e3, mv[l + 1] * 1e3,
+			 mt[l + 1] / mt[0], mc[l + 1] / mc[0], lo, hi);
+	}
+	for (int k = 0; k < 4; k++)
+		free(pl[k]);
+	for (int l = 0; l < E_LAYOUTS; l++) {
+		free(exr[l].buf);
+		lb_image_free(rows[l]);
+	}
 	lb_image_free(img);
 }
 
@@ -707,7 +919,7 @@ main(int argc, char **argv)
 		}
 	}
 	if (only == NULL || strncmp("e-decode", only, strlen(only)) == 0)
-		bench_decode(&maps[0], quick ? 5 : 21, json, jl[nj++], sizeof jl[0]);
+		bench_decode(&maps[0], quick ? 5 : 21, json, jl, &nj);
 	if (only == NULL || strncmp("f-anim", only, strlen(only)) == 0)
 		bench_anim(&sc[0], quick ? 8 : 24, json, jl, &nj);
 	for (int i = 0; i < nj; i++)
