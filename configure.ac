@@ -30,12 +30,13 @@ AC_SEARCH_LIBS([pthread_create], [pthread])
 PKG_CHECK_MODULES([PNG], [libpng >= 1.6])
 PKG_CHECK_MODULES([JANSSON], [jansson >= 2.10])
 # OpenEXR input: the C library of OpenEXR 3 (OpenEXRCore) only, not the
-# C++ ones OpenEXR.pc also lists
+# C++ ones OpenEXR.pc also lists; and zlib, whose inflate the reader calls
+# for ZIP chunks itself (src/io/exr_decode.c)
 PKG_CHECK_MODULES([OPENEXR], [OpenEXR >= 3.1])
 exr_suffix=`$PKG_CONFIG --variable=libsuffix OpenEXR`
 exr_libdir=`$PKG_CONFIG --variable=libdir OpenEXR`
 EXR_CFLAGS=$OPENEXR_CFLAGS
-EXR_LIBS="-L$exr_libdir -lOpenEXRCore$exr_suffix"
+EXR_LIBS="-L$exr_libdir -lOpenEXRCore$exr_suffix -lz"
 AC_SUBST([EXR_CFLAGS])
 AC_SUBST([EXR_LIBS])
 # animation exports (src/io/anim*.c): libwebp's WebPAnimEncoder; FFmpeg's

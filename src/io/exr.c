@@ -37,25 +37,57 @@ lb_exr_probe(const void *buf, size_t len, uint64_t max_pixels,
 /* ---- pixels ---- */
 
 /* What a decode into a guide fills: the guide (made once the header is
- * known) and the conversion of its rows. */
+ * known), the conversion of its rows, and for each decoding thread a copy
+ * of the guide's struct (the same pixels, its own counts of the samples,
+ * summed into the guide's at the end: rows of several threads at once
+ * count no sample twice or never). */
 struct guide_out {
 	lb_guide *g;
 	const lb_guide_conv *cv;
+	lb_guide shard[LB_EXR_MAX_THREADS];
 };
 
 static void
-put_guide(void *ctx, int y, const float *row)
+put_guide(void *ctx, int thread, int y, const float *row)
 {
 	struct guide_out *o = ctx;
 
-	lb_guide_put_row(o->g, y, row, o->g->has_alpha ? 4 : 3, o->cv);
+	lb_guide_put_row(&o->shard[thread], y, row, o->g->has_alpha ? 4 : 3, o->cv);
+}
+
+static void
+restart_guide(void *ctx)
+{
+	struct guide_out *o = ctx;
+
+	for (int t = 0; t < LB_EXR_MAX_THREADS; t++)
+		memset(&o->shard[t].stats, 0, sizeof o->shard[t].stats);
+}
+
+/* The threads' counts into the guide's. */
+static void
+sum_stats(struct guide_out *o)
+{
+	lb_guide_stats *st = &o->g->stats;
+
+	for (int t = 0; t < LB_EXR_MAX_THREADS; t++) {
+		const lb_guide_stats *s = &o->shard[t].stats;
+
+		st->covered += s->covered;
+		st->off_unit += s->off_unit;
+		st->fringe += s->fringe;
+		st->fit[0] += s->fit[0];
+		st->fit[1] += s->fit[1];
+	}
 }
 
 /* Probe, then decode the chosen channels row by row into `put`. */
 static int
 decode(const void *buf, size_t len, uint64_t max_pixels, const char *layer,
-       lb_exr_info *info, int (*make)(void *, const lb_exr_info *, lb_error *),
-       void (*put)(void *, int, const float *), void *put_ctx, lb_error *err)
+       int threads, lb_exr_info *info,
+       int (*make)(void *, const lb_exr_info *, lb_error *),
+       void (*put)(void *, int, int, const float *), void (*restart)(void *),
+       void *put_ctx, lb_error *err)
 {
 	exr_context_t ctx = NULL;
 	struct lb_exr_src s;
@@ -81,7 +113,9 @@ decode(const void *buf, size_t len, uint64_t max_pixels, const char *layer,
 	for (int k = 0; k < 3; k++)
 		r.want[k] = c.xyz[k];
 	r.want[3] = c.alpha;
+	r.threads = threads;
 	r.put = put;
+	r.restart = restart;
 	r.put_ctx = put_ctx;
 	rc = lb_exr_decode_rows(&r, err);
 out:
@@ -98,7 +132,36 @@ make_guide(void *ctx, const lb_exr_info *info, lb_error *err)
 	if (o->g == NULL)
 		return -1;
 	o->g->has_alpha = info->alpha[0] != '\0';
+	for (int t = 0; t < LB_EXR_MAX_THREADS; t++)
+		o->shard[t] = *o->g;	/* its stats are zeros */
 	return 0;
+}
+
+lb_guide *
+lb_exr_decode_guide_threads(const void *buf, size_t len, uint64_t max_pixels,
+			    const char *layer, const lb_guide_conv *cv,
+			    int threads, lb_exr_info *info, lb_error *err)
+{
+	static const lb_guide_conv def = { .signed_values = 1, .fg_by_length = 1 };
+	struct guide_out *o = calloc(1, sizeof *o);
+	lb_guide *g;
+
+	if (o == NULL) {
+		lb_error_nomem(err, "EXR guide");
+		return NULL;
+	}
+	o->cv = cv != NULL ? cv : &def;
+	if (decode(buf, len, max_pixels, layer, threads, info, make_guide,
+		   put_guide, restart_guide, o, err) != 0) {
+		lb_guide_free(o->g);
+		free(o);
+		return NULL;
+	}
+	g = o->g;
+	sum_stats(o);
+	free(o);
+	lb_guide_index(g);
+	return g;
 }
 
 lb_guide *
@@ -106,16 +169,8 @@ lb_exr_decode_guide(const void *buf, size_t len, uint64_t max_pixels,
 		    const char *layer, const lb_guide_conv *cv,
 		    lb_exr_info *info, lb_error *err)
 {
-	static const lb_guide_conv def = { .signed_values = 1, .fg_by_length = 1 };
-	struct guide_out o = { NULL, cv != NULL ? cv : &def };
-
-	if (decode(buf, len, max_pixels, layer, info, make_guide, put_guide, &o,
-		   err) != 0) {
-		lb_guide_free(o.g);
-		return NULL;
-	}
-	lb_guide_index(o.g);
-	return o.g;
+	return lb_exr_decode_guide_threads(buf, len, max_pixels, layer, cv, 1,
+					   info, err);
 }
 
 static int
@@ -128,10 +183,11 @@ make_image(void *ctx, const lb_exr_info *info, lb_error *err)
 }
 
 static void
-put_image(void *ctx, int y, const float *row)
+put_image(void *ctx, int thread, int y, const float *row)
 {
 	lb_image *img = *(lb_image **)ctx;
 
+	(void)thread;
 	memcpy(img->px + (size_t)y * img->w * img->c, row,
 	       (size_t)img->w * img->c * sizeof(float));
 }
@@ -142,8 +198,8 @@ lb_exr_decode(const void *buf, size_t len, uint64_t max_pixels,
 {
 	lb_image *img = NULL;
 
-	if (decode(buf, len, max_pixels, layer, info, make_image, put_image,
-		   &img, err) != 0) {
+	if (decode(buf, len, max_pixels, layer, 1, info, make_image, put_image,
+		   NULL, &img, err) != 0) {
 		lb_image_free(img);
 		return NULL;
 	}

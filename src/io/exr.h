@@ -97,6 +97,16 @@ lb_guide *lb_exr_decode_guide(const void *buf, size_t len, uint64_t max_pixels,
 			      const char *layer, const lb_guide_conv *cv,
 			      lb_exr_info *info, lb_error *err);
 
+/* lb_exr_decode_guide on up to `threads` threads (<= 1: the caller's
+ * alone; at most 8), the caller's one of them: the chunks shared out, each
+ * thread with its own decoding buffers (memory: that many times one
+ * thread's). The guide, its counts and any error are the same whatever
+ * the count. */
+lb_guide *lb_exr_decode_guide_threads(const void *buf, size_t len,
+				      uint64_t max_pixels, const char *layer,
+				      const lb_guide_conv *cv, int threads,
+				      lb_exr_info *info, lb_error *err);
+
 /* The chosen layer as a float image of its 3 channels, plus alpha as a
  * fourth when the file has one (a position pass). NULL with `err`; free
  * with lb_image_free. */

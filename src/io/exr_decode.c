@@ -1,10 +1,17 @@
-/* The pixels of an OpenEXR part, chunk by chunk (a block of scanlines or
- * a row of tiles), each checked from the offset table before the library
- * allocates for it, the planes it decodes to interleaved into rows. */
+/* The pixels of an OpenEXR part, unit by unit (a block of scanlines or a
+ * row of tiles) on one thread or several, each chunk checked from the
+ * offset table before the library allocates for it, its wanted channels
+ * unpacked straight into display rows (see lb_exr_rows). */
 #include "io/exr_int.h"
 
+#include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
+
+#include <zlib.h>
+#ifdef __SSE2__
+#include <emmintrin.h>
+#endif
 
 /* The unpack step of a pipeline that only checks: the chunk has been read
  * and decompressed (which is where damage shows), nothing is kept. */
@@ -65,22 +72,354 @@ check_chunk(const struct lb_exr_src *s, int p, const exr_chunk_info_t *ci,
 	return 0;
 }
 
-/* Decode chunk `ci` into the planes at (x0, 0), rows `stride` floats (in
- * a check, nowhere: nothing is unpacked). */
-static int
-decode_chunk(struct lb_exr_rows *r, exr_decode_pipeline_t *dec, int *first,
-	     const exr_chunk_info_t *ci, int x0, size_t stride, lb_error *err)
+/* One decode's units among its threads. */
+struct units {
+	struct lb_exr_rows *r;
+	exr_storage_t st;
+	exr_compression_t comp;
+	int32_t lines;		/* scanlines a unit (a row of tiles: th) */
+	uint32_t tw, th;
+	int n;			/* units */
+	int dispw, rows;	/* display width; display rows a strip holds */
+	pthread_mutex_t lock;
+	int next;		/* the next unit to take */
+	int failed;		/* the lowest unit that failed; n: none */
+};
+
+/* A thread's share: its pipeline, its strip, its messages and error. */
+struct worker {
+	struct units *u;
+	int id;
+	exr_decode_pipeline_t dec;
+	int first;
+	exr_result_t (*decompress)(exr_decode_pipeline_t *);	/* the library's */
+	float *strip;		/* u->rows display rows of dispw x c floats */
+	int x0;			/* the chunk's first column in the data window */
+	int cy0;		/* and its first line (the data window's y) */
+	int ys;			/* the display-window y of the strip's first row */
+	int split;		/* the chunk's buffer is in ZIP's split order */
+	char msg[sizeof ((struct lb_exr_src *)0)->msg];
+	lb_error err;
+	int unit;		/* the unit that failed */
+};
+
+static inline float
+half_to_float(uint16_t h)
 {
+	union {
+		uint32_t u;
+		float f;
+	} v;
+
+	/* exponent and mantissa in place, rebiased by a power of two (exact,
+	 * subnormal halves too); infinities and NaNs get the top exponent */
+	v.u = (uint32_t)(h & 0x7fffu) << 13;
+	v.f *= 0x1p112f;
+	if ((h & 0x7c00u) == 0x7c00u)
+		v.u |= 0x7f800000u;
+	v.u |= (uint32_t)(h & 0x8000u) << 16;
+	return v.f;
+}
+
+float
+lb_exr_half_to_float(uint16_t h)
+{
+	return half_to_float(h);
+}
+
+#ifdef __SSE2__
+/* half_to_float of 4 halves (the low 16 bits of each 32-bit lane). */
+static inline __m128i
+half4(__m128i x)
+{
+	const __m128i top = _mm_set1_epi32(0x0f800000);
+	__m128i em = _mm_slli_epi32(_mm_and_si128(x, _mm_set1_epi32(0x7fff)), 13);
+	__m128 f = _mm_mul_ps(_mm_castsi128_ps(em), _mm_set1_ps(0x1p112f));
+	__m128i inf = _mm_cmpeq_epi32(_mm_and_si128(em, top), top);
+	__m128i r = _mm_or_si128(_mm_castps_si128(f),
+				 _mm_and_si128(inf, _mm_set1_epi32(0x7f800000)));
+
+	return _mm_or_si128(r, _mm_slli_epi32(_mm_and_si128(x, _mm_set1_epi32(0x8000)),
+					      16));
+}
+
+/* 8 halves (16-bit lanes) as floats into o[0, 8). */
+static inline void
+half8(__m128i h, float *o)
+{
+	const __m128i zero = _mm_setzero_si128();
+
+	_mm_storeu_si128((__m128i *)o, half4(_mm_unpacklo_epi16(h, zero)));
+	_mm_storeu_si128((__m128i *)(o + 4), half4(_mm_unpackhi_epi16(h, zero)));
+}
+#endif
+
+/* One channel's run of cnt samples into out, c floats apart: halves
+ * (half) or floats, little-endian, at p (split: their even bytes at lo,
+ * their odd ones at hi, ZIP's order). */
+static void
+convert_run(float *out, int c, size_t cnt, int half, const uint8_t *p,
+	    const uint8_t *lo, const uint8_t *hi)
+{
+	size_t x = 0;
+
+#ifdef __SSE2__
+	float t[8];
+
+	for (; x + 8 <= cnt; x += 8) {
+		if (half) {
+			__m128i h = p != NULL ?
+				_mm_loadu_si128((const __m128i *)(p + 2 * x)) :
+				_mm_unpacklo_epi8(_mm_loadl_epi64((const __m128i *)(lo + x)),
+						  _mm_loadl_epi64((const __m128i *)(hi + x)));
+
+			half8(h, t);
+		} else if (p != NULL) {
+			memcpy(t, p + 4 * x, sizeof t);
+		} else {
+			__m128i a = _mm_loadu_si128((const __m128i *)(lo + 2 * x));
+			__m128i b = _mm_loadu_si128((const __m128i *)(hi + 2 * x));
+
+			_mm_storeu_si128((__m128i *)t, _mm_unpacklo_epi8(a, b));
+			_mm_storeu_si128((__m128i *)(t + 4), _mm_unpackhi_epi8(a, b));
+		}
+		for (int j = 0; j < 8; j++)
+			out[(x + j) * c] = t[j];
+	}
+#endif
+	for (; x < cnt; x++) {
+		uint32_t v;
+
+		if (half) {
+			out[x * c] = half_to_float(p != NULL ?
+				(uint16_t)(p[2 * x] | p[2 * x + 1] << 8) :
+				(uint16_t)(lo[x] | hi[x] << 8));
+			continue;
+		}
+		if (p != NULL)
+			v = (uint32_t)p[4 * x] | (uint32_t)p[4 * x + 1] << 8 |
+			    (uint32_t)p[4 * x + 2] << 16 | (uint32_t)p[4 * x + 3] << 24;
+		else
+			v = (uint32_t)lo[2 * x] | (uint32_t)hi[2 * x] << 8 |
+			    (uint32_t)lo[2 * x + 1] << 16 | (uint32_t)hi[2 * x + 1] << 24;
+		memcpy(&out[x * c], &v, sizeof v);
+	}
+}
+
+void
+lb_exr_zip_reconstruct(uint8_t *buf, size_t n)
+{
+	size_t i = 1;
+
+	if (n == 0)
+		return;
+#ifdef __SSE2__
+	if (n >= 16) {
+		const __m128i off = _mm_set1_epi8(-128);
+		__m128i prev = _mm_setzero_si128();
+
+		/* each byte is the previous one plus it, less 128; the first
+		 * is as it is: flipped here so that the loop flips it back */
+		buf[0] = (uint8_t)(buf[0] + 128);
+		for (i = 0; i + 16 <= n; i += 16) {
+			__m128i d = _mm_add_epi8(_mm_loadu_si128((const __m128i *)(buf + i)),
+						 off);
+
+			d = _mm_add_epi8(d, _mm_slli_si128(d, 1));
+			d = _mm_add_epi8(d, _mm_slli_si128(d, 2));
+			d = _mm_add_epi8(d, _mm_slli_si128(d, 4));
+			d = _mm_add_epi8(d, _mm_slli_si128(d, 8));
+			d = _mm_add_epi8(d, prev);
+			_mm_storeu_si128((__m128i *)(buf + i), d);
+			/* the last byte into every lane */
+			d = _mm_unpackhi_epi8(d, d);
+			d = _mm_shufflehi_epi16(d, 0xff);
+			prev = _mm_shuffle_epi32(d, 0xff);
+		}
+	}
+#endif
+	for (; i < n; i++)
+		buf[i] = (uint8_t)(buf[i - 1] + buf[i] - 128);
+}
+
+uint32_t
+lb_exr_adler32(uint32_t adler, const uint8_t *p, size_t n)
+{
+	enum { BASE = 65521, NMAX = 5552 };	/* zlib's: no overflow before */
+	uint64_t a = adler & 0xffff, b = adler >> 16;
+
+#ifdef __SSE2__
+	const __m128i zero = _mm_setzero_si128();
+	const __m128i whi = _mm_setr_epi16(16, 15, 14, 13, 12, 11, 10, 9);
+	const __m128i wlo = _mm_setr_epi16(8, 7, 6, 5, 4, 3, 2, 1);
+
+	while (n >= 16) {
+		size_t k = n / 16 < NMAX / 16 ? n / 16 : NMAX / 16;
+		__m128i s1 = zero, ps = zero, s2 = zero;
+		uint32_t v[4];
+		uint64_t t1, tp, t2;
+
+		n -= k * 16;
+		/* per block of 16: b gains 16 a (a before the block) and
+		 * 16 x_0 + 15 x_1 + ... + x_15, a the bytes' sum */
+		for (size_t j = 0; j < k; j++, p += 16) {
+			__m128i d = _mm_loadu_si128((const __m128i *)p);
+
+			ps = _mm_add_epi32(ps, s1);
+			s1 = _mm_add_epi32(s1, _mm_sad_epu8(d, zero));
+			s2 = _mm_add_epi32(s2, _mm_madd_epi16(_mm_unpacklo_epi8(d, zero), whi));
+			s2 = _mm_add_epi32(s2, _mm_madd_epi16(_mm_unpackhi_epi8(d, zero), wlo));
+		}
+		_mm_storeu_si128((__m128i *)v, s1);
+		t1 = (uint64_t)v[0] + v[2];
+		_mm_storeu_si128((__m128i *)v, ps);
+		tp = (uint64_t)v[0] + v[2];
+		_mm_storeu_si128((__m128i *)v, s2);
+		t2 = (uint64_t)v[0] + v[1] + v[2] + v[3];
+		b = (b + 16 * k * a + 16 * tp + t2) % BASE;
+		a = (a + t1) % BASE;
+	}
+#endif
+	while (n > 0) {
+		size_t k = n < NMAX ? n : NMAX;
+
+		n -= k;
+		while (k-- > 0) {
+			a += *p++;
+			b += a;
+		}
+		a %= BASE;
+		b %= BASE;
+	}
+	return (uint32_t)(b << 16 | a);
+}
+
+/* zlib's uncompress of in into out[0, size): 0 when it gives Z_OK with
+ * exactly `size` bytes, -1 for anything else, for every stream as
+ * uncompress decides it, but faster: one inflate of the raw deflate data
+ * (Z_FINISH: no window kept), the zlib header checked as inflate checks
+ * it (the check, the method, the window size, no preset dictionary), the
+ * Adler-32 of the result 16 bytes at a time against the trailer. */
+static int
+zlib_uncompress(uint8_t *out, size_t size, const uint8_t *in, size_t len)
+{
+	z_stream zs;
+	int rc;
+
+	if (len < 2 || size > UINT32_MAX || len > UINT32_MAX ||
+	    ((unsigned)in[0] << 8 | in[1]) % 31 != 0 || (in[0] & 0x0f) != Z_DEFLATED ||
+	    (in[0] >> 4) + 8 > 15 || (in[1] & 0x20) != 0)
+		return -1;
+	memset(&zs, 0, sizeof zs);
+	if (inflateInit2(&zs, -15) != Z_OK)
+		return -1;
+	zs.next_in = (Bytef *)(uintptr_t)(in + 2);
+	zs.avail_in = (uInt)(len - 2);
+	zs.next_out = out;
+	zs.avail_out = (uInt)size;
+	rc = inflate(&zs, Z_FINISH);
+	if (rc == Z_STREAM_END && zs.total_out == size && zs.avail_in >= 4) {
+		const uint8_t *t = zs.next_in;
+		uint32_t want = (uint32_t)t[0] << 24 | (uint32_t)t[1] << 16 |
+				(uint32_t)t[2] << 8 | t[3];
+
+		rc = lb_exr_adler32(1, out, size) == want ? 0 : -1;
+	} else {
+		rc = -1;
+	}
+	inflateEnd(&zs);
+	return rc;
+}
+
+/* ZIP and ZIPS (for chunks it shrank): inflated with the outcome of the
+ * library's step (zlib's uncompress, then the size), the predictor
+ * undone, the bytes left in ZIP's split order (the even bytes first, then
+ * the odd ones) for unpack_rows. */
+static exr_result_t
+inflate_zip(exr_decode_pipeline_t *dec)
+{
+	struct worker *w = dec->decoding_user_data;
+
+	if (zlib_uncompress(dec->unpacked_buffer, dec->chunk.unpacked_size,
+			    dec->packed_buffer, dec->chunk.packed_size) != 0)
+		return EXR_ERR_CORRUPT_CHUNK;
+	lb_exr_zip_reconstruct(dec->unpacked_buffer, dec->chunk.unpacked_size);
+	w->split = 1;
+	return EXR_ERR_SUCCESS;
+}
+
+/* The library's unpack step, ours: the wanted channels of the chunk's
+ * decoded lines (each line its channels one after the other, in the
+ * file's order, little-endian; a subsampled channel only on its lines),
+ * converted to float into the strip's rows, the part of the display
+ * window the chunk covers. */
+static exr_result_t
+unpack_rows(exr_decode_pipeline_t *dec)
+{
+	struct worker *w = dec->decoding_user_data;
+	const struct lb_exr_rows *r = w->u->r;
+	const uint8_t *buf = dec->unpacked_buffer;
+	uint64_t size = dec->chunk.unpacked_size;
+	const uint8_t *t1 = buf, *t2 = buf + (size + 1) / 2;
+	int cx0 = r->dw.min.x + w->x0, cx1 = cx0 + dec->chunk.width - 1;
+	int xa = cx0 > r->disp.min.x ? cx0 : r->disp.min.x;
+	int xb = cx1 < r->disp.max.x ? cx1 : r->disp.max.x;
+	size_t cnt = xb >= xa ? (size_t)(xb - xa) + 1 : 0, s0 = (size_t)(xa - cx0);
+	uint64_t o = 0;
+	int c = r->c;
+
+	for (int l = 0; l < dec->chunk.height; l++) {
+		int y = w->cy0 + l, ly = dec->chunk.start_y + l;
+		int shown = y >= r->disp.min.y && y <= r->disp.max.y && cnt > 0;
+		float *row = shown ? w->strip + (size_t)(y - w->ys) * w->u->dispw * c +
+				     (size_t)(xa - r->disp.min.x) * c : NULL;
+
+		for (int i = 0; i < dec->channel_count; i++) {
+			const exr_coding_channel_info_t *ch = &dec->channels[i];
+			uint64_t n = (uint64_t)ch->width * ch->bytes_per_element;
+			int k;
+
+			if (ch->height == 0 ||
+			    (ch->y_samples > 1 && ly % ch->y_samples != 0))
+				continue;
+			if (n > size - o)
+				return EXR_ERR_CORRUPT_CHUNK;
+			for (k = 0; shown && k < c && r->want[k] != i; k++)
+				;
+			if (shown && k < c) {
+				/* o is even: every channel's line is */
+				if (w->split)
+					convert_run(row + k, c, cnt, ch->bytes_per_element == 2,
+						    NULL, t1 + o / 2 + s0 * (ch->bytes_per_element / 2),
+						    t2 + o / 2 + s0 * (ch->bytes_per_element / 2));
+				else
+					convert_run(row + k, c, cnt, ch->bytes_per_element == 2,
+						    buf + o + s0 * ch->bytes_per_element, NULL, NULL);
+			}
+			o += n;
+		}
+	}
+	return EXR_ERR_SUCCESS;
+}
+
+/* Decode chunk `ci` of the part, its first column x0 of the data window,
+ * into w's strip (in a check, nowhere: nothing is unpacked). */
+static int
+decode_chunk(struct worker *w, const exr_chunk_info_t *ci, int x0,
+	     lb_error *err)
+{
+	struct lb_exr_rows *r = w->u->r;
+	exr_decode_pipeline_t *dec = &w->dec;
 	exr_result_t rv;
 
 	if (lb_cancel_check(r->stop, err) != 0 ||
 	    check_chunk(r->s, r->part, ci, err) != 0)
 		return -1;
-	rv = *first ? exr_decoding_initialize(r->ctx, r->part, ci, dec)
-		    : exr_decoding_update(r->ctx, r->part, ci, dec);
+	rv = w->first ? exr_decoding_initialize(r->ctx, r->part, ci, dec)
+		      : exr_decoding_update(r->ctx, r->part, ci, dec);
 	if (rv != EXR_ERR_SUCCESS)
 		return lb_exr_fail(err, r->s, rv, "decode");
-	for (int i = 0, spare = r->c; i < dec->channel_count; i++) {
+	for (int i = 0; i < dec->channel_count; i++) {
 		exr_coding_channel_info_t *ch = &dec->channels[i];
 		int k;
 
@@ -104,37 +443,40 @@ decode_chunk(struct lb_exr_rows *r, exr_decode_pipeline_t *dec, int *first,
 			}
 			continue;
 		}
-		if (k < r->c) {
-			ch->user_bytes_per_element = sizeof(float);
-			ch->user_data_type = EXR_PIXEL_FLOAT;
-		} else if (spare < r->planes) {
-			/* not wanted, but filled (see lb_exr_rows), as stored */
-			k = spare++;
-			ch->user_bytes_per_element = ch->bytes_per_element;
-			ch->user_data_type = ch->data_type;
-		} else {
+		if (k == r->c)
 			continue;
-		}
-		/* bytes_per_element <= 4: a plane of floats holds it */
-		ch->decode_to_ptr = (uint8_t *)(r->strip + k * r->plane) +
-				    (size_t)x0 * ch->user_bytes_per_element;
-		ch->user_pixel_stride = ch->user_bytes_per_element;
-		ch->user_line_stride = (int32_t)(stride * ch->user_bytes_per_element);
+		/* for the library's choice of routines only (unpack_rows
+		 * replaces the one it picks): floats interleaved c to a
+		 * pixel, which is never a direct read into the pointers */
+		ch->user_bytes_per_element = sizeof(float);
+		ch->user_data_type = EXR_PIXEL_FLOAT;
+		ch->decode_to_ptr = (uint8_t *)(w->strip + k);
+		ch->user_pixel_stride = (int32_t)(r->c * sizeof(float));
+		ch->user_line_stride = (int32_t)(w->u->dispw * r->c * sizeof(float));
 	}
-	if (*first) {
+	if (w->first) {
 		rv = exr_decoding_choose_default_routines(r->ctx, r->part, dec);
 		if (rv != EXR_ERR_SUCCESS)
 			return lb_exr_fail(err, r->s, rv, "decode");
-		r->decompress = dec->decompress_fn;
-		*first = 0;
+		w->decompress = dec->decompress_fn;
+		w->first = 0;
 	}
 	/* A chunk that compression did not shrink is stored as it is (the
 	 * C++ library's rule, reading and writing): B44 of float channels,
 	 * which it leaves alone, for one. OpenEXRCore 3.1.5 runs B44's
 	 * decoder over such a chunk all the same and scrambles it. */
-	dec->decompress_fn = ci->packed_size == ci->unpacked_size ? NULL : r->decompress;
-	if (r->check_only)
+	dec->decompress_fn = ci->packed_size == ci->unpacked_size ? NULL : w->decompress;
+	dec->decoding_user_data = w;
+	w->split = 0;
+	w->x0 = x0;
+	if (r->check_only) {
 		dec->unpack_and_convert_fn = unpack_nothing;
+	} else {
+		if (dec->decompress_fn != NULL && (w->u->comp == EXR_COMPRESSION_ZIP ||
+						   w->u->comp == EXR_COMPRESSION_ZIPS))
+			dec->decompress_fn = inflate_zip;
+		dec->unpack_and_convert_fn = unpack_rows;
+	}
 	rv = exr_decoding_run(r->ctx, r->part, dec);
 	if (rv == EXR_ERR_FEATURE_NOT_IMPLEMENTED)
 		return unsupported(r, rv, err);
@@ -143,63 +485,45 @@ decode_chunk(struct lb_exr_rows *r, exr_decode_pipeline_t *dec, int *first,
 	return 0;
 }
 
-/* Hand strip lines [0, n) of data-window line y0 on to `put` as display
- * rows, the planes interleaved (the data window may be smaller, larger or
- * offset). */
+/* Hand the strip's rows of data-window lines [y0, y0 + n) that the
+ * display window shows on to `put`. */
 static void
-emit_lines(struct lb_exr_rows *r, int y0, int n)
+emit_lines(struct worker *w, int y0, int n)
 {
-	int dww = r->dw.max.x - r->dw.min.x + 1;
-	int dispw = r->disp.max.x - r->disp.min.x + 1;
-	int x0 = r->dw.min.x > r->disp.min.x ? r->dw.min.x : r->disp.min.x;
-	int x1 = r->dw.max.x < r->disp.max.x ? r->dw.max.x : r->disp.max.x;
+	const struct lb_exr_rows *r = w->u->r;
+	int ya = y0 > r->disp.min.y ? y0 : r->disp.min.y;
+	int yb = y0 + n - 1 < r->disp.max.y ? y0 + n - 1 : r->disp.max.y;
 
-	for (int l = 0; l < n; l++) {
-		int y = y0 + l;
-
-		if (y < r->disp.min.y || y > r->disp.max.y)
-			continue;
-		/* background where the data window does not reach */
-		if (x0 > r->disp.min.x || x1 < r->disp.max.x)
-			memset(r->row, 0, (size_t)dispw * r->c * sizeof(float));
-		for (int k = 0; x1 >= x0 && k < r->c; k++) {
-			const float *in = r->strip + k * r->plane + (size_t)l * dww +
-					  (size_t)(x0 - r->dw.min.x);
-			float *out = r->row + (size_t)(x0 - r->disp.min.x) * r->c + k;
-
-			for (int x = x0; x <= x1; x++, out += r->c)
-				*out = *in++;
-		}
-		r->put(r->put_ctx, y - r->disp.min.y, r->row);
-	}
+	for (int y = ya; y <= yb; y++)
+		r->put(r->put_ctx, w->id, y - r->disp.min.y,
+		       w->strip + (size_t)(y - w->ys) * w->u->dispw * r->c);
 }
 
-/* Display rows outside the data window: background. */
+/* Display rows outside the data window: background (the strip's rows are
+ * zeros before any unit). */
 static void
-emit_empty(struct lb_exr_rows *r)
+emit_empty(struct lb_exr_rows *r, const float *zeros)
 {
-	int dispw = r->disp.max.x - r->disp.min.x + 1;
-
-	memset(r->row, 0, (size_t)dispw * r->c * sizeof(float));
 	for (int y = r->disp.min.y; y <= r->disp.max.y; y++)
 		if (y < r->dw.min.y || y > r->dw.max.y)
-			r->put(r->put_ctx, y - r->disp.min.y, r->row);
+			r->put(r->put_ctx, 0, y - r->disp.min.y, zeros);
 }
 
 /* The part's windows (every part's, not only the one the header check
- * read) and chunks into r: tiles of *tw x *th, or *lines scanlines a
- * chunk (for tiles, the lines a row of tiles covers), and the planes a
- * strip holds. */
+ * read) and units into u: tiles of tw x th, or `lines` scanlines a chunk
+ * (for tiles, the lines a row of tiles covers). */
 static int
-rows_layout(struct lb_exr_rows *r, exr_storage_t *st, int32_t *lines,
-	    uint32_t *tw, uint32_t *th, lb_error *err)
+rows_layout(struct units *u, lb_error *err)
 {
+	struct lb_exr_rows *r = u->r;
 	exr_result_t rv;
-	int dww, dwh;
+	int dww, dwh, disph;
 
 	exr_get_data_window(r->ctx, r->part, &r->dw);
 	exr_get_display_window(r->ctx, r->part, &r->disp);
-	exr_get_storage(r->ctx, r->part, st);
+	exr_get_storage(r->ctx, r->part, &u->st);
+	if (exr_get_compression(r->ctx, r->part, &u->comp) != EXR_ERR_SUCCESS)
+		u->comp = EXR_COMPRESSION_LAST_TYPE;
 	dww = r->dw.max.x - r->dw.min.x + 1;
 	dwh = r->dw.max.y - r->dw.min.y + 1;
 	if ((int64_t)r->disp.max.x - r->disp.min.x + 1 > LB_IMAGE_MAX_SIDE ||
@@ -209,132 +533,246 @@ rows_layout(struct lb_exr_rows *r, exr_storage_t *st, int32_t *lines,
 		return lb_error_set(err, LB_ELIMIT, NULL,
 				    "part %d: a window is empty or over %d pixels a side",
 				    r->part, LB_IMAGE_MAX_SIDE);
-	if (*st == EXR_STORAGE_TILED) {
+	if (u->st == EXR_STORAGE_TILED) {
 		exr_tile_level_mode_t lm;
 		exr_tile_round_mode_t rm;
 
-		rv = exr_get_tile_descriptor(r->ctx, r->part, tw, th, &lm, &rm);
+		rv = exr_get_tile_descriptor(r->ctx, r->part, &u->tw, &u->th, &lm, &rm);
 		if (rv != EXR_ERR_SUCCESS)
 			return lb_exr_fail(err, r->s, rv, "header");
-		if (*tw == 0 || *th == 0 || *tw > LB_IMAGE_MAX_SIDE ||
-		    *th > LB_IMAGE_MAX_SIDE)
+		if (u->tw == 0 || u->th == 0 || u->tw > LB_IMAGE_MAX_SIDE ||
+		    u->th > LB_IMAGE_MAX_SIDE)
 			return lb_error_set(err, LB_EFORMAT, NULL,
-					    "tile size %ux%u", *tw, *th);
-		*lines = (int32_t)(*th < (uint32_t)dwh ? *th : (uint32_t)dwh);
+					    "tile size %ux%u", u->tw, u->th);
+		u->lines = (int32_t)(u->th < (uint32_t)dwh ? u->th : (uint32_t)dwh);
+		u->n = (int)((dwh + u->th - 1) / u->th);
 	} else {
-		rv = exr_get_scanlines_per_chunk(r->ctx, r->part, lines);
-		if (rv != EXR_ERR_SUCCESS || *lines < 1 || *lines > 256)
+		rv = exr_get_scanlines_per_chunk(r->ctx, r->part, &u->lines);
+		if (rv != EXR_ERR_SUCCESS || u->lines < 1 || u->lines > 256)
 			return lb_exr_fail(err, r->s, rv, "header");
+		u->n = (dwh + u->lines - 1) / u->lines;
 	}
-	{
-		const exr_attr_chlist_t *cl = NULL;
-
-		if ((rv = exr_get_channels(r->ctx, r->part, &cl)) != EXR_ERR_SUCCESS ||
-		    cl == NULL)
-			return lb_exr_fail(err, r->s, rv, "header");
-		r->planes = cl->num_channels <= 4 && cl->num_channels > r->c ?
-			    cl->num_channels : r->c;
-	}
-	r->plane = (size_t)dww * (size_t)*lines;
+	u->dispw = r->disp.max.x - r->disp.min.x + 1;
+	disph = r->disp.max.y - r->disp.min.y + 1;
+	/* a unit's lines that the display window shows: dispw x rows is at
+	 * most the display window's pixels */
+	u->rows = u->lines < disph ? u->lines : disph;
 	return 0;
 }
 
-/* A tiled part, a row of tiles at a time (tw x th, a row `lines` high),
- * each row emitted once its tiles are in. */
+/* Unit `k`: a block of scanlines, or a row of tiles, decoded into w's
+ * strip and emitted once it is all in. */
 static int
-decode_tiles(struct lb_exr_rows *r, exr_decode_pipeline_t *dec, int *first,
-	     int32_t lines, uint32_t tw, uint32_t th, lb_error *err)
+decode_unit(struct worker *w, int k, lb_error *err)
 {
+	struct units *u = w->u;
+	struct lb_exr_rows *r = u->r;
 	int dww = r->dw.max.x - r->dw.min.x + 1;
-	int dwh = r->dw.max.y - r->dw.min.y + 1;
-	int ntx = (int)((dww + tw - 1) / tw), nty = (int)((dwh + th - 1) / th);
+	exr_chunk_info_t ci;
 	exr_result_t rv;
 
-	for (int ty = 0; ty < nty; ty++) {
-		int n = 0;
+	if (u->st == EXR_STORAGE_TILED) {
+		int ntx = (int)((dww + u->tw - 1) / u->tw), n = 0;
+		int y0 = r->dw.min.y + k * (int)u->th;
 
-		if (r->strip != NULL)
-			memset(r->strip, 0, r->plane * r->planes * sizeof(float));
+		w->ys = y0 > r->disp.min.y ? y0 : r->disp.min.y;
+		if (w->strip != NULL)	/* the tiles fill it; zeros between */
+			memset(w->strip, 0, (size_t)u->rows * u->dispw * r->c *
+					    sizeof(float));
 		for (int tx = 0; tx < ntx; tx++) {
-			exr_chunk_info_t ci;
-
-			rv = exr_read_tile_chunk_info(r->ctx, r->part, tx, ty,
-						      0, 0, &ci);
+			rv = exr_read_tile_chunk_info(r->ctx, r->part, tx, k, 0, 0, &ci);
 			if (rv != EXR_ERR_SUCCESS)
 				return lb_exr_fail(err, r->s, rv, "tile");
-			if (ci.height > lines || (int64_t)tx * tw + ci.width > dww)
+			if (ci.height > u->lines ||
+			    (int64_t)tx * u->tw + ci.width > dww)
 				return lb_error_set(err, LB_EFORMAT, NULL,
-						    "tile %d,%d is larger than its place", tx, ty);
-			if (decode_chunk(r, dec, first, &ci, (int)(tx * tw),
-					 (size_t)dww, err) != 0)
+						    "tile %d,%d is larger than its place", tx, k);
+			w->cy0 = y0;
+			if (decode_chunk(w, &ci, (int)(tx * u->tw), err) != 0)
 				return -1;
 			n = ci.height;
 		}
 		if (!r->check_only)
-			emit_lines(r, r->dw.min.y + ty * (int)th, n);
+			emit_lines(w, y0, n);
+		return 0;
 	}
-	return 0;
-}
-
-/* A scanline part, a chunk of up to `lines` scanlines at a time. */
-static int
-decode_scanlines(struct lb_exr_rows *r, exr_decode_pipeline_t *dec,
-		 int *first, int32_t lines, lb_error *err)
-{
-	int dww = r->dw.max.x - r->dw.min.x + 1;
-	exr_result_t rv;
-
-	for (int y = r->dw.min.y; y <= r->dw.max.y; y += lines) {
-		exr_chunk_info_t ci;
+	{
+		int y = r->dw.min.y + k * u->lines;
 
 		rv = exr_read_scanline_chunk_info(r->ctx, r->part, y, &ci);
 		if (rv != EXR_ERR_SUCCESS)
 			return lb_exr_fail(err, r->s, rv, "scanlines");
-		if (ci.start_y != y || ci.height < 1 || ci.height > lines ||
+		if (ci.start_y != y || ci.height < 1 || ci.height > u->lines ||
 		    ci.width != dww)
 			return lb_error_set(err, LB_EFORMAT, NULL,
 					    "scanline chunk at y %d is %dx%d at %d",
 					    y, ci.width, ci.height, ci.start_y);
-		if (decode_chunk(r, dec, first, &ci, 0, (size_t)dww, err) != 0)
+		w->ys = y > r->disp.min.y ? y : r->disp.min.y;
+		w->cy0 = y;
+		if (decode_chunk(w, &ci, 0, err) != 0)
 			return -1;
 		if (!r->check_only)
-			emit_lines(r, y, ci.height);
+			emit_lines(w, y, ci.height);
 	}
 	return 0;
+}
+
+/* The next unit for a thread, -1 when there is none (or one before it
+ * failed: a single thread would have stopped there). */
+static int
+take(struct units *u, int threaded)
+{
+	int k = -1;
+
+	if (threaded)
+		pthread_mutex_lock(&u->lock);
+	if (u->next < u->n && u->next < u->failed)
+		k = u->next++;
+	if (threaded)
+		pthread_mutex_unlock(&u->lock);
+	return k;
+}
+
+/* A thread's loop: units until there are none, the first that fails
+ * kept (the lowest of all threads' wins). */
+static void
+work(struct worker *w, int threaded)
+{
+	struct units *u = w->u;
+	int k;
+
+	w->unit = -1;
+	while ((k = take(u, threaded)) >= 0) {
+		if (decode_unit(w, k, &w->err) == 0)
+			continue;
+		w->unit = k;
+		if (threaded)
+			pthread_mutex_lock(&u->lock);
+		if (k < u->failed)
+			u->failed = k;
+		if (threaded)
+			pthread_mutex_unlock(&u->lock);
+		break;
+	}
+}
+
+static void *
+work_main(void *arg)
+{
+	struct worker *w = arg;
+
+	lb_exr_msg_sink(w->msg);
+	work(w, 1);
+	lb_exr_msg_sink(NULL);
+	return NULL;
+}
+
+static int
+worker_init(struct worker *w, struct units *u, int id, lb_error *err)
+{
+	memset(w, 0, sizeof *w);
+	w->u = u;
+	w->id = id;
+	w->first = 1;
+	w->dec = (exr_decode_pipeline_t)EXR_DECODE_PIPELINE_INITIALIZER;
+	memcpy(w->msg, u->r->s->msg, sizeof w->msg);
+	/* a check keeps no pixels: no strip, whatever the tiles' size */
+	if (u->r->check_only)
+		return 0;
+	w->strip = calloc((size_t)u->rows * u->dispw * u->r->c, sizeof(float));
+	if (w->strip == NULL)
+		return lb_error_nomem(err, "EXR rows");
+	return 0;
+}
+
+static void
+worker_done(struct worker *w)
+{
+	if (!w->first)
+		exr_decoding_destroy(w->u->r->ctx, &w->dec);
+	free(w->strip);
+	w->strip = NULL;
+}
+
+/* The units on `nt` threads (the caller's one of them); 0, or -1 with
+ * the error of the lowest unit that failed. */
+static int
+run_units(struct units *u, int nt, lb_error *err)
+{
+	struct worker w[LB_EXR_MAX_THREADS];
+	pthread_t th[LB_EXR_MAX_THREADS];
+	int started = 1, rc = -1, k;
+
+	u->next = 0;
+	u->failed = u->n;
+	w[0].strip = NULL;
+	for (k = 0; k < nt; k++)
+		if (worker_init(&w[k], u, k, err) != 0)
+			break;
+	if (k < nt) {
+		while (k-- > 0)
+			worker_done(&w[k]);
+		return -1;
+	}
+	if (!u->r->check_only && w[0].strip != NULL)
+		emit_empty(u->r, w[0].strip);
+	if (nt == 1) {
+		work(&w[0], 0);
+	} else {
+		for (; started < nt; started++)
+			if (pthread_create(&th[started], NULL, work_main, &w[started]) != 0)
+				break;
+		lb_exr_msg_sink(w[0].msg);
+		work(&w[0], 1);
+		lb_exr_msg_sink(NULL);
+		for (k = 1; k < started; k++)
+			pthread_join(th[k], NULL);
+	}
+	rc = 0;
+	for (k = 0; k < started; k++)
+		if (w[k].unit >= 0 && w[k].unit == u->failed) {
+			*err = w[k].err;
+			rc = -1;
+		}
+	for (k = 0; k < nt; k++)
+		worker_done(&w[k]);
+	return rc;
 }
 
 int
 lb_exr_decode_rows(struct lb_exr_rows *r, lb_error *err)
 {
-	exr_decode_pipeline_t dec = EXR_DECODE_PIPELINE_INITIALIZER;
-	exr_storage_t st;
-	int first = 1, rc = -1;
-	int32_t lines = 0;
-	uint32_t tw = 0, th = 0;
-	size_t dispw;
+	struct units u;
+	int nt = r->threads < 1 || r->check_only ? 1 : r->threads, rc;
 
-	if (rows_layout(r, &st, &lines, &tw, &th, err) != 0)
+	memset(&u, 0, sizeof u);
+	u.r = r;
+	if (rows_layout(&u, err) != 0)
 		return -1;
-	dispw = (size_t)(r->disp.max.x - r->disp.min.x + 1);
-	/* a check keeps no pixels: no strip, whatever the tiles' size */
-	if (!r->check_only) {
-		r->strip = malloc(r->plane * r->planes * sizeof(float));
-		r->row = malloc(dispw * r->c * sizeof(float));
-		if (r->strip == NULL || r->row == NULL) {
-			lb_error_nomem(err, "EXR rows");
-			goto out;
-		}
-		emit_empty(r);
+	if (nt > LB_EXR_MAX_THREADS)
+		nt = LB_EXR_MAX_THREADS;
+	if (nt > u.n)
+		nt = u.n;
+	if (nt > 1) {
+		/* the offset table read once, before the threads share it */
+		exr_chunk_info_t ci;
+		exr_result_t rv = u.st == EXR_STORAGE_TILED ?
+			exr_read_tile_chunk_info(r->ctx, r->part, 0, 0, 0, 0, &ci) :
+			exr_read_scanline_chunk_info(r->ctx, r->part, r->dw.min.y, &ci);
+
+		if (rv != EXR_ERR_SUCCESS || pthread_mutex_init(&u.lock, NULL) != 0)
+			nt = 1;
 	}
-	if (st == EXR_STORAGE_TILED)
-		rc = decode_tiles(r, &dec, &first, lines, tw, th, err);
-	else
-		rc = decode_scanlines(r, &dec, &first, lines, err);
-out:
-	if (!first)
-		exr_decoding_destroy(r->ctx, &dec);
-	free(r->strip);
-	free(r->row);
-	r->strip = r->row = NULL;
+	rc = run_units(&u, nt, err);
+	if (nt > 1) {
+		pthread_mutex_destroy(&u.lock);
+		/* a failure's error as one thread gives it, whichever thread
+		 * met it first */
+		if (rc != 0) {
+			if (r->restart != NULL)
+				r->restart(r->put_ctx);
+			rc = run_units(&u, 1, err);
+		}
+	}
 	return rc;
 }

@@ -25,6 +25,11 @@ struct lb_exr_src {
 int lb_exr_fail(lb_error *err, const struct lb_exr_src *s, exr_result_t rv,
 		const char *what);
 
+/* Where the library's messages go on this thread: buf (256 bytes, kept
+ * for lb_exr_fail instead of the source's msg), or NULL for the source's
+ * again. A decode on several threads gives each its own. (exr_src.c) */
+void lb_exr_msg_sink(char *buf);
+
 /* Open the EXR in buf for reading its header into *ctx, s its source (the
  * caller's, for as long as ctx lives). 0, or -1 with err (ctx finished).
  * (exr_src.c) */
@@ -54,39 +59,56 @@ int lb_exr_choose(exr_context_t ctx, const struct lb_exr_src *s,
 		  struct lb_exr_choice *c, lb_exr_info *info, lb_error *err);
 
 /* Rows of the display window as they are decoded: `c` floats a pixel, the
- * channels in want[] (-1 = none: 0), handed one row at a time to `put`.
+ * channels in want[] (half or float; -1 = none: 0), handed one row at a
+ * time to `put`, with the index of the thread that decoded it.
  *
- * The library decodes each wanted channel into a plane of its own (one
- * float a pixel), found by the channel's index, never by its place in the
- * file; this code interleaves the planes into rows. OpenEXRCore picks a
- * specialised unpacker for parts of 3 or 4 channels from the layout of the
- * output pointers, and 3.1.5 has two faults there: its four-channel half
- * to float unpackers for interleaved output have swapped bodies (RGBA out
- * of a file's A, B, G, R, most EXRs, came out in file order: alpha = R),
- * and it takes a fast path without checking that every channel is filled
- * (a skipped channel's NULL pointer is written to). So: planes, which
- * match no interleaved layout; and in a part of 4 channels or fewer, the
- * channels not wanted are decoded too, in their own type, into planes of
- * their own, which leaves the library either a complete planar half to
- * float layout (whose unpacker is right) or its generic unpacker. */
+ * The library reads and decompresses each chunk (a block of scanlines, a
+ * tile) into its own buffer, in the file's layout; our unpacker (not the
+ * library's) takes the wanted channels, by their index, never by their
+ * place in the file, straight from it into an interleaved strip of
+ * display rows, half to float as the library converts. ZIP and ZIPS
+ * chunks are inflated by our step (zlib's uncompress, as the library's;
+ * the predictor undone 16 bytes at a time), whose result the unpacker
+ * reads in ZIP's own split byte order, without the library's interleave
+ * pass. OpenEXRCore 3.1.5's own unpackers for parts of 3 or 4 channels
+ * have two faults (swapped four-channel half to float bodies: RGBA out of
+ * a file's A, B, G, R came out in file order; a fast path that writes to
+ * a skipped channel's NULL pointer): neither is used.
+ *
+ * With threads > 1 the units (a chunk of scanlines, a row of tiles) are
+ * shared out among that many threads, the caller's one of them, each with
+ * its own pipeline and strip; `put` is then called from several threads
+ * at once, for different rows. A decode that fails on several threads is
+ * run again on one, so its error is the one a single thread gives. */
 struct lb_exr_rows {
 	exr_context_t ctx;
 	const struct lb_exr_src *s;
 	int part;
 	int c;
 	int want[4];		/* channel index of each float, -1 = none */
+	int threads;		/* 0 or 1: the caller's alone */
 	exr_attr_box2i_t dw, disp;
-	float *strip;		/* lines of the data window: planes */
-	size_t plane;		/* floats a plane: dw width x lines */
-	int planes;		/* c, and one a channel not wanted (<= 4) */
-	exr_result_t (*decompress)(exr_decode_pipeline_t *);	/* the library's */
-	float *row;		/* one display row: disp width x c */
-	void (*put)(void *ctx, int y, const float *row);
+	void (*put)(void *ctx, int thread, int y, const float *row);
 	void *put_ctx;
+	void (*restart)(void *ctx);	/* before a decode runs again; NULL */
 	int check_only;		/* decompress every chunk, unpack nothing */
 	float dummy;		/* where a check's channel "goes" */
 	const lb_cancel *stop;	/* polled before each chunk; NULL: never */
 };
+
+/* At most this many threads decode one part. */
+#define LB_EXR_MAX_THREADS 8
+
+/* A half (IEEE 754 binary16, as stored) as a float, as OpenEXRCore's
+ * software conversion gives it (Imath's: exact, NaN payloads kept). */
+float lb_exr_half_to_float(uint16_t h);
+
+/* ZIP's predictor undone over buf[0, n): each byte the one before it plus
+ * it, less 128 (mod 256), the first as it is. */
+void lb_exr_zip_reconstruct(uint8_t *buf, size_t n);
+
+/* zlib's adler32(adler, p, n), 16 bytes at a time. */
+uint32_t lb_exr_adler32(uint32_t adler, const uint8_t *p, size_t n);
 
 /* Decode part r->part chunk by chunk into r->put (or, r->check_only, only
  * decompress every chunk). 0, or -1 with err. (exr_decode.c) */

@@ -33,12 +33,25 @@ src_size(exr_const_context_t ctxt, void *ud)
 	return (int64_t)((struct lb_exr_src *)ud)->len;
 }
 
+/* this thread's sink for the library's messages, NULL: the source's */
+static _Thread_local char *msg_sink;
+
+void
+lb_exr_msg_sink(char *buf)
+{
+	msg_sink = buf;
+}
+
 static void
 src_error(exr_const_context_t ctxt, exr_result_t code, const char *msg)
 {
 	void *ud = NULL;
 
 	(void)code;
+	if (msg_sink != NULL) {
+		snprintf(msg_sink, sizeof ((struct lb_exr_src *)0)->msg, "%s", msg);
+		return;
+	}
 	if (exr_get_user_data(ctxt, &ud) == EXR_ERR_SUCCESS && ud != NULL) {
 		struct lb_exr_src *s = ud;
 
@@ -51,9 +64,11 @@ int
 lb_exr_fail(lb_error *err, const struct lb_exr_src *s, exr_result_t rv,
 	    const char *what)
 {
+	const char *msg = msg_sink != NULL ? msg_sink : s->msg;
+
 	return lb_error_set(err, rv == EXR_ERR_OUT_OF_MEMORY ? LB_ENOMEM : LB_EFORMAT,
 			    NULL, "OpenEXR %s: %s", what,
-			    s->msg[0] ? s->msg : exr_get_default_error_message(rv));
+			    msg[0] ? msg : exr_get_default_error_message(rv));
 }
 
 int

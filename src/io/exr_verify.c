@@ -187,9 +187,10 @@ out:
 }
 
 static void
-put_nothing(void *ctx, int y, const float *row)
+put_nothing(void *ctx, int thread, int y, const float *row)
 {
 	(void)ctx;
+	(void)thread;
 	(void)y;
 	(void)row;
 }

@@ -3,10 +3,13 @@
  * into guides and compared with the normals they were made from. */
 #include "testutil.h"
 
+#include <zlib.h>
+
 #include "../exr_write.h"
 #include "core/clock.h"
 #include "core/guide.h"
 #include "io/exr.h"
+#include "io/exr_int.h"
 #include "io/file.h"
 #include "io/map.h"
 
@@ -1120,11 +1123,273 @@ test_position(void **state)
 	lb_image_free(img);
 }
 
+
+/* ---- the decoder's own steps, against references ---- */
+
+/* Imath's half to float, as OpenEXRCore 3.1.5 converts without F16C. */
+static uint32_t
+imath_half_bits(uint16_t h)
+{
+	uint32_t hexpmant = (uint32_t)h << 17 >> 4, v = (uint32_t)(h >> 15) << 31;
+
+	if (hexpmant >= 0x00800000) {
+		v |= hexpmant;
+		if (hexpmant < 0x0f800000)
+			v += 0x38000000;
+		else
+			v |= 0x7f800000;
+	} else if (hexpmant != 0) {
+		uint32_t lc = (uint32_t)__builtin_clz(hexpmant) - 8;
+
+		v |= 0x38800000;
+		v |= hexpmant << lc;
+		v -= lc << 23;
+	}
+	return v;
+}
+
+/* Every half as Imath converts it (NaN payloads too); ZIP's predictor
+ * undone as the library's scalar loop does it; Adler-32 as zlib's. */
+static void
+test_decode_steps(void **state)
+{
+	static uint8_t a[70000], b[70000];
+	uint32_t seed = 12345;
+
+	(void)state;
+	for (uint32_t h = 0; h < 65536; h++) {
+		float f = lb_exr_half_to_float((uint16_t)h);
+		uint32_t bits;
+
+		memcpy(&bits, &f, sizeof bits);
+		if (bits != imath_half_bits((uint16_t)h))
+			fail_msg("half %04x: %08x, Imath %08x", h, bits,
+				 imath_half_bits((uint16_t)h));
+	}
+	for (int t = 0; t < 400; t++) {
+		size_t n = t < 100 ? (size_t)t : (size_t)(seed % sizeof a);
+		uint32_t start = t % 3 == 0 ? 1 : seed % 65521 | (seed >> 8) % 65521 << 16;
+
+		for (size_t i = 0; i < n; i++) {
+			seed = seed * 1103515245u + 12345u;
+			a[i] = b[i] = t % 4 == 1 ? 255 : t % 4 == 2 ? (i % 9 ? 0 : seed >> 24)
+							       : (uint8_t)(seed >> 16);
+		}
+		assert_int_equal(lb_exr_adler32(start, a, n), adler32(start, a, (uInt)n));
+		for (size_t i = 1; i < n; i++)
+			b[i] = (uint8_t)(b[i - 1] + b[i] - 128);
+		lb_exr_zip_reconstruct(a, n);
+		assert_memory_equal(a, b, n ? n : 1);
+	}
+}
+
+/* The guide as the reader made it before it unpacked chunks itself: the
+ * library's read, decompression and unpacking of every channel of the
+ * part into planes of floats (its generic unpacker, or its planar one of
+ * half to float: both right), the wanted planes interleaved into rows,
+ * lb_guide_put_row on each. A single-part file whose data window is its
+ * display window. */
+static lb_guide *
+reference_guide(const unsigned char *buf, size_t len, const char *layer,
+		const lb_guide_conv *cv)
+{
+	exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
+	exr_decode_pipeline_t dec = EXR_DECODE_PIPELINE_INITIALIZER;
+	exr_context_t ctx = NULL;
+	lb_exr_info info;
+	lb_error err;
+	lb_guide *g;
+	char path[] = "/tmp/lbexr-ref.XXXXXX";
+	int fd = mkstemp(path), first = 1, c, want[4] = { -1, -1, -1, -1 };
+	const exr_attr_chlist_t *cl = NULL;
+	exr_storage_t st;
+	uint32_t tw = 0, th = 0;
+	float *planes, *row;
+	exr_result_t (*decompress)(exr_decode_pipeline_t *) = NULL;
+
+	assert_true(fd >= 0);
+	assert_int_equal(write(fd, buf, len), (ssize_t)len);
+	close(fd);
+	assert_int_equal(lb_exr_probe(buf, len, 0, layer, &info, &err), 0);
+	assert_int_equal(exr_start_read(&ctx, path, &init), EXR_ERR_SUCCESS);
+	unlink(path);
+	exr_get_channels(ctx, 0, &cl);
+	exr_get_storage(ctx, 0, &st);
+	c = info.alpha[0] ? 4 : 3;
+	for (int i = 0; i < cl->num_channels; i++)
+		for (int k = 0; k < c; k++)
+			if (strcmp(cl->entries[i].name.str, k < 3 ? info.chan[k]
+								    : info.alpha) == 0)
+				want[k] = i;
+	g = lb_guide_new(info.w, info.h, &err);
+	assert_non_null(g);
+	g->has_alpha = c == 4;
+	planes = calloc((size_t)cl->num_channels * info.w * info.h, sizeof(float));
+	row = malloc((size_t)info.w * c * sizeof(float));
+	assert_non_null(planes);
+	if (st == EXR_STORAGE_TILED) {
+		exr_tile_level_mode_t lm;
+		exr_tile_round_mode_t rm;
+
+		exr_get_tile_descriptor(ctx, 0, &tw, &th, &lm, &rm);
+	}
+	for (int32_t n = 0, count = 0; exr_get_chunk_count(ctx, 0, &count) == 0 &&
+	     n < count; n++) {
+		exr_chunk_info_t ci;
+		int x0 = 0, y0;
+
+		if (st == EXR_STORAGE_TILED) {
+			int ntx = (int)((info.w + tw - 1) / tw);
+
+			assert_int_equal(exr_read_tile_chunk_info(ctx, 0, n % ntx, n / ntx,
+								  0, 0, &ci), 0);
+			x0 = (n % ntx) * (int)tw;
+			y0 = (n / ntx) * (int)th;
+		} else {
+			int32_t lines = 1;
+
+			exr_get_scanlines_per_chunk(ctx, 0, &lines);
+			assert_int_equal(exr_read_scanline_chunk_info(ctx, 0, n * lines, &ci), 0);
+			y0 = n * lines;
+		}
+		assert_int_equal(first ? exr_decoding_initialize(ctx, 0, &ci, &dec)
+				       : exr_decoding_update(ctx, 0, &ci, &dec), 0);
+		for (int i = 0; i < dec.channel_count; i++) {
+			exr_coding_channel_info_t *ch = &dec.channels[i];
+
+			ch->decode_to_ptr = (uint8_t *)(planes + (size_t)i * info.w * info.h +
+							(size_t)y0 * info.w + x0);
+			ch->user_bytes_per_element = 4;
+			ch->user_data_type = EXR_PIXEL_FLOAT;
+			ch->user_pixel_stride = 4;
+			ch->user_line_stride = info.w * 4;
+		}
+		if (first) {
+			assert_int_equal(exr_decoding_choose_default_routines(ctx, 0, &dec), 0);
+			decompress = dec.decompress_fn;
+		}
+		first = 0;
+		/* a chunk stored as it is (B44 of floats): not decompressed, as
+		 * the C++ library reads it (OpenEXRCore 3.1.5 scrambles it) */
+		dec.decompress_fn = ci.packed_size == ci.unpacked_size ? NULL : decompress;
+		assert_int_equal(exr_decoding_run(ctx, 0, &dec), 0);
+	}
+	exr_decoding_destroy(ctx, &dec);
+	exr_finish(&ctx);
+	for (int y = 0; y < info.h; y++) {
+		for (int x = 0; x < info.w; x++)
+			for (int k = 0; k < c; k++)
+				row[x * c + k] = planes[(size_t)want[k] * info.w * info.h +
+							(size_t)y * info.w + x];
+		lb_guide_put_row(g, y, row, c, cv);
+	}
+	lb_guide_index(g);
+	free(planes);
+	free(row);
+	return g;
+}
+
+static void
+assert_same_guide(const lb_guide *a, const lb_guide *b, const char *what)
+{
+	size_t n = (size_t)a->w * a->h;
+
+	if (a->w != b->w || a->h != b->h || a->nfg != b->nfg ||
+	    a->has_alpha != b->has_alpha ||
+	    memcmp(a->n, b->n, n * 3 * sizeof(float)) != 0 ||
+	    memcmp(a->alpha, b->alpha, n * sizeof(float)) != 0 ||
+	    memcmp(a->fg, b->fg, a->nfg * sizeof(uint32_t)) != 0 ||
+	    memcmp(&a->stats, &b->stats, sizeof a->stats) != 0)
+		fail_msg("%s: the guides differ", what);
+}
+
+/* Every layout, compression and conversion: the guide bit for bit as the
+ * library's own unpacking gives it, on 1, 2, 3 and 8 threads; and a
+ * damaged file's error the same on every count. */
+static void
+test_threads_and_reference(void **state)
+{
+	fixture *fx = *state;
+	static const exr_compression_t comps[] = {
+		EXR_COMPRESSION_NONE, EXR_COMPRESSION_RLE, EXR_COMPRESSION_ZIPS,
+		EXR_COMPRESSION_ZIP, EXR_COMPRESSION_PIZ, EXR_COMPRESSION_PXR24,
+		EXR_COMPRESSION_B44
+	};
+	lb_guide_conv cvs[3];
+
+	memset(cvs, 0, sizeof cvs);
+	cvs[0].signed_values = 1;
+	cvs[0].fg_by_length = 1;
+	cvs[1].signed_values = 1;
+	cvs[1].unpremultiply = 1;
+	cvs[1].flip_y = 1;
+	cvs[2].perspective = 1;
+	cvs[2].tan_half_fov = 0.5;
+	for (size_t ci = 0; ci < sizeof comps / sizeof comps[0]; ci++)
+		for (int lay = 0; lay < 4; lay++) {
+			size_t len;
+			unsigned char *buf;
+			tx_chan rgba[] = {
+				{ "A", 1, fx->s.a }, { "B", lay & 1, fx->s.nz },
+				{ "G", 1, fx->s.ny }, { "R", 1, fx->s.nx },
+			};
+			tx_part p = { NULL, rgba, 4, { 0, 0, 0, 0 }, comps[ci], lay == 3,
+				      16, 8, 0 };
+			lb_error err;
+
+			buf = lay >= 2 ? blender_file(fx, comps[ci], lay == 2, lay == 3, &len)
+				       : write_read(fx, "rgba.exr", W, H, &p, 1, &len);
+			if (buf == NULL)
+				continue;
+			for (int k = 0; k < 3; k++) {
+				lb_guide *ref = reference_guide(buf, len, NULL, &cvs[k]);
+
+				for (int t = 1; t <= 8; t += t < 3 ? 1 : 5) {
+					char what[64];
+					lb_guide *g = lb_exr_decode_guide_threads(buf, len, 0,
+										  NULL, &cvs[k],
+										  t, NULL, &err);
+
+					if (g == NULL)
+						fail_msg("%s", err.msg);
+					snprintf(what, sizeof what, "compression %d, layout %d, conversion %d, %d threads",
+						 (int)comps[ci], lay, k, t);
+					assert_same_guide(g, ref, what);
+					lb_guide_free(g);
+				}
+				lb_guide_free(ref);
+			}
+			/* a damaged chunk near the end: the same error */
+			if (comps[ci] != EXR_COMPRESSION_NONE) {
+				char first[LB_ERROR_MSG_MAX];
+
+				buf[len - 9] ^= 0x5a;
+				for (int t = 1; t <= 8; t++) {
+					lb_guide *g = lb_exr_decode_guide_threads(buf, len, 0,
+										  NULL, NULL, t,
+										  NULL, &err);
+
+					if (g != NULL) {	/* the damage decoded */
+						lb_guide_free(g);
+						snprintf(err.msg, sizeof err.msg, "ok");
+					}
+					if (t == 1)
+						snprintf(first, sizeof first, "%s", err.msg);
+					else
+						assert_string_equal(err.msg, first);
+				}
+			}
+			free(buf);
+		}
+}
+
 int
 main(void)
 {
 	const struct CMUnitTest tests[] = {
 		cmocka_unit_test_setup_teardown(test_blender_layer, setup, teardown),
+		cmocka_unit_test(test_decode_steps),
+		cmocka_unit_test_setup_teardown(test_threads_and_reference, setup, teardown),
 		cmocka_unit_test_setup_teardown(test_compressions, setup, teardown),
 		cmocka_unit_test_setup_teardown(test_data_window, setup, teardown),
 		cmocka_unit_test_setup_teardown(test_multipart, setup, teardown),
