@@ -445,11 +445,14 @@ cpu_seconds(void)
  *            ViewLayer.Normal.{X,Y,Z} in float (Blender keeps data passes
  *            float whatever the depth), 16 scanlines a chunk; the reader
  *            takes ViewLayer.Normal and the alpha ViewLayer.Combined.A.
- * The breakdown, one thread's medians: "inflate" is the library reading
- * and decompressing every chunk with nothing unpacked, "convert" the
- * guide's conversion of the decoded rows (lb_guide_put_row and
- * lb_guide_index, which the PNG's decode does too), "unpack" the rest
- * (the header, the unpacking and copies of the decoded samples). */
+ * Each EXR is decoded on one thread and on two (lb_exr_decode_guide_threads:
+ * the chunks shared out; the same guide). The breakdown, one thread's
+ * medians: "the library's read and inflate" is OpenEXRCore reading and
+ * decompressing every chunk with nothing unpacked (the first step of the
+ * decode before it inflated ZIP chunks itself), "convert" the guide's
+ * conversion of the decoded rows (lb_guide_put_row and lb_guide_index,
+ * which the PNG's decode does too; for the PNG, "libpng's decode" is
+ * lb_png_decode alone). */
 enum { E_RGBA, E_BLENDER, E_LAYOUTS };
 static const char *const e_name[E_LAYOUTS] = { "rgba", "blender" };
 static const char *const e_desc[E_LAYOUTS] = {
@@ -615,11 +618,12 @@ bench_decode(const input *png, int runs, int json, char jl[][1024], int *nj)
 	lb_image *img = lb_png_decode(png->buf, png->len, 0, NULL, &err);
 	lb_image *rows[E_LAYOUTS];
 	input exr[E_LAYOUTS];
-	/* [0] the PNG, [1 + layout] the EXRs: wall, CPU, and the breakdown */
-	double t[1 + E_LAYOUTS][64], c[1 + E_LAYOUTS][64];
+	/* [0] the PNG, [1 + layout] the EXRs on one thread, [1 + E_LAYOUTS +
+	 * layout] on two: wall, CPU; and the breakdown (one thread's) */
+	enum { NT = 1 + 2 * E_LAYOUTS };
+	double t[NT][64], c[NT][64];
 	double inf[1 + E_LAYOUTS][64], cvt[1 + E_LAYOUTS][64];
-	double mt[1 + E_LAYOUTS], mc[1 + E_LAYOUTS], mi[1 + E_LAYOUTS],
-	       mv[1 + E_LAYOUTS];
+	double mt[NT], mc[NT], mi[1 + E_LAYOUTS], mv[1 + E_LAYOUTS];
 	float *pl[4];
 	size_t npx;
 
@@ -645,14 +649,16 @@ bench_decode(const input *png, int runs, int json, char jl[][1024], int *nj)
 	if (runs > 64)
 		runs = 64;
 	for (int r = 0; r < runs; r++) {
-		for (int l = 0; l < 1 + E_LAYOUTS; l++) {
+		for (int l = 0; l < NT; l++) {
 			double c0 = cpu_seconds(), t0 = lb_clock_mono(), c1, t1;
+			const input *e = &exr[(l - 1) % E_LAYOUTS];
 			lb_guide *g;
 
 			g = l == 0 ? lb_png_decode_guide(png->buf, png->len, 0, NULL,
 							 NULL, &err)
-				   : lb_exr_decode_guide(exr[l - 1].buf, exr[l - 1].len,
-							 0, NULL, NULL, NULL, &err);
+				   : lb_exr_decode_guide_threads(e->buf, e->len, 0, NULL,
+								 NULL, l > E_LAYOUTS ? 2 : 1,
+								 NULL, &err);
 			c1 = cpu_seconds();
 			t1 = lb_clock_mono();
 			if (g == NULL)
@@ -681,9 +687,24 @@ bench_decode(const input *png, int runs, int json, char jl[][1024], int *nj)
 			cvt[l][r] = cpu_seconds() - c1;
 		}
 	}
-	for (int l = 0; l < 1 + E_LAYOUTS; l++) {
+	/* each run's EXR / PNG (wall), before the medians sort the times */
+	double q[NT][64], lo[NT], hi[NT], mq[NT];
+
+	for (int l = 1; l < NT; l++) {
+		lo[l] = 1e9;
+		hi[l] = 0;
+		for (int r = 0; r < runs; r++) {
+			q[l][r] = t[l][r] / t[0][r];
+			lo[l] = q[l][r] < lo[l] ? q[l][r] : lo[l];
+			hi[l] = q[l][r] > hi[l] ? q[l][r] : hi[l];
+		}
+		mq[l] = median(q[l], runs);
+	}
+	for (int l = 0; l < NT; l++) {
 		mt[l] = median(t[l], runs);
 		mc[l] = median(c[l], runs);
+	}
+	for (int l = 0; l < 1 + E_LAYOUTS; l++) {
 		mi[l] = median(inf[l], runs);
 		mv[l] = median(cvt[l], runs);
 	}
@@ -694,33 +715,27 @@ bench_decode(const input *png, int runs, int json, char jl[][1024], int *nj)
 		       png->len, mt[0] * 1e3, mc[0] * 1e3, mi[0] * 1e3, mv[0] * 1e3);
 	}
 	for (int l = 0; l < E_LAYOUTS; l++) {
-		double *tl = t[l + 1], *cl = c[l + 1], lo = 1e9, hi = 0;
+		int l2 = 1 + E_LAYOUTS + l;
 
-		/* the ratio's range over the runs, each run's pair */
-		for (int r = 0; r < runs; r++) {
-			double q = tl[r] / t[0][r];
-
-			lo = q < lo ? q : lo;
-			hi = q > hi ? q : hi;
-		}
-		(void)cl;
 		if (!json)
-			printf("           %-7s %s %zu bytes: %.1f / %.1f ms (inflate %.1f, unpack %.1f, convert %.1f), "
-			       "EXR / PNG %.2f / %.2f (wall %.2f..%.2f)\n",
+			printf("           %-7s %s %zu bytes: %.1f / %.1f ms (the library's read and inflate alone %.1f, convert %.1f), "
+			       "EXR / PNG %.2f (runs %.2f..%.2f); 2 threads %.1f / %.1f ms, %.2f (%.2f..%.2f)\n",
 			       e_name[l], e_desc[l], exr[l].len, mt[l + 1] * 1e3,
-			       mc[l + 1] * 1e3, mi[l + 1] * 1e3,
-			       (mc[l + 1] - mi[l + 1] - mv[l + 1]) * 1e3, mv[l + 1] * 1e3,
-			       mt[l + 1] / mt[0], mc[l + 1] / mc[0], lo, hi);
+			       mc[l + 1] * 1e3, mi[l + 1] * 1e3, mv[l + 1] * 1e3,
+			       mq[l + 1], lo[l + 1], hi[l + 1], mt[l2] * 1e3, mc[l2] * 1e3,
+			       mq[l2], lo[l2], hi[l2]);
 		snprintf(jl[(*nj)++], 1024,
 			 "{\"scenario\":\"e-decode\",\"layout\":\"%s\",\"w\":%d,\"h\":%d,\"runs\":%d,"
 			 "\"png_bytes\":%zu,\"png_ms\":%.2f,\"png_cpu_ms\":%.2f,\"exr_bytes\":%zu,"
-			 "\"exr_ms\":%.2f,\"exr_cpu_ms\":%.2f,\"exr_inflate_ms\":%.2f,"
+			 "\"exr_ms\":%.2f,\"exr_cpu_ms\":%.2f,\"lib_inflate_ms\":%.2f,"
 			 "\"exr_convert_ms\":%.2f,\"exr_over_png\":%.3f,"
-			 "\"exr_over_png_cpu\":%.3f,\"exr_over_png_min\":%.3f,"
-			 "\"exr_over_png_max\":%.3f}", e_name[l], img->w, img->h, runs,
-			 png->len, mt[0] * 1e3, mc[0] * 1e3, exr[l].len, mt[l + 1] * 1e3,
-			 mc[l + 1] * 1e3, mi[l + 1] * 1e3, mv[l + 1] * 1e3,
-			 mt[l + 1] / mt[0], mc[l + 1] / mc[0], lo, hi);
+			 "\"exr_over_png_min\":%.3f,\"exr_over_png_max\":%.3f,"
+			 "\"exr2_ms\":%.2f,\"exr2_cpu_ms\":%.2f,\"exr2_over_png\":%.3f,"
+			 "\"exr2_over_png_min\":%.3f,\"exr2_over_png_max\":%.3f}",
+			 e_name[l], img->w, img->h, runs, png->len, mt[0] * 1e3, mc[0] * 1e3,
+			 exr[l].len, mt[l + 1] * 1e3, mc[l + 1] * 1e3, mi[l + 1] * 1e3,
+			 mv[l + 1] * 1e3, mq[l + 1], lo[l + 1], hi[l + 1], mt[l2] * 1e3,
+			 mc[l2] * 1e3, mq[l2], lo[l2], hi[l2]);
 	}
 	for (int k = 0; k < 4; k++)
 		free(pl[k]);
