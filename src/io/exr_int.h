@@ -78,8 +78,9 @@ int lb_exr_choose(exr_context_t ctx, const struct lb_exr_src *s,
  * With threads > 1 the units (a chunk of scanlines, a row of tiles) are
  * shared out among that many threads, the caller's one of them, each with
  * its own pipeline and strip; `put` is then called from several threads
- * at once, for different rows. A decode that fails on several threads is
- * run again on one, so its error is the one a single thread gives. */
+ * at once, for different rows. A decode on several threads that fails is
+ * run again on one (after `restart`), so that its error is the one a
+ * single thread gives. */
 struct lb_exr_rows {
 	exr_context_t ctx;
 	const struct lb_exr_src *s;
