@@ -206,6 +206,28 @@ convert_run(float *out, int c, size_t cnt, int half, const uint8_t *p,
 	}
 }
 
+#ifdef __SSE2__
+/* The running sums of a block's 16 bytes (each less 128). */
+static inline __m128i
+prefix16(__m128i d)
+{
+	d = _mm_add_epi8(d, _mm_set1_epi8(-128));
+	d = _mm_add_epi8(d, _mm_slli_si128(d, 1));
+	d = _mm_add_epi8(d, _mm_slli_si128(d, 2));
+	d = _mm_add_epi8(d, _mm_slli_si128(d, 4));
+	return _mm_add_epi8(d, _mm_slli_si128(d, 8));
+}
+
+/* Its last byte in every lane. */
+static inline __m128i
+last16(__m128i d)
+{
+	d = _mm_unpackhi_epi8(d, d);
+	d = _mm_shufflehi_epi16(d, 0xff);
+	return _mm_shuffle_epi32(d, 0xff);
+}
+#endif
+
 void
 lb_exr_zip_reconstruct(uint8_t *buf, size_t n)
 {
@@ -215,26 +237,29 @@ lb_exr_zip_reconstruct(uint8_t *buf, size_t n)
 		return;
 #ifdef __SSE2__
 	if (n >= 16) {
-		const __m128i off = _mm_set1_epi8(-128);
 		__m128i prev = _mm_setzero_si128();
 
 		/* each byte is the previous one plus it, less 128; the first
-		 * is as it is: flipped here so that the loop flips it back */
+		 * is as it is: flipped here so that the loop flips it back.
+		 * Two blocks a step, the second's sums carried from the first
+		 * before the running total is added: one add a step depends on
+		 * the step before. */
 		buf[0] = (uint8_t)(buf[0] + 128);
-		for (i = 0; i + 16 <= n; i += 16) {
-			__m128i d = _mm_add_epi8(_mm_loadu_si128((const __m128i *)(buf + i)),
-						 off);
+		for (i = 0; i + 32 <= n; i += 32) {
+			__m128i a = prefix16(_mm_loadu_si128((const __m128i *)(buf + i)));
+			__m128i b = prefix16(_mm_loadu_si128((const __m128i *)(buf + i + 16)));
 
-			d = _mm_add_epi8(d, _mm_slli_si128(d, 1));
-			d = _mm_add_epi8(d, _mm_slli_si128(d, 2));
-			d = _mm_add_epi8(d, _mm_slli_si128(d, 4));
-			d = _mm_add_epi8(d, _mm_slli_si128(d, 8));
-			d = _mm_add_epi8(d, prev);
-			_mm_storeu_si128((__m128i *)(buf + i), d);
-			/* the last byte into every lane */
-			d = _mm_unpackhi_epi8(d, d);
-			d = _mm_shufflehi_epi16(d, 0xff);
-			prev = _mm_shuffle_epi32(d, 0xff);
+			b = _mm_add_epi8(b, last16(a));
+			_mm_storeu_si128((__m128i *)(buf + i), _mm_add_epi8(a, prev));
+			_mm_storeu_si128((__m128i *)(buf + i + 16), _mm_add_epi8(b, prev));
+			prev = _mm_add_epi8(prev, last16(b));
+		}
+		if (i + 16 <= n) {
+			__m128i a = _mm_add_epi8(prefix16(_mm_loadu_si128((const __m128i *)(buf + i))),
+						 prev);
+
+			_mm_storeu_si128((__m128i *)(buf + i), a);
+			i += 16;
 		}
 	}
 #endif
