@@ -213,6 +213,32 @@ km_gather(km *m)
 	return nc;
 }
 
+/* The nearest of the nc candidates (m->cf) to each of the nb <= KM_CHUNK
+ * pixels at offsets os: their features copied out, padded to a multiple
+ * of the SIMD width with the last one, then the SIMD argmin (bj, bd, sd
+ * as km_argmin's). */
+static void
+km_chunk_argmin(const km *m, int nc, const uint32_t *os, uint32_t nb,
+		int32_t *bj, float *bd, float *sd)
+{
+	float pf[5][KM_CHUNK];
+	uint32_t lanes = m->avx2 ? 8 : 4;
+	uint32_t np = (nb + lanes - 1) / lanes * lanes;
+
+	for (uint32_t i = 0; i < np; i++) {
+		uint32_t o = os[i < nb ? i : nb - 1];
+
+		for (int d = 0; d < 5; d++)
+			pf[d][i] = m->f[d][o];
+	}
+#ifdef KM_AVX2
+	if (m->avx2)
+		km_argmin_avx2(m->cf, nc, pf, np, bj, bd, sd);
+	else
+#endif
+		km_argmin(m->cf, nc, pf, np, bj, bd, sd);
+}
+
 /* lb_km_search at wp = 0 with the grid over normal space (kmeans_index.c;
  * `ub` unused): the pixels grouped by the cell of their normal, each group
  * against the centres near its box of normals, within the largest squared
@@ -225,9 +251,8 @@ static uint64_t
 km_search_index(km *m, int t, uint32_t ntodo, uint32_t step)
 {
 	uint64_t changed = 0, *key = m->gkey;
-	float pf[5][KM_CHUNK], bd[KM_CHUNK], sd[KM_CHUNK];
+	float bd[KM_CHUNK], sd[KM_CHUNK];
 	int32_t bj[KM_CHUNK];
-	uint32_t lanes = m->avx2 ? 8 : 4;
 	/* a group's box: 1.5 cells' side at most along each axis */
 	float span = 1.5f / m->ginv;
 
@@ -292,20 +317,11 @@ km_search_index(km *m, int t, uint32_t ntodo, uint32_t step)
 				m->cf[d][j] = m->c[d][m->cand[j]];
 		for (uint32_t i0 = g0; i0 < g1; i0 += KM_CHUNK) {
 			uint32_t nb = g1 - i0 < KM_CHUNK ? g1 - i0 : KM_CHUNK;
-			uint32_t np = (nb + lanes - 1) / lanes * lanes;
+			uint32_t os[KM_CHUNK];
 
-			for (uint32_t i = 0; i < np; i++) {
-				uint32_t o = m->todo[(uint32_t)key[i0 + (i < nb ? i : nb - 1)]];
-
-				for (int d = 0; d < 5; d++)
-					pf[d][i] = m->f[d][o];
-			}
-#ifdef KM_AVX2
-			if (m->avx2)
-				km_argmin_avx2(m->cf, nc, pf, np, bj, bd, sd);
-			else
-#endif
-				km_argmin(m->cf, nc, pf, np, bj, bd, sd);
+			for (uint32_t i = 0; i < nb; i++)
+				os[i] = m->todo[(uint32_t)key[i0 + i]];
+			km_chunk_argmin(m, nc, os, nb, bj, bd, sd);
 			for (uint32_t i = 0; i < nb; i++) {
 				uint32_t r = (uint32_t)key[i0 + i];
 				float s = sqrtf(sd[i]);
@@ -342,10 +358,9 @@ lb_km_search(km *m, int tx, int ty, uint32_t ntodo, float ub, uint32_t step)
 	float y0 = (float)(ty * m->tile) * m->pscale;
 	float x1 = (float)((tx + 1) * m->tile) * m->pscale;
 	float y1 = (float)((ty + 1) * m->tile) * m->pscale;
-	float pf[5][KM_CHUNK], bd[KM_CHUNK], sd[KM_CHUNK], rub;
+	float bd[KM_CHUNK], sd[KM_CHUNK], rub;
 	int32_t bj[KM_CHUNK];
 	int nc, R, xlo, xhi, ylo, yhi;
-	uint32_t lanes = m->avx2 ? 8 : 4;
 
 	if (m->ng > 0)
 		return km_search_index(m, ty * m->tw + tx, ntodo, step);
@@ -375,24 +390,11 @@ lb_km_search(km *m, int tx, int ty, uint32_t ntodo, float ub, uint32_t step)
 		}
 	}
 	nc = km_gather(m);
-	/* KM_CHUNK pixels at a time, copied out (padded to a multiple of
-	 * the SIMD width with the last one) */
+	/* KM_CHUNK pixels at a time */
 	for (uint32_t i0 = 0; i0 < ntodo; i0 += KM_CHUNK) {
 		uint32_t nb = ntodo - i0 < KM_CHUNK ? ntodo - i0 : KM_CHUNK;
-		uint32_t np = (nb + lanes - 1) / lanes * lanes;
 
-		for (uint32_t i = 0; i < np; i++) {
-			uint32_t o = m->todo[i0 + (i < nb ? i : nb - 1)];
-
-			for (int d = 0; d < 5; d++)
-				pf[d][i] = m->f[d][o];
-		}
-#ifdef KM_AVX2
-		if (m->avx2)
-			km_argmin_avx2(m->cf, nc, pf, np, bj, bd, sd);
-		else
-#endif
-			km_argmin(m->cf, nc, pf, np, bj, bd, sd);
+		km_chunk_argmin(m, nc, m->todo + i0, nb, bj, bd, sd);
 		for (uint32_t i = 0; i < nb; i++) {
 			uint32_t o = m->todo[i0 + i];
 			int c = m->cand[bj[i]];
