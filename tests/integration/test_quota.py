@@ -240,12 +240,14 @@ def timeout(d, tok, EXB, NMB):
             msg)
     R.check(doc["progress"]["done"] == 0,
             "and no frame of it was written", doc["progress"])
-    # the preparation counts too: clustering this map at k = 4096 on the
-    # normals alone (wp = 0) takes about 11 s on one core, far past the
-    # limit; it stops at its next k-means iteration (one can take seconds
-    # on a loaded machine, so how soon is not timed here)
+    # the preparation counts too: clustering this map at k = 4096 with a
+    # position term too small to prune the search (wp = 0.01; wp = 0 has
+    # its own index since issue 30 and takes well under a second) takes
+    # about 4 s on one core, past the limit; it stops at its next k-means
+    # iteration (one can take seconds on a loaded machine, so how soon is
+    # not timed here)
     jid = submit(d, tok, {"exemplar": ex, "normals": nm, "frames": 1,
-                          "params": {"k": 4096, "wp": 0}}).json()["id"]
+                          "params": {"k": 4096, "wp": 0.01}}).json()["id"]
     doc = wait(d, tok, jid, ("failed", "succeeded"), timeout=120)
     msg = doc.get("error") or ""
     R.check(doc["status"] == "failed" and

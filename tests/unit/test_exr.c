@@ -1345,7 +1345,7 @@ test_threads_and_reference(void **state)
 				lb_guide *ref = reference_guide(buf, len, NULL, &cvs[k]);
 
 				for (int t = 1; t <= 8; t += t < 3 ? 1 : 5) {
-					char what[64];
+					char what[96];
 					lb_guide *g = lb_exr_decode_guide_threads(buf, len, 0,
 										  NULL, &cvs[k],
 										  t, NULL, &err);
