@@ -593,48 +593,40 @@ export class LightGizmo {
     this.write(pi);
   }
 
-  // Rewrite the keyframe on the `line`-th line that says something (its
-  // frame and any comment kept).
-  setKey(line, theta, phi) {
+  // Rewrite the keyframe lines of #keyframes: each line that says
+  // something, counted from 0, is given to angles(n), which returns
+  // [frame, θ, φ] for it or null to leave it; the angles are clamped as
+  // the fields' ranges, the comment is kept.
+  rewriteKeys(angles) {
     const ta = $('keyframes');
     const lines = ta.value.split('\n');
     let seen = -1;
     for (let i = 0; i < lines.length; i++) {
       const body = lines[i].replace(/#.*/, '').trim();
       if (!body) continue;
-      seen++;
-      if (seen !== line) continue;
-      const frame = body.split(/[\s,;]+/)[0];
+      const a = angles(++seen, body);
+      if (!a) continue;
       const comment = (lines[i].match(/\s*#.*$/) || [''])[0];
-      const lo = Number($('theta-start').min), hi = Number($('theta-start').max);
-      const plo = Number($('phi-start').min), phi_ = Number($('phi-start').max);
-      const cl = (v, a, b) => round1(Number.isFinite(a) && Number.isFinite(b) && b > a ? Math.min(b, Math.max(a, v)) : v);
-      lines[i] = `${frame} ${fmt(cl(theta, lo, hi))} ${fmt(cl(phi, plo, phi_))}${comment}`;
-      break;
+      lines[i] = `${a[0]} ${fmt(this.clampTo('theta-start', a[1]))} ${fmt(this.clampTo('phi-start', a[2]))}${comment}`;
     }
     ta.value = lines.join('\n');
     this.write(ta);
+  }
+
+  // The keyframe on the `line`-th line that says something, at (θ, φ).
+  setKey(line, theta, phi) {
+    this.rewriteKeys((n, body) => (n === line ? [body.split(/[\s,;]+/)[0], theta, phi] : null));
   }
 
   // Both ends, or every keyframe, of `light` (as it was when the drag
   // began) moved by (dt, dp).
   shiftAll(light, dt, dp) {
     if (light.keys.length) {
-      const ta = $('keyframes');
       const byLine = new Map(light.keys.map((k) => [k.index, k]));
-      const lines = ta.value.split('\n');
-      let seen = -1;
-      for (let i = 0; i < lines.length; i++) {
-        const body = lines[i].replace(/#.*/, '').trim();
-        if (!body) continue;
-        seen++;
-        const k = byLine.get(seen);
-        if (!k) continue;
-        const comment = (lines[i].match(/\s*#.*$/) || [''])[0];
-        lines[i] = `${k.frame} ${fmt(this.clampTo('theta-start', k.theta + dt))} ${fmt(this.clampTo('phi-start', k.phi + dp))}${comment}`;
-      }
-      ta.value = lines.join('\n');
-      this.write(ta);
+      this.rewriteKeys((n) => {
+        const k = byLine.get(n);
+        return k ? [k.frame, k.theta + dt, k.phi + dp] : null;
+      });
       return;
     }
     for (const [i, which] of [[0, 'start'], [1, 'end']]) {

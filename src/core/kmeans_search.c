@@ -188,6 +188,21 @@ km_move(km *m, uint32_t o, int from, int to)
 	}
 }
 
+/* Pixel o's search result: its label c and bounds (ub, lb), the running
+ * sums moved when they are kept at this step; 1 when its label changed. */
+static inline uint64_t
+km_take(km *m, uint32_t o, int c, float ub, float lb, uint32_t step)
+{
+	m->ub[o] = ub;
+	m->lb[o] = lb;
+	if (m->lab[o] == c)
+		return 0;
+	if (m->sum_step == step)
+		km_move(m, o, m->lab[o], c);
+	m->lab[o] = c;
+	return 1;
+}
+
 /* The candidates marked in m->cmask into m->cand and m->cf, in ascending
  * index (so ties go to the lowest, as in a full scan), clearing the
  * mask; returns their number. */
@@ -333,19 +348,9 @@ km_search_index(km *m, int t, uint32_t ntodo, uint32_t step)
 			}
 		}
 	}
-	for (uint32_t i = 0; i < ntodo; i++) {
-		uint32_t o = m->todo[i];
-		int c = m->glab[i];
-
-		m->ub[o] = m->gub[i];
-		m->lb[o] = m->glb[i];
-		if (m->lab[o] != c) {
-			if (m->sum_step == step)
-				km_move(m, o, m->lab[o], c);
-			m->lab[o] = c;
-			changed++;
-		}
-	}
+	for (uint32_t i = 0; i < ntodo; i++)
+		changed += km_take(m, m->todo[i], m->glab[i], m->gub[i],
+				   m->glb[i], step);
 	return changed;
 }
 
@@ -401,14 +406,8 @@ lb_km_search(km *m, int tx, int ty, uint32_t ntodo, float ub, uint32_t step)
 			float s = sqrtf(sd[i]);
 
 			/* centres left out are farther than sqrt(ub) */
-			m->ub[o] = sqrtf(bd[i]);
-			m->lb[o] = s < rub ? s : rub;
-			if (m->lab[o] != c) {
-				if (m->sum_step == step)
-					km_move(m, o, m->lab[o], c);
-				m->lab[o] = c;
-				changed++;
-			}
+			changed += km_take(m, o, c, sqrtf(bd[i]),
+					   s < rub ? s : rub, step);
 		}
 	}
 	return changed;
