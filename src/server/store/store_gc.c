@@ -75,7 +75,7 @@ lbd_store_gc_assets(lbd_store *s, int min_age_s)
 	char **refs = NULL;
 	size_t nrefs = 0;
 	struct dirent *de;
-	time_t now = time(NULL);
+	time_t now = time(NULL), age;
 	int removed = 0;
 	DIR *d;
 
@@ -101,13 +101,15 @@ lbd_store_gc_assets(lbd_store *s, int min_age_s)
 		if (lbd_store_fmt_path(p, sizeof p, "%s/%s", s->assets, name) < 0 ||
 		    lstat(p, &st) < 0 || !S_ISREG(st.st_mode))
 			continue;
+		/* time(NULL) may trail the file system's clock by a tick
+		 * across a second: a file "from the future" is age 0 */
+		age = now > st.st_mtime ? now - st.st_mtime : 0;
 		if (temp) {
-			if (now - st.st_mtime >= STALE_TEMP_S &&
-			    now - st.st_mtime >= min_age_s && unlink(p) == 0)
+			if (age >= STALE_TEMP_S && age >= min_age_s && unlink(p) == 0)
 				lbd_store_uncount(s, (uint64_t)st.st_size);
 			continue;
 		}
-		if (now - st.st_mtime < min_age_s)
+		if (age < min_age_s)
 			continue;
 		memcpy(hex, name, HEX_LEN);
 		hex[HEX_LEN] = '\0';
