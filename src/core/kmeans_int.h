@@ -25,6 +25,7 @@ typedef struct km {
 	uint32_t *pix;			/* raster index, tile order */
 	int32_t *lab;			/* label, tile order */
 	int tile, tw, th;		/* tile side in pixels, tiles across/down */
+	uint32_t *txof;			/* w: the tile column of each x */
 	uint32_t *tstart;		/* tw*th + 1 offsets into tile order */
 	float pscale;			/* feature units per pixel: wp / sqrt(WH) */
 	float *c[5];			/* centres */

@@ -50,6 +50,7 @@ lb_km_free(km *m)
 	free(m->glab);
 	free(m->gub);
 	free(m->glb);
+	free(m->txof);
 }
 
 int
@@ -94,7 +95,8 @@ lb_km_alloc(km *m, const lb_guide *g, int k, lb_error *err)
 	m->lb = malloc(sizeof(float) * n);
 	m->todo = malloc(sizeof(uint32_t) * n);
 	m->drift = calloc(k, sizeof(float));
-	if (!m->pix || !m->lab || !m->tstart || !m->cstart || !m->cidx || !m->ccur ||
+	m->txof = malloc(sizeof(uint32_t) * (size_t)g->w);
+	if (!m->txof || !m->pix || !m->lab || !m->tstart || !m->cstart || !m->cidx || !m->ccur ||
 	    !m->tdrift || !m->tmax || !m->cmask || !m->cand || !m->sum || !m->cnt ||
 	    !m->ub || !m->lb || !m->todo || !m->drift)
 		goto nomem;
@@ -112,13 +114,22 @@ lb_km_features(km *m, const lb_guide *g, const float *nrm, double wp)
 	uint32_t *fill = m->ccur;
 	uint32_t *tof = m->todo;	/* scratch: tile of each fg pixel */
 	uint32_t w = (uint32_t)g->w, tile = (uint32_t)m->tile, y = 0;
+	uint32_t row0 = 0, trow = 0;	/* the walk's row: first pixel, tile row */
 
 	m->pscale = (float)(wp / sqrt((double)g->w * g->h));
+	/* the tile column of every x, so that the walk divides once a row
+	 * rather than twice a pixel (the divisions were half of this) */
+	for (uint32_t x = 0; x < w; x++)
+		m->txof[x] = x / tile;
 	memset(m->tstart, 0, sizeof(uint32_t) * (ntiles + 1));
 	for (uint32_t j = 0; j < m->n; j++) {
-		uint32_t p = g->fg[j], py = km_row(p, w, &y);
+		uint32_t p = g->fg[j];
 
-		tof[j] = py / tile * (uint32_t)m->tw + (p - py * w) / tile;
+		if (p >= row0 + w) {
+			row0 = km_row(p, w, &y) * w;
+			trow = y / tile * (uint32_t)m->tw;
+		}
+		tof[j] = trow + m->txof[p - row0];
 		m->tstart[tof[j] + 1]++;
 	}
 	for (size_t t = 0; t < ntiles; t++)

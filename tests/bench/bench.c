@@ -15,7 +15,10 @@
  * encoded to memory, not written, so the figures are the renderer's. The
  * setup (decoding the inputs and preparing the plan) is done as the CLI
  * does it, the map's half beside the exemplar's when there are threads;
- * "setup ms" is its wall time and part of the job's. */
+ * "setup ms" is its wall time and part of the job's. The I/O floor of a
+ * job is what its PNG I/O costs alone, at the same thread count: its
+ * decodes (the exemplar and every map, as the job decodes them) and the
+ * level-1 encodes of its final frames, one after the other. */
 #include <errno.h>
 #include <stddef.h>
 #include <pthread.h>
@@ -181,6 +184,38 @@ enc_worker(void *arg)
 	}
 }
 
+/* The decodes alone: what the job decodes (the exemplar, then every map
+ * of a sequence or the one map), in turns over the threads, kept nowhere. */
+typedef struct dec_job {
+	const scenario *sc;
+	int n, next;
+	pthread_mutex_t lock;
+} dec_job;
+
+static void *
+dec_worker(void *arg)
+{
+	dec_job *j = arg;
+
+	for (;;) {
+		int i;
+		lb_error err;
+
+		pthread_mutex_lock(&j->lock);
+		i = j->next < j->n ? j->next++ : -1;
+		pthread_mutex_unlock(&j->lock);
+		if (i < 0)
+			return NULL;
+		if (i == 0)
+			lb_image_free(lb_png_decode(j->sc->exemplar.buf, j->sc->exemplar.len,
+						    0, NULL, &err));
+		else
+			lb_guide_free(lb_png_decode_guide(j->sc->maps[i - 1].buf,
+							  j->sc->maps[i - 1].len, 0,
+							  NULL, NULL, &err));
+	}
+}
+
 static void
 spawn(void *(*fn)(void *), void *arg, int threads)
 {
@@ -227,6 +262,7 @@ map_half(void *arg)
 typedef struct figures {
 	double dec, cl, tr, en;		/* per-frame stage medians */
 	double prep, setup, job, enc_only, ratio, per_frame;
+	double floor, fratio;	/* the I/O floor: decodes + encodes alone */
 	int w, h, k;
 } figures;
 
@@ -238,8 +274,10 @@ bench(const scenario *sc, int threads, figures *out)
 	lb_image *ex;
 	lb_guide *map = NULL;
 	double t0, t1, t_prepare, t_job, t_dec0 = 0, t_enc_only, t_setup;
+	double t_dec_only;
 	int F = sc->frames;
 	enc_job ej;
+	dec_job dj;
 	setup_half mh;
 	pthread_t mt;
 
@@ -326,6 +364,13 @@ bench(const scenario *sc, int threads, figures *out)
 	t0 = lb_clock_mono();
 	spawn(enc_worker, &ej, threads);
 	t_enc_only = lb_clock_mono() - t0;
+	memset(&dj, 0, sizeof dj);
+	dj.sc = sc;
+	dj.n = 1 + (sc->sequence ? F : 1);
+	pthread_mutex_init(&dj.lock, NULL);
+	t0 = lb_clock_mono();
+	spawn(dec_worker, &dj, threads);
+	t_dec_only = lb_clock_mono() - t0;
 
 	out->dec = median(r.t_decode, F) + (sc->sequence ? 0 : t_dec0 / F);
 	out->cl = median(r.t_cluster, F);
@@ -337,6 +382,8 @@ bench(const scenario *sc, int threads, figures *out)
 	out->enc_only = t_enc_only;
 	out->ratio = t_job / t_enc_only;
 	out->per_frame = t_job / F;
+	out->floor = t_dec_only + t_enc_only;
+	out->fratio = t_job / out->floor;
 	out->w = r.keep[0]->w;
 	out->h = r.keep[0]->h;
 	out->k = r.spec.k;
@@ -397,29 +444,34 @@ report(const scenario *sc, int threads, const figures *runs, int n, int json,
 	double dec = MED(dec), cl = MED(cl), tr = MED(tr), en = MED(en);
 	double prep = MED(prep), setup = MED(setup), job = MED(job);
 	double enc_only = MED(enc_only), ratio = MED(ratio), pf = MED(per_frame);
+	double fl = MED(floor), fratio = MED(fratio);
 #undef MED
 	double lo = runs[0].ratio, hi = runs[0].ratio;
+	double flo = runs[0].fratio, fhi = runs[0].fratio;
 
 	for (int i = 1; i < n; i++) {
 		lo = runs[i].ratio < lo ? runs[i].ratio : lo;
 		hi = runs[i].ratio > hi ? runs[i].ratio : hi;
+		flo = runs[i].fratio < flo ? runs[i].fratio : flo;
+		fhi = runs[i].fratio > fhi ? runs[i].fratio : fhi;
 	}
 	snprintf(jl, jcap, "{\"scenario\":\"%s\",\"mode\":\"%s\",\"frames\":%d,\"threads\":%d,"
 		       "\"size\":[%d,%d],\"k\":%d,\"runs\":%d,"
 		       "\"median_ms\":{\"decode\":%.3f,\"cluster\":%.3f,\"transfer\":%.3f,"
 		       "\"encode\":%.3f},\"prepare_ms\":%.3f,\"setup_ms\":%.3f,\"job_s\":%.4f,"
 		       "\"encode_only_s\":%.4f,\"job_over_encode\":%.3f,"
-		       "\"job_over_encode_range\":[%.3f,%.3f],"
+		       "\"job_over_encode_range\":[%.3f,%.3f],\"io_floor_s\":%.4f,"
+		       "\"job_over_floor\":%.3f,\"job_over_floor_range\":[%.3f,%.3f],"
 		       "\"wall_ms_per_frame\":%.3f,\"speedup_vs_matlab\":%.0f}",
 		       sc->name, lb_mode_name(sc->mode), sc->frames, threads,
 		       runs[0].w, runs[0].h, runs[0].k, n, dec * 1e3, cl * 1e3, tr * 1e3,
 		       en * 1e3, prep * 1e3, setup * 1e3, job, enc_only, ratio, lo, hi,
-		       pf * 1e3, MATLAB_SECONDS_PER_FRAME / pf);
+		       fl, fratio, flo, fhi, pf * 1e3, MATLAB_SECONDS_PER_FRAME / pf);
 	if (!json)
-		printf("%-10s %-10s %3d %2d | %7.2f %7.2f %8.2f %7.2f | %8.1f %8.3f %8.3f %6.2f | %7.2f %6.0fx\n",
+		printf("%-10s %-10s %3d %2d | %7.2f %7.2f %8.2f %7.2f | %8.1f %8.3f %8.3f %6.2f %6.2f | %7.2f %6.0fx\n",
 		       sc->name, lb_mode_name(sc->mode), sc->frames, threads, dec * 1e3,
 		       cl * 1e3, tr * 1e3, en * 1e3, setup * 1e3, job, enc_only, ratio,
-		       pf * 1e3, MATLAB_SECONDS_PER_FRAME / pf);
+		       fratio, pf * 1e3, MATLAB_SECONDS_PER_FRAME / pf);
 	fflush(stdout);
 }
 
@@ -912,10 +964,11 @@ main(int argc, char **argv)
 	};
 	if (!json) {
 		printf("data: %s\n", real ? dir : "generated (litblit sample)");
-		printf("%-10s %-10s %3s %2s | %7s %7s %8s %7s | %8s %8s %8s %6s | %7s %7s\n",
+		printf("%-10s %-10s %3s %2s | %7s %7s %8s %7s | %8s %8s %8s %6s %6s | %7s %7s\n",
 		       "scenario", "mode", "F", "th", "decode", "cluster", "transfer",
-		       "encode", "setup ms", "job s", "enc s", "ratio", "ms/fr", "matlab");
-		printf("%-27s   (per-frame medians, ms)         | (whole job; ratio = job / encode alone)\n", "");
+		       "encode", "setup ms", "job s", "enc s", "ratio", "floor", "ms/fr", "matlab");
+		printf("%-27s   (per-frame medians, ms)         | (whole job; ratio = job / encode alone,\n", "");
+		printf("%-27s                                   |  floor = job / (its decodes + encodes alone))\n", "");
 	}
 	/* the table as it goes, then one JSON line per row */
 	char jl[16][1024];
