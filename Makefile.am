@@ -481,6 +481,8 @@ full_tests = $(layer_tests) $(lib_tests) $(cli_tests) $(integration_tests) $(bro
 # the benchmarks' flicker tool (tests/bench/flicker.py) on generated
 # sequences whose answer is known
 full_tests += tests/bench/test_flicker.py
+# the writer of doc/performance.md's bench table (scripts/run bench)
+full_tests += tests/bench/test_bench_doc.py
 # ./configure --enable-quick-check (make distcheck's): the layering, the
 # unit tests, the CLI's own test, the install and the fuzz corpora's
 # replay, a few minutes; the full suite is scripts/run check
@@ -525,7 +527,7 @@ EXTRA_DIST += tests/blender/paint_check.py tests/blender/paint_ui.py
 EXTRA_DIST += tests/blender/back_check.py tests/blender/back_ui.py
 EXTRA_DIST += tests/blender/rest_check.py
 EXTRA_DIST += tests/integration/lbtest.py tests/integration/oas-3.1-schema.json
-EXTRA_DIST += tests/bench/test_flicker.py tests/bench/flicker.py
+EXTRA_DIST += tests/bench/test_flicker.py tests/bench/flicker.py tests/bench/test_bench_doc.py
 EXTRA_DIST += scripts/openapi2c.py
 # the Python client (issue 28): pip install ./clients/python
 EXTRA_DIST += clients/python/pyproject.toml clients/python/README.md \
