@@ -545,7 +545,7 @@ EXTRA_DIST += scripts/run
 EXTRA_DIST += tests/bench/benchdata.py tests/bench/coherence.py \
 	tests/bench/cost.py tests/bench/export.py tests/bench/paint_over.py \
 	tests/bench/preview.py tests/bench/propagate.py tests/bench/daemon.py \
-	tests/bench/bench_doc.py
+	tests/bench/bench_doc.py tests/bench/octave.py
 # what the tests leave that automake does not know: the alone tests' suite
 # log and their logs (check-alone runs them with a TESTS of its own) and
 # the fuzz corpora's replay output
