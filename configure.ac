@@ -30,13 +30,15 @@ AC_SEARCH_LIBS([pthread_create], [pthread])
 PKG_CHECK_MODULES([PNG], [libpng >= 1.6])
 PKG_CHECK_MODULES([JANSSON], [jansson >= 2.10])
 # OpenEXR input: the C library of OpenEXR 3 (OpenEXRCore) only, not the
-# C++ ones OpenEXR.pc also lists; and zlib, whose inflate the reader calls
-# for ZIP chunks itself (src/io/exr_decode.c)
+# C++ ones OpenEXR.pc also lists; and libdeflate, whose whole-buffer zlib
+# decompressor inflates ZIP chunks (src/io/exr_decode.c): each is one zlib
+# stream of a size the header gives, 2-3 times zlib's inflate's speed
 PKG_CHECK_MODULES([OPENEXR], [OpenEXR >= 3.1])
+PKG_CHECK_MODULES([DEFLATE], [libdeflate >= 1.0])
 exr_suffix=`$PKG_CONFIG --variable=libsuffix OpenEXR`
 exr_libdir=`$PKG_CONFIG --variable=libdir OpenEXR`
-EXR_CFLAGS=$OPENEXR_CFLAGS
-EXR_LIBS="-L$exr_libdir -lOpenEXRCore$exr_suffix -lz"
+EXR_CFLAGS="$OPENEXR_CFLAGS $DEFLATE_CFLAGS"
+EXR_LIBS="-L$exr_libdir -lOpenEXRCore$exr_suffix $DEFLATE_LIBS"
 AC_SUBST([EXR_CFLAGS])
 AC_SUBST([EXR_LIBS])
 # animation exports (src/io/anim*.c): libwebp's WebPAnimEncoder; FFmpeg's

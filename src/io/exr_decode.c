@@ -8,7 +8,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include <zlib.h>
+#include <libdeflate.h>
 #ifdef __SSE2__
 #include <emmintrin.h>
 #endif
@@ -98,6 +98,7 @@ struct worker {
 	int cy0;		/* and its first line (the data window's y) */
 	int ys;			/* the display-window y of the strip's first row */
 	int split;		/* the chunk's buffer is in ZIP's split order */
+	struct libdeflate_decompressor *inflater;	/* ZIP, ZIPS; not shared */
 	char msg[sizeof ((struct lb_exr_src *)0)->msg];
 	lb_error err;
 	int unit;		/* the unit that failed */
@@ -267,97 +268,26 @@ lb_exr_zip_reconstruct(uint8_t *buf, size_t n)
 		buf[i] = (uint8_t)(buf[i - 1] + buf[i] - 128);
 }
 
-uint32_t
-lb_exr_adler32(uint32_t adler, const uint8_t *p, size_t n)
-{
-	enum { BASE = 65521, NMAX = 5552 };	/* zlib's: no overflow before */
-	uint64_t a = adler & 0xffff, b = adler >> 16;
-
-#ifdef __SSE2__
-	const __m128i zero = _mm_setzero_si128();
-	const __m128i whi = _mm_setr_epi16(16, 15, 14, 13, 12, 11, 10, 9);
-	const __m128i wlo = _mm_setr_epi16(8, 7, 6, 5, 4, 3, 2, 1);
-
-	while (n >= 16) {
-		size_t k = n / 16 < NMAX / 16 ? n / 16 : NMAX / 16;
-		__m128i s1 = zero, ps = zero, s2 = zero;
-		uint32_t v[4];
-		uint64_t t1, tp, t2;
-
-		n -= k * 16;
-		/* per block of 16: b gains 16 a (a before the block) and
-		 * 16 x_0 + 15 x_1 + ... + x_15, a the bytes' sum */
-		for (size_t j = 0; j < k; j++, p += 16) {
-			__m128i d = _mm_loadu_si128((const __m128i *)p);
-
-			ps = _mm_add_epi32(ps, s1);
-			s1 = _mm_add_epi32(s1, _mm_sad_epu8(d, zero));
-			s2 = _mm_add_epi32(s2, _mm_madd_epi16(_mm_unpacklo_epi8(d, zero), whi));
-			s2 = _mm_add_epi32(s2, _mm_madd_epi16(_mm_unpackhi_epi8(d, zero), wlo));
-		}
-		_mm_storeu_si128((__m128i *)v, s1);
-		t1 = (uint64_t)v[0] + v[2];
-		_mm_storeu_si128((__m128i *)v, ps);
-		tp = (uint64_t)v[0] + v[2];
-		_mm_storeu_si128((__m128i *)v, s2);
-		t2 = (uint64_t)v[0] + v[1] + v[2] + v[3];
-		b = (b + 16 * k * a + 16 * tp + t2) % BASE;
-		a = (a + t1) % BASE;
-	}
-#endif
-	while (n > 0) {
-		size_t k = n < NMAX ? n : NMAX;
-
-		n -= k;
-		while (k-- > 0) {
-			a += *p++;
-			b += a;
-		}
-		a %= BASE;
-		b %= BASE;
-	}
-	return (uint32_t)(b << 16 | a);
-}
-
-/* zlib's uncompress of in into out[0, size): 0 when it gives Z_OK with
- * exactly `size` bytes, -1 for anything else, for every stream as
- * uncompress decides it, but faster: one inflate of the raw deflate data
- * (Z_FINISH: no window kept), the zlib header checked as inflate checks
- * it (the check, the method, the window size, no preset dictionary), the
- * Adler-32 of the result 16 bytes at a time against the trailer. */
+/* in, a zlib stream, inflated into out[0, size): 0 when it is one stream
+ * of exactly `size` bytes, -1 otherwise. libdeflate's whole-buffer
+ * decompressor does what zlib's uncompress (the library's step) did, two
+ * to three times as fast: the zlib header checked (method, window size,
+ * check bits, no preset dictionary), the result's size exact (fewer
+ * bytes: LIBDEFLATE_SHORT_OUTPUT, more: LIBDEFLATE_INSUFFICIENT_SPACE),
+ * the Adler-32 trailer compared, bytes after the trailer ignored. It is a
+ * little more lenient than zlib with codes no encoder writes (a
+ * precode of one codeword, length and distance codes past 285 and 29),
+ * which still have to give the exact size and checksum. */
 static int
-zlib_uncompress(uint8_t *out, size_t size, const uint8_t *in, size_t len)
+zlib_uncompress(struct libdeflate_decompressor *d, uint8_t *out, size_t size,
+		const uint8_t *in, size_t len)
 {
-	z_stream zs;
-	int rc;
-
-	if (len < 2 || size > UINT32_MAX || len > UINT32_MAX ||
-	    ((unsigned)in[0] << 8 | in[1]) % 31 != 0 || (in[0] & 0x0f) != Z_DEFLATED ||
-	    (in[0] >> 4) + 8 > 15 || (in[1] & 0x20) != 0)
-		return -1;
-	memset(&zs, 0, sizeof zs);
-	if (inflateInit2(&zs, -15) != Z_OK)
-		return -1;
-	zs.next_in = (Bytef *)(uintptr_t)(in + 2);
-	zs.avail_in = (uInt)(len - 2);
-	zs.next_out = out;
-	zs.avail_out = (uInt)size;
-	rc = inflate(&zs, Z_FINISH);
-	if (rc == Z_STREAM_END && zs.total_out == size && zs.avail_in >= 4) {
-		const uint8_t *t = zs.next_in;
-		uint32_t want = (uint32_t)t[0] << 24 | (uint32_t)t[1] << 16 |
-				(uint32_t)t[2] << 8 | t[3];
-
-		rc = lb_exr_adler32(1, out, size) == want ? 0 : -1;
-	} else {
-		rc = -1;
-	}
-	inflateEnd(&zs);
-	return rc;
+	return libdeflate_zlib_decompress(d, in, len, out, size, NULL) ==
+	       LIBDEFLATE_SUCCESS ? 0 : -1;
 }
 
 /* ZIP and ZIPS (for chunks it shrank): inflated with the outcome of the
- * library's step (zlib's uncompress, then the size), the predictor
+ * library's step (a zlib stream of exactly the chunk's size), the predictor
  * undone, the bytes left in ZIP's split order (the even bytes first, then
  * the odd ones) for unpack_rows. */
 static exr_result_t
@@ -365,7 +295,8 @@ inflate_zip(exr_decode_pipeline_t *dec)
 {
 	struct worker *w = dec->decoding_user_data;
 
-	if (zlib_uncompress(dec->unpacked_buffer, dec->chunk.unpacked_size,
+	if (zlib_uncompress(w->inflater, dec->unpacked_buffer,
+			    dec->chunk.unpacked_size,
 			    dec->packed_buffer, dec->chunk.packed_size) != 0)
 		return EXR_ERR_CORRUPT_CHUNK;
 	lb_exr_zip_reconstruct(dec->unpacked_buffer, dec->chunk.unpacked_size);
@@ -707,6 +638,14 @@ worker_init(struct worker *w, struct units *u, int id, lb_error *err)
 	w->strip = calloc((size_t)u->rows * u->dispw * u->r->c, sizeof(float));
 	if (w->strip == NULL)
 		return lb_error_nomem(err, "EXR rows");
+	if (u->comp == EXR_COMPRESSION_ZIP || u->comp == EXR_COMPRESSION_ZIPS) {
+		w->inflater = libdeflate_alloc_decompressor();
+		if (w->inflater == NULL) {
+			free(w->strip);
+			w->strip = NULL;
+			return lb_error_nomem(err, "EXR inflater");
+		}
+	}
 	return 0;
 }
 
@@ -717,6 +656,8 @@ worker_done(struct worker *w)
 		exr_decoding_destroy(w->u->r->ctx, &w->dec);
 	free(w->strip);
 	w->strip = NULL;
+	libdeflate_free_decompressor(w->inflater);
+	w->inflater = NULL;
 }
 
 /* The units on `nt` threads (the caller's one of them); 0, or -1 with

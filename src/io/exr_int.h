@@ -67,8 +67,9 @@ int lb_exr_choose(exr_context_t ctx, const struct lb_exr_src *s,
  * library's) takes the wanted channels, by their index, never by their
  * place in the file, straight from it into an interleaved strip of
  * display rows, half to float as the library converts. ZIP and ZIPS
- * chunks are inflated by our step (zlib's uncompress, as the library's;
- * the predictor undone 16 bytes at a time), whose result the unpacker
+ * chunks are inflated by our step (libdeflate's zlib decompressor, one a
+ * thread, for the library's zlib uncompress; the predictor undone 16
+ * bytes at a time), whose result the unpacker
  * reads in ZIP's own split byte order, without the library's interleave
  * pass. OpenEXRCore 3.1.5's own unpackers for parts of 3 or 4 channels
  * have two faults (swapped four-channel half to float bodies: RGBA out of
@@ -107,9 +108,6 @@ float lb_exr_half_to_float(uint16_t h);
 /* ZIP's predictor undone over buf[0, n): each byte the one before it plus
  * it, less 128 (mod 256), the first as it is. */
 void lb_exr_zip_reconstruct(uint8_t *buf, size_t n);
-
-/* zlib's adler32(adler, p, n), 16 bytes at a time. */
-uint32_t lb_exr_adler32(uint32_t adler, const uint8_t *p, size_t n);
 
 /* Decode part r->part chunk by chunk into r->put (or, r->check_only, only
  * decompress every chunk). 0, or -1 with err. (exr_decode.c) */

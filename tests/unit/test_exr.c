@@ -3,8 +3,6 @@
  * into guides and compared with the normals they were made from. */
 #include "testutil.h"
 
-#include <zlib.h>
-
 #include "../exr_write.h"
 #include "core/clock.h"
 #include "core/guide.h"
@@ -1149,7 +1147,7 @@ imath_half_bits(uint16_t h)
 }
 
 /* Every half as Imath converts it (NaN payloads too); ZIP's predictor
- * undone as the library's scalar loop does it; Adler-32 as zlib's. */
+ * undone as the library's scalar loop does it. */
 static void
 test_decode_steps(void **state)
 {
@@ -1168,14 +1166,12 @@ test_decode_steps(void **state)
 	}
 	for (int t = 0; t < 400; t++) {
 		size_t n = t < 100 ? (size_t)t : (size_t)(seed % sizeof a);
-		uint32_t start = t % 3 == 0 ? 1 : seed % 65521 | (seed >> 8) % 65521 << 16;
 
 		for (size_t i = 0; i < n; i++) {
 			seed = seed * 1103515245u + 12345u;
 			a[i] = b[i] = t % 4 == 1 ? 255 : t % 4 == 2 ? (i % 9 ? 0 : seed >> 24)
 							       : (uint8_t)(seed >> 16);
 		}
-		assert_int_equal(lb_exr_adler32(start, a, n), adler32(start, a, (uInt)n));
 		for (size_t i = 1; i < n; i++)
 			b[i] = (uint8_t)(b[i - 1] + b[i] - 128);
 		lb_exr_zip_reconstruct(a, n);
