@@ -119,20 +119,32 @@ lb_map_file_info(const char *path, const lb_spec *spec, uint64_t max_pixels,
 	return rc;
 }
 
+/* An EXR on `threads` threads (its chunks shared out; the same guide at
+ * any count); a PNG is one zlib stream, decoded on the caller's. */
 static lb_guide *
 decode_guide(lb_map_format f, const void *buf, size_t len,
 	     uint64_t max_pixels, const lb_spec *spec, const lb_guide_conv *cv,
-	     lb_error *err)
+	     int threads, lb_error *err)
 {
 	if (f == LB_MAP_EXR)
-		return lb_exr_decode_guide(buf, len, max_pixels, spec->layer, cv,
-					   NULL, err);
+		return lb_exr_decode_guide_threads(buf, len, max_pixels,
+						   spec->layer, cv, threads,
+						   NULL, err);
 	return lb_png_decode_guide(buf, len, max_pixels, cv, NULL, err);
 }
 
 lb_guide *
 lb_map_decode_guide(const void *buf, size_t len, uint64_t max_pixels,
 		    const lb_spec *spec, int map, lb_error *err)
+{
+	return lb_map_decode_guide_threads(buf, len, max_pixels, spec, map, 1,
+					   err);
+}
+
+lb_guide *
+lb_map_decode_guide_threads(const void *buf, size_t len, uint64_t max_pixels,
+			    const lb_spec *spec, int map, int threads,
+			    lb_error *err)
 {
 	lb_map_format f = lb_map_sniff(buf, len);
 	lb_guide_conv cv;
@@ -144,14 +156,14 @@ lb_map_decode_guide(const void *buf, size_t len, uint64_t max_pixels,
 	}
 	if (lb_guide_conv_for(spec, map, f == LB_MAP_EXR, &cv, err) != 0)
 		return NULL;
-	g = decode_guide(f, buf, len, max_pixels, spec, &cv, err);
+	g = decode_guide(f, buf, len, max_pixels, spec, &cv, threads, err);
 	/* guide.alpha auto: a straight decode counts how the fringe fits each
 	 * reading; a premultiplied one is decoded again, divided */
 	if (g != NULL && spec->map_alpha == LB_ALPHA_AUTO && g->has_alpha &&
 	    lb_inspect_alpha(&g->stats)) {
 		lb_guide_free(g);
 		cv.unpremultiply = 1;
-		g = decode_guide(f, buf, len, max_pixels, spec, &cv, err);
+		g = decode_guide(f, buf, len, max_pixels, spec, &cv, threads, err);
 	}
 	if (g != NULL)
 		g->stats.unpremultiplied = cv.unpremultiply;
@@ -162,13 +174,22 @@ lb_guide *
 lb_map_read_guide(const char *path, uint64_t max_pixels, const lb_spec *spec,
 		  int map, lb_error *err)
 {
+	return lb_map_read_guide_threads(path, max_pixels, spec, map, 1, err);
+}
+
+lb_guide *
+lb_map_read_guide_threads(const char *path, uint64_t max_pixels,
+			  const lb_spec *spec, int map, int threads,
+			  lb_error *err)
+{
 	unsigned char *buf;
 	size_t len;
 	lb_guide *g;
 
 	if (lb_file_read(path, FILE_MAX, &buf, &len, err) < 0)
 		return NULL;
-	g = lb_map_decode_guide(buf, len, max_pixels, spec, map, err);
+	g = lb_map_decode_guide_threads(buf, len, max_pixels, spec, map,
+					threads, err);
 	free(buf);
 	if (g == NULL)
 		lb_error_name_file(err, path, LB_PATH_BARE);

@@ -49,9 +49,24 @@ int lb_map_file_info(const char *path, const lb_spec *spec,
 lb_guide *lb_map_decode_guide(const void *buf, size_t len, uint64_t max_pixels,
 			      const lb_spec *spec, int map, lb_error *err);
 
+/* lb_map_decode_guide on up to `threads` threads (<= 1: the caller's
+ * alone), the caller's one of them: an EXR's chunks are shared out
+ * (lb_exr_decode_guide_threads), a PNG decodes on the caller's. The
+ * guide and any error are the same whatever the count. For a caller with
+ * cores idle while it decodes (a frame pool with fewer frames left than
+ * threads); each thread holds its own chunk buffers. */
+lb_guide *lb_map_decode_guide_threads(const void *buf, size_t len,
+				      uint64_t max_pixels, const lb_spec *spec,
+				      int map, int threads, lb_error *err);
+
 /* lb_map_decode_guide of a file; the error names the path. */
 lb_guide *lb_map_read_guide(const char *path, uint64_t max_pixels,
 			    const lb_spec *spec, int map, lb_error *err);
+
+/* lb_map_decode_guide_threads of a file; the error names the path. */
+lb_guide *lb_map_read_guide_threads(const char *path, uint64_t max_pixels,
+				    const lb_spec *spec, int map, int threads,
+				    lb_error *err);
 
 /* The exemplar's own normal map (spec->exemplar_normals) from memory,
  * decoded as lb_map_decode_guide decodes a map but by the conventions of

@@ -249,6 +249,68 @@ test_decode_guide_both_formats(void **state)
 	assert_err(&err, LB_EFORMAT, "", UNKNOWN_MSG);
 }
 
+/* g and h hold the same guide, bit for bit. */
+static void
+assert_same_guide(const lb_guide *g, const lb_guide *h, const char *what)
+{
+	size_t n = (size_t)g->w * g->h;
+
+	if (g->w != h->w || g->h != h->h || g->nfg != h->nfg ||
+	    g->has_alpha != h->has_alpha ||
+	    memcmp(g->n, h->n, n * 3 * sizeof *g->n) != 0 ||
+	    memcmp(g->alpha, h->alpha, n * sizeof *g->alpha) != 0 ||
+	    memcmp(g->fg, h->fg, g->nfg * sizeof *g->fg) != 0 ||
+	    memcmp(&g->stats, &h->stats, sizeof g->stats) != 0)
+		fail_msg("%s: not the guide of one thread", what);
+}
+
+/* A map decoded on 2 and 3 threads (the EXR's 3 chunks of 16 lines
+ * shared out; a PNG on the caller's) is the guide of one thread, from
+ * memory and from a file, and a damaged file's error is one thread's. */
+static void
+test_decode_guide_threads(void **state)
+{
+	fixture *fx = *state;
+	lb_spec spec;
+	lb_error err, err1;
+	char cut[128], what[64];
+	lb_guide *g1, *g;
+
+	lb_spec_init(&spec);
+	for (int png = 0; png < 2; png++) {
+		const unsigned char *buf = png ? fx->png : fx->exr;
+		size_t len = png ? fx->png_len : fx->exr_len;
+
+		g1 = lb_map_decode_guide(buf, len, 0, &spec, 0, &err);
+		assert_non_null(g1);
+		for (int t = 2; t <= 3; t++) {
+			snprintf(what, sizeof what, "%s, %d threads",
+				 png ? "PNG" : "EXR", t);
+			g = lb_map_decode_guide_threads(buf, len, 0, &spec, 0, t, &err);
+			if (g == NULL)
+				fail_msg("%s: %s", what, err.msg);
+			assert_same_guide(g1, g, what);
+			lb_guide_free(g);
+			g = lb_map_read_guide_threads(png ? fx->png_path : fx->exr_path,
+						      0, &spec, 0, t, &err);
+			if (g == NULL)
+				fail_msg("%s, file: %s", what, err.msg);
+			assert_same_guide(g1, g, what);
+			lb_guide_free(g);
+		}
+		lb_guide_free(g1);
+	}
+	/* the last chunk cut short */
+	path_in(fx, cut, sizeof cut, "cut.exr");
+	tu_put_file(cut, fx->exr, fx->exr_len - 40);
+	assert_null(lb_map_read_guide(cut, 0, &spec, 0, &err1));
+	assert_true(strstr(err1.msg, cut) != NULL);
+	for (int t = 2; t <= 3; t++) {
+		assert_null(lb_map_read_guide_threads(cut, 0, &spec, 0, t, &err));
+		assert_err(&err, err1.code, err1.field, err1.msg);
+	}
+}
+
 static void
 test_decode_position(void **state)
 {
@@ -702,6 +764,8 @@ main(void)
 		cmocka_unit_test_setup_teardown(test_probe, setup, teardown),
 		cmocka_unit_test_setup_teardown(test_decode_guide_both_formats,
 						setup, teardown),
+		cmocka_unit_test_setup_teardown(test_decode_guide_threads, setup,
+						teardown),
 		cmocka_unit_test_setup_teardown(test_decode_position, setup,
 						teardown),
 		cmocka_unit_test_setup_teardown(test_verify, setup, teardown),
