@@ -452,8 +452,15 @@ lb_cli_load_exemplar(const char *path, lb_error *err)
 lb_guide *
 lb_cli_load_map(const lb_spec *spec, int map, lb_error *err)
 {
+	return lb_cli_load_map_threads(spec, map, 1, err);
+}
+
+lb_guide *
+lb_cli_load_map_threads(const lb_spec *spec, int map, int threads,
+			lb_error *err)
+{
 	const char *path = spec->normals[map];
-	lb_guide *g = lb_map_read_guide(path, 0, spec, map, err);
+	lb_guide *g = lb_map_read_guide_threads(path, 0, spec, map, threads, err);
 	lb_image *pos;
 
 	if (g == NULL)

@@ -80,4 +80,9 @@ lb_image *lb_cli_load_exemplar(const char *path, lb_error *err);
  * into a guide; NULL with err naming the file. */
 lb_guide *lb_cli_load_map(const lb_spec *spec, int map, lb_error *err);
 
+/* lb_cli_load_map with an EXR's chunks on up to `threads` threads (the
+ * same guide at any count). */
+lb_guide *lb_cli_load_map_threads(const lb_spec *spec, int map, int threads,
+				  lb_error *err);
+
 #endif

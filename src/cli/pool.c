@@ -13,7 +13,12 @@ typedef struct pool {
 	lb_error err;
 	lb_pool_fn fn;
 	void *ctx;
+	int threads;		/* asked for, before the cap at the items */
+	int active;		/* items being worked on */
 } pool;
+
+/* The pool of this thread's item, for lb_pool_spare. */
+static _Thread_local pool *current;
 
 /* The next item to work on, or -1 when done or stopped. */
 static int
@@ -22,10 +27,26 @@ take(pool *p)
 	int item = -1;
 
 	pthread_mutex_lock(&p->lock);
-	if (p->status == 0 && p->next <= p->last)
+	if (p->status == 0 && p->next <= p->last) {
 		item = p->next++;
+		p->active++;
+	}
 	pthread_mutex_unlock(&p->lock);
 	return item;
+}
+
+int
+lb_pool_spare(void)
+{
+	pool *p = current;
+	int n;
+
+	if (p == NULL)
+		return 0;
+	pthread_mutex_lock(&p->lock);
+	n = p->threads - p->active;
+	pthread_mutex_unlock(&p->lock);
+	return n > 0 ? n : 0;
 }
 
 static void *
@@ -34,15 +55,19 @@ worker(void *arg)
 	pool *p = arg;
 	int item;
 
+	current = p;
 	while ((item = take(p)) >= 0) {
 		lb_error err;
 		int st;
 
 		lb_error_clear(&err);
 		st = p->fn(p->ctx, item, &err);
-		if (st == 0)
-			continue;
 		pthread_mutex_lock(&p->lock);
+		p->active--;
+		if (st == 0) {
+			pthread_mutex_unlock(&p->lock);
+			continue;
+		}
 		if (p->status == 0) {
 			p->status = st;
 			p->failed = item;
@@ -50,6 +75,7 @@ worker(void *arg)
 		}
 		pthread_mutex_unlock(&p->lock);
 	}
+	current = NULL;
 	return NULL;
 }
 
@@ -63,6 +89,8 @@ lb_pool_run(int threads, int first, int last, lb_pool_fn fn, void *ctx,
 
 	if (items <= 0)
 		return 0;
+	p.threads = threads > 1 ? threads : 1;
+	p.active = 0;
 	if (threads > items)
 		threads = items;
 	if (threads < 1)

@@ -19,4 +19,10 @@ typedef int (*lb_pool_fn)(void *ctx, int item, lb_error *err);
 int lb_pool_run(int threads, int first, int last, lb_pool_fn fn, void *ctx,
 		lb_error *err, int *failed);
 
+/* Called from an item's fn: how many of the `threads` lb_pool_run was
+ * given work on no item now (fewer items left than threads: a range of
+ * one frame on two threads), for an item that can use them for a while
+ * (a map's decode on that many more threads). 0 outside a pool. */
+int lb_pool_spare(void);
+
 #endif

@@ -203,7 +203,10 @@ render_frame(void *vctx, int f, lb_error *err)
 		}
 	}
 	if (c->sequence) {
-		map = lb_cli_load_map(spec, f, err);
+		/* the pool's threads that have no frame (a range shorter
+		 * than --threads: a farm task of one frame) decode the map's
+		 * chunks with this one; the guide is the same at any count */
+		map = lb_cli_load_map_threads(spec, f, 1 + lb_pool_spare(), err);
 		if (map == NULL) {
 			st = input_status(err);
 			goto out;

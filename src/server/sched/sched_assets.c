@@ -87,6 +87,13 @@ lb_guide *
 lbd_asset_map(lbd_store *store, const lbd_config *cfg, const lb_spec *spec,
 	      int i, lb_error *err)
 {
+	return lbd_asset_map_threads(store, cfg, spec, i, 1, err);
+}
+
+lb_guide *
+lbd_asset_map_threads(lbd_store *store, const lbd_config *cfg,
+		      const lb_spec *spec, int i, int threads, lb_error *err)
+{
 	char field[32];
 	unsigned char *buf;
 	size_t len;
@@ -97,7 +104,8 @@ lbd_asset_map(lbd_store *store, const lbd_config *cfg, const lb_spec *spec,
 	if (lbd_asset_bytes(store, cfg, field, spec->normals[i], &buf, &len,
 			    err) < 0)
 		return NULL;
-	g = lb_map_decode_guide(buf, len, cfg->max_pixels, spec, i, err);
+	g = lb_map_decode_guide_threads(buf, len, cfg->max_pixels, spec, i,
+					threads, err);
 	free(buf);
 	if (g == NULL) {
 		field_error(err, field);

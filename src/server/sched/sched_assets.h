@@ -28,6 +28,11 @@ lb_image *lbd_asset_exemplar(lbd_store *store, const lbd_config *cfg,
 			     const char *id, lb_error *err);
 lb_guide *lbd_asset_map(lbd_store *store, const lbd_config *cfg,
 			const lb_spec *spec, int i, lb_error *err);
+/* lbd_asset_map with an EXR's chunks on up to `threads` threads (the
+ * same guide and errors at any count). */
+lb_guide *lbd_asset_map_threads(lbd_store *store, const lbd_config *cfg,
+				const lb_spec *spec, int i, int threads,
+				lb_error *err);
 
 /* An error of a reader that knows only the frames' guide (an EXR probe
  * without the layer) about the exemplar's normal map: its "guide.layer"

@@ -28,6 +28,19 @@ load_map(lbd_sched *s, const job *j, int i, lb_error *err)
 	return lbd_asset_map(s->store, &s->cfg, &j->spec, i, err);
 }
 
+/* The threads a frame's map may decode on: its worker's, and the
+ * workers idle when the frame started (fewer frames to render than
+ * workers: a job's last ones, a lone short job), never more than the
+ * pool's size, so the cores the pool was given are not oversubscribed
+ * by more than the few milliseconds a worker takes to wake. s->mu held. */
+static int
+decode_threads(const lbd_sched *s)
+{
+	int idle = s->nworkers - s->busy;
+
+	return 1 + (idle > 0 ? idle : 0);
+}
+
 /* Add the lines of text (one a line) to j's "warnings", each once (a
  * recovered job's preparation finds them again); s->mu not held. */
 static void
@@ -272,7 +285,7 @@ do_prepare(lbd_sched *s, job *j)
  * `stop` ends it early (LB_ECANCELED): the job canceled, or the frame
  * past frame_timeout. */
 static int
-render_frame(lbd_sched *s, job *j, const lb_plan *plan, int f,
+render_frame(lbd_sched *s, job *j, const lb_plan *plan, int f, int threads,
 	     const lb_cancel *stop, lb_error *err)
 {
 	lb_guide *map = NULL;
@@ -281,7 +294,9 @@ render_frame(lbd_sched *s, job *j, const lb_plan *plan, int f,
 	int rc = -1;
 
 	if (lb_plan_is_sequence(plan)) {
-		if ((map = load_map(s, j, f, err)) == NULL)
+		map = lbd_asset_map_threads(s->store, &s->cfg, &j->spec, f,
+					    threads, err);
+		if (map == NULL)
 			return -1;
 		if (f == 0)
 			note_conventions(s, j, plan, map);
@@ -339,14 +354,14 @@ do_frame(lbd_sched *s, job *j, int f)
 	lb_cancel stop = { &j->stop, 0.0 };
 	lb_error err;
 	double t0, dt, now;
-	int rc, write = 0;
+	int rc, write = 0, threads = decode_threads(s);
 
 	pthread_mutex_unlock(&s->mu);
 	lb_error_clear(&err);
 	t0 = lb_clock_mono();
 	if (s->cfg.frame_timeout_s > 0)
 		stop.deadline = t0 + s->cfg.frame_timeout_s;
-	rc = render_frame(s, j, plan, f, &stop, &err);
+	rc = render_frame(s, j, plan, f, threads, &stop, &err);
 	dt = lb_clock_mono() - t0;
 	if (rc < 0 && err.code == LB_ECANCELED && lb_cancel_timed_out(&stop))
 		lb_error_set(&err, LB_ECANCELED, NULL,
