@@ -17,6 +17,7 @@
 
 #include "cli/cli.h"
 #include "cli/inputs.h"
+#include "cli/options.h"
 #include "cli/pool.h"
 #include "cli/report.h"
 #include "core/plan.h"
@@ -205,8 +206,11 @@ render_frame(void *vctx, int f, lb_error *err)
 	if (c->sequence) {
 		/* the pool's threads that have no frame (a range shorter
 		 * than --threads: a farm task of one frame) decode the map's
-		 * chunks with this one; the guide is the same at any count */
-		map = lb_cli_load_map_threads(spec, f, 1 + lb_pool_spare(), err);
+		 * chunks with this one, no more of them than there are
+		 * cores; the guide is the same at any count */
+		int nt = 1 + lb_pool_spare(), cores = lb_cli_default_threads();
+
+		map = lb_cli_load_map_threads(spec, f, nt < cores ? nt : cores, err);
 		if (map == NULL) {
 			st = input_status(err);
 			goto out;
