@@ -275,9 +275,10 @@ lb_exr_zip_reconstruct(uint8_t *buf, size_t n)
  * check bits, no preset dictionary), the result's size exact (fewer
  * bytes: LIBDEFLATE_SHORT_OUTPUT, more: LIBDEFLATE_INSUFFICIENT_SPACE),
  * the Adler-32 trailer compared, bytes after the trailer ignored. It is a
- * little more lenient than zlib with codes no encoder writes (a
- * precode of one codeword, length and distance codes past 285 and 29),
- * which still have to give the exact size and checksum. */
+ * little more lenient than zlib with codes no encoder writes (a precode
+ * of one codeword, the unused codeword of a one-symbol code, a block that
+ * declares more than zlib's 286 length and 30 distance codes), which still
+ * have to give the exact size and checksum. */
 static int
 zlib_uncompress(struct libdeflate_decompressor *d, uint8_t *out, size_t size,
 		const uint8_t *in, size_t len)
