@@ -3,6 +3,8 @@
  * into guides and compared with the normals they were made from. */
 #include "testutil.h"
 
+#include <libdeflate.h>
+
 #include "../exr_write.h"
 #include "core/clock.h"
 #include "core/guide.h"
@@ -1299,6 +1301,113 @@ assert_same_guide(const lb_guide *a, const lb_guide *b, const char *what)
 		fail_msg("%s: the guides differ", what);
 }
 
+/* The last ZIP chunk of buf (len bytes, a scanline file written to
+ * fx->dir/name) from the library's offset table: its data's offset and
+ * packed and decoded sizes. */
+static void
+last_chunk(fixture *fx, const unsigned char *buf, size_t len, const char *name,
+	   uint64_t *off, uint64_t *packed, uint64_t *size)
+{
+	exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
+	exr_context_t ctx = NULL;
+	exr_chunk_info_t ci;
+	char path[128];
+
+	snprintf(path, sizeof path, "%s/%s", fx->dir, name);
+	tu_put_file(path, buf, len);
+	assert_int_equal(exr_start_read(&ctx, path, &init), EXR_ERR_SUCCESS);
+	assert_int_equal(exr_read_scanline_chunk_info(ctx, 0, H - 1, &ci),
+			 EXR_ERR_SUCCESS);
+	*off = ci.data_offset;
+	*packed = ci.packed_size;
+	*size = ci.unpacked_size;
+	exr_finish(&ctx);
+}
+
+/* A ZIP chunk (libdeflate's zlib decompressor) decodes only as one zlib
+ * stream of exactly its decoded size with its checksum: a stream one byte
+ * short or long, a wrong Adler-32 or zlib header, a stream cut short are
+ * the library's "unable to decompress" error, on 1 and 2 threads; the
+ * same bytes compressed otherwise (libdeflate's level 12, not the
+ * writer's zlib) give the same guide. */
+static void
+test_zip_streams(void **state)
+{
+	fixture *fx = *state;
+	static const char want[] = "OpenEXR decode: Decode pipeline unable to decompress data";
+	size_t len;
+	unsigned char *buf = blender_file(fx, EXR_COMPRESSION_ZIP, 0, 0, &len);
+	unsigned char *bad = malloc(len + 64), *raw, *z;
+	uint64_t off, packed, size;
+	struct libdeflate_decompressor *d = libdeflate_alloc_decompressor();
+	struct libdeflate_compressor *c = libdeflate_alloc_compressor(12);
+	lb_guide *ref, *g;
+	lb_error err;
+
+	assert_non_null(buf);
+	assert_non_null(bad);
+	assert_non_null(d);
+	assert_non_null(c);
+	last_chunk(fx, buf, len, "zip.exr", &off, &packed, &size);
+	assert_true(off + packed == len);	/* the last chunk ends the file */
+	raw = malloc(size + 1);
+	z = malloc(size + 1024);
+	assert_non_null(raw);
+	assert_non_null(z);
+	assert_int_equal(libdeflate_zlib_decompress(d, buf + off, packed, raw, size,
+						    NULL), LIBDEFLATE_SUCCESS);
+	raw[size] = raw[size - 1];
+	ref = lb_exr_decode_guide(buf, len, 0, NULL, NULL, NULL, &err);
+	assert_non_null(ref);
+	/* variant v: 0 the bytes recompressed, 1 one short, 2 one long, 3 the
+	 * Adler-32 off, 4 the zlib header's check bits off, 5 cut short */
+	for (int v = 0; v < 6; v++) {
+		size_t n = v == 1 ? size - 1 : v == 2 ? size + 1 : size;
+		size_t zl = libdeflate_zlib_compress(c, raw, n, z, size + 1024);
+		uint32_t zp;
+
+		assert_true(zl > 6 && zl <= packed + 32);
+		if (v == 3)
+			z[zl - 1] ^= 0x01;
+		if (v == 4)
+			z[1] ^= 0x01;
+		if (v == 5)
+			zl -= 8;
+		/* the chunk's packed size (little-endian, just before its
+		 * data), then its data, the file ending with it */
+		memcpy(bad, buf, off);
+		zp = (uint32_t)zl;
+		for (int k = 0; k < 4; k++)
+			bad[off - 4 + k] = (unsigned char)(zp >> (8 * k));
+		memcpy(bad + off, z, zl);
+		for (int t = 1; t <= 2; t++) {
+			char what[64];
+
+			snprintf(what, sizeof what, "variant %d, %d threads", v, t);
+			g = lb_exr_decode_guide_threads(bad, off + zl, 0, NULL, NULL, t,
+							NULL, &err);
+			if (v == 0) {
+				if (g == NULL)
+					fail_msg("%s: %s", what, err.msg);
+				assert_same_guide(g, ref, what);
+				lb_guide_free(g);
+				continue;
+			}
+			if (g != NULL)
+				fail_msg("%s decoded", what);
+			assert_int_equal(err.code, LB_EFORMAT);
+			assert_string_equal(err.msg, want);
+		}
+	}
+	lb_guide_free(ref);
+	libdeflate_free_compressor(c);
+	libdeflate_free_decompressor(d);
+	free(z);
+	free(raw);
+	free(bad);
+	free(buf);
+}
+
 /* Every layout, compression and conversion: the guide bit for bit as the
  * library's own unpacking gives it, on 1, 2, 3 and 8 threads; and a
  * damaged file's error the same on every count. */
@@ -1387,6 +1496,7 @@ main(void)
 		cmocka_unit_test(test_decode_steps),
 		cmocka_unit_test_setup_teardown(test_threads_and_reference, setup, teardown),
 		cmocka_unit_test_setup_teardown(test_compressions, setup, teardown),
+		cmocka_unit_test_setup_teardown(test_zip_streams, setup, teardown),
 		cmocka_unit_test_setup_teardown(test_data_window, setup, teardown),
 		cmocka_unit_test_setup_teardown(test_multipart, setup, teardown),
 		cmocka_unit_test_setup_teardown(test_conventions, setup, teardown),
