@@ -499,9 +499,10 @@ cpu_seconds(void)
  *            takes ViewLayer.Normal and the alpha ViewLayer.Combined.A.
  * Each EXR is decoded on one thread and on two (lb_exr_decode_guide_threads:
  * the chunks shared out; the same guide). The breakdown, one thread's
- * medians: "the library's read and inflate" is OpenEXRCore reading and
- * decompressing every chunk with nothing unpacked (the first step of the
- * decode before it inflated ZIP chunks itself), "convert" the guide's
+ * medians: "OpenEXRCore's own read and zlib inflate" is that library
+ * reading and decompressing every chunk with nothing unpacked (the first
+ * step of the decode before it inflated ZIP chunks itself, with libdeflate
+ * now: a comparison, not a part of ours), "convert" the guide's
  * conversion of the decoded rows (lb_guide_put_row and lb_guide_index,
  * which the PNG's decode does too; for the PNG, "libpng's decode" is
  * lb_png_decode alone). */
@@ -770,7 +771,7 @@ bench_decode(const input *png, int runs, int json, char jl[][1024], int *nj)
 		int l2 = 1 + E_LAYOUTS + l;
 
 		if (!json)
-			printf("           %-7s %s %zu bytes: %.1f / %.1f ms (the library's read and inflate alone %.1f, convert %.1f), "
+			printf("           %-7s %s %zu bytes: %.1f / %.1f ms (OpenEXRCore's own read and zlib inflate, for comparison, %.1f; convert %.1f), "
 			       "EXR / PNG %.2f (runs %.2f..%.2f); 2 threads %.1f / %.1f ms, %.2f (%.2f..%.2f)\n",
 			       e_name[l], e_desc[l], exr[l].len, mt[l + 1] * 1e3,
 			       mc[l + 1] * 1e3, mi[l + 1] * 1e3, mv[l + 1] * 1e3,
