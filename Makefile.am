@@ -31,6 +31,7 @@ libcore_la_SOURCES = \
 	src/core/kmeans_start.c src/core/kmeans_grid.c src/core/kmeans_grid.h \
 	src/core/edits.c src/core/edits.h \
 	src/core/styleblit.c src/core/styleblit.h \
+	src/core/styleblit_src.c src/core/styleblit_src.h src/core/styleblit_test.h \
 	src/core/layers.c src/core/layers.h \
 	src/core/transfer.c src/core/transfer.h \
 	src/core/plan.c src/core/plan.h src/core/plan_int.h \

@@ -37,6 +37,7 @@
  * a ring of 2r + 1 rows, so nothing of image size is allocated and the
  * working set stays in cache. */
 #include "styleblit.h"
+#include "styleblit_src.h"
 
 #include <math.h>
 #include <stdlib.h>
@@ -44,6 +45,10 @@
 
 #include "litsphere.h"
 #include "rng.h"
+
+#ifdef __SSE2__
+#include <emmintrin.h>
+#endif
 
 #define SB_NLEVELS 7	/* h = 64, 32, 16, 8, 4, 2, 1 */
 #define SB_MAX_RADIUS 64
@@ -75,15 +80,15 @@ typedef struct sb_level {
 	/* the 3x3 candidates of the cell column last asked about (pixels of a
 	 * row in one cell share them) */
 	int ci;
-	float qx[9], qy[9], lu[9], lv[9];
+	float qx[12], qy[12], lu[9], lv[9];	/* qx, qy padded with +inf */
 	int32_t ok[9];
 	sb_cell *cand[9];
 } sb_level;
 
 /* Everything the per-row passes share. */
 typedef struct sb_ctx {
-	const lb_image *s;
-	const lb_guide *src, *tgt;
+	const lb_styleblit_src *s;
+	const lb_guide *tgt;
 	const lb_exmap *place;	/* or NULL: L(n) */
 	const float *n;
 	double threshold;
@@ -176,23 +181,53 @@ cell_get(const sb_ctx *ctx, sb_level *lv, int k, int ci, int cy)
 	return c;
 }
 
-static int
-check_args(const lb_image *s, const lb_guide *src, const lb_guide *tgt,
-	   const float *n, const lb_spec *spec, const float *rgb_out,
-	   lb_error *err)
+/* The index of the seed (qx[c], qy[c]), c < 9, nearest to (px, py) by
+ * squared distance in float, the first of equals: the scan's
+ * `dist < best` from c = 0. qx, qy hold 12 floats, the last three +inf
+ * (their distance is +inf, never below a finite one). The SSE2 path
+ * computes each distance with the same two multiplies and one add, so it
+ * picks the same seed. */
+static inline int
+nearest9(const float *qx, const float *qy, float px, float py)
 {
-	if (s == NULL || src == NULL || tgt == NULL || n == NULL ||
-	    spec == NULL || rgb_out == NULL)
-		return lb_error_set(err, LB_EINVAL, NULL,
-				    "styleblit: a required argument is NULL");
-	if (s->c != 3)
-		return lb_error_set(err, LB_EINVAL, NULL,
-				    "styleblit: the exemplar must have 3 channels, it has %d",
-				    s->c);
-	if (s->w != src->w || s->h != src->h || s->w <= 0 || s->h <= 0)
-		return lb_error_set(err, LB_EINVAL, NULL,
-				    "styleblit: exemplar %dx%d and source guide %dx%d differ in size",
-				    s->w, s->h, src->w, src->h);
+#ifdef __SSE2__
+	const __m128 vx = _mm_set1_ps(px), vy = _mm_set1_ps(py);
+	__m128 d[3], m;
+	unsigned eq;
+
+	for (int k = 0; k < 3; k++) {
+		__m128 ex = _mm_sub_ps(_mm_loadu_ps(qx + 4 * k), vx);
+		__m128 ey = _mm_sub_ps(_mm_loadu_ps(qy + 4 * k), vy);
+
+		d[k] = _mm_add_ps(_mm_mul_ps(ex, ex), _mm_mul_ps(ey, ey));
+	}
+	m = _mm_min_ps(_mm_min_ps(d[0], d[1]), d[2]);
+	m = _mm_min_ps(m, _mm_shuffle_ps(m, m, _MM_SHUFFLE(2, 3, 0, 1)));
+	m = _mm_min_ps(m, _mm_shuffle_ps(m, m, _MM_SHUFFLE(1, 0, 3, 2)));
+	eq = (unsigned)_mm_movemask_ps(_mm_cmpeq_ps(d[0], m)) |
+	     (unsigned)_mm_movemask_ps(_mm_cmpeq_ps(d[1], m)) << 4 |
+	     (unsigned)_mm_movemask_ps(_mm_cmpeq_ps(d[2], m)) << 8;
+	return __builtin_ctz(eq);
+#else
+	int best = 0;
+	float bd = INFINITY;
+
+	for (int c = 0; c < 9; c++) {
+		float ex = qx[c] - px, ey = qy[c] - py;
+		float dist = ex * ex + ey * ey;
+
+		if (dist < bd) {
+			bd = dist;
+			best = c;
+		}
+	}
+	return best;
+#endif
+}
+
+static int
+check_target(const lb_guide *tgt, const lb_spec *spec, lb_error *err)
+{
 	if (tgt->w <= 0 || tgt->h <= 0)
 		return lb_error_set(err, LB_EINVAL, NULL,
 				    "styleblit: target size %dx%d is empty",
@@ -207,13 +242,28 @@ check_args(const lb_image *s, const lb_guide *src, const lb_guide *tgt,
 	return 0;
 }
 
+/* The whole call's checks, in the order the errors were always given. */
+static int
+check_args(const lb_image *s, const lb_guide *src, const lb_guide *tgt,
+	   const float *n, const lb_spec *spec, const float *rgb_out,
+	   lb_error *err)
+{
+	if (s == NULL || src == NULL || tgt == NULL || n == NULL ||
+	    spec == NULL || rgb_out == NULL)
+		return lb_error_set(err, LB_EINVAL, NULL,
+				    "styleblit: a required argument is NULL");
+	if (lb_styleblit_check_source(s, src, err) < 0)
+		return -1;
+	return check_target(tgt, spec, err);
+}
+
 /* Find the chunk of every foreground pixel of row y, in raster order (so
  * ids are numbered by first appearance as they are met), and store floor(u)
  * into the uv ring. */
 static void
 assign_row(sb_ctx *ctx, int y)
 {
-	const lb_guide *tgt = ctx->tgt, *src = ctx->src;
+	const lb_guide *tgt = ctx->tgt;
 	const int W = tgt->w, WS = ctx->s->w, HS = ctx->s->h;
 	const float *alpha = tgt->alpha, *n = ctx->n;
 	const float py = (float)y + 0.5f;
@@ -245,8 +295,7 @@ assign_row(sb_ctx *ctx, int y)
 		for (int l = ctx->first; l < SB_NLEVELS; l++) {
 			sb_level *lv = ctx->lv + l;
 			const int ci = x >> lv->shift;
-			int best = 0;
-			float bd = INFINITY;
+			int best;
 
 			if (ci != lv->ci) {
 				const int cy = y >> lv->shift;
@@ -266,15 +315,7 @@ assign_row(sb_ctx *ctx, int y)
 					}
 				lv->ci = ci;
 			}
-			for (int c = 0; c < 9; c++) {
-				float ex = lv->qx[c] - px, ey = lv->qy[c] - py;
-				float dist = ex * ex + ey * ey;
-
-				if (dist < bd) {
-					bd = dist;
-					best = c;
-				}
-			}
+			best = nearest9(lv->qx, lv->qy, px, py);
 
 			const int last = l == SB_NLEVELS - 1;
 
@@ -293,17 +334,16 @@ assign_row(sb_ctx *ctx, int y)
 			/* |G_S - G_T| x 255 with G = (n + 1) / 2; a
 			 * background exemplar pixel has G = 0, i.e. counts
 			 * as n = (-1, -1, -1) */
-			const size_t si = (size_t)floor_clamp(uy, HS) * WS +
-					  (size_t)floor_clamp(ux, WS);
-			const float *ns = src->n + si * 3;
-			float e;
+			const int sx = floor_clamp(ux, WS);
+			const int sy = floor_clamp(uy, HS);
+			float ns[3];
 
-			if (src->alpha[si] > 0.0f)
-				e = fabsf(ns[0] - np[0]) + fabsf(ns[1] - np[1]) +
-				    fabsf(ns[2] - np[2]);
-			else
-				e = fabsf(-1.0f - np[0]) + fabsf(-1.0f - np[1]) +
-				    fabsf(-1.0f - np[2]);
+			sb_src_normal(ctx->s, sx, sy, ns);
+
+			const float e = fabsf(ns[0] - np[0]) +
+					fabsf(ns[1] - np[1]) +
+					fabsf(ns[2] - np[2]);
+
 			if ((double)(e * 127.5f) < ctx->threshold) {
 				chunk = lv->cand[best];
 				break;
@@ -324,13 +364,20 @@ assign_row(sb_ctx *ctx, int y)
 }
 
 /* Row y of rgb(p) = mean over foreground o in the window of s at
- * floor(u(o)) + p - o; rows y - r .. y + r must be in the uv ring. */
-static void
-vote_row(sb_ctx *ctx, int y)
+ * floor(u(o)) + p - o; rows y - r .. y + r must be in the uv ring. The
+ * colours are read from the 8-bit codes (`eight`, a constant in each
+ * caller so the tap loop has no test of it) or the float table: the same
+ * floats, added in the same order. */
+static inline __attribute__((always_inline)) void
+vote_row_as(sb_ctx *ctx, int y, int eight)
 {
 	const lb_guide *tgt = ctx->tgt;
-	const lb_image *s = ctx->s;
-	const int W = tgt->w, H = tgt->h, WS = s->w, HS = s->h, r = ctx->radius;
+	const lb_styleblit_src *s = ctx->s;
+	const uint32_t *c8 = s->c8;
+	const float *lut8 = s->lut8;
+	const sb_px4 *c = s->c;
+	const int W = tgt->w, H = tgt->h, WS = s->w, HS = s->h;
+	const int r = ctx->radius;
 	const int y0 = y - r < 0 ? 0 : y - r;
 	const int y1 = y + r > H - 1 ? H - 1 : y + r;
 	const float *alpha = tgt->alpha;
@@ -353,17 +400,25 @@ vote_row(sb_ctx *ctx, int y)
 					    (size_t)(oy % (2 * r + 1)) * W * 2;
 
 			for (int ox = x0; ox <= x1; ox++) {
-				const float *sp;
+				size_t si;
 				int sx, sy;
 
 				if (!(arow[ox] > 0.0f))
 					continue;
 				sx = clampi(uv[(size_t)ox * 2 + 0] + (x - ox), WS - 1);
 				sy = clampi(uv[(size_t)ox * 2 + 1] + (y - oy), HS - 1);
-				sp = s->px + ((size_t)sy * WS + sx) * 3;
-				a0 += sp[0];
-				a1 += sp[1];
-				a2 += sp[2];
+				si = (size_t)sy * WS + sx;
+				if (eight) {
+					const uint32_t k = c8[si];
+
+					a0 += lut8[k & 255];
+					a1 += lut8[k >> 8 & 255];
+					a2 += lut8[k >> 16];
+				} else {
+					a0 += c[si].v[0];
+					a1 += c[si].v[1];
+					a2 += c[si].v[2];
+				}
 				cnt++;
 			}
 		}
@@ -372,6 +427,15 @@ vote_row(sb_ctx *ctx, int y)
 		out[1] = a1 / (float)cnt;
 		out[2] = a2 / (float)cnt;
 	}
+}
+
+static void
+vote_row(sb_ctx *ctx, int y)
+{
+	if (ctx->s->c8 != NULL)
+		vote_row_as(ctx, y, 1);
+	else
+		vote_row_as(ctx, y, 0);
 }
 
 int
@@ -389,15 +453,35 @@ lb_styleblit_place(const lb_image *s, const lb_guide *src,
 		   const lb_spec *spec, float *rgb_out, int32_t *chunk_out,
 		   lb_error *err)
 {
+	lb_styleblit_src *sp;
+	int ret;
+
+	if (check_args(s, src, tgt, n, spec, rgb_out, err) < 0 ||
+	    (sp = lb_styleblit_src_new(s, src, err)) == NULL)
+		return -1;
+	ret = lb_styleblit_run(sp, place, tgt, n, spec, rgb_out, chunk_out,
+			       err);
+	lb_styleblit_src_free(sp);
+	return ret;
+}
+
+int
+lb_styleblit_run(const lb_styleblit_src *s, const lb_exmap *place,
+		 const lb_guide *tgt, const float *n, const lb_spec *spec,
+		 float *rgb_out, int32_t *chunk_out, lb_error *err)
+{
 	sb_ctx ctx;
 	size_t ncells = 0, uvbytes, cellbytes;
 	sb_cell *cells;
 
-	if (check_args(s, src, tgt, n, spec, rgb_out, err) < 0)
+	if (s == NULL || tgt == NULL || n == NULL || spec == NULL ||
+	    rgb_out == NULL)
+		return lb_error_set(err, LB_EINVAL, NULL,
+				    "styleblit: a required argument is NULL");
+	if (check_target(tgt, spec, err) < 0)
 		return -1;
 	memset(&ctx, 0, sizeof ctx);
 	ctx.s = s;
-	ctx.src = src;
 	ctx.place = place;
 	ctx.tgt = tgt;
 	ctx.n = n;
@@ -412,6 +496,8 @@ lb_styleblit_place(const lb_image *s, const lb_guide *src,
 	for (int l = 0; l < SB_NLEVELS; l++) {
 		ctx.lv[l].shift = SB_NLEVELS - 1 - l;
 		ctx.lv[l].ncx = ((tgt->w - 1) >> ctx.lv[l].shift) + 3;
+		for (int c = 9; c < 12; c++)
+			ctx.lv[l].qx[c] = ctx.lv[l].qy[c] = INFINITY;
 		ncells += (size_t)ctx.lv[l].ncx * 3;
 	}
 	if (lb_size_mul(ncells, 1, sizeof *cells, LB_IMAGE_MAX_BYTES,

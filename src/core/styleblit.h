@@ -37,4 +37,20 @@ int lb_styleblit_place(const lb_image *s, const lb_guide *src,
 		       const float *n, const lb_spec *spec, float *rgb_out,
 		       int32_t *chunk_out, lb_error *err);
 
+/* The exemplar `s` and its source guide `src` as lb_styleblit_run reads
+ * them, made once per exemplar (a job's plan keeps one for all frames):
+ * copies of both, packed. NULL with `err` (lb_styleblit's errors on s and
+ * src); free with lb_styleblit_src_free (NULL is a no-op). */
+typedef struct lb_styleblit_src lb_styleblit_src;
+
+lb_styleblit_src *lb_styleblit_src_new(const lb_image *s, const lb_guide *src,
+				       lb_error *err);
+void lb_styleblit_src_free(lb_styleblit_src *sp);
+
+/* lb_styleblit_place on a prepared exemplar: the same output, bit for
+ * bit, without packing it again. */
+int lb_styleblit_run(const lb_styleblit_src *sp, const lb_exmap *place,
+		     const lb_guide *tgt, const float *n, const lb_spec *spec,
+		     float *rgb_out, int32_t *chunk_out, lb_error *err);
+
 #endif

@@ -4,10 +4,14 @@
  * wall-clock "transfer" column. Frames are the golem maps of
  * DIR/golem/golem.NNN.png (the first `frames`), the exemplar
  * DIR/styles/01.png (as 3 float channels), the source guide the plain
- * sphere's, the spec lb_spec_init's. Prints the median and the range of
- * the per-frame medians over `runs` runs, and a checksum of the last
- * frame's colours (same inputs, same sum).
- * Usage: styleblit_bench DIR [frames (8)] [runs (5)] [threshold] [radius] */
+ * sphere's, prepared once (lb_styleblit_src_new) as a job's plan does, the
+ * spec lb_spec_init's. Prints the median and the range of
+ * the per-frame medians over `runs` runs, and the FNV-1a hash of every
+ * frame's colours and chunk ids (the bytes: two builds that print the
+ * same hash made the same frames).
+ * Usage: styleblit_bench DIR [frames (8)] [runs (5)] [threshold] [radius]
+ *        [seed] */
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -32,6 +36,16 @@ median(double *v, int n)
 {
 	qsort(v, (size_t)n, sizeof(double), cmp_double);
 	return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+static uint64_t
+fnv(uint64_t h, const void *p, size_t n)
+{
+	const unsigned char *b = p;
+
+	for (size_t i = 0; i < n; i++)
+		h = (h ^ b[i]) * 1099511628211u;
+	return h;
 }
 
 static double
@@ -84,10 +98,13 @@ main(int argc, char **argv)
 	lb_guide **maps;
 	lb_image *ex, *s;
 	lb_guide *sphere;
+	lb_styleblit_src *sp;
 	unsigned char *buf;
 	size_t len;
 	float *rgb;
-	double *t, *med, sum = 0.0;
+	int32_t *chunk;
+	double *t, *med;
+	uint64_t hash = 14695981039346656037u;
 
 	if (frames < 1 || runs < 1)
 		return 2;
@@ -97,6 +114,8 @@ main(int argc, char **argv)
 		spec.threshold = atof(argv[4]);
 	if (argc > 5)
 		spec.blend_radius = atoi(argv[5]);
+	if (argc > 6)
+		spec.seed = strtoull(argv[6], NULL, 10);
 	snprintf(path, sizeof path, "%s/styles/01.png", dir);
 	buf = slurp(path, &len);
 	if ((ex = lb_png_decode(buf, len, 1u << 26, NULL, &err)) == NULL)
@@ -109,6 +128,8 @@ main(int argc, char **argv)
 			s->px[i * 3 + c] = ex->px[i * ex->c + (ex->c >= 3 ? c : 0)];
 	if ((sphere = lb_guide_sphere(s->w, s->h, &err)) == NULL)
 		die("sphere", &err);
+	if ((sp = lb_styleblit_src_new(s, sphere, &err)) == NULL)
+		die("lb_styleblit_src_new", &err);
 	maps = calloc((size_t)frames, sizeof *maps);
 	for (int f = 0; f < frames; f++) {
 		snprintf(path, sizeof path, "%s/golem/golem.%03d.png", dir, f + 1);
@@ -119,21 +140,30 @@ main(int argc, char **argv)
 		free(buf);
 	}
 	rgb = malloc(sizeof(float) * 3 * (size_t)maps[0]->w * maps[0]->h);
+	chunk = malloc(sizeof(int32_t) * (size_t)maps[0]->w * maps[0]->h);
 	t = malloc(sizeof(double) * (size_t)frames);
 	med = malloc(sizeof(double) * (size_t)runs);
 	for (int r = 0; r < runs; r++) {
 		for (int f = 0; f < frames; f++) {
 			double t0 = cpu_now();
 
-			if (lb_styleblit(s, sphere, maps[f], maps[f]->n, &spec,
-					 rgb, NULL, &err) < 0)
-				die("lb_styleblit", &err);
+			if (lb_styleblit_run(sp, NULL, maps[f], maps[f]->n,
+					     &spec, rgb, NULL, &err) < 0)
+				die("lb_styleblit_run", &err);
 			t[f] = cpu_now() - t0;
 		}
 		med[r] = median(t, frames);
 	}
-	for (size_t i = 0; i < (size_t)3 * maps[0]->w * maps[0]->h; i++)
-		sum += rgb[i];
+	/* untimed: the frames once more, with their chunk ids, for the hash */
+	for (int f = 0; f < frames; f++) {
+		size_t npx = (size_t)maps[f]->w * maps[f]->h;
+
+		if (lb_styleblit(s, sphere, maps[f], maps[f]->n, &spec, rgb,
+				 chunk, &err) < 0)
+			die("lb_styleblit", &err);
+		hash = fnv(hash, rgb, sizeof(float) * 3 * npx);
+		hash = fnv(hash, chunk, sizeof(int32_t) * npx);
+	}
 	{
 		double lo = med[0], hi = med[0];
 
@@ -142,9 +172,9 @@ main(int argc, char **argv)
 			hi = med[r] > hi ? med[r] : hi;
 		}
 		printf("styleblit %dx%d, %d frames x %d runs: median %.2f ms CPU "
-		       "(runs %.2f..%.2f), checksum %.6f\n",
+		       "(runs %.2f..%.2f), frames' hash %016llx\n",
 		       maps[0]->w, maps[0]->h, frames, runs,
-		       1e3 * median(med, runs), 1e3 * lo, 1e3 * hi, sum);
+		       1e3 * median(med, runs), 1e3 * lo, 1e3 * hi, (unsigned long long)hash);
 	}
 	return 0;
 }

@@ -7,6 +7,7 @@
 #include "core/rng.h"
 #include "core/spec.h"
 #include "core/styleblit.h"
+#include "core/styleblit_test.h"
 
 /* A w x h exemplar whose pixel (i, j) is (i / (w-1), j / (h-1), 0.5), so the
  * exemplar pixel an output came from can be read back from its colour. */
@@ -710,6 +711,95 @@ test_errors(void **state)
 	lb_guide_free(tgt);
 }
 
+/* The prepared exemplar's fast paths (the plain sphere guide
+ * computed from the pixel, 8-bit colours through k / 255.0f) give the
+ * frames of its tables, bit for bit: colours and chunk ids at every
+ * threshold from 0 to the maximum, voting radii 0..3 and two seeds, on a
+ * target larger than the exemplar and not square. A guide off the sphere
+ * by one bit, or a colour off 8 bits, falls back to the tables. */
+static void
+test_fast_paths(void **state)
+{
+	const int W = 61, H = 53, TW = 90, TH = 77;
+	const double thresholds[] = { 0, 5, 24, 60, 200, 765 };
+	lb_image *s8 = lb_image_new(W, H, 3, NULL), *sf = coord_image(W, H);
+	lb_guide *src = lb_guide_sphere(W, H, NULL), *tgt = sphere_target(TW, TH, 0.45);
+	size_t npx = (size_t)TW * TH;
+	float *rgb[2];
+	int32_t *chunk[2];
+	lb_styleblit_src *sp[2];
+	lb_error err;
+	lb_spec spec;
+
+	(void)state;
+	assert_non_null(s8);
+	assert_non_null(src);
+	for (size_t i = 0; i < (size_t)W * H * 3; i++)
+		s8->px[i] = (float)(lb_mix64(i + 1) % 256) / 255.0f;
+	lb_error_clear(&err);
+	sp[0] = lb_styleblit_src_new(s8, src, &err);
+	sp[1] = lb_styleblit_src_new_paths(s8, src, 0, &err);
+	assert_non_null(sp[0]);
+	assert_non_null(sp[1]);
+	assert_int_equal(lb_styleblit_src_paths(sp[0]), LB_SB_SPHERE | LB_SB_EIGHT);
+	assert_int_equal(lb_styleblit_src_paths(sp[1]), 0);
+	for (int k = 0; k < 2; k++) {
+		rgb[k] = malloc(npx * 3 * sizeof(float));
+		chunk[k] = malloc(npx * sizeof(int32_t));
+		assert_non_null(rgb[k]);
+		assert_non_null(chunk[k]);
+	}
+	lb_spec_init(&spec);
+	spec.mode = LB_MODE_STYLEBLIT;
+	for (size_t t = 0; t < sizeof thresholds / sizeof *thresholds; t++)
+		for (int r = 0; r <= 3; r++)
+			for (uint64_t seed = 1; seed <= 99; seed += 98) {
+				int count[2];
+
+				spec.threshold = thresholds[t];
+				spec.blend_radius = r;
+				spec.seed = seed;
+				for (int k = 0; k < 2; k++) {
+					memset(rgb[k], 0x55, npx * 3 * sizeof(float));
+					count[k] = lb_styleblit_run(sp[k], NULL, tgt, tgt->n,
+								    &spec, rgb[k], chunk[k], &err);
+					assert_true(count[k] > 0);
+				}
+				assert_int_equal(count[0], count[1]);
+				assert_memory_equal(rgb[0], rgb[1], npx * 3 * sizeof(float));
+				assert_memory_equal(chunk[0], chunk[1], npx * sizeof(int32_t));
+			}
+	for (int k = 0; k < 2; k++)
+		lb_styleblit_src_free(sp[k]);
+
+	/* not 8-bit: i / 60 is no k / 255.0f for most i */
+	sp[0] = lb_styleblit_src_new(sf, src, &err);
+	assert_non_null(sp[0]);
+	assert_int_equal(lb_styleblit_src_paths(sp[0]), LB_SB_SPHERE);
+	lb_styleblit_src_free(sp[0]);
+	/* one normal off by one ulp: not the plain sphere */
+	{
+		size_t i = (size_t)(H / 2) * W + W / 3;
+		uint32_t bits;
+
+		memcpy(&bits, &src->n[i * 3 + 2], sizeof bits);
+		bits ^= 1;
+		memcpy(&src->n[i * 3 + 2], &bits, sizeof bits);
+	}
+	sp[0] = lb_styleblit_src_new(s8, src, &err);
+	assert_non_null(sp[0]);
+	assert_int_equal(lb_styleblit_src_paths(sp[0]), LB_SB_EIGHT);
+	lb_styleblit_src_free(sp[0]);
+	for (int k = 0; k < 2; k++) {
+		free(rgb[k]);
+		free(chunk[k]);
+	}
+	lb_image_free(s8);
+	lb_image_free(sf);
+	lb_guide_free(src);
+	lb_guide_free(tgt);
+}
+
 int
 main(void)
 {
@@ -726,6 +816,7 @@ main(void)
 		cmocka_unit_test(test_source_background),
 		cmocka_unit_test(test_tiny),
 		cmocka_unit_test(test_errors),
+		cmocka_unit_test(test_fast_paths),
 	};
 
 	return cmocka_run_group_tests(tests, NULL, NULL);
