@@ -128,7 +128,8 @@ add_exemplar_normals(lb_plan *p, const lb_image *exemplar,
 		p->sphere = exn;
 		p->exn = NULL;
 		lb_exmap_trim(p->exmap);
-		return 0;
+		p->sbsrc = lb_styleblit_src_new(p->ex->s, p->sphere, err);
+		return p->sbsrc != NULL ? 0 : -1;
 	}
 	if (spec->mode == LB_MODE_LITSPHERE) {
 		if ((vs = lb_exmap_sphere(p->exmap, p->ex->s, 0.0, stop, err)) == NULL)
@@ -206,6 +207,9 @@ lb_plan_add_exemplar_until(lb_plan *p, const lb_image *exemplar,
 		p->sphere = lb_guide_sphere(exemplar->w, exemplar->h, err);
 		if (p->sphere == NULL)
 			return -1;
+		p->sbsrc = lb_styleblit_src_new(p->ex->s, p->sphere, err);
+		if (p->sbsrc == NULL)
+			return -1;
 	}
 	if (lb_plan_fixed_point(spec)) {
 		p->tex = lb_texels_new(p->ex, spec->mode == LB_MODE_LITSPHERE, err);
@@ -260,6 +264,7 @@ lb_plan_derive(const lb_plan *base, const lb_spec *spec, lb_error *err)
 	p->ex_h = base->ex_h;
 	p->tex = base->tex;
 	p->sphere = base->sphere;
+	p->sbsrc = base->sbsrc;
 	p->exmap = base->exmap;
 	p->map = base->map;
 	p->grid = base->grid;
@@ -389,6 +394,7 @@ lb_plan_free(lb_plan *p)
 	lb_surface_grid_release(&p->grid);
 	lb_separated_free(p->ex);
 	lb_guide_free(p->sphere);
+	lb_styleblit_src_free(p->sbsrc);
 	lb_guide_free(p->exn);
 	lb_exmap_free(p->exmap);
 	lb_texels_free(p->tex);

@@ -8,6 +8,7 @@
 #include "kmeans.h"
 #include "plan.h"
 #include "separate.h"
+#include "styleblit.h"
 #include "transfer.h"
 
 struct lb_plan {
@@ -17,6 +18,8 @@ struct lb_plan {
 	lb_texels *tex;		/* packed layers for the fixed-point transfer */
 	lb_guide *sphere;	/* the exemplar's own guide (styleblit): the
 				 * sphere's, or the exemplar normals */
+	lb_styleblit_src *sbsrc;	/* styleblit: ex->s and sphere packed
+				 * once for every frame */
 	lb_guide *exn;		/* lb_plan_set_exemplar_normals' copy, until
 				 * lb_plan_add_exemplar */
 	lb_exmap *exmap;	/* where each normal is painted, or NULL:

@@ -86,8 +86,8 @@ render_styleblit(const lb_plan *p, const lb_guide *g, const float *n,
 		lb_error_nomem(err, "styleblit");
 		goto out;
 	}
-	if (lb_styleblit_place(p->ex->s, p->sphere, p->exmap, g, n, &p->spec,
-			       rgb, chunks, err) < 0)
+	if (lb_styleblit_run(p->sbsrc, p->exmap, g, n, &p->spec, rgb, chunks,
+			     err) < 0)
 		goto out;
 	out->times.transfer = lb_clock_mono() - t0;
 	t0 = lb_clock_mono();

@@ -72,6 +72,7 @@ typedef struct sb_cell {
  * seeds are hashed lazily, only for cells a pixel asks about. */
 typedef struct sb_level {
 	int shift;	/* h = 1 << shift */
+	uint64_t hseed;	/* lb_mix64(lb_mix64(seed) ^ h): lb_hash4's start */
 	int ncx;	/* cells per row, cx = -1 .. ncx - 2 */
 	sb_cell *ring;	/* 3 * ncx */
 	/* for the current pixel row: slots of cell rows cy - 1, cy, cy + 1 */
@@ -98,6 +99,11 @@ typedef struct sb_ctx {
 	sb_level lv[SB_NLEVELS];
 	int32_t next_id;
 	int32_t *uv;	/* ring of 2r + 1 rows: floor(u), floor(v) per pixel */
+	/* assign_row's row: the pixels still trying levels, and each
+	 * pixel's latest u, v and seed cell */
+	int *act;
+	float *ru, *rv;
+	sb_cell **rc;
 	int32_t *chunk_out;
 	float *rgb_out;
 } sb_ctx;
@@ -160,7 +166,9 @@ cell_get(const sb_ctx *ctx, sb_level *lv, int k, int ci, int cy)
 		const int W = ctx->tgt->w, H = ctx->tgt->h;
 		const int h = 1 << lv->shift;
 		const int64_t cx = (int64_t)ci - 1, ry = (int64_t)cy - 1 + k;
-		uint64_t hk = lb_hash4(ctx->seed, (uint64_t)h, (uint64_t)cx,
+		/* lb_hash4(seed, h, cx, ry), its first two mixes made once
+		 * per level (lv->hseed) */
+		uint64_t hk = lb_mix64(lb_mix64(lv->hseed ^ (uint64_t)cx) ^
 				       (uint64_t)ry);
 		float qx = (float)(((double)cx + lb_unit(hk)) * h);
 		float qy = (float)(((double)ry + lb_unit(lb_mix64(hk))) * h);
@@ -179,6 +187,44 @@ cell_get(const sb_ctx *ctx, sb_level *lv, int k, int ci, int cy)
 		c->stamp = lv->stamp[k];
 	}
 	return c;
+}
+
+/* Make the 3x3 cells around cell column ci (cx = ci - 1) of cell row cy
+ * lv's candidates, in raster order (j = 3k + d). Stepping one column to
+ * the right, as a row's pixels do, keeps the two columns it shares with
+ * the last and fetches one. */
+static inline void
+candidates(const sb_ctx *ctx, sb_level *lv, int ci, int cy)
+{
+	int d0 = 0;
+
+	if (ci == lv->ci + 1 && lv->ci >= 0) {
+		for (int k = 0; k < 3; k++)
+			for (int d = 0; d < 2; d++) {
+				const int j = k * 3 + d;
+
+				lv->cand[j] = lv->cand[j + 1];
+				lv->qx[j] = lv->qx[j + 1];
+				lv->qy[j] = lv->qy[j + 1];
+				lv->lu[j] = lv->lu[j + 1];
+				lv->lv[j] = lv->lv[j + 1];
+				lv->ok[j] = lv->ok[j + 1];
+			}
+		d0 = 2;
+	}
+	for (int k = 0; k < 3; k++)
+		for (int d = d0; d < 3; d++) {
+			sb_cell *c = cell_get(ctx, lv, k, ci + d, cy);
+			const int j = k * 3 + d;
+
+			lv->cand[j] = c;
+			lv->qx[j] = c->x;
+			lv->qy[j] = c->y;
+			lv->lu[j] = c->lu;
+			lv->lv[j] = c->lv;
+			lv->ok[j] = c->ok;
+		}
+	lv->ci = ci;
 }
 
 /* The index of the seed (qx[c], qy[c]), c < 9, nearest to (px, py) by
@@ -257,17 +303,87 @@ check_args(const lb_image *s, const lb_guide *src, const lb_guide *tgt,
 	return check_target(tgt, spec, err);
 }
 
-/* Find the chunk of every foreground pixel of row y, in raster order (so
- * ids are numbered by first appearance as they are met), and store floor(u)
- * into the uv ring. */
+/* One level's try for the pixels of a row still without a chunk (act[0..
+ * nact - 1], increasing x): each takes the nearest seed's u and cell into
+ * ru, rv, rc and stays in act (compacted in place, order kept) unless the
+ * level accepts it; returns how many stay. Level by level over the row
+ * rather than pixel by pixel: the pixels' tries are independent, so their
+ * latency chains (the sphere's sqrt, the test) overlap, and whether a
+ * pixel stays is a count, not a branch that the chunk borders make
+ * unpredictable. At the last level every pixel is accepted: by its seed,
+ * or, when that seed is rejected, with u = L(n(p)) and rc = NULL (a chunk
+ * of its own). */
+static int
+try_level(sb_ctx *ctx, sb_level *lv, int last, int y, int *act, int nact,
+	  float *ru, float *rv, sb_cell **rc)
+{
+	const int W = ctx->tgt->w, WS = ctx->s->w, HS = ctx->s->h;
+	const float *n = ctx->n + (size_t)y * W * 3;
+	const float py = (float)y + 0.5f;
+	const int cy = y >> lv->shift;
+	int m = 0;
+
+	for (int t = 0; t < nact; t++) {
+		const int x = act[t];
+		const float px = (float)x + 0.5f;
+		const float *np = n + (size_t)x * 3;
+		const int ci = x >> lv->shift;
+		int best;
+
+		if (ci != lv->ci)
+			candidates(ctx, lv, ci, cy);
+		best = nearest9(lv->qx, lv->qy, px, py);
+		if (!lv->ok[best]) {
+			if (last) {
+				sb_place(ctx, np, px, py, &ru[x], &rv[x]);
+				rc[x] = NULL;
+			} else {
+				act[m++] = x;
+			}
+			continue;
+		}
+
+		const float ux = lv->lu[best] + (px - lv->qx[best]);
+		const float uy = lv->lv[best] + (py - lv->qy[best]);
+
+		ru[x] = ux;
+		rv[x] = uy;
+		rc[x] = lv->cand[best];
+		if (last)
+			continue;
+
+		/* |G_S - G_T| x 255 with G = (n + 1) / 2; a background
+		 * exemplar pixel has G = 0, i.e. counts as n = (-1, -1, -1) */
+		float ns[3];
+
+		sb_src_normal(ctx->s, floor_clamp(ux, WS), floor_clamp(uy, HS),
+			      ns);
+
+		const float e = fabsf(ns[0] - np[0]) + fabsf(ns[1] - np[1]) +
+				fabsf(ns[2] - np[2]);
+
+		act[m] = x;
+		m += !((double)(e * 127.5f) < ctx->threshold);
+	}
+	return m;
+}
+
+/* Find the chunk of every foreground pixel of row y, number the chunks in
+ * raster order of first appearance, and store floor(u) into the uv
+ * ring. */
 static void
 assign_row(sb_ctx *ctx, int y)
 {
 	const lb_guide *tgt = ctx->tgt;
 	const int W = tgt->w, WS = ctx->s->w, HS = ctx->s->h;
-	const float *alpha = tgt->alpha, *n = ctx->n;
-	const float py = (float)y + 0.5f;
+	const float *alpha = tgt->alpha + (size_t)y * W;
 	int32_t *uv = ctx->uv + (size_t)(y % (2 * ctx->radius + 1)) * W * 2;
+	int32_t *chunk_out = ctx->chunk_out != NULL ?
+			     ctx->chunk_out + (size_t)y * W : NULL;
+	int *act = ctx->act;
+	float *ru = ctx->ru, *rv = ctx->rv;
+	sb_cell **rc = ctx->rc;
+	int nact = 0;
 
 	for (int l = 0; l < SB_NLEVELS; l++) {
 		sb_level *lv = ctx->lv + l;
@@ -279,75 +395,20 @@ assign_row(sb_ctx *ctx, int y)
 		}
 		lv->ci = -1;	/* no candidates cached */
 	}
+	for (int x = 0; x < W; x++)
+		if (alpha[x] > 0.0f)
+			act[nact++] = x;
+	for (int l = ctx->first; l < SB_NLEVELS && nact > 0; l++)
+		nact = try_level(ctx, ctx->lv + l, l == SB_NLEVELS - 1, y, act,
+				 nact, ru, rv, rc);
 	for (int x = 0; x < W; x++) {
-		const size_t i = (size_t)y * W + x;
-		const float px = (float)x + 0.5f;
-		const float *np = n + i * 3;
-		float ux = 0.0f, uy = 0.0f;
-		sb_cell *chunk = NULL;
+		sb_cell *chunk = rc[x];
 		int32_t id;
 
-		if (!(alpha[i] > 0.0f)) {
-			if (ctx->chunk_out != NULL)
-				ctx->chunk_out[i] = -1;
+		if (!(alpha[x] > 0.0f)) {
+			if (chunk_out != NULL)
+				chunk_out[x] = -1;
 			continue;
-		}
-		for (int l = ctx->first; l < SB_NLEVELS; l++) {
-			sb_level *lv = ctx->lv + l;
-			const int ci = x >> lv->shift;
-			int best;
-
-			if (ci != lv->ci) {
-				const int cy = y >> lv->shift;
-
-				for (int k = 0; k < 3; k++)
-					for (int d = 0; d < 3; d++) {
-						sb_cell *c = cell_get(ctx, lv, k,
-								      ci + d, cy);
-						const int j = k * 3 + d;
-
-						lv->cand[j] = c;
-						lv->qx[j] = c->x;
-						lv->qy[j] = c->y;
-						lv->lu[j] = c->lu;
-						lv->lv[j] = c->lv;
-						lv->ok[j] = c->ok;
-					}
-				lv->ci = ci;
-			}
-			best = nearest9(lv->qx, lv->qy, px, py);
-
-			const int last = l == SB_NLEVELS - 1;
-
-			if (!lv->ok[best]) {
-				if (last)	/* a chunk of its own */
-					sb_place(ctx, np, px, py, &ux, &uy);
-				continue;
-			}
-			ux = lv->lu[best] + (px - lv->qx[best]);
-			uy = lv->lv[best] + (py - lv->qy[best]);
-			if (last) {
-				chunk = lv->cand[best];
-				break;
-			}
-
-			/* |G_S - G_T| x 255 with G = (n + 1) / 2; a
-			 * background exemplar pixel has G = 0, i.e. counts
-			 * as n = (-1, -1, -1) */
-			const int sx = floor_clamp(ux, WS);
-			const int sy = floor_clamp(uy, HS);
-			float ns[3];
-
-			sb_src_normal(ctx->s, sx, sy, ns);
-
-			const float e = fabsf(ns[0] - np[0]) +
-					fabsf(ns[1] - np[1]) +
-					fabsf(ns[2] - np[2]);
-
-			if ((double)(e * 127.5f) < ctx->threshold) {
-				chunk = lv->cand[best];
-				break;
-			}
 		}
 		if (chunk == NULL) {
 			id = ctx->next_id++;
@@ -356,10 +417,12 @@ assign_row(sb_ctx *ctx, int y)
 				chunk->id = ctx->next_id++;
 			id = chunk->id;
 		}
-		if (ctx->chunk_out != NULL)
-			ctx->chunk_out[i] = id;
-		uv[(size_t)x * 2 + 0] = floor_sat(ux);
-		uv[(size_t)x * 2 + 1] = floor_sat(uy);
+		if (chunk_out != NULL)
+			chunk_out[x] = id;
+		uv[(size_t)x * 2 + 0] = floor_sat(ru[x]);
+		uv[(size_t)x * 2 + 1] = floor_sat(rv[x]);
+		sb_src_prefetch_colour(ctx->s, floor_clamp(ru[x], WS),
+				       floor_clamp(rv[x], HS));
 	}
 }
 
@@ -438,6 +501,17 @@ vote_row(sb_ctx *ctx, int y)
 		vote_row_as(ctx, y, 0);
 }
 
+static void
+free_scratch(sb_ctx *ctx, sb_cell *cells)
+{
+	free(cells);
+	free(ctx->uv);
+	free(ctx->act);
+	free(ctx->ru);
+	free(ctx->rv);
+	free(ctx->rc);
+}
+
 int
 lb_styleblit(const lb_image *s, const lb_guide *src, const lb_guide *tgt,
 	     const float *n, const lb_spec *spec, float *rgb_out,
@@ -496,6 +570,8 @@ lb_styleblit_run(const lb_styleblit_src *s, const lb_exmap *place,
 	for (int l = 0; l < SB_NLEVELS; l++) {
 		ctx.lv[l].shift = SB_NLEVELS - 1 - l;
 		ctx.lv[l].ncx = ((tgt->w - 1) >> ctx.lv[l].shift) + 3;
+		ctx.lv[l].hseed = lb_mix64(lb_mix64(ctx.seed) ^
+					   ((uint64_t)1 << ctx.lv[l].shift));
 		for (int c = 9; c < 12; c++)
 			ctx.lv[l].qx[c] = ctx.lv[l].qy[c] = INFINITY;
 		ncells += (size_t)ctx.lv[l].ncx * 3;
@@ -507,9 +583,13 @@ lb_styleblit_run(const lb_styleblit_src *s, const lb_exmap *place,
 		return -1;
 	cells = calloc(ncells, sizeof *cells);	/* stamp 0: empty */
 	ctx.uv = malloc(uvbytes);
-	if (cells == NULL || ctx.uv == NULL) {
-		free(cells);
-		free(ctx.uv);
+	ctx.act = malloc(sizeof *ctx.act * (size_t)tgt->w);
+	ctx.ru = malloc(sizeof *ctx.ru * (size_t)tgt->w);
+	ctx.rv = malloc(sizeof *ctx.rv * (size_t)tgt->w);
+	ctx.rc = malloc(sizeof *ctx.rc * (size_t)tgt->w);
+	if (cells == NULL || ctx.uv == NULL || ctx.act == NULL ||
+	    ctx.ru == NULL || ctx.rv == NULL || ctx.rc == NULL) {
+		free_scratch(&ctx, cells);
 		return lb_error_nomem(err, "styleblit scratch");
 	}
 	for (size_t l = 0, off = 0; l < SB_NLEVELS; l++) {
@@ -525,7 +605,6 @@ lb_styleblit_run(const lb_styleblit_src *s, const lb_exmap *place,
 		if (y >= ctx.radius)
 			vote_row(&ctx, y - ctx.radius);
 	}
-	free(cells);
-	free(ctx.uv);
+	free_scratch(&ctx, cells);
 	return (int)ctx.next_id;
 }

@@ -78,4 +78,20 @@ sb_src_normal(const lb_styleblit_src *s, int x, int y, float *n)
 	}
 }
 
+/* Ask for the colour at (x, y) to be in the cache: the vote reads it (or
+ * its neighbours) r rows later, and a 486^2 exemplar's colours are too
+ * many for a core's L2 next to the frame's streams, so without the hint
+ * the vote waits on the L3 at nearly every tap. A hint only: nothing
+ * read changes. */
+static inline void
+sb_src_prefetch_colour(const lb_styleblit_src *s, int x, int y)
+{
+	const size_t i = (size_t)y * s->w + x;
+
+	if (s->c8 != NULL)
+		__builtin_prefetch(s->c8 + i);
+	else
+		__builtin_prefetch(s->c + i);
+}
+
 #endif
