@@ -104,6 +104,11 @@ typedef struct sb_ctx {
 	int *act;
 	float *ru, *rv;
 	sb_cell **rc;
+	/* the foreground pixels' x of each row in the uv ring (2r + 1 rows of
+	 * W), and their counts: the vote and the numbering skip the
+	 * background, most of a character's frame */
+	int *fgx;
+	int *nfgx;
 	int32_t *chunk_out;
 	float *rgb_out;
 } sb_ctx;
@@ -377,7 +382,10 @@ assign_row(sb_ctx *ctx, int y)
 	const lb_guide *tgt = ctx->tgt;
 	const int W = tgt->w, WS = ctx->s->w, HS = ctx->s->h;
 	const float *alpha = tgt->alpha + (size_t)y * W;
-	int32_t *uv = ctx->uv + (size_t)(y % (2 * ctx->radius + 1)) * W * 2;
+	const int slot = y % (2 * ctx->radius + 1);
+	int32_t *uv = ctx->uv + (size_t)slot * W * 2;
+	int *fgx = ctx->fgx + (size_t)slot * W;
+	int nfg = 0;
 	int32_t *chunk_out = ctx->chunk_out != NULL ?
 			     ctx->chunk_out + (size_t)y * W : NULL;
 	int *act = ctx->act;
@@ -397,19 +405,21 @@ assign_row(sb_ctx *ctx, int y)
 	}
 	for (int x = 0; x < W; x++)
 		if (alpha[x] > 0.0f)
-			act[nact++] = x;
+			fgx[nfg++] = x;
+	ctx->nfgx[slot] = nfg;
+	memcpy(act, fgx, sizeof *act * (size_t)nfg);
+	nact = nfg;
 	for (int l = ctx->first; l < SB_NLEVELS && nact > 0; l++)
 		nact = try_level(ctx, ctx->lv + l, l == SB_NLEVELS - 1, y, act,
 				 nact, ru, rv, rc);
-	for (int x = 0; x < W; x++) {
+	if (chunk_out != NULL)
+		for (int x = 0; x < W; x++)
+			chunk_out[x] = -1;
+	for (int t = 0; t < nfg; t++) {
+		const int x = fgx[t];
 		sb_cell *chunk = rc[x];
 		int32_t id;
 
-		if (!(alpha[x] > 0.0f)) {
-			if (chunk_out != NULL)
-				chunk_out[x] = -1;
-			continue;
-		}
 		if (chunk == NULL) {
 			id = ctx->next_id++;
 		} else {
@@ -445,7 +455,14 @@ vote_row_as(sb_ctx *ctx, int y, int eight)
 	const int y1 = y + r > H - 1 ? H - 1 : y + r;
 	const float *alpha = tgt->alpha;
 
-	for (int x = 0; x < W; x++) {
+	const int slot = y % (2 * r + 1);
+	const int *fgx = ctx->fgx + (size_t)slot * W;
+	const int nfg = ctx->nfgx[slot];
+
+	/* the background's 0, then the foreground's votes over it */
+	memset(ctx->rgb_out + (size_t)y * W * 3, 0, sizeof(float) * 3 * (size_t)W);
+	for (int t = 0; t < nfg; t++) {
+		const int x = fgx[t];
 		const size_t i = (size_t)y * W + x;
 		float *out = ctx->rgb_out + i * 3;
 		const int x0 = x - r < 0 ? 0 : x - r;
@@ -453,10 +470,6 @@ vote_row_as(sb_ctx *ctx, int y, int eight)
 		float a0 = 0.0f, a1 = 0.0f, a2 = 0.0f;
 		int cnt = 0;
 
-		if (!(alpha[i] > 0.0f)) {
-			out[0] = out[1] = out[2] = 0.0f;
-			continue;
-		}
 		for (int oy = y0; oy <= y1; oy++) {
 			const float *arow = alpha + (size_t)oy * W;
 			const int32_t *uv = ctx->uv +
@@ -510,6 +523,8 @@ free_scratch(sb_ctx *ctx, sb_cell *cells)
 	free(ctx->ru);
 	free(ctx->rv);
 	free(ctx->rc);
+	free(ctx->fgx);
+	free(ctx->nfgx);
 }
 
 int
@@ -587,8 +602,12 @@ lb_styleblit_run(const lb_styleblit_src *s, const lb_exmap *place,
 	ctx.ru = malloc(sizeof *ctx.ru * (size_t)tgt->w);
 	ctx.rv = malloc(sizeof *ctx.rv * (size_t)tgt->w);
 	ctx.rc = malloc(sizeof *ctx.rc * (size_t)tgt->w);
+	ctx.fgx = malloc(sizeof *ctx.fgx * (size_t)tgt->w *
+			 (size_t)(2 * ctx.radius + 1));
+	ctx.nfgx = calloc((size_t)(2 * ctx.radius + 1), sizeof *ctx.nfgx);
 	if (cells == NULL || ctx.uv == NULL || ctx.act == NULL ||
-	    ctx.ru == NULL || ctx.rv == NULL || ctx.rc == NULL) {
+	    ctx.ru == NULL || ctx.rv == NULL || ctx.rc == NULL ||
+	    ctx.fgx == NULL || ctx.nfgx == NULL) {
 		free_scratch(&ctx, cells);
 		return lb_error_nomem(err, "styleblit scratch");
 	}
