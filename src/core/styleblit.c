@@ -459,6 +459,12 @@ vote_row_as(sb_ctx *ctx, int y, int eight)
 	const int *fgx = ctx->fgx + (size_t)slot * W;
 	const int nfg = ctx->nfgx[slot];
 
+	const int32_t *uvrow[2 * SB_MAX_RADIUS + 1];
+
+	/* the window's rows in the ring, found once a row (not with a
+	 * division at every pixel) */
+	for (int oy = y0; oy <= y1; oy++)
+		uvrow[oy - y0] = ctx->uv + (size_t)(oy % (2 * r + 1)) * W * 2;
 	/* the background's 0, then the foreground's votes over it */
 	memset(ctx->rgb_out + (size_t)y * W * 3, 0, sizeof(float) * 3 * (size_t)W);
 	for (int t = 0; t < nfg; t++) {
@@ -472,8 +478,7 @@ vote_row_as(sb_ctx *ctx, int y, int eight)
 
 		for (int oy = y0; oy <= y1; oy++) {
 			const float *arow = alpha + (size_t)oy * W;
-			const int32_t *uv = ctx->uv +
-					    (size_t)(oy % (2 * r + 1)) * W * 2;
+			const int32_t *uv = uvrow[oy - y0];
 
 			for (int ox = x0; ox <= x1; ox++) {
 				size_t si;
