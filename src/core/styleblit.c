@@ -436,6 +436,85 @@ assign_row(sb_ctx *ctx, int y)
 	}
 }
 
+#ifdef __SSE2__
+/* vote_row_as's vote of 8-bit colours for the four pixels x .. x + 3 of
+ * row y (all foreground, their windows inside the row), four lanes at a
+ * time: lane i's sums take the taps in the scalar order, a background tap
+ * adding +0.0f instead of nothing (a sum that starts at +0.0f is never
+ * -0.0f, so adding +0.0f leaves it as it is) and not counted. The uv of a
+ * background tap is read but only into a clamped index whose colour the
+ * mask drops (the ring is zeroed at the start). */
+static inline void
+vote4_eight(const sb_ctx *ctx, int y, int x, int y0, int y1,
+	    const int32_t *const *uvrow, float *out)
+{
+	const lb_styleblit_src *s = ctx->s;
+	const int W = ctx->tgt->w, WS = s->w, r = ctx->radius;
+	const uint32_t *c8 = s->c8;
+	const float *lut8 = s->lut8;
+	const __m128i zi = _mm_setzero_si128();
+	const __m128i hx = _mm_set1_epi32(WS - 1), hy = _mm_set1_epi32(s->h - 1);
+	__m128 a0 = _mm_setzero_ps(), a1 = a0, a2 = a0;
+	__m128i cnt = zi;
+	float f0[4], f1[4], f2[4];
+
+	for (int oy = y0; oy <= y1; oy++) {
+		const float *arow = ctx->tgt->alpha + (size_t)oy * W;
+		const int32_t *uv = uvrow[oy - y0];
+		const __m128i dy = _mm_set1_epi32(y - oy);
+
+		for (int ox = x - r; ox <= x + r; ox++) {
+			const __m128 m = _mm_cmpgt_ps(_mm_loadu_ps(arow + ox),
+						      _mm_setzero_ps());
+			__m128i A = _mm_loadu_si128((const __m128i *)(uv + (size_t)ox * 2));
+			__m128i B = _mm_loadu_si128((const __m128i *)(uv + (size_t)ox * 2 + 4));
+			__m128i sx, sy, gt;
+			int32_t ix[4], iy[4];
+			uint32_t k[4];
+
+			A = _mm_shuffle_epi32(A, _MM_SHUFFLE(3, 1, 2, 0));
+			B = _mm_shuffle_epi32(B, _MM_SHUFFLE(3, 1, 2, 0));
+			sx = _mm_add_epi32(_mm_unpacklo_epi64(A, B),
+					   _mm_set1_epi32(x - ox));
+			sy = _mm_add_epi32(_mm_unpackhi_epi64(A, B), dy);
+			/* clampi(v, hi) per lane */
+			sx = _mm_andnot_si128(_mm_cmplt_epi32(sx, zi), sx);
+			gt = _mm_cmpgt_epi32(sx, hx);
+			sx = _mm_or_si128(_mm_and_si128(gt, hx), _mm_andnot_si128(gt, sx));
+			sy = _mm_andnot_si128(_mm_cmplt_epi32(sy, zi), sy);
+			gt = _mm_cmpgt_epi32(sy, hy);
+			sy = _mm_or_si128(_mm_and_si128(gt, hy), _mm_andnot_si128(gt, sy));
+			_mm_storeu_si128((__m128i *)ix, sx);
+			_mm_storeu_si128((__m128i *)iy, sy);
+			for (int i = 0; i < 4; i++)
+				k[i] = c8[(size_t)iy[i] * WS + ix[i]];
+			a0 = _mm_add_ps(a0, _mm_and_ps(m, _mm_setr_ps(
+				lut8[k[0] & 255], lut8[k[1] & 255],
+				lut8[k[2] & 255], lut8[k[3] & 255])));
+			a1 = _mm_add_ps(a1, _mm_and_ps(m, _mm_setr_ps(
+				lut8[k[0] >> 8 & 255], lut8[k[1] >> 8 & 255],
+				lut8[k[2] >> 8 & 255], lut8[k[3] >> 8 & 255])));
+			a2 = _mm_add_ps(a2, _mm_and_ps(m, _mm_setr_ps(
+				lut8[k[0] >> 16], lut8[k[1] >> 16],
+				lut8[k[2] >> 16], lut8[k[3] >> 16])));
+			cnt = _mm_sub_epi32(cnt, _mm_castps_si128(m));
+		}
+	}
+	{
+		const __m128 fc = _mm_cvtepi32_ps(cnt);
+
+		_mm_storeu_ps(f0, _mm_div_ps(a0, fc));
+		_mm_storeu_ps(f1, _mm_div_ps(a1, fc));
+		_mm_storeu_ps(f2, _mm_div_ps(a2, fc));
+	}
+	for (int i = 0; i < 4; i++) {
+		out[i * 3 + 0] = f0[i];
+		out[i * 3 + 1] = f1[i];
+		out[i * 3 + 2] = f2[i];
+	}
+}
+#endif
+
 /* Row y of rgb(p) = mean over foreground o in the window of s at
  * floor(u(o)) + p - o; rows y - r .. y + r must be in the uv ring. The
  * colours are read from the 8-bit codes (`eight`, a constant in each
@@ -475,6 +554,17 @@ vote_row_as(sb_ctx *ctx, int y, int eight)
 		const int x1 = x + r > W - 1 ? W - 1 : x + r;
 		float a0 = 0.0f, a1 = 0.0f, a2 = 0.0f;
 		int cnt = 0;
+
+#ifdef __SSE2__
+		/* four foreground pixels in a row (fgx increases), their
+		 * windows inside the row: the four lanes' vote */
+		if (eight && t + 3 < nfg && fgx[t + 3] == x + 3 && x - r >= 0 &&
+		    x + 3 + r <= W - 1) {
+			vote4_eight(ctx, y, x, y0, y1, uvrow, out);
+			t += 3;
+			continue;
+		}
+#endif
 
 		for (int oy = y0; oy <= y1; oy++) {
 			const float *arow = alpha + (size_t)oy * W;
@@ -602,7 +692,7 @@ lb_styleblit_run(const lb_styleblit_src *s, const lb_exmap *place,
 			sizeof *ctx.uv, LB_IMAGE_MAX_BYTES, &uvbytes, err) < 0)
 		return -1;
 	cells = calloc(ncells, sizeof *cells);	/* stamp 0: empty */
-	ctx.uv = malloc(uvbytes);
+	ctx.uv = calloc(1, uvbytes);	/* vote4_eight reads background entries */
 	ctx.act = malloc(sizeof *ctx.act * (size_t)tgt->w);
 	ctx.ru = malloc(sizeof *ctx.ru * (size_t)tgt->w);
 	ctx.rv = malloc(sizeof *ctx.rv * (size_t)tgt->w);
