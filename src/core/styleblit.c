@@ -28,14 +28,18 @@
  *   floor(u(o) + (p - o)) in exact arithmetic, without float rounding at
  *   pixel borders; the index is then clamped into the exemplar.
  *
- * Cost: the pixels are streamed row by row; a pixel tries levels from the
- * coarsest and stops at the first accepted one (9 distance tests and two
- * lookups per level tried), chunk ids are handed out as chunks are first met
- * (raster order), and row y is voted on ((2r + 1)^2 lookups per pixel) as
- * soon as row y + r has its chunks. Scratch is O(width x (levels + r)),
- * allocated once per call: seeds live in a three-row ring per level and u in
- * a ring of 2r + 1 rows, so nothing of image size is allocated and the
- * working set stays in cache. */
+ * Cost: the pixels are streamed row by row. A row's foreground pixels try
+ * the levels from the coarsest, one level at a time over the whole row
+ * (try_level), each stopping at its first accepted one (9 distance tests
+ * and one source-guide lookup per level tried); then chunk ids are handed
+ * out in raster order as chunks are first met, and row y is voted on
+ * ((2r + 1)^2 lookups per pixel) as soon as row y + r has its chunks.
+ * The lookups read the exemplar as lb_styleblit_src prepares it once per
+ * exemplar (styleblit_src.h: the sphere's guide computed, 8-bit colours in
+ * 4 bytes), since at 1024^2 they, not the arithmetic, were the cost.
+ * Scratch is O(width x (levels + r)), allocated once per call: seeds live
+ * in a three-row ring per level and u in a ring of 2r + 1 rows, so nothing
+ * of image size is allocated and the working set stays in cache. */
 #include "styleblit.h"
 #include "styleblit_src.h"
 
