@@ -31,6 +31,7 @@ libcore_la_SOURCES = \
 	src/core/kmeans_start.c src/core/kmeans_grid.c src/core/kmeans_grid.h \
 	src/core/edits.c src/core/edits.h \
 	src/core/styleblit.c src/core/styleblit.h \
+	src/core/styleblit_src.c src/core/styleblit_src.h src/core/styleblit_test.h \
 	src/core/layers.c src/core/layers.h \
 	src/core/transfer.c src/core/transfer.h \
 	src/core/plan.c src/core/plan.h src/core/plan_int.h \
@@ -325,6 +326,10 @@ EXTRA_PROGRAMS = tests/bench/bench
 EXTRA_PROGRAMS += tests/bench/exmap_bench
 tests_bench_exmap_bench_SOURCES = tests/bench/exmap_bench.c
 tests_bench_exmap_bench_LDADD = libcore.la -lm
+EXTRA_PROGRAMS += tests/bench/styleblit_bench
+tests_bench_styleblit_bench_SOURCES = tests/bench/styleblit_bench.c
+tests_bench_styleblit_bench_CFLAGS = $(AM_CFLAGS) $(PNG_CFLAGS)
+tests_bench_styleblit_bench_LDADD = libio.la libcore.la $(PNG_LIBS) -lm
 EXTRA_PROGRAMS += tests/bench/kmeans_bench
 tests_bench_kmeans_bench_SOURCES = tests/bench/kmeans_bench.c
 tests_bench_kmeans_bench_CFLAGS = $(AM_CFLAGS) $(PNG_CFLAGS)
