@@ -18,6 +18,7 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "spec.h"
 
@@ -519,6 +520,30 @@ nomem:
 	return NULL;
 }
 
+/* This thread's CPU seconds, for opts->stage_cpu. */
+static double
+ks_cpu(void)
+{
+	struct timespec ts;
+
+	clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+	return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
+}
+
+/* Add the CPU time since *t to opts->stage_cpu[i] (when asked) and
+ * restart *t. */
+static void
+ks_stage(const lb_kmeans_opts *opts, int i, double *t)
+{
+	double now;
+
+	if (opts == NULL || opts->stage_cpu == NULL)
+		return;
+	now = ks_cpu();
+	opts->stage_cpu[i] += now - *t;
+	*t = now;
+}
+
 lb_clustering *
 lb_cluster_surface(const lb_guide *g, const float *nrm,
 		   const lb_surface_grid *grid, int k, double wp,
@@ -527,6 +552,7 @@ lb_cluster_surface(const lb_guide *g, const float *nrm,
 	ks m;
 	lb_clustering *out = NULL;
 	int full_iters = opts && opts->exact ? (opts->max_iter > 0 ? opts->max_iter : 200) : 1;
+	double t = opts && opts->stage_cpu ? ks_cpu() : 0.0;
 
 	memset(&m, 0, sizeof m);
 	if (g->nfg == 0 || g->pos == NULL) {
@@ -542,11 +568,13 @@ lb_cluster_surface(const lb_guide *g, const float *nrm,
 	}
 	if (ks_features(&m, g, nrm, grid, wp) < 0)
 		goto nomem;
+	ks_stage(opts, 0, &t);
 	if (ks_cells(&m, grid, wp, err) < 0)
 		goto out;
 	if (ks_bin_pixels(&m) < 0 || ks_start(&m, k, grid) < 0 ||
 	    ks_sort_pixels(&m) < 0)
 		goto nomem;
+	ks_stage(opts, 1, &t);
 	/* Step 6: one assignment to the cubes' centres; Lloyd's updates
 	 * would follow the pixels' sampling of the surface, which the view
 	 * changes, not the surface: on a Blender orbit, 95 % of the surface
@@ -556,7 +584,9 @@ lb_cluster_surface(const lb_guide *g, const float *nrm,
 	for (int i = 0; i < full_iters; i++)
 		ks_iterate(&m, m.order, m.fill, m.ncells, m.start, m.porder,
 			   m.cand);
+	ks_stage(opts, 2, &t);
 	out = ks_result(&m, g, nrm, grid, full_iters);
+	ks_stage(opts, 3, &t);
 	if (out != NULL)
 		goto out;
 nomem:

@@ -24,6 +24,11 @@ struct lb_kmeans_opts {
 			 * faster), 1 at any k, -1 never (every search
 			 * tests every centre); the same labels either
 			 * way (for the tests) */
+	double *stage_cpu;	/* lb_cluster_surface only, NULL or 4 doubles
+				 * it adds to: this thread's CPU seconds in
+				 * its steps, [0] the features, [1] the cubes
+				 * (binning, start, pixels by cube), [2] the
+				 * assignment, [3] the result (the bench) */
 };
 
 #endif

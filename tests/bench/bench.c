@@ -8,7 +8,9 @@
  *      as a Blender multilayer one,
  *  (f) encoding the final frames of (a) as an animation (src/io/anim.h) in
  *      each format at its defaults: time per frame (wall and CPU: the video
- *      encoders run two threads) and bytes per frame.
+ *      encoders run two threads) and bytes per frame,
+ *  (g) the surface clustering of 1024^2 maps with a position pass, and a
+ *      sequence job of them.
  * Uses ../shared/data/styleblit-matlab (golem.001-060, styles/01.png) when
  * present (or the folder in $LITBLIT_BENCH_DATA), generated data otherwise.
  * Prints a table and one JSON line per scenario and thread count. PNGs are
@@ -30,6 +32,8 @@
 #include "core/sample.h"
 #include "io/file.h"
 #include "core/heap.h"
+#include "core/kmeans.h"
+#include "core/kmeans_test.h"
 #include "io/anim.h"
 #include "io/exr.h"
 #include "io/png.h"
@@ -836,6 +840,157 @@ bench_anim(const scenario *sc, int frames, int json, char jl[][1024], int *nj)
 	/* spec owns no strings: n_normals only tells the plan it is one map */
 }
 
+/* (g): the surface clustering (lb_cluster_surface) of maps with a position
+ * pass, made as tests/exrgen --position makes one (x / w, -y / h and
+ * 10 - n.z, the depth exrgen writes), in the grid fitted to the first.
+ * Per-frame medians of this thread's CPU time over `runs` passes over the
+ * frames, with its steps (the features; the cubes: binning, start, pixels
+ * by cube; the assignment to the centres of the 27 cubes around; the
+ * result), then one sequence job of those maps at one thread (decode the
+ * PNG, set the positions, lb_plan_render, encode): CPU time per frame. */
+static void
+g_set_position(lb_guide *g)
+{
+	lb_error err;
+	lb_image *pos = lb_image_new(g->w, g->h, 3, &err);
+
+	if (pos == NULL)
+		die("surface bench", &err);
+	memset(pos->px, 0, sizeof(float) * 3 * (size_t)g->w * g->h);
+	for (uint32_t j = 0; j < g->nfg; j++) {
+		uint32_t i = g->fg[j];
+		float *q = pos->px + (size_t)i * 3;
+
+		q[0] = (float)(i % (uint32_t)g->w) / g->w;
+		q[1] = -(float)(i / (uint32_t)g->w) / g->h;
+		q[2] = 10.0f - g->n[(size_t)i * 3 + 2];
+	}
+	if (lb_guide_set_position(g, pos, &err) < 0)
+		die("surface bench: the position pass", &err);
+	lb_image_free(pos);
+}
+
+static double
+g_thread_cpu(void)
+{
+	struct timespec ts;
+
+	clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+	return ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+static void
+bench_surface(const input *ex, const input *maps, int frames, int runs,
+	      int json, char jl[][1024], int *nj)
+{
+	enum { G_MAXF = 64, G_MAXR = 16 };
+	lb_error err;
+	lb_spec spec;
+	lb_surface_grid grid;
+	lb_guide *g[G_MAXF];
+	lb_kmeans_opts opts;
+	double tot[G_MAXF * G_MAXR], st[4][G_MAXF * G_MAXR], m[5], lo = 1e9, hi = 0;
+	double job[G_MAXF], jcl[G_MAXF], jcpu, mj, mjc;
+	int ns = 0, kk = 0;
+	lb_plan *plan;
+	lb_image *exi;
+
+	frames = frames > G_MAXF ? G_MAXF : frames;
+	runs = runs > G_MAXR ? G_MAXR : runs;
+	lb_spec_init(&spec);
+	for (int f = 0; f < frames; f++) {
+		g[f] = lb_png_decode_guide(maps[f].buf, maps[f].len, 0, NULL, NULL, &err);
+		if (g[f] == NULL)
+			die("surface bench: a map", &err);
+		g_set_position(g[f]);
+	}
+	if (lb_surface_grid_fit(g[0], spec.k, &grid, &err) < 0)
+		die("surface bench: the grid", &err);
+	memset(&opts, 0, sizeof opts);
+	for (int r = 0; r < runs; r++)
+		for (int f = 0; f < frames; f++, ns++) {
+			double s4[4] = { 0, 0, 0, 0 }, c0;
+			lb_clustering *c;
+
+			opts.stage_cpu = s4;
+			c0 = g_thread_cpu();
+			c = lb_cluster_surface(g[f], g[f]->n, &grid, spec.k, spec.wp,
+					       &opts, &err);
+			tot[ns] = g_thread_cpu() - c0;
+			if (c == NULL)
+				die("surface bench: clustering", &err);
+			kk = c->k;
+			lb_clustering_free(c);
+			for (int i = 0; i < 4; i++)
+				st[i][ns] = s4[i];
+			lo = tot[ns] < lo ? tot[ns] : lo;
+			hi = tot[ns] > hi ? tot[ns] : hi;
+		}
+	m[0] = median(tot, ns);
+	for (int i = 0; i < 4; i++)
+		m[i + 1] = median(st[i], ns);
+	/* the whole job, one thread */
+	spec.mode = LB_MODE_MULTILAYER;
+	spec.frames = frames;
+	spec.n_normals = frames;
+	plan = lb_plan_alloc(&spec, &err);
+	exi = lb_png_decode(ex->buf, ex->len, 0, NULL, &err);
+	if (plan == NULL || exi == NULL || lb_plan_add_exemplar(plan, exi, &err) < 0 ||
+	    lb_plan_set_surface(plan, g[0], &err) < 0)
+		die("surface bench: the job's setup", &err);
+	jcpu = cpu_seconds();
+	for (int f = 0; f < frames; f++) {
+		double c0 = cpu_seconds();
+		lb_guide *map = lb_png_decode_guide(maps[f].buf, maps[f].len, 0, NULL,
+						    NULL, &err);
+		lb_frame fr;
+		unsigned char *png;
+		size_t len;
+
+		if (map == NULL)
+			die("surface bench: a map", &err);
+		g_set_position(map);
+		if (lb_plan_render(plan, f, map, &fr, &err) < 0 ||
+		    lb_png_encode(fr.layer[LB_LAYER_FINAL], spec.compression, &png,
+				  &len, &err) < 0)
+			die("surface bench: a frame", &err);
+		free(png);
+		jcl[f] = fr.times.cluster;
+		lb_frame_release(&fr);
+		lb_guide_free(map);
+		job[f] = cpu_seconds() - c0;
+	}
+	jcpu = cpu_seconds() - jcpu;
+	mj = median(job, frames);
+	mjc = median(jcl, frames);
+	if (!json) {
+		printf("g-surface  %dx%d maps with a position pass (exrgen's), k %d (%d clusters), %d frames x %d runs, CPU ms:\n",
+		       g[0]->w, g[0]->h, spec.k, kk, frames, runs);
+		printf("           clustering %.1f per frame (%.1f..%.1f): features %.1f, cubes %.1f, assignment %.1f, result %.1f\n",
+		       m[0] * 1e3, lo * 1e3, hi * 1e3, m[1] * 1e3, m[2] * 1e3, m[3] * 1e3,
+		       m[4] * 1e3);
+		printf("           job (decode, positions, render, encode; 1 thread) %.1f per frame, %.2f s; its cluster stage %.1f (wall)\n",
+		       mj * 1e3, jcpu, mjc * 1e3);
+	}
+	snprintf(jl[(*nj)++], 1024,
+		 "{\"scenario\":\"g-surface\",\"w\":%d,\"h\":%d,\"k\":%d,\"clusters\":%d,"
+		 "\"frames\":%d,\"runs\":%d,\"cluster_cpu_ms\":%.2f,\"cluster_cpu_min_ms\":%.2f,"
+		 "\"cluster_cpu_max_ms\":%.2f,\"features_ms\":%.2f,\"cubes_ms\":%.2f,"
+		 "\"assign_ms\":%.2f,\"result_ms\":%.2f}",
+		 g[0]->w, g[0]->h, spec.k, kk, frames, runs, m[0] * 1e3, lo * 1e3,
+		 hi * 1e3, m[1] * 1e3, m[2] * 1e3, m[3] * 1e3, m[4] * 1e3);
+	snprintf(jl[(*nj)++], 1024,
+		 "{\"scenario\":\"g-surface-job\",\"mode\":\"multilayer\",\"w\":%d,\"h\":%d,"
+		 "\"frames\":%d,\"threads\":1,\"cpu_ms_per_frame\":%.2f,\"job_cpu_s\":%.3f,"
+		 "\"cluster_ms\":%.2f}",
+		 g[0]->w, g[0]->h, frames, mj * 1e3, jcpu, mjc * 1e3);
+	lb_plan_free(plan);
+	lb_image_free(exi);
+	lb_surface_grid_release(&grid);
+	for (int f = 0; f < frames; f++)
+		lb_guide_free(g[f]);
+}
+
 int
 main(int argc, char **argv)
 {
@@ -861,7 +1016,7 @@ main(int argc, char **argv)
 			 (repeat = atoi(argv[i] + 9)) >= 1 && repeat <= 64)
 			;
 		else {
-			fprintf(stderr, "usage: bench [--json] [--quick] [--only=a|b|c|d|e|f] [--one-thread] [--repeat=N] [--data=DIR]\n"
+			fprintf(stderr, "usage: bench [--json] [--quick] [--only=a|b|c|d|e|f|g] [--one-thread] [--repeat=N] [--data=DIR]\n"
 				"  --json        only the JSON lines\n"
 				"  --quick       fewer frames\n"
 				"  --only=X      only the scenarios whose name starts with X\n"
@@ -918,7 +1073,7 @@ main(int argc, char **argv)
 		printf("%-27s   (per-frame medians, ms)         | (whole job; ratio = job / encode alone)\n", "");
 	}
 	/* the table as it goes, then one JSON line per row */
-	char jl[16][1024];
+	char jl[24][1024];
 	int nj = 0;
 	figures runs[64];
 
@@ -937,6 +1092,8 @@ main(int argc, char **argv)
 		bench_decode(&maps[0], quick ? 5 : 21, json, jl, &nj);
 	if (only == NULL || strncmp("f-anim", only, strlen(only)) == 0)
 		bench_anim(&sc[0], quick ? 8 : 24, json, jl, &nj);
+	if (only == NULL || strncmp("g-surface", only, strlen(only)) == 0)
+		bench_surface(&ex, maps, quick ? 4 : 8, quick ? 3 : 5, json, jl, &nj);
 	for (int i = 0; i < nj; i++)
 		printf("%s\n", jl[i]);
 	return 0;
