@@ -27,7 +27,7 @@ libcore_la_SOURCES = \
 	src/core/kmeans_search.c src/core/kmeans_index.c \
 	src/core/kmeans_test.h \
 	src/core/kmeans_normals.c \
-	src/core/kmeans_surface.c \
+	src/core/kmeans_surface.c src/core/kmeans_surface_argmin.c \
 	src/core/kmeans_start.c src/core/kmeans_grid.c src/core/kmeans_grid.h \
 	src/core/edits.c src/core/edits.h \
 	src/core/styleblit.c src/core/styleblit.h \

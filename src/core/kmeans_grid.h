@@ -1,7 +1,8 @@
-/* What the surface clustering (kmeans_surface.c) and its grid
- * (kmeans_grid.c) share: cubes and their keys, the tangent axes of a
- * piece of surface, and frame 0's axes of a cube. Internal to those two
- * files. */
+/* What the surface clustering (kmeans_surface.c), its grid
+ * (kmeans_grid.c) and its assignment kernel (kmeans_surface_argmin.c)
+ * share: cubes and their keys, the tangent axes of a piece of surface,
+ * frame 0's axes of a cube, and the nearest of a cube's candidate
+ * centres to a chunk of its pixels. Internal to those files. */
 #ifndef LB_KMEANS_GRID_H
 #define LB_KMEANS_GRID_H
 
@@ -35,5 +36,25 @@ void lb_ks_tangents(const double C[9], float tb[6]);
 /* Frame 0's axes of the cube `key` (6 floats: t1, t2), or NULL when frame
  * 0 does not show it. */
 const float *lb_ks_axes_of(const lb_surface_grid *grid, uint64_t key);
+
+/* The assignment kernel: pixels a call takes at most (a multiple of 8,
+ * the widest SIMD path's lanes), and its paths. */
+#define LB_KS_CHUNK 64
+enum { LB_KS_SCALAR, LB_KS_SSE2, LB_KS_AVX2 };
+
+/* The fastest path this build and CPU run. */
+int lb_ks_argmin_best(void);
+
+/* Pixels a path takes at a time (np must be a multiple of it). */
+uint32_t lb_ks_argmin_lanes(int path);
+
+/* For each of the np <= LB_KS_CHUNK pixels (features pf) the nearest of
+ * the nc >= 1 candidates (features cf, 6 arrays of nc): into bj, its
+ * index among them, the first at the least squared distance (so, with
+ * the candidates in ascending centre index, the lowest centre on ties),
+ * -1 when every distance is FLT_MAX or more. Every path gives the same
+ * bits. */
+void lb_ks_argmin(const float *const cf[6], int nc, float pf[6][LB_KS_CHUNK],
+		  uint32_t np, int32_t *bj, int path);
 
 #endif

@@ -51,6 +51,8 @@ typedef struct ks {
 	int32_t *remap;		/* cube -> its centre, -1 none */
 	uint32_t *order, *fill;	/* ks_iterate's scratch */
 	int *cand;
+	float *cf[6];		/* the candidates' features (k each) */
+	int path;		/* the assignment kernel's (LB_KS_*) */
 } ks;
 
 static void
@@ -59,6 +61,7 @@ ks_free(ks *m)
 	for (int d = 0; d < 6; d++) {
 		free(m->f[d]);
 		free(m->c[d]);
+		free(m->cf[d]);
 	}
 	free(m->sum);
 	free(m->cnt);
@@ -88,22 +91,25 @@ ks_cell(const ks *m, float x, float y, float z)
 	return (c * m->dim[1] + b) * m->dim[0] + a;
 }
 
-static inline float
-ks_d2(const ks *m, uint32_t o, int c)
+/* Sort the n candidates ascending (a few dozen: insertion), so that the
+ * kernel's first nearest is the lowest index among the nearest. */
+static void
+ks_sort_cand(int *cand, int n)
 {
-	float s = 0.0f;
+	for (int i = 1; i < n; i++) {
+		int v = cand[i], j = i;
 
-	for (int d = 0; d < 6; d++) {
-		float v = m->f[d][o] - m->c[d][c];
-
-		s += v * v;
+		for (; j > 0 && cand[j - 1] > v; j--)
+			cand[j] = cand[j - 1];
+		cand[j] = v;
 	}
-	return s;
 }
 
 /* Join the pixels of cube `cell` (porder[pstart[cell]..]) to their
  * nearest centre among those of the 27 cubes around it (`cand`: scratch
- * for k), or among all when those hold none (lowest index on ties). */
+ * for k), or among all when those hold none (lowest index on ties): the
+ * candidates' features copied out (m->cf), the pixels' a chunk at a time,
+ * padded with the last one to the kernel's lanes. */
 static void
 ks_assign_cube(ks *m, size_t cell, const uint32_t *order,
 	       const uint32_t *pstart, const uint32_t *porder, int *cand)
@@ -111,6 +117,9 @@ ks_assign_cube(ks *m, size_t cell, const uint32_t *order,
 	int64_t a = (int64_t)cell % m->dim[0];
 	int64_t b = (int64_t)cell / m->dim[0] % m->dim[1];
 	int64_t c = (int64_t)cell / m->dim[0] / m->dim[1];
+	uint32_t lanes = lb_ks_argmin_lanes(m->path);
+	float pf[6][LB_KS_CHUNK];
+	int32_t bj[LB_KS_CHUNK];
 	int nc = 0;
 
 	for (int64_t z = c - 1; z <= c + 1; z++)
@@ -128,20 +137,25 @@ ks_assign_cube(ks *m, size_t cell, const uint32_t *order,
 	if (nc == 0)
 		for (int j = 0; j < m->k; j++)
 			cand[nc++] = j;
-	for (uint32_t t = pstart[cell]; t < pstart[cell + 1]; t++) {
-		uint32_t o = porder[t];
-		float best = FLT_MAX;
-		int bi = -1;
+	else
+		ks_sort_cand(cand, nc);
+	for (int q = 0; q < nc; q++)
+		for (int d = 0; d < 6; d++)
+			m->cf[d][q] = m->c[d][cand[q]];
+	for (uint32_t t0 = pstart[cell]; t0 < pstart[cell + 1]; t0 += LB_KS_CHUNK) {
+		uint32_t nb = pstart[cell + 1] - t0 < LB_KS_CHUNK ?
+			      pstart[cell + 1] - t0 : LB_KS_CHUNK;
+		uint32_t np = (nb + lanes - 1) / lanes * lanes;
 
-		for (int q = 0; q < nc; q++) {
-			float d = ks_d2(m, o, cand[q]);
+		for (uint32_t i = 0; i < np; i++) {
+			uint32_t o = porder[t0 + (i < nb ? i : nb - 1)];
 
-			if (d < best || (d == best && cand[q] < bi)) {
-				best = d;
-				bi = cand[q];
-			}
+			for (int d = 0; d < 6; d++)
+				pf[d][i] = m->f[d][o];
 		}
-		m->lab[o] = bi;
+		lb_ks_argmin((const float *const *)m->cf, nc, pf, np, bj, m->path);
+		for (uint32_t i = 0; i < nb; i++)
+			m->lab[porder[t0 + i]] = bj[i] < 0 ? -1 : cand[bj[i]];
 	}
 }
 
@@ -387,6 +401,9 @@ ks_sort_pixels(ks *m)
 	if (m->cstart == NULL || m->order == NULL || m->fill == NULL ||
 	    m->cand == NULL || m->porder == NULL)
 		return -1;
+	for (int d = 0; d < 6; d++)
+		if ((m->cf[d] = malloc(sizeof(float) * (size_t)m->k)) == NULL)
+			return -1;
 	for (size_t i = 0; i < m->ncells; i++)
 		m->start[i + 1] += m->start[i];
 	memcpy(m->fill, m->start, sizeof(uint32_t) * m->ncells);
@@ -555,6 +572,10 @@ lb_cluster_surface(const lb_guide *g, const float *nrm,
 	double t = opts && opts->stage_cpu ? ks_cpu() : 0.0;
 
 	memset(&m, 0, sizeof m);
+	m.path = opts && opts->scalar ? LB_KS_SCALAR :
+		 opts && opts->sse2_only ? LB_KS_SSE2 : lb_ks_argmin_best();
+	if (opts && opts->sse2_only && lb_ks_argmin_best() == LB_KS_SCALAR)
+		m.path = LB_KS_SCALAR;
 	if (g->nfg == 0 || g->pos == NULL) {
 		lb_error_set_id(err, LB_EINVAL, g->nfg == 0 ?
 				LB_FIELD_ID(normals) : LB_FIELD_ID(position), "%s",

@@ -24,6 +24,9 @@ struct lb_kmeans_opts {
 			 * faster), 1 at any k, -1 never (every search
 			 * tests every centre); the same labels either
 			 * way (for the tests) */
+	int scalar;	/* lb_cluster_surface: assign with the scalar
+			 * kernel, the reference its SIMD paths (SSE2,
+			 * or AVX2 unless sse2_only) match bit for bit */
 	double *stage_cpu;	/* lb_cluster_surface only, NULL or 4 doubles
 				 * it adds to: this thread's CPU seconds in
 				 * its steps, [0] the features, [1] the cubes

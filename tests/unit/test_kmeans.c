@@ -578,6 +578,64 @@ test_surface_clusters_follow_a_move(void **state)
 	lb_guide_free(b);
 }
 
+/* The surface clustering's SIMD assignment (AVX2 where the CPU has it,
+ * and SSE2) gives the scalar reference's bits: labels, counts, centres,
+ * texture origins and axes, on spheres turned away from the frame the
+ * grid was fitted to (so some cubes have no centre around them and test
+ * every centre), at two k and wp, one step and Lloyd to the end. */
+static void
+same_clustering(const lb_clustering *a, const lb_clustering *b)
+{
+	assert_non_null(a);
+	assert_non_null(b);
+	assert_int_equal(a->k, b->k);
+	assert_int_equal(a->iterations, b->iterations);
+	assert_memory_equal(a->labels, b->labels, (size_t)a->w * a->h * sizeof(int32_t));
+	assert_memory_equal(a->count, b->count, (size_t)a->k * sizeof(uint32_t));
+	assert_memory_equal(a->nc, b->nc, (size_t)a->k * 3 * sizeof(float));
+	assert_memory_equal(a->qc, b->qc, (size_t)a->k * 2 * sizeof(float));
+	assert_memory_equal(a->pc, b->pc, (size_t)a->k * 3 * sizeof(float));
+	assert_memory_equal(a->tb, b->tb, (size_t)a->k * 6 * sizeof(float));
+}
+
+static void
+test_surface_simd_paths_agree(void **state)
+{
+	(void)state;
+	const int W = 160;
+	lb_guide *g0 = turned_sphere(W, 0.0, 0);
+	double yaw[] = { 0.0, 35.0, 90.0 };
+	int ks[] = { 40, 200 };
+	double wps[] = { 4.0, 1.0 };
+
+	for (int y = 0; y < 3; y++) {
+		lb_guide *g = turned_sphere(W, yaw[y], 3 * y);
+
+		for (int i = 0; i < 4; i++) {
+			lb_surface_grid grid;
+			int exact = y == 1 && i == 0;
+			lb_kmeans_opts ref = { .scalar = 1, .exact = exact, .max_iter = 4 };
+			lb_kmeans_opts sse2 = { .sse2_only = 1, .exact = exact, .max_iter = 4 };
+			lb_kmeans_opts best = { .exact = exact, .max_iter = 4 };
+			lb_clustering *a, *b, *c;
+
+			assert_int_equal(lb_surface_grid_fit(g0, ks[i % 2], &grid, NULL), 0);
+			a = lb_cluster_surface(g, g->n, &grid, ks[i % 2], wps[i / 2], &ref, NULL);
+			b = lb_cluster_surface(g, g->n, &grid, ks[i % 2], wps[i / 2], &sse2, NULL);
+			c = lb_cluster_surface(g, g->n, &grid, ks[i % 2], wps[i / 2], &best, NULL);
+			same_clustering(a, b);
+			same_clustering(a, c);
+			assert_true(a->k > 1);
+			lb_clustering_free(a);
+			lb_clustering_free(b);
+			lb_clustering_free(c);
+			lb_surface_grid_release(&grid);
+		}
+		lb_guide_free(g);
+	}
+	lb_guide_free(g0);
+}
+
 /* A strip bent by `phi` radians along its length s in -1..1 (width t in
  * -0.3..0.3), seen orthographically from +z: world point (sin(phi s) /
  * phi, t, (cos(phi s) - 1) / phi), normal (sin(phi s), 0, cos(phi s)).
@@ -778,6 +836,7 @@ main(void)
 		cmocka_unit_test(test_coherent_under_small_change),
 		cmocka_unit_test(test_surface_clusters_stick),
 		cmocka_unit_test(test_surface_clusters_follow_a_move),
+		cmocka_unit_test(test_surface_simd_paths_agree),
 		cmocka_unit_test(test_rest_coordinates_stick_to_a_bending_strip),
 		cmocka_unit_test(test_uv_flat_box),
 		cmocka_unit_test(test_kmeans_normals),
