@@ -160,12 +160,14 @@ ks_assign_cube(ks *m, size_t cell, const uint32_t *order,
 }
 
 /* Join every foreground pixel to its nearest centre among the cubes
- * around its own (the pixels grouped by cube: pstart, porder), then move
- * the centres to their means (one Lloyd iteration); `order`, `fill` and
- * `cand` are scratch (k, k + ncells + 1 and k). */
+ * around its own (the pixels grouped by cube: pstart, porder), then, when
+ * `update` (the result reads the labels only, not the centres: the last
+ * iteration skips it), move the centres to their means (one Lloyd
+ * iteration); `order`, `fill` and `cand` are scratch (k, k + ncells + 1
+ * and k). */
 static void
 ks_iterate(ks *m, uint32_t *order, uint32_t *fill, size_t ncells,
-	   const uint32_t *pstart, const uint32_t *porder, int *cand)
+	   const uint32_t *pstart, const uint32_t *porder, int *cand, int update)
 {
 	/* the centres by cube: a counting sort into cstart and order */
 	memset(m->cstart, 0, sizeof(uint32_t) * (ncells + 1));
@@ -187,6 +189,8 @@ ks_iterate(ks *m, uint32_t *order, uint32_t *fill, size_t ncells,
 	for (size_t i = 0; i + 1 < ncells; i++)
 		if (pstart[i] < pstart[i + 1])
 			ks_assign_cube(m, i, order, pstart, porder, cand);
+	if (!update)
+		return;
 	memset(m->sum, 0, sizeof(double) * 6 * (size_t)m->k);
 	memset(m->cnt, 0, sizeof(uint32_t) * (size_t)m->k);
 	for (uint32_t o = 0; o < m->n; o++) {
@@ -231,8 +235,10 @@ ks_features(ks *m, const lb_guide *g, const float *nrm,
 		for (int d = 0; d < 3; d++) {
 			m->f[d][j] = (v[d] + 1.0f) * 0.5f;
 			m->f[d + 3][j] = isfinite(q[d]) ? q[d] : 0.0f;
-			m->lo[d] = fminf(m->lo[d], m->f[d + 3][j]);
-			m->hi[d] = fmaxf(m->hi[d], m->f[d + 3][j]);
+			/* not fminf, fmaxf: calls into libm, and the
+			 * features are finite */
+			m->lo[d] = m->f[d + 3][j] < m->lo[d] ? m->f[d + 3][j] : m->lo[d];
+			m->hi[d] = m->f[d + 3][j] > m->hi[d] ? m->f[d + 3][j] : m->hi[d];
 		}
 	}
 	return 0;
@@ -419,6 +425,8 @@ static void
 ks_accumulate(ks *m, const lb_guide *g, const float *nrm,
 	      const lb_surface_grid *grid, double *acc)
 {
+	uint32_t y = 0, w = (uint32_t)g->w;
+
 	memset(m->cnt, 0, sizeof(uint32_t) * (size_t)m->k);
 	for (uint32_t j = 0; j < m->n; j++) {
 		uint32_t p = g->fg[j];
@@ -429,8 +437,11 @@ ks_accumulate(ks *m, const lb_guide *g, const float *nrm,
 		a[0] += v[0];
 		a[1] += v[1];
 		a[2] += v[2];
-		a[3] += (double)(p % (uint32_t)g->w) + 0.5;
-		a[4] += (double)(p / (uint32_t)g->w) + 0.5;
+		/* fg is in raster order: walk the rows, no division */
+		while (p >= (y + 1) * w)
+			y++;
+		a[3] += (double)(p - y * w) + 0.5;
+		a[4] += (double)y + 0.5;
 		for (int d = 0; d < 3; d++) {
 			r[d] = (double)q[d] - grid->lo[d];
 			a[5 + d] += r[d];
@@ -604,7 +615,7 @@ lb_cluster_surface(const lb_guide *g, const float *nrm,
 	 * opts->exact: Lloyd to the end (for measuring). */
 	for (int i = 0; i < full_iters; i++)
 		ks_iterate(&m, m.order, m.fill, m.ncells, m.start, m.porder,
-			   m.cand);
+			   m.cand, i + 1 < full_iters);
 	ks_stage(opts, 2, &t);
 	out = ks_result(&m, g, nrm, grid, full_iters);
 	ks_stage(opts, 3, &t);
