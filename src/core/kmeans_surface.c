@@ -9,10 +9,12 @@
  * outweighing a cube's side, and changed the orbit's flicker by 0.03). Each cluster also gets its texture
  * origin (its cube's centre) and the tangent axes of its texture
  * coordinates (frame 0's for the cubes frame 0 shows). The cubes fitted to
- * frame 0 and their axes are kmeans_grid.c. */
+ * frame 0 and their axes are kmeans_grid.c, the SIMD kernel of the
+ * assignment kmeans_surface_argmin.c. */
 #include "kmeans.h"
 #include "kmeans_grid.h"
 #include "kmeans_test.h"
+#include "simd.h"
 
 #include <float.h>
 #include <math.h>
@@ -271,6 +273,24 @@ ks_cells(ks *m, const lb_surface_grid *grid, double wp, lb_error *err)
 	return 0;
 }
 
+/* The cube of each of the n points (x, y, z): ks_cell's, 0 outside the
+ * grid. Cloned for AVX2, whose floorf is an instruction rather than a
+ * call into libm (the same value: floor is exact). */
+LB_SIMD_CLONES static void
+ks_bin_cubes(const float *x, const float *y, const float *z, uint32_t n,
+	     float side, const int64_t o[3], const int64_t dim[3], uint32_t *cube)
+{
+	for (uint32_t j = 0; j < n; j++) {
+		int64_t a = ks_cube(x[j], side) - o[0];
+		int64_t b = ks_cube(y[j], side) - o[1];
+		int64_t c = ks_cube(z[j], side) - o[2];
+		int out = a < 0 || b < 0 || c < 0 || a >= dim[0] || b >= dim[1] ||
+			  c >= dim[2];
+
+		cube[j] = out ? 0u : (uint32_t)((c * dim[1] + b) * dim[0] + a);
+	}
+}
+
 /* Step 3: each pixel's cube (m->cube) and the pixels per cube
  * (m->start[i + 1]). 0, or -1 out of memory. */
 static int
@@ -280,12 +300,13 @@ ks_bin_pixels(ks *m)
 	m->start = calloc(m->ncells + 1, sizeof(uint32_t));
 	if (m->cube == NULL || m->start == NULL)
 		return -1;
-	for (uint32_t j = 0; j < m->n; j++) {
-		int64_t i = m->side < FLT_MAX ? ks_cell(m, m->f[3][j], m->f[4][j], m->f[5][j]) : 0;
-
-		m->cube[j] = (uint32_t)(i < 0 ? 0 : i);
+	if (m->side < FLT_MAX)
+		ks_bin_cubes(m->f[3], m->f[4], m->f[5], m->n, m->side, m->o, m->dim,
+			     m->cube);
+	else
+		memset(m->cube, 0, sizeof(uint32_t) * m->n);
+	for (uint32_t j = 0; j < m->n; j++)
 		m->start[m->cube[j] + 1]++;
-	}
 	return 0;
 }
 
