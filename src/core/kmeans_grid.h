@@ -48,13 +48,13 @@ int lb_ks_argmin_best(void);
 /* Pixels a path takes at a time (np must be a multiple of it). */
 uint32_t lb_ks_argmin_lanes(int path);
 
-/* For each of the np <= LB_KS_CHUNK pixels (features pf) the nearest of
- * the nc >= 1 candidates (features cf, 6 arrays of nc): into bj, its
+/* For each of the np <= LB_KS_CHUNK pixels (features pf[d][0..np)) the
+ * nearest of the nc >= 1 candidates (features cf, 6 arrays of nc): into bj, its
  * index among them, the first at the least squared distance (so, with
  * the candidates in ascending centre index, the lowest centre on ties),
  * -1 when every distance is FLT_MAX or more. Every path gives the same
  * bits. */
-void lb_ks_argmin(const float *const cf[6], int nc, float pf[6][LB_KS_CHUNK],
+void lb_ks_argmin(const float *const cf[6], int nc, const float *const pf[6],
 		  uint32_t np, int32_t *bj, int path);
 
 #endif

@@ -50,6 +50,9 @@ typedef struct ks {
 	uint32_t *cube;		/* each pixel's cube */
 	uint32_t *start;	/* pixels per cube, then offsets into porder */
 	uint32_t *porder;	/* the pixels by cube */
+	float *fc[6];		/* their features in that order (n + a chunk
+				 * of padding, zeroed, each): a cube's pixels
+				 * contiguous for the start and the kernel */
 	int32_t *remap;		/* cube -> its centre, -1 none */
 	uint32_t *order, *fill;	/* ks_iterate's scratch */
 	int *cand;
@@ -64,6 +67,7 @@ ks_free(ks *m)
 		free(m->f[d]);
 		free(m->c[d]);
 		free(m->cf[d]);
+		free(m->fc[d]);
 	}
 	free(m->sum);
 	free(m->cnt);
@@ -110,8 +114,8 @@ ks_sort_cand(int *cand, int n)
 /* Join the pixels of cube `cell` (porder[pstart[cell]..]) to their
  * nearest centre among those of the 27 cubes around it (`cand`: scratch
  * for k), or among all when those hold none (lowest index on ties): the
- * candidates' features copied out (m->cf), the pixels' a chunk at a time,
- * padded with the last one to the kernel's lanes. */
+ * candidates' features copied out (m->cf), the pixels' read where they
+ * are (m->fc) a chunk at a time. */
 static void
 ks_assign_cube(ks *m, size_t cell, const uint32_t *order,
 	       const uint32_t *pstart, const uint32_t *porder, int *cand)
@@ -120,7 +124,6 @@ ks_assign_cube(ks *m, size_t cell, const uint32_t *order,
 	int64_t b = (int64_t)cell / m->dim[0] % m->dim[1];
 	int64_t c = (int64_t)cell / m->dim[0] / m->dim[1];
 	uint32_t lanes = lb_ks_argmin_lanes(m->path);
-	float pf[6][LB_KS_CHUNK];
 	int32_t bj[LB_KS_CHUNK];
 	int nc = 0;
 
@@ -148,13 +151,12 @@ ks_assign_cube(ks *m, size_t cell, const uint32_t *order,
 		uint32_t nb = pstart[cell + 1] - t0 < LB_KS_CHUNK ?
 			      pstart[cell + 1] - t0 : LB_KS_CHUNK;
 		uint32_t np = (nb + lanes - 1) / lanes * lanes;
+		const float *pf[6];
 
-		for (uint32_t i = 0; i < np; i++) {
-			uint32_t o = porder[t0 + (i < nb ? i : nb - 1)];
-
-			for (int d = 0; d < 6; d++)
-				pf[d][i] = m->f[d][o];
-		}
+		/* the lanes past nb read the next pixels or the padding:
+		 * their results are dropped */
+		for (int d = 0; d < 6; d++)
+			pf[d] = m->fc[d] + t0;
 		lb_ks_argmin((const float *const *)m->cf, nc, pf, np, bj, m->path);
 		for (uint32_t i = 0; i < nb; i++)
 			m->lab[porder[t0 + i]] = bj[i] < 0 ? -1 : cand[bj[i]];
@@ -348,6 +350,13 @@ ks_home(ks *m, int c, size_t i, const lb_surface_grid *grid)
 			grid->lo[d];
 }
 
+/* Pixels of cube i (m->start holds the offsets into porder). */
+static inline uint32_t
+ks_npx(const ks *m, size_t i)
+{
+	return m->start[i + 1] - m->start[i];
+}
+
 /* Number the cubes holding at least minpx pixels (m->remap, -1 for the
  * others, all 0 when none does) and set each one's home: its centre, in
  * position units, and its key. */
@@ -358,8 +367,8 @@ ks_homes(ks *m, uint32_t minpx, const lb_surface_grid *grid)
 	size_t fullest = 0;
 
 	for (size_t i = 0; i < m->ncells; i++) {
-		m->remap[i] = m->start[i + 1] >= minpx ? nc++ : -1;
-		if (m->start[i + 1] > m->start[fullest + 1])
+		m->remap[i] = ks_npx(m, i) >= minpx ? nc++ : -1;
+		if (ks_npx(m, i) > ks_npx(m, fullest))
 			fullest = i;
 		if (m->remap[i] >= 0)
 			ks_home(m, m->remap[i], i, grid);
@@ -379,7 +388,7 @@ ks_homes(ks *m, uint32_t minpx, const lb_surface_grid *grid)
 	}
 }
 
-/* Step 4, the start: one centre per cube the surface passes through, at
+/* Step 5, the start: one centre per cube the surface passes through, at
  * the mean features of its pixels; cubes with very few pixels (grazing
  * the surface) start none, and their pixels join a neighbour. 0, or -1
  * out of memory. */
@@ -392,21 +401,37 @@ ks_start(ks *m, int k, const lb_surface_grid *grid)
 	if (minpx < 3)
 		minpx = 3;
 	for (size_t i = 0; i < m->ncells; i++)
-		nc += m->start[i + 1] >= minpx;
-	if (nc == 0)
-		nc = 1;
-	m->k = nc;
+		nc += ks_npx(m, i) >= minpx;
+	m->k = nc > 0 ? nc : 1;
 	if (ks_alloc_centres(m) < 0)
 		return -1;
 	ks_homes(m, minpx, grid);
-	for (uint32_t j = 0; j < m->n; j++) {
-		int c = m->remap[m->cube[j]];
+	if (nc == 0) {
+		/* one centre for all: its sums in the pixels' order */
+		for (uint32_t j = 0; j < m->n; j++) {
+			for (int d = 0; d < 6; d++)
+				m->sum[d] += m->f[d][j];
+			m->cnt[0]++;
+		}
+	} else {
+		/* a centre per cube: its pixels are contiguous in fc, in
+		 * their own order, so the sums add in the same order */
+		for (size_t i = 0; i < m->ncells; i++) {
+			int c = m->remap[i];
 
-		if (c < 0)
-			continue;
-		for (int d = 0; d < 6; d++)
-			m->sum[(size_t)c * 6 + d] += m->f[d][j];
-		m->cnt[c]++;
+			if (c < 0)
+				continue;
+			double a[6] = { 0, 0, 0, 0, 0, 0 };
+
+			/* six sums side by side: each is a chain of
+			 * dependent adds */
+			for (uint32_t t = m->start[i]; t < m->start[i + 1]; t++)
+				for (int d = 0; d < 6; d++)
+					a[d] += m->fc[d][t];
+			for (int d = 0; d < 6; d++)
+				m->sum[(size_t)c * 6 + d] = a[d];
+			m->cnt[c] = ks_npx(m, i);
+		}
 	}
 	for (int c = 0; c < m->k; c++)
 		for (int d = 0; d < 6; d++)
@@ -415,27 +440,55 @@ ks_start(ks *m, int k, const lb_surface_grid *grid)
 	return 0;
 }
 
-/* Step 5: ks_iterate's scratch, and the pixels by cube: m->start becomes
- * the offsets into m->porder. 0, or -1 out of memory. */
+/* Step 4, the pixels by cube: m->start becomes the offsets into
+ * m->porder, and m->fc their features in that order (stable: a cube's
+ * pixels in their own order). 0, or -1 out of memory. */
 static int
 ks_sort_pixels(ks *m)
+{
+	uint32_t *at = malloc(sizeof(uint32_t) * m->ncells);
+
+	m->porder = malloc(sizeof(uint32_t) * m->n);
+	for (int d = 0; d < 6; d++) {
+		m->fc[d] = malloc(sizeof(float) * ((size_t)m->n + LB_KS_CHUNK));
+		if (m->fc[d] == NULL) {
+			free(at);
+			return -1;
+		}
+		memset(m->fc[d] + m->n, 0, sizeof(float) * LB_KS_CHUNK);
+	}
+	if (at == NULL || m->porder == NULL) {
+		free(at);
+		return -1;
+	}
+	for (size_t i = 0; i < m->ncells; i++)
+		m->start[i + 1] += m->start[i];
+	memcpy(at, m->start, sizeof(uint32_t) * m->ncells);
+	for (uint32_t j = 0; j < m->n; j++) {
+		uint32_t t = at[m->cube[j]]++;
+
+		m->porder[t] = j;
+		for (int d = 0; d < 6; d++)
+			m->fc[d][t] = m->f[d][j];
+	}
+	free(at);
+	return 0;
+}
+
+/* Step 6's scratch (ks_iterate's). 0, or -1 out of memory. */
+static int
+ks_alloc_iterate(ks *m)
 {
 	m->cstart = calloc(m->ncells + 1, sizeof(uint32_t));
 	m->order = malloc(sizeof(uint32_t) * (size_t)m->k);
 	m->fill = malloc(sizeof(uint32_t) * ((size_t)m->k + m->ncells + 1));
 	m->cand = malloc(sizeof(int) * (size_t)m->k);
-	m->porder = malloc(sizeof(uint32_t) * m->n);
 	if (m->cstart == NULL || m->order == NULL || m->fill == NULL ||
-	    m->cand == NULL || m->porder == NULL)
+	    m->cand == NULL)
 		return -1;
 	for (int d = 0; d < 6; d++)
 		if ((m->cf[d] = malloc(sizeof(float) * (size_t)m->k)) == NULL)
 			return -1;
-	for (size_t i = 0; i < m->ncells; i++)
-		m->start[i + 1] += m->start[i];
-	memcpy(m->fill, m->start, sizeof(uint32_t) * m->ncells);
-	for (uint32_t j = 0; j < m->n; j++)
-		m->porder[m->fill[m->cube[j]]++] = j;
 	return 0;
 }
 
@@ -624,8 +677,8 @@ lb_cluster_surface(const lb_guide *g, const float *nrm,
 	ks_stage(opts, 0, &t);
 	if (ks_cells(&m, grid, wp, err) < 0)
 		goto out;
-	if (ks_bin_pixels(&m) < 0 || ks_start(&m, k, grid) < 0 ||
-	    ks_sort_pixels(&m) < 0)
+	if (ks_bin_pixels(&m) < 0 || ks_sort_pixels(&m) < 0 ||
+	    ks_start(&m, k, grid) < 0 || ks_alloc_iterate(&m) < 0)
 		goto nomem;
 	ks_stage(opts, 1, &t);
 	/* Step 6: one assignment to the cubes' centres; Lloyd's updates

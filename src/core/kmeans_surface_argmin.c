@@ -20,7 +20,7 @@
  * squared distance, the sum running over the features in order from 0
  * (0 + v0 v0 is v0 v0: a square is never -0). */
 static void
-ks_argmin_scalar(const float *const cf[6], int nc, float pf[6][LB_KS_CHUNK],
+ks_argmin_scalar(const float *const cf[6], int nc, const float *const pf[6],
 		 uint32_t np, int32_t *bj)
 {
 	for (uint32_t i = 0; i < np; i++) {
@@ -47,7 +47,7 @@ ks_argmin_scalar(const float *const cf[6], int nc, float pf[6][LB_KS_CHUNK],
 #ifdef __SSE2__
 /* Four pixels at a time; np a multiple of 4. */
 static void
-ks_argmin_sse2(const float *const cf[6], int nc, float pf[6][LB_KS_CHUNK],
+ks_argmin_sse2(const float *const cf[6], int nc, const float *const pf[6],
 	       uint32_t np, int32_t *bj)
 {
 	const __m128i one = _mm_set1_epi32(1);
@@ -87,7 +87,7 @@ ks_argmin_sse2(const float *const cf[6], int nc, float pf[6][LB_KS_CHUNK],
 #ifdef KS_AVX2
 /* Eight pixels at a time; np a multiple of 8. */
 __attribute__((target("avx2"))) static void
-ks_argmin_avx2(const float *const cf[6], int nc, float pf[6][LB_KS_CHUNK],
+ks_argmin_avx2(const float *const cf[6], int nc, const float *const pf[6],
 	       uint32_t np, int32_t *bj)
 {
 	const __m256i one = _mm256_set1_epi32(1);
@@ -145,7 +145,7 @@ lb_ks_argmin_lanes(int path)
 }
 
 void
-lb_ks_argmin(const float *const cf[6], int nc, float pf[6][LB_KS_CHUNK],
+lb_ks_argmin(const float *const cf[6], int nc, const float *const pf[6],
 	     uint32_t np, int32_t *bj, int path)
 {
 #ifdef KS_AVX2
