@@ -9,15 +9,18 @@
  * outweighing a cube's side, and changed the orbit's flicker by 0.03). Each cluster also gets its texture
  * origin (its cube's centre) and the tangent axes of its texture
  * coordinates (frame 0's for the cubes frame 0 shows). The cubes fitted to
- * frame 0 and their axes are kmeans_grid.c. */
+ * frame 0 and their axes are kmeans_grid.c, the SIMD kernel of the
+ * assignment kmeans_surface_argmin.c. */
 #include "kmeans.h"
 #include "kmeans_grid.h"
 #include "kmeans_test.h"
+#include "simd.h"
 
 #include <float.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "spec.h"
 
@@ -47,9 +50,14 @@ typedef struct ks {
 	uint32_t *cube;		/* each pixel's cube */
 	uint32_t *start;	/* pixels per cube, then offsets into porder */
 	uint32_t *porder;	/* the pixels by cube */
+	float *fc[6];		/* their features in that order (n + a chunk
+				 * of padding, zeroed, each): a cube's pixels
+				 * contiguous for the start and the kernel */
 	int32_t *remap;		/* cube -> its centre, -1 none */
 	uint32_t *order, *fill;	/* ks_iterate's scratch */
 	int *cand;
+	float *cf[6];		/* the candidates' features (k each) */
+	int path;		/* the assignment kernel's (LB_KS_*) */
 } ks;
 
 static void
@@ -58,6 +66,8 @@ ks_free(ks *m)
 	for (int d = 0; d < 6; d++) {
 		free(m->f[d]);
 		free(m->c[d]);
+		free(m->cf[d]);
+		free(m->fc[d]);
 	}
 	free(m->sum);
 	free(m->cnt);
@@ -87,22 +97,25 @@ ks_cell(const ks *m, float x, float y, float z)
 	return (c * m->dim[1] + b) * m->dim[0] + a;
 }
 
-static inline float
-ks_d2(const ks *m, uint32_t o, int c)
+/* Sort the n candidates ascending (a few dozen: insertion), so that the
+ * kernel's first nearest is the lowest index among the nearest. */
+static void
+ks_sort_cand(int *cand, int n)
 {
-	float s = 0.0f;
+	for (int i = 1; i < n; i++) {
+		int v = cand[i], j = i;
 
-	for (int d = 0; d < 6; d++) {
-		float v = m->f[d][o] - m->c[d][c];
-
-		s += v * v;
+		for (; j > 0 && cand[j - 1] > v; j--)
+			cand[j] = cand[j - 1];
+		cand[j] = v;
 	}
-	return s;
 }
 
 /* Join the pixels of cube `cell` (porder[pstart[cell]..]) to their
  * nearest centre among those of the 27 cubes around it (`cand`: scratch
- * for k), or among all when those hold none (lowest index on ties). */
+ * for k), or among all when those hold none (lowest index on ties): the
+ * candidates' features copied out (m->cf), the pixels' read where they
+ * are (m->fc) a chunk at a time. */
 static void
 ks_assign_cube(ks *m, size_t cell, const uint32_t *order,
 	       const uint32_t *pstart, const uint32_t *porder, int *cand)
@@ -110,6 +123,8 @@ ks_assign_cube(ks *m, size_t cell, const uint32_t *order,
 	int64_t a = (int64_t)cell % m->dim[0];
 	int64_t b = (int64_t)cell / m->dim[0] % m->dim[1];
 	int64_t c = (int64_t)cell / m->dim[0] / m->dim[1];
+	uint32_t lanes = lb_ks_argmin_lanes(m->path);
+	int32_t bj[LB_KS_CHUNK];
 	int nc = 0;
 
 	for (int64_t z = c - 1; z <= c + 1; z++)
@@ -127,30 +142,36 @@ ks_assign_cube(ks *m, size_t cell, const uint32_t *order,
 	if (nc == 0)
 		for (int j = 0; j < m->k; j++)
 			cand[nc++] = j;
-	for (uint32_t t = pstart[cell]; t < pstart[cell + 1]; t++) {
-		uint32_t o = porder[t];
-		float best = FLT_MAX;
-		int bi = -1;
+	else
+		ks_sort_cand(cand, nc);
+	for (int q = 0; q < nc; q++)
+		for (int d = 0; d < 6; d++)
+			m->cf[d][q] = m->c[d][cand[q]];
+	for (uint32_t t0 = pstart[cell]; t0 < pstart[cell + 1]; t0 += LB_KS_CHUNK) {
+		uint32_t nb = pstart[cell + 1] - t0 < LB_KS_CHUNK ?
+			      pstart[cell + 1] - t0 : LB_KS_CHUNK;
+		uint32_t np = (nb + lanes - 1) / lanes * lanes;
+		const float *pf[6];
 
-		for (int q = 0; q < nc; q++) {
-			float d = ks_d2(m, o, cand[q]);
-
-			if (d < best || (d == best && cand[q] < bi)) {
-				best = d;
-				bi = cand[q];
-			}
-		}
-		m->lab[o] = bi;
+		/* the lanes past nb read the next pixels or the padding:
+		 * their results are dropped */
+		for (int d = 0; d < 6; d++)
+			pf[d] = m->fc[d] + t0;
+		lb_ks_argmin((const float *const *)m->cf, nc, pf, np, bj, m->path);
+		for (uint32_t i = 0; i < nb; i++)
+			m->lab[porder[t0 + i]] = bj[i] < 0 ? -1 : cand[bj[i]];
 	}
 }
 
 /* Join every foreground pixel to its nearest centre among the cubes
- * around its own (the pixels grouped by cube: pstart, porder), then move
- * the centres to their means (one Lloyd iteration); `order`, `fill` and
- * `cand` are scratch (k, k + ncells + 1 and k). */
+ * around its own (the pixels grouped by cube: pstart, porder), then, when
+ * `update` (the result reads the labels only, not the centres: the last
+ * iteration skips it), move the centres to their means (one Lloyd
+ * iteration); `order`, `fill` and `cand` are scratch (k, k + ncells + 1
+ * and k). */
 static void
 ks_iterate(ks *m, uint32_t *order, uint32_t *fill, size_t ncells,
-	   const uint32_t *pstart, const uint32_t *porder, int *cand)
+	   const uint32_t *pstart, const uint32_t *porder, int *cand, int update)
 {
 	/* the centres by cube: a counting sort into cstart and order */
 	memset(m->cstart, 0, sizeof(uint32_t) * (ncells + 1));
@@ -172,6 +193,8 @@ ks_iterate(ks *m, uint32_t *order, uint32_t *fill, size_t ncells,
 	for (size_t i = 0; i + 1 < ncells; i++)
 		if (pstart[i] < pstart[i + 1])
 			ks_assign_cube(m, i, order, pstart, porder, cand);
+	if (!update)
+		return;
 	memset(m->sum, 0, sizeof(double) * 6 * (size_t)m->k);
 	memset(m->cnt, 0, sizeof(uint32_t) * (size_t)m->k);
 	for (uint32_t o = 0; o < m->n; o++) {
@@ -216,8 +239,10 @@ ks_features(ks *m, const lb_guide *g, const float *nrm,
 		for (int d = 0; d < 3; d++) {
 			m->f[d][j] = (v[d] + 1.0f) * 0.5f;
 			m->f[d + 3][j] = isfinite(q[d]) ? q[d] : 0.0f;
-			m->lo[d] = fminf(m->lo[d], m->f[d + 3][j]);
-			m->hi[d] = fmaxf(m->hi[d], m->f[d + 3][j]);
+			/* not fminf, fmaxf: calls into libm, and the
+			 * features are finite */
+			m->lo[d] = m->f[d + 3][j] < m->lo[d] ? m->f[d + 3][j] : m->lo[d];
+			m->hi[d] = m->f[d + 3][j] > m->hi[d] ? m->f[d + 3][j] : m->hi[d];
 		}
 	}
 	return 0;
@@ -250,6 +275,24 @@ ks_cells(ks *m, const lb_surface_grid *grid, double wp, lb_error *err)
 	return 0;
 }
 
+/* The cube of each of the n points (x, y, z): ks_cell's, 0 outside the
+ * grid. Cloned for AVX2, whose floorf is an instruction rather than a
+ * call into libm (the same value: floor is exact). */
+LB_SIMD_CLONES static void
+ks_bin_cubes(const float *x, const float *y, const float *z, uint32_t n,
+	     float side, const int64_t o[3], const int64_t dim[3], uint32_t *cube)
+{
+	for (uint32_t j = 0; j < n; j++) {
+		int64_t a = ks_cube(x[j], side) - o[0];
+		int64_t b = ks_cube(y[j], side) - o[1];
+		int64_t c = ks_cube(z[j], side) - o[2];
+		int out = a < 0 || b < 0 || c < 0 || a >= dim[0] || b >= dim[1] ||
+			  c >= dim[2];
+
+		cube[j] = out ? 0u : (uint32_t)((c * dim[1] + b) * dim[0] + a);
+	}
+}
+
 /* Step 3: each pixel's cube (m->cube) and the pixels per cube
  * (m->start[i + 1]). 0, or -1 out of memory. */
 static int
@@ -259,12 +302,13 @@ ks_bin_pixels(ks *m)
 	m->start = calloc(m->ncells + 1, sizeof(uint32_t));
 	if (m->cube == NULL || m->start == NULL)
 		return -1;
-	for (uint32_t j = 0; j < m->n; j++) {
-		int64_t i = m->side < FLT_MAX ? ks_cell(m, m->f[3][j], m->f[4][j], m->f[5][j]) : 0;
-
-		m->cube[j] = (uint32_t)(i < 0 ? 0 : i);
+	if (m->side < FLT_MAX)
+		ks_bin_cubes(m->f[3], m->f[4], m->f[5], m->n, m->side, m->o, m->dim,
+			     m->cube);
+	else
+		memset(m->cube, 0, sizeof(uint32_t) * m->n);
+	for (uint32_t j = 0; j < m->n; j++)
 		m->start[m->cube[j] + 1]++;
-	}
 	return 0;
 }
 
@@ -306,6 +350,13 @@ ks_home(ks *m, int c, size_t i, const lb_surface_grid *grid)
 			grid->lo[d];
 }
 
+/* Pixels of cube i (m->start holds the offsets into porder). */
+static inline uint32_t
+ks_npx(const ks *m, size_t i)
+{
+	return m->start[i + 1] - m->start[i];
+}
+
 /* Number the cubes holding at least minpx pixels (m->remap, -1 for the
  * others, all 0 when none does) and set each one's home: its centre, in
  * position units, and its key. */
@@ -316,8 +367,8 @@ ks_homes(ks *m, uint32_t minpx, const lb_surface_grid *grid)
 	size_t fullest = 0;
 
 	for (size_t i = 0; i < m->ncells; i++) {
-		m->remap[i] = m->start[i + 1] >= minpx ? nc++ : -1;
-		if (m->start[i + 1] > m->start[fullest + 1])
+		m->remap[i] = ks_npx(m, i) >= minpx ? nc++ : -1;
+		if (ks_npx(m, i) > ks_npx(m, fullest))
 			fullest = i;
 		if (m->remap[i] >= 0)
 			ks_home(m, m->remap[i], i, grid);
@@ -337,7 +388,7 @@ ks_homes(ks *m, uint32_t minpx, const lb_surface_grid *grid)
 	}
 }
 
-/* Step 4, the start: one centre per cube the surface passes through, at
+/* Step 5, the start: one centre per cube the surface passes through, at
  * the mean features of its pixels; cubes with very few pixels (grazing
  * the surface) start none, and their pixels join a neighbour. 0, or -1
  * out of memory. */
@@ -350,21 +401,37 @@ ks_start(ks *m, int k, const lb_surface_grid *grid)
 	if (minpx < 3)
 		minpx = 3;
 	for (size_t i = 0; i < m->ncells; i++)
-		nc += m->start[i + 1] >= minpx;
-	if (nc == 0)
-		nc = 1;
-	m->k = nc;
+		nc += ks_npx(m, i) >= minpx;
+	m->k = nc > 0 ? nc : 1;
 	if (ks_alloc_centres(m) < 0)
 		return -1;
 	ks_homes(m, minpx, grid);
-	for (uint32_t j = 0; j < m->n; j++) {
-		int c = m->remap[m->cube[j]];
+	if (nc == 0) {
+		/* one centre for all: its sums in the pixels' order */
+		for (uint32_t j = 0; j < m->n; j++) {
+			for (int d = 0; d < 6; d++)
+				m->sum[d] += m->f[d][j];
+			m->cnt[0]++;
+		}
+	} else {
+		/* a centre per cube: its pixels are contiguous in fc, in
+		 * their own order, so the sums add in the same order */
+		for (size_t i = 0; i < m->ncells; i++) {
+			int c = m->remap[i];
 
-		if (c < 0)
-			continue;
-		for (int d = 0; d < 6; d++)
-			m->sum[(size_t)c * 6 + d] += m->f[d][j];
-		m->cnt[c]++;
+			if (c < 0)
+				continue;
+			double a[6] = { 0, 0, 0, 0, 0, 0 };
+
+			/* six sums side by side: each is a chain of
+			 * dependent adds */
+			for (uint32_t t = m->start[i]; t < m->start[i + 1]; t++)
+				for (int d = 0; d < 6; d++)
+					a[d] += m->fc[d][t];
+			for (int d = 0; d < 6; d++)
+				m->sum[(size_t)c * 6 + d] = a[d];
+			m->cnt[c] = ks_npx(m, i);
+		}
 	}
 	for (int c = 0; c < m->k; c++)
 		for (int d = 0; d < 6; d++)
@@ -373,24 +440,55 @@ ks_start(ks *m, int k, const lb_surface_grid *grid)
 	return 0;
 }
 
-/* Step 5: ks_iterate's scratch, and the pixels by cube: m->start becomes
- * the offsets into m->porder. 0, or -1 out of memory. */
+/* Step 4, the pixels by cube: m->start becomes the offsets into
+ * m->porder, and m->fc their features in that order (stable: a cube's
+ * pixels in their own order). 0, or -1 out of memory. */
 static int
 ks_sort_pixels(ks *m)
+{
+	uint32_t *at = malloc(sizeof(uint32_t) * m->ncells);
+
+	m->porder = malloc(sizeof(uint32_t) * m->n);
+	for (int d = 0; d < 6; d++) {
+		m->fc[d] = malloc(sizeof(float) * ((size_t)m->n + LB_KS_CHUNK));
+		if (m->fc[d] == NULL) {
+			free(at);
+			return -1;
+		}
+		memset(m->fc[d] + m->n, 0, sizeof(float) * LB_KS_CHUNK);
+	}
+	if (at == NULL || m->porder == NULL) {
+		free(at);
+		return -1;
+	}
+	for (size_t i = 0; i < m->ncells; i++)
+		m->start[i + 1] += m->start[i];
+	memcpy(at, m->start, sizeof(uint32_t) * m->ncells);
+	for (uint32_t j = 0; j < m->n; j++) {
+		uint32_t t = at[m->cube[j]]++;
+
+		m->porder[t] = j;
+		for (int d = 0; d < 6; d++)
+			m->fc[d][t] = m->f[d][j];
+	}
+	free(at);
+	return 0;
+}
+
+/* Step 6's scratch (ks_iterate's). 0, or -1 out of memory. */
+static int
+ks_alloc_iterate(ks *m)
 {
 	m->cstart = calloc(m->ncells + 1, sizeof(uint32_t));
 	m->order = malloc(sizeof(uint32_t) * (size_t)m->k);
 	m->fill = malloc(sizeof(uint32_t) * ((size_t)m->k + m->ncells + 1));
 	m->cand = malloc(sizeof(int) * (size_t)m->k);
-	m->porder = malloc(sizeof(uint32_t) * m->n);
 	if (m->cstart == NULL || m->order == NULL || m->fill == NULL ||
-	    m->cand == NULL || m->porder == NULL)
+	    m->cand == NULL)
 		return -1;
-	for (size_t i = 0; i < m->ncells; i++)
-		m->start[i + 1] += m->start[i];
-	memcpy(m->fill, m->start, sizeof(uint32_t) * m->ncells);
-	for (uint32_t j = 0; j < m->n; j++)
-		m->porder[m->fill[m->cube[j]]++] = j;
+	for (int d = 0; d < 6; d++)
+		if ((m->cf[d] = malloc(sizeof(float) * (size_t)m->k)) == NULL)
+			return -1;
 	return 0;
 }
 
@@ -401,6 +499,8 @@ static void
 ks_accumulate(ks *m, const lb_guide *g, const float *nrm,
 	      const lb_surface_grid *grid, double *acc)
 {
+	uint32_t y = 0, w = (uint32_t)g->w;
+
 	memset(m->cnt, 0, sizeof(uint32_t) * (size_t)m->k);
 	for (uint32_t j = 0; j < m->n; j++) {
 		uint32_t p = g->fg[j];
@@ -411,8 +511,11 @@ ks_accumulate(ks *m, const lb_guide *g, const float *nrm,
 		a[0] += v[0];
 		a[1] += v[1];
 		a[2] += v[2];
-		a[3] += (double)(p % (uint32_t)g->w) + 0.5;
-		a[4] += (double)(p / (uint32_t)g->w) + 0.5;
+		/* fg is in raster order: walk the rows, no division */
+		while (p >= (y + 1) * w)
+			y++;
+		a[3] += (double)(p - y * w) + 0.5;
+		a[4] += (double)y + 0.5;
 		for (int d = 0; d < 3; d++) {
 			r[d] = (double)q[d] - grid->lo[d];
 			a[5 + d] += r[d];
@@ -519,6 +622,30 @@ nomem:
 	return NULL;
 }
 
+/* This thread's CPU seconds, for opts->stage_cpu. */
+static double
+ks_cpu(void)
+{
+	struct timespec ts;
+
+	clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+	return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
+}
+
+/* Add the CPU time since *t to opts->stage_cpu[i] (when asked) and
+ * restart *t. */
+static void
+ks_stage(const lb_kmeans_opts *opts, int i, double *t)
+{
+	double now;
+
+	if (opts == NULL || opts->stage_cpu == NULL)
+		return;
+	now = ks_cpu();
+	opts->stage_cpu[i] += now - *t;
+	*t = now;
+}
+
 lb_clustering *
 lb_cluster_surface(const lb_guide *g, const float *nrm,
 		   const lb_surface_grid *grid, int k, double wp,
@@ -527,8 +654,13 @@ lb_cluster_surface(const lb_guide *g, const float *nrm,
 	ks m;
 	lb_clustering *out = NULL;
 	int full_iters = opts && opts->exact ? (opts->max_iter > 0 ? opts->max_iter : 200) : 1;
+	double t = opts && opts->stage_cpu ? ks_cpu() : 0.0;
 
 	memset(&m, 0, sizeof m);
+	m.path = opts && opts->scalar ? LB_KS_SCALAR :
+		 opts && opts->sse2_only ? LB_KS_SSE2 : lb_ks_argmin_best();
+	if (opts && opts->sse2_only && lb_ks_argmin_best() == LB_KS_SCALAR)
+		m.path = LB_KS_SCALAR;
 	if (g->nfg == 0 || g->pos == NULL) {
 		lb_error_set_id(err, LB_EINVAL, g->nfg == 0 ?
 				LB_FIELD_ID(normals) : LB_FIELD_ID(position), "%s",
@@ -542,11 +674,13 @@ lb_cluster_surface(const lb_guide *g, const float *nrm,
 	}
 	if (ks_features(&m, g, nrm, grid, wp) < 0)
 		goto nomem;
+	ks_stage(opts, 0, &t);
 	if (ks_cells(&m, grid, wp, err) < 0)
 		goto out;
-	if (ks_bin_pixels(&m) < 0 || ks_start(&m, k, grid) < 0 ||
-	    ks_sort_pixels(&m) < 0)
+	if (ks_bin_pixels(&m) < 0 || ks_sort_pixels(&m) < 0 ||
+	    ks_start(&m, k, grid) < 0 || ks_alloc_iterate(&m) < 0)
 		goto nomem;
+	ks_stage(opts, 1, &t);
 	/* Step 6: one assignment to the cubes' centres; Lloyd's updates
 	 * would follow the pixels' sampling of the surface, which the view
 	 * changes, not the surface: on a Blender orbit, 95 % of the surface
@@ -555,8 +689,10 @@ lb_cluster_surface(const lb_guide *g, const float *nrm,
 	 * opts->exact: Lloyd to the end (for measuring). */
 	for (int i = 0; i < full_iters; i++)
 		ks_iterate(&m, m.order, m.fill, m.ncells, m.start, m.porder,
-			   m.cand);
+			   m.cand, i + 1 < full_iters);
+	ks_stage(opts, 2, &t);
 	out = ks_result(&m, g, nrm, grid, full_iters);
+	ks_stage(opts, 3, &t);
 	if (out != NULL)
 		goto out;
 nomem:
