@@ -79,6 +79,24 @@ def render_anim(rows):
     return out
 
 
+def render_surface(rows):
+    out = []
+    for r in rows:
+        if r["scenario"] == "g-surface":
+            out.append("- the clustering: **{}** a frame ({}–{}): features {}, cubes {},"
+                       " assignment {}, result {} ({} clusters for k = {})".format(
+                           ms(r["cluster_cpu_ms"]), ms(r["cluster_cpu_min_ms"]),
+                           ms(r["cluster_cpu_max_ms"]), ms(r["features_ms"]),
+                           ms(r["cubes_ms"]), ms(r["assign_ms"]), ms(r["result_ms"]),
+                           r["clusters"], r["k"]))
+        else:
+            out.append("- a job of {} of them at {} thread{} (decode, positions, render,"
+                       " encode): {} a frame".format(
+                           r["frames"], r["threads"], "" if r["threads"] == 1 else "s",
+                           ms(r["cpu_ms_per_frame"])))
+    return out
+
+
 def render_other(rows):
     """Scenarios this script has no table for: their figures as they are."""
     out = []
@@ -104,7 +122,9 @@ def block(lines_in, commit, date):
         raise ValueError("no scenario's figures in the bench output")
     dec = [r for r in runs if r["scenario"] == "e-decode"]
     anim = [r for r in runs if r["scenario"] == "f-anim"]
-    other = [r for r in runs if r not in frame and r not in dec and r not in anim]
+    surf = [r for r in runs if r["scenario"] in ("g-surface", "g-surface-job")]
+    other = [r for r in runs if r not in frame and r not in dec and r not in anim
+             and r not in surf]
     reps = max(r.get("runs", 1) for r in frame)
     out = [BEGIN,
            f"Written by `scripts/run bench` on {date}, commit `{commit}`,"
@@ -117,6 +137,9 @@ def block(lines_in, commit, date):
     if anim:
         out += ["", f"Animation encodes (f), {anim[0]['frames']} frames of (a):", "",
                 *render_anim(anim)]
+    if surf:
+        out += ["", "Surface clustering (g), 1024² maps with a position pass, one core,"
+                " CPU time:", "", *render_surface(surf)]
     if other:
         out += ["", "Other scenarios:", "", *render_other(other)]
     out.append(END)

@@ -2,7 +2,7 @@
 """Self-test of tests/bench/bench_doc.py, which scripts/run bench calls to
 write a whole run's figures into doc/performance.md: on a copy of the
 document and an output as bench prints it (the JSON lines below are a
-real run's, of commit a8b730e), the block between the markers is
+real run's, of commits a8b730e and 0d9c129), the block between the markers is
 replaced and nothing else; a second run replaces it again; a run with no
 figures, or a document without the markers, fails with a message and
 leaves the document as it was."""
@@ -20,7 +20,9 @@ scenario   mode         F th |  decode cluster ...
 {"scenario":"b-sequence","mode":"multilayer","frames":8,"threads":1,"size":[1024,1024],"k":200,"runs":1,"median_ms":{"decode":21.166,"cluster":22.040,"transfer":3.708,"encode":15.040},"prepare_ms":10.986,"setup_ms":17.470,"job_s":0.5201,"encode_only_s":0.1168,"job_over_encode":4.454,"job_over_encode_range":[4.454,4.454],"io_floor_s":0.2864,"job_over_floor":1.816,"job_over_floor_range":[1.816,1.816],"wall_ms_per_frame":65.015,"speedup_vs_matlab":82}
 {"scenario":"e-decode","layout":"blender","w":1024,"h":1024,"runs":5,"png_bytes":406229,"png_ms":20.59,"png_cpu_ms":20.59,"exr_bytes":2477420,"exr_ms":49.49,"exr_cpu_ms":49.33,"lib_inflate_ms":63.42,"exr_convert_ms":3.22,"exr_over_png":2.397,"exr_over_png_min":2.350,"exr_over_png_max":2.418,"exr2_ms":27.18,"exr2_cpu_ms":50.65,"exr2_over_png":1.327,"exr2_over_png_min":1.260,"exr2_over_png_max":2.391}
 {"scenario":"f-anim","format":"webp","w":1024,"h":1024,"frames":8,"ms_per_frame":20.01,"cpu_ms_per_frame":19.73,"bytes":5027742}
-{"scenario":"g-new","frames":3,"ms":1.5}
+{"scenario":"g-surface","w":1024,"h":1024,"k":200,"clusters":206,"frames":8,"runs":5,"cluster_cpu_ms":5.99,"cluster_cpu_min_ms":5.57,"cluster_cpu_max_ms":6.49,"features_ms":1.41,"cubes_ms":1.72,"assign_ms":1.15,"result_ms":1.70}
+{"scenario":"g-surface-job","mode":"multilayer","w":1024,"h":1024,"frames":8,"threads":1,"cpu_ms_per_frame":45.99,"job_cpu_s":0.368,"cluster_ms":7.58}
+{"scenario":"h-new","frames":3,"ms":1.5}
 """
 
 fails = 0
@@ -62,7 +64,9 @@ with tempfile.TemporaryDirectory() as tmp:
     check("| blender (2477 KB) | 20.6 ms | 49.3 ms | **2.40** (2.35–2.42) |" in new,
           "the decode row has the CPU times and the ratio's range")
     check("| webp | 20.0 ms | 19.7 ms | 628 KB |" in new, "the animation row has bytes per frame")
-    check("- `g-new`: frames 3, ms 1.5" in new, "a scenario without a table is listed as it is")
+    check("- the clustering: **5.99 ms** a frame (5.57 ms–6.49 ms): features 1.41 ms" in new,
+          "the surface clustering's line has its CPU median, range and steps")
+    check("- `h-new`: frames 3, ms 1.5" in new, "a scenario without a table is listed as it is")
     r = run(doc, out, commit="def5678")
     with open(doc, encoding="utf-8") as f:
         again = f.read()
