@@ -324,17 +324,17 @@ check_PROGRAMS += $(unit_tests)
 endif
 EXTRA_PROGRAMS = tests/bench/bench
 EXTRA_PROGRAMS += tests/bench/exmap_bench
-tests_bench_exmap_bench_SOURCES = tests/bench/exmap_bench.c
+tests_bench_exmap_bench_SOURCES = tests/bench/exmap_bench.c tests/bench/stats.h
 tests_bench_exmap_bench_LDADD = libcore.la -lm
 EXTRA_PROGRAMS += tests/bench/styleblit_bench
-tests_bench_styleblit_bench_SOURCES = tests/bench/styleblit_bench.c
+tests_bench_styleblit_bench_SOURCES = tests/bench/styleblit_bench.c tests/bench/stats.h
 tests_bench_styleblit_bench_CFLAGS = $(AM_CFLAGS) $(PNG_CFLAGS)
 tests_bench_styleblit_bench_LDADD = libio.la libcore.la $(PNG_LIBS) -lm
 EXTRA_PROGRAMS += tests/bench/kmeans_bench
-tests_bench_kmeans_bench_SOURCES = tests/bench/kmeans_bench.c
+tests_bench_kmeans_bench_SOURCES = tests/bench/kmeans_bench.c tests/bench/stats.h
 tests_bench_kmeans_bench_CFLAGS = $(AM_CFLAGS) $(PNG_CFLAGS)
 tests_bench_kmeans_bench_LDADD = libio.la libcore.la $(PNG_LIBS) -lm
-tests_bench_bench_SOURCES = tests/bench/bench.c tests/exr_write.h
+tests_bench_bench_SOURCES = tests/bench/bench.c tests/exr_write.h tests/bench/stats.h
 tests_bench_bench_CFLAGS = $(AM_CFLAGS) $(PNG_CFLAGS) $(EXR_CFLAGS) $(JANSSON_CFLAGS)
 tests_bench_bench_LDADD = libio.la libcore.la $(PNG_LIBS) $(EXR_LIBS) $(JANSSON_LIBS) \
 	$(ANIM_LIBS)

@@ -43,25 +43,9 @@
 #include "core/clock.h"
 
 #include "../exr_write.h"
+#include "stats.h"
 
 #define MATLAB_SECONDS_PER_FRAME 5.3	/* the author's code, golem 1024^2 */
-
-static int
-cmp_double(const void *a, const void *b)
-{
-	double x = *(const double *)a, y = *(const double *)b;
-
-	return (x > y) - (x < y);
-}
-
-static double
-median(double *v, int n)
-{
-	if (n == 0)
-		return 0.0;
-	qsort(v, (size_t)n, sizeof(double), cmp_double);
-	return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
 
 /* Inputs of a scenario: encoded PNGs in memory, so decode is measured as
  * part of the job the way the CLI and the daemon do it. */
@@ -376,10 +360,10 @@ bench(const scenario *sc, int threads, figures *out)
 	spawn(dec_worker, &dj, threads);
 	t_dec_only = lb_clock_mono() - t0;
 
-	out->dec = median(r.t_decode, F) + (sc->sequence ? 0 : t_dec0 / F);
-	out->cl = median(r.t_cluster, F);
-	out->tr = median(r.t_transfer, F);
-	out->en = median(r.t_encode, F);
+	out->dec = bench_median(r.t_decode, F, NULL, NULL) + (sc->sequence ? 0 : t_dec0 / F);
+	out->cl = bench_median(r.t_cluster, F, NULL, NULL);
+	out->tr = bench_median(r.t_transfer, F, NULL, NULL);
+	out->en = bench_median(r.t_encode, F, NULL, NULL);
 	out->prep = t_prepare;
 	out->setup = t_setup;
 	out->job = t_job;
@@ -435,7 +419,7 @@ median_of(const figures *runs, int n, size_t off)
 
 	for (int i = 0; i < n; i++)
 		v[i] = *(const double *)(const void *)((const char *)&runs[i] + off);
-	return median(v, n);
+	return bench_median(v, n, NULL, NULL);
 }
 
 /* One table row (unless json) and one JSON line (into jl) for n runs of
@@ -477,17 +461,6 @@ report(const scenario *sc, int threads, const figures *runs, int n, int json,
 		       cl * 1e3, tr * 1e3, en * 1e3, setup * 1e3, job, enc_only, ratio,
 		       fratio, pf * 1e3, MATLAB_SECONDS_PER_FRAME / pf);
 	fflush(stdout);
-}
-
-/* CPU time of the process (one thread decodes): less moved than the wall
- * clock by what else the machine runs. */
-static double
-cpu_seconds(void)
-{
-	struct timespec ts;
-
-	clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-	return ts.tv_sec + ts.tv_nsec * 1e-9;
 }
 
 /* (e): the map's normals as OpenEXR files in two layouts, and the medians
@@ -707,7 +680,7 @@ bench_decode(const input *png, int runs, int json, char jl[][1024], int *nj)
 		runs = 64;
 	for (int r = 0; r < runs; r++) {
 		for (int l = 0; l < NT; l++) {
-			double c0 = cpu_seconds(), t0 = lb_clock_mono(), c1, t1;
+			double c0 = bench_process_cpu(), t0 = lb_clock_mono(), c1, t1;
 			const input *e = &exr[(l - 1) % E_LAYOUTS];
 			lb_guide *g;
 
@@ -716,7 +689,7 @@ bench_decode(const input *png, int runs, int json, char jl[][1024], int *nj)
 				   : lb_exr_decode_guide_threads(e->buf, e->len, 0, NULL,
 								 NULL, l > E_LAYOUTS ? 2 : 1,
 								 NULL, &err);
-			c1 = cpu_seconds();
+			c1 = bench_process_cpu();
 			t1 = lb_clock_mono();
 			if (g == NULL)
 				die("decode bench", &err);
@@ -726,7 +699,7 @@ bench_decode(const input *png, int runs, int json, char jl[][1024], int *nj)
 		}
 		/* the breakdown, one thread's CPU time */
 		for (int l = 0; l < 1 + E_LAYOUTS; l++) {
-			double c0 = cpu_seconds(), c1;
+			double c0 = bench_process_cpu(), c1;
 
 			if (l == 0) {
 				lb_image *im = lb_png_decode(png->buf, png->len, 0,
@@ -738,10 +711,10 @@ bench_decode(const input *png, int runs, int json, char jl[][1024], int *nj)
 			} else {
 				e_inflate(&exr[l - 1]);
 			}
-			c1 = cpu_seconds();
+			c1 = bench_process_cpu();
 			e_convert(l == 0 ? img : rows[l - 1], l == 0 ? NULL : &exr_cv);
 			inf[l][r] = c1 - c0;
-			cvt[l][r] = cpu_seconds() - c1;
+			cvt[l][r] = bench_process_cpu() - c1;
 		}
 	}
 	/* each run's EXR / PNG (wall), before the medians sort the times */
@@ -755,15 +728,15 @@ bench_decode(const input *png, int runs, int json, char jl[][1024], int *nj)
 			lo[l] = q[l][r] < lo[l] ? q[l][r] : lo[l];
 			hi[l] = q[l][r] > hi[l] ? q[l][r] : hi[l];
 		}
-		mq[l] = median(q[l], runs);
+		mq[l] = bench_median(q[l], runs, NULL, NULL);
 	}
 	for (int l = 0; l < NT; l++) {
-		mt[l] = median(t[l], runs);
-		mc[l] = median(c[l], runs);
+		mt[l] = bench_median(t[l], runs, NULL, NULL);
+		mc[l] = bench_median(c[l], runs, NULL, NULL);
 	}
 	for (int l = 0; l < 1 + E_LAYOUTS; l++) {
-		mi[l] = median(inf[l], runs);
-		mv[l] = median(cvt[l], runs);
+		mi[l] = bench_median(inf[l], runs, NULL, NULL);
+		mv[l] = bench_median(cvt[l], runs, NULL, NULL);
 	}
 	if (!json) {
 		printf("e-decode   %dx%d map into its guide (%d runs interleaved, medians of wall / CPU time):\n",
@@ -859,7 +832,7 @@ bench_anim(const scenario *sc, int frames, int json, char jl[][1024], int *nj)
 		o.format = (lb_anim_format)fmt;
 		o.fps = spec.fps;
 		t0 = lb_clock_mono();
-		c0 = cpu_seconds();
+		c0 = bench_process_cpu();
 		a = lb_anim_open(path, fr[0]->w, fr[0]->h, &o, &err);
 		if (a == NULL)
 			die(lb_anim_format_name(o.format), &err);
@@ -869,7 +842,7 @@ bench_anim(const scenario *sc, int frames, int json, char jl[][1024], int *nj)
 		if (lb_anim_close(a, &err) < 0)
 			die(lb_anim_format_name(o.format), &err);
 		wall = (lb_clock_mono() - t0) / frames;
-		cpu = (cpu_seconds() - c0) / frames;
+		cpu = (bench_process_cpu() - c0) / frames;
 		if (lb_file_read(path, (size_t)1 << 31, &buf, &len, &err) < 0)
 			die("anim bench: reading back", &err);
 		free(buf);
@@ -923,15 +896,6 @@ g_set_position(lb_guide *g)
 	lb_image_free(pos);
 }
 
-static double
-g_thread_cpu(void)
-{
-	struct timespec ts;
-
-	clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-	return ts.tv_sec + ts.tv_nsec * 1e-9;
-}
-
 static void
 bench_surface(const input *ex, const input *maps, int frames, int runs,
 	      int json, char jl[][1024], int *nj)
@@ -966,10 +930,10 @@ bench_surface(const input *ex, const input *maps, int frames, int runs,
 			lb_clustering *c;
 
 			opts.stage_cpu = s4;
-			c0 = g_thread_cpu();
+			c0 = bench_thread_cpu();
 			c = lb_cluster_surface(g[f], g[f]->n, &grid, spec.k, spec.wp,
 					       &opts, &err);
-			tot[ns] = g_thread_cpu() - c0;
+			tot[ns] = bench_thread_cpu() - c0;
 			if (c == NULL)
 				die("surface bench: clustering", &err);
 			kk = c->k;
@@ -979,9 +943,9 @@ bench_surface(const input *ex, const input *maps, int frames, int runs,
 			lo = tot[ns] < lo ? tot[ns] : lo;
 			hi = tot[ns] > hi ? tot[ns] : hi;
 		}
-	m[0] = median(tot, ns);
+	m[0] = bench_median(tot, ns, NULL, NULL);
 	for (int i = 0; i < 4; i++)
-		m[i + 1] = median(st[i], ns);
+		m[i + 1] = bench_median(st[i], ns, NULL, NULL);
 	/* the whole job, one thread */
 	spec.mode = LB_MODE_MULTILAYER;
 	spec.frames = frames;
@@ -991,9 +955,9 @@ bench_surface(const input *ex, const input *maps, int frames, int runs,
 	if (plan == NULL || exi == NULL || lb_plan_add_exemplar(plan, exi, &err) < 0 ||
 	    lb_plan_set_surface(plan, g[0], &err) < 0)
 		die("surface bench: the job's setup", &err);
-	jcpu = cpu_seconds();
+	jcpu = bench_process_cpu();
 	for (int f = 0; f < frames; f++) {
-		double c0 = cpu_seconds();
+		double c0 = bench_process_cpu();
 		lb_guide *map = lb_png_decode_guide(maps[f].buf, maps[f].len, 0, NULL,
 						    NULL, &err);
 		lb_frame fr;
@@ -1011,11 +975,11 @@ bench_surface(const input *ex, const input *maps, int frames, int runs,
 		jcl[f] = fr.times.cluster;
 		lb_frame_release(&fr);
 		lb_guide_free(map);
-		job[f] = cpu_seconds() - c0;
+		job[f] = bench_process_cpu() - c0;
 	}
-	jcpu = cpu_seconds() - jcpu;
-	mj = median(job, frames);
-	mjc = median(jcl, frames);
+	jcpu = bench_process_cpu() - jcpu;
+	mj = bench_median(job, frames, NULL, NULL);
+	mjc = bench_median(jcl, frames, NULL, NULL);
 	if (!json) {
 		printf("g-surface  %dx%d maps with a position pass (exrgen's), k %d (%d clusters), %d frames x %d runs, CPU ms:\n",
 		       g[0]->w, g[0]->h, spec.k, kk, frames, runs);

@@ -23,33 +23,9 @@
 #include "core/plan.h"
 #include "core/sample.h"
 
+#include "stats.h"
+
 #define SIDE 1024
-
-static int
-cmp_double(const void *a, const void *b)
-{
-	double x = *(const double *)a, y = *(const double *)b;
-
-	return (x > y) - (x < y);
-}
-
-static double
-median(double *v, int n)
-{
-	qsort(v, (size_t)n, sizeof(double), cmp_double);
-	return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
-/* This thread's CPU seconds: the machine may be shared, and the
- * lookup's figure is one core's work. */
-static double
-cpu_now(void)
-{
-	struct timespec ts;
-
-	clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-	return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
 
 static void
 die(const char *what, const lb_error *err)
@@ -108,27 +84,27 @@ main(int argc, char **argv)
 		for (size_t i = 0; i < (size_t)SIDE * SIDE * 3; i++)
 			base->px[i] = ex->px[(i / 3) * 4 + i % 3];
 		for (int r = 0; r < n; r++) {
-			double w0 = lb_clock_mono(), t0 = cpu_now(), t1, t2, t3;
+			double w0 = lb_clock_mono(), t0 = bench_thread_cpu(), t1, t2, t3;
 			lb_exmap *m = lb_exmap_new(exn, ex, &err);
 			lb_image *vs, *vb, *layers[1] = { base };
 
 			if (m == NULL)
 				die("exmap", &err);
-			t1 = cpu_now();
+			t1 = bench_thread_cpu();
 			if ((vs = lb_exmap_sphere(m, base, 0.0, NULL, &err)) == NULL)
 				die("sphere", &err);
-			t2 = cpu_now();
+			t2 = bench_thread_cpu();
 			lb_exmap_extend(m, layers, 1);
-			te[r] = (cpu_now() - t2) * 1e3;
+			te[r] = (bench_thread_cpu() - t2) * 1e3;
 			tw[r] = (lb_clock_mono() - w0) * 1e3;
 			tn[r] = (t1 - t0) * 1e3;
 			ts[r] = (t2 - t1) * 1e3;
 			/* the same with the separation's blur (the base), which
 			 * the sphere path makes too, of the whole exemplar */
-			t3 = cpu_now();
+			t3 = bench_thread_cpu();
 			if ((vb = lb_exmap_sphere(m, base, 0.03, NULL, &err)) == NULL)
 				die("sphere", &err);
-			tb[r] = (cpu_now() - t3) * 1e3;
+			tb[r] = (bench_thread_cpu() - t3) * 1e3;
 			lb_image_free(vs);
 			lb_image_free(vb);
 			lb_exmap_free(m);
@@ -136,8 +112,10 @@ main(int argc, char **argv)
 		for (int r = 0; r < n; r++)
 			t[r] = tn[r] + ts[r] + te[r];
 		printf("lookup %dx%d: %.1f ms CPU median (grid and place %.1f, virtual sphere %.1f, reflection %.1f), %.1f ms wall; the virtual sphere with the base's blur %.1f ms; %d runs\n",
-		       SIDE, SIDE, median(t, n), median(tn, n), median(ts, n),
-		       median(te, n), median(tw, n), median(tb, n), n);
+		       SIDE, SIDE, bench_median(t, n, NULL, NULL),
+		       bench_median(tn, n, NULL, NULL), bench_median(ts, n, NULL, NULL),
+		       bench_median(te, n, NULL, NULL), bench_median(tw, n, NULL, NULL),
+		       bench_median(tb, n, NULL, NULL), n);
 		lb_image_free(base);
 	}
 	/* (c): the two plans' frames in turns, so that both see the same
@@ -161,11 +139,11 @@ main(int argc, char **argv)
 		for (int f = 0; f < runs; f++) {
 			for (int with = 0; with < 2; with++) {
 				lb_frame out;
-				double t0 = cpu_now();
+				double t0 = bench_thread_cpu();
 
 				if (lb_plan_render(p[with], f, NULL, &out, &err) < 0)
 					die("render", &err);
-				fr[with * runs + f] = (cpu_now() - t0) * 1e3;
+				fr[with * runs + f] = (bench_thread_cpu() - t0) * 1e3;
 				lb_frame_release(&out);
 			}
 			fr[2 * runs + f] = fr[runs + f] / fr[f];
@@ -173,8 +151,9 @@ main(int argc, char **argv)
 		printf("%s: add_exemplar %.1f ms sphere, %.1f ms exemplar normals; "
 		       "frame %.2f ms CPU sphere, %.2f ms exemplar normals, %+.1f %% (median of %d pairs)\n",
 		       lb_mode_name(modes[mi]), add[0] * 1e3, add[1] * 1e3,
-		       median(fr, runs), median(fr + runs, runs),
-		       100.0 * (median(fr + 2 * runs, runs) - 1.0), runs);
+		       bench_median(fr, runs, NULL, NULL),
+		       bench_median(fr + runs, runs, NULL, NULL),
+		       100.0 * (bench_median(fr + 2 * runs, runs, NULL, NULL) - 1.0), runs);
 		lb_plan_free(p[0]);
 		lb_plan_free(p[1]);
 		free(fr);

@@ -22,36 +22,10 @@
 #include "core/spec.h"
 #include "io/png.h"
 
+#include "stats.h"
+
 #define SIDE 1024
 #define MAX_RUNS 64
-
-static int
-cmp_double(const void *a, const void *b)
-{
-	double x = *(const double *)a, y = *(const double *)b;
-
-	return (x > y) - (x < y);
-}
-
-/* median, lowest and highest of v[0..n) (reordered) */
-static double
-median(double *v, int n, double *lo, double *hi)
-{
-	qsort(v, (size_t)n, sizeof(double), cmp_double);
-	*lo = v[0];
-	*hi = v[n - 1];
-	return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
-/* This thread's CPU seconds: the machine may be shared. */
-static double
-cpu_now(void)
-{
-	struct timespec ts;
-
-	clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-	return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
 
 static void
 die(const char *what, const lb_error *err)
@@ -145,13 +119,13 @@ main(int argc, char **argv)
 	for (int r = 0; r < runs; r++)
 		for (int ki = 0; ki < 2; ki++)
 			for (int wi = 0; wi < 2; wi++) {
-				double t0 = cpu_now();
+				double t0 = bench_thread_cpu();
 				lb_clustering *c = lb_cluster(g, g->n, ks[ki], wps[wi],
 							      NULL, NULL, &err);
 
 				if (c == NULL)
 					die("lb_cluster", &err);
-				ms[ki][wi][r] = (cpu_now() - t0) * 1e3;
+				ms[ki][wi][r] = (bench_thread_cpu() - t0) * 1e3;
 				iters[ki][wi] = c->iterations;
 				lb_clustering_free(c);
 				if (wi == 1)
@@ -161,8 +135,8 @@ main(int argc, char **argv)
 		double lo[3], hi[3], m[3];
 
 		for (int wi = 0; wi < 2; wi++)
-			m[wi] = median(ms[ki][wi], runs, &lo[wi], &hi[wi]);
-		m[2] = median(ratio[ki], runs, &lo[2], &hi[2]);
+			m[wi] = bench_median(ms[ki][wi], runs, &lo[wi], &hi[wi]);
+		m[2] = bench_median(ratio[ki], runs, &lo[2], &hi[2]);
 		for (int wi = 0; wi < 2; wi++)
 			printf("k=%-4d wp=%-4g %2d iterations %9.1f ms (%.1f..%.1f)\n",
 			       ks[ki], wps[wi], iters[ki][wi], m[wi], lo[wi], hi[wi]);

@@ -23,20 +23,7 @@
 #include "core/styleblit.h"
 #include "io/png.h"
 
-static int
-cmp_double(const void *a, const void *b)
-{
-	double x = *(const double *)a, y = *(const double *)b;
-
-	return (x > y) - (x < y);
-}
-
-static double
-median(double *v, int n)
-{
-	qsort(v, (size_t)n, sizeof(double), cmp_double);
-	return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
+#include "stats.h"
 
 static uint64_t
 fnv(uint64_t h, const void *p, size_t n)
@@ -46,15 +33,6 @@ fnv(uint64_t h, const void *p, size_t n)
 	for (size_t i = 0; i < n; i++)
 		h = (h ^ b[i]) * 1099511628211u;
 	return h;
-}
-
-static double
-cpu_now(void)
-{
-	struct timespec ts;
-
-	clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-	return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
 static void
@@ -145,14 +123,14 @@ main(int argc, char **argv)
 	med = malloc(sizeof(double) * (size_t)runs);
 	for (int r = 0; r < runs; r++) {
 		for (int f = 0; f < frames; f++) {
-			double t0 = cpu_now();
+			double t0 = bench_thread_cpu();
 
 			if (lb_styleblit_run(sp, NULL, maps[f], maps[f]->n,
 					     &spec, rgb, NULL, &err) < 0)
 				die("lb_styleblit_run", &err);
-			t[f] = cpu_now() - t0;
+			t[f] = bench_thread_cpu() - t0;
 		}
-		med[r] = median(t, frames);
+		med[r] = bench_median(t, frames, NULL, NULL);
 	}
 	/* untimed: the frames once more, with their chunk ids, for the hash */
 	for (int f = 0; f < frames; f++) {
@@ -165,16 +143,12 @@ main(int argc, char **argv)
 		hash = fnv(hash, chunk, sizeof(int32_t) * npx);
 	}
 	{
-		double lo = med[0], hi = med[0];
+		double lo, hi, m = bench_median(med, runs, &lo, &hi);
 
-		for (int r = 1; r < runs; r++) {
-			lo = med[r] < lo ? med[r] : lo;
-			hi = med[r] > hi ? med[r] : hi;
-		}
 		printf("styleblit %dx%d, %d frames x %d runs: median %.2f ms CPU "
 		       "(runs %.2f..%.2f), frames' hash %016llx\n",
-		       maps[0]->w, maps[0]->h, frames, runs,
-		       1e3 * median(med, runs), 1e3 * lo, 1e3 * hi, (unsigned long long)hash);
+		       maps[0]->w, maps[0]->h, frames, runs, 1e3 * m, 1e3 * lo,
+		       1e3 * hi, (unsigned long long)hash);
 	}
 	return 0;
 }
