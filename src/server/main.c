@@ -177,6 +177,42 @@ sd_notify_msg(const char *msg)
 	close(fd);
 }
 
+/* SIGTERM, SIGINT and SIGHUP are blocked in every thread and taken by
+ * sigtimedwait (serve, watchdog). This handler is the backstop for one
+ * that reaches a thread anyway: under valgrind a SIGTERM reached a worker
+ * in fsync that way, and the default action ended the daemon mid-write
+ * instead of stopping it. The handler only records the signal, which the
+ * waits below take within a second or two (sa_flags SA_RESTART: the
+ * interrupted call goes on). */
+static volatile sig_atomic_t caught;
+
+static void
+catch_signal(int sig)
+{
+	caught = sig;
+}
+
+/* The signal the handler recorded (and forget it), or 0. */
+static int
+take_caught(void)
+{
+	return __atomic_exchange_n(&caught, 0, __ATOMIC_ACQ_REL);
+}
+
+static void
+install_backstop(void)
+{
+	static const int sigs[] = { SIGTERM, SIGINT, SIGHUP };
+	struct sigaction sa;
+
+	memset(&sa, 0, sizeof sa);
+	sa.sa_handler = catch_signal;
+	sigemptyset(&sa.sa_mask);
+	sa.sa_flags = SA_RESTART;
+	for (size_t i = 0; i < sizeof sigs / sizeof sigs[0]; i++)
+		(void)sigaction(sigs[i], &sa, NULL);
+}
+
 /* After the stop signal: a second one, or shutdown taking longer than
  * stop_timeout less HARD_STOP_LEFT_S, ends the process at once. The
  * state on disk is consistent at any moment (atomic writes); a restart
@@ -210,8 +246,16 @@ watchdog(void *arg)
 			sig = 0;
 			break;
 		}
+		if (left.tv_sec >= 1) {	/* a second at most: the backstop */
+			left.tv_sec = 1;
+			left.tv_nsec = 0;
+		}
 		sig = sigtimedwait(set, NULL, &left);
-		if (sig > 0 || errno != EINTR)
+		if (sig > 0)
+			break;
+		if ((sig = take_caught()) > 0)
+			break;
+		if (errno != EINTR && errno != EAGAIN)
 			break;
 	}
 	if (__atomic_load_n(&shutdown_done, __ATOMIC_ACQUIRE))
@@ -460,6 +504,11 @@ serve(lbd_server *srv, const sigset_t *set)
 
 	for (;;) {
 		sig = sigtimedwait(set, NULL, &every);
+		if (sig < 0 && (errno == EAGAIN || errno == EINTR)) {
+			int c = take_caught();
+
+			sig = c > 0 ? c : sig;
+		}
 		if (sig == SIGTERM || sig == SIGINT)
 			return sig;
 		if (sig == SIGHUP) {
@@ -514,6 +563,7 @@ main(int argc, char **argv)
 	sigaddset(&set, SIGINT);
 	sigaddset(&set, SIGHUP);
 	pthread_sigmask(SIG_BLOCK, &set, NULL);
+	install_backstop();
 	signal(SIGPIPE, SIG_IGN);
 	if ((rc = open_server(&srv, t0)) >= 0)
 		return rc;
