@@ -439,6 +439,7 @@ integration_tests = tests/integration/test_api.py tests/integration/test_securit
 	tests/integration/test_exemplar_normals.py \
 	tests/integration/test_install.sh \
 	tests/integration/test_sighup.py \
+	tests/integration/test_signals.py \
 	tests/integration/test_scripting.py \
 	tests/integration/test_webhooks.py \
 	tests/integration/test_client.py
