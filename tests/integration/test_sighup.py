@@ -97,6 +97,11 @@ def tokens(exe, tmp):
     d = lt.Daemon(exe, os.path.join(tmp, "state"),
                   os.path.join(tmp, "stderr.log"), workers=1, config=conf)
     d.start()
+    # /healthz answers as soon as the server is up, a moment before the
+    # "listening on" line is written (seen under ThreadSanitizer)
+    deadline = time.monotonic() + 5 * SLOW
+    while "listening on" not in read(log) and time.monotonic() < deadline:
+        time.sleep(0.02)
     R.check("listening on" in read(log) and
             "listening on" not in read(d.log_path),
             "log_file: the daemon's lines go to it, not to stderr",
