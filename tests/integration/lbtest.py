@@ -56,6 +56,16 @@ class Report:
         return 1 if self.failed else 0
 
 
+def read_text(path):
+    """A file's text (a log being written: bytes that are not UTF-8 yet are
+    replaced), or "" while it does not exist."""
+    try:
+        with open(path, "rb") as f:
+            return f.read().decode("utf-8", "replace")
+    except FileNotFoundError:
+        return ""
+
+
 def note(msg):
     """A diagnostic line (TAP-style comment)."""
     print("# " + str(msg).replace("\n", "\n# "), flush=True)

@@ -55,22 +55,14 @@ def write_tokens(path, data):
     os.replace(tmp, path)
 
 
-def read(path):
-    try:
-        with open(path, "rb") as f:
-            return f.read().decode("utf-8", "replace")
-    except FileNotFoundError:
-        return ""
-
-
 def hup(d, log, needle, timeout=5.0):
     """SIGHUP, then wait until `log` has one more line containing
     `needle`; returns that line (None on timeout)."""
-    before = read(log).count(needle)
+    before = lt.read_text(log).count(needle)
     d.proc.send_signal(signal.SIGHUP)
     deadline = time.monotonic() + timeout * SLOW
     while time.monotonic() < deadline:
-        lines = [ln for ln in read(log).splitlines() if needle in ln]
+        lines = [ln for ln in lt.read_text(log).splitlines() if needle in ln]
         if len(lines) > before:
             return lines[-1]
         time.sleep(0.02)
@@ -100,12 +92,12 @@ def tokens(exe, tmp):
     # /healthz answers as soon as the server is up, a moment before the
     # "listening on" line is written (seen under ThreadSanitizer)
     deadline = time.monotonic() + 5 * SLOW
-    while "listening on" not in read(log) and time.monotonic() < deadline:
+    while "listening on" not in lt.read_text(log) and time.monotonic() < deadline:
         time.sleep(0.02)
-    R.check("listening on" in read(log) and
-            "listening on" not in read(d.log_path),
+    R.check("listening on" in lt.read_text(log) and
+            "listening on" not in lt.read_text(d.log_path),
             "log_file: the daemon's lines go to it, not to stderr",
-            (read(log)[-300:], read(d.log_path)[-300:]))
+            (lt.read_text(log)[-300:], lt.read_text(d.log_path)[-300:]))
     R.check(status(d, T1) == 200 and status(d, T2) == 401,
             "before SIGHUP: T1 is served, T2 is 401")
 
@@ -164,11 +156,11 @@ def rotate(d, tmp, log):
     os.rename(log, old)
     line = hup(d, log, "SIGHUP: log_file %s reopened" % log)
     R.check(line is not None, "renamed log_file, SIGHUP: a new log_file "
-            "begins with the reopen line", read(old)[-300:])
+            "begins with the reopen line", lt.read_text(old)[-300:])
     marker = "/api/v1/jobs/" + "ab" * 16
     r = d.request("GET", marker, token=T2)
     time.sleep(0.1)
-    new_text, old_text = read(log), read(old)
+    new_text, old_text = lt.read_text(log), lt.read_text(old)
     R.check(r.status == 404 and ("GET %s 404" % marker) in new_text and
             marker not in old_text,
             "the request after the reopen is logged in the new file only",
@@ -190,7 +182,7 @@ def rotate(d, tmp, log):
     line = None
     deadline = time.monotonic() + 5 * SLOW
     while line is None and time.monotonic() < deadline:
-        for ln in read(log + ".2").splitlines():
+        for ln in lt.read_text(log + ".2").splitlines():
             if "the log stays in the file open before" in ln:
                 line = ln
         time.sleep(0.02)
@@ -235,7 +227,7 @@ def race(d, tok, log):
     for t in threads:
         t.join(10 * SLOW)
     time.sleep(0.2 * SLOW)
-    reloaded = read(log).count("reloaded: 3 tokens (1 admin)")
+    reloaded = lt.read_text(log).count("reloaded: 3 tokens (1 admin)")
     R.check(not fails and sum(counts) > 20 and reloaded > 0,
             "%d requests on 4 threads during %d SIGHUPs (%d reloads logged):"
             " every one 200" % (sum(counts), n, reloaded), fails[:5])
@@ -288,7 +280,7 @@ def body(exe, cli, tmp):
     lt.section(R, "log rotation", rotate, d, tmp, log)
     lt.section(R, "race", race, d, tok, log)
     if R.failed:
-        lt.note("log_file:\n" + read(log)[-3000:])
+        lt.note("log_file:\n" + lt.read_text(log)[-3000:])
     stops(d, "after every step")
     lt.section(R, "no tokens_file", no_tokens, exe, tmp)
     lt.section(R, "log_file at start", start_error, exe, tmp)

@@ -20,8 +20,8 @@ without a handler its default action ends the daemon: exit -15, no
   to it stops the daemon: "SIGTERM: stopping", exit 0. With no such
   thread the test says so and sends the signals to the process.
 
-Before this change the same SIGTERM to an OpenBLAS thread ended the daemon
-with -15.
+Before this change the SIGHUP to the OpenBLAS thread ended the daemon
+(exit -1) and the four checks failed.
 """
 
 import ctypes
@@ -70,18 +70,10 @@ def send(pid, tid, sig):
         raise OSError(ctypes.get_errno(), "tgkill %d %d" % (tid, sig))
 
 
-def read(path):
-    try:
-        with open(path, "rb") as f:
-            return f.read().decode("utf-8", "replace")
-    except FileNotFoundError:
-        return ""
-
-
 def wait_log(d, needle, before, timeout=5.0):
     deadline = time.monotonic() + timeout * SLOW
     while time.monotonic() < deadline:
-        if read(d.log_path).count(needle) > before:
+        if lt.read_text(d.log_path).count(needle) > before:
             return True
         time.sleep(0.02)
     return False
@@ -101,7 +93,7 @@ def body(exe, cli, tmp):
     if stray:
         lt.note("%d thread(s) not started by litblitd take SIGTERM: %s (%s)" %
                 (len(stray), stray,
-                 ", ".join(read("/proc/%d/task/%d/comm" % (pid, t)).strip()
+                 ", ".join(lt.read_text("/proc/%d/task/%d/comm" % (pid, t)).strip()
                            for t in stray)))
         target = stray[0]
         how = "to thread %d, which does not block it" % target
@@ -110,7 +102,7 @@ def body(exe, cli, tmp):
                 "go to the process")
         target = pid
         how = "to the process"
-    before = read(d.log_path).count("SIGHUP")
+    before = lt.read_text(d.log_path).count("SIGHUP")
     send(pid, target, signal.SIGHUP)
     R.check(wait_log(d, "SIGHUP", before) and d.alive(),
             "SIGHUP %s: a reload, logged, the daemon alive" % how,
@@ -130,7 +122,7 @@ def body(exe, cli, tmp):
         except Exception:  # noqa: BLE001 - a hang: stop_all kills it
             rc = None
     secs = time.monotonic() - t0
-    R.check(rc == 0 and "SIGTERM: stopping" in read(d.log_path),
+    R.check(rc == 0 and "SIGTERM: stopping" in lt.read_text(d.log_path),
             "SIGTERM %s: \"SIGTERM: stopping\" and exit 0 (after %.2f s)" %
             (how, secs), "exit %s\n%s" % (rc, d.log_tail()))
 
