@@ -189,7 +189,7 @@ static volatile sig_atomic_t caught;
 static void
 catch_signal(int sig)
 {
-	caught = sig;
+	__atomic_store_n(&caught, sig, __ATOMIC_RELEASE);
 }
 
 /* The signal the handler recorded (and forget it), or 0. */
